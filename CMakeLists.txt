@@ -1,0 +1,54 @@
+cmake_minimum_required(VERSION 3.25)
+project(skinbank VERSION 0.1.0 LANGUAGES CXX C)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(SKINBANK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SKINBANK_BUILD_BENCHMARKS "Build benchmarks/" ON)
+
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(meshoptimizer REQUIRED)
+find_package(PNG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+find_package(OpenVDB REQUIRED)
+find_package(GTest REQUIRED)
+
+# Warnings and sanitizers are applied per target through this interface library, not directory-wide.
+add_library(skinbank_warnings INTERFACE)
+target_compile_options(skinbank_warnings INTERFACE -Wall -Wextra -Wshadow)
+if(SKINBANK_SANITIZE)
+  target_compile_options(skinbank_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(skinbank_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+# Test data (real meshes) live outside the repository: ../shared/data beside the checkout, or
+# $SKINBANK_DATA at test time.
+set(SKINBANK_DEFAULT_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Default shared data folder")
+
+add_subdirectory(compute/core)
+add_subdirectory(stream)
+add_subdirectory(store)
+add_subdirectory(compute)
+add_subdirectory(compute/render)
+add_subdirectory(compute/print)
+add_subdirectory(cli)
+
+enable_testing()
+add_subdirectory(tests)
+if(SKINBANK_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

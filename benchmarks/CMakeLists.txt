@@ -1,0 +1,11 @@
+# Benchmark inputs and measurements.
+# skinbank_generators: deterministic generators of benchmark scans (in-memory, no file I/O), tested
+# from tests/benchmarks_tools. make_dense and degrade_scan: command-line tools around them.
+add_library(skinbank_generators STATIC relief_noise.cpp dense_scan.cpp scan_degradation.cpp)
+target_link_libraries(skinbank_generators PUBLIC skinbank_core PRIVATE TBB::tbb meshoptimizer::meshoptimizer)
+
+# The tools read and write meshes through skinbank_stream.
+add_executable(make_dense make_dense.cpp)
+target_link_libraries(make_dense PRIVATE skinbank_generators skinbank_stream CLI11::CLI11 TBB::tbb)
+add_executable(degrade_scan degrade_scan.cpp)
+target_link_libraries(degrade_scan PRIVATE skinbank_generators skinbank_stream CLI11::CLI11)

@@ -1,0 +1,20 @@
+# The skinbank command: wires stream/ (files), store/ (bank) and compute/ (geometry) together.
+add_library(skinbank_cli_support STATIC
+  common.cpp
+  fit_job.cpp
+  subject_frames.cpp
+)
+target_link_libraries(skinbank_cli_support PUBLIC skinbank_compute skinbank_stream skinbank_store CLI11::CLI11
+                                                  nlohmann_json::nlohmann_json TBB::tbb)
+target_compile_definitions(skinbank_cli_support PUBLIC SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
+
+add_executable(skinbank
+  main.cpp
+  cmd_add.cpp
+  cmd_list_info.cpp
+  cmd_fit.cpp
+  cmd_reconstitute.cpp
+  cmd_print.cpp
+  cmd_render.cpp
+)
+target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print skinbank_render)

@@ -1,0 +1,261 @@
+// skinbank add: fit a scan, capture its 3D skin, store both in the bank (method.md steps 1-5).
+// Vertices move through a TBB parallel_pipeline in chunks: serial read, parallel map, serial write.
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_pipeline.h>
+
+#include <chrono>
+#include <ctime>
+#include <iomanip>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "cli/fit_job.h"
+#include "compute/point_to_surface.h"
+#include "store/bank.h"
+#include "stream/file_hash.h"
+#include "stream/mesh_reader.h"
+
+namespace skinbank::cli {
+namespace {
+
+struct AddOptions {
+  std::filesystem::path bank, scan;
+  std::string id;
+  bool replace = false;
+  int threads = 0;
+  int domain_levels = 2;
+  std::size_t chunk = 1 << 16;
+  std::filesystem::path template_mesh, template_landmarks;
+  FitJobOptions fit;
+  MappingOptions mapping;
+  bool json = false;
+};
+
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  std::ostringstream s;
+  s << std::put_time(&tm, "%Y-%m-%dT%H:%M:%SZ");
+  return s.str();
+}
+
+std::string fmt(double v, int precision = 4) {
+  std::ostringstream s;
+  s << std::setprecision(precision) << v;
+  return s.str();
+}
+
+struct Chunk {
+  std::vector<Vec3f> points;
+  std::vector<SkinTuple> tuples;
+  std::vector<Vec3f> unmapped;
+  std::size_t mapped = 0, covered = 0;
+};
+
+void run_add(AddOptions o) {
+  ThreadLimit limit(o.threads);
+  const auto start = std::chrono::steady_clock::now();
+  Progress progress("opening bank", 0);
+  o.fit.scan = o.scan;
+  if (o.id.empty()) o.id = o.scan.stem().string();
+
+  // The bank's template wins when the bank exists; a new bank takes the given (or default) template.
+  store::TemplateRecord tmpl;
+  std::optional<store::Bank> bank;
+  if (std::filesystem::exists(o.bank)) {
+    bank.emplace(store::Bank::open(o.bank, store::OpenMode::ReadWrite));
+    tmpl = bank->read_template();
+    if (bank->contains(o.id) && !o.replace)
+      throw StoreError("subject '" + o.id + "' already exists in " + o.bank.string() + " (use --replace)");
+  } else {
+    tmpl = load_template(o.template_mesh, o.template_landmarks);
+  }
+  const SubdivisionHierarchy hierarchy(tmpl.mesh, o.fit.base_levels, o.domain_levels);
+
+  const std::string hash = stream::hash_file(o.scan);
+  FitJobResult fit = run_fit(tmpl, hierarchy, o.fit, &progress);
+
+  // Capture: the domain of the base model exactly as it is stored (floats), so reconstitution rebuilds
+  // the same domain bit for bit.
+  progress.set_label("building domain");
+  const PointMapper mapper(hierarchy.domain(fit.fit.base), o.mapping);
+
+  // A bank created by this run is removed again if the run fails: a failed first add leaves nothing.
+  bool created = false;
+  if (!bank) {
+    bank.emplace(store::Bank::create(o.bank, tmpl));
+    created = true;
+  }
+  struct RemoveOnFailure {
+    std::optional<store::Bank>& bank;
+    const std::filesystem::path& path;
+    bool& armed;
+    ~RemoveOnFailure() {
+      if (!armed) return;
+      bank.reset();
+      std::error_code ec;
+      std::filesystem::remove(path, ec);
+    }
+  } cleanup{bank, o.bank, created};
+  store::SubjectHeader header;
+  store::SubjectInfo& info = header.info;
+  info.id = o.id;
+  info.source_file = o.scan.filename().string();
+  info.source_hash = hash;
+  info.vertex_count = fit.scan_vertices;
+  info.triangle_count = fit.scan_triangles;
+  info.base_loop_levels = std::uint32_t(o.fit.base_levels);
+  info.domain_levels = std::uint32_t(o.domain_levels);
+  info.fit_rms = fit.distances.rms / fit.scan_diagonal;
+  info.fit_max = fit.distances.max / fit.scan_diagonal;
+  info.tool_version = SKINBANK_VERSION;
+  info.created_utc = utc_now();
+  const SimilarityTransform& t = fit.fit.to_scan;
+  info.to_scan.scale = t.scale;
+  info.to_scan.rotation = t.rotation;
+  info.to_scan.translation = {t.translation.x, t.translation.y, t.translation.z};
+  nlohmann::json params = fit.parameters;
+  params["domain_levels"] = o.domain_levels;
+  params["candidate_tolerance"] = o.mapping.candidate_tolerance;
+  params["alpha"] = o.mapping.alpha;
+  params["beta"] = o.mapping.beta;
+  params["max_offset"] = o.mapping.max_offset;
+  params["max_error"] = o.mapping.max_error;
+  params["newton_steps"] = o.mapping.tuple.max_newton_steps;
+  params["lengths_relative_to"] = "domain bounding-box diagonal";
+  info.parameters_json = params.dump();
+  header.base_vertices = fit.fit.base;
+  header.base_faces = hierarchy.base_faces();
+  store::SubjectWriter writer = bank->begin_subject(header, o.replace);
+
+  auto reader = stream::MeshReader::open(o.scan);
+  if (reader->info().vertex_count != fit.scan_vertices)
+    throw FormatError(o.scan.string(), "the file changed while it was being read");
+  Progress mapping_progress("mapping vertices", fit.scan_vertices);
+  std::size_t mapped = 0, covered = 0, read = 0;
+  tbb::enumerable_thread_specific<std::vector<std::uint32_t>> scratch;
+  const std::size_t tokens = 2 * std::max<std::size_t>(1, std::thread::hardware_concurrency());
+  tbb::parallel_pipeline(
+      tokens,
+      tbb::make_filter<void, std::shared_ptr<Chunk>>(
+          tbb::filter_mode::serial_in_order,
+          [&](tbb::flow_control& fc) -> std::shared_ptr<Chunk> {
+            auto c = std::make_shared<Chunk>();
+            c->points.resize(o.chunk);
+            const std::size_t n = reader->read_vertices(c->points);
+            if (n == 0) {
+              if (read != fit.scan_vertices) throw FormatError(o.scan.string(), "fewer vertices than the header declares");
+              fc.stop();
+              return nullptr;
+            }
+            read += n;
+            c->points.resize(n);
+            return c;
+          }) &
+          tbb::make_filter<std::shared_ptr<Chunk>, std::shared_ptr<Chunk>>(
+              tbb::filter_mode::parallel,
+              [&](std::shared_ptr<Chunk> c) {
+                auto& local = scratch.local();
+                c->tuples.resize(c->points.size());
+                for (std::size_t i = 0; i < c->points.size(); ++i) {
+                  SkinTupleD tuple;
+                  if (mapper.map(c->points[i], tuple, local)) {
+                    c->tuples[i] = {tuple.triangle, float(tuple.u), float(tuple.v), float(tuple.d)};
+                    ++c->mapped;
+                    ++c->covered;
+                  } else {
+                    c->unmapped.push_back(c->points[i]);
+                    if (mapper.covered(c->points[i])) ++c->covered;
+                  }
+                }
+                return c;
+              }) &
+          tbb::make_filter<std::shared_ptr<Chunk>, void>(tbb::filter_mode::serial_in_order,
+                                                         [&](std::shared_ptr<Chunk> c) {
+                                                           writer.append_skin(c->tuples, c->unmapped);
+                                                           mapped += c->mapped;
+                                                           covered += c->covered;
+                                                           mapping_progress.advance(c->points.size());
+                                                         }));
+
+  progress.set_label("storing faces");
+  std::vector<Tri> faces;
+  std::uint64_t triangles = 0;
+  while (true) {
+    faces.clear();
+    if (reader->read_triangles(faces, o.chunk) == 0) break;
+    writer.append_faces(faces);
+    triangles += faces.size();
+  }
+  info.triangle_count = triangles;
+  info.mapped_count = mapped;
+  info.covered_count = covered;
+  writer.commit(info);
+  created = false;  // committed: keep the bank
+
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double n = double(info.vertex_count);
+  if (o.json) {
+    nlohmann::json j = {{"id", info.id},
+                        {"vertices", info.vertex_count},
+                        {"triangles", info.triangle_count},
+                        {"mapped", mapped},
+                        {"covered", covered},
+                        {"mapped_fraction", mapped / n},
+                        {"mapped_fraction_of_covered", covered ? double(mapped) / double(covered) : 0.0},
+                        {"fit_rms", info.fit_rms},
+                        {"fit_max", info.fit_max},
+                        {"landmarks", fit.automatic ? "automatic" : "given"},
+                        {"seconds", seconds}};
+    say(j.dump(2));
+  } else {
+    say("added '" + info.id + "' to " + o.bank.string() + ": " + std::to_string(info.vertex_count) + " vertices, " +
+        std::to_string(info.triangle_count) + " triangles");
+    say("  landmarks: " + std::string(fit.automatic ? "automatic (ICP)" : "given") + ", fit RMS " +
+        fmt(info.fit_rms) + " / max " + fmt(info.fit_max) + " of the scan diagonal; base vertices refined " +
+        std::to_string(fit.fit.projected) + " of " + std::to_string(fit.fit.base.size()));
+    say("  mapped " + std::to_string(mapped) + " (" + fmt(100.0 * mapped / n) + "% of all, " +
+        fmt(covered ? 100.0 * double(mapped) / double(covered) : 0.0) + "% of the " + std::to_string(covered) +
+        " inside the base's coverage) in " + fmt(seconds, 3) + " s");
+  }
+}
+
+}  // namespace
+
+void register_add(CLI::App& app) {
+  auto o = std::make_shared<AddOptions>();
+  CLI::App* cmd = app.add_subcommand("add", "Fit a scan, capture its 3D skin and store it in a bank");
+  cmd->add_option("bank", o->bank, "Bank file (created if missing)")->required();
+  cmd->add_option("scan", o->scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--id", o->id, "Subject id (default: the scan's file stem)");
+  cmd->add_flag("--replace", o->replace, "Replace a subject with the same id");
+  o->template_mesh = default_data_dir() / "canonical_face_model.obj";
+  o->template_landmarks = default_data_dir() / "canonical_face_landmarks.csv";
+  cmd->add_option("--template", o->template_mesh, "Template mesh for a new bank")->check(CLI::ExistingFile);
+  cmd->add_option("--template-landmarks", o->template_landmarks, "Template feature points (name,vertex)")
+      ->check(CLI::ExistingFile);
+  add_fit_options(*cmd, o->fit);
+  cmd->add_option("--domain-levels", o->domain_levels, "Loop steps from base model to domain (2)")->check(CLI::Range(0, 4));
+  cmd->add_option("--tolerance", o->mapping.candidate_tolerance,
+                  "Candidate box growth e, relative to the domain diagonal (0.02)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-offset", o->mapping.max_offset, "Largest |d|, relative to the domain diagonal (0.02)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--alpha", o->mapping.alpha, "Lower bound of u, v, u+v (-0.01)");
+  cmd->add_option("--beta", o->mapping.beta, "Upper bound of u, v, u+v (1.01)");
+  cmd->add_option("--max-error", o->mapping.max_error, "Largest reconstruction error, relative to the diagonal (1e-6)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
+  cmd->add_flag("--json", o->json, "Print the summary as JSON");
+  add_threads_option(*cmd, o->threads);
+  cmd->callback([o] {
+    const int rc = run_command("add", [&] { run_add(*o); });
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+}  // namespace skinbank::cli

@@ -1,0 +1,18 @@
+#pragma once
+// Each skinbank subcommand lives in cli/cmd_<name>.cpp and registers itself on the root app.
+// Conventions for every command: --help (CLI11), --threads N (default: all cores; see common.h),
+// a progress line on stderr when it is a terminal, errors as one line "skinbank <cmd>: <message>"
+// with exit code 1 (2 for usage errors, from CLI11).
+#include <CLI/CLI.hpp>
+
+namespace skinbank::cli {
+
+void register_add(CLI::App& app);
+void register_list(CLI::App& app);
+void register_info(CLI::App& app);
+void register_fit(CLI::App& app);
+void register_reconstitute(CLI::App& app);
+void register_render(CLI::App& app);
+void register_print(CLI::App& app);
+
+}  // namespace skinbank::cli

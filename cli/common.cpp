@@ -1,0 +1,73 @@
+#include "cli/common.h"
+
+#include <tbb/global_control.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <thread>
+
+#include "compute/core/errors.h"
+
+namespace skinbank::cli {
+
+void add_threads_option(CLI::App& cmd, int& threads) {
+  cmd.add_option("--threads", threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+}
+
+ThreadLimit::ThreadLimit(int threads) {
+  if (threads > 0)
+    control_ = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                     static_cast<std::size_t>(threads));
+}
+ThreadLimit::~ThreadLimit() = default;
+
+Progress::Progress(std::string label, std::uint64_t total)
+    : label_(std::move(label)), total_(total), tty_(::isatty(STDERR_FILENO) == 1) {}
+
+Progress::~Progress() {
+  if (tty_) std::fprintf(stderr, "\r\033[K");
+}
+
+void Progress::advance(std::uint64_t n) {
+  std::lock_guard lock(mutex_);
+  done_ += n;
+  draw(false);
+}
+
+void Progress::set_label(std::string label) {
+  std::lock_guard lock(mutex_);
+  label_ = std::move(label);
+  done_ = 0;
+  draw(true);
+}
+
+void Progress::draw(bool force) {
+  if (!tty_) return;
+  auto now = std::chrono::steady_clock::now();
+  if (!force && now - last_ < std::chrono::milliseconds(100)) return;
+  last_ = now;
+  if (total_ > 0)
+    std::fprintf(stderr, "\r\033[K%s %5.1f%% (%llu/%llu)", label_.c_str(), 100.0 * double(done_) / double(total_),
+                 static_cast<unsigned long long>(done_), static_cast<unsigned long long>(total_));
+  else
+    std::fprintf(stderr, "\r\033[K%s ...", label_.c_str());
+  std::fflush(stderr);
+}
+
+int run_command(const std::string& name, const std::function<void()>& body) {
+  try {
+    body();
+    return 0;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "skinbank " << name << ": out of memory\n";
+  } catch (const std::exception& e) {
+    std::cerr << "skinbank " << name << ": " << e.what() << "\n";
+  }
+  return 1;
+}
+
+void say(const std::string& line) { std::cout << line << std::endl; }
+
+}  // namespace skinbank::cli

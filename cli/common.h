@@ -1,0 +1,55 @@
+#pragma once
+// Shared plumbing of the subcommands: thread count, progress line, error reporting.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include <tbb/global_control.h>
+
+namespace skinbank::cli {
+
+//! Adds --threads N to a subcommand (0 or absent = all cores).
+void add_threads_option(CLI::App& cmd, int& threads);
+
+//! Limits TBB to `threads` worker threads for its lifetime (0 = all cores).
+class ThreadLimit {
+ public:
+  explicit ThreadLimit(int threads);
+  ~ThreadLimit();
+  ThreadLimit(const ThreadLimit&) = delete;
+  ThreadLimit& operator=(const ThreadLimit&) = delete;
+
+ private:
+  std::unique_ptr<tbb::global_control> control_;
+};
+
+//! A one-line progress display on stderr, redrawn at most 10 times a second, and only when stderr
+//! is a terminal (quiet otherwise). Thread-safe.
+class Progress {
+ public:
+  Progress(std::string label, std::uint64_t total);
+  ~Progress();  //!< clears the line
+  void advance(std::uint64_t n);
+  void set_label(std::string label);
+
+ private:
+  void draw(bool force);
+  std::mutex mutex_;
+  std::string label_;
+  std::uint64_t total_, done_ = 0;
+  bool tty_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+//! Runs body and turns exceptions into one message "skinbank <cmd>: <what>" on stderr and exit code 1.
+int run_command(const std::string& name, const std::function<void()>& body);
+
+//! Informational output for the user (stdout), e.g. a summary line.
+void say(const std::string& line);
+
+}  // namespace skinbank::cli

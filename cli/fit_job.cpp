@@ -1,0 +1,138 @@
+#include "cli/fit_job.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <map>
+#include <set>
+
+#include "stream/mesh_reader.h"
+
+namespace skinbank::cli {
+
+std::filesystem::path default_data_dir() {
+  if (const char* env = std::getenv("SKINBANK_DATA"); env && *env) return env;
+  return SKINBANK_DEFAULT_DATA;
+}
+
+store::TemplateRecord load_template(const std::filesystem::path& mesh, const std::filesystem::path& landmarks) {
+  store::TemplateRecord t;
+  t.mesh = stream::read_mesh(mesh);
+  t.source = mesh.filename().string();
+  for (const stream::NamedVertex& nv : stream::read_template_landmarks(landmarks)) {
+    if (nv.vertex >= t.mesh.vertices.size())
+      throw FormatError(landmarks.string(), "feature point '" + nv.name + "' names vertex " +
+                                                std::to_string(nv.vertex) + " but the template has " +
+                                                std::to_string(t.mesh.vertices.size()) + " vertices");
+    t.landmark_names.push_back(nv.name);
+    t.landmark_vertices.push_back(nv.vertex);
+  }
+  if (t.landmark_names.size() < 6)
+    throw FormatError(landmarks.string(), "at least 6 template feature points are needed");
+  return t;
+}
+
+Vec3f parse_axis(const std::string& text, const char* option) {
+  static const std::map<std::string, Vec3f> named = {
+      {"+x", {1, 0, 0}}, {"x", {1, 0, 0}}, {"-x", {-1, 0, 0}}, {"+y", {0, 1, 0}}, {"y", {0, 1, 0}},
+      {"-y", {0, -1, 0}}, {"+z", {0, 0, 1}}, {"z", {0, 0, 1}}, {"-z", {0, 0, -1}}};
+  if (auto it = named.find(text); it != named.end()) return it->second;
+  Vec3f v;
+  if (std::sscanf(text.c_str(), "%f,%f,%f", &v.x, &v.y, &v.z) == 3 && is_finite(v) && squared_norm(v) > 0)
+    return normalized(v);
+  throw InvalidInput(std::string(option) + ": '" + text + "' is not an axis (use +x, -y, z or x,y,z)");
+}
+
+void add_fit_options(CLI::App& cmd, FitJobOptions& o) {
+  cmd.add_option("--landmarks", o.landmarks, "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--landmarks-out", o.landmarks_out, "Write the landmarks used as CSV (to check or correct them)");
+  cmd.add_option("--up", o.up, "Scan up axis for automatic landmarks (+y)");
+  cmd.add_option("--front", o.front, "Direction the scan's face looks to, for automatic landmarks (+z)");
+  cmd.add_option("--projection", o.projection, "Refinement: normal (along vertex normals) or cylindrical")
+      ->check(CLI::IsMember({"normal", "cylindrical"}));
+  cmd.add_option("--max-projection", o.fit.max_projection,
+                 "Largest refinement move, relative to the fitted template's diagonal (0.04)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--normal-agreement", o.fit.min_normal_agreement,
+                 "Minimum |cos| between base normal and hit triangle normal (0.5)")
+      ->check(CLI::Range(0.0, 1.0));
+}
+
+FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions o,
+                     Progress* progress) {
+  FitJobResult r;
+  o.fit.projection = o.projection == "cylindrical" ? Projection::Cylindrical : Projection::Normal;
+  o.auto_landmarks.up = parse_axis(o.up, "--up");
+  o.auto_landmarks.front = parse_axis(o.front, "--front");
+
+  // The whole scan is held here for the refinement's ray casts (bounded by the proxy in a later step).
+  Mesh scan;
+  {
+    auto reader = stream::MeshReader::open(o.scan);
+    const std::uint64_t nv = reader->info().vertex_count;
+    if (nv == 0) throw FormatError(o.scan.string(), "the scan has no vertices");
+    scan.vertices.resize(nv);
+    std::size_t done = 0;
+    if (progress) progress->set_label("reading scan");
+    while (done < nv) {
+      const std::size_t n = reader->read_vertices(std::span(scan.vertices).subspan(done, std::min<std::size_t>(nv - done, 1 << 16)));
+      if (n == 0) throw FormatError(o.scan.string(), "fewer vertices than the header declares");
+      done += n;
+      if (progress) progress->advance(n);
+    }
+    while (reader->read_triangles(scan.faces, 1 << 16) > 0) {
+    }
+    if (scan.faces.empty()) throw FormatError(o.scan.string(), "the scan has no triangles");
+  }
+  for (const Vec3f& p : scan.vertices) r.scan_box.add(p);
+  r.scan_diagonal = r.scan_box.diagonal();
+  r.scan_vertices = scan.vertices.size();
+  r.scan_triangles = scan.faces.size();
+  if (progress) progress->set_label("building scan BVH");
+  const TriangleScene scene(scan.vertices, scan.faces);
+
+  FeatureMatch matches;
+  if (o.landmarks) {
+    std::map<std::string, std::uint32_t> by_name;
+    for (std::size_t i = 0; i < tmpl.landmark_names.size(); ++i) by_name[tmpl.landmark_names[i]] = tmpl.landmark_vertices[i];
+    for (const stream::NamedPoint& p : stream::read_landmarks(*o.landmarks)) {
+      auto it = by_name.find(p.name);
+      if (it == by_name.end())
+        throw InvalidInput(o.landmarks->string() + ": landmark '" + p.name +
+                           "' is not a feature point of the template (" + tmpl.source + ")");
+      matches.template_vertices.push_back(it->second);
+      matches.scan_points.push_back(p.position);
+      r.landmarks_used.push_back(p);
+    }
+    if (matches.template_vertices.size() < 6)
+      throw InvalidInput(o.landmarks->string() + ": " + std::to_string(matches.template_vertices.size()) +
+                         " landmarks match the template's feature points; at least 6 are needed");
+  } else {
+    if (progress) progress->set_label("estimating landmarks (ICP)");
+    const AutoLandmarks a = estimate_landmarks(tmpl.mesh, tmpl.landmark_vertices, scan.vertices, scene, o.auto_landmarks);
+    r.automatic = true;
+    matches.template_vertices = tmpl.landmark_vertices;
+    matches.scan_points = a.points;
+    for (std::size_t i = 0; i < a.points.size(); ++i) r.landmarks_used.push_back({tmpl.landmark_names[i], a.points[i]});
+    r.parameters["auto_landmarks"] = {{"icp_iterations", a.iterations}, {"icp_rms", a.icp_rms}};
+  }
+  if (o.landmarks_out) stream::write_landmarks_csv(*o.landmarks_out, r.landmarks_used);
+
+  if (progress) progress->set_label("fitting base model");
+  r.fit = fit_base_model(tmpl.mesh, matches, hierarchy, scene, o.fit);
+  r.distances = distances_to_scan(r.fit.base, scene);
+
+  r.parameters["landmarks"] = o.landmarks ? o.landmarks->filename().string() : std::string("automatic");
+  r.parameters["up"] = o.up;
+  r.parameters["front"] = o.front;
+  r.parameters["projection"] = o.projection;
+  r.parameters["max_projection"] = o.fit.max_projection;
+  r.parameters["normal_agreement"] = o.fit.min_normal_agreement;
+  r.parameters["rbf_kernel"] = "multiquadric";
+  r.parameters["base_levels"] = hierarchy.base_levels();
+  r.parameters["refined_vertices"] = r.fit.projected;
+  r.parameters["kept_rbf_vertices"] = r.fit.kept;
+  return r;
+}
+
+}  // namespace skinbank::cli

@@ -1,0 +1,60 @@
+#pragma once
+// The fitting half of `add` and `fit`: template and landmarks in, base model out. Holds the scan in
+// an Embree scene while it runs (refinement casts rays against it); everything is released on return.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cli/common.h"
+#include "compute/auto_landmarks.h"
+#include "compute/base_fitting.h"
+#include "compute/domain.h"
+#include "store/bank.h"
+#include "stream/landmarks.h"
+
+namespace skinbank::cli {
+
+//! The shared data folder: $SKINBANK_DATA, else the one configured at build time.
+std::filesystem::path default_data_dir();
+
+//! Reads a template mesh and its feature-point CSV. \throw FormatError / InvalidInput naming the file.
+store::TemplateRecord load_template(const std::filesystem::path& mesh, const std::filesystem::path& landmarks);
+
+struct FitJobOptions {
+  std::filesystem::path scan;
+  std::optional<std::filesystem::path> landmarks;      //!< CSV or .pp; automatic when absent
+  std::optional<std::filesystem::path> landmarks_out;  //!< CSV of the landmarks used
+  std::string up = "+y", front = "+z";
+  std::string projection = "normal";
+  int base_levels = 1;
+  FitOptions fit;
+  AutoLandmarkOptions auto_landmarks;
+};
+
+//! Adds the fitting options (--landmarks, --landmarks-out, --up, --front, --projection,
+//! --max-projection, --normal-agreement) to a subcommand.
+void add_fit_options(CLI::App& cmd, FitJobOptions& o);
+
+struct FitJobResult {
+  BaseFit fit;
+  std::vector<stream::NamedPoint> landmarks_used;
+  bool automatic = false;
+  Box3f scan_box;
+  double scan_diagonal = 0;
+  FitDistances distances;  //!< base vertices to the scan (absolute)
+  std::uint64_t scan_vertices = 0, scan_triangles = 0;
+  nlohmann::json parameters;  //!< every option, for the bank
+};
+
+//! Parses an axis such as "+y", "-z", "x" or "0,1,0". \throw InvalidInput.
+Vec3f parse_axis(const std::string& text, const char* option);
+
+//! Reads the scan, finds or reads its landmarks, fits the template. \throw on bad input.
+FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions o,
+                     Progress* progress);
+
+}  // namespace skinbank::cli

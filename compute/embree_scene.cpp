@@ -1,0 +1,219 @@
+#include "compute/embree_scene.h"
+
+#include <embree3/rtcore.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include "compute/core/errors.h"
+
+namespace skinbank {
+
+Vec3f closest_point_on_triangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c, int* feature) {
+  const Vec3f ab = b - a, ac = c - a, ap = p - a;
+  const float d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) { *feature = 4; return a; }
+  const Vec3f bp = p - b;
+  const float d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) { *feature = 5; return b; }
+  const float vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    *feature = 1;
+    return a + ab * (d1 / (d1 - d3));
+  }
+  const Vec3f cp = p - c;
+  const float d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) { *feature = 6; return c; }
+  const float vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    *feature = 3;
+    return a + ac * (d2 / (d2 - d6));
+  }
+  const float va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    *feature = 2;
+    return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  }
+  const float denom = 1.f / (va + vb + vc);
+  *feature = 0;
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+struct TriangleScene::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  std::vector<Vec3f> vertices;  // kept for closest-point and box callbacks
+  std::vector<Tri> faces;
+  std::vector<Box3f> boxes;
+
+  ~Impl() {
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+namespace {
+
+void check_device(RTCDevice device, const char* what) {
+  const RTCError e = rtcGetDeviceError(device);
+  if (e != RTC_ERROR_NONE) throw SolverError(std::string("Embree failed in ") + what + " (error " + std::to_string(int(e)) + ")");
+}
+
+struct ClosestQuery {
+  const TriangleScene::Impl* impl;
+  ClosestPoint best;
+};
+
+bool closest_callback(RTCPointQueryFunctionArguments* args) {
+  auto* q = static_cast<ClosestQuery*>(args->userPtr);
+  const Tri& t = q->impl->faces[args->primID];
+  const Vec3f p{args->query->x, args->query->y, args->query->z};
+  int feature = 0;
+  const Vec3f c = closest_point_on_triangle(p, q->impl->vertices[t[0]], q->impl->vertices[t[1]], q->impl->vertices[t[2]], &feature);
+  const float d = norm(c - p);
+  if (d < args->query->radius) {
+    args->query->radius = d;
+    q->best = {true, c, d, args->primID, feature};
+    return true;
+  }
+  return false;
+}
+
+struct BoxQuery {
+  const TriangleScene::Impl* impl;
+  float tolerance;
+  std::vector<std::uint32_t>* out;
+};
+
+bool box_callback(RTCPointQueryFunctionArguments* args) {
+  auto* q = static_cast<BoxQuery*>(args->userPtr);
+  const Box3f& b = q->impl->boxes[args->primID];
+  const float e = q->tolerance;
+  const float x = args->query->x, y = args->query->y, z = args->query->z;
+  if (x >= b.lo.x - e && x <= b.hi.x + e && y >= b.lo.y - e && y <= b.hi.y + e && z >= b.lo.z - e && z <= b.hi.z + e)
+    q->out->push_back(args->primID);
+  return false;
+}
+
+struct VisitQuery {
+  TriangleScene::Visitor visitor;
+  void* user;
+};
+
+bool visit_callback(RTCPointQueryFunctionArguments* args) {
+  auto* q = static_cast<VisitQuery*>(args->userPtr);
+  return q->visitor(q->user, args->primID, args->query->radius);
+}
+
+}  // namespace
+
+TriangleScene::TriangleScene(std::span<const Vec3f> vertices, std::span<const Tri> faces) : impl_(std::make_unique<Impl>()) {
+  for (const Tri& t : faces)
+    for (std::uint32_t i : t)
+      if (i >= vertices.size())
+        throw InvalidInput("TriangleScene: vertex index " + std::to_string(i) + " out of range (" +
+                           std::to_string(vertices.size()) + " vertices)");
+  impl_->vertices.assign(vertices.begin(), vertices.end());
+  impl_->faces.assign(faces.begin(), faces.end());
+  impl_->boxes.resize(faces.size());
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    for (std::uint32_t i : faces[f]) impl_->boxes[f].add(vertices[i]);
+
+  impl_->device = rtcNewDevice("verbose=0");
+  if (!impl_->device) throw SolverError("Embree: cannot create a device");
+  impl_->scene = rtcNewScene(impl_->device);
+  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                         3 * sizeof(float), vertices.size()));
+  auto* ib = static_cast<std::uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                 3 * sizeof(std::uint32_t), faces.size()));
+  check_device(impl_->device, "buffer allocation");
+  std::memcpy(vb, vertices.data(), vertices.size() * sizeof(Vec3f));
+  std::memcpy(ib, faces.data(), faces.size() * sizeof(Tri));
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(impl_->scene, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(impl_->scene);
+  check_device(impl_->device, "scene build");
+}
+
+TriangleScene::~TriangleScene() = default;
+
+std::size_t TriangleScene::triangle_count() const { return impl_->faces.size(); }
+
+RayHit TriangleScene::cast(const Vec3f& origin, const Vec3f& direction, float t_near, float t_far) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = origin.x; rh.ray.org_y = origin.y; rh.ray.org_z = origin.z;
+  rh.ray.dir_x = direction.x; rh.ray.dir_y = direction.y; rh.ray.dir_z = direction.z;
+  rh.ray.tnear = t_near;
+  rh.ray.tfar = t_far;
+  rh.ray.time = 0;
+  rh.ray.mask = 0xffffffffu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &context, &rh);
+  RayHit r;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return r;
+  r.hit = true;
+  r.t = rh.ray.tfar;
+  r.triangle = rh.hit.primID;
+  r.u = rh.hit.u;
+  r.v = rh.hit.v;
+  r.geometric_normal = {rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z};
+  return r;
+}
+
+RayHit TriangleScene::cast_both_ways(const Vec3f& origin, const Vec3f& unit_direction, float max_distance) const {
+  RayHit front = cast(origin, unit_direction, 0.f, max_distance);
+  RayHit back = cast(origin, -unit_direction, 0.f, front.hit ? front.t : max_distance);
+  if (back.hit) {
+    back.t = -back.t;
+    return back;
+  }
+  return front;
+}
+
+ClosestPoint TriangleScene::closest_point(const Vec3f& p, float max_distance) const {
+  RTCPointQuery query;
+  query.x = p.x; query.y = p.y; query.z = p.z;
+  query.time = 0;
+  query.radius = max_distance;
+  RTCPointQueryContext context;
+  rtcInitPointQueryContext(&context);
+  ClosestQuery q{impl_.get(), {}};
+  rtcPointQuery(impl_->scene, &query, &context, closest_callback, &q);
+  return q.best;
+}
+
+void TriangleScene::triangles_near(const Vec3f& p, float tolerance, std::vector<std::uint32_t>& out) const {
+  RTCPointQuery query;
+  query.x = p.x; query.y = p.y; query.z = p.z;
+  query.time = 0;
+  // A sphere of radius sqrt(3)*e contains the cube of half-width e; Embree visits every primitive whose
+  // bounds meet the sphere, and the callback keeps those whose grown box contains p.
+  query.radius = tolerance * 1.7320508f;
+  RTCPointQueryContext context;
+  rtcInitPointQueryContext(&context);
+  BoxQuery q{impl_.get(), tolerance, &out};
+  rtcPointQuery(impl_->scene, &query, &context, box_callback, &q);
+}
+
+void TriangleScene::visit_near(const Vec3f& p, float radius, Visitor visitor, void* user) const {
+  RTCPointQuery query;
+  query.x = p.x; query.y = p.y; query.z = p.z;
+  query.time = 0;
+  query.radius = radius;
+  RTCPointQueryContext context;
+  rtcInitPointQueryContext(&context);
+  VisitQuery q{visitor, user};
+  rtcPointQuery(impl_->scene, &query, &context, visit_callback, &q);
+}
+
+}  // namespace skinbank

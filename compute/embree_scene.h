@@ -1,0 +1,69 @@
+#pragma once
+// A small RAII interface over an Embree 3 triangle scene, so that only embree_scene.cpp includes the
+// (slow to compile) Embree headers. Used for ray casts (refinement, paper 001 section 3.3), closest
+// points (fit report, ICP, coverage) and box queries (candidate triangles, paper 002 section 2.2.2).
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "compute/core/types.h"
+
+namespace skinbank {
+
+struct RayHit {
+  bool hit = false;
+  float t = 0;                     //!< distance along the unit direction (signed for cast_both_ways)
+  std::uint32_t triangle = 0;
+  float u = 0, v = 0;              //!< Embree barycentrics: P = (1-u-v) A + u B + v C
+  Vec3f geometric_normal{};        //!< unnormalized, from the triangle's winding
+};
+
+struct ClosestPoint {
+  bool found = false;
+  Vec3f point{};
+  float distance = 0;
+  std::uint32_t triangle = 0;
+  //! Where on the triangle: 0 = interior, 1..3 = edge (A-B, B-C, C-A), 4..6 = vertex (A, B, C).
+  int feature = 0;
+};
+
+//! An immutable BVH over one triangle mesh (positions copied into Embree's buffers). Thread-safe for
+//! queries after construction. Not copyable.
+class TriangleScene {
+ public:
+  //! \throw InvalidInput on an index out of range; SolverError if Embree fails.
+  TriangleScene(std::span<const Vec3f> vertices, std::span<const Tri> faces);
+  ~TriangleScene();
+  TriangleScene(const TriangleScene&) = delete;
+  TriangleScene& operator=(const TriangleScene&) = delete;
+
+  std::size_t triangle_count() const;
+  //! First hit of the ray origin + t*direction, t in [t_near, t_far]. direction need not be unit; t is
+  //! in units of |direction|.
+  RayHit cast(const Vec3f& origin, const Vec3f& direction, float t_near, float t_far) const;
+  //! Nearest hit in either direction along the line within max_distance (paper 000: "both
+  //! directions, nearest hit"); t < 0 means behind the origin. direction must be unit length.
+  RayHit cast_both_ways(const Vec3f& origin, const Vec3f& unit_direction, float max_distance) const;
+  //! The closest surface point within max_distance (found == false if none).
+  ClosestPoint closest_point(const Vec3f& p, float max_distance) const;
+  //! Appends to out the triangles whose bounding box grown by `tolerance` contains p.
+  void triangles_near(const Vec3f& p, float tolerance, std::vector<std::uint32_t>& out) const;
+
+  //! Called for each triangle whose BVH bounds come within `radius` of the query point; it may shrink
+  //! radius (then returns true) to stop the search from visiting farther triangles.
+  using Visitor = bool (*)(void* user, std::uint32_t triangle, float& radius);
+  //! Visits (a superset of) the triangles within Euclidean distance `radius` of p.
+  void visit_near(const Vec3f& p, float radius, Visitor visitor, void* user) const;
+
+  struct Impl;  //!< opaque; public only so that Embree callbacks in the .cpp can name it
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+//! Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5), with the feature
+//! code of ClosestPoint.
+Vec3f closest_point_on_triangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c, int* feature);
+
+}  // namespace skinbank

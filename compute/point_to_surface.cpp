@@ -1,0 +1,233 @@
+// Point-to-surface mapping. Papers: Lee & Soon, "Facial shape and 3D skin" (2006) section 4 (the
+// parallel-plane construction); Lee & Soon, "Mesh resolution augmentation using 3D skin bank" section
+// 2.2.2 (candidate bins and the incumbent heuristics); method.md (Newton refinement to exactness).
+#include "compute/point_to_surface.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "compute/core/errors.h"
+
+namespace skinbank {
+namespace {
+
+struct Corner {
+  Vec3d a, b, c, na, nb, nc;
+};
+
+Corner corners(const NormalMesh& m, std::uint32_t t) {
+  const Tri& f = m.faces[t];
+  return {Vec3d(m.vertices[f[0]]), Vec3d(m.vertices[f[1]]), Vec3d(m.vertices[f[2]]),
+          Vec3d(m.normals[f[0]]),  Vec3d(m.normals[f[1]]),  Vec3d(m.normals[f[2]])};
+}
+
+// Solves the 3x3 system [c0 c1 c2] x = r by Cramer's rule; false when singular.
+bool solve3(const Vec3d& c0, const Vec3d& c1, const Vec3d& c2, const Vec3d& r, Vec3d& x) {
+  const double det = dot(c0, cross(c1, c2));
+  const double scale = norm(c0) * norm(c1) * norm(c2);
+  if (!(std::abs(det) > 1e-14 * scale)) return false;
+  x = {dot(r, cross(c1, c2)) / det, dot(c0, cross(r, c2)) / det, dot(c0, cross(c1, r)) / det};
+  return true;
+}
+
+bool parallel_plane(const Corner& k, const Vec3d& p, double& u, double& v, double& d) {
+  const Vec3d nf = normalized(cross(k.b - k.a, k.c - k.a));
+  const double da = dot(k.na, nf), db = dot(k.nb, nf), dc = dot(k.nc, nf);
+  constexpr double kMinCos = 1e-6;
+  if (std::abs(da) < kMinCos || std::abs(db) < kMinCos || std::abs(dc) < kMinCos) return false;
+  const Vec3d ap = k.a + k.na * (dot(p - k.a, nf) / da);
+  const Vec3d bp = k.b + k.nb * (dot(p - k.b, nf) / db);
+  const Vec3d cp = k.c + k.nc * (dot(p - k.c, nf) / dc);
+  const Vec3d e0 = bp - ap, e1 = cp - ap, e2 = p - ap;
+  const double d00 = dot(e0, e0), d01 = dot(e0, e1), d11 = dot(e1, e1);
+  const double d20 = dot(e2, e0), d21 = dot(e2, e1);
+  const double denom = d00 * d11 - d01 * d01;
+  if (!(denom > 1e-30 * d00 * d11)) return false;
+  u = (d11 * d20 - d01 * d21) / denom;
+  v = (d00 * d21 - d01 * d20) / denom;
+  const Vec3d n = k.na * (1 - u - v) + k.nb * u + k.nc * v;
+  const double len = norm(n);
+  if (!(len > 0)) return false;
+  const Vec3d pos = k.a * (1 - u - v) + k.b * u + k.c * v;
+  d = dot(p - pos, n) / len;
+  return std::isfinite(u) && std::isfinite(v) && std::isfinite(d);
+}
+
+}  // namespace
+
+Vec3d evaluate_tuple(const NormalMesh& mesh, std::uint32_t triangle, double u, double v, double d) {
+  const Corner k = corners(mesh, triangle);
+  const double w = 1 - u - v;
+  const Vec3d p = k.a * w + k.b * u + k.c * v;
+  const Vec3d n = k.na * w + k.nb * u + k.nc * v;
+  return p + normalized(n) * d;
+}
+
+bool parallel_plane_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& point, SkinTupleD& out) {
+  const Corner k = corners(mesh, triangle);
+  double u, v, d;
+  if (!parallel_plane(k, point, u, v, d)) return false;
+  out = {triangle, u, v, d, norm(evaluate_tuple(mesh, triangle, u, v, d) - point)};
+  return true;
+}
+
+bool compute_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& point, const TupleOptions& options,
+                   SkinTupleD& out) {
+  const Corner k = corners(mesh, triangle);
+  double u, v, d;
+  if (!parallel_plane(k, point, u, v, d)) return false;
+  const double edge = std::max({norm(k.b - k.a), norm(k.c - k.b), norm(k.a - k.c)});
+  const double tol = options.tolerance * edge;
+  const Vec3d eu = k.b - k.a, ev = k.c - k.a, dnu = k.nb - k.na, dnv = k.nc - k.na;
+  double err = 0;
+  for (int step = 0;; ++step) {
+    const double w = 1 - u - v;
+    const Vec3d n = k.na * w + k.nb * u + k.nc * v;
+    const double len = norm(n);
+    if (!(len > 0)) return false;
+    const Vec3d nh = n / len;
+    const Vec3d f = k.a * w + k.b * u + k.c * v + nh * d - point;
+    err = norm(f);
+    if (err <= tol || step == options.max_newton_steps) break;
+    // d(N/|N|)/du = (dN/du - nh (nh . dN/du)) / |N|
+    const Vec3d dnh_u = (dnu - nh * dot(nh, dnu)) / len;
+    const Vec3d dnh_v = (dnv - nh * dot(nh, dnv)) / len;
+    Vec3d delta;
+    if (!solve3(eu + dnh_u * d, ev + dnh_v * d, nh, -f, delta)) break;
+    u += delta.x;
+    v += delta.y;
+    d += delta.z;
+    if (!(std::isfinite(u) && std::isfinite(v) && std::isfinite(d))) return false;
+  }
+  out = {triangle, u, v, d, err};
+  return true;
+}
+
+PointMapper::PointMapper(NormalMesh domain, const MappingOptions& options)
+    : domain_(std::move(domain)), options_(options) {
+  if (domain_.normals.size() != domain_.vertices.size())
+    throw InvalidInput("PointMapper: " + std::to_string(domain_.normals.size()) + " normals for " +
+                       std::to_string(domain_.vertices.size()) + " vertices");
+  if (domain_.faces.empty()) throw InvalidInput("PointMapper: the domain has no triangles");
+  Box3f box;
+  for (const Vec3f& p : domain_.vertices) box.add(p);
+  diagonal_ = box.diagonal();
+  tol_abs_ = options_.candidate_tolerance * diagonal_;
+  max_offset_abs_ = options_.max_offset * diagonal_;
+  max_error_abs_ = options_.max_error * diagonal_;
+  slack_abs_ = options_.error_slack * diagonal_;
+  scene_ = std::make_unique<TriangleScene>(domain_.vertices, domain_.faces);
+  boxes_.resize(domain_.faces.size());
+  float longest = 0;
+  for (std::size_t f = 0; f < domain_.faces.size(); ++f) {
+    const Tri& t = domain_.faces[f];
+    for (int k = 0; k < 3; ++k) {
+      boxes_[f].add(domain_.vertices[t[k]]);
+      longest = std::max(longest, norm(domain_.vertices[t[k]] - domain_.vertices[t[(k + 1) % 3]]));
+    }
+  }
+  margin_ = float(std::max(-options_.alpha, options_.beta - 1.0) * 2.0 * longest) + 1e-6f * diagonal_;
+
+  // Boundary edges: used by exactly one triangle (sort the half-edges by their undirected key).
+  struct HalfEdge {
+    std::uint64_t key;
+    std::uint32_t face;
+    std::uint8_t k;
+  };
+  std::vector<HalfEdge> edges;
+  edges.reserve(domain_.faces.size() * 3);
+  for (std::size_t f = 0; f < domain_.faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const auto [a, b] = std::minmax(domain_.faces[f][k], domain_.faces[f][(k + 1) % 3]);
+      edges.push_back({(std::uint64_t(a) << 32) | b, std::uint32_t(f), std::uint8_t(k)});
+    }
+  std::sort(edges.begin(), edges.end(), [](const HalfEdge& x, const HalfEdge& y) { return x.key < y.key; });
+  boundary_edge_.assign(domain_.faces.size(), 0);
+  boundary_vertex_.assign(domain_.vertices.size(), 0);
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i + 1;
+    while (j < edges.size() && edges[j].key == edges[i].key) ++j;
+    if (j - i == 1) {
+      boundary_edge_[edges[i].face] |= std::uint8_t(1u << edges[i].k);
+      boundary_vertex_[edges[i].key >> 32] = boundary_vertex_[edges[i].key & 0xffffffffu] = 1;
+    }
+    i = j;
+  }
+}
+
+namespace {
+
+struct MapQuery {
+  const NormalMesh* domain;
+  const std::vector<Box3f>* boxes;
+  const MappingOptions* options;
+  Vec3f p;
+  Vec3d pd;
+  double tol, max_offset, max_error, slack, margin;
+  bool have = false, have_inside = false;
+  SkinTupleD best;
+};
+
+bool visit_candidate(void* user, std::uint32_t t, float& radius) {
+  auto& q = *static_cast<MapQuery*>(user);
+  const Box3f& b = (*q.boxes)[t];
+  const float e = float(q.tol);
+  // The papers' bin: the triangle's bounding box grown by e contains the point.
+  if (q.p.x < b.lo.x - e || q.p.x > b.hi.x + e || q.p.y < b.lo.y - e || q.p.y > b.hi.y + e || q.p.z < b.lo.z - e ||
+      q.p.z > b.hi.z + e)
+    return false;
+  const double lo = q.options->alpha, hi = q.options->beta;
+  SkinTupleD c;
+  // The parallel-plane start is cheap; reject clearly-outside candidates before Newton.
+  if (!parallel_plane_tuple(*q.domain, t, q.pd, c)) return false;
+  constexpr double kStartMargin = 0.25;  // Newton moves (u, v) by far less than this from the papers' start
+  if (c.u < lo - kStartMargin || c.v < lo - kStartMargin || c.u + c.v > hi + kStartMargin) return false;
+  if (!compute_tuple(*q.domain, t, q.pd, q.options->tuple, c)) return false;
+  const double w = c.u + c.v;
+  // Heuristic 2: barycentrics within [alpha, beta].
+  if (c.u < lo || c.u > hi || c.v < lo || c.v > hi || w < lo || w > hi) return false;
+  // Heuristic 3: offset; 4: reconstruction error.
+  if (std::abs(c.d) > q.max_offset || c.error > q.max_error) return false;
+  const bool inside = c.u >= 0 && c.v >= 0 && w <= 1;
+  if (q.have) {
+    // Heuristic 1: an inside incumbent is only replaced by an inside tuple.
+    if (q.have_inside && !inside) return false;
+    // Heuristics 5 and 6: not a larger offset, not a larger error (at rounding precision).
+    if (std::abs(c.d) > std::abs(q.best.d)) return false;
+    if (c.error > q.best.error + q.slack) return false;
+  }
+  q.best = c;
+  q.have = true;
+  q.have_inside = inside;
+  // A triangle whose tuple could still replace this one has |d| <= |best.d|, so its foot point (inside,
+  // or outside by at most the barycentric tolerance) lies within |best.d| + margin of p.
+  const float r = float(std::abs(c.d) + q.margin);
+  if (r < radius) {
+    radius = r;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+bool PointMapper::map(const Vec3f& p, SkinTupleD& out, std::vector<std::uint32_t>& /*scratch*/) const {
+  MapQuery q{&domain_, &boxes_, &options_, p, Vec3d(p), tol_abs_, max_offset_abs_, max_error_abs_, slack_abs_, margin_, false, false, {}};
+  // Every candidate's grown box contains p, so it lies within sqrt(3) e of p.
+  const float radius = float(std::min(tol_abs_ * 1.7320508, max_offset_abs_ + margin_));
+  scene_->visit_near(p, radius, visit_candidate, &q);
+  if (q.have) out = q.best;
+  return q.have;
+}
+
+bool PointMapper::covered(const Vec3f& p) const {
+  const ClosestPoint c = scene_->closest_point(p, float(options_.coverage_radius * diagonal_));
+  if (!c.found) return false;
+  if (c.feature == 0) return true;
+  const Tri& t = domain_.faces[c.triangle];
+  if (c.feature <= 3) return !(boundary_edge_[c.triangle] & (1u << (c.feature - 1)));
+  return !boundary_vertex_[t[c.feature - 4]];
+}
+
+}  // namespace skinbank

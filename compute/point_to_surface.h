@@ -1,0 +1,96 @@
+#pragma once
+// Point-to-surface mapping: the 3D-skin tuple (I, u, v, d) of a point against a triangle mesh with
+// vertex normals (paper 001 section 4; paper 000 section 5.2; paper 002 section 2.2.2).
+//
+// Tuple of point V on triangle ABC with vertex normals NA, NB, NC: the papers' parallel-plane
+// construction (the plane through V parallel to ABC cuts the three normal lines in A', B', C'; (u, v)
+// are V's barycentrics in A'B'C') gives the starting point, then Newton steps on
+//   F(u, v, d) = P(u, v) + d N(u, v) / |N(u, v)| - V,  P = (1-u-v)A + uB + vC,  N = (1-u-v)NA + uNB + vNC
+// make the round trip exact (method.md, "the decision on exactness").
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "compute/core/types.h"
+#include "compute/embree_scene.h"
+
+namespace skinbank {
+
+//! A mesh with unit vertex normals: the domain of method.md. Held whole (domain-sized).
+struct NormalMesh {
+  std::vector<Vec3f> vertices;
+  std::vector<Vec3f> normals;
+  std::vector<Tri> faces;
+};
+
+struct SkinTupleD {
+  std::uint32_t triangle = 0;
+  double u = 0, v = 0, d = 0;
+  double error = 0;  //!< |reconstruction - V| after refinement
+};
+
+//! The reconstruction formula of method.md step 6, in double precision.
+Vec3d evaluate_tuple(const NormalMesh& mesh, std::uint32_t triangle, double u, double v, double d);
+
+struct TupleOptions {
+  int max_newton_steps = 8;  //!< Newton iterations after the parallel-plane start
+  //! Newton stops when |F| falls below this, relative to the triangle's longest edge.
+  double tolerance = 1e-12;
+};
+
+//! The tuple of `point` on triangle `triangle`; false if the construction degenerates (normals parallel
+//! to the face plane, singular Jacobian).
+bool compute_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& point, const TupleOptions& options,
+                   SkinTupleD& out);
+
+//! The parallel-plane construction alone (the papers' tuple, before Newton); false if degenerate.
+bool parallel_plane_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& point, SkinTupleD& out);
+
+//! Thresholds of the incumbent heuristics (method.md "choosing the triangle"). Lengths are relative to
+//! the domain's bounding-box diagonal.
+struct MappingOptions {
+  //! e: a triangle is a candidate when its bounding box grown by e contains the point.
+  double candidate_tolerance = 0.02;
+  //! alpha, beta: u, v and u+v must lie in [alpha, beta] (heuristic 2).
+  double alpha = -0.01, beta = 1.01;
+  //! Largest |d| accepted (heuristic 3).
+  double max_offset = 0.02;
+  //! Largest reconstruction error accepted after Newton (heuristic 4).
+  double max_error = 1e-6;
+  //! Errors within this of each other count as equal in heuristic 6 (after Newton they are rounding noise).
+  double error_slack = 1e-7;
+  //! How far from the domain a point may be and still count as covered (relative to the diagonal).
+  double coverage_radius = 0.1;
+  TupleOptions tuple;
+};
+
+//! Repeated mapping queries against one domain: builds the BVH once; map() is thread-safe.
+class PointMapper {
+ public:
+  explicit PointMapper(NormalMesh domain, const MappingOptions& options = {});
+  const NormalMesh& domain() const { return domain_; }
+  float diagonal() const { return diagonal_; }
+  //! The incumbent tuple of point p, or false when p is unmapped. `scratch` is reused between calls.
+  //! Candidates are visited nearest-bounds-first as the BVH allows, and the search radius shrinks to the
+  //! incumbent's |d| (plus the barycentric tolerance): by heuristic 5 no triangle farther away could
+  //! replace it, so the result is the papers' incumbent for one particular candidate order.
+  bool map(const Vec3f& p, SkinTupleD& out, std::vector<std::uint32_t>& scratch) const;
+  //! True when p's closest domain point (within coverage_radius of the diagonal) lies off the domain's
+  //! boundary: p faces the interior of the base, so it is inside the base's coverage (used to report the
+  //! mapped fraction of covered vertices; the back of a head is not covered, an eye socket is).
+  bool covered(const Vec3f& p) const;
+
+ private:
+  NormalMesh domain_;
+  MappingOptions options_;
+  float diagonal_ = 0;
+  double tol_abs_ = 0, max_offset_abs_ = 0, max_error_abs_ = 0, slack_abs_ = 0;
+  std::unique_ptr<TriangleScene> scene_;
+  std::vector<Box3f> boxes_;                    //!< per domain triangle
+  float margin_ = 0;                            //!< how far outside its triangle a tolerated tuple's foot may lie
+  std::vector<std::uint8_t> boundary_edge_;    //!< per triangle, bit k: edge k is on the boundary
+  std::vector<std::uint8_t> boundary_vertex_;  //!< per vertex
+};
+
+}  // namespace skinbank

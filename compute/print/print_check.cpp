@@ -1,0 +1,306 @@
+#include "compute/print/print_check.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <numeric>
+#include <utility>
+#include <vector>
+
+#include "compute/core/errors.h"
+
+namespace skinbank::print {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Sign predicates. Inputs are floats converted to double; the determinant is computed in double and
+// its sign trusted only beyond Shewchuk's static rounding bound ("Adaptive precision floating-point
+// arithmetic and fast robust geometric predicates", 1997, section 4.3). Within the bound the
+// configuration is treated as degenerate (0): touching counts as intersecting, so the test errs on
+// the side of reporting a problem, and only for configurations within ~1e-15 relative of touching.
+
+int orient3d(const Vec3d& a, const Vec3d& b, const Vec3d& c, const Vec3d& d) {
+  const Vec3d u = a - d, v = b - d, w = c - d;
+  const double t1 = v.y * w.z, t2 = v.z * w.y, t3 = v.z * w.x, t4 = v.x * w.z, t5 = v.x * w.y, t6 = v.y * w.x;
+  const double det = u.x * (t1 - t2) + u.y * (t3 - t4) + u.z * (t5 - t6);
+  const double permanent = std::abs(u.x) * (std::abs(t1) + std::abs(t2)) +
+                           std::abs(u.y) * (std::abs(t3) + std::abs(t4)) +
+                           std::abs(u.z) * (std::abs(t5) + std::abs(t6));
+  const double bound = 7.7715611723761027e-16 * permanent;
+  return det > bound ? 1 : (det < -bound ? -1 : 0);
+}
+
+struct P2 {
+  double x, y;
+};
+
+int orient2d(const P2& a, const P2& b, const P2& c) {
+  const double l = (a.x - c.x) * (b.y - c.y), r = (a.y - c.y) * (b.x - c.x);
+  const double det = l - r, bound = 3.3306690738754716e-16 * (std::abs(l) + std::abs(r));
+  return det > bound ? 1 : (det < -bound ? -1 : 0);
+}
+
+bool segments_meet_2d(const P2& p, const P2& q, const P2& a, const P2& b) {
+  const int o1 = orient2d(p, q, a), o2 = orient2d(p, q, b), o3 = orient2d(a, b, p), o4 = orient2d(a, b, q);
+  if (o1 * o2 < 0 && o3 * o4 < 0) return true;
+  auto on = [](const P2& s, const P2& t, const P2& x) {  // x collinear with s,t: within the box?
+    return std::min(s.x, t.x) <= x.x && x.x <= std::max(s.x, t.x) && std::min(s.y, t.y) <= x.y &&
+           x.y <= std::max(s.y, t.y);
+  };
+  return (o1 == 0 && on(p, q, a)) || (o2 == 0 && on(p, q, b)) || (o3 == 0 && on(a, b, p)) ||
+         (o4 == 0 && on(a, b, q));
+}
+
+bool point_in_triangle_2d(const P2& p, const P2& a, const P2& b, const P2& c) {
+  const int o1 = orient2d(a, b, p), o2 = orient2d(b, c, p), o3 = orient2d(c, a, p);
+  return !((o1 < 0 || o2 < 0 || o3 < 0) && (o1 > 0 || o2 > 0 || o3 > 0));
+}
+
+//! Drops the coordinate of the triangle normal's largest component.
+P2 project(const Vec3d& p, int drop) {
+  return drop == 0 ? P2{p.y, p.z} : (drop == 1 ? P2{p.z, p.x} : P2{p.x, p.y});
+}
+int dominant_axis(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const Vec3d n = cross(b - a, c - a);
+  const double ax = std::abs(n.x), ay = std::abs(n.y), az = std::abs(n.z);
+  return ax >= ay && ax >= az ? 0 : (ay >= az ? 1 : 2);
+}
+
+//! Does the closed segment pq meet the closed triangle abc?
+bool segment_meets_triangle(const Vec3d& p, const Vec3d& q, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const int op = orient3d(a, b, c, p), oq = orient3d(a, b, c, q);
+  if (op * oq > 0) return false;
+  if (op == 0 && oq == 0) {  // coplanar: a 2D question
+    const int drop = dominant_axis(a, b, c);
+    const P2 p2 = project(p, drop), q2 = project(q, drop), a2 = project(a, drop), b2 = project(b, drop),
+             c2 = project(c, drop);
+    return point_in_triangle_2d(p2, a2, b2, c2) || point_in_triangle_2d(q2, a2, b2, c2) ||
+           segments_meet_2d(p2, q2, a2, b2) || segments_meet_2d(p2, q2, b2, c2) ||
+           segments_meet_2d(p2, q2, c2, a2);
+  }
+  const int s1 = orient3d(p, q, a, b), s2 = orient3d(p, q, b, c), s3 = orient3d(p, q, c, a);
+  const bool neg = s1 < 0 || s2 < 0 || s3<0, pos = s1> 0 || s2 > 0 || s3 > 0;
+  return !(neg && pos);
+}
+
+//! Do two closed triangles meet? The intersection of two triangles, when not empty, has a point on
+//! an edge of one of them, so six segment/triangle tests decide it.
+bool triangles_meet(const Vec3d* A, const Vec3d* B) {
+  for (int e = 0; e < 3; ++e) {
+    if (segment_meets_triangle(A[e], A[(e + 1) % 3], B[0], B[1], B[2])) return true;
+    if (segment_meets_triangle(B[e], B[(e + 1) % 3], A[0], A[1], A[2])) return true;
+  }
+  return false;
+}
+
+//! Triangles ta and tb of the mesh intersect other than in what they share by index.
+bool pair_intersects(const Mesh& mesh, const Tri& ta, const Tri& tb) {
+  Vec3d A[3], B[3];
+  for (int k = 0; k < 3; ++k) {
+    A[k] = static_cast<Vec3d>(mesh.vertices[ta[k]]);
+    B[k] = static_cast<Vec3d>(mesh.vertices[tb[k]]);
+  }
+  int shared = 0, ia[3], ib[3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (ta[i] == tb[j]) {
+        ia[shared] = i;
+        ib[shared] = j;
+        ++shared;
+      }
+  if (shared == 0) return triangles_meet(A, B);
+  if (shared == 3) return true;  // the same triangle twice
+  if (shared == 2) {
+    // Across a shared edge uv they overlap only when folded flat onto each other: coplanar with the
+    // two opposite corners on the same side of uv.
+    const Vec3d& u = A[ia[0]];
+    const Vec3d& v = A[ia[1]];
+    const Vec3d& a = A[3 - ia[0] - ia[1]];
+    const Vec3d& b = B[3 - ib[0] - ib[1]];
+    if (orient3d(u, v, a, b) != 0) return false;
+    const int drop = dominant_axis(u, v, a);
+    const P2 u2 = project(u, drop), v2 = project(v, drop);
+    return orient2d(u2, v2, project(a, drop)) * orient2d(u2, v2, project(b, drop)) > 0;
+  }
+  // One shared corner: any further common point lies on a segment from that corner whose far end is
+  // on the opposite edge of one of the triangles.
+  const int oa = ia[0], ob = ib[0];
+  return segment_meets_triangle(A[(oa + 1) % 3], A[(oa + 2) % 3], B[0], B[1], B[2]) ||
+         segment_meets_triangle(B[(ob + 1) % 3], B[(ob + 2) % 3], A[0], A[1], A[2]);
+}
+
+struct DisjointSets {
+  std::vector<std::uint32_t> parent;
+  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+
+bool valid(const Mesh& mesh, const Tri& t) {
+  const std::size_t n = mesh.vertices.size();
+  return t[0] < n && t[1] < n && t[2] < n && t[0] != t[1] && t[1] != t[2] && t[0] != t[2];
+}
+
+//! Edge statistics and shells, with the edges grouped by their smaller vertex (a CSR table, 8 bytes
+//! per half-edge) rather than a hash map.
+void check_edges(const Mesh& mesh, PrintCheck& out) {
+  const std::size_t nv = mesh.vertices.size(), nf = mesh.faces.size();
+  std::vector<std::uint32_t> offset(nv + 1, 0);
+  for (const Tri& t : mesh.faces)
+    if (valid(mesh, t))
+      for (int e = 0; e < 3; ++e) ++offset[std::min(t[e], t[(e + 1) % 3]) + 1];
+  std::partial_sum(offset.begin(), offset.end(), offset.begin());
+  struct HalfEdge {
+    std::uint32_t other;
+    std::uint32_t face_dir;  // face << 1 | (1 when traversed from the smaller to the larger vertex)
+  };
+  std::vector<HalfEdge> edges(offset[nv]);
+  {
+    std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
+    for (std::size_t f = 0; f < nf; ++f) {
+      const Tri& t = mesh.faces[f];
+      if (!valid(mesh, t)) continue;
+      for (int e = 0; e < 3; ++e) {
+        const std::uint32_t a = t[e], b = t[(e + 1) % 3];
+        edges[fill[std::min(a, b)]++] = {std::max(a, b), std::uint32_t(f << 1) | (a < b ? 1u : 0u)};
+      }
+    }
+  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 4096),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t v = r.begin(); v != r.end(); ++v)
+                        std::sort(edges.begin() + offset[v], edges.begin() + offset[v + 1],
+                                  [](const HalfEdge& x, const HalfEdge& y) { return x.other < y.other; });
+                    });
+  DisjointSets sets(nf);
+  for (std::size_t v = 0; v < nv; ++v) {
+    for (std::uint32_t i = offset[v]; i < offset[v + 1];) {
+      std::uint32_t j = i + 1;
+      while (j < offset[v + 1] && edges[j].other == edges[i].other) ++j;
+      const std::uint32_t uses = j - i;
+      if (uses == 1)
+        ++out.boundary_edges;
+      else if (uses > 2)
+        ++out.nonmanifold_edges;
+      else if ((edges[i].face_dir & 1u) == (edges[i + 1].face_dir & 1u))
+        ++out.misoriented_edges;
+      for (std::uint32_t k = i + 1; k < j; ++k) sets.unite(edges[i].face_dir >> 1, edges[k].face_dir >> 1);
+      i = j;
+    }
+  }
+  for (std::size_t f = 0; f < nf; ++f)
+    if (valid(mesh, mesh.faces[f]) && sets.find(std::uint32_t(f)) == f) ++out.shells;
+}
+
+//! Pairs of triangles whose boxes share a cell of a uniform grid (cells about twice the median
+//! triangle size, so a triangle overlaps a few cells) are tested exactly; a pair is tested only in
+//! the cell holding the low corner of the intersection of their boxes, so once.
+std::uint64_t count_self_intersections(const Mesh& mesh, const Box3f& bounds) {
+  const std::size_t nf = mesh.faces.size();
+  std::vector<Box3f> boxes(nf);
+  std::vector<float> sizes;
+  sizes.reserve(nf);
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (!valid(mesh, mesh.faces[f])) continue;
+    for (std::uint32_t v : mesh.faces[f]) boxes[f].add(mesh.vertices[v]);
+    const Vec3f d = boxes[f].hi - boxes[f].lo;
+    sizes.push_back(std::max({d.x, d.y, d.z}));
+  }
+  if (sizes.empty()) return 0;
+  std::nth_element(sizes.begin(), sizes.begin() + sizes.size() / 2, sizes.end());
+  const Vec3f extent = bounds.hi - bounds.lo;
+  const double span = std::max({double(extent.x), double(extent.y), double(extent.z), 1e-30});
+  double cell = std::max(2.0 * sizes[sizes.size() / 2], span * 1e-6);
+  cell = std::max(cell, span / double(1 << 20));  // cell coordinates fit 21 bits
+  const Vec3d origin = static_cast<Vec3d>(bounds.lo);
+  auto cell_of = [&](const Vec3f& p, int axis) {
+    return std::uint64_t(std::clamp((double(p[axis]) - origin[axis]) / cell, 0.0, double((1 << 21) - 1)));
+  };
+  auto key = [](std::uint64_t x, std::uint64_t y, std::uint64_t z) { return x << 42 | y << 21 | z; };
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> entries;
+  entries.reserve(nf * 3);
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (boxes[f].empty()) continue;
+    const std::uint64_t x0 = cell_of(boxes[f].lo, 0), x1 = cell_of(boxes[f].hi, 0);
+    const std::uint64_t y0 = cell_of(boxes[f].lo, 1), y1 = cell_of(boxes[f].hi, 1);
+    const std::uint64_t z0 = cell_of(boxes[f].lo, 2), z1 = cell_of(boxes[f].hi, 2);
+    for (std::uint64_t x = x0; x <= x1; ++x)
+      for (std::uint64_t y = y0; y <= y1; ++y)
+        for (std::uint64_t z = z0; z <= z1; ++z) entries.emplace_back(key(x, y, z), std::uint32_t(f));
+  }
+  tbb::parallel_sort(entries.begin(), entries.end());
+  std::vector<std::size_t> starts;
+  for (std::size_t i = 0; i < entries.size(); ++i)
+    if (i == 0 || entries[i].first != entries[i - 1].first) starts.push_back(i);
+  starts.push_back(entries.size());
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, starts.size() - 1, 256), std::uint64_t(0),
+      [&](const tbb::blocked_range<std::size_t>& r, std::uint64_t count) {
+        for (std::size_t c = r.begin(); c != r.end(); ++c) {
+          const std::uint64_t here = entries[starts[c]].first;
+          for (std::size_t i = starts[c]; i < starts[c + 1]; ++i)
+            for (std::size_t j = i + 1; j < starts[c + 1]; ++j) {
+              const Box3f& a = boxes[entries[i].second];
+              const Box3f& b = boxes[entries[j].second];
+              const Vec3f lo = cwise_max(a.lo, b.lo), hi = cwise_min(a.hi, b.hi);
+              if (lo.x > hi.x || lo.y > hi.y || lo.z > hi.z) continue;
+              if (key(cell_of(lo, 0), cell_of(lo, 1), cell_of(lo, 2)) != here) continue;
+              if (pair_intersects(mesh, mesh.faces[entries[i].second], mesh.faces[entries[j].second]))
+                ++count;
+            }
+        }
+        return count;
+      },
+      [](std::uint64_t a, std::uint64_t b) { return a + b; });
+}
+
+}  // namespace
+
+PrintCheck check_printable(const Mesh& mesh, const PrintCheckOptions& options) {
+  // Half-edge offsets are 32-bit: 3 per triangle.
+  if (mesh.faces.size() >= (std::size_t(1) << 30))
+    throw InvalidInput("check_printable: more than 2^30 triangles");
+  PrintCheck out;
+  out.triangles = mesh.faces.size();
+  std::vector<char> used(mesh.vertices.size(), 0);
+  for (const Tri& t : mesh.faces) {
+    if (!valid(mesh, t)) {
+      ++out.degenerate_triangles;
+      continue;
+    }
+    for (std::uint32_t v : t) {
+      used[v] = 1;
+      out.bounds.add(mesh.vertices[v]);
+    }
+  }
+  out.vertices = std::uint64_t(std::count(used.begin(), used.end(), 1));
+  // Volume by the divergence theorem: the sum of signed tetrahedra to a reference point (the box
+  // centre, which keeps the terms small), in double.
+  const Vec3d ref = static_cast<Vec3d>(out.bounds.center());
+  for (const Tri& t : mesh.faces) {
+    if (!valid(mesh, t)) continue;
+    const Vec3d a = static_cast<Vec3d>(mesh.vertices[t[0]]) - ref;
+    const Vec3d b = static_cast<Vec3d>(mesh.vertices[t[1]]) - ref;
+    const Vec3d c = static_cast<Vec3d>(mesh.vertices[t[2]]) - ref;
+    const Vec3d n = cross(b - a, c - a);
+    out.area += 0.5 * norm(n);
+    out.volume += dot(a, cross(b, c)) / 6.0;
+  }
+  check_edges(mesh, out);
+  if (options.self_intersections) out.self_intersections = count_self_intersections(mesh, out.bounds);
+  return out;
+}
+
+}  // namespace skinbank::print

@@ -1,0 +1,32 @@
+#pragma once
+// Lengths and sizes as the user types them on the command line, and the scaling of a mesh into
+// millimetres for printing. Print geometry (compute/print/) is always in millimetres.
+#include <cstdint>
+#include <string_view>
+
+#include "compute/core/errors.h"
+#include "compute/core/types.h"
+
+namespace skinbank::print {
+
+//! A length in millimetres from "60mm", "6cm", "1.5 mm" or a bare number (= mm).
+//! \throw InvalidInput for anything else, a negative or a non-finite value.
+double parse_length_mm(std::string_view text);
+
+//! A byte count from "8GiB", "512MiB", "64KiB", "8GB"/"8G" (treated as GiB: memory sizes), or a
+//! bare number of bytes. \throw InvalidInput for anything else.
+std::uint64_t parse_byte_size(std::string_view text);
+
+//! The factor that makes the mesh's bounding box `height_mm` tall along +y (our up axis).
+//! \pre height_mm > 0. \throw InvalidInput when the mesh is empty or has no extent along y.
+double scale_for_height(const Mesh& mesh, double height_mm);
+
+//! The mesh scaled by `factor` about the origin and then translated so that its bounding box starts
+//! at (0, 0, 0): printable coordinates in millimetres. Faces are copied unchanged.
+//! \pre factor > 0 and finite (\throw InvalidInput otherwise).
+Mesh scaled_to_print(const Mesh& mesh, double factor);
+
+//! Bounding box of the vertices that faces reference (unreferenced vertices are ignored).
+Box3f referenced_bounds(const Mesh& mesh);
+
+}  // namespace skinbank::print

@@ -1,0 +1,109 @@
+#pragma once
+// Headless ray-cast pictures of one mesh (issue 6): orthographic or perspective camera from a named
+// view, framed on the mesh, Lambert + Blinn-Phong shading from interpolated area-weighted vertex
+// normals, back faces tinted, N x N stratified jittered samples per pixel, tiles in parallel (TBB).
+// Optional per-vertex heat map (viridis) with a colour bar, and landmarks drawn as named dots.
+// No file I/O here: the CLI reads meshes and writes PNGs.
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "compute/core/types.h"
+#include "compute/render/image.h"
+#include "compute/render/render_scene.h"
+
+namespace skinbank::render {
+
+//! Where the camera looks from. `direction` is the direction the camera looks along (from the eye
+//! into the scene); `up` is the picture's up, projected to be orthogonal to direction.
+struct View {
+  std::string name = "front";
+  Vec3f direction{0, 0, -1};
+  Vec3f up{0, 1, 0};
+};
+
+//! Named views for meshes with +y up and the face toward +z:
+//!   front (looks along -z, +x to the right), back (along +z, so +x appears on the left),
+//!   left (eye at -x, looks along +x), right (eye at +x, looks along -x),
+//!   top (eye at +y, looks down, +z toward the bottom of the picture), bottom (eye at -y),
+//!   three-quarter (eye at +x,+y,+z: front, 45 degrees toward +x, a little from above).
+//! \throw InvalidInput for any other name (the message lists the names).
+View named_view(std::string_view name);
+//! A view along an explicit direction (need not be unit); up is +y unless the direction is (nearly)
+//! vertical, then -z. \throw InvalidInput for a zero or non-finite direction.
+View view_along(const Vec3f& direction);
+
+enum class Projection { Orthographic, Perspective };
+enum class Shading {
+  Lit,    //!< Lambert + Blinn-Phong from two lights fixed to the camera
+  Unlit,  //!< the surface (or heat) colour as is: exact colours, e.g. for reading a heat map
+};
+
+//! A close-up: the picture is centred on `center` (mesh units) and its shorter side spans
+//! 2 * radius (orthographic) or the camera is 2*radius/fov away (perspective).
+struct Focus {
+  Vec3f center;
+  float radius = 0;
+};
+
+struct Landmark {
+  std::string name;
+  Vec3f position;
+};
+
+//! Per-vertex scalars shown as colours; empty `values` = no heat map.
+struct HeatMap {
+  std::span<const float> values;  //!< one per scene vertex; NaN = no value (drawn in surface colour)
+  std::optional<float> min, max;  //!< colour range; absent = finite min / max of values
+  std::string label;              //!< printed above the colour bar (may be empty)
+  bool colour_bar = true;         //!< a bar with its min and max printed at the right of the picture
+};
+
+struct RenderOptions {
+  std::uint32_t width = 800, height = 800;  //!< pixels, 1..32768
+  std::uint32_t samples = 2;                //!< anti-aliasing: samples x samples rays per pixel, 1..16
+  View view;
+  Projection projection = Projection::Orthographic;
+  float field_of_view = 30.f;         //!< degrees across the shorter side (perspective only)
+  std::optional<Focus> focus;         //!< absent = frame the whole mesh
+  float margin = 0.05f;               //!< fraction of the shorter side kept free around the mesh
+  Rgba8 background{0, 0, 0, 0};       //!< sRGB; alpha 0 = transparent
+  Rgba8 surface{200, 196, 188, 255};  //!< sRGB colour of front faces
+  Rgba8 back_face{200, 70, 60, 255};  //!< sRGB colour of back faces (reddish: holes, flipped faces)
+  Shading shading = Shading::Lit;
+  bool smooth = true;      //!< interpolated vertex normals (false = flat faces)
+  float ambient = 0.12f;   //!< light from everywhere, relative to the key light
+  float specular = 0.18f;  //!< Blinn-Phong highlight strength (0 = matte)
+  float shininess = 40.f;  //!< Blinn-Phong exponent
+  HeatMap heat;
+  std::vector<Landmark> landmarks;  //!< dots (hollow when hidden behind the surface) with names
+  int text_scale = 0;               //!< font magnification; 0 = from the picture size
+};
+
+//! The colour range a heat map uses: given bounds, else the finite min / max of the values; a
+//! degenerate range is widened to [v - 0.5, v + 0.5] around its value.
+//! \throw InvalidInput when no value is finite and no range is given, or min > max.
+std::pair<float, float> heat_range(const HeatMap& heat);
+
+//! Renders the scene. \throw InvalidInput on options outside their documented ranges, a heat map
+//! whose size differs from the scene's vertex count, or a non-finite view or focus.
+Image render(const RenderScene& scene, const RenderOptions& options);
+
+//! Several pictures in a grid, row by row, each cell as large as the largest picture, with an
+//! optional label centred above each cell.
+struct SheetOptions {
+  std::uint32_t columns = 0;        //!< 0 = ceil(sqrt(count)) (with rows == 0)
+  std::uint32_t rows = 0;           //!< 0 = as many as the columns need
+  std::vector<std::string> labels;  //!< empty, or one per picture
+  Rgba8 background{0, 0, 0, 0};
+  std::uint32_t spacing = 8;  //!< pixels between cells and around the sheet
+  int text_scale = 0;         //!< 0 = from the cell size
+};
+//! \throw InvalidInput when there are no images, more images than columns*rows, or labels are given
+//! with a count different from the images.
+Image compose_sheet(std::span<const Image> images, const SheetOptions& options);
+
+}  // namespace skinbank::render

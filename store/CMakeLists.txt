@@ -1,0 +1,9 @@
+# The HDF5 skin bank (docs/bank-format.md). Knows nothing of stream/ or the geometry in compute/.
+add_library(skinbank_store STATIC
+  bank.cpp
+  chunk_codec.cpp
+  hdf5_handles.cpp
+  writer_lock.cpp)
+target_link_libraries(skinbank_store
+  PUBLIC skinbank_core
+  PRIVATE HDF5::HDF5 PkgConfig::LIBDEFLATE)

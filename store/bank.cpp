@@ -1,0 +1,1253 @@
+// The skin bank on the HDF5 C API. Layout and crash-safety argument: docs/bank-format.md.
+#include "store/bank.h"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+#include <string_view>
+#include <type_traits>
+
+#include "store/chunk_codec.h"
+#include "store/hdf5_handles.h"
+#include "store/writer_lock.h"
+
+namespace skinbank::store {
+
+using namespace detail;
+
+static_assert(sizeof(Vec3f) == 3 * sizeof(float), "Vec3f rows are read and written as float[3]");
+static_assert(sizeof(Tri) == 3 * sizeof(std::uint32_t), "Tri rows are read and written as uint32[3]");
+
+namespace {
+
+constexpr const char* kFormatName = "skinbank-bank";
+constexpr int kLayoutVersion = 1;
+//! Rows per chunk of every large dataset, and the unit the writers buffer before writing: one HDF5
+//! chunk per H5Dwrite, each chunk written exactly once (so no chunk is ever read back, re-filtered or
+//! reallocated while a subject streams in).
+constexpr hsize_t kChunkRows = 65536;
+//! Deflate level (libdeflate for streamed chunks, HDF5's zlib for the small whole datasets): 1 keeps
+//! most of the gain of higher levels on shuffled float32/uint32 rows at a fraction of the time
+//! (measured by tests/store/bank_perf_test.cpp; see docs/bank-format.md).
+constexpr unsigned kDeflateLevel = 1;
+//! Raw-data chunk cache per open dataset: a few 768 KiB chunks.
+constexpr std::size_t kChunkCacheBytes = 4u << 20;
+constexpr std::size_t kChunkCacheSlots = 521;  // prime, >> chunks in the cache
+//! Cap on rows of any dataset read whole into memory (template, base): the indices are uint32.
+constexpr hsize_t kMaxWholeRows = hsize_t(1) << 32;
+
+// --- element types -------------------------------------------------------------------------------
+
+template <class T>
+struct H5Types;
+template <>
+struct H5Types<float> {
+  static hid_t file() { return H5T_IEEE_F32LE; }
+  static hid_t memory() { return H5T_NATIVE_FLOAT; }
+  static constexpr H5T_class_t klass = H5T_FLOAT;
+};
+template <>
+struct H5Types<double> {
+  static hid_t file() { return H5T_IEEE_F64LE; }
+  static hid_t memory() { return H5T_NATIVE_DOUBLE; }
+  static constexpr H5T_class_t klass = H5T_FLOAT;
+};
+template <>
+struct H5Types<std::uint8_t> {
+  static hid_t file() { return H5T_STD_U8LE; }
+  static hid_t memory() { return H5T_NATIVE_UINT8; }
+  static constexpr H5T_class_t klass = H5T_INTEGER;
+};
+template <>
+struct H5Types<std::uint32_t> {
+  static hid_t file() { return H5T_STD_U32LE; }
+  static hid_t memory() { return H5T_NATIVE_UINT32; }
+  static constexpr H5T_class_t klass = H5T_INTEGER;
+};
+template <>
+struct H5Types<std::int32_t> {
+  static hid_t file() { return H5T_STD_I32LE; }
+  static hid_t memory() { return H5T_NATIVE_INT32; }
+  static constexpr H5T_class_t klass = H5T_INTEGER;
+};
+template <>
+struct H5Types<std::uint64_t> {
+  static hid_t file() { return H5T_STD_U64LE; }
+  static hid_t memory() { return H5T_NATIVE_UINT64; }
+  static constexpr H5T_class_t klass = H5T_INTEGER;
+};
+
+// --- small helpers -------------------------------------------------------------------------------
+
+//! Row-major element views of the shared vocabulary types (the static_asserts above make them exact).
+const float* floats(std::span<const Vec3f> v) { return reinterpret_cast<const float*>(v.data()); }
+float* floats(std::span<Vec3f> v) { return reinterpret_cast<float*>(v.data()); }
+const std::uint32_t* indices(std::span<const Tri> f) {
+  return reinterpret_cast<const std::uint32_t*>(f.data());
+}
+std::uint32_t* indices(std::span<Tri> f) { return reinterpret_cast<std::uint32_t*>(f.data()); }
+
+bool valid_subject_id(const std::string& id) {
+  if (id.empty() || id.size() > 128) return false;
+  return std::all_of(id.begin(), id.end(), [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '.' || c == '-';
+  });
+}
+
+void require_valid_id(const std::string& id, const std::string& bank) {
+  if (!valid_subject_id(id))
+    throw StoreError("invalid subject id '" + id + "' for bank " + bank +
+                     ": use 1 to 128 characters from A-Z a-z 0-9 _ . -");
+}
+
+std::string utc_now_iso8601() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+std::string subject_path(const std::string& id) { return "/subjects/" + id; }
+
+bool link_exists(hid_t loc, const std::string& name, const Where& where) {
+  return check_tri(H5Lexists(loc, name.c_str(), H5P_DEFAULT), where, "look up") > 0;
+}
+
+// --- attributes ----------------------------------------------------------------------------------
+
+void write_string_attribute(hid_t obj, const char* name, const std::string& value, const Where& where) {
+  TypeHandle type = utf8_string_type(where);
+  DataspaceHandle space(H5Screate(H5S_SCALAR), where, "create a dataspace for");
+  const std::string what = std::string("write attribute '") + name + "' of";
+  if (check_tri(H5Aexists(obj, name), where, what.c_str()) > 0)
+    check(H5Adelete(obj, name), where, what.c_str());
+  AttributeHandle attr(H5Acreate2(obj, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), where,
+                       what.c_str());
+  const char* text = value.c_str();
+  check(H5Awrite(attr.get(), type.get(), &text), where, what.c_str());
+}
+
+template <class T>
+void write_numeric_attribute(hid_t obj, const char* name, const T* values,
+                             std::initializer_list<hsize_t> dims, const Where& where) {
+  const std::string what = std::string("write attribute '") + name + "' of";
+  std::vector<hsize_t> d(dims);
+  DataspaceHandle space(
+      d.empty() ? H5Screate(H5S_SCALAR) : H5Screate_simple(int(d.size()), d.data(), nullptr), where,
+      what.c_str());
+  if (check_tri(H5Aexists(obj, name), where, what.c_str()) > 0)
+    check(H5Adelete(obj, name), where, what.c_str());
+  AttributeHandle attr(H5Acreate2(obj, name, H5Types<T>::file(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+                       where, what.c_str());
+  check(H5Awrite(attr.get(), H5Types<T>::memory(), values), where, what.c_str());
+}
+
+template <class T>
+void write_scalar_attribute(hid_t obj, const char* name, T value, const Where& where) {
+  write_numeric_attribute<T>(obj, name, &value, {}, where);
+}
+
+AttributeHandle open_attribute(hid_t obj, const char* name, const Where& where) {
+  const std::string what = std::string("read attribute '") + name + "' of";
+  if (check_tri(H5Aexists(obj, name), where, what.c_str()) == 0)
+    throw StoreError(where.file + ": " + where.object + " has no attribute '" + name +
+                     "' (not a skinbank bank, or damaged)");
+  return AttributeHandle(H5Aopen(obj, name, H5P_DEFAULT), where, what.c_str());
+}
+
+std::string read_string_attribute(hid_t obj, const char* name, const Where& where) {
+  const std::string what = std::string("read attribute '") + name + "' of";
+  AttributeHandle attr = open_attribute(obj, name, where);
+  TypeHandle type(H5Aget_type(attr.get()), where, what.c_str());
+  DataspaceHandle space(H5Aget_space(attr.get()), where, what.c_str());
+  if (H5Tget_class(type.get()) != H5T_STRING || H5Sget_simple_extent_npoints(space.get()) != 1)
+    throw StoreError(where.file + ": attribute '" + name + "' of " + where.object +
+                     " is not a single string");
+  if (check_tri(H5Tis_variable_str(type.get()), where, what.c_str()) > 0) {
+    char* text = nullptr;
+    check(H5Aread(attr.get(), type.get(), &text), where, what.c_str());
+    std::string value = text ? text : "";
+    H5free_memory(text);
+    return value;
+  }
+  // Fixed-length (as some h5py or h5py-made files have): NUL- or space-padded bytes.
+  const std::size_t size = H5Tget_size(type.get());
+  std::string value(size, '\0');
+  check(H5Aread(attr.get(), type.get(), value.data()), where, what.c_str());
+  value.resize(std::strlen(value.c_str()));
+  return value;
+}
+
+template <class T>
+void read_numeric_attribute(hid_t obj, const char* name, T* values, hssize_t count, const Where& where) {
+  const std::string what = std::string("read attribute '") + name + "' of";
+  AttributeHandle attr = open_attribute(obj, name, where);
+  TypeHandle type(H5Aget_type(attr.get()), where, what.c_str());
+  DataspaceHandle space(H5Aget_space(attr.get()), where, what.c_str());
+  if (H5Tget_class(type.get()) != H5Types<T>::klass || H5Sget_simple_extent_npoints(space.get()) != count)
+    throw StoreError(where.file + ": attribute '" + name + "' of " + where.object +
+                     " has the wrong type or size");
+  check(H5Aread(attr.get(), H5Types<T>::memory(), values), where, what.c_str());
+}
+
+template <class T>
+T read_scalar_attribute(hid_t obj, const char* name, const Where& where) {
+  T value{};
+  read_numeric_attribute<T>(obj, name, &value, 1, where);
+  return value;
+}
+
+// --- datasets ------------------------------------------------------------------------------------
+
+//! Creates a dataset of `rows` rows of `cols` elements (1-D when cols == 1). Extensible datasets start
+//! at `rows` and grow along the rows. Everything non-empty is chunked with shuffle, deflate and
+//! Fletcher32 (in that order on write, so the checksum covers the compressed bytes and is verified
+//! before anything is inflated); an empty fixed dataset is contiguous (a chunk may not exceed a fixed
+//! extent).
+template <class T>
+DatasetHandle create_dataset(hid_t parent, const std::string& name, hsize_t rows, int cols, bool extensible,
+                             const Where& where) {
+  const char* what = "create dataset";
+  const int rank = cols == 1 ? 1 : 2;
+  const hsize_t dims[2] = {rows, hsize_t(cols)};
+  const hsize_t maxdims[2] = {extensible ? H5S_UNLIMITED : rows, hsize_t(cols)};
+  DataspaceHandle space(H5Screate_simple(rank, dims, maxdims), where, what);
+  PlistHandle dcpl(H5Pcreate(H5P_DATASET_CREATE), where, what);
+  if (extensible || rows > 0) {
+    const hsize_t chunk[2] = {extensible ? kChunkRows : std::min(rows, kChunkRows), hsize_t(cols)};
+    check(H5Pset_chunk(dcpl.get(), rank, chunk), where, what);
+    if (sizeof(T) > 1) check(H5Pset_shuffle(dcpl.get()), where, what);
+    check(H5Pset_deflate(dcpl.get(), kDeflateLevel), where, what);
+    check(H5Pset_fletcher32(dcpl.get()), where, what);
+  }
+  PlistHandle dapl(H5Pcreate(H5P_DATASET_ACCESS), where, what);
+  check(H5Pset_chunk_cache(dapl.get(), kChunkCacheSlots, kChunkCacheBytes, 1.0), where, what);
+  return DatasetHandle(
+      H5Dcreate2(parent, name.c_str(), H5Types<T>::file(), space.get(), H5P_DEFAULT, dcpl.get(), dapl.get()),
+      where, what);
+}
+
+DatasetHandle open_dataset(hid_t parent, const std::string& name, const Where& where) {
+  if (!link_exists(parent, name, where))
+    throw StoreError(where.file + ": " + where.object + " is missing (damaged bank)");
+  PlistHandle dapl(H5Pcreate(H5P_DATASET_ACCESS), where, "open dataset");
+  check(H5Pset_chunk_cache(dapl.get(), kChunkCacheSlots, kChunkCacheBytes, 1.0), where, "open dataset");
+  return DatasetHandle(H5Dopen2(parent, name.c_str(), dapl.get()), where, "open dataset");
+}
+
+//! Rows of a dataset after checking its element class, rank and columns.
+template <class T>
+hsize_t dataset_rows(hid_t dataset, int cols, const Where& where) {
+  TypeHandle type(H5Dget_type(dataset), where, "inspect dataset");
+  DataspaceHandle space(H5Dget_space(dataset), where, "inspect dataset");
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  hsize_t dims[2] = {0, 0};
+  if (H5Tget_class(type.get()) != H5Types<T>::klass || rank != (cols == 1 ? 1 : 2) ||
+      H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0 || (cols > 1 && dims[1] != hsize_t(cols)))
+    throw StoreError(where.file + ": dataset " + where.object +
+                     " has an unexpected type or shape (damaged bank)");
+  return dims[0];
+}
+
+//! Writes rows [first, first + rows) from data (row-major, cols per row).
+template <class T>
+void write_rows(hid_t dataset, hsize_t first, hsize_t rows, int cols, const T* data, const Where& where) {
+  if (rows == 0) return;
+  const char* what = "write";
+  const int rank = cols == 1 ? 1 : 2;
+  const hsize_t start[2] = {first, 0};
+  const hsize_t count[2] = {rows, hsize_t(cols)};
+  DataspaceHandle file_space(H5Dget_space(dataset), where, what);
+  check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr), where, what);
+  DataspaceHandle memory_space(H5Screate_simple(rank, count, nullptr), where, what);
+  check(H5Dwrite(dataset, H5Types<T>::memory(), memory_space.get(), file_space.get(), H5P_DEFAULT, data),
+        where, what);
+}
+
+//! Reads rows [first, first + rows) into data; the caller checked the range.
+template <class T>
+void read_rows(hid_t dataset, hsize_t first, hsize_t rows, int cols, T* data, const Where& where) {
+  if (rows == 0) return;
+  const char* what = "read";
+  const int rank = cols == 1 ? 1 : 2;
+  const hsize_t start[2] = {first, 0};
+  const hsize_t count[2] = {rows, hsize_t(cols)};
+  DataspaceHandle file_space(H5Dget_space(dataset), where, what);
+  check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr), where, what);
+  DataspaceHandle memory_space(H5Screate_simple(rank, count, nullptr), where, what);
+  check(H5Dread(dataset, H5Types<T>::memory(), memory_space.get(), file_space.get(), H5P_DEFAULT, data),
+        where, what);
+}
+
+template <class T>
+void write_whole(hid_t parent, const std::string& name, const T* data, hsize_t rows, int cols,
+                 const Where& where) {
+  DatasetHandle ds = create_dataset<T>(parent, name, rows, cols, false, where);
+  write_rows<T>(ds.get(), 0, rows, cols, data, where);
+}
+
+//! Reads a whole (small) dataset of Row = cols elements of T.
+template <class Row, class T>
+std::vector<Row> read_whole(hid_t parent, const std::string& name, int cols, const Where& where) {
+  static_assert(sizeof(Row) % sizeof(T) == 0, "a row is a whole number of elements");
+  DatasetHandle ds = open_dataset(parent, name, where);
+  const hsize_t rows = dataset_rows<T>(ds.get(), cols, where);
+  // Checked before allocating: deflate expands at most about 1032:1, so a row count that the stored
+  // bytes cannot hold is damage, not a big dataset.
+  const hsize_t stored = H5Dget_storage_size(ds.get());
+  if (rows > kMaxWholeRows || rows * sizeof(Row) > stored * 1100 + 65536)
+    throw StoreError(where.file + ": dataset " + where.object + " declares " + std::to_string(rows) +
+                     " rows, more than its " + std::to_string(stored) + " stored bytes can hold (damaged bank)");
+  std::vector<Row> out(rows);
+  read_rows<T>(ds.get(), 0, rows, cols, reinterpret_cast<T*>(out.data()), where);
+  return out;
+}
+
+void write_string_dataset(hid_t parent, const std::string& name, const std::vector<std::string>& values,
+                          const Where& where) {
+  TypeHandle type = utf8_string_type(where);
+  const hsize_t dims[1] = {values.size()};
+  DataspaceHandle space(H5Screate_simple(1, dims, nullptr), where, "create dataset");
+  DatasetHandle ds(
+      H5Dcreate2(parent, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), where,
+      "create dataset");
+  std::vector<const char*> pointers;
+  pointers.reserve(values.size());
+  for (const auto& v : values) pointers.push_back(v.c_str());
+  if (!values.empty())
+    check(H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data()), where, "write");
+}
+
+std::vector<std::string> read_string_dataset(hid_t parent, const std::string& name, const Where& where) {
+  DatasetHandle ds = open_dataset(parent, name, where);
+  TypeHandle type(H5Dget_type(ds.get()), where, "read");
+  DataspaceHandle space(H5Dget_space(ds.get()), where, "read");
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  if (H5Tget_class(type.get()) != H5T_STRING || H5Sget_simple_extent_ndims(space.get()) != 1 || n < 0 ||
+      hsize_t(n) > kMaxWholeRows)
+    throw StoreError(where.file + ": dataset " + where.object + " is not a list of strings (damaged bank)");
+  std::vector<std::string> out;
+  out.reserve(std::size_t(n));
+  if (n == 0) return out;
+  if (check_tri(H5Tis_variable_str(type.get()), where, "read") > 0) {
+    std::vector<char*> pointers(std::size_t(n), nullptr);
+    check(H5Dread(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data()), where, "read");
+    for (char* p : pointers) out.emplace_back(p ? p : "");
+    H5Dvlen_reclaim(type.get(), space.get(), H5P_DEFAULT, pointers.data());
+  } else {
+    const std::size_t size = H5Tget_size(type.get());
+    std::vector<char> buffer(size * std::size_t(n) + 1, '\0');
+    check(H5Dread(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where, "read");
+    for (hssize_t i = 0; i < n; ++i) {
+      const char* p = buffer.data() + std::size_t(i) * size;
+      out.emplace_back(p, strnlen(p, size));
+    }
+  }
+  return out;
+}
+
+GroupHandle create_group(hid_t parent, const std::string& name, const Where& where) {
+  return GroupHandle(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), where,
+                     "create group");
+}
+
+GroupHandle open_group(hid_t parent, const std::string& name, const Where& where) {
+  return GroupHandle(H5Gopen2(parent, name.c_str(), H5P_DEFAULT), where, "open group");
+}
+
+std::vector<std::string> link_names(hid_t group, const Where& where) {
+  std::vector<std::string> names;
+  auto callback = [](hid_t, const char* name, const H5L_info_t*, void* data) -> herr_t {
+    static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+    return 0;
+  };
+  check(H5Literate(group, H5_INDEX_NAME, H5_ITER_INC, nullptr, callback, &names), where, "list");
+  return names;
+}
+
+void check_finite(std::span<const Vec3f> points, const std::string& what) {
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!is_finite(points[i])) throw InvalidInput(what + ": point " + std::to_string(i) + " is not finite");
+}
+
+void check_indices(std::span<const Tri> faces, std::uint64_t vertex_count, const std::string& what,
+                   std::uint64_t first = 0) {
+  for (std::size_t i = 0; i < faces.size(); ++i)
+    for (std::uint32_t v : faces[i])
+      if (v >= vertex_count)
+        throw InvalidInput(what + ": triangle " + std::to_string(first + i) + " uses vertex " +
+                           std::to_string(v) + " of " + std::to_string(vertex_count));
+}
+
+// --- subject attributes --------------------------------------------------------------------------
+
+void write_info(hid_t group, const SubjectInfo& info, const Where& where) {
+  write_string_attribute(group, "id", info.id, where);
+  write_string_attribute(group, "source_file", info.source_file, where);
+  write_string_attribute(group, "source_hash", info.source_hash, where);
+  write_scalar_attribute<std::uint64_t>(group, "vertex_count", info.vertex_count, where);
+  write_scalar_attribute<std::uint64_t>(group, "triangle_count", info.triangle_count, where);
+  write_scalar_attribute<std::uint64_t>(group, "mapped_count", info.mapped_count, where);
+  write_scalar_attribute<std::uint64_t>(group, "covered_count", info.covered_count, where);
+  write_scalar_attribute<std::uint32_t>(group, "base_loop_levels", info.base_loop_levels, where);
+  write_scalar_attribute<std::uint32_t>(group, "domain_levels", info.domain_levels, where);
+  write_scalar_attribute<double>(group, "fit_rms", info.fit_rms, where);
+  write_scalar_attribute<double>(group, "fit_max", info.fit_max, where);
+  write_string_attribute(group, "parameters", info.parameters_json, where);
+  write_string_attribute(group, "tool_version", info.tool_version, where);
+  write_string_attribute(group, "created_utc", info.created_utc, where);
+  write_scalar_attribute<double>(group, "to_scan_scale", info.to_scan.scale, where);
+  write_numeric_attribute<double>(group, "to_scan_rotation", info.to_scan.rotation.data(), {3, 3}, where);
+  write_numeric_attribute<double>(group, "to_scan_translation", info.to_scan.translation.data(), {3}, where);
+}
+
+SubjectInfo read_info(hid_t group, const Where& where) {
+  SubjectInfo info;
+  info.id = read_string_attribute(group, "id", where);
+  info.source_file = read_string_attribute(group, "source_file", where);
+  info.source_hash = read_string_attribute(group, "source_hash", where);
+  info.vertex_count = read_scalar_attribute<std::uint64_t>(group, "vertex_count", where);
+  info.triangle_count = read_scalar_attribute<std::uint64_t>(group, "triangle_count", where);
+  info.mapped_count = read_scalar_attribute<std::uint64_t>(group, "mapped_count", where);
+  info.covered_count = read_scalar_attribute<std::uint64_t>(group, "covered_count", where);
+  info.base_loop_levels = read_scalar_attribute<std::uint32_t>(group, "base_loop_levels", where);
+  info.domain_levels = read_scalar_attribute<std::uint32_t>(group, "domain_levels", where);
+  info.fit_rms = read_scalar_attribute<double>(group, "fit_rms", where);
+  info.fit_max = read_scalar_attribute<double>(group, "fit_max", where);
+  info.parameters_json = read_string_attribute(group, "parameters", where);
+  info.tool_version = read_string_attribute(group, "tool_version", where);
+  info.created_utc = read_string_attribute(group, "created_utc", where);
+  info.to_scan.scale = read_scalar_attribute<double>(group, "to_scan_scale", where);
+  read_numeric_attribute<double>(group, "to_scan_rotation", info.to_scan.rotation.data(), 9, where);
+  read_numeric_attribute<double>(group, "to_scan_translation", info.to_scan.translation.data(), 3, where);
+  if (info.mapped_count > info.vertex_count || info.covered_count > info.vertex_count)
+    throw StoreError(where.file + ": " + where.object +
+                     " has mapped_count or covered_count above vertex_count (damaged bank)");
+  return info;
+}
+
+//! Streams rows of one extensible dataset, one whole chunk per write (see kChunkRows).
+template <class T>
+class RowAppender {
+ public:
+  RowAppender() = default;
+  RowAppender(DatasetHandle dataset, int cols, Where where)
+      : dataset_(std::move(dataset)),
+        cols_(cols),
+        where_(std::move(where)),
+        buffer_(kChunkRows * std::size_t(cols)) {}
+
+  //! Room for up to max_rows rows in the buffer; fill some and call advance().
+  std::span<T> room(std::size_t max_rows) {
+    const std::size_t rows = std::min<std::size_t>(max_rows, kChunkRows - buffered_);
+    return {buffer_.data() + buffered_ * std::size_t(cols_), rows * std::size_t(cols_)};
+  }
+  void advance(std::size_t rows) {
+    buffered_ += rows;
+    if (buffered_ == kChunkRows) flush_buffer();
+  }
+  //! Appends rows from data (rows * cols elements); whole chunks go to the file without a copy.
+  void append(const T* data, std::size_t rows) {
+    while (rows > 0) {
+      if (buffered_ == 0 && rows >= kChunkRows) {
+        const std::size_t whole = rows / kChunkRows * kChunkRows;
+        extend_and_write(data, whole);
+        data += whole * std::size_t(cols_);
+        rows -= whole;
+        continue;
+      }
+      std::span<T> slot = room(rows);
+      std::copy_n(data, slot.size(), slot.data());
+      const std::size_t n = slot.size() / std::size_t(cols_);
+      data += slot.size();
+      rows -= n;
+      advance(n);
+    }
+  }
+  //! Writes what is buffered (the last, partial chunk).
+  void finish() { flush_buffer(); }
+  std::uint64_t rows() const { return written_ + buffered_; }
+  void close() { dataset_.reset(); }
+
+ private:
+  void flush_buffer() {
+    if (buffered_ == 0) return;
+    extend_and_write(buffer_.data(), buffered_);
+    buffered_ = 0;
+  }
+  //! Grows the dataset by rows and writes them chunk by chunk, each encoded here (chunk_codec.h) and
+  //! stored with H5Dwrite_chunk. Writes start on a chunk boundary; a last partial chunk is padded
+  //! with zeros to the full chunk size, as HDF5 itself stores edge chunks.
+  void extend_and_write(const T* data, std::size_t rows) {
+    const hsize_t dims[2] = {written_ + rows, hsize_t(cols_)};
+    check(H5Dset_extent(dataset_.get(), dims), where_, "extend");
+    const std::size_t row_bytes = sizeof(T) * std::size_t(cols_);
+    for (std::size_t done = 0; done < rows;) {
+      const std::size_t n = std::min<std::size_t>(rows - done, kChunkRows);
+      const void* chunk = data + done * std::size_t(cols_);
+      if (n < kChunkRows) {
+        padded_.assign(kChunkRows * row_bytes, 0);
+        std::memcpy(padded_.data(), chunk, n * row_bytes);
+        chunk = padded_.data();
+      }
+      encode_chunk(chunk, kChunkRows * row_bytes, sizeof(T), int(kDeflateLevel), encoded_, scratch_);
+      const hsize_t offset[2] = {written_ + done, 0};
+      check(H5Dwrite_chunk(dataset_.get(), H5P_DEFAULT, 0, offset, encoded_.size(), encoded_.data()), where_,
+            "write a chunk of");
+      done += n;
+    }
+    written_ += rows;
+  }
+
+  DatasetHandle dataset_;
+  int cols_ = 1;
+  Where where_;
+  std::vector<T> buffer_;
+  std::size_t buffered_ = 0;
+  std::uint64_t written_ = 0;
+  std::vector<std::uint8_t> padded_, encoded_, scratch_;
+};
+
+}  // namespace
+
+// --- the open file -------------------------------------------------------------------------------
+
+namespace detail {
+
+//! One open bank file, shared by the Bank and the writers and readers it handed out (so a reader may
+//! outlive its Bank object).
+struct OpenBank {
+  std::filesystem::path path;
+  std::string name;
+  OpenMode mode = OpenMode::ReadOnly;
+  WriterLock lock;  // held for ReadWrite
+  FileHandle file;
+
+  Where at(std::string object) const { return Where{name, std::move(object)}; }
+
+  //! Writes every dirty metadata entry and asks the kernel to put the file on disk (HDF5's sec2
+  //! driver does not fsync), so what was flushed survives a power loss, not only a crash.
+  void flush_durable(const std::string& object) {
+    const Where where = at(object);
+    check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), where, "flush");
+    void* handle = nullptr;
+    check(H5Fget_vfd_handle(file.get(), H5P_DEFAULT, &handle), where, "flush");
+    if (handle && ::fsync(*static_cast<int*>(handle)) != 0)
+      throw StoreError(name + ": cannot fsync after writing " + object + ": " + std::strerror(errno));
+  }
+};
+
+}  // namespace detail
+
+namespace {
+
+//! File access for writers: keep all metadata in the cache until an explicit flush, so that what is
+//! on disk stays the state of the last flush while a subject streams in (docs/bank-format.md,
+//! "Crash safety"). HDF5 requires automatic resizing off to disable evictions.
+PlistHandle writer_fapl(const Where& where) {
+  PlistHandle fapl(H5Pcreate(H5P_FILE_ACCESS), where, "prepare to open");
+  H5AC_cache_config_t config{};
+  config.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  check(H5Pget_mdc_config(fapl.get(), &config), where, "prepare to open");
+  config.evictions_enabled = false;
+  config.incr_mode = H5C_incr__off;
+  config.flash_incr_mode = H5C_flash_incr__off;
+  config.decr_mode = H5C_decr__off;
+  config.set_initial_size = true;
+  config.min_size = 1u << 20;
+  config.initial_size = 32u << 20;
+  config.max_size = 128u << 20;  // H5C__MAX_MAX_CACHE_SIZE; without evictions it is not a hard bound
+  check(H5Pset_mdc_config(fapl.get(), &config), where, "prepare to open");
+  // Object headers v2 (with checksums), compact/dense link storage; readable by HDF5 >= 1.8.
+  check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), where, "prepare to open");
+  // HDF5's own lock (an flock on the .h5 itself, held while open) is off: the sidecar writer lock
+  // excludes other writers, readers must not be blocked by a writer, and HDF5 refuses to open one
+  // file twice in a process with different locking settings (a reader beside a writer).
+  check(H5Pset_file_locking(fapl.get(), false, true), where, "prepare to open");
+  return fapl;
+}
+
+//! File access for readers: no HDF5 file lock, so a bank can be read while a writer has it open
+//! (readers see the state of the writer's last flush). HDF5_USE_FILE_LOCKING in the environment
+//! overrides this setting (docs/bank-format.md, "Locking").
+PlistHandle reader_fapl(const Where& where) {
+  PlistHandle fapl(H5Pcreate(H5P_FILE_ACCESS), where, "prepare to open");
+  check(H5Pset_file_locking(fapl.get(), false, true), where, "prepare to open");
+  return fapl;
+}
+
+void validate_template(const TemplateRecord& tmpl, const std::string& bank) {
+  const std::string what = "template for bank " + bank;
+  check_finite(tmpl.mesh.vertices, what);
+  check_indices(tmpl.mesh.faces, tmpl.mesh.vertices.size(), what);
+  if (tmpl.landmark_names.size() != tmpl.landmark_vertices.size())
+    throw InvalidInput(what + ": " + std::to_string(tmpl.landmark_names.size()) + " landmark names but " +
+                       std::to_string(tmpl.landmark_vertices.size()) + " landmark vertices");
+  for (std::uint32_t v : tmpl.landmark_vertices)
+    if (v >= tmpl.mesh.vertices.size())
+      throw InvalidInput(what + ": landmark vertex " + std::to_string(v) + " is not a template vertex");
+}
+
+void check_bank_identity(hid_t file, const std::string& name) {
+  const Where where{name, "/"};
+  if (check_tri(H5Aexists(file, "format"), where, "read attribute 'format' of") == 0)
+    throw StoreError(name + " is an HDF5 file but not a skinbank bank (no root attribute 'format')");
+  const std::string format = read_string_attribute(file, "format", where);
+  if (format != kFormatName)
+    throw StoreError(name + " is an HDF5 file but not a skinbank bank (format is '" + format +
+                     "', expected '" + kFormatName + "')");
+  const auto version = read_scalar_attribute<std::int32_t>(file, "layout_version", where);
+  if (version > kLayoutVersion)
+    throw StoreError("bank " + name + " has layout_version " + std::to_string(version) +
+                     ", newer than this skinbank reads (" + std::to_string(kLayoutVersion) +
+                     "); upgrade skinbank");
+  if (version < 1)
+    throw StoreError("bank " + name + " has an invalid layout_version " + std::to_string(version));
+  for (const char* group : {"template", "subjects"})
+    if (!link_exists(file, group, where))
+      throw StoreError("bank " + name + " is damaged: /" + group + " is missing");
+}
+
+//! Parses "<id>.<pid>.old" (a subject moved aside by a replacing commit) into id; empty otherwise.
+std::string replaced_subject_id(const std::string& staging_name) {
+  constexpr std::string_view suffix = ".old";
+  if (staging_name.size() <= suffix.size() || !staging_name.ends_with(suffix)) return {};
+  std::string rest = staging_name.substr(0, staging_name.size() - suffix.size());
+  const auto dot = rest.rfind('.');
+  if (dot == std::string::npos || dot + 1 == rest.size()) return {};
+  if (!std::all_of(rest.begin() + long(dot) + 1, rest.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return {};
+  return rest.substr(0, dot);
+}
+
+//! Removes what crashed or failed writers left in /staging. Runs under the writer lock, so nobody
+//! else is writing. A "<id>.<pid>.old" whose /subjects/<id> is missing can only come from a crash
+//! in the middle of a replacing commit's final flush; it is moved back rather than lost.
+void clean_staging(OpenBank& bank) {
+  const hid_t file = bank.file.get();
+  const Where where = bank.at("/staging");
+  if (!link_exists(file, "staging", where)) {
+    create_group(file, "staging", where);
+    bank.flush_durable("/staging");
+    return;
+  }
+  std::vector<std::string> leftovers;
+  try {
+    GroupHandle staging = open_group(file, "staging", where);
+    leftovers = link_names(staging.get(), where);
+  } catch (const StoreError&) {
+    // A damaged /staging (torn by a crash during a flush) holds nothing a reader needs: drop it whole.
+    check(H5Ldelete(file, "staging", H5P_DEFAULT), where, "remove damaged");
+    create_group(file, "staging", where);
+    bank.flush_durable("/staging");
+    return;
+  }
+  if (leftovers.empty()) return;
+  for (const std::string& name : leftovers) {
+    const std::string from = "/staging/" + name;
+    const std::string id = replaced_subject_id(name);
+    if (!id.empty() && valid_subject_id(id) && !link_exists(file, subject_path(id), where)) {
+      check(H5Lmove(file, from.c_str(), file, subject_path(id).c_str(), H5P_DEFAULT, H5P_DEFAULT),
+            bank.at(from), "restore");
+    } else {
+      check(H5Ldelete(file, from.c_str(), H5P_DEFAULT), bank.at(from), "remove stale");
+    }
+  }
+  // Flush before any new raw data: HDF5 may hand the freed space to the next subject's chunks, and
+  // the on-disk metadata must not point there any more (docs/bank-format.md).
+  bank.flush_durable("/staging");
+}
+
+std::shared_ptr<OpenBank> open_file(const std::filesystem::path& path, OpenMode mode, WriterLock lock) {
+  silence_hdf5_errors();
+  auto bank = std::make_shared<OpenBank>();
+  bank->path = path;
+  bank->name = path.string();
+  bank->mode = mode;
+  bank->lock = std::move(lock);
+  const Where where = bank->at("");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw StoreError("bank " + bank->name + " does not exist");
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw StoreError("bank " + bank->name + " is not a regular file");
+  if (mode == OpenMode::ReadWrite && !bank->lock.held()) bank->lock = WriterLock::acquire(path);
+
+  PlistHandle fapl = mode == OpenMode::ReadWrite ? writer_fapl(where) : reader_fapl(where);
+  const hid_t id =
+      H5Fopen(bank->name.c_str(), mode == OpenMode::ReadWrite ? H5F_ACC_RDWR : H5F_ACC_RDONLY, fapl.get());
+  if (id < 0) {
+    std::string why;
+    try {
+      fail(where, "open bank");
+    } catch (const StoreError& e) {
+      why = e.what();
+    }
+    if (H5Fis_hdf5(bank->name.c_str()) <= 0) {
+      H5Eclear2(H5E_DEFAULT);
+      throw StoreError(bank->name + " is not a skinbank bank: it is not an HDF5 file");
+    }
+    if (why.find("unable to lock file") != std::string::npos)
+      throw StoreError("bank " + bank->name + " is locked by another HDF5 program (" + why + ")");
+    throw StoreError(why);
+  }
+  bank->file = FileHandle(id, where, "open bank");
+  check_bank_identity(bank->file.get(), bank->name);
+  if (mode == OpenMode::ReadWrite) clean_staging(*bank);
+  return bank;
+}
+
+}  // namespace
+
+// --- Bank ----------------------------------------------------------------------------------------
+
+struct Bank::Impl {
+  std::shared_ptr<OpenBank> bank;
+};
+
+Bank::Bank(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Bank::~Bank() = default;
+Bank::Bank(Bank&&) noexcept = default;
+Bank& Bank::operator=(Bank&&) noexcept = default;
+
+Bank Bank::open(const std::filesystem::path& path, OpenMode mode) {
+  return Bank(std::make_unique<Impl>(Impl{open_file(path, mode, WriterLock{})}));
+}
+
+Bank Bank::create(const std::filesystem::path& path, const TemplateRecord& tmpl) {
+  silence_hdf5_errors();
+  const std::string name = path.string();
+  validate_template(tmpl, name);
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) throw StoreError("bank " + name + " already exists");
+  WriterLock lock = WriterLock::acquire(path);
+  if (std::filesystem::exists(path, ec)) throw StoreError("bank " + name + " already exists");
+
+  // Built under a temporary name and renamed into place, so a crash never leaves a half-made bank
+  // under the real name.
+  const std::filesystem::path temporary = name + ".creating." + std::to_string(::getpid());
+  std::filesystem::remove(temporary, ec);
+  try {
+    const Where where{name, "/"};
+    PlistHandle fapl = writer_fapl(where);
+    FileHandle file(H5Fcreate(temporary.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()), where,
+                    "create bank");
+    const hid_t root = file.get();
+    write_string_attribute(root, "format", kFormatName, where);
+    write_scalar_attribute<std::int32_t>(root, "layout_version", kLayoutVersion, where);
+    write_string_attribute(root, "tool_version", SKINBANK_VERSION, where);
+    write_string_attribute(root, "created_utc", utc_now_iso8601(), where);
+
+    const Where tw{name, "/template"};
+    GroupHandle group = create_group(root, "template", tw);
+    write_string_attribute(group.get(), "source", tmpl.source, tw);
+    write_whole<float>(group.get(), "vertices", floats(tmpl.mesh.vertices), tmpl.mesh.vertices.size(), 3,
+                       {name, "/template/vertices"});
+    write_whole<std::uint32_t>(group.get(), "faces", indices(tmpl.mesh.faces), tmpl.mesh.faces.size(), 3,
+                               {name, "/template/faces"});
+    write_string_dataset(group.get(), "landmark_names", tmpl.landmark_names,
+                         {name, "/template/landmark_names"});
+    write_whole<std::uint32_t>(group.get(), "landmark_vertices", tmpl.landmark_vertices.data(),
+                               tmpl.landmark_vertices.size(), 1, {name, "/template/landmark_vertices"});
+    group.reset();
+    create_group(root, "subjects", {name, "/subjects"});
+    create_group(root, "staging", {name, "/staging"});
+    file.close(where, "finish writing");
+
+    const int fd = ::open(temporary.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0 || ::fsync(fd) != 0) {
+      if (fd >= 0) ::close(fd);
+      throw StoreError("bank " + name + ": cannot fsync " + temporary.string() + ": " + std::strerror(errno));
+    }
+    ::close(fd);
+    // link() refuses to replace an existing file, unlike rename().
+    if (::link(temporary.c_str(), path.c_str()) != 0) {
+      const int err = errno;
+      if (err == EEXIST) throw StoreError("bank " + name + " already exists");
+      if (::rename(temporary.c_str(), path.c_str()) != 0)
+        throw StoreError("bank " + name + ": cannot move " + temporary.string() +
+                         " into place: " + std::strerror(errno));
+    }
+    std::filesystem::remove(temporary, ec);
+  } catch (...) {
+    std::filesystem::remove(temporary, ec);
+    throw;
+  }
+  return Bank(std::make_unique<Impl>(Impl{open_file(path, OpenMode::ReadWrite, std::move(lock))}));
+}
+
+Bank Bank::open_or_create(const std::filesystem::path& path, const TemplateRecord& tmpl) {
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) return open(path, OpenMode::ReadWrite);
+  return create(path, tmpl);
+}
+
+const std::filesystem::path& Bank::path() const { return impl_->bank->path; }
+
+TemplateRecord Bank::read_template() const {
+  silence_hdf5_errors();
+  const OpenBank& b = *impl_->bank;
+  const Where where = b.at("/template");
+  GroupHandle group = open_group(b.file.get(), "template", where);
+  TemplateRecord t;
+  t.source = read_string_attribute(group.get(), "source", where);
+  t.mesh.vertices = read_whole<Vec3f, float>(group.get(), "vertices", 3, b.at("/template/vertices"));
+  t.mesh.faces = read_whole<Tri, std::uint32_t>(group.get(), "faces", 3, b.at("/template/faces"));
+  t.landmark_names = read_string_dataset(group.get(), "landmark_names", b.at("/template/landmark_names"));
+  t.landmark_vertices = read_whole<std::uint32_t, std::uint32_t>(group.get(), "landmark_vertices", 1,
+                                                                 b.at("/template/landmark_vertices"));
+  try {
+    validate_template(t, b.name);
+  } catch (const InvalidInput& e) {
+    throw StoreError(std::string(e.what()) + " (damaged bank)");
+  }
+  return t;
+}
+
+std::vector<std::string> Bank::list() const {
+  silence_hdf5_errors();
+  const OpenBank& b = *impl_->bank;
+  GroupHandle group = open_group(b.file.get(), "subjects", b.at("/subjects"));
+  std::vector<std::string> ids = link_names(group.get(), b.at("/subjects"));
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
+bool Bank::contains(const std::string& id) const {
+  silence_hdf5_errors();
+  if (!valid_subject_id(id)) return false;
+  const OpenBank& b = *impl_->bank;
+  return link_exists(b.file.get(), subject_path(id), b.at(subject_path(id)));
+}
+
+namespace {
+GroupHandle open_subject_group(const OpenBank& b, const std::string& id) {
+  require_valid_id(id, b.name);
+  const Where where = b.at(subject_path(id));
+  if (!link_exists(b.file.get(), subject_path(id), where))
+    throw StoreError("subject '" + id + "' not found in bank " + b.name);
+  return open_group(b.file.get(), subject_path(id), where);
+}
+}  // namespace
+
+SubjectInfo Bank::info(const std::string& id) const {
+  silence_hdf5_errors();
+  const OpenBank& b = *impl_->bank;
+  GroupHandle group = open_subject_group(b, id);
+  return read_info(group.get(), b.at(subject_path(id)));
+}
+
+std::vector<Vec3f> Bank::base_vertices(const std::string& id) const {
+  silence_hdf5_errors();
+  const OpenBank& b = *impl_->bank;
+  GroupHandle group = open_subject_group(b, id);
+  return read_whole<Vec3f, float>(group.get(), "base/vertices", 3, b.at(subject_path(id) + "/base/vertices"));
+}
+
+void Bank::remove(const std::string& id) {
+  silence_hdf5_errors();
+  OpenBank& b = *impl_->bank;
+  if (b.mode != OpenMode::ReadWrite)
+    throw StoreError("bank " + b.name + " is open read-only; cannot remove '" + id + "'");
+  open_subject_group(b, id).reset();
+  check(H5Ldelete(b.file.get(), subject_path(id).c_str(), H5P_DEFAULT), b.at(subject_path(id)), "remove");
+  b.flush_durable(subject_path(id));
+}
+
+// --- SubjectWriter -------------------------------------------------------------------------------
+
+struct SubjectWriter::Impl {
+  std::shared_ptr<OpenBank> bank;
+  SubjectInfo info;  // from the header; vertex_count bounds append_skin
+  bool replace = false;
+  std::string staging_name;  // "<id>.<pid>"
+  std::string staging;       // "/staging/<id>.<pid>"
+  GroupHandle group;
+  RowAppender<std::uint32_t> triangle;
+  RowAppender<float> uvd;
+  RowAppender<std::uint8_t> mapped;
+  RowAppender<std::uint32_t> unmapped_vertex;
+  RowAppender<float> unmapped_position;
+  RowAppender<std::uint32_t> faces;
+  std::uint64_t tuples = 0;
+  std::uint64_t mapped_tuples = 0;
+  std::uint64_t unmapped_tuples = 0;
+  std::uint64_t face_rows = 0;
+  bool committed = false;
+  bool failed = false;
+
+  std::string subject() const { return "subject '" + info.id + "' of bank " + bank->name; }
+  void require_open() const {
+    if (committed) throw StoreError(subject() + ": the writer was already committed");
+    if (failed) throw StoreError(subject() + ": an earlier write failed; the subject cannot be committed");
+  }
+  void close_datasets() {
+    triangle.close();
+    uvd.close();
+    mapped.close();
+    unmapped_vertex.close();
+    unmapped_position.close();
+    faces.close();
+    group.reset();
+  }
+};
+
+SubjectWriter::SubjectWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+SubjectWriter::SubjectWriter(SubjectWriter&&) noexcept = default;
+
+SubjectWriter::~SubjectWriter() {
+  if (!impl_ || impl_->committed) return;
+  // Not committed (an exception, or the caller gave up): remove the staging group and flush, so the
+  // on-disk metadata no longer refers to space HDF5 may now reuse. Errors cannot leave a destructor;
+  // the next writer's open cleans /staging anyway.
+  try {
+    impl_->close_datasets();
+    OpenBank& b = *impl_->bank;
+    if (link_exists(b.file.get(), impl_->staging, b.at(impl_->staging))) {
+      check(H5Ldelete(b.file.get(), impl_->staging.c_str(), H5P_DEFAULT), b.at(impl_->staging), "remove");
+      check(H5Fflush(b.file.get(), H5F_SCOPE_GLOBAL), b.at(impl_->staging), "flush");
+    }
+  } catch (...) {
+  }
+}
+
+void SubjectWriter::append_skin(std::span<const SkinTuple> tuples,
+                                std::span<const Vec3f> unmapped_positions) {
+  silence_hdf5_errors();
+  Impl& w = *impl_;
+  w.require_open();
+  if (tuples.size() > w.info.vertex_count - w.tuples)
+    throw StoreError(w.subject() + ": append_skin would bring the skin to " +
+                     std::to_string(w.tuples + tuples.size()) + " tuples, more than vertex_count " +
+                     std::to_string(w.info.vertex_count));
+  std::size_t unmapped = 0;
+  for (const SkinTuple& t : tuples) {
+    if (!t.mapped()) {
+      ++unmapped;
+    } else if (!std::isfinite(t.u) || !std::isfinite(t.v) || !std::isfinite(t.d)) {
+      throw InvalidInput(w.subject() + ": skin tuple of vertex " +
+                         std::to_string(w.tuples + std::size_t(&t - tuples.data())) + " is not finite");
+    }
+  }
+  if (unmapped != unmapped_positions.size())
+    throw StoreError(w.subject() + ": append_skin got " + std::to_string(unmapped) + " unmapped tuples but " +
+                     std::to_string(unmapped_positions.size()) + " unmapped positions");
+  check_finite(unmapped_positions, w.subject() + ": unmapped positions");
+
+  try {
+    std::size_t done = 0;
+    while (done < tuples.size()) {
+      // The three skin appenders advance in lockstep (same chunk boundaries).
+      std::span<std::uint32_t> tri = w.triangle.room(tuples.size() - done);
+      const std::size_t n = tri.size();
+      std::span<float> uvd = w.uvd.room(n);
+      std::span<std::uint8_t> flag = w.mapped.room(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const SkinTuple& t = tuples[done + i];
+        tri[i] = t.triangle;
+        uvd[3 * i] = t.u;
+        uvd[3 * i + 1] = t.v;
+        uvd[3 * i + 2] = t.d;
+        flag[i] = t.mapped() ? 1 : 0;
+        if (!t.mapped()) {
+          const std::uint32_t vertex = std::uint32_t(w.tuples + done + i);
+          w.unmapped_vertex.append(&vertex, 1);
+        }
+      }
+      w.triangle.advance(n);
+      w.uvd.advance(n);
+      w.mapped.advance(n);
+      done += n;
+    }
+    w.unmapped_position.append(floats(unmapped_positions), unmapped_positions.size());
+  } catch (...) {
+    w.failed = true;
+    throw;
+  }
+  w.tuples += tuples.size();
+  w.unmapped_tuples += unmapped;
+  w.mapped_tuples += tuples.size() - unmapped;
+}
+
+void SubjectWriter::append_faces(std::span<const Tri> faces) {
+  silence_hdf5_errors();
+  Impl& w = *impl_;
+  w.require_open();
+  check_indices(faces, w.info.vertex_count, w.subject(), w.face_rows);
+  try {
+    w.faces.append(indices(faces), faces.size());
+  } catch (...) {
+    w.failed = true;
+    throw;
+  }
+  w.face_rows += faces.size();
+}
+
+void SubjectWriter::commit(const SubjectInfo& final_info) {
+  silence_hdf5_errors();
+  Impl& w = *impl_;
+  w.require_open();
+  const auto mismatch = [&](const std::string& what, std::uint64_t stated, std::uint64_t written) {
+    throw StoreError(w.subject() + ": " + what + " is " + std::to_string(stated) + " but " +
+                     std::to_string(written) + " were appended; not committed");
+  };
+  if (final_info.id != w.info.id)
+    throw StoreError(w.subject() + ": commit with a different id '" + final_info.id + "'");
+  if (final_info.vertex_count != w.tuples) mismatch("vertex_count", final_info.vertex_count, w.tuples);
+  if (final_info.mapped_count != w.mapped_tuples)
+    mismatch("mapped_count", final_info.mapped_count, w.mapped_tuples);
+  if (final_info.triangle_count != w.face_rows)
+    mismatch("triangle_count", final_info.triangle_count, w.face_rows);
+  if (final_info.covered_count < final_info.mapped_count ||
+      final_info.covered_count > final_info.vertex_count)
+    throw StoreError(w.subject() + ": covered_count " + std::to_string(final_info.covered_count) +
+                     " must lie between mapped_count and vertex_count");
+
+  OpenBank& b = *w.bank;
+  const hid_t file = b.file.get();
+  const std::string target = subject_path(w.info.id);
+  const std::string aside = w.staging + ".old";
+  try {
+    w.triangle.finish();
+    w.uvd.finish();
+    w.mapped.finish();
+    w.unmapped_vertex.finish();
+    w.unmapped_position.finish();
+    w.faces.finish();
+    write_info(w.group.get(), final_info, b.at(w.staging));
+    w.close_datasets();
+    // 1. Everything of the new subject on disk, still invisible under /staging.
+    b.flush_durable(w.staging);
+
+    // 2. Link dance, in the metadata cache only until step 3. H5Lmove never overwrites, so an old
+    //    subject is first moved aside (not deleted: if the second move fails it is moved back).
+    const bool had_old = link_exists(file, target, b.at(target));
+    if (had_old && !w.replace)
+      throw StoreError("subject '" + w.info.id + "' already exists in " + b.name + " (use --replace)");
+    if (had_old)
+      check(H5Lmove(file, target.c_str(), file, aside.c_str(), H5P_DEFAULT, H5P_DEFAULT), b.at(target),
+            "move aside the subject being replaced");
+    if (H5Lmove(file, w.staging.c_str(), file, target.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0) {
+      try {
+        fail(b.at(target), "move the new subject into place at");
+      } catch (...) {
+        if (had_old) H5Lmove(file, aside.c_str(), file, target.c_str(), H5P_DEFAULT, H5P_DEFAULT);
+        throw;
+      }
+    }
+    if (had_old)
+      check(H5Ldelete(file, aside.c_str(), H5P_DEFAULT), b.at(aside), "remove the replaced subject at");
+    // 3. The only window where a crash can damage /subjects: HDF5 writes the changed metadata
+    //    entries one by one (docs/bank-format.md, "Remaining risk").
+    b.flush_durable(target);
+  } catch (...) {
+    w.failed = true;
+    throw;
+  }
+  w.committed = true;
+}
+
+SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
+  silence_hdf5_errors();
+  OpenBank& b = *impl_->bank;
+  const SubjectInfo& info = header.info;
+  require_valid_id(info.id, b.name);
+  if (b.mode != OpenMode::ReadWrite)
+    throw StoreError("bank " + b.name + " is open read-only; cannot add subject '" + info.id + "'");
+  const hid_t file = b.file.get();
+  if (!replace && link_exists(file, subject_path(info.id), b.at(subject_path(info.id))))
+    throw StoreError("subject '" + info.id + "' already exists in " + b.name + " (use --replace)");
+  // Scan vertex indices are uint32 in faces and unmapped/vertex (0xffffffff is reserved).
+  if (info.vertex_count >= SkinTuple::kUnmapped)
+    throw InvalidInput("subject '" + info.id + "' has " + std::to_string(info.vertex_count) +
+                       " vertices; the bank indexes scan vertices with uint32 (at most 4294967294)");
+  check_finite(header.base_vertices, "base model of subject '" + info.id + "'");
+  check_indices(header.base_faces, header.base_vertices.size(), "base model of subject '" + info.id + "'");
+
+  auto w = std::make_unique<SubjectWriter::Impl>();
+  w->bank = impl_->bank;
+  w->info = info;
+  w->replace = replace;
+  w->staging_name = info.id + "." + std::to_string(::getpid());
+  w->staging = "/staging/" + w->staging_name;
+  const Where where = b.at(w->staging);
+  if (link_exists(file, w->staging, where))
+    throw StoreError("subject '" + info.id + "' is already being written to " + b.name + " by this process");
+  w->group = create_group(file, w->staging, where);
+  SubjectWriter writer(std::move(w));  // from here on, a failure removes the staging group
+  SubjectWriter::Impl& s = *writer.impl_;
+  const hid_t g = s.group.get();
+  const auto at = [&](const char* name) { return b.at(s.staging + "/" + name); };
+  {
+    GroupHandle base = create_group(g, "base", at("base"));
+    write_whole<float>(base.get(), "vertices", floats(header.base_vertices), header.base_vertices.size(), 3,
+                       at("base/vertices"));
+    write_whole<std::uint32_t>(base.get(), "faces", indices(header.base_faces), header.base_faces.size(), 3,
+                               at("base/faces"));
+  }
+  create_group(g, "skin", at("skin"));
+  create_group(g, "unmapped", at("unmapped"));
+  s.triangle = RowAppender<std::uint32_t>(
+      create_dataset<std::uint32_t>(g, "skin/triangle", 0, 1, true, at("skin/triangle")), 1,
+      at("skin/triangle"));
+  s.uvd =
+      RowAppender<float>(create_dataset<float>(g, "skin/uvd", 0, 3, true, at("skin/uvd")), 3, at("skin/uvd"));
+  s.mapped = RowAppender<std::uint8_t>(
+      create_dataset<std::uint8_t>(g, "skin/mapped", 0, 1, true, at("skin/mapped")), 1, at("skin/mapped"));
+  s.unmapped_vertex = RowAppender<std::uint32_t>(
+      create_dataset<std::uint32_t>(g, "unmapped/vertex", 0, 1, true, at("unmapped/vertex")), 1,
+      at("unmapped/vertex"));
+  s.unmapped_position =
+      RowAppender<float>(create_dataset<float>(g, "unmapped/position", 0, 3, true, at("unmapped/position")),
+                         3, at("unmapped/position"));
+  s.faces = RowAppender<std::uint32_t>(create_dataset<std::uint32_t>(g, "faces", 0, 3, true, at("faces")), 3,
+                                       at("faces"));
+  return writer;
+}
+
+// --- SubjectReader -------------------------------------------------------------------------------
+
+struct SubjectReader::Impl {
+  std::shared_ptr<OpenBank> bank;
+  std::string object;  // "/subjects/<id>"
+  SubjectInfo info;
+  std::vector<Vec3f> base_vertices;
+  std::vector<Tri> base_faces;
+  DatasetHandle triangle, uvd, mapped, unmapped_vertex, unmapped_position, faces;
+  std::uint64_t unmapped_count = 0;
+  std::uint64_t domain_triangles = 0;  // base faces * 4^domain_levels, 0 when unknown
+
+  Where at(const char* name) const { return bank->at(object + "/" + name); }
+  void check_range(const char* what, std::uint64_t first, std::size_t count, std::uint64_t size) const {
+    if (first > size || count > size - first)
+      throw StoreError(bank->name + ": " + what + " rows [" + std::to_string(first) + ", " +
+                       std::to_string(first + count) + ") are outside the " + std::to_string(size) +
+                       " rows of subject '" + info.id + "'");
+  }
+  [[noreturn]] void corrupt(const char* name, std::uint64_t row, const std::string& problem) const {
+    throw StoreError(bank->name + ": " + object + "/" + name + " row " + std::to_string(row) + ": " +
+                     problem + " (damaged bank)");
+  }
+};
+
+SubjectReader::SubjectReader(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+SubjectReader::~SubjectReader() = default;
+SubjectReader::SubjectReader(SubjectReader&&) noexcept = default;
+
+SubjectReader Bank::open_subject(const std::string& id) const {
+  silence_hdf5_errors();
+  const OpenBank& b = *impl_->bank;
+  GroupHandle group = open_subject_group(b, id);
+  auto r = std::make_unique<SubjectReader::Impl>();
+  r->bank = impl_->bank;
+  r->object = subject_path(id);
+  const hid_t g = group.get();
+  r->info = read_info(g, b.at(r->object));
+  r->base_vertices = read_whole<Vec3f, float>(g, "base/vertices", 3, r->at("base/vertices"));
+  r->base_faces = read_whole<Tri, std::uint32_t>(g, "base/faces", 3, r->at("base/faces"));
+  for (std::size_t i = 0; i < r->base_faces.size(); ++i)
+    for (std::uint32_t v : r->base_faces[i])
+      if (v >= r->base_vertices.size()) r->corrupt("base/faces", i, "vertex index out of range");
+  if (r->info.domain_levels <= 12)
+    r->domain_triangles = std::uint64_t(r->base_faces.size()) << (2 * r->info.domain_levels);
+
+  const SubjectInfo& info = r->info;
+  const auto expect = [&](hsize_t rows, const char* name, hsize_t expected) {
+    if (rows != expected)
+      throw StoreError(b.name + ": " + r->object + "/" + name + " has " + std::to_string(rows) +
+                       " rows, expected " + std::to_string(expected) + " (damaged bank)");
+  };
+  r->triangle = open_dataset(g, "skin/triangle", r->at("skin/triangle"));
+  expect(dataset_rows<std::uint32_t>(r->triangle.get(), 1, r->at("skin/triangle")), "skin/triangle",
+         info.vertex_count);
+  r->uvd = open_dataset(g, "skin/uvd", r->at("skin/uvd"));
+  expect(dataset_rows<float>(r->uvd.get(), 3, r->at("skin/uvd")), "skin/uvd", info.vertex_count);
+  r->mapped = open_dataset(g, "skin/mapped", r->at("skin/mapped"));
+  expect(dataset_rows<std::uint8_t>(r->mapped.get(), 1, r->at("skin/mapped")), "skin/mapped",
+         info.vertex_count);
+  r->unmapped_count = info.vertex_count - info.mapped_count;
+  r->unmapped_vertex = open_dataset(g, "unmapped/vertex", r->at("unmapped/vertex"));
+  expect(dataset_rows<std::uint32_t>(r->unmapped_vertex.get(), 1, r->at("unmapped/vertex")),
+         "unmapped/vertex", r->unmapped_count);
+  r->unmapped_position = open_dataset(g, "unmapped/position", r->at("unmapped/position"));
+  expect(dataset_rows<float>(r->unmapped_position.get(), 3, r->at("unmapped/position")), "unmapped/position",
+         r->unmapped_count);
+  r->faces = open_dataset(g, "faces", r->at("faces"));
+  expect(dataset_rows<std::uint32_t>(r->faces.get(), 3, r->at("faces")), "faces", info.triangle_count);
+  return SubjectReader(std::move(r));
+}
+
+const SubjectInfo& SubjectReader::info() const { return impl_->info; }
+const std::vector<Vec3f>& SubjectReader::base_vertices() const { return impl_->base_vertices; }
+const std::vector<Tri>& SubjectReader::base_faces() const { return impl_->base_faces; }
+std::uint64_t SubjectReader::unmapped_count() const { return impl_->unmapped_count; }
+
+void SubjectReader::read_skin(std::uint64_t first, std::span<SkinTuple> out) {
+  silence_hdf5_errors();
+  Impl& r = *impl_;
+  r.check_range("skin", first, out.size(), r.info.vertex_count);
+  // Block by block (aligned with the chunks when the caller reads from a chunk boundary), so the
+  // temporary columns stay small whatever out.size() is.
+  const std::size_t block = std::min<std::size_t>(out.size(), kChunkRows);
+  std::vector<std::uint32_t> tri(block);
+  std::vector<float> uvd(3 * block);
+  std::vector<std::uint8_t> flag(block);
+  for (std::size_t done = 0; done < out.size();) {
+    const std::size_t n = std::min(block, out.size() - done);
+    const std::uint64_t row = first + done;
+    read_rows<std::uint32_t>(r.triangle.get(), row, n, 1, tri.data(), r.at("skin/triangle"));
+    read_rows<float>(r.uvd.get(), row, n, 3, uvd.data(), r.at("skin/uvd"));
+    read_rows<std::uint8_t>(r.mapped.get(), row, n, 1, flag.data(), r.at("skin/mapped"));
+    for (std::size_t i = 0; i < n; ++i) {
+      SkinTuple& t = out[done + i];
+      t.triangle = tri[i];
+      t.u = uvd[3 * i];
+      t.v = uvd[3 * i + 1];
+      t.d = uvd[3 * i + 2];
+      if (flag[i] != (t.mapped() ? 1 : 0))
+        r.corrupt("skin/mapped", row + i, "flag disagrees with skin/triangle");
+      if (t.mapped() && r.domain_triangles > 0 && t.triangle >= r.domain_triangles)
+        r.corrupt("skin/triangle", row + i, "domain triangle out of range");
+    }
+    done += n;
+  }
+}
+
+void SubjectReader::read_unmapped(std::uint64_t first, std::span<std::uint32_t> vertex_index,
+                                  std::span<Vec3f> position) {
+  silence_hdf5_errors();
+  Impl& r = *impl_;
+  if (vertex_index.size() != position.size())
+    throw StoreError(r.bank->name + ": read_unmapped of subject '" + r.info.id + "' got " +
+                     std::to_string(vertex_index.size()) + " index slots but " +
+                     std::to_string(position.size()) + " position slots");
+  r.check_range("unmapped", first, vertex_index.size(), r.unmapped_count);
+  read_rows<std::uint32_t>(r.unmapped_vertex.get(), first, vertex_index.size(), 1, vertex_index.data(),
+                           r.at("unmapped/vertex"));
+  read_rows<float>(r.unmapped_position.get(), first, position.size(), 3, floats(position),
+                   r.at("unmapped/position"));
+  for (std::size_t i = 0; i < vertex_index.size(); ++i)
+    if (vertex_index[i] >= r.info.vertex_count)
+      r.corrupt("unmapped/vertex", first + i, "vertex index out of range");
+}
+
+void SubjectReader::read_faces(std::uint64_t first, std::span<Tri> out) {
+  silence_hdf5_errors();
+  Impl& r = *impl_;
+  r.check_range("faces", first, out.size(), r.info.triangle_count);
+  read_rows<std::uint32_t>(r.faces.get(), first, out.size(), 3, indices(out), r.at("faces"));
+  for (std::size_t i = 0; i < out.size(); ++i)
+    for (std::uint32_t v : out[i])
+      if (v >= r.info.vertex_count) r.corrupt("faces", first + i, "vertex index out of range");
+}
+
+}  // namespace skinbank::store

@@ -1,0 +1,178 @@
+#pragma once
+// The skin bank: one HDF5 file holding the template and, per subject, its base model, its similarity
+// to the template's normalized frame, its 3D skin, its unmapped vertices and its scan connectivity.
+// Layout: docs/bank-format.md. Readable with h5py/h5dump without this code.
+//
+// Crash safety: a subject is written completely under /staging and then made visible with one link
+// move into /subjects; readers never look at /staging, and an opening writer removes leftovers there.
+// The order of flushes and moves, and the one remaining risk window, are in docs/bank-format.md.
+//
+// Errors: every failure of the file (missing, not a bank, locked, corrupt, checksum mismatch, I/O) is
+// a StoreError whose message names the bank file, the object inside it and what failed. Objects are
+// not thread-safe; one Bank (and its writers/readers) per thread.
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "compute/core/errors.h"
+#include "compute/core/types.h"
+
+namespace skinbank::store {
+
+//! scan_point = scale * rotation * normalized_point + translation (rotation row-major).
+//! The normalized frame is the template's own frame (paper 000 section 3.2).
+struct Similarity {
+  double scale = 1.0;
+  std::array<double, 9> rotation{1, 0, 0, 0, 1, 0, 0, 0, 1};
+  std::array<double, 3> translation{0, 0, 0};
+};
+
+struct TemplateRecord {
+  Mesh mesh;                                //!< the template as given (before any Loop step)
+  std::vector<std::string> landmark_names;  //!< feature point names
+  std::vector<std::uint32_t> landmark_vertices;  //!< their template vertex indices
+  std::string source;                       //!< file name it was read from
+};
+
+//! The 3D-skin tuple is defined in compute/core/types.h (shared with the geometry code).
+using SkinTuple = skinbank::SkinTuple;
+
+//! Attributes of a subject. Everything here is stored as HDF5 attributes of /subjects/<id>.
+struct SubjectInfo {
+  std::string id;
+  std::string source_file;       //!< file name of the scan (no directories)
+  std::string source_hash;       //!< "xxh3-64:<16 hex digits>" of the scan file's bytes
+  std::uint64_t vertex_count = 0;    //!< scan vertices (= skin tuples)
+  std::uint64_t triangle_count = 0;  //!< scan triangles stored
+  std::uint64_t mapped_count = 0;
+  std::uint64_t covered_count = 0;   //!< vertices inside the base's coverage (mapped ones included)
+  std::uint32_t base_loop_levels = 1;   //!< Loop steps from template to base model
+  std::uint32_t domain_levels = 2;      //!< further Loop steps from base model to domain
+  double fit_rms = 0, fit_max = 0;      //!< base-to-scan distances / scan bbox diagonal
+  std::string parameters_json;   //!< every option used, as JSON
+  std::string tool_version;
+  std::string created_utc;       //!< ISO 8601
+  Similarity to_scan;            //!< normalized frame -> scan frame
+};
+
+//! What add() writes, all but the streamed parts.
+struct SubjectHeader {
+  SubjectInfo info;
+  std::vector<Vec3f> base_vertices;  //!< base model in the scan frame; faces are the template's after
+                                     //!< base_loop_levels Loop steps (stored too, for readers)
+  std::vector<Tri> base_faces;
+};
+
+class Bank;
+
+//! Streams one new subject into /staging. Dropping it without commit() removes what it wrote.
+class SubjectWriter {
+ public:
+  ~SubjectWriter();
+  SubjectWriter(const SubjectWriter&) = delete;
+  SubjectWriter& operator=(const SubjectWriter&) = delete;
+  SubjectWriter(SubjectWriter&&) noexcept;
+
+  //! Tuples for vertices [written, written + tuples.size()), in scan order. For each unmapped tuple
+  //! pass its original position in unmapped_positions (same order as the unmapped tuples in this call).
+  //! Any piece size works; the writer buffers to whole 64K-row chunks.
+  //! \throw StoreError if the tuples appended so far would exceed the header's info.vertex_count, if
+  //!        unmapped_positions.size() differs from the number of unmapped tuples in this call, or on
+  //!        an HDF5 failure (the writer is then unusable; drop it).
+  //! \throw InvalidInput on a non-finite u, v, d of a mapped tuple or a non-finite position.
+  void append_skin(std::span<const SkinTuple> tuples, std::span<const Vec3f> unmapped_positions);
+  //! Scan triangles in file order.
+  //! \throw InvalidInput when an index is >= the header's info.vertex_count; StoreError on HDF5 failure.
+  void append_faces(std::span<const Tri> faces);
+  //! Sets the final counts (info.triangle_count, mapped_count, ... may be updated here), flushes and
+  //! makes the subject visible in one link move. With replace, the old subject is removed afterwards.
+  //! \throw StoreError when counts do not match what was appended (vertex_count == tuples,
+  //!        mapped_count == mapped tuples, triangle_count == faces, mapped <= covered <= vertex_count),
+  //!        when final_info.id differs, or when the id now exists and replace was not asked for.
+  void commit(const SubjectInfo& final_info);
+
+ private:
+  friend class Bank;
+  struct Impl;
+  explicit SubjectWriter(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+//! Streams one subject's skin and faces back in chunks.
+class SubjectReader {
+ public:
+  ~SubjectReader();
+  SubjectReader(SubjectReader&&) noexcept;
+  const SubjectInfo& info() const;
+  const std::vector<Vec3f>& base_vertices() const;
+  const std::vector<Tri>& base_faces() const;
+  //! Tuples [first, first + out.size()); \throw StoreError on a checksum or range error.
+  void read_skin(std::uint64_t first, std::span<SkinTuple> out);
+  //! Number of unmapped vertices (vertex_count - mapped_count).
+  std::uint64_t unmapped_count() const;
+  //! Original positions of the unmapped vertices [first, first + out.size()) in scan order, and their
+  //! scan vertex indices.
+  //! \throw StoreError when the spans differ in size, the range is outside [0, unmapped_count()), or
+  //!        on a checksum error.
+  void read_unmapped(std::uint64_t first, std::span<std::uint32_t> vertex_index, std::span<Vec3f> position);
+  //! Triangles [first, first + out.size()); \throw StoreError on a checksum or range error.
+  void read_faces(std::uint64_t first, std::span<Tri> out);
+
+ private:
+  friend class Bank;
+  struct Impl;
+  explicit SubjectReader(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+enum class OpenMode { ReadOnly, ReadWrite };
+
+//! An open bank file (RAII over the HDF5 file handle; not copyable).
+class Bank {
+ public:
+  //! Opens an existing bank. ReadWrite takes the writer lock (<bank>.lock) and removes /staging
+  //! leftovers; ReadOnly takes no lock and works while a writer has the bank open.
+  //! \throw StoreError naming the file when it is missing, not HDF5, not a skinbank bank, of a newer
+  //! layout version, or (ReadWrite) "bank <path> is locked by pid N".
+  static Bank open(const std::filesystem::path& path, OpenMode mode);
+  //! Creates a new bank holding the template (built under a temporary name and moved into place) and
+  //! returns it open for writing. \throw StoreError if the file exists or is locked; InvalidInput if
+  //! the template's faces or landmarks index missing vertices or it has non-finite vertices.
+  static Bank create(const std::filesystem::path& path, const TemplateRecord& tmpl);
+  //! Opens for writing if the file exists, else creates it with tmpl.
+  static Bank open_or_create(const std::filesystem::path& path, const TemplateRecord& tmpl);
+
+  ~Bank();
+  Bank(Bank&&) noexcept;
+  Bank& operator=(Bank&&) noexcept;
+  Bank(const Bank&) = delete;
+  Bank& operator=(const Bank&) = delete;
+
+  const std::filesystem::path& path() const;
+  TemplateRecord read_template() const;
+  std::vector<std::string> list() const;  //!< subject ids, sorted
+  bool contains(const std::string& id) const;
+  SubjectInfo info(const std::string& id) const;          //!< \throw StoreError if absent
+  std::vector<Vec3f> base_vertices(const std::string& id) const;
+
+  //! Starts a new subject. \throw StoreError if the id exists and !replace, or the id is not a valid
+  //! name ([A-Za-z0-9_.-]{1,128}). \throw InvalidInput when info.vertex_count >= 0xffffffff (scan
+  //! vertices are uint32 indices), the base faces index missing vertices or a base vertex is not finite.
+  SubjectWriter begin_subject(const SubjectHeader& header, bool replace);
+  SubjectReader open_subject(const std::string& id) const;
+  //! Removes a subject (its file space is reused by later writes of this session only; h5repack
+  //! shrinks the file). \throw StoreError if absent or the bank is read-only.
+  void remove(const std::string& id);
+
+ private:
+  struct Impl;
+  explicit Bank(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace skinbank::store

@@ -1,0 +1,79 @@
+#include "store/chunk_codec.h"
+
+#include <libdeflate.h>
+
+#include <cstring>
+#include <memory>
+#include <new>
+
+namespace skinbank::store::detail {
+
+std::uint32_t hdf5_fletcher32(const std::uint8_t* data, std::size_t size) {
+  std::size_t words = size / 2;
+  std::uint32_t sum1 = 0, sum2 = 0;
+  // 360 is the most 16-bit words that can be summed before the 32-bit sums could overflow.
+  while (words) {
+    std::size_t block = words > 360 ? 360 : words;
+    words -= block;
+    do {
+      sum1 += (std::uint32_t(data[0]) << 8) | std::uint32_t(data[1]);
+      data += 2;
+      sum2 += sum1;
+    } while (--block);
+    sum1 = (sum1 & 0xffff) + (sum1 >> 16);
+    sum2 = (sum2 & 0xffff) + (sum2 >> 16);
+  }
+  if (size % 2) {
+    sum1 += std::uint32_t(*data) << 8;
+    sum2 += sum1;
+    sum1 = (sum1 & 0xffff) + (sum1 >> 16);
+    sum2 = (sum2 & 0xffff) + (sum2 >> 16);
+  }
+  sum1 = (sum1 & 0xffff) + (sum1 >> 16);
+  sum2 = (sum2 & 0xffff) + (sum2 >> 16);
+  return (sum2 << 16) | sum1;
+}
+
+namespace {
+
+struct CompressorDeleter {
+  void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
+};
+
+libdeflate_compressor* compressor(int level) {
+  thread_local std::unique_ptr<libdeflate_compressor, CompressorDeleter> cached[13];
+  if (!cached[level]) cached[level].reset(libdeflate_alloc_compressor(level));
+  if (!cached[level]) throw std::bad_alloc();
+  return cached[level].get();
+}
+
+}  // namespace
+
+void encode_chunk(const void* data, std::size_t size, std::size_t element_size, int level,
+                  std::vector<std::uint8_t>& out, std::vector<std::uint8_t>& scratch) {
+  const auto* bytes = static_cast<const std::uint8_t*>(data);
+  const std::uint8_t* input = bytes;
+  if (element_size > 1) {
+    // H5Z_filter_shuffle: byte j of element i goes to j * n + i; trailing bytes of a partial element
+    // (never present here: chunks hold whole elements) would be copied unchanged.
+    const std::size_t n = size / element_size;
+    scratch.resize(size);
+    for (std::size_t j = 0; j < element_size; ++j) {
+      std::uint8_t* dst = scratch.data() + j * n;
+      const std::uint8_t* src = bytes + j;
+      for (std::size_t i = 0; i < n; ++i) dst[i] = src[i * element_size];
+    }
+    std::memcpy(scratch.data() + n * element_size, bytes + n * element_size, size - n * element_size);
+    input = scratch.data();
+  }
+  libdeflate_compressor* c = compressor(level);
+  const std::size_t bound = libdeflate_zlib_compress_bound(c, size);
+  out.resize(bound + 4);
+  const std::size_t compressed = libdeflate_zlib_compress(c, input, size, out.data(), bound);
+  if (compressed == 0) throw std::bad_alloc();  // cannot happen with the bound; keep it loud
+  const std::uint32_t sum = hdf5_fletcher32(out.data(), compressed);
+  out.resize(compressed + 4);
+  for (int k = 0; k < 4; ++k) out[compressed + std::size_t(k)] = std::uint8_t(sum >> (8 * k));
+}
+
+}  // namespace skinbank::store::detail

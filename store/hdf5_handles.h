@@ -1,0 +1,94 @@
+#pragma once
+// Internal to skinbank_store: RAII owners for HDF5 ids and the translation of HDF5 failures into
+// StoreError. Every HDF5 call of the store goes through check()/check_id(), so a failure always
+// names the bank file, the object path inside it and what was being done, plus the innermost HDF5
+// message (the one that says why, e.g. "file signature not found").
+#include <hdf5.h>
+
+#include <cstdint>
+#include <string>
+#include <utility>
+
+#include "compute/core/errors.h"
+
+namespace skinbank::store::detail {
+
+//! Turns HDF5's automatic error printing off for the calling thread (the library keeps one error
+//! stack per thread in thread-safe builds), once. Called at every entry into the store.
+void silence_hdf5_errors();
+
+//! Where a failure happened: the bank file and an object path inside it ("/subjects/igea/skin/uvd").
+struct Where {
+  std::string file;
+  std::string object;
+};
+
+//! Throws StoreError "<file>: cannot <what> <object>: <innermost HDF5 message>", or
+//! "checksum mismatch in <object> (<file>)" when the HDF5 error stack reports a failed checksum
+//! (Fletcher32 on a data chunk, or a metadata checksum). Clears the HDF5 error stack.
+[[noreturn]] void fail(const Where& where, const std::string& what);
+
+//! Throws through fail() when status < 0.
+inline void check(herr_t status, const Where& where, const char* what) {
+  if (status < 0) fail(where, what);
+}
+inline htri_t check_tri(htri_t status, const Where& where, const char* what) {
+  if (status < 0) fail(where, what);
+  return status;
+}
+
+//! A non-copyable owner of one HDF5 id, closed with Close. Movable, so it can live in containers.
+template <herr_t (*Close)(hid_t)>
+class Handle {
+ public:
+  Handle() = default;
+  //! Takes ownership of id; \throw StoreError (through fail()) when id < 0, i.e. the call that
+  //! produced it failed.
+  Handle(hid_t id, const Where& where, const char* what) : id_(id) {
+    if (id_ < 0) fail(where, what);
+  }
+  ~Handle() { reset(); }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, H5I_INVALID_HID)) {}
+  Handle& operator=(Handle&& o) noexcept {
+    if (this != &o) {
+      reset();
+      id_ = std::exchange(o.id_, H5I_INVALID_HID);
+    }
+    return *this;
+  }
+  hid_t get() const { return id_; }
+  explicit operator bool() const { return id_ >= 0; }
+  //! Closes now. Errors on close are ignored here (destructors must not throw); call close() where a
+  //! failure matters.
+  void reset() {
+    if (id_ >= 0) {
+      Close(id_);
+      id_ = H5I_INVALID_HID;
+    }
+  }
+  //! Closes and reports a failure (closing a file flushes it, which can fail).
+  void close(const Where& where, const char* what) {
+    if (id_ >= 0) {
+      hid_t id = std::exchange(id_, H5I_INVALID_HID);
+      check(Close(id), where, what);
+    }
+  }
+
+ private:
+  hid_t id_ = H5I_INVALID_HID;
+};
+
+using FileHandle = Handle<H5Fclose>;
+using GroupHandle = Handle<H5Gclose>;
+using DatasetHandle = Handle<H5Dclose>;
+using DataspaceHandle = Handle<H5Sclose>;
+using PlistHandle = Handle<H5Pclose>;
+using TypeHandle = Handle<H5Tclose>;
+using AttributeHandle = Handle<H5Aclose>;
+
+//! A variable-length UTF-8 string type (what h5py writes for str attributes).
+TypeHandle utf8_string_type(const Where& where);
+
+}  // namespace skinbank::store::detail

@@ -1,0 +1,108 @@
+#include "store/writer_lock.h"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <utility>
+
+#include "compute/core/errors.h"
+
+namespace skinbank::store::detail {
+
+namespace {
+
+std::string errno_text() { return std::strerror(errno); }
+
+//! The pid written by the holder, or 0 when the file is (still) empty or unreadable. The holder
+//! writes its pid right after it got the lock, so an empty file is retried briefly.
+long read_holder_pid(int fd) {
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    char buf[32] = {};
+    ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
+    if (n > 0) {
+      char* end = nullptr;
+      long pid = std::strtol(buf, &end, 10);
+      if (end != buf && pid > 0) return pid;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return 0;
+}
+
+}  // namespace
+
+WriterLock WriterLock::acquire(const std::filesystem::path& bank) {
+  const std::filesystem::path lock_path = bank.string() + ".lock";
+  // A releasing writer unlinks the lock file while still holding it; whoever opened that file in the
+  // meantime finds it unlinked after getting the lock and starts over with a fresh file.
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0)
+      throw StoreError("bank " + bank.string() + ": cannot create lock file " + lock_path.string() + ": " +
+                       errno_text());
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      const int err = errno;
+      if (err == EWOULDBLOCK) {
+        const long pid = read_holder_pid(fd);
+        ::close(fd);
+        throw StoreError("bank " + bank.string() + " is locked by " +
+                         (pid > 0 ? "pid " + std::to_string(pid) : std::string("another process")) +
+                         " (another writer has it open; lock file " + lock_path.string() + ")");
+      }
+      ::close(fd);
+      throw StoreError("bank " + bank.string() + ": cannot lock " + lock_path.string() + ": " +
+                       std::strerror(err));
+    }
+    struct stat by_fd {
+    }, by_name{};
+    if (::fstat(fd, &by_fd) != 0 || ::stat(lock_path.c_str(), &by_name) != 0 ||
+        by_fd.st_ino != by_name.st_ino || by_fd.st_dev != by_name.st_dev) {
+      ::close(fd);
+      continue;
+    }
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    if (::ftruncate(fd, 0) != 0 ||
+        ::pwrite(fd, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+      const std::string why = errno_text();
+      ::close(fd);
+      throw StoreError("bank " + bank.string() + ": cannot write lock file " + lock_path.string() + ": " +
+                       why);
+    }
+    WriterLock lock;
+    lock.fd_ = fd;
+    lock.lock_path_ = lock_path;
+    return lock;
+  }
+  throw StoreError("bank " + bank.string() + ": cannot lock " + lock_path.string() +
+                   ": it keeps being replaced");
+}
+
+WriterLock::~WriterLock() { release(); }
+
+WriterLock::WriterLock(WriterLock&& o) noexcept
+    : fd_(std::exchange(o.fd_, -1)), lock_path_(std::move(o.lock_path_)) {}
+
+WriterLock& WriterLock::operator=(WriterLock&& o) noexcept {
+  if (this != &o) {
+    release();
+    fd_ = std::exchange(o.fd_, -1);
+    lock_path_ = std::move(o.lock_path_);
+  }
+  return *this;
+}
+
+void WriterLock::release() noexcept {
+  if (fd_ < 0) return;
+  ::unlink(lock_path_.c_str());  // while still locked: see acquire()
+  ::close(fd_);
+  fd_ = -1;
+}
+
+}  // namespace skinbank::store::detail

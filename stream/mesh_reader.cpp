@@ -1,0 +1,52 @@
+#include "stream/mesh_reader.h"
+
+#include <algorithm>
+#include <cctype>
+
+#include "stream/detail/readers.h"
+
+namespace skinbank::stream {
+
+MeshFormat format_from_extension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext == ".ply") return MeshFormat::Ply;
+  if (ext == ".obj") return MeshFormat::Obj;
+  if (ext == ".stl") return MeshFormat::Stl;
+  throw InvalidInput(path.string() + ": unknown mesh file extension '" + ext +
+                     "' (expected .ply, .obj or .stl)");
+}
+
+std::unique_ptr<MeshReader> MeshReader::open(const std::filesystem::path& path,
+                                             const ReaderOptions& options) {
+  switch (format_from_extension(path)) {
+    case MeshFormat::Ply:
+      return detail::open_ply(path, options);
+    case MeshFormat::Obj:
+      return detail::open_obj(path, options);
+    case MeshFormat::Stl:
+      return detail::open_stl(path, options);
+  }
+  throw InvalidInput(path.string() + ": unknown mesh format");
+}
+
+Mesh read_mesh(const std::filesystem::path& path, const ReaderOptions& options) {
+  auto reader = MeshReader::open(path, options);
+  Mesh mesh;
+  // The count was checked against the file size when the header was parsed, so this is bounded by
+  // the file, not by what the header claims.
+  mesh.vertices.resize(reader->info().vertex_count);
+  std::size_t got = 0;
+  while (got < mesh.vertices.size()) {
+    const std::size_t n = reader->read_vertices(std::span<Vec3f>(mesh.vertices).subspan(got));
+    if (n == 0) break;
+    got += n;
+  }
+  if (got != mesh.vertices.size())
+    throw FormatError(path.string(), "fewer vertices than the header declares");
+  while (reader->read_triangles(mesh.faces, 1 << 16) > 0) {
+  }
+  return mesh;
+}
+
+}  // namespace skinbank::stream

@@ -1,0 +1,4 @@
+# End-to-end tests of the skinbank command on the real data.
+skinbank_add_test(cli_pipeline_test SOURCES cli_pipeline_test.cpp LIBS skinbank_stream skinbank_store nlohmann_json::nlohmann_json)
+target_compile_definitions(cli_pipeline_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(cli_pipeline_test skinbank)

@@ -1,0 +1,232 @@
+// The core pipeline end to end through the skinbank command, on the real scans of ../shared/data:
+// add (automatic landmarks), list, info, replace, exact round trip, exaggeration, transfer, and the
+// errors a user sees for bad input.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "store/bank.h"
+#include "stream/mesh_reader.h"
+#include "tests/common/test_data.h"
+
+namespace skinbank {
+namespace {
+
+struct Outcome {
+  int code = -1;
+  std::string out;  // stdout and stderr
+};
+
+Outcome run(const std::string& args) {
+  const std::string cmd = std::string(SKINBANK_EXE) + " " + args + " 2>&1";
+  Outcome r;
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe.get())) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(pipe.release());
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+Mesh read(const std::filesystem::path& p) { return stream::read_mesh(p); }
+
+double diagonal(const Mesh& m) {
+  Box3f b;
+  for (const Vec3f& p : m.vertices) b.add(p);
+  return b.diagonal();
+}
+
+// One bank with igea and two facefuns faces, shared by the tests of this file (adding igea takes seconds).
+class Pipeline : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir;
+    bank_ = dir_->path() / "bank.h5";
+    for (const auto& [file, id] : {std::pair{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}}) {
+      const Outcome r = run("add " + q(bank_) + " " + q(testing::data_path(file)) + " --id " + id + " --landmarks-out " +
+                        q(dir_->path() / (std::string(id) + "_landmarks.csv")));
+      ASSERT_EQ(r.code, 0) << r.out;
+    }
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static testing::TempDir* dir_;
+  static std::filesystem::path bank_;
+};
+testing::TempDir* Pipeline::dir_ = nullptr;
+std::filesystem::path Pipeline::bank_;
+
+TEST_F(Pipeline, ListAndInfoDescribeTheSubjects) {
+  const Outcome list = run("list " + q(bank_) + " --json");
+  ASSERT_EQ(list.code, 0) << list.out;
+  const auto j = nlohmann::json::parse(list.out);
+  ASSERT_EQ(j.size(), 3u);
+  EXPECT_EQ(j[1]["id"], "igea");
+  EXPECT_EQ(j[1]["vertices"], 134345);
+  EXPECT_EQ(j[1]["triangles"], 268686);
+  const Outcome info = run("info " + q(bank_) + " f26 --json");
+  ASSERT_EQ(info.code, 0) << info.out;
+  const auto i = nlohmann::json::parse(info.out);
+  EXPECT_EQ(i["vertices"], 30204);
+  EXPECT_EQ(i["triangles"], 59697);
+  EXPECT_EQ(i["source_file"], "f26.ply");
+  EXPECT_EQ(i["source_hash"].get<std::string>().rfind("xxh3-64:", 0), 0u);
+  EXPECT_GT(i["mapped_fraction_of_covered"].get<double>(), 0.9);
+  EXPECT_LT(i["fit_rms"].get<double>(), 0.01);
+  EXPECT_EQ(i["parameters"]["landmarks"], "automatic");
+}
+
+TEST_F(Pipeline, RoundTripReproducesEveryMappedIgeaVertex) {
+  const auto out = dir_->path() / "igea_back.ply";
+  const Outcome r = run("reconstitute " + q(bank_) + " --skin igea -o " + q(out));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Mesh scan = read(testing::data_path("igea.ply"));
+  const Mesh back = read(out);
+  ASSERT_EQ(back.vertices.size(), scan.vertices.size());
+  store::Bank bank = store::Bank::open(bank_, store::OpenMode::ReadOnly);
+  store::SubjectReader skin = bank.open_subject("igea");
+  std::vector<SkinTuple> tuples(skin.info().vertex_count);
+  skin.read_skin(0, tuples);
+  const double diag = diagonal(scan);
+  double worst = 0;
+  std::size_t mapped = 0;
+  for (std::size_t i = 0; i < tuples.size(); ++i) {
+    const double e = norm(back.vertices[i] - scan.vertices[i]);
+    if (tuples[i].mapped()) {
+      worst = std::max(worst, e);
+      ++mapped;
+    } else {
+      EXPECT_EQ(e, 0.0) << "unmapped vertex " << i << " must keep its stored position";
+    }
+  }
+  EXPECT_EQ(mapped, skin.info().mapped_count);
+  EXPECT_GT(mapped, 10000u);
+  EXPECT_LT(worst, 1e-5 * diag);
+  // Faces come back in the scan's order, minus those touching unmapped vertices.
+  EXPECT_LT(back.faces.size(), scan.faces.size());
+  EXPECT_GT(back.faces.size(), 0u);
+}
+
+TEST_F(Pipeline, ExaggerationZeroEqualsPlainReconstitution) {
+  const auto plain = dir_->path() / "f26_plain.ply", zero = dir_->path() / "f26_zero.ply";
+  ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin f26 -o " + q(plain)).code, 0);
+  ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin f26 --exaggerate 0 -o " + q(zero)).code, 0);
+  std::ifstream a(plain, std::ios::binary), b(zero, std::ios::binary);
+  const std::string sa((std::istreambuf_iterator<char>(a)), {}), sb((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_FALSE(sa.empty());
+  EXPECT_EQ(sa, sb);
+}
+
+TEST_F(Pipeline, ExaggerationMovesTheFaceAndOneSubjectCenterGivesItBack) {
+  const auto plain = dir_->path() / "m56_plain.ply", ex = dir_->path() / "m56_ex.ply",
+             self = dir_->path() / "m56_self.ply";
+  ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin m56 -o " + q(plain)).code, 0);
+  ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin m56 --exaggerate 0.75 -o " + q(ex)).code, 0);
+  ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin m56 --exaggerate 0.75 --center m56 -o " + q(self)).code, 0);
+  const Mesh a = read(plain), b = read(ex), c = read(self);
+  const double diag = diagonal(a);
+  double moved = 0, self_err = 0;
+  for (std::size_t i = 0; i < a.vertices.size(); ++i) {
+    moved = std::max(moved, double(norm(b.vertices[i] - a.vertices[i])));
+    self_err = std::max(self_err, double(norm(c.vertices[i] - a.vertices[i])));
+  }
+  EXPECT_GT(moved, 1e-3 * diag);      // a caricature differs from the face
+  EXPECT_LT(self_err, 1e-5 * diag);   // against its own center the face is its own caricature
+}
+
+TEST_F(Pipeline, TransferPutsASkinOnAnotherShape) {
+  const auto out = dir_->path() / "m56_with_f26_skin.ply";
+  const Outcome r = run("reconstitute " + q(bank_) + " --skin f26 --shape m56 -o " + q(out));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Mesh t = read(out), f26 = read(testing::data_path("facefuns/f26.ply"));
+  ASSERT_EQ(t.vertices.size(), f26.vertices.size());
+  // Different shape: the result is not f26 itself, but stays at face scale in m56's frame.
+  double diff = 0;
+  for (std::size_t i = 0; i < t.vertices.size(); ++i) diff = std::max(diff, double(norm(t.vertices[i] - f26.vertices[i])));
+  EXPECT_GT(diff, 1e-3 * diagonal(f26));
+  EXPECT_NEAR(diagonal(t), diagonal(f26), 0.3 * diagonal(f26));
+}
+
+TEST_F(Pipeline, DuplicateIdIsAnErrorUnlessReplace) {
+  const auto copy = dir_->path() / "dup.h5";
+  std::filesystem::copy_file(bank_, copy);
+  const Outcome dup = run("add " + q(copy) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26");
+  EXPECT_NE(dup.code, 0);
+  EXPECT_NE(dup.out.find("already exists"), std::string::npos) << dup.out;
+  const Outcome rep = run("add " + q(copy) + " " + q(testing::data_path("facefuns/m66.ply")) + " --id f26 --replace");
+  ASSERT_EQ(rep.code, 0) << rep.out;
+  const auto info = nlohmann::json::parse(run("info " + q(copy) + " f26 --json").out);
+  EXPECT_EQ(info["source_file"], "m66.ply");
+  EXPECT_EQ(nlohmann::json::parse(run("list " + q(copy) + " --json").out).size(), 3u);
+}
+
+TEST_F(Pipeline, FailedAddLeavesTheBankAsItWas) {
+  // A scan whose vertices are fine but whose faces are cut off: add fails after streaming the skin.
+  const auto copy = dir_->path() / "fail.h5";
+  std::filesystem::copy_file(bank_, copy);
+  const auto before = nlohmann::json::parse(run("info " + q(copy) + " igea --json").out);
+  const auto src = testing::data_path("facefuns/f36.ply");
+  const auto cut = dir_->path() / "f36_cut.ply";
+  std::filesystem::copy_file(src, cut);
+  std::filesystem::resize_file(cut, std::filesystem::file_size(src) - 5000);
+  const Outcome r = run("add " + q(copy) + " " + q(cut) + " --id f36");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("f36_cut.ply"), std::string::npos) << r.out;
+  const auto list = nlohmann::json::parse(run("list " + q(copy) + " --json").out);
+  EXPECT_EQ(list.size(), 3u);
+  EXPECT_EQ(nlohmann::json::parse(run("info " + q(copy) + " igea --json").out), before);
+  const auto out = dir_->path() / "after_fail.ply";
+  EXPECT_EQ(run("reconstitute " + q(copy) + " --skin igea -o " + q(out)).code, 0);
+}
+
+TEST_F(Pipeline, GivenLandmarksAreUsedAndCheckedByName) {
+  // The automatic landmarks written by add, fed back as given landmarks, reproduce the fit.
+  const auto lm = dir_->path() / "f26_landmarks.csv";
+  const auto base = dir_->path() / "f26_base.ply";
+  const Outcome ok = run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(lm) + " -o " + q(base));
+  ASSERT_EQ(ok.code, 0) << ok.out;
+  EXPECT_EQ(read(base).faces.size(), 3592u);
+  const auto bad = dir_->path() / "bad.csv";
+  std::ofstream(bad) << "name,x,y,z\nnose_tip,0,0,0\nthird_eye,1,2,3\n";
+  const Outcome e = run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(bad) + " -o " + q(base));
+  EXPECT_NE(e.code, 0);
+  EXPECT_NE(e.out.find("third_eye"), std::string::npos) << e.out;
+  std::ofstream(bad) << "name,x,y,z\nnose_tip,0,0,0\nchin,1,2,3\n";
+  const Outcome few = run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(bad) + " -o " + q(base));
+  EXPECT_NE(few.code, 0);
+  EXPECT_NE(few.out.find("at least 6"), std::string::npos) << few.out;
+}
+
+TEST(Cli, BadInputGivesAClearErrorAndNonZeroExit) {
+  testing::TempDir dir;
+  const auto junk = dir / "junk.ply";
+  std::ofstream(junk) << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n";
+  const Outcome r = run("add " + q(dir / "b.h5") + " " + q(junk));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("junk.ply"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "b.h5")) << "a failed first add must not leave a bank behind";
+  const Outcome missing = run("reconstitute " + q(dir / "none.h5") + " --skin x -o " + q(dir / "o.ply"));
+  EXPECT_NE(missing.code, 0);
+  const auto notbank = dir / "not.h5";
+  std::ofstream(notbank) << "this is not HDF5";
+  const Outcome nb = run("list " + q(notbank));
+  EXPECT_EQ(nb.code, 1);
+  EXPECT_NE(nb.out.find("not.h5"), std::string::npos) << nb.out;
+  const Outcome help = run("reconstitute --help");
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.out.find("--exaggerate"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace skinbank

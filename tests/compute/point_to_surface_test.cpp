@@ -1,0 +1,131 @@
+// Point-to-surface mapping: known tuples are recovered, the round trip is exact, the heuristics pick
+// an inside triangle (method.md "point-to-surface mapping" and "choosing the triangle").
+#include "compute/point_to_surface.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "compute/vertex_normals.h"
+
+namespace skinbank {
+namespace {
+
+// A wavy height field z = 0.1 sin(2x) cos(3y) over [-1, 1]^2, n x n quads split in two.
+NormalMesh wavy_grid(int n) {
+  NormalMesh m;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const float x = -1.f + 2.f * i / n, y = -1.f + 2.f * j / n;
+      m.vertices.push_back({x, y, 0.1f * std::sin(2 * x) * std::cos(3 * y)});
+    }
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const std::uint32_t a = j * (n + 1) + i, b = a + 1, c = a + n + 1, d = c + 1;
+      m.faces.push_back({a, b, d});
+      m.faces.push_back({a, d, c});
+    }
+  m.normals = area_weighted_normals(m.vertices, m.faces);
+  return m;
+}
+
+TEST(PointToSurface, RecoversKnownTuplesExactly) {
+  const NormalMesh m = wavy_grid(12);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uni(0.05, 0.9), off(-0.03, 0.03);
+  std::uniform_int_distribution<std::uint32_t> tri(0, std::uint32_t(m.faces.size() - 1));
+  for (int k = 0; k < 2000; ++k) {
+    const std::uint32_t t = tri(rng);
+    double u = uni(rng), v = uni(rng);
+    if (u + v > 0.95) { u *= 0.5; v *= 0.5; }
+    const double d = off(rng);
+    const Vec3d p = evaluate_tuple(m, t, u, v, d);
+    SkinTupleD got;
+    ASSERT_TRUE(compute_tuple(m, t, p, {}, got));
+    EXPECT_NEAR(got.u, u, 1e-9);
+    EXPECT_NEAR(got.v, v, 1e-9);
+    EXPECT_NEAR(got.d, d, 1e-9);
+    EXPECT_LT(got.error, 1e-12);
+  }
+}
+
+TEST(PointToSurface, ParallelPlaneAloneIsNotExactWithUnequalNormals) {
+  // One triangle whose vertex normals lean differently: the papers' construction leaves an error that
+  // Newton removes (the reason for method.md's decision).
+  NormalMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  m.normals = {normalized(Vec3f{0.3f, 0, 1}), normalized(Vec3f{0, 0.4f, 1}), normalized(Vec3f{-0.2f, -0.1f, 1})};
+  m.faces = {{0, 1, 2}};
+  const Vec3d p = evaluate_tuple(m, 0, 0.3, 0.4, 0.2);
+  SkinTupleD papers, refined;
+  ASSERT_TRUE(parallel_plane_tuple(m, 0, p, papers));
+  ASSERT_TRUE(compute_tuple(m, 0, p, {}, refined));
+  EXPECT_GT(papers.error, 1e-4);
+  EXPECT_LT(refined.error, 1e-12);
+  EXPECT_NEAR(refined.u, 0.3, 1e-10);
+  EXPECT_NEAR(refined.v, 0.4, 1e-10);
+  EXPECT_NEAR(refined.d, 0.2, 1e-10);
+}
+
+TEST(PointToSurface, ParallelPlaneIsExactWithEqualNormals) {
+  NormalMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  const Vec3f n = normalized(Vec3f{0.2f, 0.1f, 1});
+  m.normals = {n, n, n};
+  m.faces = {{0, 1, 2}};
+  const Vec3d p = evaluate_tuple(m, 0, 0.25, 0.5, -0.1);
+  SkinTupleD papers;
+  ASSERT_TRUE(parallel_plane_tuple(m, 0, p, papers));
+  EXPECT_NEAR(papers.u, 0.25, 1e-7);
+  EXPECT_NEAR(papers.v, 0.5, 1e-7);
+  EXPECT_NEAR(papers.d, -0.1, 1e-7);
+}
+
+TEST(PointMapper, MapsPointsAboveTheSurfaceAndRoundTripsThem) {
+  const NormalMesh m = wavy_grid(16);
+  const PointMapper mapper(m);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uni(0.0, 1.0), off(-0.01, 0.01);
+  std::uniform_int_distribution<std::uint32_t> tri(0, std::uint32_t(m.faces.size() - 1));
+  std::vector<std::uint32_t> scratch;
+  int same_triangle = 0;
+  const int n = 3000;
+  for (int k = 0; k < n; ++k) {
+    const std::uint32_t t = tri(rng);
+    double u = uni(rng), v = uni(rng);
+    if (u + v > 1) { u = 1 - u; v = 1 - v; }
+    const Vec3d p = evaluate_tuple(m, t, u, v, off(rng));
+    SkinTupleD got;
+    ASSERT_TRUE(mapper.map(Vec3f(p), got, scratch)) << "point " << k << " unmapped";
+    // The incumbent reconstructs the (float) point to float precision.
+    const Vec3d back = evaluate_tuple(m, got.triangle, got.u, got.v, got.d);
+    EXPECT_LT(norm(back - Vec3d(Vec3f(p))), 1e-6 * mapper.diagonal());
+    // Heuristic 2: barycentrics within [alpha, beta]. (Heuristic 1 keeps an inside incumbent inside, but
+    // by the papers' order an outside incumbent is only replaced when |d| does not grow, so a point next
+    // to an edge may keep a slightly-outside tuple on the neighbour; it still reconstructs exactly.)
+    const MappingOptions defaults;
+    EXPECT_GE(got.u, defaults.alpha);
+    EXPECT_GE(got.v, defaults.alpha);
+    EXPECT_LE(got.u + got.v, defaults.beta);
+    same_triangle += got.triangle == t;
+  }
+  // Points near shared edges may legitimately land on the neighbour; most keep their triangle.
+  EXPECT_GT(same_triangle, n * 9 / 10);
+}
+
+TEST(PointMapper, LeavesFarPointsUnmappedAndCoverageExcludesTheBorder) {
+  const NormalMesh m = wavy_grid(8);
+  const PointMapper mapper(m);
+  std::vector<std::uint32_t> scratch;
+  SkinTupleD got;
+  EXPECT_FALSE(mapper.map({0, 0, 1.0f}, got, scratch));   // far above: |d| over the threshold
+  EXPECT_FALSE(mapper.map({1.5f, 0, 0}, got, scratch));   // beyond the border
+  EXPECT_TRUE(mapper.map({0.1f, 0.2f, 0.01f}, got, scratch));
+  EXPECT_TRUE(mapper.covered({0.1f, 0.2f, 0.01f}));
+  EXPECT_FALSE(mapper.covered({1.02f, 0.f, 0.f}));  // closest point on the boundary
+  EXPECT_TRUE(mapper.covered({0.1f, 0.2f, 0.2f}));   // too far to map, but facing the interior
+}
+
+}  // namespace
+}  // namespace skinbank

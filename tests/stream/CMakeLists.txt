@@ -1,0 +1,6 @@
+skinbank_add_test(ply_reader_test SOURCES ply_reader_test.cpp LIBS skinbank_stream)
+skinbank_add_test(obj_reader_test SOURCES obj_reader_test.cpp LIBS skinbank_stream)
+skinbank_add_test(stl_test SOURCES stl_test.cpp LIBS skinbank_stream)
+skinbank_add_test(writer_test SOURCES writer_test.cpp LIBS skinbank_stream)
+skinbank_add_test(landmarks_test SOURCES landmarks_test.cpp LIBS skinbank_stream)
+skinbank_add_test(malformed_test SOURCES malformed_test.cpp LIBS skinbank_stream)
