@@ -9,3 +9,12 @@ add_executable(make_dense make_dense.cpp)
 target_link_libraries(make_dense PRIVATE skinbank_generators skinbank_stream CLI11::CLI11 TBB::tbb)
 add_executable(degrade_scan degrade_scan.cpp)
 target_link_libraries(degrade_scan PRIVATE skinbank_generators skinbank_stream CLI11::CLI11)
+
+# Google Benchmark microbenchmarks of the per-vertex kernels and PLY parsing; run by hand, not by ctest.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(skinbank_microbenchmarks skin_benchmark.cpp ply_benchmark.cpp)
+  target_link_libraries(skinbank_microbenchmarks PRIVATE skinbank_compute skinbank_stream benchmark::benchmark
+                                                         benchmark::benchmark_main)
+  target_compile_definitions(skinbank_microbenchmarks PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
+endif()

@@ -12,6 +12,7 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "cli/reconstitute_job.h"
 #include "compute/core/errors.h"
 #include "compute/print/print_check.h"
 #include "compute/print/print_units.h"
@@ -38,6 +39,9 @@ struct PrintArgs {
   bool keep_holes = false;
   bool no_check = false;
   int threads = 0;
+  // Bank route: `print bank.h5 --skin id [--shape id] [--exaggerate ef] [--center a,b]`.
+  std::string skin, shape, center;
+  double exaggerate = 0;
 };
 
 std::string fmt(const char* format, double a, double b = 0, double c = 0) {
@@ -46,8 +50,32 @@ std::string fmt(const char* format, double a, double b = 0, double c = 0) {
   return buf;
 }
 
-//! The surface to print, in its own units.
-Mesh load_input(const PrintArgs& a) { return stream::read_mesh(a.input); }
+//! The surface to print, in its own units: a mesh file, or a face reconstituted from a bank (the
+//! reconstitution streams to a temporary PLY beside the output, removed afterwards).
+Mesh load_input(const PrintArgs& a) {
+  const bool bank = fs::path(a.input).extension() == ".h5" || fs::path(a.input).extension() == ".hdf5";
+  if (!bank) {
+    if (!a.skin.empty()) throw InvalidInput("--skin is for a bank input (bank.h5)");
+    return stream::read_mesh(a.input);
+  }
+  if (a.skin.empty()) throw InvalidInput(a.input + ": a bank input needs --skin <subject>");
+  ReconstituteOptions r;
+  r.bank = a.input;
+  r.skin = a.skin;
+  r.shape = a.shape;
+  r.center = a.center;
+  r.exaggerate = a.exaggerate;
+  r.output = fs::path(a.output).parent_path() / (fs::path(a.output).filename().string() + ".source.ply");
+  struct Remove {
+    fs::path p;
+    ~Remove() {
+      std::error_code ec;
+      fs::remove(p, ec);
+    }
+  } remove{r.output};
+  reconstitute_to_file(r);
+  return stream::read_mesh(r.output);
+}
 
 void run_print(const PrintArgs& a) {
   if (a.height.empty() == (a.scale <= 0)) throw InvalidInput("give exactly one of --height and --scale");
@@ -121,7 +149,11 @@ void register_print(CLI::App& app) {
   auto args = std::make_shared<PrintArgs>();
   CLI::App* cmd =
       app.add_subcommand("print", "Make a closed mesh for 3D printing (shell or solid relief), in mm");
-  cmd->add_option("input", args->input, "Surface mesh (.ply, .obj, .stl)")
+  cmd->add_option("--skin", args->skin, "Bank input: subject whose skin is printed");
+  cmd->add_option("--shape", args->shape, "Bank input: subject whose shape is used (default: the skin's)");
+  cmd->add_option("--exaggerate", args->exaggerate, "Bank input: exaggeration factor against the center face");
+  cmd->add_option("--center", args->center, "Bank input: center-face subjects, comma-separated (default: all)");
+  cmd->add_option("input", args->input, "Surface mesh (.ply, .obj, .stl) or a bank (.h5) with --skin")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", args->output, "Output mesh: .stl (binary), .ply or .obj")->required();

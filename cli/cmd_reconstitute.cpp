@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "cli/commands.h"
+#include "cli/reconstitute_job.h"
 #include "cli/common.h"
 #include "cli/subject_frames.h"
 #include "compute/domain.h"
@@ -21,23 +22,15 @@
 namespace skinbank::cli {
 namespace {
 
-struct ReconstituteOptions {
-  std::filesystem::path bank, output;
-  std::string skin, shape, center;
-  double exaggerate = 0;
-  std::size_t chunk = 1 << 16;
-  int threads = 0;
-  bool json = false;
-};
-
 struct Chunk {
   std::uint64_t first = 0;
   std::vector<SkinTuple> tuples;
   std::vector<Vec3f> out;
 };
 
-void run_reconstitute(const ReconstituteOptions& o) {
-  ThreadLimit limit(o.threads);
+}  // namespace
+
+ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   const std::string shape_id = o.shape.empty() ? o.skin : o.shape;
@@ -145,20 +138,34 @@ void run_reconstitute(const ReconstituteOptions& o) {
   }
   writer->finish();
 
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (o.json) {
+  ReconstituteSummary r;
+  r.vertices = nv;
+  r.unmapped = nu;
+  r.triangles = kept;
+  r.triangles_dropped = nf - kept;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+namespace {
+
+void run_reconstitute(const ReconstituteOptions& o, bool json) {
+  ThreadLimit limit(o.threads);
+  const ReconstituteSummary r = reconstitute_to_file(o);
+  if (json) {
     say(nlohmann::json{{"output", o.output.string()},
-                       {"vertices", nv},
-                       {"unmapped_vertices", nu},
-                       {"triangles", kept},
-                       {"triangles_dropped", nf - kept},
-                       {"seconds", seconds}}
+                       {"vertices", r.vertices},
+                       {"unmapped_vertices", r.unmapped},
+                       {"triangles", r.triangles},
+                       {"triangles_dropped", r.triangles_dropped},
+                       {"seconds", r.seconds}}
             .dump(2));
   } else {
     std::ostringstream s;
-    s << "wrote " << o.output.string() << ": " << nv << " vertices (" << nu << " unmapped, at their stored position), "
-      << kept << " of " << nf << " triangles (" << (nf - kept) << " touching unmapped vertices left out) in "
-      << std::setprecision(3) << seconds << " s";
+    s << "wrote " << o.output.string() << ": " << r.vertices << " vertices (" << r.unmapped
+      << " unmapped, at their stored position), " << r.triangles << " of " << (r.triangles + r.triangles_dropped)
+      << " triangles (" << r.triangles_dropped << " touching unmapped vertices left out) in " << std::setprecision(3)
+      << r.seconds << " s";
     say(s.str());
   }
 }
@@ -167,6 +174,7 @@ void run_reconstitute(const ReconstituteOptions& o) {
 
 void register_reconstitute(CLI::App& app) {
   auto o = std::make_shared<ReconstituteOptions>();
+  auto json = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand("reconstitute", "Rebuild a face from a bank skin on a base model");
   cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
   cmd->add_option("--skin", o->skin, "Subject whose skin is used")->required();
@@ -175,10 +183,10 @@ void register_reconstitute(CLI::App& app) {
   cmd->add_option("--center", o->center, "Subjects of the center face, comma-separated (default: all)");
   cmd->add_option("-o,--output", o->output, "Output mesh (.ply, .obj, .stl)")->required();
   cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
-  cmd->add_flag("--json", o->json, "Print the summary as JSON");
   add_threads_option(*cmd, o->threads);
-  cmd->callback([o] {
-    const int rc = run_command("reconstitute", [&] { run_reconstitute(*o); });
+  cmd->add_flag("--json", *json, "Print the summary as JSON");
+  cmd->callback([o, json] {
+    const int rc = run_command("reconstitute", [&] { run_reconstitute(*o, *json); });
     if (rc != 0) throw CLI::RuntimeError(rc);
   });
 }

@@ -5,6 +5,7 @@
 #include <map>
 #include <set>
 
+#include "compute/vertex_clustering.h"
 #include "stream/mesh_reader.h"
 
 namespace skinbank::cli {
@@ -53,6 +54,9 @@ void add_fit_options(CLI::App& cmd, FitJobOptions& o) {
   cmd.add_option("--max-projection", o.fit.max_projection,
                  "Largest refinement move, relative to the fitted template's diagonal (0.04)")
       ->check(CLI::PositiveNumber);
+  cmd.add_option("--proxy-triangles", o.proxy_triangles,
+                 "Size of the scan proxy that refinement casts rays against (1000000; a smaller scan is used as is)")
+      ->check(CLI::PositiveNumber);
   cmd.add_option("--normal-agreement", o.fit.min_normal_agreement,
                  "Minimum |cos| between base normal and hit triangle normal (0.5)")
       ->check(CLI::Range(0.0, 1.0));
@@ -65,31 +69,49 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
   o.auto_landmarks.up = parse_axis(o.up, "--up");
   o.auto_landmarks.front = parse_axis(o.front, "--front");
 
-  // The whole scan is held here for the refinement's ray casts (bounded by the proxy in a later step).
-  Mesh scan;
+  // Refinement casts rays against a proxy of the scan, never the scan itself: one streaming pass gives
+  // the bounds and counts, a second feeds the out-of-core vertex clustering (Lindstrom 2000). A scan of
+  // at most proxy_triangles triangles is its own proxy, exactly.
+  Mesh proxy;
   {
     auto reader = stream::MeshReader::open(o.scan);
     const std::uint64_t nv = reader->info().vertex_count;
     if (nv == 0) throw FormatError(o.scan.string(), "the scan has no vertices");
-    scan.vertices.resize(nv);
-    std::size_t done = 0;
-    if (progress) progress->set_label("reading scan");
-    while (done < nv) {
-      const std::size_t n = reader->read_vertices(std::span(scan.vertices).subspan(done, std::min<std::size_t>(nv - done, 1 << 16)));
-      if (n == 0) throw FormatError(o.scan.string(), "fewer vertices than the header declares");
+    std::vector<Vec3f> vbuf(1 << 16);
+    std::vector<Tri> tbuf;
+    if (progress) progress->set_label("reading scan (bounds)");
+    std::uint64_t done = 0;
+    while (std::size_t n = reader->read_vertices(vbuf)) {
+      for (std::size_t i = 0; i < n; ++i) r.scan_box.add(vbuf[i]);
       done += n;
-      if (progress) progress->advance(n);
     }
-    while (reader->read_triangles(scan.faces, 1 << 16) > 0) {
+    if (done != nv) throw FormatError(o.scan.string(), "fewer vertices than the header declares");
+    std::uint64_t nt = 0;
+    while (true) {
+      tbuf.clear();
+      const std::size_t n = reader->read_triangles(tbuf, 1 << 16);
+      if (n == 0) break;
+      nt += n;
     }
-    if (scan.faces.empty()) throw FormatError(o.scan.string(), "the scan has no triangles");
+    if (nt == 0) throw FormatError(o.scan.string(), "the scan has no triangles");
+    r.scan_vertices = nv;
+    r.scan_triangles = nt;
+    if (progress) progress->set_label("simplifying scan into the refinement proxy");
+    VertexClustering clustering(r.scan_box, nv, nt, ClusteringOptions{o.proxy_triangles});
+    reader->rewind_vertices();
+    reader->rewind_triangles();
+    while (std::size_t n = reader->read_vertices(vbuf)) clustering.add_vertices(std::span(vbuf).first(n));
+    while (true) {
+      tbuf.clear();
+      if (reader->read_triangles(tbuf, 1 << 16) == 0) break;
+      clustering.add_triangles(tbuf);
+    }
+    proxy = clustering.extract();
+    r.proxy_triangles = proxy.faces.size();
   }
-  for (const Vec3f& p : scan.vertices) r.scan_box.add(p);
   r.scan_diagonal = r.scan_box.diagonal();
-  r.scan_vertices = scan.vertices.size();
-  r.scan_triangles = scan.faces.size();
-  if (progress) progress->set_label("building scan BVH");
-  const TriangleScene scene(scan.vertices, scan.faces);
+  if (progress) progress->set_label("building proxy BVH");
+  const TriangleScene scene(proxy.vertices, proxy.faces);
 
   FeatureMatch matches;
   if (o.landmarks) {
@@ -109,7 +131,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
                          " landmarks match the template's feature points; at least 6 are needed");
   } else {
     if (progress) progress->set_label("estimating landmarks (ICP)");
-    const AutoLandmarks a = estimate_landmarks(tmpl.mesh, tmpl.landmark_vertices, scan.vertices, scene, o.auto_landmarks);
+    const AutoLandmarks a = estimate_landmarks(tmpl.mesh, tmpl.landmark_vertices, proxy.vertices, scene, o.auto_landmarks);
     r.automatic = true;
     matches.template_vertices = tmpl.landmark_vertices;
     matches.scan_points = a.points;
@@ -130,6 +152,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
   r.parameters["normal_agreement"] = o.fit.min_normal_agreement;
   r.parameters["rbf_kernel"] = "multiquadric";
   r.parameters["base_levels"] = hierarchy.base_levels();
+  r.parameters["proxy_triangles"] = r.proxy_triangles;
   r.parameters["refined_vertices"] = r.fit.projected;
   r.parameters["kept_rbf_vertices"] = r.fit.kept;
   return r;

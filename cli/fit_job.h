@@ -31,6 +31,7 @@ struct FitJobOptions {
   std::string up = "+y", front = "+z";
   std::string projection = "normal";
   int base_levels = 1;
+  std::uint64_t proxy_triangles = 1'000'000;
   FitOptions fit;
   AutoLandmarkOptions auto_landmarks;
 };
@@ -45,15 +46,17 @@ struct FitJobResult {
   bool automatic = false;
   Box3f scan_box;
   double scan_diagonal = 0;
-  FitDistances distances;  //!< base vertices to the scan (absolute)
+  FitDistances distances;  //!< base vertices to the scan's proxy (the scan itself when it is small)
   std::uint64_t scan_vertices = 0, scan_triangles = 0;
+  std::uint64_t proxy_triangles = 0;  //!< triangles of the scan proxy refinement used
   nlohmann::json parameters;  //!< every option, for the bank
 };
 
 //! Parses an axis such as "+y", "-z", "x" or "0,1,0". \throw InvalidInput.
 Vec3f parse_axis(const std::string& text, const char* option);
 
-//! Reads the scan, finds or reads its landmarks, fits the template. \throw on bad input.
+//! Streams the scan twice (bounds and counts, then the clustering proxy), finds or reads its landmarks,
+//! fits the template against the proxy. Memory: O(8 bytes per scan vertex + proxy). \throw on bad input.
 FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions o,
                      Progress* progress);
 

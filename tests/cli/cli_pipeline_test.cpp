@@ -208,6 +208,22 @@ TEST_F(Pipeline, GivenLandmarksAreUsedAndCheckedByName) {
   EXPECT_NE(few.out.find("at least 6"), std::string::npos) << few.out;
 }
 
+TEST_F(Pipeline, PrintsAnExaggeratedBankFaceAsAClosedSolid) {
+  const auto stl = dir_->path() / "f26_print.stl";
+  const Outcome r = run("print " + q(bank_) + " --skin f26 --exaggerate 0.5 -o " + q(stl) +
+                        " --height 40mm --solid --voxel 0.4mm");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("check passed"), std::string::npos) << r.out;
+  const Mesh m = read(stl);
+  Box3f b;
+  for (const Vec3f& p : m.vertices) b.add(p);
+  EXPECT_NEAR(b.hi.y - b.lo.y, 40.0, 1.0);  // millimetres, within a few voxels
+  EXPECT_FALSE(std::filesystem::exists(dir_->path() / "f26_print.stl.source.ply"));
+  const Outcome no_skin = run("print " + q(bank_) + " -o " + q(stl) + " --height 40mm");
+  EXPECT_NE(no_skin.code, 0);
+  EXPECT_NE(no_skin.out.find("--skin"), std::string::npos) << no_skin.out;
+}
+
 TEST(Cli, BadInputGivesAClearErrorAndNonZeroExit) {
   testing::TempDir dir;
   const auto junk = dir / "junk.ply";
