@@ -1,8 +1,13 @@
 // skinbank render: pictures of meshes (issue 6). Reads each mesh in chunks straight into the vectors
 // the Embree scene then owns, renders one picture per (mesh, view), and writes them as one PNG (a
 // labelled sheet when there is more than one picture).
+//
+// A bank input (.h5 or an HDF5 signature) draws subjects instead of files (--subject, --what): the
+// base model, the scan reconstituted from its skin (the bank stores the skin, not the scan
+// positions), the skin's signed offsets d as a heat map, or which scan vertices are mapped.
 #include <algorithm>
 #include <bit>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -16,7 +21,12 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "compute/core/errors.h"
+#include "compute/domain.h"
+#include "compute/reconstitution.h"
+#include "compute/render/bitmap_font.h"
+#include "compute/render/colormap.h"
 #include "compute/render/renderer.h"
+#include "store/bank.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
 #include "stream/png_writer.h"
@@ -42,6 +52,9 @@ struct RenderArgs {
   std::string landmarks;
   std::string zoom;
   std::string heat, heat_diff, range, heat_label;
+  std::string subjects;       // bank input only: comma-separated subject ids
+  std::string what = "scan";  // bank input only: base, scan, skin-offset, mapping
+  bool absolute = false;      // skin-offset: |d| instead of signed d
   int threads = 0;
 };
 
@@ -164,6 +177,23 @@ LoadedMesh load_mesh(const fs::path& path, Progress& progress) {
   return m;
 }
 
+// Moves every vertex that no face uses onto a vertex that one does. The renderer frames the picture on
+// the extent of all vertices, so the unmapped vertices `reconstitute` keeps (at their place, without
+// faces) would otherwise shrink the drawn face to a small part of the picture. Such vertices are never
+// drawn, so the picture is otherwise unchanged; vertex indices (heat values) stay valid.
+void park_unreferenced_vertices(LoadedMesh& m) {
+  if (m.faces.empty()) return;  // RenderScene reports the empty mesh
+  std::vector<bool> used(m.vertices.size());
+  for (const Tri& t : m.faces)
+    for (std::uint32_t i : t)
+      if (i < used.size()) used[i] = true;  // out-of-range indices are RenderScene's error to report
+  const std::uint32_t anchor = m.faces.front()[0];
+  if (anchor >= m.vertices.size()) return;
+  const Vec3f at = m.vertices[anchor];
+  for (std::size_t i = 0; i < m.vertices.size(); ++i)
+    if (!used[i]) m.vertices[i] = at;
+}
+
 // Per-vertex scalars from a file of raw little-endian float32 values, one per vertex.
 std::vector<float> read_heat_values(const fs::path& path, std::uint64_t vertex_count) {
   std::error_code ec;
@@ -212,6 +242,142 @@ std::vector<float> vertex_distances(const fs::path& mesh, const fs::path& other)
     done += want;
   }
   return distances;
+}
+
+// ---- Bank input -------------------------------------------------------------------------------
+
+enum class BankWhat { Base, Scan, SkinOffset, Mapping };
+
+BankWhat parse_what(const std::string& s) {
+  if (s == "base") return BankWhat::Base;
+  if (s == "scan") return BankWhat::Scan;
+  if (s == "skin-offset") return BankWhat::SkinOffset;
+  if (s == "mapping") return BankWhat::Mapping;
+  throw InvalidInput("--what: '" + s + "' is not base, scan, skin-offset or mapping");
+}
+
+// A bank by its name (.h5) or by the HDF5 signature at the start of the file (a bank with a user
+// block, where the signature sits at 512, 1024, ..., is only recognised by its name).
+bool is_bank_file(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext == ".h5" || ext == ".hdf5") return true;
+  static constexpr char signature[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
+  char head[8] = {};
+  std::ifstream in(path, std::ios::binary);
+  return in.read(head, sizeof head) && std::equal(head, head + 8, signature);
+}
+
+// Per-vertex heat values of a subject, read from its skin in chunks: the offset d (or |d|) with NaN
+// for unmapped vertices (the renderer draws NaN in the plain surface colour), or 1 = mapped /
+// 0 = unmapped.
+std::vector<float> subject_heat(store::SubjectReader& reader, BankWhat what, bool absolute) {
+  const std::uint64_t n = reader.info().vertex_count;
+  std::vector<float> values(n);
+  std::vector<SkinTuple> buffer;
+  for (std::uint64_t first = 0; first < n; first += chunk) {
+    buffer.resize(std::min<std::uint64_t>(chunk, n - first));
+    reader.read_skin(first, buffer);
+    for (std::size_t i = 0; i < buffer.size(); ++i) {
+      const SkinTuple& t = buffer[i];
+      float& v = values[first + i];
+      if (what == BankWhat::Mapping)
+        v = t.mapped() ? 1.f : 0.f;
+      else
+        v = !t.mapped() ? NAN : absolute ? std::abs(t.d) : t.d;
+    }
+  }
+  return values;
+}
+
+// The subject's base model (vertices in the scan frame, faces after base_loop_levels Loop steps).
+LoadedMesh subject_base(const store::SubjectReader& reader) {
+  LoadedMesh m;
+  m.vertices.reserve(reader.base_vertices().size() + 1);  // room for the Embree padding element
+  m.vertices = reader.base_vertices();
+  m.faces = reader.base_faces();
+  return m;
+}
+
+// The scan as the bank holds it: every mapped vertex reconstituted from its skin tuple on the
+// subject's own domain (offset scale 1, identity map: the exact round trip of method.md step 6),
+// every unmapped vertex at its stored original position, and all stored triangles (also those
+// touching unmapped vertices, which `reconstitute` leaves out, so the picture shows the whole scan).
+LoadedMesh subject_scan(const store::Bank& bank, store::SubjectReader& reader, Progress& progress) {
+  const store::SubjectInfo& info = reader.info();
+  const std::string where = bank.path().string() + ": subject '" + info.id + "'";
+  progress.set_label("reconstituting " + info.id);
+  const store::TemplateRecord tmpl = bank.read_template();
+  const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), int(info.domain_levels));
+  if (reader.base_vertices().size() != hierarchy.base_vertex_count())
+    throw StoreError(where + " has " + std::to_string(reader.base_vertices().size()) +
+                     " base vertices; its template and levels give " +
+                     std::to_string(hierarchy.base_vertex_count()));
+  const Reconstitutor rec(hierarchy.domain(reader.base_vertices()), 1.0, SimilarityTransform{});
+
+  const std::uint64_t n = info.vertex_count;
+  LoadedMesh m;
+  m.vertices.reserve(n + 1);
+  // NaN until written: a vertex neither mapped nor in the unmapped list shows up as non-finite below.
+  m.vertices.assign(n, Vec3f{NAN, NAN, NAN});
+  std::vector<SkinTuple> tuples;
+  for (std::uint64_t first = 0; first < n; first += chunk) {
+    tuples.resize(std::min<std::uint64_t>(chunk, n - first));
+    reader.read_skin(first, tuples);
+    rec.evaluate(tuples, std::span<Vec3f>(m.vertices).subspan(first, tuples.size()));
+    progress.advance(tuples.size());
+  }
+  const std::uint64_t unmapped = reader.unmapped_count();
+  std::vector<std::uint32_t> index;
+  std::vector<Vec3f> position;
+  for (std::uint64_t first = 0; first < unmapped; first += chunk) {
+    const std::size_t k = std::min<std::uint64_t>(chunk, unmapped - first);
+    index.resize(k);
+    position.resize(k);
+    reader.read_unmapped(first, index, position);
+    for (std::size_t i = 0; i < k; ++i) {
+      if (index[i] >= n) throw StoreError(where + ": an unmapped vertex index is out of range");
+      m.vertices[index[i]] = rec.place_unmapped(position[i]);
+    }
+  }
+  for (const Vec3f& v : m.vertices)
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
+      throw StoreError(where + ": its unmapped vertex list does not match its skin");
+
+  const std::uint64_t nf = info.triangle_count;
+  m.faces.resize(nf);
+  for (std::uint64_t first = 0; first < nf; first += chunk) {
+    const std::size_t k = std::min<std::uint64_t>(chunk, nf - first);
+    reader.read_faces(first, std::span<Tri>(m.faces).subspan(first, k));
+  }
+  return m;
+}
+
+// The two mapping colours: the ends of the viridis map, as the heat map draws 0 and 1.
+Rgba8 mapping_colour(bool mapped) { return render::to_srgb8(render::viridis(mapped ? 1.f : 0.f)); }
+
+// A two-entry legend in the lower left corner: a swatch per class with its vertex count.
+void draw_mapping_legend(render::Image& image, const store::SubjectInfo& info, Rgba8 background) {
+  const int scale = render::auto_text_scale(std::min(image.width, image.height));
+  const float luminance = 0.2126f * background.r + 0.7152f * background.g + 0.0722f * background.b;
+  render::TextStyle style{{20, 20, 20, 255}, {255, 255, 255, 255}, scale};
+  if (background.a > 127 && luminance < 110.f) style = {{235, 235, 235, 255}, {20, 20, 20, 255}, scale};
+  const std::uint64_t total = std::max<std::uint64_t>(info.vertex_count, 1);
+  const std::uint64_t unmapped = info.vertex_count - info.mapped_count;
+  char mapped_text[96], unmapped_text[96];
+  std::snprintf(mapped_text, sizeof mapped_text, "mapped %llu (%.1f%%)",
+                static_cast<unsigned long long>(info.mapped_count), 100.0 * double(info.mapped_count) / double(total));
+  std::snprintf(unmapped_text, sizeof unmapped_text, "unmapped %llu (%.1f%%)",
+                static_cast<unsigned long long>(unmapped), 100.0 * double(unmapped) / double(total));
+  const int th = render::text_height(scale), swatch = th + 2 * scale, gap = 4 * scale;
+  const int x = gap;
+  int y = int(image.height) - gap - 2 * swatch - gap;
+  for (const auto& [mapped, text] : {std::pair{true, mapped_text}, std::pair{false, unmapped_text}}) {
+    image.fill_rect(x - 1, y - 1, swatch + 2, swatch + 2, style.colour);  // thin frame
+    image.fill_rect(x, y, swatch, swatch, mapping_colour(mapped));
+    render::draw_text(image, x + swatch + gap, y + (swatch - th) / 2, text, style);
+    y += swatch + gap;
+  }
 }
 
 void run_render(const RenderArgs& args) {
@@ -268,13 +434,41 @@ void run_render(const RenderArgs& args) {
   }
   const auto views = parse_views(args.views);
 
-  const std::size_t cells = args.meshes.size() * views.size();
+  // What is drawn: the mesh files, or subjects of one bank.
+  std::vector<std::string> sources = args.meshes;
+  std::optional<store::Bank> bank;
+  BankWhat what = BankWhat::Scan;
+  const bool bank_input = std::any_of(args.meshes.begin(), args.meshes.end(),
+                                      [](const std::string& p) { return is_bank_file(p); });
+  if (bank_input) {
+    if (args.meshes.size() != 1) throw InvalidInput("render: give one bank, or mesh files, not both or several banks");
+    if (!args.heat.empty() || !args.heat_diff.empty())
+      throw InvalidInput("--heat and --heat-diff apply to mesh files; for a bank use --what skin-offset");
+    what = parse_what(args.what);
+    if (what == BankWhat::Mapping && !args.range.empty())
+      throw InvalidInput("--range does not apply to --what mapping (two classes)");
+    bank = store::Bank::open(args.meshes.front(), store::OpenMode::ReadOnly);
+    sources = split(args.subjects, ',');
+    std::erase(sources, std::string());
+    if (sources.empty()) {
+      std::string held;
+      for (const auto& id : bank->list()) held += (held.empty() ? "" : ", ") + id;
+      throw InvalidInput("render: a bank needs --subject ID (" + args.meshes.front() + " holds: " +
+                         (held.empty() ? "no subjects" : held) + ")");
+    }
+    for (const auto& id : sources)
+      if (!bank->contains(id)) throw InvalidInput("--subject: no subject '" + id + "' in " + args.meshes.front());
+  } else if (!args.subjects.empty() || args.what != "scan" || args.absolute) {
+    throw InvalidInput("--subject, --what and --abs need a bank input (.h5)");
+  }
+
+  const std::size_t cells = sources.size() * views.size();
   std::vector<std::string> labels;
   if (!args.labels.empty()) {
     labels = split(args.labels, ',');
     if (labels.size() != cells)
       throw InvalidInput("--labels: " + std::to_string(labels.size()) + " labels for " +
-                         std::to_string(cells) + " pictures (" + std::to_string(args.meshes.size()) +
+                         std::to_string(cells) + " pictures (" + std::to_string(sources.size()) +
                          " meshes x " + std::to_string(views.size()) + " views)");
   }
   render::SheetOptions sheet;
@@ -291,9 +485,38 @@ void run_render(const RenderArgs& args) {
   }
 
   // Heat values first (they need only vertices), so several meshes can share one colour range.
-  std::vector<std::vector<float>> heat(args.meshes.size());
-  if (!args.heat.empty() || !args.heat_diff.empty()) {
-    for (std::size_t m = 0; m < args.meshes.size(); ++m) {
+  std::vector<std::vector<float>> heat(sources.size());
+  if (bank && what != BankWhat::Base && what != BankWhat::Scan) {
+    for (std::size_t m = 0; m < sources.size(); ++m) {
+      store::SubjectReader reader = bank->open_subject(sources[m]);
+      heat[m] = subject_heat(reader, what, args.absolute);
+    }
+    if (what == BankWhat::Mapping) {
+      base.heat.min = 0.f;
+      base.heat.max = 1.f;
+      base.heat.colour_bar = false;  // a two-colour legend instead (draw_mapping_legend)
+    } else if (!base.heat.min || !base.heat.max) {
+      // Signed offsets: symmetric about 0, so the middle of the colour map is the base surface. The
+      // extent is the 99th percentile of |d|, not the maximum: a few large offsets at folds and
+      // borders would otherwise squeeze the detail into one colour (larger values are clamped).
+      std::vector<float> magnitudes;
+      for (const auto& values : heat)
+        for (float v : values)
+          if (std::isfinite(v)) magnitudes.push_back(std::abs(v));
+      float extent = 0;
+      if (!magnitudes.empty()) {
+        const auto at = magnitudes.begin() + std::ptrdiff_t(0.99 * double(magnitudes.size() - 1));
+        std::nth_element(magnitudes.begin(), at, magnitudes.end());
+        extent = *at;
+      }
+      if (!base.heat.min) base.heat.min = args.absolute ? 0.f : -extent;
+      if (!base.heat.max) base.heat.max = extent;
+    }
+    // The bank records no unit names: offsets are in the subject's scan units.
+    if (base.heat.label.empty() && what == BankWhat::SkinOffset)
+      base.heat.label = args.absolute ? "|d|, scan units" : "d, scan units";
+  } else if (!args.heat.empty() || !args.heat_diff.empty()) {
+    for (std::size_t m = 0; m < sources.size(); ++m) {
       if (!args.heat_diff.empty()) {
         heat[m] = vertex_distances(args.meshes[m], args.heat_diff);
       } else {
@@ -317,18 +540,27 @@ void run_render(const RenderArgs& args) {
 
   std::vector<render::Image> images;
   Progress progress("reading", 0);
-  for (std::size_t m = 0; m < args.meshes.size(); ++m) {
-    const fs::path path = args.meshes[m];
-    LoadedMesh loaded = load_mesh(path, progress);
-    const render::RenderScene scene(std::move(loaded.vertices), std::move(loaded.faces));
+  for (std::size_t m = 0; m < sources.size(); ++m) {
+    const fs::path path = sources[m];
+    std::optional<store::SubjectInfo> subject;
+    LoadedMesh loaded;
+    if (bank) {
+      store::SubjectReader reader = bank->open_subject(sources[m]);
+      subject = reader.info();
+      loaded = what == BankWhat::Base ? subject_base(reader) : subject_scan(*bank, reader, progress);
+    } else {
+      loaded = load_mesh(path, progress);
+    }
     render::RenderOptions o = base;
     o.heat.values = heat[m];
     for (const auto& l : vertex_landmarks) {
-      if (l.vertex >= scene.vertex_count())
+      if (l.vertex >= loaded.vertices.size())
         throw InvalidInput("--landmarks: " + l.name + " is vertex " + std::to_string(l.vertex) + " but " +
-                           path.string() + " has " + std::to_string(scene.vertex_count()) + " vertices");
-      o.landmarks.push_back({l.name, scene.vertices()[l.vertex]});
+                           path.string() + " has " + std::to_string(loaded.vertices.size()) + " vertices");
+      o.landmarks.push_back({l.name, loaded.vertices[l.vertex]});
     }
+    park_unreferenced_vertices(loaded);
+    const render::RenderScene scene(std::move(loaded.vertices), std::move(loaded.faces));
     if (zoom && !zoom_landmark.empty()) {
       const auto it = std::find_if(o.landmarks.begin(), o.landmarks.end(),
                                    [&](const render::Landmark& l) { return l.name == zoom_landmark; });
@@ -344,8 +576,10 @@ void run_render(const RenderArgs& args) {
       progress.set_label("rendering " + path.filename().string() + " (" + view.name + ")");
       o.view = view;
       images.push_back(render::render(scene, o));
+      if (bank && what == BankWhat::Mapping) draw_mapping_legend(images.back(), *subject, o.background);
       if (args.labels.empty()) {
-        std::string label = args.meshes.size() > 1 ? path.stem().string() : "";
+        const std::string name = bank ? sources[m] : path.stem().string();
+        std::string label = sources.size() > 1 ? name : "";
         if (views.size() > 1) label += (label.empty() ? "" : " ") + view.name;
         labels.push_back(label);
       }
@@ -372,7 +606,7 @@ void register_render(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd =
       app.add_subcommand("render", "Render meshes to a PNG picture (shaded, heat map, landmarks, sheets)");
-  cmd->add_option("meshes", args->meshes, "Mesh files (.ply, .obj, .stl)")
+  cmd->add_option("meshes", args->meshes, "Mesh files (.ply, .obj, .stl), or one skin bank (.h5)")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", args->output, "Output PNG")->required();
@@ -409,6 +643,15 @@ void register_render(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--range", args->range, "Heat colour range min,max (default: the values' min and max)");
   cmd->add_option("--heat-label", args->heat_label, "Text above the colour bar");
+  cmd->add_option("--subject", args->subjects,
+                  "Bank input: subject ids to draw, comma-separated (one picture each)");
+  cmd->add_option(
+      "--what", args->what,
+      "Bank input: base (the base model), scan (default: the scan reconstituted from its skin, all "
+      "stored triangles), skin-offset (the scan coloured by the signed offset d in the subject's scan "
+      "units, range +-(99th percentile of |d|) unless --range; unmapped vertices and their triangles in the plain grey "
+      "surface colour), mapping (the scan with mapped vertices yellow, unmapped purple, and a legend)");
+  cmd->add_flag("--abs", args->absolute, "Bank input, --what skin-offset: colour by |d| instead of d");
   add_threads_option(*cmd, args->threads);
   cmd->callback([args] {
     const int code = run_command("render", [&] { run_render(*args); });

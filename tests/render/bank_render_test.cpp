@@ -1,0 +1,169 @@
+// skinbank render on a bank input (issue 6): a small real bank is made with `skinbank add` on a
+// facefuns face, then its subject is drawn as base model and as mapping picture through the command.
+#include <gtest/gtest.h>
+#include <png.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "tests/common/test_data.h"
+
+namespace skinbank {
+namespace {
+
+struct Outcome {
+  int code = -1;
+  std::string out;  // stdout and stderr
+};
+
+Outcome run(const std::string& args) {
+  const std::string cmd = std::string(SKINBANK_EXE) + " " + args + " 2>&1";
+  Outcome r;
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe.get())) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(pipe.release());
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+struct Png {
+  std::uint32_t width = 0, height = 0;
+  std::vector<std::uint8_t> rgba;
+};
+
+Png read_png(const std::filesystem::path& path) {
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&image, path.c_str())) throw std::runtime_error(image.message);
+  image.format = PNG_FORMAT_RGBA;
+  Png out;
+  out.width = image.width;
+  out.height = image.height;
+  out.rgba.resize(PNG_IMAGE_SIZE(image));
+  if (!png_image_finish_read(&image, nullptr, out.rgba.data(), 0, nullptr)) throw std::runtime_error(image.message);
+  return out;
+}
+
+// One bank with f26 for all tests of this file (adding takes about a second).
+class BankRender : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir;
+    const Outcome add = run("add " + q(bank()) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26");
+    ASSERT_EQ(add.code, 0) << add.out;
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static std::filesystem::path bank() { return *dir_ / "bank.h5"; }
+  static std::filesystem::path file(const std::string& name) { return *dir_ / name; }
+
+ private:
+  static testing::TempDir* dir_;
+};
+testing::TempDir* BankRender::dir_ = nullptr;
+
+// Lit colours of the two mapping classes (viridis ends, yellow and dark purple), by hue only.
+bool yellowish(const std::uint8_t* p) { return p[3] > 200 && p[0] > 120 && p[1] > 100 && p[2] < p[1] / 2; }
+bool purplish(const std::uint8_t* p) { return p[3] > 200 && p[2] > p[1] + 20 && p[0] > p[1] + 10; }
+
+TEST_F(BankRender, MappingPictureShowsMappedAndUnmappedColoursOnTheFace) {
+  const auto out = file("mapping.png");
+  const Outcome r = run("render " + q(bank()) + " --subject f26 --what mapping --size 320x240 --aa 1 -o " + q(out));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Png png = read_png(out);
+  EXPECT_EQ(png.width, 320u);
+  EXPECT_EQ(png.height, 240u);
+  // Count only the upper two thirds: the legend in the lower left corner has both colours anyway.
+  std::size_t yellow = 0, purple = 0;
+  for (std::uint32_t y = 0; y < png.height * 2 / 3; ++y)
+    for (std::uint32_t x = 0; x < png.width; ++x) {
+      const std::uint8_t* p = &png.rgba[(std::size_t(y) * png.width + x) * 4];
+      yellow += yellowish(p);
+      purple += purplish(p);
+    }
+  // f26 is about half mapped (the face) and half unmapped (scalp, ears, neck).
+  EXPECT_GT(yellow, 2000u);
+  EXPECT_GT(purple, 500u);
+}
+
+TEST_F(BankRender, BasePictureHasTheAskedSizeAndNoHeatColours) {
+  const auto out = file("base.png");
+  const Outcome r = run("render " + q(bank()) + " --subject f26 --what base --size 200x160 --aa 1 -o " + q(out));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Png png = read_png(out);
+  EXPECT_EQ(png.width, 200u);
+  EXPECT_EQ(png.height, 160u);
+  std::size_t covered = 0, coloured = 0;
+  for (std::size_t i = 0; i < png.rgba.size(); i += 4) {
+    const std::uint8_t* p = &png.rgba[i];
+    covered += p[3] == 255;
+    coloured += yellowish(p) || purplish(p);
+  }
+  EXPECT_GT(covered, 200u * 160u / 5);  // the base model fills a good part of the frame
+  EXPECT_EQ(coloured, 0u);              // plain grey surface
+}
+
+TEST_F(BankRender, ScanAndSkinOffsetPicturesRender) {
+  for (const char* what : {"scan", "skin-offset"}) {
+    const auto out = file(std::string(what) + ".png");
+    const Outcome r =
+        run("render " + q(bank()) + " --subject f26 --what " + what + " --size 160 --aa 1 -o " + q(out));
+    ASSERT_EQ(r.code, 0) << what << ": " << r.out;
+    const Png png = read_png(out);
+    EXPECT_EQ(png.width, 160u) << what;
+    EXPECT_EQ(png.height, 160u) << what;
+  }
+}
+
+// A reconstituted mesh keeps its unmapped vertices without faces; the picture is framed on what is
+// drawn, so the face fills the frame (margin 5% per side) instead of the scan's whole extent.
+TEST_F(BankRender, ReconstitutedFaceIsFramedOnItsDrawnPart) {
+  const auto mesh = file("f26_back.ply");
+  const Outcome rec = run("reconstitute " + q(bank()) + " --skin f26 -o " + q(mesh));
+  ASSERT_EQ(rec.code, 0) << rec.out;
+  const auto out = file("f26_back.png");
+  const Outcome r = run("render " + q(mesh) + " --size 200 --aa 1 -o " + q(out));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Png png = read_png(out);
+  std::uint32_t x0 = png.width, x1 = 0, y0 = png.height, y1 = 0;
+  for (std::uint32_t y = 0; y < png.height; ++y)
+    for (std::uint32_t x = 0; x < png.width; ++x)
+      if (png.rgba[(std::size_t(y) * png.width + x) * 4 + 3] > 0) {
+        x0 = std::min(x0, x);
+        x1 = std::max(x1, x);
+        y0 = std::min(y0, y);
+        y1 = std::max(y1, y);
+      }
+  ASSERT_LE(x0, x1);
+  EXPECT_GE(std::max(x1 - x0, y1 - y0) + 1, 170u);  // 90% of 200 px, less a little for shading
+}
+
+TEST_F(BankRender, MissingSubjectIsAnErrorListingTheBanksSubjects) {
+  const Outcome none = run("render " + q(bank()) + " --what mapping -o " + q(file("none.png")));
+  EXPECT_EQ(none.code, 1);
+  EXPECT_NE(none.out.find("needs --subject"), std::string::npos) << none.out;
+  EXPECT_NE(none.out.find("f26"), std::string::npos) << none.out;
+  const Outcome unknown = run("render " + q(bank()) + " --subject nobody -o " + q(file("nobody.png")));
+  EXPECT_EQ(unknown.code, 1);
+  EXPECT_NE(unknown.out.find("no subject 'nobody'"), std::string::npos) << unknown.out;
+  const Outcome bad = run("render " + q(bank()) + " --subject f26 --what colours -o " + q(file("bad.png")));
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.out.find("--what"), std::string::npos) << bad.out;
+  EXPECT_FALSE(std::filesystem::exists(file("none.png")));
+}
+
+}  // namespace
+}  // namespace skinbank
