@@ -224,6 +224,19 @@ TEST_F(Pipeline, PrintsAnExaggeratedBankFaceAsAClosedSolid) {
   EXPECT_NE(no_skin.out.find("--skin"), std::string::npos) << no_skin.out;
 }
 
+TEST_F(Pipeline, CylindricalRefinementFitsTheFaceToo) {
+  const auto base = dir_->path() / "m56_cyl.ply";
+  const Outcome r = run("fit " + q(testing::data_path("facefuns/m56.ply")) + " --projection cylindrical -o " + q(base));
+  ASSERT_EQ(r.code, 0) << r.out;
+  // "fit RMS <x> / max <y> of the scan diagonal; refined <n>, kept <k>"
+  const auto at = r.out.find("fit RMS ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  EXPECT_LT(std::stod(r.out.substr(at + 8)), 0.01) << r.out;
+  const auto refined = r.out.find("refined ");
+  ASSERT_NE(refined, std::string::npos);
+  EXPECT_GT(std::stoi(r.out.substr(refined + 8)), 1500) << r.out;  // of 1833 base vertices
+}
+
 TEST(Cli, BadInputGivesAClearErrorAndNonZeroExit) {
   testing::TempDir dir;
   const auto junk = dir / "junk.ply";
