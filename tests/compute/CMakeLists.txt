@@ -1,5 +1,5 @@
-skinbank_add_test(loop_subdivision_test SOURCES loop_subdivision_test.cpp LIBS skinbank_compute)
-skinbank_add_test(vertex_normals_test SOURCES vertex_normals_test.cpp LIBS skinbank_compute)
+skinbank_add_test(loop_subdivision_test SOURCES loop_subdivision_test.cpp LIBS skinbank_compute skinbank_stream)
+skinbank_add_test(vertex_normals_test SOURCES vertex_normals_test.cpp LIBS skinbank_compute skinbank_stream)
 skinbank_add_test(similarity_test SOURCES similarity_test.cpp LIBS skinbank_compute)
 skinbank_add_test(rbf_deformation_test SOURCES rbf_deformation_test.cpp LIBS skinbank_compute)
 skinbank_add_test(point_to_surface_test SOURCES point_to_surface_test.cpp LIBS skinbank_compute)

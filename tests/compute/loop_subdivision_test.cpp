@@ -12,37 +12,14 @@
 #include <string>
 
 #include "compute/core/errors.h"
+#include "stream/mesh_reader.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
 namespace {
 
-// Minimal reader for the template OBJ ("v x y z", "f a/b c/d e/f", 1-based); stands in for
-// stream::read_mesh so that these tests depend on compute only.
-Mesh read_template() {
-  std::ifstream in(testing::data_path("canonical_face_model.obj"));
-  Mesh mesh;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream s(line);
-    std::string tag;
-    s >> tag;
-    if (tag == "v") {
-      Vec3f p;
-      s >> p.x >> p.y >> p.z;
-      mesh.vertices.push_back(p);
-    } else if (tag == "f") {
-      Tri t;
-      for (auto& i : t) {
-        std::string corner;
-        s >> corner;
-        i = static_cast<std::uint32_t>(std::stoul(corner.substr(0, corner.find('/'))) - 1);
-      }
-      mesh.faces.push_back(t);
-    }
-  }
-  return mesh;
-}
+// The default template, read with the project's own OBJ reader.
+Mesh read_template() { return stream::read_mesh(testing::data_path("canonical_face_model.obj")); }
 
 Mesh icosahedron() {
   const float p = (1.f + std::sqrt(5.f)) / 2.f;

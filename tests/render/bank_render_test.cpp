@@ -13,29 +13,15 @@
 #include <string>
 #include <vector>
 
+#include "tests/common/run_skinbank.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
 namespace {
 
-struct Outcome {
-  int code = -1;
-  std::string out;  // stdout and stderr
-};
-
-Outcome run(const std::string& args) {
-  const std::string cmd = std::string(SKINBANK_EXE) + " " + args + " 2>&1";
-  Outcome r;
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), pipe.get())) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(pipe.release());
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-std::string q(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+using testing::Outcome;
+using testing::q;
+using testing::run;
 
 struct Png {
   std::uint32_t width = 0, height = 0;
