@@ -5,6 +5,8 @@
 // A bank input (.h5 or an HDF5 signature) draws subjects instead of files (--subject, --what): the
 // base model, the scan reconstituted from its skin (the bank stores the skin, not the scan
 // positions), the skin's signed offsets d as a heat map, or which scan vertices are mapped.
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <bit>
 #include <cctype>
@@ -20,6 +22,7 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "compute/embree_scene.h"
 #include "compute/core/errors.h"
 #include "compute/domain.h"
 #include "compute/reconstitution.h"
@@ -51,7 +54,7 @@ struct RenderArgs {
   std::string labels;
   std::string landmarks;
   std::string zoom;
-  std::string heat, heat_diff, range, heat_label;
+  std::string heat, heat_diff, heat_distance, range, heat_label;
   std::string subjects;       // bank input only: comma-separated subject ids
   std::string what = "scan";  // bank input only: base, scan, skin-offset, mapping
   bool absolute = false;      // skin-offset: |d| instead of signed d
@@ -210,6 +213,28 @@ std::vector<float> read_heat_values(const fs::path& path, std::uint64_t vertex_c
   // The file is little-endian IEEE float32, read as is.
   static_assert(sizeof(float) == 4 && std::endian::native == std::endian::little);
   return values;
+}
+
+// Per-vertex distance from a mesh to the closest point of another surface (e.g. a base model or a
+// reconstitution against its scan): an Embree BVH over that surface, the mesh's vertices streamed.
+std::vector<float> surface_distances(const fs::path& mesh, const fs::path& surface) {
+  const Mesh target = stream::read_mesh(surface);
+  if (target.faces.empty()) throw InvalidInput("--heat-distance: " + surface.string() + " has no triangles");
+  const TriangleScene scene(target.vertices, target.faces);
+  auto reader = stream::MeshReader::open(mesh);
+  const std::uint64_t n = reader->info().vertex_count;
+  std::vector<float> distances(n);
+  std::uint64_t done = 0;
+  std::vector<Vec3f> buf(std::min<std::uint64_t>(chunk, std::max<std::uint64_t>(n, 1)));
+  while (done < n) {
+    const std::size_t k = reader->read_vertices(buf);
+    if (k == 0) throw FormatError(mesh.string(), "fewer vertices than the header declares");
+    tbb::parallel_for(std::size_t(0), k, [&](std::size_t i) {
+      distances[done + i] = scene.closest_point(buf[i], INFINITY).distance;
+    });
+    done += k;
+  }
+  return distances;
 }
 
 // Per-vertex distance |v_i - w_i| between a mesh and another with the same vertex order (e.g. two
@@ -383,8 +408,8 @@ void draw_mapping_legend(render::Image& image, const store::SubjectInfo& info, R
 void run_render(const RenderArgs& args) {
   const ThreadLimit limit(args.threads);
   const auto started = std::chrono::steady_clock::now();
-  if (!args.heat.empty() && !args.heat_diff.empty())
-    throw InvalidInput("--heat and --heat-diff exclude each other");
+  if (int(!args.heat.empty()) + int(!args.heat_diff.empty()) + int(!args.heat_distance.empty()) > 1)
+    throw InvalidInput("--heat, --heat-diff and --heat-distance exclude each other");
 
   render::RenderOptions base;
   std::tie(base.width, base.height) = parse_size(args.size, "--size");
@@ -442,8 +467,8 @@ void run_render(const RenderArgs& args) {
                                       [](const std::string& p) { return is_bank_file(p); });
   if (bank_input) {
     if (args.meshes.size() != 1) throw InvalidInput("render: give one bank, or mesh files, not both or several banks");
-    if (!args.heat.empty() || !args.heat_diff.empty())
-      throw InvalidInput("--heat and --heat-diff apply to mesh files; for a bank use --what skin-offset");
+    if (!args.heat.empty() || !args.heat_diff.empty() || !args.heat_distance.empty())
+      throw InvalidInput("--heat, --heat-diff and --heat-distance apply to mesh files; for a bank use --what skin-offset");
     what = parse_what(args.what);
     if (what == BankWhat::Mapping && !args.range.empty())
       throw InvalidInput("--range does not apply to --what mapping (two classes)");
@@ -515,9 +540,11 @@ void run_render(const RenderArgs& args) {
     // The bank records no unit names: offsets are in the subject's scan units.
     if (base.heat.label.empty() && what == BankWhat::SkinOffset)
       base.heat.label = args.absolute ? "|d|, scan units" : "d, scan units";
-  } else if (!args.heat.empty() || !args.heat_diff.empty()) {
+  } else if (!args.heat.empty() || !args.heat_diff.empty() || !args.heat_distance.empty()) {
     for (std::size_t m = 0; m < sources.size(); ++m) {
-      if (!args.heat_diff.empty()) {
+      if (!args.heat_distance.empty()) {
+        heat[m] = surface_distances(args.meshes[m], args.heat_distance);
+      } else if (!args.heat_diff.empty()) {
         heat[m] = vertex_distances(args.meshes[m], args.heat_diff);
       } else {
         const auto reader = stream::MeshReader::open(args.meshes[m]);
@@ -536,6 +563,7 @@ void run_render(const RenderArgs& args) {
       if (!base.heat.max && std::isfinite(hi)) base.heat.max = hi;
     }
     if (base.heat.label.empty() && !args.heat_diff.empty()) base.heat.label = "distance";
+    if (base.heat.label.empty() && !args.heat_distance.empty()) base.heat.label = "distance to surface";
   }
 
   std::vector<render::Image> images;
@@ -640,6 +668,9 @@ void register_render(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--heat-diff", args->heat_diff,
                   "Heat map of per-vertex distance to this mesh (same vertex count and order)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--heat-distance", args->heat_distance,
+                  "Heat map of each vertex's distance to this surface (e.g. the scan; any connectivity)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--range", args->range, "Heat colour range min,max (default: the values' min and max)");
   cmd->add_option("--heat-label", args->heat_label, "Text above the colour bar");

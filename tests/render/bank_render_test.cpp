@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "stream/mesh_reader.h"
+#include "stream/mesh_writer.h"
 #include "tests/common/run_skinbank.h"
 #include "tests/common/test_data.h"
 
@@ -149,6 +151,44 @@ TEST_F(BankRender, MissingSubjectIsAnErrorListingTheBanksSubjects) {
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.out.find("--what"), std::string::npos) << bad.out;
   EXPECT_FALSE(std::filesystem::exists(file("none.png")));
+}
+
+}  // namespace
+}  // namespace skinbank
+
+namespace skinbank {
+namespace {
+
+// Distance to a surface: a base model against its own scan is near zero nearly everywhere (dark end of
+// the map), and the same base against a scan moved away is far (yellow end) everywhere.
+TEST(RenderHeatDistance, ColoursVerticesByDistanceToAnotherSurface) {
+  testing::TempDir dir;
+  const auto base = dir / "base.ply";
+  ASSERT_EQ(run("fit " + q(testing::data_path("facefuns/f26.ply")) + " -o " + q(base)).code, 0);
+  Mesh far = stream::read_mesh(testing::data_path("facefuns/f26.ply"));
+  for (Vec3f& p : far.vertices) p.z -= 100.f;  // millimetres: far behind the face
+  const auto far_path = dir / "far.ply";
+  stream::write_mesh(far_path, far);
+  const auto near_png = dir / "near.png", far_png = dir / "far.png";
+  const std::string common = " --size 200x200 --aa 1 --range 0,50 ";
+  ASSERT_EQ(run("render " + q(base) + common + "--heat-distance " + q(testing::data_path("facefuns/f26.ply")) +
+                " -o " + q(near_png)).code, 0);
+  ASSERT_EQ(run("render " + q(base) + common + "--heat-distance " + q(far_path) + " -o " + q(far_png)).code, 0);
+  auto count = [](const Png& png, bool (*pred)(const std::uint8_t*)) {
+    std::size_t n = 0;
+    for (std::uint32_t y = 0; y < png.height; ++y)
+      for (std::uint32_t x = 0; x < png.width * 3 / 4; ++x)  // left of the colour bar
+        n += pred(&png.rgba[(std::size_t(y) * png.width + x) * 4]);
+    return n;
+  };
+  const Png a = read_png(near_png), b = read_png(far_png);
+  EXPECT_GT(count(a, purplish), 3000u);
+  EXPECT_LT(count(a, yellowish), 200u);
+  EXPECT_GT(count(b, yellowish), 3000u);
+  const Outcome both = run("render " + q(base) + " --heat-distance " + q(far_path) + " --heat-diff " + q(far_path) +
+                           " -o " + q(dir / "x.png"));
+  EXPECT_NE(both.code, 0);
+  EXPECT_NE(both.out.find("exclude each other"), std::string::npos) << both.out;
 }
 
 }  // namespace
