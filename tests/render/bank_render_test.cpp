@@ -17,6 +17,7 @@
 #include "stream/mesh_writer.h"
 #include "tests/common/run_skinbank.h"
 #include "tests/common/test_data.h"
+#include "tests/render/read_png.h"
 
 namespace skinbank {
 namespace {
@@ -25,23 +26,8 @@ using testing::Outcome;
 using testing::q;
 using testing::run;
 
-struct Png {
-  std::uint32_t width = 0, height = 0;
-  std::vector<std::uint8_t> rgba;
-};
-
-Png read_png(const std::filesystem::path& path) {
-  png_image image{};
-  image.version = PNG_IMAGE_VERSION;
-  if (!png_image_begin_read_from_file(&image, path.c_str())) throw std::runtime_error(image.message);
-  image.format = PNG_FORMAT_RGBA;
-  Png out;
-  out.width = image.width;
-  out.height = image.height;
-  out.rgba.resize(PNG_IMAGE_SIZE(image));
-  if (!png_image_finish_read(&image, nullptr, out.rgba.data(), 0, nullptr)) throw std::runtime_error(image.message);
-  return out;
-}
+using testing::Png;
+using testing::read_png;
 
 // One bank with f26 for all tests of this file (adding takes about a second).
 class BankRender : public ::testing::Test {

@@ -8,30 +8,14 @@
 #include "stream/mesh_reader.h"
 #include "stream/png_writer.h"
 #include "tests/common/test_data.h"
+#include "tests/render/read_png.h"
 #include "tests/render/test_meshes.h"
 
 namespace skinbank::render {
 namespace {
 
-struct ReadPng {
-  std::uint32_t width = 0, height = 0;
-  std::vector<std::uint8_t> rgba;
-};
-
-// Reads an 8-bit RGBA PNG with libpng's simplified API.
-ReadPng read_png(const std::filesystem::path& path) {
-  png_image image{};
-  image.version = PNG_IMAGE_VERSION;
-  if (!png_image_begin_read_from_file(&image, path.c_str())) throw std::runtime_error(image.message);
-  image.format = PNG_FORMAT_RGBA;
-  ReadPng out;
-  out.width = image.width;
-  out.height = image.height;
-  out.rgba.resize(PNG_IMAGE_SIZE(image));
-  if (!png_image_finish_read(&image, nullptr, out.rgba.data(), 0, nullptr))
-    throw std::runtime_error(image.message);
-  return out;
-}
+using ReadPng = skinbank::testing::Png;
+using skinbank::testing::read_png;
 
 TEST(RenderPng, WrittenPictureReadsBackWithItsSizeAndPixels) {
   testing::TempDir dir;
