@@ -55,7 +55,7 @@ void add_fit_options(CLI::App& cmd, FitJobOptions& o) {
                  "Largest refinement move, relative to the fitted template's diagonal (0.04)")
       ->check(CLI::PositiveNumber);
   cmd.add_option("--proxy-triangles", o.proxy_triangles,
-                 "Size of the scan proxy that refinement casts rays against (1000000; a smaller scan is used as is)")
+                 "Size of the scan proxy that refinement casts rays against (250000; a smaller scan is used as is)")
       ->check(CLI::PositiveNumber);
   cmd.add_option("--normal-agreement", o.fit.min_normal_agreement,
                  "Minimum |cos| between base normal and hit triangle normal (0.5)")

@@ -31,7 +31,7 @@ struct FitJobOptions {
   std::string up = "+y", front = "+z";
   std::string projection = "normal";
   int base_levels = 1;
-  std::uint64_t proxy_triangles = 1'000'000;
+  std::uint64_t proxy_triangles = 250'000;
   FitOptions fit;
   AutoLandmarkOptions auto_landmarks;
 };
