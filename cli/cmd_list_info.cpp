@@ -40,13 +40,16 @@ void register_list(CLI::App& app) {
   struct Options {
     std::filesystem::path bank;
     bool json = false;
+    int threads = 0;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("list", "List the subjects of a bank");
   cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
   cmd->add_flag("--json", o->json, "Print JSON");
+  add_threads_option(*cmd, o->threads);
   cmd->callback([o] {
     const int rc = run_command("list", [&] {
+      ThreadLimit limit(o->threads);
       const store::Bank bank = store::Bank::open(o->bank, store::OpenMode::ReadOnly);
       const auto ids = bank.list();
       if (o->json) {
@@ -83,14 +86,17 @@ void register_info(CLI::App& app) {
     std::filesystem::path bank;
     std::string id;
     bool json = false;
+    int threads = 0;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("info", "Show one subject's counts, fit and parameters");
   cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
   cmd->add_option("id", o->id, "Subject id")->required();
   cmd->add_flag("--json", o->json, "Print JSON");
+  add_threads_option(*cmd, o->threads);
   cmd->callback([o] {
     const int rc = run_command("info", [&] {
+      ThreadLimit limit(o->threads);
       const store::Bank bank = store::Bank::open(o->bank, store::OpenMode::ReadOnly);
       const nlohmann::json j = to_json(bank.info(o->id));
       if (o->json) {
