@@ -180,23 +180,6 @@ LoadedMesh load_mesh(const fs::path& path, Progress& progress) {
   return m;
 }
 
-// Moves every vertex that no face uses onto a vertex that one does. The renderer frames the picture on
-// the extent of all vertices, so the unmapped vertices `reconstitute` keeps (at their place, without
-// faces) would otherwise shrink the drawn face to a small part of the picture. Such vertices are never
-// drawn, so the picture is otherwise unchanged; vertex indices (heat values) stay valid.
-void park_unreferenced_vertices(LoadedMesh& m) {
-  if (m.faces.empty()) return;  // RenderScene reports the empty mesh
-  std::vector<bool> used(m.vertices.size());
-  for (const Tri& t : m.faces)
-    for (std::uint32_t i : t)
-      if (i < used.size()) used[i] = true;  // out-of-range indices are RenderScene's error to report
-  const std::uint32_t anchor = m.faces.front()[0];
-  if (anchor >= m.vertices.size()) return;
-  const Vec3f at = m.vertices[anchor];
-  for (std::size_t i = 0; i < m.vertices.size(); ++i)
-    if (!used[i]) m.vertices[i] = at;
-}
-
 // Per-vertex scalars from a file of raw little-endian float32 values, one per vertex.
 std::vector<float> read_heat_values(const fs::path& path, std::uint64_t vertex_count) {
   std::error_code ec;
@@ -587,7 +570,6 @@ void run_render(const RenderArgs& args) {
                            path.string() + " has " + std::to_string(loaded.vertices.size()) + " vertices");
       o.landmarks.push_back({l.name, loaded.vertices[l.vertex]});
     }
-    park_unreferenced_vertices(loaded);
     const render::RenderScene scene(std::move(loaded.vertices), std::move(loaded.faces));
     if (zoom && !zoom_landmark.empty()) {
       const auto it = std::find_if(o.landmarks.begin(), o.landmarks.end(),

@@ -17,6 +17,7 @@ struct RenderScene::Impl {
   std::vector<Vec3f> normals;
   std::size_t vertex_count = 0;
   Box3f bounds;
+  std::vector<std::uint8_t> referenced;  //!< per vertex: 1 when some face uses it
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   std::mutex error_mutex;
@@ -47,12 +48,16 @@ RenderScene::RenderScene(std::vector<Vec3f> vertices, std::vector<Tri> faces)
   for (std::size_t i = 0; i < n; ++i)
     if (!is_finite(vertices[i]))
       throw InvalidInput("render: vertex " + std::to_string(i) + " has a non-finite coordinate");
+  s.referenced.assign(n, 0);
   for (std::size_t f = 0; f < faces.size(); ++f) {
     const Tri& t = faces[f];
     if (t[0] >= n || t[1] >= n || t[2] >= n)
       throw InvalidInput("render: face " + std::to_string(f) + " has a vertex index outside [0, " +
                          std::to_string(n) + ")");
-    for (std::uint32_t k : t) s.bounds.add(vertices[k]);
+    for (std::uint32_t k : t) {
+      s.bounds.add(vertices[k]);
+      s.referenced[k] = 1;
+    }
   }
   // Smooth shading interpolates the same area-weighted normals the geometry code uses.
   s.normals = area_weighted_normals(vertices, faces);
@@ -86,6 +91,7 @@ RenderScene& RenderScene::operator=(RenderScene&&) noexcept = default;
 std::size_t RenderScene::vertex_count() const { return impl_->vertex_count; }
 std::size_t RenderScene::face_count() const { return impl_->faces.size(); }
 const Box3f& RenderScene::bounds() const { return impl_->bounds; }
+std::span<const std::uint8_t> RenderScene::referenced() const { return impl_->referenced; }
 std::span<const Vec3f> RenderScene::vertices() const { return {impl_->vertices.data(), impl_->vertex_count}; }
 std::span<const Tri> RenderScene::faces() const { return impl_->faces; }
 std::span<const Vec3f> RenderScene::normals() const { return impl_->normals; }

@@ -38,6 +38,9 @@ class RenderScene {
   std::size_t face_count() const;
   //! Bounding box of the vertices referenced by faces.
   const Box3f& bounds() const;
+  //! Per vertex, 1 when some face uses it. Framing looks only at these: a mesh may carry vertices no
+  //! face draws (a reconstitution keeps its unmapped vertices without their faces).
+  std::span<const std::uint8_t> referenced() const;
 
   std::span<const Vec3f> vertices() const;
   std::span<const Tri> faces() const;

@@ -122,10 +122,12 @@ struct Extent {
 };
 Extent projected_extent(const RenderScene& scene, const Frame& frame) {
   const auto vertices = scene.vertices();
+  const auto referenced = scene.referenced();
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, vertices.size(), 1 << 16), Extent{},
       [&](const tbb::blocked_range<std::size_t>& r, Extent e) {
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          if (!referenced[i]) continue;
           const float x = dot(vertices[i], frame.right), y = dot(vertices[i], frame.up);
           e.x0 = std::min(e.x0, x);
           e.x1 = std::max(e.x1, x);
@@ -182,12 +184,14 @@ Camera make_camera(const RenderScene& scene, const RenderOptions& o, std::uint32
       const float tan_x = cam.tan_per_pixel * 0.5f * frame_width * usable;
       const float tan_y = cam.tan_per_pixel * 0.5f * o.height * usable;
       const auto vertices = scene.vertices();
+      const auto referenced = scene.referenced();
       const Frame frame = cam.frame;
       const Vec3f c = cam.center;
       const float distance = tbb::parallel_reduce(
           tbb::blocked_range<std::size_t>(0, vertices.size(), 1 << 16), 0.01f * diagonal,
           [&](const tbb::blocked_range<std::size_t>& r, float d) {
             for (std::size_t i = r.begin(); i != r.end(); ++i) {
+              if (!referenced[i]) continue;
               const Vec3f p = vertices[i] - c;
               const float z = dot(p, frame.forward);
               const float need =
