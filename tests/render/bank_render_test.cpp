@@ -53,6 +53,17 @@ testing::TempDir* BankRender::dir_ = nullptr;
 bool yellowish(const std::uint8_t* p) { return p[3] > 200 && p[0] > 120 && p[1] > 100 && p[2] < p[1] / 2; }
 bool purplish(const std::uint8_t* p) { return p[3] > 200 && p[2] > p[1] + 20 && p[0] > p[1] + 10; }
 
+// Pixels with x < x_end and y < y_end (0 = the whole width or height) for which pred holds.
+std::size_t count_pixels(const Png& png, bool (*pred)(const std::uint8_t*), std::uint32_t x_end = 0,
+                         std::uint32_t y_end = 0) {
+  if (x_end == 0) x_end = png.width;
+  if (y_end == 0) y_end = png.height;
+  std::size_t n = 0;
+  for (std::uint32_t y = 0; y < y_end; ++y)
+    for (std::uint32_t x = 0; x < x_end; ++x) n += pred(&png.rgba[(std::size_t(y) * png.width + x) * 4]);
+  return n;
+}
+
 TEST_F(BankRender, MappingPictureShowsMappedAndUnmappedColoursOnTheFace) {
   const auto out = file("mapping.png");
   const Outcome r = run("render " + q(bank()) + " --subject f26 --what mapping --size 320x240 --aa 1 -o " + q(out));
@@ -61,13 +72,8 @@ TEST_F(BankRender, MappingPictureShowsMappedAndUnmappedColoursOnTheFace) {
   EXPECT_EQ(png.width, 320u);
   EXPECT_EQ(png.height, 240u);
   // Count only the upper two thirds: the legend in the lower left corner has both colours anyway.
-  std::size_t yellow = 0, purple = 0;
-  for (std::uint32_t y = 0; y < png.height * 2 / 3; ++y)
-    for (std::uint32_t x = 0; x < png.width; ++x) {
-      const std::uint8_t* p = &png.rgba[(std::size_t(y) * png.width + x) * 4];
-      yellow += yellowish(p);
-      purple += purplish(p);
-    }
+  const std::size_t yellow = count_pixels(png, yellowish, 0, png.height * 2 / 3);
+  const std::size_t purple = count_pixels(png, purplish, 0, png.height * 2 / 3);
   // f26 is about half mapped (the face) and half unmapped (scalp, ears, neck).
   EXPECT_GT(yellow, 2000u);
   EXPECT_GT(purple, 500u);
@@ -80,12 +86,9 @@ TEST_F(BankRender, BasePictureHasTheAskedSizeAndNoHeatColours) {
   const Png png = read_png(out);
   EXPECT_EQ(png.width, 200u);
   EXPECT_EQ(png.height, 160u);
-  std::size_t covered = 0, coloured = 0;
-  for (std::size_t i = 0; i < png.rgba.size(); i += 4) {
-    const std::uint8_t* p = &png.rgba[i];
-    covered += p[3] == 255;
-    coloured += yellowish(p) || purplish(p);
-  }
+  const std::size_t covered = count_pixels(png, [](const std::uint8_t* p) { return p[3] == 255; });
+  const std::size_t coloured =
+      count_pixels(png, [](const std::uint8_t* p) { return yellowish(p) || purplish(p); });
   EXPECT_GT(covered, 200u * 160u / 5);  // the base model fills a good part of the frame
   EXPECT_EQ(coloured, 0u);              // plain grey surface
 }
@@ -160,17 +163,11 @@ TEST(RenderHeatDistance, ColoursVerticesByDistanceToAnotherSurface) {
   ASSERT_EQ(run("render " + q(base) + common + "--heat-distance " + q(testing::data_path("facefuns/f26.ply")) +
                 " -o " + q(near_png)).code, 0);
   ASSERT_EQ(run("render " + q(base) + common + "--heat-distance " + q(far_path) + " -o " + q(far_png)).code, 0);
-  auto count = [](const Png& png, bool (*pred)(const std::uint8_t*)) {
-    std::size_t n = 0;
-    for (std::uint32_t y = 0; y < png.height; ++y)
-      for (std::uint32_t x = 0; x < png.width * 3 / 4; ++x)  // left of the colour bar
-        n += pred(&png.rgba[(std::size_t(y) * png.width + x) * 4]);
-    return n;
-  };
   const Png a = read_png(near_png), b = read_png(far_png);
-  EXPECT_GT(count(a, purplish), 3000u);
-  EXPECT_LT(count(a, yellowish), 200u);
-  EXPECT_GT(count(b, yellowish), 3000u);
+  const std::uint32_t left_of_bar = a.width * 3 / 4;
+  EXPECT_GT(count_pixels(a, purplish, left_of_bar), 3000u);
+  EXPECT_LT(count_pixels(a, yellowish, left_of_bar), 200u);
+  EXPECT_GT(count_pixels(b, yellowish, left_of_bar), 3000u);
   const Outcome both = run("render " + q(base) + " --heat-distance " + q(far_path) + " --heat-diff " + q(far_path) +
                            " -o " + q(dir / "x.png"));
   EXPECT_NE(both.code, 0);
