@@ -1,14 +1,18 @@
 // skinbank print: a scan (or any surface) made into a closed mesh for 3D printing (issue 7): scaled to
 // a height in millimetres, voxelised into a shell or a solid relief with a flat back
 // (compute/print/printable_mesh.h), checked (compute/print/print_check.h) and written as binary STL,
-// PLY or OBJ. The geometry library takes an in-memory Mesh, so other sources (a reconstituted bank
-// skin) only need to replace load_input().
+// PLY or OBJ. The input is streamed: its vertices are held (scaled into millimetres in place), its
+// triangles are read from the file chunk by chunk in each pass the geometry makes
+// (compute/print/surface_source.h). A bank input is first reconstituted, streaming, to a temporary
+// PLY beside the output, which is then read the same way.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "cli/commands.h"
 #include "cli/common.h"
@@ -50,13 +54,60 @@ std::string fmt(const char* format, double a, double b = 0, double c = 0) {
   return buf;
 }
 
-//! The surface to print, in its own units: a mesh file, or a face reconstituted from a bank (the
-//! reconstitution streams to a temporary PLY beside the output, removed afterwards).
-Mesh load_input(const PrintArgs& a) {
+// Removes a file when it goes out of scope (the bank route's temporary PLY).
+struct RemoveOnExit {
+  fs::path path;
+  RemoveOnExit() = default;
+  RemoveOnExit(const RemoveOnExit&) = delete;
+  RemoveOnExit& operator=(const RemoveOnExit&) = delete;
+  ~RemoveOnExit() {
+    std::error_code ec;
+    if (!path.empty()) fs::remove(path, ec);
+  }
+};
+
+//! The surface to print: its vertices in memory, its triangles streamed from `reader`.
+struct StreamedInput {
+  std::unique_ptr<stream::MeshReader> reader;
+  std::vector<Vec3f> vertices;
+  std::size_t chunk = 1 << 17;
+
+  print::SurfaceSource source() {
+    return {vertices, [this](const print::FaceChunkVisitor& visit) {
+              reader->rewind_triangles();
+              std::vector<Tri> part;
+              part.reserve(chunk);
+              while (true) {
+                part.clear();
+                if (reader->read_triangles(part, chunk) == 0) break;
+                visit(part);
+              }
+            }};
+  }
+};
+
+StreamedInput open_streamed(const fs::path& path, std::size_t chunk) {
+  StreamedInput in;
+  in.reader = stream::MeshReader::open(path);
+  in.chunk = chunk;
+  const std::uint64_t n = in.reader->info().vertex_count;
+  in.vertices.resize(n);
+  std::size_t done = 0;
+  while (done < n) {
+    const std::size_t got = in.reader->read_vertices(std::span<Vec3f>(in.vertices).subspan(done));
+    if (got == 0) throw FormatError(path.string(), "fewer vertices than the header declares");
+    done += got;
+  }
+  return in;
+}
+
+//! The path of the surface to print, in its own units: the mesh file itself, or a face reconstituted
+//! from a bank into a temporary PLY beside the output (removed by `temporary` at the end).
+fs::path input_path(const PrintArgs& a, RemoveOnExit& temporary) {
   const bool bank = fs::path(a.input).extension() == ".h5" || fs::path(a.input).extension() == ".hdf5";
   if (!bank) {
     if (!a.skin.empty()) throw InvalidInput("--skin is for a bank input (bank.h5)");
-    return stream::read_mesh(a.input);
+    return a.input;
   }
   if (a.skin.empty()) throw InvalidInput(a.input + ": a bank input needs --skin <subject>");
   ReconstituteOptions r;
@@ -66,15 +117,9 @@ Mesh load_input(const PrintArgs& a) {
   r.center = a.center;
   r.exaggerate = a.exaggerate;
   r.output = fs::path(a.output).parent_path() / (fs::path(a.output).filename().string() + ".source.ply");
-  struct Remove {
-    fs::path p;
-    ~Remove() {
-      std::error_code ec;
-      fs::remove(p, ec);
-    }
-  } remove{r.output};
+  temporary.path = r.output;
   reconstitute_to_file(r);
-  return stream::read_mesh(r.output);
+  return r.output;
 }
 
 void run_print(const PrintArgs& a) {
@@ -94,12 +139,15 @@ void run_print(const PrintArgs& a) {
   o.fill_holes = !a.keep_holes;
 
   const auto start = std::chrono::steady_clock::now();
-  const Mesh input = load_input(a);
-  const double factor =
-      a.scale > 0 ? a.scale : print::scale_for_height(input, print::parse_length_mm(a.height));
-  const Mesh mesh_mm = print::scaled_to_print(input, factor);
+  RemoveOnExit temporary;
+  StreamedInput input = open_streamed(input_path(a, temporary), o.chunk_triangles);
+  const print::SurfaceSource mesh_mm = input.source();
+  const Box3f box = print::referenced_bounds(mesh_mm);
+  const double factor = a.scale > 0 ? a.scale : print::scale_for_height(box, print::parse_length_mm(a.height));
+  print::scale_to_print(input.vertices, box, factor);
   const print::MemoryEstimate e = print::estimate_memory(mesh_mm, o);
-  say(fmt("input: %.0f triangles, scale %.6g mm per unit", double(input.faces.size()), factor));
+  say(fmt("input: %.0f vertices held, %.0f triangle records streamed, scale %.6g mm per unit",
+          double(input.vertices.size()), double(input.reader->info().face_records), factor));
   say(fmt("voxel %.4g mm, estimated %.0f active voxels, %.2f GiB", e.voxel_mm, e.voxels,
           e.bytes / double(1ull << 30)));
 

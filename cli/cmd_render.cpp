@@ -15,6 +15,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -28,6 +30,7 @@
 #include "compute/reconstitution.h"
 #include "compute/render/bitmap_font.h"
 #include "compute/render/colormap.h"
+#include "compute/print/print_units.h"
 #include "compute/render/renderer.h"
 #include "store/bank.h"
 #include "stream/landmarks.h"
@@ -58,6 +61,8 @@ struct RenderArgs {
   std::string subjects;       // bank input only: comma-separated subject ids
   std::string what = "scan";  // bank input only: base, scan, skin-offset, mapping
   bool absolute = false;      // skin-offset: |d| instead of signed d
+  std::string max_memory = "4GiB";     // mesh files: above this estimate, render from chunks
+  std::uint64_t chunk_triangles = 0;   // mesh files: render from chunks of this many triangles (0 = auto)
   int threads = 0;
 };
 
@@ -178,6 +183,59 @@ LoadedMesh load_mesh(const fs::path& path, Progress& progress) {
     progress.advance(got);
   }
   return m;
+}
+
+// Memory a whole-mesh render holds, per vertex (positions, normals, referenced flag, the normal sums
+// while they accumulate) and per triangle (indices and Embree's BVH at medium build quality). Checked
+// on igea subdivided 3 times (8.6M vertices, 17.2M triangles): estimate 1.87 GB, peak 1.98 GiB.
+constexpr std::uint64_t render_bytes_per_vertex = 12 + 12 + 1 + 24;
+constexpr std::uint64_t render_bytes_per_triangle = 12 + 72;
+
+// Renders the mesh file behind `reader` from chunks of `chunk_triangles` triangles: the vertices and
+// their normals are held, the triangles are read twice (normals, then the chunks), each chunk's BVH
+// is built, traced for every view and dropped.
+std::vector<render::Image> render_file_in_chunks(stream::MeshReader& reader, std::uint64_t chunk_triangles,
+                                                 const std::function<void(const render::SceneVertices&,
+                                                                          std::vector<render::RenderOptions>&)>& prepare,
+                                                 Progress& progress) {
+  const std::string name = reader.info().path.filename().string();
+  progress.set_label("reading " + name);
+  auto mesh = std::make_shared<render::SceneVertices>(read_all_vertices(reader, &progress));
+  std::vector<Tri> faces;
+  while (true) {
+    faces.clear();
+    if (reader.read_triangles(faces, chunk) == 0) break;
+    mesh->add_faces(faces);
+    progress.advance(faces.size());
+  }
+  mesh->finish();
+  std::vector<render::RenderOptions> options;
+  prepare(*mesh, options);
+  const std::uint64_t total = mesh->face_count();
+  const std::uint64_t chunks = (total + chunk_triangles - 1) / chunk_triangles;
+  std::uint64_t done = 0;
+  const render::ChunkSource source = [&](const render::ChunkVisitor& visit) {
+    reader.rewind_triangles();
+    for (std::uint64_t k = 0; k < chunks; ++k) {
+      progress.set_label("rendering " + name + " chunk " + std::to_string(k + 1) + "/" + std::to_string(chunks));
+      std::vector<Tri> part;
+      part.reserve(std::min<std::uint64_t>(chunk_triangles, total - done));
+      while (part.size() < chunk_triangles) {
+        if (reader.read_triangles(part, std::min<std::uint64_t>(chunk, chunk_triangles - part.size())) == 0) break;
+      }
+      if (part.empty()) break;
+      done += part.size();
+      const render::RenderScene scene(mesh, std::move(part));
+      visit(scene);
+      progress.advance(scene.face_count());
+    }
+    if (done != total)
+      throw FormatError(reader.info().path.string(), "the triangles changed between two reads of the file");
+  };
+  auto images = render::render_chunked(*mesh, source, options);
+  say("rendered " + name + " from " + std::to_string(chunks) + " chunk" + (chunks == 1 ? "" : "s") + " of up to " +
+      std::to_string(chunk_triangles) + " triangles");
+  return images;
 }
 
 // Per-vertex scalars from a file of raw little-endian float32 values, one per vertex.
@@ -551,46 +609,90 @@ void run_render(const RenderArgs& args) {
 
   std::vector<render::Image> images;
   Progress progress("reading", 0);
+  const std::uint64_t budget = print::parse_byte_size(args.max_memory);
   for (std::size_t m = 0; m < sources.size(); ++m) {
     const fs::path path = sources[m];
     std::optional<store::SubjectInfo> subject;
-    LoadedMesh loaded;
-    if (bank) {
-      store::SubjectReader reader = bank->open_subject(sources[m]);
-      subject = reader.info();
-      loaded = what == BankWhat::Base ? subject_base(reader) : subject_scan(*bank, reader, progress);
+    // One RenderOptions per view, with this mesh's heat values, landmarks and close-up.
+    auto prepare = [&](std::span<const Vec3f> vertices, const Box3f& bounds) {
+      render::RenderOptions o = base;
+      o.heat.values = heat[m];
+      for (const auto& l : vertex_landmarks) {
+        if (l.vertex >= vertices.size())
+          throw InvalidInput("--landmarks: " + l.name + " is vertex " + std::to_string(l.vertex) + " but " +
+                             path.string() + " has " + std::to_string(vertices.size()) + " vertices");
+        o.landmarks.push_back({l.name, vertices[l.vertex]});
+      }
+      if (zoom && !zoom_landmark.empty()) {
+        const auto it = std::find_if(o.landmarks.begin(), o.landmarks.end(),
+                                     [&](const render::Landmark& l) { return l.name == zoom_landmark; });
+        if (it == o.landmarks.end())
+          throw InvalidInput("--zoom: no landmark named '" + zoom_landmark + "' in --landmarks");
+        const float radius = zoom->size() == 1 ? (*zoom)[0] : 0.1f * bounds.diagonal();
+        o.focus = render::Focus{it->position, radius};
+      } else if (zoom) {
+        const float radius = zoom->size() == 4 ? (*zoom)[3] : 0.1f * bounds.diagonal();
+        o.focus = render::Focus{{(*zoom)[0], (*zoom)[1], (*zoom)[2]}, radius};
+      }
+      std::vector<render::RenderOptions> per_view;
+      for (const auto& view : views) {
+        o.view = view;
+        per_view.push_back(o);
+      }
+      return per_view;
+    };
+    // A mesh file whose whole-mesh render would exceed --max-memory is rendered from chunks that fit.
+    std::uint64_t chunk_triangles = args.chunk_triangles;
+    std::unique_ptr<stream::MeshReader> reader;
+    if (!bank) {
+      reader = stream::MeshReader::open(path);
+      const stream::MeshInfo& info = reader->info();
+      const std::uint64_t triangles = std::max<std::uint64_t>(info.face_records, 1);
+      const std::uint64_t vertex_bytes = info.vertex_count * render_bytes_per_vertex;
+      std::uint64_t picture_bytes = 0;
+      for (std::size_t v = 0; v < views.size(); ++v) picture_bytes += render::chunked_render_bytes(base);
+      if (chunk_triangles == 0 && vertex_bytes + triangles * render_bytes_per_triangle > budget) {
+        constexpr std::uint64_t smallest_chunk = 4096;
+        const std::uint64_t need = vertex_bytes + picture_bytes + smallest_chunk * render_bytes_per_triangle;
+        if (need > budget)
+          throw InvalidInput("--max-memory " + args.max_memory + " is too small for " + path.string() + ": its " +
+                             std::to_string(info.vertex_count) + " vertices, the picture buffers and a chunk of " +
+                             std::to_string(smallest_chunk) + " triangles need " + std::to_string((need >> 20) + 1) +
+                             " MiB");
+        chunk_triangles = (budget - vertex_bytes - picture_bytes) / render_bytes_per_triangle;
+      }
+    }
+    std::vector<render::Image> pictures;
+    if (reader && chunk_triangles > 0) {
+      pictures = render_file_in_chunks(
+          *reader, chunk_triangles,
+          [&](const render::SceneVertices& mesh, std::vector<render::RenderOptions>& options) {
+            options = prepare(mesh.positions(), mesh.bounds());
+          },
+          progress);
     } else {
-      loaded = load_mesh(path, progress);
+      LoadedMesh loaded;
+      if (bank) {
+        store::SubjectReader subject_reader = bank->open_subject(sources[m]);
+        subject = subject_reader.info();
+        loaded = what == BankWhat::Base ? subject_base(subject_reader) : subject_scan(*bank, subject_reader, progress);
+      } else {
+        reader.reset();
+        loaded = load_mesh(path, progress);
+      }
+      const render::RenderScene scene(std::move(loaded.vertices), std::move(loaded.faces));
+      for (const render::RenderOptions& o : prepare(scene.vertices(), scene.bounds())) {
+        progress.set_label("rendering " + path.filename().string() + " (" + o.view.name + ")");
+        pictures.push_back(render::render(scene, o));
+      }
     }
-    render::RenderOptions o = base;
-    o.heat.values = heat[m];
-    for (const auto& l : vertex_landmarks) {
-      if (l.vertex >= loaded.vertices.size())
-        throw InvalidInput("--landmarks: " + l.name + " is vertex " + std::to_string(l.vertex) + " but " +
-                           path.string() + " has " + std::to_string(loaded.vertices.size()) + " vertices");
-      o.landmarks.push_back({l.name, loaded.vertices[l.vertex]});
-    }
-    const render::RenderScene scene(std::move(loaded.vertices), std::move(loaded.faces));
-    if (zoom && !zoom_landmark.empty()) {
-      const auto it = std::find_if(o.landmarks.begin(), o.landmarks.end(),
-                                   [&](const render::Landmark& l) { return l.name == zoom_landmark; });
-      if (it == o.landmarks.end())
-        throw InvalidInput("--zoom: no landmark named '" + zoom_landmark + "' in --landmarks");
-      const float radius = zoom->size() == 1 ? (*zoom)[0] : 0.1f * scene.bounds().diagonal();
-      o.focus = render::Focus{it->position, radius};
-    } else if (zoom) {
-      const float radius = zoom->size() == 4 ? (*zoom)[3] : 0.1f * scene.bounds().diagonal();
-      o.focus = render::Focus{{(*zoom)[0], (*zoom)[1], (*zoom)[2]}, radius};
-    }
-    for (const auto& view : views) {
-      progress.set_label("rendering " + path.filename().string() + " (" + view.name + ")");
-      o.view = view;
-      images.push_back(render::render(scene, o));
-      if (bank && what == BankWhat::Mapping) draw_mapping_legend(images.back(), *subject, o.background);
+    for (std::size_t v = 0; v < views.size(); ++v) {
+      images.push_back(std::move(pictures[v]));
+      if (bank && what == BankWhat::Mapping) draw_mapping_legend(images.back(), *subject, base.background);
       if (args.labels.empty()) {
         const std::string name = bank ? sources[m] : path.stem().string();
         std::string label = sources.size() > 1 ? name : "";
-        if (views.size() > 1) label += (label.empty() ? "" : " ") + view.name;
+        if (views.size() > 1) label += (label.empty() ? "" : " ") + views[v].name;
         labels.push_back(label);
       }
     }
@@ -665,6 +767,12 @@ void register_render(CLI::App& app) {
       "units, range +-(99th percentile of |d|) unless --range; unmapped vertices and their triangles in the plain grey "
       "surface colour), mapping (the scan with mapped vertices yellow, unmapped purple, and a legend)");
   cmd->add_flag("--abs", args->absolute, "Bank input, --what skin-offset: colour by |d| instead of d");
+  cmd->add_option("--max-memory", args->max_memory,
+                  "Mesh files: when a whole-mesh render is estimated above this (default 4GiB), render from "
+                  "chunks of triangles that fit; accepts 512MiB, 2GiB, ...");
+  cmd->add_option("--chunk-triangles", args->chunk_triangles,
+                  "Mesh files: render from chunks of this many triangles (each with its own BVH) instead of "
+                  "one scene; the picture is the same");
   add_threads_option(*cmd, args->threads);
   cmd->callback([args] {
     const int code = run_command("render", [&] { run_render(*args); });

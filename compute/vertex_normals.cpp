@@ -10,27 +10,39 @@
 
 namespace skinbank {
 
-std::vector<Vec3f> area_weighted_normals(std::span<const Vec3f> vertices, std::span<const Tri> faces) {
-  const std::size_t n = vertices.size();
+NormalAccumulator::NormalAccumulator(std::span<const Vec3f> vertices)
+    : vertices_(vertices), sum_(vertices.size()) {}
+
+void NormalAccumulator::add(std::span<const Tri> faces) {
+  const std::size_t n = vertices_.size();
   for (std::size_t f = 0; f < faces.size(); ++f)
     for (std::uint32_t v : faces[f])
       if (v >= n)
-        throw InvalidInput("area_weighted_normals: face " + std::to_string(f) + " refers to vertex " +
+        throw InvalidInput("area_weighted_normals: face " + std::to_string(faces_seen_ + f) + " refers to vertex " +
                            std::to_string(v) + " of " + std::to_string(n));
-
   // Double accumulation: the cross product of float edge vectors loses digits on thin triangles far
   // from the origin, and the sums over a fan would add float rounding on top.
-  std::vector<Vec3d> sum(n);
   for (const Tri& t : faces) {
-    const Vec3d a(vertices[t[0]]), b(vertices[t[1]]), c(vertices[t[2]]);
+    const Vec3d a(vertices_[t[0]]), b(vertices_[t[1]]), c(vertices_[t[2]]);
     const Vec3d fn = cross(b - a, c - a);
-    sum[t[0]] += fn;
-    sum[t[1]] += fn;
-    sum[t[2]] += fn;
+    sum_[t[0]] += fn;
+    sum_[t[1]] += fn;
+    sum_[t[2]] += fn;
   }
-  std::vector<Vec3f> out(n);
-  for (std::size_t i = 0; i < n; ++i) out[i] = Vec3f(normalized(sum[i]));
+  faces_seen_ += faces.size();
+}
+
+std::vector<Vec3f> NormalAccumulator::normals() && {
+  std::vector<Vec3f> out(sum_.size());
+  for (std::size_t i = 0; i < sum_.size(); ++i) out[i] = Vec3f(normalized(sum_[i]));
+  std::vector<Vec3d>().swap(sum_);
   return out;
+}
+
+std::vector<Vec3f> area_weighted_normals(std::span<const Vec3f> vertices, std::span<const Tri> faces) {
+  NormalAccumulator acc(vertices);
+  acc.add(faces);
+  return std::move(acc).normals();
 }
 
 }  // namespace skinbank

@@ -70,26 +70,49 @@ Box3f referenced_bounds(const Mesh& mesh) {
   return box;
 }
 
-double scale_for_height(const Mesh& mesh, double height_mm) {
+Box3f referenced_bounds(const SurfaceSource& surface) {
+  Box3f box;
+  const std::size_t n = surface.vertices.size();
+  std::uint64_t seen = 0;
+  surface.for_each_chunk([&](std::span<const Tri> faces) {
+    for (const Tri& t : faces) {
+      for (std::uint32_t v : t) {
+        if (v >= n)
+          throw InvalidInput("face " + std::to_string(seen) + " refers to vertex " + std::to_string(v) + " of " +
+                             std::to_string(n));
+        box.add(surface.vertices[v]);
+      }
+      ++seen;
+    }
+  });
+  return box;
+}
+
+double scale_for_height(const Box3f& box, double height_mm) {
   if (!(height_mm > 0) || !std::isfinite(height_mm)) throw InvalidInput("the print height must be positive");
-  Box3f box = referenced_bounds(mesh);
   if (box.empty()) throw InvalidInput("the mesh has no triangles to print");
   double extent = double(box.hi.y) - double(box.lo.y);
   if (!(extent > 0)) throw InvalidInput("the mesh has no extent along y (the up axis); use --scale");
   return height_mm / extent;
 }
 
-Mesh scaled_to_print(const Mesh& mesh, double factor) {
+double scale_for_height(const Mesh& mesh, double height_mm) {
+  return scale_for_height(referenced_bounds(mesh), height_mm);
+}
+
+void scale_to_print(std::span<Vec3f> vertices, const Box3f& box, double factor) {
   if (!(factor > 0) || !std::isfinite(factor)) throw InvalidInput("the print scale factor must be positive");
-  Box3f box = referenced_bounds(mesh);
   if (box.empty()) throw InvalidInput("the mesh has no triangles to print");
-  Mesh out;
-  out.faces = mesh.faces;
-  out.vertices.resize(mesh.vertices.size());
   // Translate before scaling in double so that far-from-origin scans keep their float precision.
   const Vec3d lo = static_cast<Vec3d>(box.lo);
-  for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
-    out.vertices[i] = static_cast<Vec3f>((static_cast<Vec3d>(mesh.vertices[i]) - lo) * factor);
+  for (Vec3f& p : vertices) p = static_cast<Vec3f>((static_cast<Vec3d>(p) - lo) * factor);
+}
+
+Mesh scaled_to_print(const Mesh& mesh, double factor) {
+  Mesh out;
+  out.faces = mesh.faces;
+  out.vertices = mesh.vertices;
+  scale_to_print(out.vertices, referenced_bounds(mesh), factor);
   return out;
 }
 

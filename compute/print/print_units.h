@@ -2,10 +2,12 @@
 // Lengths and sizes as the user types them on the command line, and the scaling of a mesh into
 // millimetres for printing. Print geometry (compute/print/) is always in millimetres.
 #include <cstdint>
+#include <span>
 #include <string_view>
 
 #include "compute/core/errors.h"
 #include "compute/core/types.h"
+#include "compute/print/surface_source.h"
 
 namespace skinbank::print {
 
@@ -17,16 +19,22 @@ double parse_length_mm(std::string_view text);
 //! bare number of bytes. \throw InvalidInput for anything else.
 std::uint64_t parse_byte_size(std::string_view text);
 
-//! The factor that makes the mesh's bounding box `height_mm` tall along +y (our up axis).
-//! \pre height_mm > 0. \throw InvalidInput when the mesh is empty or has no extent along y.
+//! The factor that makes the bounding box of the referenced vertices `height_mm` tall along +y (our
+//! up axis). \pre height_mm > 0. \throw InvalidInput when the box is empty or has no extent along y.
+double scale_for_height(const Box3f& referenced, double height_mm);
 double scale_for_height(const Mesh& mesh, double height_mm);
 
 //! The mesh scaled by `factor` about the origin and then translated so that its bounding box starts
 //! at (0, 0, 0): printable coordinates in millimetres. Faces are copied unchanged.
 //! \pre factor > 0 and finite (\throw InvalidInput otherwise).
 Mesh scaled_to_print(const Mesh& mesh, double factor);
+//! The same in place on vertices whose referenced bounding box is `referenced` (a streamed surface).
+//! \throw InvalidInput for a bad factor or an empty box.
+void scale_to_print(std::span<Vec3f> vertices, const Box3f& referenced, double factor);
 
 //! Bounding box of the vertices that faces reference (unreferenced vertices are ignored).
 Box3f referenced_bounds(const Mesh& mesh);
+//! The same in one pass over a streamed surface. \throw InvalidInput for an index out of range.
+Box3f referenced_bounds(const SurfaceSource& surface);
 
 }  // namespace skinbank::print

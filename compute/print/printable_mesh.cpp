@@ -43,26 +43,33 @@ std::string mm(double v) {
 struct SurfaceStats {
   Box3f box;
   double area = 0;
+  std::uint64_t triangles = 0;
 };
 
-SurfaceStats surface_stats(const Mesh& mesh) {
+// One pass over the triangles: bounds, area and count, every index checked.
+SurfaceStats surface_stats(const SurfaceSource& surface) {
   SurfaceStats s;
-  for (const Tri& t : mesh.faces) {
-    const Vec3d a = static_cast<Vec3d>(mesh.vertices[t[0]]);
-    const Vec3d b = static_cast<Vec3d>(mesh.vertices[t[1]]);
-    const Vec3d c = static_cast<Vec3d>(mesh.vertices[t[2]]);
-    s.area += 0.5 * norm(cross(b - a, c - a));
-    for (std::uint32_t v : t) s.box.add(mesh.vertices[v]);
-  }
+  const auto& vertices = surface.vertices;
+  surface.for_each_chunk([&](std::span<const Tri> faces) {
+    for (const Tri& t : faces) {
+      for (std::uint32_t v : t)
+        if (v >= vertices.size())
+          throw InvalidInput("face " + std::to_string(s.triangles) + " refers to vertex " + std::to_string(v) +
+                             " of " + std::to_string(vertices.size()));
+      const Vec3d a = static_cast<Vec3d>(vertices[t[0]]);
+      const Vec3d b = static_cast<Vec3d>(vertices[t[1]]);
+      const Vec3d c = static_cast<Vec3d>(vertices[t[2]]);
+      s.area += 0.5 * norm(cross(b - a, c - a));
+      for (std::uint32_t v : t) s.box.add(vertices[v]);
+      ++s.triangles;
+    }
+  });
+  if (s.triangles == 0) throw InvalidInput("the mesh has no triangles to print");
   return s;
 }
 
-void validate(const Mesh& mesh, const PrintOptions& o) {
-  if (mesh.faces.empty()) throw InvalidInput("the mesh has no triangles to print");
-  for (const Tri& t : mesh.faces)
-    for (std::uint32_t v : t)
-      if (v >= mesh.vertices.size()) throw InvalidInput("a face index is out of range of the vertices");
-  for (const Vec3f& p : mesh.vertices)
+void validate(const SurfaceSource& surface, const PrintOptions& o) {
+  for (const Vec3f& p : surface.vertices)
     if (!is_finite(p)) throw InvalidInput("the mesh has a non-finite vertex coordinate");
   if (!(o.adaptivity >= 0 && o.adaptivity <= 1)) throw InvalidInput("the adaptivity must be in [0, 1]");
   if (o.mode == PrintMode::Shell && !(o.shell_mm > 0))
@@ -112,27 +119,30 @@ MemoryEstimate estimate(const SurfaceStats& s, std::size_t triangles, const Prin
 // ---------------------------------------------------------------------------------------------
 // Shell: unsigned distance, chunk by chunk.
 
-openvdb::FloatGrid::Ptr shell_distance(const Mesh& mesh, const PrintOptions& o, double h,
-                                       const ProgressFn& progress) {
+openvdb::FloatGrid::Ptr shell_distance(const SurfaceSource& surface, std::uint64_t total, const PrintOptions& o,
+                                       double h, const ProgressFn& progress) {
   const openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(h);
   const float band_voxels = float(0.5 * o.shell_mm / h + kShellExtraVoxels);
   openvdb::FloatGrid::Ptr result;
-  std::vector<std::uint32_t> local(mesh.vertices.size(), std::numeric_limits<std::uint32_t>::max());
+  std::vector<std::uint32_t> local(surface.vertices.size(), std::numeric_limits<std::uint32_t>::max());
   std::vector<openvdb::Vec3s> points;
   std::vector<openvdb::Vec3I> triangles;
   const std::size_t chunk = std::max<std::size_t>(o.chunk_triangles, 1);
-  for (std::size_t begin = 0; begin < mesh.faces.size(); begin += chunk) {
-    const std::size_t end = std::min(mesh.faces.size(), begin + chunk);
+  std::uint64_t done = 0;
+  // The source's chunks are voxelised in pieces of at most o.chunk_triangles.
+  surface.for_each_chunk([&](std::span<const Tri> faces) {
+  for (std::size_t begin = 0; begin < faces.size(); begin += chunk) {
+    const std::size_t end = std::min(faces.size(), begin + chunk);
     // The chunk's own compact vertex list, in index space (meshToVolume's adapter expects that).
     points.clear();
     triangles.clear();
     for (std::size_t f = begin; f < end; ++f) {
       openvdb::Vec3I tri;
       for (int k = 0; k < 3; ++k) {
-        const std::uint32_t v = mesh.faces[f][k];
+        const std::uint32_t v = faces[f][k];
         if (local[v] == std::numeric_limits<std::uint32_t>::max()) {
           local[v] = std::uint32_t(points.size());
-          const Vec3f& p = mesh.vertices[v];
+          const Vec3f& p = surface.vertices[v];
           points.emplace_back(float(p.x / h), float(p.y / h), float(p.z / h));
         }
         tri[k] = local[v];
@@ -140,7 +150,7 @@ openvdb::FloatGrid::Ptr shell_distance(const Mesh& mesh, const PrintOptions& o, 
       triangles.push_back(tri);
     }
     for (std::size_t f = begin; f < end; ++f)
-      for (std::uint32_t v : mesh.faces[f]) local[v] = std::numeric_limits<std::uint32_t>::max();
+      for (std::uint32_t v : faces[f]) local[v] = std::numeric_limits<std::uint32_t>::max();
     openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(points, triangles);
     openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
         adapter, *xform, band_voxels, band_voxels, openvdb::tools::UNSIGNED_DISTANCE_FIELD);
@@ -149,8 +159,10 @@ openvdb::FloatGrid::Ptr shell_distance(const Mesh& mesh, const PrintOptions& o, 
       result = grid;
     else
       openvdb::tools::compMin(*result, *grid);
-    if (progress) progress("voxelising", end, mesh.faces.size());
+    if (progress) progress("voxelising", done + end, total);
   }
+  done += faces.size();
+  });
   return result;
 }
 
@@ -260,32 +272,37 @@ Mesh extract(openvdb::FloatGrid::Ptr& grid, double iso, double adaptivity) {
 
 }  // namespace
 
-double default_voxel_mm(const Mesh& mesh_mm, const PrintOptions& options) {
+double default_voxel_mm(const SurfaceSource& mesh_mm, const PrintOptions& options) {
   return default_voxel(surface_stats(mesh_mm), options);
 }
 
-MemoryEstimate estimate_memory(const Mesh& mesh_mm, const PrintOptions& options) {
+MemoryEstimate estimate_memory(const SurfaceSource& mesh_mm, const PrintOptions& options) {
   const SurfaceStats s = surface_stats(mesh_mm);
   const double h = options.voxel_mm > 0 ? options.voxel_mm : default_voxel(s, options);
-  return estimate(s, mesh_mm.faces.size(), options, h);
+  return estimate(s, s.triangles, options, h);
 }
 
-double suggest_voxel_mm(const Mesh& mesh_mm, const PrintOptions& options) {
+namespace {
+double suggest_voxel(const SurfaceStats& s, const PrintOptions& options) {
   if (double(options.max_memory_bytes) < 2 * kFixedBytes)
     throw InvalidInput("the memory limit is below the minimum of " +
                        std::to_string(int(2 * kFixedBytes / (1024 * 1024))) + " MiB");
-  const SurfaceStats s = surface_stats(mesh_mm);
   double h = options.voxel_mm > 0 ? options.voxel_mm : default_voxel(s, options);
   for (int i = 0;
-       i < 1000 && estimate(s, mesh_mm.faces.size(), options, h).bytes > double(options.max_memory_bytes);
+       i < 1000 && estimate(s, s.triangles, options, h).bytes > double(options.max_memory_bytes);
        ++i)
     h *= 1.02;
   // Round up to 3 significant digits so the suggestion can be typed.
   const double scale = std::pow(10.0, std::floor(std::log10(h)) - 2);
   return std::ceil(h / scale) * scale;
 }
+}  // namespace
 
-PrintResult make_printable(const Mesh& mesh_mm, const PrintOptions& options, const ProgressFn& progress) {
+double suggest_voxel_mm(const SurfaceSource& mesh_mm, const PrintOptions& options) {
+  return suggest_voxel(surface_stats(mesh_mm), options);
+}
+
+PrintResult make_printable(const SurfaceSource& mesh_mm, const PrintOptions& options, const ProgressFn& progress) {
   validate(mesh_mm, options);
   const SurfaceStats stats = surface_stats(mesh_mm);
   PrintResult result;
@@ -297,27 +314,27 @@ PrintResult make_printable(const Mesh& mesh_mm, const PrintOptions& options, con
   if (options.mode == PrintMode::Solid && options.base_plate_mm < 2 * h)
     throw InvalidInput("the base plate (" + mm(options.base_plate_mm) + ") must be at least two voxels (" +
                        mm(h) + ") thick; use a smaller --voxel");
-  result.estimate = estimate(stats, mesh_mm.faces.size(), options, h);
+  result.estimate = estimate(stats, stats.triangles, options, h);
   if (result.estimate.bytes > double(options.max_memory_bytes)) {
     char buf[256];
     std::snprintf(buf, sizeof buf,
                   "voxel size %s would need about %.1f GiB (limit %.1f GiB, --max-memory); try --voxel %s",
                   mm(h).c_str(), result.estimate.bytes / double(1ull << 30),
                   double(options.max_memory_bytes) / double(1ull << 30),
-                  mm(suggest_voxel_mm(mesh_mm, options)).c_str());
+                  mm(suggest_voxel(stats, options)).c_str());
     throw InvalidInput(buf);
   }
   initialize_openvdb();
   openvdb::FloatGrid::Ptr grid;
   double iso = 0;
   if (options.mode == PrintMode::Shell) {
-    grid = shell_distance(mesh_mm, options, h, progress);
+    grid = shell_distance(mesh_mm, stats.triangles, options, h, progress);
     iso = 0.5 * options.shell_mm;
   } else {
     std::uint64_t done = 0;
-    HeightMap map = rasterize_heightmap(mesh_mm, h, 2, options.chunk_triangles, [&](std::uint64_t n) {
+    HeightMap map = rasterize_heightmap(mesh_mm, stats.box, h, 2, options.chunk_triangles, [&](std::uint64_t n) {
       done += n;
-      if (progress) progress("rasterising", done, mesh_mm.faces.size());
+      if (progress) progress("rasterising", done, stats.triangles);
     });
     // Islands first: a hole's membrane must not be anchored on a sliver that is then removed.
     if (options.min_island_mm2 > 0)
@@ -330,6 +347,19 @@ PrintResult make_printable(const Mesh& mesh_mm, const PrintOptions& options, con
   if (progress) progress("meshing", 0, 0);
   result.mesh = extract(grid, iso, options.adaptivity);
   return result;
+}
+
+double default_voxel_mm(const Mesh& mesh_mm, const PrintOptions& options) {
+  return default_voxel_mm(surface_of(mesh_mm, options.chunk_triangles), options);
+}
+MemoryEstimate estimate_memory(const Mesh& mesh_mm, const PrintOptions& options) {
+  return estimate_memory(surface_of(mesh_mm, options.chunk_triangles), options);
+}
+double suggest_voxel_mm(const Mesh& mesh_mm, const PrintOptions& options) {
+  return suggest_voxel_mm(surface_of(mesh_mm, options.chunk_triangles), options);
+}
+PrintResult make_printable(const Mesh& mesh_mm, const PrintOptions& options, const ProgressFn& progress) {
+  return make_printable(surface_of(mesh_mm, options.chunk_triangles), options, progress);
 }
 
 }  // namespace skinbank::print

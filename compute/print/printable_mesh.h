@@ -17,6 +17,7 @@
 
 #include "compute/core/errors.h"
 #include "compute/core/types.h"
+#include "compute/print/surface_source.h"
 
 namespace skinbank::print {
 
@@ -54,14 +55,17 @@ struct MemoryEstimate {
 
 //! The voxel size used when options.voxel_mm is 0, for a mesh already in millimetres.
 double default_voxel_mm(const Mesh& mesh_mm, const PrintOptions& options);
+double default_voxel_mm(const SurfaceSource& mesh_mm, const PrintOptions& options);
 
 //! The estimated peak memory for converting mesh_mm (in mm) with these options (voxel_mm 0 = default),
 //! from the surface area, voxel size and band width; nothing is allocated.
 MemoryEstimate estimate_memory(const Mesh& mesh_mm, const PrintOptions& options);
+MemoryEstimate estimate_memory(const SurfaceSource& mesh_mm, const PrintOptions& options);
 
 //! The smallest voxel size (mm, rounded up to 3 significant digits) whose estimate fits
 //! options.max_memory_bytes.
 double suggest_voxel_mm(const Mesh& mesh_mm, const PrintOptions& options);
+double suggest_voxel_mm(const SurfaceSource& mesh_mm, const PrintOptions& options);
 
 struct PrintResult {
   Mesh mesh;                          //!< closed, outward-oriented, in mm
@@ -78,5 +82,11 @@ struct PrintResult {
 //!        than two voxels, adaptivity outside [0, 1]) or a memory estimate above max_memory_bytes (the
 //!        message suggests a voxel size that fits).
 PrintResult make_printable(const Mesh& mesh_mm, const PrintOptions& options, const ProgressFn& progress = {});
+//! The same for a streamed surface (surface_source.h): its vertices are held, its triangles are read
+//! in three passes (statistics and index checks; voxelisation or rasterisation) chunk by chunk, so
+//! the input never has to be in memory whole. The Mesh overloads above are this on surface_of(mesh).
+//! \throw InvalidInput also for an index out of range, naming the face.
+PrintResult make_printable(const SurfaceSource& mesh_mm, const PrintOptions& options,
+                           const ProgressFn& progress = {});
 
 }  // namespace skinbank::print

@@ -10,10 +10,15 @@ namespace skinbank::print {
 
 HeightMap rasterize_heightmap(const Mesh& mesh, double spacing, std::int64_t margin, std::size_t chunk,
                               const std::function<void(std::uint64_t)>& advance) {
-  if (!(spacing > 0)) throw InvalidInput("rasterize_heightmap: the spacing must be positive");
   Box3f box;
   for (const Tri& t : mesh.faces)
     for (std::uint32_t v : t) box.add(mesh.vertices[v]);
+  return rasterize_heightmap(surface_of(mesh, chunk), box, spacing, margin, chunk, advance);
+}
+
+HeightMap rasterize_heightmap(const SurfaceSource& surface, const Box3f& box, double spacing, std::int64_t margin,
+                              std::size_t chunk, const std::function<void(std::uint64_t)>& advance) {
+  if (!(spacing > 0)) throw InvalidInput("rasterize_heightmap: the spacing must be positive");
   HeightMap map;
   map.spacing = spacing;
   if (box.empty()) return map;
@@ -26,14 +31,15 @@ HeightMap rasterize_heightmap(const Mesh& mesh, double spacing, std::int64_t mar
   map.z.assign(std::size_t(map.nx * map.ny), HeightMap::kEmpty);
 
   chunk = std::max<std::size_t>(chunk, 1);
-  for (std::size_t begin = 0; begin < mesh.faces.size(); begin += chunk) {
-    const std::size_t end = std::min(mesh.faces.size(), begin + chunk);
+  surface.for_each_chunk([&](std::span<const Tri> faces) {
+  for (std::size_t begin = 0; begin < faces.size(); begin += chunk) {
+    const std::size_t end = std::min(faces.size(), begin + chunk);
     for (std::size_t f = begin; f < end; ++f) {
-      const Tri& t = mesh.faces[f];
+      const Tri& t = faces[f];
       // In column units relative to column (0, 0), in double.
       double x[3], y[3], z[3];
       for (int k = 0; k < 3; ++k) {
-        const Vec3f& p = mesh.vertices[t[k]];
+        const Vec3f& p = surface.vertices[t[k]];
         x[k] = p.x / spacing - double(map.i0);
         y[k] = p.y / spacing - double(map.j0);
         z[k] = p.z;
@@ -68,6 +74,7 @@ HeightMap rasterize_heightmap(const Mesh& mesh, double spacing, std::int64_t mar
     }
     if (advance) advance(end - begin);
   }
+  });
   return map;
 }
 

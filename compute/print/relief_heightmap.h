@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "compute/core/types.h"
+#include "compute/print/surface_source.h"
 
 namespace skinbank::print {
 
@@ -33,6 +34,10 @@ struct HeightMap {
 //! \pre spacing > 0, the grid must have fewer than 2^31 columns (\throw InvalidInput otherwise).
 HeightMap rasterize_heightmap(const Mesh& mesh, double spacing, std::int64_t margin = 2,
                               std::size_t chunk = 1 << 17,
+                              const std::function<void(std::uint64_t)>& advance = {});
+//! The same over a streamed surface whose referenced bounding box is `box` (one pass over the triangles).
+HeightMap rasterize_heightmap(const SurfaceSource& surface, const Box3f& box, double spacing,
+                              std::int64_t margin = 2, std::size_t chunk = 1 << 17,
                               const std::function<void(std::uint64_t)>& advance = {});
 
 //! Empties every 4-connected island of covered columns smaller than `min_columns` (slivers of the

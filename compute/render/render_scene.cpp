@@ -11,13 +11,46 @@
 
 namespace skinbank::render {
 
+SceneVertices::SceneVertices(std::vector<Vec3f> positions) {
+  const std::size_t n = positions.size();
+  if (n >= std::numeric_limits<std::uint32_t>::max()) throw InvalidInput("render: more than 2^32 - 1 vertices");
+  for (std::size_t i = 0; i < n; ++i)
+    if (!is_finite(positions[i]))
+      throw InvalidInput("render: vertex " + std::to_string(i) + " has a non-finite coordinate");
+  count_ = n;
+  positions_ = std::move(positions);
+  positions_.push_back(Vec3f{});  // padding for Embree's 16-byte loads of the last vertex
+  referenced_.assign(n, 0);
+  accumulator_ = std::make_unique<NormalAccumulator>(this->positions());
+}
+
+void SceneVertices::add_faces(std::span<const Tri> faces) {
+  if (!accumulator_) throw InvalidInput("render: faces added after the vertices were finished");
+  // Smooth shading interpolates the same area-weighted normals the geometry code uses; the
+  // accumulator also checks every index (and names the face) before anything is read.
+  accumulator_->add(faces);
+  for (const Tri& t : faces)
+    for (std::uint32_t k : t) {
+      bounds_.add(positions_[k]);
+      referenced_[k] = 1;
+    }
+  faces_ += faces.size();
+}
+
+void SceneVertices::finish() {
+  if (faces_ == 0) throw InvalidInput("render: the mesh has no faces");
+  if (!accumulator_) return;
+  normals_ = std::move(*accumulator_).normals();
+  accumulator_.reset();
+}
+
+std::uint64_t SceneVertices::bytes() const {
+  return positions_.capacity() * sizeof(Vec3f) + normals_.capacity() * sizeof(Vec3f) + referenced_.capacity();
+}
+
 struct RenderScene::Impl {
-  std::vector<Vec3f> vertices;  //!< one extra padding element at the end (Embree reads 16 bytes)
+  std::shared_ptr<const SceneVertices> shared;
   std::vector<Tri> faces;
-  std::vector<Vec3f> normals;
-  std::size_t vertex_count = 0;
-  Box3f bounds;
-  std::vector<std::uint8_t> referenced;  //!< per vertex: 1 when some face uses it
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   std::mutex error_mutex;
@@ -37,64 +70,63 @@ struct RenderScene::Impl {
     std::lock_guard lock(error_mutex);
     throw Error(std::string("render: Embree failed to ") + what + (error.empty() ? "" : ": " + error));
   }
+  void build() {
+    device = rtcNewDevice(nullptr);
+    if (!device) throw Error("render: cannot create an Embree device");
+    rtcSetDeviceErrorFunction(device, &Impl::on_error, this);
+    scene = rtcNewScene(device);
+    rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
+    RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, shared->positions_.data(), 0,
+                               sizeof(Vec3f), shared->count_);
+    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, faces.data(), 0, sizeof(Tri),
+                               faces.size());
+    rtcCommitGeometry(geom);
+    rtcAttachGeometry(scene, geom);
+    rtcReleaseGeometry(geom);
+    rtcCommitScene(scene);
+    check("build the scene");
+  }
 };
 
 RenderScene::RenderScene(std::vector<Vec3f> vertices, std::vector<Tri> faces)
     : impl_(std::make_unique<Impl>()) {
-  Impl& s = *impl_;
   if (faces.empty()) throw InvalidInput("render: the mesh has no faces");
-  const std::size_t n = vertices.size();
-  if (n > std::numeric_limits<std::uint32_t>::max()) throw InvalidInput("render: more than 2^32 vertices");
-  for (std::size_t i = 0; i < n; ++i)
-    if (!is_finite(vertices[i]))
-      throw InvalidInput("render: vertex " + std::to_string(i) + " has a non-finite coordinate");
-  s.referenced.assign(n, 0);
-  for (std::size_t f = 0; f < faces.size(); ++f) {
-    const Tri& t = faces[f];
-    if (t[0] >= n || t[1] >= n || t[2] >= n)
-      throw InvalidInput("render: face " + std::to_string(f) + " has a vertex index outside [0, " +
-                         std::to_string(n) + ")");
-    for (std::uint32_t k : t) {
-      s.bounds.add(vertices[k]);
-      s.referenced[k] = 1;
-    }
-  }
-  // Smooth shading interpolates the same area-weighted normals the geometry code uses.
-  s.normals = area_weighted_normals(vertices, faces);
+  auto shared = std::make_shared<SceneVertices>(std::move(vertices));
+  shared->add_faces(faces);
+  shared->finish();
+  impl_->shared = std::move(shared);
+  impl_->faces = std::move(faces);
+  impl_->build();
+}
 
-  s.vertex_count = n;
-  s.vertices = std::move(vertices);
-  s.vertices.push_back(Vec3f{});  // padding for Embree's 16-byte loads of the last vertex
-  s.faces = std::move(faces);
-
-  s.device = rtcNewDevice(nullptr);
-  if (!s.device) throw Error("render: cannot create an Embree device");
-  rtcSetDeviceErrorFunction(s.device, &Impl::on_error, &s);
-  s.scene = rtcNewScene(s.device);
-  rtcSetSceneBuildQuality(s.scene, RTC_BUILD_QUALITY_MEDIUM);
-  RTCGeometry geom = rtcNewGeometry(s.device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, s.vertices.data(), 0,
-                             sizeof(Vec3f), s.vertex_count);
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, s.faces.data(), 0, sizeof(Tri),
-                             s.faces.size());
-  rtcCommitGeometry(geom);
-  rtcAttachGeometry(s.scene, geom);
-  rtcReleaseGeometry(geom);
-  rtcCommitScene(s.scene);
-  s.check("build the scene");
+RenderScene::RenderScene(std::shared_ptr<const SceneVertices> vertices, std::vector<Tri> faces)
+    : impl_(std::make_unique<Impl>()) {
+  if (!vertices || !vertices->finished()) throw InvalidInput("render: chunk scene on unfinished vertices");
+  if (faces.empty()) throw InvalidInput("render: a chunk has no faces");
+  const std::size_t n = vertices->vertex_count();
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    for (std::uint32_t k : faces[f])
+      if (k >= n)
+        throw InvalidInput("render: chunk face " + std::to_string(f) + " has a vertex index outside [0, " +
+                           std::to_string(n) + ")");
+  impl_->shared = std::move(vertices);
+  impl_->faces = std::move(faces);
+  impl_->build();
 }
 
 RenderScene::~RenderScene() = default;
 RenderScene::RenderScene(RenderScene&&) noexcept = default;
 RenderScene& RenderScene::operator=(RenderScene&&) noexcept = default;
 
-std::size_t RenderScene::vertex_count() const { return impl_->vertex_count; }
+std::size_t RenderScene::vertex_count() const { return impl_->shared->vertex_count(); }
 std::size_t RenderScene::face_count() const { return impl_->faces.size(); }
-const Box3f& RenderScene::bounds() const { return impl_->bounds; }
-std::span<const std::uint8_t> RenderScene::referenced() const { return impl_->referenced; }
-std::span<const Vec3f> RenderScene::vertices() const { return {impl_->vertices.data(), impl_->vertex_count}; }
+const Box3f& RenderScene::bounds() const { return impl_->shared->bounds(); }
+std::span<const std::uint8_t> RenderScene::referenced() const { return impl_->shared->referenced(); }
+std::span<const Vec3f> RenderScene::vertices() const { return impl_->shared->positions(); }
 std::span<const Tri> RenderScene::faces() const { return impl_->faces; }
-std::span<const Vec3f> RenderScene::normals() const { return impl_->normals; }
+std::span<const Vec3f> RenderScene::normals() const { return impl_->shared->normals(); }
+const SceneVertices& RenderScene::shared_vertices() const { return *impl_->shared; }
 
 bool RenderScene::intersect(const Vec3f& o, const Vec3f& d, float t_near, float t_far,
                             SurfaceHit& hit) const {

@@ -120,8 +120,8 @@ struct Extent {
     y1 = std::max(y1, o.y1);
   }
 };
-Extent projected_extent(const RenderScene& scene, const Frame& frame) {
-  const auto vertices = scene.vertices();
+Extent projected_extent(const SceneVertices& scene, const Frame& frame) {
+  const auto vertices = scene.positions();
   const auto referenced = scene.referenced();
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, vertices.size(), 1 << 16), Extent{},
@@ -142,7 +142,7 @@ Extent projected_extent(const RenderScene& scene, const Frame& frame) {
       });
 }
 
-Camera make_camera(const RenderScene& scene, const RenderOptions& o, std::uint32_t frame_width) {
+Camera make_camera(const SceneVertices& scene, const RenderOptions& o, std::uint32_t frame_width) {
   Camera cam;
   cam.frame = make_frame(o.view);
   cam.projection = o.projection;
@@ -183,7 +183,7 @@ Camera make_camera(const RenderScene& scene, const RenderOptions& o, std::uint32
                    cam.frame.forward * dot(box.center(), cam.frame.forward);
       const float tan_x = cam.tan_per_pixel * 0.5f * frame_width * usable;
       const float tan_y = cam.tan_per_pixel * 0.5f * o.height * usable;
-      const auto vertices = scene.vertices();
+      const auto vertices = scene.positions();
       const auto referenced = scene.referenced();
       const Frame frame = cam.frame;
       const Vec3f c = cam.center;
@@ -212,8 +212,11 @@ struct Light {
   float intensity;
 };
 
+// Shades hits of `chunk` (the whole mesh or one chunk of it): faces from the chunk, positions,
+// normals and heat values from the shared per-vertex data.
 struct Shader {
-  const RenderScene& scene;
+  const SceneVertices& mesh;
+  const RenderScene* chunk;
   const RenderOptions& o;
   std::array<Light, 2> lights;
   Rgb surface, back_face;
@@ -221,14 +224,14 @@ struct Shader {
   float heat_lo = 0, heat_scale = 0;
 
   Rgb shade(const SurfaceHit& hit, const Vec3f& direction) const {
-    const Tri& t = scene.faces()[hit.triangle];
-    const auto vertices = scene.vertices();
+    const Tri& t = chunk->faces()[hit.triangle];
+    const auto vertices = mesh.positions();
     const Vec3f& a = vertices[t[0]];
     Vec3f ng = normalized(cross(vertices[t[1]] - a, vertices[t[2]] - a));
     const float w = 1.f - hit.u - hit.v;
     Vec3f n = ng;
     if (o.smooth) {
-      const auto normals = scene.normals();
+      const auto normals = mesh.normals();
       const Vec3f s = normals[t[0]] * w + normals[t[1]] * hit.u + normals[t[2]] * hit.v;
       if (squared_norm(s) > 1e-12f) n = normalized(s);
     }
@@ -259,7 +262,7 @@ struct Shader {
   }
 };
 
-void validate(const RenderScene& scene, const RenderOptions& o) {
+void validate(const SceneVertices& scene, const RenderOptions& o) {
   constexpr std::uint32_t max_side = 32768;
   if (o.width == 0 || o.height == 0 || o.width > max_side || o.height > max_side)
     throw InvalidInput("render: picture size must be 1..32768 pixels per side");
@@ -323,9 +326,45 @@ struct Rect {
 // Landmark dots first, then their names, each placed greedily at the first of a few spots around its
 // dot (outward side first) that stays inside the picture and clear of every dot and name placed so
 // far; crowded names fall back to a smaller font, then to the preferred spot.
-void draw_landmarks(Image& image, const RenderScene& scene, const Camera& cam, const RenderOptions& o,
-                    int scale) {
+// A landmark is hidden when the surface is hit clearly before the point along the eye ray through it.
+struct LandmarkRay {
+  bool in_view = false;  // false: behind a perspective camera, not drawn
+  float px = 0, py = 0;  // where it is drawn
+  Vec3f origin, direction;
+  float t_far = 0;  // occluders count up to here
+};
+
+std::vector<LandmarkRay> landmark_rays(const SceneVertices& scene, const Camera& cam, const RenderOptions& o) {
   const float diagonal = std::max(scene.bounds().diagonal(), 1e-20f);
+  std::vector<LandmarkRay> rays(o.landmarks.size());
+  for (std::size_t i = 0; i < o.landmarks.size(); ++i) {
+    const Landmark& l = o.landmarks[i];
+    LandmarkRay& r = rays[i];
+    r.in_view = cam.project(l.position, r.px, r.py);
+    if (!r.in_view) continue;
+    float t_point;
+    if (cam.projection == Projection::Orthographic) {
+      r.direction = cam.frame.forward;
+      t_point = cam.depth + diagonal;
+      r.origin = l.position - r.direction * t_point;
+    } else {
+      r.origin = cam.eye;
+      t_point = norm(l.position - cam.eye);
+      r.direction = (l.position - cam.eye) / t_point;
+    }
+    r.t_far = t_point - 0.01f * diagonal;
+  }
+  return rays;
+}
+
+// Marks in `hidden` the landmarks that `chunk` occludes (called once per chunk; hidden starts false).
+void occlude_landmarks(const RenderScene& chunk, std::span<const LandmarkRay> rays, std::vector<char>& hidden) {
+  for (std::size_t i = 0; i < rays.size(); ++i)
+    if (rays[i].in_view && !hidden[i]) hidden[i] = chunk.occluded(rays[i].origin, rays[i].direction, 0.f, rays[i].t_far);
+}
+
+void draw_landmarks(Image& image, std::span<const LandmarkRay> rays, const std::vector<char>& hidden,
+                    const Camera& cam, const RenderOptions& o, int scale) {
   const float radius = 3.f * scale;
   const Rgba8 outline{25, 25, 25, 255};
   struct Placed {
@@ -335,24 +374,10 @@ void draw_landmarks(Image& image, const RenderScene& scene, const Camera& cam, c
   std::vector<Placed> dots;
   std::vector<Rect> taken;
   for (std::size_t i = 0; i < o.landmarks.size(); ++i) {
-    const Landmark& l = o.landmarks[i];
-    float px, py;
-    if (!cam.project(l.position, px, py)) continue;
-    // Hidden when the surface is hit clearly before the point along the eye ray through it.
-    Vec3f origin, direction;
-    float t_point;
-    if (cam.projection == Projection::Orthographic) {
-      direction = cam.frame.forward;
-      t_point = cam.depth + diagonal;
-      origin = l.position - direction * t_point;
-    } else {
-      origin = cam.eye;
-      t_point = norm(l.position - cam.eye);
-      direction = (l.position - cam.eye) / t_point;
-    }
-    const bool hidden = scene.occluded(origin, direction, 0.f, t_point - 0.01f * diagonal);
+    if (!rays[i].in_view) continue;
+    const float px = rays[i].px, py = rays[i].py;
     const Rgba8 colour = landmark_colours[i % landmark_colours.size()];
-    if (hidden) {
+    if (hidden[i]) {
       image.draw_ring(px, py, radius, 1.5f * scale, outline);
       image.draw_ring(px, py, radius, 0.75f * scale, colour);
     } else {
@@ -455,77 +480,210 @@ std::pair<float, float> heat_range(const HeatMap& heat) {
   return {lo, hi};
 }
 
-Image render(const RenderScene& scene, const RenderOptions& o) {
-  validate(scene, o);
-  const int scale = o.text_scale > 0 ? o.text_scale : auto_text_scale(std::min(o.width, o.height));
-  const bool heat = !o.heat.values.empty();
+namespace {
+
+// Everything one picture needs before tracing: text scale, colour bar, camera and lights.
+struct Plan {
+  int scale = 1;
+  bool heat = false;
   std::pair<float, float> range{0.f, 1.f};
   ColourBar bar;
-  if (heat) {
-    range = heat_range(o.heat);
-    if (o.heat.colour_bar) bar = plan_colour_bar(o.heat, range, scale);
-  }
-  if (bar.strip_width >= int(o.width) / 2) bar.strip_width = 0;  // too narrow a picture for a bar
-  const std::uint32_t frame_width = o.width - std::uint32_t(bar.strip_width);
-  const Camera cam = make_camera(scene, o, frame_width);
+  std::uint32_t frame_width = 0;  // the picture without the colour-bar strip
+  Camera cam;
+  std::array<Light, 2> lights;
+};
 
-  Shader shader{scene,
-                o,
-                {},
-                to_linear(o.surface),
-                to_linear(o.back_face),
-                heat,
-                range.first,
-                1.f / (range.second - range.first)};
+Plan plan_picture(const SceneVertices& mesh, const RenderOptions& o) {
+  validate(mesh, o);
+  Plan p;
+  p.scale = o.text_scale > 0 ? o.text_scale : auto_text_scale(std::min(o.width, o.height));
+  p.heat = !o.heat.values.empty();
+  if (p.heat) {
+    p.range = heat_range(o.heat);
+    if (o.heat.colour_bar) p.bar = plan_colour_bar(o.heat, p.range, p.scale);
+  }
+  if (p.bar.strip_width >= int(o.width) / 2) p.bar.strip_width = 0;  // too narrow a picture for a bar
+  p.frame_width = o.width - std::uint32_t(p.bar.strip_width);
+  p.cam = make_camera(mesh, o, p.frame_width);
   // Key light from the upper left in front of the subject, a weaker fill from the lower right, both
   // fixed to the camera so every view is lit alike.
-  const Frame& f = cam.frame;
-  shader.lights = {Light{normalized(f.right * -0.45f + f.up * 0.55f - f.forward), 0.85f},
-                   Light{normalized(f.right * 0.6f - f.up * 0.2f - f.forward), 0.3f}};
+  const Frame& f = p.cam.frame;
+  p.lights = {Light{normalized(f.right * -0.45f + f.up * 0.55f - f.forward), 0.85f},
+              Light{normalized(f.right * 0.6f - f.up * 0.2f - f.forward), 0.3f}};
+  return p;
+}
 
+Shader make_shader(const Plan& p, const SceneVertices& mesh, const RenderScene* chunk, const RenderOptions& o) {
+  return Shader{mesh,
+                chunk,
+                o,
+                p.lights,
+                to_linear(o.surface),
+                to_linear(o.back_face),
+                p.heat,
+                p.range.first,
+                1.f / (p.range.second - p.range.first)};
+}
+
+// The ray of sample (i, j) of the n x n stratified, jittered samples of pixel (x, y); the jitter is a
+// hash of the pixel and sample, so every path through the renderer traces the same rays.
+void sample_ray(const Camera& cam, std::uint32_t x, std::uint32_t y, std::uint32_t i, std::uint32_t j,
+                std::uint32_t n, Vec3f& origin, Vec3f& direction) {
+  const float inv_n = 1.f / float(n);
+  const std::uint32_t seed = hash(x * 73856093u ^ hash(y * 19349663u));
+  const std::uint32_t h = hash(seed + (j * n + i) * 2654435761u);
+  const float sx = x + (i + unit_float(h)) * inv_n;
+  const float sy = y + (j + unit_float(hash(h))) * inv_n;
+  cam.ray(sx, sy, origin, direction);
+}
+
+// Premultiplied accumulation of a pixel's samples, so the background colour does not bleed into edge
+// colours of a transparent picture.
+struct PixelSum {
+  Rgb sum{};
+  float alpha = 0.f;
+  void hit(const Rgb& c) {
+    sum = {sum.r + c.r, sum.g + c.g, sum.b + c.b};
+    alpha += 1.f;
+  }
+  void miss(const Rgb& background, float background_alpha) {
+    if (background_alpha <= 0.f) return;
+    sum = {sum.r + background.r * background_alpha, sum.g + background.g * background_alpha,
+           sum.b + background.b * background_alpha};
+    alpha += background_alpha;
+  }
+  void store(Image& image, std::uint32_t x, std::uint32_t y, float inv_samples) const {
+    if (alpha <= 0.f) return;  // stays the (transparent) background
+    image.set(x, y, to_srgb8({sum.r / alpha, sum.g / alpha, sum.b / alpha}, alpha * inv_samples));
+  }
+};
+
+// Tiles of 16x16 pixels: enough work per task, and coherent rays within a task.
+template <typename PixelFn>
+void for_each_pixel(std::uint32_t height, std::uint32_t width, const PixelFn& fn) {
+  tbb::parallel_for(tbb::blocked_range2d<std::uint32_t>(0, height, 16, 0, width, 16),
+                    [&](const tbb::blocked_range2d<std::uint32_t>& tile) {
+                      for (std::uint32_t y = tile.rows().begin(); y != tile.rows().end(); ++y)
+                        for (std::uint32_t x = tile.cols().begin(); x != tile.cols().end(); ++x) fn(x, y);
+                    });
+}
+
+void finish_picture(Image& image, const Plan& p, const RenderOptions& o, std::span<const LandmarkRay> rays,
+                    const std::vector<char>& hidden) {
+  if (p.bar.strip_width > 0) draw_colour_bar(image, p.bar, p.scale, o.background);
+  if (!o.landmarks.empty()) draw_landmarks(image, rays, hidden, p.cam, o, p.scale);
+}
+
+}  // namespace
+
+Image render(const RenderScene& scene, const RenderOptions& o) {
+  const SceneVertices& mesh = scene.shared_vertices();
+  const Plan p = plan_picture(mesh, o);
+  const Shader shader = make_shader(p, mesh, &scene, o);
   Image image(o.width, o.height, o.background);
   const Rgb background = to_linear(o.background);
   const float background_alpha = o.background.a / 255.f;
   const std::uint32_t n = o.samples;
-  const float inv_n = 1.f / float(n);
   const float inv_samples = 1.f / float(n * n);
-  // Tiles of 16x16 pixels: enough work per task, and coherent rays within a task.
-  tbb::parallel_for(
-      tbb::blocked_range2d<std::uint32_t>(0, o.height, 16, 0, frame_width, 16),
-      [&](const tbb::blocked_range2d<std::uint32_t>& tile) {
-        for (std::uint32_t y = tile.rows().begin(); y != tile.rows().end(); ++y)
-          for (std::uint32_t x = tile.cols().begin(); x != tile.cols().end(); ++x) {
-            // Premultiplied accumulation, so the background colour does not bleed into edge colours of
-            // a transparent picture.
-            Rgb sum{};
-            float alpha = 0.f;
-            const std::uint32_t seed = hash(x * 73856093u ^ hash(y * 19349663u));
-            for (std::uint32_t j = 0; j < n; ++j)
-              for (std::uint32_t i = 0; i < n; ++i) {
-                const std::uint32_t h = hash(seed + (j * n + i) * 2654435761u);
-                const float sx = x + (i + unit_float(h)) * inv_n;
-                const float sy = y + (j + unit_float(hash(h))) * inv_n;
-                Vec3f origin, direction;
-                cam.ray(sx, sy, origin, direction);
-                SurfaceHit hit;
-                if (scene.intersect(origin, direction, 0.f, INFINITY, hit)) {
-                  const Rgb c = shader.shade(hit, direction);
-                  sum = {sum.r + c.r, sum.g + c.g, sum.b + c.b};
-                  alpha += 1.f;
-                } else if (background_alpha > 0.f) {
-                  sum = {sum.r + background.r * background_alpha, sum.g + background.g * background_alpha,
-                         sum.b + background.b * background_alpha};
-                  alpha += background_alpha;
-                }
-              }
-            if (alpha <= 0.f) continue;  // stays the (transparent) background
-            image.set(x, y, to_srgb8({sum.r / alpha, sum.g / alpha, sum.b / alpha}, alpha * inv_samples));
+  for_each_pixel(o.height, p.frame_width, [&](std::uint32_t x, std::uint32_t y) {
+    PixelSum px;
+    for (std::uint32_t j = 0; j < n; ++j)
+      for (std::uint32_t i = 0; i < n; ++i) {
+        Vec3f origin, direction;
+        sample_ray(p.cam, x, y, i, j, n, origin, direction);
+        SurfaceHit hit;
+        if (scene.intersect(origin, direction, 0.f, INFINITY, hit))
+          px.hit(shader.shade(hit, direction));
+        else
+          px.miss(background, background_alpha);
+      }
+    px.store(image, x, y, inv_samples);
+  });
+  const auto rays = landmark_rays(mesh, p.cam, o);
+  std::vector<char> hidden(rays.size(), 0);
+  occlude_landmarks(scene, rays, hidden);
+  finish_picture(image, p, o, rays, hidden);
+  return image;
+}
+
+std::uint64_t chunked_render_bytes(const RenderOptions& o) {
+  return std::uint64_t(o.width) * o.height * o.samples * o.samples * sizeof(float) * 4;
+}
+
+std::vector<Image> render_chunked(const SceneVertices& mesh, const ChunkSource& chunks,
+                                  std::span<const RenderOptions> options) {
+  if (!mesh.finished()) throw InvalidInput("render: the mesh's vertices are not finished");
+  if (options.empty()) return {};
+  // The nearest hit so far of every sample ray of every picture: its distance and shaded colour.
+  struct Sample {
+    float t = INFINITY;
+    Rgb colour;
+  };
+  struct Picture {
+    Plan plan;
+    std::vector<Sample> samples;
+    std::vector<LandmarkRay> rays;
+    std::vector<char> hidden;
+  };
+  std::vector<Picture> pictures;
+  pictures.reserve(options.size());
+  for (const RenderOptions& o : options) {
+    Picture pic{plan_picture(mesh, o), {}, {}, {}};
+    pic.samples.resize(std::size_t(pic.plan.frame_width) * o.height * o.samples * o.samples);
+    pic.rays = landmark_rays(mesh, pic.plan.cam, o);
+    pic.hidden.assign(pic.rays.size(), 0);
+    pictures.push_back(std::move(pic));
+  }
+  std::uint64_t chunk_count = 0;
+  chunks([&](const RenderScene& chunk) {
+    if (&chunk.shared_vertices() != &mesh)
+      throw InvalidInput("render: a chunk does not share the mesh's vertices");
+    ++chunk_count;
+    for (std::size_t k = 0; k < options.size(); ++k) {
+      const RenderOptions& o = options[k];
+      Picture& pic = pictures[k];
+      const Shader shader = make_shader(pic.plan, mesh, &chunk, o);
+      const std::uint32_t n = o.samples, w = pic.plan.frame_width;
+      for_each_pixel(o.height, w, [&](std::uint32_t x, std::uint32_t y) {
+        Sample* s = &pic.samples[(std::size_t(y) * w + x) * n * n];
+        for (std::uint32_t j = 0; j < n; ++j)
+          for (std::uint32_t i = 0; i < n; ++i, ++s) {
+            Vec3f origin, direction;
+            sample_ray(pic.plan.cam, x, y, i, j, n, origin, direction);
+            SurfaceHit hit;
+            // Strictly nearer only: at equal depth the earlier chunk keeps the sample.
+            if (chunk.intersect(origin, direction, 0.f, s->t, hit) && hit.t < s->t)
+              *s = {hit.t, shader.shade(hit, direction)};
           }
       });
-
-  if (bar.strip_width > 0) draw_colour_bar(image, bar, scale, o.background);
-  if (!o.landmarks.empty()) draw_landmarks(image, scene, cam, o, scale);
-  return image;
+      occlude_landmarks(chunk, pic.rays, pic.hidden);
+    }
+  });
+  if (chunk_count == 0 && mesh.face_count() > 0) throw InvalidInput("render: no chunk was given");
+  std::vector<Image> images;
+  images.reserve(options.size());
+  for (std::size_t k = 0; k < options.size(); ++k) {
+    const RenderOptions& o = options[k];
+    const Picture& pic = pictures[k];
+    Image image(o.width, o.height, o.background);
+    const Rgb background = to_linear(o.background);
+    const float background_alpha = o.background.a / 255.f;
+    const std::uint32_t n = o.samples, w = pic.plan.frame_width;
+    const float inv_samples = 1.f / float(n * n);
+    for_each_pixel(o.height, w, [&](std::uint32_t x, std::uint32_t y) {
+      PixelSum px;
+      const Sample* s = &pic.samples[(std::size_t(y) * w + x) * n * n];
+      for (std::uint32_t q = 0; q < n * n; ++q, ++s)
+        if (s->t < INFINITY)
+          px.hit(s->colour);
+        else
+          px.miss(background, background_alpha);
+      px.store(image, x, y, inv_samples);
+    });
+    finish_picture(image, pic.plan, o, pic.rays, pic.hidden);
+    images.push_back(std::move(image));
+  }
+  return images;
 }
 
 Image compose_sheet(std::span<const Image> images, const SheetOptions& o) {

@@ -5,6 +5,7 @@
 // Optional per-vertex heat map (viridis) with a colour bar, and landmarks drawn as named dots.
 // No file I/O here: the CLI reads meshes and writes PNGs.
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -91,6 +92,21 @@ std::pair<float, float> heat_range(const HeatMap& heat);
 //! Renders the scene. \throw InvalidInput on options outside their documented ranges, a heat map
 //! whose size differs from the scene's vertex count, or a non-finite view or focus.
 Image render(const RenderScene& scene, const RenderOptions& options);
+
+//! A mesh too large to hold with all its faces and one BVH, given as chunks: `chunks(visit)` calls
+//! visit(scene) once for each chunk, a RenderScene over some of the faces on `mesh` (finished, see
+//! render_scene.h), and may drop each chunk when visit returns. Every picture of `options` (e.g. several
+//! views) is traced through every chunk in that one pass, keeping per sample ray the nearest hit's
+//! depth and shaded colour (chunked_render_bytes() per picture), so memory is the mesh's vertices, one
+//! chunk with its BVH and these buffers. The pictures equal render()'s of the whole mesh up to the rare
+//! sample whose nearest hits in two chunks are at exactly the same depth.
+//! \throw InvalidInput as render(), when a chunk is on other vertices, or when `chunks` gives none.
+using ChunkVisitor = std::function<void(const RenderScene&)>;
+using ChunkSource = std::function<void(const ChunkVisitor&)>;
+std::vector<Image> render_chunked(const SceneVertices& mesh, const ChunkSource& chunks,
+                                  std::span<const RenderOptions> options);
+//! Bytes of the per-sample buffer render_chunked() keeps for one picture.
+std::uint64_t chunked_render_bytes(const RenderOptions& options);
 
 //! Several pictures in a grid, row by row, each cell as large as the largest picture, with an
 //! optional label centred above each cell.

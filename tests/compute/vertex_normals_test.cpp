@@ -101,3 +101,38 @@ TEST(VertexNormals, RejectsOutOfRangeIndex) {
 
 }  // namespace
 }  // namespace skinbank
+
+namespace skinbank {
+namespace {
+
+TEST(NormalAccumulator, PiecesGiveExactlyTheWholeMeshNormals) {
+  const Mesh m = read_template();
+  const std::vector<Vec3f> whole = area_weighted_normals(m.vertices, m.faces);
+  NormalAccumulator acc(m.vertices);
+  const std::span<const Tri> faces(m.faces);
+  for (std::size_t first = 0; first < faces.size(); first += 977)
+    acc.add(faces.subspan(first, std::min<std::size_t>(977, faces.size() - first)));
+  const std::vector<Vec3f> pieces = std::move(acc).normals();
+  ASSERT_EQ(pieces.size(), whole.size());
+  for (std::size_t i = 0; i < whole.size(); ++i) {
+    EXPECT_EQ(pieces[i].x, whole[i].x) << i;
+    EXPECT_EQ(pieces[i].y, whole[i].y) << i;
+    EXPECT_EQ(pieces[i].z, whole[i].z) << i;
+  }
+}
+
+TEST(NormalAccumulator, NamesTheBadFaceByItsPositionInTheWholeMesh) {
+  const Mesh m = read_template();
+  NormalAccumulator acc(m.vertices);
+  acc.add(std::span<const Tri>(m.faces).first(100));
+  const std::vector<Tri> bad{{0, 1, std::uint32_t(m.vertices.size())}};
+  try {
+    acc.add(bad);
+    FAIL() << "no throw";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("face 100 "), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace skinbank

@@ -186,3 +186,75 @@ TEST(ReliefHeightmap, DropsSmallIslandsOnly) {
 
 }  // namespace
 }  // namespace skinbank::print
+
+namespace skinbank::print {
+namespace {
+
+// A streamed surface as a file reader gives it: every pass hands out fresh chunk buffers (freed after
+// each visit), so nothing may keep pointers into them; passes are counted.
+struct CountingSource {
+  const Mesh& mesh;
+  std::size_t chunk;
+  int passes = 0;
+  std::size_t largest = 0;
+  SurfaceSource source() {
+    return {mesh.vertices, [this](const FaceChunkVisitor& visit) {
+              ++passes;
+              for (std::size_t first = 0; first < mesh.faces.size(); first += chunk) {
+                const auto end = mesh.faces.begin() + std::ptrdiff_t(std::min(first + chunk, mesh.faces.size()));
+                std::vector<Tri> part(mesh.faces.begin() + std::ptrdiff_t(first), end);
+                largest = std::max(largest, part.size());
+                visit(part);
+              }
+            }};
+  }
+};
+
+TEST(StreamedSurface, ShellAndSolidFromFreshChunksEqualTheInMemoryResultInTwoPasses) {
+  const Mesh sphere = testing::icosphere(5.f, {0, 0, 0}, 3);
+  for (PrintMode mode : {PrintMode::Shell, PrintMode::Solid}) {
+    PrintOptions o;
+    o.mode = mode;
+    o.shell_mm = 1.0;
+    o.base_plate_mm = 1.0;
+    o.voxel_mm = 0.2;
+    o.chunk_triangles = 300;
+    const PrintResult in_memory = make_printable(sphere, o);
+    CountingSource counting{sphere, 300};
+    const PrintResult streamed = make_printable(counting.source(), o);
+    EXPECT_EQ(counting.passes, 2);  // statistics, then voxelisation or rasterisation
+    EXPECT_EQ(counting.largest, 300u);
+    EXPECT_EQ(streamed.active_voxels, in_memory.active_voxels);
+    EXPECT_EQ(streamed.mesh.faces.size(), in_memory.mesh.faces.size());
+    EXPECT_EQ(streamed.mesh.vertices, in_memory.mesh.vertices);
+    EXPECT_TRUE(check_printable(streamed.mesh).printable());
+  }
+}
+
+TEST(StreamedSurface, NamesTheFaceWithAnIndexOutOfRange) {
+  Mesh sphere = testing::icosphere(5.f, {0, 0, 0}, 2);
+  sphere.faces[123][1] = std::uint32_t(sphere.vertices.size());
+  CountingSource counting{sphere, 50};
+  PrintOptions o;
+  o.voxel_mm = 0.2;
+  try {
+    make_printable(counting.source(), o);
+    FAIL() << "no throw";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("face 123 refers to vertex"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(referenced_bounds(counting.source()), InvalidInput);
+}
+
+TEST(StreamedSurface, ScaleToPrintInPlaceMatchesTheCopyingVersion) {
+  const Mesh sphere = testing::icosphere(5.f, {100, -20, 3}, 2);
+  const Mesh copied = scaled_to_print(sphere, 2.5);
+  std::vector<Vec3f> in_place = sphere.vertices;
+  const Box3f box = referenced_bounds(surface_of(sphere));
+  EXPECT_DOUBLE_EQ(scale_for_height(box, 25.0), scale_for_height(sphere, 25.0));
+  scale_to_print(in_place, box, 2.5);
+  EXPECT_EQ(in_place, copied.vertices);
+}
+
+}  // namespace
+}  // namespace skinbank::print
