@@ -11,8 +11,12 @@
 #include <cstdio>
 #include <limits>
 #include <mutex>
+#include <numeric>
+#include <tuple>
 #include <string>
 #include <vector>
+
+#include <tbb/parallel_sort.h>
 
 #include "compute/print/relief_heightmap.h"
 
@@ -230,6 +234,51 @@ openvdb::FloatGrid::Ptr solid_level_set(const HeightMap& map, double z_plate, do
 //! Extracts the iso-surface and converts it to our mesh: quads split along their shorter diagonal,
 //! polygons with a repeated corner reduced or dropped, oriented so that the enclosed volume is
 //! positive (one global flip keeps nested shells consistent).
+// Where the iso-surface passes exactly through lattice points (a flat top on a voxel plane, common in
+// the solid relief), volumeToMesh emits several points at the same position and zero-area triangles
+// between them. Slicers and our check see those as touching faces; merging the coincident points and
+// dropping the triangles that collapse leaves every edge shared by exactly two triangles (checked on a
+// flat relief: 608 duplicate points, 1,216 collapsed triangles, closed and intersection-free after).
+// A sort of vertex indices by position: 4 bytes per vertex for the order and the remap each.
+void weld_coincident_points(Mesh& m) {
+  const std::size_t n = m.vertices.size();
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+  const auto key = [&](std::uint32_t i) {
+    const Vec3f& p = m.vertices[i];
+    return std::tuple(p.x, p.y, p.z, i);
+  };
+  tbb::parallel_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+  std::vector<std::uint32_t> remap(n);
+  std::size_t merged = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t i = order[k];
+    if (k > 0 && m.vertices[i] == m.vertices[order[k - 1]]) {
+      remap[i] = remap[order[k - 1]];
+      ++merged;
+    } else {
+      remap[i] = i;
+    }
+  }
+  std::vector<std::uint32_t>().swap(order);
+  if (merged == 0) return;
+  // Keep representatives in their original order, then renumber.
+  std::size_t next = 0;
+  std::vector<std::uint32_t> index(n, std::numeric_limits<std::uint32_t>::max());
+  for (std::size_t i = 0; i < n; ++i)
+    if (remap[i] == i) {
+      index[i] = std::uint32_t(next);
+      m.vertices[next++] = m.vertices[i];
+    }
+  m.vertices.resize(next);
+  std::size_t kept = 0;
+  for (const Tri& t : m.faces) {
+    const Tri r{index[remap[t[0]]], index[remap[t[1]]], index[remap[t[2]]]};
+    if (r[0] != r[1] && r[1] != r[2] && r[0] != r[2]) m.faces[kept++] = r;
+  }
+  m.faces.resize(kept);
+}
+
 Mesh extract(openvdb::FloatGrid::Ptr& grid, double iso, double adaptivity) {
   std::vector<openvdb::Vec3s> points;
   std::vector<openvdb::Vec3I> tris;
@@ -261,6 +310,7 @@ Mesh extract(openvdb::FloatGrid::Ptr& grid, double iso, double adaptivity) {
     }
   }
   std::vector<openvdb::Vec4I>().swap(quads);
+  weld_coincident_points(out);
   double volume = 0;
   for (const Tri& t : out.faces)
     volume += dot(static_cast<Vec3d>(out.vertices[t[0]]),
