@@ -18,3 +18,7 @@ if(benchmark_FOUND)
                                                          benchmark::benchmark_main)
   target_compile_definitions(skinbank_microbenchmarks PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
 endif()
+
+# The evidence figures of complete reconstruction (issue 4): counts, errors, worst edge ratio.
+add_executable(reconstruction_check reconstruction_check.cpp)
+target_link_libraries(reconstruction_check PRIVATE skinbank_store skinbank_stream nlohmann_json::nlohmann_json)

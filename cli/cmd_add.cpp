@@ -12,6 +12,7 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "cli/correction_capture.h"
 #include "cli/fit_job.h"
 #include "compute/point_to_surface.h"
 #include "store/bank.h"
@@ -31,6 +32,7 @@ struct AddOptions {
   std::filesystem::path template_mesh, template_landmarks;
   FitJobOptions fit;
   MappingOptions mapping;
+  CorrectionCaptureOptions correction;
   bool json = false;
 };
 
@@ -53,6 +55,7 @@ struct Chunk {
   std::vector<Vec3f> points;
   std::vector<SkinTuple> tuples;
   std::vector<Vec3f> unmapped;
+  std::vector<std::uint8_t> unmapped_covered;
   std::size_t mapped = 0, covered = 0;
 };
 
@@ -126,6 +129,8 @@ void run_add(AddOptions o) {
   params["max_offset"] = o.mapping.max_offset;
   params["max_error"] = o.mapping.max_error;
   params["newton_steps"] = o.mapping.tuple.max_newton_steps;
+  params["correction_neighbours"] = o.correction.neighbours;
+  params["correction_radius"] = o.correction.radius;
   params["lengths_relative_to"] = "domain bounding-box diagonal";
   info.parameters_json = params.dump();
   header.base_vertices = fit.fit.base;
@@ -136,7 +141,8 @@ void run_add(AddOptions o) {
   if (reader->info().vertex_count != fit.scan_vertices)
     throw FormatError(o.scan.string(), "the file changed while it was being read");
   Progress mapping_progress("mapping vertices", fit.scan_vertices);
-  std::size_t mapped = 0, covered = 0, read = 0;
+  std::size_t mapped = 0, covered = 0, read = 0, written = 0;
+  CorrectionCapture correction(fit.scan_vertices);
   tbb::enumerable_thread_specific<std::vector<std::uint32_t>> scratch;
   const std::size_t tokens = 2 * std::max<std::size_t>(1, std::thread::hardware_concurrency());
   tbb::parallel_pipeline(
@@ -169,7 +175,9 @@ void run_add(AddOptions o) {
                     ++c->covered;
                   } else {
                     c->unmapped.push_back(c->points[i]);
-                    if (mapper.covered(c->points[i])) ++c->covered;
+                    const bool inside = mapper.covered(c->points[i]);
+                    c->unmapped_covered.push_back(inside ? 1 : 0);
+                    if (inside) ++c->covered;
                   }
                 }
                 return c;
@@ -177,6 +185,14 @@ void run_add(AddOptions o) {
           tbb::make_filter<std::shared_ptr<Chunk>, void>(tbb::filter_mode::serial_in_order,
                                                          [&](std::shared_ptr<Chunk> c) {
                                                            writer.append_skin(c->tuples, c->unmapped);
+                                                           for (std::size_t i = 0, k = 0; i < c->tuples.size(); ++i)
+                                                             if (!c->tuples[i].mapped()) {
+                                                               correction.add_unmapped(std::uint32_t(written + i),
+                                                                                       c->unmapped[k],
+                                                                                       c->unmapped_covered[k] != 0);
+                                                               ++k;
+                                                             }
+                                                           written += c->tuples.size();
                                                            mapped += c->mapped;
                                                            covered += c->covered;
                                                            mapping_progress.advance(c->points.size());
@@ -189,8 +205,11 @@ void run_add(AddOptions o) {
     faces.clear();
     if (reader->read_triangles(faces, o.chunk) == 0) break;
     writer.append_faces(faces);
+    correction.add_faces(faces);
     triangles += faces.size();
   }
+  // Detail correction data (issue 4): the unmapped vertices' mapped neighbours, as RBF centers.
+  writer.write_correction(correction.finish(*reader, o.scan.string(), mapper, o.correction, &progress));
   info.triangle_count = triangles;
   info.mapped_count = mapped;
   info.covered_count = covered;
@@ -248,6 +267,12 @@ void register_add(CLI::App& app) {
   cmd->add_option("--alpha", o->mapping.alpha, "Lower bound of u, v, u+v (-0.01)");
   cmd->add_option("--beta", o->mapping.beta, "Upper bound of u, v, u+v (1.01)");
   cmd->add_option("--max-error", o->mapping.max_error, "Largest reconstruction error, relative to the diagonal (1e-6)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--neighbours", o->correction.neighbours,
+                  "Mapped neighbours per unmapped vertex, the centers of detail correction (12)")
+      ->check(CLI::Range(1, 64));
+  cmd->add_option("--neighbour-radius", o->correction.radius,
+                  "Farthest neighbour, relative to the domain diagonal (0.05)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
   cmd->add_flag("--json", o->json, "Print the summary as JSON");

@@ -1,6 +1,10 @@
 // skinbank reconstitute: a skin on a base model (its own, exaggerated, or another subject's), streamed
 // to a mesh file (method.md steps 6-8). Vertices are written in the scan's order so indices match the
-// original file; unmapped vertices keep their stored position and faces touching them are left out.
+// original file. Unmapped vertices are placed by detail correction (compute/detail_correction.h):
+// holes by RBF networks on their mapped neighbours, the parts outside the template by one smooth field
+// driven by the base model's change (--outside follow) or left out (--outside crop, with the faces
+// renumbered through a rank over the kept vertices). A subject stored without correction data (older
+// banks) reconstitutes as before: unmapped vertices at their stored position, faces touching them left out.
 #include <nlohmann/json.hpp>
 #include <tbb/parallel_pipeline.h>
 
@@ -14,8 +18,10 @@
 #include "cli/reconstitute_job.h"
 #include "cli/common.h"
 #include "cli/subject_frames.h"
+#include "compute/detail_correction.h"
 #include "compute/domain.h"
 #include "compute/reconstitution.h"
+#include "compute/vertex_rank.h"
 #include "store/bank.h"
 #include "stream/mesh_writer.h"
 
@@ -26,6 +32,7 @@ struct Chunk {
   std::uint64_t first = 0;
   std::vector<SkinTuple> tuples;
   std::vector<Vec3f> out;
+  std::vector<Vec3f> kept;  // out without the cropped vertices (crop only)
 };
 
 }  // namespace
@@ -55,8 +62,15 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
   }
   const Reconstitutor rec(hierarchy.domain(shape.base), offset_scale, unmapped_map);
 
+  if (o.outside != "follow" && o.outside != "crop")
+    throw InvalidInput("--outside must be follow or crop, not '" + o.outside + "'");
+  if (o.kernel != "multiquadric" && o.kernel != "thin-plate")
+    throw InvalidInput("--kernel must be multiquadric or thin-plate, not '" + o.kernel + "'");
+  const bool crop = o.outside == "crop";
+
   // Which vertices are mapped decides which faces are written; the PLY header needs the count first.
   const std::uint64_t nv = info.vertex_count, nf = info.triangle_count;
+  const std::uint64_t nu = skin.unmapped_count();
   std::vector<bool> mapped(nv);
   {
     std::vector<SkinTuple> buf;
@@ -66,6 +80,58 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
       for (std::size_t i = 0; i < buf.size(); ++i) mapped[first + i] = buf[i].mapped();
     }
   }
+
+  // Detail correction: every unmapped vertex placed up front (the correction data are small: the
+  // unmapped vertices and a few neighbours each), in the output frame, in unmapped-list order.
+  const std::optional<store::CorrectionRecord> correction = skin.read_correction();
+  std::vector<Vec3f> placed;
+  VertexRank rank(correction && crop ? nv : 0);
+  ReconstituteSummary r;
+  if (correction) {
+    std::vector<std::uint32_t> index(nu);
+    std::vector<Vec3f> original(nu);
+    skin.read_unmapped(0, index, original);
+    for (Vec3f& p : original) p = rec.place_unmapped(p);
+    std::vector<Vec3f> from(correction->center_position.size()), to(from.size());
+    for (std::size_t i = 0; i < from.size(); ++i) from[i] = rec.place_unmapped(correction->center_position[i]);
+    rec.evaluate(correction->center_tuple, to);
+    std::vector<Vec3f> base_from = skin.base_vertices();
+    for (Vec3f& p : base_from) p = rec.place_unmapped(p);
+    if (base_from.size() != shape.base.size())
+      throw InvalidInput("subjects '" + o.skin + "' and '" + shape_id + "' have base models of different sizes");
+    CorrectionProblem problem;
+    problem.unmapped = original;
+    problem.cluster = correction->unmapped_cluster;
+    problem.cluster_start = correction->cluster_start;
+    problem.cluster_centers = correction->cluster_centers;
+    problem.outside_centers = correction->outside_centers;
+    problem.center_from = from;
+    problem.center_to = to;
+    problem.base_from = base_from;
+    problem.base_to = shape.base;
+    CorrectionOptions options;
+    options.kernel = o.kernel == "thin-plate" ? CorrectionKernel::Thin_plate : CorrectionKernel::Multiquadric;
+    Progress correcting("correcting unmapped vertices", 0);
+    CorrectionResult result = correct_unmapped(problem, !crop, options);
+    placed = std::move(result.positions);
+    r.corrected = true;
+    r.clusters = result.clusters;
+    r.fallbacks = result.fallbacks;
+    r.outside = result.outside;
+    r.holes = nu - result.outside;
+    if (crop) {
+      for (std::size_t k = 0; k < nu; ++k)
+        if (!correction->unmapped_covered[k]) rank.drop(index[k]);
+      rank.finalize();
+      r.vertices_dropped = nv - rank.kept_count();
+    }
+  }
+  // A face is written unless it touches a vertex without a place: every vertex has one with
+  // correction data, except the cropped ones; without correction data, the unmapped ones.
+  const auto face_kept = [&](const Tri& t) {
+    if (correction) return !crop || (rank.kept(t[0]) && rank.kept(t[1]) && rank.kept(t[2]));
+    return bool(mapped[t[0]] && mapped[t[1]] && mapped[t[2]]);
+  };
   std::uint64_t kept = 0;
   std::vector<Tri> faces;
   for (std::uint64_t first = 0; first < nf; first += o.chunk) {
@@ -74,13 +140,12 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
     for (const Tri& t : faces) {
       for (std::uint32_t i : t)
         if (i >= nv) throw StoreError(o.bank.string() + ": subject '" + o.skin + "' has a face index out of range");
-      kept += mapped[t[0]] && mapped[t[1]] && mapped[t[2]];
+      kept += face_kept(t);
     }
   }
 
-  auto writer = stream::MeshWriter::open(o.output, nv, kept);
+  auto writer = stream::MeshWriter::open(o.output, nv - r.vertices_dropped, kept);
   Progress progress("reconstituting", nv);
-  const std::uint64_t nu = skin.unmapped_count();
   std::uint64_t next_unmapped = 0;
   std::vector<std::uint32_t> um_index;
   std::vector<Vec3f> um_pos;
@@ -111,7 +176,7 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
               const std::uint64_t v = um_index[k];
               if (v < first || v >= first + c->tuples.size() || c->tuples[v - first].mapped())
                 throw StoreError(o.bank.string() + ": unmapped vertex list does not match the skin");
-              c->out[v - first] = rec.place_unmapped(um_pos[k]);
+              c->out[v - first] = correction ? placed[next_unmapped + k] : rec.place_unmapped(um_pos[k]);
             }
             next_unmapped += here;
             first += c->tuples.size();
@@ -120,11 +185,14 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
           tbb::make_filter<std::shared_ptr<Chunk>, std::shared_ptr<Chunk>>(tbb::filter_mode::parallel,
                                                                            [&](std::shared_ptr<Chunk> c) {
                                                                              rec.evaluate(c->tuples, c->out);
+                                                                             if (r.vertices_dropped > 0)
+                                                                               for (std::size_t i = 0; i < c->out.size(); ++i)
+                                                                                 if (rank.kept(c->first + i)) c->kept.push_back(c->out[i]);
                                                                              return c;
                                                                            }) &
           tbb::make_filter<std::shared_ptr<Chunk>, void>(tbb::filter_mode::serial_in_order,
                                                          [&](std::shared_ptr<Chunk> c) {
-                                                           writer->write_vertices(c->out);
+                                                           writer->write_vertices(r.vertices_dropped > 0 ? c->kept : c->out);
                                                            progress.advance(c->out.size());
                                                          }));
   std::vector<Tri> keep;
@@ -132,14 +200,18 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
     faces.resize(std::min<std::uint64_t>(o.chunk, nf - f));
     skin.read_faces(f, faces);
     keep.clear();
-    for (const Tri& t : faces)
-      if (mapped[t[0]] && mapped[t[1]] && mapped[t[2]]) keep.push_back(t);
+    for (const Tri& t : faces) {
+      if (!face_kept(t)) continue;
+      if (r.vertices_dropped > 0)
+        keep.push_back({std::uint32_t(rank.rank(t[0])), std::uint32_t(rank.rank(t[1])), std::uint32_t(rank.rank(t[2]))});
+      else
+        keep.push_back(t);
+    }
     writer->write_triangles(keep);
   }
   writer->finish();
 
-  ReconstituteSummary r;
-  r.vertices = nv;
+  r.vertices = nv - r.vertices_dropped;
   r.unmapped = nu;
   r.triangles = kept;
   r.triangles_dropped = nf - kept;
@@ -158,14 +230,32 @@ void run_reconstitute(const ReconstituteOptions& o, bool json) {
                        {"unmapped_vertices", r.unmapped},
                        {"triangles", r.triangles},
                        {"triangles_dropped", r.triangles_dropped},
+                       {"corrected", r.corrected},
+                       {"holes", r.holes},
+                       {"outside", r.outside},
+                       {"vertices_dropped", r.vertices_dropped},
+                       {"clusters", r.clusters},
+                       {"fallbacks", r.fallbacks},
                        {"seconds", r.seconds}}
             .dump(2));
   } else {
     std::ostringstream s;
-    s << "wrote " << o.output.string() << ": " << r.vertices << " vertices (" << r.unmapped
-      << " unmapped, at their stored position), " << r.triangles << " of " << (r.triangles + r.triangles_dropped)
-      << " triangles (" << r.triangles_dropped << " touching unmapped vertices left out) in " << std::setprecision(3)
-      << r.seconds << " s";
+    s << std::setprecision(3);
+    if (r.corrected) {
+      s << "wrote " << o.output.string() << ": " << r.vertices << " vertices, " << r.triangles << " of "
+        << (r.triangles + r.triangles_dropped) << " triangles in " << r.seconds << " s\n  " << r.holes
+        << " unmapped vertices placed by detail correction (" << r.clusters << " clusters, " << r.fallbacks
+        << " by mean displacement only); " << r.outside << " outside the template ";
+      if (r.vertices_dropped > 0 || o.outside == "crop")
+        s << "cropped (" << r.vertices_dropped << " vertices, " << r.triangles_dropped << " triangles left out)";
+      else
+        s << "moved with the base model";
+    } else {
+      s << "wrote " << o.output.string() << ": " << r.vertices << " vertices (" << r.unmapped
+        << " unmapped, at their stored position), " << r.triangles << " of " << (r.triangles + r.triangles_dropped)
+        << " triangles (" << r.triangles_dropped << " touching unmapped vertices left out; the subject has no"
+        << " correction data) in " << r.seconds << " s";
+    }
     say(s.str());
   }
 }
@@ -182,6 +272,11 @@ void register_reconstitute(CLI::App& app) {
   cmd->add_option("--exaggerate", o->exaggerate, "Exaggeration factor ef against the center face (0)");
   cmd->add_option("--center", o->center, "Subjects of the center face, comma-separated (default: all)");
   cmd->add_option("-o,--output", o->output, "Output mesh (.ply, .obj, .stl)")->required();
+  cmd->add_option("--outside", o->outside,
+                  "Scan parts outside the template: follow (move with the base model) or crop (drop them) (follow)")
+      ->check(CLI::IsMember({"follow", "crop"}));
+  cmd->add_option("--kernel", o->kernel, "Detail correction kernel: multiquadric or thin-plate (multiquadric)")
+      ->check(CLI::IsMember({"multiquadric", "thin-plate"}));
   cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
   add_threads_option(*cmd, o->threads);
   cmd->add_flag("--json", *json, "Print the summary as JSON");

@@ -11,12 +11,23 @@ struct ReconstituteOptions {
   std::string shape;   //!< subject whose base model is used (empty = the skin's)
   std::string center;  //!< comma-separated center-face subjects (empty = all)
   double exaggerate = 0;
+  //! Scan parts outside the template's coverage: "follow" keeps them and moves them with the base
+  //! model's change (RBF), "crop" drops them and the faces touching them. Subjects stored without
+  //! correction data ignore it (their unmapped vertices keep their stored position, faces touching
+  //! them are dropped, as before issue 4).
+  std::string outside = "follow";
+  std::string kernel = "multiquadric";  //!< detail correction kernel: multiquadric or thin-plate
   std::size_t chunk = 1 << 16;
   int threads = 0;
 };
 
 struct ReconstituteSummary {
   std::uint64_t vertices = 0, unmapped = 0, triangles = 0, triangles_dropped = 0;
+  bool corrected = false;              //!< the subject has correction data and it was applied
+  std::uint64_t holes = 0;             //!< unmapped vertices inside the coverage, placed by detail correction
+  std::uint64_t outside = 0;           //!< unmapped vertices outside the coverage
+  std::uint64_t vertices_dropped = 0;  //!< outside vertices left out (crop)
+  std::uint64_t clusters = 0, fallbacks = 0;  //!< hole networks solved; of them moved by their mean only
   double seconds = 0;
 };
 

@@ -10,6 +10,7 @@ add_library(skinbank_compute STATIC
   base_fitting.cpp
   auto_landmarks.cpp
   reconstitution.cpp
+  detail_correction.cpp
   vertex_clustering.cpp
 )
 target_link_libraries(skinbank_compute PUBLIC skinbank_core Eigen3::Eigen TBB::tbb)

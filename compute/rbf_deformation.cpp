@@ -62,6 +62,11 @@ RbfInterpolator::RbfInterpolator(std::span<const Vec3d> centers, std::span<const
     throw InvalidInput("RbfInterpolator: regularization must be finite and >= 0");
   if (options.kernel != RbfKernel::Multiquadric && options.kernel != RbfKernel::Thin_plate)
     throw InvalidInput("RbfInterpolator: unknown kernel");
+  const bool affine = options.polynomial == RbfOptions::Polynomial::Affine;
+  if (!affine && options.kernel != RbfKernel::Multiquadric)
+    throw InvalidInput("RbfInterpolator: a constant polynomial term needs the multiquadric kernel");
+  // Columns of the polynomial block: (x, y, z, 1) or (1).
+  const int np = affine ? 4 : 1;
   Vec3d lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
   for (std::size_t i = 0; i < n; ++i) {
     if (!is_finite(centers[i]) || !is_finite(targets[i]))
@@ -103,8 +108,8 @@ RbfInterpolator::RbfInterpolator(std::span<const Vec3d> centers, std::span<const
   const double scale_sq = options.stiffness_scale * options.stiffness_scale;
   for (double& s2 : stiffness_sq_) s2 *= scale_sq;
 
-  // [K P; P^T 0] [w; a] = [y; 0] with K_ij = phi_j(|c_i - c_j|), P_i = (x_i, y_i, z_i, 1).
-  const Eigen::Index m = static_cast<Eigen::Index>(n) + 4;
+  // [K P; P^T 0] [w; a] = [y; 0] with K_ij = phi_j(|c_i - c_j|), P_i = (x_i, y_i, z_i, 1) (or (1)).
+  const Eigen::Index m = static_cast<Eigen::Index>(n) + np;
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(m, m);
   Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(m, 3);
   tbb::parallel_for(
@@ -116,15 +121,16 @@ RbfInterpolator::RbfInterpolator(std::span<const Vec3d> centers, std::span<const
   // Smoothing moves the kernel's eigenvalues on the side-condition subspace P^T w = 0 away from 0:
   // that subspace is negative definite for the multiquadric (conditionally negative definite of
   // order 1, Micchelli 1986) and positive definite for r^2 log r, hence the sign.
-  const double mean_abs = a.topLeftCorner(m - 4, m - 4).cwiseAbs().sum() / (static_cast<double>(n) * n);
+  const double mean_abs = a.topLeftCorner(m - np, m - np).cwiseAbs().sum() / (static_cast<double>(n) * n);
   const double ridge = (kernel_ == RbfKernel::Multiquadric ? -1.0 : 1.0) * options.regularization * mean_abs;
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Index r = static_cast<Eigen::Index>(i);
     a(r, r) += ridge;
     const double p[4] = {c[i].x, c[i].y, c[i].z, 1.0};
-    for (int k = 0; k < 4; ++k) {
-      a(r, n + k) = p[k];
-      a(n + k, r) = p[k];
+    for (int k = 0; k < np; ++k) {
+      const double pk = affine ? p[k] : 1.0;
+      a(r, n + k) = pk;
+      a(n + k, r) = pk;
     }
     rhs(r, 0) = targets[i].x;
     rhs(r, 1) = targets[i].y;
@@ -151,7 +157,10 @@ RbfInterpolator::RbfInterpolator(std::span<const Vec3d> centers, std::span<const
     cx_[i] = c[i].x, cy_[i] = c[i].y, cz_[i] = c[i].z;
     wx_[i] = sol(r, 0), wy_[i] = sol(r, 1), wz_[i] = sol(r, 2);
   }
-  for (int k = 0; k < 4; ++k) affine_[k] = {sol(n + k, 0), sol(n + k, 1), sol(n + k, 2)};
+  if (affine)
+    for (int k = 0; k < 4; ++k) affine_[k] = {sol(n + k, 0), sol(n + k, 1), sol(n + k, 2)};
+  else
+    affine_[3] = {sol(n, 0), sol(n, 1), sol(n, 2)};
 }
 
 Vec3d RbfInterpolator::evaluate(const Vec3d& x) const {

@@ -25,6 +25,12 @@ struct RbfOptions {
   //! (0 = exact interpolation). Must be >= 0. Applied with the sign that keeps the system away from
   //! singular (subtracted for the multiquadric, added for the thin plate); affine data stay exact.
   double regularization = 0.0;
+  //! Polynomial term added to the kernel sum. Affine (the default) reproduces any affine map exactly
+  //! but needs non-coplanar centers and amplifies noise off a nearly flat set of centers; Constant
+  //! (multiquadric only: it is conditionally negative definite of order 1, so a constant suffices for
+  //! a well-posed system) keeps a field trained on a surface patch bounded off that patch, which is
+  //! what detail correction wants (compute/detail_correction.h).
+  enum class Polynomial { Affine, Constant } polynomial = Polynomial::Affine;
 };
 
 //! f: R^3 -> R^3 with f(center_i) = target_i (up to regularization):

@@ -863,6 +863,51 @@ void Bank::remove(const std::string& id) {
   b.flush_durable(subject_path(id));
 }
 
+namespace {
+
+// --- correction record ---------------------------------------------------------------------------
+
+//! What is wrong with a correction record of a subject with `vertex_count` vertices, `unmapped`
+//! unmapped ones and `domain_triangles` domain triangles (0 = unknown); empty when nothing is.
+std::string correction_problem(const CorrectionRecord& c, std::uint64_t vertex_count, std::uint64_t unmapped,
+                               std::uint64_t domain_triangles) {
+  const std::size_t centers = c.center_vertex.size();
+  if (c.unmapped_covered.size() != unmapped || c.unmapped_cluster.size() != unmapped)
+    return "unmapped_covered/unmapped_cluster have " + std::to_string(c.unmapped_covered.size()) + "/" +
+           std::to_string(c.unmapped_cluster.size()) + " rows, expected " + std::to_string(unmapped);
+  if (c.center_position.size() != centers || c.center_tuple.size() != centers)
+    return "center_vertex, center_position and center_triangle/center_uvd differ in length";
+  if (c.cluster_start.empty() || c.cluster_start.front() != 0 || c.cluster_start.back() != c.cluster_centers.size())
+    return "cluster_start does not run from 0 to the length of cluster_centers";
+  for (std::size_t i = 1; i < c.cluster_start.size(); ++i)
+    if (c.cluster_start[i] < c.cluster_start[i - 1]) return "cluster_start decreases at row " + std::to_string(i);
+  const std::uint64_t clusters = c.cluster_start.size() - 1;
+  for (std::size_t i = 0; i < unmapped; ++i) {
+    if (c.unmapped_covered[i] > 1) return "unmapped_covered row " + std::to_string(i) + " is not 0 or 1";
+    const std::uint32_t k = c.unmapped_cluster[i];
+    if (k != CorrectionRecord::kOutside && k >= clusters)
+      return "unmapped_cluster row " + std::to_string(i) + " names a cluster out of range";
+    if ((k == CorrectionRecord::kOutside) == (c.unmapped_covered[i] == 1))
+      return "unmapped_cluster row " + std::to_string(i) + " disagrees with unmapped_covered";
+  }
+  for (std::uint32_t r : c.cluster_centers)
+    if (r >= centers) return "cluster_centers holds a row out of range";
+  for (std::uint32_t r : c.outside_centers)
+    if (r >= centers) return "outside_centers holds a row out of range";
+  for (std::size_t i = 0; i < centers; ++i) {
+    if (c.center_vertex[i] >= vertex_count || (i > 0 && c.center_vertex[i] <= c.center_vertex[i - 1]))
+      return "center_vertex row " + std::to_string(i) + " is out of range or not increasing";
+    const SkinTuple& t = c.center_tuple[i];
+    if (!t.mapped() || (domain_triangles > 0 && t.triangle >= domain_triangles))
+      return "center_triangle row " + std::to_string(i) + " is not a domain triangle";
+    if (!std::isfinite(t.u) || !std::isfinite(t.v) || !std::isfinite(t.d) || !is_finite(c.center_position[i]))
+      return "center row " + std::to_string(i) + " is not finite";
+  }
+  return {};
+}
+
+}  // namespace
+
 // --- SubjectWriter -------------------------------------------------------------------------------
 
 struct SubjectWriter::Impl {
@@ -882,6 +927,7 @@ struct SubjectWriter::Impl {
   std::uint64_t mapped_tuples = 0;
   std::uint64_t unmapped_tuples = 0;
   std::uint64_t face_rows = 0;
+  bool correction_written = false;
   bool committed = false;
   bool failed = false;
 
@@ -990,6 +1036,53 @@ void SubjectWriter::append_faces(std::span<const Tri> faces) {
     throw;
   }
   w.face_rows += faces.size();
+}
+
+void SubjectWriter::write_correction(const CorrectionRecord& c) {
+  silence_hdf5_errors();
+  Impl& w = *impl_;
+  w.require_open();
+  if (w.correction_written) throw StoreError(w.subject() + ": the correction data was already written");
+  if (w.tuples != w.info.vertex_count)
+    throw StoreError(w.subject() + ": write_correction before all " + std::to_string(w.info.vertex_count) +
+                     " skin tuples were appended");
+  if (const std::string problem = correction_problem(c, w.info.vertex_count, w.unmapped_tuples, 0); !problem.empty())
+    throw InvalidInput(w.subject() + ": correction data: " + problem);
+  OpenBank& b = *w.bank;
+  const auto at = [&](const char* name) { return b.at(w.staging + "/correction/" + name); };
+  try {
+    GroupHandle g = create_group(w.group.get(), "correction", b.at(w.staging + "/correction"));
+    const hid_t h = g.get();
+    write_scalar_attribute<std::uint32_t>(h, "neighbours", c.neighbours, b.at(w.staging + "/correction"));
+    write_whole<std::uint8_t>(h, "unmapped_covered", c.unmapped_covered.data(), c.unmapped_covered.size(), 1,
+                              at("unmapped_covered"));
+    write_whole<std::uint32_t>(h, "unmapped_cluster", c.unmapped_cluster.data(), c.unmapped_cluster.size(), 1,
+                               at("unmapped_cluster"));
+    write_whole<std::uint64_t>(h, "cluster_start", c.cluster_start.data(), c.cluster_start.size(), 1,
+                               at("cluster_start"));
+    write_whole<std::uint32_t>(h, "cluster_centers", c.cluster_centers.data(), c.cluster_centers.size(), 1,
+                               at("cluster_centers"));
+    write_whole<std::uint32_t>(h, "outside_centers", c.outside_centers.data(), c.outside_centers.size(), 1,
+                               at("outside_centers"));
+    write_whole<std::uint32_t>(h, "center_vertex", c.center_vertex.data(), c.center_vertex.size(), 1,
+                               at("center_vertex"));
+    write_whole<float>(h, "center_position", floats(c.center_position), c.center_position.size(), 3,
+                       at("center_position"));
+    std::vector<std::uint32_t> tri(c.center_tuple.size());
+    std::vector<float> uvd(3 * c.center_tuple.size());
+    for (std::size_t i = 0; i < c.center_tuple.size(); ++i) {
+      tri[i] = c.center_tuple[i].triangle;
+      uvd[3 * i] = c.center_tuple[i].u;
+      uvd[3 * i + 1] = c.center_tuple[i].v;
+      uvd[3 * i + 2] = c.center_tuple[i].d;
+    }
+    write_whole<std::uint32_t>(h, "center_triangle", tri.data(), tri.size(), 1, at("center_triangle"));
+    write_whole<float>(h, "center_uvd", uvd.data(), c.center_tuple.size(), 3, at("center_uvd"));
+  } catch (...) {
+    w.failed = true;
+    throw;
+  }
+  w.correction_written = true;
 }
 
 void SubjectWriter::commit(const SubjectInfo& final_info) {
@@ -1238,6 +1331,36 @@ void SubjectReader::read_unmapped(std::uint64_t first, std::span<std::uint32_t> 
   for (std::size_t i = 0; i < vertex_index.size(); ++i)
     if (vertex_index[i] >= r.info.vertex_count)
       r.corrupt("unmapped/vertex", first + i, "vertex index out of range");
+}
+
+std::optional<CorrectionRecord> SubjectReader::read_correction() {
+  silence_hdf5_errors();
+  Impl& r = *impl_;
+  const OpenBank& b = *r.bank;
+  const std::string object = r.object + "/correction";
+  if (!link_exists(b.file.get(), object, b.at(object))) return std::nullopt;
+  GroupHandle g = open_group(b.file.get(), object, b.at(object));
+  const hid_t h = g.get();
+  const auto at = [&](const char* name) { return b.at(object + "/" + name); };
+  CorrectionRecord c;
+  c.neighbours = read_scalar_attribute<std::uint32_t>(h, "neighbours", b.at(object));
+  c.unmapped_covered = read_whole<std::uint8_t, std::uint8_t>(h, "unmapped_covered", 1, at("unmapped_covered"));
+  c.unmapped_cluster = read_whole<std::uint32_t, std::uint32_t>(h, "unmapped_cluster", 1, at("unmapped_cluster"));
+  c.cluster_start = read_whole<std::uint64_t, std::uint64_t>(h, "cluster_start", 1, at("cluster_start"));
+  c.cluster_centers = read_whole<std::uint32_t, std::uint32_t>(h, "cluster_centers", 1, at("cluster_centers"));
+  c.outside_centers = read_whole<std::uint32_t, std::uint32_t>(h, "outside_centers", 1, at("outside_centers"));
+  c.center_vertex = read_whole<std::uint32_t, std::uint32_t>(h, "center_vertex", 1, at("center_vertex"));
+  c.center_position = read_whole<Vec3f, float>(h, "center_position", 3, at("center_position"));
+  const std::vector<std::uint32_t> tri = read_whole<std::uint32_t, std::uint32_t>(h, "center_triangle", 1, at("center_triangle"));
+  const std::vector<Vec3f> uvd = read_whole<Vec3f, float>(h, "center_uvd", 3, at("center_uvd"));
+  if (tri.size() != uvd.size())
+    throw StoreError(b.name + ": " + object + ": center_triangle and center_uvd differ in length (damaged bank)");
+  c.center_tuple.resize(tri.size());
+  for (std::size_t i = 0; i < tri.size(); ++i) c.center_tuple[i] = {tri[i], uvd[i].x, uvd[i].y, uvd[i].z};
+  if (const std::string problem = correction_problem(c, r.info.vertex_count, r.unmapped_count, r.domain_triangles);
+      !problem.empty())
+    throw StoreError(b.name + ": " + object + ": " + problem + " (damaged bank)");
+  return c;
 }
 
 void SubjectReader::read_faces(std::uint64_t first, std::span<Tri> out) {

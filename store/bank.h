@@ -68,6 +68,22 @@ struct SubjectHeader {
   std::vector<Tri> base_faces;
 };
 
+//! What reconstitution needs to place the unmapped vertices (issue 4: detail correction and the scan
+//! parts outside the template). Stored whole under /subjects/<id>/correction (docs/bank-format.md);
+//! a subject written before it existed has none and reconstitutes as before.
+struct CorrectionRecord {
+  static constexpr std::uint32_t kOutside = 0xffffffffu;
+  std::uint32_t neighbours = 0;                 //!< k: mapped neighbours looked up per unmapped vertex
+  std::vector<std::uint8_t> unmapped_covered;   //!< per unmapped vertex (K): 1 = inside the base's coverage
+  std::vector<std::uint32_t> unmapped_cluster;  //!< per unmapped vertex: hole cluster, or kOutside
+  std::vector<std::uint64_t> cluster_start;     //!< clusters + 1 offsets into cluster_centers
+  std::vector<std::uint32_t> cluster_centers;   //!< rows of center_*: the centers of each hole cluster
+  std::vector<std::uint32_t> outside_centers;   //!< rows of center_*: mapped neighbours of outside vertices
+  std::vector<std::uint32_t> center_vertex;     //!< scan vertex index of each center, increasing
+  std::vector<Vec3f> center_position;           //!< its original position, scan frame
+  std::vector<SkinTuple> center_tuple;          //!< its skin tuple (mapped)
+};
+
 class Bank;
 
 //! Streams one new subject into /staging. Dropping it without commit() removes what it wrote.
@@ -89,6 +105,10 @@ class SubjectWriter {
   //! Scan triangles in file order.
   //! \throw InvalidInput when an index is >= the header's info.vertex_count; StoreError on HDF5 failure.
   void append_faces(std::span<const Tri> faces);
+  //! Stores the correction data (whole, small); at most once, before commit().
+  //! \throw InvalidInput when the record is inconsistent (sizes, offsets, rows or vertex indices out of
+  //!        range, an unmapped center tuple, non-finite positions); StoreError on HDF5 failure.
+  void write_correction(const CorrectionRecord& record);
   //! Sets the final counts (info.triangle_count, mapped_count, ... may be updated here), flushes and
   //! makes the subject visible in one link move. With replace, the old subject is removed afterwards.
   //! \throw StoreError when counts do not match what was appended (vertex_count == tuples,
@@ -122,6 +142,9 @@ class SubjectReader {
   void read_unmapped(std::uint64_t first, std::span<std::uint32_t> vertex_index, std::span<Vec3f> position);
   //! Triangles [first, first + out.size()); \throw StoreError on a checksum or range error.
   void read_faces(std::uint64_t first, std::span<Tri> out);
+  //! The correction data, or nothing for a subject stored without it (older banks).
+  //! \throw StoreError when it is present but inconsistent with the subject (damaged bank).
+  std::optional<CorrectionRecord> read_correction();
 
  private:
   friend class Bank;

@@ -85,7 +85,7 @@ TEST_F(Pipeline, RoundTripReproducesEveryMappedIgeaVertex) {
   std::vector<SkinTuple> tuples(skin.info().vertex_count);
   skin.read_skin(0, tuples);
   const double diag = diagonal(scan);
-  double worst = 0;
+  double worst = 0, worst_unmapped = 0;
   std::size_t mapped = 0;
   for (std::size_t i = 0; i < tuples.size(); ++i) {
     const double e = norm(back.vertices[i] - scan.vertices[i]);
@@ -93,15 +93,15 @@ TEST_F(Pipeline, RoundTripReproducesEveryMappedIgeaVertex) {
       worst = std::max(worst, e);
       ++mapped;
     } else {
-      EXPECT_EQ(e, 0.0) << "unmapped vertex " << i << " must keep its stored position";
+      worst_unmapped = std::max(worst_unmapped, e);  // placed by detail correction (issue 4)
     }
   }
   EXPECT_EQ(mapped, skin.info().mapped_count);
   EXPECT_GT(mapped, 10000u);
   EXPECT_LT(worst, 1e-5 * diag);
-  // Faces come back in the scan's order, minus those touching unmapped vertices.
-  EXPECT_LT(back.faces.size(), scan.faces.size());
-  EXPECT_GT(back.faces.size(), 0u);
+  EXPECT_LT(worst_unmapped, 1e-3 * diag);
+  // Faces come back in the scan's order, all of them.
+  EXPECT_EQ(back.faces, scan.faces);
 }
 
 TEST_F(Pipeline, ExaggerationZeroEqualsPlainReconstitution) {
