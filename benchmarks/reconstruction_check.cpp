@@ -75,13 +75,23 @@ int main(int argc, char** argv) {
         // A transfer is in the other subject's frame (other units): ratios are also given over their
         // median, which is the frames' scale ratio.
         std::vector<float> ratios;
+        double worst = 0;
+        std::uint32_t worst_a = 0, worst_b = 0;
         for (const Tri& t : scan.faces)
           for (int k = 0; k < 3; ++k) {
             const double before = norm(scan.vertices[t[k]] - scan.vertices[t[(k + 1) % 3]]);
             const double after = norm(out.vertices[t[k]] - out.vertices[t[(k + 1) % 3]]);
-            if (before > 0) ratios.push_back(float(after / before));
+            if (!(before > 0)) continue;
+            ratios.push_back(float(after / before));
+            if (after / before > worst) {
+              worst = after / before;
+              worst_a = t[k];
+              worst_b = t[(k + 1) % 3];
+            }
           }
-        const double worst = *std::max_element(ratios.begin(), ratios.end());
+        const char* kinds[3] = {"mapped", "hole", "outside"};
+        j["worst_edge"] = {worst_a, worst_b, kinds[kind[worst_a]], kinds[kind[worst_b]],
+                           norm(scan.vertices[worst_a] - scan.vertices[worst_b]) / diag};
         std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
         const double median = ratios[ratios.size() / 2];
         j["worst_edge_ratio"] = worst;

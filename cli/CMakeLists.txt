@@ -4,6 +4,7 @@ add_library(skinbank_cli_support STATIC
   fit_job.cpp
   subject_frames.cpp
   correction_capture.cpp
+  two_stage.cpp
 )
 target_link_libraries(skinbank_cli_support PUBLIC skinbank_compute skinbank_stream skinbank_store CLI11::CLI11
                                                   nlohmann_json::nlohmann_json TBB::tbb)

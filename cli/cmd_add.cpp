@@ -14,6 +14,7 @@
 #include "cli/common.h"
 #include "cli/correction_capture.h"
 #include "cli/fit_job.h"
+#include "cli/two_stage.h"
 #include "compute/point_to_surface.h"
 #include "store/bank.h"
 #include "stream/file_hash.h"
@@ -33,6 +34,8 @@ struct AddOptions {
   FitJobOptions fit;
   MappingOptions mapping;
   CorrectionCaptureOptions correction;
+  int stages = 1;
+  TwoStageOptions two_stage;
   bool json = false;
 };
 
@@ -64,6 +67,7 @@ void run_add(AddOptions o) {
   const auto start = std::chrono::steady_clock::now();
   Progress progress("opening bank", 0);
   o.fit.scan = o.scan;
+  o.fit.keep_proxy = o.stages == 2;
   if (o.id.empty()) o.id = o.scan.stem().string();
 
   // The bank's template wins when the bank exists; a new bank takes the given (or default) template.
@@ -86,6 +90,19 @@ void run_add(AddOptions o) {
   // the same domain bit for bit.
   progress.set_label("building domain");
   const PointMapper mapper(hierarchy.domain(fit.fit.base), o.mapping);
+  // Two-stage (paper 000 section 4): the scan maps onto the subdivided simplified model, which maps
+  // onto the base model's domain.
+  std::optional<store::TwoStageRecord> two;
+  std::optional<PointMapper> simplified_mapper;
+  if (o.stages == 2) {
+    progress.set_label("simplified model (two-stage)");
+    two = capture_simplified(fit.proxy, mapper, o.two_stage, o.correction);
+    fit.proxy = {};
+    const SimplifiedDomain domain(two->simplified.faces, std::uint32_t(two->simplified.vertices.size()),
+                                  o.two_stage.levels);
+    simplified_mapper.emplace(domain.domain(two->simplified.vertices), o.mapping);
+  }
+  const PointMapper& scan_mapper = simplified_mapper ? *simplified_mapper : mapper;
 
   // A bank created by this run is removed again if the run fails: a failed first add leaves nothing.
   bool created = false;
@@ -131,6 +148,11 @@ void run_add(AddOptions o) {
   params["newton_steps"] = o.mapping.tuple.max_newton_steps;
   params["correction_neighbours"] = o.correction.neighbours;
   params["correction_radius"] = o.correction.radius;
+  params["stages"] = o.stages;
+  if (o.stages == 2) {
+    params["simplified_triangles"] = o.two_stage.triangles;
+    params["simplified_levels"] = o.two_stage.levels;
+  }
   params["lengths_relative_to"] = "domain bounding-box diagonal";
   info.parameters_json = params.dump();
   header.base_vertices = fit.fit.base;
@@ -169,13 +191,13 @@ void run_add(AddOptions o) {
                 c->tuples.resize(c->points.size());
                 for (std::size_t i = 0; i < c->points.size(); ++i) {
                   SkinTupleD tuple;
-                  if (mapper.map(c->points[i], tuple, local)) {
+                  if (scan_mapper.map(c->points[i], tuple, local)) {
                     c->tuples[i] = {tuple.triangle, float(tuple.u), float(tuple.v), float(tuple.d)};
                     ++c->mapped;
                     ++c->covered;
                   } else {
                     c->unmapped.push_back(c->points[i]);
-                    const bool inside = mapper.covered(c->points[i]);
+                    const bool inside = scan_mapper.covered(c->points[i]);
                     c->unmapped_covered.push_back(inside ? 1 : 0);
                     if (inside) ++c->covered;
                   }
@@ -209,7 +231,13 @@ void run_add(AddOptions o) {
     triangles += faces.size();
   }
   // Detail correction data (issue 4): the unmapped vertices' mapped neighbours, as RBF centers.
-  writer.write_correction(correction.finish(*reader, o.scan.string(), mapper, o.correction, &progress));
+  ReaderVertices scan_vertices(*reader);
+  writer.write_correction(correction.finish(scan_vertices, o.scan.string(), scan_mapper, o.correction, &progress));
+  std::size_t simplified_mapped = 0;
+  if (two) {
+    for (const SkinTuple& t : two->tuples) simplified_mapped += t.mapped();
+    writer.write_two_stage(*two);
+  }
   info.triangle_count = triangles;
   info.mapped_count = mapped;
   info.covered_count = covered;
@@ -227,6 +255,12 @@ void run_add(AddOptions o) {
                         {"mapped_fraction", mapped / n},
                         {"mapped_fraction_of_covered", covered ? double(mapped) / double(covered) : 0.0},
                         {"fit_rms", info.fit_rms},
+                        {"stages", o.stages},
+                        {"simplified_vertices", two ? two->simplified.vertices.size() : 0},
+                        {"simplified_triangles", two ? two->simplified.faces.size() : 0},
+                        {"simplified_mapped", simplified_mapped},
+                        {"holes", correction.holes()},
+                        {"outside", correction.outside()},
                         {"fit_max", info.fit_max},
                         {"landmarks", fit.automatic ? "automatic" : "given"},
                         {"seconds", seconds}};
@@ -239,7 +273,11 @@ void run_add(AddOptions o) {
         std::to_string(fit.fit.projected) + " of " + std::to_string(fit.fit.base.size()));
     say("  mapped " + std::to_string(mapped) + " (" + fmt(100.0 * mapped / n) + "% of all, " +
         fmt(covered ? 100.0 * double(mapped) / double(covered) : 0.0) + "% of the " + std::to_string(covered) +
-        " inside the base's coverage) in " + fmt(seconds, 3) + " s");
+        " inside the " + (two ? "simplified model's" : "base's") + " coverage) in " + fmt(seconds, 3) + " s");
+    if (two)
+      say("  two-stage: simplified model of " + std::to_string(two->simplified.faces.size()) + " triangles, " +
+          std::to_string(simplified_mapped) + " of its " + std::to_string(two->simplified.vertices.size()) +
+          " vertices mapped onto the base (the rest by detail correction)");
   }
 }
 
@@ -274,6 +312,15 @@ void register_add(CLI::App& app) {
   cmd->add_option("--neighbour-radius", o->correction.radius,
                   "Farthest neighbour, relative to the domain diagonal (0.05)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--stages", o->stages,
+                  "1: the scan maps onto the base model's domain; 2: onto a simplified model of the scan, which "
+                  "maps onto the base (paper 000's two-stage parameterization) (1)")
+      ->check(CLI::IsMember({1, 2}));
+  cmd->add_option("--simplified-triangles", o->two_stage.triangles, "Size of the two-stage simplified model (2000)")
+      ->check(CLI::Range(100, 1000000));
+  cmd->add_option("--simplified-levels", o->two_stage.levels,
+                  "Loop steps from the simplified model to the domain the scan maps onto (1)")
+      ->check(CLI::Range(0, 3));
   cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
   add_threads_option(*cmd, o->threads);

@@ -18,6 +18,7 @@
 #include "cli/reconstitute_job.h"
 #include "cli/common.h"
 #include "cli/subject_frames.h"
+#include "cli/two_stage.h"
 #include "compute/detail_correction.h"
 #include "compute/domain.h"
 #include "compute/reconstitution.h"
@@ -60,13 +61,25 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
     offset_scale = shape.to_scan.scale / skin_to_scan.scale;
     unmapped_map = shape.to_scan.compose(skin_to_scan.inverse());
   }
-  const Reconstitutor rec(hierarchy.domain(shape.base), offset_scale, unmapped_map);
-
+  const Reconstitutor base_rec(hierarchy.domain(shape.base), offset_scale, unmapped_map);
   if (o.outside != "follow" && o.outside != "crop")
     throw InvalidInput("--outside must be follow or crop, not '" + o.outside + "'");
   if (o.kernel != "multiquadric" && o.kernel != "thin-plate")
     throw InvalidInput("--kernel must be multiquadric or thin-plate, not '" + o.kernel + "'");
   const bool crop = o.outside == "crop";
+  CorrectionOptions correction_options;
+  correction_options.kernel = o.kernel == "thin-plate" ? CorrectionKernel::Thin_plate : CorrectionKernel::Multiquadric;
+  // The base model's change, in the output frame: drives the outside parts and the simplified model's
+  // unmapped points.
+  std::vector<Vec3f> base_from = skin.base_vertices();
+  for (Vec3f& p : base_from) p = base_rec.place_unmapped(p);
+  if (base_from.size() != shape.base.size())
+    throw InvalidInput("subjects '" + o.skin + "' and '" + shape_id + "' have base models of different sizes");
+  // The domain the skin's tuples are on: the base model's, or (two-stage subjects) the reconstituted
+  // simplified model's, chosen by what the subject stores.
+  const std::optional<store::TwoStageRecord> two = skin.read_two_stage();
+  const Reconstitutor rec =
+      skin_reconstitutor(two, base_rec, base_from, shape.base, offset_scale, unmapped_map, correction_options);
 
   // Which vertices are mapped decides which faces are written; the PLY header needs the count first.
   const std::uint64_t nv = info.vertex_count, nf = info.triangle_count;
@@ -95,10 +108,6 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
     std::vector<Vec3f> from(correction->center_position.size()), to(from.size());
     for (std::size_t i = 0; i < from.size(); ++i) from[i] = rec.place_unmapped(correction->center_position[i]);
     rec.evaluate(correction->center_tuple, to);
-    std::vector<Vec3f> base_from = skin.base_vertices();
-    for (Vec3f& p : base_from) p = rec.place_unmapped(p);
-    if (base_from.size() != shape.base.size())
-      throw InvalidInput("subjects '" + o.skin + "' and '" + shape_id + "' have base models of different sizes");
     CorrectionProblem problem;
     problem.unmapped = original;
     problem.cluster = correction->unmapped_cluster;
@@ -109,10 +118,8 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
     problem.center_to = to;
     problem.base_from = base_from;
     problem.base_to = shape.base;
-    CorrectionOptions options;
-    options.kernel = o.kernel == "thin-plate" ? CorrectionKernel::Thin_plate : CorrectionKernel::Multiquadric;
     Progress correcting("correcting unmapped vertices", 0);
-    CorrectionResult result = correct_unmapped(problem, !crop, options);
+    CorrectionResult result = correct_unmapped(problem, !crop, correction_options);
     placed = std::move(result.positions);
     r.corrected = true;
     r.clusters = result.clusters;
@@ -212,6 +219,7 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
   writer->finish();
 
   r.vertices = nv - r.vertices_dropped;
+  r.stages = two ? 2 : 1;
   r.unmapped = nu;
   r.triangles = kept;
   r.triangles_dropped = nf - kept;
@@ -231,6 +239,7 @@ void run_reconstitute(const ReconstituteOptions& o, bool json) {
                        {"triangles", r.triangles},
                        {"triangles_dropped", r.triangles_dropped},
                        {"corrected", r.corrected},
+                       {"stages", r.stages},
                        {"holes", r.holes},
                        {"outside", r.outside},
                        {"vertices_dropped", r.vertices_dropped},

@@ -22,6 +22,7 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "cli/two_stage.h"
 #include "compute/embree_scene.h"
 #include "compute/core/errors.h"
 #include "compute/domain.h"
@@ -321,7 +322,10 @@ LoadedMesh subject_scan(const store::Bank& bank, store::SubjectReader& reader, P
     throw StoreError(where + " has " + std::to_string(reader.base_vertices().size()) +
                      " base vertices; its template and levels give " +
                      std::to_string(hierarchy.base_vertex_count()));
-  const Reconstitutor rec(hierarchy.domain(reader.base_vertices()), 1.0, SimilarityTransform{});
+  const Reconstitutor base_rec(hierarchy.domain(reader.base_vertices()), 1.0, SimilarityTransform{});
+  // A two-stage subject's tuples are on its simplified model's domain.
+  const Reconstitutor rec = skin_reconstitutor(reader.read_two_stage(), base_rec, reader.base_vertices(),
+                                               reader.base_vertices(), 1.0, SimilarityTransform{}, {});
 
   const std::uint64_t n = info.vertex_count;
   LoadedMesh m;

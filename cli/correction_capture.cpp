@@ -57,7 +57,7 @@ void CorrectionCapture::add_faces(std::span<const Tri> faces) {
   }
 }
 
-store::CorrectionRecord CorrectionCapture::finish(stream::MeshReader& reader, const std::string& scan_name,
+store::CorrectionRecord CorrectionCapture::finish(VertexStream& reader, const std::string& scan_name,
                                                   const PointMapper& mapper, const CorrectionCaptureOptions& options,
                                                   Progress* progress) {
   const std::size_t nu = vertex_.size();
@@ -80,9 +80,9 @@ store::CorrectionRecord CorrectionCapture::finish(stream::MeshReader& reader, co
   NearestMapped search(query_points, options.neighbours, float(options.radius * mapper.diagonal()));
   if (progress) progress->set_label("finding mapped neighbours of unmapped vertices");
   std::vector<Vec3f> buf(1 << 16);
-  reader.rewind_vertices();
+  reader.rewind();
   std::uint64_t index = 0;
-  while (std::size_t n = reader.read_vertices(buf)) {
+  while (std::size_t n = reader.read(buf)) {
     if (index + n > vertex_count_) throw FormatError(scan_name, "the file changed while it was being read");
     for (std::size_t i = 0; i < n; ++i, ++index)
       if (!unmapped_[index]) search.offer(std::uint32_t(index), buf[i]);
@@ -99,10 +99,10 @@ store::CorrectionRecord CorrectionCapture::finish(stream::MeshReader& reader, co
   std::sort(ids.begin(), ids.end());
   ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
   std::vector<Vec3f> positions(ids.size());
-  reader.rewind_vertices();
+  reader.rewind();
   index = 0;
   std::size_t next = 0;
-  while (std::size_t n = reader.read_vertices(buf)) {
+  while (std::size_t n = reader.read(buf)) {
     for (std::size_t i = 0; i < n && next < ids.size(); ++i, ++index)
       if (ids[next] == index) positions[next++] = buf[i];
     if (next == ids.size()) break;

@@ -6,6 +6,7 @@
 //
 // Memory: 1 bit per scan vertex (mapped or not) plus O(unmapped vertices * k); the scan itself is
 // never held.
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -16,6 +17,43 @@
 #include "stream/mesh_reader.h"
 
 namespace skinbank::cli {
+
+//! The vertices of a mesh, streamed again and again (a scan file, or a mesh in memory).
+class VertexStream {
+ public:
+  virtual ~VertexStream() = default;
+  virtual void rewind() = 0;
+  //! Fills out from the current position; returns how many (0 at the end).
+  virtual std::size_t read(std::span<Vec3f> out) = 0;
+};
+
+//! A scan file's vertices.
+class ReaderVertices : public VertexStream {
+ public:
+  explicit ReaderVertices(stream::MeshReader& reader) : reader_(reader) {}
+  void rewind() override { reader_.rewind_vertices(); }
+  std::size_t read(std::span<Vec3f> out) override { return reader_.read_vertices(out); }
+
+ private:
+  stream::MeshReader& reader_;
+};
+
+//! Vertices held in memory (the simplified model).
+class SpanVertices : public VertexStream {
+ public:
+  explicit SpanVertices(std::span<const Vec3f> v) : v_(v) {}
+  void rewind() override { at_ = 0; }
+  std::size_t read(std::span<Vec3f> out) override {
+    const std::size_t n = std::min(out.size(), v_.size() - at_);
+    std::copy(v_.begin() + at_, v_.begin() + at_ + n, out.begin());
+    at_ += n;
+    return n;
+  }
+
+ private:
+  std::span<const Vec3f> v_;
+  std::size_t at_ = 0;
+};
 
 struct CorrectionCaptureOptions {
   int neighbours = 12;   //!< k mapped neighbours per unmapped vertex
@@ -34,7 +72,7 @@ class CorrectionCapture {
   //! Streams the scan's vertices twice more (neighbour search, then the chosen neighbours' positions)
   //! and builds the record. `mapper` recomputes the neighbours' tuples (deterministic: the same tuple
   //! as the mapping pass). \throw FormatError when the scan changed since the mapping pass.
-  store::CorrectionRecord finish(stream::MeshReader& reader, const std::string& scan_name, const PointMapper& mapper,
+  store::CorrectionRecord finish(VertexStream& reader, const std::string& scan_name, const PointMapper& mapper,
                                  const CorrectionCaptureOptions& options, Progress* progress);
 
   std::uint64_t holes() const;  //!< covered unmapped vertices

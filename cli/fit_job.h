@@ -32,6 +32,7 @@ struct FitJobOptions {
   std::string projection = "normal";
   int base_levels = 1;
   std::uint64_t proxy_triangles = 250'000;
+  bool keep_proxy = false;  //!< return the refinement proxy (two-stage capture simplifies it further)
   FitOptions fit;
   AutoLandmarkOptions auto_landmarks;
 };
@@ -49,6 +50,7 @@ struct FitJobResult {
   FitDistances distances;  //!< base vertices to the scan's proxy (the scan itself when it is small)
   std::uint64_t scan_vertices = 0, scan_triangles = 0;
   std::uint64_t proxy_triangles = 0;  //!< triangles of the scan proxy refinement used
+  Mesh proxy;                         //!< that proxy, when FitJobOptions::keep_proxy
   nlohmann::json parameters;  //!< every option, for the bank
 };
 

@@ -23,6 +23,7 @@ struct ReconstituteOptions {
 
 struct ReconstituteSummary {
   std::uint64_t vertices = 0, unmapped = 0, triangles = 0, triangles_dropped = 0;
+  int stages = 1;                      //!< the skin subject's parameterization (1 or 2 stages)
   bool corrected = false;              //!< the subject has correction data and it was applied
   std::uint64_t holes = 0;             //!< unmapped vertices inside the coverage, placed by detail correction
   std::uint64_t outside = 0;           //!< unmapped vertices outside the coverage

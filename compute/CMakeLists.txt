@@ -11,8 +11,9 @@ add_library(skinbank_compute STATIC
   auto_landmarks.cpp
   reconstitution.cpp
   detail_correction.cpp
+  simplified_model.cpp
   vertex_clustering.cpp
 )
 target_link_libraries(skinbank_compute PUBLIC skinbank_core Eigen3::Eigen TBB::tbb)
 # Embree stays private: only embree_scene.cpp includes its headers.
-target_link_libraries(skinbank_compute PRIVATE embree)
+target_link_libraries(skinbank_compute PRIVATE embree meshoptimizer::meshoptimizer)

@@ -928,6 +928,7 @@ struct SubjectWriter::Impl {
   std::uint64_t unmapped_tuples = 0;
   std::uint64_t face_rows = 0;
   bool correction_written = false;
+  bool two_stage_written = false;
   bool committed = false;
   bool failed = false;
 
@@ -1038,6 +1039,89 @@ void SubjectWriter::append_faces(std::span<const Tri> faces) {
   w.face_rows += faces.size();
 }
 
+namespace {
+
+void write_correction_group(hid_t parent, const std::string& object, const CorrectionRecord& c, const OpenBank& b) {
+  const auto at = [&](const char* name) { return b.at(object + "/" + name); };
+  GroupHandle g = create_group(parent, "correction", b.at(object));
+  const hid_t h = g.get();
+  write_scalar_attribute<std::uint32_t>(h, "neighbours", c.neighbours, b.at(object));
+  write_whole<std::uint8_t>(h, "unmapped_covered", c.unmapped_covered.data(), c.unmapped_covered.size(), 1,
+                            at("unmapped_covered"));
+  write_whole<std::uint32_t>(h, "unmapped_cluster", c.unmapped_cluster.data(), c.unmapped_cluster.size(), 1,
+                             at("unmapped_cluster"));
+  write_whole<std::uint64_t>(h, "cluster_start", c.cluster_start.data(), c.cluster_start.size(), 1,
+                             at("cluster_start"));
+  write_whole<std::uint32_t>(h, "cluster_centers", c.cluster_centers.data(), c.cluster_centers.size(), 1,
+                             at("cluster_centers"));
+  write_whole<std::uint32_t>(h, "outside_centers", c.outside_centers.data(), c.outside_centers.size(), 1,
+                             at("outside_centers"));
+  write_whole<std::uint32_t>(h, "center_vertex", c.center_vertex.data(), c.center_vertex.size(), 1,
+                             at("center_vertex"));
+  write_whole<float>(h, "center_position", floats(c.center_position), c.center_position.size(), 3,
+                     at("center_position"));
+  std::vector<std::uint32_t> tri(c.center_tuple.size());
+  std::vector<float> uvd(3 * c.center_tuple.size());
+  for (std::size_t i = 0; i < c.center_tuple.size(); ++i) {
+    tri[i] = c.center_tuple[i].triangle;
+    uvd[3 * i] = c.center_tuple[i].u;
+    uvd[3 * i + 1] = c.center_tuple[i].v;
+    uvd[3 * i + 2] = c.center_tuple[i].d;
+  }
+  write_whole<std::uint32_t>(h, "center_triangle", tri.data(), tri.size(), 1, at("center_triangle"));
+  write_whole<float>(h, "center_uvd", uvd.data(), c.center_tuple.size(), 3, at("center_uvd"));
+}
+
+//! Reads a correction group; its consistency is checked by the caller.
+CorrectionRecord read_correction_group(hid_t parent, const std::string& object, const OpenBank& b) {
+  GroupHandle g = open_group(parent, "correction", b.at(object));
+  const hid_t h = g.get();
+  const auto at = [&](const char* name) { return b.at(object + "/" + name); };
+  CorrectionRecord c;
+  c.neighbours = read_scalar_attribute<std::uint32_t>(h, "neighbours", b.at(object));
+  c.unmapped_covered = read_whole<std::uint8_t, std::uint8_t>(h, "unmapped_covered", 1, at("unmapped_covered"));
+  c.unmapped_cluster = read_whole<std::uint32_t, std::uint32_t>(h, "unmapped_cluster", 1, at("unmapped_cluster"));
+  c.cluster_start = read_whole<std::uint64_t, std::uint64_t>(h, "cluster_start", 1, at("cluster_start"));
+  c.cluster_centers = read_whole<std::uint32_t, std::uint32_t>(h, "cluster_centers", 1, at("cluster_centers"));
+  c.outside_centers = read_whole<std::uint32_t, std::uint32_t>(h, "outside_centers", 1, at("outside_centers"));
+  c.center_vertex = read_whole<std::uint32_t, std::uint32_t>(h, "center_vertex", 1, at("center_vertex"));
+  c.center_position = read_whole<Vec3f, float>(h, "center_position", 3, at("center_position"));
+  const std::vector<std::uint32_t> tri =
+      read_whole<std::uint32_t, std::uint32_t>(h, "center_triangle", 1, at("center_triangle"));
+  const std::vector<Vec3f> uvd = read_whole<Vec3f, float>(h, "center_uvd", 3, at("center_uvd"));
+  if (tri.size() != uvd.size())
+    throw StoreError(b.name + ": " + object + ": center_triangle and center_uvd differ in length (damaged bank)");
+  c.center_tuple.resize(tri.size());
+  for (std::size_t i = 0; i < tri.size(); ++i) c.center_tuple[i] = {tri[i], uvd[i].x, uvd[i].y, uvd[i].z};
+  return c;
+}
+
+//! What is wrong with a two-stage record (empty when nothing is); base_domain_triangles 0 = unknown.
+std::string two_stage_problem(const TwoStageRecord& t, std::uint64_t base_domain_triangles) {
+  const std::size_t n = t.simplified.vertices.size();
+  if (t.levels > 3) return "levels " + std::to_string(t.levels) + " is outside [0, 3]";
+  if (t.tuples.size() != n) return "simplified tuples and vertices differ in length";
+  if (t.simplified.faces.empty()) return "the simplified model has no faces";
+  for (const Tri& f : t.simplified.faces)
+    for (std::uint32_t i : f)
+      if (i >= n) return "a simplified face index is out of range";
+  std::uint64_t unmapped = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_finite(t.simplified.vertices[i])) return "simplified vertex " + std::to_string(i) + " is not finite";
+    const SkinTuple& s = t.tuples[i];
+    if (!s.mapped()) {
+      ++unmapped;
+    } else if ((base_domain_triangles > 0 && s.triangle >= base_domain_triangles) || !std::isfinite(s.u) ||
+               !std::isfinite(s.v) || !std::isfinite(s.d)) {
+      return "simplified tuple " + std::to_string(i) + " is out of range or not finite";
+    }
+  }
+  const std::string c = correction_problem(t.correction, n, unmapped, base_domain_triangles);
+  return c.empty() ? c : "correction: " + c;
+}
+
+}  // namespace
+
 void SubjectWriter::write_correction(const CorrectionRecord& c) {
   silence_hdf5_errors();
   Impl& w = *impl_;
@@ -1048,41 +1132,47 @@ void SubjectWriter::write_correction(const CorrectionRecord& c) {
                      " skin tuples were appended");
   if (const std::string problem = correction_problem(c, w.info.vertex_count, w.unmapped_tuples, 0); !problem.empty())
     throw InvalidInput(w.subject() + ": correction data: " + problem);
-  OpenBank& b = *w.bank;
-  const auto at = [&](const char* name) { return b.at(w.staging + "/correction/" + name); };
   try {
-    GroupHandle g = create_group(w.group.get(), "correction", b.at(w.staging + "/correction"));
-    const hid_t h = g.get();
-    write_scalar_attribute<std::uint32_t>(h, "neighbours", c.neighbours, b.at(w.staging + "/correction"));
-    write_whole<std::uint8_t>(h, "unmapped_covered", c.unmapped_covered.data(), c.unmapped_covered.size(), 1,
-                              at("unmapped_covered"));
-    write_whole<std::uint32_t>(h, "unmapped_cluster", c.unmapped_cluster.data(), c.unmapped_cluster.size(), 1,
-                               at("unmapped_cluster"));
-    write_whole<std::uint64_t>(h, "cluster_start", c.cluster_start.data(), c.cluster_start.size(), 1,
-                               at("cluster_start"));
-    write_whole<std::uint32_t>(h, "cluster_centers", c.cluster_centers.data(), c.cluster_centers.size(), 1,
-                               at("cluster_centers"));
-    write_whole<std::uint32_t>(h, "outside_centers", c.outside_centers.data(), c.outside_centers.size(), 1,
-                               at("outside_centers"));
-    write_whole<std::uint32_t>(h, "center_vertex", c.center_vertex.data(), c.center_vertex.size(), 1,
-                               at("center_vertex"));
-    write_whole<float>(h, "center_position", floats(c.center_position), c.center_position.size(), 3,
-                       at("center_position"));
-    std::vector<std::uint32_t> tri(c.center_tuple.size());
-    std::vector<float> uvd(3 * c.center_tuple.size());
-    for (std::size_t i = 0; i < c.center_tuple.size(); ++i) {
-      tri[i] = c.center_tuple[i].triangle;
-      uvd[3 * i] = c.center_tuple[i].u;
-      uvd[3 * i + 1] = c.center_tuple[i].v;
-      uvd[3 * i + 2] = c.center_tuple[i].d;
-    }
-    write_whole<std::uint32_t>(h, "center_triangle", tri.data(), tri.size(), 1, at("center_triangle"));
-    write_whole<float>(h, "center_uvd", uvd.data(), c.center_tuple.size(), 3, at("center_uvd"));
+    write_correction_group(w.group.get(), w.staging + "/correction", c, *w.bank);
   } catch (...) {
     w.failed = true;
     throw;
   }
   w.correction_written = true;
+}
+
+void SubjectWriter::write_two_stage(const TwoStageRecord& t) {
+  silence_hdf5_errors();
+  Impl& w = *impl_;
+  w.require_open();
+  if (w.two_stage_written) throw StoreError(w.subject() + ": the two-stage data was already written");
+  if (const std::string problem = two_stage_problem(t, 0); !problem.empty())
+    throw InvalidInput(w.subject() + ": two-stage data: " + problem);
+  const OpenBank& b = *w.bank;
+  const std::string object = w.staging + "/two_stage";
+  const auto at = [&](const char* name) { return b.at(object + "/" + name); };
+  try {
+    GroupHandle g = create_group(w.group.get(), "two_stage", b.at(object));
+    const hid_t h = g.get();
+    write_scalar_attribute<std::uint32_t>(h, "levels", t.levels, b.at(object));
+    write_whole<float>(h, "vertices", floats(t.simplified.vertices), t.simplified.vertices.size(), 3, at("vertices"));
+    write_whole<std::uint32_t>(h, "faces", indices(t.simplified.faces), t.simplified.faces.size(), 3, at("faces"));
+    std::vector<std::uint32_t> tri(t.tuples.size());
+    std::vector<float> uvd(3 * t.tuples.size());
+    for (std::size_t i = 0; i < t.tuples.size(); ++i) {
+      tri[i] = t.tuples[i].triangle;
+      uvd[3 * i] = t.tuples[i].u;
+      uvd[3 * i + 1] = t.tuples[i].v;
+      uvd[3 * i + 2] = t.tuples[i].d;
+    }
+    write_whole<std::uint32_t>(h, "triangle", tri.data(), tri.size(), 1, at("triangle"));
+    write_whole<float>(h, "uvd", uvd.data(), t.tuples.size(), 3, at("uvd"));
+    write_correction_group(h, object + "/correction", t.correction, b);
+  } catch (...) {
+    w.failed = true;
+    throw;
+  }
+  w.two_stage_written = true;
 }
 
 void SubjectWriter::commit(const SubjectInfo& final_info) {
@@ -1217,7 +1307,8 @@ struct SubjectReader::Impl {
   std::vector<Tri> base_faces;
   DatasetHandle triangle, uvd, mapped, unmapped_vertex, unmapped_position, faces;
   std::uint64_t unmapped_count = 0;
-  std::uint64_t domain_triangles = 0;  // base faces * 4^domain_levels, 0 when unknown
+  std::uint64_t domain_triangles = 0;  // triangles skin tuples may refer to, 0 when unknown
+  std::uint64_t base_domain_triangles = 0;  // base faces * 4^domain_levels, 0 when unknown
 
   Where at(const char* name) const { return bank->at(object + "/" + name); }
   void check_range(const char* what, std::uint64_t first, std::size_t count, std::uint64_t size) const {
@@ -1251,7 +1342,16 @@ SubjectReader Bank::open_subject(const std::string& id) const {
     for (std::uint32_t v : r->base_faces[i])
       if (v >= r->base_vertices.size()) r->corrupt("base/faces", i, "vertex index out of range");
   if (r->info.domain_levels <= 12)
-    r->domain_triangles = std::uint64_t(r->base_faces.size()) << (2 * r->info.domain_levels);
+    r->base_domain_triangles = std::uint64_t(r->base_faces.size()) << (2 * r->info.domain_levels);
+  r->domain_triangles = r->base_domain_triangles;
+  // A two-stage subject's skin is on the simplified model's domain (its faces * 4^levels).
+  if (link_exists(g, "two_stage", r->at("two_stage"))) {
+    GroupHandle two = open_group(g, "two_stage", r->at("two_stage"));
+    const std::uint32_t levels = read_scalar_attribute<std::uint32_t>(two.get(), "levels", r->at("two_stage"));
+    DatasetHandle faces = open_dataset(two.get(), "faces", r->at("two_stage/faces"));
+    const hsize_t rows = dataset_rows<std::uint32_t>(faces.get(), 3, r->at("two_stage/faces"));
+    r->domain_triangles = levels <= 3 ? std::uint64_t(rows) << (2 * levels) : 0;
+  }
 
   const SubjectInfo& info = r->info;
   const auto expect = [&](hsize_t rows, const char* name, hsize_t expected) {
@@ -1339,28 +1439,37 @@ std::optional<CorrectionRecord> SubjectReader::read_correction() {
   const OpenBank& b = *r.bank;
   const std::string object = r.object + "/correction";
   if (!link_exists(b.file.get(), object, b.at(object))) return std::nullopt;
-  GroupHandle g = open_group(b.file.get(), object, b.at(object));
-  const hid_t h = g.get();
-  const auto at = [&](const char* name) { return b.at(object + "/" + name); };
-  CorrectionRecord c;
-  c.neighbours = read_scalar_attribute<std::uint32_t>(h, "neighbours", b.at(object));
-  c.unmapped_covered = read_whole<std::uint8_t, std::uint8_t>(h, "unmapped_covered", 1, at("unmapped_covered"));
-  c.unmapped_cluster = read_whole<std::uint32_t, std::uint32_t>(h, "unmapped_cluster", 1, at("unmapped_cluster"));
-  c.cluster_start = read_whole<std::uint64_t, std::uint64_t>(h, "cluster_start", 1, at("cluster_start"));
-  c.cluster_centers = read_whole<std::uint32_t, std::uint32_t>(h, "cluster_centers", 1, at("cluster_centers"));
-  c.outside_centers = read_whole<std::uint32_t, std::uint32_t>(h, "outside_centers", 1, at("outside_centers"));
-  c.center_vertex = read_whole<std::uint32_t, std::uint32_t>(h, "center_vertex", 1, at("center_vertex"));
-  c.center_position = read_whole<Vec3f, float>(h, "center_position", 3, at("center_position"));
-  const std::vector<std::uint32_t> tri = read_whole<std::uint32_t, std::uint32_t>(h, "center_triangle", 1, at("center_triangle"));
-  const std::vector<Vec3f> uvd = read_whole<Vec3f, float>(h, "center_uvd", 3, at("center_uvd"));
-  if (tri.size() != uvd.size())
-    throw StoreError(b.name + ": " + object + ": center_triangle and center_uvd differ in length (damaged bank)");
-  c.center_tuple.resize(tri.size());
-  for (std::size_t i = 0; i < tri.size(); ++i) c.center_tuple[i] = {tri[i], uvd[i].x, uvd[i].y, uvd[i].z};
+  GroupHandle subject = open_group(b.file.get(), r.object, b.at(r.object));
+  CorrectionRecord c = read_correction_group(subject.get(), object, b);
   if (const std::string problem = correction_problem(c, r.info.vertex_count, r.unmapped_count, r.domain_triangles);
       !problem.empty())
     throw StoreError(b.name + ": " + object + ": " + problem + " (damaged bank)");
   return c;
+}
+
+std::optional<TwoStageRecord> SubjectReader::read_two_stage() {
+  silence_hdf5_errors();
+  Impl& r = *impl_;
+  const OpenBank& b = *r.bank;
+  const std::string object = r.object + "/two_stage";
+  if (!link_exists(b.file.get(), object, b.at(object))) return std::nullopt;
+  GroupHandle g = open_group(b.file.get(), object, b.at(object));
+  const hid_t h = g.get();
+  const auto at = [&](const char* name) { return b.at(object + "/" + name); };
+  TwoStageRecord t;
+  t.levels = read_scalar_attribute<std::uint32_t>(h, "levels", b.at(object));
+  t.simplified.vertices = read_whole<Vec3f, float>(h, "vertices", 3, at("vertices"));
+  t.simplified.faces = read_whole<Tri, std::uint32_t>(h, "faces", 3, at("faces"));
+  const std::vector<std::uint32_t> tri = read_whole<std::uint32_t, std::uint32_t>(h, "triangle", 1, at("triangle"));
+  const std::vector<Vec3f> uvd = read_whole<Vec3f, float>(h, "uvd", 3, at("uvd"));
+  if (tri.size() != uvd.size())
+    throw StoreError(b.name + ": " + object + ": triangle and uvd differ in length (damaged bank)");
+  t.tuples.resize(tri.size());
+  for (std::size_t i = 0; i < tri.size(); ++i) t.tuples[i] = {tri[i], uvd[i].x, uvd[i].y, uvd[i].z};
+  t.correction = read_correction_group(h, object + "/correction", b);
+  if (const std::string problem = two_stage_problem(t, r.base_domain_triangles); !problem.empty())
+    throw StoreError(b.name + ": " + object + ": " + problem + " (damaged bank)");
+  return t;
 }
 
 void SubjectReader::read_faces(std::uint64_t first, std::span<Tri> out) {

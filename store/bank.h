@@ -84,6 +84,17 @@ struct CorrectionRecord {
   std::vector<SkinTuple> center_tuple;          //!< its skin tuple (mapped)
 };
 
+//! Two-stage parameterization (paper 000 sections 4, 5.4-5.5; issue 4): the simplified model of the
+//! scan, its tuples on the base model's domain, and the detail correction of its points that could
+//! not be parameterized. The subject's skin/ tuples then refer to the simplified model's domain (the
+//! simplified model after `levels` Loop steps). Stored under /subjects/<id>/two_stage.
+struct TwoStageRecord {
+  std::uint32_t levels = 1;         //!< Loop steps from the simplified model to its domain
+  Mesh simplified;                  //!< original positions (scan frame) and faces
+  std::vector<SkinTuple> tuples;    //!< per simplified vertex, on the base model's domain
+  CorrectionRecord correction;      //!< for its unmapped vertices (center rows are simplified vertices)
+};
+
 class Bank;
 
 //! Streams one new subject into /staging. Dropping it without commit() removes what it wrote.
@@ -109,6 +120,10 @@ class SubjectWriter {
   //! \throw InvalidInput when the record is inconsistent (sizes, offsets, rows or vertex indices out of
   //!        range, an unmapped center tuple, non-finite positions); StoreError on HDF5 failure.
   void write_correction(const CorrectionRecord& record);
+  //! Stores the two-stage data (whole, small); at most once, before commit(). The skin tuples are
+  //! then on the simplified model's domain.
+  //! \throw InvalidInput when the record is inconsistent; StoreError on HDF5 failure.
+  void write_two_stage(const TwoStageRecord& record);
   //! Sets the final counts (info.triangle_count, mapped_count, ... may be updated here), flushes and
   //! makes the subject visible in one link move. With replace, the old subject is removed afterwards.
   //! \throw StoreError when counts do not match what was appended (vertex_count == tuples,
@@ -145,6 +160,8 @@ class SubjectReader {
   //! The correction data, or nothing for a subject stored without it (older banks).
   //! \throw StoreError when it is present but inconsistent with the subject (damaged bank).
   std::optional<CorrectionRecord> read_correction();
+  //! The two-stage data, or nothing for a one-stage subject. \throw StoreError when inconsistent.
+  std::optional<TwoStageRecord> read_two_stage();
 
  private:
   friend class Bank;

@@ -186,3 +186,50 @@ TEST_F(Complete, SubjectWithoutCorrectionDataReconstitutesAsBefore) {
 
 }  // namespace
 }  // namespace skinbank
+
+namespace skinbank {
+namespace {
+
+// Two-stage parameterization (--stages 2) in one process (one capture): the choice is stored with
+// the subject, reconstitution follows it without being told, and the figures of the one-stage
+// tests hold too.
+TEST(TwoStage, IgeaComesBackWholeExaggeratedAndTransferred) {
+  testing::TempDir dir;
+  const auto bank = dir / "bank.h5";
+  ASSERT_EQ(run("add " + q(bank) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26").code, 0);
+  const Outcome add = run("add " + q(bank) + " " + q(testing::data_path("igea.ply")) + " --id igea --stages 2 --json");
+  ASSERT_EQ(add.code, 0) << add.out;
+  const nlohmann::json a = nlohmann::json::parse(add.out);
+  EXPECT_EQ(a["stages"], 2);
+  EXPECT_GT(a["simplified_triangles"].get<std::uint64_t>(), 1000u);
+  EXPECT_LE(a["simplified_triangles"].get<std::uint64_t>(), 2000u);
+  EXPECT_GT(a["simplified_mapped"].get<std::uint64_t>(), 50u);
+  // The simplified model is a whole head: nearly every scan vertex maps onto it.
+  EXPECT_GT(a["mapped_fraction"].get<double>(), 0.99);
+
+  const Mesh scan = stream::read_mesh(testing::data_path("igea.ply"));
+  const double diag = diagonal(scan);
+  store::Bank b = store::Bank::open(bank, store::OpenMode::ReadOnly);
+  EXPECT_EQ(nlohmann::json::parse(b.info("igea").parameters_json)["stages"], 2);
+  const double f26_scale = b.info("f26").to_scan.scale / b.info("igea").to_scan.scale;
+  for (const auto& [args, scale] : {std::pair{"", 1.0}, {"--exaggerate 0.75", 1.0}, {"--shape f26", f26_scale}}) {
+    const auto out = dir / "out.ply";
+    const Outcome r = run("reconstitute " + q(bank) + " --skin igea " + args + " --json -o " + q(out));
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["stages"], 2) << args;
+    const Mesh m = stream::read_mesh(out);
+    ASSERT_EQ(m.vertices.size(), 134345u) << args;
+    ASSERT_EQ(m.faces, scan.faces) << args;
+    double worst = 0;
+    for (std::size_t i = 0; i < m.vertices.size(); ++i)
+      worst = std::max(worst, double(norm(m.vertices[i] - scan.vertices[i] * float(scale))));
+    if (std::string(args).empty())
+      EXPECT_LT(worst, 1e-5 * diag);  // the round trip is exact through both stages
+    else
+      EXPECT_GT(worst, 1e-3 * scale * diag) << args;
+    EXPECT_LT(worst_edge_ratio(scan, m, scale), 5.0) << args;
+  }
+}
+
+}  // namespace
+}  // namespace skinbank

@@ -109,3 +109,61 @@ TEST(BankCorrection, InconsistentRecordsAreRefusedBeforeAnythingIsWritten) {
 
 }  // namespace
 }  // namespace skinbank::store
+
+namespace skinbank::store {
+namespace {
+
+TEST(BankTwoStage, RoundTripsAndTheSkinMayReferToTheSimplifiedDomain) {
+  TempDir dir;
+  auto s = testing::make_subject("two", 3000, 100, 9);
+  // A simplified model of 800 triangles with one Loop level: its domain has 3,200 triangles, more
+  // than the base domain's 1,920, and the skin refers to them.
+  TwoStageRecord t;
+  t.levels = 1;
+  for (std::uint32_t i = 0; i < 30; ++i) t.simplified.vertices.push_back({float(i), float(i * i), 1});
+  for (std::uint32_t i = 0; i < 800; ++i) t.simplified.faces.push_back({i % 30, (i + 1) % 30, (i + 2) % 30});
+  t.tuples.resize(30);
+  for (std::uint32_t i = 0; i < 30; ++i)
+    if (i % 3) t.tuples[i] = {i, 0.25f, 0.25f, 0.5f};
+  t.correction.neighbours = 4;
+  for (std::uint32_t i = 0; i < 30; ++i)
+    if (!t.tuples[i].mapped()) {
+      t.correction.unmapped_covered.push_back(0);
+      t.correction.unmapped_cluster.push_back(CorrectionRecord::kOutside);
+    }
+  t.correction.cluster_start = {0};
+  t.correction.center_vertex = {1, 2};
+  t.correction.center_position = {t.simplified.vertices[1], t.simplified.vertices[2]};
+  t.correction.center_tuple = {t.tuples[1], t.tuples[2]};
+  t.correction.outside_centers = {0, 1};
+  const std::uint64_t base_domain = std::uint64_t(s.header.base_faces.size()) << (2 * s.info().domain_levels);
+  for (std::size_t i = 0; i < s.tuples.size(); ++i)
+    if (s.tuples[i].mapped()) s.tuples[i].triangle = std::uint32_t((base_domain + i) % 3200);
+  ASSERT_GT(3200u, base_domain);
+  {
+    Bank bank = Bank::create(dir / "bank.h5", small_template());
+    SubjectWriter w = bank.begin_subject(s.header, false);
+    append_all(w, s, [] {});
+    TwoStageRecord bad = t;
+    bad.simplified.faces[0][0] = 30;
+    EXPECT_THROW(w.write_two_stage(bad), InvalidInput);
+    w.write_two_stage(t);
+    w.commit(s.info());
+  }
+  Bank bank = Bank::open(dir / "bank.h5", OpenMode::ReadOnly);
+  SubjectReader r = bank.open_subject("two");
+  std::vector<SkinTuple> back(s.tuples.size());
+  r.read_skin(0, back);  // triangles beyond the base domain are fine for a two-stage subject
+  EXPECT_EQ(back[5].triangle, s.tuples[5].triangle);
+  const std::optional<TwoStageRecord> got = r.read_two_stage();
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->levels, 1u);
+  EXPECT_EQ(got->simplified.faces, t.simplified.faces);
+  EXPECT_TRUE(testing::same_bytes(got->simplified.vertices, t.simplified.vertices));
+  EXPECT_EQ(got->tuples[4].triangle, 4u);
+  EXPECT_EQ(got->correction.outside_centers, t.correction.outside_centers);
+  EXPECT_FALSE(r.read_correction().has_value());
+}
+
+}  // namespace
+}  // namespace skinbank::store

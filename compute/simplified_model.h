@@ -1,0 +1,49 @@
+#pragma once
+// The simplified model of paper 000 (section 4, two-stage parameterization, sections 5.4-5.5): a
+// shape-preserving simplification of the scan of about 2,000 triangles, the bridge between the scan
+// and the base model. Made from the bounded-memory clustering proxy of refinement (vertex_clustering.h)
+// simplified further with meshoptimizer's quadric edge collapse (A. Kapoulkine, meshoptimizer; after
+// Garland & Heckbert 1997), then made manifold so that it can be Loop-subdivided.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "compute/core/types.h"
+#include "compute/loop_subdivision.h"
+#include "compute/point_to_surface.h"
+
+namespace skinbank {
+
+struct SimplifyOptions {
+  std::size_t target_triangles = 2000;  //!< the papers' ~2K triangles
+};
+
+//! A manifold simplification of `mesh` with about target_triangles triangles: degenerate and
+//! duplicate faces and faces beyond the second on an edge are dropped, vertices where several fans
+//! meet are split, unused vertices removed.
+//! \throw InvalidInput when the mesh has no faces or an index is out of range; SolverError when
+//!        nothing of the mesh survives.
+Mesh simplified_model(const Mesh& mesh, const SimplifyOptions& options = {});
+
+//! A manifold triangle mesh made from any triangle soup by the clean-up of simplified_model.
+Mesh make_manifold(const Mesh& mesh);
+
+//! The simplified model's Loop hierarchy (paper 000 section 5.4: the scan is parameterized on the
+//! subdivided simplified model); one per subject, since its connectivity is the subject's.
+class SimplifiedDomain {
+ public:
+  //! \throw InvalidInput as make_loop_steps (faces must be manifold) or levels outside [0, 3].
+  SimplifiedDomain(std::span<const Tri> faces, std::uint32_t vertex_count, int levels);
+  //! Positions of the simplified model -> its domain with area-weighted unit normals.
+  //! \throw InvalidInput on a vertex count mismatch.
+  NormalMesh domain(std::span<const Vec3f> vertices) const;
+  std::size_t triangle_count() const;
+  int levels() const { return int(steps_.size()); }
+
+ private:
+  std::vector<Tri> faces_;
+  std::uint32_t vertex_count_;
+  std::vector<LoopStep> steps_;
+};
+
+}  // namespace skinbank
