@@ -84,21 +84,38 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
   // Which vertices are mapped decides which faces are written; the PLY header needs the count first.
   const std::uint64_t nv = info.vertex_count, nf = info.triangle_count;
   const std::uint64_t nu = skin.unmapped_count();
+  const std::optional<store::CorrectionRecord> correction = skin.read_correction();
+  // Cropping drops vertices (and renumbers faces): the scan's outside vertices, and for a two-stage
+  // subject also the vertices on simplified-model faces that touch an outside simplified vertex
+  // (at the scan level the simplified model covers everything).
+  const bool ranked = crop && (correction || two);
+  VertexRank rank(ranked ? nv : 0);
+  std::vector<bool> outside_face;
+  if (two && crop) {
+    std::vector<bool> outside_vertex(two->simplified.vertices.size(), false);
+    for (std::size_t i = 0, k = 0; i < two->tuples.size(); ++i)
+      if (!two->tuples[i].mapped()) outside_vertex[i] = !two->correction.unmapped_covered[k++];
+    outside_face.resize(two->simplified.faces.size());
+    for (std::size_t f = 0; f < outside_face.size(); ++f)
+      for (std::uint32_t v : two->simplified.faces[f]) outside_face[f] = outside_face[f] || outside_vertex[v];
+  }
   std::vector<bool> mapped(nv);
   {
     std::vector<SkinTuple> buf;
     for (std::uint64_t first = 0; first < nv; first += o.chunk) {
       buf.resize(std::min<std::uint64_t>(o.chunk, nv - first));
       skin.read_skin(first, buf);
-      for (std::size_t i = 0; i < buf.size(); ++i) mapped[first + i] = buf[i].mapped();
+      for (std::size_t i = 0; i < buf.size(); ++i) {
+        mapped[first + i] = buf[i].mapped();
+        if (!outside_face.empty() && buf[i].mapped() && outside_face[ancestor_face(buf[i].triangle, int(two->levels))])
+          rank.drop(first + i);
+      }
     }
   }
 
   // Detail correction: every unmapped vertex placed up front (the correction data are small: the
   // unmapped vertices and a few neighbours each), in the output frame, in unmapped-list order.
-  const std::optional<store::CorrectionRecord> correction = skin.read_correction();
   std::vector<Vec3f> placed;
-  VertexRank rank(correction && crop ? nv : 0);
   ReconstituteSummary r;
   if (correction) {
     std::vector<std::uint32_t> index(nu);
@@ -126,17 +143,19 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
     r.fallbacks = result.fallbacks;
     r.outside = result.outside;
     r.holes = nu - result.outside;
-    if (crop) {
+    if (crop)
       for (std::size_t k = 0; k < nu; ++k)
         if (!correction->unmapped_covered[k]) rank.drop(index[k]);
-      rank.finalize();
-      r.vertices_dropped = nv - rank.kept_count();
-    }
+  }
+  if (ranked) {
+    rank.finalize();
+    r.vertices_dropped = nv - rank.kept_count();
   }
   // A face is written unless it touches a vertex without a place: every vertex has one with
   // correction data, except the cropped ones; without correction data, the unmapped ones.
   const auto face_kept = [&](const Tri& t) {
-    if (correction) return !crop || (rank.kept(t[0]) && rank.kept(t[1]) && rank.kept(t[2]));
+    if (ranked) return rank.kept(t[0]) && rank.kept(t[1]) && rank.kept(t[2]);
+    if (correction) return true;
     return bool(mapped[t[0]] && mapped[t[1]] && mapped[t[2]]);
   };
   std::uint64_t kept = 0;
@@ -254,11 +273,12 @@ void run_reconstitute(const ReconstituteOptions& o, bool json) {
       s << "wrote " << o.output.string() << ": " << r.vertices << " vertices, " << r.triangles << " of "
         << (r.triangles + r.triangles_dropped) << " triangles in " << r.seconds << " s\n  " << r.holes
         << " unmapped vertices placed by detail correction (" << r.clusters << " clusters, " << r.fallbacks
-        << " by mean displacement only); " << r.outside << " outside the template ";
-      if (r.vertices_dropped > 0 || o.outside == "crop")
-        s << "cropped (" << r.vertices_dropped << " vertices, " << r.triangles_dropped << " triangles left out)";
+        << " by mean displacement only); ";
+      if (o.outside == "crop")
+        s << "outside the template cropped: " << r.vertices_dropped << " vertices, " << r.triangles_dropped
+          << " triangles left out";
       else
-        s << "moved with the base model";
+        s << r.outside << " outside the template moved with the base model";
     } else {
       s << "wrote " << o.output.string() << ": " << r.vertices << " vertices (" << r.unmapped
         << " unmapped, at their stored position), " << r.triangles << " of " << (r.triangles + r.triangles_dropped)
