@@ -197,7 +197,11 @@ void run_add(AddOptions o) {
                     ++c->covered;
                   } else {
                     c->unmapped.push_back(c->points[i]);
-                    const bool inside = scan_mapper.covered(c->points[i]);
+                    // Two-stage: what lies outside the template is decided on the simplified model
+                    // (its outside points follow the base model's change); at the scan level every
+                    // unmapped vertex is a hole of the simplified model's domain, placed from its
+                    // own mapped neighbours so that it stays attached to them.
+                    const bool inside = two || scan_mapper.covered(c->points[i]);
                     c->unmapped_covered.push_back(inside ? 1 : 0);
                     if (inside) ++c->covered;
                   }
@@ -235,7 +239,7 @@ void run_add(AddOptions o) {
   writer.write_correction(correction.finish(scan_vertices, o.scan.string(), scan_mapper, o.correction, &progress));
   std::size_t simplified_mapped = 0;
   if (two) {
-    for (const SkinTuple& t : two->tuples) simplified_mapped += t.mapped();
+    for (const SkinTuple& s : two->tuples) simplified_mapped += s.mapped();
     writer.write_two_stage(*two);
   }
   info.triangle_count = triangles;

@@ -229,6 +229,19 @@ TEST(TwoStage, IgeaComesBackWholeExaggeratedAndTransferred) {
       EXPECT_GT(worst, 1e-3 * scale * diag) << args;
     EXPECT_LT(worst_edge_ratio(scan, m, scale), 5.0) << args;
   }
+  // Crop keeps the part of the head on simplified-model faces inside the template's coverage.
+  const auto crop = dir / "crop.ply";
+  const Outcome c = run("reconstitute " + q(bank) + " --skin igea --outside crop --json -o " + q(crop));
+  ASSERT_EQ(c.code, 0) << c.out;
+  const nlohmann::json cj = nlohmann::json::parse(c.out);
+  const Mesh m = stream::read_mesh(crop);
+  const std::uint64_t dropped = cj["vertices_dropped"].get<std::uint64_t>();
+  EXPECT_GT(dropped, 50000u);  // the back of the head, ears and neck
+  EXPECT_LT(dropped, 134345u - 10000u);
+  EXPECT_EQ(m.vertices.size(), 134345u - dropped);
+  EXPECT_EQ(m.faces.size(), cj["triangles"].get<std::uint64_t>());
+  for (const Tri& t : m.faces)
+    for (std::uint32_t i : t) ASSERT_LT(i, m.vertices.size());
 }
 
 }  // namespace
