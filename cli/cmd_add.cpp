@@ -12,7 +12,9 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "cli/correction_capture.h"
 #include "cli/fit_job.h"
+#include "cli/two_stage.h"
 #include "compute/point_to_surface.h"
 #include "store/bank.h"
 #include "stream/file_hash.h"
@@ -31,6 +33,9 @@ struct AddOptions {
   std::filesystem::path template_mesh, template_landmarks;
   FitJobOptions fit;
   MappingOptions mapping;
+  CorrectionCaptureOptions correction;
+  int stages = 1;
+  TwoStageOptions two_stage;
   bool json = false;
 };
 
@@ -53,6 +58,7 @@ struct Chunk {
   std::vector<Vec3f> points;
   std::vector<SkinTuple> tuples;
   std::vector<Vec3f> unmapped;
+  std::vector<std::uint8_t> unmapped_covered;
   std::size_t mapped = 0, covered = 0;
 };
 
@@ -61,6 +67,7 @@ void run_add(AddOptions o) {
   const auto start = std::chrono::steady_clock::now();
   Progress progress("opening bank", 0);
   o.fit.scan = o.scan;
+  o.fit.keep_proxy = o.stages == 2;
   if (o.id.empty()) o.id = o.scan.stem().string();
 
   // The bank's template wins when the bank exists; a new bank takes the given (or default) template.
@@ -83,6 +90,19 @@ void run_add(AddOptions o) {
   // the same domain bit for bit.
   progress.set_label("building domain");
   const PointMapper mapper(hierarchy.domain(fit.fit.base), o.mapping);
+  // Two-stage (paper 000 section 4): the scan maps onto the subdivided simplified model, which maps
+  // onto the base model's domain.
+  std::optional<store::TwoStageRecord> two;
+  std::optional<PointMapper> simplified_mapper;
+  if (o.stages == 2) {
+    progress.set_label("simplified model (two-stage)");
+    two = capture_simplified(fit.proxy, mapper, o.two_stage, o.correction);
+    fit.proxy = {};
+    const SimplifiedDomain domain(two->simplified.faces, std::uint32_t(two->simplified.vertices.size()),
+                                  o.two_stage.levels);
+    simplified_mapper.emplace(domain.domain(two->simplified.vertices), o.mapping);
+  }
+  const PointMapper& scan_mapper = simplified_mapper ? *simplified_mapper : mapper;
 
   // A bank created by this run is removed again if the run fails: a failed first add leaves nothing.
   bool created = false;
@@ -126,6 +146,13 @@ void run_add(AddOptions o) {
   params["max_offset"] = o.mapping.max_offset;
   params["max_error"] = o.mapping.max_error;
   params["newton_steps"] = o.mapping.tuple.max_newton_steps;
+  params["correction_neighbours"] = o.correction.neighbours;
+  params["correction_radius"] = o.correction.radius;
+  params["stages"] = o.stages;
+  if (o.stages == 2) {
+    params["simplified_triangles"] = o.two_stage.triangles;
+    params["simplified_levels"] = o.two_stage.levels;
+  }
   params["lengths_relative_to"] = "domain bounding-box diagonal";
   info.parameters_json = params.dump();
   header.base_vertices = fit.fit.base;
@@ -136,7 +163,8 @@ void run_add(AddOptions o) {
   if (reader->info().vertex_count != fit.scan_vertices)
     throw FormatError(o.scan.string(), "the file changed while it was being read");
   Progress mapping_progress("mapping vertices", fit.scan_vertices);
-  std::size_t mapped = 0, covered = 0, read = 0;
+  std::size_t mapped = 0, covered = 0, read = 0, written = 0;
+  CorrectionCapture correction(fit.scan_vertices);
   tbb::enumerable_thread_specific<std::vector<std::uint32_t>> scratch;
   const std::size_t tokens = 2 * std::max<std::size_t>(1, std::thread::hardware_concurrency());
   tbb::parallel_pipeline(
@@ -163,13 +191,19 @@ void run_add(AddOptions o) {
                 c->tuples.resize(c->points.size());
                 for (std::size_t i = 0; i < c->points.size(); ++i) {
                   SkinTupleD tuple;
-                  if (mapper.map(c->points[i], tuple, local)) {
+                  if (scan_mapper.map(c->points[i], tuple, local)) {
                     c->tuples[i] = {tuple.triangle, float(tuple.u), float(tuple.v), float(tuple.d)};
                     ++c->mapped;
                     ++c->covered;
                   } else {
                     c->unmapped.push_back(c->points[i]);
-                    if (mapper.covered(c->points[i])) ++c->covered;
+                    // Two-stage: what lies outside the template is decided on the simplified model
+                    // (its outside points follow the base model's change); at the scan level every
+                    // unmapped vertex is a hole of the simplified model's domain, placed from its
+                    // own mapped neighbours so that it stays attached to them.
+                    const bool inside = two || scan_mapper.covered(c->points[i]);
+                    c->unmapped_covered.push_back(inside ? 1 : 0);
+                    if (inside) ++c->covered;
                   }
                 }
                 return c;
@@ -177,6 +211,14 @@ void run_add(AddOptions o) {
           tbb::make_filter<std::shared_ptr<Chunk>, void>(tbb::filter_mode::serial_in_order,
                                                          [&](std::shared_ptr<Chunk> c) {
                                                            writer.append_skin(c->tuples, c->unmapped);
+                                                           for (std::size_t i = 0, k = 0; i < c->tuples.size(); ++i)
+                                                             if (!c->tuples[i].mapped()) {
+                                                               correction.add_unmapped(std::uint32_t(written + i),
+                                                                                       c->unmapped[k],
+                                                                                       c->unmapped_covered[k] != 0);
+                                                               ++k;
+                                                             }
+                                                           written += c->tuples.size();
                                                            mapped += c->mapped;
                                                            covered += c->covered;
                                                            mapping_progress.advance(c->points.size());
@@ -189,7 +231,16 @@ void run_add(AddOptions o) {
     faces.clear();
     if (reader->read_triangles(faces, o.chunk) == 0) break;
     writer.append_faces(faces);
+    correction.add_faces(faces);
     triangles += faces.size();
+  }
+  // Detail correction data (issue 4): the unmapped vertices' mapped neighbours, as RBF centers.
+  ReaderVertices scan_vertices(*reader);
+  writer.write_correction(correction.finish(scan_vertices, o.scan.string(), scan_mapper, o.correction, &progress));
+  std::size_t simplified_mapped = 0;
+  if (two) {
+    for (const SkinTuple& s : two->tuples) simplified_mapped += s.mapped();
+    writer.write_two_stage(*two);
   }
   info.triangle_count = triangles;
   info.mapped_count = mapped;
@@ -208,6 +259,12 @@ void run_add(AddOptions o) {
                         {"mapped_fraction", mapped / n},
                         {"mapped_fraction_of_covered", covered ? double(mapped) / double(covered) : 0.0},
                         {"fit_rms", info.fit_rms},
+                        {"stages", o.stages},
+                        {"simplified_vertices", two ? two->simplified.vertices.size() : 0},
+                        {"simplified_triangles", two ? two->simplified.faces.size() : 0},
+                        {"simplified_mapped", simplified_mapped},
+                        {"holes", correction.holes()},
+                        {"outside", correction.outside()},
                         {"fit_max", info.fit_max},
                         {"landmarks", fit.automatic ? "automatic" : "given"},
                         {"seconds", seconds}};
@@ -220,7 +277,11 @@ void run_add(AddOptions o) {
         std::to_string(fit.fit.projected) + " of " + std::to_string(fit.fit.base.size()));
     say("  mapped " + std::to_string(mapped) + " (" + fmt(100.0 * mapped / n) + "% of all, " +
         fmt(covered ? 100.0 * double(mapped) / double(covered) : 0.0) + "% of the " + std::to_string(covered) +
-        " inside the base's coverage) in " + fmt(seconds, 3) + " s");
+        " inside the " + (two ? "simplified model's" : "base's") + " coverage) in " + fmt(seconds, 3) + " s");
+    if (two)
+      say("  two-stage: simplified model of " + std::to_string(two->simplified.faces.size()) + " triangles, " +
+          std::to_string(simplified_mapped) + " of its " + std::to_string(two->simplified.vertices.size()) +
+          " vertices mapped onto the base (the rest by detail correction)");
   }
 }
 
@@ -249,6 +310,21 @@ void register_add(CLI::App& app) {
   cmd->add_option("--beta", o->mapping.beta, "Upper bound of u, v, u+v (1.01)");
   cmd->add_option("--max-error", o->mapping.max_error, "Largest reconstruction error, relative to the diagonal (1e-6)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--neighbours", o->correction.neighbours,
+                  "Mapped neighbours per unmapped vertex, the centers of detail correction (12)")
+      ->check(CLI::Range(1, 64));
+  cmd->add_option("--neighbour-radius", o->correction.radius,
+                  "Farthest neighbour, relative to the domain diagonal (0.05)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--stages", o->stages,
+                  "1: the scan maps onto the base model's domain; 2: onto a simplified model of the scan, which "
+                  "maps onto the base (paper 000's two-stage parameterization) (1)")
+      ->check(CLI::IsMember({1, 2}));
+  cmd->add_option("--simplified-triangles", o->two_stage.triangles, "Size of the two-stage simplified model (2000)")
+      ->check(CLI::Range(100, 1000000));
+  cmd->add_option("--simplified-levels", o->two_stage.levels,
+                  "Loop steps from the simplified model to the domain the scan maps onto (1)")
+      ->check(CLI::Range(0, 3));
   cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
   add_threads_option(*cmd, o->threads);

@@ -68,6 +68,33 @@ struct SubjectHeader {
   std::vector<Tri> base_faces;
 };
 
+//! What reconstitution needs to place the unmapped vertices (issue 4: detail correction and the scan
+//! parts outside the template). Stored whole under /subjects/<id>/correction (docs/bank-format.md);
+//! a subject written before it existed has none and reconstitutes as before.
+struct CorrectionRecord {
+  static constexpr std::uint32_t kOutside = 0xffffffffu;
+  std::uint32_t neighbours = 0;                 //!< k: mapped neighbours looked up per unmapped vertex
+  std::vector<std::uint8_t> unmapped_covered;   //!< per unmapped vertex (K): 1 = inside the base's coverage
+  std::vector<std::uint32_t> unmapped_cluster;  //!< per unmapped vertex: hole cluster, or kOutside
+  std::vector<std::uint64_t> cluster_start;     //!< clusters + 1 offsets into cluster_centers
+  std::vector<std::uint32_t> cluster_centers;   //!< rows of center_*: the centers of each hole cluster
+  std::vector<std::uint32_t> outside_centers;   //!< rows of center_*: mapped neighbours of outside vertices
+  std::vector<std::uint32_t> center_vertex;     //!< scan vertex index of each center, increasing
+  std::vector<Vec3f> center_position;           //!< its original position, scan frame
+  std::vector<SkinTuple> center_tuple;          //!< its skin tuple (mapped)
+};
+
+//! Two-stage parameterization (paper 000 sections 4, 5.4-5.5; issue 4): the simplified model of the
+//! scan, its tuples on the base model's domain, and the detail correction of its points that could
+//! not be parameterized. The subject's skin/ tuples then refer to the simplified model's domain (the
+//! simplified model after `levels` Loop steps). Stored under /subjects/<id>/two_stage.
+struct TwoStageRecord {
+  std::uint32_t levels = 1;         //!< Loop steps from the simplified model to its domain
+  Mesh simplified;                  //!< original positions (scan frame) and faces
+  std::vector<SkinTuple> tuples;    //!< per simplified vertex, on the base model's domain
+  CorrectionRecord correction;      //!< for its unmapped vertices (center rows are simplified vertices)
+};
+
 class Bank;
 
 //! Streams one new subject into /staging. Dropping it without commit() removes what it wrote.
@@ -89,6 +116,14 @@ class SubjectWriter {
   //! Scan triangles in file order.
   //! \throw InvalidInput when an index is >= the header's info.vertex_count; StoreError on HDF5 failure.
   void append_faces(std::span<const Tri> faces);
+  //! Stores the correction data (whole, small); at most once, before commit().
+  //! \throw InvalidInput when the record is inconsistent (sizes, offsets, rows or vertex indices out of
+  //!        range, an unmapped center tuple, non-finite positions); StoreError on HDF5 failure.
+  void write_correction(const CorrectionRecord& record);
+  //! Stores the two-stage data (whole, small); at most once, before commit(). The skin tuples are
+  //! then on the simplified model's domain.
+  //! \throw InvalidInput when the record is inconsistent; StoreError on HDF5 failure.
+  void write_two_stage(const TwoStageRecord& record);
   //! Sets the final counts (info.triangle_count, mapped_count, ... may be updated here), flushes and
   //! makes the subject visible in one link move. With replace, the old subject is removed afterwards.
   //! \throw StoreError when counts do not match what was appended (vertex_count == tuples,
@@ -122,6 +157,11 @@ class SubjectReader {
   void read_unmapped(std::uint64_t first, std::span<std::uint32_t> vertex_index, std::span<Vec3f> position);
   //! Triangles [first, first + out.size()); \throw StoreError on a checksum or range error.
   void read_faces(std::uint64_t first, std::span<Tri> out);
+  //! The correction data, or nothing for a subject stored without it (older banks).
+  //! \throw StoreError when it is present but inconsistent with the subject (damaged bank).
+  std::optional<CorrectionRecord> read_correction();
+  //! The two-stage data, or nothing for a one-stage subject. \throw StoreError when inconsistent.
+  std::optional<TwoStageRecord> read_two_stage();
 
  private:
   friend class Bank;
