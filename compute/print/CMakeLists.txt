@@ -7,4 +7,5 @@ add_library(skinbank_print STATIC
   printable_mesh.cpp)
 target_link_libraries(skinbank_print
   PUBLIC skinbank_core
+  PRIVATE skinbank_compute
   PRIVATE OpenVDB::openvdb TBB::tbb)
