@@ -11,6 +11,9 @@ add_library(skinbank_compute STATIC
   auto_landmarks.cpp
   reconstitution.cpp
   vertex_clustering.cpp
+  triangle_intersection.cpp
+  self_intersection.cpp
+  face_regions.cpp
 )
 target_link_libraries(skinbank_compute PUBLIC skinbank_core Eigen3::Eigen TBB::tbb)
 # Embree stays private: only embree_scene.cpp includes its headers.

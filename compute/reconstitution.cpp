@@ -40,6 +40,25 @@ std::vector<Vec3f> exaggerate(const FramedBase& subject, std::span<const Vec3d> 
   return out;
 }
 
+std::vector<Vec3f> exaggerate(const FramedBase& subject, std::span<const Vec3d> center, double ef,
+                              std::span<const double> weights) {
+  if (weights.empty()) return exaggerate(subject, center, ef);
+  if (weights.size() != subject.base.size())
+    throw InvalidInput("exaggeration: " + std::to_string(weights.size()) + " weights for a base model of " +
+                       std::to_string(subject.base.size()) + " vertices");
+  for (double w : weights)
+    if (!std::isfinite(w)) throw InvalidInput("exaggeration: a weight is not finite");
+  if (!std::isfinite(ef)) throw InvalidInput("exaggeration factor is not finite");
+  if (center.size() != subject.base.size())
+    throw InvalidInput("exaggeration: center face has " + std::to_string(center.size()) +
+                       " vertices, base model " + std::to_string(subject.base.size()));
+  const std::vector<Vec3d> n = normalized_base(subject);
+  std::vector<Vec3f> out(n.size());
+  for (std::size_t i = 0; i < n.size(); ++i)
+    out[i] = Vec3f(subject.to_scan.apply(n[i] + (n[i] - center[i]) * (ef * weights[i])));
+  return out;
+}
+
 Reconstitutor::Reconstitutor(NormalMesh domain, double offset_scale, SimilarityTransform unmapped_map)
     : domain_(std::move(domain)), offset_scale_(offset_scale), unmapped_map_(unmapped_map) {}
 

@@ -34,6 +34,12 @@ std::vector<Vec3d> center_face(std::span<const FramedBase> bases);
 //! \throw InvalidInput on a vertex count mismatch or non-finite ef.
 std::vector<Vec3f> exaggerate(const FramedBase& subject, std::span<const Vec3d> center, double ef);
 
+//! Steered exaggeration: M + ef w_i (M - center) with one weight per base vertex (region weights
+//! carried to the base, compute/face_regions.h). Empty weights = all 1 (the same as above).
+//! \throw InvalidInput on a vertex or weight count mismatch or a non-finite ef or weight.
+std::vector<Vec3f> exaggerate(const FramedBase& subject, std::span<const Vec3d> center, double ef,
+                              std::span<const double> weights);
+
 //! Evaluates skin tuples on one domain; thread-safe.
 class Reconstitutor {
  public:
