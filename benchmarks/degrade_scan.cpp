@@ -6,6 +6,7 @@
 //                [--ripple-amplitude A] [--ripple-period P] [--outliers M] [--outlier-distance D] [--seed S]
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -27,6 +28,11 @@ int main(int argc, char** argv) {
   app.add_option("--hole-radius", o.hole_radii, "hole radii / face size, cycled over the holes")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  std::vector<double> region;
+  app.add_option("--hole-region", region,
+                 "where hole centres may lie: lo x,y,z,hi x,y,z as fractions of the bounding box (default anywhere)")
+      ->delimiter(',')
+      ->expected(6);
   app.add_option("--ripple-amplitude", o.ripple_amplitude, "scan-line ripple amplitude along z / face size")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
@@ -42,6 +48,7 @@ int main(int argc, char** argv) {
   app.add_option("--seed", o.seed, "random seed")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
+  if (region.size() == 6) std::copy(region.begin(), region.end(), o.hole_region.begin());
   try {
     const Mesh clean = stream::read_mesh(input);
     const bench::DegradedScan result = bench::degrade_scan(clean, o);

@@ -139,10 +139,13 @@ void validate(const Mesh& clean, const DegradeOptions& o) {
   check_length(o.ripple_amplitude, "ripple amplitude", false);
   if (o.ripple_amplitude > 0.0) check_length(o.ripple_period, "ripple period", true);
   check_length(o.outlier_distance, "outlier distance", false);
+  for (int k = 0; k < 3; ++k)
+    if (!(o.hole_region[k] >= 0 && o.hole_region[k] < o.hole_region[k + 3] && o.hole_region[k + 3] <= 1))
+      throw InvalidInput("scan degradation: hole region must be 0 <= lo < hi <= 1 on every axis");
 }
 
 // Step 2: cuts one hole of radius r; returns false (mesh unchanged) if no admissible centre was found.
-bool cut_hole(Mesh& m, double r, Random& random, HoleReport& report) {
+bool cut_hole(Mesh& m, double r, const Box3f& region, bool restricted, Random& random, HoleReport& report) {
   const auto edges = edge_uses(m.faces);
   const EdgeGraph graph(m, edges);
   std::vector<std::pair<std::uint32_t, double>> boundary;
@@ -165,8 +168,9 @@ bool cut_hole(Mesh& m, double r, Random& random, HoleReport& report) {
   double total = 0.0;
   for (std::size_t f = 0; f < m.faces.size(); ++f) cumulative_area[f] = total += triangle_area(m, m.faces[f]);
 
-  constexpr int kAttempts = 200;
-  for (int attempt = 0; attempt < kAttempts; ++attempt) {
+  // A restricted region rejects more centres; the default region rejects none (same random stream).
+  const int attempts = restricted ? 4000 : 200;
+  for (int attempt = 0; attempt < attempts; ++attempt) {
     const double pick = random.uniform() * total;
     const std::size_t f = std::min<std::size_t>(
         m.faces.size() - 1,
@@ -176,6 +180,9 @@ bool cut_hole(Mesh& m, double r, Random& random, HoleReport& report) {
     const Tri& tri = m.faces[f];
     const Vec3d a(m.vertices[tri[0]]), b(m.vertices[tri[1]]), c(m.vertices[tri[2]]);
     const Vec3d p = a * (1.0 - s) + b * (s * (1.0 - t)) + c * (s * t);
+    if (restricted && (p.x < region.lo.x || p.y < region.lo.y || p.z < region.lo.z || p.x > region.hi.x ||
+                       p.y > region.hi.y || p.z > region.hi.z))
+      continue;
     std::vector<std::pair<std::uint32_t, double>> seeds;
     double clearance = std::numeric_limits<double>::infinity();
     for (std::uint32_t v : tri) {
@@ -236,11 +243,19 @@ DegradedScan degrade_scan(const Mesh& clean, const DegradeOptions& options) {
   }
   report.decimated_triangles = m.faces.size();
 
-  // 2. Holes.
+  // 2. Holes, with centres in the chosen part of the input's bounding box.
+  const bool restricted = options.hole_region != std::array<double, 6>{0, 0, 0, 1, 1, 1};
+  Box3f region;
+  {
+    const Vec3f ext = box.hi - box.lo;
+    const auto& f = options.hole_region;
+    region.lo = {box.lo.x + float(f[0]) * ext.x, box.lo.y + float(f[1]) * ext.y, box.lo.z + float(f[2]) * ext.z};
+    region.hi = {box.lo.x + float(f[3]) * ext.x, box.lo.y + float(f[4]) * ext.y, box.lo.z + float(f[5]) * ext.z};
+  }
   for (int h = 0; h < options.holes; ++h) {
     const double r = options.hole_radii[static_cast<std::size_t>(h) % options.hole_radii.size()] * size;
     HoleReport hole;
-    if (cut_hole(m, r, random, hole)) report.holes.push_back(hole);
+    if (cut_hole(m, r, region, restricted, random, hole)) report.holes.push_back(hole);
   }
 
   // 3. Unreferenced vertices, order kept.

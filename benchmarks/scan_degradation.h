@@ -18,6 +18,7 @@
 // the defaults suit any unit; the report gives absolute values as well. Deterministic for a seed: the
 // random numbers come from std::mt19937_64 turned into doubles by hand (53 bits), not from the
 // implementation-defined standard distributions.
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -30,6 +31,9 @@ struct DegradeOptions {
   std::size_t target_triangles = 20000;                  //!< decimation target (0 or >= input: no decimation)
   int holes = 4;                                         //!< holes to cut
   std::vector<double> hole_radii = {0.02, 0.035, 0.05};  //!< radii, cycled over the holes
+  //! Where hole centres may lie: lo x, y, z, hi x, y, z as fractions of the input's bounding box
+  //! (default: anywhere). E.g. {0.2, 0.3, 0, 0.8, 0.8, 1} keeps holes on the face of a facefuns head.
+  std::array<double, 6> hole_region = {0, 0, 0, 1, 1, 1};
   double ripple_amplitude = 0.0008;  //!< ripple amplitude (0 = none); ~0.2 mm on a facefuns face
   double ripple_period = 0.01;       //!< ripple period along y; ~2.5 mm on a facefuns face
   int outliers = 12;                 //!< vertices moved far along their normal

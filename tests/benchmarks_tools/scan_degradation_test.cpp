@@ -115,6 +115,25 @@ TEST(DegradeScan, OutliersMoveDistinctVerticesByTheDistance) {
   EXPECT_EQ(moved, 20u);
 }
 
+TEST(DegradeScan, HoleCentresStayInTheChosenRegion) {
+  const Mesh clean = dome(100);  // x, y in [-0.5, 0.5]
+  DegradeOptions o;
+  o.target_triangles = 0;
+  o.holes = 3;
+  o.hole_radii = {0.02};
+  o.hole_region = {0.6, 0.6, 0, 0.9, 0.9, 1};  // x, y in [0.1, 0.4]
+  const DegradedScan r = degrade_scan(clean, o);
+  ASSERT_EQ(r.report.holes.size(), 3u);
+  for (const HoleReport& h : r.report.holes) {
+    EXPECT_GE(h.centre.x, 0.1f - 1e-6f);
+    EXPECT_LE(h.centre.x, 0.4f + 1e-6f);
+    EXPECT_GE(h.centre.y, 0.1f - 1e-6f);
+    EXPECT_LE(h.centre.y, 0.4f + 1e-6f);
+  }
+  o.hole_region = {0.5, 0, 0, 0.5, 1, 1};  // empty on x
+  EXPECT_THROW(degrade_scan(clean, o), InvalidInput);
+}
+
 TEST(DegradeScan, RejectsInvalidInput) {
   DegradeOptions o;
   EXPECT_THROW(degrade_scan(Mesh{}, o), InvalidInput);
