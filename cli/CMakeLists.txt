@@ -3,6 +3,7 @@ add_library(skinbank_cli_support STATIC
   common.cpp
   fit_job.cpp
   subject_frames.cpp
+  exaggeration_job.cpp
 )
 target_link_libraries(skinbank_cli_support PUBLIC skinbank_compute skinbank_stream skinbank_store CLI11::CLI11
                                                   nlohmann_json::nlohmann_json TBB::tbb)
@@ -16,5 +17,7 @@ add_executable(skinbank
   cmd_reconstitute.cpp
   cmd_print.cpp
   cmd_render.cpp
+  cmd_augment.cpp
+  cmd_center.cpp
 )
 target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print skinbank_render)

@@ -13,6 +13,7 @@
 #include "cli/commands.h"
 #include "cli/reconstitute_job.h"
 #include "cli/common.h"
+#include "cli/exaggeration_job.h"
 #include "cli/subject_frames.h"
 #include "compute/domain.h"
 #include "compute/reconstitution.h"
@@ -36,13 +37,15 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
   const std::string shape_id = o.shape.empty() ? o.skin : o.shape;
   store::SubjectReader skin = bank.open_subject(o.skin);
   const store::SubjectInfo& info = skin.info();
-  const store::SubjectInfo shape_info = bank.info(shape_id);
-  if (shape_info.base_loop_levels != info.base_loop_levels)
+  if (!o.base && bank.info(shape_id).base_loop_levels != info.base_loop_levels)
     throw InvalidInput("subjects '" + o.skin + "' and '" + shape_id + "' have base models of different levels");
   const store::TemplateRecord tmpl = bank.read_template();
   const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), int(info.domain_levels));
 
-  FramedBase shape = framed_base(bank, shape_id);
+  FramedBase shape = o.base ? *o.base : framed_base(bank, shape_id);
+  if (shape.base.size() != hierarchy.base_vertex_count())
+    throw InvalidInput("the shape has " + std::to_string(shape.base.size()) + " base vertices, skin '" + o.skin +
+                       "' needs " + std::to_string(hierarchy.base_vertex_count()));
   if (o.exaggerate != 0) shape.base = exaggerate(shape, bank_center_face(bank, split_list(o.center)), o.exaggerate);
 
   // The skin's offsets and unmapped positions are in the skin's scan frame; the output is in the shape's.
@@ -149,8 +152,25 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
 
 namespace {
 
-void run_reconstitute(const ReconstituteOptions& o, bool json) {
+void run_reconstitute(ReconstituteOptions o, const ExaggerationOptions& ex, bool json) {
   ThreadLimit limit(o.threads);
+  // Exaggeration goes through the Exaggerator (region weights, self-intersection check); the
+  // exaggerated base is handed to reconstitute_to_file as the shape.
+  ExaggerationReport exaggeration;
+  if (ex.factor != 0) {
+    const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+    const store::SubjectInfo info = bank.info(o.skin);
+    const store::TemplateRecord tmpl = bank.read_template();
+    const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), 0);
+    const Exaggerator exaggerator(bank, tmpl, hierarchy, ex);
+    const std::string shape_id = o.shape.empty() ? o.skin : o.shape;
+    if (bank.info(shape_id).base_loop_levels != info.base_loop_levels)
+      throw InvalidInput("subjects '" + o.skin + "' and '" + shape_id + "' have base models of different levels");
+    FramedBase shape = framed_base(bank, shape_id);
+    exaggeration = exaggerator.apply(shape, "reconstitute");
+    o.base = std::move(shape);
+  }
+  o.exaggerate = 0;
   const ReconstituteSummary r = reconstitute_to_file(o);
   if (json) {
     say(nlohmann::json{{"output", o.output.string()},
@@ -158,7 +178,10 @@ void run_reconstitute(const ReconstituteOptions& o, bool json) {
                        {"unmapped_vertices", r.unmapped},
                        {"triangles", r.triangles},
                        {"triangles_dropped", r.triangles_dropped},
-                       {"seconds", r.seconds}}
+                       {"seconds", r.seconds},
+                       {"self_intersecting_pairs", exaggeration.checked ? exaggeration.safe.pairs : 0},
+                       {"largest_safe_exaggeration",
+                        exaggeration.checked ? nlohmann::json(exaggeration.safe.largest_safe) : nlohmann::json()}}
             .dump(2));
   } else {
     std::ostringstream s;
@@ -174,19 +197,19 @@ void run_reconstitute(const ReconstituteOptions& o, bool json) {
 
 void register_reconstitute(CLI::App& app) {
   auto o = std::make_shared<ReconstituteOptions>();
+  auto ex = std::make_shared<ExaggerationOptions>();
   auto json = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand("reconstitute", "Rebuild a face from a bank skin on a base model");
   cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
   cmd->add_option("--skin", o->skin, "Subject whose skin is used")->required();
   cmd->add_option("--shape", o->shape, "Subject whose base model (shape) is used (default: the skin's)");
-  cmd->add_option("--exaggerate", o->exaggerate, "Exaggeration factor ef against the center face (0)");
-  cmd->add_option("--center", o->center, "Subjects of the center face, comma-separated (default: all)");
+  add_exaggeration_options(*cmd, *ex);
   cmd->add_option("-o,--output", o->output, "Output mesh (.ply, .obj, .stl)")->required();
   cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
   add_threads_option(*cmd, o->threads);
   cmd->add_flag("--json", *json, "Print the summary as JSON");
-  cmd->callback([o, json] {
-    const int rc = run_command("reconstitute", [&] { run_reconstitute(*o, *json); });
+  cmd->callback([o, ex, json] {
+    const int rc = run_command("reconstitute", [&] { run_reconstitute(*o, *ex, *json); });
     if (rc != 0) throw CLI::RuntimeError(rc);
   });
 }

@@ -14,5 +14,8 @@ void register_fit(CLI::App& app);
 void register_reconstitute(CLI::App& app);
 void register_render(CLI::App& app);
 void register_print(CLI::App& app);
+void register_augment(CLI::App& app);
+void register_center(CLI::App& app);
+void register_regions(CLI::App& app);
 
 }  // namespace skinbank::cli

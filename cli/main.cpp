@@ -14,6 +14,9 @@ int main(int argc, char** argv) {
   skinbank::cli::register_reconstitute(app);
   skinbank::cli::register_print(app);
   skinbank::cli::register_render(app);
+  skinbank::cli::register_augment(app);
+  skinbank::cli::register_center(app);
+  skinbank::cli::register_regions(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

@@ -1,7 +1,10 @@
 #pragma once
 // Reconstitution from a bank to a mesh file, shared by `reconstitute` and `print bank.h5 ...`.
 #include <filesystem>
+#include <optional>
 #include <string>
+
+#include "compute/reconstitution.h"
 
 namespace skinbank::cli {
 
@@ -11,6 +14,10 @@ struct ReconstituteOptions {
   std::string shape;   //!< subject whose base model is used (empty = the skin's)
   std::string center;  //!< comma-separated center-face subjects (empty = all)
   double exaggerate = 0;
+  //! The shape given instead of read from the bank (augment: a fresh fit of a scan that is not in the
+  //! bank; steered exaggeration: an already exaggerated base). It stands for subject `shape`, which then
+  //! need not be in the bank; when `shape` is empty it is in the skin's frame.
+  std::optional<FramedBase> base;
   std::size_t chunk = 1 << 16;
   int threads = 0;
 };

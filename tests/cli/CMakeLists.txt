@@ -2,3 +2,12 @@
 skinbank_add_test(cli_pipeline_test SOURCES cli_pipeline_test.cpp LIBS skinbank_stream skinbank_store nlohmann_json::nlohmann_json)
 target_compile_definitions(cli_pipeline_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(cli_pipeline_test skinbank)
+
+# augment, center, regions and steered exaggeration (issue 5); the low-quality input comes from the
+# benchmark degrader.
+if(SKINBANK_BUILD_BENCHMARKS)
+  skinbank_add_test(augment_test SOURCES augment_test.cpp
+                    LIBS skinbank_generators skinbank_compute skinbank_stream skinbank_store nlohmann_json::nlohmann_json)
+  target_compile_definitions(augment_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+  add_dependencies(augment_test skinbank)
+endif()
