@@ -18,3 +18,7 @@ if(benchmark_FOUND)
                                                          benchmark::benchmark_main)
   target_compile_definitions(skinbank_microbenchmarks PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
 endif()
+
+# The numbers of a resolution augmentation of a degraded face against its clean face (issue 5).
+add_executable(augment_report augment_report.cpp)
+target_link_libraries(augment_report PRIVATE skinbank_generators skinbank_compute skinbank_stream CLI11::CLI11)
