@@ -22,3 +22,6 @@ endif()
 # The evidence figures of complete reconstruction (issue 4): counts, errors, worst edge ratio.
 add_executable(reconstruction_check reconstruction_check.cpp)
 target_link_libraries(reconstruction_check PRIVATE skinbank_store skinbank_stream nlohmann_json::nlohmann_json)
+# The numbers of a resolution augmentation of a degraded face against its clean face (issue 5).
+add_executable(augment_report augment_report.cpp)
+target_link_libraries(augment_report PRIVATE skinbank_generators skinbank_compute skinbank_stream CLI11::CLI11)

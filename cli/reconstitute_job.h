@@ -1,7 +1,10 @@
 #pragma once
 // Reconstitution from a bank to a mesh file, shared by `reconstitute` and `print bank.h5 ...`.
 #include <filesystem>
+#include <optional>
 #include <string>
+
+#include "compute/reconstitution.h"
 
 namespace skinbank::cli {
 
@@ -17,6 +20,10 @@ struct ReconstituteOptions {
   //! them are dropped, as before issue 4).
   std::string outside = "follow";
   std::string kernel = "multiquadric";  //!< detail correction kernel: multiquadric or thin-plate
+  //! The shape given instead of read from the bank (augment: a fresh fit of a scan that is not in the
+  //! bank; steered exaggeration: an already exaggerated base). It stands for subject `shape`, which then
+  //! need not be in the bank; when `shape` is empty it is in the skin's frame.
+  std::optional<FramedBase> base;
   std::size_t chunk = 1 << 16;
   int threads = 0;
 };

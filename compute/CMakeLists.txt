@@ -13,6 +13,9 @@ add_library(skinbank_compute STATIC
   detail_correction.cpp
   simplified_model.cpp
   vertex_clustering.cpp
+  triangle_intersection.cpp
+  self_intersection.cpp
+  face_regions.cpp
 )
 target_link_libraries(skinbank_compute PUBLIC skinbank_core Eigen3::Eigen TBB::tbb)
 # Embree stays private: only embree_scene.cpp includes its headers.

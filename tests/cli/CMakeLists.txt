@@ -6,3 +6,18 @@ skinbank_add_test(complete_reconstruction_test SOURCES complete_reconstruction_t
                   LIBS skinbank_stream skinbank_store nlohmann_json::nlohmann_json HDF5::HDF5)
 target_compile_definitions(complete_reconstruction_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(complete_reconstruction_test skinbank)
+
+# augment, center, regions and steered exaggeration (issue 5); the low-quality input comes from the
+# benchmark degrader.
+if(SKINBANK_BUILD_BENCHMARKS)
+  skinbank_add_test(augment_test SOURCES augment_test.cpp
+                    LIBS skinbank_generators skinbank_compute skinbank_stream skinbank_store nlohmann_json::nlohmann_json)
+  target_compile_definitions(augment_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+  add_dependencies(augment_test skinbank)
+endif()
+if(SKINBANK_BUILD_BENCHMARKS)
+  skinbank_add_test(augment_identity_test SOURCES augment_identity_test.cpp
+                    LIBS skinbank_generators skinbank_compute skinbank_stream LABELS large)
+  target_compile_definitions(augment_identity_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+  add_dependencies(augment_identity_test skinbank)
+endif()
