@@ -3,6 +3,7 @@ add_library(skinbank_store STATIC
   bank.cpp
   chunk_codec.cpp
   hdf5_handles.cpp
+  verify.cpp
   writer_lock.cpp)
 target_link_libraries(skinbank_store
   PUBLIC skinbank_core

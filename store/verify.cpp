@@ -1,0 +1,614 @@
+// Whole-bank verification; what is checked and why: store/verify.h. Layout: docs/bank-format.md.
+#include "store/verify.h"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <set>
+
+#include "store/bank.h"
+#include "store/hdf5_handles.h"
+
+namespace skinbank::store {
+
+using namespace detail;
+
+namespace {
+
+//! Rows per read: one chunk of the streamed datasets (bank.cpp's kChunkRows), so every chunk is
+//! inflated and checksummed exactly once.
+constexpr std::uint64_t kBlockRows = 65536;
+//! Deflate expands at most about 1032:1; a dataset declaring more rows than its stored bytes could
+//! hold at that ratio is damage, and is not read (it would only return fill values, for a long time).
+constexpr std::uint64_t kMaxInflation = 1100;
+//! Bounds on the walk of a (possibly hostile) file.
+constexpr int kMaxDepth = 16;
+constexpr std::size_t kMaxObjects = 1u << 20;
+
+std::string message_of(const std::exception& e) { return e.what(); }
+
+// --- facts gathered about one subject while its datasets are read -----------------------------
+
+struct SubjectFacts {
+  std::string id;
+  std::string group;  //!< "/subjects/<id>"
+  bool info_ok = false;
+  SubjectInfo info;
+  std::uint64_t template_faces = 0;  //!< 0 when the template could not be read
+  std::uint64_t base_vertices = 0;
+  bool base_vertices_ok = false;
+  std::uint64_t domain_triangles = 0;  //!< 0 when unknown (base faces unreadable)
+  std::vector<bool> unmapped;          //!< per scan vertex, from skin/triangle
+  bool unmapped_known = false;         //!< skin/triangle was read whole and matched vertex_count
+  std::uint64_t mapped_rows = 0;
+  std::int64_t last_unmapped_vertex = -1;
+};
+
+//! Collects the problems of one dataset, at most `limit` of them in full.
+class DatasetProblems {
+ public:
+  DatasetProblems(VerifyReport& report, const std::string& subject, const std::string& dataset,
+                  std::size_t limit)
+      : report_(report), subject_(subject), dataset_(dataset), limit_(limit) {}
+  ~DatasetProblems() {
+    if (dropped_ > 0)
+      report_.problems.push_back(
+          {subject_, dataset_, "and " + std::to_string(dropped_) + " more problems of the same dataset"});
+  }
+  DatasetProblems(const DatasetProblems&) = delete;
+  DatasetProblems& operator=(const DatasetProblems&) = delete;
+
+  void add(const std::string& message) {
+    ++count_;
+    if (count_ <= limit_) {
+      report_.problems.push_back({subject_, dataset_, message});
+    } else {
+      ++dropped_;
+    }
+  }
+  void row(std::uint64_t row, const std::string& message) { add("row " + std::to_string(row) + ": " + message); }
+  std::size_t count() const { return count_; }
+
+ private:
+  VerifyReport& report_;
+  std::string subject_, dataset_;
+  std::size_t limit_, count_ = 0, dropped_ = 0;
+};
+
+// --- the known per-subject datasets (docs/bank-format.md) ----------------------------------------
+
+enum class Element { U8, U32, F32 };
+
+std::size_t element_size(Element e) { return e == Element::U8 ? 1 : 4; }
+hid_t memory_type(Element e) {
+  switch (e) {
+    case Element::U8:
+      return H5T_NATIVE_UINT8;
+    case Element::U32:
+      return H5T_NATIVE_UINT32;
+    case Element::F32:
+      return H5T_NATIVE_FLOAT;
+  }
+  return H5T_NATIVE_UINT8;
+}
+const char* element_name(Element e) {
+  return e == Element::U8 ? "uint8" : e == Element::U32 ? "uint32" : "float32";
+}
+
+//! One block of rows as read: `rows` rows of `cols` elements, row-major.
+struct Block {
+  std::uint64_t first = 0;
+  std::size_t rows = 0;
+  int cols = 1;
+  const void* data = nullptr;
+  template <class T>
+  const T* as() const {
+    return static_cast<const T*>(data);
+  }
+};
+
+//! A known dataset of a subject: what it holds and what must hold of it. expected_rows returns -1
+//! when the facts needed are not known (an attribute or an earlier dataset was unreadable).
+struct SubjectDataset {
+  const char* name;  //!< relative to /subjects/<id>
+  Element element;
+  int cols;
+  std::int64_t (*expected_rows)(const SubjectFacts&);
+  //! Checks one block (called for every block that read without error).
+  void (*check)(SubjectFacts&, const Block&, DatasetProblems&);
+  //! After the last block, with rows = the dataset's rows and complete = every block read and the
+  //! row count as expected.
+  void (*finish)(SubjectFacts&, std::uint64_t rows, bool complete, DatasetProblems&);
+};
+
+std::int64_t rows_vertex_count(const SubjectFacts& f) { return f.info_ok ? std::int64_t(f.info.vertex_count) : -1; }
+std::int64_t rows_unmapped(const SubjectFacts& f) {
+  return f.info_ok ? std::int64_t(f.info.vertex_count - f.info.mapped_count) : -1;
+}
+std::int64_t rows_triangles(const SubjectFacts& f) { return f.info_ok ? std::int64_t(f.info.triangle_count) : -1; }
+std::int64_t rows_any(const SubjectFacts&) { return -1; }
+std::int64_t rows_base_faces(const SubjectFacts& f) {
+  // The base model has the template's connectivity after base_loop_levels Loop steps (4x each).
+  if (!f.info_ok || f.template_faces == 0 || f.info.base_loop_levels > 12) return -1;
+  return std::int64_t(f.template_faces << (2 * f.info.base_loop_levels));
+}
+
+void check_finite_rows(const Block& b, DatasetProblems& p, const std::vector<bool>* only_mapped_of) {
+  const float* v = b.as<float>();
+  for (std::size_t i = 0; i < b.rows; ++i) {
+    const std::uint64_t row = b.first + i;
+    if (only_mapped_of && (row >= only_mapped_of->size() || (*only_mapped_of)[row])) continue;
+    for (int c = 0; c < b.cols; ++c)
+      if (!std::isfinite(v[i * std::size_t(b.cols) + std::size_t(c)])) {
+        p.row(row, "value " + std::to_string(c) + " is not finite");
+        break;
+      }
+  }
+}
+
+void check_indices_below(const Block& b, std::uint64_t limit, const char* what, DatasetProblems& p) {
+  const std::uint32_t* v = b.as<std::uint32_t>();
+  for (std::size_t i = 0; i < b.rows; ++i)
+    for (int c = 0; c < b.cols; ++c) {
+      const std::uint32_t x = v[i * std::size_t(b.cols) + std::size_t(c)];
+      if (x >= limit) {
+        p.row(b.first + i, "index " + std::to_string(x) + " is not below the " + std::to_string(limit) + " " + what);
+        break;
+      }
+    }
+}
+
+void no_finish(SubjectFacts&, std::uint64_t, bool, DatasetProblems&) {}
+
+//! The table: read in this order (skin/triangle before the datasets checked against it).
+const SubjectDataset kSubjectDatasets[] = {
+    {"base/vertices", Element::F32, 3, rows_any,
+     [](SubjectFacts&, const Block& b, DatasetProblems& p) { check_finite_rows(b, p, nullptr); },
+     [](SubjectFacts& f, std::uint64_t rows, bool complete, DatasetProblems& p) {
+       f.base_vertices = rows;
+       f.base_vertices_ok = complete;
+       if (rows < 3) p.add("the base model has " + std::to_string(rows) + " vertices");
+     }},
+    {"base/faces", Element::U32, 3, rows_base_faces,
+     [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
+       if (f.base_vertices_ok) check_indices_below(b, f.base_vertices, "base vertices", p);
+     },
+     [](SubjectFacts& f, std::uint64_t rows, bool complete, DatasetProblems& p) {
+       if (!complete || !f.info_ok) return;
+       if (f.info.domain_levels > 12) {
+         p.add("domain_levels " + std::to_string(f.info.domain_levels) + " is implausible");
+         return;
+       }
+       f.domain_triangles = rows << (2 * f.info.domain_levels);
+     }},
+    {"skin/triangle", Element::U32, 1, rows_vertex_count,
+     [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
+       const std::uint32_t* t = b.as<std::uint32_t>();
+       // Grown with the rows actually read, never from an attribute (which may be damaged).
+       if (f.unmapped.size() < b.first + b.rows) f.unmapped.resize(b.first + b.rows, false);
+       for (std::size_t i = 0; i < b.rows; ++i) {
+         const std::uint64_t row = b.first + i;
+         if (t[i] == SkinTuple::kUnmapped) {
+           if (row < f.unmapped.size()) f.unmapped[row] = true;
+           continue;
+         }
+         ++f.mapped_rows;
+         if (f.domain_triangles > 0 && t[i] >= f.domain_triangles)
+           p.row(row, "domain triangle " + std::to_string(t[i]) + " is not below the domain's " +
+                          std::to_string(f.domain_triangles) + " triangles");
+       }
+     },
+     [](SubjectFacts& f, std::uint64_t, bool complete, DatasetProblems& p) {
+       f.unmapped_known = complete && f.info_ok;
+       if (f.unmapped_known && f.mapped_rows != f.info.mapped_count)
+         p.add(std::to_string(f.mapped_rows) + " rows are mapped but attribute mapped_count is " +
+               std::to_string(f.info.mapped_count));
+     }},
+    {"skin/mapped", Element::U8, 1, rows_vertex_count,
+     [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
+       const std::uint8_t* m = b.as<std::uint8_t>();
+       for (std::size_t i = 0; i < b.rows; ++i) {
+         const std::uint64_t row = b.first + i;
+         if (m[i] > 1) {
+           p.row(row, "flag " + std::to_string(m[i]) + " is neither 0 nor 1");
+         } else if (f.unmapped_known && row < f.unmapped.size() && (m[i] == 1) == f.unmapped[row]) {
+           p.row(row, "flag " + std::to_string(m[i]) + " disagrees with skin/triangle");
+         }
+       }
+     },
+     no_finish},
+    {"skin/uvd", Element::F32, 3, rows_vertex_count,
+     [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
+       // Unmapped rows hold no tuple (stored as written); the mapped ones must be finite numbers.
+       check_finite_rows(b, p, f.unmapped_known ? &f.unmapped : nullptr);
+     },
+     no_finish},
+    {"unmapped/vertex", Element::U32, 1, rows_unmapped,
+     [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
+       const std::uint32_t* v = b.as<std::uint32_t>();
+       for (std::size_t i = 0; i < b.rows; ++i) {
+         const std::uint64_t row = b.first + i;
+         if (f.info_ok && v[i] >= f.info.vertex_count) {
+           p.row(row, "scan vertex " + std::to_string(v[i]) + " is not below vertex_count " +
+                          std::to_string(f.info.vertex_count));
+           continue;
+         }
+         if (std::int64_t(v[i]) <= f.last_unmapped_vertex)
+           p.row(row, "scan vertex " + std::to_string(v[i]) + " does not increase");
+         else if (f.unmapped_known && !f.unmapped[v[i]])
+           p.row(row, "scan vertex " + std::to_string(v[i]) + " is mapped in skin/triangle");
+         f.last_unmapped_vertex = std::max<std::int64_t>(f.last_unmapped_vertex, v[i]);
+       }
+     },
+     no_finish},
+    {"unmapped/position", Element::F32, 3, rows_unmapped,
+     [](SubjectFacts&, const Block& b, DatasetProblems& p) { check_finite_rows(b, p, nullptr); }, no_finish},
+    {"faces", Element::U32, 3, rows_triangles,
+     [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
+       if (f.info_ok) check_indices_below(b, f.info.vertex_count, "scan vertices (vertex_count)", p);
+     },
+     no_finish},
+};
+
+// --- reading ------------------------------------------------------------------------------------
+
+class Verifier {
+ public:
+  Verifier(const std::filesystem::path& path, const VerifyOptions& options, VerifyReport& report)
+      : path_(path), name_(path.string()), options_(options), report_(report) {}
+
+  void run();
+
+ private:
+  Where at(const std::string& object) const { return Where{name_, object}; }
+  void bank_problem(const std::string& dataset, const std::string& message) {
+    report_.problems.push_back({subject_of(dataset), dataset, message});
+  }
+  static std::string subject_of(const std::string& object) {
+    constexpr std::string_view prefix = "/subjects/";
+    if (!object.starts_with(prefix)) return {};
+    const std::string rest = object.substr(prefix.size());
+    return rest.substr(0, rest.find('/'));
+  }
+
+  void verify_subject(const std::string& id, std::uint64_t template_faces);
+  void verify_known(SubjectFacts& facts, const SubjectDataset& spec);
+  void walk(hid_t group, const std::string& path, int depth);
+  void verify_generic(const std::string& path);
+  //! Rows and plausibility of a dataset; false (problem reported) when it cannot be read.
+  bool extent(hid_t dataset, const std::string& object, std::vector<hsize_t>& dims, std::uint64_t row_bytes,
+              DatasetProblems& problems);
+
+  std::filesystem::path path_;
+  std::string name_;
+  VerifyOptions options_;
+  VerifyReport& report_;
+  std::unique_ptr<Bank> bank_;
+  FileHandle file_;
+  std::set<std::string> read_;          //!< datasets already read (by path)
+  std::set<std::pair<unsigned long, haddr_t>> seen_;  //!< objects walked (hard-link cycles)
+  std::size_t walked_ = 0;
+};
+
+void Verifier::run() {
+  silence_hdf5_errors();
+  // 1. Identity and layout version (Bank::open refuses other files and newer layouts).
+  std::uint64_t template_faces = 0;
+  std::vector<std::string> ids;
+  try {
+    bank_ = std::make_unique<Bank>(Bank::open(path_, OpenMode::ReadOnly));
+    try {
+      const TemplateRecord t = bank_->read_template();
+      template_faces = t.mesh.faces.size();
+      for (const char* d : {"vertices", "faces", "landmark_names", "landmark_vertices"})
+        read_.insert(std::string("/template/") + d);
+      report_.datasets += 4;
+      report_.bytes += t.mesh.vertices.size() * sizeof(Vec3f) + t.mesh.faces.size() * sizeof(Tri) +
+                       t.landmark_vertices.size() * 4;
+    } catch (const Error& e) {
+      bank_problem("/template", message_of(e));
+    }
+    try {
+      ids = bank_->list();
+    } catch (const Error& e) {
+      bank_problem("/subjects", message_of(e));
+    }
+  } catch (const Error& e) {
+    bank_problem("/", message_of(e));
+    return;
+  }
+  report_.subjects = ids.size();
+
+  PlistHandle fapl(H5Pcreate(H5P_FILE_ACCESS), at("/"), "prepare to open");
+  check(H5Pset_file_locking(fapl.get(), false, true), at("/"), "prepare to open");
+  try {
+    file_ = FileHandle(H5Fopen(name_.c_str(), H5F_ACC_RDONLY, fapl.get()), at("/"), "open bank");
+  } catch (const StoreError& e) {
+    bank_problem("/", message_of(e));
+    return;
+  }
+
+  // 2. The known datasets of every subject, with their checks.
+  for (const std::string& id : ids) verify_subject(id, template_faces);
+
+  // 3. Everything else in the file (new datasets, the template if it failed above).
+  walk(file_.get(), "", 0);
+}
+
+void Verifier::verify_subject(const std::string& id, std::uint64_t template_faces) {
+  SubjectFacts f;
+  f.id = id;
+  f.group = "/subjects/" + id;
+  f.template_faces = template_faces;
+  try {
+    f.info = bank_->info(id);
+    f.info_ok = true;
+    if (f.info.id != id)
+      report_.problems.push_back({id, f.group, "attribute id is '" + f.info.id + "', not the group's name"});
+    if (f.info.covered_count < f.info.mapped_count)
+      report_.problems.push_back({id, f.group, "covered_count is below mapped_count"});
+  } catch (const Error& e) {
+    report_.problems.push_back({id, f.group, "attributes: " + message_of(e)});
+  }
+  for (const SubjectDataset& spec : kSubjectDatasets) verify_known(f, spec);
+}
+
+bool Verifier::extent(hid_t dataset, const std::string& object, std::vector<hsize_t>& dims,
+                      std::uint64_t row_bytes, DatasetProblems& problems) {
+  DataspaceHandle space(H5Dget_space(dataset), at(object), "inspect dataset");
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 0 || rank > 8) {
+    problems.add("has an unreadable dataspace");
+    return false;
+  }
+  dims.assign(std::size_t(std::max(rank, 1)), 1);
+  if (rank > 0 && H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr) < 0) {
+    problems.add("has an unreadable dataspace");
+    return false;
+  }
+  if (rank == 0) dims = {1};
+  // Rows * row_bytes, refused when it overflows or exceeds what the stored bytes can inflate to.
+  const std::uint64_t stored = H5Dget_storage_size(dataset);
+  const std::uint64_t limit = stored * kMaxInflation + kBlockRows * row_bytes;
+  if (row_bytes > 0 && dims[0] > limit / row_bytes) {
+    problems.add("declares " + std::to_string(dims[0]) + " rows, more than its " + std::to_string(stored) +
+                 " stored bytes can hold");
+    return false;
+  }
+  return true;
+}
+
+void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
+  const std::string object = f.group + "/" + spec.name;
+  read_.insert(object);
+  DatasetProblems problems(report_, f.id, object, options_.problems_per_dataset);
+  const Where where = at(object);
+  std::uint64_t rows = 0;
+  bool complete = false;
+  try {
+    if (H5Lexists(file_.get(), f.group.c_str(), H5P_DEFAULT) <= 0 ||
+        H5Lexists(file_.get(), object.c_str(), H5P_DEFAULT) <= 0) {
+      H5Eclear2(H5E_DEFAULT);
+      problems.add("is missing");
+      spec.finish(f, 0, false, problems);
+      return;
+    }
+    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), H5P_DEFAULT), where, "open dataset");
+    ++report_.datasets;
+    TypeHandle type(H5Dget_type(ds.get()), where, "inspect dataset");
+    const H5T_class_t klass = H5Tget_class(type.get());
+    const bool type_ok = spec.element == Element::F32
+                             ? klass == H5T_FLOAT && H5Tget_size(type.get()) == 4
+                             : klass == H5T_INTEGER && H5Tget_size(type.get()) == element_size(spec.element) &&
+                                   H5Tget_sign(type.get()) == H5T_SGN_NONE;
+    const std::uint64_t row_bytes = element_size(spec.element) * std::uint64_t(spec.cols);
+    std::vector<hsize_t> dims;
+    if (!type_ok) {
+      problems.add(std::string("is not ") + element_name(spec.element));
+    } else if (extent(ds.get(), object, dims, row_bytes, problems)) {
+      const std::size_t expected_rank = spec.cols == 1 ? 1 : 2;
+      rows = dims[0];
+      if (dims.size() != expected_rank || (spec.cols > 1 && dims[1] != hsize_t(spec.cols))) {
+        problems.add("has shape other than (rows, " + std::to_string(spec.cols) + ")");
+      } else {
+        const std::int64_t expected = spec.expected_rows(f);
+        bool rows_ok = true;
+        if (expected >= 0 && rows != std::uint64_t(expected)) {
+          problems.add("has " + std::to_string(rows) + " rows, the subject's attributes say " +
+                       std::to_string(expected));
+          rows_ok = false;
+        }
+        std::vector<std::uint8_t> buffer(std::size_t(std::min<std::uint64_t>(rows, kBlockRows) * row_bytes));
+        bool all_read = true;
+        for (std::uint64_t first = 0; first < rows; first += kBlockRows) {
+          const std::size_t n = std::size_t(std::min<std::uint64_t>(kBlockRows, rows - first));
+          try {
+            DataspaceHandle file_space(H5Dget_space(ds.get()), where, "read");
+            const hsize_t start[2] = {first, 0}, count[2] = {n, hsize_t(spec.cols)};
+            check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr), where,
+                  "read");
+            DataspaceHandle memory_space(H5Screate_simple(int(expected_rank), count, nullptr), where, "read");
+            check(H5Dread(ds.get(), memory_type(spec.element), memory_space.get(), file_space.get(), H5P_DEFAULT,
+                          buffer.data()),
+                  where, "read");
+          } catch (const StoreError& e) {
+            problems.add("rows " + std::to_string(first) + ".." + std::to_string(first + n - 1) + ": " +
+                         message_of(e));
+            all_read = false;
+            continue;
+          }
+          report_.bytes += n * row_bytes;
+          spec.check(f, Block{first, n, spec.cols, buffer.data()}, problems);
+        }
+        complete = all_read && rows_ok;
+      }
+    }
+  } catch (const StoreError& e) {
+    problems.add(message_of(e));
+  }
+  spec.finish(f, rows, complete, problems);
+}
+
+void Verifier::walk(hid_t group, const std::string& path, int depth) {
+  std::vector<std::string> names;
+  auto collect = [](hid_t, const char* name, const H5L_info_t* info, void* data) -> herr_t {
+    if (info->type == H5L_TYPE_HARD) static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+    return 0;
+  };
+  const std::string here = path.empty() ? "/" : path;
+  if (H5Literate(group, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect, &names) < 0) {
+    try {
+      fail(at(here), "list the links of");
+    } catch (const StoreError& e) {
+      bank_problem(here, message_of(e));
+    }
+    return;
+  }
+  for (const std::string& name : names) {
+    const std::string child = path + "/" + name;
+    if (depth == 0 && name == "staging") {
+      try {
+        GroupHandle staging(H5Gopen2(group, "staging", H5P_DEFAULT), at("/staging"), "open group");
+        H5G_info_t info{};
+        check(H5Gget_info(staging.get(), &info), at("/staging"), "inspect");
+        if (info.nlinks > 0)
+          report_.notes.push_back("/staging holds " + std::to_string(info.nlinks) +
+                                  " leftover(s) of a failed or killed writer (not bank content; the "
+                                  "next writer removes them)");
+      } catch (const StoreError& e) {
+        report_.notes.push_back("/staging is unreadable (not bank content; the next writer replaces it): " +
+                                message_of(e));
+      }
+      continue;
+    }
+    if (++walked_ > kMaxObjects) {
+      bank_problem(here, "holds more than " + std::to_string(kMaxObjects) + " objects; walk stopped");
+      return;
+    }
+    hid_t object = H5Oopen(group, name.c_str(), H5P_DEFAULT);
+    if (object < 0) {
+      try {
+        fail(at(child), "open");
+      } catch (const StoreError& e) {
+        bank_problem(child, message_of(e));
+      }
+      continue;
+    }
+    H5O_info_t info{};
+    const bool info_ok = H5Oget_info2(object, &info, H5O_INFO_BASIC) >= 0;
+    const H5I_type_t kind = H5Iget_type(object);
+    if (!info_ok || !seen_.insert({info.fileno, info.addr}).second) {
+      H5Oclose(object);
+      H5Eclear2(H5E_DEFAULT);
+      continue;  // a second link to an object already walked
+    }
+    if (kind == H5I_GROUP) {
+      if (depth + 1 >= kMaxDepth)
+        bank_problem(child, "groups nest deeper than " + std::to_string(kMaxDepth) + " levels");
+      else
+        walk(object, child, depth + 1);
+      H5Oclose(object);
+    } else {
+      H5Oclose(object);
+      if (kind == H5I_DATASET && !read_.count(child)) verify_generic(child);
+    }
+  }
+}
+
+void Verifier::verify_generic(const std::string& object) {
+  read_.insert(object);
+  DatasetProblems problems(report_, subject_of(object), object, options_.problems_per_dataset);
+  const Where where = at(object);
+  try {
+    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), H5P_DEFAULT), where, "open dataset");
+    ++report_.datasets;
+    TypeHandle type(H5Dget_type(ds.get()), where, "inspect dataset");
+    const H5T_class_t klass = H5Tget_class(type.get());
+    const htri_t variable = klass == H5T_STRING ? H5Tis_variable_str(type.get()) : 0;
+    if (variable > 0 || klass == H5T_VLEN) {
+      // Small lists (names): read whole, then free what HDF5 allocated.
+      DataspaceHandle space(H5Dget_space(ds.get()), where, "read");
+      const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+      const std::uint64_t stored = H5Dget_storage_size(ds.get());
+      if (n < 0 || std::uint64_t(n) > stored * kMaxInflation / 4 + 65536) {
+        problems.add("declares " + std::to_string(n) + " variable-length elements, implausible for its size");
+        return;
+      }
+      const std::size_t element = H5Tget_size(type.get());
+      std::vector<std::uint8_t> buffer(std::size_t(n) * element + 16, 0);
+      check(H5Dread(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where, "read");
+      H5Dvlen_reclaim(type.get(), space.get(), H5P_DEFAULT, buffer.data());
+      report_.bytes += std::uint64_t(n) * element;
+      return;
+    }
+    TypeHandle memory(klass == H5T_STRING ? H5Tcopy(type.get()) : H5Tget_native_type(type.get(), H5T_DIR_ASCEND),
+                      where, "find a memory type for");
+    const std::size_t element = H5Tget_size(memory.get());
+    std::vector<hsize_t> dims;
+    if (element == 0 || element > (1u << 16) || !extent(ds.get(), object, dims, element, problems)) {
+      if (element == 0 || element > (1u << 16)) problems.add("has an implausible element size");
+      return;
+    }
+    // Elements per row (all but the first dimension), bounded so one block stays small.
+    std::uint64_t row_elements = 1;
+    for (std::size_t i = 1; i < dims.size(); ++i) {
+      if (dims[i] == 0) return;  // no data
+      if (dims[i] > (std::uint64_t(1) << 24) / row_elements) {
+        problems.add("has rows of more than 2^24 elements");
+        return;
+      }
+      row_elements *= dims[i];
+    }
+    const std::uint64_t row_bytes = row_elements * element;
+    if (dims[0] > 0 && dims[0] > (H5Dget_storage_size(ds.get()) * kMaxInflation + (1u << 24)) / row_bytes) {
+      problems.add("declares " + std::to_string(dims[0]) + " rows, more than its stored bytes can hold");
+      return;
+    }
+    const std::uint64_t block = std::max<std::uint64_t>(1, std::min<std::uint64_t>(kBlockRows, (16u << 20) / row_bytes));
+    std::vector<std::uint8_t> buffer(std::size_t(std::min<std::uint64_t>(dims[0], block) * row_bytes));
+    DataspaceHandle space(H5Dget_space(ds.get()), where, "read");
+    const bool scalar = H5Sget_simple_extent_ndims(space.get()) == 0;
+    for (std::uint64_t first = 0; first < dims[0]; first += block) {
+      const std::uint64_t n = std::min<std::uint64_t>(block, dims[0] - first);
+      try {
+        if (scalar) {
+          check(H5Dread(ds.get(), memory.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where, "read");
+        } else {
+          std::vector<hsize_t> start(dims.size(), 0), count(dims);
+          start[0] = first;
+          count[0] = n;
+          DataspaceHandle file_space(H5Dget_space(ds.get()), where, "read");
+          check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+                where, "read");
+          DataspaceHandle memory_space(H5Screate_simple(int(count.size()), count.data(), nullptr), where, "read");
+          check(H5Dread(ds.get(), memory.get(), memory_space.get(), file_space.get(), H5P_DEFAULT, buffer.data()),
+                where, "read");
+        }
+        report_.bytes += n * row_bytes;
+      } catch (const StoreError& e) {
+        problems.add("rows " + std::to_string(first) + ".." + std::to_string(first + n - 1) + ": " + message_of(e));
+      }
+    }
+  } catch (const StoreError& e) {
+    problems.add(message_of(e));
+  }
+}
+
+}  // namespace
+
+VerifyReport verify_bank(const std::filesystem::path& path, const VerifyOptions& options) {
+  VerifyReport report;
+  Verifier(path, options, report).run();
+  return report;
+}
+
+std::string format_problem(const VerifyProblem& problem) {
+  std::string line;
+  if (!problem.subject.empty()) line = "subject '" + problem.subject + "': ";
+  return line + problem.dataset + ": " + problem.message;
+}
+
+}  // namespace skinbank::store
