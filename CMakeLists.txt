@@ -10,30 +10,49 @@ endif()
 
 option(SKINBANK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SKINBANK_BUILD_BENCHMARKS "Build benchmarks/" ON)
+# A separate configuration (CC=clang CXX=clang++, e.g. build-fuzz/, made by scripts/fuzz): builds only
+# the libFuzzer harnesses of tests/fuzz and the stream/store libraries they exercise, instrumented
+# with ASan, UBSan and libFuzzer's coverage.
+option(SKINBANK_FUZZ "Build only the libFuzzer harnesses in tests/fuzz (needs clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(TBB REQUIRED)
-find_package(embree 3 REQUIRED)
+# What stream/ and store/ need (all the fuzz configuration builds).
 find_package(HDF5 REQUIRED COMPONENTS C)
-find_package(CLI11 REQUIRED)
-find_package(nlohmann_json REQUIRED)
-find_package(meshoptimizer REQUIRED)
 find_package(PNG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
-find_package(OpenVDB REQUIRED)
-find_package(GTest REQUIRED)
 
 # Warnings and sanitizers are applied per target through this interface library, not directory-wide.
 add_library(skinbank_warnings INTERFACE)
 target_compile_options(skinbank_warnings INTERFACE -Wall -Wextra -Wshadow)
-if(SKINBANK_SANITIZE)
+if(SKINBANK_SANITIZE OR SKINBANK_FUZZ)
+  # -fno-sanitize-recover: a UBSan finding aborts (fails the test or the fuzzer), it is not only printed.
   target_compile_options(skinbank_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(skinbank_warnings INTERFACE -fsanitize=address,undefined)
 endif()
+
+if(SKINBANK_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SKINBANK_FUZZ needs clang (CC=clang CXX=clang++): libFuzzer is part of clang")
+  endif()
+  target_compile_options(skinbank_warnings INTERFACE -fsanitize=fuzzer-no-link)
+  add_subdirectory(compute/core)
+  add_subdirectory(stream)
+  add_subdirectory(store)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(meshoptimizer REQUIRED)
+find_package(OpenVDB REQUIRED)
+find_package(GTest REQUIRED)
 
 # Test data (real meshes) live outside the repository: ../shared/data beside the checkout, or
 # $SKINBANK_DATA at test time.
