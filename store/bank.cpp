@@ -42,6 +42,9 @@ constexpr std::size_t kChunkCacheBytes = 4u << 20;
 constexpr std::size_t kChunkCacheSlots = 521;  // prime, >> chunks in the cache
 //! Cap on rows of any dataset read whole into memory (template, base): the indices are uint32.
 constexpr hsize_t kMaxWholeRows = hsize_t(1) << 32;
+//! Cap on one element of a variable-length string dataset (landmark names): its length is stored in
+//! unchecksummed raw data, and HDF5 allocates what it says (found by tests/fuzz/fuzz_bank).
+constexpr std::size_t kMaxStringBytes = 1u << 16;
 
 // --- element types -------------------------------------------------------------------------------
 
@@ -340,10 +343,13 @@ std::vector<std::string> read_string_dataset(hid_t parent, const std::string& na
   out.reserve(std::size_t(n));
   if (n == 0) return out;
   if (check_tri(H5Tis_variable_str(type.get()), where, "read") > 0) {
+    // Each string's length comes from the file; none may be longer than a landmark name can be.
+    check_vlen_lengths(ds.get(), std::uint64_t(n), kMaxStringBytes, where);
+    PlistHandle dxpl = capped_vlen_transfer(kMaxStringBytes, where);
     std::vector<char*> pointers(std::size_t(n), nullptr);
-    check(H5Dread(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data()), where, "read");
+    check(H5Dread(ds.get(), type.get(), H5S_ALL, H5S_ALL, dxpl.get(), pointers.data()), where, "read");
     for (char* p : pointers) out.emplace_back(p ? p : "");
-    H5Dvlen_reclaim(type.get(), space.get(), H5P_DEFAULT, pointers.data());
+    H5Dvlen_reclaim(type.get(), space.get(), dxpl.get(), pointers.data());
   } else {
     const std::size_t size = H5Tget_size(type.get());
     std::vector<char> buffer(size * std::size_t(n) + 1, '\0');

@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <cstdlib>
+#include <memory>
 #include <vector>
 
 namespace skinbank::store::detail {
@@ -56,6 +60,67 @@ TypeHandle utf8_string_type(const Where& where) {
   check(H5Tset_size(type.get(), H5T_VARIABLE), where, "create a string type for");
   check(H5Tset_cset(type.get(), H5T_CSET_UTF8), where, "create a string type for");
   return type;
+}
+
+namespace {
+void* capped_alloc(std::size_t size, void* info) {
+  return size > *static_cast<const std::size_t*>(info) ? nullptr : std::malloc(size);
+}
+void capped_free(void* p, void*) { std::free(p); }
+}  // namespace
+
+PlistHandle capped_vlen_transfer(std::size_t max_bytes, const Where& where) {
+  // HDF5 keeps the info pointer, not the value: one cap per distinct value, alive for the process.
+  static thread_local std::vector<std::unique_ptr<std::size_t>> caps;
+  auto it = std::find_if(caps.begin(), caps.end(), [&](const auto& c) { return *c == max_bytes; });
+  if (it == caps.end()) {
+    caps.push_back(std::make_unique<std::size_t>(max_bytes));
+    it = caps.end() - 1;
+  }
+  PlistHandle dxpl(H5Pcreate(H5P_DATASET_XFER), where, "prepare to read");
+  check(H5Pset_vlen_mem_manager(dxpl.get(), capped_alloc, it->get(), capped_free, nullptr), where,
+        "prepare to read");
+  return dxpl;
+}
+
+void check_vlen_lengths(hid_t dataset, std::uint64_t elements, std::size_t max_element_bytes, const Where& where) {
+  const char* what = "check the stored lengths of";
+  PlistHandle dcpl(H5Dget_create_plist(dataset), where, what);
+  const H5D_layout_t layout = H5Pget_layout(dcpl.get());
+  if (layout == H5D_COMPACT) return;
+  if (layout != H5D_CONTIGUOUS)
+    throw StoreError(where.file + ": " + where.object +
+                     " holds variable-length data in chunks, which a bank never has (damaged bank)");
+  const haddr_t offset = H5Dget_offset(dataset);
+  if (offset == HADDR_UNDEF || elements == 0) return;  // nothing stored: reads give empty elements
+  const hid_t file_id = H5Iget_file_id(dataset);
+  FileHandle file(file_id, where, what);
+  PlistHandle fcpl(H5Fget_create_plist(file.get()), where, what);
+  std::size_t sizeof_addr = 8, sizeof_size = 8;
+  check(H5Pget_sizes(fcpl.get(), &sizeof_addr, &sizeof_size), where, what);
+  void* handle = nullptr;
+  check(H5Fget_vfd_handle(file.get(), H5P_DEFAULT, &handle), where, what);
+  const int fd = handle ? *static_cast<int*>(handle) : -1;
+  struct stat st {};
+  if (fd < 0 || ::fstat(fd, &st) != 0) throw StoreError(where.file + ": cannot " + what + " " + where.object);
+  const std::uint64_t file_size = std::uint64_t(st.st_size);
+  const std::uint64_t descriptor = 4 + sizeof_addr + 4;  // length, global heap collection address, index
+  if (elements > file_size / descriptor || offset > file_size - elements * descriptor)
+    throw StoreError(where.file + ": " + where.object + " declares " + std::to_string(elements) +
+                     " variable-length elements, more than the file holds (damaged bank)");
+  std::vector<std::uint8_t> raw(std::size_t(elements * descriptor));
+  if (::pread(fd, raw.data(), raw.size(), off_t(offset)) != ssize_t(raw.size()))
+    throw StoreError(where.file + ": cannot read " + where.object);
+  std::uint64_t total = 0;
+  for (std::uint64_t i = 0; i < elements; ++i) {
+    const std::uint8_t* d = raw.data() + i * descriptor;
+    const std::uint32_t length = std::uint32_t(d[0]) | std::uint32_t(d[1]) << 8 | std::uint32_t(d[2]) << 16 |
+                                 std::uint32_t(d[3]) << 24;
+    total += length;
+    if (length > max_element_bytes || total > file_size)
+      throw StoreError(where.file + ": " + where.object + " element " + std::to_string(i) + " declares " +
+                       std::to_string(length) + " bytes, more than it can hold (damaged bank)");
+  }
 }
 
 }  // namespace skinbank::store::detail

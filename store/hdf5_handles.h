@@ -91,4 +91,19 @@ using AttributeHandle = Handle<H5Aclose>;
 //! A variable-length UTF-8 string type (what h5py writes for str attributes).
 TypeHandle utf8_string_type(const Where& where);
 
+//! A dataset transfer property list for reading variable-length data (string datasets) whose
+//! allocations are capped: HDF5 allocates each element from the length stored in the (unchecksummed)
+//! raw data, so a damaged length would otherwise make it allocate gigabytes. An element above
+//! max_bytes fails the read (a StoreError through fail()). Pass the same list to H5Dvlen_reclaim.
+PlistHandle capped_vlen_transfer(std::size_t max_bytes, const Where& where);
+
+//! Checks the stored lengths of a variable-length dataset's elements before H5Dread sees them:
+//! HDF5 1.10 allocates a conversion buffer from each length (stored in unchecksummed raw data)
+//! before reading anything, outside any memory manager. Reads the raw descriptors (length, heap
+//! address, heap index) of a contiguous dataset from the file; every length must be at most
+//! max_element_bytes and all together at most the file's size. Compact data lives in the
+//! checksummed object header and passes; chunked variable-length data is refused (the bank layout
+//! has none). 	hrow StoreError naming where.object when a length is implausible.
+void check_vlen_lengths(hid_t dataset, std::uint64_t elements, std::size_t max_element_bytes, const Where& where);
+
 }  // namespace skinbank::store::detail

@@ -288,6 +288,7 @@ class Verifier {
   VerifyReport& report_;
   std::unique_ptr<Bank> bank_;
   FileHandle file_;
+  std::size_t file_bytes_ = 0;  //!< the cap of one variable-length element
   std::set<std::string> read_;          //!< datasets already read (by path)
   std::set<std::pair<unsigned long, haddr_t>> seen_;  //!< objects walked (hard-link cycles)
   std::size_t walked_ = 0;
@@ -295,6 +296,9 @@ class Verifier {
 
 void Verifier::run() {
   silence_hdf5_errors();
+  std::error_code ec;
+  file_bytes_ = std::size_t(std::filesystem::file_size(path_, ec));
+  if (ec) file_bytes_ = 0;
   // 1. Identity and layout version (Bank::open refuses other files and newer layouts).
   std::uint64_t template_faces = 0;
   std::vector<std::string> ids;
@@ -538,10 +542,24 @@ void Verifier::verify_generic(const std::string& object) {
         return;
       }
       const std::size_t element = H5Tget_size(type.get());
-      std::vector<std::uint8_t> buffer(std::size_t(n) * element + 16, 0);
-      check(H5Dread(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where, "read");
-      H5Dvlen_reclaim(type.get(), space.get(), H5P_DEFAULT, buffer.data());
+      // HDF5 allocates each element from a length stored in the raw data: capped (a variable-length
+      // element cannot be larger than the file).
+      if (klass != H5T_STRING) {
+        problems.add("holds variable-length sequences, which the bank layout has none of");
+        return;
+      }
+      check_vlen_lengths(ds.get(), std::uint64_t(n), file_bytes_, where);
+      PlistHandle dxpl = capped_vlen_transfer(file_bytes_, where);
+      TypeHandle memory(variable > 0 ? H5Tcopy(type.get()) : H5Tget_native_type(type.get(), H5T_DIR_ASCEND), where,
+                        "find a memory type for");
+      std::vector<std::uint8_t> buffer(std::size_t(n) * H5Tget_size(memory.get()) + 16, 0);
+      check(H5Dread(ds.get(), memory.get(), H5S_ALL, H5S_ALL, dxpl.get(), buffer.data()), where, "read");
+      H5Dvlen_reclaim(memory.get(), space.get(), dxpl.get(), buffer.data());
       report_.bytes += std::uint64_t(n) * element;
+      return;
+    }
+    if (H5Tdetect_class(type.get(), H5T_VLEN) != 0) {
+      problems.add("has a type with variable-length members, which the bank layout has none of");
       return;
     }
     TypeHandle memory(klass == H5T_STRING ? H5Tcopy(type.get()) : H5Tget_native_type(type.get(), H5T_DIR_ASCEND),
@@ -570,12 +588,13 @@ void Verifier::verify_generic(const std::string& object) {
     const std::uint64_t block = std::max<std::uint64_t>(1, std::min<std::uint64_t>(kBlockRows, (16u << 20) / row_bytes));
     std::vector<std::uint8_t> buffer(std::size_t(std::min<std::uint64_t>(dims[0], block) * row_bytes));
     DataspaceHandle space(H5Dget_space(ds.get()), where, "read");
+    const PlistHandle dxpl = capped_vlen_transfer(file_bytes_, where);
     const bool scalar = H5Sget_simple_extent_ndims(space.get()) == 0;
     for (std::uint64_t first = 0; first < dims[0]; first += block) {
       const std::uint64_t n = std::min<std::uint64_t>(block, dims[0] - first);
       try {
         if (scalar) {
-          check(H5Dread(ds.get(), memory.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where, "read");
+          check(H5Dread(ds.get(), memory.get(), H5S_ALL, H5S_ALL, dxpl.get(), buffer.data()), where, "read");
         } else {
           std::vector<hsize_t> start(dims.size(), 0), count(dims);
           start[0] = first;
@@ -584,7 +603,7 @@ void Verifier::verify_generic(const std::string& object) {
           check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
                 where, "read");
           DataspaceHandle memory_space(H5Screate_simple(int(count.size()), count.data(), nullptr), where, "read");
-          check(H5Dread(ds.get(), memory.get(), memory_space.get(), file_space.get(), H5P_DEFAULT, buffer.data()),
+          check(H5Dread(ds.get(), memory.get(), memory_space.get(), file_space.get(), dxpl.get(), buffer.data()),
                 where, "read");
         }
         report_.bytes += n * row_bytes;
