@@ -16,5 +16,6 @@ add_executable(skinbank
   cmd_reconstitute.cpp
   cmd_print.cpp
   cmd_render.cpp
+  cmd_verify.cpp
 )
 target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print skinbank_render)

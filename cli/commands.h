@@ -14,5 +14,6 @@ void register_fit(CLI::App& app);
 void register_reconstitute(CLI::App& app);
 void register_render(CLI::App& app);
 void register_print(CLI::App& app);
+void register_verify(CLI::App& app);
 
 }  // namespace skinbank::cli

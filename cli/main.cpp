@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   skinbank::cli::register_reconstitute(app);
   skinbank::cli::register_print(app);
   skinbank::cli::register_render(app);
+  skinbank::cli::register_verify(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {
