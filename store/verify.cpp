@@ -255,6 +255,53 @@ const SubjectDataset kSubjectDatasets[] = {
 
 // --- reading ------------------------------------------------------------------------------------
 
+//! The chunk index of a dataset: every stored chunk must have had all filters applied (the filter
+//! mask sits in the unchecksummed index; a set bit would make HDF5 skip Fletcher32 and deflate and
+//! hand back stored bytes as data), and, when all_chunks (the datasets skinbank writes whole), every
+//! chunk of the extent must be stored exactly once (a damaged index key could otherwise hide a chunk,
+//! which then reads as fill values without an error).
+void check_chunk_index(hid_t dataset, bool all_chunks, const Where& where, DatasetProblems& problems) {
+  PlistHandle dcpl(H5Dget_create_plist(dataset), where, "inspect dataset");
+  if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return;
+  hsize_t chunk_dims[8] = {};
+  const int rank = H5Pget_chunk(dcpl.get(), 8, chunk_dims);
+  DataspaceHandle space(H5Dget_space(dataset), where, "inspect dataset");
+  hsize_t dims[8] = {};
+  if (rank < 1 || H5Sget_simple_extent_ndims(space.get()) != rank ||
+      H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0 || chunk_dims[0] == 0) {
+    problems.add("has an unreadable chunk layout");
+    return;
+  }
+  const bool filtered = H5Pget_nfilters(dcpl.get()) > 0;
+  hsize_t chunks = 0;
+  check(H5Dget_num_chunks(dataset, space.get(), &chunks), where, "list the chunks of");
+  const hsize_t expected = (dims[0] + chunk_dims[0] - 1) / chunk_dims[0];
+  if (all_chunks && chunks != expected) {
+    problems.add("has " + std::to_string(chunks) + " stored chunks, its " + std::to_string(dims[0]) +
+                 " rows need " + std::to_string(expected) + " (damaged chunk index)");
+    return;
+  }
+  std::vector<bool> seen(all_chunks ? std::size_t(expected) : 0, false);
+  for (hsize_t i = 0; i < chunks; ++i) {
+    hsize_t offset[8] = {};
+    unsigned mask = 0;
+    haddr_t address = 0;
+    hsize_t size = 0;
+    check(H5Dget_chunk_info(dataset, space.get(), i, offset, &mask, &address, &size), where, "list the chunks of");
+    if (filtered && mask != 0)
+      problems.add("chunk at row " + std::to_string(offset[0]) +
+                   " is marked as stored without its filters (damaged chunk index)");
+    if (all_chunks) {
+      const hsize_t k = offset[0] / chunk_dims[0];
+      if (offset[0] % chunk_dims[0] != 0 || k >= expected || seen[std::size_t(k)])
+        problems.add("chunk index lists a chunk at row " + std::to_string(offset[0]) +
+                     " twice or out of place (damaged chunk index)");
+      else
+        seen[std::size_t(k)] = true;
+    }
+  }
+}
+
 class Verifier {
  public:
   Verifier(const std::filesystem::path& path, const VerifyOptions& options, VerifyReport& report)
@@ -426,7 +473,9 @@ void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
           rows_ok = false;
         }
         std::vector<std::uint8_t> buffer(std::size_t(std::min<std::uint64_t>(rows, kBlockRows) * row_bytes));
-        bool all_read = true;
+        const std::size_t before = problems.count();
+        check_chunk_index(ds.get(), true, where, problems);
+        bool all_read = problems.count() == before;
         for (std::uint64_t first = 0; first < rows; first += kBlockRows) {
           const std::size_t n = std::size_t(std::min<std::uint64_t>(kBlockRows, rows - first));
           try {
@@ -586,6 +635,7 @@ void Verifier::verify_generic(const std::string& object) {
       return;
     }
     const std::uint64_t block = std::max<std::uint64_t>(1, std::min<std::uint64_t>(kBlockRows, (16u << 20) / row_bytes));
+    check_chunk_index(ds.get(), false, where, problems);
     std::vector<std::uint8_t> buffer(std::size_t(std::min<std::uint64_t>(dims[0], block) * row_bytes));
     DataspaceHandle space(H5Dget_space(ds.get()), where, "read");
     const PlistHandle dxpl = capped_vlen_transfer(file_bytes_, where);
