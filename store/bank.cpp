@@ -40,6 +40,8 @@ constexpr unsigned kDeflateLevel = 1;
 //! Raw-data chunk cache per open dataset: a few 768 KiB chunks.
 constexpr std::size_t kChunkCacheBytes = 4u << 20;
 constexpr std::size_t kChunkCacheSlots = 521;  // prime, >> chunks in the cache
+//! File space allocated past the EOA before a flush (see OpenBank::flush_durable).
+constexpr std::uint64_t kFlushSlack = 1u << 20;
 //! Cap on rows of any dataset read whole into memory (template, base): the indices are uint32.
 constexpr hsize_t kMaxWholeRows = hsize_t(1) << 32;
 //! Cap on one element of a variable-length string dataset (landmark names): its length is stored in
@@ -297,6 +299,7 @@ void write_whole(hid_t parent, const std::string& name, const T* data, hsize_t r
                  const Where& where) {
   DatasetHandle ds = create_dataset<T>(parent, name, rows, cols, false, where);
   write_rows<T>(ds.get(), 0, rows, cols, data, where);
+  ds.close(where, "write");  // closing writes the data: a failure here is a failed write
 }
 
 //! Reads a whole (small) dataset of Row = cols elements of T.
@@ -545,11 +548,60 @@ struct OpenBank {
   //! driver does not fsync), so what was flushed survives a power loss, not only a crash.
   void flush_durable(const std::string& object) {
     const Where where = at(object);
-    check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), where, "flush");
+    if (sealed) throw StoreError(name + ": an earlier write failed; nothing more is written to the bank");
+    // Room first: every metadata entry already has its address below the EOA, so with the file
+    // allocated that far (plus slack for entries that grow while being written) the flush cannot
+    // hit a full disk halfway (which would leave a superblock pointing past the end of the file).
+    haddr_t eoa = 0;
+    check(H5Fget_eoa(file.get(), &eoa), where, "flush");
+    if (const int fd = descriptor(where); fd >= 0) {
+      const int err = ::posix_fallocate(fd, 0, off_t(eoa + kFlushSlack));
+      if (err != 0 && err != EOPNOTSUPP && err != EINVAL) {
+        seal();
+        throw StoreError(name + ": cannot write " + object + ": " + std::strerror(err) +
+                         " (the bank is unchanged)");
+      }
+    }
+    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) {
+      seal();
+      fail(where, "flush");
+    }
     void* handle = nullptr;
     check(H5Fget_vfd_handle(file.get(), H5P_DEFAULT, &handle), where, "flush");
     if (handle && ::fsync(*static_cast<int*>(handle)) != 0)
       throw StoreError(name + ": cannot fsync after writing " + object + ": " + std::strerror(errno));
+  }
+
+  int descriptor(const Where& where) const {
+    void* handle = nullptr;
+    check(H5Fget_vfd_handle(file.get(), H5P_DEFAULT, &handle), where, "flush");
+    return handle ? *static_cast<int*>(handle) : -1;
+  }
+
+  //! After a failed write (full disk, I/O error): nothing more may reach the file. Writes of a
+  //! subject went past the old end of the file and its metadata is still in HDF5's cache, so the
+  //! file is as a killed writer leaves it; letting HDF5 flush now (dropping the writer, closing)
+  //! would write a superblock and metadata for data that never made it to disk. The descriptor
+  //! HDF5 writes through is replaced by a read-only one of the same file: its later writes fail
+  //! (and are ignored on close), the bank stays as of the last successful flush.
+  void seal() noexcept {
+    if (sealed) return;
+    sealed = true;
+    void* handle = nullptr;
+    if (H5Fget_vfd_handle(file.get(), H5P_DEFAULT, &handle) < 0 || !handle) return;
+    const int read_only = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (read_only >= 0) {
+      ::dup2(read_only, *static_cast<int*>(handle));
+      ::close(read_only);
+    }
+    H5Eclear2(H5E_DEFAULT);
+  }
+  bool sealed = false;
+
+  ~OpenBank() {
+    // Closing would flush the cache through the read-only descriptor and fail halfway (HDF5 1.10
+    // then crashes at exit): a sealed file is left to the operating system to close.
+    if (sealed) file.release();
   }
 };
 
@@ -918,6 +970,7 @@ SubjectWriter::~SubjectWriter() {
   try {
     impl_->close_datasets();
     OpenBank& b = *impl_->bank;
+    if (b.sealed) return;  // nothing more reaches the file; the next writer cleans /staging
     if (link_exists(b.file.get(), impl_->staging, b.at(impl_->staging))) {
       check(H5Ldelete(b.file.get(), impl_->staging.c_str(), H5P_DEFAULT), b.at(impl_->staging), "remove");
       check(H5Fflush(b.file.get(), H5F_SCOPE_GLOBAL), b.at(impl_->staging), "flush");
@@ -977,6 +1030,7 @@ void SubjectWriter::append_skin(std::span<const SkinTuple> tuples,
     w.unmapped_position.append(floats(unmapped_positions), unmapped_positions.size());
   } catch (...) {
     w.failed = true;
+    w.bank->seal();
     throw;
   }
   w.tuples += tuples.size();
@@ -993,6 +1047,7 @@ void SubjectWriter::append_faces(std::span<const Tri> faces) {
     w.faces.append(indices(faces), faces.size());
   } catch (...) {
     w.failed = true;
+    w.bank->seal();
     throw;
   }
   w.face_rows += faces.size();
@@ -1057,6 +1112,7 @@ void SubjectWriter::commit(const SubjectInfo& final_info) {
     b.flush_durable(target);
   } catch (...) {
     w.failed = true;
+    w.bank->seal();
     throw;
   }
   w.committed = true;
@@ -1093,14 +1149,14 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
   SubjectWriter::Impl& s = *writer.impl_;
   const hid_t g = s.group.get();
   const auto at = [&](const char* name) { return b.at(s.staging + "/" + name); };
-  {
+  try {
     GroupHandle base = create_group(g, "base", at("base"));
     write_whole<float>(base.get(), "vertices", floats(header.base_vertices), header.base_vertices.size(), 3,
                        at("base/vertices"));
     write_whole<std::uint32_t>(base.get(), "faces", indices(header.base_faces), header.base_faces.size(), 3,
                                at("base/faces"));
-  }
-  create_group(g, "skin", at("skin"));
+    base.reset();
+    create_group(g, "skin", at("skin"));
   create_group(g, "unmapped", at("unmapped"));
   s.triangle = RowAppender<std::uint32_t>(
       create_dataset<std::uint32_t>(g, "skin/triangle", 0, 1, true, at("skin/triangle")), 1,
@@ -1117,6 +1173,10 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
                          3, at("unmapped/position"));
   s.faces = RowAppender<std::uint32_t>(create_dataset<std::uint32_t>(g, "faces", 0, 3, true, at("faces")), 3,
                                        at("faces"));
+  } catch (...) {
+    b.seal();  // a failed write (see OpenBank::seal)
+    throw;
+  }
   return writer;
 }
 

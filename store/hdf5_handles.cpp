@@ -12,6 +12,14 @@ namespace skinbank::store::detail {
 
 void silence_hdf5_errors() {
   // The automatic handler prints the whole HDF5 stack to stderr; we report one sentence instead.
+  // HDF5's atexit handler closes files still open at exit; skinbank closes every file itself and
+  // deliberately leaves a sealed one (a failed write, bank.cpp) unclosed, which HDF5 1.10's handler
+  // would crash on. Only effective before the library's first use (a no-op afterwards).
+  static const bool no_atexit = [] {
+    H5dont_atexit();
+    return true;
+  }();
+  (void)no_atexit;
   thread_local bool silenced = false;
   if (!silenced) {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);

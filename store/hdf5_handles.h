@@ -59,6 +59,8 @@ class Handle {
     return *this;
   }
   hid_t get() const { return id_; }
+  //! Gives up the id without closing it (a bank sealed after a failed write; see bank.cpp).
+  void release() { id_ = H5I_INVALID_HID; }
   explicit operator bool() const { return id_ >= 0; }
   //! Closes now. Errors on close are ignored here (destructors must not throw); call close() where a
   //! failure matters.

@@ -4,3 +4,4 @@ skinbank_add_test(bank_crash_test SOURCES bank_crash_test.cpp LIBS skinbank_stor
 skinbank_add_test(bank_corruption_test SOURCES bank_corruption_test.cpp LIBS skinbank_store HDF5::HDF5)
 skinbank_add_test(bank_format_test SOURCES bank_format_test.cpp LIBS skinbank_store)
 target_compile_definitions(bank_format_test PRIVATE SKINBANK_STORE_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+skinbank_add_test(bank_verify_test SOURCES bank_verify_test.cpp LIBS skinbank_store HDF5::HDF5)

@@ -1,0 +1,432 @@
+// The bank under the command line, on real scans (issue 8, parts 3 to 6): `skinbank add` killed
+// with SIGKILL anywhere in its run (plain and --replace), stopped by a full disk, or racing a second
+// writer and readers never damages the bank; flipped bytes are found by `verify`, which names the
+// subject and dataset, and make the commands that read them fail cleanly.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <fcntl.h>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "store/bank.h"
+#include "tests/common/run_skinbank.h"
+#include "tests/common/test_data.h"
+
+namespace skinbank {
+namespace {
+
+using testing::Outcome;
+using testing::q;
+using testing::run;
+using Clock = std::chrono::steady_clock;
+
+std::string file_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+void put_bytes(const std::filesystem::path& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+}
+
+//! Everything stored of one subject, read through the store API.
+struct Snapshot {
+  store::SubjectInfo info;
+  std::vector<Vec3f> base;
+  std::vector<SkinTuple> skin;
+  std::vector<std::uint32_t> unmapped_index;
+  std::vector<Vec3f> unmapped_position;
+  std::vector<Tri> faces;
+};
+
+Snapshot snapshot(const std::filesystem::path& bank_path, const std::string& id) {
+  const store::Bank bank = store::Bank::open(bank_path, store::OpenMode::ReadOnly);
+  store::SubjectReader r = bank.open_subject(id);
+  Snapshot s;
+  s.info = r.info();
+  s.base = r.base_vertices();
+  s.skin.resize(s.info.vertex_count);
+  r.read_skin(0, s.skin);
+  s.unmapped_index.resize(r.unmapped_count());
+  s.unmapped_position.resize(r.unmapped_count());
+  r.read_unmapped(0, s.unmapped_index, s.unmapped_position);
+  s.faces.resize(s.info.triangle_count);
+  r.read_faces(0, s.faces);
+  return s;
+}
+
+template <class T>
+bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+//! Bit-identical stored data and the same attributes.
+bool identical(const Snapshot& a, const Snapshot& b) {
+  const auto& x = a.info;
+  const auto& y = b.info;
+  return x.id == y.id && x.source_file == y.source_file && x.source_hash == y.source_hash &&
+         x.vertex_count == y.vertex_count && x.triangle_count == y.triangle_count &&
+         x.mapped_count == y.mapped_count && x.covered_count == y.covered_count &&
+         x.created_utc == y.created_utc && x.parameters_json == y.parameters_json && x.fit_rms == y.fit_rms &&
+         same_bytes(a.base, b.base) && same_bytes(a.skin, b.skin) && same_bytes(a.unmapped_index, b.unmapped_index) &&
+         same_bytes(a.unmapped_position, b.unmapped_position) && same_bytes(a.faces, b.faces);
+}
+
+//! The same scan added again, complete: same source, counts and the scan's faces bit for bit (the
+//! fitted numbers may differ in the last bits between runs: TBB's parallel reductions), with a full
+//! skin and unmapped list. verify's round trip (run on every bank here) checks the rest.
+bool same_result(const Snapshot& a, const Snapshot& b) {
+  return a.info.id == b.info.id && a.info.source_file == b.info.source_file &&
+         a.info.source_hash == b.info.source_hash && a.info.vertex_count == b.info.vertex_count &&
+         a.info.triangle_count == b.info.triangle_count && a.skin.size() == b.skin.size() &&
+         a.unmapped_index.size() == a.info.vertex_count - a.info.mapped_count && same_bytes(a.faces, b.faces);
+}
+
+std::vector<std::string> subject_list(const std::filesystem::path& bank) {
+  return store::Bank::open(bank, store::OpenMode::ReadOnly).list();
+}
+
+//! Starts `skinbank <args>` with its output in `log`; max_file_bytes > 0 sets RLIMIT_FSIZE (writes
+//! past it fail with EFBIG; SIGXFSZ is ignored).
+pid_t spawn(const std::vector<std::string>& args, const std::filesystem::path& log, rlim_t max_file_bytes = 0) {
+  const pid_t pid = ::fork();
+  if (pid != 0) return pid;
+  const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd >= 0) {
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+  }
+  if (max_file_bytes > 0) {
+    ::signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{max_file_bytes, max_file_bytes};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+  }
+  std::vector<char*> argv{const_cast<char*>(SKINBANK_EXE)};
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  ::execv(SKINBANK_EXE, argv.data());
+  ::_exit(127);
+}
+
+//! waitpid; returns the exit code, or -signal.
+int wait_for(pid_t pid) {
+  int status = 0;
+  if (::waitpid(pid, &status, 0) != pid) return -1000;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+}
+
+// One bank with f26 (the "earlier subject"), and the same bank with f36 added (the reference of a
+// complete add), shared by the tests of this file.
+class BankReliability : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir;
+    const auto bank = dir_->path() / "bank.h5";
+    Outcome r = run("add " + q(bank) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26");
+    ASSERT_EQ(r.code, 0) << r.out;
+    pristine_ = new std::string(file_bytes(bank));
+    f26_ = new Snapshot(snapshot(bank, "f26"));
+    const auto start = Clock::now();
+    r = run("add " + q(bank) + " " + q(testing::data_path("facefuns/f36.ply")) + " --id f36");
+    add_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
+    ASSERT_EQ(r.code, 0) << r.out;
+    with_f36_ = new std::string(file_bytes(bank));
+    f36_ = new Snapshot(snapshot(bank, "f36"));
+    std::filesystem::remove(bank);
+    std::cout << "add of f36 onto a bank with f26: " << add_seconds_ << " s\n";
+  }
+  static void TearDownTestSuite() {
+    delete f26_;
+    delete f36_;
+    delete pristine_;
+    delete with_f36_;
+    delete dir_;
+  }
+
+  //! The bank after a kill or failure: verify passes, f26 is bit-identical; returns the subjects.
+  static std::vector<std::string> expect_bank_whole(const std::filesystem::path& bank) {
+    const Outcome v = run("verify " + q(bank));
+    EXPECT_EQ(v.code, 0) << v.out;
+    EXPECT_NE(v.out.find(": ok: "), std::string::npos) << v.out;
+    const auto ids = subject_list(bank);
+    EXPECT_TRUE(identical(snapshot(bank, "f26"), *f26_)) << "the earlier subject changed";
+    return ids;
+  }
+
+  testing::TempDir dir_here_;
+  std::filesystem::path bank_ = dir_here_ / "bank.h5";
+  std::filesystem::path log_ = dir_here_ / "log.txt";
+
+  static testing::TempDir* dir_;
+  static std::string *pristine_, *with_f36_;
+  static Snapshot *f26_, *f36_;
+  static double add_seconds_;
+};
+testing::TempDir* BankReliability::dir_ = nullptr;
+std::string* BankReliability::pristine_ = nullptr;
+std::string* BankReliability::with_f36_ = nullptr;
+Snapshot* BankReliability::f26_ = nullptr;
+Snapshot* BankReliability::f36_ = nullptr;
+double BankReliability::add_seconds_ = 0;
+
+TEST_F(BankReliability, VerifyPassesOnASoundBank) {
+  put_bytes(bank_, *with_f36_);
+  const Outcome v = run("verify " + q(bank_));
+  EXPECT_EQ(v.code, 0) << v.out;
+  EXPECT_NE(v.out.find(": ok: 2 subjects (2 reconstituted to their vertex counts)"), std::string::npos) << v.out;
+  const Outcome j = run("verify " + q(bank_) + " --json");
+  ASSERT_EQ(j.code, 0) << j.out;
+  const auto report = nlohmann::json::parse(j.out);
+  EXPECT_TRUE(report["ok"].get<bool>());
+  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * 8);
+}
+
+//! Runs `skinbank <args>` on a fresh copy of `start` at each of `points` instants spread over
+//! `seconds`, SIGKILLs it there and calls check(killed) on the bank; returns how many runs ended
+//! before their kill.
+template <class Check>
+int kill_at_many_points(const std::filesystem::path& bank, const std::string& start,
+                        const std::vector<std::string>& args, double seconds, int points,
+                        const std::filesystem::path& log, Check&& check) {
+  int finished = 0;
+  for (int k = 0; k < points; ++k) {
+    put_bytes(bank, start);
+    const double at = seconds * (k + 0.5) / points;
+    SCOPED_TRACE("killed at " + std::to_string(at) + " s of about " + std::to_string(seconds) + " s");
+    const pid_t pid = spawn(args, log);
+    std::this_thread::sleep_for(std::chrono::duration<double>(at));
+    ::kill(pid, SIGKILL);
+    const int code = wait_for(pid);
+    if (code == 0) ++finished;
+    else EXPECT_EQ(code, -SIGKILL) << file_bytes(log);
+    check(code == -SIGKILL);
+  }
+  return finished;
+}
+
+TEST_F(BankReliability, AddKilledAnywhereLeavesEarlierSubjectsAndNoHalfSubject) {
+  int absent = 0, complete = 0;
+  const int finished = kill_at_many_points(
+      bank_, *pristine_, {"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(), "--id", "f36"},
+      add_seconds_, 20, log_, [&](bool) {
+        const auto ids = expect_bank_whole(bank_);
+        if (ids == std::vector<std::string>{"f26"}) {
+          ++absent;
+        } else {
+          ASSERT_EQ(ids, (std::vector<std::string>{"f26", "f36"}));
+          EXPECT_TRUE(same_result(snapshot(bank_, "f36"), *f36_)) << "the killed subject is there but not complete";
+          ++complete;
+        }
+      });
+  // The next writer is not blocked by the last killed one (its flock died with it).
+  const Outcome next = run("add " + q(bank_) + " " + q(testing::data_path("facefuns/f46.ply")) + " --id f46");
+  EXPECT_EQ(next.code, 0) << next.out;
+  std::cout << "20 kills: f36 absent " << absent << ", complete " << complete << " (" << finished
+            << " runs finished before the kill)\n";
+  EXPECT_GE(absent, 10) << "most kill points must fall inside the run";
+}
+
+TEST_F(BankReliability, ReplaceKilledAnywhereLeavesTheOldOrTheNewSubject) {
+  put_bytes(bank_, *with_f36_);
+  const std::vector<std::string> args{"add", bank_.string(), testing::data_path("facefuns/m36.ply").string(),
+                                      "--id", "f36", "--replace"};
+  const auto start = Clock::now();
+  ASSERT_EQ(wait_for(spawn(args, log_)), 0) << file_bytes(log_);
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  const Snapshot replaced = snapshot(bank_, "f36");
+  ASSERT_EQ(replaced.info.source_file, "m36.ply");
+  int old_kept = 0, new_in = 0;
+  kill_at_many_points(bank_, *with_f36_, args, seconds, 20, log_, [&](bool) {
+    const auto ids = expect_bank_whole(bank_);
+    ASSERT_EQ(ids, (std::vector<std::string>{"f26", "f36"})) << "f36 is never missing";
+    const Snapshot now = snapshot(bank_, "f36");
+    if (identical(now, *f36_)) {
+      ++old_kept;
+    } else {
+      EXPECT_TRUE(same_result(now, replaced)) << "f36 is neither the old subject nor the complete new one";
+      ++new_in;
+    }
+  });
+  std::cout << "20 kills of --replace: old kept " << old_kept << ", new complete " << new_in << "\n";
+  EXPECT_GE(old_kept, 10);
+}
+
+TEST_F(BankReliability, FullDiskFailsTheAddCleanlyAndLeavesTheBank) {
+  const std::uint64_t before = pristine_->size(), after = with_f36_->size();
+  ASSERT_GT(after, before);
+  int failed = 0;
+  for (double fraction : {0.0, 0.02, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99}) {
+    const rlim_t limit = rlim_t(before + std::uint64_t(double(after - before) * fraction)) + 1;
+    SCOPED_TRACE("file size limit " + std::to_string(limit) + " bytes (bank " + std::to_string(before) + ")");
+    put_bytes(bank_, *pristine_);
+    const int code = wait_for(spawn({"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(), "--id",
+                                     "f36"},
+                                    log_, limit));
+    const std::string out = file_bytes(log_);
+    EXPECT_EQ(code, 1) << out;
+    EXPECT_EQ(out.rfind("skinbank add: ", 0), 0u) << out;
+    ++failed;
+    const auto ids = expect_bank_whole(bank_);
+    EXPECT_EQ(ids, std::vector<std::string>{"f26"}) << out;
+  }
+  // With room, the same add succeeds on the bank the failures left.
+  ASSERT_EQ(run("add " + q(bank_) + " " + q(testing::data_path("facefuns/f36.ply")) + " --id f36").code, 0);
+  EXPECT_TRUE(same_result(snapshot(bank_, "f36"), *f36_));
+  EXPECT_EQ(failed, 8);
+}
+
+TEST_F(BankReliability, SecondWriterIsRefusedAndReadersSeeTheOldOrTheNewBank) {
+  put_bytes(bank_, *pristine_);
+  const pid_t writer =
+      spawn({"add", bank_.string(), testing::data_path("igea.ply").string(), "--id", "igea"}, log_);
+  // Wait until the writer holds the lock (its pid is in the lock file).
+  const auto lock = bank_.string() + ".lock";
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (Clock::now() < deadline && file_bytes(lock).find(std::to_string(writer)) == std::string::npos)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const Outcome second = run("add " + q(bank_) + " " + q(testing::data_path("facefuns/m36.ply")) + " --id m36");
+  EXPECT_EQ(second.code, 1) << second.out;
+  EXPECT_NE(second.out.find("bank " + bank_.string() + " is locked by pid " + std::to_string(writer)),
+            std::string::npos)
+      << second.out;
+  int old_state = 0, new_state = 0, refused = 0;
+  int status = 0;
+  while (::waitpid(writer, &status, WNOHANG) == 0) {
+    const Outcome l = run("list " + q(bank_) + " --json");
+    if (l.code == 0) {
+      std::vector<std::string> ids;
+      for (const auto& s : nlohmann::json::parse(l.out)) ids.push_back(s["id"]);
+      if (ids == std::vector<std::string>{"f26"}) ++old_state;
+      else if (ids == std::vector<std::string>{"f26", "igea"}) ++new_state;
+      else ADD_FAILURE() << "a reader saw " << l.out;
+    } else {
+      // Allowed only as a clean error (a read overlapping the commit's flush; docs/bank-format.md).
+      EXPECT_EQ(l.code, 1) << l.out;
+      EXPECT_EQ(l.out.rfind("skinbank list: ", 0), 0u) << l.out;
+      ++refused;
+    }
+  }
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << file_bytes(log_);
+  std::cout << "readers during the write: old " << old_state << ", new " << new_state << ", clean errors "
+            << refused << "\n";
+  EXPECT_GT(old_state, 0);
+  EXPECT_EQ(expect_bank_whole(bank_), (std::vector<std::string>{"f26", "igea"}));
+  EXPECT_FALSE(std::filesystem::exists(lock)) << "a writer that ends normally removes the lock file";
+}
+
+//! Every stored chunk of the subjects' datasets: (dataset, file offset, size).
+struct StoredChunk {
+  std::string dataset;
+  haddr_t address = 0;
+  hsize_t size = 0;
+};
+std::vector<StoredChunk> stored_chunks(const std::filesystem::path& path) {
+  std::vector<StoredChunk> out;
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_file_locking(fapl, false, true);
+  hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl);
+  H5Pclose(fapl);
+  std::vector<std::string> names;
+  H5Ovisit(file, H5_INDEX_NAME, H5_ITER_INC,
+           [](hid_t, const char* name, const H5O_info_t* info, void* data) -> herr_t {
+             if (info->type == H5O_TYPE_DATASET && std::string(name).starts_with("subjects/"))
+               static_cast<std::vector<std::string>*>(data)->push_back(std::string("/") + name);
+             return 0;
+           },
+           &names);
+  for (const std::string& name : names) {
+    hid_t ds = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+    hid_t space = H5Dget_space(ds);
+    hsize_t n = 0;
+    if (H5Dget_num_chunks(ds, space, &n) >= 0)
+      for (hsize_t i = 0; i < n; ++i) {
+        StoredChunk c{name};
+        hsize_t offset[2];
+        unsigned mask = 0;
+        if (H5Dget_chunk_info(ds, space, i, offset, &mask, &c.address, &c.size) >= 0 && c.size > 0)
+          out.push_back(c);
+      }
+    H5Sclose(space);
+    H5Dclose(ds);
+  }
+  H5Fclose(file);
+  return out;
+}
+
+TEST_F(BankReliability, FlippedBytesAreNamedByVerifyAndFailTheCommandsThatReadThem) {
+  put_bytes(bank_, *with_f36_);
+  const std::vector<StoredChunk> chunks = stored_chunks(bank_);
+  ASSERT_GE(chunks.size(), 14u) << "f26 and f36, 7 chunked datasets each";
+  std::mt19937 rng(6);
+  for (int trial = 0; trial < 16; ++trial) {
+    const StoredChunk& c = chunks[rng() % chunks.size()];
+    const std::string subject = c.dataset.substr(10, c.dataset.find('/', 10) - 10);
+    const std::string other = subject == "f26" ? "f36" : "f26";
+    std::string bytes = *with_f36_;
+    const std::uint64_t offset = c.address + rng() % c.size;
+    bytes[offset] = char(bytes[offset] ^ (1 << (rng() % 8)));
+    put_bytes(bank_, bytes);
+    SCOPED_TRACE("byte " + std::to_string(offset) + " of " + c.dataset);
+    const Outcome v = run("verify " + q(bank_));
+    EXPECT_EQ(v.code, 1) << v.out;
+    EXPECT_NE(v.out.find(bank_.string() + ": subject '" + subject + "': " + c.dataset + ": "), std::string::npos)
+        << v.out;
+    EXPECT_EQ(v.out.find("subject '" + other + "'"), std::string::npos) << v.out;
+    const Outcome r = run("reconstitute " + q(bank_) + " --skin " + subject + " -o " + q(dir_here_ / "out.ply"));
+    EXPECT_EQ(r.code, 1) << r.out;
+    EXPECT_NE(r.out.find("skinbank reconstitute: checksum mismatch in " + c.dataset + " (" + bank_.string() + ")"),
+              std::string::npos)
+        << r.out;
+    EXPECT_EQ(run("reconstitute " + q(bank_) + " --skin " + other + " -o " + q(dir_here_ / "other.ply")).code, 0);
+    const Outcome info = run("info " + q(bank_) + " " + subject);
+    EXPECT_EQ(info.code, 0) << "attributes are not in the damaged chunk: " << info.out;
+  }
+}
+
+TEST_F(BankReliability, RandomByteFlipsNeverCrashACommandAndVerifyCatchesWhatMatters) {
+  put_bytes(bank_, *with_f36_);
+  for (const char* id : {"f26", "f36"})
+    ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin " + id + " -o " + q(dir_here_ / (std::string(id) + "_0.ply"))).code, 0);
+  std::mt19937 rng(66);
+  int reported = 0, harmless = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    std::string bytes = *with_f36_;
+    const std::size_t offset = rng() % bytes.size();
+    bytes[offset] = char(bytes[offset] ^ (1 + rng() % 255));
+    put_bytes(bank_, bytes);
+    SCOPED_TRACE("byte " + std::to_string(offset));
+    const Outcome v = run("verify " + q(bank_));
+    ASSERT_TRUE(v.code == 0 || v.code == 1) << "verify crashed: " << v.out;
+    for (const std::string cmd : {"list " + q(bank_), "info " + q(bank_) + " f26"}) {
+      const Outcome o = run(cmd);
+      EXPECT_TRUE(o.code == 0 || o.code == 1) << cmd << " crashed: " << o.out;
+    }
+    bool same = true;
+    for (const char* id : {"f26", "f36"}) {
+      const auto out = dir_here_ / (std::string(id) + "_1.ply");
+      const Outcome r = run("reconstitute " + q(bank_) + " --skin " + id + " -o " + q(out));
+      EXPECT_TRUE(r.code == 0 || r.code == 1) << "reconstitute crashed: " << r.out;
+      same = same && r.code == 0 && file_bytes(out) == file_bytes(dir_here_ / (std::string(id) + "_0.ply"));
+    }
+    if (v.code == 0) {
+      ++harmless;
+      EXPECT_TRUE(same) << "verify passed but a reconstitution changed or failed";
+    } else {
+      ++reported;
+    }
+  }
+  std::cout << "random flips: " << reported << " reported by verify, " << harmless << " harmless\n";
+}
+
+}  // namespace
+}  // namespace skinbank
