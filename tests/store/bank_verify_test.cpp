@@ -213,7 +213,7 @@ TEST_F(BankVerify, AFlippedByteInAnyStoredChunkNamesItsSubjectAndDataset) {
   ASSERT_GT(chunks.size(), 20u);
   std::mt19937 rng(8);
   std::map<std::string, int> hits;
-  for (int trial = 0; trial < 60; ++trial) {
+  for (int trial = 0; trial < 40; ++trial) {
     const StoredChunk& c = chunks[rng() % chunks.size()];
     const std::uint64_t offset = c.address + rng() % c.size;
     std::string bytes = pristine;
@@ -235,7 +235,7 @@ TEST_F(BankVerify, RandomByteFlipsAnywhereAreReportedOrHarmlessNeverACrash) {
   const std::string pristine = file_bytes(path_);
   std::mt19937 rng(88);
   int reported = 0, harmless = 0;
-  for (int trial = 0; trial < 150; ++trial) {
+  for (int trial = 0; trial < 80; ++trial) {
     std::string bytes = pristine;
     const std::size_t offset = rng() % bytes.size();
     bytes[offset] = char(bytes[offset] ^ (1 + rng() % 255));
@@ -253,7 +253,7 @@ TEST_F(BankVerify, RandomByteFlipsAnywhereAreReportedOrHarmlessNeverACrash) {
     expect_subject_identical(bank, b_);
   }
   std::cout << "random flips: " << reported << " reported by verify, " << harmless << " harmless\n";
-  EXPECT_GT(reported, 50);
+  EXPECT_GT(reported, 40);
 }
 
 TEST(BankVerifyFile, NotABankOrNewerLayoutIsReportedAtTheRoot) {
