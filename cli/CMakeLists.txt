@@ -21,5 +21,6 @@ add_executable(skinbank
   cmd_render.cpp
   cmd_augment.cpp
   cmd_center.cpp
+  cmd_verify.cpp
 )
 target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print skinbank_render)

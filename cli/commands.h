@@ -17,5 +17,6 @@ void register_print(CLI::App& app);
 void register_augment(CLI::App& app);
 void register_center(CLI::App& app);
 void register_regions(CLI::App& app);
+void register_verify(CLI::App& app);
 
 }  // namespace skinbank::cli

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   skinbank::cli::register_augment(app);
   skinbank::cli::register_center(app);
   skinbank::cli::register_regions(app);
+  skinbank::cli::register_verify(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

@@ -21,3 +21,7 @@ if(SKINBANK_BUILD_BENCHMARKS)
   target_compile_definitions(augment_identity_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
   add_dependencies(augment_identity_test skinbank)
 endif()
+skinbank_add_test(bank_reliability_test SOURCES bank_reliability_test.cpp
+                  LIBS skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json)
+target_compile_definitions(bank_reliability_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(bank_reliability_test skinbank)
