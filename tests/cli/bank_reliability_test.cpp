@@ -407,7 +407,7 @@ TEST_F(BankReliability, RandomByteFlipsNeverCrashACommandAndVerifyCatchesWhatMat
     SCOPED_TRACE("byte " + std::to_string(offset));
     const Outcome v = run("verify " + q(bank_));
     ASSERT_TRUE(v.code == 0 || v.code == 1) << "verify crashed: " << v.out;
-    for (const std::string cmd : {"list " + q(bank_), "info " + q(bank_) + " f26"}) {
+    for (const std::string& cmd : {"list " + q(bank_), "info " + q(bank_) + " f26"}) {
       const Outcome o = run(cmd);
       EXPECT_TRUE(o.code == 0 || o.code == 1) << cmd << " crashed: " << o.out;
     }
