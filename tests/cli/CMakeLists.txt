@@ -1,9 +1,9 @@
 # End-to-end tests of the skinbank command on the real data.
-skinbank_add_test(cli_pipeline_test SOURCES cli_pipeline_test.cpp LIBS skinbank_stream skinbank_store nlohmann_json::nlohmann_json)
+skinbank_add_test(cli_pipeline_test SOURCES cli_pipeline_test.cpp LIBS skinbank_stream skinbank_store nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(cli_pipeline_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(cli_pipeline_test skinbank)
 skinbank_add_test(complete_reconstruction_test SOURCES complete_reconstruction_test.cpp
-                  LIBS skinbank_stream skinbank_store nlohmann_json::nlohmann_json HDF5::HDF5)
+                  LIBS skinbank_stream skinbank_store nlohmann_json::nlohmann_json HDF5::HDF5 LABELS e2e)
 target_compile_definitions(complete_reconstruction_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(complete_reconstruction_test skinbank)
 
@@ -11,7 +11,7 @@ add_dependencies(complete_reconstruction_test skinbank)
 # benchmark degrader.
 if(SKINBANK_BUILD_BENCHMARKS)
   skinbank_add_test(augment_test SOURCES augment_test.cpp
-                    LIBS skinbank_generators skinbank_compute skinbank_stream skinbank_store nlohmann_json::nlohmann_json)
+                    LIBS skinbank_generators skinbank_compute skinbank_stream skinbank_store nlohmann_json::nlohmann_json LABELS e2e)
   target_compile_definitions(augment_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
   add_dependencies(augment_test skinbank)
 endif()
@@ -22,6 +22,6 @@ if(SKINBANK_BUILD_BENCHMARKS)
   add_dependencies(augment_identity_test skinbank)
 endif()
 skinbank_add_test(bank_reliability_test SOURCES bank_reliability_test.cpp
-                  LIBS skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json)
+                  LIBS skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(bank_reliability_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(bank_reliability_test skinbank)

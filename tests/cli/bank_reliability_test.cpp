@@ -188,7 +188,8 @@ TEST_F(BankReliability, VerifyPassesOnASoundBank) {
   ASSERT_EQ(j.code, 0) << j.out;
   const auto report = nlohmann::json::parse(j.out);
   EXPECT_TRUE(report["ok"].get<bool>());
-  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * 8);
+  // The template's 4 datasets; per subject 8 of the core layout and 9 of its correction data (issue 4).
+  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9));
 }
 
 //! Runs `skinbank <args>` on a fresh copy of `start` at each of `points` instants spread over

@@ -20,6 +20,14 @@
 namespace skinbank {
 namespace {
 
+// The --json report of a command: its output from the first line that opens an object (the output
+// also holds stderr, where warnings such as the exaggeration's self-intersection check go).
+nlohmann::json json_of(const std::string& out) {
+  if (!out.empty() && out.front() == '{') return nlohmann::json::parse(out);
+  const std::size_t at = out.find("\n{");
+  return nlohmann::json::parse(at == std::string::npos ? out : out.substr(at + 1));
+}
+
 using testing::Outcome;
 using testing::q;
 using testing::run;
@@ -62,7 +70,7 @@ class Complete : public ::testing::Test {
   static nlohmann::json reconstitute(const std::string& args, const std::filesystem::path& out) {
     const Outcome r = run("reconstitute " + q(bank_) + " " + args + " --json -o " + q(out));
     EXPECT_EQ(r.code, 0) << r.out;
-    return r.code == 0 ? nlohmann::json::parse(r.out) : nlohmann::json{};
+    return r.code == 0 ? json_of(r.out) : nlohmann::json{};
   }
   static testing::TempDir* dir_;
   static std::filesystem::path bank_;
@@ -176,7 +184,7 @@ TEST_F(Complete, SubjectWithoutCorrectionDataReconstitutesAsBefore) {
   const auto out = dir_->path() / "igea_old.ply";
   const Outcome r = run("reconstitute " + q(old) + " --skin igea --json -o " + q(out));
   ASSERT_EQ(r.code, 0) << r.out;
-  const nlohmann::json j = nlohmann::json::parse(r.out);
+  const nlohmann::json j = json_of(r.out);
   EXPECT_FALSE(j["corrected"].get<bool>());
   const Mesh back = stream::read_mesh(out);
   ASSERT_EQ(back.vertices.size(), scan_->vertices.size());
@@ -199,7 +207,7 @@ TEST(TwoStage, IgeaComesBackWholeExaggeratedAndTransferred) {
   ASSERT_EQ(run("add " + q(bank) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26").code, 0);
   const Outcome add = run("add " + q(bank) + " " + q(testing::data_path("igea.ply")) + " --id igea --stages 2 --json");
   ASSERT_EQ(add.code, 0) << add.out;
-  const nlohmann::json a = nlohmann::json::parse(add.out);
+  const nlohmann::json a = json_of(add.out);
   EXPECT_EQ(a["stages"], 2);
   EXPECT_GT(a["simplified_triangles"].get<std::uint64_t>(), 1000u);
   EXPECT_LE(a["simplified_triangles"].get<std::uint64_t>(), 2000u);
@@ -216,7 +224,7 @@ TEST(TwoStage, IgeaComesBackWholeExaggeratedAndTransferred) {
     const auto out = dir / "out.ply";
     const Outcome r = run("reconstitute " + q(bank) + " --skin igea " + args + " --json -o " + q(out));
     ASSERT_EQ(r.code, 0) << r.out;
-    EXPECT_EQ(nlohmann::json::parse(r.out)["stages"], 2) << args;
+    EXPECT_EQ(json_of(r.out)["stages"], 2) << args;
     const Mesh m = stream::read_mesh(out);
     ASSERT_EQ(m.vertices.size(), 134345u) << args;
     ASSERT_EQ(m.faces, scan.faces) << args;
@@ -233,7 +241,7 @@ TEST(TwoStage, IgeaComesBackWholeExaggeratedAndTransferred) {
   const auto crop = dir / "crop.ply";
   const Outcome c = run("reconstitute " + q(bank) + " --skin igea --outside crop --json -o " + q(crop));
   ASSERT_EQ(c.code, 0) << c.out;
-  const nlohmann::json cj = nlohmann::json::parse(c.out);
+  const nlohmann::json cj = json_of(c.out);
   const Mesh m = stream::read_mesh(crop);
   const std::uint64_t dropped = cj["vertices_dropped"].get<std::uint64_t>();
   EXPECT_GT(dropped, 50000u);  // the back of the head, ears and neck

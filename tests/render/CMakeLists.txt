@@ -5,7 +5,7 @@ if(TARGET skinbank_stream)
 endif()
 # skinbank render on a bank made with skinbank add (runs the command; needs the shared data).
 if(TARGET skinbank AND TARGET PNG::PNG)
-  skinbank_add_test(render_bank_test SOURCES bank_render_test.cpp LIBS PNG::PNG skinbank_stream)
+  skinbank_add_test(render_bank_test SOURCES bank_render_test.cpp LIBS PNG::PNG skinbank_stream LABELS e2e)
   target_compile_definitions(render_bank_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
   add_dependencies(render_bank_test skinbank)
 endif()
