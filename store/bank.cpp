@@ -1197,6 +1197,7 @@ void SubjectWriter::write_correction(const CorrectionRecord& c) {
     write_correction_group(w.group.get(), w.staging + "/correction", c, *w.bank);
   } catch (...) {
     w.failed = true;
+    w.bank->seal();  // a failed write (full disk): nothing more may reach the file (OpenBank::seal)
     throw;
   }
   w.correction_written = true;
@@ -1231,6 +1232,7 @@ void SubjectWriter::write_two_stage(const TwoStageRecord& t) {
     write_correction_group(h, object + "/correction", t.correction, b);
   } catch (...) {
     w.failed = true;
+    w.bank->seal();  // as in write_correction
     throw;
   }
   w.two_stage_written = true;
