@@ -10,6 +10,7 @@
 
 #include "store/bank.h"
 #include "store/verify.h"
+#include "tests/common/stored_chunks.h"
 #include "tests/common/test_data.h"
 #include "tests/store/bank_test_util.h"
 
@@ -35,46 +36,8 @@ void put_bytes(const std::filesystem::path& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
 }
 
-//! A byte range of the file holding one stored chunk of a dataset.
-struct StoredChunk {
-  std::string dataset;
-  haddr_t address = 0;
-  hsize_t size = 0;
-};
-
-//! Every stored chunk of every chunked dataset under /subjects, read with plain HDF5.
-std::vector<StoredChunk> stored_chunks(const std::filesystem::path& path) {
-  std::vector<StoredChunk> out;
-  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
-  H5Pset_file_locking(fapl, false, true);
-  hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl);
-  H5Pclose(fapl);
-  std::vector<std::string> names;
-  H5Ovisit(file, H5_INDEX_NAME, H5_ITER_INC,
-           [](hid_t, const char* name, const H5O_info_t* info, void* data) -> herr_t {
-             if (info->type == H5O_TYPE_DATASET && std::string(name).starts_with("subjects/"))
-               static_cast<std::vector<std::string>*>(data)->push_back(std::string("/") + name);
-             return 0;
-           },
-           &names);
-  for (const std::string& name : names) {
-    hid_t ds = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
-    hid_t space = H5Dget_space(ds);
-    hsize_t n = 0;
-    if (H5Dget_num_chunks(ds, space, &n) >= 0)
-      for (hsize_t i = 0; i < n; ++i) {
-        StoredChunk c{name};
-        hsize_t offset[2];
-        unsigned mask = 0;
-        if (H5Dget_chunk_info(ds, space, i, offset, &mask, &c.address, &c.size) >= 0 && c.size > 0)
-          out.push_back(c);
-      }
-    H5Sclose(space);
-    H5Dclose(ds);
-  }
-  H5Fclose(file);
-  return out;
-}
+using skinbank::testing::StoredChunk;
+using skinbank::testing::stored_chunks;
 
 bool names(const VerifyReport& r, const std::string& subject, const std::string& dataset) {
   return std::any_of(r.problems.begin(), r.problems.end(),
