@@ -1102,6 +1102,22 @@ void SubjectWriter::append_faces(std::span<const Tri> faces) {
 
 namespace {
 
+//! Small whole-written tuple lists (correction centres, simplified-model tuples) as two datasets: the
+//! triangle ids and the (u, v, d) rows, as the skin itself is stored.
+void write_tuples(hid_t h, const char* triangle_name, const char* uvd_name, std::span<const SkinTuple> tuples,
+                  const std::string& object, const OpenBank& b) {
+  std::vector<std::uint32_t> tri(tuples.size());
+  std::vector<float> uvd(3 * tuples.size());
+  for (std::size_t i = 0; i < tuples.size(); ++i) {
+    tri[i] = tuples[i].triangle;
+    uvd[3 * i] = tuples[i].u;
+    uvd[3 * i + 1] = tuples[i].v;
+    uvd[3 * i + 2] = tuples[i].d;
+  }
+  write_whole<std::uint32_t>(h, triangle_name, tri.data(), tri.size(), 1, b.at(object + "/" + triangle_name));
+  write_whole<float>(h, uvd_name, uvd.data(), tuples.size(), 3, b.at(object + "/" + uvd_name));
+}
+
 void write_correction_group(hid_t parent, const std::string& object, const CorrectionRecord& c, const OpenBank& b) {
   const auto at = [&](const char* name) { return b.at(object + "/" + name); };
   GroupHandle g = create_group(parent, "correction", b.at(object));
@@ -1121,16 +1137,7 @@ void write_correction_group(hid_t parent, const std::string& object, const Corre
                              at("center_vertex"));
   write_whole<float>(h, "center_position", floats(c.center_position), c.center_position.size(), 3,
                      at("center_position"));
-  std::vector<std::uint32_t> tri(c.center_tuple.size());
-  std::vector<float> uvd(3 * c.center_tuple.size());
-  for (std::size_t i = 0; i < c.center_tuple.size(); ++i) {
-    tri[i] = c.center_tuple[i].triangle;
-    uvd[3 * i] = c.center_tuple[i].u;
-    uvd[3 * i + 1] = c.center_tuple[i].v;
-    uvd[3 * i + 2] = c.center_tuple[i].d;
-  }
-  write_whole<std::uint32_t>(h, "center_triangle", tri.data(), tri.size(), 1, at("center_triangle"));
-  write_whole<float>(h, "center_uvd", uvd.data(), c.center_tuple.size(), 3, at("center_uvd"));
+  write_tuples(h, "center_triangle", "center_uvd", c.center_tuple, object, b);
 }
 
 //! Reads a correction group; its consistency is checked by the caller.
@@ -1219,16 +1226,7 @@ void SubjectWriter::write_two_stage(const TwoStageRecord& t) {
     write_scalar_attribute<std::uint32_t>(h, "levels", t.levels, b.at(object));
     write_whole<float>(h, "vertices", floats(t.simplified.vertices), t.simplified.vertices.size(), 3, at("vertices"));
     write_whole<std::uint32_t>(h, "faces", indices(t.simplified.faces), t.simplified.faces.size(), 3, at("faces"));
-    std::vector<std::uint32_t> tri(t.tuples.size());
-    std::vector<float> uvd(3 * t.tuples.size());
-    for (std::size_t i = 0; i < t.tuples.size(); ++i) {
-      tri[i] = t.tuples[i].triangle;
-      uvd[3 * i] = t.tuples[i].u;
-      uvd[3 * i + 1] = t.tuples[i].v;
-      uvd[3 * i + 2] = t.tuples[i].d;
-    }
-    write_whole<std::uint32_t>(h, "triangle", tri.data(), tri.size(), 1, at("triangle"));
-    write_whole<float>(h, "uvd", uvd.data(), t.tuples.size(), 3, at("uvd"));
+    write_tuples(h, "triangle", "uvd", t.tuples, object, b);
     write_correction_group(h, object + "/correction", t.correction, b);
   } catch (...) {
     w.failed = true;
