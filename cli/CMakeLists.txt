@@ -24,3 +24,7 @@ add_executable(skinbank
   cmd_verify.cpp
 )
 target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print skinbank_render)
+
+# CLI11 is header-only and compiles about 10 s of code into every file that includes it (all the
+# commands do); unity batches compile it a few times instead of once per command.
+set_target_properties(skinbank_cli_support skinbank PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)

@@ -48,13 +48,7 @@ std::string utc_now() {
   return s.str();
 }
 
-std::string fmt(double v, int precision = 4) {
-  std::ostringstream s;
-  s << std::setprecision(precision) << v;
-  return s.str();
-}
-
-struct Chunk {
+struct AddChunk {
   std::vector<Vec3f> points;
   std::vector<SkinTuple> tuples;
   std::vector<Vec3f> unmapped;
@@ -169,10 +163,10 @@ void run_add(AddOptions o) {
   const std::size_t tokens = 2 * std::max<std::size_t>(1, std::thread::hardware_concurrency());
   tbb::parallel_pipeline(
       tokens,
-      tbb::make_filter<void, std::shared_ptr<Chunk>>(
+      tbb::make_filter<void, std::shared_ptr<AddChunk>>(
           tbb::filter_mode::serial_in_order,
-          [&](tbb::flow_control& fc) -> std::shared_ptr<Chunk> {
-            auto c = std::make_shared<Chunk>();
+          [&](tbb::flow_control& fc) -> std::shared_ptr<AddChunk> {
+            auto c = std::make_shared<AddChunk>();
             c->points.resize(o.chunk);
             const std::size_t n = reader->read_vertices(c->points);
             if (n == 0) {
@@ -184,9 +178,9 @@ void run_add(AddOptions o) {
             c->points.resize(n);
             return c;
           }) &
-          tbb::make_filter<std::shared_ptr<Chunk>, std::shared_ptr<Chunk>>(
+          tbb::make_filter<std::shared_ptr<AddChunk>, std::shared_ptr<AddChunk>>(
               tbb::filter_mode::parallel,
-              [&](std::shared_ptr<Chunk> c) {
+              [&](std::shared_ptr<AddChunk> c) {
                 auto& local = scratch.local();
                 c->tuples.resize(c->points.size());
                 for (std::size_t i = 0; i < c->points.size(); ++i) {
@@ -208,13 +202,12 @@ void run_add(AddOptions o) {
                 }
                 return c;
               }) &
-          tbb::make_filter<std::shared_ptr<Chunk>, void>(tbb::filter_mode::serial_in_order,
-                                                         [&](std::shared_ptr<Chunk> c) {
+          tbb::make_filter<std::shared_ptr<AddChunk>, void>(tbb::filter_mode::serial_in_order,
+                                                         [&](std::shared_ptr<AddChunk> c) {
                                                            writer.append_skin(c->tuples, c->unmapped);
                                                            for (std::size_t i = 0, k = 0; i < c->tuples.size(); ++i)
                                                              if (!c->tuples[i].mapped()) {
                                                                correction.add_unmapped(std::uint32_t(written + i),
-                                                                                       c->unmapped[k],
                                                                                        c->unmapped_covered[k] != 0);
                                                                ++k;
                                                              }
@@ -236,7 +229,8 @@ void run_add(AddOptions o) {
   }
   // Detail correction data (issue 4): the unmapped vertices' mapped neighbours, as RBF centers.
   ReaderVertices scan_vertices(*reader);
-  writer.write_correction(correction.finish(scan_vertices, o.scan.string(), scan_mapper, o.correction, &progress));
+  writer.write_correction(correction.finish(scan_vertices, o.scan.string(), scan_mapper, o.correction, &progress,
+                                           store::CorrectionRows::Deferred));
   std::size_t simplified_mapped = 0;
   if (two) {
     for (const SkinTuple& s : two->tuples) simplified_mapped += s.mapped();
@@ -273,11 +267,11 @@ void run_add(AddOptions o) {
     say("added '" + info.id + "' to " + o.bank.string() + ": " + std::to_string(info.vertex_count) + " vertices, " +
         std::to_string(info.triangle_count) + " triangles");
     say("  landmarks: " + std::string(fit.automatic ? "automatic (ICP)" : "given") + ", fit RMS " +
-        fmt(info.fit_rms) + " / max " + fmt(info.fit_max) + " of the scan diagonal; base vertices refined " +
+        format_number(info.fit_rms) + " / max " + format_number(info.fit_max) + " of the scan diagonal; base vertices refined " +
         std::to_string(fit.fit.projected) + " of " + std::to_string(fit.fit.base.size()));
-    say("  mapped " + std::to_string(mapped) + " (" + fmt(100.0 * mapped / n) + "% of all, " +
-        fmt(covered ? 100.0 * double(mapped) / double(covered) : 0.0) + "% of the " + std::to_string(covered) +
-        " inside the " + (two ? "simplified model's" : "base's") + " coverage) in " + fmt(seconds, 3) + " s");
+    say("  mapped " + std::to_string(mapped) + " (" + format_number(100.0 * mapped / n) + "% of all, " +
+        format_number(covered ? 100.0 * double(mapped) / double(covered) : 0.0) + "% of the " + std::to_string(covered) +
+        " inside the " + (two ? "simplified model's" : "base's") + " coverage) in " + format_number(seconds, 3) + " s");
     if (two)
       say("  two-stage: simplified model of " + std::to_string(two->simplified.faces.size()) + " triangles, " +
           std::to_string(simplified_mapped) + " of its " + std::to_string(two->simplified.vertices.size()) +

@@ -55,12 +55,6 @@ struct JobResult {
   std::string exaggeration_note;
 };
 
-std::string fmt(double v, int precision = 4) {
-  std::ostringstream s;
-  s << std::setprecision(precision) << v;
-  return s.str();
-}
-
 std::filesystem::path expand(const std::string& pattern, const std::string& skin) {
   std::string out = pattern;
   for (std::size_t at; (at = out.find("{skin}")) != std::string::npos;) out.replace(at, 6, skin);
@@ -110,7 +104,7 @@ JobResult run_job(const AugmentOptions& o, const store::Bank& bank, const store:
     const Exaggerator exaggerator(bank, tmpl, hierarchy, ex);
     const ExaggerationReport e = exaggerator.apply(shape, job.input.filename().string());
     if (e.checked && !e.safe.requested_ok)
-      r.exaggeration_note = "self-intersects; largest safe factor " + fmt(e.safe.largest_safe);
+      r.exaggeration_note = "self-intersects; largest safe factor " + format_number(e.safe.largest_safe);
   }
   for (const std::string& skin : job.skins) {
     progress.set_label("reconstituting " + skin);
@@ -256,10 +250,10 @@ std::size_t run_augment(const AugmentOptions& o) {
     for (std::size_t i = 0; i < r.outputs.size(); ++i)
       say("wrote " + r.outputs[i].string() + " (skin " + job.skins[i] + ")");
     say("augmented " + o.input->filename().string() + " (" + std::to_string(r.scan_triangles) + " triangles): " +
-        std::to_string(r.triangles) + " triangles written; base fit RMS " + fmt(r.fit_rms) +
+        std::to_string(r.triangles) + " triangles written; base fit RMS " + format_number(r.fit_rms) +
         " of the scan diagonal, base vertices refined " + std::to_string(r.refined) + ", kept at the RBF position " +
         std::to_string(r.kept) + (r.exaggeration_note.empty() ? "" : "; " + r.exaggeration_note) + " in " +
-        fmt(r.seconds, 3) + " s");
+        format_number(r.seconds, 3) + " s");
     return 0;
   }
 
@@ -294,7 +288,7 @@ std::size_t run_augment(const AugmentOptions& o) {
       for (const std::string& s : rows[i].job->skins) skins += (skins.empty() ? "" : ",") + s;
     t << std::left << std::setw(6) << rows[i].line << std::setw(28) << input << std::setw(20) << skins << std::setw(8)
       << (r.ok ? "ok" : "FAILED") << std::right << std::setw(12) << (r.ok ? std::to_string(r.triangles) : "-")
-      << std::setw(12) << (r.ok ? fmt(r.fit_rms, 3) : "-") << std::setw(9) << (r.ok ? fmt(r.seconds, 3) : "-") << "  "
+      << std::setw(12) << (r.ok ? format_number(r.fit_rms, 3) : "-") << std::setw(9) << (r.ok ? format_number(r.seconds, 3) : "-") << "  "
       << (r.ok ? r.exaggeration_note : r.error) << "\n";
   }
   t << rows.size() - failed << " of " << rows.size() << " rows done, " << failed << " failed";

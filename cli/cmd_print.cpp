@@ -48,7 +48,7 @@ struct PrintArgs {
   double exaggerate = 0;
 };
 
-std::string fmt(const char* format, double a, double b = 0, double c = 0) {
+std::string format_printf(const char* format, double a, double b = 0, double c = 0) {
   char buf[256];
   std::snprintf(buf, sizeof buf, format, a, b, c);
   return buf;
@@ -146,9 +146,9 @@ void run_print(const PrintArgs& a) {
   const double factor = a.scale > 0 ? a.scale : print::scale_for_height(box, print::parse_length_mm(a.height));
   print::scale_to_print(input.vertices, box, factor);
   const print::MemoryEstimate e = print::estimate_memory(mesh_mm, o);
-  say(fmt("input: %.0f vertices held, %.0f triangle records streamed, scale %.6g mm per unit",
+  say(format_printf("input: %.0f vertices held, %.0f triangle records streamed, scale %.6g mm per unit",
           double(input.vertices.size()), double(input.reader->info().face_records), factor));
-  say(fmt("voxel %.4g mm, estimated %.0f active voxels, %.2f GiB", e.voxel_mm, e.voxels,
+  say(format_printf("voxel %.4g mm, estimated %.0f active voxels, %.2f GiB", e.voxel_mm, e.voxels,
           e.bytes / double(1ull << 30)));
 
   // One progress line per stage; the library reports cumulative counts.
@@ -168,23 +168,23 @@ void run_print(const PrintArgs& a) {
       });
   progress.reset();
   if (r.islands_removed > 0)
-    say(fmt("dropped %.0f footprint columns of small islands", double(r.islands_removed)));
-  if (r.holes_filled > 0) say(fmt("closed %.0f footprint columns of holes", double(r.holes_filled)));
-  say(fmt("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels),
+    say(format_printf("dropped %.0f footprint columns of small islands", double(r.islands_removed)));
+  if (r.holes_filled > 0) say(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
+  say(format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels),
           double(r.mesh.faces.size())));
 
   stream::write_mesh(a.output, r.mesh);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  say("wrote " + a.output + fmt(" (%.1f s)", seconds));
+  say("wrote " + a.output + format_printf(" (%.1f s)", seconds));
   if (a.no_check) return;
 
   print::PrintCheck c = print::check_printable(r.mesh);
-  say(fmt("size %.2f x %.2f x %.2f mm", c.bounds.hi.x - c.bounds.lo.x, c.bounds.hi.y - c.bounds.lo.y,
+  say(format_printf("size %.2f x %.2f x %.2f mm", c.bounds.hi.x - c.bounds.lo.x, c.bounds.hi.y - c.bounds.lo.y,
           c.bounds.hi.z - c.bounds.lo.z));
-  say(fmt("volume %.1f mm^3 (%.2f cm^3), surface area %.1f mm^2", c.volume, c.volume / 1000.0, c.area));
-  say(fmt("shells %.0f, boundary edges %.0f, non-manifold edges %.0f", double(c.shells),
+  say(format_printf("volume %.1f mm^3 (%.2f cm^3), surface area %.1f mm^2", c.volume, c.volume / 1000.0, c.area));
+  say(format_printf("shells %.0f, boundary edges %.0f, non-manifold edges %.0f", double(c.shells),
           double(c.boundary_edges), double(c.nonmanifold_edges)));
-  say(fmt("misoriented edges %.0f, self-intersecting pairs %.0f, degenerate triangles %.0f",
+  say(format_printf("misoriented edges %.0f, self-intersecting pairs %.0f, degenerate triangles %.0f",
           double(c.misoriented_edges), double(c.self_intersections), double(c.degenerate_triangles)));
   if (!c.printable())
     throw Error("the result failed the printability check (see above); it was written anyway");

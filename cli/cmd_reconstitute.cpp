@@ -30,11 +30,12 @@
 namespace skinbank::cli {
 namespace {
 
-struct Chunk {
+struct ReconstituteChunk {
   std::uint64_t first = 0;
   std::vector<SkinTuple> tuples;
   std::vector<Vec3f> out;
   std::vector<Vec3f> kept;  // out without the cropped vertices (crop only)
+  std::vector<std::uint32_t> outside;  // rows of out moved by the outside field (follow only)
 };
 
 }  // namespace
@@ -87,7 +88,16 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
   // Which vertices are mapped decides which faces are written; the PLY header needs the count first.
   const std::uint64_t nv = info.vertex_count, nf = info.triangle_count;
   const std::uint64_t nu = skin.unmapped_count();
-  const std::optional<store::CorrectionRecord> correction = skin.read_correction();
+  // The per-unmapped rows (5 bytes per unmapped vertex, most of a head) are read chunk by chunk.
+  const std::optional<store::CorrectionRecord> correction = skin.read_correction(store::CorrectionRows::Deferred);
+  const std::uint64_t clusters = correction ? correction->cluster_start.size() - 1 : 0;
+  std::vector<std::uint8_t> row_covered;
+  std::vector<std::uint32_t> row_cluster;
+  const auto read_rows = [&](std::uint64_t first, std::size_t n) {
+    row_covered.resize(n);
+    row_cluster.resize(n);
+    skin.read_correction_rows(first, row_covered, row_cluster, clusters);
+  };
   // Cropping drops vertices (and renumbers faces): the scan's outside vertices, and for a two-stage
   // subject also the vertices on simplified-model faces that touch an outside simplified vertex
   // (at the scan level the simplified model covers everything).
@@ -116,21 +126,39 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
     }
   }
 
-  // Detail correction: every unmapped vertex placed up front (the correction data are small: the
-  // unmapped vertices and a few neighbours each), in the output frame, in unmapped-list order.
-  std::vector<Vec3f> placed;
+  // Detail correction. The holes (few: the unmapped vertices inside the base's coverage) are placed up
+  // front by their clusters' networks; the parts outside the template (most of the unmapped vertices
+  // of a head) are moved chunk by chunk below by one smooth field, so no list of them is held.
+  std::vector<Vec3f> hole_placed;  // in unmapped-list order
+  std::unique_ptr<OutsideField> outside_field;
   ReconstituteSummary r;
   if (correction) {
-    std::vector<std::uint32_t> index(nu);
-    std::vector<Vec3f> original(nu);
-    skin.read_unmapped(0, index, original);
-    for (Vec3f& p : original) p = rec.place_unmapped(p);
     std::vector<Vec3f> from(correction->center_position.size()), to(from.size());
     for (std::size_t i = 0; i < from.size(); ++i) from[i] = rec.place_unmapped(correction->center_position[i]);
     rec.evaluate(correction->center_tuple, to);
+    std::vector<Vec3f> holes;
+    std::vector<std::uint32_t> hole_cluster;
+    std::vector<std::uint32_t> index;
+    std::vector<Vec3f> original;
+    for (std::uint64_t first = 0; first < nu; first += o.chunk) {
+      const std::size_t here = std::min<std::uint64_t>(o.chunk, nu - first);
+      read_rows(first, here);
+      bool any = false;
+      for (std::size_t k = 0; k < here && !any; ++k) any = row_covered[k] != 0;
+      if (!any) continue;
+      index.resize(here);
+      original.resize(here);
+      skin.read_unmapped(first, index, original);
+      for (std::size_t k = 0; k < here; ++k) {
+        const std::uint32_t c = row_cluster[k];
+        if (c == CorrectionProblem::kOutside) continue;
+        holes.push_back(rec.place_unmapped(original[k]));
+        hole_cluster.push_back(c);
+      }
+    }
     CorrectionProblem problem;
-    problem.unmapped = original;
-    problem.cluster = correction->unmapped_cluster;
+    problem.unmapped = holes;
+    problem.cluster = hole_cluster;
     problem.cluster_start = correction->cluster_start;
     problem.cluster_centers = correction->cluster_centers;
     problem.outside_centers = correction->outside_centers;
@@ -139,16 +167,26 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
     problem.base_from = base_from;
     problem.base_to = shape.base;
     Progress correcting("correcting unmapped vertices", 0);
-    CorrectionResult result = correct_unmapped(problem, !crop, correction_options);
-    placed = std::move(result.positions);
+    CorrectionResult result = correct_unmapped(problem, false, correction_options);
+    hole_placed = std::move(result.positions);
     r.corrected = true;
     r.clusters = result.clusters;
     r.fallbacks = result.fallbacks;
-    r.outside = result.outside;
-    r.holes = nu - result.outside;
+    r.holes = holes.size();
+    r.outside = nu - holes.size();
+    if (!crop && r.outside > 0)
+      outside_field = std::make_unique<OutsideField>(problem, correction_options,
+                                                     r.outside >= correction_options.lattice_min_points);
     if (crop)
-      for (std::size_t k = 0; k < nu; ++k)
-        if (!correction->unmapped_covered[k]) rank.drop(index[k]);
+      for (std::uint64_t first = 0; first < nu; first += o.chunk) {
+        const std::size_t here = std::min<std::uint64_t>(o.chunk, nu - first);
+        index.resize(here);
+        original.resize(here);
+        skin.read_unmapped(first, index, original);
+        read_rows(first, here);
+        for (std::size_t k = 0; k < here; ++k)
+          if (!row_covered[k]) rank.drop(index[k]);
+      }
   }
   if (ranked) {
     rank.finalize();
@@ -175,21 +213,21 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
 
   auto writer = stream::MeshWriter::open(o.output, nv - r.vertices_dropped, kept);
   Progress progress("reconstituting", nv);
-  std::uint64_t next_unmapped = 0;
+  std::uint64_t next_unmapped = 0, next_hole = 0;
   std::vector<std::uint32_t> um_index;
   std::vector<Vec3f> um_pos;
   std::uint64_t first = 0;
   const std::size_t tokens = 2 * std::max<std::size_t>(1, std::thread::hardware_concurrency());
   tbb::parallel_pipeline(
       tokens,
-      tbb::make_filter<void, std::shared_ptr<Chunk>>(
+      tbb::make_filter<void, std::shared_ptr<ReconstituteChunk>>(
           tbb::filter_mode::serial_in_order,
-          [&](tbb::flow_control& fc) -> std::shared_ptr<Chunk> {
+          [&](tbb::flow_control& fc) -> std::shared_ptr<ReconstituteChunk> {
             if (first >= nv) {
               fc.stop();
               return nullptr;
             }
-            auto c = std::make_shared<Chunk>();
+            auto c = std::make_shared<ReconstituteChunk>();
             c->first = first;
             c->tuples.resize(std::min<std::uint64_t>(o.chunk, nv - first));
             skin.read_skin(first, c->tuples);
@@ -201,26 +239,34 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
             um_index.resize(here);
             um_pos.resize(here);
             if (here) skin.read_unmapped(next_unmapped, um_index, um_pos);
+            if (here && correction) read_rows(next_unmapped, here);
             for (std::size_t k = 0; k < here; ++k) {
               const std::uint64_t v = um_index[k];
               if (v < first || v >= first + c->tuples.size() || c->tuples[v - first].mapped())
                 throw StoreError(o.bank.string() + ": unmapped vertex list does not match the skin");
-              c->out[v - first] = correction ? placed[next_unmapped + k] : rec.place_unmapped(um_pos[k]);
+              if (correction && row_covered[k]) {
+                if (next_hole >= hole_placed.size()) throw StoreError(o.bank.string() + ": correction data do not match the skin");
+                c->out[v - first] = hole_placed[next_hole++];
+              } else {
+                c->out[v - first] = rec.place_unmapped(um_pos[k]);
+                if (outside_field) c->outside.push_back(std::uint32_t(v - first));
+              }
             }
             next_unmapped += here;
             first += c->tuples.size();
             return c;
           }) &
-          tbb::make_filter<std::shared_ptr<Chunk>, std::shared_ptr<Chunk>>(tbb::filter_mode::parallel,
-                                                                           [&](std::shared_ptr<Chunk> c) {
+          tbb::make_filter<std::shared_ptr<ReconstituteChunk>, std::shared_ptr<ReconstituteChunk>>(tbb::filter_mode::parallel,
+                                                                           [&](std::shared_ptr<ReconstituteChunk> c) {
                                                                              rec.evaluate(c->tuples, c->out);
+                                                                             for (std::uint32_t i : c->outside) c->out[i] = outside_field->move(c->out[i]);
                                                                              if (r.vertices_dropped > 0)
                                                                                for (std::size_t i = 0; i < c->out.size(); ++i)
                                                                                  if (rank.kept(c->first + i)) c->kept.push_back(c->out[i]);
                                                                              return c;
                                                                            }) &
-          tbb::make_filter<std::shared_ptr<Chunk>, void>(tbb::filter_mode::serial_in_order,
-                                                         [&](std::shared_ptr<Chunk> c) {
+          tbb::make_filter<std::shared_ptr<ReconstituteChunk>, void>(tbb::filter_mode::serial_in_order,
+                                                         [&](std::shared_ptr<ReconstituteChunk> c) {
                                                            writer->write_vertices(r.vertices_dropped > 0 ? c->kept : c->out);
                                                            progress.advance(c->out.size());
                                                          }));

@@ -5,7 +5,9 @@
 
 #include <cstdio>
 #include <exception>
+#include <iomanip>
 #include <iostream>
+#include <sstream>
 #include <thread>
 
 #include "compute/core/errors.h"
@@ -69,5 +71,11 @@ int run_command(const std::string& name, const std::function<void()>& body) {
 }
 
 void say(const std::string& line) { std::cout << line << std::endl; }
+
+std::string format_number(double v, int precision) {
+  std::ostringstream s;
+  s << std::setprecision(precision) << v;
+  return s.str();
+}
 
 }  // namespace skinbank::cli

@@ -52,4 +52,7 @@ int run_command(const std::string& name, const std::function<void()>& body);
 //! Informational output for the user (stdout), e.g. a summary line.
 void say(const std::string& line);
 
+//! v with `precision` significant digits (iostream's default notation), for report lines.
+std::string format_number(double v, int precision = 4);
+
 }  // namespace skinbank::cli

@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <memory>
 #include <numeric>
 
 #include "compute/detail_correction.h"
@@ -10,25 +11,26 @@
 namespace skinbank::cli {
 
 CorrectionCapture::CorrectionCapture(std::uint64_t vertex_count)
-    : vertex_count_(vertex_count), unmapped_(vertex_count, false) {}
+    : vertex_count_(vertex_count), unmapped_(vertex_count, false), covered_(vertex_count, false),
+      seam_(vertex_count, false) {}
 
-void CorrectionCapture::add_unmapped(std::uint32_t vertex, const Vec3f& position, bool covered) {
-  if (vertex >= vertex_count_ || (!vertex_.empty() && vertex <= vertex_.back()))
+void CorrectionCapture::add_unmapped(std::uint32_t vertex, bool covered) {
+  if (vertex >= vertex_count_ || (any_ && vertex <= last_))
     throw InvalidInput("correction capture: unmapped vertices must come in increasing order");
+  any_ = true;
+  last_ = vertex;
   unmapped_[vertex] = true;
-  vertex_.push_back(vertex);
-  position_.push_back(position);
-  covered_.push_back(covered ? 1 : 0);
-  seam_.push_back(0);
-  parent_.push_back(std::uint32_t(parent_.size()));
+  if (covered) {
+    covered_[vertex] = true;
+    parent_.push_back(std::uint32_t(hole_vertex_.size()));
+    hole_vertex_.push_back(vertex);
+  } else {
+    ++outside_;
+  }
 }
 
-std::uint64_t CorrectionCapture::holes() const {
-  return std::uint64_t(std::count(covered_.begin(), covered_.end(), std::uint8_t(1)));
-}
-
-std::uint32_t CorrectionCapture::rank(std::uint32_t vertex) const {
-  return std::uint32_t(std::lower_bound(vertex_.begin(), vertex_.end(), vertex) - vertex_.begin());
+std::uint32_t CorrectionCapture::hole_rank(std::uint32_t vertex) const {
+  return std::uint32_t(std::lower_bound(hole_vertex_.begin(), hole_vertex_.end(), vertex) - hole_vertex_.begin());
 }
 
 std::uint32_t CorrectionCapture::find(std::uint32_t i) {
@@ -41,47 +43,56 @@ std::uint32_t CorrectionCapture::find(std::uint32_t i) {
 
 void CorrectionCapture::add_faces(std::span<const Tri> faces) {
   for (const Tri& t : faces) {
+    for (std::uint32_t v : t)
+      if (v >= vertex_count_) throw InvalidInput("correction capture: face index out of range");
     const bool u0 = unmapped_[t[0]], u1 = unmapped_[t[1]], u2 = unmapped_[t[2]];
     if (!u0 && !u1 && !u2) continue;
     const bool any_mapped = !u0 || !u1 || !u2;
-    std::uint32_t r[3];
-    for (int k = 0; k < 3; ++k) r[k] = unmapped_[t[k]] ? rank(t[k]) : 0xffffffffu;
     for (int k = 0; k < 3; ++k) {
-      if (r[k] == 0xffffffffu) continue;
-      if (any_mapped && !covered_[r[k]]) seam_[r[k]] = 1;
-      const std::uint32_t other = r[(k + 1) % 3];
-      if (other == 0xffffffffu || covered_[other] != covered_[r[k]]) continue;
-      const std::uint32_t a = find(r[k]), b = find(other);
-      if (a != b) parent_[std::max(a, b)] = std::min(a, b);
+      const std::uint32_t a = t[k], b = t[(k + 1) % 3];
+      if (!unmapped_[a]) continue;
+      if (!covered_[a]) {
+        if (any_mapped) seam_[a] = true;
+        continue;
+      }
+      // Holes that share an edge join one cluster (outside vertices need no clusters).
+      if (!covered_[b]) continue;
+      const std::uint32_t ra = find(hole_rank(a)), rb = find(hole_rank(b));
+      if (ra != rb) parent_[std::max(ra, rb)] = std::min(ra, rb);
     }
   }
 }
 
 store::CorrectionRecord CorrectionCapture::finish(VertexStream& reader, const std::string& scan_name,
                                                   const PointMapper& mapper, const CorrectionCaptureOptions& options,
-                                                  Progress* progress) {
-  const std::size_t nu = vertex_.size();
+                                                  Progress* progress, store::CorrectionRows rows) {
+  const std::uint64_t nu = hole_vertex_.size() + outside_;
   store::CorrectionRecord record;
   record.neighbours = std::uint32_t(options.neighbours);
-  record.unmapped_covered = covered_;
-  record.unmapped_cluster.assign(nu, store::CorrectionRecord::kOutside);
   record.cluster_start = {0};
   if (nu == 0) return record;
 
   // Queries: every hole vertex and the outside vertices on the seam (the rest of the outside parts
-  // follow the outside field and need no neighbours of their own).
-  std::vector<std::uint32_t> queries;
+  // follow the outside field and need no neighbours of their own), in vertex order.
+  std::vector<std::uint32_t> queries;  // scan vertex ids
   std::vector<Vec3f> query_points;
-  for (std::uint32_t i = 0; i < nu; ++i)
-    if (covered_[i] || seam_[i]) {
-      queries.push_back(i);
-      query_points.push_back(position_[i]);
-    }
-  NearestMapped search(query_points, options.neighbours, float(options.radius * mapper.diagonal()));
-  if (progress) progress->set_label("finding mapped neighbours of unmapped vertices");
   std::vector<Vec3f> buf(1 << 16);
   reader.rewind();
   std::uint64_t index = 0;
+  while (std::size_t n = reader.read(buf)) {
+    if (index + n > vertex_count_) throw FormatError(scan_name, "the file changed while it was being read");
+    for (std::size_t i = 0; i < n; ++i, ++index)
+      if (covered_[index] || seam_[index]) {
+        queries.push_back(std::uint32_t(index));
+        query_points.push_back(buf[i]);
+      }
+  }
+  if (index != vertex_count_) throw FormatError(scan_name, "the file changed while it was being read");
+  NearestMapped search(query_points, options.neighbours, float(options.radius * mapper.diagonal()));
+  query_points = {};
+  if (progress) progress->set_label("finding mapped neighbours of unmapped vertices");
+  reader.rewind();
+  index = 0;
   while (std::size_t n = reader.read(buf)) {
     if (index + n > vertex_count_) throw FormatError(scan_name, "the file changed while it was being read");
     for (std::size_t i = 0; i < n; ++i, ++index)
@@ -133,22 +144,54 @@ store::CorrectionRecord CorrectionCapture::finish(VertexStream& reader, const st
   };
 
   // Hole clusters numbered by their first vertex; each one's centers are its members' neighbours.
-  std::vector<std::uint32_t> cluster_of_root(nu, store::CorrectionRecord::kOutside);
-  std::uint32_t clusters = 0;
-  for (std::uint32_t i = 0; i < nu; ++i) {
-    if (!covered_[i]) continue;
-    const std::uint32_t root = find(i);
-    if (cluster_of_root[root] == store::CorrectionRecord::kOutside) cluster_of_root[root] = clusters++;
-    record.unmapped_cluster[i] = cluster_of_root[root];
+  // Per unmapped vertex, in vertex order: inside the coverage or not, and its cluster.
+  std::vector<std::uint32_t> cluster_of_hole(hole_vertex_.size());
+  {
+    std::vector<std::uint32_t> cluster_of_root(hole_vertex_.size(), store::CorrectionRecord::kOutside);
+    std::uint32_t clusters = 0;
+    for (std::uint32_t h = 0; h < hole_vertex_.size(); ++h) {
+      const std::uint32_t root = find(h);
+      if (cluster_of_root[root] == store::CorrectionRecord::kOutside) cluster_of_root[root] = clusters++;
+      cluster_of_hole[h] = cluster_of_root[root];
+    }
+  }
+  const std::uint32_t clusters =
+      cluster_of_hole.empty() ? 0 : 1 + *std::max_element(cluster_of_hole.begin(), cluster_of_hole.end());
+  // The per-unmapped rows, in unmapped (= vertex) order, made from the per-vertex bits.
+  struct Cursor {
+    std::uint64_t vertex = 0, hole = 0, row = 0;
+  };
+  auto cursor = std::make_shared<Cursor>();
+  auto holes_cluster = std::make_shared<std::vector<std::uint32_t>>(cluster_of_hole);
+  const auto fill = [this, cursor, holes_cluster](std::uint64_t first, std::span<std::uint8_t> covered,
+                                                  std::span<std::uint32_t> cluster) {
+    if (first != cursor->row) throw InvalidInput("correction capture: unmapped rows must be asked for in order");
+    for (std::size_t i = 0; i < covered.size(); ++i, ++cursor->vertex) {
+      while (cursor->vertex < vertex_count_ && !unmapped_[cursor->vertex]) ++cursor->vertex;
+      if (cursor->vertex >= vertex_count_) throw InvalidInput("correction capture: more unmapped rows asked for than exist");
+      const bool hole = covered_[cursor->vertex];
+      covered[i] = hole ? 1 : 0;
+      cluster[i] = hole ? (*holes_cluster)[cursor->hole++] : store::CorrectionRecord::kOutside;
+    }
+    cursor->row += covered.size();
+  };
+  if (rows == store::CorrectionRows::Deferred) {
+    record.unmapped_rows = fill;
+  } else {
+    record.unmapped_covered.resize(nu);
+    record.unmapped_cluster.resize(nu);
+    fill(0, record.unmapped_covered, record.unmapped_cluster);
   }
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;  // (cluster, center row)
   for (std::size_t q = 0; q < queries.size(); ++q) {
-    const std::uint32_t i = queries[q];
+    const std::uint32_t v = queries[q];
+    const bool hole = covered_[v];
+    const std::uint32_t cluster = hole ? cluster_of_hole[hole_rank(v)] : 0;
     for (std::uint32_t id : found[q]) {
       const std::uint32_t r = row_of(id);
       if (r == 0xffffffffu) continue;
-      if (covered_[i])
-        pairs.emplace_back(record.unmapped_cluster[i], r);
+      if (hole)
+        pairs.emplace_back(cluster, r);
       else
         record.outside_centers.push_back(r);
     }

@@ -4,8 +4,10 @@
 // scan's faces, then find their mapped spatial neighbours in one more streaming pass and store those
 // neighbours' original positions and tuples as the RBF centers reconstitution trains on.
 //
-// Memory: 1 bit per scan vertex (mapped or not) plus O(unmapped vertices * k); the scan itself is
-// never held.
+// Memory: 3 bits per scan vertex (unmapped, inside the coverage, on the seam) and 8 bytes per hole
+// vertex while the faces stream; at finish() the queries' k neighbours and the record (5 bytes per
+// unmapped vertex). The outside vertices, most of a head's unmapped ones, are never listed: they are
+// the unmapped vertices whose coverage bit is clear. The scan itself is never held.
 #include <algorithm>
 #include <cstdint>
 #include <span>
@@ -63,31 +65,38 @@ struct CorrectionCaptureOptions {
 class CorrectionCapture {
  public:
   explicit CorrectionCapture(std::uint64_t vertex_count);
-  //! An unmapped vertex, in increasing vertex order (the order of the mapping pass).
-  void add_unmapped(std::uint32_t vertex, const Vec3f& position, bool covered);
+  //! An unmapped vertex, in increasing vertex order (the order of the mapping pass); `covered`: inside
+  //! the base's coverage (a hole), else outside the template.
+  void add_unmapped(std::uint32_t vertex, bool covered);
   //! Scan faces, any number of calls after the last add_unmapped: unmapped vertices of the same kind
   //! (hole or outside) that share an edge join one cluster; outside vertices that share a face with a
   //! mapped vertex are the seam.
   void add_faces(std::span<const Tri> faces);
-  //! Streams the scan's vertices twice more (neighbour search, then the chosen neighbours' positions)
+  //! Streams the scan's vertices three times more (the queries' positions, the neighbour search, the
+  //! chosen neighbours' positions)
   //! and builds the record. `mapper` recomputes the neighbours' tuples (deterministic: the same tuple
-  //! as the mapping pass). \throw FormatError when the scan changed since the mapping pass.
+  //! as the mapping pass). With CorrectionRows::Deferred the per-unmapped rows are made by the record's
+  //! unmapped_rows function, which reads this capture: write the record before the capture goes.
+  //! \throw FormatError when the scan changed since the mapping pass.
   store::CorrectionRecord finish(VertexStream& reader, const std::string& scan_name, const PointMapper& mapper,
-                                 const CorrectionCaptureOptions& options, Progress* progress);
+                                 const CorrectionCaptureOptions& options, Progress* progress,
+                                 store::CorrectionRows rows = store::CorrectionRows::Whole);
 
-  std::uint64_t holes() const;  //!< covered unmapped vertices
-  std::uint64_t outside() const { return vertex_.size() - holes(); }
+  std::uint64_t holes() const { return hole_vertex_.size(); }  //!< covered unmapped vertices
+  std::uint64_t outside() const { return outside_; }
 
  private:
-  std::uint32_t rank(std::uint32_t vertex) const;  // index in vertex_ (vertex must be unmapped)
+  std::uint32_t hole_rank(std::uint32_t vertex) const;  // index in hole_vertex_ (vertex must be a hole)
   std::uint32_t find(std::uint32_t i);
   std::uint64_t vertex_count_;
-  std::vector<bool> unmapped_;       // per scan vertex
-  std::vector<std::uint32_t> vertex_;  // unmapped vertices, increasing
-  std::vector<Vec3f> position_;
-  std::vector<std::uint8_t> covered_;
-  std::vector<std::uint8_t> seam_;
-  std::vector<std::uint32_t> parent_;  // union-find over vertex_
+  std::vector<bool> unmapped_;  // per scan vertex
+  std::vector<bool> covered_;   // per scan vertex: unmapped and inside the coverage (a hole)
+  std::vector<bool> seam_;      // per scan vertex: outside and sharing a face with a mapped vertex
+  std::vector<std::uint32_t> hole_vertex_;  // increasing
+  std::vector<std::uint32_t> parent_;       // union-find over hole_vertex_
+  std::uint64_t outside_ = 0;
+  std::uint32_t last_ = 0;
+  bool any_ = false;
 };
 
 }  // namespace skinbank::cli

@@ -22,7 +22,7 @@ store::TwoStageRecord capture_simplified(const Mesh& proxy, const PointMapper& b
   });
   CorrectionCapture capture(n);
   for (std::size_t i = 0; i < n; ++i)
-    if (!t.tuples[i].mapped()) capture.add_unmapped(std::uint32_t(i), t.simplified.vertices[i], covered[i] != 0);
+    if (!t.tuples[i].mapped()) capture.add_unmapped(std::uint32_t(i), covered[i] != 0);
   capture.add_faces(t.simplified.faces);
   SpanVertices vertices(t.simplified.vertices);
   t.correction = capture.finish(vertices, "the simplified model", base, correction, nullptr);

@@ -5,9 +5,13 @@
 // CACM 1975), turned around: the tree holds the few query points and the many data points stream by.
 #include "compute/detail_correction.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
+#include <atomic>
+#include <optional>
 #include <cmath>
 #include <numeric>
 #include <string>
@@ -163,20 +167,25 @@ std::vector<std::uint32_t> NearestMapped::neighbours(std::size_t query) const {
   return ids;
 }
 
-std::vector<Vec3f> displace(std::span<const Vec3f> from, std::span<const Vec3f> to, std::span<const Vec3f> points,
-                            const CorrectionOptions& options, bool* fallback) {
+namespace {
+
+// A displacement field: one RBF network on the distinct (and evenly thinned) centers, or, with too
+// few of them or a singular system, their mean displacement.
+struct DisplacementField {
+  std::optional<RbfInterpolator> rbf;
+  Vec3d mean{};
+  Vec3d at(const Vec3d& p) const { return rbf ? rbf->evaluate(p) : mean; }
+};
+
+DisplacementField train(std::span<const Vec3f> from, std::span<const Vec3f> to, const CorrectionOptions& options) {
   if (from.size() != to.size())
     throw InvalidInput("detail correction: " + std::to_string(from.size()) + " centers but " +
                        std::to_string(to.size()) + " targets");
   for (std::size_t i = 0; i < from.size(); ++i)
     if (!is_finite(from[i]) || !is_finite(to[i]))
       throw InvalidInput("detail correction: center " + std::to_string(i) + " is not finite");
-  if (fallback) *fallback = false;
-  std::vector<Vec3f> out(points.begin(), points.end());
-  if (from.empty()) {
-    if (fallback) *fallback = true;
-    return out;
-  }
+  DisplacementField field;
+  if (from.empty()) return field;
   // Distinct centers (scans often hold duplicate vertices), displacement averaged over duplicates.
   std::vector<std::uint32_t> order(from.size());
   std::iota(order.begin(), order.end(), 0u);
@@ -193,7 +202,7 @@ std::vector<Vec3f> displace(std::span<const Vec3f> from, std::span<const Vec3f> 
     mean += moves.back();
     i = j;
   }
-  mean = mean / double(centers.size());
+  field.mean = mean / double(centers.size());
   if (centers.size() > options.max_centers && options.max_centers >= 4) {
     // Evenly thinned; the sort order is spatial along x, so every part of the set keeps centers.
     std::vector<Vec3d> c2, m2;
@@ -205,12 +214,7 @@ std::vector<Vec3f> displace(std::span<const Vec3f> from, std::span<const Vec3f> 
     centers = std::move(c2);
     moves = std::move(m2);
   }
-  const auto apply_mean = [&] {
-    if (fallback) *fallback = true;
-    for (Vec3f& p : out) p = Vec3f(Vec3d(p) + mean);
-    return out;
-  };
-  if (centers.size() < 4) return apply_mean();
+  if (centers.size() < 4) return field;
   RbfOptions rbf;
   if (options.kernel == CorrectionKernel::Multiquadric) {
     rbf.kernel = RbfKernel::Multiquadric;
@@ -220,22 +224,205 @@ std::vector<Vec3f> displace(std::span<const Vec3f> from, std::span<const Vec3f> 
     rbf.polynomial = RbfOptions::Polynomial::Affine;
   }
   try {
-    const RbfInterpolator field(centers, moves, rbf);
-    tbb::parallel_for(std::size_t(0), out.size(), [&](std::size_t i) {
-      out[i] = Vec3f(Vec3d(out[i]) + field.evaluate(Vec3d(out[i])));
-    });
-    return out;
+    field.rbf.emplace(centers, moves, rbf);
   } catch (const SolverError&) {
-    // Coplanar centers with the affine term, or a system too ill-conditioned to trust.
-    return apply_mean();
+    // Coplanar centers with the affine term, or a system too ill-conditioned to trust: the mean.
   }
+  return field;
+}
+
+void check_centers(const CorrectionProblem& pr) {
+  const std::size_t nc = pr.center_from.size();
+  if (pr.center_to.size() != nc) throw InvalidInput("detail correction: center lists differ in size");
+  if (pr.base_from.size() != pr.base_to.size()) throw InvalidInput("detail correction: base models differ in size");
+  for (std::uint32_t r : pr.outside_centers)
+    if (r >= nc) throw InvalidInput("detail correction: outside center row out of range");
+}
+
+}  // namespace
+
+std::vector<Vec3f> displace(std::span<const Vec3f> from, std::span<const Vec3f> to, std::span<const Vec3f> points,
+                            const CorrectionOptions& options, bool* fallback) {
+  const DisplacementField field = train(from, to, options);
+  if (fallback) *fallback = !field.rbf;
+  std::vector<Vec3f> out(points.begin(), points.end());
+  if (from.empty()) return out;
+  tbb::parallel_for(std::size_t(0), out.size(), [&](std::size_t i) {
+    out[i] = Vec3f(Vec3d(out[i]) + field.at(Vec3d(out[i])));
+  });
+  return out;
+}
+
+// --- the outside field ------------------------------------------------------------------------------
+
+namespace {
+
+constexpr int kBlockCells = 8;                  // cells per block edge
+constexpr int kBlockSide = kBlockCells + 1;     // corners per block edge (shared corners repeated)
+constexpr int kBlockCorners = kBlockSide * kBlockSide * kBlockSide;
+constexpr int kMaxLatticeCells = 512;           // per axis: at most 64^3 block pointers (2 MB)
+
+struct LatticeBlock {
+  std::array<Vec3f, kBlockCorners> value{};
+  std::array<std::atomic<std::uint8_t>, kBlockCorners> state{};  // 0 empty, 1 being written, 2 set
+};
+
+}  // namespace
+
+struct OutsideField::Impl {
+  DisplacementField field;
+  std::size_t centers = 0;
+  bool lattice = false;
+  Vec3d origin{};
+  double h = 1;
+  std::array<int, 3> cells{}, blocks{};
+  std::vector<std::atomic<LatticeBlock*>> grid;
+  mutable std::atomic<std::size_t> evaluated{0};
+
+  ~Impl() {
+    for (auto& b : grid) delete b.load();
+  }
+
+  LatticeBlock& block(std::size_t index) const {
+    auto& slot = const_cast<std::atomic<LatticeBlock*>&>(grid[index]);
+    LatticeBlock* b = slot.load(std::memory_order_acquire);
+    if (b) return *b;
+    auto fresh = std::make_unique<LatticeBlock>();
+    if (slot.compare_exchange_strong(b, fresh.get(), std::memory_order_acq_rel)) return *fresh.release();
+    return *b;  // another thread's block won
+  }
+
+  // The field at lattice corner (i, j, k), computed by the first thread that needs it.
+  Vec3f corner(LatticeBlock& b, int local, int i, int j, int k) const {
+    if (b.state[local].load(std::memory_order_acquire) == 2) return b.value[local];
+    const Vec3d pos{origin.x + i * h, origin.y + j * h, origin.z + k * h};
+    const Vec3f v(field.rbf->evaluate(pos));
+    std::uint8_t expected = 0;
+    if (b.state[local].compare_exchange_strong(expected, 1, std::memory_order_acq_rel)) {
+      b.value[local] = v;
+      b.state[local].store(2, std::memory_order_release);
+      evaluated.fetch_add(1, std::memory_order_relaxed);
+    }
+    return v;
+  }
+};
+
+OutsideField::OutsideField(const CorrectionProblem& pr, const CorrectionOptions& options, bool lattice)
+    : impl_(std::make_unique<Impl>()) {
+  check_centers(pr);
+  // The mapped vertices along the border of the outside parts (their neighbours) keep the seam closed;
+  // the base model's own change carries the face's change to the rest of the head. Base vertices
+  // nearer the seam than twice its center spacing are left out: there the seam's displacements rule,
+  // and two nearby centers with slightly different displacements would make the network ripple.
+  std::vector<Vec3f> from, to;
+  const std::size_t seam_budget = options.max_centers > options.max_base_centers
+                                      ? options.max_centers - options.max_base_centers
+                                      : options.max_centers / 2;
+  std::vector<std::uint32_t> seam(pr.outside_centers.begin(), pr.outside_centers.end());
+  std::sort(seam.begin(), seam.end());
+  seam.erase(std::unique(seam.begin(), seam.end()), seam.end());
+  for (std::size_t i = 0; i < std::min(seam.size(), seam_budget); ++i) {
+    const std::uint32_t r = seam[i * seam.size() / std::min(seam.size(), seam_budget)];
+    from.push_back(pr.center_from[r]);
+    to.push_back(pr.center_to[r]);
+  }
+  double spacing = 0;
+  if (from.size() >= 2) {
+    for (std::size_t i = 0; i < from.size(); ++i) {
+      float best = INFINITY;
+      for (std::size_t j = 0; j < from.size(); ++j)
+        if (j != i) best = std::min(best, squared_norm(from[i] - from[j]));
+      spacing += std::sqrt(double(best));
+    }
+    spacing /= double(from.size());
+  }
+  const std::size_t seam_count = from.size();
+  const std::size_t nb = pr.base_from.size();
+  const std::size_t step = std::max<std::size_t>(1, (nb + options.max_base_centers - 1) / std::max<std::size_t>(1, options.max_base_centers));
+  const float exclusion2 = float(4 * spacing * spacing);
+  for (std::size_t b = 0; b < nb; b += step) {
+    bool near = false;
+    for (std::size_t j = 0; j < seam_count && !near; ++j) near = squared_norm(pr.base_from[b] - from[j]) < exclusion2;
+    if (near) continue;
+    from.push_back(pr.base_from[b]);
+    to.push_back(pr.base_to[b]);
+  }
+  CorrectionOptions o = options;
+  o.max_centers = std::max(options.max_centers, from.size());
+  Impl& m = *impl_;
+  m.field = train(from, to, o);
+  m.centers = from.size();
+  if (!lattice || !m.field.rbf) return;
+
+  // The lattice: the centers' box extended by its largest extent on every side (the back of the head
+  // lies about one face depth behind the face and its border), cells a quarter of the seam spacing.
+  Box3f box;
+  for (const Vec3f& p : from) box.add(p);
+  Vec3d lo(box.lo), hi(box.hi);
+  const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+  if (!(extent > 0)) return;
+  lo = lo - Vec3d{extent, extent, extent};
+  hi = hi + Vec3d{extent, extent, extent};
+  const double size = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+  m.h = spacing > 0 ? spacing / 4 : size / kMaxLatticeCells;
+  m.h = std::max(m.h, size / kMaxLatticeCells);
+  m.origin = lo;
+  std::size_t total = 1;
+  for (int a = 0; a < 3; ++a) {
+    m.cells[a] = std::max(1, int(std::ceil((hi[a] - lo[a]) / m.h)));
+    m.blocks[a] = (m.cells[a] + kBlockCells - 1) / kBlockCells;
+    total *= std::size_t(m.blocks[a]);
+  }
+  m.grid = std::vector<std::atomic<LatticeBlock*>>(total);
+  m.lattice = true;
+}
+
+OutsideField::~OutsideField() = default;
+
+std::size_t OutsideField::centers() const { return impl_->centers; }
+
+std::size_t OutsideField::corners_evaluated() const { return impl_->evaluated.load(); }
+
+Vec3f OutsideField::move(const Vec3f& p) const {
+  const Impl& m = *impl_;
+  const Vec3d x(p);
+  if (!m.field.rbf) return Vec3f(x + m.field.mean);
+  int c[3];
+  double t[3];
+  bool inside = m.lattice;
+  for (int a = 0; a < 3 && inside; ++a) {
+    const double g = (x[a] - m.origin[a]) / m.h;
+    inside = g >= 0 && g < double(m.cells[a]);
+    if (!inside) break;
+    c[a] = std::min(int(g), m.cells[a] - 1);
+    t[a] = g - c[a];
+  }
+  if (!inside) return Vec3f(x + m.field.rbf->evaluate(x));
+  const std::size_t bi =
+      (std::size_t(c[2] / kBlockCells) * std::size_t(m.blocks[1]) + std::size_t(c[1] / kBlockCells)) * std::size_t(m.blocks[0]) +
+      std::size_t(c[0] / kBlockCells);
+  LatticeBlock& b = m.block(bi);
+  const int lx = c[0] % kBlockCells, ly = c[1] % kBlockCells, lz = c[2] % kBlockCells;
+  Vec3d d{};
+  for (int k = 0; k < 8; ++k) {
+    const int ox = k & 1, oy = (k >> 1) & 1, oz = k >> 2;
+    const int local = ((lz + oz) * kBlockSide + (ly + oy)) * kBlockSide + (lx + ox);
+    const double w = (ox ? t[0] : 1 - t[0]) * (oy ? t[1] : 1 - t[1]) * (oz ? t[2] : 1 - t[2]);
+    d += Vec3d(m.corner(b, local, c[0] + ox, c[1] + oy, c[2] + oz)) * w;
+  }
+  return Vec3f(x + d);
+}
+
+void OutsideField::move(std::span<Vec3f> points) const {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) points[i] = move(points[i]);
+  });
 }
 
 CorrectionResult correct_unmapped(const CorrectionProblem& pr, bool follow, const CorrectionOptions& options) {
   const std::size_t nu = pr.unmapped.size(), nc = pr.center_from.size();
   if (pr.cluster.size() != nu) throw InvalidInput("detail correction: cluster list does not match the unmapped vertices");
-  if (pr.center_to.size() != nc) throw InvalidInput("detail correction: center lists differ in size");
-  if (pr.base_from.size() != pr.base_to.size()) throw InvalidInput("detail correction: base models differ in size");
+  check_centers(pr);
   if (pr.cluster_start.empty() || pr.cluster_start.front() != 0 || pr.cluster_start.back() != pr.cluster_centers.size())
     throw InvalidInput("detail correction: cluster offsets do not cover the cluster centers");
   const std::size_t clusters = pr.cluster_start.size() - 1;
@@ -243,8 +430,6 @@ CorrectionResult correct_unmapped(const CorrectionProblem& pr, bool follow, cons
     if (pr.cluster_start[c] > pr.cluster_start[c + 1]) throw InvalidInput("detail correction: cluster offsets decrease");
   for (std::uint32_t r : pr.cluster_centers)
     if (r >= nc) throw InvalidInput("detail correction: cluster center row out of range");
-  for (std::uint32_t r : pr.outside_centers)
-    if (r >= nc) throw InvalidInput("detail correction: outside center row out of range");
 
   CorrectionResult result;
   result.positions.assign(pr.unmapped.begin(), pr.unmapped.end());
@@ -289,50 +474,12 @@ CorrectionResult correct_unmapped(const CorrectionProblem& pr, bool follow, cons
   }
 
   if (follow && !outside.empty()) {
-    // The outside field: the mapped vertices along the border of the outside parts (their neighbours),
-    // which keep the seam closed, and the base model's own change, which carries the face's change to
-    // the rest of the head. Base vertices nearer the seam than twice its center spacing are left out:
-    // there the seam's displacements rule, and two nearby centers with slightly different
-    // displacements would make the network ripple.
-    std::vector<Vec3f> from, to;
-    const std::size_t seam_budget = options.max_centers > options.max_base_centers
-                                        ? options.max_centers - options.max_base_centers
-                                        : options.max_centers / 2;
-    std::vector<std::uint32_t> seam(pr.outside_centers.begin(), pr.outside_centers.end());
-    std::sort(seam.begin(), seam.end());
-    seam.erase(std::unique(seam.begin(), seam.end()), seam.end());
-    for (std::size_t i = 0; i < std::min(seam.size(), seam_budget); ++i) {
-      const std::uint32_t r = seam[i * seam.size() / std::min(seam.size(), seam_budget)];
-      from.push_back(pr.center_from[r]);
-      to.push_back(pr.center_to[r]);
-    }
-    double spacing = 0;
-    if (from.size() >= 2) {
-      for (std::size_t i = 0; i < from.size(); ++i) {
-        float best = INFINITY;
-        for (std::size_t j = 0; j < from.size(); ++j)
-          if (j != i) best = std::min(best, squared_norm(from[i] - from[j]));
-        spacing += std::sqrt(double(best));
-      }
-      spacing /= double(from.size());
-    }
-    const std::size_t seam_count = from.size();
-    const std::size_t nb = pr.base_from.size();
-    const std::size_t step = std::max<std::size_t>(1, (nb + options.max_base_centers - 1) / std::max<std::size_t>(1, options.max_base_centers));
-    const float exclusion2 = float(4 * spacing * spacing);
-    for (std::size_t b = 0; b < nb; b += step) {
-      bool near = false;
-      for (std::size_t j = 0; j < seam_count && !near; ++j) near = squared_norm(pr.base_from[b] - from[j]) < exclusion2;
-      if (near) continue;
-      from.push_back(pr.base_from[b]);
-      to.push_back(pr.base_to[b]);
-    }
+    const OutsideField field(pr, options, outside.size() >= options.lattice_min_points);
     std::vector<Vec3f> points;
+    points.reserve(outside.size());
     for (std::uint32_t i : outside) points.push_back(pr.unmapped[i]);
-    CorrectionOptions o = options;
-    o.max_centers = std::max(options.max_centers, from.size());
-    const std::vector<Vec3f> moved = displace(from, to, points, o);
-    for (std::size_t k = 0; k < outside.size(); ++k) result.positions[outside[k]] = moved[k];
+    field.move(points);
+    for (std::size_t k = 0; k < outside.size(); ++k) result.positions[outside[k]] = points[k];
   }
   return result;
 }

@@ -14,6 +14,7 @@
 // the template (back of the head, ears, neck) are moved by one field trained on the base model's own
 // change plus the mapped vertices along their border, so that the seam stays closed.
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -72,6 +73,9 @@ struct CorrectionOptions {
   std::size_t max_centers = 1000;
   //! Centers of the outside field taken from the base model (the rest come from the seam).
   std::size_t max_base_centers = 600;
+  //! From this many outside vertices on, the outside field is sampled on a lattice and interpolated
+  //! (OutsideField); below, it is evaluated exactly at every vertex.
+  std::size_t lattice_min_points = 20000;
 };
 
 //! Moves `points` by the displacement field that takes each center from `from[i]` to `to[i]`
@@ -101,6 +105,42 @@ struct CorrectionResult {
   std::size_t clusters = 0;         //!< networks solved for holes
   std::size_t fallbacks = 0;        //!< of them, moved by their mean displacement only
   std::size_t outside = 0;          //!< outside vertices
+};
+
+//! The smooth field that moves the scan parts outside the template (used by correct_unmapped, and
+//! by a streaming reconstitution, which moves the outside vertices chunk by chunk). It is trained on
+//! the mapped vertices along the border of the outside parts (problem.outside_centers, which keep the
+//! seam closed) and on the base model's change (base_from -> base_to, which carries the face's change
+//! to the rest of the head). Only the centers and base models of `problem` are read; `unmapped` and
+//! `cluster` may be empty.
+//!
+//! With `lattice` set, move() samples the field lazily at the corners of a cubic lattice (edge a quarter
+//! of the seam centers' mean spacing, at most 512 cells along the centers' box extended by its size on
+//! every side) and interpolates trilinearly: the cost grows with the area the points cover instead of
+//! their number times the centers (a 17M-triangle head has about 7M outside vertices and 1,000 centers).
+//! Corners are computed once, by whichever thread needs them first, and are deterministic, so the
+//! result does not depend on the thread count or the order of the calls. Points beyond the lattice are
+//! evaluated exactly. A field with no change (a round trip) is zero everywhere, so the points stay
+//! exactly where they are.
+class OutsideField {
+ public:
+  //! \throw InvalidInput on inconsistent sizes, center rows out of range or non-finite centers.
+  OutsideField(const CorrectionProblem& problem, const CorrectionOptions& options, bool lattice);
+  ~OutsideField();
+  OutsideField(const OutsideField&) = delete;
+  OutsideField& operator=(const OutsideField&) = delete;
+
+  //! The moved position of an original position (output frame). Thread-safe.
+  Vec3f move(const Vec3f& p) const;
+  //! Moves every point in place, in parallel.
+  void move(std::span<Vec3f> points) const;
+  std::size_t centers() const;
+  //! Lattice corners computed so far (0 without a lattice).
+  std::size_t corners_evaluated() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 //! Places every unmapped vertex: hole clusters by their own networks (in parallel), outside vertices

@@ -927,10 +927,21 @@ namespace {
 
 //! What is wrong with a correction record of a subject with `vertex_count` vertices, `unmapped`
 //! unmapped ones and `domain_triangles` domain triangles (0 = unknown); empty when nothing is.
+std::string unmapped_row_problem(std::uint8_t covered, std::uint32_t cluster, std::uint64_t clusters, std::uint64_t row) {
+  if (covered > 1) return "unmapped_covered row " + std::to_string(row) + " is not 0 or 1";
+  if (cluster != CorrectionRecord::kOutside && cluster >= clusters)
+    return "unmapped_cluster row " + std::to_string(row) + " names a cluster out of range";
+  if ((cluster == CorrectionRecord::kOutside) == (covered == 1))
+    return "unmapped_cluster row " + std::to_string(row) + " disagrees with unmapped_covered";
+  return {};
+}
+
+//! What is wrong with a correction record (empty when nothing is). With `deferred`, the per-unmapped
+//! rows are not in the record (checked as they are written or read).
 std::string correction_problem(const CorrectionRecord& c, std::uint64_t vertex_count, std::uint64_t unmapped,
-                               std::uint64_t domain_triangles) {
+                               std::uint64_t domain_triangles, bool deferred = false) {
   const std::size_t centers = c.center_vertex.size();
-  if (c.unmapped_covered.size() != unmapped || c.unmapped_cluster.size() != unmapped)
+  if (!deferred && (c.unmapped_covered.size() != unmapped || c.unmapped_cluster.size() != unmapped))
     return "unmapped_covered/unmapped_cluster have " + std::to_string(c.unmapped_covered.size()) + "/" +
            std::to_string(c.unmapped_cluster.size()) + " rows, expected " + std::to_string(unmapped);
   if (c.center_position.size() != centers || c.center_tuple.size() != centers)
@@ -940,14 +951,9 @@ std::string correction_problem(const CorrectionRecord& c, std::uint64_t vertex_c
   for (std::size_t i = 1; i < c.cluster_start.size(); ++i)
     if (c.cluster_start[i] < c.cluster_start[i - 1]) return "cluster_start decreases at row " + std::to_string(i);
   const std::uint64_t clusters = c.cluster_start.size() - 1;
-  for (std::size_t i = 0; i < unmapped; ++i) {
-    if (c.unmapped_covered[i] > 1) return "unmapped_covered row " + std::to_string(i) + " is not 0 or 1";
-    const std::uint32_t k = c.unmapped_cluster[i];
-    if (k != CorrectionRecord::kOutside && k >= clusters)
-      return "unmapped_cluster row " + std::to_string(i) + " names a cluster out of range";
-    if ((k == CorrectionRecord::kOutside) == (c.unmapped_covered[i] == 1))
-      return "unmapped_cluster row " + std::to_string(i) + " disagrees with unmapped_covered";
-  }
+  for (std::size_t i = 0; i < (deferred ? 0 : unmapped); ++i)
+    if (std::string p = unmapped_row_problem(c.unmapped_covered[i], c.unmapped_cluster[i], clusters, i); !p.empty())
+      return p;
   for (std::uint32_t r : c.cluster_centers)
     if (r >= centers) return "cluster_centers holds a row out of range";
   for (std::uint32_t r : c.outside_centers)
@@ -1118,15 +1124,38 @@ void write_tuples(hid_t h, const char* triangle_name, const char* uvd_name, std:
   write_whole<float>(h, uvd_name, uvd.data(), tuples.size(), 3, b.at(object + "/" + uvd_name));
 }
 
-void write_correction_group(hid_t parent, const std::string& object, const CorrectionRecord& c, const OpenBank& b) {
+void write_correction_group(hid_t parent, const std::string& object, const CorrectionRecord& c, std::uint64_t unmapped,
+                            const OpenBank& b) {
   const auto at = [&](const char* name) { return b.at(object + "/" + name); };
   GroupHandle g = create_group(parent, "correction", b.at(object));
   const hid_t h = g.get();
   write_scalar_attribute<std::uint32_t>(h, "neighbours", c.neighbours, b.at(object));
-  write_whole<std::uint8_t>(h, "unmapped_covered", c.unmapped_covered.data(), c.unmapped_covered.size(), 1,
-                            at("unmapped_covered"));
-  write_whole<std::uint32_t>(h, "unmapped_cluster", c.unmapped_cluster.data(), c.unmapped_cluster.size(), 1,
-                             at("unmapped_cluster"));
+  if (c.unmapped_rows) {
+    // Made chunk by chunk, checked and written as they come.
+    DatasetHandle covered = create_dataset<std::uint8_t>(h, "unmapped_covered", unmapped, 1, false, at("unmapped_covered"));
+    DatasetHandle cluster = create_dataset<std::uint32_t>(h, "unmapped_cluster", unmapped, 1, false, at("unmapped_cluster"));
+    const std::uint64_t clusters = c.cluster_start.empty() ? 0 : c.cluster_start.size() - 1;
+    std::vector<std::uint8_t> cv;
+    std::vector<std::uint32_t> cl;
+    for (std::uint64_t first = 0; first < unmapped; first += kChunkRows) {
+      const std::size_t n = std::size_t(std::min<std::uint64_t>(kChunkRows, unmapped - first));
+      cv.assign(n, 0);
+      cl.assign(n, 0);
+      c.unmapped_rows(first, cv, cl);
+      for (std::size_t i = 0; i < n; ++i)
+        if (const std::string p = unmapped_row_problem(cv[i], cl[i], clusters, first + i); !p.empty())
+          throw InvalidInput(object + ": " + p);
+      write_rows<std::uint8_t>(covered.get(), first, n, 1, cv.data(), at("unmapped_covered"));
+      write_rows<std::uint32_t>(cluster.get(), first, n, 1, cl.data(), at("unmapped_cluster"));
+    }
+    covered.close(at("unmapped_covered"), "write");
+    cluster.close(at("unmapped_cluster"), "write");
+  } else {
+    write_whole<std::uint8_t>(h, "unmapped_covered", c.unmapped_covered.data(), c.unmapped_covered.size(), 1,
+                              at("unmapped_covered"));
+    write_whole<std::uint32_t>(h, "unmapped_cluster", c.unmapped_cluster.data(), c.unmapped_cluster.size(), 1,
+                               at("unmapped_cluster"));
+  }
   write_whole<std::uint64_t>(h, "cluster_start", c.cluster_start.data(), c.cluster_start.size(), 1,
                              at("cluster_start"));
   write_whole<std::uint32_t>(h, "cluster_centers", c.cluster_centers.data(), c.cluster_centers.size(), 1,
@@ -1141,14 +1170,26 @@ void write_correction_group(hid_t parent, const std::string& object, const Corre
 }
 
 //! Reads a correction group; its consistency is checked by the caller.
-CorrectionRecord read_correction_group(hid_t parent, const std::string& object, const OpenBank& b) {
+CorrectionRecord read_correction_group(hid_t parent, const std::string& object, const OpenBank& b,
+                                       CorrectionRows rows = CorrectionRows::Whole, std::uint64_t unmapped = 0) {
   GroupHandle g = open_group(parent, "correction", b.at(object));
   const hid_t h = g.get();
   const auto at = [&](const char* name) { return b.at(object + "/" + name); };
   CorrectionRecord c;
   c.neighbours = read_scalar_attribute<std::uint32_t>(h, "neighbours", b.at(object));
-  c.unmapped_covered = read_whole<std::uint8_t, std::uint8_t>(h, "unmapped_covered", 1, at("unmapped_covered"));
-  c.unmapped_cluster = read_whole<std::uint32_t, std::uint32_t>(h, "unmapped_cluster", 1, at("unmapped_cluster"));
+  if (rows == CorrectionRows::Whole) {
+    c.unmapped_covered = read_whole<std::uint8_t, std::uint8_t>(h, "unmapped_covered", 1, at("unmapped_covered"));
+    c.unmapped_cluster = read_whole<std::uint32_t, std::uint32_t>(h, "unmapped_cluster", 1, at("unmapped_cluster"));
+  } else {
+    for (const char* name : {"unmapped_covered", "unmapped_cluster"}) {
+      DatasetHandle ds = open_dataset(h, name, at(name));
+      const hsize_t n = std::string(name) == "unmapped_covered" ? dataset_rows<std::uint8_t>(ds.get(), 1, at(name))
+                                                                : dataset_rows<std::uint32_t>(ds.get(), 1, at(name));
+      if (n != unmapped)
+        throw StoreError(b.name + ": " + object + "/" + name + " has " + std::to_string(n) + " rows, expected " +
+                         std::to_string(unmapped) + " (damaged bank)");
+    }
+  }
   c.cluster_start = read_whole<std::uint64_t, std::uint64_t>(h, "cluster_start", 1, at("cluster_start"));
   c.cluster_centers = read_whole<std::uint32_t, std::uint32_t>(h, "cluster_centers", 1, at("cluster_centers"));
   c.outside_centers = read_whole<std::uint32_t, std::uint32_t>(h, "outside_centers", 1, at("outside_centers"));
@@ -1198,10 +1239,14 @@ void SubjectWriter::write_correction(const CorrectionRecord& c) {
   if (w.tuples != w.info.vertex_count)
     throw StoreError(w.subject() + ": write_correction before all " + std::to_string(w.info.vertex_count) +
                      " skin tuples were appended");
-  if (const std::string problem = correction_problem(c, w.info.vertex_count, w.unmapped_tuples, 0); !problem.empty())
+  if (c.unmapped_rows && (!c.unmapped_covered.empty() || !c.unmapped_cluster.empty()))
+    throw InvalidInput(w.subject() + ": correction data: both whole rows and a row function");
+  if (const std::string problem =
+          correction_problem(c, w.info.vertex_count, w.unmapped_tuples, 0, bool(c.unmapped_rows));
+      !problem.empty())
     throw InvalidInput(w.subject() + ": correction data: " + problem);
   try {
-    write_correction_group(w.group.get(), w.staging + "/correction", c, *w.bank);
+    write_correction_group(w.group.get(), w.staging + "/correction", c, w.unmapped_tuples, *w.bank);
   } catch (...) {
     w.failed = true;
     w.bank->seal();  // a failed write (full disk): nothing more may reach the file (OpenBank::seal)
@@ -1227,7 +1272,7 @@ void SubjectWriter::write_two_stage(const TwoStageRecord& t) {
     write_whole<float>(h, "vertices", floats(t.simplified.vertices), t.simplified.vertices.size(), 3, at("vertices"));
     write_whole<std::uint32_t>(h, "faces", indices(t.simplified.faces), t.simplified.faces.size(), 3, at("faces"));
     write_tuples(h, "triangle", "uvd", t.tuples, object, b);
-    write_correction_group(h, object + "/correction", t.correction, b);
+    write_correction_group(h, object + "/correction", t.correction, t.correction.unmapped_covered.size(), b);
   } catch (...) {
     w.failed = true;
     w.bank->seal();  // as in write_correction
@@ -1372,6 +1417,7 @@ struct SubjectReader::Impl {
   std::vector<Vec3f> base_vertices;
   std::vector<Tri> base_faces;
   DatasetHandle triangle, uvd, mapped, unmapped_vertex, unmapped_position, faces;
+  DatasetHandle correction_covered, correction_cluster;  // opened by the first read_correction_rows()
   std::uint64_t unmapped_count = 0;
   std::uint64_t domain_triangles = 0;  // triangles skin tuples may refer to, 0 when unknown
   std::uint64_t base_domain_triangles = 0;  // base faces * 4^domain_levels, 0 when unknown
@@ -1499,18 +1545,46 @@ void SubjectReader::read_unmapped(std::uint64_t first, std::span<std::uint32_t> 
       r.corrupt("unmapped/vertex", first + i, "vertex index out of range");
 }
 
-std::optional<CorrectionRecord> SubjectReader::read_correction() {
+std::optional<CorrectionRecord> SubjectReader::read_correction(CorrectionRows rows) {
   silence_hdf5_errors();
   Impl& r = *impl_;
   const OpenBank& b = *r.bank;
   const std::string object = r.object + "/correction";
   if (!link_exists(b.file.get(), object, b.at(object))) return std::nullopt;
   GroupHandle subject = open_group(b.file.get(), r.object, b.at(r.object));
-  CorrectionRecord c = read_correction_group(subject.get(), object, b);
-  if (const std::string problem = correction_problem(c, r.info.vertex_count, r.unmapped_count, r.domain_triangles);
+  CorrectionRecord c = read_correction_group(subject.get(), object, b, rows, r.unmapped_count);
+  if (const std::string problem = correction_problem(c, r.info.vertex_count, r.unmapped_count, r.domain_triangles,
+                                                     rows == CorrectionRows::Deferred);
       !problem.empty())
     throw StoreError(b.name + ": " + object + ": " + problem + " (damaged bank)");
   return c;
+}
+
+void SubjectReader::read_correction_rows(std::uint64_t first, std::span<std::uint8_t> covered,
+                                         std::span<std::uint32_t> cluster, std::uint64_t clusters) {
+  silence_hdf5_errors();
+  Impl& r = *impl_;
+  const OpenBank& b = *r.bank;
+  const std::string object = r.object + "/correction";
+  if (covered.size() != cluster.size())
+    throw StoreError(b.name + ": " + object + ": read_correction_rows with spans of different sizes");
+  if (first > r.unmapped_count || covered.size() > r.unmapped_count - first)
+    throw StoreError(b.name + ": " + object + ": rows [" + std::to_string(first) + ", " +
+                     std::to_string(first + covered.size()) + ") are outside its " + std::to_string(r.unmapped_count) +
+                     " unmapped rows");
+  if (covered.empty()) return;
+  if (!r.correction_covered) {
+    GroupHandle g = open_group(b.file.get(), object, b.at(object));
+    r.correction_covered = open_dataset(g.get(), "unmapped_covered", r.at("correction/unmapped_covered"));
+    r.correction_cluster = open_dataset(g.get(), "unmapped_cluster", r.at("correction/unmapped_cluster"));
+  }
+  read_rows<std::uint8_t>(r.correction_covered.get(), first, covered.size(), 1, covered.data(),
+                          r.at("correction/unmapped_covered"));
+  read_rows<std::uint32_t>(r.correction_cluster.get(), first, cluster.size(), 1, cluster.data(),
+                           r.at("correction/unmapped_cluster"));
+  for (std::size_t i = 0; i < covered.size(); ++i)
+    if (const std::string p = unmapped_row_problem(covered[i], cluster[i], clusters, first + i); !p.empty())
+      throw StoreError(b.name + ": " + object + ": " + p + " (damaged bank)");
 }
 
 std::optional<TwoStageRecord> SubjectReader::read_two_stage() {

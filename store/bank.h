@@ -13,6 +13,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -82,6 +83,18 @@ struct CorrectionRecord {
   std::vector<std::uint32_t> center_vertex;     //!< scan vertex index of each center, increasing
   std::vector<Vec3f> center_position;           //!< its original position, scan frame
   std::vector<SkinTuple> center_tuple;          //!< its skin tuple (mapped)
+  //! Instead of unmapped_covered / unmapped_cluster held whole (both left empty): a function that
+  //! fills their rows [first, first + covered.size()), called by write_correction for consecutive
+  //! ranges in increasing order, so that a capture of a large scan need not hold 5 bytes per
+  //! unmapped vertex.
+  std::function<void(std::uint64_t first, std::span<std::uint8_t> covered, std::span<std::uint32_t> cluster)>
+      unmapped_rows;
+};
+
+//! How read_correction() returns the per-unmapped-vertex rows.
+enum class CorrectionRows {
+  Whole,     //!< in unmapped_covered / unmapped_cluster
+  Deferred,  //!< left empty: read them in ranges with read_correction_rows()
 };
 
 //! Two-stage parameterization (paper 000 sections 4, 5.4-5.5; issue 4): the simplified model of the
@@ -159,7 +172,12 @@ class SubjectReader {
   void read_faces(std::uint64_t first, std::span<Tri> out);
   //! The correction data, or nothing for a subject stored without it (older banks).
   //! \throw StoreError when it is present but inconsistent with the subject (damaged bank).
-  std::optional<CorrectionRecord> read_correction();
+  std::optional<CorrectionRecord> read_correction(CorrectionRows rows = CorrectionRows::Whole);
+  //! Rows [first, first + covered.size()) of unmapped_covered / unmapped_cluster, each checked
+  //! against the record (a 0/1 flag, a cluster below `clusters` or kOutside, the two agreeing).
+  //! \throw StoreError on a range outside the rows, a checksum error or a row that fails its check.
+  void read_correction_rows(std::uint64_t first, std::span<std::uint8_t> covered, std::span<std::uint32_t> cluster,
+                            std::uint64_t clusters);
   //! The two-stage data, or nothing for a one-stage subject. \throw StoreError when inconsistent.
   std::optional<TwoStageRecord> read_two_stage();
 

@@ -155,6 +155,79 @@ TEST(CorrectUnmapped, HolesByTheirClustersOutsideByTheBaseChange) {
   EXPECT_THROW(correct_unmapped(pr, true, {}), InvalidInput);
 }
 
+// An outside-field problem: a seam ring (mapped vertices around a face) moved by smooth_move, and a
+// base sheet inside it moved the same way; the outside points lie on a patch of the half sphere
+// behind them, as densely as a scan's.
+struct OutsideCase {
+  std::vector<Vec3f> from, to, base_from, base_to, points;
+  std::vector<std::uint32_t> seam;
+  CorrectionProblem problem(bool moved) const {
+    CorrectionProblem pr;
+    pr.center_from = from;
+    pr.center_to = moved ? std::span<const Vec3f>(to) : std::span<const Vec3f>(from);
+    pr.outside_centers = seam;
+    pr.base_from = base_from;
+    pr.base_to = moved ? std::span<const Vec3f>(base_to) : std::span<const Vec3f>(base_from);
+    return pr;
+  }
+};
+
+OutsideCase outside_case(std::size_t points) {
+  OutsideCase c;
+  for (int i = 0; i < 200; ++i) {
+    const float a = 6.2831853f * float(i) / 200;
+    c.from.push_back({std::cos(a), std::sin(a), 0.f});
+    c.to.push_back(smooth_move(c.from.back()));
+    c.seam.push_back(std::uint32_t(i));
+  }
+  for (const Vec3f& p : sheet(12)) {
+    c.base_from.push_back(p * 0.6f);
+    c.base_to.push_back(smooth_move(p * 0.6f));
+  }
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  for (std::size_t i = 0; i < points; ++i) {
+    const float a = 0.6f * u(rng), b = 0.3f + 0.3f * u(rng);  // a patch of the back, densely sampled
+    c.points.push_back({std::cos(a) * std::cos(b), std::sin(a) * std::cos(b), -std::sin(b)});
+  }
+  return c;
+}
+
+TEST(OutsideField, LatticeMatchesTheExactFieldAndFollowsTheSeam) {
+  const OutsideCase c = outside_case(20000);
+  const OutsideField exact(c.problem(true), {}, false), lattice(c.problem(true), {}, true);
+  double worst = 0, largest = 0;
+  for (const Vec3f& p : c.points) {
+    const Vec3f e = exact.move(p), l = lattice.move(p);
+    worst = std::max(worst, double(norm(e - l)));
+    largest = std::max(largest, double(norm(e - p)));
+  }
+  EXPECT_GT(largest, 0.05);            // the field does move the points
+  EXPECT_LT(worst, 1e-3 * largest);    // and the lattice follows it closely
+  EXPECT_GT(lattice.corners_evaluated(), 0u);
+  EXPECT_LT(lattice.corners_evaluated(), c.points.size());  // fewer evaluations than points
+  EXPECT_EQ(exact.corners_evaluated(), 0u);
+  // At the seam the points go where the mapped vertices went.
+  for (std::size_t i = 0; i < c.from.size(); i += 17) EXPECT_LT(norm(lattice.move(c.from[i]) - c.to[i]), 2e-3f);
+}
+
+TEST(OutsideField, NoChangeMovesNothingAndTheResultDoesNotDependOnTheOrder) {
+  const OutsideCase c = outside_case(5000);
+  const OutsideField still(c.problem(false), {}, true);
+  for (const Vec3f& p : c.points) ASSERT_EQ(still.move(p), p);
+  // The parallel move (corners filled by whichever thread comes first) equals a serial move in reverse.
+  const OutsideField a(c.problem(true), {}, true), b(c.problem(true), {}, true);
+  std::vector<Vec3f> parallel = c.points;
+  a.move(parallel);
+  for (std::size_t i = c.points.size(); i-- > 0;) ASSERT_EQ(b.move(c.points[i]), parallel[i]) << i;
+}
+
+TEST(OutsideField, RejectsCenterRowsOutOfRange) {
+  OutsideCase c = outside_case(0);
+  c.seam.push_back(std::uint32_t(c.from.size()));
+  EXPECT_THROW(OutsideField(c.problem(true), {}, true), InvalidInput);
+}
+
 TEST(VertexRank, MatchesAPrefixCount) {
   for (std::uint64_t n : {1u, 63u, 64u, 65u, 511u, 512u, 513u, 5000u}) {
     VertexRank rank(n);
