@@ -13,6 +13,7 @@
 #include <atomic>
 #include <optional>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <string>
 
@@ -174,6 +175,7 @@ namespace {
 struct DisplacementField {
   std::optional<RbfInterpolator> rbf;
   Vec3d mean{};
+  bool zero = false;  // nothing moved: mean is zero, no network (not a fallback)
   Vec3d at(const Vec3d& p) const { return rbf ? rbf->evaluate(p) : mean; }
 };
 
@@ -203,6 +205,19 @@ DisplacementField train(std::span<const Vec3f> from, std::span<const Vec3f> to, 
     i = j;
   }
   field.mean = mean / double(centers.size());
+  // No center moved by more than the rounding of float positions (a round trip: the reconstituted
+  // centers differ from the stored ones by ~1e-10 of the diagonal): the field is zero, not a network
+  // fitted to rounding noise that would cost ~1,000 kernel evaluations per point.
+  double scale = 0;
+  for (const Vec3d& c : centers) scale = std::max({scale, std::abs(c.x), std::abs(c.y), std::abs(c.z)});
+  const double noise = 8 * double(std::numeric_limits<float>::epsilon()) * scale;
+  if (std::all_of(moves.begin(), moves.end(), [&](const Vec3d& m) {
+        return std::abs(m.x) <= noise && std::abs(m.y) <= noise && std::abs(m.z) <= noise;
+      })) {
+    field.mean = {};
+    field.zero = true;
+    return field;
+  }
   if (centers.size() > options.max_centers && options.max_centers >= 4) {
     // Evenly thinned; the sort order is spatial along x, so every part of the set keeps centers.
     std::vector<Vec3d> c2, m2;
@@ -244,7 +259,7 @@ void check_centers(const CorrectionProblem& pr) {
 std::vector<Vec3f> displace(std::span<const Vec3f> from, std::span<const Vec3f> to, std::span<const Vec3f> points,
                             const CorrectionOptions& options, bool* fallback) {
   const DisplacementField field = train(from, to, options);
-  if (fallback) *fallback = !field.rbf;
+  if (fallback) *fallback = !field.rbf && !field.zero;
   std::vector<Vec3f> out(points.begin(), points.end());
   if (from.empty()) return out;
   tbb::parallel_for(std::size_t(0), out.size(), [&](std::size_t i) {
@@ -355,7 +370,11 @@ OutsideField::OutsideField(const CorrectionProblem& pr, const CorrectionOptions&
   if (!lattice || !m.field.rbf) return;
 
   // The lattice: the centers' box extended by its largest extent on every side (the back of the head
-  // lies about one face depth behind the face and its border), cells a quarter of the seam spacing.
+  // lies about one face depth behind the face and its border), cells as large as the seam centers'
+  // mean spacing (the scale on which the field varies: the multiquadric's stiffness is the distance
+  // to the nearest other center). Measured against the exact field on igea and the 4M input
+  // transferred onto f26: at most 2e-4 of the diagonal (a quarter of the spacing gave 7e-5 but
+  // evaluated more corners than igea has outside vertices).
   Box3f box;
   for (const Vec3f& p : from) box.add(p);
   Vec3d lo(box.lo), hi(box.hi);
@@ -364,7 +383,7 @@ OutsideField::OutsideField(const CorrectionProblem& pr, const CorrectionOptions&
   lo = lo - Vec3d{extent, extent, extent};
   hi = hi + Vec3d{extent, extent, extent};
   const double size = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
-  m.h = spacing > 0 ? spacing / 4 : size / kMaxLatticeCells;
+  m.h = spacing > 0 ? spacing : size / kMaxLatticeCells;
   m.h = std::max(m.h, size / kMaxLatticeCells);
   m.origin = lo;
   std::size_t total = 1;

@@ -114,8 +114,8 @@ struct CorrectionResult {
 //! to the rest of the head). Only the centers and base models of `problem` are read; `unmapped` and
 //! `cluster` may be empty.
 //!
-//! With `lattice` set, move() samples the field lazily at the corners of a cubic lattice (edge a quarter
-//! of the seam centers' mean spacing, at most 512 cells along the centers' box extended by its size on
+//! With `lattice` set, move() samples the field lazily at the corners of a cubic lattice (edge the
+//! seam centers' mean spacing, at most 512 cells along the centers' box extended by its size on
 //! every side) and interpolates trilinearly: the cost grows with the area the points cover instead of
 //! their number times the centers (a 17M-triangle head has about 7M outside vertices and 1,000 centers).
 //! Corners are computed once, by whichever thread needs them first, and are deterministic, so the
