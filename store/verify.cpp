@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <set>
 
 #include "store/bank.h"
@@ -32,6 +33,25 @@ std::string message_of(const std::exception& e) { return e.what(); }
 
 // --- facts gathered about one subject while its datasets are read -----------------------------
 
+//! What is learnt of one correction group (docs/bank-format.md "Detail correction") while it is read.
+struct CorrectionFacts {
+  std::uint64_t centers = 0;  //!< rows of center_vertex (= of every center_* dataset)
+  bool centers_ok = false;
+  std::int64_t last_center_vertex = -1;
+  std::uint64_t cluster_centers = 0;  //!< rows of cluster_centers (= the last cluster_start offset)
+  bool cluster_centers_ok = false;
+  std::uint64_t clusters = 0;  //!< rows of cluster_start - 1
+  bool clusters_ok = false;
+  std::uint64_t last_start = 0;        //!< cluster_start's last value read
+  std::vector<std::uint8_t> covered;  //!< unmapped_covered, as read
+  bool covered_ok = false;
+};
+
+//! The two correction groups a subject can have: its own (centers are scan vertices, their tuples on
+//! the domain skin/triangle indexes) and the simplified model's of a two-stage subject (centers are
+//! simplified vertices, their tuples on the base model's domain, like two_stage/triangle).
+enum CorrectionScope { kScanCorrection = 0, kSimplifiedCorrection = 1 };
+
 struct SubjectFacts {
   std::string id;
   std::string group;  //!< "/subjects/<id>"
@@ -40,11 +60,24 @@ struct SubjectFacts {
   std::uint64_t template_faces = 0;  //!< 0 when the template could not be read
   std::uint64_t base_vertices = 0;
   bool base_vertices_ok = false;
-  std::uint64_t domain_triangles = 0;  //!< 0 when unknown (base faces unreadable)
+  std::uint64_t base_domain_triangles = 0;  //!< base faces * 4^domain_levels, 0 when unknown
+  //! What skin/triangle indexes: the base model's domain, or for a two-stage subject the simplified
+  //! model's (its faces * 4^levels); 0 when unknown.
+  std::uint64_t domain_triangles = 0;
   std::vector<bool> unmapped;          //!< per scan vertex, from skin/triangle
   bool unmapped_known = false;         //!< skin/triangle was read whole and matched vertex_count
   std::uint64_t mapped_rows = 0;
   std::int64_t last_unmapped_vertex = -1;
+  // two_stage/ (optional)
+  bool two_stage = false;               //!< the subject has a two_stage group
+  std::uint32_t two_stage_levels = 0;   //!< its attribute levels
+  bool two_stage_levels_ok = false;     //!< read and in [0, 3]
+  std::uint64_t simplified_vertices = 0;  //!< rows of two_stage/vertices
+  bool simplified_vertices_ok = false;
+  std::vector<bool> simplified_unmapped;  //!< per simplified vertex, from two_stage/triangle
+  std::uint64_t simplified_unmapped_count = 0;
+  bool simplified_unmapped_known = false;
+  CorrectionFacts correction[2];  //!< indexed by CorrectionScope
 };
 
 //! Collects the problems of one dataset, at most `limit` of them in full.
@@ -80,22 +113,34 @@ class DatasetProblems {
 
 // --- the known per-subject datasets (docs/bank-format.md) ----------------------------------------
 
-enum class Element { U8, U32, F32 };
+enum class Element { U8, U32, U64, F32 };
 
-std::size_t element_size(Element e) { return e == Element::U8 ? 1 : 4; }
+std::size_t element_size(Element e) { return e == Element::U8 ? 1 : e == Element::U64 ? 8 : 4; }
 hid_t memory_type(Element e) {
   switch (e) {
     case Element::U8:
       return H5T_NATIVE_UINT8;
     case Element::U32:
       return H5T_NATIVE_UINT32;
+    case Element::U64:
+      return H5T_NATIVE_UINT64;
     case Element::F32:
       return H5T_NATIVE_FLOAT;
   }
   return H5T_NATIVE_UINT8;
 }
 const char* element_name(Element e) {
-  return e == Element::U8 ? "uint8" : e == Element::U32 ? "uint32" : "float32";
+  switch (e) {
+    case Element::U8:
+      return "uint8";
+    case Element::U32:
+      return "uint32";
+    case Element::U64:
+      return "uint64";
+    case Element::F32:
+      return "float32";
+  }
+  return "?";
 }
 
 //! One block of rows as read: `rows` rows of `cols` elements, row-major.
@@ -113,10 +158,15 @@ struct Block {
 //! A known dataset of a subject: what it holds and what must hold of it. expected_rows returns -1
 //! when the facts needed are not known (an attribute or an earlier dataset was unreadable).
 struct SubjectDataset {
+  //! The optional group (relative to /subjects/<id>) the dataset belongs to: without that group the
+  //! entry is skipped (subjects written before it existed, one-stage subjects); with it, the dataset
+  //! must be there. nullptr for the datasets every subject has.
+  const char* optional_group;
   const char* name;  //!< relative to /subjects/<id>
   Element element;
   int cols;
   std::int64_t (*expected_rows)(const SubjectFacts&);
+  const char* rows_rule;  //!< where expected_rows comes from, for the message (nullptr: no rule)
   //! Checks one block (called for every block that read without error).
   void (*check)(SubjectFacts&, const Block&, DatasetProblems&);
   //! After the last block, with rows = the dataset's rows and complete = every block read and the
@@ -163,16 +213,206 @@ void check_indices_below(const Block& b, std::uint64_t limit, const char* what, 
 
 void no_finish(SubjectFacts&, std::uint64_t, bool, DatasetProblems&) {}
 
-//! The table: read in this order (skin/triangle before the datasets checked against it).
+//! Finite values in every row (positions, and the uvd of correction centers, which are all mapped).
+void check_all_finite(SubjectFacts&, const Block& b, DatasetProblems& p) { check_finite_rows(b, p, nullptr); }
+
+//! The domain a scope's tuples are on, for messages.
+std::string skin_domain_name(const SubjectFacts& f) {
+  return f.two_stage ? "the simplified model's domain's" : "the domain's";
+}
+
+// --- two_stage/ (optional): the simplified model and its tuples on the base model's domain -------
+
+std::int64_t rows_simplified(const SubjectFacts& f) {
+  return f.simplified_vertices_ok ? std::int64_t(f.simplified_vertices) : -1;
+}
+
+void finish_simplified_vertices(SubjectFacts& f, std::uint64_t rows, bool complete, DatasetProblems&) {
+  f.simplified_vertices = rows;
+  f.simplified_vertices_ok = complete;
+}
+
+void check_simplified_faces(SubjectFacts& f, const Block& b, DatasetProblems& p) {
+  if (f.simplified_vertices_ok) check_indices_below(b, f.simplified_vertices, "simplified vertices (two_stage/vertices)", p);
+}
+
+void finish_simplified_faces(SubjectFacts& f, std::uint64_t rows, bool complete, DatasetProblems& p) {
+  if (rows == 0 && complete) p.add("the simplified model has no faces");
+  // The subject's skin is on the simplified model's domain: its faces * 4^levels triangles.
+  if (complete && f.two_stage_levels_ok) f.domain_triangles = rows << (2 * f.two_stage_levels);
+}
+
+void check_simplified_triangle(SubjectFacts& f, const Block& b, DatasetProblems& p) {
+  const std::uint32_t* t = b.as<std::uint32_t>();
+  if (f.simplified_unmapped.size() < b.first + b.rows) f.simplified_unmapped.resize(b.first + b.rows, false);
+  for (std::size_t i = 0; i < b.rows; ++i) {
+    const std::uint64_t row = b.first + i;
+    if (t[i] == SkinTuple::kUnmapped) {
+      f.simplified_unmapped[row] = true;
+      ++f.simplified_unmapped_count;
+    } else if (f.base_domain_triangles > 0 && t[i] >= f.base_domain_triangles) {
+      p.row(row, "base-domain triangle " + std::to_string(t[i]) + " is not below the base model's domain's " +
+                     std::to_string(f.base_domain_triangles) + " triangles");
+    }
+  }
+}
+
+void finish_simplified_triangle(SubjectFacts& f, std::uint64_t, bool complete, DatasetProblems&) {
+  f.simplified_unmapped_known = complete;
+}
+
+void check_simplified_uvd(SubjectFacts& f, const Block& b, DatasetProblems& p) {
+  // Unmapped simplified vertices hold no tuple (placed by the simplified model's detail correction).
+  check_finite_rows(b, p, f.simplified_unmapped_known ? &f.simplified_unmapped : nullptr);
+}
+
+// --- correction/ and two_stage/correction/ (optional): detail correction ------------------------
+// The conditions are those SubjectReader::read_correction and read_two_stage check (bank.cpp's
+// correction_problem), reported per row.
+
+template <int S>
+std::int64_t scope_vertices(const SubjectFacts& f) {
+  if constexpr (S == kScanCorrection) return f.info_ok ? std::int64_t(f.info.vertex_count) : -1;
+  return rows_simplified(f);
+}
+template <int S>
+const char* scope_vertices_name() {
+  return S == kScanCorrection ? "scan vertices (vertex_count)" : "simplified vertices (two_stage/vertices)";
+}
+//! Rows of unmapped_*: the unmapped scan vertices (K = vertex_count - mapped_count, also the rows of
+//! unmapped/*), or the simplified vertices two_stage/triangle leaves unmapped.
+template <int S>
+std::int64_t rows_scope_unmapped(const SubjectFacts& f) {
+  if constexpr (S == kScanCorrection) return rows_unmapped(f);
+  return f.simplified_unmapped_known ? std::int64_t(f.simplified_unmapped_count) : -1;
+}
+template <int S>
+std::int64_t rows_centers(const SubjectFacts& f) {
+  const CorrectionFacts& c = f.correction[S];
+  return c.centers_ok ? std::int64_t(c.centers) : -1;
+}
+
+template <int S>
+void check_center_vertex(SubjectFacts& f, const Block& b, DatasetProblems& p) {
+  CorrectionFacts& c = f.correction[S];
+  const std::int64_t limit = scope_vertices<S>(f);
+  const std::uint32_t* v = b.as<std::uint32_t>();
+  for (std::size_t i = 0; i < b.rows; ++i) {
+    const std::uint64_t row = b.first + i;
+    if (limit >= 0 && std::int64_t(v[i]) >= limit)
+      p.row(row, "vertex " + std::to_string(v[i]) + " is not below the " + std::to_string(limit) + " " +
+                     scope_vertices_name<S>());
+    else if (std::int64_t(v[i]) <= c.last_center_vertex)
+      p.row(row, "vertex " + std::to_string(v[i]) + " does not increase");
+    c.last_center_vertex = std::max<std::int64_t>(c.last_center_vertex, v[i]);
+  }
+}
+template <int S>
+void finish_center_vertex(SubjectFacts& f, std::uint64_t rows, bool complete, DatasetProblems&) {
+  f.correction[S].centers = rows;
+  f.correction[S].centers_ok = complete;
+}
+
+template <int S>
+void check_center_triangle(SubjectFacts& f, const Block& b, DatasetProblems& p) {
+  const std::uint64_t domain = S == kScanCorrection ? f.domain_triangles : f.base_domain_triangles;
+  const std::string domain_name = S == kScanCorrection ? skin_domain_name(f) : "the base model's domain's";
+  const std::uint32_t* t = b.as<std::uint32_t>();
+  for (std::size_t i = 0; i < b.rows; ++i) {
+    if (t[i] == SkinTuple::kUnmapped)
+      p.row(b.first + i, "is unmapped (0xffffffff), but every center has a skin tuple");
+    else if (domain > 0 && t[i] >= domain)
+      p.row(b.first + i, "domain triangle " + std::to_string(t[i]) + " is not below " + domain_name + " " +
+                             std::to_string(domain) + " triangles");
+  }
+}
+
+template <int S>
+void check_center_rows(SubjectFacts& f, const Block& b, DatasetProblems& p) {
+  const CorrectionFacts& c = f.correction[S];
+  if (c.centers_ok) check_indices_below(b, c.centers, "centers (rows of center_vertex)", p);
+}
+template <int S>
+void finish_cluster_centers(SubjectFacts& f, std::uint64_t rows, bool complete, DatasetProblems&) {
+  f.correction[S].cluster_centers = rows;
+  f.correction[S].cluster_centers_ok = complete;
+}
+
+//! cluster_start: the CSR offsets of the clusters' ranges in cluster_centers.
+template <int S>
+void check_cluster_start(SubjectFacts& f, const Block& b, DatasetProblems& p) {
+  CorrectionFacts& c = f.correction[S];
+  const std::uint64_t* x = b.as<std::uint64_t>();
+  for (std::size_t i = 0; i < b.rows; ++i) {
+    const std::uint64_t row = b.first + i;
+    if (row == 0 && x[i] != 0)
+      p.row(row, "the first offset is " + std::to_string(x[i]) + ", not 0");
+    else if (row > 0 && x[i] < c.last_start)
+      p.row(row, "offset " + std::to_string(x[i]) + " is below the previous one, " + std::to_string(c.last_start));
+    else if (c.cluster_centers_ok && x[i] > c.cluster_centers)
+      p.row(row, "offset " + std::to_string(x[i]) + " is past the end of cluster_centers (" +
+                     std::to_string(c.cluster_centers) + " rows)");
+    c.last_start = x[i];
+  }
+}
+template <int S>
+void finish_cluster_start(SubjectFacts& f, std::uint64_t rows, bool complete, DatasetProblems& p) {
+  CorrectionFacts& c = f.correction[S];
+  if (!complete) return;
+  if (rows == 0) {
+    p.add("is empty; it holds one offset per hole cluster and the end of cluster_centers");
+    return;
+  }
+  if (c.cluster_centers_ok && c.last_start != c.cluster_centers)
+    p.add("ends at " + std::to_string(c.last_start) + ", not at the " + std::to_string(c.cluster_centers) +
+          " rows of cluster_centers");
+  c.clusters = rows - 1;
+  c.clusters_ok = true;
+}
+
+template <int S>
+void check_unmapped_covered(SubjectFacts& f, const Block& b, DatasetProblems& p) {
+  CorrectionFacts& c = f.correction[S];
+  const std::uint8_t* m = b.as<std::uint8_t>();
+  if (c.covered.size() < b.first + b.rows) c.covered.resize(b.first + b.rows, 0);
+  for (std::size_t i = 0; i < b.rows; ++i) {
+    c.covered[b.first + i] = m[i];
+    if (m[i] > 1) p.row(b.first + i, "flag " + std::to_string(m[i]) + " is neither 0 nor 1");
+  }
+}
+template <int S>
+void finish_unmapped_covered(SubjectFacts& f, std::uint64_t, bool complete, DatasetProblems&) {
+  f.correction[S].covered_ok = complete;
+}
+
+template <int S>
+void check_unmapped_cluster(SubjectFacts& f, const Block& b, DatasetProblems& p) {
+  const CorrectionFacts& c = f.correction[S];
+  const std::uint32_t* k = b.as<std::uint32_t>();
+  for (std::size_t i = 0; i < b.rows; ++i) {
+    const std::uint64_t row = b.first + i;
+    const bool outside = k[i] == CorrectionRecord::kOutside;
+    if (!outside && c.clusters_ok && k[i] >= c.clusters) {
+      p.row(row, "cluster " + std::to_string(k[i]) + " is neither below the " + std::to_string(c.clusters) +
+                     " clusters (rows of cluster_start - 1) nor 0xffffffff (outside)");
+    } else if (c.covered_ok && row < c.covered.size() && c.covered[row] <= 1 && outside == (c.covered[row] == 1)) {
+      p.row(row, outside ? std::string("is 0xffffffff (outside), but unmapped_covered says covered (a hole)")
+                         : "cluster " + std::to_string(k[i]) + " is a hole cluster, but unmapped_covered says outside");
+    }
+  }
+}
+
+//! The table: read in this order (a dataset after those its checks depend on: base/faces and
+//! two_stage/faces before skin/triangle, which indexes their domain; center_vertex and cluster_centers
+//! before the datasets indexing them).
 const SubjectDataset kSubjectDatasets[] = {
-    {"base/vertices", Element::F32, 3, rows_any,
-     [](SubjectFacts&, const Block& b, DatasetProblems& p) { check_finite_rows(b, p, nullptr); },
+    {nullptr, "base/vertices", Element::F32, 3, rows_any, nullptr, check_all_finite,
      [](SubjectFacts& f, std::uint64_t rows, bool complete, DatasetProblems& p) {
        f.base_vertices = rows;
        f.base_vertices_ok = complete;
        if (rows < 3) p.add("the base model has " + std::to_string(rows) + " vertices");
      }},
-    {"base/faces", Element::U32, 3, rows_base_faces,
+    {nullptr, "base/faces", Element::U32, 3, rows_base_faces, "template faces * 4^base_loop_levels",
      [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
        if (f.base_vertices_ok) check_indices_below(b, f.base_vertices, "base vertices", p);
      },
@@ -182,9 +422,33 @@ const SubjectDataset kSubjectDatasets[] = {
          p.add("domain_levels " + std::to_string(f.info.domain_levels) + " is implausible");
          return;
        }
-       f.domain_triangles = rows << (2 * f.info.domain_levels);
+       f.base_domain_triangles = rows << (2 * f.info.domain_levels);
+       if (!f.two_stage) f.domain_triangles = f.base_domain_triangles;
      }},
-    {"skin/triangle", Element::U32, 1, rows_vertex_count,
+    {"two_stage", "two_stage/vertices", Element::F32, 3, rows_any, nullptr, check_all_finite, finish_simplified_vertices},
+    {"two_stage", "two_stage/faces", Element::U32, 3, rows_any, nullptr, check_simplified_faces, finish_simplified_faces},
+    {"two_stage", "two_stage/triangle", Element::U32, 1, rows_simplified, "rows of two_stage/vertices", check_simplified_triangle,
+     finish_simplified_triangle},
+    {"two_stage", "two_stage/uvd", Element::F32, 3, rows_simplified, "rows of two_stage/vertices", check_simplified_uvd, no_finish},
+    {"two_stage", "two_stage/correction/center_vertex", Element::U32, 1, rows_any, nullptr,
+     check_center_vertex<kSimplifiedCorrection>, finish_center_vertex<kSimplifiedCorrection>},
+    {"two_stage", "two_stage/correction/center_position", Element::F32, 3, rows_centers<kSimplifiedCorrection>, "rows of center_vertex",
+     check_all_finite, no_finish},
+    {"two_stage", "two_stage/correction/center_triangle", Element::U32, 1, rows_centers<kSimplifiedCorrection>, "rows of center_vertex",
+     check_center_triangle<kSimplifiedCorrection>, no_finish},
+    {"two_stage", "two_stage/correction/center_uvd", Element::F32, 3, rows_centers<kSimplifiedCorrection>, "rows of center_vertex",
+     check_all_finite, no_finish},
+    {"two_stage", "two_stage/correction/cluster_centers", Element::U32, 1, rows_any, nullptr,
+     check_center_rows<kSimplifiedCorrection>, finish_cluster_centers<kSimplifiedCorrection>},
+    {"two_stage", "two_stage/correction/outside_centers", Element::U32, 1, rows_any, nullptr,
+     check_center_rows<kSimplifiedCorrection>, no_finish},
+    {"two_stage", "two_stage/correction/cluster_start", Element::U64, 1, rows_any, nullptr,
+     check_cluster_start<kSimplifiedCorrection>, finish_cluster_start<kSimplifiedCorrection>},
+    {"two_stage", "two_stage/correction/unmapped_covered", Element::U8, 1, rows_scope_unmapped<kSimplifiedCorrection>, "unmapped rows of two_stage/triangle",
+     check_unmapped_covered<kSimplifiedCorrection>, finish_unmapped_covered<kSimplifiedCorrection>},
+    {"two_stage", "two_stage/correction/unmapped_cluster", Element::U32, 1,
+     rows_scope_unmapped<kSimplifiedCorrection>, "unmapped rows of two_stage/triangle", check_unmapped_cluster<kSimplifiedCorrection>, no_finish},
+    {nullptr, "skin/triangle", Element::U32, 1, rows_vertex_count, "attribute vertex_count",
      [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
        const std::uint32_t* t = b.as<std::uint32_t>();
        // Grown with the rows actually read, never from an attribute (which may be damaged).
@@ -197,7 +461,7 @@ const SubjectDataset kSubjectDatasets[] = {
          }
          ++f.mapped_rows;
          if (f.domain_triangles > 0 && t[i] >= f.domain_triangles)
-           p.row(row, "domain triangle " + std::to_string(t[i]) + " is not below the domain's " +
+           p.row(row, "domain triangle " + std::to_string(t[i]) + " is not below " + skin_domain_name(f) + " " +
                           std::to_string(f.domain_triangles) + " triangles");
        }
      },
@@ -207,7 +471,7 @@ const SubjectDataset kSubjectDatasets[] = {
          p.add(std::to_string(f.mapped_rows) + " rows are mapped but attribute mapped_count is " +
                std::to_string(f.info.mapped_count));
      }},
-    {"skin/mapped", Element::U8, 1, rows_vertex_count,
+    {nullptr, "skin/mapped", Element::U8, 1, rows_vertex_count, "attribute vertex_count",
      [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
        const std::uint8_t* m = b.as<std::uint8_t>();
        for (std::size_t i = 0; i < b.rows; ++i) {
@@ -220,13 +484,13 @@ const SubjectDataset kSubjectDatasets[] = {
        }
      },
      no_finish},
-    {"skin/uvd", Element::F32, 3, rows_vertex_count,
+    {nullptr, "skin/uvd", Element::F32, 3, rows_vertex_count, "attribute vertex_count",
      [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
        // Unmapped rows hold no tuple (stored as written); the mapped ones must be finite numbers.
        check_finite_rows(b, p, f.unmapped_known ? &f.unmapped : nullptr);
      },
      no_finish},
-    {"unmapped/vertex", Element::U32, 1, rows_unmapped,
+    {nullptr, "unmapped/vertex", Element::U32, 1, rows_unmapped, "vertex_count - mapped_count",
      [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
        const std::uint32_t* v = b.as<std::uint32_t>();
        for (std::size_t i = 0; i < b.rows; ++i) {
@@ -244,13 +508,30 @@ const SubjectDataset kSubjectDatasets[] = {
        }
      },
      no_finish},
-    {"unmapped/position", Element::F32, 3, rows_unmapped,
-     [](SubjectFacts&, const Block& b, DatasetProblems& p) { check_finite_rows(b, p, nullptr); }, no_finish},
-    {"faces", Element::U32, 3, rows_triangles,
+    {nullptr, "unmapped/position", Element::F32, 3, rows_unmapped, "vertex_count - mapped_count", check_all_finite, no_finish},
+    {nullptr, "faces", Element::U32, 3, rows_triangles, "attribute triangle_count",
      [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
        if (f.info_ok) check_indices_below(b, f.info.vertex_count, "scan vertices (vertex_count)", p);
      },
      no_finish},
+    {"correction", "correction/center_vertex", Element::U32, 1, rows_any, nullptr, check_center_vertex<kScanCorrection>,
+     finish_center_vertex<kScanCorrection>},
+    {"correction", "correction/center_position", Element::F32, 3, rows_centers<kScanCorrection>, "rows of center_vertex", check_all_finite,
+     no_finish},
+    {"correction", "correction/center_triangle", Element::U32, 1, rows_centers<kScanCorrection>, "rows of center_vertex",
+     check_center_triangle<kScanCorrection>, no_finish},
+    {"correction", "correction/center_uvd", Element::F32, 3, rows_centers<kScanCorrection>, "rows of center_vertex", check_all_finite,
+     no_finish},
+    {"correction", "correction/cluster_centers", Element::U32, 1, rows_any, nullptr, check_center_rows<kScanCorrection>,
+     finish_cluster_centers<kScanCorrection>},
+    {"correction", "correction/outside_centers", Element::U32, 1, rows_any, nullptr, check_center_rows<kScanCorrection>,
+     no_finish},
+    {"correction", "correction/cluster_start", Element::U64, 1, rows_any, nullptr, check_cluster_start<kScanCorrection>,
+     finish_cluster_start<kScanCorrection>},
+    {"correction", "correction/unmapped_covered", Element::U8, 1, rows_scope_unmapped<kScanCorrection>, "vertex_count - mapped_count, the rows of unmapped/vertex",
+     check_unmapped_covered<kScanCorrection>, finish_unmapped_covered<kScanCorrection>},
+    {"correction", "correction/unmapped_cluster", Element::U32, 1, rows_scope_unmapped<kScanCorrection>, "vertex_count - mapped_count, the rows of unmapped/vertex",
+     check_unmapped_cluster<kScanCorrection>, no_finish},
 };
 
 // --- reading ------------------------------------------------------------------------------------
@@ -323,6 +604,10 @@ class Verifier {
 
   void verify_subject(const std::string& id, std::uint64_t template_faces);
   void verify_known(SubjectFacts& facts, const SubjectDataset& spec);
+  //! Whether the subject has the link `name` ("two_stage/correction": relative to /subjects/<id>).
+  bool has_group(const SubjectFacts& f, const std::string& name);
+  //! The scalar integer attribute `name` of a subject's group, or nothing (problem reported).
+  std::optional<std::uint32_t> uint32_attribute(const SubjectFacts& f, const char* group, const char* name);
   void walk(hid_t group, const std::string& path, int depth);
   void verify_generic(const std::string& path);
   //! Rows and plausibility of a dataset; false (problem reported) when it cannot be read.
@@ -404,7 +689,60 @@ void Verifier::verify_subject(const std::string& id, std::uint64_t template_face
   } catch (const Error& e) {
     report_.problems.push_back({id, f.group, "attributes: " + message_of(e)});
   }
+  // The optional groups' attributes, as SubjectReader reads them.
+  f.two_stage = has_group(f, "two_stage");
+  if (f.two_stage) {
+    if (const auto levels = uint32_attribute(f, "two_stage", "levels")) {
+      if (*levels > 3)
+        report_.problems.push_back({id, f.group + "/two_stage", "attribute levels " + std::to_string(*levels) +
+                                                                    " is outside [0, 3]"});
+      else
+        f.two_stage_levels = *levels, f.two_stage_levels_ok = true;
+    }
+    if (has_group(f, "two_stage/correction")) uint32_attribute(f, "two_stage/correction", "neighbours");
+  }
+  if (has_group(f, "correction")) uint32_attribute(f, "correction", "neighbours");
   for (const SubjectDataset& spec : kSubjectDatasets) verify_known(f, spec);
+}
+
+bool Verifier::has_group(const SubjectFacts& f, const std::string& name) {
+  // Link by link: H5Lexists fails (rather than answering no) when an intermediate link is missing.
+  std::string path = f.group;
+  bool present = H5Lexists(file_.get(), path.c_str(), H5P_DEFAULT) > 0;
+  for (std::size_t start = 0; present && start < name.size();) {
+    const std::size_t end = std::min(name.find('/', start), name.size());
+    path += "/" + name.substr(start, end - start);
+    present = H5Lexists(file_.get(), path.c_str(), H5P_DEFAULT) > 0;
+    start = end + 1;
+  }
+  H5Eclear2(H5E_DEFAULT);
+  return present;
+}
+
+std::optional<std::uint32_t> Verifier::uint32_attribute(const SubjectFacts& f, const char* group, const char* name) {
+  const std::string object = f.group + "/" + group;
+  const Where where = at(object);
+  const std::string what = std::string("read attribute '") + name + "' of";
+  try {
+    if (check_tri(H5Aexists_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT), where, what.c_str()) == 0) {
+      report_.problems.push_back({f.id, object, std::string("attribute ") + name + " is missing"});
+      return std::nullopt;
+    }
+    AttributeHandle attr(H5Aopen_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT, H5P_DEFAULT), where,
+                         what.c_str());
+    TypeHandle type(H5Aget_type(attr.get()), where, what.c_str());
+    DataspaceHandle space(H5Aget_space(attr.get()), where, what.c_str());
+    if (H5Tget_class(type.get()) != H5T_INTEGER || H5Sget_simple_extent_npoints(space.get()) != 1) {
+      report_.problems.push_back({f.id, object, std::string("attribute ") + name + " is not a single integer"});
+      return std::nullopt;
+    }
+    std::uint32_t value = 0;
+    check(H5Aread(attr.get(), H5T_NATIVE_UINT32, &value), where, what.c_str());
+    return value;
+  } catch (const StoreError& e) {
+    report_.problems.push_back({f.id, object, message_of(e)});
+    return std::nullopt;
+  }
 }
 
 bool Verifier::extent(hid_t dataset, const std::string& object, std::vector<hsize_t>& dims,
@@ -433,6 +771,7 @@ bool Verifier::extent(hid_t dataset, const std::string& object, std::vector<hsiz
 }
 
 void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
+  if (spec.optional_group && !has_group(f, spec.optional_group)) return;
   const std::string object = f.group + "/" + spec.name;
   read_.insert(object);
   DatasetProblems problems(report_, f.id, object, options_.problems_per_dataset);
@@ -468,8 +807,8 @@ void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
         const std::int64_t expected = spec.expected_rows(f);
         bool rows_ok = true;
         if (expected >= 0 && rows != std::uint64_t(expected)) {
-          problems.add("has " + std::to_string(rows) + " rows, the subject's attributes say " +
-                       std::to_string(expected));
+          problems.add("has " + std::to_string(rows) + " rows, expected " + std::to_string(expected) + " (" +
+                       spec.rows_rule + ")");
           rows_ok = false;
         }
         std::vector<std::uint8_t> buffer(std::size_t(std::min<std::uint64_t>(rows, kBlockRows) * row_bytes));

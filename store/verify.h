@@ -7,15 +7,22 @@
 // 3. Per subject, the known datasets (docs/bank-format.md) are read whole, chunk by chunk, with
 //    their checks: rows against the subject's attributes, value ranges (skin/triangle < domain
 //    triangles, finite u, v, d of mapped rows, face and unmapped indices < vertex_count, flags that
-//    agree with skin/triangle), and counts (mapped rows == mapped_count). Together these are the
-//    conditions under which reconstituting the subject on its own base yields exactly its recorded
-//    vertex_count vertices, all finite.
+//    agree with skin/triangle), and counts (mapped rows == mapped_count). The optional groups
+//    correction/ and two_stage/ (docs/bank-format.md), when present, get the checks
+//    SubjectReader::read_correction and read_two_stage make, row by row: finite positions and u, v, d,
+//    center tuples mapped and on their domain, two-stage tuples on the base model's domain (and then
+//    skin/triangle on the simplified model's), cluster ids below the cluster count or the outside
+//    marker and agreeing with unmapped_covered, cluster_start running from 0, non-decreasing, to the
+//    length of cluster_centers, center rows below the center count, and the row counts of each group
+//    against each other and the subject's unmapped vertices. Together these are the conditions under
+//    which reconstituting the subject on its own base yields exactly its recorded vertex_count
+//    vertices, all finite.
 // 4. Every other dataset found by walking the file (except /staging, which is not bank content) is
 //    read chunk by chunk too, so HDF5's Fletcher32 checks every stored chunk of the file.
 //
 // Adding a dataset to the layout: add one entry to the table in verify.cpp (kSubjectDatasets) with
-// its element type, expected row count and a block check; without an entry it is still read and
-// checksummed by step 4.
+// its optional group (if any), element type, expected row count and a block check; without an entry
+// it is still read and checksummed by step 4.
 #include <cstdint>
 #include <filesystem>
 #include <string>

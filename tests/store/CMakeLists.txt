@@ -6,3 +6,4 @@ skinbank_add_test(bank_format_test SOURCES bank_format_test.cpp LIBS skinbank_st
 target_compile_definitions(bank_format_test PRIVATE SKINBANK_STORE_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 skinbank_add_test(bank_correction_test SOURCES bank_correction_test.cpp LIBS skinbank_store)
 skinbank_add_test(bank_verify_test SOURCES bank_verify_test.cpp LIBS skinbank_store HDF5::HDF5)
+skinbank_add_test(bank_verify_correction_test SOURCES bank_verify_correction_test.cpp LIBS skinbank_store HDF5::HDF5)
