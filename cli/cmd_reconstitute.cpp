@@ -40,6 +40,12 @@ struct Chunk {
 }  // namespace
 
 ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
+  return reconstitute(o, [&](std::uint64_t vertices, std::uint64_t triangles) {
+    return stream::MeshWriter::open(o.output, vertices, triangles);
+  });
+}
+
+ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& sink) {
   const auto start = std::chrono::steady_clock::now();
   const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   const std::string shape_id = o.shape.empty() ? o.skin : o.shape;
@@ -173,7 +179,7 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
     }
   }
 
-  auto writer = stream::MeshWriter::open(o.output, nv - r.vertices_dropped, kept);
+  const std::unique_ptr<stream::MeshWriter> writer = sink(nv - r.vertices_dropped, kept);
   Progress progress("reconstituting", nv);
   std::uint64_t next_unmapped = 0;
   std::vector<std::uint32_t> um_index;

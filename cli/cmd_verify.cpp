@@ -1,6 +1,6 @@
 // skinbank verify: reads a whole bank and checks it (store/verify.h), then reconstitutes every
-// subject that passed on its own base model and checks that this yields exactly the scan's recorded
-// vertex count, all finite. Exit 0 only when everything holds; otherwise one line per problem,
+// subject that passed on its own base model, through the same code as `skinbank reconstitute`, and
+// checks that this yields exactly the scan's recorded vertex count, all finite. Exit 0 only when everything holds; otherwise one line per problem,
 // naming the subject and the dataset, and exit 1.
 #include <nlohmann/json.hpp>
 
@@ -12,49 +12,45 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
-#include "cli/subject_frames.h"
-#include "compute/domain.h"
-#include "compute/reconstitution.h"
+#include "cli/reconstitute_job.h"
 #include "store/bank.h"
 #include "store/verify.h"
+#include "stream/mesh_writer.h"
 
 namespace skinbank::cli {
 namespace {
 
-//! Reconstitutes subject id on its own base (the round trip) without writing anything and returns
-//! how many of its vertices come out finite: mapped ones through the domain, unmapped ones at their
-//! stored position. \throw on any read error.
-std::uint64_t reconstituted_vertices(const store::Bank& bank, const store::TemplateRecord& tmpl,
-                                     const std::string& id, Progress& progress) {
-  store::SubjectReader skin = bank.open_subject(id);
-  const store::SubjectInfo& info = skin.info();
-  const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), int(info.domain_levels));
-  const FramedBase own = framed_base(bank, id);
-  if (own.base.size() != hierarchy.base_vertex_count())
-    throw StoreError("base/vertices has " + std::to_string(own.base.size()) + " rows, the template after " +
-                     std::to_string(info.base_loop_levels) + " Loop steps has " +
-                     std::to_string(hierarchy.base_vertex_count()) + " vertices");
-  const Reconstitutor rec(hierarchy.domain(own.base), 1.0, SimilarityTransform{});
-  constexpr std::size_t kChunk = 1 << 16;
-  std::vector<SkinTuple> tuples;
-  std::vector<Vec3f> out;
-  std::uint64_t finite = 0;
-  for (std::uint64_t first = 0; first < info.vertex_count; first += kChunk) {
-    tuples.resize(std::min<std::uint64_t>(kChunk, info.vertex_count - first));
-    out.assign(tuples.size(), Vec3f{NAN, NAN, NAN});
-    skin.read_skin(first, tuples);
-    rec.evaluate(tuples, out);
-    for (std::size_t i = 0; i < tuples.size(); ++i) finite += tuples[i].mapped() && is_finite(out[i]);
-    progress.advance(tuples.size());
+//! What the round trip of one subject produced.
+struct RoundTrip {
+  std::uint64_t vertices = 0, finite = 0;
+};
+
+//! The mesh writer of verify's round trip: keeps nothing, counts the vertices it is given and how
+//! many of them are finite.
+class CountingWriter final : public stream::MeshWriter {
+ public:
+  explicit CountingWriter(RoundTrip& out) : out_(out) {}
+  void write_vertices(std::span<const Vec3f> vertices) override {
+    out_.vertices += vertices.size();
+    for (const Vec3f& p : vertices) out_.finite += is_finite(p);
   }
-  std::vector<std::uint32_t> index(kChunk);
-  std::vector<Vec3f> position(kChunk);
-  for (std::uint64_t first = 0; first < skin.unmapped_count(); first += kChunk) {
-    const std::size_t n = std::size_t(std::min<std::uint64_t>(kChunk, skin.unmapped_count() - first));
-    skin.read_unmapped(first, std::span(index).first(n), std::span(position).first(n));
-    for (std::size_t i = 0; i < n; ++i) finite += is_finite(rec.place_unmapped(position[i]));
-  }
-  return finite;
+  void write_triangles(std::span<const Tri>) override {}
+  void finish() override {}
+
+ private:
+  RoundTrip& out_;
+};
+
+//! Reconstitutes subject id on its own base model exactly as `skinbank reconstitute --skin id` does
+//! (one- or two-stage, unmapped vertices by detail correction when the subject has correction data,
+//! parts outside the template following the base), writing nothing. \throw on any read error.
+RoundTrip round_trip(const std::filesystem::path& bank, const std::string& id) {
+  ReconstituteOptions o;
+  o.bank = bank;
+  o.skin = id;
+  RoundTrip r;
+  reconstitute(o, [&](std::uint64_t, std::uint64_t) { return std::make_unique<CountingWriter>(r); });
+  return r;
 }
 
 struct Options {
@@ -80,17 +76,15 @@ void run_verify(const Options& o) {
     for (const auto& p : report.problems) damaged.insert(p.subject);
     try {
       const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
-      const store::TemplateRecord tmpl = bank.read_template();
       for (const std::string& id : bank.list()) {
         if (damaged.count(id)) continue;
         const std::string object = "/subjects/" + id;
         try {
           const store::SubjectInfo info = bank.info(id);
-          Progress progress("reconstituting " + id, info.vertex_count);
-          const std::uint64_t n = reconstituted_vertices(bank, tmpl, id, progress);
-          if (n != info.vertex_count)
+          const RoundTrip r = round_trip(o.bank, id);
+          if (r.vertices != info.vertex_count || r.finite != info.vertex_count)
             report.problems.push_back({id, object,
-                                       "reconstitutes " + std::to_string(n) + " finite vertices, the scan had " +
+                                       "reconstitutes " + std::to_string(r.finite) + " finite vertices, the scan had " +
                                            std::to_string(info.vertex_count) + " (attribute vertex_count)"});
           else
             ++reconstituted;

@@ -1,10 +1,14 @@
 #pragma once
 // Reconstitution from a bank to a mesh file, shared by `reconstitute` and `print bank.h5 ...`.
+#include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 
 #include "compute/reconstitution.h"
+#include "stream/mesh_writer.h"
 
 namespace skinbank::cli {
 
@@ -38,6 +42,14 @@ struct ReconstituteSummary {
   std::uint64_t clusters = 0, fallbacks = 0;  //!< hole networks solved; of them moved by their mean only
   double seconds = 0;
 };
+
+//! Where the reconstituted face goes: called once, when the counts of vertices and triangles that will
+//! be written are known.
+using MeshSink = std::function<std::unique_ptr<stream::MeshWriter>(std::uint64_t vertices, std::uint64_t triangles)>;
+
+//! Reconstitutes into the writer `sink` makes (o.output is not used). `verify` passes a writer that
+//! only checks what it is given, so that its round trip is exactly this code. \throw on bad input.
+ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& sink);
 
 //! Streams the reconstituted face to o.output (format from its extension). \throw on bad input.
 ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o);

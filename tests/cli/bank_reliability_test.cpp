@@ -193,6 +193,55 @@ TEST_F(BankReliability, VerifyPassesOnASoundBank) {
   EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9));
 }
 
+TEST_F(BankReliability, VerifyChecksAndReconstitutesATwoStageSubjectOnItsSimplifiedModel) {
+  // With --simplified-levels 3 the skin indexes the simplified model's domain (about 2,000 faces * 64
+  // triangles), far more triangles than the base model's domain has: verify must check the skin
+  // against that domain and reconstitute it there, as `reconstitute` does.
+  put_bytes(bank_, *pristine_);
+  const Outcome a = run("add " + q(bank_) + " " + q(testing::data_path("facefuns/f26.ply")) +
+                        " --id two --stages 2 --simplified-levels 3");
+  ASSERT_EQ(a.code, 0) << a.out;
+  const Outcome v = run("verify " + q(bank_) + " --json");
+  ASSERT_EQ(v.code, 0) << v.out;
+  const auto report = nlohmann::json::parse(v.out);
+  EXPECT_EQ(report["subjects_reconstituted"].get<int>(), 2);
+  // Per subject 8 + 9 (correction/); two_stage/ 4 + 9 (its correction/).
+  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9) + 4 + 9);
+}
+
+TEST_F(BankReliability, VerifyRoundTripAppliesTheDetailCorrectionAsReconstituteDoes) {
+  // A center moved to 3e38: finite, so every range check passes, but the detail correction cannot
+  // use it. verify's round trip runs reconstitute's code and fails the same way.
+  put_bytes(bank_, *pristine_);
+  {
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    H5Pset_file_locking(fapl, false, true);
+    hid_t file = H5Fopen(bank_.c_str(), H5F_ACC_RDWR, fapl);
+    H5Pclose(fapl);
+    ASSERT_GE(file, 0);
+    hid_t ds = H5Dopen2(file, "/subjects/f26/correction/center_position", H5P_DEFAULT);
+    ASSERT_GE(ds, 0);
+    hid_t fs = H5Dget_space(ds);
+    const hsize_t start[2] = {0, 0}, count[2] = {1, 3};
+    H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, count, nullptr);
+    hid_t ms = H5Screate_simple(2, count, nullptr);
+    const float far[3] = {3e38f, 3e38f, 3e38f};
+    EXPECT_GE(H5Dwrite(ds, H5T_NATIVE_FLOAT, ms, fs, H5P_DEFAULT, far), 0);
+    H5Sclose(ms);
+    H5Sclose(fs);
+    H5Dclose(ds);
+    H5Fclose(file);
+  }
+  const Outcome r = run("reconstitute " + q(bank_) + " --skin f26 -o " + q(dir_here_ / "f26.ply"));
+  ASSERT_NE(r.code, 0) << r.out;
+  const std::string error = r.out.substr(r.out.find(": ") + 2);  // after "skinbank reconstitute: "
+  const Outcome v = run("verify " + q(bank_));
+  EXPECT_EQ(v.code, 1) << v.out;
+  EXPECT_NE(v.out.find("subject 'f26': /subjects/f26: reconstitution failed: " + error.substr(0, error.find('\n'))),
+            std::string::npos)
+      << v.out << "\nreconstitute said: " << r.out;
+}
+
 //! Runs `skinbank <args>` on a fresh copy of `start` at each of `points` instants spread over
 //! `seconds`, SIGKILLs it there and calls check(killed) on the bank; returns how many runs ended
 //! before their kill.
