@@ -179,6 +179,7 @@ std::string read_string_attribute(hid_t obj, const char* name, const Where& wher
     throw StoreError(where.file + ": attribute '" + name + "' of " + where.object +
                      " is not a single string");
   if (check_tri(H5Tis_variable_str(type.get()), where, what.c_str()) > 0) {
+    check_vlen_attribute(obj, name, where);
     char* text = nullptr;
     check(H5Aread(attr.get(), type.get(), &text), where, what.c_str());
     std::string value = text ? text : "";

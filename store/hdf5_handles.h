@@ -103,9 +103,18 @@ PlistHandle capped_vlen_transfer(std::size_t max_bytes, const Where& where);
 //! HDF5 1.10 allocates a conversion buffer from each length (stored in unchecksummed raw data)
 //! before reading anything, outside any memory manager. Reads the raw descriptors (length, heap
 //! address, heap index) of a contiguous dataset from the file; every length must be at most
-//! max_element_bytes and all together at most the file's size. Compact data lives in the
+//! max_element_bytes and all together at most the file's size, and the global heap collections
+//! holding them must be sound (see check_vlen_attribute). Compact data lives in the
 //! checksummed object header and passes; chunked variable-length data is refused (the bank layout
 //! has none). 	hrow StoreError naming where.object when a length is implausible.
 void check_vlen_lengths(hid_t dataset, std::uint64_t elements, std::size_t max_element_bytes, const Where& where);
+
+//! Checks the stored form of the variable-length string attribute `name` of `object` before
+//! H5Aread decodes it: its length against the file size and the global heap collection holding its
+//! text (which has no checksum) for damage that makes HDF5 1.10 loop forever. Reads the attribute
+//! message from the object's version-2 header (checksummed, already verified by HDF5 when the object
+//! was opened); an attribute stored otherwise is left to HDF5.
+//! \throw StoreError naming where.object when the length or the heap collection is damaged.
+void check_vlen_attribute(hid_t object, const char* name, const Where& where);
 
 }  // namespace skinbank::store::detail
