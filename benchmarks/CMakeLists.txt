@@ -25,3 +25,7 @@ target_link_libraries(reconstruction_check PRIVATE skinbank_store skinbank_strea
 # The numbers of a resolution augmentation of a degraded face against its clean face (issue 5).
 add_executable(augment_report augment_report.cpp)
 target_link_libraries(augment_report PRIVATE skinbank_generators skinbank_compute skinbank_stream CLI11::CLI11)
+# What a low-quality scan's ripples, spikes and holes leave in the base model (issue 5 part 1).
+add_executable(fit_robustness fit_robustness.cpp)
+target_link_libraries(fit_robustness PRIVATE skinbank_generators skinbank_compute skinbank_stream CLI11::CLI11)
+target_compile_definitions(fit_robustness PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")

@@ -60,6 +60,11 @@ void add_fit_options(CLI::App& cmd, FitJobOptions& o) {
   cmd.add_option("--normal-agreement", o.fit.min_normal_agreement,
                  "Minimum |cos| between base normal and hit triangle normal (0.5)")
       ->check(CLI::Range(0.0, 1.0));
+  cmd.add_option("--footprint", o.fit.footprint,
+                 "Refinement footprint radius in base edge lengths: each base vertex moves to a robust local "
+                 "quadratic fit of the scan under it, so scan lines and spikes stay out of the base (2; 0 = the "
+                 "single ray, base vertices exactly on the scan)")
+      ->check(CLI::NonNegativeNumber);
 }
 
 FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions o,
@@ -150,6 +155,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
   r.parameters["projection"] = o.projection;
   r.parameters["max_projection"] = o.fit.max_projection;
   r.parameters["normal_agreement"] = o.fit.min_normal_agreement;
+  r.parameters["footprint"] = o.fit.footprint;
   r.parameters["rbf_kernel"] = "multiquadric";
   r.parameters["base_levels"] = hierarchy.base_levels();
   r.parameters["proxy_triangles"] = r.proxy_triangles;

@@ -38,7 +38,7 @@ struct FitJobOptions {
 };
 
 //! Adds the fitting options (--landmarks, --landmarks-out, --up, --front, --projection,
-//! --max-projection, --normal-agreement) to a subcommand.
+//! --max-projection, --normal-agreement, --footprint) to a subcommand.
 void add_fit_options(CLI::App& cmd, FitJobOptions& o);
 
 struct FitJobResult {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <optional>
 
 #include "compute/core/errors.h"
 #include "compute/vertex_normals.h"
@@ -28,6 +29,110 @@ Vec3d template_axis_point(const Mesh& template_mesh) {
   const Eigen::Vector3d s = a.colPivHouseholderQr().solve(b);
   return {-s(0) / 2, 0, -s(1) / 2};
 }
+
+namespace {
+
+// The footprint of one base vertex: its centre and kFootprintRings rings of 6k rays (k = 1..rings) at
+// radii k / (rings + 1) of the bandwidth, so every ray has a positive tricube weight: 61 rays, spaced
+// about a fifth of the bandwidth apart, fine enough to resolve scan-line ripples shorter than a base
+// edge (point samples at the base vertices alias them into the base).
+constexpr int kFootprintRings = 4;
+// Least share of the footprint's weight that must hit the scan for the footprint to be fitted.
+constexpr double kMinFootprintWeight = 0.25;
+// Cleveland's robustness iterations (he recommends two; a third changes nothing measurable).
+constexpr int kRobustnessIterations = 2;
+
+//! LOESS's distance weight, rho = distance / bandwidth in [0, 1].
+double tricube(double rho) { return std::pow(1 - rho * rho * rho, 3); }
+
+struct HeightSample {
+  double x = 0, y = 0;  //!< footprint coordinates / bandwidth, in the tangent plane of the ray direction
+  double h = 0;         //!< signed hit distance along the ray direction (the height field)
+  double w = 0;         //!< tricube weight of the distance to the centre
+};
+
+//! Robust local regression (LOESS, Cleveland 1979) of the height field at the footprint's centre: a
+//! weighted least-squares quadratic h(x, y) (a plane where the samples cannot determine a quadratic, as
+//! on a thin strip along a hole's rim), re-weighted by the bisquare of the residuals over six times
+//! their median, which gives zero weight to spikes and stray hits. A quadratic reproduces the surface's
+//! curvature, so a clean surface is fitted without the bias a footprint mean has (sagging into
+//! concavities, cutting convexities); the ripples, narrower than the footprint, average out. nullopt
+//! when even a plane is not determined.
+std::optional<double> loess_height(std::span<const HeightSample> samples) {
+  const Eigen::Index n = Eigen::Index(samples.size());
+  if (n < 3) return std::nullopt;
+  std::vector<double> robust(samples.size(), 1.0);
+  double height = 0;
+  for (int iteration = 0; iteration <= kRobustnessIterations; ++iteration) {
+    std::optional<Eigen::VectorXd> coefficients;
+    for (const int terms : {6, 3}) {
+      Eigen::MatrixXd a(n, terms);
+      Eigen::VectorXd b(n);
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const HeightSample& s = samples[std::size_t(j)];
+        const double w = std::sqrt(s.w * robust[std::size_t(j)]);
+        a(j, 0) = w;
+        a(j, 1) = w * s.x;
+        a(j, 2) = w * s.y;
+        if (terms == 6) {
+          a(j, 3) = w * s.x * s.x;
+          a(j, 4) = w * s.x * s.y;
+          a(j, 5) = w * s.y * s.y;
+        }
+        b(j) = w * s.h;
+      }
+      Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+      // Coordinates are in bandwidth units, so a pivot 1e-3 of the largest means an extrapolation far
+      // outside the samples' spread: treat it as undetermined.
+      qr.setThreshold(1e-3);
+      if (qr.rank() == terms) {
+        coefficients = qr.solve(b);
+        break;
+      }
+    }
+    if (!coefficients) return std::nullopt;
+    const Eigen::VectorXd& c = *coefficients;
+    height = c(0);
+    if (iteration == kRobustnessIterations) break;
+    std::vector<double> residual(samples.size());
+    for (std::size_t j = 0; j < samples.size(); ++j) {
+      const HeightSample& s = samples[j];
+      double f = c(0) + c(1) * s.x + c(2) * s.y;
+      if (c.size() == 6) f += c(3) * s.x * s.x + c(4) * s.x * s.y + c(5) * s.y * s.y;
+      residual[j] = std::abs(s.h - f);
+    }
+    std::vector<double> sorted = residual;
+    std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
+    const double scale = 6 * sorted[sorted.size() / 2];
+    if (!(scale > 0)) break;  // an exact fit: nothing to re-weight
+    for (std::size_t j = 0; j < samples.size(); ++j) {
+      const double u = residual[j] / scale;
+      robust[j] = u < 1 ? (1 - u * u) * (1 - u * u) : 0.0;
+    }
+  }
+  return height;
+}
+
+//! Mean length of the edges at each vertex (every face contributes each of its edges to both ends).
+std::vector<float> mean_edge_lengths(std::span<const Vec3f> vertices, std::span<const Tri> faces) {
+  std::vector<double> sum(vertices.size(), 0.0);
+  std::vector<int> count(vertices.size(), 0);
+  for (const Tri& t : faces)
+    for (int e = 0; e < 3; ++e) {
+      const std::uint32_t a = t[e], b = t[(e + 1) % 3];
+      const double len = norm(Vec3d(vertices[a]) - Vec3d(vertices[b]));
+      sum[a] += len;
+      sum[b] += len;
+      ++count[a];
+      ++count[b];
+    }
+  std::vector<float> out(vertices.size(), 0.f);
+  for (std::size_t i = 0; i < vertices.size(); ++i)
+    if (count[i] > 0) out[i] = float(sum[i] / count[i]);
+  return out;
+}
+
+}  // namespace
 
 BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, const SubdivisionHierarchy& hierarchy,
                        const TriangleScene& scan, const FitOptions& options) {
@@ -64,10 +169,15 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, c
   const std::vector<Vec3f> normals = area_weighted_normals(fit.base, hierarchy.base_faces());
   const Vec3d axis_point = fit.to_scan.apply(template_axis_point(template_mesh));
   const Vec3d axis_dir = normalized(fit.to_scan.apply_linear({0, 1, 0}));
+  const std::vector<float> edge = mean_edge_lengths(fit.base, hierarchy.base_faces());
+  double footprint_weight = 1;  // the centre
+  for (int k = 1; k <= kFootprintRings; ++k) footprint_weight += 6 * k * tricube(double(k) / (kFootprintRings + 1));
   std::atomic<std::size_t> projected{0};
   std::vector<Vec3f> refined = fit.base;
+  fit.on_scan.assign(fit.base.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, fit.base.size()), [&](const auto& r) {
     std::size_t local = 0;
+    std::vector<HeightSample> samples;
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
       const Vec3f p = fit.base[i];
       Vec3f dir = normals[i];
@@ -76,11 +186,50 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, c
         dir = Vec3f(normalized(rel - axis_dir * dot(rel, axis_dir)));
       }
       if (squared_norm(dir) == 0.f) continue;
-      const RayHit hit = scan.cast_both_ways(p, dir, max_dist);
-      if (!hit.hit) continue;
-      const Vec3f ng = normalized(hit.geometric_normal);
-      if (std::abs(dot(ng, normals[i])) < options.min_normal_agreement) continue;
-      refined[i] = p + dir * hit.t;
+      const auto agrees = [&](const RayHit& h) {
+        return h.hit && std::abs(dot(normalized(h.geometric_normal), normals[i])) >= options.min_normal_agreement;
+      };
+      // No surface under the vertex: a hole (or beyond the scan's edge). The vertex keeps its RBF
+      // position whatever its footprint's rim reaches.
+      const RayHit centre = scan.cast_both_ways(p, dir, max_dist);
+      if (!centre.hit) continue;
+      std::optional<float> t;
+      if (agrees(centre)) t = centre.t;
+      const float bandwidth = float(options.footprint) * edge[i];
+      if (bandwidth > 0) {
+        // The footprint: parallel rays from the plane perpendicular to dir through the centre's hit (p
+        // itself when that hit was rejected), each looking for the surface at most a bandwidth away (the
+        // nearest hit within max_dist could jump to another sheet in a crease, chin over neck) and kept
+        // on the same normal test as a single projection.
+        const Vec3f helper = std::abs(dir.x) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
+        const Vec3f t1 = normalized(cross(dir, helper)), t2 = cross(dir, t1);
+        const float level = t ? *t : 0.f;
+        const float window = std::min(bandwidth, max_dist);
+        samples.clear();
+        if (t) samples.push_back({0, 0, *t, 1});
+        for (int k = 1; k <= kFootprintRings; ++k) {
+          const double rho = double(k) / (kFootprintRings + 1);
+          const double w = tricube(rho);
+          for (int j = 0; j < 6 * k; ++j) {
+            // Rings turned by half a step against each other, so rays do not line up radially.
+            const double angle = 2 * M_PI * (j + 0.5 * (k % 2)) / (6 * k);
+            const double x = rho * std::cos(angle), y = rho * std::sin(angle);
+            const Vec3f o = p + dir * level + t1 * float(x * bandwidth) + t2 * float(y * bandwidth);
+            const RayHit h = scan.cast_both_ways(o, dir, window);
+            if (agrees(h)) samples.push_back({x, y, level + h.t, w});
+          }
+        }
+        // A footprint mostly off the scan (a strip of surface between holes, a jagged scan edge) is not
+        // fitted: extrapolating a few rays would be less reliable than the centre's own hit.
+        double accepted = 0;
+        for (const HeightSample& s : samples) accepted += s.w;
+        if (accepted >= kMinFootprintWeight * footprint_weight)
+          if (const std::optional<double> height = loess_height(samples); height && std::abs(*height) <= max_dist)
+            t = float(*height);
+      }
+      if (!t) continue;
+      refined[i] = p + dir * *t;
+      fit.on_scan[i] = 1;
       ++local;
     }
     projected += local;

@@ -5,8 +5,35 @@
 //   3. Loop subdivision, paper 001 section 3.2;
 //   4. refinement: each base vertex projected onto the scan along its normal (both directions, nearest
 //      hit; paper 000 section 3.3) or cylindrically (ray from the head's vertical axis through the vertex;
-//      papers 001 section 3.3 / 002 section 2.1). A vertex with no acceptable hit keeps its RBF position,
-//      which is what fills holes and keeps scan noise out of the base.
+//      papers 001 section 3.3 / 002 section 2.1). A vertex whose own ray finds no surface within the
+//      distance threshold (a hole, the scan's edge) keeps its RBF position, which is what fills holes.
+//
+// Refinement by footprint (FitOptions::footprint, on by default). The papers move a vertex to the hit
+// of its single ray. On a low-quality scan that copies the scan's defects into the base at the base's
+// vertices: scan-line ripples shorter than a base edge are point-sampled and alias into the base
+// (degrade_scan's 3 mm ripples of 0.24 mm on facefuns faces reached it at p95 0.68 of their amplitude),
+// and a ray that meets an outlier spike is rejected, leaving that vertex millimetres off the surface.
+// Instead, each vertex's move is a robust local regression (LOESS: W. S. Cleveland, "Robust locally
+// weighted regression and smoothing scatterplots", JASA 74(368), 1979) of the scan under a disc of 61
+// parallel rays around its own ray: the signed hit distances are a height field over the plane
+// perpendicular to the ray; a quadratic in the two plane coordinates is fitted by least squares with
+// tricube distance weights, re-weighted twice by the bisquare of the residuals over six times their
+// median, and its value at the centre is the move. Each ray passes the same distance and normal tests
+// as a single projection, and looks for the surface within one bandwidth of the centre's hit.
+// - Why quadratic: a local mean (degree 0, or a plane, equal at the centre) sags into concavities and
+//   cuts convexities, a bias of about half the curvature times the squared radius; a quadratic
+//   reproduces curvature, so on a clean surface only third-order shape within the disc is smoothed.
+// - Bandwidth: `footprint` times the vertex's mean base edge length e, so the filter follows the
+//   base's own resolution (dense at the eyes and mouth). The quadratic's response to a sinusoid of
+//   wavelength L is, with the default 2 (worst direction): 0.93 at L = 4e, 0.81 at 3e, 0.41 at 2e,
+//   0.05 at 1.5e, 0.04 at e. It passes the wavelengths the base's vertex spacing can represent (Nyquist:
+//   2e) and stops the ones it would alias. Much shorter ones leak a little through the rays' own
+//   spacing (0.4e): 0.24 at L = 0.5e.
+// - Robustness: the bisquare gives zero weight to a ray whose residual is over six median residuals
+//   (spike flanks, stray sheets); a footprint with under a quarter of its weight on the scan, or whose
+//   quadratic is undetermined by the rays (then a plane is tried), falls back to the single hit.
+// So the base is a low-pass of the scan at the base's scale: on a clean scan it lies off the scan by
+// what is finer than that (facefuns: p95 about 0.1 mm), which the 3D skin captures like any detail.
 #include <cstdint>
 #include <span>
 #include <string>
@@ -30,6 +57,11 @@ struct FitOptions {
   //! A hit is accepted only if |cos| between the vertex normal and the hit triangle's normal is at least
   //! this (rejects grazing hits on the far side of a thin part, and outliers).
   double min_normal_agreement = 0.5;
+  //! Footprint bandwidth of the refinement, in units of the vertex's mean base edge length: each base
+  //! vertex's move is the robust local quadratic fit (LOESS) of the scan heights under a disc of parallel
+  //! rays of this radius, not the hit of its own ray (see the file comment). 0 = the single ray of the
+  //! papers (the base vertices then lie on the scan exactly).
+  double footprint = 2.0;
   RbfOptions rbf;
 };
 
@@ -43,6 +75,7 @@ struct BaseFit {
   SimilarityTransform to_scan;            //!< template (normalized) frame -> scan frame
   std::vector<Vec3f> deformed_template;   //!< after the RBF, scan frame
   std::vector<Vec3f> base;                //!< base model (refined), scan frame
+  std::vector<char> on_scan;              //!< per base vertex: 1 if moved onto the scan, 0 if kept
   std::size_t projected = 0;              //!< base vertices moved onto the scan
   std::size_t kept = 0;                   //!< base vertices that kept their RBF position
 };

@@ -9,3 +9,7 @@ skinbank_add_test(detail_correction_test SOURCES detail_correction_test.cpp LIBS
 skinbank_add_test(simplified_model_test SOURCES simplified_model_test.cpp LIBS skinbank_compute)
 skinbank_add_test(face_regions_test SOURCES face_regions_test.cpp LIBS skinbank_compute skinbank_stream)
 skinbank_add_test(self_intersection_test SOURCES self_intersection_test.cpp LIBS skinbank_compute skinbank_stream)
+# Fitting on low-quality scans: real faces degraded by the benchmark degrader (needs skinbank_generators).
+if(SKINBANK_BUILD_BENCHMARKS)
+  skinbank_add_test(base_fitting_test SOURCES base_fitting_test.cpp LIBS skinbank_generators skinbank_compute skinbank_stream)
+endif()

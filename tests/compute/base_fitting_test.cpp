@@ -1,0 +1,153 @@
+// Base fitting on low-quality scans (issue 5 part 1): a real facefuns face degraded by the benchmark
+// degrader (benchmarks/scan_degradation.h) with one defect at a time, fitted with the clean face's
+// landmarks, so any difference between the two bases is what the refinement let through.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "benchmarks/scan_degradation.h"
+#include "compute/auto_landmarks.h"
+#include "compute/base_fitting.h"
+#include "compute/domain.h"
+#include "compute/embree_scene.h"
+#include "compute/vertex_normals.h"
+#include "stream/landmarks.h"
+#include "stream/mesh_reader.h"
+#include "tests/common/test_data.h"
+
+namespace skinbank {
+namespace {
+
+class BaseFitting : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    tmpl_ = new Mesh(stream::read_mesh(testing::data_path("canonical_face_model.obj")));
+    std::vector<std::uint32_t> features;
+    for (const stream::NamedVertex& v : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
+      features.push_back(v.vertex);
+    hierarchy_ = new SubdivisionHierarchy(*tmpl_, 1, 0);
+    clean_ = new Mesh(stream::read_mesh(testing::data_path("facefuns/f36.ply")));
+    clean_scene_ = new TriangleScene(clean_->vertices, clean_->faces);
+    matches_ = new FeatureMatch{features, estimate_landmarks(*tmpl_, features, clean_->vertices, *clean_scene_).points};
+  }
+  static void TearDownTestSuite() {
+    delete matches_;
+    delete clean_scene_;
+    delete clean_;
+    delete hierarchy_;
+    delete tmpl_;
+  }
+  static BaseFit fit(const TriangleScene& scan, double footprint) {
+    FitOptions o;
+    o.footprint = footprint;
+    return fit_base_model(*tmpl_, *matches_, *hierarchy_, scan, o);
+  }
+  //! One defect only: no decimation, no holes, no ripples, no outliers unless set afterwards.
+  static bench::DegradeOptions nothing() {
+    bench::DegradeOptions o;
+    o.target_triangles = 0;
+    o.holes = 0;
+    o.ripple_amplitude = 0;
+    o.outliers = 0;
+    return o;
+  }
+  //! |(b - a) . n_a| at every base vertex, sorted.
+  static std::vector<double> normal_differences(const BaseFit& a, const BaseFit& b) {
+    const std::vector<Vec3f> n = area_weighted_normals(a.base, hierarchy_->base_faces());
+    std::vector<double> d(a.base.size());
+    for (std::size_t i = 0; i < d.size(); ++i) d[i] = std::abs(dot(Vec3d(b.base[i]) - Vec3d(a.base[i]), Vec3d(n[i])));
+    std::sort(d.begin(), d.end());
+    return d;
+  }
+  static double percentile(const std::vector<double>& sorted, double q) {
+    return sorted[std::min(sorted.size() - 1, std::size_t(q * double(sorted.size())))];
+  }
+  static Mesh* tmpl_;
+  static SubdivisionHierarchy* hierarchy_;
+  static Mesh* clean_;
+  static TriangleScene* clean_scene_;
+  static FeatureMatch* matches_;
+};
+Mesh* BaseFitting::tmpl_ = nullptr;
+SubdivisionHierarchy* BaseFitting::hierarchy_ = nullptr;
+Mesh* BaseFitting::clean_ = nullptr;
+TriangleScene* BaseFitting::clean_scene_ = nullptr;
+FeatureMatch* BaseFitting::matches_ = nullptr;
+
+TEST_F(BaseFitting, ScanLineRipplesDoNotReachTheBase) {
+  bench::DegradeOptions o = nothing();
+  o.ripple_amplitude = 0.0008;  // degrade_scan's default: 0.24 mm, period 3 mm on f36
+  const bench::DegradedScan rippled = bench::degrade_scan(*clean_, o);
+  const TriangleScene scene(rippled.mesh.vertices, rippled.mesh.faces);
+  const double amplitude = rippled.report.ripple_amplitude;
+
+  const std::vector<double> d = normal_differences(fit(*clean_scene_, 2), fit(scene, 2));
+  EXPECT_LE(percentile(d, 0.95), 0.4 * amplitude) << "ripples in the base, p95 (mm)";  // measured 0.32
+  EXPECT_LE(percentile(d, 0.99), 0.7 * amplitude) << "ripples in the base, p99 (mm)";  // measured 0.57
+  // The papers' single ray lets them through (measured p95 0.69): the measure above can tell.
+  const std::vector<double> single = normal_differences(fit(*clean_scene_, 0), fit(scene, 0));
+  EXPECT_GE(percentile(single, 0.95), 0.6 * amplitude);
+}
+
+TEST_F(BaseFitting, OutlierSpikesDoNotMoveTheBase) {
+  bench::DegradeOptions o = nothing();
+  o.outliers = 12;  // 9 mm spikes on f36
+  const bench::DegradedScan spiky = bench::degrade_scan(*clean_, o);
+  const TriangleScene scene(spiky.mesh.vertices, spiky.mesh.faces);
+  const double height = spiky.report.outlier_distance;
+
+  const BaseFit clean = fit(*clean_scene_, 2), spikes = fit(scene, 2);
+  const std::vector<double> d = normal_differences(clean, spikes);
+  EXPECT_LE(d.back(), 0.01 * height) << "largest base move (mm)";  // measured 0.0019 of the height
+  EXPECT_EQ(clean.projected, spikes.projected);
+  // With the single ray, a vertex whose ray meets a spike is rejected and left at its RBF position,
+  // over a millimetre off (measured 1.1 mm).
+  const std::vector<double> single = normal_differences(fit(*clean_scene_, 0), fit(scene, 0));
+  EXPECT_GE(single.back(), 0.05 * height);
+}
+
+TEST_F(BaseFitting, CleanScanFitStaysOnTheScan) {
+  // Distances of the base vertices moved onto the clean scan to that scan: the footprint smooths only
+  // what is finer than the base (measured RMS 0.054 mm, p95 0.091 mm, max 0.75 mm at the mouth; the
+  // single ray puts them on the scan, at float precision).
+  const BaseFit c = fit(*clean_scene_, 2);
+  std::vector<double> d;
+  for (std::size_t i = 0; i < c.base.size(); ++i)
+    if (c.on_scan[i]) d.push_back(clean_scene_->closest_point(c.base[i], INFINITY).distance);
+  std::sort(d.begin(), d.end());
+  double sum = 0;
+  for (double x : d) sum += x * x;
+  const double face_size = 302.8;  // f36's bounding-box diagonal, mm
+  EXPECT_LE(std::sqrt(sum / double(d.size())), 0.0003 * face_size);  // 0.09 mm
+  EXPECT_LE(percentile(d, 0.95), 0.0005 * face_size);                 // 0.15 mm
+  EXPECT_LE(d.back(), 0.004 * face_size);                             // 1.2 mm
+  // No fewer vertices reach the scan than with the single ray (measured 1806 against 1795).
+  EXPECT_GE(c.projected, fit(*clean_scene_, 0).projected);
+}
+
+TEST_F(BaseFitting, HolesKeepTheRbfPosition) {
+  bench::DegradeOptions o = nothing();
+  o.holes = 4;
+  o.hole_region = {0.25, 0.3, 0.5, 0.75, 0.75, 1};  // on the face, inside the template's coverage
+  const bench::DegradedScan holed = bench::degrade_scan(*clean_, o);
+  ASSERT_EQ(holed.report.holes.size(), 4u);
+  const TriangleScene scene(holed.mesh.vertices, holed.mesh.faces);
+  const BaseFit f = fit(scene, 2);
+  const std::vector<Vec3f> rbf = hierarchy_->to_base(f.deformed_template);
+  // Every base vertex over the inner half of a hole keeps its RBF position: nothing is projected into
+  // a hole, whatever the footprint's rim reaches.
+  std::size_t inside = 0;
+  for (const bench::HoleReport& h : holed.report.holes)
+    for (std::size_t i = 0; i < f.base.size(); ++i) {
+      const ClosestPoint c = clean_scene_->closest_point(f.base[i], INFINITY);
+      if (norm(c.point - h.centre) > 0.5 * h.radius) continue;
+      ++inside;
+      EXPECT_FALSE(f.on_scan[i]) << "vertex " << i;
+      EXPECT_EQ(f.base[i], rbf[i]) << "vertex " << i;
+    }
+  EXPECT_GE(inside, 8u);
+}
+
+}  // namespace
+}  // namespace skinbank
