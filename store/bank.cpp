@@ -366,7 +366,13 @@ std::vector<std::string> read_string_dataset(hid_t parent, const std::string& na
 }
 
 GroupHandle create_group(hid_t parent, const std::string& name, const Where& where) {
-  return GroupHandle(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), where,
+  // Links stay in the group's object header (compact storage), which carries a checksum, up to 64 of
+  // them. Past HDF5's default of 8 they would move to dense storage, a fractal heap whose direct blocks
+  // have no checksum: one damaged byte there made HDF5 1.10 free a garbage pointer while iterating the
+  // group (a 9-dataset `correction` group, `verify` crashed; BankReliability.RandomByteFlips...).
+  PlistHandle gcpl(H5Pcreate(H5P_GROUP_CREATE), where, "prepare to create group");
+  check(H5Pset_link_phase_change(gcpl.get(), 64, 48), where, "prepare to create group");
+  return GroupHandle(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), where,
                      "create group");
 }
 
