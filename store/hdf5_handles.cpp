@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <map>
 #include <set>
 #include <vector>
 
@@ -132,8 +133,9 @@ struct RawFile {
 //! does (H5HGcache.c) and throws when that walk would not end: HDF5 advances by each object's
 //! stored size, and a free-space object (index 0) of size 0 makes it loop forever (the fuzz finding
 //! hdf5-global-heap-loop-in-root-attribute). The collection has no checksum, so nothing else
-//! catches this.
-void check_global_heap(const RawFile& raw, std::uint64_t address, const Where& where, const std::string& what) {
+//! catches this. Returns the collection's objects: index -> stored size.
+std::map<std::uint64_t, std::uint64_t> check_global_heap(const RawFile& raw, std::uint64_t address, const Where& where,
+                                                         const std::string& what) {
   const auto damaged = [&](const std::string& why) {
     return StoreError(where.file + ": " + what + ": the global heap collection at byte " +
                       std::to_string(address) + " " + why + " (damaged bank)");
@@ -146,6 +148,7 @@ void check_global_heap(const RawFile& raw, std::uint64_t address, const Where& w
   if (size < kHeader + raw.sizeof_size || size > (1u << 26) || !raw.read(address, std::size_t(size), bytes))
     throw damaged("declares " + std::to_string(size) + " bytes, more than the file holds");
   const std::size_t object_header = 8 + raw.sizeof_size;  // index, references, reserved, size
+  std::map<std::uint64_t, std::uint64_t> objects;
   std::size_t p = kHeader + raw.sizeof_size;
   while (p < size) {
     if (p + object_header > size) break;  // too small for an object: free space
@@ -155,8 +158,23 @@ void check_global_heap(const RawFile& raw, std::uint64_t address, const Where& w
     if (need == 0) throw damaged("has an empty free-space object at byte " + std::to_string(address + p));
     if (object_size > size || need > size - p)
       throw damaged("has an object at byte " + std::to_string(address + p) + " running past its end");
+    if (index > 0) objects[index] = object_size;
     p += std::size_t(need);
   }
+  return objects;
+}
+
+//! A variable-length element's text: object `index` of the collection, holding at least `length`
+//! bytes. HDF5 1.10's H5HG_read indexes its object table with the stored index unchecked (an
+//! assertion only) and copies the object's stored size: a damaged index reads out of bounds (the
+//! fuzz finding hdf5-global-heap-object-index-out-of-range).
+void check_heap_object(const std::map<std::uint64_t, std::uint64_t>& objects, std::uint64_t address,
+                       std::uint64_t index, std::uint64_t length, const Where& where, const std::string& what) {
+  const auto it = objects.find(index);
+  if (it == objects.end() || it->second < length)
+    throw StoreError(where.file + ": " + what + ": object " + std::to_string(index) +
+                     " of the global heap collection at byte " + std::to_string(address) +
+                     (it == objects.end() ? " does not exist" : " is shorter than the element") + " (damaged bank)");
 }
 
 //! The raw data of attribute `name` in the object header at `address` (version 2, "OHDR", as files
@@ -220,8 +238,10 @@ void check_vlen_attribute(hid_t object, const char* name, const Where& where) {
   if (length > raw.size)
     throw StoreError(where.file + ": attribute '" + name + "' of " + where.object + " declares " +
                      std::to_string(length) + " bytes, more than the file holds (damaged bank)");
-  check_global_heap(raw, little_endian(data.data() + 4, raw.sizeof_addr), where,
-                    "attribute '" + std::string(name) + "' of " + where.object);
+  const std::uint64_t address = little_endian(data.data() + 4, raw.sizeof_addr);
+  const std::string what_attribute = "attribute '" + std::string(name) + "' of " + where.object;
+  check_heap_object(check_global_heap(raw, address, where, what_attribute), address,
+                    little_endian(data.data() + 4 + raw.sizeof_addr, 4), length, where, what_attribute);
 }
 
 void check_vlen_lengths(hid_t dataset, std::uint64_t elements, std::size_t max_element_bytes, const Where& where) {
@@ -245,10 +265,10 @@ void check_vlen_lengths(hid_t dataset, std::uint64_t elements, std::size_t max_e
   if (!raw_file.read(offset, std::size_t(elements * descriptor), raw))
     throw StoreError(where.file + ": cannot read " + where.object);
   std::uint64_t total = 0;
-  std::set<std::uint64_t> collections;  // global heap collections holding the elements' bytes
+  std::map<std::uint64_t, std::map<std::uint64_t, std::uint64_t>> collections;  // address -> its objects
   for (std::uint64_t i = 0; i < elements; ++i) {
     const std::uint8_t* d = raw.data() + i * descriptor;
-    if (d[0] | d[1] | d[2] | d[3]) collections.insert(little_endian(d + 4, sizeof_addr));
+    if (d[0] | d[1] | d[2] | d[3]) collections.emplace(little_endian(d + 4, sizeof_addr), std::map<std::uint64_t, std::uint64_t>{});
     const std::uint32_t length = std::uint32_t(d[0]) | std::uint32_t(d[1]) << 8 | std::uint32_t(d[2]) << 16 |
                                  std::uint32_t(d[3]) << 24;
     total += length;
@@ -256,7 +276,15 @@ void check_vlen_lengths(hid_t dataset, std::uint64_t elements, std::size_t max_e
       throw StoreError(where.file + ": " + where.object + " element " + std::to_string(i) + " declares " +
                        std::to_string(length) + " bytes, more than it can hold (damaged bank)");
   }
-  for (std::uint64_t address : collections) check_global_heap(raw_file, address, where, where.object);
+  for (auto& [address, objects] : collections) objects = check_global_heap(raw_file, address, where, where.object);
+  for (std::uint64_t i = 0; i < elements; ++i) {
+    const std::uint8_t* d = raw.data() + i * descriptor;
+    const std::uint64_t length = little_endian(d, 4);
+    if (length == 0) continue;
+    const std::uint64_t address = little_endian(d + 4, sizeof_addr);
+    check_heap_object(collections.at(address), address, little_endian(d + 4 + sizeof_addr, 4), length, where,
+                      where.object + " element " + std::to_string(i));
+  }
 }
 
 }  // namespace skinbank::store::detail
