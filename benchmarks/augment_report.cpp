@@ -24,28 +24,19 @@
 #include "benchmarks/scan_degradation.h"
 #include "compute/embree_scene.h"
 #include "stream/mesh_reader.h"
+#include "benchmarks/distance_stats.h"
 
 namespace {
 
 using namespace skinbank;
 
-struct Stats {
-  double rms = 0, p95 = 0, max = 0;
-};
+using Stats = bench::DistanceStats;
 
 Stats distances(std::span<const Vec3f> points, const TriangleScene& surface) {
   std::vector<double> d;
   d.reserve(points.size());
   for (const Vec3f& p : points) d.push_back(surface.closest_point(p, INFINITY).distance);
-  Stats s;
-  if (d.empty()) return s;
-  double sum = 0;
-  for (double x : d) sum += x * x;
-  s.rms = std::sqrt(sum / double(d.size()));
-  std::sort(d.begin(), d.end());
-  s.p95 = d[std::min(d.size() - 1, std::size_t(0.95 * double(d.size())))];
-  s.max = d.back();
-  return s;
+  return bench::distance_stats(std::move(d));
 }
 
 //! A mesh with its BVH and outline (vertices on boundary edges).

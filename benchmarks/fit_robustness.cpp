@@ -27,27 +27,13 @@
 #include "compute/vertex_normals.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
+#include "benchmarks/distance_stats.h"
 
 namespace {
 
 using namespace skinbank;
 
-struct Stats {
-  double rms = 0, p95 = 0, p99 = 0, max = 0;
-};
-
-Stats stats(std::vector<double> d) {
-  Stats s;
-  if (d.empty()) return s;
-  double sum = 0;
-  for (double x : d) sum += x * x;
-  s.rms = std::sqrt(sum / double(d.size()));
-  std::sort(d.begin(), d.end());
-  s.p95 = d[std::min(d.size() - 1, std::size_t(0.95 * double(d.size())))];
-  s.p99 = d[std::min(d.size() - 1, std::size_t(0.99 * double(d.size())))];
-  s.max = d.back();
-  return s;
-}
+using Stats = bench::DistanceStats;
 
 //! |(b - a) . n_a| per vertex: the difference of two bases along the first one's normals, over every
 //! vertex (one kept at its RBF position in one fit only counts with its whole refinement move);
@@ -60,7 +46,7 @@ Stats normal_difference(const BaseFit& a, const BaseFit& b, std::span<const Tri>
     d[i] = std::abs(dot(Vec3d(b.base[i]) - Vec3d(a.base[i]), Vec3d(n[i])));
     flips += a.on_scan[i] != b.on_scan[i];
   }
-  return stats(std::move(d));
+  return bench::distance_stats(std::move(d));
 }
 
 //! Distances to the surface of the points (all, or only those flagged).
@@ -68,7 +54,7 @@ Stats distances(std::span<const Vec3f> points, const TriangleScene& surface, con
   std::vector<double> d;
   for (std::size_t i = 0; i < points.size(); ++i)
     if (!only || (*only)[i]) d.push_back(surface.closest_point(points[i], INFINITY).distance);
-  return stats(std::move(d));
+  return bench::distance_stats(std::move(d));
 }
 
 }  // namespace

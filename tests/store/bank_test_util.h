@@ -27,6 +27,14 @@ inline TemplateRecord small_template() {
   return t;
 }
 
+//! A template whose faces after one Loop step (4x) match make_subject's 120 base faces.
+inline TemplateRecord matching_template() {
+  TemplateRecord t = small_template();
+  t.mesh.faces.clear();
+  for (std::uint32_t i = 0; i < 30; ++i) t.mesh.faces.push_back({i % 5, (i + 1) % 5, (i + 2) % 5});
+  return t;
+}
+
 struct SyntheticSubject {
   SubjectHeader header;
   std::vector<SkinTuple> tuples;

@@ -20,14 +20,6 @@ namespace {
 using skinbank::testing::TempDir;
 using namespace skinbank::store::testing;
 
-//! A template whose faces after one Loop step (4x) match make_subject's 120 base faces.
-TemplateRecord matching_template() {
-  TemplateRecord t = small_template();
-  t.mesh.faces.clear();
-  for (std::uint32_t i = 0; i < 30; ++i) t.mesh.faces.push_back({i % 5, (i + 1) % 5, (i + 2) % 5});
-  return t;
-}
-
 std::string file_bytes(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
