@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <ctime>
+#include <future>
 #include <iomanip>
 #include <memory>
 #include <sstream>
@@ -77,8 +78,10 @@ void run_add(AddOptions o) {
   }
   const SubdivisionHierarchy hierarchy(tmpl.mesh, o.fit.base_levels, o.domain_levels);
 
-  const std::string hash = stream::hash_file(o.scan);
+  // The content hash reads the file while the fit's first passes parse it (the page cache serves both).
+  std::future<std::string> hashing = std::async(std::launch::async, [&] { return stream::hash_file(o.scan); });
   FitJobResult fit = run_fit(tmpl, hierarchy, o.fit, &progress);
+  const std::string hash = hashing.get();
 
   // Capture: the domain of the base model exactly as it is stored (floats), so reconstitution rebuilds
   // the same domain bit for bit.
@@ -217,16 +220,29 @@ void run_add(AddOptions o) {
                                                            mapping_progress.advance(c->points.size());
                                                          }));
 
+  // Faces: parsing overlaps storing; each batch of several chunks is compressed in parallel.
   progress.set_label("storing faces");
-  std::vector<Tri> faces;
   std::uint64_t triangles = 0;
-  while (true) {
-    faces.clear();
-    if (reader->read_triangles(faces, o.chunk) == 0) break;
-    writer.append_faces(faces);
-    correction.add_faces(faces);
-    triangles += faces.size();
-  }
+  const std::size_t face_batch = 4 * o.chunk;
+  tbb::parallel_pipeline(
+      2,
+      tbb::make_filter<void, std::shared_ptr<std::vector<Tri>>>(
+          tbb::filter_mode::serial_in_order,
+          [&](tbb::flow_control& fc) -> std::shared_ptr<std::vector<Tri>> {
+            auto faces = std::make_shared<std::vector<Tri>>();
+            faces->reserve(face_batch);
+            if (reader->read_triangles(*faces, face_batch) == 0) {
+              fc.stop();
+              return nullptr;
+            }
+            return faces;
+          }) &
+          tbb::make_filter<std::shared_ptr<std::vector<Tri>>, void>(tbb::filter_mode::serial_in_order,
+                                                                   [&](std::shared_ptr<std::vector<Tri>> faces) {
+                                                                     writer.append_faces(*faces);
+                                                                     correction.add_faces(*faces);
+                                                                     triangles += faces->size();
+                                                                   }));
   // Detail correction data (issue 4): the unmapped vertices' mapped neighbours, as RBF centers.
   ReaderVertices scan_vertices(*reader);
   writer.write_correction(correction.finish(scan_vertices, o.scan.string(), scan_mapper, o.correction, &progress,

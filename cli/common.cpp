@@ -1,13 +1,16 @@
 #include "cli/common.h"
 
 #include <tbb/global_control.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <string_view>
 #include <thread>
 
 #include "compute/core/errors.h"
@@ -25,11 +28,35 @@ ThreadLimit::ThreadLimit(int threads) {
 }
 ThreadLimit::~ThreadLimit() = default;
 
+namespace {
+// SKINBANK_TIMINGS=1: every stage label is logged to stderr with the seconds since the process's
+// first Progress, one line each (for profiling; independent of the terminal line).
+bool timings_enabled() {
+  static const bool on = [] {
+    const char* v = std::getenv("SKINBANK_TIMINGS");
+    return v && *v && std::string_view(v) != "0";
+  }();
+  return on;
+}
+void log_timing(const std::string& label) {
+  static const auto origin = std::chrono::steady_clock::now();
+  const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - origin).count();
+  rusage u{};
+  ::getrusage(RUSAGE_SELF, &u);
+  const double cpu = double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+                     1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  std::fprintf(stderr, "[%8.3f s, CPU %8.3f s] %s\n", t, cpu, label.c_str());
+}
+}  // namespace
+
 Progress::Progress(std::string label, std::uint64_t total)
-    : label_(std::move(label)), total_(total), tty_(::isatty(STDERR_FILENO) == 1) {}
+    : label_(std::move(label)), total_(total), tty_(::isatty(STDERR_FILENO) == 1) {
+  if (timings_enabled()) log_timing(label_);
+}
 
 Progress::~Progress() {
   if (tty_) std::fprintf(stderr, "\r\033[K");
+  if (timings_enabled()) log_timing("done: " + label_);
 }
 
 void Progress::advance(std::uint64_t n) {
@@ -42,6 +69,10 @@ void Progress::set_label(std::string label) {
   std::lock_guard lock(mutex_);
   label_ = std::move(label);
   done_ = 0;
+  if (timings_enabled()) {
+    if (tty_) std::fprintf(stderr, "\r\033[K");
+    log_timing(label_);
+  }
   draw(true);
 }
 

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cstdlib>
 #include <map>
+#include <memory>
 #include <set>
+
+#include <tbb/parallel_pipeline.h>
 
 #include "compute/vertex_clustering.h"
 #include "stream/mesh_reader.h"
@@ -105,18 +108,44 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
     VertexClustering clustering(r.scan_box, nv, nt, ClusteringOptions{o.proxy_triangles});
     reader->rewind_vertices();
     reader->rewind_triangles();
-    while (std::size_t n = reader->read_vertices(vbuf)) clustering.add_vertices(std::span(vbuf).first(n));
-    while (true) {
-      tbuf.clear();
-      if (reader->read_triangles(tbuf, 1 << 16) == 0) break;
-      clustering.add_triangles(tbuf);
-    }
+    // Parsing the next chunk overlaps clustering this one (two chunks in flight).
+    tbb::parallel_pipeline(
+        2, tbb::make_filter<void, std::shared_ptr<std::vector<Vec3f>>>(
+               tbb::filter_mode::serial_in_order,
+               [&](tbb::flow_control& fc) -> std::shared_ptr<std::vector<Vec3f>> {
+                 auto chunk = std::make_shared<std::vector<Vec3f>>(std::size_t(1) << 16);
+                 const std::size_t n = reader->read_vertices(*chunk);
+                 if (n == 0) {
+                   fc.stop();
+                   return nullptr;
+                 }
+                 chunk->resize(n);
+                 return chunk;
+               }) &
+               tbb::make_filter<std::shared_ptr<std::vector<Vec3f>>, void>(
+                   tbb::filter_mode::serial_in_order,
+                   [&](std::shared_ptr<std::vector<Vec3f>> chunk) { clustering.add_vertices(*chunk); }));
+    tbb::parallel_pipeline(
+        2, tbb::make_filter<void, std::shared_ptr<std::vector<Tri>>>(
+               tbb::filter_mode::serial_in_order,
+               [&](tbb::flow_control& fc) -> std::shared_ptr<std::vector<Tri>> {
+                 auto chunk = std::make_shared<std::vector<Tri>>();
+                 if (reader->read_triangles(*chunk, std::size_t(1) << 16) == 0) {
+                   fc.stop();
+                   return nullptr;
+                 }
+                 return chunk;
+               }) &
+               tbb::make_filter<std::shared_ptr<std::vector<Tri>>, void>(
+                   tbb::filter_mode::serial_in_order,
+                   [&](std::shared_ptr<std::vector<Tri>> chunk) { clustering.add_triangles(*chunk); }));
     proxy = clustering.extract();
     r.proxy_triangles = proxy.faces.size();
   }
   r.scan_diagonal = r.scan_box.diagonal();
   if (progress) progress->set_label("building proxy BVH");
-  const TriangleScene scene(proxy.vertices, proxy.faces);
+  // Refinement casts about a hundred thousand rays: a fast (medium-quality) build.
+  const TriangleScene scene(proxy.vertices, proxy.faces, TriangleScene::Build::Medium);
 
   FeatureMatch matches;
   if (o.landmarks) {

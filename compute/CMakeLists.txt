@@ -13,6 +13,7 @@ add_library(skinbank_compute STATIC
   detail_correction.cpp
   simplified_model.cpp
   vertex_clustering.cpp
+  spilled_words.cpp
   triangle_intersection.cpp
   self_intersection.cpp
   face_regions.cpp

@@ -109,7 +109,8 @@ bool visit_callback(RTCPointQueryFunctionArguments* args) {
 
 }  // namespace
 
-TriangleScene::TriangleScene(std::span<const Vec3f> vertices, std::span<const Tri> faces) : impl_(std::make_unique<Impl>()) {
+TriangleScene::TriangleScene(std::span<const Vec3f> vertices, std::span<const Tri> faces, Build build)
+    : impl_(std::make_unique<Impl>()) {
   for (const Tri& t : faces)
     for (std::uint32_t i : t)
       if (i >= vertices.size())
@@ -124,7 +125,7 @@ TriangleScene::TriangleScene(std::span<const Vec3f> vertices, std::span<const Tr
   impl_->device = rtcNewDevice("verbose=0");
   if (!impl_->device) throw SolverError("Embree: cannot create a device");
   impl_->scene = rtcNewScene(impl_->device);
-  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
+  rtcSetSceneBuildQuality(impl_->scene, build == Build::High ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_MEDIUM);
   RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                          3 * sizeof(float), vertices.size()));

@@ -32,8 +32,11 @@ struct ClosestPoint {
 //! queries after construction. Not copyable.
 class TriangleScene {
  public:
+  //! How much work the BVH build spends for faster queries: High (Embree's spatial splits) pays off
+  //! for millions of queries, Medium builds several times faster for a few hundred thousand.
+  enum class Build { High, Medium };
   //! \throw InvalidInput on an index out of range; SolverError if Embree fails.
-  TriangleScene(std::span<const Vec3f> vertices, std::span<const Tri> faces);
+  TriangleScene(std::span<const Vec3f> vertices, std::span<const Tri> faces, Build build = Build::High);
   ~TriangleScene();
   TriangleScene(const TriangleScene&) = delete;
   TriangleScene& operator=(const TriangleScene&) = delete;

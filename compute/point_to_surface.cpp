@@ -31,9 +31,46 @@ bool solve3(const Vec3d& c0, const Vec3d& c1, const Vec3d& c2, const Vec3d& r, V
   return true;
 }
 
-bool parallel_plane(const Corner& k, const Vec3d& p, double& u, double& v, double& d) {
+// The start-margin test of visit_candidate: a tuple is refined only when its parallel-plane start
+// lies in the triangle T' = {u, v >= alpha - kStartMargin, u + v <= beta + kStartMargin}.
+constexpr double kStartMargin = 0.25;  // Newton moves (u, v) by far less than this from the papers' start
+
+detail::PlaneFrame plane_frame_of(const Corner& k, double alpha, double beta) {
   const Vec3d nf = normalized(cross(k.b - k.a, k.c - k.a));
-  const double da = dot(k.na, nf), db = dot(k.nb, nf), dc = dot(k.nc, nf);
+  detail::PlaneFrame f{nf, dot(k.na, nf), dot(k.nb, nf), dot(k.nc, nf)};
+  // Pre-test bound. The parallel-plane triangle at height h is the face triangle lifted by h nf with
+  // each corner shifted in the plane by h t_x, t_x = n_x / (n_x . nf) - nf. Barycentrics are affine,
+  // so for a start lambda' the flat barycentrics differ by G (sum_x lambda'_x h t_x), |.| <= |g| S |h|
+  // tau, with tau = max |t_x| and S = max |lambda'|_1 over T' (its corners), for every start in T'.
+  const Vec3d e0 = k.b - k.a, e1 = k.c - k.a;
+  const double d00 = dot(e0, e0), d01 = dot(e0, e1), d11 = dot(e1, e1), det = d00 * d11 - d01 * d01;
+  f.nf_f = Vec3f(nf);
+  double tau = 0;
+  for (const auto& [n, c] : {std::pair{k.na, f.da}, std::pair{k.nb, f.db}, std::pair{k.nc, f.dc}})
+    tau = std::max(tau, std::abs(c) > 1e-6 ? norm(n / c - nf) : INFINITY);
+  if (!(det > 0) || !std::isfinite(tau)) {  // no pre-test: every candidate goes to parallel_plane
+    f.su = f.sv = f.sw = INFINITY;
+    return f;
+  }
+  const Vec3d gu = (e0 * d11 - e1 * d01) / det, gv = (e1 * d00 - e0 * d01) / det;
+  const double a = alpha - kStartMargin, b = beta + kStartMargin;
+  const double s = std::max(2 * std::abs(a) + std::abs(1 - 2 * a), std::abs(b - a) + std::abs(a) + std::abs(1 - b));
+  f.gu = Vec3f(gu), f.gv = Vec3f(gv);
+  // 1% and float headroom: the pre-test only skips work, it must never reject a start in T'.
+  f.su = float(1.01 * s * tau * norm(gu));
+  f.sv = float(1.01 * s * tau * norm(gv));
+  f.sw = float(1.01 * s * tau * norm(gu + gv));
+  return f;
+}
+
+detail::PlaneFrame plane_frame(const Corner& k) {
+  const Vec3d nf = normalized(cross(k.b - k.a, k.c - k.a));
+  return {nf, dot(k.na, nf), dot(k.nb, nf), dot(k.nc, nf)};
+}
+
+bool parallel_plane(const Corner& k, const detail::PlaneFrame& f, const Vec3d& p, double& u, double& v, double& d) {
+  const Vec3d& nf = f.nf;
+  const double da = f.da, db = f.db, dc = f.dc;
   constexpr double kMinCos = 1e-6;
   if (std::abs(da) < kMinCos || std::abs(db) < kMinCos || std::abs(dc) < kMinCos) return false;
   const Vec3d ap = k.a + k.na * (dot(p - k.a, nf) / da);
@@ -54,7 +91,35 @@ bool parallel_plane(const Corner& k, const Vec3d& p, double& u, double& v, doubl
   return std::isfinite(u) && std::isfinite(v) && std::isfinite(d);
 }
 
+bool parallel_plane(const Corner& k, const Vec3d& p, double& u, double& v, double& d) {
+  return parallel_plane(k, plane_frame(k), p, u, v, d);
+}
+
 }  // namespace
+
+namespace detail {
+
+PlaneFrame plane_frame(const NormalMesh& mesh, std::uint32_t triangle, double alpha, double beta) {
+  return plane_frame_of(corners(mesh, triangle), alpha, beta);
+}
+
+bool start_may_be_kept(const NormalMesh& mesh, std::uint32_t triangle, const PlaneFrame& f, const Vec3f& p,
+                       double alpha, double beta) {
+  // Flat barycentrics of p's projection, widened by the most the parallel-plane start can differ from
+  // them, plus float headroom (the coordinates' rounding is ~1e-7 of the scene, far below 1e-3 of a
+  // triangle).
+  const Vec3f r = p - mesh.vertices[mesh.faces[triangle][0]];
+  const float h = std::abs(dot(r, f.nf_f)), uf = dot(r, f.gu), vf = dot(r, f.gv);
+  constexpr float kHeadroom = 1e-3f;
+  const float a = float(alpha - kStartMargin) - kHeadroom, b = float(beta + kStartMargin) + kHeadroom;
+  return !(uf < a - h * f.su || vf < a - h * f.sv || uf + vf > b + h * f.sw);
+}
+
+bool start_is_kept(double u, double v, double alpha, double beta) {
+  return !(u < alpha - kStartMargin || v < alpha - kStartMargin || u + v > beta + kStartMargin);
+}
+
+}  // namespace detail
 
 Vec3d evaluate_tuple(const NormalMesh& mesh, std::uint32_t triangle, double u, double v, double d) {
   const Corner k = corners(mesh, triangle);
@@ -64,7 +129,8 @@ Vec3d evaluate_tuple(const NormalMesh& mesh, std::uint32_t triangle, double u, d
   return p + normalized(n) * d;
 }
 
-bool parallel_plane_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& point, SkinTupleD& out) {
+bool parallel_plane_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& point,
+                          SkinTupleD& out) {
   const Corner k = corners(mesh, triangle);
   double u, v, d;
   if (!parallel_plane(k, point, u, v, d)) return false;
@@ -72,11 +138,11 @@ bool parallel_plane_tuple(const NormalMesh& mesh, std::uint32_t triangle, const 
   return true;
 }
 
-bool compute_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& point, const TupleOptions& options,
-                   SkinTupleD& out) {
-  const Corner k = corners(mesh, triangle);
-  double u, v, d;
-  if (!parallel_plane(k, point, u, v, d)) return false;
+namespace {
+
+//! Newton refinement (method.md) of the tuple (u, v, d) on triangle k, from the parallel-plane start.
+bool refine_tuple(const Corner& k, std::uint32_t triangle, const Vec3d& point, const TupleOptions& options,
+                  double u, double v, double d, SkinTupleD& out) {
   const double edge = std::max({norm(k.b - k.a), norm(k.c - k.b), norm(k.a - k.c)});
   const double tol = options.tolerance * edge;
   const Vec3d eu = k.b - k.a, ev = k.c - k.a, dnu = k.nb - k.na, dnv = k.nc - k.na;
@@ -104,6 +170,16 @@ bool compute_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& 
   return true;
 }
 
+}  // namespace
+
+bool compute_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& point,
+                   const TupleOptions& options, SkinTupleD& out) {
+  const Corner k = corners(mesh, triangle);
+  double u, v, d;
+  if (!parallel_plane(k, point, u, v, d)) return false;
+  return refine_tuple(k, triangle, point, options, u, v, d, out);
+}
+
 PointMapper::PointMapper(NormalMesh domain, const MappingOptions& options)
     : domain_(std::move(domain)), options_(options) {
   if (domain_.normals.size() != domain_.vertices.size())
@@ -119,6 +195,9 @@ PointMapper::PointMapper(NormalMesh domain, const MappingOptions& options)
   slack_abs_ = options_.error_slack * diagonal_;
   scene_ = std::make_unique<TriangleScene>(domain_.vertices, domain_.faces);
   boxes_.resize(domain_.faces.size());
+  frames_.resize(domain_.faces.size());
+  for (std::size_t f = 0; f < domain_.faces.size(); ++f)
+    frames_[f] = detail::plane_frame(domain_, std::uint32_t(f), options_.alpha, options_.beta);
   float longest = 0;
   for (std::size_t f = 0; f < domain_.faces.size(); ++f) {
     const Tri& t = domain_.faces[f];
@@ -161,6 +240,7 @@ namespace {
 struct MapQuery {
   const NormalMesh* domain;
   const std::vector<Box3f>* boxes;
+  const std::vector<detail::PlaneFrame>* frames;
   const MappingOptions* options;
   Vec3f p;
   Vec3d pd;
@@ -174,16 +254,20 @@ bool visit_candidate(void* user, std::uint32_t t, float& radius) {
   const Box3f& b = (*q.boxes)[t];
   const float e = float(q.tol);
   // The papers' bin: the triangle's bounding box grown by e contains the point.
-  if (q.p.x < b.lo.x - e || q.p.x > b.hi.x + e || q.p.y < b.lo.y - e || q.p.y > b.hi.y + e || q.p.z < b.lo.z - e ||
-      q.p.z > b.hi.z + e)
+  if (q.p.x < b.lo.x - e || q.p.x > b.hi.x + e || q.p.y < b.lo.y - e || q.p.y > b.hi.y + e ||
+      q.p.z < b.lo.z - e || q.p.z > b.hi.z + e)
     return false;
   const double lo = q.options->alpha, hi = q.options->beta;
+  const detail::PlaneFrame& f = (*q.frames)[t];
+  if (!detail::start_may_be_kept(*q.domain, t, f, q.p, lo, hi)) return false;
+  // The parallel-plane start is cheap; reject clearly-outside candidates before Newton, which starts
+  // from it (the same start compute_tuple computes, so the tuple is compute_tuple's bit for bit).
+  const Corner k = corners(*q.domain, t);
+  double u0, v0, d0;
+  if (!parallel_plane(k, f, q.pd, u0, v0, d0)) return false;
+  if (!detail::start_is_kept(u0, v0, lo, hi)) return false;
   SkinTupleD c;
-  // The parallel-plane start is cheap; reject clearly-outside candidates before Newton.
-  if (!parallel_plane_tuple(*q.domain, t, q.pd, c)) return false;
-  constexpr double kStartMargin = 0.25;  // Newton moves (u, v) by far less than this from the papers' start
-  if (c.u < lo - kStartMargin || c.v < lo - kStartMargin || c.u + c.v > hi + kStartMargin) return false;
-  if (!compute_tuple(*q.domain, t, q.pd, q.options->tuple, c)) return false;
+  if (!refine_tuple(k, t, q.pd, q.options->tuple, u0, v0, d0, c)) return false;
   const double w = c.u + c.v;
   // Heuristic 2: barycentrics within [alpha, beta].
   if (c.u < lo || c.u > hi || c.v < lo || c.v > hi || w < lo || w > hi) return false;
@@ -213,7 +297,8 @@ bool visit_candidate(void* user, std::uint32_t t, float& radius) {
 }  // namespace
 
 bool PointMapper::map(const Vec3f& p, SkinTupleD& out, std::vector<std::uint32_t>& /*scratch*/) const {
-  MapQuery q{&domain_, &boxes_, &options_, p, Vec3d(p), tol_abs_, max_offset_abs_, max_error_abs_, slack_abs_, margin_, false, false, {}};
+  MapQuery q{&domain_, &boxes_, &frames_, &options_, p, Vec3d(p), tol_abs_, max_offset_abs_, max_error_abs_,
+             slack_abs_, margin_, false, false, {}};
   // Every candidate's grown box contains p, so it lies within sqrt(3) e of p.
   const float radius = float(std::min(tol_abs_ * 1.7320508, max_offset_abs_ + margin_));
   scene_->visit_near(p, radius, visit_candidate, &q);

@@ -2,9 +2,12 @@
 // the streaming layout and how it departs from the paper's triangle soup.
 #include "compute/vertex_clustering.h"
 
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -25,6 +28,10 @@ constexpr double kEigenTolerance = 1e-3;
 // Triangles per occupied cell of a clustered surface (Euler: F ~ 2V, less at boundaries and where
 // triangles collapse); measured on igea and its dense versions.
 constexpr double kTrianglesPerCell = 2.0;
+// The face pass works in blocks of this many triangles, counted from the first (see the header), and
+// gathers this many before processing them (parallel over the blocks).
+constexpr std::size_t kBlockTriangles = 16384;
+constexpr std::size_t kBatchTriangles = 16 * kBlockTriangles;
 
 std::uint64_t mix(std::uint64_t x) {  // splitmix64 finalizer
   x ^= x >> 30;
@@ -105,12 +112,14 @@ VertexClustering::VertexClustering(const Box3f& bounds, std::uint64_t vertex_cou
   Vec3f extent = bounds.hi - bounds.lo;
   double largest = std::max({double(extent.x), double(extent.y), double(extent.z)});
   step_ = largest > 0 ? largest / double(kFineMax) : 1.0;
-  words_.reserve(vertex_count);
+  words_ = std::make_unique<SpilledWords>();
 }
+
+VertexClustering::~VertexClustering() = default;
 
 void VertexClustering::add_vertices(std::span<const Vec3f> chunk) {
   if (!vertex_phase_) throw InvalidInput("vertex clustering: vertices fed after triangles");
-  std::uint64_t fed = passthrough_ ? mesh_.vertices.size() : words_.size();
+  std::uint64_t fed = passthrough_ ? mesh_.vertices.size() : words_->size();
   if (fed + chunk.size() > vertex_count_)
     throw InvalidInput("vertex clustering: more than the declared " + std::to_string(vertex_count_) +
                        " vertices fed");
@@ -134,30 +143,33 @@ void VertexClustering::add_vertices(std::span<const Vec3f> chunk) {
       double t = std::floor((double(p[a]) - double(bounds_.lo[a])) * inv);
       q[a] = t <= 0 ? 0 : std::min<std::uint64_t>(static_cast<std::uint64_t>(t), kFineMax);
     }
-    words_.push_back(pack3(q[0], q[1], q[2]));
+    words_->push_back(pack3(q[0], q[1], q[2]));
   }
 }
 
-std::uint64_t VertexClustering::count_cells(std::uint32_t multiplier, std::uint64_t cap) const {
-  KeySet set(std::min<std::uint64_t>(cap / 4, words_.size()));
+std::uint64_t VertexClustering::count_cells(std::uint32_t multiplier, std::uint64_t cap) {
+  KeySet set(std::min<std::uint64_t>(cap / 4, words_->size()));
   // Scan vertices come in spatially coherent runs, so most keys repeat the previous one.
   std::uint64_t previous = std::numeric_limits<std::uint64_t>::max();
-  for (std::uint64_t w : words_) {
-    std::uint64_t key = cell_of(w, multiplier);
-    if (key == previous) continue;
-    previous = key;
-    set.insert(key);
-    if (set.size() >= cap) break;
-  }
+  words_->for_each([&](std::span<const std::uint64_t> block) {
+    if (set.size() >= cap) return;
+    for (std::uint64_t w : block) {
+      std::uint64_t key = cell_of(w, multiplier);
+      if (key == previous) continue;
+      previous = key;
+      set.insert(key);
+      if (set.size() >= cap) break;
+    }
+  });
   return set.size();
 }
 
 void VertexClustering::end_vertex_phase() {
   vertex_phase_ = false;
-  if (words_.size() != vertex_count_)
-    throw InvalidInput("vertex clustering: " + std::to_string(words_.size()) + " of the declared " +
+  if (words_->size() != vertex_count_)
+    throw InvalidInput("vertex clustering: " + std::to_string(words_->size()) + " of the declared " +
                        std::to_string(vertex_count_) + " vertices fed before the triangles");
-  if (words_.empty()) return;
+  if (words_->size() == 0) return;
 
   // Grid: start from the bounds (a surface filling half the box's faces), then correct the cell size
   // with the measured occupied-cell count, which scales as 1/size^2 on a surface.
@@ -188,7 +200,7 @@ void VertexClustering::end_vertex_phase() {
 
   // Rewrite every word as (dense cell index, offset in the cell) and accumulate the cell means.
   std::vector<std::uint32_t> table(table_size_for(std::uint64_t(want * 1.3)), kEmpty);
-  cells_.reserve(std::min<std::uint64_t>(words_.size(), std::uint64_t(want * 1.3)));
+  cells_.reserve(std::min<std::uint64_t>(words_->size(), std::uint64_t(want * 1.3)));
   auto find_or_add = [&](std::uint64_t key) {
     if (2 * (cells_.size() + 1) > table.size()) {
       std::vector<std::uint32_t> bigger(table.size() * 2, kEmpty);
@@ -211,23 +223,26 @@ void VertexClustering::end_vertex_phase() {
   const std::uint32_t m32 = multiplier_;
   std::uint64_t previous_key = std::numeric_limits<std::uint64_t>::max();
   std::uint32_t previous_index = 0;
-  for (std::uint64_t& w : words_) {
-    const std::uint32_t q[3] = {unpack(w, 0), unpack(w, 1), unpack(w, 2)};
-    const std::uint64_t key = cell_of(w, m32);
-    if (key != previous_key) previous_key = key, previous_index = find_or_add(key);
-    const std::uint32_t index = previous_index;
-    Cell& cell = cells_[index];
-    ++cell.count;
-    std::uint64_t offset = 0;
-    for (int a = 0; a < 3; ++a) {
-      // Fine voxel centre, in cell units from the grid origin.
-      cell.sum[a] += (double(q[a]) + 0.5) * inv_m;
-      std::uint64_t r = q[a] - unpack(key, a) * m32;
-      std::uint64_t o = ((2 * r + 1) * kOffsetLevels) / (2 * multiplier_);
-      offset |= o << (a * kOffsetBits);
+  words_->transform([&](std::span<std::uint64_t> block) {
+    for (std::uint64_t& w : block) {
+      const std::uint32_t q[3] = {unpack(w, 0), unpack(w, 1), unpack(w, 2)};
+      const std::uint64_t key = cell_of(w, m32);
+      if (key != previous_key) previous_key = key, previous_index = find_or_add(key);
+      const std::uint32_t index = previous_index;
+      Cell& cell = cells_[index];
+      ++cell.count;
+      std::uint64_t offset = 0;
+      for (int a = 0; a < 3; ++a) {
+        // Fine voxel centre, in cell units from the grid origin.
+        cell.sum[a] += (double(q[a]) + 0.5) * inv_m;
+        // 32-bit arithmetic (fast division): r < m < 2^21, so (2 r + 1) * 1024 < 2^32.
+        const std::uint32_t r = q[a] - unpack(key, a) * m32;
+        const std::uint32_t o = ((2 * r + 1) * kOffsetLevels) / (2 * m32);
+        offset |= std::uint64_t(o) << (a * kOffsetBits);
+      }
+      w = std::uint64_t(index) | (offset << 32);
     }
-    w = std::uint64_t(index) | (offset << 32);
-  }
+  });
   triangle_table_.assign(table_size_for(std::uint64_t(options_.target_triangles * 1.3)), kEmpty);
   triangles_.reserve(std::uint64_t(options_.target_triangles * 1.2));
 }
@@ -259,74 +274,169 @@ void VertexClustering::add_triangles(std::span<const Tri> chunk) {
     return;
   }
 
-  constexpr double kInvLevels = 1.0 / kOffsetLevels;
-  for (const Tri& t : chunk) {
-    std::uint32_t c[3];
-    double p[3][3];
-    for (int k = 0; k < 3; ++k) {
-      std::uint64_t w = words_[t[k]];
-      c[k] = static_cast<std::uint32_t>(w);
-      std::uint64_t key = cells_[c[k]].key;
-      for (int a = 0; a < 3; ++a) {
-        std::uint64_t o = (w >> (32 + a * kOffsetBits)) & (kOffsetLevels - 1);
-        p[k][a] = double(unpack(key, a)) + (double(o) + 0.5) * kInvLevels;
-      }
-    }
-    // Plane quadric of the triangle, weighted by its area (OoCS sec. 3.1), added to each corner's cell.
-    double e1[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
-    double e2[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
-    double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
-                   e1[0] * e2[1] - e1[1] * e2[0]};
-    double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    if (len > 0) {
-      double area = 0.5 * len;
-      n[0] /= len, n[1] /= len, n[2] /= len;
-      double d = -(n[0] * p[0][0] + n[1] * p[0][1] + n[2] * p[0][2]);
-      const double q[10] = {n[0] * n[0], n[0] * n[1], n[0] * n[2], n[1] * n[1], n[1] * n[2],
-                            n[2] * n[2], d * n[0],    d * n[1],    d * n[2],    d * d};
-      for (int k = 0; k < 3; ++k) {
-        double* dst = cells_[c[k]].quadric;
-        for (int i = 0; i < 10; ++i) dst[i] += area * q[i];
-      }
-    }
-    if (c[0] == c[1] || c[1] == c[2] || c[0] == c[2]) continue;
-
-    // Keep each set of three cells once, with the first triangle's orientation.
-    std::uint32_t s[3] = {c[0], c[1], c[2]};
-    std::sort(s, s + 3);
-    if (2 * (triangles_.size() + 1) > triangle_table_.size()) {
-      std::vector<std::uint32_t> bigger(triangle_table_.size() * 2, kEmpty);
-      std::size_t mask = bigger.size() - 1;
-      for (std::uint32_t i = 0; i < triangles_.size(); ++i) {
-        Tri u = triangles_[i];
-        std::sort(u.begin(), u.end());
-        std::size_t j = mix(u[0] ^ mix(u[1] ^ mix(u[2]))) & mask;
-        while (bigger[j] != kEmpty) j = (j + 1) & mask;
-        bigger[j] = i;
-      }
-      triangle_table_.swap(bigger);
-    }
-    std::size_t mask = triangle_table_.size() - 1;
-    std::size_t j = mix(s[0] ^ mix(s[1] ^ mix(s[2]))) & mask;
-    bool found = false;
-    while (triangle_table_[j] != kEmpty) {
-      Tri u = triangles_[triangle_table_[j]];
-      std::sort(u.begin(), u.end());
-      if (u[0] == s[0] && u[1] == s[1] && u[2] == s[2]) {
-        found = true;
-        break;
-      }
-      j = (j + 1) & mask;
-    }
-    if (!found) {
-      triangle_table_[j] = static_cast<std::uint32_t>(triangles_.size());
-      triangles_.push_back({c[0], c[1], c[2]});
-    }
+  // Whole batches only, so that every block starts at a multiple of kBlockTriangles.
+  for (std::size_t at = 0; at < chunk.size();) {
+    const std::size_t take = std::min(chunk.size() - at, kBatchTriangles - pending_.size());
+    pending_.insert(pending_.end(), chunk.begin() + std::ptrdiff_t(at),
+                    chunk.begin() + std::ptrdiff_t(at + take));
+    at += take;
+    if (pending_.size() == kBatchTriangles) process_pending();
   }
 }
 
-Mesh VertexClustering::extract() const {
+namespace {
+
+//! One block's share of the face pass: the plane quadrics summed per cell, in order of first touch,
+//! and the triangles whose corners lie in three different cells, in order.
+struct BlockSums {
+  std::vector<std::uint32_t> cells;
+  std::vector<std::array<double, 10>> sums;
+  std::vector<Tri> triples;
+};
+
+//! A thread's map from cell to its row in the block being summed (open addressing, kEmpty = free);
+//! the slots used are freed after each block.
+struct CellRows {
+  std::vector<std::uint32_t> table = std::vector<std::uint32_t>(table_size_for(3 * kBlockTriangles), kEmpty);
+  std::vector<std::size_t> used;
+  std::size_t last = 0;  // row of the last cell looked up
+
+  double* sum_of(BlockSums& out, std::uint32_t c) {
+    // Neighbouring triangles share cells: the last cell is checked first.
+    if (!out.cells.empty() && out.cells[last] == c) return out.sums[last].data();
+    const std::size_t mask = table.size() - 1;
+    std::size_t i = mix(c) & mask;
+    while (table[i] != kEmpty) {
+      if (out.cells[table[i]] == c) {
+        last = table[i];
+        return out.sums[last].data();
+      }
+      i = (i + 1) & mask;
+    }
+    last = out.cells.size();
+    table[i] = std::uint32_t(out.cells.size());
+    used.push_back(i);
+    out.cells.push_back(c);
+    out.sums.push_back({});
+    return out.sums.back().data();
+  }
+  void reset() {
+    for (std::size_t i : used) table[i] = kEmpty;
+    used.clear();
+    last = 0;
+  }
+};
+
+}  // namespace
+
+//! The face pass's buffers, kept from batch to batch.
+struct VertexClustering::FaceScratch {
+  std::vector<std::uint64_t> corner;  // 3 words per pending triangle
+  std::vector<BlockSums> sums;        // per block of the batch
+  tbb::enumerable_thread_specific<CellRows> rows;
+};
+
+
+void VertexClustering::process_pending() {
+  if (pending_.empty()) return;
+  const std::size_t n = pending_.size();
+  if (!scratch_) scratch_ = std::make_unique<FaceScratch>();
+  // Corner words, gathered in order through the spilled words' cache (serial).
+  std::vector<std::uint64_t>& corner = scratch_->corner;
+  corner.resize(3 * n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) corner[3 * i + std::size_t(k)] = (*words_)[pending_[i][k]];
+  const std::size_t blocks = (n + kBlockTriangles - 1) / kBlockTriangles;
+  std::vector<BlockSums>& sums = scratch_->sums;
+  sums.resize(blocks);
+  for (BlockSums& b : sums) b.cells.clear(), b.sums.clear(), b.triples.clear();
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
+    BlockSums& out = sums[b];
+    CellRows& local = scratch_->rows.local();
+    constexpr double kInvLevels = 1.0 / kOffsetLevels;
+    const std::size_t end = std::min(n, (b + 1) * kBlockTriangles);
+    for (std::size_t i = b * kBlockTriangles; i < end; ++i) {
+      std::uint32_t c[3];
+      double p[3][3];
+      for (int k = 0; k < 3; ++k) {
+        const std::uint64_t w = corner[3 * i + std::size_t(k)];
+        c[k] = static_cast<std::uint32_t>(w);
+        const std::uint64_t key = cells_[c[k]].key;
+        for (int a = 0; a < 3; ++a) {
+          std::uint64_t o = (w >> (32 + a * kOffsetBits)) & (kOffsetLevels - 1);
+          p[k][a] = double(unpack(key, a)) + (double(o) + 0.5) * kInvLevels;
+        }
+      }
+      // Plane quadric of the triangle, weighted by its area (OoCS sec. 3.1), added to each corner's cell.
+      double e1[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+      double e2[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+      double nrm[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                       e1[0] * e2[1] - e1[1] * e2[0]};
+      double len = std::sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
+      if (len > 0) {
+        double area = 0.5 * len;
+        nrm[0] /= len, nrm[1] /= len, nrm[2] /= len;
+        double d = -(nrm[0] * p[0][0] + nrm[1] * p[0][1] + nrm[2] * p[0][2]);
+        const double q[10] = {
+            nrm[0] * nrm[0], nrm[0] * nrm[1], nrm[0] * nrm[2], nrm[1] * nrm[1], nrm[1] * nrm[2],
+            nrm[2] * nrm[2], d * nrm[0],      d * nrm[1],      d * nrm[2],      d * d};
+        for (int k = 0; k < 3; ++k) {
+          double* dst = local.sum_of(out, c[k]);
+          for (int m = 0; m < 10; ++m) dst[m] += area * q[m];
+        }
+      }
+      if (c[0] != c[1] && c[1] != c[2] && c[0] != c[2]) out.triples.push_back({c[0], c[1], c[2]});
+    }
+    local.reset();
+  });
+  pending_.clear();
+  // Block sums into the cells, and the cell triples into the output, in block order (serial).
+  for (const BlockSums& block : sums) {
+    for (std::size_t j = 0; j < block.cells.size(); ++j) {
+      double* dst = cells_[block.cells[j]].quadric;
+      for (int m = 0; m < 10; ++m) dst[m] += block.sums[j][std::size_t(m)];
+    }
+    for (const Tri& c : block.triples) add_cell_triangle(c);
+  }
+}
+
+void VertexClustering::add_cell_triangle(const Tri& c) {
+  // Keep each set of three cells once, with the first triangle's orientation.
+  std::uint32_t s[3] = {c[0], c[1], c[2]};
+  std::sort(s, s + 3);
+  if (2 * (triangles_.size() + 1) > triangle_table_.size()) {
+    std::vector<std::uint32_t> bigger(triangle_table_.size() * 2, kEmpty);
+    std::size_t mask = bigger.size() - 1;
+    for (std::uint32_t i = 0; i < triangles_.size(); ++i) {
+      Tri u = triangles_[i];
+      std::sort(u.begin(), u.end());
+      std::size_t j = mix(u[0] ^ mix(u[1] ^ mix(u[2]))) & mask;
+      while (bigger[j] != kEmpty) j = (j + 1) & mask;
+      bigger[j] = i;
+    }
+    triangle_table_.swap(bigger);
+  }
+  std::size_t mask = triangle_table_.size() - 1;
+  std::size_t j = mix(s[0] ^ mix(s[1] ^ mix(s[2]))) & mask;
+  bool found = false;
+  while (triangle_table_[j] != kEmpty) {
+    Tri u = triangles_[triangle_table_[j]];
+    std::sort(u.begin(), u.end());
+    if (u[0] == s[0] && u[1] == s[1] && u[2] == s[2]) {
+      found = true;
+      break;
+    }
+    j = (j + 1) & mask;
+  }
+  if (!found) {
+    triangle_table_[j] = static_cast<std::uint32_t>(triangles_.size());
+    triangles_.push_back({c[0], c[1], c[2]});
+  }
+}
+
+Mesh VertexClustering::extract() {
   if (passthrough_) return mesh_;
+  process_pending();
   Mesh out;
   std::vector<std::uint32_t> remap(cells_.size(), kEmpty);
   for (const Tri& t : triangles_)

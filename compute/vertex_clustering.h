@@ -17,8 +17,15 @@
 //   - from the first triangle on: its dense cell index (32 bits) and its offset inside the cell
 //     quantized to 1/1024 of the cell per axis (30 bits). Triangle corners are rebuilt from that word,
 //     accurate to 1/2048 of a cell, which is what the plane quadrics need (error ~1e-3 of a cell).
-// So memory is 8 bytes per scan vertex plus O(cells + output triangles); the positions (12 bytes per
-// vertex) are never held. The cell means are accumulated from the 21-bit positions.
+// The words (8 bytes per scan vertex) are not held in memory either: they live in an unlinked
+// temporary file (spilled_words.h), written and rewritten in sequential passes and read at random,
+// while the triangles are fed, through a bounded block cache. So memory is O(cells + output
+// triangles) plus about 9 MiB, whatever the scan's size. The cell means are accumulated from the
+// 21-bit positions.
+//
+// The triangles are processed in fixed blocks of 16,384 (counted from the first triangle, whatever
+// the caller's chunks): each block's plane quadrics are computed and summed per cell in parallel, and
+// the block sums are added to the cells in block order, so the result is deterministic.
 //
 // Grid (OoCS sec. 3 uses a uniform grid of given resolution): cubic cells whose size is chosen so that
 // the output has about `target_triangles` triangles. A clustered surface has about two triangles per
@@ -31,10 +38,12 @@
 // keep the mean's coordinate, so flat and cylindrical cells stay stable); if that point leaves the
 // cell, the cell mean is used (the mean always lies in the cell).
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
 #include "compute/core/types.h"
+#include "compute/spilled_words.h"
 
 namespace skinbank {
 
@@ -60,6 +69,10 @@ class VertexClustering {
   VertexClustering(const Box3f& bounds, std::uint64_t vertex_count, std::uint64_t triangle_count,
                    const ClusteringOptions& options = {});
 
+  ~VertexClustering();
+  VertexClustering(const VertexClustering&) = delete;
+  VertexClustering& operator=(const VertexClustering&) = delete;
+
   //! The next vertices in order.
   //! \throw InvalidInput if called after add_triangles, if more than vertex_count vertices are fed,
   //!        or a vertex is not finite or lies outside bounds (beyond a 1e-5 relative tolerance).
@@ -70,11 +83,12 @@ class VertexClustering {
   //!        or more than triangle_count triangles are fed.
   void add_triangles(std::span<const Tri> chunk);
 
-  //! The proxy: one vertex per occupied cell that a kept triangle uses, in order of the cell's first
-  //! vertex in the vertex stream; the triangles whose three corners lie in three different cells,
-  //! each set of three cells once, oriented as its first triangle. In the small-scan case, the input
-  //! exactly. Before any add_triangles (clustering case) the result is empty.
-  Mesh extract() const;
+  //! Ends the input (processes the triangles still buffered) and returns the proxy: one vertex per occupied
+  //! cell that a kept triangle uses, in order of the cell's first vertex in the vertex stream; the triangles
+  //! whose three corners lie in three different cells, each set of three cells once, oriented as its first
+  //! triangle. In the small-scan case, the input exactly. Before any add_triangles (clustering case) the
+  //! result is empty.
+  Mesh extract();
 
   //! Edge length of the cubic cells (0 in the small-scan case or before the first add_triangles).
   float cell_size() const { return static_cast<float>(cell_size_); }
@@ -82,7 +96,9 @@ class VertexClustering {
 
  private:
   void end_vertex_phase();
-  std::uint64_t count_cells(std::uint32_t multiplier, std::uint64_t cap) const;
+  std::uint64_t count_cells(std::uint32_t multiplier, std::uint64_t cap);
+  void process_pending();  // the buffered triangles, in blocks
+  void add_cell_triangle(const Tri& cells);
 
   struct Cell {
     std::uint64_t key = 0;  // 21-bit cell coordinates x | y << 21 | z << 42
@@ -103,10 +119,13 @@ class VertexClustering {
   Mesh mesh_;
 
   // Clustering case.
-  double step_ = 1;                   // fine quantization step (scene units)
-  std::uint32_t multiplier_ = 1;      // cell size in fine steps
-  double cell_size_ = 0;              // step_ * multiplier_
-  std::vector<std::uint64_t> words_;  // one per vertex, see the file comment
+  double step_ = 1;                      // fine quantization step (scene units)
+  std::uint32_t multiplier_ = 1;         // cell size in fine steps
+  double cell_size_ = 0;                 // step_ * multiplier_
+  std::unique_ptr<SpilledWords> words_;  // one per vertex, see the file comment
+  std::vector<Tri> pending_;             // fed triangles not yet processed (less than a batch)
+  struct FaceScratch;
+  std::unique_ptr<FaceScratch> scratch_;  // the face pass's buffers
   std::vector<Cell> cells_;
   std::vector<Tri> triangles_;                 // cell triples in first-appearance order
   std::vector<std::uint32_t> triangle_table_;  // open addressing over triangles_, kEmpty = free

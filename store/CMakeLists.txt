@@ -7,4 +7,4 @@ add_library(skinbank_store STATIC
   writer_lock.cpp)
 target_link_libraries(skinbank_store
   PUBLIC skinbank_core
-  PRIVATE HDF5::HDF5 PkgConfig::LIBDEFLATE)
+  PRIVATE HDF5::HDF5 PkgConfig::LIBDEFLATE TBB::tbb)

@@ -3,6 +3,8 @@
 
 #include <fcntl.h>
 #include <hdf5.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -248,7 +250,22 @@ DatasetHandle open_dataset(hid_t parent, const std::string& name, const Where& w
     throw StoreError(where.file + ": " + where.object + " is missing (damaged bank)");
   PlistHandle dapl(H5Pcreate(H5P_DATASET_ACCESS), where, "open dataset");
   check(H5Pset_chunk_cache(dapl.get(), kChunkCacheSlots, kChunkCacheBytes, 1.0), where, "open dataset");
-  return DatasetHandle(H5Dopen2(parent, name.c_str(), dapl.get()), where, "open dataset");
+  DatasetHandle ds(H5Dopen2(parent, name.c_str(), dapl.get()), where, "open dataset");
+  // HDF5 allocates a chunk's stored size before reading it, so stored bytes beyond the file are
+  // refused up front (a fuzzed chunk index asked for 4 GiB). Only for banks opened read-only: a
+  // writer's file can be shorter than what it has allocated until it is flushed. An opened file's
+  // size is its real size (HDF5 refuses files shorter than their recorded end).
+  unsigned intent = 0;
+  const hid_t file = H5Iget_file_id(ds.get());
+  hsize_t file_bytes = 0;
+  const bool read_only = file >= 0 && H5Fget_intent(file, &intent) >= 0 && !(intent & H5F_ACC_RDWR) &&
+                         H5Fget_filesize(file, &file_bytes) >= 0;
+  if (file >= 0) H5Fclose(file);
+  const hsize_t stored = H5Dget_storage_size(ds.get());
+  if (read_only && stored > file_bytes)
+    throw StoreError(where.file + ": dataset " + where.object + " claims " + std::to_string(stored) +
+                     " stored bytes, more than the file's " + std::to_string(file_bytes) + " (damaged bank)");
+  return ds;
 }
 
 //! Rows of a dataset after checking its element class, rank and columns.
@@ -508,20 +525,36 @@ class RowAppender {
     const hsize_t dims[2] = {written_ + rows, hsize_t(cols_)};
     check(H5Dset_extent(dataset_.get(), dims), where_, "extend");
     const std::size_t row_bytes = sizeof(T) * std::size_t(cols_);
-    for (std::size_t done = 0; done < rows;) {
-      const std::size_t n = std::min<std::size_t>(rows - done, kChunkRows);
+    const std::size_t chunks = (rows + kChunkRows - 1) / kChunkRows;
+    // Several chunks at once are encoded in parallel (the caller's rows are not touched), then
+    // written in order: HDF5 itself is not thread-safe.
+    if (encoded_many_.size() < chunks) encoded_many_.resize(chunks);
+    auto encode = [&](std::size_t c, std::vector<std::uint8_t>& padded, std::vector<std::uint8_t>& scratch) {
+      const std::size_t done = c * kChunkRows, n = std::min<std::size_t>(rows - done, kChunkRows);
       const void* chunk = data + done * std::size_t(cols_);
       if (n < kChunkRows) {
-        padded_.assign(kChunkRows * row_bytes, 0);
-        std::memcpy(padded_.data(), chunk, n * row_bytes);
-        chunk = padded_.data();
+        padded.assign(kChunkRows * row_bytes, 0);
+        std::memcpy(padded.data(), chunk, n * row_bytes);
+        chunk = padded.data();
       }
-      encode_chunk(chunk, kChunkRows * row_bytes, sizeof(T), int(kDeflateLevel), encoded_, scratch_);
-      const hsize_t offset[2] = {written_ + done, 0};
-      check(H5Dwrite_chunk(dataset_.get(), H5P_DEFAULT, 0, offset, encoded_.size(), encoded_.data()), where_,
-            "write a chunk of");
-      done += n;
+      encode_chunk(chunk, kChunkRows * row_bytes, sizeof(T), int(kDeflateLevel), encoded_many_[c], scratch);
+    };
+    if (chunks == 1) {
+      encode(0, padded_, scratch_);
+    } else {
+      tbb::enumerable_thread_specific<std::pair<std::vector<std::uint8_t>, std::vector<std::uint8_t>>> local;
+      tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+        auto& [padded, scratch] = local.local();
+        encode(c, padded, scratch);
+      });
     }
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const hsize_t offset[2] = {written_ + c * kChunkRows, 0};
+      check(H5Dwrite_chunk(dataset_.get(), H5P_DEFAULT, 0, offset, encoded_many_[c].size(),
+                           encoded_many_[c].data()),
+            where_, "write a chunk of");
+    }
+    encoded_many_.resize(1);  // keep one chunk's buffer, not a batch's
     written_ += rows;
   }
 
@@ -531,7 +564,8 @@ class RowAppender {
   std::vector<T> buffer_;
   std::size_t buffered_ = 0;
   std::uint64_t written_ = 0;
-  std::vector<std::uint8_t> padded_, encoded_, scratch_;
+  std::vector<std::uint8_t> padded_, scratch_;
+  std::vector<std::vector<std::uint8_t>> encoded_many_;  // one per chunk of the rows being written
 };
 
 }  // namespace

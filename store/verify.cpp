@@ -541,7 +541,8 @@ const SubjectDataset kSubjectDatasets[] = {
 //! hand back stored bytes as data), and, when all_chunks (the datasets skinbank writes whole), every
 //! chunk of the extent must be stored exactly once (a damaged index key could otherwise hide a chunk,
 //! which then reads as fill values without an error).
-void check_chunk_index(hid_t dataset, bool all_chunks, const Where& where, DatasetProblems& problems) {
+void check_chunk_index(hid_t dataset, bool all_chunks, std::uint64_t file_bytes, const Where& where,
+                       DatasetProblems& problems) {
   PlistHandle dcpl(H5Dget_create_plist(dataset), where, "inspect dataset");
   if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return;
   hsize_t chunk_dims[8] = {};
@@ -569,6 +570,10 @@ void check_chunk_index(hid_t dataset, bool all_chunks, const Where& where, Datas
     haddr_t address = 0;
     hsize_t size = 0;
     check(H5Dget_chunk_info(dataset, space.get(), i, offset, &mask, &address, &size), where, "list the chunks of");
+    if (file_bytes > 0 && (size > file_bytes || address > file_bytes - size))
+      problems.add("chunk at row " + std::to_string(offset[0]) + " claims " + std::to_string(size) +
+                   " bytes at offset " + std::to_string(address) + ", beyond the file's " +
+                   std::to_string(file_bytes) + " (damaged chunk index)");
     if (filtered && mask != 0)
       problems.add("chunk at row " + std::to_string(offset[0]) +
                    " is marked as stored without its filters (damaged chunk index)");
@@ -761,6 +766,13 @@ bool Verifier::extent(hid_t dataset, const std::string& object, std::vector<hsiz
   if (rank == 0) dims = {1};
   // Rows * row_bytes, refused when it overflows or exceeds what the stored bytes can inflate to.
   const std::uint64_t stored = H5Dget_storage_size(dataset);
+  // HDF5 allocates a chunk's stored size before reading it: stored bytes beyond the file are damage
+  // (a fuzzed chunk index asked for 4 GiB in a 95 KB file).
+  if (file_bytes_ > 0 && stored > file_bytes_) {
+    problems.add("claims " + std::to_string(stored) + " stored bytes, more than the file's " +
+                 std::to_string(file_bytes_) + " (damaged chunk index)");
+    return false;
+  }
   const std::uint64_t limit = stored * kMaxInflation + kBlockRows * row_bytes;
   if (row_bytes > 0 && dims[0] > limit / row_bytes) {
     problems.add("declares " + std::to_string(dims[0]) + " rows, more than its " + std::to_string(stored) +
@@ -813,9 +825,10 @@ void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
         }
         std::vector<std::uint8_t> buffer(std::size_t(std::min<std::uint64_t>(rows, kBlockRows) * row_bytes));
         const std::size_t before = problems.count();
-        check_chunk_index(ds.get(), true, where, problems);
+        check_chunk_index(ds.get(), true, file_bytes_, where, problems);
         bool all_read = problems.count() == before;
-        for (std::uint64_t first = 0; first < rows; first += kBlockRows) {
+        // A damaged chunk index is not trusted with reads.
+        for (std::uint64_t first = 0; all_read && first < rows; first += kBlockRows) {
           const std::size_t n = std::size_t(std::min<std::uint64_t>(kBlockRows, rows - first));
           try {
             DataspaceHandle file_space(H5Dget_space(ds.get()), where, "read");
@@ -974,7 +987,9 @@ void Verifier::verify_generic(const std::string& object) {
       return;
     }
     const std::uint64_t block = std::max<std::uint64_t>(1, std::min<std::uint64_t>(kBlockRows, (16u << 20) / row_bytes));
-    check_chunk_index(ds.get(), false, where, problems);
+    const std::size_t before = problems.count();
+    check_chunk_index(ds.get(), false, file_bytes_, where, problems);
+    if (problems.count() != before) return;  // reading would trust the damaged index
     std::vector<std::uint8_t> buffer(std::size_t(std::min<std::uint64_t>(dims[0], block) * row_bytes));
     DataspaceHandle space(H5Dget_space(ds.get()), where, "read");
     const PlistHandle dxpl = capped_vlen_transfer(file_bytes_, where);

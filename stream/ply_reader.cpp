@@ -266,6 +266,7 @@ class PlyReader final : public MeshReader {
   void start_vertex_pass();
   void start_face_pass();
   std::size_t continue_record(std::vector<Tri>& out, std::size_t budget);
+  std::size_t fast_triangles(const Element& e, std::vector<Tri>& out, std::size_t budget);
 
   std::unique_ptr<ByteSource> vsrc_;  //!< header, then the vertex pass
   std::unique_ptr<ByteSource> fsrc_;  //!< the face pass
@@ -528,6 +529,10 @@ std::size_t PlyReader::read_triangles(std::vector<Tri>& out, std::size_t max_tri
       skip_element(s, e);
       f_left_ = 0;
     }
+    if (!in_record_ && e.kind == ElementKind::Faces) {
+      appended += fast_triangles(e, out, max_triangles - appended);
+      if (appended >= max_triangles) break;
+    }
     if (!in_record_) {
       if (f_left_ == 0) {
         ++f_elem_;
@@ -542,6 +547,44 @@ std::size_t PlyReader::read_triangles(std::vector<Tri>& out, std::size_t max_tri
     appended += continue_record(out, max_triangles - appended);
   }
   return appended;
+}
+
+std::size_t PlyReader::fast_triangles(const Element& e, std::vector<Tri>& out, std::size_t budget) {
+  // Binary records that are just a list of three 32-bit indices (what scanners and skinbank write),
+  // decoded straight from the buffer. Anything else (a polygon, an index out of range, the end of
+  // the file) stops here and goes through continue_record, which reports errors at their offset.
+  if (enc_ == Encoding::Ascii || e.props.size() != 1 || e.list_prop != 0) return 0;
+  const Property& p = e.props[0];
+  if (size_of(p.type) != 4) return 0;
+  ByteSource& s = *fsrc_;
+  const std::size_t csz = size_of(p.count_type), rec = csz + 12;
+  const std::uint64_t nv = info_.vertex_count;
+  const bool is_signed = p.type == Scalar::I32;
+  std::size_t done = 0;
+  while (done < budget && f_left_ > 0) {
+    const std::size_t k =
+        std::size_t(std::min<std::uint64_t>({f_left_, budget - done, s.buffer_size() / rec}));
+    const std::byte* b = k > 0 ? s.peek(k * rec) : nullptr;
+    if (!b) break;
+    std::size_t i = 0;
+    for (; i < k; ++i) {
+      const std::byte* r = b + i * rec;
+      if (load_int(p.count_type, r, swap_) != 3) break;
+      std::uint32_t v[3];
+      std::memcpy(v, r + csz, 12);
+      if (swap_)
+        for (std::uint32_t& x : v) x = __builtin_bswap32(x);
+      bool ok = true;
+      for (std::uint32_t x : v) ok &= (is_signed ? std::uint64_t(std::int32_t(x)) : std::uint64_t(x)) < nv;
+      if (!ok) break;  // a negative signed index wraps to >= nv too
+      out.push_back({v[0], v[1], v[2]});
+    }
+    s.consume(i * rec);
+    f_left_ -= i;
+    done += i;
+    if (i < k) break;
+  }
+  return done;
 }
 
 std::size_t PlyReader::continue_record(std::vector<Tri>& out, std::size_t budget) {

@@ -114,6 +114,38 @@ TEST(PointMapper, MapsPointsAboveTheSurfaceAndRoundTripsThem) {
   EXPECT_GT(same_triangle, n * 9 / 10);
 }
 
+TEST(PointMapper, PreTestNeverRejectsAStartThatIsKept) {
+  // Strongly curved (normals tilt up to ~50 degrees across a triangle) so that the parallel-plane
+  // start differs much from the flat barycentrics; points at heights up to a few triangle sizes.
+  NormalMesh m = wavy_grid(12);
+  for (Vec3f& v : m.vertices) v.z *= 8;
+  m.normals = area_weighted_normals(m.vertices, m.faces);
+  const MappingOptions o;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> xy(-1.2f, 1.2f), z(-0.8f, 1.6f);
+  std::vector<detail::PlaneFrame> frames;
+  for (std::uint32_t t = 0; t < m.faces.size(); ++t) frames.push_back(detail::plane_frame(m, t, o.alpha, o.beta));
+  int kept = 0, rejected = 0;
+  for (int k = 0; k < 4000; ++k) {
+    const Vec3f p{xy(rng), xy(rng), z(rng)};
+    for (std::uint32_t t = 0; t < m.faces.size(); ++t) {
+      SkinTupleD start;
+      const bool is_kept =
+          parallel_plane_tuple(m, t, Vec3d(p), start) && detail::start_is_kept(start.u, start.v, o.alpha, o.beta);
+      const bool may = detail::start_may_be_kept(m, t, frames[t], p, o.alpha, o.beta);
+      if (is_kept) {
+        ++kept;
+        ASSERT_TRUE(may) << "point " << k << " triangle " << t << ": start (" << start.u << ", " << start.v
+                         << ") is kept but the pre-test rejected it";
+      }
+      rejected += !may;
+    }
+  }
+  EXPECT_GT(kept, 1000);
+  // It must also do its job: most far triangles are rejected without the construction.
+  EXPECT_GT(rejected, 4000 * int(m.faces.size()) / 2);
+}
+
 TEST(PointMapper, LeavesFarPointsUnmappedAndCoverageExcludesTheBorder) {
   const NormalMesh m = wavy_grid(8);
   const PointMapper mapper(m);

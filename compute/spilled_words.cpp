@@ -1,0 +1,128 @@
+#include "compute/spilled_words.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include "compute/core/errors.h"
+
+namespace skinbank {
+namespace {
+
+//! $TMPDIR as given (a bad one is reported, not silently replaced), else /tmp.
+std::filesystem::path temp_dir() {
+  const char* dir = std::getenv("TMPDIR");
+  return dir && *dir ? std::filesystem::path(dir) : std::filesystem::path("/tmp");
+}
+
+constexpr std::uint64_t kNoBlock = std::numeric_limits<std::uint64_t>::max();
+
+}  // namespace
+
+SpilledWords::SpilledWords() : dir_(temp_dir()) {
+#ifdef O_TMPFILE
+  fd_ = ::open(dir_.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
+#endif
+  if (fd_ < 0) {  // no O_TMPFILE on this file system: a named file, unlinked at once
+    std::string name = (dir_ / "skinbank-words-XXXXXX").string();
+    fd_ = ::mkstemp(name.data());
+    if (fd_ >= 0) ::unlink(name.c_str());
+  }
+  if (fd_ < 0) fail("cannot create");
+  buffer_.reserve(kBufferWords);
+  tags_.assign(kSlots, kNoBlock);
+}
+
+SpilledWords::~SpilledWords() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void SpilledWords::fail(const char* what) const {
+  throw Error("vertex clustering: " + std::string(what) + " its temporary file in " + dir_.string() + ": " +
+              std::strerror(errno) + " (set TMPDIR to a directory with room for 8 bytes per scan vertex)");
+}
+
+void SpilledWords::push_back(std::uint64_t word) {
+  buffer_.push_back(word);
+  ++size_;
+  if (buffer_.size() == kBufferWords) flush();
+}
+
+void SpilledWords::flush() {
+  if (buffer_.empty()) return;
+  write_at(flushed_, buffer_);
+  flushed_ += buffer_.size();
+  buffer_.clear();
+}
+
+void SpilledWords::write_at(std::uint64_t first, std::span<const std::uint64_t> in) const {
+  const auto* p = reinterpret_cast<const char*>(in.data());
+  std::size_t left = in.size_bytes();
+  off_t at = off_t(first * sizeof(std::uint64_t));
+  while (left > 0) {
+    const ssize_t n = ::pwrite(fd_, p, left, at);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      if (n == 0) errno = ENOSPC;
+      fail("cannot write");
+    }
+    p += n, left -= std::size_t(n), at += n;
+  }
+}
+
+void SpilledWords::read_at(std::uint64_t first, std::span<std::uint64_t> out) const {
+  auto* p = reinterpret_cast<char*>(out.data());
+  std::size_t left = out.size_bytes();
+  off_t at = off_t(first * sizeof(std::uint64_t));
+  while (left > 0) {
+    const ssize_t n = ::pread(fd_, p, left, at);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      if (n == 0) errno = EIO;  // shorter than what was written: the file was damaged
+      fail("cannot read");
+    }
+    p += n, left -= std::size_t(n), at += n;
+  }
+}
+
+void SpilledWords::for_each(const std::function<void(std::span<const std::uint64_t>)>& f) {
+  flush();
+  std::vector<std::uint64_t> block(std::min<std::uint64_t>(kBufferWords, size_));
+  for (std::uint64_t first = 0; first < size_; first += block.size()) {
+    const std::span<std::uint64_t> part(block.data(),
+                                        std::size_t(std::min<std::uint64_t>(block.size(), size_ - first)));
+    read_at(first, part);
+    f(part);
+  }
+}
+
+void SpilledWords::transform(const std::function<void(std::span<std::uint64_t>)>& f) {
+  flush();
+  std::fill(tags_.begin(), tags_.end(), kNoBlock);  // the cached blocks would be stale
+  std::vector<std::uint64_t> block(std::min<std::uint64_t>(kBufferWords, size_));
+  for (std::uint64_t first = 0; first < size_; first += block.size()) {
+    const std::span<std::uint64_t> part(block.data(),
+                                        std::size_t(std::min<std::uint64_t>(block.size(), size_ - first)));
+    read_at(first, part);
+    f(part);
+    write_at(first, part);
+  }
+}
+
+void SpilledWords::load(std::size_t slot, std::uint64_t block) {
+  flush();  // appends still buffered go to the file first
+  if (cache_.empty()) cache_.assign(kSlots << kBlockBits, 0);
+  ++misses_;
+  const std::uint64_t first = block << kBlockBits;
+  const std::size_t n = std::size_t(std::min<std::uint64_t>(std::uint64_t(1) << kBlockBits, size_ - first));
+  read_at(first, std::span(cache_).subspan(slot << kBlockBits, n));
+  tags_[slot] = block;
+}
+
+}  // namespace skinbank

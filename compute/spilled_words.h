@@ -1,0 +1,70 @@
+#pragma once
+// A scan-sized array of 64-bit words that does not live in memory: it is kept in an unlinked
+// temporary file (nothing is left behind when the process ends or dies), written and rewritten in
+// sequential passes through a small buffer, and read at random through a direct-mapped block cache.
+// Memory is bounded by the buffer and the cache (about 9 MiB), whatever the length.
+//
+// Its user is the out-of-core vertex clustering (vertex_clustering.h), whose per-vertex words
+// (8 bytes per scan vertex) were the one scan-sized allocation of `skinbank add` (issue 3: 69 MiB of
+// a 140 MiB peak on a 17M-triangle scan). Random reads there follow a scan's triangles, which refer to
+// vertices in locally coherent runs: on the 4M-triangle benchmark input a 2 MiB cache misses 0.3% of
+// the reads. An incoherent file (triangles in random order) is still correct, only slower.
+//
+// The file is made in $TMPDIR (else /tmp) with O_TMPFILE, or with mkstemp and an immediate unlink.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <span>
+#include <vector>
+
+namespace skinbank {
+
+class SpilledWords {
+ public:
+  //! Opens the temporary file. \throw Error naming the directory if it cannot be created.
+  SpilledWords();
+  ~SpilledWords();
+  SpilledWords(const SpilledWords&) = delete;
+  SpilledWords& operator=(const SpilledWords&) = delete;
+
+  //! Appends one word (buffered). \throw Error on a failed write (e.g. the disk is full).
+  void push_back(std::uint64_t word);
+  std::uint64_t size() const { return size_; }
+
+  //! Calls f(block) on every word in order, in blocks (read-only pass; flushes pending appends).
+  void for_each(const std::function<void(std::span<const std::uint64_t>)>& f);
+  //! Calls f(block) on every word in order and writes the block back (read-modify-write pass).
+  void transform(const std::function<void(std::span<std::uint64_t>)>& f);
+  //! Word i (i < size()), through the block cache.
+  std::uint64_t operator[](std::uint64_t i) {
+    const std::uint64_t block = i >> kBlockBits;
+    const std::size_t slot = std::size_t(block & (kSlots - 1));
+    if (tags_[slot] != block) load(slot, block);
+    return cache_[(slot << kBlockBits) | std::size_t(i & ((1u << kBlockBits) - 1))];
+  }
+
+  //! Cache misses since construction (for tests and benchmarks).
+  std::uint64_t misses() const { return misses_; }
+
+ private:
+  static constexpr int kBlockBits = 10;                  // 1,024 words = 8 KiB per block
+  static constexpr std::size_t kSlots = 1024;            // 8 MiB of cache
+  static constexpr std::size_t kBufferWords = 1u << 17;  // 1 MiB sequential buffer
+
+  void flush();
+  void load(std::size_t slot, std::uint64_t block);
+  void read_at(std::uint64_t first, std::span<std::uint64_t> out) const;
+  void write_at(std::uint64_t first, std::span<const std::uint64_t> in) const;
+  [[noreturn]] void fail(const char* what) const;
+
+  int fd_ = -1;
+  std::filesystem::path dir_;
+  std::uint64_t size_ = 0;     // words appended (in the file or in buffer_)
+  std::uint64_t flushed_ = 0;  // words in the file
+  std::vector<std::uint64_t> buffer_;
+  std::vector<std::uint64_t> cache_;
+  std::vector<std::uint64_t> tags_;
+  std::uint64_t misses_ = 0;
+};
+
+}  // namespace skinbank
