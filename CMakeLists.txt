@@ -23,6 +23,7 @@ find_package(PNG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+find_package(TBB REQUIRED)  # store/ compresses chunks in parallel
 
 # Warnings and sanitizers are applied per target through this interface library, not directory-wide.
 add_library(skinbank_warnings INTERFACE)
@@ -46,7 +47,6 @@ if(SKINBANK_FUZZ)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(TBB REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)

@@ -1,9 +1,33 @@
-// skinbank: command-line entry point. Each subcommand lives in cmd_<name>.cpp.
+// skinbank: command-line entry point. Each subcommand lives in cmd_<name>.cpp. `print` runs in the
+// sibling executable skinbank-print (main_print.cpp), which alone links OpenVDB.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
 
 #include "cli/commands.h"
 
+namespace {
+
+//! Replaces this process with skinbank-print from the same folder, with the same arguments.
+int run_print(char** argv) {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const std::filesystem::path tool = (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "skinbank-print";
+  ::execv(tool.c_str(), argv);
+  std::fprintf(stderr, "skinbank print: cannot run %s: %s\n", tool.c_str(), std::strerror(errno));
+  return 1;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  if (argc >= 2 && std::string(argv[1]) == "print") return run_print(argv);
   CLI::App app{"skinbank: fit face scans, bank their 3D skin, reconstitute faces at full resolution"};
   app.set_version_flag("--version", SKINBANK_VERSION);
   app.require_subcommand(1);
@@ -12,7 +36,8 @@ int main(int argc, char** argv) {
   skinbank::cli::register_info(app);
   skinbank::cli::register_fit(app);
   skinbank::cli::register_reconstitute(app);
-  skinbank::cli::register_print(app);
+  // Listed for --help; `skinbank print ...` never gets here (run_print).
+  app.add_subcommand("print", "Make a closed mesh for 3D printing (shell or solid relief), in mm")->allow_extras();
   skinbank::cli::register_render(app);
   skinbank::cli::register_augment(app);
   skinbank::cli::register_center(app);

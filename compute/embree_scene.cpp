@@ -126,6 +126,7 @@ TriangleScene::TriangleScene(std::span<const Vec3f> vertices, std::span<const Tr
   if (!impl_->device) throw SolverError("Embree: cannot create a device");
   impl_->scene = rtcNewScene(impl_->device);
   rtcSetSceneBuildQuality(impl_->scene, build == Build::High ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_MEDIUM);
+  if (build == Build::Medium) rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_COMPACT);
   RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                          3 * sizeof(float), vertices.size()));

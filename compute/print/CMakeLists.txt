@@ -1,11 +1,19 @@
 # skinbank_print: a scanned surface made into a closed, printable mesh (issue 7). OpenVDB is private:
 # its headers appear only in printable_mesh.cpp.
-add_library(skinbank_print STATIC
+# skinbank_print_core: the parts without OpenVDB (print units, the printability check, relief height
+# maps), which other commands use too. Only what links skinbank_print loads libopenvdb, whose start-up
+# alone costs about 27 MiB of resident memory (its pages touched by the loader); `skinbank` itself
+# does not link it (cli/CMakeLists.txt: `print` runs in skinbank-print).
+add_library(skinbank_print_core STATIC
   print_units.cpp
   print_check.cpp
-  relief_heightmap.cpp
+  relief_heightmap.cpp)
+target_link_libraries(skinbank_print_core
+  PUBLIC skinbank_core
+  PRIVATE skinbank_compute TBB::tbb)
+add_library(skinbank_print STATIC
   printable_mesh.cpp)
 target_link_libraries(skinbank_print
-  PUBLIC skinbank_core
+  PUBLIC skinbank_core skinbank_print_core
   PRIVATE skinbank_compute
   PRIVATE OpenVDB::openvdb TBB::tbb)
