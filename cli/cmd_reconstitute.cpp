@@ -139,9 +139,7 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
   std::unique_ptr<OutsideField> outside_field;
   ReconstituteSummary r;
   if (correction) {
-    std::vector<Vec3f> from(correction->center_position.size()), to(from.size());
-    for (std::size_t i = 0; i < from.size(); ++i) from[i] = rec.place_unmapped(correction->center_position[i]);
-    rec.evaluate(correction->center_tuple, to);
+    const CorrectionCenters centers = correction_centers(rec, *correction);
     std::vector<Vec3f> holes;
     std::vector<std::uint32_t> hole_cluster;
     std::vector<std::uint32_t> index;
@@ -162,16 +160,8 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
         hole_cluster.push_back(c);
       }
     }
-    CorrectionProblem problem;
-    problem.unmapped = holes;
-    problem.cluster = hole_cluster;
-    problem.cluster_start = correction->cluster_start;
-    problem.cluster_centers = correction->cluster_centers;
-    problem.outside_centers = correction->outside_centers;
-    problem.center_from = from;
-    problem.center_to = to;
-    problem.base_from = base_from;
-    problem.base_to = shape.base;
+    const CorrectionProblem problem =
+        correction_problem(*correction, holes, hole_cluster, centers, base_from, shape.base);
     Progress correcting("correcting unmapped vertices", 0);
     CorrectionResult result = correct_unmapped(problem, false, correction_options);
     hole_placed = std::move(result.positions);

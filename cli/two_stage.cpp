@@ -4,6 +4,29 @@
 
 namespace skinbank::cli {
 
+CorrectionCenters correction_centers(const Reconstitutor& rec, const store::CorrectionRecord& c) {
+  CorrectionCenters centers{std::vector<Vec3f>(c.center_position.size()), std::vector<Vec3f>(c.center_position.size())};
+  for (std::size_t i = 0; i < centers.from.size(); ++i) centers.from[i] = rec.place_unmapped(c.center_position[i]);
+  rec.evaluate(c.center_tuple, centers.to);
+  return centers;
+}
+
+CorrectionProblem correction_problem(const store::CorrectionRecord& c, std::span<const Vec3f> unmapped,
+                                     std::span<const std::uint32_t> cluster, const CorrectionCenters& centers,
+                                     std::span<const Vec3f> base_from, std::span<const Vec3f> base_to) {
+  CorrectionProblem problem;
+  problem.unmapped = unmapped;
+  problem.cluster = cluster;
+  problem.cluster_start = c.cluster_start;
+  problem.cluster_centers = c.cluster_centers;
+  problem.outside_centers = c.outside_centers;
+  problem.center_from = centers.from;
+  problem.center_to = centers.to;
+  problem.base_from = base_from;
+  problem.base_to = base_to;
+  return problem;
+}
+
 store::TwoStageRecord capture_simplified(const Mesh& proxy, const PointMapper& base, const TwoStageOptions& options,
                                          const CorrectionCaptureOptions& correction) {
   store::TwoStageRecord t;
@@ -46,19 +69,8 @@ Reconstitutor skin_reconstitutor(const std::optional<store::TwoStageRecord>& two
     }
   if (!unmapped.empty()) {
     const store::CorrectionRecord& c = two->correction;
-    std::vector<Vec3f> from(c.center_position.size()), to(from.size());
-    for (std::size_t i = 0; i < from.size(); ++i) from[i] = base.place_unmapped(c.center_position[i]);
-    base.evaluate(c.center_tuple, to);
-    CorrectionProblem problem;
-    problem.unmapped = original;
-    problem.cluster = c.unmapped_cluster;
-    problem.cluster_start = c.cluster_start;
-    problem.cluster_centers = c.cluster_centers;
-    problem.outside_centers = c.outside_centers;
-    problem.center_from = from;
-    problem.center_to = to;
-    problem.base_from = base_from;
-    problem.base_to = base_to;
+    const CorrectionCenters centers = correction_centers(base, c);
+    const CorrectionProblem problem = correction_problem(c, original, c.unmapped_cluster, centers, base_from, base_to);
     // Always follow: the simplified model must come back whole, or the scan would lose its domain there.
     const CorrectionResult r = correct_unmapped(problem, true, options);
     for (std::size_t k = 0; k < unmapped.size(); ++k) placed[unmapped[k]] = r.positions[k];

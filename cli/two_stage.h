@@ -5,6 +5,7 @@
 // placed by detail correction at reconstitution, so the simplified model always comes back whole.
 #include <optional>
 #include <span>
+#include <vector>
 
 #include "cli/correction_capture.h"
 #include "compute/detail_correction.h"
@@ -14,6 +15,19 @@
 #include "store/bank.h"
 
 namespace skinbank::cli {
+
+//! The RBF centres of a stored correction record on reconstitutor `rec`: where they were (their
+//! original positions in the output frame) and where they go (their tuples evaluated).
+struct CorrectionCenters {
+  std::vector<Vec3f> from, to;
+};
+CorrectionCenters correction_centers(const Reconstitutor& rec, const store::CorrectionRecord& c);
+
+//! The correction problem of stored record c for these unmapped vertices (output frame), their
+//! clusters, the centres and the base model's change. The spans must outlive the problem.
+CorrectionProblem correction_problem(const store::CorrectionRecord& c, std::span<const Vec3f> unmapped,
+                                     std::span<const std::uint32_t> cluster, const CorrectionCenters& centers,
+                                     std::span<const Vec3f> base_from, std::span<const Vec3f> base_to);
 
 struct TwoStageOptions {
   std::size_t triangles = 2000;  //!< size of the simplified model (paper 000: ~2K)

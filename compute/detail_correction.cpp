@@ -291,7 +291,8 @@ struct OutsideField::Impl {
   Vec3d origin{};
   double h = 1;
   std::array<int, 3> cells{}, blocks{};
-  std::vector<std::atomic<LatticeBlock*>> grid;
+  // Filled lazily by const evaluations (each slot once, atomically): logically constant.
+  mutable std::vector<std::atomic<LatticeBlock*>> grid;
   mutable std::atomic<std::size_t> evaluated{0};
 
   ~Impl() {
@@ -299,7 +300,7 @@ struct OutsideField::Impl {
   }
 
   LatticeBlock& block(std::size_t index) const {
-    auto& slot = const_cast<std::atomic<LatticeBlock*>&>(grid[index]);
+    std::atomic<LatticeBlock*>& slot = grid[index];
     LatticeBlock* b = slot.load(std::memory_order_acquire);
     if (b) return *b;
     auto fresh = std::make_unique<LatticeBlock>();
