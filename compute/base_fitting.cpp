@@ -132,6 +132,52 @@ std::vector<float> mean_edge_lengths(std::span<const Vec3f> vertices, std::span<
   return out;
 }
 
+// A refinement move that folds a base face is halved at most this many times before the vertex goes
+// back to its RBF position.
+constexpr int kMaxHalvings = 4;
+
+//! Whether face t of the refined base is folded over against its shape on the RBF-deformed template:
+//! its normal turned by 90 degrees or more (or the face collapsed). A degenerate RBF face is never
+//! flagged.
+bool folded(const Tri& t, std::span<const Vec3f> rbf, std::span<const Vec3f> refined) {
+  const Vec3d a0(rbf[t[0]]), a1(refined[t[0]]);
+  const Vec3d n0 = cross(Vec3d(rbf[t[1]]) - a0, Vec3d(rbf[t[2]]) - a0);
+  const Vec3d n1 = cross(Vec3d(refined[t[1]]) - a1, Vec3d(refined[t[2]]) - a1);
+  return squared_norm(n0) > 0 && dot(n0, n1) <= 0;
+}
+
+//! The fold guard (FitOptions::fold_guard): while some base face is folded against its RBF shape, the
+//! moves of its refined vertices are halved, and undone after kMaxHalvings. A face whose three vertices
+//! are at their RBF positions has its RBF shape, so every pass shortens at least one move and the loop
+//! ends. A vertex whose move was shortened or undone is no longer on the scan (on_scan = 0). Returns
+//! the number of such vertices.
+std::size_t unfold(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, std::vector<char>& on_scan,
+                   std::span<const Tri> faces) {
+  std::vector<std::uint8_t> halvings(rbf.size(), 0);
+  std::vector<Vec3f> move(rbf.size());
+  for (std::size_t i = 0; i < rbf.size(); ++i) move[i] = refined[i] - rbf[i];
+  std::vector<char> marked(rbf.size(), 0);
+  for (;;) {
+    bool any = false;
+    std::fill(marked.begin(), marked.end(), 0);
+    for (const Tri& t : faces)
+      if (folded(t, rbf, refined))
+        for (const std::uint32_t v : t)
+          if (on_scan[v] && halvings[v] <= kMaxHalvings) marked[v] = any = true;
+    if (!any) break;
+    for (std::size_t i = 0; i < rbf.size(); ++i)
+      if (marked[i])
+        refined[i] = ++halvings[i] > kMaxHalvings ? rbf[i] : rbf[i] + move[i] * std::ldexp(1.f, -halvings[i]);
+  }
+  std::size_t changed = 0;
+  for (std::size_t i = 0; i < rbf.size(); ++i)
+    if (halvings[i] > 0) {
+      on_scan[i] = 0;
+      ++changed;
+    }
+  return changed;
+}
+
 }  // namespace
 
 BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, const SubdivisionHierarchy& hierarchy,
@@ -234,8 +280,9 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, c
     }
     projected += local;
   });
+  if (options.fold_guard) fit.unfolded = unfold(fit.base, refined, fit.on_scan, hierarchy.base_faces());
   fit.base = std::move(refined);
-  fit.projected = projected;
+  fit.projected = std::size_t(std::count(fit.on_scan.begin(), fit.on_scan.end(), 1));
   fit.kept = fit.base.size() - fit.projected;
   return fit;
 }

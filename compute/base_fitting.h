@@ -34,6 +34,21 @@
 //   quadratic is undetermined by the rays (then a plane is tried), falls back to the single hit.
 // So the base is a low-pass of the scan at the base's scale: on a clean scan it lies off the scan by
 // what is finer than that (facefuns: p95 about 0.1 mm), which the 3D skin captures like any detail.
+//
+// Fold guard (FitOptions::fold_guard, on by default). Where neighbouring rays meet different sheets or
+// some find nothing, the moves disagree across one edge and fold the base: at the inner lips, curled
+// into the mouth on the template, every facefuns face and igea had 25 to 67 of 3,592 base faces whose
+// normal turned by more than 90 degrees against the RBF-deformed template (f26: one mouth-corner vertex
+// moved 0.7 template units, two base edge lengths, while its neighbours kept their RBF positions).
+// Such a face carries the skin mapped onto it into a sliver or a flipped triangle, and a skin moved onto
+// another subject's base is stretched there by the ratio of the two faces (igea's skin on f26: up to
+// 8.4 times its length on the 4M-triangle input). So after the refinement, while some base face is
+// folded against its RBF shape, the moves of its refined vertices are halved; after four halvings the
+// vertex keeps its RBF position, as a hole does (the RBF template has no fold, so this ends). Only
+// folds are refused: also bounding the faces' stretch against the RBF shape (singular values outside
+// [1/k, k], k = 2 to 6) was tried and made transfers worse, since a vertex pulled back off the scan
+// leaves a kink in the base's normals that the skin's offsets amplify (measured in
+// docs/complete-reconstruction.md).
 #include <cstdint>
 #include <span>
 #include <string>
@@ -62,6 +77,11 @@ struct FitOptions {
   //! rays of this radius, not the hit of its own ray (see the file comment). 0 = the single ray of the
   //! papers (the base vertices then lie on the scan exactly).
   double footprint = 2.0;
+  //! Fold guard: no refinement move may fold a base face over, i.e. turn its normal by 90 degrees or
+  //! more against the face's shape on the RBF-deformed template; the moves of a folded face's vertices
+  //! are halved until it is not, and undone after four halvings (see the file comment). false = the
+  //! moves as projected.
+  bool fold_guard = true;
   RbfOptions rbf;
 };
 
@@ -78,6 +98,7 @@ struct BaseFit {
   std::vector<char> on_scan;              //!< per base vertex: 1 if moved onto the scan, 0 if kept
   std::size_t projected = 0;              //!< base vertices moved onto the scan
   std::size_t kept = 0;                   //!< base vertices that kept their RBF position
+  std::size_t unfolded = 0;               //!< refined vertices whose move the fold guard shortened or undid
 };
 
 //! \pre matches has >= 6 points; template_mesh is the hierarchy's template.

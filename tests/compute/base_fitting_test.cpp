@@ -149,5 +149,51 @@ TEST_F(BaseFitting, HolesKeepTheRbfPosition) {
   EXPECT_GE(inside, 8u);
 }
 
+//! Base faces whose normal turned by 90 degrees or more from the RBF-deformed template's.
+std::size_t folded_faces(const BaseFit& f, const SubdivisionHierarchy& h) {
+  const std::vector<Vec3f> rbf = h.to_base(f.deformed_template);
+  std::size_t n = 0;
+  for (const Tri& t : h.base_faces()) {
+    const Vec3d a0(rbf[t[0]]), a1(f.base[t[0]]);
+    const Vec3d n0 = cross(Vec3d(rbf[t[1]]) - a0, Vec3d(rbf[t[2]]) - a0);
+    const Vec3d n1 = cross(Vec3d(f.base[t[1]]) - a1, Vec3d(f.base[t[2]]) - a1);
+    n += dot(n0, n1) <= 0;
+  }
+  return n;
+}
+
+TEST(BaseFoldGuard, NoBaseFaceFoldsAndTwoSubjectsBasesStayComparable) {
+  // igea and f26 with automatic landmarks, as `skinbank add` fits them. Without the fold guard the
+  // inner lips fold (25 and 51 of 3,592 faces turned over against the RBF template) and an edge of
+  // f26's base, in the template frame, is 16.0 times as long as igea's (a skin transfer stretches the
+  // scan by that ratio: 8.4 times on the 4M-triangle input). With it: no fold, at most 6.4 times.
+  const Mesh tmpl = stream::read_mesh(testing::data_path("canonical_face_model.obj"));
+  std::vector<std::uint32_t> features;
+  for (const stream::NamedVertex& v : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
+    features.push_back(v.vertex);
+  const SubdivisionHierarchy h(tmpl, 1, 0);
+  std::vector<BaseFit> fits;
+  for (const char* name : {"igea.ply", "facefuns/f26.ply"}) {
+    const Mesh scan = stream::read_mesh(testing::data_path(name));
+    const TriangleScene scene(scan.vertices, scan.faces);
+    const FeatureMatch m{features, estimate_landmarks(tmpl, features, scan.vertices, scene).points};
+    fits.push_back(fit_base_model(tmpl, m, h, scene));
+    EXPECT_EQ(folded_faces(fits.back(), h), 0u) << name;
+    EXPECT_GT(fits.back().unfolded, 0u) << name;  // the guard had work to do
+    FitOptions unguarded;
+    unguarded.fold_guard = false;
+    EXPECT_GE(folded_faces(fit_base_model(tmpl, m, h, scene, unguarded), h), 10u) << name;
+  }
+  double worst = 0;
+  const double scale = fits[1].to_scan.scale / fits[0].to_scan.scale;
+  for (const Tri& t : h.base_faces())
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = t[k], b = t[(k + 1) % 3];
+      worst = std::max(worst, norm(Vec3d(fits[1].base[a]) - Vec3d(fits[1].base[b])) /
+                                  (scale * norm(Vec3d(fits[0].base[a]) - Vec3d(fits[0].base[b]))));
+    }
+  EXPECT_LT(worst, 8.0);  // measured 6.36
+}
+
 }  // namespace
 }  // namespace skinbank
