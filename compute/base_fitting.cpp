@@ -132,10 +132,6 @@ std::vector<float> mean_edge_lengths(std::span<const Vec3f> vertices, std::span<
   return out;
 }
 
-// A refinement move that folds a base face is halved at most this many times before the vertex goes
-// back to its RBF position.
-constexpr int kMaxHalvings = 4;
-
 //! Whether face t of the refined base is folded over against its shape on the RBF-deformed template:
 //! its normal turned by 90 degrees or more (or the face collapsed). A degenerate RBF face is never
 //! flagged.
@@ -146,33 +142,73 @@ bool folded(const Tri& t, std::span<const Vec3f> rbf, std::span<const Vec3f> ref
   return squared_norm(n0) > 0 && dot(n0, n1) <= 0;
 }
 
-//! The fold guard (FitOptions::fold_guard): while some base face is folded against its RBF shape, the
-//! moves of its refined vertices are halved, and undone after kMaxHalvings. A face whose three vertices
-//! are at their RBF positions has its RBF shape, so every pass shortens at least one move and the loop
-//! ends. A vertex whose move was shortened or undone is no longer on the scan (on_scan = 0). Returns
-//! the number of such vertices.
+// The fold guard's steps for one vertex: first its move is replaced by its refined neighbours' mean
+// move, then halved this many times, then undone.
+constexpr int kMaxHalvings = 4;
+
+//! The fold guard (FitOptions::fold_guard). While some base face is folded against its RBF shape, the
+//! face's vertex whose move departs most from the mean of the other two moves takes one step back:
+//! the first time, its move becomes the mean move of its refined neighbours (what the surrounding
+//! surface suggests: a vertex whose ray met another sheet, or whose neighbours' rays found nothing,
+//! is brought in line with them); after that, its move is halved; after kMaxHalvings halvings it
+//! keeps its RBF position. A face whose three vertices are at their RBF positions has its RBF shape,
+//! and every pass takes one step of at least one vertex, so the loop ends. A vertex whose move was
+//! changed is no longer on the scan (on_scan = 0). Returns the number of such vertices.
 std::size_t unfold(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, std::vector<char>& on_scan,
                    std::span<const Tri> faces) {
-  std::vector<std::uint8_t> halvings(rbf.size(), 0);
-  std::vector<Vec3f> move(rbf.size());
-  for (std::size_t i = 0; i < rbf.size(); ++i) move[i] = refined[i] - rbf[i];
-  std::vector<char> marked(rbf.size(), 0);
+  const std::size_t n = rbf.size();
+  std::vector<std::vector<std::uint32_t>> ring(n);
+  for (const Tri& t : faces)
+    for (int k = 0; k < 3; ++k) {
+      ring[t[k]].push_back(t[(k + 1) % 3]);
+      ring[t[k]].push_back(t[(k + 2) % 3]);
+    }
+  const auto move = [&](std::uint32_t v) { return Vec3d(refined[v]) - Vec3d(rbf[v]); };
+  std::vector<int> steps(n, 0);  // 0: as projected; 1: neighbours' mean; 1 + h: halved h times
+  std::vector<Vec3f> start(n);   // the move that halvings shorten
+  std::vector<char> marked(n, 0);
   for (;;) {
     bool any = false;
     std::fill(marked.begin(), marked.end(), 0);
-    for (const Tri& t : faces)
-      if (folded(t, rbf, refined))
-        for (const std::uint32_t v : t)
-          if (on_scan[v] && halvings[v] <= kMaxHalvings) marked[v] = any = true;
+    for (const Tri& t : faces) {
+      if (!folded(t, rbf, refined)) continue;
+      int pick = -1;
+      double worst = -1;
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t v = t[k];
+        if (!on_scan[v] || steps[v] > 1 + kMaxHalvings) continue;
+        const double departure = norm(move(v) - (move(t[(k + 1) % 3]) + move(t[(k + 2) % 3])) * 0.5);
+        if (departure > worst) {
+          worst = departure;
+          pick = k;
+        }
+      }
+      if (pick >= 0) marked[t[pick]] = any = true;
+    }
     if (!any) break;
-    for (std::size_t i = 0; i < rbf.size(); ++i)
-      if (marked[i])
-        refined[i] = ++halvings[i] > kMaxHalvings ? rbf[i] : rbf[i] + move[i] * std::ldexp(1.f, -halvings[i]);
+    std::vector<Vec3f> next = refined;  // every step of a pass sees the same positions
+    for (std::uint32_t v = 0; v < n; ++v) {
+      if (!marked[v]) continue;
+      if (steps[v]++ == 0) {
+        Vec3d sum{};
+        int count = 0;
+        for (const std::uint32_t u : ring[v])
+          if (on_scan[u]) {
+            sum = sum + move(u);
+            ++count;
+          }
+        start[v] = count ? Vec3f(sum * (1.0 / count)) : Vec3f{};
+        next[v] = rbf[v] + start[v];
+      } else {
+        next[v] = steps[v] > 1 + kMaxHalvings ? rbf[v] : rbf[v] + start[v] * std::ldexp(1.f, 1 - steps[v]);
+      }
+    }
+    refined = std::move(next);
   }
   std::size_t changed = 0;
-  for (std::size_t i = 0; i < rbf.size(); ++i)
-    if (halvings[i] > 0) {
-      on_scan[i] = 0;
+  for (std::size_t v = 0; v < n; ++v)
+    if (steps[v] > 0) {
+      on_scan[v] = 0;
       ++changed;
     }
   return changed;

@@ -43,12 +43,15 @@
 // Such a face carries the skin mapped onto it into a sliver or a flipped triangle, and a skin moved onto
 // another subject's base is stretched there by the ratio of the two faces (igea's skin on f26: up to
 // 8.4 times its length on the 4M-triangle input). So after the refinement, while some base face is
-// folded against its RBF shape, the moves of its refined vertices are halved; after four halvings the
-// vertex keeps its RBF position, as a hole does (the RBF template has no fold, so this ends). Only
-// folds are refused: also bounding the faces' stretch against the RBF shape (singular values outside
-// [1/k, k], k = 2 to 6) was tried and made transfers worse, since a vertex pulled back off the scan
-// leaves a kink in the base's normals that the skin's offsets amplify (measured in
-// docs/complete-reconstruction.md).
+// folded against its RBF shape, the face's vertex whose move departs most from the other two takes a
+// step back: first it takes the mean move of its refined neighbours (a ray that met the other lip is
+// brought in line with the surface around it), then its move is halved, and after four halvings it
+// keeps its RBF position, as a hole does (the RBF template has no fold, so this ends). Only folds are
+// refused: also bounding the faces' stretch against the RBF shape (singular values outside [1/k, k],
+// k = 2 to 6) was tried and made transfers worse, since a vertex pulled back off the scan leaves a
+// kink in the base's normals that the skin's offsets amplify (docs/complete-reconstruction.md). The
+// cost: the held-back lip vertices lie off the scan, inside the mouth (fit RMS over all base vertices
+// of f36 7.2e-4 -> 9.6e-4 of the diagonal).
 #include <cstdint>
 #include <span>
 #include <string>
@@ -78,9 +81,9 @@ struct FitOptions {
   //! papers (the base vertices then lie on the scan exactly).
   double footprint = 2.0;
   //! Fold guard: no refinement move may fold a base face over, i.e. turn its normal by 90 degrees or
-  //! more against the face's shape on the RBF-deformed template; the moves of a folded face's vertices
-  //! are halved until it is not, and undone after four halvings (see the file comment). false = the
-  //! moves as projected.
+  //! more against the face's shape on the RBF-deformed template; the most departing vertex of a folded
+  //! face takes its neighbours' mean move, then halves it, then keeps its RBF position, until no face
+  //! is folded (see the file comment). false = the moves as projected.
   bool fold_guard = true;
   RbfOptions rbf;
 };

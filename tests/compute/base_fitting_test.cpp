@@ -109,8 +109,8 @@ TEST_F(BaseFitting, OutlierSpikesDoNotMoveTheBase) {
 
 TEST_F(BaseFitting, CleanScanFitStaysOnTheScan) {
   // Distances of the base vertices moved onto the clean scan to that scan: the footprint smooths only
-  // what is finer than the base (measured RMS 0.054 mm, p95 0.091 mm, max 0.75 mm at the mouth; the
-  // single ray puts them on the scan, at float precision).
+  // what is finer than the base (measured RMS 0.046 mm, p95 0.088 mm, max 0.44 mm; the single ray
+  // puts them on the scan, at float precision).
   const BaseFit c = fit(*clean_scene_, 2);
   std::vector<double> d;
   for (std::size_t i = 0; i < c.base.size(); ++i)
@@ -122,7 +122,7 @@ TEST_F(BaseFitting, CleanScanFitStaysOnTheScan) {
   EXPECT_LE(std::sqrt(sum / double(d.size())), 0.0003 * face_size);  // 0.09 mm
   EXPECT_LE(percentile(d, 0.95), 0.0005 * face_size);                 // 0.15 mm
   EXPECT_LE(d.back(), 0.004 * face_size);                             // 1.2 mm
-  // No fewer vertices reach the scan than with the single ray (measured 1806 against 1795).
+  // No fewer vertices reach the scan than with the single ray (measured 1759 against 1757).
   EXPECT_GE(c.projected, fit(*clean_scene_, 0).projected);
 }
 
@@ -166,7 +166,7 @@ TEST(BaseFoldGuard, NoBaseFaceFoldsAndTwoSubjectsBasesStayComparable) {
   // igea and f26 with automatic landmarks, as `skinbank add` fits them. Without the fold guard the
   // inner lips fold (25 and 51 of 3,592 faces turned over against the RBF template) and an edge of
   // f26's base, in the template frame, is 16.0 times as long as igea's (a skin transfer stretches the
-  // scan by that ratio: 8.4 times on the 4M-triangle input). With it: no fold, at most 6.4 times.
+  // scan by that ratio: 8.4 times on the 4M-triangle input). With it: no fold, at most 6.36 times.
   const Mesh tmpl = stream::read_mesh(testing::data_path("canonical_face_model.obj"));
   std::vector<std::uint32_t> features;
   for (const stream::NamedVertex& v : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
