@@ -96,6 +96,34 @@ Mesh make_manifold(const Mesh& mesh) {
   return out;
 }
 
+Mesh drop_folds(Mesh mesh, double min_cos) {
+  // Each pass drops every fold it sees; making the rest manifold can expose new folds only where a
+  // dropped face leaves a fan split in two, so a few passes suffice (igea's and the 4M input's models:
+  // two). Bounded all the same.
+  for (int pass = 0; pass < 16; ++pass) {
+    std::vector<Vec3d> normal(mesh.faces.size());
+    for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+      const Tri& t = mesh.faces[f];
+      const Vec3d a(mesh.vertices[t[0]]);
+      normal[f] = normalized(cross(Vec3d(mesh.vertices[t[1]]) - a, Vec3d(mesh.vertices[t[2]]) - a));
+    }
+    std::map<std::uint64_t, std::vector<std::uint32_t>> edge_faces;
+    for (std::uint32_t f = 0; f < mesh.faces.size(); ++f)
+      for (int k = 0; k < 3; ++k) edge_faces[edge_key(mesh.faces[f][k], mesh.faces[f][(k + 1) % 3])].push_back(f);
+    std::vector<char> drop(mesh.faces.size(), 0);
+    bool any = false;
+    for (const auto& [key, fs] : edge_faces)
+      if (fs.size() == 2 && dot(normal[fs[0]], normal[fs[1]]) < min_cos) drop[fs[0]] = drop[fs[1]] = any = true;
+    if (!any) break;
+    Mesh kept;
+    kept.vertices = std::move(mesh.vertices);
+    for (std::size_t f = 0; f < mesh.faces.size(); ++f)
+      if (!drop[f]) kept.faces.push_back(mesh.faces[f]);
+    mesh = make_manifold(kept);
+  }
+  return mesh;
+}
+
 Mesh simplified_model(const Mesh& mesh, const SimplifyOptions& options) {
   if (mesh.faces.empty()) throw InvalidInput("simplified model: the mesh has no faces");
   for (const Tri& t : mesh.faces)
@@ -118,6 +146,7 @@ Mesh simplified_model(const Mesh& mesh, const SimplifyOptions& options) {
   soup.vertices = mesh.vertices;
   for (std::size_t i = 0; i + 2 < n; i += 3) soup.faces.push_back({out[i], out[i + 1], out[i + 2]});
   Mesh result = make_manifold(soup);
+  if (options.min_dihedral_cos > -1) result = drop_folds(std::move(result), options.min_dihedral_cos);
   if (result.faces.empty()) throw SolverError("simplified model: nothing of the mesh survived simplification");
   return result;
 }

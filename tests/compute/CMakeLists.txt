@@ -6,7 +6,7 @@ skinbank_add_test(point_to_surface_test SOURCES point_to_surface_test.cpp LIBS s
 skinbank_add_test(reconstitution_test SOURCES reconstitution_test.cpp LIBS skinbank_compute skinbank_stream)
 skinbank_add_test(vertex_clustering_test SOURCES vertex_clustering_test.cpp LIBS skinbank_compute skinbank_stream)
 skinbank_add_test(detail_correction_test SOURCES detail_correction_test.cpp LIBS skinbank_compute)
-skinbank_add_test(simplified_model_test SOURCES simplified_model_test.cpp LIBS skinbank_compute)
+skinbank_add_test(simplified_model_test SOURCES simplified_model_test.cpp LIBS skinbank_compute skinbank_stream)
 skinbank_add_test(face_regions_test SOURCES face_regions_test.cpp LIBS skinbank_compute skinbank_stream)
 skinbank_add_test(self_intersection_test SOURCES self_intersection_test.cpp LIBS skinbank_compute skinbank_stream)
 # Fitting on low-quality scans: real faces degraded by the benchmark degrader (needs skinbank_generators).

@@ -2,10 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "compute/core/errors.h"
 #include "compute/loop_subdivision.h"
+#include "compute/vertex_clustering.h"
+#include "stream/mesh_reader.h"
+#include "tests/common/test_data.h"
 
 namespace skinbank {
 namespace {
@@ -51,6 +56,53 @@ TEST(SimplifiedModel, MakeManifoldRepairsBowtiesAndCrowdedEdges) {
   EXPECT_EQ(fixed.faces.size(), 3u);  // {0,1,2}, {0,3,4}, {0,1,5}
   EXPECT_NO_THROW(make_loop_step(fixed.faces, std::uint32_t(fixed.vertices.size())));
   EXPECT_EQ(fixed.vertices.size(), 7u);  // vertex 0 split in two, vertex 6 gone
+}
+
+//! Edges whose two faces' normals make a cos below -0.5 (folds sharper than 120 degrees).
+std::size_t fold_edges(const Mesh& m) {
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<Vec3d>> edges;
+  for (const Tri& t : m.faces) {
+    const Vec3d a(m.vertices[t[0]]);
+    const Vec3d n = normalized(cross(Vec3d(m.vertices[t[1]]) - a, Vec3d(m.vertices[t[2]]) - a));
+    for (int k = 0; k < 3; ++k) edges[std::minmax(t[k], t[(k + 1) % 3])].push_back(n);
+  }
+  std::size_t folds = 0;
+  for (const auto& [e, n] : edges) folds += n.size() == 2 && dot(n[0], n[1]) < -0.5;
+  return folds;
+}
+
+TEST(SimplifiedModel, DropFoldsRemovesBothFacesOfAFoldAndKeepsSharpCorners) {
+  // A triangle with a neighbour folded back over it (normals opposite), and apart from them two faces
+  // meeting at a right angle.
+  Mesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.2f, 0.2f, 0.01f},
+                {5, 0, 0}, {6, 0, 0}, {5, 1, 0}, {5, 0, 1}};
+  m.faces = {{0, 1, 2}, {2, 1, 3}, {4, 5, 6}, {4, 7, 5}};
+  ASSERT_EQ(fold_edges(m), 1u);
+  const Mesh d = drop_folds(m, -0.5);
+  ASSERT_EQ(d.faces.size(), 2u);
+  for (const Tri& t : d.faces)
+    for (std::uint32_t i : t) EXPECT_GE(d.vertices[i].x, 5.f);
+  EXPECT_EQ(fold_edges(d), 0u);
+}
+
+TEST(SimplifiedModel, IgeasModelHasNoFold) {
+  // igea's simplified model as `add --stages 2` makes it: from the clustering proxy of 250,000
+  // triangles. Without dropping folds it has some (measured 13 edges; the 4M input's model 68).
+  const Mesh scan = stream::read_mesh(testing::data_path("igea.ply"));
+  Box3f box;
+  for (const Vec3f& p : scan.vertices) box.add(p);
+  VertexClustering clustering(box, scan.vertices.size(), scan.faces.size(), ClusteringOptions{250000});
+  clustering.add_vertices(scan.vertices);
+  clustering.add_triangles(scan.faces);
+  const Mesh proxy = clustering.extract();
+  SimplifyOptions keep_folds;
+  keep_folds.min_dihedral_cos = -1;
+  EXPECT_GE(fold_edges(simplified_model(proxy, keep_folds)), 5u);
+  const Mesh s = simplified_model(proxy);
+  EXPECT_EQ(fold_edges(s), 0u);
+  EXPECT_GT(s.faces.size(), 1800u);  // the folds cost a few faces of 2,000
+  EXPECT_NO_THROW(make_loop_steps(s.faces, std::uint32_t(s.vertices.size()), 1));
 }
 
 }  // namespace
