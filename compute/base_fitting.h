@@ -36,10 +36,11 @@
 // what is finer than that (facefuns: p95 about 0.1 mm), which the 3D skin captures like any detail.
 //
 // Fold guard (FitOptions::fold_guard, on by default). Where neighbouring rays meet different sheets or
-// some find nothing, the moves disagree across one edge and fold the base: at the inner lips, curled
-// into the mouth on the template, every facefuns face and igea had 25 to 67 of 3,592 base faces whose
-// normal turned by more than 90 degrees against the RBF-deformed template (f26: one mouth-corner vertex
-// moved 0.7 template units, two base edge lengths, while its neighbours kept their RBF positions).
+// some find nothing, the moves disagree across one edge and fold the base. Every facefuns face and igea
+// had 25 to 67 of 3,592 base faces whose normal turned by more than 90 degrees against the
+// RBF-deformed template, on igea and f26 all at the inner lips, which curl into the mouth on the
+// template (f26: one mouth-corner vertex moved 0.7 template units, two base edge lengths, while its
+// neighbours kept their RBF positions).
 // Such a face carries the skin mapped onto it into a sliver or a flipped triangle, and a skin moved onto
 // another subject's base is stretched there by the ratio of the two faces (igea's skin on f26: up to
 // 8.4 times its length on the 4M-triangle input). So after the refinement, while some base face is
