@@ -34,6 +34,25 @@
 //   quadratic is undetermined by the rays (then a plane is tried), falls back to the single hit.
 // So the base is a low-pass of the scan at the base's scale: on a clean scan it lies off the scan by
 // what is finer than that (facefuns: p95 about 0.1 mm), which the 3D skin captures like any detail.
+//
+// Fold guard (FitOptions::fold_guard, on by default). Where neighbouring rays meet different sheets or
+// some find nothing, the moves disagree across one edge and fold the base. Every facefuns face and igea
+// had 25 to 67 of 3,592 base faces whose normal turned by more than 90 degrees against the
+// RBF-deformed template, on igea and f26 all at the inner lips, which curl into the mouth on the
+// template (f26: one mouth-corner vertex moved 0.7 template units, two base edge lengths, while its
+// neighbours kept their RBF positions).
+// Such a face carries the skin mapped onto it into a sliver or a flipped triangle, and a skin moved onto
+// another subject's base is stretched there by the ratio of the two faces (igea's skin on f26: up to
+// 8.4 times its length on the 4M-triangle input). So after the refinement, while some base face is
+// folded against its RBF shape, the face's vertex whose move departs most from the other two takes a
+// step back: first it takes the mean move of its refined neighbours (a ray that met the other lip is
+// brought in line with the surface around it), then its move is halved, and after four halvings it
+// keeps its RBF position, as a hole does (the RBF template has no fold, so this ends). Only folds are
+// refused: also bounding the faces' stretch against the RBF shape (singular values outside [1/k, k],
+// k = 2 to 6) was tried and made transfers worse, since a vertex pulled back off the scan leaves a
+// kink in the base's normals that the skin's offsets amplify (docs/complete-reconstruction.md). The
+// cost: the held-back lip vertices lie off the scan, inside the mouth (fit RMS over all base vertices
+// of f36 7.2e-4 -> 9.6e-4 of the diagonal).
 #include <cstdint>
 #include <span>
 #include <string>
@@ -62,6 +81,11 @@ struct FitOptions {
   //! rays of this radius, not the hit of its own ray (see the file comment). 0 = the single ray of the
   //! papers (the base vertices then lie on the scan exactly).
   double footprint = 2.0;
+  //! Fold guard: no refinement move may fold a base face over, i.e. turn its normal by 90 degrees or
+  //! more against the face's shape on the RBF-deformed template; the most departing vertex of a folded
+  //! face takes its neighbours' mean move, then halves it, then keeps its RBF position, until no face
+  //! is folded (see the file comment). false = the moves as projected.
+  bool fold_guard = true;
   RbfOptions rbf;
 };
 
@@ -78,6 +102,7 @@ struct BaseFit {
   std::vector<char> on_scan;              //!< per base vertex: 1 if moved onto the scan, 0 if kept
   std::size_t projected = 0;              //!< base vertices moved onto the scan
   std::size_t kept = 0;                   //!< base vertices that kept their RBF position
+  std::size_t unfolded = 0;               //!< refined vertices whose move the fold guard shortened or undid
 };
 
 //! \pre matches has >= 6 points; template_mesh is the hierarchy's template.
