@@ -190,6 +190,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
   r.parameters["proxy_triangles"] = r.proxy_triangles;
   r.parameters["refined_vertices"] = r.fit.projected;
   r.parameters["kept_rbf_vertices"] = r.fit.kept;
+  r.parameters["unfolded_vertices"] = r.fit.unfolded;  // stepped back by the fold guard (of the kept ones)
   // Moving keeps the buffers the scene points into alive until the scene is gone.
   if (o.keep_proxy) r.proxy = std::move(proxy);
   return r;
