@@ -297,10 +297,94 @@ void write_rows(hid_t dataset, hsize_t first, hsize_t rows, int cols, const T* d
         where, what);
 }
 
+//! The bank's own chunks read without HDF5's filter pipeline: raw chunks (H5Dread_chunk) checked and
+//! inflated here with libdeflate (chunk_codec.h), several times faster than HDF5's zlib; several chunks
+//! of one call are decoded in parallel. Only for datasets stored exactly as the bank writes them
+//! (chunks of whole rows, shuffle + deflate + Fletcher32, the native type) and reads that start on a
+//! chunk; false (nothing read) otherwise, and HDF5 reads them. A bad checksum or stream is reported
+//! as HDF5's would be (check() in hdf5_handles.cpp).
+template <class T>
+bool read_rows_direct(hid_t dataset, hsize_t first, hsize_t rows, int cols, T* data, const Where& where) {
+  PlistHandle dcpl(H5Dget_create_plist(dataset), where, "read");
+  hsize_t chunk[2] = {0, 0};
+  const int rank = cols == 1 ? 1 : 2;
+  if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED || H5Pget_chunk(dcpl.get(), 2, chunk) != rank || chunk[0] == 0 ||
+      first % chunk[0] != 0 || (rank == 2 && chunk[1] != hsize_t(cols)) || H5Pget_nfilters(dcpl.get()) != 3)
+    return false;
+  const H5Z_filter_t expected[3] = {H5Z_FILTER_SHUFFLE, H5Z_FILTER_DEFLATE, H5Z_FILTER_FLETCHER32};
+  for (unsigned k = 0; k < 3; ++k) {
+    unsigned flags = 0, config = 0;
+    std::size_t n = 0;
+    if (H5Pget_filter2(dcpl.get(), k, &flags, &n, nullptr, 0, nullptr, &config) != expected[k]) return false;
+  }
+  {
+    TypeHandle type(H5Dget_type(dataset), where, "read");
+    if (H5Tequal(type.get(), H5Types<T>::memory()) <= 0) return false;
+  }
+  const std::size_t row_elements = std::size_t(cols), chunk_rows = std::size_t(chunk[0]);
+  const std::size_t raw_bytes = chunk_rows * row_elements * sizeof(T);
+  const std::size_t chunks = std::size_t((rows + chunk_rows - 1) / chunk_rows);
+  // Raw chunks, in order (HDF5 is not thread-safe); a chunk HDF5 has not allocated (fill values)
+  // sends the whole read back to HDF5.
+  struct Stored {
+    std::vector<std::uint8_t> bytes;
+  };
+  thread_local std::vector<Stored> buffers;
+  std::vector<Stored>& stored = buffers;  // this thread's, also inside the parallel decode below
+  if (stored.size() < chunks) stored.resize(chunks);
+  for (std::size_t c = 0; c < chunks; ++c) {
+    const hsize_t offset[2] = {first + c * chunk_rows, 0};
+    hsize_t nbytes = 0;
+    if (H5Dget_chunk_storage_size(dataset, offset, &nbytes) < 0 || nbytes == 0) return false;
+    // Deflate expands incompressible data by a few bytes per 16 KiB block: more is damage, and is
+    // left to HDF5 to report rather than allocated here.
+    if (nbytes > raw_bytes + raw_bytes / 64 + 1024) return false;
+    stored[c].bytes.resize(std::size_t(nbytes));
+    std::uint32_t mask = 0;
+    check(H5Dread_chunk(dataset, H5P_DEFAULT, offset, &mask, stored[c].bytes.data()), where, "read");
+    if (mask != 0) return false;  // stored with a filter skipped: HDF5 knows what to do
+  }
+  std::vector<detail::DecodeStatus> status(chunks, detail::DecodeStatus::Ok);
+  auto decode = [&](std::size_t c, std::vector<std::uint8_t>& raw, std::vector<std::uint8_t>& scratch) {
+    const std::size_t done = c * chunk_rows, n = std::min<std::size_t>(std::size_t(rows) - done, chunk_rows);
+    T* out = data + done * row_elements;
+    // A whole chunk decodes in place; the last, partial one through a buffer.
+    void* target = out;
+    if (n < chunk_rows) {
+      raw.resize(raw_bytes);
+      target = raw.data();
+    }
+    status[c] = detail::decode_chunk(stored[c].bytes.data(), stored[c].bytes.size(), sizeof(T), target, raw_bytes,
+                                     scratch);
+    if (status[c] == detail::DecodeStatus::Ok && n < chunk_rows) std::memcpy(out, raw.data(), n * row_elements * sizeof(T));
+  };
+  if (chunks == 1) {
+    thread_local std::vector<std::uint8_t> raw, scratch;
+    decode(0, raw, scratch);
+  } else {
+    tbb::enumerable_thread_specific<std::pair<std::vector<std::uint8_t>, std::vector<std::uint8_t>>> local;
+    tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+      auto& [raw, scratch] = local.local();
+      decode(c, raw, scratch);
+    });
+  }
+  for (std::size_t c = 0; c < chunks; ++c) {
+    if (status[c] == detail::DecodeStatus::Checksum)
+      throw StoreError("checksum mismatch in " + (where.object.empty() ? std::string("the file") : where.object) +
+                       " (" + where.file + "): the stored data is corrupt");
+    if (status[c] == detail::DecodeStatus::Corrupt)
+      throw StoreError(where.file + ": dataset " + where.object + ": the chunk at row " +
+                       std::to_string(first + c * chunk_rows) + " does not decompress (damaged bank)");
+  }
+  if (stored.size() > 4) stored.resize(4);  // keep a few chunks' buffers, not a large read's
+  return true;
+}
+
 //! Reads rows [first, first + rows) into data; the caller checked the range.
 template <class T>
 void read_rows(hid_t dataset, hsize_t first, hsize_t rows, int cols, T* data, const Where& where) {
   if (rows == 0) return;
+  if (read_rows_direct<T>(dataset, first, rows, cols, data, where)) return;
   const char* what = "read";
   const int rank = cols == 1 ? 1 : 2;
   const hsize_t start[2] = {first, 0};

@@ -76,4 +76,51 @@ void encode_chunk(const void* data, std::size_t size, std::size_t element_size, 
   for (int k = 0; k < 4; ++k) out[compressed + std::size_t(k)] = std::uint8_t(sum >> (8 * k));
 }
 
+namespace {
+
+struct DecompressorDeleter {
+  void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
+};
+
+libdeflate_decompressor* decompressor() {
+  thread_local std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> cached;
+  if (!cached) cached.reset(libdeflate_alloc_decompressor());
+  if (!cached) throw std::bad_alloc();
+  return cached.get();
+}
+
+}  // namespace
+
+DecodeStatus decode_chunk(const std::uint8_t* stored, std::size_t stored_size, std::size_t element_size, void* out,
+                          std::size_t size, std::vector<std::uint8_t>& scratch) {
+  if (stored_size < 4) return DecodeStatus::Checksum;
+  const std::size_t body = stored_size - 4;
+  const std::uint32_t sum = hdf5_fletcher32(stored, body);
+  std::uint32_t kept = 0;
+  for (int k = 0; k < 4; ++k) kept |= std::uint32_t(stored[body + std::size_t(k)]) << (8 * k);
+  const std::uint32_t reversed = ((sum & 0xff) << 24) | ((sum & 0xff00) << 8) | ((sum >> 8) & 0xff00) | (sum >> 24);
+  if (kept != sum && kept != reversed) return DecodeStatus::Checksum;
+  auto* bytes = static_cast<std::uint8_t*>(out);
+  std::uint8_t* target = bytes;
+  if (element_size > 1) {
+    scratch.resize(size);
+    target = scratch.data();
+  }
+  std::size_t actual = 0;
+  if (libdeflate_zlib_decompress(decompressor(), stored, body, target, size, &actual) != LIBDEFLATE_SUCCESS ||
+      actual != size)
+    return DecodeStatus::Corrupt;
+  if (element_size > 1) {
+    // The inverse of encode_chunk's shuffle: byte j of element i comes from j * n + i.
+    const std::size_t n = size / element_size;
+    for (std::size_t j = 0; j < element_size; ++j) {
+      const std::uint8_t* src = scratch.data() + j * n;
+      std::uint8_t* dst = bytes + j;
+      for (std::size_t i = 0; i < n; ++i) dst[i * element_size] = src[i];
+    }
+    std::memcpy(bytes + n * element_size, scratch.data() + n * element_size, size - n * element_size);
+  }
+  return DecodeStatus::Ok;
+}
+
 }  // namespace skinbank::store::detail

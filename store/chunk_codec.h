@@ -20,4 +20,14 @@ std::uint32_t hdf5_fletcher32(const std::uint8_t* data, std::size_t size);
 void encode_chunk(const void* data, std::size_t size, std::size_t element_size, int level,
                   std::vector<std::uint8_t>& out, std::vector<std::uint8_t>& scratch);
 
+enum class DecodeStatus { Ok, Checksum, Corrupt };
+
+//! Decodes one stored chunk (as encode_chunk or HDF5's own pipeline made it) of `size` raw bytes of
+//! elements of element_size bytes into out: Fletcher32 checked first (HDF5's rule: the sum stored
+//! little-endian, or byte-reversed as old HDF5 versions wrote it), then zlib inflated with libdeflate
+//! to exactly `size` bytes, then unshuffled. Checksum: the sum does not match; Corrupt: the stream does
+//! not inflate to `size` bytes.
+DecodeStatus decode_chunk(const std::uint8_t* stored, std::size_t stored_size, std::size_t element_size, void* out,
+                          std::size_t size, std::vector<std::uint8_t>& scratch);
+
 }  // namespace skinbank::store::detail
