@@ -89,6 +89,17 @@ void Progress::draw(bool force) {
   std::fflush(stderr);
 }
 
+int parse_and_run(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {
+    return e.get_exit_code();  // the command already said what went wrong
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return 0;
+}
+
 int run_command(const std::string& name, const std::function<void()>& body) {
   try {
     body();

@@ -49,6 +49,10 @@ class Progress {
 //! Runs body and turns exceptions into one message "skinbank <cmd>: <what>" on stderr and exit code 1.
 int run_command(const std::string& name, const std::function<void()>& body);
 
+//! Parses argv with app and runs the chosen subcommand: its exit code (0, or the code of the error a
+//! command already reported), or CLI11's usage message and code for a parse error.
+int parse_and_run(CLI::App& app, int argc, char** argv);
+
 //! Informational output for the user (stdout), e.g. a summary line.
 void say(const std::string& line);
 

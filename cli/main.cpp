@@ -11,6 +11,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/common.h"
 
 namespace {
 
@@ -43,12 +44,5 @@ int main(int argc, char** argv) {
   skinbank::cli::register_center(app);
   skinbank::cli::register_regions(app);
   skinbank::cli::register_verify(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::RuntimeError& e) {
-    return e.get_exit_code();  // the command already said what went wrong
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
-  return 0;
+  return skinbank::cli::parse_and_run(app, argc, argv);
 }

@@ -3,18 +3,12 @@
 #include <CLI/CLI.hpp>
 
 #include "cli/commands.h"
+#include "cli/common.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"skinbank: fit face scans, bank their 3D skin, reconstitute faces at full resolution"};
   app.name("skinbank");
   app.require_subcommand(1);
   skinbank::cli::register_print(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::RuntimeError& e) {
-    return e.get_exit_code();  // the command already said what went wrong
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
-  return 0;
+  return skinbank::cli::parse_and_run(app, argc, argv);
 }

@@ -35,9 +35,15 @@ bool solve3(const Vec3d& c0, const Vec3d& c1, const Vec3d& c2, const Vec3d& r, V
 // lies in the triangle T' = {u, v >= alpha - kStartMargin, u + v <= beta + kStartMargin}.
 constexpr double kStartMargin = 0.25;  // Newton moves (u, v) by far less than this from the papers' start
 
-detail::PlaneFrame plane_frame_of(const Corner& k, double alpha, double beta) {
+detail::PlaneFrame plane_frame(const Corner& k) {
   const Vec3d nf = normalized(cross(k.b - k.a, k.c - k.a));
-  detail::PlaneFrame f{nf, dot(k.na, nf), dot(k.nb, nf), dot(k.nc, nf)};
+  return {nf, dot(k.na, nf), dot(k.nb, nf), dot(k.nc, nf)};
+}
+
+//! plane_frame with the pre-test's bounds for barycentric limits [alpha, beta].
+detail::PlaneFrame plane_frame_of(const Corner& k, double alpha, double beta) {
+  detail::PlaneFrame f = plane_frame(k);
+  const Vec3d& nf = f.nf;
   // Pre-test bound. The parallel-plane triangle at height h is the face triangle lifted by h nf with
   // each corner shifted in the plane by h t_x, t_x = n_x / (n_x . nf) - nf. Barycentrics are affine,
   // so for a start lambda' the flat barycentrics differ by G (sum_x lambda'_x h t_x), |.| <= |g| S |h|
@@ -61,11 +67,6 @@ detail::PlaneFrame plane_frame_of(const Corner& k, double alpha, double beta) {
   f.sv = float(1.01 * s * tau * norm(gv));
   f.sw = float(1.01 * s * tau * norm(gu + gv));
   return f;
-}
-
-detail::PlaneFrame plane_frame(const Corner& k) {
-  const Vec3d nf = normalized(cross(k.b - k.a, k.c - k.a));
-  return {nf, dot(k.na, nf), dot(k.nb, nf), dot(k.nc, nf)};
 }
 
 bool parallel_plane(const Corner& k, const detail::PlaneFrame& f, const Vec3d& p, double& u, double& v, double& d) {

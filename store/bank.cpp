@@ -297,6 +297,22 @@ void write_rows(hid_t dataset, hsize_t first, hsize_t rows, int cols, const T* d
         where, what);
 }
 
+//! Calls f(c, buffer, scratch) for chunks c = 0..chunks-1: on this thread with `single`'s two buffers
+//! when there is one chunk, else in parallel with a pair of buffers per thread (chunk codec work).
+using ChunkBuffers = std::pair<std::vector<std::uint8_t>, std::vector<std::uint8_t>>;
+template <class F>
+void for_each_chunk(std::size_t chunks, ChunkBuffers& single, const F& f) {
+  if (chunks == 1) {
+    f(std::size_t(0), single.first, single.second);
+    return;
+  }
+  tbb::enumerable_thread_specific<ChunkBuffers> local;
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+    auto& [buffer, scratch] = local.local();
+    f(c, buffer, scratch);
+  });
+}
+
 //! The bank's own chunks read without HDF5's filter pipeline: raw chunks (H5Dread_chunk) checked and
 //! inflated here with libdeflate (chunk_codec.h), several times faster than HDF5's zlib; several chunks
 //! of one call are decoded in parallel. Only for datasets stored exactly as the bank writes them
@@ -358,20 +374,10 @@ bool read_rows_direct(hid_t dataset, hsize_t first, hsize_t rows, int cols, T* d
                                      scratch);
     if (status[c] == detail::DecodeStatus::Ok && n < chunk_rows) std::memcpy(out, raw.data(), n * row_elements * sizeof(T));
   };
-  if (chunks == 1) {
-    thread_local std::vector<std::uint8_t> raw, scratch;
-    decode(0, raw, scratch);
-  } else {
-    tbb::enumerable_thread_specific<std::pair<std::vector<std::uint8_t>, std::vector<std::uint8_t>>> local;
-    tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-      auto& [raw, scratch] = local.local();
-      decode(c, raw, scratch);
-    });
-  }
+  thread_local ChunkBuffers single;
+  for_each_chunk(chunks, single, decode);
   for (std::size_t c = 0; c < chunks; ++c) {
-    if (status[c] == detail::DecodeStatus::Checksum)
-      throw StoreError("checksum mismatch in " + (where.object.empty() ? std::string("the file") : where.object) +
-                       " (" + where.file + "): the stored data is corrupt");
+    if (status[c] == detail::DecodeStatus::Checksum) throw checksum_mismatch(where);
     if (status[c] == detail::DecodeStatus::Corrupt)
       throw StoreError(where.file + ": dataset " + where.object + ": the chunk at row " +
                        std::to_string(first + c * chunk_rows) + " does not decompress (damaged bank)");
@@ -623,15 +629,7 @@ class RowAppender {
       }
       encode_chunk(chunk, kChunkRows * row_bytes, sizeof(T), int(kDeflateLevel), encoded_many_[c], scratch);
     };
-    if (chunks == 1) {
-      encode(0, padded_, scratch_);
-    } else {
-      tbb::enumerable_thread_specific<std::pair<std::vector<std::uint8_t>, std::vector<std::uint8_t>>> local;
-      tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-        auto& [padded, scratch] = local.local();
-        encode(c, padded, scratch);
-      });
-    }
+    for_each_chunk(chunks, buffers_, encode);
     for (std::size_t c = 0; c < chunks; ++c) {
       const hsize_t offset[2] = {written_ + c * kChunkRows, 0};
       check(H5Dwrite_chunk(dataset_.get(), H5P_DEFAULT, 0, offset, encoded_many_[c].size(),
@@ -648,7 +646,7 @@ class RowAppender {
   std::vector<T> buffer_;
   std::size_t buffered_ = 0;
   std::uint64_t written_ = 0;
-  std::vector<std::uint8_t> padded_, scratch_;
+  ChunkBuffers buffers_;  // padding and shuffle buffers of a one-chunk write
   std::vector<std::vector<std::uint8_t>> encoded_many_;  // one per chunk of the rows being written
 };
 

@@ -50,17 +50,19 @@ bool mentions_checksum(const std::string& s) {
 
 }  // namespace
 
+StoreError checksum_mismatch(const Where& where) {
+  return StoreError("checksum mismatch in " + (where.object.empty() ? std::string("the file") : where.object) +
+                    " (" + where.file + "): the stored data is corrupt");
+}
+
 void fail(const Where& where, const std::string& what) {
   StackText text;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, collect, &text);
   H5Eclear2(H5E_DEFAULT);
 
   const std::string object = where.object.empty() ? std::string() : " " + where.object;
-  if (std::any_of(text.descriptions.begin(), text.descriptions.end(), mentions_checksum)) {
-    throw StoreError("checksum mismatch in " +
-                     (where.object.empty() ? std::string("the file") : where.object) + " (" + where.file +
-                     "): the stored data is corrupt");
-  }
+  if (std::any_of(text.descriptions.begin(), text.descriptions.end(), mentions_checksum))
+    throw checksum_mismatch(where);
   std::string message = where.file + ": cannot " + what + object;
   if (!text.descriptions.empty()) message += ": " + text.descriptions.back();
   throw StoreError(message);

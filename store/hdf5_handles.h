@@ -28,6 +28,9 @@ struct Where {
 //! (Fletcher32 on a data chunk, or a metadata checksum). Clears the HDF5 error stack.
 [[noreturn]] void fail(const Where& where, const std::string& what);
 
+//! The "checksum mismatch in <object> (<file>)" error, for fail() and for chunks checked outside HDF5.
+StoreError checksum_mismatch(const Where& where);
+
 //! Throws through fail() when status < 0.
 inline void check(herr_t status, const Where& where, const char* what) {
   if (status < 0) fail(where, what);
