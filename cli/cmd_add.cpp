@@ -30,7 +30,7 @@ struct AddOptions {
   bool replace = false;
   int threads = 0;
   int domain_levels = 2;
-  std::size_t chunk = 1 << 16;
+  std::size_t chunk = 1 << 14;
   std::filesystem::path template_mesh, template_landmarks;
   FitJobOptions fit;
   MappingOptions mapping;
@@ -85,6 +85,7 @@ void run_add(AddOptions o) {
 
   // Capture: the domain of the base model exactly as it is stored (floats), so reconstitution rebuilds
   // the same domain bit for bit.
+  trim_heap();  // the proxy and its BVH
   progress.set_label("building domain");
   const PointMapper mapper(hierarchy.domain(fit.fit.base), o.mapping);
   // Two-stage (paper 000 section 4): the scan maps onto the subdivided simplified model, which maps
@@ -221,9 +222,11 @@ void run_add(AddOptions o) {
                                                          }));
 
   // Faces: parsing overlaps storing; each batch of several chunks is compressed in parallel.
+  trim_heap();  // the mapping pipeline's chunks
   progress.set_label("storing faces");
   std::uint64_t triangles = 0;
-  const std::size_t face_batch = 4 * o.chunk;
+  // One bank chunk (65,536 faces) per core and batch, two batches in flight.
+  const std::size_t face_batch = std::max<std::size_t>(2, std::thread::hardware_concurrency()) << 16;
   tbb::parallel_pipeline(
       2,
       tbb::make_filter<void, std::shared_ptr<std::vector<Tri>>>(
@@ -244,6 +247,7 @@ void run_add(AddOptions o) {
                                                                      triangles += faces->size();
                                                                    }));
   // Detail correction data (issue 4): the unmapped vertices' mapped neighbours, as RBF centers.
+  trim_heap();  // the face batches
   ReaderVertices scan_vertices(*reader);
   writer.write_correction(correction.finish(scan_vertices, o.scan.string(), scan_mapper, o.correction, &progress,
                                            store::CorrectionRows::Deferred));
@@ -335,7 +339,7 @@ void register_add(CLI::App& app) {
   cmd->add_option("--simplified-levels", o->two_stage.levels,
                   "Loop steps from the simplified model to the domain the scan maps onto (1)")
       ->check(CLI::Range(0, 3));
-  cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
+  cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (16384)")->check(CLI::Range(1, 1 << 24));
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
   add_threads_option(*cmd, o->threads);
   cmd->callback([o] {

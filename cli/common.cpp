@@ -1,6 +1,7 @@
 #include "cli/common.h"
 
 #include <tbb/global_control.h>
+#include <malloc.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -28,6 +29,12 @@ ThreadLimit::ThreadLimit(int threads) {
 }
 ThreadLimit::~ThreadLimit() = default;
 
+void trim_heap() {
+#ifdef __GLIBC__
+  ::malloc_trim(0);
+#endif
+}
+
 namespace {
 // SKINBANK_TIMINGS=1: every stage label is logged to stderr with the seconds since the process's
 // first Progress, one line each (for profiling; independent of the terminal line).
@@ -45,7 +52,22 @@ void log_timing(const std::string& label) {
   ::getrusage(RUSAGE_SELF, &u);
   const double cpu = double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
                      1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-  std::fprintf(stderr, "[%8.3f s, CPU %8.3f s] %s\n", t, cpu, label.c_str());
+  // Resident memory now, split into anonymous (heap, stacks) and file-backed (libraries) pages.
+  double anon_mib = 0, file_mib = 0;
+  if (std::FILE* f = std::fopen("/proc/self/status", "r")) {
+    char line[256];
+    while (std::fgets(line, sizeof line, f)) {
+      long kib = 0;
+      if (std::sscanf(line, "RssAnon: %ld", &kib) == 1) anon_mib = double(kib) / 1024.0;
+      if (std::sscanf(line, "RssFile: %ld", &kib) == 1) file_mib = double(kib) / 1024.0;
+    }
+    std::fclose(f);
+  }
+  const struct mallinfo2 m = ::mallinfo2();  // bytes malloc has handed out and not got back
+  const double malloc_mib = double(m.uordblks + m.hblkhd) / (1024.0 * 1024.0);
+  std::fprintf(stderr,
+               "[%8.3f s, CPU %8.3f s, RSS %5.1f + %4.1f MiB (anonymous + files), malloc %5.1f, peak %5.1f] %s\n", t,
+               cpu, anon_mib, file_mib, malloc_mib, double(u.ru_maxrss) / 1024.0, label.c_str());
 }
 }  // namespace
 

@@ -28,6 +28,11 @@ class ThreadLimit {
   std::unique_ptr<tbb::global_control> control_;
 };
 
+//! Gives the pages of freed heap memory back to the system (glibc's malloc_trim). Called between the
+//! stages of a command: a stage's large buffers freed by several threads otherwise stay resident
+//! between the allocations still live in the heap, and add to the next stage's peak.
+void trim_heap();
+
 //! A one-line progress display on stderr, redrawn at most 10 times a second, and only when stderr
 //! is a terminal (quiet otherwise). Thread-safe.
 class Progress {

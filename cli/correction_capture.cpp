@@ -76,7 +76,7 @@ store::CorrectionRecord CorrectionCapture::finish(VertexStream& reader, const st
   // follow the outside field and need no neighbours of their own), in vertex order.
   std::vector<std::uint32_t> queries;  // scan vertex ids
   std::vector<Vec3f> query_points;
-  std::vector<Vec3f> buf(1 << 16);
+  std::vector<Vec3f> buf(1 << 14);
   reader.rewind();
   std::uint64_t index = 0;
   while (std::size_t n = reader.read(buf)) {
@@ -89,7 +89,7 @@ store::CorrectionRecord CorrectionCapture::finish(VertexStream& reader, const st
   }
   if (index != vertex_count_) throw FormatError(scan_name, "the file changed while it was being read");
   NearestMapped search(query_points, options.neighbours, float(options.radius * mapper.diagonal()));
-  query_points = {};
+  query_points = std::vector<Vec3f>();  // released (`= {}` would keep the capacity)
   if (progress) progress->set_label("finding mapped neighbours of unmapped vertices");
   reader.rewind();
   index = 0;

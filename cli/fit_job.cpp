@@ -46,6 +46,10 @@ Vec3f parse_axis(const std::string& text, const char* option) {
   throw InvalidInput(std::string(option) + ": '" + text + "' is not an axis (use +x, -y, z or x,y,z)");
 }
 
+std::uint64_t auto_proxy_triangles(std::uint64_t triangles) {
+  return std::clamp<std::uint64_t>(triangles / 8, 100'000, 250'000);
+}
+
 void add_fit_options(CLI::App& cmd, FitJobOptions& o) {
   cmd.add_option("--landmarks", o.landmarks, "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
       ->check(CLI::ExistingFile);
@@ -58,7 +62,8 @@ void add_fit_options(CLI::App& cmd, FitJobOptions& o) {
                  "Largest refinement move, relative to the fitted template's diagonal (0.04)")
       ->check(CLI::PositiveNumber);
   cmd.add_option("--proxy-triangles", o.proxy_triangles,
-                 "Size of the scan proxy that refinement casts rays against (250000; a smaller scan is used as is)")
+                 "Size of the scan proxy that refinement casts rays against (default: an eighth of the scan's "
+                 "triangles, between 100000 and 250000; a scan of at most this many is used as is)")
       ->check(CLI::PositiveNumber);
   cmd.add_option("--normal-agreement", o.fit.min_normal_agreement,
                  "Minimum |cos| between base normal and hit triangle normal (0.5)")
@@ -105,7 +110,8 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
     r.scan_vertices = nv;
     r.scan_triangles = nt;
     if (progress) progress->set_label("simplifying scan into the refinement proxy");
-    VertexClustering clustering(r.scan_box, nv, nt, ClusteringOptions{o.proxy_triangles});
+    const std::uint64_t target = o.proxy_triangles > 0 ? o.proxy_triangles : auto_proxy_triangles(nt);
+    VertexClustering clustering(r.scan_box, nv, nt, ClusteringOptions{target});
     reader->rewind_vertices();
     reader->rewind_triangles();
     // Parsing the next chunk overlaps clustering this one (two chunks in flight).
@@ -113,7 +119,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
         2, tbb::make_filter<void, std::shared_ptr<std::vector<Vec3f>>>(
                tbb::filter_mode::serial_in_order,
                [&](tbb::flow_control& fc) -> std::shared_ptr<std::vector<Vec3f>> {
-                 auto chunk = std::make_shared<std::vector<Vec3f>>(std::size_t(1) << 16);
+                 auto chunk = std::make_shared<std::vector<Vec3f>>(std::size_t(1) << 14);
                  const std::size_t n = reader->read_vertices(*chunk);
                  if (n == 0) {
                    fc.stop();
@@ -130,7 +136,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
                tbb::filter_mode::serial_in_order,
                [&](tbb::flow_control& fc) -> std::shared_ptr<std::vector<Tri>> {
                  auto chunk = std::make_shared<std::vector<Tri>>();
-                 if (reader->read_triangles(*chunk, std::size_t(1) << 16) == 0) {
+                 if (reader->read_triangles(*chunk, std::size_t(1) << 14) == 0) {
                    fc.stop();
                    return nullptr;
                  }
@@ -143,6 +149,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
     r.proxy_triangles = proxy.faces.size();
   }
   r.scan_diagonal = r.scan_box.diagonal();
+  trim_heap();  // the clustering's buffers
   if (progress) progress->set_label("building proxy BVH");
   // Refinement casts about a hundred thousand rays: a fast (medium-quality) build.
   const TriangleScene scene(proxy.vertices, proxy.faces, TriangleScene::Build::Medium);

@@ -31,11 +31,20 @@ struct FitJobOptions {
   std::string up = "+y", front = "+z";
   std::string projection = "normal";
   int base_levels = 1;
-  std::uint64_t proxy_triangles = 250'000;
+  //! Triangles of the refinement proxy; 0: automatic (auto_proxy_triangles).
+  std::uint64_t proxy_triangles = 0;
   bool keep_proxy = false;  //!< return the refinement proxy (two-stage capture simplifies it further)
   FitOptions fit;
   AutoLandmarkOptions auto_landmarks;
 };
+
+//! The automatic proxy size of a scan of `triangles` triangles: an eighth of them, between 100,000 and
+//! 250,000 (so a scan of at most 100,000 triangles is its own proxy). The clustering's memory grows
+//! with the proxy; the base fit loses little (RMS distance of the base vertices to the scan, relative
+//! to its diagonal, measured with Open3D): igea (268,686 triangles) 2.22e-4 with a 250,000-triangle
+//! proxy, 2.30e-4 with 100,000, 2.47e-4 with 67,000; its 1,074,744-triangle subdivision 2.27e-4 with
+//! 250,000, 2.38e-4 with 134,000.
+std::uint64_t auto_proxy_triangles(std::uint64_t triangles);
 
 //! Adds the fitting options (--landmarks, --landmarks-out, --up, --front, --projection,
 //! --max-projection, --normal-agreement, --footprint) to a subcommand.

@@ -1,5 +1,6 @@
 // skinbank: command-line entry point. Each subcommand lives in cmd_<name>.cpp. `print` runs in the
 // sibling executable skinbank-print (main_print.cpp), which alone links OpenVDB.
+#include <malloc.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -29,6 +30,12 @@ int run_print(char** argv) {
 
 int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "print") return run_print(argv);
+#ifdef __GLIBC__
+  // One malloc arena for all threads: the pipelines' chunks are allocated on one thread and freed on
+  // another, and per-thread arenas each kept their own free pages (2 MiB more peak on the 1M- and
+  // 17M-triangle benchmark inputs, at the same speed).
+  ::mallopt(M_ARENA_MAX, 1);
+#endif
   CLI::App app{"skinbank: fit face scans, bank their 3D skin, reconstitute faces at full resolution"};
   app.set_version_flag("--version", SKINBANK_VERSION);
   app.require_subcommand(1);

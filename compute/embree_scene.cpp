@@ -41,12 +41,16 @@ Vec3f closest_point_on_triangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, 
   return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
+static_assert(sizeof(Vec3f) == 3 * sizeof(float) && sizeof(Tri) == 3 * sizeof(std::uint32_t),
+              "Embree's FLOAT3 and UINT3 buffers share our arrays");
+
 struct TriangleScene::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
-  std::vector<Vec3f> vertices;  // kept for closest-point and box callbacks
+  // Embree's buffers are shared with these (no second copy): the callbacks read them too. Embree reads
+  // vertices with 16-byte loads, so one padding vertex follows the last.
+  std::vector<Vec3f> vertices;
   std::vector<Tri> faces;
-  std::vector<Box3f> boxes;
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -89,7 +93,9 @@ struct BoxQuery {
 
 bool box_callback(RTCPointQueryFunctionArguments* args) {
   auto* q = static_cast<BoxQuery*>(args->userPtr);
-  const Box3f& b = q->impl->boxes[args->primID];
+  const Tri& t = q->impl->faces[args->primID];
+  Box3f b;
+  for (std::uint32_t i : t) b.add(q->impl->vertices[i]);
   const float e = q->tolerance;
   const float x = args->query->x, y = args->query->y, z = args->query->z;
   if (x >= b.lo.x - e && x <= b.hi.x + e && y >= b.lo.y - e && y <= b.hi.y + e && z >= b.lo.z - e && z <= b.hi.z + e)
@@ -116,25 +122,22 @@ TriangleScene::TriangleScene(std::span<const Vec3f> vertices, std::span<const Tr
       if (i >= vertices.size())
         throw InvalidInput("TriangleScene: vertex index " + std::to_string(i) + " out of range (" +
                            std::to_string(vertices.size()) + " vertices)");
+  impl_->vertices.reserve(vertices.size() + 1);
   impl_->vertices.assign(vertices.begin(), vertices.end());
+  impl_->vertices.push_back({});  // padding for Embree's 16-byte vertex loads
   impl_->faces.assign(faces.begin(), faces.end());
-  impl_->boxes.resize(faces.size());
-  for (std::size_t f = 0; f < faces.size(); ++f)
-    for (std::uint32_t i : faces[f]) impl_->boxes[f].add(vertices[i]);
 
   impl_->device = rtcNewDevice("verbose=0");
   if (!impl_->device) throw SolverError("Embree: cannot create a device");
   impl_->scene = rtcNewScene(impl_->device);
   rtcSetSceneBuildQuality(impl_->scene, build == Build::High ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_MEDIUM);
-  if (build == Build::Medium) rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_COMPACT);
+  rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_COMPACT);
   RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                         3 * sizeof(float), vertices.size()));
-  auto* ib = static_cast<std::uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                 3 * sizeof(std::uint32_t), faces.size()));
-  check_device(impl_->device, "buffer allocation");
-  std::memcpy(vb, vertices.data(), vertices.size() * sizeof(Vec3f));
-  std::memcpy(ib, faces.data(), faces.size() * sizeof(Tri));
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, impl_->vertices.data(), 0,
+                             sizeof(Vec3f), vertices.size());
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, impl_->faces.data(), 0, sizeof(Tri),
+                             faces.size());
+  check_device(impl_->device, "buffer set-up");
   rtcCommitGeometry(geom);
   rtcAttachGeometry(impl_->scene, geom);
   rtcReleaseGeometry(geom);

@@ -28,12 +28,13 @@ struct ClosestPoint {
   int feature = 0;
 };
 
-//! An immutable BVH over one triangle mesh (positions copied into Embree's buffers). Thread-safe for
-//! queries after construction. Not copyable.
+//! An immutable BVH over one triangle mesh (positions and faces copied once; Embree reads that copy).
+//! Thread-safe for queries after construction. Not copyable.
 class TriangleScene {
  public:
   //! How much work the BVH build spends for faster queries: High (Embree's spatial splits) pays off
-  //! for millions of queries, Medium builds several times faster for a few hundred thousand.
+  //! for millions of queries, Medium builds several times faster for a few hundred thousand. Both
+  //! builds are compact (leaves hold triangle indices, not copies of the corners).
   enum class Build { High, Medium };
   //! \throw InvalidInput on an index out of range; SolverError if Embree fails.
   TriangleScene(std::span<const Vec3f> vertices, std::span<const Tri> faces, Build build = Build::High);

@@ -35,41 +35,49 @@ bool solve3(const Vec3d& c0, const Vec3d& c1, const Vec3d& c2, const Vec3d& r, V
 // lies in the triangle T' = {u, v >= alpha - kStartMargin, u + v <= beta + kStartMargin}.
 constexpr double kStartMargin = 0.25;  // Newton moves (u, v) by far less than this from the papers' start
 
-detail::PlaneFrame plane_frame(const Corner& k) {
+//! What the parallel-plane construction needs of a triangle besides its corners: the face normal and
+//! the vertex normals' components along it.
+struct PlaneFrame {
+  Vec3d nf;
+  double da = 0, db = 0, dc = 0;
+};
+
+PlaneFrame plane_frame(const Corner& k) {
   const Vec3d nf = normalized(cross(k.b - k.a, k.c - k.a));
   return {nf, dot(k.na, nf), dot(k.nb, nf), dot(k.nc, nf)};
 }
 
-//! plane_frame with the pre-test's bounds for barycentric limits [alpha, beta].
-detail::PlaneFrame plane_frame_of(const Corner& k, double alpha, double beta) {
-  detail::PlaneFrame f = plane_frame(k);
+//! The pre-test's bound for barycentric limits [alpha, beta].
+detail::StartBound start_bound_of(const Corner& k, double alpha, double beta) {
+  const PlaneFrame f = plane_frame(k);
   const Vec3d& nf = f.nf;
+  detail::StartBound out;
   // Pre-test bound. The parallel-plane triangle at height h is the face triangle lifted by h nf with
   // each corner shifted in the plane by h t_x, t_x = n_x / (n_x . nf) - nf. Barycentrics are affine,
   // so for a start lambda' the flat barycentrics differ by G (sum_x lambda'_x h t_x), |.| <= |g| S |h|
   // tau, with tau = max |t_x| and S = max |lambda'|_1 over T' (its corners), for every start in T'.
   const Vec3d e0 = k.b - k.a, e1 = k.c - k.a;
   const double d00 = dot(e0, e0), d01 = dot(e0, e1), d11 = dot(e1, e1), det = d00 * d11 - d01 * d01;
-  f.nf_f = Vec3f(nf);
+  out.nf = Vec3f(nf);
   double tau = 0;
   for (const auto& [n, c] : {std::pair{k.na, f.da}, std::pair{k.nb, f.db}, std::pair{k.nc, f.dc}})
     tau = std::max(tau, std::abs(c) > 1e-6 ? norm(n / c - nf) : INFINITY);
   if (!(det > 0) || !std::isfinite(tau)) {  // no pre-test: every candidate goes to parallel_plane
-    f.su = f.sv = f.sw = INFINITY;
-    return f;
+    out.su = out.sv = out.sw = INFINITY;
+    return out;
   }
   const Vec3d gu = (e0 * d11 - e1 * d01) / det, gv = (e1 * d00 - e0 * d01) / det;
   const double a = alpha - kStartMargin, b = beta + kStartMargin;
   const double s = std::max(2 * std::abs(a) + std::abs(1 - 2 * a), std::abs(b - a) + std::abs(a) + std::abs(1 - b));
-  f.gu = Vec3f(gu), f.gv = Vec3f(gv);
+  out.gu = Vec3f(gu), out.gv = Vec3f(gv);
   // 1% and float headroom: the pre-test only skips work, it must never reject a start in T'.
-  f.su = float(1.01 * s * tau * norm(gu));
-  f.sv = float(1.01 * s * tau * norm(gv));
-  f.sw = float(1.01 * s * tau * norm(gu + gv));
-  return f;
+  out.su = float(1.01 * s * tau * norm(gu));
+  out.sv = float(1.01 * s * tau * norm(gv));
+  out.sw = float(1.01 * s * tau * norm(gu + gv));
+  return out;
 }
 
-bool parallel_plane(const Corner& k, const detail::PlaneFrame& f, const Vec3d& p, double& u, double& v, double& d) {
+bool parallel_plane(const Corner& k, const PlaneFrame& f, const Vec3d& p, double& u, double& v, double& d) {
   const Vec3d& nf = f.nf;
   const double da = f.da, db = f.db, dc = f.dc;
   constexpr double kMinCos = 1e-6;
@@ -100,17 +108,17 @@ bool parallel_plane(const Corner& k, const Vec3d& p, double& u, double& v, doubl
 
 namespace detail {
 
-PlaneFrame plane_frame(const NormalMesh& mesh, std::uint32_t triangle, double alpha, double beta) {
-  return plane_frame_of(corners(mesh, triangle), alpha, beta);
+StartBound start_bound(const NormalMesh& mesh, std::uint32_t triangle, double alpha, double beta) {
+  return start_bound_of(corners(mesh, triangle), alpha, beta);
 }
 
-bool start_may_be_kept(const NormalMesh& mesh, std::uint32_t triangle, const PlaneFrame& f, const Vec3f& p,
+bool start_may_be_kept(const NormalMesh& mesh, std::uint32_t triangle, const StartBound& f, const Vec3f& p,
                        double alpha, double beta) {
   // Flat barycentrics of p's projection, widened by the most the parallel-plane start can differ from
   // them, plus float headroom (the coordinates' rounding is ~1e-7 of the scene, far below 1e-3 of a
   // triangle).
   const Vec3f r = p - mesh.vertices[mesh.faces[triangle][0]];
-  const float h = std::abs(dot(r, f.nf_f)), uf = dot(r, f.gu), vf = dot(r, f.gv);
+  const float h = std::abs(dot(r, f.nf)), uf = dot(r, f.gu), vf = dot(r, f.gv);
   constexpr float kHeadroom = 1e-3f;
   const float a = float(alpha - kStartMargin) - kHeadroom, b = float(beta + kStartMargin) + kHeadroom;
   return !(uf < a - h * f.su || vf < a - h * f.sv || uf + vf > b + h * f.sw);
@@ -195,15 +203,13 @@ PointMapper::PointMapper(NormalMesh domain, const MappingOptions& options)
   max_error_abs_ = options_.max_error * diagonal_;
   slack_abs_ = options_.error_slack * diagonal_;
   scene_ = std::make_unique<TriangleScene>(domain_.vertices, domain_.faces);
-  boxes_.resize(domain_.faces.size());
-  frames_.resize(domain_.faces.size());
+  bounds_.resize(domain_.faces.size());
   for (std::size_t f = 0; f < domain_.faces.size(); ++f)
-    frames_[f] = detail::plane_frame(domain_, std::uint32_t(f), options_.alpha, options_.beta);
+    bounds_[f] = detail::start_bound(domain_, std::uint32_t(f), options_.alpha, options_.beta);
   float longest = 0;
   for (std::size_t f = 0; f < domain_.faces.size(); ++f) {
     const Tri& t = domain_.faces[f];
     for (int k = 0; k < 3; ++k) {
-      boxes_[f].add(domain_.vertices[t[k]]);
       longest = std::max(longest, norm(domain_.vertices[t[k]] - domain_.vertices[t[(k + 1) % 3]]));
     }
   }
@@ -240,8 +246,7 @@ namespace {
 
 struct MapQuery {
   const NormalMesh* domain;
-  const std::vector<Box3f>* boxes;
-  const std::vector<detail::PlaneFrame>* frames;
+  const std::vector<detail::StartBound>* bounds;
   const MappingOptions* options;
   Vec3f p;
   Vec3d pd;
@@ -252,20 +257,21 @@ struct MapQuery {
 
 bool visit_candidate(void* user, std::uint32_t t, float& radius) {
   auto& q = *static_cast<MapQuery*>(user);
-  const Box3f& b = (*q.boxes)[t];
+  const Tri& tri = q.domain->faces[t];
+  Box3f b;
+  for (std::uint32_t i : tri) b.add(q.domain->vertices[i]);
   const float e = float(q.tol);
   // The papers' bin: the triangle's bounding box grown by e contains the point.
   if (q.p.x < b.lo.x - e || q.p.x > b.hi.x + e || q.p.y < b.lo.y - e || q.p.y > b.hi.y + e ||
       q.p.z < b.lo.z - e || q.p.z > b.hi.z + e)
     return false;
   const double lo = q.options->alpha, hi = q.options->beta;
-  const detail::PlaneFrame& f = (*q.frames)[t];
-  if (!detail::start_may_be_kept(*q.domain, t, f, q.p, lo, hi)) return false;
+  if (!detail::start_may_be_kept(*q.domain, t, (*q.bounds)[t], q.p, lo, hi)) return false;
   // The parallel-plane start is cheap; reject clearly-outside candidates before Newton, which starts
   // from it (the same start compute_tuple computes, so the tuple is compute_tuple's bit for bit).
   const Corner k = corners(*q.domain, t);
   double u0, v0, d0;
-  if (!parallel_plane(k, f, q.pd, u0, v0, d0)) return false;
+  if (!parallel_plane(k, q.pd, u0, v0, d0)) return false;
   if (!detail::start_is_kept(u0, v0, lo, hi)) return false;
   SkinTupleD c;
   if (!refine_tuple(k, t, q.pd, q.options->tuple, u0, v0, d0, c)) return false;
@@ -298,7 +304,7 @@ bool visit_candidate(void* user, std::uint32_t t, float& radius) {
 }  // namespace
 
 bool PointMapper::map(const Vec3f& p, SkinTupleD& out, std::vector<std::uint32_t>& /*scratch*/) const {
-  MapQuery q{&domain_, &boxes_, &frames_, &options_, p, Vec3d(p), tol_abs_, max_offset_abs_, max_error_abs_,
+  MapQuery q{&domain_, &bounds_, &options_, p, Vec3d(p), tol_abs_, max_offset_abs_, max_error_abs_,
              slack_abs_, margin_, false, false, {}};
   // Every candidate's grown box contains p, so it lies within sqrt(3) e of p.
   const float radius = float(std::min(tol_abs_ * 1.7320508, max_offset_abs_ + margin_));

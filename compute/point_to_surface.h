@@ -65,30 +65,27 @@ struct MappingOptions {
   TupleOptions tuple;
 };
 
-//! Repeated mapping queries against one domain: builds the BVH once; map() is thread-safe.
 namespace detail {
-//! What the parallel-plane construction needs of a triangle besides its corners: the face normal and
-//! the vertex normals' components along it (computed once per domain triangle by PointMapper).
-struct PlaneFrame {
-  Vec3d nf;
-  double da = 0, db = 0, dc = 0;
-  // A cheap, conservative pre-test (float): the flat barycentrics of a point are p's projection
-  // dotted with gu, gv; the parallel-plane ones differ from them by at most |h| * su (sv, sw for v and
-  // u + v), h the point's height over the face plane (see visit_candidate).
-  Vec3f nf_f, gu, gv;
+//! A cheap, conservative pre-test of the parallel-plane start (float; kept per domain triangle by
+//! PointMapper): the flat barycentrics of a point are its offset from corner a dotted with gu, gv; the
+//! parallel-plane ones differ from them by at most |h| * su (sv, sw for v and u + v), h the point's
+//! height over the face plane (see visit_candidate).
+struct StartBound {
+  Vec3f nf{}, gu{}, gv{};
   float su = 0, sv = 0, sw = 0;
 };
-//! The frame of a triangle of mesh, for barycentric limits [alpha, beta] (MappingOptions).
-PlaneFrame plane_frame(const NormalMesh& mesh, std::uint32_t triangle, double alpha, double beta);
+//! The bound of a triangle of mesh, for barycentric limits [alpha, beta] (MappingOptions).
+StartBound start_bound(const NormalMesh& mesh, std::uint32_t triangle, double alpha, double beta);
 //! PointMapper refines a candidate only when its parallel-plane start (u, v) is kept: within
 //! [alpha, beta] widened by a margin Newton never needs.
 bool start_is_kept(double u, double v, double alpha, double beta);
 //! The pre-test: false only when the start of p on triangle is certainly not kept (conservative; cheaper
 //! than the parallel-plane construction).
-bool start_may_be_kept(const NormalMesh& mesh, std::uint32_t triangle, const PlaneFrame& frame, const Vec3f& p,
+bool start_may_be_kept(const NormalMesh& mesh, std::uint32_t triangle, const StartBound& bound, const Vec3f& p,
                        double alpha, double beta);
 }  // namespace detail
 
+//! Repeated mapping queries against one domain: builds the BVH once; map() is thread-safe.
 class PointMapper {
  public:
   explicit PointMapper(NormalMesh domain, const MappingOptions& options = {});
@@ -110,8 +107,7 @@ class PointMapper {
   float diagonal_ = 0;
   double tol_abs_ = 0, max_offset_abs_ = 0, max_error_abs_ = 0, slack_abs_ = 0;
   std::unique_ptr<TriangleScene> scene_;
-  std::vector<Box3f> boxes_;                    //!< per domain triangle
-  std::vector<detail::PlaneFrame> frames_;  //!< per domain triangle, for the parallel-plane start
+  std::vector<detail::StartBound> bounds_;      //!< per domain triangle, the pre-test of the parallel-plane start
   float margin_ = 0;                            //!< how far outside its triangle a tolerated tuple's foot may lie
   std::vector<std::uint8_t> boundary_edge_;    //!< per triangle, bit k: edge k is on the boundary
   std::vector<std::uint8_t> boundary_vertex_;  //!< per vertex

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -49,6 +50,11 @@ void SpilledWords::fail(const char* what) const {
 }
 
 void SpilledWords::push_back(std::uint64_t word) {
+  if (!cache_.empty()) {  // appending after reads: the cache is sized again at the next read
+    cache_ = std::vector<std::uint64_t>();
+    std::fill(tags_.begin(), tags_.end(), kNoBlock);
+    slot_mask_ = kSlots - 1;
+  }
   buffer_.push_back(word);
   ++size_;
   if (buffer_.size() == kBufferWords) flush();
@@ -115,14 +121,29 @@ void SpilledWords::transform(const std::function<void(std::span<std::uint64_t>)>
   }
 }
 
-void SpilledWords::load(std::size_t slot, std::uint64_t block) {
+std::size_t SpilledWords::load(std::uint64_t block) {
   flush();  // appends still buffered go to the file first
-  if (cache_.empty()) cache_.assign(kSlots << kBlockBits, 0);
+  if (cache_.empty()) {
+    // Sized at the first read: an array of at most kMinSlots blocks gets one slot per block (block i
+    // in slot i, never evicted), in no more memory than the array's own size; a longer one an eighth
+    // of its blocks, between kMinSlots and kSlots (a power of two).
+    const std::uint64_t blocks = (size_ + (std::uint64_t(1) << kBlockBits) - 1) >> kBlockBits;
+    if (blocks <= kMinSlots) {
+      slot_mask_ = ~std::uint64_t(0);
+      cache_.assign(std::size_t(size_), 0);
+    } else {
+      const std::size_t slots = std::clamp<std::size_t>(std::bit_floor(std::size_t(blocks / 8)), kMinSlots, kSlots);
+      slot_mask_ = slots - 1;
+      cache_.assign(slots << kBlockBits, 0);
+    }
+  }
+  const std::size_t slot = std::size_t(block & slot_mask_);
   ++misses_;
   const std::uint64_t first = block << kBlockBits;
   const std::size_t n = std::size_t(std::min<std::uint64_t>(std::uint64_t(1) << kBlockBits, size_ - first));
   read_at(first, std::span(cache_).subspan(slot << kBlockBits, n));
   tags_[slot] = block;
+  return slot;
 }
 
 }  // namespace skinbank

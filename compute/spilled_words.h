@@ -2,7 +2,9 @@
 // A scan-sized array of 64-bit words that does not live in memory: it is kept in an unlinked
 // temporary file (nothing is left behind when the process ends or dies), written and rewritten in
 // sequential passes through a small buffer, and read at random through a direct-mapped block cache.
-// Memory is bounded by the buffer and the cache (about 9 MiB), whatever the length.
+// Memory is bounded by the buffer and the cache (2 to 4 MiB: an eighth of the array, the 69 MB of a
+// 17M-triangle scan's words get 4 MiB), whatever the length; an array of at most 2 MiB is cached
+// whole, in as much memory as it takes.
 //
 // Its user is the out-of-core vertex clustering (vertex_clustering.h), whose per-vertex words
 // (8 bytes per scan vertex) were the one scan-sized allocation of `skinbank add` (issue 3: 69 MiB of
@@ -38,8 +40,8 @@ class SpilledWords {
   //! Word i (i < size()), through the block cache.
   std::uint64_t operator[](std::uint64_t i) {
     const std::uint64_t block = i >> kBlockBits;
-    const std::size_t slot = std::size_t(block & (kSlots - 1));
-    if (tags_[slot] != block) load(slot, block);
+    std::size_t slot = std::size_t(block & slot_mask_);
+    if (tags_[slot] != block) slot = load(block);
     return cache_[(slot << kBlockBits) | std::size_t(i & ((1u << kBlockBits) - 1))];
   }
 
@@ -48,11 +50,12 @@ class SpilledWords {
 
  private:
   static constexpr int kBlockBits = 10;                  // 1,024 words = 8 KiB per block
-  static constexpr std::size_t kSlots = 1024;            // 8 MiB of cache
+  static constexpr std::size_t kSlots = 512;             // 4 MiB of cache at most (see load)
+  static constexpr std::size_t kMinSlots = 256;          // 2 MiB
   static constexpr std::size_t kBufferWords = 1u << 17;  // 1 MiB sequential buffer
 
   void flush();
-  void load(std::size_t slot, std::uint64_t block);
+  std::size_t load(std::uint64_t block);  // returns the block's slot
   void read_at(std::uint64_t first, std::span<std::uint64_t> out) const;
   void write_at(std::uint64_t first, std::span<const std::uint64_t> in) const;
   [[noreturn]] void fail(const char* what) const;
@@ -64,6 +67,7 @@ class SpilledWords {
   std::vector<std::uint64_t> buffer_;
   std::vector<std::uint64_t> cache_;
   std::vector<std::uint64_t> tags_;
+  std::uint64_t slot_mask_ = kSlots - 1;
   std::uint64_t misses_ = 0;
 };
 

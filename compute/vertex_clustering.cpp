@@ -12,6 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <thread>
 
 #include "compute/core/errors.h"
 
@@ -29,9 +30,13 @@ constexpr double kEigenTolerance = 1e-3;
 // triangles collapse); measured on igea and its dense versions.
 constexpr double kTrianglesPerCell = 2.0;
 // The face pass works in blocks of this many triangles, counted from the first (see the header), and
-// gathers this many before processing them (parallel over the blocks).
+// gathers two blocks per core (at least four) before processing them, in parallel over the blocks.
 constexpr std::size_t kBlockTriangles = 16384;
-constexpr std::size_t kBatchTriangles = 16 * kBlockTriangles;
+std::size_t batch_triangles() {
+  static const std::size_t n =
+      std::max<std::size_t>(4, 2 * std::size_t(std::thread::hardware_concurrency())) * kBlockTriangles;
+  return n;
+}
 
 std::uint64_t mix(std::uint64_t x) {  // splitmix64 finalizer
   x ^= x >> 30;
@@ -118,7 +123,7 @@ VertexClustering::VertexClustering(const Box3f& bounds, std::uint64_t vertex_cou
 VertexClustering::~VertexClustering() = default;
 
 void VertexClustering::add_vertices(std::span<const Vec3f> chunk) {
-  if (!vertex_phase_) throw InvalidInput("vertex clustering: vertices fed after triangles");
+  if (!vertex_phase_ || extracted_) throw InvalidInput("vertex clustering: vertices fed after triangles or extract()");
   std::uint64_t fed = passthrough_ ? mesh_.vertices.size() : words_->size();
   if (fed + chunk.size() > vertex_count_)
     throw InvalidInput("vertex clustering: more than the declared " + std::to_string(vertex_count_) +
@@ -179,7 +184,7 @@ void VertexClustering::end_vertex_phase() {
   double size = std::sqrt(1.5 * area / want);
   const std::uint64_t cap = static_cast<std::uint64_t>(4 * want) + 16;
   std::uint32_t best = 1;
-  double best_error = INFINITY;
+  double best_error = INFINITY, best_n = 0;
   // Occupied cells n(m) ~ m^-exponent: 2 on a smooth surface, less once cells approach the vertex
   // spacing (then n saturates at the vertex count); the exponent is re-estimated from the last two
   // measurements (a secant step in log-log space).
@@ -188,7 +193,7 @@ void VertexClustering::end_vertex_phase() {
     auto m = static_cast<std::uint32_t>(std::clamp(std::round(size / step_), 1.0, double(kFineMax)));
     double n = double(count_cells(m, cap));
     double error = std::abs(std::log(n / want));
-    if (error < best_error) best_error = error, best = m;
+    if (error < best_error) best_error = error, best = m, best_n = n;
     if (error < 0.03 || (m == 1 && n < want)) break;
     if (last_m > 0 && double(m) != last_m && n != last_n && n < double(cap))
       exponent = std::clamp(std::log(n / last_n) / std::log(last_m / double(m)), 0.5, 3.0);
@@ -199,8 +204,10 @@ void VertexClustering::end_vertex_phase() {
   cell_size_ = double(multiplier_) * step_;
 
   // Rewrite every word as (dense cell index, offset in the cell) and accumulate the cell means.
-  std::vector<std::uint32_t> table(table_size_for(std::uint64_t(want * 1.3)), kEmpty);
-  cells_.reserve(std::min<std::uint64_t>(words_->size(), std::uint64_t(want * 1.3)));
+  // best_n is the exact count of occupied cells unless it reached the counting cap.
+  const auto expected_cells = std::uint64_t(best_n < double(cap) ? best_n : want * 1.3);
+  std::vector<std::uint32_t> table(table_size_for(expected_cells), kEmpty);
+  cells_.reserve(std::min<std::uint64_t>(words_->size(), expected_cells));
   auto find_or_add = [&](std::uint64_t key) {
     if (2 * (cells_.size() + 1) > table.size()) {
       std::vector<std::uint32_t> bigger(table.size() * 2, kEmpty);
@@ -243,11 +250,13 @@ void VertexClustering::end_vertex_phase() {
       w = std::uint64_t(index) | (offset << 32);
     }
   });
-  triangle_table_.assign(table_size_for(std::uint64_t(options_.target_triangles * 1.3)), kEmpty);
-  triangles_.reserve(std::uint64_t(options_.target_triangles * 1.2));
+  // About two triangles per cell (Euler); both grow if needed.
+  triangle_table_.assign(table_size_for(2 * cells_.size()), kEmpty);
+  triangles_.reserve(cells_.size() * 9 / 4);
 }
 
 void VertexClustering::add_triangles(std::span<const Tri> chunk) {
+  if (extracted_) throw InvalidInput("vertex clustering: triangles fed after extract()");
   if (vertex_phase_) {
     if (passthrough_) {
       vertex_phase_ = false;
@@ -276,11 +285,11 @@ void VertexClustering::add_triangles(std::span<const Tri> chunk) {
 
   // Whole batches only, so that every block starts at a multiple of kBlockTriangles.
   for (std::size_t at = 0; at < chunk.size();) {
-    const std::size_t take = std::min(chunk.size() - at, kBatchTriangles - pending_.size());
+    const std::size_t take = std::min(chunk.size() - at, batch_triangles() - pending_.size());
     pending_.insert(pending_.end(), chunk.begin() + std::ptrdiff_t(at),
                     chunk.begin() + std::ptrdiff_t(at + take));
     at += take;
-    if (pending_.size() == kBatchTriangles) process_pending();
+    if (pending_.size() == batch_triangles()) process_pending();
   }
 }
 
@@ -290,7 +299,7 @@ namespace {
 //! and the triangles whose corners lie in three different cells, in order.
 struct BlockSums {
   std::vector<std::uint32_t> cells;
-  std::vector<std::array<double, 10>> sums;
+  std::vector<std::array<double, 9>> sums;
   std::vector<Tri> triples;
 };
 
@@ -377,12 +386,12 @@ void VertexClustering::process_pending() {
         double area = 0.5 * len;
         nrm[0] /= len, nrm[1] /= len, nrm[2] /= len;
         double d = -(nrm[0] * p[0][0] + nrm[1] * p[0][1] + nrm[2] * p[0][2]);
-        const double q[10] = {
-            nrm[0] * nrm[0], nrm[0] * nrm[1], nrm[0] * nrm[2], nrm[1] * nrm[1], nrm[1] * nrm[2],
-            nrm[2] * nrm[2], d * nrm[0],      d * nrm[1],      d * nrm[2],      d * d};
+        // The constant term d^2 only shifts the quadric's value, not its minimizer: not kept.
+        const double q[9] = {nrm[0] * nrm[0], nrm[0] * nrm[1], nrm[0] * nrm[2], nrm[1] * nrm[1], nrm[1] * nrm[2],
+                             nrm[2] * nrm[2], d * nrm[0],      d * nrm[1],      d * nrm[2]};
         for (int k = 0; k < 3; ++k) {
           double* dst = local.sum_of(out, c[k]);
-          for (int m = 0; m < 10; ++m) dst[m] += area * q[m];
+          for (int m = 0; m < 9; ++m) dst[m] += area * q[m];
         }
       }
       if (c[0] != c[1] && c[1] != c[2] && c[0] != c[2]) out.triples.push_back({c[0], c[1], c[2]});
@@ -394,7 +403,7 @@ void VertexClustering::process_pending() {
   for (const BlockSums& block : sums) {
     for (std::size_t j = 0; j < block.cells.size(); ++j) {
       double* dst = cells_[block.cells[j]].quadric;
-      for (int m = 0; m < 10; ++m) dst[m] += block.sums[j][std::size_t(m)];
+      for (int m = 0; m < 9; ++m) dst[m] += block.sums[j][std::size_t(m)];
     }
     for (const Tri& c : block.triples) add_cell_triangle(c);
   }
@@ -435,8 +444,18 @@ void VertexClustering::add_cell_triangle(const Tri& c) {
 }
 
 Mesh VertexClustering::extract() {
-  if (passthrough_) return mesh_;
+  if (extracted_) throw InvalidInput("vertex clustering: extract() called twice");
+  if (passthrough_) {
+    extracted_ = true;
+    return std::move(mesh_);
+  }
   process_pending();
+  // What only the face pass needed goes before the output is built (no input is taken after this).
+  extracted_ = true;
+  words_.reset();
+  scratch_.reset();
+  pending_ = std::vector<Tri>();
+  triangle_table_ = std::vector<std::uint32_t>();
   Mesh out;
   std::vector<std::uint32_t> remap(cells_.size(), kEmpty);
   for (const Tri& t : triangles_)

@@ -20,7 +20,7 @@
 // The words (8 bytes per scan vertex) are not held in memory either: they live in an unlinked
 // temporary file (spilled_words.h), written and rewritten in sequential passes and read at random,
 // while the triangles are fed, through a bounded block cache. So memory is O(cells + output
-// triangles) plus about 9 MiB, whatever the scan's size. The cell means are accumulated from the
+// triangles) plus about 3 MiB, whatever the scan's size. The cell means are accumulated from the
 // 21-bit positions.
 //
 // The triangles are processed in fixed blocks of 16,384 (counted from the first triangle, whatever
@@ -87,7 +87,7 @@ class VertexClustering {
   //! cell that a kept triangle uses, in order of the cell's first vertex in the vertex stream; the triangles
   //! whose three corners lie in three different cells, each set of three cells once, oriented as its first
   //! triangle. In the small-scan case, the input exactly. Before any add_triangles (clustering case) the
-  //! result is empty.
+  //! result is empty. Called once; no input may follow (both InvalidInput).
   Mesh extract();
 
   //! Edge length of the cubic cells (0 in the small-scan case or before the first add_triangles).
@@ -104,7 +104,7 @@ class VertexClustering {
     std::uint64_t key = 0;  // 21-bit cell coordinates x | y << 21 | z << 42
     std::uint32_t count = 0;
     double sum[3] = {0, 0, 0};  // in cell units, relative to the grid origin
-    double quadric[10] = {};    // a00 a01 a02 a11 a12 a22 b0 b1 b2 c (x^T A x + 2 b.x + c)
+    double quadric[9] = {};     // a00 a01 a02 a11 a12 a22 b0 b1 b2 of x^T A x + 2 b.x + c (c is not needed)
   };
 
   Box3f bounds_;
@@ -113,6 +113,7 @@ class VertexClustering {
   ClusteringOptions options_;
   bool passthrough_ = false;
   bool vertex_phase_ = true;
+  bool extracted_ = false;  // extract() gave the result away (and released the face pass's buffers)
   std::uint64_t triangles_fed_ = 0;
 
   // Small-scan case.

@@ -39,8 +39,11 @@ constexpr hsize_t kChunkRows = 65536;
 //! most of the gain of higher levels on shuffled float32/uint32 rows at a fraction of the time
 //! (measured by tests/store/bank_perf_test.cpp; see docs/bank-format.md).
 constexpr unsigned kDeflateLevel = 1;
-//! Raw-data chunk cache per open dataset: a few 768 KiB chunks.
-constexpr std::size_t kChunkCacheBytes = 4u << 20;
+//! Raw-data chunk cache per open dataset: one chunk of the widest dataset (65,536 rows of 12 bytes,
+//! 768 KiB). Reads through HDF5 are sequential (a read that does not start on a chunk, e.g. the
+//! unmapped rows of one reconstitution chunk, reuses the chunk the previous read ended in); 4 MiB per
+//! dataset had been 12 MiB of a 17M-triangle reconstitute's 66 MiB peak.
+constexpr std::size_t kChunkCacheBytes = 1u << 20;
 constexpr std::size_t kChunkCacheSlots = 521;  // prime, >> chunks in the cache
 //! File space allocated past the EOA before a flush (see OpenBank::flush_durable).
 constexpr std::uint64_t kFlushSlack = 1u << 20;
@@ -559,19 +562,25 @@ SubjectInfo read_info(hid_t group, const Where& where) {
   return info;
 }
 
-//! Streams rows of one extensible dataset, one whole chunk per write (see kChunkRows).
+//! A writer's chunk-encoding buffers, shared by all its RowAppenders (they write one at a time, so one
+//! set of buffers serves them all instead of one per dataset).
+struct EncodeBuffers {
+  ChunkBuffers single;                            // padding and shuffle buffers of a one-chunk write
+  std::vector<std::vector<std::uint8_t>> encoded;  // one per chunk of the rows being written
+};
+
+//! Streams rows of one extensible dataset, one whole chunk per write (see kChunkRows). The row buffer
+//! is allocated at the first buffered row and released by finish().
 template <class T>
 class RowAppender {
  public:
   RowAppender() = default;
-  RowAppender(DatasetHandle dataset, int cols, Where where)
-      : dataset_(std::move(dataset)),
-        cols_(cols),
-        where_(std::move(where)),
-        buffer_(kChunkRows * std::size_t(cols)) {}
+  RowAppender(DatasetHandle dataset, int cols, Where where, std::shared_ptr<EncodeBuffers> buffers)
+      : dataset_(std::move(dataset)), cols_(cols), where_(std::move(where)), buffers_(std::move(buffers)) {}
 
   //! Room for up to max_rows rows in the buffer; fill some and call advance().
   std::span<T> room(std::size_t max_rows) {
+    if (buffer_.empty()) buffer_.resize(kChunkRows * std::size_t(cols_));
     const std::size_t rows = std::min<std::size_t>(max_rows, kChunkRows - buffered_);
     return {buffer_.data() + buffered_ * std::size_t(cols_), rows * std::size_t(cols_)};
   }
@@ -597,8 +606,11 @@ class RowAppender {
       advance(n);
     }
   }
-  //! Writes what is buffered (the last, partial chunk).
-  void finish() { flush_buffer(); }
+  //! Writes what is buffered (the last, partial chunk) and releases the buffer.
+  void finish() {
+    flush_buffer();
+    buffer_ = std::vector<T>();  // (`= {}` would keep the capacity)
+  }
   std::uint64_t rows() const { return written_ + buffered_; }
   void close() { dataset_.reset(); }
 
@@ -618,7 +630,8 @@ class RowAppender {
     const std::size_t chunks = (rows + kChunkRows - 1) / kChunkRows;
     // Several chunks at once are encoded in parallel (the caller's rows are not touched), then
     // written in order: HDF5 itself is not thread-safe.
-    if (encoded_many_.size() < chunks) encoded_many_.resize(chunks);
+    std::vector<std::vector<std::uint8_t>>& encoded = buffers_->encoded;
+    if (encoded.size() < chunks) encoded.resize(chunks);
     auto encode = [&](std::size_t c, std::vector<std::uint8_t>& padded, std::vector<std::uint8_t>& scratch) {
       const std::size_t done = c * kChunkRows, n = std::min<std::size_t>(rows - done, kChunkRows);
       const void* chunk = data + done * std::size_t(cols_);
@@ -627,27 +640,25 @@ class RowAppender {
         std::memcpy(padded.data(), chunk, n * row_bytes);
         chunk = padded.data();
       }
-      encode_chunk(chunk, kChunkRows * row_bytes, sizeof(T), int(kDeflateLevel), encoded_many_[c], scratch);
+      encode_chunk(chunk, kChunkRows * row_bytes, sizeof(T), int(kDeflateLevel), encoded[c], scratch);
     };
-    for_each_chunk(chunks, buffers_, encode);
+    for_each_chunk(chunks, buffers_->single, encode);
     for (std::size_t c = 0; c < chunks; ++c) {
       const hsize_t offset[2] = {written_ + c * kChunkRows, 0};
-      check(H5Dwrite_chunk(dataset_.get(), H5P_DEFAULT, 0, offset, encoded_many_[c].size(),
-                           encoded_many_[c].data()),
+      check(H5Dwrite_chunk(dataset_.get(), H5P_DEFAULT, 0, offset, encoded[c].size(), encoded[c].data()),
             where_, "write a chunk of");
     }
-    encoded_many_.resize(1);  // keep one chunk's buffer, not a batch's
+    encoded.resize(1);  // keep one chunk's buffer, not a batch's
     written_ += rows;
   }
 
   DatasetHandle dataset_;
   int cols_ = 1;
   Where where_;
+  std::shared_ptr<EncodeBuffers> buffers_;
   std::vector<T> buffer_;
   std::size_t buffered_ = 0;
   std::uint64_t written_ = 0;
-  ChunkBuffers buffers_;  // padding and shuffle buffers of a one-chunk write
-  std::vector<std::vector<std::uint8_t>> encoded_many_;  // one per chunk of the rows being written
 };
 
 }  // namespace
@@ -1509,21 +1520,23 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
     base.reset();
     create_group(g, "skin", at("skin"));
   create_group(g, "unmapped", at("unmapped"));
+  auto buffers = std::make_shared<EncodeBuffers>();
   s.triangle = RowAppender<std::uint32_t>(
       create_dataset<std::uint32_t>(g, "skin/triangle", 0, 1, true, at("skin/triangle")), 1,
-      at("skin/triangle"));
-  s.uvd =
-      RowAppender<float>(create_dataset<float>(g, "skin/uvd", 0, 3, true, at("skin/uvd")), 3, at("skin/uvd"));
+      at("skin/triangle"), buffers);
+  s.uvd = RowAppender<float>(create_dataset<float>(g, "skin/uvd", 0, 3, true, at("skin/uvd")), 3, at("skin/uvd"),
+                             buffers);
   s.mapped = RowAppender<std::uint8_t>(
-      create_dataset<std::uint8_t>(g, "skin/mapped", 0, 1, true, at("skin/mapped")), 1, at("skin/mapped"));
+      create_dataset<std::uint8_t>(g, "skin/mapped", 0, 1, true, at("skin/mapped")), 1, at("skin/mapped"),
+      buffers);
   s.unmapped_vertex = RowAppender<std::uint32_t>(
       create_dataset<std::uint32_t>(g, "unmapped/vertex", 0, 1, true, at("unmapped/vertex")), 1,
-      at("unmapped/vertex"));
+      at("unmapped/vertex"), buffers);
   s.unmapped_position =
       RowAppender<float>(create_dataset<float>(g, "unmapped/position", 0, 3, true, at("unmapped/position")),
-                         3, at("unmapped/position"));
+                         3, at("unmapped/position"), buffers);
   s.faces = RowAppender<std::uint32_t>(create_dataset<std::uint32_t>(g, "faces", 0, 3, true, at("faces")), 3,
-                                       at("faces"));
+                                       at("faces"), buffers);
   } catch (...) {
     b.seal();  // a failed write (see OpenBank::seal)
     throw;

@@ -42,7 +42,7 @@ std::string hash_file(const std::filesystem::path& path) {
   };
   std::unique_ptr<std::FILE, Closer> f(std::fopen(path.c_str(), "rb"));
   if (!f) throw FormatError(path.string(), std::string("cannot open: ") + std::strerror(errno));
-  std::vector<std::byte> buffer(std::size_t(1) << 20);
+  std::vector<std::byte> buffer(std::size_t(1) << 18);
   StreamingHasher hasher;
   for (;;) {
     const std::size_t n = std::fread(buffer.data(), 1, buffer.size(), f.get());

@@ -73,6 +73,19 @@ TEST_F(Pipeline, ListAndInfoDescribeTheSubjects) {
   EXPECT_EQ(i["parameters"]["landmarks"], "automatic");
 }
 
+TEST_F(Pipeline, TheRefinementProxyIsAnEighthOfTheScanBetween100kAnd250kTriangles) {
+  // f26 (59,697 triangles) is its own proxy; igea (268,686) is clustered to about 100,000.
+  const auto proxy = [&](const std::string& id) {
+    const Outcome info = run("info " + q(bank_) + " " + id + " --json");
+    EXPECT_EQ(info.code, 0) << info.out;
+    return nlohmann::json::parse(info.out)["parameters"]["proxy_triangles"].get<std::uint64_t>();
+  };
+  EXPECT_EQ(proxy("f26"), 59697u);
+  const std::uint64_t igea = proxy("igea");
+  EXPECT_GT(igea, 90'000u);
+  EXPECT_LT(igea, 110'000u);
+}
+
 TEST_F(Pipeline, RoundTripReproducesEveryMappedIgeaVertex) {
   const auto out = dir_->path() / "igea_back.ply";
   const Outcome r = run("reconstitute " + q(bank_) + " --skin igea -o " + q(out));

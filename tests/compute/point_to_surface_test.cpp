@@ -123,8 +123,8 @@ TEST(PointMapper, PreTestNeverRejectsAStartThatIsKept) {
   const MappingOptions o;
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> xy(-1.2f, 1.2f), z(-0.8f, 1.6f);
-  std::vector<detail::PlaneFrame> frames;
-  for (std::uint32_t t = 0; t < m.faces.size(); ++t) frames.push_back(detail::plane_frame(m, t, o.alpha, o.beta));
+  std::vector<detail::StartBound> bounds;
+  for (std::uint32_t t = 0; t < m.faces.size(); ++t) bounds.push_back(detail::start_bound(m, t, o.alpha, o.beta));
   int kept = 0, rejected = 0;
   for (int k = 0; k < 4000; ++k) {
     const Vec3f p{xy(rng), xy(rng), z(rng)};
@@ -132,7 +132,7 @@ TEST(PointMapper, PreTestNeverRejectsAStartThatIsKept) {
       SkinTupleD start;
       const bool is_kept =
           parallel_plane_tuple(m, t, Vec3d(p), start) && detail::start_is_kept(start.u, start.v, o.alpha, o.beta);
-      const bool may = detail::start_may_be_kept(m, t, frames[t], p, o.alpha, o.beta);
+      const bool may = detail::start_may_be_kept(m, t, bounds[t], p, o.alpha, o.beta);
       if (is_kept) {
         ++kept;
         ASSERT_TRUE(may) << "point " << k << " triangle " << t << ": start (" << start.u << ", " << start.v

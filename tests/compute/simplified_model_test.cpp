@@ -87,12 +87,12 @@ TEST(SimplifiedModel, DropFoldsRemovesBothFacesOfAFoldAndKeepsSharpCorners) {
 }
 
 TEST(SimplifiedModel, IgeasModelHasNoFold) {
-  // igea's simplified model as `add --stages 2` makes it: from the clustering proxy of 250,000
-  // triangles. Without dropping folds it has some (measured 13 edges; the 4M input's model 68).
+  // igea's simplified model as `add --stages 2` makes it: from the clustering proxy of 100,000
+  // triangles (cli::auto_proxy_triangles of its 268,686). Without dropping folds it has some.
   const Mesh scan = stream::read_mesh(testing::data_path("igea.ply"));
   Box3f box;
   for (const Vec3f& p : scan.vertices) box.add(p);
-  VertexClustering clustering(box, scan.vertices.size(), scan.faces.size(), ClusteringOptions{250000});
+  VertexClustering clustering(box, scan.vertices.size(), scan.faces.size(), ClusteringOptions{100000});
   clustering.add_vertices(scan.vertices);
   clustering.add_triangles(scan.faces);
   const Mesh proxy = clustering.extract();

@@ -42,6 +42,20 @@ TEST(SpilledWords, SequentialPassesRewriteAndRandomReadsAgree) {
   EXPECT_LE(words.misses() - before, n / 1024 + 2);
 }
 
+TEST(SpilledWords, AShortArrayIsCachedWholeAndAppendsAfterReadsAreSeen) {
+  SpilledWords words;
+  const std::uint64_t n = 200'000 + 7;  // 196 blocks: at most 256, so cached whole
+  for (std::uint64_t i = 0; i < n; ++i) words.push_back(pattern(i));
+  for (std::uint64_t i = n; i-- > 0;) ASSERT_EQ(words[i], pattern(i)) << i;  // backwards: every block once
+  for (std::uint64_t i = 0; i < n; i += 5) ASSERT_EQ(words[i], pattern(i)) << i;
+  EXPECT_EQ(words.misses(), (n + 1023) / 1024);  // each block read once, none evicted
+  // Appending after reads, past the old size and past the whole-array cache's reach.
+  const std::uint64_t m = 1024 * 1024 + 3000;
+  for (std::uint64_t i = n; i < m; ++i) words.push_back(pattern(i));
+  for (std::uint64_t i = 0; i < m; i += 331) ASSERT_EQ(words[i], pattern(i)) << i;
+  EXPECT_EQ(words[m - 1], pattern(m - 1));
+}
+
 TEST(SpilledWords, AnUnusableTemporaryDirectoryIsNamed) {
   const char* old = std::getenv("TMPDIR");
   const std::string saved = old ? old : "";

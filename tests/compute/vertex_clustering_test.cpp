@@ -265,6 +265,14 @@ TEST(VertexClustering, RejectsMisuse) {
     c.add_vertices(m.vertices);
     EXPECT_THROW(c.add_triangles(m.faces), InvalidInput);  // more than declared
   }
+  for (std::uint64_t target : {1u, 100u}) {  // clustering, and a small scan passed through
+    VertexClustering c(bounds_of(m), 4, 2, {.target_triangles = target});
+    c.add_vertices(m.vertices);
+    c.add_triangles(std::span(m.faces).first(1));
+    (void)c.extract();
+    EXPECT_THROW(c.add_triangles(std::span(m.faces).last(1)), InvalidInput) << target;  // after extract()
+    EXPECT_THROW((void)c.extract(), InvalidInput) << target;                            // twice
+  }
 }
 
 }  // namespace
