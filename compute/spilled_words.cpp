@@ -68,56 +68,47 @@ void SpilledWords::flush() {
 }
 
 void SpilledWords::write_at(std::uint64_t first, std::span<const std::uint64_t> in) const {
-  const auto* p = reinterpret_cast<const char*>(in.data());
-  std::size_t left = in.size_bytes();
-  off_t at = off_t(first * sizeof(std::uint64_t));
-  while (left > 0) {
-    const ssize_t n = ::pwrite(fd_, p, left, at);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      if (n == 0) errno = ENOSPC;
-      fail("cannot write");
-    }
-    p += n, left -= std::size_t(n), at += n;
-  }
+  // pwrite only reads the buffer.
+  io_at(first, const_cast<std::uint64_t*>(in.data()), in.size_bytes(), true);
 }
 
 void SpilledWords::read_at(std::uint64_t first, std::span<std::uint64_t> out) const {
-  auto* p = reinterpret_cast<char*>(out.data());
-  std::size_t left = out.size_bytes();
+  io_at(first, out.data(), out.size_bytes(), false);
+}
+
+void SpilledWords::io_at(std::uint64_t first, void* data, std::size_t bytes, bool write) const {
+  auto* p = static_cast<char*>(data);
   off_t at = off_t(first * sizeof(std::uint64_t));
-  while (left > 0) {
-    const ssize_t n = ::pread(fd_, p, left, at);
+  while (bytes > 0) {
+    const ssize_t n = write ? ::pwrite(fd_, p, bytes, at) : ::pread(fd_, p, bytes, at);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
-      if (n == 0) errno = EIO;  // shorter than what was written: the file was damaged
-      fail("cannot read");
+      // Nothing written: no room; nothing read: shorter than what was written (the file was damaged).
+      if (n == 0) errno = write ? ENOSPC : EIO;
+      fail(write ? "cannot write" : "cannot read");
     }
-    p += n, left -= std::size_t(n), at += n;
+    p += n, bytes -= std::size_t(n), at += n;
   }
 }
 
 void SpilledWords::for_each(const std::function<void(std::span<const std::uint64_t>)>& f) {
-  flush();
-  std::vector<std::uint64_t> block(std::min<std::uint64_t>(kBufferWords, size_));
-  for (std::uint64_t first = 0; first < size_; first += block.size()) {
-    const std::span<std::uint64_t> part(block.data(),
-                                        std::size_t(std::min<std::uint64_t>(block.size(), size_ - first)));
-    read_at(first, part);
-    f(part);
-  }
+  pass([&](std::span<std::uint64_t> block) { f(block); }, false);
 }
 
 void SpilledWords::transform(const std::function<void(std::span<std::uint64_t>)>& f) {
-  flush();
   std::fill(tags_.begin(), tags_.end(), kNoBlock);  // the cached blocks would be stale
+  pass(f, true);
+}
+
+void SpilledWords::pass(const std::function<void(std::span<std::uint64_t>)>& f, bool write_back) {
+  flush();
   std::vector<std::uint64_t> block(std::min<std::uint64_t>(kBufferWords, size_));
   for (std::uint64_t first = 0; first < size_; first += block.size()) {
     const std::span<std::uint64_t> part(block.data(),
                                         std::size_t(std::min<std::uint64_t>(block.size(), size_ - first)));
     read_at(first, part);
     f(part);
-    write_at(first, part);
+    if (write_back) write_at(first, part);
   }
 }
 

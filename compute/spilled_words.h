@@ -58,6 +58,9 @@ class SpilledWords {
   std::size_t load(std::uint64_t block);  // returns the block's slot
   void read_at(std::uint64_t first, std::span<std::uint64_t> out) const;
   void write_at(std::uint64_t first, std::span<const std::uint64_t> in) const;
+  void io_at(std::uint64_t first, void* data, std::size_t bytes, bool write) const;  // the pread/pwrite loop
+  //! One sequential pass over all words in blocks, each written back when write_back.
+  void pass(const std::function<void(std::span<std::uint64_t>)>& f, bool write_back);
   [[noreturn]] void fail(const char* what) const;
 
   int fd_ = -1;
