@@ -15,6 +15,7 @@
 #include "cli/common.h"
 #include "cli/correction_capture.h"
 #include "cli/fit_job.h"
+#include "cli/read_ahead.h"
 #include "cli/two_stage.h"
 #include "compute/point_to_surface.h"
 #include "store/bank.h"
@@ -227,25 +228,16 @@ void run_add(AddOptions o) {
   std::uint64_t triangles = 0;
   // One bank chunk (65,536 faces) per core and batch, two batches in flight.
   const std::size_t face_batch = std::max<std::size_t>(2, std::thread::hardware_concurrency()) << 16;
-  tbb::parallel_pipeline(
-      2,
-      tbb::make_filter<void, std::shared_ptr<std::vector<Tri>>>(
-          tbb::filter_mode::serial_in_order,
-          [&](tbb::flow_control& fc) -> std::shared_ptr<std::vector<Tri>> {
-            auto faces = std::make_shared<std::vector<Tri>>();
-            faces->reserve(face_batch);
-            if (reader->read_triangles(*faces, face_batch) == 0) {
-              fc.stop();
-              return nullptr;
-            }
-            return faces;
-          }) &
-          tbb::make_filter<std::shared_ptr<std::vector<Tri>>, void>(tbb::filter_mode::serial_in_order,
-                                                                   [&](std::shared_ptr<std::vector<Tri>> faces) {
-                                                                     writer.append_faces(*faces);
-                                                                     correction.add_faces(*faces);
-                                                                     triangles += faces->size();
-                                                                   }));
+  read_ahead<std::vector<Tri>>(
+      [&](std::vector<Tri>& faces) {
+        faces.reserve(face_batch);
+        return reader->read_triangles(faces, face_batch) > 0;
+      },
+      [&](const std::vector<Tri>& faces) {
+        writer.append_faces(faces);
+        correction.add_faces(faces);
+        triangles += faces.size();
+      });
   // Detail correction data (issue 4): the unmapped vertices' mapped neighbours, as RBF centers.
   trim_heap();  // the face batches
   ReaderVertices scan_vertices(*reader);

@@ -7,6 +7,10 @@
 
 namespace skinbank::cli {
 
+//! The root app's description (skinbank and skinbank-print).
+inline constexpr const char* kAppDescription =
+    "skinbank: fit face scans, bank their 3D skin, reconstitute faces at full resolution";
+
 void register_add(CLI::App& app);
 void register_list(CLI::App& app);
 void register_info(CLI::App& app);

@@ -6,8 +6,7 @@
 #include <memory>
 #include <set>
 
-#include <tbb/parallel_pipeline.h>
-
+#include "cli/read_ahead.h"
 #include "compute/vertex_clustering.h"
 #include "stream/mesh_reader.h"
 
@@ -114,37 +113,17 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
     VertexClustering clustering(r.scan_box, nv, nt, ClusteringOptions{target});
     reader->rewind_vertices();
     reader->rewind_triangles();
-    // Parsing the next chunk overlaps clustering this one (two chunks in flight).
-    tbb::parallel_pipeline(
-        2, tbb::make_filter<void, std::shared_ptr<std::vector<Vec3f>>>(
-               tbb::filter_mode::serial_in_order,
-               [&](tbb::flow_control& fc) -> std::shared_ptr<std::vector<Vec3f>> {
-                 auto chunk = std::make_shared<std::vector<Vec3f>>(std::size_t(1) << 14);
-                 const std::size_t n = reader->read_vertices(*chunk);
-                 if (n == 0) {
-                   fc.stop();
-                   return nullptr;
-                 }
-                 chunk->resize(n);
-                 return chunk;
-               }) &
-               tbb::make_filter<std::shared_ptr<std::vector<Vec3f>>, void>(
-                   tbb::filter_mode::serial_in_order,
-                   [&](std::shared_ptr<std::vector<Vec3f>> chunk) { clustering.add_vertices(*chunk); }));
-    tbb::parallel_pipeline(
-        2, tbb::make_filter<void, std::shared_ptr<std::vector<Tri>>>(
-               tbb::filter_mode::serial_in_order,
-               [&](tbb::flow_control& fc) -> std::shared_ptr<std::vector<Tri>> {
-                 auto chunk = std::make_shared<std::vector<Tri>>();
-                 if (reader->read_triangles(*chunk, std::size_t(1) << 14) == 0) {
-                   fc.stop();
-                   return nullptr;
-                 }
-                 return chunk;
-               }) &
-               tbb::make_filter<std::shared_ptr<std::vector<Tri>>, void>(
-                   tbb::filter_mode::serial_in_order,
-                   [&](std::shared_ptr<std::vector<Tri>> chunk) { clustering.add_triangles(*chunk); }));
+    // Parsing the next chunk overlaps clustering this one.
+    read_ahead<std::vector<Vec3f>>(
+        [&](std::vector<Vec3f>& chunk) {
+          chunk.resize(std::size_t(1) << 14);
+          chunk.resize(reader->read_vertices(chunk));
+          return !chunk.empty();
+        },
+        [&](const std::vector<Vec3f>& chunk) { clustering.add_vertices(chunk); });
+    read_ahead<std::vector<Tri>>(
+        [&](std::vector<Tri>& chunk) { return reader->read_triangles(chunk, std::size_t(1) << 14) > 0; },
+        [&](const std::vector<Tri>& chunk) { clustering.add_triangles(chunk); });
     proxy = clustering.extract();
     r.proxy_triangles = proxy.faces.size();
   }

@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   // 17M-triangle benchmark inputs, at the same speed).
   ::mallopt(M_ARENA_MAX, 1);
 #endif
-  CLI::App app{"skinbank: fit face scans, bank their 3D skin, reconstitute faces at full resolution"};
+  CLI::App app{skinbank::cli::kAppDescription};
   app.set_version_flag("--version", SKINBANK_VERSION);
   app.require_subcommand(1);
   skinbank::cli::register_add(app);

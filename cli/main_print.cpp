@@ -6,7 +6,7 @@
 #include "cli/common.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"skinbank: fit face scans, bank their 3D skin, reconstitute faces at full resolution"};
+  CLI::App app{skinbank::cli::kAppDescription};
   app.name("skinbank");
   app.require_subcommand(1);
   skinbank::cli::register_print(app);

@@ -345,7 +345,6 @@ struct VertexClustering::FaceScratch {
   tbb::enumerable_thread_specific<CellRows> rows;
 };
 
-
 void VertexClustering::process_pending() {
   if (pending_.empty()) return;
   const std::size_t n = pending_.size();
