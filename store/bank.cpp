@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <set>
 #include <string_view>
 #include <type_traits>
 
@@ -476,15 +477,18 @@ std::vector<std::string> read_string_dataset(hid_t parent, const std::string& na
   return out;
 }
 
-GroupHandle create_group(hid_t parent, const std::string& name, const Where& where) {
+//! A group `name` in parent, or with no name an anonymous group (H5Gcreate_anon) in parent's file:
+//! linked nowhere until H5Olink, and deleted by HDF5 when its last handle closes before that.
+GroupHandle create_group(hid_t parent, const std::optional<std::string>& name, const Where& where) {
   // Links stay in the group's object header (compact storage), which carries a checksum, up to 64 of
   // them. Past HDF5's default of 8 they would move to dense storage, a fractal heap whose direct blocks
   // have no checksum: one damaged byte there made HDF5 1.10 free a garbage pointer while iterating the
   // group (a 9-dataset `correction` group, `verify` crashed; BankReliability.RandomByteFlips...).
   PlistHandle gcpl(H5Pcreate(H5P_GROUP_CREATE), where, "prepare to create group");
   check(H5Pset_link_phase_change(gcpl.get(), 64, 48), where, "prepare to create group");
-  return GroupHandle(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), where,
-                     "create group");
+  const hid_t id = name ? H5Gcreate2(parent, name->c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT)
+                        : H5Gcreate_anon(parent, gcpl.get(), H5P_DEFAULT);
+  return GroupHandle(id, where, "create group");
 }
 
 GroupHandle open_group(hid_t parent, const std::string& name, const Where& where) {
@@ -675,6 +679,7 @@ struct OpenBank {
   OpenMode mode = OpenMode::ReadOnly;
   WriterLock lock;  // held for ReadWrite
   FileHandle file;
+  std::set<std::string> writing;  // ids of this process's open SubjectWriters
 
   Where at(std::string object) const { return Where{name, std::move(object)}; }
 
@@ -704,6 +709,18 @@ struct OpenBank {
     check(H5Fget_vfd_handle(file.get(), H5P_DEFAULT, &handle), where, "flush");
     if (handle && ::fsync(*static_cast<int*>(handle)) != 0)
       throw StoreError(name + ": cannot fsync after writing " + object + ": " + std::strerror(errno));
+    hold_end_of_allocation(where);
+  }
+
+  //! HDF5 ends every flush by cutting the file to its end of allocation (EOA) and only then writes
+  //! the superblock that records it. When space at the end was freed since the last flush (a
+  //! subject removed, an object header shrunk) that EOA is below the one on disk, and a crash
+  //! between the two writes leaves a file shorter than its superblock says, which HDF5 refuses to
+  //! open ("truncated file"). One byte allocated to nothing right after each flush (and at open)
+  //! keeps the EOA from ever going below the one on disk: HDF5 gives back only free space at the
+  //! very end, and that byte is never freed. It costs one byte per flush.
+  void hold_end_of_allocation(const Where& where) {
+    check(H5Fincrement_filesize(file.get(), 1), where, "hold the end of allocation of");
   }
 
   int descriptor(const Where& where) const {
@@ -894,7 +911,13 @@ std::shared_ptr<OpenBank> open_file(const std::filesystem::path& path, OpenMode 
   }
   bank->file = FileHandle(id, where, "open bank");
   check_bank_identity(bank->file.get(), bank->name);
-  if (mode == OpenMode::ReadWrite) clean_staging(*bank);
+  if (mode == OpenMode::ReadWrite) {
+    // The flush cuts off what a killed writer left past the end of allocation (its chunks, the
+    // preallocated slack) before the end is held, so that space is written over, not kept.
+    check(H5Fflush(bank->file.get(), H5F_SCOPE_GLOBAL), where, "flush");
+    bank->hold_end_of_allocation(where);
+    clean_staging(*bank);
+  }
   return bank;
 }
 
@@ -1112,9 +1135,9 @@ struct SubjectWriter::Impl {
   std::shared_ptr<OpenBank> bank;
   SubjectInfo info;  // from the header; vertex_count bounds append_skin
   bool replace = false;
-  std::string staging_name;  // "<id>.<pid>"
-  std::string staging;       // "/staging/<id>.<pid>"
-  GroupHandle group;
+  std::string object;  // "/subjects/<id>", the path it gets at commit (for messages)
+  std::string aside;   // "/staging/<id>.<pid>.old", where commit moves a subject being replaced
+  GroupHandle group;   // anonymous (linked nowhere) until commit
   RowAppender<std::uint32_t> triangle;
   RowAppender<float> uvd;
   RowAppender<std::uint8_t> mapped;
@@ -1142,7 +1165,10 @@ struct SubjectWriter::Impl {
     unmapped_vertex.close();
     unmapped_position.close();
     faces.close();
-    group.reset();
+  }
+  bool registered = false;  // info.id is in bank->writing
+  ~Impl() {
+    if (registered) bank->writing.erase(info.id);
   }
 };
 
@@ -1151,17 +1177,12 @@ SubjectWriter::SubjectWriter(SubjectWriter&&) noexcept = default;
 
 SubjectWriter::~SubjectWriter() {
   if (!impl_ || impl_->committed) return;
-  // Not committed (an exception, or the caller gave up): remove the staging group and flush, so the
-  // on-disk metadata no longer refers to space HDF5 may now reuse. Errors cannot leave a destructor;
-  // the next writer's open cleans /staging anyway.
+  // Not committed (an exception, or the caller gave up): closing the anonymous group, linked
+  // nowhere, makes HDF5 delete it and everything in it. Nothing on disk ever referred to it, so
+  // there is nothing to flush. Errors cannot leave a destructor.
   try {
     impl_->close_datasets();
-    OpenBank& b = *impl_->bank;
-    if (b.sealed) return;  // nothing more reaches the file; the next writer cleans /staging
-    if (link_exists(b.file.get(), impl_->staging, b.at(impl_->staging))) {
-      check(H5Ldelete(b.file.get(), impl_->staging.c_str(), H5P_DEFAULT), b.at(impl_->staging), "remove");
-      check(H5Fflush(b.file.get(), H5F_SCOPE_GLOBAL), b.at(impl_->staging), "flush");
-    }
+    impl_->group.reset();
   } catch (...) {
   }
 }
@@ -1380,7 +1401,7 @@ void SubjectWriter::write_correction(const CorrectionRecord& c) {
       !problem.empty())
     throw InvalidInput(w.subject() + ": correction data: " + problem);
   try {
-    write_correction_group(w.group.get(), w.staging + "/correction", c, w.unmapped_tuples, *w.bank);
+    write_correction_group(w.group.get(), w.object + "/correction", c, w.unmapped_tuples, *w.bank);
   } catch (...) {
     w.failed = true;
     w.bank->seal();  // a failed write (full disk): nothing more may reach the file (OpenBank::seal)
@@ -1397,7 +1418,7 @@ void SubjectWriter::write_two_stage(const TwoStageRecord& t) {
   if (const std::string problem = two_stage_problem(t, 0); !problem.empty())
     throw InvalidInput(w.subject() + ": two-stage data: " + problem);
   const OpenBank& b = *w.bank;
-  const std::string object = w.staging + "/two_stage";
+  const std::string object = w.object + "/two_stage";
   const auto at = [&](const char* name) { return b.at(object + "/" + name); };
   try {
     GroupHandle g = create_group(w.group.get(), "two_stage", b.at(object));
@@ -1438,7 +1459,7 @@ void SubjectWriter::commit(const SubjectInfo& final_info) {
   OpenBank& b = *w.bank;
   const hid_t file = b.file.get();
   const std::string target = subject_path(w.info.id);
-  const std::string aside = w.staging + ".old";
+  const std::string& aside = w.aside;
   try {
     w.triangle.finish();
     w.uvd.finish();
@@ -1446,27 +1467,29 @@ void SubjectWriter::commit(const SubjectInfo& final_info) {
     w.unmapped_vertex.finish();
     w.unmapped_position.finish();
     w.faces.finish();
-    write_info(w.group.get(), final_info, b.at(w.staging));
+    write_info(w.group.get(), final_info, b.at(w.object));
     w.close_datasets();
-    // 1. Everything of the new subject on disk, still invisible under /staging.
-    b.flush_durable(w.staging);
+    // 1. Everything of the new subject on disk, still linked nowhere: a crash in this flush leaves
+    //    unreferenced space, never a damaged link.
+    b.flush_durable(w.object);
 
-    // 2. Link dance, in the metadata cache only until step 3. H5Lmove never overwrites, so an old
-    //    subject is first moved aside (not deleted: if the second move fails it is moved back).
+    // 2. Linking, in the metadata cache only until step 3. A link is never overwritten, so an old
+    //    subject is first moved aside (not deleted: if linking the new one fails it is moved back).
     const bool had_old = link_exists(file, target, b.at(target));
     if (had_old && !w.replace)
       throw StoreError("subject '" + w.info.id + "' already exists in " + b.name + " (use --replace)");
     if (had_old)
       check(H5Lmove(file, target.c_str(), file, aside.c_str(), H5P_DEFAULT, H5P_DEFAULT), b.at(target),
             "move aside the subject being replaced");
-    if (H5Lmove(file, w.staging.c_str(), file, target.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0) {
+    if (H5Olink(w.group.get(), file, target.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0) {
       try {
-        fail(b.at(target), "move the new subject into place at");
+        fail(b.at(target), "link the new subject at");
       } catch (...) {
         if (had_old) H5Lmove(file, aside.c_str(), file, target.c_str(), H5P_DEFAULT, H5P_DEFAULT);
         throw;
       }
     }
+    w.group.reset();
     if (had_old)
       check(H5Ldelete(file, aside.c_str(), H5P_DEFAULT), b.at(aside), "remove the replaced subject at");
     // 3. The only window where a crash can damage /subjects: HDF5 writes the changed metadata
@@ -1501,16 +1524,17 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
   w->bank = impl_->bank;
   w->info = info;
   w->replace = replace;
-  w->staging_name = info.id + "." + std::to_string(::getpid());
-  w->staging = "/staging/" + w->staging_name;
-  const Where where = b.at(w->staging);
-  if (link_exists(file, w->staging, where))
+  w->object = subject_path(info.id);
+  w->aside = "/staging/" + info.id + "." + std::to_string(::getpid()) + ".old";
+  const Where where = b.at(w->object);
+  if (!b.writing.insert(info.id).second)
     throw StoreError("subject '" + info.id + "' is already being written to " + b.name + " by this process");
-  w->group = create_group(file, w->staging, where);
-  SubjectWriter writer(std::move(w));  // from here on, a failure removes the staging group
+  w->registered = true;
+  SubjectWriter writer(std::move(w));  // from here on, a failure drops the anonymous group
   SubjectWriter::Impl& s = *writer.impl_;
+  s.group = create_group(file, std::nullopt, where);
   const hid_t g = s.group.get();
-  const auto at = [&](const char* name) { return b.at(s.staging + "/" + name); };
+  const auto at = [&](const char* name) { return b.at(s.object + "/" + name); };
   try {
     GroupHandle base = create_group(g, "base", at("base"));
     write_whole<float>(base.get(), "vertices", floats(header.base_vertices), header.base_vertices.size(), 3,

@@ -1,6 +1,7 @@
 skinbank_add_test(bank_test SOURCES bank_test.cpp LIBS skinbank_store HDF5::HDF5)
 skinbank_add_test(bank_perf_test SOURCES bank_perf_test.cpp LIBS skinbank_store LABELS large)
 skinbank_add_test(bank_crash_test SOURCES bank_crash_test.cpp LIBS skinbank_store HDF5::HDF5)
+skinbank_add_test(bank_end_of_file_test SOURCES bank_end_of_file_test.cpp LIBS skinbank_store ${CMAKE_DL_LIBS})
 skinbank_add_test(bank_corruption_test SOURCES bank_corruption_test.cpp LIBS skinbank_store HDF5::HDF5)
 skinbank_add_test(bank_format_test SOURCES bank_format_test.cpp LIBS skinbank_store)
 target_compile_definitions(bank_format_test PRIVATE SKINBANK_STORE_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <fstream>
 #include <iterator>
+#include <string>
 #include <thread>
 
 #include "store/bank.h"
@@ -96,7 +97,7 @@ TEST(BankCrash, FailedReplaceKeepsTheOldSubject) {
 //! waiting before commit (unless commit_too). The parent SIGKILLs it after `kill_after` reports
 //! (or right after the commit started, plus delay), then returns.
 void kill_writer_after(const std::filesystem::path& path, const SyntheticSubject& subject, int kill_after,
-                       bool commit_too, std::chrono::microseconds delay = {}) {
+                       bool commit_too, std::chrono::microseconds delay = {}, bool replace = false) {
   int progress[2], hold[2];
   ASSERT_EQ(::pipe(progress), 0);
   ASSERT_EQ(::pipe(hold), 0);
@@ -108,7 +109,7 @@ void kill_writer_after(const std::filesystem::path& path, const SyntheticSubject
     char c = 'a';
     try {
       Bank bank = Bank::open(path, OpenMode::ReadWrite);
-      SubjectWriter writer = bank.begin_subject(subject.header, false);
+      SubjectWriter writer = bank.begin_subject(subject.header, replace);
       if (::write(progress[1], &c, 1) != 1) ::_exit(2);
       append_all(writer, subject, [&] {
         if (::write(progress[1], &c, 1) != 1) ::_exit(2);
@@ -121,6 +122,10 @@ void kill_writer_after(const std::filesystem::path& path, const SyntheticSubject
         if (::write(progress[1], &c, 1) != 1) ::_exit(2);
       }
       if (::read(hold[0], &c, 1) < 0) ::_exit(3);  // blocks until killed
+    } catch (const std::exception& e) {
+      const std::string message = std::string("writer: ") + e.what() + "\n";
+      if (::write(STDERR_FILENO, message.data(), message.size()) < 0) ::_exit(4);
+      ::_exit(1);
     } catch (...) {
       ::_exit(1);
     }
@@ -214,6 +219,87 @@ TEST(BankCrash, SigkillDuringCommitLeavesOldOrNewNeverHalf) {
     }
   }
   std::cout << "commit completed before the kill in " << committed << " of the rounds\n";
+}
+
+//! Microseconds from the end of the appends to the end of commit, for one unkilled writer of
+//! `subject` into a copy of the bank at path (so the kill points below can span the commit).
+std::int64_t commit_duration_us(const std::filesystem::path& path, const SyntheticSubject& subject, bool replace) {
+  const auto copy = path.parent_path() / "timing.h5";
+  std::filesystem::copy_file(path, copy, std::filesystem::copy_options::overwrite_existing);
+  Bank bank = Bank::open(copy, OpenMode::ReadWrite);
+  SubjectWriter writer = bank.begin_subject(subject.header, replace);
+  append_all(writer, subject, [] {});
+  const auto start = std::chrono::steady_clock::now();
+  writer.commit(subject.info());
+  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+//! Kills a writer of `incoming` (a new subject, or with replace the new version of "target") at 30
+//! points spread over its commit, each time in a fresh copy of a bank holding "earlier" and
+//! "target". After every kill readers see the old bank or the new one, whole, and the next writer
+//! opens the bank, cleans up and adds a subject.
+void kill_anywhere_in_commit(bool replace) {
+  TempDir dir;
+  const auto original = dir / "original.h5";
+  const auto earlier = make_subject("earlier", 100000, 100000, 1);
+  const auto target = make_subject("target", 60000, 60000, 4);
+  {
+    Bank bank = Bank::create(original, small_template());
+    add_subject(bank, earlier);
+    add_subject(bank, target);  // last, so a replace frees the space at the end of the file
+  }
+  const auto incoming = make_subject(replace ? "target" : "incoming", 150000, 150000, 2);
+  const auto next = make_subject("next", 20000, 20000, 3);
+  const std::int64_t commit_us = commit_duration_us(original, incoming, replace);
+  constexpr int kRounds = 30;
+  int committed = 0;
+  for (int round = 0; round < kRounds; ++round) {
+    // Kill points spread evenly over 3 commit durations (a forked child commits more slowly).
+    const std::int64_t delay_us = commit_us * 3 * round / kRounds;
+    SCOPED_TRACE("killed " + std::to_string(delay_us) + " us into a commit of " + std::to_string(commit_us) +
+                 " us");
+    const auto path = dir / ("bank" + std::to_string(round) + ".h5");
+    std::filesystem::copy_file(original, path);
+    kill_writer_after(path, incoming, 0, true, std::chrono::microseconds(delay_us), replace);
+    bool done = false;
+    {
+      Bank reader = Bank::open(path, OpenMode::ReadOnly);
+      expect_subject_identical(reader, earlier);
+      if (replace) {
+        done = reader.info("target").vertex_count == incoming.info().vertex_count;
+        expect_subject_identical(reader, done ? incoming : target);
+      } else {
+        done = reader.contains("incoming");
+        if (done) expect_subject_identical(reader, incoming);
+        expect_subject_identical(reader, target);
+      }
+      committed += done;
+    }
+    {
+      Bank writer = Bank::open(path, OpenMode::ReadWrite);
+      add_subject(writer, next);
+    }
+    Bank reader = Bank::open(path, OpenMode::ReadOnly);
+    std::vector<std::string> expected{"earlier", "next", "target"};
+    if (done && !replace) expected = {"earlier", "incoming", "next", "target"};
+    EXPECT_EQ(reader.list(), expected);
+    expect_subject_identical(reader, earlier);
+    expect_subject_identical(reader, next);
+    expect_subject_identical(reader, done && replace ? incoming : target);
+    EXPECT_EQ(staging_links(path), 0u);
+    std::filesystem::remove(path);
+  }
+  std::cout << "commit of " << commit_us << " us completed before the kill in " << committed << " of "
+            << kRounds << " rounds\n";
+}
+
+TEST(BankCrash, AWriterKilledAnywhereInACommitLeavesABankTheNextWriterCanAddTo) {
+  kill_anywhere_in_commit(/*replace=*/false);
+}
+
+TEST(BankCrash, AWriterKilledAnywhereInAReplacingCommitLeavesOldOrNewAndAWritableBank) {
+  kill_anywhere_in_commit(/*replace=*/true);
 }
 
 //! Runs f on the closed bank's file opened read-write with plain HDF5 (to fake what a crash leaves).

@@ -92,7 +92,7 @@ TEST(BankFormat, H5pyReadsTheBankWithoutSkinbank) {
     Bank bank = Bank::create(path, small_template());
     add_subject(bank, make_subject("facefuns-f18", 1000, 2000, 22));
     add_subject(bank, s);
-    // A writer in progress leaves /staging non-empty while h5py reads; h5py must not care.
+    // A writer in progress (its subject unlinked, in its metadata cache) while h5py reads.
     SubjectWriter pending = bank.begin_subject(make_subject("pending", 10, 10, 23).header, false);
     const auto [status, output] = run(script + "'" + path.string() + "' igea 2>&1");
     EXPECT_EQ(status, 0) << output;
