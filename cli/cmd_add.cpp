@@ -8,6 +8,7 @@
 #include <future>
 #include <iomanip>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -77,18 +78,23 @@ void run_add(AddOptions o) {
   } else {
     tmpl = load_template(o.template_mesh, o.template_landmarks);
   }
-  const SubdivisionHierarchy hierarchy(tmpl.mesh, o.fit.base_levels, o.domain_levels);
+  std::optional<SubdivisionHierarchy> hierarchy(std::in_place, tmpl.mesh, o.fit.base_levels, o.domain_levels);
 
   // The content hash reads the file while the fit's first passes parse it (the page cache serves both).
   std::future<std::string> hashing = std::async(std::launch::async, [&] { return stream::hash_file(o.scan); });
-  FitJobResult fit = run_fit(tmpl, hierarchy, o.fit, &progress);
+  FitJobResult fit = run_fit(tmpl, *hierarchy, o.fit, &progress);
   const std::string hash = hashing.get();
 
   // Capture: the domain of the base model exactly as it is stored (floats), so reconstitution rebuilds
   // the same domain bit for bit.
   trim_heap();  // the proxy and its BVH
   progress.set_label("building domain");
-  const PointMapper mapper(hierarchy.domain(fit.fit.base), o.mapping);
+  const PointMapper mapper(hierarchy->domain(fit.fit.base), o.mapping);
+  // Only the base faces are needed from here on: the template's subdivision steps (2.8 MiB for the
+  // default template) do not stay for the mapping.
+  std::vector<Tri> base_faces = hierarchy->base_faces();
+  hierarchy.reset();
+  trim_heap();
   // Two-stage (paper 000 section 4): the scan maps onto the subdivided simplified model, which maps
   // onto the base model's domain.
   std::optional<store::TwoStageRecord> two;
@@ -155,7 +161,7 @@ void run_add(AddOptions o) {
   params["lengths_relative_to"] = "domain bounding-box diagonal";
   info.parameters_json = params.dump();
   header.base_vertices = fit.fit.base;
-  header.base_faces = hierarchy.base_faces();
+  header.base_faces = std::move(base_faces);
   store::SubjectWriter writer = bank->begin_subject(header, o.replace);
 
   auto reader = stream::MeshReader::open(o.scan);
