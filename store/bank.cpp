@@ -1252,6 +1252,15 @@ void SubjectWriter::append_faces(std::span<const Tri> faces) {
   w.require_open();
   check_indices(faces, w.info.vertex_count, w.subject(), w.face_rows);
   try {
+    // With every skin tuple appended, the skin's last partial chunks are written now and their row
+    // buffers (2 MiB) freed, rather than held through the faces until commit.
+    if (w.tuples == w.info.vertex_count) {
+      w.triangle.finish();
+      w.uvd.finish();
+      w.mapped.finish();
+      w.unmapped_vertex.finish();
+      w.unmapped_position.finish();
+    }
     w.faces.append(indices(faces), faces.size());
   } catch (...) {
     w.failed = true;
