@@ -1158,6 +1158,14 @@ struct SubjectWriter::Impl {
     if (committed) throw StoreError(subject() + ": the writer was already committed");
     if (failed) throw StoreError(subject() + ": an earlier write failed; the subject cannot be committed");
   }
+  //! Writes the skin's last partial chunks and frees their row buffers (idempotent).
+  void finish_skin() {
+    triangle.finish();
+    uvd.finish();
+    mapped.finish();
+    unmapped_vertex.finish();
+    unmapped_position.finish();
+  }
   void close_datasets() {
     triangle.close();
     uvd.close();
@@ -1254,13 +1262,7 @@ void SubjectWriter::append_faces(std::span<const Tri> faces) {
   try {
     // With every skin tuple appended, the skin's last partial chunks are written now and their row
     // buffers (2 MiB) freed, rather than held through the faces until commit.
-    if (w.tuples == w.info.vertex_count) {
-      w.triangle.finish();
-      w.uvd.finish();
-      w.mapped.finish();
-      w.unmapped_vertex.finish();
-      w.unmapped_position.finish();
-    }
+    if (w.tuples == w.info.vertex_count) w.finish_skin();
     w.faces.append(indices(faces), faces.size());
   } catch (...) {
     w.failed = true;
@@ -1470,11 +1472,7 @@ void SubjectWriter::commit(const SubjectInfo& final_info) {
   const std::string target = subject_path(w.info.id);
   const std::string& aside = w.aside;
   try {
-    w.triangle.finish();
-    w.uvd.finish();
-    w.mapped.finish();
-    w.unmapped_vertex.finish();
-    w.unmapped_position.finish();
+    w.finish_skin();
     w.faces.finish();
     write_info(w.group.get(), final_info, b.at(w.object));
     w.close_datasets();

@@ -65,10 +65,7 @@ TEST(BankEndOfFile, NoFlushCutsTheFileBelowTheEndOfAllocationOnDisk) {
     add_subject(bank, make_subject("first", 100000, 100000, 1));
     add_subject(bank, make_subject("second", 50000, 60000, 2));
     // Replacing and removing the last subject free the space at the end of the file.
-    auto replacement = make_subject("second", 40000, 30000, 3);
-    SubjectWriter writer = bank.begin_subject(replacement.header, /*replace=*/true);
-    append_all(writer, replacement, [] {});
-    writer.commit(replacement.info());
+    add_subject(bank, make_subject("second", 40000, 30000, 3), /*replace=*/true);
     bank.remove("second");
     // A writer dropped without commit.
     { SubjectWriter dropped = bank.begin_subject(make_subject("dropped", 1000, 1000, 4).header, false); }
