@@ -89,21 +89,23 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
     auto reader = stream::MeshReader::open(o.scan);
     const std::uint64_t nv = reader->info().vertex_count;
     if (nv == 0) throw FormatError(o.scan.string(), "the scan has no vertices");
-    std::vector<Vec3f> vbuf(1 << 16);
-    std::vector<Tri> tbuf;
     if (progress) progress->set_label("reading scan (bounds)");
-    std::uint64_t done = 0;
-    while (std::size_t n = reader->read_vertices(vbuf)) {
-      for (std::size_t i = 0; i < n; ++i) r.scan_box.add(vbuf[i]);
-      done += n;
-    }
-    if (done != nv) throw FormatError(o.scan.string(), "fewer vertices than the header declares");
     std::uint64_t nt = 0;
-    while (true) {
-      tbuf.clear();
-      const std::size_t n = reader->read_triangles(tbuf, 1 << 16);
-      if (n == 0) break;
-      nt += n;
+    {  // the buffers of this pass are freed before the clustering's
+      std::vector<Vec3f> vbuf(1 << 16);
+      std::uint64_t done = 0;
+      while (std::size_t n = reader->read_vertices(vbuf)) {
+        for (std::size_t i = 0; i < n; ++i) r.scan_box.add(vbuf[i]);
+        done += n;
+      }
+      if (done != nv) throw FormatError(o.scan.string(), "fewer vertices than the header declares");
+      std::vector<Tri> tbuf;
+      while (true) {
+        tbuf.clear();
+        const std::size_t n = reader->read_triangles(tbuf, 1 << 16);
+        if (n == 0) break;
+        nt += n;
+      }
     }
     if (nt == 0) throw FormatError(o.scan.string(), "the scan has no triangles");
     r.scan_vertices = nv;

@@ -48,9 +48,12 @@ struct TriangleScene::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   // Embree's buffers are shared with these (no second copy): the callbacks read them too. Embree reads
-  // vertices with 16-byte loads, so one padding vertex follows the last.
-  std::vector<Vec3f> vertices;
-  std::vector<Tri> faces;
+  // vertices with 16-byte loads, so one padding vertex follows the last. They are the copies below,
+  // or the caller's arrays when the scene borrows them.
+  std::span<const Vec3f> vertices;
+  std::span<const Tri> faces;
+  std::vector<Vec3f> own_vertices;
+  std::vector<Tri> own_faces;
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -115,28 +118,54 @@ bool visit_callback(RTCPointQueryFunctionArguments* args) {
 
 }  // namespace
 
-TriangleScene::TriangleScene(std::span<const Vec3f> vertices, std::span<const Tri> faces, Build build)
-    : impl_(std::make_unique<Impl>()) {
+namespace {
+
+void check_indices(std::span<const Vec3f> vertices, std::span<const Tri> faces) {
   for (const Tri& t : faces)
     for (std::uint32_t i : t)
       if (i >= vertices.size())
         throw InvalidInput("TriangleScene: vertex index " + std::to_string(i) + " out of range (" +
                            std::to_string(vertices.size()) + " vertices)");
-  impl_->vertices.reserve(vertices.size() + 1);
-  impl_->vertices.assign(vertices.begin(), vertices.end());
-  impl_->vertices.push_back({});  // padding for Embree's 16-byte vertex loads
-  impl_->faces.assign(faces.begin(), faces.end());
+}
 
+}  // namespace
+
+TriangleScene::TriangleScene(std::span<const Vec3f> vertices, std::span<const Tri> faces, Build build)
+    : impl_(std::make_unique<Impl>()) {
+  check_indices(vertices, faces);
+  impl_->own_vertices.reserve(vertices.size() + 1);
+  impl_->own_vertices.assign(vertices.begin(), vertices.end());
+  impl_->own_vertices.push_back({});  // padding for Embree's 16-byte vertex loads
+  impl_->own_faces.assign(faces.begin(), faces.end());
+  impl_->vertices = std::span<const Vec3f>(impl_->own_vertices).first(vertices.size());
+  impl_->faces = impl_->own_faces;
+  build_scene(build);
+}
+
+TriangleScene::TriangleScene(Borrow, const std::vector<Vec3f>& vertices, const std::vector<Tri>& faces, Build build)
+    : impl_(std::make_unique<Impl>()) {
+  if (vertices.capacity() <= vertices.size())
+    throw InvalidInput("TriangleScene: a borrowed vertex array needs capacity for one more vertex");
+  check_indices(vertices, faces);
+  impl_->vertices = vertices;
+  impl_->faces = faces;
+  build_scene(build);
+}
+
+void TriangleScene::build_scene(Build build) {
+  const std::span<const Vec3f> vertices = impl_->vertices;
+  const std::span<const Tri> faces = impl_->faces;
   impl_->device = rtcNewDevice("verbose=0");
   if (!impl_->device) throw SolverError("Embree: cannot create a device");
   impl_->scene = rtcNewScene(impl_->device);
   rtcSetSceneBuildQuality(impl_->scene, build == Build::High ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_MEDIUM);
   rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_COMPACT);
   RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, impl_->vertices.data(), 0,
-                             sizeof(Vec3f), vertices.size());
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, impl_->faces.data(), 0, sizeof(Tri),
-                             faces.size());
+  // Embree takes non-const pointers to shared buffers but only reads them.
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, const_cast<Vec3f*>(vertices.data()),
+                             0, sizeof(Vec3f), vertices.size());
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, const_cast<Tri*>(faces.data()), 0,
+                             sizeof(Tri), faces.size());
   check_device(impl_->device, "buffer set-up");
   rtcCommitGeometry(geom);
   rtcAttachGeometry(impl_->scene, geom);

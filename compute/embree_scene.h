@@ -28,8 +28,8 @@ struct ClosestPoint {
   int feature = 0;
 };
 
-//! An immutable BVH over one triangle mesh (positions and faces copied once; Embree reads that copy).
-//! Thread-safe for queries after construction. Not copyable.
+//! An immutable BVH over one triangle mesh (positions and faces copied once, or borrowed from the
+//! caller; Embree reads them in place). Thread-safe for queries after construction. Not copyable.
 class TriangleScene {
  public:
   //! How much work the BVH build spends for faster queries: High (Embree's spatial splits) pays off
@@ -38,6 +38,12 @@ class TriangleScene {
   enum class Build { High, Medium };
   //! \throw InvalidInput on an index out of range; SolverError if Embree fails.
   TriangleScene(std::span<const Vec3f> vertices, std::span<const Tri> faces, Build build = Build::High);
+  //! Over the caller's arrays, without copies: they must outlive the scene and stay unchanged, and
+  //! vertices must have capacity for one more element (Embree reads the last vertex with a 16-byte
+  //! load; reserve(size() + 1) gives that).
+  //! \throw InvalidInput on an index out of range or a vertex array without that capacity.
+  struct Borrow {};
+  TriangleScene(Borrow, const std::vector<Vec3f>& vertices, const std::vector<Tri>& faces, Build build = Build::High);
   ~TriangleScene();
   TriangleScene(const TriangleScene&) = delete;
   TriangleScene& operator=(const TriangleScene&) = delete;
@@ -63,6 +69,8 @@ class TriangleScene {
   struct Impl;  //!< opaque; public only so that Embree callbacks in the .cpp can name it
 
  private:
+  void build_scene(Build build);  // the device, the scene and its build over impl_'s arrays
+
   std::unique_ptr<Impl> impl_;
 };
 

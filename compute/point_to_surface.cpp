@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <utility>
 
 #include "compute/core/errors.h"
@@ -202,7 +203,9 @@ PointMapper::PointMapper(NormalMesh domain, const MappingOptions& options)
   max_offset_abs_ = options_.max_offset * diagonal_;
   max_error_abs_ = options_.max_error * diagonal_;
   slack_abs_ = options_.error_slack * diagonal_;
-  scene_ = std::make_unique<TriangleScene>(domain_.vertices, domain_.faces);
+  // The scene borrows the domain's arrays (1 MiB for the default template's domain, not copied).
+  domain_.vertices.reserve(domain_.vertices.size() + 1);
+  scene_ = std::make_unique<TriangleScene>(TriangleScene::Borrow{}, domain_.vertices, domain_.faces);
   bounds_.resize(domain_.faces.size());
   for (std::size_t f = 0; f < domain_.faces.size(); ++f)
     bounds_[f] = detail::start_bound(domain_, std::uint32_t(f), options_.alpha, options_.beta);
@@ -215,31 +218,41 @@ PointMapper::PointMapper(NormalMesh domain, const MappingOptions& options)
   }
   margin_ = float(std::max(-options_.alpha, options_.beta - 1.0) * 2.0 * longest) + 1e-6f * diagonal_;
 
-  // Boundary edges: used by exactly one triangle (sort the half-edges by their undirected key).
-  struct HalfEdge {
-    std::uint64_t key;
-    std::uint32_t face;
-    std::uint8_t k;
+  // Boundary edges: used by exactly one triangle. The half-edges (3 f + k: edge k of face f) are
+  // sorted by their undirected key, computed from the faces on the fly (4 bytes per half-edge
+  // instead of 16 for key and half-edge together: this is the largest allocation of the build).
+  const auto key = [&](std::uint32_t h) {
+    const Tri& t = domain_.faces[h / 3];
+    const auto [a, b] = std::minmax(t[h % 3], t[(h % 3 + 1) % 3]);
+    return (std::uint64_t(a) << 32) | b;
   };
-  std::vector<HalfEdge> edges;
-  edges.reserve(domain_.faces.size() * 3);
-  for (std::size_t f = 0; f < domain_.faces.size(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const auto [a, b] = std::minmax(domain_.faces[f][k], domain_.faces[f][(k + 1) % 3]);
-      edges.push_back({(std::uint64_t(a) << 32) | b, std::uint32_t(f), std::uint8_t(k)});
-    }
-  std::sort(edges.begin(), edges.end(), [](const HalfEdge& x, const HalfEdge& y) { return x.key < y.key; });
+  std::vector<std::uint32_t> edges(domain_.faces.size() * 3);
+  std::iota(edges.begin(), edges.end(), 0u);
+  std::sort(edges.begin(), edges.end(), [&](std::uint32_t x, std::uint32_t y) {
+    const std::uint64_t kx = key(x), ky = key(y);
+    return kx < ky || (kx == ky && x < y);
+  });
   boundary_edge_.assign(domain_.faces.size(), 0);
   boundary_vertex_.assign(domain_.vertices.size(), 0);
   for (std::size_t i = 0; i < edges.size();) {
+    const std::uint64_t k = key(edges[i]);
     std::size_t j = i + 1;
-    while (j < edges.size() && edges[j].key == edges[i].key) ++j;
+    while (j < edges.size() && key(edges[j]) == k) ++j;
     if (j - i == 1) {
-      boundary_edge_[edges[i].face] |= std::uint8_t(1u << edges[i].k);
-      boundary_vertex_[edges[i].key >> 32] = boundary_vertex_[edges[i].key & 0xffffffffu] = 1;
+      boundary_edge_[edges[i] / 3] |= std::uint8_t(1u << (edges[i] % 3));
+      boundary_vertex_[k >> 32] = boundary_vertex_[k & 0xffffffffu] = 1;
     }
     i = j;
   }
+}
+
+NormalMesh PointMapper::take_domain() && {
+  scene_.reset();
+  // Move-assigned empties: `= {}` would keep the capacity.
+  bounds_ = std::vector<detail::StartBound>();
+  boundary_edge_ = std::vector<std::uint8_t>();
+  boundary_vertex_ = std::vector<std::uint8_t>();
+  return std::move(domain_);
 }
 
 namespace {

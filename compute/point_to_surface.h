@@ -90,6 +90,10 @@ class PointMapper {
  public:
   explicit PointMapper(NormalMesh domain, const MappingOptions& options = {});
   const NormalMesh& domain() const { return domain_; }
+  //! Gives the domain back and frees everything built over it (BVH, per-triangle tables); only
+  //! destruction may follow. A mapper built again from it maps every point exactly as this one did,
+  //! so a long job can hold the small domain instead of the whole mapper while it does not map.
+  NormalMesh take_domain() &&;
   float diagonal() const { return diagonal_; }
   //! The incumbent tuple of point p, or false when p is unmapped. `scratch` is reused between calls.
   //! Candidates are visited nearest-bounds-first as the BVH allows, and the search radius shrinks to the

@@ -36,7 +36,6 @@ SpilledWords::SpilledWords() : dir_(temp_dir()) {
     if (fd_ >= 0) ::unlink(name.c_str());
   }
   if (fd_ < 0) fail("cannot create");
-  buffer_.reserve(kBufferWords);
   tags_.assign(kSlots, kNoBlock);
 }
 
@@ -55,6 +54,7 @@ void SpilledWords::push_back(std::uint64_t word) {
     std::fill(tags_.begin(), tags_.end(), kNoBlock);
     slot_mask_ = kSlots - 1;
   }
+  if (buffer_.capacity() == 0) buffer_.reserve(kBufferWords);
   buffer_.push_back(word);
   ++size_;
   if (buffer_.size() == kBufferWords) flush();
@@ -65,6 +65,11 @@ void SpilledWords::flush() {
   write_at(flushed_, buffer_);
   flushed_ += buffer_.size();
   buffer_.clear();
+}
+
+void SpilledWords::end_appends() {
+  flush();
+  buffer_ = std::vector<std::uint64_t>();  // (`= {}` would keep the capacity)
 }
 
 void SpilledWords::write_at(std::uint64_t first, std::span<const std::uint64_t> in) const {
@@ -101,7 +106,7 @@ void SpilledWords::transform(const std::function<void(std::span<std::uint64_t>)>
 }
 
 void SpilledWords::pass(const std::function<void(std::span<std::uint64_t>)>& f, bool write_back) {
-  flush();
+  end_appends();
   std::vector<std::uint64_t> block(std::min<std::uint64_t>(kBufferWords, size_));
   for (std::uint64_t first = 0; first < size_; first += block.size()) {
     const std::span<std::uint64_t> part(block.data(),
@@ -113,7 +118,7 @@ void SpilledWords::pass(const std::function<void(std::span<std::uint64_t>)>& f, 
 }
 
 std::size_t SpilledWords::load(std::uint64_t block) {
-  flush();  // appends still buffered go to the file first
+  end_appends();  // appends still buffered go to the file first
   if (cache_.empty()) {
     // Sized at the first read: an array of at most kMinSlots blocks gets one slot per block (block i
     // in slot i, never evicted), in no more memory than the array's own size; a longer one an eighth

@@ -2,9 +2,9 @@
 // A scan-sized array of 64-bit words that does not live in memory: it is kept in an unlinked
 // temporary file (nothing is left behind when the process ends or dies), written and rewritten in
 // sequential passes through a small buffer, and read at random through a direct-mapped block cache.
-// Memory is bounded by the buffer and the cache (2 to 4 MiB: an eighth of the array, the 69 MB of a
-// 17M-triangle scan's words get 4 MiB), whatever the length; an array of at most 2 MiB is cached
-// whole, in as much memory as it takes.
+// Memory is bounded by the buffer (1 MiB, while appending) and the cache (2 to 4 MiB: an eighth of
+// the array, the 69 MB of a 17M-triangle scan's words get 4 MiB), whatever the length; an array of at
+// most 2 MiB is cached whole, in as much memory as it takes.
 //
 // Its user is the out-of-core vertex clustering (vertex_clustering.h), whose per-vertex words
 // (8 bytes per scan vertex) were the one scan-sized allocation of `skinbank add` (issue 3: 69 MiB of
@@ -55,6 +55,9 @@ class SpilledWords {
   static constexpr std::size_t kBufferWords = 1u << 17;  // 1 MiB sequential buffer
 
   void flush();
+  //! flush(), and the sequential buffer is freed: reads usually end the appends (the clustering's
+  //! vertex phase), and a later push_back allocates it again.
+  void end_appends();
   std::size_t load(std::uint64_t block);  // returns the block's slot
   void read_at(std::uint64_t first, std::span<std::uint64_t> out) const;
   void write_at(std::uint64_t first, std::span<const std::uint64_t> in) const;

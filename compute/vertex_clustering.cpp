@@ -30,11 +30,11 @@ constexpr double kEigenTolerance = 1e-3;
 // triangles collapse); measured on igea and its dense versions.
 constexpr double kTrianglesPerCell = 2.0;
 // The face pass works in blocks of this many triangles, counted from the first (see the header), and
-// gathers two blocks per core (at least four) before processing them, in parallel over the blocks.
+// gathers one block per core (at least two) before processing them, in parallel over the blocks.
 constexpr std::size_t kBlockTriangles = 16384;
 std::size_t batch_triangles() {
   static const std::size_t n =
-      std::max<std::size_t>(4, 2 * std::size_t(std::thread::hardware_concurrency())) * kBlockTriangles;
+      std::max<std::size_t>(2, std::size_t(std::thread::hardware_concurrency())) * kBlockTriangles;
   return n;
 }
 
@@ -304,16 +304,17 @@ struct BlockSums {
 };
 
 //! A thread's map from cell to its row in the block being summed (open addressing, kEmpty = free);
-//! the slots used are freed after each block.
+//! the slots used are freed after each block. It starts small (a block of a clustered scan touches a
+//! few thousand cells) and doubles when half full (at most 3 cells per triangle of the block).
 struct CellRows {
-  std::vector<std::uint32_t> table = std::vector<std::uint32_t>(table_size_for(3 * kBlockTriangles), kEmpty);
+  std::vector<std::uint32_t> table = std::vector<std::uint32_t>(1 << 14, kEmpty);
   std::vector<std::size_t> used;
   std::size_t last = 0;  // row of the last cell looked up
 
   double* sum_of(BlockSums& out, std::uint32_t c) {
     // Neighbouring triangles share cells: the last cell is checked first.
     if (!out.cells.empty() && out.cells[last] == c) return out.sums[last].data();
-    const std::size_t mask = table.size() - 1;
+    std::size_t mask = table.size() - 1;
     std::size_t i = mix(c) & mask;
     while (table[i] != kEmpty) {
       if (out.cells[table[i]] == c) {
@@ -321,6 +322,11 @@ struct CellRows {
         return out.sums[last].data();
       }
       i = (i + 1) & mask;
+    }
+    if (2 * (out.cells.size() + 1) > table.size()) {
+      grow(out);
+      mask = table.size() - 1;
+      for (i = mix(c) & mask; table[i] != kEmpty;) i = (i + 1) & mask;
     }
     last = out.cells.size();
     table[i] = std::uint32_t(out.cells.size());
@@ -333,6 +339,20 @@ struct CellRows {
     for (std::size_t i : used) table[i] = kEmpty;
     used.clear();
     last = 0;
+  }
+
+ private:
+  //! Twice the slots, refilled with this block's rows.
+  void grow(const BlockSums& out) {
+    table.assign(table.size() * 2, kEmpty);
+    used.clear();
+    const std::size_t mask = table.size() - 1;
+    for (std::size_t row = 0; row < out.cells.size(); ++row) {
+      std::size_t i = mix(out.cells[row]) & mask;
+      while (table[i] != kEmpty) i = (i + 1) & mask;
+      table[i] = std::uint32_t(row);
+      used.push_back(i);
+    }
   }
 };
 

@@ -4,9 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 
+#include "compute/core/errors.h"
+#include "compute/embree_scene.h"
 #include "compute/vertex_normals.h"
 
 namespace skinbank {
@@ -157,6 +161,75 @@ TEST(PointMapper, LeavesFarPointsUnmappedAndCoverageExcludesTheBorder) {
   EXPECT_TRUE(mapper.covered({0.1f, 0.2f, 0.01f}));
   EXPECT_FALSE(mapper.covered({1.02f, 0.f, 0.f}));  // closest point on the boundary
   EXPECT_TRUE(mapper.covered({0.1f, 0.2f, 0.2f}));   // too far to map, but facing the interior
+}
+
+
+TEST(PointMapper, AMapperBuiltAgainFromItsTakenDomainMapsEveryPointTheSame) {
+  // `add` frees the mapper while the faces stream and builds it again from the domain for detail
+  // correction, which relies on getting the stored tuples back.
+  const NormalMesh m = wavy_grid(16);
+  std::optional<PointMapper> mapper(std::in_place, m);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> xy(-1.2f, 1.2f), z(-0.05f, 0.05f);
+  std::vector<Vec3f> points(2000);
+  for (Vec3f& p : points) p = {xy(rng), xy(rng), z(rng)};
+  std::vector<std::uint32_t> scratch;
+  std::vector<SkinTupleD> first(points.size());
+  std::vector<char> mapped(points.size()), covered(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    mapped[i] = mapper->map(points[i], first[i], scratch);
+    covered[i] = mapper->covered(points[i]);
+  }
+  ASSERT_GT(std::count(mapped.begin(), mapped.end(), 1), 600);
+  ASSERT_GT(std::count(mapped.begin(), mapped.end(), 0), 100);  // beyond the border or too far
+
+  NormalMesh domain = std::move(*mapper).take_domain();
+  mapper.reset();
+  EXPECT_TRUE(domain.vertices == m.vertices);
+  EXPECT_TRUE(domain.normals == m.normals);
+  EXPECT_TRUE(domain.faces == m.faces);
+  mapper.emplace(std::move(domain));
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    SkinTupleD again;
+    ASSERT_EQ(mapper->map(points[i], again, scratch), bool(mapped[i])) << "point " << i;
+    EXPECT_EQ(mapper->covered(points[i]), bool(covered[i])) << "point " << i;
+    if (!mapped[i]) continue;
+    EXPECT_EQ(again.triangle, first[i].triangle);
+    EXPECT_EQ(again.u, first[i].u);
+    EXPECT_EQ(again.v, first[i].v);
+    EXPECT_EQ(again.d, first[i].d);
+  }
+}
+
+TEST(TriangleScene, ABorrowedSceneAnswersAsACopyingOneAndNeedsRoomForThePadding) {
+  const NormalMesh m = wavy_grid(10);
+  std::vector<Vec3f> vertices = m.vertices;
+  vertices.shrink_to_fit();
+  if (vertices.capacity() == vertices.size()) {
+    EXPECT_THROW(TriangleScene(TriangleScene::Borrow{}, vertices, m.faces), InvalidInput);
+  }
+  vertices.reserve(vertices.size() + 1);
+  const TriangleScene borrowed(TriangleScene::Borrow{}, vertices, m.faces);
+  const TriangleScene copied(m.vertices, m.faces);
+  EXPECT_EQ(borrowed.triangle_count(), m.faces.size());
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> xy(-1.5f, 1.5f), z(-0.5f, 0.5f);
+  for (int k = 0; k < 500; ++k) {
+    const Vec3f p{xy(rng), xy(rng), z(rng)};
+    const ClosestPoint a = borrowed.closest_point(p, 10.f), b = copied.closest_point(p, 10.f);
+    ASSERT_TRUE(a.found && b.found);
+    EXPECT_EQ(a.triangle, b.triangle);
+    EXPECT_EQ(a.distance, b.distance);
+    const RayHit ra = borrowed.cast(p, {0, 0, -1}, 0, 10), rb = copied.cast(p, {0, 0, -1}, 0, 10);
+    EXPECT_EQ(ra.hit, rb.hit);
+    if (ra.hit) {
+      EXPECT_EQ(ra.triangle, rb.triangle);
+    }
+  }
+  // Faces out of range are refused as by the copying constructor.
+  std::vector<Tri> bad = m.faces;
+  bad.back()[2] = std::uint32_t(vertices.size());
+  EXPECT_THROW(TriangleScene(TriangleScene::Borrow{}, vertices, bad), InvalidInput);
 }
 
 }  // namespace

@@ -88,6 +88,32 @@ TEST(VertexClustering, IgeaProxyHasNoDegenerateOrDuplicateTriangles) {
   EXPECT_EQ(std::count(used.begin(), used.end(), false), 0);
 }
 
+TEST(VertexClustering, AFineGridWhoseBlocksTouchManyCellsStaysNearTheScan) {
+  // About one igea vertex per cell: a block of 16,384 triangles touches more cells than the per-thread
+  // block tables start with, so they grow while the block is summed.
+  float cell = 0;
+  Mesh proxy = cluster_in_chunks(igea(), 250'000, 1 << 16, 5'000, &cell);
+  EXPECT_GT(proxy.faces.size(), 150'000u);
+  EXPECT_LT(proxy.faces.size(), 350'000u);
+  Mesh again = simplify_by_clustering(igea(), {.target_triangles = 250'000});
+  EXPECT_TRUE(proxy.vertices == again.vertices);
+  EXPECT_TRUE(proxy.faces == again.faces);
+  // Cells of about one vertex: each proxy vertex minimizes the planes of the triangles around it,
+  // which meet at (or next to) the scan vertex, well inside its cell.
+  const float diagonal = cell * std::sqrt(3.f);
+  std::size_t far = 0, checked = 0;
+  for (std::size_t i = 0; i < proxy.vertices.size(); i += 53, ++checked)
+    if (nearest_distance(proxy.vertices[i], igea().vertices) > diagonal) ++far;
+  EXPECT_EQ(far, 0u) << "of " << checked;
+  std::set<std::array<std::uint32_t, 3>> seen;
+  for (const Tri& t : proxy.faces) {
+    ASSERT_TRUE(t[0] != t[1] && t[1] != t[2] && t[0] != t[2]);
+    Tri s = t;
+    std::sort(s.begin(), s.end());
+    ASSERT_TRUE(seen.insert(s).second);
+  }
+}
+
 TEST(VertexClustering, ChunkSizesDoNotChangeTheOutput) {
   Mesh a = cluster_in_chunks(igea(), 20'000, 1 << 20, 1 << 20);
   Mesh b = cluster_in_chunks(igea(), 20'000, 777, 1'001);
