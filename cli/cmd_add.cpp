@@ -32,7 +32,7 @@ struct AddOptions {
   bool replace = false;
   int threads = 0;
   int domain_levels = 2;
-  std::size_t chunk = 1 << 14;
+  std::size_t chunk = 1 << 13;
   std::filesystem::path template_mesh, template_landmarks;
   FitJobOptions fit;
   MappingOptions mapping;
@@ -60,6 +60,7 @@ struct AddChunk {
 };
 
 void run_add(AddOptions o) {
+  map_large_blocks();
   ThreadLimit limit(o.threads);
   const auto start = std::chrono::steady_clock::now();
   Progress progress("opening bank", 0);
@@ -89,25 +90,25 @@ void run_add(AddOptions o) {
   // the same domain bit for bit.
   trim_heap();  // the proxy and its BVH
   progress.set_label("building domain");
-  const PointMapper mapper(hierarchy->domain(fit.fit.base), o.mapping);
+  std::optional<PointMapper> scan_mapper(std::in_place, hierarchy->domain(fit.fit.base), o.mapping);
   // Only the base faces are needed from here on: the template's subdivision steps (2.8 MiB for the
   // default template) do not stay for the mapping.
   std::vector<Tri> base_faces = hierarchy->base_faces();
   hierarchy.reset();
   trim_heap();
   // Two-stage (paper 000 section 4): the scan maps onto the subdivided simplified model, which maps
-  // onto the base model's domain.
+  // onto the base model's domain; the base model's mapper is then only needed to capture the
+  // simplified model.
   std::optional<store::TwoStageRecord> two;
-  std::optional<PointMapper> simplified_mapper;
   if (o.stages == 2) {
     progress.set_label("simplified model (two-stage)");
-    two = capture_simplified(fit.proxy, mapper, o.two_stage, o.correction);
+    two = capture_simplified(fit.proxy, *scan_mapper, o.two_stage, o.correction);
     fit.proxy = {};
     const SimplifiedDomain domain(two->simplified.faces, std::uint32_t(two->simplified.vertices.size()),
                                   o.two_stage.levels);
-    simplified_mapper.emplace(domain.domain(two->simplified.vertices), o.mapping);
+    scan_mapper.reset();
+    scan_mapper.emplace(domain.domain(two->simplified.vertices), o.mapping);
   }
-  const PointMapper& scan_mapper = simplified_mapper ? *simplified_mapper : mapper;
 
   // A bank created by this run is removed again if the run fails: a failed first add leaves nothing.
   bool created = false;
@@ -196,7 +197,7 @@ void run_add(AddOptions o) {
                 c->tuples.resize(c->points.size());
                 for (std::size_t i = 0; i < c->points.size(); ++i) {
                   SkinTupleD tuple;
-                  if (scan_mapper.map(c->points[i], tuple, local)) {
+                  if (scan_mapper->map(c->points[i], tuple, local)) {
                     c->tuples[i] = {tuple.triangle, float(tuple.u), float(tuple.v), float(tuple.d)};
                     ++c->mapped;
                     ++c->covered;
@@ -206,7 +207,7 @@ void run_add(AddOptions o) {
                     // (its outside points follow the base model's change); at the scan level every
                     // unmapped vertex is a hole of the simplified model's domain, placed from its
                     // own mapped neighbours so that it stays attached to them.
-                    const bool inside = two || scan_mapper.covered(c->points[i]);
+                    const bool inside = two || scan_mapper->covered(c->points[i]);
                     c->unmapped_covered.push_back(inside ? 1 : 0);
                     if (inside) ++c->covered;
                   }
@@ -228,12 +229,16 @@ void run_add(AddOptions o) {
                                                            mapping_progress.advance(c->points.size());
                                                          }));
 
-  // Faces: parsing overlaps storing; each batch of several chunks is compressed in parallel.
-  trim_heap();  // the mapping pipeline's chunks
+  // Faces: parsing overlaps storing; each batch of several chunks is compressed in parallel. The
+  // mapper is not needed while they stream: only its domain is kept (the BVH and the per-triangle
+  // tables, 5 MiB for the default template, are built again for detail correction).
+  NormalMesh domain = std::move(*scan_mapper).take_domain();
+  scan_mapper.reset();
+  trim_heap();  // the mapping pipeline's chunks and the mapper
   progress.set_label("storing faces");
   std::uint64_t triangles = 0;
-  // One bank chunk (65,536 faces) per core and batch, two batches in flight.
-  const std::size_t face_batch = std::max<std::size_t>(2, std::thread::hardware_concurrency()) << 16;
+  // Two bank chunks (16,384 faces each) per core and batch, two batches in flight.
+  const std::size_t face_batch = std::max<std::size_t>(2, std::thread::hardware_concurrency()) << 15;
   read_ahead<std::vector<Tri>>(
       [&](std::vector<Tri>& faces) {
         faces.reserve(face_batch);
@@ -246,9 +251,13 @@ void run_add(AddOptions o) {
       });
   // Detail correction data (issue 4): the unmapped vertices' mapped neighbours, as RBF centers.
   trim_heap();  // the face batches
+  scan_mapper.emplace(std::move(domain), o.mapping);
   ReaderVertices scan_vertices(*reader);
-  writer.write_correction(correction.finish(scan_vertices, o.scan.string(), scan_mapper, o.correction, &progress,
-                                           store::CorrectionRows::Deferred));
+  const store::CorrectionRecord record = correction.finish(scan_vertices, o.scan.string(), *scan_mapper, o.correction,
+                                                          &progress, store::CorrectionRows::Deferred);
+  scan_mapper.reset();  // not needed for writing and committing
+  trim_heap();
+  writer.write_correction(record);
   std::size_t simplified_mapped = 0;
   if (two) {
     for (const SkinTuple& s : two->tuples) simplified_mapped += s.mapped();
@@ -337,7 +346,7 @@ void register_add(CLI::App& app) {
   cmd->add_option("--simplified-levels", o->two_stage.levels,
                   "Loop steps from the simplified model to the domain the scan maps onto (1)")
       ->check(CLI::Range(0, 3));
-  cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (16384)")->check(CLI::Range(1, 1 << 24));
+  cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (8192)")->check(CLI::Range(1, 1 << 24));
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
   add_threads_option(*cmd, o->threads);
   cmd->callback([o] {

@@ -35,6 +35,13 @@ void trim_heap() {
 #endif
 }
 
+void map_large_blocks() {
+#ifdef __GLIBC__
+  ::mallopt(M_MMAP_THRESHOLD, 1 << 20);
+  ::mallopt(M_TRIM_THRESHOLD, 4 << 20);
+#endif
+}
+
 namespace {
 // SKINBANK_TIMINGS=1: every stage label is logged to stderr with the seconds since the process's
 // first Progress, one line each (for profiling; independent of the terminal line).

@@ -33,6 +33,16 @@ class ThreadLimit {
 //! between the allocations still live in the heap, and add to the next stage's peak.
 void trim_heap();
 
+//! Process-wide malloc setting for `add`, whose peak is mostly fixed-size structures: blocks of
+//! 1 MiB and more (the domain's per-triangle tables, the clustering's cells, tables and word cache)
+//! are mapped on their own and given back to the kernel when freed. glibc's default mapping threshold
+//! rises to the largest block freed so far, after which such blocks come from the heap and the pages
+//! of freed ones stay resident (igea `add` peaked 1.5 to 2 MiB higher). The heap's top is given back
+//! beyond 4 MiB: the fixed 128 KiB that comes with a fixed threshold made a 17M-triangle `add` fault
+//! in 2.5 times as many pages. Not for `reconstitute`, whose chunks are freed and allocated again
+//! once per chunk: mapping them costs it a page fault per page of every chunk.
+void map_large_blocks();
+
 //! A one-line progress display on stderr, redrawn at most 10 times a second, and only when stderr
 //! is a terminal (quiet otherwise). Thread-safe.
 class Progress {

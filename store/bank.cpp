@@ -34,14 +34,18 @@ constexpr const char* kFormatName = "skinbank-bank";
 constexpr int kLayoutVersion = 1;
 //! Rows per chunk of every large dataset, and the unit the writers buffer before writing: one HDF5
 //! chunk per H5Dwrite, each chunk written exactly once (so no chunk is ever read back, re-filtered or
-//! reallocated while a subject streams in).
-constexpr hsize_t kChunkRows = 65536;
+//! reallocated while a subject streams in). A writer holds one chunk of each skin and unmapped
+//! dataset plus the codec's buffers: 16,384 rows keep that near 1 MiB (65,536 rows had been 3 MiB
+//! more of igea `add`'s peak), and deflate (32 KiB window) compresses 192 KiB as well as 768 KiB.
+constexpr hsize_t kChunkRows = 16384;
+//! Rows per read of the skin columns: several chunks, which read_rows_direct inflates in parallel.
+constexpr hsize_t kReadRows = 4 * kChunkRows;
 //! Deflate level (libdeflate for streamed chunks, HDF5's zlib for the small whole datasets): 1 keeps
 //! most of the gain of higher levels on shuffled float32/uint32 rows at a fraction of the time
 //! (measured by tests/store/bank_perf_test.cpp; see docs/bank-format.md).
 constexpr unsigned kDeflateLevel = 1;
 //! Raw-data chunk cache per open dataset: one chunk of the widest dataset (65,536 rows of 12 bytes,
-//! 768 KiB). Reads through HDF5 are sequential (a read that does not start on a chunk, e.g. the
+//! 768 KiB, as banks written before 16,384-row chunks have them). Reads through HDF5 are sequential (a read that does not start on a chunk, e.g. the
 //! unmapped rows of one reconstitution chunk, reuses the chunk the previous read ended in); 4 MiB per
 //! dataset had been 12 MiB of a 17M-triangle reconstitute's 66 MiB peak.
 constexpr std::size_t kChunkCacheBytes = 1u << 20;
@@ -1669,7 +1673,7 @@ void SubjectReader::read_skin(std::uint64_t first, std::span<SkinTuple> out) {
   r.check_range("skin", first, out.size(), r.info.vertex_count);
   // Block by block (aligned with the chunks when the caller reads from a chunk boundary), so the
   // temporary columns stay small whatever out.size() is.
-  const std::size_t block = std::min<std::size_t>(out.size(), kChunkRows);
+  const std::size_t block = std::min<std::size_t>(out.size(), kReadRows);
   std::vector<std::uint32_t> tri(block);
   std::vector<float> uvd(3 * block);
   std::vector<std::uint8_t> flag(block);

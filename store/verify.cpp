@@ -19,8 +19,8 @@ using namespace detail;
 
 namespace {
 
-//! Rows per read: one chunk of the streamed datasets (bank.cpp's kChunkRows), so every chunk is
-//! inflated and checksummed exactly once.
+//! Rows per read: a whole number of chunks of the streamed datasets (bank.cpp's kChunkRows: 16,384
+//! rows, 65,536 in banks written before), so every chunk is inflated and checksummed exactly once.
 constexpr std::uint64_t kBlockRows = 65536;
 //! Deflate expands at most about 1032:1; a dataset declaring more rows than its stored bytes could
 //! hold at that ratio is damage, and is not read (it would only return fill values, for a long time).

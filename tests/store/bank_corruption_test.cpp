@@ -62,14 +62,14 @@ class BankCorruption : public ::testing::Test {
 };
 
 TEST_F(BankCorruption, FlippedByteInASkinChunkIsAChecksumError) {
-  const ChunkPlace chunk = chunk_place(path_, "/subjects/x/skin/uvd", 1);  // rows 65536..131071
+  const ChunkPlace chunk = chunk_place(path_, "/subjects/x/skin/uvd", 4);  // rows 65536..81919
   ASSERT_GT(chunk.size, 100u);
   flip_byte(path_, chunk.address + chunk.size / 2);
 
   Bank bank = Bank::open(path_, OpenMode::ReadOnly);
   SubjectReader reader = bank.open_subject("x");
   std::vector<SkinTuple> tuples(subject_.tuples.size());
-  // Chunk 0 is intact and still reads.
+  // Chunks 0 to 3 are intact and still read.
   reader.read_skin(0, std::span(tuples).first(65536));
   EXPECT_EQ(std::memcmp(tuples.data(), subject_.tuples.data(), 65536 * sizeof(SkinTuple)), 0);
   const std::string message = store_error_of([&] { reader.read_skin(0, tuples); });

@@ -116,7 +116,7 @@ TEST(BankFormat, H5dumpShowsTheLayoutAndFilters) {
   for (const char* expected :
        {"GROUP \"subjects\"", "GROUP \"igea\"", "DATASET \"uvd\"", "H5T_IEEE_F32LE", "PREPROCESSING SHUFFLE",
         "COMPRESSION DEFLATE { LEVEL 1 }", "CHECKSUM FLETCHER32", "ATTRIBUTE \"to_scan_rotation\"",
-        "( 70000, 3 ) / ( H5S_UNLIMITED, 3 )", "CHUNKED ( 65536, 3 )"})
+        "( 70000, 3 ) / ( H5S_UNLIMITED, 3 )", "CHUNKED ( 16384, 3 )"})
     EXPECT_NE(output.find(expected), std::string::npos) << "h5dump -H -p lacks " << expected;
   const auto [format_status, format] = run("h5dump -a /format '" + path.string() + "' 2>&1");
   EXPECT_EQ(format_status, 0);
