@@ -35,8 +35,9 @@ constexpr int kLayoutVersion = 1;
 //! Rows per chunk of every large dataset, and the unit the writers buffer before writing: one HDF5
 //! chunk per H5Dwrite, each chunk written exactly once (so no chunk is ever read back, re-filtered or
 //! reallocated while a subject streams in). A writer holds one chunk of each skin and unmapped
-//! dataset plus the codec's buffers: 16,384 rows keep that near 1 MiB (65,536 rows had been 3 MiB
-//! more of igea `add`'s peak), and deflate (32 KiB window) compresses 192 KiB as well as 768 KiB.
+//! dataset plus the codec's buffers: 16,384 rows keep that near 1 MiB (65,536 rows had been about
+//! 3 MiB more of igea `add`'s peak), and deflate (32 KiB window) compresses 192 KiB nearly as well
+//! as 768 KiB (the 17M-triangle benchmark subject is 3.7% larger).
 constexpr hsize_t kChunkRows = 16384;
 //! Rows per read of the skin columns: several chunks, which read_rows_direct inflates in parallel.
 constexpr hsize_t kReadRows = 4 * kChunkRows;
