@@ -106,8 +106,7 @@ void run_add(AddOptions o) {
     fit.proxy = {};
     const SimplifiedDomain domain(two->simplified.faces, std::uint32_t(two->simplified.vertices.size()),
                                   o.two_stage.levels);
-    scan_mapper.reset();
-    scan_mapper.emplace(domain.domain(two->simplified.vertices), o.mapping);
+    scan_mapper.emplace(domain.domain(two->simplified.vertices), o.mapping);  // destroys the base's first
   }
 
   // A bank created by this run is removed again if the run fails: a failed first add leaves nothing.

@@ -228,10 +228,7 @@ PointMapper::PointMapper(NormalMesh domain, const MappingOptions& options)
   };
   std::vector<std::uint32_t> edges(domain_.faces.size() * 3);
   std::iota(edges.begin(), edges.end(), 0u);
-  std::sort(edges.begin(), edges.end(), [&](std::uint32_t x, std::uint32_t y) {
-    const std::uint64_t kx = key(x), ky = key(y);
-    return kx < ky || (kx == ky && x < y);
-  });
+  std::sort(edges.begin(), edges.end(), [&](std::uint32_t x, std::uint32_t y) { return key(x) < key(y); });
   boundary_edge_.assign(domain_.faces.size(), 0);
   boundary_vertex_.assign(domain_.vertices.size(), 0);
   for (std::size_t i = 0; i < edges.size();) {

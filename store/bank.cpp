@@ -46,9 +46,10 @@ constexpr hsize_t kReadRows = 4 * kChunkRows;
 //! (measured by tests/store/bank_perf_test.cpp; see docs/bank-format.md).
 constexpr unsigned kDeflateLevel = 1;
 //! Raw-data chunk cache per open dataset: one chunk of the widest dataset (65,536 rows of 12 bytes,
-//! 768 KiB, as banks written before 16,384-row chunks have them). Reads through HDF5 are sequential (a read that does not start on a chunk, e.g. the
-//! unmapped rows of one reconstitution chunk, reuses the chunk the previous read ended in); 4 MiB per
-//! dataset had been 12 MiB of a 17M-triangle reconstitute's 66 MiB peak.
+//! 768 KiB, as banks written before 16,384-row chunks have them). Reads through HDF5 are sequential
+//! (a read that does not start on a chunk, e.g. the unmapped rows of one reconstitution chunk, reuses
+//! the chunk the previous read ended in); 4 MiB per dataset had been 12 MiB of a 17M-triangle
+//! reconstitute's 66 MiB peak.
 constexpr std::size_t kChunkCacheBytes = 1u << 20;
 constexpr std::size_t kChunkCacheSlots = 521;  // prime, >> chunks in the cache
 //! File space allocated past the EOA before a flush (see OpenBank::flush_durable).
