@@ -1,37 +1,31 @@
-# The skinbank command: wires stream/ (files), store/ (bank) and compute/ (geometry) together.
+# The skinbank command: parses the command line into the options of a pipeline/ operation, calls it and
+# prints its result.
 add_library(skinbank_cli_support STATIC
   common.cpp
-  fit_job.cpp
-  subject_frames.cpp
-  correction_capture.cpp
-  two_stage.cpp
-  exaggeration_job.cpp
+  options.cpp
 )
-target_link_libraries(skinbank_cli_support PUBLIC skinbank_compute skinbank_stream skinbank_store CLI11::CLI11
-                                                  nlohmann_json::nlohmann_json TBB::tbb)
-target_compile_definitions(skinbank_cli_support PUBLIC SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
+target_link_libraries(skinbank_cli_support PUBLIC skinbank_pipeline CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(skinbank
   main.cpp
-  cmd_add.cpp
-  cmd_list_info.cpp
-  cmd_fit.cpp
-  cmd_reconstitute.cpp
-  cmd_render.cpp
-  cmd_augment.cpp
-  cmd_center.cpp
-  cmd_verify.cpp
+  add.cpp
+  list_info.cpp
+  fit.cpp
+  reconstitute.cpp
+  render.cpp
+  augment.cpp
+  center.cpp
+  verify.cpp
 )
 target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print_core skinbank_render)
 
 # `skinbank print` runs this sibling executable (main.cpp hands it the arguments), so that only
-# printing loads OpenVDB: linked into every command, its start-up cost 27 MiB of resident memory.
+# printing loads OpenVDB: linked into every command, its start-up costs tens of MiB of resident memory.
 add_executable(skinbank-print
   main_print.cpp
-  cmd_print.cpp
-  cmd_reconstitute.cpp  # print bank.h5 reconstitutes first
+  print.cpp
 )
-target_link_libraries(skinbank-print PRIVATE skinbank_cli_support skinbank_print skinbank_render)
+target_link_libraries(skinbank-print PRIVATE skinbank_cli_support skinbank_pipeline_print)
 add_dependencies(skinbank skinbank-print)
 
 # CLI11 is header-only and compiles about 10 s of code into every file that includes it (all the

@@ -1,6 +1,7 @@
 #pragma once
-// Each skinbank subcommand lives in cli/cmd_<name>.cpp and registers itself on the root app.
-// Conventions for every command: --help (CLI11), --threads N (default: all cores; see common.h),
+// Each skinbank subcommand lives in cli/<name>.cpp and registers itself on the root app: it parses the
+// command line into the options of a pipeline/ operation, calls it and prints its result.
+// Conventions for every command: --help (CLI11), --threads N (default: all cores; see options.h),
 // a progress line on stderr when it is a terminal, errors as one line "skinbank <cmd>: <message>"
 // with exit code 1 (2 for usage errors, from CLI11).
 #include <CLI/CLI.hpp>

@@ -1,6 +1,5 @@
 #include "cli/common.h"
 
-#include <tbb/global_control.h>
 #include <malloc.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -17,30 +16,6 @@
 #include "compute/core/errors.h"
 
 namespace skinbank::cli {
-
-void add_threads_option(CLI::App& cmd, int& threads) {
-  cmd.add_option("--threads", threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
-}
-
-ThreadLimit::ThreadLimit(int threads) {
-  if (threads > 0)
-    control_ = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                     static_cast<std::size_t>(threads));
-}
-ThreadLimit::~ThreadLimit() = default;
-
-void trim_heap() {
-#ifdef __GLIBC__
-  ::malloc_trim(0);
-#endif
-}
-
-void map_large_blocks() {
-#ifdef __GLIBC__
-  ::mallopt(M_MMAP_THRESHOLD, 1 << 20);
-  ::mallopt(M_TRIM_THRESHOLD, 4 << 20);
-#endif
-}
 
 namespace {
 // SKINBANK_TIMINGS=1: every stage label is logged to stderr with the seconds since the process's
@@ -94,14 +69,22 @@ void Progress::advance(std::uint64_t n) {
   draw(false);
 }
 
-void Progress::set_label(std::string label) {
+void Progress::set_label(const std::string& label, std::uint64_t total) {
   std::lock_guard lock(mutex_);
-  label_ = std::move(label);
+  label_ = label;
+  total_ = total;
   done_ = 0;
   if (timings_enabled()) {
     if (tty_) std::fprintf(stderr, "\r\033[K");
     log_timing(label_);
   }
+  draw(true);
+}
+
+void Progress::warn(const std::string& message) {
+  std::lock_guard lock(mutex_);
+  if (tty_) std::fprintf(stderr, "\r\033[K");
+  std::fprintf(stderr, "warning: %s\n", message.c_str());
   draw(true);
 }
 

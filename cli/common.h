@@ -1,5 +1,5 @@
 #pragma once
-// Shared plumbing of the subcommands: thread count, progress line, error reporting.
+// Shared plumbing of the subcommands: progress line, error reporting, report lines.
 #include <CLI/CLI.hpp>
 
 #include <chrono>
@@ -9,48 +9,22 @@
 #include <mutex>
 #include <string>
 
-#include <tbb/global_control.h>
+#include "pipeline/process.h"
+#include "pipeline/progress.h"
 
 namespace skinbank::cli {
 
-//! Adds --threads N to a subcommand (0 or absent = all cores).
-void add_threads_option(CLI::App& cmd, int& threads);
-
-//! Limits TBB to `threads` worker threads for its lifetime (0 = all cores).
-class ThreadLimit {
- public:
-  explicit ThreadLimit(int threads);
-  ~ThreadLimit();
-  ThreadLimit(const ThreadLimit&) = delete;
-  ThreadLimit& operator=(const ThreadLimit&) = delete;
-
- private:
-  std::unique_ptr<tbb::global_control> control_;
-};
-
-//! Gives the pages of freed heap memory back to the system (glibc's malloc_trim). Called between the
-//! stages of a command: a stage's large buffers freed by several threads otherwise stay resident
-//! between the allocations still live in the heap, and add to the next stage's peak.
-void trim_heap();
-
-//! Process-wide malloc setting for `add`, whose peak is mostly fixed-size structures: blocks of
-//! 1 MiB and more (the domain's per-triangle tables, the clustering's cells, tables and word cache)
-//! are mapped on their own and given back to the kernel when freed. glibc's default mapping threshold
-//! rises to the largest block freed so far, after which such blocks come from the heap and the pages
-//! of freed ones stay resident (igea `add` peaked 1.5 to 2 MiB higher). The heap's top is given back
-//! beyond 4 MiB: the fixed 128 KiB that comes with a fixed threshold made a 17M-triangle `add` fault
-//! in 2.5 times as many pages. Not for `reconstitute`, whose chunks are freed and allocated again
-//! once per chunk: mapping them costs it a page fault per page of every chunk.
-void map_large_blocks();
+using pipeline::ThreadLimit;
 
 //! A one-line progress display on stderr, redrawn at most 10 times a second, and only when stderr
-//! is a terminal (quiet otherwise). Thread-safe.
-class Progress {
+//! is a terminal (quiet otherwise). Thread-safe. Warnings go to stderr as "warning: <message>".
+class Progress final : public pipeline::Progress {
  public:
   Progress(std::string label, std::uint64_t total);
-  ~Progress();  //!< clears the line
-  void advance(std::uint64_t n);
-  void set_label(std::string label);
+  ~Progress() override;  //!< clears the line
+  void advance(std::uint64_t n) override;
+  void set_label(const std::string& label, std::uint64_t total = 0) override;
+  void warn(const std::string& message) override;
 
  private:
   void draw(bool force);

@@ -8,33 +8,11 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "cli/options.h"
+#include "pipeline/subject_json.h"
 #include "store/bank.h"
 
 namespace skinbank::cli {
-namespace {
-
-nlohmann::json to_json(const store::SubjectInfo& i) {
-  nlohmann::json params = nlohmann::json::parse(i.parameters_json.empty() ? "{}" : i.parameters_json, nullptr, false);
-  return {{"id", i.id},
-          {"source_file", i.source_file},
-          {"source_hash", i.source_hash},
-          {"vertices", i.vertex_count},
-          {"triangles", i.triangle_count},
-          {"mapped", i.mapped_count},
-          {"covered", i.covered_count},
-          {"mapped_fraction", i.vertex_count ? double(i.mapped_count) / double(i.vertex_count) : 0.0},
-          {"mapped_fraction_of_covered", i.covered_count ? double(i.mapped_count) / double(i.covered_count) : 0.0},
-          {"base_loop_levels", i.base_loop_levels},
-          {"domain_levels", i.domain_levels},
-          {"fit_rms", i.fit_rms},
-          {"fit_max", i.fit_max},
-          {"to_scan", {{"scale", i.to_scan.scale}, {"rotation", i.to_scan.rotation}, {"translation", i.to_scan.translation}}},
-          {"parameters", params},
-          {"tool_version", i.tool_version},
-          {"created_utc", i.created_utc}};
-}
-
-}  // namespace
 
 void register_list(CLI::App& app) {
   struct Options {
@@ -98,7 +76,7 @@ void register_info(CLI::App& app) {
     const int rc = run_command("info", [&] {
       ThreadLimit limit(o->threads);
       const store::Bank bank = store::Bank::open(o->bank, store::OpenMode::ReadOnly);
-      const nlohmann::json j = to_json(bank.info(o->id));
+      const nlohmann::json j = pipeline::subject_json(bank.info(o->id));
       if (o->json) {
         say(j.dump(2));
         return;

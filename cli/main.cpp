@@ -1,6 +1,5 @@
-// skinbank: command-line entry point. Each subcommand lives in cmd_<name>.cpp. `print` runs in the
+// skinbank: command-line entry point. Each subcommand lives in cli/<name>.cpp. `print` runs in the
 // sibling executable skinbank-print (main_print.cpp), which alone links OpenVDB.
-#include <malloc.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -13,6 +12,7 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "pipeline/process.h"
 
 namespace {
 
@@ -30,12 +30,7 @@ int run_print(char** argv) {
 
 int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "print") return run_print(argv);
-#ifdef __GLIBC__
-  // One malloc arena for all threads: the pipelines' chunks are allocated on one thread and freed on
-  // another, and per-thread arenas each kept their own free pages (2 MiB more peak on the 1M- and
-  // 17M-triangle benchmark inputs, at the same speed).
-  ::mallopt(M_ARENA_MAX, 1);
-#endif
+  skinbank::pipeline::use_one_malloc_arena();
   CLI::App app{skinbank::cli::kAppDescription};
   app.set_version_flag("--version", SKINBANK_VERSION);
   app.require_subcommand(1);

@@ -1,4 +1,4 @@
-// skinbank render: pictures of meshes (issue 6). Reads each mesh in chunks straight into the vectors
+// skinbank render: pictures of meshes. Reads each mesh in chunks straight into the vectors
 // the Embree scene then owns, renders one picture per (mesh, view), and writes them as one PNG (a
 // labelled sheet when there is more than one picture).
 //
@@ -24,15 +24,14 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
-#include "cli/two_stage.h"
+#include "cli/options.h"
 #include "compute/embree_scene.h"
 #include "compute/core/errors.h"
-#include "compute/domain.h"
-#include "compute/reconstitution.h"
 #include "compute/render/bitmap_font.h"
 #include "compute/render/colormap.h"
 #include "compute/print/print_units.h"
 #include "compute/render/renderer.h"
+#include "pipeline/reconstitute.h"
 #include "store/bank.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
@@ -367,60 +366,18 @@ LoadedMesh subject_base(const store::SubjectReader& reader) {
 }
 
 // The scan as the bank holds it: every mapped vertex reconstituted from its skin tuple on the
-// subject's own domain (offset scale 1, identity map: the exact round trip of method.md step 6),
-// every unmapped vertex at its stored original position, and all stored triangles (also those
-// touching unmapped vertices, which `reconstitute` leaves out, so the picture shows the whole scan).
-LoadedMesh subject_scan(const store::Bank& bank, store::SubjectReader& reader, Progress& progress) {
-  const store::SubjectInfo& info = reader.info();
-  const std::string where = bank.path().string() + ": subject '" + info.id + "'";
-  progress.set_label("reconstituting " + info.id);
-  const store::TemplateRecord tmpl = bank.read_template();
-  const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), int(info.domain_levels));
-  if (reader.base_vertices().size() != hierarchy.base_vertex_count())
-    throw StoreError(where + " has " + std::to_string(reader.base_vertices().size()) +
-                     " base vertices; its template and levels give " +
-                     std::to_string(hierarchy.base_vertex_count()));
-  const Reconstitutor base_rec(hierarchy.domain(reader.base_vertices()), 1.0, SimilarityTransform{});
-  // A two-stage subject's tuples are on its simplified model's domain.
-  const Reconstitutor rec = skin_reconstitutor(reader.read_two_stage(), base_rec, reader.base_vertices(),
-                                               reader.base_vertices(), 1.0, SimilarityTransform{}, {});
-
-  const std::uint64_t n = info.vertex_count;
-  LoadedMesh m;
-  m.vertices.reserve(n + 1);
-  // NaN until written: a vertex neither mapped nor in the unmapped list shows up as non-finite below.
-  m.vertices.assign(n, Vec3f{NAN, NAN, NAN});
-  std::vector<SkinTuple> tuples;
-  for (std::uint64_t first = 0; first < n; first += chunk) {
-    tuples.resize(std::min<std::uint64_t>(chunk, n - first));
-    reader.read_skin(first, tuples);
-    rec.evaluate(tuples, std::span<Vec3f>(m.vertices).subspan(first, tuples.size()));
-    progress.advance(tuples.size());
-  }
-  const std::uint64_t unmapped = reader.unmapped_count();
-  std::vector<std::uint32_t> index;
-  std::vector<Vec3f> position;
-  for (std::uint64_t first = 0; first < unmapped; first += chunk) {
-    const std::size_t k = std::min<std::uint64_t>(chunk, unmapped - first);
-    index.resize(k);
-    position.resize(k);
-    reader.read_unmapped(first, index, position);
-    for (std::size_t i = 0; i < k; ++i) {
-      if (index[i] >= n) throw StoreError(where + ": an unmapped vertex index is out of range");
-      m.vertices[index[i]] = rec.place_unmapped(position[i]);
-    }
-  }
-  for (const Vec3f& v : m.vertices)
-    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
-      throw StoreError(where + ": its unmapped vertex list does not match its skin");
-
-  const std::uint64_t nf = info.triangle_count;
-  m.faces.resize(nf);
-  for (std::uint64_t first = 0; first < nf; first += chunk) {
-    const std::size_t k = std::min<std::uint64_t>(chunk, nf - first);
-    reader.read_faces(first, std::span<Tri>(m.faces).subspan(first, k));
-  }
-  return m;
+// subject's own domain (the exact round trip of method.md step 6), every unmapped vertex at its stored
+// original position, and all stored triangles (also those touching unmapped vertices, which
+// `reconstitute` leaves out, so the picture shows the whole scan).
+LoadedMesh subject_scan(const fs::path& bank, const std::string& id, Progress& progress) {
+  progress.set_label("reconstituting " + id);
+  pipeline::ReconstituteOptions o;
+  o.bank = bank;
+  o.skin = id;
+  o.unmapped = pipeline::Unmapped::AsStored;
+  Mesh m;
+  pipeline::reconstitute_to_mesh(o, m, progress);
+  return {std::move(m.vertices), std::move(m.faces)};
 }
 
 // The two mapping colours: the ends of the viridis map, as the heat map draws 0 and 1.
@@ -679,7 +636,8 @@ void run_render(const RenderArgs& args) {
       if (bank) {
         store::SubjectReader subject_reader = bank->open_subject(sources[m]);
         subject = subject_reader.info();
-        loaded = what == BankWhat::Base ? subject_base(subject_reader) : subject_scan(*bank, subject_reader, progress);
+        loaded = what == BankWhat::Base ? subject_base(subject_reader)
+                                        : subject_scan(args.meshes.front(), sources[m], progress);
       } else {
         reader.reset();
         loaded = load_mesh(path, progress);

@@ -1,5 +1,7 @@
-// skinbank add: fit a scan, capture its 3D skin, store both in the bank (method.md steps 1-5).
+// The add operation: fit a scan, capture its 3D skin, store both in the bank (method.md steps 1-5).
 // Vertices move through a TBB parallel_pipeline in chunks: serial read, parallel map, serial write.
+#include "pipeline/add.h"
+
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_pipeline.h>
 
@@ -12,35 +14,15 @@
 #include <sstream>
 #include <thread>
 
-#include "cli/commands.h"
-#include "cli/common.h"
-#include "cli/correction_capture.h"
-#include "cli/fit_job.h"
-#include "cli/read_ahead.h"
-#include "cli/two_stage.h"
 #include "compute/point_to_surface.h"
+#include "pipeline/process.h"
+#include "pipeline/read_ahead.h"
 #include "store/bank.h"
 #include "stream/file_hash.h"
 #include "stream/mesh_reader.h"
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
 namespace {
-
-struct AddOptions {
-  std::filesystem::path bank, scan;
-  std::string id;
-  bool replace = false;
-  int threads = 0;
-  int domain_levels = 2;
-  std::size_t chunk = 1 << 13;
-  std::filesystem::path template_mesh, template_landmarks;
-  FitJobOptions fit;
-  MappingOptions mapping;
-  CorrectionCaptureOptions correction;
-  int stages = 1;
-  TwoStageOptions two_stage;
-  bool json = false;
-};
 
 std::string utc_now() {
   const std::time_t t = std::time(nullptr);
@@ -59,11 +41,21 @@ struct AddChunk {
   std::size_t mapped = 0, covered = 0;
 };
 
-void run_add(AddOptions o) {
-  map_large_blocks();
-  ThreadLimit limit(o.threads);
+}  // namespace
+
+void validate(const AddOptions& o) {
+  FitJobOptions fit = o.fit;
+  fit.scan = o.scan;
+  validate(fit);
+  if (o.stages != 1 && o.stages != 2) throw InvalidInput("--stages must be 1 or 2");
+  if (o.domain_levels < 0 || o.domain_levels > 4) throw InvalidInput("--domain-levels must be 0 to 4");
+  if (o.chunk == 0) throw InvalidInput("--chunk must be positive");
+}
+
+AddResult add(AddOptions o, Progress& progress) {
+  validate(o);
   const auto start = std::chrono::steady_clock::now();
-  Progress progress("opening bank", 0);
+  progress.set_label("opening bank");
   o.fit.scan = o.scan;
   o.fit.keep_proxy = o.stages == 2;
   if (o.id.empty()) o.id = o.scan.stem().string();
@@ -77,7 +69,7 @@ void run_add(AddOptions o) {
     if (bank->contains(o.id) && !o.replace)
       throw StoreError("subject '" + o.id + "' already exists in " + o.bank.string() + " (use --replace)");
   } else {
-    tmpl = load_template(o.template_mesh, o.template_landmarks);
+    tmpl = load_template(find_template(o.template_mesh, o.template_landmarks));
   }
   std::optional<SubdivisionHierarchy> hierarchy(std::in_place, tmpl.mesh, o.fit.base_levels, o.domain_levels);
 
@@ -167,7 +159,7 @@ void run_add(AddOptions o) {
   auto reader = stream::MeshReader::open(o.scan);
   if (reader->info().vertex_count != fit.scan_vertices)
     throw FormatError(o.scan.string(), "the file changed while it was being read");
-  Progress mapping_progress("mapping vertices", fit.scan_vertices);
+  progress.set_label("mapping vertices", fit.scan_vertices);
   std::size_t mapped = 0, covered = 0, read = 0, written = 0;
   CorrectionCapture correction(fit.scan_vertices);
   tbb::enumerable_thread_specific<std::vector<std::uint32_t>> scratch;
@@ -225,7 +217,7 @@ void run_add(AddOptions o) {
                                                            written += c->tuples.size();
                                                            mapped += c->mapped;
                                                            covered += c->covered;
-                                                           mapping_progress.advance(c->points.size());
+                                                           progress.advance(c->points.size());
                                                          }));
 
   // Faces: parsing overlaps storing; each batch of several chunks is compressed in parallel. The
@@ -248,7 +240,7 @@ void run_add(AddOptions o) {
         correction.add_faces(faces);
         triangles += faces.size();
       });
-  // Detail correction data (issue 4): the unmapped vertices' mapped neighbours, as RBF centers.
+  // Detail correction data: the unmapped vertices' mapped neighbours, as RBF centers.
   trim_heap();  // the face batches
   scan_mapper.emplace(std::move(domain), o.mapping);
   ReaderVertices scan_vertices(*reader);
@@ -268,90 +260,20 @@ void run_add(AddOptions o) {
   writer.commit(info);
   created = false;  // committed: keep the bank
 
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const double n = double(info.vertex_count);
-  if (o.json) {
-    nlohmann::json j = {{"id", info.id},
-                        {"vertices", info.vertex_count},
-                        {"triangles", info.triangle_count},
-                        {"mapped", mapped},
-                        {"covered", covered},
-                        {"mapped_fraction", mapped / n},
-                        {"mapped_fraction_of_covered", covered ? double(mapped) / double(covered) : 0.0},
-                        {"fit_rms", info.fit_rms},
-                        {"stages", o.stages},
-                        {"simplified_vertices", two ? two->simplified.vertices.size() : 0},
-                        {"simplified_triangles", two ? two->simplified.faces.size() : 0},
-                        {"simplified_mapped", simplified_mapped},
-                        {"holes", correction.holes()},
-                        {"outside", correction.outside()},
-                        {"fit_max", info.fit_max},
-                        {"landmarks", fit.automatic ? "automatic" : "given"},
-                        {"seconds", seconds}};
-    say(j.dump(2));
-  } else {
-    say("added '" + info.id + "' to " + o.bank.string() + ": " + std::to_string(info.vertex_count) + " vertices, " +
-        std::to_string(info.triangle_count) + " triangles");
-    say("  landmarks: " + std::string(fit.automatic ? "automatic (ICP)" : "given") + ", fit RMS " +
-        format_number(info.fit_rms) + " / max " + format_number(info.fit_max) + " of the scan diagonal; base vertices refined " +
-        std::to_string(fit.fit.projected) + " of " + std::to_string(fit.fit.base.size()));
-    say("  mapped " + std::to_string(mapped) + " (" + format_number(100.0 * mapped / n) + "% of all, " +
-        format_number(covered ? 100.0 * double(mapped) / double(covered) : 0.0) + "% of the " + std::to_string(covered) +
-        " inside the " + (two ? "simplified model's" : "base's") + " coverage) in " + format_number(seconds, 3) + " s");
-    if (two)
-      say("  two-stage: simplified model of " + std::to_string(two->simplified.faces.size()) + " triangles, " +
-          std::to_string(simplified_mapped) + " of its " + std::to_string(two->simplified.vertices.size()) +
-          " vertices mapped onto the base (the rest by detail correction)");
+  AddResult result;
+  result.info = info;
+  result.automatic_landmarks = fit.automatic;
+  result.refined = fit.fit.projected;
+  result.base_vertices = fit.fit.base.size();
+  result.holes = correction.holes();
+  result.outside = correction.outside();
+  if (two) {
+    result.simplified_vertices = two->simplified.vertices.size();
+    result.simplified_triangles = two->simplified.faces.size();
+    result.simplified_mapped = simplified_mapped;
   }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
 }
 
-}  // namespace
-
-void register_add(CLI::App& app) {
-  auto o = std::make_shared<AddOptions>();
-  CLI::App* cmd = app.add_subcommand("add", "Fit a scan, capture its 3D skin and store it in a bank");
-  cmd->add_option("bank", o->bank, "Bank file (created if missing)")->required();
-  cmd->add_option("scan", o->scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--id", o->id, "Subject id (default: the scan's file stem)");
-  cmd->add_flag("--replace", o->replace, "Replace a subject with the same id");
-  o->template_mesh = default_data_dir() / "canonical_face_model.obj";
-  o->template_landmarks = default_data_dir() / "canonical_face_landmarks.csv";
-  cmd->add_option("--template", o->template_mesh, "Template mesh for a new bank")->check(CLI::ExistingFile);
-  cmd->add_option("--template-landmarks", o->template_landmarks, "Template feature points (name,vertex)")
-      ->check(CLI::ExistingFile);
-  add_fit_options(*cmd, o->fit);
-  cmd->add_option("--domain-levels", o->domain_levels, "Loop steps from base model to domain (2)")->check(CLI::Range(0, 4));
-  cmd->add_option("--tolerance", o->mapping.candidate_tolerance,
-                  "Candidate box growth e, relative to the domain diagonal (0.02)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--max-offset", o->mapping.max_offset, "Largest |d|, relative to the domain diagonal (0.02)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--alpha", o->mapping.alpha, "Lower bound of u, v, u+v (-0.01)");
-  cmd->add_option("--beta", o->mapping.beta, "Upper bound of u, v, u+v (1.01)");
-  cmd->add_option("--max-error", o->mapping.max_error, "Largest reconstruction error, relative to the diagonal (1e-6)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--neighbours", o->correction.neighbours,
-                  "Mapped neighbours per unmapped vertex, the centers of detail correction (12)")
-      ->check(CLI::Range(1, 64));
-  cmd->add_option("--neighbour-radius", o->correction.radius,
-                  "Farthest neighbour, relative to the domain diagonal (0.05)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--stages", o->stages,
-                  "1: the scan maps onto the base model's domain; 2: onto a simplified model of the scan, which "
-                  "maps onto the base (paper 000's two-stage parameterization) (1)")
-      ->check(CLI::IsMember({1, 2}));
-  cmd->add_option("--simplified-triangles", o->two_stage.triangles, "Size of the two-stage simplified model (2000)")
-      ->check(CLI::Range(100, 1000000));
-  cmd->add_option("--simplified-levels", o->two_stage.levels,
-                  "Loop steps from the simplified model to the domain the scan maps onto (1)")
-      ->check(CLI::Range(0, 3));
-  cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (8192)")->check(CLI::Range(1, 1 << 24));
-  cmd->add_flag("--json", o->json, "Print the summary as JSON");
-  add_threads_option(*cmd, o->threads);
-  cmd->callback([o] {
-    const int rc = run_command("add", [&] { run_add(*o); });
-    if (rc != 0) throw CLI::RuntimeError(rc);
-  });
-}
-
-}  // namespace skinbank::cli
+}  // namespace skinbank::pipeline

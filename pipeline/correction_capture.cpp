@@ -1,4 +1,4 @@
-#include "cli/correction_capture.h"
+#include "pipeline/correction_capture.h"
 
 #include <tbb/parallel_for.h>
 
@@ -8,7 +8,7 @@
 
 #include "compute/detail_correction.h"
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
 
 CorrectionCapture::CorrectionCapture(std::uint64_t vertex_count)
     : vertex_count_(vertex_count), unmapped_(vertex_count, false), covered_(vertex_count, false),
@@ -210,4 +210,4 @@ store::CorrectionRecord CorrectionCapture::finish(VertexStream& reader, const st
   return record;
 }
 
-}  // namespace skinbank::cli
+}  // namespace skinbank::pipeline

@@ -13,12 +13,12 @@
 #include <span>
 #include <vector>
 
-#include "cli/common.h"
+#include "pipeline/progress.h"
 #include "compute/point_to_surface.h"
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
 
 //! The vertices of a mesh, streamed again and again (a scan file, or a mesh in memory).
 class VertexStream {
@@ -99,4 +99,4 @@ class CorrectionCapture {
   bool any_ = false;
 };
 
-}  // namespace skinbank::cli
+}  // namespace skinbank::pipeline

@@ -1,29 +1,16 @@
-#include "cli/exaggeration_job.h"
+#include "pipeline/exaggeration.h"
 
 #include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <fstream>
 #include <iomanip>
-#include <iostream>
 #include <sstream>
 
-#include "cli/subject_frames.h"
+#include "pipeline/subject_frames.h"
 #include "compute/core/errors.h"
 
-namespace skinbank::cli {
-
-void add_exaggeration_options(CLI::App& cmd, ExaggerationOptions& o) {
-  cmd.add_option("--exaggerate", o.factor, "Exaggeration factor ef against the center face (0)");
-  cmd.add_option("--center", o.center, "Subjects of the center face, comma-separated (default: all)");
-  cmd.add_option("--weights", o.weights,
-                 "Per-region exaggeration weights, e.g. nose=1.5,chin=0.5,default=1 (regions: nose, chin, brow, "
-                 "cheeks, mouth, eyes, jaw)");
-  cmd.add_option("--regions", o.regions, "Regions file (JSON, from `skinbank regions`; default: grown from the "
-                                         "bank's template)")
-      ->check(CLI::ExistingFile);
-  cmd.add_flag("!--no-intersection-check", o.check, "Skip the self-intersection test of the exaggerated base");
-}
+namespace skinbank::pipeline {
 
 std::map<std::string, double> parse_weights(const std::string& text) {
   std::map<std::string, double> out;
@@ -110,7 +97,7 @@ FaceRegions read_regions_file(const std::filesystem::path& path) {
 Exaggerator::Exaggerator(const store::Bank& bank, const store::TemplateRecord& tmpl,
                          const SubdivisionHierarchy& hierarchy, const ExaggerationOptions& options)
     : options_(options), hierarchy_(hierarchy) {
-  const std::map<std::string, double> weights = parse_weights(options.weights);
+  const std::map<std::string, double>& weights = options.weights;
   if (!weights.empty() || options.regions) {
     const FaceRegions regions = template_regions(tmpl, options.regions);
     const std::vector<double> w = region_weights(tmpl.mesh, regions, weights);
@@ -122,10 +109,10 @@ Exaggerator::Exaggerator(const store::Bank& bank, const store::TemplateRecord& t
     base_weights_.resize(base.size());
     for (std::size_t i = 0; i < base.size(); ++i) base_weights_[i] = base[i].x;
   }
-  if (active()) center_ = bank_center_face(bank, split_list(options.center));
+  if (active()) center_ = bank_center_face(bank, options.center);
 }
 
-ExaggerationReport Exaggerator::apply(FramedBase& shape, const std::string& what) const {
+ExaggerationReport Exaggerator::apply(FramedBase& shape, const std::string& what, Progress& progress) const {
   ExaggerationReport r;
   if (!active()) return r;
   r.applied = true;
@@ -137,13 +124,13 @@ ExaggerationReport Exaggerator::apply(FramedBase& shape, const std::string& what
   r.safe = largest_safe_factor(at, hierarchy_.base_faces(), options_.factor);
   if (!r.safe.requested_ok) {
     std::ostringstream s;
-    s << "warning: " << what << ": the base exaggerated by " << options_.factor << " intersects itself ("
+    s << what << ": the base exaggerated by " << options_.factor << " intersects itself ("
       << r.safe.pairs << " triangle pairs";
     if (r.safe.base_pairs) s << " beyond the " << r.safe.base_pairs << " of the unexaggerated base";
     s << "); the largest factor that does not is " << std::setprecision(4) << r.safe.largest_safe;
-    std::cerr << s.str() << "\n";
+    progress.warn(s.str());
   }
   return r;
 }
 
-}  // namespace skinbank::cli
+}  // namespace skinbank::pipeline

@@ -1,10 +1,8 @@
 #pragma once
-// Steerable exaggeration, shared by `reconstitute` and `augment`: the center face of all or chosen
+// Steerable exaggeration, shared by `reconstitute`, `print` and `augment`: the center face of all or chosen
 // subjects, per-region weights (compute/face_regions.h) carried from the template to the base model
 // through the Loop levels, and the self-intersection check with the largest safe factor
 // (compute/self_intersection.h). Also the template-side regions file (JSON, docs/regions.md).
-#include <CLI/CLI.hpp>
-
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -15,20 +13,18 @@
 #include "compute/face_regions.h"
 #include "compute/reconstitution.h"
 #include "compute/self_intersection.h"
+#include "pipeline/progress.h"
 #include "store/bank.h"
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
 
 struct ExaggerationOptions {
   double factor = 0;            //!< ef (0 = none)
-  std::string center;           //!< comma-separated center-face subjects (empty = all)
-  std::string weights;          //!< "nose=1.5,chin=0.5,default=1" (empty = 1 everywhere)
+  std::vector<std::string> center;  //!< center-face subjects (empty = all)
+  std::map<std::string, double> weights;  //!< per region, e.g. nose 1.5, default 1 (empty = 1 everywhere)
   std::optional<std::filesystem::path> regions;  //!< regions file (default: grown from the bank's template)
   bool check = true;            //!< test the exaggerated base for self-intersections
 };
-
-//! --exaggerate, --center, --weights, --regions, --no-intersection-check.
-void add_exaggeration_options(CLI::App& cmd, ExaggerationOptions& o);
 
 //! "nose=1.5,chin=0.5" -> map. \throw InvalidInput on a malformed entry or a non-finite number.
 std::map<std::string, double> parse_weights(const std::string& text);
@@ -53,10 +49,10 @@ class Exaggerator {
   Exaggerator(const store::Bank& bank, const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
               const ExaggerationOptions& options);
   bool active() const { return options_.factor != 0; }
-  //! Exaggerates shape.base in place and, when checking, tests it; warns on stderr when it
+  //! Exaggerates shape.base in place and, when checking, tests it; warns through `progress` when it
   //! self-intersects, naming the largest factor that does not (the shape is still exaggerated by the
   //! requested factor).
-  ExaggerationReport apply(FramedBase& shape, const std::string& what) const;
+  ExaggerationReport apply(FramedBase& shape, const std::string& what, Progress& progress) const;
 
  private:
   ExaggerationOptions options_;
@@ -65,4 +61,4 @@ class Exaggerator {
   std::vector<double> base_weights_;  // empty = 1 everywhere
 };
 
-}  // namespace skinbank::cli
+}  // namespace skinbank::pipeline

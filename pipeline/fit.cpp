@@ -1,4 +1,4 @@
-#include "cli/fit_job.h"
+#include "pipeline/fit.h"
 
 #include <algorithm>
 #include <cstdlib>
@@ -6,16 +6,13 @@
 #include <memory>
 #include <set>
 
-#include "cli/read_ahead.h"
 #include "compute/vertex_clustering.h"
+#include "pipeline/process.h"
+#include "pipeline/read_ahead.h"
 #include "stream/mesh_reader.h"
+#include "stream/mesh_writer.h"
 
-namespace skinbank::cli {
-
-std::filesystem::path default_data_dir() {
-  if (const char* env = std::getenv("SKINBANK_DATA"); env && *env) return env;
-  return SKINBANK_DEFAULT_DATA;
-}
+namespace skinbank::pipeline {
 
 store::TemplateRecord load_template(const std::filesystem::path& mesh, const std::filesystem::path& landmarks) {
   store::TemplateRecord t;
@@ -34,6 +31,8 @@ store::TemplateRecord load_template(const std::filesystem::path& mesh, const std
   return t;
 }
 
+store::TemplateRecord load_template(const TemplateFiles& files) { return load_template(files.mesh, files.landmarks); }
+
 Vec3f parse_axis(const std::string& text, const char* option) {
   static const std::map<std::string, Vec3f> named = {
       {"+x", {1, 0, 0}}, {"x", {1, 0, 0}}, {"-x", {-1, 0, 0}}, {"+y", {0, 1, 0}}, {"y", {0, 1, 0}},
@@ -45,39 +44,34 @@ Vec3f parse_axis(const std::string& text, const char* option) {
   throw InvalidInput(std::string(option) + ": '" + text + "' is not an axis (use +x, -y, z or x,y,z)");
 }
 
-std::uint64_t auto_proxy_triangles(std::uint64_t triangles) {
-  return std::clamp<std::uint64_t>(triangles / 8, 100'000, 250'000);
+Projection parse_projection(const std::string& text) {
+  if (text == "normal") return Projection::Normal;
+  if (text == "cylindrical") return Projection::Cylindrical;
+  throw InvalidInput("--projection must be normal or cylindrical, not '" + text + "'");
 }
 
-void add_fit_options(CLI::App& cmd, FitJobOptions& o) {
-  cmd.add_option("--landmarks", o.landmarks, "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
-      ->check(CLI::ExistingFile);
-  cmd.add_option("--landmarks-out", o.landmarks_out, "Write the landmarks used as CSV (to check or correct them)");
-  cmd.add_option("--up", o.up, "Scan up axis for automatic landmarks (+y)");
-  cmd.add_option("--front", o.front, "Direction the scan's face looks to, for automatic landmarks (+z)");
-  cmd.add_option("--projection", o.projection, "Refinement: normal (along vertex normals) or cylindrical")
-      ->check(CLI::IsMember({"normal", "cylindrical"}));
-  cmd.add_option("--max-projection", o.fit.max_projection,
-                 "Largest refinement move, relative to the fitted template's diagonal (0.04)")
-      ->check(CLI::PositiveNumber);
-  cmd.add_option("--proxy-triangles", o.proxy_triangles,
-                 "Size of the scan proxy that refinement casts rays against (default: an eighth of the scan's "
-                 "triangles, between 100000 and 250000; a scan of at most this many is used as is)")
-      ->check(CLI::PositiveNumber);
-  cmd.add_option("--normal-agreement", o.fit.min_normal_agreement,
-                 "Minimum |cos| between base normal and hit triangle normal (0.5)")
-      ->check(CLI::Range(0.0, 1.0));
-  cmd.add_option("--footprint", o.fit.footprint,
-                 "Refinement footprint radius in base edge lengths: each base vertex moves to a robust local "
-                 "quadratic fit of the scan under it, so scan lines and spikes stay out of the base (2; 0 = the "
-                 "single ray, base vertices exactly on the scan)")
-      ->check(CLI::NonNegativeNumber);
+const char* projection_name(Projection p) { return p == Projection::Cylindrical ? "cylindrical" : "normal"; }
+
+void validate(const FitJobOptions& o) {
+  parse_axis(o.up, "--up");
+  parse_axis(o.front, "--front");
+  // The files are opened as the readers will open them, so the error is theirs.
+  for (const std::filesystem::path* p : {&o.scan, o.landmarks ? &*o.landmarks : nullptr}) {
+    std::error_code ec;
+    if (!p) continue;
+    [[maybe_unused]] const auto size = std::filesystem::file_size(*p, ec);
+    if (ec) throw FormatError(p->string(), "cannot open: " + ec.message());
+  }
+}
+
+std::uint64_t auto_proxy_triangles(std::uint64_t triangles) {
+  return std::clamp<std::uint64_t>(triangles / 8, 100'000, 250'000);
 }
 
 FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions o,
                      Progress* progress) {
   FitJobResult r;
-  o.fit.projection = o.projection == "cylindrical" ? Projection::Cylindrical : Projection::Normal;
+  o.fit.projection = o.projection;
   o.auto_landmarks.up = parse_axis(o.up, "--up");
   o.auto_landmarks.front = parse_axis(o.front, "--front");
 
@@ -169,7 +163,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
   r.parameters["landmarks"] = o.landmarks ? o.landmarks->filename().string() : std::string("automatic");
   r.parameters["up"] = o.up;
   r.parameters["front"] = o.front;
-  r.parameters["projection"] = o.projection;
+  r.parameters["projection"] = projection_name(o.projection);
   r.parameters["max_projection"] = o.fit.max_projection;
   r.parameters["normal_agreement"] = o.fit.min_normal_agreement;
   r.parameters["footprint"] = o.fit.footprint;
@@ -184,4 +178,17 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
   return r;
 }
 
-}  // namespace skinbank::cli
+FitScanResult fit_scan(const FitScanOptions& o, Progress& progress) {
+  validate(o.fit);
+  if (o.output) stream::format_from_extension(*o.output);  // a bad output name fails before the fit
+  const store::TemplateRecord tmpl = load_template(o.template_files);
+  const SubdivisionHierarchy hierarchy(tmpl.mesh, o.fit.base_levels, 0);
+  progress.set_label("fitting");
+  FitScanResult r;
+  r.fit = run_fit(tmpl, hierarchy, o.fit, &progress);
+  r.base_faces = hierarchy.base_faces();
+  if (o.output) stream::write_mesh(*o.output, Mesh{r.fit.fit.base, r.base_faces});
+  return r;
+}
+
+}  // namespace skinbank::pipeline

@@ -1,10 +1,6 @@
-// skinbank print: a scan (or any surface) made into a closed mesh for 3D printing (issue 7): scaled to
-// a height in millimetres, voxelised into a shell or a solid relief with a flat back
-// (compute/print/printable_mesh.h), checked (compute/print/print_check.h) and written as binary STL,
-// PLY or OBJ. The input is streamed: its vertices are held (scaled into millimetres in place), its
-// triangles are read from the file chunk by chunk in each pass the geometry makes
-// (compute/print/surface_source.h). A bank input is first reconstituted, streaming, to a temporary
-// PLY beside the output, which is then read the same way.
+// Print preparation of a mesh file or of a face reconstituted from a bank.
+#include "pipeline/print.h"
+
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -14,45 +10,16 @@
 #include <string>
 #include <vector>
 
-#include "cli/commands.h"
-#include "cli/common.h"
-#include "cli/reconstitute_job.h"
 #include "compute/core/errors.h"
-#include "compute/print/print_check.h"
 #include "compute/print/print_units.h"
-#include "compute/print/printable_mesh.h"
+#include "pipeline/reconstitute.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct PrintArgs {
-  std::string input;
-  std::string output;
-  std::string height;  // a length; or
-  double scale = 0;    // mesh units -> mm
-  std::string shell = "1.5mm";
-  bool solid = false;
-  std::string base_plate = "3mm";
-  std::string voxel;  // empty = default
-  double adaptivity = 0;
-  std::string max_memory = "8GiB";
-  bool keep_holes = false;
-  bool no_check = false;
-  int threads = 0;
-  // Bank route: `print bank.h5 --skin id [--shape id] [--exaggerate ef] [--center a,b]`.
-  std::string skin, shape, center;
-  double exaggerate = 0;
-};
-
-std::string format_printf(const char* format, double a, double b = 0, double c = 0) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf, format, a, b, c);
-  return buf;
-}
 
 // Removes a file when it goes out of scope (the bank route's temporary PLY).
 struct RemoveOnExit {
@@ -103,132 +70,73 @@ StreamedInput open_streamed(const fs::path& path, std::size_t chunk) {
 
 //! The path of the surface to print, in its own units: the mesh file itself, or a face reconstituted
 //! from a bank into a temporary PLY beside the output (removed by `temporary` at the end).
-fs::path input_path(const PrintArgs& a, RemoveOnExit& temporary) {
-  const bool bank = fs::path(a.input).extension() == ".h5" || fs::path(a.input).extension() == ".hdf5";
+fs::path input_path(const PrintJobOptions& a, RemoveOnExit& temporary, Progress& progress) {
+  const bool bank = a.input.extension() == ".h5" || a.input.extension() == ".hdf5";
   if (!bank) {
     if (!a.skin.empty()) throw InvalidInput("--skin is for a bank input (bank.h5)");
     return a.input;
   }
-  if (a.skin.empty()) throw InvalidInput(a.input + ": a bank input needs --skin <subject>");
+  if (a.skin.empty()) throw InvalidInput(a.input.string() + ": a bank input needs --skin <subject>");
   ReconstituteOptions r;
   r.bank = a.input;
   r.skin = a.skin;
   r.shape = a.shape;
-  r.center = a.center;
-  r.exaggerate = a.exaggerate;
-  r.output = fs::path(a.output).parent_path() / (fs::path(a.output).filename().string() + ".source.ply");
+  r.exaggeration = a.exaggeration;
+  r.output = a.output.parent_path() / (a.output.filename().string() + ".source.ply");
   temporary.path = r.output;
-  reconstitute_to_file(r);
+  reconstitute_to_file(r, progress);
   return r.output;
-}
-
-void run_print(const PrintArgs& a) {
-  if (a.height.empty() == (a.scale <= 0)) throw InvalidInput("give exactly one of --height and --scale");
-  // Fail on a bad output name before the expensive work.
-  stream::format_from_extension(a.output);
-  print::PrintOptions o;
-  o.mode = a.solid ? print::PrintMode::Solid : print::PrintMode::Shell;
-  o.shell_mm = print::parse_length_mm(a.shell);
-  o.base_plate_mm = print::parse_length_mm(a.base_plate);
-  if (!a.voxel.empty()) {
-    o.voxel_mm = print::parse_length_mm(a.voxel);
-    if (!(o.voxel_mm > 0)) throw InvalidInput("--voxel must be positive");
-  }
-  o.adaptivity = a.adaptivity;
-  o.max_memory_bytes = print::parse_byte_size(a.max_memory);
-  o.fill_holes = !a.keep_holes;
-
-  const auto start = std::chrono::steady_clock::now();
-  RemoveOnExit temporary;
-  StreamedInput input = open_streamed(input_path(a, temporary), o.chunk_triangles);
-  const print::SurfaceSource mesh_mm = input.source();
-  const Box3f box = print::referenced_bounds(mesh_mm);
-  const double factor = a.scale > 0 ? a.scale : print::scale_for_height(box, print::parse_length_mm(a.height));
-  print::scale_to_print(input.vertices, box, factor);
-  const print::MemoryEstimate e = print::estimate_memory(mesh_mm, o);
-  say(format_printf("input: %.0f vertices held, %.0f triangle records streamed, scale %.6g mm per unit",
-          double(input.vertices.size()), double(input.reader->info().face_records), factor));
-  say(format_printf("voxel %.4g mm, estimated %.0f active voxels, %.2f GiB", e.voxel_mm, e.voxels,
-          e.bytes / double(1ull << 30)));
-
-  // One progress line per stage; the library reports cumulative counts.
-  std::unique_ptr<Progress> progress;
-  std::string stage;
-  std::uint64_t shown = 0;
-  const print::PrintResult r =
-      print::make_printable(mesh_mm, o, [&](std::string_view name, std::uint64_t done, std::uint64_t total) {
-        if (!progress || name != stage) {
-          stage = name;
-          shown = 0;
-          progress.reset();
-          progress = std::make_unique<Progress>(stage, total);
-        }
-        if (done > shown) progress->advance(done - shown);
-        shown = done;
-      });
-  progress.reset();
-  if (r.islands_removed > 0)
-    say(format_printf("dropped %.0f footprint columns of small islands", double(r.islands_removed)));
-  if (r.holes_filled > 0) say(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
-  say(format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels),
-          double(r.mesh.faces.size())));
-
-  stream::write_mesh(a.output, r.mesh);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  say("wrote " + a.output + format_printf(" (%.1f s)", seconds));
-  if (a.no_check) return;
-
-  print::PrintCheck c = print::check_printable(r.mesh);
-  say(format_printf("size %.2f x %.2f x %.2f mm", c.bounds.hi.x - c.bounds.lo.x, c.bounds.hi.y - c.bounds.lo.y,
-          c.bounds.hi.z - c.bounds.lo.z));
-  say(format_printf("volume %.1f mm^3 (%.2f cm^3), surface area %.1f mm^2", c.volume, c.volume / 1000.0, c.area));
-  say(format_printf("shells %.0f, boundary edges %.0f, non-manifold edges %.0f", double(c.shells),
-          double(c.boundary_edges), double(c.nonmanifold_edges)));
-  say(format_printf("misoriented edges %.0f, self-intersecting pairs %.0f, degenerate triangles %.0f",
-          double(c.misoriented_edges), double(c.self_intersections), double(c.degenerate_triangles)));
-  if (!c.printable())
-    throw Error("the result failed the printability check (see above); it was written anyway");
-  say("check passed: closed, consistently oriented, no self-intersections");
 }
 
 }  // namespace
 
-void register_print(CLI::App& app) {
-  auto args = std::make_shared<PrintArgs>();
-  CLI::App* cmd =
-      app.add_subcommand("print", "Make a closed mesh for 3D printing (shell or solid relief), in mm");
-  cmd->add_option("--skin", args->skin, "Bank input: subject whose skin is printed");
-  cmd->add_option("--shape", args->shape, "Bank input: subject whose shape is used (default: the skin's)");
-  cmd->add_option("--exaggerate", args->exaggerate, "Bank input: exaggeration factor against the center face");
-  cmd->add_option("--center", args->center, "Bank input: center-face subjects, comma-separated (default: all)");
-  cmd->add_option("input", args->input, "Surface mesh (.ply, .obj, .stl) or a bank (.h5) with --skin")
-      ->required()
-      ->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", args->output, "Output mesh: .stl (binary), .ply or .obj")->required();
-  cmd->add_option("--height", args->height, "Print height along +y, e.g. 60mm or 6cm (bare numbers are mm)");
-  cmd->add_option("--scale", args->scale, "Millimetres per mesh unit (instead of --height)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--shell", args->shell, "Shell wall thickness, centred on the surface (default 1.5mm)");
-  cmd->add_flag("--solid", args->solid,
-                "Solid relief: the surface seen from +z extruded back to a flat plate");
-  cmd->add_option("--base-plate", args->base_plate,
-                  "With --solid: plate thickness behind the deepest point (default 3mm)");
-  cmd->add_option("--voxel", args->voxel,
-                  "Voxel size (default: height/600, finer when the shell or plate needs it)");
-  cmd->add_option("--adaptivity", args->adaptivity,
-                  "Mesh adaptivity 0..1: fewer triangles on flat parts (default 0)")
-      ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--max-memory", args->max_memory, "Refuse when the estimate exceeds this (default 8GiB)");
-  cmd->add_flag("--keep-holes", args->keep_holes, "With --solid: leave enclosed holes as through-holes");
-  cmd->add_flag("--no-check", args->no_check, "Skip the printability check of the result");
-  add_threads_option(*cmd, args->threads);
-  cmd->callback([args] {
-    const int code = run_command("print", [&] {
-      ThreadLimit limit(args->threads);
-      run_print(*args);
-    });
-    if (code != 0) throw CLI::RuntimeError(code);
-  });
+struct PrintJob::Input {
+  RemoveOnExit temporary;
+  StreamedInput streamed;
+};
+
+PrintJob::PrintJob(const PrintJobOptions& a, Progress& progress)
+    : o_(a), input_(std::make_unique<Input>()), start_(std::chrono::steady_clock::now()) {
+  if (a.height_mm.has_value() == (a.scale > 0)) throw InvalidInput("give exactly one of --height and --scale");
+  // Fail on a bad output name before the expensive work.
+  stream::format_from_extension(a.output);
+  if (!(o_.print.voxel_mm >= 0)) throw InvalidInput("--voxel must be positive");
+  input_->streamed = open_streamed(input_path(a, input_->temporary, progress), o_.print.chunk_triangles);
+  const print::SurfaceSource mesh_mm = input_->streamed.source();
+  const Box3f box = print::referenced_bounds(mesh_mm);
+  factor_ = a.scale > 0 ? a.scale : print::scale_for_height(box, *a.height_mm);
+  print::scale_to_print(input_->streamed.vertices, box, factor_);
+  estimate_ = print::estimate_memory(mesh_mm, o_.print);
 }
 
-}  // namespace skinbank::cli
+PrintJob::~PrintJob() = default;
+
+std::uint64_t PrintJob::vertices() const { return input_->streamed.vertices.size(); }
+std::uint64_t PrintJob::face_records() const { return input_->streamed.reader->info().face_records; }
+
+PrintOutcome PrintJob::run(Progress& progress) {
+  const print::SurfaceSource mesh_mm = input_->streamed.source();
+  // One stage per stage of the library, which reports cumulative counts.
+  std::string stage;
+  std::uint64_t shown = 0;
+  PrintOutcome out;
+  out.result = print::make_printable(mesh_mm, o_.print, [&](std::string_view name, std::uint64_t done, std::uint64_t total) {
+    if (name != stage) {
+      stage = name;
+      shown = 0;
+      progress.set_label(stage, total);
+    }
+    if (done > shown) progress.advance(done - shown);
+    shown = done;
+  });
+  stream::write_mesh(o_.output, out.result.mesh);
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  if (o_.check) {
+    progress.set_label("checking");
+    out.check = print::check_printable(out.result.mesh);
+  }
+  return out;
+}
+
+}  // namespace skinbank::pipeline
+

@@ -4,7 +4,7 @@
 
 #include <memory>
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
 
 //! Calls read(chunk) on fresh chunks until it returns false, and use(chunk) on each read chunk in
 //! order; both stages are serial, two chunks are in flight (a two-token TBB pipeline).
@@ -24,4 +24,4 @@ void read_ahead(Read read, Use use) {
                                                             [&](std::shared_ptr<Chunk> chunk) { use(*chunk); }));
 }
 
-}  // namespace skinbank::cli
+}  // namespace skinbank::pipeline

@@ -1,25 +1,22 @@
-// skinbank reconstitute: a skin on a base model (its own, exaggerated, or another subject's), streamed
-// to a mesh file (method.md steps 6-8). Vertices are written in the scan's order so indices match the
+// Reconstitution: a skin on a base model (its own, exaggerated, or another subject's), streamed to a
+// mesh writer (method.md steps 6-8). Vertices are written in the scan's order so indices match the
 // original file. Unmapped vertices are placed by detail correction (compute/detail_correction.h):
 // holes by RBF networks on their mapped neighbours, the parts outside the template by one smooth field
 // driven by the base model's change (--outside follow) or left out (--outside crop, with the faces
 // renumbered through a rank over the kept vertices). A subject stored without correction data (older
-// banks) reconstitutes as before: unmapped vertices at their stored position, faces touching them left out.
-#include <nlohmann/json.hpp>
+// banks) reconstitutes with its unmapped vertices at their stored position and the faces touching them
+// left out.
+#include "pipeline/reconstitute.h"
+
 #include <tbb/parallel_pipeline.h>
 
 #include <chrono>
-#include <iomanip>
+#include <cmath>
 #include <memory>
-#include <sstream>
 #include <thread>
 
-#include "cli/commands.h"
-#include "cli/reconstitute_job.h"
-#include "cli/common.h"
-#include "cli/exaggeration_job.h"
-#include "cli/subject_frames.h"
-#include "cli/two_stage.h"
+#include "pipeline/subject_frames.h"
+#include "pipeline/two_stage.h"
 #include "compute/detail_correction.h"
 #include "compute/domain.h"
 #include "compute/reconstitution.h"
@@ -27,7 +24,7 @@
 #include "store/bank.h"
 #include "stream/mesh_writer.h"
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
 namespace {
 
 struct ReconstituteChunk {
@@ -38,16 +35,67 @@ struct ReconstituteChunk {
   std::vector<std::uint32_t> outside;  // rows of out moved by the outside field (follow only)
 };
 
+//! Collects the face in memory.
+class MemoryWriter final : public stream::MeshWriter {
+ public:
+  MemoryWriter(Mesh& out, std::uint64_t vertices, std::uint64_t triangles) : out_(out) {
+    out_.vertices.clear();
+    out_.faces.clear();
+    out_.vertices.reserve(vertices + 1);
+    out_.faces.reserve(triangles);
+  }
+  void write_vertices(std::span<const Vec3f> v) override { out_.vertices.insert(out_.vertices.end(), v.begin(), v.end()); }
+  void write_triangles(std::span<const Tri> t) override { out_.faces.insert(out_.faces.end(), t.begin(), t.end()); }
+  void finish() override {}
+
+ private:
+  Mesh& out_;
+};
+
 }  // namespace
 
-ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
-  return reconstitute(o, [&](std::uint64_t vertices, std::uint64_t triangles) {
-    return stream::MeshWriter::open(o.output, vertices, triangles);
-  });
+Outside parse_outside(const std::string& text) {
+  if (text == "follow") return Outside::Follow;
+  if (text == "crop") return Outside::Crop;
+  throw InvalidInput("--outside must be follow or crop, not '" + text + "'");
 }
 
-ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& sink) {
+CorrectionKernel parse_kernel(const std::string& text) {
+  if (text == "multiquadric") return CorrectionKernel::Multiquadric;
+  if (text == "thin-plate") return CorrectionKernel::Thin_plate;
+  throw InvalidInput("--kernel must be multiquadric or thin-plate, not '" + text + "'");
+}
+
+void validate(const ReconstituteOptions& o) {
+  if (o.skin.empty()) throw InvalidInput("no skin subject given (--skin)");
+  if (o.chunk == 0) throw InvalidInput("--chunk must be positive");
+  if (!std::isfinite(o.exaggeration.factor)) throw InvalidInput("--exaggerate: the factor is not finite");
+}
+
+ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o, Progress& progress) {
+  validate(o);
+  stream::format_from_extension(o.output);  // a bad output name fails before the work
+  return reconstitute(
+      o,
+      [&](std::uint64_t vertices, std::uint64_t triangles) {
+        return stream::MeshWriter::open(o.output, vertices, triangles);
+      },
+      progress);
+}
+
+ReconstituteSummary reconstitute_to_mesh(const ReconstituteOptions& o, Mesh& out, Progress& progress) {
+  return reconstitute(
+      o,
+      [&](std::uint64_t vertices, std::uint64_t triangles) {
+        return std::make_unique<MemoryWriter>(out, vertices, triangles);
+      },
+      progress);
+}
+
+ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& sink, Progress& progress) {
+  validate(o);
   const auto start = std::chrono::steady_clock::now();
+  ReconstituteSummary r;
   const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   const std::string shape_id = o.shape.empty() ? o.skin : o.shape;
   store::SubjectReader skin = bank.open_subject(o.skin);
@@ -61,7 +109,10 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
   if (shape.base.size() != hierarchy.base_vertex_count())
     throw InvalidInput("the shape has " + std::to_string(shape.base.size()) + " base vertices, skin '" + o.skin +
                        "' needs " + std::to_string(hierarchy.base_vertex_count()));
-  if (o.exaggerate != 0) shape.base = exaggerate(shape, bank_center_face(bank, split_list(o.center)), o.exaggerate);
+  if (o.exaggeration.factor != 0) {
+    const Exaggerator exaggerator(bank, tmpl, hierarchy, o.exaggeration);
+    r.exaggeration = exaggerator.apply(shape, "reconstitute", progress);
+  }
 
   // The skin's offsets and unmapped positions are in the skin's scan frame; the output is in the shape's.
   double offset_scale = 1;
@@ -72,13 +123,10 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
     unmapped_map = shape.to_scan.compose(skin_to_scan.inverse());
   }
   const Reconstitutor base_rec(hierarchy.domain(shape.base), offset_scale, unmapped_map);
-  if (o.outside != "follow" && o.outside != "crop")
-    throw InvalidInput("--outside must be follow or crop, not '" + o.outside + "'");
-  if (o.kernel != "multiquadric" && o.kernel != "thin-plate")
-    throw InvalidInput("--kernel must be multiquadric or thin-plate, not '" + o.kernel + "'");
-  const bool crop = o.outside == "crop";
+  const bool as_stored = o.unmapped == Unmapped::AsStored;
+  const bool crop = o.outside == Outside::Crop && !as_stored;
   CorrectionOptions correction_options;
-  correction_options.kernel = o.kernel == "thin-plate" ? CorrectionKernel::Thin_plate : CorrectionKernel::Multiquadric;
+  correction_options.kernel = o.kernel;
   // The base model's change, in the output frame: drives the outside parts and the simplified model's
   // unmapped points.
   std::vector<Vec3f> base_from = skin.base_vertices();
@@ -95,7 +143,8 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
   const std::uint64_t nv = info.vertex_count, nf = info.triangle_count;
   const std::uint64_t nu = skin.unmapped_count();
   // The per-unmapped rows (5 bytes per unmapped vertex, most of a head) are read chunk by chunk.
-  const std::optional<store::CorrectionRecord> correction = skin.read_correction(store::CorrectionRows::Deferred);
+  const std::optional<store::CorrectionRecord> correction =
+      as_stored ? std::nullopt : skin.read_correction(store::CorrectionRows::Deferred);
   const std::uint64_t clusters = correction ? correction->cluster_start.size() - 1 : 0;
   std::vector<std::uint8_t> row_covered;
   std::vector<std::uint32_t> row_cluster;
@@ -137,7 +186,6 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
   // of a head) are moved chunk by chunk below by one smooth field, so no list of them is held.
   std::vector<Vec3f> hole_placed;  // in unmapped-list order
   std::unique_ptr<OutsideField> outside_field;
-  ReconstituteSummary r;
   if (correction) {
     const CorrectionCenters centers = correction_centers(rec, *correction);
     std::vector<Vec3f> holes;
@@ -162,7 +210,7 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
     }
     const CorrectionProblem problem =
         correction_problem(*correction, holes, hole_cluster, centers, base_from, shape.base);
-    Progress correcting("correcting unmapped vertices", 0);
+    progress.set_label("correcting unmapped vertices");
     CorrectionResult result = correct_unmapped(problem, false, correction_options);
     hole_placed = std::move(result.positions);
     r.corrected = true;
@@ -189,10 +237,11 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
     r.vertices_dropped = nv - rank.kept_count();
   }
   // A face is written unless it touches a vertex without a place: every vertex has one with
-  // correction data, except the cropped ones; without correction data, the unmapped ones.
+  // correction data, except the cropped ones; without correction data, the unmapped ones. As stored,
+  // every vertex has its place.
   const auto face_kept = [&](const Tri& t) {
     if (ranked) return rank.kept(t[0]) && rank.kept(t[1]) && rank.kept(t[2]);
-    if (correction) return true;
+    if (correction || as_stored) return true;
     return bool(mapped[t[0]] && mapped[t[1]] && mapped[t[2]]);
   };
   std::uint64_t kept = 0;
@@ -208,7 +257,7 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
   }
 
   const std::unique_ptr<stream::MeshWriter> writer = sink(nv - r.vertices_dropped, kept);
-  Progress progress("reconstituting", nv);
+  progress.set_label("reconstituting", nv);
   std::uint64_t next_unmapped = 0, next_hole = 0;
   std::vector<std::uint32_t> um_index;
   std::vector<Vec3f> um_pos;
@@ -291,93 +340,4 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
   return r;
 }
 
-namespace {
-
-void run_reconstitute(ReconstituteOptions o, const ExaggerationOptions& ex, bool json) {
-  ThreadLimit limit(o.threads);
-  // Exaggeration goes through the Exaggerator (region weights, self-intersection check); the
-  // exaggerated base is handed to reconstitute_to_file as the shape.
-  ExaggerationReport exaggeration;
-  if (ex.factor != 0) {
-    const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
-    const store::SubjectInfo info = bank.info(o.skin);
-    const store::TemplateRecord tmpl = bank.read_template();
-    const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), 0);
-    const Exaggerator exaggerator(bank, tmpl, hierarchy, ex);
-    const std::string shape_id = o.shape.empty() ? o.skin : o.shape;
-    if (bank.info(shape_id).base_loop_levels != info.base_loop_levels)
-      throw InvalidInput("subjects '" + o.skin + "' and '" + shape_id + "' have base models of different levels");
-    FramedBase shape = framed_base(bank, shape_id);
-    exaggeration = exaggerator.apply(shape, "reconstitute");
-    o.base = std::move(shape);
-  }
-  o.exaggerate = 0;
-  const ReconstituteSummary r = reconstitute_to_file(o);
-  if (json) {
-    say(nlohmann::json{{"output", o.output.string()},
-                       {"vertices", r.vertices},
-                       {"unmapped_vertices", r.unmapped},
-                       {"triangles", r.triangles},
-                       {"triangles_dropped", r.triangles_dropped},
-                       {"corrected", r.corrected},
-                       {"stages", r.stages},
-                       {"holes", r.holes},
-                       {"outside", r.outside},
-                       {"vertices_dropped", r.vertices_dropped},
-                       {"clusters", r.clusters},
-                       {"fallbacks", r.fallbacks},
-                       {"seconds", r.seconds},
-                       {"self_intersecting_pairs", exaggeration.checked ? exaggeration.safe.pairs : 0},
-                       {"largest_safe_exaggeration",
-                        exaggeration.checked ? nlohmann::json(exaggeration.safe.largest_safe) : nlohmann::json()}}
-            .dump(2));
-  } else {
-    std::ostringstream s;
-    s << std::setprecision(3);
-    if (r.corrected) {
-      s << "wrote " << o.output.string() << ": " << r.vertices << " vertices, " << r.triangles << " of "
-        << (r.triangles + r.triangles_dropped) << " triangles in " << r.seconds << " s\n  " << r.holes
-        << " unmapped vertices placed by detail correction (" << r.clusters << " clusters, " << r.fallbacks
-        << " by mean displacement only); ";
-      if (o.outside == "crop")
-        s << "outside the template cropped: " << r.vertices_dropped << " vertices, " << r.triangles_dropped
-          << " triangles left out";
-      else
-        s << r.outside << " outside the template moved with the base model";
-    } else {
-      s << "wrote " << o.output.string() << ": " << r.vertices << " vertices (" << r.unmapped
-        << " unmapped, at their stored position), " << r.triangles << " of " << (r.triangles + r.triangles_dropped)
-        << " triangles (" << r.triangles_dropped << " touching unmapped vertices left out; the subject has no"
-        << " correction data) in " << r.seconds << " s";
-    }
-    say(s.str());
-  }
-}
-
-}  // namespace
-
-void register_reconstitute(CLI::App& app) {
-  auto o = std::make_shared<ReconstituteOptions>();
-  auto ex = std::make_shared<ExaggerationOptions>();
-  auto json = std::make_shared<bool>(false);
-  CLI::App* cmd = app.add_subcommand("reconstitute", "Rebuild a face from a bank skin on a base model");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--skin", o->skin, "Subject whose skin is used")->required();
-  cmd->add_option("--shape", o->shape, "Subject whose base model (shape) is used (default: the skin's)");
-  add_exaggeration_options(*cmd, *ex);
-  cmd->add_option("-o,--output", o->output, "Output mesh (.ply, .obj, .stl)")->required();
-  cmd->add_option("--outside", o->outside,
-                  "Scan parts outside the template: follow (move with the base model) or crop (drop them) (follow)")
-      ->check(CLI::IsMember({"follow", "crop"}));
-  cmd->add_option("--kernel", o->kernel, "Detail correction kernel: multiquadric or thin-plate (multiquadric)")
-      ->check(CLI::IsMember({"multiquadric", "thin-plate"}));
-  cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
-  add_threads_option(*cmd, o->threads);
-  cmd->add_flag("--json", *json, "Print the summary as JSON");
-  cmd->callback([o, ex, json] {
-    const int rc = run_command("reconstitute", [&] { run_reconstitute(*o, *ex, *json); });
-    if (rc != 0) throw CLI::RuntimeError(rc);
-  });
-}
-
-}  // namespace skinbank::cli
+}  // namespace skinbank::pipeline

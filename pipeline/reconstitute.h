@@ -1,5 +1,8 @@
 #pragma once
-// Reconstitution from a bank to a mesh file, shared by `reconstitute` and `print bank.h5 ...`.
+// Reconstitution from a bank: one code path for `reconstitute`, `render` (a bank's subjects), `print`
+// (a bank input), `augment` (a bank skin on a fresh fit) and `verify` (the round trip of every
+// subject). A skin on a base model (its own, exaggerated, or another subject's), streamed to a mesh
+// writer; vertices in the scan's order so indices match the original file.
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -7,29 +10,47 @@
 #include <optional>
 #include <string>
 
+#include "compute/detail_correction.h"
 #include "compute/reconstitution.h"
+#include "pipeline/exaggeration.h"
+#include "pipeline/progress.h"
 #include "stream/mesh_writer.h"
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
+
+//! Scan parts outside the template's coverage.
+enum class Outside {
+  Follow,  //!< kept, moved with the base model's change (a smooth RBF field)
+  Crop,    //!< dropped with the faces touching them
+};
+//! "follow" or "crop". \throw InvalidInput for another name.
+Outside parse_outside(const std::string& text);
+//! "multiquadric" or "thin-plate". \throw InvalidInput for another name.
+CorrectionKernel parse_kernel(const std::string& text);
+
+//! Where the unmapped vertices go.
+enum class Unmapped {
+  Correct,   //!< placed by detail correction when the subject has correction data (`reconstitute`)
+  AsStored,  //!< at their stored original position, and every stored triangle kept: the bank's
+             //!< content as it is (render --what scan)
+};
 
 struct ReconstituteOptions {
   std::filesystem::path bank, output;
   std::string skin;    //!< subject whose skin is used
   std::string shape;   //!< subject whose base model is used (empty = the skin's)
-  std::string center;  //!< comma-separated center-face subjects (empty = all)
-  double exaggerate = 0;
-  //! Scan parts outside the template's coverage: "follow" keeps them and moves them with the base
-  //! model's change (RBF), "crop" drops them and the faces touching them. Subjects stored without
-  //! correction data ignore it (their unmapped vertices keep their stored position, faces touching
-  //! them are dropped, as before issue 4).
-  std::string outside = "follow";
-  std::string kernel = "multiquadric";  //!< detail correction kernel: multiquadric or thin-plate
+  //! Exaggeration of the shape against the center face (factor 0: none).
+  ExaggerationOptions exaggeration;
+  //! Subjects stored without correction data ignore it (their unmapped vertices keep their stored
+  //! position, faces touching them are dropped).
+  Outside outside = Outside::Follow;
+  CorrectionKernel kernel = CorrectionKernel::Multiquadric;  //!< detail correction kernel
+  Unmapped unmapped = Unmapped::Correct;
   //! The shape given instead of read from the bank (augment: a fresh fit of a scan that is not in the
-  //! bank; steered exaggeration: an already exaggerated base). It stands for subject `shape`, which then
-  //! need not be in the bank; when `shape` is empty it is in the skin's frame.
+  //! bank). It stands for subject `shape`, which then need not be in the bank; when `shape` is empty it
+  //! is in the skin's frame.
   std::optional<FramedBase> base;
-  std::size_t chunk = 1 << 16;
-  int threads = 0;
+  std::size_t chunk = 1 << 16;  //!< vertices per pipeline chunk
 };
 
 struct ReconstituteSummary {
@@ -40,6 +61,7 @@ struct ReconstituteSummary {
   std::uint64_t outside = 0;           //!< unmapped vertices outside the coverage
   std::uint64_t vertices_dropped = 0;  //!< outside vertices left out (crop)
   std::uint64_t clusters = 0, fallbacks = 0;  //!< hole networks solved; of them moved by their mean only
+  ExaggerationReport exaggeration;     //!< what the exaggeration did (applied, checked, safe factor)
   double seconds = 0;
 };
 
@@ -47,11 +69,20 @@ struct ReconstituteSummary {
 //! be written are known.
 using MeshSink = std::function<std::unique_ptr<stream::MeshWriter>(std::uint64_t vertices, std::uint64_t triangles)>;
 
+//! Checks what can be checked without the bank (subject ids given, chunk size). \throw InvalidInput.
+void validate(const ReconstituteOptions& o);
+
 //! Reconstitutes into the writer `sink` makes (o.output is not used). `verify` passes a writer that
 //! only checks what it is given, so that its round trip is exactly this code. \throw on bad input.
-ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& sink);
+ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& sink,
+                                 Progress& progress = quiet_progress());
 
 //! Streams the reconstituted face to o.output (format from its extension). \throw on bad input.
-ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o);
+ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o, Progress& progress = quiet_progress());
 
-}  // namespace skinbank::cli
+//! The reconstituted face in memory (the vertices' vector has room for one more element, the padding
+//! an Embree scene appends). \throw on bad input.
+ReconstituteSummary reconstitute_to_mesh(const ReconstituteOptions& o, Mesh& out,
+                                         Progress& progress = quiet_progress());
+
+}  // namespace skinbank::pipeline

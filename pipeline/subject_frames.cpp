@@ -1,8 +1,8 @@
-#include "cli/subject_frames.h"
+#include "pipeline/subject_frames.h"
 
 #include <sstream>
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
 
 SimilarityTransform to_transform(const store::Similarity& s) {
   SimilarityTransform t;
@@ -36,4 +36,4 @@ std::vector<std::string> split_list(const std::string& text) {
   return out;
 }
 
-}  // namespace skinbank::cli
+}  // namespace skinbank::pipeline

@@ -6,7 +6,7 @@
 #include "compute/reconstitution.h"
 #include "store/bank.h"
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
 
 SimilarityTransform to_transform(const store::Similarity& s);
 FramedBase framed_base(const store::Bank& bank, const std::string& id);
@@ -15,4 +15,4 @@ std::vector<Vec3d> bank_center_face(const store::Bank& bank, std::vector<std::st
 //! Splits "a,b,c" into ids (empty entries dropped).
 std::vector<std::string> split_list(const std::string& text);
 
-}  // namespace skinbank::cli
+}  // namespace skinbank::pipeline

@@ -1,8 +1,8 @@
-#include "cli/two_stage.h"
+#include "pipeline/two_stage.h"
 
 #include <tbb/parallel_for.h>
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
 
 CorrectionCenters correction_centers(const Reconstitutor& rec, const store::CorrectionRecord& c) {
   CorrectionCenters centers{std::vector<Vec3f>(c.center_position.size()), std::vector<Vec3f>(c.center_position.size())};
@@ -79,4 +79,4 @@ Reconstitutor skin_reconstitutor(const std::optional<store::TwoStageRecord>& two
   return Reconstitutor(domain.domain(placed), offset_scale, unmapped_map);
 }
 
-}  // namespace skinbank::cli
+}  // namespace skinbank::pipeline

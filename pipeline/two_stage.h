@@ -7,14 +7,14 @@
 #include <span>
 #include <vector>
 
-#include "cli/correction_capture.h"
+#include "pipeline/correction_capture.h"
 #include "compute/detail_correction.h"
 #include "compute/point_to_surface.h"
 #include "compute/reconstitution.h"
 #include "compute/simplified_model.h"
 #include "store/bank.h"
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
 
 //! The RBF centres of a stored correction record on reconstitutor `rec`: where they were (their
 //! original positions in the output frame) and where they go (their tuples evaluated).
@@ -48,4 +48,4 @@ Reconstitutor skin_reconstitutor(const std::optional<store::TwoStageRecord>& two
                                  double offset_scale, const SimilarityTransform& unmapped_map,
                                  const CorrectionOptions& options);
 
-}  // namespace skinbank::cli
+}  // namespace skinbank::pipeline

@@ -1,23 +1,15 @@
-// skinbank verify: reads a whole bank and checks it (store/verify.h), then reconstitutes every
-// subject that passed on its own base model, through the same code as `skinbank reconstitute`, and
-// checks that this yields exactly the scan's recorded vertex count, all finite. Exit 0 only when everything holds; otherwise one line per problem,
-// naming the subject and the dataset, and exit 1.
-#include <nlohmann/json.hpp>
+// The verify operation: the bank's own checks, then a round trip of every subject that passed.
+#include "pipeline/verify.h"
 
 #include <algorithm>
-#include <cmath>
-#include <iostream>
 #include <memory>
 #include <set>
 
-#include "cli/commands.h"
-#include "cli/common.h"
-#include "cli/reconstitute_job.h"
+#include "pipeline/reconstitute.h"
 #include "store/bank.h"
-#include "store/verify.h"
 #include "stream/mesh_writer.h"
 
-namespace skinbank::cli {
+namespace skinbank::pipeline {
 namespace {
 
 //! What the round trip of one subject produced.
@@ -53,35 +45,30 @@ RoundTrip round_trip(const std::filesystem::path& bank, const std::string& id) {
   return r;
 }
 
-struct Options {
-  std::filesystem::path bank;
-  bool json = false;
-  int threads = 0;
-};
+}  // namespace
 
-void run_verify(const Options& o) {
-  ThreadLimit limit(o.threads);
-  store::VerifyReport report;
-  {
-    Progress progress("verifying " + o.bank.filename().string(), 0);
-    report = store::verify_bank(o.bank);
-  }
+VerifyResult verify(const std::filesystem::path& bank_path, Progress& progress) {
+  VerifyResult result;
+  store::VerifyReport& report = result.report;
+  std::uint64_t& reconstituted = result.reconstituted;
+  progress.set_label("verifying " + bank_path.filename().string());
+  report = store::verify_bank(bank_path);
 
   // Round trip of every subject whose stored data passed (a damaged one would only repeat its
   // problems here).
-  std::uint64_t reconstituted = 0;
   if (report.problems.empty() || std::all_of(report.problems.begin(), report.problems.end(),
                                              [](const store::VerifyProblem& p) { return !p.subject.empty(); })) {
     std::set<std::string> damaged;
     for (const auto& p : report.problems) damaged.insert(p.subject);
     try {
-      const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+      const store::Bank bank = store::Bank::open(bank_path, store::OpenMode::ReadOnly);
       for (const std::string& id : bank.list()) {
         if (damaged.count(id)) continue;
         const std::string object = "/subjects/" + id;
         try {
           const store::SubjectInfo info = bank.info(id);
-          const RoundTrip r = round_trip(o.bank, id);
+          progress.set_label("reconstituting " + id);
+          const RoundTrip r = round_trip(bank_path, id);
           if (r.vertices != info.vertex_count || r.finite != info.vertex_count)
             report.problems.push_back({id, object,
                                        "reconstitutes " + std::to_string(r.finite) + " finite vertices, the scan had " +
@@ -97,47 +84,7 @@ void run_verify(const Options& o) {
     }
   }
 
-  if (o.json) {
-    nlohmann::json problems = nlohmann::json::array();
-    for (const auto& p : report.problems)
-      problems.push_back({{"subject", p.subject}, {"dataset", p.dataset}, {"problem", p.message}});
-    say(nlohmann::json{{"bank", o.bank.string()},
-                       {"ok", report.ok()},
-                       {"subjects", report.subjects},
-                       {"subjects_reconstituted", reconstituted},
-                       {"datasets_read", report.datasets},
-                       {"bytes_read", report.bytes},
-                       {"problems", problems},
-                       {"notes", report.notes}}
-            .dump(2));
-  } else {
-    for (const auto& p : report.problems) say(o.bank.string() + ": " + store::format_problem(p));
-    for (const auto& n : report.notes) say(o.bank.string() + ": note: " + n);
-    if (report.ok())
-      say(o.bank.string() + ": ok: " + std::to_string(report.subjects) + " subjects (" +
-          std::to_string(reconstituted) + " reconstituted to their vertex counts), " +
-          std::to_string(report.datasets) + " datasets, " + std::to_string(report.bytes) +
-          " bytes read, every checksum and range check passed");
-  }
-  if (!report.ok())
-    throw StoreError(o.bank.string() + ": " + std::to_string(report.problems.size()) +
-                     (report.problems.size() == 1 ? " problem" : " problems") + " found");
+  return result;
 }
 
-}  // namespace
-
-void register_verify(CLI::App& app) {
-  auto o = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand(
-      "verify", "Read a whole bank and check it: layout version, every checksum, value ranges, counts, and "
-                "that each subject reconstitutes its scan's vertex count");
-  cmd->add_option("bank", o->bank, "Bank file")->required();
-  cmd->add_flag("--json", o->json, "Print the report as JSON");
-  add_threads_option(*cmd, o->threads);
-  cmd->callback([o] {
-    const int rc = run_command("verify", [&] { run_verify(*o); });
-    if (rc != 0) throw CLI::RuntimeError(rc);
-  });
-}
-
-}  // namespace skinbank::cli
+}  // namespace skinbank::pipeline

@@ -1,0 +1,74 @@
+// skinbank center: the bank's center face written as a mesh; skinbank regions: the template-side
+// regions file that steers exaggeration (pipeline/center.h, docs/regions.md).
+#include <iomanip>
+#include <memory>
+#include <sstream>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "pipeline/center.h"
+#include "pipeline/subject_frames.h"
+
+namespace skinbank::cli {
+
+void register_center(CLI::App& app) {
+  struct Options {
+    std::filesystem::path bank, output;
+    std::string subjects, frame;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("center", "Write the center face (mean base model) of all or chosen subjects");
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--subjects", o->subjects, "Subjects to average, comma-separated (default: all)");
+  cmd->add_option("--frame", o->frame,
+                  "Write in this subject's scan frame (default: the template's normalized frame)");
+  cmd->add_option("-o,--output", o->output, "Output mesh (.ply, .obj, .stl)")->required();
+  cmd->callback([o] {
+    const int rc = run_command("center", [&] {
+      const pipeline::CenterResult r =
+          pipeline::center({o->bank, o->output, pipeline::split_list(o->subjects), o->frame});
+      std::string names;
+      for (const std::string& id : r.subjects) names += (names.empty() ? "" : ",") + id;
+      say("wrote " + o->output.string() + ": center face of " + std::to_string(r.subjects.size()) + " subjects (" +
+          names + "), " + std::to_string(r.vertices) + " vertices, " + std::to_string(r.triangles) + " triangles, " +
+          (o->frame.empty() ? std::string("template frame") : "frame of '" + o->frame + "'"));
+    });
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+void register_regions(CLI::App& app) {
+  struct Options {
+    std::filesystem::path bank, output;
+    RegionGrowthOptions growth;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand(
+      "regions", "Write the template's face regions (nose, chin, brow, cheeks, mouth, eyes, jaw) as JSON");
+  cmd->add_option("bank", o->bank, "Bank file (its template and feature points)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", o->output, "Regions file (.json)")->required();
+  cmd->add_option("--radius", o->growth.radius,
+                  "Geodesic growth radius from the feature points, fraction of the template diagonal (0.12)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--falloff", o->growth.falloff,
+                  "Border falloff kernel radius, fraction of the template diagonal (0.08; 0 = hard borders)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->callback([o] {
+    const int rc = run_command("regions", [&] {
+      const FaceRegions regions = pipeline::write_regions(o->bank, o->output, o->growth).regions;
+      std::ostringstream s;
+      s << "wrote " << o->output.string() << ":";
+      std::size_t assigned = 0;
+      for (std::size_t r = 0; r < regions.names.size(); ++r) {
+        s << " " << regions.names[r] << " " << regions.members[r].size() << ",";
+        assigned += regions.members[r].size();
+      }
+      s << " default " << (regions.template_vertices - assigned) << " template vertices; falloff "
+        << std::setprecision(4) << regions.falloff << " template units";
+      say(s.str());
+    });
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+}  // namespace skinbank::cli

@@ -1,0 +1,64 @@
+#include "cli/options.h"
+
+#include "pipeline/subject_frames.h"
+
+namespace skinbank::cli {
+
+void add_threads_option(CLI::App& cmd, int& threads) {
+  cmd.add_option("--threads", threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+}
+
+void add_fit_options(CLI::App& cmd, pipeline::FitJobOptions& o) {
+  cmd.add_option("--landmarks", o.landmarks, "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--landmarks-out", o.landmarks_out, "Write the landmarks used as CSV (to check or correct them)");
+  cmd.add_option("--up", o.up, "Scan up axis for automatic landmarks (+y)");
+  cmd.add_option("--front", o.front, "Direction the scan's face looks to, for automatic landmarks (+z)");
+  cmd.add_option_function<std::string>(
+         "--projection", [&o](const std::string& v) { o.projection = pipeline::parse_projection(v); },
+         "Refinement: normal (along vertex normals) or cylindrical")
+      ->check(CLI::IsMember({"normal", "cylindrical"}));
+  cmd.add_option("--max-projection", o.fit.max_projection,
+                 "Largest refinement move, relative to the fitted template's diagonal (0.04)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--proxy-triangles", o.proxy_triangles,
+                 "Size of the scan proxy that refinement casts rays against (default: an eighth of the scan's "
+                 "triangles, between 100000 and 250000; a scan of at most this many is used as is)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--normal-agreement", o.fit.min_normal_agreement,
+                 "Minimum |cos| between base normal and hit triangle normal (0.5)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd.add_option("--footprint", o.fit.footprint,
+                 "Refinement footprint radius in base edge lengths: each base vertex moves to a robust local "
+                 "quadratic fit of the scan under it, so scan lines and spikes stay out of the base (2; 0 = the "
+                 "single ray, base vertices exactly on the scan)")
+      ->check(CLI::NonNegativeNumber);
+}
+
+pipeline::ExaggerationOptions ExaggerationArgs::to_options() const {
+  pipeline::ExaggerationOptions o = options;
+  o.center = pipeline::split_list(center);
+  o.weights = pipeline::parse_weights(weights);
+  return o;
+}
+
+void add_exaggeration_options(CLI::App& cmd, ExaggerationArgs& o) {
+  cmd.add_option("--exaggerate", o.options.factor, "Exaggeration factor ef against the center face (0)");
+  cmd.add_option("--center", o.center, "Subjects of the center face, comma-separated (default: all)");
+  cmd.add_option("--weights", o.weights,
+                 "Per-region exaggeration weights, e.g. nose=1.5,chin=0.5,default=1 (regions: nose, chin, brow, "
+                 "cheeks, mouth, eyes, jaw)");
+  cmd.add_option("--regions", o.options.regions, "Regions file (JSON, from `skinbank regions`; default: grown from the "
+                                                 "bank's template)")
+      ->check(CLI::ExistingFile);
+  cmd.add_flag("!--no-intersection-check", o.options.check, "Skip the self-intersection test of the exaggerated base");
+}
+
+void add_outside_option(CLI::App& cmd, pipeline::Outside& outside) {
+  cmd.add_option_function<std::string>(
+         "--outside", [&outside](const std::string& v) { outside = pipeline::parse_outside(v); },
+         "Scan parts outside the template: follow (move with the base model) or crop (drop them) (follow)")
+      ->check(CLI::IsMember({"follow", "crop"}));
+}
+
+}  // namespace skinbank::cli

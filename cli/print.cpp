@@ -1,0 +1,136 @@
+// skinbank print: a scan (or any surface, or a face reconstituted from a bank) made into a closed mesh
+// for 3D printing (pipeline/print.h), written as binary STL, PLY or OBJ.
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "cli/options.h"
+#include "compute/core/errors.h"
+#include "compute/print/print_units.h"
+#include "pipeline/print.h"
+#include "pipeline/subject_frames.h"
+
+namespace skinbank::cli {
+namespace {
+
+struct PrintArgs {
+  std::string input;
+  std::string output;
+  std::string height;  // a length; or
+  double scale = 0;    // mesh units -> mm
+  std::string shell = "1.5mm";
+  bool solid = false;
+  std::string base_plate = "3mm";
+  std::string voxel;  // empty = default
+  double adaptivity = 0;
+  std::string max_memory = "8GiB";
+  bool keep_holes = false;
+  bool no_check = false;
+  int threads = 0;
+  // Bank route: `print bank.h5 --skin id [--shape id] [--exaggerate ef] [--center a,b]`.
+  std::string skin, shape, center;
+  double exaggerate = 0;
+};
+
+std::string format_printf(const char* format, double a, double b = 0, double c = 0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, format, a, b, c);
+  return buf;
+}
+
+void run_print(const PrintArgs& a) {
+  if (a.height.empty() == (a.scale <= 0)) throw InvalidInput("give exactly one of --height and --scale");
+  pipeline::PrintJobOptions o;
+  o.input = a.input;
+  o.output = a.output;
+  if (!a.height.empty()) o.height_mm = print::parse_length_mm(a.height);
+  o.scale = a.scale;
+  o.print.mode = a.solid ? print::PrintMode::Solid : print::PrintMode::Shell;
+  o.print.shell_mm = print::parse_length_mm(a.shell);
+  o.print.base_plate_mm = print::parse_length_mm(a.base_plate);
+  if (!a.voxel.empty()) {
+    o.print.voxel_mm = print::parse_length_mm(a.voxel);
+    if (!(o.print.voxel_mm > 0)) throw InvalidInput("--voxel must be positive");
+  }
+  o.print.adaptivity = a.adaptivity;
+  o.print.max_memory_bytes = print::parse_byte_size(a.max_memory);
+  o.print.fill_holes = !a.keep_holes;
+  o.check = !a.no_check;
+  o.skin = a.skin;
+  o.shape = a.shape;
+  o.exaggeration.factor = a.exaggerate;
+  o.exaggeration.center = pipeline::split_list(a.center);
+  o.exaggeration.check = false;  // a plain exaggeration of the bank face, as `reconstitute` without weights
+
+  Progress progress("reading", 0);
+  pipeline::PrintJob job(o, progress);
+  const print::MemoryEstimate& e = job.estimate();
+  say(format_printf("input: %.0f vertices held, %.0f triangle records streamed, scale %.6g mm per unit",
+                    double(job.vertices()), double(job.face_records()), job.factor()));
+  say(format_printf("voxel %.4g mm, estimated %.0f active voxels, %.2f GiB", e.voxel_mm, e.voxels,
+                    e.bytes / double(1ull << 30)));
+  const pipeline::PrintOutcome out = job.run(progress);
+  const print::PrintResult& r = out.result;
+  if (r.islands_removed > 0)
+    say(format_printf("dropped %.0f footprint columns of small islands", double(r.islands_removed)));
+  if (r.holes_filled > 0) say(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
+  say(format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels),
+                    double(r.mesh.faces.size())));
+  say("wrote " + a.output + format_printf(" (%.1f s)", out.seconds));
+  if (!out.check) return;
+  const print::PrintCheck& c = *out.check;
+  say(format_printf("size %.2f x %.2f x %.2f mm", c.bounds.hi.x - c.bounds.lo.x, c.bounds.hi.y - c.bounds.lo.y,
+                    c.bounds.hi.z - c.bounds.lo.z));
+  say(format_printf("volume %.1f mm^3 (%.2f cm^3), surface area %.1f mm^2", c.volume, c.volume / 1000.0, c.area));
+  say(format_printf("shells %.0f, boundary edges %.0f, non-manifold edges %.0f", double(c.shells),
+                    double(c.boundary_edges), double(c.nonmanifold_edges)));
+  say(format_printf("misoriented edges %.0f, self-intersecting pairs %.0f, degenerate triangles %.0f",
+                    double(c.misoriented_edges), double(c.self_intersections), double(c.degenerate_triangles)));
+  if (!c.printable()) throw Error("the result failed the printability check (see above); it was written anyway");
+  say("check passed: closed, consistently oriented, no self-intersections");
+}
+
+}  // namespace
+
+void register_print(CLI::App& app) {
+  auto args = std::make_shared<PrintArgs>();
+  CLI::App* cmd =
+      app.add_subcommand("print", "Make a closed mesh for 3D printing (shell or solid relief), in mm");
+  cmd->add_option("--skin", args->skin, "Bank input: subject whose skin is printed");
+  cmd->add_option("--shape", args->shape, "Bank input: subject whose shape is used (default: the skin's)");
+  cmd->add_option("--exaggerate", args->exaggerate, "Bank input: exaggeration factor against the center face");
+  cmd->add_option("--center", args->center, "Bank input: center-face subjects, comma-separated (default: all)");
+  cmd->add_option("input", args->input, "Surface mesh (.ply, .obj, .stl) or a bank (.h5) with --skin")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", args->output, "Output mesh: .stl (binary), .ply or .obj")->required();
+  cmd->add_option("--height", args->height, "Print height along +y, e.g. 60mm or 6cm (bare numbers are mm)");
+  cmd->add_option("--scale", args->scale, "Millimetres per mesh unit (instead of --height)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--shell", args->shell, "Shell wall thickness, centred on the surface (default 1.5mm)");
+  cmd->add_flag("--solid", args->solid,
+                "Solid relief: the surface seen from +z extruded back to a flat plate");
+  cmd->add_option("--base-plate", args->base_plate,
+                  "With --solid: plate thickness behind the deepest point (default 3mm)");
+  cmd->add_option("--voxel", args->voxel,
+                  "Voxel size (default: height/600, finer when the shell or plate needs it)");
+  cmd->add_option("--adaptivity", args->adaptivity,
+                  "Mesh adaptivity 0..1: fewer triangles on flat parts (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--max-memory", args->max_memory, "Refuse when the estimate exceeds this (default 8GiB)");
+  cmd->add_flag("--keep-holes", args->keep_holes, "With --solid: leave enclosed holes as through-holes");
+  cmd->add_flag("--no-check", args->no_check, "Skip the printability check of the result");
+  add_threads_option(*cmd, args->threads);
+  cmd->callback([args] {
+    const int code = run_command("print", [&] {
+      ThreadLimit limit(args->threads);
+      run_print(*args);
+    });
+    if (code != 0) throw CLI::RuntimeError(code);
+  });
+}
+
+}  // namespace skinbank::cli
+

@@ -1,0 +1,28 @@
+# The operations users run (fit, add, reconstitute, augment, center, verify, print preparation) as
+# library functions over stream/, store/ and compute/; the command line and the Python module are front
+# ends over them.
+add_library(skinbank_pipeline STATIC
+  progress.cpp
+  process.cpp
+  template_files.cpp
+  subject_frames.cpp
+  fit.cpp
+  correction_capture.cpp
+  two_stage.cpp
+  exaggeration.cpp
+  add.cpp
+  reconstitute.cpp
+  augment.cpp
+  center.cpp
+  verify.cpp
+  subject_json.cpp
+)
+target_link_libraries(skinbank_pipeline PUBLIC skinbank_compute skinbank_stream skinbank_store
+                                               nlohmann_json::nlohmann_json TBB::tbb
+                                        PRIVATE ${CMAKE_DL_LIBS})
+target_compile_definitions(skinbank_pipeline PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
+
+# Print preparation links OpenVDB (through skinbank_print); only skinbank-print and what asks for it
+# load it.
+add_library(skinbank_pipeline_print STATIC print.cpp)
+target_link_libraries(skinbank_pipeline_print PUBLIC skinbank_pipeline skinbank_print skinbank_print_core)

@@ -1,0 +1,50 @@
+#pragma once
+// The `add` operation: fit a scan, capture its 3D skin, store both in a bank (method.md steps 1-5).
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "compute/point_to_surface.h"
+#include "pipeline/correction_capture.h"
+#include "pipeline/fit.h"
+#include "pipeline/progress.h"
+#include "pipeline/two_stage.h"
+#include "store/bank.h"
+
+namespace skinbank::pipeline {
+
+struct AddOptions {
+  std::filesystem::path bank;  //!< created when missing (and removed again when the add fails)
+  std::filesystem::path scan;
+  std::string id;        //!< subject id (empty: the scan's file stem)
+  bool replace = false;  //!< replace a subject with the same id
+  int domain_levels = 2;  //!< Loop steps from the base model to the domain the scan maps onto
+  std::size_t chunk = 1 << 13;  //!< vertices per pipeline chunk
+  //! Template for a new bank (an existing bank keeps its own); absent: found by find_template.
+  std::optional<std::filesystem::path> template_mesh, template_landmarks;
+  FitJobOptions fit;  //!< fit.scan is set from `scan`
+  MappingOptions mapping;
+  CorrectionCaptureOptions correction;
+  int stages = 1;  //!< 1: the scan maps onto the base's domain; 2: onto a simplified model of the scan
+  TwoStageOptions two_stage;
+};
+
+struct AddResult {
+  store::SubjectInfo info;  //!< as committed (counts, fit figures, parameters)
+  bool automatic_landmarks = false;
+  std::size_t refined = 0;         //!< base vertices moved onto the scan by refinement
+  std::size_t base_vertices = 0;
+  std::uint64_t holes = 0, outside = 0;  //!< unmapped vertices inside the coverage / outside the template
+  std::size_t simplified_vertices = 0, simplified_triangles = 0, simplified_mapped = 0;  //!< two-stage only
+  double seconds = 0;
+};
+
+//! Checks the options before any work. \throw InvalidInput.
+void validate(const AddOptions& o);
+
+//! Adds one scan to the bank. Nothing of a failed add stays in the bank (a bank it created is removed).
+//! \throw StoreError when the subject exists and !replace, InvalidInput / FormatError on bad input.
+AddResult add(AddOptions o, Progress& progress = quiet_progress());
+
+}  // namespace skinbank::pipeline

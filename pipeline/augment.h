@@ -1,0 +1,75 @@
+#pragma once
+// The `augment` operation: resolution augmentation of a low-quality scan (paper 002). The template is
+// fitted to the scan (its base model; holes keep the RBF position, outliers are rejected by the
+// refinement's distance threshold and normal agreement), optionally exaggerated, and one or more bank
+// skins are reconstituted on it. The scan's own fit is not stored in the bank.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pipeline/exaggeration.h"
+#include "pipeline/fit.h"
+#include "pipeline/progress.h"
+#include "pipeline/reconstitute.h"
+#include "store/bank.h"
+
+namespace skinbank::pipeline {
+
+struct AugmentOptions {
+  std::filesystem::path bank;
+  bool keep = false;  //!< also write the scan's base model and landmarks next to each output
+  FitJobOptions fit;  //!< fit.scan and fit.landmarks come from each job
+  ExaggerationOptions exaggeration;  //!< factor: each job's own
+  Outside outside = Outside::Follow;  //!< the skins' parts outside the template
+  std::size_t chunk = 1 << 16;        //!< vertices per pipeline chunk
+};
+
+//! One scan to augment.
+struct AugmentJob {
+  std::filesystem::path input;
+  std::optional<std::filesystem::path> landmarks;
+  std::vector<std::string> skins;
+  double exaggeration = 0;
+  std::string output;  //!< may hold {skin}, replaced by each skin's id (needed for several skins)
+};
+
+struct AugmentResult {
+  std::uint64_t scan_triangles = 0, triangles = 0;  //!< of the input; written over all outputs
+  double fit_rms = 0;  //!< relative to the scan diagonal
+  std::size_t refined = 0, kept = 0;  //!< base vertices refined; kept at the RBF position
+  std::vector<std::filesystem::path> outputs;  //!< one per skin
+  std::string exaggeration_note;  //!< set when the exaggerated base self-intersects
+  double seconds = 0;
+};
+
+//! A manifest row: a job, or the reason the row is malformed.
+struct ManifestRow {
+  std::size_t line = 0;
+  std::optional<AugmentJob> job;  //!< empty when the row itself is malformed
+  std::string error;
+};
+
+//! Reads a manifest, CSV with a header naming some of input, landmarks, skins, exaggeration, output
+//! (paths relative to the manifest, outputs relative to `output_dir`). `defaults` gives the skins and
+//! the factor of rows that leave them empty. \throw FormatError on a bad header or an unreadable file.
+std::vector<ManifestRow> read_manifest(const std::filesystem::path& path, const std::filesystem::path& output_dir,
+                                       const AugmentJob& defaults);
+
+//! The bank opened once for any number of jobs (bounded memory: one scan, one base, one streamed output
+//! at a time).
+class Augmenter {
+ public:
+  //! \throw StoreError when the bank cannot be opened.
+  explicit Augmenter(AugmentOptions options);
+  //! \throw InvalidInput / FormatError / StoreError on bad input, before the fit when a skin is unknown.
+  AugmentResult run(const AugmentJob& job, Progress& progress = quiet_progress()) const;
+
+ private:
+  AugmentOptions o_;
+  store::Bank bank_;
+  store::TemplateRecord tmpl_;
+};
+
+}  // namespace skinbank::pipeline

@@ -1,0 +1,70 @@
+#pragma once
+// Print preparation: a scan (or any surface, or a face reconstituted from a bank) made into a closed
+// mesh for 3D printing: scaled to a height in millimetres, voxelised into a shell or a solid relief
+// with a flat back (compute/print/printable_mesh.h), checked (compute/print/print_check.h) and
+// written. The input is streamed: its vertices are held (scaled into millimetres in place), its
+// triangles are read from the file chunk by chunk in each pass the geometry makes. A bank input is
+// first reconstituted, streaming, to a temporary PLY beside the output, removed at the end.
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "compute/print/print_check.h"
+#include "compute/print/printable_mesh.h"
+#include "pipeline/exaggeration.h"
+#include "pipeline/progress.h"
+
+namespace skinbank::pipeline {
+
+struct PrintJobOptions {
+  std::filesystem::path input;   //!< surface mesh (.ply, .obj, .stl) or a bank (.h5, .hdf5) with `skin`
+  std::filesystem::path output;  //!< .stl (binary), .ply or .obj
+  std::optional<double> height_mm;  //!< print height along +y; or
+  double scale = 0;                 //!< millimetres per mesh unit (exactly one of the two)
+  print::PrintOptions print;
+  bool check = true;  //!< run the printability check of the result
+  // A bank input: the skin printed, on the shape's base model, exaggerated against the center face.
+  std::string skin, shape;
+  ExaggerationOptions exaggeration;
+};
+
+struct PrintOutcome {
+  print::PrintResult result;
+  double seconds = 0;                    //!< from the start to the written file
+  std::optional<print::PrintCheck> check;  //!< when checked
+};
+
+//! One print: constructing it checks the options, reconstitutes a bank input, reads the surface's
+//! vertices and estimates the memory (what the command reports before the long work); run() makes,
+//! writes and checks the printable mesh.
+class PrintJob {
+ public:
+  //! \throw InvalidInput / FormatError on bad options or input.
+  PrintJob(const PrintJobOptions& o, Progress& progress = quiet_progress());
+  ~PrintJob();
+  PrintJob(const PrintJob&) = delete;
+  PrintJob& operator=(const PrintJob&) = delete;
+
+  std::uint64_t vertices() const;      //!< held
+  std::uint64_t face_records() const;  //!< streamed
+  double factor() const { return factor_; }  //!< mm per input unit
+  const print::MemoryEstimate& estimate() const { return estimate_; }
+
+  //! Writes the result; outcome.check says whether it passed the printability check.
+  //! \throw InvalidInput when the estimate exceeds the memory limit.
+  PrintOutcome run(Progress& progress = quiet_progress());
+
+ private:
+  struct Input;
+  PrintJobOptions o_;
+  std::unique_ptr<Input> input_;
+  double factor_ = 0;
+  print::MemoryEstimate estimate_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace skinbank::pipeline
