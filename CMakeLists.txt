@@ -9,13 +9,16 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(SKINBANK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(SKINBANK_BUILD_BENCHMARKS "Build benchmarks/" ON)
+option(SKINBANK_BUILD_TESTS "Build tests/ (needs GoogleTest)" ON)
+option(SKINBANK_BUILD_BENCHMARKS "Build benchmarks/ (Google Benchmark, when found, for the microbenchmarks)" ON)
+option(SKINBANK_BUILD_PYTHON "Build the Python module (needs pybind11 and the Python 3 headers)" ON)
 # A separate configuration (CC=clang CXX=clang++, e.g. build-fuzz/, made by scripts/fuzz): builds only
 # the libFuzzer harnesses of tests/fuzz and the stream/store libraries they exercise, instrumented
 # with ASan, UBSan and libFuzzer's coverage.
 option(SKINBANK_FUZZ "Build only the libFuzzer harnesses in tests/fuzz (needs clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+include(GNUInstallDirs)
 
 # What stream/ and store/ need (all the fuzz configuration builds).
 find_package(HDF5 REQUIRED COMPONENTS C)
@@ -25,9 +28,18 @@ pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 find_package(TBB REQUIRED)  # store/ compresses chunks in parallel
 
+# The Python module links the static libraries into a shared object: they are compiled position
+# independent, without semantic interposition (calls within a library stay direct, as in an executable).
+if(SKINBANK_BUILD_PYTHON AND NOT SKINBANK_FUZZ)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+
 # Warnings and sanitizers are applied per target through this interface library, not directory-wide.
 add_library(skinbank_warnings INTERFACE)
 target_compile_options(skinbank_warnings INTERFACE -Wall -Wextra -Wshadow)
+if(CMAKE_POSITION_INDEPENDENT_CODE)
+  target_compile_options(skinbank_warnings INTERFACE -fno-semantic-interposition)
+endif()
 if(SKINBANK_SANITIZE OR SKINBANK_FUZZ)
   # -fno-sanitize-recover: a UBSan finding aborts (fails the test or the fuzzer), it is not only printed.
   target_compile_options(skinbank_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -52,7 +64,6 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(meshoptimizer REQUIRED)
 find_package(OpenVDB REQUIRED)
-find_package(GTest REQUIRED)
 
 # Test data (real meshes) live outside the repository: ../shared/data beside the checkout, or
 # $SKINBANK_DATA at test time.
@@ -66,9 +77,16 @@ add_subdirectory(compute/render)
 add_subdirectory(compute/print)
 add_subdirectory(pipeline)
 add_subdirectory(cli)
+if(SKINBANK_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+include(cmake/install.cmake)
 
-enable_testing()
-add_subdirectory(tests)
+if(SKINBANK_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
 if(SKINBANK_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()

@@ -1,5 +1,7 @@
 // skinbank center: the bank's center face written as a mesh; skinbank regions: the template-side
 // regions file that steers exaggeration (pipeline/center.h, docs/regions.md).
+#include <nlohmann/json.hpp>
+
 #include <iomanip>
 #include <memory>
 #include <sstream>
@@ -15,6 +17,7 @@ void register_center(CLI::App& app) {
   struct Options {
     std::filesystem::path bank, output;
     std::string subjects, frame;
+    bool json = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("center", "Write the center face (mean base model) of all or chosen subjects");
@@ -23,10 +26,20 @@ void register_center(CLI::App& app) {
   cmd->add_option("--frame", o->frame,
                   "Write in this subject's scan frame (default: the template's normalized frame)");
   cmd->add_option("-o,--output", o->output, "Output mesh (.ply, .obj, .stl)")->required();
+  cmd->add_flag("--json", o->json, "Print the summary as JSON");
   cmd->callback([o] {
     const int rc = run_command("center", [&] {
       const pipeline::CenterResult r =
           pipeline::center({o->bank, o->output, pipeline::split_list(o->subjects), o->frame});
+      if (o->json) {
+        say(nlohmann::json{{"output", o->output.string()},
+                           {"subjects", r.subjects},
+                           {"vertex_count", r.vertices},
+                           {"triangle_count", r.triangles},
+                           {"frame", o->frame.empty() ? "template" : o->frame}}
+                .dump(2));
+        return;
+      }
       std::string names;
       for (const std::string& id : r.subjects) names += (names.empty() ? "" : ",") + id;
       say("wrote " + o->output.string() + ": center face of " + std::to_string(r.subjects.size()) + " subjects (" +
@@ -41,6 +54,7 @@ void register_regions(CLI::App& app) {
   struct Options {
     std::filesystem::path bank, output;
     RegionGrowthOptions growth;
+    bool json = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
@@ -53,9 +67,20 @@ void register_regions(CLI::App& app) {
   cmd->add_option("--falloff", o->growth.falloff,
                   "Border falloff kernel radius, fraction of the template diagonal (0.08; 0 = hard borders)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--json", o->json, "Print the summary as JSON");
   cmd->callback([o] {
     const int rc = run_command("regions", [&] {
       const FaceRegions regions = pipeline::write_regions(o->bank, o->output, o->growth).regions;
+      if (o->json) {
+        nlohmann::json members = nlohmann::json::object();
+        for (std::size_t r = 0; r < regions.names.size(); ++r) members[regions.names[r]] = regions.members[r].size();
+        say(nlohmann::json{{"output", o->output.string()},
+                           {"template_vertices", regions.template_vertices},
+                           {"regions", members},
+                           {"falloff", regions.falloff}}
+                .dump(2));
+        return;
+      }
       std::ostringstream s;
       s << "wrote " << o->output.string() << ":";
       std::size_t assigned = 0;

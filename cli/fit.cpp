@@ -1,4 +1,6 @@
 // skinbank fit: the base model only (method.md steps 1-4), written as a mesh (pipeline/fit.h).
+#include <nlohmann/json.hpp>
+
 #include <iomanip>
 #include <memory>
 #include <sstream>
@@ -16,6 +18,7 @@ void register_fit(CLI::App& app) {
     std::optional<std::filesystem::path> template_mesh, template_landmarks;
     pipeline::FitJobOptions fit;
     int threads = 0;
+    bool json = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("fit", "Fit the template to a scan and write the base model");
@@ -29,6 +32,7 @@ void register_fit(CLI::App& app) {
       ->check(CLI::ExistingFile);
   add_fit_options(*cmd, o->fit);
   add_threads_option(*cmd, o->threads);
+  cmd->add_flag("--json", o->json, "Print the summary as JSON");
   cmd->callback([o] {
     const int rc = run_command("fit", [&] {
       ThreadLimit limit(o->threads);
@@ -36,6 +40,19 @@ void register_fit(CLI::App& app) {
       const pipeline::FitScanResult s = pipeline::fit_scan(
           {pipeline::find_template(o->template_mesh, o->template_landmarks), o->fit, o->output}, progress);
       const pipeline::FitJobResult& r = s.fit;
+      if (o->json) {
+        say(nlohmann::json{{"output", o->output.string()},
+                           {"base_vertices", r.fit.base.size()},
+                           {"base_triangles", s.base_faces.size()},
+                           {"landmarks", r.automatic ? "automatic" : "given"},
+                           {"fit_rms", r.distances.rms / r.scan_diagonal},
+                           {"fit_max", r.distances.max / r.scan_diagonal},
+                           {"refined_vertices", r.fit.projected},
+                           {"kept_rbf_vertices", r.fit.kept},
+                           {"proxy_triangles", r.proxy_triangles}}
+                .dump(2));
+        return;
+      }
       std::ostringstream line;
       line << std::setprecision(4) << "wrote " << o->output.string() << ": base model " << r.fit.base.size()
            << " vertices, " << s.base_faces.size() << " triangles; landmarks " << (r.automatic ? "automatic" : "given")

@@ -9,7 +9,7 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/options.h"
-#include "pipeline/subject_json.h"
+#include "pipeline/bank_contents.h"
 #include "store/bank.h"
 
 namespace skinbank::cli {

@@ -1,5 +1,7 @@
 // skinbank print: a scan (or any surface, or a face reconstituted from a bank) made into a closed mesh
 // for 3D printing (pipeline/print.h), written as binary STL, PLY or OBJ.
+#include <nlohmann/json.hpp>
+
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -28,6 +30,7 @@ struct PrintArgs {
   std::string max_memory = "8GiB";
   bool keep_holes = false;
   bool no_check = false;
+  bool json = false;
   int threads = 0;
   // Bank route: `print bank.h5 --skin id [--shape id] [--exaggerate ef] [--center a,b]`.
   std::string skin, shape, center;
@@ -67,29 +70,52 @@ void run_print(const PrintArgs& a) {
   Progress progress("reading", 0);
   pipeline::PrintJob job(o, progress);
   const print::MemoryEstimate& e = job.estimate();
-  say(format_printf("input: %.0f vertices held, %.0f triangle records streamed, scale %.6g mm per unit",
-                    double(job.vertices()), double(job.face_records()), job.factor()));
-  say(format_printf("voxel %.4g mm, estimated %.0f active voxels, %.2f GiB", e.voxel_mm, e.voxels,
-                    e.bytes / double(1ull << 30)));
+  nlohmann::json j{{"input", a.input},       {"output", a.output},
+                   {"vertices", job.vertices()}, {"face_records", job.face_records()},
+                   {"scale_mm_per_unit", job.factor()}, {"voxel_mm", e.voxel_mm},
+                   {"estimated_voxels", e.voxels}, {"estimated_bytes", e.bytes}};
+  const auto line = [&](const std::string& text) {
+    if (!a.json) say(text);
+  };
+  line(format_printf("input: %.0f vertices held, %.0f triangle records streamed, scale %.6g mm per unit",
+                     double(job.vertices()), double(job.face_records()), job.factor()));
+  line(format_printf("voxel %.4g mm, estimated %.0f active voxels, %.2f GiB", e.voxel_mm, e.voxels,
+                     e.bytes / double(1ull << 30)));
   const pipeline::PrintOutcome out = job.run(progress);
   const print::PrintResult& r = out.result;
   if (r.islands_removed > 0)
-    say(format_printf("dropped %.0f footprint columns of small islands", double(r.islands_removed)));
-  if (r.holes_filled > 0) say(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
-  say(format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels),
-                    double(r.mesh.faces.size())));
-  say("wrote " + a.output + format_printf(" (%.1f s)", out.seconds));
-  if (!out.check) return;
+    line(format_printf("dropped %.0f footprint columns of small islands", double(r.islands_removed)));
+  if (r.holes_filled > 0) line(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
+  line(format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels),
+                     double(r.mesh.faces.size())));
+  line("wrote " + a.output + format_printf(" (%.1f s)", out.seconds));
+  j.update({{"islands_removed", r.islands_removed}, {"holes_filled", r.holes_filled},
+            {"active_voxels", r.active_voxels}, {"triangles", r.mesh.faces.size()}, {"seconds", out.seconds}});
+  if (!out.check) {
+    if (a.json) say(j.dump(2));
+    return;
+  }
   const print::PrintCheck& c = *out.check;
-  say(format_printf("size %.2f x %.2f x %.2f mm", c.bounds.hi.x - c.bounds.lo.x, c.bounds.hi.y - c.bounds.lo.y,
-                    c.bounds.hi.z - c.bounds.lo.z));
-  say(format_printf("volume %.1f mm^3 (%.2f cm^3), surface area %.1f mm^2", c.volume, c.volume / 1000.0, c.area));
-  say(format_printf("shells %.0f, boundary edges %.0f, non-manifold edges %.0f", double(c.shells),
-                    double(c.boundary_edges), double(c.nonmanifold_edges)));
-  say(format_printf("misoriented edges %.0f, self-intersecting pairs %.0f, degenerate triangles %.0f",
-                    double(c.misoriented_edges), double(c.self_intersections), double(c.degenerate_triangles)));
+  line(format_printf("size %.2f x %.2f x %.2f mm", c.bounds.hi.x - c.bounds.lo.x, c.bounds.hi.y - c.bounds.lo.y,
+                     c.bounds.hi.z - c.bounds.lo.z));
+  line(format_printf("volume %.1f mm^3 (%.2f cm^3), surface area %.1f mm^2", c.volume, c.volume / 1000.0, c.area));
+  line(format_printf("shells %.0f, boundary edges %.0f, non-manifold edges %.0f", double(c.shells),
+                     double(c.boundary_edges), double(c.nonmanifold_edges)));
+  line(format_printf("misoriented edges %.0f, self-intersecting pairs %.0f, degenerate triangles %.0f",
+                     double(c.misoriented_edges), double(c.self_intersections), double(c.degenerate_triangles)));
+  j["check"] = {{"size_mm", {c.bounds.hi.x - c.bounds.lo.x, c.bounds.hi.y - c.bounds.lo.y, c.bounds.hi.z - c.bounds.lo.z}},
+                {"volume_mm3", c.volume},
+                {"area_mm2", c.area},
+                {"shells", c.shells},
+                {"boundary_edges", c.boundary_edges},
+                {"nonmanifold_edges", c.nonmanifold_edges},
+                {"misoriented_edges", c.misoriented_edges},
+                {"self_intersecting_pairs", c.self_intersections},
+                {"degenerate_triangles", c.degenerate_triangles},
+                {"printable", c.printable()}};
+  if (a.json) say(j.dump(2));
   if (!c.printable()) throw Error("the result failed the printability check (see above); it was written anyway");
-  say("check passed: closed, consistently oriented, no self-intersections");
+  line("check passed: closed, consistently oriented, no self-intersections");
 }
 
 }  // namespace
@@ -122,6 +148,7 @@ void register_print(CLI::App& app) {
   cmd->add_option("--max-memory", args->max_memory, "Refuse when the estimate exceeds this (default 8GiB)");
   cmd->add_flag("--keep-holes", args->keep_holes, "With --solid: leave enclosed holes as through-holes");
   cmd->add_flag("--no-check", args->no_check, "Skip the printability check of the result");
+  cmd->add_flag("--json", args->json, "Print the summary as JSON");
   add_threads_option(*cmd, args->threads);
   cmd->callback([args] {
     const int code = run_command("print", [&] {

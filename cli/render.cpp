@@ -5,6 +5,7 @@
 // A bank input (.h5 or an HDF5 signature) draws subjects instead of files (--subject, --what): the
 // base model, the scan reconstituted from its skin (the bank stores the skin, not the scan
 // positions), the skin's signed offsets d as a heat map, or which scan vertices are mapped.
+#include <nlohmann/json.hpp>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -64,6 +65,7 @@ struct RenderArgs {
   std::string max_memory = "4GiB";     // mesh files: above this estimate, render from chunks
   std::uint64_t chunk_triangles = 0;   // mesh files: render from chunks of this many triangles (0 = auto)
   int threads = 0;
+  bool json = false;
 };
 
 std::vector<std::string> split(const std::string& s, char sep) {
@@ -668,6 +670,15 @@ void run_render(const RenderArgs& args) {
   }
   stream::write_png(args.output, out.width, out.height, out.rgba);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  if (args.json) {
+    say(nlohmann::json{{"output", args.output},
+                       {"width", out.width},
+                       {"height", out.height},
+                       {"pictures", images.size()},
+                       {"seconds", seconds}}
+            .dump(2));
+    return;
+  }
   char line[512];
   std::snprintf(line, sizeof line, "wrote %s (%ux%u, %zu picture%s, %.2f s)", args.output.c_str(), out.width,
                 out.height, images.size(), images.size() == 1 ? "" : "s", seconds);
@@ -735,6 +746,7 @@ void register_render(CLI::App& app) {
   cmd->add_option("--chunk-triangles", args->chunk_triangles,
                   "Mesh files: render from chunks of this many triangles (each with its own BVH) instead of "
                   "one scene; the picture is the same");
+  cmd->add_flag("--json", args->json, "Print the summary as JSON");
   add_threads_option(*cmd, args->threads);
   cmd->callback([args] {
     const int code = run_command("render", [&] { run_render(*args); });

@@ -15,7 +15,7 @@ add_library(skinbank_pipeline STATIC
   augment.cpp
   center.cpp
   verify.cpp
-  subject_json.cpp
+  bank_contents.cpp
 )
 target_link_libraries(skinbank_pipeline PUBLIC skinbank_compute skinbank_stream skinbank_store
                                                nlohmann_json::nlohmann_json TBB::tbb

@@ -1,4 +1,4 @@
-#include "pipeline/subject_json.h"
+#include "pipeline/bank_contents.h"
 
 namespace skinbank::pipeline {
 
@@ -21,6 +21,30 @@ nlohmann::json subject_json(const store::SubjectInfo& i) {
           {"parameters", params},
           {"tool_version", i.tool_version},
           {"created_utc", i.created_utc}};
+}
+
+std::vector<std::string> list_subjects(const std::filesystem::path& bank) {
+  return store::Bank::open(bank, store::OpenMode::ReadOnly).list();
+}
+
+nlohmann::json subject_json(const std::filesystem::path& bank, const std::string& id) {
+  return subject_json(store::Bank::open(bank, store::OpenMode::ReadOnly).info(id));
+}
+
+Mesh read_base(const std::filesystem::path& bank, const std::string& id) {
+  const store::Bank b = store::Bank::open(bank, store::OpenMode::ReadOnly);
+  const store::SubjectReader reader = b.open_subject(id);
+  return {reader.base_vertices(), reader.base_faces()};
+}
+
+std::vector<SkinTuple> read_skin(const std::filesystem::path& bank, const std::string& id) {
+  const store::Bank b = store::Bank::open(bank, store::OpenMode::ReadOnly);
+  store::SubjectReader reader = b.open_subject(id);
+  std::vector<SkinTuple> skin(reader.info().vertex_count);
+  constexpr std::size_t chunk = 1 << 16;
+  for (std::size_t first = 0; first < skin.size(); first += chunk)
+    reader.read_skin(first, std::span<SkinTuple>(skin).subspan(first, std::min(chunk, skin.size() - first)));
+  return skin;
 }
 
 }  // namespace skinbank::pipeline

@@ -1,0 +1,27 @@
+#pragma once
+// What a bank holds, read for a front end: its subjects, what it records about each (as JSON, for
+// `info` and the Python module's Bank.info()), a subject's base model and its skin.
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "store/bank.h"
+
+namespace skinbank::pipeline {
+
+//! The subject's counts, fit, frame, parameters and provenance.
+nlohmann::json subject_json(const store::SubjectInfo& info);
+
+//! Subject ids, sorted. \throw StoreError when the bank cannot be opened.
+std::vector<std::string> list_subjects(const std::filesystem::path& bank);
+//! subject_json of one subject. \throw StoreError for an unknown subject.
+nlohmann::json subject_json(const std::filesystem::path& bank, const std::string& id);
+//! The subject's base model: vertices in its scan frame, the template's faces after its Loop levels.
+Mesh read_base(const std::filesystem::path& bank, const std::string& id);
+//! The subject's skin: one tuple per scan vertex, in scan order (unmapped ones have
+//! triangle == SkinTuple::kUnmapped).
+std::vector<SkinTuple> read_skin(const std::filesystem::path& bank, const std::string& id);
+
+}  // namespace skinbank::pipeline

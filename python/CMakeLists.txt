@@ -1,0 +1,17 @@
+# The Python module `skinbank` (pybind11), over pipeline/. Built for the system's Python 3 (Debian's
+# /usr/bin/python3 unless Python_EXECUTABLE says otherwise), installed into its dist-packages folder
+# under the prefix.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3)
+endif()
+set(PYBIND11_FINDPYTHON ON)
+find_package(Python 3 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG REQUIRED)
+
+pybind11_add_module(skinbank_python NO_EXTRAS skinbank_module.cpp)
+set_target_properties(skinbank_python PROPERTIES OUTPUT_NAME skinbank)
+target_link_libraries(skinbank_python PRIVATE skinbank_pipeline)
+
+set(SKINBANK_PYTHON_DIR ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages CACHE PATH
+    "Where the Python module is installed, relative to the prefix")
+install(TARGETS skinbank_python LIBRARY DESTINATION ${SKINBANK_PYTHON_DIR})

@@ -1,0 +1,295 @@
+// The operations as library functions (pipeline/), on a real scan: add, reconstitute in its modes,
+// verify, center, augment, the progress they report and the errors they give before any work.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "pipeline/add.h"
+#include "pipeline/augment.h"
+#include "pipeline/bank_contents.h"
+#include "pipeline/center.h"
+#include "pipeline/reconstitute.h"
+#include "pipeline/template_files.h"
+#include "pipeline/verify.h"
+#include "stream/mesh_reader.h"
+#include "tests/common/test_data.h"
+
+namespace skinbank {
+namespace {
+
+//! Records the stages and the units reported for each.
+class RecordingProgress final : public pipeline::Progress {
+ public:
+  void set_label(const std::string& label, std::uint64_t total) override {
+    std::lock_guard lock(mutex_);
+    labels.push_back(label);
+    totals.push_back(total);
+    done.push_back(0);
+  }
+  void advance(std::uint64_t n) override {
+    std::lock_guard lock(mutex_);
+    if (!done.empty()) done.back() += n;
+  }
+  void warn(const std::string& message) override { warnings.push_back(message); }
+  std::uint64_t done_of(const std::string& label) const {
+    for (std::size_t i = 0; i < labels.size(); ++i)
+      if (labels[i] == label) return done[i];
+    return ~std::uint64_t(0);
+  }
+  std::vector<std::string> labels, warnings;
+  std::vector<std::uint64_t> totals, done;
+
+ private:
+  std::mutex mutex_;
+};
+
+double diagonal(const std::vector<Vec3f>& v) {
+  Box3f b;
+  for (const Vec3f& p : v) b.add(p);
+  return b.diagonal();
+}
+
+// One bank with f26 (one stage) and m56 (two stages), shared by the tests of this file.
+class Pipeline : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir;
+    bank_ = dir_->path() / "bank.h5";
+    pipeline::AddOptions o;
+    o.bank = bank_;
+    o.scan = testing::data_path("facefuns/f26.ply");
+    f26_ = new pipeline::AddResult(pipeline::add(o, progress_));
+    o.scan = testing::data_path("facefuns/m56.ply");
+    o.stages = 2;
+    pipeline::add(o);
+  }
+  static void TearDownTestSuite() {
+    delete f26_;
+    delete dir_;
+  }
+  static testing::TempDir* dir_;
+  static std::filesystem::path bank_;
+  static pipeline::AddResult* f26_;
+  static RecordingProgress progress_;
+};
+testing::TempDir* Pipeline::dir_ = nullptr;
+std::filesystem::path Pipeline::bank_;
+pipeline::AddResult* Pipeline::f26_ = nullptr;
+RecordingProgress Pipeline::progress_;
+
+TEST_F(Pipeline, AddReportsWhatItStored) {
+  const store::SubjectInfo& info = f26_->info;
+  EXPECT_EQ(info.id, "f26");  // the scan's stem
+  EXPECT_EQ(info.vertex_count, 30204u);
+  EXPECT_EQ(info.triangle_count, 59697u);
+  EXPECT_GT(info.mapped_count, 0.9 * double(info.covered_count));
+  EXPECT_EQ(info.vertex_count - info.mapped_count, f26_->holes + f26_->outside);
+  EXPECT_TRUE(f26_->automatic_landmarks);
+  const auto j = pipeline::subject_json(bank_, "f26");
+  EXPECT_EQ(j["mapped"], info.mapped_count);
+  EXPECT_EQ(pipeline::list_subjects(bank_), (std::vector<std::string>{"f26", "m56"}));
+}
+
+TEST_F(Pipeline, AddReportsItsStagesAndEveryVertexMapped) {
+  // Every scan vertex goes through the mapping stage once.
+  EXPECT_EQ(progress_.done_of("mapping vertices"), 30204u);
+  const auto at = std::find(progress_.labels.begin(), progress_.labels.end(), "mapping vertices");
+  ASSERT_NE(at, progress_.labels.end());
+  EXPECT_EQ(progress_.totals[std::size_t(at - progress_.labels.begin())], 30204u);
+}
+
+TEST_F(Pipeline, ReconstituteRebuildsTheScanInItsVertexOrder) {
+  const Mesh scan = stream::read_mesh(testing::data_path("facefuns/f26.ply"));
+  pipeline::ReconstituteOptions o;
+  o.bank = bank_;
+  o.skin = "f26";
+  Mesh out;
+  const pipeline::ReconstituteSummary r = pipeline::reconstitute_to_mesh(o, out);
+  ASSERT_EQ(out.vertices.size(), scan.vertices.size());
+  EXPECT_EQ(r.vertices, scan.vertices.size());
+  EXPECT_EQ(out.faces.size(), r.triangles);
+  EXPECT_TRUE(r.corrected);
+  const std::vector<SkinTuple> skin = pipeline::read_skin(bank_, "f26");
+  ASSERT_EQ(skin.size(), scan.vertices.size());
+  const double tolerance = 1e-5 * diagonal(scan.vertices);
+  double worst = 0;
+  for (std::size_t i = 0; i < skin.size(); ++i)
+    if (skin[i].mapped()) worst = std::max(worst, double(norm(out.vertices[i] - scan.vertices[i])));
+  EXPECT_LT(worst, tolerance);
+}
+
+TEST_F(Pipeline, AsStoredKeepsEveryTriangleAndTheUnmappedOriginals) {
+  const Mesh scan = stream::read_mesh(testing::data_path("facefuns/f26.ply"));
+  pipeline::ReconstituteOptions o;
+  o.bank = bank_;
+  o.skin = "f26";
+  o.unmapped = pipeline::Unmapped::AsStored;
+  Mesh out;
+  const pipeline::ReconstituteSummary r = pipeline::reconstitute_to_mesh(o, out);
+  EXPECT_EQ(out.faces.size(), scan.faces.size());
+  EXPECT_EQ(r.triangles_dropped, 0u);
+  EXPECT_FALSE(r.corrected);
+  const std::vector<SkinTuple> skin = pipeline::read_skin(bank_, "f26");
+  std::size_t unmapped = 0;
+  for (std::size_t i = 0; i < skin.size(); ++i)
+    if (!skin[i].mapped()) {
+      ++unmapped;
+      EXPECT_EQ(out.vertices[i], scan.vertices[i]) << "vertex " << i;
+    }
+  EXPECT_GT(unmapped, 0u);
+}
+
+TEST_F(Pipeline, CropDropsTheOutsideOfATwoStageSubject) {
+  pipeline::ReconstituteOptions o;
+  o.bank = bank_;
+  o.skin = "m56";
+  Mesh follow, crop;
+  const auto f = pipeline::reconstitute_to_mesh(o, follow);
+  o.outside = pipeline::Outside::Crop;
+  const auto c = pipeline::reconstitute_to_mesh(o, crop);
+  EXPECT_EQ(f.stages, 2);
+  EXPECT_EQ(f.vertices_dropped, 0u);
+  EXPECT_GT(c.vertices_dropped, 0u);
+  EXPECT_EQ(crop.vertices.size() + c.vertices_dropped, follow.vertices.size());
+  for (const Tri& t : crop.faces)
+    for (std::uint32_t i : t) ASSERT_LT(i, crop.vertices.size());
+}
+
+TEST_F(Pipeline, ExaggerationWarnsThroughTheProgressWhenTheBaseIntersectsItself) {
+  pipeline::ReconstituteOptions o;
+  o.bank = bank_;
+  o.skin = "f26";
+  o.exaggeration.factor = 8;
+  RecordingProgress progress;
+  Mesh out;
+  const auto r = pipeline::reconstitute_to_mesh(o, out, progress);
+  ASSERT_TRUE(r.exaggeration.checked);
+  ASSERT_FALSE(r.exaggeration.safe.requested_ok);  // a factor of 8 folds the face
+  ASSERT_EQ(progress.warnings.size(), 1u);
+  EXPECT_NE(progress.warnings.front().find("the largest factor that does not is"), std::string::npos);
+}
+
+TEST_F(Pipeline, VerifyRoundTripsEverySubject) {
+  const pipeline::VerifyResult v = pipeline::verify(bank_);
+  EXPECT_TRUE(v.report.ok());
+  EXPECT_EQ(v.reconstituted, 2u);
+}
+
+TEST_F(Pipeline, CenterOfOneSubjectIsItsNormalizedBase) {
+  pipeline::CenterOptions o;
+  o.bank = bank_;
+  o.output = dir_->path() / "center.ply";
+  o.subjects = {"f26"};
+  o.frame = "f26";
+  const pipeline::CenterResult r = pipeline::center(o);
+  const Mesh base = pipeline::read_base(bank_, "f26");
+  EXPECT_EQ(r.vertices, base.vertices.size());
+  const Mesh written = stream::read_mesh(o.output);
+  ASSERT_EQ(written.vertices.size(), base.vertices.size());
+  for (std::size_t i = 0; i < base.vertices.size(); ++i)
+    ASSERT_LT(norm(written.vertices[i] - base.vertices[i]), 1e-4 * diagonal(base.vertices));
+}
+
+TEST_F(Pipeline, AugmentPutsASkinOnAFreshFit) {
+  pipeline::AugmentOptions o;
+  o.bank = bank_;
+  const pipeline::Augmenter augmenter(o);
+  pipeline::AugmentJob job;
+  job.input = testing::data_path("facefuns/m56.ply");
+  job.skins = {"f26"};
+  job.output = (dir_->path() / "aug_{skin}.ply").string();
+  const pipeline::AugmentResult follow = augmenter.run(job);
+  ASSERT_EQ(follow.outputs.size(), 1u);
+  EXPECT_EQ(follow.outputs[0], dir_->path() / "aug_f26.ply");
+  EXPECT_EQ(stream::read_mesh(follow.outputs[0]).vertices.size(), 30204u);
+
+  o.outside = pipeline::Outside::Crop;
+  const pipeline::Augmenter cropping(o);
+  job.output = (dir_->path() / "crop_{skin}.ply").string();
+  const pipeline::AugmentResult crop = cropping.run(job);
+  EXPECT_LT(stream::read_mesh(crop.outputs[0]).vertices.size(), 30204u);
+  EXPECT_LT(crop.triangles, follow.triangles);
+}
+
+TEST_F(Pipeline, AnUnknownSkinFailsBeforeTheFit) {
+  pipeline::AugmentOptions o;
+  o.bank = bank_;
+  const pipeline::Augmenter augmenter(o);
+  pipeline::AugmentJob job;
+  job.input = dir_->path() / "no-such-scan.ply";  // never opened: the skin is checked first
+  job.skins = {"nobody"};
+  job.output = (dir_->path() / "x.ply").string();
+  EXPECT_THROW(augmenter.run(job), StoreError);
+}
+
+TEST(PipelineOptions, BadOptionsFailWithTheCommandLinesMessages) {
+  try {
+    pipeline::parse_outside("inside");
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_STREQ(e.what(), "--outside must be follow or crop, not 'inside'");
+  }
+  EXPECT_THROW(pipeline::parse_kernel("gaussian"), InvalidInput);
+  EXPECT_THROW(pipeline::parse_projection("spherical"), InvalidInput);
+  pipeline::ReconstituteOptions r;  // no skin
+  EXPECT_THROW(pipeline::reconstitute_to_mesh(r, *std::make_unique<Mesh>()), InvalidInput);
+  testing::TempDir dir;
+  pipeline::AddOptions a;
+  a.bank = dir / "bank.h5";
+  a.scan = testing::data_path("facefuns/f26.ply");
+  a.stages = 3;
+  EXPECT_THROW(pipeline::add(a), InvalidInput);
+  a.stages = 1;
+  a.fit.up = "sideways";
+  EXPECT_THROW(pipeline::add(a), InvalidInput);
+  EXPECT_FALSE(std::filesystem::exists(a.bank));  // nothing created
+}
+
+TEST(TemplateFiles, GivenFilesWinAndAMissingOneIsNamed) {
+  const std::filesystem::path mesh = testing::data_path(pipeline::kTemplateMeshName);
+  const pipeline::TemplateFiles t = pipeline::find_template(mesh);
+  EXPECT_EQ(t.mesh, mesh);
+  EXPECT_EQ(t.landmarks, mesh.parent_path() / pipeline::kTemplateLandmarksName);
+  try {
+    pipeline::find_template(mesh, std::filesystem::path("/nonexistent/landmarks.csv"));
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/landmarks.csv"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--template-landmarks"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TemplateFiles, EnvironmentComesBeforeTheBuildDefault) {
+  testing::TempDir dir;
+  const std::filesystem::path copy = dir / "my_template.obj";
+  std::filesystem::copy_file(testing::data_path(pipeline::kTemplateMeshName), copy);
+  std::filesystem::copy_file(testing::data_path(pipeline::kTemplateLandmarksName), dir / pipeline::kTemplateLandmarksName);
+  ::setenv("SKINBANK_TEMPLATE", copy.c_str(), 1);
+  const pipeline::TemplateFiles t = pipeline::find_template();
+  EXPECT_EQ(t.mesh, copy);
+  ::setenv("SKINBANK_TEMPLATE", (dir / "missing.obj").c_str(), 1);
+  try {
+    pipeline::find_template();
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.obj"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("SKINBANK_TEMPLATE"), std::string::npos) << e.what();
+  }
+  ::unsetenv("SKINBANK_TEMPLATE");
+  // A data folder without the template: the search goes on to the installation and the source tree.
+  const char* old = std::getenv("SKINBANK_DATA");
+  const std::string saved = old ? old : "";
+  ::setenv("SKINBANK_DATA", (dir / "empty").c_str(), 1);
+  const std::vector<std::filesystem::path> path = pipeline::template_search_path();
+  ASSERT_FALSE(path.empty());
+  EXPECT_EQ(path.front(), dir / "empty");
+  if (old) ::setenv("SKINBANK_DATA", saved.c_str(), 1); else ::unsetenv("SKINBANK_DATA");
+}
+
+}  // namespace
+}  // namespace skinbank

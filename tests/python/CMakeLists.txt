@@ -1,0 +1,16 @@
+# The Python module under pytest (Debian's python3-pytest), with the module's build folder first on
+# the path. Under the sanitizers the module and the libraries in it are instrumented, so the
+# uninstrumented interpreter runs with the ASan runtime preloaded (it must come first) and without
+# leak checking (the interpreter keeps its own objects to the end).
+if(TARGET skinbank_python)
+  set(env "PYTHONPATH=$<TARGET_FILE_DIR:skinbank_python>" "SKINBANK_EXE=$<TARGET_FILE:skinbank>"
+          "PYTHONDONTWRITEBYTECODE=1" "SKINBANK_DEFAULT_DATA=${SKINBANK_DEFAULT_DATA}")
+  if(SKINBANK_SANITIZE)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE asan_runtime
+                    OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND env "LD_PRELOAD=${asan_runtime}" "ASAN_OPTIONS=detect_leaks=0:detect_stack_use_after_return=1")
+  endif()
+  add_test(NAME python_module_test
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(python_module_test PROPERTIES ENVIRONMENT "${env}" LABELS e2e TIMEOUT 600)
+endif()
