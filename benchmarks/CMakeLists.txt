@@ -19,13 +19,13 @@ if(benchmark_FOUND)
   target_compile_definitions(skinbank_microbenchmarks PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
 endif()
 
-# The evidence figures of complete reconstruction (issue 4): counts, errors, worst edge ratio.
+# The evidence figures of complete reconstruction: counts, errors, worst edge ratio.
 add_executable(reconstruction_check reconstruction_check.cpp)
 target_link_libraries(reconstruction_check PRIVATE skinbank_store skinbank_stream nlohmann_json::nlohmann_json)
-# The numbers of a resolution augmentation of a degraded face against its clean face (issue 5).
+# The numbers of a resolution augmentation of a degraded face against its clean face.
 add_executable(augment_report augment_report.cpp)
 target_link_libraries(augment_report PRIVATE skinbank_generators skinbank_compute skinbank_stream CLI11::CLI11)
-# What a low-quality scan's ripples, spikes and holes leave in the base model (issue 5 part 1).
+# What a low-quality scan's ripples, spikes and holes leave in the base model.
 add_executable(fit_robustness fit_robustness.cpp)
 target_link_libraries(fit_robustness PRIVATE skinbank_generators skinbank_compute skinbank_stream CLI11::CLI11)
 target_compile_definitions(fit_robustness PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")

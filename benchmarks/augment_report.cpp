@@ -1,4 +1,4 @@
-// augment_report: the numbers of a resolution augmentation of a degraded face (issue 5, paper 002),
+// augment_report: the numbers of a resolution augmentation of a degraded face (paper 002),
 // measured against the clean face the degraded scan was made from:
 // - the augmented output's triangle count;
 // - the base model's distance to the clean face (base vertices to the clean surface, RMS / 95th

@@ -1,4 +1,4 @@
-// fit_robustness: how much of a low-quality scan's defects reach the base model (issue 5 part 1).
+// fit_robustness: how much of a low-quality scan's defects reach the base model.
 // For each clean face: its landmarks (automatic, on the clean face) are kept fixed, the base is fitted
 // to the clean face and to copies degraded by degrade_scan with one defect at a time, and the bases are
 // compared vertex by vertex along the clean base's normals, so the difference is what the refinement let

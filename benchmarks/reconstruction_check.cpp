@@ -1,4 +1,4 @@
-// reconstruction_check: the evidence figures of complete reconstruction (issue 4) for one output.
+// reconstruction_check: the evidence figures of complete reconstruction for one output.
 //
 //   reconstruction_check SCAN OUT BANK SUBJECT [SHAPE]
 //

@@ -72,13 +72,7 @@ void register_add(CLI::App& app) {
   cmd->add_option("scan", o->scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--id", o->id, "Subject id (default: the scan's file stem)");
   cmd->add_flag("--replace", o->replace, "Replace a subject with the same id");
-  cmd->add_option("--template", o->template_mesh,
-                  "Template mesh for a new bank (default: SKINBANK_TEMPLATE, SKINBANK_DATA, the installation's, "
-                  "the source tree's)")
-      ->check(CLI::ExistingFile);
-  cmd->add_option("--template-landmarks", o->template_landmarks,
-                  "Template feature points (name,vertex) (default: canonical_face_landmarks.csv beside the template)")
-      ->check(CLI::ExistingFile);
+  add_template_options(*cmd, o->template_mesh, o->template_landmarks, "Template mesh for a new bank");
   add_fit_options(*cmd, o->fit);
   cmd->add_option("--domain-levels", o->domain_levels, "Loop steps from base model to domain (2)")->check(CLI::Range(0, 4));
   cmd->add_option("--tolerance", o->mapping.candidate_tolerance,

@@ -24,12 +24,7 @@ void register_fit(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("fit", "Fit the template to a scan and write the base model");
   cmd->add_option("scan", o->fit.scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", o->output, "Base model mesh (.ply, .obj, .stl)")->required();
-  cmd->add_option("--template", o->template_mesh,
-                  "Template mesh (default: SKINBANK_TEMPLATE, SKINBANK_DATA, the installation's, the source tree's)")
-      ->check(CLI::ExistingFile);
-  cmd->add_option("--template-landmarks", o->template_landmarks,
-                  "Template feature points (name,vertex) (default: canonical_face_landmarks.csv beside the template)")
-      ->check(CLI::ExistingFile);
+  add_template_options(*cmd, o->template_mesh, o->template_landmarks, "Template mesh");
   add_fit_options(*cmd, o->fit);
   add_threads_option(*cmd, o->threads);
   cmd->add_flag("--json", o->json, "Print the summary as JSON");

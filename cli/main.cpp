@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "print") return run_print(argv);
   skinbank::pipeline::use_one_malloc_arena();
   CLI::App app{skinbank::cli::kAppDescription};
+  app.name("skinbank");
   app.set_version_flag("--version", SKINBANK_VERSION);
   app.require_subcommand(1);
   skinbank::cli::register_add(app);

@@ -8,6 +8,16 @@ void add_threads_option(CLI::App& cmd, int& threads) {
   cmd.add_option("--threads", threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
 }
 
+void add_template_options(CLI::App& cmd, std::optional<std::filesystem::path>& mesh,
+                          std::optional<std::filesystem::path>& landmarks, const std::string& what) {
+  cmd.add_option("--template", mesh,
+                 what + " (default: SKINBANK_TEMPLATE, SKINBANK_DATA, the installation's, the source tree's)")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--template-landmarks", landmarks,
+                 "Template feature points (name,vertex) (default: canonical_face_landmarks.csv beside the template)")
+      ->check(CLI::ExistingFile);
+}
+
 void add_fit_options(CLI::App& cmd, pipeline::FitJobOptions& o) {
   cmd.add_option("--landmarks", o.landmarks, "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
       ->check(CLI::ExistingFile);

@@ -2,6 +2,8 @@
 // Command-line options shared by several commands, filled straight into the pipeline's options.
 #include <CLI/CLI.hpp>
 
+#include <filesystem>
+#include <optional>
 #include <string>
 
 #include "pipeline/exaggeration.h"
@@ -12,6 +14,11 @@ namespace skinbank::cli {
 
 //! Adds --threads N to a subcommand (0 or absent = all cores).
 void add_threads_option(CLI::App& cmd, int& threads);
+
+//! --template and --template-landmarks (absent: found by pipeline::find_template). `what` says what the
+//! template is for ("Template mesh", "Template mesh for a new bank").
+void add_template_options(CLI::App& cmd, std::optional<std::filesystem::path>& mesh,
+                          std::optional<std::filesystem::path>& landmarks, const std::string& what);
 
 //! Adds the fitting options (--landmarks, --landmarks-out, --up, --front, --projection,
 //! --max-projection, --proxy-triangles, --normal-agreement, --footprint) to a subcommand.

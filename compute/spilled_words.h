@@ -7,7 +7,7 @@
 // most 2 MiB is cached whole, in as much memory as it takes.
 //
 // Its user is the out-of-core vertex clustering (vertex_clustering.h), whose per-vertex words
-// (8 bytes per scan vertex) were the one scan-sized allocation of `skinbank add` (issue 3: 69 MiB of
+// (8 bytes per scan vertex) were the one scan-sized allocation of `skinbank add` (69 MiB of
 // a 140 MiB peak on a 17M-triangle scan). Random reads there follow a scan's triangles, which refer to
 // vertices in locally coherent runs: on the 4M-triangle benchmark input a 2 MiB cache misses 0.3% of
 // the reads. An incoherent file (triangles in random order) is still correct, only slower.

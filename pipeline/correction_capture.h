@@ -1,5 +1,5 @@
 #pragma once
-// The capture half of detail correction (issue 4; paper 000 section 7.3, paper 002 section 2.3.1):
+// The capture half of detail correction (paper 000 section 7.3, paper 002 section 2.3.1):
 // while `add` streams the scan, collect the unmapped vertices, group them into clusters through the
 // scan's faces, then find their mapped spatial neighbours in one more streaming pass and store those
 // neighbours' original positions and tuples as the RBF centers reconstitution trains on.

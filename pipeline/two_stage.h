@@ -1,5 +1,5 @@
 #pragma once
-// Two-stage parameterization (paper 000 sections 4, 5.4, 5.5, 7.2, 7.3; issue 4): the scan is
+// Two-stage parameterization (paper 000 sections 4, 5.4, 5.5, 7.2, 7.3): the scan is
 // parameterized on the (subdivided) simplified model, and the simplified model on the base model's
 // domain. Points of the simplified model that cannot be parameterized are captured statically and
 // placed by detail correction at reconstitution, so the simplified model always comes back whole.

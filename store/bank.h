@@ -69,7 +69,7 @@ struct SubjectHeader {
   std::vector<Tri> base_faces;
 };
 
-//! What reconstitution needs to place the unmapped vertices (issue 4: detail correction and the scan
+//! What reconstitution needs to place the unmapped vertices (detail correction and the scan
 //! parts outside the template). Stored whole under /subjects/<id>/correction (docs/bank-format.md);
 //! a subject written before it existed has none and reconstitutes as before.
 struct CorrectionRecord {
@@ -97,7 +97,7 @@ enum class CorrectionRows {
   Deferred,  //!< left empty: read them in ranges with read_correction_rows()
 };
 
-//! Two-stage parameterization (paper 000 sections 4, 5.4-5.5; issue 4): the simplified model of the
+//! Two-stage parameterization (paper 000 sections 4, 5.4-5.5): the simplified model of the
 //! scan, its tuples on the base model's domain, and the detail correction of its points that could
 //! not be parameterized. The subject's skin/ tuples then refer to the simplified model's domain (the
 //! simplified model after `levels` Loop steps). Stored under /subjects/<id>/two_stage.
@@ -120,7 +120,7 @@ class SubjectWriter {
 
   //! Tuples for vertices [written, written + tuples.size()), in scan order. For each unmapped tuple
   //! pass its original position in unmapped_positions (same order as the unmapped tuples in this call).
-  //! Any piece size works; the writer buffers to whole 64K-row chunks.
+  //! Any piece size works; the writer buffers to whole chunks (docs/bank-format.md gives their size).
   //! \throw StoreError if the tuples appended so far would exceed the header's info.vertex_count, if
   //!        unmapped_positions.size() differs from the number of unmapped tuples in this call, or on
   //!        an HDF5 failure (the writer is then unusable; drop it).

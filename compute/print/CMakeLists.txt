@@ -1,4 +1,4 @@
-# skinbank_print: a scanned surface made into a closed, printable mesh (issue 7). OpenVDB is private:
+# skinbank_print: a scanned surface made into a closed, printable mesh. OpenVDB is private:
 # its headers appear only in printable_mesh.cpp.
 # skinbank_print_core: the parts without OpenVDB (print units, the printability check, relief height
 # maps), which other commands use too. Only what links skinbank_print loads libopenvdb, whose start-up

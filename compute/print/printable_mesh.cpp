@@ -23,7 +23,7 @@
 namespace skinbank::print {
 namespace {
 
-// Calibrated against /usr/bin/time -v on igea and the bunny (see the report of issue 7): bytes per
+// Calibrated against /usr/bin/time -v on igea and the bunny: bytes per
 // active voxel of the distance grid (value, leaf masks, partly filled leaves, the temporary grids of
 // meshToVolume), and per surface cell of the output (VolumeToMesh's point/sign trees and our mesh).
 constexpr double kBytesPerVoxel = 8.0;

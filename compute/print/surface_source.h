@@ -1,5 +1,5 @@
 #pragma once
-// A surface to print whose vertices are held and whose triangles are streamed (issue 7: large inputs
+// A surface to print whose vertices are held and whose triangles are streamed (large inputs
 // are voxelised chunk by chunk, never loaded whole). The vertices cost 12 bytes each; the triangles,
 // twice as many on a closed scan and the larger part of a mesh in memory, come from the source in
 // chunks, once per pass. A file reader rewinds for every pass; an in-memory mesh hands out slices.

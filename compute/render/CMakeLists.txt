@@ -1,4 +1,4 @@
-# Headless renderer (issue 6): Embree ray casting into RGBA images, text, colour maps, sheets.
+# Headless renderer: Embree ray casting into RGBA images, text, colour maps, sheets.
 # In-memory meshes only; the CLI reads files and writes PNGs.
 add_library(skinbank_render STATIC
   bitmap_font.cpp

@@ -1,5 +1,5 @@
 #pragma once
-// Headless ray-cast pictures of one mesh (issue 6): orthographic or perspective camera from a named
+// Headless ray-cast pictures of one mesh: orthographic or perspective camera from a named
 // view, framed on the mesh, Lambert + Blinn-Phong shading from interpolated area-weighted vertex
 // normals, back faces tinted, N x N stratified jittered samples per pixel, tiles in parallel (TBB).
 // Optional per-vertex heat map (viridis) with a colour bar, and landmarks drawn as named dots.

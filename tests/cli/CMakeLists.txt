@@ -7,7 +7,7 @@ skinbank_add_test(complete_reconstruction_test SOURCES complete_reconstruction_t
 target_compile_definitions(complete_reconstruction_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(complete_reconstruction_test skinbank)
 
-# augment, center, regions and steered exaggeration (issue 5); the low-quality input comes from the
+# augment, center, regions and steered exaggeration; the low-quality input comes from the
 # benchmark degrader.
 if(SKINBANK_BUILD_BENCHMARKS)
   skinbank_add_test(augment_test SOURCES augment_test.cpp

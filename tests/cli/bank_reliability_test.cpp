@@ -1,4 +1,4 @@
-// The bank under the command line, on real scans (issue 8, parts 3 to 6): `skinbank add` killed
+// The bank under the command line, on real scans: `skinbank add` killed
 // with SIGKILL anywhere in its run (plain and --replace), stopped by a full disk, or racing a second
 // writer and readers never damages the bank; flipped bytes are found by `verify`, which names the
 // subject and dataset, and make the commands that read them fail cleanly.
@@ -189,7 +189,7 @@ TEST_F(BankReliability, VerifyPassesOnASoundBank) {
   ASSERT_EQ(j.code, 0) << j.out;
   const auto report = nlohmann::json::parse(j.out);
   EXPECT_TRUE(report["ok"].get<bool>());
-  // The template's 4 datasets; per subject 8 of the core layout and 9 of its correction data (issue 4).
+  // The template's 4 datasets; per subject 8 of the core layout and 9 of its correction data.
   EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9));
 }
 

@@ -106,7 +106,7 @@ TEST_F(Pipeline, RoundTripReproducesEveryMappedIgeaVertex) {
       worst = std::max(worst, e);
       ++mapped;
     } else {
-      worst_unmapped = std::max(worst_unmapped, e);  // placed by detail correction (issue 4)
+      worst_unmapped = std::max(worst_unmapped, e);  // placed by detail correction
     }
   }
   EXPECT_EQ(mapped, skin.info().mapped_count);

@@ -169,7 +169,7 @@ TEST_F(Complete, ExaggerationAndTransferHaveNoHolesAndNoSpikes) {
 }
 
 TEST_F(Complete, SubjectWithoutCorrectionDataReconstitutesAsBefore) {
-  // A bank written before issue 4 has no correction group: unlink it in a copy.
+  // A bank written before correction data existed has no correction group: unlink it in a copy.
   const auto old = dir_->path() / "old.h5";
   std::filesystem::copy_file(bank_, old);
   {

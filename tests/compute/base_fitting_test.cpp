@@ -1,4 +1,4 @@
-// Base fitting on low-quality scans (issue 5 part 1): a real facefuns face degraded by the benchmark
+// Base fitting on low-quality scans: a real facefuns face degraded by the benchmark
 // degrader (benchmarks/scan_degradation.h) with one defect at a time, fitted with the clean face's
 // landmarks, so any difference between the two bases is what the refinement let through.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-# Fuzz harnesses (issue 8). Two ways to build them:
+# Fuzz harnesses. Two ways to build them:
 # - SKINBANK_FUZZ=ON (clang, build-fuzz/ made by scripts/fuzz): libFuzzer executables fuzz_<name>.
 # - the normal and sanitizer builds: replay_<name>, the same harness driven by replay_main.cpp over
 #   the seed corpus (made from the shared data by make_fuzz_seeds) and the committed findings in

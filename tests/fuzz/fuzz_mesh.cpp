@@ -3,7 +3,7 @@
 // expected answer to bad bytes; anything else escaping, a crash, a sanitizer report, a leak or an
 // allocation above libFuzzer's -malloc_limit_mb is a finding.
 //
-// Limits (issue 8, part 7): whatever the header says, a reader that opened the file must declare no
+// Limits: whatever the header says, a reader that opened the file must declare no
 // more vertices or face records than the file has bytes; read_mesh() allocates from those counts.
 #include <cstdint>
 #include <cstdio>

@@ -36,7 +36,7 @@ if [[ -n $python ]]; then
   module_dir=$(dirname "$(find "$prefix" -name 'skinbank*.so' | head -1)")
   LD_PRELOAD=${SKINBANK_ASAN_RUNTIME:-} PYTHONPATH=$module_dir "$python" -c "
 import skinbank, sys
-t = skinbank.find_template()
+t = str(skinbank.find_template())
 assert t.startswith('$prefix/share/skinbank/'), t
 v, f = skinbank.Bank('$work/bank.h5').reconstitute('f26')
 assert len(v) == 30204, len(v)

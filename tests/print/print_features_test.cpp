@@ -1,4 +1,4 @@
-// The smallest feature a print keeps (issue 7). A 12 x 6 mm relief carries ridges and grooves 0.2 mm
+// The smallest feature a print keeps. A 12 x 6 mm relief carries ridges and grooves 0.2 mm
 // high/deep of widths 0.05 to 0.8 mm; it is printed as a solid relief and as a 1.5 mm shell at a
 // 0.05 mm voxel, and the height of every feature is measured on the printed surface. The figures are
 // printed (they are the "smallest feature kept" of the closing report) and asserted:

@@ -1,4 +1,4 @@
-// skinbank render on a bank input (issue 6): a small real bank is made with `skinbank add` on a
+// skinbank render on a bank input: a small real bank is made with `skinbank add` on a
 // facefuns face, then its subject is drawn as base model and as mapping picture through the command.
 #include <gtest/gtest.h>
 #include <png.h>

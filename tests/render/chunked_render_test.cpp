@@ -1,4 +1,4 @@
-// Rendering a mesh from chunks of its triangles (issue 6: "a mesh too large for memory is rendered
+// Rendering a mesh from chunks of its triangles ("a mesh too large for memory is rendered
 // from its chunks"): the chunked picture must be the whole-mesh picture, on real data (the Stanford
 // bunny) and on a scene where occlusion crosses chunks.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// `skinbank render` on a real mesh file rendered from chunks (issue 6): forced with --chunk-triangles
+// `skinbank render` on a real mesh file rendered from chunks: forced with --chunk-triangles
 // or chosen by --max-memory, the picture equals the whole-mesh one; a budget too small is refused.
 #include <gtest/gtest.h>
 

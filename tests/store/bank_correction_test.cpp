@@ -1,4 +1,4 @@
-// The correction group of a subject (issue 4): written with the subject, read back exactly, absent
+// The correction group of a subject: written with the subject, read back exactly, absent
 // for subjects written without it, and checked against the subject on both sides.
 #include <gtest/gtest.h>
 

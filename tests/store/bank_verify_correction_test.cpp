@@ -1,4 +1,4 @@
-// store::verify_bank on the optional per-subject groups correction/ and two_stage/ (issues 4 and 8):
+// store::verify_bank on the optional per-subject groups correction/ and two_stage/:
 // a sound subject with them passes, every value-range and count check finds its damage behind valid
 // checksums (values rewritten through HDF5), naming the subject, the dataset and the problem, and a
 // two-stage subject's skin is checked against the simplified model's domain.

@@ -1,5 +1,5 @@
 // store::verify_bank: a sound bank passes; damage of every kind is reported, naming the subject and
-// the dataset hit; random byte flips anywhere never crash it (issue 8, parts 3 and 6).
+// the dataset hit; random byte flips anywhere never crash it.
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
