@@ -28,10 +28,10 @@ void run_add(const AddArgs& a) {
   const double n = double(info.vertex_count);
   if (a.json) {
     nlohmann::json j = {{"id", info.id},
-                        {"vertices", info.vertex_count},
-                        {"triangles", info.triangle_count},
-                        {"mapped", mapped},
-                        {"covered", covered},
+                        {"vertex_count", info.vertex_count},
+                        {"triangle_count", info.triangle_count},
+                        {"mapped_count", mapped},
+                        {"covered_count", covered},
                         {"mapped_fraction", double(mapped) / n},
                         {"mapped_fraction_of_covered", covered ? double(mapped) / double(covered) : 0.0},
                         {"fit_rms", info.fit_rms},

@@ -34,7 +34,7 @@ void register_list(CLI::App& app) {
         nlohmann::json j = nlohmann::json::array();
         for (const auto& id : ids) {
           const auto i = bank.info(id);
-          j.push_back({{"id", id}, {"vertices", i.vertex_count}, {"triangles", i.triangle_count},
+          j.push_back({{"id", id}, {"vertex_count", i.vertex_count}, {"triangle_count", i.triangle_count},
                        {"mapped_fraction", i.vertex_count ? double(i.mapped_count) / double(i.vertex_count) : 0.0},
                        {"source_file", i.source_file}});
         }

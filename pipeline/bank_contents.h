@@ -11,7 +11,8 @@
 
 namespace skinbank::pipeline {
 
-//! The subject's counts, fit, frame, parameters and provenance.
+//! The subject's counts, fit, frame, parameters and provenance; the keys are the bank's attribute names
+//! (docs/bank-format.md), the rotation of to_scan a 3 x 3 array of rows.
 nlohmann::json subject_json(const store::SubjectInfo& info);
 
 //! Subject ids, sorted. \throw StoreError when the bank cannot be opened.

@@ -59,13 +59,13 @@ TEST_F(Pipeline, ListAndInfoDescribeTheSubjects) {
   const auto j = nlohmann::json::parse(list.out);
   ASSERT_EQ(j.size(), 3u);
   EXPECT_EQ(j[1]["id"], "igea");
-  EXPECT_EQ(j[1]["vertices"], 134345);
-  EXPECT_EQ(j[1]["triangles"], 268686);
+  EXPECT_EQ(j[1]["vertex_count"], 134345);
+  EXPECT_EQ(j[1]["triangle_count"], 268686);
   const Outcome info = run("info " + q(bank_) + " f26 --json");
   ASSERT_EQ(info.code, 0) << info.out;
   const auto i = nlohmann::json::parse(info.out);
-  EXPECT_EQ(i["vertices"], 30204);
-  EXPECT_EQ(i["triangles"], 59697);
+  EXPECT_EQ(i["vertex_count"], 30204);
+  EXPECT_EQ(i["triangle_count"], 59697);
   EXPECT_EQ(i["source_file"], "f26.ply");
   EXPECT_EQ(i["source_hash"].get<std::string>().rfind("xxh3-64:", 0), 0u);
   EXPECT_GT(i["mapped_fraction_of_covered"].get<double>(), 0.9);

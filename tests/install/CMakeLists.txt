@@ -10,7 +10,9 @@ set(env "")
 if(SKINBANK_SANITIZE)
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE asan_runtime
                   OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so OUTPUT_VARIABLE cxx_runtime
+                  OUTPUT_STRIP_TRAILING_WHITESPACE)
   # Only the Python check needs the runtime preloaded; the executables carry their own.
-  set(env "SKINBANK_ASAN_RUNTIME=${asan_runtime}" "ASAN_OPTIONS=detect_leaks=0")
+  set(env "SKINBANK_ASAN_RUNTIME=${asan_runtime} ${cxx_runtime}" "ASAN_OPTIONS=detect_leaks=0")
 endif()
 set_tests_properties(install_test PROPERTIES LABELS e2e TIMEOUT 900 ENVIRONMENT "${env}")

@@ -91,7 +91,7 @@ TEST_F(Pipeline, AddReportsWhatItStored) {
   EXPECT_EQ(info.vertex_count - info.mapped_count, f26_->holes + f26_->outside);
   EXPECT_TRUE(f26_->automatic_landmarks);
   const auto j = pipeline::subject_json(bank_, "f26");
-  EXPECT_EQ(j["mapped"], info.mapped_count);
+  EXPECT_EQ(j["mapped_count"], info.mapped_count);
   EXPECT_EQ(pipeline::list_subjects(bank_), (std::vector<std::string>{"f26", "m56"}));
 }
 

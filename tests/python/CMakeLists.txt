@@ -1,14 +1,18 @@
 # The Python module under pytest (Debian's python3-pytest), with the module's build folder first on
 # the path. Under the sanitizers the module and the libraries in it are instrumented, so the
-# uninstrumented interpreter runs with the ASan runtime preloaded (it must come first) and without
-# leak checking (the interpreter keeps its own objects to the end).
+# uninstrumented interpreter runs with the ASan runtime preloaded (it must come first), with the C++
+# runtime preloaded after it (the interpreter does not link it, and ASan's exception interceptor must
+# find __cxa_throw when it starts) and without leak checking (the interpreter keeps its own objects to
+# the end).
 if(TARGET skinbank_python)
   set(env "PYTHONPATH=$<TARGET_FILE_DIR:skinbank_python>" "SKINBANK_EXE=$<TARGET_FILE:skinbank>"
           "PYTHONDONTWRITEBYTECODE=1" "SKINBANK_DEFAULT_DATA=${SKINBANK_DEFAULT_DATA}")
   if(SKINBANK_SANITIZE)
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE asan_runtime
                     OUTPUT_STRIP_TRAILING_WHITESPACE)
-    list(APPEND env "LD_PRELOAD=${asan_runtime}" "ASAN_OPTIONS=detect_leaks=0:detect_stack_use_after_return=1")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so OUTPUT_VARIABLE cxx_runtime
+                    OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND env "LD_PRELOAD=${asan_runtime} ${cxx_runtime}" "ASAN_OPTIONS=detect_leaks=0:detect_stack_use_after_return=1")
   endif()
   add_test(NAME python_module_test
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})

@@ -31,8 +31,8 @@ def bank(tmp_path_factory):
 def test_subjects_and_info(bank):
     assert bank.subjects() == ["f26", "m56"]
     info = bank.info("f26")
-    assert info["vertices"] == 30204
-    assert info["triangles"] == 59697
+    assert info["vertex_count"] == 30204
+    assert info["triangle_count"] == 59697
     assert info["source_file"] == "f26.ply"
     assert info["parameters"]["stages"] == 1
 
@@ -46,7 +46,7 @@ def test_base_and_skin_arrays(bank):
     assert skin.dtype.names == ("triangle", "u", "v", "d")
     assert len(skin) == 30204
     mapped = skin["triangle"] != 0xFFFFFFFF
-    assert mapped.sum() == bank.info("f26")["mapped"]
+    assert mapped.sum() == bank.info("f26")["mapped_count"]
 
 
 @pytest.mark.parametrize("args,kwargs", [
