@@ -36,12 +36,13 @@ class CountingWriter final : public stream::MeshWriter {
 //! Reconstitutes subject id on its own base model exactly as `skinbank reconstitute --skin id` does
 //! (one- or two-stage, unmapped vertices by detail correction when the subject has correction data,
 //! parts outside the template following the base), writing nothing. \throw on any read error.
-RoundTrip round_trip(const std::filesystem::path& bank, const std::string& id) {
+RoundTrip round_trip(const std::filesystem::path& bank, const std::string& id, Progress& progress) {
   ReconstituteOptions o;
   o.bank = bank;
   o.skin = id;
   RoundTrip r;
-  reconstitute(o, [&](std::uint64_t, std::uint64_t) { return std::make_unique<CountingWriter>(r); });
+  reconstitute(
+      o, [&](std::uint64_t, std::uint64_t) { return std::make_unique<CountingWriter>(r); }, progress);
   return r;
 }
 
@@ -67,8 +68,7 @@ VerifyResult verify(const std::filesystem::path& bank_path, Progress& progress) 
         const std::string object = "/subjects/" + id;
         try {
           const store::SubjectInfo info = bank.info(id);
-          progress.set_label("reconstituting " + id);
-          const RoundTrip r = round_trip(bank_path, id);
+          const RoundTrip r = round_trip(bank_path, id, progress);
           if (r.vertices != info.vertex_count || r.finite != info.vertex_count)
             report.problems.push_back({id, object,
                                        "reconstitutes " + std::to_string(r.finite) + " finite vertices, the scan had " +

@@ -15,3 +15,5 @@ target_link_libraries(skinbank_python PRIVATE skinbank_pipeline)
 set(SKINBANK_PYTHON_DIR ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages CACHE PATH
     "Where the Python module is installed, relative to the prefix")
 install(TARGETS skinbank_python LIBRARY DESTINATION ${SKINBANK_PYTHON_DIR})
+# The interpreter the module is built for, for the tests (tests/python, tests/install).
+set(SKINBANK_PYTHON_EXECUTABLE ${Python_EXECUTABLE} CACHE INTERNAL "Python interpreter of the module")

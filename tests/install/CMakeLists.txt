@@ -1,7 +1,7 @@
 # cmake --install into a prefix that is then moved, and a consumer project built against it.
 set(python_arg "")
 if(TARGET skinbank_python)
-  set(python_arg ${Python_EXECUTABLE})
+  set(python_arg ${SKINBANK_PYTHON_EXECUTABLE})
 endif()
 add_test(NAME install_test
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/consumer

@@ -15,6 +15,6 @@ if(TARGET skinbank_python)
     list(APPEND env "LD_PRELOAD=${asan_runtime} ${cxx_runtime}" "ASAN_OPTIONS=detect_leaks=0:detect_stack_use_after_return=1")
   endif()
   add_test(NAME python_module_test
-           COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})
+           COMMAND ${SKINBANK_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(python_module_test PROPERTIES ENVIRONMENT "${env}" LABELS e2e TIMEOUT 600)
 endif()
