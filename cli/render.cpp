@@ -32,6 +32,7 @@
 #include "compute/render/colormap.h"
 #include "compute/print/print_units.h"
 #include "compute/render/renderer.h"
+#include "pipeline/bank_contents.h"
 #include "pipeline/reconstitute.h"
 #include "store/bank.h"
 #include "stream/landmarks.h"
@@ -195,11 +196,11 @@ constexpr std::uint64_t render_bytes_per_triangle = 12 + 72;
 
 // Renders the mesh file behind `reader` from chunks of `chunk_triangles` triangles: the vertices and
 // their normals are held, the triangles are read twice (normals, then the chunks), each chunk's BVH
-// is built, traced for every view and dropped.
+// is built, traced for every view and dropped. Says how many chunks it took unless `quiet`.
 std::vector<render::Image> render_file_in_chunks(stream::MeshReader& reader, std::uint64_t chunk_triangles,
                                                  const std::function<void(const render::SceneVertices&,
                                                                           std::vector<render::RenderOptions>&)>& prepare,
-                                                 Progress& progress) {
+                                                 Progress& progress, bool quiet) {
   const std::string name = reader.info().path.filename().string();
   progress.set_label("reading " + name);
   auto mesh = std::make_shared<render::SceneVertices>(read_all_vertices(reader, &progress));
@@ -235,7 +236,8 @@ std::vector<render::Image> render_file_in_chunks(stream::MeshReader& reader, std
       throw FormatError(reader.info().path.string(), "the triangles changed between two reads of the file");
   };
   auto images = render::render_chunked(*mesh, source, options);
-  say("rendered " + name + " from " + std::to_string(chunks) + " chunk" + (chunks == 1 ? "" : "s") + " of up to " +
+  if (!quiet)
+    say("rendered " + name + " from " + std::to_string(chunks) + " chunk" + (chunks == 1 ? "" : "s") + " of up to " +
       std::to_string(chunk_triangles) + " triangles");
   return images;
 }
@@ -336,35 +338,27 @@ bool is_bank_file(const fs::path& path) {
   return in.read(head, sizeof head) && std::equal(head, head + 8, signature);
 }
 
-// Per-vertex heat values of a subject, read from its skin in chunks: the offset d (or |d|) with NaN
+// Per-vertex heat values of a subject, from its skin: the offset d (or |d|) with NaN
 // for unmapped vertices (the renderer draws NaN in the plain surface colour), or 1 = mapped /
 // 0 = unmapped.
-std::vector<float> subject_heat(store::SubjectReader& reader, BankWhat what, bool absolute) {
-  const std::uint64_t n = reader.info().vertex_count;
-  std::vector<float> values(n);
-  std::vector<SkinTuple> buffer;
-  for (std::uint64_t first = 0; first < n; first += chunk) {
-    buffer.resize(std::min<std::uint64_t>(chunk, n - first));
-    reader.read_skin(first, buffer);
-    for (std::size_t i = 0; i < buffer.size(); ++i) {
-      const SkinTuple& t = buffer[i];
-      float& v = values[first + i];
-      if (what == BankWhat::Mapping)
-        v = t.mapped() ? 1.f : 0.f;
-      else
-        v = !t.mapped() ? NAN : absolute ? std::abs(t.d) : t.d;
-    }
+std::vector<float> subject_heat(const fs::path& bank, const std::string& id, BankWhat what, bool absolute) {
+  const std::vector<SkinTuple> skin = pipeline::read_skin(bank, id);
+  std::vector<float> values(skin.size());
+  for (std::size_t i = 0; i < skin.size(); ++i) {
+    const SkinTuple& t = skin[i];
+    if (what == BankWhat::Mapping)
+      values[i] = t.mapped() ? 1.f : 0.f;
+    else
+      values[i] = !t.mapped() ? NAN : absolute ? std::abs(t.d) : t.d;
   }
   return values;
 }
 
 // The subject's base model (vertices in the scan frame, faces after base_loop_levels Loop steps).
-LoadedMesh subject_base(const store::SubjectReader& reader) {
-  LoadedMesh m;
-  m.vertices.reserve(reader.base_vertices().size() + 1);  // room for the Embree padding element
-  m.vertices = reader.base_vertices();
-  m.faces = reader.base_faces();
-  return m;
+LoadedMesh subject_base(const fs::path& bank, const std::string& id) {
+  Mesh m = pipeline::read_base(bank, id);
+  m.vertices.reserve(m.vertices.size() + 1);  // room for the Embree padding element
+  return {std::move(m.vertices), std::move(m.faces)};
 }
 
 // The scan as the bank holds it: every mapped vertex reconstituted from its skin tuple on the
@@ -517,8 +511,7 @@ void run_render(const RenderArgs& args) {
   std::vector<std::vector<float>> heat(sources.size());
   if (bank && what != BankWhat::Base && what != BankWhat::Scan) {
     for (std::size_t m = 0; m < sources.size(); ++m) {
-      store::SubjectReader reader = bank->open_subject(sources[m]);
-      heat[m] = subject_heat(reader, what, args.absolute);
+      heat[m] = subject_heat(args.meshes.front(), sources[m], what, args.absolute);
     }
     if (what == BankWhat::Mapping) {
       base.heat.min = 0.f;
@@ -632,13 +625,12 @@ void run_render(const RenderArgs& args) {
           [&](const render::SceneVertices& mesh, std::vector<render::RenderOptions>& options) {
             options = prepare(mesh.positions(), mesh.bounds());
           },
-          progress);
+          progress, args.json);
     } else {
       LoadedMesh loaded;
       if (bank) {
-        store::SubjectReader subject_reader = bank->open_subject(sources[m]);
-        subject = subject_reader.info();
-        loaded = what == BankWhat::Base ? subject_base(subject_reader)
+        subject = bank->info(sources[m]);
+        loaded = what == BankWhat::Base ? subject_base(args.meshes.front(), sources[m])
                                         : subject_scan(args.meshes.front(), sources[m], progress);
       } else {
         reader.reset();
