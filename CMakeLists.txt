@@ -64,6 +64,7 @@ add_subdirectory(store)
 add_subdirectory(compute)
 add_subdirectory(compute/render)
 add_subdirectory(compute/print)
+add_subdirectory(compute/landmarks)
 add_subdirectory(cli)
 
 enable_testing()

@@ -29,3 +29,9 @@ target_link_libraries(augment_report PRIVATE skinbank_generators skinbank_comput
 add_executable(fit_robustness fit_robustness.cpp)
 target_link_libraries(fit_robustness PRIVATE skinbank_generators skinbank_compute skinbank_stream CLI11::CLI11)
 target_compile_definitions(fit_robustness PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
+# How close the image landmarks come to the ICT-FaceKit identities' annotated points, and how long
+# finding them takes.
+add_executable(landmark_accuracy landmark_accuracy.cpp)
+target_link_libraries(landmark_accuracy PRIVATE skinbank_landmarks skinbank_stream CLI11::CLI11
+                                                nlohmann_json::nlohmann_json)
+target_compile_definitions(landmark_accuracy PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")

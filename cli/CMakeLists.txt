@@ -7,7 +7,7 @@ add_library(skinbank_cli_support STATIC
   two_stage.cpp
   exaggeration_job.cpp
 )
-target_link_libraries(skinbank_cli_support PUBLIC skinbank_compute skinbank_stream skinbank_store CLI11::CLI11
+target_link_libraries(skinbank_cli_support PUBLIC skinbank_compute skinbank_landmarks skinbank_stream skinbank_store CLI11::CLI11
                                                   nlohmann_json::nlohmann_json TBB::tbb)
 target_compile_definitions(skinbank_cli_support PUBLIC SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
 
@@ -21,6 +21,7 @@ add_executable(skinbank
   cmd_augment.cpp
   cmd_center.cpp
   cmd_verify.cpp
+  cmd_landmarks.cpp
 )
 target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print_core skinbank_render)
 

@@ -69,13 +69,20 @@ void run_add(AddOptions o) {
   if (o.id.empty()) o.id = o.scan.stem().string();
 
   // The bank's template wins when the bank exists; a new bank takes the given (or default) template.
+  // The bank is only read until the fit has passed its check: a refused scan leaves it as it was,
+  // byte for byte.
   store::TemplateRecord tmpl;
   std::optional<store::Bank> bank;
-  if (std::filesystem::exists(o.bank)) {
-    bank.emplace(store::Bank::open(o.bank, store::OpenMode::ReadWrite));
-    tmpl = bank->read_template();
-    if (bank->contains(o.id) && !o.replace)
+  std::optional<store::WriteLock> lock(store::WriteLock::acquire(o.bank));  // a second writer fails now
+  const bool existed = std::filesystem::exists(o.bank);
+  auto check_id = [&](const store::Bank& b) {
+    if (b.contains(o.id) && !o.replace)
       throw StoreError("subject '" + o.id + "' already exists in " + o.bank.string() + " (use --replace)");
+  };
+  if (existed) {
+    const store::Bank reading = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+    tmpl = reading.read_template();
+    check_id(reading);
   } else {
     tmpl = load_template(o.template_mesh, o.template_landmarks);
   }
@@ -85,6 +92,10 @@ void run_add(AddOptions o) {
   std::future<std::string> hashing = std::async(std::launch::async, [&] { return stream::hash_file(o.scan); });
   FitJobResult fit = run_fit(tmpl, *hierarchy, o.fit, &progress);
   const std::string hash = hashing.get();
+  if (existed) {
+    bank.emplace(store::Bank::open(o.bank, std::move(*lock)));
+    check_id(*bank);
+  }
 
   // Capture: the domain of the base model exactly as it is stored (floats), so reconstitution rebuilds
   // the same domain bit for bit.
@@ -112,7 +123,7 @@ void run_add(AddOptions o) {
   // A bank created by this run is removed again if the run fails: a failed first add leaves nothing.
   bool created = false;
   if (!bank) {
-    bank.emplace(store::Bank::create(o.bank, tmpl));
+    bank.emplace(store::Bank::create(o.bank, tmpl, std::move(*lock)));
     created = true;
   }
   struct RemoveOnFailure {
@@ -160,6 +171,8 @@ void run_add(AddOptions o) {
   }
   params["lengths_relative_to"] = "domain bounding-box diagonal";
   info.parameters_json = params.dump();
+  record_fit_check(fit, info);
+  header.landmarks = fit.landmarks;
   header.base_vertices = fit.fit.base;
   header.base_faces = std::move(base_faces);
   store::SubjectWriter writer = bank->begin_subject(header, o.replace);
@@ -288,13 +301,15 @@ void run_add(AddOptions o) {
                         {"fit_max", info.fit_max},
                         {"landmarks", fit.automatic ? "automatic" : "given"},
                         {"seconds", seconds}};
+    j.update(fit_check_json(fit));
     say(j.dump(2));
   } else {
     say("added '" + info.id + "' to " + o.bank.string() + ": " + std::to_string(info.vertex_count) + " vertices, " +
         std::to_string(info.triangle_count) + " triangles");
-    say("  landmarks: " + std::string(fit.automatic ? "automatic (ICP)" : "given") + ", fit RMS " +
-        format_number(info.fit_rms) + " / max " + format_number(info.fit_max) + " of the scan diagonal; base vertices refined " +
-        std::to_string(fit.fit.projected) + " of " + std::to_string(fit.fit.base.size()));
+    say("  " + describe_fit(fit));
+    say("  fit RMS " + format_number(info.fit_rms) + " / max " + format_number(info.fit_max) +
+        " of the scan diagonal; base vertices refined " + std::to_string(fit.fit.projected) + " of " +
+        std::to_string(fit.fit.base.size()));
     say("  mapped " + std::to_string(mapped) + " (" + format_number(100.0 * mapped / n) + "% of all, " +
         format_number(covered ? 100.0 * double(mapped) / double(covered) : 0.0) + "% of the " + std::to_string(covered) +
         " inside the " + (two ? "simplified model's" : "base's") + " coverage) in " + format_number(seconds, 3) + " s");

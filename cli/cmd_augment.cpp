@@ -53,6 +53,7 @@ struct JobResult {
   std::size_t refined = 0, kept = 0;
   std::vector<std::filesystem::path> outputs;
   std::string exaggeration_note;
+  std::string fit_line;  // how the landmarks were found and the fit judged (describe_fit)
 };
 
 std::filesystem::path expand(const std::string& pattern, const std::string& skin) {
@@ -92,6 +93,7 @@ JobResult run_job(const AugmentOptions& o, const store::Bank& bank, const store:
   const FitJobResult fit = run_fit(tmpl, hierarchy, fit_options, &progress);
   r.scan_triangles = fit.scan_triangles;
   r.fit_rms = fit.distances.rms / fit.scan_diagonal;
+  r.fit_line = describe_fit(fit);
   r.refined = fit.fit.projected;
   r.kept = fit.fit.kept;
   if (o.keep) stream::write_mesh(keep_path(job.output, "base", ".ply"), Mesh{fit.fit.base, hierarchy.base_faces()});
@@ -254,6 +256,7 @@ std::size_t run_augment(const AugmentOptions& o) {
         " of the scan diagonal, base vertices refined " + std::to_string(r.refined) + ", kept at the RBF position " +
         std::to_string(r.kept) + (r.exaggeration_note.empty() ? "" : "; " + r.exaggeration_note) + " in " +
         format_number(r.seconds, 3) + " s");
+    say("  " + r.fit_line);
     return 0;
   }
 

@@ -1,6 +1,7 @@
 // skinbank list / info: what a bank holds.
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -12,6 +13,24 @@
 
 namespace skinbank::cli {
 namespace {
+
+nlohmann::json number_or_null(double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); }
+
+// The fit-quality figure as list shows it: the number, "forced" when stored past a failed check, "-"
+// for subjects stored before it existed.
+std::string quality_text(const store::SubjectInfo& i) {
+  if (std::isnan(i.fit_quality)) return "-";
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(2) << i.fit_quality << (i.forced ? " forced" : "");
+  return s.str();
+}
+
+nlohmann::json landmarks_json(const store::LandmarkRecord& l) {
+  nlohmann::json points = nlohmann::json::object();
+  for (std::size_t k = 0; k < l.names.size(); ++k)
+    points[l.names[k]] = {l.positions[k].x, l.positions[k].y, l.positions[k].z};
+  return points;
+}
 
 nlohmann::json to_json(const store::SubjectInfo& i) {
   nlohmann::json params = nlohmann::json::parse(i.parameters_json.empty() ? "{}" : i.parameters_json, nullptr, false);
@@ -31,7 +50,13 @@ nlohmann::json to_json(const store::SubjectInfo& i) {
           {"to_scan", {{"scale", i.to_scan.scale}, {"rotation", i.to_scan.rotation}, {"translation", i.to_scan.translation}}},
           {"parameters", params},
           {"tool_version", i.tool_version},
-          {"created_utc", i.created_utc}};
+          {"created_utc", i.created_utc},
+          {"landmark_method", i.landmark_method.empty() ? nlohmann::json() : nlohmann::json(i.landmark_method)},
+          {"fit_quality", number_or_null(i.fit_quality)},
+          {"fit_coverage", number_or_null(i.fit_coverage)},
+          {"landmark_residual", number_or_null(i.landmark_residual)},
+          {"detection_score", number_or_null(i.detection_score)},
+          {"forced", i.forced}};
 }
 
 }  // namespace
@@ -58,22 +83,23 @@ void register_list(CLI::App& app) {
           const auto i = bank.info(id);
           j.push_back({{"id", id}, {"vertices", i.vertex_count}, {"triangles", i.triangle_count},
                        {"mapped_fraction", i.vertex_count ? double(i.mapped_count) / double(i.vertex_count) : 0.0},
-                       {"source_file", i.source_file}});
+                       {"fit_quality", number_or_null(i.fit_quality)}, {"forced", i.forced},
+                       {"landmark_method", i.landmark_method}, {"source_file", i.source_file}});
         }
         say(j.dump(2));
         return;
       }
       std::ostringstream s;
       s << std::left << std::setw(24) << "id" << std::right << std::setw(12) << "vertices" << std::setw(12)
-        << "triangles" << std::setw(9) << "mapped" << "  source";
+        << "triangles" << std::setw(9) << "mapped" << std::setw(16) << "fit quality" << "  source";
       say(s.str());
       for (const auto& id : ids) {
         const auto i = bank.info(id);
         std::ostringstream r;
         r << std::left << std::setw(24) << id << std::right << std::setw(12) << i.vertex_count << std::setw(12)
           << i.triangle_count << std::setw(8) << std::fixed << std::setprecision(2)
-          << (i.vertex_count ? 100.0 * double(i.mapped_count) / double(i.vertex_count) : 0.0) << "%  "
-          << i.source_file;
+          << (i.vertex_count ? 100.0 * double(i.mapped_count) / double(i.vertex_count) : 0.0) << "%"
+          << std::setw(16) << quality_text(i) << "  " << i.source_file;
         say(r.str());
       }
     });
@@ -98,7 +124,9 @@ void register_info(CLI::App& app) {
     const int rc = run_command("info", [&] {
       ThreadLimit limit(o->threads);
       const store::Bank bank = store::Bank::open(o->bank, store::OpenMode::ReadOnly);
-      const nlohmann::json j = to_json(bank.info(o->id));
+      nlohmann::json j = to_json(bank.info(o->id));
+      const store::LandmarkRecord landmarks = bank.landmarks(o->id);
+      j["landmarks"] = landmarks.names.empty() ? nlohmann::json() : landmarks_json(landmarks);
       if (o->json) {
         say(j.dump(2));
         return;

@@ -8,7 +8,9 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <iomanip>
 #include <set>
+#include <sstream>
 
 #include "cli/commands.h"
 #include "cli/common.h"
@@ -70,6 +72,7 @@ void run_verify(const Options& o) {
   // Round trip of every subject whose stored data passed (a damaged one would only repeat its
   // problems here).
   std::uint64_t reconstituted = 0;
+  std::vector<std::string> forced;  // subjects stored past a failed fit-quality check
   if (report.problems.empty() || std::all_of(report.problems.begin(), report.problems.end(),
                                              [](const store::VerifyProblem& p) { return !p.subject.empty(); })) {
     std::set<std::string> damaged;
@@ -81,6 +84,13 @@ void run_verify(const Options& o) {
         const std::string object = "/subjects/" + id;
         try {
           const store::SubjectInfo info = bank.info(id);
+          if (info.forced) {
+            std::ostringstream q;
+            q << std::setprecision(2) << info.fit_quality;
+            report.notes.push_back("subject '" + id + "' was stored with --force past a failed fit-quality check (fit quality " +
+                                   q.str() + "): its base model may not sit on the face");
+            forced.push_back(id);
+          }
           const RoundTrip r = round_trip(o.bank, id);
           if (r.vertices != info.vertex_count || r.finite != info.vertex_count)
             report.problems.push_back({id, object,
@@ -108,7 +118,8 @@ void run_verify(const Options& o) {
                        {"datasets_read", report.datasets},
                        {"bytes_read", report.bytes},
                        {"problems", problems},
-                       {"notes", report.notes}}
+                       {"notes", report.notes},
+                       {"forced", forced}}
             .dump(2));
   } else {
     for (const auto& p : report.problems) say(o.bank.string() + ": " + store::format_problem(p));

@@ -2,15 +2,117 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <future>
 #include <map>
 #include <memory>
 #include <set>
 
 #include "cli/read_ahead.h"
+#include "compute/landmarks/image_landmarks.h"
 #include "compute/vertex_clustering.h"
 #include "stream/mesh_reader.h"
 
 namespace skinbank::cli {
+namespace {
+
+std::optional<std::size_t> feature_index(const store::TemplateRecord& tmpl, std::string_view name) {
+  for (std::size_t i = 0; i < tmpl.landmark_names.size(); ++i)
+    if (tmpl.landmark_names[i] == name) return i;
+  return std::nullopt;
+}
+
+// The template's eye-to-mouth distance from its named feature points (the midpoint of the outer eye
+// corners to the midpoint of the mouth corners), or a fifth of its diagonal when it lacks them.
+double template_eye_mouth(const store::TemplateRecord& tmpl) {
+  const auto a = feature_index(tmpl, "eye_outer_right"), b = feature_index(tmpl, "eye_outer_left");
+  const auto c = feature_index(tmpl, "mouth_corner_right"), d = feature_index(tmpl, "mouth_corner_left");
+  if (a && b && c && d) {
+    const auto& v = tmpl.mesh.vertices;
+    const auto& at = tmpl.landmark_vertices;
+    return norm(Vec3d(v[at[*a]] + v[at[*b]]) * 0.5 - Vec3d(v[at[*c]] + v[at[*d]]) * 0.5);
+  }
+  Box3f box;
+  for (const Vec3f& p : tmpl.mesh.vertices) box.add(p);
+  return 0.2 * box.diagonal();
+}
+
+// The RMS distance of `points` from the template's feature vertices after the best similarity,
+// relative to the template's eye-mouth distance at that similarity's scale.
+double landmark_residual(const store::TemplateRecord& tmpl, const FeatureMatch& m) {
+  std::vector<Vec3d> from, to;
+  for (std::size_t i = 0; i < m.template_vertices.size(); ++i) {
+    from.push_back(Vec3d(tmpl.mesh.vertices[m.template_vertices[i]]));
+    to.push_back(Vec3d(m.scan_points[i]));
+  }
+  const SimilarityTransform t = fit_similarity(from, to);
+  double sum = 0;
+  for (std::size_t i = 0; i < from.size(); ++i) sum += squared_norm(t.apply(from[i]) - to[i]);
+  return std::sqrt(sum / double(from.size())) / (t.scale * template_eye_mouth(tmpl));
+}
+
+struct ImageFit {
+  FeatureMatch matches;
+  store::LandmarkRecord record;
+  double residual = 0, score = 0;
+  int views = 0;
+};
+
+// Feature points from pictures of the proxy: the points the 68 image points give directly, and the
+// rest from the template aligned onto those (similarity, then trimmed ICP while it agrees with them).
+std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh& proxy, const TriangleScene& scene,
+                                  const landmarks::FaceDetector& detector, const landmarks::ImageLandmarkOptions& lo,
+                                  int* views) {
+  const landmarks::TemplateReference reference =
+      landmarks::template_reference(tmpl.mesh, tmpl.landmark_names, tmpl.landmark_vertices, detector);
+  const landmarks::ImageLandmarks found =
+      landmarks::find_image_landmarks(proxy.vertices, proxy.faces, detector, &reference, lo);
+  *views = found.views;
+  if (!found.found) return std::nullopt;
+  ImageFit r;
+  r.score = found.score;
+  std::array<Vec3f, landmarks::kPoints> corrected;
+  for (int i = 0; i < landmarks::kPoints; ++i) corrected[std::size_t(i)] = reference.points[std::size_t(i)] + reference.offsets[std::size_t(i)];
+  landmarks::fit_points(corrected, found, &r.residual);
+
+  // The feature points the image points give, snapped to the surface.
+  std::vector<char> given(tmpl.landmark_names.size(), 0);
+  std::vector<Vec3f> position(tmpl.landmark_names.size());
+  std::vector<Vec3d> from, to;
+  for (const landmarks::ImageFeature& f : landmarks::image_features()) {
+    const auto k = feature_index(tmpl, f.name);
+    if (!k || !found.hit[std::size_t(f.first)] || !found.hit[std::size_t(f.second)]) continue;
+    const Vec3f p = (found.points[std::size_t(f.first)] + found.points[std::size_t(f.second)]) * 0.5f;
+    const ClosestPoint c = scene.closest_point(p, INFINITY);
+    position[*k] = c.found ? c.point : p;
+    given[*k] = 1;
+    from.push_back(Vec3d(tmpl.mesh.vertices[tmpl.landmark_vertices[*k]]));
+    to.push_back(Vec3d(position[*k]));
+  }
+  if (from.size() < 6) return std::nullopt;
+  const SimilarityTransform initial = fit_similarity(from, to);
+  // ICP may slide along a face whose outline the template does not share; it is kept only while it
+  // stays within a tenth of the eye-mouth distance of the image points.
+  AutoLandmarkOptions icp;
+  icp.icp_iterations = 20;
+  AutoLandmarks aligned = icp_landmarks(tmpl.mesh, tmpl.landmark_vertices, scene, initial, icp);
+  double drift = 0;
+  for (std::size_t i = 0; i < from.size(); ++i) drift += squared_norm(aligned.aligned.apply(from[i]) - to[i]);
+  drift = std::sqrt(drift / double(from.size())) / (initial.scale * template_eye_mouth(tmpl));
+  if (!(drift <= 0.1)) {
+    icp.icp_iterations = 0;
+    aligned = icp_landmarks(tmpl.mesh, tmpl.landmark_vertices, scene, initial, icp);
+  }
+  for (std::size_t k = 0; k < tmpl.landmark_names.size(); ++k) {
+    if (!given[k]) position[k] = aligned.points[k];
+    r.matches.template_vertices.push_back(tmpl.landmark_vertices[k]);
+    r.matches.scan_points.push_back(position[k]);
+  }
+  r.record.image_points.assign(found.points.begin(), found.points.end());
+  r.record.image_hit.assign(found.hit.begin(), found.hit.end());
+  return r;
+}
+
+}  // namespace
 
 std::filesystem::path default_data_dir() {
   if (const char* env = std::getenv("SKINBANK_DATA"); env && *env) return env;
@@ -45,6 +147,42 @@ Vec3f parse_axis(const std::string& text, const char* option) {
   throw InvalidInput(std::string(option) + ": '" + text + "' is not an axis (use +x, -y, z or x,y,z)");
 }
 
+std::string describe_fit(const FitJobResult& r) {
+  char text[320];
+  const FitCheck& c = r.check;
+  std::string method = r.landmark_method;
+  if (r.landmark_method == "image") {
+    std::snprintf(text, sizeof text, "image (detector score %.2f)", c.detection_score);
+    method = text;
+  } else if (r.landmark_method == "icp") {
+    method = "ICP from --up/--front (no face found)";
+  }
+  if (std::isnan(c.residual))
+    std::snprintf(text, sizeof text, "; fit quality %.2f (coverage %.2f)", c.quality, c.coverage);
+  else
+    std::snprintf(text, sizeof text, "; fit quality %.2f (coverage %.2f, landmark residual %.3f)", c.quality,
+                  c.coverage, c.residual);
+  std::string line = "landmarks: " + method + text;
+  if (r.forced) line += "; FORCED past the check: " + c.problem;
+  return line;
+}
+
+nlohmann::json fit_check_json(const FitJobResult& r) {
+  auto number = [](double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); };
+  return {{"landmark_method", r.landmark_method},     {"fit_quality", number(r.check.quality)},
+          {"fit_coverage", number(r.check.coverage)},  {"landmark_residual", number(r.check.residual)},
+          {"detection_score", number(r.check.detection_score)}, {"forced", r.forced}};
+}
+
+void record_fit_check(const FitJobResult& r, store::SubjectInfo& info) {
+  info.fit_quality = r.check.quality;
+  info.fit_coverage = r.check.coverage;
+  info.landmark_residual = r.check.residual;
+  info.detection_score = r.check.detection_score;
+  info.landmark_method = r.landmark_method;
+  info.forced = r.forced;
+}
+
 std::uint64_t auto_proxy_triangles(std::uint64_t triangles) {
   return std::clamp<std::uint64_t>(triangles / 8, 100'000, 250'000);
 }
@@ -52,9 +190,16 @@ std::uint64_t auto_proxy_triangles(std::uint64_t triangles) {
 void add_fit_options(CLI::App& cmd, FitJobOptions& o) {
   cmd.add_option("--landmarks", o.landmarks, "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
       ->check(CLI::ExistingFile);
-  cmd.add_option("--landmarks-out", o.landmarks_out, "Write the landmarks used as CSV (to check or correct them)");
-  cmd.add_option("--up", o.up, "Scan up axis for automatic landmarks (+y)");
-  cmd.add_option("--front", o.front, "Direction the scan's face looks to, for automatic landmarks (+z)");
+  cmd.add_option("--landmarks-out", o.landmarks_out,
+                 "Write the landmarks used, as MeshLab PickedPoints (.pp) or CSV (any other extension); "
+                 "--landmarks reads either back");
+  cmd.add_option("--up", o.up,
+                 "Hint for automatic landmarks: the scan's up axis (+x, -y, z or x,y,z); default: searched");
+  cmd.add_option("--front", o.front,
+                 "Hint for automatic landmarks: the direction the face looks to; default: searched");
+  cmd.add_flag("--force", o.force,
+               "Keep a fit that fails the fit-quality check (stored marked as forced); without a face found, "
+               "fit by ICP from --up/--front (+y, +z when not given)");
   cmd.add_option("--projection", o.projection, "Refinement: normal (along vertex normals) or cylindrical")
       ->check(CLI::IsMember({"normal", "cylindrical"}));
   cmd.add_option("--max-projection", o.fit.max_projection,
@@ -78,8 +223,14 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
                      Progress* progress) {
   FitJobResult r;
   o.fit.projection = o.projection == "cylindrical" ? Projection::Cylindrical : Projection::Normal;
-  o.auto_landmarks.up = parse_axis(o.up, "--up");
-  o.auto_landmarks.front = parse_axis(o.front, "--front");
+  landmarks::ImageLandmarkOptions image_options;
+  if (o.up) image_options.up = o.auto_landmarks.up = parse_axis(*o.up, "--up");
+  if (o.front) image_options.front = o.auto_landmarks.front = parse_axis(*o.front, "--front");
+  if (o.up && o.front && norm(cross(o.auto_landmarks.up, o.auto_landmarks.front)) < 1e-3f)
+    throw InvalidInput("--up and --front must not be parallel");
+  // The face model is large (about 100 MB): it loads while the scan is read.
+  std::future<landmarks::FaceDetector> detector;
+  if (!o.landmarks) detector = std::async(std::launch::async, [] { return landmarks::FaceDetector(); });
 
   // Refinement casts rays against a proxy of the scan, never the scan itself: one streaming pass gives
   // the bounds and counts, a second feeds the out-of-core vertex clustering (Lindstrom 2000). A scan of
@@ -142,8 +293,12 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
     for (const stream::NamedPoint& p : stream::read_landmarks(*o.landmarks)) {
       auto it = by_name.find(p.name);
       if (it == by_name.end())
+      {
+        std::string names;
+        for (const std::string& n : tmpl.landmark_names) names += (names.empty() ? "" : ", ") + n;
         throw InvalidInput(o.landmarks->string() + ": landmark '" + p.name +
-                           "' is not a feature point of the template (" + tmpl.source + ")");
+                           "' is not a feature point of the template (" + tmpl.source + "); its names are: " + names);
+      }
       matches.template_vertices.push_back(it->second);
       matches.scan_points.push_back(p.position);
       r.landmarks_used.push_back(p);
@@ -151,24 +306,81 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
     if (matches.template_vertices.size() < 6)
       throw InvalidInput(o.landmarks->string() + ": " + std::to_string(matches.template_vertices.size()) +
                          " landmarks match the template's feature points; at least 6 are needed");
+    r.landmark_method = "file";
+    r.check.residual = landmark_residual(tmpl, matches);
   } else {
-    if (progress) progress->set_label("estimating landmarks (ICP)");
-    const AutoLandmarks a = estimate_landmarks(tmpl.mesh, tmpl.landmark_vertices, proxy.vertices, scene, o.auto_landmarks);
     r.automatic = true;
-    matches.template_vertices = tmpl.landmark_vertices;
-    matches.scan_points = a.points;
-    for (std::size_t i = 0; i < a.points.size(); ++i) r.landmarks_used.push_back({tmpl.landmark_names[i], a.points[i]});
-    r.parameters["auto_landmarks"] = {{"icp_iterations", a.iterations}, {"icp_rms", a.icp_rms}};
+    if (progress) progress->set_label("finding the face (image landmarks)");
+    int views = 0;
+    const landmarks::FaceDetector face_detector = detector.get();
+    if (std::optional<ImageFit> image = image_fit(tmpl, proxy, scene, face_detector, image_options, &views)) {
+      r.landmark_method = "image";
+      matches = std::move(image->matches);
+      r.landmarks = std::move(image->record);
+      r.check.residual = image->residual;
+      r.check.detection_score = image->score;
+      r.parameters["image_landmarks"] = {{"views", views}, {"score", image->score}};
+    } else if (o.force) {
+      if (progress) progress->set_label("estimating landmarks (ICP)");
+      const AutoLandmarks a =
+          estimate_landmarks(tmpl.mesh, tmpl.landmark_vertices, proxy.vertices, scene, o.auto_landmarks);
+      r.landmark_method = "icp";
+      matches.template_vertices = tmpl.landmark_vertices;
+      matches.scan_points = a.points;
+      r.check.residual = NAN;  // ICP's points are the template's own, moved: no evidence of a face
+      r.check.problem = "no face found in " + std::to_string(views) + " pictures of the scan";
+      r.parameters["auto_landmarks"] = {{"icp_iterations", a.iterations}, {"icp_rms", a.icp_rms}};
+    } else {
+      throw InvalidInput(o.scan.string() + ": no face found in " + std::to_string(views) +
+                         " pictures of the scan (every orientation" +
+                         std::string(o.up || o.front ? " the --up/--front hints allow" : "") +
+                         "): give its landmarks with --landmarks FILE (CSV name,x,y,z or MeshLab .pp; "
+                         "`skinbank landmarks` lists the names), or --force to fit by ICP from --up/--front");
+    }
+    for (std::size_t i = 0; i < matches.scan_points.size(); ++i)
+      r.landmarks_used.push_back({tmpl.landmark_names[i], matches.scan_points[i]});
   }
-  if (o.landmarks_out) stream::write_landmarks_csv(*o.landmarks_out, r.landmarks_used);
+  for (const stream::NamedPoint& p : r.landmarks_used) {
+    r.landmarks.names.push_back(p.name);
+    r.landmarks.positions.push_back(p.position);
+  }
+  if (o.landmarks_out) stream::write_landmarks(*o.landmarks_out, r.landmarks_used);
 
   if (progress) progress->set_label("fitting base model");
   r.fit = fit_base_model(tmpl.mesh, matches, hierarchy, scene, o.fit);
   r.distances = distances_to_scan(r.fit.base, scene);
 
+  // The fit-quality check: the base must lie on the scan, and the landmarks must have a face's
+  // proportions (a similarity cannot absorb a misplaced or mirrored point).
+  FitCheck& check = r.check;
+  check.coverage = r.fit.base.empty() ? 0 : double(r.fit.projected) / double(r.fit.base.size());
+  check.quality = std::isnan(check.residual) ? check.coverage
+                                             : std::min(check.coverage, 1 - check.residual / kResidualScale);
+  check.quality = std::max(check.quality, 0.0);
+  if (check.problem.empty() && check.quality < kMinFitQuality) {
+    char text[256];
+    if (check.coverage < kMinFitQuality)
+      std::snprintf(text, sizeof text, "fit quality %.2f < %.2f: only %.0f%% of the base model lies on the scan",
+                    check.quality, kMinFitQuality, 100 * check.coverage);
+    else
+      std::snprintf(text, sizeof text,
+                    "fit quality %.2f < %.2f: the landmarks are %.0f%% of the eye-mouth distance off a face's "
+                    "proportions",
+                    check.quality, kMinFitQuality, 100 * check.residual);
+    check.problem = text;
+  }
+  check.passed = check.problem.empty();
+  if (!check.passed) {
+    if (!o.force)
+      throw InvalidInput(o.scan.string() + ": the fit is not trustworthy (" + check.problem +
+                         "): check the scan, give its landmarks with --landmarks FILE, or --force to keep it");
+    r.forced = true;
+  }
+
   r.parameters["landmarks"] = o.landmarks ? o.landmarks->filename().string() : std::string("automatic");
-  r.parameters["up"] = o.up;
-  r.parameters["front"] = o.front;
+  r.parameters["landmark_method"] = r.landmark_method;
+  r.parameters["up"] = o.up.value_or("searched");
+  r.parameters["front"] = o.front.value_or("searched");
   r.parameters["projection"] = o.projection;
   r.parameters["max_projection"] = o.fit.max_projection;
   r.parameters["normal_agreement"] = o.fit.min_normal_agreement;

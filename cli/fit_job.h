@@ -24,11 +24,20 @@ std::filesystem::path default_data_dir();
 //! Reads a template mesh and its feature-point CSV. \throw FormatError / InvalidInput naming the file.
 store::TemplateRecord load_template(const std::filesystem::path& mesh, const std::filesystem::path& landmarks);
 
+//! The fit-quality gate: a fit passes when its quality is at least this, and, with image landmarks,
+//! a face was detected.
+constexpr double kMinFitQuality = 0.5;
+//! The landmark residual (relative to the eye-mouth distance) at which the quality falls to 0.
+constexpr double kResidualScale = 0.3;
+
 struct FitJobOptions {
   std::filesystem::path scan;
   std::optional<std::filesystem::path> landmarks;      //!< CSV or .pp; automatic when absent
-  std::optional<std::filesystem::path> landmarks_out;  //!< CSV of the landmarks used
-  std::string up = "+y", front = "+z";
+  std::optional<std::filesystem::path> landmarks_out;  //!< the landmarks used: .pp (MeshLab) or CSV
+  //! Hints for automatic landmarks: the scan's up axis and the direction its face looks to. Absent:
+  //! every orientation is searched.
+  std::optional<std::string> up, front;
+  bool force = false;  //!< keep a fit that fails the quality check (and fit by ICP when no face is found)
   std::string projection = "normal";
   int base_levels = 1;
   //! Triangles of the refinement proxy; 0: automatic (auto_proxy_triangles).
@@ -46,14 +55,28 @@ struct FitJobOptions {
 //! 250,000, 2.38e-4 with 134,000.
 std::uint64_t auto_proxy_triangles(std::uint64_t triangles);
 
-//! Adds the fitting options (--landmarks, --landmarks-out, --up, --front, --projection,
+//! Adds the fitting options (--landmarks, --landmarks-out, --up, --front, --force, --projection,
 //! --max-projection, --normal-agreement, --footprint) to a subcommand.
 void add_fit_options(CLI::App& cmd, FitJobOptions& o);
+
+//! How a fit was judged (store::SubjectInfo keeps the same figures).
+struct FitCheck {
+  double quality = 0;    //!< min(coverage, 1 - residual / kResidualScale)
+  double coverage = 0;   //!< fraction of base vertices refinement placed on the scan
+  double residual = 0;   //!< landmarks after the best similarity to the template's, / eye-mouth distance
+  double detection_score = NAN;  //!< image landmarks only
+  bool passed = false;
+  std::string problem;   //!< why it failed, a sentence fragment; empty when passed
+};
 
 struct FitJobResult {
   BaseFit fit;
   std::vector<stream::NamedPoint> landmarks_used;
   bool automatic = false;
+  std::string landmark_method;  //!< "image", "icp" or "file"
+  store::LandmarkRecord landmarks;  //!< what the bank keeps of them
+  FitCheck check;
+  bool forced = false;  //!< the check failed and --force kept the fit
   Box3f scan_box;
   double scan_diagonal = 0;
   FitDistances distances;  //!< base vertices to the scan's proxy (the scan itself when it is small)
@@ -63,11 +86,21 @@ struct FitJobResult {
   nlohmann::json parameters;  //!< every option, for the bank
 };
 
+//! One line on how the landmarks were found and how the fit was judged, e.g. "landmarks: image
+//! (detector score 2.1); fit quality 0.93 (coverage 0.97, landmark residual 0.04)".
+std::string describe_fit(const FitJobResult& r);
+//! The same figures for --json, keyed by the bank's attribute names.
+nlohmann::json fit_check_json(const FitJobResult& r);
+//! Copies the check's figures and the landmark method into a subject's attributes.
+void record_fit_check(const FitJobResult& r, store::SubjectInfo& info);
+
 //! Parses an axis such as "+y", "-z", "x" or "0,1,0". \throw InvalidInput.
 Vec3f parse_axis(const std::string& text, const char* option);
 
 //! Streams the scan twice (bounds and counts, then the clustering proxy), finds or reads its landmarks,
-//! fits the template against the proxy. Memory: O(8 bytes per scan vertex + proxy). \throw on bad input.
+//! fits the template against the proxy and checks the fit. Memory: O(8 bytes per scan vertex + proxy).
+//! \throw on bad input; InvalidInput naming the scan when no face is found or the fit fails its check
+//! (unless o.force).
 FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions o,
                      Progress* progress);
 

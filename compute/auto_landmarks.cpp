@@ -51,7 +51,14 @@ AutoLandmarks estimate_landmarks(const Mesh& template_mesh, std::span<const std:
     if (template_mesh.vertices[i].z > template_mesh.vertices[tip].z) tip = i;
   out.initial.translation = {0, 0, 0};
   out.initial.translation = front_point - out.initial.apply(Vec3d(template_mesh.vertices[tip]));
+  return icp_landmarks(template_mesh, feature_vertices, scan, out.initial, options);
+}
 
+AutoLandmarks icp_landmarks(const Mesh& template_mesh, std::span<const std::uint32_t> feature_vertices,
+                            const TriangleScene& scan, const SimilarityTransform& initial,
+                            const AutoLandmarkOptions& options) {
+  AutoLandmarks out;
+  out.initial = initial;
   // ICP over the template vertices.
   const std::size_t n = template_mesh.vertices.size();
   std::vector<Vec3d> src(n);

@@ -29,6 +29,14 @@ struct AutoLandmarks {
   int iterations = 0;
 };
 
+//! Trimmed similarity ICP of the template's vertices onto the scan from `initial`, then the scan points
+//! closest to the aligned feature vertices. `initial` is kept in AutoLandmarks::initial.
+//! \throw InvalidInput for a feature vertex out of range; SolverError when ICP degenerates.
+AutoLandmarks icp_landmarks(const Mesh& template_mesh, std::span<const std::uint32_t> feature_vertices,
+                            const TriangleScene& scan, const SimilarityTransform& initial,
+                            const AutoLandmarkOptions& options = {});
+
+//! The initial guess from the axes and bounds, then icp_landmarks().
 //! \param scan_vertices the scan's vertices (or a uniform subsample) for the bounds and the front point.
 //! \throw InvalidInput when up and front are parallel or zero, or the scan is empty; SolverError when ICP
 //!        degenerates.

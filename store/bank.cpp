@@ -545,6 +545,16 @@ void write_info(hid_t group, const SubjectInfo& info, const Where& where) {
   write_scalar_attribute<double>(group, "to_scan_scale", info.to_scan.scale, where);
   write_numeric_attribute<double>(group, "to_scan_rotation", info.to_scan.rotation.data(), {3, 3}, where);
   write_numeric_attribute<double>(group, "to_scan_translation", info.to_scan.translation.data(), {3}, where);
+  write_scalar_attribute<double>(group, "fit_quality", info.fit_quality, where);
+  write_scalar_attribute<double>(group, "fit_coverage", info.fit_coverage, where);
+  write_scalar_attribute<double>(group, "landmark_residual", info.landmark_residual, where);
+  write_scalar_attribute<double>(group, "detection_score", info.detection_score, where);
+  write_string_attribute(group, "landmark_method", info.landmark_method, where);
+  write_scalar_attribute<std::uint8_t>(group, "forced", info.forced ? 1 : 0, where);
+}
+
+bool has_attribute(hid_t obj, const char* name, const Where& where) {
+  return check_tri(H5Aexists(obj, name), where, "look up an attribute of") > 0;
 }
 
 SubjectInfo read_info(hid_t group, const Where& where) {
@@ -566,6 +576,15 @@ SubjectInfo read_info(hid_t group, const Where& where) {
   info.to_scan.scale = read_scalar_attribute<double>(group, "to_scan_scale", where);
   read_numeric_attribute<double>(group, "to_scan_rotation", info.to_scan.rotation.data(), 9, where);
   read_numeric_attribute<double>(group, "to_scan_translation", info.to_scan.translation.data(), 3, where);
+  // The fit-quality attributes are absent from subjects stored before they existed.
+  if (has_attribute(group, "fit_quality", where)) {
+    info.fit_quality = read_scalar_attribute<double>(group, "fit_quality", where);
+    info.fit_coverage = read_scalar_attribute<double>(group, "fit_coverage", where);
+    info.landmark_residual = read_scalar_attribute<double>(group, "landmark_residual", where);
+    info.detection_score = read_scalar_attribute<double>(group, "detection_score", where);
+    info.landmark_method = read_string_attribute(group, "landmark_method", where);
+    info.forced = read_scalar_attribute<std::uint8_t>(group, "forced", where) != 0;
+  }
   if (info.mapped_count > info.vertex_count || info.covered_count > info.vertex_count)
     throw StoreError(where.file + ": " + where.object +
                      " has mapped_count or covered_count above vertex_count (damaged bank)");
@@ -940,17 +959,41 @@ Bank::~Bank() = default;
 Bank::Bank(Bank&&) noexcept = default;
 Bank& Bank::operator=(Bank&&) noexcept = default;
 
+struct WriteLock::Impl {
+  WriterLock lock;
+  std::filesystem::path bank;
+};
+WriteLock::WriteLock(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+WriteLock::~WriteLock() = default;
+WriteLock::WriteLock(WriteLock&&) noexcept = default;
+WriteLock& WriteLock::operator=(WriteLock&&) noexcept = default;
+WriteLock WriteLock::acquire(const std::filesystem::path& bank) {
+  return WriteLock(std::make_unique<Impl>(Impl{WriterLock::acquire(bank), bank}));
+}
+
+
 Bank Bank::open(const std::filesystem::path& path, OpenMode mode) {
   return Bank(std::make_unique<Impl>(Impl{open_file(path, mode, WriterLock{})}));
 }
 
+Bank Bank::open(const std::filesystem::path& path, WriteLock lock) {
+  if (!lock.impl_ || lock.impl_->bank != path)
+    throw InvalidInput("bank " + path.string() + ": the write lock given was taken for another bank");
+  return Bank(std::make_unique<Impl>(Impl{open_file(path, OpenMode::ReadWrite, std::move(lock.impl_->lock))}));
+}
+
 Bank Bank::create(const std::filesystem::path& path, const TemplateRecord& tmpl) {
+  return create(path, tmpl, WriteLock::acquire(path));
+}
+
+Bank Bank::create(const std::filesystem::path& path, const TemplateRecord& tmpl, WriteLock write_lock) {
   silence_hdf5_errors();
   const std::string name = path.string();
   validate_template(tmpl, name);
   std::error_code ec;
-  if (std::filesystem::exists(path, ec)) throw StoreError("bank " + name + " already exists");
-  WriterLock lock = WriterLock::acquire(path);
+  if (!write_lock.impl_ || write_lock.impl_->bank != path)
+    throw InvalidInput("bank " + name + ": the write lock given was taken for another bank");
+  WriterLock lock = std::move(write_lock.impl_->lock);
   if (std::filesystem::exists(path, ec)) throw StoreError("bank " + name + " already exists");
 
   // Built under a temporary name and renamed into place, so a crash never leaves a half-made bank
@@ -1051,6 +1094,30 @@ bool Bank::contains(const std::string& id) const {
 }
 
 namespace {
+// --- landmarks -----------------------------------------------------------------------------------
+
+std::string landmark_problem(const LandmarkRecord& l) {
+  if (l.names.size() != l.positions.size())
+    return std::to_string(l.names.size()) + " names but " + std::to_string(l.positions.size()) + " positions";
+  for (std::size_t i = 0; i < l.positions.size(); ++i)
+    if (!is_finite(l.positions[i])) return "position of '" + l.names[i] + "' is not finite";
+  if (!l.image_points.empty() && l.image_points.size() != 68) return "the image points are not 68";
+  if (l.image_hit.size() != l.image_points.size()) return "the image points and their hit flags differ in count";
+  for (std::size_t i = 0; i < l.image_points.size(); ++i)
+    if (!is_finite(l.image_points[i]) || l.image_hit[i] > 1) return "image point " + std::to_string(i) + " is not valid";
+  return {};
+}
+
+void write_landmarks(hid_t subject, const LandmarkRecord& l, const Where& where) {
+  GroupHandle group = create_group(subject, "landmarks", where);
+  write_string_dataset(group.get(), "names", l.names, where);
+  write_whole<float>(group.get(), "positions", floats(l.positions), l.positions.size(), 3, where);
+  if (!l.image_points.empty()) {
+    write_whole<float>(group.get(), "image_points", floats(l.image_points), l.image_points.size(), 3, where);
+    write_whole<std::uint8_t>(group.get(), "image_hit", l.image_hit.data(), l.image_hit.size(), 1, where);
+  }
+}
+
 GroupHandle open_subject_group(const OpenBank& b, const std::string& id) {
   require_valid_id(id, b.name);
   const Where where = b.at(subject_path(id));
@@ -1072,6 +1139,25 @@ std::vector<Vec3f> Bank::base_vertices(const std::string& id) const {
   const OpenBank& b = *impl_->bank;
   GroupHandle group = open_subject_group(b, id);
   return read_whole<Vec3f, float>(group.get(), "base/vertices", 3, b.at(subject_path(id) + "/base/vertices"));
+}
+
+LandmarkRecord Bank::landmarks(const std::string& id) const {
+  LandmarkRecord l;
+  const OpenBank& b = *impl_->bank;
+  const std::string object = subject_path(id);
+  const auto at = [&](const char* name) { return b.at(object + "/landmarks" + name); };
+  GroupHandle subject = open_subject_group(b, id);
+  if (!link_exists(subject.get(), "landmarks", at(""))) return l;
+  GroupHandle group = open_group(subject.get(), "landmarks", at(""));
+  l.names = read_string_dataset(group.get(), "names", at("/names"));
+  l.positions = read_whole<Vec3f, float>(group.get(), "positions", 3, at("/positions"));
+  if (link_exists(group.get(), "image_points", at(""))) {
+    l.image_points = read_whole<Vec3f, float>(group.get(), "image_points", 3, at("/image_points"));
+    l.image_hit = read_whole<std::uint8_t, std::uint8_t>(group.get(), "image_hit", 1, at("/image_hit"));
+  }
+  if (const std::string problem = landmark_problem(l); !problem.empty())
+    throw StoreError(b.name + ": " + object + "/landmarks: " + problem + " (damaged bank)");
+  return l;
 }
 
 void Bank::remove(const std::string& id) {
@@ -1532,6 +1618,8 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
                        " vertices; the bank indexes scan vertices with uint32 (at most 4294967294)");
   check_finite(header.base_vertices, "base model of subject '" + info.id + "'");
   check_indices(header.base_faces, header.base_vertices.size(), "base model of subject '" + info.id + "'");
+  if (const std::string problem = landmark_problem(header.landmarks); !problem.empty())
+    throw InvalidInput("landmarks of subject '" + info.id + "': " + problem);
 
   auto w = std::make_unique<SubjectWriter::Impl>();
   w->bank = impl_->bank;
@@ -1555,6 +1643,7 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
     write_whole<std::uint32_t>(base.get(), "faces", indices(header.base_faces), header.base_faces.size(), 3,
                                at("base/faces"));
     base.reset();
+    if (!header.landmarks.names.empty()) write_landmarks(g, header.landmarks, at("landmarks"));
     create_group(g, "skin", at("skin"));
   create_group(g, "unmapped", at("unmapped"));
   auto buffers = std::make_shared<EncodeBuffers>();
@@ -1667,6 +1756,8 @@ SubjectReader Bank::open_subject(const std::string& id) const {
 const SubjectInfo& SubjectReader::info() const { return impl_->info; }
 const std::vector<Vec3f>& SubjectReader::base_vertices() const { return impl_->base_vertices; }
 const std::vector<Tri>& SubjectReader::base_faces() const { return impl_->base_faces; }
+
+
 std::uint64_t SubjectReader::unmapped_count() const { return impl_->unmapped_count; }
 
 void SubjectReader::read_skin(std::uint64_t first, std::span<SkinTuple> out) {

@@ -11,6 +11,7 @@
 // a StoreError whose message names the bank file, the object inside it and what failed. Objects are
 // not thread-safe; one Bank (and its writers/readers) per thread.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -59,6 +60,24 @@ struct SubjectInfo {
   std::string tool_version;
   std::string created_utc;       //!< ISO 8601
   Similarity to_scan;            //!< normalized frame -> scan frame
+  // How the fit was judged (docs/bank-format.md "Fit quality"). Subjects stored before these existed
+  // read NaN, "" and false.
+  double fit_quality = NAN;        //!< min(coverage, 1 - landmark_residual / 0.3); a fit passes at 0.5
+  double fit_coverage = NAN;       //!< fraction of base vertices refinement placed on the scan
+  double landmark_residual = NAN;  //!< landmarks after the best similarity to the template's, / eye-mouth
+  double detection_score = NAN;    //!< the face detector's score (image landmarks only)
+  std::string landmark_method;     //!< "image", "icp" or "file"
+  bool forced = false;             //!< stored with --force although the fit-quality check failed
+};
+
+//! The landmarks a subject was fitted with, in the scan frame (/subjects/<id>/landmarks).
+struct LandmarkRecord {
+  std::vector<std::string> names;  //!< template feature-point names
+  std::vector<Vec3f> positions;    //!< one per name
+  //! The 68 iBUG points found in pictures (image landmarks only; else empty), and per point 1 when
+  //! its ray met the scan.
+  std::vector<Vec3f> image_points;
+  std::vector<std::uint8_t> image_hit;
 };
 
 //! What add() writes, all but the streamed parts.
@@ -67,6 +86,7 @@ struct SubjectHeader {
   std::vector<Vec3f> base_vertices;  //!< base model in the scan frame; faces are the template's after
                                      //!< base_loop_levels Loop steps (stored too, for readers)
   std::vector<Tri> base_faces;
+  LandmarkRecord landmarks;  //!< stored when names is not empty
 };
 
 //! What reconstitution needs to place the unmapped vertices (issue 4: detail correction and the scan
@@ -190,6 +210,26 @@ class SubjectReader {
 
 enum class OpenMode { ReadOnly, ReadWrite };
 
+//! A bank's writer lock (<bank>.lock) taken on its own, before the bank is opened: a writer that
+//! works long before it writes (add fits the scan first) holds it from its start, while the bank's
+//! bytes stay as they were until it opens the bank to write. Given to Bank::open or Bank::create.
+class WriteLock {
+ public:
+  //! \throw StoreError "bank <path> is locked by pid N", or when the lock file cannot be made.
+  static WriteLock acquire(const std::filesystem::path& bank);
+  ~WriteLock();
+  WriteLock(WriteLock&&) noexcept;
+  WriteLock& operator=(WriteLock&&) noexcept;
+  WriteLock(const WriteLock&) = delete;
+  WriteLock& operator=(const WriteLock&) = delete;
+
+ private:
+  friend class Bank;
+  struct Impl;
+  explicit WriteLock(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
 //! An open bank file (RAII over the HDF5 file handle; not copyable).
 class Bank {
  public:
@@ -198,10 +238,14 @@ class Bank {
   //! \throw StoreError naming the file when it is missing, not HDF5, not a skinbank bank, of a newer
   //! layout version, or (ReadWrite) "bank <path> is locked by pid N".
   static Bank open(const std::filesystem::path& path, OpenMode mode);
+  //! Opens for writing with a lock taken before (WriteLock::acquire on the same path).
+  static Bank open(const std::filesystem::path& path, WriteLock lock);
   //! Creates a new bank holding the template (built under a temporary name and moved into place) and
   //! returns it open for writing. \throw StoreError if the file exists or is locked; InvalidInput if
   //! the template's faces or landmarks index missing vertices or it has non-finite vertices.
   static Bank create(const std::filesystem::path& path, const TemplateRecord& tmpl);
+  //! Creates with a lock taken before (WriteLock::acquire on the same path).
+  static Bank create(const std::filesystem::path& path, const TemplateRecord& tmpl, WriteLock lock);
   //! Opens for writing if the file exists, else creates it with tmpl.
   static Bank open_or_create(const std::filesystem::path& path, const TemplateRecord& tmpl);
 
@@ -217,6 +261,9 @@ class Bank {
   bool contains(const std::string& id) const;
   SubjectInfo info(const std::string& id) const;          //!< \throw StoreError if absent
   std::vector<Vec3f> base_vertices(const std::string& id) const;
+  //! The landmarks the subject was fitted with; empty for subjects stored before they were kept.
+  //! \throw StoreError when absent subject, or present but inconsistent.
+  LandmarkRecord landmarks(const std::string& id) const;
 
   //! Starts a new subject. \throw StoreError if the id exists and !replace, or the id is not a valid
   //! name ([A-Za-z0-9_.-]{1,128}). \throw InvalidInput when info.vertex_count >= 0xffffffff (scan

@@ -232,24 +232,27 @@ std::vector<NamedPoint> read_landmarks(const std::filesystem::path& path) {
   return ext == ".pp" ? read_picked_points(path) : read_landmarks_csv(path);
 }
 
-void write_landmarks_csv(const std::filesystem::path& path, const std::vector<NamedPoint>& points) {
-  std::string text = "name,x,y,z\n";
+namespace {
+
+// Names that both formats can carry: no separators, quotes or markup, no edge blanks, unique.
+void check_writable(const std::filesystem::path& path, const std::vector<NamedPoint>& points) {
   std::set<std::string> seen;
   for (const NamedPoint& p : points) {
-    if (p.name.empty() || p.name.find_first_of(",\n\r") != std::string::npos || p.name.front() == '#' ||
+    if (p.name.empty() || p.name.find_first_of(",\n\r\"'<>&") != std::string::npos || p.name.front() == '#' ||
         trim(p.name) != p.name)
-      throw InvalidInput(path.string() + ": landmark name '" + p.name + "' cannot be written as CSV");
+      throw InvalidInput(path.string() + ": landmark name '" + p.name + "' cannot be written");
     if (!seen.insert(p.name).second)
       throw InvalidInput(path.string() + ": duplicate landmark name '" + p.name + "'");
     if (!is_finite(p.position)) throw InvalidInput(path.string() + ": non-finite landmark '" + p.name + "'");
-    text += p.name;
-    for (float c : {p.position.x, p.position.y, p.position.z}) {
-      char buf[32];
-      text += ',';
-      text.append(buf, std::to_chars(buf, buf + sizeof buf, c).ptr);
-    }
-    text += '\n';
   }
+}
+
+std::string shortest(float c) {
+  char buf[32];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, c).ptr);
+}
+
+void write_text_file(const std::filesystem::path& path, const std::string& text) {
   const std::filesystem::path partial = path.string() + ".partial";
   {
     std::ofstream out(partial, std::ios::binary);
@@ -265,6 +268,35 @@ void write_landmarks_csv(const std::filesystem::path& path, const std::vector<Na
   std::error_code ec;
   std::filesystem::rename(partial, path, ec);
   if (ec) throw FormatError(path.string(), "cannot rename the finished file into place: " + ec.message());
+}
+
+}  // namespace
+
+void write_landmarks_csv(const std::filesystem::path& path, const std::vector<NamedPoint>& points) {
+  check_writable(path, points);
+  std::string text = "name,x,y,z\n";
+  for (const NamedPoint& p : points)
+    text += p.name + ',' + shortest(p.position.x) + ',' + shortest(p.position.y) + ',' + shortest(p.position.z) + '\n';
+  write_text_file(path, text);
+}
+
+void write_picked_points(const std::filesystem::path& path, const std::vector<NamedPoint>& points) {
+  check_writable(path, points);
+  std::string text = "<!DOCTYPE PickedPoints>\n<PickedPoints>\n";
+  for (const NamedPoint& p : points)
+    text += " <point x=\"" + shortest(p.position.x) + "\" y=\"" + shortest(p.position.y) + "\" z=\"" +
+            shortest(p.position.z) + "\" active=\"1\" name=\"" + p.name + "\"/>\n";
+  text += "</PickedPoints>\n";
+  write_text_file(path, text);
+}
+
+void write_landmarks(const std::filesystem::path& path, const std::vector<NamedPoint>& points) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".pp")
+    write_picked_points(path, points);
+  else
+    write_landmarks_csv(path, points);
 }
 
 }  // namespace skinbank::stream

@@ -29,7 +29,13 @@ std::vector<NamedVertex> read_template_landmarks(const std::filesystem::path& pa
 //! duplicate name.
 std::vector<NamedPoint> read_landmarks(const std::filesystem::path& path);
 
-//! Writes CSV `name,x,y,z` with a header line (full float precision).
+//! Writes CSV `name,x,y,z` with a header line (shortest exact float text), through a .partial file.
+//! \throw InvalidInput for a name either format cannot carry, a duplicate or a non-finite point;
+//! FormatError when the file cannot be written.
 void write_landmarks_csv(const std::filesystem::path& path, const std::vector<NamedPoint>& points);
+//! Writes MeshLab PickedPoints XML (every point active), which read_landmarks() reads back exactly.
+void write_picked_points(const std::filesystem::path& path, const std::vector<NamedPoint>& points);
+//! By extension, as read_landmarks() reads: .pp as PickedPoints, anything else as CSV.
+void write_landmarks(const std::filesystem::path& path, const std::vector<NamedPoint>& points);
 
 }  // namespace skinbank::stream

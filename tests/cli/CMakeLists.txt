@@ -25,3 +25,8 @@ skinbank_add_test(bank_reliability_test SOURCES bank_reliability_test.cpp
                   LIBS skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(bank_reliability_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(bank_reliability_test skinbank)
+# Automatic correspondence: image landmarks, the fit-quality gate, landmarks kept with the subject.
+skinbank_add_test(correspondence_test SOURCES correspondence_test.cpp
+                  LIBS skinbank_stream nlohmann_json::nlohmann_json LABELS e2e)
+target_compile_definitions(correspondence_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(correspondence_test skinbank)

@@ -190,7 +190,8 @@ TEST_F(BankReliability, VerifyPassesOnASoundBank) {
   const auto report = nlohmann::json::parse(j.out);
   EXPECT_TRUE(report["ok"].get<bool>());
   // The template's 4 datasets; per subject 8 of the core layout and 9 of its correction data (issue 4).
-  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9));
+  // Per subject 8 + 9 (correction/) + 4 (landmarks/).
+  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9 + 4));
 }
 
 TEST_F(BankReliability, VerifyChecksAndReconstitutesATwoStageSubjectOnItsSimplifiedModel) {
@@ -205,8 +206,8 @@ TEST_F(BankReliability, VerifyChecksAndReconstitutesATwoStageSubjectOnItsSimplif
   ASSERT_EQ(v.code, 0) << v.out;
   const auto report = nlohmann::json::parse(v.out);
   EXPECT_EQ(report["subjects_reconstituted"].get<int>(), 2);
-  // Per subject 8 + 9 (correction/); two_stage/ 4 + 9 (its correction/).
-  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9) + 4 + 9);
+  // Per subject 8 + 9 (correction/) + 4 (landmarks/); two_stage/ 4 + 9 (its correction/).
+  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9 + 4) + 4 + 9);
 }
 
 TEST_F(BankReliability, VerifyRoundTripAppliesTheDetailCorrectionAsReconstituteDoes) {

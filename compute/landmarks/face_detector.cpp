@@ -1,0 +1,123 @@
+#include "compute/landmarks/face_detector.h"
+
+#include <dlib/image_processing.h>
+#include <dlib/image_processing/frontal_face_detector.h>
+#include <dlib/image_transforms.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+
+#include "compute/core/errors.h"
+
+namespace skinbank::landmarks {
+
+std::filesystem::path default_shape_model() {
+  if (const char* env = std::getenv("SKINBANK_DLIB_MODEL"); env && *env) return env;
+  return "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
+}
+
+struct FaceDetector::Impl {
+  dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
+  dlib::shape_predictor predictor;
+};
+
+namespace {
+
+dlib::array2d<unsigned char> to_dlib(const GreyImage& image) {
+  if (image.width == 0 || image.height == 0 || image.pixels.size() != std::size_t(image.width) * image.height)
+    throw InvalidInput("face detection: the picture's size does not match its pixels");
+  dlib::array2d<unsigned char> out(image.height, image.width);
+  for (std::uint32_t r = 0; r < image.height; ++r)
+    std::copy_n(&image.pixels[std::size_t(r) * image.width], image.width, &out[r][0]);
+  return out;
+}
+
+}  // namespace
+
+FaceDetector::FaceDetector(const std::filesystem::path& shape_model) : impl_(std::make_unique<Impl>()) {
+  std::ifstream in(shape_model, std::ios::binary);
+  if (!in)
+    throw FormatError(shape_model.string(),
+                      "cannot open the dlib 68-point face model (Debian package libdlib-data; or set "
+                      "SKINBANK_DLIB_MODEL, or give --landmarks)");
+  try {
+    dlib::deserialize(impl_->predictor, in);
+  } catch (const std::exception& e) {
+    throw FormatError(shape_model.string(), std::string("not a dlib shape predictor: ") + e.what());
+  }
+  if (impl_->predictor.num_parts() != 68)
+    throw FormatError(shape_model.string(), "the shape model has " + std::to_string(impl_->predictor.num_parts()) +
+                                                " parts, not the 68 of the iBUG scheme");
+}
+
+FaceDetector::~FaceDetector() = default;
+FaceDetector::FaceDetector(FaceDetector&&) noexcept = default;
+FaceDetector& FaceDetector::operator=(FaceDetector&&) noexcept = default;
+
+std::vector<FaceDetection> FaceDetector::find_faces(const GreyImage& image, double threshold, int upsample) const {
+  dlib::array2d<unsigned char> img = to_dlib(image);
+  float scale = 1;
+  for (int i = 0; i < upsample; ++i) {
+    dlib::pyramid_up(img);
+    scale *= 2;
+  }
+  // The detector keeps scratch state while it scans: each call scans with its own copy.
+  dlib::frontal_face_detector detector = impl_->detector;
+  std::vector<dlib::rect_detection> found;
+  detector(img, found, threshold);
+  std::vector<FaceDetection> out;
+  for (const dlib::rect_detection& d : found) {
+    FaceDetection f;
+    f.score = d.detection_confidence;
+    f.filter = int(d.weight_index);
+    f.left = d.rect.left() / scale;
+    f.top = d.rect.top() / scale;
+    f.right = (d.rect.right() + 1) / scale;
+    f.bottom = (d.rect.bottom() + 1) / scale;
+    out.push_back(f);
+  }
+  std::sort(out.begin(), out.end(), [](const FaceDetection& a, const FaceDetection& b) { return a.score > b.score; });
+  return out;
+}
+
+FaceDetection FaceDetector::landmarks(const GreyImage& image, const FaceDetection& box) const {
+  if (image.width == 0 || image.height == 0 || image.pixels.size() != std::size_t(image.width) * image.height)
+    throw InvalidInput("face detection: the picture's size does not match its pixels");
+  if (!(box.right > box.left && box.bottom > box.top))
+    throw InvalidInput("face detection: the face box is empty");
+  // dlib returns whole pixels. The face and a margin of half its size around it are magnified
+  // kMagnify times (bilinear) first, so the points come back to a fraction of a pixel.
+  constexpr int kMagnify = 4;
+  const float margin = 0.5f * std::max(box.right - box.left, box.bottom - box.top);
+  const float x0 = std::floor(box.left - margin), y0 = std::floor(box.top - margin);
+  const long w = long(std::ceil(box.right + margin - x0)), h = long(std::ceil(box.bottom + margin - y0));
+  dlib::array2d<unsigned char> chip(h * kMagnify, w * kMagnify);
+  auto at = [&](long x, long y) -> float {
+    x = std::clamp<long>(x, 0, long(image.width) - 1);
+    y = std::clamp<long>(y, 0, long(image.height) - 1);
+    return image.pixels[std::size_t(y) * image.width + std::size_t(x)];
+  };
+  for (long r = 0; r < chip.nr(); ++r)
+    for (long c = 0; c < chip.nc(); ++c) {
+      // The centre of chip pixel (c, r), in the picture's pixel-index coordinates.
+      const float x = x0 + (float(c) + 0.5f) / kMagnify - 0.5f, y = y0 + (float(r) + 0.5f) / kMagnify - 0.5f;
+      const long xi = long(std::floor(x)), yi = long(std::floor(y));
+      const float fx = x - float(xi), fy = y - float(yi);
+      const float v = (1 - fy) * ((1 - fx) * at(xi, yi) + fx * at(xi + 1, yi)) +
+                      fy * ((1 - fx) * at(xi, yi + 1) + fx * at(xi + 1, yi + 1));
+      chip[r][c] = static_cast<unsigned char>(std::lround(v));
+    }
+  const dlib::drectangle rect((box.left - x0) * kMagnify, (box.top - y0) * kMagnify,
+                              (box.right - x0) * kMagnify - 1, (box.bottom - y0) * kMagnify - 1);
+  const dlib::full_object_detection shape = impl_->predictor(chip, rect);
+  FaceDetection out = box;
+  for (unsigned long i = 0; i < 68; ++i)
+    // A chip pixel index i covers picture [x0 + i / k, x0 + (i + 1) / k); its centre is the point.
+    out.points[i] = {x0 + (float(shape.part(i).x()) + 0.5f) / kMagnify,
+                     y0 + (float(shape.part(i).y()) + 0.5f) / kMagnify};
+  return out;
+}
+
+}  // namespace skinbank::landmarks

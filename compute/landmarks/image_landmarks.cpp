@@ -1,0 +1,468 @@
+#include "compute/landmarks/image_landmarks.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <atomic>
+#include <mutex>
+#include <string>
+#include <chrono>
+
+#include "compute/core/errors.h"
+#include "compute/render/render_scene.h"
+#include "compute/render/renderer.h"
+
+namespace skinbank::landmarks {
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+constexpr int kRolls = 8;  // in-plane turns of 45 degrees
+
+// An orthographic camera: picture pixel (px, py) (centre of pixel (c, r) at c + 0.5, r + 0.5) is the
+// ray through center + right * (px - size/2) * pixel + up * (size/2 - py) * pixel along forward. It is
+// the renderer's camera for a focus of radius pixel * size / 2 on a square picture.
+struct ViewCamera {
+  Vec3f right, up, forward, center;
+  float pixel = 0;
+  std::uint32_t size = 0;
+
+  Point2 project(const Vec3f& q) const {
+    const float h = 0.5f * float(size);
+    return {h + dot(q - center, right) / pixel, h - dot(q - center, up) / pixel};
+  }
+  Vec3f origin(Point2 p) const {
+    const float h = 0.5f * float(size);
+    return center + right * ((p.x - h) * pixel) + up * ((h - p.y) * pixel);
+  }
+};
+
+ViewCamera make_camera(const Vec3f& forward, const Vec3f& up_hint, const Vec3f& center, float radius,
+                       std::uint32_t size) {
+  ViewCamera c;
+  c.forward = normalized(forward);
+  Vec3f up = up_hint - c.forward * dot(up_hint, c.forward);
+  if (norm(up) < 1e-3f) up = std::abs(c.forward.y) > 0.9f ? Vec3f{0, 0, -1} : Vec3f{0, 1, 0};
+  c.right = normalized(cross(c.forward, normalized(up)));
+  c.up = cross(c.right, c.forward);
+  c.center = center;
+  c.size = size;
+  c.pixel = 2.f * radius / float(size);
+  return c;
+}
+
+GreyImage render_grey(const render::RenderScene& scene, const ViewCamera& cam) {
+  render::RenderOptions o;
+  o.width = o.height = cam.size;
+  o.samples = 2;
+  o.view.direction = cam.forward;
+  o.view.up = cam.up;
+  o.focus = render::Focus{cam.center, 0.5f * cam.pixel * float(cam.size)};
+  o.background = {0, 0, 0, 255};
+  o.surface = {210, 205, 200, 255};
+  o.back_face = {90, 90, 90, 255};  // holes look dark, as in a photograph
+  o.specular = 0.1f;
+  const render::Image rgba = render::render(scene, o);
+  GreyImage g;
+  g.width = rgba.width;
+  g.height = rgba.height;
+  g.pixels.resize(std::size_t(g.width) * g.height);
+  for (std::size_t i = 0; i < g.pixels.size(); ++i) {
+    const std::uint8_t* p = &rgba.rgba[4 * i];
+    g.pixels[i] = std::uint8_t((299 * p[0] + 587 * p[1] + 114 * p[2] + 500) / 1000);
+  }
+  return g;
+}
+
+// The picture turned by `roll` quarter-eighths of a turn about its centre: out(p) = in(source(p)).
+Point2 turned_source(Point2 p, int roll, std::uint32_t size) {
+  const float a = -float(roll) * kPi / 4.f, h = 0.5f * float(size);
+  const float x = p.x - h, y = p.y - h;
+  return {h + std::cos(a) * x - std::sin(a) * y, h + std::sin(a) * x + std::cos(a) * y};
+}
+
+GreyImage turned(const GreyImage& in, int roll) {
+  if (roll == 0) return in;
+  GreyImage out;
+  out.width = in.width;
+  out.height = in.height;
+  out.pixels.assign(in.pixels.size(), 0);
+  const std::uint32_t n = in.width;
+  for (std::uint32_t r = 0; r < n; ++r)
+    for (std::uint32_t c = 0; c < n; ++c) {
+      const Point2 s = turned_source({float(c) + 0.5f, float(r) + 0.5f}, roll, n);
+      const float x = s.x - 0.5f, y = s.y - 0.5f;
+      const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+      if (x0 < 0 || y0 < 0 || x0 + 1 >= int(n) || y0 + 1 >= int(n)) continue;
+      const float fx = x - float(x0), fy = y - float(y0);
+      const std::uint8_t* p = &in.pixels[std::size_t(y0) * n + std::size_t(x0)];
+      const float v = (1 - fy) * ((1 - fx) * p[0] + fx * p[1]) + fy * ((1 - fx) * p[n] + fx * p[n + 1]);
+      out.pixels[std::size_t(r) * n + c] = std::uint8_t(std::lround(v));
+    }
+  return out;
+}
+
+// Carries the points of a detection in a picture of `cam` (turned by `roll`) back to the surface.
+// A point may look into an opening (an eye or a mouth left open, a hole of the scan): its ray misses,
+// meets a back face seen through the opening, or meets a surface far behind the skin around it. It
+// then takes the nearest point around it in the picture that lies on that skin, which is the
+// opening's rim. "Far behind" is more than a twenty-fifth of the picture's width behind the nearest
+// surface within a sixtieth of the picture's width (about 9 and 4 mm in a close-up of a face).
+void back_project(const render::RenderScene& scene, const ViewCamera& cam, const FaceDetection& d, int roll,
+                  float depth, ImageLandmarks& out) {
+  const auto vertices = scene.vertices();
+  const auto faces = scene.faces();
+  // Depth along the view of the surface under p (front faces only), or infinity.
+  auto front_depth = [&](Point2 p) {
+    const Vec3f origin = cam.origin(p) - cam.forward * depth;
+    render::SurfaceHit hit;
+    if (!scene.intersect(origin, cam.forward, 0.f, 2.f * depth, hit)) return INFINITY;
+    const Tri& t = faces[hit.triangle];
+    const Vec3f n = cross(vertices[t[1]] - vertices[t[0]], vertices[t[2]] - vertices[t[0]]);
+    return dot(n, cam.forward) < 0 ? hit.t : INFINITY;
+  };
+  auto ring = [](Point2 p, float r, int k, int n) {
+    const float a = 2.f * kPi * float(k) / float(n);
+    return Point2{p.x + r * std::cos(a), p.y + r * std::sin(a)};
+  };
+  const float behind = float(cam.size) * cam.pixel / 25.f;
+  const float near_radius = std::max(2.f, float(cam.size) / 60.f);
+  const int rings = std::max(2, int(cam.size / 20));
+  for (int i = 0; i < kPoints; ++i) {
+    const Point2 p = turned_source(d.points[std::size_t(i)], roll, cam.size);
+    const float t0 = front_depth(p);
+    float skin = t0;
+    for (int k = 0; k < 16; ++k) skin = std::min(skin, front_depth(ring(p, near_radius, k, 16)));
+    Point2 at = p;
+    float t = t0;
+    if (!(t0 <= skin + behind)) {
+      t = INFINITY;
+      for (int r = 1; r <= rings && !std::isfinite(t); ++r)
+        for (int k = 0, n = 8 * r; k < n; ++k) {
+          const Point2 q = ring(p, float(r), k, n);
+          const float tq = front_depth(q);
+          if (tq <= skin + behind && tq < t) {
+            t = tq;
+            at = q;
+          }
+        }
+    }
+    out.hit[std::size_t(i)] = std::isfinite(t);
+    if (!std::isfinite(t)) {
+      out.points[std::size_t(i)] = cam.origin(at);
+      continue;
+    }
+    // The mean of the surface under a disc of one and a half pixels: where the surface turns away from
+    // the view (under the nose, at a lid), a point moved by a fraction of a pixel moves its single hit
+    // by much more; the mean follows it smoothly.
+    Vec3f sum = cam.origin(at) + cam.forward * (t - depth);
+    int n = 1;
+    for (int k = 0; k < 8; ++k) {
+      const Point2 q = ring(at, 1.5f, k, 8);
+      const float tq = front_depth(q);
+      if (tq <= skin + behind) {
+        sum += cam.origin(q) + cam.forward * (tq - depth);
+        ++n;
+      }
+    }
+    out.points[std::size_t(i)] = sum / float(n);
+  }
+}
+
+// The face's up in the scene for a detection in a picture turned by `roll`: the turned picture's up.
+Vec3f face_up(const ViewCamera& cam, int roll) {
+  const float a = float(roll) * kPi / 4.f;
+  return normalized(cam.up * std::cos(a) + cam.right * std::sin(a));
+}
+
+Vec3f unit(const Vec3d& v) { return Vec3f(normalized(v)); }
+
+// The scan's main surface: its connected pieces (by shared vertices) of at least a twentieth of the
+// largest one's area. Small separate parts (eyelashes, eyeballs, teeth of a model; floating noise of
+// a scan) are left out of the pictures: landmarks lie on the skin, and a lash line drawn over an eye
+// reads as a closed eye.
+std::vector<Tri> main_surface(std::span<const Vec3f> v, std::span<const Tri> faces) {
+  std::vector<std::uint32_t> parent(v.size());
+  for (std::uint32_t i = 0; i < parent.size(); ++i) parent[i] = i;
+  auto root = [&](std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (const Tri& t : faces)
+    for (int k = 1; k < 3; ++k) {
+      const std::uint32_t a = root(t[0]), b = root(t[std::size_t(k)]);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  std::vector<double> area(v.size(), 0.0);
+  for (const Tri& t : faces) area[root(t[0])] += 0.5 * norm(cross(Vec3d(v[t[1]] - v[t[0]]), Vec3d(v[t[2]] - v[t[0]])));
+  const double largest = *std::max_element(area.begin(), area.end());
+  std::vector<Tri> kept;
+  for (const Tri& t : faces)
+    if (area[root(t[0])] >= 0.05 * largest) kept.push_back(t);
+  return kept;
+}
+
+// The template's face box carried onto a close-up by the face's similarity.
+FaceDetection carried_box(const TemplateReference& reference, const SimilarityTransform& t, const ViewCamera& cam,
+                          const FaceDetection& detected) {
+  const Point2 a = cam.project(t.apply(reference.box[0])), b = cam.project(t.apply(reference.box[1]));
+  FaceDetection box = detected;
+  box.left = std::min(a.x, b.x);
+  box.right = std::max(a.x, b.x);
+  box.top = std::min(a.y, b.y);
+  box.bottom = std::max(a.y, b.y);
+  return box;
+}
+
+std::array<Vec3f, 2> box_corners(const ViewCamera& cam, const FaceDetection& f) {
+  return {cam.origin({f.left, f.top}), cam.origin({f.right, f.bottom})};
+}
+
+struct Candidate {
+  double score = -INFINITY;
+  int direction = -1, roll = 0;
+  FaceDetection box;
+};
+
+}  // namespace
+
+std::span<const ImageFeature> image_features() {
+  // dlib's points are numbered from the picture's left: 36-41 is the subject's right eye.
+  static constexpr ImageFeature table[] = {
+      {"glabella", 21, 22},          {"nasion", 27, 27},           {"nose_tip", 30, 30},
+      {"subnasale", 33, 33},
+      {"eye_outer_right", 36, 36},   {"eye_inner_right", 39, 39},  {"eye_upper_right", 37, 38},
+      {"eye_lower_right", 40, 41},   {"eye_inner_left", 42, 42},   {"eye_outer_left", 45, 45},
+      {"eye_upper_left", 43, 44},    {"eye_lower_left", 46, 47},   {"brow_outer_right", 17, 17},
+      {"brow_mid_right", 19, 19},    {"brow_inner_right", 21, 21}, {"brow_inner_left", 22, 22},
+      {"brow_mid_left", 24, 24},     {"brow_outer_left", 26, 26},  {"mouth_corner_right", 48, 48},
+      {"mouth_corner_left", 54, 54}, {"lip_upper_outer", 51, 51},  {"lip_upper_inner", 62, 62},
+      {"lip_lower_inner", 66, 66},   {"lip_lower_outer", 57, 57},
+  };
+  return table;
+}
+
+double eye_mouth_distance(std::span<const Vec3f> p) {
+  const Vec3f eyes = (p[36] + p[45]) * 0.5f, mouth = (p[48] + p[54]) * 0.5f;
+  return norm(eyes - mouth);
+}
+
+SimilarityTransform fit_points(std::span<const Vec3f> reference, const ImageLandmarks& found, double* rms) {
+  if (reference.size() != std::size_t(kPoints)) throw InvalidInput("image landmarks: the template's points must be 68");
+  std::vector<Vec3d> from, to;
+  for (int i = kFirstInner; i < kPoints; ++i)
+    if (found.hit[std::size_t(i)]) {
+      from.push_back(Vec3d(reference[std::size_t(i)]));
+      to.push_back(Vec3d(found.points[std::size_t(i)]));
+    }
+  if (from.size() < 6) throw SolverError("image landmarks: fewer than 6 points of the face met the surface");
+  const SimilarityTransform t = fit_similarity(from, to);
+  if (rms) {
+    double sum = 0;
+    for (std::size_t i = 0; i < from.size(); ++i) sum += squared_norm(t.apply(from[i]) - to[i]);
+    *rms = std::sqrt(sum / double(from.size())) / (t.scale * eye_mouth_distance(reference));
+  }
+  return t;
+}
+
+ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<const Tri> faces,
+                                    const FaceDetector& detector, const TemplateReference* reference,
+                                    const ImageLandmarkOptions& o) {
+  if (o.search_size < 64 || o.search_size > 4096 || o.detail_size < 64 || o.detail_size > 4096)
+    throw InvalidInput("image landmarks: picture sizes must be between 64 and 4096 pixels");
+  if (!(o.detail_radius > 0.5f) || o.refinements < 1)
+    throw InvalidInput("image landmarks: the close-up radius must exceed 0.5 and refinements be at least 1");
+  if (faces.empty()) throw InvalidInput("image landmarks: the scan has no faces");
+  const render::RenderScene scene(std::vector<Vec3f>(vertices.begin(), vertices.end()), main_surface(vertices, faces));
+  const Box3f& box = scene.bounds();
+  const Vec3f middle = box.center();
+  const float radius = 0.5f * box.diagonal();
+  const float depth = 2.f * box.diagonal() + 1e-20f;
+
+  // The search views: directions the camera looks along (the cube's 6 faces first, then its 12 edges
+  // and 8 corners), each with the rolls the hints allow.
+  const std::optional<Vec3f> front = o.front ? std::optional(normalized(*o.front)) : std::nullopt;
+  const std::optional<Vec3f> up = o.up ? std::optional(normalized(*o.up)) : std::nullopt;
+  const Vec3f camera_up = up.value_or(Vec3f{0, 1, 0});
+  const float near = std::cos(50.f * kPi / 180.f);
+  std::vector<ViewCamera> cameras;
+  std::vector<int> axis_count;
+  for (int ones = 1; ones <= 3; ++ones)
+    for (int x = -1; x <= 1; ++x)
+      for (int y = -1; y <= 1; ++y)
+        for (int z = -1; z <= 1; ++z) {
+          if (std::abs(x) + std::abs(y) + std::abs(z) != ones) continue;
+          const Vec3f d = normalized(Vec3f{float(x), float(y), float(z)});
+          if (front && dot(-d, *front) < near) continue;
+          if (up && std::abs(dot(d, *up)) > std::sin(50.f * kPi / 180.f)) continue;
+          cameras.push_back(make_camera(d, camera_up, middle, radius, o.search_size));
+          axis_count.push_back(ones);
+        }
+  if (front && cameras.empty()) {
+    cameras.push_back(make_camera(-*front, camera_up, middle, radius, o.search_size));
+    axis_count.push_back(1);
+  }
+  // Stages: the 24 axis-aligned frames (face directions, quarter turns); the other directions,
+  // quarter turns; every direction at the eighth turns between. The search stops after a stage that
+  // found a face the detector is sure of.
+  struct Task {
+    std::size_t camera;
+    int roll;
+  };
+  std::vector<std::vector<Task>> stages(3);
+  for (std::size_t k = 0; k < cameras.size(); ++k)
+    for (int roll = 0; roll < kRolls; ++roll) {
+      if (up && dot(face_up(cameras[k], roll), *up) < near) continue;
+      stages[roll % 2 ? 2 : (axis_count[k] == 1 ? 0 : 1)].push_back({k, roll});
+    }
+  ImageLandmarks out;
+  const auto start = std::chrono::steady_clock::now();
+  auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  std::vector<GreyImage> pictures(cameras.size());
+  std::vector<std::once_flag> rendered(cameras.size());
+  auto picture = [&](std::size_t k) -> const GreyImage& {
+    std::call_once(rendered[k], [&] { pictures[k] = render_grey(scene, cameras[k]); });
+    return pictures[k];
+  };
+  Candidate pick;
+  for (const std::vector<Task>& stage : stages) {
+    std::vector<Candidate> found(stage.size());
+    tbb::parallel_for(std::size_t(0), stage.size(), [&](std::size_t i) {
+      const Task& task = stage[i];
+      const std::vector<FaceDetection> faces = detector.find_faces(turned(picture(task.camera), task.roll), o.min_score);
+      if (!faces.empty()) found[i] = {faces.front().score, int(task.camera), task.roll, faces.front()};
+    });
+    out.views += int(stage.size());
+    for (const Candidate& c : found)
+      if (c.score > pick.score) pick = c;
+    if (pick.score >= o.sure_score) break;
+  }
+  out.search_seconds = seconds();
+  if (pick.direction < 0) return out;
+  out.search_score = pick.score;
+
+  // First reading, from the search picture.
+  const ViewCamera& first = cameras[std::size_t(pick.direction)];
+  back_project(scene, first, detector.landmarks(turned(picture(std::size_t(pick.direction)), pick.roll), pick.box),
+               pick.roll, depth, out);
+  out.front = -first.forward;
+  out.up = face_up(first, pick.roll);
+  out.score = pick.score;
+  std::array<Vec3f, kPoints> corrected{};
+  if (reference)
+    for (int i = 0; i < kPoints; ++i) corrected[std::size_t(i)] = reference->points[std::size_t(i)] + reference->offsets[std::size_t(i)];
+
+  // Close-ups straight on, each framed by the points of the one before, until the frame settles.
+  for (int pass = 0; pass < o.refinements; ++pass) {
+    Vec3f new_front = out.front, new_up = out.up;
+    SimilarityTransform t;
+    if (reference) {
+      t = fit_points(pass == 0 ? std::span<const Vec3f>(reference->points) : std::span<const Vec3f>(corrected), out);
+      new_front = unit(t.apply_linear({0, 0, 1}));
+      new_up = unit(t.apply_linear({0, 1, 0}));
+    }
+    Vec3f center{};
+    int n = 0;
+    for (int i = kFirstInner; i < kPoints; ++i)
+      if (out.hit[std::size_t(i)]) {
+        center += out.points[std::size_t(i)];
+        ++n;
+      }
+    if (n < 6) break;
+    center = center / float(n);
+    const float span = float(eye_mouth_distance(out.points));
+    if (!(span > 0)) break;
+    const ViewCamera cam = make_camera(-new_front, new_up, center, o.detail_radius * span, o.detail_size);
+    const GreyImage close_up = render_grey(scene, cam);
+    ++out.views;
+    std::vector<FaceDetection> faces = detector.find_faces(close_up, o.min_score - 0.5);
+    if (faces.empty()) break;
+    // The face nearest the picture's centre: other faces (a second person, a face-like fold) are off it.
+    const float h = 0.5f * float(o.detail_size);
+    auto off_centre = [&](const FaceDetection& f) {
+      return std::hypot(0.5f * (f.left + f.right) - h, 0.5f * (f.top + f.bottom) - h);
+    };
+    const FaceDetection& face =
+        *std::min_element(faces.begin(), faces.end(), [&](const FaceDetection& a, const FaceDetection& b) {
+          return off_centre(a) < off_centre(b);
+        });
+    FaceDetection shape = detector.landmarks(close_up, pass > 0 && reference ? carried_box(*reference, t, cam, face) : face);
+    out.box = box_corners(cam, pass > 0 && reference ? carried_box(*reference, t, cam, face) : face);
+    if (reference)  // where the template's own feature points say the detector's points belong
+      for (int i = 0; i < kPoints; ++i) {
+        const Vec3f shift = Vec3f(t.apply_linear(Vec3d(reference->offsets[std::size_t(i)])));
+        shape.points[std::size_t(i)].x += dot(shift, cam.right) / cam.pixel;
+        shape.points[std::size_t(i)].y -= dot(shift, cam.up) / cam.pixel;
+      }
+    const Vec3f old_front = out.front;
+    back_project(scene, cam, shape, 0, depth, out);
+    out.front = new_front;
+    out.up = new_up;
+    out.score = face.score;
+    out.refinements = pass + 1;
+    out.found = true;
+    Vec3f moved{};
+    n = 0;
+    for (int i = kFirstInner; i < kPoints; ++i)
+      if (out.hit[std::size_t(i)]) {
+        moved += out.points[std::size_t(i)];
+        ++n;
+      }
+    if (n == 0) break;
+    moved = moved / float(n);
+    if (pass > 1 && dot(old_front, new_front) > std::cos(0.2f * kPi / 180.f) && norm(moved - center) < 0.005f * span)
+      break;
+  }
+  out.seconds = seconds();
+  return out;
+}
+
+TemplateReference template_reference(const Mesh& template_mesh, std::span<const std::string> names,
+                                     std::span<const std::uint32_t> vertices, const FaceDetector& detector) {
+  if (names.size() != vertices.size()) throw InvalidInput("image landmarks: template names and vertices differ in count");
+  ImageLandmarkOptions o;
+  o.up = Vec3f{0, 1, 0};
+  o.front = Vec3f{0, 0, 1};
+  const ImageLandmarks found = find_image_landmarks(template_mesh.vertices, template_mesh.faces, detector, nullptr, o);
+  if (!found.found) throw SolverError("image landmarks: no face found on the template's own picture");
+  for (int i = kFirstInner; i < kPoints; ++i)
+    if (!found.hit[std::size_t(i)])
+      throw SolverError("image landmarks: point " + std::to_string(i) + " of the template's face misses it");
+  TemplateReference r;
+  r.points = found.points;
+  r.box = found.box;
+  // Offsets for the points that colour defines (the brows' hair, the eyelids' margins): on pictures
+  // without colour the detector guesses them from the shape, with a bias the template shows. Points
+  // the shape defines (nose, lips, jaw) keep theirs at zero. An offset is where a named feature point
+  // marks the same anatomical point: one point, or a pair whose mean it is (the middle of an eyelid);
+  // points between them on a brow take the mean of their neighbours'.
+  struct Calibration {
+    std::string_view name;
+    int first, second;
+  };
+  static constexpr Calibration table[] = {
+      {"brow_outer_right", 17, 17}, {"brow_mid_right", 19, 19},     {"brow_inner_right", 21, 21},
+      {"brow_inner_left", 22, 22},  {"brow_mid_left", 24, 24},      {"brow_outer_left", 26, 26},
+      {"eye_outer_right", 36, 36},  {"eye_upper_right", 37, 38},    {"eye_inner_right", 39, 39},
+      {"eye_lower_right", 40, 41},  {"eye_inner_left", 42, 42},     {"eye_upper_left", 43, 44},
+      {"eye_outer_left", 45, 45},   {"eye_lower_left", 46, 47},
+  };
+  std::array<bool, kPoints> known{};
+  for (const Calibration& c : table) {
+    const auto it = std::find(names.begin(), names.end(), c.name);
+    if (it == names.end()) continue;
+    const std::uint32_t v = vertices[std::size_t(it - names.begin())];
+    if (v >= template_mesh.vertices.size()) throw InvalidInput("image landmarks: a feature vertex is out of range");
+    const Vec3f mean = (found.points[std::size_t(c.first)] + found.points[std::size_t(c.second)]) * 0.5f;
+    for (int i : {c.first, c.second}) {
+      r.offsets[std::size_t(i)] = template_mesh.vertices[v] - mean;
+      known[std::size_t(i)] = true;
+    }
+  }
+  for (const auto [i, a, b] : {std::array{18, 17, 19}, std::array{20, 19, 21}, std::array{23, 22, 24}, std::array{25, 24, 26}})
+    if (!known[std::size_t(i)] && known[std::size_t(a)] && known[std::size_t(b)])
+      r.offsets[std::size_t(i)] = (r.offsets[std::size_t(a)] + r.offsets[std::size_t(b)]) * 0.5f;
+  return r;
+}
+
+}  // namespace skinbank::landmarks

@@ -1,0 +1,103 @@
+#pragma once
+// Facial landmarks of a 3D scan from pictures of it: the scan is rendered with our own ray caster,
+// faces and their 68 iBUG points are found in the pictures by dlib (face_detector.h), and each point
+// is carried back to the surface by a ray cast through its pixel.
+//
+// Orientation is searched, not assumed: the scan is seen from 26 directions around its bounding
+// sphere (the cube's faces, edges and corners: every direction is within 28 degrees of one), each
+// picture turned in-plane by multiples of 45 degrees, and the detector scores every one. The best is
+// refined: the points found give the face's own frame (a similarity fit of the template's points onto
+// them), the face is rendered again straight on and close up, and the points are read again, until
+// the frame settles. Hints (--up, --front) only narrow the search.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "compute/core/types.h"
+#include "compute/landmarks/face_detector.h"
+#include "compute/similarity.h"
+
+namespace skinbank::landmarks {
+
+//! dlib's 68-point scheme: 0-16 jaw line (a silhouette: where it lies depends on the view), 17-26
+//! brows, 27-35 nose, 36-47 eyes, 48-67 mouth. The 51 points from 17 on do not depend on the view.
+constexpr int kPoints = 68;
+constexpr int kFirstInner = 17;
+
+struct ImageLandmarkOptions {
+  std::optional<Vec3f> up;     //!< the scan's up axis, when known: only views that keep it up are tried
+  std::optional<Vec3f> front;  //!< the direction the face looks to, when known: only views from its side
+  std::uint32_t search_size = 320;  //!< pixels across the orientation-search pictures
+  std::uint32_t detail_size = 480;  //!< pixels across the close-up pictures the points are read from
+  //! Close-up framing: the picture's half-width as a multiple of the eye-to-mouth distance.
+  float detail_radius = 2.2f;
+  int refinements = 4;  //!< close-up passes at most (stops early once the frame settles)
+  double min_score = 0;  //!< detections scoring below this are ignored (dlib's own threshold is 0)
+  double sure_score = 1;  //!< the search stops after a stage whose best detection scores this much
+};
+
+struct ImageLandmarks {
+  bool found = false;
+  double score = 0;       //!< the detector's score on the last close-up picture
+  double search_score = 0;  //!< the best score of the orientation search
+  Vec3f front, up;          //!< the face's frame in the scan: where it looks, and its up
+  std::array<Vec3f, kPoints> points{};        //!< on the scan surface
+  std::array<std::uint8_t, kPoints> hit{};    //!< 1 when the point's ray met the surface
+  int views = 0;        //!< pictures given to the detector
+  int refinements = 0;  //!< close-up passes made
+  //! The last close-up's face box, its top-left and bottom-right corners on the picture's plane
+  //! through the face.
+  std::array<Vec3f, 2> box{};
+  double search_seconds = 0, seconds = 0;  //!< wall time of the orientation search, and of everything
+};
+
+//! The template's side of the image landmarks: where the 68 points fall on its own pictures, and
+//! how far each lies from the template's named feature point of the same anatomical meaning (the
+//! detector's bias on rendered faces: on pictures without colour it sets the brows low, for one).
+struct TemplateReference {
+  std::array<Vec3f, kPoints> points{};   //!< found on the template's pictures
+  std::array<Vec3f, kPoints> offsets{};  //!< template frame: feature point minus found point; 0 where none
+  //! The face box of the template's close-up (ImageLandmarks::box). Close-ups of a scan read the
+  //! points in this box carried over by the face's similarity, not in the detector's box: the
+  //! detector's box moves with the picture's sampling grid, and the points with it.
+  std::array<Vec3f, 2> box{};
+};
+
+//! A face's 68 points and how it is posed, from pictures of the mesh (vertices, faces). Parts of the
+//! mesh that are not connected to its main surface and small (under a twentieth of the largest
+//! part's area: eyelashes, eyeballs, floating noise) are left out of the pictures.
+//! `reference`: the template's (template_reference()), which gives the face's frame from the points
+//! found and moves each point by its offset; null on the template itself, whose frame is the identity.
+//! \throw InvalidInput on options out of range. Returns found == false when no face is detected.
+ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<const Tri> faces,
+                                    const FaceDetector& detector, const TemplateReference* reference,
+                                    const ImageLandmarkOptions& options = {});
+
+//! The template's reference (+y up, face toward +z): its 68 points found by the same pictures, and
+//! the offsets to its feature points (names and vertex indices as in the template's feature file).
+//! \throw SolverError when no face is found on the template or an inner point's ray misses it.
+TemplateReference template_reference(const Mesh& template_mesh, std::span<const std::string> names,
+                                     std::span<const std::uint32_t> vertices, const FaceDetector& detector);
+
+//! The similarity taking `reference` points onto `points` over the inner points that hit, by
+//! Umeyama's least squares; `rms` gets the residual relative to the fitted eye-to-mouth distance.
+//! \throw SolverError with fewer than 6 such points.
+SimilarityTransform fit_points(std::span<const Vec3f> reference, const ImageLandmarks& found, double* rms = nullptr);
+
+//! A template feature point (by its name in the template's feature-point file) that the image points
+//! give: the mean of points `first` and `second` (the same for one point). Names the template lacks
+//! are skipped; feature points not listed come from the template aligned onto these.
+struct ImageFeature {
+  std::string_view name;
+  int first, second;
+};
+std::span<const ImageFeature> image_features();
+
+//! The distance from the midpoint of the eyes' outer corners to the midpoint of the mouth corners.
+double eye_mouth_distance(std::span<const Vec3f> points);
+
+}  // namespace skinbank::landmarks

@@ -1,0 +1,2 @@
+skinbank_add_test(face_detector_test SOURCES face_detector_test.cpp LIBS skinbank_landmarks)
+skinbank_add_test(image_landmarks_test SOURCES image_landmarks_test.cpp LIBS skinbank_landmarks skinbank_stream)

@@ -1,0 +1,43 @@
+#include "compute/landmarks/face_detector.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "compute/core/errors.h"
+#include "tests/common/test_data.h"
+
+namespace skinbank::landmarks {
+namespace {
+
+TEST(FaceDetector, AMissingModelIsAnErrorNamingTheFile) {
+  try {
+    FaceDetector d("/nonexistent/shape_model.dat");
+    FAIL() << "no error";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/shape_model.dat"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("libdlib-data"), std::string::npos) << e.what();
+  }
+}
+
+TEST(FaceDetector, AFileThatIsNotAModelIsAnErrorNamingTheFile) {
+  testing::TempDir dir;
+  std::ofstream(dir / "junk.dat") << "this is not a dlib shape predictor";
+  try {
+    FaceDetector d(dir / "junk.dat");
+    FAIL() << "no error";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("junk.dat"), std::string::npos) << e.what();
+  }
+}
+
+TEST(FaceDetector, FindsNoFaceInAnEmptyPictureAndRejectsAWrongSize) {
+  const FaceDetector d;
+  GreyImage flat{200, 200, std::vector<std::uint8_t>(200 * 200, 128)};
+  EXPECT_TRUE(d.find_faces(flat).empty());
+  GreyImage wrong{200, 200, std::vector<std::uint8_t>(10)};
+  EXPECT_THROW(d.find_faces(wrong), InvalidInput);
+}
+
+}  // namespace
+}  // namespace skinbank::landmarks

@@ -1,0 +1,169 @@
+#include "compute/landmarks/image_landmarks.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "compute/core/errors.h"
+#include "stream/landmarks.h"
+#include "stream/mesh_reader.h"
+#include "tests/common/test_data.h"
+
+namespace skinbank::landmarks {
+namespace {
+
+// The model takes a second or more to load: one for the whole test program.
+const FaceDetector& detector() {
+  static const FaceDetector d;
+  return d;
+}
+
+struct Template {
+  Mesh mesh;
+  std::vector<std::string> names;
+  std::vector<std::uint32_t> vertices;
+  std::uint32_t vertex(const std::string& name) const {
+    for (std::size_t i = 0; i < names.size(); ++i)
+      if (names[i] == name) return vertices[i];
+    ADD_FAILURE() << "no feature point " << name;
+    return 0;
+  }
+};
+
+const Template& face_template() {
+  static const Template t = [] {
+    Template r;
+    r.mesh = stream::read_mesh(testing::data_path("canonical_face_model.obj"));
+    for (const auto& v : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv"))) {
+      r.names.push_back(v.name);
+      r.vertices.push_back(v.vertex);
+    }
+    return r;
+  }();
+  return t;
+}
+
+const TemplateReference& reference() {
+  static const TemplateReference r =
+      template_reference(face_template().mesh, face_template().names, face_template().vertices, detector());
+  return r;
+}
+
+// x -> scale * R x + t, R a rotation by `degrees` about `axis`.
+struct Pose {
+  Vec3d axis{0, 0, 1};
+  double degrees = 0, scale = 1;
+  Vec3d move{};
+  Vec3d rotate(const Vec3d& x) const {
+    const Vec3d k = normalized(axis);
+    const double a = degrees * 3.14159265358979 / 180, c = std::cos(a), s = std::sin(a);
+    return x * c + cross(k, x) * s + k * (dot(k, x) * (1 - c));  // Rodrigues
+  }
+  Vec3f apply(const Vec3f& x) const { return Vec3f(rotate(Vec3d(x)) * scale + move); }
+  Vec3f undo(const Vec3f& y) const {
+    Pose back = *this;
+    back.degrees = -degrees;
+    return Vec3f(back.rotate((Vec3d(y) - move) / scale));
+  }
+};
+
+Mesh posed(const Mesh& m, const Pose& p) {
+  Mesh out = m;
+  for (Vec3f& v : out.vertices) v = p.apply(v);
+  return out;
+}
+
+TEST(ImageLandmarks, TheTemplatesOwnPicturesGiveItsFeaturePoints) {
+  const Template& t = face_template();
+  const TemplateReference& r = reference();
+  const double span = eye_mouth_distance(r.points);
+  ASSERT_GT(span, 0);
+  // The points whose meaning the shape defines land on the template's feature point of that meaning.
+  for (const ImageFeature& f : image_features()) {
+    const Vec3f found = (r.points[std::size_t(f.first)] + r.points[std::size_t(f.second)]) * 0.5f;
+    const Vec3f offset = (r.offsets[std::size_t(f.first)] + r.offsets[std::size_t(f.second)]) * 0.5f;
+    const Vec3f truth = t.mesh.vertices[t.vertex(std::string(f.name))];
+    EXPECT_LT(norm(found + offset - truth), 0.12 * span) << f.name;
+  }
+  // The calibrated points (brows, eyelids) carry the template's own feature points exactly.
+  for (const char* name : {"brow_mid_right", "eye_outer_left", "eye_inner_right"}) {
+    int index = -1;
+    for (const ImageFeature& f : image_features())
+      if (f.name == name) index = f.first;
+    ASSERT_GE(index, 0);
+    EXPECT_LT(norm(r.points[std::size_t(index)] + r.offsets[std::size_t(index)] - t.mesh.vertices[t.vertex(name)]),
+              1e-5 * span)
+        << name;
+  }
+  // Mirror symmetry of the template: right and left outer eye corners at opposite x.
+  EXPECT_NEAR(r.points[36].x, -r.points[45].x, 0.05 * span);
+}
+
+TEST(ImageLandmarks, AFaceIsFoundTheSameWayInAnyOrientationScaleAndPlace) {
+  const Mesh face = stream::read_mesh(testing::data_path("facefuns/f26.ply"));  // millimetres
+  const ImageLandmarks plain = find_image_landmarks(face.vertices, face.faces, detector(), &reference());
+  ASSERT_TRUE(plain.found);
+  EXPECT_GT(dot(plain.front, Vec3f{0, 0, 1}), 0.95f);
+  EXPECT_GT(dot(plain.up, Vec3f{0, 1, 0}), 0.95f);
+  for (int i = kFirstInner; i < kPoints; ++i) EXPECT_TRUE(plain.hit[std::size_t(i)]) << i;
+  // +z up and facing +x, in metres, far from the origin; then a turn about no axis of the file.
+  const std::vector<Pose> poses = {
+      {{1, 1, 1}, 120, 0.001, {3, -2, 7}},         // a frame of the 24: x->y, y->z, z->x
+      {{0.3, -0.8, 0.5}, 71, 10, {-500, 20, 1e4}},  // an arbitrary turn, ten times larger
+  };
+  for (const Pose& p : poses) {
+    const Mesh m = posed(face, p);
+    const ImageLandmarks found = find_image_landmarks(m.vertices, m.faces, detector(), &reference());
+    ASSERT_TRUE(found.found) << p.degrees;
+    // The points the fit uses (image_features()) come back within a millimetre and a half (the
+    // target is one; a point under the nose, seen at a grazing angle, moves most).
+    double worst = 0;
+    for (const ImageFeature& f : image_features())
+      for (int i : {f.first, f.second})
+        worst = std::max(worst, double(norm(p.undo(found.points[std::size_t(i)]) - plain.points[std::size_t(i)])));
+    EXPECT_LT(worst, 1.5) << "mm, pose of " << p.degrees << " degrees";
+  }
+}
+
+Mesh sphere(int levels) {
+  Mesh m{{{0, 0, 1}, {1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}, {0, 0, -1}},
+         {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 1}, {5, 2, 1}, {5, 3, 2}, {5, 4, 3}, {5, 1, 4}}};
+  for (int l = 0; l < levels; ++l) {
+    std::vector<Tri> faces;
+    for (const Tri& t : m.faces) {
+      std::uint32_t mid[3];
+      for (int k = 0; k < 3; ++k) {
+        mid[k] = std::uint32_t(m.vertices.size());
+        m.vertices.push_back(normalized(m.vertices[t[std::size_t(k)]] + m.vertices[t[std::size_t((k + 1) % 3)]]));
+      }
+      faces.push_back({t[0], mid[0], mid[2]});
+      faces.push_back({mid[0], t[1], mid[1]});
+      faces.push_back({mid[2], mid[1], t[2]});
+      faces.push_back({mid[0], mid[1], mid[2]});
+    }
+    m.faces = std::move(faces);
+  }
+  return m;
+}
+
+TEST(ImageLandmarks, NoFaceIsFoundOnTheBunnyASphereOrAPlane) {
+  const Mesh bunny = stream::read_mesh(testing::data_path("stanford-bunny.obj"));
+  EXPECT_FALSE(find_image_landmarks(bunny.vertices, bunny.faces, detector(), &reference()).found);
+  const Mesh ball = sphere(5);
+  EXPECT_FALSE(find_image_landmarks(ball.vertices, ball.faces, detector(), &reference()).found);
+  Mesh plane;
+  for (int y = 0; y <= 40; ++y)
+    for (int x = 0; x <= 40; ++x) plane.vertices.push_back({float(x), float(y), 0});
+  for (std::uint32_t y = 0; y < 40; ++y)
+    for (std::uint32_t x = 0; x < 40; ++x) {
+      const std::uint32_t a = y * 41 + x;
+      plane.faces.push_back({a, a + 1, a + 42});
+      plane.faces.push_back({a, a + 42, a + 41});
+    }
+  const ImageLandmarks flat = find_image_landmarks(plane.vertices, plane.faces, detector(), &reference());
+  EXPECT_FALSE(flat.found);
+  EXPECT_GT(flat.views, 100);  // every orientation was searched
+}
+
+}  // namespace
+}  // namespace skinbank::landmarks
