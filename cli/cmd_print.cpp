@@ -5,7 +5,9 @@
 // triangles are read from the file chunk by chunk in each pass the geometry makes
 // (compute/print/surface_source.h). A bank input is first reconstituted, streaming, to a temporary
 // PLY beside the output, which is then read the same way.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -18,6 +20,7 @@
 #include "cli/common.h"
 #include "cli/reconstitute_job.h"
 #include "compute/core/errors.h"
+#include "compute/print/mesh_shells.h"
 #include "compute/print/print_check.h"
 #include "compute/print/print_units.h"
 #include "compute/print/printable_mesh.h"
@@ -42,6 +45,8 @@ struct PrintArgs {
   std::string max_memory = "8GiB";
   bool keep_holes = false;
   bool no_check = false;
+  bool allow_shells = false;
+  double min_shell = 0.01;  // fraction of the largest shell's volume
   int threads = 0;
   // Bank route: `print bank.h5 --skin id [--shape id] [--exaggerate ef] [--center a,b]`.
   std::string skin, shape, center;
@@ -137,13 +142,14 @@ void run_print(const PrintArgs& a) {
   o.adaptivity = a.adaptivity;
   o.max_memory_bytes = print::parse_byte_size(a.max_memory);
   o.fill_holes = !a.keep_holes;
+  o.min_shell_fraction = a.min_shell;
 
   const auto start = std::chrono::steady_clock::now();
   RemoveOnExit temporary;
   StreamedInput input = open_streamed(input_path(a, temporary), o.chunk_triangles);
   const print::SurfaceSource mesh_mm = input.source();
   const Box3f box = print::referenced_bounds(mesh_mm);
-  const double factor = a.scale > 0 ? a.scale : print::scale_for_height(box, print::parse_length_mm(a.height));
+  const double factor = a.scale > 0 ? a.scale : print::scale_for_height(box, print::surface_height_mm(print::parse_length_mm(a.height), o));
   print::scale_to_print(input.vertices, box, factor);
   const print::MemoryEstimate e = print::estimate_memory(mesh_mm, o);
   say(format_printf("input: %.0f vertices held, %.0f triangle records streamed, scale %.6g mm per unit",
@@ -169,6 +175,10 @@ void run_print(const PrintArgs& a) {
   progress.reset();
   if (r.islands_removed > 0)
     say(format_printf("dropped %.0f footprint columns of small islands", double(r.islands_removed)));
+  if (r.shells_removed > 0)
+    say(format_printf("removed %.0f small shells (%.0f triangles, %.3g mm^3 in all): below --min-shell of the "
+                      "largest shell's volume",
+                      double(r.shells_removed), double(r.shell_triangles_removed), r.shell_volume_removed));
   if (r.holes_filled > 0) say(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
   say(format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels),
           double(r.mesh.faces.size())));
@@ -188,7 +198,34 @@ void run_print(const PrintArgs& a) {
           double(c.misoriented_edges), double(c.self_intersections), double(c.degenerate_triangles)));
   if (!c.printable())
     throw Error("the result failed the printability check (see above); it was written anyway");
-  say("check passed: closed, consistently oriented, no self-intersections");
+  // A shell's sign tells a separate part (outward, positive volume) from the wall of an enclosed cavity
+  // (inward, negative): the shell of a closed scan is hollow, one part around one cavity.
+  std::uint64_t parts = 0, cavities = 0;
+  if (c.shells > 1) {
+    std::vector<print::Shell> shells = print::label_shells(r.mesh).shells;
+    for (const print::Shell& s : shells) (s.volume > 0 ? parts : cavities) += 1;
+    std::sort(shells.begin(), shells.end(),
+              [](const print::Shell& x, const print::Shell& y) { return std::fabs(x.volume) > std::fabs(y.volume); });
+    std::string list;
+    for (std::size_t k = 0; k < std::min<std::size_t>(shells.size(), 5); ++k)
+      list += (k ? ", " : "") + format_printf("%.4g mm^3 (%.0f triangles)", shells[k].volume, double(shells[k].triangles));
+    say(format_printf("%.0f separate parts, %.0f enclosed cavities; shell volumes ", double(parts), double(cavities)) +
+        list + (shells.size() > 5 ? ", ..." : "") + " (negative: a cavity)");
+  } else {
+    parts = c.shells;
+  }
+  if (parts > 1 && !a.allow_shells)
+    throw Error(format_printf("the result has %.0f separate parts (see above; --allow-shells accepts them, "
+                              "a larger --min-shell removes small ones); it was written anyway",
+                              double(parts)));
+  if (parts > 1)
+    say("check passed: closed, consistently oriented, no self-intersections (several parts allowed)");
+  else if (cavities > 0)
+    say(format_printf("check passed: one closed part, hollow (%.0f enclosed cavities), consistently oriented, no "
+                      "self-intersections",
+                      double(cavities)));
+  else
+    say("check passed: one closed shell, consistently oriented, no self-intersections");
 }
 
 }  // namespace
@@ -205,7 +242,8 @@ void register_print(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", args->output, "Output mesh: .stl (binary), .ply or .obj")->required();
-  cmd->add_option("--height", args->height, "Print height along +y, e.g. 60mm or 6cm (bare numbers are mm)");
+  cmd->add_option("--height", args->height,
+                  "Height of the printed part along +y, shell included, e.g. 60mm or 6cm (bare numbers are mm)");
   cmd->add_option("--scale", args->scale, "Millimetres per mesh unit (instead of --height)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--shell", args->shell, "Shell wall thickness, centred on the surface (default 1.5mm)");
@@ -221,6 +259,11 @@ void register_print(CLI::App& app) {
   cmd->add_option("--max-memory", args->max_memory, "Refuse when the estimate exceeds this (default 8GiB)");
   cmd->add_flag("--keep-holes", args->keep_holes, "With --solid: leave enclosed holes as through-holes");
   cmd->add_flag("--no-check", args->no_check, "Skip the printability check of the result");
+  cmd->add_option("--min-shell", args->min_shell,
+                  "Remove shells smaller than this fraction of the largest shell's volume (default 0.01)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_flag("--allow-shells", args->allow_shells,
+                "Let the check pass with more than one separate part (enclosed cavities always pass)");
   add_threads_option(*cmd, args->threads);
   cmd->callback([args] {
     const int code = run_command("print", [&] {

@@ -7,6 +7,7 @@
 add_library(skinbank_print_core STATIC
   print_units.cpp
   print_check.cpp
+  mesh_shells.cpp
   relief_heightmap.cpp)
 target_link_libraries(skinbank_print_core
   PUBLIC skinbank_core

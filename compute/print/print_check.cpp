@@ -13,24 +13,11 @@
 #include <vector>
 
 #include "compute/core/errors.h"
+#include "compute/print/disjoint_sets.h"
 #include "compute/triangle_intersection.h"
 
 namespace skinbank::print {
 namespace {
-
-struct DisjointSets {
-  std::vector<std::uint32_t> parent;
-  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  std::uint32_t find(std::uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(std::uint32_t a, std::uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
 
 bool valid(const Mesh& mesh, const Tri& t) {
   const std::size_t n = mesh.vertices.size();

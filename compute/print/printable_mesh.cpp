@@ -18,6 +18,7 @@
 
 #include <tbb/parallel_sort.h>
 
+#include "compute/print/mesh_shells.h"
 #include "compute/print/relief_heightmap.h"
 
 namespace skinbank::print {
@@ -81,6 +82,8 @@ void validate(const SurfaceSource& surface, const PrintOptions& o) {
   if (o.mode == PrintMode::Solid && !(o.base_plate_mm > 0))
     throw InvalidInput("the base plate thickness must be positive");
   if (!(o.voxel_mm >= 0) || !std::isfinite(o.voxel_mm)) throw InvalidInput("the voxel size must be positive");
+  if (!(o.min_shell_fraction >= 0 && o.min_shell_fraction <= 1))
+    throw InvalidInput("the smallest shell kept must be a fraction in [0, 1] of the largest");
 }
 
 double default_voxel(const SurfaceStats& s, const PrintOptions& o) {
@@ -322,6 +325,16 @@ Mesh extract(openvdb::FloatGrid::Ptr& grid, double iso, double adaptivity) {
 
 }  // namespace
 
+double surface_height_mm(double part_height_mm, const PrintOptions& options) {
+  if (!(part_height_mm > 0) || !std::isfinite(part_height_mm)) throw InvalidInput("the height must be positive");
+  if (options.mode == PrintMode::Solid) return part_height_mm;
+  const double surface = part_height_mm - options.shell_mm;
+  if (!(surface > 0))
+    throw InvalidInput("a part " + mm(part_height_mm) + " tall cannot hold a shell " + mm(options.shell_mm) +
+                       " thick");
+  return surface;
+}
+
 double default_voxel_mm(const SurfaceSource& mesh_mm, const PrintOptions& options) {
   return default_voxel(surface_stats(mesh_mm), options);
 }
@@ -396,6 +409,10 @@ PrintResult make_printable(const SurfaceSource& mesh_mm, const PrintOptions& opt
   result.active_voxels = grid->activeVoxelCount();
   if (progress) progress("meshing", 0, 0);
   result.mesh = extract(grid, iso, options.adaptivity);
+  const ShellRemoval shells = remove_small_shells(result.mesh, options.min_shell_fraction);
+  result.shells_removed = shells.removed;
+  result.shell_triangles_removed = shells.triangles_removed;
+  result.shell_volume_removed = shells.volume_removed;
   return result;
 }
 

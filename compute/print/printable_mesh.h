@@ -42,6 +42,9 @@ struct PrintOptions {
   //! Solid: footprint islands smaller than this area (mm^2) are dropped: slivers of the outline,
   //! one column wide, that would print as hair-thin pillars.
   double min_island_mm2 = 1.0;
+  //! Shells of the result (mesh_shells.h) whose |volume| is below this fraction of the largest
+  //! shell's are removed: bubbles around stray scan fragments, cavities thinner than the wall.
+  double min_shell_fraction = 0.01;
 };
 
 //! Stages reported while working: name, units done so far, total units (0 = unknown).
@@ -74,12 +77,22 @@ struct PrintResult {
   std::uint64_t active_voxels = 0;    //!< of the final distance grid
   std::uint64_t holes_filled = 0;     //!< solid: footprint columns closed by the membrane
   std::uint64_t islands_removed = 0;  //!< solid: footprint columns dropped as small islands
+  std::uint64_t shells_removed = 0;   //!< small shells dropped (min_shell_fraction)
+  std::uint64_t shell_triangles_removed = 0;
+  double shell_volume_removed = 0;    //!< their total |volume|, mm^3
 };
+
+//! The height (mm, along +y) the surface must be scaled to so that the printed part is
+//! `part_height_mm` tall: a shell's wall reaches half its thickness beyond the surface's top and
+//! bottom, so the surface is one wall thickness shorter; a solid relief's walls run along -z and add
+//! no height. \throw InvalidInput when the part is not taller than the shell's wall.
+double surface_height_mm(double part_height_mm, const PrintOptions& options);
 
 //! Converts a surface in millimetres (see scaled_to_print()) into a closed printable mesh.
 //! \pre every face index is < mesh_mm.vertices.size(); coordinates are finite.
+//! Shells below options.min_shell_fraction are removed from the result (counted in PrintResult).
 //! \throw InvalidInput for an empty mesh, a bad index, options out of range (shell or plate thinner
-//!        than two voxels, adaptivity outside [0, 1]) or a memory estimate above max_memory_bytes (the
+//!        than two voxels, adaptivity or min_shell_fraction outside [0, 1]) or a memory estimate above max_memory_bytes (the
 //!        message suggests a voxel size that fits).
 PrintResult make_printable(const Mesh& mesh_mm, const PrintOptions& options, const ProgressFn& progress = {});
 //! The same for a streamed surface (surface_source.h): its vertices are held, its triangles are read

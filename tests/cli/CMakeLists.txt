@@ -25,3 +25,6 @@ skinbank_add_test(bank_reliability_test SOURCES bank_reliability_test.cpp
                   LIBS skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(bank_reliability_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(bank_reliability_test skinbank)
+skinbank_add_test(print_shells_test SOURCES print_shells_test.cpp LIBS skinbank_print_core skinbank_stream LABELS e2e)
+target_compile_definitions(print_shells_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(print_shells_test skinbank)
