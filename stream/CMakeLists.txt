@@ -9,5 +9,6 @@ add_library(skinbank_stream STATIC
   mesh_writer.cpp
   landmarks.cpp
   file_hash.cpp
-  png_writer.cpp)
+  png_writer.cpp
+  obj_texcoords.cpp)
 target_link_libraries(skinbank_stream PUBLIC skinbank_core PRIVATE PNG::PNG PkgConfig::XXHASH)

@@ -1,0 +1,22 @@
+#pragma once
+// Per-vertex texture coordinates of a small OBJ (a template): the `vt` each face corner names,
+// gathered per `v`. Held whole; for template-sized files, not for scans.
+#include <array>
+#include <filesystem>
+#include <vector>
+
+#include "compute/core/errors.h"
+
+namespace skinbank::stream {
+
+//! (u, v) with v upward (OBJ's convention: v = 0 at the bottom of the image).
+using TexCoord = std::array<float, 2>;
+
+//! The texture coordinate of every vertex of an OBJ whose corners each name a `vt` and whose vertex
+//! is given the same `vt` (or equal coordinates) at every corner: one chart without seams.
+//! \throw FormatError naming the file (and line) when it has no `vt`, a corner without one, an index
+//!        out of range, a malformed number, or a vertex given two different texture coordinates; or
+//!        when a vertex is on no face.
+std::vector<TexCoord> read_obj_vertex_texcoords(const std::filesystem::path& path);
+
+}  // namespace skinbank::stream
