@@ -29,3 +29,7 @@ target_link_libraries(augment_report PRIVATE skinbank_generators skinbank_comput
 add_executable(fit_robustness fit_robustness.cpp)
 target_link_libraries(fit_robustness PRIVATE skinbank_generators skinbank_compute skinbank_stream CLI11::CLI11)
 target_compile_definitions(fit_robustness PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
+# Displacement maps against 3D skin: reconstruction errors of maps of several sizes.
+add_executable(displacement_vs_skin displacement_vs_skin.cpp)
+target_link_libraries(displacement_vs_skin PRIVATE skinbank_cli_support skinbank_store skinbank_stream
+                                                   CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)

@@ -6,6 +6,7 @@ add_library(skinbank_cli_support STATIC
   correction_capture.cpp
   two_stage.cpp
   exaggeration_job.cpp
+  displacement_job.cpp
 )
 target_link_libraries(skinbank_cli_support PUBLIC skinbank_compute skinbank_stream skinbank_store CLI11::CLI11
                                                   nlohmann_json::nlohmann_json TBB::tbb)
@@ -21,6 +22,7 @@ add_executable(skinbank
   cmd_augment.cpp
   cmd_center.cpp
   cmd_verify.cpp
+  cmd_export.cpp
 )
 target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print_core skinbank_render)
 

@@ -19,12 +19,14 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/reconstitute_job.h"
+#include "cli/subject_frames.h"
 #include "compute/core/errors.h"
 #include "compute/print/mesh_shells.h"
 #include "compute/print/print_check.h"
 #include "compute/print/print_units.h"
 #include "compute/print/printable_mesh.h"
 #include "stream/mesh_reader.h"
+#include "store/bank.h"
 #include "stream/mesh_writer.h"
 
 namespace skinbank::cli {
@@ -51,6 +53,9 @@ struct PrintArgs {
   // Bank route: `print bank.h5 --skin id [--shape id] [--exaggerate ef] [--center a,b]`.
   std::string skin, shape, center;
   double exaggerate = 0;
+  // `print bank.h5 --all [--subjects a,b] -o DIR/`: one file per subject, one after the other.
+  bool all = false;
+  std::string subjects, format = "stl";
 };
 
 std::string format_printf(const char* format, double a, double b = 0, double c = 0) {
@@ -228,6 +233,34 @@ void run_print(const PrintArgs& a) {
     say("check passed: one closed shell, consistently oriented, no self-intersections");
 }
 
+//! Prints every listed subject of the bank (all when none are listed) into the output folder, one at
+//! a time, so that memory is that of one print; a subject that fails is reported and the others go on.
+void run_print_all(const PrintArgs& a) {
+  if (!a.skin.empty() || !a.shape.empty()) throw InvalidInput("--all prints each subject's own skin; drop --skin/--shape");
+  std::vector<std::string> ids = split_list(a.subjects);
+  if (ids.empty()) ids = store::Bank::open(a.input, store::OpenMode::ReadOnly).list();
+  if (ids.empty()) throw InvalidInput(a.input + ": the bank holds no subjects");
+  const fs::path dir = a.output;
+  fs::create_directories(dir);
+  std::size_t failed = 0;
+  for (const std::string& id : ids) {
+    PrintArgs one = a;
+    one.all = false;
+    one.skin = id;
+    one.output = (dir / (id + "." + a.format)).string();
+    say("subject " + id + " -> " + one.output);
+    try {
+      run_print(one);
+    } catch (const Error& e) {
+      ++failed;
+      say("subject " + id + ": " + e.what());
+    }
+  }
+  if (failed > 0)
+    throw Error(std::to_string(failed) + " of " + std::to_string(ids.size()) + " subjects failed (see above)");
+  say("printed " + std::to_string(ids.size()) + " subjects into " + dir.string());
+}
+
 }  // namespace
 
 void register_print(CLI::App& app) {
@@ -241,7 +274,12 @@ void register_print(CLI::App& app) {
   cmd->add_option("input", args->input, "Surface mesh (.ply, .obj, .stl) or a bank (.h5) with --skin")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", args->output, "Output mesh: .stl (binary), .ply or .obj")->required();
+  cmd->add_option("-o,--output", args->output, "Output mesh: .stl (binary), .ply or .obj (a folder with --all)")
+      ->required();
+  cmd->add_flag("--all", args->all, "Bank input: print every subject (or --subjects) into the folder -o, one by one");
+  cmd->add_option("--subjects", args->subjects, "With --all: subject ids, comma-separated (default: all)");
+  cmd->add_option("--format", args->format, "With --all: stl (default), ply or obj")
+      ->check(CLI::IsMember({"stl", "ply", "obj"}));
   cmd->add_option("--height", args->height,
                   "Height of the printed part along +y, shell included, e.g. 60mm or 6cm (bare numbers are mm)");
   cmd->add_option("--scale", args->scale, "Millimetres per mesh unit (instead of --height)")
@@ -268,7 +306,10 @@ void register_print(CLI::App& app) {
   cmd->callback([args] {
     const int code = run_command("print", [&] {
       ThreadLimit limit(args->threads);
-      run_print(*args);
+      if (args->all)
+        run_print_all(*args);
+      else
+        run_print(*args);
     });
     if (code != 0) throw CLI::RuntimeError(code);
   });

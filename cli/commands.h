@@ -22,5 +22,6 @@ void register_augment(CLI::App& app);
 void register_center(CLI::App& app);
 void register_regions(CLI::App& app);
 void register_verify(CLI::App& app);
+void register_export(CLI::App& app);
 
 }  // namespace skinbank::cli

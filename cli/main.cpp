@@ -51,5 +51,6 @@ int main(int argc, char** argv) {
   skinbank::cli::register_center(app);
   skinbank::cli::register_regions(app);
   skinbank::cli::register_verify(app);
+  skinbank::cli::register_export(app);
   return skinbank::cli::parse_and_run(app, argc, argv);
 }

@@ -1,0 +1,80 @@
+#include "cli/displacement_job.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <limits>
+
+#include "compute/domain.h"
+#include "stream/mesh_reader.h"
+#include "stream/obj_texcoords.h"
+
+namespace skinbank::cli {
+
+std::vector<TexCoord> bank_template_texcoords(const store::TemplateRecord& tmpl, const std::filesystem::path& obj) {
+  const Mesh mesh = stream::read_mesh(obj);
+  if (mesh.vertices != tmpl.mesh.vertices || mesh.faces != tmpl.mesh.faces)
+    throw InvalidInput(obj.string() + ": not the bank's template (" + std::to_string(mesh.vertices.size()) +
+                       " vertices, " + std::to_string(mesh.faces.size()) + " faces; the bank's has " +
+                       std::to_string(tmpl.mesh.vertices.size()) + " and " + std::to_string(tmpl.mesh.faces.size()) +
+                       ", or other positions); give the template it was made with (--template)");
+  std::vector<TexCoord> uv = stream::read_obj_vertex_texcoords(obj);
+  if (uv.size() != tmpl.mesh.vertices.size())
+    throw InvalidInput(obj.string() + ": texture coordinates for " + std::to_string(uv.size()) + " of " +
+                       std::to_string(tmpl.mesh.vertices.size()) + " vertices");
+  return uv;
+}
+
+SkinTexture read_skin_texture(const store::Bank& bank, const std::string& id, std::span<const TexCoord> template_uv) {
+  store::SubjectReader reader = bank.open_subject(id);
+  if (reader.read_two_stage())
+    throw InvalidInput(bank.path().string() + ": subject '" + id +
+                       "' has a two-stage skin (on its simplified model); displacement maps need a one-stage "
+                       "subject (add --stages 1)");
+  const store::SubjectInfo& info = reader.info();
+  const store::TemplateRecord tmpl = bank.read_template();
+  const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), int(info.domain_levels));
+  SkinTexture s;
+  s.domain = hierarchy.domain(reader.base_vertices());
+  s.domain_uv = subdivide_texcoords(tmpl.mesh.faces, template_uv, int(info.base_loop_levels + info.domain_levels));
+  if (s.domain_uv.size() != s.domain.vertices.size())
+    throw InvalidInput("the template's texture coordinates do not match the domain");
+  const std::uint64_t n = info.vertex_count;
+  s.tuples.resize(n);
+  constexpr std::uint64_t kChunk = 1 << 16;
+  for (std::uint64_t first = 0; first < n; first += kChunk)
+    reader.read_skin(first, std::span<SkinTuple>(s.tuples).subspan(first, std::min(kChunk, n - first)));
+  s.uv.resize(n);
+  s.d.resize(n);
+  const std::size_t faces = s.domain.faces.size();
+  tbb::parallel_for(std::uint64_t(0), n, [&](std::uint64_t i) {
+    const SkinTuple& t = s.tuples[i];
+    if (!t.mapped()) {
+      s.uv[i] = {0, 0};
+      s.d[i] = std::numeric_limits<float>::quiet_NaN();
+      return;
+    }
+    if (t.triangle >= faces)
+      throw StoreError(bank.path().string() + ": subject '" + id + "' has a skin tuple on a missing triangle");
+    s.uv[i] = tuple_texcoord(s.domain.faces, s.domain_uv, t);
+    s.d[i] = t.d;
+  });
+  return s;
+}
+
+DisplacementMap bake_displacement(const store::Bank& bank, const std::string& id, const SkinTexture& skin,
+                                  std::uint32_t size, std::uint32_t padding) {
+  store::SubjectReader reader = bank.open_subject(id);
+  const std::uint64_t nf = reader.info().triangle_count;
+  DisplacementBaker baker(size);
+  std::vector<Tri> faces;
+  constexpr std::uint64_t kChunk = 1 << 16;
+  for (std::uint64_t first = 0; first < nf; first += kChunk) {
+    faces.resize(std::min(kChunk, nf - first));
+    reader.read_faces(first, faces);
+    baker.add(faces, skin.uv, skin.d);
+  }
+  return std::move(baker).finish(padding);
+}
+
+}  // namespace skinbank::cli
