@@ -51,6 +51,9 @@ find_package(embree 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(meshoptimizer REQUIRED)
+# OpenEXR's own package config (not OpenVDB's FindOpenEXR module), before OpenVDB, so that Imath::Imath
+# comes from Imath's config with its include folder.
+find_package(OpenEXR 3 CONFIG REQUIRED)  # float displacement maps (skinbank export, .exr)
 find_package(OpenVDB REQUIRED)
 find_package(GTest REQUIRED)
 

@@ -24,7 +24,7 @@ add_executable(skinbank
   cmd_verify.cpp
   cmd_export.cpp
 )
-target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print_core skinbank_render)
+target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print_core skinbank_render skinbank_exr)
 
 # `skinbank print` runs this sibling executable (main.cpp hands it the arguments), so that only
 # printing loads OpenVDB: linked into every command, its start-up cost 27 MiB of resident memory.

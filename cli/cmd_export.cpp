@@ -4,9 +4,10 @@
 //    an index (CSV and JSON) of ids, sources, fit quality and landmarks.
 //  - --subject ID --displacement-map N -o map.png: the subject's skin offsets baked into the template's
 //    texture layout (compute/displacement_map.h), a 16-bit grayscale PNG whose text chunks and JSON
-//    sidecar (map.json) give d = offset + scale * value.
+//    sidecar (map.json) give d = offset + scale * value, or (map.exr) an OpenEXR float channel of d.
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +22,7 @@
 #include "cli/subject_frames.h"
 #include "compute/core/errors.h"
 #include "store/bank.h"
+#include "stream/exr_image.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_writer.h"
 #include "stream/png_writer.h"
@@ -159,7 +161,9 @@ void export_bases(const ExportArgs& a) {
 void export_displacement_map(const ExportArgs& a) {
   if (a.subject.empty()) throw InvalidInput("--displacement-map needs --subject ID");
   const fs::path out = a.output;
-  if (out.extension() != ".png") throw InvalidInput(out.string() + ": a displacement map is written as .png");
+  const bool exr = out.extension() == ".exr";
+  if (out.extension() != ".png" && !exr)
+    throw InvalidInput(out.string() + ": a displacement map is written as .png (16-bit) or .exr (float)");
   refuse_input(out, a.bank);
   const store::Bank bank = store::Bank::open(a.bank, store::OpenMode::ReadOnly);
   const store::TemplateRecord tmpl = bank.read_template();
@@ -181,9 +185,11 @@ void export_displacement_map(const ExportArgs& a) {
   j["subject"] = a.subject;
   j["source_file"] = info.source_file;
   j["size"] = q.size;
-  j["offset"] = q.offset;
-  j["scale"] = q.scale;
-  j["decode"] = "d = offset + scale * value (value: the 16-bit sample)";
+  if (!exr) {
+    j["offset"] = q.offset;
+    j["scale"] = q.scale;
+  }
+  j["decode"] = exr ? "d = value (float channel Y)" : "d = offset + scale * value (value: the 16-bit sample)";
   j["d_min"] = q.min;
   j["d_max"] = q.max;
   j["units"] = "the subject's scan units";
@@ -196,19 +202,32 @@ void export_displacement_map(const ExportArgs& a) {
   j["empty_texels_hold"] = "d = 0";
   j["overlaps"] = "where the scan folds over the base, a texel keeps the largest d";
   char description[256];
-  std::snprintf(description, sizeof description,
-                "skinbank displacement map of subject %s: d = %.9g + %.9g * value (scan units)", a.subject.c_str(),
-                q.offset, q.scale);
+  if (exr)
+    std::snprintf(description, sizeof description,
+                  "skinbank displacement map of subject %s: d = value of channel Y (scan units)", a.subject.c_str());
+  else
+    std::snprintf(description, sizeof description,
+                  "skinbank displacement map of subject %s: d = %.9g + %.9g * value (scan units)", a.subject.c_str(),
+                  q.offset, q.scale);
   const std::vector<stream::PngText> texts = {{"Description", description}, {"skinbank", j.dump()}};
   fs::path sidecar = out;
   sidecar.replace_extension(".json");
   refuse_input(sidecar, a.bank);
-  stream::write_png_gray16(out, q.size, q.size, q.values, texts);
+  if (exr) {
+    // Full precision; texels without a value hold 0, as in the PNG.
+    std::vector<float> values(map.d);
+    for (float& v : values)
+      if (std::isnan(v)) v = 0;
+    stream::write_exr_float(out, map.size, map.size, values, texts);
+  } else {
+    stream::write_png_gray16(out, q.size, q.size, q.values, texts);
+  }
   write_text_file(sidecar, j.dump(2) + "\n");
-  say("wrote " + out.string() + " (" + std::to_string(q.size) + "x" + std::to_string(q.size) + ", 16-bit; " +
+  say("wrote " + out.string() + " (" + std::to_string(q.size) + "x" + std::to_string(q.size) + (exr ? ", float; " : ", 16-bit; ") +
       std::to_string(map.covered) + " texels covered) and " + sidecar.string());
-  say("d = " + format_number(q.offset, 9) + " + " + format_number(q.scale, 9) + " * value; d in [" +
-      format_number(q.min, 6) + ", " + format_number(q.max, 6) + "] scan units");
+  if (!exr)
+    say("d = " + format_number(q.offset, 9) + " + " + format_number(q.scale, 9) + " * value; d in [" +
+        format_number(q.min, 6) + ", " + format_number(q.max, 6) + "] scan units");
 }
 
 }  // namespace
@@ -217,7 +236,7 @@ void register_export(CLI::App& app) {
   auto a = std::make_shared<ExportArgs>();
   CLI::App* cmd = app.add_subcommand("export", "Export datasets from a bank: base models, displacement maps");
   cmd->add_option("bank", a->bank, "Skin bank (.h5)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", a->output, "Output folder (--bases) or PNG (--displacement-map)")->required();
+  cmd->add_option("-o,--output", a->output, "Output folder (--bases), or .png (16-bit) / .exr (float) for --displacement-map")->required();
   cmd->add_flag("--bases", a->bases, "Every subject's base model, one connectivity, with index.csv and index.json");
   cmd->add_option("--frame", a->frame, "--bases: normalized (the template's frame, default) or scan")
       ->check(CLI::IsMember({"normalized", "scan"}));

@@ -12,3 +12,8 @@ add_library(skinbank_stream STATIC
   png_writer.cpp
   obj_texcoords.cpp)
 target_link_libraries(skinbank_stream PUBLIC skinbank_core PRIVATE PNG::PNG PkgConfig::XXHASH)
+# OpenEXR float images (displacement maps), in a library of their own: only `skinbank export` needs them.
+if(TARGET OpenEXR::OpenEXR)
+  add_library(skinbank_exr STATIC exr_image.cpp)
+  target_link_libraries(skinbank_exr PUBLIC skinbank_core PRIVATE OpenEXR::OpenEXR)
+endif()

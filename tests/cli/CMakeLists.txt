@@ -29,6 +29,6 @@ skinbank_add_test(print_shells_test SOURCES print_shells_test.cpp LIBS skinbank_
 target_compile_definitions(print_shells_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(print_shells_test skinbank)
 skinbank_add_test(export_test SOURCES export_test.cpp
-                  LIBS skinbank_cli_support skinbank_stream skinbank_store nlohmann_json::nlohmann_json LABELS e2e)
+                  LIBS skinbank_cli_support skinbank_stream skinbank_exr skinbank_store nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(export_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(export_test skinbank)

@@ -13,6 +13,7 @@
 #include "compute/displacement_map.h"
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
+#include "stream/exr_image.h"
 #include "stream/png_writer.h"
 #include "tests/common/run_skinbank.h"
 #include "tests/common/test_data.h"
@@ -134,6 +135,13 @@ TEST_F(Export, ADisplacementMapGivesBackTheSkinOffsets) {
   }
   ASSERT_GT(n, 10000u);
   EXPECT_LT(std::sqrt(err / n), 0.2 * std::sqrt(size / n)) << std::sqrt(err / n) << " of " << std::sqrt(size / n);
+  // The OpenEXR map holds the same offsets at full precision (within a 16-bit step of the PNG's).
+  const auto exr = dir_->path() / "f26.exr";
+  const Outcome e = run("export " + q(bank_) + " --subject f26 --displacement-map 1024 -o " + q(exr));
+  ASSERT_EQ(e.code, 0) << e.out;
+  const stream::ExrFloatImage fine = stream::read_exr_float(exr);
+  ASSERT_EQ(fine.values.size(), map.d.size());
+  for (std::size_t k = 0; k < map.d.size(); ++k) ASSERT_NEAR(fine.values[k], map.d[k], qmap.scale) << k;
   // A wrong template and the bank as the output are refused with a message.
   const Outcome bad = run("export " + q(bank_) + " --subject f26 --displacement-map 64 -o " + q(png) + " --template " +
                           q(testing::data_path("stanford-bunny.obj")));

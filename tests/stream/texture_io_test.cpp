@@ -3,6 +3,7 @@
 
 #include <fstream>
 
+#include "stream/exr_image.h"
 #include "stream/obj_texcoords.h"
 #include "stream/png_writer.h"
 #include "tests/common/test_data.h"
@@ -65,6 +66,24 @@ TEST(ObjTexcoords, SeamsAndMissingCoordinatesAreErrors) {
   }
   std::ofstream(dir / "plain.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
   EXPECT_THROW(read_obj_vertex_texcoords(dir / "plain.obj"), FormatError);
+}
+
+TEST(ExrFloat, RoundTripsValuesAndAttributes) {
+  testing::TempDir dir;
+  std::vector<float> values(5 * 4);
+  for (std::size_t i = 0; i < values.size(); ++i) values[i] = float(i) * 1.25e-7f - 3e-6f;
+  const std::vector<ExrAttribute> attributes = {{"skinbank", "{\"units\": \"scan\"}"}};
+  write_exr_float(dir / "m.exr", 5, 4, values, attributes);
+  const ExrFloatImage back = read_exr_float(dir / "m.exr");
+  EXPECT_EQ(back.width, 5u);
+  EXPECT_EQ(back.height, 4u);
+  EXPECT_EQ(back.values, values);
+  bool found = false;
+  for (const auto& a : back.attributes) found = found || a == attributes[0];
+  EXPECT_TRUE(found);
+  EXPECT_THROW(write_exr_float(dir / "bad.exr", 5, 5, values), InvalidInput);
+  std::ofstream(dir / "not.exr") << "hello";
+  EXPECT_THROW(read_exr_float(dir / "not.exr"), FormatError);
 }
 
 }  // namespace
