@@ -99,6 +99,8 @@ struct StreamedInput {
 StreamedInput open_streamed(const fs::path& path, std::size_t chunk) {
   StreamedInput in;
   in.reader = stream::MeshReader::open(path);
+  if (const std::string ignored = stream::ignored_attributes_message(in.reader->info()); !ignored.empty())
+    warn(ignored);
   in.chunk = chunk;
   const std::uint64_t n = in.reader->info().vertex_count;
   in.vertices.resize(n);

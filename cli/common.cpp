@@ -143,6 +143,8 @@ int run_command(const std::string& name, const std::function<void()>& body) {
 
 void say(const std::string& line) { std::cout << line << std::endl; }
 
+void warn(const std::string& message) { std::cerr << "skinbank: warning: " << message << std::endl; }
+
 std::string format_number(double v, int precision) {
   std::ostringstream s;
   s << std::setprecision(precision) << v;

@@ -68,6 +68,9 @@ int run_command(const std::string& name, const std::function<void()>& body);
 //! command already reported), or CLI11's usage message and code for a parse error.
 int parse_and_run(CLI::App& app, int argc, char** argv);
 
+//! "skinbank: warning: <message>" on stderr (not for errors: those are thrown).
+void warn(const std::string& message);
+
 //! Informational output for the user (stdout), e.g. a summary line.
 void say(const std::string& line);
 

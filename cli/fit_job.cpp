@@ -87,6 +87,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
   Mesh proxy;
   {
     auto reader = stream::MeshReader::open(o.scan);
+    if (const std::string ignored = stream::ignored_attributes_message(reader->info()); !ignored.empty()) warn(ignored);
     const std::uint64_t nv = reader->info().vertex_count;
     if (nv == 0) throw FormatError(o.scan.string(), "the scan has no vertices");
     if (progress) progress->set_label("reading scan (bounds)");

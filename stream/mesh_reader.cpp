@@ -30,6 +30,13 @@ std::unique_ptr<MeshReader> MeshReader::open(const std::filesystem::path& path,
   throw InvalidInput(path.string() + ": unknown mesh format");
 }
 
+std::string ignored_attributes_message(const MeshInfo& info) {
+  if (info.ignored.empty()) return {};
+  std::string m = info.path.string() + ": not kept: ";
+  for (std::size_t i = 0; i < info.ignored.size(); ++i) m += (i ? "; " : "") + info.ignored[i];
+  return m;
+}
+
 Mesh read_mesh(const std::filesystem::path& path, const ReaderOptions& options) {
   auto reader = MeshReader::open(path, options);
   Mesh mesh;

@@ -28,7 +28,14 @@ struct MeshInfo {
   std::uint64_t vertex_count = 0;      //!< exact, known from the header (or a counting pass)
   std::uint64_t face_records = 0;      //!< polygons, strips, `f` lines or STL facets as stored
   std::uint64_t file_size = 0;         //!< bytes
+  //! What the file carries besides positions and triangles that the reader does not keep, one entry
+  //! per kind ("vertex properties nx, ny, nz, red, green, blue", "468 texture coordinates (vt)"), for
+  //! a warning; empty when nothing is dropped.
+  std::vector<std::string> ignored;
 };
+
+//! "<file>: not kept: <ignored entries>", or empty when nothing is ignored.
+std::string ignored_attributes_message(const MeshInfo& info);
 
 struct ReaderOptions {
   //! Upper bound on what a header may declare, relative to the file: a count that the bytes left in

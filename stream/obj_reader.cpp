@@ -1,6 +1,7 @@
 // Wavefront OBJ reader: `v x y z [w]` and `f` statements with `v`, `v/vt`, `v//vn` or `v/vt/vn`
 // corners, negative (relative) indices and polygons (fan-triangulated); every other statement
-// (vt, vn, g, o, s, usemtl, mtllib, l, p, ...) is ignored. OBJ has no header, so open() makes one
+// (vt, vn, g, o, s, usemtl, mtllib, l, p, ...) is ignored; texture coordinates, normals and materials
+// are named in info().ignored. OBJ has no header, so open() makes one
 // counting pass over the file; the vertex and face passes are then separate line-by-line scans.
 // Relative indices count the `v` lines before the `f` line, which is why the face pass also counts
 // vertices as it goes.
@@ -30,6 +31,7 @@ class ObjReader final : public MeshReader {
     info_.format = MeshFormat::Obj;
     info_.file_size = vsrc_->size();
     std::string_view line, rest;
+    std::uint64_t texcoords = 0, normals = 0, materials = 0;
     while (next_line(*vsrc_, line)) {
       switch (classify(line, rest)) {
         case Statement::Vertex:
@@ -38,10 +40,20 @@ class ObjReader final : public MeshReader {
         case Statement::Face:
           ++info_.face_records;
           break;
-        case Statement::Other:
+        case Statement::Other: {
+          std::string_view r = line;
+          const std::string_view kw = next_word(r);
+          if (kw == "vt") ++texcoords;
+          else if (kw == "vn") ++normals;
+          else if (kw == "mtllib" || kw == "usemtl") ++materials;
           break;
+        }
       }
     }
+    // Named for the caller's warning: what this reader reads past.
+    if (texcoords) info_.ignored.push_back(std::to_string(texcoords) + " texture coordinates (vt)");
+    if (normals) info_.ignored.push_back(std::to_string(normals) + " normals (vn)");
+    if (materials) info_.ignored.push_back("materials (mtllib/usemtl)");
     if (info_.vertex_count > options.max_elements || info_.face_records > options.max_elements)
       throw FormatError(vsrc_->file(),
                         "more vertices or faces than the limit of " + std::to_string(options.max_elements));

@@ -395,6 +395,21 @@ void PlyReader::parse_header(const ReaderOptions& options) {
     }
   }
   if (vertex_elem_ < 0) header_fail("no vertex element");
+  // Everything but the positions and the index lists is skipped: named for the caller's warning.
+  for (std::size_t i = 0; i < elems_.size(); ++i) {
+    const Element& e = elems_[i];
+    std::string names;
+    for (std::size_t k = 0; k < e.props.size(); ++k) {
+      const bool kept = e.kind == ElementKind::Vertex ? (int(k) == px_ || int(k) == py_ || int(k) == pz_)
+                        : e.kind == ElementKind::Other ? false
+                                                       : int(k) == e.list_prop;
+      if (!kept) names += (names.empty() ? "" : ", ") + e.props[k].name;
+    }
+    if (e.kind == ElementKind::Other)
+      info_.ignored.push_back("element " + e.name + " (" + std::to_string(e.count) + ")");
+    else if (!names.empty())
+      info_.ignored.push_back(e.name + " properties " + names);
+  }
   const Element& v = elems_[vertex_elem_];
   info_.vertex_count = v.count;
   if (enc_ != Encoding::Ascii && v.fixed_size) {

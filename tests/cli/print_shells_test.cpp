@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <string>
 
 #include "compute/print/mesh_shells.h"
@@ -22,21 +23,33 @@ using testing::Outcome;
 using testing::q;
 using testing::run;
 
+constexpr double kVoxel = 0.3;
+
+// `print SCAN --height 60mm --shell 1.5mm` at 0.3 mm voxels: the command's output and the part.
+struct Printed {
+  Outcome outcome;
+  Mesh mesh;
+};
+Printed print_60mm(const std::string& scan, const testing::TempDir& dir) {
+  const auto stl = dir / "part.stl";
+  Printed p;
+  p.outcome = run("print " + q(testing::data_path(scan)) + " -o " + q(stl) + " --height 60mm --shell 1.5mm --voxel 0.3mm");
+  if (p.outcome.code == 0) p.mesh = stream::read_mesh(stl);
+  return p;
+}
+
 TEST(PrintShells, A60mmPrintOfIgeaIs60mmTallAndOnePart) {
   testing::TempDir dir;
-  const auto stl = dir / "igea.stl";
-  const double voxel = 0.3;
-  const Outcome r = run("print " + q(testing::data_path("igea.ply")) + " -o " + q(stl) +
-                        " --height 60mm --shell 1.5mm --voxel 0.3mm");
+  const Printed p = print_60mm("igea.ply", dir);
+  const Outcome& r = p.outcome;
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("removed 2 small shells"), std::string::npos) << r.out;  // bubbles inside the wall
   EXPECT_NE(r.out.find("check passed: one closed part, hollow (1 enclosed cavities)"), std::string::npos) << r.out;
-  const Mesh m = stream::read_mesh(stl);
-  const print::PrintCheck c = print::check_printable(m);
+  const print::PrintCheck c = print::check_printable(p.mesh);
   EXPECT_TRUE(c.printable());
-  EXPECT_NEAR(c.bounds.hi.y - c.bounds.lo.y, 60.0, voxel);
+  EXPECT_NEAR(c.bounds.hi.y - c.bounds.lo.y, 60.0, kVoxel);
   // The outer wall and the cavity's: one positive and one negative shell.
-  const print::ShellLabels l = print::label_shells(m);
+  const print::ShellLabels l = print::label_shells(p.mesh);
   ASSERT_EQ(l.shells.size(), 2u);
   EXPECT_LT(std::min(l.shells[0].volume, l.shells[1].volume), 0.0);
   EXPECT_GT(std::max(l.shells[0].volume, l.shells[1].volume), 0.0);
@@ -44,16 +57,13 @@ TEST(PrintShells, A60mmPrintOfIgeaIs60mmTallAndOnePart) {
 
 TEST(PrintShells, A60mmPrintOfAnOpenFaceIs60mmTallAndOneShell) {
   testing::TempDir dir;
-  const auto stl = dir / "f26.stl";
-  const double voxel = 0.3;
-  const Outcome r = run("print " + q(testing::data_path("facefuns/f26.ply")) + " -o " + q(stl) +
-                        " --height 60mm --shell 1.5mm --voxel 0.3mm");
-  ASSERT_EQ(r.code, 0) << r.out;
-  EXPECT_NE(r.out.find("check passed: one closed shell"), std::string::npos) << r.out;
-  const print::PrintCheck c = print::check_printable(stream::read_mesh(stl));
+  const Printed p = print_60mm("facefuns/f26.ply", dir);
+  ASSERT_EQ(p.outcome.code, 0) << p.outcome.out;
+  EXPECT_NE(p.outcome.out.find("check passed: one closed shell"), std::string::npos) << p.outcome.out;
+  const print::PrintCheck c = print::check_printable(p.mesh);
   EXPECT_TRUE(c.printable());
   EXPECT_EQ(c.shells, 1u);
-  EXPECT_NEAR(c.bounds.hi.y - c.bounds.lo.y, 60.0, voxel);
+  EXPECT_NEAR(c.bounds.hi.y - c.bounds.lo.y, 60.0, kVoxel);
 }
 
 TEST(PrintShells, SeveralPartsFailTheCheckUnlessAllowed) {
@@ -75,6 +85,29 @@ TEST(PrintShells, SeveralPartsFailTheCheckUnlessAllowed) {
   EXPECT_EQ(print::check_printable(stream::read_mesh(stl), {.self_intersections = false}).shells, 2u);
   const Outcome allowed = run(args + " --allow-shells");
   EXPECT_EQ(allowed.code, 0) << allowed.out;
+}
+
+TEST(PrintShells, AttributesThatAreNotKeptAreNamedOnce) {
+  // f26 with a colour per vertex computed from its position.
+  testing::TempDir dir;
+  const Mesh face = stream::read_mesh(testing::data_path("facefuns/f26.ply"));
+  {
+    std::ofstream out(dir / "coloured.ply");
+    out << "ply\nformat ascii 1.0\nelement vertex " << face.vertices.size()
+        << "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\n"
+           "property uchar blue\nelement face "
+        << face.faces.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
+    for (const Vec3f& p : face.vertices)
+      out << p.x << " " << p.y << " " << p.z << " " << (int(std::fabs(p.x)) % 256) << " " << (int(std::fabs(p.y)) % 256)
+          << " " << (int(std::fabs(p.z)) % 256) << "\n";
+    for (const Tri& t : face.faces) out << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+  }
+  const Outcome r = run("print " + q(dir / "coloured.ply") + " -o " + q(dir / "c.stl") + " --height 40mm --voxel 0.7mm");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string warning = "warning: " + (dir / "coloured.ply").string() + ": not kept: vertex properties red, green, blue";
+  const auto at = r.out.find(warning);
+  ASSERT_NE(at, std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find(warning, at + 1), std::string::npos) << r.out;  // once
 }
 
 }  // namespace
