@@ -7,6 +7,7 @@
 //    sidecar (map.json) give d = offset + scale * value, or (map.exr) an OpenEXR float channel of d.
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -43,6 +44,7 @@ struct ExportArgs {
   std::uint32_t displacement_map = 0;
   std::uint32_t padding = 4;
   fs::path template_obj;
+  std::string normal_map;  // --normal-map FILE.png
   int threads = 0;
 };
 
@@ -165,6 +167,11 @@ void export_displacement_map(const ExportArgs& a) {
   if (out.extension() != ".png" && !exr)
     throw InvalidInput(out.string() + ": a displacement map is written as .png (16-bit) or .exr (float)");
   refuse_input(out, a.bank);
+  if (!a.normal_map.empty()) {
+    if (fs::path(a.normal_map).extension() != ".png") throw InvalidInput(a.normal_map + ": a normal map is written as .png");
+    refuse_input(a.normal_map, a.bank);
+    if (fs::path(a.normal_map) == out) throw InvalidInput(a.normal_map + ": the normal map needs a name of its own");
+  }
   const store::Bank bank = store::Bank::open(a.bank, store::OpenMode::ReadOnly);
   const store::TemplateRecord tmpl = bank.read_template();
   const fs::path obj = a.template_obj.empty() ? default_data_dir() / "canonical_face_model.obj" : a.template_obj;
@@ -177,7 +184,7 @@ void export_displacement_map(const ExportArgs& a) {
   DisplacementMap map;
   {
     Progress p("baking", 0);
-    map = bake_displacement(bank, a.subject, skin, a.displacement_map, a.padding);
+    map = bake_displacement(bank, a.subject, skin, a.displacement_map, a.padding, !a.normal_map.empty());
   }
   const QuantizedMap q = quantize(map);
   const store::SubjectInfo info = bank.info(a.subject);
@@ -222,6 +229,17 @@ void export_displacement_map(const ExportArgs& a) {
   } else {
     stream::write_png_gray16(out, q.size, q.size, q.values, texts);
   }
+  if (!a.normal_map.empty()) {
+    // 8-bit RGB (alpha opaque): each component c in [-1, 1] as (c + 1) / 2.
+    std::vector<std::uint8_t> rgba(map.normals.size() * 4);
+    for (std::size_t k = 0; k < map.normals.size(); ++k) {
+      for (int c = 0; c < 3; ++c)
+        rgba[4 * k + c] = std::uint8_t(std::lround(std::clamp((map.normals[k][c] + 1.f) * 0.5f, 0.f, 1.f) * 255.f));
+      rgba[4 * k + 3] = 255;
+    }
+    stream::write_png(a.normal_map, map.size, map.size, rgba);
+    say("wrote " + a.normal_map + " (tangent-space normal map, OpenGL convention: +x along u, +y along v)");
+  }
   write_text_file(sidecar, j.dump(2) + "\n");
   say("wrote " + out.string() + " (" + std::to_string(q.size) + "x" + std::to_string(q.size) + (exr ? ", float; " : ", 16-bit; ") +
       std::to_string(map.covered) + " texels covered) and " + sidecar.string());
@@ -245,6 +263,8 @@ void register_export(CLI::App& app) {
   cmd->add_option("--subject", a->subject, "--displacement-map: the subject whose skin is baked");
   cmd->add_option("--displacement-map", a->displacement_map, "Bake a displacement map of N x N texels")
       ->check(CLI::Range(1, 32768));
+  cmd->add_option("--normal-map", a->normal_map,
+                  "--displacement-map: also write the scan's tangent-space normal map (8-bit RGB PNG) here");
   cmd->add_option("--padding", a->padding, "--displacement-map: texels padded around the covered region (4)")
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--template", a->template_obj,

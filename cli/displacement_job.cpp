@@ -6,6 +6,8 @@
 #include <limits>
 
 #include "compute/domain.h"
+#include "compute/reconstitution.h"
+#include "compute/vertex_normals.h"
 #include "stream/mesh_reader.h"
 #include "stream/obj_texcoords.h"
 
@@ -63,17 +65,44 @@ SkinTexture read_skin_texture(const store::Bank& bank, const std::string& id, st
 }
 
 DisplacementMap bake_displacement(const store::Bank& bank, const std::string& id, const SkinTexture& skin,
-                                  std::uint32_t size, std::uint32_t padding) {
+                                  std::uint32_t size, std::uint32_t padding, bool normals) {
   store::SubjectReader reader = bank.open_subject(id);
   const std::uint64_t nf = reader.info().triangle_count;
-  DisplacementBaker baker(size);
-  std::vector<Tri> faces;
+  DisplacementBaker baker(size, normals);
   constexpr std::uint64_t kChunk = 1 << 16;
-  for (std::uint64_t first = 0; first < nf; first += kChunk) {
-    faces.resize(std::min(kChunk, nf - first));
-    reader.read_faces(first, faces);
-    baker.add(faces, skin.uv, skin.d);
+  if (!normals) {
+    std::vector<Tri> faces;
+    for (std::uint64_t first = 0; first < nf; first += kChunk) {
+      faces.resize(std::min(kChunk, nf - first));
+      reader.read_faces(first, faces);
+      baker.add(faces, skin.uv, skin.d);
+    }
+    return std::move(baker).finish(padding);
   }
+  const std::size_t nv = skin.tuples.size();
+  std::vector<Vec3f> positions(nv);
+  Reconstitutor(skin.domain, 1.0, SimilarityTransform{}).evaluate(skin.tuples, positions);
+  const std::uint64_t nu = reader.unmapped_count();
+  for (std::uint64_t first = 0; first < nu; first += kChunk) {
+    const std::size_t here = std::min(kChunk, nu - first);
+    std::vector<std::uint32_t> index(here);
+    std::vector<Vec3f> position(here);
+    reader.read_unmapped(first, index, position);
+    for (std::size_t k = 0; k < here; ++k) {
+      if (index[k] >= nv) throw StoreError(bank.path().string() + ": subject '" + id + "' has an unmapped vertex out of range");
+      positions[index[k]] = position[k];
+    }
+  }
+  std::vector<Tri> faces(nf);
+  for (std::uint64_t first = 0; first < nf; first += kChunk)
+    reader.read_faces(first, std::span<Tri>(faces).subspan(first, std::min(kChunk, nf - first)));
+  for (const Tri& t : faces)
+    for (std::uint32_t v : t)
+      if (v >= nv) throw StoreError(bank.path().string() + ": subject '" + id + "' has a face index out of range");
+  const std::vector<Vec3f> scan_normals = area_weighted_normals(positions, faces);
+  std::vector<Vec3f>().swap(positions);
+  const std::vector<std::array<float, 3>> tangent = tangent_space_normals(skin.domain, skin.domain_uv, skin.tuples, scan_normals);
+  baker.add(faces, skin.uv, skin.d, tangent);
   return std::move(baker).finish(padding);
 }
 

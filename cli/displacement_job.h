@@ -33,7 +33,10 @@ struct SkinTexture {
 SkinTexture read_skin_texture(const store::Bank& bank, const std::string& id, std::span<const TexCoord> template_uv);
 
 //! Bakes the subject's scan triangles (streamed from the bank) over `skin` into a size x size map.
+//! With `normals`, the map's tangent-space normals too (compute/displacement_map.h): the scan's
+//! area-weighted vertex normals, from its positions rebuilt from the skin and the stored unmapped
+//! ones, which holds the scan's positions and faces whole (24 bytes per vertex, 12 per triangle).
 DisplacementMap bake_displacement(const store::Bank& bank, const std::string& id, const SkinTexture& skin,
-                                  std::uint32_t size, std::uint32_t padding = 4);
+                                  std::uint32_t size, std::uint32_t padding = 4, bool normals = false);
 
 }  // namespace skinbank::cli

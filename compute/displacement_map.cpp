@@ -62,13 +62,18 @@ float DisplacementMap::sample(float u, float v) const {
   return std::numeric_limits<float>::quiet_NaN();
 }
 
-DisplacementBaker::DisplacementBaker(std::uint32_t size) : size_(size) {
+DisplacementBaker::DisplacementBaker(std::uint32_t size, bool normals) : size_(size) {
   if (size == 0 || size > 32768) throw InvalidInput("a displacement map must be 1 to 32768 texels wide");
   d_.assign(std::size_t(size) * size, std::numeric_limits<float>::quiet_NaN());
+  if (normals) n_.assign(d_.size(), {0.f, 0.f, 1.f});
 }
 
-void DisplacementBaker::add(std::span<const Tri> faces, std::span<const TexCoord> uv, std::span<const float> d) {
+void DisplacementBaker::add(std::span<const Tri> faces, std::span<const TexCoord> uv, std::span<const float> d,
+                            std::span<const std::array<float, 3>> normals) {
   if (uv.size() != d.size()) throw InvalidInput("DisplacementBaker::add: texture coordinates and offsets differ in count");
+  const bool with_normals = !n_.empty();
+  if (with_normals && normals.size() != d.size())
+    throw InvalidInput("DisplacementBaker::add: one normal per vertex is needed");
   const double n = size_;
   for (const Tri& t : faces) {
     for (std::uint32_t v : t)
@@ -95,8 +100,17 @@ void DisplacementBaker::add(std::span<const Tri> faces, std::span<const TexCoord
         const double b0 = 1.0 - b1 - b2;
         if (b0 < -eps || b1 < -eps || b2 < -eps) continue;
         const float value = float(b0 * d[t[0]] + b1 * d[t[1]] + b2 * d[t[2]]);
-        float& texel = d_[std::size_t(px) + std::size_t(py) * size_];
-        if (std::isnan(texel) || value > texel) texel = value;
+        const std::size_t at = std::size_t(px) + std::size_t(py) * size_;
+        float& texel = d_[at];
+        if (!(std::isnan(texel) || value > texel)) continue;
+        texel = value;
+        if (with_normals) {
+          std::array<double, 3> s{};
+          for (int c = 0; c < 3; ++c) s[c] = b0 * normals[t[0]][c] + b1 * normals[t[1]][c] + b2 * normals[t[2]][c];
+          const double len = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+          n_[at] = len > 0 ? std::array<float, 3>{float(s[0] / len), float(s[1] / len), float(s[2] / len)}
+                           : std::array<float, 3>{0.f, 0.f, 1.f};
+        }
       }
   }
 }
@@ -105,6 +119,8 @@ DisplacementMap DisplacementBaker::finish(std::uint32_t padding) && {
   DisplacementMap m;
   m.size = size_;
   m.d = std::move(d_);
+  m.normals = std::move(n_);
+  const bool with_normals = !m.normals.empty();
   for (float v : m.d) m.covered += !std::isnan(v);
   const std::int64_t n = size_;
   std::vector<std::uint32_t> ring, next;
@@ -120,12 +136,15 @@ DisplacementMap DisplacementBaker::finish(std::uint32_t padding) && {
         if (near) ring.push_back(std::uint32_t(i + n * j));
       }
   std::vector<float> values;
+  std::vector<std::array<float, 3>> normal_values;
   for (std::uint32_t pass = 0; pass < padding && !ring.empty(); ++pass) {
     // Every texel of the ring takes the mean of the neighbours filled before this pass.
     values.resize(ring.size());
+    normal_values.resize(with_normals ? ring.size() : 0);
     for (std::size_t k = 0; k < ring.size(); ++k) {
       const std::int64_t i = ring[k] % n, j = ring[k] / n;
       double sum = 0;
+      std::array<double, 3> nsum{};
       int count = 0;
       for (std::int64_t dj = -1; dj <= 1; ++dj)
         for (std::int64_t di = -1; di <= 1; ++di) {
@@ -134,12 +153,22 @@ DisplacementMap DisplacementBaker::finish(std::uint32_t padding) && {
           const float v = m.d[std::size_t(a + n * b)];
           if (!std::isnan(v)) {
             sum += v;
+            if (with_normals)
+              for (int c = 0; c < 3; ++c) nsum[c] += m.normals[std::size_t(a + n * b)][c];
             ++count;
           }
         }
       values[k] = float(sum / count);
+      if (with_normals) {
+        const double len = std::sqrt(nsum[0] * nsum[0] + nsum[1] * nsum[1] + nsum[2] * nsum[2]);
+        normal_values[k] = len > 0 ? std::array<float, 3>{float(nsum[0] / len), float(nsum[1] / len), float(nsum[2] / len)}
+                                   : std::array<float, 3>{0.f, 0.f, 1.f};
+      }
     }
-    for (std::size_t k = 0; k < ring.size(); ++k) m.d[ring[k]] = values[k];
+    for (std::size_t k = 0; k < ring.size(); ++k) {
+      m.d[ring[k]] = values[k];
+      if (with_normals) m.normals[ring[k]] = normal_values[k];
+    }
     m.padded += ring.size();
     next.clear();
     for (std::uint32_t r : ring) {
@@ -160,6 +189,37 @@ DisplacementMap DisplacementBaker::finish(std::uint32_t padding) && {
     ring.swap(next);
   }
   return m;
+}
+
+std::vector<std::array<float, 3>> tangent_space_normals(const NormalMesh& domain, std::span<const TexCoord> domain_uv,
+                                                        std::span<const SkinTuple> tuples,
+                                                        std::span<const Vec3f> scan_normals) {
+  if (scan_normals.size() != tuples.size()) throw InvalidInput("tangent_space_normals: one scan normal per tuple is needed");
+  std::vector<std::array<float, 3>> out(tuples.size(), {0.f, 0.f, 1.f});
+  for (std::size_t i = 0; i < tuples.size(); ++i) {
+    const SkinTuple& t = tuples[i];
+    if (!t.mapped()) continue;
+    if (t.triangle >= domain.faces.size()) throw InvalidInput("tangent_space_normals: a tuple's triangle is out of range");
+    const Tri& f = domain.faces[t.triangle];
+    const double w = 1.0 - t.u - t.v;
+    Vec3d nz = static_cast<Vec3d>(domain.normals[f[0]]) * w + static_cast<Vec3d>(domain.normals[f[1]]) * double(t.u) +
+               static_cast<Vec3d>(domain.normals[f[2]]) * double(t.v);
+    nz = normalized(nz);
+    // dP/du of the triangle's texture mapping (the standard tangent of normal mapping).
+    const Vec3d e1 = static_cast<Vec3d>(domain.vertices[f[1]] - domain.vertices[f[0]]);
+    const Vec3d e2 = static_cast<Vec3d>(domain.vertices[f[2]] - domain.vertices[f[0]]);
+    const double du1 = domain_uv[f[1]][0] - domain_uv[f[0]][0], dv1 = domain_uv[f[1]][1] - domain_uv[f[0]][1];
+    const double du2 = domain_uv[f[2]][0] - domain_uv[f[0]][0], dv2 = domain_uv[f[2]][1] - domain_uv[f[0]][1];
+    const double det = du1 * dv2 - du2 * dv1;
+    if (!(std::fabs(det) > 0) || !(norm(nz) > 0)) continue;
+    const Vec3d tu = (e1 * dv2 - e2 * dv1) / det, tv = (e2 * du1 - e1 * du2) / det;
+    const Vec3d x = normalized(tu - nz * dot(nz, tu));
+    Vec3d y = cross(nz, x);
+    if (dot(y, tv) < 0) y = -y;  // a mirrored texture: +y still points to increasing v
+    const Vec3d n = normalized(static_cast<Vec3d>(scan_normals[i]));
+    out[i] = {float(dot(n, x)), float(dot(n, y)), float(dot(n, nz))};
+  }
+  return out;
 }
 
 QuantizedMap quantize(const DisplacementMap& map) {

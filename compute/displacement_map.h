@@ -15,6 +15,7 @@
 
 #include "compute/core/errors.h"
 #include "compute/core/types.h"
+#include "compute/point_to_surface.h"
 
 namespace skinbank {
 
@@ -41,6 +42,10 @@ inline TexCoord tuple_texcoord(std::span<const Tri> faces, std::span<const TexCo
 struct DisplacementMap {
   std::uint32_t size = 0;
   std::vector<float> d;        //!< size * size offsets; NaN where no surface and no padding reached
+  //! size * size unit tangent-space normals of the scan (x along +u, y along +v, z along the domain
+  //! normal), from the same triangle as d; empty unless the baker was asked for them. Texels without
+  //! a value hold {0, 0, 1}.
+  std::vector<std::array<float, 3>> normals;
   std::uint64_t covered = 0;   //!< texels whose centre a scan triangle covers
   std::uint64_t padded = 0;    //!< texels filled by padding around the covered ones
 
@@ -52,13 +57,16 @@ struct DisplacementMap {
 //! Rasterises scan triangles in texture space into a DisplacementMap, chunk by chunk.
 class DisplacementBaker {
  public:
+  //! With `normals`, add() takes per-vertex tangent-space normals too and finish() bakes them.
   //! \throw InvalidInput when size is 0 or above 32768.
-  explicit DisplacementBaker(std::uint32_t size);
+  explicit DisplacementBaker(std::uint32_t size, bool normals = false);
   //! Adds triangles over per-vertex texture coordinates and offsets (indices into uv and d; a vertex
   //! with d NaN has no tuple and its triangles are skipped). Where triangles overlap in texture space
   //! (the scan folds over the base surface) a texel keeps the largest d: the outermost surface.
-  //! \throw InvalidInput when an index is out of range or uv.size() != d.size().
-  void add(std::span<const Tri> faces, std::span<const TexCoord> uv, std::span<const float> d);
+  //! `normals` (one per vertex) is required when the baker bakes normals, ignored otherwise.
+  //! \throw InvalidInput when an index is out of range or the spans differ in size.
+  void add(std::span<const Tri> faces, std::span<const TexCoord> uv, std::span<const float> d,
+           std::span<const std::array<float, 3>> normals = {});
   //! The map, with `padding` rings of texels around the covered region filled by the mean of their
   //! filled neighbours (so that bilinear sampling and mipmaps near the border see no holes).
   DisplacementMap finish(std::uint32_t padding = 4) &&;
@@ -66,7 +74,17 @@ class DisplacementBaker {
  private:
   std::uint32_t size_;
   std::vector<float> d_;
+  std::vector<std::array<float, 3>> n_;
 };
+
+//! The tangent-space normal of every mapped scan vertex: its scan normal in the frame of its foot on
+//! the domain, x along the direction of increasing u (projected into the tangent plane), y = z × x
+//! flipped to increasing v where the texture is mirrored, z the interpolated domain normal (OpenGL's
+//! convention, +y up, as Blender reads normal maps). Unmapped vertices get {0, 0, 1}.
+//! \pre scan_normals.size() == tuples.size(); tuple triangles index domain.faces.
+std::vector<std::array<float, 3>> tangent_space_normals(const NormalMesh& domain, std::span<const TexCoord> domain_uv,
+                                                        std::span<const SkinTuple> tuples,
+                                                        std::span<const Vec3f> scan_normals);
 
 //! A map in 16 bits: d = offset + scale * value. The range spans the map's values and 0; texels
 //! without a value hold the value nearest to d = 0.

@@ -142,6 +142,22 @@ TEST_F(Export, ADisplacementMapGivesBackTheSkinOffsets) {
   const stream::ExrFloatImage fine = stream::read_exr_float(exr);
   ASSERT_EQ(fine.values.size(), map.d.size());
   for (std::size_t k = 0; k < map.d.size(); ++k) ASSERT_NEAR(fine.values[k], map.d[k], qmap.scale) << k;
+  // The normal map: the scan's normals in the base's tangent frames mostly face out of the surface.
+  const auto normals = dir_->path() / "f26_normals.png";
+  const Outcome nm = run("export " + q(bank_) + " --subject f26 --displacement-map 256 -o " + q(dir_->path() / "f26_256.png") +
+                         " --normal-map " + q(normals));
+  ASSERT_EQ(nm.code, 0) << nm.out;
+  EXPECT_TRUE(std::filesystem::exists(normals));
+  const DisplacementMap with_normals = cli::bake_displacement(bank, "f26", skin, 256, 4, true);
+  double z = 0;
+  std::size_t texels = 0;
+  for (std::size_t k = 0; k < with_normals.d.size(); ++k)
+    if (!std::isnan(with_normals.d[k])) {
+      z += with_normals.normals[k][2];
+      ++texels;
+    }
+  ASSERT_GT(texels, 1000u);
+  EXPECT_GT(z / double(texels), 0.9);  // the skin is a small relief over the base
   // A wrong template and the bank as the output are refused with a message.
   const Outcome bad = run("export " + q(bank_) + " --subject f26 --displacement-map 64 -o " + q(png) + " --template " +
                           q(testing::data_path("stanford-bunny.obj")));

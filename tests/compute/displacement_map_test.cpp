@@ -98,5 +98,39 @@ TEST(DisplacementMap, OverlapsKeepTheOutermostSurfaceAndPaddingFillsAround) {
   EXPECT_THROW(quantize(std::move(bad).finish()), InvalidInput);  // no value at all
 }
 
+TEST(DisplacementMap, TangentSpaceNormalsFollowTheTextureDirections) {
+  // The unit square in the plane z = 0, normals +z, texture coordinates (x, y); then mirrored in u.
+  NormalMesh domain;
+  domain.vertices = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  domain.normals.assign(4, Vec3f{0, 0, 1});
+  domain.faces = kSquare;
+  const std::vector<SkinTuple> tuples = {{0, 0.2f, 0.3f, 0.f}, {1, 0.4f, 0.1f, 0.f}, {0, 0.5f, 0.1f, 0.f},
+                                         {SkinTuple::kUnmapped, 0, 0, 0}};
+  const std::vector<Vec3f> scan = {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}, {1, 0, 0}};
+  const auto n = tangent_space_normals(domain, kSquareUv, tuples, scan);
+  EXPECT_EQ(n[0], (std::array<float, 3>{0, 0, 1}));
+  EXPECT_EQ(n[1], (std::array<float, 3>{1, 0, 0}));
+  EXPECT_EQ(n[2], (std::array<float, 3>{0, 1, 0}));
+  EXPECT_EQ(n[3], (std::array<float, 3>{0, 0, 1}));  // unmapped
+  std::vector<TexCoord> mirrored = kSquareUv;
+  for (TexCoord& t : mirrored) t[0] = 1 - t[0];
+  const auto m = tangent_space_normals(domain, mirrored, tuples, scan);
+  EXPECT_NEAR(m[1][0], -1.f, 1e-6f);  // +x points to increasing u, now -x in space
+  EXPECT_NEAR(m[2][1], 1.f, 1e-6f);   // +y still to increasing v
+
+  // Baked: a tilted scan normal everywhere comes back in every covered and padded texel.
+  const std::vector<std::array<float, 3>> tilt(4, {0.6f, 0.f, 0.8f});
+  DisplacementBaker baker(16, true);
+  baker.add(kSquare, kSquareUv, std::vector<float>{0, 1, 2, 1}, tilt);
+  const DisplacementMap map = std::move(baker).finish();
+  ASSERT_EQ(map.normals.size(), 256u);
+  for (const auto& t : map.normals) {
+    EXPECT_NEAR(t[0], 0.6f, 1e-6f);
+    EXPECT_NEAR(t[2], 0.8f, 1e-6f);
+  }
+  DisplacementBaker needs(16, true);
+  EXPECT_THROW(needs.add(kSquare, kSquareUv, std::vector<float>{0, 1, 2, 1}), InvalidInput);
+}
+
 }  // namespace
 }  // namespace skinbank
