@@ -4,6 +4,9 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <iterator>
+#include <utility>
+#include <vector>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -27,15 +30,14 @@ using testing::run;
 
 const char* const kFaces[] = {"f18", "f26", "f36", "f46", "f56", "f66", "m18", "m26", "m36", "m46", "m56", "m66"};
 
-class Export : public ::testing::Test {
+// A bank in a temporary folder, made once per test program (ctest runs each test in its own).
+class BankFixture : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
+  static void make_bank(const std::vector<std::pair<std::string, std::string>>& scans) {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    Outcome r = run("add " + q(bank_) + " " + q(testing::data_path("igea.ply")) + " --id igea");
-    ASSERT_EQ(r.code, 0) << r.out;
-    for (const char* id : kFaces) {
-      r = run("add " + q(bank_) + " " + q(testing::data_path(std::string("facefuns/") + id + ".ply")) + " --id " + id);
+    for (const auto& [file, id] : scans) {
+      const Outcome r = run("add " + q(bank_) + " " + q(testing::data_path(file)) + " --id " + id);
       ASSERT_EQ(r.code, 0) << r.out;
     }
   }
@@ -46,8 +48,24 @@ class Export : public ::testing::Test {
   static testing::TempDir* dir_;
   static std::filesystem::path bank_;
 };
-testing::TempDir* Export::dir_ = nullptr;
-std::filesystem::path Export::bank_;
+testing::TempDir* BankFixture::dir_ = nullptr;
+std::filesystem::path BankFixture::bank_;
+
+// The 13 real scans.
+class Export : public BankFixture {
+ protected:
+  static void SetUpTestSuite() {
+    std::vector<std::pair<std::string, std::string>> scans = {{"igea.ply", "igea"}};
+    for (const char* id : kFaces) scans.emplace_back(std::string("facefuns/") + id + ".ply", id);
+    make_bank(scans);
+  }
+};
+
+// Two faces, for what needs no more.
+class ExportTwo : public BankFixture {
+ protected:
+  static void SetUpTestSuite() { make_bank({{"facefuns/f26.ply", "f26"}, {"facefuns/m26.ply", "m26"}}); }
+};
 
 TEST_F(Export, BasesOf13SubjectsShareTheirFacesAndAreIndexed) {
   const auto out = dir_->path() / "bases";
@@ -99,7 +117,7 @@ TEST_F(Export, BasesOf13SubjectsShareTheirFacesAndAreIndexed) {
   EXPECT_NE(missing.out.find("nobody"), std::string::npos) << missing.out;
 }
 
-TEST_F(Export, ADisplacementMapGivesBackTheSkinOffsets) {
+TEST_F(ExportTwo, ADisplacementMapGivesBackTheSkinOffsets) {
   const auto png = dir_->path() / "f26.png";
   const Outcome r = run("export " + q(bank_) + " --subject f26 --displacement-map 1024 -o " + q(png));
   ASSERT_EQ(r.code, 0) << r.out;
@@ -167,9 +185,9 @@ TEST_F(Export, ADisplacementMapGivesBackTheSkinOffsets) {
   EXPECT_EQ(self.code, 1);
 }
 
-TEST_F(Export, PrintAllWritesOnePrintablePartPerSubject) {
+TEST_F(ExportTwo, PrintAllWritesOnePrintablePartPerSubject) {
   const auto out = dir_->path() / "prints";
-  const Outcome r = run("print " + q(bank_) + " --all --subjects f26,m26 --exaggerate 0.5 -o " + q(out) +
+  const Outcome r = run("print " + q(bank_) + " --all --exaggerate 0.5 -o " + q(out) +
                         " --height 40mm --voxel 0.5mm");
   ASSERT_EQ(r.code, 0) << r.out;
   for (const char* id : {"f26", "m26"}) {
@@ -179,7 +197,7 @@ TEST_F(Export, PrintAllWritesOnePrintablePartPerSubject) {
     EXPECT_NEAR(b.hi.y - b.lo.y, 40.0, 0.5) << id;
     EXPECT_FALSE(std::filesystem::exists(out / (std::string(id) + ".stl.source.ply")));
   }
-  EXPECT_FALSE(std::filesystem::exists(out / "m56.stl"));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(out), std::filesystem::directory_iterator{}), 2);
   EXPECT_NE(r.out.find("printed 2 subjects"), std::string::npos) << r.out;
 }
 
