@@ -35,3 +35,7 @@ add_executable(landmark_accuracy landmark_accuracy.cpp)
 target_link_libraries(landmark_accuracy PRIVATE skinbank_landmarks skinbank_stream CLI11::CLI11
                                                 nlohmann_json::nlohmann_json)
 target_compile_definitions(landmark_accuracy PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
+# Displacement maps against 3D skin: reconstruction errors of maps of several sizes.
+add_executable(displacement_vs_skin displacement_vs_skin.cpp)
+target_link_libraries(displacement_vs_skin PRIVATE skinbank_cli_support skinbank_store skinbank_stream
+                                                   CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)

@@ -9,5 +9,11 @@ add_library(skinbank_stream STATIC
   mesh_writer.cpp
   landmarks.cpp
   file_hash.cpp
-  png_writer.cpp)
+  png_writer.cpp
+  obj_texcoords.cpp)
 target_link_libraries(skinbank_stream PUBLIC skinbank_core PRIVATE PNG::PNG PkgConfig::XXHASH)
+# OpenEXR float images (displacement maps), in a library of their own: only `skinbank export` needs them.
+if(TARGET OpenEXR::OpenEXR)
+  add_library(skinbank_exr STATIC exr_image.cpp)
+  target_link_libraries(skinbank_exr PUBLIC skinbank_core PRIVATE OpenEXR::OpenEXR)
+endif()
