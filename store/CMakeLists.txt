@@ -1,5 +1,6 @@
 # The HDF5 skin bank (docs/bank-format.md). Knows nothing of stream/ or the geometry in compute/.
 add_library(skinbank_store STATIC
+  attributes.cpp
   bank.cpp
   chunk_codec.cpp
   hdf5_handles.cpp
@@ -7,4 +8,4 @@ add_library(skinbank_store STATIC
   writer_lock.cpp)
 target_link_libraries(skinbank_store
   PUBLIC skinbank_core
-  PRIVATE HDF5::HDF5 PkgConfig::LIBDEFLATE TBB::tbb)
+  PRIVATE HDF5::HDF5 PkgConfig::LIBDEFLATE PkgConfig::XXHASH TBB::tbb nlohmann_json::nlohmann_json)

@@ -3,6 +3,7 @@
 
 #include <fcntl.h>
 #include <hdf5.h>
+#include <sys/stat.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <unistd.h>
@@ -17,6 +18,8 @@
 #include <string_view>
 #include <type_traits>
 
+#include "compute/core/json_text.h"
+#include "store/attributes.h"
 #include "store/chunk_codec.h"
 #include "store/hdf5_handles.h"
 #include "store/writer_lock.h"
@@ -142,18 +145,6 @@ bool link_exists(hid_t loc, const std::string& name, const Where& where) {
 
 // --- attributes ----------------------------------------------------------------------------------
 
-void write_string_attribute(hid_t obj, const char* name, const std::string& value, const Where& where) {
-  TypeHandle type = utf8_string_type(where);
-  DataspaceHandle space(H5Screate(H5S_SCALAR), where, "create a dataspace for");
-  const std::string what = std::string("write attribute '") + name + "' of";
-  if (check_tri(H5Aexists(obj, name), where, what.c_str()) > 0)
-    check(H5Adelete(obj, name), where, what.c_str());
-  AttributeHandle attr(H5Acreate2(obj, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), where,
-                       what.c_str());
-  const char* text = value.c_str();
-  check(H5Awrite(attr.get(), type.get(), &text), where, what.c_str());
-}
-
 template <class T>
 void write_numeric_attribute(hid_t obj, const char* name, const T* values,
                              std::initializer_list<hsize_t> dims, const Where& where) {
@@ -180,30 +171,6 @@ AttributeHandle open_attribute(hid_t obj, const char* name, const Where& where) 
     throw StoreError(where.file + ": " + where.object + " has no attribute '" + name +
                      "' (not a skinbank bank, or damaged)");
   return AttributeHandle(H5Aopen(obj, name, H5P_DEFAULT), where, what.c_str());
-}
-
-std::string read_string_attribute(hid_t obj, const char* name, const Where& where) {
-  const std::string what = std::string("read attribute '") + name + "' of";
-  AttributeHandle attr = open_attribute(obj, name, where);
-  TypeHandle type(H5Aget_type(attr.get()), where, what.c_str());
-  DataspaceHandle space(H5Aget_space(attr.get()), where, what.c_str());
-  if (H5Tget_class(type.get()) != H5T_STRING || H5Sget_simple_extent_npoints(space.get()) != 1)
-    throw StoreError(where.file + ": attribute '" + name + "' of " + where.object +
-                     " is not a single string");
-  if (check_tri(H5Tis_variable_str(type.get()), where, what.c_str()) > 0) {
-    check_vlen_attribute(obj, name, where);
-    char* text = nullptr;
-    check(H5Aread(attr.get(), type.get(), &text), where, what.c_str());
-    std::string value = text ? text : "";
-    H5free_memory(text);
-    return value;
-  }
-  // Fixed-length (as some h5py or h5py-made files have): NUL- or space-padded bytes.
-  const std::size_t size = H5Tget_size(type.get());
-  std::string value(size, '\0');
-  check(H5Aread(attr.get(), type.get(), value.data()), where, what.c_str());
-  value.resize(std::strlen(value.c_str()));
-  return value;
 }
 
 template <class T>
@@ -290,6 +257,33 @@ hsize_t dataset_rows(hid_t dataset, int cols, const Where& where) {
     throw StoreError(where.file + ": dataset " + where.object +
                      " has an unexpected type or shape (damaged bank)");
   return dims[0];
+}
+
+//! Refuses a dataset whose rows are not all stored: a chunked one must hold every chunk of its extent
+//! (a missing chunk reads as fill values without an error, and an extent declared far beyond what was
+//! written would be read chunk by chunk for ever), a contiguous one its whole extent. The chunk
+//! count comes from HDF5's chunk index without reading any data.
+void check_fully_stored(hid_t dataset, hsize_t rows, std::size_t row_bytes, const Where& where) {
+  if (rows == 0) return;
+  PlistHandle dcpl(H5Dget_create_plist(dataset), where, "inspect dataset");
+  const H5D_layout_t layout = H5Pget_layout(dcpl.get());
+  if (layout == H5D_CHUNKED) {
+    hsize_t chunk[8] = {};
+    if (H5Pget_chunk(dcpl.get(), 8, chunk) < 1 || chunk[0] == 0)
+      throw StoreError(where.file + ": dataset " + where.object + " has an unreadable chunk layout (damaged bank)");
+    DataspaceHandle space(H5Dget_space(dataset), where, "inspect dataset");
+    hsize_t stored = 0;
+    check(H5Dget_num_chunks(dataset, space.get(), &stored), where, "list the chunks of");
+    const hsize_t needed = (rows - 1) / chunk[0] + 1;
+    if (stored != needed)
+      throw StoreError(where.file + ": dataset " + where.object + " declares " + std::to_string(rows) + " rows in " +
+                       std::to_string(needed) + " chunks but " + std::to_string(stored) +
+                       " are stored (damaged bank)");
+  } else if (layout == H5D_CONTIGUOUS) {
+    if (H5Dget_storage_size(dataset) / row_bytes < rows)
+      throw StoreError(where.file + ": dataset " + where.object + " declares " + std::to_string(rows) +
+                       " rows but stores fewer (damaged bank)");
+  }
 }
 
 //! Writes rows [first, first + rows) from data (row-major, cols per row).
@@ -740,7 +734,9 @@ struct OpenBank {
   //! file is as a killed writer leaves it; letting HDF5 flush now (dropping the writer, closing)
   //! would write a superblock and metadata for data that never made it to disk. The descriptor
   //! HDF5 writes through is replaced by a read-only one of the same file: its later writes fail
-  //! (and are ignored on close), the bank stays as of the last successful flush.
+  //! (and are ignored on close), the bank stays as of the last successful flush. What lies past
+  //! that flush's end of allocation (the failed subject's chunks, the space reserved for the next
+  //! flush) is cut off, so a full disk gets its space back now rather than at the next writer.
   void seal() noexcept {
     if (sealed) return;
     sealed = true;
@@ -752,6 +748,27 @@ struct OpenBank {
       ::close(read_only);
     }
     H5Eclear2(H5E_DEFAULT);
+    give_back_unflushed_space();
+  }
+
+  //! Truncates the file to the end of allocation its superblock on disk records (version 2 or 3,
+  //! 8-byte addresses, base address 0, as this code writes; otherwise nothing is cut).
+  void give_back_unflushed_space() const noexcept {
+    const int fd = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
+    if (fd < 0) return;
+    unsigned char sb[48];
+    const auto le = [&](int at) {
+      std::uint64_t v = 0;
+      for (int i = 7; i >= 0; --i) v = (v << 8) | sb[at + i];
+      return v;
+    };
+    struct stat st {};
+    if (::pread(fd, sb, sizeof sb, 0) == ssize_t(sizeof sb) && std::memcmp(sb, "\x89HDF\r\n\x1a\n", 8) == 0 &&
+        (sb[8] == 2 || sb[8] == 3) && sb[9] == 8 && le(12) == 0 && ::fstat(fd, &st) == 0) {
+      const std::uint64_t eoa = le(28);
+      if (eoa >= sizeof sb && std::uint64_t(st.st_size) > eoa) (void)::ftruncate(fd, off_t(eoa));
+    }
+    ::close(fd);
   }
   bool sealed = false;
 
@@ -949,9 +966,10 @@ Bank Bank::create(const std::filesystem::path& path, const TemplateRecord& tmpl)
   const std::string name = path.string();
   validate_template(tmpl, name);
   std::error_code ec;
-  if (std::filesystem::exists(path, ec)) throw StoreError("bank " + name + " already exists");
+  if (!is_new(path)) throw StoreError("bank " + name + " already exists");
   WriterLock lock = WriterLock::acquire(path);
-  if (std::filesystem::exists(path, ec)) throw StoreError("bank " + name + " already exists");
+  if (!is_new(path)) throw StoreError("bank " + name + " already exists");
+  const bool replace_empty = std::filesystem::exists(path, ec);
 
   // Built under a temporary name and renamed into place, so a crash never leaves a half-made bank
   // under the real name.
@@ -990,8 +1008,12 @@ Bank Bank::create(const std::filesystem::path& path, const TemplateRecord& tmpl)
       throw StoreError("bank " + name + ": cannot fsync " + temporary.string() + ": " + std::strerror(errno));
     }
     ::close(fd);
-    // link() refuses to replace an existing file, unlike rename().
-    if (::link(temporary.c_str(), path.c_str()) != 0) {
+    // link() refuses to replace an existing file, unlike rename(); an empty file (checked under the
+    // lock) is replaced.
+    if (replace_empty) {
+      if (::rename(temporary.c_str(), path.c_str()) != 0)
+        throw StoreError("bank " + name + ": cannot move " + temporary.string() + " into place: " + std::strerror(errno));
+    } else if (::link(temporary.c_str(), path.c_str()) != 0) {
       const int err = errno;
       if (err == EEXIST) throw StoreError("bank " + name + " already exists");
       if (::rename(temporary.c_str(), path.c_str()) != 0)
@@ -1007,9 +1029,14 @@ Bank Bank::create(const std::filesystem::path& path, const TemplateRecord& tmpl)
 }
 
 Bank Bank::open_or_create(const std::filesystem::path& path, const TemplateRecord& tmpl) {
-  std::error_code ec;
-  if (std::filesystem::exists(path, ec)) return open(path, OpenMode::ReadWrite);
+  if (!is_new(path)) return open(path, OpenMode::ReadWrite);
   return create(path, tmpl);
+}
+
+bool Bank::is_new(const std::filesystem::path& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) return errno == ENOENT;
+  return S_ISREG(st.st_mode) && st.st_size == 0;
 }
 
 const std::filesystem::path& Bank::path() const { return impl_->bank->path; }
@@ -1481,6 +1508,9 @@ void SubjectWriter::commit(const SubjectInfo& final_info) {
     w.finish_skin();
     w.faces.finish();
     write_info(w.group.get(), final_info, b.at(w.object));
+    // Last of the subject's attributes: the checksum over all the others (attribute_checksum.h).
+    write_string_attribute(w.group.get(), kAttributesChecksum, attributes_checksum(w.group.get(), b.at(w.object)),
+                           b.at(w.object));
     w.close_datasets();
     // 1. Everything of the new subject on disk, still linked nowhere: a crash in this flush leaves
     //    unreferenced space, never a damaged link.
@@ -1594,6 +1624,9 @@ struct SubjectReader::Impl {
   std::uint64_t unmapped_count = 0;
   std::uint64_t domain_triangles = 0;  // triangles skin tuples may refer to, 0 when unknown
   std::uint64_t base_domain_triangles = 0;  // base faces * 4^domain_levels, 0 when unknown
+  //! Largest |d| a mapped tuple may have: the parameter max_offset times the diagonal of the mesh
+  //! whose domain the tuples are on (which bounds the domain's); infinite when not recorded.
+  double max_abs_offset = INFINITY;
 
   Where at(const char* name) const { return bank->at(object + "/" + name); }
   void check_range(const char* what, std::uint64_t first, std::size_t count, std::uint64_t size) const {
@@ -1607,6 +1640,27 @@ struct SubjectReader::Impl {
                      problem + " (damaged bank)");
   }
 };
+
+namespace {
+
+//! SubjectReader::Impl::max_abs_offset for tuples on the domain of `mesh` (its vertices).
+double offset_limit(const SubjectInfo& info, const std::vector<Vec3f>& mesh) {
+  double max_offset = 0;
+  try {
+    const nlohmann::json params = parse_json(info.parameters_json, "parameters");
+    const auto it = params.is_object() ? params.find("max_offset") : params.end();
+    if (it == params.end() || !it->is_number()) return INFINITY;
+    max_offset = it->get<double>();
+  } catch (const FormatError&) {
+    return INFINITY;  // verify reports it; the offsets are then only checked to be finite there
+  }
+  Box3f box;
+  for (const Vec3f& p : mesh) box.add(p);
+  const double limit = max_offset * double(box.diagonal()) * (1 + 1e-4);
+  return std::isfinite(limit) && limit > 0 ? limit : INFINITY;
+}
+
+}  // namespace
 
 SubjectReader::SubjectReader(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 SubjectReader::~SubjectReader() = default;
@@ -1636,6 +1690,9 @@ SubjectReader Bank::open_subject(const std::string& id) const {
     DatasetHandle faces = open_dataset(two.get(), "faces", r->at("two_stage/faces"));
     const hsize_t rows = dataset_rows<std::uint32_t>(faces.get(), 3, r->at("two_stage/faces"));
     r->domain_triangles = levels <= 3 ? std::uint64_t(rows) << (2 * levels) : 0;
+    r->max_abs_offset = offset_limit(r->info, read_whole<Vec3f, float>(two.get(), "vertices", 3, r->at("two_stage/vertices")));
+  } else {
+    r->max_abs_offset = offset_limit(r->info, r->base_vertices);
   }
 
   const SubjectInfo& info = r->info;
@@ -1661,6 +1718,13 @@ SubjectReader Bank::open_subject(const std::string& id) const {
          r->unmapped_count);
   r->faces = open_dataset(g, "faces", r->at("faces"));
   expect(dataset_rows<std::uint32_t>(r->faces.get(), 3, r->at("faces")), "faces", info.triangle_count);
+  // The rows just checked against the attributes must also be in the file before any is read.
+  check_fully_stored(r->triangle.get(), info.vertex_count, 4, r->at("skin/triangle"));
+  check_fully_stored(r->uvd.get(), info.vertex_count, 12, r->at("skin/uvd"));
+  check_fully_stored(r->mapped.get(), info.vertex_count, 1, r->at("skin/mapped"));
+  check_fully_stored(r->unmapped_vertex.get(), r->unmapped_count, 4, r->at("unmapped/vertex"));
+  check_fully_stored(r->unmapped_position.get(), r->unmapped_count, 12, r->at("unmapped/position"));
+  check_fully_stored(r->faces.get(), info.triangle_count, 12, r->at("faces"));
   return SubjectReader(std::move(r));
 }
 
@@ -1695,6 +1759,8 @@ void SubjectReader::read_skin(std::uint64_t first, std::span<SkinTuple> out) {
         r.corrupt("skin/mapped", row + i, "flag disagrees with skin/triangle");
       if (t.mapped() && r.domain_triangles > 0 && t.triangle >= r.domain_triangles)
         r.corrupt("skin/triangle", row + i, "domain triangle out of range");
+      if (t.mapped() && std::abs(t.d) > r.max_abs_offset)
+        r.corrupt("skin/uvd", row + i, "offset d = " + std::to_string(t.d) + " is beyond the max_offset it was mapped with");
     }
     done += n;
   }

@@ -199,11 +199,15 @@ class Bank {
   //! layout version, or (ReadWrite) "bank <path> is locked by pid N".
   static Bank open(const std::filesystem::path& path, OpenMode mode);
   //! Creates a new bank holding the template (built under a temporary name and moved into place) and
-  //! returns it open for writing. \throw StoreError if the file exists or is locked; InvalidInput if
+  //! returns it open for writing. \throw StoreError if the file exists (and is not empty: see is_new)
+  //! or is locked; InvalidInput if
   //! the template's faces or landmarks index missing vertices or it has non-finite vertices.
   static Bank create(const std::filesystem::path& path, const TemplateRecord& tmpl);
   //! Opens for writing if the file exists, else creates it with tmpl.
   static Bank open_or_create(const std::filesystem::path& path, const TemplateRecord& tmpl);
+  //! Whether create() makes a new bank at path: nothing is there, or an empty (0-byte) regular file,
+  //! such as mktemp makes, which create() replaces.
+  static bool is_new(const std::filesystem::path& path);
 
   ~Bank();
   Bank(Bank&&) noexcept;

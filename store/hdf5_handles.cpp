@@ -48,6 +48,22 @@ bool mentions_checksum(const std::string& s) {
   return lower.find("checksum") != std::string::npos || lower.find("fletcher32") != std::string::npos;
 }
 
+//! HDF5's innermost description, folded to one short clause: its I/O failures read "file write
+//! failed: time = <date>\n, filename = ..., errno = 28, error message = 'No space left on device',
+//! buf = ..."; only the operation and the system's message are kept ("file write failed: No space
+//! left on device").
+std::string folded(const std::string& description) {
+  const std::string marker = "error message = '";
+  const std::size_t at = description.find(marker);
+  std::string lead = description.substr(0, description.find(": time ="));
+  if (at == std::string::npos) {
+    std::replace(lead.begin(), lead.end(), '\n', ' ');
+    return lead;
+  }
+  const std::size_t start = at + marker.size(), end = description.find('\'', start);
+  return lead + ": " + description.substr(start, end == std::string::npos ? std::string::npos : end - start);
+}
+
 }  // namespace
 
 StoreError checksum_mismatch(const Where& where) {
@@ -64,7 +80,7 @@ void fail(const Where& where, const std::string& what) {
   if (std::any_of(text.descriptions.begin(), text.descriptions.end(), mentions_checksum))
     throw checksum_mismatch(where);
   std::string message = where.file + ": cannot " + what + object;
-  if (!text.descriptions.empty()) message += ": " + text.descriptions.back();
+  if (!text.descriptions.empty()) message += ": " + folded(text.descriptions.back());
   throw StoreError(message);
 }
 

@@ -10,6 +10,8 @@
 #include <optional>
 #include <set>
 
+#include "compute/core/json_text.h"
+#include "store/attributes.h"
 #include "store/bank.h"
 #include "store/hdf5_handles.h"
 
@@ -60,6 +62,10 @@ struct SubjectFacts {
   std::uint64_t template_faces = 0;  //!< 0 when the template could not be read
   std::uint64_t base_vertices = 0;
   bool base_vertices_ok = false;
+  Box3f base_box, simplified_box;  //!< of base/vertices and two_stage/vertices as read
+  //! Largest |d| of a mapped tuple relative to its domain's bounding-box diagonal (the parameter
+  //! max_offset the subject was mapped with), or < 0 when not recorded.
+  double max_offset = -1;
   std::uint64_t base_domain_triangles = 0;  //!< base faces * 4^domain_levels, 0 when unknown
   //! What skin/triangle indexes: the base model's domain, or for a two-stage subject the simplified
   //! model's (its faces * 4^levels); 0 when unknown.
@@ -225,6 +231,17 @@ std::string skin_domain_name(const SubjectFacts& f) {
 
 std::int64_t rows_simplified(const SubjectFacts& f) {
   return f.simplified_vertices_ok ? std::int64_t(f.simplified_vertices) : -1;
+}
+
+//! Finite positions, gathered into a bounding box (the domain's diagonal bounds the offsets).
+template <Box3f SubjectFacts::*box>
+void check_finite_positions(SubjectFacts& f, const Block& b, DatasetProblems& p) {
+  check_finite_rows(b, p, nullptr);
+  const float* v = b.as<float>();
+  for (std::size_t i = 0; i < b.rows; ++i) {
+    const Vec3f q{v[3 * i], v[3 * i + 1], v[3 * i + 2]};
+    if (is_finite(q)) (f.*box).add(q);
+  }
 }
 
 void finish_simplified_vertices(SubjectFacts& f, std::uint64_t rows, bool complete, DatasetProblems&) {
@@ -406,7 +423,7 @@ void check_unmapped_cluster(SubjectFacts& f, const Block& b, DatasetProblems& p)
 //! two_stage/faces before skin/triangle, which indexes their domain; center_vertex and cluster_centers
 //! before the datasets indexing them).
 const SubjectDataset kSubjectDatasets[] = {
-    {nullptr, "base/vertices", Element::F32, 3, rows_any, nullptr, check_all_finite,
+    {nullptr, "base/vertices", Element::F32, 3, rows_any, nullptr, check_finite_positions<&SubjectFacts::base_box>,
      [](SubjectFacts& f, std::uint64_t rows, bool complete, DatasetProblems& p) {
        f.base_vertices = rows;
        f.base_vertices_ok = complete;
@@ -425,7 +442,8 @@ const SubjectDataset kSubjectDatasets[] = {
        f.base_domain_triangles = rows << (2 * f.info.domain_levels);
        if (!f.two_stage) f.domain_triangles = f.base_domain_triangles;
      }},
-    {"two_stage", "two_stage/vertices", Element::F32, 3, rows_any, nullptr, check_all_finite, finish_simplified_vertices},
+    {"two_stage", "two_stage/vertices", Element::F32, 3, rows_any, nullptr,
+     check_finite_positions<&SubjectFacts::simplified_box>, finish_simplified_vertices},
     {"two_stage", "two_stage/faces", Element::U32, 3, rows_any, nullptr, check_simplified_faces, finish_simplified_faces},
     {"two_stage", "two_stage/triangle", Element::U32, 1, rows_simplified, "rows of two_stage/vertices", check_simplified_triangle,
      finish_simplified_triangle},
@@ -486,8 +504,21 @@ const SubjectDataset kSubjectDatasets[] = {
      no_finish},
     {nullptr, "skin/uvd", Element::F32, 3, rows_vertex_count, "attribute vertex_count",
      [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
-       // Unmapped rows hold no tuple (stored as written); the mapped ones must be finite numbers.
+       // Unmapped rows hold no tuple (stored as written); the mapped ones must be finite numbers, with
+       // |d| within the max_offset they were mapped with (relative to their domain's diagonal, which
+       // the bounding box of the mesh it subdivides bounds from above).
        check_finite_rows(b, p, f.unmapped_known ? &f.unmapped : nullptr);
+       const double diagonal = f.two_stage ? f.simplified_box.diagonal() : f.base_box.diagonal();
+       if (!f.unmapped_known || f.max_offset < 0 || !(diagonal > 0)) return;
+       const double limit = f.max_offset * diagonal * (1 + 1e-4);
+       const float* v = b.as<float>();
+       for (std::size_t i = 0; i < b.rows; ++i) {
+         const std::uint64_t row = b.first + i;
+         const double d = v[3 * i + 2];
+         if (row < f.unmapped.size() && !f.unmapped[row] && std::isfinite(d) && std::abs(d) > limit)
+           p.row(row, "offset d = " + std::to_string(d) + " exceeds max_offset " + std::to_string(f.max_offset) +
+                          " of the domain diagonal (|d| <= " + std::to_string(limit) + ")");
+       }
      },
      no_finish},
     {nullptr, "unmapped/vertex", Element::U32, 1, rows_unmapped, "vertex_count - mapped_count",
@@ -608,6 +639,11 @@ class Verifier {
   }
 
   void verify_subject(const std::string& id, std::uint64_t template_faces);
+  //! Value ranges of the attributes: the similarity (finite positive scale, orthonormal rotation,
+  //! finite translation), the fit figures, the parameters (JSON; max_offset kept for skin/uvd).
+  void verify_attribute_values(SubjectFacts& facts);
+  //! The attributes against the checksum written at commit (a note for subjects written before it).
+  void verify_attribute_checksum(const SubjectFacts& facts);
   void verify_known(SubjectFacts& facts, const SubjectDataset& spec);
   //! Whether the subject has the link `name` ("two_stage/correction": relative to /subjects/<id>).
   bool has_group(const SubjectFacts& f, const std::string& name);
@@ -673,7 +709,10 @@ void Verifier::run() {
   }
 
   // 2. The known datasets of every subject, with their checks.
-  for (const std::string& id : ids) verify_subject(id, template_faces);
+  for (const std::string& id : ids) {
+    if (options_.on_subject) options_.on_subject(id);
+    verify_subject(id, template_faces);
+  }
 
   // 3. Everything else in the file (new datasets, the template if it failed above).
   walk(file_.get(), "", 0);
@@ -691,9 +730,11 @@ void Verifier::verify_subject(const std::string& id, std::uint64_t template_face
       report_.problems.push_back({id, f.group, "attribute id is '" + f.info.id + "', not the group's name"});
     if (f.info.covered_count < f.info.mapped_count)
       report_.problems.push_back({id, f.group, "covered_count is below mapped_count"});
+    verify_attribute_values(f);
   } catch (const Error& e) {
     report_.problems.push_back({id, f.group, "attributes: " + message_of(e)});
   }
+  verify_attribute_checksum(f);
   // The optional groups' attributes, as SubjectReader reads them.
   f.two_stage = has_group(f, "two_stage");
   if (f.two_stage) {
@@ -708,6 +749,57 @@ void Verifier::verify_subject(const std::string& id, std::uint64_t template_face
   }
   if (has_group(f, "correction")) uint32_attribute(f, "correction", "neighbours");
   for (const SubjectDataset& spec : kSubjectDatasets) verify_known(f, spec);
+}
+
+void Verifier::verify_attribute_values(SubjectFacts& f) {
+  const SubjectInfo& i = f.info;
+  const auto problem = [&](const std::string& message) { report_.problems.push_back({f.id, f.group, message}); };
+  if (!std::isfinite(i.to_scan.scale) || !(i.to_scan.scale > 0))
+    problem("attribute to_scan_scale is " + std::to_string(i.to_scan.scale) + ", not a finite positive number");
+  const auto& r = i.to_scan.rotation;
+  bool rotation_ok = std::all_of(r.begin(), r.end(), [](double x) { return std::isfinite(x); });
+  for (int a = 0; a < 3 && rotation_ok; ++a)
+    for (int b = 0; b < 3; ++b) {
+      const double dot = r[3 * a] * r[3 * b] + r[3 * a + 1] * r[3 * b + 1] + r[3 * a + 2] * r[3 * b + 2];
+      if (std::abs(dot - (a == b ? 1.0 : 0.0)) > 1e-5) rotation_ok = false;
+    }
+  if (!rotation_ok) problem("attribute to_scan_rotation is not an orthonormal 3x3 matrix");
+  if (!std::all_of(i.to_scan.translation.begin(), i.to_scan.translation.end(), [](double x) { return std::isfinite(x); }))
+    problem("attribute to_scan_translation is not finite");
+  for (const auto& [name, value] : {std::pair{"fit_rms", i.fit_rms}, std::pair{"fit_max", i.fit_max}})
+    if (!std::isfinite(value) || value < 0)
+      problem(std::string("attribute ") + name + " is " + std::to_string(value) + ", not a finite non-negative number");
+  try {
+    const nlohmann::json params = parse_json(i.parameters_json, "attribute 'parameters'");
+    if (!params.is_object()) {
+      problem("attribute parameters is not a JSON object");
+    } else if (const auto it = params.find("max_offset"); it != params.end()) {
+      if (!it->is_number() || !std::isfinite(it->get<double>()) || !(it->get<double>() > 0))
+        problem("parameter max_offset is not a finite positive number");
+      else
+        f.max_offset = it->get<double>();
+    }
+  } catch (const FormatError& e) {
+    problem(message_of(e));
+  }
+}
+
+void Verifier::verify_attribute_checksum(const SubjectFacts& f) {
+  try {
+    GroupHandle group(H5Gopen2(file_.get(), f.group.c_str(), H5P_DEFAULT), at(f.group), "open");
+    if (check_tri(H5Aexists(group.get(), kAttributesChecksum), at(f.group), "read attribute of") == 0) {
+      report_.notes.push_back("subject '" + f.id + "' has no attribute " + kAttributesChecksum +
+                              " (written before banks had it): its attributes are checked by their ranges only");
+      return;
+    }
+    const std::string stored = read_string_attribute(group.get(), kAttributesChecksum, at(f.group));
+    const std::string computed = attributes_checksum(group.get(), at(f.group));
+    if (stored != computed)
+      report_.problems.push_back({f.id, f.group, std::string("the attributes do not match their checksum ") +
+                                                     kAttributesChecksum + " (an attribute was changed after commit)"});
+  } catch (const Error& e) {
+    report_.problems.push_back({f.id, f.group, "attribute checksum: " + message_of(e)});
+  }
 }
 
 bool Verifier::has_group(const SubjectFacts& f, const std::string& name) {

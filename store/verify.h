@@ -25,6 +25,7 @@
 // it is still read and checksummed by step 4.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,8 @@ struct VerifyOptions {
   //! Problems reported per dataset before the rest are only counted (one damaged chunk would
   //! otherwise repeat for every row of it).
   std::size_t problems_per_dataset = 5;
+  //! Called with each subject's id before its data is read (a progress display); may be empty.
+  std::function<void(const std::string& subject)> on_subject;
 };
 
 //! Reads and checks the whole bank at path. Damage is reported in the result, never thrown;

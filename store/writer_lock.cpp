@@ -43,10 +43,22 @@ WriterLock WriterLock::acquire(const std::filesystem::path& bank) {
   // A releasing writer unlinks the lock file while still holding it; whoever opened that file in the
   // meantime finds it unlinked after getting the lock and starts over with a fresh file.
   for (int attempt = 0; attempt < 100; ++attempt) {
-    int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    // Never through a symbolic link, nor into a file with other names: the lock file is truncated
+    // and written, and must not be some other file that a link points to.
+    int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0644);
+    if (fd < 0 && errno == ELOOP)
+      throw StoreError(lock_path.string() + ": the lock file of bank " + bank.string() +
+                       " is a symbolic link; refusing to write through it (remove it)");
     if (fd < 0)
       throw StoreError("bank " + bank.string() + ": cannot create lock file " + lock_path.string() + ": " +
                        errno_text());
+    struct stat opened {};
+    if (::fstat(fd, &opened) != 0 || !S_ISREG(opened.st_mode) || opened.st_nlink > 1) {
+      ::close(fd);
+      throw StoreError(lock_path.string() + ": the lock file of bank " + bank.string() +
+                       " is not a plain file of its own (a device, FIFO or hard link); refusing to write it "
+                       "(remove it)");
+    }
     if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
       const int err = errno;
       if (err == EWOULDBLOCK) {
@@ -62,8 +74,8 @@ WriterLock WriterLock::acquire(const std::filesystem::path& bank) {
     }
     struct stat by_fd {
     }, by_name{};
-    if (::fstat(fd, &by_fd) != 0 || ::stat(lock_path.c_str(), &by_name) != 0 ||
-        by_fd.st_ino != by_name.st_ino || by_fd.st_dev != by_name.st_dev) {
+    if (::fstat(fd, &by_fd) != 0 || ::lstat(lock_path.c_str(), &by_name) != 0 ||
+        by_fd.st_ino != by_name.st_ino || by_name.st_nlink != 1 || by_fd.st_dev != by_name.st_dev) {
       ::close(fd);
       continue;
     }
