@@ -3,6 +3,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_pipeline.h>
 
+#include <atomic>
 #include <chrono>
 #include <ctime>
 #include <future>
@@ -22,6 +23,7 @@
 #include "store/bank.h"
 #include "stream/file_hash.h"
 #include "stream/mesh_reader.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::cli {
 namespace {
@@ -67,11 +69,19 @@ void run_add(AddOptions o) {
   o.fit.scan = o.scan;
   o.fit.keep_proxy = o.stages == 2;
   if (o.id.empty()) o.id = o.scan.stem().string();
+  stream::InputFiles inputs;  // nothing written may replace them
+  inputs.add(o.scan, "scan");
+  if (o.fit.landmarks) inputs.add(*o.fit.landmarks, "landmark file");
+  inputs.add(o.template_mesh, "template");
+  inputs.add(o.template_landmarks, "template landmark file");
+  inputs.check_output(o.bank, "the bank");
+  inputs.add(o.bank, "bank");
+  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "--landmarks-out");
 
   // The bank's template wins when the bank exists; a new bank takes the given (or default) template.
   store::TemplateRecord tmpl;
   std::optional<store::Bank> bank;
-  if (std::filesystem::exists(o.bank)) {
+  if (!store::Bank::is_new(o.bank)) {
     bank.emplace(store::Bank::open(o.bank, store::OpenMode::ReadWrite));
     tmpl = bank->read_template();
     if (bank->contains(o.id) && !o.replace)
@@ -82,7 +92,13 @@ void run_add(AddOptions o) {
   std::optional<SubdivisionHierarchy> hierarchy(std::in_place, tmpl.mesh, o.fit.base_levels, o.domain_levels);
 
   // The content hash reads the file while the fit's first passes parse it (the page cache serves both).
-  std::future<std::string> hashing = std::async(std::launch::async, [&] { return stream::hash_file(o.scan); });
+  std::atomic<bool> stop_hashing{false};
+  std::future<std::string> hashing =
+      std::async(std::launch::async, [&] { return stream::hash_file(o.scan, &stop_hashing); });
+  const struct StopHashing {  // a failed fit does not wait for the rest of the file
+    std::atomic<bool>& stop;
+    ~StopHashing() { stop = true; }
+  } stop_on_exit{stop_hashing};
   FitJobResult fit = run_fit(tmpl, *hierarchy, o.fit, &progress);
   const std::string hash = hashing.get();
 
@@ -311,14 +327,14 @@ void register_add(CLI::App& app) {
   auto o = std::make_shared<AddOptions>();
   CLI::App* cmd = app.add_subcommand("add", "Fit a scan, capture its 3D skin and store it in a bank");
   cmd->add_option("bank", o->bank, "Bank file (created if missing)")->required();
-  cmd->add_option("scan", o->scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("scan", o->scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(input_file());
   cmd->add_option("--id", o->id, "Subject id (default: the scan's file stem)");
   cmd->add_flag("--replace", o->replace, "Replace a subject with the same id");
   o->template_mesh = default_data_dir() / "canonical_face_model.obj";
   o->template_landmarks = default_data_dir() / "canonical_face_landmarks.csv";
-  cmd->add_option("--template", o->template_mesh, "Template mesh for a new bank")->check(CLI::ExistingFile);
+  cmd->add_option("--template", o->template_mesh, "Template mesh for a new bank")->check(input_file());
   cmd->add_option("--template-landmarks", o->template_landmarks, "Template feature points (name,vertex)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   add_fit_options(*cmd, o->fit);
   cmd->add_option("--domain-levels", o->domain_levels, "Loop steps from base model to domain (2)")->check(CLI::Range(0, 4));
   cmd->add_option("--tolerance", o->mapping.candidate_tolerance,

@@ -21,6 +21,7 @@
 #include "cli/subject_frames.h"
 #include "store/bank.h"
 #include "stream/mesh_writer.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::cli {
 namespace {
@@ -43,6 +44,7 @@ struct Job {
   std::vector<std::string> skins;
   double exaggeration = 0;
   std::string output;  //!< may hold {skin}
+  std::optional<std::filesystem::path> output_dir;  //!< manifest jobs: every output must stay inside it
 };
 
 struct JobResult {
@@ -69,12 +71,24 @@ std::filesystem::path keep_path(const std::string& pattern, const char* what, co
 }
 
 JobResult run_job(const AugmentOptions& o, const store::Bank& bank, const store::TemplateRecord& tmpl, const Job& job,
-                  Progress& progress) {
+                  const stream::InputFiles& inputs, Progress& progress) {
   const auto start = std::chrono::steady_clock::now();
   JobResult r;
   if (job.skins.empty()) throw InvalidInput("no skin given");
   if (job.skins.size() > 1 && job.output.find("{skin}") == std::string::npos)
     throw InvalidInput("several skins need {skin} in the output name (" + job.output + ")");
+  // Every file this job writes, checked before any work.
+  std::vector<std::pair<std::filesystem::path, std::string>> outputs;
+  for (const std::string& skin : job.skins) outputs.emplace_back(expand(job.output, skin), "the output");
+  if (o.keep) {
+    outputs.emplace_back(keep_path(job.output, "landmarks", ".csv"), "--keep");
+    outputs.emplace_back(keep_path(job.output, "base", ".ply"), "--keep");
+  }
+  for (const auto& [path, option] : outputs) {
+    if (job.output_dir) stream::path_inside(*job.output_dir, path);
+    inputs.check_output(path, option);
+  }
+  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "--landmarks-out");
   std::uint32_t levels = 0;
   for (std::size_t i = 0; i < job.skins.size(); ++i) {
     const store::SubjectInfo info = bank.info(job.skins[i]);  // throws for an unknown skin, before any work
@@ -216,11 +230,12 @@ std::vector<ManifestRow> read_manifest(const std::filesystem::path& path, const 
               throw InvalidInput("exaggeration '" + v + "' is not a number");
           }
         } else if (header[i] == "output") {
-          if (!v.empty()) job.output = std::filesystem::path(v).is_absolute() ? v : (o.output / v).string();
+          if (!v.empty()) job.output = stream::path_inside(o.output, v).string();
         }
       }
       if (job.output.empty())
         job.output = (o.output / (job.input.stem().string() + (job.skins.size() > 1 ? "_{skin}" : "_" + (job.skins.empty() ? std::string() : job.skins[0])) + ".ply")).string();
+      job.output_dir = o.output;
       row.job = std::move(job);
     } catch (const std::exception& e) {
       row.error = e.what();
@@ -236,16 +251,20 @@ std::size_t run_augment(const AugmentOptions& o) {
   ThreadLimit limit(o.threads);
   if (o.input.has_value() == o.manifest.has_value())
     throw InvalidInput("give either a scan or --manifest");
+  stream::InputFiles inputs{{o.bank, "bank"}};
+  if (o.exaggeration.regions) inputs.add(*o.exaggeration.regions, "regions file");
+  if (o.fit.landmarks) inputs.add(*o.fit.landmarks, "landmark file");
   const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   const store::TemplateRecord tmpl = bank.read_template();
 
   if (o.input) {
-    Job job{*o.input, o.fit.landmarks, split_list(o.skins), o.exaggeration.factor, o.output.string()};
+    Job job{*o.input, o.fit.landmarks, split_list(o.skins), o.exaggeration.factor, o.output.string(), {}};
     if (job.skins.empty()) throw InvalidInput("--skin is required");
+    inputs.add(*o.input, "scan");
     JobResult r;
     {
       Progress progress("augment " + o.input->filename().string(), 0);
-      r = run_job(o, bank, tmpl, job, progress);
+      r = run_job(o, bank, tmpl, job, inputs, progress);
     }
     for (std::size_t i = 0; i < r.outputs.size(); ++i)
       say("wrote " + r.outputs[i].string() + " (skin " + job.skins[i] + ")");
@@ -257,8 +276,15 @@ std::size_t run_augment(const AugmentOptions& o) {
     return 0;
   }
 
+  inputs.add(*o.manifest, "manifest");
+  inputs.check_output(o.output, "-o");
   std::filesystem::create_directories(o.output);
   const std::vector<ManifestRow> rows = read_manifest(*o.manifest, o);
+  for (const ManifestRow& row : rows)
+    if (row.job) {
+      inputs.add(row.job->input, "scan");
+      if (row.job->landmarks) inputs.add(*row.job->landmarks, "landmark file");
+    }
   std::vector<JobResult> results(rows.size());
   std::size_t failed = 0;
   for (std::size_t i = 0; i < rows.size(); ++i) {
@@ -268,7 +294,7 @@ std::size_t run_augment(const AugmentOptions& o) {
       if (!rows[i].job) throw InvalidInput(rows[i].error);
       Progress progress("[" + std::to_string(i + 1) + "/" + std::to_string(rows.size()) + "] " +
                             rows[i].job->input.filename().string(), 0);
-      r = run_job(o, bank, tmpl, *rows[i].job, progress);
+      r = run_job(o, bank, tmpl, *rows[i].job, inputs, progress);
     } catch (const std::exception& e) {
       r.ok = false;
       r.error = e.what();
@@ -301,12 +327,12 @@ std::size_t run_augment(const AugmentOptions& o) {
 void register_augment(CLI::App& app) {
   auto o = std::make_shared<AugmentOptions>();
   CLI::App* cmd = app.add_subcommand("augment", "Raise a low-quality scan to a bank skin's resolution (one output per skin)");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
-  cmd->add_option("scan", o->input, "Low-quality scan (.ply, .obj, .stl)")->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
+  cmd->add_option("scan", o->input, "Low-quality scan (.ply, .obj, .stl)")->check(input_file());
   cmd->add_option("--manifest", o->manifest,
                   "CSV of jobs: header with input,landmarks,skins,exaggeration,output (paths relative to the "
                   "manifest; outputs relative to -o)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd->add_option("--skin", o->skins, "Skins to use, comma-separated (a manifest row's skins column wins)");
   cmd->add_option("-o,--output", o->output,
                   "Output mesh; {skin} is replaced by the skin's id (needed for several skins). With --manifest: "
@@ -317,7 +343,8 @@ void register_augment(CLI::App& app) {
   add_exaggeration_options(*cmd, o->exaggeration);
   cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
   add_threads_option(*cmd, o->threads);
-  cmd->callback([o] {
+  cmd->callback([cmd, o] {
+    check_exaggeration_usage(*cmd, o->manifest.has_value());
     std::size_t failed = 0;
     const int rc = run_command("augment", [&] { failed = run_augment(*o); });
     if (rc != 0 || failed != 0) throw CLI::RuntimeError(1);

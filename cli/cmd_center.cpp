@@ -12,6 +12,7 @@
 #include "compute/domain.h"
 #include "store/bank.h"
 #include "stream/mesh_writer.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::cli {
 
@@ -22,13 +23,14 @@ void register_center(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("center", "Write the center face (mean base model) of all or chosen subjects");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_option("--subjects", o->subjects, "Subjects to average, comma-separated (default: all)");
   cmd->add_option("--frame", o->frame,
                   "Write in this subject's scan frame (default: the template's normalized frame)");
   cmd->add_option("-o,--output", o->output, "Output mesh (.ply, .obj, .stl)")->required();
   cmd->callback([o] {
     const int rc = run_command("center", [&] {
+      stream::InputFiles({{o->bank, "bank"}}).check_output(o->output, "-o");
       const store::Bank bank = store::Bank::open(o->bank, store::OpenMode::ReadOnly);
       std::vector<std::string> ids = split_list(o->subjects);
       if (ids.empty()) ids = bank.list();
@@ -65,7 +67,7 @@ void register_regions(CLI::App& app) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
       "regions", "Write the template's face regions (nose, chin, brow, cheeks, mouth, eyes, jaw) as JSON");
-  cmd->add_option("bank", o->bank, "Bank file (its template and feature points)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file (its template and feature points)")->required()->check(input_file());
   cmd->add_option("-o,--output", o->output, "Regions file (.json)")->required();
   cmd->add_option("--radius", o->growth.radius,
                   "Geodesic growth radius from the feature points, fraction of the template diagonal (0.12)")
@@ -75,6 +77,7 @@ void register_regions(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->callback([o] {
     const int rc = run_command("regions", [&] {
+      stream::InputFiles({{o->bank, "bank"}}).check_output(o->output, "-o");
       const store::Bank bank = store::Bank::open(o->bank, store::OpenMode::ReadOnly);
       const store::TemplateRecord tmpl = bank.read_template();
       const std::vector<RegionSeed> seeds = default_region_seeds();

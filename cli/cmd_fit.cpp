@@ -7,6 +7,7 @@
 #include "cli/common.h"
 #include "cli/fit_job.h"
 #include "stream/mesh_writer.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::cli {
 
@@ -18,18 +19,23 @@ void register_fit(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("fit", "Fit the template to a scan and write the base model");
-  cmd->add_option("scan", o->fit.scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("scan", o->fit.scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(input_file());
   cmd->add_option("-o,--output", o->output, "Base model mesh (.ply, .obj, .stl)")->required();
   o->template_mesh = default_data_dir() / "canonical_face_model.obj";
   o->template_landmarks = default_data_dir() / "canonical_face_landmarks.csv";
-  cmd->add_option("--template", o->template_mesh, "Template mesh")->check(CLI::ExistingFile);
+  cmd->add_option("--template", o->template_mesh, "Template mesh")->check(input_file());
   cmd->add_option("--template-landmarks", o->template_landmarks, "Template feature points (name,vertex)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   add_fit_options(*cmd, o->fit);
   add_threads_option(*cmd, o->threads);
   cmd->callback([o] {
     const int rc = run_command("fit", [&] {
       ThreadLimit limit(o->threads);
+      stream::InputFiles inputs{{o->fit.scan, "scan"}, {o->template_mesh, "template"},
+                                {o->template_landmarks, "template landmark file"}};
+      if (o->fit.landmarks) inputs.add(*o->fit.landmarks, "landmark file");
+      inputs.check_output(o->output, "-o");
+      if (o->fit.landmarks_out) inputs.check_output(*o->fit.landmarks_out, "--landmarks-out");
       const store::TemplateRecord tmpl = load_template(o->template_mesh, o->template_landmarks);
       const SubdivisionHierarchy hierarchy(tmpl.mesh, o->fit.base_levels, 0);
       Progress progress("fitting", 0);

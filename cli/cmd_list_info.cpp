@@ -9,12 +9,19 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "store/bank.h"
+#include "compute/core/json_text.h"
+#include "stream/message_text.h"
 
 namespace skinbank::cli {
 namespace {
 
 nlohmann::json to_json(const store::SubjectInfo& i) {
-  nlohmann::json params = nlohmann::json::parse(i.parameters_json.empty() ? "{}" : i.parameters_json, nullptr, false);
+  nlohmann::json params;
+  try {
+    params = parse_json(i.parameters_json.empty() ? "{}" : i.parameters_json, "attribute 'parameters'");
+  } catch (const FormatError& e) {
+    params = std::string("(unreadable: ") + e.what() + ")";
+  }
   return {{"id", i.id},
           {"source_file", i.source_file},
           {"source_hash", i.source_hash},
@@ -44,7 +51,7 @@ void register_list(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("list", "List the subjects of a bank");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_flag("--json", o->json, "Print JSON");
   add_threads_option(*cmd, o->threads);
   cmd->callback([o] {
@@ -60,7 +67,7 @@ void register_list(CLI::App& app) {
                        {"mapped_fraction", i.vertex_count ? double(i.mapped_count) / double(i.vertex_count) : 0.0},
                        {"source_file", i.source_file}});
         }
-        say(j.dump(2));
+        say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
         return;
       }
       std::ostringstream s;
@@ -90,7 +97,7 @@ void register_info(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("info", "Show one subject's counts, fit and parameters");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_option("id", o->id, "Subject id")->required();
   cmd->add_flag("--json", o->json, "Print JSON");
   add_threads_option(*cmd, o->threads);
@@ -99,11 +106,14 @@ void register_info(CLI::App& app) {
       ThreadLimit limit(o->threads);
       const store::Bank bank = store::Bank::open(o->bank, store::OpenMode::ReadOnly);
       const nlohmann::json j = to_json(bank.info(o->id));
+      constexpr auto replace = nlohmann::json::error_handler_t::replace;  // invalid UTF-8 in an attribute
       if (o->json) {
-        say(j.dump(2));
+        say(j.dump(2, ' ', false, replace));
         return;
       }
-      for (const auto& [k, v] : j.items()) say(k + ": " + (v.is_string() ? v.get<std::string>() : v.dump()));
+      for (const auto& [k, v] : j.items())
+        say(k + ": " + stream::printable_message(v.is_string() ? v.get<std::string>() : v.dump(-1, ' ', false, replace),
+                                                 std::size_t(1) << 16));
     });
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

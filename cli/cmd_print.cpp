@@ -23,6 +23,7 @@
 #include "compute/print/printable_mesh.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::cli {
 namespace {
@@ -126,6 +127,7 @@ void run_print(const PrintArgs& a) {
   if (a.height.empty() == (a.scale <= 0)) throw InvalidInput("give exactly one of --height and --scale");
   // Fail on a bad output name before the expensive work.
   stream::format_from_extension(a.output);
+  stream::InputFiles({{a.input, "input"}}).check_output(a.output, "-o");
   print::PrintOptions o;
   o.mode = a.solid ? print::PrintMode::Solid : print::PrintMode::Shell;
   o.shell_mm = print::parse_length_mm(a.shell);
@@ -203,7 +205,7 @@ void register_print(CLI::App& app) {
   cmd->add_option("--center", args->center, "Bank input: center-face subjects, comma-separated (default: all)");
   cmd->add_option("input", args->input, "Surface mesh (.ply, .obj, .stl) or a bank (.h5) with --skin")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd->add_option("-o,--output", args->output, "Output mesh: .stl (binary), .ply or .obj")->required();
   cmd->add_option("--height", args->height, "Print height along +y, e.g. 60mm or 6cm (bare numbers are mm)");
   cmd->add_option("--scale", args->scale, "Millimetres per mesh unit (instead of --height)")
@@ -222,7 +224,12 @@ void register_print(CLI::App& app) {
   cmd->add_flag("--keep-holes", args->keep_holes, "With --solid: leave enclosed holes as through-holes");
   cmd->add_flag("--no-check", args->no_check, "Skip the printability check of the result");
   add_threads_option(*cmd, args->threads);
-  cmd->callback([args] {
+  cmd->callback([cmd, args] {
+    for (const char* name : {"--shape", "--exaggerate", "--center"})
+      if (cmd->count(name) > 0 && cmd->count("--skin") == 0)
+        throw CLI::ValidationError(name, "applies only to a bank input with --skin");
+    if (cmd->count("--center") > 0 && cmd->count("--exaggerate") == 0)
+      throw CLI::ValidationError("--center", "applies only with --exaggerate");
     const int code = run_command("print", [&] {
       ThreadLimit limit(args->threads);
       run_print(*args);

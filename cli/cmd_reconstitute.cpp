@@ -26,6 +26,7 @@
 #include "compute/vertex_rank.h"
 #include "store/bank.h"
 #include "stream/mesh_writer.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::cli {
 namespace {
@@ -295,6 +296,9 @@ namespace {
 
 void run_reconstitute(ReconstituteOptions o, const ExaggerationOptions& ex, bool json) {
   ThreadLimit limit(o.threads);
+  stream::InputFiles inputs{{o.bank, "bank"}};
+  if (ex.regions) inputs.add(*ex.regions, "regions file");
+  inputs.check_output(o.output, "-o");
   // Exaggeration goes through the Exaggerator (region weights, self-intersection check); the
   // exaggerated base is handed to reconstitute_to_file as the shape.
   ExaggerationReport exaggeration;
@@ -361,7 +365,7 @@ void register_reconstitute(CLI::App& app) {
   auto ex = std::make_shared<ExaggerationOptions>();
   auto json = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand("reconstitute", "Rebuild a face from a bank skin on a base model");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_option("--skin", o->skin, "Subject whose skin is used")->required();
   cmd->add_option("--shape", o->shape, "Subject whose base model (shape) is used (default: the skin's)");
   add_exaggeration_options(*cmd, *ex);
@@ -374,7 +378,8 @@ void register_reconstitute(CLI::App& app) {
   cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
   add_threads_option(*cmd, o->threads);
   cmd->add_flag("--json", *json, "Print the summary as JSON");
-  cmd->callback([o, ex, json] {
+  cmd->callback([cmd, o, ex, json] {
+    check_exaggeration_usage(*cmd);
     const int rc = run_command("reconstitute", [&] { run_reconstitute(*o, *ex, *json); });
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

@@ -34,7 +34,10 @@
 #include "compute/print/print_units.h"
 #include "compute/render/renderer.h"
 #include "store/bank.h"
+#include "compute/embree_limits.h"
 #include "stream/landmarks.h"
+#include "stream/output_guard.h"
+#include "stream/scan_extent.h"
 #include "stream/mesh_reader.h"
 #include "stream/png_writer.h"
 
@@ -163,6 +166,9 @@ std::vector<Vec3f> read_all_vertices(stream::MeshReader& reader, Progress* progr
     const std::size_t got = reader.read_vertices(
         std::span<Vec3f>(vertices).subspan(done, std::min<std::size_t>(chunk, n - done)));
     if (got == 0) throw FormatError(reader.info().path.string(), "fewer vertices than the header declares");
+    for (std::size_t i = done; i < done + got; ++i)
+      if (!in_embree_range(vertices[i]))
+        throw FormatError(reader.info().path.string(), "vertex " + std::to_string(i) + " has a coordinate beyond 1e18");
     done += got;
     if (progress) progress->advance(got);
   }
@@ -410,9 +416,13 @@ LoadedMesh subject_scan(const store::Bank& bank, store::SubjectReader& reader, P
       m.vertices[index[i]] = rec.place_unmapped(position[i]);
     }
   }
-  for (const Vec3f& v : m.vertices)
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+    const Vec3f& v = m.vertices[i];
     if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
       throw StoreError(where + ": its unmapped vertex list does not match its skin");
+    if (!in_embree_range(v))
+      throw StoreError(where + ": vertex " + std::to_string(i) + " reconstitutes beyond 1e18 (damaged skin; run verify)");
+  }
 
   const std::uint64_t nf = info.triangle_count;
   m.faces.resize(nf);
@@ -452,6 +462,12 @@ void draw_mapping_legend(render::Image& image, const store::SubjectInfo& info, R
 
 void run_render(const RenderArgs& args) {
   const ThreadLimit limit(args.threads);
+  stream::check_png_path(args.output);
+  stream::InputFiles inputs;
+  for (const std::string& mesh : args.meshes) inputs.add(mesh, "input");
+  for (const std::string* file : {&args.landmarks, &args.heat, &args.heat_diff, &args.heat_distance})
+    if (!file->empty()) inputs.add(*file, "input");
+  inputs.check_output(args.output, "-o");
   const auto started = std::chrono::steady_clock::now();
   if (int(!args.heat.empty()) + int(!args.heat_diff.empty()) + int(!args.heat_distance.empty()) > 1)
     throw InvalidInput("--heat, --heat-diff and --heat-distance exclude each other");
@@ -621,6 +637,8 @@ void run_render(const RenderArgs& args) {
     auto prepare = [&](std::span<const Vec3f> vertices, const Box3f& bounds) {
       render::RenderOptions o = base;
       o.heat.values = heat[m];
+      for (const render::Landmark& l : o.landmarks)
+        stream::check_landmark_near(args.landmarks, l.name, l.position, bounds);
       for (const auto& l : vertex_landmarks) {
         if (l.vertex >= vertices.size())
           throw InvalidInput("--landmarks: " + l.name + " is vertex " + std::to_string(l.vertex) + " but " +
@@ -724,7 +742,7 @@ void register_render(CLI::App& app) {
       app.add_subcommand("render", "Render meshes to a PNG picture (shaded, heat map, landmarks, sheets)");
   cmd->add_option("meshes", args->meshes, "Mesh files (.ply, .obj, .stl), or one skin bank (.h5)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd->add_option("-o,--output", args->output, "Output PNG")->required();
   cmd->add_option(
       "--view", args->views,
@@ -746,20 +764,20 @@ void register_render(CLI::App& app) {
   cmd->add_option(
          "--landmarks", args->landmarks,
          "Landmarks to draw: CSV name,x,y,z, MeshLab .pp, or CSV name,vertex (indices into each mesh)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd->add_option(
       "--zoom", args->zoom,
       "Close-up x,y,z[,r] or NAME[,r]: centre in mesh coordinates (or a landmark of --landmarks) and "
       "half-width r of the picture's shorter side in mesh units (default r: 10% of the mesh's "
       "bounding-box diagonal)");
   cmd->add_option("--heat", args->heat, "Heat map: raw little-endian float32 file, one value per vertex")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd->add_option("--heat-diff", args->heat_diff,
                   "Heat map of per-vertex distance to this mesh (same vertex count and order)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd->add_option("--heat-distance", args->heat_distance,
                   "Heat map of each vertex's distance to this surface (e.g. the scan; any connectivity)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd->add_option("--range", args->range, "Heat colour range min,max (default: the values' min and max)");
   cmd->add_option("--heat-label", args->heat_label, "Text above the colour bar");
   cmd->add_option("--subject", args->subjects,

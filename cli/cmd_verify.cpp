@@ -62,10 +62,12 @@ struct Options {
 void run_verify(const Options& o) {
   ThreadLimit limit(o.threads);
   store::VerifyReport report;
-  {
-    Progress progress("verifying " + o.bank.filename().string(), 0);
-    report = store::verify_bank(o.bank);
-  }
+  Progress progress("verifying " + o.bank.filename().string(), 0);
+  store::VerifyOptions options;
+  options.on_subject = [&](const std::string& id) {
+    progress.set_label("verifying " + o.bank.filename().string() + ": subject '" + id + "'");
+  };
+  report = store::verify_bank(o.bank, options);
 
   // Round trip of every subject whose stored data passed (a damaged one would only repeat its
   // problems here).
@@ -80,6 +82,7 @@ void run_verify(const Options& o) {
         if (damaged.count(id)) continue;
         const std::string object = "/subjects/" + id;
         try {
+          progress.set_label("verifying " + o.bank.filename().string() + ": reconstituting '" + id + "'");
           const store::SubjectInfo info = bank.info(id);
           const RoundTrip r = round_trip(o.bank, id);
           if (r.vertices != info.vertex_count || r.finite != info.vertex_count)
@@ -131,7 +134,7 @@ void register_verify(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "verify", "Read a whole bank and check it: layout version, every checksum, value ranges, counts, and "
                 "that each subject reconstitutes its scan's vertex count");
-  cmd->add_option("bank", o->bank, "Bank file")->required();
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_flag("--json", o->json, "Print the report as JSON");
   add_threads_option(*cmd, o->threads);
   cmd->callback([o] {

@@ -5,6 +5,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -15,6 +16,8 @@
 #include <thread>
 
 #include "compute/core/errors.h"
+#include "stream/message_text.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::cli {
 
@@ -43,6 +46,9 @@ void map_large_blocks() {
 }
 
 namespace {
+// Whether some Progress has drawn on the terminal and not cleared its line since.
+std::atomic<bool> g_progress_drawn{false};
+
 // SKINBANK_TIMINGS=1: every stage label is logged to stderr with the seconds since the process's
 // first Progress, one line each (for profiling; independent of the terminal line).
 bool timings_enabled() {
@@ -84,7 +90,10 @@ Progress::Progress(std::string label, std::uint64_t total)
 }
 
 Progress::~Progress() {
-  if (tty_) std::fprintf(stderr, "\r\033[K");
+  if (tty_) {
+    std::fprintf(stderr, "\r\033[K");
+    g_progress_drawn = false;
+  }
   if (timings_enabled()) log_timing("done: " + label_);
 }
 
@@ -116,17 +125,58 @@ void Progress::draw(bool force) {
   else
     std::fprintf(stderr, "\r\033[K%s ...", label_.c_str());
   std::fflush(stderr);
+  g_progress_drawn = true;
 }
+
+namespace {
+
+//! The subcommand argv names (the first argument that is one), for messages of errors raised while
+//! parsing.
+std::string command_name(const CLI::App& app, int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+      if (sub->check_name(argv[i])) return sub->get_name();
+  return "";
+}
+
+void report(const std::string& command, const std::string& problem) {
+  std::cerr << "skinbank" << (command.empty() ? "" : " " + command) << ": " << stream::printable_message(problem)
+            << "\n";
+}
+
+}  // namespace
 
 int parse_and_run(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {
     return e.get_exit_code();  // the command already said what went wrong
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    report(command_name(app, argc, argv), std::string(e.what()) + " (see --help)");
+    return 2;
+  } catch (const std::bad_alloc&) {
+    report(command_name(app, argc, argv), "out of memory");
+    return 1;
+  } catch (const std::exception& e) {  // an input refused by input_file(), before the command ran
+    report(command_name(app, argc, argv), e.what());
+    return 1;
   }
   return 0;
+}
+
+CLI::Validator input_file() {
+  return CLI::Validator(
+      [](std::string& path) {
+        stream::require_regular_file(path);
+        return std::string();
+      },
+      "FILE");
 }
 
 int run_command(const std::string& name, const std::function<void()>& body) {
@@ -134,14 +184,20 @@ int run_command(const std::string& name, const std::function<void()>& body) {
     body();
     return 0;
   } catch (const std::bad_alloc&) {
-    std::cerr << "skinbank " << name << ": out of memory\n";
+    report(name, "out of memory");
   } catch (const std::exception& e) {
-    std::cerr << "skinbank " << name << ": " << e.what() << "\n";
+    report(name, e.what());
   }
   return 1;
 }
 
-void say(const std::string& line) { std::cout << line << std::endl; }
+void say(const std::string& line) {
+  if (g_progress_drawn.exchange(false)) {
+    std::fprintf(stderr, "\r\033[K");
+    std::fflush(stderr);
+  }
+  std::cout << line << std::endl;
+}
 
 std::string format_number(double v, int precision) {
   std::ostringstream s;

@@ -61,14 +61,22 @@ class Progress {
   std::chrono::steady_clock::time_point last_{};
 };
 
-//! Runs body and turns exceptions into one message "skinbank <cmd>: <what>" on stderr and exit code 1.
+//! Runs body and turns exceptions into one message "skinbank <cmd>: <what>" on stderr (escaped and
+//! cut to one line, stream/message_text.h) and exit code 1.
 int run_command(const std::string& name, const std::function<void()>& body);
 
 //! Parses argv with app and runs the chosen subcommand: its exit code (0, or the code of the error a
-//! command already reported), or CLI11's usage message and code for a parse error.
+//! command already reported). A usage error (unknown option, missing argument, an option that does
+//! not apply) is one line "skinbank <cmd>: <problem>" and exit code 2; an input file refused by
+//! input_file() is one line and exit code 1; --help and --version print and exit 0.
 int parse_and_run(CLI::App& app, int argc, char** argv);
 
-//! Informational output for the user (stdout), e.g. a summary line.
+//! The check of an option naming a file the command reads: it must exist and be a regular file
+//! (stream::require_regular_file). A failure is bad input (exit 1), not a usage error.
+CLI::Validator input_file();
+
+//! Informational output for the user (stdout), e.g. a summary line. Clears a progress line drawn on
+//! the terminal first, so the two never share a line.
 void say(const std::string& line);
 
 //! v with `precision` significant digits (iostream's default notation), for report lines.

@@ -6,10 +6,13 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <iterator>
 #include <sstream>
 
 #include "cli/subject_frames.h"
 #include "compute/core/errors.h"
+#include "compute/core/json_text.h"
+#include "stream/partial_files.h"
 
 namespace skinbank::cli {
 
@@ -21,8 +24,14 @@ void add_exaggeration_options(CLI::App& cmd, ExaggerationOptions& o) {
                  "cheeks, mouth, eyes, jaw)");
   cmd.add_option("--regions", o.regions, "Regions file (JSON, from `skinbank regions`; default: grown from the "
                                          "bank's template)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd.add_flag("!--no-intersection-check", o.check, "Skip the self-intersection test of the exaggerated base");
+}
+
+void check_exaggeration_usage(const CLI::App& cmd, bool factor_elsewhere) {
+  if (factor_elsewhere || cmd.count("--exaggerate") > 0) return;
+  for (const char* name : {"--center", "--weights", "--regions", "--no-intersection-check"})
+    if (cmd.count(name) > 0) throw CLI::ValidationError(name, "applies only with --exaggerate");
 }
 
 std::map<std::string, double> parse_weights(const std::string& text) {
@@ -69,6 +78,7 @@ void write_regions_file(const std::filesystem::path& path, const FaceRegions& re
   for (std::size_t i = 0; i < regions.names.size(); ++i) r[regions.names[i]] = regions.members[i];
   j["regions"] = r;
   const std::filesystem::path partial = path.string() + ".partial";
+  const stream::PartialFile registration(partial);
   {
     std::ofstream f(partial);
     if (!f) throw FormatError(path.string(), "cannot open for writing");
@@ -83,9 +93,9 @@ FaceRegions read_regions_file(const std::filesystem::path& path) {
   if (!f) throw FormatError(path.string(), "cannot open");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(f);
-  } catch (const nlohmann::json::exception& e) {
-    throw FormatError(path.string(), std::string("not JSON: ") + e.what());
+    j = parse_json(std::string(std::istreambuf_iterator<char>(f), {}), path.string());
+  } catch (const std::ios_base::failure& e) {
+    throw FormatError(path.string(), std::string("read error: ") + e.what());
   }
   try {
     if (j.value("format", "") != "skinbank-regions")

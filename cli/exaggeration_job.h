@@ -30,6 +30,11 @@ struct ExaggerationOptions {
 //! --exaggerate, --center, --weights, --regions, --no-intersection-check.
 void add_exaggeration_options(CLI::App& cmd, ExaggerationOptions& o);
 
+//! The usage rule of those options, for the command's callback: --center, --weights, --regions and
+//! --no-intersection-check only apply with --exaggerate (or when factor_elsewhere, e.g. a manifest
+//! column, may set the factor). \throw CLI::ValidationError (a usage error) naming the option.
+void check_exaggeration_usage(const CLI::App& cmd, bool factor_elsewhere = false);
+
 //! "nose=1.5,chin=0.5" -> map. \throw InvalidInput on a malformed entry or a non-finite number.
 std::map<std::string, double> parse_weights(const std::string& text);
 

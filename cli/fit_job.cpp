@@ -9,6 +9,7 @@
 #include "cli/read_ahead.h"
 #include "compute/vertex_clustering.h"
 #include "stream/mesh_reader.h"
+#include "stream/scan_extent.h"
 
 namespace skinbank::cli {
 
@@ -51,7 +52,7 @@ std::uint64_t auto_proxy_triangles(std::uint64_t triangles) {
 
 void add_fit_options(CLI::App& cmd, FitJobOptions& o) {
   cmd.add_option("--landmarks", o.landmarks, "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd.add_option("--landmarks-out", o.landmarks_out, "Write the landmarks used as CSV (to check or correct them)");
   cmd.add_option("--up", o.up, "Scan up axis for automatic landmarks (+y)");
   cmd.add_option("--front", o.front, "Direction the scan's face looks to, for automatic landmarks (+z)");
@@ -94,11 +95,14 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
     {  // the buffers of this pass are freed before the clustering's
       std::vector<Vec3f> vbuf(1 << 16);
       std::uint64_t done = 0;
+      stream::ScanExtent extent(nv);
       while (std::size_t n = reader->read_vertices(vbuf)) {
         for (std::size_t i = 0; i < n; ++i) r.scan_box.add(vbuf[i]);
+        extent.add(std::span<const Vec3f>(vbuf.data(), n));
         done += n;
       }
       if (done != nv) throw FormatError(o.scan.string(), "fewer vertices than the header declares");
+      extent.check(r.scan_box, *reader);
       std::vector<Tri> tbuf;
       while (true) {
         tbuf.clear();
@@ -140,6 +144,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
     std::map<std::string, std::uint32_t> by_name;
     for (std::size_t i = 0; i < tmpl.landmark_names.size(); ++i) by_name[tmpl.landmark_names[i]] = tmpl.landmark_vertices[i];
     for (const stream::NamedPoint& p : stream::read_landmarks(*o.landmarks)) {
+      stream::check_landmark_near(o.landmarks->string(), p.name, p.position, r.scan_box);
       auto it = by_name.find(p.name);
       if (it == by_name.end())
         throw InvalidInput(o.landmarks->string() + ": landmark '" + p.name +

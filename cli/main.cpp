@@ -13,6 +13,7 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "stream/partial_files.h"
 
 namespace {
 
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
   // 17M-triangle benchmark inputs, at the same speed).
   ::mallopt(M_ARENA_MAX, 1);
 #endif
+  skinbank::stream::install_interrupt_cleanup();
   CLI::App app{skinbank::cli::kAppDescription};
   app.set_version_flag("--version", SKINBANK_VERSION);
   app.require_subcommand(1);

@@ -4,8 +4,10 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "stream/partial_files.h"
 
 int main(int argc, char** argv) {
+  skinbank::stream::install_interrupt_cleanup();
   CLI::App app{skinbank::cli::kAppDescription};
   app.name("skinbank");
   app.require_subcommand(1);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "compute/core/errors.h"
+#include "compute/embree_limits.h"
 
 namespace skinbank {
 
@@ -121,6 +122,11 @@ bool visit_callback(RTCPointQueryFunctionArguments* args) {
 namespace {
 
 void check_indices(std::span<const Vec3f> vertices, std::span<const Tri> faces) {
+  for (std::size_t i = 0; i < vertices.size(); ++i)
+    if (!in_embree_range(vertices[i]))
+      throw InvalidInput("TriangleScene: vertex " + std::to_string(i) + " (" + std::to_string(vertices[i].x) + ", " +
+                         std::to_string(vertices[i].y) + ", " + std::to_string(vertices[i].z) +
+                         ") is not finite or beyond 1e18 in magnitude");
   for (const Tri& t : faces)
     for (std::uint32_t i : t)
       if (i >= vertices.size())
@@ -179,6 +185,8 @@ TriangleScene::~TriangleScene() = default;
 std::size_t TriangleScene::triangle_count() const { return impl_->faces.size(); }
 
 RayHit TriangleScene::cast(const Vec3f& origin, const Vec3f& direction, float t_near, float t_far) const {
+  // A ray Embree would refuse meets nothing (no scene vertex lies that far out).
+  if (!valid_embree_ray(origin, direction, t_near, t_far)) return {};
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
@@ -215,6 +223,7 @@ RayHit TriangleScene::cast_both_ways(const Vec3f& origin, const Vec3f& unit_dire
 }
 
 ClosestPoint TriangleScene::closest_point(const Vec3f& p, float max_distance) const {
+  if (!in_embree_range(p)) return {};
   RTCPointQuery query;
   query.x = p.x; query.y = p.y; query.z = p.z;
   query.time = 0;
@@ -227,6 +236,7 @@ ClosestPoint TriangleScene::closest_point(const Vec3f& p, float max_distance) co
 }
 
 void TriangleScene::triangles_near(const Vec3f& p, float tolerance, std::vector<std::uint32_t>& out) const {
+  if (!in_embree_range(p)) return;
   RTCPointQuery query;
   query.x = p.x; query.y = p.y; query.z = p.z;
   query.time = 0;
@@ -240,6 +250,7 @@ void TriangleScene::triangles_near(const Vec3f& p, float tolerance, std::vector<
 }
 
 void TriangleScene::visit_near(const Vec3f& p, float radius, Visitor visitor, void* user) const {
+  if (!in_embree_range(p)) return;
   RTCPointQuery query;
   query.x = p.x; query.y = p.y; query.z = p.z;
   query.time = 0;

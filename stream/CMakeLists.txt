@@ -9,5 +9,9 @@ add_library(skinbank_stream STATIC
   mesh_writer.cpp
   landmarks.cpp
   file_hash.cpp
-  png_writer.cpp)
+  png_writer.cpp
+  output_guard.cpp
+  partial_files.cpp
+  message_text.cpp
+  scan_extent.cpp)
 target_link_libraries(skinbank_stream PUBLIC skinbank_core PRIVATE PNG::PNG PkgConfig::XXHASH)

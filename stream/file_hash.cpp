@@ -1,5 +1,8 @@
 #include "stream/file_hash.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <xxhash.h>
 
 #include <cerrno>
@@ -36,20 +39,30 @@ std::string StreamingHasher::digest() const {
   return std::string("xxh3-64:") + hex;
 }
 
-std::string hash_file(const std::filesystem::path& path) {
+std::string hash_file(const std::filesystem::path& path, const std::atomic<bool>* cancel) {
+  // O_NONBLOCK: opening a FIFO without a writer returns at once (to be refused below) instead of
+  // waiting for one; it has no effect on reading a regular file.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) throw FormatError(path.string(), std::string("cannot open: ") + std::strerror(errno));
   struct Closer {
-    void operator()(std::FILE* f) const { std::fclose(f); }
-  };
-  std::unique_ptr<std::FILE, Closer> f(std::fopen(path.c_str(), "rb"));
-  if (!f) throw FormatError(path.string(), std::string("cannot open: ") + std::strerror(errno));
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) throw FormatError(path.string(), std::string("cannot stat: ") + std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) throw FormatError(path.string(), "not a regular file");
   std::vector<std::byte> buffer(std::size_t(1) << 18);
   StreamingHasher hasher;
   for (;;) {
-    const std::size_t n = std::fread(buffer.data(), 1, buffer.size(), f.get());
-    hasher.update(std::span<const std::byte>(buffer.data(), n));
-    if (n < buffer.size()) break;
+    if (cancel && cancel->load(std::memory_order_relaxed)) throw FormatError(path.string(), "hashing cancelled");
+    const ssize_t n = ::read(fd, buffer.data(), buffer.size());
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw FormatError(path.string(), std::string("read error while hashing: ") + std::strerror(errno));
+    }
+    if (n == 0) break;
+    hasher.update(std::span<const std::byte>(buffer.data(), std::size_t(n)));
   }
-  if (std::ferror(f.get())) throw FormatError(path.string(), "read error while hashing");
   return hasher.digest();
 }
 

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "stream/detail/readers.h"
+#include "stream/partial_files.h"
 
 namespace skinbank::stream {
 namespace {
@@ -37,7 +38,23 @@ std::string read_small_file(const std::filesystem::path& path) {
   if (!in) throw FormatError(path.string(), "cannot open");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) throw FormatError(path.string(), "read error");
+  // A UTF-8 byte order mark, as spreadsheet programs write at the start of a CSV.
+  if (text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);
   return text;
+}
+
+//! A field in double quotes (as spreadsheet programs quote text) without them; "" inside is one ".
+//! Other fields as they are. The result views `storage` when it had to be rewritten.
+std::string_view unquoted(std::string_view field, std::string& storage) {
+  if (field.size() < 2 || field.front() != '"' || field.back() != '"') return field;
+  field = field.substr(1, field.size() - 2);
+  if (field.find('"') == std::string_view::npos) return field;
+  storage.clear();
+  for (std::size_t i = 0; i < field.size(); ++i) {
+    storage += field[i];
+    if (field[i] == '"' && i + 1 < field.size() && field[i + 1] == '"') ++i;
+  }
+  return storage;
 }
 
 //! Calls f(line_number, fields) for every line that is neither blank nor a '#' comment.
@@ -53,10 +70,14 @@ void for_each_csv_line(const std::string& text, F&& f) {
     start = end + 1;
     if (line.empty() || line.front() == '#') continue;
     std::vector<std::string_view> fields;
+    std::vector<std::string> storage;
+    storage.reserve(line.size() + 1);  // one per field at most: never reallocated, fields view into it
     std::size_t b = 0;
     for (;;) {
       const std::size_t c = line.find(',', b);
-      fields.push_back(trim(line.substr(b, c == std::string_view::npos ? std::string_view::npos : c - b)));
+      storage.emplace_back();
+      fields.push_back(
+          unquoted(trim(line.substr(b, c == std::string_view::npos ? std::string_view::npos : c - b)), storage.back()));
       if (c == std::string_view::npos) break;
       b = c + 1;
     }
@@ -251,6 +272,7 @@ void write_landmarks_csv(const std::filesystem::path& path, const std::vector<Na
     text += '\n';
   }
   const std::filesystem::path partial = path.string() + ".partial";
+  const PartialFile registration(partial);
   {
     std::ofstream out(partial, std::ios::binary);
     if (!out) throw FormatError(path.string(), "cannot create file");

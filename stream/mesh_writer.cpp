@@ -11,13 +11,15 @@
 #include <string>
 #include <vector>
 
+#include "stream/partial_files.h"
+
 namespace skinbank::stream {
 namespace {
 
 class FileSink {
  public:
   explicit FileSink(const std::filesystem::path& path)
-      : path_(path), partial_(path.string() + ".partial"), buffer_(std::size_t(1) << 20) {
+      : path_(path), partial_(path.string() + ".partial"), registration_(partial_), buffer_(std::size_t(1) << 20) {
     fp_ = std::fopen(partial_.c_str(), "wb");
     if (!fp_) throw FormatError(path_.string(), std::string("cannot create file: ") + std::strerror(errno));
   }
@@ -74,6 +76,7 @@ class FileSink {
 
   std::filesystem::path path_;
   std::filesystem::path partial_;
+  PartialFile registration_;  //!< removed by an interrupt handler while it exists
   std::FILE* fp_ = nullptr;
   std::vector<char> buffer_;
   std::size_t used_ = 0;

@@ -2,9 +2,14 @@
 
 #include <png.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <memory>
+#include <string>
 #include <vector>
+
+#include "stream/partial_files.h"
 
 namespace skinbank::stream {
 namespace {
@@ -21,12 +26,22 @@ struct PngWrite {
 
 }  // namespace
 
+void check_png_path(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".png")
+    throw InvalidInput(path.string() + ": pictures are written as PNG only; name the output *.png" +
+                       (ext.empty() ? std::string() : " (not " + path.extension().string() + ")"));
+}
+
 void write_png(const std::filesystem::path& path, std::uint32_t width, std::uint32_t height,
                std::span<const std::uint8_t> rgba) {
   if (width == 0 || height == 0 || rgba.size() != std::size_t(width) * height * 4)
     throw InvalidInput("write_png: " + path.string() + ": pixel buffer does not match " + std::to_string(width) +
                        "x" + std::to_string(height) + " RGBA");
+  check_png_path(path);
   const auto partial = std::filesystem::path(path.string() + ".partial");
+  const PartialFile registration(partial);
   std::unique_ptr<std::FILE, FileCloser> file(std::fopen(partial.c_str(), "wb"));
   if (!file) throw FormatError(path.string(), "cannot create file");
   {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "compute/core/errors.h"
+#include "compute/embree_limits.h"
 #include "compute/vertex_normals.h"
 
 namespace skinbank::render {
@@ -17,6 +18,8 @@ SceneVertices::SceneVertices(std::vector<Vec3f> positions) {
   for (std::size_t i = 0; i < n; ++i)
     if (!is_finite(positions[i]))
       throw InvalidInput("render: vertex " + std::to_string(i) + " has a non-finite coordinate");
+    else if (!in_embree_range(positions[i]))
+      throw InvalidInput("render: vertex " + std::to_string(i) + " has a coordinate beyond 1e18 in magnitude");
   count_ = n;
   positions_ = std::move(positions);
   positions_.push_back(Vec3f{});  // padding for Embree's 16-byte loads of the last vertex
@@ -130,6 +133,7 @@ const SceneVertices& RenderScene::shared_vertices() const { return *impl_->share
 
 bool RenderScene::intersect(const Vec3f& o, const Vec3f& d, float t_near, float t_far,
                             SurfaceHit& hit) const {
+  if (!valid_embree_ray(o, d, t_near, t_far)) return false;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh{};
@@ -154,6 +158,7 @@ bool RenderScene::intersect(const Vec3f& o, const Vec3f& d, float t_near, float 
 }
 
 bool RenderScene::occluded(const Vec3f& o, const Vec3f& d, float t_near, float t_far) const {
+  if (!valid_embree_ray(o, d, t_near, t_far)) return false;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRay ray{};
