@@ -20,6 +20,7 @@
 #include "cli/exaggeration_job.h"
 #include "cli/subject_frames.h"
 #include "cli/two_stage.h"
+#include "compute/core/error_context.h"
 #include "compute/detail_correction.h"
 #include "compute/domain.h"
 #include "compute/reconstitution.h"
@@ -42,8 +43,10 @@ struct ReconstituteChunk {
 }  // namespace
 
 ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o) {
-  return reconstitute(o, [&](std::uint64_t vertices, std::uint64_t triangles) {
-    return stream::MeshWriter::open(o.output, vertices, triangles);
+  return with_file_context(o.bank.string(), [&] {
+    return reconstitute(o, [&](std::uint64_t vertices, std::uint64_t triangles) {
+      return stream::MeshWriter::open(o.output, vertices, triangles);
+    });
   });
 }
 

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "cli/read_ahead.h"
+#include "compute/core/error_context.h"
 #include "compute/vertex_clustering.h"
 #include "stream/mesh_reader.h"
 #include "stream/scan_extent.h"
@@ -46,6 +47,12 @@ Vec3f parse_axis(const std::string& text, const char* option) {
   throw InvalidInput(std::string(option) + ": '" + text + "' is not an axis (use +x, -y, z or x,y,z)");
 }
 
+namespace {
+//! run_fit's work; run_fit names the scan in the errors of the geometry code.
+FitJobResult fit_scan(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions& o,
+                      Progress* progress);
+}  // namespace
+
 std::uint64_t auto_proxy_triangles(std::uint64_t triangles) {
   return std::clamp<std::uint64_t>(triangles / 8, 100'000, 250'000);
 }
@@ -77,6 +84,13 @@ void add_fit_options(CLI::App& cmd, FitJobOptions& o) {
 
 FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions o,
                      Progress* progress) {
+  return with_file_context(o.scan.string(), [&] { return fit_scan(tmpl, hierarchy, o, progress); });
+}
+
+namespace {
+
+FitJobResult fit_scan(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions& o,
+                      Progress* progress) {
   FitJobResult r;
   o.fit.projection = o.projection == "cylindrical" ? Projection::Cylindrical : Projection::Normal;
   o.auto_landmarks.up = parse_axis(o.up, "--up");
@@ -188,5 +202,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
   if (o.keep_proxy) r.proxy = std::move(proxy);
   return r;
 }
+
+}  // namespace
 
 }  // namespace skinbank::cli

@@ -82,9 +82,9 @@ void check_landmark_near(const std::string& file, const std::string& name, const
   if (inside(near, position)) return;
   char fraction[32];
   std::snprintf(fraction, sizeof fraction, "%g", max_distance);
-  throw InvalidInput(file + ": landmark '" + name + "' at " + text(position) + " is far from the mesh (more than " +
-                     fraction + " of its bounding-box diagonal outside its bounding box " + text(mesh_bounds.lo) +
-                     " to " + text(mesh_bounds.hi) + ")");
+  throw FormatError(file, "landmark '" + name + "' at " + text(position) + " is far from the mesh (more than " +
+                              fraction + " of its bounding-box diagonal outside its bounding box " +
+                              text(mesh_bounds.lo) + " to " + text(mesh_bounds.hi) + ")");
 }
 
 }  // namespace skinbank::stream

@@ -52,7 +52,7 @@ class ScanExtent {
 
 namespace skinbank::stream {
 
-//! \throw InvalidInput "<file>: landmark '<name>' at (x, y, z) is far from the mesh (more than
+//! \throw FormatError "<file>: landmark '<name>' at (x, y, z) is far from the mesh (more than
 //!        <max_distance> of its bounding-box diagonal outside its bounding box)" when it is.
 //!        A landmark is a point on the surface; one far off is a typing or unit error.
 void check_landmark_near(const std::string& file, const std::string& name, const Vec3f& position,

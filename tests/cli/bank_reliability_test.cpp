@@ -234,7 +234,8 @@ TEST_F(BankReliability, VerifyRoundTripAppliesTheDetailCorrectionAsReconstituteD
   }
   const Outcome r = run("reconstitute " + q(bank_) + " --skin f26 -o " + q(dir_here_ / "f26.ply"));
   ASSERT_NE(r.code, 0) << r.out;
-  const std::string error = r.out.substr(r.out.find(": ") + 2);  // after "skinbank reconstitute: "
+  // After "skinbank reconstitute: <bank>: ": verify names the bank and subject in its own way.
+  const std::string error = r.out.substr(r.out.find(bank_.string() + ": ") + bank_.string().size() + 2);
   const Outcome v = run("verify " + q(bank_));
   EXPECT_EQ(v.code, 1) << v.out;
   EXPECT_NE(v.out.find("subject 'f26': /subjects/f26: reconstitution failed: " + error.substr(0, error.find('\n'))),
