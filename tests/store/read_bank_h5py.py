@@ -8,14 +8,19 @@ import sys
 import h5py
 import numpy as np
 
+def text(value):
+    """A string attribute as str: fixed-length ones come back from h5py as numpy.bytes_."""
+    return value.decode("utf-8") if isinstance(value, bytes) else value
+
+
 path, subject_id = sys.argv[1], sys.argv[2]
 with h5py.File(path, "r") as f:
-    assert f.attrs["format"] == "skinbank-bank", f.attrs["format"]
+    assert text(f.attrs["format"]) == "skinbank-bank", f.attrs["format"]
     assert int(f.attrs["layout_version"]) == 1
     subject_ids = sorted(f["subjects"])  # /staging is not part of the bank's content
     s = f["subjects"][subject_id]
     info = dict(s.attrs)
-    params = json.loads(s.attrs["parameters"])
+    params = json.loads(text(s.attrs["parameters"]))
     triangle = s["skin/triangle"][:]          # (V,) uint32, 0xffffffff = unmapped
     uvd = s["skin/uvd"][:]                    # (V, 3) float32: u, v, d
     mapped = s["skin/mapped"][:].astype(bool) # (V,)
@@ -32,7 +37,7 @@ with h5py.File(path, "r") as f:
     print("subjects=" + ",".join(subject_ids))
     print(f"vertex_count={int(info['vertex_count'])} mapped_count={int(info['mapped_count'])} "
           f"triangle_count={int(info['triangle_count'])} rows={len(triangle)},{len(faces)}")
-    print("source_file=" + info["source_file"] + " note=" + params["note"])
+    print("source_file=" + text(info["source_file"]) + " note=" + params["note"])
     print("rotation=" + ",".join(repr(float(x)) for x in rotation.ravel()))
     print(f"triangle_sum={int(triangle[mapped].astype(np.uint64).sum())}")
     print(f"uvd_bits_sum={int(uvd.view(np.uint32).astype(np.uint64).sum())}")
