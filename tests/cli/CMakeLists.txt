@@ -25,3 +25,8 @@ skinbank_add_test(bank_reliability_test SOURCES bank_reliability_test.cpp
                   LIBS skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(bank_reliability_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(bank_reliability_test skinbank)
+# Hostile and mistaken input end to end: outputs naming inputs, non-regular inputs, absurd values,
+# edited banks, deep JSON, file size limits, interrupts and the error contract.
+skinbank_add_test(hostile_input_test SOURCES hostile_input_test.cpp LIBS HDF5::HDF5 LABELS e2e)
+target_compile_definitions(hostile_input_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(hostile_input_test skinbank skinbank-print)

@@ -8,3 +8,4 @@ target_compile_definitions(bank_format_test PRIVATE SKINBANK_STORE_TEST_DIR="${C
 skinbank_add_test(bank_correction_test SOURCES bank_correction_test.cpp LIBS skinbank_store)
 skinbank_add_test(bank_verify_test SOURCES bank_verify_test.cpp LIBS skinbank_store HDF5::HDF5)
 skinbank_add_test(bank_verify_correction_test SOURCES bank_verify_correction_test.cpp LIBS skinbank_store HDF5::HDF5)
+skinbank_add_test(bank_attributes_test SOURCES bank_attributes_test.cpp LIBS skinbank_store HDF5::HDF5)
