@@ -4,7 +4,7 @@
 #   the seed corpus (made from the shared data by make_fuzz_seeds) and the committed findings in
 #   findings/<name>/; that is the regression test of every past finding.
 # harness name -> source and the extension of the scratch file it writes.
-set(SKINBANK_FUZZ_HARNESSES ply obj stl landmarks_csv landmarks_pp bank)
+set(SKINBANK_FUZZ_HARNESSES ply obj stl landmarks_csv landmarks_pp bank bank_attributes bank_structure)
 set(fuzz_source_ply fuzz_mesh.cpp)
 set(fuzz_ext_ply .ply)
 set(fuzz_source_obj fuzz_mesh.cpp)
@@ -17,6 +17,11 @@ set(fuzz_source_landmarks_pp fuzz_landmarks.cpp)
 set(fuzz_ext_landmarks_pp .pp)
 set(fuzz_source_bank fuzz_bank.cpp)
 set(fuzz_ext_bank .h5)
+# Structure-aware: the input is a list of edits applied to a bank made by the bank writer.
+set(fuzz_source_bank_attributes fuzz_bank_attributes.cpp)
+set(fuzz_ext_bank_attributes .h5)
+set(fuzz_source_bank_structure fuzz_bank_structure.cpp)
+set(fuzz_ext_bank_structure .h5)
 
 add_executable(make_fuzz_seeds make_fuzz_seeds.cpp)
 target_link_libraries(make_fuzz_seeds PRIVATE skinbank_stream skinbank_store)
@@ -36,7 +41,7 @@ foreach(h IN LISTS SKINBANK_FUZZ_HARNESSES)
                          PASS_REGULAR_EXPRESSION "replayed [1-9][0-9]* inputs")
   endif()
   target_compile_definitions(${target} PRIVATE SKINBANK_FUZZ_EXTENSION="${fuzz_ext_${h}}")
-  target_link_libraries(${target} PRIVATE skinbank_stream skinbank_store)
+  target_link_libraries(${target} PRIVATE skinbank_stream skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json)
 endforeach()
 
 if(NOT SKINBANK_FUZZ)

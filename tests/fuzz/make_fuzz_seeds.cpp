@@ -1,8 +1,10 @@
 // make_fuzz_seeds <shared data dir> <out dir>: the seed corpus of the fuzz harnesses, made from the
 // shared meshes (never stored in the repository): small pieces of the face template and of a
 // facefuns face in every encoding the readers know, landmark files with the template's feature
-// points, and small banks. Writes <out>/{ply,obj,stl,landmarks_csv,landmarks_pp,bank}/.
+// points, small banks, and edit programs for the structure-aware bank harnesses. Writes
+// <out>/{ply,obj,stl,landmarks_csv,landmarks_pp,bank,bank_attributes,bank_structure}/.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -222,6 +224,40 @@ void add_subject(store::Bank& bank, const std::string& id, const Mesh& tmpl, con
   w.commit(h.info);
 }
 
+//! Edit programs for the structure-aware bank harnesses (their input formats are at the top of
+//! fuzz_bank_attributes.cpp and fuzz_bank_structure.cpp): one per kind of damage they look for.
+void write_edit_seeds(const fs::path& attributes, const fs::path& structure) {
+  const auto bytes = [](std::initializer_list<unsigned> b) {
+    std::string s;
+    for (unsigned v : b) s += char(v);
+    return s;
+  };
+  const auto raw = [](auto value) { return std::string(reinterpret_cast<const char*>(&value), sizeof value); };
+  // [attribute][kind][length][bytes]: attribute indices as in fuzz_bank_attributes.cpp's kTargets.
+  write_file(attributes / "scale_nan", bytes({14, 3, 8}) + raw(std::nan("")));
+  write_file(attributes / "scale_zero", bytes({14, 3, 8}) + raw(0.0));
+  write_file(attributes / "deep_parameters", bytes({11, 2, 1, 100}));
+  write_file(attributes / "parameters_not_json", bytes({11, 0, 5}) + "{\"a\":");
+  write_file(attributes / "source_hash_vlen", bytes({2, 1, 24}) + "xxh3-64:0000000000000000");
+  std::string rotation = bytes({15, 4, 72});
+  for (int i = 0; i < 9; ++i) rotation += raw(i == 0 ? std::nan("") : double(i % 4 == 0));
+  write_file(attributes / "rotation_nan", rotation);
+  write_file(attributes / "no_checksum", bytes({17, 7, 0}));
+  write_file(attributes / "vertex_count_huge", bytes({3, 5, 8}) + raw(std::uint64_t(1) << 40));
+  write_file(attributes / "binary_id", bytes({0, 0, 6}) + std::string("a\x01\xff\n\x1b", 5) + "a");
+  write_file(attributes / "layout_version", bytes({21, 6, 4}) + raw(std::int32_t(99)));
+  // [operation][target][other][a u32][b u32]: target indices as in fuzz_bank_structure.cpp's kTargets.
+  write_file(structure / "faces_declared_not_stored", bytes({1, 7, 0}) + raw(std::uint32_t(1) << 20) + raw(std::uint32_t(0x94)));
+  write_file(structure / "uvd_deleted", bytes({0, 3, 0}) + raw(std::uint32_t(0)) + raw(std::uint32_t(0)));
+  write_file(structure / "skin_links_to_subjects", bytes({7, 17, 19}) + raw(std::uint32_t(0)) + raw(std::uint32_t(1)));
+  write_file(structure / "uvd_value_1e38", bytes({4, 3, 0}) + raw(std::uint32_t(5)) + raw(1e38f));
+  write_file(structure / "template_faces_as_floats", bytes({5, 13, 0}) + raw(std::uint32_t(50)) + raw(std::uint32_t(0)));
+  write_file(structure / "skin_triangle_shortened", bytes({3, 2, 0}) + raw(std::uint32_t(100)) + raw(std::uint32_t(0)));
+  write_file(structure / "base_is_template", bytes({6, 0, 12}) + raw(std::uint32_t(0)) + raw(std::uint32_t(0)));
+  write_file(structure / "contiguous_unallocated",
+             bytes({2, 9, 0}) + raw(std::uint32_t(337)) + raw(std::uint32_t(0)));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -231,8 +267,9 @@ int main(int argc, char** argv) {
   }
   try {
     const fs::path data = argv[1], out = argv[2];
-    for (const char* d : {"ply", "obj", "stl", "landmarks_csv", "landmarks_pp", "bank"})
+    for (const char* d : {"ply", "obj", "stl", "landmarks_csv", "landmarks_pp", "bank", "bank_attributes", "bank_structure"})
       fs::create_directories(out / d);
+    write_edit_seeds(out / "bank_attributes", out / "bank_structure");
     const Mesh tmpl = stream::read_mesh(data / "canonical_face_model.obj");
     const Mesh tmpl_piece = piece(data / "canonical_face_model.obj", 60);
     const Mesh face_piece = piece(data / "facefuns" / "f26.ply", 150);
