@@ -24,6 +24,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 find_package(TBB REQUIRED)  # store/ compresses chunks in parallel
+find_package(nlohmann_json REQUIRED)  # store/ reads the subjects' parameters (JSON)
 
 # Warnings and sanitizers are applied per target through this interface library, not directory-wide.
 add_library(skinbank_warnings INTERFACE)
@@ -49,7 +50,6 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(embree 3 REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(nlohmann_json REQUIRED)
 find_package(meshoptimizer REQUIRED)
 find_package(OpenVDB REQUIRED)
 find_package(GTest REQUIRED)
