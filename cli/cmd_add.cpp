@@ -188,12 +188,19 @@ void run_add(AddOptions o) {
   CorrectionCapture correction(fit.scan_vertices);
   tbb::enumerable_thread_specific<std::vector<std::uint32_t>> scratch;
   const std::size_t tokens = 2 * std::max<std::size_t>(1, std::thread::hardware_concurrency());
+  // The chunks live in a ring of `tokens` slots owned here, not in the pipeline: a pipeline ended by
+  // an exception (a full disk in append_skin) does not destroy the items it still holds. At most
+  // `tokens` chunks are in flight and they leave the last, in-order stage in order, so a slot is
+  // free again when the first stage comes round to it.
+  std::vector<AddChunk> slots(tokens);
+  std::size_t next_slot = 0;
   tbb::parallel_pipeline(
       tokens,
-      tbb::make_filter<void, std::shared_ptr<AddChunk>>(
+      tbb::make_filter<void, AddChunk*>(
           tbb::filter_mode::serial_in_order,
-          [&](tbb::flow_control& fc) -> std::shared_ptr<AddChunk> {
-            auto c = std::make_shared<AddChunk>();
+          [&](tbb::flow_control& fc) -> AddChunk* {
+            AddChunk* c = &slots[next_slot++ % tokens];
+            *c = AddChunk{};
             c->points.resize(o.chunk);
             const std::size_t n = reader->read_vertices(c->points);
             if (n == 0) {
@@ -205,9 +212,9 @@ void run_add(AddOptions o) {
             c->points.resize(n);
             return c;
           }) &
-          tbb::make_filter<std::shared_ptr<AddChunk>, std::shared_ptr<AddChunk>>(
+          tbb::make_filter<AddChunk*, AddChunk*>(
               tbb::filter_mode::parallel,
-              [&](std::shared_ptr<AddChunk> c) {
+              [&](AddChunk* c) {
                 auto& local = scratch.local();
                 c->tuples.resize(c->points.size());
                 for (std::size_t i = 0; i < c->points.size(); ++i) {
@@ -229,8 +236,8 @@ void run_add(AddOptions o) {
                 }
                 return c;
               }) &
-          tbb::make_filter<std::shared_ptr<AddChunk>, void>(tbb::filter_mode::serial_in_order,
-                                                         [&](std::shared_ptr<AddChunk> c) {
+          tbb::make_filter<AddChunk*, void>(tbb::filter_mode::serial_in_order,
+                                                         [&](AddChunk* c) {
                                                            writer.append_skin(c->tuples, c->unmapped);
                                                            for (std::size_t i = 0, k = 0; i < c->tuples.size(); ++i)
                                                              if (!c->tuples[i].mapped()) {
@@ -242,7 +249,9 @@ void run_add(AddOptions o) {
                                                            mapped += c->mapped;
                                                            covered += c->covered;
                                                            mapping_progress.advance(c->points.size());
+                                                           *c = AddChunk{};  // its buffers freed now
                                                          }));
+  std::vector<AddChunk>().swap(slots);
 
   // Faces: parsing overlaps storing; each batch of several chunks is compressed in parallel. The
   // mapper is not needed while they stream: only its domain is kept (the BVH and the per-triangle
