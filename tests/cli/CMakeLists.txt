@@ -30,3 +30,8 @@ add_dependencies(bank_reliability_test skinbank)
 skinbank_add_test(hostile_input_test SOURCES hostile_input_test.cpp LIBS HDF5::HDF5 LABELS e2e)
 target_compile_definitions(hostile_input_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(hostile_input_test skinbank skinbank-print)
+# Automatic correspondence: image landmarks, the fit-quality gate, landmarks kept with the subject.
+skinbank_add_test(correspondence_test SOURCES correspondence_test.cpp
+                  LIBS skinbank_stream nlohmann_json::nlohmann_json LABELS e2e)
+target_compile_definitions(correspondence_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(correspondence_test skinbank)
