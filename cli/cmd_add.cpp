@@ -3,6 +3,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_pipeline.h>
 
+#include <atomic>
 #include <chrono>
 #include <ctime>
 #include <future>
@@ -22,6 +23,7 @@
 #include "store/bank.h"
 #include "stream/file_hash.h"
 #include "stream/mesh_reader.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::cli {
 namespace {
@@ -67,6 +69,14 @@ void run_add(AddOptions o) {
   o.fit.scan = o.scan;
   o.fit.keep_proxy = o.stages == 2;
   if (o.id.empty()) o.id = o.scan.stem().string();
+  stream::InputFiles inputs;  // nothing written may replace them
+  inputs.add(o.scan, "scan");
+  if (o.fit.landmarks) inputs.add(*o.fit.landmarks, "landmark file");
+  inputs.add(o.template_mesh, "template");
+  inputs.add(o.template_landmarks, "template landmark file");
+  inputs.check_output(o.bank, "the bank");
+  inputs.add(o.bank, "bank");
+  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "--landmarks-out");
 
   // The bank's template wins when the bank exists; a new bank takes the given (or default) template.
   // The bank is only read until the fit has passed its check: a refused scan leaves it as it was,
@@ -74,7 +84,7 @@ void run_add(AddOptions o) {
   store::TemplateRecord tmpl;
   std::optional<store::Bank> bank;
   std::optional<store::WriteLock> lock(store::WriteLock::acquire(o.bank));  // a second writer fails now
-  const bool existed = std::filesystem::exists(o.bank);
+  const bool existed = !store::Bank::is_new(o.bank);  // a 0-byte file (mktemp) becomes a new bank
   auto check_id = [&](const store::Bank& b) {
     if (b.contains(o.id) && !o.replace)
       throw StoreError("subject '" + o.id + "' already exists in " + o.bank.string() + " (use --replace)");
@@ -89,7 +99,13 @@ void run_add(AddOptions o) {
   std::optional<SubdivisionHierarchy> hierarchy(std::in_place, tmpl.mesh, o.fit.base_levels, o.domain_levels);
 
   // The content hash reads the file while the fit's first passes parse it (the page cache serves both).
-  std::future<std::string> hashing = std::async(std::launch::async, [&] { return stream::hash_file(o.scan); });
+  std::atomic<bool> stop_hashing{false};
+  std::future<std::string> hashing =
+      std::async(std::launch::async, [&] { return stream::hash_file(o.scan, &stop_hashing); });
+  const struct StopHashing {  // a failed fit does not wait for the rest of the file
+    std::atomic<bool>& stop;
+    ~StopHashing() { stop = true; }
+  } stop_on_exit{stop_hashing};
   FitJobResult fit = run_fit(tmpl, *hierarchy, o.fit, &progress);
   const std::string hash = hashing.get();
   if (existed) {
@@ -185,12 +201,19 @@ void run_add(AddOptions o) {
   CorrectionCapture correction(fit.scan_vertices);
   tbb::enumerable_thread_specific<std::vector<std::uint32_t>> scratch;
   const std::size_t tokens = 2 * std::max<std::size_t>(1, std::thread::hardware_concurrency());
+  // The chunks live in a ring of `tokens` slots owned here, not in the pipeline: a pipeline ended by
+  // an exception (a full disk in append_skin) does not destroy the items it still holds. At most
+  // `tokens` chunks are in flight and they leave the last, in-order stage in order, so a slot is
+  // free again when the first stage comes round to it.
+  std::vector<AddChunk> slots(tokens);
+  std::size_t next_slot = 0;
   tbb::parallel_pipeline(
       tokens,
-      tbb::make_filter<void, std::shared_ptr<AddChunk>>(
+      tbb::make_filter<void, AddChunk*>(
           tbb::filter_mode::serial_in_order,
-          [&](tbb::flow_control& fc) -> std::shared_ptr<AddChunk> {
-            auto c = std::make_shared<AddChunk>();
+          [&](tbb::flow_control& fc) -> AddChunk* {
+            AddChunk* c = &slots[next_slot++ % tokens];
+            *c = AddChunk{};
             c->points.resize(o.chunk);
             const std::size_t n = reader->read_vertices(c->points);
             if (n == 0) {
@@ -202,9 +225,9 @@ void run_add(AddOptions o) {
             c->points.resize(n);
             return c;
           }) &
-          tbb::make_filter<std::shared_ptr<AddChunk>, std::shared_ptr<AddChunk>>(
+          tbb::make_filter<AddChunk*, AddChunk*>(
               tbb::filter_mode::parallel,
-              [&](std::shared_ptr<AddChunk> c) {
+              [&](AddChunk* c) {
                 auto& local = scratch.local();
                 c->tuples.resize(c->points.size());
                 for (std::size_t i = 0; i < c->points.size(); ++i) {
@@ -226,8 +249,8 @@ void run_add(AddOptions o) {
                 }
                 return c;
               }) &
-          tbb::make_filter<std::shared_ptr<AddChunk>, void>(tbb::filter_mode::serial_in_order,
-                                                         [&](std::shared_ptr<AddChunk> c) {
+          tbb::make_filter<AddChunk*, void>(tbb::filter_mode::serial_in_order,
+                                                         [&](AddChunk* c) {
                                                            writer.append_skin(c->tuples, c->unmapped);
                                                            for (std::size_t i = 0, k = 0; i < c->tuples.size(); ++i)
                                                              if (!c->tuples[i].mapped()) {
@@ -239,7 +262,9 @@ void run_add(AddOptions o) {
                                                            mapped += c->mapped;
                                                            covered += c->covered;
                                                            mapping_progress.advance(c->points.size());
+                                                           *c = AddChunk{};  // its buffers freed now
                                                          }));
+  std::vector<AddChunk>().swap(slots);
 
   // Faces: parsing overlaps storing; each batch of several chunks is compressed in parallel. The
   // mapper is not needed while they stream: only its domain is kept (the BVH and the per-triangle
@@ -326,14 +351,14 @@ void register_add(CLI::App& app) {
   auto o = std::make_shared<AddOptions>();
   CLI::App* cmd = app.add_subcommand("add", "Fit a scan, capture its 3D skin and store it in a bank");
   cmd->add_option("bank", o->bank, "Bank file (created if missing)")->required();
-  cmd->add_option("scan", o->scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("scan", o->scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(input_file());
   cmd->add_option("--id", o->id, "Subject id (default: the scan's file stem)");
   cmd->add_flag("--replace", o->replace, "Replace a subject with the same id");
   o->template_mesh = default_data_dir() / "canonical_face_model.obj";
   o->template_landmarks = default_data_dir() / "canonical_face_landmarks.csv";
-  cmd->add_option("--template", o->template_mesh, "Template mesh for a new bank")->check(CLI::ExistingFile);
+  cmd->add_option("--template", o->template_mesh, "Template mesh for a new bank")->check(input_file());
   cmd->add_option("--template-landmarks", o->template_landmarks, "Template feature points (name,vertex)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   add_fit_options(*cmd, o->fit);
   cmd->add_option("--domain-levels", o->domain_levels, "Loop steps from base model to domain (2)")->check(CLI::Range(0, 4));
   cmd->add_option("--tolerance", o->mapping.candidate_tolerance,

@@ -18,12 +18,12 @@ void register_landmarks(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "landmarks", "List the template's feature-point names (the names --landmarks files use), in a bank or the default");
   cmd->add_option("bank", o->bank, "Bank file whose template to list (default: the default template)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   o->template_mesh = default_data_dir() / "canonical_face_model.obj";
   o->template_landmarks = default_data_dir() / "canonical_face_landmarks.csv";
-  cmd->add_option("--template", o->template_mesh, "Template mesh")->check(CLI::ExistingFile);
+  cmd->add_option("--template", o->template_mesh, "Template mesh")->check(input_file());
   cmd->add_option("--template-landmarks", o->template_landmarks, "Template feature points (name,vertex)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd->add_flag("--json", o->json, "Print JSON");
   cmd->callback([o] {
     const int rc = run_command("landmarks", [&] {

@@ -10,6 +10,8 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "store/bank.h"
+#include "compute/core/json_text.h"
+#include "stream/message_text.h"
 
 namespace skinbank::cli {
 namespace {
@@ -33,7 +35,12 @@ nlohmann::json landmarks_json(const store::LandmarkRecord& l) {
 }
 
 nlohmann::json to_json(const store::SubjectInfo& i) {
-  nlohmann::json params = nlohmann::json::parse(i.parameters_json.empty() ? "{}" : i.parameters_json, nullptr, false);
+  nlohmann::json params;
+  try {
+    params = parse_json(i.parameters_json.empty() ? "{}" : i.parameters_json, "attribute 'parameters'");
+  } catch (const FormatError& e) {
+    params = std::string("(unreadable: ") + e.what() + ")";
+  }
   return {{"id", i.id},
           {"source_file", i.source_file},
           {"source_hash", i.source_hash},
@@ -69,7 +76,7 @@ void register_list(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("list", "List the subjects of a bank");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_flag("--json", o->json, "Print JSON");
   add_threads_option(*cmd, o->threads);
   cmd->callback([o] {
@@ -86,7 +93,7 @@ void register_list(CLI::App& app) {
                        {"fit_quality", number_or_null(i.fit_quality)}, {"forced", i.forced},
                        {"landmark_method", i.landmark_method}, {"source_file", i.source_file}});
         }
-        say(j.dump(2));
+        say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
         return;
       }
       std::ostringstream s;
@@ -116,7 +123,7 @@ void register_info(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("info", "Show one subject's counts, fit and parameters");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_option("id", o->id, "Subject id")->required();
   cmd->add_flag("--json", o->json, "Print JSON");
   add_threads_option(*cmd, o->threads);
@@ -127,11 +134,14 @@ void register_info(CLI::App& app) {
       nlohmann::json j = to_json(bank.info(o->id));
       const store::LandmarkRecord landmarks = bank.landmarks(o->id);
       j["landmarks"] = landmarks.names.empty() ? nlohmann::json() : landmarks_json(landmarks);
+      constexpr auto replace = nlohmann::json::error_handler_t::replace;  // invalid UTF-8 in an attribute
       if (o->json) {
-        say(j.dump(2));
+        say(j.dump(2, ' ', false, replace));
         return;
       }
-      for (const auto& [k, v] : j.items()) say(k + ": " + (v.is_string() ? v.get<std::string>() : v.dump()));
+      for (const auto& [k, v] : j.items())
+        say(k + ": " + stream::printable_message(v.is_string() ? v.get<std::string>() : v.dump(-1, ' ', false, replace),
+                                                 std::size_t(1) << 16));
     });
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

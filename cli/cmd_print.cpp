@@ -28,6 +28,7 @@
 #include "stream/mesh_reader.h"
 #include "store/bank.h"
 #include "stream/mesh_writer.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::cli {
 namespace {
@@ -138,6 +139,7 @@ void run_print(const PrintArgs& a) {
   if (a.height.empty() == (a.scale <= 0)) throw InvalidInput("give exactly one of --height and --scale");
   // Fail on a bad output name before the expensive work.
   stream::format_from_extension(a.output);
+  stream::InputFiles({{a.input, "input"}}).check_output(a.output, "-o");
   print::PrintOptions o;
   o.mode = a.solid ? print::PrintMode::Solid : print::PrintMode::Shell;
   o.shell_mm = print::parse_length_mm(a.shell);
@@ -275,7 +277,7 @@ void register_print(CLI::App& app) {
   cmd->add_option("--center", args->center, "Bank input: center-face subjects, comma-separated (default: all)");
   cmd->add_option("input", args->input, "Surface mesh (.ply, .obj, .stl) or a bank (.h5) with --skin")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd->add_option("-o,--output", args->output, "Output mesh: .stl (binary), .ply or .obj (a folder with --all)")
       ->required();
   cmd->add_flag("--all", args->all, "Bank input: print every subject (or --subjects) into the folder -o, one by one");
@@ -305,7 +307,12 @@ void register_print(CLI::App& app) {
   cmd->add_flag("--allow-shells", args->allow_shells,
                 "Let the check pass with more than one separate part (enclosed cavities always pass)");
   add_threads_option(*cmd, args->threads);
-  cmd->callback([args] {
+  cmd->callback([cmd, args] {
+    for (const char* name : {"--shape", "--exaggerate", "--center"})
+      if (cmd->count(name) > 0 && cmd->count("--skin") == 0)
+        throw CLI::ValidationError(name, "applies only to a bank input with --skin");
+    if (cmd->count("--center") > 0 && cmd->count("--exaggerate") == 0)
+      throw CLI::ValidationError("--center", "applies only with --exaggerate");
     const int code = run_command("print", [&] {
       ThreadLimit limit(args->threads);
       if (args->all)

@@ -64,10 +64,12 @@ struct Options {
 void run_verify(const Options& o) {
   ThreadLimit limit(o.threads);
   store::VerifyReport report;
-  {
-    Progress progress("verifying " + o.bank.filename().string(), 0);
-    report = store::verify_bank(o.bank);
-  }
+  Progress progress("verifying " + o.bank.filename().string(), 0);
+  store::VerifyOptions options;
+  options.on_subject = [&](const std::string& id) {
+    progress.set_label("verifying " + o.bank.filename().string() + ": subject '" + id + "'");
+  };
+  report = store::verify_bank(o.bank, options);
 
   // Round trip of every subject whose stored data passed (a damaged one would only repeat its
   // problems here).
@@ -83,6 +85,7 @@ void run_verify(const Options& o) {
         if (damaged.count(id)) continue;
         const std::string object = "/subjects/" + id;
         try {
+          progress.set_label("verifying " + o.bank.filename().string() + ": reconstituting '" + id + "'");
           const store::SubjectInfo info = bank.info(id);
           if (info.forced) {
             std::ostringstream q;
@@ -142,7 +145,7 @@ void register_verify(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "verify", "Read a whole bank and check it: layout version, every checksum, value ranges, counts, and "
                 "that each subject reconstitutes its scan's vertex count");
-  cmd->add_option("bank", o->bank, "Bank file")->required();
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_flag("--json", o->json, "Print the report as JSON");
   add_threads_option(*cmd, o->threads);
   cmd->callback([o] {

@@ -8,9 +8,11 @@
 #include <set>
 
 #include "cli/read_ahead.h"
+#include "compute/core/error_context.h"
 #include "compute/landmarks/image_landmarks.h"
 #include "compute/vertex_clustering.h"
 #include "stream/mesh_reader.h"
+#include "stream/scan_extent.h"
 
 namespace skinbank::cli {
 namespace {
@@ -147,6 +149,12 @@ Vec3f parse_axis(const std::string& text, const char* option) {
   throw InvalidInput(std::string(option) + ": '" + text + "' is not an axis (use +x, -y, z or x,y,z)");
 }
 
+namespace {
+//! run_fit's work; run_fit names the scan in the errors of the geometry code.
+FitJobResult fit_scan(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions& o,
+                      Progress* progress);
+}  // namespace
+
 std::string describe_fit(const FitJobResult& r) {
   char text[320];
   const FitCheck& c = r.check;
@@ -189,7 +197,7 @@ std::uint64_t auto_proxy_triangles(std::uint64_t triangles) {
 
 void add_fit_options(CLI::App& cmd, FitJobOptions& o) {
   cmd.add_option("--landmarks", o.landmarks, "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd.add_option("--landmarks-out", o.landmarks_out,
                  "Write the landmarks used, as MeshLab PickedPoints (.pp) or CSV (any other extension); "
                  "--landmarks reads either back");
@@ -221,6 +229,13 @@ void add_fit_options(CLI::App& cmd, FitJobOptions& o) {
 
 FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions o,
                      Progress* progress) {
+  return with_file_context(o.scan.string(), [&] { return fit_scan(tmpl, hierarchy, o, progress); });
+}
+
+namespace {
+
+FitJobResult fit_scan(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions& o,
+                      Progress* progress) {
   FitJobResult r;
   o.fit.projection = o.projection == "cylindrical" ? Projection::Cylindrical : Projection::Normal;
   landmarks::ImageLandmarkOptions image_options;
@@ -246,11 +261,14 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
     {  // the buffers of this pass are freed before the clustering's
       std::vector<Vec3f> vbuf(1 << 16);
       std::uint64_t done = 0;
+      stream::ScanExtent extent(nv);
       while (std::size_t n = reader->read_vertices(vbuf)) {
         for (std::size_t i = 0; i < n; ++i) r.scan_box.add(vbuf[i]);
+        extent.add(std::span<const Vec3f>(vbuf.data(), n));
         done += n;
       }
       if (done != nv) throw FormatError(o.scan.string(), "fewer vertices than the header declares");
+      extent.check(r.scan_box, *reader);
       std::vector<Tri> tbuf;
       while (true) {
         tbuf.clear();
@@ -292,6 +310,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
     std::map<std::string, std::uint32_t> by_name;
     for (std::size_t i = 0; i < tmpl.landmark_names.size(); ++i) by_name[tmpl.landmark_names[i]] = tmpl.landmark_vertices[i];
     for (const stream::NamedPoint& p : stream::read_landmarks(*o.landmarks)) {
+      stream::check_landmark_near(o.landmarks->string(), p.name, p.position, r.scan_box);
       auto it = by_name.find(p.name);
       if (it == by_name.end())
       {
@@ -396,5 +415,7 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
   if (o.keep_proxy) r.proxy = std::move(proxy);
   return r;
 }
+
+}  // namespace
 
 }  // namespace skinbank::cli

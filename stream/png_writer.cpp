@@ -2,11 +2,25 @@
 
 #include <png.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <memory>
+#include <string>
 #include <vector>
 
+#include "stream/partial_files.h"
+
 namespace skinbank::stream {
+
+void check_png_path(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".png")
+    throw InvalidInput(path.string() + ": pictures are written as PNG only; name the output *.png" +
+                       (ext.empty() ? std::string() : " (not " + path.extension().string() + ")"));
+}
+
 namespace {
 
 struct FileCloser {
@@ -24,6 +38,7 @@ struct PngRead {
   png_infop info = nullptr;
   ~PngRead() { png_destroy_read_struct(&png, &info, nullptr); }
 };
+
 
 // The libpng calls of a write, apart from anything with a destructor: libpng reports errors by
 // longjmp. False when libpng failed.
@@ -48,6 +63,7 @@ bool write_body(std::FILE* file, std::uint32_t width, std::uint32_t height, int 
 // Writes rows (each in PNG byte order) to `<path>.partial` and renames it onto path.
 void write_rows(const std::filesystem::path& path, std::uint32_t width, std::uint32_t height, int bit_depth,
                 int color_type, const std::vector<png_const_bytep>& rows, std::span<const PngText> texts) {
+  check_png_path(path);
   std::vector<png_text> chunks(texts.size());
   for (std::size_t i = 0; i < texts.size(); ++i) {
     if (texts[i].first.empty() || texts[i].first.size() > 79)
@@ -58,6 +74,7 @@ void write_rows(const std::filesystem::path& path, std::uint32_t width, std::uin
     chunks[i].text_length = texts[i].second.size();
   }
   const auto partial = std::filesystem::path(path.string() + ".partial");
+  const PartialFile registration(partial);
   std::unique_ptr<std::FILE, FileCloser> file(std::fopen(partial.c_str(), "wb"));
   if (!file) throw FormatError(path.string(), "cannot create file");
   if (!write_body(file.get(), width, height, bit_depth, color_type, rows.data(), chunks.data(), int(chunks.size()))) {
