@@ -281,9 +281,10 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
 
   // The search views: directions the camera looks along (the cube's 6 faces first, then its 12 edges
   // and 8 corners), each with the rolls the hints allow.
-  const std::optional<Vec3f> front = o.front ? std::optional(normalized(*o.front)) : std::nullopt;
-  const std::optional<Vec3f> up = o.up ? std::optional(normalized(*o.up)) : std::nullopt;
-  const Vec3f camera_up = up.value_or(Vec3f{0, 1, 0});
+  const bool has_front = o.front.has_value(), has_up = o.up.has_value();
+  const Vec3f front = has_front ? normalized(*o.front) : Vec3f{0, 0, 1};
+  const Vec3f up = has_up ? normalized(*o.up) : Vec3f{0, 1, 0};
+  const Vec3f camera_up = up;
   const float near = std::cos(50.f * kPi / 180.f);
   std::vector<ViewCamera> cameras;
   std::vector<int> axis_count;
@@ -293,13 +294,13 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
         for (int z = -1; z <= 1; ++z) {
           if (std::abs(x) + std::abs(y) + std::abs(z) != ones) continue;
           const Vec3f d = normalized(Vec3f{float(x), float(y), float(z)});
-          if (front && dot(-d, *front) < near) continue;
-          if (up && std::abs(dot(d, *up)) > std::sin(50.f * kPi / 180.f)) continue;
+          if (has_front && dot(-d, front) < near) continue;
+          if (has_up && std::abs(dot(d, up)) > std::sin(50.f * kPi / 180.f)) continue;
           cameras.push_back(make_camera(d, camera_up, middle, radius, o.search_size));
           axis_count.push_back(ones);
         }
-  if (front && cameras.empty()) {
-    cameras.push_back(make_camera(-*front, camera_up, middle, radius, o.search_size));
+  if (has_front && cameras.empty()) {
+    cameras.push_back(make_camera(-front, camera_up, middle, radius, o.search_size));
     axis_count.push_back(1);
   }
   // Stages: the 24 axis-aligned frames (face directions, quarter turns); the other directions,
@@ -312,7 +313,7 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
   std::vector<std::vector<Task>> stages(3);
   for (std::size_t k = 0; k < cameras.size(); ++k)
     for (int roll = 0; roll < kRolls; ++roll) {
-      if (up && dot(face_up(cameras[k], roll), *up) < near) continue;
+      if (has_up && dot(face_up(cameras[k], roll), up) < near) continue;
       stages[roll % 2 ? 2 : (axis_count[k] == 1 ? 0 : 1)].push_back({k, roll});
     }
   ImageLandmarks out;
@@ -329,8 +330,9 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
     std::vector<Candidate> found(stage.size());
     tbb::parallel_for(std::size_t(0), stage.size(), [&](std::size_t i) {
       const Task& task = stage[i];
-      const std::vector<FaceDetection> faces = detector.find_faces(turned(picture(task.camera), task.roll), o.min_score);
-      if (!faces.empty()) found[i] = {faces.front().score, int(task.camera), task.roll, faces.front()};
+      const std::vector<FaceDetection> detections =
+          detector.find_faces(turned(picture(task.camera), task.roll), o.min_score);
+      if (!detections.empty()) found[i] = {detections.front().score, int(task.camera), task.roll, detections.front()};
     });
     out.views += int(stage.size());
     for (const Candidate& c : found)
@@ -375,15 +377,15 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
     const ViewCamera cam = make_camera(-new_front, new_up, center, o.detail_radius * span, o.detail_size);
     const GreyImage close_up = render_grey(scene, cam);
     ++out.views;
-    std::vector<FaceDetection> faces = detector.find_faces(close_up, o.min_score - 0.5);
-    if (faces.empty()) break;
+    const std::vector<FaceDetection> detections = detector.find_faces(close_up, o.min_score - 0.5);
+    if (detections.empty()) break;
     // The face nearest the picture's centre: other faces (a second person, a face-like fold) are off it.
     const float h = 0.5f * float(o.detail_size);
     auto off_centre = [&](const FaceDetection& f) {
       return std::hypot(0.5f * (f.left + f.right) - h, 0.5f * (f.top + f.bottom) - h);
     };
     const FaceDetection& face =
-        *std::min_element(faces.begin(), faces.end(), [&](const FaceDetection& a, const FaceDetection& b) {
+        *std::min_element(detections.begin(), detections.end(), [&](const FaceDetection& a, const FaceDetection& b) {
           return off_centre(a) < off_centre(b);
         });
     FaceDetection shape = detector.landmarks(close_up, pass > 0 && reference ? carried_box(*reference, t, cam, face) : face);
