@@ -12,6 +12,7 @@
 #include "stream/mesh_writer.h"
 #include "tests/common/run_skinbank.h"
 #include "tests/common/test_data.h"
+#include "tests/common/test_meshes.h"
 
 namespace skinbank {
 namespace {
@@ -26,26 +27,6 @@ std::string bytes(const std::filesystem::path& p) {
   return s.str();
 }
 
-Mesh sphere(int levels) {
-  Mesh m{{{0, 0, 1}, {1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}, {0, 0, -1}},
-         {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 1}, {5, 2, 1}, {5, 3, 2}, {5, 4, 3}, {5, 1, 4}}};
-  for (int l = 0; l < levels; ++l) {
-    std::vector<Tri> faces;
-    for (const Tri& t : m.faces) {
-      std::uint32_t mid[3];
-      for (int k = 0; k < 3; ++k) {
-        mid[k] = std::uint32_t(m.vertices.size());
-        m.vertices.push_back(normalized(m.vertices[t[std::size_t(k)]] + m.vertices[t[std::size_t((k + 1) % 3)]]) * 90.f);
-      }
-      faces.push_back({t[0], mid[0], mid[2]});
-      faces.push_back({mid[0], t[1], mid[1]});
-      faces.push_back({mid[2], mid[1], t[2]});
-      faces.push_back({mid[0], mid[1], mid[2]});
-    }
-    m.faces = std::move(faces);
-  }
-  return m;
-}
 
 class Correspondence : public ::testing::Test {
  protected:
@@ -57,18 +38,9 @@ TEST_F(Correspondence, NonFacesAreRefusedAndLeaveTheBankByteForByte) {
   ASSERT_EQ(run("add " + q(bank_) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26").code, 0);
   const std::string before = bytes(bank_);
 
-  const Mesh ball = sphere(5);
+  const Mesh ball = testing::sphere(5, 90);
   stream::write_mesh(dir_ / "sphere.ply", ball);
-  Mesh plane;
-  for (int y = 0; y <= 60; ++y)
-    for (int x = 0; x <= 60; ++x) plane.vertices.push_back({float(x) * 3, float(y) * 3, 0});
-  for (std::uint32_t y = 0; y < 60; ++y)
-    for (std::uint32_t x = 0; x < 60; ++x) {
-      const std::uint32_t a = y * 61 + x;
-      plane.faces.push_back({a, a + 1, a + 62});
-      plane.faces.push_back({a, a + 62, a + 61});
-    }
-  stream::write_mesh(dir_ / "plane.ply", plane);
+  stream::write_mesh(dir_ / "plane.ply", testing::plane(60, 3));
   // igea with its face cut away: every triangle in the front third of the head's depth removed.
   Mesh head = stream::read_mesh(testing::data_path("igea.ply"));
   float z0 = INFINITY, z1 = -INFINITY;

@@ -8,6 +8,7 @@
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/test_data.h"
+#include "tests/common/test_meshes.h"
 
 namespace skinbank::landmarks {
 namespace {
@@ -125,41 +126,13 @@ TEST(ImageLandmarks, AFaceIsFoundTheSameWayInAnyOrientationScaleAndPlace) {
   }
 }
 
-Mesh sphere(int levels) {
-  Mesh m{{{0, 0, 1}, {1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}, {0, 0, -1}},
-         {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 1}, {5, 2, 1}, {5, 3, 2}, {5, 4, 3}, {5, 1, 4}}};
-  for (int l = 0; l < levels; ++l) {
-    std::vector<Tri> faces;
-    for (const Tri& t : m.faces) {
-      std::uint32_t mid[3];
-      for (int k = 0; k < 3; ++k) {
-        mid[k] = std::uint32_t(m.vertices.size());
-        m.vertices.push_back(normalized(m.vertices[t[std::size_t(k)]] + m.vertices[t[std::size_t((k + 1) % 3)]]));
-      }
-      faces.push_back({t[0], mid[0], mid[2]});
-      faces.push_back({mid[0], t[1], mid[1]});
-      faces.push_back({mid[2], mid[1], t[2]});
-      faces.push_back({mid[0], mid[1], mid[2]});
-    }
-    m.faces = std::move(faces);
-  }
-  return m;
-}
 
 TEST(ImageLandmarks, NoFaceIsFoundOnTheBunnyASphereOrAPlane) {
   const Mesh bunny = stream::read_mesh(testing::data_path("stanford-bunny.obj"));
   EXPECT_FALSE(find_image_landmarks(bunny.vertices, bunny.faces, detector(), &reference()).found);
-  const Mesh ball = sphere(5);
+  const Mesh ball = testing::sphere(5);
   EXPECT_FALSE(find_image_landmarks(ball.vertices, ball.faces, detector(), &reference()).found);
-  Mesh plane;
-  for (int y = 0; y <= 40; ++y)
-    for (int x = 0; x <= 40; ++x) plane.vertices.push_back({float(x), float(y), 0});
-  for (std::uint32_t y = 0; y < 40; ++y)
-    for (std::uint32_t x = 0; x < 40; ++x) {
-      const std::uint32_t a = y * 41 + x;
-      plane.faces.push_back({a, a + 1, a + 42});
-      plane.faces.push_back({a, a + 42, a + 41});
-    }
+  const Mesh plane = testing::plane(40, 1);
   const ImageLandmarks flat = find_image_landmarks(plane.vertices, plane.faces, detector(), &reference());
   EXPECT_FALSE(flat.found);
   EXPECT_GT(flat.views, 100);  // every orientation was searched
