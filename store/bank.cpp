@@ -1149,7 +1149,7 @@ GroupHandle open_subject_group(const OpenBank& b, const std::string& id) {
   require_valid_id(id, b.name);
   const Where where = b.at(subject_path(id));
   if (!link_exists(b.file.get(), subject_path(id), where))
-    throw StoreError("subject '" + id + "' not found in bank " + b.name);
+    throw StoreError(b.name + ": subject '" + id + "' not found in the bank");
   return open_group(b.file.get(), subject_path(id), where);
 }
 }  // namespace

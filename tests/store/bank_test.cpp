@@ -190,10 +190,10 @@ TEST(Bank, InfoOfAMissingSubjectNamesIt) {
   TempDir dir;
   const auto path = dir / "bank.h5";
   Bank bank = Bank::create(path, small_template());
-  EXPECT_EQ(store_error_of([&] { bank.info("ghost"); }),
-            "subject 'ghost' not found in bank " + path.string());
+  // The bank's name first, as every error of the command line starts with the file it is about.
+  EXPECT_EQ(store_error_of([&] { bank.info("ghost"); }), path.string() + ": subject 'ghost' not found in the bank");
   EXPECT_EQ(store_error_of([&] { bank.open_subject("ghost"); }),
-            "subject 'ghost' not found in bank " + path.string());
+            path.string() + ": subject 'ghost' not found in the bank");
 }
 
 TEST(Bank, AppendBeyondVertexCountIsRefused) {
