@@ -38,8 +38,8 @@ double template_eye_mouth(const store::TemplateRecord& tmpl) {
   return 0.2 * box.diagonal();
 }
 
-// The RMS distance of `points` from the template's feature vertices after the best similarity,
-// relative to the template's eye-mouth distance at that similarity's scale.
+// The distance of the landmarks from the template's feature vertices after the best similarity
+// (landmarks::trimmed_rms), relative to the template's eye-mouth distance at that similarity's scale.
 double landmark_residual(const store::TemplateRecord& tmpl, const FeatureMatch& m) {
   std::vector<Vec3d> from, to;
   for (std::size_t i = 0; i < m.template_vertices.size(); ++i) {
@@ -47,9 +47,7 @@ double landmark_residual(const store::TemplateRecord& tmpl, const FeatureMatch& 
     to.push_back(Vec3d(m.scan_points[i]));
   }
   const SimilarityTransform t = fit_similarity(from, to);
-  double sum = 0;
-  for (std::size_t i = 0; i < from.size(); ++i) sum += squared_norm(t.apply(from[i]) - to[i]);
-  return std::sqrt(sum / double(from.size())) / (t.scale * template_eye_mouth(tmpl));
+  return landmarks::trimmed_rms(t, from, to) / (t.scale * template_eye_mouth(tmpl));
 }
 
 struct ImageFit {

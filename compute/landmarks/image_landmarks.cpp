@@ -247,6 +247,16 @@ double eye_mouth_distance(std::span<const Vec3f> p) {
   return norm(eyes - mouth);
 }
 
+double trimmed_rms(const SimilarityTransform& t, std::span<const Vec3d> from, std::span<const Vec3d> to) {
+  std::vector<double> d(from.size());
+  for (std::size_t i = 0; i < from.size(); ++i) d[i] = squared_norm(t.apply(from[i]) - to[i]);
+  std::sort(d.begin(), d.end());
+  const std::size_t kept = std::max<std::size_t>(1, (d.size() * 3 + 3) / 4);
+  double sum = 0;
+  for (std::size_t i = 0; i < kept; ++i) sum += d[i];
+  return std::sqrt(sum / double(kept));
+}
+
 SimilarityTransform fit_points(std::span<const Vec3f> reference, const ImageLandmarks& found, double* rms) {
   if (reference.size() != std::size_t(kPoints)) throw InvalidInput("image landmarks: the template's points must be 68");
   std::vector<Vec3d> from, to;
@@ -257,11 +267,7 @@ SimilarityTransform fit_points(std::span<const Vec3f> reference, const ImageLand
     }
   if (from.size() < 6) throw SolverError("image landmarks: fewer than 6 points of the face met the surface");
   const SimilarityTransform t = fit_similarity(from, to);
-  if (rms) {
-    double sum = 0;
-    for (std::size_t i = 0; i < from.size(); ++i) sum += squared_norm(t.apply(from[i]) - to[i]);
-    *rms = std::sqrt(sum / double(from.size())) / (t.scale * eye_mouth_distance(reference));
-  }
+  if (rms) *rms = trimmed_rms(t, from, to) / (t.scale * eye_mouth_distance(reference));
   return t;
 }
 

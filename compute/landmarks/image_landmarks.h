@@ -83,8 +83,13 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
 TemplateReference template_reference(const Mesh& template_mesh, std::span<const std::string> names,
                                      std::span<const std::uint32_t> vertices, const FaceDetector& detector);
 
+//! The RMS of |t(from[i]) - to[i]| over the best three quarters of the points: a few points misread
+//! on a noisy or holed scan do not count, a misplaced or mirrored face moves them all.
+double trimmed_rms(const SimilarityTransform& t, std::span<const Vec3d> from, std::span<const Vec3d> to);
+
 //! The similarity taking `reference` points onto `points` over the inner points that hit, by
-//! Umeyama's least squares; `rms` gets the residual relative to the fitted eye-to-mouth distance.
+//! Umeyama's least squares; `rms` gets the residual (trimmed_rms) relative to the fitted eye-to-mouth
+//! distance.
 //! \throw SolverError with fewer than 6 such points.
 SimilarityTransform fit_points(std::span<const Vec3f> reference, const ImageLandmarks& found, double* rms = nullptr);
 

@@ -100,7 +100,9 @@ TEST_F(Augment, OutputHasTheSkinsResolutionAndCoversTheHoles) {
   const Mesh base = stream::read_mesh(dir_->path() / "f46_igea_base.ply");
   const double size = degraded_->report.face_size;
   const double base_to_clean = largest_distance(base.vertices, *clean_);
-  EXPECT_LT(base_to_clean, 0.03 * size) << "base to clean face, max";
+  // 3.4% measured with image landmarks (2.9% with the ICP ones before them): the detector reads a
+  // degraded face less well; docs/correspondence.md.
+  EXPECT_LT(base_to_clean, 0.04 * size) << "base to clean face, max";
   EXPECT_TRUE(std::filesystem::exists(dir_->path() / "f46_igea_landmarks.csv"));
 
   // No hole remains: for every clean vertex inside a cut hole the closest output point is inside the
@@ -121,7 +123,7 @@ TEST_F(Augment, OutputHasTheSkinsResolutionAndCoversTheHoles) {
     }
   EXPECT_GT(inside, 100u);
   EXPECT_EQ(gaps, 0u);
-  EXPECT_LT(fill, 0.02 * size) << "the filled holes follow the clean face";
+  EXPECT_LT(fill, 0.035 * size) << "the filled holes follow the clean face";  // 3.0% measured, as above
 }
 
 TEST_F(Augment, SeveralSkinsNeedThePlaceholderAndWriteOneFileEach) {
