@@ -273,7 +273,8 @@ void register_print(CLI::App& app) {
       app.add_subcommand("print", "Make a closed mesh for 3D printing (shell or solid relief), in mm");
   cmd->add_option("--skin", args->skin, "Bank input: subject whose skin is printed");
   cmd->add_option("--shape", args->shape, "Bank input: subject whose shape is used (default: the skin's)");
-  cmd->add_option("--exaggerate", args->exaggerate, "Bank input: exaggeration factor against the center face");
+  cmd->add_option("--exaggerate", args->exaggerate,
+                  "Bank input (--skin or --all): exaggeration factor against the center face");
   cmd->add_option("--center", args->center, "Bank input: center-face subjects, comma-separated (default: all)");
   cmd->add_option("input", args->input, "Surface mesh (.ply, .obj, .stl) or a bank (.h5) with --skin")
       ->required()
@@ -308,9 +309,12 @@ void register_print(CLI::App& app) {
                 "Let the check pass with more than one separate part (enclosed cavities always pass)");
   add_threads_option(*cmd, args->threads);
   cmd->callback([cmd, args] {
-    for (const char* name : {"--shape", "--exaggerate", "--center"})
-      if (cmd->count(name) > 0 && cmd->count("--skin") == 0)
-        throw CLI::ValidationError(name, "applies only to a bank input with --skin");
+    const bool bank_input = cmd->count("--skin") > 0 || cmd->count("--all") > 0;
+    if (cmd->count("--shape") > 0 && cmd->count("--skin") == 0)
+      throw CLI::ValidationError("--shape", "applies only to a bank input with --skin");
+    for (const char* name : {"--exaggerate", "--center"})
+      if (cmd->count(name) > 0 && !bank_input)
+        throw CLI::ValidationError(name, "applies only to a bank input with --skin or --all");
     if (cmd->count("--center") > 0 && cmd->count("--exaggerate") == 0)
       throw CLI::ValidationError("--center", "applies only with --exaggerate");
     const int code = run_command("print", [&] {

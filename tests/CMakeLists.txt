@@ -8,14 +8,30 @@ target_include_directories(skinbank_test_support INTERFACE ${PROJECT_SOURCE_DIR}
 target_compile_definitions(skinbank_test_support INTERFACE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
 target_link_libraries(skinbank_test_support INTERFACE GTest::gtest GTest::gtest_main skinbank_core)
 
-#! skinbank_add_test(<name> SOURCES <files...> LIBS <targets...> [LABELS <labels...>])
+# Banks and other files that several end-to-end test processes need are made once per ctest run
+# into this folder (tests/common/shared_fixture.h); the setup test empties it at the start of every
+# run, so no run sees an older build's files, and the cleanup test removes it at the end.
+set(SKINBANK_TEST_FIXTURES ${CMAKE_BINARY_DIR}/test-fixtures)
+add_test(NAME test_fixtures_clear COMMAND ${CMAKE_COMMAND} -E rm -rf ${SKINBANK_TEST_FIXTURES})
+add_test(NAME test_fixtures_remove COMMAND ${CMAKE_COMMAND} -E rm -rf ${SKINBANK_TEST_FIXTURES})
+set_tests_properties(test_fixtures_clear PROPERTIES FIXTURES_SETUP skinbank_test_fixtures)
+set_tests_properties(test_fixtures_remove PROPERTIES FIXTURES_CLEANUP skinbank_test_fixtures)
+
+# skinbank_add_test(name SOURCES ... [LIBS ...] [LABELS ...]): a gtest executable whose tests ctest
+# runs one process each. Tests labelled e2e may share fixtures made once per run (see above).
 function(skinbank_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE skinbank_test_support ${ARG_LIBS})
   set(props "")
   if(ARG_LABELS)
-    set(props PROPERTIES LABELS "${ARG_LABELS}")
+    list(APPEND props LABELS "${ARG_LABELS}")
+  endif()
+  if("e2e" IN_LIST ARG_LABELS)
+    list(APPEND props ENVIRONMENT "SKINBANK_TEST_FIXTURES=${SKINBANK_TEST_FIXTURES}" FIXTURES_REQUIRED skinbank_test_fixtures)
+  endif()
+  if(props)
+    set(props PROPERTIES ${props})
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 ${props})
 endfunction()

@@ -13,6 +13,7 @@
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
 #include "tests/common/run_skinbank.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
@@ -27,10 +28,9 @@ class Augment : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    for (const auto& [file, id] : {std::pair{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}}) {
-      const Outcome r = run("add " + q(bank_) + " " + q(testing::data_path(file)) + " --id " + id);
-      ASSERT_EQ(r.code, 0) << r.out;
-    }
+    ASSERT_TRUE(testing::shared_fixture("bank-igea-f26-m56", dir_->path(), [](const std::filesystem::path& into) {
+      return testing::add_scans(into / "bank.h5", {{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}});
+    }));
     // The low-quality scan: f46 (not in the bank) decimated, with holes, scan lines and outliers.
     clean_ = new Mesh(stream::read_mesh(testing::data_path("facefuns/f46.ply")));
     bench::DegradeOptions o;

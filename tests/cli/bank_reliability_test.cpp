@@ -21,6 +21,7 @@
 
 #include "store/bank.h"
 #include "tests/common/run_skinbank.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/stored_chunks.h"
 #include "tests/common/test_data.h"
 
@@ -132,18 +133,20 @@ class BankReliability : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
-    const auto bank = dir_->path() / "bank.h5";
-    Outcome r = run("add " + q(bank) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26");
-    ASSERT_EQ(r.code, 0) << r.out;
-    pristine_ = new std::string(file_bytes(bank));
-    f26_ = new Snapshot(snapshot(bank, "f26"));
-    const auto start = Clock::now();
-    r = run("add " + q(bank) + " " + q(testing::data_path("facefuns/f36.ply")) + " --id f36");
-    add_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
-    ASSERT_EQ(r.code, 0) << r.out;
-    with_f36_ = new std::string(file_bytes(bank));
-    f36_ = new Snapshot(snapshot(bank, "f36"));
-    std::filesystem::remove(bank);
+    // f26.h5: the bank with f26; f26_f36.h5: f36 added to it; add_seconds.txt: how long that took.
+    ASSERT_TRUE(testing::shared_fixture("bank-f26-then-f36", dir_->path(), [](const std::filesystem::path& into) {
+      if (!testing::add_scans(into / "f26.h5", {{"facefuns/f26.ply", "f26"}})) return false;
+      std::filesystem::copy_file(into / "f26.h5", into / "f26_f36.h5");
+      const auto start = Clock::now();
+      if (!testing::add_scans(into / "f26_f36.h5", {{"facefuns/f36.ply", "f36"}})) return false;
+      std::ofstream(into / "add_seconds.txt") << std::chrono::duration<double>(Clock::now() - start).count() << "\n";
+      return true;
+    }));
+    pristine_ = new std::string(file_bytes(dir_->path() / "f26.h5"));
+    f26_ = new Snapshot(snapshot(dir_->path() / "f26.h5", "f26"));
+    with_f36_ = new std::string(file_bytes(dir_->path() / "f26_f36.h5"));
+    f36_ = new Snapshot(snapshot(dir_->path() / "f26_f36.h5", "f36"));
+    std::ifstream(dir_->path() / "add_seconds.txt") >> add_seconds_;
     std::cout << "add of f36 onto a bank with f26: " << add_seconds_ << " s\n";
   }
   static void TearDownTestSuite() {

@@ -15,6 +15,7 @@
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/run_skinbank.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
@@ -57,10 +58,9 @@ class Complete : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    for (const auto& [file, id] : {std::pair{"igea.ply", "igea --max-offset 0.002"}, {"facefuns/f26.ply", "f26"}}) {
-      const Outcome r = run("add " + q(bank_) + " " + q(testing::data_path(file)) + " --id " + id);
-      ASSERT_EQ(r.code, 0) << r.out;
-    }
+    ASSERT_TRUE(testing::shared_fixture("bank-igea-maxoffset-f26", dir_->path(), [](const std::filesystem::path& into) {
+      return testing::add_scans(into / "bank.h5", {{"igea.ply", "igea --max-offset 0.002"}, {"facefuns/f26.ply", "f26"}});
+    }));
     scan_ = new Mesh(stream::read_mesh(testing::data_path("igea.ply")));
   }
   static void TearDownTestSuite() {

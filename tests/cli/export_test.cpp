@@ -19,6 +19,7 @@
 #include "stream/exr_image.h"
 #include "stream/png_writer.h"
 #include "tests/common/run_skinbank.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
@@ -33,13 +34,12 @@ const char* const kFaces[] = {"f18", "f26", "f36", "f46", "f56", "f66", "m18", "
 // A bank in a temporary folder, made once per test program (ctest runs each test in its own).
 class BankFixture : public ::testing::Test {
  protected:
-  static void make_bank(const std::vector<std::pair<std::string, std::string>>& scans) {
+  static void make_bank(const std::string& name, const std::vector<std::pair<std::string, std::string>>& scans) {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    for (const auto& [file, id] : scans) {
-      const Outcome r = run("add " + q(bank_) + " " + q(testing::data_path(file)) + " --id " + id);
-      ASSERT_EQ(r.code, 0) << r.out;
-    }
+    ASSERT_TRUE(testing::shared_fixture(name, dir_->path(), [&](const std::filesystem::path& into) {
+      return testing::add_scans(into / "bank.h5", scans);
+    }));
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -57,14 +57,14 @@ class Export : public BankFixture {
   static void SetUpTestSuite() {
     std::vector<std::pair<std::string, std::string>> scans = {{"igea.ply", "igea"}};
     for (const char* id : kFaces) scans.emplace_back(std::string("facefuns/") + id + ".ply", id);
-    make_bank(scans);
+    make_bank("bank-13-scans", scans);
   }
 };
 
 // Two faces, for what needs no more.
 class ExportTwo : public BankFixture {
  protected:
-  static void SetUpTestSuite() { make_bank({{"facefuns/f26.ply", "f26"}, {"facefuns/m26.ply", "m26"}}); }
+  static void SetUpTestSuite() { make_bank("bank-f26-m26", {{"facefuns/f26.ply", "f26"}, {"facefuns/m26.ply", "m26"}}); }
 };
 
 TEST_F(Export, BasesOf13SubjectsShareTheirFacesAndAreIndexed) {

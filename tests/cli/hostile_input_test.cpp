@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "tests/common/run_skinbank.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
@@ -81,9 +82,9 @@ class HostileInput : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     shared_ = new testing::TempDir;
-    const Outcome r = run("add " + q(*shared_ / "bank.h5") + " " + q(testing::data_path("facefuns/f26.ply")) +
-                          " --landmarks-out " + q(*shared_ / "f26_landmarks.csv"));
-    ASSERT_EQ(r.code, 0) << r.out;
+    ASSERT_TRUE(testing::shared_fixture("bank-f26-landmarks", shared_->path(), [](const std::filesystem::path& into) {
+      return testing::add_scans(into / "bank.h5", {{"facefuns/f26.ply", "f26 --landmarks-out " + q(into / "f26_landmarks.csv")}});
+    }));
   }
   static void TearDownTestSuite() {
     delete shared_;

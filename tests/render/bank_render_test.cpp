@@ -16,6 +16,7 @@
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
 #include "tests/common/run_skinbank.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
 #include "tests/render/read_png.h"
 
@@ -29,13 +30,15 @@ using testing::run;
 using testing::Png;
 using testing::read_png;
 
-// One bank with f26 for all tests of this file (adding takes about a second).
+// One bank with f26 for all tests of this file.
 class BankRender : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
-    const Outcome add = run("add " + q(bank()) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26");
-    ASSERT_EQ(add.code, 0) << add.out;
+    // The same bank as the hostile-input tests', made once per ctest run (tests/common/shared_fixture.h).
+    ASSERT_TRUE(testing::shared_fixture("bank-f26-landmarks", dir_->path(), [](const std::filesystem::path& into) {
+      return testing::add_scans(into / "bank.h5", {{"facefuns/f26.ply", "f26 --landmarks-out " + q(into / "f26_landmarks.csv")}});
+    }));
   }
   static void TearDownTestSuite() {
     delete dir_;
