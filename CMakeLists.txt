@@ -27,6 +27,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 find_package(TBB REQUIRED)  # store/ compresses chunks in parallel
+find_package(nlohmann_json REQUIRED)  # store/ reads the subjects' parameters (JSON)
 
 # The Python module links the static libraries into a shared object: they are compiled position
 # independent, without semantic interposition (calls within a library stay direct, as in an executable).
@@ -61,8 +62,10 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(embree 3 REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(nlohmann_json REQUIRED)
 find_package(meshoptimizer REQUIRED)
+# OpenEXR's own package config (not OpenVDB's FindOpenEXR module), before OpenVDB, so that Imath::Imath
+# comes from Imath's config with its include folder.
+find_package(OpenEXR 3 CONFIG REQUIRED)  # float displacement maps (skinbank export, .exr)
 find_package(OpenVDB REQUIRED)
 
 # Test data (real meshes) live outside the repository: ../shared/data beside the checkout, or
@@ -75,6 +78,7 @@ add_subdirectory(store)
 add_subdirectory(compute)
 add_subdirectory(compute/render)
 add_subdirectory(compute/print)
+add_subdirectory(compute/landmarks)
 add_subdirectory(pipeline)
 add_subdirectory(cli)
 if(SKINBANK_BUILD_PYTHON)

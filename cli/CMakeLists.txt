@@ -16,8 +16,10 @@ add_executable(skinbank
   augment.cpp
   center.cpp
   verify.cpp
+  landmarks.cpp
+  export.cpp
 )
-target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print_core skinbank_render)
+target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print_core skinbank_render skinbank_exr)
 
 # `skinbank print` runs this sibling executable (main.cpp hands it the arguments), so that only
 # printing loads OpenVDB: linked into every command, its start-up costs tens of MiB of resident memory.

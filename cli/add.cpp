@@ -44,13 +44,14 @@ void run_add(const AddArgs& a) {
                         {"fit_max", info.fit_max},
                         {"landmarks", r.automatic_landmarks ? "automatic" : "given"},
                         {"seconds", r.seconds}};
+    j.update(r.fit_check);
     say(j.dump(2));
     return;
   }
   say("added '" + info.id + "' to " + a.add.bank.string() + ": " + std::to_string(info.vertex_count) + " vertices, " +
       std::to_string(info.triangle_count) + " triangles");
-  say("  landmarks: " + std::string(r.automatic_landmarks ? "automatic (ICP)" : "given") + ", fit RMS " +
-      format_number(info.fit_rms) + " / max " + format_number(info.fit_max) +
+  say("  " + r.fit_summary);
+  say("  fit RMS " + format_number(info.fit_rms) + " / max " + format_number(info.fit_max) +
       " of the scan diagonal; base vertices refined " + std::to_string(r.refined) + " of " +
       std::to_string(r.base_vertices));
   say("  mapped " + std::to_string(mapped) + " (" + format_number(100.0 * double(mapped) / n) + "% of all, " +
@@ -69,7 +70,7 @@ void register_add(CLI::App& app) {
   pipeline::AddOptions* o = &a->add;
   CLI::App* cmd = app.add_subcommand("add", "Fit a scan, capture its 3D skin and store it in a bank");
   cmd->add_option("bank", o->bank, "Bank file (created if missing)")->required();
-  cmd->add_option("scan", o->scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("scan", o->scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(input_file());
   cmd->add_option("--id", o->id, "Subject id (default: the scan's file stem)");
   cmd->add_flag("--replace", o->replace, "Replace a subject with the same id");
   add_template_options(*cmd, o->template_mesh, o->template_landmarks, "Template mesh for a new bank");

@@ -11,6 +11,7 @@
 #include "cli/options.h"
 #include "pipeline/augment.h"
 #include "pipeline/subject_frames.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::cli {
 namespace {
@@ -30,11 +31,11 @@ std::size_t run_augment(const AugmentArgs& a) {
   if (a.input.has_value() == a.manifest.has_value()) throw InvalidInput("give either a scan or --manifest");
   pipeline::AugmentOptions o = a.options;
   o.exaggeration = a.exaggeration.to_options();
-  const pipeline::Augmenter augmenter(o);
+  pipeline::Augmenter augmenter(o);
 
   if (a.input) {
     const pipeline::AugmentJob job{*a.input, o.fit.landmarks, pipeline::split_list(a.skins), o.exaggeration.factor,
-                                   a.output.string()};
+                                   a.output.string(), {}};
     if (job.skins.empty()) throw InvalidInput("--skin is required");
     pipeline::AugmentResult r;
     {
@@ -48,14 +49,22 @@ std::size_t run_augment(const AugmentArgs& a) {
         " of the scan diagonal, base vertices refined " + std::to_string(r.refined) + ", kept at the RBF position " +
         std::to_string(r.kept) + (r.exaggeration_note.empty() ? "" : "; " + r.exaggeration_note) + " in " +
         format_number(r.seconds, 3) + " s");
+    say("  " + r.fit_line);
     return 0;
   }
 
+  augmenter.add_input(*a.manifest, "manifest");
+  stream::InputFiles({{a.options.bank, "bank"}, {*a.manifest, "manifest"}}).check_output(a.output, "-o");
   std::filesystem::create_directories(a.output);
   pipeline::AugmentJob defaults;
   defaults.skins = pipeline::split_list(a.skins);
   defaults.exaggeration = o.exaggeration.factor;
   const std::vector<pipeline::ManifestRow> rows = pipeline::read_manifest(*a.manifest, a.output, defaults);
+  for (const pipeline::ManifestRow& row : rows)
+    if (row.job) {
+      augmenter.add_input(row.job->input, "scan");
+      if (row.job->landmarks) augmenter.add_input(*row.job->landmarks, "landmark file");
+    }
   std::vector<pipeline::AugmentResult> results(rows.size());
   std::vector<std::string> errors(rows.size());
   std::size_t failed = 0;
@@ -99,12 +108,12 @@ std::size_t run_augment(const AugmentArgs& a) {
 void register_augment(CLI::App& app) {
   auto a = std::make_shared<AugmentArgs>();
   CLI::App* cmd = app.add_subcommand("augment", "Raise a low-quality scan to a bank skin's resolution (one output per skin)");
-  cmd->add_option("bank", a->options.bank, "Bank file")->required()->check(CLI::ExistingFile);
-  cmd->add_option("scan", a->input, "Low-quality scan (.ply, .obj, .stl)")->check(CLI::ExistingFile);
+  cmd->add_option("bank", a->options.bank, "Bank file")->required()->check(input_file());
+  cmd->add_option("scan", a->input, "Low-quality scan (.ply, .obj, .stl)")->check(input_file());
   cmd->add_option("--manifest", a->manifest,
                   "CSV of jobs: header with input,landmarks,skins,exaggeration,output (paths relative to the "
                   "manifest; outputs relative to -o)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd->add_option("--skin", a->skins, "Skins to use, comma-separated (a manifest row's skins column wins)");
   cmd->add_option("-o,--output", a->output,
                   "Output mesh; {skin} is replaced by the skin's id (needed for several skins). With --manifest: "
@@ -117,7 +126,8 @@ void register_augment(CLI::App& app) {
   add_outside_option(*cmd, a->options.outside);
   cmd->add_option("--chunk", a->options.chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
   add_threads_option(*cmd, a->threads);
-  cmd->callback([a] {
+  cmd->callback([cmd, a] {
+    check_exaggeration_usage(*cmd, a->manifest.has_value());
     std::size_t failed = 0;
     const int rc = run_command("augment", [&] { failed = run_augment(*a); });
     if (rc != 0 || failed != 0) throw CLI::RuntimeError(1);

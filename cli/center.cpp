@@ -21,7 +21,7 @@ void register_center(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("center", "Write the center face (mean base model) of all or chosen subjects");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_option("--subjects", o->subjects, "Subjects to average, comma-separated (default: all)");
   cmd->add_option("--frame", o->frame,
                   "Write in this subject's scan frame (default: the template's normalized frame)");
@@ -59,7 +59,7 @@ void register_regions(CLI::App& app) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
       "regions", "Write the template's face regions (nose, chin, brow, cheeks, mouth, eyes, jaw) as JSON");
-  cmd->add_option("bank", o->bank, "Bank file (its template and feature points)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file (its template and feature points)")->required()->check(input_file());
   cmd->add_option("-o,--output", o->output, "Regions file (.json)")->required();
   cmd->add_option("--radius", o->growth.radius,
                   "Geodesic growth radius from the feature points, fraction of the template diagonal (0.12)")

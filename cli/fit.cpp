@@ -22,7 +22,7 @@ void register_fit(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("fit", "Fit the template to a scan and write the base model");
-  cmd->add_option("scan", o->fit.scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("scan", o->fit.scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(input_file());
   cmd->add_option("-o,--output", o->output, "Base model mesh (.ply, .obj, .stl)")->required();
   add_template_options(*cmd, o->template_mesh, o->template_landmarks, "Template mesh");
   add_fit_options(*cmd, o->fit);
@@ -40,6 +40,7 @@ void register_fit(CLI::App& app) {
                            {"base_vertices", r.fit.base.size()},
                            {"base_triangles", s.base_faces.size()},
                            {"landmarks", r.automatic ? "automatic" : "given"},
+                           {"fit_check", pipeline::fit_check_json(r)},
                            {"fit_rms", r.distances.rms / r.scan_diagonal},
                            {"fit_max", r.distances.max / r.scan_diagonal},
                            {"refined_vertices", r.fit.projected},
@@ -54,6 +55,7 @@ void register_fit(CLI::App& app) {
            << "; fit RMS " << r.distances.rms / r.scan_diagonal << " / max " << r.distances.max / r.scan_diagonal
            << " of the scan diagonal; refined " << r.fit.projected << ", kept " << r.fit.kept;
       say(line.str());
+      say("  " + pipeline::describe_fit(r));
     });
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

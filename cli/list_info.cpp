@@ -1,6 +1,7 @@
 // skinbank list / info: what a bank holds.
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -11,8 +12,23 @@
 #include "cli/options.h"
 #include "pipeline/bank_contents.h"
 #include "store/bank.h"
+#include "stream/message_text.h"
 
 namespace skinbank::cli {
+namespace {
+
+nlohmann::json number_or_null(double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); }
+
+// The fit-quality figure as list shows it: the number, "forced" when stored past a failed check, "-"
+// for subjects stored before it existed.
+std::string quality_text(const store::SubjectInfo& i) {
+  if (std::isnan(i.fit_quality)) return "-";
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(2) << i.fit_quality << (i.forced ? " forced" : "");
+  return s.str();
+}
+
+}  // namespace
 
 void register_list(CLI::App& app) {
   struct Options {
@@ -22,7 +38,7 @@ void register_list(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("list", "List the subjects of a bank");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_flag("--json", o->json, "Print JSON");
   add_threads_option(*cmd, o->threads);
   cmd->callback([o] {
@@ -36,22 +52,23 @@ void register_list(CLI::App& app) {
           const auto i = bank.info(id);
           j.push_back({{"id", id}, {"vertex_count", i.vertex_count}, {"triangle_count", i.triangle_count},
                        {"mapped_fraction", i.vertex_count ? double(i.mapped_count) / double(i.vertex_count) : 0.0},
-                       {"source_file", i.source_file}});
+                       {"fit_quality", number_or_null(i.fit_quality)}, {"forced", i.forced},
+                       {"landmark_method", i.landmark_method}, {"source_file", i.source_file}});
         }
-        say(j.dump(2));
+        say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
         return;
       }
       std::ostringstream s;
       s << std::left << std::setw(24) << "id" << std::right << std::setw(12) << "vertices" << std::setw(12)
-        << "triangles" << std::setw(9) << "mapped" << "  source";
+        << "triangles" << std::setw(9) << "mapped" << std::setw(16) << "fit quality" << "  source";
       say(s.str());
       for (const auto& id : ids) {
         const auto i = bank.info(id);
         std::ostringstream r;
         r << std::left << std::setw(24) << id << std::right << std::setw(12) << i.vertex_count << std::setw(12)
           << i.triangle_count << std::setw(8) << std::fixed << std::setprecision(2)
-          << (i.vertex_count ? 100.0 * double(i.mapped_count) / double(i.vertex_count) : 0.0) << "%  "
-          << i.source_file;
+          << (i.vertex_count ? 100.0 * double(i.mapped_count) / double(i.vertex_count) : 0.0) << "%"
+          << std::setw(16) << quality_text(i) << "  " << i.source_file;
         say(r.str());
       }
     });
@@ -68,7 +85,7 @@ void register_info(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("info", "Show one subject's counts, fit and parameters");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_option("id", o->id, "Subject id")->required();
   cmd->add_flag("--json", o->json, "Print JSON");
   add_threads_option(*cmd, o->threads);
@@ -76,12 +93,15 @@ void register_info(CLI::App& app) {
     const int rc = run_command("info", [&] {
       ThreadLimit limit(o->threads);
       const store::Bank bank = store::Bank::open(o->bank, store::OpenMode::ReadOnly);
-      const nlohmann::json j = pipeline::subject_json(bank.info(o->id));
+      nlohmann::json j = pipeline::subject_json(bank, o->id);
+      constexpr auto replace = nlohmann::json::error_handler_t::replace;  // invalid UTF-8 in an attribute
       if (o->json) {
-        say(j.dump(2));
+        say(j.dump(2, ' ', false, replace));
         return;
       }
-      for (const auto& [k, v] : j.items()) say(k + ": " + (v.is_string() ? v.get<std::string>() : v.dump()));
+      for (const auto& [k, v] : j.items())
+        say(k + ": " + stream::printable_message(v.is_string() ? v.get<std::string>() : v.dump(-1, ' ', false, replace),
+                                                 std::size_t(1) << 16));
     });
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

@@ -13,6 +13,7 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "pipeline/process.h"
+#include "stream/partial_files.h"
 
 namespace {
 
@@ -31,6 +32,7 @@ int run_print(char** argv) {
 int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "print") return run_print(argv);
   skinbank::pipeline::use_one_malloc_arena();
+  skinbank::stream::install_interrupt_cleanup();
   CLI::App app{skinbank::cli::kAppDescription};
   app.name("skinbank");
   app.set_version_flag("--version", SKINBANK_VERSION);
@@ -47,5 +49,7 @@ int main(int argc, char** argv) {
   skinbank::cli::register_center(app);
   skinbank::cli::register_regions(app);
   skinbank::cli::register_verify(app);
+  skinbank::cli::register_landmarks(app);
+  skinbank::cli::register_export(app);
   return skinbank::cli::parse_and_run(app, argc, argv);
 }

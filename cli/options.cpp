@@ -1,5 +1,7 @@
 #include "cli/options.h"
 
+#include "cli/common.h"
+
 #include "pipeline/subject_frames.h"
 
 namespace skinbank::cli {
@@ -12,18 +14,25 @@ void add_template_options(CLI::App& cmd, std::optional<std::filesystem::path>& m
                           std::optional<std::filesystem::path>& landmarks, const std::string& what) {
   cmd.add_option("--template", mesh,
                  what + " (default: SKINBANK_TEMPLATE, SKINBANK_DATA, the installation's, the source tree's)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd.add_option("--template-landmarks", landmarks,
                  "Template feature points (name,vertex) (default: canonical_face_landmarks.csv beside the template)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
 }
 
 void add_fit_options(CLI::App& cmd, pipeline::FitJobOptions& o) {
   cmd.add_option("--landmarks", o.landmarks, "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
-      ->check(CLI::ExistingFile);
-  cmd.add_option("--landmarks-out", o.landmarks_out, "Write the landmarks used as CSV (to check or correct them)");
-  cmd.add_option("--up", o.up, "Scan up axis for automatic landmarks (+y)");
-  cmd.add_option("--front", o.front, "Direction the scan's face looks to, for automatic landmarks (+z)");
+      ->check(input_file());
+  cmd.add_option("--landmarks-out", o.landmarks_out,
+                 "Write the landmarks used, as MeshLab PickedPoints (.pp) or CSV (any other extension); "
+                 "--landmarks reads either back");
+  cmd.add_option("--up", o.up,
+                 "Hint for automatic landmarks: the scan's up axis (+x, -y, z or x,y,z); default: searched");
+  cmd.add_option("--front", o.front,
+                 "Hint for automatic landmarks: the direction the face looks to; default: searched");
+  cmd.add_flag("--force", o.force,
+               "Keep a fit that fails the fit-quality check (stored marked as forced); without a face found, "
+               "fit by ICP from --up/--front (+y, +z when not given)");
   cmd.add_option_function<std::string>(
          "--projection", [&o](const std::string& v) { o.projection = pipeline::parse_projection(v); },
          "Refinement: normal (along vertex normals) or cylindrical")
@@ -52,6 +61,12 @@ pipeline::ExaggerationOptions ExaggerationArgs::to_options() const {
   return o;
 }
 
+void check_exaggeration_usage(const CLI::App& cmd, bool factor_elsewhere) {
+  if (factor_elsewhere || cmd.count("--exaggerate") > 0) return;
+  for (const char* name : {"--center", "--weights", "--regions", "--no-intersection-check"})
+    if (cmd.count(name) > 0) throw CLI::ValidationError(name, "applies only with --exaggerate");
+}
+
 void add_exaggeration_options(CLI::App& cmd, ExaggerationArgs& o) {
   cmd.add_option("--exaggerate", o.options.factor, "Exaggeration factor ef against the center face (0)");
   cmd.add_option("--center", o.center, "Subjects of the center face, comma-separated (default: all)");
@@ -60,7 +75,7 @@ void add_exaggeration_options(CLI::App& cmd, ExaggerationArgs& o) {
                  "cheeks, mouth, eyes, jaw)");
   cmd.add_option("--regions", o.options.regions, "Regions file (JSON, from `skinbank regions`; default: grown from the "
                                                  "bank's template)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd.add_flag("!--no-intersection-check", o.options.check, "Skip the self-intersection test of the exaggerated base");
 }
 

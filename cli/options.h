@@ -20,7 +20,7 @@ void add_threads_option(CLI::App& cmd, int& threads);
 void add_template_options(CLI::App& cmd, std::optional<std::filesystem::path>& mesh,
                           std::optional<std::filesystem::path>& landmarks, const std::string& what);
 
-//! Adds the fitting options (--landmarks, --landmarks-out, --up, --front, --projection,
+//! Adds the fitting options (--landmarks, --landmarks-out, --up, --front, --force, --projection,
 //! --max-projection, --proxy-triangles, --normal-agreement, --footprint) to a subcommand.
 void add_fit_options(CLI::App& cmd, pipeline::FitJobOptions& o);
 
@@ -33,6 +33,11 @@ struct ExaggerationArgs {
 };
 //! --exaggerate, --center, --weights, --regions, --no-intersection-check.
 void add_exaggeration_options(CLI::App& cmd, ExaggerationArgs& o);
+
+//! The usage rule of those options, for the command's callback: --center, --weights, --regions and
+//! --no-intersection-check only apply with --exaggerate (or when factor_elsewhere, e.g. a manifest
+//! column, may set the factor). \throw CLI::ValidationError (a usage error) naming the option.
+void check_exaggeration_usage(const CLI::App& cmd, bool factor_elsewhere = false);
 
 //! --outside follow|crop into an Outside.
 void add_outside_option(CLI::App& cmd, pipeline::Outside& outside);

@@ -2,7 +2,9 @@
 // for 3D printing (pipeline/print.h), written as binary STL, PLY or OBJ.
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -13,6 +15,7 @@
 #include "compute/print/print_units.h"
 #include "pipeline/print.h"
 #include "pipeline/subject_frames.h"
+#include "store/bank.h"
 
 namespace skinbank::cli {
 namespace {
@@ -30,11 +33,16 @@ struct PrintArgs {
   std::string max_memory = "8GiB";
   bool keep_holes = false;
   bool no_check = false;
+  bool allow_shells = false;
+  double min_shell = 0.01;  // fraction of the largest shell's volume
   bool json = false;
   int threads = 0;
   // Bank route: `print bank.h5 --skin id [--shape id] [--exaggerate ef] [--center a,b]`.
   std::string skin, shape, center;
   double exaggerate = 0;
+  // `print bank.h5 --all [--subjects a,b] -o DIR/`: one file per subject, one after the other.
+  bool all = false;
+  std::string subjects, format = "stl";
 };
 
 std::string format_printf(const char* format, double a, double b = 0, double c = 0) {
@@ -60,6 +68,7 @@ void run_print(const PrintArgs& a) {
   o.print.adaptivity = a.adaptivity;
   o.print.max_memory_bytes = print::parse_byte_size(a.max_memory);
   o.print.fill_holes = !a.keep_holes;
+  o.print.min_shell_fraction = a.min_shell;
   o.check = !a.no_check;
   o.skin = a.skin;
   o.shape = a.shape;
@@ -85,11 +94,15 @@ void run_print(const PrintArgs& a) {
   const print::PrintResult& r = out.result;
   if (r.islands_removed > 0)
     line(format_printf("dropped %.0f footprint columns of small islands", double(r.islands_removed)));
+  if (r.shells_removed > 0)
+    line(format_printf("removed %.0f small shells (%.0f triangles, %.3g mm^3 in all): below --min-shell of the "
+                       "largest shell's volume",
+                       double(r.shells_removed), double(r.shell_triangles_removed), r.shell_volume_removed));
   if (r.holes_filled > 0) line(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
   line(format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels),
                      double(r.mesh.faces.size())));
   line("wrote " + a.output + format_printf(" (%.1f s)", out.seconds));
-  j.update({{"islands_removed", r.islands_removed}, {"holes_filled", r.holes_filled},
+  j.update({{"islands_removed", r.islands_removed}, {"shells_removed", r.shells_removed}, {"holes_filled", r.holes_filled},
             {"active_voxels", r.active_voxels}, {"triangles", r.mesh.faces.size()}, {"seconds", out.seconds}});
   if (!out.check) {
     if (a.json) say(j.dump(2));
@@ -107,15 +120,65 @@ void run_print(const PrintArgs& a) {
                 {"volume_mm3", c.volume},
                 {"area_mm2", c.area},
                 {"shells", c.shells},
+                {"parts", out.parts},
+                {"cavities", out.cavities},
                 {"boundary_edges", c.boundary_edges},
                 {"nonmanifold_edges", c.nonmanifold_edges},
                 {"misoriented_edges", c.misoriented_edges},
                 {"self_intersecting_pairs", c.self_intersections},
                 {"degenerate_triangles", c.degenerate_triangles},
                 {"printable", c.printable()}};
+  if (out.shells.size() > 1) {
+    std::string list;
+    for (std::size_t k = 0; k < std::min<std::size_t>(out.shells.size(), 5); ++k)
+      list += (k ? ", " : "") +
+              format_printf("%.4g mm^3 (%.0f triangles)", out.shells[k].volume, double(out.shells[k].triangles));
+    line(format_printf("%.0f separate parts, %.0f enclosed cavities; shell volumes ", double(out.parts),
+                       double(out.cavities)) +
+         list + (out.shells.size() > 5 ? ", ..." : "") + " (negative: a cavity)");
+  }
   if (a.json) say(j.dump(2));
   if (!c.printable()) throw Error("the result failed the printability check (see above); it was written anyway");
-  line("check passed: closed, consistently oriented, no self-intersections");
+  if (out.parts > 1 && !a.allow_shells)
+    throw Error(format_printf("the result has %.0f separate parts (see above; --allow-shells accepts them, "
+                              "a larger --min-shell removes small ones); it was written anyway",
+                              double(out.parts)));
+  if (out.parts > 1)
+    line("check passed: closed, consistently oriented, no self-intersections (several parts allowed)");
+  else if (out.cavities > 0)
+    line(format_printf("check passed: one closed part, hollow (%.0f enclosed cavities), consistently oriented, no "
+                       "self-intersections",
+                       double(out.cavities)));
+  else
+    line("check passed: one closed shell, consistently oriented, no self-intersections");
+}
+
+//! Prints every listed subject of the bank (all when none are listed) into the output folder, one at
+//! a time, so that memory is that of one print; a subject that fails is reported and the others go on.
+void run_print_all(const PrintArgs& a) {
+  if (!a.skin.empty() || !a.shape.empty()) throw InvalidInput("--all prints each subject's own skin; drop --skin/--shape");
+  std::vector<std::string> ids = pipeline::split_list(a.subjects);
+  if (ids.empty()) ids = store::Bank::open(a.input, store::OpenMode::ReadOnly).list();
+  if (ids.empty()) throw InvalidInput(a.input + ": the bank holds no subjects");
+  const std::filesystem::path dir = a.output;
+  std::filesystem::create_directories(dir);
+  std::size_t failed = 0;
+  for (const std::string& id : ids) {
+    PrintArgs one = a;
+    one.all = false;
+    one.skin = id;
+    one.output = (dir / (id + "." + a.format)).string();
+    say("subject " + id + " -> " + one.output);
+    try {
+      run_print(one);
+    } catch (const Error& e) {
+      ++failed;
+      say("subject " + id + ": " + e.what());
+    }
+  }
+  if (failed > 0)
+    throw Error(std::to_string(failed) + " of " + std::to_string(ids.size()) + " subjects failed (see above)");
+  say("printed " + std::to_string(ids.size()) + " subjects into " + dir.string());
 }
 
 }  // namespace
@@ -126,13 +189,20 @@ void register_print(CLI::App& app) {
       app.add_subcommand("print", "Make a closed mesh for 3D printing (shell or solid relief), in mm");
   cmd->add_option("--skin", args->skin, "Bank input: subject whose skin is printed");
   cmd->add_option("--shape", args->shape, "Bank input: subject whose shape is used (default: the skin's)");
-  cmd->add_option("--exaggerate", args->exaggerate, "Bank input: exaggeration factor against the center face");
+  cmd->add_option("--exaggerate", args->exaggerate,
+                  "Bank input (--skin or --all): exaggeration factor against the center face");
   cmd->add_option("--center", args->center, "Bank input: center-face subjects, comma-separated (default: all)");
   cmd->add_option("input", args->input, "Surface mesh (.ply, .obj, .stl) or a bank (.h5) with --skin")
       ->required()
-      ->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", args->output, "Output mesh: .stl (binary), .ply or .obj")->required();
-  cmd->add_option("--height", args->height, "Print height along +y, e.g. 60mm or 6cm (bare numbers are mm)");
+      ->check(input_file());
+  cmd->add_option("-o,--output", args->output, "Output mesh: .stl (binary), .ply or .obj (a folder with --all)")
+      ->required();
+  cmd->add_flag("--all", args->all, "Bank input: print every subject (or --subjects) into the folder -o, one by one");
+  cmd->add_option("--subjects", args->subjects, "With --all: subject ids, comma-separated (default: all)");
+  cmd->add_option("--format", args->format, "With --all: stl (default), ply or obj")
+      ->check(CLI::IsMember({"stl", "ply", "obj"}));
+  cmd->add_option("--height", args->height,
+                  "Height of the printed part along +y, shell included, e.g. 60mm or 6cm (bare numbers are mm)");
   cmd->add_option("--scale", args->scale, "Millimetres per mesh unit (instead of --height)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--shell", args->shell, "Shell wall thickness, centred on the surface (default 1.5mm)");
@@ -148,12 +218,28 @@ void register_print(CLI::App& app) {
   cmd->add_option("--max-memory", args->max_memory, "Refuse when the estimate exceeds this (default 8GiB)");
   cmd->add_flag("--keep-holes", args->keep_holes, "With --solid: leave enclosed holes as through-holes");
   cmd->add_flag("--no-check", args->no_check, "Skip the printability check of the result");
+  cmd->add_option("--min-shell", args->min_shell,
+                  "Remove shells smaller than this fraction of the largest shell's volume (default 0.01)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_flag("--allow-shells", args->allow_shells,
+                "Let the check pass with more than one separate part (enclosed cavities always pass)");
   cmd->add_flag("--json", args->json, "Print the summary as JSON");
   add_threads_option(*cmd, args->threads);
-  cmd->callback([args] {
+  cmd->callback([cmd, args] {
+    const bool bank_input = cmd->count("--skin") > 0 || cmd->count("--all") > 0;
+    if (cmd->count("--shape") > 0 && cmd->count("--skin") == 0)
+      throw CLI::ValidationError("--shape", "applies only to a bank input with --skin");
+    for (const char* name : {"--exaggerate", "--center"})
+      if (cmd->count(name) > 0 && !bank_input)
+        throw CLI::ValidationError(name, "applies only to a bank input with --skin or --all");
+    if (cmd->count("--center") > 0 && cmd->count("--exaggerate") == 0)
+      throw CLI::ValidationError("--center", "applies only with --exaggerate");
     const int code = run_command("print", [&] {
       ThreadLimit limit(args->threads);
-      run_print(*args);
+      if (args->all)
+        run_print_all(*args);
+      else
+        run_print(*args);
     });
     if (code != 0) throw CLI::RuntimeError(code);
   });

@@ -75,7 +75,7 @@ void register_reconstitute(CLI::App& app) {
   auto a = std::make_shared<ReconstituteArgs>();
   pipeline::ReconstituteOptions* o = &a->options;
   CLI::App* cmd = app.add_subcommand("reconstitute", "Rebuild a face from a bank skin on a base model");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_option("--skin", o->skin, "Subject whose skin is used")->required();
   cmd->add_option("--shape", o->shape, "Subject whose base model (shape) is used (default: the skin's)");
   add_exaggeration_options(*cmd, a->exaggeration);
@@ -88,7 +88,8 @@ void register_reconstitute(CLI::App& app) {
   cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
   add_threads_option(*cmd, a->threads);
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
-  cmd->callback([a] {
+  cmd->callback([cmd, a] {
+    check_exaggeration_usage(*cmd);
     const int rc = run_command("reconstitute", [&] { run_reconstitute(*a); });
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

@@ -38,7 +38,8 @@ void run_verify(const Options& o) {
                        {"datasets_read", report.datasets},
                        {"bytes_read", report.bytes},
                        {"problems", problems},
-                       {"notes", report.notes}}
+                       {"notes", report.notes},
+                       {"forced", result.forced}}
             .dump(2));
   } else {
     for (const auto& p : report.problems) say(o.bank.string() + ": " + store::format_problem(p));
@@ -61,7 +62,7 @@ void register_verify(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "verify", "Read a whole bank and check it: layout version, every checksum, value ranges, counts, and "
                 "that each subject reconstitutes its scan's vertex count");
-  cmd->add_option("bank", o->bank, "Bank file")->required();
+  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_flag("--json", o->json, "Print the report as JSON");
   add_threads_option(*cmd, o->threads);
   cmd->callback([o] {

@@ -16,8 +16,9 @@ add_library(skinbank_pipeline STATIC
   center.cpp
   verify.cpp
   bank_contents.cpp
+  displacement.cpp
 )
-target_link_libraries(skinbank_pipeline PUBLIC skinbank_compute skinbank_stream skinbank_store
+target_link_libraries(skinbank_pipeline PUBLIC skinbank_compute skinbank_landmarks skinbank_stream skinbank_store
                                                nlohmann_json::nlohmann_json TBB::tbb
                                         PRIVATE ${CMAKE_DL_LIBS})
 target_compile_definitions(skinbank_pipeline PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")

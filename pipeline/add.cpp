@@ -5,6 +5,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_pipeline.h>
 
+#include <atomic>
 #include <chrono>
 #include <ctime>
 #include <future>
@@ -20,6 +21,8 @@
 #include "store/bank.h"
 #include "stream/file_hash.h"
 #include "stream/mesh_reader.h"
+#include "stream/output_guard.h"
+#include "stream/partial_files.h"
 
 namespace skinbank::pipeline {
 namespace {
@@ -59,24 +62,54 @@ AddResult add(AddOptions o, Progress& progress) {
   o.fit.scan = o.scan;
   o.fit.keep_proxy = o.stages == 2;
   if (o.id.empty()) o.id = o.scan.stem().string();
+  stream::InputFiles inputs;  // nothing written may replace them
+  inputs.add(o.scan, "scan");
+  if (o.fit.landmarks) inputs.add(*o.fit.landmarks, "landmark file");
+  if (o.template_mesh) inputs.add(*o.template_mesh, "template");
+  if (o.template_landmarks) inputs.add(*o.template_landmarks, "template landmark file");
+  inputs.check_output(o.bank, "the bank");
+  inputs.add(o.bank, "bank");
+  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "--landmarks-out");
 
   // The bank's template wins when the bank exists; a new bank takes the given (or default) template.
+  // The bank is only read until the fit has passed its check: a refused scan leaves it as it was,
+  // byte for byte.
   store::TemplateRecord tmpl;
   std::optional<store::Bank> bank;
-  if (std::filesystem::exists(o.bank)) {
-    bank.emplace(store::Bank::open(o.bank, store::OpenMode::ReadWrite));
-    tmpl = bank->read_template();
-    if (bank->contains(o.id) && !o.replace)
+  std::optional<store::WriteLock> lock(store::WriteLock::acquire(o.bank));  // a second writer fails now
+  // An interrupt (SIGINT, SIGTERM) removes the files this run made: the lock file (unlinked while still
+  // held, as a writer releasing it does), and a bank this run created until its first subject is
+  // committed. Declared after `bank`, so they are unregistered before the bank releases the lock.
+  const stream::PartialFile lock_file(o.bank.string() + ".lock");
+  std::optional<stream::PartialFile> new_bank_file;
+  const bool existed = !store::Bank::is_new(o.bank);  // a 0-byte file (mktemp) becomes a new bank
+  auto check_id = [&](const store::Bank& b) {
+    if (b.contains(o.id) && !o.replace)
       throw StoreError("subject '" + o.id + "' already exists in " + o.bank.string() + " (use --replace)");
+  };
+  if (existed) {
+    const store::Bank reading = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+    tmpl = reading.read_template();
+    check_id(reading);
   } else {
     tmpl = load_template(find_template(o.template_mesh, o.template_landmarks));
   }
   std::optional<SubdivisionHierarchy> hierarchy(std::in_place, tmpl.mesh, o.fit.base_levels, o.domain_levels);
 
   // The content hash reads the file while the fit's first passes parse it (the page cache serves both).
-  std::future<std::string> hashing = std::async(std::launch::async, [&] { return stream::hash_file(o.scan); });
+  std::atomic<bool> stop_hashing{false};
+  std::future<std::string> hashing =
+      std::async(std::launch::async, [&] { return stream::hash_file(o.scan, &stop_hashing); });
+  const struct StopHashing {  // a failed fit does not wait for the rest of the file
+    std::atomic<bool>& stop;
+    ~StopHashing() { stop = true; }
+  } stop_on_exit{stop_hashing};
   FitJobResult fit = run_fit(tmpl, *hierarchy, o.fit, &progress);
   const std::string hash = hashing.get();
+  if (existed) {
+    bank.emplace(store::Bank::open(o.bank, std::move(*lock)));
+    check_id(*bank);
+  }
 
   // Capture: the domain of the base model exactly as it is stored (floats), so reconstitution rebuilds
   // the same domain bit for bit.
@@ -104,7 +137,9 @@ AddResult add(AddOptions o, Progress& progress) {
   // A bank created by this run is removed again if the run fails: a failed first add leaves nothing.
   bool created = false;
   if (!bank) {
-    bank.emplace(store::Bank::create(o.bank, tmpl));
+    new_bank_file.emplace(o.bank);
+    const stream::PartialFile creating(store::Bank::creating_path(o.bank));
+    bank.emplace(store::Bank::create(o.bank, tmpl, std::move(*lock)));
     created = true;
   }
   struct RemoveOnFailure {
@@ -152,6 +187,8 @@ AddResult add(AddOptions o, Progress& progress) {
   }
   params["lengths_relative_to"] = "domain bounding-box diagonal";
   info.parameters_json = params.dump();
+  record_fit_check(fit, info);
+  header.landmarks = fit.landmarks;
   header.base_vertices = fit.fit.base;
   header.base_faces = std::move(base_faces);
   store::SubjectWriter writer = bank->begin_subject(header, o.replace);
@@ -164,12 +201,19 @@ AddResult add(AddOptions o, Progress& progress) {
   CorrectionCapture correction(fit.scan_vertices);
   tbb::enumerable_thread_specific<std::vector<std::uint32_t>> scratch;
   const std::size_t tokens = 2 * std::max<std::size_t>(1, std::thread::hardware_concurrency());
+  // The chunks live in a ring of `tokens` slots owned here, not in the pipeline: a pipeline ended by
+  // an exception (a full disk in append_skin) does not destroy the items it still holds. At most
+  // `tokens` chunks are in flight and they leave the last, in-order stage in order, so a slot is
+  // free again when the first stage comes round to it.
+  std::vector<AddChunk> slots(tokens);
+  std::size_t next_slot = 0;
   tbb::parallel_pipeline(
       tokens,
-      tbb::make_filter<void, std::shared_ptr<AddChunk>>(
+      tbb::make_filter<void, AddChunk*>(
           tbb::filter_mode::serial_in_order,
-          [&](tbb::flow_control& fc) -> std::shared_ptr<AddChunk> {
-            auto c = std::make_shared<AddChunk>();
+          [&](tbb::flow_control& fc) -> AddChunk* {
+            AddChunk* c = &slots[next_slot++ % tokens];
+            *c = AddChunk{};
             c->points.resize(o.chunk);
             const std::size_t n = reader->read_vertices(c->points);
             if (n == 0) {
@@ -181,9 +225,9 @@ AddResult add(AddOptions o, Progress& progress) {
             c->points.resize(n);
             return c;
           }) &
-          tbb::make_filter<std::shared_ptr<AddChunk>, std::shared_ptr<AddChunk>>(
+          tbb::make_filter<AddChunk*, AddChunk*>(
               tbb::filter_mode::parallel,
-              [&](std::shared_ptr<AddChunk> c) {
+              [&](AddChunk* c) {
                 auto& local = scratch.local();
                 c->tuples.resize(c->points.size());
                 for (std::size_t i = 0; i < c->points.size(); ++i) {
@@ -205,8 +249,8 @@ AddResult add(AddOptions o, Progress& progress) {
                 }
                 return c;
               }) &
-          tbb::make_filter<std::shared_ptr<AddChunk>, void>(tbb::filter_mode::serial_in_order,
-                                                         [&](std::shared_ptr<AddChunk> c) {
+          tbb::make_filter<AddChunk*, void>(tbb::filter_mode::serial_in_order,
+                                                         [&](AddChunk* c) {
                                                            writer.append_skin(c->tuples, c->unmapped);
                                                            for (std::size_t i = 0, k = 0; i < c->tuples.size(); ++i)
                                                              if (!c->tuples[i].mapped()) {
@@ -218,7 +262,9 @@ AddResult add(AddOptions o, Progress& progress) {
                                                            mapped += c->mapped;
                                                            covered += c->covered;
                                                            progress.advance(c->points.size());
+                                                           *c = AddChunk{};  // its buffers freed now
                                                          }));
+  std::vector<AddChunk>().swap(slots);
 
   // Faces: parsing overlaps storing; each batch of several chunks is compressed in parallel. The
   // mapper is not needed while they stream: only its domain is kept (the BVH and the per-triangle
@@ -259,10 +305,13 @@ AddResult add(AddOptions o, Progress& progress) {
   info.covered_count = covered;
   writer.commit(info);
   created = false;  // committed: keep the bank
+  new_bank_file.reset();
 
   AddResult result;
   result.info = info;
   result.automatic_landmarks = fit.automatic;
+  result.fit_summary = describe_fit(fit);
+  result.fit_check = fit_check_json(fit);
   result.refined = fit.fit.projected;
   result.base_vertices = fit.fit.base.size();
   result.holes = correction.holes();

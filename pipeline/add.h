@@ -33,6 +33,10 @@ struct AddOptions {
 struct AddResult {
   store::SubjectInfo info;  //!< as committed (counts, fit figures, parameters)
   bool automatic_landmarks = false;
+  //! How the landmarks were found and the fit judged: describe_fit's line and fit_check_json's figures
+  //! (the same figures are in info).
+  std::string fit_summary;
+  nlohmann::json fit_check;
   std::size_t refined = 0;         //!< base vertices moved onto the scan by refinement
   std::size_t base_vertices = 0;
   std::uint64_t holes = 0, outside = 0;  //!< unmapped vertices inside the coverage / outside the template
@@ -44,7 +48,10 @@ struct AddResult {
 void validate(const AddOptions& o);
 
 //! Adds one scan to the bank. Nothing of a failed add stays in the bank (a bank it created is removed).
-//! \throw StoreError when the subject exists and !replace, InvalidInput / FormatError on bad input.
+//! The bank is locked against other writers from the start and only read until the fit has passed its
+//! quality check (pipeline/fit.h): a refused scan leaves the bank as it was, byte for byte.
+//! \throw StoreError when the subject exists and !replace, InvalidInput / FormatError on bad input,
+//! InvalidInput naming the scan when no face is found or the fit fails its check (unless fit.force).
 AddResult add(AddOptions o, Progress& progress = quiet_progress());
 
 }  // namespace skinbank::pipeline

@@ -12,6 +12,7 @@
 #include "pipeline/subject_frames.h"
 #include "store/bank.h"
 #include "stream/mesh_writer.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::pipeline {
 namespace {
@@ -40,17 +41,38 @@ std::string format_number(double v) {
 Augmenter::Augmenter(AugmentOptions options)
     : o_(std::move(options)),
       bank_(store::Bank::open(o_.bank, store::OpenMode::ReadOnly)),
-      tmpl_(bank_.read_template()) {}
+      tmpl_(bank_.read_template()) {
+  inputs_.add(o_.bank, "bank");
+  if (o_.exaggeration.regions) inputs_.add(*o_.exaggeration.regions, "regions file");
+  if (o_.fit.landmarks) inputs_.add(*o_.fit.landmarks, "landmark file");
+}
+
+void Augmenter::add_input(const std::filesystem::path& input, const std::string& what) { inputs_.add(input, what); }
 
 AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
   const AugmentOptions& o = o_;
   const store::Bank& bank = bank_;
   const store::TemplateRecord& tmpl = tmpl_;
+  stream::InputFiles inputs = inputs_;
+  inputs.add(job.input, "scan");
+  if (job.landmarks) inputs.add(*job.landmarks, "landmark file");
   const auto start = std::chrono::steady_clock::now();
   AugmentResult r;
   if (job.skins.empty()) throw InvalidInput("no skin given");
   if (job.skins.size() > 1 && job.output.find("{skin}") == std::string::npos)
     throw InvalidInput("several skins need {skin} in the output name (" + job.output + ")");
+  // Every file this job writes, checked before any work.
+  std::vector<std::pair<std::filesystem::path, std::string>> outputs;
+  for (const std::string& skin : job.skins) outputs.emplace_back(expand(job.output, skin), "the output");
+  if (o.keep) {
+    outputs.emplace_back(keep_path(job.output, "landmarks", ".csv"), "--keep");
+    outputs.emplace_back(keep_path(job.output, "base", ".ply"), "--keep");
+  }
+  for (const auto& [path, option] : outputs) {
+    if (job.output_dir) stream::path_inside(*job.output_dir, path);
+    inputs.check_output(path, option);
+  }
+  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "--landmarks-out");
   std::uint32_t levels = 0;
   for (std::size_t i = 0; i < job.skins.size(); ++i) {
     const store::SubjectInfo info = bank.info(job.skins[i]);  // throws for an unknown skin, before any work
@@ -69,6 +91,7 @@ AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
   const FitJobResult fit = run_fit(tmpl, hierarchy, fit_options, &progress);
   r.scan_triangles = fit.scan_triangles;
   r.fit_rms = fit.distances.rms / fit.scan_diagonal;
+  r.fit_line = describe_fit(fit);
   r.refined = fit.fit.projected;
   r.kept = fit.fit.kept;
   if (o.keep) stream::write_mesh(keep_path(job.output, "base", ".ply"), Mesh{fit.fit.base, hierarchy.base_faces()});
@@ -192,11 +215,12 @@ std::vector<ManifestRow> read_manifest(const std::filesystem::path& path, const 
               throw InvalidInput("exaggeration '" + v + "' is not a number");
           }
         } else if (header[i] == "output") {
-          if (!v.empty()) job.output = std::filesystem::path(v).is_absolute() ? v : (output_dir / v).string();
+          if (!v.empty()) job.output = stream::path_inside(output_dir, v).string();
         }
       }
       if (job.output.empty())
         job.output = (output_dir / (job.input.stem().string() + (job.skins.size() > 1 ? "_{skin}" : "_" + (job.skins.empty() ? std::string() : job.skins[0])) + ".ply")).string();
+      job.output_dir = output_dir;
       row.job = std::move(job);
     } catch (const std::exception& e) {
       row.error = e.what();

@@ -14,6 +14,7 @@
 #include "pipeline/progress.h"
 #include "pipeline/reconstitute.h"
 #include "store/bank.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::pipeline {
 
@@ -33,6 +34,7 @@ struct AugmentJob {
   std::vector<std::string> skins;
   double exaggeration = 0;
   std::string output;  //!< may hold {skin}, replaced by each skin's id (needed for several skins)
+  std::optional<std::filesystem::path> output_dir;  //!< manifest jobs: every output must stay inside it
 };
 
 struct AugmentResult {
@@ -41,6 +43,7 @@ struct AugmentResult {
   std::size_t refined = 0, kept = 0;  //!< base vertices refined; kept at the RBF position
   std::vector<std::filesystem::path> outputs;  //!< one per skin
   std::string exaggeration_note;  //!< set when the exaggerated base self-intersects
+  std::string fit_line;  //!< how the landmarks were found and the fit judged (describe_fit)
   double seconds = 0;
 };
 
@@ -52,7 +55,7 @@ struct ManifestRow {
 };
 
 //! Reads a manifest, CSV with a header naming some of input, landmarks, skins, exaggeration, output
-//! (paths relative to the manifest, outputs relative to `output_dir`). `defaults` gives the skins and
+//! (paths relative to the manifest, outputs relative to `output_dir` and never outside it). `defaults` gives the skins and
 //! the factor of rows that leave them empty. \throw FormatError on a bad header or an unreadable file.
 std::vector<ManifestRow> read_manifest(const std::filesystem::path& path, const std::filesystem::path& output_dir,
                                        const AugmentJob& defaults);
@@ -63,11 +66,16 @@ class Augmenter {
  public:
   //! \throw StoreError when the bank cannot be opened.
   explicit Augmenter(AugmentOptions options);
-  //! \throw InvalidInput / FormatError / StoreError on bad input, before the fit when a skin is unknown.
+  //! Records a file no job may write (a manifest, the scans of all its rows): every job's outputs are
+  //! checked against these, the bank, the regions file, and its own scan and landmarks before it starts.
+  void add_input(const std::filesystem::path& input, const std::string& what);
+  //! \throw InvalidInput / FormatError / StoreError on bad input (an output naming an input, one
+  //! outside the manifest's output folder), before the fit when a skin is unknown.
   AugmentResult run(const AugmentJob& job, Progress& progress = quiet_progress()) const;
 
  private:
   AugmentOptions o_;
+  stream::InputFiles inputs_;
   store::Bank bank_;
   store::TemplateRecord tmpl_;
 };

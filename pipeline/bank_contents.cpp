@@ -1,11 +1,32 @@
 #include "pipeline/bank_contents.h"
 
+#include <cmath>
+
+#include "compute/core/json_text.h"
+
 namespace skinbank::pipeline {
+namespace {
+
+nlohmann::json number_or_null(double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); }
+
+}  // namespace
+
+nlohmann::json landmarks_json(const store::LandmarkRecord& l) {
+  nlohmann::json points = nlohmann::json::object();
+  for (std::size_t k = 0; k < l.names.size(); ++k)
+    points[l.names[k]] = {l.positions[k].x, l.positions[k].y, l.positions[k].z};
+  return points;
+}
 
 nlohmann::json subject_json(const store::SubjectInfo& i) {
   const auto& r = i.to_scan.rotation;  // row-major
   const nlohmann::json rotation = {{r[0], r[1], r[2]}, {r[3], r[4], r[5]}, {r[6], r[7], r[8]}};
-  nlohmann::json params = nlohmann::json::parse(i.parameters_json.empty() ? "{}" : i.parameters_json, nullptr, false);
+  nlohmann::json params;
+  try {
+    params = parse_json(i.parameters_json.empty() ? "{}" : i.parameters_json, "attribute 'parameters'");
+  } catch (const FormatError& e) {
+    params = std::string("(unreadable: ") + e.what() + ")";
+  }
   return {{"id", i.id},
           {"source_file", i.source_file},
           {"source_hash", i.source_hash},
@@ -22,15 +43,28 @@ nlohmann::json subject_json(const store::SubjectInfo& i) {
           {"to_scan", {{"scale", i.to_scan.scale}, {"rotation", rotation}, {"translation", i.to_scan.translation}}},
           {"parameters", params},
           {"tool_version", i.tool_version},
-          {"created_utc", i.created_utc}};
+          {"created_utc", i.created_utc},
+          {"landmark_method", i.landmark_method.empty() ? nlohmann::json() : nlohmann::json(i.landmark_method)},
+          {"fit_quality", number_or_null(i.fit_quality)},
+          {"fit_coverage", number_or_null(i.fit_coverage)},
+          {"landmark_residual", number_or_null(i.landmark_residual)},
+          {"detection_score", number_or_null(i.detection_score)},
+          {"forced", i.forced}};
 }
 
 std::vector<std::string> list_subjects(const std::filesystem::path& bank) {
   return store::Bank::open(bank, store::OpenMode::ReadOnly).list();
 }
 
+nlohmann::json subject_json(const store::Bank& bank, const std::string& id) {
+  nlohmann::json j = subject_json(bank.info(id));
+  const store::LandmarkRecord landmarks = bank.landmarks(id);
+  j["landmarks"] = landmarks.names.empty() ? nlohmann::json() : landmarks_json(landmarks);
+  return j;
+}
+
 nlohmann::json subject_json(const std::filesystem::path& bank, const std::string& id) {
-  return subject_json(store::Bank::open(bank, store::OpenMode::ReadOnly).info(id));
+  return subject_json(store::Bank::open(bank, store::OpenMode::ReadOnly), id);
 }
 
 Mesh read_base(const std::filesystem::path& bank, const std::string& id) {

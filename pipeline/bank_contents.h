@@ -12,12 +12,18 @@
 namespace skinbank::pipeline {
 
 //! The subject's counts, fit, frame, parameters and provenance; the keys are the bank's attribute names
-//! (docs/bank-format.md), the rotation of to_scan a 3 x 3 array of rows.
+//! (docs/bank-format.md), the rotation of to_scan a 3 x 3 array of rows. Figures a subject stored
+//! before they existed are null.
 nlohmann::json subject_json(const store::SubjectInfo& info);
+//! The subject's landmarks as {name: [x, y, z]} in its scan frame.
+nlohmann::json landmarks_json(const store::LandmarkRecord& landmarks);
+//! subject_json of the subject's attributes, with its landmarks (null when it has none).
+//! \throw StoreError for an unknown subject.
+nlohmann::json subject_json(const store::Bank& bank, const std::string& id);
 
 //! Subject ids, sorted. \throw StoreError when the bank cannot be opened.
 std::vector<std::string> list_subjects(const std::filesystem::path& bank);
-//! subject_json of one subject. \throw StoreError for an unknown subject.
+//! The same, opening the bank read-only. \throw StoreError for an unknown subject.
 nlohmann::json subject_json(const std::filesystem::path& bank, const std::string& id);
 //! The subject's base model: vertices in its scan frame, the template's faces after its Loop levels.
 Mesh read_base(const std::filesystem::path& bank, const std::string& id);

@@ -7,40 +7,43 @@
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::pipeline {
 
 CenterResult center(const CenterOptions& o) {
   stream::format_from_extension(o.output);  // a bad output name fails before the work
-      const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
-      std::vector<std::string> ids = o.subjects;
-      if (ids.empty()) ids = bank.list();
-      if (ids.empty()) throw InvalidInput(o.bank.string() + ": the bank holds no subjects");
-      for (const std::string& id : ids)
-        if (!bank.contains(id)) throw InvalidInput(o.bank.string() + ": no subject '" + id + "'");
-      const std::uint32_t levels = bank.info(ids.front()).base_loop_levels;
-      for (const std::string& id : ids)
-        if (bank.info(id).base_loop_levels != levels)
-          throw InvalidInput("subjects '" + ids.front() + "' and '" + id + "' have base models of different levels");
-      const std::vector<Vec3d> center = bank_center_face(bank, ids);
-      const store::TemplateRecord tmpl = bank.read_template();
-      const SubdivisionHierarchy hierarchy(tmpl.mesh, int(levels), 0);
-      SimilarityTransform to_out;  // identity: the normalized frame
-      if (!o.frame.empty()) to_out = framed_base(bank, o.frame).to_scan;
-      Mesh mesh{std::vector<Vec3f>(center.size()), hierarchy.base_faces()};
-      for (std::size_t i = 0; i < center.size(); ++i) mesh.vertices[i] = Vec3f(to_out.apply(center[i]));
-      stream::write_mesh(o.output, mesh);
+  stream::InputFiles({{o.bank, "bank"}}).check_output(o.output, "-o");
+  const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+  std::vector<std::string> ids = o.subjects;
+  if (ids.empty()) ids = bank.list();
+  if (ids.empty()) throw InvalidInput(o.bank.string() + ": the bank holds no subjects");
+  for (const std::string& id : ids)
+    if (!bank.contains(id)) throw InvalidInput(o.bank.string() + ": no subject '" + id + "'");
+  const std::uint32_t levels = bank.info(ids.front()).base_loop_levels;
+  for (const std::string& id : ids)
+    if (bank.info(id).base_loop_levels != levels)
+      throw InvalidInput("subjects '" + ids.front() + "' and '" + id + "' have base models of different levels");
+  const std::vector<Vec3d> center = bank_center_face(bank, ids);
+  const store::TemplateRecord tmpl = bank.read_template();
+  const SubdivisionHierarchy hierarchy(tmpl.mesh, int(levels), 0);
+  SimilarityTransform to_out;  // identity: the normalized frame
+  if (!o.frame.empty()) to_out = framed_base(bank, o.frame).to_scan;
+  Mesh mesh{std::vector<Vec3f>(center.size()), hierarchy.base_faces()};
+  for (std::size_t i = 0; i < center.size(); ++i) mesh.vertices[i] = Vec3f(to_out.apply(center[i]));
+  stream::write_mesh(o.output, mesh);
   return {ids, mesh.vertices.size(), mesh.faces.size()};
 }
 
 RegionsResult write_regions(const std::filesystem::path& bank_path, const std::filesystem::path& output,
                             const RegionGrowthOptions& growth) {
-      const store::Bank bank = store::Bank::open(bank_path, store::OpenMode::ReadOnly);
-      const store::TemplateRecord tmpl = bank.read_template();
-      const std::vector<RegionSeed> seeds = default_region_seeds();
-      RegionsResult r;
-      r.regions = grow_face_regions(tmpl.mesh, tmpl.landmark_names, tmpl.landmark_vertices, seeds, growth);
-      write_regions_file(output, r.regions, tmpl.source);
+  stream::InputFiles({{bank_path, "bank"}}).check_output(output, "-o");
+  const store::Bank bank = store::Bank::open(bank_path, store::OpenMode::ReadOnly);
+  const store::TemplateRecord tmpl = bank.read_template();
+  const std::vector<RegionSeed> seeds = default_region_seeds();
+  RegionsResult r;
+  r.regions = grow_face_regions(tmpl.mesh, tmpl.landmark_names, tmpl.landmark_vertices, seeds, growth);
+  write_regions_file(output, r.regions, tmpl.source);
   return r;
 }
 

@@ -5,10 +5,13 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <sstream>
 
 #include "pipeline/subject_frames.h"
 #include "compute/core/errors.h"
+#include "compute/core/json_text.h"
+#include "stream/partial_files.h"
 
 namespace skinbank::pipeline {
 
@@ -56,6 +59,7 @@ void write_regions_file(const std::filesystem::path& path, const FaceRegions& re
   for (std::size_t i = 0; i < regions.names.size(); ++i) r[regions.names[i]] = regions.members[i];
   j["regions"] = r;
   const std::filesystem::path partial = path.string() + ".partial";
+  const stream::PartialFile registration(partial);
   {
     std::ofstream f(partial);
     if (!f) throw FormatError(path.string(), "cannot open for writing");
@@ -70,9 +74,9 @@ FaceRegions read_regions_file(const std::filesystem::path& path) {
   if (!f) throw FormatError(path.string(), "cannot open");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(f);
-  } catch (const nlohmann::json::exception& e) {
-    throw FormatError(path.string(), std::string("not JSON: ") + e.what());
+    j = parse_json(std::string(std::istreambuf_iterator<char>(f), {}), path.string());
+  } catch (const std::ios_base::failure& e) {
+    throw FormatError(path.string(), std::string("read error: ") + e.what());
   }
   try {
     if (j.value("format", "") != "skinbank-regions")

@@ -1,7 +1,9 @@
 // Print preparation of a mesh file or of a face reconstituted from a bank.
 #include "pipeline/print.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -15,6 +17,7 @@
 #include "pipeline/reconstitute.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::pipeline {
 namespace {
@@ -53,9 +56,11 @@ struct StreamedInput {
   }
 };
 
-StreamedInput open_streamed(const fs::path& path, std::size_t chunk) {
+StreamedInput open_streamed(const fs::path& path, std::size_t chunk, Progress& progress) {
   StreamedInput in;
   in.reader = stream::MeshReader::open(path);
+  if (const std::string ignored = stream::ignored_attributes_message(in.reader->info()); !ignored.empty())
+    progress.warn(ignored);
   in.chunk = chunk;
   const std::uint64_t n = in.reader->info().vertex_count;
   in.vertices.resize(n);
@@ -100,11 +105,12 @@ PrintJob::PrintJob(const PrintJobOptions& a, Progress& progress)
   if (a.height_mm.has_value() == (a.scale > 0)) throw InvalidInput("give exactly one of --height and --scale");
   // Fail on a bad output name before the expensive work.
   stream::format_from_extension(a.output);
+  stream::InputFiles({{a.input, "input"}}).check_output(a.output, "-o");
   if (!(o_.print.voxel_mm >= 0)) throw InvalidInput("--voxel must be positive");
-  input_->streamed = open_streamed(input_path(a, input_->temporary, progress), o_.print.chunk_triangles);
+  input_->streamed = open_streamed(input_path(a, input_->temporary, progress), o_.print.chunk_triangles, progress);
   const print::SurfaceSource mesh_mm = input_->streamed.source();
   const Box3f box = print::referenced_bounds(mesh_mm);
-  factor_ = a.scale > 0 ? a.scale : print::scale_for_height(box, *a.height_mm);
+  factor_ = a.scale > 0 ? a.scale : print::scale_for_height(box, print::surface_height_mm(*a.height_mm, o_.print));
   print::scale_to_print(input_->streamed.vertices, box, factor_);
   estimate_ = print::estimate_memory(mesh_mm, o_.print);
 }
@@ -134,6 +140,15 @@ PrintOutcome PrintJob::run(Progress& progress) {
   if (o_.check) {
     progress.set_label("checking");
     out.check = print::check_printable(out.result.mesh);
+    if (out.check->shells > 1) {
+      out.shells = print::label_shells(out.result.mesh).shells;
+      for (const print::Shell& s : out.shells) (s.volume > 0 ? out.parts : out.cavities) += 1;
+      std::sort(out.shells.begin(), out.shells.end(), [](const print::Shell& x, const print::Shell& y) {
+        return std::fabs(x.volume) > std::fabs(y.volume);
+      });
+    } else {
+      out.parts = out.check->shells;
+    }
   }
   return out;
 }

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "compute/print/mesh_shells.h"
 #include "compute/print/print_check.h"
 #include "compute/print/printable_mesh.h"
 #include "pipeline/exaggeration.h"
@@ -23,7 +24,7 @@ namespace skinbank::pipeline {
 struct PrintJobOptions {
   std::filesystem::path input;   //!< surface mesh (.ply, .obj, .stl) or a bank (.h5, .hdf5) with `skin`
   std::filesystem::path output;  //!< .stl (binary), .ply or .obj
-  std::optional<double> height_mm;  //!< print height along +y; or
+  std::optional<double> height_mm;  //!< height of the printed part along +y, shell included; or
   double scale = 0;                 //!< millimetres per mesh unit (exactly one of the two)
   print::PrintOptions print;
   bool check = true;  //!< run the printability check of the result
@@ -36,6 +37,11 @@ struct PrintOutcome {
   print::PrintResult result;
   double seconds = 0;                    //!< from the start to the written file
   std::optional<print::PrintCheck> check;  //!< when checked
+  //! With the check: its shells split by orientation into separate parts (outward, positive volume)
+  //! and the walls of enclosed cavities (inward, negative); the shell of a closed scan is hollow, one
+  //! part around one cavity.
+  std::uint64_t parts = 0, cavities = 0;
+  std::vector<print::Shell> shells;  //!< when there are several: by decreasing |volume|
 };
 
 //! One print: constructing it checks the options, reconstitutes a bank input, reads the surface's

@@ -17,12 +17,14 @@
 
 #include "pipeline/subject_frames.h"
 #include "pipeline/two_stage.h"
+#include "compute/core/error_context.h"
 #include "compute/detail_correction.h"
 #include "compute/domain.h"
 #include "compute/reconstitution.h"
 #include "compute/vertex_rank.h"
 #include "store/bank.h"
 #include "stream/mesh_writer.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::pipeline {
 namespace {
@@ -75,12 +77,17 @@ void validate(const ReconstituteOptions& o) {
 ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o, Progress& progress) {
   validate(o);
   stream::format_from_extension(o.output);  // a bad output name fails before the work
-  return reconstitute(
-      o,
-      [&](std::uint64_t vertices, std::uint64_t triangles) {
-        return stream::MeshWriter::open(o.output, vertices, triangles);
-      },
-      progress);
+  stream::InputFiles inputs{{o.bank, "bank"}};
+  if (o.exaggeration.regions) inputs.add(*o.exaggeration.regions, "regions file");
+  inputs.check_output(o.output, "-o");
+  return with_file_context(o.bank.string(), [&] {
+    return reconstitute(
+        o,
+        [&](std::uint64_t vertices, std::uint64_t triangles) {
+          return stream::MeshWriter::open(o.output, vertices, triangles);
+        },
+        progress);
+  });
 }
 
 ReconstituteSummary reconstitute_to_mesh(const ReconstituteOptions& o, Mesh& out, Progress& progress) {

@@ -2,8 +2,10 @@
 #include "pipeline/verify.h"
 
 #include <algorithm>
+#include <iomanip>
 #include <memory>
 #include <set>
+#include <sstream>
 
 #include "pipeline/reconstitute.h"
 #include "store/bank.h"
@@ -52,8 +54,11 @@ VerifyResult verify(const std::filesystem::path& bank_path, Progress& progress) 
   VerifyResult result;
   store::VerifyReport& report = result.report;
   std::uint64_t& reconstituted = result.reconstituted;
-  progress.set_label("verifying " + bank_path.filename().string());
-  report = store::verify_bank(bank_path);
+  const std::string name = bank_path.filename().string();
+  progress.set_label("verifying " + name);
+  store::VerifyOptions options;
+  options.on_subject = [&](const std::string& id) { progress.set_label("verifying " + name + ": subject '" + id + "'"); };
+  report = store::verify_bank(bank_path, options);
 
   // Round trip of every subject whose stored data passed (a damaged one would only repeat its
   // problems here).
@@ -67,7 +72,15 @@ VerifyResult verify(const std::filesystem::path& bank_path, Progress& progress) 
         if (damaged.count(id)) continue;
         const std::string object = "/subjects/" + id;
         try {
+          progress.set_label("verifying " + name + ": reconstituting '" + id + "'");
           const store::SubjectInfo info = bank.info(id);
+          if (info.forced) {
+            std::ostringstream q;
+            q << std::setprecision(2) << info.fit_quality;
+            report.notes.push_back("subject '" + id + "' was stored with --force past a failed fit-quality check (fit quality " +
+                                   q.str() + "): its base model may not sit on the face");
+            result.forced.push_back(id);
+          }
           const RoundTrip r = round_trip(bank_path, id, progress);
           if (r.vertices != info.vertex_count || r.finite != info.vertex_count)
             report.problems.push_back({id, object,

@@ -4,6 +4,8 @@
 // this yields exactly the scan's recorded vertex count, all finite.
 #include <cstdint>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "pipeline/progress.h"
 #include "store/verify.h"
@@ -13,6 +15,7 @@ namespace skinbank::pipeline {
 struct VerifyResult {
   store::VerifyReport report;      //!< every problem found, the round trips' included
   std::uint64_t reconstituted = 0;  //!< subjects whose round trip gave their vertex count, all finite
+  std::vector<std::string> forced;  //!< subjects stored past a failed fit-quality check (also in the notes)
 };
 
 //! The problems of a damaged bank are in the report (the round trips are skipped when the bank as a

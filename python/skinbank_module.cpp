@@ -71,6 +71,7 @@ void apply_add_option(pipeline::AddOptions& o, const std::string& name, const py
   else if (name == "landmarks_out") o.fit.landmarks_out = value.cast<fs::path>();
   else if (name == "up") o.fit.up = value.cast<std::string>();
   else if (name == "front") o.fit.front = value.cast<std::string>();
+  else if (name == "force") o.fit.force = value.cast<bool>();
   else if (name == "projection") o.fit.projection = pipeline::parse_projection(value.cast<std::string>());
   else if (name == "max_projection") o.fit.fit.max_projection = value.cast<double>();
   else if (name == "proxy_triangles") o.fit.proxy_triangles = value.cast<std::uint64_t>();
@@ -185,14 +186,15 @@ class Bank {
 };
 
 py::tuple fit(const fs::path& scan, const std::optional<fs::path>& landmarks, const std::optional<fs::path>& tmpl,
-              const std::optional<fs::path>& template_landmarks, const std::string& up, const std::string& front,
-              const std::string& projection) {
+              const std::optional<fs::path>& template_landmarks, const std::optional<std::string>& up,
+              const std::optional<std::string>& front, bool force, const std::string& projection) {
   pipeline::FitScanOptions o;
   o.template_files = pipeline::find_template(tmpl, template_landmarks);
   o.fit.scan = scan;
   o.fit.landmarks = landmarks;
   o.fit.up = up;
   o.fit.front = front;
+  o.fit.force = force;
   o.fit.projection = pipeline::parse_projection(projection);
   pipeline::FitScanResult r;
   {
@@ -237,8 +239,11 @@ PYBIND11_MODULE(skinbank, m) {
            "`skinbank add` takes them, e.g. stages=2, replace=True, max_offset=0.02. Returns the subject's info");
 
   m.def("fit", &python::fit, py::arg("scan"), py::arg("landmarks") = py::none(), py::arg("template") = py::none(),
-        py::arg("template_landmarks") = py::none(), py::arg("up") = "+y", py::arg("front") = "+z",
-        py::arg("projection") = "normal", "Fits the template to a scan: the base model (vertices, faces)");
+        py::arg("template_landmarks") = py::none(), py::arg("up") = py::none(), py::arg("front") = py::none(),
+        py::arg("force") = false, py::arg("projection") = "normal",
+        "Fits the template to a scan: the base model (vertices, faces). Landmarks are found automatically "
+        "unless given; up/front are optional hints; a fit that fails its quality check raises InvalidInput "
+        "unless force=True");
   m.def(
       "read_mesh",
       [](const fs::path& path) {

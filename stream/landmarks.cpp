@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "stream/detail/readers.h"
+#include "stream/partial_files.h"
 
 namespace skinbank::stream {
 namespace {
@@ -37,7 +38,23 @@ std::string read_small_file(const std::filesystem::path& path) {
   if (!in) throw FormatError(path.string(), "cannot open");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) throw FormatError(path.string(), "read error");
+  // A UTF-8 byte order mark, as spreadsheet programs write at the start of a CSV.
+  if (text.starts_with("\xEF\xBB\xBF")) text.erase(0, 3);
   return text;
+}
+
+//! A field in double quotes (as spreadsheet programs quote text) without them; "" inside is one ".
+//! Other fields as they are. The result views `storage` when it had to be rewritten.
+std::string_view unquoted(std::string_view field, std::string& storage) {
+  if (field.size() < 2 || field.front() != '"' || field.back() != '"') return field;
+  field = field.substr(1, field.size() - 2);
+  if (field.find('"') == std::string_view::npos) return field;
+  storage.clear();
+  for (std::size_t i = 0; i < field.size(); ++i) {
+    storage += field[i];
+    if (field[i] == '"' && i + 1 < field.size() && field[i + 1] == '"') ++i;
+  }
+  return storage;
 }
 
 //! Calls f(line_number, fields) for every line that is neither blank nor a '#' comment.
@@ -53,10 +70,14 @@ void for_each_csv_line(const std::string& text, F&& f) {
     start = end + 1;
     if (line.empty() || line.front() == '#') continue;
     std::vector<std::string_view> fields;
+    std::vector<std::string> storage;
+    storage.reserve(line.size() + 1);  // one per field at most: never reallocated, fields view into it
     std::size_t b = 0;
     for (;;) {
       const std::size_t c = line.find(',', b);
-      fields.push_back(trim(line.substr(b, c == std::string_view::npos ? std::string_view::npos : c - b)));
+      storage.emplace_back();
+      fields.push_back(
+          unquoted(trim(line.substr(b, c == std::string_view::npos ? std::string_view::npos : c - b)), storage.back()));
       if (c == std::string_view::npos) break;
       b = c + 1;
     }
@@ -232,25 +253,29 @@ std::vector<NamedPoint> read_landmarks(const std::filesystem::path& path) {
   return ext == ".pp" ? read_picked_points(path) : read_landmarks_csv(path);
 }
 
-void write_landmarks_csv(const std::filesystem::path& path, const std::vector<NamedPoint>& points) {
-  std::string text = "name,x,y,z\n";
+namespace {
+
+// Names that both formats can carry: no separators, quotes or markup, no edge blanks, unique.
+void check_writable(const std::filesystem::path& path, const std::vector<NamedPoint>& points) {
   std::set<std::string> seen;
   for (const NamedPoint& p : points) {
-    if (p.name.empty() || p.name.find_first_of(",\n\r") != std::string::npos || p.name.front() == '#' ||
+    if (p.name.empty() || p.name.find_first_of(",\n\r\"'<>&") != std::string::npos || p.name.front() == '#' ||
         trim(p.name) != p.name)
-      throw InvalidInput(path.string() + ": landmark name '" + p.name + "' cannot be written as CSV");
+      throw InvalidInput(path.string() + ": landmark name '" + p.name + "' cannot be written");
     if (!seen.insert(p.name).second)
       throw InvalidInput(path.string() + ": duplicate landmark name '" + p.name + "'");
     if (!is_finite(p.position)) throw InvalidInput(path.string() + ": non-finite landmark '" + p.name + "'");
-    text += p.name;
-    for (float c : {p.position.x, p.position.y, p.position.z}) {
-      char buf[32];
-      text += ',';
-      text.append(buf, std::to_chars(buf, buf + sizeof buf, c).ptr);
-    }
-    text += '\n';
   }
+}
+
+std::string shortest(float c) {
+  char buf[32];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, c).ptr);
+}
+
+void write_text_file(const std::filesystem::path& path, const std::string& text) {
   const std::filesystem::path partial = path.string() + ".partial";
+  const PartialFile registration(partial);
   {
     std::ofstream out(partial, std::ios::binary);
     if (!out) throw FormatError(path.string(), "cannot create file");
@@ -265,6 +290,35 @@ void write_landmarks_csv(const std::filesystem::path& path, const std::vector<Na
   std::error_code ec;
   std::filesystem::rename(partial, path, ec);
   if (ec) throw FormatError(path.string(), "cannot rename the finished file into place: " + ec.message());
+}
+
+}  // namespace
+
+void write_landmarks_csv(const std::filesystem::path& path, const std::vector<NamedPoint>& points) {
+  check_writable(path, points);
+  std::string text = "name,x,y,z\n";
+  for (const NamedPoint& p : points)
+    text += p.name + ',' + shortest(p.position.x) + ',' + shortest(p.position.y) + ',' + shortest(p.position.z) + '\n';
+  write_text_file(path, text);
+}
+
+void write_picked_points(const std::filesystem::path& path, const std::vector<NamedPoint>& points) {
+  check_writable(path, points);
+  std::string text = "<!DOCTYPE PickedPoints>\n<PickedPoints>\n";
+  for (const NamedPoint& p : points)
+    text += " <point x=\"" + shortest(p.position.x) + "\" y=\"" + shortest(p.position.y) + "\" z=\"" +
+            shortest(p.position.z) + "\" active=\"1\" name=\"" + p.name + "\"/>\n";
+  text += "</PickedPoints>\n";
+  write_text_file(path, text);
+}
+
+void write_landmarks(const std::filesystem::path& path, const std::vector<NamedPoint>& points) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".pp")
+    write_picked_points(path, points);
+  else
+    write_landmarks_csv(path, points);
 }
 
 }  // namespace skinbank::stream

@@ -25,3 +25,20 @@ skinbank_add_test(bank_reliability_test SOURCES bank_reliability_test.cpp
                   LIBS skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(bank_reliability_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(bank_reliability_test skinbank)
+# Hostile and mistaken input end to end: outputs naming inputs, non-regular inputs, absurd values,
+# edited banks, deep JSON, file size limits, interrupts and the error contract.
+skinbank_add_test(hostile_input_test SOURCES hostile_input_test.cpp LIBS HDF5::HDF5 LABELS e2e)
+target_compile_definitions(hostile_input_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(hostile_input_test skinbank skinbank-print)
+# Automatic correspondence: image landmarks, the fit-quality gate, landmarks kept with the subject.
+skinbank_add_test(correspondence_test SOURCES correspondence_test.cpp
+                  LIBS skinbank_stream nlohmann_json::nlohmann_json LABELS e2e)
+target_compile_definitions(correspondence_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(correspondence_test skinbank)
+skinbank_add_test(print_shells_test SOURCES print_shells_test.cpp LIBS skinbank_print_core skinbank_stream LABELS e2e)
+target_compile_definitions(print_shells_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(print_shells_test skinbank)
+skinbank_add_test(export_test SOURCES export_test.cpp
+                  LIBS skinbank_pipeline skinbank_stream skinbank_exr skinbank_store nlohmann_json::nlohmann_json LABELS e2e)
+target_compile_definitions(export_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(export_test skinbank)

@@ -13,6 +13,7 @@
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
 #include "tests/common/run_skinbank.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
@@ -27,10 +28,9 @@ class Augment : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    for (const auto& [file, id] : {std::pair{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}}) {
-      const Outcome r = run("add " + q(bank_) + " " + q(testing::data_path(file)) + " --id " + id);
-      ASSERT_EQ(r.code, 0) << r.out;
-    }
+    ASSERT_TRUE(testing::shared_fixture("bank-igea-f26-m56", dir_->path(), [](const std::filesystem::path& into) {
+      return testing::add_scans(into / "bank.h5", {{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}});
+    }));
     // The low-quality scan: f46 (not in the bank) decimated, with holes, scan lines and outliers.
     clean_ = new Mesh(stream::read_mesh(testing::data_path("facefuns/f46.ply")));
     bench::DegradeOptions o;
@@ -100,7 +100,9 @@ TEST_F(Augment, OutputHasTheSkinsResolutionAndCoversTheHoles) {
   const Mesh base = stream::read_mesh(dir_->path() / "f46_igea_base.ply");
   const double size = degraded_->report.face_size;
   const double base_to_clean = largest_distance(base.vertices, *clean_);
-  EXPECT_LT(base_to_clean, 0.03 * size) << "base to clean face, max";
+  // 3.4% measured with image landmarks (2.9% with the ICP ones before them): the detector reads a
+  // degraded face less well; docs/correspondence.md.
+  EXPECT_LT(base_to_clean, 0.04 * size) << "base to clean face, max";
   EXPECT_TRUE(std::filesystem::exists(dir_->path() / "f46_igea_landmarks.csv"));
 
   // No hole remains: for every clean vertex inside a cut hole the closest output point is inside the
@@ -121,7 +123,7 @@ TEST_F(Augment, OutputHasTheSkinsResolutionAndCoversTheHoles) {
     }
   EXPECT_GT(inside, 100u);
   EXPECT_EQ(gaps, 0u);
-  EXPECT_LT(fill, 0.02 * size) << "the filled holes follow the clean face";
+  EXPECT_LT(fill, 0.035 * size) << "the filled holes follow the clean face";  // 3.0% measured, as above
 }
 
 TEST_F(Augment, SeveralSkinsNeedThePlaceholderAndWriteOneFileEach) {

@@ -21,6 +21,7 @@
 
 #include "store/bank.h"
 #include "tests/common/run_skinbank.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/stored_chunks.h"
 #include "tests/common/test_data.h"
 
@@ -132,18 +133,20 @@ class BankReliability : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
-    const auto bank = dir_->path() / "bank.h5";
-    Outcome r = run("add " + q(bank) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26");
-    ASSERT_EQ(r.code, 0) << r.out;
-    pristine_ = new std::string(file_bytes(bank));
-    f26_ = new Snapshot(snapshot(bank, "f26"));
-    const auto start = Clock::now();
-    r = run("add " + q(bank) + " " + q(testing::data_path("facefuns/f36.ply")) + " --id f36");
-    add_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
-    ASSERT_EQ(r.code, 0) << r.out;
-    with_f36_ = new std::string(file_bytes(bank));
-    f36_ = new Snapshot(snapshot(bank, "f36"));
-    std::filesystem::remove(bank);
+    // f26.h5: the bank with f26; f26_f36.h5: f36 added to it; add_seconds.txt: how long that took.
+    ASSERT_TRUE(testing::shared_fixture("bank-f26-then-f36", dir_->path(), [](const std::filesystem::path& into) {
+      if (!testing::add_scans(into / "f26.h5", {{"facefuns/f26.ply", "f26"}})) return false;
+      std::filesystem::copy_file(into / "f26.h5", into / "f26_f36.h5");
+      const auto start = Clock::now();
+      if (!testing::add_scans(into / "f26_f36.h5", {{"facefuns/f36.ply", "f36"}})) return false;
+      std::ofstream(into / "add_seconds.txt") << std::chrono::duration<double>(Clock::now() - start).count() << "\n";
+      return true;
+    }));
+    pristine_ = new std::string(file_bytes(dir_->path() / "f26.h5"));
+    f26_ = new Snapshot(snapshot(dir_->path() / "f26.h5", "f26"));
+    with_f36_ = new std::string(file_bytes(dir_->path() / "f26_f36.h5"));
+    f36_ = new Snapshot(snapshot(dir_->path() / "f26_f36.h5", "f36"));
+    std::ifstream(dir_->path() / "add_seconds.txt") >> add_seconds_;
     std::cout << "add of f36 onto a bank with f26: " << add_seconds_ << " s\n";
   }
   static void TearDownTestSuite() {
@@ -189,8 +192,9 @@ TEST_F(BankReliability, VerifyPassesOnASoundBank) {
   ASSERT_EQ(j.code, 0) << j.out;
   const auto report = nlohmann::json::parse(j.out);
   EXPECT_TRUE(report["ok"].get<bool>());
-  // The template's 4 datasets; per subject 8 of the core layout and 9 of its correction data.
-  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9));
+  // The template's 4 datasets; per subject 8 of the core layout, 9 of its correction data and 4 of
+  // its landmarks.
+  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9 + 4));
 }
 
 TEST_F(BankReliability, VerifyChecksAndReconstitutesATwoStageSubjectOnItsSimplifiedModel) {
@@ -205,8 +209,8 @@ TEST_F(BankReliability, VerifyChecksAndReconstitutesATwoStageSubjectOnItsSimplif
   ASSERT_EQ(v.code, 0) << v.out;
   const auto report = nlohmann::json::parse(v.out);
   EXPECT_EQ(report["subjects_reconstituted"].get<int>(), 2);
-  // Per subject 8 + 9 (correction/); two_stage/ 4 + 9 (its correction/).
-  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9) + 4 + 9);
+  // Per subject 8 + 9 (correction/) + 4 (landmarks/); two_stage/ 4 + 9 (its correction/).
+  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9 + 4) + 4 + 9);
 }
 
 TEST_F(BankReliability, VerifyRoundTripAppliesTheDetailCorrectionAsReconstituteDoes) {
@@ -234,7 +238,8 @@ TEST_F(BankReliability, VerifyRoundTripAppliesTheDetailCorrectionAsReconstituteD
   }
   const Outcome r = run("reconstitute " + q(bank_) + " --skin f26 -o " + q(dir_here_ / "f26.ply"));
   ASSERT_NE(r.code, 0) << r.out;
-  const std::string error = r.out.substr(r.out.find(": ") + 2);  // after "skinbank reconstitute: "
+  // After "skinbank reconstitute: <bank>: ": verify names the bank and subject in its own way.
+  const std::string error = r.out.substr(r.out.find(bank_.string() + ": ") + bank_.string().size() + 2);
   const Outcome v = run("verify " + q(bank_));
   EXPECT_EQ(v.code, 1) << v.out;
   EXPECT_NE(v.out.find("subject 'f26': /subjects/f26: reconstitution failed: " + error.substr(0, error.find('\n'))),
