@@ -474,6 +474,37 @@ TEST_F(HostileInput, SigtermAndSigintRemoveThePartialOutput) {
   }
 }
 
+TEST_F(HostileInput, AnInterruptedFirstAddLeavesNoFiles) {
+  // The bank appears when the fit has passed, before the mapping (about a second on igea); the
+  // interrupt comes while the first subject is being written.
+  for (const int sig : {SIGINT, SIGTERM}) {
+    const std::filesystem::path dir = dir_ / ("interrupted-" + std::to_string(sig));
+    std::filesystem::create_directories(dir);
+    const std::filesystem::path bank = dir / "new.h5";
+    const std::string scan = testing::data_path("igea.ply").string();
+    const pid_t pid = fork();
+    if (pid == 0) {
+      ::execl(SKINBANK_EXE, SKINBANK_EXE, "add", bank.c_str(), scan.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    bool seen = false;
+    for (int i = 0; i < 300000 && !seen; ++i) {
+      seen = std::filesystem::exists(bank);
+      if (!seen) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    ASSERT_TRUE(seen) << "the bank never appeared";
+    ::kill(pid, sig);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    if (!WIFSIGNALED(status)) continue;  // it finished first: nothing to check this round
+    EXPECT_EQ(WTERMSIG(status), sig);
+    std::vector<std::string> left;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) left.push_back(e.path().filename().string());
+    EXPECT_TRUE(left.empty()) << "signal " << sig << " left " << left.size() << " files, the first "
+                              << (left.empty() ? "" : left.front());
+  }
+}
+
 TEST_F(HostileInput, ProgressLinesAreClearedAndVerifyNamesTheSubject) {
   // Under a pseudo-terminal (script), where the progress line is drawn.
   const std::filesystem::path typescript = dir_ / "typescript";
