@@ -1,6 +1,8 @@
 // skinbank augment: resolution augmentation of a low-quality scan (pipeline/augment.h); --keep writes
 // the scan's own fit next to the output. --manifest runs many jobs one after the other, reports a
 // failed row and goes on, and ends with a summary table.
+#include <nlohmann/json.hpp>
+
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -23,7 +25,26 @@ struct AugmentArgs {
   std::string skins;
   std::filesystem::path output;
   int threads = 0;
+  bool json = false;
 };
+
+nlohmann::json result_json(const pipeline::AugmentJob& job, const pipeline::AugmentResult& r) {
+  std::vector<std::string> outputs;
+  for (const auto& p : r.outputs) outputs.push_back(p.string());
+  return {{"input", job.input.string()},
+          {"skins", job.skins},
+          {"exaggeration", job.exaggeration},
+          {"outputs", outputs},
+          {"provenance", r.provenance},
+          {"scan_triangles", r.scan_triangles},
+          {"triangle_count", r.triangles},
+          {"fit_rms", r.fit_rms},
+          {"refined_vertices", r.refined},
+          {"kept_rbf_vertices", r.kept},
+          {"fit", r.fit_line},
+          {"exaggeration_note", r.exaggeration_note},
+          {"seconds", r.seconds}};
+}
 
 //! Returns the number of failed manifest rows.
 std::size_t run_augment(const AugmentArgs& a) {
@@ -41,6 +62,10 @@ std::size_t run_augment(const AugmentArgs& a) {
     {
       Progress progress("augment " + a.input->filename().string(), 0);
       r = augmenter.run(job, progress);
+    }
+    if (a.json) {
+      say(result_json(job, r).dump(2));
+      return 0;
     }
     for (std::size_t i = 0; i < r.outputs.size(); ++i)
       say("wrote " + r.outputs[i].string() + " (skin " + job.skins[i] + ")");
@@ -81,6 +106,18 @@ std::size_t run_augment(const AugmentArgs& a) {
       ++failed;
       std::cerr << "skinbank augment: " << where << ": " << e.what() << "\n";
     }
+  }
+  if (a.json) {
+    nlohmann::json j = nlohmann::json::array();
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      nlohmann::json row = rows[i].job && errors[i].empty() ? result_json(*rows[i].job, results[i]) : nlohmann::json::object();
+      row["line"] = rows[i].line;
+      row["ok"] = errors[i].empty();
+      if (!errors[i].empty()) row["error"] = errors[i];
+      j.push_back(row);
+    }
+    say(nlohmann::json{{"rows", j}, {"done", rows.size() - failed}, {"failed", failed}}.dump(2));
+    return failed;
   }
   std::ostringstream t;
   t << std::left << std::setw(6) << "line" << std::setw(28) << "input" << std::setw(20) << "skins" << std::setw(8)
@@ -126,6 +163,7 @@ void register_augment(CLI::App& app) {
   add_outside_option(*cmd, a->options.outside);
   cmd->add_option("--chunk", a->options.chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
   add_threads_option(*cmd, a->threads);
+  cmd->add_flag("--json", a->json, "Print the summary as JSON (with --manifest: one entry per row)");
   cmd->callback([cmd, a] {
     check_exaggeration_usage(*cmd, a->manifest.has_value());
     std::size_t failed = 0;

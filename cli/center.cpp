@@ -36,7 +36,8 @@ void register_center(CLI::App& app) {
                            {"subjects", r.subjects},
                            {"vertex_count", r.vertices},
                            {"triangle_count", r.triangles},
-                           {"frame", o->frame.empty() ? "template" : o->frame}}
+                           {"frame", o->frame.empty() ? "template" : o->frame},
+                           {"provenance", r.provenance}}
                 .dump(2));
         return;
       }

@@ -42,6 +42,7 @@ void run_reconstitute(const ReconstituteArgs& a) {
                        {"clusters", r.clusters},
                        {"fallbacks", r.fallbacks},
                        {"seconds", r.seconds},
+                       {"provenance", r.provenance},
                        {"self_intersecting_pairs", exaggeration.checked ? exaggeration.safe.pairs : 0},
                        {"largest_safe_exaggeration",
                         exaggeration.checked ? nlohmann::json(exaggeration.safe.largest_safe) : nlohmann::json()}}

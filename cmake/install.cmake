@@ -63,5 +63,6 @@ if(HELP2MAN)
   add_custom_target(skinbank_man_page ALL DEPENDS ${PROJECT_BINARY_DIR}/skinbank.1)
   install(FILES ${PROJECT_BINARY_DIR}/skinbank.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 endif()
+install(FILES ${PROJECT_SOURCE_DIR}/LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES ${PROJECT_SOURCE_DIR}/share/skinbank-completion.bash
         DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions RENAME skinbank)

@@ -114,12 +114,15 @@ AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
     ro.skin = skin;
     ro.shape = "<" + job.input.filename().string() + ">";  // not a subject id: the fresh fit's frame
     ro.base = shape;
+    ro.base_description = "shape: the base model fitted to " + job.input.filename().string();
+    if (const std::string e = describe_exaggeration(ex, bank); !e.empty()) ro.base_description += ", " + e;
     ro.chunk = o.chunk;
     ro.outside = o.outside;
     if (!ro.output.parent_path().empty()) std::filesystem::create_directories(ro.output.parent_path());
     const ReconstituteSummary s = reconstitute_to_file(ro, progress);
     r.triangles += s.triangles;
     r.outputs.push_back(ro.output);
+    r.provenance.push_back(s.provenance);
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;

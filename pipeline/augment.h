@@ -42,6 +42,7 @@ struct AugmentResult {
   double fit_rms = 0;  //!< relative to the scan diagonal
   std::size_t refined = 0, kept = 0;  //!< base vertices refined; kept at the RBF position
   std::vector<std::filesystem::path> outputs;  //!< one per skin
+  std::vector<std::vector<std::string>> provenance;  //!< per output: what made it (its header comments)
   std::string exaggeration_note;  //!< set when the exaggerated base self-intersects
   std::string fit_line;  //!< how the landmarks were found and the fit judged (describe_fit)
   double seconds = 0;

@@ -31,8 +31,15 @@ CenterResult center(const CenterOptions& o) {
   if (!o.frame.empty()) to_out = framed_base(bank, o.frame).to_scan;
   Mesh mesh{std::vector<Vec3f>(center.size()), hierarchy.base_faces()};
   for (std::size_t i = 0; i < center.size(); ++i) mesh.vertices[i] = Vec3f(to_out.apply(center[i]));
-  stream::write_mesh(o.output, mesh);
-  return {ids, mesh.vertices.size(), mesh.faces.size()};
+  std::string subjects;
+  for (const std::string& id : ids) subjects += (subjects.empty() ? "" : ",") + id;
+  std::vector<std::string> provenance = {std::string("made by skinbank ") + SKINBANK_VERSION + " center",
+                                         "bank " + o.bank.filename().string(),
+                                         "mean base model of " + subjects,
+                                         o.frame.empty() ? "frame: the template's normalized frame"
+                                                         : "frame: the scan frame of " + o.frame};
+  stream::write_mesh(o.output, mesh, provenance);
+  return {ids, mesh.vertices.size(), mesh.faces.size(), std::move(provenance)};
 }
 
 RegionsResult write_regions(const std::filesystem::path& bank_path, const std::filesystem::path& output,

@@ -19,6 +19,7 @@ struct CenterOptions {
 struct CenterResult {
   std::vector<std::string> subjects;  //!< those averaged
   std::uint64_t vertices = 0, triangles = 0;
+  std::vector<std::string> provenance;  //!< what made the file (its header comments)
 };
 //! \throw InvalidInput for an unknown subject or subjects of different levels, StoreError.
 CenterResult center(const CenterOptions& o);

@@ -15,6 +15,24 @@
 
 namespace skinbank::pipeline {
 
+std::string describe_exaggeration(const ExaggerationOptions& o, const store::Bank& bank) {
+  if (o.factor == 0) return {};
+  const std::vector<std::string> ids = o.center.empty() ? bank.list() : o.center;
+  std::ostringstream s;
+  s << std::setprecision(6) << "exaggerated " << o.factor << " against the center face of ";
+  for (std::size_t i = 0; i < ids.size(); ++i) s << (i ? "," : "") << ids[i];
+  if (!o.weights.empty()) {
+    s << "; weights ";
+    bool first = true;
+    for (const auto& [region, w] : o.weights) {
+      s << (first ? "" : ",") << region << "=" << w;
+      first = false;
+    }
+  }
+  if (o.regions) s << "; regions " << o.regions->filename().string();
+  return s.str();
+}
+
 std::map<std::string, double> parse_weights(const std::string& text) {
   std::map<std::string, double> out;
   std::stringstream s(text);

@@ -26,6 +26,11 @@ struct ExaggerationOptions {
   bool check = true;            //!< test the exaggerated base for self-intersections
 };
 
+//! What an exaggeration did, for the provenance of an output: "exaggerated 0.5 against the center face
+//! of a,b,c" plus the weights and regions file when given (the center's subjects resolved: all of the
+//! bank's when none were chosen). Empty when o.factor is 0.
+std::string describe_exaggeration(const ExaggerationOptions& o, const store::Bank& bank);
+
 //! "nose=1.5,chin=0.5" -> map. \throw InvalidInput on a malformed entry or a non-finite number.
 std::map<std::string, double> parse_weights(const std::string& text);
 

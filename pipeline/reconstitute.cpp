@@ -74,6 +74,22 @@ void validate(const ReconstituteOptions& o) {
   if (!std::isfinite(o.exaggeration.factor)) throw InvalidInput("--exaggerate: the factor is not finite");
 }
 
+std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o) {
+  const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+  const store::SubjectInfo skin = bank.info(o.skin);
+  std::vector<std::string> lines = {std::string("made by skinbank ") + SKINBANK_VERSION + " reconstitute",
+                                    "bank " + o.bank.filename().string(),
+                                    "skin " + o.skin + " (scan " + skin.source_file + ")"};
+  if (o.base)
+    lines.push_back(o.base_description.empty() ? "shape: a base model given by the caller" : o.base_description);
+  else
+    lines.push_back("shape " + (o.shape.empty() ? o.skin : o.shape));
+  if (const std::string e = describe_exaggeration(o.exaggeration, bank); !e.empty()) lines.push_back(e);
+  lines.push_back(std::string("outside ") + (o.outside == Outside::Crop ? "crop" : "follow") + ", kernel " +
+                  (o.kernel == CorrectionKernel::Thin_plate ? "thin-plate" : "multiquadric"));
+  return lines;
+}
+
 ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o, Progress& progress) {
   validate(o);
   stream::format_from_extension(o.output);  // a bad output name fails before the work
@@ -81,12 +97,15 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o, Progress&
   if (o.exaggeration.regions) inputs.add(*o.exaggeration.regions, "regions file");
   inputs.check_output(o.output, "-o");
   return with_file_context(o.bank.string(), [&] {
-    return reconstitute(
+    const std::vector<std::string> provenance = reconstitution_provenance(o);
+    ReconstituteSummary r = reconstitute(
         o,
         [&](std::uint64_t vertices, std::uint64_t triangles) {
-          return stream::MeshWriter::open(o.output, vertices, triangles);
+          return stream::MeshWriter::open(o.output, vertices, triangles, provenance);
         },
         progress);
+    r.provenance = provenance;
+    return r;
   });
 }
 

@@ -50,8 +50,16 @@ struct ReconstituteOptions {
   //! bank). It stands for subject `shape`, which then need not be in the bank; when `shape` is empty it
   //! is in the skin's frame.
   std::optional<FramedBase> base;
+  //! How `base` was made (augment: "shape: base model fitted to scan.ply, exaggerated ..."), for the
+  //! output's provenance.
+  std::string base_description;
   std::size_t chunk = 1 << 16;  //!< vertices per pipeline chunk
 };
+
+//! What makes the output of `o`, a line each, for its header comments and the JSON summary: the tool
+//! and its version, the bank, the skin (and its scan), the shape, the exaggeration (its center face's
+//! subjects resolved), outside and kernel. \throw StoreError when the bank or a subject cannot be read.
+std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o);
 
 struct ReconstituteSummary {
   std::uint64_t vertices = 0, unmapped = 0, triangles = 0, triangles_dropped = 0;
@@ -62,6 +70,7 @@ struct ReconstituteSummary {
   std::uint64_t vertices_dropped = 0;  //!< outside vertices left out (crop)
   std::uint64_t clusters = 0, fallbacks = 0;  //!< hole networks solved; of them moved by their mean only
   ExaggerationReport exaggeration;     //!< what the exaggeration did (applied, checked, safe factor)
+  std::vector<std::string> provenance;  //!< what made the output (reconstitution_provenance), when written
   double seconds = 0;
 };
 
@@ -77,7 +86,8 @@ void validate(const ReconstituteOptions& o);
 ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& sink,
                                  Progress& progress = quiet_progress());
 
-//! Streams the reconstituted face to o.output (format from its extension). \throw on bad input.
+//! Streams the reconstituted face to o.output (format from its extension), with its provenance as
+//! header comments (PLY, OBJ). \throw on bad input.
 ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o, Progress& progress = quiet_progress());
 
 //! The reconstituted face in memory (the vertices' vector has room for one more element, the padding

@@ -133,12 +133,23 @@ class WriterBase : public MeshWriter {
   bool finished_ = false;
 };
 
+//! A header comment on one line: control characters (line breaks included) become spaces.
+std::string comment_line(const std::string& text) {
+  std::string out = text;
+  for (char& c : out)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = ' ';
+  return out;
+}
+
 //! Binary little-endian PLY: float x, y, z and `list uchar uint vertex_indices`.
 class PlyWriter final : public WriterBase {
  public:
-  PlyWriter(const std::filesystem::path& path, std::uint64_t vc, std::uint64_t tc)
+  PlyWriter(const std::filesystem::path& path, std::uint64_t vc, std::uint64_t tc,
+            const std::vector<std::string>& comments)
       : WriterBase(path, vc, tc) {
-    sink_.write("ply\nformat binary_little_endian 1.0\ncomment written by skinbank\nelement vertex " +
+    std::string lines;
+    for (const std::string& c : comments) lines += "comment " + comment_line(c) + "\n";
+    sink_.write("ply\nformat binary_little_endian 1.0\ncomment written by skinbank\n" + lines + "element vertex " +
                 std::to_string(vc) + "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
                 std::to_string(tc) + "\nproperty list uchar uint vertex_indices\nend_header\n");
   }
@@ -163,9 +174,12 @@ class PlyWriter final : public WriterBase {
 //! OBJ with shortest round-trip float text (std::to_chars), so values read back bit-exact.
 class ObjWriter final : public WriterBase {
  public:
-  ObjWriter(const std::filesystem::path& path, std::uint64_t vc, std::uint64_t tc)
+  ObjWriter(const std::filesystem::path& path, std::uint64_t vc, std::uint64_t tc,
+            const std::vector<std::string>& comments)
       : WriterBase(path, vc, tc) {
-    sink_.write("# written by skinbank\n");
+    std::string lines = "# written by skinbank\n";
+    for (const std::string& c : comments) lines += "# " + comment_line(c) + "\n";
+    sink_.write(lines);
   }
 
  private:
@@ -232,22 +246,22 @@ class StlWriter final : public WriterBase {
 }  // namespace
 
 std::unique_ptr<MeshWriter> MeshWriter::open(const std::filesystem::path& path, std::uint64_t vertex_count,
-                                             std::uint64_t triangle_count) {
+                                             std::uint64_t triangle_count, const std::vector<std::string>& comments) {
   if (vertex_count > 0x100000000ull)
     throw InvalidInput(path.string() + ": more vertices than 32-bit indices can address");
   switch (format_from_extension(path)) {
     case MeshFormat::Ply:
-      return std::make_unique<PlyWriter>(path, vertex_count, triangle_count);
+      return std::make_unique<PlyWriter>(path, vertex_count, triangle_count, comments);
     case MeshFormat::Obj:
-      return std::make_unique<ObjWriter>(path, vertex_count, triangle_count);
+      return std::make_unique<ObjWriter>(path, vertex_count, triangle_count, comments);
     case MeshFormat::Stl:
       return std::make_unique<StlWriter>(path, vertex_count, triangle_count);
   }
   throw InvalidInput(path.string() + ": unknown mesh format");
 }
 
-void write_mesh(const std::filesystem::path& path, const Mesh& mesh) {
-  auto writer = MeshWriter::open(path, mesh.vertices.size(), mesh.faces.size());
+void write_mesh(const std::filesystem::path& path, const Mesh& mesh, const std::vector<std::string>& comments) {
+  auto writer = MeshWriter::open(path, mesh.vertices.size(), mesh.faces.size(), comments);
   writer->write_vertices(mesh.vertices);
   writer->write_triangles(mesh.faces);
   writer->finish();

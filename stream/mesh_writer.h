@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <memory>
 #include <span>
+#include <string>
+#include <vector>
 
 #include "compute/core/errors.h"
 #include "compute/core/types.h"
@@ -16,10 +18,14 @@ namespace skinbank::stream {
 class MeshWriter {
  public:
   //! Format from the extension. vertex_count and triangle_count must be exactly what will be written
-  //! (PLY puts them in its header; finish() checks them for every format).
+  //! (PLY puts them in its header; finish() checks them for every format). `comments` (e.g. what made
+  //! the file) go into the header, one line each: PLY `comment` lines, OBJ `#` lines; binary STL has
+  //! only its fixed 80-byte header and keeps none. Line breaks and control characters in them are
+  //! written as spaces.
   //! \throw InvalidInput for an unknown extension; FormatError when the file cannot be created.
   static std::unique_ptr<MeshWriter> open(const std::filesystem::path& path, std::uint64_t vertex_count,
-                                          std::uint64_t triangle_count);
+                                          std::uint64_t triangle_count,
+                                          const std::vector<std::string>& comments = {});
   virtual ~MeshWriter() = default;  //!< without finish(): the partial file is removed
 
   //! All vertices are written before any triangle.
@@ -30,6 +36,6 @@ class MeshWriter {
 };
 
 //! Convenience for small meshes: writes the whole mesh (format from the extension).
-void write_mesh(const std::filesystem::path& path, const Mesh& mesh);
+void write_mesh(const std::filesystem::path& path, const Mesh& mesh, const std::vector<std::string>& comments = {});
 
 }  // namespace skinbank::stream

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -157,6 +158,40 @@ TEST_F(Pipeline, TransferPutsASkinOnAnotherShape) {
   for (std::size_t i = 0; i < t.vertices.size(); ++i) diff = std::max(diff, double(norm(t.vertices[i] - f26.vertices[i])));
   EXPECT_GT(diff, 1e-3 * diagonal(f26));
   EXPECT_NEAR(diagonal(t), diagonal(f26), 0.3 * diagonal(f26));
+}
+
+// The PLY header's comment lines, in order.
+std::vector<std::string> ply_comments(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<std::string> out;
+  for (std::string line; std::getline(in, line) && line != "end_header";)
+    if (line.starts_with("comment ")) out.push_back(line.substr(8));
+  return out;
+}
+
+bool has_line(const std::vector<std::string>& lines, const std::string& line) {
+  return std::find(lines.begin(), lines.end(), line) != lines.end();
+}
+
+TEST_F(Pipeline, OutputsRecordWhatMadeThem) {
+  const auto out = dir_->path() / "made.ply";
+  const Outcome r = run("reconstitute " + q(bank_) + " --skin f26 --shape m56 --exaggerate 0.5 --center f26,m56 " +
+                        "--weights nose=1.5 --no-intersection-check --json -o " + q(out));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::vector<std::string> comments = ply_comments(out);
+  EXPECT_TRUE(has_line(comments, "bank bank.h5"));
+  EXPECT_TRUE(has_line(comments, "skin f26 (scan f26.ply)"));
+  EXPECT_TRUE(has_line(comments, "shape m56"));
+  EXPECT_TRUE(has_line(comments, "exaggerated 0.5 against the center face of f26,m56; weights nose=1.5"));
+  // The JSON says the same; the mesh reads back whole.
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["provenance"].get<std::vector<std::string>>(),
+            std::vector<std::string>(comments.begin() + 1, comments.end()));  // after "written by skinbank"
+  EXPECT_EQ(read(out).vertices.size(), read(testing::data_path("facefuns/f26.ply")).vertices.size());
+  // The center face names the subjects it averages; all of them when none are chosen.
+  const auto mean = dir_->path() / "mean.ply";
+  ASSERT_EQ(run("center " + q(bank_) + " -o " + q(mean)).code, 0);
+  EXPECT_TRUE(has_line(ply_comments(mean), "mean base model of f26,igea,m56")) << ply_comments(mean).size();
 }
 
 TEST_F(Pipeline, DuplicateIdIsAnErrorUnlessReplace) {
