@@ -44,6 +44,11 @@ void run_add(const AddArgs& a) {
                         {"fit_max", info.fit_max},
                         {"landmarks", r.automatic_landmarks ? "automatic" : "given"},
                         {"seconds", r.seconds}};
+    if (a.add.unit != pipeline::LengthUnit::Unknown) {
+      j["units"] = pipeline::length_unit_name(a.add.unit);
+      j["fit_rms_length"] = info.fit_rms * r.scan_diagonal;
+      j["fit_max_length"] = info.fit_max * r.scan_diagonal;
+    }
     j.update(r.fit_check);
     say(j.dump(2));
     return;
@@ -51,8 +56,12 @@ void run_add(const AddArgs& a) {
   say("added '" + info.id + "' to " + a.add.bank.string() + ": " + std::to_string(info.vertex_count) + " vertices, " +
       std::to_string(info.triangle_count) + " triangles");
   say("  " + r.fit_summary);
+  const std::string unit = pipeline::length_unit_name(a.add.unit);
+  const std::string lengths = unit.empty() ? std::string()
+                                           : " (" + format_number(info.fit_rms * r.scan_diagonal, 3) + " " + unit +
+                                                 " / " + format_number(info.fit_max * r.scan_diagonal, 3) + " " + unit + ")";
   say("  fit RMS " + format_number(info.fit_rms) + " / max " + format_number(info.fit_max) +
-      " of the scan diagonal; base vertices refined " + std::to_string(r.refined) + " of " +
+      " of the scan diagonal" + lengths + "; base vertices refined " + std::to_string(r.refined) + " of " +
       std::to_string(r.base_vertices));
   say("  mapped " + std::to_string(mapped) + " (" + format_number(100.0 * double(mapped) / n) + "% of all, " +
       format_number(covered ? 100.0 * double(mapped) / double(covered) : 0.0) + "% of the " + std::to_string(covered) +
@@ -73,6 +82,11 @@ void register_add(CLI::App& app) {
   cmd->add_option("scan", o->scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(input_file());
   cmd->add_option("--id", o->id, "Subject id (default: the scan's file stem)");
   cmd->add_flag("--replace", o->replace, "Replace a subject with the same id");
+  cmd->add_option_function<std::string>(
+         "--unit", [o](const std::string& v) { o->unit = pipeline::parse_length_unit(v); },
+         "The scan's length unit, recorded with the subject (mm, cm or m); fit errors are then also given "
+         "in it")
+      ->check(CLI::IsMember({"mm", "cm", "m"}));
   add_template_options(*cmd, o->template_mesh, o->template_landmarks, "Template mesh for a new bank");
   add_fit_options(*cmd, o->fit);
   cmd->add_option("--domain-levels", o->domain_levels, "Loop steps from base model to domain (2)")->check(CLI::Range(0, 4));

@@ -46,6 +46,23 @@ struct AddChunk {
 
 }  // namespace
 
+LengthUnit parse_length_unit(const std::string& text) {
+  if (text == "mm") return LengthUnit::Millimetre;
+  if (text == "cm") return LengthUnit::Centimetre;
+  if (text == "m") return LengthUnit::Metre;
+  throw InvalidInput("--unit must be mm, cm or m, not '" + text + "'");
+}
+
+const char* length_unit_name(LengthUnit u) {
+  switch (u) {
+    case LengthUnit::Millimetre: return "mm";
+    case LengthUnit::Centimetre: return "cm";
+    case LengthUnit::Metre: return "m";
+    case LengthUnit::Unknown: break;
+  }
+  return "";
+}
+
 void validate(const AddOptions& o) {
   FitJobOptions fit = o.fit;
   fit.scan = o.scan;
@@ -172,6 +189,10 @@ AddResult add(AddOptions o, Progress& progress) {
   info.to_scan.translation = {t.translation.x, t.translation.y, t.translation.z};
   nlohmann::json params = fit.parameters;
   params["domain_levels"] = o.domain_levels;
+  if (o.unit != LengthUnit::Unknown) {  // the fit's relative errors can then be told as lengths
+    params["units"] = length_unit_name(o.unit);
+    params["scan_diagonal"] = fit.scan_diagonal;
+  }
   params["candidate_tolerance"] = o.mapping.candidate_tolerance;
   params["alpha"] = o.mapping.alpha;
   params["beta"] = o.mapping.beta;
@@ -310,6 +331,7 @@ AddResult add(AddOptions o, Progress& progress) {
   AddResult result;
   result.info = info;
   result.automatic_landmarks = fit.automatic;
+  result.scan_diagonal = fit.scan_diagonal;
   result.fit_summary = describe_fit(fit);
   result.fit_check = fit_check_json(fit);
   result.refined = fit.fit.projected;

@@ -14,11 +14,21 @@
 
 namespace skinbank::pipeline {
 
+//! The length unit of a scan's coordinates, when its user knows it.
+enum class LengthUnit { Unknown, Millimetre, Centimetre, Metre };
+//! "mm", "cm" or "m". \throw InvalidInput for another name.
+LengthUnit parse_length_unit(const std::string& text);
+//! "mm", "cm", "m"; "" for Unknown.
+const char* length_unit_name(LengthUnit u);
+
 struct AddOptions {
   std::filesystem::path bank;  //!< created when missing (and removed again when the add fails)
   std::filesystem::path scan;
   std::string id;        //!< subject id (empty: the scan's file stem)
   bool replace = false;  //!< replace a subject with the same id
+  //! The scan's unit: recorded with the subject (parameter `units`), and the fit's errors are then also
+  //! given as lengths (fit_rms_length, fit_max_length in AddResult and `info`).
+  LengthUnit unit = LengthUnit::Unknown;
   int domain_levels = 2;  //!< Loop steps from the base model to the domain the scan maps onto
   std::size_t chunk = 1 << 13;  //!< vertices per pipeline chunk
   //! Template for a new bank (an existing bank keeps its own); absent: found by find_template.
@@ -42,6 +52,7 @@ struct AddResult {
   std::uint64_t holes = 0, outside = 0;  //!< unmapped vertices inside the coverage / outside the template
   std::size_t simplified_vertices = 0, simplified_triangles = 0, simplified_mapped = 0;  //!< two-stage only
   double seconds = 0;
+  double scan_diagonal = 0;  //!< of the scan's bounding box, scan units (the fit's errors are relative to it)
 };
 
 //! Checks the options before any work. \throw InvalidInput.

@@ -27,7 +27,7 @@ nlohmann::json subject_json(const store::SubjectInfo& i) {
   } catch (const FormatError& e) {
     params = std::string("(unreadable: ") + e.what() + ")";
   }
-  return {{"id", i.id},
+  nlohmann::json j = {{"id", i.id},
           {"source_file", i.source_file},
           {"source_hash", i.source_hash},
           {"vertex_count", i.vertex_count},
@@ -50,6 +50,15 @@ nlohmann::json subject_json(const store::SubjectInfo& i) {
           {"landmark_residual", number_or_null(i.landmark_residual)},
           {"detection_score", number_or_null(i.detection_score)},
           {"forced", i.forced}};
+  // A subject stored with its unit: the fit's errors also as lengths in that unit.
+  if (params.is_object() && params.contains("units") && params["units"].is_string() &&
+      params.contains("scan_diagonal") && params["scan_diagonal"].is_number()) {
+    const double diagonal = params["scan_diagonal"].get<double>();
+    j["units"] = params["units"];
+    j["fit_rms_length"] = i.fit_rms * diagonal;
+    j["fit_max_length"] = i.fit_max * diagonal;
+  }
+  return j;
 }
 
 std::vector<std::string> list_subjects(const std::filesystem::path& bank) {

@@ -72,6 +72,7 @@ void apply_add_option(pipeline::AddOptions& o, const std::string& name, const py
   else if (name == "up") o.fit.up = value.cast<std::string>();
   else if (name == "front") o.fit.front = value.cast<std::string>();
   else if (name == "force") o.fit.force = value.cast<bool>();
+  else if (name == "unit") o.unit = pipeline::parse_length_unit(value.cast<std::string>());
   else if (name == "projection") o.fit.projection = pipeline::parse_projection(value.cast<std::string>());
   else if (name == "max_projection") o.fit.fit.max_projection = value.cast<double>();
   else if (name == "proxy_triangles") o.fit.proxy_triangles = value.cast<std::uint64_t>();

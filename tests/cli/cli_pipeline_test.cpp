@@ -194,6 +194,27 @@ TEST_F(Pipeline, OutputsRecordWhatMadeThem) {
   EXPECT_TRUE(has_line(ply_comments(mean), "mean base model of f26,igea,m56")) << ply_comments(mean).size();
 }
 
+TEST_F(Pipeline, AUnitGivenIsRecordedAndTheFitErrorsAreAlsoLengths) {
+  const auto copy = dir_->path() / "units.h5";
+  std::filesystem::copy_file(bank_, copy);
+  const Outcome add = run("add " + q(copy) + " " + q(testing::data_path("facefuns/f26.ply")) +
+                          " --id f26mm --unit mm --json");
+  ASSERT_EQ(add.code, 0) << add.out;
+  const auto a = nlohmann::json::parse(add.out);
+  const double d = diagonal(read(testing::data_path("facefuns/f26.ply")));
+  EXPECT_EQ(a["units"], "mm");
+  EXPECT_NEAR(a["fit_rms_length"].get<double>(), a["fit_rms"].get<double>() * d, 1e-3 * d * a["fit_rms"].get<double>());
+  const auto info = nlohmann::json::parse(run("info " + q(copy) + " f26mm --json").out);
+  EXPECT_EQ(info["units"], "mm");
+  EXPECT_NEAR(info["fit_max_length"].get<double>(), a["fit_max_length"].get<double>(), 1e-9);
+  // Without --unit nothing is claimed.
+  const auto plain = nlohmann::json::parse(run("info " + q(copy) + " f26 --json").out);
+  EXPECT_FALSE(plain.contains("units"));
+  EXPECT_FALSE(plain.contains("fit_rms_length"));
+  const Outcome bad = run("add " + q(copy) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id x --unit inch");
+  EXPECT_EQ(bad.code, 2) << bad.out;
+}
+
 TEST_F(Pipeline, DuplicateIdIsAnErrorUnlessReplace) {
   const auto copy = dir_->path() / "dup.h5";
   std::filesystem::copy_file(bank_, copy);
