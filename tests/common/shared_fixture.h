@@ -22,8 +22,10 @@
 #include <utility>
 #include <vector>
 
-#include "tests/common/run_skinbank.h"
 #include "tests/common/test_data.h"
+#ifdef SKINBANK_EXE  // tests of the command
+#include "tests/common/run_skinbank.h"
+#endif
 
 namespace skinbank::testing {
 
@@ -67,6 +69,7 @@ inline bool shared_fixture(const std::string& name, const std::filesystem::path&
   return true;
 }
 
+#ifdef SKINBANK_EXE
 //! Adds each (shared data file, "<id> [more add options]") to `bank` with `skinbank add`; false
 //! (with the command's output as a test failure) at the first that fails.
 inline bool add_scans(const std::filesystem::path& bank, const std::vector<std::pair<std::string, std::string>>& scans) {
@@ -79,5 +82,6 @@ inline bool add_scans(const std::filesystem::path& bank, const std::vector<std::
   }
   return true;
 }
+#endif
 
 }  // namespace skinbank::testing

@@ -17,6 +17,7 @@
 #include "pipeline/template_files.h"
 #include "pipeline/verify.h"
 #include "stream/mesh_reader.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
@@ -54,53 +55,53 @@ double diagonal(const std::vector<Vec3f>& v) {
   return b.diagonal();
 }
 
-// One bank with f26 (one stage) and m56 (two stages), shared by the tests of this file.
+// One bank with f26 (one stage) and m56 (two stages), shared by the tests of this file (made once per
+// ctest run, tests/common/shared_fixture.h).
 class Pipeline : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    pipeline::AddOptions o;
-    o.bank = bank_;
-    o.scan = testing::data_path("facefuns/f26.ply");
-    f26_ = new pipeline::AddResult(pipeline::add(o, progress_));
-    o.scan = testing::data_path("facefuns/m56.ply");
-    o.stages = 2;
-    pipeline::add(o);
+    ASSERT_TRUE(testing::shared_fixture("pipeline-f26-m56-two-stage", dir_->path(), [](const std::filesystem::path& into) {
+      pipeline::AddOptions o;
+      o.bank = into / "bank.h5";
+      o.scan = testing::data_path("facefuns/f26.ply");
+      pipeline::add(o);
+      o.scan = testing::data_path("facefuns/m56.ply");
+      o.stages = 2;
+      pipeline::add(o);
+      return true;
+    }));
   }
-  static void TearDownTestSuite() {
-    delete f26_;
-    delete dir_;
-  }
+  static void TearDownTestSuite() { delete dir_; }
   static testing::TempDir* dir_;
   static std::filesystem::path bank_;
-  static pipeline::AddResult* f26_;
-  static RecordingProgress progress_;
 };
 testing::TempDir* Pipeline::dir_ = nullptr;
 std::filesystem::path Pipeline::bank_;
-pipeline::AddResult* Pipeline::f26_ = nullptr;
-RecordingProgress Pipeline::progress_;
 
-TEST_F(Pipeline, AddReportsWhatItStored) {
-  const store::SubjectInfo& info = f26_->info;
+TEST(PipelineAdd, ReportsWhatItStoredAndItsStages) {
+  testing::TempDir dir;
+  pipeline::AddOptions o;
+  o.bank = dir / "bank.h5";
+  o.scan = testing::data_path("facefuns/f26.ply");
+  RecordingProgress progress;
+  const pipeline::AddResult r = pipeline::add(o, progress);
+  const store::SubjectInfo& info = r.info;
   EXPECT_EQ(info.id, "f26");  // the scan's stem
   EXPECT_EQ(info.vertex_count, 30204u);
   EXPECT_EQ(info.triangle_count, 59697u);
   EXPECT_GT(info.mapped_count, 0.9 * double(info.covered_count));
-  EXPECT_EQ(info.vertex_count - info.mapped_count, f26_->holes + f26_->outside);
-  EXPECT_TRUE(f26_->automatic_landmarks);
-  const auto j = pipeline::subject_json(bank_, "f26");
+  EXPECT_EQ(info.vertex_count - info.mapped_count, r.holes + r.outside);
+  EXPECT_TRUE(r.automatic_landmarks);
+  const auto j = pipeline::subject_json(o.bank, "f26");
   EXPECT_EQ(j["mapped_count"], info.mapped_count);
-  EXPECT_EQ(pipeline::list_subjects(bank_), (std::vector<std::string>{"f26", "m56"}));
-}
-
-TEST_F(Pipeline, AddReportsItsStagesAndEveryVertexMapped) {
+  EXPECT_EQ(pipeline::list_subjects(o.bank), (std::vector<std::string>{"f26"}));
   // Every scan vertex goes through the mapping stage once.
-  EXPECT_EQ(progress_.done_of("mapping vertices"), 30204u);
-  const auto at = std::find(progress_.labels.begin(), progress_.labels.end(), "mapping vertices");
-  ASSERT_NE(at, progress_.labels.end());
-  EXPECT_EQ(progress_.totals[std::size_t(at - progress_.labels.begin())], 30204u);
+  EXPECT_EQ(progress.done_of("mapping vertices"), 30204u);
+  const auto at = std::find(progress.labels.begin(), progress.labels.end(), "mapping vertices");
+  ASSERT_NE(at, progress.labels.end());
+  EXPECT_EQ(progress.totals[std::size_t(at - progress.labels.begin())], 30204u);
 }
 
 TEST_F(Pipeline, ReconstituteRebuildsTheScanInItsVertexOrder) {
