@@ -19,7 +19,7 @@ add_executable(skinbank
   landmarks.cpp
   export.cpp
 )
-target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_print_core skinbank_render skinbank_exr)
+target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_pipeline_export skinbank_print_core)
 
 # `skinbank print` runs this sibling executable (main.cpp hands it the arguments), so that only
 # printing loads OpenVDB: linked into every command, its start-up costs tens of MiB of resident memory.

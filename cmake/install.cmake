@@ -11,7 +11,7 @@ add_library(skinbank_all INTERFACE)
 target_link_libraries(skinbank_all INTERFACE skinbank_pipeline)
 set(skinbank_exported skinbank_core skinbank_stream skinbank_store skinbank_compute skinbank_render
                       skinbank_print_core skinbank_print skinbank_landmarks skinbank_pipeline skinbank_pipeline_print
-                      skinbank_all)
+                      skinbank_exr skinbank_pipeline_export skinbank_all)
 foreach(target IN LISTS skinbank_exported)
   string(REGEX REPLACE "^skinbank_" "" name ${target})
   if(name STREQUAL "all")

@@ -1,4 +1,4 @@
-# The operations users run (fit, add, reconstitute, augment, center, verify, print preparation) as
+# The operations users run (fit, add, reconstitute, augment, center, verify, render, export, print preparation) as
 # library functions over stream/, store/ and compute/; the command line and the Python module are front
 # ends over them.
 add_library(skinbank_pipeline STATIC
@@ -17,6 +17,7 @@ add_library(skinbank_pipeline STATIC
   verify.cpp
   bank_contents.cpp
   displacement.cpp
+  render.cpp
 )
 target_link_libraries(skinbank_pipeline PUBLIC skinbank_compute skinbank_landmarks skinbank_stream skinbank_store
                                                nlohmann_json::nlohmann_json TBB::tbb
@@ -27,3 +28,10 @@ target_compile_definitions(skinbank_pipeline PRIVATE SKINBANK_DEFAULT_DATA="${SK
 # load it.
 add_library(skinbank_pipeline_print STATIC print.cpp)
 target_link_libraries(skinbank_pipeline_print PUBLIC skinbank_pipeline skinbank_print skinbank_print_core)
+
+# Export (base models, displacement maps) writes OpenEXR through skinbank_exr; only what asks for it
+# links OpenEXR (the Python module and skinbank-mpi do not).
+if(TARGET skinbank_exr)
+  add_library(skinbank_pipeline_export STATIC export.cpp)
+  target_link_libraries(skinbank_pipeline_export PUBLIC skinbank_pipeline PRIVATE skinbank_exr nlohmann_json::nlohmann_json)
+endif()

@@ -1,0 +1,248 @@
+// The `export` operations (pipeline/export.h).
+#include "pipeline/export.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "compute/core/errors.h"
+#include "pipeline/displacement.h"
+#include "pipeline/subject_frames.h"
+#include "pipeline/template_files.h"
+#include "store/bank.h"
+#include "stream/exr_image.h"
+#include "stream/landmarks.h"
+#include "stream/mesh_writer.h"
+#include "stream/png_writer.h"
+
+namespace skinbank::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Refuses an output that is an input (the bank).
+void refuse_input(const fs::path& output, const fs::path& bank) {
+  std::error_code ec;
+  if (fs::exists(output, ec) && fs::equivalent(output, bank, ec))
+    throw InvalidInput(output.string() + " is the bank itself; choose another output");
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+// v with `precision` significant digits (iostream's default notation).
+std::string number_text(double v, int precision) {
+  std::ostringstream s;
+  s << std::setprecision(precision) << v;
+  return s.str();
+}
+
+void write_text_file(const fs::path& path, const std::string& text) {
+  const fs::path partial = path.string() + ".partial";
+  {
+    std::ofstream out(partial, std::ios::binary);
+    out << text;
+    if (!out.flush()) throw FormatError(path.string(), "write failed");
+  }
+  fs::rename(partial, path);
+}
+
+}  // namespace
+
+BaseFrame parse_base_frame(const std::string& text) {
+  if (text == "normalized") return BaseFrame::Normalized;
+  if (text == "scan") return BaseFrame::Scan;
+  throw InvalidInput("--frame must be normalized or scan, not '" + text + "'");
+}
+
+MeshFormat parse_mesh_format(const std::string& text) {
+  if (text == "ply") return MeshFormat::Ply;
+  if (text == "obj") return MeshFormat::Obj;
+  throw InvalidInput("--format must be ply or obj, not '" + text + "'");
+}
+
+ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) {
+  const std::string bank_name = o.bank.string();
+  const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+  std::vector<std::string> ids = o.subjects;
+  if (ids.empty()) ids = bank.list();
+  if (ids.empty()) throw InvalidInput(bank_name + ": the bank holds no subjects");
+  for (const std::string& id : ids)
+    if (!bank.contains(id)) throw InvalidInput(bank_name + ": no subject '" + id + "'");
+  const fs::path& dir = o.output;
+  fs::create_directories(dir);
+  const store::TemplateRecord tmpl = bank.read_template();
+
+  // One connectivity for all: subjects whose base models went through other Loop steps do not share it.
+  const std::uint32_t levels = bank.info(ids.front()).base_loop_levels;
+  for (const std::string& id : ids)
+    if (bank.info(id).base_loop_levels != levels)
+      throw InvalidInput("subjects '" + ids.front() + "' and '" + id +
+                         "' have base models of different Loop levels; export them with separate --subjects");
+  const bool normalized = o.frame == BaseFrame::Normalized;
+  const std::string extension = o.format == MeshFormat::Ply ? ".ply" : ".obj";
+  std::vector<Tri> faces;
+  nlohmann::json index = nlohmann::json::array();
+  std::string csv = "id,file,source_file,source_hash,units,fit_rms,fit_max,vertices,scan_vertices,"
+                    "scan_triangles,mapped,landmarks_file\n";
+  progress.set_label("exporting base models", ids.size());
+  for (const std::string& id : ids) {
+    store::SubjectReader reader = bank.open_subject(id);
+    const store::SubjectInfo& info = reader.info();
+    if (faces.empty())
+      faces = reader.base_faces();
+    else if (reader.base_faces() != faces)
+      throw StoreError(bank_name + ": subject '" + id + "' has base faces unlike the others' (damaged bank)");
+    Mesh mesh{reader.base_vertices(), faces};
+    if (normalized) {
+      const SimilarityTransform to_normalized = to_transform(info.to_scan).inverse();
+      for (Vec3f& p : mesh.vertices) p = Vec3f(to_normalized.apply(Vec3d(p)));
+    }
+    const std::string file = id + extension;
+    refuse_input(dir / file, o.bank);
+    stream::write_mesh(dir / file, mesh);
+    // The template's feature points are template vertices, which keep their index through Loop steps.
+    std::vector<stream::NamedPoint> landmarks;
+    nlohmann::json lm = nlohmann::json::object();
+    for (std::size_t k = 0; k < tmpl.landmark_names.size(); ++k) {
+      const Vec3f& p = mesh.vertices.at(tmpl.landmark_vertices[k]);
+      landmarks.push_back({tmpl.landmark_names[k], p});
+      lm[tmpl.landmark_names[k]] = {p.x, p.y, p.z};
+    }
+    const std::string landmarks_file = id + "_landmarks.csv";
+    if (!landmarks.empty()) stream::write_landmarks_csv(dir / landmarks_file, landmarks);
+    std::string units;
+    const auto params = nlohmann::json::parse(info.parameters_json, nullptr, false);
+    if (params.is_object() && params.contains("units") && params["units"].is_string()) units = params["units"];
+    nlohmann::json e;
+    e["id"] = id;
+    e["file"] = file;
+    e["source_file"] = info.source_file;
+    e["source_hash"] = info.source_hash;
+    e["units"] = units.empty() ? nlohmann::json() : nlohmann::json(units);
+    e["fit_rms"] = info.fit_rms;
+    e["fit_max"] = info.fit_max;
+    e["vertices"] = mesh.vertices.size();
+    e["scan_vertices"] = info.vertex_count;
+    e["scan_triangles"] = info.triangle_count;
+    e["mapped"] = info.mapped_count;
+    e["landmarks_file"] = landmarks.empty() ? nlohmann::json() : nlohmann::json(landmarks_file);
+    e["landmarks"] = lm;
+    index.push_back(e);
+    csv += csv_field(id) + "," + csv_field(file) + "," + csv_field(info.source_file) + "," + info.source_hash + "," +
+           csv_field(units) + "," + number_text(info.fit_rms, 9) + "," + number_text(info.fit_max, 9) + "," +
+           std::to_string(mesh.vertices.size()) + "," + std::to_string(info.vertex_count) + "," +
+           std::to_string(info.triangle_count) + "," + std::to_string(info.mapped_count) + "," +
+           (landmarks.empty() ? "" : csv_field(landmarks_file)) + "\n";
+    progress.advance(1);
+  }
+  nlohmann::json doc;
+  doc["bank"] = o.bank.filename().string();
+  doc["frame"] = normalized ? "the template's normalized frame" : "each scan's own frame";
+  doc["connectivity"] = "the template after " + std::to_string(levels) + " Loop steps; the same faces in every file";
+  doc["fit_quality"] = "fit_rms and fit_max: base-to-scan distances relative to the scan's bounding-box diagonal";
+  doc["landmarks"] = "the template's feature points on each base model, in the exported frame";
+  doc["subjects"] = index;
+  write_text_file(dir / "index.json", doc.dump(2) + "\n");
+  write_text_file(dir / "index.csv", csv);
+  return {ids, faces.size()};
+}
+
+DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, Progress& progress) {
+  if (o.subject.empty()) throw InvalidInput("--displacement-map needs --subject ID");
+  if (o.size < 1 || o.size > 32768) throw InvalidInput("--displacement-map: the size must be 1 to 32768 texels");
+  const fs::path& out = o.output;
+  const bool exr = out.extension() == ".exr";
+  if (out.extension() != ".png" && !exr)
+    throw InvalidInput(out.string() + ": a displacement map is written as .png (16-bit) or .exr (float)");
+  refuse_input(out, o.bank);
+  const bool normals = !o.normal_map.empty();
+  if (normals) {
+    if (o.normal_map.extension() != ".png") throw InvalidInput(o.normal_map.string() + ": a normal map is written as .png");
+    refuse_input(o.normal_map, o.bank);
+    if (o.normal_map == out) throw InvalidInput(o.normal_map.string() + ": the normal map needs a name of its own");
+  }
+  const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+  const store::TemplateRecord tmpl = bank.read_template();
+  const fs::path obj = o.template_obj.empty() ? find_template().mesh : o.template_obj;
+  const std::vector<TexCoord> template_uv = bank_template_texcoords(tmpl, obj);
+  progress.set_label("reading the skin");
+  const SkinTexture skin = read_skin_texture(bank, o.subject, template_uv);
+  progress.set_label("baking");
+  const DisplacementMap map = bake_displacement(bank, o.subject, skin, o.size, o.padding, normals);
+  const QuantizedMap q = quantize(map);
+  const store::SubjectInfo info = bank.info(o.subject);
+  nlohmann::json j;
+  j["subject"] = o.subject;
+  j["source_file"] = info.source_file;
+  j["size"] = q.size;
+  if (!exr) {
+    j["offset"] = q.offset;
+    j["scale"] = q.scale;
+  }
+  j["decode"] = exr ? "d = value (float channel Y)" : "d = offset + scale * value (value: the 16-bit sample)";
+  j["d_min"] = q.min;
+  j["d_max"] = q.max;
+  j["units"] = "the subject's scan units";
+  j["surface"] = "the subject's base model after " + std::to_string(info.domain_levels) +
+                 " further Loop steps (the bank's domain); d along its interpolated vertex normal";
+  j["texture_coordinates"] = "the template's vt (" + obj.filename().string() +
+                             "), carried linearly through the Loop steps; v up, image row 0 at v = 1";
+  j["covered_texels"] = map.covered;
+  j["padded_texels"] = map.padded;
+  j["empty_texels_hold"] = "d = 0";
+  j["overlaps"] = "where the scan folds over the base, a texel keeps the largest d";
+  char description[256];
+  if (exr)
+    std::snprintf(description, sizeof description,
+                  "skinbank displacement map of subject %s: d = value of channel Y (scan units)", o.subject.c_str());
+  else
+    std::snprintf(description, sizeof description,
+                  "skinbank displacement map of subject %s: d = %.9g + %.9g * value (scan units)", o.subject.c_str(),
+                  q.offset, q.scale);
+  const std::vector<stream::PngText> texts = {{"Description", description}, {"skinbank", j.dump()}};
+  fs::path sidecar = out;
+  sidecar.replace_extension(".json");
+  refuse_input(sidecar, o.bank);
+  if (exr) {
+    // Full precision; texels without a value hold 0, as in the PNG.
+    std::vector<float> values(map.d);
+    for (float& v : values)
+      if (std::isnan(v)) v = 0;
+    stream::write_exr_float(out, map.size, map.size, values, texts);
+  } else {
+    stream::write_png_gray16(out, q.size, q.size, q.values, texts);
+  }
+  if (normals) {
+    // 8-bit RGB (alpha opaque): each component c in [-1, 1] as (c + 1) / 2.
+    std::vector<std::uint8_t> rgba(map.normals.size() * 4);
+    for (std::size_t k = 0; k < map.normals.size(); ++k) {
+      for (int c = 0; c < 3; ++c)
+        rgba[4 * k + c] = std::uint8_t(std::lround(std::clamp((map.normals[k][c] + 1.f) * 0.5f, 0.f, 1.f) * 255.f));
+      rgba[4 * k + 3] = 255;
+    }
+    stream::write_png(o.normal_map, map.size, map.size, rgba);
+  }
+  write_text_file(sidecar, j.dump(2) + "\n");
+  DisplacementMapResult r;
+  r.size = q.size;
+  r.exr = exr;
+  r.covered = map.covered;
+  r.sidecar = sidecar;
+  r.offset = q.offset;
+  r.scale = q.scale;
+  r.min = q.min;
+  r.max = q.max;
+  return r;
+}
+
+}  // namespace skinbank::pipeline

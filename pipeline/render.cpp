@@ -1,0 +1,657 @@
+// The `render` operation (pipeline/render.h).
+#include "pipeline/render.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <bit>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <sstream>
+
+#include "compute/core/errors.h"
+#include "compute/embree_limits.h"
+#include "compute/embree_scene.h"
+#include "compute/render/bitmap_font.h"
+#include "compute/render/colormap.h"
+#include "pipeline/bank_contents.h"
+#include "pipeline/reconstitute.h"
+#include "store/bank.h"
+#include "stream/landmarks.h"
+#include "stream/mesh_reader.h"
+#include "stream/output_guard.h"
+#include "stream/png_writer.h"
+#include "stream/scan_extent.h"
+
+namespace skinbank::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+using render::Rgba8;
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(s);
+  while (std::getline(in, part, sep)) parts.push_back(part);
+  if (!s.empty() && s.back() == sep) parts.emplace_back();
+  return parts;
+}
+
+// Parses a comma-separated list of exactly `count_min`..`count_max` finite floats.
+std::vector<float> parse_floats(const std::string& s, std::size_t count_min, std::size_t count_max,
+                                const std::string& option) {
+  std::vector<float> values;
+  for (const std::string& part : split(s, ',')) {
+    char* end = nullptr;
+    const float v = std::strtof(part.c_str(), &end);
+    if (part.empty() || end != part.c_str() + part.size() || !std::isfinite(v))
+      throw InvalidInput(option + ": '" + part + "' is not a number");
+    values.push_back(v);
+  }
+  if (values.size() < count_min || values.size() > count_max)
+    throw InvalidInput(option + ": expected " +
+                       (count_min == count_max
+                            ? std::to_string(count_min)
+                            : std::to_string(count_min) + " or " + std::to_string(count_max)) +
+                       " comma-separated numbers, got '" + s + "'");
+  return values;
+}
+
+// A byte count as the command line writes it: 4GiB, 512MiB, 64KiB, or bytes.
+std::string byte_size_text(std::uint64_t bytes) {
+  if (bytes != 0 && bytes % (1ull << 30) == 0) return std::to_string(bytes >> 30) + "GiB";
+  if (bytes != 0 && bytes % (1ull << 20) == 0) return std::to_string(bytes >> 20) + "MiB";
+  if (bytes != 0 && bytes % (1ull << 10) == 0) return std::to_string(bytes >> 10) + "KiB";
+  return std::to_string(bytes);
+}
+
+struct LoadedMesh {
+  std::vector<Vec3f> vertices;
+  std::vector<Tri> faces;
+};
+
+constexpr std::size_t chunk = 1 << 20;
+
+// Reads the vertices of an open reader in chunks into `out` (sized exactly, with room for the one
+// padding element the Embree scene appends, so moving it in never reallocates).
+std::vector<Vec3f> read_all_vertices(stream::MeshReader& reader, Progress* progress) {
+  const std::uint64_t n = reader.info().vertex_count;
+  std::vector<Vec3f> vertices;
+  vertices.reserve(n + 1);
+  vertices.resize(n);
+  std::size_t done = 0;
+  while (done < n) {
+    const std::size_t got = reader.read_vertices(
+        std::span<Vec3f>(vertices).subspan(done, std::min<std::size_t>(chunk, n - done)));
+    if (got == 0) throw FormatError(reader.info().path.string(), "fewer vertices than the header declares");
+    for (std::size_t i = done; i < done + got; ++i)
+      if (!in_embree_range(vertices[i]))
+        throw FormatError(reader.info().path.string(), "vertex " + std::to_string(i) + " has a coordinate beyond 1e18");
+    done += got;
+    if (progress) progress->advance(got);
+  }
+  return vertices;
+}
+
+LoadedMesh load_mesh(const fs::path& path, Progress& progress) {
+  auto reader = stream::MeshReader::open(path);
+  const stream::MeshInfo info = reader->info();
+  progress.set_label("reading " + path.filename().string());
+  LoadedMesh m;
+  m.vertices = read_all_vertices(*reader, &progress);
+  // A closed mesh has about two triangles per vertex; polygons and strips make the record count a
+  // poor guess, so take the larger and let the vector grow if needed.
+  m.faces.reserve(std::max<std::uint64_t>(info.face_records, 2 * info.vertex_count));
+  while (true) {
+    const std::size_t got = reader->read_triangles(m.faces, chunk);
+    if (got == 0) break;
+    progress.advance(got);
+  }
+  return m;
+}
+
+// Memory a whole-mesh render holds, per vertex (positions, normals, referenced flag, the normal sums
+// while they accumulate) and per triangle (indices and Embree's BVH at medium build quality). Checked
+// on igea subdivided 3 times (8.6M vertices, 17.2M triangles): estimate 1.87 GB, peak 1.98 GiB.
+constexpr std::uint64_t render_bytes_per_vertex = 12 + 12 + 1 + 24;
+constexpr std::uint64_t render_bytes_per_triangle = 12 + 72;
+
+// Renders the mesh file behind `reader` from chunks of `chunk_triangles` triangles: the vertices and
+// their normals are held, the triangles are read twice (normals, then the chunks), each chunk's BVH
+// is built, traced for every view and dropped. Sets `chunk_count` to the chunks it took.
+std::vector<render::Image> render_file_in_chunks(stream::MeshReader& reader, std::uint64_t chunk_triangles,
+                                                 const std::function<void(const render::SceneVertices&,
+                                                                          std::vector<render::RenderOptions>&)>& prepare,
+                                                 Progress& progress, std::uint64_t& chunk_count) {
+  const std::string name = reader.info().path.filename().string();
+  progress.set_label("reading " + name);
+  auto mesh = std::make_shared<render::SceneVertices>(read_all_vertices(reader, &progress));
+  std::vector<Tri> faces;
+  while (true) {
+    faces.clear();
+    if (reader.read_triangles(faces, chunk) == 0) break;
+    mesh->add_faces(faces);
+    progress.advance(faces.size());
+  }
+  mesh->finish();
+  std::vector<render::RenderOptions> options;
+  prepare(*mesh, options);
+  const std::uint64_t total = mesh->face_count();
+  const std::uint64_t chunks = (total + chunk_triangles - 1) / chunk_triangles;
+  std::uint64_t done = 0;
+  const render::ChunkSource source = [&](const render::ChunkVisitor& visit) {
+    reader.rewind_triangles();
+    for (std::uint64_t k = 0; k < chunks; ++k) {
+      progress.set_label("rendering " + name + " chunk " + std::to_string(k + 1) + "/" + std::to_string(chunks));
+      std::vector<Tri> part;
+      part.reserve(std::min<std::uint64_t>(chunk_triangles, total - done));
+      while (part.size() < chunk_triangles) {
+        if (reader.read_triangles(part, std::min<std::uint64_t>(chunk, chunk_triangles - part.size())) == 0) break;
+      }
+      if (part.empty()) break;
+      done += part.size();
+      const render::RenderScene scene(mesh, std::move(part));
+      visit(scene);
+      progress.advance(scene.face_count());
+    }
+    if (done != total)
+      throw FormatError(reader.info().path.string(), "the triangles changed between two reads of the file");
+  };
+  auto images = render::render_chunked(*mesh, source, options);
+  chunk_count = chunks;
+  return images;
+}
+
+// Per-vertex scalars from a file of raw little-endian float32 values, one per vertex.
+std::vector<float> read_heat_values(const fs::path& path, std::uint64_t vertex_count) {
+  std::error_code ec;
+  const std::uint64_t size = fs::file_size(path, ec);
+  if (ec) throw FormatError(path.string(), "cannot open file");
+  if (size != vertex_count * 4)
+    throw FormatError(path.string(), "holds " + std::to_string(size) + " bytes; expected " +
+                                         std::to_string(vertex_count) + " float32 values (" +
+                                         std::to_string(vertex_count * 4) + " bytes), one per vertex");
+  std::vector<float> values(vertex_count);
+  std::ifstream in(path, std::ios::binary);
+  if (!in.read(reinterpret_cast<char*>(values.data()), std::streamsize(size)))
+    throw FormatError(path.string(), "read failed");
+  // The file is little-endian IEEE float32, read as is.
+  static_assert(sizeof(float) == 4 && std::endian::native == std::endian::little);
+  return values;
+}
+
+// Per-vertex distance from a mesh to the closest point of another surface (e.g. a base model or a
+// reconstitution against its scan): an Embree BVH over that surface, the mesh's vertices streamed.
+std::vector<float> surface_distances(const fs::path& mesh, const fs::path& surface) {
+  const Mesh target = stream::read_mesh(surface);
+  if (target.faces.empty()) throw InvalidInput("--heat-distance: " + surface.string() + " has no triangles");
+  const TriangleScene scene(target.vertices, target.faces);
+  auto reader = stream::MeshReader::open(mesh);
+  const std::uint64_t n = reader->info().vertex_count;
+  std::vector<float> distances(n);
+  std::uint64_t done = 0;
+  std::vector<Vec3f> buf(std::min<std::uint64_t>(chunk, std::max<std::uint64_t>(n, 1)));
+  while (done < n) {
+    const std::size_t k = reader->read_vertices(buf);
+    if (k == 0) throw FormatError(mesh.string(), "fewer vertices than the header declares");
+    tbb::parallel_for(std::size_t(0), k, [&](std::size_t i) {
+      distances[done + i] = scene.closest_point(buf[i], INFINITY).distance;
+    });
+    done += k;
+  }
+  return distances;
+}
+
+// Per-vertex distance |v_i - w_i| between a mesh and another with the same vertex order (e.g. two
+// faces of one template connectivity), both streamed in chunks.
+std::vector<float> vertex_distances(const fs::path& mesh, const fs::path& other) {
+  auto a = stream::MeshReader::open(mesh);
+  auto b = stream::MeshReader::open(other);
+  const std::uint64_t n = a->info().vertex_count;
+  if (b->info().vertex_count != n)
+    throw InvalidInput("--heat-diff: " + mesh.string() + " has " + std::to_string(n) + " vertices but " +
+                       other.string() + " has " + std::to_string(b->info().vertex_count) +
+                       " (per-vertex differences need the same vertex order)");
+  std::vector<float> distances(n);
+  std::vector<Vec3f> va(std::min<std::uint64_t>(chunk, n)), vb(va.size());
+  std::uint64_t done = 0;
+  while (done < n) {
+    const std::size_t want = std::min<std::uint64_t>(chunk, n - done);
+    std::size_t got_a = 0, got_b = 0;
+    while (got_a < want) {
+      const std::size_t k = a->read_vertices(std::span<Vec3f>(va).subspan(got_a, want - got_a));
+      if (k == 0) throw FormatError(mesh.string(), "fewer vertices than the header declares");
+      got_a += k;
+    }
+    while (got_b < want) {
+      const std::size_t k = b->read_vertices(std::span<Vec3f>(vb).subspan(got_b, want - got_b));
+      if (k == 0) throw FormatError(other.string(), "fewer vertices than the header declares");
+      got_b += k;
+    }
+    for (std::size_t i = 0; i < want; ++i) distances[done + i] = norm(va[i] - vb[i]);
+    done += want;
+  }
+  return distances;
+}
+
+// ---- Bank input -------------------------------------------------------------------------------
+
+// A bank by its name (.h5) or by the HDF5 signature at the start of the file (a bank with a user
+// block, where the signature sits at 512, 1024, ..., is only recognised by its name).
+bool is_bank_file(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext == ".h5" || ext == ".hdf5") return true;
+  static constexpr char signature[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
+  char head[8] = {};
+  std::ifstream in(path, std::ios::binary);
+  return in.read(head, sizeof head) && std::equal(head, head + 8, signature);
+}
+
+// Per-vertex heat values of a subject, from its skin: the offset d (or |d|) with NaN
+// for unmapped vertices (the renderer draws NaN in the plain surface colour), or 1 = mapped /
+// 0 = unmapped.
+std::vector<float> subject_heat(const fs::path& bank, const std::string& id, SubjectPicture what, bool absolute) {
+  const std::vector<SkinTuple> skin = read_skin(bank, id);
+  std::vector<float> values(skin.size());
+  for (std::size_t i = 0; i < skin.size(); ++i) {
+    const SkinTuple& t = skin[i];
+    if (what == SubjectPicture::Mapping)
+      values[i] = t.mapped() ? 1.f : 0.f;
+    else
+      values[i] = !t.mapped() ? NAN : absolute ? std::abs(t.d) : t.d;
+  }
+  return values;
+}
+
+// The subject's base model (vertices in the scan frame, faces after base_loop_levels Loop steps).
+LoadedMesh subject_base(const fs::path& bank, const std::string& id) {
+  Mesh m = pipeline::read_base(bank, id);
+  m.vertices.reserve(m.vertices.size() + 1);  // room for the Embree padding element
+  return {std::move(m.vertices), std::move(m.faces)};
+}
+
+// The scan as the bank holds it: every mapped vertex reconstituted from its skin tuple on the
+// subject's own domain (the exact round trip of method.md step 6), every unmapped vertex at its stored
+// original position, and all stored triangles (also those touching unmapped vertices, which
+// `reconstitute` leaves out, so the picture shows the whole scan).
+LoadedMesh subject_scan(const fs::path& bank, const std::string& id, Progress& progress) {
+  progress.set_label("reconstituting " + id);
+  ReconstituteOptions o;
+  o.bank = bank;
+  o.skin = id;
+  o.unmapped = Unmapped::AsStored;
+  Mesh m;
+  reconstitute_to_mesh(o, m, progress);
+  for (std::size_t i = 0; i < m.vertices.size(); ++i)
+    if (!in_embree_range(m.vertices[i]))
+      throw StoreError(bank.string() + ": subject '" + id + "': vertex " + std::to_string(i) +
+                       " reconstitutes beyond 1e18 (damaged skin; run verify)");
+  return {std::move(m.vertices), std::move(m.faces)};
+}
+
+// The two mapping colours: the ends of the viridis map, as the heat map draws 0 and 1.
+Rgba8 mapping_colour(bool mapped) { return render::to_srgb8(render::viridis(mapped ? 1.f : 0.f)); }
+
+// A two-entry legend in the lower left corner: a swatch per class with its vertex count.
+void draw_mapping_legend(render::Image& image, const store::SubjectInfo& info, Rgba8 background) {
+  const int scale = render::auto_text_scale(std::min(image.width, image.height));
+  const float luminance = 0.2126f * background.r + 0.7152f * background.g + 0.0722f * background.b;
+  render::TextStyle style{{20, 20, 20, 255}, {255, 255, 255, 255}, scale};
+  if (background.a > 127 && luminance < 110.f) style = {{235, 235, 235, 255}, {20, 20, 20, 255}, scale};
+  const std::uint64_t total = std::max<std::uint64_t>(info.vertex_count, 1);
+  const std::uint64_t unmapped = info.vertex_count - info.mapped_count;
+  char mapped_text[96], unmapped_text[96];
+  std::snprintf(mapped_text, sizeof mapped_text, "mapped %llu (%.1f%%)",
+                static_cast<unsigned long long>(info.mapped_count), 100.0 * double(info.mapped_count) / double(total));
+  std::snprintf(unmapped_text, sizeof unmapped_text, "unmapped %llu (%.1f%%)",
+                static_cast<unsigned long long>(unmapped), 100.0 * double(unmapped) / double(total));
+  const int th = render::text_height(scale), swatch = th + 2 * scale, gap = 4 * scale;
+  const int x = gap;
+  int y = int(image.height) - gap - 2 * swatch - gap;
+  for (const auto& [mapped, text] : {std::pair{true, mapped_text}, std::pair{false, unmapped_text}}) {
+    image.fill_rect(x - 1, y - 1, swatch + 2, swatch + 2, style.colour);  // thin frame
+    image.fill_rect(x, y, swatch, swatch, mapping_colour(mapped));
+    render::draw_text(image, x + swatch + gap, y + (swatch - th) / 2, text, style);
+    y += swatch + gap;
+  }
+}
+
+}  // namespace
+
+SubjectPicture parse_subject_picture(const std::string& text) {
+  if (text == "base") return SubjectPicture::Base;
+  if (text == "scan") return SubjectPicture::Scan;
+  if (text == "skin-offset") return SubjectPicture::SkinOffset;
+  if (text == "mapping") return SubjectPicture::Mapping;
+  throw InvalidInput("--what: '" + text + "' is not base, scan, skin-offset or mapping");
+}
+
+Zoom parse_zoom(const std::string& text) {
+  const auto parts = split(text, ',');
+  Zoom zoom;
+  const std::string first = parts.empty() ? std::string() : parts.front();
+  char* end = nullptr;
+  std::strtof(first.c_str(), &end);
+  if (!first.empty() && end != first.c_str() + first.size()) {
+    zoom.landmark = first;
+    if (parts.size() > 1) zoom.radius = parse_floats(text.substr(first.size() + 1), 1, 1, "--zoom")[0];
+    return zoom;
+  }
+  const auto v = parse_floats(text, 3, 4, "--zoom");
+  zoom.center = {v[0], v[1], v[2]};
+  if (v.size() == 4) zoom.radius = v[3];
+  return zoom;
+}
+
+std::pair<std::uint32_t, std::uint32_t> parse_picture_size(const std::string& s, const std::string& option) {
+  const auto x = s.find('x');
+  auto number = [&](const std::string& part) {
+    char* end = nullptr;
+    const long v = std::strtol(part.c_str(), &end, 10);
+    if (part.empty() || end != part.c_str() + part.size() || v <= 0 || v > 32768)
+      throw InvalidInput(option + ": '" + s + "' is not WxH with sides 1..32768");
+    return std::uint32_t(v);
+  };
+  if (x == std::string::npos) return {number(s), number(s)};
+  return {number(s.substr(0, x)), number(s.substr(x + 1))};
+}
+
+Rgba8 parse_background(const std::string& s) {
+  if (s == "transparent" || s == "none") return {0, 0, 0, 0};
+  if (s == "white") return {255, 255, 255, 255};
+  if (s == "black") return {0, 0, 0, 255};
+  if (s == "grey" || s == "gray") return {128, 128, 128, 255};
+  auto hex = [&](std::size_t at) { return std::uint8_t(std::stoul(s.substr(at, 2), nullptr, 16)); };
+  const bool digits = s.size() > 1 && std::all_of(s.begin() + 1, s.end(), [](char c) {
+                        return std::isxdigit(static_cast<unsigned char>(c));
+                      });
+  if (!s.empty() && s[0] == '#' && digits && s.size() == 7) return {hex(1), hex(3), hex(5), 255};
+  if (!s.empty() && s[0] == '#' && digits && s.size() == 9) return {hex(1), hex(3), hex(5), hex(7)};
+  throw InvalidInput("--background: '" + s + "' is not transparent, white, black, grey, #rrggbb or #rrggbbaa");
+}
+
+std::vector<render::View> parse_views(const std::string& s) {
+  const auto parts = split(s, ',');
+  bool numeric = parts.size() == 3;
+  for (const auto& p : parts) {
+    char* end = nullptr;
+    std::strtof(p.c_str(), &end);
+    numeric = numeric && !p.empty() && end == p.c_str() + p.size();
+  }
+  if (numeric) {
+    const auto d = parse_floats(s, 3, 3, "--view");
+    return {render::view_along({d[0], d[1], d[2]})};
+  }
+  std::vector<render::View> views;
+  for (const auto& p : parts) views.push_back(render::named_view(p));
+  if (views.empty()) throw InvalidInput("--view: no view given");
+  return views;
+}
+
+std::pair<float, float> parse_range(const std::string& text) {
+  const auto r = parse_floats(text, 2, 2, "--range");
+  if (r[0] > r[1]) throw InvalidInput("--range: min > max");
+  return {r[0], r[1]};
+}
+
+void validate(const RenderPictureOptions& o) {
+  stream::check_png_path(o.output);
+  stream::InputFiles inputs;
+  for (const fs::path& mesh : o.inputs) inputs.add(mesh, "input");
+  for (const fs::path* file : {&o.landmarks, &o.heat_file})
+    if (!file->empty()) inputs.add(*file, "input");
+  inputs.check_output(o.output, "-o");
+  if (o.inputs.empty()) throw InvalidInput("render: no input given");
+  if (o.views.empty()) throw InvalidInput("--view: no view given");
+  if (o.heat != HeatSource::None && o.heat_file.empty()) throw InvalidInput("render: the heat map needs its file");
+  if (o.picture.heat.min && o.picture.heat.max && *o.picture.heat.min > *o.picture.heat.max)
+    throw InvalidInput("--range: min > max");
+}
+
+RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& progress) {
+  validate(o);
+  const auto started = std::chrono::steady_clock::now();
+  render::RenderOptions base = o.picture;
+  base.view = {};
+  base.heat.values = {};
+  base.landmarks.clear();
+  base.focus.reset();
+  // Landmarks as positions (CSV name,x,y,z or .pp), or as vertex indices (CSV name,vertex: the
+  // template's feature points), which are looked up in each mesh.
+  const std::string landmarks_file = o.landmarks.string();
+  std::vector<stream::NamedVertex> vertex_landmarks;
+  if (!o.landmarks.empty()) {
+    try {
+      for (const auto& p : stream::read_landmarks(o.landmarks)) base.landmarks.push_back({p.name, p.position});
+    } catch (const FormatError& as_points) {
+      // Not name,x,y,z: maybe name,vertex. If that fails too, the first error is the one to report.
+      try {
+        vertex_landmarks = stream::read_template_landmarks(o.landmarks);
+      } catch (const FormatError&) {
+        throw as_points;
+      }
+    }
+  }
+  const std::vector<render::View>& views = o.views;
+  const bool ranged = o.picture.heat.min || o.picture.heat.max;
+
+  // What is drawn: the mesh files, or subjects of one bank.
+  std::vector<std::string> sources;
+  for (const fs::path& p : o.inputs) sources.push_back(p.string());
+  std::optional<store::Bank> bank;
+  const SubjectPicture what = o.what;
+  const bool bank_input = std::any_of(o.inputs.begin(), o.inputs.end(), [](const fs::path& p) { return is_bank_file(p); });
+  const std::string bank_path = o.inputs.front().string();
+  if (bank_input) {
+    if (o.inputs.size() != 1) throw InvalidInput("render: give one bank, or mesh files, not both or several banks");
+    if (o.heat != HeatSource::None)
+      throw InvalidInput("--heat, --heat-diff and --heat-distance apply to mesh files; for a bank use --what skin-offset");
+    if (what == SubjectPicture::Mapping && ranged)
+      throw InvalidInput("--range does not apply to --what mapping (two classes)");
+    bank = store::Bank::open(bank_path, store::OpenMode::ReadOnly);
+    sources = o.subjects;
+    std::erase(sources, std::string());
+    if (sources.empty()) {
+      std::string held;
+      for (const auto& id : bank->list()) held += (held.empty() ? "" : ", ") + id;
+      throw InvalidInput("render: a bank needs --subject ID (" + bank_path + " holds: " +
+                         (held.empty() ? "no subjects" : held) + ")");
+    }
+    for (const auto& id : sources)
+      if (!bank->contains(id)) throw InvalidInput("--subject: no subject '" + id + "' in " + bank_path);
+  } else if (!o.subjects.empty() || what != SubjectPicture::Scan || o.absolute) {
+    throw InvalidInput("--subject, --what and --abs need a bank input (.h5)");
+  }
+
+  const std::size_t cells = sources.size() * views.size();
+  std::vector<std::string> labels;
+  if (!o.labels.empty()) {
+    labels = o.labels;
+    if (labels.size() != cells)
+      throw InvalidInput("--labels: " + std::to_string(labels.size()) + " labels for " + std::to_string(cells) +
+                         " pictures (" + std::to_string(sources.size()) + " meshes x " +
+                         std::to_string(views.size()) + " views)");
+  }
+  render::SheetOptions sheet;
+  sheet.background = base.background;
+  if (o.grid_columns != 0 || o.grid_rows != 0) {
+    sheet.columns = o.grid_columns;
+    sheet.rows = o.grid_rows;
+    if (std::uint64_t(sheet.columns) * sheet.rows < cells)
+      throw InvalidInput("--grid " + std::to_string(sheet.columns) + "x" + std::to_string(sheet.rows) +
+                         " has fewer cells than the " + std::to_string(cells) + " pictures");
+  } else if (views.size() > 1) {
+    sheet.columns = std::uint32_t(views.size());  // one row per mesh, one column per view
+  } else if (cells <= 4) {
+    sheet.columns = std::uint32_t(cells);  // a few meshes side by side
+  }
+
+  // Heat values first (they need only vertices), so several meshes can share one colour range.
+  std::vector<std::vector<float>> heat(sources.size());
+  if (bank && what != SubjectPicture::Base && what != SubjectPicture::Scan) {
+    for (std::size_t m = 0; m < sources.size(); ++m) heat[m] = subject_heat(bank_path, sources[m], what, o.absolute);
+    if (what == SubjectPicture::Mapping) {
+      base.heat.min = 0.f;
+      base.heat.max = 1.f;
+      base.heat.colour_bar = false;  // a two-colour legend instead (draw_mapping_legend)
+    } else if (!base.heat.min || !base.heat.max) {
+      // Signed offsets: symmetric about 0, so the middle of the colour map is the base surface. The
+      // extent is the 99th percentile of |d|, not the maximum: a few large offsets at folds and
+      // borders would otherwise squeeze the detail into one colour (larger values are clamped).
+      std::vector<float> magnitudes;
+      for (const auto& values : heat)
+        for (float v : values)
+          if (std::isfinite(v)) magnitudes.push_back(std::abs(v));
+      float extent = 0;
+      if (!magnitudes.empty()) {
+        const auto at = magnitudes.begin() + std::ptrdiff_t(0.99 * double(magnitudes.size() - 1));
+        std::nth_element(magnitudes.begin(), at, magnitudes.end());
+        extent = *at;
+      }
+      if (!base.heat.min) base.heat.min = o.absolute ? 0.f : -extent;
+      if (!base.heat.max) base.heat.max = extent;
+    }
+    // The bank records no unit names: offsets are in the subject's scan units.
+    if (base.heat.label.empty() && what == SubjectPicture::SkinOffset)
+      base.heat.label = o.absolute ? "|d|, scan units" : "d, scan units";
+  } else if (o.heat != HeatSource::None) {
+    for (std::size_t m = 0; m < sources.size(); ++m) {
+      if (o.heat == HeatSource::SurfaceDistance) {
+        heat[m] = surface_distances(o.inputs[m], o.heat_file);
+      } else if (o.heat == HeatSource::VertexDistance) {
+        heat[m] = vertex_distances(o.inputs[m], o.heat_file);
+      } else {
+        const auto reader = stream::MeshReader::open(o.inputs[m]);
+        heat[m] = read_heat_values(o.heat_file, reader->info().vertex_count);
+      }
+    }
+    if (!base.heat.min || !base.heat.max) {
+      float lo = INFINITY, hi = -INFINITY;
+      for (const auto& values : heat)
+        for (float v : values)
+          if (std::isfinite(v)) {
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+          }
+      if (!base.heat.min && std::isfinite(lo)) base.heat.min = lo;
+      if (!base.heat.max && std::isfinite(hi)) base.heat.max = hi;
+    }
+    if (base.heat.label.empty() && o.heat == HeatSource::VertexDistance) base.heat.label = "distance";
+    if (base.heat.label.empty() && o.heat == HeatSource::SurfaceDistance) base.heat.label = "distance to surface";
+  }
+
+  RenderPictureResult result;
+  std::vector<render::Image> images;
+  progress.set_label("reading");
+  for (std::size_t m = 0; m < sources.size(); ++m) {
+    const fs::path path = sources[m];
+    std::optional<store::SubjectInfo> subject;
+    // One RenderOptions per view, with this mesh's heat values, landmarks and close-up.
+    auto prepare = [&](std::span<const Vec3f> vertices, const Box3f& bounds) {
+      render::RenderOptions picture = base;
+      picture.heat.values = heat[m];
+      for (const render::Landmark& l : picture.landmarks)
+        stream::check_landmark_near(landmarks_file, l.name, l.position, bounds);
+      for (const auto& l : vertex_landmarks) {
+        if (l.vertex >= vertices.size())
+          throw InvalidInput("--landmarks: " + l.name + " is vertex " + std::to_string(l.vertex) + " but " +
+                             path.string() + " has " + std::to_string(vertices.size()) + " vertices");
+        picture.landmarks.push_back({l.name, vertices[l.vertex]});
+      }
+      if (o.zoom && !o.zoom->landmark.empty()) {
+        const auto it = std::find_if(picture.landmarks.begin(), picture.landmarks.end(),
+                                     [&](const render::Landmark& l) { return l.name == o.zoom->landmark; });
+        if (it == picture.landmarks.end())
+          throw InvalidInput("--zoom: no landmark named '" + o.zoom->landmark + "' in --landmarks");
+        picture.focus = render::Focus{it->position, o.zoom->radius.value_or(0.1f * bounds.diagonal())};
+      } else if (o.zoom) {
+        picture.focus = render::Focus{o.zoom->center, o.zoom->radius.value_or(0.1f * bounds.diagonal())};
+      }
+      std::vector<render::RenderOptions> per_view;
+      for (const auto& view : views) {
+        picture.view = view;
+        per_view.push_back(picture);
+      }
+      return per_view;
+    };
+    // A mesh file whose whole-mesh render would exceed the budget is rendered from chunks that fit.
+    std::uint64_t chunk_triangles = o.chunk_triangles;
+    std::unique_ptr<stream::MeshReader> reader;
+    if (!bank) {
+      reader = stream::MeshReader::open(path);
+      const stream::MeshInfo& info = reader->info();
+      const std::uint64_t triangles = std::max<std::uint64_t>(info.face_records, 1);
+      const std::uint64_t vertex_bytes = info.vertex_count * render_bytes_per_vertex;
+      std::uint64_t picture_bytes = 0;
+      for (std::size_t v = 0; v < views.size(); ++v) picture_bytes += render::chunked_render_bytes(base);
+      if (chunk_triangles == 0 && vertex_bytes + triangles * render_bytes_per_triangle > o.max_memory) {
+        constexpr std::uint64_t smallest_chunk = 4096;
+        const std::uint64_t need = vertex_bytes + picture_bytes + smallest_chunk * render_bytes_per_triangle;
+        if (need > o.max_memory)
+          throw InvalidInput("--max-memory " + byte_size_text(o.max_memory) + " is too small for " + path.string() +
+                             ": its " + std::to_string(info.vertex_count) +
+                             " vertices, the picture buffers and a chunk of " + std::to_string(smallest_chunk) +
+                             " triangles need " + std::to_string((need >> 20) + 1) + " MiB");
+        chunk_triangles = (o.max_memory - vertex_bytes - picture_bytes) / render_bytes_per_triangle;
+      }
+    }
+    std::vector<render::Image> pictures;
+    if (reader && chunk_triangles > 0) {
+      std::uint64_t chunks = 0;
+      pictures = render_file_in_chunks(
+          *reader, chunk_triangles,
+          [&](const render::SceneVertices& mesh, std::vector<render::RenderOptions>& options) {
+            options = prepare(mesh.positions(), mesh.bounds());
+          },
+          progress, chunks);
+      result.chunked.push_back({path.filename().string(), chunks, chunk_triangles});
+    } else {
+      LoadedMesh loaded;
+      if (bank) {
+        subject = bank->info(sources[m]);
+        loaded = what == SubjectPicture::Base ? subject_base(bank_path, sources[m])
+                                              : subject_scan(bank_path, sources[m], progress);
+      } else {
+        reader.reset();
+        loaded = load_mesh(path, progress);
+      }
+      const render::RenderScene scene(std::move(loaded.vertices), std::move(loaded.faces));
+      for (const render::RenderOptions& picture : prepare(scene.vertices(), scene.bounds())) {
+        progress.set_label("rendering " + path.filename().string() + " (" + picture.view.name + ")");
+        pictures.push_back(render::render(scene, picture));
+      }
+    }
+    for (std::size_t v = 0; v < views.size(); ++v) {
+      images.push_back(std::move(pictures[v]));
+      if (bank && what == SubjectPicture::Mapping) draw_mapping_legend(images.back(), *subject, base.background);
+      if (o.labels.empty()) {
+        const std::string name = bank ? sources[m] : path.stem().string();
+        std::string label = sources.size() > 1 ? name : "";
+        if (views.size() > 1) label += (label.empty() ? "" : " ") + views[v].name;
+        labels.push_back(label);
+      }
+    }
+  }
+  render::Image out;
+  if (images.size() == 1 && o.labels.empty()) {
+    out = std::move(images.front());
+  } else {
+    sheet.labels = labels;
+    out = render::compose_sheet(images, sheet);
+  }
+  stream::write_png(o.output, out.width, out.height, out.rgba);
+  result.width = out.width;
+  result.height = out.height;
+  result.pictures = images.size();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return result;
+}
+
+}  // namespace skinbank::pipeline
