@@ -1,5 +1,5 @@
 // The operations as library functions (pipeline/), on a real scan: add, reconstitute in its modes,
-// verify, center, augment, the progress they report and the errors they give before any work.
+// verify, center, augment, render, export, the progress they report and the errors they give before any work.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,10 +13,13 @@
 #include "pipeline/augment.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/center.h"
+#include "pipeline/export.h"
 #include "pipeline/reconstitute.h"
+#include "pipeline/render.h"
 #include "pipeline/template_files.h"
 #include "pipeline/verify.h"
 #include "stream/mesh_reader.h"
+#include "stream/png_writer.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
@@ -225,6 +228,126 @@ TEST_F(Pipeline, AnUnknownSkinFailsBeforeTheFit) {
   job.skins = {"nobody"};
   job.output = (dir_->path() / "x.ply").string();
   EXPECT_THROW(augmenter.run(job), StoreError);
+}
+
+// The width and height a PNG file's header (IHDR) declares.
+std::pair<std::uint32_t, std::uint32_t> png_size(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char head[24] = {};
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  auto be32 = [&](int at) {
+    return std::uint32_t(head[at]) << 24 | std::uint32_t(head[at + 1]) << 16 | std::uint32_t(head[at + 2]) << 8 |
+           std::uint32_t(head[at + 3]);
+  };
+  return {be32(16), be32(20)};
+}
+
+TEST_F(Pipeline, ExportBasesWritesEveryBaseModelWithTheSameFaces) {
+  pipeline::ExportBasesOptions o;
+  o.bank = bank_;
+  o.output = dir_->path() / "bases";
+  o.frame = pipeline::BaseFrame::Scan;
+  const pipeline::ExportBasesResult r = pipeline::export_bases(o);
+  ASSERT_EQ(r.subjects, (std::vector<std::string>{"f26", "m56"}));
+  const Mesh f26 = stream::read_mesh(o.output / "f26.ply"), m56 = stream::read_mesh(o.output / "m56.ply");
+  EXPECT_EQ(f26.faces.size(), r.triangles);
+  EXPECT_EQ(f26.faces, m56.faces);
+  // The scan frame: the stored base model, vertex for vertex.
+  EXPECT_EQ(f26.vertices, pipeline::read_base(bank_, "f26").vertices);
+  std::ifstream csv(o.output / "index.csv");
+  std::size_t lines = 0;
+  for (std::string line; std::getline(csv, line);) ++lines;
+  EXPECT_EQ(lines, 3u);  // the header and one line per subject
+  EXPECT_TRUE(std::filesystem::exists(o.output / "index.json"));
+  o.subjects = {"f26", "nobody"};
+  EXPECT_THROW(pipeline::export_bases(o), InvalidInput);
+}
+
+TEST_F(Pipeline, DisplacementMapOfAOneStageSubjectCoversTexels) {
+  pipeline::DisplacementMapOptions o;
+  o.bank = bank_;
+  o.output = dir_->path() / "f26_map.png";
+  o.subject = "f26";
+  o.size = 64;
+  const pipeline::DisplacementMapResult r = pipeline::export_displacement_map(o);
+  EXPECT_EQ(r.size, 64u);
+  EXPECT_FALSE(r.exr);
+  EXPECT_GT(r.covered, 64u * 64u / 10);
+  EXPECT_LT(r.min, 0);
+  EXPECT_GT(r.max, 0);
+  EXPECT_EQ(r.sidecar, dir_->path() / "f26_map.json");
+  const stream::Gray16Image png = stream::read_png_gray16(o.output);
+  EXPECT_EQ(png.width, 64u);
+  o.subject = "m56";  // two stages: its skin is on its simplified model, not on the base
+  o.output = dir_->path() / "m56_map.png";
+  EXPECT_THROW(pipeline::export_displacement_map(o), InvalidInput);
+  EXPECT_FALSE(std::filesystem::exists(o.output));
+}
+
+TEST_F(Pipeline, RenderOfAMeshIsAPictureOfTheAskedSize) {
+  pipeline::RenderPictureOptions o;
+  o.inputs = {testing::data_path("facefuns/f26.ply")};
+  o.output = dir_->path() / "f26.png";
+  o.picture.width = 120;
+  o.picture.height = 80;
+  o.picture.samples = 1;
+  const pipeline::RenderPictureResult one = pipeline::render_picture(o);
+  EXPECT_EQ(one.pictures, 1u);
+  EXPECT_EQ(std::pair(one.width, one.height), std::pair(120u, 80u));
+  EXPECT_EQ(png_size(o.output), std::pair(120u, 80u));
+  EXPECT_TRUE(one.chunked.empty());
+  // Two views, rendered from chunks: a sheet of two pictures side by side.
+  o.views = pipeline::parse_views("front,left");
+  o.chunk_triangles = 20000;
+  const pipeline::RenderPictureResult two = pipeline::render_picture(o);
+  EXPECT_EQ(two.pictures, 2u);
+  EXPECT_GT(two.width, 2 * 120u);
+  ASSERT_EQ(two.chunked.size(), 1u);
+  EXPECT_EQ(two.chunked[0].chunks, 3u);  // 59697 triangles
+  EXPECT_EQ(png_size(o.output), std::pair(two.width, two.height));
+}
+
+TEST_F(Pipeline, RenderOfABankChecksItsSubjectsAndWhatIsDrawn) {
+  pipeline::RenderPictureOptions o;
+  o.inputs = {bank_};
+  o.output = dir_->path() / "bank.png";
+  o.picture.width = o.picture.height = 64;
+  o.picture.samples = 1;
+  o.subjects = {"f26", "m56"};
+  o.what = pipeline::SubjectPicture::Mapping;
+  const pipeline::RenderPictureResult r = pipeline::render_picture(o);
+  EXPECT_EQ(r.pictures, 2u);
+  o.picture.heat.min = 0.f;
+  o.picture.heat.max = 1.f;
+  try {
+    pipeline::render_picture(o);
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_STREQ(e.what(), "--range does not apply to --what mapping (two classes)");
+  }
+  o.subjects = {"nobody"};
+  o.what = pipeline::SubjectPicture::Base;
+  EXPECT_THROW(pipeline::render_picture(o), InvalidInput);
+  o.inputs = {testing::data_path("facefuns/f26.ply")};  // a mesh file: no subjects
+  EXPECT_THROW(pipeline::render_picture(o), InvalidInput);
+}
+
+TEST(RenderOptions, TextsParseIntoTheirValues) {
+  const pipeline::Zoom named = pipeline::parse_zoom("nose_tip,5");
+  EXPECT_EQ(named.landmark, "nose_tip");
+  EXPECT_EQ(named.radius, 5.f);
+  const pipeline::Zoom point = pipeline::parse_zoom("1,2,3");
+  EXPECT_EQ(point.center, (Vec3f{1, 2, 3}));
+  EXPECT_FALSE(point.radius);
+  EXPECT_EQ(pipeline::parse_picture_size("12x34", "--size"), std::pair(12u, 34u));
+  EXPECT_EQ(pipeline::parse_picture_size("7", "--size"), std::pair(7u, 7u));
+  EXPECT_THROW(pipeline::parse_picture_size("0x3", "--size"), InvalidInput);
+  EXPECT_EQ(pipeline::parse_views("0,0,-1").size(), 1u);
+  EXPECT_EQ(pipeline::parse_subject_picture("skin-offset"), pipeline::SubjectPicture::SkinOffset);
+  EXPECT_THROW(pipeline::parse_range("2,1"), InvalidInput);
+  EXPECT_EQ(pipeline::parse_background("#102030").g, 0x20);
+  EXPECT_EQ(pipeline::parse_base_frame("scan"), pipeline::BaseFrame::Scan);
+  EXPECT_THROW(pipeline::parse_mesh_format("stl"), InvalidInput);
 }
 
 TEST(PipelineOptions, BadOptionsFailWithTheCommandLinesMessages) {
