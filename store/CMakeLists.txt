@@ -2,6 +2,10 @@
 add_library(skinbank_store STATIC
   attributes.cpp
   bank.cpp
+  bank_create.cpp
+  bank_hdf5.cpp
+  bank_reader.cpp
+  bank_writer.cpp
   chunk_codec.cpp
   hdf5_handles.cpp
   verify.cpp
