@@ -6,8 +6,8 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/options.h"
+#include "pipeline/bank_contents.h"
 #include "pipeline/fit.h"
-#include "store/bank.h"
 
 namespace skinbank::cli {
 
@@ -26,7 +26,7 @@ void register_landmarks(CLI::App& app) {
   cmd->add_flag("--json", o->json, "Print JSON");
   cmd->callback([o] {
     const int rc = run_command("landmarks", [&] {
-      const store::TemplateRecord t = o->bank ? store::Bank::open(*o->bank, store::OpenMode::ReadOnly).read_template()
+      const store::TemplateRecord t = o->bank ? pipeline::read_template(*o->bank)
                                               : pipeline::load_template(pipeline::find_template(o->template_mesh, o->template_landmarks));
       if (o->json) {
         nlohmann::json j = nlohmann::json::array();

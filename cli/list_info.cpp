@@ -11,7 +11,6 @@
 #include "cli/common.h"
 #include "cli/options.h"
 #include "pipeline/bank_contents.h"
-#include "store/bank.h"
 #include "stream/message_text.h"
 
 namespace skinbank::cli {
@@ -44,12 +43,10 @@ void register_list(CLI::App& app) {
   cmd->callback([o] {
     const int rc = run_command("list", [&] {
       ThreadLimit limit(o->threads);
-      const store::Bank bank = store::Bank::open(o->bank, store::OpenMode::ReadOnly);
-      const auto ids = bank.list();
+      const auto infos = pipeline::subject_infos(o->bank);
       if (o->json) {
         nlohmann::json j = nlohmann::json::array();
-        for (const auto& id : ids) {
-          const auto i = bank.info(id);
+        for (const auto& [id, i] : infos) {
           j.push_back({{"id", id}, {"vertex_count", i.vertex_count}, {"triangle_count", i.triangle_count},
                        {"mapped_fraction", i.vertex_count ? double(i.mapped_count) / double(i.vertex_count) : 0.0},
                        {"fit_quality", number_or_null(i.fit_quality)}, {"forced", i.forced},
@@ -62,8 +59,7 @@ void register_list(CLI::App& app) {
       s << std::left << std::setw(24) << "id" << std::right << std::setw(12) << "vertices" << std::setw(12)
         << "triangles" << std::setw(9) << "mapped" << std::setw(16) << "fit quality" << "  source";
       say(s.str());
-      for (const auto& id : ids) {
-        const auto i = bank.info(id);
+      for (const auto& [id, i] : infos) {
         std::ostringstream r;
         r << std::left << std::setw(24) << id << std::right << std::setw(12) << i.vertex_count << std::setw(12)
           << i.triangle_count << std::setw(8) << std::fixed << std::setprecision(2)
@@ -92,8 +88,7 @@ void register_info(CLI::App& app) {
   cmd->callback([o] {
     const int rc = run_command("info", [&] {
       ThreadLimit limit(o->threads);
-      const store::Bank bank = store::Bank::open(o->bank, store::OpenMode::ReadOnly);
-      nlohmann::json j = pipeline::subject_json(bank, o->id);
+      nlohmann::json j = pipeline::subject_json(o->bank, o->id);
       constexpr auto replace = nlohmann::json::error_handler_t::replace;  // invalid UTF-8 in an attribute
       if (o->json) {
         say(j.dump(2, ' ', false, replace));

@@ -13,9 +13,9 @@
 #include "cli/options.h"
 #include "compute/core/errors.h"
 #include "compute/print/print_units.h"
+#include "pipeline/bank_contents.h"
 #include "pipeline/print.h"
 #include "pipeline/subject_frames.h"
-#include "store/bank.h"
 
 namespace skinbank::cli {
 namespace {
@@ -158,7 +158,7 @@ void run_print(const PrintArgs& a) {
 void run_print_all(const PrintArgs& a) {
   if (!a.skin.empty() || !a.shape.empty()) throw InvalidInput("--all prints each subject's own skin; drop --skin/--shape");
   std::vector<std::string> ids = pipeline::split_list(a.subjects);
-  if (ids.empty()) ids = store::Bank::open(a.input, store::OpenMode::ReadOnly).list();
+  if (ids.empty()) ids = pipeline::list_subjects(a.input);
   if (ids.empty()) throw InvalidInput(a.input + ": the bank holds no subjects");
   const std::filesystem::path dir = a.output;
   std::filesystem::create_directories(dir);

@@ -65,6 +65,17 @@ std::vector<std::string> list_subjects(const std::filesystem::path& bank) {
   return store::Bank::open(bank, store::OpenMode::ReadOnly).list();
 }
 
+std::vector<std::pair<std::string, store::SubjectInfo>> subject_infos(const std::filesystem::path& bank) {
+  const store::Bank b = store::Bank::open(bank, store::OpenMode::ReadOnly);
+  std::vector<std::pair<std::string, store::SubjectInfo>> infos;
+  for (const std::string& id : b.list()) infos.emplace_back(id, b.info(id));
+  return infos;
+}
+
+store::TemplateRecord read_template(const std::filesystem::path& bank) {
+  return store::Bank::open(bank, store::OpenMode::ReadOnly).read_template();
+}
+
 nlohmann::json subject_json(const store::Bank& bank, const std::string& id) {
   nlohmann::json j = subject_json(bank.info(id));
   const store::LandmarkRecord landmarks = bank.landmarks(id);

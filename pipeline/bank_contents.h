@@ -1,10 +1,11 @@
 #pragma once
 // What a bank holds, read for a front end: its subjects, what it records about each (as JSON, for
-// `info` and the Python module's Bank.info()), a subject's base model and its skin.
+// `info` and the Python module's Bank.info()), its template, a subject's base model and its skin.
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "store/bank.h"
@@ -24,7 +25,11 @@ nlohmann::json subject_json(const store::Bank& bank, const std::string& id);
 
 //! Subject ids, sorted. \throw StoreError when the bank cannot be opened.
 std::vector<std::string> list_subjects(const std::filesystem::path& bank);
-//! The same, opening the bank read-only. \throw StoreError for an unknown subject.
+//! Every subject's id (as listed) and attributes, in the order of list_subjects(). \throw StoreError.
+std::vector<std::pair<std::string, store::SubjectInfo>> subject_infos(const std::filesystem::path& bank);
+//! The bank's template (mesh and feature points). \throw StoreError.
+store::TemplateRecord read_template(const std::filesystem::path& bank);
+//! subject_json, opening the bank read-only. \throw StoreError for an unknown subject.
 nlohmann::json subject_json(const std::filesystem::path& bank, const std::string& id);
 //! The subject's base model: vertices in its scan frame, the template's faces after its Loop levels.
 Mesh read_base(const std::filesystem::path& bank, const std::string& id);
