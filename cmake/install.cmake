@@ -11,7 +11,7 @@ add_library(skinbank_all INTERFACE)
 target_link_libraries(skinbank_all INTERFACE skinbank_pipeline)
 set(skinbank_exported skinbank_core skinbank_stream skinbank_store skinbank_compute skinbank_render
                       skinbank_print_core skinbank_print skinbank_landmarks skinbank_pipeline skinbank_pipeline_print
-                      skinbank_all)
+                      skinbank_exr skinbank_pipeline_export skinbank_all)
 foreach(target IN LISTS skinbank_exported)
   string(REGEX REPLACE "^skinbank_" "" name ${target})
   if(name STREQUAL "all")
@@ -24,8 +24,9 @@ install(TARGETS ${skinbank_exported} EXPORT skinbankTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/skinbank)
 foreach(dir compute stream store pipeline)
+  # store/bank_internal.h and store/bank_rows.h are skinbank_store's own (HDF5 types), not its API.
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/skinbank/${dir}
-          FILES_MATCHING PATTERN "*.h")
+          FILES_MATCHING PATTERN "*.h" PATTERN "bank_internal.h" EXCLUDE PATTERN "bank_rows.h" EXCLUDE)
 endforeach()
 
 set(skinbank_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/skinbank)
