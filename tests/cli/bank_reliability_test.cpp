@@ -133,21 +133,16 @@ class BankReliability : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
-    // f26.h5: the bank with f26; f26_f36.h5: f36 added to it; add_seconds.txt: how long that took.
+    // f26.h5: the bank with f26; f26_f36.h5: f36 added to it.
     ASSERT_TRUE(testing::shared_fixture("bank-f26-then-f36", dir_->path(), [](const std::filesystem::path& into) {
       if (!testing::add_scans(into / "f26.h5", {{"facefuns/f26.ply", "f26"}})) return false;
       std::filesystem::copy_file(into / "f26.h5", into / "f26_f36.h5");
-      const auto start = Clock::now();
-      if (!testing::add_scans(into / "f26_f36.h5", {{"facefuns/f36.ply", "f36"}})) return false;
-      std::ofstream(into / "add_seconds.txt") << std::chrono::duration<double>(Clock::now() - start).count() << "\n";
-      return true;
+      return testing::add_scans(into / "f26_f36.h5", {{"facefuns/f36.ply", "f36"}});
     }));
     pristine_ = new std::string(file_bytes(dir_->path() / "f26.h5"));
     f26_ = new Snapshot(snapshot(dir_->path() / "f26.h5", "f26"));
     with_f36_ = new std::string(file_bytes(dir_->path() / "f26_f36.h5"));
     f36_ = new Snapshot(snapshot(dir_->path() / "f26_f36.h5", "f36"));
-    std::ifstream(dir_->path() / "add_seconds.txt") >> add_seconds_;
-    std::cout << "add of f36 onto a bank with f26: " << add_seconds_ << " s\n";
   }
   static void TearDownTestSuite() {
     delete f26_;
@@ -174,14 +169,12 @@ class BankReliability : public ::testing::Test {
   static testing::TempDir* dir_;
   static std::string *pristine_, *with_f36_;
   static Snapshot *f26_, *f36_;
-  static double add_seconds_;
 };
 testing::TempDir* BankReliability::dir_ = nullptr;
 std::string* BankReliability::pristine_ = nullptr;
 std::string* BankReliability::with_f36_ = nullptr;
 Snapshot* BankReliability::f26_ = nullptr;
 Snapshot* BankReliability::f36_ = nullptr;
-double BankReliability::add_seconds_ = 0;
 
 TEST_F(BankReliability, VerifyPassesOnASoundBank) {
   put_bytes(bank_, *with_f36_);
@@ -271,10 +264,16 @@ int kill_at_many_points(const std::filesystem::path& bank, const std::string& st
 }
 
 TEST_F(BankReliability, AddKilledAnywhereLeavesEarlierSubjectsAndNoHalfSubject) {
+  // The kill points spread over the time of one whole add, measured here, under this run's load.
+  const std::vector<std::string> args{"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(), "--id",
+                                      "f36"};
+  put_bytes(bank_, *pristine_);
+  const auto start = Clock::now();
+  ASSERT_EQ(wait_for(spawn(args, log_)), 0) << file_bytes(log_);
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   int absent = 0, complete = 0;
   const int finished = kill_at_many_points(
-      bank_, *pristine_, {"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(), "--id", "f36"},
-      add_seconds_, 20, log_, [&](bool) {
+      bank_, *pristine_, args, seconds, 20, log_, [&](bool) {
         const auto ids = expect_bank_whole(bank_);
         if (ids == std::vector<std::string>{"f26"}) {
           ++absent;
