@@ -21,10 +21,10 @@
 #include <map>
 #include <optional>
 
+#include "benchmarks/distance_stats.h"
 #include "benchmarks/scan_degradation.h"
 #include "compute/embree_scene.h"
 #include "stream/mesh_reader.h"
-#include "benchmarks/distance_stats.h"
 
 namespace {
 
@@ -44,7 +44,8 @@ struct Outlined {
   Mesh mesh;
   TriangleScene scene;
   std::vector<char> outline;
-  explicit Outlined(Mesh m) : mesh(std::move(m)), scene(mesh.vertices, mesh.faces), outline(mesh.vertices.size(), 0) {
+  explicit Outlined(Mesh m)
+      : mesh(std::move(m)), scene(mesh.vertices, mesh.faces), outline(mesh.vertices.size(), 0) {
     std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
     for (const Tri& t : mesh.faces)
       for (int e = 0; e < 3; ++e) ++uses[{std::min(t[e], t[(e + 1) % 3]), std::max(t[e], t[(e + 1) % 3])}];
@@ -69,10 +70,14 @@ int main(int argc, char** argv) {
   std::filesystem::path clean_path, augmented_path, base_path, refit_path;
   std::vector<std::filesystem::path> faces;
   bench::DegradeOptions o;
-  app.add_option("--clean", clean_path, "clean face the degraded scan was made from")->required()->check(CLI::ExistingFile);
+  app.add_option("--clean", clean_path, "clean face the degraded scan was made from")
+      ->required()
+      ->check(CLI::ExistingFile);
   app.add_option("--augmented", augmented_path, "augmented output")->required()->check(CLI::ExistingFile);
-  app.add_option("--base", base_path, "base model fitted to the degraded scan (augment --keep)")->check(CLI::ExistingFile);
-  app.add_option("--refit", refit_path, "base model fitted to the augmented output (skinbank fit)")->check(CLI::ExistingFile);
+  app.add_option("--base", base_path, "base model fitted to the degraded scan (augment --keep)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--refit", refit_path, "base model fitted to the augmented output (skinbank fit)")
+      ->check(CLI::ExistingFile);
   app.add_option("--faces", faces, "candidate faces for the identity check (include the clean one)")
       ->delimiter(',')
       ->check(CLI::ExistingFile);
@@ -89,13 +94,15 @@ int main(int argc, char** argv) {
     const bench::DegradedScan degraded = bench::degrade_scan(clean, o);
     const double size = degraded.report.face_size;
     const Mesh augmented = stream::read_mesh(augmented_path);
-    std::printf("augment_report: %s: %zu vertices, %zu triangles\n", augmented_path.c_str(), augmented.vertices.size(),
-                augmented.faces.size());
+    std::printf("augment_report: %s: %zu vertices, %zu triangles\n", augmented_path.c_str(),
+                augmented.vertices.size(), augmented.faces.size());
     const TriangleScene clean_scene(clean.vertices, clean.faces);
     if (!base_path.empty()) {
       const Stats s = distances(stream::read_mesh(base_path).vertices, clean_scene);
-      std::printf("augment_report: base to clean face: RMS %.4g, p95 %.4g, max %.4g (%.3g / %.3g / %.3g of the face size %.4g)\n",
-                  s.rms, s.p95, s.max, s.rms / size, s.p95 / size, s.max / size, size);
+      std::printf(
+          "augment_report: base to clean face: RMS %.4g, p95 %.4g, max %.4g (%.3g / %.3g / %.3g of the face "
+          "size %.4g)\n",
+          s.rms, s.p95, s.max, s.rms / size, s.p95 / size, s.max / size, size);
     }
     // Holes: clean vertices inside each hole (the degrader removed faces within the radius along
     // edges; Euclidean distance to the centre is a slightly larger disc). A hole remains when the output
@@ -120,17 +127,20 @@ int main(int argc, char** argv) {
           gaps += output.beyond(p);
         }
       if (inside.empty()) {
-        std::printf("augment_report: hole %zu (radius %.3g, %zu clean vertices): beyond the template's coverage\n", h,
-                    hole.radius, all);
+        std::printf(
+            "augment_report: hole %zu (radius %.3g, %zu clean vertices): beyond the template's coverage\n", h,
+            hole.radius, all);
         continue;
       }
       ++considered;
       const Stats s = distances(inside, output.scene);
       const bool open = double(gaps) > 0.01 * double(inside.size());
       remaining += open;
-      std::printf("augment_report: hole %zu (radius %.3g, %zu of %zu clean vertices inside the coverage): %zu at a gap "
-                  "-> %s; fill within max %.4g (%.3g of the face size), RMS %.4g\n",
-                  h, hole.radius, inside.size(), all, gaps, open ? "OPEN" : "filled", s.max, s.max / size, s.rms);
+      std::printf(
+          "augment_report: hole %zu (radius %.3g, %zu of %zu clean vertices inside the coverage): %zu at a "
+          "gap "
+          "-> %s; fill within max %.4g (%.3g of the face size), RMS %.4g\n",
+          h, hole.radius, inside.size(), all, gaps, open ? "OPEN" : "filled", s.max, s.max / size, s.rms);
     }
     std::printf("augment_report: holes remaining %zu of the %zu inside the coverage (%zu cut)\n", remaining,
                 considered, degraded.report.holes.size());
@@ -148,8 +158,8 @@ int main(int argc, char** argv) {
           best = s.rms;
           best_name = f.stem().string();
         }
-        std::printf("augment_report: identity: output's base-scale shape to %s: RMS %.4g%s\n", f.stem().c_str(), s.rms,
-                    is_own ? "  (own clean face)" : "");
+        std::printf("augment_report: identity: output's base-scale shape to %s: RMS %.4g%s\n",
+                    f.stem().c_str(), s.rms, is_own ? "  (own clean face)" : "");
       }
       std::printf("augment_report: identity check %s: closest face %s (RMS %.4g), own face RMS %.4g\n",
                   best == own ? "PASSED" : "FAILED", best_name.c_str(), best, own);

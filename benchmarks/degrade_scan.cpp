@@ -29,8 +29,9 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   std::vector<double> region;
-  app.add_option("--hole-region", region,
-                 "where hole centres may lie: lo x,y,z,hi x,y,z as fractions of the bounding box (default anywhere)")
+  app.add_option(
+         "--hole-region", region,
+         "where hole centres may lie: lo x,y,z,hi x,y,z as fractions of the bounding box (default anywhere)")
       ->delimiter(',')
       ->expected(6);
   app.add_option("--ripple-amplitude", o.ripple_amplitude, "scan-line ripple amplitude along z / face size")

@@ -15,9 +15,9 @@
 // table; with --heat-dir, the per-vertex error of each map (float32, NaN for unmapped vertices, in
 // SCAN's vertex order) for `skinbank render SCAN --heat FILE`. Holds the scan whole: a measuring
 // tool, not part of the pipeline.
+#include <tbb/parallel_for.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
@@ -29,9 +29,9 @@
 #include <string>
 #include <vector>
 
+#include "compute/reconstitution.h"
 #include "pipeline/displacement.h"
 #include "pipeline/fit.h"
-#include "compute/reconstitution.h"
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
 #include "stream/png_writer.h"
@@ -87,7 +87,9 @@ int main(int argc, char** argv) {
   std::filesystem::path template_obj;
   app.add_option("bank", bank_path, "Skin bank")->required()->check(CLI::ExistingFile);
   app.add_option("subject", subject, "Subject id (one-stage)")->required();
-  app.add_option("scan", scan_path, "The scan file the subject was added from")->required()->check(CLI::ExistingFile);
+  app.add_option("scan", scan_path, "The scan file the subject was added from")
+      ->required()
+      ->check(CLI::ExistingFile);
   app.add_option("--sizes", sizes_text, "Map sizes, comma-separated (1024,2048,4096,8192)");
   app.add_option("--template", template_obj, "The bank's template OBJ (default: the data folder's)");
   app.add_option("--heat-dir", heat_dir, "Write per-vertex errors as float32 files here");
@@ -146,17 +148,17 @@ int main(int argc, char** argv) {
     table << "| input | map | RMS | p99 | max | RMS / diag | p99 / diag | max / diag | covered texels |\n"
           << "|---|---|---|---|---|---|---|---|---|\n"
           << "| " << result["scan"].get<std::string>() << " | 3D skin | " << sci(skin_stats.rms) << " | "
-          << sci(skin_stats.p99) << " | " << sci(skin_stats.max) << " | " << sci(skin_stats.rms / diagonal) << " | "
-          << sci(skin_stats.p99 / diagonal) << " | " << sci(skin_stats.max / diagonal) << " | |\n";
+          << sci(skin_stats.p99) << " | " << sci(skin_stats.max) << " | " << sci(skin_stats.rms / diagonal)
+          << " | " << sci(skin_stats.p99 / diagonal) << " | " << sci(skin_stats.max / diagonal) << " | |\n";
     std::stringstream list(sizes_text);
     for (std::string item; std::getline(list, item, ',');) {
       const std::uint32_t size = std::uint32_t(std::stoul(item));
       const DisplacementMap baked = pipeline::bake_displacement(bank, subject, skin, size);
       // What a user gets: the 16-bit PNG, read back.
       const std::string stem = std::filesystem::path(scan_path).stem().string() + "_" + std::to_string(size);
-      const std::filesystem::path png = (maps_dir.empty() ? std::filesystem::temp_directory_path()
-                                                          : std::filesystem::path(maps_dir)) /
-                                        (stem + (maps_dir.empty() ? ".displacement-tmp.png" : ".png"));
+      const std::filesystem::path png =
+          (maps_dir.empty() ? std::filesystem::temp_directory_path() : std::filesystem::path(maps_dir)) /
+          (stem + (maps_dir.empty() ? ".displacement-tmp.png" : ".png"));
       QuantizedMap q = quantize(baked);
       stream::write_png_gray16(png, q.size, q.size, q.values);
       const stream::Gray16Image image = stream::read_png_gray16(png);
@@ -184,9 +186,10 @@ int main(int argc, char** argv) {
       m["map_float"] = stats_json(f, diagonal);
       m["quantization_step"] = q.scale;
       maps.push_back(m);
-      table << "| " << result["scan"].get<std::string>() << " | " << size << " x " << size << " | " << sci(s.rms)
-            << " | " << sci(s.p99) << " | " << sci(s.max) << " | " << sci(s.rms / diagonal) << " | "
-            << sci(s.p99 / diagonal) << " | " << sci(s.max / diagonal) << " | " << baked.covered << " |\n";
+      table << "| " << result["scan"].get<std::string>() << " | " << size << " x " << size << " | "
+            << sci(s.rms) << " | " << sci(s.p99) << " | " << sci(s.max) << " | " << sci(s.rms / diagonal)
+            << " | " << sci(s.p99 / diagonal) << " | " << sci(s.max / diagonal) << " | " << baked.covered
+            << " |\n";
       if (!heat_dir.empty()) {
         std::ofstream out(std::filesystem::path(heat_dir) / (stem + "_error.f32"), std::ios::binary);
         out.write(reinterpret_cast<const char*>(error.data()), std::streamsize(error.size() * sizeof(float)));

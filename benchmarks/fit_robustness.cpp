@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <string>
 
+#include "benchmarks/distance_stats.h"
 #include "benchmarks/scan_degradation.h"
 #include "compute/auto_landmarks.h"
 #include "compute/base_fitting.h"
@@ -27,7 +28,6 @@
 #include "compute/vertex_normals.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
-#include "benchmarks/distance_stats.h"
 
 namespace {
 
@@ -50,7 +50,8 @@ Stats normal_difference(const BaseFit& a, const BaseFit& b, std::span<const Tri>
 }
 
 //! Distances to the surface of the points (all, or only those flagged).
-Stats distances(std::span<const Vec3f> points, const TriangleScene& surface, const std::vector<char>* only = nullptr) {
+Stats distances(std::span<const Vec3f> points, const TriangleScene& surface,
+                const std::vector<char>* only = nullptr) {
   std::vector<double> d;
   for (std::size_t i = 0; i < points.size(); ++i)
     if (!only || (*only)[i]) d.push_back(surface.closest_point(points[i], INFINITY).distance);
@@ -72,7 +73,8 @@ int main(int argc, char** argv) {
   try {
     Mesh tmpl = stream::read_mesh(data / "canonical_face_model.obj");
     std::vector<std::uint32_t> features;
-    for (const stream::NamedVertex& v : stream::read_template_landmarks(data / "canonical_face_landmarks.csv"))
+    for (const stream::NamedVertex& v :
+         stream::read_template_landmarks(data / "canonical_face_landmarks.csv"))
       features.push_back(v.vertex);
     const SubdivisionHierarchy hierarchy(tmpl, 1, 0);
     for (const std::filesystem::path& path : faces) {
@@ -91,8 +93,8 @@ int main(int argc, char** argv) {
       const bench::DegradedScan rip = bench::degrade_scan(clean, ripples);
       const bench::DegradedScan spk = bench::degrade_scan(clean, spikes);
       const bench::DegradedScan ful = bench::degrade_scan(clean, full);
-      const TriangleScene rip_scene(rip.mesh.vertices, rip.mesh.faces), spk_scene(spk.mesh.vertices, spk.mesh.faces),
-          ful_scene(ful.mesh.vertices, ful.mesh.faces);
+      const TriangleScene rip_scene(rip.mesh.vertices, rip.mesh.faces),
+          spk_scene(spk.mesh.vertices, spk.mesh.faces), ful_scene(ful.mesh.vertices, ful.mesh.faces);
       std::printf("%s: face size %.4g, ripple amplitude %.4g period %.4g, spike height %.4g\n",
                   path.filename().c_str(), rip.report.face_size, rip.report.ripple_amplitude,
                   rip.report.ripple_period, spk.report.outlier_distance);
@@ -110,17 +112,23 @@ int main(int argc, char** argv) {
         const Stats ds = normal_difference(c, s, hierarchy.base_faces(), ns);
         const Stats df = distances(f.base, clean_scene);
         std::printf("  footprint %.3g:\n", footprint);
-        std::printf("    clean fit to the clean face: all %zu vertices RMS %.4g p95 %.4g max %.4g; the %zu projected "
-                    "RMS %.4g p95 %.4g max %.4g\n",
-                    c.base.size(), own_all.rms, own_all.p95, own_all.max, c.projected, own.rms, own.p95, own.max);
-        std::printf("    ripples in the base (all vertices; %zu kept in one fit only): RMS %.4g p95 %.4g p99 %.4g max %.4g; "
-                    "p95 %.2f of the amplitude\n",
-                    nr, dr.rms, dr.p95, dr.p99, dr.max, dr.p95 / rip.report.ripple_amplitude);
-        std::printf("    spikes in the base (all vertices; %zu kept in one fit only): largest move %.4g = %.4f of the "
-                    "height, p99 %.4g\n",
-                    ns, ds.max, ds.max / spk.report.outlier_distance, ds.p99);
-        std::printf("    full degradation: %zu of %zu projected; base to the clean face RMS %.4g p95 %.4g max %.4g\n",
-                    f.projected, f.base.size(), df.rms, df.p95, df.max);
+        std::printf(
+            "    clean fit to the clean face: all %zu vertices RMS %.4g p95 %.4g max %.4g; the %zu projected "
+            "RMS %.4g p95 %.4g max %.4g\n",
+            c.base.size(), own_all.rms, own_all.p95, own_all.max, c.projected, own.rms, own.p95, own.max);
+        std::printf(
+            "    ripples in the base (all vertices; %zu kept in one fit only): RMS %.4g p95 %.4g p99 %.4g "
+            "max %.4g; "
+            "p95 %.2f of the amplitude\n",
+            nr, dr.rms, dr.p95, dr.p99, dr.max, dr.p95 / rip.report.ripple_amplitude);
+        std::printf(
+            "    spikes in the base (all vertices; %zu kept in one fit only): largest move %.4g = %.4f of "
+            "the "
+            "height, p99 %.4g\n",
+            ns, ds.max, ds.max / spk.report.outlier_distance, ds.p99);
+        std::printf(
+            "    full degradation: %zu of %zu projected; base to the clean face RMS %.4g p95 %.4g max %.4g\n",
+            f.projected, f.base.size(), df.rms, df.p95, df.max);
       }
     }
   } catch (const std::exception& e) {

@@ -67,7 +67,8 @@ int main(int argc, char** argv) {
     Mesh tmesh = stream::read_mesh(data / "canonical_face_model.obj");
     std::vector<std::string> names;
     std::vector<std::uint32_t> vertices;
-    for (const stream::NamedVertex& v : stream::read_template_landmarks(data / "canonical_face_landmarks.csv")) {
+    for (const stream::NamedVertex& v :
+         stream::read_template_landmarks(data / "canonical_face_landmarks.csv")) {
       names.push_back(v.name);
       vertices.push_back(v.vertex);
     }
@@ -85,13 +86,18 @@ int main(int argc, char** argv) {
       std::snprintf(name, sizeof name, "identity%03d.obj", id);
       Mesh m = stream::read_mesh(data / "ict-facekit" / name);
       const auto t1 = std::chrono::steady_clock::now();
-      const landmarks::ImageLandmarks found = landmarks::find_image_landmarks(m.vertices, m.faces, detector, &reference);
+      const landmarks::ImageLandmarks found =
+          landmarks::find_image_landmarks(m.vertices, m.faces, detector, &reference);
       const double s = seconds_since(t1);
-      nlohmann::json row = {{"identity", name}, {"found", found.found}, {"score", found.score}, {"seconds", s},
+      nlohmann::json row = {{"identity", name},
+                            {"found", found.found},
+                            {"score", found.score},
+                            {"seconds", s},
                             {"views", found.views}};
       std::printf("%-12s %4.2f/%4.2f %6.2f %5d", name, found.search_score, found.score, s, found.views);
       if (!dump.empty()) {
-        std::ofstream f(dump / (std::string(name) + ".found.csv")), t(dump / (std::string(name) + ".truth.csv"));
+        std::ofstream f(dump / (std::string(name) + ".found.csv")),
+            t(dump / (std::string(name) + ".truth.csv"));
         f << "name,x,y,z\n";
         t << "name,x,y,z\n";
         for (int i = 0; i < 68; ++i) {
@@ -106,9 +112,11 @@ int main(int argc, char** argv) {
         double gsum = 0, gmax = 0;
         int gn = 0;
         for (int i = g.first; i <= g.last; ++i) {
-          const double e = found.found && found.hit[std::size_t(i)]
-                               ? norm(Vec3d(found.points[std::size_t(i)]) - Vec3d(m.vertices[truth[std::size_t(i)]])) * unit_mm
-                               : INFINITY;
+          const double e =
+              found.found && found.hit[std::size_t(i)]
+                  ? norm(Vec3d(found.points[std::size_t(i)]) - Vec3d(m.vertices[truth[std::size_t(i)]])) *
+                        unit_mm
+                  : INFINITY;
           gsum += e;
           gmax = std::max(gmax, e);
           ++gn;
@@ -129,11 +137,12 @@ int main(int argc, char** argv) {
     }
     std::printf("all inner points: mean %.2f mm, max %.2f mm\n", all_sum / all_n, all_max);
     if (!json_out.empty()) {
-      std::ofstream(json_out) << nlohmann::json{{"identities", report},
-                                                {"mean_mm", all_sum / all_n},
-                                                {"max_mm", all_max},
-                                                {"model_load_seconds", load_s}}
-                                     .dump(2);
+      std::ofstream(json_out) << nlohmann::json{
+          {"identities", report},
+          {"mean_mm", all_sum / all_n},
+          {"max_mm", all_max},
+          {"model_load_seconds",
+           load_s}}.dump(2);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "landmark_accuracy: %s\n", e.what());

@@ -53,7 +53,8 @@ int main(int argc, char** argv) {
       double stretch = 0;
       for (const Tri& t : skin.base_faces())
         for (int k = 0; k < 3; ++k)
-          stretch = std::max(stretch, norm(b[t[k]] - b[t[(k + 1) % 3]]) / (scale * norm(a[t[k]] - a[t[(k + 1) % 3]])));
+          stretch = std::max(stretch,
+                             norm(b[t[k]] - b[t[(k + 1) % 3]]) / (scale * norm(a[t[k]] - a[t[(k + 1) % 3]])));
       j_pre["base_edge_stretch_max"] = stretch;
       j_pre["scale"] = scale;
     }

@@ -249,8 +249,10 @@ DegradedScan degrade_scan(const Mesh& clean, const DegradeOptions& options) {
   {
     const Vec3f ext = box.hi - box.lo;
     const auto& f = options.hole_region;
-    region.lo = {box.lo.x + float(f[0]) * ext.x, box.lo.y + float(f[1]) * ext.y, box.lo.z + float(f[2]) * ext.z};
-    region.hi = {box.lo.x + float(f[3]) * ext.x, box.lo.y + float(f[4]) * ext.y, box.lo.z + float(f[5]) * ext.z};
+    region.lo = {box.lo.x + float(f[0]) * ext.x, box.lo.y + float(f[1]) * ext.y,
+                 box.lo.z + float(f[2]) * ext.z};
+    region.hi = {box.lo.x + float(f[3]) * ext.x, box.lo.y + float(f[4]) * ext.y,
+                 box.lo.z + float(f[5]) * ext.z};
   }
   for (int h = 0; h < options.holes; ++h) {
     const double r = options.hole_radii[static_cast<std::size_t>(h) % options.hole_radii.size()] * size;

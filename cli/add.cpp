@@ -53,19 +53,21 @@ void run_add(const AddArgs& a) {
     say(j.dump(2));
     return;
   }
-  say("added '" + info.id + "' to " + a.add.bank.string() + ": " + std::to_string(info.vertex_count) + " vertices, " +
-      std::to_string(info.triangle_count) + " triangles");
+  say("added '" + info.id + "' to " + a.add.bank.string() + ": " + std::to_string(info.vertex_count) +
+      " vertices, " + std::to_string(info.triangle_count) + " triangles");
   say("  " + r.fit_summary);
   const std::string unit = pipeline::length_unit_name(a.add.unit);
-  const std::string lengths = unit.empty() ? std::string()
-                                           : " (" + format_number(info.fit_rms * r.scan_diagonal, 3) + " " + unit +
-                                                 " / " + format_number(info.fit_max * r.scan_diagonal, 3) + " " + unit + ")";
+  const std::string lengths =
+      unit.empty() ? std::string()
+                   : " (" + format_number(info.fit_rms * r.scan_diagonal, 3) + " " + unit + " / " +
+                         format_number(info.fit_max * r.scan_diagonal, 3) + " " + unit + ")";
   say("  fit RMS " + format_number(info.fit_rms) + " / max " + format_number(info.fit_max) +
       " of the scan diagonal" + lengths + "; base vertices refined " + std::to_string(r.refined) + " of " +
       std::to_string(r.base_vertices));
   say("  mapped " + std::to_string(mapped) + " (" + format_number(100.0 * double(mapped) / n) + "% of all, " +
-      format_number(covered ? 100.0 * double(mapped) / double(covered) : 0.0) + "% of the " + std::to_string(covered) +
-      " inside the " + (two ? "simplified model's" : "base's") + " coverage) in " + format_number(r.seconds, 3) + " s");
+      format_number(covered ? 100.0 * double(mapped) / double(covered) : 0.0) + "% of the " +
+      std::to_string(covered) + " inside the " + (two ? "simplified model's" : "base's") + " coverage) in " +
+      format_number(r.seconds, 3) + " s");
   if (two)
     say("  two-stage: simplified model of " + std::to_string(r.simplified_triangles) + " triangles, " +
         std::to_string(r.simplified_mapped) + " of its " + std::to_string(r.simplified_vertices) +
@@ -89,15 +91,18 @@ void register_add(CLI::App& app) {
       ->check(CLI::IsMember({"mm", "cm", "m"}));
   add_template_options(*cmd, o->template_mesh, o->template_landmarks, "Template mesh for a new bank");
   add_fit_options(*cmd, o->fit);
-  cmd->add_option("--domain-levels", o->domain_levels, "Loop steps from base model to domain (2)")->check(CLI::Range(0, 4));
+  cmd->add_option("--domain-levels", o->domain_levels, "Loop steps from base model to domain (2)")
+      ->check(CLI::Range(0, 4));
   cmd->add_option("--tolerance", o->mapping.candidate_tolerance,
                   "Candidate box growth e, relative to the domain diagonal (0.02)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--max-offset", o->mapping.max_offset, "Largest |d|, relative to the domain diagonal (0.02)")
+  cmd->add_option("--max-offset", o->mapping.max_offset,
+                  "Largest |d|, relative to the domain diagonal (0.02)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--alpha", o->mapping.alpha, "Lower bound of u, v, u+v (-0.01)");
   cmd->add_option("--beta", o->mapping.beta, "Upper bound of u, v, u+v (1.01)");
-  cmd->add_option("--max-error", o->mapping.max_error, "Largest reconstruction error, relative to the diagonal (1e-6)")
+  cmd->add_option("--max-error", o->mapping.max_error,
+                  "Largest reconstruction error, relative to the diagonal (1e-6)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--neighbours", o->correction.neighbours,
                   "Mapped neighbours per unmapped vertex, the centers of detail correction (12)")
@@ -105,11 +110,13 @@ void register_add(CLI::App& app) {
   cmd->add_option("--neighbour-radius", o->correction.radius,
                   "Farthest neighbour, relative to the domain diagonal (0.05)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--stages", o->stages,
-                  "1: the scan maps onto the base model's domain; 2: onto a simplified model of the scan, which "
-                  "maps onto the base (paper 000's two-stage parameterization) (1)")
+  cmd->add_option(
+         "--stages", o->stages,
+         "1: the scan maps onto the base model's domain; 2: onto a simplified model of the scan, which "
+         "maps onto the base (paper 000's two-stage parameterization) (1)")
       ->check(CLI::IsMember({1, 2}));
-  cmd->add_option("--simplified-triangles", o->two_stage.triangles, "Size of the two-stage simplified model (2000)")
+  cmd->add_option("--simplified-triangles", o->two_stage.triangles,
+                  "Size of the two-stage simplified model (2000)")
       ->check(CLI::Range(100, 1000000));
   cmd->add_option("--simplified-levels", o->two_stage.levels,
                   "Loop steps from the simplified model to the domain the scan maps onto (1)")

@@ -55,8 +55,9 @@ std::size_t run_augment(const AugmentArgs& a) {
   pipeline::Augmenter augmenter(o);
 
   if (a.input) {
-    const pipeline::AugmentJob job{*a.input, o.fit.landmarks, pipeline::split_list(a.skins), o.exaggeration.factor,
-                                   a.output.string(), {}};
+    const pipeline::AugmentJob job{
+        *a.input, o.fit.landmarks, pipeline::split_list(a.skins), o.exaggeration.factor, a.output.string(),
+        {}};
     if (job.skins.empty()) throw InvalidInput("--skin is required");
     pipeline::AugmentResult r;
     {
@@ -69,10 +70,11 @@ std::size_t run_augment(const AugmentArgs& a) {
     }
     for (std::size_t i = 0; i < r.outputs.size(); ++i)
       say("wrote " + r.outputs[i].string() + " (skin " + job.skins[i] + ")");
-    say("augmented " + a.input->filename().string() + " (" + std::to_string(r.scan_triangles) + " triangles): " +
-        std::to_string(r.triangles) + " triangles written; base fit RMS " + format_number(r.fit_rms) +
-        " of the scan diagonal, base vertices refined " + std::to_string(r.refined) + ", kept at the RBF position " +
-        std::to_string(r.kept) + (r.exaggeration_note.empty() ? "" : "; " + r.exaggeration_note) + " in " +
+    say("augmented " + a.input->filename().string() + " (" + std::to_string(r.scan_triangles) +
+        " triangles): " + std::to_string(r.triangles) + " triangles written; base fit RMS " +
+        format_number(r.fit_rms) + " of the scan diagonal, base vertices refined " +
+        std::to_string(r.refined) + ", kept at the RBF position " + std::to_string(r.kept) +
+        (r.exaggeration_note.empty() ? "" : "; " + r.exaggeration_note) + " in " +
         format_number(r.seconds, 3) + " s");
     say("  " + r.fit_line);
     return 0;
@@ -98,7 +100,8 @@ std::size_t run_augment(const AugmentArgs& a) {
     try {
       if (!rows[i].job) throw InvalidInput(rows[i].error);
       Progress progress("[" + std::to_string(i + 1) + "/" + std::to_string(rows.size()) + "] " +
-                            rows[i].job->input.filename().string(), 0);
+                            rows[i].job->input.filename().string(),
+                        0);
       results[i] = augmenter.run(*rows[i].job, progress);
     } catch (const std::exception& e) {
       errors[i] = e.what();
@@ -110,7 +113,8 @@ std::size_t run_augment(const AugmentArgs& a) {
   if (a.json) {
     nlohmann::json j = nlohmann::json::array();
     for (std::size_t i = 0; i < rows.size(); ++i) {
-      nlohmann::json row = rows[i].job && errors[i].empty() ? result_json(*rows[i].job, results[i]) : nlohmann::json::object();
+      nlohmann::json row =
+          rows[i].job && errors[i].empty() ? result_json(*rows[i].job, results[i]) : nlohmann::json::object();
       row["line"] = rows[i].line;
       row["ok"] = errors[i].empty();
       if (!errors[i].empty()) row["error"] = errors[i];
@@ -120,8 +124,9 @@ std::size_t run_augment(const AugmentArgs& a) {
     return failed;
   }
   std::ostringstream t;
-  t << std::left << std::setw(6) << "line" << std::setw(28) << "input" << std::setw(20) << "skins" << std::setw(8)
-    << "status" << std::right << std::setw(12) << "triangles" << std::setw(12) << "fit RMS" << std::setw(9) << "s"
+  t << std::left << std::setw(6) << "line" << std::setw(28) << "input" << std::setw(20) << "skins"
+    << std::setw(8) << "status" << std::right << std::setw(12) << "triangles" << std::setw(12) << "fit RMS"
+    << std::setw(9) << "s"
     << "  note\n";
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const pipeline::AugmentResult& r = results[i];
@@ -130,10 +135,11 @@ std::size_t run_augment(const AugmentArgs& a) {
     std::string skins;
     if (rows[i].job)
       for (const std::string& s : rows[i].job->skins) skins += (skins.empty() ? "" : ",") + s;
-    t << std::left << std::setw(6) << rows[i].line << std::setw(28) << input << std::setw(20) << skins << std::setw(8)
-      << (ok ? "ok" : "FAILED") << std::right << std::setw(12) << (ok ? std::to_string(r.triangles) : "-")
-      << std::setw(12) << (ok ? format_number(r.fit_rms, 3) : "-") << std::setw(9)
-      << (ok ? format_number(r.seconds, 3) : "-") << "  " << (ok ? r.exaggeration_note : errors[i]) << "\n";
+    t << std::left << std::setw(6) << rows[i].line << std::setw(28) << input << std::setw(20) << skins
+      << std::setw(8) << (ok ? "ok" : "FAILED") << std::right << std::setw(12)
+      << (ok ? std::to_string(r.triangles) : "-") << std::setw(12) << (ok ? format_number(r.fit_rms, 3) : "-")
+      << std::setw(9) << (ok ? format_number(r.seconds, 3) : "-") << "  "
+      << (ok ? r.exaggeration_note : errors[i]) << "\n";
   }
   t << rows.size() - failed << " of " << rows.size() << " rows done, " << failed << " failed";
   say(t.str());
@@ -144,7 +150,8 @@ std::size_t run_augment(const AugmentArgs& a) {
 
 void register_augment(CLI::App& app) {
   auto a = std::make_shared<AugmentArgs>();
-  CLI::App* cmd = app.add_subcommand("augment", "Raise a low-quality scan to a bank skin's resolution (one output per skin)");
+  CLI::App* cmd = app.add_subcommand(
+      "augment", "Raise a low-quality scan to a bank skin's resolution (one output per skin)");
   cmd->add_option("bank", a->options.bank, "Bank file")->required()->check(input_file());
   cmd->add_option("scan", a->input, "Low-quality scan (.ply, .obj, .stl)")->check(input_file());
   cmd->add_option("--manifest", a->manifest,
@@ -152,16 +159,18 @@ void register_augment(CLI::App& app) {
                   "manifest; outputs relative to -o)")
       ->check(input_file());
   cmd->add_option("--skin", a->skins, "Skins to use, comma-separated (a manifest row's skins column wins)");
-  cmd->add_option("-o,--output", a->output,
-                  "Output mesh; {skin} is replaced by the skin's id (needed for several skins). With --manifest: "
-                  "the output folder")
+  cmd->add_option(
+         "-o,--output", a->output,
+         "Output mesh; {skin} is replaced by the skin's id (needed for several skins). With --manifest: "
+         "the output folder")
       ->required();
   cmd->add_flag("--keep", a->options.keep,
                 "Also write the scan's base model (<output>_base.ply) and landmarks (_landmarks.csv)");
   add_fit_options(*cmd, a->options.fit);
   add_exaggeration_options(*cmd, a->exaggeration);
   add_outside_option(*cmd, a->options.outside);
-  cmd->add_option("--chunk", a->options.chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
+  cmd->add_option("--chunk", a->options.chunk, "Vertices per pipeline chunk (65536)")
+      ->check(CLI::Range(1, 1 << 24));
   add_threads_option(*cmd, a->threads);
   cmd->add_flag("--json", a->json, "Print the summary as JSON (with --manifest: one entry per row)");
   cmd->callback([cmd, a] {

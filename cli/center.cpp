@@ -20,7 +20,8 @@ void register_center(CLI::App& app) {
     bool json = false;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("center", "Write the center face (mean base model) of all or chosen subjects");
+  CLI::App* cmd =
+      app.add_subcommand("center", "Write the center face (mean base model) of all or chosen subjects");
   cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_option("--subjects", o->subjects, "Subjects to average, comma-separated (default: all)");
   cmd->add_option("--frame", o->frame,
@@ -43,8 +44,9 @@ void register_center(CLI::App& app) {
       }
       std::string names;
       for (const std::string& id : r.subjects) names += (names.empty() ? "" : ",") + id;
-      say("wrote " + o->output.string() + ": center face of " + std::to_string(r.subjects.size()) + " subjects (" +
-          names + "), " + std::to_string(r.vertices) + " vertices, " + std::to_string(r.triangles) + " triangles, " +
+      say("wrote " + o->output.string() + ": center face of " + std::to_string(r.subjects.size()) +
+          " subjects (" + names + "), " + std::to_string(r.vertices) + " vertices, " +
+          std::to_string(r.triangles) + " triangles, " +
           (o->frame.empty() ? std::string("template frame") : "frame of '" + o->frame + "'"));
     });
     if (rc != 0) throw CLI::RuntimeError(rc);
@@ -60,7 +62,9 @@ void register_regions(CLI::App& app) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
       "regions", "Write the template's face regions (nose, chin, brow, cheeks, mouth, eyes, jaw) as JSON");
-  cmd->add_option("bank", o->bank, "Bank file (its template and feature points)")->required()->check(input_file());
+  cmd->add_option("bank", o->bank, "Bank file (its template and feature points)")
+      ->required()
+      ->check(input_file());
   cmd->add_option("-o,--output", o->output, "Regions file (.json)")->required();
   cmd->add_option("--radius", o->growth.radius,
                   "Geodesic growth radius from the feature points, fraction of the template diagonal (0.12)")
@@ -74,7 +78,8 @@ void register_regions(CLI::App& app) {
       const FaceRegions regions = pipeline::write_regions(o->bank, o->output, o->growth).regions;
       if (o->json) {
         nlohmann::json members = nlohmann::json::object();
-        for (std::size_t r = 0; r < regions.names.size(); ++r) members[regions.names[r]] = regions.members[r].size();
+        for (std::size_t r = 0; r < regions.names.size(); ++r)
+          members[regions.names[r]] = regions.members[r].size();
         say(nlohmann::json{{"output", o->output.string()},
                            {"template_vertices", regions.template_vertices},
                            {"regions", members},

@@ -38,8 +38,8 @@ void log_timing(const std::string& label) {
   const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - origin).count();
   rusage u{};
   ::getrusage(RUSAGE_SELF, &u);
-  const double cpu = double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-                     1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  const double cpu =
+      double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
   // Resident memory now, split into anonymous (heap, stacks) and file-backed (libraries) pages.
   double anon_mib = 0, file_mib = 0;
   if (std::FILE* f = std::fopen("/proc/self/status", "r")) {
@@ -53,9 +53,10 @@ void log_timing(const std::string& label) {
   }
   const struct mallinfo2 m = ::mallinfo2();  // bytes malloc has handed out and not got back
   const double malloc_mib = double(m.uordblks + m.hblkhd) / (1024.0 * 1024.0);
-  std::fprintf(stderr,
-               "[%8.3f s, CPU %8.3f s, RSS %5.1f + %4.1f MiB (anonymous + files), malloc %5.1f, peak %5.1f] %s\n", t,
-               cpu, anon_mib, file_mib, malloc_mib, double(u.ru_maxrss) / 1024.0, label.c_str());
+  std::fprintf(
+      stderr,
+      "[%8.3f s, CPU %8.3f s, RSS %5.1f + %4.1f MiB (anonymous + files), malloc %5.1f, peak %5.1f] %s\n", t,
+      cpu, anon_mib, file_mib, malloc_mib, double(u.ru_maxrss) / 1024.0, label.c_str());
 }
 }  // namespace
 
@@ -103,8 +104,9 @@ void Progress::draw(bool force) {
   if (!force && now - last_ < std::chrono::milliseconds(100)) return;
   last_ = now;
   if (total_ > 0)
-    std::fprintf(stderr, "\r\033[K%s %5.1f%% (%llu/%llu)", label_.c_str(), 100.0 * double(done_) / double(total_),
-                 static_cast<unsigned long long>(done_), static_cast<unsigned long long>(total_));
+    std::fprintf(stderr, "\r\033[K%s %5.1f%% (%llu/%llu)", label_.c_str(),
+                 100.0 * double(done_) / double(total_), static_cast<unsigned long long>(done_),
+                 static_cast<unsigned long long>(total_));
   else
     std::fprintf(stderr, "\r\033[K%s ...", label_.c_str());
   std::fflush(stderr);
@@ -123,8 +125,8 @@ std::string command_name(const CLI::App& app, int argc, char** argv) {
 }
 
 void report(const std::string& command, const std::string& problem) {
-  std::cerr << "skinbank" << (command.empty() ? "" : " " + command) << ": " << stream::printable_message(problem)
-            << "\n";
+  std::cerr << "skinbank" << (command.empty() ? "" : " " + command) << ": "
+            << stream::printable_message(problem) << "\n";
 }
 
 }  // namespace

@@ -70,12 +70,16 @@ void register_export(CLI::App& app) {
   auto a = std::make_shared<ExportArgs>();
   CLI::App* cmd = app.add_subcommand("export", "Export datasets from a bank: base models, displacement maps");
   cmd->add_option("bank", a->bank, "Skin bank (.h5)")->required()->check(input_file());
-  cmd->add_option("-o,--output", a->output, "Output folder (--bases), or .png (16-bit) / .exr (float) for --displacement-map")->required();
-  cmd->add_flag("--bases", a->bases, "Every subject's base model, one connectivity, with index.csv and index.json");
+  cmd->add_option("-o,--output", a->output,
+                  "Output folder (--bases), or .png (16-bit) / .exr (float) for --displacement-map")
+      ->required();
+  cmd->add_flag("--bases", a->bases,
+                "Every subject's base model, one connectivity, with index.csv and index.json");
   cmd->add_option("--frame", a->frame, "--bases: normalized (the template's frame, default) or scan")
       ->check(CLI::IsMember({"normalized", "scan"}));
   cmd->add_option("--subjects", a->subjects, "--bases: subject ids, comma-separated (default: all)");
-  cmd->add_option("--format", a->format, "--bases: ply (default) or obj")->check(CLI::IsMember({"ply", "obj"}));
+  cmd->add_option("--format", a->format, "--bases: ply (default) or obj")
+      ->check(CLI::IsMember({"ply", "obj"}));
   cmd->add_option("--subject", a->subject, "--displacement-map: the subject whose skin is baked");
   cmd->add_option("--displacement-map", a->displacement_map, "Bake a displacement map of N x N texels")
       ->check(CLI::Range(1, 32768));

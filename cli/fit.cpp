@@ -51,9 +51,10 @@ void register_fit(CLI::App& app) {
       }
       std::ostringstream line;
       line << std::setprecision(4) << "wrote " << o->output.string() << ": base model " << r.fit.base.size()
-           << " vertices, " << s.base_faces.size() << " triangles; landmarks " << (r.automatic ? "automatic" : "given")
-           << "; fit RMS " << r.distances.rms / r.scan_diagonal << " / max " << r.distances.max / r.scan_diagonal
-           << " of the scan diagonal; refined " << r.fit.projected << ", kept " << r.fit.kept;
+           << " vertices, " << s.base_faces.size() << " triangles; landmarks "
+           << (r.automatic ? "automatic" : "given") << "; fit RMS " << r.distances.rms / r.scan_diagonal
+           << " / max " << r.distances.max / r.scan_diagonal << " of the scan diagonal; refined "
+           << r.fit.projected << ", kept " << r.fit.kept;
       say(line.str());
       say("  " + pipeline::describe_fit(r));
     });

@@ -19,15 +19,17 @@ void register_landmarks(CLI::App& app) {
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
-      "landmarks", "List the template's feature-point names (the names --landmarks files use), in a bank or the default");
+      "landmarks",
+      "List the template's feature-point names (the names --landmarks files use), in a bank or the default");
   cmd->add_option("bank", o->bank, "Bank file whose template to list (default: the default template)")
       ->check(input_file());
   add_template_options(*cmd, o->template_mesh, o->template_landmarks, "Template mesh");
   cmd->add_flag("--json", o->json, "Print JSON");
   cmd->callback([o] {
     const int rc = run_command("landmarks", [&] {
-      const store::TemplateRecord t = o->bank ? pipeline::read_template(*o->bank)
-                                              : pipeline::load_template(pipeline::find_template(o->template_mesh, o->template_landmarks));
+      const store::TemplateRecord t =
+          o->bank ? pipeline::read_template(*o->bank)
+                  : pipeline::load_template(pipeline::find_template(o->template_mesh, o->template_landmarks));
       if (o->json) {
         nlohmann::json j = nlohmann::json::array();
         for (std::size_t i = 0; i < t.landmark_names.size(); ++i)

@@ -47,22 +47,28 @@ void register_list(CLI::App& app) {
       if (o->json) {
         nlohmann::json j = nlohmann::json::array();
         for (const auto& [id, i] : infos) {
-          j.push_back({{"id", id}, {"vertex_count", i.vertex_count}, {"triangle_count", i.triangle_count},
-                       {"mapped_fraction", i.vertex_count ? double(i.mapped_count) / double(i.vertex_count) : 0.0},
-                       {"fit_quality", number_or_null(i.fit_quality)}, {"forced", i.forced},
-                       {"landmark_method", i.landmark_method}, {"source_file", i.source_file}});
+          j.push_back(
+              {{"id", id},
+               {"vertex_count", i.vertex_count},
+               {"triangle_count", i.triangle_count},
+               {"mapped_fraction", i.vertex_count ? double(i.mapped_count) / double(i.vertex_count) : 0.0},
+               {"fit_quality", number_or_null(i.fit_quality)},
+               {"forced", i.forced},
+               {"landmark_method", i.landmark_method},
+               {"source_file", i.source_file}});
         }
         say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
         return;
       }
       std::ostringstream s;
       s << std::left << std::setw(24) << "id" << std::right << std::setw(12) << "vertices" << std::setw(12)
-        << "triangles" << std::setw(9) << "mapped" << std::setw(16) << "fit quality" << "  source";
+        << "triangles" << std::setw(9) << "mapped" << std::setw(16) << "fit quality"
+        << "  source";
       say(s.str());
       for (const auto& [id, i] : infos) {
         std::ostringstream r;
-        r << std::left << std::setw(24) << id << std::right << std::setw(12) << i.vertex_count << std::setw(12)
-          << i.triangle_count << std::setw(8) << std::fixed << std::setprecision(2)
+        r << std::left << std::setw(24) << id << std::right << std::setw(12) << i.vertex_count
+          << std::setw(12) << i.triangle_count << std::setw(8) << std::fixed << std::setprecision(2)
           << (i.vertex_count ? 100.0 * double(i.mapped_count) / double(i.vertex_count) : 0.0) << "%"
           << std::setw(16) << quality_text(i) << "  " << i.source_file;
         say(r.str());
@@ -95,8 +101,9 @@ void register_info(CLI::App& app) {
         return;
       }
       for (const auto& [k, v] : j.items())
-        say(k + ": " + stream::printable_message(v.is_string() ? v.get<std::string>() : v.dump(-1, ' ', false, replace),
-                                                 std::size_t(1) << 16));
+        say(k + ": " +
+            stream::printable_message(v.is_string() ? v.get<std::string>() : v.dump(-1, ' ', false, replace),
+                                      std::size_t(1) << 16));
     });
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

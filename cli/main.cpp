@@ -21,7 +21,8 @@ namespace {
 int run_print(char** argv) {
   std::error_code ec;
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  const std::filesystem::path tool = (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "skinbank-print";
+  const std::filesystem::path tool =
+      (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "skinbank-print";
   ::execv(tool.c_str(), argv);
   std::fprintf(stderr, "skinbank print: cannot run %s: %s\n", tool.c_str(), std::strerror(errno));
   return 1;
@@ -43,7 +44,8 @@ int main(int argc, char** argv) {
   skinbank::cli::register_fit(app);
   skinbank::cli::register_reconstitute(app);
   // Listed for --help; `skinbank print ...` never gets here (run_print).
-  app.add_subcommand("print", "Make a closed mesh for 3D printing (shell or solid relief), in mm")->allow_extras();
+  app.add_subcommand("print", "Make a closed mesh for 3D printing (shell or solid relief), in mm")
+      ->allow_extras();
   skinbank::cli::register_render(app);
   skinbank::cli::register_augment(app);
   skinbank::cli::register_center(app);

@@ -15,13 +15,15 @@ void add_template_options(CLI::App& cmd, std::optional<std::filesystem::path>& m
   cmd.add_option("--template", mesh,
                  what + " (default: SKINBANK_TEMPLATE, SKINBANK_DATA, the installation's, the source tree's)")
       ->check(input_file());
-  cmd.add_option("--template-landmarks", landmarks,
-                 "Template feature points (name,vertex) (default: canonical_face_landmarks.csv beside the template)")
+  cmd.add_option(
+         "--template-landmarks", landmarks,
+         "Template feature points (name,vertex) (default: canonical_face_landmarks.csv beside the template)")
       ->check(input_file());
 }
 
 void add_fit_options(CLI::App& cmd, pipeline::FitJobOptions& o) {
-  cmd.add_option("--landmarks", o.landmarks, "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
+  cmd.add_option("--landmarks", o.landmarks,
+                 "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
       ->check(input_file());
   cmd.add_option("--landmarks-out", o.landmarks_out,
                  "Write the landmarks used, as MeshLab PickedPoints (.pp) or CSV (any other extension); "
@@ -40,17 +42,19 @@ void add_fit_options(CLI::App& cmd, pipeline::FitJobOptions& o) {
   cmd.add_option("--max-projection", o.fit.max_projection,
                  "Largest refinement move, relative to the fitted template's diagonal (0.04)")
       ->check(CLI::PositiveNumber);
-  cmd.add_option("--proxy-triangles", o.proxy_triangles,
-                 "Size of the scan proxy that refinement casts rays against (default: an eighth of the scan's "
-                 "triangles, between 100000 and 250000; a scan of at most this many is used as is)")
+  cmd.add_option(
+         "--proxy-triangles", o.proxy_triangles,
+         "Size of the scan proxy that refinement casts rays against (default: an eighth of the scan's "
+         "triangles, between 100000 and 250000; a scan of at most this many is used as is)")
       ->check(CLI::PositiveNumber);
   cmd.add_option("--normal-agreement", o.fit.min_normal_agreement,
                  "Minimum |cos| between base normal and hit triangle normal (0.5)")
       ->check(CLI::Range(0.0, 1.0));
-  cmd.add_option("--footprint", o.fit.footprint,
-                 "Refinement footprint radius in base edge lengths: each base vertex moves to a robust local "
-                 "quadratic fit of the scan under it, so scan lines and spikes stay out of the base (2; 0 = the "
-                 "single ray, base vertices exactly on the scan)")
+  cmd.add_option(
+         "--footprint", o.fit.footprint,
+         "Refinement footprint radius in base edge lengths: each base vertex moves to a robust local "
+         "quadratic fit of the scan under it, so scan lines and spikes stay out of the base (2; 0 = the "
+         "single ray, base vertices exactly on the scan)")
       ->check(CLI::NonNegativeNumber);
 }
 
@@ -70,13 +74,16 @@ void check_exaggeration_usage(const CLI::App& cmd, bool factor_elsewhere) {
 void add_exaggeration_options(CLI::App& cmd, ExaggerationArgs& o) {
   cmd.add_option("--exaggerate", o.options.factor, "Exaggeration factor ef against the center face (0)");
   cmd.add_option("--center", o.center, "Subjects of the center face, comma-separated (default: all)");
-  cmd.add_option("--weights", o.weights,
-                 "Per-region exaggeration weights, e.g. nose=1.5,chin=0.5,default=1 (regions: nose, chin, brow, "
-                 "cheeks, mouth, eyes, jaw)");
-  cmd.add_option("--regions", o.options.regions, "Regions file (JSON, from `skinbank regions`; default: grown from the "
-                                                 "bank's template)")
+  cmd.add_option(
+      "--weights", o.weights,
+      "Per-region exaggeration weights, e.g. nose=1.5,chin=0.5,default=1 (regions: nose, chin, brow, "
+      "cheeks, mouth, eyes, jaw)");
+  cmd.add_option("--regions", o.options.regions,
+                 "Regions file (JSON, from `skinbank regions`; default: grown from the "
+                 "bank's template)")
       ->check(input_file());
-  cmd.add_flag("!--no-intersection-check", o.options.check, "Skip the self-intersection test of the exaggerated base");
+  cmd.add_flag("!--no-intersection-check", o.options.check,
+               "Skip the self-intersection test of the exaggerated base");
 }
 
 void add_outside_option(CLI::App& cmd, pipeline::Outside& outside) {

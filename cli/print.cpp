@@ -79,10 +79,14 @@ void run_print(const PrintArgs& a) {
   Progress progress("reading", 0);
   pipeline::PrintJob job(o, progress);
   const print::MemoryEstimate& e = job.estimate();
-  nlohmann::json j{{"input", a.input},       {"output", a.output},
-                   {"vertices", job.vertices()}, {"face_records", job.face_records()},
-                   {"scale_mm_per_unit", job.factor()}, {"voxel_mm", e.voxel_mm},
-                   {"estimated_voxels", e.voxels}, {"estimated_bytes", e.bytes}};
+  nlohmann::json j{{"input", a.input},
+                   {"output", a.output},
+                   {"vertices", job.vertices()},
+                   {"face_records", job.face_records()},
+                   {"scale_mm_per_unit", job.factor()},
+                   {"voxel_mm", e.voxel_mm},
+                   {"estimated_voxels", e.voxels},
+                   {"estimated_bytes", e.bytes}};
   const auto line = [&](const std::string& text) {
     if (!a.json) say(text);
   };
@@ -95,60 +99,73 @@ void run_print(const PrintArgs& a) {
   if (r.islands_removed > 0)
     line(format_printf("dropped %.0f footprint columns of small islands", double(r.islands_removed)));
   if (r.shells_removed > 0)
-    line(format_printf("removed %.0f small shells (%.0f triangles, %.3g mm^3 in all): below --min-shell of the "
-                       "largest shell's volume",
-                       double(r.shells_removed), double(r.shell_triangles_removed), r.shell_volume_removed));
-  if (r.holes_filled > 0) line(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
+    line(format_printf(
+        "removed %.0f small shells (%.0f triangles, %.3g mm^3 in all): below --min-shell of the "
+        "largest shell's volume",
+        double(r.shells_removed), double(r.shell_triangles_removed), r.shell_volume_removed));
+  if (r.holes_filled > 0)
+    line(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
   line(format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels),
                      double(r.mesh.faces.size())));
   line("wrote " + a.output + format_printf(" (%.1f s)", out.seconds));
-  j.update({{"islands_removed", r.islands_removed}, {"shells_removed", r.shells_removed}, {"holes_filled", r.holes_filled},
-            {"active_voxels", r.active_voxels}, {"triangles", r.mesh.faces.size()}, {"seconds", out.seconds}});
+  j.update({{"islands_removed", r.islands_removed},
+            {"shells_removed", r.shells_removed},
+            {"holes_filled", r.holes_filled},
+            {"active_voxels", r.active_voxels},
+            {"triangles", r.mesh.faces.size()},
+            {"seconds", out.seconds}});
   if (!out.check) {
     if (a.json) say(j.dump(2));
     return;
   }
   const print::PrintCheck& c = *out.check;
-  line(format_printf("size %.2f x %.2f x %.2f mm", c.bounds.hi.x - c.bounds.lo.x, c.bounds.hi.y - c.bounds.lo.y,
-                     c.bounds.hi.z - c.bounds.lo.z));
-  line(format_printf("volume %.1f mm^3 (%.2f cm^3), surface area %.1f mm^2", c.volume, c.volume / 1000.0, c.area));
+  line(format_printf("size %.2f x %.2f x %.2f mm", c.bounds.hi.x - c.bounds.lo.x,
+                     c.bounds.hi.y - c.bounds.lo.y, c.bounds.hi.z - c.bounds.lo.z));
+  line(format_printf("volume %.1f mm^3 (%.2f cm^3), surface area %.1f mm^2", c.volume, c.volume / 1000.0,
+                     c.area));
   line(format_printf("shells %.0f, boundary edges %.0f, non-manifold edges %.0f", double(c.shells),
                      double(c.boundary_edges), double(c.nonmanifold_edges)));
   line(format_printf("misoriented edges %.0f, self-intersecting pairs %.0f, degenerate triangles %.0f",
-                     double(c.misoriented_edges), double(c.self_intersections), double(c.degenerate_triangles)));
-  j["check"] = {{"size_mm", {c.bounds.hi.x - c.bounds.lo.x, c.bounds.hi.y - c.bounds.lo.y, c.bounds.hi.z - c.bounds.lo.z}},
-                {"volume_mm3", c.volume},
-                {"area_mm2", c.area},
-                {"shells", c.shells},
-                {"parts", out.parts},
-                {"cavities", out.cavities},
-                {"boundary_edges", c.boundary_edges},
-                {"nonmanifold_edges", c.nonmanifold_edges},
-                {"misoriented_edges", c.misoriented_edges},
-                {"self_intersecting_pairs", c.self_intersections},
-                {"degenerate_triangles", c.degenerate_triangles},
-                {"printable", c.printable()}};
+                     double(c.misoriented_edges), double(c.self_intersections),
+                     double(c.degenerate_triangles)));
+  j["check"] = {
+      {"size_mm",
+       {c.bounds.hi.x - c.bounds.lo.x, c.bounds.hi.y - c.bounds.lo.y, c.bounds.hi.z - c.bounds.lo.z}},
+      {"volume_mm3", c.volume},
+      {"area_mm2", c.area},
+      {"shells", c.shells},
+      {"parts", out.parts},
+      {"cavities", out.cavities},
+      {"boundary_edges", c.boundary_edges},
+      {"nonmanifold_edges", c.nonmanifold_edges},
+      {"misoriented_edges", c.misoriented_edges},
+      {"self_intersecting_pairs", c.self_intersections},
+      {"degenerate_triangles", c.degenerate_triangles},
+      {"printable", c.printable()}};
   if (out.shells.size() > 1) {
     std::string list;
     for (std::size_t k = 0; k < std::min<std::size_t>(out.shells.size(), 5); ++k)
-      list += (k ? ", " : "") +
-              format_printf("%.4g mm^3 (%.0f triangles)", out.shells[k].volume, double(out.shells[k].triangles));
+      list += (k ? ", " : "") + format_printf("%.4g mm^3 (%.0f triangles)", out.shells[k].volume,
+                                              double(out.shells[k].triangles));
     line(format_printf("%.0f separate parts, %.0f enclosed cavities; shell volumes ", double(out.parts),
                        double(out.cavities)) +
          list + (out.shells.size() > 5 ? ", ..." : "") + " (negative: a cavity)");
   }
   if (a.json) say(j.dump(2));
-  if (!c.printable()) throw Error("the result failed the printability check (see above); it was written anyway");
+  if (!c.printable())
+    throw Error("the result failed the printability check (see above); it was written anyway");
   if (out.parts > 1 && !a.allow_shells)
-    throw Error(format_printf("the result has %.0f separate parts (see above; --allow-shells accepts them, "
-                              "a larger --min-shell removes small ones); it was written anyway",
-                              double(out.parts)));
+    throw Error(
+        format_printf("the result has %.0f separate parts (see above; --allow-shells accepts them, "
+                      "a larger --min-shell removes small ones); it was written anyway",
+                      double(out.parts)));
   if (out.parts > 1)
     line("check passed: closed, consistently oriented, no self-intersections (several parts allowed)");
   else if (out.cavities > 0)
-    line(format_printf("check passed: one closed part, hollow (%.0f enclosed cavities), consistently oriented, no "
-                       "self-intersections",
-                       double(out.cavities)));
+    line(format_printf(
+        "check passed: one closed part, hollow (%.0f enclosed cavities), consistently oriented, no "
+        "self-intersections",
+        double(out.cavities)));
   else
     line("check passed: one closed shell, consistently oriented, no self-intersections");
 }
@@ -156,7 +173,8 @@ void run_print(const PrintArgs& a) {
 //! Prints every listed subject of the bank (all when none are listed) into the output folder, one at
 //! a time, so that memory is that of one print; a subject that fails is reported and the others go on.
 void run_print_all(const PrintArgs& a) {
-  if (!a.skin.empty() || !a.shape.empty()) throw InvalidInput("--all prints each subject's own skin; drop --skin/--shape");
+  if (!a.skin.empty() || !a.shape.empty())
+    throw InvalidInput("--all prints each subject's own skin; drop --skin/--shape");
   std::vector<std::string> ids = pipeline::split_list(a.subjects);
   if (ids.empty()) ids = pipeline::list_subjects(a.input);
   if (ids.empty()) throw InvalidInput(a.input + ": the bank holds no subjects");
@@ -177,7 +195,8 @@ void run_print_all(const PrintArgs& a) {
     }
   }
   if (failed > 0)
-    throw Error(std::to_string(failed) + " of " + std::to_string(ids.size()) + " subjects failed (see above)");
+    throw Error(std::to_string(failed) + " of " + std::to_string(ids.size()) +
+                " subjects failed (see above)");
   say("printed " + std::to_string(ids.size()) + " subjects into " + dir.string());
 }
 
@@ -191,18 +210,22 @@ void register_print(CLI::App& app) {
   cmd->add_option("--shape", args->shape, "Bank input: subject whose shape is used (default: the skin's)");
   cmd->add_option("--exaggerate", args->exaggerate,
                   "Bank input (--skin or --all): exaggeration factor against the center face");
-  cmd->add_option("--center", args->center, "Bank input: center-face subjects, comma-separated (default: all)");
+  cmd->add_option("--center", args->center,
+                  "Bank input: center-face subjects, comma-separated (default: all)");
   cmd->add_option("input", args->input, "Surface mesh (.ply, .obj, .stl) or a bank (.h5) with --skin")
       ->required()
       ->check(input_file());
-  cmd->add_option("-o,--output", args->output, "Output mesh: .stl (binary), .ply or .obj (a folder with --all)")
+  cmd->add_option("-o,--output", args->output,
+                  "Output mesh: .stl (binary), .ply or .obj (a folder with --all)")
       ->required();
-  cmd->add_flag("--all", args->all, "Bank input: print every subject (or --subjects) into the folder -o, one by one");
+  cmd->add_flag("--all", args->all,
+                "Bank input: print every subject (or --subjects) into the folder -o, one by one");
   cmd->add_option("--subjects", args->subjects, "With --all: subject ids, comma-separated (default: all)");
   cmd->add_option("--format", args->format, "With --all: stl (default), ply or obj")
       ->check(CLI::IsMember({"stl", "ply", "obj"}));
-  cmd->add_option("--height", args->height,
-                  "Height of the printed part along +y, shell included, e.g. 60mm or 6cm (bare numbers are mm)");
+  cmd->add_option(
+      "--height", args->height,
+      "Height of the printed part along +y, shell included, e.g. 60mm or 6cm (bare numbers are mm)");
   cmd->add_option("--scale", args->scale, "Millimetres per mesh unit (instead of --height)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--shell", args->shell, "Shell wall thickness, centred on the surface (default 1.5mm)");
@@ -246,4 +269,3 @@ void register_print(CLI::App& app) {
 }
 
 }  // namespace skinbank::cli
-

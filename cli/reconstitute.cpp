@@ -29,23 +29,24 @@ void run_reconstitute(const ReconstituteArgs& a) {
   const pipeline::ReconstituteSummary r = pipeline::reconstitute_to_file(o, progress);
   const pipeline::ExaggerationReport& exaggeration = r.exaggeration;
   if (a.json) {
-    say(nlohmann::json{{"output", o.output.string()},
-                       {"vertices", r.vertices},
-                       {"unmapped_vertices", r.unmapped},
-                       {"triangles", r.triangles},
-                       {"triangles_dropped", r.triangles_dropped},
-                       {"corrected", r.corrected},
-                       {"stages", r.stages},
-                       {"holes", r.holes},
-                       {"outside", r.outside},
-                       {"vertices_dropped", r.vertices_dropped},
-                       {"clusters", r.clusters},
-                       {"fallbacks", r.fallbacks},
-                       {"seconds", r.seconds},
-                       {"provenance", r.provenance},
-                       {"self_intersecting_pairs", exaggeration.checked ? exaggeration.safe.pairs : 0},
-                       {"largest_safe_exaggeration",
-                        exaggeration.checked ? nlohmann::json(exaggeration.safe.largest_safe) : nlohmann::json()}}
+    say(nlohmann::json{
+        {"output", o.output.string()},
+        {"vertices", r.vertices},
+        {"unmapped_vertices", r.unmapped},
+        {"triangles", r.triangles},
+        {"triangles_dropped", r.triangles_dropped},
+        {"corrected", r.corrected},
+        {"stages", r.stages},
+        {"holes", r.holes},
+        {"outside", r.outside},
+        {"vertices_dropped", r.vertices_dropped},
+        {"clusters", r.clusters},
+        {"fallbacks", r.fallbacks},
+        {"seconds", r.seconds},
+        {"provenance", r.provenance},
+        {"self_intersecting_pairs", exaggeration.checked ? exaggeration.safe.pairs : 0},
+        {"largest_safe_exaggeration",
+         exaggeration.checked ? nlohmann::json(exaggeration.safe.largest_safe) : nlohmann::json()}}
             .dump(2));
     return;
   }
@@ -63,8 +64,9 @@ void run_reconstitute(const ReconstituteArgs& a) {
       s << r.outside << " outside the template moved with the base model";
   } else {
     s << "wrote " << o.output.string() << ": " << r.vertices << " vertices (" << r.unmapped
-      << " unmapped, at their stored position), " << r.triangles << " of " << (r.triangles + r.triangles_dropped)
-      << " triangles (" << r.triangles_dropped << " touching unmapped vertices left out; the subject has no"
+      << " unmapped, at their stored position), " << r.triangles << " of "
+      << (r.triangles + r.triangles_dropped) << " triangles (" << r.triangles_dropped
+      << " touching unmapped vertices left out; the subject has no"
       << " correction data) in " << r.seconds << " s";
   }
   say(s.str());

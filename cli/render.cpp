@@ -32,11 +32,11 @@ struct RenderArgs {
   std::string landmarks;
   std::string zoom;
   std::string heat, heat_diff, heat_distance, range, heat_label;
-  std::string subjects;       // bank input only: comma-separated subject ids
-  std::string what = "scan";  // bank input only: base, scan, skin-offset, mapping
-  bool absolute = false;      // skin-offset: |d| instead of signed d
-  std::string max_memory = "4GiB";     // mesh files: above this estimate, render from chunks
-  std::uint64_t chunk_triangles = 0;   // mesh files: render from chunks of this many triangles (0 = auto)
+  std::string subjects;               // bank input only: comma-separated subject ids
+  std::string what = "scan";          // bank input only: base, scan, skin-offset, mapping
+  bool absolute = false;              // skin-offset: |d| instead of signed d
+  std::string max_memory = "4GiB";    // mesh files: above this estimate, render from chunks
+  std::uint64_t chunk_triangles = 0;  // mesh files: render from chunks of this many triangles (0 = auto)
   int threads = 0;
   bool json = false;
 };
@@ -81,7 +81,8 @@ pipeline::RenderPictureOptions to_options(const RenderArgs& args) {
   o.subjects = split(args.subjects);
   o.absolute = args.absolute;
   if (!args.labels.empty()) o.labels = split(args.labels);
-  if (!args.grid.empty()) std::tie(o.grid_columns, o.grid_rows) = pipeline::parse_picture_size(args.grid, "--grid");
+  if (!args.grid.empty())
+    std::tie(o.grid_columns, o.grid_rows) = pipeline::parse_picture_size(args.grid, "--grid");
   o.max_memory = print::parse_byte_size(args.max_memory);
   o.chunk_triangles = args.chunk_triangles;
   return o;
@@ -163,7 +164,8 @@ void register_render(CLI::App& app) {
       "--what", args->what,
       "Bank input: base (the base model), scan (default: the scan reconstituted from its skin, all "
       "stored triangles), skin-offset (the scan coloured by the signed offset d in the subject's scan "
-      "units, range +-(99th percentile of |d|) unless --range; unmapped vertices and their triangles in the plain grey "
+      "units, range +-(99th percentile of |d|) unless --range; unmapped vertices and their triangles in the "
+      "plain grey "
       "surface colour), mapping (the scan with mapped vertices yellow, unmapped purple, and a legend)");
   cmd->add_flag("--abs", args->absolute, "Bank input, --what skin-offset: colour by |d| instead of d");
   cmd->add_option("--max-memory", args->max_memory,

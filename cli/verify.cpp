@@ -60,8 +60,9 @@ void run_verify(const Options& o) {
 void register_verify(CLI::App& app) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
-      "verify", "Read a whole bank and check it: layout version, every checksum, value ranges, counts, and "
-                "that each subject reconstitutes its scan's vertex count");
+      "verify",
+      "Read a whole bank and check it: layout version, every checksum, value ranges, counts, and "
+      "that each subject reconstitutes its scan's vertex count");
   cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_flag("--json", o->json, "Print the report as JSON");
   add_threads_option(*cmd, o->threads);

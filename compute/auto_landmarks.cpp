@@ -84,7 +84,8 @@ AutoLandmarks icp_landmarks(const Mesh& template_mesh, std::span<const std::uint
         to.push_back(target[i]);
         sum += dist[i] * dist[i];
       }
-    if (from.size() < 6) throw SolverError("automatic landmarks: ICP lost the scan (too few correspondences)");
+    if (from.size() < 6)
+      throw SolverError("automatic landmarks: ICP lost the scan (too few correspondences)");
     out.icp_rms = std::sqrt(sum / double(from.size()));
     t = fit_similarity(from, to);
     out.iterations = it + 1;

@@ -22,10 +22,10 @@ struct AutoLandmarkOptions {
 };
 
 struct AutoLandmarks {
-  SimilarityTransform initial;   //!< from the axes and bounds
-  SimilarityTransform aligned;   //!< after ICP (template -> scan)
-  std::vector<Vec3f> points;     //!< one per feature vertex, on the scan
-  double icp_rms = 0;            //!< final RMS of the kept correspondences (scan units)
+  SimilarityTransform initial;  //!< from the axes and bounds
+  SimilarityTransform aligned;  //!< after ICP (template -> scan)
+  std::vector<Vec3f> points;    //!< one per feature vertex, on the scan
+  double icp_rms = 0;           //!< final RMS of the kept correspondences (scan units)
   int iterations = 0;
 };
 

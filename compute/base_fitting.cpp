@@ -216,15 +216,18 @@ std::size_t unfold(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, std:
 
 }  // namespace
 
-BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, const SubdivisionHierarchy& hierarchy,
-                       const TriangleScene& scan, const FitOptions& options) {
+BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches,
+                       const SubdivisionHierarchy& hierarchy, const TriangleScene& scan,
+                       const FitOptions& options) {
   const std::size_t m = matches.template_vertices.size();
   if (m != matches.scan_points.size()) throw InvalidInput("fit: feature point lists differ in length");
-  if (m < 6) throw InvalidInput("fit: " + std::to_string(m) + " feature points matched, at least 6 are needed");
+  if (m < 6)
+    throw InvalidInput("fit: " + std::to_string(m) + " feature points matched, at least 6 are needed");
   std::vector<Vec3d> from(m), to(m);
   for (std::size_t i = 0; i < m; ++i) {
     if (matches.template_vertices[i] >= template_mesh.vertices.size())
-      throw InvalidInput("fit: feature vertex " + std::to_string(matches.template_vertices[i]) + " out of range");
+      throw InvalidInput("fit: feature vertex " + std::to_string(matches.template_vertices[i]) +
+                         " out of range");
     if (!is_finite(matches.scan_points[i])) throw InvalidInput("fit: a scan feature point is not finite");
     from[i] = Vec3d(template_mesh.vertices[matches.template_vertices[i]]);
     to[i] = Vec3d(matches.scan_points[i]);
@@ -253,7 +256,8 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, c
   const Vec3d axis_dir = normalized(fit.to_scan.apply_linear({0, 1, 0}));
   const std::vector<float> edge = mean_edge_lengths(fit.base, hierarchy.base_faces());
   double footprint_weight = 1;  // the centre
-  for (int k = 1; k <= kFootprintRings; ++k) footprint_weight += 6 * k * tricube(double(k) / (kFootprintRings + 1));
+  for (int k = 1; k <= kFootprintRings; ++k)
+    footprint_weight += 6 * k * tricube(double(k) / (kFootprintRings + 1));
   std::atomic<std::size_t> projected{0};
   std::vector<Vec3f> refined = fit.base;
   fit.on_scan.assign(fit.base.size(), 0);
@@ -269,7 +273,8 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, c
       }
       if (squared_norm(dir) == 0.f) continue;
       const auto agrees = [&](const RayHit& h) {
-        return h.hit && std::abs(dot(normalized(h.geometric_normal), normals[i])) >= options.min_normal_agreement;
+        return h.hit &&
+               std::abs(dot(normalized(h.geometric_normal), normals[i])) >= options.min_normal_agreement;
       };
       // No surface under the vertex: a hole (or beyond the scan's edge). The vertex keeps its RBF
       // position whatever its footprint's rim reaches.
@@ -306,7 +311,8 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, c
         double accepted = 0;
         for (const HeightSample& s : samples) accepted += s.w;
         if (accepted >= kMinFootprintWeight * footprint_weight)
-          if (const std::optional<double> height = loess_height(samples); height && std::abs(*height) <= max_dist)
+          if (const std::optional<double> height = loess_height(samples);
+              height && std::abs(*height) <= max_dist)
             t = float(*height);
       }
       if (!t) continue;
@@ -338,7 +344,9 @@ FitDistances distances_to_scan(std::span<const Vec3f> points, const TriangleScen
         }
         return a;
       },
-      [](Acc a, const Acc& b) { return Acc{a.sum + b.sum, std::max(a.max, b.max)}; });
+      [](Acc a, const Acc& b) {
+        return Acc{a.sum + b.sum, std::max(a.max, b.max)};
+      });
   FitDistances out;
   if (!points.empty()) out.rms = std::sqrt(acc.sum / double(points.size()));
   out.max = acc.max;

@@ -96,19 +96,20 @@ struct FeatureMatch {
 };
 
 struct BaseFit {
-  SimilarityTransform to_scan;            //!< template (normalized) frame -> scan frame
-  std::vector<Vec3f> deformed_template;   //!< after the RBF, scan frame
-  std::vector<Vec3f> base;                //!< base model (refined), scan frame
-  std::vector<char> on_scan;              //!< per base vertex: 1 if moved onto the scan, 0 if kept
-  std::size_t projected = 0;              //!< base vertices moved onto the scan
-  std::size_t kept = 0;                   //!< base vertices that kept their RBF position
-  std::size_t unfolded = 0;               //!< refined vertices whose move the fold guard shortened or undid
+  SimilarityTransform to_scan;           //!< template (normalized) frame -> scan frame
+  std::vector<Vec3f> deformed_template;  //!< after the RBF, scan frame
+  std::vector<Vec3f> base;               //!< base model (refined), scan frame
+  std::vector<char> on_scan;             //!< per base vertex: 1 if moved onto the scan, 0 if kept
+  std::size_t projected = 0;             //!< base vertices moved onto the scan
+  std::size_t kept = 0;                  //!< base vertices that kept their RBF position
+  std::size_t unfolded = 0;              //!< refined vertices whose move the fold guard shortened or undid
 };
 
 //! \pre matches has >= 6 points; template_mesh is the hierarchy's template.
 //! \throw InvalidInput on fewer than 6 matches or non-finite points; SolverError on degenerate points.
-BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, const SubdivisionHierarchy& hierarchy,
-                       const TriangleScene& scan, const FitOptions& options = {});
+BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches,
+                       const SubdivisionHierarchy& hierarchy, const TriangleScene& scan,
+                       const FitOptions& options = {});
 
 struct FitDistances {
   double rms = 0, max = 0;  //!< absolute, scan units

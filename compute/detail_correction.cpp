@@ -11,10 +11,10 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
-#include <optional>
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <string>
 
 #include "compute/core/errors.h"
@@ -38,9 +38,12 @@ float box_distance2(const Box3f& b, const Vec3f& p) {
 
 }  // namespace
 
-NearestMapped::NearestMapped(std::span<const Vec3f> queries, int k, float radius) : k_(k), r2_(radius * radius) {
-  if (k < 1 || k > 255) throw InvalidInput("neighbour search: k must lie in [1, 255], got " + std::to_string(k));
-  if (!(radius > 0) || !std::isfinite(radius)) throw InvalidInput("neighbour search: radius must be positive");
+NearestMapped::NearestMapped(std::span<const Vec3f> queries, int k, float radius)
+    : k_(k), r2_(radius * radius) {
+  if (k < 1 || k > 255)
+    throw InvalidInput("neighbour search: k must lie in [1, 255], got " + std::to_string(k));
+  if (!(radius > 0) || !std::isfinite(radius))
+    throw InvalidInput("neighbour search: radius must be positive");
   for (const Vec3f& q : queries)
     if (!is_finite(q)) throw InvalidInput("neighbour search: a query point is not finite");
   if (queries.size() >= kNone) throw InvalidInput("neighbour search: too many query points");
@@ -116,7 +119,8 @@ void NearestMapped::offer(std::uint32_t id, const Vec3f& p) {
     if (box_distance2(node.box, p) >= node.max_r2) continue;
     if (node.left != 0) {
       // Nearer child last, so it is visited first and shrinks the radii the other one is tested with.
-      const bool left_first = box_distance2(nodes_[node.left].box, p) <= box_distance2(nodes_[node.right].box, p);
+      const bool left_first =
+          box_distance2(nodes_[node.left].box, p) <= box_distance2(nodes_[node.right].box, p);
       stack[top++] = left_first ? node.right : node.left;
       stack[top++] = left_first ? node.left : node.right;
       continue;
@@ -179,7 +183,8 @@ struct DisplacementField {
   Vec3d at(const Vec3d& p) const { return rbf ? rbf->evaluate(p) : mean; }
 };
 
-DisplacementField train(std::span<const Vec3f> from, std::span<const Vec3f> to, const CorrectionOptions& options) {
+DisplacementField train(std::span<const Vec3f> from, std::span<const Vec3f> to,
+                        const CorrectionOptions& options) {
   if (from.size() != to.size())
     throw InvalidInput("detail correction: " + std::to_string(from.size()) + " centers but " +
                        std::to_string(to.size()) + " targets");
@@ -198,7 +203,8 @@ DisplacementField train(std::span<const Vec3f> from, std::span<const Vec3f> to, 
   for (std::size_t i = 0; i < order.size();) {
     std::size_t j = i;
     Vec3d sum{};
-    for (; j < order.size() && key(order[j]) == key(order[i]); ++j) sum += Vec3d(to[order[j]]) - Vec3d(from[order[j]]);
+    for (; j < order.size() && key(order[j]) == key(order[i]); ++j)
+      sum += Vec3d(to[order[j]]) - Vec3d(from[order[j]]);
     centers.push_back(Vec3d(from[order[i]]));
     moves.push_back(sum / double(j - i));
     mean += moves.back();
@@ -249,22 +255,22 @@ DisplacementField train(std::span<const Vec3f> from, std::span<const Vec3f> to, 
 void check_centers(const CorrectionProblem& pr) {
   const std::size_t nc = pr.center_from.size();
   if (pr.center_to.size() != nc) throw InvalidInput("detail correction: center lists differ in size");
-  if (pr.base_from.size() != pr.base_to.size()) throw InvalidInput("detail correction: base models differ in size");
+  if (pr.base_from.size() != pr.base_to.size())
+    throw InvalidInput("detail correction: base models differ in size");
   for (std::uint32_t r : pr.outside_centers)
     if (r >= nc) throw InvalidInput("detail correction: outside center row out of range");
 }
 
 }  // namespace
 
-std::vector<Vec3f> displace(std::span<const Vec3f> from, std::span<const Vec3f> to, std::span<const Vec3f> points,
-                            const CorrectionOptions& options, bool* fallback) {
+std::vector<Vec3f> displace(std::span<const Vec3f> from, std::span<const Vec3f> to,
+                            std::span<const Vec3f> points, const CorrectionOptions& options, bool* fallback) {
   const DisplacementField field = train(from, to, options);
   if (fallback) *fallback = !field.rbf && !field.zero;
   std::vector<Vec3f> out(points.begin(), points.end());
   if (from.empty()) return out;
-  tbb::parallel_for(std::size_t(0), out.size(), [&](std::size_t i) {
-    out[i] = Vec3f(Vec3d(out[i]) + field.at(Vec3d(out[i])));
-  });
+  tbb::parallel_for(std::size_t(0), out.size(),
+                    [&](std::size_t i) { out[i] = Vec3f(Vec3d(out[i]) + field.at(Vec3d(out[i]))); });
   return out;
 }
 
@@ -272,10 +278,10 @@ std::vector<Vec3f> displace(std::span<const Vec3f> from, std::span<const Vec3f> 
 
 namespace {
 
-constexpr int kBlockCells = 8;                  // cells per block edge
-constexpr int kBlockSide = kBlockCells + 1;     // corners per block edge (shared corners repeated)
+constexpr int kBlockCells = 8;               // cells per block edge
+constexpr int kBlockSide = kBlockCells + 1;  // corners per block edge (shared corners repeated)
 constexpr int kBlockCorners = kBlockSide * kBlockSide * kBlockSide;
-constexpr int kMaxLatticeCells = 512;           // per axis: at most 64^3 block pointers (2 MB)
+constexpr int kMaxLatticeCells = 512;  // per axis: at most 64^3 block pointers (2 MB)
 
 struct LatticeBlock {
   std::array<Vec3f, kBlockCorners> value{};
@@ -354,11 +360,13 @@ OutsideField::OutsideField(const CorrectionProblem& pr, const CorrectionOptions&
   }
   const std::size_t seam_count = from.size();
   const std::size_t nb = pr.base_from.size();
-  const std::size_t step = std::max<std::size_t>(1, (nb + options.max_base_centers - 1) / std::max<std::size_t>(1, options.max_base_centers));
+  const std::size_t step = std::max<std::size_t>(
+      1, (nb + options.max_base_centers - 1) / std::max<std::size_t>(1, options.max_base_centers));
   const float exclusion2 = float(4 * spacing * spacing);
   for (std::size_t b = 0; b < nb; b += step) {
     bool near = false;
-    for (std::size_t j = 0; j < seam_count && !near; ++j) near = squared_norm(pr.base_from[b] - from[j]) < exclusion2;
+    for (std::size_t j = 0; j < seam_count && !near; ++j)
+      near = squared_norm(pr.base_from[b] - from[j]) < exclusion2;
     if (near) continue;
     from.push_back(pr.base_from[b]);
     to.push_back(pr.base_to[b]);
@@ -419,7 +427,8 @@ Vec3f OutsideField::move(const Vec3f& p) const {
   }
   if (!inside) return Vec3f(x + m.field.rbf->evaluate(x));
   const std::size_t bi =
-      (std::size_t(c[2] / kBlockCells) * std::size_t(m.blocks[1]) + std::size_t(c[1] / kBlockCells)) * std::size_t(m.blocks[0]) +
+      (std::size_t(c[2] / kBlockCells) * std::size_t(m.blocks[1]) + std::size_t(c[1] / kBlockCells)) *
+          std::size_t(m.blocks[0]) +
       std::size_t(c[0] / kBlockCells);
   LatticeBlock& b = m.block(bi);
   const int lx = c[0] % kBlockCells, ly = c[1] % kBlockCells, lz = c[2] % kBlockCells;
@@ -434,20 +443,25 @@ Vec3f OutsideField::move(const Vec3f& p) const {
 }
 
 void OutsideField::move(std::span<Vec3f> points) const {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) points[i] = move(points[i]);
-  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 1024),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i != r.end(); ++i) points[i] = move(points[i]);
+                    });
 }
 
-CorrectionResult correct_unmapped(const CorrectionProblem& pr, bool follow, const CorrectionOptions& options) {
+CorrectionResult correct_unmapped(const CorrectionProblem& pr, bool follow,
+                                  const CorrectionOptions& options) {
   const std::size_t nu = pr.unmapped.size(), nc = pr.center_from.size();
-  if (pr.cluster.size() != nu) throw InvalidInput("detail correction: cluster list does not match the unmapped vertices");
+  if (pr.cluster.size() != nu)
+    throw InvalidInput("detail correction: cluster list does not match the unmapped vertices");
   check_centers(pr);
-  if (pr.cluster_start.empty() || pr.cluster_start.front() != 0 || pr.cluster_start.back() != pr.cluster_centers.size())
+  if (pr.cluster_start.empty() || pr.cluster_start.front() != 0 ||
+      pr.cluster_start.back() != pr.cluster_centers.size())
     throw InvalidInput("detail correction: cluster offsets do not cover the cluster centers");
   const std::size_t clusters = pr.cluster_start.size() - 1;
   for (std::size_t c = 0; c < clusters; ++c)
-    if (pr.cluster_start[c] > pr.cluster_start[c + 1]) throw InvalidInput("detail correction: cluster offsets decrease");
+    if (pr.cluster_start[c] > pr.cluster_start[c + 1])
+      throw InvalidInput("detail correction: cluster offsets decrease");
   for (std::uint32_t r : pr.cluster_centers)
     if (r >= nc) throw InvalidInput("detail correction: cluster center row out of range");
 
@@ -486,7 +500,8 @@ CorrectionResult correct_unmapped(const CorrectionProblem& pr, bool follow, cons
     bool fb = false;
     const std::vector<Vec3f> moved = displace(from, to, points, options, &fb);
     fell_back[c] = fb;
-    for (std::uint64_t k = start[c]; k < start[c + 1]; ++k) result.positions[members[k]] = moved[k - start[c]];
+    for (std::uint64_t k = start[c]; k < start[c + 1]; ++k)
+      result.positions[members[k]] = moved[k - start[c]];
   });
   for (std::size_t c = 0; c < clusters; ++c) {
     result.clusters += start[c] < start[c + 1];

@@ -50,13 +50,13 @@ class NearestMapped {
 
   int k_;
   float r2_;
-  std::vector<Vec3f> points_;              // queries, in order_ order
-  std::vector<std::uint32_t> order_;       // tree position -> query index
-  std::vector<std::uint32_t> leaf_of_;     // tree position -> leaf node
+  std::vector<Vec3f> points_;           // queries, in order_ order
+  std::vector<std::uint32_t> order_;    // tree position -> query index
+  std::vector<std::uint32_t> leaf_of_;  // tree position -> leaf node
   std::vector<Node> nodes_;
-  std::vector<float> heap_d2_;             // per tree position, k slots: a max-heap of squared distances
+  std::vector<float> heap_d2_;  // per tree position, k slots: a max-heap of squared distances
   std::vector<std::uint32_t> heap_id_;
-  std::vector<std::uint8_t> count_;        // per tree position, slots used (k <= 255)
+  std::vector<std::uint8_t> count_;         // per tree position, slots used (k <= 255)
   std::vector<std::uint32_t> position_of_;  // query index -> tree position
 };
 
@@ -83,28 +83,29 @@ struct CorrectionOptions {
 //! displacements averaged). With fewer than 4 distinct centers, or when the system is singular, the
 //! mean displacement is applied instead and `fallback` is set.
 //! \throw InvalidInput when from and to differ in size or hold non-finite values.
-std::vector<Vec3f> displace(std::span<const Vec3f> from, std::span<const Vec3f> to, std::span<const Vec3f> points,
-                            const CorrectionOptions& options, bool* fallback = nullptr);
+std::vector<Vec3f> displace(std::span<const Vec3f> from, std::span<const Vec3f> to,
+                            std::span<const Vec3f> points, const CorrectionOptions& options,
+                            bool* fallback = nullptr);
 
 //! The unmapped vertices of one subject and the RBF centers around them, as stored in the bank
 //! (docs/bank-format.md, group correction/). All positions are in the output frame.
 struct CorrectionProblem {
   static constexpr std::uint32_t kOutside = 0xffffffffu;
-  std::span<const Vec3f> unmapped;                //!< original positions (K)
-  std::span<const std::uint32_t> cluster;         //!< per unmapped vertex: hole cluster, or kOutside
-  std::span<const std::uint64_t> cluster_start;   //!< CSR over cluster_centers (clusters + 1)
-  std::span<const std::uint32_t> cluster_centers; //!< rows of center_from / center_to
-  std::span<const std::uint32_t> outside_centers; //!< rows: the mapped neighbours of outside vertices
-  std::span<const Vec3f> center_from;             //!< centers' original positions
-  std::span<const Vec3f> center_to;               //!< centers' reconstituted positions
-  std::span<const Vec3f> base_from, base_to;      //!< base model before / after (outside field)
+  std::span<const Vec3f> unmapped;                 //!< original positions (K)
+  std::span<const std::uint32_t> cluster;          //!< per unmapped vertex: hole cluster, or kOutside
+  std::span<const std::uint64_t> cluster_start;    //!< CSR over cluster_centers (clusters + 1)
+  std::span<const std::uint32_t> cluster_centers;  //!< rows of center_from / center_to
+  std::span<const std::uint32_t> outside_centers;  //!< rows: the mapped neighbours of outside vertices
+  std::span<const Vec3f> center_from;              //!< centers' original positions
+  std::span<const Vec3f> center_to;                //!< centers' reconstituted positions
+  std::span<const Vec3f> base_from, base_to;       //!< base model before / after (outside field)
 };
 
 struct CorrectionResult {
-  std::vector<Vec3f> positions;     //!< per unmapped vertex; outside ones only when follow is set
-  std::size_t clusters = 0;         //!< networks solved for holes
-  std::size_t fallbacks = 0;        //!< of them, moved by their mean displacement only
-  std::size_t outside = 0;          //!< outside vertices
+  std::vector<Vec3f> positions;  //!< per unmapped vertex; outside ones only when follow is set
+  std::size_t clusters = 0;      //!< networks solved for holes
+  std::size_t fallbacks = 0;     //!< of them, moved by their mean displacement only
+  std::size_t outside = 0;       //!< outside vertices
 };
 
 //! The smooth field that moves the scan parts outside the template (used by correct_unmapped, and
@@ -146,6 +147,7 @@ class OutsideField {
 //! Places every unmapped vertex: hole clusters by their own networks (in parallel), outside vertices
 //! by the outside field when `follow` is set (else left at their original position).
 //! \throw InvalidInput on inconsistent sizes or indices out of range.
-CorrectionResult correct_unmapped(const CorrectionProblem& problem, bool follow, const CorrectionOptions& options);
+CorrectionResult correct_unmapped(const CorrectionProblem& problem, bool follow,
+                                  const CorrectionOptions& options);
 
 }  // namespace skinbank

@@ -9,8 +9,8 @@
 
 namespace skinbank {
 
-std::vector<TexCoord> subdivide_texcoords(std::span<const Tri> template_faces, std::span<const TexCoord> template_uv,
-                                          int levels) {
+std::vector<TexCoord> subdivide_texcoords(std::span<const Tri> template_faces,
+                                          std::span<const TexCoord> template_uv, int levels) {
   for (const Tri& t : template_faces)
     for (std::uint32_t v : t)
       if (v >= template_uv.size())
@@ -68,16 +68,18 @@ DisplacementBaker::DisplacementBaker(std::uint32_t size, bool normals) : size_(s
   if (normals) n_.assign(d_.size(), {0.f, 0.f, 1.f});
 }
 
-void DisplacementBaker::add(std::span<const Tri> faces, std::span<const TexCoord> uv, std::span<const float> d,
-                            std::span<const std::array<float, 3>> normals) {
-  if (uv.size() != d.size()) throw InvalidInput("DisplacementBaker::add: texture coordinates and offsets differ in count");
+void DisplacementBaker::add(std::span<const Tri> faces, std::span<const TexCoord> uv,
+                            std::span<const float> d, std::span<const std::array<float, 3>> normals) {
+  if (uv.size() != d.size())
+    throw InvalidInput("DisplacementBaker::add: texture coordinates and offsets differ in count");
   const bool with_normals = !n_.empty();
   if (with_normals && normals.size() != d.size())
     throw InvalidInput("DisplacementBaker::add: one normal per vertex is needed");
   const double n = size_;
   for (const Tri& t : faces) {
     for (std::uint32_t v : t)
-      if (v >= uv.size()) throw InvalidInput("DisplacementBaker::add: vertex index " + std::to_string(v) + " out of range");
+      if (v >= uv.size())
+        throw InvalidInput("DisplacementBaker::add: vertex index " + std::to_string(v) + " out of range");
     if (std::isnan(d[t[0]]) || std::isnan(d[t[1]]) || std::isnan(d[t[2]])) continue;
     // Texel centres are at integer (x, y).
     double x[3], y[3];
@@ -106,7 +108,8 @@ void DisplacementBaker::add(std::span<const Tri> faces, std::span<const TexCoord
         texel = value;
         if (with_normals) {
           std::array<double, 3> s{};
-          for (int c = 0; c < 3; ++c) s[c] = b0 * normals[t[0]][c] + b1 * normals[t[1]][c] + b2 * normals[t[2]][c];
+          for (int c = 0; c < 3; ++c)
+            s[c] = b0 * normals[t[0]][c] + b1 * normals[t[1]][c] + b2 * normals[t[2]][c];
           const double len = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
           n_[at] = len > 0 ? std::array<float, 3>{float(s[0] / len), float(s[1] / len), float(s[2] / len)}
                            : std::array<float, 3>{0.f, 0.f, 1.f};
@@ -161,8 +164,9 @@ DisplacementMap DisplacementBaker::finish(std::uint32_t padding) && {
       values[k] = float(sum / count);
       if (with_normals) {
         const double len = std::sqrt(nsum[0] * nsum[0] + nsum[1] * nsum[1] + nsum[2] * nsum[2]);
-        normal_values[k] = len > 0 ? std::array<float, 3>{float(nsum[0] / len), float(nsum[1] / len), float(nsum[2] / len)}
-                                   : std::array<float, 3>{0.f, 0.f, 1.f};
+        normal_values[k] =
+            len > 0 ? std::array<float, 3>{float(nsum[0] / len), float(nsum[1] / len), float(nsum[2] / len)}
+                    : std::array<float, 3>{0.f, 0.f, 1.f};
       }
     }
     for (std::size_t k = 0; k < ring.size(); ++k) {
@@ -191,18 +195,22 @@ DisplacementMap DisplacementBaker::finish(std::uint32_t padding) && {
   return m;
 }
 
-std::vector<std::array<float, 3>> tangent_space_normals(const NormalMesh& domain, std::span<const TexCoord> domain_uv,
+std::vector<std::array<float, 3>> tangent_space_normals(const NormalMesh& domain,
+                                                        std::span<const TexCoord> domain_uv,
                                                         std::span<const SkinTuple> tuples,
                                                         std::span<const Vec3f> scan_normals) {
-  if (scan_normals.size() != tuples.size()) throw InvalidInput("tangent_space_normals: one scan normal per tuple is needed");
+  if (scan_normals.size() != tuples.size())
+    throw InvalidInput("tangent_space_normals: one scan normal per tuple is needed");
   std::vector<std::array<float, 3>> out(tuples.size(), {0.f, 0.f, 1.f});
   for (std::size_t i = 0; i < tuples.size(); ++i) {
     const SkinTuple& t = tuples[i];
     if (!t.mapped()) continue;
-    if (t.triangle >= domain.faces.size()) throw InvalidInput("tangent_space_normals: a tuple's triangle is out of range");
+    if (t.triangle >= domain.faces.size())
+      throw InvalidInput("tangent_space_normals: a tuple's triangle is out of range");
     const Tri& f = domain.faces[t.triangle];
     const double w = 1.0 - t.u - t.v;
-    Vec3d nz = static_cast<Vec3d>(domain.normals[f[0]]) * w + static_cast<Vec3d>(domain.normals[f[1]]) * double(t.u) +
+    Vec3d nz = static_cast<Vec3d>(domain.normals[f[0]]) * w +
+               static_cast<Vec3d>(domain.normals[f[1]]) * double(t.u) +
                static_cast<Vec3d>(domain.normals[f[2]]) * double(t.v);
     nz = normalized(nz);
     // dP/du of the triangle's texture mapping (the standard tangent of normal mapping).

@@ -25,8 +25,8 @@ using TexCoord = std::array<float, 2>;
 //! The texture coordinates of the vertices after `levels` Loop steps of the connectivity
 //! (template_faces, template_uv.size() vertices), numbered as compute/loop_subdivision.h numbers them.
 //! \throw InvalidInput as make_loop_steps, or when a face index is out of range.
-std::vector<TexCoord> subdivide_texcoords(std::span<const Tri> template_faces, std::span<const TexCoord> template_uv,
-                                          int levels);
+std::vector<TexCoord> subdivide_texcoords(std::span<const Tri> template_faces,
+                                          std::span<const TexCoord> template_uv, int levels);
 
 //! The texture coordinate of a tuple's foot on the domain whose faces are `faces` and whose vertex
 //! coordinates are `uv`. \pre t.mapped() and t.triangle < faces.size().
@@ -41,13 +41,13 @@ inline TexCoord tuple_texcoord(std::span<const Tri> faces, std::span<const TexCo
 //! centred at u = (i + 0.5) / size, v = 1 - (j + 0.5) / size.
 struct DisplacementMap {
   std::uint32_t size = 0;
-  std::vector<float> d;        //!< size * size offsets; NaN where no surface and no padding reached
+  std::vector<float> d;  //!< size * size offsets; NaN where no surface and no padding reached
   //! size * size unit tangent-space normals of the scan (x along +u, y along +v, z along the domain
   //! normal), from the same triangle as d; empty unless the baker was asked for them. Texels without
   //! a value hold {0, 0, 1}.
   std::vector<std::array<float, 3>> normals;
-  std::uint64_t covered = 0;   //!< texels whose centre a scan triangle covers
-  std::uint64_t padded = 0;    //!< texels filled by padding around the covered ones
+  std::uint64_t covered = 0;  //!< texels whose centre a scan triangle covers
+  std::uint64_t padded = 0;   //!< texels filled by padding around the covered ones
 
   //! The bilinear interpolation of the four texels around (u, v) (clamped at the map's border);
   //! texels without a value are left out and the others' weights renormalised; NaN when all four lack one.
@@ -82,7 +82,8 @@ class DisplacementBaker {
 //! flipped to increasing v where the texture is mirrored, z the interpolated domain normal (OpenGL's
 //! convention, +y up, as Blender reads normal maps). Unmapped vertices get {0, 0, 1}.
 //! \pre scan_normals.size() == tuples.size(); tuple triangles index domain.faces.
-std::vector<std::array<float, 3>> tangent_space_normals(const NormalMesh& domain, std::span<const TexCoord> domain_uv,
+std::vector<std::array<float, 3>> tangent_space_normals(const NormalMesh& domain,
+                                                        std::span<const TexCoord> domain_uv,
                                                         std::span<const SkinTuple> tuples,
                                                         std::span<const Vec3f> scan_normals);
 

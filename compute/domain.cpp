@@ -12,8 +12,8 @@ SubdivisionHierarchy::SubdivisionHierarchy(const Mesh& template_mesh, int base_l
       domain_levels_(domain_levels),
       template_vertices_(template_mesh.vertices.size()) {
   if (base_levels < 0 || base_levels > 4 || domain_levels < 0 || domain_levels > 4)
-    throw InvalidInput("subdivision levels must be in [0, 4] (base " + std::to_string(base_levels) + ", domain " +
-                       std::to_string(domain_levels) + ")");
+    throw InvalidInput("subdivision levels must be in [0, 4] (base " + std::to_string(base_levels) +
+                       ", domain " + std::to_string(domain_levels) + ")");
   std::vector<Tri> faces = template_mesh.faces;
   std::uint32_t count = std::uint32_t(template_mesh.vertices.size());
   for (int i = 0; i < base_levels + domain_levels; ++i) {
@@ -38,8 +38,8 @@ std::size_t SubdivisionHierarchy::domain_triangle_count() const {
 
 std::vector<Vec3f> SubdivisionHierarchy::to_base(std::span<const Vec3f> template_positions) const {
   if (template_positions.size() != template_vertices_)
-    throw InvalidInput("to_base: " + std::to_string(template_positions.size()) + " positions for a template of " +
-                       std::to_string(template_vertices_) + " vertices");
+    throw InvalidInput("to_base: " + std::to_string(template_positions.size()) +
+                       " positions for a template of " + std::to_string(template_vertices_) + " vertices");
   std::vector<Vec3f> p(template_positions.begin(), template_positions.end());
   for (const LoopStep& s : base_steps_) p = s.apply(p);
   return p;

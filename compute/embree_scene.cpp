@@ -12,13 +12,20 @@
 
 namespace skinbank {
 
-Vec3f closest_point_on_triangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c, int* feature) {
+Vec3f closest_point_on_triangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c,
+                                int* feature) {
   const Vec3f ab = b - a, ac = c - a, ap = p - a;
   const float d1 = dot(ab, ap), d2 = dot(ac, ap);
-  if (d1 <= 0 && d2 <= 0) { *feature = 4; return a; }
+  if (d1 <= 0 && d2 <= 0) {
+    *feature = 4;
+    return a;
+  }
   const Vec3f bp = p - b;
   const float d3 = dot(ab, bp), d4 = dot(ac, bp);
-  if (d3 >= 0 && d4 <= d3) { *feature = 5; return b; }
+  if (d3 >= 0 && d4 <= d3) {
+    *feature = 5;
+    return b;
+  }
   const float vc = d1 * d4 - d3 * d2;
   if (vc <= 0 && d1 >= 0 && d3 <= 0) {
     *feature = 1;
@@ -26,7 +33,10 @@ Vec3f closest_point_on_triangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, 
   }
   const Vec3f cp = p - c;
   const float d5 = dot(ab, cp), d6 = dot(ac, cp);
-  if (d6 >= 0 && d5 <= d6) { *feature = 6; return c; }
+  if (d6 >= 0 && d5 <= d6) {
+    *feature = 6;
+    return c;
+  }
   const float vb = d5 * d2 - d1 * d6;
   if (vb <= 0 && d2 >= 0 && d6 <= 0) {
     *feature = 3;
@@ -66,7 +76,8 @@ namespace {
 
 void check_device(RTCDevice device, const char* what) {
   const RTCError e = rtcGetDeviceError(device);
-  if (e != RTC_ERROR_NONE) throw SolverError(std::string("Embree failed in ") + what + " (error " + std::to_string(int(e)) + ")");
+  if (e != RTC_ERROR_NONE)
+    throw SolverError(std::string("Embree failed in ") + what + " (error " + std::to_string(int(e)) + ")");
 }
 
 struct ClosestQuery {
@@ -79,7 +90,8 @@ bool closest_callback(RTCPointQueryFunctionArguments* args) {
   const Tri& t = q->impl->faces[args->primID];
   const Vec3f p{args->query->x, args->query->y, args->query->z};
   int feature = 0;
-  const Vec3f c = closest_point_on_triangle(p, q->impl->vertices[t[0]], q->impl->vertices[t[1]], q->impl->vertices[t[2]], &feature);
+  const Vec3f c = closest_point_on_triangle(p, q->impl->vertices[t[0]], q->impl->vertices[t[1]],
+                                            q->impl->vertices[t[2]], &feature);
   const float d = norm(c - p);
   if (d < args->query->radius) {
     args->query->radius = d;
@@ -102,7 +114,8 @@ bool box_callback(RTCPointQueryFunctionArguments* args) {
   for (std::uint32_t i : t) b.add(q->impl->vertices[i]);
   const float e = q->tolerance;
   const float x = args->query->x, y = args->query->y, z = args->query->z;
-  if (x >= b.lo.x - e && x <= b.hi.x + e && y >= b.lo.y - e && y <= b.hi.y + e && z >= b.lo.z - e && z <= b.hi.z + e)
+  if (x >= b.lo.x - e && x <= b.hi.x + e && y >= b.lo.y - e && y <= b.hi.y + e && z >= b.lo.z - e &&
+      z <= b.hi.z + e)
     q->out->push_back(args->primID);
   return false;
 }
@@ -124,8 +137,8 @@ namespace {
 void check_indices(std::span<const Vec3f> vertices, std::span<const Tri> faces) {
   for (std::size_t i = 0; i < vertices.size(); ++i)
     if (!in_embree_range(vertices[i]))
-      throw InvalidInput("TriangleScene: vertex " + std::to_string(i) + " (" + std::to_string(vertices[i].x) + ", " +
-                         std::to_string(vertices[i].y) + ", " + std::to_string(vertices[i].z) +
+      throw InvalidInput("TriangleScene: vertex " + std::to_string(i) + " (" + std::to_string(vertices[i].x) +
+                         ", " + std::to_string(vertices[i].y) + ", " + std::to_string(vertices[i].z) +
                          ") is not finite or beyond 1e18 in magnitude");
   for (const Tri& t : faces)
     for (std::uint32_t i : t)
@@ -148,7 +161,8 @@ TriangleScene::TriangleScene(std::span<const Vec3f> vertices, std::span<const Tr
   build_scene(build);
 }
 
-TriangleScene::TriangleScene(Borrow, const std::vector<Vec3f>& vertices, const std::vector<Tri>& faces, Build build)
+TriangleScene::TriangleScene(Borrow, const std::vector<Vec3f>& vertices, const std::vector<Tri>& faces,
+                             Build build)
     : impl_(std::make_unique<Impl>()) {
   if (vertices.capacity() <= vertices.size())
     throw InvalidInput("TriangleScene: a borrowed vertex array needs capacity for one more vertex");
@@ -164,14 +178,15 @@ void TriangleScene::build_scene(Build build) {
   impl_->device = rtcNewDevice("verbose=0");
   if (!impl_->device) throw SolverError("Embree: cannot create a device");
   impl_->scene = rtcNewScene(impl_->device);
-  rtcSetSceneBuildQuality(impl_->scene, build == Build::High ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_MEDIUM);
+  rtcSetSceneBuildQuality(impl_->scene,
+                          build == Build::High ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_MEDIUM);
   rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_COMPACT);
   RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
   // Embree takes non-const pointers to shared buffers but only reads them.
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, const_cast<Vec3f*>(vertices.data()),
-                             0, sizeof(Vec3f), vertices.size());
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, const_cast<Tri*>(faces.data()), 0,
-                             sizeof(Tri), faces.size());
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                             const_cast<Vec3f*>(vertices.data()), 0, sizeof(Vec3f), vertices.size());
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, const_cast<Tri*>(faces.data()),
+                             0, sizeof(Tri), faces.size());
   check_device(impl_->device, "buffer set-up");
   rtcCommitGeometry(geom);
   rtcAttachGeometry(impl_->scene, geom);
@@ -190,8 +205,12 @@ RayHit TriangleScene::cast(const Vec3f& origin, const Vec3f& direction, float t_
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
-  rh.ray.org_x = origin.x; rh.ray.org_y = origin.y; rh.ray.org_z = origin.z;
-  rh.ray.dir_x = direction.x; rh.ray.dir_y = direction.y; rh.ray.dir_z = direction.z;
+  rh.ray.org_x = origin.x;
+  rh.ray.org_y = origin.y;
+  rh.ray.org_z = origin.z;
+  rh.ray.dir_x = direction.x;
+  rh.ray.dir_y = direction.y;
+  rh.ray.dir_z = direction.z;
   rh.ray.tnear = t_near;
   rh.ray.tfar = t_far;
   rh.ray.time = 0;
@@ -212,7 +231,8 @@ RayHit TriangleScene::cast(const Vec3f& origin, const Vec3f& direction, float t_
   return r;
 }
 
-RayHit TriangleScene::cast_both_ways(const Vec3f& origin, const Vec3f& unit_direction, float max_distance) const {
+RayHit TriangleScene::cast_both_ways(const Vec3f& origin, const Vec3f& unit_direction,
+                                     float max_distance) const {
   RayHit front = cast(origin, unit_direction, 0.f, max_distance);
   RayHit back = cast(origin, -unit_direction, 0.f, front.hit ? front.t : max_distance);
   if (back.hit) {
@@ -225,7 +245,9 @@ RayHit TriangleScene::cast_both_ways(const Vec3f& origin, const Vec3f& unit_dire
 ClosestPoint TriangleScene::closest_point(const Vec3f& p, float max_distance) const {
   if (!in_embree_range(p)) return {};
   RTCPointQuery query;
-  query.x = p.x; query.y = p.y; query.z = p.z;
+  query.x = p.x;
+  query.y = p.y;
+  query.z = p.z;
   query.time = 0;
   query.radius = max_distance;
   RTCPointQueryContext context;
@@ -238,7 +260,9 @@ ClosestPoint TriangleScene::closest_point(const Vec3f& p, float max_distance) co
 void TriangleScene::triangles_near(const Vec3f& p, float tolerance, std::vector<std::uint32_t>& out) const {
   if (!in_embree_range(p)) return;
   RTCPointQuery query;
-  query.x = p.x; query.y = p.y; query.z = p.z;
+  query.x = p.x;
+  query.y = p.y;
+  query.z = p.z;
   query.time = 0;
   // A sphere of radius sqrt(3)*e contains the cube of half-width e; Embree visits every primitive whose
   // bounds meet the sphere, and the callback keeps those whose grown box contains p.
@@ -252,7 +276,9 @@ void TriangleScene::triangles_near(const Vec3f& p, float tolerance, std::vector<
 void TriangleScene::visit_near(const Vec3f& p, float radius, Visitor visitor, void* user) const {
   if (!in_embree_range(p)) return;
   RTCPointQuery query;
-  query.x = p.x; query.y = p.y; query.z = p.z;
+  query.x = p.x;
+  query.y = p.y;
+  query.z = p.z;
   query.time = 0;
   query.radius = radius;
   RTCPointQueryContext context;

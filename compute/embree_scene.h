@@ -13,10 +13,10 @@ namespace skinbank {
 
 struct RayHit {
   bool hit = false;
-  float t = 0;                     //!< distance along the unit direction (signed for cast_both_ways)
+  float t = 0;  //!< distance along the unit direction (signed for cast_both_ways)
   std::uint32_t triangle = 0;
-  float u = 0, v = 0;              //!< Embree barycentrics: P = (1-u-v) A + u B + v C
-  Vec3f geometric_normal{};        //!< unnormalized, from the triangle's winding
+  float u = 0, v = 0;        //!< Embree barycentrics: P = (1-u-v) A + u B + v C
+  Vec3f geometric_normal{};  //!< unnormalized, from the triangle's winding
 };
 
 struct ClosestPoint {
@@ -43,7 +43,8 @@ class TriangleScene {
   //! load; reserve(size() + 1) gives that).
   //! \throw InvalidInput on an index out of range or a vertex array without that capacity.
   struct Borrow {};
-  TriangleScene(Borrow, const std::vector<Vec3f>& vertices, const std::vector<Tri>& faces, Build build = Build::High);
+  TriangleScene(Borrow, const std::vector<Vec3f>& vertices, const std::vector<Tri>& faces,
+                Build build = Build::High);
   ~TriangleScene();
   TriangleScene(const TriangleScene&) = delete;
   TriangleScene& operator=(const TriangleScene&) = delete;

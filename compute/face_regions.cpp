@@ -40,8 +40,9 @@ Adjacency adjacency(const Mesh& mesh) {
 }
 
 //! Multi-source Dijkstra; `label[s]` of each source spreads to the vertices it reaches first.
-void dijkstra(const Adjacency& adj, std::span<const std::uint32_t> sources, std::span<const int> source_labels,
-              double limit, std::vector<double>& dist, std::vector<int>& label) {
+void dijkstra(const Adjacency& adj, std::span<const std::uint32_t> sources,
+              std::span<const int> source_labels, double limit, std::vector<double>& dist,
+              std::vector<int>& label) {
   const std::size_t n = adj.offsets.size() - 1;
   dist.assign(n, INFINITY);
   label.assign(n, -1);
@@ -84,8 +85,8 @@ std::vector<RegionSeed> default_region_seeds() {
       {"nose", {"nasion", "nose_tip", "pronasale_low", "subnasale", "alar_right", "alar_left"}},
       {"chin", {"chin", "chin_right", "chin_left", "mentolabial"}},
       {"brow",
-       {"glabella", "brow_outer_right", "brow_mid_right", "brow_inner_right", "brow_inner_left", "brow_mid_left",
-        "brow_outer_left"}},
+       {"glabella", "brow_outer_right", "brow_mid_right", "brow_inner_right", "brow_inner_left",
+        "brow_mid_left", "brow_outer_left"}},
       {"cheeks", {"cheek_right", "cheek_left"}},
       {"mouth",
        {"mouth_corner_right", "mouth_corner_left", "lip_upper_outer", "lip_upper_inner", "lip_lower_inner",
@@ -97,7 +98,8 @@ std::vector<RegionSeed> default_region_seeds() {
   };
 }
 
-std::vector<double> geodesic_distances(const Mesh& mesh, std::span<const std::uint32_t> sources, double limit) {
+std::vector<double> geodesic_distances(const Mesh& mesh, std::span<const std::uint32_t> sources,
+                                       double limit) {
   std::vector<double> dist;
   std::vector<int> label;
   dijkstra(adjacency(mesh), sources, {}, limit, dist, label);
@@ -105,8 +107,8 @@ std::vector<double> geodesic_distances(const Mesh& mesh, std::span<const std::ui
 }
 
 FaceRegions grow_face_regions(const Mesh& template_mesh, std::span<const std::string> feature_names,
-                              std::span<const std::uint32_t> feature_vertices, std::span<const RegionSeed> seeds,
-                              const RegionGrowthOptions& options) {
+                              std::span<const std::uint32_t> feature_vertices,
+                              std::span<const RegionSeed> seeds, const RegionGrowthOptions& options) {
   if (feature_names.size() != feature_vertices.size())
     throw InvalidInput("face regions: feature point names and vertices differ in count");
   if (!(options.radius > 0) || !std::isfinite(options.radius) || !(options.falloff >= 0) ||
@@ -134,7 +136,8 @@ FaceRegions grow_face_regions(const Mesh& template_mesh, std::span<const std::st
       labels.push_back(label);
       ++found;
     }
-    if (found == 0) throw InvalidInput("face regions: no feature point of region '" + seed.region + "' is in the template");
+    if (found == 0)
+      throw InvalidInput("face regions: no feature point of region '" + seed.region + "' is in the template");
     out.names.push_back(seed.region);
   }
   std::vector<double> dist;
@@ -150,12 +153,15 @@ void validate_face_regions(const FaceRegions& regions, std::size_t template_vert
   if (regions.template_vertices != template_vertices)
     throw InvalidInput("regions are for a template of " + std::to_string(regions.template_vertices) +
                        " vertices, this one has " + std::to_string(template_vertices));
-  if (!std::isfinite(regions.falloff) || regions.falloff < 0) throw InvalidInput("regions: falloff must be finite and >= 0");
-  if (regions.names.size() != regions.members.size()) throw InvalidInput("regions: names and vertex sets differ in count");
+  if (!std::isfinite(regions.falloff) || regions.falloff < 0)
+    throw InvalidInput("regions: falloff must be finite and >= 0");
+  if (regions.names.size() != regions.members.size())
+    throw InvalidInput("regions: names and vertex sets differ in count");
   std::vector<char> taken(template_vertices, 0);
   std::set<std::string> names;
   for (std::size_t r = 0; r < regions.names.size(); ++r) {
-    if (regions.names[r].empty() || regions.names[r] == kDefaultRegion || !names.insert(regions.names[r]).second)
+    if (regions.names[r].empty() || regions.names[r] == kDefaultRegion ||
+        !names.insert(regions.names[r]).second)
       throw InvalidInput("regions: region name '" + regions.names[r] + "' is empty, reserved or repeated");
     for (std::uint32_t v : regions.members[r]) {
       if (v >= template_vertices)
@@ -193,7 +199,8 @@ std::vector<double> region_weights(const Mesh& template_mesh, const FaceRegions&
   // densely the template is meshed at a border.
   std::vector<double> area(n, 0);
   for (const Tri& t : template_mesh.faces) {
-    const Vec3d a(template_mesh.vertices[t[0]]), b(template_mesh.vertices[t[1]]), c(template_mesh.vertices[t[2]]);
+    const Vec3d a(template_mesh.vertices[t[0]]), b(template_mesh.vertices[t[1]]),
+        c(template_mesh.vertices[t[2]]);
     const double third = norm(cross(b - a, c - a)) / 6;
     for (std::uint32_t v : t) area[v] += third;
   }

@@ -22,8 +22,8 @@ inline constexpr const char* kDefaultRegion = "default";
 
 struct FaceRegions {
   std::size_t template_vertices = 0;
-  double falloff = 0;  //!< kernel radius of the border falloff, template units (0 = hard borders)
-  std::vector<std::string> names;                   //!< region names, in order
+  double falloff = 0;              //!< kernel radius of the border falloff, template units (0 = hard borders)
+  std::vector<std::string> names;  //!< region names, in order
   std::vector<std::vector<std::uint32_t>> members;  //!< per region, sorted template vertex indices (disjoint)
 };
 
@@ -45,8 +45,8 @@ struct RegionGrowthOptions {
 //! skipped; a region with no seed left is an error.
 //! \throw InvalidInput on a feature vertex out of range, a region without seeds, or a bad option.
 FaceRegions grow_face_regions(const Mesh& template_mesh, std::span<const std::string> feature_names,
-                              std::span<const std::uint32_t> feature_vertices, std::span<const RegionSeed> seeds,
-                              const RegionGrowthOptions& options = {});
+                              std::span<const std::uint32_t> feature_vertices,
+                              std::span<const RegionSeed> seeds, const RegionGrowthOptions& options = {});
 
 //! Checks that regions fit the template (vertex counts, indices, disjointness, finite falloff).
 //! \throw InvalidInput naming the problem.

@@ -69,7 +69,8 @@ detail::StartBound start_bound_of(const Corner& k, double alpha, double beta) {
   }
   const Vec3d gu = (e0 * d11 - e1 * d01) / det, gv = (e1 * d00 - e0 * d01) / det;
   const double a = alpha - kStartMargin, b = beta + kStartMargin;
-  const double s = std::max(2 * std::abs(a) + std::abs(1 - 2 * a), std::abs(b - a) + std::abs(a) + std::abs(1 - b));
+  const double s =
+      std::max(2 * std::abs(a) + std::abs(1 - 2 * a), std::abs(b - a) + std::abs(a) + std::abs(1 - b));
   out.gu = Vec3f(gu), out.gv = Vec3f(gv);
   // 1% and float headroom: the pre-test only skips work, it must never reject a start in T'.
   out.su = float(1.01 * s * tau * norm(gu));
@@ -314,8 +315,8 @@ bool visit_candidate(void* user, std::uint32_t t, float& radius) {
 }  // namespace
 
 bool PointMapper::map(const Vec3f& p, SkinTupleD& out, std::vector<std::uint32_t>& /*scratch*/) const {
-  MapQuery q{&domain_, &bounds_, &options_, p, Vec3d(p), tol_abs_, max_offset_abs_, max_error_abs_,
-             slack_abs_, margin_, false, false, {}};
+  MapQuery q{&domain_,       &bounds_,   &options_, p,     Vec3d(p), tol_abs_, max_offset_abs_,
+             max_error_abs_, slack_abs_, margin_,   false, false,    {}};
   // Every candidate's grown box contains p, so it lies within sqrt(3) e of p.
   const float radius = float(std::min(tol_abs_ * 1.7320508, max_offset_abs_ + margin_));
   scene_->visit_near(p, radius, visit_candidate, &q);

@@ -41,11 +41,12 @@ struct TupleOptions {
 
 //! The tuple of `point` on triangle `triangle`; false if the construction degenerates (normals parallel
 //! to the face plane, singular Jacobian).
-bool compute_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& point, const TupleOptions& options,
-                   SkinTupleD& out);
+bool compute_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& point,
+                   const TupleOptions& options, SkinTupleD& out);
 
 //! The parallel-plane construction alone (the papers' tuple, before Newton); false if degenerate.
-bool parallel_plane_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& point, SkinTupleD& out);
+bool parallel_plane_tuple(const NormalMesh& mesh, std::uint32_t triangle, const Vec3d& point,
+                          SkinTupleD& out);
 
 //! Thresholds of the incumbent heuristics (method.md "choosing the triangle"). Lengths are relative to
 //! the domain's bounding-box diagonal.
@@ -81,8 +82,8 @@ StartBound start_bound(const NormalMesh& mesh, std::uint32_t triangle, double al
 bool start_is_kept(double u, double v, double alpha, double beta);
 //! The pre-test: false only when the start of p on triangle is certainly not kept (conservative; cheaper
 //! than the parallel-plane construction).
-bool start_may_be_kept(const NormalMesh& mesh, std::uint32_t triangle, const StartBound& bound, const Vec3f& p,
-                       double alpha, double beta);
+bool start_may_be_kept(const NormalMesh& mesh, std::uint32_t triangle, const StartBound& bound,
+                       const Vec3f& p, double alpha, double beta);
 }  // namespace detail
 
 //! Repeated mapping queries against one domain: builds the BVH once; map() is thread-safe.
@@ -111,8 +112,8 @@ class PointMapper {
   float diagonal_ = 0;
   double tol_abs_ = 0, max_offset_abs_ = 0, max_error_abs_ = 0, slack_abs_ = 0;
   std::unique_ptr<TriangleScene> scene_;
-  std::vector<detail::StartBound> bounds_;      //!< per domain triangle, the pre-test of the parallel-plane start
-  float margin_ = 0;                            //!< how far outside its triangle a tolerated tuple's foot may lie
+  std::vector<detail::StartBound> bounds_;  //!< per domain triangle, the pre-test of the parallel-plane start
+  float margin_ = 0;                        //!< how far outside its triangle a tolerated tuple's foot may lie
   std::vector<std::uint8_t> boundary_edge_;    //!< per triangle, bit k: edge k is on the boundary
   std::vector<std::uint8_t> boundary_vertex_;  //!< per vertex
 };

@@ -36,7 +36,8 @@ std::vector<Vec3f> exaggerate(const FramedBase& subject, std::span<const Vec3d> 
   if (ef == 0) return subject.base;
   const std::vector<Vec3d> n = normalized_base(subject);
   std::vector<Vec3f> out(n.size());
-  for (std::size_t i = 0; i < n.size(); ++i) out[i] = Vec3f(subject.to_scan.apply(n[i] + (n[i] - center[i]) * ef));
+  for (std::size_t i = 0; i < n.size(); ++i)
+    out[i] = Vec3f(subject.to_scan.apply(n[i] + (n[i] - center[i]) * ef));
   return out;
 }
 

@@ -18,8 +18,8 @@ namespace skinbank {
 
 //! A base model with its frame.
 struct FramedBase {
-  std::vector<Vec3f> base;       //!< scan frame
-  SimilarityTransform to_scan;   //!< normalized -> scan
+  std::vector<Vec3f> base;      //!< scan frame
+  SimilarityTransform to_scan;  //!< normalized -> scan
 };
 
 //! to_scan^-1 (base), in double precision.

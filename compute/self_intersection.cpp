@@ -74,8 +74,8 @@ SelfIntersections find_self_intersections(std::span<const Vec3f> vertices, std::
   return out;
 }
 
-SafeFactor largest_safe_factor(const std::function<std::vector<Vec3f>(double)>& shape, std::span<const Tri> faces,
-                               double requested, double tolerance) {
+SafeFactor largest_safe_factor(const std::function<std::vector<Vec3f>(double)>& shape,
+                               std::span<const Tri> faces, double requested, double tolerance) {
   if (!std::isfinite(requested)) throw InvalidInput("exaggeration factor is not finite");
   SafeFactor r;
   auto pairs_at = [&](double f) {

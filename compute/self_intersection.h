@@ -13,7 +13,7 @@
 namespace skinbank {
 
 struct SelfIntersections {
-  std::uint64_t pairs = 0;                                  //!< intersecting pairs (beyond shared corners/edges)
+  std::uint64_t pairs = 0;  //!< intersecting pairs (beyond shared corners/edges)
   std::vector<std::pair<std::uint32_t, std::uint32_t>> examples;  //!< up to `max_examples` pairs (i < j)
 };
 
@@ -24,12 +24,12 @@ SelfIntersections find_self_intersections(std::span<const Vec3f> vertices, std::
                                           std::size_t max_examples = 8);
 
 struct SafeFactor {
-  bool requested_ok = false;    //!< the shape at the requested factor has no new self-intersection
-  std::uint64_t pairs = 0;      //!< intersecting pairs at the requested factor away from the folds of factor 0
+  bool requested_ok = false;  //!< the shape at the requested factor has no new self-intersection
+  std::uint64_t pairs = 0;    //!< intersecting pairs at the requested factor away from the folds of factor 0
   std::uint64_t base_pairs = 0;  //!< intersecting pairs of the shape at factor 0 (a fitted base can fold
                                  //!< slightly where the template's closed eyes and mouth meet the scan)
-  double largest_safe = 0;      //!< the largest factor (same sign as requested) found free of new ones
-  int evaluations = 0;          //!< shapes tested
+  double largest_safe = 0;       //!< the largest factor (same sign as requested) found free of new ones
+  int evaluations = 0;           //!< shapes tested
 };
 
 //! Bisection on the factor f in [0, requested] for the largest f whose shape(f) has no
@@ -37,7 +37,7 @@ struct SafeFactor {
 //! a triangle intersecting at factor 0 are left out), to a relative tolerance (assumes intersections, once
 //! they appear, stay as f grows, as for an exaggeration that pushes vertices along fixed directions).
 //! \param shape vertex positions at factor f (same vertex count for every f).
-SafeFactor largest_safe_factor(const std::function<std::vector<Vec3f>(double)>& shape, std::span<const Tri> faces,
-                               double requested, double tolerance = 1e-3);
+SafeFactor largest_safe_factor(const std::function<std::vector<Vec3f>(double)>& shape,
+                               std::span<const Tri> faces, double requested, double tolerance = 1e-3);
 
 }  // namespace skinbank

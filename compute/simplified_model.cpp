@@ -109,11 +109,13 @@ Mesh drop_folds(Mesh mesh, double min_cos) {
     }
     std::map<std::uint64_t, std::vector<std::uint32_t>> edge_faces;
     for (std::uint32_t f = 0; f < mesh.faces.size(); ++f)
-      for (int k = 0; k < 3; ++k) edge_faces[edge_key(mesh.faces[f][k], mesh.faces[f][(k + 1) % 3])].push_back(f);
+      for (int k = 0; k < 3; ++k)
+        edge_faces[edge_key(mesh.faces[f][k], mesh.faces[f][(k + 1) % 3])].push_back(f);
     std::vector<char> drop(mesh.faces.size(), 0);
     bool any = false;
     for (const auto& [key, fs] : edge_faces)
-      if (fs.size() == 2 && dot(normal[fs[0]], normal[fs[1]]) < min_cos) drop[fs[0]] = drop[fs[1]] = any = true;
+      if (fs.size() == 2 && dot(normal[fs[0]], normal[fs[1]]) < min_cos)
+        drop[fs[0]] = drop[fs[1]] = any = true;
     if (!any) break;
     Mesh kept;
     kept.vertices = std::move(mesh.vertices);
@@ -139,15 +141,16 @@ Mesh simplified_model(const Mesh& mesh, const SimplifyOptions& options) {
   if (n > 2 * target) {
     // Topology (many small pieces of a clustering proxy) keeps edge collapse from getting near the
     // target: the sloppy simplifier (vertex grid) reaches it.
-    n = meshopt_simplifySloppy(out.data(), indices.data(), indices.size(), &mesh.vertices[0].x, mesh.vertices.size(),
-                               sizeof(Vec3f), target, 1.f, nullptr);
+    n = meshopt_simplifySloppy(out.data(), indices.data(), indices.size(), &mesh.vertices[0].x,
+                               mesh.vertices.size(), sizeof(Vec3f), target, 1.f, nullptr);
   }
   Mesh soup;
   soup.vertices = mesh.vertices;
   for (std::size_t i = 0; i + 2 < n; i += 3) soup.faces.push_back({out[i], out[i + 1], out[i + 2]});
   Mesh result = make_manifold(soup);
   if (options.min_dihedral_cos > -1) result = drop_folds(std::move(result), options.min_dihedral_cos);
-  if (result.faces.empty()) throw SolverError("simplified model: nothing of the mesh survived simplification");
+  if (result.faces.empty())
+    throw SolverError("simplified model: nothing of the mesh survived simplification");
   return result;
 }
 
@@ -169,6 +172,8 @@ NormalMesh SimplifiedDomain::domain(std::span<const Vec3f> vertices) const {
   return m;
 }
 
-std::size_t SimplifiedDomain::triangle_count() const { return steps_.empty() ? faces_.size() : steps_.back().faces.size(); }
+std::size_t SimplifiedDomain::triangle_count() const {
+  return steps_.empty() ? faces_.size() : steps_.back().faces.size();
+}
 
 }  // namespace skinbank

@@ -128,7 +128,8 @@ std::size_t SpilledWords::load(std::uint64_t block) {
       slot_mask_ = ~std::uint64_t(0);
       cache_.assign(std::size_t(size_), 0);
     } else {
-      const std::size_t slots = std::clamp<std::size_t>(std::bit_floor(std::size_t(blocks / 8)), kMinSlots, kSlots);
+      const std::size_t slots =
+          std::clamp<std::size_t>(std::bit_floor(std::size_t(blocks / 8)), kMinSlots, kSlots);
       slot_mask_ = slots - 1;
       cache_.assign(slots << kBlockBits, 0);
     }

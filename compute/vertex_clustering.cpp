@@ -123,7 +123,8 @@ VertexClustering::VertexClustering(const Box3f& bounds, std::uint64_t vertex_cou
 VertexClustering::~VertexClustering() = default;
 
 void VertexClustering::add_vertices(std::span<const Vec3f> chunk) {
-  if (!vertex_phase_ || extracted_) throw InvalidInput("vertex clustering: vertices fed after triangles or extract()");
+  if (!vertex_phase_ || extracted_)
+    throw InvalidInput("vertex clustering: vertices fed after triangles or extract()");
   std::uint64_t fed = passthrough_ ? mesh_.vertices.size() : words_->size();
   if (fed + chunk.size() > vertex_count_)
     throw InvalidInput("vertex clustering: more than the declared " + std::to_string(vertex_count_) +
@@ -406,8 +407,9 @@ void VertexClustering::process_pending() {
         nrm[0] /= len, nrm[1] /= len, nrm[2] /= len;
         double d = -(nrm[0] * p[0][0] + nrm[1] * p[0][1] + nrm[2] * p[0][2]);
         // The constant term d^2 only shifts the quadric's value, not its minimizer: not kept.
-        const double q[9] = {nrm[0] * nrm[0], nrm[0] * nrm[1], nrm[0] * nrm[2], nrm[1] * nrm[1], nrm[1] * nrm[2],
-                             nrm[2] * nrm[2], d * nrm[0],      d * nrm[1],      d * nrm[2]};
+        const double q[9] = {nrm[0] * nrm[0], nrm[0] * nrm[1], nrm[0] * nrm[2],
+                             nrm[1] * nrm[1], nrm[1] * nrm[2], nrm[2] * nrm[2],
+                             d * nrm[0],      d * nrm[1],      d * nrm[2]};
         for (int k = 0; k < 3; ++k) {
           double* dst = local.sum_of(out, c[k]);
           for (int m = 0; m < 9; ++m) dst[m] += area * q[m];

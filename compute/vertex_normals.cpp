@@ -18,8 +18,8 @@ void NormalAccumulator::add(std::span<const Tri> faces) {
   for (std::size_t f = 0; f < faces.size(); ++f)
     for (std::uint32_t v : faces[f])
       if (v >= n)
-        throw InvalidInput("area_weighted_normals: face " + std::to_string(faces_seen_ + f) + " refers to vertex " +
-                           std::to_string(v) + " of " + std::to_string(n));
+        throw InvalidInput("area_weighted_normals: face " + std::to_string(faces_seen_ + f) +
+                           " refers to vertex " + std::to_string(v) + " of " + std::to_string(n));
   // Double accumulation: the cross product of float edge vectors loses digits on thin triangles far
   // from the origin, and the sums over a fan would add float rounding on top.
   for (const Tri& t : faces) {

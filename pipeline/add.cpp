@@ -55,10 +55,14 @@ LengthUnit parse_length_unit(const std::string& text) {
 
 const char* length_unit_name(LengthUnit u) {
   switch (u) {
-    case LengthUnit::Millimetre: return "mm";
-    case LengthUnit::Centimetre: return "cm";
-    case LengthUnit::Metre: return "m";
-    case LengthUnit::Unknown: break;
+    case LengthUnit::Millimetre:
+      return "mm";
+    case LengthUnit::Centimetre:
+      return "cm";
+    case LengthUnit::Metre:
+      return "m";
+    case LengthUnit::Unknown:
+      break;
   }
   return "";
 }
@@ -230,61 +234,55 @@ AddResult add(AddOptions o, Progress& progress) {
   std::size_t next_slot = 0;
   tbb::parallel_pipeline(
       tokens,
-      tbb::make_filter<void, AddChunk*>(
-          tbb::filter_mode::serial_in_order,
-          [&](tbb::flow_control& fc) -> AddChunk* {
-            AddChunk* c = &slots[next_slot++ % tokens];
-            *c = AddChunk{};
-            c->points.resize(o.chunk);
-            const std::size_t n = reader->read_vertices(c->points);
-            if (n == 0) {
-              if (read != fit.scan_vertices) throw FormatError(o.scan.string(), "fewer vertices than the header declares");
-              fc.stop();
-              return nullptr;
-            }
-            read += n;
-            c->points.resize(n);
-            return c;
-          }) &
-          tbb::make_filter<AddChunk*, AddChunk*>(
-              tbb::filter_mode::parallel,
-              [&](AddChunk* c) {
-                auto& local = scratch.local();
-                c->tuples.resize(c->points.size());
-                for (std::size_t i = 0; i < c->points.size(); ++i) {
-                  SkinTupleD tuple;
-                  if (scan_mapper->map(c->points[i], tuple, local)) {
-                    c->tuples[i] = {tuple.triangle, float(tuple.u), float(tuple.v), float(tuple.d)};
-                    ++c->mapped;
-                    ++c->covered;
-                  } else {
-                    c->unmapped.push_back(c->points[i]);
-                    // Two-stage: what lies outside the template is decided on the simplified model
-                    // (its outside points follow the base model's change); at the scan level every
-                    // unmapped vertex is a hole of the simplified model's domain, placed from its
-                    // own mapped neighbours so that it stays attached to them.
-                    const bool inside = two || scan_mapper->covered(c->points[i]);
-                    c->unmapped_covered.push_back(inside ? 1 : 0);
-                    if (inside) ++c->covered;
-                  }
-                }
-                return c;
-              }) &
-          tbb::make_filter<AddChunk*, void>(tbb::filter_mode::serial_in_order,
-                                                         [&](AddChunk* c) {
-                                                           writer.append_skin(c->tuples, c->unmapped);
-                                                           for (std::size_t i = 0, k = 0; i < c->tuples.size(); ++i)
-                                                             if (!c->tuples[i].mapped()) {
-                                                               correction.add_unmapped(std::uint32_t(written + i),
-                                                                                       c->unmapped_covered[k] != 0);
-                                                               ++k;
-                                                             }
-                                                           written += c->tuples.size();
-                                                           mapped += c->mapped;
-                                                           covered += c->covered;
-                                                           progress.advance(c->points.size());
-                                                           *c = AddChunk{};  // its buffers freed now
-                                                         }));
+      tbb::make_filter<void,
+                       AddChunk*>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) -> AddChunk* {
+        AddChunk* c = &slots[next_slot++ % tokens];
+        *c = AddChunk{};
+        c->points.resize(o.chunk);
+        const std::size_t n = reader->read_vertices(c->points);
+        if (n == 0) {
+          if (read != fit.scan_vertices)
+            throw FormatError(o.scan.string(), "fewer vertices than the header declares");
+          fc.stop();
+          return nullptr;
+        }
+        read += n;
+        c->points.resize(n);
+        return c;
+      }) & tbb::make_filter<AddChunk*, AddChunk*>(tbb::filter_mode::parallel, [&](AddChunk* c) {
+        auto& local = scratch.local();
+        c->tuples.resize(c->points.size());
+        for (std::size_t i = 0; i < c->points.size(); ++i) {
+          SkinTupleD tuple;
+          if (scan_mapper->map(c->points[i], tuple, local)) {
+            c->tuples[i] = {tuple.triangle, float(tuple.u), float(tuple.v), float(tuple.d)};
+            ++c->mapped;
+            ++c->covered;
+          } else {
+            c->unmapped.push_back(c->points[i]);
+            // Two-stage: what lies outside the template is decided on the simplified model
+            // (its outside points follow the base model's change); at the scan level every
+            // unmapped vertex is a hole of the simplified model's domain, placed from its
+            // own mapped neighbours so that it stays attached to them.
+            const bool inside = two || scan_mapper->covered(c->points[i]);
+            c->unmapped_covered.push_back(inside ? 1 : 0);
+            if (inside) ++c->covered;
+          }
+        }
+        return c;
+      }) & tbb::make_filter<AddChunk*, void>(tbb::filter_mode::serial_in_order, [&](AddChunk* c) {
+        writer.append_skin(c->tuples, c->unmapped);
+        for (std::size_t i = 0, k = 0; i < c->tuples.size(); ++i)
+          if (!c->tuples[i].mapped()) {
+            correction.add_unmapped(std::uint32_t(written + i), c->unmapped_covered[k] != 0);
+            ++k;
+          }
+        written += c->tuples.size();
+        mapped += c->mapped;
+        covered += c->covered;
+        progress.advance(c->points.size());
+        *c = AddChunk{};  // its buffers freed now
+      }));
   std::vector<AddChunk>().swap(slots);
 
   // Faces: parsing overlaps storing; each batch of several chunks is compressed in parallel. The
@@ -311,8 +309,8 @@ AddResult add(AddOptions o, Progress& progress) {
   trim_heap();  // the face batches
   scan_mapper.emplace(std::move(domain), o.mapping);
   ReaderVertices scan_vertices(*reader);
-  const store::CorrectionRecord record = correction.finish(scan_vertices, o.scan.string(), *scan_mapper, o.correction,
-                                                          &progress, store::CorrectionRows::Deferred);
+  const store::CorrectionRecord record = correction.finish(
+      scan_vertices, o.scan.string(), *scan_mapper, o.correction, &progress, store::CorrectionRows::Deferred);
   scan_mapper.reset();  // not needed for writing and committing
   trim_heap();
   writer.write_correction(record);

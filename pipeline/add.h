@@ -29,7 +29,7 @@ struct AddOptions {
   //! The scan's unit: recorded with the subject (parameter `units`), and the fit's errors are then also
   //! given as lengths (fit_rms_length, fit_max_length in AddResult and `info`).
   LengthUnit unit = LengthUnit::Unknown;
-  int domain_levels = 2;  //!< Loop steps from the base model to the domain the scan maps onto
+  int domain_levels = 2;        //!< Loop steps from the base model to the domain the scan maps onto
   std::size_t chunk = 1 << 13;  //!< vertices per pipeline chunk
   //! Template for a new bank (an existing bank keeps its own); absent: found by find_template.
   std::optional<std::filesystem::path> template_mesh, template_landmarks;
@@ -47,7 +47,7 @@ struct AddResult {
   //! (the same figures are in info).
   std::string fit_summary;
   nlohmann::json fit_check;
-  std::size_t refined = 0;         //!< base vertices moved onto the scan by refinement
+  std::size_t refined = 0;  //!< base vertices moved onto the scan by refinement
   std::size_t base_vertices = 0;
   std::uint64_t holes = 0, outside = 0;  //!< unmapped vertices inside the coverage / outside the template
   std::size_t simplified_vertices = 0, simplified_triangles = 0, simplified_mapped = 0;  //!< two-stage only

@@ -25,8 +25,10 @@ std::filesystem::path expand(const std::string& pattern, const std::string& skin
 
 //! Where --keep writes the base model: the output with {skin} -> "base", else <stem>_base<ext>.
 std::filesystem::path keep_path(const std::string& pattern, const char* what, const char* ext) {
-  std::filesystem::path p = pattern.find("{skin}") != std::string::npos ? expand(pattern, what) : std::filesystem::path(pattern);
-  if (pattern.find("{skin}") == std::string::npos) p.replace_filename(p.stem().string() + "_" + what + p.extension().string());
+  std::filesystem::path p =
+      pattern.find("{skin}") != std::string::npos ? expand(pattern, what) : std::filesystem::path(pattern);
+  if (pattern.find("{skin}") == std::string::npos)
+    p.replace_filename(p.stem().string() + "_" + what + p.extension().string());
   return p.replace_extension(ext);
 }
 
@@ -47,7 +49,9 @@ Augmenter::Augmenter(AugmentOptions options)
   if (o_.fit.landmarks) inputs_.add(*o_.fit.landmarks, "landmark file");
 }
 
-void Augmenter::add_input(const std::filesystem::path& input, const std::string& what) { inputs_.add(input, what); }
+void Augmenter::add_input(const std::filesystem::path& input, const std::string& what) {
+  inputs_.add(input, what);
+}
 
 AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
   const AugmentOptions& o = o_;
@@ -78,7 +82,8 @@ AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
     const store::SubjectInfo info = bank.info(job.skins[i]);  // throws for an unknown skin, before any work
     if (i == 0) levels = info.base_loop_levels;
     if (info.base_loop_levels != levels)
-      throw InvalidInput("skins '" + job.skins[0] + "' and '" + job.skins[i] + "' have base models of different levels");
+      throw InvalidInput("skins '" + job.skins[0] + "' and '" + job.skins[i] +
+                         "' have base models of different levels");
   }
   const SubdivisionHierarchy hierarchy(tmpl.mesh, int(levels), 0);
 
@@ -94,7 +99,8 @@ AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
   r.fit_line = describe_fit(fit);
   r.refined = fit.fit.projected;
   r.kept = fit.fit.kept;
-  if (o.keep) stream::write_mesh(keep_path(job.output, "base", ".ply"), Mesh{fit.fit.base, hierarchy.base_faces()});
+  if (o.keep)
+    stream::write_mesh(keep_path(job.output, "base", ".ply"), Mesh{fit.fit.base, hierarchy.base_faces()});
 
   FramedBase shape{fit.fit.base, fit.fit.to_scan};
   ExaggerationOptions ex = o.exaggeration;
@@ -132,7 +138,8 @@ namespace {
 
 // ---- manifest: CSV with a header (input, landmarks, skins, exaggeration, output) ----
 
-std::vector<std::string> split_csv_line(const std::string& line, const std::filesystem::path& file, std::size_t number) {
+std::vector<std::string> split_csv_line(const std::string& line, const std::filesystem::path& file,
+                                        std::size_t number) {
   std::vector<std::string> out(1);
   bool quoted = false;
   for (std::size_t i = 0; i < line.size(); ++i) {
@@ -164,12 +171,14 @@ std::vector<std::string> split_csv_line(const std::string& line, const std::file
 
 }  // namespace
 
-std::vector<ManifestRow> read_manifest(const std::filesystem::path& path, const std::filesystem::path& output_dir,
-                                       const AugmentJob& defaults) {
+std::vector<ManifestRow> read_manifest(const std::filesystem::path& path,
+                                       const std::filesystem::path& output_dir, const AugmentJob& defaults) {
   std::ifstream f(path);
   if (!f) throw FormatError(path.string(), "cannot open");
   const std::filesystem::path dir = path.parent_path();
-  auto resolve = [&](const std::string& p) { return std::filesystem::path(p).is_absolute() ? std::filesystem::path(p) : dir / p; };
+  auto resolve = [&](const std::string& p) {
+    return std::filesystem::path(p).is_absolute() ? std::filesystem::path(p) : dir / p;
+  };
   std::string line;
   std::size_t number = 0;
   std::vector<std::string> header;
@@ -177,14 +186,16 @@ std::vector<ManifestRow> read_manifest(const std::filesystem::path& path, const 
   static const std::vector<std::string> known = {"input", "landmarks", "skins", "exaggeration", "output"};
   while (std::getline(f, line)) {
     ++number;
-    if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
+    if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#')
+      continue;
     std::vector<std::string> fields = split_csv_line(line, path, number);
     if (header.empty()) {
       header = fields;
       for (const std::string& h : header)
         if (std::find(known.begin(), known.end(), h) == known.end())
-          throw FormatError(path.string(), FormatError::Unit::Line, number,
-                            "unknown column '" + h + "' (columns: input, landmarks, skins, exaggeration, output)");
+          throw FormatError(
+              path.string(), FormatError::Unit::Line, number,
+              "unknown column '" + h + "' (columns: input, landmarks, skins, exaggeration, output)");
       if (std::find(header.begin(), header.end(), "input") == header.end())
         throw FormatError(path.string(), FormatError::Unit::Line, number, "the header has no 'input' column");
       continue;
@@ -193,7 +204,8 @@ std::vector<ManifestRow> read_manifest(const std::filesystem::path& path, const 
     row.line = number;
     try {
       if (fields.size() != header.size())
-        throw InvalidInput(std::to_string(fields.size()) + " fields, the header has " + std::to_string(header.size()));
+        throw InvalidInput(std::to_string(fields.size()) + " fields, the header has " +
+                           std::to_string(header.size()));
       AugmentJob job;
       job.skins = defaults.skins;
       job.exaggeration = defaults.exaggeration;
@@ -222,7 +234,12 @@ std::vector<ManifestRow> read_manifest(const std::filesystem::path& path, const 
         }
       }
       if (job.output.empty())
-        job.output = (output_dir / (job.input.stem().string() + (job.skins.size() > 1 ? "_{skin}" : "_" + (job.skins.empty() ? std::string() : job.skins[0])) + ".ply")).string();
+        job.output =
+            (output_dir /
+             (job.input.stem().string() +
+              (job.skins.size() > 1 ? "_{skin}" : "_" + (job.skins.empty() ? std::string() : job.skins[0])) +
+              ".ply"))
+                .string();
       job.output_dir = output_dir;
       row.job = std::move(job);
     } catch (const std::exception& e) {

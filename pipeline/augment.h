@@ -20,9 +20,9 @@ namespace skinbank::pipeline {
 
 struct AugmentOptions {
   std::filesystem::path bank;
-  bool keep = false;  //!< also write the scan's base model and landmarks next to each output
-  FitJobOptions fit;  //!< fit.scan and fit.landmarks come from each job
-  ExaggerationOptions exaggeration;  //!< factor: each job's own
+  bool keep = false;                  //!< also write the scan's base model and landmarks next to each output
+  FitJobOptions fit;                  //!< fit.scan and fit.landmarks come from each job
+  ExaggerationOptions exaggeration;   //!< factor: each job's own
   Outside outside = Outside::Follow;  //!< the skins' parts outside the template
   std::size_t chunk = 1 << 16;        //!< vertices per pipeline chunk
 };
@@ -38,12 +38,12 @@ struct AugmentJob {
 };
 
 struct AugmentResult {
-  std::uint64_t scan_triangles = 0, triangles = 0;  //!< of the input; written over all outputs
-  double fit_rms = 0;  //!< relative to the scan diagonal
-  std::size_t refined = 0, kept = 0;  //!< base vertices refined; kept at the RBF position
-  std::vector<std::filesystem::path> outputs;  //!< one per skin
+  std::uint64_t scan_triangles = 0, triangles = 0;   //!< of the input; written over all outputs
+  double fit_rms = 0;                                //!< relative to the scan diagonal
+  std::size_t refined = 0, kept = 0;                 //!< base vertices refined; kept at the RBF position
+  std::vector<std::filesystem::path> outputs;        //!< one per skin
   std::vector<std::vector<std::string>> provenance;  //!< per output: what made it (its header comments)
-  std::string exaggeration_note;  //!< set when the exaggerated base self-intersects
+  std::string exaggeration_note;                     //!< set when the exaggerated base self-intersects
   std::string fit_line;  //!< how the landmarks were found and the fit judged (describe_fit)
   double seconds = 0;
 };
@@ -56,10 +56,11 @@ struct ManifestRow {
 };
 
 //! Reads a manifest, CSV with a header naming some of input, landmarks, skins, exaggeration, output
-//! (paths relative to the manifest, outputs relative to `output_dir` and never outside it). `defaults` gives the skins and
-//! the factor of rows that leave them empty. \throw FormatError on a bad header or an unreadable file.
-std::vector<ManifestRow> read_manifest(const std::filesystem::path& path, const std::filesystem::path& output_dir,
-                                       const AugmentJob& defaults);
+//! (paths relative to the manifest, outputs relative to `output_dir` and never outside it). `defaults` gives
+//! the skins and the factor of rows that leave them empty. \throw FormatError on a bad header or an
+//! unreadable file.
+std::vector<ManifestRow> read_manifest(const std::filesystem::path& path,
+                                       const std::filesystem::path& output_dir, const AugmentJob& defaults);
 
 //! The bank opened once for any number of jobs (bounded memory: one scan, one base, one streamed output
 //! at a time).

@@ -23,7 +23,8 @@ CenterResult center(const CenterOptions& o) {
   const std::uint32_t levels = bank.info(ids.front()).base_loop_levels;
   for (const std::string& id : ids)
     if (bank.info(id).base_loop_levels != levels)
-      throw InvalidInput("subjects '" + ids.front() + "' and '" + id + "' have base models of different levels");
+      throw InvalidInput("subjects '" + ids.front() + "' and '" + id +
+                         "' have base models of different levels");
   const std::vector<Vec3d> center = bank_center_face(bank, ids);
   const store::TemplateRecord tmpl = bank.read_template();
   const SubdivisionHierarchy hierarchy(tmpl.mesh, int(levels), 0);
@@ -33,11 +34,10 @@ CenterResult center(const CenterOptions& o) {
   for (std::size_t i = 0; i < center.size(); ++i) mesh.vertices[i] = Vec3f(to_out.apply(center[i]));
   std::string subjects;
   for (const std::string& id : ids) subjects += (subjects.empty() ? "" : ",") + id;
-  std::vector<std::string> provenance = {std::string("made by skinbank ") + SKINBANK_VERSION + " center",
-                                         "bank " + o.bank.filename().string(),
-                                         "mean base model of " + subjects,
-                                         o.frame.empty() ? "frame: the template's normalized frame"
-                                                         : "frame: the scan frame of " + o.frame};
+  std::vector<std::string> provenance = {
+      std::string("made by skinbank ") + SKINBANK_VERSION + " center", "bank " + o.bank.filename().string(),
+      "mean base model of " + subjects,
+      o.frame.empty() ? "frame: the template's normalized frame" : "frame: the scan frame of " + o.frame};
   stream::write_mesh(o.output, mesh, provenance);
   return {ids, mesh.vertices.size(), mesh.faces.size(), std::move(provenance)};
 }

@@ -11,7 +11,9 @@
 namespace skinbank::pipeline {
 
 CorrectionCapture::CorrectionCapture(std::uint64_t vertex_count)
-    : vertex_count_(vertex_count), unmapped_(vertex_count, false), covered_(vertex_count, false),
+    : vertex_count_(vertex_count),
+      unmapped_(vertex_count, false),
+      covered_(vertex_count, false),
       seam_(vertex_count, false) {}
 
 void CorrectionCapture::add_unmapped(std::uint32_t vertex, bool covered) {
@@ -30,7 +32,8 @@ void CorrectionCapture::add_unmapped(std::uint32_t vertex, bool covered) {
 }
 
 std::uint32_t CorrectionCapture::hole_rank(std::uint32_t vertex) const {
-  return std::uint32_t(std::lower_bound(hole_vertex_.begin(), hole_vertex_.end(), vertex) - hole_vertex_.begin());
+  return std::uint32_t(std::lower_bound(hole_vertex_.begin(), hole_vertex_.end(), vertex) -
+                       hole_vertex_.begin());
 }
 
 std::uint32_t CorrectionCapture::find(std::uint32_t i) {
@@ -64,8 +67,9 @@ void CorrectionCapture::add_faces(std::span<const Tri> faces) {
 }
 
 store::CorrectionRecord CorrectionCapture::finish(VertexStream& reader, const std::string& scan_name,
-                                                  const PointMapper& mapper, const CorrectionCaptureOptions& options,
-                                                  Progress* progress, store::CorrectionRows rows) {
+                                                  const PointMapper& mapper,
+                                                  const CorrectionCaptureOptions& options, Progress* progress,
+                                                  store::CorrectionRows rows) {
   const std::uint64_t nu = hole_vertex_.size() + outside_;
   store::CorrectionRecord record;
   record.neighbours = std::uint32_t(options.neighbours);
@@ -165,10 +169,12 @@ store::CorrectionRecord CorrectionCapture::finish(VertexStream& reader, const st
   auto holes_cluster = std::make_shared<std::vector<std::uint32_t>>(cluster_of_hole);
   const auto fill = [this, cursor, holes_cluster](std::uint64_t first, std::span<std::uint8_t> covered,
                                                   std::span<std::uint32_t> cluster) {
-    if (first != cursor->row) throw InvalidInput("correction capture: unmapped rows must be asked for in order");
+    if (first != cursor->row)
+      throw InvalidInput("correction capture: unmapped rows must be asked for in order");
     for (std::size_t i = 0; i < covered.size(); ++i, ++cursor->vertex) {
       while (cursor->vertex < vertex_count_ && !unmapped_[cursor->vertex]) ++cursor->vertex;
-      if (cursor->vertex >= vertex_count_) throw InvalidInput("correction capture: more unmapped rows asked for than exist");
+      if (cursor->vertex >= vertex_count_)
+        throw InvalidInput("correction capture: more unmapped rows asked for than exist");
       const bool hole = covered_[cursor->vertex];
       covered[i] = hole ? 1 : 0;
       cluster[i] = hole ? (*holes_cluster)[cursor->hole++] : store::CorrectionRecord::kOutside;

@@ -13,8 +13,8 @@
 #include <span>
 #include <vector>
 
-#include "pipeline/progress.h"
 #include "compute/point_to_surface.h"
+#include "pipeline/progress.h"
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
 
@@ -78,8 +78,9 @@ class CorrectionCapture {
   //! as the mapping pass). With CorrectionRows::Deferred the per-unmapped rows are made by the record's
   //! unmapped_rows function, which reads this capture: write the record before the capture goes.
   //! \throw FormatError when the scan changed since the mapping pass.
-  store::CorrectionRecord finish(VertexStream& reader, const std::string& scan_name, const PointMapper& mapper,
-                                 const CorrectionCaptureOptions& options, Progress* progress,
+  store::CorrectionRecord finish(VertexStream& reader, const std::string& scan_name,
+                                 const PointMapper& mapper, const CorrectionCaptureOptions& options,
+                                 Progress* progress,
                                  store::CorrectionRows rows = store::CorrectionRows::Whole);
 
   std::uint64_t holes() const { return hole_vertex_.size(); }  //!< covered unmapped vertices

@@ -13,12 +13,14 @@
 
 namespace skinbank::pipeline {
 
-std::vector<TexCoord> bank_template_texcoords(const store::TemplateRecord& tmpl, const std::filesystem::path& obj) {
+std::vector<TexCoord> bank_template_texcoords(const store::TemplateRecord& tmpl,
+                                              const std::filesystem::path& obj) {
   const Mesh mesh = stream::read_mesh(obj);
   if (mesh.vertices != tmpl.mesh.vertices || mesh.faces != tmpl.mesh.faces)
     throw InvalidInput(obj.string() + ": not the bank's template (" + std::to_string(mesh.vertices.size()) +
                        " vertices, " + std::to_string(mesh.faces.size()) + " faces; the bank's has " +
-                       std::to_string(tmpl.mesh.vertices.size()) + " and " + std::to_string(tmpl.mesh.faces.size()) +
+                       std::to_string(tmpl.mesh.vertices.size()) + " and " +
+                       std::to_string(tmpl.mesh.faces.size()) +
                        ", or other positions); give the template it was made with (--template)");
   std::vector<TexCoord> uv = stream::read_obj_vertex_texcoords(obj);
   if (uv.size() != tmpl.mesh.vertices.size())
@@ -27,7 +29,8 @@ std::vector<TexCoord> bank_template_texcoords(const store::TemplateRecord& tmpl,
   return uv;
 }
 
-SkinTexture read_skin_texture(const store::Bank& bank, const std::string& id, std::span<const TexCoord> template_uv) {
+SkinTexture read_skin_texture(const store::Bank& bank, const std::string& id,
+                              std::span<const TexCoord> template_uv) {
   store::SubjectReader reader = bank.open_subject(id);
   if (reader.read_two_stage())
     throw InvalidInput(bank.path().string() + ": subject '" + id +
@@ -38,7 +41,8 @@ SkinTexture read_skin_texture(const store::Bank& bank, const std::string& id, st
   const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), int(info.domain_levels));
   SkinTexture s;
   s.domain = hierarchy.domain(reader.base_vertices());
-  s.domain_uv = subdivide_texcoords(tmpl.mesh.faces, template_uv, int(info.base_loop_levels + info.domain_levels));
+  s.domain_uv =
+      subdivide_texcoords(tmpl.mesh.faces, template_uv, int(info.base_loop_levels + info.domain_levels));
   if (s.domain_uv.size() != s.domain.vertices.size())
     throw InvalidInput("the template's texture coordinates do not match the domain");
   const std::uint64_t n = info.vertex_count;
@@ -57,7 +61,8 @@ SkinTexture read_skin_texture(const store::Bank& bank, const std::string& id, st
       return;
     }
     if (t.triangle >= faces)
-      throw StoreError(bank.path().string() + ": subject '" + id + "' has a skin tuple on a missing triangle");
+      throw StoreError(bank.path().string() + ": subject '" + id +
+                       "' has a skin tuple on a missing triangle");
     s.uv[i] = tuple_texcoord(s.domain.faces, s.domain_uv, t);
     s.d[i] = t.d;
   });
@@ -89,7 +94,8 @@ DisplacementMap bake_displacement(const store::Bank& bank, const std::string& id
     std::vector<Vec3f> position(here);
     reader.read_unmapped(first, index, position);
     for (std::size_t k = 0; k < here; ++k) {
-      if (index[k] >= nv) throw StoreError(bank.path().string() + ": subject '" + id + "' has an unmapped vertex out of range");
+      if (index[k] >= nv)
+        throw StoreError(bank.path().string() + ": subject '" + id + "' has an unmapped vertex out of range");
       positions[index[k]] = position[k];
     }
   }
@@ -98,10 +104,12 @@ DisplacementMap bake_displacement(const store::Bank& bank, const std::string& id
     reader.read_faces(first, std::span<Tri>(faces).subspan(first, std::min(kChunk, nf - first)));
   for (const Tri& t : faces)
     for (std::uint32_t v : t)
-      if (v >= nv) throw StoreError(bank.path().string() + ": subject '" + id + "' has a face index out of range");
+      if (v >= nv)
+        throw StoreError(bank.path().string() + ": subject '" + id + "' has a face index out of range");
   const std::vector<Vec3f> scan_normals = area_weighted_normals(positions, faces);
   std::vector<Vec3f>().swap(positions);
-  const std::vector<std::array<float, 3>> tangent = tangent_space_normals(skin.domain, skin.domain_uv, skin.tuples, scan_normals);
+  const std::vector<std::array<float, 3>> tangent =
+      tangent_space_normals(skin.domain, skin.domain_uv, skin.tuples, scan_normals);
   baker.add(faces, skin.uv, skin.d, tangent);
   return std::move(baker).finish(padding);
 }

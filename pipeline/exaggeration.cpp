@@ -8,9 +8,9 @@
 #include <iterator>
 #include <sstream>
 
-#include "pipeline/subject_frames.h"
 #include "compute/core/errors.h"
 #include "compute/core/json_text.h"
+#include "pipeline/subject_frames.h"
 #include "stream/partial_files.h"
 
 namespace skinbank::pipeline {
@@ -40,7 +40,8 @@ std::map<std::string, double> parse_weights(const std::string& text) {
   while (std::getline(s, item, ',')) {
     if (item.empty()) continue;
     const std::size_t eq = item.find('=');
-    if (eq == std::string::npos || eq == 0) throw InvalidInput("--weights: '" + item + "' is not region=weight");
+    if (eq == std::string::npos || eq == 0)
+      throw InvalidInput("--weights: '" + item + "' is not region=weight");
     const std::string name = item.substr(0, eq), value = item.substr(eq + 1);
     char* end = nullptr;
     const double w = std::strtod(value.c_str(), &end);
@@ -51,7 +52,8 @@ std::map<std::string, double> parse_weights(const std::string& text) {
   return out;
 }
 
-FaceRegions template_regions(const store::TemplateRecord& tmpl, const std::optional<std::filesystem::path>& file) {
+FaceRegions template_regions(const store::TemplateRecord& tmpl,
+                             const std::optional<std::filesystem::path>& file) {
   if (file) {
     FaceRegions r = read_regions_file(*file);
     try {
@@ -65,7 +67,8 @@ FaceRegions template_regions(const store::TemplateRecord& tmpl, const std::optio
   return grow_face_regions(tmpl.mesh, tmpl.landmark_names, tmpl.landmark_vertices, seeds);
 }
 
-void write_regions_file(const std::filesystem::path& path, const FaceRegions& regions, const std::string& template_name) {
+void write_regions_file(const std::filesystem::path& path, const FaceRegions& regions,
+                        const std::string& template_name) {
   nlohmann::ordered_json j;
   j["format"] = "skinbank-regions";
   j["version"] = 1;
@@ -98,7 +101,8 @@ FaceRegions read_regions_file(const std::filesystem::path& path) {
   }
   try {
     if (j.value("format", "") != "skinbank-regions")
-      throw FormatError(path.string(), "not a skinbank regions file (\"format\" is not \"skinbank-regions\")");
+      throw FormatError(path.string(),
+                        "not a skinbank regions file (\"format\" is not \"skinbank-regions\")");
     if (j.at("version").get<int>() != 1) throw FormatError(path.string(), "unsupported regions file version");
     FaceRegions r;
     r.template_vertices = j.at("template_vertices").get<std::size_t>();
@@ -146,8 +150,8 @@ ExaggerationReport Exaggerator::apply(FramedBase& shape, const std::string& what
   r.safe = largest_safe_factor(at, hierarchy_.base_faces(), options_.factor);
   if (!r.safe.requested_ok) {
     std::ostringstream s;
-    s << what << ": the base exaggerated by " << options_.factor << " intersects itself ("
-      << r.safe.pairs << " triangle pairs";
+    s << what << ": the base exaggerated by " << options_.factor << " intersects itself (" << r.safe.pairs
+      << " triangle pairs";
     if (r.safe.base_pairs) s << " beyond the " << r.safe.base_pairs << " of the unexaggerated base";
     s << "); the largest factor that does not is " << std::setprecision(4) << r.safe.largest_safe;
     progress.warn(s.str());

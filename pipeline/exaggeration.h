@@ -19,11 +19,11 @@
 namespace skinbank::pipeline {
 
 struct ExaggerationOptions {
-  double factor = 0;            //!< ef (0 = none)
-  std::vector<std::string> center;  //!< center-face subjects (empty = all)
+  double factor = 0;                      //!< ef (0 = none)
+  std::vector<std::string> center;        //!< center-face subjects (empty = all)
   std::map<std::string, double> weights;  //!< per region, e.g. nose 1.5, default 1 (empty = 1 everywhere)
   std::optional<std::filesystem::path> regions;  //!< regions file (default: grown from the bank's template)
-  bool check = true;            //!< test the exaggerated base for self-intersections
+  bool check = true;                             //!< test the exaggerated base for self-intersections
 };
 
 //! What an exaggeration did, for the provenance of an output: "exaggerated 0.5 against the center face
@@ -36,23 +36,25 @@ std::map<std::string, double> parse_weights(const std::string& text);
 
 //! The regions of a bank's template: from `file` when given (checked against the template), else grown
 //! from its feature points with the default seeds and options. \throw FormatError / InvalidInput.
-FaceRegions template_regions(const store::TemplateRecord& tmpl, const std::optional<std::filesystem::path>& file);
+FaceRegions template_regions(const store::TemplateRecord& tmpl,
+                             const std::optional<std::filesystem::path>& file);
 
 //! Writes / reads the regions file. \throw FormatError naming the file on a bad file.
-void write_regions_file(const std::filesystem::path& path, const FaceRegions& regions, const std::string& template_name);
+void write_regions_file(const std::filesystem::path& path, const FaceRegions& regions,
+                        const std::string& template_name);
 FaceRegions read_regions_file(const std::filesystem::path& path);
 
 struct ExaggerationReport {
-  bool applied = false;   //!< factor != 0
-  bool checked = false;   //!< the self-intersection test ran
-  SafeFactor safe;        //!< its result
+  bool applied = false;  //!< factor != 0
+  bool checked = false;  //!< the self-intersection test ran
+  SafeFactor safe;       //!< its result
 };
 
 //! Prepared once per command (center face, weights on the base), applied to any number of shapes.
 class Exaggerator {
  public:
-  Exaggerator(const store::Bank& bank, const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
-              const ExaggerationOptions& options);
+  Exaggerator(const store::Bank& bank, const store::TemplateRecord& tmpl,
+              const SubdivisionHierarchy& hierarchy, const ExaggerationOptions& options);
   bool active() const { return options_.factor != 0; }
   //! Exaggerates shape.base in place and, when checking, tests it; warns through `progress` when it
   //! self-intersects, naming the largest factor that does not (the shape is still exaggerated by the

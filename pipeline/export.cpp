@@ -92,8 +92,9 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
   const std::string extension = o.format == MeshFormat::Ply ? ".ply" : ".obj";
   std::vector<Tri> faces;
   nlohmann::json index = nlohmann::json::array();
-  std::string csv = "id,file,source_file,source_hash,units,fit_rms,fit_max,vertices,scan_vertices,"
-                    "scan_triangles,mapped,landmarks_file\n";
+  std::string csv =
+      "id,file,source_file,source_hash,units,fit_rms,fit_max,vertices,scan_vertices,"
+      "scan_triangles,mapped,landmarks_file\n";
   progress.set_label("exporting base models", ids.size());
   for (const std::string& id : ids) {
     store::SubjectReader reader = bank.open_subject(id);
@@ -122,7 +123,8 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
     if (!landmarks.empty()) stream::write_landmarks_csv(dir / landmarks_file, landmarks);
     std::string units;
     const auto params = nlohmann::json::parse(info.parameters_json, nullptr, false);
-    if (params.is_object() && params.contains("units") && params["units"].is_string()) units = params["units"];
+    if (params.is_object() && params.contains("units") && params["units"].is_string())
+      units = params["units"];
     nlohmann::json e;
     e["id"] = id;
     e["file"] = file;
@@ -138,18 +140,21 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
     e["landmarks_file"] = landmarks.empty() ? nlohmann::json() : nlohmann::json(landmarks_file);
     e["landmarks"] = lm;
     index.push_back(e);
-    csv += csv_field(id) + "," + csv_field(file) + "," + csv_field(info.source_file) + "," + info.source_hash + "," +
-           csv_field(units) + "," + number_text(info.fit_rms, 9) + "," + number_text(info.fit_max, 9) + "," +
-           std::to_string(mesh.vertices.size()) + "," + std::to_string(info.vertex_count) + "," +
-           std::to_string(info.triangle_count) + "," + std::to_string(info.mapped_count) + "," +
-           (landmarks.empty() ? "" : csv_field(landmarks_file)) + "\n";
+    csv += csv_field(id) + "," + csv_field(file) + "," + csv_field(info.source_file) + "," +
+           info.source_hash + "," + csv_field(units) + "," + number_text(info.fit_rms, 9) + "," +
+           number_text(info.fit_max, 9) + "," + std::to_string(mesh.vertices.size()) + "," +
+           std::to_string(info.vertex_count) + "," + std::to_string(info.triangle_count) + "," +
+           std::to_string(info.mapped_count) + "," + (landmarks.empty() ? "" : csv_field(landmarks_file)) +
+           "\n";
     progress.advance(1);
   }
   nlohmann::json doc;
   doc["bank"] = o.bank.filename().string();
   doc["frame"] = normalized ? "the template's normalized frame" : "each scan's own frame";
-  doc["connectivity"] = "the template after " + std::to_string(levels) + " Loop steps; the same faces in every file";
-  doc["fit_quality"] = "fit_rms and fit_max: base-to-scan distances relative to the scan's bounding-box diagonal";
+  doc["connectivity"] =
+      "the template after " + std::to_string(levels) + " Loop steps; the same faces in every file";
+  doc["fit_quality"] =
+      "fit_rms and fit_max: base-to-scan distances relative to the scan's bounding-box diagonal";
   doc["landmarks"] = "the template's feature points on each base model, in the exported frame";
   doc["subjects"] = index;
   write_text_file(dir / "index.json", doc.dump(2) + "\n");
@@ -159,7 +164,8 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
 
 DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, Progress& progress) {
   if (o.subject.empty()) throw InvalidInput("--displacement-map needs --subject ID");
-  if (o.size < 1 || o.size > 32768) throw InvalidInput("--displacement-map: the size must be 1 to 32768 texels");
+  if (o.size < 1 || o.size > 32768)
+    throw InvalidInput("--displacement-map: the size must be 1 to 32768 texels");
   const fs::path& out = o.output;
   const bool exr = out.extension() == ".exr";
   if (out.extension() != ".png" && !exr)
@@ -167,9 +173,11 @@ DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, P
   refuse_input(out, o.bank);
   const bool normals = !o.normal_map.empty();
   if (normals) {
-    if (o.normal_map.extension() != ".png") throw InvalidInput(o.normal_map.string() + ": a normal map is written as .png");
+    if (o.normal_map.extension() != ".png")
+      throw InvalidInput(o.normal_map.string() + ": a normal map is written as .png");
     refuse_input(o.normal_map, o.bank);
-    if (o.normal_map == out) throw InvalidInput(o.normal_map.string() + ": the normal map needs a name of its own");
+    if (o.normal_map == out)
+      throw InvalidInput(o.normal_map.string() + ": the normal map needs a name of its own");
   }
   const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   const store::TemplateRecord tmpl = bank.read_template();
@@ -204,11 +212,12 @@ DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, P
   char description[256];
   if (exr)
     std::snprintf(description, sizeof description,
-                  "skinbank displacement map of subject %s: d = value of channel Y (scan units)", o.subject.c_str());
+                  "skinbank displacement map of subject %s: d = value of channel Y (scan units)",
+                  o.subject.c_str());
   else
     std::snprintf(description, sizeof description,
-                  "skinbank displacement map of subject %s: d = %.9g + %.9g * value (scan units)", o.subject.c_str(),
-                  q.offset, q.scale);
+                  "skinbank displacement map of subject %s: d = %.9g + %.9g * value (scan units)",
+                  o.subject.c_str(), q.offset, q.scale);
   const std::vector<stream::PngText> texts = {{"Description", description}, {"skinbank", j.dump()}};
   fs::path sidecar = out;
   sidecar.replace_extension(".json");
@@ -227,7 +236,8 @@ DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, P
     std::vector<std::uint8_t> rgba(map.normals.size() * 4);
     for (std::size_t k = 0; k < map.normals.size(); ++k) {
       for (int c = 0; c < 3; ++c)
-        rgba[4 * k + c] = std::uint8_t(std::lround(std::clamp((map.normals[k][c] + 1.f) * 0.5f, 0.f, 1.f) * 255.f));
+        rgba[4 * k + c] =
+            std::uint8_t(std::lround(std::clamp((map.normals[k][c] + 1.f) * 0.5f, 0.f, 1.f) * 255.f));
       rgba[4 * k + 3] = 255;
     }
     stream::write_png(o.normal_map, map.size, map.size, rgba);

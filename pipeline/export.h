@@ -31,7 +31,7 @@ MeshFormat parse_mesh_format(const std::string& text);
 
 struct ExportBasesOptions {
   std::filesystem::path bank;
-  std::filesystem::path output;       //!< folder (made if missing): ID.ply or ID.obj, ID_landmarks.csv, the index
+  std::filesystem::path output;  //!< folder (made if missing): ID.ply or ID.obj, ID_landmarks.csv, the index
   std::vector<std::string> subjects;  //!< empty = all
   BaseFrame frame = BaseFrame::Normalized;
   MeshFormat format = MeshFormat::Ply;
@@ -56,16 +56,17 @@ struct DisplacementMapOptions {
 };
 struct DisplacementMapResult {
   std::uint32_t size = 0;
-  bool exr = false;                      //!< float values (no quantization)
-  std::uint64_t covered = 0;             //!< texels the scan covers
-  std::filesystem::path sidecar;         //!< the JSON description written next to the map
-  double offset = 0, scale = 0;          //!< PNG: d = offset + scale * value
-  double min = 0, max = 0;               //!< range of d, scan units
+  bool exr = false;               //!< float values (no quantization)
+  std::uint64_t covered = 0;      //!< texels the scan covers
+  std::filesystem::path sidecar;  //!< the JSON description written next to the map
+  double offset = 0, scale = 0;   //!< PNG: d = offset + scale * value
+  double min = 0, max = 0;        //!< range of d, scan units
 };
 //! Checks the options (subject given, output extensions, outputs that are not the bank and differ),
 //! then bakes and writes the map, the sidecar and the normal map. \throw InvalidInput for bad options,
 //! a two-stage subject or a template OBJ that is not the bank's; StoreError from the bank; FormatError
 //! for a failed write.
-DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, Progress& progress = quiet_progress());
+DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o,
+                                              Progress& progress = quiet_progress());
 
 }  // namespace skinbank::pipeline

@@ -62,9 +62,9 @@ struct ImageFit {
 
 // Feature points from pictures of the proxy: the points the 68 image points give directly, and the
 // rest from the template aligned onto those (similarity, then trimmed ICP while it agrees with them).
-std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh& proxy, const TriangleScene& scene,
-                                  const landmarks::FaceDetector& detector, const landmarks::ImageLandmarkOptions& lo,
-                                  int* views) {
+std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh& proxy,
+                                  const TriangleScene& scene, const landmarks::FaceDetector& detector,
+                                  const landmarks::ImageLandmarkOptions& lo, int* views) {
   const landmarks::TemplateReference reference =
       landmarks::template_reference(tmpl.mesh, tmpl.landmark_names, tmpl.landmark_vertices, detector);
   const landmarks::ImageLandmarks found =
@@ -74,7 +74,8 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
   ImageFit r;
   r.score = found.score;
   std::array<Vec3f, landmarks::kPoints> corrected;
-  for (int i = 0; i < landmarks::kPoints; ++i) corrected[std::size_t(i)] = reference.points[std::size_t(i)] + reference.offsets[std::size_t(i)];
+  for (int i = 0; i < landmarks::kPoints; ++i)
+    corrected[std::size_t(i)] = reference.points[std::size_t(i)] + reference.offsets[std::size_t(i)];
   landmarks::fit_points(corrected, found, &r.residual);
 
   // The feature points the image points give, snapped to the surface.
@@ -117,8 +118,8 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
 
 }  // namespace
 
-
-store::TemplateRecord load_template(const std::filesystem::path& mesh, const std::filesystem::path& landmarks) {
+store::TemplateRecord load_template(const std::filesystem::path& mesh,
+                                    const std::filesystem::path& landmarks) {
   store::TemplateRecord t;
   t.mesh = stream::read_mesh(mesh);
   t.source = mesh.filename().string();
@@ -135,12 +136,14 @@ store::TemplateRecord load_template(const std::filesystem::path& mesh, const std
   return t;
 }
 
-store::TemplateRecord load_template(const TemplateFiles& files) { return load_template(files.mesh, files.landmarks); }
+store::TemplateRecord load_template(const TemplateFiles& files) {
+  return load_template(files.mesh, files.landmarks);
+}
 
 Vec3f parse_axis(const std::string& text, const char* option) {
-  static const std::map<std::string, Vec3f> named = {
-      {"+x", {1, 0, 0}}, {"x", {1, 0, 0}}, {"-x", {-1, 0, 0}}, {"+y", {0, 1, 0}}, {"y", {0, 1, 0}},
-      {"-y", {0, -1, 0}}, {"+z", {0, 0, 1}}, {"z", {0, 0, 1}}, {"-z", {0, 0, -1}}};
+  static const std::map<std::string, Vec3f> named = {{"+x", {1, 0, 0}}, {"x", {1, 0, 0}}, {"-x", {-1, 0, 0}},
+                                                     {"+y", {0, 1, 0}}, {"y", {0, 1, 0}}, {"-y", {0, -1, 0}},
+                                                     {"+z", {0, 0, 1}}, {"z", {0, 0, 1}}, {"-z", {0, 0, -1}}};
   if (auto it = named.find(text); it != named.end()) return it->second;
   Vec3f v;
   if (std::sscanf(text.c_str(), "%f,%f,%f", &v.x, &v.y, &v.z) == 3 && is_finite(v) && squared_norm(v) > 0)
@@ -160,7 +163,8 @@ void validate(const FitJobOptions& o) {
   Vec3f up, front;
   if (o.up) up = parse_axis(*o.up, "--up");
   if (o.front) front = parse_axis(*o.front, "--front");
-  if (o.up && o.front && norm(cross(up, front)) < 1e-3f) throw InvalidInput("--up and --front must not be parallel");
+  if (o.up && o.front && norm(cross(up, front)) < 1e-3f)
+    throw InvalidInput("--up and --front must not be parallel");
   // The files are opened as the readers will open them, so the error is theirs.
   for (const std::filesystem::path* p : {&o.scan, o.landmarks ? &*o.landmarks : nullptr}) {
     std::error_code ec;
@@ -198,9 +202,12 @@ std::string describe_fit(const FitJobResult& r) {
 
 nlohmann::json fit_check_json(const FitJobResult& r) {
   auto number = [](double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); };
-  return {{"landmark_method", r.landmark_method},     {"fit_quality", number(r.check.quality)},
-          {"fit_coverage", number(r.check.coverage)},  {"landmark_residual", number(r.check.residual)},
-          {"detection_score", number(r.check.detection_score)}, {"forced", r.forced}};
+  return {{"landmark_method", r.landmark_method},
+          {"fit_quality", number(r.check.quality)},
+          {"fit_coverage", number(r.check.coverage)},
+          {"landmark_residual", number(r.check.residual)},
+          {"detection_score", number(r.check.detection_score)},
+          {"forced", r.forced}};
 }
 
 void record_fit_check(const FitJobResult& r, store::SubjectInfo& info) {
@@ -216,9 +223,10 @@ std::uint64_t auto_proxy_triangles(std::uint64_t triangles) {
   return std::clamp<std::uint64_t>(triangles / 8, 100'000, 250'000);
 }
 
-FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions o,
-                     Progress* progress) {
-  return with_file_context(o.scan.string(), [&] { return fit_against_template(tmpl, hierarchy, o, progress); });
+FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
+                     FitJobOptions o, Progress* progress) {
+  return with_file_context(o.scan.string(),
+                           [&] { return fit_against_template(tmpl, hierarchy, o, progress); });
 }
 
 namespace {
@@ -298,16 +306,17 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   FeatureMatch matches;
   if (o.landmarks) {
     std::map<std::string, std::uint32_t> by_name;
-    for (std::size_t i = 0; i < tmpl.landmark_names.size(); ++i) by_name[tmpl.landmark_names[i]] = tmpl.landmark_vertices[i];
+    for (std::size_t i = 0; i < tmpl.landmark_names.size(); ++i)
+      by_name[tmpl.landmark_names[i]] = tmpl.landmark_vertices[i];
     for (const stream::NamedPoint& p : stream::read_landmarks(*o.landmarks)) {
       stream::check_landmark_near(o.landmarks->string(), p.name, p.position, r.scan_box);
       auto it = by_name.find(p.name);
-      if (it == by_name.end())
-      {
+      if (it == by_name.end()) {
         std::string names;
         for (const std::string& n : tmpl.landmark_names) names += (names.empty() ? "" : ", ") + n;
         throw InvalidInput(o.landmarks->string() + ": landmark '" + p.name +
-                           "' is not a feature point of the template (" + tmpl.source + "); its names are: " + names);
+                           "' is not a feature point of the template (" + tmpl.source +
+                           "); its names are: " + names);
       }
       matches.template_vertices.push_back(it->second);
       matches.scan_points.push_back(p.position);
@@ -370,20 +379,23 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   if (check.problem.empty() && check.quality < kMinFitQuality) {
     char text[256];
     if (check.coverage < kMinFitQuality)
-      std::snprintf(text, sizeof text, "fit quality %.2f < %.2f: only %.0f%% of the base model lies on the scan",
-                    check.quality, kMinFitQuality, 100 * check.coverage);
-    else
       std::snprintf(text, sizeof text,
-                    "fit quality %.2f < %.2f: the landmarks are %.0f%% of the eye-mouth distance off a face's "
-                    "proportions",
-                    check.quality, kMinFitQuality, 100 * check.residual);
+                    "fit quality %.2f < %.2f: only %.0f%% of the base model lies on the scan", check.quality,
+                    kMinFitQuality, 100 * check.coverage);
+    else
+      std::snprintf(
+          text, sizeof text,
+          "fit quality %.2f < %.2f: the landmarks are %.0f%% of the eye-mouth distance off a face's "
+          "proportions",
+          check.quality, kMinFitQuality, 100 * check.residual);
     check.problem = text;
   }
   check.passed = check.problem.empty();
   if (!check.passed) {
     if (!o.force)
-      throw InvalidInput(o.scan.string() + ": the fit is not trustworthy (" + check.problem +
-                         "): check the scan, give its landmarks with --landmarks FILE, or --force to keep it");
+      throw InvalidInput(
+          o.scan.string() + ": the fit is not trustworthy (" + check.problem +
+          "): check the scan, give its landmarks with --landmarks FILE, or --force to keep it");
     r.forced = true;
   }
 
@@ -411,7 +423,8 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
 FitScanResult fit_scan(const FitScanOptions& o, Progress& progress) {
   validate(o.fit);
   if (o.output) stream::format_from_extension(*o.output);  // a bad output name fails before the fit
-  stream::InputFiles inputs{{o.fit.scan, "scan"}, {o.template_files.mesh, "template"},
+  stream::InputFiles inputs{{o.fit.scan, "scan"},
+                            {o.template_files.mesh, "template"},
                             {o.template_files.landmarks, "template landmark file"}};
   if (o.fit.landmarks) inputs.add(*o.fit.landmarks, "landmark file");
   if (o.output) inputs.check_output(*o.output, "-o");

@@ -9,18 +9,19 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/progress.h"
-#include "pipeline/template_files.h"
 #include "compute/auto_landmarks.h"
 #include "compute/base_fitting.h"
 #include "compute/domain.h"
+#include "pipeline/progress.h"
+#include "pipeline/template_files.h"
 #include "store/bank.h"
 #include "stream/landmarks.h"
 
 namespace skinbank::pipeline {
 
 //! Reads a template mesh and its feature-point CSV. \throw FormatError / InvalidInput naming the file.
-store::TemplateRecord load_template(const std::filesystem::path& mesh, const std::filesystem::path& landmarks);
+store::TemplateRecord load_template(const std::filesystem::path& mesh,
+                                    const std::filesystem::path& landmarks);
 store::TemplateRecord load_template(const TemplateFiles& files);
 
 //! The fit-quality gate: a fit passes when its quality is at least this, and, with image landmarks,
@@ -56,19 +57,19 @@ std::uint64_t auto_proxy_triangles(std::uint64_t triangles);
 
 //! How a fit was judged (store::SubjectInfo keeps the same figures).
 struct FitCheck {
-  double quality = 0;    //!< min(coverage, 1 - residual / kResidualScale)
-  double coverage = 0;   //!< fraction of base vertices refinement placed on the scan
-  double residual = 0;   //!< landmarks after the best similarity to the template's, / eye-mouth distance
+  double quality = 0;   //!< min(coverage, 1 - residual / kResidualScale)
+  double coverage = 0;  //!< fraction of base vertices refinement placed on the scan
+  double residual = 0;  //!< landmarks after the best similarity to the template's, / eye-mouth distance
   double detection_score = NAN;  //!< image landmarks only
   bool passed = false;
-  std::string problem;   //!< why it failed, a sentence fragment; empty when passed
+  std::string problem;  //!< why it failed, a sentence fragment; empty when passed
 };
 
 struct FitJobResult {
   BaseFit fit;
   std::vector<stream::NamedPoint> landmarks_used;
   bool automatic = false;
-  std::string landmark_method;  //!< "image", "icp" or "file"
+  std::string landmark_method;      //!< "image", "icp" or "file"
   store::LandmarkRecord landmarks;  //!< what the bank keeps of them
   FitCheck check;
   bool forced = false;  //!< the check failed and --force kept the fit
@@ -78,7 +79,7 @@ struct FitJobResult {
   std::uint64_t scan_vertices = 0, scan_triangles = 0;
   std::uint64_t proxy_triangles = 0;  //!< triangles of the scan proxy refinement used
   Mesh proxy;                         //!< that proxy, when FitJobOptions::keep_proxy
-  nlohmann::json parameters;  //!< every option, for the bank
+  nlohmann::json parameters;          //!< every option, for the bank
 };
 
 //! One line on how the landmarks were found and how the fit was judged, e.g. "landmarks: image
@@ -104,8 +105,8 @@ void validate(const FitJobOptions& o);
 //! fits the template against the proxy and checks the fit. Memory: O(8 bytes per scan vertex + proxy).
 //! \throw on bad input; InvalidInput naming the scan when no face is found or the fit fails its check
 //! (unless o.force).
-FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, FitJobOptions o,
-                     Progress* progress);
+FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
+                     FitJobOptions o, Progress* progress);
 
 //! The `fit` operation: a scan fitted to the template, its base model written to `output` when given.
 struct FitScanOptions {

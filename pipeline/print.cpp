@@ -102,15 +102,18 @@ struct PrintJob::Input {
 
 PrintJob::PrintJob(const PrintJobOptions& a, Progress& progress)
     : o_(a), input_(std::make_unique<Input>()), start_(std::chrono::steady_clock::now()) {
-  if (a.height_mm.has_value() == (a.scale > 0)) throw InvalidInput("give exactly one of --height and --scale");
+  if (a.height_mm.has_value() == (a.scale > 0))
+    throw InvalidInput("give exactly one of --height and --scale");
   // Fail on a bad output name before the expensive work.
   stream::format_from_extension(a.output);
   stream::InputFiles({{a.input, "input"}}).check_output(a.output, "-o");
   if (!(o_.print.voxel_mm >= 0)) throw InvalidInput("--voxel must be positive");
-  input_->streamed = open_streamed(input_path(a, input_->temporary, progress), o_.print.chunk_triangles, progress);
+  input_->streamed =
+      open_streamed(input_path(a, input_->temporary, progress), o_.print.chunk_triangles, progress);
   const print::SurfaceSource mesh_mm = input_->streamed.source();
   const Box3f box = print::referenced_bounds(mesh_mm);
-  factor_ = a.scale > 0 ? a.scale : print::scale_for_height(box, print::surface_height_mm(*a.height_mm, o_.print));
+  factor_ =
+      a.scale > 0 ? a.scale : print::scale_for_height(box, print::surface_height_mm(*a.height_mm, o_.print));
   print::scale_to_print(input_->streamed.vertices, box, factor_);
   estimate_ = print::estimate_memory(mesh_mm, o_.print);
 }
@@ -126,15 +129,16 @@ PrintOutcome PrintJob::run(Progress& progress) {
   std::string stage;
   std::uint64_t shown = 0;
   PrintOutcome out;
-  out.result = print::make_printable(mesh_mm, o_.print, [&](std::string_view name, std::uint64_t done, std::uint64_t total) {
-    if (name != stage) {
-      stage = name;
-      shown = 0;
-      progress.set_label(stage, total);
-    }
-    if (done > shown) progress.advance(done - shown);
-    shown = done;
-  });
+  out.result = print::make_printable(mesh_mm, o_.print,
+                                     [&](std::string_view name, std::uint64_t done, std::uint64_t total) {
+                                       if (name != stage) {
+                                         stage = name;
+                                         shown = 0;
+                                         progress.set_label(stage, total);
+                                       }
+                                       if (done > shown) progress.advance(done - shown);
+                                       shown = done;
+                                     });
   stream::write_mesh(o_.output, out.result.mesh);
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   if (o_.check) {
@@ -154,4 +158,3 @@ PrintOutcome PrintJob::run(Progress& progress) {
 }
 
 }  // namespace skinbank::pipeline
-

@@ -22,8 +22,8 @@
 namespace skinbank::pipeline {
 
 struct PrintJobOptions {
-  std::filesystem::path input;   //!< surface mesh (.ply, .obj, .stl) or a bank (.h5, .hdf5) with `skin`
-  std::filesystem::path output;  //!< .stl (binary), .ply or .obj
+  std::filesystem::path input;      //!< surface mesh (.ply, .obj, .stl) or a bank (.h5, .hdf5) with `skin`
+  std::filesystem::path output;     //!< .stl (binary), .ply or .obj
   std::optional<double> height_mm;  //!< height of the printed part along +y, shell included; or
   double scale = 0;                 //!< millimetres per mesh unit (exactly one of the two)
   print::PrintOptions print;
@@ -35,7 +35,7 @@ struct PrintJobOptions {
 
 struct PrintOutcome {
   print::PrintResult result;
-  double seconds = 0;                    //!< from the start to the written file
+  double seconds = 0;                      //!< from the start to the written file
   std::optional<print::PrintCheck> check;  //!< when checked
   //! With the check: its shells split by orientation into separate parts (outward, positive volume)
   //! and the walls of enclosed cavities (inward, negative); the shell of a closed scan is hollow, one
@@ -55,8 +55,8 @@ class PrintJob {
   PrintJob(const PrintJob&) = delete;
   PrintJob& operator=(const PrintJob&) = delete;
 
-  std::uint64_t vertices() const;      //!< held
-  std::uint64_t face_records() const;  //!< streamed
+  std::uint64_t vertices() const;            //!< held
+  std::uint64_t face_records() const;        //!< streamed
   double factor() const { return factor_; }  //!< mm per input unit
   const print::MemoryEstimate& estimate() const { return estimate_; }
 

@@ -20,8 +20,8 @@ void read_ahead(Read read, Use use) {
                                                           }
                                                           return chunk;
                                                         }) &
-             tbb::make_filter<std::shared_ptr<Chunk>, void>(tbb::filter_mode::serial_in_order,
-                                                            [&](std::shared_ptr<Chunk> chunk) { use(*chunk); }));
+             tbb::make_filter<std::shared_ptr<Chunk>, void>(
+                 tbb::filter_mode::serial_in_order, [&](std::shared_ptr<Chunk> chunk) { use(*chunk); }));
 }
 
 }  // namespace skinbank::pipeline

@@ -15,13 +15,13 @@
 #include <memory>
 #include <thread>
 
-#include "pipeline/subject_frames.h"
-#include "pipeline/two_stage.h"
 #include "compute/core/error_context.h"
 #include "compute/detail_correction.h"
 #include "compute/domain.h"
 #include "compute/reconstitution.h"
 #include "compute/vertex_rank.h"
+#include "pipeline/subject_frames.h"
+#include "pipeline/two_stage.h"
 #include "store/bank.h"
 #include "stream/mesh_writer.h"
 #include "stream/output_guard.h"
@@ -33,7 +33,7 @@ struct ReconstituteChunk {
   std::uint64_t first = 0;
   std::vector<SkinTuple> tuples;
   std::vector<Vec3f> out;
-  std::vector<Vec3f> kept;  // out without the cropped vertices (crop only)
+  std::vector<Vec3f> kept;             // out without the cropped vertices (crop only)
   std::vector<std::uint32_t> outside;  // rows of out moved by the outside field (follow only)
 };
 
@@ -46,8 +46,12 @@ class MemoryWriter final : public stream::MeshWriter {
     out_.vertices.reserve(vertices + 1);
     out_.faces.reserve(triangles);
   }
-  void write_vertices(std::span<const Vec3f> v) override { out_.vertices.insert(out_.vertices.end(), v.begin(), v.end()); }
-  void write_triangles(std::span<const Tri> t) override { out_.faces.insert(out_.faces.end(), t.begin(), t.end()); }
+  void write_vertices(std::span<const Vec3f> v) override {
+    out_.vertices.insert(out_.vertices.end(), v.begin(), v.end());
+  }
+  void write_triangles(std::span<const Tri> t) override {
+    out_.faces.insert(out_.faces.end(), t.begin(), t.end());
+  }
   void finish() override {}
 
  private:
@@ -81,7 +85,8 @@ std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o)
                                     "bank " + o.bank.filename().string(),
                                     "skin " + o.skin + " (scan " + skin.source_file + ")"};
   if (o.base)
-    lines.push_back(o.base_description.empty() ? "shape: a base model given by the caller" : o.base_description);
+    lines.push_back(o.base_description.empty() ? "shape: a base model given by the caller"
+                                               : o.base_description);
   else
     lines.push_back("shape " + (o.shape.empty() ? o.skin : o.shape));
   if (const std::string e = describe_exaggeration(o.exaggeration, bank); !e.empty()) lines.push_back(e);
@@ -127,14 +132,15 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
   store::SubjectReader skin = bank.open_subject(o.skin);
   const store::SubjectInfo& info = skin.info();
   if (!o.base && bank.info(shape_id).base_loop_levels != info.base_loop_levels)
-    throw InvalidInput("subjects '" + o.skin + "' and '" + shape_id + "' have base models of different levels");
+    throw InvalidInput("subjects '" + o.skin + "' and '" + shape_id +
+                       "' have base models of different levels");
   const store::TemplateRecord tmpl = bank.read_template();
   const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), int(info.domain_levels));
 
   FramedBase shape = o.base ? *o.base : framed_base(bank, shape_id);
   if (shape.base.size() != hierarchy.base_vertex_count())
-    throw InvalidInput("the shape has " + std::to_string(shape.base.size()) + " base vertices, skin '" + o.skin +
-                       "' needs " + std::to_string(hierarchy.base_vertex_count()));
+    throw InvalidInput("the shape has " + std::to_string(shape.base.size()) + " base vertices, skin '" +
+                       o.skin + "' needs " + std::to_string(hierarchy.base_vertex_count()));
   if (o.exaggeration.factor != 0) {
     const Exaggerator exaggerator(bank, tmpl, hierarchy, o.exaggeration);
     r.exaggeration = exaggerator.apply(shape, "reconstitute", progress);
@@ -158,12 +164,13 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
   std::vector<Vec3f> base_from = skin.base_vertices();
   for (Vec3f& p : base_from) p = base_rec.place_unmapped(p);
   if (base_from.size() != shape.base.size())
-    throw InvalidInput("subjects '" + o.skin + "' and '" + shape_id + "' have base models of different sizes");
+    throw InvalidInput("subjects '" + o.skin + "' and '" + shape_id +
+                       "' have base models of different sizes");
   // The domain the skin's tuples are on: the base model's, or (two-stage subjects) the reconstituted
   // simplified model's, chosen by what the subject stores.
   const std::optional<store::TwoStageRecord> two = skin.read_two_stage();
-  const Reconstitutor rec =
-      skin_reconstitutor(two, base_rec, base_from, shape.base, offset_scale, unmapped_map, correction_options);
+  const Reconstitutor rec = skin_reconstitutor(two, base_rec, base_from, shape.base, offset_scale,
+                                               unmapped_map, correction_options);
 
   // Which vertices are mapped decides which faces are written; the PLY header needs the count first.
   const std::uint64_t nv = info.vertex_count, nf = info.triangle_count;
@@ -201,7 +208,8 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
       skin.read_skin(first, buf);
       for (std::size_t i = 0; i < buf.size(); ++i) {
         mapped[first + i] = buf[i].mapped();
-        if (!outside_face.empty() && buf[i].mapped() && outside_face[ancestor_face(buf[i].triangle, int(two->levels))])
+        if (!outside_face.empty() && buf[i].mapped() &&
+            outside_face[ancestor_face(buf[i].triangle, int(two->levels))])
           rank.drop(first + i);
       }
     }
@@ -277,7 +285,8 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
     skin.read_faces(first, faces);
     for (const Tri& t : faces) {
       for (std::uint32_t i : t)
-        if (i >= nv) throw StoreError(o.bank.string() + ": subject '" + o.skin + "' has a face index out of range");
+        if (i >= nv)
+          throw StoreError(o.bank.string() + ": subject '" + o.skin + "' has a face index out of range");
       kept += face_kept(t);
     }
   }
@@ -290,57 +299,59 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
   std::uint64_t first = 0;
   const std::size_t tokens = 2 * std::max<std::size_t>(1, std::thread::hardware_concurrency());
   tbb::parallel_pipeline(
-      tokens,
-      tbb::make_filter<void, std::shared_ptr<ReconstituteChunk>>(
-          tbb::filter_mode::serial_in_order,
-          [&](tbb::flow_control& fc) -> std::shared_ptr<ReconstituteChunk> {
-            if (first >= nv) {
-              fc.stop();
-              return nullptr;
-            }
-            auto c = std::make_shared<ReconstituteChunk>();
-            c->first = first;
-            c->tuples.resize(std::min<std::uint64_t>(o.chunk, nv - first));
-            skin.read_skin(first, c->tuples);
-            c->out.resize(c->tuples.size());
-            // Unmapped vertices of this chunk, from the stored original positions (in scan order).
-            std::size_t here = 0;
-            for (const SkinTuple& t : c->tuples) here += !t.mapped();
-            if (next_unmapped + here > nu) throw StoreError(o.bank.string() + ": unmapped vertex list is short");
-            um_index.resize(here);
-            um_pos.resize(here);
-            if (here) skin.read_unmapped(next_unmapped, um_index, um_pos);
-            if (here && correction) read_rows(next_unmapped, here);
-            for (std::size_t k = 0; k < here; ++k) {
-              const std::uint64_t v = um_index[k];
-              if (v < first || v >= first + c->tuples.size() || c->tuples[v - first].mapped())
-                throw StoreError(o.bank.string() + ": unmapped vertex list does not match the skin");
-              if (correction && row_covered[k]) {
-                if (next_hole >= hole_placed.size()) throw StoreError(o.bank.string() + ": correction data do not match the skin");
-                c->out[v - first] = hole_placed[next_hole++];
-              } else {
-                c->out[v - first] = rec.place_unmapped(um_pos[k]);
-                if (outside_field) c->outside.push_back(std::uint32_t(v - first));
-              }
-            }
-            next_unmapped += here;
-            first += c->tuples.size();
-            return c;
-          }) &
-          tbb::make_filter<std::shared_ptr<ReconstituteChunk>, std::shared_ptr<ReconstituteChunk>>(tbb::filter_mode::parallel,
-                                                                           [&](std::shared_ptr<ReconstituteChunk> c) {
-                                                                             rec.evaluate(c->tuples, c->out);
-                                                                             for (std::uint32_t i : c->outside) c->out[i] = outside_field->move(c->out[i]);
-                                                                             if (r.vertices_dropped > 0)
-                                                                               for (std::size_t i = 0; i < c->out.size(); ++i)
-                                                                                 if (rank.kept(c->first + i)) c->kept.push_back(c->out[i]);
-                                                                             return c;
-                                                                           }) &
-          tbb::make_filter<std::shared_ptr<ReconstituteChunk>, void>(tbb::filter_mode::serial_in_order,
-                                                         [&](std::shared_ptr<ReconstituteChunk> c) {
-                                                           writer->write_vertices(r.vertices_dropped > 0 ? c->kept : c->out);
-                                                           progress.advance(c->out.size());
-                                                         }));
+      tokens, tbb::make_filter<void, std::shared_ptr<ReconstituteChunk>>(
+                  tbb::filter_mode::serial_in_order,
+                  [&](tbb::flow_control& fc) -> std::shared_ptr<ReconstituteChunk> {
+                    if (first >= nv) {
+                      fc.stop();
+                      return nullptr;
+                    }
+                    auto c = std::make_shared<ReconstituteChunk>();
+                    c->first = first;
+                    c->tuples.resize(std::min<std::uint64_t>(o.chunk, nv - first));
+                    skin.read_skin(first, c->tuples);
+                    c->out.resize(c->tuples.size());
+                    // Unmapped vertices of this chunk, from the stored original positions (in scan order).
+                    std::size_t here = 0;
+                    for (const SkinTuple& t : c->tuples) here += !t.mapped();
+                    if (next_unmapped + here > nu)
+                      throw StoreError(o.bank.string() + ": unmapped vertex list is short");
+                    um_index.resize(here);
+                    um_pos.resize(here);
+                    if (here) skin.read_unmapped(next_unmapped, um_index, um_pos);
+                    if (here && correction) read_rows(next_unmapped, here);
+                    for (std::size_t k = 0; k < here; ++k) {
+                      const std::uint64_t v = um_index[k];
+                      if (v < first || v >= first + c->tuples.size() || c->tuples[v - first].mapped())
+                        throw StoreError(o.bank.string() + ": unmapped vertex list does not match the skin");
+                      if (correction && row_covered[k]) {
+                        if (next_hole >= hole_placed.size())
+                          throw StoreError(o.bank.string() + ": correction data do not match the skin");
+                        c->out[v - first] = hole_placed[next_hole++];
+                      } else {
+                        c->out[v - first] = rec.place_unmapped(um_pos[k]);
+                        if (outside_field) c->outside.push_back(std::uint32_t(v - first));
+                      }
+                    }
+                    next_unmapped += here;
+                    first += c->tuples.size();
+                    return c;
+                  }) &
+                  tbb::make_filter<std::shared_ptr<ReconstituteChunk>, std::shared_ptr<ReconstituteChunk>>(
+                      tbb::filter_mode::parallel,
+                      [&](std::shared_ptr<ReconstituteChunk> c) {
+                        rec.evaluate(c->tuples, c->out);
+                        for (std::uint32_t i : c->outside) c->out[i] = outside_field->move(c->out[i]);
+                        if (r.vertices_dropped > 0)
+                          for (std::size_t i = 0; i < c->out.size(); ++i)
+                            if (rank.kept(c->first + i)) c->kept.push_back(c->out[i]);
+                        return c;
+                      }) &
+                  tbb::make_filter<std::shared_ptr<ReconstituteChunk>, void>(
+                      tbb::filter_mode::serial_in_order, [&](std::shared_ptr<ReconstituteChunk> c) {
+                        writer->write_vertices(r.vertices_dropped > 0 ? c->kept : c->out);
+                        progress.advance(c->out.size());
+                      }));
   std::vector<Tri> keep;
   for (std::uint64_t f = 0; f < nf; f += o.chunk) {
     faces.resize(std::min<std::uint64_t>(o.chunk, nf - f));
@@ -349,7 +360,8 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
     for (const Tri& t : faces) {
       if (!face_kept(t)) continue;
       if (r.vertices_dropped > 0)
-        keep.push_back({std::uint32_t(rank.rank(t[0])), std::uint32_t(rank.rank(t[1])), std::uint32_t(rank.rank(t[2]))});
+        keep.push_back(
+            {std::uint32_t(rank.rank(t[0])), std::uint32_t(rank.rank(t[1])), std::uint32_t(rank.rank(t[2]))});
       else
         keep.push_back(t);
     }

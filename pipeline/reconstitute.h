@@ -37,8 +37,8 @@ enum class Unmapped {
 
 struct ReconstituteOptions {
   std::filesystem::path bank, output;
-  std::string skin;    //!< subject whose skin is used
-  std::string shape;   //!< subject whose base model is used (empty = the skin's)
+  std::string skin;   //!< subject whose skin is used
+  std::string shape;  //!< subject whose base model is used (empty = the skin's)
   //! Exaggeration of the shape against the center face (factor 0: none).
   ExaggerationOptions exaggeration;
   //! Subjects stored without correction data ignore it (their unmapped vertices keep their stored
@@ -69,14 +69,15 @@ struct ReconstituteSummary {
   std::uint64_t outside = 0;           //!< unmapped vertices outside the coverage
   std::uint64_t vertices_dropped = 0;  //!< outside vertices left out (crop)
   std::uint64_t clusters = 0, fallbacks = 0;  //!< hole networks solved; of them moved by their mean only
-  ExaggerationReport exaggeration;     //!< what the exaggeration did (applied, checked, safe factor)
+  ExaggerationReport exaggeration;            //!< what the exaggeration did (applied, checked, safe factor)
   std::vector<std::string> provenance;  //!< what made the output (reconstitution_provenance), when written
   double seconds = 0;
 };
 
 //! Where the reconstituted face goes: called once, when the counts of vertices and triangles that will
 //! be written are known.
-using MeshSink = std::function<std::unique_ptr<stream::MeshWriter>(std::uint64_t vertices, std::uint64_t triangles)>;
+using MeshSink =
+    std::function<std::unique_ptr<stream::MeshWriter>(std::uint64_t vertices, std::uint64_t triangles)>;
 
 //! Checks what can be checked without the bank (subject ids given, chunk size). \throw InvalidInput.
 void validate(const ReconstituteOptions& o);

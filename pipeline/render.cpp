@@ -92,7 +92,8 @@ std::vector<Vec3f> read_all_vertices(stream::MeshReader& reader, Progress* progr
     if (got == 0) throw FormatError(reader.info().path.string(), "fewer vertices than the header declares");
     for (std::size_t i = done; i < done + got; ++i)
       if (!in_embree_range(vertices[i]))
-        throw FormatError(reader.info().path.string(), "vertex " + std::to_string(i) + " has a coordinate beyond 1e18");
+        throw FormatError(reader.info().path.string(),
+                          "vertex " + std::to_string(i) + " has a coordinate beyond 1e18");
     done += got;
     if (progress) progress->advance(got);
   }
@@ -125,10 +126,10 @@ constexpr std::uint64_t render_bytes_per_triangle = 12 + 72;
 // Renders the mesh file behind `reader` from chunks of `chunk_triangles` triangles: the vertices and
 // their normals are held, the triangles are read twice (normals, then the chunks), each chunk's BVH
 // is built, traced for every view and dropped. Sets `chunk_count` to the chunks it took.
-std::vector<render::Image> render_file_in_chunks(stream::MeshReader& reader, std::uint64_t chunk_triangles,
-                                                 const std::function<void(const render::SceneVertices&,
-                                                                          std::vector<render::RenderOptions>&)>& prepare,
-                                                 Progress& progress, std::uint64_t& chunk_count) {
+std::vector<render::Image> render_file_in_chunks(
+    stream::MeshReader& reader, std::uint64_t chunk_triangles,
+    const std::function<void(const render::SceneVertices&, std::vector<render::RenderOptions>&)>& prepare,
+    Progress& progress, std::uint64_t& chunk_count) {
   const std::string name = reader.info().path.filename().string();
   progress.set_label("reading " + name);
   auto mesh = std::make_shared<render::SceneVertices>(read_all_vertices(reader, &progress));
@@ -148,11 +149,13 @@ std::vector<render::Image> render_file_in_chunks(stream::MeshReader& reader, std
   const render::ChunkSource source = [&](const render::ChunkVisitor& visit) {
     reader.rewind_triangles();
     for (std::uint64_t k = 0; k < chunks; ++k) {
-      progress.set_label("rendering " + name + " chunk " + std::to_string(k + 1) + "/" + std::to_string(chunks));
+      progress.set_label("rendering " + name + " chunk " + std::to_string(k + 1) + "/" +
+                         std::to_string(chunks));
       std::vector<Tri> part;
       part.reserve(std::min<std::uint64_t>(chunk_triangles, total - done));
       while (part.size() < chunk_triangles) {
-        if (reader.read_triangles(part, std::min<std::uint64_t>(chunk, chunk_triangles - part.size())) == 0) break;
+        if (reader.read_triangles(part, std::min<std::uint64_t>(chunk, chunk_triangles - part.size())) == 0)
+          break;
       }
       if (part.empty()) break;
       done += part.size();
@@ -257,7 +260,8 @@ bool is_bank_file(const fs::path& path) {
 // Per-vertex heat values of a subject, from its skin: the offset d (or |d|) with NaN
 // for unmapped vertices (the renderer draws NaN in the plain surface colour), or 1 = mapped /
 // 0 = unmapped.
-std::vector<float> subject_heat(const fs::path& bank, const std::string& id, SubjectPicture what, bool absolute) {
+std::vector<float> subject_heat(const fs::path& bank, const std::string& id, SubjectPicture what,
+                                bool absolute) {
   const std::vector<SkinTuple> skin = read_skin(bank, id);
   std::vector<float> values(skin.size());
   for (std::size_t i = 0; i < skin.size(); ++i) {
@@ -309,7 +313,8 @@ void draw_mapping_legend(render::Image& image, const store::SubjectInfo& info, R
   const std::uint64_t unmapped = info.vertex_count - info.mapped_count;
   char mapped_text[96], unmapped_text[96];
   std::snprintf(mapped_text, sizeof mapped_text, "mapped %llu (%.1f%%)",
-                static_cast<unsigned long long>(info.mapped_count), 100.0 * double(info.mapped_count) / double(total));
+                static_cast<unsigned long long>(info.mapped_count),
+                100.0 * double(info.mapped_count) / double(total));
   std::snprintf(unmapped_text, sizeof unmapped_text, "unmapped %llu (%.1f%%)",
                 static_cast<unsigned long long>(unmapped), 100.0 * double(unmapped) / double(total));
   const int th = render::text_height(scale), swatch = th + 2 * scale, gap = 4 * scale;
@@ -374,7 +379,8 @@ Rgba8 parse_background(const std::string& s) {
                       });
   if (!s.empty() && s[0] == '#' && digits && s.size() == 7) return {hex(1), hex(3), hex(5), 255};
   if (!s.empty() && s[0] == '#' && digits && s.size() == 9) return {hex(1), hex(3), hex(5), hex(7)};
-  throw InvalidInput("--background: '" + s + "' is not transparent, white, black, grey, #rrggbb or #rrggbbaa");
+  throw InvalidInput("--background: '" + s +
+                     "' is not transparent, white, black, grey, #rrggbb or #rrggbbaa");
 }
 
 std::vector<render::View> parse_views(const std::string& s) {
@@ -410,7 +416,8 @@ void validate(const RenderPictureOptions& o) {
   inputs.check_output(o.output, "-o");
   if (o.inputs.empty()) throw InvalidInput("render: no input given");
   if (o.views.empty()) throw InvalidInput("--view: no view given");
-  if (o.heat != HeatSource::None && o.heat_file.empty()) throw InvalidInput("render: the heat map needs its file");
+  if (o.heat != HeatSource::None && o.heat_file.empty())
+    throw InvalidInput("render: the heat map needs its file");
   if (o.picture.heat.min && o.picture.heat.max && *o.picture.heat.min > *o.picture.heat.max)
     throw InvalidInput("--range: min > max");
 }
@@ -429,7 +436,8 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
   std::vector<stream::NamedVertex> vertex_landmarks;
   if (!o.landmarks.empty()) {
     try {
-      for (const auto& p : stream::read_landmarks(o.landmarks)) base.landmarks.push_back({p.name, p.position});
+      for (const auto& p : stream::read_landmarks(o.landmarks))
+        base.landmarks.push_back({p.name, p.position});
     } catch (const FormatError& as_points) {
       // Not name,x,y,z: maybe name,vertex. If that fails too, the first error is the one to report.
       try {
@@ -447,12 +455,15 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
   for (const fs::path& p : o.inputs) sources.push_back(p.string());
   std::optional<store::Bank> bank;
   const SubjectPicture what = o.what;
-  const bool bank_input = std::any_of(o.inputs.begin(), o.inputs.end(), [](const fs::path& p) { return is_bank_file(p); });
+  const bool bank_input =
+      std::any_of(o.inputs.begin(), o.inputs.end(), [](const fs::path& p) { return is_bank_file(p); });
   const std::string bank_path = o.inputs.front().string();
   if (bank_input) {
-    if (o.inputs.size() != 1) throw InvalidInput("render: give one bank, or mesh files, not both or several banks");
+    if (o.inputs.size() != 1)
+      throw InvalidInput("render: give one bank, or mesh files, not both or several banks");
     if (o.heat != HeatSource::None)
-      throw InvalidInput("--heat, --heat-diff and --heat-distance apply to mesh files; for a bank use --what skin-offset");
+      throw InvalidInput(
+          "--heat, --heat-diff and --heat-distance apply to mesh files; for a bank use --what skin-offset");
     if (what == SubjectPicture::Mapping && ranged)
       throw InvalidInput("--range does not apply to --what mapping (two classes)");
     bank = store::Bank::open(bank_path, store::OpenMode::ReadOnly);
@@ -461,8 +472,8 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
     if (sources.empty()) {
       std::string held;
       for (const auto& id : bank->list()) held += (held.empty() ? "" : ", ") + id;
-      throw InvalidInput("render: a bank needs --subject ID (" + bank_path + " holds: " +
-                         (held.empty() ? "no subjects" : held) + ")");
+      throw InvalidInput("render: a bank needs --subject ID (" + bank_path +
+                         " holds: " + (held.empty() ? "no subjects" : held) + ")");
     }
     for (const auto& id : sources)
       if (!bank->contains(id)) throw InvalidInput("--subject: no subject '" + id + "' in " + bank_path);
@@ -475,9 +486,9 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
   if (!o.labels.empty()) {
     labels = o.labels;
     if (labels.size() != cells)
-      throw InvalidInput("--labels: " + std::to_string(labels.size()) + " labels for " + std::to_string(cells) +
-                         " pictures (" + std::to_string(sources.size()) + " meshes x " +
-                         std::to_string(views.size()) + " views)");
+      throw InvalidInput("--labels: " + std::to_string(labels.size()) + " labels for " +
+                         std::to_string(cells) + " pictures (" + std::to_string(sources.size()) +
+                         " meshes x " + std::to_string(views.size()) + " views)");
   }
   render::SheetOptions sheet;
   sheet.background = base.background;
@@ -496,7 +507,8 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
   // Heat values first (they need only vertices), so several meshes can share one colour range.
   std::vector<std::vector<float>> heat(sources.size());
   if (bank && what != SubjectPicture::Base && what != SubjectPicture::Scan) {
-    for (std::size_t m = 0; m < sources.size(); ++m) heat[m] = subject_heat(bank_path, sources[m], what, o.absolute);
+    for (std::size_t m = 0; m < sources.size(); ++m)
+      heat[m] = subject_heat(bank_path, sources[m], what, o.absolute);
     if (what == SubjectPicture::Mapping) {
       base.heat.min = 0.f;
       base.heat.max = 1.f;
@@ -544,7 +556,8 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
       if (!base.heat.max && std::isfinite(hi)) base.heat.max = hi;
     }
     if (base.heat.label.empty() && o.heat == HeatSource::VertexDistance) base.heat.label = "distance";
-    if (base.heat.label.empty() && o.heat == HeatSource::SurfaceDistance) base.heat.label = "distance to surface";
+    if (base.heat.label.empty() && o.heat == HeatSource::SurfaceDistance)
+      base.heat.label = "distance to surface";
   }
 
   RenderPictureResult result;
@@ -595,10 +608,11 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
         constexpr std::uint64_t smallest_chunk = 4096;
         const std::uint64_t need = vertex_bytes + picture_bytes + smallest_chunk * render_bytes_per_triangle;
         if (need > o.max_memory)
-          throw InvalidInput("--max-memory " + byte_size_text(o.max_memory) + " is too small for " + path.string() +
-                             ": its " + std::to_string(info.vertex_count) +
-                             " vertices, the picture buffers and a chunk of " + std::to_string(smallest_chunk) +
-                             " triangles need " + std::to_string((need >> 20) + 1) + " MiB");
+          throw InvalidInput("--max-memory " + byte_size_text(o.max_memory) + " is too small for " +
+                             path.string() + ": its " + std::to_string(info.vertex_count) +
+                             " vertices, the picture buffers and a chunk of " +
+                             std::to_string(smallest_chunk) + " triangles need " +
+                             std::to_string((need >> 20) + 1) + " MiB");
         chunk_triangles = (o.max_memory - vertex_bytes - picture_bytes) / render_bytes_per_triangle;
       }
     }
@@ -630,7 +644,8 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
     }
     for (std::size_t v = 0; v < views.size(); ++v) {
       images.push_back(std::move(pictures[v]));
-      if (bank && what == SubjectPicture::Mapping) draw_mapping_legend(images.back(), *subject, base.background);
+      if (bank && what == SubjectPicture::Mapping)
+        draw_mapping_legend(images.back(), *subject, base.background);
       if (o.labels.empty()) {
         const std::string name = bank ? sources[m] : path.stem().string();
         std::string label = sources.size() > 1 ? name : "";

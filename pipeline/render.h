@@ -41,17 +41,18 @@ enum class HeatSource {
 
 //! A close-up: the picture centred on a point or on a named landmark of the landmarks file.
 struct Zoom {
-  Vec3f center{0, 0, 0};         //!< mesh coordinates (when `landmark` is empty)
-  std::string landmark;          //!< centre on this landmark instead
-  std::optional<float> radius;   //!< half-width of the picture's shorter side, mesh units
-                                 //!< (absent: 10% of the mesh's bounding-box diagonal)
+  Vec3f center{0, 0, 0};        //!< mesh coordinates (when `landmark` is empty)
+  std::string landmark;         //!< centre on this landmark instead
+  std::optional<float> radius;  //!< half-width of the picture's shorter side, mesh units
+                                //!< (absent: 10% of the mesh's bounding-box diagonal)
 };
 
 //! The command line's texts. Each \throw InvalidInput naming the option.
 //! "x,y,z[,r]" or "NAME[,r]".
 Zoom parse_zoom(const std::string& text);
 //! "WxH" (or one number for a square), sides 1..32768; `option` names it in the message.
-std::pair<std::uint32_t, std::uint32_t> parse_picture_size(const std::string& text, const std::string& option);
+std::pair<std::uint32_t, std::uint32_t> parse_picture_size(const std::string& text,
+                                                           const std::string& option);
 //! transparent (or none), white, black, grey (gray), #rrggbb or #rrggbbaa.
 render::Rgba8 parse_background(const std::string& text);
 //! View names separated by commas, or one direction "x,y,z" to look along.
@@ -62,19 +63,19 @@ std::pair<float, float> parse_range(const std::string& text);
 struct RenderPictureOptions {
   //! Mesh files (.ply, .obj, .stl), or one bank (by its name .h5/.hdf5 or its HDF5 signature).
   std::vector<std::filesystem::path> inputs;
-  std::filesystem::path output;  //!< PNG
+  std::filesystem::path output;                     //!< PNG
   std::vector<render::View> views{render::View{}};  //!< one picture per input and view (default front)
   //! Size, anti-aliasing, camera, background, shading and the heat map's range and label, shared by
   //! every picture; the view, heat values, landmarks and close-up are set per picture.
   render::RenderOptions picture;
   //! Sheet layout (0 x 0: one row per input when there are several views, a few inputs side by side).
   std::uint32_t grid_columns = 0, grid_rows = 0;
-  std::vector<std::string> labels;   //!< one per picture, input-major (empty: names when needed)
-  std::filesystem::path landmarks;   //!< CSV name,x,y,z, MeshLab .pp or CSV name,vertex (empty: none)
+  std::vector<std::string> labels;  //!< one per picture, input-major (empty: names when needed)
+  std::filesystem::path landmarks;  //!< CSV name,x,y,z, MeshLab .pp or CSV name,vertex (empty: none)
   std::optional<Zoom> zoom;
-  HeatSource heat = HeatSource::None;  //!< mesh files only
-  std::filesystem::path heat_file;     //!< the values, mesh or surface `heat` reads
-  std::vector<std::string> subjects;   //!< bank input: the subjects drawn (at least one)
+  HeatSource heat = HeatSource::None;          //!< mesh files only
+  std::filesystem::path heat_file;             //!< the values, mesh or surface `heat` reads
+  std::vector<std::string> subjects;           //!< bank input: the subjects drawn (at least one)
   SubjectPicture what = SubjectPicture::Scan;  //!< bank input
   bool absolute = false;                       //!< SkinOffset: |d| instead of d
   //! Mesh files: above this estimate of a whole-mesh render, render from chunks that fit.

@@ -24,7 +24,8 @@ bool is_file(const fs::path& p) {
 // The file this code was loaded from: the executable, or the shared object (Python module) it is in.
 fs::path loaded_from() {
   Dl_info info{};
-  if (::dladdr(reinterpret_cast<void*>(&installation_root), &info) != 0 && info.dli_fname && *info.dli_fname) {
+  if (::dladdr(reinterpret_cast<void*>(&installation_root), &info) != 0 && info.dli_fname &&
+      *info.dli_fname) {
     std::error_code ec;
     fs::path p = fs::canonical(info.dli_fname, ec);
     if (!ec) return p;
@@ -73,10 +74,12 @@ TemplateFiles find_template(const std::optional<fs::path>& mesh, const std::opti
       }
     }
     if (t.mesh.empty())
-      throw InvalidInput(std::string("no template mesh found (looked for ") +
-                         (looked.empty() ? std::string(kTemplateMeshName) : looked) +
-                         "); give one with --template FILE, or set SKINBANK_TEMPLATE to the mesh or SKINBANK_DATA to "
-                         "the folder holding " + kTemplateMeshName + " and " + kTemplateLandmarksName);
+      throw InvalidInput(
+          std::string("no template mesh found (looked for ") +
+          (looked.empty() ? std::string(kTemplateMeshName) : looked) +
+          "); give one with --template FILE, or set SKINBANK_TEMPLATE to the mesh or SKINBANK_DATA to "
+          "the folder holding " +
+          kTemplateMeshName + " and " + kTemplateLandmarksName);
   }
   if (!is_file(t.mesh))
     throw InvalidInput("template mesh " + t.mesh.string() + " does not exist" +

@@ -5,8 +5,10 @@
 namespace skinbank::pipeline {
 
 CorrectionCenters correction_centers(const Reconstitutor& rec, const store::CorrectionRecord& c) {
-  CorrectionCenters centers{std::vector<Vec3f>(c.center_position.size()), std::vector<Vec3f>(c.center_position.size())};
-  for (std::size_t i = 0; i < centers.from.size(); ++i) centers.from[i] = rec.place_unmapped(c.center_position[i]);
+  CorrectionCenters centers{std::vector<Vec3f>(c.center_position.size()),
+                            std::vector<Vec3f>(c.center_position.size())};
+  for (std::size_t i = 0; i < centers.from.size(); ++i)
+    centers.from[i] = rec.place_unmapped(c.center_position[i]);
   rec.evaluate(c.center_tuple, centers.to);
   return centers;
 }
@@ -27,7 +29,8 @@ CorrectionProblem correction_problem(const store::CorrectionRecord& c, std::span
   return problem;
 }
 
-store::TwoStageRecord capture_simplified(const Mesh& proxy, const PointMapper& base, const TwoStageOptions& options,
+store::TwoStageRecord capture_simplified(const Mesh& proxy, const PointMapper& base,
+                                         const TwoStageOptions& options,
                                          const CorrectionCaptureOptions& correction) {
   store::TwoStageRecord t;
   t.levels = std::uint32_t(options.levels);
@@ -70,7 +73,8 @@ Reconstitutor skin_reconstitutor(const std::optional<store::TwoStageRecord>& two
   if (!unmapped.empty()) {
     const store::CorrectionRecord& c = two->correction;
     const CorrectionCenters centers = correction_centers(base, c);
-    const CorrectionProblem problem = correction_problem(c, original, c.unmapped_cluster, centers, base_from, base_to);
+    const CorrectionProblem problem =
+        correction_problem(c, original, c.unmapped_cluster, centers, base_from, base_to);
     // Always follow: the simplified model must come back whole, or the scan would lose its domain there.
     const CorrectionResult r = correct_unmapped(problem, true, options);
     for (std::size_t k = 0; k < unmapped.size(); ++k) placed[unmapped[k]] = r.positions[k];

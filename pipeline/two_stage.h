@@ -7,11 +7,11 @@
 #include <span>
 #include <vector>
 
-#include "pipeline/correction_capture.h"
 #include "compute/detail_correction.h"
 #include "compute/point_to_surface.h"
 #include "compute/reconstitution.h"
 #include "compute/simplified_model.h"
+#include "pipeline/correction_capture.h"
 #include "store/bank.h"
 
 namespace skinbank::pipeline {
@@ -36,7 +36,8 @@ struct TwoStageOptions {
 
 //! The simplified model of the scan (made from its refinement proxy), its tuples on the base model's
 //! domain (`base`), and the correction data of its unmapped points.
-store::TwoStageRecord capture_simplified(const Mesh& proxy, const PointMapper& base, const TwoStageOptions& options,
+store::TwoStageRecord capture_simplified(const Mesh& proxy, const PointMapper& base,
+                                         const TwoStageOptions& options,
                                          const CorrectionCaptureOptions& correction);
 
 //! The domain a subject's skin tuples are evaluated on, for an output whose base-model domain is

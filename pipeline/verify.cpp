@@ -57,13 +57,16 @@ VerifyResult verify(const std::filesystem::path& bank_path, Progress& progress) 
   const std::string name = bank_path.filename().string();
   progress.set_label("verifying " + name);
   store::VerifyOptions options;
-  options.on_subject = [&](const std::string& id) { progress.set_label("verifying " + name + ": subject '" + id + "'"); };
+  options.on_subject = [&](const std::string& id) {
+    progress.set_label("verifying " + name + ": subject '" + id + "'");
+  };
   report = store::verify_bank(bank_path, options);
 
   // Round trip of every subject whose stored data passed (a damaged one would only repeat its
   // problems here).
-  if (report.problems.empty() || std::all_of(report.problems.begin(), report.problems.end(),
-                                             [](const store::VerifyProblem& p) { return !p.subject.empty(); })) {
+  if (report.problems.empty() ||
+      std::all_of(report.problems.begin(), report.problems.end(),
+                  [](const store::VerifyProblem& p) { return !p.subject.empty(); })) {
     std::set<std::string> damaged;
     for (const auto& p : report.problems) damaged.insert(p.subject);
     try {
@@ -77,14 +80,16 @@ VerifyResult verify(const std::filesystem::path& bank_path, Progress& progress) 
           if (info.forced) {
             std::ostringstream q;
             q << std::setprecision(2) << info.fit_quality;
-            report.notes.push_back("subject '" + id + "' was stored with --force past a failed fit-quality check (fit quality " +
+            report.notes.push_back("subject '" + id +
+                                   "' was stored with --force past a failed fit-quality check (fit quality " +
                                    q.str() + "): its base model may not sit on the face");
             result.forced.push_back(id);
           }
           const RoundTrip r = round_trip(bank_path, id, progress);
           if (r.vertices != info.vertex_count || r.finite != info.vertex_count)
             report.problems.push_back({id, object,
-                                       "reconstitutes " + std::to_string(r.finite) + " finite vertices, the scan had " +
+                                       "reconstitutes " + std::to_string(r.finite) +
+                                           " finite vertices, the scan had " +
                                            std::to_string(info.vertex_count) + " (attribute vertex_count)"});
           else
             ++reconstituted;

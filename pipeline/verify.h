@@ -13,7 +13,7 @@
 namespace skinbank::pipeline {
 
 struct VerifyResult {
-  store::VerifyReport report;      //!< every problem found, the round trips' included
+  store::VerifyReport report;       //!< every problem found, the round trips' included
   std::uint64_t reconstituted = 0;  //!< subjects whose round trip gave their vertex count, all finite
   std::vector<std::string> forced;  //!< subjects stored past a failed fit-quality check (also in the notes)
 };

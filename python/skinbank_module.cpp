@@ -41,18 +41,23 @@ py::array_t<std::uint32_t> faces_array(const std::vector<Tri>& f) {
   return a;
 }
 
-py::tuple mesh_tuple(const Mesh& m) { return py::make_tuple(vertices_array(m.vertices), faces_array(m.faces)); }
+py::tuple mesh_tuple(const Mesh& m) {
+  return py::make_tuple(vertices_array(m.vertices), faces_array(m.faces));
+}
 
 Mesh mesh_from_arrays(const py::array& vertices, const py::array& faces) {
   const auto v = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(vertices);
   const auto f = py::array_t<std::uint32_t, py::array::c_style | py::array::forcecast>::ensure(faces);
   if (!v || v.ndim() != 2 || v.shape(1) != 3) throw InvalidInput("vertices must be an n x 3 array");
-  if (!f || f.ndim() != 2 || f.shape(1) != 3) throw InvalidInput("faces must be an m x 3 array of vertex indices");
+  if (!f || f.ndim() != 2 || f.shape(1) != 3)
+    throw InvalidInput("faces must be an m x 3 array of vertex indices");
   Mesh m;
   m.vertices.resize(std::size_t(v.shape(0)));
   m.faces.resize(std::size_t(f.shape(0)));
-  if (!m.vertices.empty()) std::memcpy(static_cast<void*>(m.vertices.data()), v.data(), m.vertices.size() * sizeof(Vec3f));
-  if (!m.faces.empty()) std::memcpy(static_cast<void*>(m.faces.data()), f.data(), m.faces.size() * sizeof(Tri));
+  if (!m.vertices.empty())
+    std::memcpy(static_cast<void*>(m.vertices.data()), v.data(), m.vertices.size() * sizeof(Vec3f));
+  if (!m.faces.empty())
+    std::memcpy(static_cast<void*>(m.faces.data()), f.data(), m.faces.size() * sizeof(Tri));
   for (const Tri& t : m.faces)
     for (std::uint32_t i : t)
       if (i >= m.vertices.size()) throw InvalidInput("a face index is out of range");
@@ -62,32 +67,58 @@ Mesh mesh_from_arrays(const py::array& vertices, const py::array& faces) {
 // The options a Python keyword gives, by name, applied to AddOptions (the command line's names with
 // '_' for '-'). Unknown names are an error, as an unknown option is on the command line.
 void apply_add_option(pipeline::AddOptions& o, const std::string& name, const py::handle& value) {
-  if (name == "replace") o.replace = value.cast<bool>();
-  else if (name == "stages") o.stages = value.cast<int>();
-  else if (name == "domain_levels") o.domain_levels = value.cast<int>();
-  else if (name == "chunk") o.chunk = value.cast<std::size_t>();
-  else if (name == "template") o.template_mesh = value.cast<fs::path>();
-  else if (name == "template_landmarks") o.template_landmarks = value.cast<fs::path>();
-  else if (name == "landmarks_out") o.fit.landmarks_out = value.cast<fs::path>();
-  else if (name == "up") o.fit.up = value.cast<std::string>();
-  else if (name == "front") o.fit.front = value.cast<std::string>();
-  else if (name == "force") o.fit.force = value.cast<bool>();
-  else if (name == "unit") o.unit = pipeline::parse_length_unit(value.cast<std::string>());
-  else if (name == "projection") o.fit.projection = pipeline::parse_projection(value.cast<std::string>());
-  else if (name == "max_projection") o.fit.fit.max_projection = value.cast<double>();
-  else if (name == "proxy_triangles") o.fit.proxy_triangles = value.cast<std::uint64_t>();
-  else if (name == "normal_agreement") o.fit.fit.min_normal_agreement = value.cast<double>();
-  else if (name == "footprint") o.fit.fit.footprint = value.cast<double>();
-  else if (name == "tolerance") o.mapping.candidate_tolerance = value.cast<double>();
-  else if (name == "max_offset") o.mapping.max_offset = value.cast<double>();
-  else if (name == "alpha") o.mapping.alpha = value.cast<double>();
-  else if (name == "beta") o.mapping.beta = value.cast<double>();
-  else if (name == "max_error") o.mapping.max_error = value.cast<double>();
-  else if (name == "neighbours") o.correction.neighbours = value.cast<int>();
-  else if (name == "neighbour_radius") o.correction.radius = value.cast<double>();
-  else if (name == "simplified_triangles") o.two_stage.triangles = value.cast<std::size_t>();
-  else if (name == "simplified_levels") o.two_stage.levels = value.cast<int>();
-  else throw InvalidInput("add: unknown option '" + name + "'");
+  if (name == "replace")
+    o.replace = value.cast<bool>();
+  else if (name == "stages")
+    o.stages = value.cast<int>();
+  else if (name == "domain_levels")
+    o.domain_levels = value.cast<int>();
+  else if (name == "chunk")
+    o.chunk = value.cast<std::size_t>();
+  else if (name == "template")
+    o.template_mesh = value.cast<fs::path>();
+  else if (name == "template_landmarks")
+    o.template_landmarks = value.cast<fs::path>();
+  else if (name == "landmarks_out")
+    o.fit.landmarks_out = value.cast<fs::path>();
+  else if (name == "up")
+    o.fit.up = value.cast<std::string>();
+  else if (name == "front")
+    o.fit.front = value.cast<std::string>();
+  else if (name == "force")
+    o.fit.force = value.cast<bool>();
+  else if (name == "unit")
+    o.unit = pipeline::parse_length_unit(value.cast<std::string>());
+  else if (name == "projection")
+    o.fit.projection = pipeline::parse_projection(value.cast<std::string>());
+  else if (name == "max_projection")
+    o.fit.fit.max_projection = value.cast<double>();
+  else if (name == "proxy_triangles")
+    o.fit.proxy_triangles = value.cast<std::uint64_t>();
+  else if (name == "normal_agreement")
+    o.fit.fit.min_normal_agreement = value.cast<double>();
+  else if (name == "footprint")
+    o.fit.fit.footprint = value.cast<double>();
+  else if (name == "tolerance")
+    o.mapping.candidate_tolerance = value.cast<double>();
+  else if (name == "max_offset")
+    o.mapping.max_offset = value.cast<double>();
+  else if (name == "alpha")
+    o.mapping.alpha = value.cast<double>();
+  else if (name == "beta")
+    o.mapping.beta = value.cast<double>();
+  else if (name == "max_error")
+    o.mapping.max_error = value.cast<double>();
+  else if (name == "neighbours")
+    o.correction.neighbours = value.cast<int>();
+  else if (name == "neighbour_radius")
+    o.correction.radius = value.cast<double>();
+  else if (name == "simplified_triangles")
+    o.two_stage.triangles = value.cast<std::size_t>();
+  else if (name == "simplified_levels")
+    o.two_stage.levels = value.cast<int>();
+  else
+    throw InvalidInput("add: unknown option '" + name + "'");
 }
 
 py::object json_to_python(const nlohmann::json& j) {
@@ -143,8 +174,8 @@ class Bank {
 
   py::tuple reconstitute(const std::string& skin, const std::optional<std::string>& shape, double exaggerate,
                          const std::optional<std::vector<std::string>>& center,
-                         const std::optional<std::map<std::string, double>>& weights, const std::string& outside,
-                         const std::string& kernel) const {
+                         const std::optional<std::map<std::string, double>>& weights,
+                         const std::string& outside, const std::string& kernel) const {
     pipeline::ReconstituteOptions o;
     o.bank = path_;
     o.skin = skin;
@@ -186,9 +217,10 @@ class Bank {
   fs::path path_;
 };
 
-py::tuple fit(const fs::path& scan, const std::optional<fs::path>& landmarks, const std::optional<fs::path>& tmpl,
-              const std::optional<fs::path>& template_landmarks, const std::optional<std::string>& up,
-              const std::optional<std::string>& front, bool force, const std::string& projection) {
+py::tuple fit(const fs::path& scan, const std::optional<fs::path>& landmarks,
+              const std::optional<fs::path>& tmpl, const std::optional<fs::path>& template_landmarks,
+              const std::optional<std::string>& up, const std::optional<std::string>& front, bool force,
+              const std::string& projection) {
   pipeline::FitScanOptions o;
   o.template_files = pipeline::find_template(tmpl, template_landmarks);
   o.fit.scan = scan;
@@ -221,27 +253,32 @@ PYBIND11_MODULE(skinbank, m) {
   py::register_exception<StoreError>(m, "StoreError", error);
   py::register_exception<SolverError>(m, "SolverError", error);
 
-  py::class_<Bank>(m, "Bank", "A skin bank (HDF5 file); opened for each call, so it never holds the file open")
+  py::class_<Bank>(m, "Bank",
+                   "A skin bank (HDF5 file); opened for each call, so it never holds the file open")
       .def(py::init<fs::path>(), py::arg("path"))
       .def_property_readonly("path", &Bank::path)
       .def("subjects", &Bank::subjects, "Subject ids, sorted")
       .def("info", &Bank::info, py::arg("id"), "What the bank records about a subject, as a dict")
-      .def("base", &Bank::base, py::arg("id"), "The subject's base model: (vertices float32 n x 3, faces uint32 m x 3)")
+      .def("base", &Bank::base, py::arg("id"),
+           "The subject's base model: (vertices float32 n x 3, faces uint32 m x 3)")
       .def("skin", &Bank::skin, py::arg("id"),
            "The subject's skin: one (triangle, u, v, d) per scan vertex; triangle 0xffffffff = unmapped")
-      .def("reconstitute", &Bank::reconstitute, py::arg("skin"), py::arg("shape") = py::none(),
-           py::arg("exaggerate") = 0.0, py::arg("center") = py::none(), py::arg("weights") = py::none(),
-           py::arg("outside") = "follow", py::arg("kernel") = "multiquadric",
-           "A skin on a base model (the skin's own, or subject `shape`'s), optionally exaggerated against the "
-           "center face of `center` (default: all subjects) with per-region `weights`: (vertices, faces), the "
-           "same as `skinbank reconstitute` writes")
+      .def(
+          "reconstitute", &Bank::reconstitute, py::arg("skin"), py::arg("shape") = py::none(),
+          py::arg("exaggerate") = 0.0, py::arg("center") = py::none(), py::arg("weights") = py::none(),
+          py::arg("outside") = "follow", py::arg("kernel") = "multiquadric",
+          "A skin on a base model (the skin's own, or subject `shape`'s), optionally exaggerated against the "
+          "center face of `center` (default: all subjects) with per-region `weights`: (vertices, faces), the "
+          "same as `skinbank reconstitute` writes")
       .def("add", &Bank::add, py::arg("scan"), py::arg("id") = py::none(), py::arg("landmarks") = py::none(),
            "Fits the scan, captures its skin and stores it (the bank is created when missing); options as "
-           "`skinbank add` takes them, e.g. stages=2, replace=True, max_offset=0.02. Returns the subject's info");
+           "`skinbank add` takes them, e.g. stages=2, replace=True, max_offset=0.02. Returns the subject's "
+           "info");
 
-  m.def("fit", &python::fit, py::arg("scan"), py::arg("landmarks") = py::none(), py::arg("template") = py::none(),
-        py::arg("template_landmarks") = py::none(), py::arg("up") = py::none(), py::arg("front") = py::none(),
-        py::arg("force") = false, py::arg("projection") = "normal",
+  m.def("fit", &python::fit, py::arg("scan"), py::arg("landmarks") = py::none(),
+        py::arg("template") = py::none(), py::arg("template_landmarks") = py::none(),
+        py::arg("up") = py::none(), py::arg("front") = py::none(), py::arg("force") = false,
+        py::arg("projection") = "normal",
         "Fits the template to a scan: the base model (vertices, faces). Landmarks are found automatically "
         "unless given; up/front are optional hints; a fit that fails its quality check raises InvalidInput "
         "unless force=True");

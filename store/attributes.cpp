@@ -79,7 +79,8 @@ void write_string_attribute(hid_t obj, const char* name, const std::string& valu
   check(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), where, what.c_str());
   check(H5Tset_cset(type.get(), H5T_CSET_UTF8), where, what.c_str());
   DataspaceHandle space(H5Screate(H5S_SCALAR), where, "create a dataspace for");
-  if (check_tri(H5Aexists(obj, name), where, what.c_str()) > 0) check(H5Adelete(obj, name), where, what.c_str());
+  if (check_tri(H5Aexists(obj, name), where, what.c_str()) > 0)
+    check(H5Adelete(obj, name), where, what.c_str());
   AttributeHandle attr(H5Acreate2(obj, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT), where,
                        what.c_str());
   std::string padded = value;
@@ -96,7 +97,8 @@ std::string read_string_attribute(hid_t obj, const char* name, const Where& wher
   TypeHandle type(H5Aget_type(attr.get()), where, what.c_str());
   DataspaceHandle space(H5Aget_space(attr.get()), where, what.c_str());
   if (H5Tget_class(type.get()) != H5T_STRING || H5Sget_simple_extent_npoints(space.get()) != 1)
-    throw StoreError(where.file + ": attribute '" + name + "' of " + where.object + " is not a single string");
+    throw StoreError(where.file + ": attribute '" + name + "' of " + where.object +
+                     " is not a single string");
   return string_values(obj, attr.get(), type.get(), name, 1, where).front();
 }
 
@@ -120,7 +122,8 @@ std::string attributes_checksum(hid_t object, const Where& where) {
     h.u64(std::uint64_t(klass));
     h.u64(std::uint64_t(count));
     if (klass == H5T_STRING) {
-      for (const std::string& v : string_values(object, attr.get(), type.get(), name.c_str(), count, where)) h.text(v);
+      for (const std::string& v : string_values(object, attr.get(), type.get(), name.c_str(), count, where))
+        h.text(v);
       continue;
     }
     // Numbers (and anything else) in the machine's native form of the stored type.

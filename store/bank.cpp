@@ -32,9 +32,11 @@ std::string landmark_problem(const LandmarkRecord& l) {
   for (std::size_t i = 0; i < l.positions.size(); ++i)
     if (!is_finite(l.positions[i])) return "position of '" + l.names[i] + "' is not finite";
   if (!l.image_points.empty() && l.image_points.size() != 68) return "the image points are not 68";
-  if (l.image_hit.size() != l.image_points.size()) return "the image points and their hit flags differ in count";
+  if (l.image_hit.size() != l.image_points.size())
+    return "the image points and their hit flags differ in count";
   for (std::size_t i = 0; i < l.image_points.size(); ++i)
-    if (!is_finite(l.image_points[i]) || l.image_hit[i] > 1) return "image point " + std::to_string(i) + " is not valid";
+    if (!is_finite(l.image_points[i]) || l.image_hit[i] > 1)
+      return "image point " + std::to_string(i) + " is not valid";
   return {};
 }
 
@@ -46,7 +48,8 @@ GroupHandle open_subject_group(const OpenBank& b, const std::string& id) {
   return open_group(b.file.get(), subject_path(id), where);
 }
 
-std::string unmapped_row_problem(std::uint8_t covered, std::uint32_t cluster, std::uint64_t clusters, std::uint64_t row) {
+std::string unmapped_row_problem(std::uint8_t covered, std::uint32_t cluster, std::uint64_t clusters,
+                                 std::uint64_t row) {
   if (covered > 1) return "unmapped_covered row " + std::to_string(row) + " is not 0 or 1";
   if (cluster != CorrectionRecord::kOutside && cluster >= clusters)
     return "unmapped_cluster row " + std::to_string(row) + " names a cluster out of range";
@@ -63,13 +66,16 @@ std::string correction_problem(const CorrectionRecord& c, std::uint64_t vertex_c
            std::to_string(c.unmapped_cluster.size()) + " rows, expected " + std::to_string(unmapped);
   if (c.center_position.size() != centers || c.center_tuple.size() != centers)
     return "center_vertex, center_position and center_triangle/center_uvd differ in length";
-  if (c.cluster_start.empty() || c.cluster_start.front() != 0 || c.cluster_start.back() != c.cluster_centers.size())
+  if (c.cluster_start.empty() || c.cluster_start.front() != 0 ||
+      c.cluster_start.back() != c.cluster_centers.size())
     return "cluster_start does not run from 0 to the length of cluster_centers";
   for (std::size_t i = 1; i < c.cluster_start.size(); ++i)
-    if (c.cluster_start[i] < c.cluster_start[i - 1]) return "cluster_start decreases at row " + std::to_string(i);
+    if (c.cluster_start[i] < c.cluster_start[i - 1])
+      return "cluster_start decreases at row " + std::to_string(i);
   const std::uint64_t clusters = c.cluster_start.size() - 1;
   for (std::size_t i = 0; i < (deferred ? 0 : unmapped); ++i)
-    if (std::string p = unmapped_row_problem(c.unmapped_covered[i], c.unmapped_cluster[i], clusters, i); !p.empty())
+    if (std::string p = unmapped_row_problem(c.unmapped_covered[i], c.unmapped_cluster[i], clusters, i);
+        !p.empty())
       return p;
   for (std::uint32_t r : c.cluster_centers)
     if (r >= centers) return "cluster_centers holds a row out of range";
@@ -97,7 +103,8 @@ std::string two_stage_problem(const TwoStageRecord& t, std::uint64_t base_domain
       if (i >= n) return "a simplified face index is out of range";
   std::uint64_t unmapped = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    if (!is_finite(t.simplified.vertices[i])) return "simplified vertex " + std::to_string(i) + " is not finite";
+    if (!is_finite(t.simplified.vertices[i]))
+      return "simplified vertex " + std::to_string(i) + " is not finite";
     const SkinTuple& s = t.tuples[i];
     if (!s.mapped()) {
       ++unmapped;
@@ -127,7 +134,6 @@ WriteLock WriteLock::acquire(const std::filesystem::path& bank) {
   return WriteLock(std::make_unique<Impl>(Impl{WriterLock::acquire(bank), bank}));
 }
 
-
 Bank Bank::open(const std::filesystem::path& path, OpenMode mode) {
   return Bank(std::make_unique<Impl>(Impl{open_file(path, mode, WriterLock{})}));
 }
@@ -135,7 +141,8 @@ Bank Bank::open(const std::filesystem::path& path, OpenMode mode) {
 Bank Bank::open(const std::filesystem::path& path, WriteLock lock) {
   if (!lock.impl_ || lock.impl_->bank != path)
     throw InvalidInput("bank " + path.string() + ": the write lock given was taken for another bank");
-  return Bank(std::make_unique<Impl>(Impl{open_file(path, OpenMode::ReadWrite, std::move(lock.impl_->lock))}));
+  return Bank(
+      std::make_unique<Impl>(Impl{open_file(path, OpenMode::ReadWrite, std::move(lock.impl_->lock))}));
 }
 
 const std::filesystem::path& Bank::path() const { return impl_->bank->path; }

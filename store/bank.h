@@ -35,10 +35,10 @@ struct Similarity {
 };
 
 struct TemplateRecord {
-  Mesh mesh;                                //!< the template as given (before any Loop step)
-  std::vector<std::string> landmark_names;  //!< feature point names
+  Mesh mesh;                                     //!< the template as given (before any Loop step)
+  std::vector<std::string> landmark_names;       //!< feature point names
   std::vector<std::uint32_t> landmark_vertices;  //!< their template vertex indices
-  std::string source;                       //!< file name it was read from
+  std::string source;                            //!< file name it was read from
 };
 
 //! The 3D-skin tuple is defined in compute/core/types.h (shared with the geometry code).
@@ -47,19 +47,19 @@ using SkinTuple = skinbank::SkinTuple;
 //! Attributes of a subject. Everything here is stored as HDF5 attributes of /subjects/<id>.
 struct SubjectInfo {
   std::string id;
-  std::string source_file;       //!< file name of the scan (no directories)
-  std::string source_hash;       //!< "xxh3-64:<16 hex digits>" of the scan file's bytes
+  std::string source_file;           //!< file name of the scan (no directories)
+  std::string source_hash;           //!< "xxh3-64:<16 hex digits>" of the scan file's bytes
   std::uint64_t vertex_count = 0;    //!< scan vertices (= skin tuples)
   std::uint64_t triangle_count = 0;  //!< scan triangles stored
   std::uint64_t mapped_count = 0;
-  std::uint64_t covered_count = 0;   //!< vertices inside the base's coverage (mapped ones included)
-  std::uint32_t base_loop_levels = 1;   //!< Loop steps from template to base model
-  std::uint32_t domain_levels = 2;      //!< further Loop steps from base model to domain
-  double fit_rms = 0, fit_max = 0;      //!< base-to-scan distances / scan bbox diagonal
-  std::string parameters_json;   //!< every option used, as JSON
+  std::uint64_t covered_count = 0;     //!< vertices inside the base's coverage (mapped ones included)
+  std::uint32_t base_loop_levels = 1;  //!< Loop steps from template to base model
+  std::uint32_t domain_levels = 2;     //!< further Loop steps from base model to domain
+  double fit_rms = 0, fit_max = 0;     //!< base-to-scan distances / scan bbox diagonal
+  std::string parameters_json;         //!< every option used, as JSON
   std::string tool_version;
-  std::string created_utc;       //!< ISO 8601
-  Similarity to_scan;            //!< normalized frame -> scan frame
+  std::string created_utc;  //!< ISO 8601
+  Similarity to_scan;       //!< normalized frame -> scan frame
   // How the fit was judged (docs/bank-format.md "Fit quality"). Subjects stored before these existed
   // read NaN, "" and false.
   double fit_quality = NAN;        //!< min(coverage, 1 - landmark_residual / 0.3); a fit passes at 0.5
@@ -122,10 +122,10 @@ enum class CorrectionRows {
 //! not be parameterized. The subject's skin/ tuples then refer to the simplified model's domain (the
 //! simplified model after `levels` Loop steps). Stored under /subjects/<id>/two_stage.
 struct TwoStageRecord {
-  std::uint32_t levels = 1;         //!< Loop steps from the simplified model to its domain
-  Mesh simplified;                  //!< original positions (scan frame) and faces
-  std::vector<SkinTuple> tuples;    //!< per simplified vertex, on the base model's domain
-  CorrectionRecord correction;      //!< for its unmapped vertices (center rows are simplified vertices)
+  std::uint32_t levels = 1;       //!< Loop steps from the simplified model to its domain
+  Mesh simplified;                //!< original positions (scan frame) and faces
+  std::vector<SkinTuple> tuples;  //!< per simplified vertex, on the base model's domain
+  CorrectionRecord correction;    //!< for its unmapped vertices (center rows are simplified vertices)
 };
 
 class Bank;
@@ -196,8 +196,8 @@ class SubjectReader {
   //! Rows [first, first + covered.size()) of unmapped_covered / unmapped_cluster, each checked
   //! against the record (a 0/1 flag, a cluster below `clusters` or kOutside, the two agreeing).
   //! \throw StoreError on a range outside the rows, a checksum error or a row that fails its check.
-  void read_correction_rows(std::uint64_t first, std::span<std::uint8_t> covered, std::span<std::uint32_t> cluster,
-                            std::uint64_t clusters);
+  void read_correction_rows(std::uint64_t first, std::span<std::uint8_t> covered,
+                            std::span<std::uint32_t> cluster, std::uint64_t clusters);
   //! The two-stage data, or nothing for a one-stage subject. \throw StoreError when inconsistent.
   std::optional<TwoStageRecord> read_two_stage();
 
@@ -266,7 +266,7 @@ class Bank {
   TemplateRecord read_template() const;
   std::vector<std::string> list() const;  //!< subject ids, sorted
   bool contains(const std::string& id) const;
-  SubjectInfo info(const std::string& id) const;          //!< \throw StoreError if absent
+  SubjectInfo info(const std::string& id) const;  //!< \throw StoreError if absent
   std::vector<Vec3f> base_vertices(const std::string& id) const;
   //! The landmarks the subject was fitted with; empty for subjects stored before they were kept.
   //! \throw StoreError when absent subject, or present but inconsistent.

@@ -82,7 +82,8 @@ Bank Bank::create(const std::filesystem::path& path, const TemplateRecord& tmpl,
     // lock) is replaced.
     if (replace_empty) {
       if (::rename(temporary.c_str(), path.c_str()) != 0)
-        throw StoreError("bank " + name + ": cannot move " + temporary.string() + " into place: " + std::strerror(errno));
+        throw StoreError("bank " + name + ": cannot move " + temporary.string() +
+                         " into place: " + std::strerror(errno));
     } else if (::link(temporary.c_str(), path.c_str()) != 0) {
       const int err = errno;
       if (err == EEXIST) throw StoreError("bank " + name + " already exists");

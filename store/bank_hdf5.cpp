@@ -88,14 +88,15 @@ void check_fully_stored(hid_t dataset, hsize_t rows, std::size_t row_bytes, cons
   if (layout == H5D_CHUNKED) {
     hsize_t chunk[8] = {};
     if (H5Pget_chunk(dcpl.get(), 8, chunk) < 1 || chunk[0] == 0)
-      throw StoreError(where.file + ": dataset " + where.object + " has an unreadable chunk layout (damaged bank)");
+      throw StoreError(where.file + ": dataset " + where.object +
+                       " has an unreadable chunk layout (damaged bank)");
     DataspaceHandle space(H5Dget_space(dataset), where, "inspect dataset");
     hsize_t stored = 0;
     check(H5Dget_num_chunks(dataset, space.get(), &stored), where, "list the chunks of");
     const hsize_t needed = (rows - 1) / chunk[0] + 1;
     if (stored != needed)
-      throw StoreError(where.file + ": dataset " + where.object + " declares " + std::to_string(rows) + " rows in " +
-                       std::to_string(needed) + " chunks but " + std::to_string(stored) +
+      throw StoreError(where.file + ": dataset " + where.object + " declares " + std::to_string(rows) +
+                       " rows in " + std::to_string(needed) + " chunks but " + std::to_string(stored) +
                        " are stored (damaged bank)");
   } else if (layout == H5D_CONTIGUOUS) {
     if (H5Dget_storage_size(dataset) / row_bytes < rows)

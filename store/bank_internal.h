@@ -10,8 +10,8 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstring>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <initializer_list>
 #include <memory>
@@ -187,7 +187,8 @@ GroupHandle open_subject_group(const OpenBank& b, const std::string& id);
 
 //! What is wrong with a correction record of a subject with `vertex_count` vertices, `unmapped`
 //! unmapped ones and `domain_triangles` domain triangles (0 = unknown); empty when nothing is.
-std::string unmapped_row_problem(std::uint8_t covered, std::uint32_t cluster, std::uint64_t clusters, std::uint64_t row);
+std::string unmapped_row_problem(std::uint8_t covered, std::uint32_t cluster, std::uint64_t clusters,
+                                 std::uint64_t row);
 
 //! What is wrong with a correction record (empty when nothing is). With `deferred`, the per-unmapped
 //! rows are not in the record (checked as they are written or read).

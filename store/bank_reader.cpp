@@ -28,35 +28,42 @@ namespace {
 
 //! Reads a correction group; its consistency is checked by the caller.
 CorrectionRecord read_correction_group(hid_t parent, const std::string& object, const OpenBank& b,
-                                       CorrectionRows rows = CorrectionRows::Whole, std::uint64_t unmapped = 0) {
+                                       CorrectionRows rows = CorrectionRows::Whole,
+                                       std::uint64_t unmapped = 0) {
   GroupHandle g = open_group(parent, "correction", b.at(object));
   const hid_t h = g.get();
   const auto at = [&](const char* name) { return b.at(object + "/" + name); };
   CorrectionRecord c;
   c.neighbours = read_scalar_attribute<std::uint32_t>(h, "neighbours", b.at(object));
   if (rows == CorrectionRows::Whole) {
-    c.unmapped_covered = read_whole<std::uint8_t, std::uint8_t>(h, "unmapped_covered", 1, at("unmapped_covered"));
-    c.unmapped_cluster = read_whole<std::uint32_t, std::uint32_t>(h, "unmapped_cluster", 1, at("unmapped_cluster"));
+    c.unmapped_covered =
+        read_whole<std::uint8_t, std::uint8_t>(h, "unmapped_covered", 1, at("unmapped_covered"));
+    c.unmapped_cluster =
+        read_whole<std::uint32_t, std::uint32_t>(h, "unmapped_cluster", 1, at("unmapped_cluster"));
   } else {
     for (const char* name : {"unmapped_covered", "unmapped_cluster"}) {
       DatasetHandle ds = open_dataset(h, name, at(name));
-      const hsize_t n = std::string(name) == "unmapped_covered" ? dataset_rows<std::uint8_t>(ds.get(), 1, at(name))
-                                                                : dataset_rows<std::uint32_t>(ds.get(), 1, at(name));
+      const hsize_t n = std::string(name) == "unmapped_covered"
+                            ? dataset_rows<std::uint8_t>(ds.get(), 1, at(name))
+                            : dataset_rows<std::uint32_t>(ds.get(), 1, at(name));
       if (n != unmapped)
-        throw StoreError(b.name + ": " + object + "/" + name + " has " + std::to_string(n) + " rows, expected " +
-                         std::to_string(unmapped) + " (damaged bank)");
+        throw StoreError(b.name + ": " + object + "/" + name + " has " + std::to_string(n) +
+                         " rows, expected " + std::to_string(unmapped) + " (damaged bank)");
     }
   }
   c.cluster_start = read_whole<std::uint64_t, std::uint64_t>(h, "cluster_start", 1, at("cluster_start"));
-  c.cluster_centers = read_whole<std::uint32_t, std::uint32_t>(h, "cluster_centers", 1, at("cluster_centers"));
-  c.outside_centers = read_whole<std::uint32_t, std::uint32_t>(h, "outside_centers", 1, at("outside_centers"));
+  c.cluster_centers =
+      read_whole<std::uint32_t, std::uint32_t>(h, "cluster_centers", 1, at("cluster_centers"));
+  c.outside_centers =
+      read_whole<std::uint32_t, std::uint32_t>(h, "outside_centers", 1, at("outside_centers"));
   c.center_vertex = read_whole<std::uint32_t, std::uint32_t>(h, "center_vertex", 1, at("center_vertex"));
   c.center_position = read_whole<Vec3f, float>(h, "center_position", 3, at("center_position"));
   const std::vector<std::uint32_t> tri =
       read_whole<std::uint32_t, std::uint32_t>(h, "center_triangle", 1, at("center_triangle"));
   const std::vector<Vec3f> uvd = read_whole<Vec3f, float>(h, "center_uvd", 3, at("center_uvd"));
   if (tri.size() != uvd.size())
-    throw StoreError(b.name + ": " + object + ": center_triangle and center_uvd differ in length (damaged bank)");
+    throw StoreError(b.name + ": " + object +
+                     ": center_triangle and center_uvd differ in length (damaged bank)");
   c.center_tuple.resize(tri.size());
   for (std::size_t i = 0; i < tri.size(); ++i) c.center_tuple[i] = {tri[i], uvd[i].x, uvd[i].y, uvd[i].z};
   return c;
@@ -75,7 +82,7 @@ struct SubjectReader::Impl {
   DatasetHandle triangle, uvd, mapped, unmapped_vertex, unmapped_position, faces;
   DatasetHandle correction_covered, correction_cluster;  // opened by the first read_correction_rows()
   std::uint64_t unmapped_count = 0;
-  std::uint64_t domain_triangles = 0;  // triangles skin tuples may refer to, 0 when unknown
+  std::uint64_t domain_triangles = 0;       // triangles skin tuples may refer to, 0 when unknown
   std::uint64_t base_domain_triangles = 0;  // base faces * 4^domain_levels, 0 when unknown
   //! Largest |d| a mapped tuple may have: the parameter max_offset times the diagonal of the mesh
   //! whose domain the tuples are on (which bounds the domain's); infinite when not recorded.
@@ -139,11 +146,13 @@ SubjectReader Bank::open_subject(const std::string& id) const {
   // A two-stage subject's skin is on the simplified model's domain (its faces * 4^levels).
   if (link_exists(g, "two_stage", r->at("two_stage"))) {
     GroupHandle two = open_group(g, "two_stage", r->at("two_stage"));
-    const std::uint32_t levels = read_scalar_attribute<std::uint32_t>(two.get(), "levels", r->at("two_stage"));
+    const std::uint32_t levels =
+        read_scalar_attribute<std::uint32_t>(two.get(), "levels", r->at("two_stage"));
     DatasetHandle faces = open_dataset(two.get(), "faces", r->at("two_stage/faces"));
     const hsize_t rows = dataset_rows<std::uint32_t>(faces.get(), 3, r->at("two_stage/faces"));
     r->domain_triangles = levels <= 3 ? std::uint64_t(rows) << (2 * levels) : 0;
-    r->max_abs_offset = offset_limit(r->info, read_whole<Vec3f, float>(two.get(), "vertices", 3, r->at("two_stage/vertices")));
+    r->max_abs_offset = offset_limit(
+        r->info, read_whole<Vec3f, float>(two.get(), "vertices", 3, r->at("two_stage/vertices")));
   } else {
     r->max_abs_offset = offset_limit(r->info, r->base_vertices);
   }
@@ -185,7 +194,6 @@ const SubjectInfo& SubjectReader::info() const { return impl_->info; }
 const std::vector<Vec3f>& SubjectReader::base_vertices() const { return impl_->base_vertices; }
 const std::vector<Tri>& SubjectReader::base_faces() const { return impl_->base_faces; }
 
-
 std::uint64_t SubjectReader::unmapped_count() const { return impl_->unmapped_count; }
 
 void SubjectReader::read_skin(std::uint64_t first, std::span<SkinTuple> out) {
@@ -215,7 +223,8 @@ void SubjectReader::read_skin(std::uint64_t first, std::span<SkinTuple> out) {
       if (t.mapped() && r.domain_triangles > 0 && t.triangle >= r.domain_triangles)
         r.corrupt("skin/triangle", row + i, "domain triangle out of range");
       if (t.mapped() && std::abs(t.d) > r.max_abs_offset)
-        r.corrupt("skin/uvd", row + i, "offset d = " + std::to_string(t.d) + " is beyond the max_offset it was mapped with");
+        r.corrupt("skin/uvd", row + i,
+                  "offset d = " + std::to_string(t.d) + " is beyond the max_offset it was mapped with");
     }
     done += n;
   }
@@ -247,8 +256,8 @@ std::optional<CorrectionRecord> SubjectReader::read_correction(CorrectionRows ro
   if (!link_exists(b.file.get(), object, b.at(object))) return std::nullopt;
   GroupHandle subject = open_group(b.file.get(), r.object, b.at(r.object));
   CorrectionRecord c = read_correction_group(subject.get(), object, b, rows, r.unmapped_count);
-  if (const std::string problem = correction_problem(c, r.info.vertex_count, r.unmapped_count, r.domain_triangles,
-                                                     rows == CorrectionRows::Deferred);
+  if (const std::string problem = correction_problem(c, r.info.vertex_count, r.unmapped_count,
+                                                     r.domain_triangles, rows == CorrectionRows::Deferred);
       !problem.empty())
     throw StoreError(b.name + ": " + object + ": " + problem + " (damaged bank)");
   return c;
@@ -264,8 +273,8 @@ void SubjectReader::read_correction_rows(std::uint64_t first, std::span<std::uin
     throw StoreError(b.name + ": " + object + ": read_correction_rows with spans of different sizes");
   if (first > r.unmapped_count || covered.size() > r.unmapped_count - first)
     throw StoreError(b.name + ": " + object + ": rows [" + std::to_string(first) + ", " +
-                     std::to_string(first + covered.size()) + ") are outside its " + std::to_string(r.unmapped_count) +
-                     " unmapped rows");
+                     std::to_string(first + covered.size()) + ") are outside its " +
+                     std::to_string(r.unmapped_count) + " unmapped rows");
   if (covered.empty()) return;
   if (!r.correction_covered) {
     GroupHandle g = open_group(b.file.get(), object, b.at(object));
@@ -294,7 +303,8 @@ std::optional<TwoStageRecord> SubjectReader::read_two_stage() {
   t.levels = read_scalar_attribute<std::uint32_t>(h, "levels", b.at(object));
   t.simplified.vertices = read_whole<Vec3f, float>(h, "vertices", 3, at("vertices"));
   t.simplified.faces = read_whole<Tri, std::uint32_t>(h, "faces", 3, at("faces"));
-  const std::vector<std::uint32_t> tri = read_whole<std::uint32_t, std::uint32_t>(h, "triangle", 1, at("triangle"));
+  const std::vector<std::uint32_t> tri =
+      read_whole<std::uint32_t, std::uint32_t>(h, "triangle", 1, at("triangle"));
   const std::vector<Vec3f> uvd = read_whole<Vec3f, float>(h, "uvd", 3, at("uvd"));
   if (tri.size() != uvd.size())
     throw StoreError(b.name + ": " + object + ": triangle and uvd differ in length (damaged bank)");
@@ -315,6 +325,5 @@ void SubjectReader::read_faces(std::uint64_t first, std::span<Tri> out) {
     for (std::uint32_t v : out[i])
       if (v >= r.info.vertex_count) r.corrupt("faces", first + i, "vertex index out of range");
 }
-
 
 }  // namespace skinbank::store

@@ -54,8 +54,9 @@ bool read_rows_direct(hid_t dataset, hsize_t first, hsize_t rows, int cols, T* d
   PlistHandle dcpl(H5Dget_create_plist(dataset), where, "read");
   hsize_t chunk[2] = {0, 0};
   const int rank = cols == 1 ? 1 : 2;
-  if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED || H5Pget_chunk(dcpl.get(), 2, chunk) != rank || chunk[0] == 0 ||
-      first % chunk[0] != 0 || (rank == 2 && chunk[1] != hsize_t(cols)) || H5Pget_nfilters(dcpl.get()) != 3)
+  if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED || H5Pget_chunk(dcpl.get(), 2, chunk) != rank ||
+      chunk[0] == 0 || first % chunk[0] != 0 || (rank == 2 && chunk[1] != hsize_t(cols)) ||
+      H5Pget_nfilters(dcpl.get()) != 3)
     return false;
   const H5Z_filter_t expected[3] = {H5Z_FILTER_SHUFFLE, H5Z_FILTER_DEFLATE, H5Z_FILTER_FLETCHER32};
   for (unsigned k = 0; k < 3; ++k) {
@@ -100,9 +101,10 @@ bool read_rows_direct(hid_t dataset, hsize_t first, hsize_t rows, int cols, T* d
       raw.resize(raw_bytes);
       target = raw.data();
     }
-    status[c] = detail::decode_chunk(stored[c].bytes.data(), stored[c].bytes.size(), sizeof(T), target, raw_bytes,
-                                     scratch);
-    if (status[c] == detail::DecodeStatus::Ok && n < chunk_rows) std::memcpy(out, raw.data(), n * row_elements * sizeof(T));
+    status[c] = detail::decode_chunk(stored[c].bytes.data(), stored[c].bytes.size(), sizeof(T), target,
+                                     raw_bytes, scratch);
+    if (status[c] == detail::DecodeStatus::Ok && n < chunk_rows)
+      std::memcpy(out, raw.data(), n * row_elements * sizeof(T));
   };
   thread_local ChunkBuffers single;
   for_each_chunk(chunks, single, decode);
@@ -151,7 +153,8 @@ std::vector<Row> read_whole(hid_t parent, const std::string& name, int cols, con
   const hsize_t stored = H5Dget_storage_size(ds.get());
   if (rows > kMaxWholeRows || rows * sizeof(Row) > stored * 1100 + 65536)
     throw StoreError(where.file + ": dataset " + where.object + " declares " + std::to_string(rows) +
-                     " rows, more than its " + std::to_string(stored) + " stored bytes can hold (damaged bank)");
+                     " rows, more than its " + std::to_string(stored) +
+                     " stored bytes can hold (damaged bank)");
   std::vector<Row> out(rows);
   read_rows<T>(ds.get(), 0, rows, cols, reinterpret_cast<T*>(out.data()), where);
   return out;
@@ -160,7 +163,7 @@ std::vector<Row> read_whole(hid_t parent, const std::string& name, int cols, con
 //! A writer's chunk-encoding buffers, shared by all its RowAppenders (they write one at a time, so one
 //! set of buffers serves them all instead of one per dataset).
 struct EncodeBuffers {
-  ChunkBuffers single;                            // padding and shuffle buffers of a one-chunk write
+  ChunkBuffers single;                             // padding and shuffle buffers of a one-chunk write
   std::vector<std::vector<std::uint8_t>> encoded;  // one per chunk of the rows being written
 };
 

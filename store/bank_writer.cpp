@@ -51,16 +51,18 @@ void write_tuples(hid_t h, const char* triangle_name, const char* uvd_name, std:
   write_whole<float>(h, uvd_name, uvd.data(), tuples.size(), 3, b.at(object + "/" + uvd_name));
 }
 
-void write_correction_group(hid_t parent, const std::string& object, const CorrectionRecord& c, std::uint64_t unmapped,
-                            const OpenBank& b) {
+void write_correction_group(hid_t parent, const std::string& object, const CorrectionRecord& c,
+                            std::uint64_t unmapped, const OpenBank& b) {
   const auto at = [&](const char* name) { return b.at(object + "/" + name); };
   GroupHandle g = create_group(parent, "correction", b.at(object));
   const hid_t h = g.get();
   write_scalar_attribute<std::uint32_t>(h, "neighbours", c.neighbours, b.at(object));
   if (c.unmapped_rows) {
     // Made chunk by chunk, checked and written as they come.
-    DatasetHandle covered = create_dataset<std::uint8_t>(h, "unmapped_covered", unmapped, 1, false, at("unmapped_covered"));
-    DatasetHandle cluster = create_dataset<std::uint32_t>(h, "unmapped_cluster", unmapped, 1, false, at("unmapped_cluster"));
+    DatasetHandle covered =
+        create_dataset<std::uint8_t>(h, "unmapped_covered", unmapped, 1, false, at("unmapped_covered"));
+    DatasetHandle cluster =
+        create_dataset<std::uint32_t>(h, "unmapped_cluster", unmapped, 1, false, at("unmapped_cluster"));
     const std::uint64_t clusters = c.cluster_start.empty() ? 0 : c.cluster_start.size() - 1;
     std::vector<std::uint8_t> cv;
     std::vector<std::uint32_t> cl;
@@ -279,8 +281,10 @@ void SubjectWriter::write_two_stage(const TwoStageRecord& t) {
     GroupHandle g = create_group(w.group.get(), "two_stage", b.at(object));
     const hid_t h = g.get();
     write_scalar_attribute<std::uint32_t>(h, "levels", t.levels, b.at(object));
-    write_whole<float>(h, "vertices", floats(t.simplified.vertices), t.simplified.vertices.size(), 3, at("vertices"));
-    write_whole<std::uint32_t>(h, "faces", indices(t.simplified.faces), t.simplified.faces.size(), 3, at("faces"));
+    write_whole<float>(h, "vertices", floats(t.simplified.vertices), t.simplified.vertices.size(), 3,
+                       at("vertices"));
+    write_whole<std::uint32_t>(h, "faces", indices(t.simplified.faces), t.simplified.faces.size(), 3,
+                               at("faces"));
     write_tuples(h, "triangle", "uvd", t.tuples, object, b);
     write_correction_group(h, object + "/correction", t.correction, t.correction.unmapped_covered.size(), b);
   } catch (...) {
@@ -320,8 +324,8 @@ void SubjectWriter::commit(const SubjectInfo& final_info) {
     w.faces.finish();
     write_info(w.group.get(), final_info, b.at(w.object));
     // Last of the subject's attributes: the checksum over all the others (attribute_checksum.h).
-    write_string_attribute(w.group.get(), kAttributesChecksum, attributes_checksum(w.group.get(), b.at(w.object)),
-                           b.at(w.object));
+    write_string_attribute(w.group.get(), kAttributesChecksum,
+                           attributes_checksum(w.group.get(), b.at(w.object)), b.at(w.object));
     w.close_datasets();
     // 1. Everything of the new subject on disk, still linked nowhere: a crash in this flush leaves
     //    unreferenced space, never a damaged link.
@@ -400,24 +404,24 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
     base.reset();
     if (!header.landmarks.names.empty()) write_landmarks(g, header.landmarks, at("landmarks"));
     create_group(g, "skin", at("skin"));
-  create_group(g, "unmapped", at("unmapped"));
-  auto buffers = std::make_shared<EncodeBuffers>();
-  s.triangle = RowAppender<std::uint32_t>(
-      create_dataset<std::uint32_t>(g, "skin/triangle", 0, 1, true, at("skin/triangle")), 1,
-      at("skin/triangle"), buffers);
-  s.uvd = RowAppender<float>(create_dataset<float>(g, "skin/uvd", 0, 3, true, at("skin/uvd")), 3, at("skin/uvd"),
-                             buffers);
-  s.mapped = RowAppender<std::uint8_t>(
-      create_dataset<std::uint8_t>(g, "skin/mapped", 0, 1, true, at("skin/mapped")), 1, at("skin/mapped"),
-      buffers);
-  s.unmapped_vertex = RowAppender<std::uint32_t>(
-      create_dataset<std::uint32_t>(g, "unmapped/vertex", 0, 1, true, at("unmapped/vertex")), 1,
-      at("unmapped/vertex"), buffers);
-  s.unmapped_position =
-      RowAppender<float>(create_dataset<float>(g, "unmapped/position", 0, 3, true, at("unmapped/position")),
-                         3, at("unmapped/position"), buffers);
-  s.faces = RowAppender<std::uint32_t>(create_dataset<std::uint32_t>(g, "faces", 0, 3, true, at("faces")), 3,
-                                       at("faces"), buffers);
+    create_group(g, "unmapped", at("unmapped"));
+    auto buffers = std::make_shared<EncodeBuffers>();
+    s.triangle = RowAppender<std::uint32_t>(
+        create_dataset<std::uint32_t>(g, "skin/triangle", 0, 1, true, at("skin/triangle")), 1,
+        at("skin/triangle"), buffers);
+    s.uvd = RowAppender<float>(create_dataset<float>(g, "skin/uvd", 0, 3, true, at("skin/uvd")), 3,
+                               at("skin/uvd"), buffers);
+    s.mapped = RowAppender<std::uint8_t>(
+        create_dataset<std::uint8_t>(g, "skin/mapped", 0, 1, true, at("skin/mapped")), 1, at("skin/mapped"),
+        buffers);
+    s.unmapped_vertex = RowAppender<std::uint32_t>(
+        create_dataset<std::uint32_t>(g, "unmapped/vertex", 0, 1, true, at("unmapped/vertex")), 1,
+        at("unmapped/vertex"), buffers);
+    s.unmapped_position =
+        RowAppender<float>(create_dataset<float>(g, "unmapped/position", 0, 3, true, at("unmapped/position")),
+                           3, at("unmapped/position"), buffers);
+    s.faces = RowAppender<std::uint32_t>(create_dataset<std::uint32_t>(g, "faces", 0, 3, true, at("faces")),
+                                         3, at("faces"), buffers);
   } catch (...) {
     b.seal();  // a failed write (see OpenBank::seal)
     throw;

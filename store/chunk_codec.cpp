@@ -91,14 +91,15 @@ libdeflate_decompressor* decompressor() {
 
 }  // namespace
 
-DecodeStatus decode_chunk(const std::uint8_t* stored, std::size_t stored_size, std::size_t element_size, void* out,
-                          std::size_t size, std::vector<std::uint8_t>& scratch) {
+DecodeStatus decode_chunk(const std::uint8_t* stored, std::size_t stored_size, std::size_t element_size,
+                          void* out, std::size_t size, std::vector<std::uint8_t>& scratch) {
   if (stored_size < 4) return DecodeStatus::Checksum;
   const std::size_t body = stored_size - 4;
   const std::uint32_t sum = hdf5_fletcher32(stored, body);
   std::uint32_t kept = 0;
   for (int k = 0; k < 4; ++k) kept |= std::uint32_t(stored[body + std::size_t(k)]) << (8 * k);
-  const std::uint32_t reversed = ((sum & 0xff) << 24) | ((sum & 0xff00) << 8) | ((sum >> 8) & 0xff00) | (sum >> 24);
+  const std::uint32_t reversed =
+      ((sum & 0xff) << 24) | ((sum & 0xff00) << 8) | ((sum >> 8) & 0xff00) | (sum >> 24);
   if (kept != sum && kept != reversed) return DecodeStatus::Checksum;
   auto* bytes = static_cast<std::uint8_t*>(out);
   std::uint8_t* target = bytes;

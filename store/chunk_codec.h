@@ -27,7 +27,7 @@ enum class DecodeStatus { Ok, Checksum, Corrupt };
 //! little-endian, or byte-reversed as old HDF5 versions wrote it), then zlib inflated with libdeflate
 //! to exactly `size` bytes, then unshuffled. Checksum: the sum does not match; Corrupt: the stream does
 //! not inflate to `size` bytes.
-DecodeStatus decode_chunk(const std::uint8_t* stored, std::size_t stored_size, std::size_t element_size, void* out,
-                          std::size_t size, std::vector<std::uint8_t>& scratch);
+DecodeStatus decode_chunk(const std::uint8_t* stored, std::size_t stored_size, std::size_t element_size,
+                          void* out, std::size_t size, std::vector<std::uint8_t>& scratch);
 
 }  // namespace skinbank::store::detail

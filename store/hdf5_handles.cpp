@@ -1,13 +1,13 @@
 #include "store/hdf5_handles.h"
 
-#include <algorithm>
-#include <cctype>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <cstring>
-#include <memory>
 #include <map>
+#include <memory>
 #include <set>
 #include <vector>
 
@@ -67,8 +67,9 @@ std::string folded(const std::string& description) {
 }  // namespace
 
 StoreError checksum_mismatch(const Where& where) {
-  return StoreError("checksum mismatch in " + (where.object.empty() ? std::string("the file") : where.object) +
-                    " (" + where.file + "): the stored data is corrupt");
+  return StoreError("checksum mismatch in " +
+                    (where.object.empty() ? std::string("the file") : where.object) + " (" + where.file +
+                    "): the stored data is corrupt");
 }
 
 void fail(const Where& where, const std::string& what) {
@@ -152,8 +153,8 @@ struct RawFile {
 //! stored size, and a free-space object (index 0) of size 0 makes it loop forever (the fuzz finding
 //! hdf5-global-heap-loop-in-root-attribute). The collection has no checksum, so nothing else
 //! catches this. Returns the collection's objects: index -> stored size.
-std::map<std::uint64_t, std::uint64_t> check_global_heap(const RawFile& raw, std::uint64_t address, const Where& where,
-                                                         const std::string& what) {
+std::map<std::uint64_t, std::uint64_t> check_global_heap(const RawFile& raw, std::uint64_t address,
+                                                         const Where& where, const std::string& what) {
   const auto damaged = [&](const std::string& why) {
     return StoreError(where.file + ": " + what + ": the global heap collection at byte " +
                       std::to_string(address) + " " + why + " (damaged bank)");
@@ -172,7 +173,8 @@ std::map<std::uint64_t, std::uint64_t> check_global_heap(const RawFile& raw, std
     if (p + object_header > size) break;  // too small for an object: free space
     const std::uint64_t index = little_endian(bytes.data() + p, 2);
     const std::uint64_t object_size = little_endian(bytes.data() + p + 8, raw.sizeof_size);
-    const std::uint64_t need = index > 0 ? object_header + ((object_size + 7) & ~std::uint64_t(7)) : object_size;
+    const std::uint64_t need =
+        index > 0 ? object_header + ((object_size + 7) & ~std::uint64_t(7)) : object_size;
     if (need == 0) throw damaged("has an empty free-space object at byte " + std::to_string(address + p));
     if (object_size > size || need > size - p)
       throw damaged("has an object at byte " + std::to_string(address + p) + " running past its end");
@@ -187,18 +189,21 @@ std::map<std::uint64_t, std::uint64_t> check_global_heap(const RawFile& raw, std
 //! assertion only) and copies the object's stored size: a damaged index reads out of bounds (the
 //! fuzz finding hdf5-global-heap-object-index-out-of-range).
 void check_heap_object(const std::map<std::uint64_t, std::uint64_t>& objects, std::uint64_t address,
-                       std::uint64_t index, std::uint64_t length, const Where& where, const std::string& what) {
+                       std::uint64_t index, std::uint64_t length, const Where& where,
+                       const std::string& what) {
   const auto it = objects.find(index);
   if (it == objects.end() || it->second < length)
     throw StoreError(where.file + ": " + what + ": object " + std::to_string(index) +
                      " of the global heap collection at byte " + std::to_string(address) +
-                     (it == objects.end() ? " does not exist" : " is shorter than the element") + " (damaged bank)");
+                     (it == objects.end() ? " does not exist" : " is shorter than the element") +
+                     " (damaged bank)");
 }
 
 //! The raw data of attribute `name` in the object header at `address` (version 2, "OHDR", as files
 //! with superblock version 2 have), or empty when it is not found there (another header version,
 //! attributes in dense storage, a shared message): then nothing is checked.
-std::vector<std::uint8_t> attribute_raw_data(const RawFile& raw, std::uint64_t address, const std::string& name) {
+std::vector<std::uint8_t> attribute_raw_data(const RawFile& raw, std::uint64_t address,
+                                             const std::string& name) {
   std::vector<std::uint8_t> chunk;
   if (!raw.read(address, 6, chunk) || std::memcmp(chunk.data(), "OHDR", 4) != 0 || chunk[4] != 2) return {};
   const unsigned flags = chunk[5];
@@ -218,7 +223,8 @@ std::vector<std::uint8_t> attribute_raw_data(const RawFile& raw, std::uint64_t a
       const std::size_t body = p + message_header;
       if (body + size > chunk.size()) break;
       const std::uint8_t* m = chunk.data() + body;
-      if (type == 0x10 && size >= raw.sizeof_addr + raw.sizeof_size) {  // continuation: "OCHK" + messages + checksum
+      if (type == 0x10 &&
+          size >= raw.sizeof_addr + raw.sizeof_size) {  // continuation: "OCHK" + messages + checksum
         const std::uint64_t offset = little_endian(m, raw.sizeof_addr);
         const std::uint64_t bytes = little_endian(m + raw.sizeof_addr, raw.sizeof_size);
         if (bytes >= 8) chunks.push_back({offset + 4, bytes - 8});
@@ -229,8 +235,8 @@ std::vector<std::uint8_t> attribute_raw_data(const RawFile& raw, std::uint64_t a
         const std::size_t type_size = std::size_t(little_endian(m + 4, 2));
         const std::size_t space_size = std::size_t(little_endian(m + 6, 2));
         const std::size_t fixed = m[0] == 3 ? 9 : 8;
-        if (!(m[1] & 0x03) && fixed + name_size + type_size + space_size <= size && name_size == name.size() + 1 &&
-            std::memcmp(m + fixed, name.c_str(), name.size() + 1) == 0) {
+        if (!(m[1] & 0x03) && fixed + name_size + type_size + space_size <= size &&
+            name_size == name.size() + 1 && std::memcmp(m + fixed, name.c_str(), name.size() + 1) == 0) {
           const std::size_t data = fixed + name_size + type_size + space_size;
           return std::vector<std::uint8_t>(m + data, m + size);
         }
@@ -250,7 +256,7 @@ void check_vlen_attribute(hid_t object, const char* name, const Where& where) {
   const RawFile raw(object, where, what);
   const std::vector<std::uint8_t> data = attribute_raw_data(raw, info.addr, name);
   const std::size_t descriptor = 4 + raw.sizeof_addr + 4;  // length, collection address, index
-  if (data.size() < descriptor) return;  // not found where a bank keeps it: left to HDF5
+  if (data.size() < descriptor) return;                    // not found where a bank keeps it: left to HDF5
   const std::uint64_t length = little_endian(data.data(), 4);
   if (length == 0) return;  // an empty string is not stored in a heap
   if (length > raw.size)
@@ -262,7 +268,8 @@ void check_vlen_attribute(hid_t object, const char* name, const Where& where) {
                     little_endian(data.data() + 4 + raw.sizeof_addr, 4), length, where, what_attribute);
 }
 
-void check_vlen_lengths(hid_t dataset, std::uint64_t elements, std::size_t max_element_bytes, const Where& where) {
+void check_vlen_lengths(hid_t dataset, std::uint64_t elements, std::size_t max_element_bytes,
+                        const Where& where) {
   const char* what = "check the stored lengths of";
   PlistHandle dcpl(H5Dget_create_plist(dataset), where, what);
   const H5D_layout_t layout = H5Pget_layout(dcpl.get());
@@ -286,7 +293,8 @@ void check_vlen_lengths(hid_t dataset, std::uint64_t elements, std::size_t max_e
   std::map<std::uint64_t, std::map<std::uint64_t, std::uint64_t>> collections;  // address -> its objects
   for (std::uint64_t i = 0; i < elements; ++i) {
     const std::uint8_t* d = raw.data() + i * descriptor;
-    if (d[0] | d[1] | d[2] | d[3]) collections.emplace(little_endian(d + 4, sizeof_addr), std::map<std::uint64_t, std::uint64_t>{});
+    if (d[0] | d[1] | d[2] | d[3])
+      collections.emplace(little_endian(d + 4, sizeof_addr), std::map<std::uint64_t, std::uint64_t>{});
     const std::uint32_t length = std::uint32_t(d[0]) | std::uint32_t(d[1]) << 8 | std::uint32_t(d[2]) << 16 |
                                  std::uint32_t(d[3]) << 24;
     total += length;
@@ -294,7 +302,8 @@ void check_vlen_lengths(hid_t dataset, std::uint64_t elements, std::size_t max_e
       throw StoreError(where.file + ": " + where.object + " element " + std::to_string(i) + " declares " +
                        std::to_string(length) + " bytes, more than it can hold (damaged bank)");
   }
-  for (auto& [address, objects] : collections) objects = check_global_heap(raw_file, address, where, where.object);
+  for (auto& [address, objects] : collections)
+    objects = check_global_heap(raw_file, address, where, where.object);
   for (std::uint64_t i = 0; i < elements; ++i) {
     const std::uint8_t* d = raw.data() + i * descriptor;
     const std::uint64_t length = little_endian(d, 4);

@@ -110,7 +110,8 @@ PlistHandle capped_vlen_transfer(std::size_t max_bytes, const Where& where);
 //! holding them must be sound (see check_vlen_attribute). Compact data lives in the
 //! checksummed object header and passes; chunked variable-length data is refused (the bank layout
 //! has none). 	hrow StoreError naming where.object when a length is implausible.
-void check_vlen_lengths(hid_t dataset, std::uint64_t elements, std::size_t max_element_bytes, const Where& where);
+void check_vlen_lengths(hid_t dataset, std::uint64_t elements, std::size_t max_element_bytes,
+                        const Where& where);
 
 //! Checks the stored form of the variable-length string attribute `name` of `object` before
 //! H5Aread decodes it: its length against the file size and the global heap collection holding its

@@ -44,7 +44,7 @@ struct CorrectionFacts {
   bool cluster_centers_ok = false;
   std::uint64_t clusters = 0;  //!< rows of cluster_start - 1
   bool clusters_ok = false;
-  std::uint64_t last_start = 0;        //!< cluster_start's last value read
+  std::uint64_t last_start = 0;       //!< cluster_start's last value read
   std::vector<std::uint8_t> covered;  //!< unmapped_covered, as read
   bool covered_ok = false;
 };
@@ -70,14 +70,14 @@ struct SubjectFacts {
   //! What skin/triangle indexes: the base model's domain, or for a two-stage subject the simplified
   //! model's (its faces * 4^levels); 0 when unknown.
   std::uint64_t domain_triangles = 0;
-  std::vector<bool> unmapped;          //!< per scan vertex, from skin/triangle
-  bool unmapped_known = false;         //!< skin/triangle was read whole and matched vertex_count
+  std::vector<bool> unmapped;   //!< per scan vertex, from skin/triangle
+  bool unmapped_known = false;  //!< skin/triangle was read whole and matched vertex_count
   std::uint64_t mapped_rows = 0;
   std::int64_t last_unmapped_vertex = -1;
   // two_stage/ (optional)
-  bool two_stage = false;               //!< the subject has a two_stage group
-  std::uint32_t two_stage_levels = 0;   //!< its attribute levels
-  bool two_stage_levels_ok = false;     //!< read and in [0, 3]
+  bool two_stage = false;                 //!< the subject has a two_stage group
+  std::uint32_t two_stage_levels = 0;     //!< its attribute levels
+  bool two_stage_levels_ok = false;       //!< read and in [0, 3]
   std::uint64_t simplified_vertices = 0;  //!< rows of two_stage/vertices
   bool simplified_vertices_ok = false;
   std::vector<bool> simplified_unmapped;  //!< per simplified vertex, from two_stage/triangle
@@ -108,7 +108,9 @@ class DatasetProblems {
       ++dropped_;
     }
   }
-  void row(std::uint64_t row, const std::string& message) { add("row " + std::to_string(row) + ": " + message); }
+  void row(std::uint64_t row, const std::string& message) {
+    add("row " + std::to_string(row) + ": " + message);
+  }
   std::size_t count() const { return count_; }
 
  private:
@@ -180,11 +182,15 @@ struct SubjectDataset {
   void (*finish)(SubjectFacts&, std::uint64_t rows, bool complete, DatasetProblems&);
 };
 
-std::int64_t rows_vertex_count(const SubjectFacts& f) { return f.info_ok ? std::int64_t(f.info.vertex_count) : -1; }
+std::int64_t rows_vertex_count(const SubjectFacts& f) {
+  return f.info_ok ? std::int64_t(f.info.vertex_count) : -1;
+}
 std::int64_t rows_unmapped(const SubjectFacts& f) {
   return f.info_ok ? std::int64_t(f.info.vertex_count - f.info.mapped_count) : -1;
 }
-std::int64_t rows_triangles(const SubjectFacts& f) { return f.info_ok ? std::int64_t(f.info.triangle_count) : -1; }
+std::int64_t rows_triangles(const SubjectFacts& f) {
+  return f.info_ok ? std::int64_t(f.info.triangle_count) : -1;
+}
 std::int64_t rows_any(const SubjectFacts&) { return -1; }
 std::int64_t rows_base_faces(const SubjectFacts& f) {
   // The base model has the template's connectivity after base_loop_levels Loop steps (4x each).
@@ -211,7 +217,8 @@ void check_indices_below(const Block& b, std::uint64_t limit, const char* what, 
     for (int c = 0; c < b.cols; ++c) {
       const std::uint32_t x = v[i * std::size_t(b.cols) + std::size_t(c)];
       if (x >= limit) {
-        p.row(b.first + i, "index " + std::to_string(x) + " is not below the " + std::to_string(limit) + " " + what);
+        p.row(b.first + i,
+              "index " + std::to_string(x) + " is not below the " + std::to_string(limit) + " " + what);
         break;
       }
     }
@@ -250,7 +257,8 @@ void finish_simplified_vertices(SubjectFacts& f, std::uint64_t rows, bool comple
 }
 
 void check_simplified_faces(SubjectFacts& f, const Block& b, DatasetProblems& p) {
-  if (f.simplified_vertices_ok) check_indices_below(b, f.simplified_vertices, "simplified vertices (two_stage/vertices)", p);
+  if (f.simplified_vertices_ok)
+    check_indices_below(b, f.simplified_vertices, "simplified vertices (two_stage/vertices)", p);
 }
 
 void finish_simplified_faces(SubjectFacts& f, std::uint64_t rows, bool complete, DatasetProblems& p) {
@@ -365,7 +373,8 @@ void check_cluster_start(SubjectFacts& f, const Block& b, DatasetProblems& p) {
     if (row == 0 && x[i] != 0)
       p.row(row, "the first offset is " + std::to_string(x[i]) + ", not 0");
     else if (row > 0 && x[i] < c.last_start)
-      p.row(row, "offset " + std::to_string(x[i]) + " is below the previous one, " + std::to_string(c.last_start));
+      p.row(row,
+            "offset " + std::to_string(x[i]) + " is below the previous one, " + std::to_string(c.last_start));
     else if (c.cluster_centers_ok && x[i] > c.cluster_centers)
       p.row(row, "offset " + std::to_string(x[i]) + " is past the end of cluster_centers (" +
                      std::to_string(c.cluster_centers) + " rows)");
@@ -412,9 +421,11 @@ void check_unmapped_cluster(SubjectFacts& f, const Block& b, DatasetProblems& p)
     if (!outside && c.clusters_ok && k[i] >= c.clusters) {
       p.row(row, "cluster " + std::to_string(k[i]) + " is neither below the " + std::to_string(c.clusters) +
                      " clusters (rows of cluster_start - 1) nor 0xffffffff (outside)");
-    } else if (c.covered_ok && row < c.covered.size() && c.covered[row] <= 1 && outside == (c.covered[row] == 1)) {
+    } else if (c.covered_ok && row < c.covered.size() && c.covered[row] <= 1 &&
+               outside == (c.covered[row] == 1)) {
       p.row(row, outside ? std::string("is 0xffffffff (outside), but unmapped_covered says covered (a hole)")
-                         : "cluster " + std::to_string(k[i]) + " is a hole cluster, but unmapped_covered says outside");
+                         : "cluster " + std::to_string(k[i]) +
+                               " is a hole cluster, but unmapped_covered says outside");
     }
   }
 }
@@ -423,7 +434,8 @@ void check_unmapped_cluster(SubjectFacts& f, const Block& b, DatasetProblems& p)
 //! two_stage/faces before skin/triangle, which indexes their domain; center_vertex and cluster_centers
 //! before the datasets indexing them).
 const SubjectDataset kSubjectDatasets[] = {
-    {nullptr, "base/vertices", Element::F32, 3, rows_any, nullptr, check_finite_positions<&SubjectFacts::base_box>,
+    {nullptr, "base/vertices", Element::F32, 3, rows_any, nullptr,
+     check_finite_positions<&SubjectFacts::base_box>,
      [](SubjectFacts& f, std::uint64_t rows, bool complete, DatasetProblems& p) {
        f.base_vertices = rows;
        f.base_vertices_ok = complete;
@@ -444,28 +456,33 @@ const SubjectDataset kSubjectDatasets[] = {
      }},
     {"two_stage", "two_stage/vertices", Element::F32, 3, rows_any, nullptr,
      check_finite_positions<&SubjectFacts::simplified_box>, finish_simplified_vertices},
-    {"two_stage", "two_stage/faces", Element::U32, 3, rows_any, nullptr, check_simplified_faces, finish_simplified_faces},
-    {"two_stage", "two_stage/triangle", Element::U32, 1, rows_simplified, "rows of two_stage/vertices", check_simplified_triangle,
-     finish_simplified_triangle},
-    {"two_stage", "two_stage/uvd", Element::F32, 3, rows_simplified, "rows of two_stage/vertices", check_simplified_uvd, no_finish},
+    {"two_stage", "two_stage/faces", Element::U32, 3, rows_any, nullptr, check_simplified_faces,
+     finish_simplified_faces},
+    {"two_stage", "two_stage/triangle", Element::U32, 1, rows_simplified, "rows of two_stage/vertices",
+     check_simplified_triangle, finish_simplified_triangle},
+    {"two_stage", "two_stage/uvd", Element::F32, 3, rows_simplified, "rows of two_stage/vertices",
+     check_simplified_uvd, no_finish},
     {"two_stage", "two_stage/correction/center_vertex", Element::U32, 1, rows_any, nullptr,
      check_center_vertex<kSimplifiedCorrection>, finish_center_vertex<kSimplifiedCorrection>},
-    {"two_stage", "two_stage/correction/center_position", Element::F32, 3, rows_centers<kSimplifiedCorrection>, "rows of center_vertex",
-     check_all_finite, no_finish},
-    {"two_stage", "two_stage/correction/center_triangle", Element::U32, 1, rows_centers<kSimplifiedCorrection>, "rows of center_vertex",
+    {"two_stage", "two_stage/correction/center_position", Element::F32, 3,
+     rows_centers<kSimplifiedCorrection>, "rows of center_vertex", check_all_finite, no_finish},
+    {"two_stage", "two_stage/correction/center_triangle", Element::U32, 1,
+     rows_centers<kSimplifiedCorrection>, "rows of center_vertex",
      check_center_triangle<kSimplifiedCorrection>, no_finish},
-    {"two_stage", "two_stage/correction/center_uvd", Element::F32, 3, rows_centers<kSimplifiedCorrection>, "rows of center_vertex",
-     check_all_finite, no_finish},
+    {"two_stage", "two_stage/correction/center_uvd", Element::F32, 3, rows_centers<kSimplifiedCorrection>,
+     "rows of center_vertex", check_all_finite, no_finish},
     {"two_stage", "two_stage/correction/cluster_centers", Element::U32, 1, rows_any, nullptr,
      check_center_rows<kSimplifiedCorrection>, finish_cluster_centers<kSimplifiedCorrection>},
     {"two_stage", "two_stage/correction/outside_centers", Element::U32, 1, rows_any, nullptr,
      check_center_rows<kSimplifiedCorrection>, no_finish},
     {"two_stage", "two_stage/correction/cluster_start", Element::U64, 1, rows_any, nullptr,
      check_cluster_start<kSimplifiedCorrection>, finish_cluster_start<kSimplifiedCorrection>},
-    {"two_stage", "two_stage/correction/unmapped_covered", Element::U8, 1, rows_scope_unmapped<kSimplifiedCorrection>, "unmapped rows of two_stage/triangle",
+    {"two_stage", "two_stage/correction/unmapped_covered", Element::U8, 1,
+     rows_scope_unmapped<kSimplifiedCorrection>, "unmapped rows of two_stage/triangle",
      check_unmapped_covered<kSimplifiedCorrection>, finish_unmapped_covered<kSimplifiedCorrection>},
     {"two_stage", "two_stage/correction/unmapped_cluster", Element::U32, 1,
-     rows_scope_unmapped<kSimplifiedCorrection>, "unmapped rows of two_stage/triangle", check_unmapped_cluster<kSimplifiedCorrection>, no_finish},
+     rows_scope_unmapped<kSimplifiedCorrection>, "unmapped rows of two_stage/triangle",
+     check_unmapped_cluster<kSimplifiedCorrection>, no_finish},
     {nullptr, "skin/triangle", Element::U32, 1, rows_vertex_count, "attribute vertex_count",
      [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
        const std::uint32_t* t = b.as<std::uint32_t>();
@@ -479,8 +496,8 @@ const SubjectDataset kSubjectDatasets[] = {
          }
          ++f.mapped_rows;
          if (f.domain_triangles > 0 && t[i] >= f.domain_triangles)
-           p.row(row, "domain triangle " + std::to_string(t[i]) + " is not below " + skin_domain_name(f) + " " +
-                          std::to_string(f.domain_triangles) + " triangles");
+           p.row(row, "domain triangle " + std::to_string(t[i]) + " is not below " + skin_domain_name(f) +
+                          " " + std::to_string(f.domain_triangles) + " triangles");
        }
      },
      [](SubjectFacts& f, std::uint64_t, bool complete, DatasetProblems& p) {
@@ -516,7 +533,8 @@ const SubjectDataset kSubjectDatasets[] = {
          const std::uint64_t row = b.first + i;
          const double d = v[3 * i + 2];
          if (row < f.unmapped.size() && !f.unmapped[row] && std::isfinite(d) && std::abs(d) > limit)
-           p.row(row, "offset d = " + std::to_string(d) + " exceeds max_offset " + std::to_string(f.max_offset) +
+           p.row(row, "offset d = " + std::to_string(d) + " exceeds max_offset " +
+                          std::to_string(f.max_offset) +
                           " of the domain diagonal (|d| <= " + std::to_string(limit) + ")");
        }
      },
@@ -539,30 +557,33 @@ const SubjectDataset kSubjectDatasets[] = {
        }
      },
      no_finish},
-    {nullptr, "unmapped/position", Element::F32, 3, rows_unmapped, "vertex_count - mapped_count", check_all_finite, no_finish},
+    {nullptr, "unmapped/position", Element::F32, 3, rows_unmapped, "vertex_count - mapped_count",
+     check_all_finite, no_finish},
     {nullptr, "faces", Element::U32, 3, rows_triangles, "attribute triangle_count",
      [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
        if (f.info_ok) check_indices_below(b, f.info.vertex_count, "scan vertices (vertex_count)", p);
      },
      no_finish},
-    {"correction", "correction/center_vertex", Element::U32, 1, rows_any, nullptr, check_center_vertex<kScanCorrection>,
-     finish_center_vertex<kScanCorrection>},
-    {"correction", "correction/center_position", Element::F32, 3, rows_centers<kScanCorrection>, "rows of center_vertex", check_all_finite,
+    {"correction", "correction/center_vertex", Element::U32, 1, rows_any, nullptr,
+     check_center_vertex<kScanCorrection>, finish_center_vertex<kScanCorrection>},
+    {"correction", "correction/center_position", Element::F32, 3, rows_centers<kScanCorrection>,
+     "rows of center_vertex", check_all_finite, no_finish},
+    {"correction", "correction/center_triangle", Element::U32, 1, rows_centers<kScanCorrection>,
+     "rows of center_vertex", check_center_triangle<kScanCorrection>, no_finish},
+    {"correction", "correction/center_uvd", Element::F32, 3, rows_centers<kScanCorrection>,
+     "rows of center_vertex", check_all_finite, no_finish},
+    {"correction", "correction/cluster_centers", Element::U32, 1, rows_any, nullptr,
+     check_center_rows<kScanCorrection>, finish_cluster_centers<kScanCorrection>},
+    {"correction", "correction/outside_centers", Element::U32, 1, rows_any, nullptr,
+     check_center_rows<kScanCorrection>, no_finish},
+    {"correction", "correction/cluster_start", Element::U64, 1, rows_any, nullptr,
+     check_cluster_start<kScanCorrection>, finish_cluster_start<kScanCorrection>},
+    {"correction", "correction/unmapped_covered", Element::U8, 1, rows_scope_unmapped<kScanCorrection>,
+     "vertex_count - mapped_count, the rows of unmapped/vertex", check_unmapped_covered<kScanCorrection>,
+     finish_unmapped_covered<kScanCorrection>},
+    {"correction", "correction/unmapped_cluster", Element::U32, 1, rows_scope_unmapped<kScanCorrection>,
+     "vertex_count - mapped_count, the rows of unmapped/vertex", check_unmapped_cluster<kScanCorrection>,
      no_finish},
-    {"correction", "correction/center_triangle", Element::U32, 1, rows_centers<kScanCorrection>, "rows of center_vertex",
-     check_center_triangle<kScanCorrection>, no_finish},
-    {"correction", "correction/center_uvd", Element::F32, 3, rows_centers<kScanCorrection>, "rows of center_vertex", check_all_finite,
-     no_finish},
-    {"correction", "correction/cluster_centers", Element::U32, 1, rows_any, nullptr, check_center_rows<kScanCorrection>,
-     finish_cluster_centers<kScanCorrection>},
-    {"correction", "correction/outside_centers", Element::U32, 1, rows_any, nullptr, check_center_rows<kScanCorrection>,
-     no_finish},
-    {"correction", "correction/cluster_start", Element::U64, 1, rows_any, nullptr, check_cluster_start<kScanCorrection>,
-     finish_cluster_start<kScanCorrection>},
-    {"correction", "correction/unmapped_covered", Element::U8, 1, rows_scope_unmapped<kScanCorrection>, "vertex_count - mapped_count, the rows of unmapped/vertex",
-     check_unmapped_covered<kScanCorrection>, finish_unmapped_covered<kScanCorrection>},
-    {"correction", "correction/unmapped_cluster", Element::U32, 1, rows_scope_unmapped<kScanCorrection>, "vertex_count - mapped_count, the rows of unmapped/vertex",
-     check_unmapped_cluster<kScanCorrection>, no_finish},
 };
 
 // --- reading ------------------------------------------------------------------------------------
@@ -600,7 +621,8 @@ void check_chunk_index(hid_t dataset, bool all_chunks, std::uint64_t file_bytes,
     unsigned mask = 0;
     haddr_t address = 0;
     hsize_t size = 0;
-    check(H5Dget_chunk_info(dataset, space.get(), i, offset, &mask, &address, &size), where, "list the chunks of");
+    check(H5Dget_chunk_info(dataset, space.get(), i, offset, &mask, &address, &size), where,
+          "list the chunks of");
     if (file_bytes > 0 && (size > file_bytes || address > file_bytes - size))
       problems.add("chunk at row " + std::to_string(offset[0]) + " claims " + std::to_string(size) +
                    " bytes at offset " + std::to_string(address) + ", beyond the file's " +
@@ -661,8 +683,8 @@ class Verifier {
   VerifyReport& report_;
   std::unique_ptr<Bank> bank_;
   FileHandle file_;
-  std::size_t file_bytes_ = 0;  //!< the cap of one variable-length element
-  std::set<std::string> read_;          //!< datasets already read (by path)
+  std::size_t file_bytes_ = 0;                        //!< the cap of one variable-length element
+  std::set<std::string> read_;                        //!< datasets already read (by path)
   std::set<std::pair<unsigned long, haddr_t>> seen_;  //!< objects walked (hard-link cycles)
   std::size_t walked_ = 0;
 };
@@ -740,8 +762,8 @@ void Verifier::verify_subject(const std::string& id, std::uint64_t template_face
   if (f.two_stage) {
     if (const auto levels = uint32_attribute(f, "two_stage", "levels")) {
       if (*levels > 3)
-        report_.problems.push_back({id, f.group + "/two_stage", "attribute levels " + std::to_string(*levels) +
-                                                                    " is outside [0, 3]"});
+        report_.problems.push_back({id, f.group + "/two_stage",
+                                    "attribute levels " + std::to_string(*levels) + " is outside [0, 3]"});
       else
         f.two_stage_levels = *levels, f.two_stage_levels_ok = true;
     }
@@ -753,9 +775,12 @@ void Verifier::verify_subject(const std::string& id, std::uint64_t template_face
 
 void Verifier::verify_attribute_values(SubjectFacts& f) {
   const SubjectInfo& i = f.info;
-  const auto problem = [&](const std::string& message) { report_.problems.push_back({f.id, f.group, message}); };
+  const auto problem = [&](const std::string& message) {
+    report_.problems.push_back({f.id, f.group, message});
+  };
   if (!std::isfinite(i.to_scan.scale) || !(i.to_scan.scale > 0))
-    problem("attribute to_scan_scale is " + std::to_string(i.to_scan.scale) + ", not a finite positive number");
+    problem("attribute to_scan_scale is " + std::to_string(i.to_scan.scale) +
+            ", not a finite positive number");
   const auto& r = i.to_scan.rotation;
   bool rotation_ok = std::all_of(r.begin(), r.end(), [](double x) { return std::isfinite(x); });
   for (int a = 0; a < 3 && rotation_ok; ++a)
@@ -764,11 +789,13 @@ void Verifier::verify_attribute_values(SubjectFacts& f) {
       if (std::abs(dot - (a == b ? 1.0 : 0.0)) > 1e-5) rotation_ok = false;
     }
   if (!rotation_ok) problem("attribute to_scan_rotation is not an orthonormal 3x3 matrix");
-  if (!std::all_of(i.to_scan.translation.begin(), i.to_scan.translation.end(), [](double x) { return std::isfinite(x); }))
+  if (!std::all_of(i.to_scan.translation.begin(), i.to_scan.translation.end(),
+                   [](double x) { return std::isfinite(x); }))
     problem("attribute to_scan_translation is not finite");
   for (const auto& [name, value] : {std::pair{"fit_rms", i.fit_rms}, std::pair{"fit_max", i.fit_max}})
     if (!std::isfinite(value) || value < 0)
-      problem(std::string("attribute ") + name + " is " + std::to_string(value) + ", not a finite non-negative number");
+      problem(std::string("attribute ") + name + " is " + std::to_string(value) +
+              ", not a finite non-negative number");
   try {
     const nlohmann::json params = parse_json(i.parameters_json, "attribute 'parameters'");
     if (!params.is_object()) {
@@ -788,15 +815,17 @@ void Verifier::verify_attribute_checksum(const SubjectFacts& f) {
   try {
     GroupHandle group(H5Gopen2(file_.get(), f.group.c_str(), H5P_DEFAULT), at(f.group), "open");
     if (check_tri(H5Aexists(group.get(), kAttributesChecksum), at(f.group), "read attribute of") == 0) {
-      report_.notes.push_back("subject '" + f.id + "' has no attribute " + kAttributesChecksum +
-                              " (written before banks had it): its attributes are checked by their ranges only");
+      report_.notes.push_back(
+          "subject '" + f.id + "' has no attribute " + kAttributesChecksum +
+          " (written before banks had it): its attributes are checked by their ranges only");
       return;
     }
     const std::string stored = read_string_attribute(group.get(), kAttributesChecksum, at(f.group));
     const std::string computed = attributes_checksum(group.get(), at(f.group));
     if (stored != computed)
-      report_.problems.push_back({f.id, f.group, std::string("the attributes do not match their checksum ") +
-                                                     kAttributesChecksum + " (an attribute was changed after commit)"});
+      report_.problems.push_back({f.id, f.group,
+                                  std::string("the attributes do not match their checksum ") +
+                                      kAttributesChecksum + " (an attribute was changed after commit)"});
   } catch (const Error& e) {
     report_.problems.push_back({f.id, f.group, "attribute checksum: " + message_of(e)});
   }
@@ -816,12 +845,14 @@ bool Verifier::has_group(const SubjectFacts& f, const std::string& name) {
   return present;
 }
 
-std::optional<std::uint32_t> Verifier::uint32_attribute(const SubjectFacts& f, const char* group, const char* name) {
+std::optional<std::uint32_t> Verifier::uint32_attribute(const SubjectFacts& f, const char* group,
+                                                        const char* name) {
   const std::string object = f.group + "/" + group;
   const Where where = at(object);
   const std::string what = std::string("read attribute '") + name + "' of";
   try {
-    if (check_tri(H5Aexists_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT), where, what.c_str()) == 0) {
+    if (check_tri(H5Aexists_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT), where, what.c_str()) ==
+        0) {
       report_.problems.push_back({f.id, object, std::string("attribute ") + name + " is missing"});
       return std::nullopt;
     }
@@ -830,7 +861,8 @@ std::optional<std::uint32_t> Verifier::uint32_attribute(const SubjectFacts& f, c
     TypeHandle type(H5Aget_type(attr.get()), where, what.c_str());
     DataspaceHandle space(H5Aget_space(attr.get()), where, what.c_str());
     if (H5Tget_class(type.get()) != H5T_INTEGER || H5Sget_simple_extent_npoints(space.get()) != 1) {
-      report_.problems.push_back({f.id, object, std::string("attribute ") + name + " is not a single integer"});
+      report_.problems.push_back(
+          {f.id, object, std::string("attribute ") + name + " is not a single integer"});
       return std::nullopt;
     }
     std::uint32_t value = 0;
@@ -896,7 +928,8 @@ void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
     const H5T_class_t klass = H5Tget_class(type.get());
     const bool type_ok = spec.element == Element::F32
                              ? klass == H5T_FLOAT && H5Tget_size(type.get()) == 4
-                             : klass == H5T_INTEGER && H5Tget_size(type.get()) == element_size(spec.element) &&
+                             : klass == H5T_INTEGER &&
+                                   H5Tget_size(type.get()) == element_size(spec.element) &&
                                    H5Tget_sign(type.get()) == H5T_SGN_NONE;
     const std::uint64_t row_bytes = element_size(spec.element) * std::uint64_t(spec.cols);
     std::vector<hsize_t> dims;
@@ -925,11 +958,11 @@ void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
           try {
             DataspaceHandle file_space(H5Dget_space(ds.get()), where, "read");
             const hsize_t start[2] = {first, 0}, count[2] = {n, hsize_t(spec.cols)};
-            check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr), where,
-                  "read");
+            check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
+                  where, "read");
             DataspaceHandle memory_space(H5Screate_simple(int(expected_rank), count, nullptr), where, "read");
-            check(H5Dread(ds.get(), memory_type(spec.element), memory_space.get(), file_space.get(), H5P_DEFAULT,
-                          buffer.data()),
+            check(H5Dread(ds.get(), memory_type(spec.element), memory_space.get(), file_space.get(),
+                          H5P_DEFAULT, buffer.data()),
                   where, "read");
           } catch (const StoreError& e) {
             problems.add("rows " + std::to_string(first) + ".." + std::to_string(first + n - 1) + ": " +
@@ -1043,8 +1076,8 @@ void Verifier::verify_generic(const std::string& object) {
       }
       check_vlen_lengths(ds.get(), std::uint64_t(n), file_bytes_, where);
       PlistHandle dxpl = capped_vlen_transfer(file_bytes_, where);
-      TypeHandle memory(variable > 0 ? H5Tcopy(type.get()) : H5Tget_native_type(type.get(), H5T_DIR_ASCEND), where,
-                        "find a memory type for");
+      TypeHandle memory(variable > 0 ? H5Tcopy(type.get()) : H5Tget_native_type(type.get(), H5T_DIR_ASCEND),
+                        where, "find a memory type for");
       std::vector<std::uint8_t> buffer(std::size_t(n) * H5Tget_size(memory.get()) + 16, 0);
       check(H5Dread(ds.get(), memory.get(), H5S_ALL, H5S_ALL, dxpl.get(), buffer.data()), where, "read");
       H5Dvlen_reclaim(memory.get(), space.get(), dxpl.get(), buffer.data());
@@ -1055,8 +1088,9 @@ void Verifier::verify_generic(const std::string& object) {
       problems.add("has a type with variable-length members, which the bank layout has none of");
       return;
     }
-    TypeHandle memory(klass == H5T_STRING ? H5Tcopy(type.get()) : H5Tget_native_type(type.get(), H5T_DIR_ASCEND),
-                      where, "find a memory type for");
+    TypeHandle memory(
+        klass == H5T_STRING ? H5Tcopy(type.get()) : H5Tget_native_type(type.get(), H5T_DIR_ASCEND), where,
+        "find a memory type for");
     const std::size_t element = H5Tget_size(memory.get());
     std::vector<hsize_t> dims;
     if (element == 0 || element > (1u << 16) || !extent(ds.get(), object, dims, element, problems)) {
@@ -1078,7 +1112,8 @@ void Verifier::verify_generic(const std::string& object) {
       problems.add("declares " + std::to_string(dims[0]) + " rows, more than its stored bytes can hold");
       return;
     }
-    const std::uint64_t block = std::max<std::uint64_t>(1, std::min<std::uint64_t>(kBlockRows, (16u << 20) / row_bytes));
+    const std::uint64_t block =
+        std::max<std::uint64_t>(1, std::min<std::uint64_t>(kBlockRows, (16u << 20) / row_bytes));
     const std::size_t before = problems.count();
     check_chunk_index(ds.get(), false, file_bytes_, where, problems);
     if (problems.count() != before) return;  // reading would trust the damaged index
@@ -1096,15 +1131,19 @@ void Verifier::verify_generic(const std::string& object) {
           start[0] = first;
           count[0] = n;
           DataspaceHandle file_space(H5Dget_space(ds.get()), where, "read");
-          check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+          check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                                    nullptr),
                 where, "read");
-          DataspaceHandle memory_space(H5Screate_simple(int(count.size()), count.data(), nullptr), where, "read");
-          check(H5Dread(ds.get(), memory.get(), memory_space.get(), file_space.get(), dxpl.get(), buffer.data()),
+          DataspaceHandle memory_space(H5Screate_simple(int(count.size()), count.data(), nullptr), where,
+                                       "read");
+          check(H5Dread(ds.get(), memory.get(), memory_space.get(), file_space.get(), dxpl.get(),
+                        buffer.data()),
                 where, "read");
         }
         report_.bytes += n * row_bytes;
       } catch (const StoreError& e) {
-        problems.add("rows " + std::to_string(first) + ".." + std::to_string(first + n - 1) + ": " + message_of(e));
+        problems.add("rows " + std::to_string(first) + ".." + std::to_string(first + n - 1) + ": " +
+                     message_of(e));
       }
     }
   } catch (const StoreError& e) {

@@ -39,10 +39,10 @@ struct VerifyProblem {
 
 struct VerifyReport {
   std::vector<VerifyProblem> problems;
-  std::vector<std::string> notes;   //!< harmless findings (e.g. writer leftovers in /staging)
-  std::uint64_t subjects = 0;       //!< subjects listed
-  std::uint64_t datasets = 0;       //!< datasets read
-  std::uint64_t bytes = 0;          //!< bytes of data read (uncompressed)
+  std::vector<std::string> notes;  //!< harmless findings (e.g. writer leftovers in /staging)
+  std::uint64_t subjects = 0;      //!< subjects listed
+  std::uint64_t datasets = 0;      //!< datasets read
+  std::uint64_t bytes = 0;         //!< bytes of data read (uncompressed)
   bool ok() const { return problems.empty(); }
 };
 

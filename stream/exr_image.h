@@ -22,7 +22,7 @@ void write_exr_float(const std::filesystem::path& path, std::uint32_t width, std
 
 struct ExrFloatImage {
   std::uint32_t width = 0, height = 0;
-  std::vector<float> values;  //!< rows top to bottom
+  std::vector<float> values;             //!< rows top to bottom
   std::vector<ExrAttribute> attributes;  //!< the header's string attributes
 };
 

@@ -49,12 +49,14 @@ std::string hash_file(const std::filesystem::path& path, const std::atomic<bool>
     ~Closer() { ::close(fd); }
   } closer{fd};
   struct stat st {};
-  if (::fstat(fd, &st) != 0) throw FormatError(path.string(), std::string("cannot stat: ") + std::strerror(errno));
+  if (::fstat(fd, &st) != 0)
+    throw FormatError(path.string(), std::string("cannot stat: ") + std::strerror(errno));
   if (!S_ISREG(st.st_mode)) throw FormatError(path.string(), "not a regular file");
   std::vector<std::byte> buffer(std::size_t(1) << 18);
   StreamingHasher hasher;
   for (;;) {
-    if (cancel && cancel->load(std::memory_order_relaxed)) throw FormatError(path.string(), "hashing cancelled");
+    if (cancel && cancel->load(std::memory_order_relaxed))
+      throw FormatError(path.string(), "hashing cancelled");
     const ssize_t n = ::read(fd, buffer.data(), buffer.size());
     if (n < 0) {
       if (errno == EINTR) continue;

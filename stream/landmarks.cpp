@@ -77,7 +77,8 @@ void for_each_csv_line(const std::string& text, F&& f) {
       const std::size_t c = line.find(',', b);
       storage.emplace_back();
       fields.push_back(
-          unquoted(trim(line.substr(b, c == std::string_view::npos ? std::string_view::npos : c - b)), storage.back()));
+          unquoted(trim(line.substr(b, c == std::string_view::npos ? std::string_view::npos : c - b)),
+                   storage.back()));
       if (c == std::string_view::npos) break;
       b = c + 1;
     }
@@ -298,7 +299,8 @@ void write_landmarks_csv(const std::filesystem::path& path, const std::vector<Na
   check_writable(path, points);
   std::string text = "name,x,y,z\n";
   for (const NamedPoint& p : points)
-    text += p.name + ',' + shortest(p.position.x) + ',' + shortest(p.position.y) + ',' + shortest(p.position.z) + '\n';
+    text += p.name + ',' + shortest(p.position.x) + ',' + shortest(p.position.y) + ',' +
+            shortest(p.position.z) + '\n';
   write_text_file(path, text);
 }
 

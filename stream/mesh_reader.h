@@ -25,9 +25,9 @@ MeshFormat format_from_extension(const std::filesystem::path& path);
 struct MeshInfo {
   std::filesystem::path path;
   MeshFormat format = MeshFormat::Ply;
-  std::uint64_t vertex_count = 0;      //!< exact, known from the header (or a counting pass)
-  std::uint64_t face_records = 0;      //!< polygons, strips, `f` lines or STL facets as stored
-  std::uint64_t file_size = 0;         //!< bytes
+  std::uint64_t vertex_count = 0;  //!< exact, known from the header (or a counting pass)
+  std::uint64_t face_records = 0;  //!< polygons, strips, `f` lines or STL facets as stored
+  std::uint64_t file_size = 0;     //!< bytes
   //! What the file carries besides positions and triangles that the reader does not keep, one entry
   //! per kind ("vertex properties nx, ny, nz, red, green, blue", "468 texture coordinates (vt)"), for
   //! a warning; empty when nothing is dropped.
@@ -51,7 +51,8 @@ class MeshReader {
  public:
   //! Opens the file and parses its header (and, for OBJ, counts statements in one pass).
   //! \throw FormatError naming the file (and byte offset or line) when the header is malformed.
-  static std::unique_ptr<MeshReader> open(const std::filesystem::path& path, const ReaderOptions& options = {});
+  static std::unique_ptr<MeshReader> open(const std::filesystem::path& path,
+                                          const ReaderOptions& options = {});
   virtual ~MeshReader() = default;
 
   const MeshInfo& info() const { return info_; }

@@ -19,7 +19,10 @@ namespace {
 class FileSink {
  public:
   explicit FileSink(const std::filesystem::path& path)
-      : path_(path), partial_(path.string() + ".partial"), registration_(partial_), buffer_(std::size_t(1) << 20) {
+      : path_(path),
+        partial_(path.string() + ".partial"),
+        registration_(partial_),
+        buffer_(std::size_t(1) << 20) {
     fp_ = std::fopen(partial_.c_str(), "wb");
     if (!fp_) throw FormatError(path_.string(), std::string("cannot create file: ") + std::strerror(errno));
   }
@@ -149,9 +152,10 @@ class PlyWriter final : public WriterBase {
       : WriterBase(path, vc, tc) {
     std::string lines;
     for (const std::string& c : comments) lines += "comment " + comment_line(c) + "\n";
-    sink_.write("ply\nformat binary_little_endian 1.0\ncomment written by skinbank\n" + lines + "element vertex " +
-                std::to_string(vc) + "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
-                std::to_string(tc) + "\nproperty list uchar uint vertex_indices\nend_header\n");
+    sink_.write("ply\nformat binary_little_endian 1.0\ncomment written by skinbank\n" + lines +
+                "element vertex " + std::to_string(vc) +
+                "\nproperty float x\nproperty float y\nproperty float z\nelement face " + std::to_string(tc) +
+                "\nproperty list uchar uint vertex_indices\nend_header\n");
   }
 
  private:
@@ -246,7 +250,8 @@ class StlWriter final : public WriterBase {
 }  // namespace
 
 std::unique_ptr<MeshWriter> MeshWriter::open(const std::filesystem::path& path, std::uint64_t vertex_count,
-                                             std::uint64_t triangle_count, const std::vector<std::string>& comments) {
+                                             std::uint64_t triangle_count,
+                                             const std::vector<std::string>& comments) {
   if (vertex_count > 0x100000000ull)
     throw InvalidInput(path.string() + ": more vertices than 32-bit indices can address");
   switch (format_from_extension(path)) {
@@ -260,7 +265,8 @@ std::unique_ptr<MeshWriter> MeshWriter::open(const std::filesystem::path& path, 
   throw InvalidInput(path.string() + ": unknown mesh format");
 }
 
-void write_mesh(const std::filesystem::path& path, const Mesh& mesh, const std::vector<std::string>& comments) {
+void write_mesh(const std::filesystem::path& path, const Mesh& mesh,
+                const std::vector<std::string>& comments) {
   auto writer = MeshWriter::open(path, mesh.vertices.size(), mesh.faces.size(), comments);
   writer->write_vertices(mesh.vertices);
   writer->write_triangles(mesh.faces);

@@ -36,6 +36,7 @@ class MeshWriter {
 };
 
 //! Convenience for small meshes: writes the whole mesh (format from the extension).
-void write_mesh(const std::filesystem::path& path, const Mesh& mesh, const std::vector<std::string>& comments = {});
+void write_mesh(const std::filesystem::path& path, const Mesh& mesh,
+                const std::vector<std::string>& comments = {});
 
 }  // namespace skinbank::stream

@@ -43,9 +43,12 @@ class ObjReader final : public MeshReader {
         case Statement::Other: {
           std::string_view r = line;
           const std::string_view kw = next_word(r);
-          if (kw == "vt") ++texcoords;
-          else if (kw == "vn") ++normals;
-          else if (kw == "mtllib" || kw == "usemtl") ++materials;
+          if (kw == "vt")
+            ++texcoords;
+          else if (kw == "vn")
+            ++normals;
+          else if (kw == "mtllib" || kw == "usemtl")
+            ++materials;
           break;
         }
       }

@@ -39,17 +39,21 @@ std::vector<TexCoord> read_obj_vertex_texcoords(const std::filesystem::path& pat
       }
       vt.push_back(t);
     } else if (kw == "f") {
-      for (std::string_view w = detail::next_word(rest); !w.empty() && w.front() != '#'; w = detail::next_word(rest)) {
+      for (std::string_view w = detail::next_word(rest); !w.empty() && w.front() != '#';
+           w = detail::next_word(rest)) {
         const std::size_t slash = w.find('/');
         const std::string_view vs = w.substr(0, slash);
-        const std::string_view ts = slash == std::string_view::npos ? std::string_view{} : w.substr(slash + 1, w.find('/', slash + 1) - slash - 1);
+        const std::string_view ts = slash == std::string_view::npos
+                                        ? std::string_view{}
+                                        : w.substr(slash + 1, w.find('/', slash + 1) - slash - 1);
         std::int64_t vi, ti;
         if (!detail::parse_int(vs, vi)) fail("malformed face corner '" + std::string(w) + "'");
         if (ts.empty()) fail("face corner '" + std::string(w) + "' names no texture coordinate");
         if (!detail::parse_int(ts, ti)) fail("malformed face corner '" + std::string(w) + "'");
         const std::int64_t v = vi > 0 ? vi - 1 : std::int64_t(vertices) + vi;
         const std::int64_t t = ti > 0 ? ti - 1 : std::int64_t(vt.size()) + ti;
-        if (vi == 0 || v < 0 || std::uint64_t(v) >= vertices) fail("vertex index " + std::to_string(vi) + " out of range");
+        if (vi == 0 || v < 0 || std::uint64_t(v) >= vertices)
+          fail("vertex index " + std::to_string(vi) + " out of range");
         if (ti == 0 || t < 0 || std::uint64_t(t) >= vt.size())
           fail("texture coordinate index " + std::to_string(ti) + " out of range");
         if (seen[v] && per_vertex[v] != vt[t])

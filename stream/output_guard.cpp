@@ -37,7 +37,8 @@ void InputFiles::add(const std::filesystem::path& input, const std::string& what
 }
 
 const InputFiles::Entry* InputFiles::find(const std::filesystem::path& output) const {
-  for (const std::filesystem::path& candidate : {output, std::filesystem::path(output.string() + ".partial")}) {
+  for (const std::filesystem::path& candidate :
+       {output, std::filesystem::path(output.string() + ".partial")}) {
     const std::filesystem::path r = resolved(candidate);
     struct stat st {};
     const bool exists = ::stat(candidate.c_str(), &st) == 0;

@@ -400,7 +400,7 @@ void PlyReader::parse_header(const ReaderOptions& options) {
     const Element& e = elems_[i];
     std::string names;
     for (std::size_t k = 0; k < e.props.size(); ++k) {
-      const bool kept = e.kind == ElementKind::Vertex ? (int(k) == px_ || int(k) == py_ || int(k) == pz_)
+      const bool kept = e.kind == ElementKind::Vertex  ? (int(k) == px_ || int(k) == py_ || int(k) == pz_)
                         : e.kind == ElementKind::Other ? false
                                                        : int(k) == e.list_prop;
       if (!kept) names += (names.empty() ? "" : ", ") + e.props[k].name;

@@ -39,7 +39,6 @@ struct PngRead {
   ~PngRead() { png_destroy_read_struct(&png, &info, nullptr); }
 };
 
-
 // The libpng calls of a write, apart from anything with a destructor: libpng reports errors by
 // longjmp. False when libpng failed.
 bool write_body(std::FILE* file, std::uint32_t width, std::uint32_t height, int bit_depth, int color_type,
@@ -51,8 +50,8 @@ bool write_body(std::FILE* file, std::uint32_t width, std::uint32_t height, int 
   if (!w.info) return false;
   if (setjmp(png_jmpbuf(w.png))) return false;
   png_init_io(w.png, file);
-  png_set_IHDR(w.png, w.info, width, height, bit_depth, color_type, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-               PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(w.png, w.info, width, height, bit_depth, color_type, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   if (chunk_count > 0) png_set_text(w.png, w.info, chunks, chunk_count);
   png_write_info(w.png, w.info);
   png_write_rows(w.png, const_cast<png_bytepp>(rows), height);
@@ -77,7 +76,8 @@ void write_rows(const std::filesystem::path& path, std::uint32_t width, std::uin
   const PartialFile registration(partial);
   std::unique_ptr<std::FILE, FileCloser> file(std::fopen(partial.c_str(), "wb"));
   if (!file) throw FormatError(path.string(), "cannot create file");
-  if (!write_body(file.get(), width, height, bit_depth, color_type, rows.data(), chunks.data(), int(chunks.size()))) {
+  if (!write_body(file.get(), width, height, bit_depth, color_type, rows.data(), chunks.data(),
+                  int(chunks.size()))) {
     file.reset();
     std::filesystem::remove(partial);
     throw FormatError(path.string(), "PNG write failed");
@@ -118,7 +118,8 @@ int read_body(std::FILE* file, std::uint32_t* width, std::uint32_t* height, std:
   png_textp text = nullptr;
   int count = 0;
   png_get_text(r.png, r.info, &text, &count);
-  for (int i = 0; i < count; ++i) texts->emplace_back(text[i].key, std::string(text[i].text, text[i].text_length));
+  for (int i = 0; i < count; ++i)
+    texts->emplace_back(text[i].key, std::string(text[i].text, text[i].text_length));
   return 1;
 }
 
@@ -127,8 +128,8 @@ int read_body(std::FILE* file, std::uint32_t* width, std::uint32_t* height, std:
 void write_png(const std::filesystem::path& path, std::uint32_t width, std::uint32_t height,
                std::span<const std::uint8_t> rgba) {
   if (width == 0 || height == 0 || rgba.size() != std::size_t(width) * height * 4)
-    throw InvalidInput("write_png: " + path.string() + ": pixel buffer does not match " + std::to_string(width) +
-                       "x" + std::to_string(height) + " RGBA");
+    throw InvalidInput("write_png: " + path.string() + ": pixel buffer does not match " +
+                       std::to_string(width) + "x" + std::to_string(height) + " RGBA");
   std::vector<png_const_bytep> rows(height);
   for (std::uint32_t y = 0; y < height; ++y) rows[y] = rgba.data() + std::size_t(y) * width * 4;
   write_rows(path, width, height, 8, PNG_COLOR_TYPE_RGBA, rows, {});
@@ -137,8 +138,8 @@ void write_png(const std::filesystem::path& path, std::uint32_t width, std::uint
 void write_png_gray16(const std::filesystem::path& path, std::uint32_t width, std::uint32_t height,
                       std::span<const std::uint16_t> gray, std::span<const PngText> texts) {
   if (width == 0 || height == 0 || gray.size() != std::size_t(width) * height)
-    throw InvalidInput("write_png: " + path.string() + ": pixel buffer does not match " + std::to_string(width) +
-                       "x" + std::to_string(height) + " 16-bit gray");
+    throw InvalidInput("write_png: " + path.string() + ": pixel buffer does not match " +
+                       std::to_string(width) + "x" + std::to_string(height) + " 16-bit gray");
   // PNG stores 16-bit samples big-endian.
   std::vector<std::uint8_t> bytes(gray.size() * 2);
   for (std::size_t i = 0; i < gray.size(); ++i) {

@@ -17,7 +17,8 @@ namespace skinbank::stream {
 void check_png_path(const std::filesystem::path& path);
 
 //! Writes width*height RGBA pixels, rows top to bottom. Written to `<path>.partial`, then renamed.
-//! \throw InvalidInput when the path fails check_png_path() or rgba.size() != 4*width*height; FormatError naming the file on I/O failure.
+//! \throw InvalidInput when the path fails check_png_path() or rgba.size() != 4*width*height; FormatError
+//! naming the file on I/O failure.
 void write_png(const std::filesystem::path& path, std::uint32_t width, std::uint32_t height,
                std::span<const std::uint8_t> rgba);
 

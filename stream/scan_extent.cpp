@@ -37,7 +37,8 @@ Box3f ScanExtent::central_box() const {
   if (sample_.size() < 10) return box;
   std::vector<float> axis(sample_.size());
   for (int a = 0; a < 3; ++a) {
-    for (std::size_t i = 0; i < sample_.size(); ++i) axis[i] = a == 0 ? sample_[i].x : a == 1 ? sample_[i].y : sample_[i].z;
+    for (std::size_t i = 0; i < sample_.size(); ++i)
+      axis[i] = a == 0 ? sample_[i].x : a == 1 ? sample_[i].y : sample_[i].z;
     const std::size_t k10 = axis.size() / 10, k90 = axis.size() - 1 - axis.size() / 10;
     std::nth_element(axis.begin(), axis.begin() + std::ptrdiff_t(k10), axis.end());
     const float q10 = axis[k10];
@@ -59,7 +60,8 @@ Box3f ScanExtent::plausible_box() const {
 
 void ScanExtent::check(const Box3f& bounds, MeshReader& reader) const {
   const Box3f plausible = plausible_box();
-  if (plausible.empty() || bounds.empty() || (inside(plausible, bounds.lo) && inside(plausible, bounds.hi))) return;
+  if (plausible.empty() || bounds.empty() || (inside(plausible, bounds.lo) && inside(plausible, bounds.hi)))
+    return;
   const Box3f central = central_box();
   reader.rewind_vertices();
   std::vector<Vec3f> chunk(1 << 16);
@@ -69,8 +71,8 @@ void ScanExtent::check(const Box3f& bounds, MeshReader& reader) const {
       if (!inside(plausible, chunk[i]))
         throw FormatError(reader.info().path.string(),
                           "vertex " + std::to_string(index) + " at " + text(chunk[i]) +
-                              " lies far outside the rest of the scan (whose central part spans " + text(central.lo) +
-                              " to " + text(central.hi) + ")");
+                              " lies far outside the rest of the scan (whose central part spans " +
+                              text(central.lo) + " to " + text(central.hi) + ")");
   }
 }
 
@@ -78,12 +80,14 @@ void check_landmark_near(const std::string& file, const std::string& name, const
                          const Box3f& mesh_bounds, double max_distance) {
   if (mesh_bounds.empty()) return;
   const float margin = float(max_distance * std::max(mesh_bounds.diagonal(), 0.f));
-  const Box3f near{mesh_bounds.lo - Vec3f{margin, margin, margin}, mesh_bounds.hi + Vec3f{margin, margin, margin}};
+  const Box3f near{mesh_bounds.lo - Vec3f{margin, margin, margin},
+                   mesh_bounds.hi + Vec3f{margin, margin, margin}};
   if (inside(near, position)) return;
   char fraction[32];
   std::snprintf(fraction, sizeof fraction, "%g", max_distance);
-  throw FormatError(file, "landmark '" + name + "' at " + text(position) + " is far from the mesh (more than " +
-                              fraction + " of its bounding-box diagonal outside its bounding box " +
+  throw FormatError(file, "landmark '" + name + "' at " + text(position) +
+                              " is far from the mesh (more than " + fraction +
+                              " of its bounding-box diagonal outside its bounding box " +
                               text(mesh_bounds.lo) + " to " + text(mesh_bounds.hi) + ")");
 }
 

@@ -19,8 +19,8 @@
 namespace skinbank::stream {
 
 struct ExtentOptions {
-  double max_distance = 10;             //!< in robust diagonals, beyond the robust box
-  std::size_t max_samples = 1 << 16;    //!< vertices sampled for the percentiles
+  double max_distance = 10;           //!< in robust diagonals, beyond the robust box
+  std::size_t max_samples = 1 << 16;  //!< vertices sampled for the percentiles
 };
 
 class ScanExtent {

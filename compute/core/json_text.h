@@ -22,10 +22,12 @@ struct JsonTooDeep {};
 
 //! Parses text as JSON. \throw FormatError "<source>: not JSON: ..." on a syntax error, or
 //! "<source>: JSON nested deeper than <max_depth> levels".
-inline nlohmann::json parse_json(std::string_view text, const std::string& source, int max_depth = kMaxJsonDepth) {
+inline nlohmann::json parse_json(std::string_view text, const std::string& source,
+                                 int max_depth = kMaxJsonDepth) {
   const nlohmann::json::parser_callback_t limit = [max_depth](int depth, nlohmann::json::parse_event_t event,
                                                               nlohmann::json&) {
-    if ((event == nlohmann::json::parse_event_t::object_start || event == nlohmann::json::parse_event_t::array_start) &&
+    if ((event == nlohmann::json::parse_event_t::object_start ||
+         event == nlohmann::json::parse_event_t::array_start) &&
         depth >= max_depth)
       throw detail::JsonTooDeep{};
     return true;

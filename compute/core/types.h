@@ -18,9 +18,24 @@ struct Vec3 {
   constexpr explicit operator Vec3<U>() const {
     return {static_cast<U>(x), static_cast<U>(y), static_cast<U>(z)};
   }
-  constexpr Vec3& operator+=(const Vec3& o) { x += o.x; y += o.y; z += o.z; return *this; }
-  constexpr Vec3& operator-=(const Vec3& o) { x -= o.x; y -= o.y; z -= o.z; return *this; }
-  constexpr Vec3& operator*=(T s) { x *= s; y *= s; z *= s; return *this; }
+  constexpr Vec3& operator+=(const Vec3& o) {
+    x += o.x;
+    y += o.y;
+    z += o.z;
+    return *this;
+  }
+  constexpr Vec3& operator-=(const Vec3& o) {
+    x -= o.x;
+    y -= o.y;
+    z -= o.z;
+    return *this;
+  }
+  constexpr Vec3& operator*=(T s) {
+    x *= s;
+    y *= s;
+    z *= s;
+    return *this;
+  }
   friend constexpr Vec3 operator+(Vec3 a, const Vec3& b) { return a += b; }
   friend constexpr Vec3 operator-(Vec3 a, const Vec3& b) { return a -= b; }
   friend constexpr Vec3 operator-(const Vec3& a) { return {-a.x, -a.y, -a.z}; }
@@ -34,15 +49,21 @@ using Vec3f = Vec3<float>;
 using Vec3d = Vec3<double>;
 
 template <class T>
-constexpr T dot(const Vec3<T>& a, const Vec3<T>& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+constexpr T dot(const Vec3<T>& a, const Vec3<T>& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 template <class T>
 constexpr Vec3<T> cross(const Vec3<T>& a, const Vec3<T>& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 template <class T>
-inline T norm(const Vec3<T>& a) { return std::sqrt(dot(a, a)); }
+inline T norm(const Vec3<T>& a) {
+  return std::sqrt(dot(a, a));
+}
 template <class T>
-constexpr T squared_norm(const Vec3<T>& a) { return dot(a, a); }
+constexpr T squared_norm(const Vec3<T>& a) {
+  return dot(a, a);
+}
 //! a / |a|, or the zero vector when |a| == 0.
 template <class T>
 inline Vec3<T> normalized(const Vec3<T>& a) {
@@ -50,7 +71,9 @@ inline Vec3<T> normalized(const Vec3<T>& a) {
   return n > T(0) ? a / n : Vec3<T>{};
 }
 template <class T>
-inline bool is_finite(const Vec3<T>& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
+inline bool is_finite(const Vec3<T>& a) {
+  return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z);
+}
 template <class T>
 constexpr Vec3<T> cwise_min(const Vec3<T>& a, const Vec3<T>& b) {
   return {a.x < b.x ? a.x : b.x, a.y < b.y ? a.y : b.y, a.z < b.z ? a.z : b.z};
@@ -83,8 +106,14 @@ struct SkinTuple {
 struct Box3f {
   Vec3f lo{INFINITY, INFINITY, INFINITY};
   Vec3f hi{-INFINITY, -INFINITY, -INFINITY};
-  void add(const Vec3f& p) { lo = cwise_min(lo, p); hi = cwise_max(hi, p); }
-  void add(const Box3f& b) { lo = cwise_min(lo, b.lo); hi = cwise_max(hi, b.hi); }
+  void add(const Vec3f& p) {
+    lo = cwise_min(lo, p);
+    hi = cwise_max(hi, p);
+  }
+  void add(const Box3f& b) {
+    lo = cwise_min(lo, b.lo);
+    hi = cwise_max(hi, b.hi);
+  }
   bool empty() const { return !(lo.x <= hi.x); }
   float diagonal() const { return empty() ? 0.f : norm(hi - lo); }
   Vec3f center() const { return (lo + hi) * 0.5f; }

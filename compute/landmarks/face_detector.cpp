@@ -48,7 +48,8 @@ FaceDetector::FaceDetector(const std::filesystem::path& shape_model) : impl_(std
     throw FormatError(shape_model.string(), std::string("not a dlib shape predictor: ") + e.what());
   }
   if (impl_->predictor.num_parts() != 68)
-    throw FormatError(shape_model.string(), "the shape model has " + std::to_string(impl_->predictor.num_parts()) +
+    throw FormatError(shape_model.string(), "the shape model has " +
+                                                std::to_string(impl_->predictor.num_parts()) +
                                                 " parts, not the 68 of the iBUG scheme");
 }
 
@@ -56,7 +57,8 @@ FaceDetector::~FaceDetector() = default;
 FaceDetector::FaceDetector(FaceDetector&&) noexcept = default;
 FaceDetector& FaceDetector::operator=(FaceDetector&&) noexcept = default;
 
-std::vector<FaceDetection> FaceDetector::find_faces(const GreyImage& image, double threshold, int upsample) const {
+std::vector<FaceDetection> FaceDetector::find_faces(const GreyImage& image, double threshold,
+                                                    int upsample) const {
   dlib::array2d<unsigned char> img = to_dlib(image);
   float scale = 1;
   for (int i = 0; i < upsample; ++i) {
@@ -78,7 +80,8 @@ std::vector<FaceDetection> FaceDetector::find_faces(const GreyImage& image, doub
     f.bottom = (d.rect.bottom() + 1) / scale;
     out.push_back(f);
   }
-  std::sort(out.begin(), out.end(), [](const FaceDetection& a, const FaceDetection& b) { return a.score > b.score; });
+  std::sort(out.begin(), out.end(),
+            [](const FaceDetection& a, const FaceDetection& b) { return a.score > b.score; });
   return out;
 }
 

@@ -23,8 +23,8 @@ struct Point2 {
 };
 
 struct FaceDetection {
-  double score = 0;           //!< the detector's confidence (0 is its own threshold; higher is surer)
-  int filter = 0;             //!< which of the detector's filters fired (0 frontal, 1-4 turned or rolled)
+  double score = 0;  //!< the detector's confidence (0 is its own threshold; higher is surer)
+  int filter = 0;    //!< which of the detector's filters fired (0 frontal, 1-4 turned or rolled)
   float left = 0, top = 0, right = 0, bottom = 0;  //!< the face box
   std::array<Point2, 68> points{};  //!< the 68 landmarks, dlib's numbering (0-16 jaw ... 48-67 mouth)
 };

@@ -3,11 +3,11 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <cmath>
 #include <atomic>
+#include <chrono>
+#include <cmath>
 #include <mutex>
 #include <string>
-#include <chrono>
 
 #include "compute/core/errors.h"
 #include "compute/render/render_scene.h"
@@ -194,7 +194,8 @@ std::vector<Tri> main_surface(std::span<const Vec3f> v, std::span<const Tri> fac
       if (a != b) parent[std::max(a, b)] = std::min(a, b);
     }
   std::vector<double> area(v.size(), 0.0);
-  for (const Tri& t : faces) area[root(t[0])] += 0.5 * norm(cross(Vec3d(v[t[1]] - v[t[0]]), Vec3d(v[t[2]] - v[t[0]])));
+  for (const Tri& t : faces)
+    area[root(t[0])] += 0.5 * norm(cross(Vec3d(v[t[1]] - v[t[0]]), Vec3d(v[t[2]] - v[t[0]])));
   const double largest = *std::max_element(area.begin(), area.end());
   std::vector<Tri> kept;
   for (const Tri& t : faces)
@@ -203,8 +204,8 @@ std::vector<Tri> main_surface(std::span<const Vec3f> v, std::span<const Tri> fac
 }
 
 // The template's face box carried onto a close-up by the face's similarity.
-FaceDetection carried_box(const TemplateReference& reference, const SimilarityTransform& t, const ViewCamera& cam,
-                          const FaceDetection& detected) {
+FaceDetection carried_box(const TemplateReference& reference, const SimilarityTransform& t,
+                          const ViewCamera& cam, const FaceDetection& detected) {
   const Point2 a = cam.project(t.apply(reference.box[0])), b = cam.project(t.apply(reference.box[1]));
   FaceDetection box = detected;
   box.left = std::min(a.x, b.x);
@@ -229,15 +230,18 @@ struct Candidate {
 std::span<const ImageFeature> image_features() {
   // dlib's points are numbered from the picture's left: 36-41 is the subject's right eye.
   static constexpr ImageFeature table[] = {
-      {"glabella", 21, 22},          {"nasion", 27, 27},           {"nose_tip", 30, 30},
-      {"subnasale", 33, 33},
-      {"eye_outer_right", 36, 36},   {"eye_inner_right", 39, 39},  {"eye_upper_right", 37, 38},
-      {"eye_lower_right", 40, 41},   {"eye_inner_left", 42, 42},   {"eye_outer_left", 45, 45},
-      {"eye_upper_left", 43, 44},    {"eye_lower_left", 46, 47},   {"brow_outer_right", 17, 17},
-      {"brow_mid_right", 19, 19},    {"brow_inner_right", 21, 21}, {"brow_inner_left", 22, 22},
-      {"brow_mid_left", 24, 24},     {"brow_outer_left", 26, 26},  {"mouth_corner_right", 48, 48},
-      {"mouth_corner_left", 54, 54}, {"lip_upper_outer", 51, 51},  {"lip_upper_inner", 62, 62},
-      {"lip_lower_inner", 66, 66},   {"lip_lower_outer", 57, 57},
+      {"glabella", 21, 22},           {"nasion", 27, 27},
+      {"nose_tip", 30, 30},           {"subnasale", 33, 33},
+      {"eye_outer_right", 36, 36},    {"eye_inner_right", 39, 39},
+      {"eye_upper_right", 37, 38},    {"eye_lower_right", 40, 41},
+      {"eye_inner_left", 42, 42},     {"eye_outer_left", 45, 45},
+      {"eye_upper_left", 43, 44},     {"eye_lower_left", 46, 47},
+      {"brow_outer_right", 17, 17},   {"brow_mid_right", 19, 19},
+      {"brow_inner_right", 21, 21},   {"brow_inner_left", 22, 22},
+      {"brow_mid_left", 24, 24},      {"brow_outer_left", 26, 26},
+      {"mouth_corner_right", 48, 48}, {"mouth_corner_left", 54, 54},
+      {"lip_upper_outer", 51, 51},    {"lip_upper_inner", 62, 62},
+      {"lip_lower_inner", 66, 66},    {"lip_lower_outer", 57, 57},
   };
   return table;
 }
@@ -258,7 +262,8 @@ double trimmed_rms(const SimilarityTransform& t, std::span<const Vec3d> from, st
 }
 
 SimilarityTransform fit_points(std::span<const Vec3f> reference, const ImageLandmarks& found, double* rms) {
-  if (reference.size() != std::size_t(kPoints)) throw InvalidInput("image landmarks: the template's points must be 68");
+  if (reference.size() != std::size_t(kPoints))
+    throw InvalidInput("image landmarks: the template's points must be 68");
   std::vector<Vec3d> from, to;
   for (int i = kFirstInner; i < kPoints; ++i)
     if (found.hit[std::size_t(i)]) {
@@ -279,7 +284,8 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
   if (!(o.detail_radius > 0.5f) || o.refinements < 1)
     throw InvalidInput("image landmarks: the close-up radius must exceed 0.5 and refinements be at least 1");
   if (faces.empty()) throw InvalidInput("image landmarks: the scan has no faces");
-  const render::RenderScene scene(std::vector<Vec3f>(vertices.begin(), vertices.end()), main_surface(vertices, faces));
+  const render::RenderScene scene(std::vector<Vec3f>(vertices.begin(), vertices.end()),
+                                  main_surface(vertices, faces));
   const Box3f& box = scene.bounds();
   const Vec3f middle = box.center();
   const float radius = 0.5f * box.diagonal();
@@ -324,7 +330,9 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
     }
   ImageLandmarks out;
   const auto start = std::chrono::steady_clock::now();
-  auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  auto seconds = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
   std::vector<GreyImage> pictures(cameras.size());
   std::vector<std::once_flag> rendered(cameras.size());
   auto picture = [&](std::size_t k) -> const GreyImage& {
@@ -338,7 +346,8 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
       const Task& task = stage[i];
       const std::vector<FaceDetection> detections =
           detector.find_faces(turned(picture(task.camera), task.roll), o.min_score);
-      if (!detections.empty()) found[i] = {detections.front().score, int(task.camera), task.roll, detections.front()};
+      if (!detections.empty())
+        found[i] = {detections.front().score, int(task.camera), task.roll, detections.front()};
     });
     out.views += int(stage.size());
     for (const Candidate& c : found)
@@ -351,21 +360,24 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
 
   // First reading, from the search picture.
   const ViewCamera& first = cameras[std::size_t(pick.direction)];
-  back_project(scene, first, detector.landmarks(turned(picture(std::size_t(pick.direction)), pick.roll), pick.box),
+  back_project(scene, first,
+               detector.landmarks(turned(picture(std::size_t(pick.direction)), pick.roll), pick.box),
                pick.roll, depth, out);
   out.front = -first.forward;
   out.up = face_up(first, pick.roll);
   out.score = pick.score;
   std::array<Vec3f, kPoints> corrected{};
   if (reference)
-    for (int i = 0; i < kPoints; ++i) corrected[std::size_t(i)] = reference->points[std::size_t(i)] + reference->offsets[std::size_t(i)];
+    for (int i = 0; i < kPoints; ++i)
+      corrected[std::size_t(i)] = reference->points[std::size_t(i)] + reference->offsets[std::size_t(i)];
 
   // Close-ups straight on, each framed by the points of the one before, until the frame settles.
   for (int pass = 0; pass < o.refinements; ++pass) {
     Vec3f new_front = out.front, new_up = out.up;
     SimilarityTransform t;
     if (reference) {
-      t = fit_points(pass == 0 ? std::span<const Vec3f>(reference->points) : std::span<const Vec3f>(corrected), out);
+      t = fit_points(
+          pass == 0 ? std::span<const Vec3f>(reference->points) : std::span<const Vec3f>(corrected), out);
       new_front = unit(t.apply_linear({0, 0, 1}));
       new_up = unit(t.apply_linear({0, 1, 0}));
     }
@@ -390,11 +402,11 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
     auto off_centre = [&](const FaceDetection& f) {
       return std::hypot(0.5f * (f.left + f.right) - h, 0.5f * (f.top + f.bottom) - h);
     };
-    const FaceDetection& face =
-        *std::min_element(detections.begin(), detections.end(), [&](const FaceDetection& a, const FaceDetection& b) {
-          return off_centre(a) < off_centre(b);
-        });
-    FaceDetection shape = detector.landmarks(close_up, pass > 0 && reference ? carried_box(*reference, t, cam, face) : face);
+    const FaceDetection& face = *std::min_element(
+        detections.begin(), detections.end(),
+        [&](const FaceDetection& a, const FaceDetection& b) { return off_centre(a) < off_centre(b); });
+    FaceDetection shape =
+        detector.landmarks(close_up, pass > 0 && reference ? carried_box(*reference, t, cam, face) : face);
     out.box = box_corners(cam, pass > 0 && reference ? carried_box(*reference, t, cam, face) : face);
     if (reference)  // where the template's own feature points say the detector's points belong
       for (int i = 0; i < kPoints; ++i) {
@@ -418,7 +430,8 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
       }
     if (n == 0) break;
     moved = moved / float(n);
-    if (pass > 1 && dot(old_front, new_front) > std::cos(0.2f * kPi / 180.f) && norm(moved - center) < 0.005f * span)
+    if (pass > 1 && dot(old_front, new_front) > std::cos(0.2f * kPi / 180.f) &&
+        norm(moved - center) < 0.005f * span)
       break;
   }
   out.seconds = seconds();
@@ -427,11 +440,13 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
 
 TemplateReference template_reference(const Mesh& template_mesh, std::span<const std::string> names,
                                      std::span<const std::uint32_t> vertices, const FaceDetector& detector) {
-  if (names.size() != vertices.size()) throw InvalidInput("image landmarks: template names and vertices differ in count");
+  if (names.size() != vertices.size())
+    throw InvalidInput("image landmarks: template names and vertices differ in count");
   ImageLandmarkOptions o;
   o.up = Vec3f{0, 1, 0};
   o.front = Vec3f{0, 0, 1};
-  const ImageLandmarks found = find_image_landmarks(template_mesh.vertices, template_mesh.faces, detector, nullptr, o);
+  const ImageLandmarks found =
+      find_image_landmarks(template_mesh.vertices, template_mesh.faces, detector, nullptr, o);
   if (!found.found) throw SolverError("image landmarks: no face found on the template's own picture");
   for (int i = kFirstInner; i < kPoints; ++i)
     if (!found.hit[std::size_t(i)])
@@ -449,10 +464,10 @@ TemplateReference template_reference(const Mesh& template_mesh, std::span<const 
     int first, second;
   };
   static constexpr Calibration table[] = {
-      {"brow_outer_right", 17, 17}, {"brow_mid_right", 19, 19},     {"brow_inner_right", 21, 21},
-      {"brow_inner_left", 22, 22},  {"brow_mid_left", 24, 24},      {"brow_outer_left", 26, 26},
-      {"eye_outer_right", 36, 36},  {"eye_upper_right", 37, 38},    {"eye_inner_right", 39, 39},
-      {"eye_lower_right", 40, 41},  {"eye_inner_left", 42, 42},     {"eye_upper_left", 43, 44},
+      {"brow_outer_right", 17, 17}, {"brow_mid_right", 19, 19},  {"brow_inner_right", 21, 21},
+      {"brow_inner_left", 22, 22},  {"brow_mid_left", 24, 24},   {"brow_outer_left", 26, 26},
+      {"eye_outer_right", 36, 36},  {"eye_upper_right", 37, 38}, {"eye_inner_right", 39, 39},
+      {"eye_lower_right", 40, 41},  {"eye_inner_left", 42, 42},  {"eye_upper_left", 43, 44},
       {"eye_outer_left", 45, 45},   {"eye_lower_left", 46, 47},
   };
   std::array<bool, kPoints> known{};
@@ -460,14 +475,16 @@ TemplateReference template_reference(const Mesh& template_mesh, std::span<const 
     const auto it = std::find(names.begin(), names.end(), c.name);
     if (it == names.end()) continue;
     const std::uint32_t v = vertices[std::size_t(it - names.begin())];
-    if (v >= template_mesh.vertices.size()) throw InvalidInput("image landmarks: a feature vertex is out of range");
+    if (v >= template_mesh.vertices.size())
+      throw InvalidInput("image landmarks: a feature vertex is out of range");
     const Vec3f mean = (found.points[std::size_t(c.first)] + found.points[std::size_t(c.second)]) * 0.5f;
     for (int i : {c.first, c.second}) {
       r.offsets[std::size_t(i)] = template_mesh.vertices[v] - mean;
       known[std::size_t(i)] = true;
     }
   }
-  for (const auto [i, a, b] : {std::array{18, 17, 19}, std::array{20, 19, 21}, std::array{23, 22, 24}, std::array{25, 24, 26}})
+  for (const auto [i, a, b] :
+       {std::array{18, 17, 19}, std::array{20, 19, 21}, std::array{23, 22, 24}, std::array{25, 24, 26}})
     if (!known[std::size_t(i)] && known[std::size_t(a)] && known[std::size_t(b)])
       r.offsets[std::size_t(i)] = (r.offsets[std::size_t(a)] + r.offsets[std::size_t(b)]) * 0.5f;
   return r;

@@ -29,26 +29,26 @@ constexpr int kPoints = 68;
 constexpr int kFirstInner = 17;
 
 struct ImageLandmarkOptions {
-  std::optional<Vec3f> up;     //!< the scan's up axis, when known: only views that keep it up are tried
-  std::optional<Vec3f> front;  //!< the direction the face looks to, when known: only views from its side
+  std::optional<Vec3f> up;          //!< the scan's up axis, when known: only views that keep it up are tried
+  std::optional<Vec3f> front;       //!< the direction the face looks to, when known: only views from its side
   std::uint32_t search_size = 320;  //!< pixels across the orientation-search pictures
   std::uint32_t detail_size = 480;  //!< pixels across the close-up pictures the points are read from
   //! Close-up framing: the picture's half-width as a multiple of the eye-to-mouth distance.
   float detail_radius = 2.2f;
-  int refinements = 4;  //!< close-up passes at most (stops early once the frame settles)
-  double min_score = 0;  //!< detections scoring below this are ignored (dlib's own threshold is 0)
+  int refinements = 4;    //!< close-up passes at most (stops early once the frame settles)
+  double min_score = 0;   //!< detections scoring below this are ignored (dlib's own threshold is 0)
   double sure_score = 1;  //!< the search stops after a stage whose best detection scores this much
 };
 
 struct ImageLandmarks {
   bool found = false;
-  double score = 0;       //!< the detector's score on the last close-up picture
-  double search_score = 0;  //!< the best score of the orientation search
-  Vec3f front, up;          //!< the face's frame in the scan: where it looks, and its up
-  std::array<Vec3f, kPoints> points{};        //!< on the scan surface
-  std::array<std::uint8_t, kPoints> hit{};    //!< 1 when the point's ray met the surface
-  int views = 0;        //!< pictures given to the detector
-  int refinements = 0;  //!< close-up passes made
+  double score = 0;                         //!< the detector's score on the last close-up picture
+  double search_score = 0;                  //!< the best score of the orientation search
+  Vec3f front, up;                          //!< the face's frame in the scan: where it looks, and its up
+  std::array<Vec3f, kPoints> points{};      //!< on the scan surface
+  std::array<std::uint8_t, kPoints> hit{};  //!< 1 when the point's ray met the surface
+  int views = 0;                            //!< pictures given to the detector
+  int refinements = 0;                      //!< close-up passes made
   //! The last close-up's face box, its top-left and bottom-right corners on the picture's plane
   //! through the face.
   std::array<Vec3f, 2> box{};
@@ -91,7 +91,8 @@ double trimmed_rms(const SimilarityTransform& t, std::span<const Vec3d> from, st
 //! Umeyama's least squares; `rms` gets the residual (trimmed_rms) relative to the fitted eye-to-mouth
 //! distance.
 //! \throw SolverError with fewer than 6 such points.
-SimilarityTransform fit_points(std::span<const Vec3f> reference, const ImageLandmarks& found, double* rms = nullptr);
+SimilarityTransform fit_points(std::span<const Vec3f> reference, const ImageLandmarks& found,
+                               double* rms = nullptr);
 
 //! A template feature point (by its name in the template's feature-point file) that the image points
 //! give: the mean of points `first` and `second` (the same for one point). Names the template lacks

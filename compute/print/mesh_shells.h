@@ -25,10 +25,10 @@ struct ShellLabels {
 ShellLabels label_shells(const Mesh& mesh);
 
 struct ShellRemoval {
-  std::uint64_t kept = 0;               //!< shells left
-  std::uint64_t removed = 0;            //!< shells removed
+  std::uint64_t kept = 0;     //!< shells left
+  std::uint64_t removed = 0;  //!< shells removed
   std::uint64_t triangles_removed = 0;
-  double volume_removed = 0;            //!< sum of |volume| of the removed shells, unit^3
+  double volume_removed = 0;  //!< sum of |volume| of the removed shells, unit^3
 };
 
 //! Removes every shell whose |volume| is below `min_fraction` of the largest shell's |volume| (the

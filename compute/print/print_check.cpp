@@ -128,7 +128,8 @@ std::uint64_t count_self_intersections(const Mesh& mesh, const Box3f& bounds) {
               const Vec3f lo = cwise_max(a.lo, b.lo), hi = cwise_min(a.hi, b.hi);
               if (lo.x > hi.x || lo.y > hi.y || lo.z > hi.z) continue;
               if (key(cell_of(lo, 0), cell_of(lo, 1), cell_of(lo, 2)) != here) continue;
-              if (triangles_intersect(mesh.vertices, mesh.faces[entries[i].second], mesh.faces[entries[j].second]))
+              if (triangles_intersect(mesh.vertices, mesh.faces[entries[i].second],
+                                      mesh.faces[entries[j].second]))
                 ++count;
             }
         }

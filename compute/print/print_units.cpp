@@ -78,8 +78,8 @@ Box3f referenced_bounds(const SurfaceSource& surface) {
     for (const Tri& t : faces) {
       for (std::uint32_t v : t) {
         if (v >= n)
-          throw InvalidInput("face " + std::to_string(seen) + " refers to vertex " + std::to_string(v) + " of " +
-                             std::to_string(n));
+          throw InvalidInput("face " + std::to_string(seen) + " refers to vertex " + std::to_string(v) +
+                             " of " + std::to_string(n));
         box.add(surface.vertices[v]);
       }
       ++seen;

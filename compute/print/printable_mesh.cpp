@@ -12,8 +12,8 @@
 #include <limits>
 #include <mutex>
 #include <numeric>
-#include <tuple>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <tbb/parallel_sort.h>
@@ -59,8 +59,8 @@ SurfaceStats surface_stats(const SurfaceSource& surface) {
     for (const Tri& t : faces) {
       for (std::uint32_t v : t)
         if (v >= vertices.size())
-          throw InvalidInput("face " + std::to_string(s.triangles) + " refers to vertex " + std::to_string(v) +
-                             " of " + std::to_string(vertices.size()));
+          throw InvalidInput("face " + std::to_string(s.triangles) + " refers to vertex " +
+                             std::to_string(v) + " of " + std::to_string(vertices.size()));
       const Vec3d a = static_cast<Vec3d>(vertices[t[0]]);
       const Vec3d b = static_cast<Vec3d>(vertices[t[1]]);
       const Vec3d c = static_cast<Vec3d>(vertices[t[2]]);
@@ -126,8 +126,8 @@ MemoryEstimate estimate(const SurfaceStats& s, std::size_t triangles, const Prin
 // ---------------------------------------------------------------------------------------------
 // Shell: unsigned distance, chunk by chunk.
 
-openvdb::FloatGrid::Ptr shell_distance(const SurfaceSource& surface, std::uint64_t total, const PrintOptions& o,
-                                       double h, const ProgressFn& progress) {
+openvdb::FloatGrid::Ptr shell_distance(const SurfaceSource& surface, std::uint64_t total,
+                                       const PrintOptions& o, double h, const ProgressFn& progress) {
   const openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(h);
   const float band_voxels = float(0.5 * o.shell_mm / h + kShellExtraVoxels);
   openvdb::FloatGrid::Ptr result;
@@ -138,37 +138,37 @@ openvdb::FloatGrid::Ptr shell_distance(const SurfaceSource& surface, std::uint64
   std::uint64_t done = 0;
   // The source's chunks are voxelised in pieces of at most o.chunk_triangles.
   surface.for_each_chunk([&](std::span<const Tri> faces) {
-  for (std::size_t begin = 0; begin < faces.size(); begin += chunk) {
-    const std::size_t end = std::min(faces.size(), begin + chunk);
-    // The chunk's own compact vertex list, in index space (meshToVolume's adapter expects that).
-    points.clear();
-    triangles.clear();
-    for (std::size_t f = begin; f < end; ++f) {
-      openvdb::Vec3I tri;
-      for (int k = 0; k < 3; ++k) {
-        const std::uint32_t v = faces[f][k];
-        if (local[v] == std::numeric_limits<std::uint32_t>::max()) {
-          local[v] = std::uint32_t(points.size());
-          const Vec3f& p = surface.vertices[v];
-          points.emplace_back(float(p.x / h), float(p.y / h), float(p.z / h));
+    for (std::size_t begin = 0; begin < faces.size(); begin += chunk) {
+      const std::size_t end = std::min(faces.size(), begin + chunk);
+      // The chunk's own compact vertex list, in index space (meshToVolume's adapter expects that).
+      points.clear();
+      triangles.clear();
+      for (std::size_t f = begin; f < end; ++f) {
+        openvdb::Vec3I tri;
+        for (int k = 0; k < 3; ++k) {
+          const std::uint32_t v = faces[f][k];
+          if (local[v] == std::numeric_limits<std::uint32_t>::max()) {
+            local[v] = std::uint32_t(points.size());
+            const Vec3f& p = surface.vertices[v];
+            points.emplace_back(float(p.x / h), float(p.y / h), float(p.z / h));
+          }
+          tri[k] = local[v];
         }
-        tri[k] = local[v];
+        triangles.push_back(tri);
       }
-      triangles.push_back(tri);
+      for (std::size_t f = begin; f < end; ++f)
+        for (std::uint32_t v : faces[f]) local[v] = std::numeric_limits<std::uint32_t>::max();
+      openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(points, triangles);
+      openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
+          adapter, *xform, band_voxels, band_voxels, openvdb::tools::UNSIGNED_DISTANCE_FIELD);
+      // The distance to a union of triangles is the minimum of the distances to its parts.
+      if (!result)
+        result = grid;
+      else
+        openvdb::tools::compMin(*result, *grid);
+      if (progress) progress("voxelising", done + end, total);
     }
-    for (std::size_t f = begin; f < end; ++f)
-      for (std::uint32_t v : faces[f]) local[v] = std::numeric_limits<std::uint32_t>::max();
-    openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(points, triangles);
-    openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
-        adapter, *xform, band_voxels, band_voxels, openvdb::tools::UNSIGNED_DISTANCE_FIELD);
-    // The distance to a union of triangles is the minimum of the distances to its parts.
-    if (!result)
-      result = grid;
-    else
-      openvdb::tools::compMin(*result, *grid);
-    if (progress) progress("voxelising", done + end, total);
-  }
-  done += faces.size();
+    done += faces.size();
   });
   return result;
 }
@@ -251,7 +251,8 @@ void weld_coincident_points(Mesh& m) {
     const Vec3f& p = m.vertices[i];
     return std::tuple(p.x, p.y, p.z, i);
   };
-  tbb::parallel_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+  tbb::parallel_sort(order.begin(), order.end(),
+                     [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
   std::vector<std::uint32_t> remap(n);
   std::size_t merged = 0;
   for (std::size_t k = 0; k < n; ++k) {
@@ -326,7 +327,8 @@ Mesh extract(openvdb::FloatGrid::Ptr& grid, double iso, double adaptivity) {
 }  // namespace
 
 double surface_height_mm(double part_height_mm, const PrintOptions& options) {
-  if (!(part_height_mm > 0) || !std::isfinite(part_height_mm)) throw InvalidInput("the height must be positive");
+  if (!(part_height_mm > 0) || !std::isfinite(part_height_mm))
+    throw InvalidInput("the height must be positive");
   if (options.mode == PrintMode::Solid) return part_height_mm;
   const double surface = part_height_mm - options.shell_mm;
   if (!(surface > 0))
@@ -351,8 +353,7 @@ double suggest_voxel(const SurfaceStats& s, const PrintOptions& options) {
     throw InvalidInput("the memory limit is below the minimum of " +
                        std::to_string(int(2 * kFixedBytes / (1024 * 1024))) + " MiB");
   double h = options.voxel_mm > 0 ? options.voxel_mm : default_voxel(s, options);
-  for (int i = 0;
-       i < 1000 && estimate(s, s.triangles, options, h).bytes > double(options.max_memory_bytes);
+  for (int i = 0; i < 1000 && estimate(s, s.triangles, options, h).bytes > double(options.max_memory_bytes);
        ++i)
     h *= 1.02;
   // Round up to 3 significant digits so the suggestion can be typed.
@@ -365,7 +366,8 @@ double suggest_voxel_mm(const SurfaceSource& mesh_mm, const PrintOptions& option
   return suggest_voxel(surface_stats(mesh_mm), options);
 }
 
-PrintResult make_printable(const SurfaceSource& mesh_mm, const PrintOptions& options, const ProgressFn& progress) {
+PrintResult make_printable(const SurfaceSource& mesh_mm, const PrintOptions& options,
+                           const ProgressFn& progress) {
   validate(mesh_mm, options);
   const SurfaceStats stats = surface_stats(mesh_mm);
   PrintResult result;
@@ -395,10 +397,11 @@ PrintResult make_printable(const SurfaceSource& mesh_mm, const PrintOptions& opt
     iso = 0.5 * options.shell_mm;
   } else {
     std::uint64_t done = 0;
-    HeightMap map = rasterize_heightmap(mesh_mm, stats.box, h, 2, options.chunk_triangles, [&](std::uint64_t n) {
-      done += n;
-      if (progress) progress("rasterising", done, stats.triangles);
-    });
+    HeightMap map =
+        rasterize_heightmap(mesh_mm, stats.box, h, 2, options.chunk_triangles, [&](std::uint64_t n) {
+          done += n;
+          if (progress) progress("rasterising", done, stats.triangles);
+        });
     // Islands first: a hole's membrane must not be anchored on a sliver that is then removed.
     if (options.min_island_mm2 > 0)
       result.islands_removed =

@@ -79,7 +79,7 @@ struct PrintResult {
   std::uint64_t islands_removed = 0;  //!< solid: footprint columns dropped as small islands
   std::uint64_t shells_removed = 0;   //!< small shells dropped (min_shell_fraction)
   std::uint64_t shell_triangles_removed = 0;
-  double shell_volume_removed = 0;    //!< their total |volume|, mm^3
+  double shell_volume_removed = 0;  //!< their total |volume|, mm^3
 };
 
 //! The height (mm, along +y) the surface must be scaled to so that the printed part is
@@ -92,8 +92,8 @@ double surface_height_mm(double part_height_mm, const PrintOptions& options);
 //! \pre every face index is < mesh_mm.vertices.size(); coordinates are finite.
 //! Shells below options.min_shell_fraction are removed from the result (counted in PrintResult).
 //! \throw InvalidInput for an empty mesh, a bad index, options out of range (shell or plate thinner
-//!        than two voxels, adaptivity or min_shell_fraction outside [0, 1]) or a memory estimate above max_memory_bytes (the
-//!        message suggests a voxel size that fits).
+//!        than two voxels, adaptivity or min_shell_fraction outside [0, 1]) or a memory estimate above
+//!        max_memory_bytes (the message suggests a voxel size that fits).
 PrintResult make_printable(const Mesh& mesh_mm, const PrintOptions& options, const ProgressFn& progress = {});
 //! The same for a streamed surface (surface_source.h): its vertices are held, its triangles are read
 //! in three passes (statistics and index checks; voxelisation or rasterisation) chunk by chunk, so

@@ -16,8 +16,9 @@ HeightMap rasterize_heightmap(const Mesh& mesh, double spacing, std::int64_t mar
   return rasterize_heightmap(surface_of(mesh, chunk), box, spacing, margin, chunk, advance);
 }
 
-HeightMap rasterize_heightmap(const SurfaceSource& surface, const Box3f& box, double spacing, std::int64_t margin,
-                              std::size_t chunk, const std::function<void(std::uint64_t)>& advance) {
+HeightMap rasterize_heightmap(const SurfaceSource& surface, const Box3f& box, double spacing,
+                              std::int64_t margin, std::size_t chunk,
+                              const std::function<void(std::uint64_t)>& advance) {
   if (!(spacing > 0)) throw InvalidInput("rasterize_heightmap: the spacing must be positive");
   HeightMap map;
   map.spacing = spacing;
@@ -32,48 +33,48 @@ HeightMap rasterize_heightmap(const SurfaceSource& surface, const Box3f& box, do
 
   chunk = std::max<std::size_t>(chunk, 1);
   surface.for_each_chunk([&](std::span<const Tri> faces) {
-  for (std::size_t begin = 0; begin < faces.size(); begin += chunk) {
-    const std::size_t end = std::min(faces.size(), begin + chunk);
-    for (std::size_t f = begin; f < end; ++f) {
-      const Tri& t = faces[f];
-      // In column units relative to column (0, 0), in double.
-      double x[3], y[3], z[3];
-      for (int k = 0; k < 3; ++k) {
-        const Vec3f& p = surface.vertices[t[k]];
-        x[k] = p.x / spacing - double(map.i0);
-        y[k] = p.y / spacing - double(map.j0);
-        z[k] = p.z;
-      }
-      const double area2 = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
-      if (std::abs(area2) < 1e-12) continue;
-      // Edge functions, inclusive with a tolerance so that a column centre on a shared edge is
-      // covered by both triangles (no cracks between them).
-      const double tol = -1e-9 * std::abs(area2), orient = area2 > 0 ? 1.0 : -1.0;
-      const std::int64_t ilo =
-          std::max<std::int64_t>(0, std::int64_t(std::ceil(std::min({x[0], x[1], x[2]}))));
-      const std::int64_t ihi =
-          std::min<std::int64_t>(map.nx - 1, std::int64_t(std::floor(std::max({x[0], x[1], x[2]}))));
-      const std::int64_t jlo =
-          std::max<std::int64_t>(0, std::int64_t(std::ceil(std::min({y[0], y[1], y[2]}))));
-      const std::int64_t jhi =
-          std::min<std::int64_t>(map.ny - 1, std::int64_t(std::floor(std::max({y[0], y[1], y[2]}))));
-      for (std::int64_t j = jlo; j <= jhi; ++j)
-        for (std::int64_t i = ilo; i <= ihi; ++i) {
-          const double px = double(i), py = double(j);
-          double w[3];
-          for (int k = 0; k < 3; ++k) {
-            const int a = (k + 1) % 3, b = (k + 2) % 3;
-            w[k] = orient * ((x[b] - x[a]) * (py - y[a]) - (y[b] - y[a]) * (px - x[a]));
-          }
-          if (w[0] < tol || w[1] < tol || w[2] < tol) continue;
-          const double s = w[0] + w[1] + w[2];
-          const float h = float((w[0] * z[0] + w[1] * z[1] + w[2] * z[2]) / s);
-          float& cell = map.at(i, j);
-          cell = std::max(cell, h);
+    for (std::size_t begin = 0; begin < faces.size(); begin += chunk) {
+      const std::size_t end = std::min(faces.size(), begin + chunk);
+      for (std::size_t f = begin; f < end; ++f) {
+        const Tri& t = faces[f];
+        // In column units relative to column (0, 0), in double.
+        double x[3], y[3], z[3];
+        for (int k = 0; k < 3; ++k) {
+          const Vec3f& p = surface.vertices[t[k]];
+          x[k] = p.x / spacing - double(map.i0);
+          y[k] = p.y / spacing - double(map.j0);
+          z[k] = p.z;
         }
+        const double area2 = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
+        if (std::abs(area2) < 1e-12) continue;
+        // Edge functions, inclusive with a tolerance so that a column centre on a shared edge is
+        // covered by both triangles (no cracks between them).
+        const double tol = -1e-9 * std::abs(area2), orient = area2 > 0 ? 1.0 : -1.0;
+        const std::int64_t ilo =
+            std::max<std::int64_t>(0, std::int64_t(std::ceil(std::min({x[0], x[1], x[2]}))));
+        const std::int64_t ihi =
+            std::min<std::int64_t>(map.nx - 1, std::int64_t(std::floor(std::max({x[0], x[1], x[2]}))));
+        const std::int64_t jlo =
+            std::max<std::int64_t>(0, std::int64_t(std::ceil(std::min({y[0], y[1], y[2]}))));
+        const std::int64_t jhi =
+            std::min<std::int64_t>(map.ny - 1, std::int64_t(std::floor(std::max({y[0], y[1], y[2]}))));
+        for (std::int64_t j = jlo; j <= jhi; ++j)
+          for (std::int64_t i = ilo; i <= ihi; ++i) {
+            const double px = double(i), py = double(j);
+            double w[3];
+            for (int k = 0; k < 3; ++k) {
+              const int a = (k + 1) % 3, b = (k + 2) % 3;
+              w[k] = orient * ((x[b] - x[a]) * (py - y[a]) - (y[b] - y[a]) * (px - x[a]));
+            }
+            if (w[0] < tol || w[1] < tol || w[2] < tol) continue;
+            const double s = w[0] + w[1] + w[2];
+            const float h = float((w[0] * z[0] + w[1] * z[1] + w[2] * z[2]) / s);
+            float& cell = map.at(i, j);
+            cell = std::max(cell, h);
+          }
+      }
+      if (advance) advance(end - begin);
     }
-    if (advance) advance(end - begin);
-  }
   });
   return map;
 }

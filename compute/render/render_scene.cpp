@@ -14,12 +14,14 @@ namespace skinbank::render {
 
 SceneVertices::SceneVertices(std::vector<Vec3f> positions) {
   const std::size_t n = positions.size();
-  if (n >= std::numeric_limits<std::uint32_t>::max()) throw InvalidInput("render: more than 2^32 - 1 vertices");
+  if (n >= std::numeric_limits<std::uint32_t>::max())
+    throw InvalidInput("render: more than 2^32 - 1 vertices");
   for (std::size_t i = 0; i < n; ++i)
     if (!is_finite(positions[i]))
       throw InvalidInput("render: vertex " + std::to_string(i) + " has a non-finite coordinate");
     else if (!in_embree_range(positions[i]))
-      throw InvalidInput("render: vertex " + std::to_string(i) + " has a coordinate beyond 1e18 in magnitude");
+      throw InvalidInput("render: vertex " + std::to_string(i) +
+                         " has a coordinate beyond 1e18 in magnitude");
   count_ = n;
   positions_ = std::move(positions);
   positions_.push_back(Vec3f{});  // padding for Embree's 16-byte loads of the last vertex
@@ -80,8 +82,8 @@ struct RenderScene::Impl {
     scene = rtcNewScene(device);
     rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
     RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, shared->positions_.data(), 0,
-                               sizeof(Vec3f), shared->count_);
+    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, shared->positions_.data(),
+                               0, sizeof(Vec3f), shared->count_);
     rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, faces.data(), 0, sizeof(Tri),
                                faces.size());
     rtcCommitGeometry(geom);

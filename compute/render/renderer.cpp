@@ -334,7 +334,8 @@ struct LandmarkRay {
   float t_far = 0;  // occluders count up to here
 };
 
-std::vector<LandmarkRay> landmark_rays(const SceneVertices& scene, const Camera& cam, const RenderOptions& o) {
+std::vector<LandmarkRay> landmark_rays(const SceneVertices& scene, const Camera& cam,
+                                       const RenderOptions& o) {
   const float diagonal = std::max(scene.bounds().diagonal(), 1e-20f);
   std::vector<LandmarkRay> rays(o.landmarks.size());
   for (std::size_t i = 0; i < o.landmarks.size(); ++i) {
@@ -358,9 +359,11 @@ std::vector<LandmarkRay> landmark_rays(const SceneVertices& scene, const Camera&
 }
 
 // Marks in `hidden` the landmarks that `chunk` occludes (called once per chunk; hidden starts false).
-void occlude_landmarks(const RenderScene& chunk, std::span<const LandmarkRay> rays, std::vector<char>& hidden) {
+void occlude_landmarks(const RenderScene& chunk, std::span<const LandmarkRay> rays,
+                       std::vector<char>& hidden) {
   for (std::size_t i = 0; i < rays.size(); ++i)
-    if (rays[i].in_view && !hidden[i]) hidden[i] = chunk.occluded(rays[i].origin, rays[i].direction, 0.f, rays[i].t_far);
+    if (rays[i].in_view && !hidden[i])
+      hidden[i] = chunk.occluded(rays[i].origin, rays[i].direction, 0.f, rays[i].t_far);
 }
 
 void draw_landmarks(Image& image, std::span<const LandmarkRay> rays, const std::vector<char>& hidden,
@@ -513,7 +516,8 @@ Plan plan_picture(const SceneVertices& mesh, const RenderOptions& o) {
   return p;
 }
 
-Shader make_shader(const Plan& p, const SceneVertices& mesh, const RenderScene* chunk, const RenderOptions& o) {
+Shader make_shader(const Plan& p, const SceneVertices& mesh, const RenderScene* chunk,
+                   const RenderOptions& o) {
   return Shader{mesh,
                 chunk,
                 o,

@@ -16,7 +16,8 @@ namespace skinbank::stream::detail {
 
 class ByteSource {
  public:
-  static constexpr std::size_t kDefaultBuffer = std::size_t(1) << 18;  // 256 KiB: a few of these are open at once
+  static constexpr std::size_t kDefaultBuffer = std::size_t(1)
+                                                << 18;  // 256 KiB: a few of these are open at once
 
   //! \throw FormatError (file) when the file cannot be opened or its size cannot be determined.
   explicit ByteSource(const std::filesystem::path& path, std::size_t buffer_size = kDefaultBuffer);

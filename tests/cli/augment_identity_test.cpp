@@ -35,7 +35,8 @@ TEST(AugmentIdentity, OutputIsClosestToItsOwnCleanFace) {
   const std::vector<std::string> names = {"f18", "f26", "f36", "f46", "f56", "f66",
                                           "m18", "m26", "m36", "m46", "m56", "m66"};
   std::vector<Mesh> faces;
-  for (const std::string& n : names) faces.push_back(stream::read_mesh(testing::data_path("facefuns/" + n + ".ply")));
+  for (const std::string& n : names)
+    faces.push_back(stream::read_mesh(testing::data_path("facefuns/" + n + ".ply")));
   std::vector<std::unique_ptr<TriangleScene>> scenes;
   for (const Mesh& m : faces) scenes.push_back(std::make_unique<TriangleScene>(m.vertices, m.faces));
   for (std::size_t own : {std::size_t(2), std::size_t(7), std::size_t(11)}) {  // f36, m26, m66

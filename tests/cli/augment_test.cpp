@@ -28,9 +28,12 @@ class Augment : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    ASSERT_TRUE(testing::shared_fixture("bank-igea-f26-m56", dir_->path(), [](const std::filesystem::path& into) {
-      return testing::add_scans(into / "bank.h5", {{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}});
-    }));
+    ASSERT_TRUE(
+        testing::shared_fixture("bank-igea-f26-m56", dir_->path(), [](const std::filesystem::path& into) {
+          return testing::add_scans(
+              into / "bank.h5",
+              {{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}});
+        }));
     // The low-quality scan: f46 (not in the bank) decimated, with holes, scan lines and outliers.
     clean_ = new Mesh(stream::read_mesh(testing::data_path("facefuns/f46.ply")));
     bench::DegradeOptions o;
@@ -127,14 +130,16 @@ TEST_F(Augment, OutputHasTheSkinsResolutionAndCoversTheHoles) {
 }
 
 TEST_F(Augment, SeveralSkinsNeedThePlaceholderAndWriteOneFileEach) {
-  const Outcome bad = run("augment " + q(bank_) + " " + q(low_) + " --skin igea,f26 -o " + q(dir_->path() / "x.ply"));
+  const Outcome bad =
+      run("augment " + q(bank_) + " " + q(low_) + " --skin igea,f26 -o " + q(dir_->path() / "x.ply"));
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.out.find("{skin}"), std::string::npos) << bad.out;
-  const Outcome unknown = run("augment " + q(bank_) + " " + q(low_) + " --skin nobody -o " + q(dir_->path() / "y.ply"));
+  const Outcome unknown =
+      run("augment " + q(bank_) + " " + q(low_) + " --skin nobody -o " + q(dir_->path() / "y.ply"));
   EXPECT_EQ(unknown.code, 1);
   EXPECT_NE(unknown.out.find("nobody"), std::string::npos) << unknown.out;
-  const Outcome r =
-      run("augment " + q(bank_) + " " + q(low_) + " --skin igea,f26 -o " + q(dir_->path() / "multi_{skin}.ply"));
+  const Outcome r = run("augment " + q(bank_) + " " + q(low_) + " --skin igea,f26 -o " +
+                        q(dir_->path() / "multi_{skin}.ply"));
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(stream::read_mesh(dir_->path() / "multi_igea.ply").vertices.size(), 134345u);
   EXPECT_EQ(stream::read_mesh(dir_->path() / "multi_f26.ply").vertices.size(), 30204u);
@@ -165,7 +170,8 @@ TEST_F(Augment, ManifestRunsEveryRowReportsTheFailedOneAndExitsNonZero) {
   EXPECT_NE(stream::read_mesh(outdir / "a.ply").vertices, stream::read_mesh(outdir / "c_igea.ply").vertices);
 
   std::ofstream(dir_->path() / "bad.csv") << "input,colour\nlow.ply,red\n";
-  const Outcome bad = run("augment " + q(bank_) + " --manifest " + q(dir_->path() / "bad.csv") + " -o " + q(outdir));
+  const Outcome bad =
+      run("augment " + q(bank_) + " --manifest " + q(dir_->path() / "bad.csv") + " -o " + q(outdir));
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.out.find("unknown column 'colour'"), std::string::npos) << bad.out;
 }
@@ -183,7 +189,8 @@ TEST_F(Augment, CenterFaceIsTheMeanOfTheChosenSubjects) {
   double diff = 0, spread = 0;
   for (std::size_t i = 0; i < f26.size(); ++i) diff = std::max(diff, double(norm(c1.vertices[i] - f26[i])));
   EXPECT_LT(diff, 1e-3);  // one subject, written in its own frame (mm): its base model
-  for (std::size_t i = 1; i < c3.vertices.size(); ++i) spread = std::max(spread, double(norm(c3.vertices[i] - c3.vertices[0])));
+  for (std::size_t i = 1; i < c3.vertices.size(); ++i)
+    spread = std::max(spread, double(norm(c3.vertices[i] - c3.vertices[0])));
   EXPECT_GT(spread, 1.0);  // the template frame, about cm
   const Outcome bad = run("center " + q(bank_) + " --subjects f26,nobody -o " + q(dir_->path() / "c.ply"));
   EXPECT_EQ(bad.code, 1);
@@ -201,7 +208,10 @@ TEST_F(Augment, RegionWeightsSteerTheExaggeration) {
   ASSERT_EQ(run(base + "--exaggerate 0.8 --weights default=0 -o " + q(zero)).code, 0);
   const Outcome rr = run("regions " + q(bank_) + " -o " + q(regions));
   ASSERT_EQ(rr.code, 0) << rr.out;
-  ASSERT_EQ(run(base + "--exaggerate 0.8 --regions " + q(regions) + " --weights nose=3,default=0 -o " + q(nose)).code, 0);
+  ASSERT_EQ(
+      run(base + "--exaggerate 0.8 --regions " + q(regions) + " --weights nose=3,default=0 -o " + q(nose))
+          .code,
+      0);
   const Mesh p = stream::read_mesh(plain), o = stream::read_mesh(ones), z = stream::read_mesh(zero),
              b = stream::read_mesh(back), n = stream::read_mesh(nose);
   double ones_diff = 0, zero_diff = 0, plain_moved = 0;
@@ -222,7 +232,8 @@ TEST_F(Augment, RegionWeightsSteerTheExaggeration) {
   const store::Bank bank = store::Bank::open(bank_, store::OpenMode::ReadOnly);
   Box3f box;
   for (const Vec3f& v : b.vertices) box.add(v);
-  EXPECT_GT(b.vertices[most].z, box.hi.z - 0.25f * (box.hi.z - box.lo.z)) << "the nose is the front of the face";
+  EXPECT_GT(b.vertices[most].z, box.hi.z - 0.25f * (box.hi.z - box.lo.z))
+      << "the nose is the front of the face";
 
   const Outcome unknown = run(base + "--exaggerate 0.8 --weights ears=2 -o " + q(dir_->path() / "e.ply"));
   EXPECT_EQ(unknown.code, 1);
@@ -244,8 +255,8 @@ TEST_F(Augment, ALargeFactorWarnsWithTheLargestSafeOne) {
   const double safe = j["largest_safe_exaggeration"].get<double>();
   EXPECT_GT(safe, 0.0);
   EXPECT_LT(safe, 40.0);
-  const Outcome ok = run("reconstitute " + q(bank_) + " --skin igea --exaggerate " + std::to_string(0.5 * safe) +
-                         " --json -o " + q(dir_->path() / "tame.ply"));
+  const Outcome ok = run("reconstitute " + q(bank_) + " --skin igea --exaggerate " +
+                         std::to_string(0.5 * safe) + " --json -o " + q(dir_->path() / "tame.ply"));
   ASSERT_EQ(ok.code, 0) << ok.out;
   EXPECT_EQ(ok.out.find("intersects itself"), std::string::npos) << ok.out;
 }

@@ -9,9 +9,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <fcntl.h>
 #include <chrono>
 #include <cstring>
-#include <fcntl.h>
 #include <fstream>
 #include <iterator>
 #include <random>
@@ -80,7 +80,8 @@ bool identical(const Snapshot& a, const Snapshot& b) {
          x.vertex_count == y.vertex_count && x.triangle_count == y.triangle_count &&
          x.mapped_count == y.mapped_count && x.covered_count == y.covered_count &&
          x.created_utc == y.created_utc && x.parameters_json == y.parameters_json && x.fit_rms == y.fit_rms &&
-         same_bytes(a.base, b.base) && same_bytes(a.skin, b.skin) && same_bytes(a.unmapped_index, b.unmapped_index) &&
+         same_bytes(a.base, b.base) && same_bytes(a.skin, b.skin) &&
+         same_bytes(a.unmapped_index, b.unmapped_index) &&
          same_bytes(a.unmapped_position, b.unmapped_position) && same_bytes(a.faces, b.faces);
 }
 
@@ -100,7 +101,8 @@ std::vector<std::string> subject_list(const std::filesystem::path& bank) {
 
 //! Starts `skinbank <args>` with its output in `log`; max_file_bytes > 0 sets RLIMIT_FSIZE (writes
 //! past it fail with EFBIG; SIGXFSZ is ignored).
-pid_t spawn(const std::vector<std::string>& args, const std::filesystem::path& log, rlim_t max_file_bytes = 0) {
+pid_t spawn(const std::vector<std::string>& args, const std::filesystem::path& log,
+            rlim_t max_file_bytes = 0) {
   const pid_t pid = ::fork();
   if (pid != 0) return pid;
   const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -134,11 +136,12 @@ class BankReliability : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     // f26.h5: the bank with f26; f26_f36.h5: f36 added to it.
-    ASSERT_TRUE(testing::shared_fixture("bank-f26-then-f36", dir_->path(), [](const std::filesystem::path& into) {
-      if (!testing::add_scans(into / "f26.h5", {{"facefuns/f26.ply", "f26"}})) return false;
-      std::filesystem::copy_file(into / "f26.h5", into / "f26_f36.h5");
-      return testing::add_scans(into / "f26_f36.h5", {{"facefuns/f36.ply", "f36"}});
-    }));
+    ASSERT_TRUE(
+        testing::shared_fixture("bank-f26-then-f36", dir_->path(), [](const std::filesystem::path& into) {
+          if (!testing::add_scans(into / "f26.h5", {{"facefuns/f26.ply", "f26"}})) return false;
+          std::filesystem::copy_file(into / "f26.h5", into / "f26_f36.h5");
+          return testing::add_scans(into / "f26_f36.h5", {{"facefuns/f36.ply", "f36"}});
+        }));
     pristine_ = new std::string(file_bytes(dir_->path() / "f26.h5"));
     f26_ = new Snapshot(snapshot(dir_->path() / "f26.h5", "f26"));
     with_f36_ = new std::string(file_bytes(dir_->path() / "f26_f36.h5"));
@@ -180,7 +183,8 @@ TEST_F(BankReliability, VerifyPassesOnASoundBank) {
   put_bytes(bank_, *with_f36_);
   const Outcome v = run("verify " + q(bank_));
   EXPECT_EQ(v.code, 0) << v.out;
-  EXPECT_NE(v.out.find(": ok: 2 subjects (2 reconstituted to their vertex counts)"), std::string::npos) << v.out;
+  EXPECT_NE(v.out.find(": ok: 2 subjects (2 reconstituted to their vertex counts)"), std::string::npos)
+      << v.out;
   const Outcome j = run("verify " + q(bank_) + " --json");
   ASSERT_EQ(j.code, 0) << j.out;
   const auto report = nlohmann::json::parse(j.out);
@@ -235,8 +239,9 @@ TEST_F(BankReliability, VerifyRoundTripAppliesTheDetailCorrectionAsReconstituteD
   const std::string error = r.out.substr(r.out.find(bank_.string() + ": ") + bank_.string().size() + 2);
   const Outcome v = run("verify " + q(bank_));
   EXPECT_EQ(v.code, 1) << v.out;
-  EXPECT_NE(v.out.find("subject 'f26': /subjects/f26: reconstitution failed: " + error.substr(0, error.find('\n'))),
-            std::string::npos)
+  EXPECT_NE(
+      v.out.find("subject 'f26': /subjects/f26: reconstitution failed: " + error.substr(0, error.find('\n'))),
+      std::string::npos)
       << v.out << "\nreconstitute said: " << r.out;
 }
 
@@ -256,8 +261,10 @@ int kill_at_many_points(const std::filesystem::path& bank, const std::string& st
     std::this_thread::sleep_for(std::chrono::duration<double>(at));
     ::kill(pid, SIGKILL);
     const int code = wait_for(pid);
-    if (code == 0) ++finished;
-    else EXPECT_EQ(code, -SIGKILL) << file_bytes(log);
+    if (code == 0)
+      ++finished;
+    else
+      EXPECT_EQ(code, -SIGKILL) << file_bytes(log);
     check(code == -SIGKILL);
   }
   return finished;
@@ -265,24 +272,24 @@ int kill_at_many_points(const std::filesystem::path& bank, const std::string& st
 
 TEST_F(BankReliability, AddKilledAnywhereLeavesEarlierSubjectsAndNoHalfSubject) {
   // The kill points spread over the time of one whole add, measured here, under this run's load.
-  const std::vector<std::string> args{"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(), "--id",
-                                      "f36"};
+  const std::vector<std::string> args{"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(),
+                                      "--id", "f36"};
   put_bytes(bank_, *pristine_);
   const auto start = Clock::now();
   ASSERT_EQ(wait_for(spawn(args, log_)), 0) << file_bytes(log_);
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   int absent = 0, complete = 0;
-  const int finished = kill_at_many_points(
-      bank_, *pristine_, args, seconds, 20, log_, [&](bool) {
-        const auto ids = expect_bank_whole(bank_);
-        if (ids == std::vector<std::string>{"f26"}) {
-          ++absent;
-        } else {
-          ASSERT_EQ(ids, (std::vector<std::string>{"f26", "f36"}));
-          EXPECT_TRUE(same_result(snapshot(bank_, "f36"), *f36_)) << "the killed subject is there but not complete";
-          ++complete;
-        }
-      });
+  const int finished = kill_at_many_points(bank_, *pristine_, args, seconds, 20, log_, [&](bool) {
+    const auto ids = expect_bank_whole(bank_);
+    if (ids == std::vector<std::string>{"f26"}) {
+      ++absent;
+    } else {
+      ASSERT_EQ(ids, (std::vector<std::string>{"f26", "f36"}));
+      EXPECT_TRUE(same_result(snapshot(bank_, "f36"), *f36_))
+          << "the killed subject is there but not complete";
+      ++complete;
+    }
+  });
   // The next writer is not blocked by the last killed one (its flock died with it).
   const Outcome next = run("add " + q(bank_) + " " + q(testing::data_path("facefuns/f46.ply")) + " --id f46");
   EXPECT_EQ(next.code, 0) << next.out;
@@ -293,8 +300,8 @@ TEST_F(BankReliability, AddKilledAnywhereLeavesEarlierSubjectsAndNoHalfSubject) 
 
 TEST_F(BankReliability, ReplaceKilledAnywhereLeavesTheOldOrTheNewSubject) {
   put_bytes(bank_, *with_f36_);
-  const std::vector<std::string> args{"add", bank_.string(), testing::data_path("facefuns/m36.ply").string(),
-                                      "--id", "f36", "--replace"};
+  const std::vector<std::string> args{"add",  bank_.string(), testing::data_path("facefuns/m36.ply").string(),
+                                      "--id", "f36",          "--replace"};
   const auto start = Clock::now();
   ASSERT_EQ(wait_for(spawn(args, log_)), 0) << file_bytes(log_);
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
@@ -324,9 +331,9 @@ TEST_F(BankReliability, FullDiskFailsTheAddCleanlyAndLeavesTheBank) {
     const rlim_t limit = rlim_t(before + std::uint64_t(double(after - before) * fraction)) + 1;
     SCOPED_TRACE("file size limit " + std::to_string(limit) + " bytes (bank " + std::to_string(before) + ")");
     put_bytes(bank_, *pristine_);
-    const int code = wait_for(spawn({"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(), "--id",
-                                     "f36"},
-                                    log_, limit));
+    const int code = wait_for(
+        spawn({"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(), "--id", "f36"}, log_,
+              limit));
     const std::string out = file_bytes(log_);
     EXPECT_EQ(code, 1) << out;
     EXPECT_EQ(out.rfind("skinbank add: ", 0), 0u) << out;
@@ -349,7 +356,8 @@ TEST_F(BankReliability, SecondWriterIsRefusedAndReadersSeeTheOldOrTheNewBank) {
   const auto deadline = Clock::now() + std::chrono::seconds(30);
   while (Clock::now() < deadline && file_bytes(lock).find(std::to_string(writer)) == std::string::npos)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  const Outcome second = run("add " + q(bank_) + " " + q(testing::data_path("facefuns/m36.ply")) + " --id m36");
+  const Outcome second =
+      run("add " + q(bank_) + " " + q(testing::data_path("facefuns/m36.ply")) + " --id m36");
   EXPECT_EQ(second.code, 1) << second.out;
   EXPECT_NE(second.out.find("bank " + bank_.string() + " is locked by pid " + std::to_string(writer)),
             std::string::npos)
@@ -361,9 +369,12 @@ TEST_F(BankReliability, SecondWriterIsRefusedAndReadersSeeTheOldOrTheNewBank) {
     if (l.code == 0) {
       std::vector<std::string> ids;
       for (const auto& s : nlohmann::json::parse(l.out)) ids.push_back(s["id"]);
-      if (ids == std::vector<std::string>{"f26"}) ++old_state;
-      else if (ids == std::vector<std::string>{"f26", "igea"}) ++new_state;
-      else ADD_FAILURE() << "a reader saw " << l.out;
+      if (ids == std::vector<std::string>{"f26"})
+        ++old_state;
+      else if (ids == std::vector<std::string>{"f26", "igea"})
+        ++new_state;
+      else
+        ADD_FAILURE() << "a reader saw " << l.out;
     } else {
       // Allowed only as a clean error (a read overlapping the commit's flush; docs/bank-format.md).
       EXPECT_EQ(l.code, 1) << l.out;
@@ -379,8 +390,8 @@ TEST_F(BankReliability, SecondWriterIsRefusedAndReadersSeeTheOldOrTheNewBank) {
   EXPECT_FALSE(std::filesystem::exists(lock)) << "a writer that ends normally removes the lock file";
 }
 
-using skinbank::testing::StoredChunk;
 using skinbank::testing::stored_chunks;
+using skinbank::testing::StoredChunk;
 
 TEST_F(BankReliability, FlippedBytesAreNamedByVerifyAndFailTheCommandsThatReadThem) {
   put_bytes(bank_, *with_f36_);
@@ -398,15 +409,19 @@ TEST_F(BankReliability, FlippedBytesAreNamedByVerifyAndFailTheCommandsThatReadTh
     SCOPED_TRACE("byte " + std::to_string(offset) + " of " + c.dataset);
     const Outcome v = run("verify " + q(bank_));
     EXPECT_EQ(v.code, 1) << v.out;
-    EXPECT_NE(v.out.find(bank_.string() + ": subject '" + subject + "': " + c.dataset + ": "), std::string::npos)
+    EXPECT_NE(v.out.find(bank_.string() + ": subject '" + subject + "': " + c.dataset + ": "),
+              std::string::npos)
         << v.out;
     EXPECT_EQ(v.out.find("subject '" + other + "'"), std::string::npos) << v.out;
-    const Outcome r = run("reconstitute " + q(bank_) + " --skin " + subject + " -o " + q(dir_here_ / "out.ply"));
+    const Outcome r =
+        run("reconstitute " + q(bank_) + " --skin " + subject + " -o " + q(dir_here_ / "out.ply"));
     EXPECT_EQ(r.code, 1) << r.out;
-    EXPECT_NE(r.out.find("skinbank reconstitute: checksum mismatch in " + c.dataset + " (" + bank_.string() + ")"),
-              std::string::npos)
+    EXPECT_NE(
+        r.out.find("skinbank reconstitute: checksum mismatch in " + c.dataset + " (" + bank_.string() + ")"),
+        std::string::npos)
         << r.out;
-    EXPECT_EQ(run("reconstitute " + q(bank_) + " --skin " + other + " -o " + q(dir_here_ / "other.ply")).code, 0);
+    EXPECT_EQ(run("reconstitute " + q(bank_) + " --skin " + other + " -o " + q(dir_here_ / "other.ply")).code,
+              0);
     const Outcome info = run("info " + q(bank_) + " " + subject);
     EXPECT_EQ(info.code, 0) << "attributes are not in the damaged chunk: " << info.out;
   }
@@ -415,7 +430,10 @@ TEST_F(BankReliability, FlippedBytesAreNamedByVerifyAndFailTheCommandsThatReadTh
 TEST_F(BankReliability, RandomByteFlipsNeverCrashACommandAndVerifyCatchesWhatMatters) {
   put_bytes(bank_, *with_f36_);
   for (const char* id : {"f26", "f36"})
-    ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin " + id + " -o " + q(dir_here_ / (std::string(id) + "_0.ply"))).code, 0);
+    ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin " + id + " -o " +
+                  q(dir_here_ / (std::string(id) + "_0.ply")))
+                  .code,
+              0);
   std::mt19937 rng(66);
   int reported = 0, harmless = 0;
   for (int trial = 0; trial < 20; ++trial) {

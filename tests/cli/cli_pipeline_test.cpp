@@ -2,8 +2,8 @@
 // add (automatic landmarks), list, info, replace, exact round trip, exaggeration, transfer, and the
 // errors a user sees for bad input.
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <array>
@@ -39,12 +39,15 @@ class Pipeline : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    ASSERT_TRUE(testing::shared_fixture("bank-igea-f26-m56-landmarks", dir_->path(), [](const std::filesystem::path& into) {
-      std::vector<std::pair<std::string, std::string>> scans;
-      for (const auto& [file, id] : {std::pair{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}})
-        scans.emplace_back(file, std::string(id) + " --landmarks-out " + q(into / (std::string(id) + "_landmarks.csv")));
-      return testing::add_scans(into / "bank.h5", scans);
-    }));
+    ASSERT_TRUE(testing::shared_fixture(
+        "bank-igea-f26-m56-landmarks", dir_->path(), [](const std::filesystem::path& into) {
+          std::vector<std::pair<std::string, std::string>> scans;
+          for (const auto& [file, id] :
+               {std::pair{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}})
+            scans.emplace_back(
+                file, std::string(id) + " --landmarks-out " + q(into / (std::string(id) + "_landmarks.csv")));
+          return testing::add_scans(into / "bank.h5", scans);
+        }));
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -135,7 +138,8 @@ TEST_F(Pipeline, ExaggerationMovesTheFaceAndOneSubjectCenterGivesItBack) {
              self = dir_->path() / "m56_self.ply";
   ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin m56 -o " + q(plain)).code, 0);
   ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin m56 --exaggerate 0.75 -o " + q(ex)).code, 0);
-  ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin m56 --exaggerate 0.75 --center m56 -o " + q(self)).code, 0);
+  ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin m56 --exaggerate 0.75 --center m56 -o " + q(self)).code,
+            0);
   const Mesh a = read(plain), b = read(ex), c = read(self);
   const double diag = diagonal(a);
   double moved = 0, self_err = 0;
@@ -143,8 +147,8 @@ TEST_F(Pipeline, ExaggerationMovesTheFaceAndOneSubjectCenterGivesItBack) {
     moved = std::max(moved, double(norm(b.vertices[i] - a.vertices[i])));
     self_err = std::max(self_err, double(norm(c.vertices[i] - a.vertices[i])));
   }
-  EXPECT_GT(moved, 1e-3 * diag);      // a caricature differs from the face
-  EXPECT_LT(self_err, 1e-5 * diag);   // against its own center the face is its own caricature
+  EXPECT_GT(moved, 1e-3 * diag);     // a caricature differs from the face
+  EXPECT_LT(self_err, 1e-5 * diag);  // against its own center the face is its own caricature
 }
 
 TEST_F(Pipeline, TransferPutsASkinOnAnotherShape) {
@@ -155,7 +159,8 @@ TEST_F(Pipeline, TransferPutsASkinOnAnotherShape) {
   ASSERT_EQ(t.vertices.size(), f26.vertices.size());
   // Different shape: the result is not f26 itself, but stays at face scale in m56's frame.
   double diff = 0;
-  for (std::size_t i = 0; i < t.vertices.size(); ++i) diff = std::max(diff, double(norm(t.vertices[i] - f26.vertices[i])));
+  for (std::size_t i = 0; i < t.vertices.size(); ++i)
+    diff = std::max(diff, double(norm(t.vertices[i] - f26.vertices[i])));
   EXPECT_GT(diff, 1e-3 * diagonal(f26));
   EXPECT_NEAR(diagonal(t), diagonal(f26), 0.3 * diagonal(f26));
 }
@@ -175,8 +180,9 @@ bool has_line(const std::vector<std::string>& lines, const std::string& line) {
 
 TEST_F(Pipeline, OutputsRecordWhatMadeThem) {
   const auto out = dir_->path() / "made.ply";
-  const Outcome r = run("reconstitute " + q(bank_) + " --skin f26 --shape m56 --exaggerate 0.5 --center f26,m56 " +
-                        "--weights nose=1.5 --no-intersection-check --json -o " + q(out));
+  const Outcome r =
+      run("reconstitute " + q(bank_) + " --skin f26 --shape m56 --exaggerate 0.5 --center f26,m56 " +
+          "--weights nose=1.5 --no-intersection-check --json -o " + q(out));
   ASSERT_EQ(r.code, 0) << r.out;
   const std::vector<std::string> comments = ply_comments(out);
   EXPECT_TRUE(has_line(comments, "bank bank.h5"));
@@ -203,7 +209,8 @@ TEST_F(Pipeline, AUnitGivenIsRecordedAndTheFitErrorsAreAlsoLengths) {
   const auto a = nlohmann::json::parse(add.out);
   const double d = diagonal(read(testing::data_path("facefuns/f26.ply")));
   EXPECT_EQ(a["units"], "mm");
-  EXPECT_NEAR(a["fit_rms_length"].get<double>(), a["fit_rms"].get<double>() * d, 1e-3 * d * a["fit_rms"].get<double>());
+  EXPECT_NEAR(a["fit_rms_length"].get<double>(), a["fit_rms"].get<double>() * d,
+              1e-3 * d * a["fit_rms"].get<double>());
   const auto info = nlohmann::json::parse(run("info " + q(copy) + " f26mm --json").out);
   EXPECT_EQ(info["units"], "mm");
   EXPECT_NEAR(info["fit_max_length"].get<double>(), a["fit_max_length"].get<double>(), 1e-9);
@@ -211,7 +218,8 @@ TEST_F(Pipeline, AUnitGivenIsRecordedAndTheFitErrorsAreAlsoLengths) {
   const auto plain = nlohmann::json::parse(run("info " + q(copy) + " f26 --json").out);
   EXPECT_FALSE(plain.contains("units"));
   EXPECT_FALSE(plain.contains("fit_rms_length"));
-  const Outcome bad = run("add " + q(copy) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id x --unit inch");
+  const Outcome bad =
+      run("add " + q(copy) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id x --unit inch");
   EXPECT_EQ(bad.code, 2) << bad.out;
 }
 
@@ -221,7 +229,8 @@ TEST_F(Pipeline, DuplicateIdIsAnErrorUnlessReplace) {
   const Outcome dup = run("add " + q(copy) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26");
   EXPECT_NE(dup.code, 0);
   EXPECT_NE(dup.out.find("already exists"), std::string::npos) << dup.out;
-  const Outcome rep = run("add " + q(copy) + " " + q(testing::data_path("facefuns/m66.ply")) + " --id f26 --replace");
+  const Outcome rep =
+      run("add " + q(copy) + " " + q(testing::data_path("facefuns/m66.ply")) + " --id f26 --replace");
   ASSERT_EQ(rep.code, 0) << rep.out;
   const auto info = nlohmann::json::parse(run("info " + q(copy) + " f26 --json").out);
   EXPECT_EQ(info["source_file"], "m66.ply");
@@ -251,16 +260,19 @@ TEST_F(Pipeline, GivenLandmarksAreUsedAndCheckedByName) {
   // The automatic landmarks written by add, fed back as given landmarks, reproduce the fit.
   const auto lm = dir_->path() / "f26_landmarks.csv";
   const auto base = dir_->path() / "f26_base.ply";
-  const Outcome ok = run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(lm) + " -o " + q(base));
+  const Outcome ok =
+      run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(lm) + " -o " + q(base));
   ASSERT_EQ(ok.code, 0) << ok.out;
   EXPECT_EQ(read(base).faces.size(), 3592u);
   const auto bad = dir_->path() / "bad.csv";
   std::ofstream(bad) << "name,x,y,z\nnose_tip,0,0,0\nthird_eye,1,2,3\n";
-  const Outcome e = run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(bad) + " -o " + q(base));
+  const Outcome e =
+      run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(bad) + " -o " + q(base));
   EXPECT_NE(e.code, 0);
   EXPECT_NE(e.out.find("third_eye"), std::string::npos) << e.out;
   std::ofstream(bad) << "name,x,y,z\nnose_tip,0,0,0\nchin,1,2,3\n";
-  const Outcome few = run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(bad) + " -o " + q(base));
+  const Outcome few =
+      run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(bad) + " -o " + q(base));
   EXPECT_NE(few.code, 0);
   EXPECT_NE(few.out.find("at least 6"), std::string::npos) << few.out;
 }
@@ -283,7 +295,8 @@ TEST_F(Pipeline, PrintsAnExaggeratedBankFaceAsAClosedSolid) {
 
 TEST_F(Pipeline, CylindricalRefinementFitsTheFaceToo) {
   const auto base = dir_->path() / "m56_cyl.ply";
-  const Outcome r = run("fit " + q(testing::data_path("facefuns/m56.ply")) + " --projection cylindrical -o " + q(base));
+  const Outcome r =
+      run("fit " + q(testing::data_path("facefuns/m56.ply")) + " --projection cylindrical -o " + q(base));
   ASSERT_EQ(r.code, 0) << r.out;
   // "fit RMS <x> / max <y> of the scan diagonal; refined <n>, kept <k>"
   const auto at = r.out.find("fit RMS ");

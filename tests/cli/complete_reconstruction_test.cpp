@@ -58,9 +58,11 @@ class Complete : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    ASSERT_TRUE(testing::shared_fixture("bank-igea-maxoffset-f26", dir_->path(), [](const std::filesystem::path& into) {
-      return testing::add_scans(into / "bank.h5", {{"igea.ply", "igea --max-offset 0.002"}, {"facefuns/f26.ply", "f26"}});
-    }));
+    ASSERT_TRUE(testing::shared_fixture(
+        "bank-igea-maxoffset-f26", dir_->path(), [](const std::filesystem::path& into) {
+          return testing::add_scans(into / "bank.h5",
+                                    {{"igea.ply", "igea --max-offset 0.002"}, {"facefuns/f26.ply", "f26"}});
+        }));
     scan_ = new Mesh(stream::read_mesh(testing::data_path("igea.ply")));
   }
   static void TearDownTestSuite() {
@@ -142,7 +144,8 @@ TEST_F(Complete, CropDropsTheOutsidePartsAndRenumbersTheFaces) {
     }
   std::vector<Tri> expected;
   for (const Tri& t : scan_->faces)
-    if (!dropped[t[0]] && !dropped[t[1]] && !dropped[t[2]]) expected.push_back({renumber[t[0]], renumber[t[1]], renumber[t[2]]});
+    if (!dropped[t[0]] && !dropped[t[1]] && !dropped[t[2]])
+      expected.push_back({renumber[t[0]], renumber[t[1]], renumber[t[2]]});
   EXPECT_EQ(b.faces, expected);
   EXPECT_EQ(j["triangles_dropped"].get<std::uint64_t>(), scan_->faces.size() - expected.size());
 }
@@ -151,7 +154,8 @@ TEST_F(Complete, ExaggerationAndTransferHaveNoHolesAndNoSpikes) {
   store::Bank bank = store::Bank::open(bank_, store::OpenMode::ReadOnly);
   // The transfer comes out in f26's frame, whose units differ from igea's.
   const double f26_scale = bank.info("f26").to_scan.scale / bank.info("igea").to_scan.scale;
-  for (const auto& [args, scale] : {std::pair{"--skin igea --exaggerate 0.75", 1.0}, {"--skin igea --shape f26", f26_scale},
+  for (const auto& [args, scale] : {std::pair{"--skin igea --exaggerate 0.75", 1.0},
+                                    {"--skin igea --shape f26", f26_scale},
                                     {"--skin igea --shape f26 --kernel thin-plate", f26_scale}}) {
     const auto out = dir_->path() / "igea_changed.ply";
     const nlohmann::json j = reconstitute(args, out);
@@ -205,7 +209,8 @@ TEST(TwoStage, IgeaComesBackWholeExaggeratedAndTransferred) {
   testing::TempDir dir;
   const auto bank = dir / "bank.h5";
   ASSERT_EQ(run("add " + q(bank) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26").code, 0);
-  const Outcome add = run("add " + q(bank) + " " + q(testing::data_path("igea.ply")) + " --id igea --stages 2 --json");
+  const Outcome add =
+      run("add " + q(bank) + " " + q(testing::data_path("igea.ply")) + " --id igea --stages 2 --json");
   ASSERT_EQ(add.code, 0) << add.out;
   const nlohmann::json a = json_of(add.out);
   EXPECT_EQ(a["stages"], 2);
@@ -220,7 +225,8 @@ TEST(TwoStage, IgeaComesBackWholeExaggeratedAndTransferred) {
   store::Bank b = store::Bank::open(bank, store::OpenMode::ReadOnly);
   EXPECT_EQ(nlohmann::json::parse(b.info("igea").parameters_json)["stages"], 2);
   const double f26_scale = b.info("f26").to_scan.scale / b.info("igea").to_scan.scale;
-  for (const auto& [args, scale] : {std::pair{"", 1.0}, {"--exaggerate 0.75", 1.0}, {"--shape f26", f26_scale}}) {
+  for (const auto& [args, scale] :
+       {std::pair{"", 1.0}, {"--exaggerate 0.75", 1.0}, {"--shape f26", f26_scale}}) {
     const auto out = dir / "out.ply";
     const Outcome r = run("reconstitute " + q(bank) + " --skin igea " + args + " --json -o " + q(out));
     ASSERT_EQ(r.code, 0) << r.out;

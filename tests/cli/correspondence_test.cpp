@@ -27,7 +27,6 @@ std::string bytes(const std::filesystem::path& p) {
   return s.str();
 }
 
-
 class Correspondence : public ::testing::Test {
  protected:
   testing::TempDir dir_;
@@ -65,14 +64,16 @@ TEST_F(Correspondence, NonFacesAreRefusedAndLeaveTheBankByteForByte) {
     EXPECT_TRUE(bytes(bank_) == before) << scan;
   }
   // fit refuses the same way, and writes nothing.
-  const testing::Outcome fit = run("fit " + q(testing::data_path("stanford-bunny.obj")) + " -o " + q(dir_ / "b.ply"));
+  const testing::Outcome fit =
+      run("fit " + q(testing::data_path("stanford-bunny.obj")) + " -o " + q(dir_ / "b.ply"));
   EXPECT_EQ(fit.code, 1) << fit.out;
   EXPECT_FALSE(std::filesystem::exists(dir_ / "b.ply"));
 }
 
 TEST_F(Correspondence, LandmarksAreKeptWithTheSubjectAndRoundTripThroughPickedPoints) {
   const auto f26 = testing::data_path("facefuns/f26.ply");
-  const testing::Outcome a = run("add " + q(bank_) + " " + q(f26) + " --id f26 --landmarks-out " + q(dir_ / "f26.pp"));
+  const testing::Outcome a =
+      run("add " + q(bank_) + " " + q(f26) + " --id f26 --landmarks-out " + q(dir_ / "f26.pp"));
   ASSERT_EQ(a.code, 0) << a.out;
   EXPECT_NE(a.out.find("landmarks: image"), std::string::npos) << a.out;
   const std::vector<stream::NamedPoint> written = stream::read_landmarks(dir_ / "f26.pp");
@@ -102,7 +103,8 @@ TEST_F(Correspondence, LandmarksAreKeptWithTheSubjectAndRoundTripThroughPickedPo
 
   // A name the template does not have is refused, and the message lists the names.
   std::ofstream(dir_ / "bad.csv") << "name,x,y,z\nnose_tipp,0,0,0\n";
-  const testing::Outcome bad = run("add " + q(bank_) + " " + q(f26) + " --id bad --landmarks " + q(dir_ / "bad.csv"));
+  const testing::Outcome bad =
+      run("add " + q(bank_) + " " + q(f26) + " --id bad --landmarks " + q(dir_ / "bad.csv"));
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.out.find("'nose_tipp'"), std::string::npos) << bad.out;
   EXPECT_NE(bad.out.find("nose_tip, "), std::string::npos) << bad.out;
@@ -110,19 +112,22 @@ TEST_F(Correspondence, LandmarksAreKeptWithTheSubjectAndRoundTripThroughPickedPo
 
 TEST_F(Correspondence, WrongLandmarksFailTheCheckAndForcedSubjectsAreFlagged) {
   const auto f26 = testing::data_path("facefuns/f26.ply");
-  ASSERT_EQ(run("add " + q(bank_) + " " + q(f26) + " --id f26 --landmarks-out " + q(dir_ / "f26.csv")).code, 0);
+  ASSERT_EQ(run("add " + q(bank_) + " " + q(f26) + " --id f26 --landmarks-out " + q(dir_ / "f26.csv")).code,
+            0);
   // Left and right swapped on every pair: a similarity cannot absorb a mirror.
   std::vector<stream::NamedPoint> points = stream::read_landmarks(dir_ / "f26.csv");
   for (stream::NamedPoint& p : points) {
     for (auto [a, b] : {std::pair{"_right", "_left"}, std::pair{"_left", "_right"}})
-      if (const auto at = p.name.find(a); at != std::string::npos && at + std::string(a).size() == p.name.size()) {
+      if (const auto at = p.name.find(a);
+          at != std::string::npos && at + std::string(a).size() == p.name.size()) {
         p.name = p.name.substr(0, at) + b;
         break;
       }
   }
   stream::write_landmarks(dir_ / "mirrored.csv", points);
   const std::string before = bytes(bank_);
-  const testing::Outcome r = run("add " + q(bank_) + " " + q(f26) + " --id m --landmarks " + q(dir_ / "mirrored.csv"));
+  const testing::Outcome r =
+      run("add " + q(bank_) + " " + q(f26) + " --id m --landmarks " + q(dir_ / "mirrored.csv"));
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("not trustworthy"), std::string::npos) << r.out;
   EXPECT_TRUE(bytes(bank_) == before);

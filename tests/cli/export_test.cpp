@@ -4,19 +4,19 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
-#include <iterator>
-#include <utility>
-#include <vector>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
-#include "pipeline/displacement.h"
-#include "compute/similarity.h"
 #include "compute/displacement_map.h"
+#include "compute/similarity.h"
+#include "pipeline/displacement.h"
 #include "store/bank.h"
-#include "stream/mesh_reader.h"
 #include "stream/exr_image.h"
+#include "stream/mesh_reader.h"
 #include "stream/png_writer.h"
 #include "tests/common/run_skinbank.h"
 #include "tests/common/shared_fixture.h"
@@ -29,12 +29,14 @@ using testing::Outcome;
 using testing::q;
 using testing::run;
 
-const char* const kFaces[] = {"f18", "f26", "f36", "f46", "f56", "f66", "m18", "m26", "m36", "m46", "m56", "m66"};
+const char* const kFaces[] = {"f18", "f26", "f36", "f46", "f56", "f66",
+                              "m18", "m26", "m36", "m46", "m56", "m66"};
 
 // A bank in a temporary folder, made once per test program (ctest runs each test in its own).
 class BankFixture : public ::testing::Test {
  protected:
-  static void make_bank(const std::string& name, const std::vector<std::pair<std::string, std::string>>& scans) {
+  static void make_bank(const std::string& name,
+                        const std::vector<std::pair<std::string, std::string>>& scans) {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
     ASSERT_TRUE(testing::shared_fixture(name, dir_->path(), [&](const std::filesystem::path& into) {
@@ -64,7 +66,9 @@ class Export : public BankFixture {
 // Two faces, for what needs no more.
 class ExportTwo : public BankFixture {
  protected:
-  static void SetUpTestSuite() { make_bank("bank-f26-m26", {{"facefuns/f26.ply", "f26"}, {"facefuns/m26.ply", "m26"}}); }
+  static void SetUpTestSuite() {
+    make_bank("bank-f26-m26", {{"facefuns/f26.ply", "f26"}, {"facefuns/m26.ply", "m26"}});
+  }
 };
 
 TEST_F(Export, BasesOf13SubjectsShareTheirFacesAndAreIndexed) {
@@ -105,7 +109,8 @@ TEST_F(Export, BasesOf13SubjectsShareTheirFacesAndAreIndexed) {
 
   // The scan frame and a subset as OBJ.
   const auto scan_out = dir_->path() / "bases_scan";
-  const Outcome s = run("export " + q(bank_) + " --bases --frame scan --format obj --subjects f26,igea -o " + q(scan_out));
+  const Outcome s =
+      run("export " + q(bank_) + " --bases --frame scan --format obj --subjects f26,igea -o " + q(scan_out));
   ASSERT_EQ(s.code, 0) << s.out;
   const Mesh f26 = stream::read_mesh(scan_out / "f26.obj");
   EXPECT_EQ(f26.faces, faces);
@@ -140,8 +145,10 @@ TEST_F(ExportTwo, ADisplacementMapGivesBackTheSkinOffsets) {
   // Sampled at each mapped vertex's foot, the map gives its offset back to within the relief a texel
   // smooths away: much less than the offsets themselves (a flipped or shifted map would not).
   const store::Bank bank = store::Bank::open(bank_, store::OpenMode::ReadOnly);
-  const pipeline::SkinTexture skin = pipeline::read_skin_texture(
-      bank, "f26", pipeline::bank_template_texcoords(bank.read_template(), testing::data_path("canonical_face_model.obj")));
+  const pipeline::SkinTexture skin =
+      pipeline::read_skin_texture(bank, "f26",
+                                  pipeline::bank_template_texcoords(
+                                      bank.read_template(), testing::data_path("canonical_face_model.obj")));
   double err = 0, size = 0;
   std::size_t n = 0;
   for (std::size_t i = 0; i < skin.tuples.size(); ++i) {
@@ -152,7 +159,8 @@ TEST_F(ExportTwo, ADisplacementMapGivesBackTheSkinOffsets) {
     ++n;
   }
   ASSERT_GT(n, 10000u);
-  EXPECT_LT(std::sqrt(err / n), 0.2 * std::sqrt(size / n)) << std::sqrt(err / n) << " of " << std::sqrt(size / n);
+  EXPECT_LT(std::sqrt(err / n), 0.2 * std::sqrt(size / n))
+      << std::sqrt(err / n) << " of " << std::sqrt(size / n);
   // The OpenEXR map holds the same offsets at full precision (within a 16-bit step of the PNG's).
   const auto exr = dir_->path() / "f26.exr";
   const Outcome e = run("export " + q(bank_) + " --subject f26 --displacement-map 1024 -o " + q(exr));
@@ -162,8 +170,8 @@ TEST_F(ExportTwo, ADisplacementMapGivesBackTheSkinOffsets) {
   for (std::size_t k = 0; k < map.d.size(); ++k) ASSERT_NEAR(fine.values[k], map.d[k], qmap.scale) << k;
   // The normal map: the scan's normals in the base's tangent frames mostly face out of the surface.
   const auto normals = dir_->path() / "f26_normals.png";
-  const Outcome nm = run("export " + q(bank_) + " --subject f26 --displacement-map 256 -o " + q(dir_->path() / "f26_256.png") +
-                         " --normal-map " + q(normals));
+  const Outcome nm = run("export " + q(bank_) + " --subject f26 --displacement-map 256 -o " +
+                         q(dir_->path() / "f26_256.png") + " --normal-map " + q(normals));
   ASSERT_EQ(nm.code, 0) << nm.out;
   EXPECT_TRUE(std::filesystem::exists(normals));
   const DisplacementMap with_normals = pipeline::bake_displacement(bank, "f26", skin, 256, 4, true);
@@ -177,8 +185,8 @@ TEST_F(ExportTwo, ADisplacementMapGivesBackTheSkinOffsets) {
   ASSERT_GT(texels, 1000u);
   EXPECT_GT(z / double(texels), 0.9);  // the skin is a small relief over the base
   // A wrong template and the bank as the output are refused with a message.
-  const Outcome bad = run("export " + q(bank_) + " --subject f26 --displacement-map 64 -o " + q(png) + " --template " +
-                          q(testing::data_path("stanford-bunny.obj")));
+  const Outcome bad = run("export " + q(bank_) + " --subject f26 --displacement-map 64 -o " + q(png) +
+                          " --template " + q(testing::data_path("stanford-bunny.obj")));
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.out.find("not the bank's template"), std::string::npos) << bad.out;
   const Outcome self = run("export " + q(bank_) + " --subject f26 --displacement-map 64 -o " + q(bank_));
@@ -187,8 +195,8 @@ TEST_F(ExportTwo, ADisplacementMapGivesBackTheSkinOffsets) {
 
 TEST_F(ExportTwo, PrintAllWritesOnePrintablePartPerSubject) {
   const auto out = dir_->path() / "prints";
-  const Outcome r = run("print " + q(bank_) + " --all --exaggerate 0.5 -o " + q(out) +
-                        " --height 40mm --voxel 0.5mm");
+  const Outcome r =
+      run("print " + q(bank_) + " --all --exaggerate 0.5 -o " + q(out) + " --height 40mm --voxel 0.5mm");
   ASSERT_EQ(r.code, 0) << r.out;
   for (const char* id : {"f26", "m26"}) {
     const Mesh m = stream::read_mesh(out / (std::string(id) + ".stl"));
@@ -197,7 +205,8 @@ TEST_F(ExportTwo, PrintAllWritesOnePrintablePartPerSubject) {
     EXPECT_NEAR(b.hi.y - b.lo.y, 40.0, 0.5) << id;
     EXPECT_FALSE(std::filesystem::exists(out / (std::string(id) + ".stl.source.ply")));
   }
-  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(out), std::filesystem::directory_iterator{}), 2);
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(out), std::filesystem::directory_iterator{}),
+            2);
   EXPECT_NE(r.out.find("printed 2 subjects"), std::string::npos) << r.out;
 }
 

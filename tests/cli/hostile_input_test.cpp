@@ -82,9 +82,12 @@ class HostileInput : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     shared_ = new testing::TempDir;
-    ASSERT_TRUE(testing::shared_fixture("bank-f26-landmarks", shared_->path(), [](const std::filesystem::path& into) {
-      return testing::add_scans(into / "bank.h5", {{"facefuns/f26.ply", "f26 --landmarks-out " + q(into / "f26_landmarks.csv")}});
-    }));
+    ASSERT_TRUE(
+        testing::shared_fixture("bank-f26-landmarks", shared_->path(), [](const std::filesystem::path& into) {
+          return testing::add_scans(
+              into / "bank.h5",
+              {{"facefuns/f26.ply", "f26 --landmarks-out " + q(into / "f26_landmarks.csv")}});
+        }));
   }
   static void TearDownTestSuite() {
     delete shared_;
@@ -171,8 +174,8 @@ TEST_F(HostileInput, FitAndAddNeverWriteOverTheScanOrItsLandmarks) {
   std::filesystem::copy_file(f36_, scan);
   const std::string scan_bytes = file_bytes(scan);
   expect_error(run("fit " + q(scan) + " -o " + q(scan)), 1, "fit", "-o names the scan");
-  expect_error(run("fit " + q(scan) + " -o " + q(dir_ / "base.ply") + " --landmarks-out " + q(scan)), 1, "fit",
-               "--landmarks-out names the scan");
+  expect_error(run("fit " + q(scan) + " -o " + q(dir_ / "base.ply") + " --landmarks-out " + q(scan)), 1,
+               "fit", "--landmarks-out names the scan");
   expect_error(run("add " + q(dir_ / "new.h5") + " " + q(scan) + " --landmarks " + q(landmarks()) +
                    " --landmarks-out " + q(landmarks())),
                1, "add", "--landmarks-out names the landmark file");
@@ -194,7 +197,8 @@ TEST_F(HostileInput, ManifestOutputsOutsideTheOutputFolderFailTheirRow) {
   for (const char* line : {"line 2", "line 3", "line 4", "line 5"})
     EXPECT_NE(r.out.find(std::string("jobs.csv ") + line + ": "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("resolves outside the output folder"), std::string::npos) << r.out;
-  for (const char* name : {"x.ply", "abs.ply", "y.ply", "deep/y.ply"}) EXPECT_FALSE(std::filesystem::exists(dir_ / name));
+  for (const char* name : {"x.ply", "abs.ply", "y.ply", "deep/y.ply"})
+    EXPECT_FALSE(std::filesystem::exists(dir_ / name));
   expect_bank_intact();
 }
 
@@ -218,8 +222,10 @@ TEST_F(HostileInput, NonRegularInputsAreRefusedAtOnce) {
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   std::filesystem::create_directory(dir_ / "dir.ply");
   const auto start = std::chrono::steady_clock::now();
-  expect_error(run_bounded("add " + q(dir_ / "b.h5") + " /dev/zero"), 1, "add", "/dev/zero: not a regular file");
-  expect_error(run_bounded("add " + q(dir_ / "b.h5") + " " + q(fifo)), 1, "add", "not a regular file (a FIFO)");
+  expect_error(run_bounded("add " + q(dir_ / "b.h5") + " /dev/zero"), 1, "add",
+               "/dev/zero: not a regular file");
+  expect_error(run_bounded("add " + q(dir_ / "b.h5") + " " + q(fifo)), 1, "add",
+               "not a regular file (a FIFO)");
   expect_error(run_bounded("add " + q(dir_ / "b.h5") + " " + q(dir_ / "dir.ply")), 1, "add",
                "not a regular file (a directory)");
   expect_error(run_bounded("verify " + q(fifo)), 1, "verify", "a FIFO");
@@ -250,8 +256,8 @@ TEST_F(HostileInput, FacesDeclaredButNotStoredAreRefusedBeforeReading) {
   const auto start = std::chrono::steady_clock::now();
   expect_error(run_bounded("reconstitute " + q(bank_) + " --skin f26 -o " + q(dir_ / "r.ply"), 30), 1,
                "reconstitute", "are stored (damaged bank)");
-  expect_error(run_bounded("print " + q(bank_) + " --skin f26 --height 60mm -o " + q(dir_ / "p.stl"), 30), 1, "print",
-               "are stored (damaged bank)");
+  expect_error(run_bounded("print " + q(bank_) + " --skin f26 --height 60mm -o " + q(dir_ / "p.stl"), 30), 1,
+               "print", "are stored (damaged bank)");
   EXPECT_EQ(run_bounded("verify " + q(bank_), 30).code, 1);
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(30));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "r.ply"));
@@ -284,12 +290,13 @@ TEST_F(HostileInput, LandmarksFarFromTheMeshAreRefused) {
   const std::string name = csv.substr(0, first_comma);
   const std::string far = name + ",1e6,0,0" + csv.substr(csv.find('\n'));
   put_bytes(dir_ / "far.csv", far);
-  expect_error(run("add " + q(dir_ / "b.h5") + " " + q(f26_) + " --landmarks " + q(dir_ / "far.csv")), 1, "add",
-               "landmark '" + name + "' at (1e+06, 0, 0) is far from the mesh");
+  expect_error(run("add " + q(dir_ / "b.h5") + " " + q(f26_) + " --landmarks " + q(dir_ / "far.csv")), 1,
+               "add", "landmark '" + name + "' at (1e+06, 0, 0) is far from the mesh");
   EXPECT_FALSE(std::filesystem::exists(dir_ / "b.h5"));
   put_bytes(dir_ / "nose.csv", "nose_tip,1e20,0,0\n");
-  expect_error(run_bounded("render " + q(f26_) + " --landmarks " + q(dir_ / "nose.csv") + " -o " + q(dir_ / "l.png")),
-               1, "render", "landmark 'nose_tip' at (1e+20, 0, 0) is far from the mesh");
+  expect_error(
+      run_bounded("render " + q(f26_) + " --landmarks " + q(dir_ / "nose.csv") + " -o " + q(dir_ / "l.png")),
+      1, "render", "landmark 'nose_tip' at (1e+20, 0, 0) is far from the mesh");
   // The landmarks as written, with a byte order mark and quoted names, are accepted.
   std::string quoted = "\xEF\xBB\xBF";
   for (std::size_t at = 0; at < csv.size();) {
@@ -298,7 +305,8 @@ TEST_F(HostileInput, LandmarksFarFromTheMeshAreRefused) {
     at = end + 1;
   }
   put_bytes(dir_ / "quoted.csv", quoted);
-  const Outcome ok = run("fit " + q(f26_) + " --landmarks " + q(dir_ / "quoted.csv") + " -o " + q(dir_ / "base.ply"));
+  const Outcome ok =
+      run("fit " + q(f26_) + " --landmarks " + q(dir_ / "quoted.csv") + " -o " + q(dir_ / "base.ply"));
   EXPECT_EQ(ok.code, 0) << ok.out;
 }
 
@@ -310,7 +318,8 @@ TEST_F(HostileInput, AnOffsetBeyondMaxOffsetIsFoundByVerifyAndRefusedByReaders) 
   std::vector<std::uint32_t> t(30204);
   H5Dread(tri, H5T_NATIVE_UINT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, t.data());
   H5Dclose(tri);
-  const hsize_t row = hsize_t(std::find_if(t.begin(), t.end(), [](std::uint32_t v) { return v != 0xffffffffu; }) - t.begin());
+  const hsize_t row =
+      hsize_t(std::find_if(t.begin(), t.end(), [](std::uint32_t v) { return v != 0xffffffffu; }) - t.begin());
   hid_t ds = H5Dopen2(file, "/subjects/f26/skin/uvd", H5P_DEFAULT);
   hid_t fs = H5Dget_space(ds);
   const hsize_t start[2] = {row, 2}, count[2] = {1, 1};
@@ -325,12 +334,14 @@ TEST_F(HostileInput, AnOffsetBeyondMaxOffsetIsFoundByVerifyAndRefusedByReaders) 
 
   const Outcome v = run("verify " + q(bank_));
   EXPECT_EQ(v.code, 1) << v.out;
-  EXPECT_NE(v.out.find("/subjects/f26/skin/uvd: row " + std::to_string(row) + ": offset d = "), std::string::npos) << v.out;
+  EXPECT_NE(v.out.find("/subjects/f26/skin/uvd: row " + std::to_string(row) + ": offset d = "),
+            std::string::npos)
+      << v.out;
   expect_error(run("reconstitute " + q(bank_) + " --skin f26 -o " + q(dir_ / "r.ply")), 1, "reconstitute",
                "beyond the max_offset");
   EXPECT_FALSE(std::filesystem::exists(dir_ / "r.ply"));
-  expect_error(run_bounded("render " + q(bank_) + " --subject f26 --what scan -o " + q(dir_ / "r.png")), 1, "render",
-               "beyond the max_offset");
+  expect_error(run_bounded("render " + q(bank_) + " --subject f26 --what scan -o " + q(dir_ / "r.png")), 1,
+               "render", "beyond the max_offset");
 }
 
 TEST_F(HostileInput, EditedAttributesFailVerify) {
@@ -342,7 +353,8 @@ TEST_F(HostileInput, EditedAttributesFailVerify) {
   };
   const std::vector<Edit> edits = {
       {"scale 0", [&] { write_attribute("to_scan_scale", H5T_NATIVE_DOUBLE, &zero); }, "to_scan_scale is 0"},
-      {"scale NaN", [&] { write_attribute("to_scan_scale", H5T_NATIVE_DOUBLE, &nan); }, "not a finite positive"},
+      {"scale NaN", [&] { write_attribute("to_scan_scale", H5T_NATIVE_DOUBLE, &nan); },
+       "not a finite positive"},
       {"rotation NaN",
        [&] {
          const double r[9] = {nan, 0, 0, 0, 1, 0, 0, 0, 1};
@@ -391,8 +403,9 @@ TEST_F(HostileInput, UsageErrorsExitTwoAndBadInputOneOnOneLine) {
                "reconstitute", "--weights: applies only with --exaggerate");
   expect_error(run("reconstitute " + q(bank_) + " --skin f26 --center f26 -o " + q(dir_ / "w.ply")), 2,
                "reconstitute", "--center: applies only with --exaggerate");
-  expect_error(run("augment " + q(bank_) + " " + q(f36_) + " --skin f26 --weights nose=2 -o " + q(dir_ / "w.ply")), 2,
-               "augment", "--weights: applies only with --exaggerate");
+  expect_error(
+      run("augment " + q(bank_) + " " + q(f36_) + " --skin f26 --weights nose=2 -o " + q(dir_ / "w.ply")), 2,
+      "augment", "--weights: applies only with --exaggerate");
   expect_error(run("render " + q(bank_) + " --subject f26 -o " + q(dir_ / "out.jpg")), 1, "render",
                "written as PNG only");
   EXPECT_FALSE(std::filesystem::exists(dir_ / "out.jpg"));
@@ -429,13 +442,14 @@ TEST_F(HostileInput, AFileSizeLimitIsAnErrorAndTheBankGivesBackItsSpace) {
   const std::uintmax_t before = std::filesystem::file_size(bank_);
   // /bin/sh's ulimit -f counts 512-byte blocks: room for the bank, not for a second subject.
   const std::uintmax_t limit_blocks = before / 512 + 400;
-  const Outcome add = shell("ulimit -f " + std::to_string(limit_blocks) + "; exec " + SKINBANK_EXE + " add " + q(bank_) +
-                            " " + q(f36_));
+  const Outcome add = shell("ulimit -f " + std::to_string(limit_blocks) + "; exec " + SKINBANK_EXE + " add " +
+                            q(bank_) + " " + q(f36_));
   expect_error(add, 1, "add", "File too large");
   EXPECT_EQ(std::filesystem::file_size(bank_), before);
   const Outcome v = run("verify " + q(bank_));
   EXPECT_EQ(v.code, 0) << v.out;
-  const Outcome fresh = shell("ulimit -f 200; exec " + std::string(SKINBANK_EXE) + " add " + q(dir_ / "new.h5") + " " + q(f36_));
+  const Outcome fresh = shell("ulimit -f 200; exec " + std::string(SKINBANK_EXE) + " add " +
+                              q(dir_ / "new.h5") + " " + q(f36_));
   expect_error(fresh, 1, "add", "File too large");
   EXPECT_FALSE(std::filesystem::exists(dir_ / "new.h5"));
   const Outcome out = shell("ulimit -f 200; exec " + std::string(SKINBANK_EXE) + " reconstitute " + q(bank_) +
@@ -452,8 +466,8 @@ TEST_F(HostileInput, SigtermAndSigintRemoveThePartialOutput) {
     const std::filesystem::path out = dir_ / "igea.ply", partial = dir_ / "igea.ply.partial";
     const pid_t pid = fork();
     if (pid == 0) {
-      ::execl(SKINBANK_EXE, SKINBANK_EXE, "reconstitute", igea_bank.c_str(), "--skin", "igea", "-o", out.c_str(),
-              static_cast<char*>(nullptr));
+      ::execl(SKINBANK_EXE, SKINBANK_EXE, "reconstitute", igea_bank.c_str(), "--skin", "igea", "-o",
+              out.c_str(), static_cast<char*>(nullptr));
       _exit(127);
     }
     bool seen = false;
@@ -499,7 +513,8 @@ TEST_F(HostileInput, AnInterruptedFirstAddLeavesNoFiles) {
     if (!WIFSIGNALED(status)) continue;  // it finished first: nothing to check this round
     EXPECT_EQ(WTERMSIG(status), sig);
     std::vector<std::string> left;
-    for (const auto& e : std::filesystem::directory_iterator(dir)) left.push_back(e.path().filename().string());
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+      left.push_back(e.path().filename().string());
     EXPECT_TRUE(left.empty()) << "signal " << sig << " left " << left.size() << " files, the first "
                               << (left.empty() ? "" : left.front());
   }
@@ -508,17 +523,19 @@ TEST_F(HostileInput, AnInterruptedFirstAddLeavesNoFiles) {
 TEST_F(HostileInput, ProgressLinesAreClearedAndVerifyNamesTheSubject) {
   // Under a pseudo-terminal (script), where the progress line is drawn.
   const std::filesystem::path typescript = dir_ / "typescript";
-  const Outcome add = shell("script -qec " + q(std::string(SKINBANK_EXE) + " add " + bank_.string() + " " + f36_.string()) +
-                            " " + q(typescript));
+  const Outcome add =
+      shell("script -qec " + q(std::string(SKINBANK_EXE) + " add " + bank_.string() + " " + f36_.string()) +
+            " " + q(typescript));
   ASSERT_EQ(add.code, 0) << add.out;
   const std::string text = file_bytes(typescript);
   const std::size_t summary = text.find("added 'f36'");
   ASSERT_NE(summary, std::string::npos) << text;
   // Whatever the terminal showed last before the summary was a cleared line or a line break.
   const std::string before = text.substr(0, summary);
-  EXPECT_TRUE(before.ends_with("\r\033[K") || before.ends_with("\n")) << before.substr(before.size() > 80 ? before.size() - 80 : 0);
-  const Outcome verify = shell("script -qec " + q(std::string(SKINBANK_EXE) + " verify " + bank_.string()) + " " +
-                               q(typescript));
+  EXPECT_TRUE(before.ends_with("\r\033[K") || before.ends_with("\n"))
+      << before.substr(before.size() > 80 ? before.size() - 80 : 0);
+  const Outcome verify = shell("script -qec " + q(std::string(SKINBANK_EXE) + " verify " + bank_.string()) +
+                               " " + q(typescript));
   ASSERT_EQ(verify.code, 0) << verify.out;
   EXPECT_NE(file_bytes(typescript).find("subject 'f36'"), std::string::npos);
 }

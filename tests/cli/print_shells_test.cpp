@@ -33,7 +33,8 @@ struct Printed {
 Printed print_60mm(const std::string& scan, const testing::TempDir& dir) {
   const auto stl = dir / "part.stl";
   Printed p;
-  p.outcome = run("print " + q(testing::data_path(scan)) + " -o " + q(stl) + " --height 60mm --shell 1.5mm --voxel 0.3mm");
+  p.outcome = run("print " + q(testing::data_path(scan)) + " -o " + q(stl) +
+                  " --height 60mm --shell 1.5mm --voxel 0.3mm");
   if (p.outcome.code == 0) p.mesh = stream::read_mesh(stl);
   return p;
 }
@@ -44,7 +45,8 @@ TEST(PrintShells, A60mmPrintOfIgeaIs60mmTallAndOnePart) {
   const Outcome& r = p.outcome;
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("removed 2 small shells"), std::string::npos) << r.out;  // bubbles inside the wall
-  EXPECT_NE(r.out.find("check passed: one closed part, hollow (1 enclosed cavities)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("check passed: one closed part, hollow (1 enclosed cavities)"), std::string::npos)
+      << r.out;
   const print::PrintCheck c = print::check_printable(p.mesh);
   EXPECT_TRUE(c.printable());
   EXPECT_NEAR(c.bounds.hi.y - c.bounds.lo.y, 60.0, kVoxel);
@@ -73,9 +75,11 @@ TEST(PrintShells, SeveralPartsFailTheCheckUnlessAllowed) {
   Box3f box;
   for (const Vec3f& p : two.vertices) box.add(p);
   const std::size_t n = two.vertices.size(), nf = two.faces.size();
-  for (std::size_t i = 0; i < n; ++i) two.vertices.push_back(two.vertices[i] + Vec3f{2 * (box.hi.x - box.lo.x), 0, 0});
+  for (std::size_t i = 0; i < n; ++i)
+    two.vertices.push_back(two.vertices[i] + Vec3f{2 * (box.hi.x - box.lo.x), 0, 0});
   for (std::size_t f = 0; f < nf; ++f)
-    two.faces.push_back({two.faces[f][0] + std::uint32_t(n), two.faces[f][1] + std::uint32_t(n), two.faces[f][2] + std::uint32_t(n)});
+    two.faces.push_back({two.faces[f][0] + std::uint32_t(n), two.faces[f][1] + std::uint32_t(n),
+                         two.faces[f][2] + std::uint32_t(n)});
   stream::write_mesh(dir / "two.ply", two);
   const auto stl = dir / "two.stl";
   const std::string args = "print " + q(dir / "two.ply") + " -o " + q(stl) + " --height 40mm --voxel 0.5mm";
@@ -94,17 +98,20 @@ TEST(PrintShells, AttributesThatAreNotKeptAreNamedOnce) {
   {
     std::ofstream out(dir / "coloured.ply");
     out << "ply\nformat ascii 1.0\nelement vertex " << face.vertices.size()
-        << "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\n"
+        << "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar "
+           "green\n"
            "property uchar blue\nelement face "
         << face.faces.size() << "\nproperty list uchar int vertex_indices\nend_header\n";
     for (const Vec3f& p : face.vertices)
-      out << p.x << " " << p.y << " " << p.z << " " << (int(std::fabs(p.x)) % 256) << " " << (int(std::fabs(p.y)) % 256)
-          << " " << (int(std::fabs(p.z)) % 256) << "\n";
+      out << p.x << " " << p.y << " " << p.z << " " << (int(std::fabs(p.x)) % 256) << " "
+          << (int(std::fabs(p.y)) % 256) << " " << (int(std::fabs(p.z)) % 256) << "\n";
     for (const Tri& t : face.faces) out << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
   }
-  const Outcome r = run("print " + q(dir / "coloured.ply") + " -o " + q(dir / "c.stl") + " --height 40mm --voxel 0.7mm");
+  const Outcome r =
+      run("print " + q(dir / "coloured.ply") + " -o " + q(dir / "c.stl") + " --height 40mm --voxel 0.7mm");
   ASSERT_EQ(r.code, 0) << r.out;
-  const std::string warning = "warning: " + (dir / "coloured.ply").string() + ": not kept: vertex properties red, green, blue";
+  const std::string warning =
+      "warning: " + (dir / "coloured.ply").string() + ": not kept: vertex properties red, green, blue";
   const auto at = r.out.find(warning);
   ASSERT_NE(at, std::string::npos) << r.out;
   EXPECT_EQ(r.out.find(warning, at + 1), std::string::npos) << r.out;  // once

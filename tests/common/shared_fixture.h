@@ -35,7 +35,8 @@ using FixtureMaker = std::function<bool(const std::filesystem::path& into)>;
 
 //! Makes fixture `name` with `make`, or takes the copy this ctest run already made, and copies its
 //! files into `dest` (created if missing). Returns false if making it failed.
-inline bool shared_fixture(const std::string& name, const std::filesystem::path& dest, const FixtureMaker& make) {
+inline bool shared_fixture(const std::string& name, const std::filesystem::path& dest,
+                           const FixtureMaker& make) {
   namespace fs = std::filesystem;
   const char* root_env = std::getenv("SKINBANK_TEST_FIXTURES");
   if (root_env == nullptr || *root_env == '\0') {
@@ -58,8 +59,10 @@ inline bool shared_fixture(const std::string& name, const std::filesystem::path&
     fs::remove_all(partial);
     fs::create_directories(partial);
     ok = make(partial);
-    if (ok) fs::rename(partial, ready);
-    else fs::remove_all(partial);
+    if (ok)
+      fs::rename(partial, ready);
+    else
+      fs::remove_all(partial);
   }
   ::flock(fd, LOCK_UN);
   ::close(fd);
@@ -72,11 +75,13 @@ inline bool shared_fixture(const std::string& name, const std::filesystem::path&
 #ifdef SKINBANK_EXE
 //! Adds each (shared data file, "<id> [more add options]") to `bank` with `skinbank add`; false
 //! (with the command's output as a test failure) at the first that fails.
-inline bool add_scans(const std::filesystem::path& bank, const std::vector<std::pair<std::string, std::string>>& scans) {
+inline bool add_scans(const std::filesystem::path& bank,
+                      const std::vector<std::pair<std::string, std::string>>& scans) {
   for (const auto& [file, id_and_options] : scans) {
     const Outcome r = run("add " + q(bank) + " " + q(data_path(file)) + " --id " + id_and_options);
     if (r.code != 0) {
-      ADD_FAILURE() << "skinbank add " << file << " --id " << id_and_options << " exited " << r.code << ":\n" << r.out;
+      ADD_FAILURE() << "skinbank add " << file << " --id " << id_and_options << " exited " << r.code << ":\n"
+                    << r.out;
       return false;
     }
   }

@@ -24,13 +24,14 @@ inline std::vector<StoredChunk> stored_chunks(const std::filesystem::path& path)
   hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl);
   H5Pclose(fapl);
   std::vector<std::string> names;
-  H5Ovisit(file, H5_INDEX_NAME, H5_ITER_INC,
-           [](hid_t, const char* name, const H5O_info_t* info, void* data) -> herr_t {
-             if (info->type == H5O_TYPE_DATASET && std::string(name).starts_with("subjects/"))
-               static_cast<std::vector<std::string>*>(data)->push_back(std::string("/") + name);
-             return 0;
-           },
-           &names);
+  H5Ovisit(
+      file, H5_INDEX_NAME, H5_ITER_INC,
+      [](hid_t, const char* name, const H5O_info_t* info, void* data) -> herr_t {
+        if (info->type == H5O_TYPE_DATASET && std::string(name).starts_with("subjects/"))
+          static_cast<std::vector<std::string>*>(data)->push_back(std::string("/") + name);
+        return 0;
+      },
+      &names);
   for (const std::string& name : names) {
     hid_t ds = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
     hid_t space = H5Dget_space(ds);

@@ -14,7 +14,8 @@ inline Mesh sphere(int levels, float radius = 1.f) {
       std::uint32_t mid[3];
       for (int k = 0; k < 3; ++k) {
         mid[k] = std::uint32_t(m.vertices.size());
-        m.vertices.push_back(normalized(m.vertices[t[std::size_t(k)]] + m.vertices[t[std::size_t((k + 1) % 3)]]));
+        m.vertices.push_back(
+            normalized(m.vertices[t[std::size_t(k)]] + m.vertices[t[std::size_t((k + 1) % 3)]]));
       }
       faces.push_back({t[0], mid[0], mid[2]});
       faces.push_back({mid[0], t[1], mid[1]});

@@ -24,12 +24,14 @@ class BaseFitting : public ::testing::Test {
   static void SetUpTestSuite() {
     tmpl_ = new Mesh(stream::read_mesh(testing::data_path("canonical_face_model.obj")));
     std::vector<std::uint32_t> features;
-    for (const stream::NamedVertex& v : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
+    for (const stream::NamedVertex& v :
+         stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
       features.push_back(v.vertex);
     hierarchy_ = new SubdivisionHierarchy(*tmpl_, 1, 0);
     clean_ = new Mesh(stream::read_mesh(testing::data_path("facefuns/f36.ply")));
     clean_scene_ = new TriangleScene(clean_->vertices, clean_->faces);
-    matches_ = new FeatureMatch{features, estimate_landmarks(*tmpl_, features, clean_->vertices, *clean_scene_).points};
+    matches_ = new FeatureMatch{features,
+                                estimate_landmarks(*tmpl_, features, clean_->vertices, *clean_scene_).points};
   }
   static void TearDownTestSuite() {
     delete matches_;
@@ -56,7 +58,8 @@ class BaseFitting : public ::testing::Test {
   static std::vector<double> normal_differences(const BaseFit& a, const BaseFit& b) {
     const std::vector<Vec3f> n = area_weighted_normals(a.base, hierarchy_->base_faces());
     std::vector<double> d(a.base.size());
-    for (std::size_t i = 0; i < d.size(); ++i) d[i] = std::abs(dot(Vec3d(b.base[i]) - Vec3d(a.base[i]), Vec3d(n[i])));
+    for (std::size_t i = 0; i < d.size(); ++i)
+      d[i] = std::abs(dot(Vec3d(b.base[i]) - Vec3d(a.base[i]), Vec3d(n[i])));
     std::sort(d.begin(), d.end());
     return d;
   }
@@ -118,10 +121,10 @@ TEST_F(BaseFitting, CleanScanFitStaysOnTheScan) {
   std::sort(d.begin(), d.end());
   double sum = 0;
   for (double x : d) sum += x * x;
-  const double face_size = 302.8;  // f36's bounding-box diagonal, mm
+  const double face_size = 302.8;                                    // f36's bounding-box diagonal, mm
   EXPECT_LE(std::sqrt(sum / double(d.size())), 0.0003 * face_size);  // 0.09 mm
-  EXPECT_LE(percentile(d, 0.95), 0.0005 * face_size);                 // 0.15 mm
-  EXPECT_LE(d.back(), 0.004 * face_size);                             // 1.2 mm
+  EXPECT_LE(percentile(d, 0.95), 0.0005 * face_size);                // 0.15 mm
+  EXPECT_LE(d.back(), 0.004 * face_size);                            // 1.2 mm
   // No fewer vertices reach the scan than with the single ray (measured 1759 against 1757).
   EXPECT_GE(c.projected, fit(*clean_scene_, 0).projected);
 }
@@ -169,7 +172,8 @@ TEST(BaseFoldGuard, NoBaseFaceFoldsAndTwoSubjectsBasesStayComparable) {
   // scan by that ratio: 8.4 times on the 4M-triangle input). With it: no fold, at most 6.36 times.
   const Mesh tmpl = stream::read_mesh(testing::data_path("canonical_face_model.obj"));
   std::vector<std::uint32_t> features;
-  for (const stream::NamedVertex& v : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
+  for (const stream::NamedVertex& v :
+       stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
     features.push_back(v.vertex);
   const SubdivisionHierarchy h(tmpl, 1, 0);
   std::vector<BaseFit> fits;

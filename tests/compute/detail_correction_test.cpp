@@ -41,7 +41,8 @@ TEST(NearestMapped, FindsExactlyTheKNearestWithinTheRadius) {
   const int k = 7;
   const float radius = 0.3f;
   NearestMapped search(queries, k, radius);
-  for (std::uint32_t i = 0; i < data.size(); ++i) search.offer(i * 3 + 1, data[i]);  // ids need not be indices
+  for (std::uint32_t i = 0; i < data.size(); ++i)
+    search.offer(i * 3 + 1, data[i]);  // ids need not be indices
   for (std::size_t q = 0; q < queries.size(); ++q) {
     std::vector<std::pair<float, std::uint32_t>> brute;
     for (std::uint32_t i = 0; i < data.size(); ++i) {
@@ -52,7 +53,8 @@ TEST(NearestMapped, FindsExactlyTheKNearestWithinTheRadius) {
     if (brute.size() > std::size_t(k)) brute.resize(k);
     const std::vector<std::uint32_t> got = search.neighbours(q);
     ASSERT_EQ(got.size(), brute.size()) << "query " << q;
-    for (std::size_t j = 0; j < got.size(); ++j) EXPECT_EQ(got[j], brute[j].second) << "query " << q << " rank " << j;
+    for (std::size_t j = 0; j < got.size(); ++j)
+      EXPECT_EQ(got[j], brute[j].second) << "query " << q << " rank " << j;
   }
 }
 
@@ -202,13 +204,14 @@ TEST(OutsideField, LatticeMatchesTheExactFieldAndFollowsTheSeam) {
     worst = std::max(worst, double(norm(e - l)));
     largest = std::max(largest, double(norm(e - p)));
   }
-  EXPECT_GT(largest, 0.05);            // the field does move the points
-  EXPECT_LT(worst, 1e-3 * largest);    // and the lattice follows it closely
+  EXPECT_GT(largest, 0.05);          // the field does move the points
+  EXPECT_LT(worst, 1e-3 * largest);  // and the lattice follows it closely
   EXPECT_GT(lattice.corners_evaluated(), 0u);
   EXPECT_LT(lattice.corners_evaluated(), c.points.size());  // fewer evaluations than points
   EXPECT_EQ(exact.corners_evaluated(), 0u);
   // At the seam the points go where the mapped vertices went.
-  for (std::size_t i = 0; i < c.from.size(); i += 17) EXPECT_LT(norm(lattice.move(c.from[i]) - c.to[i]), 2e-3f);
+  for (std::size_t i = 0; i < c.from.size(); i += 17)
+    EXPECT_LT(norm(lattice.move(c.from[i]) - c.to[i]), 2e-3f);
 }
 
 TEST(OutsideField, NoChangeMovesNothingAndTheResultDoesNotDependOnTheOrder) {

@@ -71,7 +71,7 @@ TEST(DisplacementMap, ALinearFieldIsBakedAndSampledExactly) {
 
 TEST(DisplacementMap, OverlapsKeepTheOutermostSurfaceAndPaddingFillsAround) {
   // Two triangles over the same lower-left corner, d 1 and 2; nothing elsewhere.
-  const std::vector<TexCoord> uv = {TexCoord{0, 0}, TexCoord{0.5f, 0}, TexCoord{0, 0.5f}, TexCoord{0, 0},
+  const std::vector<TexCoord> uv = {TexCoord{0, 0},    TexCoord{0.5f, 0}, TexCoord{0, 0.5f},   TexCoord{0, 0},
                                     TexCoord{0.5f, 0}, TexCoord{0, 0.5f}, TexCoord{0.9f, 0.9f}};
   const std::vector<float> d = {1, 1, 1, 2, 2, 2, std::nanf("")};
   DisplacementBaker baker(32);
@@ -104,8 +104,8 @@ TEST(DisplacementMap, TangentSpaceNormalsFollowTheTextureDirections) {
   domain.vertices = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
   domain.normals.assign(4, Vec3f{0, 0, 1});
   domain.faces = kSquare;
-  const std::vector<SkinTuple> tuples = {{0, 0.2f, 0.3f, 0.f}, {1, 0.4f, 0.1f, 0.f}, {0, 0.5f, 0.1f, 0.f},
-                                         {SkinTuple::kUnmapped, 0, 0, 0}};
+  const std::vector<SkinTuple> tuples = {
+      {0, 0.2f, 0.3f, 0.f}, {1, 0.4f, 0.1f, 0.f}, {0, 0.5f, 0.1f, 0.f}, {SkinTuple::kUnmapped, 0, 0, 0}};
   const std::vector<Vec3f> scan = {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}, {1, 0, 0}};
   const auto n = tangent_space_normals(domain, kSquareUv, tuples, scan);
   EXPECT_EQ(n[0], (std::array<float, 3>{0, 0, 1}));

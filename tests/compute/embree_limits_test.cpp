@@ -20,7 +20,8 @@ const std::vector<Tri> kFaces = {{0, 1, 2}};
 TEST(EmbreeLimits, QueriesOutsideTheValidRangeMissInsteadOfAborting) {
   const TriangleScene scene(kVertices, kFaces);
   EXPECT_TRUE(scene.cast({0.2f, 0.2f, 1}, {0, 0, -1}, 0, 10).hit);
-  for (const Vec3f& origin : {Vec3f{3e38f, 0, 0}, Vec3f{0, -1e20f, 0}, Vec3f{NAN, 0, 0}, Vec3f{0, 0, INFINITY}}) {
+  for (const Vec3f& origin :
+       {Vec3f{3e38f, 0, 0}, Vec3f{0, -1e20f, 0}, Vec3f{NAN, 0, 0}, Vec3f{0, 0, INFINITY}}) {
     EXPECT_FALSE(scene.cast(origin, {0, 0, -1}, 0, 10).hit);
     EXPECT_FALSE(scene.cast({0.2f, 0.2f, 1}, origin, 0, 10).hit);
     EXPECT_FALSE(scene.closest_point(origin, 1e30f).found);

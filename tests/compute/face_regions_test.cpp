@@ -18,7 +18,8 @@ struct Template {
   std::vector<std::string> names;
   std::vector<std::uint32_t> vertices;
   Template() {
-    for (const auto& nv : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv"))) {
+    for (const auto& nv :
+         stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv"))) {
       names.push_back(nv.name);
       vertices.push_back(nv.vertex);
     }

@@ -42,7 +42,10 @@ TEST(PointToSurface, RecoversKnownTuplesExactly) {
   for (int k = 0; k < 2000; ++k) {
     const std::uint32_t t = tri(rng);
     double u = uni(rng), v = uni(rng);
-    if (u + v > 0.95) { u *= 0.5; v *= 0.5; }
+    if (u + v > 0.95) {
+      u *= 0.5;
+      v *= 0.5;
+    }
     const double d = off(rng);
     const Vec3d p = evaluate_tuple(m, t, u, v, d);
     SkinTupleD got;
@@ -59,7 +62,8 @@ TEST(PointToSurface, ParallelPlaneAloneIsNotExactWithUnequalNormals) {
   // Newton removes (the reason for method.md's decision).
   NormalMesh m;
   m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-  m.normals = {normalized(Vec3f{0.3f, 0, 1}), normalized(Vec3f{0, 0.4f, 1}), normalized(Vec3f{-0.2f, -0.1f, 1})};
+  m.normals = {normalized(Vec3f{0.3f, 0, 1}), normalized(Vec3f{0, 0.4f, 1}),
+               normalized(Vec3f{-0.2f, -0.1f, 1})};
   m.faces = {{0, 1, 2}};
   const Vec3d p = evaluate_tuple(m, 0, 0.3, 0.4, 0.2);
   SkinTupleD papers, refined;
@@ -98,7 +102,10 @@ TEST(PointMapper, MapsPointsAboveTheSurfaceAndRoundTripsThem) {
   for (int k = 0; k < n; ++k) {
     const std::uint32_t t = tri(rng);
     double u = uni(rng), v = uni(rng);
-    if (u + v > 1) { u = 1 - u; v = 1 - v; }
+    if (u + v > 1) {
+      u = 1 - u;
+      v = 1 - v;
+    }
     const Vec3d p = evaluate_tuple(m, t, u, v, off(rng));
     SkinTupleD got;
     ASSERT_TRUE(mapper.map(Vec3f(p), got, scratch)) << "point " << k << " unmapped";
@@ -128,14 +135,15 @@ TEST(PointMapper, PreTestNeverRejectsAStartThatIsKept) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> xy(-1.2f, 1.2f), z(-0.8f, 1.6f);
   std::vector<detail::StartBound> bounds;
-  for (std::uint32_t t = 0; t < m.faces.size(); ++t) bounds.push_back(detail::start_bound(m, t, o.alpha, o.beta));
+  for (std::uint32_t t = 0; t < m.faces.size(); ++t)
+    bounds.push_back(detail::start_bound(m, t, o.alpha, o.beta));
   int kept = 0, rejected = 0;
   for (int k = 0; k < 4000; ++k) {
     const Vec3f p{xy(rng), xy(rng), z(rng)};
     for (std::uint32_t t = 0; t < m.faces.size(); ++t) {
       SkinTupleD start;
-      const bool is_kept =
-          parallel_plane_tuple(m, t, Vec3d(p), start) && detail::start_is_kept(start.u, start.v, o.alpha, o.beta);
+      const bool is_kept = parallel_plane_tuple(m, t, Vec3d(p), start) &&
+                           detail::start_is_kept(start.u, start.v, o.alpha, o.beta);
       const bool may = detail::start_may_be_kept(m, t, bounds[t], p, o.alpha, o.beta);
       if (is_kept) {
         ++kept;
@@ -155,14 +163,13 @@ TEST(PointMapper, LeavesFarPointsUnmappedAndCoverageExcludesTheBorder) {
   const PointMapper mapper(m);
   std::vector<std::uint32_t> scratch;
   SkinTupleD got;
-  EXPECT_FALSE(mapper.map({0, 0, 1.0f}, got, scratch));   // far above: |d| over the threshold
-  EXPECT_FALSE(mapper.map({1.5f, 0, 0}, got, scratch));   // beyond the border
+  EXPECT_FALSE(mapper.map({0, 0, 1.0f}, got, scratch));  // far above: |d| over the threshold
+  EXPECT_FALSE(mapper.map({1.5f, 0, 0}, got, scratch));  // beyond the border
   EXPECT_TRUE(mapper.map({0.1f, 0.2f, 0.01f}, got, scratch));
   EXPECT_TRUE(mapper.covered({0.1f, 0.2f, 0.01f}));
   EXPECT_FALSE(mapper.covered({1.02f, 0.f, 0.f}));  // closest point on the boundary
-  EXPECT_TRUE(mapper.covered({0.1f, 0.2f, 0.2f}));   // too far to map, but facing the interior
+  EXPECT_TRUE(mapper.covered({0.1f, 0.2f, 0.2f}));  // too far to map, but facing the interior
 }
-
 
 TEST(PointMapper, AMapperBuiltAgainFromItsTakenDomainMapsEveryPointTheSame) {
   // `add` frees the mapper while the faces stream and builds it again from the domain for detail

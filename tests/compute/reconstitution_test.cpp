@@ -27,13 +27,17 @@ std::vector<Vec3f> synthetic_scan(const NormalMesh& domain, int n, double max_of
   std::vector<Vec3f> pts;
   for (int k = 0; k < n; ++k) {
     double u = uni(rng), v = uni(rng);
-    if (u + v > 1) { u = 1 - u; v = 1 - v; }
+    if (u + v > 1) {
+      u = 1 - u;
+      v = 1 - v;
+    }
     pts.push_back(Vec3f(evaluate_tuple(domain, tri(rng), u, v, off(rng))));
   }
   return pts;
 }
 
-std::vector<SkinTuple> capture(const PointMapper& mapper, const std::vector<Vec3f>& pts, std::size_t* mapped) {
+std::vector<SkinTuple> capture(const PointMapper& mapper, const std::vector<Vec3f>& pts,
+                               std::size_t* mapped) {
   std::vector<SkinTuple> skin(pts.size());
   std::vector<std::uint32_t> scratch;
   *mapped = 0;

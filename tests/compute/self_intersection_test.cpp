@@ -33,7 +33,8 @@ TEST(SelfIntersection, FlatSheetIsCleanAFoldIsNot) {
   Mesh crossing = m;
   const std::size_t first = crossing.vertices.size();
   add_sheet(crossing, 4, 0, 0.1f);
-  for (std::size_t v = first; v < crossing.vertices.size(); ++v) crossing.vertices[v].z = crossing.vertices[v].x - 0.5f;
+  for (std::size_t v = first; v < crossing.vertices.size(); ++v)
+    crossing.vertices[v].z = crossing.vertices[v].x - 0.5f;
   const SelfIntersections s = find_self_intersections(crossing.vertices, crossing.faces);
   EXPECT_GT(s.pairs, 0u);
   ASSERT_FALSE(s.examples.empty());
@@ -68,7 +69,8 @@ TEST(SelfIntersection, BisectionFindsWhereTwoSheetsMeet) {
   // Intersections the shape has at factor 0 already (two static crossing triangles) do not count.
   Mesh with = m;
   const std::uint32_t n = std::uint32_t(with.vertices.size());
-  with.vertices.insert(with.vertices.end(), {{5, 5, 0}, {6, 5, 0}, {5, 6, 0}, {5.2f, 5.2f, -1}, {5.2f, 5.2f, 1}, {5.3f, 4, 0}});
+  with.vertices.insert(with.vertices.end(),
+                       {{5, 5, 0}, {6, 5, 0}, {5, 6, 0}, {5.2f, 5.2f, -1}, {5.2f, 5.2f, 1}, {5.3f, 4, 0}});
   with.faces.push_back({n, n + 1, n + 2});
   with.faces.push_back({n + 3, n + 4, n + 5});
   auto shape_with = [&](double f) {
@@ -93,7 +95,8 @@ TEST(SelfIntersection, TemplateBaseIsCleanAndAWildCaricatureIsNot) {
   std::vector<Vec3d> center(subject.base.size());
   for (std::size_t i = 0; i < center.size(); ++i)
     center[i] = Vec3d(subject.base[i]) + Vec3d{0, 0, 0.3 * std::sin(double(i) * 1.7)};
-  const SafeFactor s = largest_safe_factor([&](double f) { return exaggerate(subject, center, f); }, h.base_faces(), 50);
+  const SafeFactor s =
+      largest_safe_factor([&](double f) { return exaggerate(subject, center, f); }, h.base_faces(), 50);
   EXPECT_FALSE(s.requested_ok);
   EXPECT_GT(s.largest_safe, 0.0);
   EXPECT_LT(s.largest_safe, 50.0);

@@ -20,7 +20,8 @@ Mesh grid(int n) {
   Mesh m;
   for (int i = 0; i <= n; ++i)
     for (int j = 0; j <= n; ++j)
-      m.vertices.push_back({float(i) / n, float(j) / n, 0.05f * std::sin(6.f * i / n) * std::cos(5.f * j / n)});
+      m.vertices.push_back(
+          {float(i) / n, float(j) / n, 0.05f * std::sin(6.f * i / n) * std::cos(5.f * j / n)});
   const auto at = [n](int i, int j) { return std::uint32_t(i * (n + 1) + j); };
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) {
@@ -37,7 +38,8 @@ TEST(SimplifiedModel, ReachesTheTargetSizeAndCanBeSubdivided) {
   EXPECT_GT(s.faces.size(), 1000u);
   EXPECT_NO_THROW(make_loop_steps(s.faces, std::uint32_t(s.vertices.size()), 2));
   // Shape-preserving: every simplified vertex is a vertex of the input.
-  for (const Vec3f& p : s.vertices) EXPECT_LT(std::fabs(p.z - 0.05f * std::sin(6.f * p.x) * std::cos(5.f * p.y)), 1e-5f);
+  for (const Vec3f& p : s.vertices)
+    EXPECT_LT(std::fabs(p.z - 0.05f * std::sin(6.f * p.x) * std::cos(5.f * p.y)), 1e-5f);
   const SimplifiedDomain domain(s.faces, std::uint32_t(s.vertices.size()), 1);
   const NormalMesh d = domain.domain(s.vertices);
   EXPECT_EQ(d.faces.size(), 4 * s.faces.size());

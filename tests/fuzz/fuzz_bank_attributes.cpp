@@ -20,14 +20,30 @@ struct Target {
   const char* name;
 };
 constexpr Target kTargets[] = {
-    {"/subjects/a", "id"},           {"/subjects/a", "source_file"},      {"/subjects/a", "source_hash"},
-    {"/subjects/a", "vertex_count"}, {"/subjects/a", "triangle_count"},   {"/subjects/a", "mapped_count"},
-    {"/subjects/a", "covered_count"}, {"/subjects/a", "base_loop_levels"}, {"/subjects/a", "domain_levels"},
-    {"/subjects/a", "fit_rms"},      {"/subjects/a", "fit_max"},          {"/subjects/a", "parameters"},
-    {"/subjects/a", "tool_version"}, {"/subjects/a", "created_utc"},      {"/subjects/a", "to_scan_scale"},
-    {"/subjects/a", "to_scan_rotation"}, {"/subjects/a", "to_scan_translation"}, {"/subjects/a", "attributes_checksum"},
-    {"/subjects/b", "parameters"},   {"/subjects/b", "vertex_count"},     {"/", "format"},
-    {"/", "layout_version"},         {"/template", "source"},             {"/subjects/a", "extra"},
+    {"/subjects/a", "id"},
+    {"/subjects/a", "source_file"},
+    {"/subjects/a", "source_hash"},
+    {"/subjects/a", "vertex_count"},
+    {"/subjects/a", "triangle_count"},
+    {"/subjects/a", "mapped_count"},
+    {"/subjects/a", "covered_count"},
+    {"/subjects/a", "base_loop_levels"},
+    {"/subjects/a", "domain_levels"},
+    {"/subjects/a", "fit_rms"},
+    {"/subjects/a", "fit_max"},
+    {"/subjects/a", "parameters"},
+    {"/subjects/a", "tool_version"},
+    {"/subjects/a", "created_utc"},
+    {"/subjects/a", "to_scan_scale"},
+    {"/subjects/a", "to_scan_rotation"},
+    {"/subjects/a", "to_scan_translation"},
+    {"/subjects/a", "attributes_checksum"},
+    {"/subjects/b", "parameters"},
+    {"/subjects/b", "vertex_count"},
+    {"/", "format"},
+    {"/", "layout_version"},
+    {"/template", "source"},
+    {"/subjects/a", "extra"},
 };
 
 void set_attribute(hid_t file, const Target& t, std::uint8_t kind, const std::string& payload) {
@@ -60,14 +76,15 @@ void set_attribute(hid_t file, const Target& t, std::uint8_t kind, const std::st
       space = H5Screate(H5S_SCALAR);
       buffer = value.data();
       break;
-    case 3:  // double scalar from the bytes
+    case 3:    // double scalar from the bytes
     case 4: {  // double array of as many elements as the bytes give (a 3x3 when 72 bytes)
       value.resize((value.size() + 7) / 8 * 8 + (value.empty() ? 8 : 0), '\0');
       type = H5Tcopy(H5T_NATIVE_DOUBLE);
       const hsize_t n = kind % 8 == 3 ? 1 : value.size() / 8;
       const hsize_t dims[2] = {3, n / 3};
-      space = kind % 8 == 3 ? H5Screate(H5S_SCALAR)
-                            : (n % 3 == 0 ? H5Screate_simple(2, dims, nullptr) : H5Screate_simple(1, &n, nullptr));
+      space = kind % 8 == 3
+                  ? H5Screate(H5S_SCALAR)
+                  : (n % 3 == 0 ? H5Screate_simple(2, dims, nullptr) : H5Screate_simple(1, &n, nullptr));
       buffer = value.data();
       break;
     }

@@ -18,14 +18,30 @@ using namespace skinbank;
 namespace {
 
 constexpr const char* kTargets[] = {
-    "/subjects/a/base/vertices",    "/subjects/a/base/faces",      "/subjects/a/skin/triangle",
-    "/subjects/a/skin/uvd",         "/subjects/a/skin/mapped",     "/subjects/a/unmapped/vertex",
-    "/subjects/a/unmapped/position", "/subjects/a/faces",          "/subjects/b/skin/triangle",
-    "/subjects/b/skin/uvd",         "/subjects/b/faces",           "/subjects/b/base/vertices",
-    "/template/vertices",           "/template/faces",             "/template/landmark_names",
-    "/template/landmark_vertices",  "/subjects/a",                 "/subjects/a/skin",
-    "/subjects/b",                  "/subjects",                   "/template",
-    "/staging",                     "/subjects/a/correction",      "/subjects/a/two_stage",
+    "/subjects/a/base/vertices",
+    "/subjects/a/base/faces",
+    "/subjects/a/skin/triangle",
+    "/subjects/a/skin/uvd",
+    "/subjects/a/skin/mapped",
+    "/subjects/a/unmapped/vertex",
+    "/subjects/a/unmapped/position",
+    "/subjects/a/faces",
+    "/subjects/b/skin/triangle",
+    "/subjects/b/skin/uvd",
+    "/subjects/b/faces",
+    "/subjects/b/base/vertices",
+    "/template/vertices",
+    "/template/faces",
+    "/template/landmark_names",
+    "/template/landmark_vertices",
+    "/subjects/a",
+    "/subjects/a/skin",
+    "/subjects/b",
+    "/subjects",
+    "/template",
+    "/staging",
+    "/subjects/a/correction",
+    "/subjects/a/two_stage",
 };
 
 //! The dataset's columns (1 for a 1-D dataset), its element type and its chunk rows (0: contiguous).
@@ -72,7 +88,8 @@ void replace_dataset(hid_t file, const char* path, const Shape& s, hid_t type, h
   H5Sclose(space);
 }
 
-void edit(hid_t file, std::uint8_t operation, const char* target, const char* other, std::uint32_t a, std::uint32_t b) {
+void edit(hid_t file, std::uint8_t operation, const char* target, const char* other, std::uint32_t a,
+          std::uint32_t b) {
   const Shape s = shape_of(file, target);
   // A row count from a and b: small, near the real ones, or up to 2^63.
   const hsize_t rows = (b & 0x80) ? hsize_t(a) << (b % 32) : hsize_t(a % 100000);

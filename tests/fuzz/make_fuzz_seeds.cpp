@@ -54,19 +54,21 @@ void put(std::string& out, T value, bool big_endian = false) {
 std::string ply_header(const char* format, std::size_t vertices, const std::string& vertex_props,
                        const std::string& face_element) {
   std::ostringstream h;
-  h << "ply\nformat " << format << " 1.0\ncomment made by make_fuzz_seeds\nelement vertex " << vertices << "\n"
+  h << "ply\nformat " << format << " 1.0\ncomment made by make_fuzz_seeds\nelement vertex " << vertices
+    << "\n"
     << vertex_props << face_element << "end_header\n";
   return h.str();
 }
 
 void write_plys(const Mesh& m, const fs::path& dir, const std::string& stem) {
   const std::string xyz = "property float x\nproperty float y\nproperty float z\n";
-  const std::string faces = "element face " + std::to_string(m.faces.size()) +
-                            "\nproperty list uchar int vertex_indices\n";
+  const std::string faces =
+      "element face " + std::to_string(m.faces.size()) + "\nproperty list uchar int vertex_indices\n";
   {  // ascii, with a pentagon and a quad at the end
     std::ostringstream s;
-    s << ply_header("ascii", m.vertices.size(), xyz,
-                    "element face " + std::to_string(m.faces.size() + 2) + "\nproperty list uchar int vertex_indices\n");
+    s << ply_header(
+        "ascii", m.vertices.size(), xyz,
+        "element face " + std::to_string(m.faces.size() + 2) + "\nproperty list uchar int vertex_indices\n");
     for (const Vec3f& v : m.vertices) s << v.x << ' ' << v.y << ' ' << v.z << '\n';
     for (const Tri& t : m.faces) s << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
     s << "5 0 1 2 3 4\n4 4 3 2 1\n";
@@ -74,8 +76,9 @@ void write_plys(const Mesh& m, const fs::path& dir, const std::string& stem) {
   }
   {  // binary little endian with normals and colours to skip
     std::string s = ply_header("binary_little_endian", m.vertices.size(),
-                               xyz + "property float nx\nproperty float ny\nproperty float nz\n"
-                                     "property uchar red\nproperty uchar green\nproperty uchar blue\n",
+                               xyz +
+                                   "property float nx\nproperty float ny\nproperty float nz\n"
+                                   "property uchar red\nproperty uchar green\nproperty uchar blue\n",
                                "element face " + std::to_string(m.faces.size()) +
                                    "\nproperty list uchar uint vertex_indices\nproperty uchar flags\n");
     for (const Vec3f& v : m.vertices) {
@@ -90,10 +93,9 @@ void write_plys(const Mesh& m, const fs::path& dir, const std::string& stem) {
     write_file(dir / (stem + "_le.ply"), s);
   }
   {  // binary big endian, double coordinates, int counts, `vertex_index`
-    std::string s = ply_header("binary_big_endian", m.vertices.size(),
-                               "property double x\nproperty double y\nproperty double z\n",
-                               "element face " + std::to_string(m.faces.size()) +
-                                   "\nproperty list int int vertex_index\n");
+    std::string s = ply_header(
+        "binary_big_endian", m.vertices.size(), "property double x\nproperty double y\nproperty double z\n",
+        "element face " + std::to_string(m.faces.size()) + "\nproperty list int int vertex_index\n");
     for (const Vec3f& v : m.vertices)
       for (double c : {double(v.x), double(v.y), double(v.z)}) put(s, c, true);
     for (const Tri& t : m.faces) {
@@ -125,14 +127,23 @@ void write_objs(const Mesh& m, const fs::path& dir, const std::string& stem) {
   write_file(dir / (stem + ".obj"), plain.str());
   // All index forms, negative (relative) indices, a quad, other statements to skip.
   forms << "mtllib none.mtl\no piece\n";
-  for (const Vec3f& v : m.vertices) forms << "v " << v.x << ' ' << v.y << ' ' << v.z << "\nvt 0.5 0.5\nvn 0 0 1\n";
+  for (const Vec3f& v : m.vertices)
+    forms << "v " << v.x << ' ' << v.y << ' ' << v.z << "\nvt 0.5 0.5\nvn 0 0 1\n";
   forms << "g faces\nusemtl skin\ns 1\n";
   for (std::size_t i = 0; i < m.faces.size(); ++i) {
     const Tri& t = m.faces[i];
     switch (i % 4) {
-      case 0: forms << "f " << t[0] + 1 << '/' << t[0] + 1 << ' ' << t[1] + 1 << '/' << t[1] + 1 << ' ' << t[2] + 1 << '/' << t[2] + 1 << '\n'; break;
-      case 1: forms << "f " << t[0] + 1 << "//" << t[0] + 1 << ' ' << t[1] + 1 << "//" << t[1] + 1 << ' ' << t[2] + 1 << "//" << t[2] + 1 << '\n'; break;
-      case 2: forms << "f " << t[0] + 1 << "/1/1 " << t[1] + 1 << "/1/1 " << t[2] + 1 << "/1/1\n"; break;
+      case 0:
+        forms << "f " << t[0] + 1 << '/' << t[0] + 1 << ' ' << t[1] + 1 << '/' << t[1] + 1 << ' ' << t[2] + 1
+              << '/' << t[2] + 1 << '\n';
+        break;
+      case 1:
+        forms << "f " << t[0] + 1 << "//" << t[0] + 1 << ' ' << t[1] + 1 << "//" << t[1] + 1 << ' '
+              << t[2] + 1 << "//" << t[2] + 1 << '\n';
+        break;
+      case 2:
+        forms << "f " << t[0] + 1 << "/1/1 " << t[1] + 1 << "/1/1 " << t[2] + 1 << "/1/1\n";
+        break;
       default: {
         const long n = long(m.vertices.size());
         forms << "f " << long(t[0]) - n << ' ' << long(t[1]) - n << ' ' << long(t[2]) - n << '\n';
@@ -232,7 +243,9 @@ void write_edit_seeds(const fs::path& attributes, const fs::path& structure) {
     for (unsigned v : b) s += char(v);
     return s;
   };
-  const auto raw = [](auto value) { return std::string(reinterpret_cast<const char*>(&value), sizeof value); };
+  const auto raw = [](auto value) {
+    return std::string(reinterpret_cast<const char*>(&value), sizeof value);
+  };
   // [attribute][kind][length][bytes]: attribute indices as in fuzz_bank_attributes.cpp's kTargets.
   write_file(attributes / "scale_nan", bytes({14, 3, 8}) + raw(std::nan("")));
   write_file(attributes / "scale_zero", bytes({14, 3, 8}) + raw(0.0));
@@ -247,13 +260,18 @@ void write_edit_seeds(const fs::path& attributes, const fs::path& structure) {
   write_file(attributes / "binary_id", bytes({0, 0, 6}) + std::string("a\x01\xff\n\x1b", 5) + "a");
   write_file(attributes / "layout_version", bytes({21, 6, 4}) + raw(std::int32_t(99)));
   // [operation][target][other][a u32][b u32]: target indices as in fuzz_bank_structure.cpp's kTargets.
-  write_file(structure / "faces_declared_not_stored", bytes({1, 7, 0}) + raw(std::uint32_t(1) << 20) + raw(std::uint32_t(0x94)));
+  write_file(structure / "faces_declared_not_stored",
+             bytes({1, 7, 0}) + raw(std::uint32_t(1) << 20) + raw(std::uint32_t(0x94)));
   write_file(structure / "uvd_deleted", bytes({0, 3, 0}) + raw(std::uint32_t(0)) + raw(std::uint32_t(0)));
-  write_file(structure / "skin_links_to_subjects", bytes({7, 17, 19}) + raw(std::uint32_t(0)) + raw(std::uint32_t(1)));
+  write_file(structure / "skin_links_to_subjects",
+             bytes({7, 17, 19}) + raw(std::uint32_t(0)) + raw(std::uint32_t(1)));
   write_file(structure / "uvd_value_1e38", bytes({4, 3, 0}) + raw(std::uint32_t(5)) + raw(1e38f));
-  write_file(structure / "template_faces_as_floats", bytes({5, 13, 0}) + raw(std::uint32_t(50)) + raw(std::uint32_t(0)));
-  write_file(structure / "skin_triangle_shortened", bytes({3, 2, 0}) + raw(std::uint32_t(100)) + raw(std::uint32_t(0)));
-  write_file(structure / "base_is_template", bytes({6, 0, 12}) + raw(std::uint32_t(0)) + raw(std::uint32_t(0)));
+  write_file(structure / "template_faces_as_floats",
+             bytes({5, 13, 0}) + raw(std::uint32_t(50)) + raw(std::uint32_t(0)));
+  write_file(structure / "skin_triangle_shortened",
+             bytes({3, 2, 0}) + raw(std::uint32_t(100)) + raw(std::uint32_t(0)));
+  write_file(structure / "base_is_template",
+             bytes({6, 0, 12}) + raw(std::uint32_t(0)) + raw(std::uint32_t(0)));
   write_file(structure / "contiguous_unallocated",
              bytes({2, 9, 0}) + raw(std::uint32_t(337)) + raw(std::uint32_t(0)));
 }
@@ -267,7 +285,8 @@ int main(int argc, char** argv) {
   }
   try {
     const fs::path data = argv[1], out = argv[2];
-    for (const char* d : {"ply", "obj", "stl", "landmarks_csv", "landmarks_pp", "bank", "bank_attributes", "bank_structure"})
+    for (const char* d :
+         {"ply", "obj", "stl", "landmarks_csv", "landmarks_pp", "bank", "bank_attributes", "bank_structure"})
       fs::create_directories(out / d);
     write_edit_seeds(out / "bank_attributes", out / "bank_structure");
     const Mesh tmpl = stream::read_mesh(data / "canonical_face_model.obj");

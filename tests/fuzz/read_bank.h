@@ -23,9 +23,14 @@ inline void show_info(const store::SubjectInfo& i) {
   } catch (const FormatError& e) {
     params = e.what();
   }
-  const nlohmann::json j = {{"id", i.id}, {"source_file", i.source_file}, {"source_hash", i.source_hash},
-                            {"vertices", i.vertex_count}, {"rotation", i.to_scan.rotation}, {"parameters", params},
-                            {"tool_version", i.tool_version}, {"created_utc", i.created_utc}};
+  const nlohmann::json j = {{"id", i.id},
+                            {"source_file", i.source_file},
+                            {"source_hash", i.source_hash},
+                            {"vertices", i.vertex_count},
+                            {"rotation", i.to_scan.rotation},
+                            {"parameters", params},
+                            {"tool_version", i.tool_version},
+                            {"created_utc", i.created_utc}};
   (void)stream::printable_message(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
 }
 

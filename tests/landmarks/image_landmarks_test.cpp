@@ -35,7 +35,8 @@ const Template& face_template() {
   static const Template t = [] {
     Template r;
     r.mesh = stream::read_mesh(testing::data_path("canonical_face_model.obj"));
-    for (const auto& v : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv"))) {
+    for (const auto& v :
+         stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv"))) {
       r.names.push_back(v.name);
       r.vertices.push_back(v.vertex);
     }
@@ -92,8 +93,9 @@ TEST(ImageLandmarks, TheTemplatesOwnPicturesGiveItsFeaturePoints) {
     for (const ImageFeature& f : image_features())
       if (f.name == name) index = f.first;
     ASSERT_GE(index, 0);
-    EXPECT_LT(norm(r.points[std::size_t(index)] + r.offsets[std::size_t(index)] - t.mesh.vertices[t.vertex(name)]),
-              1e-5 * span)
+    EXPECT_LT(
+        norm(r.points[std::size_t(index)] + r.offsets[std::size_t(index)] - t.mesh.vertices[t.vertex(name)]),
+        1e-5 * span)
         << name;
   }
   // Mirror symmetry of the template: right and left outer eye corners at opposite x.
@@ -109,7 +111,7 @@ TEST(ImageLandmarks, AFaceIsFoundTheSameWayInAnyOrientationScaleAndPlace) {
   for (int i = kFirstInner; i < kPoints; ++i) EXPECT_TRUE(plain.hit[std::size_t(i)]) << i;
   // +z up and facing +x, in metres, far from the origin; then a turn about no axis of the file.
   const std::vector<Pose> poses = {
-      {{1, 1, 1}, 120, 0.001, {3, -2, 7}},         // a frame of the 24: x->y, y->z, z->x
+      {{1, 1, 1}, 120, 0.001, {3, -2, 7}},          // a frame of the 24: x->y, y->z, z->x
       {{0.3, -0.8, 0.5}, 71, 10, {-500, 20, 1e4}},  // an arbitrary turn, ten times larger
   };
   for (const Pose& p : poses) {
@@ -121,11 +123,11 @@ TEST(ImageLandmarks, AFaceIsFoundTheSameWayInAnyOrientationScaleAndPlace) {
     double worst = 0;
     for (const ImageFeature& f : image_features())
       for (int i : {f.first, f.second})
-        worst = std::max(worst, double(norm(p.undo(found.points[std::size_t(i)]) - plain.points[std::size_t(i)])));
+        worst = std::max(worst,
+                         double(norm(p.undo(found.points[std::size_t(i)]) - plain.points[std::size_t(i)])));
     EXPECT_LT(worst, 1.5) << "mm, pose of " << p.degrees << " degrees";
   }
 }
-
 
 TEST(ImageLandmarks, NoFaceIsFoundOnTheBunnyASphereOrAPlane) {
   const Mesh bunny = stream::read_mesh(testing::data_path("stanford-bunny.obj"));

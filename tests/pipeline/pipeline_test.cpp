@@ -65,16 +65,17 @@ class Pipeline : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    ASSERT_TRUE(testing::shared_fixture("pipeline-f26-m56-two-stage", dir_->path(), [](const std::filesystem::path& into) {
-      pipeline::AddOptions o;
-      o.bank = into / "bank.h5";
-      o.scan = testing::data_path("facefuns/f26.ply");
-      pipeline::add(o);
-      o.scan = testing::data_path("facefuns/m56.ply");
-      o.stages = 2;
-      pipeline::add(o);
-      return true;
-    }));
+    ASSERT_TRUE(testing::shared_fixture("pipeline-f26-m56-two-stage", dir_->path(),
+                                        [](const std::filesystem::path& into) {
+                                          pipeline::AddOptions o;
+                                          o.bank = into / "bank.h5";
+                                          o.scan = testing::data_path("facefuns/f26.ply");
+                                          pipeline::add(o);
+                                          o.scan = testing::data_path("facefuns/m56.ply");
+                                          o.stages = 2;
+                                          pipeline::add(o);
+                                          return true;
+                                        }));
   }
   static void TearDownTestSuite() { delete dir_; }
   static testing::TempDir* dir_;
@@ -237,8 +238,8 @@ std::pair<std::uint32_t, std::uint32_t> png_size(const std::filesystem::path& pa
   unsigned char head[24] = {};
   in.read(reinterpret_cast<char*>(head), sizeof head);
   auto be32 = [&](int at) {
-    return std::uint32_t(head[at]) << 24 | std::uint32_t(head[at + 1]) << 16 | std::uint32_t(head[at + 2]) << 8 |
-           std::uint32_t(head[at + 3]);
+    return std::uint32_t(head[at]) << 24 | std::uint32_t(head[at + 1]) << 16 |
+           std::uint32_t(head[at + 2]) << 8 | std::uint32_t(head[at + 3]);
   };
   return {be32(16), be32(20)};
 }
@@ -392,7 +393,8 @@ TEST(TemplateFiles, EnvironmentComesBeforeTheBuildDefault) {
   testing::TempDir dir;
   const std::filesystem::path copy = dir / "my_template.obj";
   std::filesystem::copy_file(testing::data_path(pipeline::kTemplateMeshName), copy);
-  std::filesystem::copy_file(testing::data_path(pipeline::kTemplateLandmarksName), dir / pipeline::kTemplateLandmarksName);
+  std::filesystem::copy_file(testing::data_path(pipeline::kTemplateLandmarksName),
+                             dir / pipeline::kTemplateLandmarksName);
   ::setenv("SKINBANK_TEMPLATE", copy.c_str(), 1);
   const pipeline::TemplateFiles t = pipeline::find_template();
   EXPECT_EQ(t.mesh, copy);
@@ -412,7 +414,10 @@ TEST(TemplateFiles, EnvironmentComesBeforeTheBuildDefault) {
   const std::vector<std::filesystem::path> path = pipeline::template_search_path();
   ASSERT_FALSE(path.empty());
   EXPECT_EQ(path.front(), dir / "empty");
-  if (old) ::setenv("SKINBANK_DATA", saved.c_str(), 1); else ::unsetenv("SKINBANK_DATA");
+  if (old)
+    ::setenv("SKINBANK_DATA", saved.c_str(), 1);
+  else
+    ::unsetenv("SKINBANK_DATA");
 }
 
 }  // namespace

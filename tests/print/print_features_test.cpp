@@ -94,8 +94,9 @@ Kept measure(const Mesh& printed, double top_threshold, double voxel) {
 void expect_printable(const Mesh& m) {
   const PrintCheck c = check_printable(m);
   EXPECT_TRUE(c.printable()) << "boundary " << c.boundary_edges << " nonmanifold " << c.nonmanifold_edges
-                             << " misoriented " << c.misoriented_edges << " degenerate " << c.degenerate_triangles
-                             << " self-intersecting " << c.self_intersections << " volume " << c.volume;
+                             << " misoriented " << c.misoriented_edges << " degenerate "
+                             << c.degenerate_triangles << " self-intersecting " << c.self_intersections
+                             << " volume " << c.volume;
 }
 
 void report(const char* mode, const Kept& k) {

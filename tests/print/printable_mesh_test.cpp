@@ -201,7 +201,8 @@ struct CountingSource {
     return {mesh.vertices, [this](const FaceChunkVisitor& visit) {
               ++passes;
               for (std::size_t first = 0; first < mesh.faces.size(); first += chunk) {
-                const auto end = mesh.faces.begin() + std::ptrdiff_t(std::min(first + chunk, mesh.faces.size()));
+                const auto end =
+                    mesh.faces.begin() + std::ptrdiff_t(std::min(first + chunk, mesh.faces.size()));
                 std::vector<Tri> part(mesh.faces.begin() + std::ptrdiff_t(first), end);
                 largest = std::max(largest, part.size());
                 visit(part);

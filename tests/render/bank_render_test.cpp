@@ -36,9 +36,12 @@ class BankRender : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     // The same bank as the hostile-input tests', made once per ctest run (tests/common/shared_fixture.h).
-    ASSERT_TRUE(testing::shared_fixture("bank-f26-landmarks", dir_->path(), [](const std::filesystem::path& into) {
-      return testing::add_scans(into / "bank.h5", {{"facefuns/f26.ply", "f26 --landmarks-out " + q(into / "f26_landmarks.csv")}});
-    }));
+    ASSERT_TRUE(
+        testing::shared_fixture("bank-f26-landmarks", dir_->path(), [](const std::filesystem::path& into) {
+          return testing::add_scans(
+              into / "bank.h5",
+              {{"facefuns/f26.ply", "f26 --landmarks-out " + q(into / "f26_landmarks.csv")}});
+        }));
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -69,7 +72,8 @@ std::size_t count_pixels(const Png& png, bool (*pred)(const std::uint8_t*), std:
 
 TEST_F(BankRender, MappingPictureShowsMappedAndUnmappedColoursOnTheFace) {
   const auto out = file("mapping.png");
-  const Outcome r = run("render " + q(bank()) + " --subject f26 --what mapping --size 320x240 --aa 1 -o " + q(out));
+  const Outcome r =
+      run("render " + q(bank()) + " --subject f26 --what mapping --size 320x240 --aa 1 -o " + q(out));
   ASSERT_EQ(r.code, 0) << r.out;
   const Png png = read_png(out);
   EXPECT_EQ(png.width, 320u);
@@ -84,7 +88,8 @@ TEST_F(BankRender, MappingPictureShowsMappedAndUnmappedColoursOnTheFace) {
 
 TEST_F(BankRender, BasePictureHasTheAskedSizeAndNoHeatColours) {
   const auto out = file("base.png");
-  const Outcome r = run("render " + q(bank()) + " --subject f26 --what base --size 200x160 --aa 1 -o " + q(out));
+  const Outcome r =
+      run("render " + q(bank()) + " --subject f26 --what base --size 200x160 --aa 1 -o " + q(out));
   ASSERT_EQ(r.code, 0) << r.out;
   const Png png = read_png(out);
   EXPECT_EQ(png.width, 200u);
@@ -163,16 +168,19 @@ TEST(RenderHeatDistance, ColoursVerticesByDistanceToAnotherSurface) {
   stream::write_mesh(far_path, far);
   const auto near_png = dir / "near.png", far_png = dir / "far.png";
   const std::string common = " --size 200x200 --aa 1 --range 0,50 ";
-  ASSERT_EQ(run("render " + q(base) + common + "--heat-distance " + q(testing::data_path("facefuns/f26.ply")) +
-                " -o " + q(near_png)).code, 0);
-  ASSERT_EQ(run("render " + q(base) + common + "--heat-distance " + q(far_path) + " -o " + q(far_png)).code, 0);
+  ASSERT_EQ(run("render " + q(base) + common + "--heat-distance " +
+                q(testing::data_path("facefuns/f26.ply")) + " -o " + q(near_png))
+                .code,
+            0);
+  ASSERT_EQ(run("render " + q(base) + common + "--heat-distance " + q(far_path) + " -o " + q(far_png)).code,
+            0);
   const Png a = read_png(near_png), b = read_png(far_png);
   const std::uint32_t left_of_bar = a.width * 3 / 4;
   EXPECT_GT(count_pixels(a, purplish, left_of_bar), 3000u);
   EXPECT_LT(count_pixels(a, yellowish, left_of_bar), 200u);
   EXPECT_GT(count_pixels(b, yellowish, left_of_bar), 3000u);
-  const Outcome both = run("render " + q(base) + " --heat-distance " + q(far_path) + " --heat-diff " + q(far_path) +
-                           " -o " + q(dir / "x.png"));
+  const Outcome both = run("render " + q(base) + " --heat-distance " + q(far_path) + " --heat-diff " +
+                           q(far_path) + " -o " + q(dir / "x.png"));
   EXPECT_NE(both.code, 0);
   EXPECT_NE(both.out.find("exclude each other"), std::string::npos) << both.out;
 }

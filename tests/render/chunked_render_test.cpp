@@ -47,7 +47,8 @@ std::size_t differing_pixels(const Image& a, const Image& b, int tolerance = 1) 
   std::size_t n = 0;
   for (std::size_t i = 0; i < a.rgba.size(); i += 4) {
     bool differs = false;
-    for (int c = 0; c < 4; ++c) differs = differs || std::abs(int(a.rgba[i + c]) - int(b.rgba[i + c])) > tolerance;
+    for (int c = 0; c < 4; ++c)
+      differs = differs || std::abs(int(a.rgba[i + c]) - int(b.rgba[i + c])) > tolerance;
     n += differs;
   }
   return n;

@@ -23,7 +23,8 @@ inline Png read_png(const std::filesystem::path& path) {
   out.width = image.width;
   out.height = image.height;
   out.rgba.resize(PNG_IMAGE_SIZE(image));
-  if (!png_image_finish_read(&image, nullptr, out.rgba.data(), 0, nullptr)) throw std::runtime_error(image.message);
+  if (!png_image_finish_read(&image, nullptr, out.rgba.data(), 0, nullptr))
+    throw std::runtime_error(image.message);
   return out;
 }
 

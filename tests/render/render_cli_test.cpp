@@ -34,18 +34,22 @@ TEST(RenderCli, ChunkedBunnyEqualsTheWholeMeshPicture) {
   const Outcome whole = run("render " + bunny + common + "-o " + q(dir / "whole.png"));
   ASSERT_EQ(whole.code, 0) << whole.out;
   EXPECT_EQ(whole.out.find("chunk"), std::string::npos) << whole.out;
-  const Outcome forced = run("render " + bunny + common + "--chunk-triangles 10000 -o " + q(dir / "forced.png"));
+  const Outcome forced =
+      run("render " + bunny + common + "--chunk-triangles 10000 -o " + q(dir / "forced.png"));
   ASSERT_EQ(forced.code, 0) << forced.out;
   EXPECT_NE(forced.out.find("from 7 chunks of up to 10000 triangles"), std::string::npos) << forced.out;
   // 200x200 pictures, 2 views, 1 sample: 1.2 MiB of sample buffers; the bunny's 35,947 vertices need
   // 1.7 MiB, so a 5 MiB budget leaves room for chunks of 26,208 of its 69,451 triangles.
-  const Outcome budget = run("render " + bunny + common + "--aa 1 --max-memory 5MiB -o " + q(dir / "budget.png"));
+  const Outcome budget =
+      run("render " + bunny + common + "--aa 1 --max-memory 5MiB -o " + q(dir / "budget.png"));
   ASSERT_EQ(budget.code, 0) << budget.out;
   EXPECT_NE(budget.out.find("from 3 chunks"), std::string::npos) << budget.out;
   const Outcome whole1 = run("render " + bunny + common + "--aa 1 -o " + q(dir / "whole1.png"));
   ASSERT_EQ(whole1.code, 0) << whole1.out;
-  EXPECT_LE(differing_pixels(testing::read_png(dir / "whole.png"), testing::read_png(dir / "forced.png")), 4u);
-  EXPECT_LE(differing_pixels(testing::read_png(dir / "whole1.png"), testing::read_png(dir / "budget.png")), 4u);
+  EXPECT_LE(differing_pixels(testing::read_png(dir / "whole.png"), testing::read_png(dir / "forced.png")),
+            4u);
+  EXPECT_LE(differing_pixels(testing::read_png(dir / "whole1.png"), testing::read_png(dir / "budget.png")),
+            4u);
 }
 
 TEST(RenderCli, RefusesABudgetTheVerticesDoNotFit) {

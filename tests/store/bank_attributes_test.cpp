@@ -131,9 +131,15 @@ TEST_F(BankAttributes, EveryAttributeEditedAfterCommitFailsTheChecksum) {
     return std::string(std::istreambuf_iterator<char>(in), {});
   }();
   const std::vector<std::pair<std::string, std::function<void(const RawSubject&)>>> edits = {
-      {"source_hash", [](const RawSubject& r) { r.write_variable_string("source_hash", "xxh3-64:0000000000000000"); }},
-      {"parameters", [](const RawSubject& r) { r.write_variable_string("parameters", R"({"max_offset":0.5})"); }},
-      {"fit_rms", [](const RawSubject& r) { const double v = 0.5; r.write("fit_rms", H5T_NATIVE_DOUBLE, &v); }},
+      {"source_hash",
+       [](const RawSubject& r) { r.write_variable_string("source_hash", "xxh3-64:0000000000000000"); }},
+      {"parameters",
+       [](const RawSubject& r) { r.write_variable_string("parameters", R"({"max_offset":0.5})"); }},
+      {"fit_rms",
+       [](const RawSubject& r) {
+         const double v = 0.5;
+         r.write("fit_rms", H5T_NATIVE_DOUBLE, &v);
+       }},
       {"translation",
        [](const RawSubject& r) {
          const double t[3] = {1.5, -2.25, 1e-299};
@@ -154,8 +160,9 @@ TEST_F(BankAttributes, EveryAttributeEditedAfterCommitFailsTheChecksum) {
     std::ofstream(path_, std::ios::binary | std::ios::trunc) << original;
     edit(RawSubject(path_, "a"));
     const VerifyReport r = verify_bank(path_);
-    EXPECT_TRUE(has_problem(r, "subject 'a': /subjects/a: the attributes do not match their checksum")) << what << "\n"
-                                                                                                           << describe(r);
+    EXPECT_TRUE(has_problem(r, "subject 'a': /subjects/a: the attributes do not match their checksum"))
+        << what << "\n"
+        << describe(r);
   }
 }
 
@@ -181,7 +188,8 @@ TEST_F(BankAttributes, VerifyChecksTheValuesOfTheSimilarityAndTheOffsets) {
     H5Dclose(ds);
   }
   const VerifyReport r = verify_bank(path_);
-  EXPECT_TRUE(has_problem(r, "attribute to_scan_scale is 0.000000, not a finite positive number")) << describe(r);
+  EXPECT_TRUE(has_problem(r, "attribute to_scan_scale is 0.000000, not a finite positive number"))
+      << describe(r);
   EXPECT_TRUE(has_problem(r, "attribute to_scan_rotation is not an orthonormal 3x3 matrix")) << describe(r);
   EXPECT_TRUE(has_problem(r, "attribute to_scan_translation is not finite")) << describe(r);
   EXPECT_TRUE(has_problem(r, "/subjects/a/skin/uvd: row ")) << describe(r);
@@ -190,7 +198,8 @@ TEST_F(BankAttributes, VerifyChecksTheValuesOfTheSimilarityAndTheOffsets) {
   const Bank bank = Bank::open(path_, OpenMode::ReadOnly);
   SubjectReader reader = bank.open_subject("a");
   std::vector<SkinTuple> tuples(subject_.tuples.size());
-  EXPECT_NE(store_error_of([&] { reader.read_skin(0, tuples); }).find("beyond the max_offset"), std::string::npos);
+  EXPECT_NE(store_error_of([&] { reader.read_skin(0, tuples); }).find("beyond the max_offset"),
+            std::string::npos);
 }
 
 TEST_F(BankAttributes, DeeplyNestedParametersAreAProblemNotACrash) {
@@ -256,8 +265,9 @@ TEST(BankFile, TheLockFileIsNeverWrittenThroughALink) {
             std::string::npos);
   std::filesystem::remove(path.string() + ".lock");
   std::filesystem::create_hard_link(victim, path.string() + ".lock");
-  EXPECT_NE(store_error_of([&] { Bank::open(path, OpenMode::ReadWrite); }).find("not a plain file of its own"),
-            std::string::npos);
+  EXPECT_NE(
+      store_error_of([&] { Bank::open(path, OpenMode::ReadWrite); }).find("not a plain file of its own"),
+      std::string::npos);
   std::ifstream in(victim);
   EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "precious");
   std::filesystem::remove(path.string() + ".lock");

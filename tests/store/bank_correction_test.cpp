@@ -96,10 +96,12 @@ TEST(BankCorrection, InconsistentRecordsAreRefusedBeforeAnythingIsWritten) {
   };
   expect_refused([](CorrectionRecord& c) { c.unmapped_covered.pop_back(); }, "a short covered list");
   expect_refused([](CorrectionRecord& c) { c.unmapped_cluster[0] = 9; }, "a cluster out of range");
-  expect_refused([](CorrectionRecord& c) { c.unmapped_cluster[0] = CorrectionRecord::kOutside; }, "an outside hole");
+  expect_refused([](CorrectionRecord& c) { c.unmapped_cluster[0] = CorrectionRecord::kOutside; },
+                 "an outside hole");
   expect_refused([](CorrectionRecord& c) { c.cluster_start = {0, 3, 2}; }, "decreasing offsets");
   expect_refused([](CorrectionRecord& c) { c.outside_centers.push_back(3); }, "a center row out of range");
-  expect_refused([](CorrectionRecord& c) { std::swap(c.center_vertex[0], c.center_vertex[1]); }, "unsorted centers");
+  expect_refused([](CorrectionRecord& c) { std::swap(c.center_vertex[0], c.center_vertex[1]); },
+                 "unsorted centers");
   expect_refused([](CorrectionRecord& c) { c.center_tuple[0] = SkinTuple{}; }, "an unmapped center");
   expect_refused([](CorrectionRecord& c) { c.center_position[1].x = NAN; }, "a non-finite center");
   w.write_correction(good);  // the refusals left the writer usable

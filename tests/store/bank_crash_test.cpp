@@ -223,7 +223,8 @@ TEST(BankCrash, SigkillDuringCommitLeavesOldOrNewNeverHalf) {
 
 //! Microseconds from the end of the appends to the end of commit, for one unkilled writer of
 //! `subject` into a copy of the bank at path (so the kill points below can span the commit).
-std::int64_t commit_duration_us(const std::filesystem::path& path, const SyntheticSubject& subject, bool replace) {
+std::int64_t commit_duration_us(const std::filesystem::path& path, const SyntheticSubject& subject,
+                                bool replace) {
   const auto copy = path.parent_path() / "timing.h5";
   std::filesystem::copy_file(path, copy, std::filesystem::copy_options::overwrite_existing);
   Bank bank = Bank::open(copy, OpenMode::ReadWrite);

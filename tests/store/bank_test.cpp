@@ -191,7 +191,8 @@ TEST(Bank, InfoOfAMissingSubjectNamesIt) {
   const auto path = dir / "bank.h5";
   Bank bank = Bank::create(path, small_template());
   // The bank's name first, as every error of the command line starts with the file it is about.
-  EXPECT_EQ(store_error_of([&] { bank.info("ghost"); }), path.string() + ": subject 'ghost' not found in the bank");
+  EXPECT_EQ(store_error_of([&] { bank.info("ghost"); }),
+            path.string() + ": subject 'ghost' not found in the bank");
   EXPECT_EQ(store_error_of([&] { bank.open_subject("ghost"); }),
             path.string() + ": subject 'ghost' not found in the bank");
 }

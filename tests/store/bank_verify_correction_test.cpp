@@ -108,7 +108,9 @@ class RawBank {
     H5Dclose(ds);
     H5Sclose(space);
   }
-  void remove(const std::string& object) { ASSERT_GE(H5Ldelete(file_, object.c_str(), H5P_DEFAULT), 0) << object; }
+  void remove(const std::string& object) {
+    ASSERT_GE(H5Ldelete(file_, object.c_str(), H5P_DEFAULT), 0) << object;
+  }
   void set_uint32_attribute(const std::string& object, const char* name, std::uint32_t value) {
     // Through the object (H5Aopen_by_name's handle fails to write here: "can't locate open attribute").
     hid_t obj = H5Oopen(file_, object.c_str(), H5P_DEFAULT);
@@ -144,7 +146,8 @@ class BankVerifyOptionalGroups : public ::testing::Test {
       if (t.mapped()) t.triangle %= 400;
     two_.levels = 1;
     for (std::uint32_t i = 0; i < 30; ++i) two_.simplified.vertices.push_back({float(i), float(i * i), 1});
-    for (std::uint32_t i = 0; i < 100; ++i) two_.simplified.faces.push_back({i % 30, (i + 1) % 30, (i + 7) % 30});
+    for (std::uint32_t i = 0; i < 100; ++i)
+      two_.simplified.faces.push_back({i % 30, (i + 1) % 30, (i + 7) % 30});
     two_.tuples.resize(30);
     for (std::uint32_t i = 0; i < 30; ++i)
       if (i % 3) two_.tuples[i] = {i * 50, 0.25f, 0.25f, 0.5f};  // base-domain triangles < 1,920
@@ -180,7 +183,8 @@ class BankVerifyOptionalGroups : public ::testing::Test {
     const VerifyReport r = verify_bank(path_);
     const std::string text = describe(r);
     EXPECT_FALSE(r.ok());
-    for (const std::string& line : lines) EXPECT_NE(text.find(line), std::string::npos) << line << "\nin:\n" << text;
+    for (const std::string& line : lines)
+      EXPECT_NE(text.find(line), std::string::npos) << line << "\nin:\n" << text;
     return r;
   }
 
@@ -201,7 +205,8 @@ TEST_F(BankVerifyOptionalGroups, SoundSubjectsPassAndEveryDatasetIsReadOnce) {
 
 TEST_F(BankVerifyOptionalGroups, ValueDamageInTheScanCorrectionIsFound) {
   const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
-  const std::uint64_t hole = unmapped_row(true, 1), outside = unmapped_row(false), hole2 = unmapped_row(true, hole + 1);
+  const std::uint64_t hole = unmapped_row(true, 1), outside = unmapped_row(false),
+                      hole2 = unmapped_row(true, hole + 1);
   {
     RawBank raw(path_);
     ASSERT_TRUE(raw.ok());
@@ -254,7 +259,8 @@ TEST_F(BankVerifyOptionalGroups, ValueDamageInTheTwoStageGroupIsFound) {
     raw.put<std::uint32_t>(g + "faces", 3, 1, 3, 30);
     raw.put<std::uint32_t>(g + "triangle", 1, 0, 1, 1920);
     raw.put<float>(g + "uvd", 2, 0, 3, nan);
-    raw.put<std::uint32_t>(g + "correction/center_vertex", 1, 0, 1, raw.get<std::uint32_t>(g + "correction/center_vertex", 0));
+    raw.put<std::uint32_t>(g + "correction/center_vertex", 1, 0, 1,
+                           raw.get<std::uint32_t>(g + "correction/center_vertex", 0));
     raw.put<std::uint32_t>(g + "correction/center_triangle", 0, 0, 1, 1920);
     raw.put<std::uint64_t>(g + "correction/cluster_start", 2, 0, 1, 0);
   }
@@ -267,7 +273,8 @@ TEST_F(BankVerifyOptionalGroups, ValueDamageInTheTwoStageGroupIsFound) {
       s + "triangle: row 1: base-domain triangle 1920 is not below the base model's domain's 1920 triangles",
       s + "uvd: row 2: value 0 is not finite",
       s + "correction/center_vertex: row 1: vertex 1 does not increase",
-      s + "correction/center_triangle: row 0: domain triangle 1920 is not below the base model's domain's 1920 "
+      s + "correction/center_triangle: row 0: domain triangle 1920 is not below the base model's domain's "
+          "1920 "
           "triangles",
       s + "correction/cluster_start: row 2: offset 0 is below the previous one, 1",
       s + "correction/cluster_start: ends at 0, not at the 2 rows of cluster_centers",
@@ -289,8 +296,9 @@ TEST_F(BankVerifyOptionalGroups, CountAndAttributeDamageIsFound) {
     raw.remove("/subjects/t/two_stage/correction/outside_centers");
   }
   verify_and_expect({
-      "subject 'c': /subjects/c/correction/unmapped_covered: has " + std::to_string(k - 1) + " rows, expected " +
-          std::to_string(k) + " (vertex_count - mapped_count, the rows of unmapped/vertex)",
+      "subject 'c': /subjects/c/correction/unmapped_covered: has " + std::to_string(k - 1) +
+          " rows, expected " + std::to_string(k) +
+          " (vertex_count - mapped_count, the rows of unmapped/vertex)",
       "subject 'c': /subjects/c/correction/center_uvd: has 5 rows, expected 4 (rows of center_vertex)",
       "subject 'c': /subjects/c/correction/cluster_start: ends at 1, not at the 3 rows of cluster_centers",
       "subject 'c': /subjects/c/correction: attribute neighbours is missing",

@@ -28,8 +28,8 @@ void put_bytes(const std::filesystem::path& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
 }
 
-using skinbank::testing::StoredChunk;
 using skinbank::testing::stored_chunks;
+using skinbank::testing::StoredChunk;
 
 bool names(const VerifyReport& r, const std::string& subject, const std::string& dataset) {
   return std::any_of(r.problems.begin(), r.problems.end(),
@@ -77,7 +77,8 @@ TEST_F(BankVerify, ADatasetAddedByALaterLayoutIsCheckedGenerically) {
     H5Pset_chunk(dcpl, 1, chunk);
     H5Pset_deflate(dcpl, 1);
     H5Pset_fletcher32(dcpl);
-    hid_t ds = H5Dcreate2(file, "/subjects/a/outside_offset", H5T_IEEE_F32LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    hid_t ds =
+        H5Dcreate2(file, "/subjects/a/outside_offset", H5T_IEEE_F32LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
     std::vector<float> values(200000);
     for (std::size_t i = 0; i < values.size(); ++i) values[i] = float(i) * 0.5f;
     H5Dwrite(ds, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
@@ -108,7 +109,8 @@ TEST_F(BankVerify, RangeAndCountDamageBehindValidChecksumsIsFound) {
   H5Pset_file_locking(fapl, false, true);
   hid_t file = H5Fopen(path_.c_str(), H5F_ACC_RDWR, fapl);
   H5Pclose(fapl);
-  const auto write_one = [&](const char* dataset, hsize_t row, hsize_t col, int cols, hid_t type, const void* v) {
+  const auto write_one = [&](const char* dataset, hsize_t row, hsize_t col, int cols, hid_t type,
+                             const void* v) {
     hid_t ds = H5Dopen2(file, dataset, H5P_DEFAULT);
     hid_t fs = H5Dget_space(ds);
     const hsize_t start[2] = {row, col}, count[2] = {1, 1};
@@ -148,9 +150,11 @@ TEST_F(BankVerify, RangeAndCountDamageBehindValidChecksumsIsFound) {
             std::string::npos)
       << text;
   EXPECT_TRUE(names(r, "a", "/subjects/a/skin/uvd")) << text;
-  EXPECT_NE(text.find("subject 'b': /subjects/b/faces: row 5: index 70000 is not below the 70000"), std::string::npos)
+  EXPECT_NE(text.find("subject 'b': /subjects/b/faces: row 5: index 70000 is not below the 70000"),
+            std::string::npos)
       << text;
-  EXPECT_NE(text.find("subject 'b': /subjects/b/skin/mapped: row 9: flag 2 is neither 0 nor 1"), std::string::npos)
+  EXPECT_NE(text.find("subject 'b': /subjects/b/skin/mapped: row 9: flag 2 is neither 0 nor 1"),
+            std::string::npos)
       << text;
   EXPECT_NE(text.find("subject 'b': /subjects/b/skin/triangle: " + std::to_string(b_.info().mapped_count) +
                       " rows are mapped but attribute mapped_count is " + std::to_string(wrong)),
@@ -176,7 +180,8 @@ TEST_F(BankVerify, AFlippedByteInAnyStoredChunkNamesItsSubjectAndDataset) {
     put_bytes(path_, bytes);
     const VerifyReport r = verify_bank(path_);
     const std::string subject = c.dataset.substr(10, c.dataset.find('/', 10) - 10);
-    EXPECT_TRUE(names(r, subject, c.dataset)) << "byte " << offset << " in " << c.dataset << "\n" << describe(r);
+    EXPECT_TRUE(names(r, subject, c.dataset)) << "byte " << offset << " in " << c.dataset << "\n"
+                                              << describe(r);
     // Nothing else is blamed.
     for (const auto& p : r.problems) EXPECT_EQ(p.dataset, c.dataset) << format_problem(p);
     ++hits[c.dataset];
@@ -233,7 +238,8 @@ TEST(BankVerifyFile, NotABankOrNewerLayoutIsReportedAtTheRoot) {
   H5Fclose(file);
   r = verify_bank(bank);
   ASSERT_EQ(r.problems.size(), 1u);
-  EXPECT_NE(r.problems[0].message.find("has layout_version 2, newer than this skinbank reads"), std::string::npos)
+  EXPECT_NE(r.problems[0].message.find("has layout_version 2, newer than this skinbank reads"),
+            std::string::npos)
       << r.problems[0].message;
 }
 

@@ -53,14 +53,17 @@ TEST(Landmarks, ScanCsvWithAndWithoutHeader) {
 TEST(Landmarks, ScanCsvWithAByteOrderMarkAndQuotedFieldsAsSpreadsheetsWriteThem) {
   TempDir dir;
   const auto p = dir / "s.csv";
-  write_bytes(p, "\xEF\xBB\xBF\"name\",\"x\",\"y\",\"z\"\r\n\"nose_tip\",1,2,3\r\n\"say \"\"hi\"\"\",\"4\",5,6\r\n");
+  write_bytes(
+      p, "\xEF\xBB\xBF\"name\",\"x\",\"y\",\"z\"\r\n\"nose_tip\",1,2,3\r\n\"say \"\"hi\"\"\",\"4\",5,6\r\n");
   const auto lm = stream::read_landmarks(p);
   ASSERT_EQ(lm.size(), 2u);
   EXPECT_EQ(lm[0].name, "nose_tip");
   EXPECT_EQ(lm[0].position.z, 3.f);
   EXPECT_EQ(lm[1].name, "say \"hi\"");
   EXPECT_EQ(lm[1].position.x, 4.f);
-  write_bytes(p, "\xEF\xBB\xBF" "chin,4\n");
+  write_bytes(p,
+              "\xEF\xBB\xBF"
+              "chin,4\n");
   EXPECT_EQ(stream::read_template_landmarks(p).at(0).name, "chin");
 }
 

@@ -14,8 +14,8 @@ TEST(MessageText, PrintableTextAndUtf8AreKept) {
 TEST(MessageText, ControlBytesAndInvalidUtf8AreEscaped) {
   EXPECT_EQ(printable_message("a\nb\tc\x01\x1b[31m\x7f"), "a\\nb\\tc\\x01\\x1b[31m\\x7f");
   EXPECT_EQ(printable_message("\xff\xfe"), "\\xff\\xfe");
-  EXPECT_EQ(printable_message("\xc3"), "\\xc3");            // truncated sequence
-  EXPECT_EQ(printable_message("\xc0\xaf"), "\\xc0\\xaf");    // overlong '/'
+  EXPECT_EQ(printable_message("\xc3"), "\\xc3");                    // truncated sequence
+  EXPECT_EQ(printable_message("\xc0\xaf"), "\\xc0\\xaf");           // overlong '/'
   EXPECT_EQ(printable_message("\xed\xa0\x80"), "\\xed\\xa0\\x80");  // surrogate
   EXPECT_EQ(printable_message(std::string("a\0b", 3)), "a\\x00b");
 }

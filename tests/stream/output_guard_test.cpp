@@ -65,9 +65,10 @@ TEST(OutputGuard, PathsResolvingOutsideTheirFolderAreRefused) {
   EXPECT_EQ(path_inside(out, "a.ply"), out / "a.ply");
   EXPECT_EQ(path_inside(out, "sub/../b.ply"), out / "sub/../b.ply");
   EXPECT_EQ(path_inside(out, out / "sub" / "c.ply"), out / "sub" / "c.ply");
-  for (const std::filesystem::path& p : {std::filesystem::path("../x.ply"), std::filesystem::path("../../x.ply"),
-                                         std::filesystem::path("sub/../../x.ply"), dir / "x.ply",
-                                         std::filesystem::path("/tmp/x.ply"), std::filesystem::path(".")})
+  for (const std::filesystem::path& p :
+       {std::filesystem::path("../x.ply"), std::filesystem::path("../../x.ply"),
+        std::filesystem::path("sub/../../x.ply"), dir / "x.ply", std::filesystem::path("/tmp/x.ply"),
+        std::filesystem::path(".")})
     EXPECT_THROW(path_inside(out, p), InvalidInput) << p;
   // A symbolic link inside the folder that points out of it.
   std::filesystem::create_directory_symlink(dir.path(), out / "up");
@@ -79,15 +80,19 @@ TEST(OutputGuard, NonRegularFilesAreRefusedWithoutOpeningThem) {
   const std::filesystem::path fifo = dir / "fifo.ply";
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   const auto start = std::chrono::steady_clock::now();
-  for (const auto& [path, kind] : {std::pair{fifo, "a FIFO"}, std::pair{std::filesystem::path("/dev/zero"), "a character device"},
-                                   std::pair{dir.path(), "a directory"}}) {
+  for (const auto& [path, kind] :
+       {std::pair{fifo, "a FIFO"}, std::pair{std::filesystem::path("/dev/zero"), "a character device"},
+        std::pair{dir.path(), "a directory"}}) {
     try {
       require_regular_file(path);
       ADD_FAILURE() << path;
     } catch (const FormatError& e) {
-      EXPECT_NE(std::string(e.what()).find(std::string("not a regular file (") + kind + ")"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(std::string("not a regular file (") + kind + ")"),
+                std::string::npos)
+          << e.what();
     }
-    EXPECT_THROW(hash_file(path), FormatError) << path;  // neither blocks on the FIFO nor reads /dev/zero for ever
+    EXPECT_THROW(hash_file(path), FormatError)
+        << path;  // neither blocks on the FIFO nor reads /dev/zero for ever
   }
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
   try {

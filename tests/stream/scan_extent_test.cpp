@@ -31,12 +31,14 @@ std::string ascii_ply(const std::vector<Vec3f>& v) {
   std::string s = "ply\nformat ascii 1.0\nelement vertex " + std::to_string(v.size()) +
                   "\nproperty float x\nproperty float y\nproperty float z\nelement face 1\n"
                   "property list uchar int vertex_indices\nend_header\n";
-  for (const Vec3f& p : v) s += std::to_string(p.x) + " " + std::to_string(p.y) + " " + std::to_string(p.z) + "\n";
+  for (const Vec3f& p : v)
+    s += std::to_string(p.x) + " " + std::to_string(p.y) + " " + std::to_string(p.z) + "\n";
   return s + "3 0 1 2\n";
 }
 
 TEST(ScanExtent, TheSharedScansPass) {
-  for (const char* name : {"igea.ply", "facefuns/f26.ply", "facefuns/m66.ply", "stanford-bunny.obj", "canonical_face_model.obj"})
+  for (const char* name :
+       {"igea.ply", "facefuns/f26.ply", "facefuns/m66.ply", "stanford-bunny.obj", "canonical_face_model.obj"})
     EXPECT_NO_THROW(check_file(skinbank::testing::data_path(name))) << name;
 }
 
@@ -53,7 +55,8 @@ TEST(ScanExtent, AFarVertexIsNamedWithItsIndex) {
       ADD_FAILURE() << far;
     } catch (const FormatError& e) {
       EXPECT_NE(std::string(e.what()).find("s.ply: vertex 23 at ("), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("lies far outside the rest of the scan"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("lies far outside the rest of the scan"), std::string::npos)
+          << e.what();
     }
   }
   // Stray points a few diagonals out, and tiny scans, are not absurd.

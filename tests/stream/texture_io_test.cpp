@@ -89,21 +89,23 @@ TEST(ExrFloat, RoundTripsValuesAndAttributes) {
 
 TEST(IgnoredAttributes, ReadersNameWhatTheyDoNotKeep) {
   testing::TempDir dir;
-  std::ofstream(dir / "c.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                                  "property float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
-                                  "property uchar red\nproperty uchar green\nproperty uchar blue\n"
-                                  "element face 1\nproperty list uchar int vertex_indices\nproperty list uchar float texcoord\n"
-                                  "element material 2\nproperty uchar red\nend_header\n"
-                                  "0 0 0 0 0 1 255 0 0\n1 0 0 0 0 1 0 255 0\n0 1 0 0 0 1 0 0 255\n"
-                                  "3 0 1 2 6 0 0 1 0 0 1\n1\n2\n";
+  std::ofstream(dir / "c.ply")
+      << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+         "property float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+         "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+         "element face 1\nproperty list uchar int vertex_indices\nproperty list uchar float texcoord\n"
+         "element material 2\nproperty uchar red\nend_header\n"
+         "0 0 0 0 0 1 255 0 0\n1 0 0 0 0 1 0 255 0\n0 1 0 0 0 1 0 0 255\n"
+         "3 0 1 2 6 0 0 1 0 0 1\n1\n2\n";
   const Mesh m = read_mesh(dir / "c.ply");  // positions and the face still read
   ASSERT_EQ(m.faces.size(), 1u);
   const auto reader = MeshReader::open(dir / "c.ply");
   const std::vector<std::string> expected = {"vertex properties nx, ny, nz, red, green, blue",
                                              "face properties texcoord", "element material (2)"};
   EXPECT_EQ(reader->info().ignored, expected);
-  EXPECT_EQ(ignored_attributes_message(reader->info()),
-            (dir / "c.ply").string() + ": not kept: " + expected[0] + "; " + expected[1] + "; " + expected[2]);
+  EXPECT_EQ(
+      ignored_attributes_message(reader->info()),
+      (dir / "c.ply").string() + ": not kept: " + expected[0] + "; " + expected[1] + "; " + expected[2]);
   const auto obj = MeshReader::open(testing::data_path("canonical_face_model.obj"));
   EXPECT_EQ(obj->info().ignored, std::vector<std::string>{"468 texture coordinates (vt)"});
   const auto plain = MeshReader::open(testing::data_path("facefuns/f26.ply"));

@@ -17,8 +17,8 @@ int main(int argc, char** argv) {
     o.skin = argv[2];
     skinbank::Mesh face;
     const auto r = skinbank::pipeline::reconstitute_to_mesh(o, face);
-    std::printf("reconstituted %s: %zu vertices, %zu triangles (%llu unmapped)\n", argv[2], face.vertices.size(),
-                face.faces.size(), static_cast<unsigned long long>(r.unmapped));
+    std::printf("reconstituted %s: %zu vertices, %zu triangles (%llu unmapped)\n", argv[2],
+                face.vertices.size(), face.faces.size(), static_cast<unsigned long long>(r.unmapped));
     std::printf("template: %s\n", skinbank::pipeline::find_template().mesh.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "consumer: %s\n", e.what());
