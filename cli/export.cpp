@@ -1,5 +1,7 @@
 // skinbank export: datasets out of a bank (pipeline/export.h): every subject's base model with an
 // index (--bases), or a subject's displacement map (--displacement-map).
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -28,6 +30,7 @@ struct ExportArgs {
   fs::path template_obj;
   std::string normal_map;  // --normal-map FILE.png
   int threads = 0;
+  bool json = false;
 };
 
 void export_bases(const ExportArgs& a) {
@@ -39,6 +42,16 @@ void export_bases(const ExportArgs& a) {
   o.subjects = pipeline::split_list(a.subjects);
   Progress progress("exporting base models", 0);
   const pipeline::ExportBasesResult r = pipeline::export_bases(o, progress);
+  if (a.json) {
+    say(nlohmann::json{{"output", o.output.string()},
+                       {"subjects", r.subjects},
+                       {"triangle_count", r.triangles},
+                       {"frame", a.frame},
+                       {"format", a.format},
+                       {"index", {(o.output / "index.csv").string(), (o.output / "index.json").string()}}}
+            .dump(2));
+    return;
+  }
   say("wrote " + std::to_string(r.subjects.size()) + " base models (" + std::to_string(r.triangles) +
       " triangles each, " + a.frame + " frame) and index.csv, index.json to " + o.output.string());
 }
@@ -54,6 +67,15 @@ void export_displacement_map(const ExportArgs& a) {
   o.normal_map = a.normal_map;
   Progress progress("reading the skin", 0);
   const pipeline::DisplacementMapResult r = pipeline::export_displacement_map(o, progress);
+  if (a.json) {
+    nlohmann::json j{
+        {"output", o.output.string()}, {"subject", a.subject},          {"size", r.size}, {"float", r.exr},
+        {"covered_texels", r.covered}, {"sidecar", r.sidecar.string()}, {"d_min", r.min}, {"d_max", r.max}};
+    if (!r.exr) j.update({{"offset", r.offset}, {"scale", r.scale}});
+    j["normal_map"] = a.normal_map.empty() ? nlohmann::json() : nlohmann::json(a.normal_map);
+    say(j.dump(2));
+    return;
+  }
   if (!a.normal_map.empty())
     say("wrote " + a.normal_map + " (tangent-space normal map, OpenGL convention: +x along u, +y along v)");
   say("wrote " + o.output.string() + " (" + std::to_string(r.size) + "x" + std::to_string(r.size) +
@@ -92,6 +114,7 @@ void register_export(CLI::App& app) {
                   "(default: canonical_face_model.obj of the data folder)")
       ->check(input_file());
   add_threads_option(*cmd, a->threads);
+  cmd->add_flag("--json", a->json, "Print the summary as JSON");
   cmd->callback([a] {
     const int code = run_command("export", [&] {
       ThreadLimit limit(a->threads);

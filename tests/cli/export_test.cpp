@@ -193,6 +193,22 @@ TEST_F(ExportTwo, ADisplacementMapGivesBackTheSkinOffsets) {
   EXPECT_EQ(self.code, 1);
 }
 
+TEST_F(ExportTwo, JsonSummariesNameWhatWasWritten) {
+  const auto out = dir_->path() / "bases_json";
+  const Outcome r = run("export " + q(bank_) + " --bases --json -o " + q(out));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["subjects"], (std::vector<std::string>{"f26", "m26"}));
+  EXPECT_GT(j["triangle_count"].get<int>(), 1000);
+  const auto png = dir_->path() / "f26_json.png";
+  const Outcome m = run("export " + q(bank_) + " --subject f26 --displacement-map 64 --json -o " + q(png));
+  ASSERT_EQ(m.code, 0) << m.out;
+  const auto k = nlohmann::json::parse(m.out);
+  EXPECT_EQ(k["size"], 64);
+  EXPECT_GT(k["covered_texels"].get<int>(), 0);
+  EXPECT_LT(k["d_min"].get<double>(), k["d_max"].get<double>());
+}
+
 TEST_F(ExportTwo, PrintAllWritesOnePrintablePartPerSubject) {
   const auto out = dir_->path() / "prints";
   const Outcome r =
