@@ -1,4 +1,4 @@
-// Issue 4 end to end on the real igea head: every vertex and face comes back (detail correction for
+// Complete reconstruction end to end on the real igea head: every vertex and face comes back (detail correction for
 // the holes, the outside-template parts following the base model), crop drops and renumbers, and
 // exaggeration and transfer leave no holes and no spikes. With the default thresholds every igea
 // vertex inside the base's coverage maps; the subject here is captured with a tight offset threshold
