@@ -1,7 +1,7 @@
-// Complete reconstruction end to end on the real igea head: every vertex and face comes back (detail correction for
-// the holes, the outside-template parts following the base model), crop drops and renumbers, and
-// exaggeration and transfer leave no holes and no spikes. With the default thresholds every igea
-// vertex inside the base's coverage maps; the subject here is captured with a tight offset threshold
+// Complete reconstruction end to end on the real igea head: every vertex and face comes back (detail
+// correction for the holes, the outside-template parts following the base model), crop drops and renumbers,
+// and exaggeration and transfer leave no holes and no spikes. With the default thresholds every igea vertex
+// inside the base's coverage maps; the subject here is captured with a tight offset threshold
 // (--max-offset 0.002) so that about 2,000 covered vertices in some 50 clusters are holes that detail
 // correction must fill (the default capture is checked by cli_pipeline_test).
 #include <gtest/gtest.h>
