@@ -5,10 +5,15 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <future>
 #include <iostream>
+#include <optional>
+#include <random>
 #include <sstream>
 
 #include "compute/landmarks/image_landmarks.h"
@@ -58,6 +63,26 @@ int main(int argc, char** argv) {
   app.add_option("--dump", dump, "Write each identity's found and annotated points as CSV into this folder");
   int only = -1;
   app.add_option("--identity", only, "Only this identity (0-9)");
+  std::vector<std::filesystem::path> scans;
+  app.add_option("--scan", scans,
+                 "Instead of the accuracy table: time the image landmarks of these meshes (no hints), "
+                 "the template's reference included")
+      ->check(CLI::ExistingFile);
+  std::filesystem::path learn_bias;
+  app.add_option(
+      "--learn-bias", learn_bias,
+      "Instead of the accuracy table: learn the detector's bias (detector_bias()) from the ten "
+      "identities found without it, write it as the C++ rows of compute/landmarks/detector_bias.inc, "
+      "and print the errors with it, each identity corrected by the bias of the nine others");
+  std::vector<std::filesystem::path> matrix;
+  app.add_option("--orientations", matrix,
+                 "Instead of the accuracy table: find the landmarks of each mesh as stored, then turned into "
+                 "the 24 axis-aligned frames and 10 random rotations, each scaled by 0.001, 0.1 or 10 in "
+                 "turn and moved, and report how far the 51 inner points move after undoing the transform")
+      ->check(CLI::ExistingFile);
+  int repeat = 3;
+  app.add_option("--repeat", repeat, "With --scan: runs per mesh (the fastest is reported)")
+      ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -72,8 +97,228 @@ int main(int argc, char** argv) {
       names.push_back(v.name);
       vertices.push_back(v.vertex);
     }
+    const auto t_ref = std::chrono::steady_clock::now();
     const auto reference = landmarks::template_reference(tmesh, names, vertices, detector);
+    const double reference_s = seconds_since(t_ref);
+    if (!matrix.empty()) {
+      std::vector<std::array<std::array<double, 3>, 3>> turns;
+      for (int a = 0; a < 3; ++a)  // the 24 axis frames: signed permutation matrices of determinant 1
+        for (int b = 0; b < 3; ++b)
+          for (int c = 0; c < 3; ++c) {
+            if (a == b || b == c || a == c) continue;
+            for (int sign = 0; sign < 8; ++sign) {
+              std::array<std::array<double, 3>, 3> r{};
+              r[0][std::size_t(a)] = sign & 1 ? -1 : 1;
+              r[1][std::size_t(b)] = sign & 2 ? -1 : 1;
+              r[2][std::size_t(c)] = sign & 4 ? -1 : 1;
+              const double det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) -
+                                 r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0]) +
+                                 r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
+              if (det > 0) turns.push_back(r);
+            }
+          }
+      std::mt19937_64 random(20261218);
+      std::normal_distribution<double> normal;
+      for (int k = 0; k < 10; ++k) {  // uniform random rotations, from unit quaternions
+        double w = normal(random), x = normal(random), y = normal(random), z = normal(random);
+        const double n = std::sqrt(w * w + x * x + y * y + z * z);
+        w /= n, x /= n, y /= n, z /= n;
+        turns.push_back({{{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)},
+                          {2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)},
+                          {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}}});
+      }
+      const double scales[] = {0.001, 0.1, 10};
+      std::printf("%-16s %5s %6s %8s %8s %10s\n", "mesh", "runs", "found", "max", "p99", "over 1 %%");
+      int all_runs = 0, all_found = 0, all_over = 0;
+      double all_max = 0;
+      for (const std::filesystem::path& path : matrix) {
+        const Mesh m = stream::read_mesh(path);
+        Box3f box;
+        for (const Vec3f& v : m.vertices) box.add(v);
+        const double diag = box.diagonal();
+        const landmarks::ImageLandmarks plain =
+            landmarks::find_image_landmarks(m.vertices, m.faces, detector, &reference);
+        if (!plain.found) {
+          std::printf("%-16s not found as stored\n", path.filename().string().c_str());
+          continue;
+        }
+        // Deviations relative to the face's eye-mouth distance, reported in millimetres of a face of
+        // 70 mm from eyes to mouth (so meshes in any unit compare).
+        const double unit = landmarks::eye_mouth_distance(plain.points);
+        std::vector<double> dev;
+        int runs = 0, found_n = 0, over = 0;
+        for (std::size_t k = 0; k < turns.size(); ++k) {
+          const auto& r = turns[k];
+          const double scale = scales[k % 3];
+          const Vec3d move{diag * scale * (3.0 + double(k)), -diag * scale * 2.0, diag * scale * 5.0};
+          Mesh t = m;
+          for (Vec3f& v : t.vertices) {
+            const Vec3d p(v);
+            v = Vec3f(Vec3d{r[0][0] * p.x + r[0][1] * p.y + r[0][2] * p.z,
+                            r[1][0] * p.x + r[1][1] * p.y + r[1][2] * p.z,
+                            r[2][0] * p.x + r[2][1] * p.y + r[2][2] * p.z} *
+                          scale +
+                      move);
+          }
+          const landmarks::ImageLandmarks f =
+              landmarks::find_image_landmarks(t.vertices, t.faces, detector, &reference);
+          ++runs;
+          if (!f.found) continue;
+          ++found_n;
+          double worst = 0;
+          for (int i = landmarks::kFirstInner; i < 68; ++i) {
+            const Vec3d q = (Vec3d(f.points[std::size_t(i)]) - move) / scale;  // undo: R^T (q - move) / s
+            const Vec3d back{r[0][0] * q.x + r[1][0] * q.y + r[2][0] * q.z,
+                             r[0][1] * q.x + r[1][1] * q.y + r[2][1] * q.z,
+                             r[0][2] * q.x + r[1][2] * q.y + r[2][2] * q.z};
+            const double d = norm(back - Vec3d(plain.points[std::size_t(i)])) / unit * 70.0;
+            dev.push_back(d);
+            worst = std::max(worst, d);
+          }
+          if (worst > 1.0) ++over;
+        }
+        std::sort(dev.begin(), dev.end());
+        const double mx = dev.empty() ? 0 : dev.back(), p99 = dev.empty() ? 0 : dev[dev.size() * 99 / 100];
+        std::printf("%-16s %5d %6d %8.3f %8.3f %10.1f\n", path.filename().string().c_str(), runs, found_n, mx,
+                    p99, 100.0 * over / std::max(1, found_n));
+        std::fflush(stdout);
+        all_runs += runs;
+        all_found += found_n;
+        all_over += over;
+        all_max = std::max(all_max, mx);
+      }
+      std::printf(
+          "all: %d runs, %d found, %d with a point moved over 1 mm (of a face of 70 mm eyes to mouth), "
+          "largest move %.3f mm\n",
+          all_runs, all_found, all_over, all_max);
+      return 0;
+    }
+    if (!scans.empty()) {
+      // As `add` finds them: the template's reference on a thread while the scan's orientation is
+      // searched. Warm: the shape model already loaded (add loads it while it reads the scan); cold:
+      // a detector made at the start, its model read in the background meanwhile.
+      std::printf("model load %.2f s, template reference alone %.2f s\n", load_s, reference_s);
+      std::printf("%-24s %8s %8s %8s %6s %6s %6s\n", "scan", "warm s", "search s", "cold s", "views",
+                  "passes", "score");
+      auto run = [&](const Mesh& m, const landmarks::FaceDetector& d) {
+        std::future<landmarks::TemplateReference> pending = std::async(
+            std::launch::async, [&] { return landmarks::template_reference(tmesh, names, vertices, d); });
+        std::optional<landmarks::TemplateReference> r;
+        auto found = landmarks::find_image_landmarks(m.vertices, m.faces, d, [&] {
+          r = pending.get();
+          return &*r;
+        });
+        if (pending.valid()) pending.wait();
+        return found;
+      };
+      for (const std::filesystem::path& scan : scans) {
+        const Mesh m = stream::read_mesh(scan);
+        double warm = INFINITY, search = 0, cold = INFINITY;
+        landmarks::ImageLandmarks found;
+        for (int k = 0; k < repeat; ++k) {
+          const auto t1 = std::chrono::steady_clock::now();
+          found = run(m, detector);
+          if (const double s = seconds_since(t1); s < warm) {
+            warm = s;
+            search = found.search_seconds;
+          }
+          const auto t2 = std::chrono::steady_clock::now();
+          const landmarks::FaceDetector fresh(landmarks::default_shape_model(),
+                                              landmarks::FaceDetector::Loading::Background);
+          run(m, fresh);
+          cold = std::min(cold, seconds_since(t2));
+        }
+        std::printf("%-24s %8.3f %8.3f %8.3f %6d %6d %6.2f\n", scan.filename().string().c_str(), warm, search,
+                    cold, found.views, found.refinements, found.score);
+      }
+      return 0;
+    }
     const auto truth = read_ground_truth(data / "ict-facekit/landmarks_68.csv");
+    if (!learn_bias.empty()) {
+      // Per identity: the annotated points minus the found ones, in the face's frame.
+      std::vector<std::array<Vec3f, 68>> local;
+      std::vector<landmarks::ImageLandmarks> raw;
+      std::vector<Mesh> meshes;
+      landmarks::ImageLandmarkOptions o;
+      o.correct_bias = false;
+      for (int id = 0; id < 10; ++id) {
+        char name[32];
+        std::snprintf(name, sizeof name, "identity%03d.obj", id);
+        meshes.push_back(stream::read_mesh(data / "ict-facekit" / name));
+        const Mesh& m = meshes.back();
+        raw.push_back(landmarks::find_image_landmarks(m.vertices, m.faces, detector, &reference, o));
+        if (!raw.back().found) throw std::runtime_error(std::string(name) + ": no face found");
+        const landmarks::FaceFrame frame = landmarks::face_frame(raw.back());
+        std::array<Vec3f, 68> d{};
+        for (int i = landmarks::kFirstInner; i < 68; ++i)
+          d[std::size_t(i)] =
+              frame.to_face(m.vertices[truth[std::size_t(i)]] - raw.back().points[std::size_t(i)]);
+        local.push_back(d);
+      }
+      auto mean_of = [&](int left_out) {
+        std::array<Vec3f, 68> b{};
+        int n = 0;
+        for (int id = 0; id < 10; ++id)
+          if (id != left_out) {
+            for (int i = 0; i < 68; ++i) b[std::size_t(i)] += local[std::size_t(id)][std::size_t(i)];
+            ++n;
+          }
+        for (Vec3f& v : b) v = v / float(n);
+        return b;
+      };
+      std::printf("%-12s %8s %8s %8s %8s %8s %8s   (each corrected by the other nine's bias)\n", "identity",
+                  "brows", "nose", "eyes", "mouth", "mean", "max");
+      double all_sum = 0, all_max = 0, raw_sum = 0, raw_max = 0;
+      int all_n = 0;
+      for (int id = 0; id < 10; ++id) {
+        const std::array<Vec3f, 68> b = mean_of(id);
+        const landmarks::ImageLandmarks& f = raw[std::size_t(id)];
+        const landmarks::FaceFrame frame = landmarks::face_frame(f);
+        std::printf("identity%03d ", id);
+        double sum = 0, mx = 0;
+        int n = 0;
+        for (const Group& g : kGroups) {
+          double gsum = 0, gmax = 0;
+          for (int i = g.first; i <= g.last; ++i) {
+            const Vec3f q = meshes[std::size_t(id)].vertices[truth[std::size_t(i)]];
+            const double e0 =
+                f.hit[std::size_t(i)] ? norm(Vec3d(f.points[std::size_t(i)] - q)) * unit_mm : INFINITY;
+            const double e =
+                f.hit[std::size_t(i)]
+                    ? norm(Vec3d(f.points[std::size_t(i)] + frame.to_scan(b[std::size_t(i)]) - q)) * unit_mm
+                    : INFINITY;
+            gsum += e;
+            gmax = std::max(gmax, e);
+            raw_sum += e0;
+            raw_max = std::max(raw_max, e0);
+          }
+          std::printf(" %4.2f/%-4.1f", gsum / (g.last - g.first + 1), gmax);
+          sum += gsum;
+          mx = std::max(mx, gmax);
+          n += g.last - g.first + 1;
+        }
+        std::printf(" %8.2f %8.2f\n", sum / n, mx);
+        all_sum += sum;
+        all_n += n;
+        all_max = std::max(all_max, mx);
+      }
+      std::printf(
+          "leave-one-out, all inner points: mean %.2f mm, max %.2f mm (without the bias: %.2f, %.2f)\n",
+          all_sum / all_n, all_max, raw_sum / all_n, raw_max);
+      const std::array<Vec3f, 68> b = mean_of(-1);
+      std::ofstream out(learn_bias);
+      out << "// Written by benchmarks/landmark_accuracy --learn-bias: per point of the 68, the mean of the\n"
+             "// annotated point minus the found one over the ICT-FaceKit identities, in the face's frame\n"
+             "// (right, up, front), in units of the eye-mouth distance.\n";
+      char row[128];
+      for (int i = 0; i < 68; ++i) {
+        std::snprintf(row, sizeof row, "Vec3f{%.5ff, %.5ff, %.5ff},  // %d\n", b[std::size_t(i)].x,
+                      b[std::size_t(i)].y, b[std::size_t(i)].z, i);
+        out << row;
+      }
+      if (!out) throw std::runtime_error(learn_bias.string() + ": cannot write");
+      return 0;
+    }
     std::printf("model load %.2f s\n", load_s);
     std::printf("%-12s %6s %6s %5s %8s %8s %8s %8s %8s %8s\n", "identity", "score", "sec", "views", "brows",
                 "nose", "eyes", "mouth", "mean", "max");

@@ -5,6 +5,7 @@
 #include <future>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <set>
 
 #include "compute/core/error_context.h"
@@ -62,13 +63,46 @@ struct ImageFit {
 
 // Feature points from pictures of the proxy: the points the 68 image points give directly, and the
 // rest from the template aligned onto those (similarity, then trimmed ICP while it agrees with them).
+// The template's side of the image landmarks (landmarks::template_reference) depends on the template
+// alone (and the detector's model, one per process): found once per process for each template. The
+// first call computes it on a thread; callers wait for it once they need it.
+std::shared_future<landmarks::TemplateReference> template_reference(const store::TemplateRecord& tmpl,
+                                                                    const landmarks::FaceDetector& detector) {
+  std::string key;
+  auto append = [&key](const void* p, std::size_t n) { key.append(static_cast<const char*>(p), n); };
+  append(tmpl.mesh.vertices.data(), tmpl.mesh.vertices.size() * sizeof(Vec3f));
+  append(tmpl.mesh.faces.data(), tmpl.mesh.faces.size() * sizeof(Tri));
+  append(tmpl.landmark_vertices.data(), tmpl.landmark_vertices.size() * sizeof(std::uint32_t));
+  for (const std::string& name : tmpl.landmark_names) key += name + '\n';
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_future<landmarks::TemplateReference>> cache;
+  const std::lock_guard lock(mutex);
+  auto it = cache.find(key);
+  if (it == cache.end())
+    it = cache
+             .emplace(std::move(key), std::async(std::launch::async,
+                                                 [mesh = tmpl.mesh, names = tmpl.landmark_names,
+                                                  vertices = tmpl.landmark_vertices, &detector] {
+                                                   return landmarks::template_reference(mesh, names, vertices,
+                                                                                        detector);
+                                                 })
+                                          .share())
+             .first;
+  return it->second;
+}
+
 std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh& proxy,
                                   const TriangleScene& scene, const landmarks::FaceDetector& detector,
                                   const landmarks::ImageLandmarkOptions& lo, int* views) {
-  const landmarks::TemplateReference reference =
-      landmarks::template_reference(tmpl.mesh, tmpl.landmark_names, tmpl.landmark_vertices, detector);
-  const landmarks::ImageLandmarks found =
-      landmarks::find_image_landmarks(proxy.vertices, proxy.faces, detector, &reference, lo);
+  // The template's reference is found while the scan's orientation is searched.
+  const std::shared_future<landmarks::TemplateReference> pending = template_reference(tmpl, detector);
+  struct Wait {  // the reference's thread uses the detector: it must end before the detector does
+    const std::shared_future<landmarks::TemplateReference>& f;
+    ~Wait() { f.wait(); }
+  } wait{pending};
+  const landmarks::ImageLandmarks found = landmarks::find_image_landmarks(
+      proxy.vertices, proxy.faces, detector, [&] { return &pending.get(); }, lo);
+  const landmarks::TemplateReference& reference = pending.get();
   *views = found.views;
   if (!found.found) return std::nullopt;
   ImageFit r;
@@ -241,8 +275,9 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   if (o.up && o.front && norm(cross(o.auto_landmarks.up, o.auto_landmarks.front)) < 1e-3f)
     throw InvalidInput("--up and --front must not be parallel");
   // The face model is large (about 100 MB): it loads while the scan is read.
-  std::future<landmarks::FaceDetector> detector;
-  if (!o.landmarks) detector = std::async(std::launch::async, [] { return landmarks::FaceDetector(); });
+  std::optional<landmarks::FaceDetector> detector;
+  if (!o.landmarks)
+    detector.emplace(landmarks::default_shape_model(), landmarks::FaceDetector::Loading::Background);
 
   // Refinement casts rays against a proxy of the scan, never the scan itself: one streaming pass gives
   // the bounds and counts, a second feeds the out-of-core vertex clustering (Lindstrom 2000). A scan of
@@ -331,8 +366,9 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
     r.automatic = true;
     if (progress) progress->set_label("finding the face (image landmarks)");
     int views = 0;
-    const landmarks::FaceDetector face_detector = detector.get();
-    if (std::optional<ImageFit> image = image_fit(tmpl, proxy, scene, face_detector, image_options, &views)) {
+    std::optional<ImageFit> image = image_fit(tmpl, proxy, scene, *detector, image_options, &views);
+    detector.reset();  // the shape model (about 90 MB) is not needed after this
+    if (image) {
       r.landmark_method = "image";
       matches = std::move(image->matches);
       r.landmarks = std::move(image->record);

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <future>
+#include <memory>
 
 #include "compute/core/errors.h"
 
@@ -20,10 +22,24 @@ std::filesystem::path default_shape_model() {
 
 struct FaceDetector::Impl {
   dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
-  dlib::shape_predictor predictor;
+  std::shared_future<std::shared_ptr<const dlib::shape_predictor>> predictor;
 };
 
 namespace {
+
+std::shared_ptr<const dlib::shape_predictor> read_shape_model(std::ifstream in,
+                                                              const std::filesystem::path& path) {
+  auto predictor = std::make_shared<dlib::shape_predictor>();
+  try {
+    dlib::deserialize(*predictor, in);
+  } catch (const std::exception& e) {
+    throw FormatError(path.string(), std::string("not a dlib shape predictor: ") + e.what());
+  }
+  if (predictor->num_parts() != 68)
+    throw FormatError(path.string(), "the shape model has " + std::to_string(predictor->num_parts()) +
+                                         " parts, not the 68 of the iBUG scheme");
+  return predictor;
+}
 
 dlib::array2d<unsigned char> to_dlib(const GreyImage& image) {
   if (image.width == 0 || image.height == 0 || image.pixels.size() != std::size_t(image.width) * image.height)
@@ -36,21 +52,20 @@ dlib::array2d<unsigned char> to_dlib(const GreyImage& image) {
 
 }  // namespace
 
-FaceDetector::FaceDetector(const std::filesystem::path& shape_model) : impl_(std::make_unique<Impl>()) {
+FaceDetector::FaceDetector(const std::filesystem::path& shape_model, Loading loading)
+    : impl_(std::make_unique<Impl>()) {
   std::ifstream in(shape_model, std::ios::binary);
   if (!in)
     throw FormatError(shape_model.string(),
                       "cannot open the dlib 68-point face model (Debian package libdlib-data; or set "
                       "SKINBANK_DLIB_MODEL, or give --landmarks)");
-  try {
-    dlib::deserialize(impl_->predictor, in);
-  } catch (const std::exception& e) {
-    throw FormatError(shape_model.string(), std::string("not a dlib shape predictor: ") + e.what());
+  if (loading == Loading::Background) {
+    impl_->predictor = std::async(std::launch::async, read_shape_model, std::move(in), shape_model).share();
+  } else {
+    std::promise<std::shared_ptr<const dlib::shape_predictor>> ready;
+    ready.set_value(read_shape_model(std::move(in), shape_model));
+    impl_->predictor = ready.get_future().share();
   }
-  if (impl_->predictor.num_parts() != 68)
-    throw FormatError(shape_model.string(), "the shape model has " +
-                                                std::to_string(impl_->predictor.num_parts()) +
-                                                " parts, not the 68 of the iBUG scheme");
 }
 
 FaceDetector::~FaceDetector() = default;
@@ -114,7 +129,7 @@ FaceDetection FaceDetector::landmarks(const GreyImage& image, const FaceDetectio
     }
   const dlib::drectangle rect((box.left - x0) * kMagnify, (box.top - y0) * kMagnify,
                               (box.right - x0) * kMagnify - 1, (box.bottom - y0) * kMagnify - 1);
-  const dlib::full_object_detection shape = impl_->predictor(chip, rect);
+  const dlib::full_object_detection shape = (*impl_->predictor.get())(chip, rect);
   FaceDetection out = box;
   for (unsigned long i = 0; i < 68; ++i)
     // A chip pixel index i covers picture [x0 + i / k, x0 + (i + 1) / k); its centre is the point.

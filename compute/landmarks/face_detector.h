@@ -36,8 +36,13 @@ std::filesystem::path default_shape_model();
 //! Loads the models once; detection is thread-safe (each call uses its own detector copy).
 class FaceDetector {
  public:
-  //! \throw FormatError naming the file when the shape model cannot be read.
-  explicit FaceDetector(const std::filesystem::path& shape_model = default_shape_model());
+  //! Now: the constructor returns once the shape model is read. Background: it returns once the file
+  //! is open and reads it on a thread (about 100 MB, a second or more); find_faces() works at once and
+  //! landmarks() waits for the model.
+  enum class Loading { Now, Background };
+  //! \throw FormatError naming the file when the shape model cannot be opened, or (Now) read.
+  explicit FaceDetector(const std::filesystem::path& shape_model = default_shape_model(),
+                        Loading loading = Loading::Now);
   ~FaceDetector();
   FaceDetector(FaceDetector&&) noexcept;
   FaceDetector& operator=(FaceDetector&&) noexcept;
@@ -49,6 +54,7 @@ class FaceDetector {
   //! the detector's 80-pixel window).
   std::vector<FaceDetection> find_faces(const GreyImage& image, double threshold = 0, int upsample = 0) const;
   //! The 68 landmarks of the face in `box` (its left/top/right/bottom; score and filter are kept).
+  //! \throw FormatError naming the file when a model loaded in the background could not be read.
   FaceDetection landmarks(const GreyImage& image, const FaceDetection& box) const;
 
  private:

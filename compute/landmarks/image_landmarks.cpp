@@ -51,10 +51,12 @@ ViewCamera make_camera(const Vec3f& forward, const Vec3f& up_hint, const Vec3f& 
   return c;
 }
 
-GreyImage render_grey(const render::RenderScene& scene, const ViewCamera& cam) {
+// `samples` per pixel side: the search pictures take one (the detector needs the face's shape, not its
+// edges to a fraction of a pixel), the close-ups the points are read from two.
+GreyImage render_grey(const render::RenderScene& scene, const ViewCamera& cam, std::uint32_t samples) {
   render::RenderOptions o;
   o.width = o.height = cam.size;
-  o.samples = 2;
+  o.samples = samples;
   o.view.direction = cam.forward;
   o.view.up = cam.up;
   o.focus = render::Focus{cam.center, 0.5f * cam.pixel * float(cam.size)};
@@ -251,6 +253,23 @@ double eye_mouth_distance(std::span<const Vec3f> p) {
   return norm(eyes - mouth);
 }
 
+FaceFrame face_frame(const ImageLandmarks& found) {
+  FaceFrame f;
+  f.front = normalized(found.front);
+  f.up = normalized(found.up - f.front * dot(found.up, f.front));
+  f.right = cross(f.up, f.front);
+  f.unit = float(eye_mouth_distance(found.points));
+  return f;
+}
+
+std::span<const Vec3f> detector_bias() {
+  // Rows 0-16 (the jaw line) are zero: where it lies depends on the view.
+  static constexpr std::array<Vec3f, kPoints> table = {{
+#include "compute/landmarks/detector_bias.inc"
+  }};
+  return table;
+}
+
 double trimmed_rms(const SimilarityTransform& t, std::span<const Vec3d> from, std::span<const Vec3d> to) {
   std::vector<double> d(from.size());
   for (std::size_t i = 0; i < from.size(); ++i) d[i] = squared_norm(t.apply(from[i]) - to[i]);
@@ -278,6 +297,14 @@ SimilarityTransform fit_points(std::span<const Vec3f> reference, const ImageLand
 
 ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<const Tri> faces,
                                     const FaceDetector& detector, const TemplateReference* reference,
+                                    const ImageLandmarkOptions& o) {
+  return find_image_landmarks(
+      vertices, faces, detector, [reference] { return reference; }, o);
+}
+
+ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<const Tri> faces,
+                                    const FaceDetector& detector,
+                                    const std::function<const TemplateReference*()>& get_reference,
                                     const ImageLandmarkOptions& o) {
   if (o.search_size < 64 || o.search_size > 4096 || o.detail_size < 64 || o.detail_size > 4096)
     throw InvalidInput("image landmarks: picture sizes must be between 64 and 4096 pixels");
@@ -336,7 +363,7 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
   std::vector<GreyImage> pictures(cameras.size());
   std::vector<std::once_flag> rendered(cameras.size());
   auto picture = [&](std::size_t k) -> const GreyImage& {
-    std::call_once(rendered[k], [&] { pictures[k] = render_grey(scene, cameras[k]); });
+    std::call_once(rendered[k], [&] { pictures[k] = render_grey(scene, cameras[k], 1); });
     return pictures[k];
   };
   Candidate pick;
@@ -357,6 +384,7 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
   out.search_seconds = seconds();
   if (pick.direction < 0) return out;
   out.search_score = pick.score;
+  const TemplateReference* reference = get_reference();
 
   // First reading, from the search picture.
   const ViewCamera& first = cameras[std::size_t(pick.direction)];
@@ -393,21 +421,29 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
     const float span = float(eye_mouth_distance(out.points));
     if (!(span > 0)) break;
     const ViewCamera cam = make_camera(-new_front, new_up, center, o.detail_radius * span, o.detail_size);
-    const GreyImage close_up = render_grey(scene, cam);
+    const GreyImage close_up = render_grey(scene, cam, 2);
     ++out.views;
-    const std::vector<FaceDetection> detections = detector.find_faces(close_up, o.min_score - 0.5);
-    if (detections.empty()) break;
-    // The face nearest the picture's centre: other faces (a second person, a face-like fold) are off it.
-    const float h = 0.5f * float(o.detail_size);
-    auto off_centre = [&](const FaceDetection& f) {
-      return std::hypot(0.5f * (f.left + f.right) - h, 0.5f * (f.top + f.bottom) - h);
-    };
-    const FaceDetection& face = *std::min_element(
-        detections.begin(), detections.end(),
-        [&](const FaceDetection& a, const FaceDetection& b) { return off_centre(a) < off_centre(b); });
-    FaceDetection shape =
-        detector.landmarks(close_up, pass > 0 && reference ? carried_box(*reference, t, cam, face) : face);
-    out.box = box_corners(cam, pass > 0 && reference ? carried_box(*reference, t, cam, face) : face);
+    // The first close-up finds the face again (the search picture framed the whole scan); later
+    // ones read the points in the template's box carried over by the face's similarity.
+    FaceDetection face;
+    if (pass > 0 && reference) {
+      FaceDetection scored;
+      scored.score = out.score;
+      face = carried_box(*reference, t, cam, scored);
+    } else {
+      const std::vector<FaceDetection> detections = detector.find_faces(close_up, o.min_score - 0.5);
+      if (detections.empty()) break;
+      // The face nearest the picture's centre: other faces (a second person, a face-like fold) are off it.
+      const float h = 0.5f * float(o.detail_size);
+      auto off_centre = [&](const FaceDetection& f) {
+        return std::hypot(0.5f * (f.left + f.right) - h, 0.5f * (f.top + f.bottom) - h);
+      };
+      face = *std::min_element(
+          detections.begin(), detections.end(),
+          [&](const FaceDetection& a, const FaceDetection& b) { return off_centre(a) < off_centre(b); });
+    }
+    FaceDetection shape = detector.landmarks(close_up, face);
+    out.box = box_corners(cam, face);
     if (reference)  // where the template's own feature points say the detector's points belong
       for (int i = 0; i < kPoints; ++i) {
         const Vec3f shift = Vec3f(t.apply_linear(Vec3d(reference->offsets[std::size_t(i)])));
@@ -434,6 +470,13 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
         norm(moved - center) < 0.005f * span)
       break;
   }
+  if (out.found && reference && o.correct_bias) {
+    const FaceFrame frame = face_frame(out);
+    const std::span<const Vec3f> bias = detector_bias();
+    if (frame.unit > 0)
+      for (int i = 0; i < kPoints; ++i)
+        if (out.hit[std::size_t(i)]) out.points[std::size_t(i)] += frame.to_scan(bias[std::size_t(i)]);
+  }
   out.seconds = seconds();
   return out;
 }
@@ -445,8 +488,8 @@ TemplateReference template_reference(const Mesh& template_mesh, std::span<const 
   ImageLandmarkOptions o;
   o.up = Vec3f{0, 1, 0};
   o.front = Vec3f{0, 0, 1};
-  const ImageLandmarks found =
-      find_image_landmarks(template_mesh.vertices, template_mesh.faces, detector, nullptr, o);
+  const ImageLandmarks found = find_image_landmarks(template_mesh.vertices, template_mesh.faces, detector,
+                                                    static_cast<const TemplateReference*>(nullptr), o);
   if (!found.found) throw SolverError("image landmarks: no face found on the template's own picture");
   for (int i = kFirstInner; i < kPoints; ++i)
     if (!found.hit[std::size_t(i)])

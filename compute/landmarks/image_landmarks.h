@@ -11,6 +11,7 @@
 // the frame settles. Hints (--up, --front) only narrow the search.
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -38,6 +39,8 @@ struct ImageLandmarkOptions {
   int refinements = 4;    //!< close-up passes at most (stops early once the frame settles)
   double min_score = 0;   //!< detections scoring below this are ignored (dlib's own threshold is 0)
   double sure_score = 1;  //!< the search stops after a stage whose best detection scores this much
+  //! Move the points by the detector's bias on our pictures (detector_bias()); not on the template.
+  bool correct_bias = true;
 };
 
 struct ImageLandmarks {
@@ -76,6 +79,12 @@ struct TemplateReference {
 ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<const Tri> faces,
                                     const FaceDetector& detector, const TemplateReference* reference,
                                     const ImageLandmarkOptions& options = {});
+//! The same, with the reference asked for once the orientation search is done (the search does not
+//! need it), so that it can be computed meanwhile on another thread.
+ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<const Tri> faces,
+                                    const FaceDetector& detector,
+                                    const std::function<const TemplateReference*()>& reference,
+                                    const ImageLandmarkOptions& options = {});
 
 //! The template's reference (+y up, face toward +z): its 68 points found by the same pictures, and
 //! the offsets to its feature points (names and vertex indices as in the template's feature file).
@@ -105,5 +114,24 @@ std::span<const ImageFeature> image_features();
 
 //! The distance from the midpoint of the eyes' outer corners to the midpoint of the mouth corners.
 double eye_mouth_distance(std::span<const Vec3f> points);
+
+//! A face's own frame, from the points found: its right (the subject's left: cross(up, front)), up
+//! and front, and its eye-mouth distance as the unit of length.
+struct FaceFrame {
+  Vec3f right, up, front;
+  float unit = 0;
+  Vec3f to_scan(const Vec3f& local) const {
+    return (right * local.x + up * local.y + front * local.z) * unit;
+  }
+  Vec3f to_face(const Vec3f& d) const { return Vec3f{dot(d, right), dot(d, up), dot(d, front)} / unit; }
+};
+FaceFrame face_frame(const ImageLandmarks& found);
+
+//! Where the annotated points lie from the points found, on average, in the face's frame (FaceFrame,
+//! units of the eye-mouth distance): the detector reads shaded pictures without colour, and a point on
+//! an outline seen at a grazing angle (the nostrils' base, seen from the front) lands in front of the
+//! annotated one. Learned from 3D faces annotated with the 68 points (benchmarks/landmark_accuracy
+//! --learn-bias prints the table and its leave-one-out errors); zero for the jaw line.
+std::span<const Vec3f> detector_bias();
 
 }  // namespace skinbank::landmarks

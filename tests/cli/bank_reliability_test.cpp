@@ -413,17 +413,24 @@ TEST_F(BankReliability, FlippedBytesAreNamedByVerifyAndFailTheCommandsThatReadTh
               std::string::npos)
         << v.out;
     EXPECT_EQ(v.out.find("subject '" + other + "'"), std::string::npos) << v.out;
+    // The landmarks the subject was fitted with are read by info, not by reconstitute.
+    const bool landmarks = c.dataset.find("/landmarks/") != std::string::npos;
     const Outcome r =
         run("reconstitute " + q(bank_) + " --skin " + subject + " -o " + q(dir_here_ / "out.ply"));
-    EXPECT_EQ(r.code, 1) << r.out;
-    EXPECT_NE(
-        r.out.find("skinbank reconstitute: checksum mismatch in " + c.dataset + " (" + bank_.string() + ")"),
-        std::string::npos)
-        << r.out;
+    const Outcome info = run("info " + q(bank_) + " " + subject);
+    const Outcome& reader = landmarks ? info : r;
+    const std::string command = landmarks ? "info" : "reconstitute";
+    EXPECT_EQ(reader.code, 1) << reader.out;
+    EXPECT_NE(reader.out.find("skinbank " + command + ": checksum mismatch in " + c.dataset + " (" +
+                              bank_.string() + ")"),
+              std::string::npos)
+        << reader.out;
     EXPECT_EQ(run("reconstitute " + q(bank_) + " --skin " + other + " -o " + q(dir_here_ / "other.ply")).code,
               0);
-    const Outcome info = run("info " + q(bank_) + " " + subject);
-    EXPECT_EQ(info.code, 0) << "attributes are not in the damaged chunk: " << info.out;
+    if (landmarks)
+      EXPECT_EQ(r.code, 0) << "reconstitute does not read the landmarks: " << r.out;
+    else
+      EXPECT_EQ(info.code, 0) << "attributes are not in the damaged chunk: " << info.out;
   }
 }
 

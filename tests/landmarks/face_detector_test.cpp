@@ -31,6 +31,24 @@ TEST(FaceDetector, AFileThatIsNotAModelIsAnErrorNamingTheFile) {
   }
 }
 
+TEST(FaceDetector, AModelReadInTheBackgroundReportsADamagedFileWhenItsPointsAreAskedFor) {
+  testing::TempDir dir;
+  std::ofstream(dir / "junk.dat") << "this is not a dlib shape predictor";
+  const FaceDetector d(dir / "junk.dat", FaceDetector::Loading::Background);
+  GreyImage flat{200, 200, std::vector<std::uint8_t>(200 * 200, 128)};
+  EXPECT_TRUE(d.find_faces(flat).empty());  // the face detector needs no shape model
+  FaceDetection box;
+  box.left = box.top = 50;
+  box.right = box.bottom = 150;
+  try {
+    d.landmarks(flat, box);
+    FAIL() << "no error";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("junk.dat"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(FaceDetector("/nonexistent/shape_model.dat", FaceDetector::Loading::Background), FormatError);
+}
+
 TEST(FaceDetector, FindsNoFaceInAnEmptyPictureAndRejectsAWrongSize) {
   const FaceDetector d;
   GreyImage flat{200, 200, std::vector<std::uint8_t>(200 * 200, 128)};

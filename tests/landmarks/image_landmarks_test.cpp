@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <string>
 
 #include "compute/core/errors.h"
 #include "stream/landmarks.h"
@@ -126,6 +128,49 @@ TEST(ImageLandmarks, AFaceIsFoundTheSameWayInAnyOrientationScaleAndPlace) {
         worst = std::max(worst,
                          double(norm(p.undo(found.points[std::size_t(i)]) - plain.points[std::size_t(i)])));
     EXPECT_LT(worst, 1.5) << "mm, pose of " << p.degrees << " degrees";
+  }
+}
+
+// The annotated 68 points of the ICT-FaceKit identities: vertex indices, dlib's numbering.
+std::vector<std::uint32_t> ict_annotation() {
+  std::ifstream in(testing::data_path("ict-facekit/landmarks_68.csv"));
+  std::string line;
+  std::getline(in, line);  // header
+  std::vector<std::uint32_t> v;
+  while (std::getline(in, line)) v.push_back(std::uint32_t(std::stoul(line.substr(line.find(',') + 1))));
+  return v;
+}
+
+TEST(ImageLandmarks, TheDetectorsBiasIsCorrectedOnAnAnnotatedFace) {
+  const std::vector<std::uint32_t> truth = ict_annotation();
+  ASSERT_EQ(truth.size(), 68u);
+  for (const char* name : {"identity003.obj", "identity008.obj"}) {
+    const Mesh m = stream::read_mesh(testing::data_path(std::string("ict-facekit/") + name));  // cm
+    ImageLandmarkOptions raw_options;
+    raw_options.correct_bias = false;
+    const ImageLandmarks raw =
+        find_image_landmarks(m.vertices, m.faces, detector(), &reference(), raw_options);
+    const ImageLandmarks found = find_image_landmarks(m.vertices, m.faces, detector(), &reference());
+    ASSERT_TRUE(raw.found && found.found) << name;
+    // Correcting only moves the points, by the table in the face's frame.
+    const FaceFrame frame = face_frame(raw);
+    for (int i = kFirstInner; i < kPoints; ++i)
+      EXPECT_LT(norm(found.points[std::size_t(i)] - raw.points[std::size_t(i)] -
+                     frame.to_scan(detector_bias()[std::size_t(i)])),
+                1e-4f)
+          << name << " point " << i;
+    double sum = 0, worst = 0, raw_sum = 0;
+    for (int i = kFirstInner; i < kPoints; ++i) {
+      const Vec3f q = m.vertices[truth[std::size_t(i)]];
+      const double e = 10 * norm(Vec3d(found.points[std::size_t(i)] - q));  // mm
+      sum += e;
+      worst = std::max(worst, e);
+      raw_sum += 10 * norm(Vec3d(raw.points[std::size_t(i)] - q));
+    }
+    const int n = kPoints - kFirstInner;
+    EXPECT_LT(sum / n, 2.5) << name << ": mean error in mm of the 51 inner points";
+    EXPECT_LT(worst, 8.0) << name << ": largest error in mm";
+    EXPECT_LT(sum, 0.5 * raw_sum) << name << ": the correction at least halves the error";
   }
 }
 
