@@ -11,6 +11,7 @@
 
 #include "pipeline/subject_frames.h"
 #include "store/bank.h"
+#include "stream/csv_line.h"
 #include "stream/mesh_writer.h"
 #include "stream/output_guard.h"
 
@@ -134,43 +135,6 @@ AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
   return r;
 }
 
-namespace {
-
-// ---- manifest: CSV with a header (input, landmarks, skins, exaggeration, output) ----
-
-std::vector<std::string> split_csv_line(const std::string& line, const std::filesystem::path& file,
-                                        std::size_t number) {
-  std::vector<std::string> out(1);
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        out.back() += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        out.back() += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.emplace_back();
-    } else if (c != '\r') {
-      out.back() += c;
-    }
-  }
-  if (quoted) throw FormatError(file.string(), FormatError::Unit::Line, number, "unterminated quote");
-  for (std::string& f : out) {  // trim
-    const std::size_t a = f.find_first_not_of(" \t"), b = f.find_last_not_of(" \t");
-    f = a == std::string::npos ? std::string() : f.substr(a, b - a + 1);
-  }
-  return out;
-}
-
-}  // namespace
-
 std::vector<ManifestRow> read_manifest(const std::filesystem::path& path,
                                        const std::filesystem::path& output_dir, const AugmentJob& defaults) {
   std::ifstream f(path);
@@ -188,7 +152,7 @@ std::vector<ManifestRow> read_manifest(const std::filesystem::path& path,
     ++number;
     if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#')
       continue;
-    std::vector<std::string> fields = split_csv_line(line, path, number);
+    std::vector<std::string> fields = stream::split_csv_line(line, path, number);
     if (header.empty()) {
       header = fields;
       for (const std::string& h : header)

@@ -15,6 +15,7 @@ add_library(skinbank_stream STATIC
   output_guard.cpp
   partial_files.cpp
   message_text.cpp
+  csv_line.cpp
   scan_extent.cpp)
 target_link_libraries(skinbank_stream PUBLIC skinbank_core PRIVATE PNG::PNG PkgConfig::XXHASH)
 # OpenEXR float images (displacement maps), in a library of their own: only `skinbank export` needs them.

@@ -1,0 +1,39 @@
+// CSV manifest lines (stream/csv_line.h).
+#include "stream/csv_line.h"
+
+#include "compute/core/errors.h"
+
+namespace skinbank::stream {
+
+std::vector<std::string> split_csv_line(const std::string& line, const std::filesystem::path& file,
+                                        std::size_t number) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        out.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        out.back() += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else if (c != '\r') {
+      out.back() += c;
+    }
+  }
+  if (quoted) throw FormatError(file.string(), FormatError::Unit::Line, number, "unterminated quote");
+  for (std::string& f : out) {  // trim
+    const std::size_t a = f.find_first_not_of(" \t"), b = f.find_last_not_of(" \t");
+    f = a == std::string::npos ? std::string() : f.substr(a, b - a + 1);
+  }
+  return out;
+}
+
+}  // namespace skinbank::stream
