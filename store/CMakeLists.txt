@@ -3,6 +3,7 @@ add_library(skinbank_store STATIC
   attributes.cpp
   bank.cpp
   bank_create.cpp
+  bank_edit.cpp
   bank_hdf5.cpp
   bank_reader.cpp
   bank_writer.cpp

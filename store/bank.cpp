@@ -43,9 +43,18 @@ std::string landmark_problem(const LandmarkRecord& l) {
 GroupHandle open_subject_group(const OpenBank& b, const std::string& id) {
   require_valid_id(id, b.name);
   const Where where = b.at(subject_path(id));
-  if (!link_exists(b.file.get(), subject_path(id), where))
-    throw StoreError(b.name + ": subject '" + id + "' not found in the bank");
-  return open_group(b.file.get(), subject_path(id), where);
+  const std::optional<SubjectLink> link = subject_link(b, id);
+  if (!link) return open_group(b.file.get(), subject_path(id), where);
+  std::error_code ec;
+  if (!std::filesystem::exists(link->resolved, ec))
+    throw StoreError(b.name + ": subject '" + id + "' is a link into " + link->resolved.string() +
+                     ", which does not exist");
+  try {
+    return open_group(b.file.get(), subject_path(id), where);
+  } catch (const StoreError& e) {
+    throw StoreError(b.name + ": subject '" + id + "' is a link into " + link->resolved.string() +
+                     ", which cannot be opened: " + e.what());
+  }
 }
 
 std::string unmapped_row_problem(std::uint8_t covered, std::uint32_t cluster, std::uint64_t clusters,

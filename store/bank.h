@@ -130,6 +130,19 @@ struct TwoStageRecord {
 
 class Bank;
 
+//! A subject stored in another bank file and reached through an HDF5 external link.
+struct SubjectLink {
+  std::string file;                //!< as stored: relative to the bank's folder, or absolute
+  std::filesystem::path resolved;  //!< the file it names, resolved against the bank's folder
+};
+
+//! What Bank::compact did.
+struct CompactResult {
+  std::uint64_t bytes_before = 0, bytes_after = 0;
+  std::size_t subjects = 0;  //!< subjects copied (linked ones included)
+  std::size_t linked = 0;    //!< of them, links into other banks (kept as links)
+};
+
 //! Streams one new subject into /staging. Dropping it without commit() removes what it wrote.
 class SubjectWriter {
  public:
@@ -210,6 +223,9 @@ class SubjectReader {
 
 enum class OpenMode { ReadOnly, ReadWrite };
 
+//! Whether `id` can name a subject: 1 to 128 characters from A-Z a-z 0-9 _ . -
+bool valid_subject_id(const std::string& id);
+
 //! A bank's writer lock (<bank>.lock) taken on its own, before the bank is opened: a writer that
 //! works long before it writes (add fits the scan first) holds it from its start, while the bank's
 //! bytes stay as they were until it opens the bank to write. Given to Bank::open or Bank::create.
@@ -277,9 +293,47 @@ class Bank {
   //! vertices are uint32 indices), the base faces index missing vertices or a base vertex is not finite.
   SubjectWriter begin_subject(const SubjectHeader& header, bool replace);
   SubjectReader open_subject(const std::string& id) const;
-  //! Removes a subject (its file space is reused by later writes of this session only; h5repack
-  //! shrinks the file). \throw StoreError if absent or the bank is read-only.
+  //! Removes a subject (its file space is reused by later writes of this session only; compact()
+  //! gives it back), made durable by one flush. A linked subject loses its link only; the bank it
+  //! points into is not touched. \throw StoreError if absent or the bank is read-only.
   void remove(const std::string& id);
+  //! Gives subject `from` the id `to`: one link move in /subjects and its attributes `id` and
+  //! attributes_checksum rewritten, made durable by one flush (the window of a commit's last flush,
+  //! docs/bank-format.md). \throw StoreError if `from` is absent, `to` exists or is not a valid id,
+  //! the bank is read-only, or `from` is a link into another bank (its attributes live there).
+  void rename(const std::string& from, const std::string& to);
+  //! Copies subject `id` of `other` (a bank with the same template) into this bank under the same id,
+  //! byte for byte (H5Ocopy: stored chunks, their checksums and the attributes as they are; a subject
+  //! `other` links to is copied from its target). Staged and linked like a commit: copied under
+  //! /staging, flushed, moved into /subjects, flushed.
+  //! With replace, a subject of that id here is replaced as a replacing commit replaces it.
+  //! \throw StoreError if `other` lacks it, this bank has it (and !replace), the templates differ, or on
+  //!        I/O failure (the bank then stays as of its last flush, as after a failed commit).
+  void copy_subject(const Bank& other, const std::string& id, bool replace = false);
+  //! Links subject `id` of the bank file `other` (same template) into this bank under the same id with
+  //! an HDF5 external link; the file name is stored relative to this bank's folder (moving both banks
+  //! together keeps it valid). Readers follow it read-only; a missing target is a StoreError naming
+  //! the file. \throw StoreError as copy_subject, or when the subject in `other` is itself a link or
+  //! `other` is this bank.
+  void link_subject(const Bank& other, const std::string& id);
+  //! Where a linked subject points: the file name as stored and as resolved; nothing for a subject
+  //! stored in this file. \throw StoreError if absent.
+  std::optional<SubjectLink> link_of(const std::string& id) const;
+  //! Whether `other` has this bank's template (vertices, faces, landmarks; not the source name).
+  bool same_template(const Bank& other) const;
+
+  //! Rewrites the bank at `path` into a new file next to it (<path>.compacting.<pid>), under its writer
+  //! lock for the whole time: root attributes, template and every subject copied as they are (H5Ocopy;
+  //! links stay links), so the space of removed and replaced subjects is given back. The new file is
+  //! fsynced and verified (verify_bank) and only then renamed over the old one (atomic); on any
+  //! failure or kill before that the old bank stays as it was and the new file is removed (by the
+  //! next compact after a kill). `on_subject` is called before each subject is copied.
+  //! \throw StoreError naming the problem (the new file's first verify problem, when it fails).
+  static CompactResult compact(const std::filesystem::path& path,
+                               const std::function<void(const std::string& id)>& on_subject = {});
+  //! The temporary name under which compact(), in this process, builds the new file (a caller that
+  //! removes its files on an interrupt registers it).
+  static std::filesystem::path compacting_path(const std::filesystem::path& path);
 
  private:
   struct Impl;

@@ -19,7 +19,7 @@
 
 #include "store/bank_rows.h"
 
-namespace skinbank::store::detail {
+namespace skinbank::store {
 
 bool valid_subject_id(const std::string& id) {
   if (id.empty() || id.size() > 128) return false;
@@ -28,6 +28,10 @@ bool valid_subject_id(const std::string& id) {
            c == '.' || c == '-';
   });
 }
+
+}  // namespace skinbank::store
+
+namespace skinbank::store::detail {
 
 void require_valid_id(const std::string& id, const std::string& bank) {
   if (!valid_subject_id(id))
@@ -46,8 +50,54 @@ std::string utc_now_iso8601() {
 
 std::string subject_path(const std::string& id) { return "/subjects/" + id; }
 
+void follow_links_read_only(hid_t lapl, hid_t loc, const Where& where) {
+  check(H5Pset_elink_acc_flags(lapl, H5F_ACC_RDONLY), where, "prepare to open");
+  PlistHandle fapl = reader_fapl(where);
+  check(H5Pset_elink_fapl(lapl, fapl.get()), where, "prepare to open");
+  const ssize_t size = H5Fget_name(loc, nullptr, 0);
+  if (size <= 0) return;
+  std::string name(std::size_t(size) + 1, '\0');
+  if (H5Fget_name(loc, name.data(), name.size()) < 0) return;
+  name.resize(std::size_t(size));
+  const std::string folder = std::filesystem::path(name).parent_path().string();
+  check(H5Pset_elink_prefix(lapl, folder.empty() ? "." : folder.c_str()), where, "prepare to open");
+}
+
+PlistHandle link_access(hid_t loc, const Where& where) {
+  PlistHandle lapl(H5Pcreate(H5P_LINK_ACCESS), where, "prepare to open");
+  follow_links_read_only(lapl.get(), loc, where);
+  return lapl;
+}
+
 bool link_exists(hid_t loc, const std::string& name, const Where& where) {
-  return check_tri(H5Lexists(loc, name.c_str(), H5P_DEFAULT), where, "look up") > 0;
+  PlistHandle lapl = link_access(loc, where);
+  return check_tri(H5Lexists(loc, name.c_str(), lapl.get()), where, "look up") > 0;
+}
+
+std::optional<SubjectLink> subject_link(const OpenBank& b, const std::string& id) {
+  const hid_t file = b.file.get();
+  const std::string object = subject_path(id);
+  const Where where = b.at(object);
+  if (!link_exists(file, object, where))
+    throw StoreError(b.name + ": subject '" + id + "' not found in the bank");
+  H5L_info_t info{};
+  check(H5Lget_info(file, object.c_str(), &info, H5P_DEFAULT), where, "look up");
+  if (info.type != H5L_TYPE_EXTERNAL) return std::nullopt;
+  std::vector<char> value(info.u.val_size + 1, '\0');
+  check(H5Lget_val(file, object.c_str(), value.data(), value.size(), H5P_DEFAULT), where, "read the link");
+  unsigned flags = 0;
+  const char* target_file = nullptr;
+  const char* target_object = nullptr;
+  check(H5Lunpack_elink_val(value.data(), info.u.val_size, &flags, &target_file, &target_object), where,
+        "read the link");
+  if (!target_file || !target_object || std::string(target_object) != object)
+    throw StoreError(b.name + ": " + object + " is an external link to something else than " + object +
+                     " of another bank (damaged bank)");
+  SubjectLink link;
+  link.file = target_file;
+  const std::filesystem::path stored(link.file);
+  link.resolved = stored.is_absolute() ? stored : (b.path.parent_path() / stored).lexically_normal();
+  return link;
 }
 
 AttributeHandle open_attribute(hid_t obj, const char* name, const Where& where) {
@@ -63,6 +113,7 @@ DatasetHandle open_dataset(hid_t parent, const std::string& name, const Where& w
     throw StoreError(where.file + ": " + where.object + " is missing (damaged bank)");
   PlistHandle dapl(H5Pcreate(H5P_DATASET_ACCESS), where, "open dataset");
   check(H5Pset_chunk_cache(dapl.get(), kChunkCacheSlots, kChunkCacheBytes, 1.0), where, "open dataset");
+  follow_links_read_only(dapl.get(), parent, where);
   DatasetHandle ds(H5Dopen2(parent, name.c_str(), dapl.get()), where, "open dataset");
   // HDF5 allocates a chunk's stored size before reading it, so stored bytes beyond the file are
   // refused up front (a fuzzed chunk index asked for 4 GiB). Only for banks opened read-only: a
@@ -164,7 +215,8 @@ GroupHandle create_group(hid_t parent, const std::optional<std::string>& name, c
 }
 
 GroupHandle open_group(hid_t parent, const std::string& name, const Where& where) {
-  return GroupHandle(H5Gopen2(parent, name.c_str(), H5P_DEFAULT), where, "open group");
+  PlistHandle lapl = link_access(parent, where);
+  return GroupHandle(H5Gopen2(parent, name.c_str(), lapl.get()), where, "open group");
 }
 
 std::vector<std::string> link_names(hid_t group, const Where& where) {

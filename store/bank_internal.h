@@ -116,13 +116,19 @@ inline const std::uint32_t* indices(std::span<const Tri> f) {
 }
 inline std::uint32_t* indices(std::span<Tri> f) { return reinterpret_cast<std::uint32_t*>(f.data()); }
 
-bool valid_subject_id(const std::string& id);
-
 void require_valid_id(const std::string& id, const std::string& bank);
 
 std::string utc_now_iso8601();
 
 std::string subject_path(const std::string& id);
+
+//! Sets a link (or dataset) access list so that an external link (a subject merged by link) is
+//! followed read-only, without HDF5's file lock, its file found relative to the folder of loc's file.
+//! A writer would otherwise open the linked bank for writing too.
+void follow_links_read_only(hid_t lapl, hid_t loc, const Where& where);
+
+//! A link access list set up by follow_links_read_only.
+PlistHandle link_access(hid_t loc, const Where& where);
 
 bool link_exists(hid_t loc, const std::string& name, const Where& where);
 
@@ -183,7 +189,13 @@ std::shared_ptr<OpenBank> open_file(const std::filesystem::path& path, OpenMode 
 
 std::string landmark_problem(const LandmarkRecord& l);
 
+//! Opens /subjects/<id>, following a link into another bank; a link whose file is missing or cannot
+//! be opened is a StoreError naming that file.
 GroupHandle open_subject_group(const OpenBank& b, const std::string& id);
+
+//! The external link /subjects/<id> is, or nothing for a subject stored in the file.
+//! \throw StoreError if absent, or a link that is not to /subjects/<id> of another file.
+std::optional<SubjectLink> subject_link(const OpenBank& b, const std::string& id);
 
 //! What is wrong with a correction record of a subject with `vertex_count` vertices, `unmapped`
 //! unmapped ones and `domain_triangles` domain triangles (0 = unknown); empty when nothing is.

@@ -13,6 +13,7 @@
 #include "compute/core/json_text.h"
 #include "store/attributes.h"
 #include "store/bank.h"
+#include "store/bank_internal.h"
 #include "store/hdf5_handles.h"
 
 namespace skinbank::store {
@@ -683,8 +684,10 @@ class Verifier {
   VerifyReport& report_;
   std::unique_ptr<Bank> bank_;
   FileHandle file_;
-  std::size_t file_bytes_ = 0;                        //!< the cap of one variable-length element
-  std::set<std::string> read_;                        //!< datasets already read (by path)
+  PlistHandle links_;           //!< link access: links into other banks followed read-only (link_access)
+  PlistHandle dapl_;            //!< dataset access, the same
+  std::size_t file_bytes_ = 0;  //!< the cap of one variable-length element
+  std::set<std::string> read_;  //!< datasets already read (by path)
   std::set<std::pair<unsigned long, haddr_t>> seen_;  //!< objects walked (hard-link cycles)
   std::size_t walked_ = 0;
 };
@@ -725,6 +728,9 @@ void Verifier::run() {
   check(H5Pset_file_locking(fapl.get(), false, true), at("/"), "prepare to open");
   try {
     file_ = FileHandle(H5Fopen(name_.c_str(), H5F_ACC_RDONLY, fapl.get()), at("/"), "open bank");
+    links_ = detail::link_access(file_.get(), at("/"));
+    dapl_ = PlistHandle(H5Pcreate(H5P_DATASET_ACCESS), at("/"), "prepare to open");
+    detail::follow_links_read_only(dapl_.get(), file_.get(), at("/"));
   } catch (const StoreError& e) {
     bank_problem("/", message_of(e));
     return;
@@ -745,6 +751,20 @@ void Verifier::verify_subject(const std::string& id, std::uint64_t template_face
   f.id = id;
   f.group = "/subjects/" + id;
   f.template_faces = template_faces;
+  try {
+    // A subject merged by link is checked in the bank it links into; a missing one is one problem.
+    if (const std::optional<SubjectLink> link = bank_->link_of(id)) {
+      std::error_code ec;
+      if (!std::filesystem::exists(link->resolved, ec)) {
+        report_.problems.push_back(
+            {id, f.group, "a link into " + link->resolved.string() + ", which does not exist"});
+        return;
+      }
+    }
+  } catch (const Error& e) {
+    report_.problems.push_back({id, f.group, message_of(e)});
+    return;
+  }
   try {
     f.info = bank_->info(id);
     f.info_ok = true;
@@ -813,7 +833,7 @@ void Verifier::verify_attribute_values(SubjectFacts& f) {
 
 void Verifier::verify_attribute_checksum(const SubjectFacts& f) {
   try {
-    GroupHandle group(H5Gopen2(file_.get(), f.group.c_str(), H5P_DEFAULT), at(f.group), "open");
+    GroupHandle group(H5Gopen2(file_.get(), f.group.c_str(), links_.get()), at(f.group), "open");
     if (check_tri(H5Aexists(group.get(), kAttributesChecksum), at(f.group), "read attribute of") == 0) {
       report_.notes.push_back(
           "subject '" + f.id + "' has no attribute " + kAttributesChecksum +
@@ -834,11 +854,11 @@ void Verifier::verify_attribute_checksum(const SubjectFacts& f) {
 bool Verifier::has_group(const SubjectFacts& f, const std::string& name) {
   // Link by link: H5Lexists fails (rather than answering no) when an intermediate link is missing.
   std::string path = f.group;
-  bool present = H5Lexists(file_.get(), path.c_str(), H5P_DEFAULT) > 0;
+  bool present = H5Lexists(file_.get(), path.c_str(), links_.get()) > 0;
   for (std::size_t start = 0; present && start < name.size();) {
     const std::size_t end = std::min(name.find('/', start), name.size());
     path += "/" + name.substr(start, end - start);
-    present = H5Lexists(file_.get(), path.c_str(), H5P_DEFAULT) > 0;
+    present = H5Lexists(file_.get(), path.c_str(), links_.get()) > 0;
     start = end + 1;
   }
   H5Eclear2(H5E_DEFAULT);
@@ -851,12 +871,12 @@ std::optional<std::uint32_t> Verifier::uint32_attribute(const SubjectFacts& f, c
   const Where where = at(object);
   const std::string what = std::string("read attribute '") + name + "' of";
   try {
-    if (check_tri(H5Aexists_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT), where, what.c_str()) ==
+    if (check_tri(H5Aexists_by_name(file_.get(), object.c_str(), name, links_.get()), where, what.c_str()) ==
         0) {
       report_.problems.push_back({f.id, object, std::string("attribute ") + name + " is missing"});
       return std::nullopt;
     }
-    AttributeHandle attr(H5Aopen_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT, H5P_DEFAULT), where,
+    AttributeHandle attr(H5Aopen_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT, links_.get()), where,
                          what.c_str());
     TypeHandle type(H5Aget_type(attr.get()), where, what.c_str());
     DataspaceHandle space(H5Aget_space(attr.get()), where, what.c_str());
@@ -915,14 +935,14 @@ void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
   std::uint64_t rows = 0;
   bool complete = false;
   try {
-    if (H5Lexists(file_.get(), f.group.c_str(), H5P_DEFAULT) <= 0 ||
-        H5Lexists(file_.get(), object.c_str(), H5P_DEFAULT) <= 0) {
+    if (H5Lexists(file_.get(), f.group.c_str(), links_.get()) <= 0 ||
+        H5Lexists(file_.get(), object.c_str(), links_.get()) <= 0) {
       H5Eclear2(H5E_DEFAULT);
       problems.add("is missing");
       spec.finish(f, 0, false, problems);
       return;
     }
-    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), H5P_DEFAULT), where, "open dataset");
+    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), dapl_.get()), where, "open dataset");
     ++report_.datasets;
     TypeHandle type(H5Dget_type(ds.get()), where, "inspect dataset");
     const H5T_class_t klass = H5Tget_class(type.get());
@@ -1053,7 +1073,7 @@ void Verifier::verify_generic(const std::string& object) {
   DatasetProblems problems(report_, subject_of(object), object, options_.problems_per_dataset);
   const Where where = at(object);
   try {
-    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), H5P_DEFAULT), where, "open dataset");
+    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), dapl_.get()), where, "open dataset");
     ++report_.datasets;
     TypeHandle type(H5Dget_type(ds.get()), where, "inspect dataset");
     const H5T_class_t klass = H5Tget_class(type.get());

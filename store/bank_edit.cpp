@@ -1,0 +1,238 @@
+// Editing a bank's subjects (store/bank.h): rename, copy or link subjects of another bank in, and
+// compact the file. Each change reaches the file by the same flushes as a commit (docs/bank-format.md,
+// "Crash safety"); compact builds a new file and renames it over the old one.
+#include <fcntl.h>
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "store/bank_rows.h"
+#include "store/verify.h"
+
+namespace skinbank::store {
+
+using namespace detail;
+
+namespace {
+
+void require_writable(const OpenBank& b, const std::string& what) {
+  if (b.mode != OpenMode::ReadWrite)
+    throw StoreError("bank " + b.name + " is open read-only; cannot " + what);
+}
+
+//! Refuses a subject that cannot come in from `other`: absent there, present here, or another template.
+void check_incoming(const Bank& self, const OpenBank& b, const Bank& other, const std::string& id,
+                    bool replace = false) {
+  require_writable(b, "merge subject '" + id + "'");
+  require_valid_id(id, b.name);
+  if (!other.contains(id))
+    throw StoreError(other.path().string() + ": subject '" + id + "' not found in the bank");
+  if (!replace && self.contains(id)) throw StoreError("subject '" + id + "' already exists in " + b.name);
+  if (!self.same_template(other))
+    throw StoreError("bank " + other.path().string() + " has another template than " + b.name +
+                     "; its subjects cannot be merged");
+}
+
+void fsync_path(const std::filesystem::path& path, const std::string& bank) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0 || ::fsync(fd) != 0) {
+    const int err = errno;
+    if (fd >= 0) ::close(fd);
+    throw StoreError("bank " + bank + ": cannot fsync " + path.string() + ": " + std::strerror(err));
+  }
+  ::close(fd);
+}
+
+//! File access of the compacted copy: the bank's format, HDF5's default (evicting) metadata cache,
+//! since the copy needs no crash safety of its own (it is renamed into place only when complete).
+PlistHandle compact_fapl(const Where& where) {
+  PlistHandle fapl = reader_fapl(where);
+  check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST), where, "prepare to create");
+  return fapl;
+}
+
+}  // namespace
+
+bool Bank::same_template(const Bank& other) const {
+  const TemplateRecord a = read_template(), b = other.read_template();
+  const auto same = [](const auto& x, const auto& y) {
+    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+  };
+  return same(a.mesh.vertices, b.mesh.vertices) && same(a.mesh.faces, b.mesh.faces) &&
+         a.landmark_names == b.landmark_names && same(a.landmark_vertices, b.landmark_vertices);
+}
+
+std::optional<SubjectLink> Bank::link_of(const std::string& id) const {
+  silence_hdf5_errors();
+  require_valid_id(id, impl_->bank->name);
+  return subject_link(*impl_->bank, id);
+}
+
+void Bank::rename(const std::string& from, const std::string& to) {
+  silence_hdf5_errors();
+  OpenBank& b = *impl_->bank;
+  require_writable(b, "rename '" + from + "'");
+  require_valid_id(from, b.name);
+  require_valid_id(to, b.name);
+  if (const std::optional<SubjectLink> link = subject_link(b, from))
+    throw StoreError(b.name + ": subject '" + from + "' is a link into " + link->resolved.string() +
+                     "; rename it there, or bring it in with merge --copy first");
+  const hid_t file = b.file.get();
+  const std::string source = subject_path(from), target = subject_path(to);
+  if (link_exists(file, target, b.at(target)))
+    throw StoreError("subject '" + to + "' already exists in " + b.name);
+  try {
+    GroupHandle group = open_subject_group(b, from);
+    const Where where = b.at(source);
+    write_string_attribute(group.get(), "id", to, where);
+    if (has_attribute(group.get(), kAttributesChecksum, where))
+      write_string_attribute(group.get(), kAttributesChecksum, attributes_checksum(group.get(), where),
+                             where);
+    group.reset();
+    check(H5Lmove(file, source.c_str(), file, target.c_str(), H5P_DEFAULT, H5P_DEFAULT), where, "rename");
+    b.flush_durable(target);
+  } catch (...) {
+    b.seal();  // a failed write: the bank stays as of its last flush (OpenBank::seal)
+    throw;
+  }
+}
+
+void Bank::copy_subject(const Bank& other, const std::string& id, bool replace) {
+  silence_hdf5_errors();
+  OpenBank& b = *impl_->bank;
+  check_incoming(*this, b, other, id, replace);
+  const hid_t file = b.file.get();
+  const std::string object = subject_path(id);
+  const std::string prefix = "/staging/" + id + "." + std::to_string(::getpid());
+  const std::string staged = prefix + ".copy", aside = prefix + ".old";
+  try {
+    // Into /staging first, where an interrupted copy is a leftover the next writer removes.
+    check(H5Ocopy(other.impl_->bank->file.get(), object.c_str(), file, staged.c_str(), H5P_DEFAULT,
+                  H5P_DEFAULT),
+          b.at(object), ("copy from " + other.path().string() + " the subject").c_str());
+    b.flush_durable(staged);
+    // Then linked as a commit links (SubjectWriter::commit): an old subject is moved aside, not deleted,
+    // until the new one is in place.
+    const bool had_old = link_exists(file, object, b.at(object));
+    if (had_old)
+      check(H5Lmove(file, object.c_str(), file, aside.c_str(), H5P_DEFAULT, H5P_DEFAULT), b.at(object),
+            "move aside the subject being replaced");
+    check(H5Lmove(file, staged.c_str(), file, object.c_str(), H5P_DEFAULT, H5P_DEFAULT), b.at(object),
+          "link the copied subject at");
+    if (had_old)
+      check(H5Ldelete(file, aside.c_str(), H5P_DEFAULT), b.at(aside), "remove the replaced subject at");
+    b.flush_durable(object);
+  } catch (...) {
+    b.seal();
+    throw;
+  }
+}
+
+void Bank::link_subject(const Bank& other, const std::string& id) {
+  silence_hdf5_errors();
+  OpenBank& b = *impl_->bank;
+  check_incoming(*this, b, other, id);
+  std::error_code ec;
+  const std::filesystem::path here = std::filesystem::weakly_canonical(b.path, ec);
+  const std::filesystem::path there = std::filesystem::weakly_canonical(other.path(), ec);
+  if (here == there) throw StoreError("bank " + b.name + ": cannot link a bank's subject into itself");
+  if (const std::optional<SubjectLink> link = other.link_of(id))
+    throw StoreError(other.path().string() + ": subject '" + id + "' is itself a link into " +
+                     link->resolved.string() + "; link from that bank instead");
+  const std::filesystem::path relative = there.lexically_relative(here.parent_path());
+  const std::string stored = relative.empty() ? there.string() : relative.string();
+  const std::string object = subject_path(id);
+  try {
+    check(H5Lcreate_external(stored.c_str(), object.c_str(), b.file.get(), object.c_str(), H5P_DEFAULT,
+                             H5P_DEFAULT),
+          b.at(object), "link");
+    b.flush_durable(object);
+  } catch (...) {
+    b.seal();
+    throw;
+  }
+}
+
+CompactResult Bank::compact(const std::filesystem::path& path,
+                            const std::function<void(const std::string& id)>& on_subject) {
+  silence_hdf5_errors();
+  const std::string name = path.string();
+  CompactResult result;
+  std::error_code ec;
+  result.bytes_before = std::filesystem::file_size(path, ec);
+  // Opening for writing takes the lock and removes /staging leftovers; the lock is then kept on its
+  // own while the bank is read through a read-only handle.
+  WriterLock lock;
+  {
+    std::shared_ptr<OpenBank> writable = open_file(path, OpenMode::ReadWrite, WriterLock{});
+    lock = std::move(writable->lock);
+  }
+  // What an earlier compact killed before its rename left (this process holds the lock now).
+  const std::string stale_prefix = path.filename().string() + ".compacting.";
+  for (const auto& entry :
+       std::filesystem::directory_iterator(path.parent_path().empty() ? "." : path.parent_path(), ec))
+    if (entry.path().filename().string().starts_with(stale_prefix)) std::filesystem::remove(entry.path(), ec);
+
+  const std::filesystem::path temporary = compacting_path(path);
+  try {
+    Bank source(std::make_unique<Impl>(Impl{open_file(path, OpenMode::ReadOnly, WriterLock{})}));
+    const hid_t from = source.impl_->bank->file.get();
+    const std::vector<std::string> ids = source.list();
+    const Where where{name, "/"};
+    {
+      PlistHandle fapl = compact_fapl(where);
+      FileHandle out(H5Fcreate(temporary.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()),
+                     {temporary.string(), "/"}, "create the compacted copy of the bank");
+      const hid_t to = out.get();
+      write_string_attribute(to, "format", read_string_attribute(from, "format", where), where);
+      write_scalar_attribute<std::int32_t>(
+          to, "layout_version", read_scalar_attribute<std::int32_t>(from, "layout_version", where), where);
+      write_string_attribute(to, "tool_version", read_string_attribute(from, "tool_version", where), where);
+      write_string_attribute(to, "created_utc", read_string_attribute(from, "created_utc", where), where);
+      check(H5Ocopy(from, "/template", to, "/template", H5P_DEFAULT, H5P_DEFAULT),
+            source.impl_->bank->at("/template"), "copy");
+      create_group(to, "subjects", {temporary.string(), "/subjects"});
+      create_group(to, "staging", {temporary.string(), "/staging"});
+      for (const std::string& id : ids) {
+        if (on_subject) on_subject(id);
+        const std::string object = subject_path(id);
+        if (const std::optional<SubjectLink> link = source.link_of(id)) {
+          check(H5Lcreate_external(link->file.c_str(), object.c_str(), to, object.c_str(), H5P_DEFAULT,
+                                   H5P_DEFAULT),
+                {temporary.string(), object}, "link");
+          ++result.linked;
+        } else {
+          check(H5Ocopy(from, object.c_str(), to, object.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+                source.impl_->bank->at(object), "copy");
+        }
+        ++result.subjects;
+      }
+      out.close({temporary.string(), "/"}, "finish writing");
+    }
+    fsync_path(temporary, name);
+    const VerifyReport report = verify_bank(temporary);
+    if (!report.ok())
+      throw StoreError("bank " + name + ": the compacted copy failed verification (the bank is unchanged): " +
+                       format_problem(report.problems.front()));
+    if (report.subjects != ids.size())
+      throw StoreError("bank " + name + ": the compacted copy holds " + std::to_string(report.subjects) +
+                       " subjects, not " + std::to_string(ids.size()) + " (the bank is unchanged)");
+    if (::rename(temporary.c_str(), path.c_str()) != 0)
+      throw StoreError("bank " + name + ": cannot move " + temporary.string() +
+                       " into place: " + std::strerror(errno));
+  } catch (...) {
+    std::filesystem::remove(temporary, ec);
+    throw;
+  }
+  fsync_path(path.parent_path().empty() ? "." : path.parent_path(), name);  // the rename itself
+  result.bytes_after = std::filesystem::file_size(path, ec);
+  return result;
+}
+
+std::filesystem::path Bank::compacting_path(const std::filesystem::path& path) {
+  return path.string() + ".compacting." + std::to_string(::getpid());
+}
+
+}  // namespace skinbank::store
