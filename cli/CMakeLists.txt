@@ -18,6 +18,8 @@ add_executable(skinbank
   verify.cpp
   landmarks.cpp
   export.cpp
+  edit.cpp
+  build.cpp
 )
 target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_pipeline_export skinbank_print_core)
 

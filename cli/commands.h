@@ -25,5 +25,10 @@ void register_regions(CLI::App& app);
 void register_verify(CLI::App& app);
 void register_landmarks(CLI::App& app);
 void register_export(CLI::App& app);
+void register_remove(CLI::App& app);
+void register_rename(CLI::App& app);
+void register_merge(CLI::App& app);
+void register_compact(CLI::App& app);
+void register_build(CLI::App& app);
 
 }  // namespace skinbank::cli

@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", SKINBANK_VERSION);
   app.require_subcommand(1);
   skinbank::cli::register_add(app);
+  skinbank::cli::register_build(app);
   skinbank::cli::register_list(app);
   skinbank::cli::register_info(app);
   skinbank::cli::register_fit(app);
@@ -53,5 +54,9 @@ int main(int argc, char** argv) {
   skinbank::cli::register_verify(app);
   skinbank::cli::register_landmarks(app);
   skinbank::cli::register_export(app);
+  skinbank::cli::register_remove(app);
+  skinbank::cli::register_rename(app);
+  skinbank::cli::register_merge(app);
+  skinbank::cli::register_compact(app);
   return skinbank::cli::parse_and_run(app, argc, argv);
 }

@@ -16,6 +16,8 @@ add_library(skinbank_pipeline STATIC
   center.cpp
   verify.cpp
   bank_contents.cpp
+  bank_edit.cpp
+  build.cpp
   displacement.cpp
   render.cpp
 )

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <random>
 #include <thread>
@@ -463,6 +464,145 @@ TEST_F(BankReliability, RandomByteFlipsNeverCrashACommandAndVerifyCatchesWhatMat
     }
   }
   std::cout << "random flips: " << reported << " reported by verify, " << harmless << " harmless\n";
+}
+
+// ---- subject management: remove, rename, merge (link and copy), compact ----
+
+//! f26's snapshot under another id (what rename must leave).
+Snapshot renamed(Snapshot s, const std::string& id) {
+  s.info.id = id;
+  return s;
+}
+
+TEST_F(BankReliability, RemoveRenameMergeAndCompactKeepEverySubjectBitIdentical) {
+  put_bytes(bank_, *with_f36_);
+  // An absent id removes nothing.
+  Outcome r = run("remove " + q(bank_) + " f36 nobody");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("skinbank remove: " + bank_.string() + ": subject 'nobody' not found"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(subject_list(bank_), (std::vector<std::string>{"f26", "f36"}));
+  r = run("remove " + q(bank_) + " f36 --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["removed"], nlohmann::json({"f36"}));
+  EXPECT_EQ(expect_bank_whole(bank_), std::vector<std::string>{"f26"});
+
+  r = run("rename " + q(bank_) + " f26 first");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(subject_list(bank_), std::vector<std::string>{"first"});
+  EXPECT_TRUE(identical(snapshot(bank_, "first"), renamed(*f26_, "first")));
+  r = run("rename " + q(bank_) + " first bad/id");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("invalid subject id 'bad/id'"), std::string::npos) << r.out;
+
+  // By link: f26 stays in other.h5, next to the bank, and is read from there.
+  const auto other = dir_here_ / "other.h5";
+  put_bytes(other, *pristine_);
+  r = run("merge " + q(bank_) + " " + q(other) + " --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["mode"], "link");
+  // By copy: f36 from a bank holding only it.
+  const auto f36_bank = dir_here_ / "f36.h5";
+  put_bytes(f36_bank, *with_f36_);
+  ASSERT_EQ(run("remove " + q(f36_bank) + " f26").code, 0);
+  r = run("merge --copy " + q(bank_) + " " + q(f36_bank));
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("copied 'f36' from " + f36_bank.string()), std::string::npos) << r.out;
+  std::filesystem::remove(f36_bank);  // a copy does not need its source
+  r = run("merge " + q(bank_) + " " + q(other));
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("subject 'f26' of " + other.string() + " already exists in " + bank_.string()),
+            std::string::npos)
+      << r.out;
+  const Outcome v = run("verify " + q(bank_));
+  EXPECT_EQ(v.code, 0) << v.out;
+  EXPECT_NE(v.out.find(": ok: 3 subjects (3 reconstituted"), std::string::npos) << v.out;
+  EXPECT_TRUE(identical(snapshot(bank_, "f26"), *f26_));
+  EXPECT_TRUE(identical(snapshot(bank_, "f36"), *f36_));
+
+  // compact gives back the space of the removed f36 and of the rename's old attributes.
+  const auto before = std::filesystem::file_size(bank_);
+  r = run("compact " + q(bank_) + " --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["subjects"], 3);
+  EXPECT_EQ(j["linked"], 1);
+  EXPECT_EQ(j["bytes_before"].get<std::uint64_t>(), before);
+  EXPECT_LT(j["bytes_after"].get<std::uint64_t>(), before);
+  EXPECT_EQ(j["bytes_after"].get<std::uint64_t>(), std::filesystem::file_size(bank_));
+  EXPECT_EQ(run("verify " + q(bank_)).code, 0);
+  EXPECT_TRUE(identical(snapshot(bank_, "first"), renamed(*f26_, "first")));
+  EXPECT_TRUE(identical(snapshot(bank_, "f26"), *f26_));
+  EXPECT_TRUE(identical(snapshot(bank_, "f36"), *f36_));
+
+  // A missing link target is named by verify and by the commands that read the subject.
+  std::filesystem::rename(other, dir_here_ / "moved.h5");
+  const Outcome missing = run("verify " + q(bank_));
+  EXPECT_EQ(missing.code, 1) << missing.out;
+  EXPECT_NE(missing.out.find("subject 'f26': /subjects/f26: a link into " + other.string() +
+                             ", which does not exist"),
+            std::string::npos)
+      << missing.out;
+  const Outcome info = run("info " + q(bank_) + " f26");
+  EXPECT_EQ(info.code, 1) << info.out;
+  EXPECT_NE(info.out.find("subject 'f26' is a link into " + other.string() + ", which does not exist"),
+            std::string::npos)
+      << info.out;
+}
+
+TEST_F(BankReliability, RemoveRenameMergeAndCompactKilledAnywhereLeaveTheBankBeforeOrAfter) {
+  const auto f36_bank = dir_here_ / "f36.h5";
+  put_bytes(f36_bank, *with_f36_);
+  ASSERT_EQ(run("remove " + q(f36_bank) + " f26").code, 0);
+  struct Case {
+    std::string name;
+    const std::string* start;
+    std::vector<std::string> args;
+    std::function<void(const std::vector<std::string>& ids)> check;
+  };
+  const auto f36_absent_or_whole = [&](const std::vector<std::string>& ids) {
+    if (ids.size() == 2)
+      EXPECT_TRUE(identical(snapshot(bank_, "f36"), *f36_));
+    else
+      EXPECT_EQ(ids, std::vector<std::string>{"f26"});
+  };
+  const std::vector<Case> cases = {
+      {"remove", with_f36_, {"remove", bank_.string(), "f36"}, f36_absent_or_whole},
+      {"rename",
+       with_f36_,
+       {"rename", bank_.string(), "f36", "g36"},
+       [&](const std::vector<std::string>& ids) {
+         ASSERT_EQ(ids.size(), 2u);
+         if (ids[1] == "f36")
+           EXPECT_TRUE(identical(snapshot(bank_, "f36"), *f36_));
+         else
+           EXPECT_TRUE(identical(snapshot(bank_, "g36"), renamed(*f36_, "g36")));
+       }},
+      {"merge", pristine_, {"merge", bank_.string(), f36_bank.string()}, f36_absent_or_whole},
+      {"merge --copy",
+       pristine_,
+       {"merge", "--copy", bank_.string(), f36_bank.string()},
+       f36_absent_or_whole},
+      {"compact",
+       with_f36_,
+       {"compact", bank_.string()},
+       [&](const std::vector<std::string>& ids) {
+         ASSERT_EQ(ids.size(), 2u);
+         EXPECT_TRUE(identical(snapshot(bank_, "f36"), *f36_));
+       }},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    put_bytes(bank_, *c.start);
+    const auto start = Clock::now();
+    ASSERT_EQ(wait_for(spawn(c.args, log_)), 0) << file_bytes(log_);
+    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    const int finished = kill_at_many_points(bank_, *c.start, c.args, seconds, 8, log_,
+                                             [&](bool) { c.check(expect_bank_whole(bank_)); });
+    std::cout << c.name << ": 8 kills over " << seconds << " s, " << finished
+              << " finished before the kill\n";
+  }
 }
 
 }  // namespace
