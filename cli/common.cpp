@@ -184,6 +184,11 @@ void say(const std::string& line) {
   std::cout << line << std::endl;
 }
 
+void say_error(const std::string& line) {
+  if (g_progress_drawn.exchange(false)) std::fprintf(stderr, "\r\033[K");
+  std::cerr << stream::printable_message(line) << std::endl;
+}
+
 void warn(const std::string& message) { std::cerr << "skinbank: warning: " << message << std::endl; }
 
 std::string format_number(double v, int precision) {

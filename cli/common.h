@@ -56,6 +56,10 @@ CLI::Validator input_file();
 //! the terminal first, so the two never share a line.
 void say(const std::string& line);
 
+//! A line on stderr (a row's failure in a batch that goes on), after clearing a progress line drawn on
+//! the terminal, escaped and cut to one line (stream/message_text.h).
+void say_error(const std::string& line);
+
 //! v with `precision` significant digits (iostream's default notation), for report lines.
 std::string format_number(double v, int precision = 4);
 

@@ -42,3 +42,7 @@ skinbank_add_test(export_test SOURCES export_test.cpp
                   LIBS skinbank_pipeline skinbank_stream skinbank_exr skinbank_store nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(export_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(export_test skinbank)
+# build --manifest: failed rows, resumption, the summary, adds at once.
+skinbank_add_test(build_test SOURCES build_test.cpp LIBS skinbank_store nlohmann_json::nlohmann_json LABELS e2e)
+target_compile_definitions(build_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(build_test skinbank)

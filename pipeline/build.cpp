@@ -1,0 +1,408 @@
+// The build operation (pipeline/build.h): a manifest of scans into one bank, several adds at once.
+#include "pipeline/build.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <cstdlib>
+#include <deque>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "pipeline/fit.h"
+#include "pipeline/template_files.h"
+#include "store/bank.h"
+#include "stream/csv_line.h"
+#include "stream/file_hash.h"
+#include "stream/mesh_reader.h"
+#include "stream/output_guard.h"
+#include "stream/partial_files.h"
+
+namespace skinbank::pipeline {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+const std::vector<std::string> kColumns = {"id",
+                                           "scan",
+                                           "landmarks",
+                                           "up",
+                                           "front",
+                                           "stages",
+                                           "unit",
+                                           "force",
+                                           "domain_levels",
+                                           "simplified_triangles",
+                                           "simplified_levels"};
+
+std::string column_list() {
+  std::string s;
+  for (const std::string& c : kColumns) s += (s.empty() ? "" : ", ") + c;
+  return s;
+}
+
+long parse_integer(const std::string& v, const std::string& column, long low, long high) {
+  char* end = nullptr;
+  const long n = std::strtol(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || n < low || n > high)
+    throw InvalidInput(column + " '" + v + "' is not an integer in [" + std::to_string(low) + ", " +
+                       std::to_string(high) + "]");
+  return n;
+}
+
+bool parse_bool(const std::string& v, const std::string& column) {
+  if (v == "1" || v == "yes" || v == "true") return true;
+  if (v == "0" || v == "no" || v == "false") return false;
+  throw InvalidInput(column + " '" + v + "' is not yes/no (1/0, true/false)");
+}
+
+double physical_memory() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && size > 0 ? double(pages) * double(size) : 8.0 * (1ull << 30);
+}
+
+}  // namespace
+
+const char* row_status_name(RowStatus s) {
+  switch (s) {
+    case RowStatus::Added:
+      return "added";
+    case RowStatus::Replaced:
+      return "replaced";
+    case RowStatus::Skipped:
+      return "skipped";
+    case RowStatus::Failed:
+      break;
+  }
+  return "failed";
+}
+
+std::uint64_t add_memory_estimate(std::uint64_t vertices) {
+  // add's peak resident memory: a fixed part (template, domain, detector, buffers) and a part
+  // proportional to the scan's vertices (docs/performance.md, "build").
+  constexpr std::uint64_t kFixed = 400ull << 20, kPerVertex = 400;
+  return kFixed + kPerVertex * vertices;
+}
+
+std::vector<BuildRow> read_build_manifest(const std::filesystem::path& path, const AddOptions& defaults) {
+  std::ifstream f(path);
+  if (!f) throw FormatError(path.string(), "cannot open");
+  const std::filesystem::path dir = path.parent_path();
+  const auto resolve = [&](const std::string& p) {
+    return std::filesystem::path(p).is_absolute() ? std::filesystem::path(p) : dir / p;
+  };
+  std::string line;
+  std::size_t number = 0;
+  std::vector<std::string> header;
+  std::vector<BuildRow> rows;
+  std::set<std::string> ids;
+  while (std::getline(f, line)) {
+    ++number;
+    const std::size_t first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    std::vector<std::string> fields = stream::split_csv_line(line, path, number);
+    if (header.empty()) {
+      for (std::string h : fields) {
+        std::replace(h.begin(), h.end(), '-', '_');
+        if (std::find(kColumns.begin(), kColumns.end(), h) == kColumns.end())
+          throw FormatError(path.string(), FormatError::Unit::Line, number,
+                            "unknown column '" + h + "' (columns: " + column_list() + ")");
+        if (std::find(header.begin(), header.end(), h) != header.end())
+          throw FormatError(path.string(), FormatError::Unit::Line, number,
+                            "column '" + h + "' is given twice");
+        header.push_back(h);
+      }
+      for (const char* required : {"id", "scan"})
+        if (std::find(header.begin(), header.end(), required) == header.end())
+          throw FormatError(path.string(), FormatError::Unit::Line, number,
+                            std::string("the header has no '") + required + "' column");
+      continue;
+    }
+    if (fields.size() != header.size())
+      throw FormatError(
+          path.string(), FormatError::Unit::Line, number,
+          std::to_string(fields.size()) + " fields, the header has " + std::to_string(header.size()));
+    BuildRow row;
+    row.line = number;
+    try {
+      AddOptions a = defaults;
+      for (std::size_t i = 0; i < header.size(); ++i) {
+        const std::string& c = header[i];
+        const std::string& v = fields[i];
+        if (c == "id") {
+          row.id = v;
+          a.id = v;
+        } else if (c == "scan") {
+          if (v.empty()) throw InvalidInput("empty scan");
+          a.scan = resolve(v);
+        } else if (v.empty()) {
+          continue;  // the default
+        } else if (c == "landmarks") {
+          a.fit.landmarks = resolve(v);
+        } else if (c == "up") {
+          a.fit.up = v;
+        } else if (c == "front") {
+          a.fit.front = v;
+        } else if (c == "stages") {
+          a.stages = int(parse_integer(v, c, 1, 2));
+        } else if (c == "unit") {
+          a.unit = parse_length_unit(v);
+        } else if (c == "force") {
+          a.fit.force = parse_bool(v, c);
+        } else if (c == "domain_levels") {
+          a.domain_levels = int(parse_integer(v, c, 0, 4));
+        } else if (c == "simplified_triangles") {
+          a.two_stage.triangles = std::size_t(parse_integer(v, c, 100, 1000000));
+        } else if (c == "simplified_levels") {
+          a.two_stage.levels = int(parse_integer(v, c, 0, 3));
+        }
+      }
+      if (row.id.empty()) throw InvalidInput("empty id");
+      if (!store::valid_subject_id(row.id))
+        throw InvalidInput("invalid subject id '" + row.id +
+                           "': use 1 to 128 characters from A-Z a-z 0-9 _ . -");
+      if (!ids.insert(row.id).second)
+        throw InvalidInput("subject id '" + row.id + "' is on an earlier row too");
+      if (a.fit.up) parse_axis(*a.fit.up, "up");
+      if (a.fit.front) parse_axis(*a.fit.front, "front");
+      stream::require_regular_file(a.scan);
+      if (a.fit.landmarks) stream::require_regular_file(*a.fit.landmarks);
+      validate(a);
+      row.vertices = stream::MeshReader::open(a.scan)->info().vertex_count;
+      row.add = std::move(a);
+    } catch (const std::exception& e) {
+      row.error = e.what();
+    }
+    rows.push_back(std::move(row));
+  }
+  if (header.empty()) throw FormatError(path.string(), "empty manifest (no header)");
+  return rows;
+}
+
+namespace {
+
+//! One add running in a thread of its own, into a shard file next to the bank.
+struct Job {
+  std::size_t row = 0;  // index into the rows
+  bool replace = false;
+  std::filesystem::path shard;
+  std::unique_ptr<stream::PartialFile> shard_file, shard_lock;
+  std::optional<AddResult> result;
+  std::string error;
+  std::thread thread;
+  Clock::time_point start;
+};
+
+}  // namespace
+
+BuildResult build(const BuildOptions& o, Progress& progress,
+                  const std::function<void(const BuildRowResult&)>& on_row) {
+  const auto start = Clock::now();
+  progress.set_label("reading the manifest");
+  stream::InputFiles inputs;
+  inputs.add(o.manifest, "manifest");
+  inputs.check_output(o.bank, "the bank");
+  const std::vector<BuildRow> rows = read_build_manifest(o.manifest, o.defaults);
+  for (const BuildRow& r : rows)
+    if (r.add) {
+      inputs.add(r.add->scan, "scan");
+      if (r.add->fit.landmarks) inputs.add(*r.add->fit.landmarks, "landmark file");
+    }
+  inputs.check_output(o.bank, "the bank");
+
+  BuildResult result;
+  result.jobs = o.jobs ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
+  result.max_memory = o.max_memory ? o.max_memory : std::uint64_t(physical_memory() / 2);
+  result.rows.resize(rows.size());
+
+  // The bank's one writer, for the whole build; a new bank gets the given (or default) template.
+  progress.set_label("opening bank");
+  const stream::PartialFile lock_file(o.bank.string() + ".lock");
+  std::optional<store::Bank> bank;
+  {
+    store::WriteLock lock = store::WriteLock::acquire(o.bank);
+    if (store::Bank::is_new(o.bank)) {
+      const stream::PartialFile creating(store::Bank::creating_path(o.bank));
+      bank.emplace(store::Bank::create(
+          o.bank, load_template(find_template(o.defaults.template_mesh, o.defaults.template_landmarks)),
+          std::move(lock)));
+    } else {
+      bank.emplace(store::Bank::open(o.bank, std::move(lock)));
+    }
+  }
+  const store::TemplateRecord tmpl = bank->read_template();
+  {
+    // Shards a killed build left (only a build holding the bank's lock makes them).
+    std::error_code ec;
+    const std::string prefix = o.bank.filename().string() + ".build.";
+    const std::filesystem::path folder = o.bank.parent_path().empty() ? "." : o.bank.parent_path();
+    for (const auto& entry : std::filesystem::directory_iterator(folder, ec))
+      if (entry.path().filename().string().starts_with(prefix)) std::filesystem::remove(entry.path(), ec);
+  }
+
+  const auto finish = [&](std::size_t i, RowStatus status, std::string error, std::optional<AddResult> added,
+                          double seconds) {
+    BuildRowResult& r = result.rows[i];
+    r.status = status;
+    r.error = std::move(error);
+    if (r.error.empty() && status == RowStatus::Failed) r.error = "failed";
+    r.result = std::move(added);
+    r.seconds = seconds;
+    switch (status) {
+      case RowStatus::Added:
+        ++result.added;
+        break;
+      case RowStatus::Replaced:
+        ++result.replaced;
+        break;
+      case RowStatus::Skipped:
+        ++result.skipped;
+        break;
+      case RowStatus::Failed:
+        ++result.failed;
+        break;
+    }
+    if (on_row) on_row(r);
+  };
+
+  // What each row has to do: fail, skip (stored from the same scan), add or replace.
+  std::deque<std::size_t> pending;
+  std::map<std::size_t, bool> replacing;
+  progress.set_label("checking stored subjects", rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    BuildRowResult& r = result.rows[i];
+    r.line = rows[i].line;
+    r.id = rows[i].id;
+    if (rows[i].add) {
+      r.scan = rows[i].add->scan;
+      r.estimated_bytes = add_memory_estimate(rows[i].vertices);
+    }
+    progress.advance(1);
+    if (!rows[i].add) {
+      finish(i, RowStatus::Failed, rows[i].error, std::nullopt, 0);
+      continue;
+    }
+    try {
+      if (bank->contains(r.id)) {
+        const std::string stored = bank->info(r.id).source_hash;
+        if (stream::hash_file(r.scan) == stored) {
+          finish(i, RowStatus::Skipped, {}, std::nullopt, 0);
+          continue;
+        }
+        if (!o.replace)
+          throw StoreError("subject '" + r.id + "' is stored from another scan (its source hash " + stored +
+                           " differs from " + r.scan.string() + "); use --replace");
+        replacing[i] = true;
+      }
+      pending.push_back(i);
+    } catch (const std::exception& e) {
+      finish(i, RowStatus::Failed, e.what(), std::nullopt, 0);
+    }
+  }
+
+  // The adds: started in manifest order while the cores and the memory budget allow (the first one
+  // always, so a scan bigger than the budget runs alone); each commit is a copy into the bank, made
+  // here, by the bank's one writer.
+  std::mutex mutex;
+  std::condition_variable ended;
+  std::vector<std::size_t> done;  // rows whose add ended
+  std::map<std::size_t, std::unique_ptr<Job>> running;
+  std::uint64_t reserved = 0;
+  const std::size_t total = pending.size();
+  std::size_t committed = 0, serial = 0;
+  const auto show = [&] {
+    std::string ids;
+    for (const auto& [i, job] : running) ids += (ids.empty() ? "" : ", ") + result.rows[i].id;
+    progress.set_label("build: " + std::to_string(committed) + " of " + std::to_string(total) + " adds done" +
+                       (ids.empty() ? std::string() : "; running " + ids));
+  };
+  const auto start_job = [&](std::size_t i) {
+    auto job = std::make_unique<Job>();
+    job->row = i;
+    job->replace = replacing.count(i) > 0;
+    job->shard = o.bank.string() + ".build." + std::to_string(::getpid()) + "." + std::to_string(serial++);
+    job->shard_file = std::make_unique<stream::PartialFile>(job->shard);
+    job->shard_lock = std::make_unique<stream::PartialFile>(job->shard.string() + ".lock");
+    job->start = Clock::now();
+    Job* j = job.get();
+    AddOptions add = *rows[i].add;
+    add.bank = j->shard;
+    add.id = rows[i].id;
+    add.replace = false;
+    reserved += result.rows[i].estimated_bytes;
+    running.emplace(i, std::move(job));
+    j->thread = std::thread([&, j, add] {
+      try {
+        std::error_code ec;
+        std::filesystem::remove(j->shard, ec);
+        store::Bank::create(j->shard, tmpl);  // closed again: add opens it
+        j->result = pipeline::add(add);
+      } catch (const std::exception& e) {
+        j->error = e.what();
+        if (j->error.empty()) j->error = "failed";
+      }
+      std::lock_guard lock(mutex);
+      done.push_back(j->row);
+      ended.notify_one();
+    });
+  };
+  try {
+    show();
+    while (!pending.empty() || !running.empty()) {
+      while (
+          !pending.empty() && running.size() < result.jobs &&
+          (running.empty() || reserved + result.rows[pending.front()].estimated_bytes <= result.max_memory)) {
+        start_job(pending.front());
+        pending.pop_front();
+        show();
+      }
+      std::size_t i = 0;
+      {
+        std::unique_lock lock(mutex);
+        ended.wait(lock, [&] { return !done.empty(); });
+        i = done.front();
+        done.erase(done.begin());
+      }
+      std::unique_ptr<Job> job = std::move(running.at(i));
+      running.erase(i);
+      job->thread.join();
+      reserved -= result.rows[i].estimated_bytes;
+      RowStatus status = job->replace ? RowStatus::Replaced : RowStatus::Added;
+      std::string error = job->error;
+      if (error.empty()) {
+        try {
+          bank->copy_subject(store::Bank::open(job->shard, store::OpenMode::ReadOnly), result.rows[i].id,
+                             job->replace);
+        } catch (const std::exception& e) {
+          error = e.what();
+        }
+      }
+      std::error_code ec;
+      std::filesystem::remove(job->shard, ec);
+      std::filesystem::remove(job->shard.string() + ".lock", ec);
+      ++committed;
+      finish(i, error.empty() ? status : RowStatus::Failed, error, error.empty() ? job->result : std::nullopt,
+             std::chrono::duration<double>(Clock::now() - job->start).count());
+      show();
+    }
+  } catch (...) {
+    // A failure of the bank itself (its copy failed and sealed it): the running adds end on their own.
+    for (auto& [i, job] : running)
+      if (job->thread.joinable()) job->thread.join();
+    for (auto& [i, job] : running) {
+      std::error_code ec;
+      std::filesystem::remove(job->shard, ec);
+    }
+    throw;
+  }
+  result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return result;
+}
+
+}  // namespace skinbank::pipeline
