@@ -297,10 +297,13 @@ class Bank {
   //! gives it back), made durable by one flush. A linked subject loses its link only; the bank it
   //! points into is not touched. \throw StoreError if absent or the bank is read-only.
   void remove(const std::string& id);
-  //! Gives subject `from` the id `to`: one link move in /subjects and its attributes `id` and
-  //! attributes_checksum rewritten, made durable by one flush (the window of a commit's last flush,
-  //! docs/bank-format.md). \throw StoreError if `from` is absent, `to` exists or is not a valid id,
-  //! the bank is read-only, or `from` is a link into another bank (its attributes live there).
+  //! Gives subject `from` the id `to`: a new group with its attributes (id = `to`, the checksum
+  //! recomputed) and hard links to its datasets is linked as `to` (flushed), then `from` is removed
+  //! (flushed); no data is copied and the old group is never changed. A kill between the two leaves
+  //! both ids, each whole; renaming again finishes it.
+  //! \throw StoreError if `from` is absent, `to` exists (other than as such a half-done rename) or is
+  //! not a valid id, the bank is read-only, or `from` is a link into another bank (its attributes live
+  //! there).
   void rename(const std::string& from, const std::string& to);
   //! Copies subject `id` of `other` (a bank with the same template) into this bank under the same id,
   //! byte for byte (H5Ocopy: stored chunks, their checksums and the attributes as they are; a subject

@@ -70,6 +70,34 @@ std::optional<SubjectLink> Bank::link_of(const std::string& id) const {
   return subject_link(*impl_->bank, id);
 }
 
+namespace {
+
+//! Whether the subject groups at a and b are two groups holding the same objects (with b's id
+//! attribute checked too: b made by a rename of a that was killed before it removed a).
+bool same_children(hid_t file, const std::string& a, const std::string& b, const Where& where) {
+  GroupHandle ga = open_group(file, a, where), gb = open_group(file, b, where);
+  const std::vector<std::string> names = link_names(ga.get(), where);
+  if (names.empty() || names != link_names(gb.get(), where)) return false;
+  H5O_info_t ia{}, ib{};
+  if (H5Oget_info2(ga.get(), &ia, H5O_INFO_BASIC) < 0 || H5Oget_info2(gb.get(), &ib, H5O_INFO_BASIC) < 0 ||
+      ia.addr == ib.addr) {
+    H5Eclear2(H5E_DEFAULT);
+    return false;
+  }
+  for (const std::string& name : names) {
+    H5O_info_t x{}, y{};
+    if (H5Oget_info_by_name2(ga.get(), name.c_str(), &x, H5O_INFO_BASIC, H5P_DEFAULT) < 0 ||
+        H5Oget_info_by_name2(gb.get(), name.c_str(), &y, H5O_INFO_BASIC, H5P_DEFAULT) < 0) {
+      H5Eclear2(H5E_DEFAULT);
+      return false;
+    }
+    if (x.fileno != y.fileno || x.addr != y.addr) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 void Bank::rename(const std::string& from, const std::string& to) {
   silence_hdf5_errors();
   OpenBank& b = *impl_->bank;
@@ -81,18 +109,34 @@ void Bank::rename(const std::string& from, const std::string& to) {
                      "; rename it there, or bring it in with merge --copy first");
   const hid_t file = b.file.get();
   const std::string source = subject_path(from), target = subject_path(to);
-  if (link_exists(file, target, b.at(target)))
+  const Where where = b.at(source);
+  const bool resumed = link_exists(file, target, b.at(target));
+  if (resumed && !(same_children(file, source, target, where) &&
+                   read_string_attribute(open_subject_group(b, to).get(), "id", b.at(target)) == to))
     throw StoreError("subject '" + to + "' already exists in " + b.name);
   try {
-    GroupHandle group = open_subject_group(b, from);
-    const Where where = b.at(source);
-    write_string_attribute(group.get(), "id", to, where);
-    if (has_attribute(group.get(), kAttributesChecksum, where))
-      write_string_attribute(group.get(), kAttributesChecksum, attributes_checksum(group.get(), where),
-                             where);
-    group.reset();
-    check(H5Lmove(file, source.c_str(), file, target.c_str(), H5P_DEFAULT, H5P_DEFAULT), where, "rename");
-    b.flush_durable(target);
+    if (!resumed) {
+      // A new group under the new id, holding the old one's objects (hard links, no data copied)
+      // and its attributes with the new id: the old group is never changed, so each flush below
+      // leaves a bank whose every subject is whole.
+      GroupHandle old = open_subject_group(b, from);
+      SubjectInfo info = read_info(old.get(), where);
+      info.id = to;
+      GroupHandle renamed = create_group(file, std::nullopt, b.at(target));
+      for (const std::string& name : link_names(old.get(), where))
+        check(H5Lcreate_hard(old.get(), name.c_str(), renamed.get(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+              b.at(source + "/" + name), "link under the new id");
+      write_info(renamed.get(), info, b.at(target));
+      write_string_attribute(renamed.get(), kAttributesChecksum,
+                             attributes_checksum(renamed.get(), b.at(target)), b.at(target));
+      b.flush_durable(target);  // linked nowhere yet
+      check(H5Olink(renamed.get(), file, target.c_str(), H5P_DEFAULT, H5P_DEFAULT), b.at(target), "link");
+      renamed.reset();
+      old.reset();
+      b.flush_durable(target);  // both ids now, the same data: a kill here leaves both, both whole
+    }
+    check(H5Ldelete(file, source.c_str(), H5P_DEFAULT), where, "remove the old id");
+    b.flush_durable(source);
   } catch (...) {
     b.seal();  // a failed write: the bank stays as of its last flush (OpenBank::seal)
     throw;

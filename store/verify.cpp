@@ -687,7 +687,16 @@ class Verifier {
   PlistHandle links_;           //!< link access: links into other banks followed read-only (link_access)
   PlistHandle dapl_;            //!< dataset access, the same
   std::size_t file_bytes_ = 0;  //!< the cap of one variable-length element
-  std::set<std::string> read_;  //!< datasets already read (by path)
+  //! The size of the file `object` is stored in: the bank's, or for a linked subject the other bank's.
+  std::uint64_t file_bytes_of(hid_t object) const {
+    const hid_t file = H5Iget_file_id(object);
+    hsize_t size = 0;
+    const bool ok = file >= 0 && H5Fget_filesize(file, &size) >= 0;
+    if (file >= 0) H5Fclose(file);
+    H5Eclear2(H5E_DEFAULT);
+    return ok ? std::uint64_t(size) : file_bytes_;
+  }
+  std::set<std::string> read_;                        //!< datasets already read (by path)
   std::set<std::pair<unsigned long, haddr_t>> seen_;  //!< objects walked (hard-link cycles)
   std::size_t walked_ = 0;
 };
@@ -912,9 +921,10 @@ bool Verifier::extent(hid_t dataset, const std::string& object, std::vector<hsiz
   const std::uint64_t stored = H5Dget_storage_size(dataset);
   // HDF5 allocates a chunk's stored size before reading it: stored bytes beyond the file are damage
   // (a fuzzed chunk index asked for 4 GiB in a 95 KB file).
-  if (file_bytes_ > 0 && stored > file_bytes_) {
+  const std::uint64_t file_bytes = file_bytes_of(dataset);
+  if (file_bytes > 0 && stored > file_bytes) {
     problems.add("claims " + std::to_string(stored) + " stored bytes, more than the file's " +
-                 std::to_string(file_bytes_) + " (damaged chunk index)");
+                 std::to_string(file_bytes) + " (damaged chunk index)");
     return false;
   }
   const std::uint64_t limit = stored * kMaxInflation + kBlockRows * row_bytes;
@@ -970,7 +980,7 @@ void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
         }
         std::vector<std::uint8_t> buffer(std::size_t(std::min<std::uint64_t>(rows, kBlockRows) * row_bytes));
         const std::size_t before = problems.count();
-        check_chunk_index(ds.get(), true, file_bytes_, where, problems);
+        check_chunk_index(ds.get(), true, file_bytes_of(ds.get()), where, problems);
         bool all_read = problems.count() == before;
         // A damaged chunk index is not trusted with reads.
         for (std::uint64_t first = 0; all_read && first < rows; first += kBlockRows) {

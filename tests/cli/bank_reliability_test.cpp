@@ -573,11 +573,17 @@ TEST_F(BankReliability, RemoveRenameMergeAndCompactKilledAnywhereLeaveTheBankBef
        with_f36_,
        {"rename", bank_.string(), "f36", "g36"},
        [&](const std::vector<std::string>& ids) {
-         ASSERT_EQ(ids.size(), 2u);
-         if (ids[1] == "f36")
+         // f36, g36, or both (killed between linking g36 and removing f36), each whole.
+         ASSERT_GE(ids.size(), 2u);
+         const bool old_id = std::count(ids.begin(), ids.end(), "f36") > 0;
+         const bool new_id = std::count(ids.begin(), ids.end(), "g36") > 0;
+         ASSERT_EQ(ids.size(), 1u + old_id + new_id);
+         if (old_id) {
            EXPECT_TRUE(identical(snapshot(bank_, "f36"), *f36_));
-         else
+         }
+         if (new_id) {
            EXPECT_TRUE(identical(snapshot(bank_, "g36"), renamed(*f36_, "g36")));
+         }
        }},
       {"merge", pristine_, {"merge", bank_.string(), f36_bank.string()}, f36_absent_or_whole},
       {"merge --copy",

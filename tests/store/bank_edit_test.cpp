@@ -183,9 +183,11 @@ TEST_F(BankEdit, LinkReadsTheOtherBanksSubjectAndAMissingTargetIsNamed) {
     ASSERT_TRUE(link.has_value());
     EXPECT_EQ(link->file, "other.h5") << "stored relative to the bank's folder";
     expect_subject_identical(bank, incoming_);
-    // Through a writer the target is only read: it stays writable by its own writer.
+    // Through a writer the target is only read: it stays writable by its own writer. It grows past
+    // the bank's size, so the bank's own size must not bound the linked subject's chunks.
     Bank other_writer = Bank::open(other_, OpenMode::ReadWrite);
-    add_subject(other_writer, next_);
+    add_subject(other_writer, make_subject("big", 400000, 400000, 9));
+    ASSERT_GT(std::filesystem::file_size(other_), std::filesystem::file_size(original_));
   }
   expect_verified(original_);
   {
@@ -252,21 +254,30 @@ TEST_F(BankEdit, RemoveKilledAnywhereLeavesTheSubjectOrNothing) {
                 });
 }
 
-TEST_F(BankEdit, RenameKilledAnywhereLeavesTheOldOrTheNewName) {
+TEST_F(BankEdit, RenameKilledAnywhereLeavesTheOldOrTheNewNameOrBothWhole) {
+  int both = 0;
   kill_anywhere(
       [](const std::filesystem::path& p) { Bank::open(p, OpenMode::ReadWrite).rename("target", "renamed"); },
       [&](const std::filesystem::path& p, bool done) {
+        {
+          Bank reader = Bank::open(p, OpenMode::ReadOnly);
+          ASSERT_TRUE(reader.contains("target") || reader.contains("renamed"));
+          if (reader.contains("target")) expect_subject_identical(reader, target_);
+          if (reader.contains("renamed")) expect_subject_identical(reader, with_id(target_, "renamed"));
+          if (done) {
+            EXPECT_EQ(reader.list(), (std::vector<std::string>{"earlier", "renamed"}));
+          }
+          if (!reader.contains("target") || !reader.contains("renamed")) return;
+        }
+        // Killed between linking the new id and removing the old: renaming again finishes it.
+        ++both;
+        Bank::open(p, OpenMode::ReadWrite).rename("target", "renamed");
         Bank reader = Bank::open(p, OpenMode::ReadOnly);
-        ASSERT_NE(reader.contains("target"), reader.contains("renamed"));
-        if (reader.contains("target")) {
-          expect_subject_identical(reader, target_);
-        } else {
-          expect_subject_identical(reader, with_id(target_, "renamed"));
-        }
-        if (done) {
-          EXPECT_TRUE(reader.contains("renamed"));
-        }
-      });
+        EXPECT_EQ(reader.list(), (std::vector<std::string>{"earlier", "renamed"}));
+        expect_subject_identical(reader, with_id(target_, "renamed"));
+      },
+      24);
+  std::cout << "killed with both ids present in " << both << " rounds\n";
 }
 
 TEST_F(BankEdit, CopyAndLinkKilledAnywhereLeaveTheSubjectWholeOrAbsent) {
