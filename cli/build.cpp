@@ -87,6 +87,7 @@ std::size_t run_build(BuildArgs& a) {
                        {"failed", r.failed},
                        {"jobs", r.jobs},
                        {"max_memory", r.max_memory},
+                       {"most_at_once", r.most_at_once},
                        {"seconds", r.seconds}}
             .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
     return r.failed;

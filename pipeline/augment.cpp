@@ -137,22 +137,14 @@ AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
 
 std::vector<ManifestRow> read_manifest(const std::filesystem::path& path,
                                        const std::filesystem::path& output_dir, const AugmentJob& defaults) {
-  std::ifstream f(path);
-  if (!f) throw FormatError(path.string(), "cannot open");
   const std::filesystem::path dir = path.parent_path();
   auto resolve = [&](const std::string& p) {
     return std::filesystem::path(p).is_absolute() ? std::filesystem::path(p) : dir / p;
   };
-  std::string line;
-  std::size_t number = 0;
   std::vector<std::string> header;
   std::vector<ManifestRow> rows;
   static const std::vector<std::string> known = {"input", "landmarks", "skins", "exaggeration", "output"};
-  while (std::getline(f, line)) {
-    ++number;
-    if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#')
-      continue;
-    std::vector<std::string> fields = stream::split_csv_line(line, path, number);
+  for (const auto& [number, fields] : stream::read_csv_lines(path)) {
     if (header.empty()) {
       header = fields;
       for (const std::string& h : header)

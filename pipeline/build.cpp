@@ -84,29 +84,22 @@ const char* row_status_name(RowStatus s) {
 }
 
 std::uint64_t add_memory_estimate(std::uint64_t vertices) {
-  // add's peak resident memory: a fixed part (template, domain, detector, buffers) and a part
-  // proportional to the scan's vertices (docs/performance.md, "build").
-  constexpr std::uint64_t kFixed = 400ull << 20, kPerVertex = 400;
+  // add's peak resident memory: a fixed part (libraries, template, domain, detector, buffers) and a
+  // part growing with the scan's vertices, both rounded up from what docs/performance.md ("build")
+  // reports, since a scan estimated too small could run beside others past the budget.
+  constexpr std::uint64_t kFixed = 160ull << 20, kPerVertex = 64;
   return kFixed + kPerVertex * vertices;
 }
 
 std::vector<BuildRow> read_build_manifest(const std::filesystem::path& path, const AddOptions& defaults) {
-  std::ifstream f(path);
-  if (!f) throw FormatError(path.string(), "cannot open");
   const std::filesystem::path dir = path.parent_path();
   const auto resolve = [&](const std::string& p) {
     return std::filesystem::path(p).is_absolute() ? std::filesystem::path(p) : dir / p;
   };
-  std::string line;
-  std::size_t number = 0;
   std::vector<std::string> header;
   std::vector<BuildRow> rows;
   std::set<std::string> ids;
-  while (std::getline(f, line)) {
-    ++number;
-    const std::size_t first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
-    std::vector<std::string> fields = stream::split_csv_line(line, path, number);
+  for (const auto& [number, fields] : stream::read_csv_lines(path)) {
     if (header.empty()) {
       for (std::string h : fields) {
         std::replace(h.begin(), h.end(), '-', '_');
@@ -337,6 +330,7 @@ BuildResult build(const BuildOptions& o, Progress& progress,
     add.replace = false;
     reserved += result.rows[i].estimated_bytes;
     running.emplace(i, std::move(job));
+    result.most_at_once = std::max(result.most_at_once, running.size());
     j->thread = std::thread([&, j, add] {
       try {
         std::error_code ec;

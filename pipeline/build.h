@@ -64,6 +64,7 @@ struct BuildResult {
   std::size_t added = 0, replaced = 0, skipped = 0, failed = 0;
   unsigned jobs = 0;  //!< adds at once at most
   std::uint64_t max_memory = 0;
+  std::size_t most_at_once = 0;  //!< the most adds that did run at once
   double seconds = 0;
 };
 

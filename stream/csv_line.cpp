@@ -1,6 +1,8 @@
 // CSV manifest lines (stream/csv_line.h).
 #include "stream/csv_line.h"
 
+#include <fstream>
+
 #include "compute/core/errors.h"
 
 namespace skinbank::stream {
@@ -34,6 +36,19 @@ std::vector<std::string> split_csv_line(const std::string& line, const std::file
     f = a == std::string::npos ? std::string() : f.substr(a, b - a + 1);
   }
   return out;
+}
+
+std::vector<CsvLine> read_csv_lines(const std::filesystem::path& file) {
+  std::ifstream f(file);
+  if (!f) throw FormatError(file.string(), "cannot open");
+  std::vector<CsvLine> lines;
+  std::string line;
+  for (std::size_t number = 1; std::getline(f, line); ++number) {
+    const std::size_t first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    lines.push_back({number, split_csv_line(line, file, number)});
+  }
+  return lines;
 }
 
 }  // namespace skinbank::stream

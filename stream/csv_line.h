@@ -13,4 +13,13 @@ namespace skinbank::stream {
 std::vector<std::string> split_csv_line(const std::string& line, const std::filesystem::path& file,
                                         std::size_t number);
 
+struct CsvLine {
+  std::size_t number = 0;  //!< 1-based line of the file
+  std::vector<std::string> fields;
+};
+
+//! The lines of a CSV file, split, without blank lines and comment lines (first non-blank '#').
+//! \throw FormatError when the file cannot be opened or a line has an unterminated quote.
+std::vector<CsvLine> read_csv_lines(const std::filesystem::path& file);
+
 }  // namespace skinbank::stream
