@@ -211,6 +211,7 @@ BuildResult build(const BuildOptions& o, Progress& progress,
 
   BuildResult result;
   result.jobs = o.jobs ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
+  if (!store::threads_may_write_banks()) result.jobs = 1;  // the shards are written from threads
   result.max_memory = o.max_memory ? o.max_memory : std::uint64_t(physical_memory() / 2);
   result.rows.resize(rows.size());
 

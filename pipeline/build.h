@@ -39,7 +39,7 @@ struct BuildOptions {
   std::filesystem::path manifest;
   AddOptions defaults;   //!< options of every row (its bank, scan and id are ignored)
   bool replace = false;  //!< a stored subject whose scan changed is replaced (else that row fails)
-  unsigned jobs = 0;     //!< adds at once at most; 0: the number of cores
+  unsigned jobs = 0;     //!< adds at once at most; 0: the number of cores (1 without a thread-safe HDF5)
   //! Memory the running adds may need together (estimated per scan from its vertex count); a scan
   //! that needs more than this runs alone. 0: half of the physical memory.
   std::uint64_t max_memory = 0;

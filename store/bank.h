@@ -226,6 +226,10 @@ enum class OpenMode { ReadOnly, ReadWrite };
 //! Whether `id` can name a subject: 1 to 128 characters from A-Z a-z 0-9 _ . -
 bool valid_subject_id(const std::string& id);
 
+//! Whether banks in different files may be written from several threads at once (the HDF5 library
+//! was built thread-safe; its calls are then serialized inside it).
+bool threads_may_write_banks();
+
 //! A bank's writer lock (<bank>.lock) taken on its own, before the bank is opened: a writer that
 //! works long before it writes (add fits the scan first) holds it from its start, while the bank's
 //! bytes stay as they were until it opens the bank to write. Given to Bank::open or Bank::create.

@@ -55,6 +55,11 @@ PlistHandle compact_fapl(const Where& where) {
 
 }  // namespace
 
+bool threads_may_write_banks() {
+  hbool_t safe = false;
+  return H5is_library_threadsafe(&safe) >= 0 && safe;
+}
+
 bool Bank::same_template(const Bank& other) const {
   const TemplateRecord a = read_template(), b = other.read_template();
   const auto same = [](const auto& x, const auto& y) {
