@@ -13,6 +13,7 @@
 #include "compute/core/json_text.h"
 #include "store/attributes.h"
 #include "store/bank.h"
+#include "store/bank_internal.h"
 #include "store/hdf5_handles.h"
 
 namespace skinbank::store {
@@ -683,7 +684,18 @@ class Verifier {
   VerifyReport& report_;
   std::unique_ptr<Bank> bank_;
   FileHandle file_;
-  std::size_t file_bytes_ = 0;                        //!< the cap of one variable-length element
+  PlistHandle links_;           //!< link access: links into other banks followed read-only (link_access)
+  PlistHandle dapl_;            //!< dataset access, the same
+  std::size_t file_bytes_ = 0;  //!< the cap of one variable-length element
+  //! The size of the file `object` is stored in: the bank's, or for a linked subject the other bank's.
+  std::uint64_t file_bytes_of(hid_t object) const {
+    const hid_t file = H5Iget_file_id(object);
+    hsize_t size = 0;
+    const bool ok = file >= 0 && H5Fget_filesize(file, &size) >= 0;
+    if (file >= 0) H5Fclose(file);
+    H5Eclear2(H5E_DEFAULT);
+    return ok ? std::uint64_t(size) : file_bytes_;
+  }
   std::set<std::string> read_;                        //!< datasets already read (by path)
   std::set<std::pair<unsigned long, haddr_t>> seen_;  //!< objects walked (hard-link cycles)
   std::size_t walked_ = 0;
@@ -725,6 +737,9 @@ void Verifier::run() {
   check(H5Pset_file_locking(fapl.get(), false, true), at("/"), "prepare to open");
   try {
     file_ = FileHandle(H5Fopen(name_.c_str(), H5F_ACC_RDONLY, fapl.get()), at("/"), "open bank");
+    links_ = detail::link_access(file_.get(), at("/"));
+    dapl_ = PlistHandle(H5Pcreate(H5P_DATASET_ACCESS), at("/"), "prepare to open");
+    detail::follow_links_read_only(dapl_.get(), file_.get(), at("/"));
   } catch (const StoreError& e) {
     bank_problem("/", message_of(e));
     return;
@@ -745,6 +760,20 @@ void Verifier::verify_subject(const std::string& id, std::uint64_t template_face
   f.id = id;
   f.group = "/subjects/" + id;
   f.template_faces = template_faces;
+  try {
+    // A subject merged by link is checked in the bank it links into; a missing one is one problem.
+    if (const std::optional<SubjectLink> link = bank_->link_of(id)) {
+      std::error_code ec;
+      if (!std::filesystem::exists(link->resolved, ec)) {
+        report_.problems.push_back(
+            {id, f.group, "a link into " + link->resolved.string() + ", which does not exist"});
+        return;
+      }
+    }
+  } catch (const Error& e) {
+    report_.problems.push_back({id, f.group, message_of(e)});
+    return;
+  }
   try {
     f.info = bank_->info(id);
     f.info_ok = true;
@@ -813,7 +842,7 @@ void Verifier::verify_attribute_values(SubjectFacts& f) {
 
 void Verifier::verify_attribute_checksum(const SubjectFacts& f) {
   try {
-    GroupHandle group(H5Gopen2(file_.get(), f.group.c_str(), H5P_DEFAULT), at(f.group), "open");
+    GroupHandle group(H5Gopen2(file_.get(), f.group.c_str(), links_.get()), at(f.group), "open");
     if (check_tri(H5Aexists(group.get(), kAttributesChecksum), at(f.group), "read attribute of") == 0) {
       report_.notes.push_back(
           "subject '" + f.id + "' has no attribute " + kAttributesChecksum +
@@ -834,11 +863,11 @@ void Verifier::verify_attribute_checksum(const SubjectFacts& f) {
 bool Verifier::has_group(const SubjectFacts& f, const std::string& name) {
   // Link by link: H5Lexists fails (rather than answering no) when an intermediate link is missing.
   std::string path = f.group;
-  bool present = H5Lexists(file_.get(), path.c_str(), H5P_DEFAULT) > 0;
+  bool present = H5Lexists(file_.get(), path.c_str(), links_.get()) > 0;
   for (std::size_t start = 0; present && start < name.size();) {
     const std::size_t end = std::min(name.find('/', start), name.size());
     path += "/" + name.substr(start, end - start);
-    present = H5Lexists(file_.get(), path.c_str(), H5P_DEFAULT) > 0;
+    present = H5Lexists(file_.get(), path.c_str(), links_.get()) > 0;
     start = end + 1;
   }
   H5Eclear2(H5E_DEFAULT);
@@ -851,12 +880,12 @@ std::optional<std::uint32_t> Verifier::uint32_attribute(const SubjectFacts& f, c
   const Where where = at(object);
   const std::string what = std::string("read attribute '") + name + "' of";
   try {
-    if (check_tri(H5Aexists_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT), where, what.c_str()) ==
+    if (check_tri(H5Aexists_by_name(file_.get(), object.c_str(), name, links_.get()), where, what.c_str()) ==
         0) {
       report_.problems.push_back({f.id, object, std::string("attribute ") + name + " is missing"});
       return std::nullopt;
     }
-    AttributeHandle attr(H5Aopen_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT, H5P_DEFAULT), where,
+    AttributeHandle attr(H5Aopen_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT, links_.get()), where,
                          what.c_str());
     TypeHandle type(H5Aget_type(attr.get()), where, what.c_str());
     DataspaceHandle space(H5Aget_space(attr.get()), where, what.c_str());
@@ -892,9 +921,10 @@ bool Verifier::extent(hid_t dataset, const std::string& object, std::vector<hsiz
   const std::uint64_t stored = H5Dget_storage_size(dataset);
   // HDF5 allocates a chunk's stored size before reading it: stored bytes beyond the file are damage
   // (a fuzzed chunk index asked for 4 GiB in a 95 KB file).
-  if (file_bytes_ > 0 && stored > file_bytes_) {
+  const std::uint64_t file_bytes = file_bytes_of(dataset);
+  if (file_bytes > 0 && stored > file_bytes) {
     problems.add("claims " + std::to_string(stored) + " stored bytes, more than the file's " +
-                 std::to_string(file_bytes_) + " (damaged chunk index)");
+                 std::to_string(file_bytes) + " (damaged chunk index)");
     return false;
   }
   const std::uint64_t limit = stored * kMaxInflation + kBlockRows * row_bytes;
@@ -915,14 +945,14 @@ void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
   std::uint64_t rows = 0;
   bool complete = false;
   try {
-    if (H5Lexists(file_.get(), f.group.c_str(), H5P_DEFAULT) <= 0 ||
-        H5Lexists(file_.get(), object.c_str(), H5P_DEFAULT) <= 0) {
+    if (H5Lexists(file_.get(), f.group.c_str(), links_.get()) <= 0 ||
+        H5Lexists(file_.get(), object.c_str(), links_.get()) <= 0) {
       H5Eclear2(H5E_DEFAULT);
       problems.add("is missing");
       spec.finish(f, 0, false, problems);
       return;
     }
-    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), H5P_DEFAULT), where, "open dataset");
+    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), dapl_.get()), where, "open dataset");
     ++report_.datasets;
     TypeHandle type(H5Dget_type(ds.get()), where, "inspect dataset");
     const H5T_class_t klass = H5Tget_class(type.get());
@@ -950,7 +980,7 @@ void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
         }
         std::vector<std::uint8_t> buffer(std::size_t(std::min<std::uint64_t>(rows, kBlockRows) * row_bytes));
         const std::size_t before = problems.count();
-        check_chunk_index(ds.get(), true, file_bytes_, where, problems);
+        check_chunk_index(ds.get(), true, file_bytes_of(ds.get()), where, problems);
         bool all_read = problems.count() == before;
         // A damaged chunk index is not trusted with reads.
         for (std::uint64_t first = 0; all_read && first < rows; first += kBlockRows) {
@@ -1053,7 +1083,7 @@ void Verifier::verify_generic(const std::string& object) {
   DatasetProblems problems(report_, subject_of(object), object, options_.problems_per_dataset);
   const Where where = at(object);
   try {
-    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), H5P_DEFAULT), where, "open dataset");
+    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), dapl_.get()), where, "open dataset");
     ++report_.datasets;
     TypeHandle type(H5Dget_type(ds.get()), where, "inspect dataset");
     const H5T_class_t klass = H5Tget_class(type.get());
