@@ -30,11 +30,27 @@ std::unique_ptr<MeshReader> MeshReader::open(const std::filesystem::path& path,
   throw InvalidInput(path.string() + ": unknown mesh format");
 }
 
-std::string ignored_attributes_message(const MeshInfo& info) {
-  if (info.ignored.empty()) return {};
+std::string ignored_attributes_message(const MeshInfo& info, AttributeUse use) {
+  const std::vector<std::string>& dropped = use == AttributeUse::Kept ? info.unreadable : info.ignored;
+  if (dropped.empty()) return {};
   std::string m = info.path.string() + ": not kept: ";
-  for (std::size_t i = 0; i < info.ignored.size(); ++i) m += (i ? "; " : "") + info.ignored[i];
+  for (std::size_t i = 0; i < dropped.size(); ++i) m += (i ? "; " : "") + dropped[i];
   return m;
+}
+
+std::string describe(const AttributeLayout& a) {
+  std::vector<std::string> parts;
+  if (a.colour != ColourType::None)
+    parts.push_back(std::string("vertex colours (") + (a.colour == ColourType::UInt8 ? "8-bit " : "float ") +
+                    (a.colour_channels == 4 ? "RGBA)" : "RGB)"));
+  if (a.normals) parts.push_back("normals");
+  if (a.texcoords == TexCoordKind::PerVertex) parts.push_back("texture coordinates per vertex");
+  if (a.texcoords == TexCoordKind::PerCorner) parts.push_back("texture coordinates per corner");
+  if (!a.texture.empty()) parts.push_back("texture " + a.texture);
+  if (parts.empty()) return "none";
+  std::string out;
+  for (std::size_t i = 0; i < parts.size(); ++i) out += (i ? ", " : "") + parts[i];
+  return out;
 }
 
 Mesh read_mesh(const std::filesystem::path& path, const ReaderOptions& options) {

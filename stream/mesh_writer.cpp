@@ -3,6 +3,7 @@
 // renames the complete file into place.
 #include "stream/mesh_writer.h"
 
+#include <array>
 #include <bit>
 #include <cerrno>
 #include <charconv>
@@ -93,24 +94,50 @@ void put_le(FileSink& sink, T v) {
 
 class WriterBase : public MeshWriter {
  public:
-  WriterBase(const std::filesystem::path& path, std::uint64_t vertex_count, std::uint64_t triangle_count)
-      : sink_(path), vertex_count_(vertex_count), triangle_count_(triangle_count) {}
+  //! `given` is what the caller passes, `written` the part of it this format keeps.
+  WriterBase(const std::filesystem::path& path, std::uint64_t vertex_count, std::uint64_t triangle_count,
+             const AttributeLayout& given = {}, const AttributeLayout& written = {})
+      : sink_(path),
+        vertex_count_(vertex_count),
+        triangle_count_(triangle_count),
+        given_(given),
+        layout_(written) {}
 
   void write_vertices(std::span<const Vec3f> vertices) final {
+    if (given_.colour != ColourType::None || given_.normals || given_.texcoords == TexCoordKind::PerVertex)
+      invalid("vertices written without their attributes (" + describe(given_) + ")");
+    write_attributed_vertices(vertices, VertexAttributes{});
+  }
+  void write_attributed_vertices(std::span<const Vec3f> vertices, const VertexAttributes& a) final {
     if (triangles_written_ > 0) invalid("vertices written after triangles");
     if (vertices.size() > vertex_count_ - vertices_written_) invalid("more vertices than declared");
     for (const Vec3f& v : vertices)
       if (!is_finite(v)) invalid("non-finite vertex coordinate");
-    put_vertices(vertices);
+    const std::size_t n = vertices.size(), channels = std::size_t(given_.colour_channels);
+    if (a.colour_u8.size() != (given_.colour == ColourType::UInt8 ? n * channels : 0) ||
+        a.colour_f32.size() != (given_.colour == ColourType::Float32 ? n * channels : 0) ||
+        a.normals.size() != (given_.normals ? n : 0) ||
+        a.texcoords.size() != (given_.texcoords == TexCoordKind::PerVertex ? n : 0))
+      invalid("vertex attributes do not match the " + std::to_string(n) + " vertices (" + describe(given_) +
+              ")");
+    put_vertices(vertices, a);
     vertices_written_ += vertices.size();
   }
   void write_triangles(std::span<const Tri> triangles) final {
+    if (given_.texcoords == TexCoordKind::PerCorner)
+      invalid("triangles written without their corners' texture coordinates");
+    write_textured_triangles(triangles, {});
+  }
+  void write_textured_triangles(std::span<const Tri> triangles, std::span<const CornerTexCoords> uv) final {
     if (vertices_written_ != vertex_count_) invalid("triangles written before all vertices");
     if (triangles.size() > triangle_count_ - triangles_written_) invalid("more triangles than declared");
+    if (uv.size() != (given_.texcoords == TexCoordKind::PerCorner ? triangles.size() : 0))
+      invalid("corner texture coordinates do not match the " + std::to_string(triangles.size()) +
+              " triangles");
     for (const Tri& t : triangles)
       for (std::uint32_t i : t)
         if (i >= vertex_count_) invalid("triangle index " + std::to_string(i) + " outside the vertices");
-    put_triangles(triangles);
+    put_triangles(triangles, uv);
     triangles_written_ += triangles.size();
   }
   void finish() final {
@@ -119,19 +146,24 @@ class WriterBase : public MeshWriter {
       invalid("wrote " + std::to_string(vertices_written_) + " vertices and " +
               std::to_string(triangles_written_) + " triangles, declared " + std::to_string(vertex_count_) +
               " and " + std::to_string(triangle_count_));
+    finish_companions();
     sink_.commit();
     finished_ = true;
   }
 
  protected:
-  virtual void put_vertices(std::span<const Vec3f> vertices) = 0;
-  virtual void put_triangles(std::span<const Tri> triangles) = 0;
+  virtual void put_vertices(std::span<const Vec3f> vertices, const VertexAttributes& attributes) = 0;
+  virtual void put_triangles(std::span<const Tri> triangles, std::span<const CornerTexCoords> texcoords) = 0;
+  //! Files written beside the mesh (an OBJ's material library), before the mesh is renamed into place.
+  virtual void finish_companions() {}
   [[noreturn]] void invalid(const std::string& problem) const {
     throw InvalidInput(sink_.path().string() + ": " + problem);
   }
 
   FileSink sink_;
   std::uint64_t vertex_count_, triangle_count_;
+  AttributeLayout given_;   //!< what the caller's rows carry
+  AttributeLayout layout_;  //!< what this writer writes of them (written_attributes)
   std::uint64_t vertices_written_ = 0, triangles_written_ = 0;
   bool finished_ = false;
 };
@@ -148,29 +180,64 @@ std::string comment_line(const std::string& text) {
 class PlyWriter final : public WriterBase {
  public:
   PlyWriter(const std::filesystem::path& path, std::uint64_t vc, std::uint64_t tc,
-            const std::vector<std::string>& comments)
-      : WriterBase(path, vc, tc) {
+            const std::vector<std::string>& comments, const AttributeLayout& attributes)
+      : WriterBase(path, vc, tc, attributes, written_attributes(MeshFormat::Ply, attributes)) {
     std::string lines;
     for (const std::string& c : comments) lines += "comment " + comment_line(c) + "\n";
+    if (!layout_.texture.empty()) lines += "comment TextureFile " + comment_line(layout_.texture) + "\n";
+    std::string props = "property float x\nproperty float y\nproperty float z\n";
+    if (layout_.normals) props += "property float nx\nproperty float ny\nproperty float nz\n";
+    if (layout_.colour != ColourType::None) {
+      const std::string type = layout_.colour == ColourType::UInt8 ? "uchar" : "float";
+      for (const char* c : {"red", "green", "blue", "alpha"}) {
+        if (std::string(c) == "alpha" && layout_.colour_channels != 4) break;
+        props += "property " + type + " " + c + "\n";
+      }
+    }
+    if (layout_.texcoords == TexCoordKind::PerVertex) props += "property float s\nproperty float t\n";
+    std::string face_props = "property list uchar uint vertex_indices\n";
+    if (layout_.texcoords == TexCoordKind::PerCorner) face_props += "property list uchar float texcoord\n";
     sink_.write("ply\nformat binary_little_endian 1.0\ncomment written by skinbank\n" + lines +
-                "element vertex " + std::to_string(vc) +
-                "\nproperty float x\nproperty float y\nproperty float z\nelement face " + std::to_string(tc) +
-                "\nproperty list uchar uint vertex_indices\nend_header\n");
+                "element vertex " + std::to_string(vc) + "\n" + props + "element face " + std::to_string(tc) +
+                "\n" + face_props + "end_header\n");
   }
 
  private:
-  void put_vertices(std::span<const Vec3f> vertices) override {
-    for (const Vec3f& v : vertices) {
+  void put_vertices(std::span<const Vec3f> vertices, const VertexAttributes& a) override {
+    if (!layout_.any() || (!layout_.normals && layout_.colour == ColourType::None &&
+                           layout_.texcoords != TexCoordKind::PerVertex)) {
+      for (const Vec3f& v : vertices) {
+        const float xyz[3] = {v.x, v.y, v.z};
+        sink_.write(xyz, sizeof xyz);
+      }
+      return;
+    }
+    const std::size_t channels = std::size_t(layout_.colour_channels);
+    for (std::size_t i = 0; i < vertices.size(); ++i) {
+      const Vec3f& v = vertices[i];
       const float xyz[3] = {v.x, v.y, v.z};
       sink_.write(xyz, sizeof xyz);
+      if (layout_.normals) {
+        const float n[3] = {a.normals[i].x, a.normals[i].y, a.normals[i].z};
+        sink_.write(n, sizeof n);
+      }
+      if (layout_.colour == ColourType::UInt8) sink_.write(a.colour_u8.data() + i * channels, channels);
+      if (layout_.colour == ColourType::Float32)
+        sink_.write(a.colour_f32.data() + i * channels, channels * sizeof(float));
+      if (layout_.texcoords == TexCoordKind::PerVertex) sink_.write(a.texcoords[i].data(), 2 * sizeof(float));
     }
   }
-  void put_triangles(std::span<const Tri> triangles) override {
-    for (const Tri& t : triangles) {
+  void put_triangles(std::span<const Tri> triangles, std::span<const CornerTexCoords> uv) override {
+    for (std::size_t k = 0; k < triangles.size(); ++k) {
       char rec[13];
       rec[0] = 3;
-      std::memcpy(rec + 1, t.data(), 12);
+      std::memcpy(rec + 1, triangles[k].data(), 12);
       sink_.write(rec, sizeof rec);
+      if (!uv.empty()) {
+        const char six = 6;
+        sink_.write(&six, 1);
+        sink_.write(uv[k].data(), 6 * sizeof(float));
+      }
     }
   }
 };
@@ -179,48 +246,83 @@ class PlyWriter final : public WriterBase {
 class ObjWriter final : public WriterBase {
  public:
   ObjWriter(const std::filesystem::path& path, std::uint64_t vc, std::uint64_t tc,
-            const std::vector<std::string>& comments)
-      : WriterBase(path, vc, tc) {
+            const std::vector<std::string>& comments, const AttributeLayout& attributes)
+      : WriterBase(path, vc, tc, attributes, written_attributes(MeshFormat::Obj, attributes)) {
     std::string lines = "# written by skinbank\n";
     for (const std::string& c : comments) lines += "# " + comment_line(c) + "\n";
+    if (!layout_.texture.empty())
+      lines += "mtllib " + material_library_path(path).filename().string() + "\nusemtl skinbank\n";
     sink_.write(lines);
   }
 
  private:
-  void put_vertices(std::span<const Vec3f> vertices) override {
-    char line[128];
-    for (const Vec3f& v : vertices) {
-      char* p = line;
-      *p++ = 'v';
-      for (float c : {v.x, v.y, v.z}) {
-        *p++ = ' ';
-        p = std::to_chars(p, line + sizeof line, c).ptr;
+  //! A statement keyword and its numbers, shortest round-trip text.
+  template <std::size_t N>
+  void put_line(const char* keyword, const std::array<float, N>& values) {
+    char line[160];
+    char* p = line;
+    for (const char* k = keyword; *k; ++k) *p++ = *k;
+    for (float c : values) {
+      *p++ = ' ';
+      p = std::to_chars(p, line + sizeof line, c).ptr;
+    }
+    *p++ = '\n';
+    sink_.write(line, std::size_t(p - line));
+  }
+  void put_vertices(std::span<const Vec3f> vertices, const VertexAttributes& a) override {
+    for (const Vec3f& v : vertices) put_line<3>("v", {v.x, v.y, v.z});
+    if (layout_.normals)
+      for (const Vec3f& n : a.normals) put_line<3>("vn", {n.x, n.y, n.z});
+    if (layout_.texcoords == TexCoordKind::PerVertex)
+      for (const TexCoord& t : a.texcoords) put_line<2>("vt", t);
+  }
+  void put_triangles(std::span<const Tri> triangles, std::span<const CornerTexCoords> uv) override {
+    std::string line;
+    const bool per_vertex = layout_.texcoords == TexCoordKind::PerVertex;
+    const auto number = [&](std::uint64_t x) {
+      char digits[24];
+      line.append(digits, std::to_chars(digits, digits + sizeof digits, x).ptr);
+    };
+    for (std::size_t k = 0; k < triangles.size(); ++k) {
+      if (!uv.empty()) {
+        const CornerTexCoords& c = uv[k];
+        for (int i = 0; i < 3; ++i) put_line<2>("vt", {c[2 * i], c[2 * i + 1]});
       }
-      *p++ = '\n';
-      sink_.write(line, std::size_t(p - line));
+      line = "f";
+      for (int i = 0; i < 3; ++i) {
+        const std::uint64_t v = std::uint64_t(triangles[k][i]) + 1;
+        line += ' ';
+        number(v);
+        if (!uv.empty() || per_vertex || layout_.normals) {
+          line += '/';
+          if (!uv.empty()) number(3 * (triangles_written_ + k) + std::uint64_t(i) + 1);
+          if (per_vertex) number(v);
+          if (layout_.normals) {
+            line += '/';
+            number(v);
+          }
+        }
+      }
+      line += '\n';
+      sink_.write(line);
     }
   }
-  void put_triangles(std::span<const Tri> triangles) override {
-    char line[64];
-    for (const Tri& t : triangles) {
-      char* p = line;
-      *p++ = 'f';
-      for (std::uint32_t i : t) {
-        *p++ = ' ';
-        p = std::to_chars(p, line + sizeof line, std::uint64_t(i) + 1).ptr;
-      }
-      *p++ = '\n';
-      sink_.write(line, std::size_t(p - line));
-    }
+  void finish_companions() override {
+    if (layout_.texture.empty()) return;
+    FileSink mtl(material_library_path(sink_.path()));
+    mtl.write("# written by skinbank\nnewmtl skinbank\nmap_Kd " + comment_line(layout_.texture) + "\n");
+    mtl.commit();
   }
 };
 
 //! Binary STL. A facet needs its corner positions, so this writer keeps a copy of every vertex it is
 //! given (12 bytes each) until finish(); the facet normal is computed from the corners.
+//! A binary STL keeps no attributes.
 class StlWriter final : public WriterBase {
  public:
-  StlWriter(const std::filesystem::path& path, std::uint64_t vc, std::uint64_t tc)
-      : WriterBase(path, vc, tc) {
+  StlWriter(const std::filesystem::path& path, std::uint64_t vc, std::uint64_t tc,
+            const AttributeLayout& given)
+      : WriterBase(path, vc, tc, given) {
     if (tc > 0xFFFFFFFFull) invalid("binary STL holds at most 2^32-1 facets");
     // The header must not start with "solid", or readers may take the file for ascii STL.
     char header[80] = {};
@@ -231,10 +333,10 @@ class StlWriter final : public WriterBase {
   }
 
  private:
-  void put_vertices(std::span<const Vec3f> vertices) override {
+  void put_vertices(std::span<const Vec3f> vertices, const VertexAttributes&) override {
     vertices_.insert(vertices_.end(), vertices.begin(), vertices.end());
   }
-  void put_triangles(std::span<const Tri> triangles) override {
+  void put_triangles(std::span<const Tri> triangles, std::span<const CornerTexCoords>) override {
     for (const Tri& t : triangles) {
       const Vec3f a = vertices_[t[0]], b = vertices_[t[1]], c = vertices_[t[2]];
       const Vec3f n = normalized(cross(b - a, c - a));
@@ -249,18 +351,38 @@ class StlWriter final : public WriterBase {
 
 }  // namespace
 
+AttributeLayout written_attributes(MeshFormat format, const AttributeLayout& a) {
+  AttributeLayout w;
+  if (format == MeshFormat::Stl) return w;
+  w = a;
+  if (w.texcoords == TexCoordKind::None) w.texture.clear();
+  if (format == MeshFormat::Obj) {
+    w.colour = ColourType::None;
+    w.colour_channels = 0;
+  }
+  return w;
+}
+
+std::filesystem::path material_library_path(const std::filesystem::path& path) {
+  std::filesystem::path mtl = path;
+  mtl.replace_extension(".mtl");
+  return mtl;
+}
+
 std::unique_ptr<MeshWriter> MeshWriter::open(const std::filesystem::path& path, std::uint64_t vertex_count,
                                              std::uint64_t triangle_count,
-                                             const std::vector<std::string>& comments) {
+                                             const std::vector<std::string>& comments,
+                                             const AttributeLayout& attributes) {
   if (vertex_count > 0x100000000ull)
     throw InvalidInput(path.string() + ": more vertices than 32-bit indices can address");
-  switch (format_from_extension(path)) {
+  const MeshFormat format = format_from_extension(path);
+  switch (format) {
     case MeshFormat::Ply:
-      return std::make_unique<PlyWriter>(path, vertex_count, triangle_count, comments);
+      return std::make_unique<PlyWriter>(path, vertex_count, triangle_count, comments, attributes);
     case MeshFormat::Obj:
-      return std::make_unique<ObjWriter>(path, vertex_count, triangle_count, comments);
+      return std::make_unique<ObjWriter>(path, vertex_count, triangle_count, comments, attributes);
     case MeshFormat::Stl:
-      return std::make_unique<StlWriter>(path, vertex_count, triangle_count);
+      return std::make_unique<StlWriter>(path, vertex_count, triangle_count, attributes);
   }
   throw InvalidInput(path.string() + ": unknown mesh format");
 }

@@ -6,11 +6,9 @@
 #include <vector>
 
 #include "compute/core/errors.h"
+#include "stream/mesh_reader.h"
 
 namespace skinbank::stream {
-
-//! (u, v) with v upward (OBJ's convention: v = 0 at the bottom of the image).
-using TexCoord = std::array<float, 2>;
 
 //! The texture coordinate of every vertex of an OBJ whose corners each name a `vt` and whose vertex
 //! is given the same `vt` (or equal coordinates) at every corner: one chart without seams.

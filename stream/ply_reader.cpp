@@ -1,6 +1,10 @@
 // PLY reader (Turk's polygon file format): ascii, binary_little_endian and binary_big_endian; every
 // scalar type under both its old (char, uchar, ...) and sized (int8, uint8, ...) names; properties in
-// any order; elements other than vertex/face/tristrips skipped. The header is parsed once; vertices
+// any order; elements other than vertex/face/tristrips skipped. Vertex colours (red, green, blue and
+// optionally alpha, all uchar or all float), float normals (nx, ny, nz), float texture coordinates per
+// vertex (s/t, u/v, texture_u/texture_v, texture_s/texture_t) or per face corner (a float list
+// `texcoord` of the face element) and the texture named by `comment TextureFile` are read on request;
+// other properties are skipped and named. The header is parsed once; vertices
 // and faces are then two independent streaming passes, each with its own 1 MiB buffer, so memory does
 // not grow with the file. Every count and list length is checked against the bytes left in the file
 // before it is used, so a hostile header cannot make the reader allocate or loop for long.
@@ -163,7 +167,18 @@ class PlyReader final : public MeshReader {
     parse_header(options);
   }
 
-  std::size_t read_vertices(std::span<Vec3f> out) override;
+  std::size_t read_vertices(std::span<Vec3f> out) override { return read_vertex_block(out, nullptr); }
+  std::size_t read_vertices_and_attributes(std::span<Vec3f> out, VertexAttributes& attributes) override {
+    attributes.clear();
+    return read_vertex_block(out, info_.attributes.any() ? &attributes : nullptr);
+  }
+  std::size_t read_triangles_and_texcoords(std::vector<Tri>& out, std::vector<CornerTexCoords>& texcoords,
+                                           std::size_t max_triangles) override {
+    corner_out_ = info_.attributes.texcoords == TexCoordKind::PerCorner ? &texcoords : nullptr;
+    const std::size_t n = read_triangles(out, max_triangles);
+    corner_out_ = nullptr;
+    return n;
+  }
   void rewind_vertices() override { v_started_ = false; }
   std::size_t read_triangles(std::vector<Tri>& out, std::size_t max_triangles) override;
   void rewind_triangles() override { f_started_ = false; }
@@ -178,6 +193,9 @@ class PlyReader final : public MeshReader {
   }
 
   void parse_header(const ReaderOptions& options);
+  //! Sets vertex_role_, face_texcoord_prop_ and info_.attributes from the parsed elements.
+  void find_attributes(const std::string& texture_file);
+  int face_elem_with_texcoords_ = -1;
   void check_counts(const ReaderOptions& options);
 
   std::string_view next_token(ByteSource& s, const char* what) {
@@ -263,6 +281,9 @@ class PlyReader final : public MeshReader {
     return {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)};
   }
 
+  std::size_t read_vertex_block(std::span<Vec3f> out, VertexAttributes* attributes);
+  //! Appends the attributes of the binary records at p (k of them, record_bytes apart).
+  void binary_attributes(const std::byte* p, std::size_t k, VertexAttributes& a) const;
   void start_vertex_pass();
   void start_face_pass();
   std::size_t continue_record(std::vector<Tri>& out, std::size_t budget);
@@ -279,6 +300,14 @@ class PlyReader final : public MeshReader {
   int px_ = -1, py_ = -1, pz_ = -1;
   std::size_t off_x_ = 0, off_y_ = 0, off_z_ = 0;  //!< byte offsets in a fixed-size binary record
   bool xyz_float_only_ = false;                    //!< binary record is exactly float x, y, z
+  //! Per vertex property: what it is for the attributes (kNone, a colour channel 0-3, kNormal + axis,
+  //! kTexCoord + 0/1), and its byte offset in a fixed-size binary record.
+  static constexpr std::int8_t kNone = -1, kNormal = 4, kTexCoord = 7;
+  std::vector<std::int8_t> vertex_role_;
+  std::vector<std::size_t> vertex_offset_;
+  int face_texcoord_prop_ = -1;  //!< the kept `texcoord` list of the face element, or -1
+  std::vector<CornerTexCoords>* corner_out_ = nullptr;  //!< where read_triangles puts corner texcoords
+  std::vector<float> polygon_uv_;
 
   bool v_started_ = false;
   std::uint64_t v_read_ = 0;
@@ -296,6 +325,7 @@ class PlyReader final : public MeshReader {
 
 void PlyReader::parse_header(const ReaderOptions& options) {
   ByteSource& s = *vsrc_;
+  std::string texture_file;
   std::string_view line;
   auto next_line = [&]() {
     const auto st = s.read_line(line);
@@ -324,7 +354,17 @@ void PlyReader::parse_header(const ReaderOptions& options) {
     next_line();
     std::string_view rest = line;
     const auto kw = next_word(rest);
-    if (kw.empty() || kw == "comment" || kw == "obj_info") continue;
+    if (kw == "comment") {
+      // MeshLab's convention for the texture image of the texture coordinates.
+      if (next_word(rest) == "TextureFile") {
+        std::string_view name = rest;
+        while (!name.empty() && is_blank(name.front())) name.remove_prefix(1);
+        while (!name.empty() && is_blank(name.back())) name.remove_suffix(1);
+        texture_file = std::string(name);
+      }
+      continue;
+    }
+    if (kw.empty() || kw == "obj_info") continue;
     if (kw == "end_header") break;
     if (kw == "element") {
       Element e;
@@ -395,26 +435,36 @@ void PlyReader::parse_header(const ReaderOptions& options) {
     }
   }
   if (vertex_elem_ < 0) header_fail("no vertex element");
-  // Everything but the positions and the index lists is skipped: named for the caller's warning.
+  find_attributes(texture_file);
+  // Everything but the positions and the index lists is skipped by read_vertices/read_triangles:
+  // named for the caller's warning, and what the attribute readers skip too.
   for (std::size_t i = 0; i < elems_.size(); ++i) {
     const Element& e = elems_[i];
-    std::string names;
+    std::string names, unread;
     for (std::size_t k = 0; k < e.props.size(); ++k) {
       const bool kept = e.kind == ElementKind::Vertex  ? (int(k) == px_ || int(k) == py_ || int(k) == pz_)
                         : e.kind == ElementKind::Other ? false
                                                        : int(k) == e.list_prop;
+      const bool attribute = (e.kind == ElementKind::Vertex && vertex_role_[k] != kNone) ||
+                             (int(i) == face_elem_with_texcoords_ && int(k) == face_texcoord_prop_);
       if (!kept) names += (names.empty() ? "" : ", ") + e.props[k].name;
+      if (!kept && !attribute) unread += (unread.empty() ? "" : ", ") + e.props[k].name;
     }
-    if (e.kind == ElementKind::Other)
+    if (e.kind == ElementKind::Other) {
       info_.ignored.push_back("element " + e.name + " (" + std::to_string(e.count) + ")");
-    else if (!names.empty())
-      info_.ignored.push_back(e.name + " properties " + names);
+      info_.unreadable.push_back(info_.ignored.back());
+    } else {
+      if (!names.empty()) info_.ignored.push_back(e.name + " properties " + names);
+      if (!unread.empty()) info_.unreadable.push_back(e.name + " properties " + unread);
+    }
   }
   const Element& v = elems_[vertex_elem_];
   info_.vertex_count = v.count;
   if (enc_ != Encoding::Ascii && v.fixed_size) {
     std::size_t off = 0;
+    vertex_offset_.assign(v.props.size(), 0);
     for (std::size_t k = 0; k < v.props.size(); ++k) {
+      vertex_offset_[k] = off;
       if (int(k) == px_) off_x_ = off;
       if (int(k) == py_) off_y_ = off;
       if (int(k) == pz_) off_z_ = off;
@@ -425,6 +475,63 @@ void PlyReader::parse_header(const ReaderOptions& options) {
         std::all_of(v.props.begin(), v.props.end(), [](const Property& p) { return p.type == Scalar::F32; });
   }
   check_counts(options);
+}
+
+void PlyReader::find_attributes(const std::string& texture_file) {
+  const Element& v = elems_[vertex_elem_];
+  vertex_role_.assign(v.props.size(), kNone);
+  auto find = [&](std::string_view name) -> int {
+    for (std::size_t k = 0; k < v.props.size(); ++k)
+      if (v.props[k].name == name && !v.props[k].is_list) return int(k);
+    return -1;
+  };
+  AttributeLayout& a = info_.attributes;
+  // Colours: all channels of one type, 8-bit or float (other types would not round-trip as stored).
+  const int r = find("red"), g = find("green"), b = find("blue"), al = find("alpha");
+  if (r >= 0 && g >= 0 && b >= 0) {
+    const Scalar t = v.props[r].type;
+    if ((t == Scalar::U8 || t == Scalar::F32) && v.props[g].type == t && v.props[b].type == t &&
+        (al < 0 || v.props[al].type == t)) {
+      a.colour = t == Scalar::U8 ? ColourType::UInt8 : ColourType::Float32;
+      a.colour_channels = al >= 0 ? 4 : 3;
+      vertex_role_[r] = 0, vertex_role_[g] = 1, vertex_role_[b] = 2;
+      if (al >= 0) vertex_role_[al] = 3;
+    }
+  }
+  const int nx = find("nx"), ny = find("ny"), nz = find("nz");
+  if (nx >= 0 && ny >= 0 && nz >= 0 && v.props[nx].type == Scalar::F32 && v.props[ny].type == Scalar::F32 &&
+      v.props[nz].type == Scalar::F32) {
+    a.normals = true;
+    vertex_role_[nx] = kNormal, vertex_role_[ny] = kNormal + 1, vertex_role_[nz] = kNormal + 2;
+  }
+  for (const auto& [su, sv] : {std::pair{"s", "t"}, std::pair{"u", "v"}, std::pair{"texture_u", "texture_v"},
+                               std::pair{"texture_s", "texture_t"}}) {
+    const int pu = find(su), pv = find(sv);
+    if (pu >= 0 && pv >= 0 && v.props[pu].type == Scalar::F32 && v.props[pv].type == Scalar::F32) {
+      a.texcoords = TexCoordKind::PerVertex;
+      vertex_role_[pu] = kTexCoord, vertex_role_[pv] = kTexCoord + 1;
+      break;
+    }
+  }
+  if (a.texcoords == TexCoordKind::None) {
+    // Per corner: one face element (no strips) with a float list `texcoord`.
+    int faces = -1, count = 0;
+    for (std::size_t i = 0; i < elems_.size(); ++i)
+      if (elems_[i].kind == ElementKind::Faces || elems_[i].kind == ElementKind::Strips) {
+        ++count;
+        if (elems_[i].kind == ElementKind::Faces) faces = int(i);
+      }
+    if (count == 1 && faces >= 0) {
+      const Element& f = elems_[faces];
+      for (std::size_t k = 0; k < f.props.size(); ++k)
+        if (f.props[k].name == "texcoord" && f.props[k].is_list && f.props[k].type == Scalar::F32) {
+          face_elem_with_texcoords_ = faces;
+          face_texcoord_prop_ = int(k);
+          a.texcoords = TexCoordKind::PerCorner;
+        }
+    }
+  }
+  if (a.texcoords != TexCoordKind::None) a.texture = texture_file;
 }
 
 void PlyReader::check_counts(const ReaderOptions& options) {
@@ -457,7 +564,41 @@ void PlyReader::start_vertex_pass() {
   v_started_ = true;
 }
 
-std::size_t PlyReader::read_vertices(std::span<Vec3f> out) {
+void PlyReader::binary_attributes(const std::byte* p, std::size_t k, VertexAttributes& a) const {
+  const Element& e = elems_[vertex_elem_];
+  const AttributeLayout& l = info_.attributes;
+  const std::size_t rec = e.record_bytes;
+  const std::size_t channels = std::size_t(l.colour_channels);
+  const std::size_t c0 = a.colour_u8.size(), f0 = a.colour_f32.size(), n0 = a.normals.size(),
+                    t0 = a.texcoords.size();
+  if (l.colour == ColourType::UInt8) a.colour_u8.resize(c0 + k * channels);
+  if (l.colour == ColourType::Float32) a.colour_f32.resize(f0 + k * channels);
+  if (l.normals) a.normals.resize(n0 + k);
+  if (l.texcoords == TexCoordKind::PerVertex) a.texcoords.resize(t0 + k);
+  const auto f32 = [&](const std::byte* q) {
+    return std::bit_cast<float>(load_bits<std::uint32_t>(q, swap_));
+  };
+  for (std::size_t prop = 0; prop < e.props.size(); ++prop) {
+    const int role = vertex_role_[prop];
+    if (role == kNone) continue;
+    const std::byte* q = p + vertex_offset_[prop];
+    for (std::size_t i = 0; i < k; ++i, q += rec) {
+      if (role < kNormal) {
+        if (l.colour == ColourType::UInt8)
+          a.colour_u8[c0 + i * channels + std::size_t(role)] = static_cast<std::uint8_t>(q[0]);
+        else
+          a.colour_f32[f0 + i * channels + std::size_t(role)] = f32(q);
+      } else if (role < kTexCoord) {
+        Vec3f& n = a.normals[n0 + i];
+        (role == kNormal ? n.x : role == kNormal + 1 ? n.y : n.z) = f32(q);
+      } else {
+        a.texcoords[t0 + i][std::size_t(role - kTexCoord)] = f32(q);
+      }
+    }
+  }
+}
+
+std::size_t PlyReader::read_vertex_block(std::span<Vec3f> out, VertexAttributes* attributes) {
   if (!v_started_) start_vertex_pass();
   ByteSource& s = *vsrc_;
   const Element& e = elems_[vertex_elem_];
@@ -503,19 +644,47 @@ std::size_t PlyReader::read_vertices(std::span<Vec3f> out) {
           dst[i] = {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)};
         }
       }
+      if (attributes) binary_attributes(p, k, *attributes);
       s.consume(k * rec);
       done += k;
     }
   } else {
+    const AttributeLayout& l = info_.attributes;
+    const std::size_t channels = std::size_t(l.colour_channels);
     for (; done < n; ++done) {
       double xyz[3] = {0, 0, 0};
+      if (attributes) {
+        if (l.colour == ColourType::UInt8)
+          attributes->colour_u8.resize(attributes->colour_u8.size() + channels);
+        if (l.colour == ColourType::Float32)
+          attributes->colour_f32.resize(attributes->colour_f32.size() + channels);
+        if (l.normals) attributes->normals.emplace_back();
+        if (l.texcoords == TexCoordKind::PerVertex) attributes->texcoords.emplace_back();
+      }
       for (std::size_t k = 0; k < e.props.size(); ++k) {
         const Property& p = e.props[k];
         const int c = int(k) == px_ ? 0 : int(k) == py_ ? 1 : int(k) == pz_ ? 2 : -1;
-        if (c < 0)
-          skip_property(s, p);
-        else
+        const int role = attributes ? vertex_role_[k] : kNone;
+        if (c >= 0) {
           xyz[c] = read_double(s, p.type);
+        } else if (role == kNone) {
+          skip_property(s, p);
+        } else {
+          // Attribute values are uchar (read exactly as integers) or float (a float's text, or bits).
+          const double x = read_double(s, p.type);
+          if (role < kNormal) {
+            if (l.colour == ColourType::UInt8)
+              attributes->colour_u8[attributes->colour_u8.size() - channels + std::size_t(role)] =
+                  static_cast<std::uint8_t>(x);
+            else
+              attributes->colour_f32[attributes->colour_f32.size() - channels + std::size_t(role)] = float(x);
+          } else if (role < kTexCoord) {
+            Vec3f& nv = attributes->normals.back();
+            (role == kNormal ? nv.x : role == kNormal + 1 ? nv.y : nv.z) = float(x);
+          } else {
+            attributes->texcoords.back()[std::size_t(role - kTexCoord)] = float(x);
+          }
+        }
       }
       out[done] = checked_vertex(s, xyz[0], xyz[1], xyz[2]);
     }
@@ -544,7 +713,7 @@ std::size_t PlyReader::read_triangles(std::vector<Tri>& out, std::size_t max_tri
       skip_element(s, e);
       f_left_ = 0;
     }
-    if (!in_record_ && e.kind == ElementKind::Faces) {
+    if (!in_record_ && e.kind == ElementKind::Faces && !corner_out_) {
       appended += fast_triangles(e, out, max_triangles - appended);
       if (appended >= max_triangles) break;
     }
@@ -606,8 +775,19 @@ std::size_t PlyReader::continue_record(std::vector<Tri>& out, std::size_t budget
   ByteSource& s = *fsrc_;
   const Element& e = elems_[f_elem_];
   std::size_t emitted = 0;
+  const bool corners = corner_out_ && int(f_elem_) == face_elem_with_texcoords_;
+  if (corners && f_prop_ == 0) polygon_uv_.clear();
   for (; f_prop_ < e.props.size(); ++f_prop_) {
     const Property& p = e.props[f_prop_];
+    if (corners && int(f_prop_) == face_texcoord_prop_) {
+      const std::uint64_t n = read_list_length(s, p, 2 * kMaxFaceCorners);
+      polygon_uv_.clear();
+      for (std::uint64_t i = 0; i < n; ++i) {
+        const double x = read_double(s, p.type);
+        polygon_uv_.push_back(float(x));
+      }
+      continue;
+    }
     if (int(f_prop_) != e.list_prop) {
       skip_property(s, p);
       continue;
@@ -618,10 +798,12 @@ std::size_t PlyReader::continue_record(std::vector<Tri>& out, std::size_t budget
       for (std::uint64_t i = 0; i < n; ++i)
         polygon_.push_back(checked_index(s, read_int(s, p.type, "a vertex index")));
       // Fan triangulation keeps the polygon's orientation; fewer than three corners give nothing.
-      for (std::size_t i = 2; i < polygon_.size(); ++i) {
-        out.push_back({polygon_[0], polygon_[i - 1], polygon_[i]});
-        ++emitted;
-      }
+      // Corner texture coordinates go with the triangles after the whole record is read.
+      if (!corners)
+        for (std::size_t i = 2; i < polygon_.size(); ++i) {
+          out.push_back({polygon_[0], polygon_[i - 1], polygon_[i]});
+          ++emitted;
+        }
       continue;
     }
     // Strips are resumable mid-list, so a single long strip (igea.ply is one) still comes in chunks.
@@ -675,6 +857,17 @@ std::size_t PlyReader::continue_record(std::vector<Tri>& out, std::size_t budget
       }
     }
     list_open_ = false;
+  }
+  if (corners) {
+    if (polygon_uv_.size() != 2 * polygon_.size())
+      fail(s, "face with " + std::to_string(polygon_.size()) + " corners has " +
+                  std::to_string(polygon_uv_.size()) + " texcoord values, not two per corner");
+    const auto uv = [&](std::size_t c, std::size_t k) { return polygon_uv_[2 * c + k]; };
+    for (std::size_t i = 2; i < polygon_.size(); ++i) {
+      out.push_back({polygon_[0], polygon_[i - 1], polygon_[i]});
+      corner_out_->push_back({uv(0, 0), uv(0, 1), uv(i - 1, 0), uv(i - 1, 1), uv(i, 0), uv(i, 1)});
+      ++emitted;
+    }
   }
   in_record_ = false;
   return emitted;

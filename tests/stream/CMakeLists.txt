@@ -9,3 +9,4 @@ skinbank_add_test(output_guard_test SOURCES output_guard_test.cpp LIBS skinbank_
 skinbank_add_test(message_text_test SOURCES message_text_test.cpp LIBS skinbank_stream)
 skinbank_add_test(scan_extent_test SOURCES scan_extent_test.cpp LIBS skinbank_stream)
 skinbank_add_test(partial_files_test SOURCES partial_files_test.cpp LIBS skinbank_stream)
+skinbank_add_test(attributes_io_test SOURCES attributes_io_test.cpp LIBS skinbank_stream)

@@ -1,0 +1,186 @@
+// Vertex colours, normals and texture coordinates through the readers and writers: PLY (ascii and
+// binary, 8-bit and float colours, RGB and RGBA, texture coordinates per vertex or per face corner,
+// the texture named by `comment TextureFile`) and OBJ (vt per corner, the texture from the material
+// library), exactly as stored; what a reader cannot read is still named.
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include "stream/mesh_reader.h"
+#include "stream/mesh_writer.h"
+#include "stream/obj_texcoords.h"
+#include "tests/common/attributed_meshes.h"
+#include "tests/common/test_data.h"
+
+namespace skinbank::testing {
+namespace {
+
+using stream::AttributeLayout;
+using stream::ColourType;
+using stream::TexCoordKind;
+
+AttributeLayout layout(ColourType colour, int channels, bool normals, TexCoordKind texcoords,
+                       std::string texture = {}) {
+  AttributeLayout l;
+  l.colour = colour;
+  l.colour_channels = channels;
+  l.normals = normals;
+  l.texcoords = texcoords;
+  l.texture = std::move(texture);
+  return l;
+}
+
+std::string text_of(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(Attributes, PlyRoundTripsEveryLayoutExactly) {
+  TempDir dir;
+  const Mesh face = stream::read_mesh(data_path("facefuns/f26.ply"));
+  const AttributeLayout layouts[] = {
+      layout(ColourType::UInt8, 3, true, TexCoordKind::None),
+      layout(ColourType::Float32, 4, false, TexCoordKind::PerVertex, "skin.png"),
+      layout(ColourType::None, 0, true, TexCoordKind::PerCorner, "maps/face texture.jpg"),
+      layout(ColourType::UInt8, 4, false, TexCoordKind::None),
+  };
+  for (const AttributeLayout& l : layouts) {
+    SCOPED_TRACE(stream::describe(l));
+    const AttributedMesh want = with_attributes(face, l);
+    write_attributed(dir / "a.ply", want);
+    for (std::size_t chunk : {std::size_t(1000), std::size_t(1) << 16})
+      expect_same_attributes(read_attributed(dir / "a.ply", chunk), want);
+    // Geometry-only reads of the same file are unchanged, and name what they drop.
+    const Mesh plain = stream::read_mesh(dir / "a.ply");
+    EXPECT_TRUE(same_bytes(plain.vertices, face.vertices));
+    EXPECT_TRUE(same_bytes(plain.faces, face.faces));
+    const auto reader = stream::MeshReader::open(dir / "a.ply");
+    EXPECT_FALSE(reader->info().ignored.empty());
+    EXPECT_TRUE(reader->info().unreadable.empty());
+    EXPECT_EQ(stream::ignored_attributes_message(reader->info(), stream::AttributeUse::Kept), "");
+  }
+}
+
+TEST(Attributes, AsciiPlyWithOtherPropertiesKeepsTheKnownOnesAndNamesTheRest) {
+  TempDir dir;
+  std::ofstream(dir / "c.ply")
+      << "ply\nformat ascii 1.0\ncomment TextureFile  tex.png \nelement vertex 4\n"
+         "property float x\nproperty float y\nproperty float z\nproperty float quality\n"
+         "property float nx\nproperty float ny\nproperty float nz\n"
+         "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n"
+         "property double s\nproperty double t\n"
+         "element face 1\nproperty list uchar int vertex_indices\nproperty list uchar float texcoord\n"
+         "element material 2\nproperty uchar red\nend_header\n"
+         "0 0 0 9 0 0 1 255 0 0 7 0 0\n1 0 0 9 0 0.6 0.8 0 255 0 8 1 0\n"
+         "0 1 0 9 1e-7 0 1 0 0 255 9 0 1\n1 1 0 9 0 0 -1 1 2 3 4 1 1\n"
+         "4 0 1 3 2 8 0 0 1 0 1 1 0.25 0.75\n1\n2\n";
+  const auto reader = stream::MeshReader::open(dir / "c.ply");
+  const stream::MeshInfo& info = reader->info();
+  // s and t are double: not float, so not kept as stored; per-corner texcoord is taken instead.
+  EXPECT_EQ(info.attributes, layout(ColourType::UInt8, 4, true, TexCoordKind::PerCorner, "tex.png"));
+  EXPECT_EQ(info.unreadable,
+            (std::vector<std::string>{"vertex properties quality, s, t", "element material (2)"}));
+  EXPECT_EQ(stream::ignored_attributes_message(info, stream::AttributeUse::Kept),
+            (dir / "c.ply").string() + ": not kept: vertex properties quality, s, t; element material (2)");
+  const AttributedMesh got = read_attributed(dir / "c.ply", 3);
+  EXPECT_EQ(got.vertex.colour_u8, (std::vector<std::uint8_t>{255, 0, 0, 7, 0, 255, 0, 8, 0, 0, 255, 9, 1, 2, 3, 4}));
+  ASSERT_EQ(got.vertex.normals.size(), 4u);
+  EXPECT_EQ(got.vertex.normals[2].x, 1e-7f);
+  EXPECT_EQ(got.vertex.normals[3].z, -1.f);
+  // The quad is split into two triangles; each keeps its corners' coordinates.
+  ASSERT_EQ(got.mesh.faces.size(), 2u);
+  EXPECT_EQ(got.corners, (std::vector<stream::CornerTexCoords>{{0, 0, 1, 0, 1, 1}, {0, 0, 1, 1, 0.25f, 0.75f}}));
+
+  // A corner count that does not match the list of texture coordinates is an error with its line.
+  std::ofstream(dir / "bad.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float "
+                                    "y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                    "property list uchar float texcoord\nend_header\n0 0 0\n1 0 0\n0 1 0\n"
+                                    "3 0 1 2 4 0 0 1 0\n";
+  try {
+    read_attributed(dir / "bad.ply");
+    ADD_FAILURE() << "no error";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("texcoord values"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Attributes, ObjKeepsCornerTexCoordsAndTheMaterialsTexture) {
+  TempDir dir;
+  // The template's own vt (one per vertex), its corners naming them.
+  const auto tmpl = stream::MeshReader::open(data_path("canonical_face_model.obj"));
+  EXPECT_EQ(tmpl->info().attributes.texcoords, TexCoordKind::PerCorner);
+  EXPECT_TRUE(tmpl->info().unreadable.empty());
+  const AttributedMesh t = read_attributed(data_path("canonical_face_model.obj"), 100);
+  ASSERT_EQ(t.corners.size(), t.mesh.faces.size());
+  const std::vector<stream::TexCoord> per_vertex = stream::read_obj_vertex_texcoords(data_path("canonical_face_model.obj"));
+  for (std::size_t f = 0; f < t.mesh.faces.size(); ++f)
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(t.corners[f][2 * i], per_vertex[t.mesh.faces[f][i]][0]);
+      EXPECT_EQ(t.corners[f][2 * i + 1], per_vertex[t.mesh.faces[f][i]][1]);
+    }
+
+  // A scan written as OBJ with per-corner vt, normals and a texture: read back exactly, the texture
+  // from the material library the writer put beside it.
+  const Mesh face = stream::read_mesh(data_path("facefuns/f26.ply"));
+  const AttributedMesh want = with_attributes(face, layout(ColourType::None, 0, true, TexCoordKind::PerCorner, "skin.png"));
+  write_attributed(dir / "s.obj", want);
+  EXPECT_NE(text_of(dir / "s.mtl").find("map_Kd skin.png"), std::string::npos);
+  EXPECT_NE(text_of(dir / "s.obj").find("mtllib s.mtl"), std::string::npos);
+  AttributedMesh got = read_attributed(dir / "s.obj", 777);
+  // OBJ normals (vn) are written, not read back: named as not kept.
+  AttributedMesh expected = want;
+  expected.layout.normals = false;
+  expected.vertex.normals.clear();
+  expect_same_attributes(got, expected);
+  const auto obj = stream::MeshReader::open(dir / "s.obj");
+  EXPECT_EQ(obj->info().unreadable, std::vector<std::string>{std::to_string(face.vertices.size()) + " normals (vn)"});
+
+  // Negative (relative) vt indices, a polygon, and a material library naming its map after options.
+  std::ofstream(dir / "m.mtl") << "newmtl other\nmap_Kd wrong.png\nnewmtl skin\nmap_Kd -s 1 1 1 right.png\n";
+  std::ofstream(dir / "r.obj") << "mtllib m.mtl\nusemtl skin\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+                                  "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/-4 2/-3 3/-2 4/-1\n";
+  const AttributedMesh r = read_attributed(dir / "r.obj");
+  EXPECT_EQ(r.layout.texture, "right.png");
+  EXPECT_EQ(r.corners, (std::vector<stream::CornerTexCoords>{{0, 0, 1, 0, 1, 1}, {0, 0, 1, 1, 0, 1}}));
+
+  // Corners without vt: texture coordinates are not kept, and said so.
+  std::ofstream(dir / "part.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2 3\n";
+  const auto part = stream::MeshReader::open(dir / "part.obj");
+  EXPECT_EQ(part->info().attributes.texcoords, TexCoordKind::None);
+  EXPECT_EQ(part->info().unreadable,
+            std::vector<std::string>{"1 texture coordinates (vt), 2 face corners without one"});
+}
+
+TEST(Attributes, WritersCheckTheRowsAndKeepWhatTheirFormatCan) {
+  TempDir dir;
+  const Mesh face = stream::read_mesh(data_path("facefuns/f26.ply"));
+  const AttributedMesh a = with_attributes(face, layout(ColourType::UInt8, 3, true, TexCoordKind::PerVertex, "t.png"));
+  {
+    auto w = stream::MeshWriter::open(dir / "x.ply", face.vertices.size(), face.faces.size(), {}, a.layout);
+    EXPECT_THROW(w->write_vertices(face.vertices), InvalidInput);  // the attributes are missing
+    stream::VertexAttributes short_rows = a.vertex;
+    short_rows.normals.pop_back();
+    EXPECT_THROW(w->write_attributed_vertices(face.vertices, short_rows), InvalidInput);
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.ply"));
+  // OBJ keeps the normals and texture coordinates, not the colours.
+  write_attributed(dir / "x.obj", a);
+  AttributeLayout obj = a.layout;
+  obj.colour = ColourType::None;
+  obj.colour_channels = 0;
+  EXPECT_EQ(stream::written_attributes(stream::MeshFormat::Obj, a.layout), obj);
+  const std::string text = text_of(dir / "x.obj");
+  EXPECT_NE(text.find("\nvn "), std::string::npos);
+  const std::size_t f = text.find("\nf ");
+  ASSERT_NE(f, std::string::npos);
+  const std::string first_face = text.substr(f + 1, text.find('\n', f + 1) - f - 1);
+  EXPECT_EQ(std::count(first_face.begin(), first_face.end(), '/'), 6) << first_face;  // v/vt/vn
+  // STL keeps none.
+  write_attributed(dir / "x.stl", a);
+  EXPECT_EQ(stream::read_mesh(dir / "x.stl").faces.size(), face.faces.size());
+}
+
+}  // namespace
+}  // namespace skinbank::testing
