@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "compute/core/errors.h"
+#include "compute/core/mesh_attributes.h"
 #include "compute/core/types.h"
 
 namespace skinbank::store {
@@ -68,6 +69,9 @@ struct SubjectInfo {
   double detection_score = NAN;    //!< the face detector's score (image landmarks only)
   std::string landmark_method;     //!< "image", "icp" or "file"
   bool forced = false;             //!< stored with --force although the fit-quality check failed
+  //! The texture image the scan's texture coordinates refer to, as the scan named it (attribute
+  //! texture_file, absent when empty).
+  std::string texture_file;
 };
 
 //! The landmarks a subject was fitted with, in the scan frame (/subjects/<id>/landmarks).
@@ -87,6 +91,9 @@ struct SubjectHeader {
                                      //!< base_loop_levels Loop steps (stored too, for readers)
   std::vector<Tri> base_faces;
   LandmarkRecord landmarks;  //!< stored when names is not empty
+  //! The scan's attributes the writer will be given (append_attributes, append_faces); their
+  //! datasets go under /subjects/<id>/attributes. The texture name goes with info.texture_file.
+  AttributeLayout attributes;
 };
 
 //! What reconstitution needs to place the unmapped vertices (detail correction and the scan
@@ -146,9 +153,16 @@ class SubjectWriter {
   //!        an HDF5 failure (the writer is then unusable; drop it).
   //! \throw InvalidInput on a non-finite u, v, d of a mapped tuple or a non-finite position.
   void append_skin(std::span<const SkinTuple> tuples, std::span<const Vec3f> unmapped_positions);
-  //! Scan triangles in file order.
-  //! \throw InvalidInput when an index is >= the header's info.vertex_count; StoreError on HDF5 failure.
-  void append_faces(std::span<const Tri> faces);
+  //! Attribute rows (the header's attributes layout) of vertices [written, written + n) in scan order,
+  //! n the vertices they hold; any piece size. Every vertex needs its rows before commit().
+  //! \throw InvalidInput when the rows do not fit the layout (column counts, one kind missing), or
+  //!        would exceed vertex_count; StoreError on an HDF5 failure.
+  void append_attributes(const VertexAttributes& rows);
+  //! Scan triangles in file order, with their corners' texture coordinates when the header's layout
+  //! has them per corner (one entry per face; else empty).
+  //! \throw InvalidInput when an index is >= the header's info.vertex_count or the texture coordinates
+  //!        do not match the faces; StoreError on HDF5 failure.
+  void append_faces(std::span<const Tri> faces, std::span<const CornerTexCoords> texcoords = {});
   //! Stores the correction data (whole, small); at most once, before commit().
   //! \throw InvalidInput when the record is inconsistent (sizes, offsets, rows or vertex indices out of
   //!        range, an unmapped center tuple, non-finite positions); StoreError on HDF5 failure.
@@ -159,8 +173,8 @@ class SubjectWriter {
   void write_two_stage(const TwoStageRecord& record);
   //! Sets the final counts (info.triangle_count, mapped_count, ... may be updated here), flushes and
   //! makes the subject visible in one link move. With replace, the old subject is removed afterwards.
-  //! \throw StoreError when counts do not match what was appended (vertex_count == tuples,
-  //!        mapped_count == mapped tuples, triangle_count == faces, mapped <= covered <= vertex_count),
+  //! \throw StoreError when counts do not match what was appended (vertex_count == tuples == attribute
+  //!        rows, mapped_count == mapped tuples, triangle_count == faces, mapped <= covered <= vertex_count),
   //!        when final_info.id differs, or when the id now exists and replace was not asked for.
   void commit(const SubjectInfo& final_info);
 
@@ -190,6 +204,14 @@ class SubjectReader {
   void read_unmapped(std::uint64_t first, std::span<std::uint32_t> vertex_index, std::span<Vec3f> position);
   //! Triangles [first, first + out.size()); \throw StoreError on a checksum or range error.
   void read_faces(std::uint64_t first, std::span<Tri> out);
+  //! The scan's attributes as stored (none for subjects stored without, and before banks had them).
+  const AttributeLayout& attributes() const;
+  //! Attribute rows of vertices [first, first + count) into out (cleared first), in attributes()'
+  //! layout. \throw StoreError on a range or checksum error.
+  void read_attributes(std::uint64_t first, std::size_t count, VertexAttributes& out);
+  //! Corner texture coordinates of triangles [first, first + out.size()) (per-corner layout only).
+  //! \throw StoreError on a range or checksum error, or when the subject has none.
+  void read_corner_texcoords(std::uint64_t first, std::span<CornerTexCoords> out);
   //! The correction data, or nothing for a subject stored without it (older banks).
   //! \throw StoreError when it is present but inconsistent with the subject (damaged bank).
   std::optional<CorrectionRecord> read_correction(CorrectionRows rows = CorrectionRows::Whole);

@@ -215,6 +215,7 @@ void write_info(hid_t group, const SubjectInfo& info, const Where& where) {
   write_scalar_attribute<double>(group, "detection_score", info.detection_score, where);
   write_string_attribute(group, "landmark_method", info.landmark_method, where);
   write_scalar_attribute<std::uint8_t>(group, "forced", info.forced ? 1 : 0, where);
+  if (!info.texture_file.empty()) write_string_attribute(group, "texture_file", info.texture_file, where);
 }
 
 bool has_attribute(hid_t obj, const char* name, const Where& where) {
@@ -249,6 +250,8 @@ SubjectInfo read_info(hid_t group, const Where& where) {
     info.landmark_method = read_string_attribute(group, "landmark_method", where);
     info.forced = read_scalar_attribute<std::uint8_t>(group, "forced", where) != 0;
   }
+  if (has_attribute(group, "texture_file", where))
+    info.texture_file = read_string_attribute(group, "texture_file", where);
   if (info.mapped_count > info.vertex_count || info.covered_count > info.vertex_count)
     throw StoreError(where.file + ": " + where.object +
                      " has mapped_count or covered_count above vertex_count (damaged bank)");

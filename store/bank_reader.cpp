@@ -81,6 +81,8 @@ struct SubjectReader::Impl {
   std::vector<Tri> base_faces;
   DatasetHandle triangle, uvd, mapped, unmapped_vertex, unmapped_position, faces;
   DatasetHandle correction_covered, correction_cluster;  // opened by the first read_correction_rows()
+  AttributeLayout layout;                                // the scan's attributes (attributes/*)
+  DatasetHandle colour, normal, texcoord, corner_texcoord;
   std::uint64_t unmapped_count = 0;
   std::uint64_t domain_triangles = 0;       // triangles skin tuples may refer to, 0 when unknown
   std::uint64_t base_domain_triangles = 0;  // base faces * 4^domain_levels, 0 when unknown
@@ -180,6 +182,48 @@ SubjectReader Bank::open_subject(const std::string& id) const {
          r->unmapped_count);
   r->faces = open_dataset(g, "faces", r->at("faces"));
   expect(dataset_rows<std::uint32_t>(r->faces.get(), 3, r->at("faces")), "faces", info.triangle_count);
+  // The scan's attributes: an absent group (or dataset) is an attribute the subject does not have.
+  if (link_exists(g, "attributes", r->at("attributes"))) {
+    GroupHandle a = open_group(g, "attributes", r->at("attributes"));
+    AttributeLayout& l = r->layout;
+    if (link_exists(a.get(), "colour", r->at("attributes/colour"))) {
+      r->colour = open_dataset(a.get(), "colour", r->at("attributes/colour"));
+      TypeHandle type(H5Dget_type(r->colour.get()), r->at("attributes/colour"), "inspect dataset");
+      DataspaceHandle space(H5Dget_space(r->colour.get()), r->at("attributes/colour"), "inspect dataset");
+      hsize_t dims[2] = {0, 0};
+      const H5T_class_t klass = H5Tget_class(type.get());
+      const std::size_t size = H5Tget_size(type.get());
+      const bool u8 = klass == H5T_INTEGER && size == 1 && H5Tget_sign(type.get()) == H5T_SGN_NONE;
+      const bool f32 = klass == H5T_FLOAT && size == 4;
+      if ((!u8 && !f32) || H5Sget_simple_extent_ndims(space.get()) != 2 ||
+          H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0 || (dims[1] != 3 && dims[1] != 4))
+        throw StoreError(b.name + ": dataset " + r->object +
+                         "/attributes/colour is not (rows, 3 or 4) uint8 or float32 (damaged bank)");
+      l.colour = u8 ? ColourType::UInt8 : ColourType::Float32;
+      l.colour_channels = int(dims[1]);
+      expect(dims[0], "attributes/colour", info.vertex_count);
+      check_fully_stored(r->colour.get(), info.vertex_count, (u8 ? 1 : 4) * dims[1],
+                         r->at("attributes/colour"));
+    }
+    const auto open_float = [&](const char* name, int cols, hsize_t rows, DatasetHandle& ds) {
+      const std::string path = std::string("attributes/") + name;
+      if (!link_exists(a.get(), name, r->at(path.c_str()))) return false;
+      ds = open_dataset(a.get(), name, r->at(path.c_str()));
+      expect(dataset_rows<float>(ds.get(), cols, r->at(path.c_str())), path.c_str(), rows);
+      check_fully_stored(ds.get(), rows, 4 * std::size_t(cols), r->at(path.c_str()));
+      return true;
+    };
+    l.normals = open_float("normal", 3, info.vertex_count, r->normal);
+    if (open_float("texcoord", 2, info.vertex_count, r->texcoord)) l.texcoords = TexCoordKind::PerVertex;
+    if (open_float("corner_texcoord", 6, info.triangle_count, r->corner_texcoord)) {
+      if (l.texcoords != TexCoordKind::None)
+        throw StoreError(
+            b.name + ": " + r->object +
+            "/attributes holds texture coordinates both per vertex and per corner (damaged bank)");
+      l.texcoords = TexCoordKind::PerCorner;
+    }
+    if (l.texcoords != TexCoordKind::None) l.texture = info.texture_file;
+  }
   // The rows just checked against the attributes must also be in the file before any is read.
   check_fully_stored(r->triangle.get(), info.vertex_count, 4, r->at("skin/triangle"));
   check_fully_stored(r->uvd.get(), info.vertex_count, 12, r->at("skin/uvd"));
@@ -314,6 +358,48 @@ std::optional<TwoStageRecord> SubjectReader::read_two_stage() {
   if (const std::string problem = two_stage_problem(t, r.base_domain_triangles); !problem.empty())
     throw StoreError(b.name + ": " + object + ": " + problem + " (damaged bank)");
   return t;
+}
+
+const AttributeLayout& SubjectReader::attributes() const { return impl_->layout; }
+
+void SubjectReader::read_attributes(std::uint64_t first, std::size_t count, VertexAttributes& out) {
+  silence_hdf5_errors();
+  Impl& r = *impl_;
+  r.check_range("attributes", first, count, r.info.vertex_count);
+  out.clear();
+  const AttributeLayout& l = r.layout;
+  const std::size_t channels = std::size_t(l.colour_channels);
+  if (l.colour == ColourType::UInt8) {
+    out.colour_u8.resize(count * channels);
+    read_rows<std::uint8_t>(r.colour.get(), first, count, int(channels), out.colour_u8.data(),
+                            r.at("attributes/colour"));
+  }
+  if (l.colour == ColourType::Float32) {
+    out.colour_f32.resize(count * channels);
+    read_rows<float>(r.colour.get(), first, count, int(channels), out.colour_f32.data(),
+                     r.at("attributes/colour"));
+  }
+  if (l.normals) {
+    out.normals.resize(count);
+    read_rows<float>(r.normal.get(), first, count, 3, floats(std::span<Vec3f>(out.normals)),
+                     r.at("attributes/normal"));
+  }
+  if (l.texcoords == TexCoordKind::PerVertex) {
+    out.texcoords.resize(count);
+    read_rows<float>(r.texcoord.get(), first, count, 2, count ? out.texcoords.front().data() : nullptr,
+                     r.at("attributes/texcoord"));
+  }
+}
+
+void SubjectReader::read_corner_texcoords(std::uint64_t first, std::span<CornerTexCoords> out) {
+  silence_hdf5_errors();
+  Impl& r = *impl_;
+  if (r.layout.texcoords != TexCoordKind::PerCorner)
+    throw StoreError(r.bank->name + ": subject '" + r.info.id + "' has no corner texture coordinates");
+  r.check_range("corner texture coordinates", first, out.size(), r.info.triangle_count);
+  if (out.empty()) return;
+  read_rows<float>(r.corner_texcoord.get(), first, out.size(), 6, out.front().data(),
+                   r.at("attributes/corner_texcoord"));
 }
 
 void SubjectReader::read_faces(std::uint64_t first, std::span<Tri> out) {

@@ -115,6 +115,11 @@ struct SubjectWriter::Impl {
   RowAppender<std::uint32_t> unmapped_vertex;
   RowAppender<float> unmapped_position;
   RowAppender<std::uint32_t> faces;
+  // The scan's attributes (attributes/*), those of `layout` only.
+  AttributeLayout layout;
+  RowAppender<std::uint8_t> colour_u8;
+  RowAppender<float> colour_f32, normal, texcoord, corner_texcoord;
+  std::uint64_t attribute_rows = 0;
   std::uint64_t tuples = 0;
   std::uint64_t mapped_tuples = 0;
   std::uint64_t unmapped_tuples = 0;
@@ -137,7 +142,22 @@ struct SubjectWriter::Impl {
     unmapped_vertex.finish();
     unmapped_position.finish();
   }
+  bool has_vertex_attributes() const {
+    return layout.colour != ColourType::None || layout.normals || layout.texcoords == TexCoordKind::PerVertex;
+  }
+  //! As finish_skin, for the per-vertex attributes.
+  void finish_attributes() {
+    colour_u8.finish();
+    colour_f32.finish();
+    normal.finish();
+    texcoord.finish();
+  }
   void close_datasets() {
+    colour_u8.close();
+    colour_f32.close();
+    normal.close();
+    texcoord.close();
+    corner_texcoord.close();
     triangle.close();
     uvd.close();
     mapped.close();
@@ -225,16 +245,65 @@ void SubjectWriter::append_skin(std::span<const SkinTuple> tuples,
   w.mapped_tuples += tuples.size() - unmapped;
 }
 
-void SubjectWriter::append_faces(std::span<const Tri> faces) {
+void SubjectWriter::append_attributes(const VertexAttributes& a) {
+  silence_hdf5_errors();
+  Impl& w = *impl_;
+  w.require_open();
+  const AttributeLayout& l = w.layout;
+  const std::size_t channels = std::size_t(l.colour_channels);
+  std::size_t n = 0;
+  if (l.colour == ColourType::UInt8)
+    n = a.colour_u8.size() / channels;
+  else if (l.colour == ColourType::Float32)
+    n = a.colour_f32.size() / channels;
+  else if (l.normals)
+    n = a.normals.size();
+  else
+    n = a.texcoords.size();
+  if (!w.has_vertex_attributes() ||
+      a.colour_u8.size() != (l.colour == ColourType::UInt8 ? n * channels : 0) ||
+      a.colour_f32.size() != (l.colour == ColourType::Float32 ? n * channels : 0) ||
+      a.normals.size() != (l.normals ? n : 0) ||
+      a.texcoords.size() != (l.texcoords == TexCoordKind::PerVertex ? n : 0))
+    throw InvalidInput(w.subject() + ": attribute rows do not match the subject's attributes (" +
+                       std::to_string(n) + " vertices of " + std::to_string(a.colour_u8.size()) + "+" +
+                       std::to_string(a.colour_f32.size()) + " colour values, " +
+                       std::to_string(a.normals.size()) + " normals, " + std::to_string(a.texcoords.size()) +
+                       " texture coordinates)");
+  if (n > w.info.vertex_count - w.attribute_rows)
+    throw InvalidInput(w.subject() + ": append_attributes would bring the attribute rows to " +
+                       std::to_string(w.attribute_rows + n) + ", more than vertex_count " +
+                       std::to_string(w.info.vertex_count));
+  try {
+    w.colour_u8.append(a.colour_u8.data(), l.colour == ColourType::UInt8 ? n : 0);
+    w.colour_f32.append(a.colour_f32.data(), l.colour == ColourType::Float32 ? n : 0);
+    if (l.normals && n > 0) w.normal.append(floats(a.normals), n);
+    if (l.texcoords == TexCoordKind::PerVertex && n > 0) w.texcoord.append(a.texcoords.front().data(), n);
+  } catch (...) {
+    w.failed = true;
+    w.bank->seal();
+    throw;
+  }
+  w.attribute_rows += n;
+}
+
+void SubjectWriter::append_faces(std::span<const Tri> faces, std::span<const CornerTexCoords> texcoords) {
   silence_hdf5_errors();
   Impl& w = *impl_;
   w.require_open();
   check_indices(faces, w.info.vertex_count, w.subject(), w.face_rows);
+  const bool corners = w.layout.texcoords == TexCoordKind::PerCorner;
+  if (texcoords.size() != (corners ? faces.size() : 0))
+    throw InvalidInput(w.subject() + ": " + std::to_string(texcoords.size()) +
+                       " corner texture coordinates for " + std::to_string(faces.size()) + " faces" +
+                       (corners ? "" : " of a subject stored without them"));
   try {
     // With every skin tuple appended, the skin's last partial chunks are written now and their row
     // buffers (2 MiB) freed, rather than held through the faces until commit.
     if (w.tuples == w.info.vertex_count) w.finish_skin();
+    if (w.attribute_rows == w.info.vertex_count) w.finish_attributes();
     w.faces.append(indices(faces), faces.size());
+    if (corners && !texcoords.empty()) w.corner_texcoord.append(texcoords.front().data(), texcoords.size());
   } catch (...) {
     w.failed = true;
     w.bank->seal();
@@ -310,6 +379,10 @@ void SubjectWriter::commit(const SubjectInfo& final_info) {
     mismatch("mapped_count", final_info.mapped_count, w.mapped_tuples);
   if (final_info.triangle_count != w.face_rows)
     mismatch("triangle_count", final_info.triangle_count, w.face_rows);
+  if (w.has_vertex_attributes() && w.attribute_rows != w.tuples)
+    mismatch("the vertex count of the attribute rows", w.tuples, w.attribute_rows);
+  if (final_info.texture_file != w.info.texture_file)
+    throw StoreError(w.subject() + ": commit with a different texture_file");
   if (final_info.covered_count < final_info.mapped_count ||
       final_info.covered_count > final_info.vertex_count)
     throw StoreError(w.subject() + ": covered_count " + std::to_string(final_info.covered_count) +
@@ -321,7 +394,9 @@ void SubjectWriter::commit(const SubjectInfo& final_info) {
   const std::string& aside = w.aside;
   try {
     w.finish_skin();
+    w.finish_attributes();
     w.faces.finish();
+    w.corner_texcoord.finish();
     write_info(w.group.get(), final_info, b.at(w.object));
     // Last of the subject's attributes: the checksum over all the others (attribute_checksum.h).
     write_string_attribute(w.group.get(), kAttributesChecksum,
@@ -376,6 +451,16 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
     throw InvalidInput("subject '" + info.id + "' has " + std::to_string(info.vertex_count) +
                        " vertices; the bank indexes scan vertices with uint32 (at most 4294967294)");
   check_finite(header.base_vertices, "base model of subject '" + info.id + "'");
+  const AttributeLayout& layout = header.attributes;
+  if ((layout.colour == ColourType::None) != (layout.colour_channels == 0) ||
+      (layout.colour != ColourType::None && layout.colour_channels != 3 && layout.colour_channels != 4))
+    throw InvalidInput("attributes of subject '" + info.id + "': colours have 3 or 4 channels, not " +
+                       std::to_string(layout.colour_channels));
+  if (!layout.texture.empty() && layout.texcoords == TexCoordKind::None)
+    throw InvalidInput("attributes of subject '" + info.id + "': a texture without texture coordinates");
+  if (layout.texture != info.texture_file)
+    throw InvalidInput("attributes of subject '" + info.id + "': texture '" + layout.texture +
+                       "' differs from info.texture_file '" + info.texture_file + "'");
   check_indices(header.base_faces, header.base_vertices.size(), "base model of subject '" + info.id + "'");
   if (const std::string problem = landmark_problem(header.landmarks); !problem.empty())
     throw InvalidInput("landmarks of subject '" + info.id + "': " + problem);
@@ -384,6 +469,7 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
   w->bank = impl_->bank;
   w->info = info;
   w->replace = replace;
+  w->layout = header.attributes;
   w->object = subject_path(info.id);
   w->aside = "/staging/" + info.id + "." + std::to_string(::getpid()) + ".old";
   const Where where = b.at(w->object);
@@ -422,6 +508,30 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
                            3, at("unmapped/position"), buffers);
     s.faces = RowAppender<std::uint32_t>(create_dataset<std::uint32_t>(g, "faces", 0, 3, true, at("faces")),
                                          3, at("faces"), buffers);
+    if (layout.any()) {
+      create_group(g, "attributes", at("attributes"));
+      const int channels = layout.colour_channels;
+      if (layout.colour == ColourType::UInt8)
+        s.colour_u8 = RowAppender<std::uint8_t>(
+            create_dataset<std::uint8_t>(g, "attributes/colour", 0, channels, true, at("attributes/colour")),
+            channels, at("attributes/colour"), buffers);
+      if (layout.colour == ColourType::Float32)
+        s.colour_f32 = RowAppender<float>(
+            create_dataset<float>(g, "attributes/colour", 0, channels, true, at("attributes/colour")),
+            channels, at("attributes/colour"), buffers);
+      if (layout.normals)
+        s.normal = RowAppender<float>(
+            create_dataset<float>(g, "attributes/normal", 0, 3, true, at("attributes/normal")), 3,
+            at("attributes/normal"), buffers);
+      if (layout.texcoords == TexCoordKind::PerVertex)
+        s.texcoord = RowAppender<float>(
+            create_dataset<float>(g, "attributes/texcoord", 0, 2, true, at("attributes/texcoord")), 2,
+            at("attributes/texcoord"), buffers);
+      if (layout.texcoords == TexCoordKind::PerCorner)
+        s.corner_texcoord = RowAppender<float>(create_dataset<float>(g, "attributes/corner_texcoord", 0, 6,
+                                                                     true, at("attributes/corner_texcoord")),
+                                               6, at("attributes/corner_texcoord"), buffers);
+    }
   } catch (...) {
     b.seal();  // a failed write (see OpenBank::seal)
     throw;

@@ -225,6 +225,8 @@ void check_indices_below(const Block& b, std::uint64_t limit, const char* what, 
 }
 
 void no_finish(SubjectFacts&, std::uint64_t, bool, DatasetProblems&) {}
+//! For datasets whose values are the scan's as given (its attributes): rows and chunks are checked only.
+void no_check(SubjectFacts&, const Block&, DatasetProblems&) {}
 
 //! Finite values in every row (positions, and the uvd of correction centers, which are all mapped).
 void check_all_finite(SubjectFacts&, const Block& b, DatasetProblems& p) { check_finite_rows(b, p, nullptr); }
@@ -539,6 +541,14 @@ const SubjectDataset kSubjectDatasets[] = {
        }
      },
      no_finish},
+    // The scan's attributes, each optional on its own (attributes/colour, whose type and channels are
+    // the scan's, is checked by Verifier::verify_colour).
+    {"attributes/normal", "attributes/normal", Element::F32, 3, rows_vertex_count, "attribute vertex_count",
+     no_check, no_finish},
+    {"attributes/texcoord", "attributes/texcoord", Element::F32, 2, rows_vertex_count,
+     "attribute vertex_count", no_check, no_finish},
+    {"attributes/corner_texcoord", "attributes/corner_texcoord", Element::F32, 6, rows_triangles,
+     "attribute triangle_count", no_check, no_finish},
     {nullptr, "unmapped/vertex", Element::U32, 1, rows_unmapped, "vertex_count - mapped_count",
      [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
        const std::uint32_t* v = b.as<std::uint32_t>();
@@ -667,6 +677,8 @@ class Verifier {
   //! The attributes against the checksum written at commit (a note for subjects written before it).
   void verify_attribute_checksum(const SubjectFacts& facts);
   void verify_known(SubjectFacts& facts, const SubjectDataset& spec);
+  //! attributes/colour: uint8 or float32, 3 or 4 channels, a row per scan vertex.
+  void verify_colour(SubjectFacts& facts);
   //! Whether the subject has the link `name` ("two_stage/correction": relative to /subjects/<id>).
   bool has_group(const SubjectFacts& f, const std::string& name);
   //! The scalar integer attribute `name` of a subject's group, or nothing (problem reported).
@@ -771,6 +783,40 @@ void Verifier::verify_subject(const std::string& id, std::uint64_t template_face
   }
   if (has_group(f, "correction")) uint32_attribute(f, "correction", "neighbours");
   for (const SubjectDataset& spec : kSubjectDatasets) verify_known(f, spec);
+  verify_colour(f);
+}
+
+void Verifier::verify_colour(SubjectFacts& f) {
+  const char* name = "attributes/colour";
+  if (!has_group(f, name)) return;
+  const std::string object = f.group + "/" + name;
+  Element element = Element::U8;
+  int cols = 0;
+  try {
+    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), H5P_DEFAULT), at(object), "open dataset");
+    TypeHandle type(H5Dget_type(ds.get()), at(object), "inspect dataset");
+    DataspaceHandle space(H5Dget_space(ds.get()), at(object), "inspect dataset");
+    const H5T_class_t klass = H5Tget_class(type.get());
+    const std::size_t size = H5Tget_size(type.get());
+    hsize_t dims[2] = {0, 0};
+    if (klass == H5T_FLOAT && size == 4)
+      element = Element::F32;
+    else if (!(klass == H5T_INTEGER && size == 1 && H5Tget_sign(type.get()) == H5T_SGN_NONE))
+      cols = -1;
+    if (cols == 0 && H5Sget_simple_extent_ndims(space.get()) == 2 &&
+        H5Sget_simple_extent_dims(space.get(), dims, nullptr) >= 0 && (dims[1] == 3 || dims[1] == 4))
+      cols = int(dims[1]);
+  } catch (const Error& e) {
+    report_.problems.push_back({f.id, object, message_of(e)});
+    return;
+  }
+  if (cols <= 0) {
+    // Left to the walk over every dataset, which still reads its chunks.
+    report_.problems.push_back({f.id, object, "is not (rows, 3 or 4) uint8 or float32"});
+    return;
+  }
+  verify_known(f,
+               {name, name, element, cols, rows_vertex_count, "attribute vertex_count", no_check, no_finish});
 }
 
 void Verifier::verify_attribute_values(SubjectFacts& f) {

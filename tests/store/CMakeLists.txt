@@ -9,3 +9,4 @@ skinbank_add_test(bank_correction_test SOURCES bank_correction_test.cpp LIBS ski
 skinbank_add_test(bank_verify_test SOURCES bank_verify_test.cpp LIBS skinbank_store HDF5::HDF5)
 skinbank_add_test(bank_verify_correction_test SOURCES bank_verify_correction_test.cpp LIBS skinbank_store HDF5::HDF5)
 skinbank_add_test(bank_attributes_test SOURCES bank_attributes_test.cpp LIBS skinbank_store HDF5::HDF5)
+skinbank_add_test(bank_scan_attributes_test SOURCES bank_scan_attributes_test.cpp LIBS skinbank_store HDF5::HDF5)
