@@ -1,5 +1,7 @@
 // The add operation: fit a scan, capture its 3D skin, store both in the bank (method.md steps 1-5).
 // Vertices move through a TBB parallel_pipeline in chunks: serial read, parallel map, serial write.
+// The scan's attributes (colours, normals, texture coordinates) travel with the vertices and faces
+// they belong to and are stored beside the skin.
 #include "pipeline/add.h"
 
 #include <tbb/enumerable_thread_specific.h>
@@ -36,8 +38,15 @@ std::string utc_now() {
   return s.str();
 }
 
+//! A batch of scan faces and, for a scan with per-corner texture coordinates, theirs.
+struct FaceBatch {
+  std::vector<Tri> faces;
+  std::vector<CornerTexCoords> texcoords;
+};
+
 struct AddChunk {
   std::vector<Vec3f> points;
+  stream::VertexAttributes attributes;  //!< of the points, when the scan has per-vertex attributes
   std::vector<SkinTuple> tuples;
   std::vector<Vec3f> unmapped;
   std::vector<std::uint8_t> unmapped_covered;
@@ -82,6 +91,7 @@ AddResult add(AddOptions o, Progress& progress) {
   progress.set_label("opening bank");
   o.fit.scan = o.scan;
   o.fit.keep_proxy = o.stages == 2;
+  o.fit.attributes = stream::AttributeUse::Kept;
   if (o.id.empty()) o.id = o.scan.stem().string();
   stream::InputFiles inputs;  // nothing written may replace them
   inputs.add(o.scan, "scan");
@@ -174,8 +184,16 @@ AddResult add(AddOptions o, Progress& progress) {
       std::filesystem::remove(path, ec);
     }
   } cleanup{bank, o.bank, created};
+  auto reader = stream::MeshReader::open(o.scan);
+  if (reader->info().vertex_count != fit.scan_vertices)
+    throw FormatError(o.scan.string(), "the file changed while it was being read");
+  const stream::AttributeLayout& layout = reader->info().attributes;
+  const bool vertex_attributes = layout.colour != stream::ColourType::None || layout.normals ||
+                                 layout.texcoords == stream::TexCoordKind::PerVertex;
   store::SubjectHeader header;
+  header.attributes = layout;
   store::SubjectInfo& info = header.info;
+  info.texture_file = layout.texture;
   info.id = o.id;
   info.source_file = o.scan.filename().string();
   info.source_hash = hash;
@@ -217,10 +235,6 @@ AddResult add(AddOptions o, Progress& progress) {
   header.base_vertices = fit.fit.base;
   header.base_faces = std::move(base_faces);
   store::SubjectWriter writer = bank->begin_subject(header, o.replace);
-
-  auto reader = stream::MeshReader::open(o.scan);
-  if (reader->info().vertex_count != fit.scan_vertices)
-    throw FormatError(o.scan.string(), "the file changed while it was being read");
   progress.set_label("mapping vertices", fit.scan_vertices);
   std::size_t mapped = 0, covered = 0, read = 0, written = 0;
   CorrectionCapture correction(fit.scan_vertices);
@@ -239,7 +253,9 @@ AddResult add(AddOptions o, Progress& progress) {
         AddChunk* c = &slots[next_slot++ % tokens];
         *c = AddChunk{};
         c->points.resize(o.chunk);
-        const std::size_t n = reader->read_vertices(c->points);
+        const std::size_t n = vertex_attributes
+                                  ? reader->read_vertices_and_attributes(c->points, c->attributes)
+                                  : reader->read_vertices(c->points);
         if (n == 0) {
           if (read != fit.scan_vertices)
             throw FormatError(o.scan.string(), "fewer vertices than the header declares");
@@ -272,6 +288,7 @@ AddResult add(AddOptions o, Progress& progress) {
         return c;
       }) & tbb::make_filter<AddChunk*, void>(tbb::filter_mode::serial_in_order, [&](AddChunk* c) {
         writer.append_skin(c->tuples, c->unmapped);
+        if (vertex_attributes) writer.append_attributes(c->attributes);
         for (std::size_t i = 0, k = 0; i < c->tuples.size(); ++i)
           if (!c->tuples[i].mapped()) {
             correction.add_unmapped(std::uint32_t(written + i), c->unmapped_covered[k] != 0);
@@ -295,15 +312,17 @@ AddResult add(AddOptions o, Progress& progress) {
   std::uint64_t triangles = 0;
   // Two bank chunks (16,384 faces each) per core and batch, two batches in flight.
   const std::size_t face_batch = std::max<std::size_t>(2, std::thread::hardware_concurrency()) << 15;
-  read_ahead<std::vector<Tri>>(
-      [&](std::vector<Tri>& faces) {
-        faces.reserve(face_batch);
-        return reader->read_triangles(faces, face_batch) > 0;
+  const bool corner_texcoords = layout.texcoords == stream::TexCoordKind::PerCorner;
+  read_ahead<FaceBatch>(
+      [&](FaceBatch& batch) {
+        batch.faces.reserve(face_batch);
+        if (!corner_texcoords) return reader->read_triangles(batch.faces, face_batch) > 0;
+        return reader->read_triangles_and_texcoords(batch.faces, batch.texcoords, face_batch) > 0;
       },
-      [&](const std::vector<Tri>& faces) {
-        writer.append_faces(faces);
-        correction.add_faces(faces);
-        triangles += faces.size();
+      [&](const FaceBatch& batch) {
+        writer.append_faces(batch.faces, batch.texcoords);
+        correction.add_faces(batch.faces);
+        triangles += batch.faces.size();
       });
   // Detail correction data: the unmapped vertices' mapped neighbours, as RBF centers.
   trim_heap();  // the face batches

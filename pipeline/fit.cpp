@@ -250,7 +250,8 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   Mesh proxy;
   {
     auto reader = stream::MeshReader::open(o.scan);
-    if (const std::string ignored = stream::ignored_attributes_message(reader->info()); !ignored.empty())
+    if (const std::string ignored = stream::ignored_attributes_message(reader->info(), o.attributes);
+        !ignored.empty())
       (progress ? *progress : quiet_progress()).warn(ignored);
     const std::uint64_t nv = reader->info().vertex_count;
     if (nv == 0) throw FormatError(o.scan.string(), "the scan has no vertices");

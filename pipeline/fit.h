@@ -16,6 +16,7 @@
 #include "pipeline/template_files.h"
 #include "store/bank.h"
 #include "stream/landmarks.h"
+#include "stream/mesh_reader.h"
 
 namespace skinbank::pipeline {
 
@@ -43,6 +44,9 @@ struct FitJobOptions {
   //! Triangles of the refinement proxy; 0: automatic (auto_proxy_triangles).
   std::uint64_t proxy_triangles = 0;
   bool keep_proxy = false;  //!< return the refinement proxy (two-stage capture simplifies it further)
+  //! Whether the caller keeps the scan's attributes (add stores them): the warning about what is not
+  //! kept then names only what the reader cannot read.
+  stream::AttributeUse attributes = stream::AttributeUse::Dropped;
   FitOptions fit;
   AutoLandmarkOptions auto_landmarks;
 };

@@ -5,7 +5,8 @@
 // driven by the base model's change (--outside follow) or left out (--outside crop, with the faces
 // renumbered through a rank over the kept vertices). A subject stored without correction data (older
 // banks) reconstitutes with its unmapped vertices at their stored position and the faces touching them
-// left out.
+// left out. The skin subject's attributes go with its vertices and faces (recomputed normals when the
+// geometry is not the subject's own).
 #include "pipeline/reconstitute.h"
 
 #include <tbb/parallel_pipeline.h>
@@ -19,6 +20,7 @@
 #include "compute/detail_correction.h"
 #include "compute/domain.h"
 #include "compute/reconstitution.h"
+#include "compute/vertex_normals.h"
 #include "compute/vertex_rank.h"
 #include "pipeline/subject_frames.h"
 #include "pipeline/two_stage.h"
@@ -33,9 +35,28 @@ struct ReconstituteChunk {
   std::uint64_t first = 0;
   std::vector<SkinTuple> tuples;
   std::vector<Vec3f> out;
-  std::vector<Vec3f> kept;             // out without the cropped vertices (crop only)
-  std::vector<std::uint32_t> outside;  // rows of out moved by the outside field (follow only)
+  std::vector<Vec3f> kept;              // out without the cropped vertices (crop only)
+  std::vector<std::uint32_t> outside;   // rows of out moved by the outside field (follow only)
+  stream::VertexAttributes attributes;  // of out (then of kept), when the output carries them
 };
+
+//! The rows of `in` (vertices first .. first + n) whose vertex `keep` says is kept, appended to out.
+template <class Keep>
+void keep_attribute_rows(const stream::VertexAttributes& in, std::size_t n, int channels, const Keep& keep,
+                         stream::VertexAttributes& out) {
+  const std::size_t c = std::size_t(channels);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!keep(i)) continue;
+    if (!in.colour_u8.empty())
+      out.colour_u8.insert(out.colour_u8.end(), in.colour_u8.begin() + std::ptrdiff_t(i * c),
+                           in.colour_u8.begin() + std::ptrdiff_t((i + 1) * c));
+    if (!in.colour_f32.empty())
+      out.colour_f32.insert(out.colour_f32.end(), in.colour_f32.begin() + std::ptrdiff_t(i * c),
+                            in.colour_f32.begin() + std::ptrdiff_t((i + 1) * c));
+    if (!in.normals.empty()) out.normals.push_back(in.normals[i]);
+    if (!in.texcoords.empty()) out.texcoords.push_back(in.texcoords[i]);
+  }
+}
 
 //! Collects the face in memory.
 class MemoryWriter final : public stream::MeshWriter {
@@ -95,9 +116,11 @@ std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o)
   return lines;
 }
 
-ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o, Progress& progress) {
-  validate(o);
-  stream::format_from_extension(o.output);  // a bad output name fails before the work
+ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& given, Progress& progress) {
+  validate(given);
+  ReconstituteOptions o = given;
+  // Read from the bank only when the format keeps some (STL keeps none).
+  o.attributes = stream::format_from_extension(o.output) != stream::MeshFormat::Stl;
   stream::InputFiles inputs{{o.bank, "bank"}};
   if (o.exaggeration.regions) inputs.add(*o.exaggeration.regions, "regions file");
   inputs.check_output(o.output, "-o");
@@ -105,8 +128,8 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o, Progress&
     const std::vector<std::string> provenance = reconstitution_provenance(o);
     ReconstituteSummary r = reconstitute(
         o,
-        [&](std::uint64_t vertices, std::uint64_t triangles) {
-          return stream::MeshWriter::open(o.output, vertices, triangles, provenance);
+        [&](std::uint64_t vertices, std::uint64_t triangles, const stream::AttributeLayout& attributes) {
+          return stream::MeshWriter::open(o.output, vertices, triangles, provenance, attributes);
         },
         progress);
     r.provenance = provenance;
@@ -117,7 +140,7 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o, Progress&
 ReconstituteSummary reconstitute_to_mesh(const ReconstituteOptions& o, Mesh& out, Progress& progress) {
   return reconstitute(
       o,
-      [&](std::uint64_t vertices, std::uint64_t triangles) {
+      [&](std::uint64_t vertices, std::uint64_t triangles, const stream::AttributeLayout&) {
         return std::make_unique<MemoryWriter>(out, vertices, triangles);
       },
       progress);
@@ -291,7 +314,30 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
     }
   }
 
-  const std::unique_ptr<stream::MeshWriter> writer = sink(nv - r.vertices_dropped, kept);
+  // The output's attributes: the skin subject's, with normals recomputed from the result unless it is
+  // the subject's own geometry.
+  stream::AttributeLayout layout = o.attributes ? skin.attributes() : stream::AttributeLayout{};
+  const bool own_geometry = !o.base && shape_id == o.skin && o.exaggeration.factor == 0;
+  const bool recompute_normals = layout.normals && !own_geometry;
+  const bool vertex_attributes = layout.colour != stream::ColourType::None || layout.normals ||
+                                 layout.texcoords == stream::TexCoordKind::PerVertex;
+  const bool corner_texcoords = layout.texcoords == stream::TexCoordKind::PerCorner;
+  // Rows [first, first + n) of the stored attributes that go with the kept vertices, into out.
+  const auto kept_attributes = [&](std::uint64_t first_row, std::size_t n, stream::VertexAttributes& out) {
+    stream::VertexAttributes rows;
+    skin.read_attributes(first_row, n, rows);
+    if (r.vertices_dropped == 0) {
+      out = std::move(rows);
+      return;
+    }
+    out.clear();
+    keep_attribute_rows(
+        rows, n, layout.colour_channels, [&](std::size_t i) { return rank.kept(first_row + i); }, out);
+  };
+  const std::unique_ptr<stream::MeshWriter> writer = sink(nv - r.vertices_dropped, kept, layout);
+  // With recomputed normals the vertices are held until the faces have been summed over.
+  std::vector<Vec3f> held;
+  if (recompute_normals) held.reserve(nv - r.vertices_dropped);
   progress.set_label("reconstituting", nv);
   std::uint64_t next_unmapped = 0, next_hole = 0;
   std::vector<std::uint32_t> um_index;
@@ -334,6 +380,8 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
                       }
                     }
                     next_unmapped += here;
+                    if (vertex_attributes && !recompute_normals)
+                      kept_attributes(first, c->tuples.size(), c->attributes);
                     first += c->tuples.size();
                     return c;
                   }) &
@@ -349,24 +397,68 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
                       }) &
                   tbb::make_filter<std::shared_ptr<ReconstituteChunk>, void>(
                       tbb::filter_mode::serial_in_order, [&](std::shared_ptr<ReconstituteChunk> c) {
-                        writer->write_vertices(r.vertices_dropped > 0 ? c->kept : c->out);
+                        const std::vector<Vec3f>& v = r.vertices_dropped > 0 ? c->kept : c->out;
+                        if (recompute_normals)
+                          held.insert(held.end(), v.begin(), v.end());
+                        else if (vertex_attributes)
+                          writer->write_attributed_vertices(v, c->attributes);
+                        else
+                          writer->write_vertices(v);
                         progress.advance(c->out.size());
                       }));
   std::vector<Tri> keep;
-  for (std::uint64_t f = 0; f < nf; f += o.chunk) {
-    faces.resize(std::min<std::uint64_t>(o.chunk, nf - f));
-    skin.read_faces(f, faces);
-    keep.clear();
-    for (const Tri& t : faces) {
-      if (!face_kept(t)) continue;
-      if (r.vertices_dropped > 0)
-        keep.push_back(
-            {std::uint32_t(rank.rank(t[0])), std::uint32_t(rank.rank(t[1])), std::uint32_t(rank.rank(t[2]))});
-      else
-        keep.push_back(t);
+  std::vector<CornerTexCoords> corners, keep_corners;
+  //! Calls use(kept faces, renumbered; their corner texture coordinates) for every block of faces.
+  const auto each_kept_face_block = [&](bool with_corners, const auto& use) {
+    for (std::uint64_t f = 0; f < nf; f += o.chunk) {
+      faces.resize(std::min<std::uint64_t>(o.chunk, nf - f));
+      skin.read_faces(f, faces);
+      if (with_corners) {
+        corners.resize(faces.size());
+        skin.read_corner_texcoords(f, corners);
+      }
+      keep.clear();
+      keep_corners.clear();
+      for (std::size_t k = 0; k < faces.size(); ++k) {
+        const Tri& t = faces[k];
+        if (!face_kept(t)) continue;
+        if (r.vertices_dropped > 0)
+          keep.push_back({std::uint32_t(rank.rank(t[0])), std::uint32_t(rank.rank(t[1])),
+                          std::uint32_t(rank.rank(t[2]))});
+        else
+          keep.push_back(t);
+        if (with_corners) keep_corners.push_back(corners[k]);
+      }
+      use(keep, keep_corners);
     }
-    writer->write_triangles(keep);
+  };
+  if (recompute_normals) {
+    // Area-weighted normals of the result, then the vertices with them and the other attributes.
+    std::vector<Vec3f> normals;
+    {
+      NormalAccumulator sum(held);
+      each_kept_face_block(
+          false, [&](const std::vector<Tri>& block, const std::vector<CornerTexCoords>&) { sum.add(block); });
+      normals = std::move(sum).normals();
+    }
+    stream::VertexAttributes rows;
+    std::size_t written = 0;
+    for (std::uint64_t f = 0; f < nv; f += o.chunk) {
+      const std::size_t n = std::size_t(std::min<std::uint64_t>(o.chunk, nv - f));
+      kept_attributes(f, n, rows);
+      const std::size_t here = rows.normals.size();
+      std::copy_n(normals.begin() + std::ptrdiff_t(written), here, rows.normals.begin());
+      writer->write_attributed_vertices(std::span<const Vec3f>(held).subspan(written, here), rows);
+      written += here;
+    }
   }
+  each_kept_face_block(corner_texcoords,
+                       [&](const std::vector<Tri>& block, const std::vector<CornerTexCoords>& uv) {
+                         if (corner_texcoords)
+                           writer->write_textured_triangles(block, uv);
+                         else
+                           writer->write_triangles(block);
+                       });
   writer->finish();
 
   r.vertices = nv - r.vertices_dropped;

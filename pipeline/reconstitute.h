@@ -54,6 +54,12 @@ struct ReconstituteOptions {
   //! output's provenance.
   std::string base_description;
   std::size_t chunk = 1 << 16;  //!< vertices per pipeline chunk
+  //! Give the sink the skin subject's attributes (reconstitute_to_file sets it): its colours and
+  //! texture coordinates as stored (they belong to the skin's scan vertices), its normals as stored for
+  //! the subject's own round trip and recomputed from the result (area-weighted) for anything else (an
+  //! exaggeration, another shape, a base given by the caller). Recomputing holds the output vertices
+  //! (12 bytes each) and a normal sum (24 bytes each) until they are written.
+  bool attributes = false;
 };
 
 //! What makes the output of `o`, a line each, for its header comments and the JSON summary: the tool
@@ -75,9 +81,10 @@ struct ReconstituteSummary {
 };
 
 //! Where the reconstituted face goes: called once, when the counts of vertices and triangles that will
-//! be written are known.
-using MeshSink =
-    std::function<std::unique_ptr<stream::MeshWriter>(std::uint64_t vertices, std::uint64_t triangles)>;
+//! be written are known, with the attributes the vertices and triangles will carry (none unless
+//! ReconstituteOptions::attributes).
+using MeshSink = std::function<std::unique_ptr<stream::MeshWriter>(
+    std::uint64_t vertices, std::uint64_t triangles, const stream::AttributeLayout& attributes)>;
 
 //! Checks what can be checked without the bank (subject ids given, chunk size). \throw InvalidInput.
 void validate(const ReconstituteOptions& o);

@@ -44,7 +44,11 @@ RoundTrip round_trip(const std::filesystem::path& bank, const std::string& id, P
   o.skin = id;
   RoundTrip r;
   reconstitute(
-      o, [&](std::uint64_t, std::uint64_t) { return std::make_unique<CountingWriter>(r); }, progress);
+      o,
+      [&](std::uint64_t, std::uint64_t, const stream::AttributeLayout&) {
+        return std::make_unique<CountingWriter>(r);
+      },
+      progress);
   return r;
 }
 

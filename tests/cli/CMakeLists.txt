@@ -42,3 +42,7 @@ skinbank_add_test(export_test SOURCES export_test.cpp
                   LIBS skinbank_pipeline skinbank_stream skinbank_exr skinbank_store nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(export_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(export_test skinbank)
+# Scan attributes (colours, normals, texture coordinates) through add, reconstitute and transfer.
+skinbank_add_test(scan_attributes_test SOURCES scan_attributes_test.cpp LIBS skinbank_compute skinbank_stream LABELS e2e)
+target_compile_definitions(scan_attributes_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(scan_attributes_test skinbank)
