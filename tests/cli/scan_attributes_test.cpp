@@ -10,6 +10,7 @@
 
 #include "compute/vertex_normals.h"
 #include "stream/mesh_reader.h"
+#include "tests/common/attribute_layouts.h"
 #include "tests/common/attributed_meshes.h"
 #include "tests/common/run_skinbank.h"
 #include "tests/common/shared_fixture.h"
@@ -22,27 +23,18 @@ using stream::AttributeLayout;
 using stream::ColourType;
 using stream::TexCoordKind;
 using testing::AttributedMesh;
+using testing::layout_of;
 using testing::Outcome;
 using testing::q;
 using testing::run;
-
-AttributeLayout layout_of(ColourType colour, int channels, bool normals, TexCoordKind texcoords,
-                          std::string texture = {}) {
-  AttributeLayout l;
-  l.colour = colour;
-  l.colour_channels = channels;
-  l.normals = normals;
-  l.texcoords = texcoords;
-  l.texture = std::move(texture);
-  return l;
-}
 
 // The scans: f26 with 8-bit RGB colours and normals, and a float `quality` add does not keep
 // (written by hand, binary); f18 with float RGBA and s, t and a texture (PLY); m56 as OBJ with vt per
 // corner and normals (vn, not kept), its texture in skin.mtl.
 const AttributeLayout kRgb = layout_of(ColourType::UInt8, 3, true, TexCoordKind::None);
 const AttributeLayout kRgba = layout_of(ColourType::Float32, 4, false, TexCoordKind::PerVertex, "f18.png");
-const AttributeLayout kCorners = layout_of(ColourType::None, 0, true, TexCoordKind::PerCorner, "m56 skin.png");
+const AttributeLayout kCorners =
+    layout_of(ColourType::None, 0, true, TexCoordKind::PerCorner, "m56 skin.png");
 
 AttributedMesh scan(const char* file, const AttributeLayout& l) {
   return testing::with_attributes(stream::read_mesh(testing::data_path(file)), l);
@@ -81,20 +73,21 @@ class ScanAttributes : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    ASSERT_TRUE(testing::shared_fixture("bank-scan-attributes", dir_->path(), [](const std::filesystem::path& into) {
-      write_rgb_with_quality(into / "f26c.ply", scan("facefuns/f26.ply", kRgb));
-      testing::write_attributed(into / "f18f.ply", scan("facefuns/f18.ply", kRgba));
-      testing::write_attributed(into / "m56t.obj", scan("facefuns/m56.ply", kCorners));
-      for (const char* file : {"f26c.ply", "f18f.ply", "m56t.obj"}) {
-        const Outcome r = run("add " + q(into / "bank.h5") + " " + q(into / file));
-        std::ofstream(into / (std::string(file) + ".out")) << r.out;
-        if (r.code != 0) {
-          ADD_FAILURE() << "add " << file << ":\n" << r.out;
-          return false;
-        }
-      }
-      return true;
-    }));
+    ASSERT_TRUE(
+        testing::shared_fixture("bank-scan-attributes", dir_->path(), [](const std::filesystem::path& into) {
+          write_rgb_with_quality(into / "f26c.ply", scan("facefuns/f26.ply", kRgb));
+          testing::write_attributed(into / "f18f.ply", scan("facefuns/f18.ply", kRgba));
+          testing::write_attributed(into / "m56t.obj", scan("facefuns/m56.ply", kCorners));
+          for (const char* file : {"f26c.ply", "f18f.ply", "m56t.obj"}) {
+            const Outcome r = run("add " + q(into / "bank.h5") + " " + q(into / file));
+            std::ofstream(into / (std::string(file) + ".out")) << r.out;
+            if (r.code != 0) {
+              ADD_FAILURE() << "add " << file << ":\n" << r.out;
+              return false;
+            }
+          }
+          return true;
+        }));
   }
   static void TearDownTestSuite() { delete dir_; }
   //! The subject's own round trip: every attribute as the scan had it, every face, as many vertices
@@ -155,7 +148,8 @@ TEST_F(ScanAttributes, TexturedObjRoundTripsExactly) {
 
 TEST_F(ScanAttributes, TransferCarriesTheSkinsColoursWithNewNormals) {
   const AttributedMesh skin = scan("facefuns/f26.ply", kRgb);
-  for (const std::string& args : {std::string("--skin f26c --shape m56t"), std::string("--skin f26c --exaggerate 0.5")}) {
+  for (const std::string& args :
+       {std::string("--skin f26c --shape m56t"), std::string("--skin f26c --exaggerate 0.5")}) {
     SCOPED_TRACE(args);
     const AttributedMesh got = reconstitute(args, "t.ply");
     EXPECT_EQ(got.layout, kRgb);

@@ -19,7 +19,7 @@ namespace skinbank::testing {
 struct AttributedMesh {
   Mesh mesh;
   stream::AttributeLayout layout;
-  stream::VertexAttributes vertex;              //!< one row per vertex
+  stream::VertexAttributes vertex;               //!< one row per vertex
   std::vector<stream::CornerTexCoords> corners;  //!< one per face (per-corner layout)
 };
 
@@ -42,7 +42,8 @@ inline AttributedMesh with_attributes(const Mesh& mesh, const stream::AttributeL
   for (const Vec3f& p : mesh.vertices) {
     const float c[4] = {frac(p.x * 0.37f), frac(p.y * 0.53f), frac(p.z * 0.71f), frac(p.z * 0.13f + 0.5f)};
     for (std::size_t k = 0; k < channels; ++k) {
-      if (layout.colour == stream::ColourType::UInt8) a.vertex.colour_u8.push_back(std::uint8_t(c[k] * 255.f));
+      if (layout.colour == stream::ColourType::UInt8)
+        a.vertex.colour_u8.push_back(std::uint8_t(c[k] * 255.f));
       if (layout.colour == stream::ColourType::Float32) a.vertex.colour_f32.push_back(c[k]);
     }
     if (layout.normals) a.vertex.normals.push_back(normalized(p - box.center()));
@@ -94,7 +95,8 @@ bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
 }
 
 //! The same attribute values, bit for bit (and, unless `geometry` is false, the same mesh).
-inline void expect_same_attributes(const AttributedMesh& got, const AttributedMesh& want, bool geometry = true) {
+inline void expect_same_attributes(const AttributedMesh& got, const AttributedMesh& want,
+                                   bool geometry = true) {
   EXPECT_EQ(got.layout, want.layout);
   if (geometry) {
     EXPECT_TRUE(same_bytes(got.mesh.vertices, want.mesh.vertices));

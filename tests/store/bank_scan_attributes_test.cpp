@@ -7,12 +7,14 @@
 
 #include "store/bank.h"
 #include "store/verify.h"
+#include "tests/common/attribute_layouts.h"
 #include "tests/common/test_data.h"
 #include "tests/store/bank_test_util.h"
 
 namespace skinbank::store {
 namespace {
 
+using skinbank::testing::layout_of;
 using skinbank::testing::TempDir;
 using namespace skinbank::store::testing;
 
@@ -38,7 +40,8 @@ Attributed make_attributed(const std::string& id, std::uint64_t vertices, std::u
       if (layout.colour == ColourType::Float32) a.rows.colour_f32.push_back(unit(rng));
     }
     if (layout.normals)
-      a.rows.normals.push_back(i % 1000 == 7 ? Vec3f{NAN, -0.f, 1e-40f} : Vec3f{unit(rng), unit(rng), unit(rng)});
+      a.rows.normals.push_back(i % 1000 == 7 ? Vec3f{NAN, -0.f, 1e-40f}
+                                             : Vec3f{unit(rng), unit(rng), unit(rng)});
     if (layout.texcoords == TexCoordKind::PerVertex) a.rows.texcoords.push_back({unit(rng), unit(rng)});
   }
   if (layout.texcoords == TexCoordKind::PerCorner)
@@ -58,7 +61,8 @@ VertexAttributes slice(const VertexAttributes& all, std::size_t first, std::size
     out.colour_f32.assign(all.colour_f32.begin() + std::ptrdiff_t(first * c),
                           all.colour_f32.begin() + std::ptrdiff_t((first + n) * c));
   if (!all.normals.empty())
-    out.normals.assign(all.normals.begin() + std::ptrdiff_t(first), all.normals.begin() + std::ptrdiff_t(first + n));
+    out.normals.assign(all.normals.begin() + std::ptrdiff_t(first),
+                       all.normals.begin() + std::ptrdiff_t(first + n));
   if (!all.texcoords.empty())
     out.texcoords.assign(all.texcoords.begin() + std::ptrdiff_t(first),
                          all.texcoords.begin() + std::ptrdiff_t(first + n));
@@ -79,8 +83,9 @@ void add_attributed(Bank& bank, const Attributed& a) {
   }
   for (std::size_t first = 0; first < a.s.faces.size(); ++piece) {
     const std::size_t n = std::min(pieces[(piece * 3) % pieces.size()], a.s.faces.size() - first);
-    w.append_faces(std::span(a.s.faces).subspan(first, n),
-                   a.corners.empty() ? std::span<const CornerTexCoords>() : std::span(a.corners).subspan(first, n));
+    w.append_faces(std::span(a.s.faces).subspan(first, n), a.corners.empty()
+                                                               ? std::span<const CornerTexCoords>()
+                                                               : std::span(a.corners).subspan(first, n));
     first += n;
   }
   w.commit(a.s.info());
@@ -92,25 +97,14 @@ std::string describe(const VerifyReport& r) {
   return s;
 }
 
-AttributeLayout layout_of(ColourType colour, int channels, bool normals, TexCoordKind texcoords,
-                          std::string texture = {}) {
-  AttributeLayout l;
-  l.colour = colour;
-  l.colour_channels = channels;
-  l.normals = normals;
-  l.texcoords = texcoords;
-  l.texture = std::move(texture);
-  return l;
-}
-
 TEST(BankScanAttributes, EveryLayoutReadsBackBitForBit) {
   TempDir dir;
   const std::vector<Attributed> subjects = {
       make_attributed("rgb", 70000, 90000, layout_of(ColourType::UInt8, 3, true, TexCoordKind::None), 1),
       make_attributed("rgba", 40000, 30000,
                       layout_of(ColourType::Float32, 4, false, TexCoordKind::PerVertex, "skin.png"), 2),
-      make_attributed("corners", 20000, 50000, layout_of(ColourType::None, 0, true, TexCoordKind::PerCorner, "t.jpg"),
-                      3),
+      make_attributed("corners", 20000, 50000,
+                      layout_of(ColourType::None, 0, true, TexCoordKind::PerCorner, "t.jpg"), 3),
       make_attributed("plain", 10000, 12000, AttributeLayout{}, 4),
   };
   {
@@ -133,7 +127,8 @@ TEST(BankScanAttributes, EveryLayoutReadsBackBitForBit) {
     // A range inside.
     r.read_attributes(2345, 6777, back);
     EXPECT_TRUE(same_bytes(back.normals, slice(a.rows, 2345, 6777, 0).normals));
-    EXPECT_TRUE(same_bytes(back.colour_u8, slice(a.rows, 2345, 6777, a.s.header.attributes.colour_channels).colour_u8));
+    EXPECT_TRUE(same_bytes(back.colour_u8,
+                           slice(a.rows, 2345, 6777, a.s.header.attributes.colour_channels).colour_u8));
     if (!a.corners.empty()) {
       std::vector<CornerTexCoords> corners(a.corners.size());
       r.read_corner_texcoords(0, corners);
@@ -152,7 +147,8 @@ TEST(BankScanAttributes, EveryLayoutReadsBackBitForBit) {
 TEST(BankScanAttributes, RowsThatDoNotMatchTheLayoutOrTheSubjectAreRefused) {
   TempDir dir;
   Bank bank = Bank::create(dir / "bank.h5", matching_template());
-  Attributed a = make_attributed("a", 1000, 1000, layout_of(ColourType::UInt8, 3, true, TexCoordKind::None), 5);
+  Attributed a =
+      make_attributed("a", 1000, 1000, layout_of(ColourType::UInt8, 3, true, TexCoordKind::None), 5);
   {
     SubjectWriter w = bank.begin_subject(a.s.header, false);
     VertexAttributes wrong = slice(a.rows, 0, 10, 3);
@@ -199,7 +195,8 @@ void replace_dataset(const std::filesystem::path& bank, const std::string& name,
 
 TEST(BankScanAttributes, VerifyAndReadersCatchWrongShapes) {
   TempDir dir;
-  const Attributed a = make_attributed("a", 30000, 20000, layout_of(ColourType::UInt8, 4, true, TexCoordKind::PerCorner), 6);
+  const Attributed a =
+      make_attributed("a", 30000, 20000, layout_of(ColourType::UInt8, 4, true, TexCoordKind::PerCorner), 6);
   const auto path = dir / "bank.h5";
   {
     Bank bank = Bank::create(path, matching_template());
@@ -211,7 +208,8 @@ TEST(BankScanAttributes, VerifyAndReadersCatchWrongShapes) {
 
   replace_dataset(path, "/subjects/a/attributes/normal", 29999, 3);
   VerifyReport r = verify_bank(path);
-  EXPECT_NE(describe(r).find("/subjects/a/attributes/normal: has 29999 rows, expected 30000"), std::string::npos)
+  EXPECT_NE(describe(r).find("/subjects/a/attributes/normal: has 29999 rows, expected 30000"),
+            std::string::npos)
       << describe(r);
   EXPECT_THROW(Bank::open(path, OpenMode::ReadOnly).open_subject("a"), StoreError);
 
@@ -219,9 +217,11 @@ TEST(BankScanAttributes, VerifyAndReadersCatchWrongShapes) {
   replace_dataset(copy, "/subjects/a/attributes/corner_texcoord", 20001, 6);
   r = verify_bank(copy);
   const std::string text = describe(r);
-  EXPECT_NE(text.find("/subjects/a/attributes/colour: is not (rows, 3 or 4) uint8 or float32"), std::string::npos)
+  EXPECT_NE(text.find("/subjects/a/attributes/colour: is not (rows, 3 or 4) uint8 or float32"),
+            std::string::npos)
       << text;
-  EXPECT_NE(text.find("/subjects/a/attributes/corner_texcoord: has 20001 rows, expected 20000"), std::string::npos)
+  EXPECT_NE(text.find("/subjects/a/attributes/corner_texcoord: has 20001 rows, expected 20000"),
+            std::string::npos)
       << text;
   EXPECT_THROW(Bank::open(copy, OpenMode::ReadOnly).open_subject("a"), StoreError);
 }
@@ -246,7 +246,8 @@ TEST(BankScanAttributes, ASubjectWithoutTheGroupReadsAsWithoutAttributes) {
   EXPECT_FALSE(r.attributes().any());
   VertexAttributes rows;
   r.read_attributes(0, 100, rows);
-  EXPECT_TRUE(rows.normals.empty() && rows.colour_u8.empty() && rows.colour_f32.empty() && rows.texcoords.empty());
+  EXPECT_TRUE(rows.normals.empty() && rows.colour_u8.empty() && rows.colour_f32.empty() &&
+              rows.texcoords.empty());
   EXPECT_TRUE(verify_bank(dir / "bank.h5").ok());
 }
 

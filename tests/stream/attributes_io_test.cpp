@@ -9,6 +9,7 @@
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
 #include "stream/obj_texcoords.h"
+#include "tests/common/attribute_layouts.h"
 #include "tests/common/attributed_meshes.h"
 #include "tests/common/test_data.h"
 
@@ -18,17 +19,6 @@ namespace {
 using stream::AttributeLayout;
 using stream::ColourType;
 using stream::TexCoordKind;
-
-AttributeLayout layout(ColourType colour, int channels, bool normals, TexCoordKind texcoords,
-                       std::string texture = {}) {
-  AttributeLayout l;
-  l.colour = colour;
-  l.colour_channels = channels;
-  l.normals = normals;
-  l.texcoords = texcoords;
-  l.texture = std::move(texture);
-  return l;
-}
 
 std::string text_of(const std::filesystem::path& p) {
   std::ifstream in(p);
@@ -41,10 +31,10 @@ TEST(Attributes, PlyRoundTripsEveryLayoutExactly) {
   TempDir dir;
   const Mesh face = stream::read_mesh(data_path("facefuns/f26.ply"));
   const AttributeLayout layouts[] = {
-      layout(ColourType::UInt8, 3, true, TexCoordKind::None),
-      layout(ColourType::Float32, 4, false, TexCoordKind::PerVertex, "skin.png"),
-      layout(ColourType::None, 0, true, TexCoordKind::PerCorner, "maps/face texture.jpg"),
-      layout(ColourType::UInt8, 4, false, TexCoordKind::None),
+      layout_of(ColourType::UInt8, 3, true, TexCoordKind::None),
+      layout_of(ColourType::Float32, 4, false, TexCoordKind::PerVertex, "skin.png"),
+      layout_of(ColourType::None, 0, true, TexCoordKind::PerCorner, "maps/face texture.jpg"),
+      layout_of(ColourType::UInt8, 4, false, TexCoordKind::None),
   };
   for (const AttributeLayout& l : layouts) {
     SCOPED_TRACE(stream::describe(l));
@@ -79,25 +69,28 @@ TEST(Attributes, AsciiPlyWithOtherPropertiesKeepsTheKnownOnesAndNamesTheRest) {
   const auto reader = stream::MeshReader::open(dir / "c.ply");
   const stream::MeshInfo& info = reader->info();
   // s and t are double: not float, so not kept as stored; per-corner texcoord is taken instead.
-  EXPECT_EQ(info.attributes, layout(ColourType::UInt8, 4, true, TexCoordKind::PerCorner, "tex.png"));
+  EXPECT_EQ(info.attributes, layout_of(ColourType::UInt8, 4, true, TexCoordKind::PerCorner, "tex.png"));
   EXPECT_EQ(info.unreadable,
             (std::vector<std::string>{"vertex properties quality, s, t", "element material (2)"}));
   EXPECT_EQ(stream::ignored_attributes_message(info, stream::AttributeUse::Kept),
             (dir / "c.ply").string() + ": not kept: vertex properties quality, s, t; element material (2)");
   const AttributedMesh got = read_attributed(dir / "c.ply", 3);
-  EXPECT_EQ(got.vertex.colour_u8, (std::vector<std::uint8_t>{255, 0, 0, 7, 0, 255, 0, 8, 0, 0, 255, 9, 1, 2, 3, 4}));
+  EXPECT_EQ(got.vertex.colour_u8,
+            (std::vector<std::uint8_t>{255, 0, 0, 7, 0, 255, 0, 8, 0, 0, 255, 9, 1, 2, 3, 4}));
   ASSERT_EQ(got.vertex.normals.size(), 4u);
   EXPECT_EQ(got.vertex.normals[2].x, 1e-7f);
   EXPECT_EQ(got.vertex.normals[3].z, -1.f);
   // The quad is split into two triangles; each keeps its corners' coordinates.
   ASSERT_EQ(got.mesh.faces.size(), 2u);
-  EXPECT_EQ(got.corners, (std::vector<stream::CornerTexCoords>{{0, 0, 1, 0, 1, 1}, {0, 0, 1, 1, 0.25f, 0.75f}}));
+  EXPECT_EQ(got.corners,
+            (std::vector<stream::CornerTexCoords>{{0, 0, 1, 0, 1, 1}, {0, 0, 1, 1, 0.25f, 0.75f}}));
 
   // A corner count that does not match the list of texture coordinates is an error with its line.
-  std::ofstream(dir / "bad.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float "
-                                    "y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\n"
-                                    "property list uchar float texcoord\nend_header\n0 0 0\n1 0 0\n0 1 0\n"
-                                    "3 0 1 2 4 0 0 1 0\n";
+  std::ofstream(dir / "bad.ply")
+      << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float "
+         "y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+         "property list uchar float texcoord\nend_header\n0 0 0\n1 0 0\n0 1 0\n"
+         "3 0 1 2 4 0 0 1 0\n";
   try {
     read_attributed(dir / "bad.ply");
     ADD_FAILURE() << "no error";
@@ -114,7 +107,8 @@ TEST(Attributes, ObjKeepsCornerTexCoordsAndTheMaterialsTexture) {
   EXPECT_TRUE(tmpl->info().unreadable.empty());
   const AttributedMesh t = read_attributed(data_path("canonical_face_model.obj"), 100);
   ASSERT_EQ(t.corners.size(), t.mesh.faces.size());
-  const std::vector<stream::TexCoord> per_vertex = stream::read_obj_vertex_texcoords(data_path("canonical_face_model.obj"));
+  const std::vector<stream::TexCoord> per_vertex =
+      stream::read_obj_vertex_texcoords(data_path("canonical_face_model.obj"));
   for (std::size_t f = 0; f < t.mesh.faces.size(); ++f)
     for (int i = 0; i < 3; ++i) {
       EXPECT_EQ(t.corners[f][2 * i], per_vertex[t.mesh.faces[f][i]][0]);
@@ -124,7 +118,8 @@ TEST(Attributes, ObjKeepsCornerTexCoordsAndTheMaterialsTexture) {
   // A scan written as OBJ with per-corner vt, normals and a texture: read back exactly, the texture
   // from the material library the writer put beside it.
   const Mesh face = stream::read_mesh(data_path("facefuns/f26.ply"));
-  const AttributedMesh want = with_attributes(face, layout(ColourType::None, 0, true, TexCoordKind::PerCorner, "skin.png"));
+  const AttributedMesh want =
+      with_attributes(face, layout_of(ColourType::None, 0, true, TexCoordKind::PerCorner, "skin.png"));
   write_attributed(dir / "s.obj", want);
   EXPECT_NE(text_of(dir / "s.mtl").find("map_Kd skin.png"), std::string::npos);
   EXPECT_NE(text_of(dir / "s.obj").find("mtllib s.mtl"), std::string::npos);
@@ -135,7 +130,8 @@ TEST(Attributes, ObjKeepsCornerTexCoordsAndTheMaterialsTexture) {
   expected.vertex.normals.clear();
   expect_same_attributes(got, expected);
   const auto obj = stream::MeshReader::open(dir / "s.obj");
-  EXPECT_EQ(obj->info().unreadable, std::vector<std::string>{std::to_string(face.vertices.size()) + " normals (vn)"});
+  EXPECT_EQ(obj->info().unreadable,
+            std::vector<std::string>{std::to_string(face.vertices.size()) + " normals (vn)"});
 
   // Negative (relative) vt indices, a polygon, and a material library naming its map after options.
   std::ofstream(dir / "m.mtl") << "newmtl other\nmap_Kd wrong.png\nnewmtl skin\nmap_Kd -s 1 1 1 right.png\n";
@@ -156,7 +152,8 @@ TEST(Attributes, ObjKeepsCornerTexCoordsAndTheMaterialsTexture) {
 TEST(Attributes, WritersCheckTheRowsAndKeepWhatTheirFormatCan) {
   TempDir dir;
   const Mesh face = stream::read_mesh(data_path("facefuns/f26.ply"));
-  const AttributedMesh a = with_attributes(face, layout(ColourType::UInt8, 3, true, TexCoordKind::PerVertex, "t.png"));
+  const AttributedMesh a =
+      with_attributes(face, layout_of(ColourType::UInt8, 3, true, TexCoordKind::PerVertex, "t.png"));
   {
     auto w = stream::MeshWriter::open(dir / "x.ply", face.vertices.size(), face.faces.size(), {}, a.layout);
     EXPECT_THROW(w->write_vertices(face.vertices), InvalidInput);  // the attributes are missing
