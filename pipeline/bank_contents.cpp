@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "compute/core/json_text.h"
+#include "stream/mesh_reader.h"
 
 namespace skinbank::pipeline {
 namespace {
@@ -83,6 +84,8 @@ nlohmann::json subject_json(const store::Bank& bank, const std::string& id) {
   nlohmann::json j = subject_json(bank.info(id));
   const store::LandmarkRecord landmarks = bank.landmarks(id);
   j["landmarks"] = landmarks.names.empty() ? nlohmann::json() : landmarks_json(landmarks);
+  // The scan's attributes kept with the subject ("none" when there are none).
+  j["attributes"] = stream::describe(bank.open_subject(id).attributes());
   return j;
 }
 

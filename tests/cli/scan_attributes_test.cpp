@@ -126,6 +126,13 @@ TEST_F(ScanAttributes, AddNamesOnlyWhatItDoesNotKeep) {
       << text_of(dir_->path() / "m56t.obj.out");
   const Outcome v = run("verify " + q(bank_));
   EXPECT_EQ(v.code, 0) << v.out;
+  const Outcome info = run("info " + q(bank_) + " f26c");
+  EXPECT_NE(info.out.find("attributes: vertex colours (8-bit RGB), normals\n"), std::string::npos)
+      << info.out;
+  const Outcome textured = run("info " + q(bank_) + " m56t");
+  EXPECT_NE(textured.out.find("attributes: texture coordinates per corner, texture m56 skin.png\n"),
+            std::string::npos)
+      << textured.out;
 }
 
 TEST_F(ScanAttributes, ColouredPlyRoundTripsExactly) {
