@@ -316,7 +316,7 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
 
   // The output's attributes: the skin subject's, with normals recomputed from the result unless it is
   // the subject's own geometry.
-  stream::AttributeLayout layout = o.attributes ? skin.attributes() : stream::AttributeLayout{};
+  const stream::AttributeLayout layout = o.attributes ? skin.attributes() : stream::AttributeLayout{};
   const bool own_geometry = !o.base && shape_id == o.skin && o.exaggeration.factor == 0;
   const bool recompute_normals = layout.normals && !own_geometry;
   const bool vertex_attributes = layout.colour != stream::ColourType::None || layout.normals ||

@@ -57,8 +57,8 @@ struct ReconstituteOptions {
   //! Give the sink the skin subject's attributes (reconstitute_to_file sets it): its colours and
   //! texture coordinates as stored (they belong to the skin's scan vertices), its normals as stored for
   //! the subject's own round trip and recomputed from the result (area-weighted) for anything else (an
-  //! exaggeration, another shape, a base given by the caller). Recomputing holds the output vertices
-  //! (12 bytes each) and a normal sum (24 bytes each) until they are written.
+  //! exaggeration, another shape, a base given by the caller). Recomputing holds the output vertices,
+  //! their normal sums and then their normals (at most 48 bytes per vertex) until they are written.
   bool attributes = false;
 };
 
