@@ -74,8 +74,9 @@ class ObjReader final : public MeshReader {
       info_.attributes.texcoords = TexCoordKind::PerCorner;
       info_.attributes.texture = texture_of(path, library, material);
     } else if (texcoords) {
-      info_.unreadable.push_back(vt_entry + ", " + std::to_string(corners_without_vt) +
-                                 " face corners without one");
+      info_.unreadable.push_back(corners_without_vt ? vt_entry + ", " + std::to_string(corners_without_vt) +
+                                                          " face corners without one"
+                                                    : vt_entry);
     }
     if (normals) info_.unreadable.push_back(std::to_string(normals) + " normals (vn)");
     if (materials && info_.attributes.texture.empty())
