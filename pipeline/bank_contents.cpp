@@ -85,7 +85,7 @@ nlohmann::json subject_json(const store::Bank& bank, const std::string& id) {
   const store::LandmarkRecord landmarks = bank.landmarks(id);
   j["landmarks"] = landmarks.names.empty() ? nlohmann::json() : landmarks_json(landmarks);
   // The scan's attributes kept with the subject ("none" when there are none).
-  j["attributes"] = stream::describe(bank.open_subject(id).attributes());
+  j["attributes"] = stream::describe(bank.attributes(id));
   return j;
 }
 

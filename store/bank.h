@@ -293,6 +293,9 @@ class Bank {
   //! The landmarks the subject was fitted with; empty for subjects stored before they were kept.
   //! \throw StoreError when absent subject, or present but inconsistent.
   LandmarkRecord landmarks(const std::string& id) const;
+  //! The scan attributes a subject has (what SubjectReader::attributes() gives), from the datasets'
+  //! types and shapes only: no data is read. \throw StoreError when absent or damaged.
+  AttributeLayout attributes(const std::string& id) const;
 
   //! Starts a new subject. \throw StoreError if the id exists and !replace, or the id is not a valid
   //! name ([A-Za-z0-9_.-]{1,128}). \throw InvalidInput when info.vertex_count >= 0xffffffff (scan

@@ -69,6 +69,43 @@ CorrectionRecord read_correction_group(hid_t parent, const std::string& object, 
   return c;
 }
 
+//! Which of the scan's attributes a subject has, from the datasets of its attributes group (their
+//! types and columns checked; not their rows).
+AttributeLayout attribute_layout(hid_t subject, const std::string& object, const std::string& texture_file,
+                                 const OpenBank& b) {
+  AttributeLayout l;
+  const auto at = [&](const std::string& name) { return b.at(object + "/attributes/" + name); };
+  if (!link_exists(subject, "attributes", b.at(object + "/attributes"))) return l;
+  GroupHandle a = open_group(subject, "attributes", b.at(object + "/attributes"));
+  if (link_exists(a.get(), "colour", at("colour"))) {
+    DatasetHandle ds = open_dataset(a.get(), "colour", at("colour"));
+    TypeHandle type(H5Dget_type(ds.get()), at("colour"), "inspect dataset");
+    DataspaceHandle space(H5Dget_space(ds.get()), at("colour"), "inspect dataset");
+    hsize_t dims[2] = {0, 0};
+    const H5T_class_t klass = H5Tget_class(type.get());
+    const std::size_t size = H5Tget_size(type.get());
+    const bool u8 = klass == H5T_INTEGER && size == 1 && H5Tget_sign(type.get()) == H5T_SGN_NONE;
+    const bool f32 = klass == H5T_FLOAT && size == 4;
+    if ((!u8 && !f32) || H5Sget_simple_extent_ndims(space.get()) != 2 ||
+        H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0 || (dims[1] != 3 && dims[1] != 4))
+      throw StoreError(b.name + ": dataset " + object +
+                       "/attributes/colour is not (rows, 3 or 4) uint8 or float32 (damaged bank)");
+    l.colour = u8 ? ColourType::UInt8 : ColourType::Float32;
+    l.colour_channels = int(dims[1]);
+  }
+  l.normals = link_exists(a.get(), "normal", at("normal"));
+  const bool per_vertex = link_exists(a.get(), "texcoord", at("texcoord"));
+  const bool per_corner = link_exists(a.get(), "corner_texcoord", at("corner_texcoord"));
+  if (per_vertex && per_corner)
+    throw StoreError(b.name + ": " + object +
+                     "/attributes holds texture coordinates both per vertex and per corner (damaged bank)");
+  l.texcoords = per_vertex   ? TexCoordKind::PerVertex
+                : per_corner ? TexCoordKind::PerCorner
+                             : TexCoordKind::None;
+  if (l.texcoords != TexCoordKind::None) l.texture = texture_file;
+  return l;
+}
+
 }  // namespace
 
 // --- SubjectReader -------------------------------------------------------------------------------
@@ -183,46 +220,26 @@ SubjectReader Bank::open_subject(const std::string& id) const {
   r->faces = open_dataset(g, "faces", r->at("faces"));
   expect(dataset_rows<std::uint32_t>(r->faces.get(), 3, r->at("faces")), "faces", info.triangle_count);
   // The scan's attributes: an absent group (or dataset) is an attribute the subject does not have.
-  if (link_exists(g, "attributes", r->at("attributes"))) {
+  r->layout = attribute_layout(g, r->object, info.texture_file, b);
+  if (r->layout.any()) {
     GroupHandle a = open_group(g, "attributes", r->at("attributes"));
-    AttributeLayout& l = r->layout;
-    if (link_exists(a.get(), "colour", r->at("attributes/colour"))) {
-      r->colour = open_dataset(a.get(), "colour", r->at("attributes/colour"));
-      TypeHandle type(H5Dget_type(r->colour.get()), r->at("attributes/colour"), "inspect dataset");
-      DataspaceHandle space(H5Dget_space(r->colour.get()), r->at("attributes/colour"), "inspect dataset");
-      hsize_t dims[2] = {0, 0};
-      const H5T_class_t klass = H5Tget_class(type.get());
-      const std::size_t size = H5Tget_size(type.get());
-      const bool u8 = klass == H5T_INTEGER && size == 1 && H5Tget_sign(type.get()) == H5T_SGN_NONE;
-      const bool f32 = klass == H5T_FLOAT && size == 4;
-      if ((!u8 && !f32) || H5Sget_simple_extent_ndims(space.get()) != 2 ||
-          H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0 || (dims[1] != 3 && dims[1] != 4))
-        throw StoreError(b.name + ": dataset " + r->object +
-                         "/attributes/colour is not (rows, 3 or 4) uint8 or float32 (damaged bank)");
-      l.colour = u8 ? ColourType::UInt8 : ColourType::Float32;
-      l.colour_channels = int(dims[1]);
-      expect(dims[0], "attributes/colour", info.vertex_count);
-      check_fully_stored(r->colour.get(), info.vertex_count, (u8 ? 1 : 4) * dims[1],
-                         r->at("attributes/colour"));
-    }
-    const auto open_float = [&](const char* name, int cols, hsize_t rows, DatasetHandle& ds) {
+    const auto open_rows = [&](const char* name, int cols, std::size_t element, hsize_t rows,
+                               DatasetHandle& ds) {
       const std::string path = std::string("attributes/") + name;
-      if (!link_exists(a.get(), name, r->at(path.c_str()))) return false;
       ds = open_dataset(a.get(), name, r->at(path.c_str()));
-      expect(dataset_rows<float>(ds.get(), cols, r->at(path.c_str())), path.c_str(), rows);
-      check_fully_stored(ds.get(), rows, 4 * std::size_t(cols), r->at(path.c_str()));
-      return true;
+      const hsize_t stored = element == 1 ? dataset_rows<std::uint8_t>(ds.get(), cols, r->at(path.c_str()))
+                                          : dataset_rows<float>(ds.get(), cols, r->at(path.c_str()));
+      expect(stored, path.c_str(), rows);
+      check_fully_stored(ds.get(), rows, element * std::size_t(cols), r->at(path.c_str()));
     };
-    l.normals = open_float("normal", 3, info.vertex_count, r->normal);
-    if (open_float("texcoord", 2, info.vertex_count, r->texcoord)) l.texcoords = TexCoordKind::PerVertex;
-    if (open_float("corner_texcoord", 6, info.triangle_count, r->corner_texcoord)) {
-      if (l.texcoords != TexCoordKind::None)
-        throw StoreError(
-            b.name + ": " + r->object +
-            "/attributes holds texture coordinates both per vertex and per corner (damaged bank)");
-      l.texcoords = TexCoordKind::PerCorner;
-    }
-    if (l.texcoords != TexCoordKind::None) l.texture = info.texture_file;
+    const AttributeLayout& l = r->layout;
+    if (l.colour != ColourType::None)
+      open_rows("colour", l.colour_channels, l.colour == ColourType::UInt8 ? 1 : 4, info.vertex_count,
+                r->colour);
+    if (l.normals) open_rows("normal", 3, 4, info.vertex_count, r->normal);
+    if (l.texcoords == TexCoordKind::PerVertex) open_rows("texcoord", 2, 4, info.vertex_count, r->texcoord);
+    if (l.texcoords == TexCoordKind::PerCorner)
+      open_rows("corner_texcoord", 6, 4, info.triangle_count, r->corner_texcoord);
   }
   // The rows just checked against the attributes must also be in the file before any is read.
   check_fully_stored(r->triangle.get(), info.vertex_count, 4, r->at("skin/triangle"));
@@ -361,6 +378,14 @@ std::optional<TwoStageRecord> SubjectReader::read_two_stage() {
 }
 
 const AttributeLayout& SubjectReader::attributes() const { return impl_->layout; }
+
+AttributeLayout Bank::attributes(const std::string& id) const {
+  silence_hdf5_errors();
+  const OpenBank& b = *impl_->bank;
+  GroupHandle group = open_subject_group(b, id);
+  const std::string object = subject_path(id);
+  return attribute_layout(group.get(), object, read_info(group.get(), b.at(object)).texture_file, b);
+}
 
 void SubjectReader::read_attributes(std::uint64_t first, std::size_t count, VertexAttributes& out) {
   silence_hdf5_errors();
