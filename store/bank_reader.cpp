@@ -69,6 +69,43 @@ CorrectionRecord read_correction_group(hid_t parent, const std::string& object, 
   return c;
 }
 
+//! Which of the scan's attributes a subject has, from the datasets of its attributes group (their
+//! types and columns checked; not their rows).
+AttributeLayout attribute_layout(hid_t subject, const std::string& object, const std::string& texture_file,
+                                 const OpenBank& b) {
+  AttributeLayout l;
+  const auto at = [&](const std::string& name) { return b.at(object + "/attributes/" + name); };
+  if (!link_exists(subject, "attributes", b.at(object + "/attributes"))) return l;
+  GroupHandle a = open_group(subject, "attributes", b.at(object + "/attributes"));
+  if (link_exists(a.get(), "colour", at("colour"))) {
+    DatasetHandle ds = open_dataset(a.get(), "colour", at("colour"));
+    TypeHandle type(H5Dget_type(ds.get()), at("colour"), "inspect dataset");
+    DataspaceHandle space(H5Dget_space(ds.get()), at("colour"), "inspect dataset");
+    hsize_t dims[2] = {0, 0};
+    const H5T_class_t klass = H5Tget_class(type.get());
+    const std::size_t size = H5Tget_size(type.get());
+    const bool u8 = klass == H5T_INTEGER && size == 1 && H5Tget_sign(type.get()) == H5T_SGN_NONE;
+    const bool f32 = klass == H5T_FLOAT && size == 4;
+    if ((!u8 && !f32) || H5Sget_simple_extent_ndims(space.get()) != 2 ||
+        H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0 || (dims[1] != 3 && dims[1] != 4))
+      throw StoreError(b.name + ": dataset " + object +
+                       "/attributes/colour is not (rows, 3 or 4) uint8 or float32 (damaged bank)");
+    l.colour = u8 ? ColourType::UInt8 : ColourType::Float32;
+    l.colour_channels = int(dims[1]);
+  }
+  l.normals = link_exists(a.get(), "normal", at("normal"));
+  const bool per_vertex = link_exists(a.get(), "texcoord", at("texcoord"));
+  const bool per_corner = link_exists(a.get(), "corner_texcoord", at("corner_texcoord"));
+  if (per_vertex && per_corner)
+    throw StoreError(b.name + ": " + object +
+                     "/attributes holds texture coordinates both per vertex and per corner (damaged bank)");
+  l.texcoords = per_vertex   ? TexCoordKind::PerVertex
+                : per_corner ? TexCoordKind::PerCorner
+                             : TexCoordKind::None;
+  if (l.texcoords != TexCoordKind::None) l.texture = texture_file;
+  return l;
+}
+
 }  // namespace
 
 // --- SubjectReader -------------------------------------------------------------------------------
@@ -81,6 +118,8 @@ struct SubjectReader::Impl {
   std::vector<Tri> base_faces;
   DatasetHandle triangle, uvd, mapped, unmapped_vertex, unmapped_position, faces;
   DatasetHandle correction_covered, correction_cluster;  // opened by the first read_correction_rows()
+  AttributeLayout layout;                                // the scan's attributes (attributes/*)
+  DatasetHandle colour, normal, texcoord, corner_texcoord;
   std::uint64_t unmapped_count = 0;
   std::uint64_t domain_triangles = 0;       // triangles skin tuples may refer to, 0 when unknown
   std::uint64_t base_domain_triangles = 0;  // base faces * 4^domain_levels, 0 when unknown
@@ -180,6 +219,28 @@ SubjectReader Bank::open_subject(const std::string& id) const {
          r->unmapped_count);
   r->faces = open_dataset(g, "faces", r->at("faces"));
   expect(dataset_rows<std::uint32_t>(r->faces.get(), 3, r->at("faces")), "faces", info.triangle_count);
+  // The scan's attributes: an absent group (or dataset) is an attribute the subject does not have.
+  r->layout = attribute_layout(g, r->object, info.texture_file, b);
+  if (r->layout.any()) {
+    GroupHandle a = open_group(g, "attributes", r->at("attributes"));
+    const auto open_rows = [&](const char* name, int cols, std::size_t element, hsize_t rows,
+                               DatasetHandle& ds) {
+      const std::string path = std::string("attributes/") + name;
+      ds = open_dataset(a.get(), name, r->at(path.c_str()));
+      const hsize_t stored = element == 1 ? dataset_rows<std::uint8_t>(ds.get(), cols, r->at(path.c_str()))
+                                          : dataset_rows<float>(ds.get(), cols, r->at(path.c_str()));
+      expect(stored, path.c_str(), rows);
+      check_fully_stored(ds.get(), rows, element * std::size_t(cols), r->at(path.c_str()));
+    };
+    const AttributeLayout& l = r->layout;
+    if (l.colour != ColourType::None)
+      open_rows("colour", l.colour_channels, l.colour == ColourType::UInt8 ? 1 : 4, info.vertex_count,
+                r->colour);
+    if (l.normals) open_rows("normal", 3, 4, info.vertex_count, r->normal);
+    if (l.texcoords == TexCoordKind::PerVertex) open_rows("texcoord", 2, 4, info.vertex_count, r->texcoord);
+    if (l.texcoords == TexCoordKind::PerCorner)
+      open_rows("corner_texcoord", 6, 4, info.triangle_count, r->corner_texcoord);
+  }
   // The rows just checked against the attributes must also be in the file before any is read.
   check_fully_stored(r->triangle.get(), info.vertex_count, 4, r->at("skin/triangle"));
   check_fully_stored(r->uvd.get(), info.vertex_count, 12, r->at("skin/uvd"));
@@ -314,6 +375,56 @@ std::optional<TwoStageRecord> SubjectReader::read_two_stage() {
   if (const std::string problem = two_stage_problem(t, r.base_domain_triangles); !problem.empty())
     throw StoreError(b.name + ": " + object + ": " + problem + " (damaged bank)");
   return t;
+}
+
+const AttributeLayout& SubjectReader::attributes() const { return impl_->layout; }
+
+AttributeLayout Bank::attributes(const std::string& id) const {
+  silence_hdf5_errors();
+  const OpenBank& b = *impl_->bank;
+  GroupHandle group = open_subject_group(b, id);
+  const std::string object = subject_path(id);
+  return attribute_layout(group.get(), object, read_info(group.get(), b.at(object)).texture_file, b);
+}
+
+void SubjectReader::read_attributes(std::uint64_t first, std::size_t count, VertexAttributes& out) {
+  silence_hdf5_errors();
+  Impl& r = *impl_;
+  r.check_range("attributes", first, count, r.info.vertex_count);
+  out.clear();
+  const AttributeLayout& l = r.layout;
+  const std::size_t channels = std::size_t(l.colour_channels);
+  if (l.colour == ColourType::UInt8) {
+    out.colour_u8.resize(count * channels);
+    read_rows<std::uint8_t>(r.colour.get(), first, count, int(channels), out.colour_u8.data(),
+                            r.at("attributes/colour"));
+  }
+  if (l.colour == ColourType::Float32) {
+    out.colour_f32.resize(count * channels);
+    read_rows<float>(r.colour.get(), first, count, int(channels), out.colour_f32.data(),
+                     r.at("attributes/colour"));
+  }
+  if (l.normals) {
+    out.normals.resize(count);
+    read_rows<float>(r.normal.get(), first, count, 3, floats(std::span<Vec3f>(out.normals)),
+                     r.at("attributes/normal"));
+  }
+  if (l.texcoords == TexCoordKind::PerVertex) {
+    out.texcoords.resize(count);
+    read_rows<float>(r.texcoord.get(), first, count, 2, count ? out.texcoords.front().data() : nullptr,
+                     r.at("attributes/texcoord"));
+  }
+}
+
+void SubjectReader::read_corner_texcoords(std::uint64_t first, std::span<CornerTexCoords> out) {
+  silence_hdf5_errors();
+  Impl& r = *impl_;
+  if (r.layout.texcoords != TexCoordKind::PerCorner)
+    throw StoreError(r.bank->name + ": subject '" + r.info.id + "' has no corner texture coordinates");
+  r.check_range("corner texture coordinates", first, out.size(), r.info.triangle_count);
+  if (out.empty()) return;
+  read_rows<float>(r.corner_texcoord.get(), first, out.size(), 6, out.front().data(),
+                   r.at("attributes/corner_texcoord"));
 }
 
 void SubjectReader::read_faces(std::uint64_t first, std::span<Tri> out) {
