@@ -160,10 +160,19 @@ int main(int argc, char** argv) {
                           scale +
                       move);
           }
-          const landmarks::ImageLandmarks f =
-              landmarks::find_image_landmarks(t.vertices, t.faces, detector, &reference);
+          landmarks::ImageLandmarks f;
           ++runs;
-          if (!f.found) continue;
+          try {
+            f = landmarks::find_image_landmarks(t.vertices, t.faces, detector, &reference);
+          } catch (const std::exception& e) {
+            std::printf("  %s, pose %zu: %s\n", path.filename().string().c_str(), k, e.what());
+            continue;
+          }
+          if (!f.found) {
+            std::printf("  %s, pose %zu: no face found (search score %.2f, %d views)\n",
+                        path.filename().string().c_str(), k, f.search_score, f.views);
+            continue;
+          }
           ++found_n;
           double worst = 0;
           for (int i = landmarks::kFirstInner; i < 68; ++i) {

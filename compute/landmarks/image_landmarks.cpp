@@ -171,6 +171,30 @@ void back_project(const render::RenderScene& scene, const ViewCamera& cam, const
   }
 }
 
+// Whether the face in `box` (of a picture of `cam` turned by `roll`) is the surface's front: the rays
+// through a grid over the middle of the box meet more faces turned towards the camera than away. A
+// scan open at the back (a face mask) seen from behind shows its hollow as a face to the detector
+// (the hollow-face illusion), mirrored and as sure as the true one.
+bool seen_from_front(const render::RenderScene& scene, const ViewCamera& cam, const FaceDetection& box,
+                     int roll, float depth) {
+  const auto vertices = scene.vertices();
+  const auto faces = scene.faces();
+  int front = 0, back = 0;
+  constexpr int kGrid = 5;
+  for (int i = 0; i < kGrid; ++i)
+    for (int j = 0; j < kGrid; ++j) {
+      const float fx = 0.2f + 0.6f * (float(i) + 0.5f) / kGrid, fy = 0.2f + 0.6f * (float(j) + 0.5f) / kGrid;
+      const Point2 p = turned_source(
+          {box.left + fx * (box.right - box.left), box.top + fy * (box.bottom - box.top)}, roll, cam.size);
+      render::SurfaceHit hit;
+      if (!scene.intersect(cam.origin(p) - cam.forward * depth, cam.forward, 0.f, 2.f * depth, hit)) continue;
+      const Tri& t = faces[hit.triangle];
+      const Vec3f n = cross(vertices[t[1]] - vertices[t[0]], vertices[t[2]] - vertices[t[0]]);
+      ++(dot(n, cam.forward) < 0 ? front : back);
+    }
+  return front > back;
+}
+
 // The face's up in the scene for a detection in a picture turned by `roll`: the turned picture's up.
 Vec3f face_up(const ViewCamera& cam, int roll) {
   const float a = float(roll) * kPi / 4.f;
@@ -373,8 +397,11 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
       const Task& task = stage[i];
       const std::vector<FaceDetection> detections =
           detector.find_faces(turned(picture(task.camera), task.roll), o.min_score);
-      if (!detections.empty())
-        found[i] = {detections.front().score, int(task.camera), task.roll, detections.front()};
+      for (const FaceDetection& d : detections)  // best first
+        if (seen_from_front(scene, cameras[task.camera], d, task.roll, depth)) {
+          found[i] = {d.score, int(task.camera), task.roll, d};
+          break;
+        }
     });
     out.views += int(stage.size());
     for (const Candidate& c : found)
@@ -401,6 +428,14 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
 
   // Close-ups straight on, each framed by the points of the one before, until the frame settles.
   for (int pass = 0; pass < o.refinements; ++pass) {
+    Vec3f center{};
+    int n = 0;
+    for (int i = kFirstInner; i < kPoints; ++i)
+      if (out.hit[std::size_t(i)]) {
+        center += out.points[std::size_t(i)];
+        ++n;
+      }
+    if (n < 6) break;  // too few points on the surface to frame a close-up: no face
     Vec3f new_front = out.front, new_up = out.up;
     SimilarityTransform t;
     if (reference) {
@@ -409,14 +444,6 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
       new_front = unit(t.apply_linear({0, 0, 1}));
       new_up = unit(t.apply_linear({0, 1, 0}));
     }
-    Vec3f center{};
-    int n = 0;
-    for (int i = kFirstInner; i < kPoints; ++i)
-      if (out.hit[std::size_t(i)]) {
-        center += out.points[std::size_t(i)];
-        ++n;
-      }
-    if (n < 6) break;
     center = center / float(n);
     const float span = float(eye_mouth_distance(out.points));
     if (!(span > 0)) break;

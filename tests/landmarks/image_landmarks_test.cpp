@@ -174,6 +174,19 @@ TEST(ImageLandmarks, TheDetectorsBiasIsCorrectedOnAnAnnotatedFace) {
   }
 }
 
+TEST(ImageLandmarks, AFaceMaskUpsideDownIsFoundFromTheFrontNotItsHollowFromBehind) {
+  // Seen from behind, a scan open at the back shows its hollow as a face (mirrored, scored as high as
+  // the front): the search must keep the view that sees the surface's front.
+  const Mesh face = stream::read_mesh(testing::data_path("facefuns/f26.ply"));  // faces +z, +y up
+  const Pose upside_down{{0, 0, 1}, 180, 1, {0, 0, 0}};
+  const Mesh m = posed(face, upside_down);
+  const ImageLandmarks found = find_image_landmarks(m.vertices, m.faces, detector(), &reference());
+  ASSERT_TRUE(found.found);
+  EXPECT_GT(dot(found.front, Vec3f{0, 0, 1}), 0.95f);
+  EXPECT_GT(dot(found.up, Vec3f{0, -1, 0}), 0.95f);
+  for (int i = kFirstInner; i < kPoints; ++i) EXPECT_TRUE(found.hit[std::size_t(i)]) << i;
+}
+
 TEST(ImageLandmarks, NoFaceIsFoundOnTheBunnyASphereOrAPlane) {
   const Mesh bunny = stream::read_mesh(testing::data_path("stanford-bunny.obj"));
   EXPECT_FALSE(find_image_landmarks(bunny.vertices, bunny.faces, detector(), &reference()).found);
