@@ -185,6 +185,9 @@ int main(int argc, char** argv) {
             worst = std::max(worst, d);
           }
           if (worst > 1.0) ++over;
+          if (worst > 10.0)
+            std::printf("  %s, pose %zu: a point moved by %.1f mm (scores %.2f / %.2f)\n",
+                        path.filename().string().c_str(), k, worst, f.search_score, f.score);
         }
         std::sort(dev.begin(), dev.end());
         const double mx = dev.empty() ? 0 : dev.back(), p99 = dev.empty() ? 0 : dev[dev.size() * 99 / 100];

@@ -83,27 +83,6 @@ Point2 turned_source(Point2 p, int roll, std::uint32_t size) {
   return {h + std::cos(a) * x - std::sin(a) * y, h + std::sin(a) * x + std::cos(a) * y};
 }
 
-GreyImage turned(const GreyImage& in, int roll) {
-  if (roll == 0) return in;
-  GreyImage out;
-  out.width = in.width;
-  out.height = in.height;
-  out.pixels.assign(in.pixels.size(), 0);
-  const std::uint32_t n = in.width;
-  for (std::uint32_t r = 0; r < n; ++r)
-    for (std::uint32_t c = 0; c < n; ++c) {
-      const Point2 s = turned_source({float(c) + 0.5f, float(r) + 0.5f}, roll, n);
-      const float x = s.x - 0.5f, y = s.y - 0.5f;
-      const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
-      if (x0 < 0 || y0 < 0 || x0 + 1 >= int(n) || y0 + 1 >= int(n)) continue;
-      const float fx = x - float(x0), fy = y - float(y0);
-      const std::uint8_t* p = &in.pixels[std::size_t(y0) * n + std::size_t(x0)];
-      const float v = (1 - fy) * ((1 - fx) * p[0] + fx * p[1]) + fy * ((1 - fx) * p[n] + fx * p[n + 1]);
-      out.pixels[std::size_t(r) * n + c] = std::uint8_t(std::lround(v));
-    }
-  return out;
-}
-
 // Carries the points of a detection in a picture of `cam` (turned by `roll`) back to the surface.
 // A point may look into an opening (an eye or a mouth left open, a hole of the scan): its ray misses,
 // meets a back face seen through the opening, or meets a surface far behind the skin around it. It
@@ -369,37 +348,38 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
   // Stages: the 24 axis-aligned frames (face directions, quarter turns); the other directions,
   // quarter turns; every direction at the eighth turns between. The search stops after a stage that
   // found a face the detector is sure of.
-  struct Task {
-    std::size_t camera;
-    int roll;
-  };
-  std::vector<std::vector<Task>> stages(3);
+  // Each view is rendered with the camera turned, not the picture: the lights are fixed to the camera,
+  // so a turned picture would light the face from another side (from below, for a face upside down in
+  // the file), which the detector reads less surely than the same face lit from above.
+  std::vector<ViewCamera> views;
+  std::vector<std::vector<std::size_t>> stages(3);
   for (std::size_t k = 0; k < cameras.size(); ++k)
     for (int roll = 0; roll < kRolls; ++roll) {
       if (has_up && dot(face_up(cameras[k], roll), up) < near) continue;
-      stages[roll % 2 ? 2 : (axis_count[k] == 1 ? 0 : 1)].push_back({k, roll});
+      stages[roll % 2 ? 2 : (axis_count[k] == 1 ? 0 : 1)].push_back(views.size());
+      views.push_back(
+          make_camera(cameras[k].forward, face_up(cameras[k], roll), middle, radius, o.search_size));
     }
   ImageLandmarks out;
   const auto start = std::chrono::steady_clock::now();
   auto seconds = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
-  std::vector<GreyImage> pictures(cameras.size());
-  std::vector<std::once_flag> rendered(cameras.size());
+  std::vector<GreyImage> pictures(views.size());
+  std::vector<std::once_flag> rendered(views.size());
   auto picture = [&](std::size_t k) -> const GreyImage& {
-    std::call_once(rendered[k], [&] { pictures[k] = render_grey(scene, cameras[k], 1); });
+    std::call_once(rendered[k], [&] { pictures[k] = render_grey(scene, views[k], 1); });
     return pictures[k];
   };
   Candidate pick;
-  for (const std::vector<Task>& stage : stages) {
+  for (const std::vector<std::size_t>& stage : stages) {
     std::vector<Candidate> found(stage.size());
     tbb::parallel_for(std::size_t(0), stage.size(), [&](std::size_t i) {
-      const Task& task = stage[i];
-      const std::vector<FaceDetection> detections =
-          detector.find_faces(turned(picture(task.camera), task.roll), o.min_score);
+      const std::size_t view = stage[i];
+      const std::vector<FaceDetection> detections = detector.find_faces(picture(view), o.min_score);
       for (const FaceDetection& d : detections)  // best first
-        if (seen_from_front(scene, cameras[task.camera], d, task.roll, depth)) {
-          found[i] = {d.score, int(task.camera), task.roll, d};
+        if (seen_from_front(scene, views[view], d, 0, depth)) {
+          found[i] = {d.score, int(view), 0, d};
           break;
         }
     });
@@ -414,10 +394,9 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
   const TemplateReference* reference = get_reference();
 
   // First reading, from the search picture.
-  const ViewCamera& first = cameras[std::size_t(pick.direction)];
-  back_project(scene, first,
-               detector.landmarks(turned(picture(std::size_t(pick.direction)), pick.roll), pick.box),
-               pick.roll, depth, out);
+  const ViewCamera& first = views[std::size_t(pick.direction)];
+  back_project(scene, first, detector.landmarks(picture(std::size_t(pick.direction)), pick.box), 0, depth,
+               out);
   out.front = -first.forward;
   out.up = face_up(first, pick.roll);
   out.score = pick.score;

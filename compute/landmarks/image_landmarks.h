@@ -5,7 +5,8 @@
 //
 // Orientation is searched, not assumed: the scan is seen from 26 directions around its bounding
 // sphere (the cube's faces, edges and corners: every direction is within 28 degrees of one), each
-// picture turned in-plane by multiples of 45 degrees, and the detector scores every one. The best is
+// with the camera turned about its axis by multiples of 45 degrees (the lights turn with it), and the
+// detector scores every picture; a face seen from behind (a mask's hollow) is not taken. The best is
 // refined: the points found give the face's own frame (a similarity fit of the template's points onto
 // them), the face is rendered again straight on and close up, and the points are read again, until
 // the frame settles. Hints (--up, --front) only narrow the search.
