@@ -76,31 +76,33 @@ GreyImage render_grey(const render::RenderScene& scene, const ViewCamera& cam, s
   return g;
 }
 
-// The picture turned by `roll` quarter-eighths of a turn about its centre: out(p) = in(source(p)).
-Point2 turned_source(Point2 p, int roll, std::uint32_t size) {
-  const float a = -float(roll) * kPi / 4.f, h = 0.5f * float(size);
-  const float x = p.x - h, y = p.y - h;
-  return {h + std::cos(a) * x - std::sin(a) * y, h + std::sin(a) * x + std::cos(a) * y};
+// What the ray through picture point p (from `depth` before the picture's plane) meets first: its
+// depth along the view, and whether that face is turned towards the camera.
+struct ViewHit {
+  bool hit = false, front = false;
+  float t = INFINITY;
+};
+ViewHit view_hit(const render::RenderScene& scene, const ViewCamera& cam, Point2 p, float depth) {
+  render::SurfaceHit hit;
+  if (!scene.intersect(cam.origin(p) - cam.forward * depth, cam.forward, 0.f, 2.f * depth, hit)) return {};
+  const auto vertices = scene.vertices();
+  const Tri& t = scene.faces()[hit.triangle];
+  const Vec3f n = cross(vertices[t[1]] - vertices[t[0]], vertices[t[2]] - vertices[t[0]]);
+  return {true, dot(n, cam.forward) < 0, hit.t};
 }
 
-// Carries the points of a detection in a picture of `cam` (turned by `roll`) back to the surface.
+// Carries the points of a detection in a picture of `cam` back to the surface.
 // A point may look into an opening (an eye or a mouth left open, a hole of the scan): its ray misses,
 // meets a back face seen through the opening, or meets a surface far behind the skin around it. It
 // then takes the nearest point around it in the picture that lies on that skin, which is the
 // opening's rim. "Far behind" is more than a twenty-fifth of the picture's width behind the nearest
 // surface within a sixtieth of the picture's width (about 9 and 4 mm in a close-up of a face).
-void back_project(const render::RenderScene& scene, const ViewCamera& cam, const FaceDetection& d, int roll,
+void back_project(const render::RenderScene& scene, const ViewCamera& cam, const FaceDetection& d,
                   float depth, ImageLandmarks& out) {
-  const auto vertices = scene.vertices();
-  const auto faces = scene.faces();
   // Depth along the view of the surface under p (front faces only), or infinity.
   auto front_depth = [&](Point2 p) {
-    const Vec3f origin = cam.origin(p) - cam.forward * depth;
-    render::SurfaceHit hit;
-    if (!scene.intersect(origin, cam.forward, 0.f, 2.f * depth, hit)) return INFINITY;
-    const Tri& t = faces[hit.triangle];
-    const Vec3f n = cross(vertices[t[1]] - vertices[t[0]], vertices[t[2]] - vertices[t[0]]);
-    return dot(n, cam.forward) < 0 ? hit.t : INFINITY;
+    const ViewHit h = view_hit(scene, cam, p, depth);
+    return h.front ? h.t : INFINITY;
   };
   auto ring = [](Point2 p, float r, int k, int n) {
     const float a = 2.f * kPi * float(k) / float(n);
@@ -110,7 +112,7 @@ void back_project(const render::RenderScene& scene, const ViewCamera& cam, const
   const float near_radius = std::max(2.f, float(cam.size) / 60.f);
   const int rings = std::max(2, int(cam.size / 20));
   for (int i = 0; i < kPoints; ++i) {
-    const Point2 p = turned_source(d.points[std::size_t(i)], roll, cam.size);
+    const Point2 p = d.points[std::size_t(i)];
     const float t0 = front_depth(p);
     float skin = t0;
     for (int k = 0; k < 16; ++k) skin = std::min(skin, front_depth(ring(p, near_radius, k, 16)));
@@ -150,31 +152,25 @@ void back_project(const render::RenderScene& scene, const ViewCamera& cam, const
   }
 }
 
-// Whether the face in `box` (of a picture of `cam` turned by `roll`) is the surface's front: the rays
-// through a grid over the middle of the box meet more faces turned towards the camera than away. A
-// scan open at the back (a face mask) seen from behind shows its hollow as a face to the detector
-// (the hollow-face illusion), mirrored and as sure as the true one.
+// Whether the face in `box` (of a picture of `cam`) is the surface's front: the rays through a grid
+// over the middle of the box meet more faces turned towards the camera than away. A scan open at the
+// back (a face mask) seen from behind shows its hollow as a face to the detector (the hollow-face
+// illusion), mirrored and as sure as the true one.
 bool seen_from_front(const render::RenderScene& scene, const ViewCamera& cam, const FaceDetection& box,
-                     int roll, float depth) {
-  const auto vertices = scene.vertices();
-  const auto faces = scene.faces();
+                     float depth) {
   int front = 0, back = 0;
   constexpr int kGrid = 5;
   for (int i = 0; i < kGrid; ++i)
     for (int j = 0; j < kGrid; ++j) {
       const float fx = 0.2f + 0.6f * (float(i) + 0.5f) / kGrid, fy = 0.2f + 0.6f * (float(j) + 0.5f) / kGrid;
-      const Point2 p = turned_source(
-          {box.left + fx * (box.right - box.left), box.top + fy * (box.bottom - box.top)}, roll, cam.size);
-      render::SurfaceHit hit;
-      if (!scene.intersect(cam.origin(p) - cam.forward * depth, cam.forward, 0.f, 2.f * depth, hit)) continue;
-      const Tri& t = faces[hit.triangle];
-      const Vec3f n = cross(vertices[t[1]] - vertices[t[0]], vertices[t[2]] - vertices[t[0]]);
-      ++(dot(n, cam.forward) < 0 ? front : back);
+      const Point2 p{box.left + fx * (box.right - box.left), box.top + fy * (box.bottom - box.top)};
+      const ViewHit h = view_hit(scene, cam, p, depth);
+      if (h.hit) ++(h.front ? front : back);
     }
   return front > back;
 }
 
-// The face's up in the scene for a detection in a picture turned by `roll`: the turned picture's up.
+// The camera's up turned about its axis by `roll` eighths of a turn.
 Vec3f face_up(const ViewCamera& cam, int roll) {
   const float a = float(roll) * kPi / 4.f;
   return normalized(cam.up * std::cos(a) + cam.right * std::sin(a));
@@ -226,7 +222,7 @@ std::array<Vec3f, 2> box_corners(const ViewCamera& cam, const FaceDetection& f) 
 
 struct Candidate {
   double score = -INFINITY;
-  int direction = -1, roll = 0;
+  int direction = -1;
   FaceDetection box;
 };
 
@@ -378,8 +374,8 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
       const std::size_t view = stage[i];
       const std::vector<FaceDetection> detections = detector.find_faces(picture(view), o.min_score);
       for (const FaceDetection& d : detections)  // best first
-        if (seen_from_front(scene, views[view], d, 0, depth)) {
-          found[i] = {d.score, int(view), 0, d};
+        if (seen_from_front(scene, views[view], d, depth)) {
+          found[i] = {d.score, int(view), d};
           break;
         }
     });
@@ -395,10 +391,9 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
 
   // First reading, from the search picture.
   const ViewCamera& first = views[std::size_t(pick.direction)];
-  back_project(scene, first, detector.landmarks(picture(std::size_t(pick.direction)), pick.box), 0, depth,
-               out);
+  back_project(scene, first, detector.landmarks(picture(std::size_t(pick.direction)), pick.box), depth, out);
   out.front = -first.forward;
-  out.up = face_up(first, pick.roll);
+  out.up = first.up;
   out.score = pick.score;
   std::array<Vec3f, kPoints> corrected{};
   if (reference)
@@ -457,7 +452,7 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
         shape.points[std::size_t(i)].y -= dot(shift, cam.up) / cam.pixel;
       }
     const Vec3f old_front = out.front;
-    back_project(scene, cam, shape, 0, depth, out);
+    back_project(scene, cam, shape, depth, out);
     out.front = new_front;
     out.up = new_up;
     out.score = face.score;
