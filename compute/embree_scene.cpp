@@ -9,6 +9,7 @@
 
 #include "compute/core/errors.h"
 #include "compute/embree_limits.h"
+#include "compute/embree_ray.h"
 
 namespace skinbank {
 
@@ -204,21 +205,7 @@ RayHit TriangleScene::cast(const Vec3f& origin, const Vec3f& direction, float t_
   if (!valid_embree_ray(origin, direction, t_near, t_far)) return {};
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  RTCRayHit rh;
-  rh.ray.org_x = origin.x;
-  rh.ray.org_y = origin.y;
-  rh.ray.org_z = origin.z;
-  rh.ray.dir_x = direction.x;
-  rh.ray.dir_y = direction.y;
-  rh.ray.dir_z = direction.z;
-  rh.ray.tnear = t_near;
-  rh.ray.tfar = t_far;
-  rh.ray.time = 0;
-  rh.ray.mask = 0xffffffffu;
-  rh.ray.id = 0;
-  rh.ray.flags = 0;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  RTCRayHit rh = embree_ray_hit(origin, direction, t_near, t_far);
   rtcIntersect1(impl_->scene, &context, &rh);
   RayHit r;
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return r;

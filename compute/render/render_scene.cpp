@@ -8,6 +8,7 @@
 
 #include "compute/core/errors.h"
 #include "compute/embree_limits.h"
+#include "compute/embree_ray.h"
 #include "compute/vertex_normals.h"
 
 namespace skinbank::render {
@@ -138,18 +139,7 @@ bool RenderScene::intersect(const Vec3f& o, const Vec3f& d, float t_near, float 
   if (!valid_embree_ray(o, d, t_near, t_far)) return false;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  RTCRayHit rh{};
-  rh.ray.org_x = o.x;
-  rh.ray.org_y = o.y;
-  rh.ray.org_z = o.z;
-  rh.ray.dir_x = d.x;
-  rh.ray.dir_y = d.y;
-  rh.ray.dir_z = d.z;
-  rh.ray.tnear = t_near;
-  rh.ray.tfar = t_far;
-  rh.ray.mask = 0xffffffffu;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  RTCRayHit rh = embree_ray_hit(o, d, t_near, t_far);
   rtcIntersect1(impl_->scene, &context, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
   hit.t = rh.ray.tfar;
@@ -163,16 +153,7 @@ bool RenderScene::occluded(const Vec3f& o, const Vec3f& d, float t_near, float t
   if (!valid_embree_ray(o, d, t_near, t_far)) return false;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  RTCRay ray{};
-  ray.org_x = o.x;
-  ray.org_y = o.y;
-  ray.org_z = o.z;
-  ray.dir_x = d.x;
-  ray.dir_y = d.y;
-  ray.dir_z = d.z;
-  ray.tnear = t_near;
-  ray.tfar = t_far;
-  ray.mask = 0xffffffffu;
+  RTCRay ray = embree_ray(o, d, t_near, t_far);
   rtcOccluded1(impl_->scene, &context, &ray);
   return ray.tfar < 0.f;  // Embree sets tfar to -inf on a hit
 }
