@@ -3,23 +3,20 @@
 // 1 if any row failed.
 #include <nlohmann/json.hpp>
 
-#include <iomanip>
-#include <iostream>
 #include <memory>
-#include <sstream>
 
+#include "cli/build_report.h"
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/options.h"
 #include "pipeline/build.h"
-#include "stream/message_text.h"
 
 namespace skinbank::cli {
 namespace {
 
 struct BuildArgs {
   pipeline::BuildOptions build;
-  std::string max_memory;
+  std::string max_memory, shard;
   int threads = 0;
   bool json = false;
 };
@@ -44,29 +41,12 @@ std::uint64_t parse_bytes(const std::string& text) {
 
 std::string gib(std::uint64_t bytes) { return format_number(double(bytes) / double(1ull << 30), 3) + " GiB"; }
 
-nlohmann::json row_json(const pipeline::BuildRowResult& r) {
-  nlohmann::json j = {{"line", r.line},
-                      {"id", r.id},
-                      {"scan", r.scan.string()},
-                      {"status", pipeline::row_status_name(r.status)},
-                      {"estimated_bytes", r.estimated_bytes},
-                      {"seconds", r.seconds}};
-  if (r.status == pipeline::RowStatus::Failed) j["error"] = r.error;
-  if (r.result) {
-    j["vertex_count"] = r.result->info.vertex_count;
-    j["triangle_count"] = r.result->info.triangle_count;
-    j["mapped_count"] = r.result->info.mapped_count;
-    j["fit_rms"] = r.result->info.fit_rms;
-    j["fit_quality"] = r.result->info.fit_quality;
-  }
-  return j;
-}
-
 //! Returns the number of failed rows.
 std::size_t run_build(BuildArgs& a) {
   pipeline::map_large_blocks();
   ThreadLimit limit(a.threads);
   if (!a.max_memory.empty()) a.build.max_memory = parse_bytes(a.max_memory);
+  if (!a.shard.empty()) a.build.shard = pipeline::parse_shard(a.shard);
   pipeline::BuildResult r;
   {
     Progress progress("build", 0);
@@ -77,39 +57,17 @@ std::size_t run_build(BuildArgs& a) {
     });
   }
   if (a.json) {
-    nlohmann::json rows = nlohmann::json::array();
-    for (const auto& row : r.rows) rows.push_back(row_json(row));
-    say(nlohmann::json{{"bank", a.build.bank.string()},
-                       {"rows", rows},
-                       {"added", r.added},
-                       {"replaced", r.replaced},
-                       {"skipped", r.skipped},
-                       {"failed", r.failed},
-                       {"jobs", r.jobs},
-                       {"max_memory", r.max_memory},
-                       {"most_at_once", r.most_at_once},
-                       {"seconds", r.seconds}}
-            .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
+    nlohmann::json j = build_json(r, a.build.bank);
+    j["jobs"] = r.jobs;
+    j["max_memory"] = r.max_memory;
+    j["most_at_once"] = r.most_at_once;
+    if (a.build.shard.count > 1)
+      j["shard"] = std::to_string(a.build.shard.index) + "/" + std::to_string(a.build.shard.count);
+    say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
     return r.failed;
   }
-  std::ostringstream t;
-  t << std::left << std::setw(6) << "line" << std::setw(24) << "id" << std::setw(10) << "status" << std::right
-    << std::setw(12) << "vertices" << std::setw(12) << "fit RMS" << std::setw(9) << "s"
-    << "  note\n";
-  for (const auto& row : r.rows) {
-    const bool has = row.result.has_value();
-    t << std::left << std::setw(6) << row.line << std::setw(24) << (row.id.empty() ? "-" : row.id)
-      << std::setw(10)
-      << (row.status == pipeline::RowStatus::Failed ? "FAILED" : pipeline::row_status_name(row.status))
-      << std::right << std::setw(12) << (has ? std::to_string(row.result->info.vertex_count) : "-")
-      << std::setw(12) << (has ? format_number(row.result->info.fit_rms, 3) : "-") << std::setw(9)
-      << (has ? format_number(row.seconds, 3) : "-") << "  "
-      << (row.status == pipeline::RowStatus::Failed ? stream::printable_message(row.error) : "") << "\n";
-  }
-  t << r.rows.size() << " rows: " << r.added << " added, " << r.replaced << " replaced, " << r.skipped
-    << " skipped, " << r.failed << " failed in " << format_number(r.seconds, 4) << " s (up to " << r.jobs
-    << " adds at once within " << gib(r.max_memory) << ")";
-  say(t.str());
+  say(build_table(r) + " (up to " + std::to_string(r.jobs) + " adds at once within " + gib(r.max_memory) +
+      ")");
   return r.failed;
 }
 
@@ -133,6 +91,12 @@ void register_build(CLI::App& app) {
   cmd->add_option("--max-memory", a->max_memory,
                   "Memory the adds running at once may need together, e.g. 8G (default: half the physical "
                   "memory); a scan needing more runs alone");
+  cmd->add_option("--shard", a->shard,
+                  "K/N: build only shard K (0 <= K < N) of N, into BANK (a shard bank; `skinbank merge INDEX "
+                  "SHARD...` links the shards into one bank). Rows are dealt deterministically: sorted by "
+                  "scan size (vertex count), largest first, ties in manifest order, then dealt round robin, "
+                  "so shard K gets the rows at positions K, K+N, K+2N, ... of that list (e.g. a Slurm array "
+                  "task: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)");
   add_template_options(*cmd, d->template_mesh, d->template_landmarks, "Template mesh for a new bank");
   cmd->add_option("--stages", d->stages, "Default of the stages column (1)")->check(CLI::IsMember({1, 2}));
   cmd->add_option("--domain-levels", d->domain_levels, "Default of the domain_levels column (2)")

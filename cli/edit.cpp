@@ -67,7 +67,10 @@ void register_merge(CLI::App& app) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
       "merge", "Bring the subjects of other banks (same template) into a bank, by link or --copy");
-  cmd->add_option("bank", o->merge.bank, "Bank file")->required()->check(input_file());
+  cmd->add_option("bank", o->merge.bank,
+                  "Bank file; created when missing (an index bank whose subjects are links into the others, "
+                  "e.g. the shards of `build --shard K/N`)")
+      ->required();
   cmd->add_option("others", o->merge.others, "Banks whose subjects come in")->required()->check(input_file());
   cmd->add_flag("--copy", o->merge.copy,
                 "Copy the subjects' data (default: link them; the other banks must then stay, next to the "
@@ -84,13 +87,18 @@ void register_merge(CLI::App& app) {
       if (o->json) {
         nlohmann::json subjects = nlohmann::json::array();
         for (const auto& s : r.subjects) subjects.push_back({{"id", s.id}, {"from", s.from.string()}});
-        say(nlohmann::json{
-            {"bank", o->merge.bank.string()}, {"mode", r.copied ? "copy" : "link"}, {"subjects", subjects}}
+        say(nlohmann::json{{"bank", o->merge.bank.string()},
+                           {"mode", r.copied ? "copy" : "link"},
+                           {"created", r.created},
+                           {"subjects", subjects},
+                           {"already_linked", r.already}}
                 .dump(2));
         return;
       }
       for (const auto& s : r.subjects) say(std::string(how) + " '" + s.id + "' from " + s.from.string());
-      say(std::to_string(r.subjects.size()) + " subjects " + how + " into " + o->merge.bank.string());
+      say(std::to_string(r.subjects.size()) + " subjects " + how + " into " + (r.created ? "new bank " : "") +
+          o->merge.bank.string() +
+          (r.already ? " (" + std::to_string(r.already) + " already linked from the same banks)" : ""));
     });
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

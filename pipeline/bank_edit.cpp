@@ -42,40 +42,77 @@ void rename_subject(const std::filesystem::path& path, const std::string& from, 
 MergeResult merge_banks(const MergeOptions& o, Progress& progress) {
   if (o.others.empty()) throw InvalidInput("merge: give at least one other bank");
   progress.set_label("opening banks");
-  WritableBank w(o.bank);
+  const stream::PartialFile lock_file(o.bank.string() + ".lock");
+  if (store::Bank::is_new(o.bank)) {
+    // A new index: the template of the first bank (every other one is checked against it).
+    const store::TemplateRecord tmpl =
+        store::Bank::open(o.others.front(), store::OpenMode::ReadOnly).read_template();
+    MergeResult r;
+    try {
+      const stream::PartialFile creating(store::Bank::creating_path(o.bank));
+      store::Bank bank = store::Bank::create(o.bank, tmpl);
+      r = merge_into(bank, o, progress);
+    } catch (...) {
+      // Refused before anything came in: the new bank is not left behind, empty.
+      std::error_code ec;
+      if (store::Bank::open(o.bank, store::OpenMode::ReadOnly).list().empty())
+        std::filesystem::remove(o.bank, ec);
+      throw;
+    }
+    r.created = true;
+    return r;
+  }
+  store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadWrite);
+  return merge_into(bank, o, progress);
+}
+
+MergeResult merge_into(store::Bank& bank, const MergeOptions& o, Progress& progress) {
+  if (o.others.empty()) throw InvalidInput("merge: give at least one other bank");
   std::error_code ec;
   const std::filesystem::path self = std::filesystem::weakly_canonical(o.bank, ec);
   std::vector<store::Bank> others;
+  std::vector<std::vector<std::string>> coming;  // per other bank, the ids to bring in
   std::map<std::string, std::filesystem::path> incoming;
+  MergeResult result;
+  result.copied = o.copy;
   for (const std::filesystem::path& other : o.others) {
-    if (std::filesystem::weakly_canonical(other, ec) == self)
-      throw InvalidInput("merge: " + other.string() + " is the bank itself");
+    const std::filesystem::path canonical = std::filesystem::weakly_canonical(other, ec);
+    if (canonical == self) throw InvalidInput("merge: " + other.string() + " is the bank itself");
     store::Bank b = store::Bank::open(other, store::OpenMode::ReadOnly);
-    if (!w.bank.same_template(b))
+    if (!bank.same_template(b))
       throw StoreError("bank " + other.string() + " has another template than " + o.bank.string() +
                        "; its subjects cannot be merged");
+    std::vector<std::string> ids;
     for (const std::string& id : b.list()) {
-      if (w.bank.contains(id))
-        throw StoreError("subject '" + id + "' of " + other.string() + " already exists in " +
-                         o.bank.string() + " (rename or remove one of them first)");
       if (const auto [at, fresh] = incoming.emplace(id, other); !fresh)
         throw StoreError("subject '" + id + "' is in both " + at->second.string() + " and " + other.string());
+      if (bank.contains(id)) {
+        const std::optional<store::SubjectLink> here = bank.link_of(id);
+        if (!o.copy && here && std::filesystem::weakly_canonical(here->resolved, ec) == canonical) {
+          ++result.already;
+          continue;
+        }
+        throw StoreError("subject '" + id + "' of " + other.string() + " already exists in " +
+                         o.bank.string() + " (rename or remove one of them first)");
+      }
       if (!o.copy)
         if (const std::optional<store::SubjectLink> link = b.link_of(id))
           throw StoreError(other.string() + ": subject '" + id + "' is itself a link into " +
                            link->resolved.string() + "; merge that bank instead, or use --copy");
+      ids.push_back(id);
     }
     others.push_back(std::move(b));
+    coming.push_back(std::move(ids));
   }
-  MergeResult result;
-  result.copied = o.copy;
-  progress.set_label(o.copy ? "copying subjects" : "linking subjects", incoming.size());
+  std::size_t total = 0;
+  for (const auto& ids : coming) total += ids.size();
+  progress.set_label(o.copy ? "copying subjects" : "linking subjects", total);
   for (std::size_t i = 0; i < others.size(); ++i)
-    for (const std::string& id : others[i].list()) {
+    for (const std::string& id : coming[i]) {
       if (o.copy)
-        w.bank.copy_subject(others[i], id);
+        bank.copy_subject(others[i], id);
       else
-        w.bank.link_subject(others[i], id);
+        bank.link_subject(others[i], id);
       result.subjects.push_back({id, o.others[i]});
       progress.advance(1);
     }

@@ -21,7 +21,9 @@ void remove_subjects(const std::filesystem::path& bank, const std::vector<std::s
 void rename_subject(const std::filesystem::path& bank, const std::string& from, const std::string& to);
 
 struct MergeOptions {
-  std::filesystem::path bank;                 //!< must exist
+  //! Created when missing (with the first other bank's template): an index bank whose subjects are
+  //! all links into shards.
+  std::filesystem::path bank;
   std::vector<std::filesystem::path> others;  //!< banks whose subjects come in (same template)
   //! Copy the subjects' data into the bank; otherwise link them (HDF5 external links, the other
   //! bank's file name stored relative to the bank's folder; the other banks must then stay).
@@ -35,14 +37,21 @@ struct MergedSubject {
 
 struct MergeResult {
   std::vector<MergedSubject> subjects;  //!< in the order they came in
+  std::size_t already =
+      0;                 //!< subjects already linked from the same bank (a merge run again), left as they are
+  bool created = false;  //!< the bank was made by this merge
   bool copied = false;
 };
 
 //! Brings every subject of `others` into the bank. Checked first, before anything changes: every other
-//! bank opens, has the bank's template and is not the bank, and no id is in the bank already or in two
-//! of them. Then one subject at a time, each a durable change of its own.
+//! bank opens, has the bank's template and is not the bank, and no id is in the bank already (other
+//! than, when linking, as a link to that same bank: it stays) or in two of them. Then one subject at a
+//! time, each a durable change of its own, so a merge killed midway is finished by running it again.
 //! \throw StoreError / InvalidInput naming the bank and the subject.
 MergeResult merge_banks(const MergeOptions& options, Progress& progress = quiet_progress());
+
+//! merge_banks into a bank open for writing (options.bank is not opened; it must be `bank`).
+MergeResult merge_into(store::Bank& bank, const MergeOptions& options, Progress& progress = quiet_progress());
 
 //! Rewrites the bank into a new file, verifies it and renames it over the old one
 //! (store::Bank::compact); an interrupt removes the new file. \throw StoreError.

@@ -178,6 +178,39 @@ std::vector<BuildRow> read_build_manifest(const std::filesystem::path& path, con
   return rows;
 }
 
+ShardSpec parse_shard(const std::string& text) {
+  const std::size_t slash = text.find('/');
+  ShardSpec s;
+  const auto number = [&](const std::string& part, unsigned& out) {
+    char* end = nullptr;
+    const long v = std::strtol(part.c_str(), &end, 10);
+    if (part.empty() || *end != '\0' || v < 0 || v > 1000000) return false;
+    out = unsigned(v);
+    return true;
+  };
+  if (slash == std::string::npos || !number(text.substr(0, slash), s.index) ||
+      !number(text.substr(slash + 1), s.count) || s.count == 0 || s.index >= s.count)
+    throw InvalidInput("--shard '" + text + "' is not K/N with 0 <= K < N (e.g. 0/8)");
+  return s;
+}
+
+std::vector<std::size_t> largest_first(const std::vector<BuildRow>& rows) {
+  std::vector<std::size_t> order(rows.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  const auto size = [&](std::size_t i) { return rows[i].add ? rows[i].vertices : 0; };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return size(a) > size(b); });
+  return order;
+}
+
+std::vector<std::size_t> deal_rows(const std::vector<BuildRow>& rows, const ShardSpec& shard) {
+  const std::vector<std::size_t> order = largest_first(rows);
+  std::vector<std::size_t> mine;
+  for (std::size_t p = shard.index; p < order.size(); p += shard.count) mine.push_back(order[p]);
+  std::sort(mine.begin(), mine.end());
+  return mine;
+}
+
 namespace {
 
 //! One add running in a thread of its own, into a shard file next to the bank.
@@ -201,7 +234,12 @@ BuildResult build(const BuildOptions& o, Progress& progress,
   stream::InputFiles inputs;
   inputs.add(o.manifest, "manifest");
   inputs.check_output(o.bank, "the bank");
-  const std::vector<BuildRow> rows = read_build_manifest(o.manifest, o.defaults);
+  std::vector<BuildRow> rows = read_build_manifest(o.manifest, o.defaults);
+  if (o.shard.count > 1) {
+    std::vector<BuildRow> mine;
+    for (std::size_t i : deal_rows(rows, o.shard)) mine.push_back(std::move(rows[i]));
+    rows = std::move(mine);
+  }
   for (const BuildRow& r : rows)
     if (r.add) {
       inputs.add(r.add->scan, "scan");

@@ -34,6 +34,22 @@ struct BuildRow {
 //!        a row with another number of fields than the header, or an unreadable manifest.
 std::vector<BuildRow> read_build_manifest(const std::filesystem::path& manifest, const AddOptions& defaults);
 
+//! Shard `index` of `count` (0 <= index < count) of a build's rows: see deal_rows.
+struct ShardSpec {
+  unsigned index = 0, count = 1;
+};
+
+//! "K/N" with 0 <= K < N. \throw InvalidInput naming the text.
+ShardSpec parse_shard(const std::string& text);
+
+//! Row indexes in the order a build hands them out: the largest scan (vertex count from its header)
+//! first, equal ones (and rows that cannot run, counted as 0 vertices) in manifest order.
+std::vector<std::size_t> largest_first(const std::vector<BuildRow>& rows);
+
+//! The rows of shard k of n, in manifest order: those at positions k, k + n, k + 2n, ... of
+//! largest_first(rows), so that every row is in exactly one shard and the shards get similar work.
+std::vector<std::size_t> deal_rows(const std::vector<BuildRow>& rows, const ShardSpec& shard);
+
 struct BuildOptions {
   std::filesystem::path bank;  //!< created with the template of `defaults` when missing
   std::filesystem::path manifest;
@@ -43,6 +59,9 @@ struct BuildOptions {
   //! Memory the running adds may need together (estimated per scan from its vertex count); a scan
   //! that needs more than this runs alone. 0: half of the physical memory.
   std::uint64_t max_memory = 0;
+  //! Only the rows dealt to this shard (deal_rows); the bank is then that shard's bank, which
+  //! `merge` links into one index bank.
+  ShardSpec shard;
 };
 
 enum class RowStatus { Added, Replaced, Skipped, Failed };
@@ -60,7 +79,7 @@ struct BuildRowResult {
 };
 
 struct BuildResult {
-  std::vector<BuildRowResult> rows;  //!< in manifest order
+  std::vector<BuildRowResult> rows;  //!< in manifest order (with a shard, only its rows)
   std::size_t added = 0, replaced = 0, skipped = 0, failed = 0;
   unsigned jobs = 0;  //!< adds at once at most
   std::uint64_t max_memory = 0;

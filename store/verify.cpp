@@ -760,7 +760,18 @@ void Verifier::run() {
   // 2. The known datasets of every subject, with their checks.
   for (const std::string& id : ids) {
     if (options_.on_subject) options_.on_subject(id);
+    const std::size_t before = report_.problems.size();
     verify_subject(id, template_faces);
+    // A problem of a subject linked from another bank file (a shard) names that file.
+    std::optional<SubjectLink> link;
+    try {
+      link = bank_->link_of(id);
+    } catch (const Error&) {
+    }
+    if (link)
+      for (std::size_t k = before; k < report_.problems.size(); ++k)
+        if (report_.problems[k].message.find(link->resolved.string()) == std::string::npos)
+          report_.problems[k].message += " (in the linked bank " + link->resolved.string() + ")";
   }
 
   // 3. Everything else in the file (new datasets, the template if it failed above).

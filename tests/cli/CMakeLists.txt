@@ -50,3 +50,7 @@ add_dependencies(build_test skinbank)
 skinbank_add_test(scan_attributes_test SOURCES scan_attributes_test.cpp LIBS skinbank_compute skinbank_stream LABELS e2e)
 target_compile_definitions(scan_attributes_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(scan_attributes_test skinbank)
+# build --shard K/N and merge into an index bank, on the 13 shared scans.
+skinbank_add_test(sharded_build_test SOURCES sharded_build_test.cpp LIBS skinbank_store HDF5::HDF5 LABELS e2e)
+target_compile_definitions(sharded_build_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(sharded_build_test skinbank)

@@ -517,11 +517,19 @@ TEST_F(BankReliability, RemoveRenameMergeAndCompactKeepEverySubjectBitIdentical)
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("copied 'f36' from " + f36_bank.string()), std::string::npos) << r.out;
   std::filesystem::remove(f36_bank);  // a copy does not need its source
+  // The same merge again leaves the link as it is; f26 from another bank is refused.
   r = run("merge " + q(bank_) + " " + q(other));
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("0 subjects linked into " + bank_.string() + " (1 already linked"), std::string::npos)
+      << r.out;
+  const auto another = dir_here_ / "another.h5";
+  put_bytes(another, *pristine_);
+  r = run("merge " + q(bank_) + " " + q(another));
   EXPECT_EQ(r.code, 1) << r.out;
-  EXPECT_NE(r.out.find("subject 'f26' of " + other.string() + " already exists in " + bank_.string()),
+  EXPECT_NE(r.out.find("subject 'f26' of " + another.string() + " already exists in " + bank_.string()),
             std::string::npos)
       << r.out;
+  std::filesystem::remove(another);
   const Outcome v = run("verify " + q(bank_));
   EXPECT_EQ(v.code, 0) << v.out;
   EXPECT_NE(v.out.find(": ok: 3 subjects (3 reconstituted"), std::string::npos) << v.out;
