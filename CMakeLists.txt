@@ -12,6 +12,7 @@ option(SKINBANK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(SKINBANK_BUILD_TESTS "Build tests/ (needs GoogleTest)" ON)
 option(SKINBANK_BUILD_BENCHMARKS "Build benchmarks/ (Google Benchmark, when found, for the microbenchmarks)" ON)
 option(SKINBANK_BUILD_PYTHON "Build the Python module (needs pybind11 and the Python 3 headers)" ON)
+option(SKINBANK_BUILD_MPI "Build skinbank-mpi (builds and augments across MPI ranks) when MPI is found" ON)
 # A separate configuration (CC=clang CXX=clang++, e.g. build-fuzz/, made by scripts/fuzz): builds only
 # the libFuzzer harnesses of tests/fuzz and the stream/store libraries they exercise, instrumented
 # with ASan, UBSan and libFuzzer's coverage.
@@ -81,6 +82,15 @@ add_subdirectory(compute/print)
 add_subdirectory(compute/landmarks)
 add_subdirectory(pipeline)
 add_subdirectory(cli)
+# skinbank-mpi: the only target that includes <mpi.h> and links MPI (skinbank itself never loads it).
+if(SKINBANK_BUILD_MPI)
+  find_package(MPI COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    add_subdirectory(cli/mpi)
+  else()
+    message(STATUS "MPI not found: skinbank-mpi is not built (Debian: libopenmpi-dev openmpi-bin)")
+  endif()
+endif()
 if(SKINBANK_BUILD_PYTHON)
   add_subdirectory(python)
 endif()

@@ -5,6 +5,9 @@
 include(CMakePackageConfigHelpers)
 
 install(TARGETS skinbank skinbank-print RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(TARGET skinbank-mpi)
+  install(TARGETS skinbank-mpi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 
 # skinbank::skinbank is everything a program that runs the operations needs.
 add_library(skinbank_all INTERFACE)

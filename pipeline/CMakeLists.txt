@@ -18,6 +18,7 @@ add_library(skinbank_pipeline STATIC
   bank_contents.cpp
   bank_edit.cpp
   build.cpp
+  sharded_build.cpp
   displacement.cpp
   render.cpp
 )
