@@ -54,3 +54,17 @@ add_dependencies(scan_attributes_test skinbank)
 skinbank_add_test(sharded_build_test SOURCES sharded_build_test.cpp LIBS skinbank_store HDF5::HDF5 LABELS e2e)
 target_compile_definitions(sharded_build_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(sharded_build_test skinbank)
+# skinbank-mpi build under mpirun (3 ranks, then 2), a rank killed mid-run (the test sets mpirun's
+# environment itself: OpenMPI refuses to run as root, as CI does, without OMPI_ALLOW_RUN_AS_ROOT*, and
+# LeakSanitizer reports OpenMPI's own never-freed allocations inside libmpi, so the ranks alone run
+# without leak checking).
+if(TARGET skinbank-mpi)
+  find_program(SKINBANK_MPIRUN mpirun)
+  if(SKINBANK_MPIRUN)
+    skinbank_add_test(mpi_build_test SOURCES mpi_build_test.cpp LIBS skinbank_pipeline skinbank_store HDF5::HDF5 LABELS e2e)
+    target_compile_definitions(mpi_build_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>"
+                                                      SKINBANK_MPI_EXE="$<TARGET_FILE:skinbank-mpi>"
+                                                      SKINBANK_MPIRUN="${SKINBANK_MPIRUN}")
+    add_dependencies(mpi_build_test skinbank skinbank-mpi)
+  endif()
+endif()
