@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <set>
 
 #include "pipeline/template_files.h"
 #include "store/bank.h"
@@ -172,6 +173,17 @@ MergeResult ShardedBuild::write_index(Progress& progress) {
   MergeOptions m;
   m.bank = o_.bank;
   m.others = worker_shards(o_.bank);
+  // A link into a shard that is gone, whose subject was added again into a shard: the old link goes
+  // (stored_sources did not count it) and the new one comes in.
+  std::set<std::string> in_shards;
+  for (const std::filesystem::path& shard : m.others)
+    for (const std::string& id : store::Bank::open(shard, store::OpenMode::ReadOnly).list())
+      in_shards.insert(id);
+  for (const std::string& id : writer_->bank->list())
+    if (const std::optional<store::SubjectLink> link = writer_->bank->link_of(id)) {
+      std::error_code ec;
+      if (in_shards.count(id) && !std::filesystem::exists(link->resolved, ec)) writer_->bank->remove(id);
+    }
   MergeResult result;
   if (!m.others.empty()) result = merge_into(*writer_->bank, m, progress);
   writer_->bank.reset();

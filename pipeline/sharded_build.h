@@ -34,8 +34,8 @@ std::map<std::string, std::string> stored_sources(const std::filesystem::path& b
 //! What worker 0 decided before any worker writes.
 struct ShardedPlan {
   std::vector<std::size_t> todo;  //!< rows to add, largest scan first (the hand-out order)
-  std::vector<BuildRowResult>
-      decided;  //!< rows skipped (stored already) or failed (malformed, stored from another scan)
+  //! Rows skipped (stored already) or failed (malformed, stored from another scan), in manifest order.
+  std::vector<BuildRowResult> decided;
 };
 
 class ShardedBuild {
@@ -59,7 +59,8 @@ class ShardedBuild {
   BuildRowResult add(std::size_t row, unsigned worker);
 
   //! Worker 0, after every worker is done: links into the bank every subject of the worker shards that
-  //! it does not link yet. \throw as merge_into (the bank is then as before).
+  //! it does not link yet (a link into a shard file that is gone gives way to the subject's new shard).
+  //! \throw as merge_into (the bank is then as before, but for such links removed).
   MergeResult write_index(Progress& progress = quiet_progress());
 
  private:

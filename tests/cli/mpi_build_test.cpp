@@ -3,6 +3,7 @@
 // shard intact; the same command again, with another rank count, skips what the shards hold and
 // completes the bank; the bank then opens as one file for skinbank and h5py, verify passes, and every
 // subject reconstitutes byte for byte as from the serial build (two `build --shard` runs merged).
+// Then skinbank-mpi augment --manifest on 2 ranks writes the bytes skinbank augment writes.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -157,6 +158,27 @@ TEST(MpiBuild, ARankKilledMidRunLosesOnlyWorkInProgressAndTheSameCommandComplete
   EXPECT_EQ(v.code, 0) << v.out;
   EXPECT_NE(v.out.find(": ok: 13 subjects (13 reconstituted"), std::string::npos) << v.out;
   for (const std::string& id : expected) testing::expect_same_reconstitution(serial, bank, id, dir.path());
+
+  // augment --manifest across 2 ranks writes what skinbank augment writes.
+  std::ofstream(dir / "jobs.csv") << "input,skins,output\n"
+                                  << testing::data_path("facefuns/f46.ply").string() << ",m36,f46_m36.ply\n"
+                                  << testing::data_path("facefuns/m26.ply").string() << ",f18,m26_f18.ply\n";
+  const pid_t augment =
+      spawn({SKINBANK_MPIRUN, "--oversubscribe", "-np", "2", SKINBANK_MPI_EXE, "augment", bank.string(),
+             "--manifest", (dir / "jobs.csv").string(), "-o", (dir / "mpi-out").string()},
+            log);
+  ASSERT_EQ(wait_for(augment), 0) << file_text(log);
+  EXPECT_NE(file_text(log).find("2 of 2 rows done, 0 failed, on 2 ranks"), std::string::npos)
+      << file_text(log);
+  const Outcome serial_augment =
+      run("augment " + q(bank) + " --manifest " + q(dir / "jobs.csv") + " -o " + q(dir / "serial-out"));
+  ASSERT_EQ(serial_augment.code, 0) << serial_augment.out;
+  for (const std::string name : {"f46_m36.ply", "m26_f18.ply"}) {
+    const std::string a = testing::body_of(dir / "mpi-out" / name),
+                      b = testing::body_of(dir / "serial-out" / name);
+    EXPECT_GT(a.size(), 100000u) << name;
+    EXPECT_TRUE(a == b) << name << " differs between skinbank-mpi augment and skinbank augment";
+  }
 }
 
 }  // namespace
