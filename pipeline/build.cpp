@@ -91,7 +91,8 @@ std::uint64_t add_memory_estimate(std::uint64_t vertices) {
   return kFixed + kPerVertex * vertices;
 }
 
-std::vector<BuildRow> read_build_manifest(const std::filesystem::path& path, const AddOptions& defaults) {
+std::vector<BuildRow> read_build_manifest(const std::filesystem::path& path, const AddOptions& defaults,
+                                          bool check_files) {
   const std::filesystem::path dir = path.parent_path();
   const auto resolve = [&](const std::string& p) {
     return std::filesystem::path(p).is_absolute() ? std::filesystem::path(p) : dir / p;
@@ -164,10 +165,12 @@ std::vector<BuildRow> read_build_manifest(const std::filesystem::path& path, con
         throw InvalidInput("subject id '" + row.id + "' is on an earlier row too");
       if (a.fit.up) parse_axis(*a.fit.up, "up");
       if (a.fit.front) parse_axis(*a.fit.front, "front");
-      stream::require_regular_file(a.scan);
-      if (a.fit.landmarks) stream::require_regular_file(*a.fit.landmarks);
-      validate(a);
-      row.vertices = stream::MeshReader::open(a.scan)->info().vertex_count;
+      if (check_files) {
+        stream::require_regular_file(a.scan);
+        if (a.fit.landmarks) stream::require_regular_file(*a.fit.landmarks);
+        validate(a);
+        row.vertices = stream::MeshReader::open(a.scan)->info().vertex_count;
+      }
       row.add = std::move(a);
     } catch (const std::exception& e) {
       row.error = e.what();

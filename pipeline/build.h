@@ -29,10 +29,12 @@ struct BuildRow {
 //! `up`, `front`, `stages`, `unit`, `force`, `domain_levels`, `simplified_triangles`, `simplified_levels`
 //! (paths relative to the manifest; an empty field takes `defaults`). Every row is checked here: a
 //! malformed value, an invalid or repeated id, a missing or unreadable scan or landmark file makes that
-//! row fail, not the manifest.
+//! row fail, not the manifest. With check_files false the files are not looked at (no row fails for
+//! them, vertices stays 0): for a worker that runs the rows another one checked.
 //! \throw FormatError naming the manifest and line on an unknown column, a header without id or scan,
 //!        a row with another number of fields than the header, or an unreadable manifest.
-std::vector<BuildRow> read_build_manifest(const std::filesystem::path& manifest, const AddOptions& defaults);
+std::vector<BuildRow> read_build_manifest(const std::filesystem::path& manifest, const AddOptions& defaults,
+                                          bool check_files = true);
 
 //! Shard `index` of `count` (0 <= index < count) of a build's rows: see deal_rows.
 struct ShardSpec {

@@ -70,7 +70,11 @@ struct ShardedBuild::Writer {
   std::optional<store::Bank> bank;
 };
 
-ShardedBuild::ShardedBuild(BuildOptions options) : o_(std::move(options)) {
+ShardedBuild::ShardedBuild(BuildOptions options, bool check_files) : o_(std::move(options)) {
+  if (!check_files) {
+    rows_ = read_build_manifest(o_.manifest, o_.defaults, false);
+    return;
+  }
   stream::InputFiles inputs;
   inputs.add(o_.manifest, "manifest");
   inputs.check_output(o_.bank, "the bank");
@@ -102,38 +106,24 @@ ShardedPlan ShardedBuild::plan() {
   const std::map<std::string, std::string> stored = stored_sources(o_.bank);
   ShardedPlan plan;
   for (std::size_t i : largest_first(rows_)) {
-    BuildRowResult r;
-    r.line = rows_[i].line;
-    r.id = rows_[i].id;
     if (!rows_[i].add) {
+      BuildRowResult r;
+      r.line = rows_[i].line;
+      r.id = rows_[i].id;
       r.error = rows_[i].error;
       plan.decided.push_back(std::move(r));
       continue;
     }
-    r.scan = rows_[i].add->scan;
-    const auto at = stored.find(r.id);
-    if (at == stored.end()) {
-      plan.todo.push_back(i);
-      continue;
-    }
-    try {
-      const std::string hash = stream::hash_file(r.scan);
-      if (hash == at->second)
-        r.status = RowStatus::Skipped;
-      else
-        r.error = "subject '" + r.id + "' is stored from another scan (its source hash " + at->second +
-                  " differs from " + r.scan.string() + "); remove it first";
-    } catch (const std::exception& e) {
-      r.error = e.what();
-    }
-    plan.decided.push_back(std::move(r));
+    const auto at = stored.find(rows_[i].id);
+    plan.todo.push_back(i);
+    plan.stored_hash.push_back(at == stored.end() ? std::string() : at->second);
   }
   std::sort(plan.decided.begin(), plan.decided.end(),
             [](const BuildRowResult& a, const BuildRowResult& b) { return a.line < b.line; });
   return plan;
 }
 
-BuildRowResult ShardedBuild::add(std::size_t row, unsigned worker) {
+BuildRowResult ShardedBuild::add(std::size_t row, unsigned worker, const std::string& stored_hash) {
   const auto start = std::chrono::steady_clock::now();
   const BuildRow& b = rows_.at(row);
   BuildRowResult r;
@@ -145,6 +135,19 @@ BuildRowResult ShardedBuild::add(std::size_t row, unsigned worker) {
   }
   r.scan = b.add->scan;
   r.estimated_bytes = add_memory_estimate(b.vertices);
+  if (!stored_hash.empty()) {
+    try {
+      const std::string hash = stream::hash_file(r.scan);
+      if (hash == stored_hash)
+        r.status = RowStatus::Skipped;
+      else
+        r.error = "subject '" + r.id + "' is stored from another scan (its source hash " + stored_hash +
+                  " differs from " + r.scan.string() + "); remove it first";
+    } catch (const std::exception& e) {
+      r.error = e.what();
+    }
+    return r;
+  }
   try {
     if (!tmpl_) tmpl_ = store::Bank::open(o_.bank, store::OpenMode::ReadOnly).read_template();
     const std::filesystem::path shard = worker_shard(o_.bank, worker);

@@ -33,16 +33,21 @@ std::map<std::string, std::string> stored_sources(const std::filesystem::path& b
 
 //! What worker 0 decided before any worker writes.
 struct ShardedPlan {
-  std::vector<std::size_t> todo;  //!< rows to add, largest scan first (the hand-out order)
-  //! Rows skipped (stored already) or failed (malformed, stored from another scan), in manifest order.
+  std::vector<std::size_t> todo;  //!< rows to hand out, largest scan first
+  //! Per row of todo: the source hash its subject is stored with (in the bank or a shard), or "": the
+  //! worker that gets it checks the scan against it (so the hashing of a resume is spread too).
+  std::vector<std::string> stored_hash;
+  //! Rows that cannot run (malformed, a missing file), in manifest order.
   std::vector<BuildRowResult> decided;
 };
 
 class ShardedBuild {
  public:
-  //! Every worker: reads the manifest (options.shard, replace, jobs and max_memory are not used).
-  //! \throw as read_build_manifest.
-  explicit ShardedBuild(BuildOptions options);
+  //! Reads the manifest (options.shard, replace, jobs and max_memory are not used). Worker 0
+  //! (check_files) checks every row's files and reads each scan's header for the hand-out order, and
+  //! that the bank is no input; the other workers only parse the manifest (one file open each, not
+  //! one per scan, for many workers on a shared filesystem). \throw as read_build_manifest.
+  ShardedBuild(BuildOptions options, bool check_files);
   ~ShardedBuild();
   ShardedBuild(const ShardedBuild&) = delete;
   ShardedBuild& operator=(const ShardedBuild&) = delete;
@@ -54,9 +59,11 @@ class ShardedBuild {
   //! and decides every row. \throw StoreError when the bank is locked or a shard does not open.
   ShardedPlan plan();
 
-  //! Any worker, after plan: adds row `row` into worker `worker`'s shard (created with the bank's
-  //! template when missing), one add at a time. A failed add is in the result, not thrown.
-  BuildRowResult add(std::size_t row, unsigned worker);
+  //! Any worker, after plan: row `row` with its stored_hash from the plan. Stored already (the hash
+  //! given): skipped when the scan's hash is that one, else failed (stored from another scan). Else
+  //! added into worker `worker`'s shard (created with the bank's template when missing), one add at
+  //! a time. A failure is in the result, not thrown.
+  BuildRowResult add(std::size_t row, unsigned worker, const std::string& stored_hash = {});
 
   //! Worker 0, after every worker is done: links into the bank every subject of the worker shards that
   //! it does not link yet (a link into a shard file that is gone gives way to the subject's new shard).

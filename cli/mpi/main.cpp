@@ -92,6 +92,24 @@ void broadcast(const World& w, std::vector<std::uint64_t>& v) {
   (void)w;
 }
 
+//! Rank 0's strings on every rank (none holds a newline: source hashes).
+void broadcast(const World& w, std::vector<std::string>& v) {
+  std::string joined;
+  if (w.rank == 0)
+    for (const std::string& s : v) joined += s + "\n";
+  std::uint64_t n = joined.size();
+  MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  joined.resize(n);
+  if (n) MPI_Bcast(joined.data(), int(n), MPI_CHAR, 0, MPI_COMM_WORLD);
+  if (w.rank == 0) return;
+  v.clear();
+  for (std::size_t at = 0; at < joined.size();) {
+    const std::size_t end = joined.find('\n', at);
+    v.push_back(joined.substr(at, end - at));
+    at = end + 1;
+  }
+}
+
 //! Every rank's text, on rank 0 (in rank order); empty elsewhere.
 std::vector<std::string> gather(const World& w, const std::string& text) {
   int length = int(text.size());
@@ -207,22 +225,25 @@ int run_build(const BuildArgs& a, const World& w) {
   pipeline::map_large_blocks();
   ThreadLimit limit(a.threads ? a.threads : default_threads(w));
   std::optional<pipeline::ShardedBuild> work;
-  if (!everywhere(w, "build", [&] { work.emplace(a.build); })) return 1;
+  if (!everywhere(w, "build", [&] { work.emplace(a.build, w.rank == 0); })) return 1;
   std::vector<std::uint64_t> todo;
+  std::vector<std::string> stored_hash;
   std::vector<pipeline::BuildRowResult> decided;
   if (!everywhere(w, "build", [&] {
         if (w.rank != 0) return;
         pipeline::ShardedPlan plan = work->plan();
         todo.assign(plan.todo.begin(), plan.todo.end());
+        stored_hash = std::move(plan.stored_hash);
         decided = std::move(plan.decided);
       }))
     return 1;
   broadcast(w, todo);
+  broadcast(w, stored_hash);
 
   nlohmann::json mine = nlohmann::json::array();
   hand_out(w, todo.size(), [&](std::size_t position) {
     const std::size_t row = todo[position];
-    const pipeline::BuildRowResult r = work->add(row, unsigned(w.rank));
+    const pipeline::BuildRowResult r = work->add(row, unsigned(w.rank), stored_hash[position]);
     if (r.status == pipeline::RowStatus::Failed)
       say_error("skinbank-mpi build: row " + std::to_string(r.line) + " (id " + (r.id.empty() ? "-" : r.id) +
                 "): " + r.error);
