@@ -75,15 +75,9 @@ std::size_t run_build(BuildArgs& a) {
 
 void register_build(CLI::App& app) {
   auto a = std::make_shared<BuildArgs>();
-  pipeline::AddOptions* d = &a->build.defaults;
   CLI::App* cmd = app.add_subcommand(
       "build", "Add the scans of a CSV manifest to a bank (resumable; a failed row does not stop the rest)");
-  cmd->add_option("bank", a->build.bank, "Bank file (created if missing)")->required();
-  cmd->add_option("--manifest", a->build.manifest,
-                  "CSV with a header: id,scan and any of landmarks, up, front, stages, unit, force, "
-                  "domain_levels, simplified_triangles, simplified_levels (paths relative to the manifest)")
-      ->required()
-      ->check(input_file());
+  add_build_options(*cmd, a->build);
   cmd->add_flag("--replace", a->build.replace,
                 "Replace a stored subject whose scan changed (default: that row fails)");
   cmd->add_option("--jobs", a->build.jobs, "Adds at once at most (default: the number of cores)")
@@ -97,12 +91,6 @@ void register_build(CLI::App& app) {
                   "scan size (vertex count), largest first, ties in manifest order, then dealt round robin, "
                   "so shard K gets the rows at positions K, K+N, K+2N, ... of that list (e.g. a Slurm array "
                   "task: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)");
-  add_template_options(*cmd, d->template_mesh, d->template_landmarks, "Template mesh for a new bank");
-  cmd->add_option("--stages", d->stages, "Default of the stages column (1)")->check(CLI::IsMember({1, 2}));
-  cmd->add_option("--domain-levels", d->domain_levels, "Default of the domain_levels column (2)")
-      ->check(CLI::Range(0, 4));
-  cmd->add_flag("--force", d->fit.force,
-                "Default of the force column: keep fits that fail the quality check");
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   add_threads_option(*cmd, a->threads);
   cmd->callback([a] {

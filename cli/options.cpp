@@ -93,4 +93,19 @@ void add_outside_option(CLI::App& cmd, pipeline::Outside& outside) {
       ->check(CLI::IsMember({"follow", "crop"}));
 }
 
+void add_build_options(CLI::App& cmd, pipeline::BuildOptions& o) {
+  pipeline::AddOptions* d = &o.defaults;
+  cmd.add_option("bank", o.bank, "Bank file (created if missing)")->required();
+  cmd.add_option("--manifest", o.manifest,
+                 "CSV with a header: id,scan and any of landmarks, up, front, stages, unit, force, "
+                 "domain_levels, simplified_triangles, simplified_levels (paths relative to the manifest)")
+      ->required()
+      ->check(input_file());
+  add_template_options(cmd, d->template_mesh, d->template_landmarks, "Template mesh for a new bank");
+  cmd.add_option("--stages", d->stages, "Default of the stages column (1)")->check(CLI::IsMember({1, 2}));
+  cmd.add_option("--domain-levels", d->domain_levels, "Default of the domain_levels column (2)")
+      ->check(CLI::Range(0, 4));
+  cmd.add_flag("--force", d->fit.force, "Default of the force column: keep fits that fail the quality check");
+}
+
 }  // namespace skinbank::cli

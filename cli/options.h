@@ -6,11 +6,16 @@
 #include <optional>
 #include <string>
 
+#include "pipeline/build.h"
 #include "pipeline/exaggeration.h"
 #include "pipeline/fit.h"
 #include "pipeline/reconstitute.h"
 
 namespace skinbank::cli {
+
+//! The bank and manifest of a build (positional bank, --manifest) and the defaults of its rows'
+//! columns (the template of a new bank, --stages, --domain-levels, --force).
+void add_build_options(CLI::App& cmd, pipeline::BuildOptions& o);
 
 //! Adds --threads N to a subcommand (0 or absent = all cores).
 void add_threads_option(CLI::App& cmd, int& threads);

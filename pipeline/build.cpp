@@ -83,6 +83,23 @@ const char* row_status_name(RowStatus s) {
   return "failed";
 }
 
+void count_row(BuildResult& result, RowStatus status) {
+  switch (status) {
+    case RowStatus::Added:
+      ++result.added;
+      break;
+    case RowStatus::Replaced:
+      ++result.replaced;
+      break;
+    case RowStatus::Skipped:
+      ++result.skipped;
+      break;
+    case RowStatus::Failed:
+      ++result.failed;
+      break;
+  }
+}
+
 std::uint64_t add_memory_estimate(std::uint64_t vertices) {
   // add's peak resident memory: a fixed part (libraries, template, domain, detector, buffers) and a
   // part growing with the scan's vertices, both rounded up from what docs/performance.md ("build")
@@ -289,20 +306,7 @@ BuildResult build(const BuildOptions& o, Progress& progress,
     if (r.error.empty() && status == RowStatus::Failed) r.error = "failed";
     r.result = std::move(added);
     r.seconds = seconds;
-    switch (status) {
-      case RowStatus::Added:
-        ++result.added;
-        break;
-      case RowStatus::Replaced:
-        ++result.replaced;
-        break;
-      case RowStatus::Skipped:
-        ++result.skipped;
-        break;
-      case RowStatus::Failed:
-        ++result.failed;
-        break;
-    }
+    count_row(result, status);
     if (on_row) on_row(r);
   };
 

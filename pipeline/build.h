@@ -89,6 +89,9 @@ struct BuildResult {
   double seconds = 0;
 };
 
+//! Counts a row that ended with `status` in the result's added, replaced, skipped or failed.
+void count_row(BuildResult& result, RowStatus status);
+
 //! The memory add is estimated to need for a scan of `vertices` vertices.
 std::uint64_t add_memory_estimate(std::uint64_t vertices);
 

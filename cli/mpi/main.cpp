@@ -267,20 +267,7 @@ int run_build(const BuildArgs& a, const World& w) {
         rows.emplace_back(j["line"], row_from_json(j));
     std::sort(rows.begin(), rows.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     for (auto& [line, r] : rows) {
-      switch (r.status) {
-        case pipeline::RowStatus::Added:
-          ++result.added;
-          break;
-        case pipeline::RowStatus::Replaced:
-          ++result.replaced;
-          break;
-        case pipeline::RowStatus::Skipped:
-          ++result.skipped;
-          break;
-        case pipeline::RowStatus::Failed:
-          ++result.failed;
-          break;
-      }
+      pipeline::count_row(result, r.status);
       result.rows.push_back(std::move(r));
     }
     std::string index_error;
@@ -314,25 +301,13 @@ int run_build(const BuildArgs& a, const World& w) {
 
 void register_mpi_build(CLI::App& app, const World& w) {
   auto a = std::make_shared<BuildArgs>();
-  pipeline::AddOptions* d = &a->build.defaults;
   CLI::App* cmd = app.add_subcommand(
       "build",
       "Add the scans of a CSV manifest to a bank, spread over the MPI ranks: rows handed out one at a time, "
       "largest scan first, to whichever rank is free; each rank writes its own shard file next to the bank "
       "(<bank stem>.shard-<rank>.h5), and the bank becomes an index whose subjects link into the shards. "
       "Resumable: a row whose subject is in the bank or in any shard (from the same scan) is skipped");
-  cmd->add_option("bank", a->build.bank, "Bank file (created if missing)")->required();
-  cmd->add_option("--manifest", a->build.manifest,
-                  "CSV with a header: id,scan and any of landmarks, up, front, stages, unit, force, "
-                  "domain_levels, simplified_triangles, simplified_levels (paths relative to the manifest)")
-      ->required()
-      ->check(input_file());
-  add_template_options(*cmd, d->template_mesh, d->template_landmarks, "Template mesh for a new bank");
-  cmd->add_option("--stages", d->stages, "Default of the stages column (1)")->check(CLI::IsMember({1, 2}));
-  cmd->add_option("--domain-levels", d->domain_levels, "Default of the domain_levels column (2)")
-      ->check(CLI::Range(0, 4));
-  cmd->add_flag("--force", d->fit.force,
-                "Default of the force column: keep fits that fail the quality check");
+  add_build_options(*cmd, a->build);
   cmd->add_flag("--json", a->json, "Print the summary as JSON (rank 0)");
   cmd->add_option("--threads", a->threads,
                   "Threads per rank (default: the node's cores divided by the ranks on the node)")

@@ -88,14 +88,7 @@ inline Outcome h5py_subjects(const std::filesystem::path& bank) {
                           " -c \"import h5py, sys; f = h5py.File(sys.argv[1], 'r'); "
                           "print('\\n'.join(k for k in f['subjects'] if 'skin' in f['subjects'][k]))\" " +
                           q(std::filesystem::absolute(bank)) + " 2>&1";
-  Outcome r;
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), pipe.get())) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(pipe.release());
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return run_shell(cmd);
 }
 
 inline std::string joined_lines(const std::vector<std::string>& ids) {

@@ -15,9 +15,8 @@ struct Outcome {
   std::string out;  //!< stdout and stderr
 };
 
-//! `skinbank <args>`; args are passed through the shell, so quote paths with q().
-inline Outcome run(const std::string& args) {
-  const std::string cmd = std::string(SKINBANK_EXE) + " " + args + " 2>&1";
+//! A shell command line; its exit code and what it printed on stdout (add 2>&1 for stderr).
+inline Outcome run_shell(const std::string& cmd) {
   Outcome r;
   std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
   std::array<char, 4096> buf;
@@ -26,6 +25,11 @@ inline Outcome run(const std::string& args) {
   const int status = pclose(pipe.release());
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+//! `skinbank <args>`; args are passed through the shell, so quote paths with q().
+inline Outcome run(const std::string& args) {
+  return run_shell(std::string(SKINBANK_EXE) + " " + args + " 2>&1");
 }
 
 //! A path quoted for the shell.
