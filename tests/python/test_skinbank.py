@@ -1,5 +1,6 @@
 """The Python module `skinbank` on a real scan: the bank's contents as numpy arrays, reconstitution
-identical to the command line's output, the fit, mesh files, and errors with the library's messages.
+identical to the command line's output, an index bank (links into another bank) read alike, the fit, mesh
+files, and errors with the library's messages.
 
 Run by ctest (tests/python/CMakeLists.txt) with the module's folder on PYTHONPATH, SKINBANK_EXE set to the command line tool
 and SKINBANK_DEFAULT_DATA to the data folder configured at build time.
@@ -63,6 +64,19 @@ def test_reconstitute_is_the_command_lines_output(bank, tmp_path, args, kwargs):
     assert vertices.dtype == np.float32 and faces.dtype == np.uint32
     assert np.array_equal(vertices, cli_vertices)
     assert np.array_equal(faces, cli_faces)
+
+
+def test_an_index_bank_reads_as_the_bank_it_links_into(bank, tmp_path):
+    # merge into a new bank links the subjects (an index, as skinbank-mpi and build --shard make).
+    index = tmp_path / "index.h5"
+    subprocess.run([EXE, "merge", str(index), bank.path], check=True, capture_output=True)
+    linked = skinbank.Bank(str(index))
+    assert linked.subjects() == bank.subjects()
+    assert linked.info("m56")["source_hash"] == bank.info("m56")["source_hash"]
+    assert np.array_equal(linked.skin("f26"), bank.skin("f26"))
+    vertices, faces = linked.reconstitute(skin="m56")
+    expected_vertices, expected_faces = bank.reconstitute(skin="m56")
+    assert np.array_equal(vertices, expected_vertices) and np.array_equal(faces, expected_faces)
 
 
 def test_fit_and_mesh_round_trip(tmp_path):
