@@ -7,6 +7,7 @@
 #include <set>
 
 #include "cli/read_ahead.h"
+#include "compute/template_fairing.h"
 #include "compute/vertex_clustering.h"
 #include "stream/mesh_reader.h"
 
@@ -31,6 +32,9 @@ store::TemplateRecord load_template(const std::filesystem::path& mesh, const std
   }
   if (t.landmark_names.size() < 6)
     throw FormatError(landmarks.string(), "at least 6 template feature points are needed");
+  // Folds of the template (a closed mouth's curled inner lips) are faired before anything is fitted
+  // to it; the bank stores the template as fitted.
+  fair_template_folds(t.mesh);
   return t;
 }
 

@@ -17,6 +17,7 @@ add_library(skinbank_compute STATIC
   triangle_intersection.cpp
   self_intersection.cpp
   face_regions.cpp
+  template_fairing.cpp
 )
 target_link_libraries(skinbank_compute PUBLIC skinbank_core Eigen3::Eigen TBB::tbb)
 # Embree stays private: only embree_scene.cpp includes its headers.

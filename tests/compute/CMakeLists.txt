@@ -14,3 +14,4 @@ skinbank_add_test(self_intersection_test SOURCES self_intersection_test.cpp LIBS
 if(SKINBANK_BUILD_BENCHMARKS)
   skinbank_add_test(base_fitting_test SOURCES base_fitting_test.cpp LIBS skinbank_generators skinbank_compute skinbank_stream)
 endif()
+skinbank_add_test(template_fairing_test SOURCES template_fairing_test.cpp LIBS skinbank_compute skinbank_stream)
