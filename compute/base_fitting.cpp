@@ -214,6 +214,50 @@ std::size_t unfold(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, std:
   return changed;
 }
 
+//! Tangential relaxation (FitOptions::relaxation_steps): the projection moves each vertex along its
+//! own normal, so where the normals converge (into a crease, round a nostril's rim, the mouth's corners)
+//! neighbouring vertices bunch up on the scan, and the base's faces there are squashed against the
+//! template's. Each step moves every refined vertex, within the tangent plane of the refined base, by
+//! `relaxation_rate` of the way to where its neighbours' mean plus its own offset from their mean on the
+//! RBF-deformed template would put it (the RBF shape's Laplacian coordinates, the template's spacing of
+//! vertices along the surface), and projects it onto the scan again along the base's normal as the
+//! refinement does (footprint included). A vertex whose new position finds no surface stays where it
+//! was. The base keeps the scan's shape across the surface and the template's spacing along it.
+template <class Project>
+void relax(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, const std::vector<char>& on_scan,
+           std::span<const Tri> faces, const FitOptions& options, std::span<const float> edge, const Project& project) {
+  const std::size_t n = rbf.size();
+  std::vector<std::vector<std::uint32_t>> ring(n);
+  for (const Tri& t : faces)
+    for (int k = 0; k < 3; ++k) {
+      ring[t[k]].push_back(t[(k + 1) % 3]);
+      ring[t[k]].push_back(t[(k + 2) % 3]);
+    }
+  for (int step = 0; step < options.relaxation_steps; ++step) {
+    const std::vector<Vec3f> normals = area_weighted_normals(refined, faces);
+    std::vector<Vec3f> next = refined;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const auto& r) {
+      std::vector<HeightSample> samples;
+      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        if (!on_scan[i] || ring[i].empty() || squared_norm(normals[i]) == 0.f) continue;
+        Vec3d mean_refined{}, mean_rbf{};
+        for (const std::uint32_t u : ring[i]) {
+          mean_refined = mean_refined + Vec3d(refined[u]);
+          mean_rbf = mean_rbf + Vec3d(rbf[u]);
+        }
+        const double w = 1.0 / double(ring[i].size());
+        const Vec3d normal(normals[i]);
+        Vec3d d = mean_refined * w + (Vec3d(rbf[i]) - mean_rbf * w) - Vec3d(refined[i]);
+        d = d - normal * dot(d, normal);
+        const Vec3f q(Vec3d(refined[i]) + d * options.relaxation_rate);
+        if (const std::optional<float> t = project(q, normals[i], normals[i], float(options.footprint) * edge[i], samples))
+          next[i] = q + normals[i] * *t;
+      }
+    });
+    refined = std::move(next);
+  }
+}
+
 }  // namespace
 
 BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, const SubdivisionHierarchy& hierarchy,
@@ -254,11 +298,55 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, c
   const std::vector<float> edge = mean_edge_lengths(fit.base, hierarchy.base_faces());
   double footprint_weight = 1;  // the centre
   for (int k = 1; k <= kFootprintRings; ++k) footprint_weight += 6 * k * tricube(double(k) / (kFootprintRings + 1));
-  std::atomic<std::size_t> projected{0};
+  // The move of a point p along dir onto the scan: its footprint's robust local fit, or its own ray's
+  // hit, or nothing (no surface within the threshold). `normal` is the normal the hits are tested against.
+  const auto project = [&](const Vec3f& p, const Vec3f& dir, const Vec3f& normal, float bandwidth,
+                           std::vector<HeightSample>& samples) -> std::optional<float> {
+    const auto agrees = [&](const RayHit& h) {
+      return h.hit && std::abs(dot(normalized(h.geometric_normal), normal)) >= options.min_normal_agreement;
+    };
+    // No surface under the vertex: a hole (or beyond the scan's edge). The vertex keeps its RBF
+    // position whatever its footprint's rim reaches.
+    const RayHit centre = scan.cast_both_ways(p, dir, max_dist);
+    if (!centre.hit) return std::nullopt;
+    std::optional<float> t;
+    if (agrees(centre)) t = centre.t;
+    if (bandwidth > 0) {
+      // The footprint: parallel rays from the plane perpendicular to dir through the centre's hit (p
+      // itself when that hit was rejected), each looking for the surface at most a bandwidth away (the
+      // nearest hit within max_dist could jump to another sheet in a crease, chin over neck) and kept
+      // on the same normal test as a single projection.
+      const Vec3f helper = std::abs(dir.x) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
+      const Vec3f t1 = normalized(cross(dir, helper)), t2 = cross(dir, t1);
+      const float level = t ? *t : 0.f;
+      const float window = std::min(bandwidth, max_dist);
+      samples.clear();
+      if (t) samples.push_back({0, 0, *t, 1});
+      for (int k = 1; k <= kFootprintRings; ++k) {
+        const double rho = double(k) / (kFootprintRings + 1);
+        const double w = tricube(rho);
+        for (int j = 0; j < 6 * k; ++j) {
+          // Rings turned by half a step against each other, so rays do not line up radially.
+          const double angle = 2 * M_PI * (j + 0.5 * (k % 2)) / (6 * k);
+          const double x = rho * std::cos(angle), y = rho * std::sin(angle);
+          const Vec3f o = p + dir * level + t1 * float(x * bandwidth) + t2 * float(y * bandwidth);
+          const RayHit h = scan.cast_both_ways(o, dir, window);
+          if (agrees(h)) samples.push_back({x, y, level + h.t, w});
+        }
+      }
+      // A footprint mostly off the scan (a strip of surface between holes, a jagged scan edge) is not
+      // fitted: extrapolating a few rays would be less reliable than the centre's own hit.
+      double accepted = 0;
+      for (const HeightSample& s : samples) accepted += s.w;
+      if (accepted >= kMinFootprintWeight * footprint_weight)
+        if (const std::optional<double> height = loess_height(samples); height && std::abs(*height) <= max_dist)
+          t = float(*height);
+    }
+    return t;
+  };
   std::vector<Vec3f> refined = fit.base;
   fit.on_scan.assign(fit.base.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, fit.base.size()), [&](const auto& r) {
-    std::size_t local = 0;
     std::vector<HeightSample> samples;
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
       const Vec3f p = fit.base[i];
@@ -268,54 +356,13 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, c
         dir = Vec3f(normalized(rel - axis_dir * dot(rel, axis_dir)));
       }
       if (squared_norm(dir) == 0.f) continue;
-      const auto agrees = [&](const RayHit& h) {
-        return h.hit && std::abs(dot(normalized(h.geometric_normal), normals[i])) >= options.min_normal_agreement;
-      };
-      // No surface under the vertex: a hole (or beyond the scan's edge). The vertex keeps its RBF
-      // position whatever its footprint's rim reaches.
-      const RayHit centre = scan.cast_both_ways(p, dir, max_dist);
-      if (!centre.hit) continue;
-      std::optional<float> t;
-      if (agrees(centre)) t = centre.t;
-      const float bandwidth = float(options.footprint) * edge[i];
-      if (bandwidth > 0) {
-        // The footprint: parallel rays from the plane perpendicular to dir through the centre's hit (p
-        // itself when that hit was rejected), each looking for the surface at most a bandwidth away (the
-        // nearest hit within max_dist could jump to another sheet in a crease, chin over neck) and kept
-        // on the same normal test as a single projection.
-        const Vec3f helper = std::abs(dir.x) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
-        const Vec3f t1 = normalized(cross(dir, helper)), t2 = cross(dir, t1);
-        const float level = t ? *t : 0.f;
-        const float window = std::min(bandwidth, max_dist);
-        samples.clear();
-        if (t) samples.push_back({0, 0, *t, 1});
-        for (int k = 1; k <= kFootprintRings; ++k) {
-          const double rho = double(k) / (kFootprintRings + 1);
-          const double w = tricube(rho);
-          for (int j = 0; j < 6 * k; ++j) {
-            // Rings turned by half a step against each other, so rays do not line up radially.
-            const double angle = 2 * M_PI * (j + 0.5 * (k % 2)) / (6 * k);
-            const double x = rho * std::cos(angle), y = rho * std::sin(angle);
-            const Vec3f o = p + dir * level + t1 * float(x * bandwidth) + t2 * float(y * bandwidth);
-            const RayHit h = scan.cast_both_ways(o, dir, window);
-            if (agrees(h)) samples.push_back({x, y, level + h.t, w});
-          }
-        }
-        // A footprint mostly off the scan (a strip of surface between holes, a jagged scan edge) is not
-        // fitted: extrapolating a few rays would be less reliable than the centre's own hit.
-        double accepted = 0;
-        for (const HeightSample& s : samples) accepted += s.w;
-        if (accepted >= kMinFootprintWeight * footprint_weight)
-          if (const std::optional<double> height = loess_height(samples); height && std::abs(*height) <= max_dist)
-            t = float(*height);
-      }
+      const std::optional<float> t = project(p, dir, normals[i], float(options.footprint) * edge[i], samples);
       if (!t) continue;
       refined[i] = p + dir * *t;
       fit.on_scan[i] = 1;
-      ++local;
     }
-    projected += local;
   });
+  if (options.relaxation_steps > 0) relax(fit.base, refined, fit.on_scan, hierarchy.base_faces(), options, edge, project);
   if (options.fold_guard) fit.unfolded = unfold(fit.base, refined, fit.on_scan, hierarchy.base_faces());
   fit.base = std::move(refined);
   fit.projected = std::size_t(std::count(fit.on_scan.begin(), fit.on_scan.end(), 1));

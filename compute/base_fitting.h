@@ -35,24 +35,33 @@
 // So the base is a low-pass of the scan at the base's scale: on a clean scan it lies off the scan by
 // what is finer than that (facefuns: p95 about 0.1 mm), which the 3D skin captures like any detail.
 //
+// Tangential relaxation (FitOptions::relaxation_steps, on by default). Each vertex moves along its own
+// normal, and where the normals of the RBF-deformed base converge (into a crease, round a nostril's rim,
+// at the mouth's corners) neighbouring vertices bunch up on the scan: the base's faces there are
+// squashed across against the template's, and a face squashed to a fraction s of the center face's
+// size collapses and flips under an exaggeration by s / (1 - s). So after the projection a few steps
+// slide every refined vertex within the tangent plane of the refined base towards the spacing the
+// RBF-deformed template gives it (its neighbours' mean plus its own offset from their mean on the RBF
+// shape, its Laplacian coordinate), by relaxation_rate of the way, and project it onto the scan again
+// exactly as the refinement does (footprint included). The base keeps the scan's shape across the
+// surface and the template's distribution of vertices along it; a vertex that finds no surface at its
+// new place stays where it was. Unlike pulling vertices back towards their RBF positions, this leaves
+// no vertex off the scan, so it puts no kink into the base's normals.
+//
 // Fold guard (FitOptions::fold_guard, on by default). Where neighbouring rays meet different sheets or
-// some find nothing, the moves disagree across one edge and fold the base. Every facefuns face and igea
-// had 25 to 67 of 3,592 base faces whose normal turned by more than 90 degrees against the
-// RBF-deformed template, on igea and f26 all at the inner lips, which curl into the mouth on the
-// template (f26: one mouth-corner vertex moved 0.7 template units, two base edge lengths, while its
-// neighbours kept their RBF positions).
-// Such a face carries the skin mapped onto it into a sliver or a flipped triangle, and a skin moved onto
-// another subject's base is stretched there by the ratio of the two faces (igea's skin on f26: up to
-// 8.4 times its length on the 4M-triangle input). So after the refinement, while some base face is
-// folded against its RBF shape, the face's vertex whose move departs most from the other two takes a
-// step back: first it takes the mean move of its refined neighbours (a ray that met the other lip is
-// brought in line with the surface around it), then its move is halved, and after four halvings it
-// keeps its RBF position, as a hole does (the RBF template has no fold, so this ends). Only folds are
-// refused: also bounding the faces' stretch against the RBF shape (singular values outside [1/k, k],
-// k = 2 to 6) was tried and made transfers worse, since a vertex pulled back off the scan leaves a
-// kink in the base's normals that the skin's offsets amplify (docs/complete-reconstruction.md). The
-// cost: the held-back lip vertices lie off the scan, inside the mouth (fit RMS over all base vertices
-// of f36 7.2e-4 -> 9.6e-4 of the diagonal).
+// some find nothing, the moves disagree across one edge and fold the base (a template whose surface
+// curls under, as a closed mouth's inner lips do, folds this way on every scan: compute/template_fairing.h
+// removes such curls from the template before fitting). Such a face carries the skin mapped onto it
+// into a sliver or a flipped triangle, and a skin moved onto another subject's base is stretched there
+// by the ratio of the two faces. So after the refinement, while some base face is folded against its
+// RBF shape (normal turned by 90 degrees or more), the face's vertex whose move departs most from the
+// other two takes a step back: first it takes the mean move of its refined neighbours (a ray that met
+// the other lip is brought in line with the surface around it), then its move is halved, and after
+// four halvings it keeps its RBF position, as a hole does (the RBF template has no fold, so this ends).
+// Only folds are refused: bounding the faces' stretch against the RBF shape by pulling vertices back
+// was tried and made transfers worse, since a vertex pulled back off the scan leaves a kink in the
+// base's normals that the skin's offsets amplify (docs/complete-reconstruction.md). A vertex held back
+// lies off the scan.
 #include <cstdint>
 #include <span>
 #include <string>
@@ -86,6 +95,13 @@ struct FitOptions {
   //! face takes its neighbours' mean move, then halves it, then keeps its RBF position, until no face
   //! is folded (see the file comment). false = the moves as projected.
   bool fold_guard = true;
+  //! Tangential relaxation after the projection, before the fold guard: steps in which every refined
+  //! vertex slides along the base towards the template's (RBF-deformed) spacing of vertices and is
+  //! projected onto the scan again, so that converging normals do not squash the base's faces (see the
+  //! file comment). 0 = the projection as it is.
+  int relaxation_steps = 5;
+  //! Share of the way to its relaxed position that a vertex moves in one step, in (0, 1].
+  double relaxation_rate = 0.5;
   RbfOptions rbf;
 };
 

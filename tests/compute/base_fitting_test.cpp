@@ -11,6 +11,8 @@
 #include "compute/base_fitting.h"
 #include "compute/domain.h"
 #include "compute/embree_scene.h"
+#include "compute/self_intersection.h"
+#include "compute/template_fairing.h"
 #include "compute/vertex_normals.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
@@ -23,6 +25,7 @@ class BaseFitting : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     tmpl_ = new Mesh(stream::read_mesh(testing::data_path("canonical_face_model.obj")));
+    fair_template_folds(*tmpl_);  // as `skinbank add` prepares the template
     std::vector<std::uint32_t> features;
     for (const stream::NamedVertex& v : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
       features.push_back(v.vertex);
@@ -193,6 +196,50 @@ TEST(BaseFoldGuard, NoBaseFaceFoldsAndTwoSubjectsBasesStayComparable) {
                                   (scale * norm(Vec3d(fits[0].base[a]) - Vec3d(fits[0].base[b]))));
     }
   EXPECT_LT(worst, 8.0);  // measured 6.36
+}
+
+TEST(FairedTemplateFit, RealScansBasesNeitherFoldNorIntersectThemselves) {
+  // igea and f26 with automatic landmarks, on the template as `skinbank add` prepares it (its curled
+  // inner lips faired). Their bases have no self-intersecting triangle pairs, no face folded against the
+  // RBF template even without the fold guard, and no face squashed to under half its RBF shape across (measured: at least 0.71).
+  Mesh tmpl = stream::read_mesh(testing::data_path("canonical_face_model.obj"));
+  fair_template_folds(tmpl);
+  std::vector<std::uint32_t> features;
+  for (const stream::NamedVertex& v : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
+    features.push_back(v.vertex);
+  const SubdivisionHierarchy h(tmpl, 1, 0);
+  for (const char* name : {"igea.ply", "facefuns/f26.ply"}) {
+    const Mesh scan = stream::read_mesh(testing::data_path(name));
+    const TriangleScene scene(scan.vertices, scan.faces);
+    const FeatureMatch m{features, estimate_landmarks(tmpl, features, scan.vertices, scene).points};
+    const BaseFit fit = fit_base_model(tmpl, m, h, scene);
+    EXPECT_EQ(find_self_intersections(fit.base, h.base_faces()).pairs, 0u) << name;
+    EXPECT_EQ(folded_faces(fit, h), 0u) << name;
+    EXPECT_EQ(fit.kept, 0u) << name;  // every vertex on the scan: none held back in the mouth
+    FitOptions unguarded;
+    unguarded.fold_guard = false;
+    const BaseFit raw = fit_base_model(tmpl, m, h, scene, unguarded);
+    EXPECT_EQ(folded_faces(raw, h), 0u) << name;
+    // Squash: the smaller singular value of each face's map from its RBF shape to its fitted shape.
+    const std::vector<Vec3f> rbf = h.to_base(fit.deformed_template);
+    double least = INFINITY;
+    for (const Tri& t : h.base_faces()) {
+      const Vec3d a0(rbf[t[0]]), e1 = Vec3d(rbf[t[1]]) - a0, e2 = Vec3d(rbf[t[2]]) - a0;
+      const Vec3d b0(fit.base[t[0]]), f1 = Vec3d(fit.base[t[1]]) - b0, f2 = Vec3d(fit.base[t[2]]) - b0;
+      // Gram matrices G = E^T E (RBF) and H = F^T F (fitted): the squared singular values are the
+      // eigenvalues of G^-1 H.
+      const double g11 = dot(e1, e1), g12 = dot(e1, e2), g22 = dot(e2, e2);
+      const double h11 = dot(f1, f1), h12 = dot(f1, f2), h22 = dot(f2, f2);
+      const double det = g11 * g22 - g12 * g12;
+      if (!(det > 0)) continue;
+      const double m11 = (g22 * h11 - g12 * h12) / det, m12 = (g22 * h12 - g12 * h22) / det;
+      const double m21 = (g11 * h12 - g12 * h11) / det, m22 = (g11 * h22 - g12 * h12) / det;
+      const double tr = m11 + m22, dm = m11 * m22 - m12 * m21;
+      const double low = 0.5 * tr - std::sqrt(std::max(0.0, 0.25 * tr * tr - dm));
+      least = std::min(least, std::sqrt(std::max(0.0, low)));
+    }
+    EXPECT_GT(least, 0.5) << name;
+  }
 }
 
 }  // namespace
