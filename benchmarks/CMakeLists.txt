@@ -29,3 +29,6 @@ target_link_libraries(augment_report PRIVATE skinbank_generators skinbank_comput
 add_executable(fit_robustness fit_robustness.cpp)
 target_link_libraries(fit_robustness PRIVATE skinbank_generators skinbank_compute skinbank_stream CLI11::CLI11)
 target_compile_definitions(fit_robustness PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
+# Self-intersections of a bank's base models: unexaggerated, and the largest safe exaggeration.
+add_executable(exaggeration_safety exaggeration_safety.cpp)
+target_link_libraries(exaggeration_safety PRIVATE skinbank_cli_support)

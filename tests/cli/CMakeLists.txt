@@ -25,3 +25,8 @@ skinbank_add_test(bank_reliability_test SOURCES bank_reliability_test.cpp
                   LIBS skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(bank_reliability_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(bank_reliability_test skinbank)
+# The 13-subject shared bank exaggerated by 1 (about a minute: 13 fits and captures).
+skinbank_add_test(exaggeration_safety_test SOURCES exaggeration_safety_test.cpp
+                  LIBS skinbank_compute skinbank_store nlohmann_json::nlohmann_json LABELS large)
+target_compile_definitions(exaggeration_safety_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(exaggeration_safety_test skinbank)

@@ -248,5 +248,19 @@ TEST_F(Augment, ALargeFactorWarnsWithTheLargestSafeOne) {
   EXPECT_EQ(ok.out.find("intersects itself"), std::string::npos) << ok.out;
 }
 
+TEST_F(Augment, TheReadmeCaricaturesDoNotIntersectThemselves) {
+  // The README's examples on its three-face bank (igea, f26, m56): no self-intersection warning, and
+  // the check finds no pair at the requested factor.
+  for (const std::string& args : {std::string("--exaggerate 0.75"), std::string("--exaggerate 0.6 --center f26,m56"),
+                                  std::string("--exaggerate 1")}) {
+    const Outcome r = run("reconstitute " + q(bank_) + " --skin igea " + args + " --json -o " +
+                          q(dir_->path() / "readme_caricature.ply"));
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_EQ(r.out.find("intersects itself"), std::string::npos) << args << ": " << r.out;
+    const auto j = nlohmann::json::parse(r.out.substr(r.out.find('{')));
+    EXPECT_EQ(j["self_intersecting_pairs"].get<int>(), 0) << args;
+  }
+}
+
 }  // namespace
 }  // namespace skinbank
