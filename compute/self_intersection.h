@@ -26,8 +26,8 @@ SelfIntersections find_self_intersections(std::span<const Vec3f> vertices, std::
 struct SafeFactor {
   bool requested_ok = false;    //!< the shape at the requested factor has no new self-intersection
   std::uint64_t pairs = 0;      //!< intersecting pairs at the requested factor away from the folds of factor 0
-  std::uint64_t base_pairs = 0;  //!< intersecting pairs of the shape at factor 0 (a fitted base can fold
-                                 //!< slightly where the template's closed eyes and mouth meet the scan)
+  std::uint64_t base_pairs = 0;  //!< intersecting pairs of the shape at factor 0 (a fitted base can
+                                 //!< already meet itself where the scan pinches it, e.g. a closed mouth)
   double largest_safe = 0;      //!< the largest factor (same sign as requested) found free of new ones
   int evaluations = 0;          //!< shapes tested
 };
