@@ -146,6 +146,17 @@ bool folded(const Tri& t, std::span<const Vec3f> rbf, std::span<const Vec3f> ref
 // move, then halved this many times, then undone.
 constexpr int kMaxHalvings = 4;
 
+//! Each vertex's neighbours, once per face they share (an interior edge's other end twice).
+std::vector<std::vector<std::uint32_t>> face_rings(std::size_t vertex_count, std::span<const Tri> faces) {
+  std::vector<std::vector<std::uint32_t>> ring(vertex_count);
+  for (const Tri& t : faces)
+    for (int k = 0; k < 3; ++k) {
+      ring[t[k]].push_back(t[(k + 1) % 3]);
+      ring[t[k]].push_back(t[(k + 2) % 3]);
+    }
+  return ring;
+}
+
 //! The fold guard (FitOptions::fold_guard). While some base face is folded against its RBF shape, the
 //! face's vertex whose move departs most from the mean of the other two moves takes one step back:
 //! the first time, its move becomes the mean move of its refined neighbours (what the surrounding
@@ -157,12 +168,7 @@ constexpr int kMaxHalvings = 4;
 std::size_t unfold(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, std::vector<char>& on_scan,
                    std::span<const Tri> faces) {
   const std::size_t n = rbf.size();
-  std::vector<std::vector<std::uint32_t>> ring(n);
-  for (const Tri& t : faces)
-    for (int k = 0; k < 3; ++k) {
-      ring[t[k]].push_back(t[(k + 1) % 3]);
-      ring[t[k]].push_back(t[(k + 2) % 3]);
-    }
+  const std::vector<std::vector<std::uint32_t>> ring = face_rings(n, faces);
   const auto move = [&](std::uint32_t v) { return Vec3d(refined[v]) - Vec3d(rbf[v]); };
   std::vector<int> steps(n, 0);  // 0: as projected; 1: neighbours' mean; 1 + h: halved h times
   std::vector<Vec3f> start(n);   // the move that halvings shorten
@@ -227,12 +233,7 @@ template <class Project>
 void relax(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, const std::vector<char>& on_scan,
            std::span<const Tri> faces, const FitOptions& options, std::span<const float> edge, const Project& project) {
   const std::size_t n = rbf.size();
-  std::vector<std::vector<std::uint32_t>> ring(n);
-  for (const Tri& t : faces)
-    for (int k = 0; k < 3; ++k) {
-      ring[t[k]].push_back(t[(k + 1) % 3]);
-      ring[t[k]].push_back(t[(k + 2) % 3]);
-    }
+  const std::vector<std::vector<std::uint32_t>> ring = face_rings(n, faces);
   for (int step = 0; step < options.relaxation_steps; ++step) {
     const std::vector<Vec3f> normals = area_weighted_normals(refined, faces);
     std::vector<Vec3f> next = refined;
