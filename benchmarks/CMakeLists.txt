@@ -32,3 +32,9 @@ target_compile_definitions(fit_robustness PRIVATE SKINBANK_DEFAULT_DATA="${SKINB
 # Self-intersections of a bank's base models: unexaggerated, and the largest safe exaggeration.
 add_executable(exaggeration_safety exaggeration_safety.cpp)
 target_link_libraries(exaggeration_safety PRIVATE skinbank_cli_support)
+# How close the image landmarks come to the ICT-FaceKit identities' annotated points, and how long
+# finding them takes.
+add_executable(landmark_accuracy landmark_accuracy.cpp)
+target_link_libraries(landmark_accuracy PRIVATE skinbank_landmarks skinbank_stream CLI11::CLI11
+                                                nlohmann_json::nlohmann_json)
+target_compile_definitions(landmark_accuracy PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")

@@ -30,3 +30,8 @@ skinbank_add_test(exaggeration_safety_test SOURCES exaggeration_safety_test.cpp
                   LIBS skinbank_compute skinbank_store nlohmann_json::nlohmann_json LABELS large)
 target_compile_definitions(exaggeration_safety_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(exaggeration_safety_test skinbank)
+# Automatic correspondence: image landmarks, the fit-quality gate, landmarks kept with the subject.
+skinbank_add_test(correspondence_test SOURCES correspondence_test.cpp
+                  LIBS skinbank_stream nlohmann_json::nlohmann_json LABELS e2e)
+target_compile_definitions(correspondence_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(correspondence_test skinbank)
