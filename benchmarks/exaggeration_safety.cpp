@@ -41,8 +41,8 @@ int main(int argc, char** argv) {
     if (ids.empty()) ids = bank.list();
     const std::vector<Vec3d> center = cli::bank_center_face(bank, cli::split_list(center_ids));
     if (!json)
-      std::printf("%-8s %10s %10s %8s %10s %11s  %s\n", "subject", "fit_rms", "fit_max", "mapped", "base_pairs",
-                  "largest_safe", "template faces of the base pairs (their vertices)");
+      std::printf("%-8s %10s %10s %8s %10s %11s  %s\n", "subject", "fit_rms", "fit_max", "mapped",
+                  "base_pairs", "largest_safe", "template faces of the base pairs (their vertices)");
     for (const std::string& id : ids) {
       const store::SubjectInfo info = bank.info(id);
       const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), 0);
@@ -54,15 +54,17 @@ int main(int argc, char** argv) {
         template_faces.insert(ancestor_face(a, int(info.base_loop_levels)));
         template_faces.insert(ancestor_face(b, int(info.base_loop_levels)));
       }
-      const SafeFactor safe = largest_safe_factor(
-          [&](double f) { return exaggerate(subject, center, f); }, faces, max_factor);
+      const SafeFactor safe =
+          largest_safe_factor([&](double f) { return exaggerate(subject, center, f); }, faces, max_factor);
       // Where the exaggeration first meets itself: the pairs just past the largest safe factor that the
       // unexaggerated base does not have.
       std::set<std::uint32_t> first_faces;
       if (!safe.requested_ok) {
         const double past = std::min(max_factor, safe.largest_safe + 2e-3 * max_factor);
-        const std::set<std::pair<std::uint32_t, std::uint32_t>> before(own.examples.begin(), own.examples.end());
-        for (const auto& pair : find_self_intersections(exaggerate(subject, center, past), faces, 1u << 20).examples)
+        const std::set<std::pair<std::uint32_t, std::uint32_t>> before(own.examples.begin(),
+                                                                       own.examples.end());
+        for (const auto& pair :
+             find_self_intersections(exaggerate(subject, center, past), faces, 1u << 20).examples)
           if (!before.count(pair)) {
             first_faces.insert(ancestor_face(pair.first, int(info.base_loop_levels)));
             first_faces.insert(ancestor_face(pair.second, int(info.base_loop_levels)));
@@ -95,9 +97,9 @@ int main(int argc, char** argv) {
                          .dump()
                   << "\n";
       } else {
-        std::printf("%-8s %10.3e %10.3e %8.4f %10llu %11.3f%s  %s\n", id.c_str(), info.fit_rms, info.fit_max, mapped,
-                    static_cast<unsigned long long>(own.pairs), safe.largest_safe, safe.requested_ok ? "+" : " ",
-                    where.c_str());
+        std::printf("%-8s %10.3e %10.3e %8.4f %10llu %11.3f%s  %s\n", id.c_str(), info.fit_rms, info.fit_max,
+                    mapped, static_cast<unsigned long long>(own.pairs), safe.largest_safe,
+                    safe.requested_ok ? "+" : " ", where.c_str());
         if (!first_faces.empty()) std::printf("%-8s first beyond it: %s\n", "", first_where.c_str());
       }
     }

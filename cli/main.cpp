@@ -1,6 +1,5 @@
-// skinbank: command-line entry point. Each subcommand lives in cmd_<name>.cpp. `print` runs in the
+// skinbank: command-line entry point. Each subcommand lives in cli/<name>.cpp. `print` runs in the
 // sibling executable skinbank-print (main_print.cpp), which alone links OpenVDB.
-#include <malloc.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -13,6 +12,8 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "pipeline/process.h"
+#include "stream/partial_files.h"
 
 namespace {
 
@@ -20,7 +21,8 @@ namespace {
 int run_print(char** argv) {
   std::error_code ec;
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  const std::filesystem::path tool = (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "skinbank-print";
+  const std::filesystem::path tool =
+      (ec ? std::filesystem::path(argv[0]) : self).parent_path() / "skinbank-print";
   ::execv(tool.c_str(), argv);
   std::fprintf(stderr, "skinbank print: cannot run %s: %s\n", tool.c_str(), std::strerror(errno));
   return 1;
@@ -30,13 +32,10 @@ int run_print(char** argv) {
 
 int main(int argc, char** argv) {
   if (argc >= 2 && std::string(argv[1]) == "print") return run_print(argv);
-#ifdef __GLIBC__
-  // One malloc arena for all threads: the pipelines' chunks are allocated on one thread and freed on
-  // another, and per-thread arenas each kept their own free pages (2 MiB more peak on the 1M- and
-  // 17M-triangle benchmark inputs, at the same speed).
-  ::mallopt(M_ARENA_MAX, 1);
-#endif
+  skinbank::pipeline::use_one_malloc_arena();
+  skinbank::stream::install_interrupt_cleanup();
   CLI::App app{skinbank::cli::kAppDescription};
+  app.name("skinbank");
   app.set_version_flag("--version", SKINBANK_VERSION);
   app.require_subcommand(1);
   skinbank::cli::register_add(app);
@@ -45,12 +44,14 @@ int main(int argc, char** argv) {
   skinbank::cli::register_fit(app);
   skinbank::cli::register_reconstitute(app);
   // Listed for --help; `skinbank print ...` never gets here (run_print).
-  app.add_subcommand("print", "Make a closed mesh for 3D printing (shell or solid relief), in mm")->allow_extras();
+  app.add_subcommand("print", "Make a closed mesh for 3D printing (shell or solid relief), in mm")
+      ->allow_extras();
   skinbank::cli::register_render(app);
   skinbank::cli::register_augment(app);
   skinbank::cli::register_center(app);
   skinbank::cli::register_regions(app);
   skinbank::cli::register_verify(app);
   skinbank::cli::register_landmarks(app);
+  skinbank::cli::register_export(app);
   return skinbank::cli::parse_and_run(app, argc, argv);
 }

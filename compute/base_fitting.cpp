@@ -231,7 +231,8 @@ std::size_t unfold(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, std:
 //! was. The base keeps the scan's shape across the surface and the template's spacing along it.
 template <class Project>
 void relax(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, const std::vector<char>& on_scan,
-           std::span<const Tri> faces, const FitOptions& options, std::span<const float> edge, const Project& project) {
+           std::span<const Tri> faces, const FitOptions& options, std::span<const float> edge,
+           const Project& project) {
   const std::size_t n = rbf.size();
   const std::vector<std::vector<std::uint32_t>> ring = face_rings(n, faces);
   for (int step = 0; step < options.relaxation_steps; ++step) {
@@ -251,7 +252,8 @@ void relax(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, const std::v
         Vec3d d = mean_refined * w + (Vec3d(rbf[i]) - mean_rbf * w) - Vec3d(refined[i]);
         d = d - normal * dot(d, normal);
         const Vec3f q(Vec3d(refined[i]) + d * options.relaxation_rate);
-        if (const std::optional<float> t = project(q, normals[i], normals[i], float(options.footprint) * edge[i], samples))
+        if (const std::optional<float> t =
+                project(q, normals[i], normals[i], float(options.footprint) * edge[i], samples))
           next[i] = q + normals[i] * *t;
       }
     });
@@ -261,15 +263,18 @@ void relax(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, const std::v
 
 }  // namespace
 
-BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, const SubdivisionHierarchy& hierarchy,
-                       const TriangleScene& scan, const FitOptions& options) {
+BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches,
+                       const SubdivisionHierarchy& hierarchy, const TriangleScene& scan,
+                       const FitOptions& options) {
   const std::size_t m = matches.template_vertices.size();
   if (m != matches.scan_points.size()) throw InvalidInput("fit: feature point lists differ in length");
-  if (m < 6) throw InvalidInput("fit: " + std::to_string(m) + " feature points matched, at least 6 are needed");
+  if (m < 6)
+    throw InvalidInput("fit: " + std::to_string(m) + " feature points matched, at least 6 are needed");
   std::vector<Vec3d> from(m), to(m);
   for (std::size_t i = 0; i < m; ++i) {
     if (matches.template_vertices[i] >= template_mesh.vertices.size())
-      throw InvalidInput("fit: feature vertex " + std::to_string(matches.template_vertices[i]) + " out of range");
+      throw InvalidInput("fit: feature vertex " + std::to_string(matches.template_vertices[i]) +
+                         " out of range");
     if (!is_finite(matches.scan_points[i])) throw InvalidInput("fit: a scan feature point is not finite");
     from[i] = Vec3d(template_mesh.vertices[matches.template_vertices[i]]);
     to[i] = Vec3d(matches.scan_points[i]);
@@ -298,7 +303,8 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, c
   const Vec3d axis_dir = normalized(fit.to_scan.apply_linear({0, 1, 0}));
   const std::vector<float> edge = mean_edge_lengths(fit.base, hierarchy.base_faces());
   double footprint_weight = 1;  // the centre
-  for (int k = 1; k <= kFootprintRings; ++k) footprint_weight += 6 * k * tricube(double(k) / (kFootprintRings + 1));
+  for (int k = 1; k <= kFootprintRings; ++k)
+    footprint_weight += 6 * k * tricube(double(k) / (kFootprintRings + 1));
   // The move of a point p along dir onto the scan: its footprint's robust local fit, or its own ray's
   // hit, or nothing (no surface within the threshold). `normal` is the normal the hits are tested against.
   const auto project = [&](const Vec3f& p, const Vec3f& dir, const Vec3f& normal, float bandwidth,
@@ -340,7 +346,8 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, c
       double accepted = 0;
       for (const HeightSample& s : samples) accepted += s.w;
       if (accepted >= kMinFootprintWeight * footprint_weight)
-        if (const std::optional<double> height = loess_height(samples); height && std::abs(*height) <= max_dist)
+        if (const std::optional<double> height = loess_height(samples);
+            height && std::abs(*height) <= max_dist)
           t = float(*height);
     }
     return t;
@@ -363,7 +370,8 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches, c
       fit.on_scan[i] = 1;
     }
   });
-  if (options.relaxation_steps > 0) relax(fit.base, refined, fit.on_scan, hierarchy.base_faces(), options, edge, project);
+  if (options.relaxation_steps > 0)
+    relax(fit.base, refined, fit.on_scan, hierarchy.base_faces(), options, edge, project);
   if (options.fold_guard) fit.unfolded = unfold(fit.base, refined, fit.on_scan, hierarchy.base_faces());
   fit.base = std::move(refined);
   fit.projected = std::size_t(std::count(fit.on_scan.begin(), fit.on_scan.end(), 1));
@@ -386,7 +394,9 @@ FitDistances distances_to_scan(std::span<const Vec3f> points, const TriangleScen
         }
         return a;
       },
-      [](Acc a, const Acc& b) { return Acc{a.sum + b.sum, std::max(a.max, b.max)}; });
+      [](Acc a, const Acc& b) {
+        return Acc{a.sum + b.sum, std::max(a.max, b.max)};
+      });
   FitDistances out;
   if (!points.empty()) out.rms = std::sqrt(acc.sum / double(points.size()));
   out.max = acc.max;

@@ -37,7 +37,8 @@ std::vector<Edge> mesh_edges(const Mesh& mesh) {
   for (std::size_t i = 0; i < half.size();) {
     std::size_t j = i;
     while (j < half.size() && half[j].a == half[i].a && half[j].b == half[i].b) ++j;
-    edges.push_back({half[i].a, half[i].b, half[i].face, j - i == 2 ? half[i + 1].face : half[i].face, j - i == 2});
+    edges.push_back(
+        {half[i].a, half[i].b, half[i].face, j - i == 2 ? half[i + 1].face : half[i].face, j - i == 2});
     i = j;
   }
   return edges;
@@ -65,9 +66,11 @@ TemplateFairing fair_template_folds(Mesh& mesh, const TemplateFairingOptions& op
     if (!is_finite(p)) throw InvalidInput("template fairing: a vertex is not finite");
   for (const Tri& t : mesh.faces) {
     for (const std::uint32_t v : t)
-      if (v >= n) throw InvalidInput("template fairing: a face indexes vertex " + std::to_string(v) + " of " +
-                                     std::to_string(n));
-    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) throw InvalidInput("template fairing: a face repeats a vertex");
+      if (v >= n)
+        throw InvalidInput("template fairing: a face indexes vertex " + std::to_string(v) + " of " +
+                           std::to_string(n));
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
+      throw InvalidInput("template fairing: a face repeats a vertex");
   }
   const std::vector<Edge> edges = mesh_edges(mesh);
   std::vector<std::vector<std::uint32_t>> ring(n);

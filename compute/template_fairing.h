@@ -4,8 +4,8 @@
 // A template of a closed face can curl its surface under where the face closes: MediaPipe's canonical
 // face has its inner lips rolled into the mouth (the upper lip's underside faces straight down onto the
 // strip that closes the mouth) and a pocket at each mouth corner, where neighbouring faces turn by
-// far more than a right angle. Fitted to a scan (compute/base_fitting.h), such a place goes wrong in every subject:
-// the vertex normals of the two sides cross, so their refinement rays meet the same lip from both
+// far more than a right angle. Fitted to a scan (compute/base_fitting.h), such a place goes wrong in every
+// subject: the vertex normals of the two sides cross, so their refinement rays meet the same lip from both
 // sheets, and the base's sheets there touch or pass through each other; the fold guard can only step
 // the vertices back towards the curl, off the scan; and since each subject's base breaks a little
 // differently, an exaggeration against the center face amplifies the difference and the base
@@ -37,10 +37,10 @@ struct TemplateFairingOptions {
 };
 
 struct TemplateFairing {
-  std::size_t fold_edges = 0;      //!< fold edges of the input
-  std::size_t moved = 0;           //!< vertices placed by the membrane
+  std::size_t fold_edges = 0;       //!< fold edges of the input
+  std::size_t moved = 0;            //!< vertices placed by the membrane
   std::size_t remaining_folds = 0;  //!< fold edges left after the last round (0 unless max_rounds ran out)
-  double largest_turn_before = 0;  //!< degrees, over all interior edges
+  double largest_turn_before = 0;   //!< degrees, over all interior edges
   double largest_turn_after = 0;
 };
 

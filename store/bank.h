@@ -35,10 +35,10 @@ struct Similarity {
 };
 
 struct TemplateRecord {
-  Mesh mesh;                                //!< the template as given (before any Loop step)
-  std::vector<std::string> landmark_names;  //!< feature point names
+  Mesh mesh;                                     //!< the template as given (before any Loop step)
+  std::vector<std::string> landmark_names;       //!< feature point names
   std::vector<std::uint32_t> landmark_vertices;  //!< their template vertex indices
-  std::string source;                       //!< file name it was read from
+  std::string source;                            //!< file name it was read from
 };
 
 //! The 3D-skin tuple is defined in compute/core/types.h (shared with the geometry code).
@@ -47,19 +47,19 @@ using SkinTuple = skinbank::SkinTuple;
 //! Attributes of a subject. Everything here is stored as HDF5 attributes of /subjects/<id>.
 struct SubjectInfo {
   std::string id;
-  std::string source_file;       //!< file name of the scan (no directories)
-  std::string source_hash;       //!< "xxh3-64:<16 hex digits>" of the scan file's bytes
+  std::string source_file;           //!< file name of the scan (no directories)
+  std::string source_hash;           //!< "xxh3-64:<16 hex digits>" of the scan file's bytes
   std::uint64_t vertex_count = 0;    //!< scan vertices (= skin tuples)
   std::uint64_t triangle_count = 0;  //!< scan triangles stored
   std::uint64_t mapped_count = 0;
-  std::uint64_t covered_count = 0;   //!< vertices inside the base's coverage (mapped ones included)
-  std::uint32_t base_loop_levels = 1;   //!< Loop steps from template to base model
-  std::uint32_t domain_levels = 2;      //!< further Loop steps from base model to domain
-  double fit_rms = 0, fit_max = 0;      //!< base-to-scan distances / scan bbox diagonal
-  std::string parameters_json;   //!< every option used, as JSON
+  std::uint64_t covered_count = 0;     //!< vertices inside the base's coverage (mapped ones included)
+  std::uint32_t base_loop_levels = 1;  //!< Loop steps from template to base model
+  std::uint32_t domain_levels = 2;     //!< further Loop steps from base model to domain
+  double fit_rms = 0, fit_max = 0;     //!< base-to-scan distances / scan bbox diagonal
+  std::string parameters_json;         //!< every option used, as JSON
   std::string tool_version;
-  std::string created_utc;       //!< ISO 8601
-  Similarity to_scan;            //!< normalized frame -> scan frame
+  std::string created_utc;  //!< ISO 8601
+  Similarity to_scan;       //!< normalized frame -> scan frame
   // How the fit was judged (docs/bank-format.md "Fit quality"). Subjects stored before these existed
   // read NaN, "" and false.
   double fit_quality = NAN;        //!< min(coverage, 1 - landmark_residual / 0.3); a fit passes at 0.5
@@ -89,7 +89,7 @@ struct SubjectHeader {
   LandmarkRecord landmarks;  //!< stored when names is not empty
 };
 
-//! What reconstitution needs to place the unmapped vertices (issue 4: detail correction and the scan
+//! What reconstitution needs to place the unmapped vertices (detail correction and the scan
 //! parts outside the template). Stored whole under /subjects/<id>/correction (docs/bank-format.md);
 //! a subject written before it existed has none and reconstitutes as before.
 struct CorrectionRecord {
@@ -117,15 +117,15 @@ enum class CorrectionRows {
   Deferred,  //!< left empty: read them in ranges with read_correction_rows()
 };
 
-//! Two-stage parameterization (paper 000 sections 4, 5.4-5.5; issue 4): the simplified model of the
+//! Two-stage parameterization (paper 000 sections 4, 5.4-5.5): the simplified model of the
 //! scan, its tuples on the base model's domain, and the detail correction of its points that could
 //! not be parameterized. The subject's skin/ tuples then refer to the simplified model's domain (the
 //! simplified model after `levels` Loop steps). Stored under /subjects/<id>/two_stage.
 struct TwoStageRecord {
-  std::uint32_t levels = 1;         //!< Loop steps from the simplified model to its domain
-  Mesh simplified;                  //!< original positions (scan frame) and faces
-  std::vector<SkinTuple> tuples;    //!< per simplified vertex, on the base model's domain
-  CorrectionRecord correction;      //!< for its unmapped vertices (center rows are simplified vertices)
+  std::uint32_t levels = 1;       //!< Loop steps from the simplified model to its domain
+  Mesh simplified;                //!< original positions (scan frame) and faces
+  std::vector<SkinTuple> tuples;  //!< per simplified vertex, on the base model's domain
+  CorrectionRecord correction;    //!< for its unmapped vertices (center rows are simplified vertices)
 };
 
 class Bank;
@@ -140,7 +140,7 @@ class SubjectWriter {
 
   //! Tuples for vertices [written, written + tuples.size()), in scan order. For each unmapped tuple
   //! pass its original position in unmapped_positions (same order as the unmapped tuples in this call).
-  //! Any piece size works; the writer buffers to whole 64K-row chunks.
+  //! Any piece size works; the writer buffers to whole chunks (docs/bank-format.md gives their size).
   //! \throw StoreError if the tuples appended so far would exceed the header's info.vertex_count, if
   //!        unmapped_positions.size() differs from the number of unmapped tuples in this call, or on
   //!        an HDF5 failure (the writer is then unusable; drop it).
@@ -196,8 +196,8 @@ class SubjectReader {
   //! Rows [first, first + covered.size()) of unmapped_covered / unmapped_cluster, each checked
   //! against the record (a 0/1 flag, a cluster below `clusters` or kOutside, the two agreeing).
   //! \throw StoreError on a range outside the rows, a checksum error or a row that fails its check.
-  void read_correction_rows(std::uint64_t first, std::span<std::uint8_t> covered, std::span<std::uint32_t> cluster,
-                            std::uint64_t clusters);
+  void read_correction_rows(std::uint64_t first, std::span<std::uint8_t> covered,
+                            std::span<std::uint32_t> cluster, std::uint64_t clusters);
   //! The two-stage data, or nothing for a one-stage subject. \throw StoreError when inconsistent.
   std::optional<TwoStageRecord> read_two_stage();
 
@@ -241,13 +241,20 @@ class Bank {
   //! Opens for writing with a lock taken before (WriteLock::acquire on the same path).
   static Bank open(const std::filesystem::path& path, WriteLock lock);
   //! Creates a new bank holding the template (built under a temporary name and moved into place) and
-  //! returns it open for writing. \throw StoreError if the file exists or is locked; InvalidInput if
+  //! returns it open for writing. \throw StoreError if the file exists (and is not empty: see is_new)
+  //! or is locked; InvalidInput if
   //! the template's faces or landmarks index missing vertices or it has non-finite vertices.
   static Bank create(const std::filesystem::path& path, const TemplateRecord& tmpl);
   //! Creates with a lock taken before (WriteLock::acquire on the same path).
   static Bank create(const std::filesystem::path& path, const TemplateRecord& tmpl, WriteLock lock);
+  //! The temporary name under which create(), in this process, builds a new bank before moving it into
+  //! place (a caller that removes its files on an interrupt registers it).
+  static std::filesystem::path creating_path(const std::filesystem::path& path);
   //! Opens for writing if the file exists, else creates it with tmpl.
   static Bank open_or_create(const std::filesystem::path& path, const TemplateRecord& tmpl);
+  //! Whether create() makes a new bank at path: nothing is there, or an empty (0-byte) regular file,
+  //! such as mktemp makes, which create() replaces.
+  static bool is_new(const std::filesystem::path& path);
 
   ~Bank();
   Bank(Bank&&) noexcept;
@@ -259,7 +266,7 @@ class Bank {
   TemplateRecord read_template() const;
   std::vector<std::string> list() const;  //!< subject ids, sorted
   bool contains(const std::string& id) const;
-  SubjectInfo info(const std::string& id) const;          //!< \throw StoreError if absent
+  SubjectInfo info(const std::string& id) const;  //!< \throw StoreError if absent
   std::vector<Vec3f> base_vertices(const std::string& id) const;
   //! The landmarks the subject was fitted with; empty for subjects stored before they were kept.
   //! \throw StoreError when absent subject, or present but inconsistent.

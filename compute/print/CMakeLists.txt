@@ -1,4 +1,4 @@
-# skinbank_print: a scanned surface made into a closed, printable mesh (issue 7). OpenVDB is private:
+# skinbank_print: a scanned surface made into a closed, printable mesh. OpenVDB is private:
 # its headers appear only in printable_mesh.cpp.
 # skinbank_print_core: the parts without OpenVDB (print units, the printability check, relief height
 # maps), which other commands use too. Only what links skinbank_print loads libopenvdb, whose start-up
@@ -7,6 +7,7 @@
 add_library(skinbank_print_core STATIC
   print_units.cpp
   print_check.cpp
+  mesh_shells.cpp
   relief_heightmap.cpp)
 target_link_libraries(skinbank_print_core
   PUBLIC skinbank_core

@@ -13,24 +13,11 @@
 #include <vector>
 
 #include "compute/core/errors.h"
+#include "compute/print/disjoint_sets.h"
 #include "compute/triangle_intersection.h"
 
 namespace skinbank::print {
 namespace {
-
-struct DisjointSets {
-  std::vector<std::uint32_t> parent;
-  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  std::uint32_t find(std::uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(std::uint32_t a, std::uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-};
 
 bool valid(const Mesh& mesh, const Tri& t) {
   const std::size_t n = mesh.vertices.size();
@@ -141,7 +128,8 @@ std::uint64_t count_self_intersections(const Mesh& mesh, const Box3f& bounds) {
               const Vec3f lo = cwise_max(a.lo, b.lo), hi = cwise_min(a.hi, b.hi);
               if (lo.x > hi.x || lo.y > hi.y || lo.z > hi.z) continue;
               if (key(cell_of(lo, 0), cell_of(lo, 1), cell_of(lo, 2)) != here) continue;
-              if (triangles_intersect(mesh.vertices, mesh.faces[entries[i].second], mesh.faces[entries[j].second]))
+              if (triangles_intersect(mesh.vertices, mesh.faces[entries[i].second],
+                                      mesh.faces[entries[j].second]))
                 ++count;
             }
         }

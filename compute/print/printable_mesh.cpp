@@ -12,18 +12,19 @@
 #include <limits>
 #include <mutex>
 #include <numeric>
-#include <tuple>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <tbb/parallel_sort.h>
 
+#include "compute/print/mesh_shells.h"
 #include "compute/print/relief_heightmap.h"
 
 namespace skinbank::print {
 namespace {
 
-// Calibrated against /usr/bin/time -v on igea and the bunny (see the report of issue 7): bytes per
+// Calibrated against /usr/bin/time -v on igea and the bunny: bytes per
 // active voxel of the distance grid (value, leaf masks, partly filled leaves, the temporary grids of
 // meshToVolume), and per surface cell of the output (VolumeToMesh's point/sign trees and our mesh).
 constexpr double kBytesPerVoxel = 8.0;
@@ -58,8 +59,8 @@ SurfaceStats surface_stats(const SurfaceSource& surface) {
     for (const Tri& t : faces) {
       for (std::uint32_t v : t)
         if (v >= vertices.size())
-          throw InvalidInput("face " + std::to_string(s.triangles) + " refers to vertex " + std::to_string(v) +
-                             " of " + std::to_string(vertices.size()));
+          throw InvalidInput("face " + std::to_string(s.triangles) + " refers to vertex " +
+                             std::to_string(v) + " of " + std::to_string(vertices.size()));
       const Vec3d a = static_cast<Vec3d>(vertices[t[0]]);
       const Vec3d b = static_cast<Vec3d>(vertices[t[1]]);
       const Vec3d c = static_cast<Vec3d>(vertices[t[2]]);
@@ -81,6 +82,8 @@ void validate(const SurfaceSource& surface, const PrintOptions& o) {
   if (o.mode == PrintMode::Solid && !(o.base_plate_mm > 0))
     throw InvalidInput("the base plate thickness must be positive");
   if (!(o.voxel_mm >= 0) || !std::isfinite(o.voxel_mm)) throw InvalidInput("the voxel size must be positive");
+  if (!(o.min_shell_fraction >= 0 && o.min_shell_fraction <= 1))
+    throw InvalidInput("the smallest shell kept must be a fraction in [0, 1] of the largest");
 }
 
 double default_voxel(const SurfaceStats& s, const PrintOptions& o) {
@@ -123,8 +126,8 @@ MemoryEstimate estimate(const SurfaceStats& s, std::size_t triangles, const Prin
 // ---------------------------------------------------------------------------------------------
 // Shell: unsigned distance, chunk by chunk.
 
-openvdb::FloatGrid::Ptr shell_distance(const SurfaceSource& surface, std::uint64_t total, const PrintOptions& o,
-                                       double h, const ProgressFn& progress) {
+openvdb::FloatGrid::Ptr shell_distance(const SurfaceSource& surface, std::uint64_t total,
+                                       const PrintOptions& o, double h, const ProgressFn& progress) {
   const openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(h);
   const float band_voxels = float(0.5 * o.shell_mm / h + kShellExtraVoxels);
   openvdb::FloatGrid::Ptr result;
@@ -135,37 +138,37 @@ openvdb::FloatGrid::Ptr shell_distance(const SurfaceSource& surface, std::uint64
   std::uint64_t done = 0;
   // The source's chunks are voxelised in pieces of at most o.chunk_triangles.
   surface.for_each_chunk([&](std::span<const Tri> faces) {
-  for (std::size_t begin = 0; begin < faces.size(); begin += chunk) {
-    const std::size_t end = std::min(faces.size(), begin + chunk);
-    // The chunk's own compact vertex list, in index space (meshToVolume's adapter expects that).
-    points.clear();
-    triangles.clear();
-    for (std::size_t f = begin; f < end; ++f) {
-      openvdb::Vec3I tri;
-      for (int k = 0; k < 3; ++k) {
-        const std::uint32_t v = faces[f][k];
-        if (local[v] == std::numeric_limits<std::uint32_t>::max()) {
-          local[v] = std::uint32_t(points.size());
-          const Vec3f& p = surface.vertices[v];
-          points.emplace_back(float(p.x / h), float(p.y / h), float(p.z / h));
+    for (std::size_t begin = 0; begin < faces.size(); begin += chunk) {
+      const std::size_t end = std::min(faces.size(), begin + chunk);
+      // The chunk's own compact vertex list, in index space (meshToVolume's adapter expects that).
+      points.clear();
+      triangles.clear();
+      for (std::size_t f = begin; f < end; ++f) {
+        openvdb::Vec3I tri;
+        for (int k = 0; k < 3; ++k) {
+          const std::uint32_t v = faces[f][k];
+          if (local[v] == std::numeric_limits<std::uint32_t>::max()) {
+            local[v] = std::uint32_t(points.size());
+            const Vec3f& p = surface.vertices[v];
+            points.emplace_back(float(p.x / h), float(p.y / h), float(p.z / h));
+          }
+          tri[k] = local[v];
         }
-        tri[k] = local[v];
+        triangles.push_back(tri);
       }
-      triangles.push_back(tri);
+      for (std::size_t f = begin; f < end; ++f)
+        for (std::uint32_t v : faces[f]) local[v] = std::numeric_limits<std::uint32_t>::max();
+      openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(points, triangles);
+      openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
+          adapter, *xform, band_voxels, band_voxels, openvdb::tools::UNSIGNED_DISTANCE_FIELD);
+      // The distance to a union of triangles is the minimum of the distances to its parts.
+      if (!result)
+        result = grid;
+      else
+        openvdb::tools::compMin(*result, *grid);
+      if (progress) progress("voxelising", done + end, total);
     }
-    for (std::size_t f = begin; f < end; ++f)
-      for (std::uint32_t v : faces[f]) local[v] = std::numeric_limits<std::uint32_t>::max();
-    openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(points, triangles);
-    openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
-        adapter, *xform, band_voxels, band_voxels, openvdb::tools::UNSIGNED_DISTANCE_FIELD);
-    // The distance to a union of triangles is the minimum of the distances to its parts.
-    if (!result)
-      result = grid;
-    else
-      openvdb::tools::compMin(*result, *grid);
-    if (progress) progress("voxelising", done + end, total);
-  }
-  done += faces.size();
+    done += faces.size();
   });
   return result;
 }
@@ -248,7 +251,8 @@ void weld_coincident_points(Mesh& m) {
     const Vec3f& p = m.vertices[i];
     return std::tuple(p.x, p.y, p.z, i);
   };
-  tbb::parallel_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+  tbb::parallel_sort(order.begin(), order.end(),
+                     [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
   std::vector<std::uint32_t> remap(n);
   std::size_t merged = 0;
   for (std::size_t k = 0; k < n; ++k) {
@@ -322,6 +326,17 @@ Mesh extract(openvdb::FloatGrid::Ptr& grid, double iso, double adaptivity) {
 
 }  // namespace
 
+double surface_height_mm(double part_height_mm, const PrintOptions& options) {
+  if (!(part_height_mm > 0) || !std::isfinite(part_height_mm))
+    throw InvalidInput("the height must be positive");
+  if (options.mode == PrintMode::Solid) return part_height_mm;
+  const double surface = part_height_mm - options.shell_mm;
+  if (!(surface > 0))
+    throw InvalidInput("a part " + mm(part_height_mm) + " tall cannot hold a shell " + mm(options.shell_mm) +
+                       " thick");
+  return surface;
+}
+
 double default_voxel_mm(const SurfaceSource& mesh_mm, const PrintOptions& options) {
   return default_voxel(surface_stats(mesh_mm), options);
 }
@@ -338,8 +353,7 @@ double suggest_voxel(const SurfaceStats& s, const PrintOptions& options) {
     throw InvalidInput("the memory limit is below the minimum of " +
                        std::to_string(int(2 * kFixedBytes / (1024 * 1024))) + " MiB");
   double h = options.voxel_mm > 0 ? options.voxel_mm : default_voxel(s, options);
-  for (int i = 0;
-       i < 1000 && estimate(s, s.triangles, options, h).bytes > double(options.max_memory_bytes);
+  for (int i = 0; i < 1000 && estimate(s, s.triangles, options, h).bytes > double(options.max_memory_bytes);
        ++i)
     h *= 1.02;
   // Round up to 3 significant digits so the suggestion can be typed.
@@ -352,7 +366,8 @@ double suggest_voxel_mm(const SurfaceSource& mesh_mm, const PrintOptions& option
   return suggest_voxel(surface_stats(mesh_mm), options);
 }
 
-PrintResult make_printable(const SurfaceSource& mesh_mm, const PrintOptions& options, const ProgressFn& progress) {
+PrintResult make_printable(const SurfaceSource& mesh_mm, const PrintOptions& options,
+                           const ProgressFn& progress) {
   validate(mesh_mm, options);
   const SurfaceStats stats = surface_stats(mesh_mm);
   PrintResult result;
@@ -382,10 +397,11 @@ PrintResult make_printable(const SurfaceSource& mesh_mm, const PrintOptions& opt
     iso = 0.5 * options.shell_mm;
   } else {
     std::uint64_t done = 0;
-    HeightMap map = rasterize_heightmap(mesh_mm, stats.box, h, 2, options.chunk_triangles, [&](std::uint64_t n) {
-      done += n;
-      if (progress) progress("rasterising", done, stats.triangles);
-    });
+    HeightMap map =
+        rasterize_heightmap(mesh_mm, stats.box, h, 2, options.chunk_triangles, [&](std::uint64_t n) {
+          done += n;
+          if (progress) progress("rasterising", done, stats.triangles);
+        });
     // Islands first: a hole's membrane must not be anchored on a sliver that is then removed.
     if (options.min_island_mm2 > 0)
       result.islands_removed =
@@ -396,6 +412,10 @@ PrintResult make_printable(const SurfaceSource& mesh_mm, const PrintOptions& opt
   result.active_voxels = grid->activeVoxelCount();
   if (progress) progress("meshing", 0, 0);
   result.mesh = extract(grid, iso, options.adaptivity);
+  const ShellRemoval shells = remove_small_shells(result.mesh, options.min_shell_fraction);
+  result.shells_removed = shells.removed;
+  result.shell_triangles_removed = shells.triangles_removed;
+  result.shell_volume_removed = shells.volume_removed;
   return result;
 }
 

@@ -7,16 +7,21 @@
 #include <string>
 
 #include "compute/core/errors.h"
+#include "compute/embree_limits.h"
 #include "compute/vertex_normals.h"
 
 namespace skinbank::render {
 
 SceneVertices::SceneVertices(std::vector<Vec3f> positions) {
   const std::size_t n = positions.size();
-  if (n >= std::numeric_limits<std::uint32_t>::max()) throw InvalidInput("render: more than 2^32 - 1 vertices");
+  if (n >= std::numeric_limits<std::uint32_t>::max())
+    throw InvalidInput("render: more than 2^32 - 1 vertices");
   for (std::size_t i = 0; i < n; ++i)
     if (!is_finite(positions[i]))
       throw InvalidInput("render: vertex " + std::to_string(i) + " has a non-finite coordinate");
+    else if (!in_embree_range(positions[i]))
+      throw InvalidInput("render: vertex " + std::to_string(i) +
+                         " has a coordinate beyond 1e18 in magnitude");
   count_ = n;
   positions_ = std::move(positions);
   positions_.push_back(Vec3f{});  // padding for Embree's 16-byte loads of the last vertex
@@ -77,8 +82,8 @@ struct RenderScene::Impl {
     scene = rtcNewScene(device);
     rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
     RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, shared->positions_.data(), 0,
-                               sizeof(Vec3f), shared->count_);
+    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, shared->positions_.data(),
+                               0, sizeof(Vec3f), shared->count_);
     rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, faces.data(), 0, sizeof(Tri),
                                faces.size());
     rtcCommitGeometry(geom);
@@ -130,6 +135,7 @@ const SceneVertices& RenderScene::shared_vertices() const { return *impl_->share
 
 bool RenderScene::intersect(const Vec3f& o, const Vec3f& d, float t_near, float t_far,
                             SurfaceHit& hit) const {
+  if (!valid_embree_ray(o, d, t_near, t_far)) return false;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh{};
@@ -154,6 +160,7 @@ bool RenderScene::intersect(const Vec3f& o, const Vec3f& d, float t_near, float 
 }
 
 bool RenderScene::occluded(const Vec3f& o, const Vec3f& d, float t_near, float t_far) const {
+  if (!valid_embree_ray(o, d, t_near, t_far)) return false;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRay ray{};

@@ -7,7 +7,7 @@ skinbank_add_test(complete_reconstruction_test SOURCES complete_reconstruction_t
 target_compile_definitions(complete_reconstruction_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(complete_reconstruction_test skinbank)
 
-# augment, center, regions and steered exaggeration (issue 5); the low-quality input comes from the
+# augment, center, regions and steered exaggeration; the low-quality input comes from the
 # benchmark degrader.
 if(SKINBANK_BUILD_BENCHMARKS)
   skinbank_add_test(augment_test SOURCES augment_test.cpp
@@ -30,8 +30,20 @@ skinbank_add_test(exaggeration_safety_test SOURCES exaggeration_safety_test.cpp
                   LIBS skinbank_compute skinbank_store nlohmann_json::nlohmann_json LABELS large)
 target_compile_definitions(exaggeration_safety_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(exaggeration_safety_test skinbank)
+# Hostile and mistaken input end to end: outputs naming inputs, non-regular inputs, absurd values,
+# edited banks, deep JSON, file size limits, interrupts and the error contract.
+skinbank_add_test(hostile_input_test SOURCES hostile_input_test.cpp LIBS HDF5::HDF5 LABELS e2e)
+target_compile_definitions(hostile_input_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(hostile_input_test skinbank skinbank-print)
 # Automatic correspondence: image landmarks, the fit-quality gate, landmarks kept with the subject.
 skinbank_add_test(correspondence_test SOURCES correspondence_test.cpp
                   LIBS skinbank_stream nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(correspondence_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(correspondence_test skinbank)
+skinbank_add_test(print_shells_test SOURCES print_shells_test.cpp LIBS skinbank_print_core skinbank_stream LABELS e2e)
+target_compile_definitions(print_shells_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(print_shells_test skinbank)
+skinbank_add_test(export_test SOURCES export_test.cpp
+                  LIBS skinbank_pipeline skinbank_stream skinbank_exr skinbank_store nlohmann_json::nlohmann_json LABELS e2e)
+target_compile_definitions(export_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(export_test skinbank)

@@ -1,4 +1,4 @@
-// The bank under the command line, on real scans (issue 8, parts 3 to 6): `skinbank add` killed
+// The bank under the command line, on real scans: `skinbank add` killed
 // with SIGKILL anywhere in its run (plain and --replace), stopped by a full disk, or racing a second
 // writer and readers never damages the bank; flipped bytes are found by `verify`, which names the
 // subject and dataset, and make the commands that read them fail cleanly.
@@ -9,9 +9,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <fcntl.h>
 #include <chrono>
 #include <cstring>
-#include <fcntl.h>
 #include <fstream>
 #include <iterator>
 #include <random>
@@ -21,6 +21,7 @@
 
 #include "store/bank.h"
 #include "tests/common/run_skinbank.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/stored_chunks.h"
 #include "tests/common/test_data.h"
 
@@ -79,7 +80,8 @@ bool identical(const Snapshot& a, const Snapshot& b) {
          x.vertex_count == y.vertex_count && x.triangle_count == y.triangle_count &&
          x.mapped_count == y.mapped_count && x.covered_count == y.covered_count &&
          x.created_utc == y.created_utc && x.parameters_json == y.parameters_json && x.fit_rms == y.fit_rms &&
-         same_bytes(a.base, b.base) && same_bytes(a.skin, b.skin) && same_bytes(a.unmapped_index, b.unmapped_index) &&
+         same_bytes(a.base, b.base) && same_bytes(a.skin, b.skin) &&
+         same_bytes(a.unmapped_index, b.unmapped_index) &&
          same_bytes(a.unmapped_position, b.unmapped_position) && same_bytes(a.faces, b.faces);
 }
 
@@ -99,7 +101,8 @@ std::vector<std::string> subject_list(const std::filesystem::path& bank) {
 
 //! Starts `skinbank <args>` with its output in `log`; max_file_bytes > 0 sets RLIMIT_FSIZE (writes
 //! past it fail with EFBIG; SIGXFSZ is ignored).
-pid_t spawn(const std::vector<std::string>& args, const std::filesystem::path& log, rlim_t max_file_bytes = 0) {
+pid_t spawn(const std::vector<std::string>& args, const std::filesystem::path& log,
+            rlim_t max_file_bytes = 0) {
   const pid_t pid = ::fork();
   if (pid != 0) return pid;
   const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -132,19 +135,17 @@ class BankReliability : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
-    const auto bank = dir_->path() / "bank.h5";
-    Outcome r = run("add " + q(bank) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26");
-    ASSERT_EQ(r.code, 0) << r.out;
-    pristine_ = new std::string(file_bytes(bank));
-    f26_ = new Snapshot(snapshot(bank, "f26"));
-    const auto start = Clock::now();
-    r = run("add " + q(bank) + " " + q(testing::data_path("facefuns/f36.ply")) + " --id f36");
-    add_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
-    ASSERT_EQ(r.code, 0) << r.out;
-    with_f36_ = new std::string(file_bytes(bank));
-    f36_ = new Snapshot(snapshot(bank, "f36"));
-    std::filesystem::remove(bank);
-    std::cout << "add of f36 onto a bank with f26: " << add_seconds_ << " s\n";
+    // f26.h5: the bank with f26; f26_f36.h5: f36 added to it.
+    ASSERT_TRUE(
+        testing::shared_fixture("bank-f26-then-f36", dir_->path(), [](const std::filesystem::path& into) {
+          if (!testing::add_scans(into / "f26.h5", {{"facefuns/f26.ply", "f26"}})) return false;
+          std::filesystem::copy_file(into / "f26.h5", into / "f26_f36.h5");
+          return testing::add_scans(into / "f26_f36.h5", {{"facefuns/f36.ply", "f36"}});
+        }));
+    pristine_ = new std::string(file_bytes(dir_->path() / "f26.h5"));
+    f26_ = new Snapshot(snapshot(dir_->path() / "f26.h5", "f26"));
+    with_f36_ = new std::string(file_bytes(dir_->path() / "f26_f36.h5"));
+    f36_ = new Snapshot(snapshot(dir_->path() / "f26_f36.h5", "f36"));
   }
   static void TearDownTestSuite() {
     delete f26_;
@@ -171,26 +172,25 @@ class BankReliability : public ::testing::Test {
   static testing::TempDir* dir_;
   static std::string *pristine_, *with_f36_;
   static Snapshot *f26_, *f36_;
-  static double add_seconds_;
 };
 testing::TempDir* BankReliability::dir_ = nullptr;
 std::string* BankReliability::pristine_ = nullptr;
 std::string* BankReliability::with_f36_ = nullptr;
 Snapshot* BankReliability::f26_ = nullptr;
 Snapshot* BankReliability::f36_ = nullptr;
-double BankReliability::add_seconds_ = 0;
 
 TEST_F(BankReliability, VerifyPassesOnASoundBank) {
   put_bytes(bank_, *with_f36_);
   const Outcome v = run("verify " + q(bank_));
   EXPECT_EQ(v.code, 0) << v.out;
-  EXPECT_NE(v.out.find(": ok: 2 subjects (2 reconstituted to their vertex counts)"), std::string::npos) << v.out;
+  EXPECT_NE(v.out.find(": ok: 2 subjects (2 reconstituted to their vertex counts)"), std::string::npos)
+      << v.out;
   const Outcome j = run("verify " + q(bank_) + " --json");
   ASSERT_EQ(j.code, 0) << j.out;
   const auto report = nlohmann::json::parse(j.out);
   EXPECT_TRUE(report["ok"].get<bool>());
-  // The template's 4 datasets; per subject 8 of the core layout and 9 of its correction data (issue 4).
-  // Per subject 8 + 9 (correction/) + 4 (landmarks/).
+  // The template's 4 datasets; per subject 8 of the core layout, 9 of its correction data and 4 of
+  // its landmarks.
   EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9 + 4));
 }
 
@@ -235,11 +235,13 @@ TEST_F(BankReliability, VerifyRoundTripAppliesTheDetailCorrectionAsReconstituteD
   }
   const Outcome r = run("reconstitute " + q(bank_) + " --skin f26 -o " + q(dir_here_ / "f26.ply"));
   ASSERT_NE(r.code, 0) << r.out;
-  const std::string error = r.out.substr(r.out.find(": ") + 2);  // after "skinbank reconstitute: "
+  // After "skinbank reconstitute: <bank>: ": verify names the bank and subject in its own way.
+  const std::string error = r.out.substr(r.out.find(bank_.string() + ": ") + bank_.string().size() + 2);
   const Outcome v = run("verify " + q(bank_));
   EXPECT_EQ(v.code, 1) << v.out;
-  EXPECT_NE(v.out.find("subject 'f26': /subjects/f26: reconstitution failed: " + error.substr(0, error.find('\n'))),
-            std::string::npos)
+  EXPECT_NE(
+      v.out.find("subject 'f26': /subjects/f26: reconstitution failed: " + error.substr(0, error.find('\n'))),
+      std::string::npos)
       << v.out << "\nreconstitute said: " << r.out;
 }
 
@@ -259,27 +261,35 @@ int kill_at_many_points(const std::filesystem::path& bank, const std::string& st
     std::this_thread::sleep_for(std::chrono::duration<double>(at));
     ::kill(pid, SIGKILL);
     const int code = wait_for(pid);
-    if (code == 0) ++finished;
-    else EXPECT_EQ(code, -SIGKILL) << file_bytes(log);
+    if (code == 0)
+      ++finished;
+    else
+      EXPECT_EQ(code, -SIGKILL) << file_bytes(log);
     check(code == -SIGKILL);
   }
   return finished;
 }
 
 TEST_F(BankReliability, AddKilledAnywhereLeavesEarlierSubjectsAndNoHalfSubject) {
+  // The kill points spread over the time of one whole add, measured here, under this run's load.
+  const std::vector<std::string> args{"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(),
+                                      "--id", "f36"};
+  put_bytes(bank_, *pristine_);
+  const auto start = Clock::now();
+  ASSERT_EQ(wait_for(spawn(args, log_)), 0) << file_bytes(log_);
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   int absent = 0, complete = 0;
-  const int finished = kill_at_many_points(
-      bank_, *pristine_, {"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(), "--id", "f36"},
-      add_seconds_, 20, log_, [&](bool) {
-        const auto ids = expect_bank_whole(bank_);
-        if (ids == std::vector<std::string>{"f26"}) {
-          ++absent;
-        } else {
-          ASSERT_EQ(ids, (std::vector<std::string>{"f26", "f36"}));
-          EXPECT_TRUE(same_result(snapshot(bank_, "f36"), *f36_)) << "the killed subject is there but not complete";
-          ++complete;
-        }
-      });
+  const int finished = kill_at_many_points(bank_, *pristine_, args, seconds, 20, log_, [&](bool) {
+    const auto ids = expect_bank_whole(bank_);
+    if (ids == std::vector<std::string>{"f26"}) {
+      ++absent;
+    } else {
+      ASSERT_EQ(ids, (std::vector<std::string>{"f26", "f36"}));
+      EXPECT_TRUE(same_result(snapshot(bank_, "f36"), *f36_))
+          << "the killed subject is there but not complete";
+      ++complete;
+    }
+  });
   // The next writer is not blocked by the last killed one (its flock died with it).
   const Outcome next = run("add " + q(bank_) + " " + q(testing::data_path("facefuns/f46.ply")) + " --id f46");
   EXPECT_EQ(next.code, 0) << next.out;
@@ -290,8 +300,8 @@ TEST_F(BankReliability, AddKilledAnywhereLeavesEarlierSubjectsAndNoHalfSubject) 
 
 TEST_F(BankReliability, ReplaceKilledAnywhereLeavesTheOldOrTheNewSubject) {
   put_bytes(bank_, *with_f36_);
-  const std::vector<std::string> args{"add", bank_.string(), testing::data_path("facefuns/m36.ply").string(),
-                                      "--id", "f36", "--replace"};
+  const std::vector<std::string> args{"add",  bank_.string(), testing::data_path("facefuns/m36.ply").string(),
+                                      "--id", "f36",          "--replace"};
   const auto start = Clock::now();
   ASSERT_EQ(wait_for(spawn(args, log_)), 0) << file_bytes(log_);
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
@@ -321,9 +331,9 @@ TEST_F(BankReliability, FullDiskFailsTheAddCleanlyAndLeavesTheBank) {
     const rlim_t limit = rlim_t(before + std::uint64_t(double(after - before) * fraction)) + 1;
     SCOPED_TRACE("file size limit " + std::to_string(limit) + " bytes (bank " + std::to_string(before) + ")");
     put_bytes(bank_, *pristine_);
-    const int code = wait_for(spawn({"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(), "--id",
-                                     "f36"},
-                                    log_, limit));
+    const int code = wait_for(
+        spawn({"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(), "--id", "f36"}, log_,
+              limit));
     const std::string out = file_bytes(log_);
     EXPECT_EQ(code, 1) << out;
     EXPECT_EQ(out.rfind("skinbank add: ", 0), 0u) << out;
@@ -346,7 +356,8 @@ TEST_F(BankReliability, SecondWriterIsRefusedAndReadersSeeTheOldOrTheNewBank) {
   const auto deadline = Clock::now() + std::chrono::seconds(30);
   while (Clock::now() < deadline && file_bytes(lock).find(std::to_string(writer)) == std::string::npos)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  const Outcome second = run("add " + q(bank_) + " " + q(testing::data_path("facefuns/m36.ply")) + " --id m36");
+  const Outcome second =
+      run("add " + q(bank_) + " " + q(testing::data_path("facefuns/m36.ply")) + " --id m36");
   EXPECT_EQ(second.code, 1) << second.out;
   EXPECT_NE(second.out.find("bank " + bank_.string() + " is locked by pid " + std::to_string(writer)),
             std::string::npos)
@@ -358,9 +369,12 @@ TEST_F(BankReliability, SecondWriterIsRefusedAndReadersSeeTheOldOrTheNewBank) {
     if (l.code == 0) {
       std::vector<std::string> ids;
       for (const auto& s : nlohmann::json::parse(l.out)) ids.push_back(s["id"]);
-      if (ids == std::vector<std::string>{"f26"}) ++old_state;
-      else if (ids == std::vector<std::string>{"f26", "igea"}) ++new_state;
-      else ADD_FAILURE() << "a reader saw " << l.out;
+      if (ids == std::vector<std::string>{"f26"})
+        ++old_state;
+      else if (ids == std::vector<std::string>{"f26", "igea"})
+        ++new_state;
+      else
+        ADD_FAILURE() << "a reader saw " << l.out;
     } else {
       // Allowed only as a clean error (a read overlapping the commit's flush; docs/bank-format.md).
       EXPECT_EQ(l.code, 1) << l.out;
@@ -376,8 +390,8 @@ TEST_F(BankReliability, SecondWriterIsRefusedAndReadersSeeTheOldOrTheNewBank) {
   EXPECT_FALSE(std::filesystem::exists(lock)) << "a writer that ends normally removes the lock file";
 }
 
-using skinbank::testing::StoredChunk;
 using skinbank::testing::stored_chunks;
+using skinbank::testing::StoredChunk;
 
 TEST_F(BankReliability, FlippedBytesAreNamedByVerifyAndFailTheCommandsThatReadThem) {
   put_bytes(bank_, *with_f36_);
@@ -395,15 +409,19 @@ TEST_F(BankReliability, FlippedBytesAreNamedByVerifyAndFailTheCommandsThatReadTh
     SCOPED_TRACE("byte " + std::to_string(offset) + " of " + c.dataset);
     const Outcome v = run("verify " + q(bank_));
     EXPECT_EQ(v.code, 1) << v.out;
-    EXPECT_NE(v.out.find(bank_.string() + ": subject '" + subject + "': " + c.dataset + ": "), std::string::npos)
+    EXPECT_NE(v.out.find(bank_.string() + ": subject '" + subject + "': " + c.dataset + ": "),
+              std::string::npos)
         << v.out;
     EXPECT_EQ(v.out.find("subject '" + other + "'"), std::string::npos) << v.out;
-    const Outcome r = run("reconstitute " + q(bank_) + " --skin " + subject + " -o " + q(dir_here_ / "out.ply"));
+    const Outcome r =
+        run("reconstitute " + q(bank_) + " --skin " + subject + " -o " + q(dir_here_ / "out.ply"));
     EXPECT_EQ(r.code, 1) << r.out;
-    EXPECT_NE(r.out.find("skinbank reconstitute: checksum mismatch in " + c.dataset + " (" + bank_.string() + ")"),
-              std::string::npos)
+    EXPECT_NE(
+        r.out.find("skinbank reconstitute: checksum mismatch in " + c.dataset + " (" + bank_.string() + ")"),
+        std::string::npos)
         << r.out;
-    EXPECT_EQ(run("reconstitute " + q(bank_) + " --skin " + other + " -o " + q(dir_here_ / "other.ply")).code, 0);
+    EXPECT_EQ(run("reconstitute " + q(bank_) + " --skin " + other + " -o " + q(dir_here_ / "other.ply")).code,
+              0);
     const Outcome info = run("info " + q(bank_) + " " + subject);
     EXPECT_EQ(info.code, 0) << "attributes are not in the damaged chunk: " << info.out;
   }
@@ -412,7 +430,10 @@ TEST_F(BankReliability, FlippedBytesAreNamedByVerifyAndFailTheCommandsThatReadTh
 TEST_F(BankReliability, RandomByteFlipsNeverCrashACommandAndVerifyCatchesWhatMatters) {
   put_bytes(bank_, *with_f36_);
   for (const char* id : {"f26", "f36"})
-    ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin " + id + " -o " + q(dir_here_ / (std::string(id) + "_0.ply"))).code, 0);
+    ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin " + id + " -o " +
+                  q(dir_here_ / (std::string(id) + "_0.ply")))
+                  .code,
+              0);
   std::mt19937 rng(66);
   int reported = 0, harmless = 0;
   for (int trial = 0; trial < 20; ++trial) {

@@ -2,9 +2,10 @@
 // add (automatic landmarks), list, info, replace, exact round trip, exaggeration, transfer, and the
 // errors a user sees for bad input.
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
+#include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -14,6 +15,7 @@
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/run_skinbank.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
@@ -37,11 +39,15 @@ class Pipeline : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    for (const auto& [file, id] : {std::pair{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}}) {
-      const Outcome r = run("add " + q(bank_) + " " + q(testing::data_path(file)) + " --id " + id + " --landmarks-out " +
-                        q(dir_->path() / (std::string(id) + "_landmarks.csv")));
-      ASSERT_EQ(r.code, 0) << r.out;
-    }
+    ASSERT_TRUE(testing::shared_fixture(
+        "bank-igea-f26-m56-landmarks", dir_->path(), [](const std::filesystem::path& into) {
+          std::vector<std::pair<std::string, std::string>> scans;
+          for (const auto& [file, id] :
+               {std::pair{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}})
+            scans.emplace_back(
+                file, std::string(id) + " --landmarks-out " + q(into / (std::string(id) + "_landmarks.csv")));
+          return testing::add_scans(into / "bank.h5", scans);
+        }));
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -59,13 +65,13 @@ TEST_F(Pipeline, ListAndInfoDescribeTheSubjects) {
   const auto j = nlohmann::json::parse(list.out);
   ASSERT_EQ(j.size(), 3u);
   EXPECT_EQ(j[1]["id"], "igea");
-  EXPECT_EQ(j[1]["vertices"], 134345);
-  EXPECT_EQ(j[1]["triangles"], 268686);
+  EXPECT_EQ(j[1]["vertex_count"], 134345);
+  EXPECT_EQ(j[1]["triangle_count"], 268686);
   const Outcome info = run("info " + q(bank_) + " f26 --json");
   ASSERT_EQ(info.code, 0) << info.out;
   const auto i = nlohmann::json::parse(info.out);
-  EXPECT_EQ(i["vertices"], 30204);
-  EXPECT_EQ(i["triangles"], 59697);
+  EXPECT_EQ(i["vertex_count"], 30204);
+  EXPECT_EQ(i["triangle_count"], 59697);
   EXPECT_EQ(i["source_file"], "f26.ply");
   EXPECT_EQ(i["source_hash"].get<std::string>().rfind("xxh3-64:", 0), 0u);
   EXPECT_GT(i["mapped_fraction_of_covered"].get<double>(), 0.9);
@@ -106,7 +112,7 @@ TEST_F(Pipeline, RoundTripReproducesEveryMappedIgeaVertex) {
       worst = std::max(worst, e);
       ++mapped;
     } else {
-      worst_unmapped = std::max(worst_unmapped, e);  // placed by detail correction (issue 4)
+      worst_unmapped = std::max(worst_unmapped, e);  // placed by detail correction
     }
   }
   EXPECT_EQ(mapped, skin.info().mapped_count);
@@ -132,7 +138,8 @@ TEST_F(Pipeline, ExaggerationMovesTheFaceAndOneSubjectCenterGivesItBack) {
              self = dir_->path() / "m56_self.ply";
   ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin m56 -o " + q(plain)).code, 0);
   ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin m56 --exaggerate 0.75 -o " + q(ex)).code, 0);
-  ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin m56 --exaggerate 0.75 --center m56 -o " + q(self)).code, 0);
+  ASSERT_EQ(run("reconstitute " + q(bank_) + " --skin m56 --exaggerate 0.75 --center m56 -o " + q(self)).code,
+            0);
   const Mesh a = read(plain), b = read(ex), c = read(self);
   const double diag = diagonal(a);
   double moved = 0, self_err = 0;
@@ -140,8 +147,8 @@ TEST_F(Pipeline, ExaggerationMovesTheFaceAndOneSubjectCenterGivesItBack) {
     moved = std::max(moved, double(norm(b.vertices[i] - a.vertices[i])));
     self_err = std::max(self_err, double(norm(c.vertices[i] - a.vertices[i])));
   }
-  EXPECT_GT(moved, 1e-3 * diag);      // a caricature differs from the face
-  EXPECT_LT(self_err, 1e-5 * diag);   // against its own center the face is its own caricature
+  EXPECT_GT(moved, 1e-3 * diag);     // a caricature differs from the face
+  EXPECT_LT(self_err, 1e-5 * diag);  // against its own center the face is its own caricature
 }
 
 TEST_F(Pipeline, TransferPutsASkinOnAnotherShape) {
@@ -152,9 +159,68 @@ TEST_F(Pipeline, TransferPutsASkinOnAnotherShape) {
   ASSERT_EQ(t.vertices.size(), f26.vertices.size());
   // Different shape: the result is not f26 itself, but stays at face scale in m56's frame.
   double diff = 0;
-  for (std::size_t i = 0; i < t.vertices.size(); ++i) diff = std::max(diff, double(norm(t.vertices[i] - f26.vertices[i])));
+  for (std::size_t i = 0; i < t.vertices.size(); ++i)
+    diff = std::max(diff, double(norm(t.vertices[i] - f26.vertices[i])));
   EXPECT_GT(diff, 1e-3 * diagonal(f26));
   EXPECT_NEAR(diagonal(t), diagonal(f26), 0.3 * diagonal(f26));
+}
+
+// The PLY header's comment lines, in order.
+std::vector<std::string> ply_comments(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<std::string> out;
+  for (std::string line; std::getline(in, line) && line != "end_header";)
+    if (line.starts_with("comment ")) out.push_back(line.substr(8));
+  return out;
+}
+
+bool has_line(const std::vector<std::string>& lines, const std::string& line) {
+  return std::find(lines.begin(), lines.end(), line) != lines.end();
+}
+
+TEST_F(Pipeline, OutputsRecordWhatMadeThem) {
+  const auto out = dir_->path() / "made.ply";
+  const Outcome r =
+      run("reconstitute " + q(bank_) + " --skin f26 --shape m56 --exaggerate 0.5 --center f26,m56 " +
+          "--weights nose=1.5 --no-intersection-check --json -o " + q(out));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::vector<std::string> comments = ply_comments(out);
+  EXPECT_TRUE(has_line(comments, "bank bank.h5"));
+  EXPECT_TRUE(has_line(comments, "skin f26 (scan f26.ply)"));
+  EXPECT_TRUE(has_line(comments, "shape m56"));
+  EXPECT_TRUE(has_line(comments, "exaggerated 0.5 against the center face of f26,m56; weights nose=1.5"));
+  // The JSON says the same; the mesh reads back whole.
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["provenance"].get<std::vector<std::string>>(),
+            std::vector<std::string>(comments.begin() + 1, comments.end()));  // after "written by skinbank"
+  EXPECT_EQ(read(out).vertices.size(), read(testing::data_path("facefuns/f26.ply")).vertices.size());
+  // The center face names the subjects it averages; all of them when none are chosen.
+  const auto mean = dir_->path() / "mean.ply";
+  ASSERT_EQ(run("center " + q(bank_) + " -o " + q(mean)).code, 0);
+  EXPECT_TRUE(has_line(ply_comments(mean), "mean base model of f26,igea,m56")) << ply_comments(mean).size();
+}
+
+TEST_F(Pipeline, AUnitGivenIsRecordedAndTheFitErrorsAreAlsoLengths) {
+  const auto copy = dir_->path() / "units.h5";
+  std::filesystem::copy_file(bank_, copy);
+  const Outcome add = run("add " + q(copy) + " " + q(testing::data_path("facefuns/f26.ply")) +
+                          " --id f26mm --unit mm --json");
+  ASSERT_EQ(add.code, 0) << add.out;
+  const auto a = nlohmann::json::parse(add.out);
+  const double d = diagonal(read(testing::data_path("facefuns/f26.ply")));
+  EXPECT_EQ(a["units"], "mm");
+  EXPECT_NEAR(a["fit_rms_length"].get<double>(), a["fit_rms"].get<double>() * d,
+              1e-3 * d * a["fit_rms"].get<double>());
+  const auto info = nlohmann::json::parse(run("info " + q(copy) + " f26mm --json").out);
+  EXPECT_EQ(info["units"], "mm");
+  EXPECT_NEAR(info["fit_max_length"].get<double>(), a["fit_max_length"].get<double>(), 1e-9);
+  // Without --unit nothing is claimed.
+  const auto plain = nlohmann::json::parse(run("info " + q(copy) + " f26 --json").out);
+  EXPECT_FALSE(plain.contains("units"));
+  EXPECT_FALSE(plain.contains("fit_rms_length"));
+  const Outcome bad =
+      run("add " + q(copy) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id x --unit inch");
+  EXPECT_EQ(bad.code, 2) << bad.out;
 }
 
 TEST_F(Pipeline, DuplicateIdIsAnErrorUnlessReplace) {
@@ -163,7 +229,8 @@ TEST_F(Pipeline, DuplicateIdIsAnErrorUnlessReplace) {
   const Outcome dup = run("add " + q(copy) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26");
   EXPECT_NE(dup.code, 0);
   EXPECT_NE(dup.out.find("already exists"), std::string::npos) << dup.out;
-  const Outcome rep = run("add " + q(copy) + " " + q(testing::data_path("facefuns/m66.ply")) + " --id f26 --replace");
+  const Outcome rep =
+      run("add " + q(copy) + " " + q(testing::data_path("facefuns/m66.ply")) + " --id f26 --replace");
   ASSERT_EQ(rep.code, 0) << rep.out;
   const auto info = nlohmann::json::parse(run("info " + q(copy) + " f26 --json").out);
   EXPECT_EQ(info["source_file"], "m66.ply");
@@ -193,16 +260,19 @@ TEST_F(Pipeline, GivenLandmarksAreUsedAndCheckedByName) {
   // The automatic landmarks written by add, fed back as given landmarks, reproduce the fit.
   const auto lm = dir_->path() / "f26_landmarks.csv";
   const auto base = dir_->path() / "f26_base.ply";
-  const Outcome ok = run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(lm) + " -o " + q(base));
+  const Outcome ok =
+      run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(lm) + " -o " + q(base));
   ASSERT_EQ(ok.code, 0) << ok.out;
   EXPECT_EQ(read(base).faces.size(), 3592u);
   const auto bad = dir_->path() / "bad.csv";
   std::ofstream(bad) << "name,x,y,z\nnose_tip,0,0,0\nthird_eye,1,2,3\n";
-  const Outcome e = run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(bad) + " -o " + q(base));
+  const Outcome e =
+      run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(bad) + " -o " + q(base));
   EXPECT_NE(e.code, 0);
   EXPECT_NE(e.out.find("third_eye"), std::string::npos) << e.out;
   std::ofstream(bad) << "name,x,y,z\nnose_tip,0,0,0\nchin,1,2,3\n";
-  const Outcome few = run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(bad) + " -o " + q(base));
+  const Outcome few =
+      run("fit " + q(testing::data_path("facefuns/f26.ply")) + " --landmarks " + q(bad) + " -o " + q(base));
   EXPECT_NE(few.code, 0);
   EXPECT_NE(few.out.find("at least 6"), std::string::npos) << few.out;
 }
@@ -225,7 +295,8 @@ TEST_F(Pipeline, PrintsAnExaggeratedBankFaceAsAClosedSolid) {
 
 TEST_F(Pipeline, CylindricalRefinementFitsTheFaceToo) {
   const auto base = dir_->path() / "m56_cyl.ply";
-  const Outcome r = run("fit " + q(testing::data_path("facefuns/m56.ply")) + " --projection cylindrical -o " + q(base));
+  const Outcome r =
+      run("fit " + q(testing::data_path("facefuns/m56.ply")) + " --projection cylindrical -o " + q(base));
   ASSERT_EQ(r.code, 0) << r.out;
   // "fit RMS <x> / max <y> of the scan diagonal; refined <n>, kept <k>"
   const auto at = r.out.find("fit RMS ");

@@ -1,7 +1,7 @@
-// Issue 4 end to end on the real igea head: every vertex and face comes back (detail correction for
-// the holes, the outside-template parts following the base model), crop drops and renumbers, and
-// exaggeration and transfer leave no holes and no spikes. With the default thresholds every igea
-// vertex inside the base's coverage maps; the subject here is captured with a tight offset threshold
+// Complete reconstruction end to end on the real igea head: every vertex and face comes back (detail
+// correction for the holes, the outside-template parts following the base model), crop drops and renumbers,
+// and exaggeration and transfer leave no holes and no spikes. With the default thresholds every igea vertex
+// inside the base's coverage maps; the subject here is captured with a tight offset threshold
 // (--max-offset 0.002) so that about 2,000 covered vertices in some 50 clusters are holes that detail
 // correction must fill (the default capture is checked by cli_pipeline_test).
 #include <gtest/gtest.h>
@@ -15,6 +15,7 @@
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/run_skinbank.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
@@ -57,10 +58,11 @@ class Complete : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    for (const auto& [file, id] : {std::pair{"igea.ply", "igea --max-offset 0.002"}, {"facefuns/f26.ply", "f26"}}) {
-      const Outcome r = run("add " + q(bank_) + " " + q(testing::data_path(file)) + " --id " + id);
-      ASSERT_EQ(r.code, 0) << r.out;
-    }
+    ASSERT_TRUE(testing::shared_fixture(
+        "bank-igea-maxoffset-f26", dir_->path(), [](const std::filesystem::path& into) {
+          return testing::add_scans(into / "bank.h5",
+                                    {{"igea.ply", "igea --max-offset 0.002"}, {"facefuns/f26.ply", "f26"}});
+        }));
     scan_ = new Mesh(stream::read_mesh(testing::data_path("igea.ply")));
   }
   static void TearDownTestSuite() {
@@ -142,7 +144,8 @@ TEST_F(Complete, CropDropsTheOutsidePartsAndRenumbersTheFaces) {
     }
   std::vector<Tri> expected;
   for (const Tri& t : scan_->faces)
-    if (!dropped[t[0]] && !dropped[t[1]] && !dropped[t[2]]) expected.push_back({renumber[t[0]], renumber[t[1]], renumber[t[2]]});
+    if (!dropped[t[0]] && !dropped[t[1]] && !dropped[t[2]])
+      expected.push_back({renumber[t[0]], renumber[t[1]], renumber[t[2]]});
   EXPECT_EQ(b.faces, expected);
   EXPECT_EQ(j["triangles_dropped"].get<std::uint64_t>(), scan_->faces.size() - expected.size());
 }
@@ -151,7 +154,8 @@ TEST_F(Complete, ExaggerationAndTransferHaveNoHolesAndNoSpikes) {
   store::Bank bank = store::Bank::open(bank_, store::OpenMode::ReadOnly);
   // The transfer comes out in f26's frame, whose units differ from igea's.
   const double f26_scale = bank.info("f26").to_scan.scale / bank.info("igea").to_scan.scale;
-  for (const auto& [args, scale] : {std::pair{"--skin igea --exaggerate 0.75", 1.0}, {"--skin igea --shape f26", f26_scale},
+  for (const auto& [args, scale] : {std::pair{"--skin igea --exaggerate 0.75", 1.0},
+                                    {"--skin igea --shape f26", f26_scale},
                                     {"--skin igea --shape f26 --kernel thin-plate", f26_scale}}) {
     const auto out = dir_->path() / "igea_changed.ply";
     const nlohmann::json j = reconstitute(args, out);
@@ -169,7 +173,7 @@ TEST_F(Complete, ExaggerationAndTransferHaveNoHolesAndNoSpikes) {
 }
 
 TEST_F(Complete, SubjectWithoutCorrectionDataReconstitutesAsBefore) {
-  // A bank written before issue 4 has no correction group: unlink it in a copy.
+  // A bank written before correction data existed has no correction group: unlink it in a copy.
   const auto old = dir_->path() / "old.h5";
   std::filesystem::copy_file(bank_, old);
   {
@@ -205,7 +209,8 @@ TEST(TwoStage, IgeaComesBackWholeExaggeratedAndTransferred) {
   testing::TempDir dir;
   const auto bank = dir / "bank.h5";
   ASSERT_EQ(run("add " + q(bank) + " " + q(testing::data_path("facefuns/f26.ply")) + " --id f26").code, 0);
-  const Outcome add = run("add " + q(bank) + " " + q(testing::data_path("igea.ply")) + " --id igea --stages 2 --json");
+  const Outcome add =
+      run("add " + q(bank) + " " + q(testing::data_path("igea.ply")) + " --id igea --stages 2 --json");
   ASSERT_EQ(add.code, 0) << add.out;
   const nlohmann::json a = json_of(add.out);
   EXPECT_EQ(a["stages"], 2);
@@ -220,7 +225,8 @@ TEST(TwoStage, IgeaComesBackWholeExaggeratedAndTransferred) {
   store::Bank b = store::Bank::open(bank, store::OpenMode::ReadOnly);
   EXPECT_EQ(nlohmann::json::parse(b.info("igea").parameters_json)["stages"], 2);
   const double f26_scale = b.info("f26").to_scan.scale / b.info("igea").to_scan.scale;
-  for (const auto& [args, scale] : {std::pair{"", 1.0}, {"--exaggerate 0.75", 1.0}, {"--shape f26", f26_scale}}) {
+  for (const auto& [args, scale] :
+       {std::pair{"", 1.0}, {"--exaggerate 0.75", 1.0}, {"--shape f26", f26_scale}}) {
     const auto out = dir / "out.ply";
     const Outcome r = run("reconstitute " + q(bank) + " --skin igea " + args + " --json -o " + q(out));
     ASSERT_EQ(r.code, 0) << r.out;

@@ -24,9 +24,10 @@ TEST(ExaggerationSafety, ThirteenRealScansBaseModelsStayFreeOfSelfIntersectionUp
   const std::filesystem::path bank_path = dir.path() / "bank.h5";
   std::vector<std::string> ids = {"igea"};
   ASSERT_EQ(run("add " + q(bank_path) + " " + q(testing::data_path("igea.ply")) + " --id igea").code, 0);
-  for (const char* face : {"f18", "f26", "f36", "f46", "f56", "f66", "m18", "m26", "m36", "m46", "m56", "m66"}) {
-    const Outcome r = run("add " + q(bank_path) + " " + q(testing::data_path(std::string("facefuns/") + face + ".ply")) +
-                          " --id " + face);
+  for (const char* face :
+       {"f18", "f26", "f36", "f46", "f56", "f66", "m18", "m26", "m36", "m46", "m56", "m66"}) {
+    const Outcome r = run("add " + q(bank_path) + " " +
+                          q(testing::data_path(std::string("facefuns/") + face + ".ply")) + " --id " + face);
     ASSERT_EQ(r.code, 0) << r.out;
     ids.push_back(face);
   }
@@ -37,8 +38,8 @@ TEST(ExaggerationSafety, ThirteenRealScansBaseModelsStayFreeOfSelfIntersectionUp
       EXPECT_EQ(find_self_intersections(bank.base_vertices(id), h.base_faces()).pairs, 0u) << id;
   }
   for (const std::string& id : ids) {
-    const Outcome r = run("reconstitute " + q(bank_path) + " --skin " + id + " --exaggerate 1 --outside crop --json -o " +
-                          q(dir.path() / (id + "_1.ply")));
+    const Outcome r = run("reconstitute " + q(bank_path) + " --skin " + id +
+                          " --exaggerate 1 --outside crop --json -o " + q(dir.path() / (id + "_1.ply")));
     ASSERT_EQ(r.code, 0) << r.out;
     EXPECT_EQ(r.out.find("intersects itself"), std::string::npos) << id << ": " << r.out;
     const auto j = nlohmann::json::parse(r.out.substr(r.out.find('{')));

@@ -1,4 +1,4 @@
-// Base fitting on low-quality scans (issue 5 part 1): a real facefuns face degraded by the benchmark
+// Base fitting on low-quality scans: a real facefuns face degraded by the benchmark
 // degrader (benchmarks/scan_degradation.h) with one defect at a time, fitted with the clean face's
 // landmarks, so any difference between the two bases is what the refinement let through.
 #include <gtest/gtest.h>
@@ -27,12 +27,14 @@ class BaseFitting : public ::testing::Test {
     tmpl_ = new Mesh(stream::read_mesh(testing::data_path("canonical_face_model.obj")));
     fair_template_folds(*tmpl_);  // as `skinbank add` prepares the template
     std::vector<std::uint32_t> features;
-    for (const stream::NamedVertex& v : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
+    for (const stream::NamedVertex& v :
+         stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
       features.push_back(v.vertex);
     hierarchy_ = new SubdivisionHierarchy(*tmpl_, 1, 0);
     clean_ = new Mesh(stream::read_mesh(testing::data_path("facefuns/f36.ply")));
     clean_scene_ = new TriangleScene(clean_->vertices, clean_->faces);
-    matches_ = new FeatureMatch{features, estimate_landmarks(*tmpl_, features, clean_->vertices, *clean_scene_).points};
+    matches_ = new FeatureMatch{features,
+                                estimate_landmarks(*tmpl_, features, clean_->vertices, *clean_scene_).points};
   }
   static void TearDownTestSuite() {
     delete matches_;
@@ -59,7 +61,8 @@ class BaseFitting : public ::testing::Test {
   static std::vector<double> normal_differences(const BaseFit& a, const BaseFit& b) {
     const std::vector<Vec3f> n = area_weighted_normals(a.base, hierarchy_->base_faces());
     std::vector<double> d(a.base.size());
-    for (std::size_t i = 0; i < d.size(); ++i) d[i] = std::abs(dot(Vec3d(b.base[i]) - Vec3d(a.base[i]), Vec3d(n[i])));
+    for (std::size_t i = 0; i < d.size(); ++i)
+      d[i] = std::abs(dot(Vec3d(b.base[i]) - Vec3d(a.base[i]), Vec3d(n[i])));
     std::sort(d.begin(), d.end());
     return d;
   }
@@ -121,10 +124,10 @@ TEST_F(BaseFitting, CleanScanFitStaysOnTheScan) {
   std::sort(d.begin(), d.end());
   double sum = 0;
   for (double x : d) sum += x * x;
-  const double face_size = 302.8;  // f36's bounding-box diagonal, mm
+  const double face_size = 302.8;                                    // f36's bounding-box diagonal, mm
   EXPECT_LE(std::sqrt(sum / double(d.size())), 0.0003 * face_size);  // 0.09 mm
-  EXPECT_LE(percentile(d, 0.95), 0.0005 * face_size);                 // 0.15 mm
-  EXPECT_LE(d.back(), 0.004 * face_size);                             // 1.2 mm
+  EXPECT_LE(percentile(d, 0.95), 0.0005 * face_size);                // 0.15 mm
+  EXPECT_LE(d.back(), 0.004 * face_size);                            // 1.2 mm
   // No fewer vertices reach the scan than with the single ray (measured 1759 against 1757).
   EXPECT_GE(c.projected, fit(*clean_scene_, 0).projected);
 }
@@ -172,7 +175,8 @@ TEST(BaseFoldGuard, NoBaseFaceFoldsAndTwoSubjectsBasesStayComparable) {
   // scan by that ratio: 8.4 times on the 4M-triangle input). With it: no fold, at most 6.36 times.
   const Mesh tmpl = stream::read_mesh(testing::data_path("canonical_face_model.obj"));
   std::vector<std::uint32_t> features;
-  for (const stream::NamedVertex& v : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
+  for (const stream::NamedVertex& v :
+       stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
     features.push_back(v.vertex);
   const SubdivisionHierarchy h(tmpl, 1, 0);
   std::vector<BaseFit> fits;
@@ -201,11 +205,13 @@ TEST(BaseFoldGuard, NoBaseFaceFoldsAndTwoSubjectsBasesStayComparable) {
 TEST(FairedTemplateFit, RealScansBasesNeitherFoldNorIntersectThemselves) {
   // igea and f26 with automatic landmarks, on the template as `skinbank add` prepares it (its curled
   // inner lips faired). Their bases have no self-intersecting triangle pairs, no face folded against the
-  // RBF template even without the fold guard, and no face squashed to under half its RBF shape across (measured: at least 0.71).
+  // RBF template even without the fold guard, and no face squashed to under half its RBF shape across
+  // (measured: at least 0.71).
   Mesh tmpl = stream::read_mesh(testing::data_path("canonical_face_model.obj"));
   fair_template_folds(tmpl);
   std::vector<std::uint32_t> features;
-  for (const stream::NamedVertex& v : stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
+  for (const stream::NamedVertex& v :
+       stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
     features.push_back(v.vertex);
   const SubdivisionHierarchy h(tmpl, 1, 0);
   for (const char* name : {"igea.ply", "facefuns/f26.ply"}) {

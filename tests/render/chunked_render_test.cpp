@@ -1,4 +1,4 @@
-// Rendering a mesh from chunks of its triangles (issue 6: "a mesh too large for memory is rendered
+// Rendering a mesh from chunks of its triangles ("a mesh too large for memory is rendered
 // from its chunks"): the chunked picture must be the whole-mesh picture, on real data (the Stanford
 // bunny) and on a scene where occlusion crosses chunks.
 #include <gtest/gtest.h>
@@ -47,7 +47,8 @@ std::size_t differing_pixels(const Image& a, const Image& b, int tolerance = 1) 
   std::size_t n = 0;
   for (std::size_t i = 0; i < a.rgba.size(); i += 4) {
     bool differs = false;
-    for (int c = 0; c < 4; ++c) differs = differs || std::abs(int(a.rgba[i + c]) - int(b.rgba[i + c])) > tolerance;
+    for (int c = 0; c < 4; ++c)
+      differs = differs || std::abs(int(a.rgba[i + c]) - int(b.rgba[i + c])) > tolerance;
     n += differs;
   }
   return n;

@@ -1,0 +1,271 @@
+// skinbank print: a scan (or any surface, or a face reconstituted from a bank) made into a closed mesh
+// for 3D printing (pipeline/print.h), written as binary STL, PLY or OBJ.
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "cli/commands.h"
+#include "cli/common.h"
+#include "cli/options.h"
+#include "compute/core/errors.h"
+#include "compute/print/print_units.h"
+#include "pipeline/bank_contents.h"
+#include "pipeline/print.h"
+#include "pipeline/subject_frames.h"
+
+namespace skinbank::cli {
+namespace {
+
+struct PrintArgs {
+  std::string input;
+  std::string output;
+  std::string height;  // a length; or
+  double scale = 0;    // mesh units -> mm
+  std::string shell = "1.5mm";
+  bool solid = false;
+  std::string base_plate = "3mm";
+  std::string voxel;  // empty = default
+  double adaptivity = 0;
+  std::string max_memory = "8GiB";
+  bool keep_holes = false;
+  bool no_check = false;
+  bool allow_shells = false;
+  double min_shell = 0.01;  // fraction of the largest shell's volume
+  bool json = false;
+  int threads = 0;
+  // Bank route: `print bank.h5 --skin id [--shape id] [--exaggerate ef] [--center a,b]`.
+  std::string skin, shape, center;
+  double exaggerate = 0;
+  // `print bank.h5 --all [--subjects a,b] -o DIR/`: one file per subject, one after the other.
+  bool all = false;
+  std::string subjects, format = "stl";
+};
+
+std::string format_printf(const char* format, double a, double b = 0, double c = 0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, format, a, b, c);
+  return buf;
+}
+
+void run_print(const PrintArgs& a) {
+  if (a.height.empty() == (a.scale <= 0)) throw InvalidInput("give exactly one of --height and --scale");
+  pipeline::PrintJobOptions o;
+  o.input = a.input;
+  o.output = a.output;
+  if (!a.height.empty()) o.height_mm = print::parse_length_mm(a.height);
+  o.scale = a.scale;
+  o.print.mode = a.solid ? print::PrintMode::Solid : print::PrintMode::Shell;
+  o.print.shell_mm = print::parse_length_mm(a.shell);
+  o.print.base_plate_mm = print::parse_length_mm(a.base_plate);
+  if (!a.voxel.empty()) {
+    o.print.voxel_mm = print::parse_length_mm(a.voxel);
+    if (!(o.print.voxel_mm > 0)) throw InvalidInput("--voxel must be positive");
+  }
+  o.print.adaptivity = a.adaptivity;
+  o.print.max_memory_bytes = print::parse_byte_size(a.max_memory);
+  o.print.fill_holes = !a.keep_holes;
+  o.print.min_shell_fraction = a.min_shell;
+  o.check = !a.no_check;
+  o.skin = a.skin;
+  o.shape = a.shape;
+  o.exaggeration.factor = a.exaggerate;
+  o.exaggeration.center = pipeline::split_list(a.center);
+  o.exaggeration.check = false;  // a plain exaggeration of the bank face, as `reconstitute` without weights
+
+  Progress progress("reading", 0);
+  pipeline::PrintJob job(o, progress);
+  const print::MemoryEstimate& e = job.estimate();
+  nlohmann::json j{{"input", a.input},
+                   {"output", a.output},
+                   {"vertices", job.vertices()},
+                   {"face_records", job.face_records()},
+                   {"scale_mm_per_unit", job.factor()},
+                   {"voxel_mm", e.voxel_mm},
+                   {"estimated_voxels", e.voxels},
+                   {"estimated_bytes", e.bytes}};
+  const auto line = [&](const std::string& text) {
+    if (!a.json) say(text);
+  };
+  line(format_printf("input: %.0f vertices held, %.0f triangle records streamed, scale %.6g mm per unit",
+                     double(job.vertices()), double(job.face_records()), job.factor()));
+  line(format_printf("voxel %.4g mm, estimated %.0f active voxels, %.2f GiB", e.voxel_mm, e.voxels,
+                     e.bytes / double(1ull << 30)));
+  const pipeline::PrintOutcome out = job.run(progress);
+  const print::PrintResult& r = out.result;
+  if (r.islands_removed > 0)
+    line(format_printf("dropped %.0f footprint columns of small islands", double(r.islands_removed)));
+  if (r.shells_removed > 0)
+    line(format_printf(
+        "removed %.0f small shells (%.0f triangles, %.3g mm^3 in all): below --min-shell of the "
+        "largest shell's volume",
+        double(r.shells_removed), double(r.shell_triangles_removed), r.shell_volume_removed));
+  if (r.holes_filled > 0)
+    line(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
+  line(format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels),
+                     double(r.mesh.faces.size())));
+  line("wrote " + a.output + format_printf(" (%.1f s)", out.seconds));
+  j.update({{"islands_removed", r.islands_removed},
+            {"shells_removed", r.shells_removed},
+            {"holes_filled", r.holes_filled},
+            {"active_voxels", r.active_voxels},
+            {"triangles", r.mesh.faces.size()},
+            {"seconds", out.seconds}});
+  if (!out.check) {
+    if (a.json) say(j.dump(2));
+    return;
+  }
+  const print::PrintCheck& c = *out.check;
+  line(format_printf("size %.2f x %.2f x %.2f mm", c.bounds.hi.x - c.bounds.lo.x,
+                     c.bounds.hi.y - c.bounds.lo.y, c.bounds.hi.z - c.bounds.lo.z));
+  line(format_printf("volume %.1f mm^3 (%.2f cm^3), surface area %.1f mm^2", c.volume, c.volume / 1000.0,
+                     c.area));
+  line(format_printf("shells %.0f, boundary edges %.0f, non-manifold edges %.0f", double(c.shells),
+                     double(c.boundary_edges), double(c.nonmanifold_edges)));
+  line(format_printf("misoriented edges %.0f, self-intersecting pairs %.0f, degenerate triangles %.0f",
+                     double(c.misoriented_edges), double(c.self_intersections),
+                     double(c.degenerate_triangles)));
+  j["check"] = {
+      {"size_mm",
+       {c.bounds.hi.x - c.bounds.lo.x, c.bounds.hi.y - c.bounds.lo.y, c.bounds.hi.z - c.bounds.lo.z}},
+      {"volume_mm3", c.volume},
+      {"area_mm2", c.area},
+      {"shells", c.shells},
+      {"parts", out.parts},
+      {"cavities", out.cavities},
+      {"boundary_edges", c.boundary_edges},
+      {"nonmanifold_edges", c.nonmanifold_edges},
+      {"misoriented_edges", c.misoriented_edges},
+      {"self_intersecting_pairs", c.self_intersections},
+      {"degenerate_triangles", c.degenerate_triangles},
+      {"printable", c.printable()}};
+  if (out.shells.size() > 1) {
+    std::string list;
+    for (std::size_t k = 0; k < std::min<std::size_t>(out.shells.size(), 5); ++k)
+      list += (k ? ", " : "") + format_printf("%.4g mm^3 (%.0f triangles)", out.shells[k].volume,
+                                              double(out.shells[k].triangles));
+    line(format_printf("%.0f separate parts, %.0f enclosed cavities; shell volumes ", double(out.parts),
+                       double(out.cavities)) +
+         list + (out.shells.size() > 5 ? ", ..." : "") + " (negative: a cavity)");
+  }
+  if (a.json) say(j.dump(2));
+  if (!c.printable())
+    throw Error("the result failed the printability check (see above); it was written anyway");
+  if (out.parts > 1 && !a.allow_shells)
+    throw Error(
+        format_printf("the result has %.0f separate parts (see above; --allow-shells accepts them, "
+                      "a larger --min-shell removes small ones); it was written anyway",
+                      double(out.parts)));
+  if (out.parts > 1)
+    line("check passed: closed, consistently oriented, no self-intersections (several parts allowed)");
+  else if (out.cavities > 0)
+    line(format_printf(
+        "check passed: one closed part, hollow (%.0f enclosed cavities), consistently oriented, no "
+        "self-intersections",
+        double(out.cavities)));
+  else
+    line("check passed: one closed shell, consistently oriented, no self-intersections");
+}
+
+//! Prints every listed subject of the bank (all when none are listed) into the output folder, one at
+//! a time, so that memory is that of one print; a subject that fails is reported and the others go on.
+void run_print_all(const PrintArgs& a) {
+  if (!a.skin.empty() || !a.shape.empty())
+    throw InvalidInput("--all prints each subject's own skin; drop --skin/--shape");
+  std::vector<std::string> ids = pipeline::split_list(a.subjects);
+  if (ids.empty()) ids = pipeline::list_subjects(a.input);
+  if (ids.empty()) throw InvalidInput(a.input + ": the bank holds no subjects");
+  const std::filesystem::path dir = a.output;
+  std::filesystem::create_directories(dir);
+  std::size_t failed = 0;
+  for (const std::string& id : ids) {
+    PrintArgs one = a;
+    one.all = false;
+    one.skin = id;
+    one.output = (dir / (id + "." + a.format)).string();
+    say("subject " + id + " -> " + one.output);
+    try {
+      run_print(one);
+    } catch (const Error& e) {
+      ++failed;
+      say("subject " + id + ": " + e.what());
+    }
+  }
+  if (failed > 0)
+    throw Error(std::to_string(failed) + " of " + std::to_string(ids.size()) +
+                " subjects failed (see above)");
+  say("printed " + std::to_string(ids.size()) + " subjects into " + dir.string());
+}
+
+}  // namespace
+
+void register_print(CLI::App& app) {
+  auto args = std::make_shared<PrintArgs>();
+  CLI::App* cmd =
+      app.add_subcommand("print", "Make a closed mesh for 3D printing (shell or solid relief), in mm");
+  cmd->add_option("--skin", args->skin, "Bank input: subject whose skin is printed");
+  cmd->add_option("--shape", args->shape, "Bank input: subject whose shape is used (default: the skin's)");
+  cmd->add_option("--exaggerate", args->exaggerate,
+                  "Bank input (--skin or --all): exaggeration factor against the center face");
+  cmd->add_option("--center", args->center,
+                  "Bank input: center-face subjects, comma-separated (default: all)");
+  cmd->add_option("input", args->input, "Surface mesh (.ply, .obj, .stl) or a bank (.h5) with --skin")
+      ->required()
+      ->check(input_file());
+  cmd->add_option("-o,--output", args->output,
+                  "Output mesh: .stl (binary), .ply or .obj (a folder with --all)")
+      ->required();
+  cmd->add_flag("--all", args->all,
+                "Bank input: print every subject (or --subjects) into the folder -o, one by one");
+  cmd->add_option("--subjects", args->subjects, "With --all: subject ids, comma-separated (default: all)");
+  cmd->add_option("--format", args->format, "With --all: stl (default), ply or obj")
+      ->check(CLI::IsMember({"stl", "ply", "obj"}));
+  cmd->add_option(
+      "--height", args->height,
+      "Height of the printed part along +y, shell included, e.g. 60mm or 6cm (bare numbers are mm)");
+  cmd->add_option("--scale", args->scale, "Millimetres per mesh unit (instead of --height)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--shell", args->shell, "Shell wall thickness, centred on the surface (default 1.5mm)");
+  cmd->add_flag("--solid", args->solid,
+                "Solid relief: the surface seen from +z extruded back to a flat plate");
+  cmd->add_option("--base-plate", args->base_plate,
+                  "With --solid: plate thickness behind the deepest point (default 3mm)");
+  cmd->add_option("--voxel", args->voxel,
+                  "Voxel size (default: height/600, finer when the shell or plate needs it)");
+  cmd->add_option("--adaptivity", args->adaptivity,
+                  "Mesh adaptivity 0..1: fewer triangles on flat parts (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--max-memory", args->max_memory, "Refuse when the estimate exceeds this (default 8GiB)");
+  cmd->add_flag("--keep-holes", args->keep_holes, "With --solid: leave enclosed holes as through-holes");
+  cmd->add_flag("--no-check", args->no_check, "Skip the printability check of the result");
+  cmd->add_option("--min-shell", args->min_shell,
+                  "Remove shells smaller than this fraction of the largest shell's volume (default 0.01)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_flag("--allow-shells", args->allow_shells,
+                "Let the check pass with more than one separate part (enclosed cavities always pass)");
+  cmd->add_flag("--json", args->json, "Print the summary as JSON");
+  add_threads_option(*cmd, args->threads);
+  cmd->callback([cmd, args] {
+    const bool bank_input = cmd->count("--skin") > 0 || cmd->count("--all") > 0;
+    if (cmd->count("--shape") > 0 && cmd->count("--skin") == 0)
+      throw CLI::ValidationError("--shape", "applies only to a bank input with --skin");
+    for (const char* name : {"--exaggerate", "--center"})
+      if (cmd->count(name) > 0 && !bank_input)
+        throw CLI::ValidationError(name, "applies only to a bank input with --skin or --all");
+    if (cmd->count("--center") > 0 && cmd->count("--exaggerate") == 0)
+      throw CLI::ValidationError("--center", "applies only with --exaggerate");
+    const int code = run_command("print", [&] {
+      ThreadLimit limit(args->threads);
+      if (args->all)
+        run_print_all(*args);
+      else
+        run_print(*args);
+    });
+    if (code != 0) throw CLI::RuntimeError(code);
+  });
+}
+
+}  // namespace skinbank::cli

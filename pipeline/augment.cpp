@@ -1,0 +1,254 @@
+// The augment operation (paper 002) and its manifests of many jobs.
+#include "pipeline/augment.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <memory>
+#include <sstream>
+
+#include "pipeline/subject_frames.h"
+#include "store/bank.h"
+#include "stream/mesh_writer.h"
+#include "stream/output_guard.h"
+
+namespace skinbank::pipeline {
+namespace {
+
+std::filesystem::path expand(const std::string& pattern, const std::string& skin) {
+  std::string out = pattern;
+  for (std::size_t at; (at = out.find("{skin}")) != std::string::npos;) out.replace(at, 6, skin);
+  return out;
+}
+
+//! Where --keep writes the base model: the output with {skin} -> "base", else <stem>_base<ext>.
+std::filesystem::path keep_path(const std::string& pattern, const char* what, const char* ext) {
+  std::filesystem::path p =
+      pattern.find("{skin}") != std::string::npos ? expand(pattern, what) : std::filesystem::path(pattern);
+  if (pattern.find("{skin}") == std::string::npos)
+    p.replace_filename(p.stem().string() + "_" + what + p.extension().string());
+  return p.replace_extension(ext);
+}
+
+std::string format_number(double v) {
+  std::ostringstream s;
+  s << std::setprecision(4) << v;
+  return s.str();
+}
+
+}  // namespace
+
+Augmenter::Augmenter(AugmentOptions options)
+    : o_(std::move(options)),
+      bank_(store::Bank::open(o_.bank, store::OpenMode::ReadOnly)),
+      tmpl_(bank_.read_template()) {
+  inputs_.add(o_.bank, "bank");
+  if (o_.exaggeration.regions) inputs_.add(*o_.exaggeration.regions, "regions file");
+  if (o_.fit.landmarks) inputs_.add(*o_.fit.landmarks, "landmark file");
+}
+
+void Augmenter::add_input(const std::filesystem::path& input, const std::string& what) {
+  inputs_.add(input, what);
+}
+
+AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
+  const AugmentOptions& o = o_;
+  const store::Bank& bank = bank_;
+  const store::TemplateRecord& tmpl = tmpl_;
+  stream::InputFiles inputs = inputs_;
+  inputs.add(job.input, "scan");
+  if (job.landmarks) inputs.add(*job.landmarks, "landmark file");
+  const auto start = std::chrono::steady_clock::now();
+  AugmentResult r;
+  if (job.skins.empty()) throw InvalidInput("no skin given");
+  if (job.skins.size() > 1 && job.output.find("{skin}") == std::string::npos)
+    throw InvalidInput("several skins need {skin} in the output name (" + job.output + ")");
+  // Every file this job writes, checked before any work.
+  std::vector<std::pair<std::filesystem::path, std::string>> outputs;
+  for (const std::string& skin : job.skins) outputs.emplace_back(expand(job.output, skin), "the output");
+  if (o.keep) {
+    outputs.emplace_back(keep_path(job.output, "landmarks", ".csv"), "--keep");
+    outputs.emplace_back(keep_path(job.output, "base", ".ply"), "--keep");
+  }
+  for (const auto& [path, option] : outputs) {
+    if (job.output_dir) stream::path_inside(*job.output_dir, path);
+    inputs.check_output(path, option);
+  }
+  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "--landmarks-out");
+  std::uint32_t levels = 0;
+  for (std::size_t i = 0; i < job.skins.size(); ++i) {
+    const store::SubjectInfo info = bank.info(job.skins[i]);  // throws for an unknown skin, before any work
+    if (i == 0) levels = info.base_loop_levels;
+    if (info.base_loop_levels != levels)
+      throw InvalidInput("skins '" + job.skins[0] + "' and '" + job.skins[i] +
+                         "' have base models of different levels");
+  }
+  const SubdivisionHierarchy hierarchy(tmpl.mesh, int(levels), 0);
+
+  FitJobOptions fit_options = o.fit;
+  fit_options.scan = job.input;
+  fit_options.landmarks = job.landmarks;
+  fit_options.base_levels = int(levels);
+  validate(fit_options);
+  if (o.keep) fit_options.landmarks_out = keep_path(job.output, "landmarks", ".csv");
+  const FitJobResult fit = run_fit(tmpl, hierarchy, fit_options, &progress);
+  r.scan_triangles = fit.scan_triangles;
+  r.fit_rms = fit.distances.rms / fit.scan_diagonal;
+  r.fit_line = describe_fit(fit);
+  r.refined = fit.fit.projected;
+  r.kept = fit.fit.kept;
+  if (o.keep)
+    stream::write_mesh(keep_path(job.output, "base", ".ply"), Mesh{fit.fit.base, hierarchy.base_faces()});
+
+  FramedBase shape{fit.fit.base, fit.fit.to_scan};
+  ExaggerationOptions ex = o.exaggeration;
+  ex.factor = job.exaggeration;
+  if (ex.factor != 0) {
+    progress.set_label("exaggerating");
+    const Exaggerator exaggerator(bank, tmpl, hierarchy, ex);
+    const ExaggerationReport e = exaggerator.apply(shape, job.input.filename().string(), progress);
+    if (e.checked && !e.safe.requested_ok)
+      r.exaggeration_note = "self-intersects; largest safe factor " + format_number(e.safe.largest_safe);
+  }
+  for (const std::string& skin : job.skins) {
+    progress.set_label("reconstituting " + skin);
+    ReconstituteOptions ro;
+    ro.bank = o.bank;
+    ro.output = expand(job.output, skin);
+    ro.skin = skin;
+    ro.shape = "<" + job.input.filename().string() + ">";  // not a subject id: the fresh fit's frame
+    ro.base = shape;
+    ro.base_description = "shape: the base model fitted to " + job.input.filename().string();
+    if (const std::string e = describe_exaggeration(ex, bank); !e.empty()) ro.base_description += ", " + e;
+    ro.chunk = o.chunk;
+    ro.outside = o.outside;
+    if (!ro.output.parent_path().empty()) std::filesystem::create_directories(ro.output.parent_path());
+    const ReconstituteSummary s = reconstitute_to_file(ro, progress);
+    r.triangles += s.triangles;
+    r.outputs.push_back(ro.output);
+    r.provenance.push_back(s.provenance);
+  }
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+namespace {
+
+// ---- manifest: CSV with a header (input, landmarks, skins, exaggeration, output) ----
+
+std::vector<std::string> split_csv_line(const std::string& line, const std::filesystem::path& file,
+                                        std::size_t number) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        out.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        out.back() += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else if (c != '\r') {
+      out.back() += c;
+    }
+  }
+  if (quoted) throw FormatError(file.string(), FormatError::Unit::Line, number, "unterminated quote");
+  for (std::string& f : out) {  // trim
+    const std::size_t a = f.find_first_not_of(" \t"), b = f.find_last_not_of(" \t");
+    f = a == std::string::npos ? std::string() : f.substr(a, b - a + 1);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<ManifestRow> read_manifest(const std::filesystem::path& path,
+                                       const std::filesystem::path& output_dir, const AugmentJob& defaults) {
+  std::ifstream f(path);
+  if (!f) throw FormatError(path.string(), "cannot open");
+  const std::filesystem::path dir = path.parent_path();
+  auto resolve = [&](const std::string& p) {
+    return std::filesystem::path(p).is_absolute() ? std::filesystem::path(p) : dir / p;
+  };
+  std::string line;
+  std::size_t number = 0;
+  std::vector<std::string> header;
+  std::vector<ManifestRow> rows;
+  static const std::vector<std::string> known = {"input", "landmarks", "skins", "exaggeration", "output"};
+  while (std::getline(f, line)) {
+    ++number;
+    if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#')
+      continue;
+    std::vector<std::string> fields = split_csv_line(line, path, number);
+    if (header.empty()) {
+      header = fields;
+      for (const std::string& h : header)
+        if (std::find(known.begin(), known.end(), h) == known.end())
+          throw FormatError(
+              path.string(), FormatError::Unit::Line, number,
+              "unknown column '" + h + "' (columns: input, landmarks, skins, exaggeration, output)");
+      if (std::find(header.begin(), header.end(), "input") == header.end())
+        throw FormatError(path.string(), FormatError::Unit::Line, number, "the header has no 'input' column");
+      continue;
+    }
+    ManifestRow row;
+    row.line = number;
+    try {
+      if (fields.size() != header.size())
+        throw InvalidInput(std::to_string(fields.size()) + " fields, the header has " +
+                           std::to_string(header.size()));
+      AugmentJob job;
+      job.skins = defaults.skins;
+      job.exaggeration = defaults.exaggeration;
+      for (std::size_t i = 0; i < header.size(); ++i) {
+        const std::string& v = fields[i];
+        if (header[i] == "input") {
+          if (v.empty()) throw InvalidInput("empty input");
+          job.input = resolve(v);
+        } else if (header[i] == "landmarks") {
+          if (!v.empty()) job.landmarks = resolve(v);
+        } else if (header[i] == "skins") {
+          if (!v.empty()) {
+            std::string list = v;
+            std::replace(list.begin(), list.end(), ';', ',');
+            job.skins = split_list(list);
+          }
+        } else if (header[i] == "exaggeration") {
+          if (!v.empty()) {
+            char* end = nullptr;
+            job.exaggeration = std::strtod(v.c_str(), &end);
+            if (*end != '\0' || !std::isfinite(job.exaggeration))
+              throw InvalidInput("exaggeration '" + v + "' is not a number");
+          }
+        } else if (header[i] == "output") {
+          if (!v.empty()) job.output = stream::path_inside(output_dir, v).string();
+        }
+      }
+      if (job.output.empty())
+        job.output =
+            (output_dir /
+             (job.input.stem().string() +
+              (job.skins.size() > 1 ? "_{skin}" : "_" + (job.skins.empty() ? std::string() : job.skins[0])) +
+              ".ply"))
+                .string();
+      job.output_dir = output_dir;
+      row.job = std::move(job);
+    } catch (const std::exception& e) {
+      row.error = e.what();
+    }
+    rows.push_back(std::move(row));
+  }
+  if (header.empty()) throw FormatError(path.string(), "empty manifest (no header)");
+  return rows;
+}
+
+}  // namespace skinbank::pipeline

@@ -1,0 +1,109 @@
+#include "pipeline/bank_contents.h"
+
+#include <cmath>
+
+#include "compute/core/json_text.h"
+
+namespace skinbank::pipeline {
+namespace {
+
+nlohmann::json number_or_null(double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); }
+
+}  // namespace
+
+nlohmann::json landmarks_json(const store::LandmarkRecord& l) {
+  nlohmann::json points = nlohmann::json::object();
+  for (std::size_t k = 0; k < l.names.size(); ++k)
+    points[l.names[k]] = {l.positions[k].x, l.positions[k].y, l.positions[k].z};
+  return points;
+}
+
+nlohmann::json subject_json(const store::SubjectInfo& i) {
+  const auto& r = i.to_scan.rotation;  // row-major
+  const nlohmann::json rotation = {{r[0], r[1], r[2]}, {r[3], r[4], r[5]}, {r[6], r[7], r[8]}};
+  nlohmann::json params;
+  try {
+    params = parse_json(i.parameters_json.empty() ? "{}" : i.parameters_json, "attribute 'parameters'");
+  } catch (const FormatError& e) {
+    params = std::string("(unreadable: ") + e.what() + ")";
+  }
+  nlohmann::json j = {
+      {"id", i.id},
+      {"source_file", i.source_file},
+      {"source_hash", i.source_hash},
+      {"vertex_count", i.vertex_count},
+      {"triangle_count", i.triangle_count},
+      {"mapped_count", i.mapped_count},
+      {"covered_count", i.covered_count},
+      {"mapped_fraction", i.vertex_count ? double(i.mapped_count) / double(i.vertex_count) : 0.0},
+      {"mapped_fraction_of_covered",
+       i.covered_count ? double(i.mapped_count) / double(i.covered_count) : 0.0},
+      {"base_loop_levels", i.base_loop_levels},
+      {"domain_levels", i.domain_levels},
+      {"fit_rms", i.fit_rms},
+      {"fit_max", i.fit_max},
+      {"to_scan",
+       {{"scale", i.to_scan.scale}, {"rotation", rotation}, {"translation", i.to_scan.translation}}},
+      {"parameters", params},
+      {"tool_version", i.tool_version},
+      {"created_utc", i.created_utc},
+      {"landmark_method", i.landmark_method.empty() ? nlohmann::json() : nlohmann::json(i.landmark_method)},
+      {"fit_quality", number_or_null(i.fit_quality)},
+      {"fit_coverage", number_or_null(i.fit_coverage)},
+      {"landmark_residual", number_or_null(i.landmark_residual)},
+      {"detection_score", number_or_null(i.detection_score)},
+      {"forced", i.forced}};
+  // A subject stored with its unit: the fit's errors also as lengths in that unit.
+  if (params.is_object() && params.contains("units") && params["units"].is_string() &&
+      params.contains("scan_diagonal") && params["scan_diagonal"].is_number()) {
+    const double diagonal = params["scan_diagonal"].get<double>();
+    j["units"] = params["units"];
+    j["fit_rms_length"] = i.fit_rms * diagonal;
+    j["fit_max_length"] = i.fit_max * diagonal;
+  }
+  return j;
+}
+
+std::vector<std::string> list_subjects(const std::filesystem::path& bank) {
+  return store::Bank::open(bank, store::OpenMode::ReadOnly).list();
+}
+
+std::vector<std::pair<std::string, store::SubjectInfo>> subject_infos(const std::filesystem::path& bank) {
+  const store::Bank b = store::Bank::open(bank, store::OpenMode::ReadOnly);
+  std::vector<std::pair<std::string, store::SubjectInfo>> infos;
+  for (const std::string& id : b.list()) infos.emplace_back(id, b.info(id));
+  return infos;
+}
+
+store::TemplateRecord read_template(const std::filesystem::path& bank) {
+  return store::Bank::open(bank, store::OpenMode::ReadOnly).read_template();
+}
+
+nlohmann::json subject_json(const store::Bank& bank, const std::string& id) {
+  nlohmann::json j = subject_json(bank.info(id));
+  const store::LandmarkRecord landmarks = bank.landmarks(id);
+  j["landmarks"] = landmarks.names.empty() ? nlohmann::json() : landmarks_json(landmarks);
+  return j;
+}
+
+nlohmann::json subject_json(const std::filesystem::path& bank, const std::string& id) {
+  return subject_json(store::Bank::open(bank, store::OpenMode::ReadOnly), id);
+}
+
+Mesh read_base(const std::filesystem::path& bank, const std::string& id) {
+  const store::Bank b = store::Bank::open(bank, store::OpenMode::ReadOnly);
+  const store::SubjectReader reader = b.open_subject(id);
+  return {reader.base_vertices(), reader.base_faces()};
+}
+
+std::vector<SkinTuple> read_skin(const std::filesystem::path& bank, const std::string& id) {
+  const store::Bank b = store::Bank::open(bank, store::OpenMode::ReadOnly);
+  store::SubjectReader reader = b.open_subject(id);
+  std::vector<SkinTuple> skin(reader.info().vertex_count);
+  constexpr std::size_t chunk = 1 << 16;
+  for (std::size_t first = 0; first < skin.size(); first += chunk)
+    reader.read_skin(first, std::span<SkinTuple>(skin).subspan(first, std::min(chunk, skin.size() - first)));
+  return skin;
+}
+
+}  // namespace skinbank::pipeline

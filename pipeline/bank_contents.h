@@ -1,0 +1,40 @@
+#pragma once
+// What a bank holds, read for a front end: its subjects, what it records about each (as JSON, for
+// `info` and the Python module's Bank.info()), its template, a subject's base model and its skin.
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "store/bank.h"
+
+namespace skinbank::pipeline {
+
+//! The subject's counts, fit, frame, parameters and provenance; the keys are the bank's attribute names
+//! (docs/bank-format.md), the rotation of to_scan a 3 x 3 array of rows. Figures a subject stored
+//! before they existed are null. A subject stored with its unit (`add --unit`) also has "units" and
+//! its fit errors as lengths in that unit (fit_rms_length, fit_max_length).
+nlohmann::json subject_json(const store::SubjectInfo& info);
+//! The subject's landmarks as {name: [x, y, z]} in its scan frame.
+nlohmann::json landmarks_json(const store::LandmarkRecord& landmarks);
+//! subject_json of the subject's attributes, with its landmarks (null when it has none).
+//! \throw StoreError for an unknown subject.
+nlohmann::json subject_json(const store::Bank& bank, const std::string& id);
+
+//! Subject ids, sorted. \throw StoreError when the bank cannot be opened.
+std::vector<std::string> list_subjects(const std::filesystem::path& bank);
+//! Every subject's id (as listed) and attributes, in the order of list_subjects(). \throw StoreError.
+std::vector<std::pair<std::string, store::SubjectInfo>> subject_infos(const std::filesystem::path& bank);
+//! The bank's template (mesh and feature points). \throw StoreError.
+store::TemplateRecord read_template(const std::filesystem::path& bank);
+//! subject_json, opening the bank read-only. \throw StoreError for an unknown subject.
+nlohmann::json subject_json(const std::filesystem::path& bank, const std::string& id);
+//! The subject's base model: vertices in its scan frame, the template's faces after its Loop levels.
+Mesh read_base(const std::filesystem::path& bank, const std::string& id);
+//! The subject's skin: one tuple per scan vertex, in scan order (unmapped ones have
+//! triangle == SkinTuple::kUnmapped).
+std::vector<SkinTuple> read_skin(const std::filesystem::path& bank, const std::string& id);
+
+}  // namespace skinbank::pipeline

@@ -1,0 +1,446 @@
+#include "pipeline/fit.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <future>
+#include <map>
+#include <memory>
+#include <set>
+
+#include "compute/core/error_context.h"
+#include "compute/landmarks/image_landmarks.h"
+#include "compute/template_fairing.h"
+#include "compute/vertex_clustering.h"
+#include "pipeline/process.h"
+#include "pipeline/read_ahead.h"
+#include "stream/mesh_reader.h"
+#include "stream/mesh_writer.h"
+#include "stream/output_guard.h"
+#include "stream/scan_extent.h"
+
+namespace skinbank::pipeline {
+namespace {
+
+std::optional<std::size_t> feature_index(const store::TemplateRecord& tmpl, std::string_view name) {
+  for (std::size_t i = 0; i < tmpl.landmark_names.size(); ++i)
+    if (tmpl.landmark_names[i] == name) return i;
+  return std::nullopt;
+}
+
+// The template's eye-to-mouth distance from its named feature points (the midpoint of the outer eye
+// corners to the midpoint of the mouth corners), or a fifth of its diagonal when it lacks them.
+double template_eye_mouth(const store::TemplateRecord& tmpl) {
+  const auto a = feature_index(tmpl, "eye_outer_right"), b = feature_index(tmpl, "eye_outer_left");
+  const auto c = feature_index(tmpl, "mouth_corner_right"), d = feature_index(tmpl, "mouth_corner_left");
+  if (a && b && c && d) {
+    const auto& v = tmpl.mesh.vertices;
+    const auto& at = tmpl.landmark_vertices;
+    return norm(Vec3d(v[at[*a]] + v[at[*b]]) * 0.5 - Vec3d(v[at[*c]] + v[at[*d]]) * 0.5);
+  }
+  Box3f box;
+  for (const Vec3f& p : tmpl.mesh.vertices) box.add(p);
+  return 0.2 * box.diagonal();
+}
+
+// The distance of the landmarks from the template's feature vertices after the best similarity
+// (landmarks::trimmed_rms), relative to the template's eye-mouth distance at that similarity's scale.
+double landmark_residual(const store::TemplateRecord& tmpl, const FeatureMatch& m) {
+  std::vector<Vec3d> from, to;
+  for (std::size_t i = 0; i < m.template_vertices.size(); ++i) {
+    from.push_back(Vec3d(tmpl.mesh.vertices[m.template_vertices[i]]));
+    to.push_back(Vec3d(m.scan_points[i]));
+  }
+  const SimilarityTransform t = fit_similarity(from, to);
+  return landmarks::trimmed_rms(t, from, to) / (t.scale * template_eye_mouth(tmpl));
+}
+
+struct ImageFit {
+  FeatureMatch matches;
+  store::LandmarkRecord record;
+  double residual = 0, score = 0;
+  int views = 0;
+};
+
+// Feature points from pictures of the proxy: the points the 68 image points give directly, and the
+// rest from the template aligned onto those (similarity, then trimmed ICP while it agrees with them).
+std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh& proxy,
+                                  const TriangleScene& scene, const landmarks::FaceDetector& detector,
+                                  const landmarks::ImageLandmarkOptions& lo, int* views) {
+  const landmarks::TemplateReference reference =
+      landmarks::template_reference(tmpl.mesh, tmpl.landmark_names, tmpl.landmark_vertices, detector);
+  const landmarks::ImageLandmarks found =
+      landmarks::find_image_landmarks(proxy.vertices, proxy.faces, detector, &reference, lo);
+  *views = found.views;
+  if (!found.found) return std::nullopt;
+  ImageFit r;
+  r.score = found.score;
+  std::array<Vec3f, landmarks::kPoints> corrected;
+  for (int i = 0; i < landmarks::kPoints; ++i)
+    corrected[std::size_t(i)] = reference.points[std::size_t(i)] + reference.offsets[std::size_t(i)];
+  landmarks::fit_points(corrected, found, &r.residual);
+
+  // The feature points the image points give, snapped to the surface.
+  std::vector<char> given(tmpl.landmark_names.size(), 0);
+  std::vector<Vec3f> position(tmpl.landmark_names.size());
+  std::vector<Vec3d> from, to;
+  for (const landmarks::ImageFeature& f : landmarks::image_features()) {
+    const auto k = feature_index(tmpl, f.name);
+    if (!k || !found.hit[std::size_t(f.first)] || !found.hit[std::size_t(f.second)]) continue;
+    const Vec3f p = (found.points[std::size_t(f.first)] + found.points[std::size_t(f.second)]) * 0.5f;
+    const ClosestPoint c = scene.closest_point(p, INFINITY);
+    position[*k] = c.found ? c.point : p;
+    given[*k] = 1;
+    from.push_back(Vec3d(tmpl.mesh.vertices[tmpl.landmark_vertices[*k]]));
+    to.push_back(Vec3d(position[*k]));
+  }
+  if (from.size() < 6) return std::nullopt;
+  const SimilarityTransform initial = fit_similarity(from, to);
+  // ICP may slide along a face whose outline the template does not share; it is kept only while it
+  // stays within a tenth of the eye-mouth distance of the image points.
+  AutoLandmarkOptions icp;
+  icp.icp_iterations = 20;
+  AutoLandmarks aligned = icp_landmarks(tmpl.mesh, tmpl.landmark_vertices, scene, initial, icp);
+  double drift = 0;
+  for (std::size_t i = 0; i < from.size(); ++i) drift += squared_norm(aligned.aligned.apply(from[i]) - to[i]);
+  drift = std::sqrt(drift / double(from.size())) / (initial.scale * template_eye_mouth(tmpl));
+  if (!(drift <= 0.1)) {
+    icp.icp_iterations = 0;
+    aligned = icp_landmarks(tmpl.mesh, tmpl.landmark_vertices, scene, initial, icp);
+  }
+  for (std::size_t k = 0; k < tmpl.landmark_names.size(); ++k) {
+    if (!given[k]) position[k] = aligned.points[k];
+    r.matches.template_vertices.push_back(tmpl.landmark_vertices[k]);
+    r.matches.scan_points.push_back(position[k]);
+  }
+  r.record.image_points.assign(found.points.begin(), found.points.end());
+  r.record.image_hit.assign(found.hit.begin(), found.hit.end());
+  return r;
+}
+
+}  // namespace
+
+store::TemplateRecord load_template(const std::filesystem::path& mesh,
+                                    const std::filesystem::path& landmarks) {
+  store::TemplateRecord t;
+  t.mesh = stream::read_mesh(mesh);
+  t.source = mesh.filename().string();
+  for (const stream::NamedVertex& nv : stream::read_template_landmarks(landmarks)) {
+    if (nv.vertex >= t.mesh.vertices.size())
+      throw FormatError(landmarks.string(), "feature point '" + nv.name + "' names vertex " +
+                                                std::to_string(nv.vertex) + " but the template has " +
+                                                std::to_string(t.mesh.vertices.size()) + " vertices");
+    t.landmark_names.push_back(nv.name);
+    t.landmark_vertices.push_back(nv.vertex);
+  }
+  if (t.landmark_names.size() < 6)
+    throw FormatError(landmarks.string(), "at least 6 template feature points are needed");
+  // Folds of the template (a closed mouth's curled inner lips) are faired before anything is fitted
+  // to it; the bank stores the template as fitted.
+  fair_template_folds(t.mesh);
+  return t;
+}
+
+store::TemplateRecord load_template(const TemplateFiles& files) {
+  return load_template(files.mesh, files.landmarks);
+}
+
+Vec3f parse_axis(const std::string& text, const char* option) {
+  static const std::map<std::string, Vec3f> named = {{"+x", {1, 0, 0}}, {"x", {1, 0, 0}}, {"-x", {-1, 0, 0}},
+                                                     {"+y", {0, 1, 0}}, {"y", {0, 1, 0}}, {"-y", {0, -1, 0}},
+                                                     {"+z", {0, 0, 1}}, {"z", {0, 0, 1}}, {"-z", {0, 0, -1}}};
+  if (auto it = named.find(text); it != named.end()) return it->second;
+  Vec3f v;
+  if (std::sscanf(text.c_str(), "%f,%f,%f", &v.x, &v.y, &v.z) == 3 && is_finite(v) && squared_norm(v) > 0)
+    return normalized(v);
+  throw InvalidInput(std::string(option) + ": '" + text + "' is not an axis (use +x, -y, z or x,y,z)");
+}
+
+Projection parse_projection(const std::string& text) {
+  if (text == "normal") return Projection::Normal;
+  if (text == "cylindrical") return Projection::Cylindrical;
+  throw InvalidInput("--projection must be normal or cylindrical, not '" + text + "'");
+}
+
+const char* projection_name(Projection p) { return p == Projection::Cylindrical ? "cylindrical" : "normal"; }
+
+void validate(const FitJobOptions& o) {
+  Vec3f up, front;
+  if (o.up) up = parse_axis(*o.up, "--up");
+  if (o.front) front = parse_axis(*o.front, "--front");
+  if (o.up && o.front && norm(cross(up, front)) < 1e-3f)
+    throw InvalidInput("--up and --front must not be parallel");
+  // The files are opened as the readers will open them, so the error is theirs.
+  for (const std::filesystem::path* p : {&o.scan, o.landmarks ? &*o.landmarks : nullptr}) {
+    std::error_code ec;
+    if (!p) continue;
+    [[maybe_unused]] const auto size = std::filesystem::file_size(*p, ec);
+    if (ec) throw FormatError(p->string(), "cannot open: " + ec.message());
+  }
+}
+
+namespace {
+//! run_fit's work; run_fit names the scan in the errors of the geometry code.
+FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
+                                  FitJobOptions& o, Progress* progress);
+}  // namespace
+
+std::string describe_fit(const FitJobResult& r) {
+  char text[320];
+  const FitCheck& c = r.check;
+  std::string method = r.landmark_method;
+  if (r.landmark_method == "image") {
+    std::snprintf(text, sizeof text, "image (detector score %.2f)", c.detection_score);
+    method = text;
+  } else if (r.landmark_method == "icp") {
+    method = "ICP from --up/--front (no face found)";
+  }
+  if (std::isnan(c.residual))
+    std::snprintf(text, sizeof text, "; fit quality %.2f (coverage %.2f)", c.quality, c.coverage);
+  else
+    std::snprintf(text, sizeof text, "; fit quality %.2f (coverage %.2f, landmark residual %.3f)", c.quality,
+                  c.coverage, c.residual);
+  std::string line = "landmarks: " + method + text;
+  if (r.forced) line += "; FORCED past the check: " + c.problem;
+  return line;
+}
+
+nlohmann::json fit_check_json(const FitJobResult& r) {
+  auto number = [](double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); };
+  return {{"landmark_method", r.landmark_method},
+          {"fit_quality", number(r.check.quality)},
+          {"fit_coverage", number(r.check.coverage)},
+          {"landmark_residual", number(r.check.residual)},
+          {"detection_score", number(r.check.detection_score)},
+          {"forced", r.forced}};
+}
+
+void record_fit_check(const FitJobResult& r, store::SubjectInfo& info) {
+  info.fit_quality = r.check.quality;
+  info.fit_coverage = r.check.coverage;
+  info.landmark_residual = r.check.residual;
+  info.detection_score = r.check.detection_score;
+  info.landmark_method = r.landmark_method;
+  info.forced = r.forced;
+}
+
+std::uint64_t auto_proxy_triangles(std::uint64_t triangles) {
+  return std::clamp<std::uint64_t>(triangles / 8, 100'000, 250'000);
+}
+
+FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
+                     FitJobOptions o, Progress* progress) {
+  return with_file_context(o.scan.string(),
+                           [&] { return fit_against_template(tmpl, hierarchy, o, progress); });
+}
+
+namespace {
+
+FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
+                                  FitJobOptions& o, Progress* progress) {
+  FitJobResult r;
+  o.fit.projection = o.projection;
+  landmarks::ImageLandmarkOptions image_options;
+  if (o.up) image_options.up = o.auto_landmarks.up = parse_axis(*o.up, "--up");
+  if (o.front) image_options.front = o.auto_landmarks.front = parse_axis(*o.front, "--front");
+  if (o.up && o.front && norm(cross(o.auto_landmarks.up, o.auto_landmarks.front)) < 1e-3f)
+    throw InvalidInput("--up and --front must not be parallel");
+  // The face model is large (about 100 MB): it loads while the scan is read.
+  std::future<landmarks::FaceDetector> detector;
+  if (!o.landmarks) detector = std::async(std::launch::async, [] { return landmarks::FaceDetector(); });
+
+  // Refinement casts rays against a proxy of the scan, never the scan itself: one streaming pass gives
+  // the bounds and counts, a second feeds the out-of-core vertex clustering (Lindstrom 2000). A scan of
+  // at most proxy_triangles triangles is its own proxy, exactly.
+  Mesh proxy;
+  {
+    auto reader = stream::MeshReader::open(o.scan);
+    if (const std::string ignored = stream::ignored_attributes_message(reader->info()); !ignored.empty())
+      (progress ? *progress : quiet_progress()).warn(ignored);
+    const std::uint64_t nv = reader->info().vertex_count;
+    if (nv == 0) throw FormatError(o.scan.string(), "the scan has no vertices");
+    if (progress) progress->set_label("reading scan (bounds)");
+    std::uint64_t nt = 0;
+    {  // the buffers of this pass are freed before the clustering's
+      std::vector<Vec3f> vbuf(1 << 16);
+      std::uint64_t done = 0;
+      stream::ScanExtent extent(nv);
+      while (std::size_t n = reader->read_vertices(vbuf)) {
+        for (std::size_t i = 0; i < n; ++i) r.scan_box.add(vbuf[i]);
+        extent.add(std::span<const Vec3f>(vbuf.data(), n));
+        done += n;
+      }
+      if (done != nv) throw FormatError(o.scan.string(), "fewer vertices than the header declares");
+      extent.check(r.scan_box, *reader);
+      std::vector<Tri> tbuf;
+      while (true) {
+        tbuf.clear();
+        const std::size_t n = reader->read_triangles(tbuf, 1 << 16);
+        if (n == 0) break;
+        nt += n;
+      }
+    }
+    if (nt == 0) throw FormatError(o.scan.string(), "the scan has no triangles");
+    r.scan_vertices = nv;
+    r.scan_triangles = nt;
+    if (progress) progress->set_label("simplifying scan into the refinement proxy");
+    const std::uint64_t target = o.proxy_triangles > 0 ? o.proxy_triangles : auto_proxy_triangles(nt);
+    VertexClustering clustering(r.scan_box, nv, nt, ClusteringOptions{target});
+    reader->rewind_vertices();
+    reader->rewind_triangles();
+    // Parsing the next chunk overlaps clustering this one.
+    read_ahead<std::vector<Vec3f>>(
+        [&](std::vector<Vec3f>& chunk) {
+          chunk.resize(std::size_t(1) << 14);
+          chunk.resize(reader->read_vertices(chunk));
+          return !chunk.empty();
+        },
+        [&](const std::vector<Vec3f>& chunk) { clustering.add_vertices(chunk); });
+    read_ahead<std::vector<Tri>>(
+        [&](std::vector<Tri>& chunk) { return reader->read_triangles(chunk, std::size_t(1) << 14) > 0; },
+        [&](const std::vector<Tri>& chunk) { clustering.add_triangles(chunk); });
+    proxy = clustering.extract();
+    r.proxy_triangles = proxy.faces.size();
+  }
+  r.scan_diagonal = r.scan_box.diagonal();
+  trim_heap();  // the clustering's buffers
+  if (progress) progress->set_label("building proxy BVH");
+  // Refinement casts about a hundred thousand rays: a fast (medium-quality) build.
+  const TriangleScene scene(proxy.vertices, proxy.faces, TriangleScene::Build::Medium);
+
+  FeatureMatch matches;
+  if (o.landmarks) {
+    std::map<std::string, std::uint32_t> by_name;
+    for (std::size_t i = 0; i < tmpl.landmark_names.size(); ++i)
+      by_name[tmpl.landmark_names[i]] = tmpl.landmark_vertices[i];
+    for (const stream::NamedPoint& p : stream::read_landmarks(*o.landmarks)) {
+      stream::check_landmark_near(o.landmarks->string(), p.name, p.position, r.scan_box);
+      auto it = by_name.find(p.name);
+      if (it == by_name.end()) {
+        std::string names;
+        for (const std::string& n : tmpl.landmark_names) names += (names.empty() ? "" : ", ") + n;
+        throw InvalidInput(o.landmarks->string() + ": landmark '" + p.name +
+                           "' is not a feature point of the template (" + tmpl.source +
+                           "); its names are: " + names);
+      }
+      matches.template_vertices.push_back(it->second);
+      matches.scan_points.push_back(p.position);
+      r.landmarks_used.push_back(p);
+    }
+    if (matches.template_vertices.size() < 6)
+      throw InvalidInput(o.landmarks->string() + ": " + std::to_string(matches.template_vertices.size()) +
+                         " landmarks match the template's feature points; at least 6 are needed");
+    r.landmark_method = "file";
+    r.check.residual = landmark_residual(tmpl, matches);
+  } else {
+    r.automatic = true;
+    if (progress) progress->set_label("finding the face (image landmarks)");
+    int views = 0;
+    const landmarks::FaceDetector face_detector = detector.get();
+    if (std::optional<ImageFit> image = image_fit(tmpl, proxy, scene, face_detector, image_options, &views)) {
+      r.landmark_method = "image";
+      matches = std::move(image->matches);
+      r.landmarks = std::move(image->record);
+      r.check.residual = image->residual;
+      r.check.detection_score = image->score;
+      r.parameters["image_landmarks"] = {{"views", views}, {"score", image->score}};
+    } else if (o.force) {
+      if (progress) progress->set_label("estimating landmarks (ICP)");
+      const AutoLandmarks a =
+          estimate_landmarks(tmpl.mesh, tmpl.landmark_vertices, proxy.vertices, scene, o.auto_landmarks);
+      r.landmark_method = "icp";
+      matches.template_vertices = tmpl.landmark_vertices;
+      matches.scan_points = a.points;
+      r.check.residual = NAN;  // ICP's points are the template's own, moved: no evidence of a face
+      r.check.problem = "no face found in " + std::to_string(views) + " pictures of the scan";
+      r.parameters["auto_landmarks"] = {{"icp_iterations", a.iterations}, {"icp_rms", a.icp_rms}};
+    } else {
+      throw InvalidInput(o.scan.string() + ": no face found in " + std::to_string(views) +
+                         " pictures of the scan (every orientation" +
+                         std::string(o.up || o.front ? " the --up/--front hints allow" : "") +
+                         "): give its landmarks with --landmarks FILE (CSV name,x,y,z or MeshLab .pp; "
+                         "`skinbank landmarks` lists the names), or --force to fit by ICP from --up/--front");
+    }
+    for (std::size_t i = 0; i < matches.scan_points.size(); ++i)
+      r.landmarks_used.push_back({tmpl.landmark_names[i], matches.scan_points[i]});
+  }
+  for (const stream::NamedPoint& p : r.landmarks_used) {
+    r.landmarks.names.push_back(p.name);
+    r.landmarks.positions.push_back(p.position);
+  }
+  if (o.landmarks_out) stream::write_landmarks(*o.landmarks_out, r.landmarks_used);
+
+  if (progress) progress->set_label("fitting base model");
+  r.fit = fit_base_model(tmpl.mesh, matches, hierarchy, scene, o.fit);
+  r.distances = distances_to_scan(r.fit.base, scene);
+
+  // The fit-quality check: the base must lie on the scan, and the landmarks must have a face's
+  // proportions (a similarity cannot absorb a misplaced or mirrored point).
+  FitCheck& check = r.check;
+  check.coverage = r.fit.base.empty() ? 0 : double(r.fit.projected) / double(r.fit.base.size());
+  check.quality = std::isnan(check.residual) ? check.coverage
+                                             : std::min(check.coverage, 1 - check.residual / kResidualScale);
+  check.quality = std::max(check.quality, 0.0);
+  if (check.problem.empty() && check.quality < kMinFitQuality) {
+    char text[256];
+    if (check.coverage < kMinFitQuality)
+      std::snprintf(text, sizeof text,
+                    "fit quality %.2f < %.2f: only %.0f%% of the base model lies on the scan", check.quality,
+                    kMinFitQuality, 100 * check.coverage);
+    else
+      std::snprintf(
+          text, sizeof text,
+          "fit quality %.2f < %.2f: the landmarks are %.0f%% of the eye-mouth distance off a face's "
+          "proportions",
+          check.quality, kMinFitQuality, 100 * check.residual);
+    check.problem = text;
+  }
+  check.passed = check.problem.empty();
+  if (!check.passed) {
+    if (!o.force)
+      throw InvalidInput(
+          o.scan.string() + ": the fit is not trustworthy (" + check.problem +
+          "): check the scan, give its landmarks with --landmarks FILE, or --force to keep it");
+    r.forced = true;
+  }
+
+  r.parameters["landmarks"] = o.landmarks ? o.landmarks->filename().string() : std::string("automatic");
+  r.parameters["landmark_method"] = r.landmark_method;
+  r.parameters["up"] = o.up.value_or("searched");
+  r.parameters["front"] = o.front.value_or("searched");
+  r.parameters["projection"] = projection_name(o.projection);
+  r.parameters["max_projection"] = o.fit.max_projection;
+  r.parameters["normal_agreement"] = o.fit.min_normal_agreement;
+  r.parameters["footprint"] = o.fit.footprint;
+  r.parameters["rbf_kernel"] = "multiquadric";
+  r.parameters["base_levels"] = hierarchy.base_levels();
+  r.parameters["proxy_triangles"] = r.proxy_triangles;
+  r.parameters["refined_vertices"] = r.fit.projected;
+  r.parameters["kept_rbf_vertices"] = r.fit.kept;
+  r.parameters["unfolded_vertices"] = r.fit.unfolded;  // stepped back by the fold guard (of the kept ones)
+  // Moving keeps the buffers the scene points into alive until the scene is gone.
+  if (o.keep_proxy) r.proxy = std::move(proxy);
+  return r;
+}
+
+}  // namespace
+
+FitScanResult fit_scan(const FitScanOptions& o, Progress& progress) {
+  validate(o.fit);
+  if (o.output) stream::format_from_extension(*o.output);  // a bad output name fails before the fit
+  stream::InputFiles inputs{{o.fit.scan, "scan"},
+                            {o.template_files.mesh, "template"},
+                            {o.template_files.landmarks, "template landmark file"}};
+  if (o.fit.landmarks) inputs.add(*o.fit.landmarks, "landmark file");
+  if (o.output) inputs.check_output(*o.output, "-o");
+  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "--landmarks-out");
+  const store::TemplateRecord tmpl = load_template(o.template_files);
+  const SubdivisionHierarchy hierarchy(tmpl.mesh, o.fit.base_levels, 0);
+  progress.set_label("fitting");
+  FitScanResult r;
+  r.fit = run_fit(tmpl, hierarchy, o.fit, &progress);
+  r.base_faces = hierarchy.base_faces();
+  if (o.output) stream::write_mesh(*o.output, Mesh{r.fit.fit.base, r.base_faces});
+  return r;
+}
+
+}  // namespace skinbank::pipeline

@@ -1,0 +1,124 @@
+#pragma once
+// The fitting half of `add`, `fit` and `augment`: template and landmarks in, base model out. Holds the
+// scan's proxy in an Embree scene while it runs (refinement casts rays against it); everything is
+// released on return.
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "compute/auto_landmarks.h"
+#include "compute/base_fitting.h"
+#include "compute/domain.h"
+#include "pipeline/progress.h"
+#include "pipeline/template_files.h"
+#include "store/bank.h"
+#include "stream/landmarks.h"
+
+namespace skinbank::pipeline {
+
+//! Reads a template mesh and its feature-point CSV. \throw FormatError / InvalidInput naming the file.
+store::TemplateRecord load_template(const std::filesystem::path& mesh,
+                                    const std::filesystem::path& landmarks);
+store::TemplateRecord load_template(const TemplateFiles& files);
+
+//! The fit-quality gate: a fit passes when its quality is at least this, and, with image landmarks,
+//! a face was detected.
+constexpr double kMinFitQuality = 0.5;
+//! The landmark residual (relative to the eye-mouth distance) at which the quality falls to 0.
+constexpr double kResidualScale = 0.3;
+
+struct FitJobOptions {
+  std::filesystem::path scan;
+  std::optional<std::filesystem::path> landmarks;      //!< CSV or .pp; automatic when absent
+  std::optional<std::filesystem::path> landmarks_out;  //!< the landmarks used: .pp (MeshLab) or CSV
+  //! Hints for automatic landmarks: the scan's up axis and the direction its face looks to, as
+  //! parse_axis reads them. Absent: every orientation is searched.
+  std::optional<std::string> up, front;
+  bool force = false;  //!< keep a fit that fails the quality check (and fit by ICP when no face is found)
+  Projection projection = Projection::Normal;
+  int base_levels = 1;
+  //! Triangles of the refinement proxy; 0: automatic (auto_proxy_triangles).
+  std::uint64_t proxy_triangles = 0;
+  bool keep_proxy = false;  //!< return the refinement proxy (two-stage capture simplifies it further)
+  FitOptions fit;
+  AutoLandmarkOptions auto_landmarks;
+};
+
+//! The automatic proxy size of a scan of `triangles` triangles: an eighth of them, between 100,000 and
+//! 250,000 (so a scan of at most 100,000 triangles is its own proxy). The clustering's memory grows
+//! with the proxy; the base fit loses little (RMS distance of the base vertices to the scan, relative
+//! to its diagonal, measured with Open3D): igea (268,686 triangles) 2.22e-4 with a 250,000-triangle
+//! proxy, 2.30e-4 with 100,000, 2.47e-4 with 67,000; its 1,074,744-triangle subdivision 2.27e-4 with
+//! 250,000, 2.38e-4 with 134,000.
+std::uint64_t auto_proxy_triangles(std::uint64_t triangles);
+
+//! How a fit was judged (store::SubjectInfo keeps the same figures).
+struct FitCheck {
+  double quality = 0;   //!< min(coverage, 1 - residual / kResidualScale)
+  double coverage = 0;  //!< fraction of base vertices refinement placed on the scan
+  double residual = 0;  //!< landmarks after the best similarity to the template's, / eye-mouth distance
+  double detection_score = NAN;  //!< image landmarks only
+  bool passed = false;
+  std::string problem;  //!< why it failed, a sentence fragment; empty when passed
+};
+
+struct FitJobResult {
+  BaseFit fit;
+  std::vector<stream::NamedPoint> landmarks_used;
+  bool automatic = false;
+  std::string landmark_method;      //!< "image", "icp" or "file"
+  store::LandmarkRecord landmarks;  //!< what the bank keeps of them
+  FitCheck check;
+  bool forced = false;  //!< the check failed and --force kept the fit
+  Box3f scan_box;
+  double scan_diagonal = 0;
+  FitDistances distances;  //!< base vertices to the scan's proxy (the scan itself when it is small)
+  std::uint64_t scan_vertices = 0, scan_triangles = 0;
+  std::uint64_t proxy_triangles = 0;  //!< triangles of the scan proxy refinement used
+  Mesh proxy;                         //!< that proxy, when FitJobOptions::keep_proxy
+  nlohmann::json parameters;          //!< every option, for the bank
+};
+
+//! One line on how the landmarks were found and how the fit was judged, e.g. "landmarks: image
+//! (detector score 2.1); fit quality 0.93 (coverage 0.97, landmark residual 0.04)".
+std::string describe_fit(const FitJobResult& r);
+//! The same figures for --json, keyed by the bank's attribute names.
+nlohmann::json fit_check_json(const FitJobResult& r);
+//! Copies the check's figures and the landmark method into a subject's attributes.
+void record_fit_check(const FitJobResult& r, store::SubjectInfo& info);
+
+//! Parses an axis such as "+y", "-z", "x" or "0,1,0". \throw InvalidInput.
+Vec3f parse_axis(const std::string& text, const char* option);
+
+//! "normal" or "cylindrical" (the names the bank records). \throw InvalidInput for another name.
+Projection parse_projection(const std::string& text);
+const char* projection_name(Projection p);
+
+//! Checks the options a fit reads before it starts: the axes, that the scan and landmark files can be
+//! opened. \throw InvalidInput / FormatError.
+void validate(const FitJobOptions& o);
+
+//! Streams the scan twice (bounds and counts, then the clustering proxy), finds or reads its landmarks,
+//! fits the template against the proxy and checks the fit. Memory: O(8 bytes per scan vertex + proxy).
+//! \throw on bad input; InvalidInput naming the scan when no face is found or the fit fails its check
+//! (unless o.force).
+FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
+                     FitJobOptions o, Progress* progress);
+
+//! The `fit` operation: a scan fitted to the template, its base model written to `output` when given.
+struct FitScanOptions {
+  TemplateFiles template_files;
+  FitJobOptions fit;
+  std::optional<std::filesystem::path> output;  //!< base model mesh (.ply, .obj, .stl)
+};
+struct FitScanResult {
+  FitJobResult fit;
+  std::vector<Tri> base_faces;  //!< the base model's triangles (fit.fit.base are its vertices)
+};
+//! \throw InvalidInput / FormatError on bad input, before the scan is read when the options are bad.
+FitScanResult fit_scan(const FitScanOptions& o, Progress& progress);
+
+}  // namespace skinbank::pipeline

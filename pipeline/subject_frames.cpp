@@ -1,0 +1,39 @@
+#include "pipeline/subject_frames.h"
+
+#include <sstream>
+
+namespace skinbank::pipeline {
+
+SimilarityTransform to_transform(const store::Similarity& s) {
+  SimilarityTransform t;
+  t.scale = s.scale;
+  t.rotation = s.rotation;
+  t.translation = {s.translation[0], s.translation[1], s.translation[2]};
+  return t;
+}
+
+FramedBase framed_base(const store::Bank& bank, const std::string& id) {
+  FramedBase b;
+  b.to_scan = to_transform(bank.info(id).to_scan);
+  b.base = bank.base_vertices(id);
+  return b;
+}
+
+std::vector<Vec3d> bank_center_face(const store::Bank& bank, std::vector<std::string> ids) {
+  if (ids.empty()) ids = bank.list();
+  if (ids.empty()) throw InvalidInput(bank.path().string() + ": the bank holds no subjects");
+  std::vector<FramedBase> bases;
+  for (const std::string& id : ids) bases.push_back(framed_base(bank, id));
+  return center_face(bases);
+}
+
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+}  // namespace skinbank::pipeline
