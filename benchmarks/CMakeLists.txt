@@ -31,7 +31,7 @@ target_link_libraries(fit_robustness PRIVATE skinbank_generators skinbank_comput
 target_compile_definitions(fit_robustness PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
 # Self-intersections of a bank's base models: unexaggerated, and the largest safe exaggeration.
 add_executable(exaggeration_safety exaggeration_safety.cpp)
-target_link_libraries(exaggeration_safety PRIVATE skinbank_cli_support)
+target_link_libraries(exaggeration_safety PRIVATE skinbank_pipeline CLI11::CLI11 nlohmann_json::nlohmann_json)
 # How close the image landmarks come to the ICT-FaceKit identities' annotated points, and how long
 # finding them takes.
 add_executable(landmark_accuracy landmark_accuracy.cpp)

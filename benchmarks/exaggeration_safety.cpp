@@ -15,11 +15,11 @@
 #include <set>
 #include <string>
 
-#include "cli/subject_frames.h"
 #include "compute/domain.h"
 #include "compute/loop_subdivision.h"
 #include "compute/reconstitution.h"
 #include "compute/self_intersection.h"
+#include "pipeline/subject_frames.h"
 #include "store/bank.h"
 
 int main(int argc, char** argv) {
@@ -37,16 +37,16 @@ int main(int argc, char** argv) {
   try {
     const store::Bank bank = store::Bank::open(bank_path, store::OpenMode::ReadOnly);
     const store::TemplateRecord tmpl = bank.read_template();
-    std::vector<std::string> ids = cli::split_list(subjects);
+    std::vector<std::string> ids = pipeline::split_list(subjects);
     if (ids.empty()) ids = bank.list();
-    const std::vector<Vec3d> center = cli::bank_center_face(bank, cli::split_list(center_ids));
+    const std::vector<Vec3d> center = pipeline::bank_center_face(bank, pipeline::split_list(center_ids));
     if (!json)
       std::printf("%-8s %10s %10s %8s %10s %11s  %s\n", "subject", "fit_rms", "fit_max", "mapped",
                   "base_pairs", "largest_safe", "template faces of the base pairs (their vertices)");
     for (const std::string& id : ids) {
       const store::SubjectInfo info = bank.info(id);
       const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), 0);
-      const FramedBase subject = cli::framed_base(bank, id);
+      const FramedBase subject = pipeline::framed_base(bank, id);
       const std::vector<Tri>& faces = hierarchy.base_faces();
       const SelfIntersections own = find_self_intersections(subject.base, faces, 1u << 20);
       std::set<std::uint32_t> template_faces;

@@ -7,6 +7,7 @@
 
 #include "compute/domain.h"
 #include "compute/reconstitution.h"
+#include "compute/template_fairing.h"
 #include "compute/vertex_normals.h"
 #include "stream/mesh_reader.h"
 #include "stream/obj_texcoords.h"
@@ -15,8 +16,12 @@ namespace skinbank::pipeline {
 
 std::vector<TexCoord> bank_template_texcoords(const store::TemplateRecord& tmpl,
                                               const std::filesystem::path& obj) {
-  const Mesh mesh = stream::read_mesh(obj);
-  if (mesh.vertices != tmpl.mesh.vertices || mesh.faces != tmpl.mesh.faces)
+  Mesh mesh = stream::read_mesh(obj);
+  // Banks store the template as fitted: with its folds faired (as add prepares it), or as read when
+  // they were made before that preparation.
+  auto same = [&](const Mesh& m) { return m.vertices == tmpl.mesh.vertices && m.faces == tmpl.mesh.faces; };
+  if (!same(mesh)) fair_template_folds(mesh);
+  if (!same(mesh))
     throw InvalidInput(obj.string() + ": not the bank's template (" + std::to_string(mesh.vertices.size()) +
                        " vertices, " + std::to_string(mesh.faces.size()) + " faces; the bank's has " +
                        std::to_string(tmpl.mesh.vertices.size()) + " and " +

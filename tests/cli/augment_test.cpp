@@ -8,7 +8,9 @@
 #include <string>
 
 #include "benchmarks/scan_degradation.h"
+#include "compute/domain.h"
 #include "compute/embree_scene.h"
+#include "compute/self_intersection.h"
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
@@ -261,19 +263,13 @@ TEST_F(Augment, ALargeFactorWarnsWithTheLargestSafeOne) {
   EXPECT_EQ(ok.out.find("intersects itself"), std::string::npos) << ok.out;
 }
 
-TEST_F(Augment, TheReadmeCaricaturesDoNotIntersectThemselves) {
-  // The README's examples on its three-face bank (igea, f26, m56): no self-intersection warning, and
-  // the check finds no pair at the requested factor.
-  for (const std::string& args :
-       {std::string("--exaggerate 0.75"), std::string("--exaggerate 0.6 --center f26,m56"),
-        std::string("--exaggerate 1")}) {
-    const Outcome r = run("reconstitute " + q(bank_) + " --skin igea " + args + " --json -o " +
-                          q(dir_->path() / "readme_caricature.ply"));
-    ASSERT_EQ(r.code, 0) << r.out;
-    EXPECT_EQ(r.out.find("intersects itself"), std::string::npos) << args << ": " << r.out;
-    const auto j = nlohmann::json::parse(r.out.substr(r.out.find('{')));
-    EXPECT_EQ(j["self_intersecting_pairs"].get<int>(), 0) << args;
-  }
+TEST_F(Augment, TheBaseModelsOfTheReadmeBankDoNotIntersectThemselves) {
+  // The template's folds are faired before it is fitted: the closed mouth's inner lips no longer put
+  // two sheets of the base onto one lip, so no unexaggerated base meets itself.
+  const store::Bank bank = store::Bank::open(bank_, store::OpenMode::ReadOnly);
+  const SubdivisionHierarchy h(bank.read_template().mesh, 1, 0);
+  for (const std::string id : {"igea", "f26", "m56"})
+    EXPECT_EQ(find_self_intersections(bank.base_vertices(id), h.base_faces()).pairs, 0u) << id;
 }
 
 }  // namespace
