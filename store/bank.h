@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "compute/core/errors.h"
+#include "compute/core/mesh_attributes.h"
 #include "compute/core/types.h"
 
 namespace skinbank::store {
@@ -68,6 +69,9 @@ struct SubjectInfo {
   double detection_score = NAN;    //!< the face detector's score (image landmarks only)
   std::string landmark_method;     //!< "image", "icp" or "file"
   bool forced = false;             //!< stored with --force although the fit-quality check failed
+  //! The texture image the scan's texture coordinates refer to, as the scan named it (attribute
+  //! texture_file, absent when empty).
+  std::string texture_file;
 };
 
 //! The landmarks a subject was fitted with, in the scan frame (/subjects/<id>/landmarks).
@@ -87,6 +91,9 @@ struct SubjectHeader {
                                      //!< base_loop_levels Loop steps (stored too, for readers)
   std::vector<Tri> base_faces;
   LandmarkRecord landmarks;  //!< stored when names is not empty
+  //! The scan's attributes the writer will be given (append_attributes, append_faces); their
+  //! datasets go under /subjects/<id>/attributes. The texture name goes with info.texture_file.
+  AttributeLayout attributes;
 };
 
 //! What reconstitution needs to place the unmapped vertices (detail correction and the scan
@@ -130,6 +137,19 @@ struct TwoStageRecord {
 
 class Bank;
 
+//! A subject stored in another bank file and reached through an HDF5 external link.
+struct SubjectLink {
+  std::string file;                //!< as stored: relative to the bank's folder, or absolute
+  std::filesystem::path resolved;  //!< the file it names, resolved against the bank's folder
+};
+
+//! What Bank::compact did.
+struct CompactResult {
+  std::uint64_t bytes_before = 0, bytes_after = 0;
+  std::size_t subjects = 0;  //!< subjects copied (linked ones included)
+  std::size_t linked = 0;    //!< of them, links into other banks (kept as links)
+};
+
 //! Streams one new subject into /staging. Dropping it without commit() removes what it wrote.
 class SubjectWriter {
  public:
@@ -146,9 +166,16 @@ class SubjectWriter {
   //!        an HDF5 failure (the writer is then unusable; drop it).
   //! \throw InvalidInput on a non-finite u, v, d of a mapped tuple or a non-finite position.
   void append_skin(std::span<const SkinTuple> tuples, std::span<const Vec3f> unmapped_positions);
-  //! Scan triangles in file order.
-  //! \throw InvalidInput when an index is >= the header's info.vertex_count; StoreError on HDF5 failure.
-  void append_faces(std::span<const Tri> faces);
+  //! Attribute rows (the header's attributes layout) of vertices [written, written + n) in scan order,
+  //! n the vertices they hold; any piece size. Every vertex needs its rows before commit().
+  //! \throw InvalidInput when the rows do not fit the layout (column counts, one kind missing), or
+  //!        would exceed vertex_count; StoreError on an HDF5 failure.
+  void append_attributes(const VertexAttributes& rows);
+  //! Scan triangles in file order, with their corners' texture coordinates when the header's layout
+  //! has them per corner (one entry per face; else empty).
+  //! \throw InvalidInput when an index is >= the header's info.vertex_count or the texture coordinates
+  //!        do not match the faces; StoreError on HDF5 failure.
+  void append_faces(std::span<const Tri> faces, std::span<const CornerTexCoords> texcoords = {});
   //! Stores the correction data (whole, small); at most once, before commit().
   //! \throw InvalidInput when the record is inconsistent (sizes, offsets, rows or vertex indices out of
   //!        range, an unmapped center tuple, non-finite positions); StoreError on HDF5 failure.
@@ -159,8 +186,8 @@ class SubjectWriter {
   void write_two_stage(const TwoStageRecord& record);
   //! Sets the final counts (info.triangle_count, mapped_count, ... may be updated here), flushes and
   //! makes the subject visible in one link move. With replace, the old subject is removed afterwards.
-  //! \throw StoreError when counts do not match what was appended (vertex_count == tuples,
-  //!        mapped_count == mapped tuples, triangle_count == faces, mapped <= covered <= vertex_count),
+  //! \throw StoreError when counts do not match what was appended (vertex_count == tuples == attribute
+  //!        rows, mapped_count == mapped tuples, triangle_count == faces, mapped <= covered <= vertex_count),
   //!        when final_info.id differs, or when the id now exists and replace was not asked for.
   void commit(const SubjectInfo& final_info);
 
@@ -190,6 +217,14 @@ class SubjectReader {
   void read_unmapped(std::uint64_t first, std::span<std::uint32_t> vertex_index, std::span<Vec3f> position);
   //! Triangles [first, first + out.size()); \throw StoreError on a checksum or range error.
   void read_faces(std::uint64_t first, std::span<Tri> out);
+  //! The scan's attributes as stored (none for subjects stored without, and before banks had them).
+  const AttributeLayout& attributes() const;
+  //! Attribute rows of vertices [first, first + count) into out (cleared first), in attributes()'
+  //! layout. \throw StoreError on a range or checksum error.
+  void read_attributes(std::uint64_t first, std::size_t count, VertexAttributes& out);
+  //! Corner texture coordinates of triangles [first, first + out.size()) (per-corner layout only).
+  //! \throw StoreError on a range or checksum error, or when the subject has none.
+  void read_corner_texcoords(std::uint64_t first, std::span<CornerTexCoords> out);
   //! The correction data, or nothing for a subject stored without it (older banks).
   //! \throw StoreError when it is present but inconsistent with the subject (damaged bank).
   std::optional<CorrectionRecord> read_correction(CorrectionRows rows = CorrectionRows::Whole);
@@ -209,6 +244,13 @@ class SubjectReader {
 };
 
 enum class OpenMode { ReadOnly, ReadWrite };
+
+//! Whether `id` can name a subject: 1 to 128 characters from A-Z a-z 0-9 _ . -
+bool valid_subject_id(const std::string& id);
+
+//! Whether banks in different files may be written from several threads at once (the HDF5 library
+//! was built thread-safe; its calls are then serialized inside it).
+bool threads_may_write_banks();
 
 //! A bank's writer lock (<bank>.lock) taken on its own, before the bank is opened: a writer that
 //! works long before it writes (add fits the scan first) holds it from its start, while the bank's
@@ -271,15 +313,59 @@ class Bank {
   //! The landmarks the subject was fitted with; empty for subjects stored before they were kept.
   //! \throw StoreError when absent subject, or present but inconsistent.
   LandmarkRecord landmarks(const std::string& id) const;
+  //! The scan attributes a subject has (what SubjectReader::attributes() gives), from the datasets'
+  //! types and shapes only: no data is read. \throw StoreError when absent or damaged.
+  AttributeLayout attributes(const std::string& id) const;
 
   //! Starts a new subject. \throw StoreError if the id exists and !replace, or the id is not a valid
   //! name ([A-Za-z0-9_.-]{1,128}). \throw InvalidInput when info.vertex_count >= 0xffffffff (scan
   //! vertices are uint32 indices), the base faces index missing vertices or a base vertex is not finite.
   SubjectWriter begin_subject(const SubjectHeader& header, bool replace);
   SubjectReader open_subject(const std::string& id) const;
-  //! Removes a subject (its file space is reused by later writes of this session only; h5repack
-  //! shrinks the file). \throw StoreError if absent or the bank is read-only.
+  //! Removes a subject (its file space is reused by later writes of this session only; compact()
+  //! gives it back), made durable by one flush. A linked subject loses its link only; the bank it
+  //! points into is not touched. \throw StoreError if absent or the bank is read-only.
   void remove(const std::string& id);
+  //! Gives subject `from` the id `to`: a new group with its attributes (id = `to`, the checksum
+  //! recomputed) and hard links to its datasets is linked as `to` (flushed), then `from` is removed
+  //! (flushed); no data is copied and the old group is never changed. A kill between the two leaves
+  //! both ids, each whole; renaming again finishes it.
+  //! \throw StoreError if `from` is absent, `to` exists (other than as such a half-done rename) or is
+  //! not a valid id, the bank is read-only, or `from` is a link into another bank (its attributes live
+  //! there).
+  void rename(const std::string& from, const std::string& to);
+  //! Copies subject `id` of `other` (a bank with the same template) into this bank under the same id,
+  //! byte for byte (H5Ocopy: stored chunks, their checksums and the attributes as they are; a subject
+  //! `other` links to is copied from its target). Staged and linked like a commit: copied under
+  //! /staging, flushed, moved into /subjects, flushed.
+  //! With replace, a subject of that id here is replaced as a replacing commit replaces it.
+  //! \throw StoreError if `other` lacks it, this bank has it (and !replace), the templates differ, or on
+  //!        I/O failure (the bank then stays as of its last flush, as after a failed commit).
+  void copy_subject(const Bank& other, const std::string& id, bool replace = false);
+  //! Links subject `id` of the bank file `other` (same template) into this bank under the same id with
+  //! an HDF5 external link; the file name is stored relative to this bank's folder (moving both banks
+  //! together keeps it valid). Readers follow it read-only; a missing target is a StoreError naming
+  //! the file. \throw StoreError as copy_subject, or when the subject in `other` is itself a link or
+  //! `other` is this bank.
+  void link_subject(const Bank& other, const std::string& id);
+  //! Where a linked subject points: the file name as stored and as resolved; nothing for a subject
+  //! stored in this file. \throw StoreError if absent.
+  std::optional<SubjectLink> link_of(const std::string& id) const;
+  //! Whether `other` has this bank's template (vertices, faces, landmarks; not the source name).
+  bool same_template(const Bank& other) const;
+
+  //! Rewrites the bank at `path` into a new file next to it (<path>.compacting.<pid>), under its writer
+  //! lock for the whole time: root attributes, template and every subject copied as they are (H5Ocopy;
+  //! links stay links), so the space of removed and replaced subjects is given back. The new file is
+  //! fsynced and verified (verify_bank) and only then renamed over the old one (atomic); on any
+  //! failure or kill before that the old bank stays as it was and the new file is removed (by the
+  //! next compact after a kill). `on_subject` is called before each subject is copied.
+  //! \throw StoreError naming the problem (the new file's first verify problem, when it fails).
+  static CompactResult compact(const std::filesystem::path& path,
+                               const std::function<void(const std::string& id)>& on_subject = {});
+  //! The temporary name under which compact(), in this process, builds the new file (a caller that
+  //! removes its files on an interrupt registers it).
+  static std::filesystem::path compacting_path(const std::filesystem::path& path);
 
  private:
   struct Impl;

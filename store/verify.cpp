@@ -13,6 +13,7 @@
 #include "compute/core/json_text.h"
 #include "store/attributes.h"
 #include "store/bank.h"
+#include "store/bank_internal.h"
 #include "store/hdf5_handles.h"
 
 namespace skinbank::store {
@@ -225,6 +226,8 @@ void check_indices_below(const Block& b, std::uint64_t limit, const char* what, 
 }
 
 void no_finish(SubjectFacts&, std::uint64_t, bool, DatasetProblems&) {}
+//! For datasets whose values are the scan's as given (its attributes): rows and chunks are checked only.
+void no_check(SubjectFacts&, const Block&, DatasetProblems&) {}
 
 //! Finite values in every row (positions, and the uvd of correction centers, which are all mapped).
 void check_all_finite(SubjectFacts&, const Block& b, DatasetProblems& p) { check_finite_rows(b, p, nullptr); }
@@ -539,6 +542,14 @@ const SubjectDataset kSubjectDatasets[] = {
        }
      },
      no_finish},
+    // The scan's attributes, each optional on its own (attributes/colour, whose type and channels are
+    // the scan's, is checked by Verifier::verify_colour).
+    {"attributes/normal", "attributes/normal", Element::F32, 3, rows_vertex_count, "attribute vertex_count",
+     no_check, no_finish},
+    {"attributes/texcoord", "attributes/texcoord", Element::F32, 2, rows_vertex_count,
+     "attribute vertex_count", no_check, no_finish},
+    {"attributes/corner_texcoord", "attributes/corner_texcoord", Element::F32, 6, rows_triangles,
+     "attribute triangle_count", no_check, no_finish},
     {nullptr, "unmapped/vertex", Element::U32, 1, rows_unmapped, "vertex_count - mapped_count",
      [](SubjectFacts& f, const Block& b, DatasetProblems& p) {
        const std::uint32_t* v = b.as<std::uint32_t>();
@@ -667,6 +678,8 @@ class Verifier {
   //! The attributes against the checksum written at commit (a note for subjects written before it).
   void verify_attribute_checksum(const SubjectFacts& facts);
   void verify_known(SubjectFacts& facts, const SubjectDataset& spec);
+  //! attributes/colour: uint8 or float32, 3 or 4 channels, a row per scan vertex.
+  void verify_colour(SubjectFacts& facts);
   //! Whether the subject has the link `name` ("two_stage/correction": relative to /subjects/<id>).
   bool has_group(const SubjectFacts& f, const std::string& name);
   //! The scalar integer attribute `name` of a subject's group, or nothing (problem reported).
@@ -683,7 +696,18 @@ class Verifier {
   VerifyReport& report_;
   std::unique_ptr<Bank> bank_;
   FileHandle file_;
-  std::size_t file_bytes_ = 0;                        //!< the cap of one variable-length element
+  PlistHandle links_;           //!< link access: links into other banks followed read-only (link_access)
+  PlistHandle dapl_;            //!< dataset access, the same
+  std::size_t file_bytes_ = 0;  //!< the cap of one variable-length element
+  //! The size of the file `object` is stored in: the bank's, or for a linked subject the other bank's.
+  std::uint64_t file_bytes_of(hid_t object) const {
+    const hid_t file = H5Iget_file_id(object);
+    hsize_t size = 0;
+    const bool ok = file >= 0 && H5Fget_filesize(file, &size) >= 0;
+    if (file >= 0) H5Fclose(file);
+    H5Eclear2(H5E_DEFAULT);
+    return ok ? std::uint64_t(size) : file_bytes_;
+  }
   std::set<std::string> read_;                        //!< datasets already read (by path)
   std::set<std::pair<unsigned long, haddr_t>> seen_;  //!< objects walked (hard-link cycles)
   std::size_t walked_ = 0;
@@ -725,6 +749,9 @@ void Verifier::run() {
   check(H5Pset_file_locking(fapl.get(), false, true), at("/"), "prepare to open");
   try {
     file_ = FileHandle(H5Fopen(name_.c_str(), H5F_ACC_RDONLY, fapl.get()), at("/"), "open bank");
+    links_ = detail::link_access(file_.get(), at("/"));
+    dapl_ = PlistHandle(H5Pcreate(H5P_DATASET_ACCESS), at("/"), "prepare to open");
+    detail::follow_links_read_only(dapl_.get(), file_.get(), at("/"));
   } catch (const StoreError& e) {
     bank_problem("/", message_of(e));
     return;
@@ -745,6 +772,20 @@ void Verifier::verify_subject(const std::string& id, std::uint64_t template_face
   f.id = id;
   f.group = "/subjects/" + id;
   f.template_faces = template_faces;
+  try {
+    // A subject merged by link is checked in the bank it links into; a missing one is one problem.
+    if (const std::optional<SubjectLink> link = bank_->link_of(id)) {
+      std::error_code ec;
+      if (!std::filesystem::exists(link->resolved, ec)) {
+        report_.problems.push_back(
+            {id, f.group, "a link into " + link->resolved.string() + ", which does not exist"});
+        return;
+      }
+    }
+  } catch (const Error& e) {
+    report_.problems.push_back({id, f.group, message_of(e)});
+    return;
+  }
   try {
     f.info = bank_->info(id);
     f.info_ok = true;
@@ -771,6 +812,40 @@ void Verifier::verify_subject(const std::string& id, std::uint64_t template_face
   }
   if (has_group(f, "correction")) uint32_attribute(f, "correction", "neighbours");
   for (const SubjectDataset& spec : kSubjectDatasets) verify_known(f, spec);
+  verify_colour(f);
+}
+
+void Verifier::verify_colour(SubjectFacts& f) {
+  const char* name = "attributes/colour";
+  if (!has_group(f, name)) return;
+  const std::string object = f.group + "/" + name;
+  Element element = Element::U8;
+  int cols = 0;
+  try {
+    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), H5P_DEFAULT), at(object), "open dataset");
+    TypeHandle type(H5Dget_type(ds.get()), at(object), "inspect dataset");
+    DataspaceHandle space(H5Dget_space(ds.get()), at(object), "inspect dataset");
+    const H5T_class_t klass = H5Tget_class(type.get());
+    const std::size_t size = H5Tget_size(type.get());
+    hsize_t dims[2] = {0, 0};
+    if (klass == H5T_FLOAT && size == 4)
+      element = Element::F32;
+    else if (!(klass == H5T_INTEGER && size == 1 && H5Tget_sign(type.get()) == H5T_SGN_NONE))
+      cols = -1;
+    if (cols == 0 && H5Sget_simple_extent_ndims(space.get()) == 2 &&
+        H5Sget_simple_extent_dims(space.get(), dims, nullptr) >= 0 && (dims[1] == 3 || dims[1] == 4))
+      cols = int(dims[1]);
+  } catch (const Error& e) {
+    report_.problems.push_back({f.id, object, message_of(e)});
+    return;
+  }
+  if (cols <= 0) {
+    // Left to the walk over every dataset, which still reads its chunks.
+    report_.problems.push_back({f.id, object, "is not (rows, 3 or 4) uint8 or float32"});
+    return;
+  }
+  verify_known(f,
+               {name, name, element, cols, rows_vertex_count, "attribute vertex_count", no_check, no_finish});
 }
 
 void Verifier::verify_attribute_values(SubjectFacts& f) {
@@ -813,7 +888,7 @@ void Verifier::verify_attribute_values(SubjectFacts& f) {
 
 void Verifier::verify_attribute_checksum(const SubjectFacts& f) {
   try {
-    GroupHandle group(H5Gopen2(file_.get(), f.group.c_str(), H5P_DEFAULT), at(f.group), "open");
+    GroupHandle group(H5Gopen2(file_.get(), f.group.c_str(), links_.get()), at(f.group), "open");
     if (check_tri(H5Aexists(group.get(), kAttributesChecksum), at(f.group), "read attribute of") == 0) {
       report_.notes.push_back(
           "subject '" + f.id + "' has no attribute " + kAttributesChecksum +
@@ -834,11 +909,11 @@ void Verifier::verify_attribute_checksum(const SubjectFacts& f) {
 bool Verifier::has_group(const SubjectFacts& f, const std::string& name) {
   // Link by link: H5Lexists fails (rather than answering no) when an intermediate link is missing.
   std::string path = f.group;
-  bool present = H5Lexists(file_.get(), path.c_str(), H5P_DEFAULT) > 0;
+  bool present = H5Lexists(file_.get(), path.c_str(), links_.get()) > 0;
   for (std::size_t start = 0; present && start < name.size();) {
     const std::size_t end = std::min(name.find('/', start), name.size());
     path += "/" + name.substr(start, end - start);
-    present = H5Lexists(file_.get(), path.c_str(), H5P_DEFAULT) > 0;
+    present = H5Lexists(file_.get(), path.c_str(), links_.get()) > 0;
     start = end + 1;
   }
   H5Eclear2(H5E_DEFAULT);
@@ -851,12 +926,12 @@ std::optional<std::uint32_t> Verifier::uint32_attribute(const SubjectFacts& f, c
   const Where where = at(object);
   const std::string what = std::string("read attribute '") + name + "' of";
   try {
-    if (check_tri(H5Aexists_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT), where, what.c_str()) ==
+    if (check_tri(H5Aexists_by_name(file_.get(), object.c_str(), name, links_.get()), where, what.c_str()) ==
         0) {
       report_.problems.push_back({f.id, object, std::string("attribute ") + name + " is missing"});
       return std::nullopt;
     }
-    AttributeHandle attr(H5Aopen_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT, H5P_DEFAULT), where,
+    AttributeHandle attr(H5Aopen_by_name(file_.get(), object.c_str(), name, H5P_DEFAULT, links_.get()), where,
                          what.c_str());
     TypeHandle type(H5Aget_type(attr.get()), where, what.c_str());
     DataspaceHandle space(H5Aget_space(attr.get()), where, what.c_str());
@@ -892,9 +967,10 @@ bool Verifier::extent(hid_t dataset, const std::string& object, std::vector<hsiz
   const std::uint64_t stored = H5Dget_storage_size(dataset);
   // HDF5 allocates a chunk's stored size before reading it: stored bytes beyond the file are damage
   // (a fuzzed chunk index asked for 4 GiB in a 95 KB file).
-  if (file_bytes_ > 0 && stored > file_bytes_) {
+  const std::uint64_t file_bytes = file_bytes_of(dataset);
+  if (file_bytes > 0 && stored > file_bytes) {
     problems.add("claims " + std::to_string(stored) + " stored bytes, more than the file's " +
-                 std::to_string(file_bytes_) + " (damaged chunk index)");
+                 std::to_string(file_bytes) + " (damaged chunk index)");
     return false;
   }
   const std::uint64_t limit = stored * kMaxInflation + kBlockRows * row_bytes;
@@ -915,14 +991,14 @@ void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
   std::uint64_t rows = 0;
   bool complete = false;
   try {
-    if (H5Lexists(file_.get(), f.group.c_str(), H5P_DEFAULT) <= 0 ||
-        H5Lexists(file_.get(), object.c_str(), H5P_DEFAULT) <= 0) {
+    if (H5Lexists(file_.get(), f.group.c_str(), links_.get()) <= 0 ||
+        H5Lexists(file_.get(), object.c_str(), links_.get()) <= 0) {
       H5Eclear2(H5E_DEFAULT);
       problems.add("is missing");
       spec.finish(f, 0, false, problems);
       return;
     }
-    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), H5P_DEFAULT), where, "open dataset");
+    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), dapl_.get()), where, "open dataset");
     ++report_.datasets;
     TypeHandle type(H5Dget_type(ds.get()), where, "inspect dataset");
     const H5T_class_t klass = H5Tget_class(type.get());
@@ -950,7 +1026,7 @@ void Verifier::verify_known(SubjectFacts& f, const SubjectDataset& spec) {
         }
         std::vector<std::uint8_t> buffer(std::size_t(std::min<std::uint64_t>(rows, kBlockRows) * row_bytes));
         const std::size_t before = problems.count();
-        check_chunk_index(ds.get(), true, file_bytes_, where, problems);
+        check_chunk_index(ds.get(), true, file_bytes_of(ds.get()), where, problems);
         bool all_read = problems.count() == before;
         // A damaged chunk index is not trusted with reads.
         for (std::uint64_t first = 0; all_read && first < rows; first += kBlockRows) {
@@ -1053,7 +1129,7 @@ void Verifier::verify_generic(const std::string& object) {
   DatasetProblems problems(report_, subject_of(object), object, options_.problems_per_dataset);
   const Where where = at(object);
   try {
-    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), H5P_DEFAULT), where, "open dataset");
+    DatasetHandle ds(H5Dopen2(file_.get(), object.c_str(), dapl_.get()), where, "open dataset");
     ++report_.datasets;
     TypeHandle type(H5Dget_type(ds.get()), where, "inspect dataset");
     const H5T_class_t klass = H5Tget_class(type.get());

@@ -51,10 +51,12 @@ ViewCamera make_camera(const Vec3f& forward, const Vec3f& up_hint, const Vec3f& 
   return c;
 }
 
-GreyImage render_grey(const render::RenderScene& scene, const ViewCamera& cam) {
+// `samples` per pixel side: the search pictures take one (the detector needs the face's shape, not its
+// edges to a fraction of a pixel), the close-ups the points are read from two.
+GreyImage render_grey(const render::RenderScene& scene, const ViewCamera& cam, std::uint32_t samples) {
   render::RenderOptions o;
   o.width = o.height = cam.size;
-  o.samples = 2;
+  o.samples = samples;
   o.view.direction = cam.forward;
   o.view.up = cam.up;
   o.focus = render::Focus{cam.center, 0.5f * cam.pixel * float(cam.size)};
@@ -74,52 +76,33 @@ GreyImage render_grey(const render::RenderScene& scene, const ViewCamera& cam) {
   return g;
 }
 
-// The picture turned by `roll` quarter-eighths of a turn about its centre: out(p) = in(source(p)).
-Point2 turned_source(Point2 p, int roll, std::uint32_t size) {
-  const float a = -float(roll) * kPi / 4.f, h = 0.5f * float(size);
-  const float x = p.x - h, y = p.y - h;
-  return {h + std::cos(a) * x - std::sin(a) * y, h + std::sin(a) * x + std::cos(a) * y};
+// What the ray through picture point p (from `depth` before the picture's plane) meets first: its
+// depth along the view, and whether that face is turned towards the camera.
+struct ViewHit {
+  bool hit = false, front = false;
+  float t = INFINITY;
+};
+ViewHit view_hit(const render::RenderScene& scene, const ViewCamera& cam, Point2 p, float depth) {
+  render::SurfaceHit hit;
+  if (!scene.intersect(cam.origin(p) - cam.forward * depth, cam.forward, 0.f, 2.f * depth, hit)) return {};
+  const auto vertices = scene.vertices();
+  const Tri& t = scene.faces()[hit.triangle];
+  const Vec3f n = cross(vertices[t[1]] - vertices[t[0]], vertices[t[2]] - vertices[t[0]]);
+  return {true, dot(n, cam.forward) < 0, hit.t};
 }
 
-GreyImage turned(const GreyImage& in, int roll) {
-  if (roll == 0) return in;
-  GreyImage out;
-  out.width = in.width;
-  out.height = in.height;
-  out.pixels.assign(in.pixels.size(), 0);
-  const std::uint32_t n = in.width;
-  for (std::uint32_t r = 0; r < n; ++r)
-    for (std::uint32_t c = 0; c < n; ++c) {
-      const Point2 s = turned_source({float(c) + 0.5f, float(r) + 0.5f}, roll, n);
-      const float x = s.x - 0.5f, y = s.y - 0.5f;
-      const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
-      if (x0 < 0 || y0 < 0 || x0 + 1 >= int(n) || y0 + 1 >= int(n)) continue;
-      const float fx = x - float(x0), fy = y - float(y0);
-      const std::uint8_t* p = &in.pixels[std::size_t(y0) * n + std::size_t(x0)];
-      const float v = (1 - fy) * ((1 - fx) * p[0] + fx * p[1]) + fy * ((1 - fx) * p[n] + fx * p[n + 1]);
-      out.pixels[std::size_t(r) * n + c] = std::uint8_t(std::lround(v));
-    }
-  return out;
-}
-
-// Carries the points of a detection in a picture of `cam` (turned by `roll`) back to the surface.
+// Carries the points of a detection in a picture of `cam` back to the surface.
 // A point may look into an opening (an eye or a mouth left open, a hole of the scan): its ray misses,
 // meets a back face seen through the opening, or meets a surface far behind the skin around it. It
 // then takes the nearest point around it in the picture that lies on that skin, which is the
 // opening's rim. "Far behind" is more than a twenty-fifth of the picture's width behind the nearest
 // surface within a sixtieth of the picture's width (about 9 and 4 mm in a close-up of a face).
-void back_project(const render::RenderScene& scene, const ViewCamera& cam, const FaceDetection& d, int roll,
+void back_project(const render::RenderScene& scene, const ViewCamera& cam, const FaceDetection& d,
                   float depth, ImageLandmarks& out) {
-  const auto vertices = scene.vertices();
-  const auto faces = scene.faces();
   // Depth along the view of the surface under p (front faces only), or infinity.
   auto front_depth = [&](Point2 p) {
-    const Vec3f origin = cam.origin(p) - cam.forward * depth;
-    render::SurfaceHit hit;
-    if (!scene.intersect(origin, cam.forward, 0.f, 2.f * depth, hit)) return INFINITY;
-    const Tri& t = faces[hit.triangle];
-    const Vec3f n = cross(vertices[t[1]] - vertices[t[0]], vertices[t[2]] - vertices[t[0]]);
-    return dot(n, cam.forward) < 0 ? hit.t : INFINITY;
+    const ViewHit h = view_hit(scene, cam, p, depth);
+    return h.front ? h.t : INFINITY;
   };
   auto ring = [](Point2 p, float r, int k, int n) {
     const float a = 2.f * kPi * float(k) / float(n);
@@ -129,7 +112,7 @@ void back_project(const render::RenderScene& scene, const ViewCamera& cam, const
   const float near_radius = std::max(2.f, float(cam.size) / 60.f);
   const int rings = std::max(2, int(cam.size / 20));
   for (int i = 0; i < kPoints; ++i) {
-    const Point2 p = turned_source(d.points[std::size_t(i)], roll, cam.size);
+    const Point2 p = d.points[std::size_t(i)];
     const float t0 = front_depth(p);
     float skin = t0;
     for (int k = 0; k < 16; ++k) skin = std::min(skin, front_depth(ring(p, near_radius, k, 16)));
@@ -169,7 +152,25 @@ void back_project(const render::RenderScene& scene, const ViewCamera& cam, const
   }
 }
 
-// The face's up in the scene for a detection in a picture turned by `roll`: the turned picture's up.
+// Whether the face in `box` (of a picture of `cam`) is the surface's front: the rays through a grid
+// over the middle of the box meet more faces turned towards the camera than away. A scan open at the
+// back (a face mask) seen from behind shows its hollow as a face to the detector (the hollow-face
+// illusion), mirrored and as sure as the true one.
+bool seen_from_front(const render::RenderScene& scene, const ViewCamera& cam, const FaceDetection& box,
+                     float depth) {
+  int front = 0, back = 0;
+  constexpr int kGrid = 5;
+  for (int i = 0; i < kGrid; ++i)
+    for (int j = 0; j < kGrid; ++j) {
+      const float fx = 0.2f + 0.6f * (float(i) + 0.5f) / kGrid, fy = 0.2f + 0.6f * (float(j) + 0.5f) / kGrid;
+      const Point2 p{box.left + fx * (box.right - box.left), box.top + fy * (box.bottom - box.top)};
+      const ViewHit h = view_hit(scene, cam, p, depth);
+      if (h.hit) ++(h.front ? front : back);
+    }
+  return front > back;
+}
+
+// The camera's up turned about its axis by `roll` eighths of a turn.
 Vec3f face_up(const ViewCamera& cam, int roll) {
   const float a = float(roll) * kPi / 4.f;
   return normalized(cam.up * std::cos(a) + cam.right * std::sin(a));
@@ -221,7 +222,7 @@ std::array<Vec3f, 2> box_corners(const ViewCamera& cam, const FaceDetection& f) 
 
 struct Candidate {
   double score = -INFINITY;
-  int direction = -1, roll = 0;
+  int direction = -1;
   FaceDetection box;
 };
 
@@ -251,6 +252,23 @@ double eye_mouth_distance(std::span<const Vec3f> p) {
   return norm(eyes - mouth);
 }
 
+FaceFrame face_frame(const ImageLandmarks& found) {
+  FaceFrame f;
+  f.front = normalized(found.front);
+  f.up = normalized(found.up - f.front * dot(found.up, f.front));
+  f.right = cross(f.up, f.front);
+  f.unit = float(eye_mouth_distance(found.points));
+  return f;
+}
+
+std::span<const Vec3f> detector_bias() {
+  // Rows 0-16 (the jaw line) are zero: where it lies depends on the view.
+  static constexpr std::array<Vec3f, kPoints> table = {{
+#include "compute/landmarks/detector_bias.inc"
+  }};
+  return table;
+}
+
 double trimmed_rms(const SimilarityTransform& t, std::span<const Vec3d> from, std::span<const Vec3d> to) {
   std::vector<double> d(from.size());
   for (std::size_t i = 0; i < from.size(); ++i) d[i] = squared_norm(t.apply(from[i]) - to[i]);
@@ -278,6 +296,14 @@ SimilarityTransform fit_points(std::span<const Vec3f> reference, const ImageLand
 
 ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<const Tri> faces,
                                     const FaceDetector& detector, const TemplateReference* reference,
+                                    const ImageLandmarkOptions& o) {
+  return find_image_landmarks(
+      vertices, faces, detector, [reference] { return reference; }, o);
+}
+
+ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<const Tri> faces,
+                                    const FaceDetector& detector,
+                                    const std::function<const TemplateReference*()>& get_reference,
                                     const ImageLandmarkOptions& o) {
   if (o.search_size < 64 || o.search_size > 4096 || o.detail_size < 64 || o.detail_size > 4096)
     throw InvalidInput("image landmarks: picture sizes must be between 64 and 4096 pixels");
@@ -318,36 +344,40 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
   // Stages: the 24 axis-aligned frames (face directions, quarter turns); the other directions,
   // quarter turns; every direction at the eighth turns between. The search stops after a stage that
   // found a face the detector is sure of.
-  struct Task {
-    std::size_t camera;
-    int roll;
-  };
-  std::vector<std::vector<Task>> stages(3);
+  // Each view is rendered with the camera turned, not the picture: the lights are fixed to the camera,
+  // so a turned picture would light the face from another side (from below, for a face upside down in
+  // the file), which the detector reads less surely than the same face lit from above.
+  std::vector<ViewCamera> views;
+  std::vector<std::vector<std::size_t>> stages(3);
   for (std::size_t k = 0; k < cameras.size(); ++k)
     for (int roll = 0; roll < kRolls; ++roll) {
       if (has_up && dot(face_up(cameras[k], roll), up) < near) continue;
-      stages[roll % 2 ? 2 : (axis_count[k] == 1 ? 0 : 1)].push_back({k, roll});
+      stages[roll % 2 ? 2 : (axis_count[k] == 1 ? 0 : 1)].push_back(views.size());
+      views.push_back(
+          make_camera(cameras[k].forward, face_up(cameras[k], roll), middle, radius, o.search_size));
     }
   ImageLandmarks out;
   const auto start = std::chrono::steady_clock::now();
   auto seconds = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
-  std::vector<GreyImage> pictures(cameras.size());
-  std::vector<std::once_flag> rendered(cameras.size());
+  std::vector<GreyImage> pictures(views.size());
+  std::vector<std::once_flag> rendered(views.size());
   auto picture = [&](std::size_t k) -> const GreyImage& {
-    std::call_once(rendered[k], [&] { pictures[k] = render_grey(scene, cameras[k]); });
+    std::call_once(rendered[k], [&] { pictures[k] = render_grey(scene, views[k], 1); });
     return pictures[k];
   };
   Candidate pick;
-  for (const std::vector<Task>& stage : stages) {
+  for (const std::vector<std::size_t>& stage : stages) {
     std::vector<Candidate> found(stage.size());
     tbb::parallel_for(std::size_t(0), stage.size(), [&](std::size_t i) {
-      const Task& task = stage[i];
-      const std::vector<FaceDetection> detections =
-          detector.find_faces(turned(picture(task.camera), task.roll), o.min_score);
-      if (!detections.empty())
-        found[i] = {detections.front().score, int(task.camera), task.roll, detections.front()};
+      const std::size_t view = stage[i];
+      const std::vector<FaceDetection> detections = detector.find_faces(picture(view), o.min_score);
+      for (const FaceDetection& d : detections)  // best first
+        if (seen_from_front(scene, views[view], d, depth)) {
+          found[i] = {d.score, int(view), d};
+          break;
+        }
     });
     out.views += int(stage.size());
     for (const Candidate& c : found)
@@ -357,14 +387,13 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
   out.search_seconds = seconds();
   if (pick.direction < 0) return out;
   out.search_score = pick.score;
+  const TemplateReference* reference = get_reference();
 
   // First reading, from the search picture.
-  const ViewCamera& first = cameras[std::size_t(pick.direction)];
-  back_project(scene, first,
-               detector.landmarks(turned(picture(std::size_t(pick.direction)), pick.roll), pick.box),
-               pick.roll, depth, out);
+  const ViewCamera& first = views[std::size_t(pick.direction)];
+  back_project(scene, first, detector.landmarks(picture(std::size_t(pick.direction)), pick.box), depth, out);
   out.front = -first.forward;
-  out.up = face_up(first, pick.roll);
+  out.up = first.up;
   out.score = pick.score;
   std::array<Vec3f, kPoints> corrected{};
   if (reference)
@@ -373,6 +402,14 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
 
   // Close-ups straight on, each framed by the points of the one before, until the frame settles.
   for (int pass = 0; pass < o.refinements; ++pass) {
+    Vec3f center{};
+    int n = 0;
+    for (int i = kFirstInner; i < kPoints; ++i)
+      if (out.hit[std::size_t(i)]) {
+        center += out.points[std::size_t(i)];
+        ++n;
+      }
+    if (n < 6) break;  // too few points on the surface to frame a close-up: no face
     Vec3f new_front = out.front, new_up = out.up;
     SimilarityTransform t;
     if (reference) {
@@ -381,33 +418,33 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
       new_front = unit(t.apply_linear({0, 0, 1}));
       new_up = unit(t.apply_linear({0, 1, 0}));
     }
-    Vec3f center{};
-    int n = 0;
-    for (int i = kFirstInner; i < kPoints; ++i)
-      if (out.hit[std::size_t(i)]) {
-        center += out.points[std::size_t(i)];
-        ++n;
-      }
-    if (n < 6) break;
     center = center / float(n);
     const float span = float(eye_mouth_distance(out.points));
     if (!(span > 0)) break;
     const ViewCamera cam = make_camera(-new_front, new_up, center, o.detail_radius * span, o.detail_size);
-    const GreyImage close_up = render_grey(scene, cam);
+    const GreyImage close_up = render_grey(scene, cam, 2);
     ++out.views;
-    const std::vector<FaceDetection> detections = detector.find_faces(close_up, o.min_score - 0.5);
-    if (detections.empty()) break;
-    // The face nearest the picture's centre: other faces (a second person, a face-like fold) are off it.
-    const float h = 0.5f * float(o.detail_size);
-    auto off_centre = [&](const FaceDetection& f) {
-      return std::hypot(0.5f * (f.left + f.right) - h, 0.5f * (f.top + f.bottom) - h);
-    };
-    const FaceDetection& face = *std::min_element(
-        detections.begin(), detections.end(),
-        [&](const FaceDetection& a, const FaceDetection& b) { return off_centre(a) < off_centre(b); });
-    FaceDetection shape =
-        detector.landmarks(close_up, pass > 0 && reference ? carried_box(*reference, t, cam, face) : face);
-    out.box = box_corners(cam, pass > 0 && reference ? carried_box(*reference, t, cam, face) : face);
+    // The first close-up finds the face again (the search picture framed the whole scan); later
+    // ones read the points in the template's box carried over by the face's similarity.
+    FaceDetection face;
+    if (pass > 0 && reference) {
+      FaceDetection scored;
+      scored.score = out.score;
+      face = carried_box(*reference, t, cam, scored);
+    } else {
+      const std::vector<FaceDetection> detections = detector.find_faces(close_up, o.min_score - 0.5);
+      if (detections.empty()) break;
+      // The face nearest the picture's centre: other faces (a second person, a face-like fold) are off it.
+      const float h = 0.5f * float(o.detail_size);
+      auto off_centre = [&](const FaceDetection& f) {
+        return std::hypot(0.5f * (f.left + f.right) - h, 0.5f * (f.top + f.bottom) - h);
+      };
+      face = *std::min_element(
+          detections.begin(), detections.end(),
+          [&](const FaceDetection& a, const FaceDetection& b) { return off_centre(a) < off_centre(b); });
+    }
+    FaceDetection shape = detector.landmarks(close_up, face);
+    out.box = box_corners(cam, face);
     if (reference)  // where the template's own feature points say the detector's points belong
       for (int i = 0; i < kPoints; ++i) {
         const Vec3f shift = Vec3f(t.apply_linear(Vec3d(reference->offsets[std::size_t(i)])));
@@ -415,7 +452,7 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
         shape.points[std::size_t(i)].y -= dot(shift, cam.up) / cam.pixel;
       }
     const Vec3f old_front = out.front;
-    back_project(scene, cam, shape, 0, depth, out);
+    back_project(scene, cam, shape, depth, out);
     out.front = new_front;
     out.up = new_up;
     out.score = face.score;
@@ -434,6 +471,13 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
         norm(moved - center) < 0.005f * span)
       break;
   }
+  if (out.found && reference && o.correct_bias) {
+    const FaceFrame frame = face_frame(out);
+    const std::span<const Vec3f> bias = detector_bias();
+    if (frame.unit > 0)
+      for (int i = 0; i < kPoints; ++i)
+        if (out.hit[std::size_t(i)]) out.points[std::size_t(i)] += frame.to_scan(bias[std::size_t(i)]);
+  }
   out.seconds = seconds();
   return out;
 }
@@ -445,8 +489,8 @@ TemplateReference template_reference(const Mesh& template_mesh, std::span<const 
   ImageLandmarkOptions o;
   o.up = Vec3f{0, 1, 0};
   o.front = Vec3f{0, 0, 1};
-  const ImageLandmarks found =
-      find_image_landmarks(template_mesh.vertices, template_mesh.faces, detector, nullptr, o);
+  const ImageLandmarks found = find_image_landmarks(template_mesh.vertices, template_mesh.faces, detector,
+                                                    static_cast<const TemplateReference*>(nullptr), o);
   if (!found.found) throw SolverError("image landmarks: no face found on the template's own picture");
   for (int i = kFirstInner; i < kPoints; ++i)
     if (!found.hit[std::size_t(i)])
