@@ -32,6 +32,40 @@ Vec3d template_axis_point(const Mesh& template_mesh) {
 
 namespace {
 
+// Moves apart every pair of RBF targets closer than `ratio` of their aligned template distance along
+// the template's direction between them (see FitOptions::min_feature_spacing). Each such pair keeps its
+// midpoint and the part of its separation across that direction. A few sweeps, since one point can be
+// in several pairs. Returns the number of points moved.
+std::size_t keep_feature_spacing(const std::vector<Vec3d>& centers, std::vector<Vec3d>& targets,
+                                 double ratio) {
+  if (ratio <= 0) return 0;
+  const std::size_t m = centers.size();
+  std::vector<char> moved(m, 0);
+  for (int sweep = 0; sweep < 4; ++sweep) {
+    bool any = false;
+    for (std::size_t i = 0; i < m; ++i)
+      for (std::size_t j = i + 1; j < m; ++j) {
+        const Vec3d along_template = centers[i] - centers[j];
+        const double length = norm(along_template);
+        if (!(length > 0)) continue;
+        const Vec3d d = along_template / length;
+        Vec3d separation = targets[i] - targets[j];
+        const double along = dot(separation, d);
+        const double wanted = ratio * length;
+        // A relative slack keeps a pair that meets the bound from being moved again by rounding.
+        if (along >= wanted * (1 - 1e-9)) continue;
+        separation += (wanted - along) * d;
+        const Vec3d mid = 0.5 * (targets[i] + targets[j]);
+        targets[i] = mid + 0.5 * separation;
+        targets[j] = mid - 0.5 * separation;
+        moved[i] = moved[j] = 1;
+        any = true;
+      }
+    if (!any) break;
+  }
+  return std::size_t(std::count(moved.begin(), moved.end(), 1));
+}
+
 // The footprint of one base vertex: its centre and kFootprintRings rings of 6k rays (k = 1..rings) at
 // radii k / (rings + 1) of the bandwidth, so every ray has a positive tricube weight: 61 rays, spaced
 // about a fifth of the bandwidth apart, fine enough to resolve scan-line ripples shorter than a base
@@ -286,6 +320,7 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches,
   // Step 2: RBF from the aligned feature points to the scan's, evaluated at every template vertex.
   std::vector<Vec3d> centers(m);
   for (std::size_t i = 0; i < m; ++i) centers[i] = fit.to_scan.apply(from[i]);
+  fit.spread_features = keep_feature_spacing(centers, to, options.min_feature_spacing);
   const RbfInterpolator rbf(centers, to, options.rbf);
   fit.deformed_template.resize(template_mesh.vertices.size());
   for (std::size_t i = 0; i < template_mesh.vertices.size(); ++i)

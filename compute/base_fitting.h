@@ -102,6 +102,13 @@ struct FitOptions {
   int relaxation_steps = 5;
   //! Share of the way to its relaxed position that a vertex moves in one step, in (0, 1].
   double relaxation_rate = 0.5;
+  //! Least spacing of the RBF's targets: two feature points may come no closer on the scan, along the
+  //! direction between them on the aligned template, than this share of their distance there; a pair
+  //! that does is moved apart about its midpoint (the landmarks themselves are not changed). A scan's
+  //! closed mouth or closed eyes put the inner lips (or the lids) on one line, where the template has
+  //! them apart: without this the RBF collapses the template's faces between them to slivers, the
+  //! base inherits them, and any exaggeration turns them over. 0 = the targets as matched.
+  double min_feature_spacing = 0.5;
   RbfOptions rbf;
 };
 
@@ -119,6 +126,7 @@ struct BaseFit {
   std::size_t projected = 0;             //!< base vertices moved onto the scan
   std::size_t kept = 0;                  //!< base vertices that kept their RBF position
   std::size_t unfolded = 0;              //!< refined vertices whose move the fold guard shortened or undid
+  std::size_t spread_features = 0;       //!< feature points moved apart (FitOptions::min_feature_spacing)
 };
 
 //! \pre matches has >= 6 points; template_mesh is the hierarchy's template.

@@ -1,10 +1,8 @@
 // The shared bank of 13 real scans (igea and the 12 facefuns faces), each added with automatic
-// landmarks as a user adds them: no base model intersects itself unexaggerated, and an exaggeration by
-// 1 against the center face of all 13 reports the largest factor that does not intersect (printed:
-// docs/exaggeration-safety.md tracks them; not every subject reaches 1 yet).
+// landmarks as a user adds them: no base model intersects itself unexaggerated, and every subject
+// exaggerated by 1 against the center face of all 13 does not intersect itself either.
 #include <gtest/gtest.h>
 
-#include <iostream>
 #include <nlohmann/json.hpp>
 
 #include <string>
@@ -22,7 +20,7 @@ using testing::Outcome;
 using testing::q;
 using testing::run;
 
-TEST(ExaggerationSafety, ThirteenRealScansBaseModelsAreFreeOfSelfIntersectionAndTheSafeFactorIsNamed) {
+TEST(ExaggerationSafety, ThirteenRealScansBaseModelsStayFreeOfSelfIntersectionUpToFactorOne) {
   testing::TempDir dir;
   const std::filesystem::path bank_path = dir.path() / "bank.h5";
   std::vector<std::string> ids = {"igea"};
@@ -45,11 +43,8 @@ TEST(ExaggerationSafety, ThirteenRealScansBaseModelsAreFreeOfSelfIntersectionAnd
                           " --exaggerate 1 --outside crop --json -o " + q(dir.path() / (id + "_1.ply")));
     ASSERT_EQ(r.code, 0) << r.out;
     const auto j = nlohmann::json::parse(r.out.substr(r.out.find('{')));
-    const double safe = j["largest_safe_exaggeration"].get<double>();
-    EXPECT_GT(safe, 0.0) << id;
-    EXPECT_LE(safe, 1.0) << id;
-    EXPECT_EQ(r.out.find("intersects itself") == std::string::npos, safe == 1.0) << id << ": " << r.out;
-    std::cout << id << ": largest safe exaggeration " << safe << "\n";
+    EXPECT_EQ(j["largest_safe_exaggeration"].get<double>(), 1.0) << id;
+    EXPECT_EQ(r.out.find("intersects itself"), std::string::npos) << id << ": " << r.out;
   }
 }
 

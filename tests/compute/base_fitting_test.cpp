@@ -250,3 +250,51 @@ TEST(FairedTemplateFit, RealScansBasesNeitherFoldNorIntersectThemselves) {
 
 }  // namespace
 }  // namespace skinbank
+
+namespace skinbank {
+namespace {
+
+TEST(FeatureSpacing, AClosedMouthKeepsTheTemplatesInnerLipsApart) {
+  // An image detector reads a closed mouth's inner lips (the template's vertices 13 and 14, apart in
+  // the template) on one line, or even crossed. The RBF's targets keep half their aligned template
+  // distance along the template's direction, so the faces between them do not collapse (with the bound
+  // off they do) and the fitted base does not intersect itself.
+  Mesh tmpl = stream::read_mesh(testing::data_path("canonical_face_model.obj"));
+  fair_template_folds(tmpl);
+  std::vector<std::uint32_t> features;
+  for (const stream::NamedVertex& v :
+       stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
+    features.push_back(v.vertex);
+  const auto upper = std::find(features.begin(), features.end(), 13u) - features.begin();
+  const auto lower = std::find(features.begin(), features.end(), 14u) - features.begin();
+  ASSERT_LT(std::size_t(upper), features.size());
+  ASSERT_LT(std::size_t(lower), features.size());
+  const SubdivisionHierarchy h(tmpl, 1, 0);
+  const Mesh scan = stream::read_mesh(testing::data_path("facefuns/f36.ply"));
+  const TriangleScene scene(scan.vertices, scan.faces);
+  FeatureMatch m{features, estimate_landmarks(tmpl, features, scan.vertices, scene).points};
+  const Vec3f mid = 0.5f * (m.scan_points[upper] + m.scan_points[lower]);
+  const Vec3f crossed = 0.05f * (m.scan_points[upper] - m.scan_points[lower]);
+  for (const Vec3f offset : {Vec3f{}, -1.0f * crossed}) {  // closed; then the upper lip a little below
+    m.scan_points[upper] = mid + offset;
+    m.scan_points[lower] = mid - offset;
+    const BaseFit fit = fit_base_model(tmpl, m, h, scene);
+    EXPECT_EQ(fit.spread_features, 2u);
+    const Vec3d d = fit.to_scan.apply(Vec3d(tmpl.vertices[13])) - fit.to_scan.apply(Vec3d(tmpl.vertices[14]));
+    const double along =
+        dot(Vec3d(fit.deformed_template[13]) - Vec3d(fit.deformed_template[14]), d) / norm(d);
+    EXPECT_NEAR(along / norm(d), 0.5, 0.01);  // the RBF interpolates its targets
+    EXPECT_EQ(find_self_intersections(fit.base, h.base_faces()).pairs, 0u);
+
+    FitOptions unbounded;
+    unbounded.min_feature_spacing = 0;
+    const BaseFit collapsed = fit_base_model(tmpl, m, h, scene, unbounded);
+    EXPECT_EQ(collapsed.spread_features, 0u);
+    const double collapsed_along =
+        dot(Vec3d(collapsed.deformed_template[13]) - Vec3d(collapsed.deformed_template[14]), d) / norm(d);
+    EXPECT_LT(collapsed_along / norm(d), 0.01);
+  }
+}
+
+}  // namespace
+}  // namespace skinbank
