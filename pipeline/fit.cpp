@@ -453,9 +453,9 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   r.parameters["proxy_triangles"] = r.proxy_triangles;
   r.parameters["refined_vertices"] = r.fit.projected;
   r.parameters["kept_rbf_vertices"] = r.fit.kept;
-  r.parameters["unfolded_vertices"] = r.fit.unfolded;
-  r.parameters["spread_feature_points"] =
-      r.fit.spread_features;  // stepped back by the fold guard (of the kept ones)
+  r.parameters["unfolded_vertices"] = r.fit.unfolded;  // stepped back by the fold guard (of the kept ones)
+  r.parameters["min_feature_spacing"] = o.fit.min_feature_spacing;
+  r.parameters["spread_feature_points"] = r.fit.spread_features;  // RBF targets moved apart
   // Moving keeps the buffers the scene points into alive until the scene is gone.
   if (o.keep_proxy) r.proxy = std::move(proxy);
   return r;
