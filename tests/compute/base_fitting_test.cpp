@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "benchmarks/scan_degradation.h"
 #include "compute/auto_landmarks.h"
@@ -202,17 +203,23 @@ TEST(BaseFoldGuard, NoBaseFaceFoldsAndTwoSubjectsBasesStayComparable) {
   EXPECT_LT(worst, 8.0);  // measured 6.36
 }
 
-TEST(FairedTemplateFit, RealScansBasesNeitherFoldNorIntersectThemselves) {
-  // igea and f26 with automatic landmarks, on the template as `skinbank add` prepares it (its curled
-  // inner lips faired). Their bases have no self-intersecting triangle pairs, no face folded against the
-  // RBF template even without the fold guard, and no face squashed to under half its RBF shape across
-  // (measured: at least 0.71).
+//! The template as `skinbank add` prepares it (its folds faired), and its feature vertices.
+std::pair<Mesh, std::vector<std::uint32_t>> faired_template() {
   Mesh tmpl = stream::read_mesh(testing::data_path("canonical_face_model.obj"));
   fair_template_folds(tmpl);
   std::vector<std::uint32_t> features;
   for (const stream::NamedVertex& v :
        stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
     features.push_back(v.vertex);
+  return {std::move(tmpl), std::move(features)};
+}
+
+TEST(FairedTemplateFit, RealScansBasesNeitherFoldNorIntersectThemselves) {
+  // igea and f26 with automatic landmarks, on the template as `skinbank add` prepares it (its curled
+  // inner lips faired). Their bases have no self-intersecting triangle pairs, no face folded against the
+  // RBF template even without the fold guard, and no face squashed to under half its RBF shape across
+  // (measured: at least 0.71).
+  const auto [tmpl, features] = faired_template();
   const SubdivisionHierarchy h(tmpl, 1, 0);
   for (const char* name : {"igea.ply", "facefuns/f26.ply"}) {
     const Mesh scan = stream::read_mesh(testing::data_path(name));
@@ -248,23 +255,12 @@ TEST(FairedTemplateFit, RealScansBasesNeitherFoldNorIntersectThemselves) {
   }
 }
 
-}  // namespace
-}  // namespace skinbank
-
-namespace skinbank {
-namespace {
-
 TEST(FeatureSpacing, AClosedMouthKeepsTheTemplatesInnerLipsApart) {
   // An image detector reads a closed mouth's inner lips (the template's vertices 13 and 14, apart in
   // the template) on one line, or even crossed. The RBF's targets keep half their aligned template
   // distance along the template's direction, so the faces between them do not collapse (with the bound
   // off they do) and the fitted base does not intersect itself.
-  Mesh tmpl = stream::read_mesh(testing::data_path("canonical_face_model.obj"));
-  fair_template_folds(tmpl);
-  std::vector<std::uint32_t> features;
-  for (const stream::NamedVertex& v :
-       stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
-    features.push_back(v.vertex);
+  const auto [tmpl, features] = faired_template();
   const auto upper = std::find(features.begin(), features.end(), 13u) - features.begin();
   const auto lower = std::find(features.begin(), features.end(), 14u) - features.begin();
   ASSERT_LT(std::size_t(upper), features.size());
