@@ -10,6 +10,7 @@
 
 #include "compute/core/error_context.h"
 #include "compute/landmarks/image_landmarks.h"
+#include "compute/template_fairing.h"
 #include "compute/vertex_clustering.h"
 #include "pipeline/process.h"
 #include "pipeline/read_ahead.h"
@@ -167,6 +168,9 @@ store::TemplateRecord load_template(const std::filesystem::path& mesh,
   }
   if (t.landmark_names.size() < 6)
     throw FormatError(landmarks.string(), "at least 6 template feature points are needed");
+  // Folds of the template (a closed mouth's curled inner lips) are faired before anything is fitted
+  // to it; the bank stores the template as fitted.
+  fair_template_folds(t.mesh);
   return t;
 }
 
@@ -450,6 +454,8 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   r.parameters["refined_vertices"] = r.fit.projected;
   r.parameters["kept_rbf_vertices"] = r.fit.kept;
   r.parameters["unfolded_vertices"] = r.fit.unfolded;  // stepped back by the fold guard (of the kept ones)
+  r.parameters["min_feature_spacing"] = o.fit.min_feature_spacing;
+  r.parameters["spread_feature_points"] = r.fit.spread_features;  // RBF targets moved apart
   // Moving keeps the buffers the scene points into alive until the scene is gone.
   if (o.keep_proxy) r.proxy = std::move(proxy);
   return r;

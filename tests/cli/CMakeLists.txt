@@ -25,6 +25,11 @@ skinbank_add_test(bank_reliability_test SOURCES bank_reliability_test.cpp
                   LIBS skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(bank_reliability_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(bank_reliability_test skinbank)
+# The 13-subject shared bank exaggerated by 1 (about a minute: 13 fits and captures).
+skinbank_add_test(exaggeration_safety_test SOURCES exaggeration_safety_test.cpp
+                  LIBS skinbank_compute skinbank_store nlohmann_json::nlohmann_json LABELS large)
+target_compile_definitions(exaggeration_safety_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(exaggeration_safety_test skinbank)
 # Hostile and mistaken input end to end: outputs naming inputs, non-regular inputs, absurd values,
 # edited banks, deep JSON, file size limits, interrupts and the error contract.
 skinbank_add_test(hostile_input_test SOURCES hostile_input_test.cpp LIBS HDF5::HDF5 LABELS e2e)

@@ -8,7 +8,9 @@
 #include <string>
 
 #include "benchmarks/scan_degradation.h"
+#include "compute/domain.h"
 #include "compute/embree_scene.h"
+#include "compute/self_intersection.h"
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
@@ -259,6 +261,15 @@ TEST_F(Augment, ALargeFactorWarnsWithTheLargestSafeOne) {
                          std::to_string(0.5 * safe) + " --json -o " + q(dir_->path() / "tame.ply"));
   ASSERT_EQ(ok.code, 0) << ok.out;
   EXPECT_EQ(ok.out.find("intersects itself"), std::string::npos) << ok.out;
+}
+
+TEST_F(Augment, TheBaseModelsOfTheReadmeBankDoNotIntersectThemselves) {
+  // The template's folds are faired before it is fitted: the closed mouth's inner lips no longer put
+  // two sheets of the base onto one lip, so no unexaggerated base meets itself.
+  const store::Bank bank = store::Bank::open(bank_, store::OpenMode::ReadOnly);
+  const SubdivisionHierarchy h(bank.read_template().mesh, 1, 0);
+  for (const std::string id : {"igea", "f26", "m56"})
+    EXPECT_EQ(find_self_intersections(bank.base_vertices(id), h.base_faces()).pairs, 0u) << id;
 }
 
 }  // namespace

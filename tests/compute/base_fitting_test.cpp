@@ -5,12 +5,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "benchmarks/scan_degradation.h"
 #include "compute/auto_landmarks.h"
 #include "compute/base_fitting.h"
 #include "compute/domain.h"
 #include "compute/embree_scene.h"
+#include "compute/self_intersection.h"
+#include "compute/template_fairing.h"
 #include "compute/vertex_normals.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
@@ -23,6 +26,7 @@ class BaseFitting : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     tmpl_ = new Mesh(stream::read_mesh(testing::data_path("canonical_face_model.obj")));
+    fair_template_folds(*tmpl_);  // as `skinbank add` prepares the template
     std::vector<std::uint32_t> features;
     for (const stream::NamedVertex& v :
          stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
@@ -197,6 +201,95 @@ TEST(BaseFoldGuard, NoBaseFaceFoldsAndTwoSubjectsBasesStayComparable) {
                                   (scale * norm(Vec3d(fits[0].base[a]) - Vec3d(fits[0].base[b]))));
     }
   EXPECT_LT(worst, 8.0);  // measured 6.36
+}
+
+//! The template as `skinbank add` prepares it (its folds faired), and its feature vertices.
+std::pair<Mesh, std::vector<std::uint32_t>> faired_template() {
+  Mesh tmpl = stream::read_mesh(testing::data_path("canonical_face_model.obj"));
+  fair_template_folds(tmpl);
+  std::vector<std::uint32_t> features;
+  for (const stream::NamedVertex& v :
+       stream::read_template_landmarks(testing::data_path("canonical_face_landmarks.csv")))
+    features.push_back(v.vertex);
+  return {std::move(tmpl), std::move(features)};
+}
+
+TEST(FairedTemplateFit, RealScansBasesNeitherFoldNorIntersectThemselves) {
+  // igea and f26 with automatic landmarks, on the template as `skinbank add` prepares it (its curled
+  // inner lips faired). Their bases have no self-intersecting triangle pairs, no face folded against the
+  // RBF template even without the fold guard, and no face squashed to under half its RBF shape across
+  // (measured: at least 0.71).
+  const auto [tmpl, features] = faired_template();
+  const SubdivisionHierarchy h(tmpl, 1, 0);
+  for (const char* name : {"igea.ply", "facefuns/f26.ply"}) {
+    const Mesh scan = stream::read_mesh(testing::data_path(name));
+    const TriangleScene scene(scan.vertices, scan.faces);
+    const FeatureMatch m{features, estimate_landmarks(tmpl, features, scan.vertices, scene).points};
+    const BaseFit fit = fit_base_model(tmpl, m, h, scene);
+    EXPECT_EQ(find_self_intersections(fit.base, h.base_faces()).pairs, 0u) << name;
+    EXPECT_EQ(folded_faces(fit, h), 0u) << name;
+    EXPECT_EQ(fit.kept, 0u) << name;  // every vertex on the scan: none held back in the mouth
+    FitOptions unguarded;
+    unguarded.fold_guard = false;
+    const BaseFit raw = fit_base_model(tmpl, m, h, scene, unguarded);
+    EXPECT_EQ(folded_faces(raw, h), 0u) << name;
+    // Squash: the smaller singular value of each face's map from its RBF shape to its fitted shape.
+    const std::vector<Vec3f> rbf = h.to_base(fit.deformed_template);
+    double least = INFINITY;
+    for (const Tri& t : h.base_faces()) {
+      const Vec3d a0(rbf[t[0]]), e1 = Vec3d(rbf[t[1]]) - a0, e2 = Vec3d(rbf[t[2]]) - a0;
+      const Vec3d b0(fit.base[t[0]]), f1 = Vec3d(fit.base[t[1]]) - b0, f2 = Vec3d(fit.base[t[2]]) - b0;
+      // Gram matrices G = E^T E (RBF) and H = F^T F (fitted): the squared singular values are the
+      // eigenvalues of G^-1 H.
+      const double g11 = dot(e1, e1), g12 = dot(e1, e2), g22 = dot(e2, e2);
+      const double h11 = dot(f1, f1), h12 = dot(f1, f2), h22 = dot(f2, f2);
+      const double det = g11 * g22 - g12 * g12;
+      if (!(det > 0)) continue;
+      const double m11 = (g22 * h11 - g12 * h12) / det, m12 = (g22 * h12 - g12 * h22) / det;
+      const double m21 = (g11 * h12 - g12 * h11) / det, m22 = (g11 * h22 - g12 * h12) / det;
+      const double tr = m11 + m22, dm = m11 * m22 - m12 * m21;
+      const double low = 0.5 * tr - std::sqrt(std::max(0.0, 0.25 * tr * tr - dm));
+      least = std::min(least, std::sqrt(std::max(0.0, low)));
+    }
+    EXPECT_GT(least, 0.5) << name;
+  }
+}
+
+TEST(FeatureSpacing, AClosedMouthKeepsTheTemplatesInnerLipsApart) {
+  // An image detector reads a closed mouth's inner lips (the template's vertices 13 and 14, apart in
+  // the template) on one line, or even crossed. The RBF's targets keep half their aligned template
+  // distance along the template's direction, so the faces between them do not collapse (with the bound
+  // off they do) and the fitted base does not intersect itself.
+  const auto [tmpl, features] = faired_template();
+  const auto upper = std::find(features.begin(), features.end(), 13u) - features.begin();
+  const auto lower = std::find(features.begin(), features.end(), 14u) - features.begin();
+  ASSERT_LT(std::size_t(upper), features.size());
+  ASSERT_LT(std::size_t(lower), features.size());
+  const SubdivisionHierarchy h(tmpl, 1, 0);
+  const Mesh scan = stream::read_mesh(testing::data_path("facefuns/f36.ply"));
+  const TriangleScene scene(scan.vertices, scan.faces);
+  FeatureMatch m{features, estimate_landmarks(tmpl, features, scan.vertices, scene).points};
+  const Vec3f mid = 0.5f * (m.scan_points[upper] + m.scan_points[lower]);
+  const Vec3f crossed = 0.05f * (m.scan_points[upper] - m.scan_points[lower]);
+  for (const Vec3f offset : {Vec3f{}, -1.0f * crossed}) {  // closed; then the upper lip a little below
+    m.scan_points[upper] = mid + offset;
+    m.scan_points[lower] = mid - offset;
+    const BaseFit fit = fit_base_model(tmpl, m, h, scene);
+    EXPECT_EQ(fit.spread_features, 2u);
+    const Vec3d d = fit.to_scan.apply(Vec3d(tmpl.vertices[13])) - fit.to_scan.apply(Vec3d(tmpl.vertices[14]));
+    const double along =
+        dot(Vec3d(fit.deformed_template[13]) - Vec3d(fit.deformed_template[14]), d) / norm(d);
+    EXPECT_NEAR(along / norm(d), 0.5, 0.01);  // the RBF interpolates its targets
+    EXPECT_EQ(find_self_intersections(fit.base, h.base_faces()).pairs, 0u);
+
+    FitOptions unbounded;
+    unbounded.min_feature_spacing = 0;
+    const BaseFit collapsed = fit_base_model(tmpl, m, h, scene, unbounded);
+    EXPECT_EQ(collapsed.spread_features, 0u);
+    const double collapsed_along =
+        dot(Vec3d(collapsed.deformed_template[13]) - Vec3d(collapsed.deformed_template[14]), d) / norm(d);
+    EXPECT_LT(collapsed_along / norm(d), 0.01);
+  }
 }
 
 }  // namespace
