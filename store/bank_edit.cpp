@@ -121,25 +121,27 @@ void Bank::rename(const std::string& from, const std::string& to) {
     throw StoreError("subject '" + to + "' already exists in " + b.name);
   try {
     if (!resumed) {
-      // A new group under the new id, holding the old one's objects (hard links, no data copied)
-      // and its attributes with the new id: the old group is never changed, so each flush below
-      // leaves a bank whose every subject is whole.
-      GroupHandle old = open_subject_group(b, from);
-      SubjectInfo info = read_info(old.get(), where);
-      info.id = to;
-      GroupHandle renamed = create_group(file, std::nullopt, b.at(target));
-      for (const std::string& name : link_names(old.get(), where))
-        check(H5Lcreate_hard(old.get(), name.c_str(), renamed.get(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
-              b.at(source + "/" + name), "link under the new id");
-      write_info(renamed.get(), info, b.at(target));
-      write_string_attribute(renamed.get(), kAttributesChecksum,
-                             attributes_checksum(renamed.get(), b.at(target)), b.at(target));
-      b.flush_durable(target);  // linked nowhere yet
-      check(H5Olink(renamed.get(), file, target.c_str(), H5P_DEFAULT, H5P_DEFAULT), b.at(target), "link");
-      renamed.reset();
-      old.reset();
-      b.flush_durable(target);  // both ids now, the same data: a kill here leaves both, both whole
+      // A copy of the subject under /staging, its id attribute changed there, then moved to the new id
+      // while the old id is removed, in one flush, as a commit links a subject. The copy is new
+      // objects only: giving the old objects a second name (hard links) would rewrite their object
+      // headers (their link counts), and a kill during that flush could tear a subject the bank
+      // already held. The data is copied (compact gives the old space back).
+      const std::string staged = "/staging/" + to + "." + std::to_string(::getpid()) + ".rename";
+      check(H5Ocopy(file, source.c_str(), file, staged.c_str(), H5P_DEFAULT, H5P_DEFAULT), where,
+            "copy under the new id");
+      {
+        GroupHandle renamed = open_group(file, staged, b.at(staged));
+        SubjectInfo info = read_info(renamed.get(), b.at(staged));
+        info.id = to;
+        write_info(renamed.get(), info, b.at(staged));
+        write_string_attribute(renamed.get(), kAttributesChecksum,
+                               attributes_checksum(renamed.get(), b.at(staged)), b.at(staged));
+      }
+      b.flush_durable(staged);  // linked nowhere a reader looks; the next writer removes it if killed
+      check(H5Lmove(file, staged.c_str(), file, target.c_str(), H5P_DEFAULT, H5P_DEFAULT), b.at(target),
+            "link under the new id");
     }
+    // Resumed: an earlier version's rename, killed between its flushes, left both ids on the same objects.
     check(H5Ldelete(file, source.c_str(), H5P_DEFAULT), where, "remove the old id");
     b.flush_durable(source);
   } catch (...) {

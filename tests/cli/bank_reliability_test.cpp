@@ -536,7 +536,7 @@ TEST_F(BankReliability, RemoveRenameMergeAndCompactKeepEverySubjectBitIdentical)
   EXPECT_TRUE(identical(snapshot(bank_, "f26"), *f26_));
   EXPECT_TRUE(identical(snapshot(bank_, "f36"), *f36_));
 
-  // compact gives back the space of the removed f36 and of the rename's old attributes.
+  // compact gives back the space of the removed f36 and of the renamed subject's old copy.
   const auto before = std::filesystem::file_size(bank_);
   r = run("compact " + q(bank_) + " --json");
   ASSERT_EQ(r.code, 0) << r.out;
@@ -588,11 +588,11 @@ TEST_F(BankReliability, RemoveRenameMergeAndCompactKilledAnywhereLeaveTheBankBef
        with_f36_,
        {"rename", bank_.string(), "f36", "g36"},
        [&](const std::vector<std::string>& ids) {
-         // f36, g36, or both (killed between linking g36 and removing f36), each whole.
-         ASSERT_GE(ids.size(), 2u);
+         // f36 or g36 (the new id is linked and the old one removed in one flush), whole.
+         ASSERT_EQ(ids.size(), 2u);
          const bool old_id = std::count(ids.begin(), ids.end(), "f36") > 0;
          const bool new_id = std::count(ids.begin(), ids.end(), "g36") > 0;
-         ASSERT_EQ(ids.size(), 1u + old_id + new_id);
+         ASSERT_NE(old_id, new_id);
          if (old_id) {
            EXPECT_TRUE(identical(snapshot(bank_, "f36"), *f36_));
          }
