@@ -413,8 +413,18 @@ void clean_staging(OpenBank& bank) {
     if (!id.empty() && valid_subject_id(id) && !link_exists(file, subject_path(id), where)) {
       check(H5Lmove(file, from.c_str(), file, subject_path(id).c_str(), H5P_DEFAULT, H5P_DEFAULT),
             bank.at(from), "restore");
-    } else {
-      check(H5Ldelete(file, from.c_str(), H5P_DEFAULT), bank.at(from), "remove stale");
+    } else if (H5Ldelete(file, from.c_str(), H5P_DEFAULT) < 0) {
+      // A leftover whose flush a crash tore can point past the file's end of allocation. Removing a
+      // link adjusts its object's header, which is not there, and the next objects will be allocated
+      // at that very address: so /staging is set aside whole, never to be removed by name
+      // (readers and verify skip it, compact leaves it behind), and a new one made.
+      H5Eclear2(H5E_DEFAULT);
+      std::string aside = "staging.damaged." + std::to_string(::getpid());
+      for (int n = 1; link_exists(file, aside, where); ++n)
+        aside = "staging.damaged." + std::to_string(::getpid()) + "." + std::to_string(n);
+      check(H5Lmove(file, "staging", file, aside.c_str(), H5P_DEFAULT, H5P_DEFAULT), where, "set aside");
+      create_group(file, "staging", where);
+      break;
     }
   }
   // Flush before any new raw data: HDF5 may hand the freed space to the next subject's chunks, and

@@ -1086,6 +1086,12 @@ void Verifier::walk(hid_t group, const std::string& path, int depth) {
   }
   for (const std::string& name : names) {
     const std::string child = path + "/" + name;
+    if (depth == 0 && name.starts_with("staging.damaged.")) {
+      report_.notes.push_back("/" + name +
+                              " is a staging area a writer set aside after a crash tore it "
+                              "(not bank content; compact leaves it behind)");
+      continue;
+    }
     if (depth == 0 && name == "staging") {
       try {
         GroupHandle staging(H5Gopen2(group, "staging", H5P_DEFAULT), at("/staging"), "open group");
