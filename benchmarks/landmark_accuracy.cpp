@@ -128,7 +128,8 @@ int main(int argc, char** argv) {
                           {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}}});
       }
       const double scales[] = {0.001, 0.1, 10};
-      std::printf("%-16s %5s %6s %8s %8s %10s\n", "mesh", "runs", "found", "max", "p99", "over 1 %%");
+      std::printf("%-16s %5s %6s %7s %8s %8s %10s\n", "mesh", "runs", "found", "framed", "max", "p99",
+                  "over 1 %%");
       int all_runs = 0, all_found = 0, all_over = 0;
       double all_max = 0;
       for (const std::filesystem::path& path : matrix) {
@@ -146,7 +147,7 @@ int main(int argc, char** argv) {
         // 70 mm from eyes to mouth (so meshes in any unit compare).
         const double unit = landmarks::eye_mouth_distance(plain.points);
         std::vector<double> dev;
-        int runs = 0, found_n = 0, over = 0;
+        int runs = 0, found_n = 0, over = 0, framed = 0;
         for (std::size_t k = 0; k < turns.size(); ++k) {
           const auto& r = turns[k];
           const double scale = scales[k % 3];
@@ -174,6 +175,7 @@ int main(int argc, char** argv) {
             continue;
           }
           ++found_n;
+          framed += f.surface_framed;  // the last close-up framed by the template's surface
           double worst = 0;
           for (int i = landmarks::kFirstInner; i < 68; ++i) {
             const Vec3d q = (Vec3d(f.points[std::size_t(i)]) - move) / scale;  // undo: R^T (q - move) / s
@@ -191,8 +193,8 @@ int main(int argc, char** argv) {
         }
         std::sort(dev.begin(), dev.end());
         const double mx = dev.empty() ? 0 : dev.back(), p99 = dev.empty() ? 0 : dev[dev.size() * 99 / 100];
-        std::printf("%-16s %5d %6d %8.3f %8.3f %10.1f\n", path.filename().string().c_str(), runs, found_n, mx,
-                    p99, 100.0 * over / std::max(1, found_n));
+        std::printf("%-16s %5d %6d %7d %8.3f %8.3f %10.1f\n", path.filename().string().c_str(), runs, found_n,
+                    framed, mx, p99, 100.0 * over / std::max(1, found_n));
         std::fflush(stdout);
         all_runs += runs;
         all_found += found_n;

@@ -5,6 +5,7 @@
 #include <dlib/image_transforms.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -100,11 +101,12 @@ std::vector<FaceDetection> FaceDetector::find_faces(const GreyImage& image, doub
   return out;
 }
 
-FaceDetection FaceDetector::landmarks(const GreyImage& image, const FaceDetection& box) const {
+FaceDetection FaceDetector::landmarks(const GreyImage& image, const FaceDetection& box, int readings) const {
   if (image.width == 0 || image.height == 0 || image.pixels.size() != std::size_t(image.width) * image.height)
     throw InvalidInput("face detection: the picture's size does not match its pixels");
   if (!(box.right > box.left && box.bottom > box.top))
     throw InvalidInput("face detection: the face box is empty");
+  if (readings < 1 || readings > 64) throw InvalidInput("face detection: readings must be 1 to 64");
   // dlib returns whole pixels. The face and a margin of half its size around it are magnified
   // kMagnify times (bilinear) first, so the points come back to a fraction of a pixel.
   constexpr int kMagnify = 4;
@@ -127,14 +129,28 @@ FaceDetection FaceDetector::landmarks(const GreyImage& image, const FaceDetectio
                       fy * ((1 - fx) * at(xi, yi + 1) + fx * at(xi + 1, yi + 1));
       chip[r][c] = static_cast<unsigned char>(std::lround(v));
     }
-  const dlib::drectangle rect((box.left - x0) * kMagnify, (box.top - y0) * kMagnify,
-                              (box.right - x0) * kMagnify - 1, (box.bottom - y0) * kMagnify - 1);
-  const dlib::full_object_detection shape = (*impl_->predictor.get())(chip, rect);
+  // Several readings average the box's moves over a square of one picture pixel (a k x k grid of
+  // chip pixels, k the smallest whole number with k * k >= readings, taken in a fixed order): each
+  // reading samples other chip pixels, and the mean is steadier than any one.
+  const auto predictor = impl_->predictor.get();
+  std::array<double, 2 * 68> sum{};
+  const int k = int(std::ceil(std::sqrt(double(readings))));
+  for (int j = 0; j < readings; ++j) {
+    const double dx = readings == 1 ? 0.0 : (double(j % k) + 0.5) / k - 0.5;
+    const double dy = readings == 1 ? 0.0 : (double(j / k) + 0.5) / k - 0.5;
+    const dlib::drectangle rect((box.left - x0 + dx) * kMagnify, (box.top - y0 + dy) * kMagnify,
+                                (box.right - x0 + dx) * kMagnify - 1, (box.bottom - y0 + dy) * kMagnify - 1);
+    const dlib::full_object_detection shape = (*predictor)(chip, rect);
+    for (unsigned long i = 0; i < 68; ++i) {
+      sum[2 * i] += double(shape.part(i).x());
+      sum[2 * i + 1] += double(shape.part(i).y());
+    }
+  }
   FaceDetection out = box;
   for (unsigned long i = 0; i < 68; ++i)
     // A chip pixel index i covers picture [x0 + i / k, x0 + (i + 1) / k); its centre is the point.
-    out.points[i] = {x0 + (float(shape.part(i).x()) + 0.5f) / kMagnify,
-                     y0 + (float(shape.part(i).y()) + 0.5f) / kMagnify};
+    out.points[i] = {x0 + (float(sum[2 * i] / readings) + 0.5f) / kMagnify,
+                     y0 + (float(sum[2 * i + 1] / readings) + 0.5f) / kMagnify};
   return out;
 }
 

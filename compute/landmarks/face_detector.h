@@ -54,8 +54,11 @@ class FaceDetector {
   //! the detector's 80-pixel window).
   std::vector<FaceDetection> find_faces(const GreyImage& image, double threshold = 0, int upsample = 0) const;
   //! The 68 landmarks of the face in `box` (its left/top/right/bottom; score and filter are kept).
-  //! \throw FormatError naming the file when a model loaded in the background could not be read.
-  FaceDetection landmarks(const GreyImage& image, const FaceDetection& box) const;
+  //! `readings` > 1 averages that many readings with the box moved by fractions of a pixel (within
+  //! one pixel's square): steadier points, from one picture.
+  //! \throw InvalidInput for readings outside 1-64; FormatError naming the file when a model loaded in
+  //! the background could not be read.
+  FaceDetection landmarks(const GreyImage& image, const FaceDetection& box, int readings = 1) const;
 
  private:
   struct Impl;

@@ -2,16 +2,19 @@
 
 #include <tbb/parallel_for.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <string>
 
 #include "compute/core/errors.h"
 #include "compute/render/render_scene.h"
 #include "compute/render/renderer.h"
+#include "compute/vertex_normals.h"
 
 namespace skinbank::landmarks {
 namespace {
@@ -91,14 +94,38 @@ ViewHit view_hit(const render::RenderScene& scene, const ViewCamera& cam, Point2
   return {true, dot(n, cam.forward) < 0, hit.t};
 }
 
+// Where an opening's rim lies from a point of the eyes or the inner lips that looks into it, in a
+// picture of the face upright (x right, y down): up from an upper lid (37, 38, 43, 44) or the upper
+// inner lip (61-63), down from a lower one (40, 41, 46, 47; 65-67), outwards or inwards along the
+// picture's rows from a corner (36 and 45 outer, 39 and 42 inner; 60 and 64 the mouth's). (0, 0): the
+// nearest rim in any direction.
+Point2 rim_direction(int i) {
+  if ((i >= 37 && i <= 38) || (i >= 43 && i <= 44) || (i >= 61 && i <= 63)) return {0, -1};
+  if ((i >= 40 && i <= 41) || (i >= 46 && i <= 47) || (i >= 65 && i <= 67)) return {0, 1};
+  if (i == 36 || i == 42 || i == 60)
+    return {-1, 0};  // the picture's left: 36 is the right eye's outer corner
+  if (i == 39 || i == 45 || i == 64) return {1, 0};
+  return {0, 0};
+}
+
+// The points a ray may pass an opening's rim at: the jaw line (a silhouette, past which the ray meets
+// the neck or nothing), the eyes and the inner lips.
+bool may_look_into_an_opening(int i) { return i < 17 || (i >= 36 && i <= 47) || i >= 60; }
+
 // Carries the points of a detection in a picture of `cam` back to the surface.
 // A point may look into an opening (an eye or a mouth left open, a hole of the scan): its ray misses,
 // meets a back face seen through the opening, or meets a surface far behind the skin around it. It
 // then takes the nearest point around it in the picture that lies on that skin, which is the
 // opening's rim. "Far behind" is more than a twenty-fifth of the picture's width behind the nearest
-// surface within a sixtieth of the picture's width (about 9 and 4 mm in a close-up of a face).
+// surface within a sixtieth of the picture's width (about 9 and 4 mm in a close-up of a face); it is
+// asked of the points that can look into an opening (may_look_into_an_opening()), not of the brows,
+// nose and outer lips: under the nose the nose's tip is that much nearer on some faces and not on
+// others, and the point there would jump onto the nose by a hair's difference. `face_up` (a close-up, the
+// face upright in the picture): a point of the eyes or the inner lips takes the rim in its own direction
+// (rim_direction()), so that a point midway across an open mouth does not take the upper or the lower
+// lip, nor an eye's corner the upper or the lower lid, by a hair's difference.
 void back_project(const render::RenderScene& scene, const ViewCamera& cam, const FaceDetection& d,
-                  float depth, ImageLandmarks& out) {
+                  float depth, ImageLandmarks& out, bool face_up = false) {
   // Depth along the view of the surface under p (front faces only), or infinity.
   auto front_depth = [&](Point2 p) {
     const ViewHit h = view_hit(scene, cam, p, depth);
@@ -118,8 +145,20 @@ void back_project(const render::RenderScene& scene, const ViewCamera& cam, const
     for (int k = 0; k < 16; ++k) skin = std::min(skin, front_depth(ring(p, near_radius, k, 16)));
     Point2 at = p;
     float t = t0;
-    if (!(t0 <= skin + behind)) {
+    // A ray that meets nothing, nor does any around it, is off the surface: it stays a miss.
+    if ((!std::isfinite(t0) && std::isfinite(skin)) ||
+        (may_look_into_an_opening(i) && !(t0 <= skin + behind))) {
       t = INFINITY;
+      const Point2 toward = rim_direction(i);
+      if (face_up && (toward.x != 0 || toward.y != 0))
+        for (float r = 0.25f; r <= float(rings) && !std::isfinite(t); r += 0.25f) {
+          const Point2 q{p.x + r * toward.x, p.y + r * toward.y};
+          const float tq = front_depth(q);
+          if (tq <= skin + behind) {
+            t = tq;
+            at = q;
+          }
+        }
       for (int r = 1; r <= rings && !std::isfinite(t); ++r)
         for (int k = 0, n = 8 * r; k < n; ++k) {
           const Point2 q = ring(p, float(r), k, n);
@@ -135,20 +174,25 @@ void back_project(const render::RenderScene& scene, const ViewCamera& cam, const
       out.points[std::size_t(i)] = cam.origin(at);
       continue;
     }
-    // The mean of the surface under a disc of one and a half pixels: where the surface turns away from
-    // the view (under the nose, at a lid), a point moved by a fraction of a pixel moves its single hit
-    // by much more; the mean follows it smoothly.
-    Vec3f sum = cam.origin(at) + cam.forward * (t - depth);
-    int n = 1;
-    for (int k = 0; k < 8; ++k) {
-      const Point2 q = ring(at, 1.5f, k, 8);
-      const float tq = front_depth(q);
-      if (tq <= skin + behind) {
-        sum += cam.origin(q) + cam.forward * (tq - depth);
-        ++n;
+    // The depth of the surface under a disc of two pixels: the mean of the middle half of the depths
+    // met at its centre and on two rings. Where the surface turns away from the view (under the nose,
+    // at a lid) a point moved by a fraction of a pixel moves its single hit by much more, and at a
+    // crease (an eye's corner) its ray may slip past the edge onto a surface far behind; the middle
+    // half follows neither.
+    std::array<float, 17> under{};
+    int n = 0;
+    under[std::size_t(n++)] = t;
+    for (const float r : {1.f, 2.f})
+      for (int k = 0; k < 8; ++k) {
+        const float tq = front_depth(ring(at, r, k, 8));
+        if (tq <= skin + behind) under[std::size_t(n++)] = tq;
       }
-    }
-    out.points[std::size_t(i)] = sum / float(n);
+    std::sort(under.begin(), under.begin() + n);
+    double middle = 0;
+    const int drop = n / 4;
+    for (int k = drop; k < n - drop; ++k) middle += under[std::size_t(k)];
+    middle /= double(n - 2 * drop);
+    out.points[std::size_t(i)] = cam.origin(at) + cam.forward * float(middle - depth);
   }
 }
 
@@ -214,6 +258,92 @@ FaceDetection carried_box(const TemplateReference& reference, const SimilarityTr
   box.top = std::min(a.y, b.y);
   box.bottom = std::max(a.y, b.y);
   return box;
+}
+
+// The similarity that lays the template's face surface (reference.surface_points and normals) onto
+// the scan's, from `t`: Gauss-Newton on the distances from each template point to the tangent plane
+// of the surface its normal meets within `reach` (a front face), each weighted by 1 / (1 + (d /
+// soft)^2), so that where the face differs from the template (a longer nose, an open mouth) it pulls
+// little, and tapered to 0 towards the reach and towards a normal 60 degrees off the template's, so
+// that a point coming into reach or turning away changes the fit by little. Its result is a function
+// of the surface: from any start near it the same frame is reached (to a ten-thousandth of the face),
+// where the detector's points move with the picture's sampling grid. The update is taken about the
+// points' middle c: y -> k R(w) (y - c) + c + d. nullopt when under a third of the points meet the
+// surface or it does not settle in 60 steps.
+std::optional<SimilarityTransform> align_to_surface(const render::RenderScene& scene,
+                                                    const TemplateReference& reference, SimilarityTransform t,
+                                                    double span) {
+  const std::size_t n = reference.surface_points.size();
+  if (n < 12 || !(span > 0)) return std::nullopt;
+  const double reach = 0.25 * span, soft = 0.1 * span;
+  const auto positions = scene.vertices();
+  const auto normals = scene.normals();
+  const auto faces = scene.faces();
+  std::vector<Vec3d> x(n), q(n), m(n);
+  std::vector<double> agree(n);
+  std::vector<std::uint8_t> met(n);
+  double largest = INFINITY;
+  for (int step = 0; step < 60 && largest >= 1e-6; ++step) {
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+      met[i] = 0;
+      agree[i] = 0;
+      x[i] = t.apply(Vec3d(reference.surface_points[i]));
+      const Vec3d d = normalized(t.apply_linear(Vec3d(reference.surface_normals[i])));
+      render::SurfaceHit hit;
+      if (!scene.intersect(Vec3f(x[i] + d * reach), Vec3f(-d), 0.f, float(2 * reach), hit)) return;
+      const Tri& f = faces[hit.triangle];
+      const double u = hit.u, v = hit.v, w = 1 - u - v;
+      const Vec3d normal = Vec3d(normals[f[0]]) * w + Vec3d(normals[f[1]]) * u + Vec3d(normals[f[2]]) * v;
+      if (!(norm(normal) > 0)) return;
+      q[i] = Vec3d(positions[f[0]]) * w + Vec3d(positions[f[1]]) * u + Vec3d(positions[f[2]]) * v;
+      m[i] = normalized(normal);
+      const double along = (double(hit.t) - reach) / reach;  // -1 to 1 over the ray
+      agree[i] =
+          std::clamp((dot(m[i], d) - 0.5) / 0.3, 0.0, 1.0) * std::pow(std::max(0.0, 1 - along * along), 2);
+      met[i] = agree[i] > 0;
+    });
+    std::size_t count = 0;
+    Vec3d c{};
+    for (std::size_t i = 0; i < n; ++i)
+      if (met[i]) {
+        c += x[i];
+        ++count;
+      }
+    if (3 * count < n) return std::nullopt;
+    c = c / double(count);
+    Eigen::Matrix<double, 7, 7> a = Eigen::Matrix<double, 7, 7>::Zero();
+    Eigen::Matrix<double, 7, 1> b = Eigen::Matrix<double, 7, 1>::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!met[i]) continue;
+      const Vec3d r = (x[i] - c) / span;  // lever arm in units of the face: columns of one size
+      const double d = dot(x[i] - q[i], m[i]) / span;
+      const double w = agree[i] / (1.0 + (d * span / soft) * (d * span / soft));
+      const Vec3d turn = cross(r, m[i]);
+      Eigen::Matrix<double, 7, 1> j;
+      j << turn.x, turn.y, turn.z, m[i].x, m[i].y, m[i].z, dot(r, m[i]);
+      a.noalias() += w * j * j.transpose();
+      b.noalias() += w * d * j;
+    }
+    a.diagonal().array() += 1e-9 * a.trace();
+    Eigen::Matrix<double, 7, 1> e = a.ldlt().solve(-b);
+    if (!e.allFinite()) return std::nullopt;
+    largest = e.cwiseAbs().maxCoeff();
+    if (largest > 0.1) e *= 0.1 / largest;  // at most about 6 degrees, a tenth of the face, 10% a step
+    const Eigen::Vector3d w(e[0], e[1], e[2]);
+    const double angle = w.norm();
+    const Eigen::Matrix3d turn =
+        angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+    SimilarityTransform u;
+    u.scale = 1 + e[6];
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k) u.rotation[std::size_t(3 * r + k)] = turn(r, k);
+    u.translation = c + Vec3d{e[3], e[4], e[5]} * span - u.apply_linear(c);
+    t = u.compose(t);
+  }
+  // Settled to a ten-thousandth of the face (points coming into reach or turning away may keep it
+  // from settling further): the same frame to a hundredth of a close-up's pixel.
+  if (largest < 1e-4) return t;
+  return std::nullopt;
 }
 
 std::array<Vec3f, 2> box_corners(const ViewCamera& cam, const FaceDetection& f) {
@@ -452,7 +582,7 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
         shape.points[std::size_t(i)].y -= dot(shift, cam.up) / cam.pixel;
       }
     const Vec3f old_front = out.front;
-    back_project(scene, cam, shape, depth, out);
+    back_project(scene, cam, shape, depth, out, true);
     out.front = new_front;
     out.up = new_up;
     out.score = face.score;
@@ -470,6 +600,50 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
     if (pass > 1 && dot(old_front, new_front) > std::cos(0.2f * kPi / 180.f) &&
         norm(moved - center) < 0.005f * span)
       break;
+  }
+  // A last close-up framed by the template's surface laid onto the scan's, from the frame the points
+  // gave. It is kept when it stays near that frame (within 8 degrees, a tenth of the eye-mouth
+  // distance and 10% of the size): further, the surfaces did not match and the points' frame is the
+  // better guess.
+  if (out.found && reference && o.surface_frame) {
+    const SimilarityTransform from_points = fit_points(corrected, out);
+    const std::optional<SimilarityTransform> laid =
+        align_to_surface(scene, *reference, from_points, from_points.scale * eye_mouth_distance(corrected));
+    Vec3f middle_ref{};
+    for (int i = kFirstInner; i < kPoints; ++i) middle_ref += corrected[std::size_t(i)];
+    middle_ref = middle_ref / float(kPoints - kFirstInner);
+    if (laid) {
+      const double span = laid->scale * eye_mouth_distance(corrected);
+      const Vec3f new_front = unit(laid->apply_linear({0, 0, 1})),
+                  new_up = unit(laid->apply_linear({0, 1, 0}));
+      const Vec3f center = laid->apply(middle_ref);
+      const bool close =
+          dot(new_front, unit(from_points.apply_linear({0, 0, 1}))) > std::cos(8.f * kPi / 180.f) &&
+          dot(new_up, unit(from_points.apply_linear({0, 1, 0}))) > std::cos(8.f * kPi / 180.f) &&
+          norm(center - from_points.apply(middle_ref)) < 0.1 * span &&
+          std::abs(std::log(laid->scale / from_points.scale)) < std::log(1.1);
+      if (close) {
+        const ViewCamera cam =
+            make_camera(-new_front, new_up, center, o.detail_radius * float(span), o.detail_size);
+        const GreyImage close_up = render_grey(scene, cam, 2);
+        ++out.views;
+        FaceDetection scored;
+        scored.score = out.score;
+        const FaceDetection face = carried_box(*reference, *laid, cam, scored);
+        FaceDetection shape = detector.landmarks(close_up, face, o.final_readings);
+        out.box = box_corners(cam, face);
+        for (int i = 0; i < kPoints; ++i) {
+          const Vec3f shift = Vec3f(laid->apply_linear(Vec3d(reference->offsets[std::size_t(i)])));
+          shape.points[std::size_t(i)].x += dot(shift, cam.right) / cam.pixel;
+          shape.points[std::size_t(i)].y -= dot(shift, cam.up) / cam.pixel;
+        }
+        back_project(scene, cam, shape, depth, out, true);
+        out.front = new_front;
+        out.up = new_up;
+        ++out.refinements;
+        out.surface_framed = true;
+      }
+    }
   }
   if (out.found && reference && o.correct_bias) {
     const FaceFrame frame = face_frame(out);
@@ -498,6 +672,25 @@ TemplateReference template_reference(const Mesh& template_mesh, std::span<const 
   TemplateReference r;
   r.points = found.points;
   r.box = found.box;
+  {  // the face's surface for align_to_surface(): vertices and triangle middles near the face, turned front
+    Vec3f middle{};
+    for (int i = kFirstInner; i < kPoints; ++i) middle += found.points[std::size_t(i)];
+    middle = middle / float(kPoints - kFirstInner);
+    const float within = 1.3f * float(eye_mouth_distance(found.points));
+    const std::vector<Vec3f> normals = area_weighted_normals(template_mesh.vertices, template_mesh.faces);
+    auto take = [&](const Vec3f& p, const Vec3f& normal) {
+      if (norm(p - middle) > within || !(norm(normal) > 0)) return;
+      const Vec3f unit_normal = normalized(normal);
+      if (unit_normal.z < 0.3f) return;
+      r.surface_points.push_back(p);
+      r.surface_normals.push_back(unit_normal);
+    };
+    for (std::size_t v = 0; v < template_mesh.vertices.size(); ++v)
+      take(template_mesh.vertices[v], normals[v]);
+    for (const Tri& f : template_mesh.faces)
+      take((template_mesh.vertices[f[0]] + template_mesh.vertices[f[1]] + template_mesh.vertices[f[2]]) / 3.f,
+           normals[f[0]] + normals[f[1]] + normals[f[2]]);
+  }
   // Offsets for the points that colour defines (the brows' hair, the eyelids' margins): on pictures
   // without colour the detector guesses them from the shape, with a bias the template shows. Points
   // the shape defines (nose, lips, jaw) keep theirs at zero. An offset is where a named feature point

@@ -9,7 +9,9 @@
 // detector scores every picture; a face seen from behind (a mask's hollow) is not taken. The best is
 // refined: the points found give the face's own frame (a similarity fit of the template's points onto
 // them), the face is rendered again straight on and close up, and the points are read again, until
-// the frame settles. Hints (--up, --front) only narrow the search.
+// the frame settles. The last close-up is framed by the template's face surface laid onto the scan's,
+// a frame that depends on the surface and not on the pose the scan came in, so that the detector sees
+// every pose of a scan alike. Hints (--up, --front) only narrow the search.
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -42,6 +44,12 @@ struct ImageLandmarkOptions {
   double sure_score = 1;  //!< the search stops after a stage whose best detection scores this much
   //! Move the points by the detector's bias on our pictures (detector_bias()); not on the template.
   bool correct_bias = true;
+  //! Read the points a last time in the frame that lays the template's face surface onto the scan's
+  //! (TemplateReference::surface_points), which depends on the surface alone and not on how the scan
+  //! was posed, so that every pose of a scan is pictured alike.
+  bool surface_frame = true;
+  //! Readings of the last close-up averaged (FaceDetector::landmarks()).
+  int final_readings = 16;
 };
 
 struct ImageLandmarks {
@@ -53,6 +61,8 @@ struct ImageLandmarks {
   std::array<std::uint8_t, kPoints> hit{};  //!< 1 when the point's ray met the surface
   int views = 0;                            //!< pictures given to the detector
   int refinements = 0;                      //!< close-up passes made
+  //! The last close-up was framed by the template's surface laid onto the scan's (surface_frame).
+  bool surface_framed = false;
   //! The last close-up's face box, its top-left and bottom-right corners on the picture's plane
   //! through the face.
   std::array<Vec3f, 2> box{};
@@ -69,6 +79,10 @@ struct TemplateReference {
   //! points in this box carried over by the face's similarity, not in the detector's box: the
   //! detector's box moves with the picture's sampling grid, and the points with it.
   std::array<Vec3f, 2> box{};
+  //! Points of the template's face (its vertices and the middles of its triangles, within 1.3
+  //! eye-mouth distances of the face's middle, turned to the front) and their unit normals, in the
+  //! template's frame: what the last close-up's frame lays onto a scan (surface_frame).
+  std::vector<Vec3f> surface_points, surface_normals;
 };
 
 //! A face's 68 points and how it is posed, from pictures of the mesh (vertices, faces). Parts of the

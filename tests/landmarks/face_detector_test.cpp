@@ -57,5 +57,21 @@ TEST(FaceDetector, FindsNoFaceInAnEmptyPictureAndRejectsAWrongSize) {
   EXPECT_THROW(d.find_faces(wrong), InvalidInput);
 }
 
+TEST(FaceDetector, SeveralReadingsAverageBoxesMovedWithinAPixelAndTheirCountIsChecked) {
+  const FaceDetector d;
+  // A picture without a face: the shape model gives its mean shape, placed by the box. Boxes moved by
+  // fractions of a pixel about the given one average to it: the points stay within half a pixel.
+  GreyImage flat{200, 200, std::vector<std::uint8_t>(200 * 200, 128)};
+  FaceDetection box;
+  box.left = 50.3f, box.top = 40.6f, box.right = 150.3f, box.bottom = 140.6f;
+  const FaceDetection one = d.landmarks(flat, box), many = d.landmarks(flat, box, 16);
+  for (std::size_t i = 0; i < 68; ++i) {
+    EXPECT_NEAR(many.points[i].x, one.points[i].x, 0.5) << i;
+    EXPECT_NEAR(many.points[i].y, one.points[i].y, 0.5) << i;
+  }
+  EXPECT_THROW(d.landmarks(flat, box, 0), InvalidInput);
+  EXPECT_THROW(d.landmarks(flat, box, 65), InvalidInput);
+}
+
 }  // namespace
 }  // namespace skinbank::landmarks

@@ -120,14 +120,18 @@ TEST(ImageLandmarks, AFaceIsFoundTheSameWayInAnyOrientationScaleAndPlace) {
     const Mesh m = posed(face, p);
     const ImageLandmarks found = find_image_landmarks(m.vertices, m.faces, detector(), &reference());
     ASSERT_TRUE(found.found) << p.degrees;
-    // The points the fit uses (image_features()) come back within a millimetre and a half (the
-    // target is one; a point under the nose, seen at a grazing angle, moves most).
+    // The last close-up is framed by the template's surface laid onto the scan's, the same frame in
+    // every pose (its face box comes back within a hundredth of a millimetre): the detector sees the
+    // same picture, and all 51 inner points come back within a millimetre.
+    ASSERT_TRUE(plain.surface_framed && found.surface_framed) << p.degrees;
+    for (int c = 0; c < 2; ++c)
+      EXPECT_LT(norm(p.undo(found.box[std::size_t(c)]) - plain.box[std::size_t(c)]), 0.01)
+          << "mm, face box corner " << c << ", pose of " << p.degrees << " degrees";
     double worst = 0;
-    for (const ImageFeature& f : image_features())
-      for (int i : {f.first, f.second})
-        worst = std::max(worst,
-                         double(norm(p.undo(found.points[std::size_t(i)]) - plain.points[std::size_t(i)])));
-    EXPECT_LT(worst, 1.5) << "mm, pose of " << p.degrees << " degrees";
+    for (int i = kFirstInner; i < kPoints; ++i)
+      worst =
+          std::max(worst, double(norm(p.undo(found.points[std::size_t(i)]) - plain.points[std::size_t(i)])));
+    EXPECT_LT(worst, 1.0) << "mm, pose of " << p.degrees << " degrees";
   }
 }
 
