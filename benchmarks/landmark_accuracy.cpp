@@ -212,8 +212,8 @@ int main(int argc, char** argv) {
       // searched. Warm: the shape model already loaded (add loads it while it reads the scan); cold:
       // a detector made at the start, its model read in the background meanwhile.
       std::printf("model load %.2f s, template reference alone %.2f s\n", load_s, reference_s);
-      std::printf("%-24s %8s %8s %8s %6s %6s %6s\n", "scan", "warm s", "search s", "cold s", "views",
-                  "passes", "score");
+      std::printf("%-24s %8s %8s %8s %6s %6s %6s %8s %6s\n", "scan", "warm s", "search s", "cold s", "views",
+                  "passes", "score", "surface", "met");
       auto run = [&](const Mesh& m, const landmarks::FaceDetector& d) {
         std::future<landmarks::TemplateReference> pending = std::async(
             std::launch::async, [&] { return landmarks::template_reference(tmesh, names, vertices, d); });
@@ -242,8 +242,9 @@ int main(int argc, char** argv) {
           run(m, fresh);
           cold = std::min(cold, seconds_since(t2));
         }
-        std::printf("%-24s %8.3f %8.3f %8.3f %6d %6d %6.2f\n", scan.filename().string().c_str(), warm, search,
-                    cold, found.views, found.refinements, found.score);
+        std::printf("%-24s %8.3f %8.3f %8.3f %6d %6d %6.2f %8.4f %6.2f\n", scan.filename().string().c_str(),
+                    warm, search, cold, found.views, found.refinements, found.score, found.surface_distance,
+                    found.surface_met);
       }
       return 0;
     }

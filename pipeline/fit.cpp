@@ -60,6 +60,10 @@ struct ImageFit {
   store::LandmarkRecord record;
   double residual = 0, score = 0;
   int views = 0;
+  //! The last close-up was framed by the template's face surface laid onto the scan's, how far
+  //! (median, in eye-mouth distances) and over what fraction of the template's points.
+  bool surface_framed = false;
+  double surface_distance = 0, surface_met = 0;
 };
 
 // Feature points from pictures of the proxy: the points the 68 image points give directly, and the
@@ -108,6 +112,9 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
   if (!found.found) return std::nullopt;
   ImageFit r;
   r.score = found.score;
+  r.surface_framed = found.surface_framed;
+  r.surface_distance = found.surface_distance;
+  r.surface_met = found.surface_met;
   std::array<Vec3f, landmarks::kPoints> corrected;
   for (int i = 0; i < landmarks::kPoints; ++i)
     corrected[std::size_t(i)] = reference.points[std::size_t(i)] + reference.offsets[std::size_t(i)];
@@ -379,7 +386,23 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
       r.landmarks = std::move(image->record);
       r.check.residual = image->residual;
       r.check.detection_score = image->score;
-      r.parameters["image_landmarks"] = {{"views", views}, {"score", image->score}};
+      r.parameters["image_landmarks"] = {{"views", views},
+                                         {"score", image->score},
+                                         {"surface_framed", image->surface_framed},
+                                         {"surface_distance", image->surface_distance},
+                                         {"surface_met", image->surface_met}};
+      // On every face of the shared data, in every pose tried, the template's face surface lies on
+      // the scan where the points put it (median distance 1 to 2% of the eye-mouth distance). Where it
+      // cannot be laid there, the detector took something else for a face (on igea with its face cut
+      // away, a pattern at the back of the head, upside down, scored 0.03 to 0.09).
+      if (!image->surface_framed) {
+        char text[200];
+        std::snprintf(text, sizeof text,
+                      "the template's face surface does not lie on the scan where the face was found "
+                      "(detector score %.2f)",
+                      image->score);
+        r.check.problem = text;
+      }
     } else if (o.force) {
       if (progress) progress->set_label("estimating landmarks (ICP)");
       const AutoLandmarks a =

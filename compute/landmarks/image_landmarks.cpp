@@ -270,9 +270,14 @@ FaceDetection carried_box(const TemplateReference& reference, const SimilarityTr
 // where the detector's points move with the picture's sampling grid. The update is taken about the
 // points' middle c: y -> k R(w) (y - c) + c + d. nullopt when under a third of the points meet the
 // surface or it does not settle in 60 steps.
-std::optional<SimilarityTransform> align_to_surface(const render::RenderScene& scene,
-                                                    const TemplateReference& reference, SimilarityTransform t,
-                                                    double span) {
+struct SurfaceFit {
+  SimilarityTransform transform;
+  double median_distance = 0;  //!< of the points that met the surface, in eye-mouth distances
+  double met = 0;              //!< the fraction of the template's points that met it
+};
+std::optional<SurfaceFit> align_to_surface(const render::RenderScene& scene,
+                                           const TemplateReference& reference, SimilarityTransform t,
+                                           double span) {
   const std::size_t n = reference.surface_points.size();
   if (n < 12 || !(span > 0)) return std::nullopt;
   const double reach = 0.25 * span, soft = 0.1 * span;
@@ -342,8 +347,29 @@ std::optional<SimilarityTransform> align_to_surface(const render::RenderScene& s
   }
   // Settled to a ten-thousandth of the face (points coming into reach or turning away may keep it
   // from settling further): the same frame to a hundredth of a close-up's pixel.
-  if (largest < 1e-4) return t;
-  return std::nullopt;
+  if (!(largest < 1e-4)) return std::nullopt;
+  SurfaceFit fit;
+  fit.transform = t;
+  std::vector<double> distance;
+  for (std::size_t i = 0; i < n; ++i)
+    if (met[i]) distance.push_back(std::abs(dot(x[i] - q[i], m[i])) / span);
+  fit.met = double(distance.size()) / double(n);
+  if (distance.empty()) return std::nullopt;
+  std::nth_element(distance.begin(), distance.begin() + distance.size() / 2, distance.end());
+  fit.median_distance = distance[distance.size() / 2];
+  return fit;
+}
+
+// Moves the points read on a close-up of `cam` to where the template's own feature points say the
+// detector's points belong: each by its offset (TemplateReference::offsets) carried by the face's
+// similarity, in the picture's plane.
+void move_by_offsets(const TemplateReference& reference, const SimilarityTransform& t, const ViewCamera& cam,
+                     FaceDetection& shape) {
+  for (int i = 0; i < kPoints; ++i) {
+    const Vec3f shift = Vec3f(t.apply_linear(Vec3d(reference.offsets[std::size_t(i)])));
+    shape.points[std::size_t(i)].x += dot(shift, cam.right) / cam.pixel;
+    shape.points[std::size_t(i)].y -= dot(shift, cam.up) / cam.pixel;
+  }
 }
 
 std::array<Vec3f, 2> box_corners(const ViewCamera& cam, const FaceDetection& f) {
@@ -575,12 +601,7 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
     }
     FaceDetection shape = detector.landmarks(close_up, face);
     out.box = box_corners(cam, face);
-    if (reference)  // where the template's own feature points say the detector's points belong
-      for (int i = 0; i < kPoints; ++i) {
-        const Vec3f shift = Vec3f(t.apply_linear(Vec3d(reference->offsets[std::size_t(i)])));
-        shape.points[std::size_t(i)].x += dot(shift, cam.right) / cam.pixel;
-        shape.points[std::size_t(i)].y -= dot(shift, cam.up) / cam.pixel;
-      }
+    if (reference) move_by_offsets(*reference, t, cam, shape);
     const Vec3f old_front = out.front;
     back_project(scene, cam, shape, depth, out, true);
     out.front = new_front;
@@ -600,6 +621,9 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
     if (pass > 1 && dot(old_front, new_front) > std::cos(0.2f * kPi / 180.f) &&
         norm(moved - center) < 0.005f * span)
       break;
+    // With a surface-framed close-up to come, two passes are enough: they give it its start, and it
+    // ends where the surface puts it.
+    if (pass >= 1 && reference && o.surface_frame && !reference->surface_points.empty()) break;
   }
   // A last close-up framed by the template's surface laid onto the scan's, from the frame the points
   // gave. It is kept when it stays near that frame (within 8 degrees, a tenth of the eye-mouth
@@ -607,8 +631,10 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
   // better guess.
   if (out.found && reference && o.surface_frame) {
     const SimilarityTransform from_points = fit_points(corrected, out);
-    const std::optional<SimilarityTransform> laid =
+    const std::optional<SurfaceFit> fitted =
         align_to_surface(scene, *reference, from_points, from_points.scale * eye_mouth_distance(corrected));
+    const std::optional<SimilarityTransform> laid =
+        fitted ? std::optional<SimilarityTransform>(fitted->transform) : std::nullopt;
     Vec3f middle_ref{};
     for (int i = kFirstInner; i < kPoints; ++i) middle_ref += corrected[std::size_t(i)];
     middle_ref = middle_ref / float(kPoints - kFirstInner);
@@ -632,16 +658,14 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
         const FaceDetection face = carried_box(*reference, *laid, cam, scored);
         FaceDetection shape = detector.landmarks(close_up, face, o.final_readings);
         out.box = box_corners(cam, face);
-        for (int i = 0; i < kPoints; ++i) {
-          const Vec3f shift = Vec3f(laid->apply_linear(Vec3d(reference->offsets[std::size_t(i)])));
-          shape.points[std::size_t(i)].x += dot(shift, cam.right) / cam.pixel;
-          shape.points[std::size_t(i)].y -= dot(shift, cam.up) / cam.pixel;
-        }
+        move_by_offsets(*reference, *laid, cam, shape);
         back_project(scene, cam, shape, depth, out, true);
         out.front = new_front;
         out.up = new_up;
         ++out.refinements;
         out.surface_framed = true;
+        out.surface_distance = fitted->median_distance;
+        out.surface_met = fitted->met;
       }
     }
   }

@@ -39,7 +39,9 @@ struct ImageLandmarkOptions {
   std::uint32_t detail_size = 480;  //!< pixels across the close-up pictures the points are read from
   //! Close-up framing: the picture's half-width as a multiple of the eye-to-mouth distance.
   float detail_radius = 2.2f;
-  int refinements = 4;    //!< close-up passes at most (stops early once the frame settles)
+  //! Close-up passes framed by the points at most (stops early once the frame settles; after 2 when
+  //! a surface-framed close-up follows, which needs only a start).
+  int refinements = 4;
   double min_score = 0;   //!< detections scoring below this are ignored (dlib's own threshold is 0)
   double sure_score = 1;  //!< the search stops after a stage whose best detection scores this much
   //! Move the points by the detector's bias on our pictures (detector_bias()); not on the template.
@@ -63,6 +65,9 @@ struct ImageLandmarks {
   int refinements = 0;                      //!< close-up passes made
   //! The last close-up was framed by the template's surface laid onto the scan's (surface_frame).
   bool surface_framed = false;
+  //! With surface_framed: how well the template's face surface lies on the scan's there, the median
+  //! distance of its points to the surface (in eye-mouth distances) and the fraction of them that met it.
+  double surface_distance = 0, surface_met = 0;
   //! The last close-up's face box, its top-left and bottom-right corners on the picture's plane
   //! through the face.
   std::array<Vec3f, 2> box{};

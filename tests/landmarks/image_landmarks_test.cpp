@@ -104,35 +104,48 @@ TEST(ImageLandmarks, TheTemplatesOwnPicturesGiveItsFeaturePoints) {
   EXPECT_NEAR(r.points[36].x, -r.points[45].x, 0.05 * span);
 }
 
-TEST(ImageLandmarks, AFaceIsFoundTheSameWayInAnyOrientationScaleAndPlace) {
-  const Mesh face = stream::read_mesh(testing::data_path("facefuns/f26.ply"));  // millimetres
+// Finds `face` as stored and in two poses, and checks that the same 51 inner points come back.
+// `mm`: millimetres per unit of the mesh.
+void expect_the_same_points_in_any_pose(const Mesh& face, double mm, const std::string& name) {
   const ImageLandmarks plain = find_image_landmarks(face.vertices, face.faces, detector(), &reference());
-  ASSERT_TRUE(plain.found);
-  EXPECT_GT(dot(plain.front, Vec3f{0, 0, 1}), 0.95f);
-  EXPECT_GT(dot(plain.up, Vec3f{0, 1, 0}), 0.95f);
-  for (int i = kFirstInner; i < kPoints; ++i) EXPECT_TRUE(plain.hit[std::size_t(i)]) << i;
-  // +z up and facing +x, in metres, far from the origin; then a turn about no axis of the file.
+  ASSERT_TRUE(plain.found) << name;
+  EXPECT_GT(dot(plain.front, Vec3f{0, 0, 1}), 0.95f) << name;
+  EXPECT_GT(dot(plain.up, Vec3f{0, 1, 0}), 0.95f) << name;
+  for (int i = kFirstInner; i < kPoints; ++i) EXPECT_TRUE(plain.hit[std::size_t(i)]) << name << " " << i;
+  // +z up and facing +x, a thousandth of the size, far from the origin; then a turn about no axis of
+  // the file, ten times larger.
   const std::vector<Pose> poses = {
       {{1, 1, 1}, 120, 0.001, {3, -2, 7}},          // a frame of the 24: x->y, y->z, z->x
-      {{0.3, -0.8, 0.5}, 71, 10, {-500, 20, 1e4}},  // an arbitrary turn, ten times larger
+      {{0.3, -0.8, 0.5}, 71, 10, {-500, 20, 1e4}},  // an arbitrary turn
   };
   for (const Pose& p : poses) {
     const Mesh m = posed(face, p);
     const ImageLandmarks found = find_image_landmarks(m.vertices, m.faces, detector(), &reference());
-    ASSERT_TRUE(found.found) << p.degrees;
+    ASSERT_TRUE(found.found) << name << ", " << p.degrees;
     // The last close-up is framed by the template's surface laid onto the scan's, the same frame in
     // every pose (its face box comes back within a hundredth of a millimetre): the detector sees the
     // same picture, and all 51 inner points come back within a millimetre.
-    ASSERT_TRUE(plain.surface_framed && found.surface_framed) << p.degrees;
+    ASSERT_TRUE(plain.surface_framed && found.surface_framed) << name << ", " << p.degrees;
     for (int c = 0; c < 2; ++c)
-      EXPECT_LT(norm(p.undo(found.box[std::size_t(c)]) - plain.box[std::size_t(c)]), 0.01)
-          << "mm, face box corner " << c << ", pose of " << p.degrees << " degrees";
+      EXPECT_LT(mm * norm(p.undo(found.box[std::size_t(c)]) - plain.box[std::size_t(c)]), 0.01)
+          << name << ": mm, face box corner " << c << ", pose of " << p.degrees << " degrees";
     double worst = 0;
-    for (int i = kFirstInner; i < kPoints; ++i)
-      worst =
-          std::max(worst, double(norm(p.undo(found.points[std::size_t(i)]) - plain.points[std::size_t(i)])));
-    EXPECT_LT(worst, 1.0) << "mm, pose of " << p.degrees << " degrees";
+    int worst_point = -1;
+    for (int i = kFirstInner; i < kPoints; ++i) {
+      const double d = mm * norm(p.undo(found.points[std::size_t(i)]) - plain.points[std::size_t(i)]);
+      if (d > worst) worst = d, worst_point = i;
+    }
+    EXPECT_LT(worst, 1.0) << name << ": mm, point " << worst_point << ", pose of " << p.degrees << " degrees";
   }
+}
+
+TEST(ImageLandmarks, AFaceIsFoundTheSameWayInAnyOrientationScaleAndPlace) {
+  expect_the_same_points_in_any_pose(stream::read_mesh(testing::data_path("facefuns/f26.ply")), 1, "f26");
+  // Centimetres; its teeth, gums and eyeballs are separate parts, left out of the pictures, so the
+  // inner lips and the eyes look into openings and take their rim (taken in any direction, the upper
+  // inner lip's point 62 took the lower lip in one of these poses).
+  expect_the_same_points_in_any_pose(stream::read_mesh(testing::data_path("ict-facekit/identity000.obj")), 10,
+                                     "ICT identity000");
 }
 
 // The annotated 68 points of the ICT-FaceKit identities: vertex indices, dlib's numbering.
