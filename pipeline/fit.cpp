@@ -62,7 +62,7 @@ struct ImageFit {
   int views = 0;
   //! The last close-up was framed by the template's face surface laid onto the scan's, how far
   //! (median, in eye-mouth distances) and over what fraction of the template's points.
-  bool surface_framed = false;
+  bool surface_settled = false, surface_framed = false;
   double surface_distance = 0, surface_met = 0;
 };
 
@@ -112,6 +112,7 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
   if (!found.found) return std::nullopt;
   ImageFit r;
   r.score = found.score;
+  r.surface_settled = found.surface_settled;
   r.surface_framed = found.surface_framed;
   r.surface_distance = found.surface_distance;
   r.surface_met = found.surface_met;
@@ -388,17 +389,19 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
       r.check.detection_score = image->score;
       r.parameters["image_landmarks"] = {{"views", views},
                                          {"score", image->score},
+                                         {"surface_settled", image->surface_settled},
                                          {"surface_framed", image->surface_framed},
                                          {"surface_distance", image->surface_distance},
                                          {"surface_met", image->surface_met}};
-      // On every face of the shared data, in every pose tried, the template's face surface lies on
-      // the scan where the points put it (median distance 1 to 2% of the eye-mouth distance). Where it
-      // cannot be laid there, the detector took something else for a face (on igea with its face cut
-      // away, a pattern at the back of the head, upside down, scored 0.03 to 0.09).
-      if (!image->surface_framed) {
+      // On every face tried (the shared data in 510 poses, noisy, holed and decimated copies), the
+      // template's face surface settles on the scan from where the points put it (most often near
+      // there: it then frames the last close-up). Where it finds no place to rest, the detector took
+      // something else for a face (on igea with its face cut away, a pattern at the back of the head,
+      // upside down, scored 0.09, whose points passed the residual).
+      if (!image->surface_settled) {
         char text[200];
         std::snprintf(text, sizeof text,
-                      "the template's face surface does not lie on the scan where the face was found "
+                      "the template's face surface finds no place on the scan where the face was found "
                       "(detector score %.2f)",
                       image->score);
         r.check.problem = text;

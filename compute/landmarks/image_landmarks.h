@@ -63,7 +63,11 @@ struct ImageLandmarks {
   std::array<std::uint8_t, kPoints> hit{};  //!< 1 when the point's ray met the surface
   int views = 0;                            //!< pictures given to the detector
   int refinements = 0;                      //!< close-up passes made
-  //! The last close-up was framed by the template's surface laid onto the scan's (surface_frame).
+  //! The template's face surface, laid onto the scan's from the points' frame, settled (surface_frame):
+  //! a face's does; on a surface that is no face (a face-like pattern on the back of a head) it may
+  //! find no place to rest.
+  bool surface_settled = false;
+  //! ... and settled near that frame: the last close-up was framed by it.
   bool surface_framed = false;
   //! With surface_framed: how well the template's face surface lies on the scan's there, the median
   //! distance of its points to the surface (in eye-mouth distances) and the fraction of them that met it.

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <random>
 #include <string>
 
 #include "compute/core/errors.h"
@@ -146,6 +147,28 @@ TEST(ImageLandmarks, AFaceIsFoundTheSameWayInAnyOrientationScaleAndPlace) {
   // inner lip's point 62 took the lower lip in one of these poses).
   expect_the_same_points_in_any_pose(stream::read_mesh(testing::data_path("ict-facekit/identity000.obj")), 10,
                                      "ICT identity000");
+}
+
+TEST(ImageLandmarks, ANoisyScanIsStillFramedByItsSurfaceAndItsPointsStayPut) {
+  // m46 with every vertex moved at random by half an edge's length (standard deviation): the
+  // template's surface, laid onto a rough one, circles instead of settling (with this seed it did not
+  // settle in 60 steps), and must still be laid; a noisy face is not refused as no face.
+  const Mesh clean = stream::read_mesh(testing::data_path("facefuns/m46.ply"));  // millimetres
+  double edge = 0;
+  for (const Tri& t : clean.faces) edge += norm(Vec3d(clean.vertices[t[1]] - clean.vertices[t[0]]));
+  edge /= double(clean.faces.size());
+  Mesh noisy = clean;
+  std::mt19937 random(1);
+  std::normal_distribution<float> normal(0.f, float(0.5 * edge));
+  for (Vec3f& v : noisy.vertices) v += Vec3f{normal(random), normal(random), normal(random)};
+  const ImageLandmarks a = find_image_landmarks(clean.vertices, clean.faces, detector(), &reference());
+  const ImageLandmarks b = find_image_landmarks(noisy.vertices, noisy.faces, detector(), &reference());
+  ASSERT_TRUE(a.found && b.found);
+  EXPECT_TRUE(b.surface_framed);
+  double sum = 0;
+  for (int i = kFirstInner; i < kPoints; ++i)
+    sum += norm(Vec3d(b.points[std::size_t(i)] - a.points[std::size_t(i)]));
+  EXPECT_LT(sum / (kPoints - kFirstInner), 2.0) << "mm, the mean move of the 51 inner points";
 }
 
 // The annotated 68 points of the ICT-FaceKit identities: vertex indices, dlib's numbering.
