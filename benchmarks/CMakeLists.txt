@@ -42,3 +42,8 @@ target_compile_definitions(landmark_accuracy PRIVATE SKINBANK_DEFAULT_DATA="${SK
 add_executable(displacement_vs_skin displacement_vs_skin.cpp)
 target_link_libraries(displacement_vs_skin PRIVATE skinbank_pipeline skinbank_store skinbank_stream
                                                    CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
+# Landmarks and dense correspondence of the ICT-FaceKit identities composed with expressions.
+add_executable(expression_correspondence expression_correspondence.cpp)
+target_link_libraries(expression_correspondence PRIVATE skinbank_pipeline skinbank_landmarks skinbank_stream
+                                                        CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(expression_correspondence PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")

@@ -12,10 +12,12 @@
 #include <fstream>
 #include <future>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <random>
 #include <sstream>
 
+#include "benchmarks/ict_expressions.h"
 #include "compute/landmarks/image_landmarks.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
@@ -74,6 +76,10 @@ int main(int argc, char** argv) {
       "Instead of the accuracy table: learn the detector's bias (detector_bias()) from the ten "
       "identities found without it, write it as the C++ rows of compute/landmarks/detector_bias.inc, "
       "and print the errors with it, each identity corrected by the bias of the nine others");
+  bool with_expressions = false;
+  app.add_flag("--with-expressions", with_expressions,
+               "With --learn-bias: learn from each identity composed with the expressions of "
+               "expression_correspondence as well as neutral");
   std::vector<std::filesystem::path> matrix;
   app.add_option("--orientations", matrix,
                  "Instead of the accuracy table: find the landmarks of each mesh as stored, then turned into "
@@ -250,52 +256,67 @@ int main(int argc, char** argv) {
     }
     const auto truth = read_ground_truth(data / "ict-facekit/landmarks_68.csv");
     if (!learn_bias.empty()) {
-      // Per identity: the annotated points minus the found ones, in the face's frame.
-      std::vector<std::array<Vec3f, 68>> local;
-      std::vector<landmarks::ImageLandmarks> raw;
-      std::vector<Mesh> meshes;
+      // Per identity and expression: the annotated points minus the found ones, in the face's frame.
+      struct Sample {
+        int identity;
+        std::string expression;
+        Mesh mesh;
+        landmarks::ImageLandmarks raw;
+        std::array<Vec3f, 68> local{};
+      };
+      std::vector<Sample> samples;
       landmarks::ImageLandmarkOptions o;
       o.correct_bias = false;
+      std::vector<bench::Expression> expressions{{"neutral", {}}};
+      if (with_expressions) expressions = bench::default_expressions();
       for (int id = 0; id < 10; ++id) {
         char name[32];
         std::snprintf(name, sizeof name, "identity%03d.obj", id);
-        meshes.push_back(stream::read_mesh(data / "ict-facekit" / name));
-        const Mesh& m = meshes.back();
-        raw.push_back(landmarks::find_image_landmarks(m.vertices, m.faces, detector, &reference, o));
-        if (!raw.back().found) throw std::runtime_error(std::string(name) + ": no face found");
-        const landmarks::FaceFrame frame = landmarks::face_frame(raw.back());
-        std::array<Vec3f, 68> d{};
-        for (int i = landmarks::kFirstInner; i < 68; ++i)
-          d[std::size_t(i)] =
-              frame.to_face(m.vertices[truth[std::size_t(i)]] - raw.back().points[std::size_t(i)]);
-        local.push_back(d);
+        const Mesh identity = stream::read_mesh(data / "ict-facekit" / name);
+        for (const bench::Expression& e : expressions) {
+          Sample x{id, e.name, identity, {}, {}};
+          const std::vector<Vec3d> moved = bench::compose_positions(data, data / "ict-facekit" / name, e);
+          if (moved.size() != x.mesh.vertices.size())
+            throw std::runtime_error(std::string(name) + ": vertex count");
+          for (std::size_t i = 0; i < moved.size(); ++i) x.mesh.vertices[i] = Vec3f(moved[i]);
+          x.raw = landmarks::find_image_landmarks(x.mesh.vertices, x.mesh.faces, detector, &reference, o);
+          if (!x.raw.found) throw std::runtime_error(std::string(name) + " " + e.name + ": no face found");
+          const landmarks::FaceFrame frame = landmarks::face_frame(x.raw);
+          for (int i = landmarks::kFirstInner; i < 68; ++i)
+            x.local[std::size_t(i)] =
+                frame.to_face(x.mesh.vertices[truth[std::size_t(i)]] - x.raw.points[std::size_t(i)]);
+          samples.push_back(std::move(x));
+        }
       }
+      // The mean over the samples of every identity but `left_out`.
       auto mean_of = [&](int left_out) {
         std::array<Vec3f, 68> b{};
         int n = 0;
-        for (int id = 0; id < 10; ++id)
-          if (id != left_out) {
-            for (int i = 0; i < 68; ++i) b[std::size_t(i)] += local[std::size_t(id)][std::size_t(i)];
+        for (const Sample& x : samples)
+          if (x.identity != left_out) {
+            for (int i = 0; i < 68; ++i) b[std::size_t(i)] += x.local[std::size_t(i)];
             ++n;
           }
         for (Vec3f& v : b) v = v / float(n);
         return b;
       };
-      std::printf("%-12s %8s %8s %8s %8s %8s %8s   (each corrected by the other nine's bias)\n", "identity",
-                  "brows", "nose", "eyes", "mouth", "mean", "max");
+      std::printf("%-12s %-9s %8s %8s %8s %8s %8s %8s   (each identity corrected by the others' bias)\n",
+                  "identity", "face", "brows", "nose", "eyes", "mouth", "mean", "max");
       double all_sum = 0, all_max = 0, raw_sum = 0, raw_max = 0;
       int all_n = 0;
-      for (int id = 0; id < 10; ++id) {
-        const std::array<Vec3f, 68> b = mean_of(id);
-        const landmarks::ImageLandmarks& f = raw[std::size_t(id)];
+      std::map<std::string, std::pair<double, int>> by_expression;
+      std::map<std::string, double> max_by_expression;
+      for (const Sample& x : samples) {
+        const std::array<Vec3f, 68> b = mean_of(x.identity);
+        const landmarks::ImageLandmarks& f = x.raw;
         const landmarks::FaceFrame frame = landmarks::face_frame(f);
-        std::printf("identity%03d ", id);
+        std::printf("identity%03d  %-9s", x.identity, x.expression.c_str());
         double sum = 0, mx = 0;
         int n = 0;
         for (const Group& g : kGroups) {
           double gsum = 0, gmax = 0;
           for (int i = g.first; i <= g.last; ++i) {
-            const Vec3f q = meshes[std::size_t(id)].vertices[truth[std::size_t(i)]];
+            const Vec3f q = x.mesh.vertices[truth[std::size_t(i)]];
             const double e0 =
                 f.hit[std::size_t(i)] ? norm(Vec3d(f.points[std::size_t(i)] - q)) * unit_mm : INFINITY;
             const double e =
@@ -313,12 +334,19 @@ int main(int argc, char** argv) {
           n += g.last - g.first + 1;
         }
         std::printf(" %8.2f %8.2f\n", sum / n, mx);
+        by_expression[x.expression].first += sum;
+        by_expression[x.expression].second += n;
+        max_by_expression[x.expression] = std::max(max_by_expression[x.expression], mx);
         all_sum += sum;
         all_n += n;
         all_max = std::max(all_max, mx);
       }
+      for (const auto& [e, v] : by_expression)
+        std::printf("leave-one-identity-out, %-9s mean %.2f mm, max %.2f mm\n", e.c_str(), v.first / v.second,
+                    max_by_expression[e]);
       std::printf(
-          "leave-one-out, all inner points: mean %.2f mm, max %.2f mm (without the bias: %.2f, %.2f)\n",
+          "leave-one-identity-out, all inner points: mean %.2f mm, max %.2f mm (without the bias: %.2f, "
+          "%.2f)\n",
           all_sum / all_n, all_max, raw_sum / all_n, raw_max);
       const std::array<Vec3f, 68> b = mean_of(-1);
       std::ofstream out(learn_bias);

@@ -64,6 +64,9 @@ struct ImageFit {
   //! (median, in eye-mouth distances) and over what fraction of the template's points.
   bool surface_settled = false, surface_framed = false;
   double surface_distance = 0, surface_met = 0;
+  //! The template's own 68 points in its frame, moved by the detector's bias as the scan's are: where
+  //! the fitted template puts each point the scan's pictures gave.
+  std::array<Vec3f, landmarks::kPoints> template_points{};
 };
 
 // Feature points from pictures of the proxy: the points the 68 image points give directly, and the
@@ -120,6 +123,12 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
   for (int i = 0; i < landmarks::kPoints; ++i)
     corrected[std::size_t(i)] = reference.points[std::size_t(i)] + reference.offsets[std::size_t(i)];
   landmarks::fit_points(corrected, found, &r.residual);
+  landmarks::FaceFrame own{
+      {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, float(landmarks::eye_mouth_distance(reference.points))};
+  const std::span<const Vec3f> bias = landmarks::detector_bias();
+  for (int i = 0; i < landmarks::kPoints; ++i)
+    r.template_points[std::size_t(i)] =
+        corrected[std::size_t(i)] + (lo.correct_bias ? own.to_scan(bias[std::size_t(i)]) : Vec3f{});
 
   // The feature points the image points give, snapped to the surface.
   std::vector<char> given(tmpl.landmark_names.size(), 0);
@@ -157,6 +166,76 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
   r.record.image_points.assign(found.points.begin(), found.points.end());
   r.record.image_hit.assign(found.hit.begin(), found.hit.end());
   return r;
+}
+
+// Where on the base model a point of the template's surface lands: `p` is located on the template's
+// nearest triangle by its barycentrics, and those are carried down the base's Loop steps (face f's
+// children are 4f..4f+3, corner child k holding parent corner k, the middle child the edge points:
+// loop_subdivision.h) to a base triangle, whose refined corners give the point.
+Vec3f on_base(const Mesh& template_mesh, const TriangleScene& template_scene, int base_levels,
+              std::span<const Tri> base_faces, std::span<const Vec3f> base, const Vec3f& p) {
+  const ClosestPoint c = template_scene.closest_point(p, INFINITY);
+  const Tri& t = template_mesh.faces[c.triangle];
+  const Vec3d a(template_mesh.vertices[t[0]]), e1 = Vec3d(template_mesh.vertices[t[1]]) - a,
+                                               e2 = Vec3d(template_mesh.vertices[t[2]]) - a,
+                                               d = Vec3d(c.point) - a;
+  const double d11 = dot(e1, e1), d12 = dot(e1, e2), d22 = dot(e2, e2), den = d11 * d22 - d12 * d12;
+  double w1 = den > 0 ? (d22 * dot(d, e1) - d12 * dot(d, e2)) / den : 1.0 / 3;
+  double w2 = den > 0 ? (d11 * dot(d, e2) - d12 * dot(d, e1)) / den : 1.0 / 3;
+  double w0 = 1 - w1 - w2;
+  std::size_t face = c.triangle;
+  for (int level = 0; level < base_levels; ++level) {
+    // The middle child (m0, m1, m2) unless one corner's weight is at least a half.
+    int child = 3;
+    std::array<double, 3> x{w0 + w1 - w2, w1 + w2 - w0, w0 + w2 - w1};
+    if (w0 >= 0.5) {
+      child = 0;  // (a, m0, m2)
+      x = {2 * w0 - 1, 2 * w1, 2 * w2};
+    } else if (w1 >= 0.5) {
+      child = 1;  // (m0, b, m1)
+      x = {2 * w0, 2 * w1 - 1, 2 * w2};
+    } else if (w2 >= 0.5) {
+      child = 2;  // (m2, m1, c)
+      x = {2 * w0, 2 * w1, 2 * w2 - 1};
+    }
+    face = 4 * face + std::size_t(child);
+    w0 = x[0], w1 = x[1], w2 = x[2];
+  }
+  const Tri& b = base_faces[face];
+  return Vec3f(Vec3d(base[b[0]]) * w0 + Vec3d(base[b[1]]) * w1 + Vec3d(base[b[2]]) * w2);
+}
+
+// Each inner image point against where the fitted base puts the template's own point of the same
+// meaning (FitCheck::point_distance). The fit follows the feature points the image points give, but
+// most of the 51 points are not among them, and the base between the feature points lies on the scan:
+// a point read on the tongue, or a lip dragged there by one misread point while its neighbours stay
+// on the lip, stands off the base by what no RMS over all points shows.
+void measure_points(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
+                    const BaseFit& fit, const std::array<Vec3f, landmarks::kPoints>& template_points,
+                    const store::LandmarkRecord& found, FitCheck& check) {
+  if (found.image_points.size() != std::size_t(landmarks::kPoints) || fit.base.empty()) return;
+  const TriangleScene template_scene(tmpl.mesh.vertices, tmpl.mesh.faces, TriangleScene::Build::Medium);
+  const double template_unit = landmarks::eye_mouth_distance(template_points);
+  const double unit = fit.to_scan.scale * template_unit;
+  if (!(unit > 0)) return;
+  check.eye_mouth = unit;
+  check.point_distance.assign(std::size_t(landmarks::kPoints), NAN);
+  for (int i = landmarks::kFirstInner; i < landmarks::kPoints; ++i) {
+    if (!found.image_hit[std::size_t(i)]) continue;
+    // The template's mouth is closed: its inner lips meet on one line, and a point there is located
+    // on its own lip, a little above or below the line, not on the other one.
+    Vec3f at = template_points[std::size_t(i)];
+    if (i >= 61 && i <= 63) at.y += 0.03f * float(template_unit);
+    if (i >= 65 && i <= 67) at.y -= 0.03f * float(template_unit);
+    const Vec3f expected =
+        on_base(tmpl.mesh, template_scene, hierarchy.base_levels(), hierarchy.base_faces(), fit.base, at);
+    const double d = norm(Vec3d(found.image_points[std::size_t(i)]) - Vec3d(expected)) / unit;
+    check.point_distance[std::size_t(i)] = d;
+    if (!(d <= check.worst_distance)) {
+      check.worst_distance = d;
+      check.worst_point = i;
+    }
+  }
 }
 
 }  // namespace
@@ -226,6 +305,32 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
                                   FitJobOptions& o, Progress* progress);
 }  // namespace
 
+std::string point_region(int i) {
+  struct Part {
+    int last;
+    const char* name;
+  };
+  // dlib numbers from the picture's left: 17-21 is the subject's right brow, 36-41 its right eye.
+  static constexpr Part parts[] = {{16, "jaw line"},
+                                   {21, "brows: right brow"},
+                                   {26, "brows: left brow"},
+                                   {30, "nose: bridge"},
+                                   {35, "nose: base"},
+                                   {41, "eyes: right eye"},
+                                   {47, "eyes: left eye"},
+                                   {48, "mouth: right corner"},
+                                   {53, "mouth: upper lip"},
+                                   {54, "mouth: left corner"},
+                                   {59, "mouth: lower lip"},
+                                   {60, "mouth: right inner corner"},
+                                   {63, "mouth: upper inner lip"},
+                                   {64, "mouth: left inner corner"},
+                                   {67, "mouth: lower inner lip"}};
+  for (const Part& p : parts)
+    if (i <= p.last) return p.name;
+  return "point " + std::to_string(i);
+}
+
 std::string describe_fit(const FitJobResult& r) {
   char text[320];
   const FitCheck& c = r.check;
@@ -253,6 +358,8 @@ nlohmann::json fit_check_json(const FitJobResult& r) {
           {"fit_coverage", number(r.check.coverage)},
           {"landmark_residual", number(r.check.residual)},
           {"detection_score", number(r.check.detection_score)},
+          {"worst_point", r.check.worst_point},
+          {"worst_point_distance", number(r.check.worst_distance)},
           {"forced", r.forced}};
 }
 
@@ -352,6 +459,7 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   const TriangleScene scene(proxy.vertices, proxy.faces, TriangleScene::Build::Medium);
 
   FeatureMatch matches;
+  std::optional<std::array<Vec3f, landmarks::kPoints>> template_points;  // image landmarks only
   if (o.landmarks) {
     std::map<std::string, std::uint32_t> by_name;
     for (std::size_t i = 0; i < tmpl.landmark_names.size(); ++i)
@@ -387,6 +495,7 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
       r.landmarks = std::move(image->record);
       r.check.residual = image->residual;
       r.check.detection_score = image->score;
+      template_points = image->template_points;
       r.parameters["image_landmarks"] = {{"views", views},
                                          {"score", image->score},
                                          {"surface_settled", image->surface_settled},
@@ -435,6 +544,7 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   if (progress) progress->set_label("fitting base model");
   r.fit = fit_base_model(tmpl.mesh, matches, hierarchy, scene, o.fit);
   r.distances = distances_to_scan(r.fit.base, scene);
+  if (template_points) measure_points(tmpl, hierarchy, r.fit, *template_points, r.landmarks, r.check);
 
   // The fit-quality check: the base must lie on the scan, and the landmarks must have a face's
   // proportions (a similarity cannot absorb a misplaced or mirrored point).
@@ -457,6 +567,16 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
           check.quality, kMinFitQuality, 100 * check.residual);
     check.problem = text;
   }
+  if (check.problem.empty() && check.worst_distance > kMaxPointDistance) {
+    char text[320];
+    std::snprintf(
+        text, sizeof text,
+        "%s (image point %d) is %.2f of the eye-mouth distance (%.3g in the scan's units) from where "
+        "the fitted template puts it, more than %.2f",
+        point_region(check.worst_point).c_str(), check.worst_point, check.worst_distance,
+        check.worst_distance * check.eye_mouth, kMaxPointDistance);
+    check.problem = text;
+  }
   check.passed = check.problem.empty();
   if (!check.passed) {
     if (!o.force)
@@ -466,6 +586,10 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
     r.forced = true;
   }
 
+  if (!check.point_distance.empty())
+    r.parameters["point_check"] = {{"worst_point", check.worst_point},
+                                   {"worst_distance", check.worst_distance},
+                                   {"max_distance", kMaxPointDistance}};
   r.parameters["landmarks"] = o.landmarks ? o.landmarks->filename().string() : std::string("automatic");
   r.parameters["landmark_method"] = r.landmark_method;
   r.parameters["up"] = o.up.value_or("searched");

@@ -30,6 +30,13 @@ store::TemplateRecord load_template(const TemplateFiles& files);
 constexpr double kMinFitQuality = 0.5;
 //! The landmark residual (relative to the eye-mouth distance) at which the quality falls to 0.
 constexpr double kResidualScale = 0.3;
+//! With image landmarks, a fit passes only while every inner image point lies within this distance
+//! (relative to the eye-mouth distance) of where the fitted base puts the template's own point of the
+//! same meaning (FitCheck::point_distance).
+constexpr double kMaxPointDistance = 0.2;
+
+//! Where iBUG point `i` (0-67, dlib's numbering) lies on a face, e.g. "mouth: lower inner lip".
+std::string point_region(int i);
 
 struct FitJobOptions {
   std::filesystem::path scan;
@@ -65,6 +72,13 @@ struct FitCheck {
   double coverage = 0;  //!< fraction of base vertices refinement placed on the scan
   double residual = 0;  //!< landmarks after the best similarity to the template's, / eye-mouth distance
   double detection_score = NAN;  //!< image landmarks only
+  //! Image landmarks only: per iBUG point (68, the jaw line's NaN), its distance from where the fitted
+  //! base puts the template's own point of that meaning, / eye-mouth distance; NaN for a point whose
+  //! ray missed. The largest, and its point (-1 when none was measured).
+  std::vector<double> point_distance;
+  double worst_distance = NAN;
+  int worst_point = -1;
+  double eye_mouth = NAN;  //!< the eye-mouth distance point_distance is relative to, scan units
   bool passed = false;
   std::string problem;  //!< why it failed, a sentence fragment; empty when passed
 };

@@ -94,14 +94,94 @@ ViewHit view_hit(const render::RenderScene& scene, const ViewCamera& cam, Point2
   return {true, dot(n, cam.forward) < 0, hit.t};
 }
 
+// Darkens the inside of an open mouth, as a photograph shows it. The detector's model was trained on
+// photographs, where an open mouth's inside is dark; in a grey picture of a surface the tongue and the
+// mouth's floor are lit like skin, and the model reads the lower lip on the tongue (and the ray of
+// that point then meets the mouth's floor, centimetres behind the lip). A pixel lies inside an
+// opening when the surface is nearer the camera than it, by a margin, in at least 6 of 8 directions
+// around it within a twelfth of the picture (the rim encloses it); a cheek beside the nose has nearer
+// surface on one side only, a fold on two. It is darkened in proportion to that margin, fully at a
+// twenty-fifth of the picture's width (the depth `back_project` calls far behind). Only within
+// `region` (picture pixels: left, top, right, bottom), the mouth's neighbourhood: eye sockets and
+// nostrils keep the shading the template's calibration and the detector's bias were measured with.
+void darken_openings(const render::RenderScene& scene, const ViewCamera& cam, float depth,
+                     const std::array<float, 4>& region, GreyImage& g) {
+  const std::uint32_t n = cam.size;
+  if (g.width != n || g.height != n) return;
+  auto clamped = [n](float v) { return std::uint32_t(std::clamp(v, 0.f, float(n))); };
+  const std::uint32_t x0 = clamped(region[0]), y0 = clamped(region[1]), x1 = clamped(region[2]),
+                      y1 = clamped(region[3]);
+  if (x0 >= x1 || y0 >= y1) return;
+  const int reach = std::max(4, int(n / 12));
+  const std::uint32_t tx0 = x0 > std::uint32_t(reach) ? x0 - std::uint32_t(reach) : 0,
+                      ty0 = y0 > std::uint32_t(reach) ? y0 - std::uint32_t(reach) : 0,
+                      tx1 = std::min(n, x1 + std::uint32_t(reach)),
+                      ty1 = std::min(n, y1 + std::uint32_t(reach));
+  std::vector<float> t(std::size_t(n) * n, INFINITY);
+  tbb::parallel_for(ty0, ty1, [&](std::uint32_t y) {
+    for (std::uint32_t x = tx0; x < tx1; ++x) {
+      const ViewHit h = view_hit(scene, cam, {float(x) + 0.5f, float(y) + 0.5f}, depth);
+      if (h.hit) t[std::size_t(y) * n + x] = h.t;
+    }
+  });
+  const float full = float(n) * cam.pixel / 25.f;
+  constexpr int kDx[8] = {1, 1, 0, -1, -1, -1, 0, 1}, kDy[8] = {0, 1, 1, 1, 0, -1, -1, -1};
+  std::vector<float> margin(std::size_t(n) * n, 0.f);
+  tbb::parallel_for(y0, y1, [&](std::uint32_t y) {
+    for (std::uint32_t x = x0; x < x1; ++x) {
+      const float here = t[std::size_t(y) * n + x];
+      if (!std::isfinite(here)) continue;
+      std::array<float, 8> nearer{};
+      for (int k = 0; k < 8; ++k) {
+        float best = 0;
+        for (int r = 1; r <= reach; ++r) {
+          const int qx = int(x) + r * kDx[k], qy = int(y) + r * kDy[k];
+          if (qx < 0 || qy < 0 || qx >= int(n) || qy >= int(n)) break;
+          best = std::max(best, here - t[std::size_t(qy) * n + std::size_t(qx)]);
+        }
+        nearer[std::size_t(k)] = best;
+      }
+      std::nth_element(nearer.begin(), nearer.begin() + 2, nearer.end());
+      margin[std::size_t(y) * n + x] = nearer[2];  // nearer by at least this in 6 of the 8 directions
+    }
+  });
+  // A closed mouth's line and the corners' creases are shallow: a picture without an opening as deep
+  // as `full` is left as it is.
+  if (!(*std::max_element(margin.begin(), margin.end()) >= full)) return;
+  for (std::uint32_t y = y0; y < y1; ++y)
+    for (std::uint32_t x = x0; x < x1; ++x) {
+      const float dark = std::clamp(margin[std::size_t(y) * n + x] / full, 0.f, 1.f);
+      std::uint8_t& p = g.pixels[std::size_t(y) * n + x];
+      p = std::uint8_t(float(p) * (1.f - 0.85f * dark) + 0.5f);
+    }
+}
+
+// The neighbourhood of the mouth in a picture of `cam`, from the points found so far: the outer lips'
+// box, grown by 0.3 eye-mouth distances to the sides and above (but not above the nose's base, 33) and
+// by 0.6 below, where an opening jaw takes the lower lip.
+std::array<float, 4> mouth_region(const ViewCamera& cam, const ImageLandmarks& found) {
+  std::array<float, 4> r{INFINITY, INFINITY, -INFINITY, -INFINITY};
+  for (int i = 48; i < 60; ++i) {
+    if (!found.hit[std::size_t(i)]) continue;
+    const Point2 q = cam.project(found.points[std::size_t(i)]);
+    r = {std::min(r[0], q.x), std::min(r[1], q.y), std::max(r[2], q.x), std::max(r[3], q.y)};
+  }
+  const float em = float(eye_mouth_distance(found.points)) / cam.pixel;
+  if (!(r[0] <= r[2]) || !(em > 0)) return {0, 0, 0, 0};
+  float top = r[1] - 0.3f * em;
+  if (found.hit[33]) top = std::max(top, cam.project(found.points[33]).y + 0.05f * em);
+  return {r[0] - 0.3f * em, top, r[2] + 0.3f * em, r[3] + 0.6f * em};
+}
+
 // Where an opening's rim lies from a point of the eyes or the inner lips that looks into it, in a
 // picture of the face upright (x right, y down): up from an upper lid (37, 38, 43, 44) or the upper
-// inner lip (61-63), down from a lower one (40, 41, 46, 47; 65-67), outwards or inwards along the
-// picture's rows from a corner (36 and 45 outer, 39 and 42 inner; 60 and 64 the mouth's). (0, 0): the
-// nearest rim in any direction.
+// inner lip (61-63), down from a lower one (40, 41, 46, 47; the lower lip 55-59, 65-67), outwards or inwards
+// along the picture's rows from a corner (36 and 45 outer, 39 and 42 inner; 60 and 64 the mouth's). (0, 0):
+// the nearest rim in any direction.
 Point2 rim_direction(int i) {
   if ((i >= 37 && i <= 38) || (i >= 43 && i <= 44) || (i >= 61 && i <= 63)) return {0, -1};
-  if ((i >= 40 && i <= 41) || (i >= 46 && i <= 47) || (i >= 65 && i <= 67)) return {0, 1};
+  if ((i >= 40 && i <= 41) || (i >= 46 && i <= 47) || (i >= 55 && i <= 59) || (i >= 65 && i <= 67))
+    return {0, 1};
   if (i == 36 || i == 42 || i == 60)
     return {-1, 0};  // the picture's left: 36 is the right eye's outer corner
   if (i == 39 || i == 45 || i == 64) return {1, 0};
@@ -109,8 +189,10 @@ Point2 rim_direction(int i) {
 }
 
 // The points a ray may pass an opening's rim at: the jaw line (a silhouette, past which the ray meets
-// the neck or nothing), the eyes and the inner lips.
-bool may_look_into_an_opening(int i) { return i < 17 || (i >= 36 && i <= 47) || i >= 60; }
+// the neck or nothing), the eyes, the lower lip and the inner lips. A lower lip point read inside an open
+// mouth would meet its floor or the tongue; the upper outer lip is not asked (under the nose, the nose's
+// tip is far nearer than the lip on some faces).
+bool may_look_into_an_opening(int i) { return i < 17 || (i >= 36 && i <= 47) || i >= 55; }
 
 // Carries the points of a detection in a picture of `cam` back to the surface.
 // A point may look into an opening (an eye or a mouth left open, a hole of the scan): its ray misses,
@@ -585,7 +667,8 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
     const float span = float(eye_mouth_distance(out.points));
     if (!(span > 0)) break;
     const ViewCamera cam = make_camera(-new_front, new_up, center, o.detail_radius * span, o.detail_size);
-    const GreyImage close_up = render_grey(scene, cam, 2);
+    GreyImage close_up = render_grey(scene, cam, 2);
+    darken_openings(scene, cam, depth, mouth_region(cam, out), close_up);
     ++out.views;
     // The first close-up finds the face again (the search picture framed the whole scan); later
     // ones read the points in the template's box carried over by the face's similarity.
@@ -659,7 +742,8 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
       if (close) {
         const ViewCamera cam =
             make_camera(-new_front, new_up, center, o.detail_radius * float(span), o.detail_size);
-        const GreyImage close_up = render_grey(scene, cam, 2);
+        GreyImage close_up = render_grey(scene, cam, 2);
+        darken_openings(scene, cam, depth, mouth_region(cam, out), close_up);
         ++out.views;
         FaceDetection scored;
         scored.score = out.score;

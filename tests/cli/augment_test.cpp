@@ -43,6 +43,16 @@ class Augment : public ::testing::Test {
     degraded_ = new bench::DegradedScan(bench::degrade_scan(*clean_, o));
     low_ = dir_->path() / "f46_low.ply";
     stream::write_mesh(low_, degraded_->mesh);
+    // The detector reads this degraded face's mouth up by the nose, and the point check refuses that
+    // fit (AutomaticLandmarksOfTheDegradedScanAreRefused): the augmentation tests give it the feature
+    // points of its clean face, which its surface still holds.
+    ASSERT_TRUE(testing::shared_fixture("f46-landmarks", dir_->path(), [](const std::filesystem::path& into) {
+      const Outcome r = run("fit " + q(testing::data_path("facefuns/f46.ply")) + " -o " +
+                            q(into / "f46_base.ply") + " --landmarks-out " + q(into / "f46_landmarks.csv"));
+      EXPECT_EQ(r.code, 0) << r.out;
+      return r.code == 0;
+    }));
+    landmarks_ = dir_->path() / "f46_landmarks.csv";
   }
   static void TearDownTestSuite() {
     delete degraded_;
@@ -50,12 +60,12 @@ class Augment : public ::testing::Test {
     delete dir_;
   }
   static testing::TempDir* dir_;
-  static std::filesystem::path bank_, low_;
+  static std::filesystem::path bank_, low_, landmarks_;
   static Mesh* clean_;
   static bench::DegradedScan* degraded_;
 };
 testing::TempDir* Augment::dir_ = nullptr;
-std::filesystem::path Augment::bank_, Augment::low_;
+std::filesystem::path Augment::bank_, Augment::low_, Augment::landmarks_;
 Mesh* Augment::clean_ = nullptr;
 bench::DegradedScan* Augment::degraded_ = nullptr;
 
@@ -88,7 +98,8 @@ double largest_distance(std::span<const Vec3f> points, const Mesh& surface) {
 TEST_F(Augment, OutputHasTheSkinsResolutionAndCoversTheHoles) {
   ASSERT_EQ(degraded_->report.holes.size(), 4u);
   const auto out = dir_->path() / "f46_igea.ply";
-  const Outcome r = run("augment " + q(bank_) + " " + q(low_) + " --skin igea --keep -o " + q(out));
+  const Outcome r = run("augment " + q(bank_) + " " + q(low_) + " --landmarks " + q(landmarks_) +
+                        " --skin igea --keep -o " + q(out));
   ASSERT_EQ(r.code, 0) << r.out;
   const Mesh m = stream::read_mesh(out);
   // igea's connectivity: the triangles of its own round trip.
@@ -131,6 +142,17 @@ TEST_F(Augment, OutputHasTheSkinsResolutionAndCoversTheHoles) {
   EXPECT_LT(fill, 0.035 * size) << "the filled holes follow the clean face";  // 3.0% measured, as above
 }
 
+TEST_F(Augment, AutomaticLandmarksOfTheDegradedScanAreRefusedNamingThePoint) {
+  // Its holes and scan lines mislead the detector: its points put the mouth by the nose, and the base
+  // fitted to them has its lips a lip's height above the scan's, while the landmark residual passes.
+  const Outcome r =
+      run("augment " + q(bank_) + " " + q(low_) + " --skin igea -o " + q(dir_->path() / "auto.ply"));
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("from where the fitted template puts it"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("mouth: "), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir_->path() / "auto.ply"));
+}
+
 TEST_F(Augment, SeveralSkinsNeedThePlaceholderAndWriteOneFileEach) {
   const Outcome bad =
       run("augment " + q(bank_) + " " + q(low_) + " --skin igea,f26 -o " + q(dir_->path() / "x.ply"));
@@ -140,8 +162,8 @@ TEST_F(Augment, SeveralSkinsNeedThePlaceholderAndWriteOneFileEach) {
       run("augment " + q(bank_) + " " + q(low_) + " --skin nobody -o " + q(dir_->path() / "y.ply"));
   EXPECT_EQ(unknown.code, 1);
   EXPECT_NE(unknown.out.find("nobody"), std::string::npos) << unknown.out;
-  const Outcome r = run("augment " + q(bank_) + " " + q(low_) + " --skin igea,f26 -o " +
-                        q(dir_->path() / "multi_{skin}.ply"));
+  const Outcome r = run("augment " + q(bank_) + " " + q(low_) + " --landmarks " + q(landmarks_) +
+                        " --skin igea,f26 -o " + q(dir_->path() / "multi_{skin}.ply"));
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(stream::read_mesh(dir_->path() / "multi_igea.ply").vertices.size(), 134345u);
   EXPECT_EQ(stream::read_mesh(dir_->path() / "multi_f26.ply").vertices.size(), 30204u);
@@ -151,12 +173,13 @@ TEST_F(Augment, ManifestRunsEveryRowReportsTheFailedOneAndExitsNonZero) {
   const auto jobs = dir_->path() / "jobs" / "jobs.csv";
   std::filesystem::create_directories(jobs.parent_path());
   std::filesystem::copy_file(low_, jobs.parent_path() / "low.ply");
+  std::filesystem::copy_file(landmarks_, jobs.parent_path() / "low.csv");
   {
     std::ofstream f(jobs);
-    f << "input,skins,exaggeration,output\n"
-      << "low.ply,igea,,a.ply\n"
-      << "missing.ply,igea,,b.ply\n"
-      << "low.ply,\"igea,m56\",0.5,c_{skin}.ply\n";
+    f << "input,landmarks,skins,exaggeration,output\n"
+      << "low.ply,low.csv,igea,,a.ply\n"
+      << "missing.ply,low.csv,igea,,b.ply\n"
+      << "low.ply,low.csv,\"igea,m56\",0.5,c_{skin}.ply\n";
   }
   const auto outdir = dir_->path() / "batch";
   const Outcome r = run("augment " + q(bank_) + " --manifest " + q(jobs) + " -o " + q(outdir));

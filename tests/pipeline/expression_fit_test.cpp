@@ -1,0 +1,130 @@
+// Automatic correspondence on faces that move: an ICT-FaceKit identity composed with expressions of
+// the model's blend shapes (its 68 annotated vertices stay the ground truth), fitted as `fit` fits a
+// scan. An open mouth's lips are read on the lips, a base that cannot follow them is refused naming the
+// region, and a smile keeps the dense correspondence of the same person's neutral fit.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+#include <string>
+
+#include "benchmarks/dense_correspondence.h"
+#include "benchmarks/ict_expressions.h"
+#include "compute/core/errors.h"
+#include "pipeline/fit.h"
+#include "pipeline/template_files.h"
+#include "stream/mesh_reader.h"
+#include "tests/common/test_data.h"
+
+namespace skinbank {
+namespace {
+
+constexpr double kMillimetres = 10;  // the model is in centimetres
+constexpr const char* kIdentity = "identity004.obj";
+
+std::vector<std::uint32_t> annotated_vertices() {
+  std::ifstream in(testing::data_path("ict-facekit/landmarks_68.csv"));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::uint32_t> v;
+  while (std::getline(in, line)) v.push_back(std::uint32_t(std::stoul(line.substr(line.find(',') + 1))));
+  return v;
+}
+
+struct Composed {
+  std::filesystem::path path;
+  Mesh mesh;
+};
+
+Composed compose(const testing::TempDir& dir, const bench::Expression& e) {
+  const std::filesystem::path identity = testing::data_path(std::string("ict-facekit/") + kIdentity);
+  Composed c{dir / (e.name + ".obj"), {}};
+  bench::write_composed(identity, bench::compose_positions(testing::data_dir(), identity, e), c.path);
+  c.mesh = stream::read_mesh(c.path);
+  return c;
+}
+
+struct Fitter {
+  store::TemplateRecord tmpl = pipeline::load_template(pipeline::find_template());
+  SubdivisionHierarchy hierarchy{tmpl.mesh, 1, 0};
+  pipeline::FitJobResult fit(const std::filesystem::path& scan, bool force) const {
+    pipeline::FitJobOptions o;
+    o.scan = scan;
+    o.force = force;
+    return pipeline::run_fit(tmpl, hierarchy, o, nullptr);
+  }
+};
+
+double point_error_mm(const pipeline::FitJobResult& r, const Mesh& scan, int i) {
+  static const std::vector<std::uint32_t> truth = annotated_vertices();
+  return kMillimetres *
+         norm(Vec3d(r.landmarks.image_points[std::size_t(i)]) - Vec3d(scan.vertices[truth[std::size_t(i)]]));
+}
+
+TEST(ExpressionFit, AnOpenMouthsLowerLipIsReadOnTheLipNotInTheMouth) {
+  // In a grey picture the tongue is lit like skin, and the detector read the lower lip on it: its
+  // points (55-59, 65-67) landed 24 to 60 mm off, inside the mouth.
+  const testing::TempDir dir;
+  const Composed open = compose(dir, {"jaw_open", {{"jawOpen", 1}}});
+  const pipeline::FitJobResult r = Fitter{}.fit(open.path, /*force=*/true);
+  ASSERT_EQ(r.landmark_method, "image");
+  ASSERT_EQ(r.landmarks.image_points.size(), 68u);
+  for (int i : {55, 56, 57, 58, 59, 65, 66, 67}) {
+    ASSERT_TRUE(r.landmarks.image_hit[std::size_t(i)]) << "point " << i;
+    EXPECT_LT(point_error_mm(r, open.mesh, i), 12.0) << "point " << i;
+  }
+  double sum = 0;
+  for (int i = 48; i < 68; ++i) sum += point_error_mm(r, open.mesh, i);
+  EXPECT_LT(sum / 20, 5.0) << "mean of the mouth's 20 points, mm";
+}
+
+TEST(ExpressionFit, ABaseThatMissesAPointIsRefusedNamingItsRegionAndForceMarksIt) {
+  // The template's closed mouth cannot open: its base spans the opening while the lower inner lip is
+  // read a jaw's drop below. No RMS over the 51 points shows it; the point check does.
+  const testing::TempDir dir;
+  const Composed open = compose(dir, {"jaw_open", {{"jawOpen", 1}}});
+  const Fitter fitter;
+  try {
+    fitter.fit(open.path, /*force=*/false);
+    FAIL() << "an open mouth the base cannot follow was accepted";
+  } catch (const InvalidInput& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("mouth: lower inner lip"), std::string::npos) << what;
+    EXPECT_NE(what.find("from where the fitted template puts it"), std::string::npos) << what;
+    EXPECT_NE(what.find(open.path.string()), std::string::npos) << what;
+  }
+  const pipeline::FitJobResult forced = fitter.fit(open.path, /*force=*/true);
+  EXPECT_TRUE(forced.forced);
+  EXPECT_FALSE(forced.check.passed);
+  EXPECT_GT(forced.check.worst_distance, pipeline::kMaxPointDistance);
+  EXPECT_GE(forced.check.worst_point, 60);
+  EXPECT_NE(pipeline::describe_fit(forced).find("FORCED"), std::string::npos);
+}
+
+TEST(ExpressionFit, NeutralPassesThePointCheckAndASmileKeepsItsDenseCorrespondence) {
+  const testing::TempDir dir;
+  const Fitter fitter;
+  const Composed neutral = compose(dir, {"neutral", {}});
+  const Composed smile =
+      compose(dir, {"smile", {{"mouthSmile_L", 1}, {"mouthSmile_R", 1}, {"cheekSquint_L", 0.4}, {"cheekSquint_R", 0.4}}});
+  const pipeline::FitJobResult n = fitter.fit(neutral.path, false), s = fitter.fit(smile.path, true);
+  EXPECT_TRUE(n.check.passed) << n.check.problem;
+  EXPECT_LT(n.check.worst_distance, 0.6 * pipeline::kMaxPointDistance);
+  ASSERT_EQ(n.check.point_distance.size(), 68u);
+  for (int i = 17; i < 68; ++i) EXPECT_FALSE(std::isnan(n.check.point_distance[std::size_t(i)])) << i;
+
+  constexpr float kOnSurface = 0.05f;  // 0.5 mm
+  const TriangleScene ns(neutral.mesh.vertices, neutral.mesh.faces), ss(smile.mesh.vertices, smile.mesh.faces);
+  const bench::FittedScan from = bench::fitted_scan(neutral.mesh, ns, n.fit.base, kOnSurface),
+                          to = bench::fitted_scan(smile.mesh, ss, s.fit.base, kOnSurface);
+  std::vector<double> d = bench::correspondence_distances(from, to, kOnSurface);
+  ASSERT_GT(d.size(), n.fit.base.size() / 2);
+  std::sort(d.begin(), d.end());
+  double sum = 0;
+  for (double x : d) sum += x;
+  EXPECT_LT(kMillimetres * sum / double(d.size()), 2.5) << "mean, mm";
+  EXPECT_LT(kMillimetres * d[d.size() * 95 / 100], 6.0) << "p95, mm";
+}
+
+}  // namespace
+}  // namespace skinbank
