@@ -27,12 +27,10 @@ inline SurfacePlace locate(const TriangleScene& scene, const Mesh& mesh, const V
   const ClosestPoint c = scene.closest_point(p, reach);
   if (!c.found) return place;
   const Tri& t = mesh.faces[c.triangle];
-  const Vec3d a(mesh.vertices[t[0]]), e1 = Vec3d(mesh.vertices[t[1]]) - a, e2 = Vec3d(mesh.vertices[t[2]]) - a,
-      d = Vec3d(c.point) - a;
-  const double d11 = dot(e1, e1), d12 = dot(e1, e2), d22 = dot(e2, e2), den = d11 * d22 - d12 * d12;
-  if (!(std::abs(den) > 0)) return place;
-  place.u = (d22 * dot(d, e1) - d12 * dot(d, e2)) / den;
-  place.v = (d11 * dot(d, e2) - d12 * dot(d, e1)) / den;
+  const Vec3d w = barycentric(Vec3d(c.point), Vec3d(mesh.vertices[t[0]]), Vec3d(mesh.vertices[t[1]]),
+                              Vec3d(mesh.vertices[t[2]]));
+  place.u = w.y;
+  place.v = w.z;
   place.triangle = c.triangle;
   place.found = true;
   return place;
@@ -62,7 +60,8 @@ inline FittedScan fitted_scan(const Mesh& scan, const TriangleScene& scene, std:
 
 //! The distances, in scan units, over the base vertices that lie on both scans (see the file comment).
 //! \pre both scans share one topology and both fits one base connectivity.
-inline std::vector<double> correspondence_distances(const FittedScan& from, const FittedScan& to, float on_surface) {
+inline std::vector<double> correspondence_distances(const FittedScan& from, const FittedScan& to,
+                                                    float on_surface) {
   std::vector<double> d;
   for (std::size_t i = 0; i < from.base.size() && i < to.base.size(); ++i) {
     if (!from.on[i] || !to.on[i]) continue;

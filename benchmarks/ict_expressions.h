@@ -76,8 +76,8 @@ inline std::vector<Vec3d> obj_positions(const std::filesystem::path& path) {
 
 //! The identity's positions moved by the expression's deltas (compose.py's arithmetic).
 //! \throw std::runtime_error when a shape's vertex count differs.
-inline std::vector<Vec3d> compose_positions(const std::filesystem::path& data, const std::filesystem::path& identity,
-                                            const Expression& e) {
+inline std::vector<Vec3d> compose_positions(const std::filesystem::path& data,
+                                            const std::filesystem::path& identity, const Expression& e) {
   const std::filesystem::path shapes = data / "ict-facekit" / "expressions";
   std::vector<Vec3d> v = obj_positions(identity);
   if (e.mix.empty()) return v;

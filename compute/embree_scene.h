@@ -28,6 +28,17 @@ struct ClosestPoint {
   int feature = 0;
 };
 
+//! The barycentric weights (of a, b, c; they sum to 1) of p's projection onto the plane of triangle
+//! abc, e.g. of a ClosestPoint on its triangle; (1/3, 1/3, 1/3) for a degenerate triangle.
+inline Vec3d barycentric(const Vec3d& p, const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+  const Vec3d e1 = b - a, e2 = c - a, d = p - a;
+  const double d11 = dot(e1, e1), d12 = dot(e1, e2), d22 = dot(e2, e2), den = d11 * d22 - d12 * d12;
+  if (!(den > 0)) return {1.0 / 3, 1.0 / 3, 1.0 / 3};
+  const double u = (d22 * dot(d, e1) - d12 * dot(d, e2)) / den,
+               v = (d11 * dot(d, e2) - d12 * dot(d, e1)) / den;
+  return {1 - u - v, u, v};
+}
+
 //! An immutable BVH over one triangle mesh (positions and faces copied once, or borrowed from the
 //! caller; Embree reads them in place). Thread-safe for queries after construction. Not copyable.
 class TriangleScene {

@@ -176,13 +176,9 @@ Vec3f on_base(const Mesh& template_mesh, const TriangleScene& template_scene, in
               std::span<const Tri> base_faces, std::span<const Vec3f> base, const Vec3f& p) {
   const ClosestPoint c = template_scene.closest_point(p, INFINITY);
   const Tri& t = template_mesh.faces[c.triangle];
-  const Vec3d a(template_mesh.vertices[t[0]]), e1 = Vec3d(template_mesh.vertices[t[1]]) - a,
-                                               e2 = Vec3d(template_mesh.vertices[t[2]]) - a,
-                                               d = Vec3d(c.point) - a;
-  const double d11 = dot(e1, e1), d12 = dot(e1, e2), d22 = dot(e2, e2), den = d11 * d22 - d12 * d12;
-  double w1 = den > 0 ? (d22 * dot(d, e1) - d12 * dot(d, e2)) / den : 1.0 / 3;
-  double w2 = den > 0 ? (d11 * dot(d, e2) - d12 * dot(d, e1)) / den : 1.0 / 3;
-  double w0 = 1 - w1 - w2;
+  const Vec3d w = barycentric(Vec3d(c.point), Vec3d(template_mesh.vertices[t[0]]),
+                              Vec3d(template_mesh.vertices[t[1]]), Vec3d(template_mesh.vertices[t[2]]));
+  double w0 = w.x, w1 = w.y, w2 = w.z;
   std::size_t face = c.triangle;
   for (int level = 0; level < base_levels; ++level) {
     // The middle child (m0, m1, m2) unless one corner's weight is at least a half.

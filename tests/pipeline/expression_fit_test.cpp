@@ -105,8 +105,9 @@ TEST(ExpressionFit, NeutralPassesThePointCheckAndASmileKeepsItsDenseCorresponden
   const testing::TempDir dir;
   const Fitter fitter;
   const Composed neutral = compose(dir, {"neutral", {}});
-  const Composed smile =
-      compose(dir, {"smile", {{"mouthSmile_L", 1}, {"mouthSmile_R", 1}, {"cheekSquint_L", 0.4}, {"cheekSquint_R", 0.4}}});
+  const Composed smile = compose(
+      dir,
+      {"smile", {{"mouthSmile_L", 1}, {"mouthSmile_R", 1}, {"cheekSquint_L", 0.4}, {"cheekSquint_R", 0.4}}});
   const pipeline::FitJobResult n = fitter.fit(neutral.path, false), s = fitter.fit(smile.path, true);
   EXPECT_TRUE(n.check.passed) << n.check.problem;
   EXPECT_LT(n.check.worst_distance, 0.6 * pipeline::kMaxPointDistance);
@@ -114,7 +115,8 @@ TEST(ExpressionFit, NeutralPassesThePointCheckAndASmileKeepsItsDenseCorresponden
   for (int i = 17; i < 68; ++i) EXPECT_FALSE(std::isnan(n.check.point_distance[std::size_t(i)])) << i;
 
   constexpr float kOnSurface = 0.05f;  // 0.5 mm
-  const TriangleScene ns(neutral.mesh.vertices, neutral.mesh.faces), ss(smile.mesh.vertices, smile.mesh.faces);
+  const TriangleScene ns(neutral.mesh.vertices, neutral.mesh.faces),
+      ss(smile.mesh.vertices, smile.mesh.faces);
   const bench::FittedScan from = bench::fitted_scan(neutral.mesh, ns, n.fit.base, kOnSurface),
                           to = bench::fitted_scan(smile.mesh, ss, s.fit.base, kOnSurface);
   std::vector<double> d = bench::correspondence_distances(from, to, kOnSurface);
