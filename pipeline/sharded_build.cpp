@@ -65,7 +65,7 @@ std::map<std::string, std::string> stored_sources(const std::filesystem::path& b
 }
 
 struct ShardedBuild::Writer {
-  explicit Writer(const std::filesystem::path& path) : lock_file(path.string() + ".lock") {}
+  explicit Writer(const std::filesystem::path& path) : lock_file(store::WriteLock::lock_file(path)) {}
   const stream::PartialFile lock_file;
   std::optional<store::Bank> bank;
 };
@@ -152,7 +152,7 @@ BuildRowResult ShardedBuild::add(std::size_t row, unsigned worker, const std::st
     if (!tmpl_) tmpl_ = store::Bank::open(o_.bank, store::OpenMode::ReadOnly).read_template();
     const std::filesystem::path shard = worker_shard(o_.bank, worker);
     if (store::Bank::is_new(shard)) {
-      const stream::PartialFile lock_file(shard.string() + ".lock");
+      const stream::PartialFile lock_file(store::WriteLock::lock_file(shard));
       const stream::PartialFile creating(store::Bank::creating_path(shard));
       store::Bank::create(shard, *tmpl_);  // closed again: add opens it
     }

@@ -40,15 +40,64 @@ std::string landmark_problem(const LandmarkRecord& l) {
   return {};
 }
 
+TemplateRecord read_template(const OpenBank& b) {
+  const Where where = b.at("/template");
+  GroupHandle group = open_group(b.file.get(), "template", where);
+  TemplateRecord t;
+  t.source = read_string_attribute(group.get(), "source", where);
+  t.mesh.vertices = read_whole<Vec3f, float>(group.get(), "vertices", 3, b.at("/template/vertices"));
+  t.mesh.faces = read_whole<Tri, std::uint32_t>(group.get(), "faces", 3, b.at("/template/faces"));
+  t.landmark_names = read_string_dataset(group.get(), "landmark_names", b.at("/template/landmark_names"));
+  t.landmark_vertices = read_whole<std::uint32_t, std::uint32_t>(group.get(), "landmark_vertices", 1,
+                                                                 b.at("/template/landmark_vertices"));
+  try {
+    validate_template(t, b.name);
+  } catch (const InvalidInput& e) {
+    throw StoreError(std::string(e.what()) + " (damaged bank)");
+  }
+  return t;
+}
+
+bool same_template(const TemplateRecord& a, const TemplateRecord& b) {
+  const auto same = [](const auto& x, const auto& y) {
+    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+  };
+  return same(a.mesh.vertices, b.mesh.vertices) && same(a.mesh.faces, b.mesh.faces) &&
+         a.landmark_names == b.landmark_names && same(a.landmark_vertices, b.landmark_vertices);
+}
+
+std::string linked_bank_problem(const OpenBank& b, const SubjectLink& link) {
+  struct stat st {};
+  if (::stat(link.resolved.c_str(), &st) != 0) return "which does not exist";
+  // A FIFO or a device would block or never end when HDF5 opens it.
+  if (!S_ISREG(st.st_mode)) return "which is not a regular file";
+  const std::string key = link.resolved.string() + "\n" + std::to_string(st.st_dev) + ":" +
+                          std::to_string(st.st_ino) + ":" + std::to_string(st.st_size) + ":" +
+                          std::to_string(st.st_mtim.tv_sec) + "." + std::to_string(st.st_mtim.tv_nsec);
+  if (const auto known = b.linked_banks.find(key); known != b.linked_banks.end()) return known->second;
+  std::string problem;
+  try {
+    // Another template would give the subject's skin tuples another domain: geometry that looks right
+    // and is not.
+    const std::shared_ptr<OpenBank> other = open_file(link.resolved, OpenMode::ReadOnly, WriterLock{});
+    if (!b.own_template) b.own_template = read_template(b);
+    if (!same_template(*b.own_template, read_template(*other)))
+      problem = "which has another template than this bank";
+  } catch (const Error& e) {
+    problem = std::string("which cannot be opened: ") + e.what();
+  }
+  b.linked_banks.emplace(key, problem);
+  return problem;
+}
+
 GroupHandle open_subject_group(const OpenBank& b, const std::string& id) {
   require_valid_id(id, b.name);
   const Where where = b.at(subject_path(id));
   const std::optional<SubjectLink> link = subject_link(b, id);
   if (!link) return open_group(b.file.get(), subject_path(id), where);
-  std::error_code ec;
-  if (!std::filesystem::exists(link->resolved, ec))
-    throw StoreError(b.name + ": subject '" + id + "' is a link into " + link->resolved.string() +
-                     ", which does not exist");
+  if (const std::string problem = linked_bank_problem(b, *link); !problem.empty())
+    throw StoreError(b.name + ": subject '" + id + "' is a link into " + link->resolved.string() + ", " +
+                     problem);
   try {
     return open_group(b.file.get(), subject_path(id), where);
   } catch (const StoreError& e) {
@@ -139,6 +188,9 @@ WriteLock::WriteLock(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 WriteLock::~WriteLock() = default;
 WriteLock::WriteLock(WriteLock&&) noexcept = default;
 WriteLock& WriteLock::operator=(WriteLock&&) noexcept = default;
+std::filesystem::path WriteLock::lock_file(const std::filesystem::path& bank) {
+  return WriterLock::lock_file_of(bank);
+}
 WriteLock WriteLock::acquire(const std::filesystem::path& bank) {
   return WriteLock(std::make_unique<Impl>(Impl{WriterLock::acquire(bank), bank}));
 }
@@ -158,22 +210,7 @@ const std::filesystem::path& Bank::path() const { return impl_->bank->path; }
 
 TemplateRecord Bank::read_template() const {
   silence_hdf5_errors();
-  const OpenBank& b = *impl_->bank;
-  const Where where = b.at("/template");
-  GroupHandle group = open_group(b.file.get(), "template", where);
-  TemplateRecord t;
-  t.source = read_string_attribute(group.get(), "source", where);
-  t.mesh.vertices = read_whole<Vec3f, float>(group.get(), "vertices", 3, b.at("/template/vertices"));
-  t.mesh.faces = read_whole<Tri, std::uint32_t>(group.get(), "faces", 3, b.at("/template/faces"));
-  t.landmark_names = read_string_dataset(group.get(), "landmark_names", b.at("/template/landmark_names"));
-  t.landmark_vertices = read_whole<std::uint32_t, std::uint32_t>(group.get(), "landmark_vertices", 1,
-                                                                 b.at("/template/landmark_vertices"));
-  try {
-    validate_template(t, b.name);
-  } catch (const InvalidInput& e) {
-    throw StoreError(std::string(e.what()) + " (damaged bank)");
-  }
-  return t;
+  return detail::read_template(*impl_->bank);
 }
 
 std::vector<std::string> Bank::list() const {
@@ -230,7 +267,9 @@ void Bank::remove(const std::string& id) {
   OpenBank& b = *impl_->bank;
   if (b.mode != OpenMode::ReadWrite)
     throw StoreError("bank " + b.name + " is open read-only; cannot remove '" + id + "'");
-  open_subject_group(b, id).reset();
+  if (!subject_name_characters(id)) require_valid_id(id, b.name);  // ".." of an older bank can go
+  // A link goes without opening the bank it points into, which may be gone or broken.
+  if (!subject_link(b, id)) open_group(b.file.get(), subject_path(id), b.at(subject_path(id))).reset();
   check(H5Ldelete(b.file.get(), subject_path(id).c_str(), H5P_DEFAULT), b.at(subject_path(id)), "remove");
   b.flush_durable(subject_path(id));
 }

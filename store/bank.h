@@ -245,7 +245,7 @@ class SubjectReader {
 
 enum class OpenMode { ReadOnly, ReadWrite };
 
-//! Whether `id` can name a subject: 1 to 128 characters from A-Z a-z 0-9 _ . -
+//! Whether `id` can name a subject: 1 to 128 characters from A-Z a-z 0-9 _ . -, other than "." and ".."
 bool valid_subject_id(const std::string& id);
 
 //! Whether banks in different files may be written from several threads at once (the HDF5 library
@@ -259,6 +259,10 @@ class WriteLock {
  public:
   //! \throw StoreError "bank <path> is locked by pid N", or when the lock file cannot be made.
   static WriteLock acquire(const std::filesystem::path& bank);
+  //! The sidecar file the lock of `bank` is taken on: "<bank>.lock" beside the file the path resolves
+  //! to (a caller that removes its files on an interrupt registers it). The bank file itself is locked
+  //! too, so a hard link to it meets the same lock.
+  static std::filesystem::path lock_file(const std::filesystem::path& bank);
   ~WriteLock();
   WriteLock(WriteLock&&) noexcept;
   WriteLock& operator=(WriteLock&&) noexcept;
@@ -351,6 +355,10 @@ class Bank {
   //! Where a linked subject points: the file name as stored and as resolved; nothing for a subject
   //! stored in this file. \throw StoreError if absent.
   std::optional<SubjectLink> link_of(const std::string& id) const;
+  //! For a linked subject, what keeps it from being read: "which does not exist", "which is not a
+  //! regular file", "which has another template than this bank" or "which cannot be opened: ...";
+  //! empty when it can be read, and for a subject stored in this file. \throw StoreError if absent.
+  std::string link_problem(const std::string& id) const;
   //! Whether `other` has this bank's template (vertices, faces, landmarks; not the source name).
   bool same_template(const Bank& other) const;
 

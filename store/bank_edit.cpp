@@ -55,24 +55,182 @@ PlistHandle compact_fapl(const Where& where) {
 
 }  // namespace
 
+namespace detail {
+
+std::uint64_t copy_bytes(hid_t loc, const std::string& path, const Where& where) {
+  struct Sum {
+    std::uint64_t bytes = 0;
+  } sum;
+  auto visit = [](hid_t object, const char* name, const H5O_info_t* info, void* data) -> herr_t {
+    Sum& s = *static_cast<Sum*>(data);
+    s.bytes += 16384;  // object header, its continuation blocks, the link in its parent
+    if (info->type == H5O_TYPE_DATASET) {
+      const hid_t ds = H5Dopen2(object, name, H5P_DEFAULT);
+      if (ds < 0) return -1;
+      s.bytes += H5Dget_storage_size(ds) + 65536;  // chunk index
+      H5Dclose(ds);
+    }
+    return 0;
+  };
+  PlistHandle lapl = link_access(loc, where);
+  const hid_t object = H5Oopen(loc, path.c_str(), lapl.get());
+  if (object < 0) fail(where, "open");
+  const herr_t status = H5Ovisit2(object, H5_INDEX_NAME, H5_ITER_NATIVE, visit, &sum, H5O_INFO_BASIC);
+  H5Oclose(object);
+  check(status, where, "measure");
+  return sum.bytes;
+}
+
+namespace {
+
+void copy_attributes(hid_t from, hid_t to, const Where& where) {
+  struct Context {
+    hid_t to;
+    const Where* where;
+  } context{to, &where};
+  auto copy = [](hid_t object, const char* name, const H5A_info_t*, void* data) -> herr_t {
+    const Context& c = *static_cast<Context*>(data);
+    const hid_t attr = H5Aopen(object, name, H5P_DEFAULT);
+    if (attr < 0) return -1;
+    AttributeHandle a(attr, *c.where, "copy an attribute of");
+    TypeHandle type(H5Aget_type(a.get()), *c.where, "copy an attribute of");
+    TypeHandle memory(H5Tget_native_type(type.get(), H5T_DIR_DEFAULT), *c.where, "copy an attribute of");
+    DataspaceHandle space(H5Aget_space(a.get()), *c.where, "copy an attribute of");
+    const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+    if (n < 0) return -1;
+    std::vector<unsigned char> buffer(std::size_t(std::max<hssize_t>(n, 1)) * H5Tget_size(memory.get()));
+    if (H5Aread(a.get(), memory.get(), buffer.data()) < 0) return -1;
+    const bool vlen = H5Tdetect_class(memory.get(), H5T_VLEN) > 0 ||
+                      (H5Tget_class(memory.get()) == H5T_STRING && H5Tis_variable_str(memory.get()) > 0);
+    herr_t status = -1;
+    const hid_t made = H5Acreate2(c.to, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT);
+    if (made >= 0) {
+      status = H5Awrite(made, memory.get(), buffer.data());
+      H5Aclose(made);
+    }
+    if (vlen) H5Dvlen_reclaim(memory.get(), space.get(), H5P_DEFAULT, buffer.data());
+    return status < 0 ? -1 : 0;
+  };
+  hsize_t index = 0;
+  check(H5Aiterate2(from, H5_INDEX_NAME, H5_ITER_INC, &index, copy, &context), where,
+        "copy the attributes of");
+}
+
+void copy_dataset(hid_t source, hid_t parent, const std::string& name, const Where& where) {
+  TypeHandle type(H5Dget_type(source), where, "copy");
+  DataspaceHandle space(H5Dget_space(source), where, "copy");
+  PlistHandle dcpl(H5Dget_create_plist(source), where, "copy");
+  DatasetHandle target(
+      H5Dcreate2(parent, name.c_str(), type.get(), space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), where,
+      "copy");
+  if (H5Pget_layout(dcpl.get()) == H5D_CHUNKED) {
+    hsize_t chunks = 0;
+    check(H5Dget_num_chunks(source, space.get(), &chunks), where, "list the chunks of");
+    std::vector<unsigned char> bytes;
+    for (hsize_t i = 0; i < chunks; ++i) {
+      hsize_t offset[H5S_MAX_RANK] = {};
+      unsigned mask = 0;
+      haddr_t address = 0;
+      hsize_t size = 0;
+      check(H5Dget_chunk_info(source, space.get(), i, offset, &mask, &address, &size), where,
+            "copy a chunk of");
+      bytes.resize(std::size_t(size));
+      std::uint32_t read_mask = 0;
+      check(H5Dread_chunk(source, H5P_DEFAULT, offset, &read_mask, bytes.data()), where, "copy a chunk of");
+      check(H5Dwrite_chunk(target.get(), H5P_DEFAULT, read_mask, offset, bytes.size(), bytes.data()), where,
+            "copy a chunk of");
+    }
+  } else {
+    const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+    if (n > 0) {
+      TypeHandle memory(H5Tget_native_type(type.get(), H5T_DIR_DEFAULT), where, "copy");
+      std::vector<unsigned char> buffer(std::size_t(n) * H5Tget_size(memory.get()));
+      check(H5Dread(source, memory.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()), where, "copy");
+      const bool vlen = H5Tdetect_class(memory.get(), H5T_VLEN) > 0 ||
+                        (H5Tget_class(memory.get()) == H5T_STRING && H5Tis_variable_str(memory.get()) > 0);
+      const herr_t status =
+          H5Dwrite(target.get(), memory.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data());
+      if (vlen) H5Dvlen_reclaim(memory.get(), space.get(), H5P_DEFAULT, buffer.data());
+      check(status, where, "copy");
+    }
+  }
+  copy_attributes(source, target.get(), where);
+}
+
+void copy_group(hid_t source, hid_t target, const Where& where) {
+  copy_attributes(source, target, where);
+  for (const std::string& name : link_names(source, where)) {
+    H5L_info_t info{};
+    check(H5Lget_info(source, name.c_str(), &info, H5P_DEFAULT), where, "copy");
+    if (info.type != H5L_TYPE_HARD) {
+      // External and soft links stay links.
+      std::vector<char> value(info.u.val_size + 1, '\0');
+      check(H5Lget_val(source, name.c_str(), value.data(), value.size(), H5P_DEFAULT), where,
+            "copy a link of");
+      if (info.type == H5L_TYPE_SOFT) {
+        check(H5Lcreate_soft(value.data(), target, name.c_str(), H5P_DEFAULT, H5P_DEFAULT), where,
+              "copy a link of");
+      } else {
+        unsigned flags = 0;
+        const char *file = nullptr, *object = nullptr;
+        check(H5Lunpack_elink_val(value.data(), info.u.val_size, &flags, &file, &object), where,
+              "copy a link of");
+        check(H5Lcreate_external(file, object, target, name.c_str(), H5P_DEFAULT, H5P_DEFAULT), where,
+              "copy a link of");
+      }
+      continue;
+    }
+    H5O_info_t object{};
+    check(H5Oget_info_by_name2(source, name.c_str(), &object, H5O_INFO_BASIC, H5P_DEFAULT), where, "copy");
+    if (object.type == H5O_TYPE_GROUP) {
+      GroupHandle from(H5Gopen2(source, name.c_str(), H5P_DEFAULT), where, "copy");
+      GroupHandle to = create_group(target, name, where);
+      copy_group(from.get(), to.get(), where);
+    } else if (object.type == H5O_TYPE_DATASET) {
+      DatasetHandle from(H5Dopen2(source, name.c_str(), H5P_DEFAULT), where, "copy");
+      copy_dataset(from.get(), target, name, where);
+    } else {
+      throw StoreError(where.file + ": " + where.object + "/" + name + " is neither a group nor a dataset");
+    }
+  }
+}
+
+}  // namespace
+
+void copy_object(hid_t from, const std::string& from_path, hid_t to, const std::string& to_path,
+                 const Where& where) {
+  PlistHandle lapl = link_access(from, where);
+  H5O_info_t object{};
+  check(H5Oget_info_by_name2(from, from_path.c_str(), &object, H5O_INFO_BASIC, lapl.get()), where, "copy");
+  if (object.type == H5O_TYPE_GROUP) {
+    GroupHandle source(H5Gopen2(from, from_path.c_str(), lapl.get()), where, "copy");
+    GroupHandle target = create_group(to, to_path, where);
+    copy_group(source.get(), target.get(), where);
+  } else {
+    throw StoreError(where.file + ": " + where.object + " is not a group; cannot copy it");
+  }
+}
+
+}  // namespace detail
+
 bool threads_may_write_banks() {
   hbool_t safe = false;
   return H5is_library_threadsafe(&safe) >= 0 && safe;
 }
 
 bool Bank::same_template(const Bank& other) const {
-  const TemplateRecord a = read_template(), b = other.read_template();
-  const auto same = [](const auto& x, const auto& y) {
-    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
-  };
-  return same(a.mesh.vertices, b.mesh.vertices) && same(a.mesh.faces, b.mesh.faces) &&
-         a.landmark_names == b.landmark_names && same(a.landmark_vertices, b.landmark_vertices);
+  return detail::same_template(read_template(), other.read_template());
 }
 
 std::optional<SubjectLink> Bank::link_of(const std::string& id) const {
   silence_hdf5_errors();
   require_valid_id(id, impl_->bank->name);
   return subject_link(*impl_->bank, id);
+}
+
+std::string Bank::link_problem(const std::string& id) const {
+  const std::optional<SubjectLink> link = link_of(id);
+  return link ? linked_bank_problem(*impl_->bank, *link) : std::string();
 }
 
 namespace {
@@ -107,7 +265,7 @@ void Bank::rename(const std::string& from, const std::string& to) {
   silence_hdf5_errors();
   OpenBank& b = *impl_->bank;
   require_writable(b, "rename '" + from + "'");
-  require_valid_id(from, b.name);
+  if (!subject_name_characters(from)) require_valid_id(from, b.name);  // ".." of an older bank may go
   require_valid_id(to, b.name);
   if (const std::optional<SubjectLink> link = subject_link(b, from))
     throw StoreError(b.name + ": subject '" + from + "' is a link into " + link->resolved.string() +
@@ -127,8 +285,8 @@ void Bank::rename(const std::string& from, const std::string& to) {
       // headers (their link counts), and a kill during that flush could tear a subject the bank
       // already held. The data is copied (compact gives the old space back).
       const std::string staged = "/staging/" + to + "." + std::to_string(::getpid()) + ".rename";
-      check(H5Ocopy(file, source.c_str(), file, staged.c_str(), H5P_DEFAULT, H5P_DEFAULT), where,
-            "copy under the new id");
+      b.reserve(copy_bytes(file, source, where), staged);
+      copy_object(file, source, file, staged, where);
       {
         GroupHandle renamed = open_group(file, staged, b.at(staged));
         SubjectInfo info = read_info(renamed.get(), b.at(staged));
@@ -160,9 +318,8 @@ void Bank::copy_subject(const Bank& other, const std::string& id, bool replace) 
   const std::string staged = prefix + ".copy", aside = prefix + ".old";
   try {
     // Into /staging first, where an interrupted copy is a leftover the next writer removes.
-    check(H5Ocopy(other.impl_->bank->file.get(), object.c_str(), file, staged.c_str(), H5P_DEFAULT,
-                  H5P_DEFAULT),
-          b.at(object), ("copy from " + other.path().string() + " the subject").c_str());
+    b.reserve(copy_bytes(other.impl_->bank->file.get(), object, other.impl_->bank->at(object)), staged);
+    copy_object(other.impl_->bank->file.get(), object, file, staged, b.at(object));
     b.flush_durable(staged);
     // Then linked as a commit links (SubjectWriter::commit): an old subject is moved aside, not deleted,
     // until the new one is in place.
@@ -206,10 +363,12 @@ void Bank::link_subject(const Bank& other, const std::string& id) {
   }
 }
 
-CompactResult Bank::compact(const std::filesystem::path& path,
+CompactResult Bank::compact(const std::filesystem::path& given,
                             const std::function<void(const std::string& id)>& on_subject) {
   silence_hdf5_errors();
-  const std::string name = path.string();
+  const std::string name = given.string();
+  // The new file replaces the file the name resolves to: a symbolic link to the bank stays one.
+  const std::filesystem::path path = real_path(given);
   CompactResult result;
   std::error_code ec;
   result.bytes_before = std::filesystem::file_size(path, ec);
@@ -237,13 +396,23 @@ CompactResult Bank::compact(const std::filesystem::path& path,
       FileHandle out(H5Fcreate(temporary.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()),
                      {temporary.string(), "/"}, "create the compacted copy of the bank");
       const hid_t to = out.get();
+      {
+        // Room for the whole copy first (H5Ocopy must not meet a full disk or a file size limit).
+        void* handle = nullptr;
+        check(H5Fget_vfd_handle(to, H5P_DEFAULT, &handle), {temporary.string(), "/"}, "prepare to write");
+        const int err = handle ? ::posix_fallocate(*static_cast<int*>(handle), 0,
+                                                   off_t(result.bytes_before + kFlushSlack))
+                               : 0;
+        if (err != 0 && err != EOPNOTSUPP && err != EINVAL)
+          throw StoreError("bank " + name + ": cannot write the compacted copy " + temporary.string() + ": " +
+                           std::strerror(err) + " (the bank is unchanged)");
+      }
       write_string_attribute(to, "format", read_string_attribute(from, "format", where), where);
       write_scalar_attribute<std::int32_t>(
           to, "layout_version", read_scalar_attribute<std::int32_t>(from, "layout_version", where), where);
       write_string_attribute(to, "tool_version", read_string_attribute(from, "tool_version", where), where);
       write_string_attribute(to, "created_utc", read_string_attribute(from, "created_utc", where), where);
-      check(H5Ocopy(from, "/template", to, "/template", H5P_DEFAULT, H5P_DEFAULT),
-            source.impl_->bank->at("/template"), "copy");
+      copy_object(from, "/template", to, "/template", source.impl_->bank->at("/template"));
       create_group(to, "subjects", {temporary.string(), "/subjects"});
       create_group(to, "staging", {temporary.string(), "/staging"});
       for (const std::string& id : ids) {
@@ -255,8 +424,7 @@ CompactResult Bank::compact(const std::filesystem::path& path,
                 {temporary.string(), object}, "link");
           ++result.linked;
         } else {
-          check(H5Ocopy(from, object.c_str(), to, object.c_str(), H5P_DEFAULT, H5P_DEFAULT),
-                source.impl_->bank->at(object), "copy");
+          copy_object(from, object, to, object, source.impl_->bank->at(object));
         }
         ++result.subjects;
       }
@@ -282,8 +450,8 @@ CompactResult Bank::compact(const std::filesystem::path& path,
   return result;
 }
 
-std::filesystem::path Bank::compacting_path(const std::filesystem::path& path) {
-  return path.string() + ".compacting." + std::to_string(::getpid());
+std::filesystem::path Bank::compacting_path(const std::filesystem::path& given) {
+  return real_path(given).string() + ".compacting." + std::to_string(::getpid());
 }
 
 }  // namespace skinbank::store

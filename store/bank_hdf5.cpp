@@ -22,6 +22,15 @@
 namespace skinbank::store {
 
 bool valid_subject_id(const std::string& id) {
+  // "." and ".." name folders when an id becomes part of a path ({skin} in an output name).
+  return detail::subject_name_characters(id) && id != "." && id != "..";
+}
+
+}  // namespace skinbank::store
+
+namespace skinbank::store::detail {
+
+bool subject_name_characters(const std::string& id) {
   if (id.empty() || id.size() > 128) return false;
   return std::all_of(id.begin(), id.end(), [](char c) {
     return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
@@ -29,14 +38,10 @@ bool valid_subject_id(const std::string& id) {
   });
 }
 
-}  // namespace skinbank::store
-
-namespace skinbank::store::detail {
-
 void require_valid_id(const std::string& id, const std::string& bank) {
   if (!valid_subject_id(id))
     throw StoreError("invalid subject id '" + id + "' for bank " + bank +
-                     ": use 1 to 128 characters from A-Z a-z 0-9 _ . -");
+                     ": use 1 to 128 characters from A-Z a-z 0-9 _ . - (not . or ..)");
 }
 
 std::string utc_now_iso8601() {
@@ -61,6 +66,12 @@ void follow_links_read_only(hid_t lapl, hid_t loc, const Where& where) {
   name.resize(std::size_t(size));
   const std::string folder = std::filesystem::path(name).parent_path().string();
   check(H5Pset_elink_prefix(lapl, folder.empty() ? "." : folder.c_str()), where, "prepare to open");
+}
+
+std::filesystem::path real_path(const std::filesystem::path& path) {
+  std::error_code ec;
+  std::filesystem::path real = std::filesystem::canonical(path, ec);
+  return ec ? path : real;
 }
 
 PlistHandle link_access(hid_t loc, const Where& where) {
@@ -96,7 +107,7 @@ std::optional<SubjectLink> subject_link(const OpenBank& b, const std::string& id
   SubjectLink link;
   link.file = target_file;
   const std::filesystem::path stored(link.file);
-  link.resolved = stored.is_absolute() ? stored : (b.path.parent_path() / stored).lexically_normal();
+  link.resolved = stored.is_absolute() ? stored : (b.real.parent_path() / stored).lexically_normal();
   return link;
 }
 
@@ -445,10 +456,12 @@ std::shared_ptr<OpenBank> open_file(const std::filesystem::path& path, OpenMode 
   if (!std::filesystem::is_regular_file(path, ec))
     throw StoreError("bank " + bank->name + " is not a regular file");
   if (mode == OpenMode::ReadWrite && !bank->lock.held()) bank->lock = WriterLock::acquire(path);
+  if (mode == OpenMode::ReadWrite) bank->lock.lock_bank_file(path);  // a bank created since acquire()
+  bank->real = real_path(path);
 
   PlistHandle fapl = mode == OpenMode::ReadWrite ? writer_fapl(where) : reader_fapl(where);
   const hid_t id =
-      H5Fopen(bank->name.c_str(), mode == OpenMode::ReadWrite ? H5F_ACC_RDWR : H5F_ACC_RDONLY, fapl.get());
+      H5Fopen(bank->real.c_str(), mode == OpenMode::ReadWrite ? H5F_ACC_RDWR : H5F_ACC_RDONLY, fapl.get());
   if (id < 0) {
     std::string why;
     try {

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <filesystem>
 #include <initializer_list>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -116,11 +117,19 @@ inline const std::uint32_t* indices(std::span<const Tri> f) {
 }
 inline std::uint32_t* indices(std::span<Tri> f) { return reinterpret_cast<std::uint32_t*>(f.data()); }
 
+//! 1 to 128 characters from A-Z a-z 0-9 _ . - (what valid_subject_id asks, "." and ".." allowed: such
+//! subjects written before they were refused can still be removed or renamed).
+bool subject_name_characters(const std::string& id);
+
 void require_valid_id(const std::string& id, const std::string& bank);
 
 std::string utc_now_iso8601();
 
 std::string subject_path(const std::string& id);
+
+//! The file `path` names, symbolic links followed (as given when it cannot be resolved): where a
+//! writer that replaces the file (compact) puts the new one, so that a link to the bank stays a link.
+std::filesystem::path real_path(const std::filesystem::path& path);
 
 //! Sets a link (or dataset) access list so that an external link (a subject merged by link) is
 //! followed read-only, without HDF5's file lock, its file found relative to the folder of loc's file.
@@ -189,8 +198,33 @@ std::shared_ptr<OpenBank> open_file(const std::filesystem::path& path, OpenMode 
 
 std::string landmark_problem(const LandmarkRecord& l);
 
-//! Opens /subjects/<id>, following a link into another bank; a link whose file is missing or cannot
-//! be opened is a StoreError naming that file.
+TemplateRecord read_template(const OpenBank& b);
+
+//! Whether two templates are the same mesh with the same feature points (the source name aside).
+bool same_template(const TemplateRecord& a, const TemplateRecord& b);
+
+//! What makes the bank file a subject link points into unusable ("which does not exist", "which is
+//! not a regular file", "which has another template than this bank", "which cannot be opened: ..."),
+//! or empty. Remembered per file state in b.
+std::string linked_bank_problem(const OpenBank& b, const SubjectLink& link);
+
+//! Copies the group or dataset at `from_path` in `from` (links into other files followed, read-only)
+//! to `to_path` in `to` (a new name; its parent must exist), with everything below it: groups with
+//! their links (external and soft links as links), datasets with their creation properties (chunks,
+//! filters, fill value) and their stored chunks byte for byte (H5Dread_chunk / H5Dwrite_chunk, the
+//! checksums and filter masks as they are), and every attribute with its type. This is what H5Ocopy
+//! does, done here because HDF5 1.10's H5Ocopy crashes in its own error path when a write fails
+//! inside it (a full disk, an I/O error); a failure here is a StoreError, the partial copy left
+//! where the caller removes it (under /staging, or in a file that is deleted).
+void copy_object(hid_t from, const std::string& from_path, hid_t to, const std::string& to_path,
+                 const Where& where);
+
+//! An upper bound of the bytes H5Ocopy of the object at `path` in `loc` writes: the stored bytes of
+//! every dataset below it and a generous allowance per object header. \throw StoreError.
+std::uint64_t copy_bytes(hid_t loc, const std::string& path, const Where& where);
+
+//! Opens /subjects/<id>, following a link into another bank; a link whose file is missing, not a
+//! regular file, of another template or cannot be opened is a StoreError naming that file.
 GroupHandle open_subject_group(const OpenBank& b, const std::string& id);
 
 //! The external link /subjects/<id> is, or nothing for a subject stored in the file.
@@ -303,11 +337,18 @@ hsize_t dataset_rows(hid_t dataset, int cols, const Where& where) {
 //! outlive its Bank object).
 struct OpenBank {
   std::filesystem::path path;
+  //! The file `path` resolves to (symbolic links followed): what HDF5 opens, so that the links of an
+  //! index bank are resolved from the real file's folder, not from a symbolic link's.
+  std::filesystem::path real;
   std::string name;
   OpenMode mode = OpenMode::ReadOnly;
   WriterLock lock;  // held for ReadWrite
   FileHandle file;
   std::set<std::string> writing;  // ids of this process's open SubjectWriters
+  //! linked_bank_problem's findings by the linked file's name and state, and the template they are
+  //! compared with (read once).
+  mutable std::map<std::string, std::string> linked_banks;
+  mutable std::optional<TemplateRecord> own_template;
 
   Where at(std::string object) const { return Where{name, std::move(object)}; }
 
@@ -335,9 +376,41 @@ struct OpenBank {
     }
     void* handle = nullptr;
     check(H5Fget_vfd_handle(file.get(), H5P_DEFAULT, &handle), where, "flush");
+    // HDF5 cuts the file to its end of allocation before the flush has allocated all of its own
+    // metadata (a fractal heap's free-space sections), so the file can end short of the end its new
+    // superblock records, which no HDF5 would open: extended here, before the sync.
+    if (handle) {
+      struct stat st {};
+      haddr_t end = 0;
+      const int fd = *static_cast<int*>(handle);
+      if (H5Fget_eoa(file.get(), &end) >= 0 && ::fstat(fd, &st) == 0 && std::uint64_t(st.st_size) < end &&
+          ::ftruncate(fd, off_t(end)) != 0) {
+        const int err = errno;
+        seal();
+        throw StoreError(name + ": cannot write " + object + ": " + std::strerror(err));
+      }
+    }
     if (handle && ::fsync(*static_cast<int*>(handle)) != 0)
       throw StoreError(name + ": cannot fsync after writing " + object + ": " + std::strerror(errno));
     hold_end_of_allocation(where);
+  }
+
+  //! Allocates the file (posix_fallocate) for `bytes` more than HDF5's end of allocation plus a
+  //! flush's slack, before a write that must not fail halfway: HDF5 1.10's object copy (H5Ocopy)
+  //! crashes in its own error path when a write fails inside it, so a copy is given its room first.
+  //! \throw StoreError "<bank>: cannot write <object>: <reason> (the bank is unchanged)" when the
+  //!        file cannot grow that far (a file size limit, a full disk); nothing was written then.
+  void reserve(std::uint64_t bytes, const std::string& object) {
+    const Where where = at(object);
+    if (sealed) throw StoreError(name + ": an earlier write failed; nothing more is written to the bank");
+    haddr_t eoa = 0;
+    check(H5Fget_eoa(file.get(), &eoa), where, "prepare to write");
+    if (const int fd = descriptor(where); fd >= 0) {
+      const int err = ::posix_fallocate(fd, 0, off_t(eoa + bytes + kFlushSlack));
+      if (err != 0 && err != EOPNOTSUPP && err != EINVAL)
+        throw StoreError(name + ": cannot write " + object + ": " + std::strerror(err) +
+                         " (the bank is unchanged)");
+    }
   }
 
   //! HDF5 ends every flush by cutting the file to its end of allocation (EOA) and only then writes
@@ -379,8 +452,10 @@ struct OpenBank {
     give_back_unflushed_space();
   }
 
-  //! Truncates the file to the end of allocation its superblock on disk records (version 2 or 3,
-  //! 8-byte addresses, base address 0, as this code writes; otherwise nothing is cut).
+  //! Sets the file's size to the end of allocation its superblock on disk records (version 2 or 3,
+  //! 8-byte addresses, base address 0, as this code writes; otherwise nothing is changed): cut when
+  //! longer, and extended with zeros when shorter, which a flush that failed halfway can leave (HDF5
+  //! cuts the file to its end of allocation before it has allocated all of the flush's own metadata).
   void give_back_unflushed_space() const noexcept {
     const int fd = ::open(path.c_str(), O_RDWR | O_CLOEXEC);
     if (fd < 0) return;
@@ -394,13 +469,32 @@ struct OpenBank {
     if (::pread(fd, sb, sizeof sb, 0) == ssize_t(sizeof sb) && std::memcmp(sb, "\x89HDF\r\n\x1a\n", 8) == 0 &&
         (sb[8] == 2 || sb[8] == 3) && sb[9] == 8 && le(12) == 0 && ::fstat(fd, &st) == 0) {
       const std::uint64_t eoa = le(28);
-      if (eoa >= sizeof sb && std::uint64_t(st.st_size) > eoa) (void)::ftruncate(fd, off_t(eoa));
+      if (eoa >= sizeof sb && std::uint64_t(st.st_size) != eoa) (void)::ftruncate(fd, off_t(eoa));
     }
     ::close(fd);
   }
   bool sealed = false;
 
+  //! Whether the file can take everything up to HDF5's end of allocation plus the slack a flush may
+  //! grow by (posix_fallocate; a file system without it is taken as able to). False under a file size
+  //! limit or on a full disk.
+  bool room_for_flush() noexcept {
+    haddr_t eoa = 0;
+    void* handle = nullptr;
+    if (H5Fget_eoa(file.get(), &eoa) < 0 || H5Fget_vfd_handle(file.get(), H5P_DEFAULT, &handle) < 0 ||
+        !handle) {
+      H5Eclear2(H5E_DEFAULT);
+      return true;
+    }
+    const int err = ::posix_fallocate(*static_cast<int*>(handle), 0, off_t(eoa + kFlushSlack));
+    return err == 0 || err == EOPNOTSUPP || err == EINVAL;
+  }
+
   ~OpenBank() {
+    // Closing flushes, and a flush that cannot extend the file (a file size limit, a full disk) would
+    // leave a superblock whose end lies past the file's: such a writer is sealed instead, the bank
+    // staying as of its last flush.
+    if (mode == OpenMode::ReadWrite && !sealed && file && !room_for_flush()) seal();
     // Closing would flush the cache through the read-only descriptor and fail halfway (HDF5 1.10
     // then crashes at exit): a sealed file is left to the operating system to close.
     if (sealed) file.release();

@@ -748,7 +748,9 @@ void Verifier::run() {
   PlistHandle fapl(H5Pcreate(H5P_FILE_ACCESS), at("/"), "prepare to open");
   check(H5Pset_file_locking(fapl.get(), false, true), at("/"), "prepare to open");
   try {
-    file_ = FileHandle(H5Fopen(name_.c_str(), H5F_ACC_RDONLY, fapl.get()), at("/"), "open bank");
+    // Through the real file, so that its links resolve from its own folder (not a symbolic link's).
+    file_ = FileHandle(H5Fopen(detail::real_path(name_).c_str(), H5F_ACC_RDONLY, fapl.get()), at("/"),
+                       "open bank");
     links_ = detail::link_access(file_.get(), at("/"));
     dapl_ = PlistHandle(H5Pcreate(H5P_DATASET_ACCESS), at("/"), "prepare to open");
     detail::follow_links_read_only(dapl_.get(), file_.get(), at("/"));
@@ -786,10 +788,8 @@ void Verifier::verify_subject(const std::string& id, std::uint64_t template_face
   try {
     // A subject merged by link is checked in the bank it links into; a missing one is one problem.
     if (const std::optional<SubjectLink> link = bank_->link_of(id)) {
-      std::error_code ec;
-      if (!std::filesystem::exists(link->resolved, ec)) {
-        report_.problems.push_back(
-            {id, f.group, "a link into " + link->resolved.string() + ", which does not exist"});
+      if (const std::string problem = bank_->link_problem(id); !problem.empty()) {
+        report_.problems.push_back({id, f.group, "a link into " + link->resolved.string() + ", " + problem});
         return;
       }
     }

@@ -36,10 +36,61 @@ long read_holder_pid(int fd) {
   return 0;
 }
 
+//! The bank's own file opened and locked with an exclusive open-file-description lock, or -1 when
+//! there is no regular file to lock (it does not exist yet, or opening it for writing will fail and
+//! say why). OFD locks belong to the open file description, so HDF5's own descriptors of the same file
+//! neither release nor conflict with it, and every name of the file (hard links) meets the same lock.
+int lock_bank_inode(const std::filesystem::path& bank) {
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const int fd = ::open(bank.c_str(), O_RDWR | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
+    if (fd < 0) return -1;
+    struct stat opened {};
+    if (::fstat(fd, &opened) != 0 || !S_ISREG(opened.st_mode)) {
+      ::close(fd);
+      return -1;
+    }
+    struct flock whole {};
+    whole.l_type = F_WRLCK;
+    whole.l_whence = SEEK_SET;
+    if (::fcntl(fd, F_OFD_SETLK, &whole) != 0) {
+      const int err = errno;
+      ::close(fd);
+      if (err == EAGAIN || err == EACCES)
+        throw StoreError("bank " + bank.string() +
+                         " is locked by another writer, which opened it under another name (a hard or "
+                         "symbolic link to the same file)");
+      throw StoreError("bank " + bank.string() + ": cannot lock it: " + std::strerror(err));
+    }
+    // The file may have been replaced under its name in the meantime (compact renames a new file over
+    // the bank): the lock must be on the file the name now holds.
+    struct stat by_name {};
+    if (::stat(bank.c_str(), &by_name) == 0 && by_name.st_dev == opened.st_dev &&
+        by_name.st_ino == opened.st_ino)
+      return fd;
+    ::close(fd);
+  }
+  throw StoreError("bank " + bank.string() + ": cannot lock it: it keeps being replaced");
+}
+
 }  // namespace
 
+std::filesystem::path WriterLock::lock_file_of(const std::filesystem::path& bank) {
+  // Beside the file the name resolves to, so that every path to one bank (a symbolic link to it, a
+  // link to its folder) meets one lock file; the name as given when it is the file itself.
+  std::error_code ec;
+  const std::filesystem::path absolute = std::filesystem::absolute(bank, ec);
+  if (ec) return bank.string() + ".lock";
+  const std::filesystem::path real = std::filesystem::weakly_canonical(absolute, ec);
+  if (ec || real == absolute.lexically_normal()) return bank.string() + ".lock";
+  return real.string() + ".lock";
+}
+
+void WriterLock::lock_bank_file(const std::filesystem::path& bank) {
+  if (file_fd_ < 0) file_fd_ = lock_bank_inode(bank);
+}
+
 WriterLock WriterLock::acquire(const std::filesystem::path& bank) {
-  const std::filesystem::path lock_path = bank.string() + ".lock";
+  const std::filesystem::path lock_path = lock_file_of(bank);
   // A releasing writer unlinks the lock file while still holding it; whoever opened that file in the
   // meantime finds it unlinked after getting the lock and starts over with a fresh file.
   for (int attempt = 0; attempt < 100; ++attempt) {
@@ -90,6 +141,7 @@ WriterLock WriterLock::acquire(const std::filesystem::path& bank) {
     WriterLock lock;
     lock.fd_ = fd;
     lock.lock_path_ = lock_path;
+    lock.lock_bank_file(bank);  // after the sidecar: a holder of it is named by its pid first
     return lock;
   }
   throw StoreError("bank " + bank.string() + ": cannot lock " + lock_path.string() +
@@ -99,18 +151,22 @@ WriterLock WriterLock::acquire(const std::filesystem::path& bank) {
 WriterLock::~WriterLock() { release(); }
 
 WriterLock::WriterLock(WriterLock&& o) noexcept
-    : fd_(std::exchange(o.fd_, -1)), lock_path_(std::move(o.lock_path_)) {}
+    : fd_(std::exchange(o.fd_, -1)),
+      file_fd_(std::exchange(o.file_fd_, -1)),
+      lock_path_(std::move(o.lock_path_)) {}
 
 WriterLock& WriterLock::operator=(WriterLock&& o) noexcept {
   if (this != &o) {
     release();
     fd_ = std::exchange(o.fd_, -1);
+    file_fd_ = std::exchange(o.file_fd_, -1);
     lock_path_ = std::move(o.lock_path_);
   }
   return *this;
 }
 
 void WriterLock::release() noexcept {
+  if (file_fd_ >= 0) ::close(std::exchange(file_fd_, -1));
   if (fd_ < 0) return;
   ::unlink(lock_path_.c_str());  // while still locked: see acquire()
   ::close(fd_);
