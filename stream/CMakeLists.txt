@@ -13,6 +13,7 @@ add_library(skinbank_stream STATIC
   obj_texcoords.cpp
 
   output_guard.cpp
+  side_files.cpp
   partial_files.cpp
   message_text.cpp
   csv_line.cpp

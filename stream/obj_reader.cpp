@@ -8,10 +8,11 @@
 // why the face pass also counts them as it goes; the face pass with texture coordinates holds the
 // `vt` values read so far (8 bytes each).
 #include <cfloat>
-#include <fstream>
+#include <sstream>
 
 #include "stream/detail/byte_source.h"
 #include "stream/detail/readers.h"
+#include "stream/side_files.h"
 
 namespace skinbank::stream::detail {
 namespace {
@@ -36,6 +37,7 @@ class ObjReader final : public MeshReader {
     std::string_view line, rest;
     std::uint64_t texcoords = 0, normals = 0, materials = 0, corners_without_vt = 0;
     std::string library, material;  // the first mtllib and usemtl
+    std::string library_problem;    // why the library was not read
     while (next_line(*vsrc_, line)) {
       switch (classify(line, rest)) {
         case Statement::Vertex:
@@ -72,7 +74,7 @@ class ObjReader final : public MeshReader {
     if (materials) info_.ignored.push_back("materials (mtllib/usemtl)");
     if (texcoords && corners_without_vt == 0 && info_.face_records > 0) {
       info_.attributes.texcoords = TexCoordKind::PerCorner;
-      info_.attributes.texture = texture_of(path, library, material);
+      info_.attributes.texture = texture_of(path, library, material, library_problem);
     } else if (texcoords) {
       info_.unreadable.push_back(corners_without_vt ? vt_entry + ", " + std::to_string(corners_without_vt) +
                                                           " face corners without one"
@@ -80,7 +82,9 @@ class ObjReader final : public MeshReader {
     }
     if (normals) info_.unreadable.push_back(std::to_string(normals) + " normals (vn)");
     if (materials && info_.attributes.texture.empty())
-      info_.unreadable.push_back("materials (mtllib/usemtl)");
+      info_.unreadable.push_back(library_problem.empty() ? std::string("materials (mtllib/usemtl)")
+                                                         : "materials (mtllib " + library + ": " +
+                                                               library_problem + ", skipped)");
     if (info_.vertex_count > options.max_elements || info_.face_records > options.max_elements)
       throw FormatError(vsrc_->file(),
                         "more vertices or faces than the limit of " + std::to_string(options.max_elements));
@@ -232,11 +236,14 @@ class ObjReader final : public MeshReader {
     return r;
   }
   //! The map_Kd of `material` (or of the first material with one) in the library beside the OBJ;
-  //! empty when there is none or the library cannot be read.
+  //! empty when there is none or the library is not read (`problem` then says why: it is read only
+  //! as stream/side_files.h allows). The texture image itself is only named, never read.
   static std::string texture_of(const std::filesystem::path& obj, const std::string& library,
-                                const std::string& material) {
+                                const std::string& material, std::string& problem) {
     if (library.empty()) return {};
-    std::ifstream in(obj.parent_path() / library);
+    const std::optional<std::string> text = read_side_file(obj, library, problem);
+    if (!text) return {};
+    std::istringstream in(*text);
     std::string line, current, first;
     while (std::getline(in, line)) {
       std::string_view r = line;

@@ -1,3 +1,5 @@
+#include <sys/stat.h>
+
 #include "stream/mesh_reader.h"
 #include "tests/common/test_data.h"
 #include "tests/stream/mesh_test_util.h"
@@ -56,6 +58,43 @@ TEST(ObjReader, FileWithoutFinalNewline) {
   const Mesh m = stream::read_mesh(dir / "b.obj");
   EXPECT_EQ(m.vertices.size(), 3u);
   EXPECT_EQ(m.faces, (std::vector<Tri>{{0, 1, 2}}));
+}
+
+// A material library is read only when it is a regular file beside the scan, of a bounded size; else
+// the texture is left unnamed and the reason is in the warning, at once (a FIFO would block for ever,
+// /dev/zero never end).
+TEST(ObjReader, AMaterialLibraryIsReadOnlyWhenARegularSmallFileBesideTheScan) {
+  TempDir dir;
+  std::filesystem::create_directories(dir / "scan");
+  write_bytes(dir / "scan" / "good.mtl", "newmtl skin\nmap_Kd skin.png\n");
+  write_bytes(dir / "outside.mtl", "newmtl skin\nmap_Kd stolen.png\n");
+  ASSERT_EQ(::mkfifo((dir / "scan" / "fifo.mtl").c_str(), 0644), 0);
+  std::filesystem::create_symlink(dir / "outside.mtl", dir / "scan" / "link.mtl");
+  write_bytes(dir / "scan" / "big.mtl", "newmtl skin\nmap_Kd big.png\n" + std::string(2 << 20, '#') + "\n");
+  const auto texture_with = [&](const std::string& library, std::string& warning) {
+    write_bytes(dir / "scan" / "a.obj",
+                "mtllib " + library +
+                    "\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl skin\n"
+                    "f 1/1 2/2 3/3\n");
+    const auto reader = MeshReader::open(dir / "scan" / "a.obj");
+    warning = stream::ignored_attributes_message(reader->info(), stream::AttributeUse::Kept);
+    return reader->info().attributes.texture;
+  };
+  std::string warning;
+  EXPECT_EQ(texture_with("good.mtl", warning), "skin.png");
+  EXPECT_EQ(warning, "");
+  const std::pair<std::string, std::string> refused[] = {{"fifo.mtl", "not a regular file (a FIFO)"},
+                                                         {"/dev/zero", "not beside the scan"},
+                                                         {"../outside.mtl", "not beside the scan"},
+                                                         {"link.mtl", "not beside the scan"},
+                                                         {"/etc/passwd", "not beside the scan"},
+                                                         {"big.mtl", "larger than"},
+                                                         {"missing.mtl", "no such file"}};
+  for (const auto& [library, why] : refused) {
+    SCOPED_TRACE(library);
+    EXPECT_EQ(texture_with(library, warning), "");
+    EXPECT_NE(warning.find(why), std::string::npos) << warning;
+  }
 }
 
 }  // namespace
