@@ -50,7 +50,7 @@ void run_add(const AddArgs& a) {
       j["fit_max_length"] = info.fit_max * r.scan_diagonal;
     }
     j.update(r.fit_check);
-    say(j.dump(2));
+    say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
     return;
   }
   say("added '" + info.id + "' to " + a.add.bank.string() + ": " + std::to_string(info.vertex_count) +

@@ -65,7 +65,7 @@ std::size_t run_augment(const AugmentArgs& a) {
       r = augmenter.run(job, progress);
     }
     if (a.json) {
-      say(result_json(job, r).dump(2));
+      say(result_json(job, r).dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
       return 0;
     }
     for (std::size_t i = 0; i < r.outputs.size(); ++i)
@@ -120,7 +120,8 @@ std::size_t run_augment(const AugmentArgs& a) {
       if (!errors[i].empty()) row["error"] = errors[i];
       j.push_back(row);
     }
-    say(nlohmann::json{{"rows", j}, {"done", rows.size() - failed}, {"failed", failed}}.dump(2));
+    say(nlohmann::json{{"rows", j}, {"done", rows.size() - failed}, {"failed", failed}}.dump(
+        2, ' ', false, nlohmann::json::error_handler_t::replace));
     return failed;
   }
   std::ostringstream t;

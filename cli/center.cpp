@@ -39,7 +39,7 @@ void register_center(CLI::App& app) {
                            {"triangle_count", r.triangles},
                            {"frame", o->frame.empty() ? "template" : o->frame},
                            {"provenance", r.provenance}}
-                .dump(2));
+                .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
         return;
       }
       std::string names;
@@ -84,7 +84,7 @@ void register_regions(CLI::App& app) {
                            {"template_vertices", regions.template_vertices},
                            {"regions", members},
                            {"falloff", regions.falloff}}
-                .dump(2));
+                .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
         return;
       }
       std::ostringstream s;

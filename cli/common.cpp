@@ -131,25 +131,28 @@ void report(const std::string& command, const std::string& problem) {
 
 }  // namespace
 
-int parse_and_run(CLI::App& app, int argc, char** argv) {
+int parse_and_run(CLI::App& app, int argc, char** argv, bool speak) {
+  const auto say_usage = [&](const std::string& problem) {
+    if (speak) report(command_name(app, argc, argv), problem);
+  };
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {
     return e.get_exit_code();  // the command already said what went wrong
   } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
+    return speak ? app.exit(e) : e.get_exit_code();
   } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
+    return speak ? app.exit(e) : e.get_exit_code();
   } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
+    return speak ? app.exit(e) : e.get_exit_code();
   } catch (const CLI::ParseError& e) {
-    report(command_name(app, argc, argv), std::string(e.what()) + " (see --help)");
+    say_usage(std::string(e.what()) + " (see --help)");
     return 2;
   } catch (const std::bad_alloc&) {
-    report(command_name(app, argc, argv), "out of memory");
+    say_usage("out of memory");
     return 1;
   } catch (const std::exception& e) {  // an input refused by input_file(), before the command ran
-    report(command_name(app, argc, argv), e.what());
+    say_usage(e.what());
     return 1;
   }
   return 0;

@@ -42,8 +42,10 @@ int run_command(const std::string& name, const std::function<void()>& body);
 //! Parses argv with app and runs the chosen subcommand: its exit code (0, or the code of the error a
 //! command already reported). A usage error (unknown option, missing argument, an option that does
 //! not apply) is one line "skinbank <cmd>: <problem>" and exit code 2; an input file refused by
-//! input_file() is one line and exit code 1; --help and --version print and exit 0.
-int parse_and_run(CLI::App& app, int argc, char** argv);
+//! input_file() is one line and exit code 1; --help and --version print and exit 0. With `speak` false
+//! (every MPI rank but the first, which all parse the same arguments) the exit codes are the same but
+//! nothing of the parsing is printed, so a usage error is said once.
+int parse_and_run(CLI::App& app, int argc, char** argv, bool speak = true);
 
 //! "skinbank: warning: <message>" on stderr (not for errors: those are thrown).
 void warn(const std::string& message);

@@ -25,7 +25,8 @@ void register_remove(CLI::App& app) {
     const int rc = run_command("remove", [&] {
       pipeline::remove_subjects(o->bank, o->ids);
       if (o->json) {
-        say(nlohmann::json{{"bank", o->bank.string()}, {"removed", o->ids}}.dump(2));
+        say(nlohmann::json{{"bank", o->bank.string()}, {"removed", o->ids}}.dump(
+            2, ' ', false, nlohmann::json::error_handler_t::replace));
         return;
       }
       for (const std::string& id : o->ids) say("removed '" + id + "' from " + o->bank.string());
@@ -50,7 +51,8 @@ void register_rename(CLI::App& app) {
     const int rc = run_command("rename", [&] {
       pipeline::rename_subject(o->bank, o->from, o->to);
       if (o->json) {
-        say(nlohmann::json{{"bank", o->bank.string()}, {"old", o->from}, {"new", o->to}}.dump(2));
+        say(nlohmann::json{{"bank", o->bank.string()}, {"old", o->from}, {"new", o->to}}.dump(
+            2, ' ', false, nlohmann::json::error_handler_t::replace));
         return;
       }
       say("renamed '" + o->from + "' to '" + o->to + "' in " + o->bank.string());
@@ -92,7 +94,7 @@ void register_merge(CLI::App& app) {
                            {"created", r.created},
                            {"subjects", subjects},
                            {"already_linked", r.already}}
-                .dump(2));
+                .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
         return;
       }
       for (const auto& s : r.subjects) say(std::string(how) + " '" + s.id + "' from " + s.from.string());
@@ -129,7 +131,7 @@ void register_compact(CLI::App& app) {
                            {"linked", r.linked},
                            {"bytes_before", r.bytes_before},
                            {"bytes_after", r.bytes_after}}
-                .dump(2));
+                .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
         return;
       }
       say("compacted " + o->bank.string() + ": " + std::to_string(r.subjects) + " subjects (" +

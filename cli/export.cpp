@@ -40,6 +40,13 @@ void export_bases(const ExportArgs& a) {
   o.bank = a.bank;
   o.output = a.output;
   o.subjects = pipeline::split_list(a.subjects);
+  // --subject (the displacement map's) with --bases means that one subject; ignored, it would export
+  // every subject.
+  if (!a.subject.empty()) {
+    if (!o.subjects.empty())
+      throw InvalidInput("--bases: give the subjects with --subjects or --subject, not both");
+    o.subjects = {a.subject};
+  }
   Progress progress("exporting base models", 0);
   const pipeline::ExportBasesResult r = pipeline::export_bases(o, progress);
   if (a.json) {
@@ -49,7 +56,7 @@ void export_bases(const ExportArgs& a) {
                        {"frame", a.frame},
                        {"format", a.format},
                        {"index", {(o.output / "index.csv").string(), (o.output / "index.json").string()}}}
-            .dump(2));
+            .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
     return;
   }
   say("wrote " + std::to_string(r.subjects.size()) + " base models (" + std::to_string(r.triangles) +
@@ -73,7 +80,7 @@ void export_displacement_map(const ExportArgs& a) {
         {"covered_texels", r.covered}, {"sidecar", r.sidecar.string()}, {"d_min", r.min}, {"d_max", r.max}};
     if (!r.exr) j.update({{"offset", r.offset}, {"scale", r.scale}});
     j["normal_map"] = a.normal_map.empty() ? nlohmann::json() : nlohmann::json(a.normal_map);
-    say(j.dump(2));
+    say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
     return;
   }
   if (!a.normal_map.empty())

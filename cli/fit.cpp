@@ -46,7 +46,7 @@ void register_fit(CLI::App& app) {
                            {"refined_vertices", r.fit.projected},
                            {"kept_rbf_vertices", r.fit.kept},
                            {"proxy_triangles", r.proxy_triangles}}
-                .dump(2));
+                .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
         return;
       }
       std::ostringstream line;

@@ -46,7 +46,12 @@ void register_list(CLI::App& app) {
       const auto infos = pipeline::subject_infos(o->bank);
       if (o->json) {
         nlohmann::json j = nlohmann::json::array();
-        for (const auto& [id, i] : infos) {
+        for (const auto& [id, i, problem] : infos) {
+          if (!problem.empty()) {
+            j.push_back({{"id", id}, {"error", problem}});
+            warn(problem);
+            continue;
+          }
           j.push_back(
               {{"id", id},
                {"vertex_count", i.vertex_count},
@@ -65,8 +70,15 @@ void register_list(CLI::App& app) {
         << "triangles" << std::setw(9) << "mapped" << std::setw(16) << "fit quality"
         << "  source";
       say(s.str());
-      for (const auto& [id, i] : infos) {
+      for (const auto& [id, i, problem] : infos) {
         std::ostringstream r;
+        if (!problem.empty()) {
+          // Listed all the same, marked, and said on stderr: the other subjects stay listable.
+          r << std::left << std::setw(24) << id << "  unreadable: " << stream::printable_message(problem);
+          say(r.str());
+          warn(problem);
+          continue;
+        }
         r << std::left << std::setw(24) << id << std::right << std::setw(12) << i.vertex_count
           << std::setw(12) << i.triangle_count << std::setw(8) << std::fixed << std::setprecision(2)
           << (i.vertex_count ? 100.0 * double(i.mapped_count) / double(i.vertex_count) : 0.0) << "%"

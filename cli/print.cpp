@@ -115,7 +115,7 @@ void run_print(const PrintArgs& a) {
             {"triangles", r.mesh.faces.size()},
             {"seconds", out.seconds}});
   if (!out.check) {
-    if (a.json) say(j.dump(2));
+    if (a.json) say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
     return;
   }
   const print::PrintCheck& c = *out.check;
@@ -151,7 +151,7 @@ void run_print(const PrintArgs& a) {
                        double(out.cavities)) +
          list + (out.shells.size() > 5 ? ", ..." : "") + " (negative: a cavity)");
   }
-  if (a.json) say(j.dump(2));
+  if (a.json) say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
   if (!c.printable())
     throw Error("the result failed the printability check (see above); it was written anyway");
   if (out.parts > 1 && !a.allow_shells)

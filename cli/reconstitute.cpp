@@ -47,7 +47,7 @@ void run_reconstitute(const ReconstituteArgs& a) {
         {"self_intersecting_pairs", exaggeration.checked ? exaggeration.safe.pairs : 0},
         {"largest_safe_exaggeration",
          exaggeration.checked ? nlohmann::json(exaggeration.safe.largest_safe) : nlohmann::json()}}
-            .dump(2));
+            .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
     return;
   }
   std::ostringstream s;

@@ -103,7 +103,7 @@ void run_render(const RenderArgs& args) {
                        {"height", r.height},
                        {"pictures", r.pictures},
                        {"seconds", r.seconds}}
-            .dump(2));
+            .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
     return;
   }
   char line[512];

@@ -40,7 +40,7 @@ void run_verify(const Options& o) {
                        {"problems", problems},
                        {"notes", report.notes},
                        {"forced", result.forced}}
-            .dump(2));
+            .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
   } else {
     for (const auto& p : report.problems) say(o.bank.string() + ": " + store::format_problem(p));
     for (const auto& n : report.notes) say(o.bank.string() + ": note: " + n);

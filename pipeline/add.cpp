@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "compute/point_to_surface.h"
+#include "pipeline/bank_contents.h"
 #include "pipeline/process.h"
 #include "pipeline/read_ahead.h"
 #include "store/bank.h"
@@ -93,13 +94,17 @@ AddResult add(AddOptions o, Progress& progress) {
   o.fit.keep_proxy = o.stages == 2;
   o.fit.attributes = stream::AttributeUse::Kept;
   if (o.id.empty()) o.id = o.scan.stem().string();
+  // Before any work: the fit takes seconds, and its result could not be stored under this id.
+  if (!store::valid_subject_id(o.id))
+    throw InvalidInput("invalid subject id '" + o.id +
+                       "': use 1 to 128 characters from A-Z a-z 0-9 _ . - (not . or ..)");
   stream::InputFiles inputs;  // nothing written may replace them
   inputs.add(o.scan, "scan");
   if (o.fit.landmarks) inputs.add(*o.fit.landmarks, "landmark file");
   if (o.template_mesh) inputs.add(*o.template_mesh, "template");
   if (o.template_landmarks) inputs.add(*o.template_landmarks, "template landmark file");
   inputs.check_output(o.bank, "the bank");
-  inputs.add(o.bank, "bank");
+  add_read_files(inputs, o.bank, "bank");
   if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "--landmarks-out");
 
   // The bank's template wins when the bank exists; a new bank takes the given (or default) template.
@@ -111,7 +116,7 @@ AddResult add(AddOptions o, Progress& progress) {
   // An interrupt (SIGINT, SIGTERM) removes the files this run made: the lock file (unlinked while still
   // held, as a writer releasing it does), and a bank this run created until its first subject is
   // committed. Declared after `bank`, so they are unregistered before the bank releases the lock.
-  const stream::PartialFile lock_file(o.bank.string() + ".lock");
+  const stream::PartialFile lock_file(store::WriteLock::lock_file(o.bank));
   std::optional<stream::PartialFile> new_bank_file;
   const bool existed = !store::Bank::is_new(o.bank);  // a 0-byte file (mktemp) becomes a new bank
   auto check_id = [&](const store::Bank& b) {
@@ -123,7 +128,11 @@ AddResult add(AddOptions o, Progress& progress) {
     tmpl = reading.read_template();
     check_id(reading);
   } else {
-    tmpl = load_template(find_template(o.template_mesh, o.template_landmarks));
+    const TemplateFiles files = find_template(o.template_mesh, o.template_landmarks);
+    // The template found (not only one given) is read too: a new bank must not be written over it.
+    stream::InputFiles({{files.mesh, "template"}, {files.landmarks, "template landmark file"}})
+        .check_output(o.bank, "the bank");
+    tmpl = load_template(files);
   }
   std::optional<SubdivisionHierarchy> hierarchy(std::in_place, tmpl.mesh, o.fit.base_levels, o.domain_levels);
 
@@ -229,7 +238,7 @@ AddResult add(AddOptions o, Progress& progress) {
     params["simplified_levels"] = o.two_stage.levels;
   }
   params["lengths_relative_to"] = "domain bounding-box diagonal";
-  info.parameters_json = params.dump();
+  info.parameters_json = params.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   record_fit_check(fit, info);
   header.landmarks = fit.landmarks;
   header.base_vertices = fit.fit.base;

@@ -9,6 +9,7 @@
 #include <memory>
 #include <sstream>
 
+#include "pipeline/bank_contents.h"
 #include "pipeline/subject_frames.h"
 #include "store/bank.h"
 #include "stream/csv_line.h"
@@ -45,7 +46,7 @@ Augmenter::Augmenter(AugmentOptions options)
     : o_(std::move(options)),
       bank_(store::Bank::open(o_.bank, store::OpenMode::ReadOnly)),
       tmpl_(bank_.read_template()) {
-  inputs_.add(o_.bank, "bank");
+  add_read_files(inputs_, o_.bank, "bank");
   if (o_.exaggeration.regions) inputs_.add(*o_.exaggeration.regions, "regions file");
   if (o_.fit.landmarks) inputs_.add(*o_.fit.landmarks, "landmark file");
 }
@@ -74,7 +75,9 @@ AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
     outputs.emplace_back(keep_path(job.output, "base", ".ply"), "--keep");
   }
   for (const auto& [path, option] : outputs) {
-    if (job.output_dir) stream::path_inside(*job.output_dir, path);
+    // The path is already the folder joined with the manifest's name; made absolute, path_inside
+    // checks it as it is rather than joining the folder a second time.
+    if (job.output_dir) stream::path_inside(*job.output_dir, std::filesystem::absolute(path));
     inputs.check_output(path, option);
   }
   if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "--landmarks-out");

@@ -1,6 +1,8 @@
 #include "pipeline/bank_contents.h"
 
 #include <cmath>
+#include <cstring>
+#include <fstream>
 
 #include "compute/core/json_text.h"
 #include "stream/mesh_reader.h"
@@ -65,14 +67,40 @@ nlohmann::json subject_json(const store::SubjectInfo& i) {
   return j;
 }
 
+void add_read_files(stream::InputFiles& inputs, const std::filesystem::path& path, const std::string& what) {
+  inputs.add(path, what);
+  char signature[8] = {};
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return;  // never opened: a FIFO would block
+  std::ifstream(path, std::ios::binary).read(signature, sizeof signature);
+  if (std::memcmp(signature, "\x89HDF\r\n\x1a\n", 8) != 0) return;
+  try {
+    const store::Bank bank = store::Bank::open(path, store::OpenMode::ReadOnly);
+    for (const std::string& id : bank.list())
+      if (const std::optional<store::SubjectLink> link = bank.link_of(id))
+        inputs.add(link->resolved, "shard of " + path.string());
+  } catch (const Error&) {
+    // Not a bank after all, or damaged: reading it fails with its own message.
+  }
+}
+
 std::vector<std::string> list_subjects(const std::filesystem::path& bank) {
   return store::Bank::open(bank, store::OpenMode::ReadOnly).list();
 }
 
-std::vector<std::pair<std::string, store::SubjectInfo>> subject_infos(const std::filesystem::path& bank) {
+std::vector<ListedSubject> subject_infos(const std::filesystem::path& bank) {
   const store::Bank b = store::Bank::open(bank, store::OpenMode::ReadOnly);
-  std::vector<std::pair<std::string, store::SubjectInfo>> infos;
-  for (const std::string& id : b.list()) infos.emplace_back(id, b.info(id));
+  std::vector<ListedSubject> infos;
+  for (const std::string& id : b.list()) {
+    ListedSubject s;
+    s.id = id;
+    try {
+      s.info = b.info(id);
+    } catch (const StoreError& e) {
+      s.problem = e.what();
+    }
+    infos.push_back(std::move(s));
+  }
   return infos;
 }
 

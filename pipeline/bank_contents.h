@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "store/bank.h"
+#include "stream/output_guard.h"
 
 namespace skinbank::pipeline {
 
@@ -23,10 +24,25 @@ nlohmann::json landmarks_json(const store::LandmarkRecord& landmarks);
 //! \throw StoreError for an unknown subject.
 nlohmann::json subject_json(const store::Bank& bank, const std::string& id);
 
+//! Records `path` in `inputs` as `what` and, when it is a bank file, also the bank files its linked
+//! subjects are read from (an index bank's shards, as "shard of <path>"), so that no output of the
+//! command can overwrite any of them. A file that is not a bank, or does not open, is recorded alone
+//! (the command reports it when it reads it).
+void add_read_files(stream::InputFiles& inputs, const std::filesystem::path& path, const std::string& what);
+
 //! Subject ids, sorted. \throw StoreError when the bank cannot be opened.
 std::vector<std::string> list_subjects(const std::filesystem::path& bank);
-//! Every subject's id (as listed) and attributes, in the order of list_subjects(). \throw StoreError.
-std::vector<std::pair<std::string, store::SubjectInfo>> subject_infos(const std::filesystem::path& bank);
+//! One subject as listed: its id and attributes, or what keeps them from being read.
+struct ListedSubject {
+  std::string id;
+  store::SubjectInfo info;  //!< default-constructed when problem is set
+  //! Empty, or why the subject cannot be read (a link into a bank that is gone, a damaged group): one
+  //! such subject does not keep the others from being listed.
+  std::string problem;
+};
+//! Every subject, in the order of list_subjects(). \throw StoreError when the bank cannot be opened or
+//! listed.
+std::vector<ListedSubject> subject_infos(const std::filesystem::path& bank);
 //! The bank's template (mesh and feature points). \throw StoreError.
 store::TemplateRecord read_template(const std::filesystem::path& bank);
 //! subject_json, opening the bank read-only. \throw StoreError for an unknown subject.

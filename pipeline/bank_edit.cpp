@@ -13,7 +13,8 @@ namespace {
 //! The bank open for writing, with its lock file registered for removal on an interrupt (as add does).
 struct WritableBank {
   explicit WritableBank(const std::filesystem::path& path)
-      : lock_file(path.string() + ".lock"), bank(store::Bank::open(path, store::OpenMode::ReadWrite)) {}
+      : lock_file(store::WriteLock::lock_file(path)),
+        bank(store::Bank::open(path, store::OpenMode::ReadWrite)) {}
   const stream::PartialFile lock_file;
   store::Bank bank;
 };
@@ -33,6 +34,10 @@ void remove_subjects(const std::filesystem::path& path, const std::vector<std::s
 }
 
 void rename_subject(const std::filesystem::path& path, const std::string& from, const std::string& to) {
+  // Before the bank is opened for writing (which rewrites its superblock).
+  if (!store::valid_subject_id(to))
+    throw InvalidInput("invalid subject id '" + to +
+                       "': use 1 to 128 characters from A-Z a-z 0-9 _ . - (not . or ..)");
   WritableBank w(path);
   if (!w.bank.contains(from))
     throw StoreError(path.string() + ": subject '" + from + "' not found in the bank");
@@ -42,7 +47,7 @@ void rename_subject(const std::filesystem::path& path, const std::string& from, 
 MergeResult merge_banks(const MergeOptions& o, Progress& progress) {
   if (o.others.empty()) throw InvalidInput("merge: give at least one other bank");
   progress.set_label("opening banks");
-  const stream::PartialFile lock_file(o.bank.string() + ".lock");
+  const stream::PartialFile lock_file(store::WriteLock::lock_file(o.bank));
   if (store::Bank::is_new(o.bank)) {
     // A new index: the template of the first bank (every other one is checked against it).
     const store::TemplateRecord tmpl =
@@ -120,7 +125,7 @@ MergeResult merge_into(store::Bank& bank, const MergeOptions& o, Progress& progr
 }
 
 store::CompactResult compact_bank(const std::filesystem::path& bank, Progress& progress) {
-  const stream::PartialFile lock_file(bank.string() + ".lock");
+  const stream::PartialFile lock_file(store::WriteLock::lock_file(bank));
   const stream::PartialFile compacting(store::Bank::compacting_path(bank));
   std::size_t total = 0;
   { total = store::Bank::open(bank, store::OpenMode::ReadOnly).list().size(); }

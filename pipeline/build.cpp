@@ -177,7 +177,7 @@ std::vector<BuildRow> read_build_manifest(const std::filesystem::path& path, con
       if (row.id.empty()) throw InvalidInput("empty id");
       if (!store::valid_subject_id(row.id))
         throw InvalidInput("invalid subject id '" + row.id +
-                           "': use 1 to 128 characters from A-Z a-z 0-9 _ . -");
+                           "': use 1 to 128 characters from A-Z a-z 0-9 _ . - (not . or ..)");
       if (!ids.insert(row.id).second)
         throw InvalidInput("subject id '" + row.id + "' is on an earlier row too");
       if (a.fit.up) parse_axis(*a.fit.up, "up");
@@ -224,10 +224,8 @@ std::vector<std::size_t> largest_first(const std::vector<BuildRow>& rows) {
 }
 
 std::vector<std::size_t> deal_rows(const std::vector<BuildRow>& rows, const ShardSpec& shard) {
-  const std::vector<std::size_t> order = largest_first(rows);
   std::vector<std::size_t> mine;
-  for (std::size_t p = shard.index; p < order.size(); p += shard.count) mine.push_back(order[p]);
-  std::sort(mine.begin(), mine.end());
+  for (std::size_t p = shard.index; p < rows.size(); p += shard.count) mine.push_back(p);
   return mine;
 }
 
@@ -275,15 +273,16 @@ BuildResult build(const BuildOptions& o, Progress& progress,
 
   // The bank's one writer, for the whole build; a new bank gets the given (or default) template.
   progress.set_label("opening bank");
-  const stream::PartialFile lock_file(o.bank.string() + ".lock");
+  const stream::PartialFile lock_file(store::WriteLock::lock_file(o.bank));
   std::optional<store::Bank> bank;
   {
     store::WriteLock lock = store::WriteLock::acquire(o.bank);
     if (store::Bank::is_new(o.bank)) {
       const stream::PartialFile creating(store::Bank::creating_path(o.bank));
-      bank.emplace(store::Bank::create(
-          o.bank, load_template(find_template(o.defaults.template_mesh, o.defaults.template_landmarks)),
-          std::move(lock)));
+      const TemplateFiles files = find_template(o.defaults.template_mesh, o.defaults.template_landmarks);
+      stream::InputFiles({{files.mesh, "template"}, {files.landmarks, "template landmark file"}})
+          .check_output(o.bank, "the bank");
+      bank.emplace(store::Bank::create(o.bank, load_template(files), std::move(lock)));
     } else {
       bank.emplace(store::Bank::open(o.bank, std::move(lock)));
     }

@@ -48,8 +48,9 @@ ShardSpec parse_shard(const std::string& text);
 //! first, equal ones (and rows that cannot run, counted as 0 vertices) in manifest order.
 std::vector<std::size_t> largest_first(const std::vector<BuildRow>& rows);
 
-//! The rows of shard k of n, in manifest order: those at positions k, k + n, k + 2n, ... of
-//! largest_first(rows), so that every row is in exactly one shard and the shards get similar work.
+//! The rows of shard k of n, in manifest order: rows k, k + n, k + 2n, ... The deal depends on the
+//! manifest only, never on which scans exist or how large they are, so that shard jobs started at
+//! different times (a scan still being copied) still put every row in exactly one shard.
 std::vector<std::size_t> deal_rows(const std::vector<BuildRow>& rows, const ShardSpec& shard);
 
 struct BuildOptions {

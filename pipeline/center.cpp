@@ -2,6 +2,7 @@
 #include "pipeline/center.h"
 
 #include "compute/domain.h"
+#include "pipeline/bank_contents.h"
 #include "pipeline/exaggeration.h"
 #include "pipeline/subject_frames.h"
 #include "store/bank.h"
@@ -13,7 +14,9 @@ namespace skinbank::pipeline {
 
 CenterResult center(const CenterOptions& o) {
   stream::format_from_extension(o.output);  // a bad output name fails before the work
-  stream::InputFiles({{o.bank, "bank"}}).check_output(o.output, "-o");
+  stream::InputFiles inputs;
+  add_read_files(inputs, o.bank, "bank");
+  inputs.check_output(o.output, "-o");
   const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   std::vector<std::string> ids = o.subjects;
   if (ids.empty()) ids = bank.list();
@@ -44,7 +47,9 @@ CenterResult center(const CenterOptions& o) {
 
 RegionsResult write_regions(const std::filesystem::path& bank_path, const std::filesystem::path& output,
                             const RegionGrowthOptions& growth) {
-  stream::InputFiles({{bank_path, "bank"}}).check_output(output, "-o");
+  stream::InputFiles inputs;
+  add_read_files(inputs, bank_path, "bank");
+  inputs.check_output(output, "-o");
   const store::Bank bank = store::Bank::open(bank_path, store::OpenMode::ReadOnly);
   const store::TemplateRecord tmpl = bank.read_template();
   const std::vector<RegionSeed> seeds = default_region_seeds();

@@ -84,7 +84,7 @@ void write_regions_file(const std::filesystem::path& path, const FaceRegions& re
   {
     std::ofstream f(partial);
     if (!f) throw FormatError(path.string(), "cannot open for writing");
-    f << j.dump(1) << "\n";
+    f << j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
     if (!f.flush()) throw FormatError(path.string(), "write failed");
   }
   std::filesystem::rename(partial, path);

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "compute/core/errors.h"
+#include "pipeline/bank_contents.h"
 #include "pipeline/displacement.h"
 #include "pipeline/subject_frames.h"
 #include "pipeline/template_files.h"
@@ -25,11 +26,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Refuses an output that is an input (the bank).
-void refuse_input(const fs::path& output, const fs::path& bank) {
-  std::error_code ec;
-  if (fs::exists(output, ec) && fs::equivalent(output, bank, ec))
-    throw InvalidInput(output.string() + " is the bank itself; choose another output");
+// The files an export reads (the bank, its shards, the template OBJ), which no output may replace.
+stream::InputFiles export_inputs(const fs::path& bank, const fs::path& template_obj = {}) {
+  stream::InputFiles inputs;
+  add_read_files(inputs, bank, "bank");
+  if (!template_obj.empty()) inputs.add(template_obj, "template");
+  return inputs;
 }
 
 std::string csv_field(const std::string& s) {
@@ -79,6 +81,17 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
   for (const std::string& id : ids)
     if (!bank.contains(id)) throw InvalidInput(bank_name + ": no subject '" + id + "'");
   const fs::path& dir = o.output;
+  const bool normalized = o.frame == BaseFrame::Normalized;
+  const std::string extension = o.format == MeshFormat::Ply ? ".ply" : ".obj";
+  // Every file this export writes is checked before any is written: none may be an input (the bank
+  // can be named index.json, an id's landmarks file, ...).
+  const stream::InputFiles inputs = export_inputs(o.bank);
+  for (const std::string& id : ids) {
+    inputs.check_output(dir / (id + extension), "-o");
+    inputs.check_output(dir / (id + "_landmarks.csv"), "-o");
+  }
+  inputs.check_output(dir / "index.json", "-o");
+  inputs.check_output(dir / "index.csv", "-o");
   fs::create_directories(dir);
   const store::TemplateRecord tmpl = bank.read_template();
 
@@ -88,8 +101,6 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
     if (bank.info(id).base_loop_levels != levels)
       throw InvalidInput("subjects '" + ids.front() + "' and '" + id +
                          "' have base models of different Loop levels; export them with separate --subjects");
-  const bool normalized = o.frame == BaseFrame::Normalized;
-  const std::string extension = o.format == MeshFormat::Ply ? ".ply" : ".obj";
   std::vector<Tri> faces;
   nlohmann::json index = nlohmann::json::array();
   std::string csv =
@@ -109,7 +120,6 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
       for (Vec3f& p : mesh.vertices) p = Vec3f(to_normalized.apply(Vec3d(p)));
     }
     const std::string file = id + extension;
-    refuse_input(dir / file, o.bank);
     stream::write_mesh(dir / file, mesh);
     // The template's feature points are template vertices, which keep their index through Loop steps.
     std::vector<stream::NamedPoint> landmarks;
@@ -157,7 +167,8 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
       "fit_rms and fit_max: base-to-scan distances relative to the scan's bounding-box diagonal";
   doc["landmarks"] = "the template's feature points on each base model, in the exported frame";
   doc["subjects"] = index;
-  write_text_file(dir / "index.json", doc.dump(2) + "\n");
+  write_text_file(dir / "index.json",
+                  doc.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   write_text_file(dir / "index.csv", csv);
   return {ids, faces.size()};
 }
@@ -170,18 +181,22 @@ DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, P
   const bool exr = out.extension() == ".exr";
   if (out.extension() != ".png" && !exr)
     throw InvalidInput(out.string() + ": a displacement map is written as .png (16-bit) or .exr (float)");
-  refuse_input(out, o.bank);
+  const fs::path obj = o.template_obj.empty() ? find_template().mesh : o.template_obj;
+  // The sidecar is named after the whole map name, so a.png and a.exr each have their own.
+  const fs::path sidecar = out.string() + ".json";
+  const stream::InputFiles inputs = export_inputs(o.bank, obj);
+  inputs.check_output(out, "-o");
+  inputs.check_output(sidecar, "-o");
   const bool normals = !o.normal_map.empty();
   if (normals) {
     if (o.normal_map.extension() != ".png")
       throw InvalidInput(o.normal_map.string() + ": a normal map is written as .png");
-    refuse_input(o.normal_map, o.bank);
-    if (o.normal_map == out)
+    inputs.check_output(o.normal_map, "--normal-map");
+    if (stream::InputFiles({{out, "map"}, {sidecar, "sidecar"}}).overwritten_by(o.normal_map))
       throw InvalidInput(o.normal_map.string() + ": the normal map needs a name of its own");
   }
   const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   const store::TemplateRecord tmpl = bank.read_template();
-  const fs::path obj = o.template_obj.empty() ? find_template().mesh : o.template_obj;
   const std::vector<TexCoord> template_uv = bank_template_texcoords(tmpl, obj);
   progress.set_label("reading the skin");
   const SkinTexture skin = read_skin_texture(bank, o.subject, template_uv);
@@ -218,10 +233,9 @@ DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, P
     std::snprintf(description, sizeof description,
                   "skinbank displacement map of subject %s: d = %.9g + %.9g * value (scan units)",
                   o.subject.c_str(), q.offset, q.scale);
-  const std::vector<stream::PngText> texts = {{"Description", description}, {"skinbank", j.dump()}};
-  fs::path sidecar = out;
-  sidecar.replace_extension(".json");
-  refuse_input(sidecar, o.bank);
+  const std::vector<stream::PngText> texts = {
+      {"Description", description},
+      {"skinbank", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)}};
   if (exr) {
     // Full precision; texels without a value hold 0, as in the PNG.
     std::vector<float> values(map.d);
@@ -242,7 +256,7 @@ DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, P
     }
     stream::write_png(o.normal_map, map.size, map.size, rgba);
   }
-  write_text_file(sidecar, j.dump(2) + "\n");
+  write_text_file(sidecar, j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   DisplacementMapResult r;
   r.size = q.size;
   r.exr = exr;

@@ -46,7 +46,7 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress =
 
 struct DisplacementMapOptions {
   std::filesystem::path bank;
-  std::filesystem::path output;  //!< .png (16-bit, quantized) or .exr (float); the sidecar is output.json
+  std::filesystem::path output;  //!< .png (16-bit, quantized) or .exr (float); the sidecar is <output>.json
   std::string subject;
   std::uint32_t size = 0;     //!< texels per side, 1..32768
   std::uint32_t padding = 4;  //!< texels padded around the covered region

@@ -14,6 +14,7 @@
 
 #include "compute/core/errors.h"
 #include "compute/print/print_units.h"
+#include "pipeline/bank_contents.h"
 #include "pipeline/reconstitute.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
@@ -106,7 +107,9 @@ PrintJob::PrintJob(const PrintJobOptions& a, Progress& progress)
     throw InvalidInput("give exactly one of --height and --scale");
   // Fail on a bad output name before the expensive work.
   stream::format_from_extension(a.output);
-  stream::InputFiles({{a.input, "input"}}).check_output(a.output, "-o");
+  stream::InputFiles inputs;
+  add_read_files(inputs, a.input, "input");
+  inputs.check_output(a.output, "-o");
   if (!(o_.print.voxel_mm >= 0)) throw InvalidInput("--voxel must be positive");
   input_->streamed =
       open_streamed(input_path(a, input_->temporary, progress), o_.print.chunk_triangles, progress);

@@ -22,6 +22,7 @@
 #include "compute/reconstitution.h"
 #include "compute/vertex_normals.h"
 #include "compute/vertex_rank.h"
+#include "pipeline/bank_contents.h"
 #include "pipeline/subject_frames.h"
 #include "pipeline/two_stage.h"
 #include "store/bank.h"
@@ -121,7 +122,8 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& given, Progr
   ReconstituteOptions o = given;
   // Read from the bank only when the format keeps some (STL keeps none).
   o.attributes = stream::format_from_extension(o.output) != stream::MeshFormat::Stl;
-  stream::InputFiles inputs{{o.bank, "bank"}};
+  stream::InputFiles inputs;
+  add_read_files(inputs, o.bank, "bank");
   if (o.exaggeration.regions) inputs.add(*o.exaggeration.regions, "regions file");
   inputs.check_output(o.output, "-o");
   return with_file_context(o.bank.string(), [&] {

@@ -410,7 +410,7 @@ std::pair<float, float> parse_range(const std::string& text) {
 void validate(const RenderPictureOptions& o) {
   stream::check_png_path(o.output);
   stream::InputFiles inputs;
-  for (const fs::path& mesh : o.inputs) inputs.add(mesh, "input");
+  for (const fs::path& mesh : o.inputs) add_read_files(inputs, mesh, "input");
   for (const fs::path* file : {&o.landmarks, &o.heat_file})
     if (!file->empty()) inputs.add(*file, "input");
   inputs.check_output(o.output, "-o");

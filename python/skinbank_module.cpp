@@ -122,7 +122,8 @@ void apply_add_option(pipeline::AddOptions& o, const std::string& name, const py
 }
 
 py::object json_to_python(const nlohmann::json& j) {
-  return py::module_::import("json").attr("loads")(j.dump());
+  return py::module_::import("json").attr("loads")(
+      j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
 }
 
 class Bank {

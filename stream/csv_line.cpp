@@ -44,6 +44,8 @@ std::vector<CsvLine> read_csv_lines(const std::filesystem::path& file) {
   std::vector<CsvLine> lines;
   std::string line;
   for (std::size_t number = 1; std::getline(f, line); ++number) {
+    // The UTF-8 byte order mark that spreadsheet programs put at the start of a CSV file.
+    if (number == 1 && line.starts_with("\xEF\xBB\xBF")) line.erase(0, 3);
     const std::size_t first = line.find_first_not_of(" \t\r");
     if (first == std::string::npos || line[first] == '#') continue;
     lines.push_back({number, split_csv_line(line, file, number)});

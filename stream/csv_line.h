@@ -18,7 +18,8 @@ struct CsvLine {
   std::vector<std::string> fields;
 };
 
-//! The lines of a CSV file, split, without blank lines and comment lines (first non-blank '#').
+//! The lines of a CSV file, split, without blank lines and comment lines (first non-blank '#'), and
+//! without a UTF-8 byte order mark at its start.
 //! \throw FormatError when the file cannot be opened or a line has an unterminated quote.
 std::vector<CsvLine> read_csv_lines(const std::filesystem::path& file);
 

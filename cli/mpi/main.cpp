@@ -463,7 +463,8 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     skinbank::cli::register_mpi_build(app, w);
     skinbank::cli::register_mpi_augment(app, w);
-    rc = skinbank::cli::parse_and_run(app, argc, argv);
+    // Every rank parses the same arguments; rank 0 alone says what is wrong with them.
+    rc = skinbank::cli::parse_and_run(app, argc, argv, w.rank == 0);
   }
   MPI_Finalize();
   return rc;
