@@ -73,3 +73,17 @@ if(TARGET skinbank-mpi)
     add_dependencies(mpi_build_test skinbank skinbank-mpi)
   endif()
 endif()
+# Reliability round 3 end to end: one lock per file (links, hard links), index banks through links,
+# outputs against shards and templates, bounded side files, the shard deal, ids that are folders.
+skinbank_add_test(bank_identity_test SOURCES bank_identity_test.cpp LIBS skinbank_pipeline skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json LABELS e2e)
+target_compile_definitions(bank_identity_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(bank_identity_test skinbank)
+# Fault injection: the k-th write/pwrite/fsync/ftruncate/close/open/rename on the bank's files fails
+# with EIO, ENOSPC or EFBIG (tests/fault/fault_shim.c, preloaded); a sample of k per edit command here,
+# every k in scripts/fault-sweep.
+add_library(skinbank_fault_shim MODULE ${PROJECT_SOURCE_DIR}/tests/fault/fault_shim.c)
+target_link_libraries(skinbank_fault_shim PRIVATE ${CMAKE_DL_LIBS})
+skinbank_add_test(fault_injection_test SOURCES fault_injection_test.cpp LIBS skinbank_store nlohmann_json::nlohmann_json LABELS e2e)
+target_compile_definitions(fault_injection_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>"
+                                                        SKINBANK_FAULT_SHIM="$<TARGET_FILE:skinbank_fault_shim>")
+add_dependencies(fault_injection_test skinbank skinbank_fault_shim)

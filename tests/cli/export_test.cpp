@@ -128,7 +128,7 @@ TEST_F(ExportTwo, ADisplacementMapGivesBackTheSkinOffsets) {
   ASSERT_EQ(r.code, 0) << r.out;
   const stream::Gray16Image image = stream::read_png_gray16(png);
   ASSERT_EQ(image.width, 1024u);
-  const auto sidecar = nlohmann::json::parse(std::ifstream(dir_->path() / "f26.json"));
+  const auto sidecar = nlohmann::json::parse(std::ifstream(dir_->path() / "f26.png.json"));
   bool found = false;
   for (const auto& [key, text] : image.texts)
     if (key == "skinbank") {

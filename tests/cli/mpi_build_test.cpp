@@ -183,3 +183,25 @@ TEST(MpiBuild, ARankKilledMidRunLosesOnlyWorkInProgressAndTheSameCommandComplete
 
 }  // namespace
 }  // namespace skinbank
+
+namespace skinbank {
+namespace {
+
+// Every rank parses the same arguments; a usage error is said once (by rank 0), not once per rank.
+TEST(MpiBuild, AUsageErrorIsPrintedOnceNotOncePerRank) {
+  testing::TempDir dir;
+  const std::filesystem::path log = dir / "log.txt";
+  const int code = wait_for(spawn({SKINBANK_MPIRUN, "--oversubscribe", "-np", "3", SKINBANK_MPI_EXE, "build",
+                                   (dir / "bank.h5").string(), "--no-such-option"},
+                                  log));
+  EXPECT_NE(code, 0);
+  const std::string out = file_text(log);
+  std::size_t said = 0;
+  for (std::size_t at = out.find("--no-such-option"); at != std::string::npos;
+       at = out.find("--no-such-option", at + 1))
+    ++said;
+  EXPECT_EQ(said, 1u) << out;
+}
+
+}  // namespace
+}  // namespace skinbank
