@@ -269,7 +269,8 @@ TEST_F(HostileInput, AnAbsurdCoordinateIsAnErrorNamingTheVertexBeforeAnyScene) {
   for (const float x : {3e38f, 1e30f, 1e20f, 1e10f}) {
     const std::filesystem::path scan = f26_with_vertex_at(dir_.path(), 100, x);
     const auto start = std::chrono::steady_clock::now();
-    expect_error(run_bounded("add " + q(dir_ / "b.h5") + " " + q(scan)), 1, "add",
+    // An id of its own: the scan's name holds a '+', which no id may (refused before any reading).
+    expect_error(run_bounded("add " + q(dir_ / "b.h5") + " " + q(scan) + " --id absurd"), 1, "add",
                  scan.string() + ": vertex 100 at (");
     expect_error(run_bounded("fit " + q(scan) + " -o " + q(dir_ / "base.ply")), 1, "fit", "vertex 100 at (");
     EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(20)) << x;
