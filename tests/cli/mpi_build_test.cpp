@@ -196,9 +196,9 @@ TEST(MpiBuild, AUsageErrorIsPrintedOnceNotOncePerRank) {
                                   log));
   EXPECT_NE(code, 0);
   const std::string out = file_text(log);
-  std::size_t said = 0;
-  for (std::size_t at = out.find("--no-such-option"); at != std::string::npos;
-       at = out.find("--no-such-option", at + 1))
+  std::size_t said = 0;  // lines of the command's own message (mpirun adds its own after them)
+  for (std::size_t at = out.find("skinbank build: "); at != std::string::npos;
+       at = out.find("skinbank build: ", at + 1))
     ++said;
   EXPECT_EQ(said, 1u) << out;
 }
