@@ -53,12 +53,11 @@ class BankIdentity : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     shared_ = new testing::TempDir;
-    ASSERT_TRUE(
-        testing::shared_fixture("bank-f26-then-f36", shared_->path(), [](const fs::path& into) {
-          if (!testing::add_scans(into / "f26.h5", {{"facefuns/f26.ply", "f26"}})) return false;
-          fs::copy_file(into / "f26.h5", into / "f26_f36.h5");
-          return testing::add_scans(into / "f26_f36.h5", {{"facefuns/f36.ply", "f36"}});
-        }));
+    ASSERT_TRUE(testing::shared_fixture("bank-f26-then-f36", shared_->path(), [](const fs::path& into) {
+      if (!testing::add_scans(into / "f26.h5", {{"facefuns/f26.ply", "f26"}})) return false;
+      fs::copy_file(into / "f26.h5", into / "f26_f36.h5");
+      return testing::add_scans(into / "f26_f36.h5", {{"facefuns/f36.ply", "f36"}});
+    }));
   }
   static void TearDownTestSuite() {
     delete shared_;
@@ -123,10 +122,12 @@ TEST_F(BankIdentity, AFileSizeLimitNeverLeavesTheBankUnopenableNorCrashes) {
     for (const std::string& command :
          {"build " + q(bank) + " --manifest " + q(dir_ / "empty.csv"), "compact " + q(bank),
           "rename " + q(bank) + " f26 g26", "merge " + q(bank) + " " + q(other) + " --copy"}) {
-      const std::string before = source_hash(bank, store::Bank::open(bank, store::OpenMode::ReadOnly).list()[0]);
+      const std::string before =
+          source_hash(bank, store::Bank::open(bank, store::OpenMode::ReadOnly).list()[0]);
       const Outcome r = shell(limit + "trap '' XFSZ; exec " + std::string(SKINBANK_EXE) + " " + command);
-      EXPECT_TRUE(r.code == 0 || r.code == 1) << blocks << " blocks: " << command << ": exit " << r.code << "\n"
-                                              << r.out;
+      EXPECT_TRUE(r.code == 0 || r.code == 1)
+          << blocks << " blocks: " << command << ": exit " << r.code << "\n"
+          << r.out;
       const Outcome v = run("verify " + q(bank));
       ASSERT_EQ(v.code, 0) << blocks << " blocks, after " << command << ":\n" << r.out << "\n" << v.out;
       const auto ids = store::Bank::open(bank, store::OpenMode::ReadOnly).list();
@@ -154,7 +155,8 @@ TEST_F(BankIdentity, ExportBasesNeverWritesOverTheBankUnderItsOwnNames) {
 
 TEST_F(BankIdentity, OutputsNeverWriteOverAShardOfAnIndexBank) {
   // Each shard has the name of an output; the command reads it through the index bank only.
-  const auto refused = [&](const std::string& shard_name, const std::function<std::string(const fs::path&)>& command) {
+  const auto refused = [&](const std::string& shard_name,
+                           const std::function<std::string(const fs::path&)>& command) {
     const fs::path folder = dir_ / ("case" + std::to_string(std::hash<std::string>{}(shard_name) % 1000));
     const fs::path shard = copy_of("f26.h5", folder / shard_name);
     const fs::path index = folder / "i.h5";
@@ -165,13 +167,19 @@ TEST_F(BankIdentity, OutputsNeverWriteOverAShardOfAnIndexBank) {
     EXPECT_NE(r.out.find("refusing to overwrite an input"), std::string::npos) << r.out;
     EXPECT_TRUE(file_bytes(shard) == before) << command(index);
   };
-  refused("s.ply", [&](const fs::path& i) { return "reconstitute " + q(i) + " --skin f26 -o " + q(i.parent_path() / "s.ply"); });
-  refused("c.ply", [&](const fs::path& i) { return "center " + q(i) + " -o " + q(i.parent_path() / "c.ply"); });
+  refused("s.ply", [&](const fs::path& i) {
+    return "reconstitute " + q(i) + " --skin f26 -o " + q(i.parent_path() / "s.ply");
+  });
+  refused("c.ply",
+          [&](const fs::path& i) { return "center " + q(i) + " -o " + q(i.parent_path() / "c.ply"); });
   refused("m.png", [&](const fs::path& i) {
     return "export " + q(i) + " --subject f26 --displacement-map 8 -o " + q(i.parent_path() / "m.png");
   });
-  refused("index.json", [&](const fs::path& i) { return "export " + q(i) + " --bases -o " + q(i.parent_path()); });
-  refused("r.png", [&](const fs::path& i) { return "render " + q(i) + " --subject f26 -o " + q(i.parent_path() / "r.png"); });
+  refused("index.json",
+          [&](const fs::path& i) { return "export " + q(i) + " --bases -o " + q(i.parent_path()); });
+  refused("r.png", [&](const fs::path& i) {
+    return "render " + q(i) + " --subject f26 -o " + q(i.parent_path() / "r.png");
+  });
 }
 
 TEST_F(BankIdentity, ExportBasesOfOneSubjectAndOneSidecarPerMap) {
@@ -228,7 +236,8 @@ TEST_F(BankIdentity, AShardOfAnotherTemplateIsRefusedByVerifyAndReaders) {
   const Outcome verify = run("verify " + q(dir_ / "i.h5"));
   EXPECT_EQ(verify.code, 1) << verify.out;
   EXPECT_NE(verify.out.find("another template"), std::string::npos) << verify.out;
-  const Outcome r = run("reconstitute " + q(dir_ / "i.h5") + " --skin f26 --exaggerate 0.5 -o " + q(dir_ / "x.ply"));
+  const Outcome r =
+      run("reconstitute " + q(dir_ / "i.h5") + " --skin f26 --exaggerate 0.5 -o " + q(dir_ / "x.ply"));
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find("another template"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir_ / "x.ply"));
@@ -268,13 +277,17 @@ TEST_F(BankIdentity, AShardThatIsAFifoOrGoneHangsNothingAndHidesNoOtherSubject) 
 
 TEST_F(BankIdentity, ReadersInALoopDuringABuildNeverSeeATornSubject) {
   const fs::path bank = copy_of("f26.h5", dir_ / "bank.h5");
-  std::ofstream(dir_ / "scans.csv") << "id,scan\nf36," << testing::data_path("facefuns/f36.ply").string() << "\n";
+  // Two rows, one add at a time: f36 is committed while m56 is still being fitted, so readers meet the
+  // bank between commits as well as during them.
+  std::ofstream(dir_ / "scans.csv") << "id,scan\nf36," << testing::data_path("facefuns/f36.ply").string()
+                                    << "\nm56," << testing::data_path("facefuns/m56.ply").string() << "\n";
   ASSERT_EQ(run("reconstitute " + q(bank) + " --skin f26 -o " + q(dir_ / "reference.ply")).code, 0);
   const std::string reference = file_bytes(dir_ / "reference.ply");
   const std::string f26 = source_hash(bank, "f26");
   // The build in the background; its end is marked by a file.
-  const std::string build = std::string(SKINBANK_EXE) + " build " + q(bank) + " --manifest " + q(dir_ / "scans.csv") +
-                            " > " + q(dir_ / "build.log") + " 2>&1; echo $? > " + q(dir_ / "build.done");
+  const std::string build = std::string(SKINBANK_EXE) + " build " + q(bank) + " --manifest " +
+                            q(dir_ / "scans.csv") + " --jobs 1" + " > " + q(dir_ / "build.log") +
+                            " 2>&1; echo $? > " + q(dir_ / "build.done");
   ASSERT_EQ(std::system(("(" + build + ") &").c_str()), 0);
   std::size_t reads = 0, refused = 0, saw_new = 0;
   std::vector<std::string> f36_seen;  // info of f36 whenever it was listed: all as committed at the end
@@ -289,7 +302,7 @@ TEST_F(BankIdentity, ReadersInALoopDuringABuildNeverSeeATornSubject) {
       continue;
     }
     const auto subjects = nlohmann::json::parse(list.out);
-    ASSERT_TRUE(subjects.size() == 1 || subjects.size() == 2) << list.out;
+    ASSERT_TRUE(subjects.size() >= 1 && subjects.size() <= 3) << list.out;
     for (const auto& s : subjects) ASSERT_FALSE(s.contains("error")) << list.out;
     const Outcome info = run("info " + q(bank) + " f26 --json");
     ++reads;
@@ -297,7 +310,9 @@ TEST_F(BankIdentity, ReadersInALoopDuringABuildNeverSeeATornSubject) {
       EXPECT_EQ(nlohmann::json::parse(info.out)["source_hash"], f26) << info.out;
     else
       ++refused;
-    if (subjects.size() == 2) {
+    bool has_f36 = false;
+    for (const auto& subject : subjects) has_f36 = has_f36 || subject["id"] == "f36";
+    if (has_f36) {
       ++saw_new;
       const Outcome f36 = run("info " + q(bank) + " f36 --json");
       ++reads;
@@ -319,7 +334,8 @@ TEST_F(BankIdentity, ReadersInALoopDuringABuildNeverSeeATornSubject) {
   EXPECT_EQ(run("verify " + q(bank)).code, 0);
   const std::string f36_final = run("info " + q(bank) + " f36 --json").out;
   for (const std::string& seen : f36_seen) EXPECT_EQ(seen, f36_final) << "f36 seen before it was whole";
-  std::printf("readers during the build: %zu reads, %zu refused, %zu rounds saw f36\n", reads, refused, saw_new);
+  std::printf("readers during the build: %zu reads, %zu refused, %zu rounds saw f36\n", reads, refused,
+              saw_new);
   EXPECT_LT(refused, reads);
 }
 
@@ -345,8 +361,8 @@ TEST_F(BankIdentity, IdsThatNameFoldersAreRefusedBeforeAnyWork) {
 
 TEST_F(BankIdentity, AManifestWithAByteOrderMarkReadsItsHeader) {
   const fs::path bank = copy_of("f26.h5", dir_ / "bank.h5");
-  std::ofstream(dir_ / "bom.csv") << "\xEF\xBB\xBFid,scan\nf26," << testing::data_path("facefuns/f26.ply").string()
-                                  << "\n";
+  std::ofstream(dir_ / "bom.csv") << "\xEF\xBB\xBFid,scan\nf26,"
+                                  << testing::data_path("facefuns/f26.ply").string() << "\n";
   const Outcome r = run("build " + q(bank) + " --manifest " + q(dir_ / "bom.csv"));
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(r.out.find("unknown column"), std::string::npos) << r.out;
