@@ -277,10 +277,23 @@ TEST_F(BankIdentity, AShardThatIsAFifoOrGoneHangsNothingAndHidesNoOtherSubject) 
 
 TEST_F(BankIdentity, ReadersInALoopDuringABuildNeverSeeATornSubject) {
   const fs::path bank = copy_of("f26.h5", dir_ / "bank.h5");
-  // Two rows, one add at a time: f36 is committed while m56 is still being fitted, so readers meet the
-  // bank between commits as well as during them.
-  std::ofstream(dir_ / "scans.csv") << "id,scan\nf36," << testing::data_path("facefuns/f36.ply").string()
-                                    << "\nm56," << testing::data_path("facefuns/m56.ply").string() << "\n";
+  // Two rows, one add at a time: f36 is committed while f36b is still being fitted, so readers meet the
+  // bank between commits as well as during them. Both are f36 with the landmarks the shared bank holds
+  // for it (no face detector: a fit of a second or so).
+  const Outcome stored = run("info " + q(*shared_ / "f26_f36.h5") + " f36 --json");
+  ASSERT_EQ(stored.code, 0) << stored.out;
+  {
+    std::ofstream landmarks(dir_ / "f36_landmarks.csv");
+    landmarks.precision(9);
+    landmarks << "name,x,y,z\n";
+    const nlohmann::json points = nlohmann::json::parse(stored.out)["landmarks"];
+    for (auto p = points.begin(); p != points.end(); ++p)
+      landmarks << p.key() << "," << (*p)[0].get<double>() << "," << (*p)[1].get<double>() << ","
+                << (*p)[2].get<double>() << "\n";
+  }
+  const std::string row = "," + testing::data_path("facefuns/f36.ply").string() + "," +
+                          (dir_ / "f36_landmarks.csv").string() + "\n";
+  std::ofstream(dir_ / "scans.csv") << "id,scan,landmarks\nf36" << row << "f36b" << row;
   ASSERT_EQ(run("reconstitute " + q(bank) + " --skin f26 -o " + q(dir_ / "reference.ply")).code, 0);
   const std::string reference = file_bytes(dir_ / "reference.ply");
   const std::string f26 = source_hash(bank, "f26");
