@@ -99,12 +99,12 @@ class FaultInjection : public ::testing::Test {
   }
 
   //! The command under the shim: calls on `dir` counted, the k-th failing (k = 0: none).
-  static Outcome run_injected(const fs::path& dir, const std::string& command, unsigned long k, const char* err,
-                              const fs::path& log) {
+  static Outcome run_injected(const fs::path& dir, const std::string& command, unsigned long k,
+                              const char* err, const fs::path& log) {
     const char* asan = std::getenv("ASAN_OPTIONS");
     // The shim is preloaded ahead of a sanitizer's runtime, which would otherwise refuse to start.
-    const std::string asan_options = std::string(asan ? asan : "") + (asan && *asan ? ":" : "") +
-                                     "verify_asan_link_order=0";
+    const std::string asan_options =
+        std::string(asan ? asan : "") + (asan && *asan ? ":" : "") + "verify_asan_link_order=0";
     return testing::run_shell("env LD_PRELOAD=" + q(SKINBANK_FAULT_SHIM) + " SKINBANK_FAULT_DIR=" + q(dir) +
                               " SKINBANK_FAULT_AT=" + std::to_string(k) + " SKINBANK_FAULT_ERRNO=" + err +
                               " SKINBANK_FAULT_LOG=" + q(log) + " ASAN_OPTIONS=" + q(asan_options) + " " +
@@ -192,10 +192,11 @@ class FaultInjection : public ::testing::Test {
     std::ostringstream calls_text;
     for (const auto& [n, count] : t.by_call) calls_text << " " << n << " " << count;
     // The figures of the sweep, one line per command (scripts/fault-sweep collects them).
-    std::printf("fault-sweep %s: calls %lu, runs %zu, injected %zu (%s ), failed %zu, succeeded %zu, old %zu, "
-                "new %zu, old-or-new %zu/%zu, bad %zu\n",
-                c.name.c_str(), calls, t.runs, t.injected, calls_text.str().c_str(), t.failed, t.succeeded,
-                t.old_state, t.new_state, t.old_state + t.new_state, t.runs, t.bad);
+    std::printf(
+        "fault-sweep %s: calls %lu, runs %zu, injected %zu (%s ), failed %zu, succeeded %zu, old %zu, "
+        "new %zu, old-or-new %zu/%zu, bad %zu\n",
+        c.name.c_str(), calls, t.runs, t.injected, calls_text.str().c_str(), t.failed, t.succeeded,
+        t.old_state, t.new_state, t.old_state + t.new_state, t.runs, t.bad);
     EXPECT_EQ(t.bad, 0u);
     EXPECT_EQ(t.old_state + t.new_state, t.runs);
   }
@@ -211,13 +212,14 @@ class FaultInjection : public ::testing::Test {
             [](const fs::path& d) { return "rename " + q(d / "bank.h5") + " f26 g26"; }, *f26_, renamed};
   }
   static Case merge_case() {
-    return {"merge-copy",
-            [](const fs::path& d) {
-              fs::copy_file(*shared_ / "f26.h5", d / "bank.h5");
-              fs::copy_file(*shared_ / "f36.h5", d / "other.h5");
-            },
-            [](const fs::path& d) { return "merge " + q(d / "bank.h5") + " " + q(d / "other.h5") + " --copy"; },
-            *f26_, *both_};
+    return {
+        "merge-copy",
+        [](const fs::path& d) {
+          fs::copy_file(*shared_ / "f26.h5", d / "bank.h5");
+          fs::copy_file(*shared_ / "f36.h5", d / "other.h5");
+        },
+        [](const fs::path& d) { return "merge " + q(d / "bank.h5") + " " + q(d / "other.h5") + " --copy"; },
+        *f26_, *both_};
   }
   static Case compact_case() {
     return {"compact",
@@ -243,10 +245,13 @@ class FaultInjection : public ::testing::Test {
     c.name = "build";
     c.prepare = [](const fs::path& d) {
       fs::copy_file(*shared_ / "f26.h5", d / "bank.h5");
-      std::ofstream(d / "scans.csv") << "id,scan,landmarks\nf36," << testing::data_path("facefuns/f36.ply").string()
-                                     << "," << (*shared_ / "f36_landmarks.csv").string() << "\n";
+      std::ofstream(d / "scans.csv") << "id,scan,landmarks\nf36,"
+                                     << testing::data_path("facefuns/f36.ply").string() << ","
+                                     << (*shared_ / "f36_landmarks.csv").string() << "\n";
     };
-    c.command = [](const fs::path& d) { return "build " + q(d / "bank.h5") + " --manifest " + q(d / "scans.csv"); };
+    c.command = [](const fs::path& d) {
+      return "build " + q(d / "bank.h5") + " --manifest " + q(d / "scans.csv");
+    };
     return c;
   }
 
