@@ -7,6 +7,7 @@
 #include "cli/common.h"
 #include "cli/options.h"
 #include "pipeline/add.h"
+#include "pipeline/operation_options.h"
 
 namespace skinbank::cli {
 namespace {
@@ -82,46 +83,7 @@ void register_add(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("add", "Fit a scan, capture its 3D skin and store it in a bank");
   cmd->add_option("bank", o->bank, "Bank file (created if missing)")->required();
   cmd->add_option("scan", o->scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(input_file());
-  cmd->add_option("--id", o->id, "Subject id (default: the scan's file stem)");
-  cmd->add_flag("--replace", o->replace, "Replace a subject with the same id");
-  cmd->add_option_function<std::string>(
-         "--unit", [o](const std::string& v) { o->unit = pipeline::parse_length_unit(v); },
-         "The scan's length unit, recorded with the subject (mm, cm or m); fit errors are then also given "
-         "in it")
-      ->check(CLI::IsMember({"mm", "cm", "m"}));
-  add_template_options(*cmd, o->template_mesh, o->template_landmarks, "Template mesh for a new bank");
-  add_fit_options(*cmd, o->fit);
-  cmd->add_option("--domain-levels", o->domain_levels, "Loop steps from base model to domain (2)")
-      ->check(CLI::Range(0, 4));
-  cmd->add_option("--tolerance", o->mapping.candidate_tolerance,
-                  "Candidate box growth e, relative to the domain diagonal (0.02)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--max-offset", o->mapping.max_offset,
-                  "Largest |d|, relative to the domain diagonal (0.02)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--alpha", o->mapping.alpha, "Lower bound of u, v, u+v (-0.01)");
-  cmd->add_option("--beta", o->mapping.beta, "Upper bound of u, v, u+v (1.01)");
-  cmd->add_option("--max-error", o->mapping.max_error,
-                  "Largest reconstruction error, relative to the diagonal (1e-6)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--neighbours", o->correction.neighbours,
-                  "Mapped neighbours per unmapped vertex, the centers of detail correction (12)")
-      ->check(CLI::Range(1, 64));
-  cmd->add_option("--neighbour-radius", o->correction.radius,
-                  "Farthest neighbour, relative to the domain diagonal (0.05)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option(
-         "--stages", o->stages,
-         "1: the scan maps onto the base model's domain; 2: onto a simplified model of the scan, which "
-         "maps onto the base (paper 000's two-stage parameterization) (1)")
-      ->check(CLI::IsMember({1, 2}));
-  cmd->add_option("--simplified-triangles", o->two_stage.triangles,
-                  "Size of the two-stage simplified model (2000)")
-      ->check(CLI::Range(100, 1000000));
-  cmd->add_option("--simplified-levels", o->two_stage.levels,
-                  "Loop steps from the simplified model to the domain the scan maps onto (1)")
-      ->check(CLI::Range(0, 3));
-  cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (8192)")->check(CLI::Range(1, 1 << 24));
+  add_table_options(*cmd, pipeline::add_options(), *o);
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   add_threads_option(*cmd, a->threads);
   cmd->callback([a] {

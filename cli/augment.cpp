@@ -12,6 +12,7 @@
 #include "cli/common.h"
 #include "cli/options.h"
 #include "pipeline/augment.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/subject_frames.h"
 #include "stream/output_guard.h"
 
@@ -20,7 +21,6 @@ namespace {
 
 struct AugmentArgs {
   pipeline::AugmentOptions options;
-  ExaggerationArgs exaggeration;
   std::optional<std::filesystem::path> input, manifest;
   std::string skins;
   std::filesystem::path output;
@@ -50,8 +50,7 @@ nlohmann::json result_json(const pipeline::AugmentJob& job, const pipeline::Augm
 std::size_t run_augment(const AugmentArgs& a) {
   ThreadLimit limit(a.threads);
   if (a.input.has_value() == a.manifest.has_value()) throw InvalidInput("give either a scan or --manifest");
-  pipeline::AugmentOptions o = a.options;
-  o.exaggeration = a.exaggeration.to_options();
+  const pipeline::AugmentOptions& o = a.options;
   pipeline::Augmenter augmenter(o);
 
   if (a.input) {
@@ -164,13 +163,7 @@ void register_augment(CLI::App& app) {
          "Output mesh; {skin} is replaced by the skin's id (needed for several skins). With --manifest: "
          "the output folder")
       ->required();
-  cmd->add_flag("--keep", a->options.keep,
-                "Also write the scan's base model (<output>_base.ply) and landmarks (_landmarks.csv)");
-  add_fit_options(*cmd, a->options.fit);
-  add_exaggeration_options(*cmd, a->exaggeration);
-  add_outside_option(*cmd, a->options.outside);
-  cmd->add_option("--chunk", a->options.chunk, "Vertices per pipeline chunk (65536)")
-      ->check(CLI::Range(1, 1 << 24));
+  add_table_options(*cmd, pipeline::augment_options(), a->options);
   add_threads_option(*cmd, a->threads);
   cmd->add_flag("--json", a->json, "Print the summary as JSON (with --manifest: one entry per row)");
   cmd->callback([cmd, a] {

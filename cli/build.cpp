@@ -16,12 +16,11 @@ namespace {
 
 struct BuildArgs {
   pipeline::BuildOptions build;
-  std::string max_memory, shard;
   int threads = 0;
   bool json = false;
 };
 
-//! "8G", "512M", "1.5GiB", or a number of bytes. \throw InvalidInput.
+//! "8G", "512M", "1.5GiB", or a number of bytes. \throw CLI::ValidationError (a usage error).
 std::uint64_t parse_bytes(const std::string& text) {
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
@@ -35,7 +34,7 @@ std::uint64_t parse_bytes(const std::string& text) {
                        : unit == "G" ? 1 << 30
                                      : 0;
   if (end == text.c_str() || scale == 0 || !(v > 0))
-    throw InvalidInput("--max-memory '" + text + "' is not a size such as 8G or 512M");
+    throw CLI::ValidationError("--max-memory", "'" + text + "' is not a size such as 8G or 512M");
   return std::uint64_t(v * scale);
 }
 
@@ -45,8 +44,6 @@ std::string gib(std::uint64_t bytes) { return format_number(double(bytes) / doub
 std::size_t run_build(BuildArgs& a) {
   pipeline::map_large_blocks();
   ThreadLimit limit(a.threads);
-  if (!a.max_memory.empty()) a.build.max_memory = parse_bytes(a.max_memory);
-  if (!a.shard.empty()) a.build.shard = pipeline::parse_shard(a.shard);
   pipeline::BuildResult r;
   {
     Progress progress("build", 0);
@@ -82,15 +79,24 @@ void register_build(CLI::App& app) {
                 "Replace a stored subject whose scan changed (default: that row fails)");
   cmd->add_option("--jobs", a->build.jobs, "Adds at once at most (default: the number of cores)")
       ->check(CLI::Range(1, 256));
-  cmd->add_option("--max-memory", a->max_memory,
-                  "Memory the adds running at once may need together, e.g. 8G (default: half the physical "
-                  "memory); a scan needing more runs alone");
-  cmd->add_option("--shard", a->shard,
-                  "K/N: build only shard K (0 <= K < N) of N, into BANK (a shard bank; `skinbank merge INDEX "
-                  "SHARD...` links the shards into one bank). Rows are dealt deterministically: sorted by "
-                  "scan size (vertex count), largest first, ties in manifest order, then dealt round robin, "
-                  "so shard K gets the rows at positions K, K+N, K+2N, ... of that list (e.g. a Slurm array "
-                  "task: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)");
+  cmd->add_option_function<std::string>(
+      "--max-memory", [a](const std::string& v) { a->build.max_memory = parse_bytes(v); },
+      "Memory the adds running at once may need together, e.g. 8G (default: half the physical "
+      "memory); a scan needing more runs alone");
+  cmd->add_option_function<std::string>(
+      "--shard",
+      [a](const std::string& v) {
+        try {
+          a->build.shard = pipeline::parse_shard(v);
+        } catch (const pipeline::OptionError& e) {
+          throw CLI::ValidationError("--shard", e.problem());
+        }
+      },
+      "K/N: build only shard K (0 <= K < N) of N, into BANK (a shard bank; `skinbank merge INDEX "
+      "SHARD...` links the shards into one bank). Rows are dealt deterministically: sorted by "
+      "scan size (vertex count), largest first, ties in manifest order, then dealt round robin, "
+      "so shard K gets the rows at positions K, K+N, K+2N, ... of that list (e.g. a Slurm array "
+      "task: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)");
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   add_threads_option(*cmd, a->threads);
   cmd->callback([a] {

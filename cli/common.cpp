@@ -10,11 +10,15 @@
 #include <exception>
 #include <iomanip>
 #include <iostream>
+#include <set>
 #include <sstream>
 #include <string_view>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "compute/core/errors.h"
+#include "pipeline/option_table.h"
 #include "stream/message_text.h"
 #include "stream/output_guard.h"
 
@@ -115,6 +119,11 @@ void Progress::draw(bool force) {
 
 namespace {
 
+// What the chosen subcommand's errors are told in: its long flag names (the library's option names
+// are shown as these) and whether it was asked for --json.
+std::set<std::string> g_flags;
+bool g_json = false;
+
 //! The subcommand argv names (the first argument that is one), for messages of errors raised while
 //! parsing.
 std::string command_name(const CLI::App& app, int argc, char** argv) {
@@ -124,14 +133,94 @@ std::string command_name(const CLI::App& app, int argc, char** argv) {
   return "";
 }
 
-void report(const std::string& command, const std::string& problem) {
-  std::cerr << "skinbank" << (command.empty() ? "" : " " + command) << ": "
-            << stream::printable_message(problem) << "\n";
+std::vector<std::string> long_names(const CLI::App& cmd) {
+  std::vector<std::string> names;
+  for (const CLI::Option* opt : cmd.get_options())
+    for (const std::string& n : opt->get_lnames()) names.push_back(n);
+  return names;
+}
+
+//! The command line's spelling of a library option name ("max_offset" -> "--max-offset"); "" when
+//! the command has no such flag.
+std::string flag_of(const std::string& option) {
+  for (const char* prefix : {"", "no-"})
+    if (g_flags.count(std::string(prefix) + pipeline::dashed(option)))
+      return "--" + std::string(prefix) + pipeline::dashed(option);
+  return "";
+}
+
+//! The library names an option in a message as `name`; the command line shows its flag instead.
+std::string respell(const std::string& message) {
+  std::string out;
+  std::size_t at = 0;
+  while (true) {
+    const std::size_t open = message.find('`', at);
+    const std::size_t close = open == std::string::npos ? open : message.find('`', open + 1);
+    if (close == std::string::npos) break;
+    const std::string flag = flag_of(message.substr(open + 1, close - open - 1));
+    out += message.substr(at, open - at) + (flag.empty() ? message.substr(open, close + 1 - open) : flag);
+    at = close + 1;
+  }
+  return out + message.substr(at);
+}
+
+void report(const std::string& command, const std::string& problem, const std::string& file = "",
+            const std::string& option = "") {
+  const std::string text = respell(problem);
+  std::cerr << "skinbank" << (command.empty() ? "" : " " + command) << ": " << stream::printable_message(text)
+            << "\n";
+  if (!g_json) return;
+  const auto or_null = [](const std::string& s) { return s.empty() ? nlohmann::json() : nlohmann::json(s); };
+  say(nlohmann::json{
+      {"error", text}, {"command", or_null(command)}, {"file", or_null(file)}, {"option", or_null(option)}}
+          .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
+}
+
+//! A usage error in words, with the nearest command or flag when one was mistyped.
+std::string usage_problem(const CLI::App& app, const CLI::ParseError& e, const std::string& command, int argc,
+                          char** argv, std::string& option) {
+  std::vector<std::string> commands;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+    commands.push_back(sub->get_name());
+  if (command.empty()) {
+    for (int i = 1; i < argc; ++i) {
+      if (argv[i][0] == '-') continue;
+      const std::string near = pipeline::nearest_name(argv[i], commands);
+      return "unknown command '" + std::string(argv[i]) + "'" +
+             (near.empty() ? "" : " (did you mean `" + near + "`?)");
+    }
+    return e.what();
+  }
+  const CLI::App* sub = app.get_subcommand(command);
+  const std::vector<std::string> names = long_names(*sub);
+  bool after = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (!after) {
+      after = sub->check_name(arg);
+      continue;
+    }
+    if (arg == "--") break;
+    if (arg.rfind("--", 0) != 0) continue;
+    const std::string name = arg.substr(2, arg.find('=') - 2);
+    if (std::find(names.begin(), names.end(), name) != names.end() || name == "help") continue;
+    const std::string near = pipeline::nearest_name(name, names);
+    option = "--" + name;
+    return "unknown option --" + name + (near.empty() ? "" : " (did you mean --" + near + "?)");
+  }
+  const std::string what = e.what();
+  if (what.rfind("--", 0) == 0) option = what.substr(0, what.find_first_of(": "));
+  return what;
 }
 
 }  // namespace
 
 int parse_and_run(CLI::App& app, int argc, char** argv) {
+  const std::string command = command_name(app, argc, argv);
+  if (!command.empty()) {
+    for (const std::string& n : long_names(*app.get_subcommand(command))) g_flags.insert(n);
+    for (int i = 1; i < argc; ++i) g_json = g_json || std::string_view(argv[i]) == "--json";
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {
@@ -143,13 +232,18 @@ int parse_and_run(CLI::App& app, int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    report(command_name(app, argc, argv), std::string(e.what()) + " (see --help)");
+    std::string option;
+    const std::string problem = usage_problem(app, e, command, argc, argv, option);
+    report(command, problem + " (see --help)", "", option);
     return 2;
   } catch (const std::bad_alloc&) {
-    report(command_name(app, argc, argv), "out of memory");
+    report(command, "out of memory");
     return 1;
-  } catch (const std::exception& e) {  // an input refused by input_file(), before the command ran
-    report(command_name(app, argc, argv), e.what());
+  } catch (const FormatError& e) {  // an input refused by input_file(), before the command ran
+    report(command, e.what(), e.file());
+    return 1;
+  } catch (const std::exception& e) {
+    report(command, e.what());
     return 1;
   }
   return 0;
@@ -168,8 +262,14 @@ int run_command(const std::string& name, const std::function<void()>& body) {
   try {
     body();
     return 0;
+  } catch (const pipeline::OptionError& e) {  // a usage error the library found
+    const std::string flag = flag_of(e.option());
+    report(name, flag.empty() ? e.what() : flag + ": " + e.problem(), "", flag.empty() ? e.option() : flag);
+    return 2;
   } catch (const std::bad_alloc&) {
     report(name, "out of memory");
+  } catch (const FormatError& e) {
+    report(name, e.what(), e.file());
   } catch (const std::exception& e) {
     report(name, e.what());
   }

@@ -116,10 +116,10 @@ void register_export(CLI::App& app) {
   add_threads_option(*cmd, a->threads);
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   cmd->callback([a] {
+    if (a->bases == (a->displacement_map > 0))
+      throw CLI::ValidationError("--bases", "give one of --bases and --displacement-map");
     const int code = run_command("export", [&] {
       ThreadLimit limit(a->threads);
-      if (a->bases == (a->displacement_map > 0))
-        throw InvalidInput("give one of --bases and --displacement-map");
       if (a->bases)
         export_bases(*a);
       else

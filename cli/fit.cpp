@@ -24,7 +24,7 @@ void register_fit(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("fit", "Fit the template to a scan and write the base model");
   cmd->add_option("scan", o->fit.scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(input_file());
   cmd->add_option("-o,--output", o->output, "Base model mesh (.ply, .obj, .stl)")->required();
-  add_template_options(*cmd, o->template_mesh, o->template_landmarks, "Template mesh");
+  add_template_options(*cmd, o->template_mesh, o->template_landmarks);
   add_fit_options(*cmd, o->fit);
   add_threads_option(*cmd, o->threads);
   cmd->add_flag("--json", o->json, "Print the summary as JSON");

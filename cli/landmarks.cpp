@@ -23,7 +23,7 @@ void register_landmarks(CLI::App& app) {
       "List the template's feature-point names (the names --landmarks files use), in a bank or the default");
   cmd->add_option("bank", o->bank, "Bank file whose template to list (default: the default template)")
       ->check(input_file());
-  add_template_options(*cmd, o->template_mesh, o->template_landmarks, "Template mesh");
+  add_template_options(*cmd, o->template_mesh, o->template_landmarks);
   cmd->add_flag("--json", o->json, "Print JSON");
   cmd->callback([o] {
     const int rc = run_command("landmarks", [&] {

@@ -1,68 +1,92 @@
 #include "cli/options.h"
 
 #include "cli/common.h"
-
-#include "pipeline/subject_frames.h"
+#include "pipeline/operation_options.h"
 
 namespace skinbank::cli {
+namespace {
+
+//! The first (long) name of a flag: "--max-offset" of "--max-offset,--tolerance".
+std::string first_name(const std::string& names) { return names.substr(0, names.find(',')); }
+
+std::string type_name(const pipeline::OptionSpec& s) {
+  switch (s.kind) {
+    case pipeline::OptionKind::Integer:
+      return "INT";
+    case pipeline::OptionKind::Real:
+      return "NUMBER";
+    case pipeline::OptionKind::Path:
+      return "FILE";
+    case pipeline::OptionKind::List:
+      return "A,B,...";
+    case pipeline::OptionKind::Choice: {
+      std::string t;
+      for (const std::string& c : s.choices) t += (t.empty() ? "" : "|") + c;
+      return t;
+    }
+    default:
+      return "TEXT";
+  }
+}
+
+//! The option of table `t` named `name`, from its description.
+template <class O>
+void add_one(CLI::App& cmd, const pipeline::OptionTable<O>& t, O& o, const std::string& name) {
+  const pipeline::Option<O>* opt = t.find(name);
+  add_described_option(cmd, opt->spec, t.default_value(*opt),
+                       [&o, set = opt->set](const pipeline::OptionValue& v) { set(o, v); });
+}
+
+}  // namespace
+
+CLI::Option* add_described_option(CLI::App& cmd, const pipeline::OptionSpec& spec,
+                                  const pipeline::OptionValue& default_value,
+                                  std::function<void(const pipeline::OptionValue&)> set) {
+  const bool on_by_default =
+      spec.kind == pipeline::OptionKind::Flag && default_value == pipeline::OptionValue(true);
+  const std::string prefix = on_by_default ? "--no-" : "--";
+  std::string names = prefix + pipeline::dashed(spec.name);
+  for (const std::string& a : spec.aliases) names += "," + prefix + pipeline::dashed(a);
+  std::string help = pipeline::option_help(spec, default_value);
+  if (spec.kind == pipeline::OptionKind::Flag) {
+    if (on_by_default) help = "Do not: " + help;
+    return cmd.add_flag_callback(
+        names, [set, on_by_default] { set(!on_by_default); }, help);
+  }
+  const std::string flag = first_name(names);
+  CLI::Option* opt = cmd.add_option_function<std::string>(
+      names,
+      [spec, set, flag](const std::string& text) {
+        try {
+          set(pipeline::parse_option_text(spec, text));
+        } catch (const pipeline::OptionError& e) {
+          throw CLI::ValidationError(flag, e.problem());
+        }
+      },
+      help);
+  opt->type_name(type_name(spec));
+  if (spec.reads_file) opt->check(input_file());
+  return opt;
+}
 
 void add_threads_option(CLI::App& cmd, int& threads) {
   cmd.add_option("--threads", threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
 }
 
 void add_template_options(CLI::App& cmd, std::optional<std::filesystem::path>& mesh,
-                          std::optional<std::filesystem::path>& landmarks, const std::string& what) {
-  cmd.add_option("--template", mesh,
-                 what + " (default: SKINBANK_TEMPLATE, SKINBANK_DATA, the installation's, the source tree's)")
-      ->check(input_file());
-  cmd.add_option(
-         "--template-landmarks", landmarks,
-         "Template feature points (name,vertex) (default: canonical_face_landmarks.csv beside the template)")
-      ->check(input_file());
+                          std::optional<std::filesystem::path>& landmarks) {
+  const auto& t = pipeline::add_options();
+  for (const char* name : {"template", "template_landmarks"}) {
+    const pipeline::Option<pipeline::AddOptions>* opt = t.find(name);
+    auto* target = std::string(name) == "template" ? &mesh : &landmarks;
+    add_described_option(cmd, opt->spec, {}, [target](const pipeline::OptionValue& v) {
+      *target = std::filesystem::path(std::get<std::string>(v));
+    });
+  }
 }
 
 void add_fit_options(CLI::App& cmd, pipeline::FitJobOptions& o) {
-  cmd.add_option("--landmarks", o.landmarks,
-                 "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
-      ->check(input_file());
-  cmd.add_option("--landmarks-out", o.landmarks_out,
-                 "Write the landmarks used, as MeshLab PickedPoints (.pp) or CSV (any other extension); "
-                 "--landmarks reads either back");
-  cmd.add_option("--up", o.up,
-                 "Hint for automatic landmarks: the scan's up axis (+x, -y, z or x,y,z); default: searched");
-  cmd.add_option("--front", o.front,
-                 "Hint for automatic landmarks: the direction the face looks to; default: searched");
-  cmd.add_flag("--force", o.force,
-               "Keep a fit that fails the fit-quality check (stored marked as forced); without a face found, "
-               "fit by ICP from --up/--front (+y, +z when not given)");
-  cmd.add_option_function<std::string>(
-         "--projection", [&o](const std::string& v) { o.projection = pipeline::parse_projection(v); },
-         "Refinement: normal (along vertex normals) or cylindrical")
-      ->check(CLI::IsMember({"normal", "cylindrical"}));
-  cmd.add_option("--max-projection", o.fit.max_projection,
-                 "Largest refinement move, relative to the fitted template's diagonal (0.04)")
-      ->check(CLI::PositiveNumber);
-  cmd.add_option(
-         "--proxy-triangles", o.proxy_triangles,
-         "Size of the scan proxy that refinement casts rays against (default: an eighth of the scan's "
-         "triangles, between 100000 and 250000; a scan of at most this many is used as is)")
-      ->check(CLI::PositiveNumber);
-  cmd.add_option("--normal-agreement", o.fit.min_normal_agreement,
-                 "Minimum |cos| between base normal and hit triangle normal (0.5)")
-      ->check(CLI::Range(0.0, 1.0));
-  cmd.add_option(
-         "--footprint", o.fit.footprint,
-         "Refinement footprint radius in base edge lengths: each base vertex moves to a robust local "
-         "quadratic fit of the scan under it, so scan lines and spikes stay out of the base (2; 0 = the "
-         "single ray, base vertices exactly on the scan)")
-      ->check(CLI::NonNegativeNumber);
-}
-
-pipeline::ExaggerationOptions ExaggerationArgs::to_options() const {
-  pipeline::ExaggerationOptions o = options;
-  o.center = pipeline::split_list(center);
-  o.weights = pipeline::parse_weights(weights);
-  return o;
+  add_table_options(cmd, pipeline::fit_options(), o);
 }
 
 void check_exaggeration_usage(const CLI::App& cmd, bool factor_elsewhere) {
@@ -72,40 +96,33 @@ void check_exaggeration_usage(const CLI::App& cmd, bool factor_elsewhere) {
 }
 
 void add_exaggeration_options(CLI::App& cmd, ExaggerationArgs& o) {
-  cmd.add_option("--exaggerate", o.options.factor, "Exaggeration factor ef against the center face (0)");
-  cmd.add_option("--center", o.center, "Subjects of the center face, comma-separated (default: all)");
-  cmd.add_option(
-      "--weights", o.weights,
-      "Per-region exaggeration weights, e.g. nose=1.5,chin=0.5,default=1 (regions: nose, chin, brow, "
-      "cheeks, mouth, eyes, jaw)");
-  cmd.add_option("--regions", o.options.regions,
-                 "Regions file (JSON, from `skinbank regions`; default: grown from the "
-                 "bank's template)")
-      ->check(input_file());
-  cmd.add_flag("!--no-intersection-check", o.options.check,
-               "Skip the self-intersection test of the exaggerated base");
+  add_table_options(cmd, pipeline::exaggeration_options(), o.options);
 }
 
 void add_outside_option(CLI::App& cmd, pipeline::Outside& outside) {
-  cmd.add_option_function<std::string>(
-         "--outside", [&outside](const std::string& v) { outside = pipeline::parse_outside(v); },
-         "Scan parts outside the template: follow (move with the base model) or crop (drop them) (follow)")
-      ->check(CLI::IsMember({"follow", "crop"}));
+  const auto& t = pipeline::reconstitute_options();
+  const pipeline::Option<pipeline::ReconstituteOptions>* opt = t.find("outside");
+  add_described_option(cmd, opt->spec, t.default_value(*opt),
+                       [&outside, set = opt->set](const pipeline::OptionValue& v) {
+                         pipeline::ReconstituteOptions r;
+                         set(r, v);
+                         outside = r.outside;
+                       });
 }
 
 void add_build_options(CLI::App& cmd, pipeline::BuildOptions& o) {
-  pipeline::AddOptions* d = &o.defaults;
+  pipeline::AddOptions& d = o.defaults;
   cmd.add_option("bank", o.bank, "Bank file (created if missing)")->required();
+  std::string columns = "id, scan";
+  for (const std::string& c : pipeline::add_options().names(pipeline::kManifest)) columns += ", " + c;
   cmd.add_option("--manifest", o.manifest,
-                 "CSV with a header: id,scan and any of landmarks, up, front, stages, unit, force, "
-                 "domain_levels, simplified_triangles, simplified_levels (paths relative to the manifest)")
+                 "CSV with a header: id, scan and any of the columns " + columns +
+                     " (paths relative to the manifest; an empty field takes the flag's value)")
       ->required()
       ->check(input_file());
-  add_template_options(cmd, d->template_mesh, d->template_landmarks, "Template mesh for a new bank");
-  cmd.add_option("--stages", d->stages, "Default of the stages column (1)")->check(CLI::IsMember({1, 2}));
-  cmd.add_option("--domain-levels", d->domain_levels, "Default of the domain_levels column (2)")
-      ->check(CLI::Range(0, 4));
-  cmd.add_flag("--force", d->fit.force, "Default of the force column: keep fits that fail the quality check");
+  add_template_options(cmd, d.template_mesh, d.template_landmarks);
+  const auto& t = pipeline::add_options();
+  for (const char* name : {"stages", "domain_levels", "force"}) add_one(cmd, t, d, name);
 }
 
 }  // namespace skinbank::cli

@@ -9,9 +9,30 @@
 #include "pipeline/build.h"
 #include "pipeline/exaggeration.h"
 #include "pipeline/fit.h"
+#include "pipeline/option_table.h"
 #include "pipeline/reconstitute.h"
 
 namespace skinbank::cli {
+
+//! The flag of one described option on cmd: --NAME (and --ALIAS), or --no-NAME for a flag that is on
+//! by default, with help from the description. A value is parsed and checked by the description when
+//! the flag is read (a bad one is a usage error naming the flag); `set` stores it.
+CLI::Option* add_described_option(CLI::App& cmd, const pipeline::OptionSpec& spec,
+                                  const pipeline::OptionValue& default_value,
+                                  std::function<void(const pipeline::OptionValue&)> set);
+
+//! The flags of every option of `table` offered on the command line, except those named in `skip`,
+//! filling `o` (which must outlive cmd).
+template <class O>
+void add_table_options(CLI::App& cmd, const pipeline::OptionTable<O>& table, O& o,
+                       const std::vector<std::string>& skip = {}) {
+  for (const pipeline::Option<O>& opt : table.options) {
+    if (!(opt.spec.uses & pipeline::kCommandLine)) continue;
+    if (std::find(skip.begin(), skip.end(), opt.spec.name) != skip.end()) continue;
+    add_described_option(cmd, opt.spec, table.default_value(opt),
+                         [&o, set = opt.set](const pipeline::OptionValue& v) { set(o, v); });
+  }
+}
 
 //! The bank and manifest of a build (positional bank, --manifest) and the defaults of its rows'
 //! columns (the template of a new bank, --stages, --domain-levels, --force).
@@ -20,23 +41,19 @@ void add_build_options(CLI::App& cmd, pipeline::BuildOptions& o);
 //! Adds --threads N to a subcommand (0 or absent = all cores).
 void add_threads_option(CLI::App& cmd, int& threads);
 
-//! --template and --template-landmarks (absent: found by pipeline::find_template). `what` says what the
-//! template is for ("Template mesh", "Template mesh for a new bank").
+//! --template and --template-landmarks (absent: found by pipeline::find_template), as `add` describes them.
 void add_template_options(CLI::App& cmd, std::optional<std::filesystem::path>& mesh,
-                          std::optional<std::filesystem::path>& landmarks, const std::string& what);
+                          std::optional<std::filesystem::path>& landmarks);
 
-//! Adds the fitting options (--landmarks, --landmarks-out, --up, --front, --force, --projection,
-//! --max-projection, --proxy-triangles, --normal-agreement, --footprint) to a subcommand.
+//! The fitting options (pipeline::fit_options) of a subcommand.
 void add_fit_options(CLI::App& cmd, pipeline::FitJobOptions& o);
 
-//! The exaggeration options as typed; to_options() parses them (after CLI11 has parsed the line).
+//! The exaggeration options as given; to_options() gives them to the operation.
 struct ExaggerationArgs {
-  pipeline::ExaggerationOptions options;  //!< factor, regions, check
-  std::string center, weights;            //!< "a,b,c" and "nose=1.5,chin=0.5"
-  //! \throw InvalidInput on a malformed --weights.
-  pipeline::ExaggerationOptions to_options() const;
+  pipeline::ExaggerationOptions options;
+  pipeline::ExaggerationOptions to_options() const { return options; }
 };
-//! --exaggerate, --center, --weights, --regions, --no-intersection-check.
+//! --exaggerate, --center, --weights, --regions, --no-intersection-check (pipeline::exaggeration_options).
 void add_exaggeration_options(CLI::App& cmd, ExaggerationArgs& o);
 
 //! The usage rule of those options, for the command's callback: --center, --weights, --regions and

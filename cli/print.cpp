@@ -257,6 +257,8 @@ void register_print(CLI::App& app) {
         throw CLI::ValidationError(name, "applies only to a bank input with --skin or --all");
     if (cmd->count("--center") > 0 && cmd->count("--exaggerate") == 0)
       throw CLI::ValidationError("--center", "applies only with --exaggerate");
+    if ((cmd->count("--height") > 0) == (cmd->count("--scale") > 0))
+      throw CLI::ValidationError("--height", "give exactly one of --height and --scale");
     const int code = run_command("print", [&] {
       ThreadLimit limit(args->threads);
       if (args->all)

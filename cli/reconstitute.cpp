@@ -9,6 +9,7 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/options.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/reconstitute.h"
 
 namespace skinbank::cli {
@@ -16,7 +17,6 @@ namespace {
 
 struct ReconstituteArgs {
   pipeline::ReconstituteOptions options;
-  ExaggerationArgs exaggeration;
   int threads = 0;
   bool json = false;
 };
@@ -24,7 +24,6 @@ struct ReconstituteArgs {
 void run_reconstitute(const ReconstituteArgs& a) {
   ThreadLimit limit(a.threads);
   pipeline::ReconstituteOptions o = a.options;
-  o.exaggeration = a.exaggeration.to_options();
   Progress progress("reconstituting", 0);
   const pipeline::ReconstituteSummary r = pipeline::reconstitute_to_file(o, progress);
   const pipeline::ExaggerationReport& exaggeration = r.exaggeration;
@@ -79,16 +78,9 @@ void register_reconstitute(CLI::App& app) {
   pipeline::ReconstituteOptions* o = &a->options;
   CLI::App* cmd = app.add_subcommand("reconstitute", "Rebuild a face from a bank skin on a base model");
   cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
-  cmd->add_option("--skin", o->skin, "Subject whose skin is used")->required();
-  cmd->add_option("--shape", o->shape, "Subject whose base model (shape) is used (default: the skin's)");
-  add_exaggeration_options(*cmd, a->exaggeration);
+  add_table_options(*cmd, pipeline::reconstitute_options(), *o);
+  cmd->get_option("--skin")->required();
   cmd->add_option("-o,--output", o->output, "Output mesh (.ply, .obj, .stl)")->required();
-  add_outside_option(*cmd, o->outside);
-  cmd->add_option_function<std::string>(
-         "--kernel", [o](const std::string& v) { o->kernel = pipeline::parse_kernel(v); },
-         "Detail correction kernel: multiquadric or thin-plate (multiquadric)")
-      ->check(CLI::IsMember({"multiquadric", "thin-plate"}));
-  cmd->add_option("--chunk", o->chunk, "Vertices per pipeline chunk (65536)")->check(CLI::Range(1, 1 << 24));
   add_threads_option(*cmd, a->threads);
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   cmd->callback([cmd, a] {

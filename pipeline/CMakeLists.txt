@@ -3,6 +3,8 @@
 # ends over them.
 add_library(skinbank_pipeline STATIC
   progress.cpp
+  option_table.cpp
+  operation_options.cpp
   process.cpp
   template_files.cpp
   subject_frames.cpp

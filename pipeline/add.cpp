@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "compute/point_to_surface.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/process.h"
 #include "pipeline/read_ahead.h"
 #include "store/bank.h"
@@ -59,7 +60,7 @@ LengthUnit parse_length_unit(const std::string& text) {
   if (text == "mm") return LengthUnit::Millimetre;
   if (text == "cm") return LengthUnit::Centimetre;
   if (text == "m") return LengthUnit::Metre;
-  throw InvalidInput("--unit must be mm, cm or m, not '" + text + "'");
+  throw OptionError("unit", "must be mm, cm or m, not '" + text + "'");
 }
 
 const char* length_unit_name(LengthUnit u) {
@@ -79,10 +80,8 @@ const char* length_unit_name(LengthUnit u) {
 void validate(const AddOptions& o) {
   FitJobOptions fit = o.fit;
   fit.scan = o.scan;
+  add_options().validate(o);
   validate(fit);
-  if (o.stages != 1 && o.stages != 2) throw InvalidInput("--stages must be 1 or 2");
-  if (o.domain_levels < 0 || o.domain_levels > 4) throw InvalidInput("--domain-levels must be 0 to 4");
-  if (o.chunk == 0) throw InvalidInput("--chunk must be positive");
 }
 
 AddResult add(AddOptions o, Progress& progress) {
@@ -100,7 +99,7 @@ AddResult add(AddOptions o, Progress& progress) {
   if (o.template_landmarks) inputs.add(*o.template_landmarks, "template landmark file");
   inputs.check_output(o.bank, "the bank");
   inputs.add(o.bank, "bank");
-  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "--landmarks-out");
+  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "`landmarks_out`");
 
   // The bank's template wins when the bank exists; a new bank takes the given (or default) template.
   // The bank is only read until the fit has passed its check: a refused scan leaves it as it was,
@@ -116,7 +115,7 @@ AddResult add(AddOptions o, Progress& progress) {
   const bool existed = !store::Bank::is_new(o.bank);  // a 0-byte file (mktemp) becomes a new bank
   auto check_id = [&](const store::Bank& b) {
     if (b.contains(o.id) && !o.replace)
-      throw StoreError("subject '" + o.id + "' already exists in " + o.bank.string() + " (use --replace)");
+      throw StoreError("subject '" + o.id + "' already exists in " + o.bank.string() + " (use `replace`)");
   };
   if (existed) {
     const store::Bank reading = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
@@ -210,24 +209,12 @@ AddResult add(AddOptions o, Progress& progress) {
   info.to_scan.rotation = t.rotation;
   info.to_scan.translation = {t.translation.x, t.translation.y, t.translation.z};
   nlohmann::json params = fit.parameters;
-  params["domain_levels"] = o.domain_levels;
-  if (o.unit != LengthUnit::Unknown) {  // the fit's relative errors can then be told as lengths
-    params["units"] = length_unit_name(o.unit);
-    params["scan_diagonal"] = fit.scan_diagonal;
-  }
-  params["candidate_tolerance"] = o.mapping.candidate_tolerance;
-  params["alpha"] = o.mapping.alpha;
-  params["beta"] = o.mapping.beta;
-  params["max_offset"] = o.mapping.max_offset;
-  params["max_error"] = o.mapping.max_error;
+  add_options().store(o, params);
+  if (o.unit != LengthUnit::Unknown) params["scan_diagonal"] = fit.scan_diagonal;  // errors as lengths
   params["newton_steps"] = o.mapping.tuple.max_newton_steps;
-  params["correction_neighbours"] = o.correction.neighbours;
-  params["correction_radius"] = o.correction.radius;
-  params["stages"] = o.stages;
-  if (o.stages == 2) {
-    params["simplified_triangles"] = o.two_stage.triangles;
-    params["simplified_levels"] = o.two_stage.levels;
-  }
+  if (o.stages != 2)
+    for (const char* two_stage_only : {"simplified_triangles", "simplified_levels"})
+      params.erase(two_stage_only);
   params["lengths_relative_to"] = "domain bounding-box diagonal";
   info.parameters_json = params.dump();
   record_fit_check(fit, info);

@@ -9,6 +9,7 @@
 #include <memory>
 #include <sstream>
 
+#include "pipeline/operation_options.h"
 #include "pipeline/subject_frames.h"
 #include "store/bank.h"
 #include "stream/csv_line.h"
@@ -63,21 +64,23 @@ AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
   if (job.landmarks) inputs.add(*job.landmarks, "landmark file");
   const auto start = std::chrono::steady_clock::now();
   AugmentResult r;
-  if (job.skins.empty()) throw InvalidInput("no skin given");
+  augment_options().validate(o);
+  augment_job_options().validate(job);
+  if (job.skins.empty()) throw OptionError("skin", "no skin given");
   if (job.skins.size() > 1 && job.output.find("{skin}") == std::string::npos)
     throw InvalidInput("several skins need {skin} in the output name (" + job.output + ")");
   // Every file this job writes, checked before any work.
   std::vector<std::pair<std::filesystem::path, std::string>> outputs;
   for (const std::string& skin : job.skins) outputs.emplace_back(expand(job.output, skin), "the output");
   if (o.keep) {
-    outputs.emplace_back(keep_path(job.output, "landmarks", ".csv"), "--keep");
-    outputs.emplace_back(keep_path(job.output, "base", ".ply"), "--keep");
+    outputs.emplace_back(keep_path(job.output, "landmarks", ".csv"), "`keep`");
+    outputs.emplace_back(keep_path(job.output, "base", ".ply"), "`keep`");
   }
   for (const auto& [path, option] : outputs) {
     if (job.output_dir) stream::path_inside(*job.output_dir, path);
     inputs.check_output(path, option);
   }
-  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "--landmarks-out");
+  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "`landmarks_out`");
   std::uint32_t levels = 0;
   for (std::size_t i = 0; i < job.skins.size(); ++i) {
     const store::SubjectInfo info = bank.info(job.skins[i]);  // throws for an unknown skin, before any work
@@ -141,17 +144,21 @@ std::vector<ManifestRow> read_manifest(const std::filesystem::path& path,
   auto resolve = [&](const std::string& p) {
     return std::filesystem::path(p).is_absolute() ? std::filesystem::path(p) : dir / p;
   };
+  const OptionTable<AugmentJob>& columns = augment_job_options();
+  std::string column_names;
+  for (const std::string& c : columns.names(kManifest))
+    column_names += (column_names.empty() ? "" : ", ") + c;
   std::vector<std::string> header;
   std::vector<ManifestRow> rows;
-  static const std::vector<std::string> known = {"input", "landmarks", "skins", "exaggeration", "output"};
   for (const auto& [number, fields] : stream::read_csv_lines(path)) {
     if (header.empty()) {
       header = fields;
-      for (const std::string& h : header)
-        if (std::find(known.begin(), known.end(), h) == known.end())
-          throw FormatError(
-              path.string(), FormatError::Unit::Line, number,
-              "unknown column '" + h + "' (columns: input, landmarks, skins, exaggeration, output)");
+      for (const std::string& h : header) {
+        const Option<AugmentJob>* column = columns.find(h);
+        if (!column || !(column->spec.uses & kManifest))
+          throw FormatError(path.string(), FormatError::Unit::Line, number,
+                            "unknown column '" + h + "' (columns: " + column_names + ")");
+      }
       if (std::find(header.begin(), header.end(), "input") == header.end())
         throw FormatError(path.string(), FormatError::Unit::Line, number, "the header has no 'input' column");
       continue;
@@ -166,27 +173,17 @@ std::vector<ManifestRow> read_manifest(const std::filesystem::path& path,
       job.skins = defaults.skins;
       job.exaggeration = defaults.exaggeration;
       for (std::size_t i = 0; i < header.size(); ++i) {
-        const std::string& v = fields[i];
-        if (header[i] == "input") {
-          if (v.empty()) throw InvalidInput("empty input");
-          job.input = resolve(v);
-        } else if (header[i] == "landmarks") {
-          if (!v.empty()) job.landmarks = resolve(v);
-        } else if (header[i] == "skins") {
-          if (!v.empty()) {
-            std::string list = v;
-            std::replace(list.begin(), list.end(), ';', ',');
-            job.skins = split_list(list);
-          }
-        } else if (header[i] == "exaggeration") {
-          if (!v.empty()) {
-            char* end = nullptr;
-            job.exaggeration = std::strtod(v.c_str(), &end);
-            if (*end != '\0' || !std::isfinite(job.exaggeration))
-              throw InvalidInput("exaggeration '" + v + "' is not a number");
-          }
-        } else if (header[i] == "output") {
-          if (!v.empty()) job.output = stream::path_inside(output_dir, v).string();
+        const std::string& name = columns.find(header[i])->spec.name;
+        std::string v = fields[i];
+        if (name == "input" && v.empty()) throw InvalidInput("empty input");
+        if (v.empty()) continue;  // the default
+        if (name == "input" || name == "landmarks") v = resolve(v).string();
+        if (name == "output") v = stream::path_inside(output_dir, v).string();
+        if (name == "skin") std::replace(v.begin(), v.end(), ';', ',');
+        try {
+          columns.set_text(job, name, v);
+        } catch (const OptionError& e) {  // the column as the manifest spells it
+          throw InvalidInput("column " + header[i] + ": " + e.problem());
         }
       }
       if (job.output.empty())

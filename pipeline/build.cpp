@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "pipeline/fit.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/template_files.h"
 #include "store/bank.h"
 #include "stream/csv_line.h"
@@ -29,37 +30,17 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-const std::vector<std::string> kColumns = {"id",
-                                           "scan",
-                                           "landmarks",
-                                           "up",
-                                           "front",
-                                           "stages",
-                                           "unit",
-                                           "force",
-                                           "domain_levels",
-                                           "simplified_triangles",
-                                           "simplified_levels"};
+// The manifest's columns: the scan and its subject id, then the options of `add` marked kManifest.
+std::vector<std::string> manifest_columns() {
+  std::vector<std::string> columns = {"id", "scan"};
+  for (const std::string& name : add_options().names(kManifest)) columns.push_back(name);
+  return columns;
+}
 
-std::string column_list() {
+std::string column_list(const std::vector<std::string>& columns) {
   std::string s;
-  for (const std::string& c : kColumns) s += (s.empty() ? "" : ", ") + c;
+  for (const std::string& c : columns) s += (s.empty() ? "" : ", ") + c;
   return s;
-}
-
-long parse_integer(const std::string& v, const std::string& column, long low, long high) {
-  char* end = nullptr;
-  const long n = std::strtol(v.c_str(), &end, 10);
-  if (v.empty() || *end != '\0' || n < low || n > high)
-    throw InvalidInput(column + " '" + v + "' is not an integer in [" + std::to_string(low) + ", " +
-                       std::to_string(high) + "]");
-  return n;
-}
-
-bool parse_bool(const std::string& v, const std::string& column) {
-  if (v == "1" || v == "yes" || v == "true") return true;
-  if (v == "0" || v == "no" || v == "false") return false;
-  throw InvalidInput(column + " '" + v + "' is not yes/no (1/0, true/false)");
 }
 
 double physical_memory() {
@@ -114,6 +95,7 @@ std::vector<BuildRow> read_build_manifest(const std::filesystem::path& path, con
   const auto resolve = [&](const std::string& p) {
     return std::filesystem::path(p).is_absolute() ? std::filesystem::path(p) : dir / p;
   };
+  const std::vector<std::string> columns = manifest_columns();
   std::vector<std::string> header;
   std::vector<BuildRow> rows;
   std::set<std::string> ids;
@@ -121,9 +103,9 @@ std::vector<BuildRow> read_build_manifest(const std::filesystem::path& path, con
     if (header.empty()) {
       for (std::string h : fields) {
         std::replace(h.begin(), h.end(), '-', '_');
-        if (std::find(kColumns.begin(), kColumns.end(), h) == kColumns.end())
+        if (std::find(columns.begin(), columns.end(), h) == columns.end())
           throw FormatError(path.string(), FormatError::Unit::Line, number,
-                            "unknown column '" + h + "' (columns: " + column_list() + ")");
+                            "unknown column '" + h + "' (columns: " + column_list(columns) + ")");
         if (std::find(header.begin(), header.end(), h) != header.end())
           throw FormatError(path.string(), FormatError::Unit::Line, number,
                             "column '" + h + "' is given twice");
@@ -154,24 +136,12 @@ std::vector<BuildRow> read_build_manifest(const std::filesystem::path& path, con
           a.scan = resolve(v);
         } else if (v.empty()) {
           continue;  // the default
-        } else if (c == "landmarks") {
-          a.fit.landmarks = resolve(v);
-        } else if (c == "up") {
-          a.fit.up = v;
-        } else if (c == "front") {
-          a.fit.front = v;
-        } else if (c == "stages") {
-          a.stages = int(parse_integer(v, c, 1, 2));
-        } else if (c == "unit") {
-          a.unit = parse_length_unit(v);
-        } else if (c == "force") {
-          a.fit.force = parse_bool(v, c);
-        } else if (c == "domain_levels") {
-          a.domain_levels = int(parse_integer(v, c, 0, 4));
-        } else if (c == "simplified_triangles") {
-          a.two_stage.triangles = std::size_t(parse_integer(v, c, 100, 1000000));
-        } else if (c == "simplified_levels") {
-          a.two_stage.levels = int(parse_integer(v, c, 0, 3));
+        } else {
+          try {
+            add_options().set_text(a, c, c == "landmarks" ? resolve(v).string() : v);
+          } catch (const OptionError& e) {  // the column as the manifest spells it
+            throw InvalidInput("column " + c + ": " + e.problem());
+          }
         }
       }
       if (row.id.empty()) throw InvalidInput("empty id");
@@ -180,8 +150,6 @@ std::vector<BuildRow> read_build_manifest(const std::filesystem::path& path, con
                            "': use 1 to 128 characters from A-Z a-z 0-9 _ . -");
       if (!ids.insert(row.id).second)
         throw InvalidInput("subject id '" + row.id + "' is on an earlier row too");
-      if (a.fit.up) parse_axis(*a.fit.up, "up");
-      if (a.fit.front) parse_axis(*a.fit.front, "front");
       if (check_files) {
         stream::require_regular_file(a.scan);
         if (a.fit.landmarks) stream::require_regular_file(*a.fit.landmarks);
@@ -210,7 +178,7 @@ ShardSpec parse_shard(const std::string& text) {
   };
   if (slash == std::string::npos || !number(text.substr(0, slash), s.index) ||
       !number(text.substr(slash + 1), s.count) || s.count == 0 || s.index >= s.count)
-    throw InvalidInput("--shard '" + text + "' is not K/N with 0 <= K < N (e.g. 0/8)");
+    throw OptionError("shard", "'" + text + "' is not K/N with 0 <= K < N (e.g. 0/8)");
   return s;
 }
 

@@ -10,6 +10,7 @@
 
 #include "compute/core/errors.h"
 #include "compute/core/json_text.h"
+#include "pipeline/option_table.h"
 #include "pipeline/subject_frames.h"
 #include "stream/partial_files.h"
 
@@ -41,13 +42,13 @@ std::map<std::string, double> parse_weights(const std::string& text) {
     if (item.empty()) continue;
     const std::size_t eq = item.find('=');
     if (eq == std::string::npos || eq == 0)
-      throw InvalidInput("--weights: '" + item + "' is not region=weight");
+      throw OptionError("weights", "'" + item + "' is not region=weight");
     const std::string name = item.substr(0, eq), value = item.substr(eq + 1);
     char* end = nullptr;
     const double w = std::strtod(value.c_str(), &end);
     if (value.empty() || *end != '\0' || !std::isfinite(w))
-      throw InvalidInput("--weights: '" + value + "' (for " + name + ") is not a number");
-    if (!out.emplace(name, w).second) throw InvalidInput("--weights: region '" + name + "' given twice");
+      throw OptionError("weights", "'" + value + "' (for " + name + ") is not a number");
+    if (!out.emplace(name, w).second) throw OptionError("weights", "region '" + name + "' given twice");
   }
   return out;
 }

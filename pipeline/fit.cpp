@@ -12,6 +12,7 @@
 #include "compute/landmarks/image_landmarks.h"
 #include "compute/template_fairing.h"
 #include "compute/vertex_clustering.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/process.h"
 #include "pipeline/read_ahead.h"
 #include "stream/mesh_reader.h"
@@ -200,17 +201,15 @@ Vec3f parse_axis(const std::string& text, const char* option) {
 Projection parse_projection(const std::string& text) {
   if (text == "normal") return Projection::Normal;
   if (text == "cylindrical") return Projection::Cylindrical;
-  throw InvalidInput("--projection must be normal or cylindrical, not '" + text + "'");
+  throw OptionError("projection", "must be normal or cylindrical, not '" + text + "'");
 }
 
 const char* projection_name(Projection p) { return p == Projection::Cylindrical ? "cylindrical" : "normal"; }
 
 void validate(const FitJobOptions& o) {
-  Vec3f up, front;
-  if (o.up) up = parse_axis(*o.up, "--up");
-  if (o.front) front = parse_axis(*o.front, "--front");
-  if (o.up && o.front && norm(cross(up, front)) < 1e-3f)
-    throw InvalidInput("--up and --front must not be parallel");
+  fit_options().validate(o);
+  if (o.up && o.front && norm(cross(parse_axis(*o.up, "up"), parse_axis(*o.front, "front"))) < 1e-3f)
+    throw OptionError("front", "must not be parallel to up");
   // The files are opened as the readers will open them, so the error is theirs.
   for (const std::filesystem::path* p : {&o.scan, o.landmarks ? &*o.landmarks : nullptr}) {
     std::error_code ec;

@@ -22,6 +22,7 @@
 #include "compute/reconstitution.h"
 #include "compute/vertex_normals.h"
 #include "compute/vertex_rank.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/subject_frames.h"
 #include "pipeline/two_stage.h"
 #include "store/bank.h"
@@ -84,19 +85,18 @@ class MemoryWriter final : public stream::MeshWriter {
 Outside parse_outside(const std::string& text) {
   if (text == "follow") return Outside::Follow;
   if (text == "crop") return Outside::Crop;
-  throw InvalidInput("--outside must be follow or crop, not '" + text + "'");
+  throw OptionError("outside", "must be follow or crop, not '" + text + "'");
 }
 
 CorrectionKernel parse_kernel(const std::string& text) {
   if (text == "multiquadric") return CorrectionKernel::Multiquadric;
   if (text == "thin-plate") return CorrectionKernel::Thin_plate;
-  throw InvalidInput("--kernel must be multiquadric or thin-plate, not '" + text + "'");
+  throw OptionError("kernel", "must be multiquadric or thin-plate, not '" + text + "'");
 }
 
 void validate(const ReconstituteOptions& o) {
-  if (o.skin.empty()) throw InvalidInput("no skin subject given (--skin)");
-  if (o.chunk == 0) throw InvalidInput("--chunk must be positive");
-  if (!std::isfinite(o.exaggeration.factor)) throw InvalidInput("--exaggerate: the factor is not finite");
+  if (o.skin.empty()) throw OptionError("skin", "no skin subject given");
+  reconstitute_options().validate(o);
 }
 
 std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o) {

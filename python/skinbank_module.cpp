@@ -17,6 +17,7 @@
 #include "pipeline/add.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/fit.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/reconstitute.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
@@ -64,61 +65,84 @@ Mesh mesh_from_arrays(const py::array& vertices, const py::array& faces) {
   return m;
 }
 
-// The options a Python keyword gives, by name, applied to AddOptions (the command line's names with
-// '_' for '-'). Unknown names are an error, as an unknown option is on the command line.
-void apply_add_option(pipeline::AddOptions& o, const std::string& name, const py::handle& value) {
-  if (name == "replace")
-    o.replace = value.cast<bool>();
-  else if (name == "stages")
-    o.stages = value.cast<int>();
-  else if (name == "domain_levels")
-    o.domain_levels = value.cast<int>();
-  else if (name == "chunk")
-    o.chunk = value.cast<std::size_t>();
-  else if (name == "template")
-    o.template_mesh = value.cast<fs::path>();
-  else if (name == "template_landmarks")
-    o.template_landmarks = value.cast<fs::path>();
-  else if (name == "landmarks_out")
-    o.fit.landmarks_out = value.cast<fs::path>();
-  else if (name == "up")
-    o.fit.up = value.cast<std::string>();
-  else if (name == "front")
-    o.fit.front = value.cast<std::string>();
-  else if (name == "force")
-    o.fit.force = value.cast<bool>();
-  else if (name == "unit")
-    o.unit = pipeline::parse_length_unit(value.cast<std::string>());
-  else if (name == "projection")
-    o.fit.projection = pipeline::parse_projection(value.cast<std::string>());
-  else if (name == "max_projection")
-    o.fit.fit.max_projection = value.cast<double>();
-  else if (name == "proxy_triangles")
-    o.fit.proxy_triangles = value.cast<std::uint64_t>();
-  else if (name == "normal_agreement")
-    o.fit.fit.min_normal_agreement = value.cast<double>();
-  else if (name == "footprint")
-    o.fit.fit.footprint = value.cast<double>();
-  else if (name == "tolerance")
-    o.mapping.candidate_tolerance = value.cast<double>();
-  else if (name == "max_offset")
-    o.mapping.max_offset = value.cast<double>();
-  else if (name == "alpha")
-    o.mapping.alpha = value.cast<double>();
-  else if (name == "beta")
-    o.mapping.beta = value.cast<double>();
-  else if (name == "max_error")
-    o.mapping.max_error = value.cast<double>();
-  else if (name == "neighbours")
-    o.correction.neighbours = value.cast<int>();
-  else if (name == "neighbour_radius")
-    o.correction.radius = value.cast<double>();
-  else if (name == "simplified_triangles")
-    o.two_stage.triangles = value.cast<std::size_t>();
-  else if (name == "simplified_levels")
-    o.two_stage.levels = value.cast<int>();
-  else
-    throw InvalidInput("add: unknown option '" + name + "'");
+// A keyword's value as the option it sets is typed; a value of another Python type is refused naming
+// the option (bool is not taken for a number, nor a number for a bool).
+pipeline::OptionValue keyword_value(const pipeline::OptionSpec& spec, const py::handle& v) {
+  const std::string type = py::str(py::type::handle_of(v).attr("__name__")).cast<std::string>();
+  const bool is_bool = py::isinstance<py::bool_>(v), is_int = py::isinstance<py::int_>(v) && !is_bool;
+  const auto refuse = [&](const char* expected) -> pipeline::OptionValue {
+    throw pipeline::OptionError(spec.name, std::string("must be ") + expected + ", not " + type);
+  };
+  switch (spec.kind) {
+    case pipeline::OptionKind::Flag:
+      return is_bool ? pipeline::OptionValue(v.cast<bool>()) : refuse("True or False");
+    case pipeline::OptionKind::Integer:
+      if (!is_int) return refuse("an int");
+      try {
+        return v.cast<std::int64_t>();
+      } catch (const py::cast_error&) {
+        return refuse("an int of at most 64 bits");
+      }
+    case pipeline::OptionKind::Real:
+      if (is_int) return double(v.cast<py::int_>().cast<double>());
+      return py::isinstance<py::float_>(v) ? pipeline::OptionValue(v.cast<double>()) : refuse("a number");
+    case pipeline::OptionKind::Path:
+      if (py::isinstance(v, py::module_::import("os").attr("PathLike")))
+        return py::str(py::module_::import("os").attr("fspath")(v)).cast<std::string>();
+      return py::isinstance<py::str>(v) ? pipeline::OptionValue(v.cast<std::string>())
+                                        : refuse("a str or a path");
+    case pipeline::OptionKind::List:
+      if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
+        std::string joined;
+        for (const py::handle item : v) {
+          if (!py::isinstance<py::str>(item)) return refuse("a str or a list of str");
+          joined += (joined.empty() ? "" : ",") + item.cast<std::string>();
+        }
+        return joined;
+      }
+      return py::isinstance<py::str>(v) ? pipeline::OptionValue(v.cast<std::string>())
+                                        : refuse("a str or a list of str");
+    default:
+      if (py::isinstance<py::dict>(v)) {  // region=weight pairs; repr keeps every digit of a float
+        std::string joined;
+        for (const auto& [key, value] : v.cast<py::dict>())
+          joined += (joined.empty() ? "" : ",") + py::str(key).cast<std::string>() + "=" +
+                    py::repr(value).cast<std::string>();
+        return joined;
+      }
+      return py::isinstance<py::str>(v) ? pipeline::OptionValue(v.cast<std::string>()) : refuse("a str");
+  }
+}
+
+// Keyword arguments applied through an operation's option table, checked as the command line checks
+// its flags. None leaves an option at its default. \throw InvalidInput naming an unknown keyword.
+template <class O>
+void apply_keywords(const pipeline::OptionTable<O>& table, O& o, const py::kwargs& keywords,
+                    const std::string& operation) {
+  for (const auto& [key, value] : keywords) {
+    const std::string name = py::cast<std::string>(key);
+    const pipeline::Option<O>* opt = table.find(name);
+    if (!opt || !(opt->spec.uses & pipeline::kPython) || name.find('-') != std::string::npos) {
+      const std::string near = pipeline::nearest_name(name, table.names(pipeline::kPython));
+      throw InvalidInput(operation + ": unknown option '" + name + "'" +
+                         (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+    }
+    if (value.is_none()) continue;
+    opt->set(o, pipeline::check_option(opt->spec, keyword_value(opt->spec, value)));
+  }
+}
+
+// The docstring of an operation: its summary, then one line per keyword from the option table.
+template <class O>
+std::string keyword_doc(const std::string& summary, const pipeline::OptionTable<O>& table) {
+  std::string doc = summary + "\n\nKeyword options:\n";
+  for (const pipeline::Option<O>& opt : table.options) {
+    if (!(opt.spec.uses & pipeline::kPython)) continue;
+    doc += "  " + opt.spec.name + " (" + pipeline::option_kind_name(opt.spec.kind);
+    if (const std::string range = pipeline::option_range_text(opt.spec); !range.empty()) doc += ", " + range;
+    doc += "): " + pipeline::option_help(opt.spec, table.default_value(opt)) + "\n";
+  }
+  return doc;
 }
 
 py::object json_to_python(const nlohmann::json& j) {
@@ -172,19 +196,11 @@ class Bank {
     return a;
   }
 
-  py::tuple reconstitute(const std::string& skin, const std::optional<std::string>& shape, double exaggerate,
-                         const std::optional<std::vector<std::string>>& center,
-                         const std::optional<std::map<std::string, double>>& weights,
-                         const std::string& outside, const std::string& kernel) const {
+  py::tuple reconstitute(const std::string& skin, const py::kwargs& options) const {
     pipeline::ReconstituteOptions o;
     o.bank = path_;
-    o.skin = skin;
-    o.shape = shape.value_or("");
-    o.exaggeration.factor = exaggerate;
-    if (center) o.exaggeration.center = *center;
-    if (weights) o.exaggeration.weights = *weights;
-    o.outside = pipeline::parse_outside(outside);
-    o.kernel = pipeline::parse_kernel(kernel);
+    pipeline::reconstitute_options().set_value(o, "skin", skin);
+    apply_keywords(pipeline::reconstitute_options(), o, options, "reconstitute");
     Mesh m;
     {
       py::gil_scoped_release release;
@@ -193,14 +209,11 @@ class Bank {
     return mesh_tuple(m);
   }
 
-  py::dict add(const fs::path& scan, const std::optional<std::string>& id,
-               const std::optional<fs::path>& landmarks, const py::kwargs& options) const {
+  py::dict add(const fs::path& scan, const py::kwargs& options) const {
     pipeline::AddOptions o;
     o.bank = path_;
     o.scan = scan;
-    o.id = id.value_or("");
-    o.fit.landmarks = landmarks;
-    for (const auto& [key, value] : options) apply_add_option(o, key.cast<std::string>(), value);
+    apply_keywords(pipeline::add_options(), o, options, "add");
     pipeline::AddResult r;
     {
       py::gil_scoped_release release;
@@ -217,18 +230,24 @@ class Bank {
   fs::path path_;
 };
 
-py::tuple fit(const fs::path& scan, const std::optional<fs::path>& landmarks,
-              const std::optional<fs::path>& tmpl, const std::optional<fs::path>& template_landmarks,
-              const std::optional<std::string>& up, const std::optional<std::string>& front, bool force,
-              const std::string& projection) {
+py::tuple fit(const fs::path& scan, const py::kwargs& options) {
+  // The template is the only option of `add` that a fit also takes.
+  pipeline::AddOptions templates;
   pipeline::FitScanOptions o;
-  o.template_files = pipeline::find_template(tmpl, template_landmarks);
+  py::kwargs fitting;
+  for (const auto& [key, value] : options) {
+    const std::string name = key.cast<std::string>();
+    if (name == "template" || name == "template_landmarks") {
+      py::kwargs one;
+      one[key] = value;
+      apply_keywords(pipeline::add_options(), templates, one, "fit");
+    } else {
+      fitting[key] = value;
+    }
+  }
+  apply_keywords(pipeline::fit_options(), o.fit, fitting, "fit");
   o.fit.scan = scan;
-  o.fit.landmarks = landmarks;
-  o.fit.up = up;
-  o.fit.front = front;
-  o.fit.force = force;
-  o.fit.projection = pipeline::parse_projection(projection);
+  o.template_files = pipeline::find_template(templates.template_mesh, templates.template_landmarks);
   pipeline::FitScanResult r;
   {
     py::gil_scoped_release release;
@@ -264,24 +283,24 @@ PYBIND11_MODULE(skinbank, m) {
       .def("skin", &Bank::skin, py::arg("id"),
            "The subject's skin: one (triangle, u, v, d) per scan vertex; triangle 0xffffffff = unmapped")
       .def(
-          "reconstitute", &Bank::reconstitute, py::arg("skin"), py::arg("shape") = py::none(),
-          py::arg("exaggerate") = 0.0, py::arg("center") = py::none(), py::arg("weights") = py::none(),
-          py::arg("outside") = "follow", py::arg("kernel") = "multiquadric",
-          "A skin on a base model (the skin's own, or subject `shape`'s), optionally exaggerated against the "
-          "center face of `center` (default: all subjects) with per-region `weights`: (vertices, faces), the "
-          "same as `skinbank reconstitute` writes")
-      .def("add", &Bank::add, py::arg("scan"), py::arg("id") = py::none(), py::arg("landmarks") = py::none(),
-           "Fits the scan, captures its skin and stores it (the bank is created when missing); options as "
-           "`skinbank add` takes them, e.g. stages=2, replace=True, max_offset=0.02. Returns the subject's "
-           "info");
+          "reconstitute", &Bank::reconstitute, py::arg("skin"),
+          python::keyword_doc(
+              "A skin on a base model (the skin's own, or subject `shape`'s), optionally exaggerated against "
+              "the center face: (vertices, faces), the same as `skinbank reconstitute` writes",
+              pipeline::reconstitute_options())
+              .c_str())
+      .def("add", &Bank::add, py::arg("scan"),
+           python::keyword_doc("Fits the scan, captures its skin and stores it (the bank is created when "
+                               "missing). Returns the subject's info",
+                               pipeline::add_options())
+               .c_str());
 
-  m.def("fit", &python::fit, py::arg("scan"), py::arg("landmarks") = py::none(),
-        py::arg("template") = py::none(), py::arg("template_landmarks") = py::none(),
-        py::arg("up") = py::none(), py::arg("front") = py::none(), py::arg("force") = false,
-        py::arg("projection") = "normal",
-        "Fits the template to a scan: the base model (vertices, faces). Landmarks are found automatically "
-        "unless given; up/front are optional hints; a fit that fails its quality check raises InvalidInput "
-        "unless force=True");
+  m.def("fit", &python::fit, py::arg("scan"),
+        python::keyword_doc("Fits the template to a scan: the base model (vertices, faces). A fit that fails "
+                            "its quality check raises InvalidInput unless force=True. Also template= and "
+                            "template_landmarks= as add takes them",
+                            pipeline::fit_options())
+            .c_str());
   m.def(
       "read_mesh",
       [](const fs::path& path) {

@@ -73,3 +73,7 @@ if(TARGET skinbank-mpi)
     add_dependencies(mpi_build_test skinbank skinbank-mpi)
   endif()
 endif()
+# Usage errors, suggestions, JSON errors and old flag names: no scan is fitted (fast).
+skinbank_add_test(command_line_test SOURCES command_line_test.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(command_line_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(command_line_test skinbank skinbank-print)

@@ -54,7 +54,7 @@ TEST_F(Build, FailedRowsAreReportedAndTheBatchGoesOnThenItResumes) {
   EXPECT_EQ(first.code, 1) << first.out;
   EXPECT_NE(first.out.find("skinbank: build: row 5 (id lost): "), std::string::npos) << first.out;
   EXPECT_NE(first.out.find("missing.ply"), std::string::npos) << first.out;
-  EXPECT_NE(first.out.find("skinbank: build: row 6 (id bad): stages '3' is not an integer in [1, 2]"),
+  EXPECT_NE(first.out.find("skinbank: build: row 6 (id bad): column stages: must be 1 or 2, not 3"),
             std::string::npos)
       << first.out;
   EXPECT_NE(first.out.find("skinbank: build: row 7 (id bunny): "), std::string::npos) << first.out;

@@ -107,14 +107,5 @@ TEST_F(Sharded, VerifyNamesAMissingOrCorruptShard) {
   EXPECT_EQ(run("verify " + q(index_)).code, 0);
 }
 
-TEST_F(Sharded, AShardOutsideItsCountIsRefused) {
-  for (const std::string bad : {"2/2", "1/0", "-1/2", "a/b", "3"}) {
-    const Outcome r = run("build " + q(dir_ / "x.h5") + " --manifest " + q(manifest_) + " --shard " + bad);
-    EXPECT_EQ(r.code, 1) << r.out;
-    EXPECT_NE(r.out.find("--shard '" + bad + "' is not K/N with 0 <= K < N"), std::string::npos) << r.out;
-  }
-  EXPECT_FALSE(std::filesystem::exists(dir_ / "x.h5"));
-}
-
 }  // namespace
 }  // namespace skinbank

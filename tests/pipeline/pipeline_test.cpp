@@ -352,12 +352,12 @@ TEST(RenderOptions, TextsParseIntoTheirValues) {
   EXPECT_THROW(pipeline::parse_mesh_format("stl"), InvalidInput);
 }
 
-TEST(PipelineOptions, BadOptionsFailWithTheCommandLinesMessages) {
+TEST(PipelineOptions, BadOptionsFailNamingTheOption) {
   try {
     pipeline::parse_outside("inside");
     FAIL();
   } catch (const InvalidInput& e) {
-    EXPECT_STREQ(e.what(), "--outside must be follow or crop, not 'inside'");
+    EXPECT_STREQ(e.what(), "outside: must be follow or crop, not 'inside'");
   }
   EXPECT_THROW(pipeline::parse_kernel("gaussian"), InvalidInput);
   EXPECT_THROW(pipeline::parse_projection("spherical"), InvalidInput);

@@ -89,7 +89,7 @@ def test_fit_and_mesh_round_trip(tmp_path):
 
 
 def test_errors_carry_the_librarys_messages(bank, tmp_path):
-    with pytest.raises(skinbank.InvalidInput, match="--outside must be follow or crop, not 'inside'"):
+    with pytest.raises(skinbank.InvalidInput, match="outside: must be follow or crop, not 'inside'"):
         bank.reconstitute("f26", outside="inside")
     with pytest.raises(skinbank.StoreError):
         bank.reconstitute("nobody")
@@ -100,3 +100,41 @@ def test_errors_carry_the_librarys_messages(bank, tmp_path):
     assert issubclass(skinbank.InvalidInput, skinbank.Error)
     with pytest.raises(skinbank.InvalidInput, match="n x 3"):
         skinbank.write_mesh(str(tmp_path / "bad.ply"), np.zeros((4, 2)), np.zeros((1, 3)))
+
+
+@pytest.mark.parametrize("keywords, option", [
+    ({"max_offset": float("nan")}, "max_offset: nan is not a finite number"),
+    ({"max_offset": -1}, "max_offset: must be positive, not -1"),
+    ({"max_offset": float("inf")}, "max_offset: inf is not a finite number"),
+    ({"max_offset": 0}, "max_offset: must be positive, not 0"),
+    ({"footprint": float("nan")}, "footprint: nan is not a finite number"),
+    ({"replace": "yes"}, "replace: must be True or False, not str"),
+    ({"stages": "2"}, "stages: must be an int, not str"),
+    ({"stages": True}, "stages: must be an int, not bool"),
+    ({"id": ""}, "id: '' is not a subject id"),
+    ({"tolerance": 0}, "candidate_tolerance: must be positive, not 0"),  # the old name, an alias
+    ({"max_ofset": 1}, "did you mean 'max_offset'"),
+])
+def test_keywords_are_checked_as_the_command_line_checks_flags(tmp_path, keywords, option):
+    path = tmp_path / "new.h5"
+    with pytest.raises(skinbank.InvalidInput, match=option.replace("(", r"\(").replace(")", r"\)")):
+        skinbank.Bank(str(path)).add(str(DATA / "facefuns" / "f26.ply"), **keywords)
+    assert not path.exists()  # refused before the bank was made
+
+
+def test_bad_reconstitute_and_fit_keywords_are_skinbank_errors(bank):
+    with pytest.raises(skinbank.InvalidInput, match="exaggerate: nan is not a finite number"):
+        bank.reconstitute("f26", exaggerate=float("nan"))
+    with pytest.raises(skinbank.InvalidInput, match="center: must be a str or a list of str, not int"):
+        bank.reconstitute("f26", exaggerate=0.5, center=3)
+    with pytest.raises(skinbank.InvalidInput, match="normal_agreement: must be 0 to 1, not 2"):
+        skinbank.fit(str(DATA / "facefuns" / "f26.ply"), normal_agreement=2)
+
+
+def test_docstrings_list_every_keyword_with_its_default():
+    doc = skinbank.Bank.add.__doc__
+    for line in ["max_offset (number, positive): Largest offset |d| a mapped vertex may have", "default 0.02",
+                 "candidate_tolerance", "stages (integer, 1 or 2)", "unit (choice, mm, cm or m)"]:
+        assert line in doc, line
+    assert "exaggerate (number)" in skinbank.Bank.reconstitute.__doc__
+    assert "footprint (number, at least 0)" in skinbank.fit.__doc__

@@ -1,0 +1,108 @@
+// The command line's conventions: every usage error exits 2 naming the flag (a value checked by the
+// options' one description), the nearest command or flag suggested, errors as JSON with --json,
+// the old flag names kept. No scan is fitted here: every command stops at its options.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "tests/common/run_skinbank.h"
+#include "tests/common/test_data.h"
+
+namespace skinbank {
+namespace {
+
+using testing::Outcome;
+using testing::q;
+using testing::run;
+
+void expect_usage_error(const std::string& args, const std::string& message) {
+  const Outcome r = run(args);
+  EXPECT_EQ(r.code, 2) << args << ": " << r.out;
+  EXPECT_NE(r.out.find(message), std::string::npos) << args << ": expected '" << message << "' in " << r.out;
+  EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << "one line: " << r.out;
+}
+
+class CommandLine : public ::testing::Test {
+ protected:
+  testing::TempDir dir_;
+  std::filesystem::path bank_ = dir_ / "new.h5";
+  std::string scan_ = q(testing::data_path("facefuns/f26.ply"));
+};
+
+TEST_F(CommandLine, ValuesThatAreNotFiniteOrOutOfRangeAreUsageErrorsNamingTheFlag) {
+  const std::string add = "add " + q(bank_) + " " + scan_;
+  expect_usage_error(add + " --max-offset nan", "skinbank add: --max-offset: nan is not a finite number");
+  expect_usage_error(add + " --max-offset inf", "--max-offset: inf is not a finite number");
+  expect_usage_error(add + " --max-offset -1", "--max-offset: must be positive, not -1");
+  expect_usage_error(add + " --footprint nan", "--footprint: nan is not a finite number");
+  expect_usage_error(add + " --normal-agreement 2", "--normal-agreement: must be 0 to 1, not 2");
+  expect_usage_error(add + " --stages 3", "--stages: must be 1 or 2, not 3");
+  expect_usage_error(add + " --unit km", "--unit: must be mm, cm or m, not 'km'");
+  expect_usage_error(add + " --id ''", "--id: '' is not a subject id");
+  expect_usage_error(add + " --up sideways", "--up: 'sideways' is not an axis");
+  expect_usage_error("fit " + scan_ + " -o " + q(dir_ / "b.ply") + " --footprint nan",
+                     "skinbank fit: --footprint: nan is not a finite number");
+  expect_usage_error("reconstitute " + scan_ + " --skin f26 --exaggerate nan -o " + q(dir_ / "r.ply"),
+                     "--exaggerate: nan is not a finite number");
+  expect_usage_error("reconstitute " + scan_ + " --skin f26 --outside inside -o " + q(dir_ / "r.ply"),
+                     "--outside: must be follow or crop, not 'inside'");
+  EXPECT_FALSE(std::filesystem::exists(bank_));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "r.ply"));
+}
+
+TEST_F(CommandLine, UsageErrorsFoundAfterParsingExitTwoToo) {
+  const std::filesystem::path manifest = dir_ / "m.csv";
+  std::ofstream(manifest) << "id,scan\n";
+  const std::string build = "build " + q(bank_) + " --manifest " + q(manifest);
+  for (const std::string bad : {"3/2", "2/2", "1/0", "-1/2", "a/b", "3"})
+    expect_usage_error(build + " --shard " + bad, "--shard: '" + bad + "' is not K/N with 0 <= K < N");
+  expect_usage_error(build + " --max-memory 8Q", "--max-memory: '8Q' is not a size such as 8G or 512M");
+  expect_usage_error("export " + scan_ + " --bases --displacement-map 4 -o " + q(dir_ / "out"),
+                     "give one of --bases and --displacement-map");
+  expect_usage_error("print " + scan_ + " --all -o " + q(dir_ / "prints"), "give exactly one of --height and --scale");
+  EXPECT_FALSE(std::filesystem::exists(bank_));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "out"));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "prints"));
+}
+
+TEST_F(CommandLine, AMistypedCommandOrFlagSuggestsTheNearest) {
+  expect_usage_error("lst", "skinbank: unknown command 'lst' (did you mean `list`?)");
+  expect_usage_error("reconstiute", "(did you mean `reconstitute`?)");
+  expect_usage_error("reconstitute " + scan_ + " --skin f26 --exagerate 0.5 -o " + q(dir_ / "r.ply"),
+                     "skinbank reconstitute: unknown option --exagerate (did you mean --exaggerate?)");
+  expect_usage_error("add " + q(bank_) + " " + scan_ + " --max-ofset 0.1", "(did you mean --max-offset?)");
+}
+
+TEST_F(CommandLine, TheOldFlagNamesStillWork) {
+  // Each alias is read (a misspelt flag would be the error); the bad --stages then stops the add.
+  expect_usage_error("add " + q(bank_) + " " + scan_ + " --tolerance 0.03 --neighbours 8 --neighbour-radius 0.06 --stages 3",
+                     "--stages: must be 1 or 2, not 3");
+  expect_usage_error("add " + q(bank_) + " " + scan_ + " --tolerance 0",
+                     "--candidate-tolerance: must be positive, not 0");
+  const Outcome help = run("add --help");
+  EXPECT_EQ(help.code, 0);
+  for (const char* text : {"--candidate-tolerance,--tolerance", "--correction-neighbours,--neighbours",
+                           "default 0.02; positive", "1 or 2"})
+    EXPECT_NE(help.out.find(text), std::string::npos) << text << " in " << help.out;
+}
+
+TEST_F(CommandLine, WithJsonAnErrorIsAlsoJsonOnStdout) {
+  const Outcome missing = testing::run_shell(std::string(SKINBANK_EXE) + " list " + q(dir_ / "nothere.h5") +
+                                             " --json 2>/dev/null");
+  EXPECT_EQ(missing.code, 1);
+  const nlohmann::json j = nlohmann::json::parse(missing.out);
+  EXPECT_NE(j["error"].get<std::string>().find("no such file"), std::string::npos) << j;
+  EXPECT_EQ(j["file"], (dir_ / "nothere.h5").string());
+  EXPECT_TRUE(j["option"].is_null());
+  const Outcome usage = testing::run_shell(std::string(SKINBANK_EXE) + " add " + q(bank_) + " " + scan_ +
+                                           " --max-offset nan --json 2>/dev/null");
+  EXPECT_EQ(usage.code, 2);
+  EXPECT_EQ(nlohmann::json::parse(usage.out)["option"], "--max-offset");
+  EXPECT_EQ(run("list " + q(dir_ / "nothere.h5")).out.find('{'), std::string::npos);  // no JSON unasked
+}
+
+}  // namespace
+}  // namespace skinbank
