@@ -98,7 +98,7 @@ MergeResult merge_into(store::Bank& bank, const MergeOptions& o, Progress& progr
       if (!o.copy)
         if (const std::optional<store::SubjectLink> link = b.link_of(id))
           throw StoreError(other.string() + ": subject '" + id + "' is itself a link into " +
-                           link->resolved.string() + "; merge that bank instead, or use --copy");
+                           link->resolved.string() + "; merge that bank instead, or use `copy`");
       ids.push_back(id);
     }
     others.push_back(std::move(b));

@@ -304,7 +304,7 @@ BuildResult build(const BuildOptions& o, Progress& progress,
         }
         if (!o.replace)
           throw StoreError("subject '" + r.id + "' is stored from another scan (its source hash " + stored +
-                           " differs from " + r.scan.string() + "); use --replace");
+                           " differs from " + r.scan.string() + "); use `replace`");
         replacing[i] = true;
       }
       pending.push_back(i);

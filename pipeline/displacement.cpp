@@ -26,7 +26,7 @@ std::vector<TexCoord> bank_template_texcoords(const store::TemplateRecord& tmpl,
                        " vertices, " + std::to_string(mesh.faces.size()) + " faces; the bank's has " +
                        std::to_string(tmpl.mesh.vertices.size()) + " and " +
                        std::to_string(tmpl.mesh.faces.size()) +
-                       ", or other positions); give the template it was made with (--template)");
+                       ", or other positions); give the template it was made with (`template`)");
   std::vector<TexCoord> uv = stream::read_obj_vertex_texcoords(obj);
   if (uv.size() != tmpl.mesh.vertices.size())
     throw InvalidInput(obj.string() + ": texture coordinates for " + std::to_string(uv.size()) + " of " +
@@ -40,7 +40,7 @@ SkinTexture read_skin_texture(const store::Bank& bank, const std::string& id,
   if (reader.read_two_stage())
     throw InvalidInput(bank.path().string() + ": subject '" + id +
                        "' has a two-stage skin (on its simplified model); displacement maps need a one-stage "
-                       "subject (add --stages 1)");
+                       "subject (add `stages` 1)");
   const store::SubjectInfo& info = reader.info();
   const store::TemplateRecord tmpl = bank.read_template();
   const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), int(info.domain_levels));

@@ -61,13 +61,13 @@ void write_text_file(const fs::path& path, const std::string& text) {
 BaseFrame parse_base_frame(const std::string& text) {
   if (text == "normalized") return BaseFrame::Normalized;
   if (text == "scan") return BaseFrame::Scan;
-  throw InvalidInput("--frame must be normalized or scan, not '" + text + "'");
+  throw InvalidInput("`frame` must be normalized or scan, not '" + text + "'");
 }
 
 MeshFormat parse_mesh_format(const std::string& text) {
   if (text == "ply") return MeshFormat::Ply;
   if (text == "obj") return MeshFormat::Obj;
-  throw InvalidInput("--format must be ply or obj, not '" + text + "'");
+  throw InvalidInput("`format` must be ply or obj, not '" + text + "'");
 }
 
 ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) {
@@ -87,7 +87,7 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
   for (const std::string& id : ids)
     if (bank.info(id).base_loop_levels != levels)
       throw InvalidInput("subjects '" + ids.front() + "' and '" + id +
-                         "' have base models of different Loop levels; export them with separate --subjects");
+                         "' have base models of different Loop levels; export them with separate `subjects`");
   const bool normalized = o.frame == BaseFrame::Normalized;
   const std::string extension = o.format == MeshFormat::Ply ? ".ply" : ".obj";
   std::vector<Tri> faces;
@@ -163,9 +163,9 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
 }
 
 DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, Progress& progress) {
-  if (o.subject.empty()) throw InvalidInput("--displacement-map needs --subject ID");
+  if (o.subject.empty()) throw InvalidInput("`displacement_map` needs `subject` ID");
   if (o.size < 1 || o.size > 32768)
-    throw InvalidInput("--displacement-map: the size must be 1 to 32768 texels");
+    throw InvalidInput("`displacement_map`: the size must be 1 to 32768 texels");
   const fs::path& out = o.output;
   const bool exr = out.extension() == ".exr";
   if (out.extension() != ".png" && !exr)

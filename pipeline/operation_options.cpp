@@ -62,7 +62,9 @@ std::string axis_problem(const std::string& text) {
 }
 
 std::string subject_id_problem(const std::string& id) {
-  return store::valid_subject_id(id) ? "" : "'" + id + "' is not a subject id: use 1 to 128 characters from A-Z a-z 0-9 _ . -";
+  return store::valid_subject_id(id)
+             ? ""
+             : "'" + id + "' is not a subject id: use 1 to 128 characters from A-Z a-z 0-9 _ . -";
 }
 
 std::string weights_problem(const std::string& text) {
@@ -88,49 +90,58 @@ const OptionTable<FitJobOptions>& fit_options() {
   using O = FitJobOptions;
   static const OptionTable<O> table = [] {
     OptionTable<O> t;
-    OptionSpec axis = spec("up", OptionKind::Text,
-                           "Hint for automatic landmarks: the scan's up axis (+x, -y, z or x,y,z)");
+    OptionSpec axis =
+        spec("up", OptionKind::Text, "Hint for automatic landmarks: the scan's up axis (+x, -y, z or x,y,z)");
     axis.check = axis_problem;
     OptionSpec front = axis;
     front.name = "front";
     front.help = "Hint for automatic landmarks: the direction the face looks to (+x, -y, z or x,y,z)";
     t.options = {
-        bind<O>(with(input_path("landmarks", "Scan feature points: CSV name,x,y,z or MeshLab .pp"),
-                     kFrontEnds | kManifest, {}, "found automatically"),
-                [](O& o) -> auto& { return o.landmarks; }),
-        bind<O>(spec("landmarks_out", OptionKind::Path,
-                     "Write the landmarks used, as MeshLab PickedPoints (.pp) or CSV (any other extension)"),
-                [](O& o) -> auto& { return o.landmarks_out; }),
-        bind<O>(with(axis, kFrontEnds | kManifest, {}, "searched"), [](O& o) -> auto& { return o.up; }),
-        bind<O>(with(front, kFrontEnds | kManifest, {}, "searched"), [](O& o) -> auto& { return o.front; }),
-        bind<O>(with(spec("force", OptionKind::Flag,
-                          "Keep a fit that fails the fit-quality check (stored marked as forced); without a "
-                          "face found, fit by ICP from up and front (+y, +z when not given)"),
-                     kFrontEnds | kManifest),
-                [](O& o) -> auto& { return o.force; }),
+        bind<O>(
+            with(input_path("landmarks", "Scan feature points: CSV name,x,y,z or MeshLab .pp"),
+                 kFrontEnds | kManifest, {}, "found automatically"),
+            [](O & o) -> auto& { return o.landmarks; }),
+        bind<O>(
+            spec("landmarks_out", OptionKind::Path,
+                 "Write the landmarks used, as MeshLab PickedPoints (.pp) or CSV (any other extension)"),
+            [](O & o) -> auto& { return o.landmarks_out; }),
+        bind<O>(
+            with(axis, kFrontEnds | kManifest, {}, "searched"), [](O & o) -> auto& { return o.up; }),
+        bind<O>(
+            with(front, kFrontEnds | kManifest, {}, "searched"), [](O & o) -> auto& { return o.front; }),
+        bind<O>(
+            with(spec("force", OptionKind::Flag,
+                      "Keep a fit that fails the fit-quality check (stored marked as forced); without a "
+                      "face found, fit by ICP from up and front (+y, +z when not given)"),
+                 kFrontEnds | kManifest),
+            [](O & o) -> auto& { return o.force; }),
         bind_choice<O, Projection>(
             spec("projection", OptionKind::Choice,
                  "Refinement: along the vertex normals (normal) or cylindrical"),
-            [](O& o) -> auto& { return o.projection; },
+            [](O & o) -> auto& { return o.projection; },
             {{Projection::Normal, "normal"}, {Projection::Cylindrical, "cylindrical"}}),
-        bind<O>(positive("max_projection", "Largest refinement move",
-                         "relative to the fitted template's bounding-box diagonal"),
-                [](O& o) -> auto& { return o.fit.max_projection; }),
-        bind<O>(with(integer("proxy_triangles",
-                             "Size of the scan proxy that refinement casts rays against (a scan of at most "
-                             "this many triangles is used as is)",
-                             1, kInf),
-                     kFrontEnds, {}, "an eighth of the scan's triangles, between 100000 and 250000"),
-                [](O& o) -> auto& { return o.proxy_triangles; }),
-        bind<O>(number("normal_agreement", "Least |cos| between a base normal and the triangle it hits", "", 0,
-                       1),
-                [](O& o) -> auto& { return o.fit.min_normal_agreement; }),
-        bind<O>(number("footprint",
-                       "Refinement footprint radius: each base vertex moves to a robust local quadratic fit of "
-                       "the scan under it, so scan lines and spikes stay out of the base (0: the single ray, "
-                       "base vertices exactly on the scan)",
-                       "base edge lengths", 0, kInf),
-                [](O& o) -> auto& { return o.fit.footprint; }),
+        bind<O>(
+            positive("max_projection", "Largest refinement move",
+                     "relative to the fitted template's bounding-box diagonal"),
+            [](O & o) -> auto& { return o.fit.max_projection; }),
+        bind<O>(
+            with(integer("proxy_triangles",
+                         "Size of the scan proxy that refinement casts rays against (a scan of at most "
+                         "this many triangles is used as is)",
+                         1, kInf),
+                 kFrontEnds, {}, "an eighth of the scan's triangles, between 100000 and 250000"),
+            [](O & o) -> auto& { return o.proxy_triangles; }),
+        bind<O>(
+            number("normal_agreement", "Least |cos| between a base normal and the triangle it hits", "", 0,
+                   1),
+            [](O & o) -> auto& { return o.fit.min_normal_agreement; }),
+        bind<O>(
+            number("footprint",
+                   "Refinement footprint radius: each base vertex moves to a robust local quadratic fit of "
+                   "the scan under it, so scan lines and spikes stay out of the base (0: the single ray, "
+                   "base vertices exactly on the scan)",
+                   "base edge lengths", 0, kInf),
+            [](O & o) -> auto& { return o.fit.footprint; }),
     };
     return t;
   }();
@@ -149,62 +160,77 @@ const OptionTable<AddOptions>& add_options() {
                            kFrontEnds | kManifest | kStored, {}, "not recorded");
     unit.stored_as = "units";  // as banks have always stored it
     t.options = {
-        bind<O>(id, [](O& o) -> auto& { return o.id; }),
-        bind<O>(spec("replace", OptionKind::Flag, "Replace a subject with the same id"),
-                [](O& o) -> auto& { return o.replace; }),
+        bind<O>(
+            id, [](O & o) -> auto& { return o.id; }),
+        bind<O>(
+            spec("replace", OptionKind::Flag, "Replace a subject with the same id"),
+            [](O & o) -> auto& { return o.replace; }),
         bind_choice<O, LengthUnit>(
-            unit,
-            [](O& o) -> auto& { return o.unit; },
+            unit, [](O & o) -> auto& { return o.unit; },
             {{LengthUnit::Millimetre, "mm"}, {LengthUnit::Centimetre, "cm"}, {LengthUnit::Metre, "m"}}),
-        bind<O>(with(input_path("template", "Template mesh for a new bank (an existing bank keeps its own)"),
-                     kFrontEnds, {},
-                     "SKINBANK_TEMPLATE, SKINBANK_DATA, the installation's, the source tree's"),
-                [](O& o) -> auto& { return o.template_mesh; }),
-        bind<O>(with(input_path("template_landmarks", "Template feature points (CSV name,vertex)"), kFrontEnds,
-                     {}, "canonical_face_landmarks.csv beside the template"),
-                [](O& o) -> auto& { return o.template_landmarks; }),
+        bind<O>(
+            with(input_path("template", "Template mesh for a new bank (an existing bank keeps its own)"),
+                 kFrontEnds, {}, "SKINBANK_TEMPLATE, SKINBANK_DATA, the installation's, the source tree's"),
+            [](O & o) -> auto& { return o.template_mesh; }),
+        bind<O>(
+            with(input_path("template_landmarks", "Template feature points (CSV name,vertex)"), kFrontEnds,
+                 {}, "canonical_face_landmarks.csv beside the template"),
+            [](O & o) -> auto& { return o.template_landmarks; }),
     };
     append_options(t.options, fit_options(), &O::fit);
     std::vector<Option<O>> rest = {
-        bind<O>(with(integer("domain_levels", "Loop steps from the base model to the domain the scan maps onto",
-                             0, 4),
-                     kFrontEnds | kManifest | kStored),
-                [](O& o) -> auto& { return o.domain_levels; }),
-        bind<O>(with(positive("candidate_tolerance", "Candidate box growth e", kDiagonal),
-                     kFrontEnds | kStored, {"tolerance"}),
-                [](O& o) -> auto& { return o.mapping.candidate_tolerance; }),
-        bind<O>(with(positive("max_offset", "Largest offset |d| a mapped vertex may have", kDiagonal),
-                     kFrontEnds | kStored),
-                [](O& o) -> auto& { return o.mapping.max_offset; }),
-        bind<O>(with(number("alpha", "Lower bound of u, v and u+v", "", -kInf, kInf), kFrontEnds | kStored),
-                [](O& o) -> auto& { return o.mapping.alpha; }),
-        bind<O>(with(number("beta", "Upper bound of u, v and u+v", "", -kInf, kInf), kFrontEnds | kStored),
-                [](O& o) -> auto& { return o.mapping.beta; }),
-        bind<O>(with(positive("max_error", "Largest reconstruction error of a mapped vertex", kDiagonal),
-                     kFrontEnds | kStored),
-                [](O& o) -> auto& { return o.mapping.max_error; }),
-        bind<O>(with(integer("correction_neighbours",
-                             "Mapped neighbours per unmapped vertex, the centers of detail correction", 1, 64),
-                     kFrontEnds | kStored, {"neighbours"}),
-                [](O& o) -> auto& { return o.correction.neighbours; }),
-        bind<O>(with(positive("correction_radius", "Farthest neighbour of detail correction", kDiagonal),
-                     kFrontEnds | kStored, {"neighbour_radius"}),
-                [](O& o) -> auto& { return o.correction.radius; }),
-        bind<O>(with(integer("stages",
-                             "1: the scan maps onto the base model's domain; 2: onto a simplified model of the "
-                             "scan, which maps onto the base (the two-stage parameterization)",
-                             1, 2),
-                     kFrontEnds | kManifest | kStored),
-                [](O& o) -> auto& { return o.stages; }),
-        bind<O>(with(integer("simplified_triangles", "Size of the two-stage simplified model", 100, 1000000),
-                     kFrontEnds | kManifest | kStored),
-                [](O& o) -> auto& { return o.two_stage.triangles; }),
-        bind<O>(with(integer("simplified_levels",
-                             "Loop steps from the two-stage simplified model to the domain the scan maps onto",
-                             0, 3),
-                     kFrontEnds | kManifest | kStored),
-                [](O& o) -> auto& { return o.two_stage.levels; }),
-        bind<O>(integer("chunk", "Vertices per pipeline chunk", 1, 1 << 24), [](O& o) -> auto& { return o.chunk; }),
+        bind<O>(
+            with(integer("domain_levels", "Loop steps from the base model to the domain the scan maps onto",
+                         0, 4),
+                 kFrontEnds | kManifest | kStored),
+            [](O & o) -> auto& { return o.domain_levels; }),
+        bind<O>(
+            with(positive("candidate_tolerance", "Candidate box growth e", kDiagonal), kFrontEnds | kStored,
+                 {"tolerance"}),
+            [](O & o) -> auto& { return o.mapping.candidate_tolerance; }),
+        bind<O>(
+            with(positive("max_offset", "Largest offset |d| a mapped vertex may have", kDiagonal),
+                 kFrontEnds | kStored),
+            [](O & o) -> auto& { return o.mapping.max_offset; }),
+        bind<O>(
+            with(number("alpha", "Lower bound of u, v and u+v", "", -kInf, kInf), kFrontEnds | kStored),
+            [](O & o) -> auto& { return o.mapping.alpha; }),
+        bind<O>(
+            with(number("beta", "Upper bound of u, v and u+v", "", -kInf, kInf), kFrontEnds | kStored),
+            [](O & o) -> auto& { return o.mapping.beta; }),
+        bind<O>(
+            with(positive("max_error", "Largest reconstruction error of a mapped vertex", kDiagonal),
+                 kFrontEnds | kStored),
+            [](O & o) -> auto& { return o.mapping.max_error; }),
+        bind<O>(
+            with(integer("correction_neighbours",
+                         "Mapped neighbours per unmapped vertex, the centers of detail correction", 1, 64),
+                 kFrontEnds | kStored, {"neighbours"}),
+            [](O & o) -> auto& { return o.correction.neighbours; }),
+        bind<O>(
+            with(positive("correction_radius", "Farthest neighbour of detail correction", kDiagonal),
+                 kFrontEnds | kStored, {"neighbour_radius"}),
+            [](O & o) -> auto& { return o.correction.radius; }),
+        bind<O>(
+            with(integer("stages",
+                         "1: the scan maps onto the base model's domain; 2: onto a simplified model of the "
+                         "scan, which maps onto the base (the two-stage parameterization)",
+                         1, 2),
+                 kFrontEnds | kManifest | kStored),
+            [](O & o) -> auto& { return o.stages; }),
+        bind<O>(
+            with(integer("simplified_triangles", "Size of the two-stage simplified model", 100, 1000000),
+                 kFrontEnds | kManifest | kStored),
+            [](O & o) -> auto& { return o.two_stage.triangles; }),
+        bind<O>(
+            with(integer("simplified_levels",
+                         "Loop steps from the two-stage simplified model to the domain the scan maps onto", 0,
+                         3),
+                 kFrontEnds | kManifest | kStored),
+            [](O & o) -> auto& { return o.two_stage.levels; }),
+        bind<O>(
+            integer("chunk", "Vertices per pipeline chunk", 1, 1 << 24),
+            [](O & o) -> auto& { return o.chunk; }),
     };
     for (auto& o : rest) t.options.push_back(std::move(o));
     return t;
@@ -227,22 +253,27 @@ const OptionTable<ExaggerationOptions>& exaggeration_options() {
     w.set = [](O& o, const OptionValue& v) { o.weights = parse_weights(std::get<std::string>(v)); };
     w.get = [](const O& o) -> OptionValue {
       std::string s;
-      for (const auto& [region, value] : o.weights) s += (s.empty() ? "" : ",") + region + "=" + option_text(value);
+      for (const auto& [region, value] : o.weights)
+        s += (s.empty() ? "" : ",") + region + "=" + option_text(value);
       return s;
     };
     t.options = {
-        bind<O>(with(number("exaggerate", "Exaggeration factor ef against the center face", "", -kInf, kInf),
-                     kFrontEnds, {"exaggeration"}),
-                [](O& o) -> auto& { return o.factor; }),
-        bind<O>(with(spec("center", OptionKind::List, "Subjects of the center face, comma-separated"), kFrontEnds,
-                     {}, "all"),
-                [](O& o) -> auto& { return o.center; }),
+        bind<O>(
+            with(number("exaggerate", "Exaggeration factor ef against the center face", "", -kInf, kInf),
+                 kFrontEnds, {"exaggeration"}),
+            [](O & o) -> auto& { return o.factor; }),
+        bind<O>(
+            with(spec("center", OptionKind::List, "Subjects of the center face, comma-separated"), kFrontEnds,
+                 {}, "all"),
+            [](O & o) -> auto& { return o.center; }),
         w,
-        bind<O>(with(input_path("regions", "Regions file (JSON, from `regions`)"), kFrontEnds, {},
-                     "grown from the bank's template"),
-                [](O& o) -> auto& { return o.regions; }),
-        bind<O>(spec("intersection_check", OptionKind::Flag, "Test the exaggerated base for self-intersections"),
-                [](O& o) -> auto& { return o.check; }),
+        bind<O>(
+            with(input_path("regions", "Regions file (JSON, from `regions`)"), kFrontEnds, {},
+                 "grown from the bank's template"),
+            [](O & o) -> auto& { return o.regions; }),
+        bind<O>(
+            spec("intersection_check", OptionKind::Flag, "Test the exaggerated base for self-intersections"),
+            [](O & o) -> auto& { return o.check; }),
     };
     return t;
   }();
@@ -254,7 +285,7 @@ Option<ReconstituteOptions> outside_option_r() {
   return bind_choice<ReconstituteOptions, Outside>(
       spec("outside", OptionKind::Choice,
            "Scan parts outside the template: follow (move with the base model) or crop (drop them)"),
-      [](ReconstituteOptions& o) -> auto& { return o.outside; },
+      [](ReconstituteOptions & o) -> auto& { return o.outside; },
       {{Outside::Follow, "follow"}, {Outside::Crop, "crop"}});
 }
 }  // namespace
@@ -269,16 +300,19 @@ const OptionTable<ReconstituteOptions>& reconstitute_options() {
                             kFrontEnds, {}, "the skin's");
     shape.check = subject_id_problem;
     t.options = {
-        bind<O>(skin, [](O& o) -> auto& { return o.skin; }),
-        bind<O>(shape, [](O& o) -> auto& { return o.shape; }),
+        bind<O>(
+            skin, [](O & o) -> auto& { return o.skin; }),
+        bind<O>(
+            shape, [](O & o) -> auto& { return o.shape; }),
     };
     append_options(t.options, exaggeration_options(), &O::exaggeration);
     t.options.push_back(outside_option_r());
     t.options.push_back(bind_choice<O, CorrectionKernel>(
-        spec("kernel", OptionKind::Choice, "Detail correction kernel"), [](O& o) -> auto& { return o.kernel; },
+        spec("kernel", OptionKind::Choice, "Detail correction kernel"),
+        [](O & o) -> auto& { return o.kernel; },
         {{CorrectionKernel::Multiquadric, "multiquadric"}, {CorrectionKernel::Thin_plate, "thin-plate"}}));
-    t.options.push_back(
-        bind<O>(integer("chunk", "Vertices per pipeline chunk", 1, 1 << 24), [](O& o) -> auto& { return o.chunk; }));
+    t.options.push_back(bind<O>(
+        integer("chunk", "Vertices per pipeline chunk", 1, 1 << 24), [](O & o) -> auto& { return o.chunk; }));
     return t;
   }();
   return table;
@@ -288,18 +322,19 @@ const OptionTable<AugmentOptions>& augment_options() {
   using O = AugmentOptions;
   static const OptionTable<O> table = [] {
     OptionTable<O> t;
-    t.options = {bind<O>(spec("keep", OptionKind::Flag,
-                              "Also write the scan's base model (<output>_base.ply) and landmarks "
-                              "(<output>_landmarks.csv)"),
-                         [](O& o) -> auto& { return o.keep; })};
+    t.options = {bind<O>(
+        spec("keep", OptionKind::Flag,
+             "Also write the scan's base model (<output>_base.ply) and landmarks "
+             "(<output>_landmarks.csv)"),
+        [](O & o) -> auto& { return o.keep; })};
     append_options(t.options, fit_options(), &O::fit);
     append_options(t.options, exaggeration_options(), &O::exaggeration);
     t.options.push_back(bind_choice<O, Outside>(
         spec("outside", OptionKind::Choice,
              "Scan parts outside the template: follow (move with the base model) or crop (drop them)"),
-        [](O& o) -> auto& { return o.outside; }, {{Outside::Follow, "follow"}, {Outside::Crop, "crop"}}));
-    t.options.push_back(
-        bind<O>(integer("chunk", "Vertices per pipeline chunk", 1, 1 << 24), [](O& o) -> auto& { return o.chunk; }));
+        [](O & o) -> auto& { return o.outside; }, {{Outside::Follow, "follow"}, {Outside::Crop, "crop"}}));
+    t.options.push_back(bind<O>(
+        integer("chunk", "Vertices per pipeline chunk", 1, 1 << 24), [](O & o) -> auto& { return o.chunk; }));
     return t;
   }();
   return table;
@@ -310,18 +345,24 @@ const OptionTable<AugmentJob>& augment_job_options() {
   static const OptionTable<O> table = [] {
     OptionTable<O> t;
     t.options = {
-        bind<O>(with(input_path("input", "Low-quality scan (.ply, .obj, .stl)"), kManifest),
-                [](O& o) -> auto& { return o.input; }),
-        bind<O>(manifest_column(fit_options().find("landmarks")->spec), [](O& o) -> auto& { return o.landmarks; }),
-        bind<O>(with(spec("skin", OptionKind::List, "Skins to use, comma-separated (one output each)"),
-                     kFrontEnds | kManifest, {"skins"}),
-                [](O& o) -> auto& { return o.skins; }),
-        bind<O>(manifest_column(exaggeration_options().find("exaggerate")->spec),
-                [](O& o) -> auto& { return o.exaggeration; }),
-        bind<O>(with(spec("output", OptionKind::Text,
-                          "Output mesh; {skin} is replaced by the skin's id (needed for several skins)"),
-                     kManifest, {}, "<input stem>_<skin>.ply"),
-                [](O& o) -> auto& { return o.output; }),
+        bind<O>(
+            with(input_path("input", "Low-quality scan (.ply, .obj, .stl)"), kManifest),
+            [](O & o) -> auto& { return o.input; }),
+        bind<O>(
+            manifest_column(fit_options().find("landmarks")->spec),
+            [](O & o) -> auto& { return o.landmarks; }),
+        bind<O>(
+            with(spec("skin", OptionKind::List, "Skins to use, comma-separated (one output each)"),
+                 kFrontEnds | kManifest, {"skins"}),
+            [](O & o) -> auto& { return o.skins; }),
+        bind<O>(
+            manifest_column(exaggeration_options().find("exaggerate")->spec),
+            [](O & o) -> auto& { return o.exaggeration; }),
+        bind<O>(
+            with(spec("output", OptionKind::Text,
+                      "Output mesh; {skin} is replaced by the skin's id (needed for several skins)"),
+                 kManifest, {}, "<input stem>_<skin>.ply"),
+            [](O & o) -> auto& { return o.output; }),
     };
     return t;
   }();

@@ -12,6 +12,7 @@ namespace {
 
 std::string number_text(double v) {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  if (v == std::floor(v) && std::fabs(v) < 1e15) return std::to_string(static_cast<long long>(v));
   std::ostringstream s;
   s << v;
   return s.str();
@@ -143,7 +144,8 @@ OptionValue check_option(const OptionSpec& spec, OptionValue v) {
       if (!s) return wrong_type();
       if (spec.kind == OptionKind::Path && s->empty()) throw OptionError(spec.name, "the file name is empty");
       if (spec.check)
-        if (const std::string problem = spec.check(*s); !problem.empty()) throw OptionError(spec.name, problem);
+        if (const std::string problem = spec.check(*s); !problem.empty())
+          throw OptionError(spec.name, problem);
       return v;
     }
   }

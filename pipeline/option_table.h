@@ -74,7 +74,7 @@ struct OptionSpec {
   //! Said instead of the default value (an automatic default, e.g. "an eighth of the scan's triangles").
   std::string default_text;
   unsigned uses = kFrontEnds;
-  std::string stored_as;  //!< the stored parameter's key when the bank has always spelled it otherwise
+  std::string stored_as;    //!< the stored parameter's key when the bank has always spelled it otherwise
   bool reads_file = false;  //!< Path: a file the operation reads (a front end checks it exists)
   //! Extra check of a Text value; returns the problem ("" when it is fine).
   std::function<std::string(const std::string&)> check;

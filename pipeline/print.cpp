@@ -78,10 +78,10 @@ StreamedInput open_streamed(const fs::path& path, std::size_t chunk, Progress& p
 fs::path input_path(const PrintJobOptions& a, RemoveOnExit& temporary, Progress& progress) {
   const bool bank = a.input.extension() == ".h5" || a.input.extension() == ".hdf5";
   if (!bank) {
-    if (!a.skin.empty()) throw InvalidInput("--skin is for a bank input (bank.h5)");
+    if (!a.skin.empty()) throw InvalidInput("`skin` is for a bank input (bank.h5)");
     return a.input;
   }
-  if (a.skin.empty()) throw InvalidInput(a.input.string() + ": a bank input needs --skin <subject>");
+  if (a.skin.empty()) throw InvalidInput(a.input.string() + ": a bank input needs `skin` <subject>");
   ReconstituteOptions r;
   r.bank = a.input;
   r.skin = a.skin;
@@ -103,11 +103,11 @@ struct PrintJob::Input {
 PrintJob::PrintJob(const PrintJobOptions& a, Progress& progress)
     : o_(a), input_(std::make_unique<Input>()), start_(std::chrono::steady_clock::now()) {
   if (a.height_mm.has_value() == (a.scale > 0))
-    throw InvalidInput("give exactly one of --height and --scale");
+    throw InvalidInput("give exactly one of `height` and `scale`");
   // Fail on a bad output name before the expensive work.
   stream::format_from_extension(a.output);
   stream::InputFiles({{a.input, "input"}}).check_output(a.output, "-o");
-  if (!(o_.print.voxel_mm >= 0)) throw InvalidInput("--voxel must be positive");
+  if (!(o_.print.voxel_mm >= 0)) throw InvalidInput("`voxel` must be positive");
   input_->streamed =
       open_streamed(input_path(a, input_->temporary, progress), o_.print.chunk_triangles, progress);
   const print::SurfaceSource mesh_mm = input_->streamed.source();

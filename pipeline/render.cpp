@@ -193,7 +193,7 @@ std::vector<float> read_heat_values(const fs::path& path, std::uint64_t vertex_c
 // reconstitution against its scan): an Embree BVH over that surface, the mesh's vertices streamed.
 std::vector<float> surface_distances(const fs::path& mesh, const fs::path& surface) {
   const Mesh target = stream::read_mesh(surface);
-  if (target.faces.empty()) throw InvalidInput("--heat-distance: " + surface.string() + " has no triangles");
+  if (target.faces.empty()) throw InvalidInput("`heat_distance`: " + surface.string() + " has no triangles");
   const TriangleScene scene(target.vertices, target.faces);
   auto reader = stream::MeshReader::open(mesh);
   const std::uint64_t n = reader->info().vertex_count;
@@ -218,7 +218,7 @@ std::vector<float> vertex_distances(const fs::path& mesh, const fs::path& other)
   auto b = stream::MeshReader::open(other);
   const std::uint64_t n = a->info().vertex_count;
   if (b->info().vertex_count != n)
-    throw InvalidInput("--heat-diff: " + mesh.string() + " has " + std::to_string(n) + " vertices but " +
+    throw InvalidInput("`heat_diff`: " + mesh.string() + " has " + std::to_string(n) + " vertices but " +
                        other.string() + " has " + std::to_string(b->info().vertex_count) +
                        " (per-vertex differences need the same vertex order)");
   std::vector<float> distances(n);
@@ -335,7 +335,7 @@ SubjectPicture parse_subject_picture(const std::string& text) {
   if (text == "scan") return SubjectPicture::Scan;
   if (text == "skin-offset") return SubjectPicture::SkinOffset;
   if (text == "mapping") return SubjectPicture::Mapping;
-  throw InvalidInput("--what: '" + text + "' is not base, scan, skin-offset or mapping");
+  throw InvalidInput("`what`: '" + text + "' is not base, scan, skin-offset or mapping");
 }
 
 Zoom parse_zoom(const std::string& text) {
@@ -346,10 +346,10 @@ Zoom parse_zoom(const std::string& text) {
   std::strtof(first.c_str(), &end);
   if (!first.empty() && end != first.c_str() + first.size()) {
     zoom.landmark = first;
-    if (parts.size() > 1) zoom.radius = parse_floats(text.substr(first.size() + 1), 1, 1, "--zoom")[0];
+    if (parts.size() > 1) zoom.radius = parse_floats(text.substr(first.size() + 1), 1, 1, "`zoom`")[0];
     return zoom;
   }
-  const auto v = parse_floats(text, 3, 4, "--zoom");
+  const auto v = parse_floats(text, 3, 4, "`zoom`");
   zoom.center = {v[0], v[1], v[2]};
   if (v.size() == 4) zoom.radius = v[3];
   return zoom;
@@ -379,7 +379,7 @@ Rgba8 parse_background(const std::string& s) {
                       });
   if (!s.empty() && s[0] == '#' && digits && s.size() == 7) return {hex(1), hex(3), hex(5), 255};
   if (!s.empty() && s[0] == '#' && digits && s.size() == 9) return {hex(1), hex(3), hex(5), hex(7)};
-  throw InvalidInput("--background: '" + s +
+  throw InvalidInput("`background`: '" + s +
                      "' is not transparent, white, black, grey, #rrggbb or #rrggbbaa");
 }
 
@@ -392,18 +392,18 @@ std::vector<render::View> parse_views(const std::string& s) {
     numeric = numeric && !p.empty() && end == p.c_str() + p.size();
   }
   if (numeric) {
-    const auto d = parse_floats(s, 3, 3, "--view");
+    const auto d = parse_floats(s, 3, 3, "`view`");
     return {render::view_along({d[0], d[1], d[2]})};
   }
   std::vector<render::View> views;
   for (const auto& p : parts) views.push_back(render::named_view(p));
-  if (views.empty()) throw InvalidInput("--view: no view given");
+  if (views.empty()) throw InvalidInput("`view`: no view given");
   return views;
 }
 
 std::pair<float, float> parse_range(const std::string& text) {
-  const auto r = parse_floats(text, 2, 2, "--range");
-  if (r[0] > r[1]) throw InvalidInput("--range: min > max");
+  const auto r = parse_floats(text, 2, 2, "`range`");
+  if (r[0] > r[1]) throw InvalidInput("`range`: min > max");
   return {r[0], r[1]};
 }
 
@@ -415,11 +415,11 @@ void validate(const RenderPictureOptions& o) {
     if (!file->empty()) inputs.add(*file, "input");
   inputs.check_output(o.output, "-o");
   if (o.inputs.empty()) throw InvalidInput("render: no input given");
-  if (o.views.empty()) throw InvalidInput("--view: no view given");
+  if (o.views.empty()) throw InvalidInput("`view`: no view given");
   if (o.heat != HeatSource::None && o.heat_file.empty())
     throw InvalidInput("render: the heat map needs its file");
   if (o.picture.heat.min && o.picture.heat.max && *o.picture.heat.min > *o.picture.heat.max)
-    throw InvalidInput("--range: min > max");
+    throw InvalidInput("`range`: min > max");
 }
 
 RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& progress) {
@@ -463,22 +463,22 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
       throw InvalidInput("render: give one bank, or mesh files, not both or several banks");
     if (o.heat != HeatSource::None)
       throw InvalidInput(
-          "--heat, --heat-diff and --heat-distance apply to mesh files; for a bank use --what skin-offset");
+          "`heat`, `heat_diff` and `heat_distance` apply to mesh files; for a bank use `what` skin-offset");
     if (what == SubjectPicture::Mapping && ranged)
-      throw InvalidInput("--range does not apply to --what mapping (two classes)");
+      throw InvalidInput("`range` does not apply to `what` mapping (two classes)");
     bank = store::Bank::open(bank_path, store::OpenMode::ReadOnly);
     sources = o.subjects;
     std::erase(sources, std::string());
     if (sources.empty()) {
       std::string held;
       for (const auto& id : bank->list()) held += (held.empty() ? "" : ", ") + id;
-      throw InvalidInput("render: a bank needs --subject ID (" + bank_path +
+      throw InvalidInput("render: a bank needs `subject` ID (" + bank_path +
                          " holds: " + (held.empty() ? "no subjects" : held) + ")");
     }
     for (const auto& id : sources)
-      if (!bank->contains(id)) throw InvalidInput("--subject: no subject '" + id + "' in " + bank_path);
+      if (!bank->contains(id)) throw InvalidInput("`subject`: no subject '" + id + "' in " + bank_path);
   } else if (!o.subjects.empty() || what != SubjectPicture::Scan || o.absolute) {
-    throw InvalidInput("--subject, --what and --abs need a bank input (.h5)");
+    throw InvalidInput("`subject`, `what` and `abs` need a bank input (.h5)");
   }
 
   const std::size_t cells = sources.size() * views.size();
@@ -486,7 +486,7 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
   if (!o.labels.empty()) {
     labels = o.labels;
     if (labels.size() != cells)
-      throw InvalidInput("--labels: " + std::to_string(labels.size()) + " labels for " +
+      throw InvalidInput("`labels`: " + std::to_string(labels.size()) + " labels for " +
                          std::to_string(cells) + " pictures (" + std::to_string(sources.size()) +
                          " meshes x " + std::to_string(views.size()) + " views)");
   }
@@ -496,7 +496,7 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
     sheet.columns = o.grid_columns;
     sheet.rows = o.grid_rows;
     if (std::uint64_t(sheet.columns) * sheet.rows < cells)
-      throw InvalidInput("--grid " + std::to_string(sheet.columns) + "x" + std::to_string(sheet.rows) +
+      throw InvalidInput("`grid` " + std::to_string(sheet.columns) + "x" + std::to_string(sheet.rows) +
                          " has fewer cells than the " + std::to_string(cells) + " pictures");
   } else if (views.size() > 1) {
     sheet.columns = std::uint32_t(views.size());  // one row per mesh, one column per view
@@ -574,7 +574,7 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
         stream::check_landmark_near(landmarks_file, l.name, l.position, bounds);
       for (const auto& l : vertex_landmarks) {
         if (l.vertex >= vertices.size())
-          throw InvalidInput("--landmarks: " + l.name + " is vertex " + std::to_string(l.vertex) + " but " +
+          throw InvalidInput("`landmarks`: " + l.name + " is vertex " + std::to_string(l.vertex) + " but " +
                              path.string() + " has " + std::to_string(vertices.size()) + " vertices");
         picture.landmarks.push_back({l.name, vertices[l.vertex]});
       }
@@ -582,7 +582,7 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
         const auto it = std::find_if(picture.landmarks.begin(), picture.landmarks.end(),
                                      [&](const render::Landmark& l) { return l.name == o.zoom->landmark; });
         if (it == picture.landmarks.end())
-          throw InvalidInput("--zoom: no landmark named '" + o.zoom->landmark + "' in --landmarks");
+          throw InvalidInput("`zoom`: no landmark named '" + o.zoom->landmark + "' in `landmarks`");
         picture.focus = render::Focus{it->position, o.zoom->radius.value_or(0.1f * bounds.diagonal())};
       } else if (o.zoom) {
         picture.focus = render::Focus{o.zoom->center, o.zoom->radius.value_or(0.1f * bounds.diagonal())};
@@ -608,7 +608,7 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
         constexpr std::uint64_t smallest_chunk = 4096;
         const std::uint64_t need = vertex_bytes + picture_bytes + smallest_chunk * render_bytes_per_triangle;
         if (need > o.max_memory)
-          throw InvalidInput("--max-memory " + byte_size_text(o.max_memory) + " is too small for " +
+          throw InvalidInput("`max_memory` " + byte_size_text(o.max_memory) + " is too small for " +
                              path.string() + ": its " + std::to_string(info.vertex_count) +
                              " vertices, the picture buffers and a chunk of " +
                              std::to_string(smallest_chunk) + " triangles need " +

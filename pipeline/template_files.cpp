@@ -77,7 +77,7 @@ TemplateFiles find_template(const std::optional<fs::path>& mesh, const std::opti
       throw InvalidInput(
           std::string("no template mesh found (looked for ") +
           (looked.empty() ? std::string(kTemplateMeshName) : looked) +
-          "); give one with --template FILE, or set SKINBANK_TEMPLATE to the mesh or SKINBANK_DATA to "
+          "); give one with `template` FILE, or set SKINBANK_TEMPLATE to the mesh or SKINBANK_DATA to "
           "the folder holding " +
           kTemplateMeshName + " and " + kTemplateLandmarksName);
   }
@@ -93,7 +93,7 @@ TemplateFiles find_template(const std::optional<fs::path>& mesh, const std::opti
   }
   if (!is_file(t.landmarks))
     throw InvalidInput("template feature points " + t.landmarks.string() +
-                       " do not exist; give them with --template-landmarks FILE (CSV name,vertex)");
+                       " do not exist; give them with `template_landmarks` FILE (CSV name,vertex)");
   return t;
 }
 

@@ -85,7 +85,7 @@ VerifyResult verify(const std::filesystem::path& bank_path, Progress& progress) 
             std::ostringstream q;
             q << std::setprecision(2) << info.fit_quality;
             report.notes.push_back("subject '" + id +
-                                   "' was stored with --force past a failed fit-quality check (fit quality " +
+                                   "' was stored with `force` past a failed fit-quality check (fit quality " +
                                    q.str() + "): its base model may not sit on the face");
             result.forced.push_back(id);
           }

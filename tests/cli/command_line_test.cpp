@@ -62,7 +62,8 @@ TEST_F(CommandLine, UsageErrorsFoundAfterParsingExitTwoToo) {
   expect_usage_error(build + " --max-memory 8Q", "--max-memory: '8Q' is not a size such as 8G or 512M");
   expect_usage_error("export " + scan_ + " --bases --displacement-map 4 -o " + q(dir_ / "out"),
                      "give one of --bases and --displacement-map");
-  expect_usage_error("print " + scan_ + " --all -o " + q(dir_ / "prints"), "give exactly one of --height and --scale");
+  expect_usage_error("print " + scan_ + " --all -o " + q(dir_ / "prints"),
+                     "give exactly one of --height and --scale");
   EXPECT_FALSE(std::filesystem::exists(bank_));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "out"));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "prints"));
@@ -78,8 +79,9 @@ TEST_F(CommandLine, AMistypedCommandOrFlagSuggestsTheNearest) {
 
 TEST_F(CommandLine, TheOldFlagNamesStillWork) {
   // Each alias is read (a misspelt flag would be the error); the bad --stages then stops the add.
-  expect_usage_error("add " + q(bank_) + " " + scan_ + " --tolerance 0.03 --neighbours 8 --neighbour-radius 0.06 --stages 3",
-                     "--stages: must be 1 or 2, not 3");
+  expect_usage_error(
+      "add " + q(bank_) + " " + scan_ + " --tolerance 0.03 --neighbours 8 --neighbour-radius 0.06 --stages 3",
+      "--stages: must be 1 or 2, not 3");
   expect_usage_error("add " + q(bank_) + " " + scan_ + " --tolerance 0",
                      "--candidate-tolerance: must be positive, not 0");
   const Outcome help = run("add --help");

@@ -35,10 +35,13 @@ TEST(OptionTable, NumbersThatAreNotFiniteOrOutOfRangeAreRefusedNamingTheOption) 
     EXPECT_EQ(o.mapping.max_offset, pipeline::AddOptions{}.mapping.max_offset);
   }
   pipeline::AddOptions o;
-  EXPECT_EQ(problem_of("max_offset", [&] { add.set_text(o, "max_offset", "nan"); }), "nan is not a finite number");
+  EXPECT_EQ(problem_of("max_offset", [&] { add.set_text(o, "max_offset", "nan"); }),
+            "nan is not a finite number");
   EXPECT_EQ(problem_of("max_offset", [&] { add.set_text(o, "max_offset", "0"); }), "must be positive, not 0");
-  EXPECT_EQ(problem_of("footprint", [&] { add.set_text(o, "footprint", "nan"); }), "nan is not a finite number");
-  EXPECT_EQ(problem_of("domain_levels", [&] { add.set_text(o, "domain_levels", "5"); }), "must be 0 to 4, not 5");
+  EXPECT_EQ(problem_of("footprint", [&] { add.set_text(o, "footprint", "nan"); }),
+            "nan is not a finite number");
+  EXPECT_EQ(problem_of("domain_levels", [&] { add.set_text(o, "domain_levels", "5"); }),
+            "must be 0 to 4, not 5");
   EXPECT_EQ(problem_of("stages", [&] { add.set_text(o, "stages", "3"); }), "must be 1 or 2, not 3");
   EXPECT_EQ(problem_of("stages", [&] { add.set_text(o, "stages", "1.5"); }), "'1.5' is not a whole number");
   EXPECT_EQ(problem_of("unit", [&] { add.set_text(o, "unit", "km"); }), "must be mm, cm or m, not 'km'");
@@ -58,12 +61,13 @@ TEST(OptionTable, NumbersThatAreNotFiniteOrOutOfRangeAreRefusedNamingTheOption) 
 TEST(OptionTable, TypedValuesAreCheckedAsTextIs) {
   const auto& add = pipeline::add_options();
   pipeline::AddOptions o;
-  EXPECT_EQ(problem_of("max_offset", [&] { add.set_value(o, "max_offset", std::numeric_limits<double>::quiet_NaN()); }),
+  EXPECT_EQ(problem_of("max_offset",
+                       [&] { add.set_value(o, "max_offset", std::numeric_limits<double>::quiet_NaN()); }),
             "nan is not a finite number");
   EXPECT_NE(problem_of("max_offset", [&] { add.set_value(o, "max_offset", -1.0); }), "");
   EXPECT_NE(problem_of("replace", [&] { add.set_value(o, "replace", std::string("yes")); }), "");
   EXPECT_NE(problem_of("stages", [&] { add.set_value(o, "stages", 2.0); }), "");  // not a whole number
-  add.set_value(o, "max_offset", std::int64_t(1));  // an integer is a number
+  add.set_value(o, "max_offset", std::int64_t(1));                                // an integer is a number
   EXPECT_EQ(o.mapping.max_offset, 1.0);
 }
 
@@ -136,7 +140,8 @@ TEST(OptionTable, HelpSaysTheDefaultUnitAndRangeOnce) {
   EXPECT_EQ(pipeline::option_help(max_offset->spec, add.default_value(*max_offset)),
             "Largest offset |d| a mapped vertex may have (relative to the domain's bounding-box diagonal; "
             "default 0.02; positive)");
-  for (const auto& opt : add.options) EXPECT_EQ(opt.spec.help.find("default"), std::string::npos) << opt.spec.name;
+  for (const auto& opt : add.options)
+    EXPECT_EQ(opt.spec.help.find("default"), std::string::npos) << opt.spec.name;
 }
 
 TEST(OptionTable, ManifestColumnsComeFromTheDescription) {
@@ -148,10 +153,11 @@ TEST(OptionTable, ManifestColumnsComeFromTheDescription) {
     pipeline::read_build_manifest(manifest, defaults, false);
     FAIL();
   } catch (const FormatError& e) {  // max_offset is not a manifest column
-    EXPECT_NE(std::string(e.what()).find("unknown column 'max_offset' (columns: id, scan, unit, landmarks, up, "
-                                         "front, force, domain_levels, stages, simplified_triangles, "
-                                         "simplified_levels)"),
-              std::string::npos)
+    EXPECT_NE(
+        std::string(e.what()).find("unknown column 'max_offset' (columns: id, scan, unit, landmarks, up, "
+                                   "front, force, domain_levels, stages, simplified_triangles, "
+                                   "simplified_levels)"),
+        std::string::npos)
         << e.what();
   }
   std::ofstream(manifest) << "id,scan,stages,unit,domain-levels\na,a.ply,2,mm,3\nb,b.ply,3,,\nc,c.ply,,km,\n";

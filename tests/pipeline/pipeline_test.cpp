@@ -325,7 +325,7 @@ TEST_F(Pipeline, RenderOfABankChecksItsSubjectsAndWhatIsDrawn) {
     pipeline::render_picture(o);
     FAIL();
   } catch (const InvalidInput& e) {
-    EXPECT_STREQ(e.what(), "--range does not apply to --what mapping (two classes)");
+    EXPECT_STREQ(e.what(), "`range` does not apply to `what` mapping (two classes)");
   }
   o.subjects = {"nobody"};
   o.what = pipeline::SubjectPicture::Base;
@@ -385,7 +385,7 @@ TEST(TemplateFiles, GivenFilesWinAndAMissingOneIsNamed) {
     FAIL();
   } catch (const InvalidInput& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/landmarks.csv"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("--template-landmarks"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("`template_landmarks`"), std::string::npos) << e.what();
   }
 }
 

@@ -136,5 +136,5 @@ def test_docstrings_list_every_keyword_with_its_default():
     for line in ["max_offset (number, positive): Largest offset |d| a mapped vertex may have", "default 0.02",
                  "candidate_tolerance", "stages (integer, 1 or 2)", "unit (choice, mm, cm or m)"]:
         assert line in doc, line
-    assert "exaggerate (number)" in skinbank.Bank.reconstitute.__doc__
+    assert "exaggerate (number, finite)" in skinbank.Bank.reconstitute.__doc__
     assert "footprint (number, at least 0)" in skinbank.fit.__doc__
