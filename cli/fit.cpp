@@ -37,8 +37,8 @@ void register_fit(CLI::App& app) {
       const pipeline::FitJobResult& r = s.fit;
       if (o->json) {
         say(nlohmann::json{{"output", o->output.string()},
-                           {"base_vertices", r.fit.base.size()},
-                           {"base_triangles", s.base_faces.size()},
+                           {"base_vertex_count", r.fit.base.size()},
+                           {"base_triangle_count", s.base_faces.size()},
                            {"landmarks", r.automatic ? "automatic" : "given"},
                            {"fit_check", pipeline::fit_check_json(r)},
                            {"fit_rms", r.distances.rms / r.scan_diagonal},

@@ -27,6 +27,16 @@ std::string quality_text(const store::SubjectInfo& i) {
   return s.str();
 }
 
+double fraction(std::uint64_t part, std::uint64_t whole) {
+  return whole ? double(part) / double(whole) : 0.0;
+}
+
+// The scan's length unit as add recorded it ("" when none was given).
+std::string unit_of(const store::SubjectInfo& i) {
+  const nlohmann::json p = nlohmann::json::parse(i.parameters_json, nullptr, false);
+  return p.is_object() && p.contains("units") && p["units"].is_string() ? p["units"].get<std::string>() : "";
+}
+
 }  // namespace
 
 void register_list(CLI::App& app) {
@@ -45,32 +55,40 @@ void register_list(CLI::App& app) {
       ThreadLimit limit(o->threads);
       const auto infos = pipeline::subject_infos(o->bank);
       if (o->json) {
-        nlohmann::json j = nlohmann::json::array();
-        for (const auto& [id, i] : infos) {
-          j.push_back(
-              {{"id", id},
-               {"vertex_count", i.vertex_count},
-               {"triangle_count", i.triangle_count},
-               {"mapped_fraction", i.vertex_count ? double(i.mapped_count) / double(i.vertex_count) : 0.0},
-               {"fit_quality", number_or_null(i.fit_quality)},
-               {"forced", i.forced},
-               {"landmark_method", i.landmark_method},
-               {"source_file", i.source_file}});
-        }
-        say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
+        nlohmann::json subjects = nlohmann::json::array();
+        for (const auto& [id, i] : infos)
+          subjects.push_back({{"id", id},
+                              {"vertex_count", i.vertex_count},
+                              {"triangle_count", i.triangle_count},
+                              {"mapped_count", i.mapped_count},
+                              {"covered_count", i.covered_count},
+                              {"mapped_fraction", fraction(i.mapped_count, i.vertex_count)},
+                              {"mapped_fraction_of_covered", fraction(i.mapped_count, i.covered_count)},
+                              {"unit", unit_of(i).empty() ? nlohmann::json() : nlohmann::json(unit_of(i))},
+                              {"fit_quality", number_or_null(i.fit_quality)},
+                              {"forced", i.forced},
+                              {"landmark_method", i.landmark_method},
+                              {"source_file", i.source_file}});
+        say(nlohmann::json{{"bank", o->bank.string()}, {"subjects", subjects}}.dump(
+            2, ' ', false, nlohmann::json::error_handler_t::replace));
         return;
       }
+      // Mapped: of the scan vertices the template covers (the rest is outside the face it models,
+      // reconstituted by detail correction), then of all of them.
       std::ostringstream s;
       s << std::left << std::setw(24) << "id" << std::right << std::setw(12) << "vertices" << std::setw(12)
-        << "triangles" << std::setw(9) << "mapped" << std::setw(16) << "fit quality"
+        << "triangles" << std::setw(27) << "mapped: of covered (all)" << std::setw(6) << "unit"
+        << std::setw(16) << "fit quality"
         << "  source";
       say(s.str());
       for (const auto& [id, i] : infos) {
         std::ostringstream r;
         r << std::left << std::setw(24) << id << std::right << std::setw(12) << i.vertex_count
-          << std::setw(12) << i.triangle_count << std::setw(8) << std::fixed << std::setprecision(2)
-          << (i.vertex_count ? 100.0 * double(i.mapped_count) / double(i.vertex_count) : 0.0) << "%"
-          << std::setw(16) << quality_text(i) << "  " << i.source_file;
+          << std::setw(12) << i.triangle_count << std::setw(16) << std::fixed << std::setprecision(2)
+          << 100.0 * fraction(i.mapped_count, i.covered_count) << "% (" << std::setw(6)
+          << 100.0 * fraction(i.mapped_count, i.vertex_count) << "%)" << std::setw(6)
+          << (unit_of(i).empty() ? "-" : unit_of(i)) << std::setw(16) << quality_text(i) << "  "
+          << i.source_file;
         say(r.str());
       }
     });

@@ -81,7 +81,7 @@ void run_print(const PrintArgs& a) {
   const print::MemoryEstimate& e = job.estimate();
   nlohmann::json j{{"input", a.input},
                    {"output", a.output},
-                   {"vertices", job.vertices()},
+                   {"vertex_count", job.vertices()},
                    {"face_records", job.face_records()},
                    {"scale_mm_per_unit", job.factor()},
                    {"voxel_mm", e.voxel_mm},
@@ -112,7 +112,7 @@ void run_print(const PrintArgs& a) {
             {"shells_removed", r.shells_removed},
             {"holes_filled", r.holes_filled},
             {"active_voxels", r.active_voxels},
-            {"triangles", r.mesh.faces.size()},
+            {"triangle_count", r.mesh.faces.size()},
             {"seconds", out.seconds}});
   if (!out.check) {
     if (a.json) say(j.dump(2));

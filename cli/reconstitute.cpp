@@ -30,9 +30,9 @@ void run_reconstitute(const ReconstituteArgs& a) {
   if (a.json) {
     say(nlohmann::json{
         {"output", o.output.string()},
-        {"vertices", r.vertices},
-        {"unmapped_vertices", r.unmapped},
-        {"triangles", r.triangles},
+        {"vertex_count", r.vertices},
+        {"unmapped_count", r.unmapped},
+        {"triangle_count", r.triangles},
         {"triangles_dropped", r.triangles_dropped},
         {"corrected", r.corrected},
         {"stages", r.stages},

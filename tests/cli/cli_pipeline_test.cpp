@@ -62,7 +62,7 @@ std::filesystem::path Pipeline::bank_;
 TEST_F(Pipeline, ListAndInfoDescribeTheSubjects) {
   const Outcome list = run("list " + q(bank_) + " --json");
   ASSERT_EQ(list.code, 0) << list.out;
-  const auto j = nlohmann::json::parse(list.out);
+  const auto j = nlohmann::json::parse(list.out)["subjects"];
   ASSERT_EQ(j.size(), 3u);
   EXPECT_EQ(j[1]["id"], "igea");
   EXPECT_EQ(j[1]["vertex_count"], 134345);

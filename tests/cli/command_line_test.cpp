@@ -9,6 +9,7 @@
 #include <string>
 
 #include "tests/common/run_skinbank.h"
+#include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
@@ -104,6 +105,59 @@ TEST_F(CommandLine, WithJsonAnErrorIsAlsoJsonOnStdout) {
   EXPECT_EQ(usage.code, 2);
   EXPECT_EQ(nlohmann::json::parse(usage.out)["option"], "--max-offset");
   EXPECT_EQ(run("list " + q(dir_ / "nothere.h5")).out.find('{'), std::string::npos);  // no JSON unasked
+}
+
+//! One f26 bank (the fixture hostile_input_test makes, made once per ctest run).
+class CommandLineOnABank : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    shared_ = new testing::TempDir;
+    ASSERT_TRUE(
+        testing::shared_fixture("bank-f26-landmarks", shared_->path(), [](const std::filesystem::path& into) {
+          return testing::add_scans(
+              into / "bank.h5",
+              {{"facefuns/f26.ply", "f26 --landmarks-out " + q(into / "f26_landmarks.csv")}});
+        }));
+  }
+  static void TearDownTestSuite() {
+    delete shared_;
+    shared_ = nullptr;
+  }
+  static testing::TempDir* shared_;
+  std::filesystem::path bank_ = *shared_ / "bank.h5";
+  testing::TempDir dir_;
+};
+testing::TempDir* CommandLineOnABank::shared_ = nullptr;
+
+TEST_F(CommandLineOnABank, ListShowsTheMappedFractionOfWhatTheTemplateCoversAndTheUnit) {
+  const Outcome text = run("list " + q(bank_));
+  ASSERT_EQ(text.code, 0) << text.out;
+  EXPECT_NE(text.out.find("mapped: of covered (all)"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("unit"), std::string::npos) << text.out;
+  const Outcome json = run("list " + q(bank_) + " --json");
+  ASSERT_EQ(json.code, 0) << json.out;
+  const nlohmann::json j = nlohmann::json::parse(json.out);
+  ASSERT_TRUE(j.is_object()) << j;  // a top-level object, as every command's
+  const nlohmann::json& f26 = j["subjects"][0];
+  EXPECT_EQ(f26["id"], "f26");
+  const double of_covered = f26["mapped_fraction_of_covered"], of_all = f26["mapped_fraction"];
+  EXPECT_DOUBLE_EQ(of_covered, double(f26["mapped_count"]) / double(f26["covered_count"]));
+  EXPECT_GT(of_covered, of_all);  // f26's scan reaches past the face the template covers
+  char shown[32];
+  std::snprintf(shown, sizeof shown, "%.2f%% (", 100.0 * of_covered);
+  EXPECT_NE(text.out.find(shown), std::string::npos) << shown << " in " << text.out;
+  EXPECT_TRUE(f26["unit"].is_null());
+}
+
+TEST_F(CommandLineOnABank, CountsHaveOneNameAcrossCommands) {
+  const Outcome r = run("reconstitute " + q(bank_) + " --skin f26 -o " + q(dir_ / "f26.ply") + " --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json rj = nlohmann::json::parse(r.out);
+  const nlohmann::json info = nlohmann::json::parse(run("info " + q(bank_) + " f26 --json").out);
+  EXPECT_EQ(rj["vertex_count"], info["vertex_count"]);
+  EXPECT_EQ(rj["triangle_count"], info["triangle_count"]);
+  EXPECT_FALSE(rj.contains("vertices"));
+  EXPECT_FALSE(rj.contains("triangles"));
 }
 
 }  // namespace

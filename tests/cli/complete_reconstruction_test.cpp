@@ -253,7 +253,7 @@ TEST(TwoStage, IgeaComesBackWholeExaggeratedAndTransferred) {
   EXPECT_GT(dropped, 50000u);  // the back of the head, ears and neck
   EXPECT_LT(dropped, 134345u - 10000u);
   EXPECT_EQ(m.vertices.size(), 134345u - dropped);
-  EXPECT_EQ(m.faces.size(), cj["triangles"].get<std::uint64_t>());
+  EXPECT_EQ(m.faces.size(), cj["triangle_count"].get<std::uint64_t>());
   for (const Tri& t : m.faces)
     for (std::uint32_t i : t) ASSERT_LT(i, m.vertices.size());
 }
