@@ -37,6 +37,10 @@ bool timings_enabled() {
   }();
   return on;
 }
+bool progress_forced() {
+  const char* v = std::getenv("SKINBANK_PROGRESS");
+  return v && std::string_view(v) == "1";
+}
 void log_timing(const std::string& label) {
   static const auto origin = std::chrono::steady_clock::now();
   const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - origin).count();
@@ -65,7 +69,7 @@ void log_timing(const std::string& label) {
 }  // namespace
 
 Progress::Progress(std::string label, std::uint64_t total)
-    : label_(std::move(label)), total_(total), tty_(::isatty(STDERR_FILENO) == 1) {
+    : label_(std::move(label)), total_(total), tty_(::isatty(STDERR_FILENO) == 1 || progress_forced()) {
   if (timings_enabled()) log_timing(label_);
 }
 
@@ -87,7 +91,7 @@ void Progress::set_label(const std::string& label, std::uint64_t total) {
   std::lock_guard lock(mutex_);
   label_ = label;
   total_ = total;
-  done_ = 0;
+  done_ = drawn_ = 0;
   if (timings_enabled()) {
     if (tty_) std::fprintf(stderr, "\r\033[K");
     log_timing(label_);
@@ -105,8 +109,10 @@ void Progress::warn(const std::string& message) {
 void Progress::draw(bool force) {
   if (!tty_) return;
   auto now = std::chrono::steady_clock::now();
-  if (!force && now - last_ < std::chrono::milliseconds(100)) return;
+  const bool moved = total_ > 0 && (done_ >= total_ ? drawn_ < total_ : 20 * (done_ - drawn_) >= total_);
+  if (!force && !moved && now - last_ < std::chrono::milliseconds(100)) return;
   last_ = now;
+  drawn_ = done_;
   if (total_ > 0)
     std::fprintf(stderr, "\r\033[K%s %5.1f%% (%llu/%llu)", label_.c_str(),
                  100.0 * double(done_) / double(total_), static_cast<unsigned long long>(done_),

@@ -16,8 +16,10 @@ namespace skinbank::cli {
 
 using pipeline::ThreadLimit;
 
-//! A one-line progress display on stderr, redrawn at most 10 times a second, and only when stderr
-//! is a terminal (quiet otherwise). Thread-safe. Warnings go to stderr as "warning: <message>".
+//! A one-line progress display on stderr when it is a terminal (or SKINBANK_PROGRESS=1 asks for it),
+//! quiet otherwise. Redrawn 10 times a second, and whenever the count has moved by a twentieth of the
+//! total or reached it, so that a stage shorter than a tenth of a second still shows its percentages
+//! move. Thread-safe. Warnings go to stderr as "warning: <message>".
 class Progress final : public pipeline::Progress {
  public:
   Progress(std::string label, std::uint64_t total);
@@ -31,6 +33,7 @@ class Progress final : public pipeline::Progress {
   std::mutex mutex_;
   std::string label_;
   std::uint64_t total_, done_ = 0;
+  std::uint64_t drawn_ = 0;  // the count last drawn
   bool tty_;
   std::chrono::steady_clock::time_point last_{};
 };

@@ -160,5 +160,16 @@ TEST_F(CommandLineOnABank, CountsHaveOneNameAcrossCommands) {
   EXPECT_FALSE(rj.contains("triangles"));
 }
 
+TEST_F(CommandLineOnABank, TheProgressLinesPercentagesMove) {
+  // SKINBANK_PROGRESS=1 draws the line as on a terminal; f26's 30204 vertices are one chunk, done
+  // faster than the line is redrawn by time.
+  const Outcome r =
+      testing::run_shell("SKINBANK_PROGRESS=1 " + std::string(SKINBANK_EXE) + " reconstitute " + q(bank_) +
+                         " --skin f26 -o " + q(dir_ / "f26.ply") + " 2>&1 >/dev/null");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("reconstituting   0.0%"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("reconstituting 100.0% (30204/30204)"), std::string::npos) << r.out;
+}
+
 }  // namespace
 }  // namespace skinbank
