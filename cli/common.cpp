@@ -19,6 +19,7 @@
 
 #include "compute/core/errors.h"
 #include "pipeline/option_table.h"
+#include "pipeline/process.h"
 #include "stream/message_text.h"
 #include "stream/output_guard.h"
 
@@ -293,6 +294,12 @@ void say(const std::string& line) {
 void say_error(const std::string& line) {
   if (g_progress_drawn.exchange(false)) std::fprintf(stderr, "\r\033[K");
   std::cerr << stream::printable_message(line) << std::endl;
+}
+
+std::string version_text(const std::string& program) {
+  return program + " " + SKINBANK_VERSION + "\nlibraries: " + pipeline::library_versions() + ", CLI11 " +
+         CLI11_VERSION + ", nlohmann_json " + std::to_string(NLOHMANN_JSON_VERSION_MAJOR) + "." +
+         std::to_string(NLOHMANN_JSON_VERSION_MINOR) + "." + std::to_string(NLOHMANN_JSON_VERSION_PATCH);
 }
 
 void warn(const std::string& message) { std::cerr << "skinbank: warning: " << message << std::endl; }

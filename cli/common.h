@@ -48,6 +48,10 @@ int run_command(const std::string& name, const std::function<void()>& body);
 //! input_file() is one line and exit code 1; --help and --version print and exit 0.
 int parse_and_run(CLI::App& app, int argc, char** argv);
 
+//! What --version prints: "<program> <version>" and a line naming the libraries it runs on with
+//! their versions.
+std::string version_text(const std::string& program);
+
 //! "skinbank: warning: <message>" on stderr (not for errors: those are thrown).
 void warn(const std::string& message);
 

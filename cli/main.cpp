@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   skinbank::stream::install_interrupt_cleanup();
   CLI::App app{skinbank::cli::kAppDescription};
   app.name("skinbank");
-  app.set_version_flag("--version", SKINBANK_VERSION);
+  app.set_version_flag("--version", skinbank::cli::version_text("skinbank"));
   app.require_subcommand(1);
   skinbank::cli::register_add(app);
   skinbank::cli::register_build(app);

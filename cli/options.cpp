@@ -1,5 +1,7 @@
 #include "cli/options.h"
 
+#include <cctype>
+
 #include "cli/common.h"
 #include "pipeline/operation_options.h"
 
@@ -49,7 +51,8 @@ CLI::Option* add_described_option(CLI::App& cmd, const pipeline::OptionSpec& spe
   for (const std::string& a : spec.aliases) names += "," + prefix + pipeline::dashed(a);
   std::string help = pipeline::option_help(spec, default_value);
   if (spec.kind == pipeline::OptionKind::Flag) {
-    if (on_by_default) help = "Do not: " + help;
+    if (on_by_default && !help.empty())
+      help = "Do not " + std::string(1, char(std::tolower(help[0]))) + help.substr(1);
     return cmd.add_flag_callback(
         names, [set, on_by_default] { set(!on_by_default); }, help);
   }
@@ -64,8 +67,10 @@ CLI::Option* add_described_option(CLI::App& cmd, const pipeline::OptionSpec& spe
         }
       },
       help);
-  opt->type_name(type_name(spec));
-  if (spec.reads_file) opt->check(input_file());
+  if (spec.reads_file)
+    opt->check(input_file());  // its name says FILE
+  else
+    opt->type_name(type_name(spec));
   return opt;
 }
 

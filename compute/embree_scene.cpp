@@ -274,4 +274,6 @@ void TriangleScene::visit_near(const Vec3f& p, float radius, Visitor visitor, vo
   rtcPointQuery(impl_->scene, &query, &context, visit_callback, &q);
 }
 
+const char* embree_version() { return RTC_VERSION_STRING; }
+
 }  // namespace skinbank

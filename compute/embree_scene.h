@@ -75,6 +75,9 @@ class TriangleScene {
   std::unique_ptr<Impl> impl_;
 };
 
+//! The version of the Embree library the scenes are built with, e.g. "3.13.5".
+const char* embree_version();
+
 //! Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5), with the feature
 //! code of ClosestPoint.
 Vec3f closest_point_on_triangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c, int* feature);

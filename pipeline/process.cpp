@@ -1,8 +1,12 @@
 #include "pipeline/process.h"
 
 #include <malloc.h>
+#include <oneapi/tbb/version.h>
 
 #include <cstddef>
+
+#include "compute/embree_scene.h"
+#include "store/bank.h"
 
 namespace skinbank::pipeline {
 
@@ -30,6 +34,11 @@ void use_one_malloc_arena() {
 #ifdef __GLIBC__
   ::mallopt(M_ARENA_MAX, 1);
 #endif
+}
+
+std::string library_versions() {
+  return "HDF5 " + store::hdf5_version() + ", oneTBB " + TBB_runtime_version() + ", Embree " +
+         embree_version();
 }
 
 }  // namespace skinbank::pipeline

@@ -1,6 +1,7 @@
 #pragma once
 // Process-wide settings an operation's caller chooses: worker threads and the heap policy.
 #include <memory>
+#include <string>
 
 #include <tbb/global_control.h>
 
@@ -35,5 +36,9 @@ void map_large_blocks();
 //! One malloc arena for all threads: the pipelines' chunks are allocated on one thread and freed on
 //! another, and per-thread arenas each keep their own free pages. Call before any thread starts.
 void use_one_malloc_arena();
+
+//! The libraries the operations run on and their versions, e.g. "HDF5 1.10.8, oneTBB 2021.8,
+//! Embree 3.13.5".
+std::string library_versions();
 
 }  // namespace skinbank::pipeline

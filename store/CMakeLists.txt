@@ -9,6 +9,7 @@ add_library(skinbank_store STATIC
   bank_writer.cpp
   chunk_codec.cpp
   hdf5_handles.cpp
+  library_version.cpp
   verify.cpp
   writer_lock.cpp)
 target_link_libraries(skinbank_store

@@ -245,6 +245,9 @@ class SubjectReader {
 
 enum class OpenMode { ReadOnly, ReadWrite };
 
+//! The version of the HDF5 library in use, e.g. "1.10.8".
+std::string hdf5_version();
+
 //! Whether `id` can name a subject: 1 to 128 characters from A-Z a-z 0-9 _ . -
 bool valid_subject_id(const std::string& id);
 

@@ -459,7 +459,7 @@ int main(int argc, char** argv) {
   {
     CLI::App app{"skinbank-mpi: skinbank build and augment --manifest across the ranks of an MPI job"};
     app.name("skinbank-mpi");
-    app.set_version_flag("--version", SKINBANK_VERSION);
+    app.set_version_flag("--version", skinbank::cli::version_text("skinbank-mpi"));
     app.require_subcommand(1);
     skinbank::cli::register_mpi_build(app, w);
     skinbank::cli::register_mpi_augment(app, w);

@@ -75,5 +75,6 @@ if(TARGET skinbank-mpi)
 endif()
 # Usage errors, suggestions, JSON errors and old flag names: no scan is fitted (fast).
 skinbank_add_test(command_line_test SOURCES command_line_test.cpp LIBS nlohmann_json::nlohmann_json)
-target_compile_definitions(command_line_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+target_compile_definitions(command_line_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>"
+                                                      SKINBANK_COMPLETION="${PROJECT_SOURCE_DIR}/share/skinbank-completion.bash")
 add_dependencies(command_line_test skinbank skinbank-print)

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "tests/common/run_skinbank.h"
 #include "tests/common/shared_fixture.h"
@@ -169,6 +170,34 @@ TEST_F(CommandLineOnABank, TheProgressLinesPercentagesMove) {
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("reconstituting   0.0%"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("reconstituting 100.0% (30204/30204)"), std::string::npos) << r.out;
+}
+
+//! What bash completion offers for the words of a command line (the last one being completed).
+std::string completions(const std::vector<std::string>& words) {
+  std::string line = "source " + q(SKINBANK_COMPLETION) + "; COMP_WORDS=(" + q(SKINBANK_EXE);
+  for (const std::string& w : words) line += " " + q(w);
+  line += "); COMP_CWORD=" + std::to_string(words.size()) + "; _skinbank; echo \"${COMPREPLY[*]}\"";
+  const Outcome r = testing::run_shell("bash -c " + q(line));
+  EXPECT_EQ(r.code, 0) << r.out;
+  return r.out;
+}
+
+TEST_F(CommandLineOnABank, BashCompletesSubjectIdsAndValues) {
+  const std::string bank = bank_.string();
+  EXPECT_EQ(completions({"reconstitute", bank, "--skin", ""}), "f26\n");
+  EXPECT_EQ(completions({"reconstitute", bank, "--center", "f26,f"}), "f26,f26\n");
+  EXPECT_EQ(completions({"info", bank, ""}), "f26\n");
+  EXPECT_EQ(completions({"reconstitute", bank, "--outside", ""}), "follow crop\n");
+  EXPECT_EQ(completions({"add", bank, "scan.ply", "--unit", ""}), "mm cm m\n");
+  EXPECT_EQ(completions({"lis"}), "list\n");
+}
+
+TEST(CommandLineVersion, NamesTheVersionAndTheLibraries) {
+  const Outcome r = run("--version");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_EQ(r.out.rfind("skinbank ", 0), 0u) << r.out;
+  for (const char* library : {"HDF5 1.", "oneTBB ", "Embree ", "CLI11 ", "nlohmann_json "})
+    EXPECT_NE(r.out.find(library), std::string::npos) << library << " in " << r.out;
 }
 
 }  // namespace
