@@ -8,46 +8,44 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "cli/options.h"
 #include "pipeline/center.h"
-#include "pipeline/subject_frames.h"
+#include "pipeline/operation_options.h"
 
 namespace skinbank::cli {
 
 void register_center(CLI::App& app) {
   struct Options {
-    std::filesystem::path bank, output;
-    std::string subjects, frame;
+    pipeline::CenterOptions center;
     bool json = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd =
       app.add_subcommand("center", "Write the center face (mean base model) of all or chosen subjects");
-  cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
-  cmd->add_option("--subjects", o->subjects, "Subjects to average, comma-separated (default: all)");
-  cmd->add_option("--frame", o->frame,
-                  "Write in this subject's scan frame (default: the template's normalized frame)");
-  cmd->add_option("-o,--output", o->output, "Output mesh (.ply, .obj, .stl)")->required();
+  cmd->add_option("bank", o->center.bank, "Bank file")->required()->check(input_file());
+  add_table_options(*cmd, pipeline::center_options(), o->center);
+  cmd->add_option("-o,--output", o->center.output, "Output mesh (.ply, .obj, .stl)")->required();
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
   cmd->callback([o] {
     const int rc = run_command("center", [&] {
-      const pipeline::CenterResult r =
-          pipeline::center({o->bank, o->output, pipeline::split_list(o->subjects), o->frame});
+      const pipeline::CenterResult r = pipeline::center(o->center);
+      const std::string& frame = o->center.frame;
       if (o->json) {
-        say(nlohmann::json{{"output", o->output.string()},
+        say(nlohmann::json{{"output", o->center.output.string()},
                            {"subjects", r.subjects},
                            {"vertex_count", r.vertices},
                            {"triangle_count", r.triangles},
-                           {"frame", o->frame.empty() ? "template" : o->frame},
+                           {"frame", frame.empty() ? "template" : frame},
                            {"provenance", r.provenance}}
                 .dump(2));
         return;
       }
       std::string names;
       for (const std::string& id : r.subjects) names += (names.empty() ? "" : ",") + id;
-      say("wrote " + o->output.string() + ": center face of " + std::to_string(r.subjects.size()) +
+      say("wrote " + o->center.output.string() + ": center face of " + std::to_string(r.subjects.size()) +
           " subjects (" + names + "), " + std::to_string(r.vertices) + " vertices, " +
           std::to_string(r.triangles) + " triangles, " +
-          (o->frame.empty() ? std::string("template frame") : "frame of '" + o->frame + "'"));
+          (frame.empty() ? std::string("template frame") : "frame of '" + frame + "'"));
     });
     if (rc != 0) throw CLI::RuntimeError(rc);
   });
@@ -66,12 +64,7 @@ void register_regions(CLI::App& app) {
       ->required()
       ->check(input_file());
   cmd->add_option("-o,--output", o->output, "Regions file (.json)")->required();
-  cmd->add_option("--radius", o->growth.radius,
-                  "Geodesic growth radius from the feature points, fraction of the template diagonal (0.12)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--falloff", o->growth.falloff,
-                  "Border falloff kernel radius, fraction of the template diagonal (0.08; 0 = hard borders)")
-      ->check(CLI::NonNegativeNumber);
+  add_table_options(*cmd, pipeline::regions_options(), o->growth);
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
   cmd->callback([o] {
     const int rc = run_command("regions", [&] {

@@ -8,9 +8,10 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
+#include "cli/options.h"
 #include "compute/core/errors.h"
 #include "pipeline/export.h"
-#include "pipeline/subject_frames.h"
+#include "pipeline/operation_options.h"
 
 namespace skinbank::cli {
 namespace {
@@ -18,66 +19,49 @@ namespace {
 namespace fs = std::filesystem;
 
 struct ExportArgs {
-  std::string bank;
-  std::string output;
+  pipeline::ExportBasesOptions bases_options;
+  pipeline::DisplacementMapOptions map;
   bool bases = false;
-  std::string frame = "normalized";
-  std::string subjects;  // comma-separated; empty = all
-  std::string format = "ply";
-  std::string subject;
-  std::uint32_t displacement_map = 0;
-  std::uint32_t padding = 4;
-  fs::path template_obj;
-  std::string normal_map;  // --normal-map FILE.png
   int threads = 0;
   bool json = false;
 };
 
 void export_bases(const ExportArgs& a) {
-  pipeline::ExportBasesOptions o;
-  o.frame = pipeline::parse_base_frame(a.frame);
-  o.format = pipeline::parse_mesh_format(a.format);
-  o.bank = a.bank;
-  o.output = a.output;
-  o.subjects = pipeline::split_list(a.subjects);
+  const pipeline::ExportBasesOptions& o = a.bases_options;
+  const std::string frame = o.frame == pipeline::BaseFrame::Scan ? "scan" : "normalized";
+  const std::string format = o.format == pipeline::MeshFormat::Obj ? "obj" : "ply";
   Progress progress("exporting base models", 0);
   const pipeline::ExportBasesResult r = pipeline::export_bases(o, progress);
   if (a.json) {
     say(nlohmann::json{{"output", o.output.string()},
                        {"subjects", r.subjects},
                        {"triangle_count", r.triangles},
-                       {"frame", a.frame},
-                       {"format", a.format},
+                       {"frame", frame},
+                       {"format", format},
                        {"index", {(o.output / "index.csv").string(), (o.output / "index.json").string()}}}
             .dump(2));
     return;
   }
   say("wrote " + std::to_string(r.subjects.size()) + " base models (" + std::to_string(r.triangles) +
-      " triangles each, " + a.frame + " frame) and index.csv, index.json to " + o.output.string());
+      " triangles each, " + frame + " frame) and index.csv, index.json to " + o.output.string());
 }
 
 void export_displacement_map(const ExportArgs& a) {
-  pipeline::DisplacementMapOptions o;
-  o.bank = a.bank;
-  o.output = a.output;
-  o.subject = a.subject;
-  o.size = a.displacement_map;
-  o.padding = a.padding;
-  o.template_obj = a.template_obj;
-  o.normal_map = a.normal_map;
+  const pipeline::DisplacementMapOptions& o = a.map;
+  const std::string normal_map = o.normal_map.string();
   Progress progress("reading the skin", 0);
   const pipeline::DisplacementMapResult r = pipeline::export_displacement_map(o, progress);
   if (a.json) {
     nlohmann::json j{
-        {"output", o.output.string()}, {"subject", a.subject},          {"size", r.size}, {"float", r.exr},
+        {"output", o.output.string()}, {"subject", o.subject},          {"size", r.size}, {"float", r.exr},
         {"covered_texels", r.covered}, {"sidecar", r.sidecar.string()}, {"d_min", r.min}, {"d_max", r.max}};
     if (!r.exr) j.update({{"offset", r.offset}, {"scale", r.scale}});
-    j["normal_map"] = a.normal_map.empty() ? nlohmann::json() : nlohmann::json(a.normal_map);
+    j["normal_map"] = normal_map.empty() ? nlohmann::json() : nlohmann::json(normal_map);
     say(j.dump(2));
     return;
   }
-  if (!a.normal_map.empty())
-    say("wrote " + a.normal_map + " (tangent-space normal map, OpenGL convention: +x along u, +y along v)");
+  if (!normal_map.empty())
+    say("wrote " + normal_map + " (tangent-space normal map, OpenGL convention: +x along u, +y along v)");
   say("wrote " + o.output.string() + " (" + std::to_string(r.size) + "x" + std::to_string(r.size) +
       (r.exr ? ", float; " : ", 16-bit; ") + std::to_string(r.covered) + " texels covered) and " +
       r.sidecar.string());
@@ -91,33 +75,29 @@ void export_displacement_map(const ExportArgs& a) {
 void register_export(CLI::App& app) {
   auto a = std::make_shared<ExportArgs>();
   CLI::App* cmd = app.add_subcommand("export", "Export datasets from a bank: base models, displacement maps");
-  cmd->add_option("bank", a->bank, "Skin bank (.h5)")->required()->check(input_file());
-  cmd->add_option("-o,--output", a->output,
+  cmd->add_option("bank", a->bases_options.bank, "Skin bank (.h5)")->required()->check(input_file());
+  cmd->add_option("-o,--output", a->bases_options.output,
                   "Output folder (--bases), or .png (16-bit) / .exr (float) for --displacement-map")
       ->required();
   cmd->add_flag("--bases", a->bases,
                 "Every subject's base model, one connectivity, with index.csv and index.json");
-  cmd->add_option("--frame", a->frame, "--bases: normalized (the template's frame, default) or scan")
-      ->check(CLI::IsMember({"normalized", "scan"}));
-  cmd->add_option("--subjects", a->subjects, "--bases: subject ids, comma-separated (default: all)");
-  cmd->add_option("--format", a->format, "--bases: ply (default) or obj")
-      ->check(CLI::IsMember({"ply", "obj"}));
-  cmd->add_option("--subject", a->subject, "--displacement-map: the subject whose skin is baked");
-  cmd->add_option("--displacement-map", a->displacement_map, "Bake a displacement map of N x N texels")
-      ->check(CLI::Range(1, 32768));
-  cmd->add_option("--normal-map", a->normal_map,
-                  "--displacement-map: also write the scan's tangent-space normal map (8-bit RGB PNG) here");
-  cmd->add_option("--padding", a->padding, "--displacement-map: texels padded around the covered region (4)")
-      ->check(CLI::Range(0, 1024));
-  cmd->add_option("--template", a->template_obj,
-                  "--displacement-map: the bank's template OBJ with its texture coordinates "
-                  "(default: canonical_face_model.obj of the data folder)")
-      ->check(input_file());
+  add_table_options(*cmd, pipeline::export_bases_options(), a->bases_options);
+  add_table_options(*cmd, pipeline::displacement_map_options(), a->map);
   add_threads_option(*cmd, a->threads);
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
-  cmd->callback([a] {
-    if (a->bases == (a->displacement_map > 0))
+  cmd->callback([cmd, a] {
+    if (a->bases == (a->map.size > 0))
       throw CLI::ValidationError("--bases", "give one of --bases and --displacement-map");
+    // The options of the other mode do not apply.
+    const auto& other = a->bases ? pipeline::displacement_map_options().names(pipeline::kCommandLine)
+                                 : pipeline::export_bases_options().names(pipeline::kCommandLine);
+    for (const std::string& name : other)
+      if (cmd->count("--" + pipeline::dashed(name)) > 0)
+        throw CLI::ValidationError(
+            "--" + pipeline::dashed(name),
+            std::string("does not apply to ") + (a->bases ? "--bases" : "--displacement-map"));
+    a->map.bank = a->bases_options.bank;
+    a->map.output = a->bases_options.output;
     const int code = run_command("export", [&] {
       ThreadLimit limit(a->threads);
       if (a->bases)

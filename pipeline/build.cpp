@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdlib>
 #include <deque>
@@ -182,6 +183,23 @@ ShardSpec parse_shard(const std::string& text) {
   return s;
 }
 
+std::uint64_t parse_memory_size(const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  std::string unit(end);
+  for (char& c : unit) c = char(std::toupper(static_cast<unsigned char>(c)));
+  if (unit.ends_with("IB")) unit.resize(unit.size() - 2);
+  if (unit.ends_with("B")) unit.pop_back();
+  const double scale = unit.empty()  ? 1
+                       : unit == "K" ? 1 << 10
+                       : unit == "M" ? 1 << 20
+                       : unit == "G" ? 1 << 30
+                                     : 0;
+  if (end == text.c_str() || scale == 0 || !(v > 0) || !std::isfinite(v))
+    throw OptionError("max_memory", "'" + text + "' is not a size such as 8G or 512M");
+  return std::uint64_t(v * scale);
+}
+
 std::vector<std::size_t> largest_first(const std::vector<BuildRow>& rows) {
   std::vector<std::size_t> order(rows.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
@@ -217,6 +235,7 @@ struct Job {
 
 BuildResult build(const BuildOptions& o, Progress& progress,
                   const std::function<void(const BuildRowResult&)>& on_row) {
+  build_options().validate(o);
   const auto start = Clock::now();
   progress.set_label("reading the manifest");
   stream::InputFiles inputs;

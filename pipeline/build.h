@@ -44,6 +44,9 @@ struct ShardSpec {
 //! "K/N" with 0 <= K < N. \throw InvalidInput naming the text.
 ShardSpec parse_shard(const std::string& text);
 
+//! A memory size: "8G", "512M", "1.5GiB", or a number of bytes. \throw OptionError naming max_memory.
+std::uint64_t parse_memory_size(const std::string& text);
+
 //! Row indexes in the order a build hands them out: the largest scan (vertex count from its header)
 //! first, equal ones (and rows that cannot run, counted as 0 vertices) in manifest order.
 std::vector<std::size_t> largest_first(const std::vector<BuildRow>& rows);

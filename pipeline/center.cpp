@@ -3,6 +3,7 @@
 
 #include "compute/domain.h"
 #include "pipeline/exaggeration.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/subject_frames.h"
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
@@ -12,6 +13,7 @@
 namespace skinbank::pipeline {
 
 CenterResult center(const CenterOptions& o) {
+  center_options().validate(o);
   stream::format_from_extension(o.output);  // a bad output name fails before the work
   stream::InputFiles({{o.bank, "bank"}}).check_output(o.output, "-o");
   const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
@@ -44,6 +46,7 @@ CenterResult center(const CenterOptions& o) {
 
 RegionsResult write_regions(const std::filesystem::path& bank_path, const std::filesystem::path& output,
                             const RegionGrowthOptions& growth) {
+  regions_options().validate(growth);
   stream::InputFiles({{bank_path, "bank"}}).check_output(output, "-o");
   const store::Bank bank = store::Bank::open(bank_path, store::OpenMode::ReadOnly);
   const store::TemplateRecord tmpl = bank.read_template();

@@ -12,6 +12,7 @@
 
 #include "compute/core/errors.h"
 #include "pipeline/displacement.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/subject_frames.h"
 #include "pipeline/template_files.h"
 #include "store/bank.h"
@@ -71,6 +72,7 @@ MeshFormat parse_mesh_format(const std::string& text) {
 }
 
 ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) {
+  export_bases_options().validate(o);
   const std::string bank_name = o.bank.string();
   const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   std::vector<std::string> ids = o.subjects;
@@ -163,9 +165,10 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
 }
 
 DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, Progress& progress) {
-  if (o.subject.empty()) throw InvalidInput("`displacement_map` needs `subject` ID");
-  if (o.size < 1 || o.size > 32768)
-    throw InvalidInput("`displacement_map`: the size must be 1 to 32768 texels");
+  if (o.subject.empty())
+    throw OptionError("subject", "the displacement map needs the subject whose skin it bakes");
+  if (o.size == 0) throw OptionError("displacement_map", "no size given");
+  displacement_map_options().validate(o);
   const fs::path& out = o.output;
   const bool exr = out.extension() == ".exr";
   if (out.extension() != ".png" && !exr)

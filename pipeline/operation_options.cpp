@@ -369,4 +369,160 @@ const OptionTable<AugmentJob>& augment_job_options() {
   return table;
 }
 
+const OptionTable<BuildOptions>& build_options() {
+  using O = BuildOptions;
+  static const OptionTable<O> table = [] {
+    OptionTable<O> t;
+    Option<O> memory;
+    memory.spec = with(spec("max_memory", OptionKind::Text,
+                            "Memory the adds running at once may need together, e.g. 8G or 512M; a scan "
+                            "needing more runs alone"),
+                       kFrontEnds, {}, "half the physical memory");
+    memory.spec.check = [](const std::string& text) {
+      try {
+        parse_memory_size(text);
+        return std::string();
+      } catch (const OptionError& e) {
+        return e.problem();
+      }
+    };
+    memory.set = [](O& o, const OptionValue& v) {
+      o.max_memory = parse_memory_size(std::get<std::string>(v));
+    };
+    memory.get = [](const O& o) -> OptionValue {
+      if (o.max_memory == 0) return std::monostate{};
+      return std::to_string(o.max_memory);
+    };
+    Option<O> shard;
+    shard.spec =
+        spec("shard", OptionKind::Text,
+             "K/N: build only shard K (0 <= K < N) of N into the bank (a shard bank; `merge` links the "
+             "shards into one). Rows are sorted by scan size (vertex count), largest first, ties in "
+             "manifest order, and dealt round robin: shard K gets the rows at positions K, K+N, "
+             "K+2N, ... of that list (e.g. a Slurm array task: $SLURM_ARRAY_TASK_ID/"
+             "$SLURM_ARRAY_TASK_COUNT)");
+    shard.spec.default_text = "all rows";
+    shard.spec.check = [](const std::string& text) {
+      try {
+        parse_shard(text);
+        return std::string();
+      } catch (const OptionError& e) {
+        return e.problem();
+      }
+    };
+    shard.set = [](O& o, const OptionValue& v) { o.shard = parse_shard(std::get<std::string>(v)); };
+    shard.get = [](const O& o) -> OptionValue {
+      if (o.shard.count <= 1) return std::monostate{};
+      return std::to_string(o.shard.index) + "/" + std::to_string(o.shard.count);
+    };
+    t.options = {
+        bind<O>(
+            spec("replace", OptionKind::Flag,
+                 "Replace a stored subject whose scan changed (else that row fails)"),
+            [](O & o) -> auto& { return o.replace; }),
+        bind<O>(
+            with(integer("jobs", "Adds at once at most", 1, 256), kFrontEnds, {}, "the number of cores"),
+            [](O & o) -> auto& { return o.jobs; }),
+        memory,
+        shard,
+    };
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<CenterOptions>& center_options() {
+  using O = CenterOptions;
+  static const OptionTable<O> table = [] {
+    OptionTable<O> t;
+    OptionSpec frame = with(spec("frame", OptionKind::Text, "Write in this subject's scan frame"), kFrontEnds,
+                            {}, "the template's normalized frame");
+    frame.check = subject_id_problem;
+    t.options = {
+        bind<O>(
+            with(spec("subjects", OptionKind::List, "Subjects to average, comma-separated"), kFrontEnds, {},
+                 "all"),
+            [](O & o) -> auto& { return o.subjects; }),
+        bind<O>(
+            frame, [](O & o) -> auto& { return o.frame; }),
+    };
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<RegionGrowthOptions>& regions_options() {
+  using O = RegionGrowthOptions;
+  static const OptionTable<O> table = [] {
+    OptionTable<O> t;
+    t.options = {
+        bind<O>(
+            positive("radius", "Geodesic growth radius from the feature points",
+                     "fraction of the template diagonal"),
+            [](O & o) -> auto& { return o.radius; }),
+        bind<O>(
+            number("falloff", "Border falloff kernel radius (0: hard borders)",
+                   "fraction of the template diagonal", 0, kInf),
+            [](O & o) -> auto& { return o.falloff; }),
+    };
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<ExportBasesOptions>& export_bases_options() {
+  using O = ExportBasesOptions;
+  static const OptionTable<O> table = [] {
+    OptionTable<O> t;
+    t.options = {
+        bind_choice<O, BaseFrame>(spec("frame", OptionKind::Choice,
+                                       "The frame of the base models: the template's normalized frame (the "
+                                       "subjects superimposed) or "
+                                       "each subject's scan frame"),
+                                  [](O & o) -> auto& { return o.frame; },
+                                  {{BaseFrame::Normalized, "normalized"}, {BaseFrame::Scan, "scan"}}),
+        bind<O>(
+            with(spec("subjects", OptionKind::List, "Subjects to export, comma-separated"), kFrontEnds, {},
+                 "all"),
+            [](O & o) -> auto& { return o.subjects; }),
+        bind_choice<O, MeshFormat>(spec("format", OptionKind::Choice, "Mesh format of the base models"),
+                                   [](O & o) -> auto& { return o.format; },
+                                   {{MeshFormat::Ply, "ply"}, {MeshFormat::Obj, "obj"}}),
+    };
+    return t;
+  }();
+  return table;
+}
+
+const OptionTable<DisplacementMapOptions>& displacement_map_options() {
+  using O = DisplacementMapOptions;
+  static const OptionTable<O> table = [] {
+    OptionTable<O> t;
+    OptionSpec subject = spec("subject", OptionKind::Text, "The subject whose skin is baked");
+    subject.check = subject_id_problem;
+    t.options = {
+        bind<O>(
+            subject, [](O & o) -> auto& { return o.subject; }),
+        bind<O>(
+            with(integer("displacement_map", "Bake a displacement map of N x N texels", 1, 32768), kFrontEnds,
+                 {}, "none"),
+            [](O & o) -> auto& { return o.size; }),
+        bind<O>(
+            integer("padding", "Texels padded around the covered region", 0, 1024),
+            [](O & o) -> auto& { return o.padding; }),
+        bind<O>(
+            with(input_path("template", "The bank's template OBJ with its texture coordinates"), kFrontEnds,
+                 {}, "canonical_face_model.obj of the data folder"),
+            [](O & o) -> auto& { return o.template_obj; }),
+        bind<O>(
+            with(spec("normal_map", OptionKind::Path,
+                      "Also write the scan's tangent-space normal map (8-bit RGB PNG) here"),
+                 kFrontEnds, {}, "none"),
+            [](O & o) -> auto& { return o.normal_map; }),
+    };
+    return t;
+  }();
+  return table;
+}
+
 }  // namespace skinbank::pipeline

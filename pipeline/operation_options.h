@@ -4,6 +4,9 @@
 // operation validates its options with them at its entry. docs/options.md lists them.
 #include "pipeline/add.h"
 #include "pipeline/augment.h"
+#include "pipeline/build.h"
+#include "pipeline/center.h"
+#include "pipeline/export.h"
 #include "pipeline/fit.h"
 #include "pipeline/option_table.h"
 #include "pipeline/reconstitute.h"
@@ -22,5 +25,16 @@ const OptionTable<ReconstituteOptions>& reconstitute_options();
 const OptionTable<AugmentOptions>& augment_options();
 //! One augment job: the scan and what is made of it; the augment manifest's columns.
 const OptionTable<AugmentJob>& augment_job_options();
+
+//! `build`'s own options (its rows' defaults are add's options marked kManifest).
+const OptionTable<BuildOptions>& build_options();
+//! `center`.
+const OptionTable<CenterOptions>& center_options();
+//! `regions`: how the template's face regions are grown.
+const OptionTable<RegionGrowthOptions>& regions_options();
+//! `export --bases`.
+const OptionTable<ExportBasesOptions>& export_bases_options();
+//! `export --displacement-map`.
+const OptionTable<DisplacementMapOptions>& displacement_map_options();
 
 }  // namespace skinbank::pipeline
