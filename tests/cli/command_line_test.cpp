@@ -66,6 +66,13 @@ TEST_F(CommandLine, UsageErrorsFoundAfterParsingExitTwoToo) {
                      "give one of --bases and --displacement-map");
   expect_usage_error("print " + scan_ + " --all -o " + q(dir_ / "prints"),
                      "give exactly one of --height and --scale");
+  // An option of the other mode.
+  expect_usage_error("export " + scan_ + " --bases --subject f26 -o " + q(dir_ / "out"),
+                     "--subject: does not apply to --bases");
+  expect_usage_error("export " + scan_ + " --displacement-map 64 --frame scan -o " + q(dir_ / "out.png"),
+                     "--frame: does not apply to --displacement-map");
+  expect_usage_error("regions " + scan_ + " -o " + q(dir_ / "r.json") + " --radius 0",
+                     "--radius: must be positive");
   EXPECT_FALSE(std::filesystem::exists(bank_));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "out"));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "prints"));
