@@ -76,6 +76,12 @@ std::string weights_problem(const std::string& text) {
   }
 }
 
+//! The operations the Python module does not offer: their options are the command line's only.
+template <class O>
+void no_python(OptionTable<O>& t) {
+  for (Option<O>& o : t.options) o.spec.uses &= ~unsigned(kPython);
+}
+
 //! An option of the whole operation given per job: its description, offered as a manifest column too.
 OptionSpec manifest_column(OptionSpec s) {
   s.uses |= kManifest;
@@ -335,6 +341,7 @@ const OptionTable<AugmentOptions>& augment_options() {
         [](O & o) -> auto& { return o.outside; }, {{Outside::Follow, "follow"}, {Outside::Crop, "crop"}}));
     t.options.push_back(bind<O>(
         integer("chunk", "Vertices per pipeline chunk", 1, 1 << 24), [](O & o) -> auto& { return o.chunk; }));
+    no_python(t);
     return t;
   }();
   return table;
@@ -364,6 +371,7 @@ const OptionTable<AugmentJob>& augment_job_options() {
                  kManifest, {}, "<input stem>_<skin>.ply"),
             [](O & o) -> auto& { return o.output; }),
     };
+    no_python(t);
     return t;
   }();
   return table;
@@ -426,6 +434,7 @@ const OptionTable<BuildOptions>& build_options() {
         memory,
         shard,
     };
+    no_python(t);
     return t;
   }();
   return table;
@@ -446,6 +455,7 @@ const OptionTable<CenterOptions>& center_options() {
         bind<O>(
             frame, [](O & o) -> auto& { return o.frame; }),
     };
+    no_python(t);
     return t;
   }();
   return table;
@@ -465,6 +475,7 @@ const OptionTable<RegionGrowthOptions>& regions_options() {
                    "fraction of the template diagonal", 0, kInf),
             [](O & o) -> auto& { return o.falloff; }),
     };
+    no_python(t);
     return t;
   }();
   return table;
@@ -489,6 +500,7 @@ const OptionTable<ExportBasesOptions>& export_bases_options() {
                                    [](O & o) -> auto& { return o.format; },
                                    {{MeshFormat::Ply, "ply"}, {MeshFormat::Obj, "obj"}}),
     };
+    no_python(t);
     return t;
   }();
   return table;
@@ -520,9 +532,67 @@ const OptionTable<DisplacementMapOptions>& displacement_map_options() {
                  kFrontEnds, {}, "none"),
             [](O & o) -> auto& { return o.normal_map; }),
     };
+    no_python(t);
     return t;
   }();
   return table;
+}
+
+namespace {
+
+std::string uses_text(unsigned uses) {
+  std::string s;
+  for (const auto& [bit, name] : {std::pair{kCommandLine, "flag"}, std::pair{kPython, "Python"},
+                                  std::pair{kManifest, "manifest"}, std::pair{kStored, "stored"}})
+    if (uses & bit) s += (s.empty() ? "" : ", ") + std::string(name);
+  return s;
+}
+
+template <class O>
+std::string table_markdown(const std::string& title, const OptionTable<O>& t) {
+  std::string s =
+      "## " + title +
+      "\n\n| option | type | unit | default | range | in | help |\n|---|---|---|---|---|---|---|\n";
+  for (const Option<O>& o : t.options) {
+    std::string name = "`" + o.spec.name + "`";
+    for (const std::string& a : o.spec.aliases) name += " (alias `" + a + "`)";
+    if (!o.spec.stored_as.empty()) name += " (stored as `" + o.spec.stored_as + "`)";
+    const std::string def =
+        o.spec.default_text.empty() ? option_text(t.default_value(o)) : o.spec.default_text;
+    std::string help = o.spec.help;
+    for (std::size_t at = help.find('|'); at != std::string::npos; at = help.find('|', at + 2))
+      help.replace(at, 1, "\\|");
+    s += "| " + name + " | " + option_kind_name(o.spec.kind) + " | " + o.spec.unit + " | " + def + " | " +
+         option_range_text(o.spec) + " | " + uses_text(o.spec.uses) + " | " + help + " |\n";
+  }
+  return s + "\n";
+}
+
+}  // namespace
+
+std::string options_reference() {
+  return "# Options of the operations\n\n"
+         "Generated from the one description of each operation's options "
+         "(`pipeline/operation_options.cpp`);\n"
+         "`tests/pipeline/option_table_test.cpp` checks that this file is that text. A flag is the name with "
+         "`-`\n"
+         "for `_` (`--max-offset`; a flag that is on by default is `--no-NAME`), a Python keyword is the "
+         "name, a\n"
+         "manifest column is the name (or an alias). \"in\" says where an option is offered; every option "
+         "is\n"
+         "checked the same way wherever its value comes from.\n\n" +
+         table_markdown("fit (and the fit of add and augment)", fit_options()) +
+         table_markdown(
+             "add (with the fit's options; the build manifest's columns are those marked manifest)",
+             add_options()) +
+         table_markdown("exaggeration (reconstitute, augment)", exaggeration_options()) +
+         table_markdown("reconstitute (with the exaggeration's options)", reconstitute_options()) +
+         table_markdown("augment (with the fit's and the exaggeration's options)", augment_options()) +
+         table_markdown("augment job (the augment manifest's columns)", augment_job_options()) +
+         table_markdown("build", build_options()) + table_markdown("center", center_options()) +
+         table_markdown("regions", regions_options()) +
+         table_markdown("export --bases", export_bases_options()) +
+         table_markdown("export --displacement-map", displacement_map_options());
 }
 
 }  // namespace skinbank::pipeline

@@ -2,6 +2,8 @@
 // The one description of each operation's options (pipeline/option_table.h): the command line, the
 // Python module, the manifests and the stored parameters are all made from these tables, and each
 // operation validates its options with them at its entry. docs/options.md lists them.
+#include <string>
+
 #include "pipeline/add.h"
 #include "pipeline/augment.h"
 #include "pipeline/build.h"
@@ -36,5 +38,8 @@ const OptionTable<RegionGrowthOptions>& regions_options();
 const OptionTable<ExportBasesOptions>& export_bases_options();
 //! `export --displacement-map`.
 const OptionTable<DisplacementMapOptions>& displacement_map_options();
+
+//! Every table above as Markdown, one section per operation (docs/options.md is this text).
+std::string options_reference();
 
 }  // namespace skinbank::pipeline

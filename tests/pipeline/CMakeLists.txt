@@ -2,3 +2,4 @@
 skinbank_add_test(pipeline_test SOURCES pipeline_test.cpp LIBS skinbank_pipeline skinbank_pipeline_export LABELS e2e)
 # The one description of the operations' options (no scan is fitted: fast).
 skinbank_add_test(option_table_test SOURCES option_table_test.cpp LIBS skinbank_pipeline)
+target_compile_definitions(option_table_test PRIVATE SKINBANK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -2,7 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <iostream>
+#include <iterator>
 #include <limits>
 #include <set>
 
@@ -169,6 +172,22 @@ TEST(OptionTable, ManifestColumnsComeFromTheDescription) {
   EXPECT_EQ(rows[0].add->domain_levels, 3);
   EXPECT_EQ(rows[1].error, "column stages: must be 1 or 2, not 3");
   EXPECT_EQ(rows[2].error, "column unit: must be mm, cm or m, not 'km'");
+}
+
+// docs/options.md is the tables' text: a change of an option shows in the docs. SKINBANK_PRINT_OPTIONS=1
+// prints the text (to write the file from).
+TEST(OptionTable, TheDocsAreTheTablesText) {
+  const std::string text = pipeline::options_reference();
+  if (const char* print = std::getenv("SKINBANK_PRINT_OPTIONS"); print && std::string(print) == "1")
+    std::cout << text;
+  std::ifstream in(std::filesystem::path(SKINBANK_SOURCE_DIR) / "docs" / "options.md");
+  const std::string doc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(doc, text) << "docs/options.md differs from the option tables; SKINBANK_PRINT_OPTIONS=1 "
+                          "option_table_test --gtest_filter=*Docs* prints the new text";
+  EXPECT_NE(
+      text.find(
+          "| `max_offset` | number | relative to the domain's bounding-box diagonal | 0.02 | positive |"),
+      std::string::npos);
 }
 
 }  // namespace
