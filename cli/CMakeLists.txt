@@ -25,7 +25,8 @@ add_executable(skinbank
 target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_pipeline_export skinbank_print_core)
 
 # `skinbank print` runs this sibling executable (main.cpp hands it the arguments), so that only
-# printing loads OpenVDB: linked into every command, its start-up costs tens of MiB of resident memory.
+# printing loads OpenVDB: linked into every command, its start-up would add to every command's
+# resident memory (docs/design-notes.md).
 add_executable(skinbank-print
   main_print.cpp
   print.cpp
@@ -33,6 +34,6 @@ add_executable(skinbank-print
 target_link_libraries(skinbank-print PRIVATE skinbank_cli_support skinbank_pipeline_print)
 add_dependencies(skinbank skinbank-print)
 
-# CLI11 is header-only and compiles about 10 s of code into every file that includes it (all the
-# commands do); unity batches compile it a few times instead of once per command.
+# CLI11 is header-only and compiles slowly into every file that includes it (all the commands do);
+# unity batches compile it a few times instead of once per command.
 set_target_properties(skinbank_cli_support skinbank skinbank-print PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)

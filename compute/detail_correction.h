@@ -68,8 +68,7 @@ enum class CorrectionKernel {
 
 struct CorrectionOptions {
   CorrectionKernel kernel = CorrectionKernel::Multiquadric;
-  //! Largest number of centers of one network; a larger set is thinned evenly (the O(n^3) solve of
-  //! 1,000 centers takes about 0.1 s).
+  //! Largest number of centers of one network; a larger set is thinned evenly (the solve is O(n^3)).
   std::size_t max_centers = 1000;
   //! Centers of the outside field taken from the base model (the rest come from the seam).
   std::size_t max_base_centers = 600;

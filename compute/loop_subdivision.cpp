@@ -200,7 +200,7 @@ std::vector<Vec3f> LoopStep::apply(std::span<const Vec3f> old_positions) const {
   const std::uint32_t n = new_vertex_count();
   std::vector<Vec3f> out(n);
   // Accumulate in double: the stencils are short and this keeps the result independent of the
-  // float rounding order; a serial loop already runs at memory speed (~1 ms for 57K vertices).
+  // float rounding order; the loop is serial because it runs at memory speed.
   for (std::uint32_t i = 0; i < n; ++i) {
     double x = 0, y = 0, z = 0;
     for (std::uint32_t k = offsets[i]; k < offsets[i + 1]; ++k) {

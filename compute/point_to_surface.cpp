@@ -204,7 +204,7 @@ PointMapper::PointMapper(NormalMesh domain, const MappingOptions& options)
   max_offset_abs_ = options_.max_offset * diagonal_;
   max_error_abs_ = options_.max_error * diagonal_;
   slack_abs_ = options_.error_slack * diagonal_;
-  // The scene borrows the domain's arrays (1 MiB for the default template's domain, not copied).
+  // The scene borrows the domain's arrays (not copied).
   domain_.vertices.reserve(domain_.vertices.size() + 1);
   scene_ = std::make_unique<TriangleScene>(TriangleScene::Borrow{}, domain_.vertices, domain_.faces);
   bounds_.resize(domain_.faces.size());

@@ -36,8 +36,8 @@ struct RbfOptions {
 //! f: R^3 -> R^3 with f(center_i) = target_i (up to regularization):
 //!   f(x) = sum_i w_i phi_i(|x - c_i|) + A x + b,  with  sum_i w_i = 0 and sum_i w_i c_i^T = 0,
 //! the usual side conditions that make the (n+4) x (n+4) system well posed and the affine part exact.
-//! Solved once (dense LU with Eigen, O(n^3), meant for up to a few thousand centers; about 0.7 s
-//! of CPU for 2,000); evaluate() is thread-safe. Internally the centers are shifted and scaled
+//! Solved once (dense LU with Eigen, O(n^3), meant for up to a few thousand centers); evaluate() is
+//! thread-safe. Internally the centers are shifted and scaled
 //! to a unit box, which changes nothing in f (both kernels are invariant up to terms the affine part
 //! absorbs) but keeps the system well conditioned for coordinates in millimetres or far from the origin.
 class RbfInterpolator {

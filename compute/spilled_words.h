@@ -2,15 +2,15 @@
 // A scan-sized array of 64-bit words that does not live in memory: it is kept in an unlinked
 // temporary file (nothing is left behind when the process ends or dies), written and rewritten in
 // sequential passes through a small buffer, and read at random through a direct-mapped block cache.
-// Memory is bounded by the buffer (1 MiB, while appending) and the cache (2 to 4 MiB: an eighth of
-// the array, the 69 MB of a 17M-triangle scan's words get 4 MiB), whatever the length; an array of at
-// most 2 MiB is cached whole, in as much memory as it takes.
+// Memory is bounded by the buffer (kBufferWords, while appending) and the cache (an eighth of the
+// array, between kMinSlots and kSlots blocks), whatever the length; an array of at most kMinSlots
+// blocks is cached whole, in as much memory as it takes.
 //
 // Its user is the out-of-core vertex clustering (vertex_clustering.h), whose per-vertex words
-// (8 bytes per scan vertex) were the one scan-sized allocation of `skinbank add` (69 MiB of
-// a 140 MiB peak on a 17M-triangle scan). Random reads there follow a scan's triangles, which refer to
-// vertices in locally coherent runs: on the 4M-triangle benchmark input a 2 MiB cache misses 0.3% of
-// the reads. An incoherent file (triangles in random order) is still correct, only slower.
+// (8 bytes per scan vertex) would otherwise be the one scan-sized allocation of `skinbank add`.
+// Random reads there follow a scan's triangles, which refer to vertices in locally coherent runs, so
+// a small cache serves nearly all of them (docs/design-notes.md, "Spilled words"). An incoherent file
+// (triangles in random order) is still correct, only slower.
 //
 // The file is made in $TMPDIR (else /tmp) with O_TMPFILE, or with mkstemp and an immediate unlink.
 #include <cstdint>

@@ -27,7 +27,7 @@ constexpr std::uint32_t kEmpty = std::numeric_limits<std::uint32_t>::max();
 // Quadric directions with eigenvalue below this fraction of the largest keep the mean (sec. 3.2).
 constexpr double kEigenTolerance = 1e-3;
 // Triangles per occupied cell of a clustered surface (Euler: F ~ 2V, less at boundaries and where
-// triangles collapse); measured on igea and its dense versions.
+// triangles collapse).
 constexpr double kTrianglesPerCell = 2.0;
 // The face pass works in blocks of this many triangles, counted from the first (see the header), and
 // gathers one block per core (at least two) before processing them, in parallel over the blocks.

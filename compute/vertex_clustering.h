@@ -48,7 +48,7 @@
 namespace skinbank {
 
 struct ClusteringOptions {
-  //! About how many triangles the output has (measured on real scans within ~10%). An input with at
+  //! About how many triangles the output has (docs/design-notes.md gives how close). An input with at
   //! most this many triangles is returned unchanged.
   std::uint64_t target_triangles = 1'000'000;
 };

@@ -146,8 +146,8 @@ AddResult add(AddOptions o, Progress& progress) {
   trim_heap();  // the proxy and its BVH
   progress.set_label("building domain");
   std::optional<PointMapper> scan_mapper(std::in_place, hierarchy->domain(fit.fit.base), o.mapping);
-  // Only the base faces are needed from here on: the template's subdivision steps (2.8 MiB for the
-  // default template) do not stay for the mapping.
+  // Only the base faces are needed from here on: the template's subdivision steps do not stay for
+  // the mapping.
   std::vector<Tri> base_faces = hierarchy->base_faces();
   hierarchy.reset();
   trim_heap();
@@ -291,7 +291,7 @@ AddResult add(AddOptions o, Progress& progress) {
 
   // Faces: parsing overlaps storing; each batch of several chunks is compressed in parallel. The
   // mapper is not needed while they stream: only its domain is kept (the BVH and the per-triangle
-  // tables, 5 MiB for the default template, are built again for detail correction).
+  // tables are built again for detail correction).
   NormalMesh domain = std::move(*scan_mapper).take_domain();
   scan_mapper.reset();
   trim_heap();  // the mapping pipeline's chunks and the mapper

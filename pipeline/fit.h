@@ -53,10 +53,8 @@ struct FitJobOptions {
 
 //! The automatic proxy size of a scan of `triangles` triangles: an eighth of them, between 100,000 and
 //! 250,000 (so a scan of at most 100,000 triangles is its own proxy). The clustering's memory grows
-//! with the proxy; the base fit loses little (RMS distance of the base vertices to the scan, relative
-//! to its diagonal, measured with Open3D): igea (268,686 triangles) 2.22e-4 with a 250,000-triangle
-//! proxy, 2.30e-4 with 100,000, 2.47e-4 with 67,000; its 1,074,744-triangle subdivision 2.27e-4 with
-//! 250,000, 2.38e-4 with 134,000.
+//! with the proxy, while the base fit loses little with a smaller one (docs/design-notes.md, "Proxy
+//! size").
 std::uint64_t auto_proxy_triangles(std::uint64_t triangles);
 
 //! How a fit was judged (store::SubjectInfo keeps the same figures).

@@ -118,8 +118,8 @@ LoadedMesh load_mesh(const fs::path& path, Progress& progress) {
 }
 
 // Memory a whole-mesh render holds, per vertex (positions, normals, referenced flag, the normal sums
-// while they accumulate) and per triangle (indices and Embree's BVH at medium build quality). Checked
-// on igea subdivided 3 times (8.6M vertices, 17.2M triangles): estimate 1.87 GB, peak 1.98 GiB.
+// while they accumulate) and per triangle (indices and Embree's BVH at medium build quality);
+// docs/design-notes.md compares the estimate with a measured peak.
 constexpr std::uint64_t render_bytes_per_vertex = 12 + 12 + 1 + 24;
 constexpr std::uint64_t render_bytes_per_triangle = 12 + 72;
 

@@ -116,7 +116,7 @@ DatasetHandle open_dataset(hid_t parent, const std::string& name, const Where& w
   follow_links_read_only(dapl.get(), parent, where);
   DatasetHandle ds(H5Dopen2(parent, name.c_str(), dapl.get()), where, "open dataset");
   // HDF5 allocates a chunk's stored size before reading it, so stored bytes beyond the file are
-  // refused up front (a fuzzed chunk index asked for 4 GiB). Only for banks opened read-only: a
+  // refused up front (a damaged chunk index can ask for gigabytes). Only for banks opened read-only: a
   // writer's file can be shorter than what it has allocated until it is flushed. An opened file's
   // size is its real size (HDF5 refuses files shorter than their recorded end).
   unsigned intent = 0;

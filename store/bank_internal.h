@@ -40,21 +40,20 @@ constexpr int kLayoutVersion = 1;
 //! Rows per chunk of every large dataset, and the unit the writers buffer before writing: one HDF5
 //! chunk per H5Dwrite, each chunk written exactly once (so no chunk is ever read back, re-filtered or
 //! reallocated while a subject streams in). A writer holds one chunk of each skin and unmapped
-//! dataset plus the codec's buffers: 16,384 rows keep that near 1 MiB (65,536 rows had been about
-//! 3 MiB more of igea `add`'s peak), and deflate (32 KiB window) compresses 192 KiB nearly as well
-//! as 768 KiB (the 17M-triangle benchmark subject is 3.7% larger).
+//! dataset plus the codec's buffers, so the chunk is kept small; deflate's 32 KiB window compresses
+//! a small chunk nearly as well as a large one (docs/design-notes.md, "Bank chunks").
 constexpr hsize_t kChunkRows = 16384;
 //! Rows per read of the skin columns: several chunks, which read_rows_direct inflates in parallel.
 constexpr hsize_t kReadRows = 4 * kChunkRows;
 //! Deflate level (libdeflate for streamed chunks, HDF5's zlib for the small whole datasets): 1 keeps
 //! most of the gain of higher levels on shuffled float32/uint32 rows at a fraction of the time
-//! (measured by tests/store/bank_perf_test.cpp; see docs/bank-format.md).
+//! (docs/bank-format.md).
 constexpr unsigned kDeflateLevel = 1;
 //! Raw-data chunk cache per open dataset: one chunk of the widest dataset (65,536 rows of 12 bytes,
 //! 768 KiB, as banks written before 16,384-row chunks have them). Reads through HDF5 are sequential
 //! (a read that does not start on a chunk, e.g. the unmapped rows of one reconstitution chunk, reuses
-//! the chunk the previous read ended in); 4 MiB per dataset had been 12 MiB of a 17M-triangle
-//! reconstitute's 66 MiB peak.
+//! the chunk the previous read ended in), so a larger cache only adds to the peak of a reconstitute
+//! (docs/design-notes.md, "Bank chunks").
 constexpr std::size_t kChunkCacheBytes = 1u << 20;
 constexpr std::size_t kChunkCacheSlots = 521;  // prime, >> chunks in the cache
 //! File space allocated past the EOA before a flush (see OpenBank::flush_durable).

@@ -977,7 +977,7 @@ bool Verifier::extent(hid_t dataset, const std::string& object, std::vector<hsiz
   // Rows * row_bytes, refused when it overflows or exceeds what the stored bytes can inflate to.
   const std::uint64_t stored = H5Dget_storage_size(dataset);
   // HDF5 allocates a chunk's stored size before reading it: stored bytes beyond the file are damage
-  // (a fuzzed chunk index asked for 4 GiB in a 95 KB file).
+  // (a damaged chunk index can ask for more than the whole file).
   const std::uint64_t file_bytes = file_bytes_of(dataset);
   if (file_bytes > 0 && stored > file_bytes) {
     problems.add("claims " + std::to_string(stored) + " stored bytes, more than the file's " +

@@ -2,8 +2,8 @@
 # its headers appear only in printable_mesh.cpp.
 # skinbank_print_core: the parts without OpenVDB (print units, the printability check, relief height
 # maps), which other commands use too. Only what links skinbank_print loads libopenvdb, whose start-up
-# alone costs about 27 MiB of resident memory (its pages touched by the loader); `skinbank` itself
-# does not link it (cli/CMakeLists.txt: `print` runs in skinbank-print).
+# alone touches many pages of resident memory (docs/design-notes.md); `skinbank` itself does not link
+# it (cli/CMakeLists.txt: `print` runs in skinbank-print).
 add_library(skinbank_print_core STATIC
   print_units.cpp
   print_check.cpp
