@@ -9,6 +9,7 @@
 #include "cli/common.h"
 #include "cli/options.h"
 #include "pipeline/fit.h"
+#include "pipeline/operation_options.h"
 
 namespace skinbank::cli {
 
@@ -25,7 +26,7 @@ void register_fit(CLI::App& app) {
   cmd->add_option("scan", o->fit.scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(input_file());
   cmd->add_option("-o,--output", o->output, "Base model mesh (.ply, .obj, .stl)")->required();
   add_template_options(*cmd, o->template_mesh, o->template_landmarks);
-  add_fit_options(*cmd, o->fit);
+  add_table_options(*cmd, pipeline::fit_options(), o->fit);
   add_threads_option(*cmd, o->threads);
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
   cmd->callback([o] {

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "cli/commands.h"
@@ -36,7 +37,9 @@ int main(int argc, char** argv) {
   skinbank::stream::install_interrupt_cleanup();
   CLI::App app{skinbank::cli::kAppDescription};
   app.name("skinbank");
-  app.set_version_flag("--version", skinbank::cli::version_text("skinbank"));
+  // Asked only when --version is given: the libraries (HDF5 above all) start when first called.
+  app.set_version_flag("--version",
+                       std::function<std::string()>([] { return skinbank::cli::version_text("skinbank"); }));
   app.require_subcommand(1);
   skinbank::cli::register_add(app);
   skinbank::cli::register_build(app);

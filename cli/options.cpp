@@ -90,29 +90,10 @@ void add_template_options(CLI::App& cmd, std::optional<std::filesystem::path>& m
   }
 }
 
-void add_fit_options(CLI::App& cmd, pipeline::FitJobOptions& o) {
-  add_table_options(cmd, pipeline::fit_options(), o);
-}
-
 void check_exaggeration_usage(const CLI::App& cmd, bool factor_elsewhere) {
   if (factor_elsewhere || cmd.count("--exaggerate") > 0) return;
   for (const char* name : {"--center", "--weights", "--regions", "--no-intersection-check"})
     if (cmd.count(name) > 0) throw CLI::ValidationError(name, "applies only with --exaggerate");
-}
-
-void add_exaggeration_options(CLI::App& cmd, ExaggerationArgs& o) {
-  add_table_options(cmd, pipeline::exaggeration_options(), o.options);
-}
-
-void add_outside_option(CLI::App& cmd, pipeline::Outside& outside) {
-  const auto& t = pipeline::reconstitute_options();
-  const pipeline::Option<pipeline::ReconstituteOptions>* opt = t.find("outside");
-  add_described_option(cmd, opt->spec, t.default_value(*opt),
-                       [&outside, set = opt->set](const pipeline::OptionValue& v) {
-                         pipeline::ReconstituteOptions r;
-                         set(r, v);
-                         outside = r.outside;
-                       });
 }
 
 void add_build_options(CLI::App& cmd, pipeline::BuildOptions& o) {

@@ -45,23 +45,10 @@ void add_threads_option(CLI::App& cmd, int& threads);
 void add_template_options(CLI::App& cmd, std::optional<std::filesystem::path>& mesh,
                           std::optional<std::filesystem::path>& landmarks);
 
-//! The fitting options (pipeline::fit_options) of a subcommand.
-void add_fit_options(CLI::App& cmd, pipeline::FitJobOptions& o);
-
-//! The exaggeration options as given; to_options() gives them to the operation.
-struct ExaggerationArgs {
-  pipeline::ExaggerationOptions options;
-  pipeline::ExaggerationOptions to_options() const { return options; }
-};
-//! --exaggerate, --center, --weights, --regions, --no-intersection-check (pipeline::exaggeration_options).
-void add_exaggeration_options(CLI::App& cmd, ExaggerationArgs& o);
-
-//! The usage rule of those options, for the command's callback: --center, --weights, --regions and
-//! --no-intersection-check only apply with --exaggerate (or when factor_elsewhere, e.g. a manifest
-//! column, may set the factor). \throw CLI::ValidationError (a usage error) naming the option.
+//! The usage rule of the exaggeration options (pipeline::exaggeration_options), for the command's
+//! callback: --center, --weights, --regions and --no-intersection-check only apply with --exaggerate
+//! (or when factor_elsewhere, e.g. a manifest column, may set the factor). \throw CLI::ValidationError
+//! (a usage error) naming the option.
 void check_exaggeration_usage(const CLI::App& cmd, bool factor_elsewhere = false);
-
-//! --outside follow|crop into an Outside.
-void add_outside_option(CLI::App& cmd, pipeline::Outside& outside);
 
 }  // namespace skinbank::cli

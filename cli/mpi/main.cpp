@@ -33,6 +33,7 @@
 #include "cli/common.h"
 #include "cli/options.h"
 #include "pipeline/augment.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/process.h"
 #include "pipeline/sharded_build.h"
 #include "pipeline/subject_frames.h"
@@ -321,7 +322,6 @@ void register_mpi_build(CLI::App& app, const World& w) {
 
 struct AugmentArgs {
   pipeline::AugmentOptions options;
-  ExaggerationArgs exaggeration;
   std::filesystem::path manifest, output;
   std::string skins;
   int threads = 0;
@@ -334,8 +334,7 @@ int run_augment(const AugmentArgs& a, const World& w) {
   std::vector<pipeline::ManifestRow> rows;
   std::vector<std::size_t> order;
   if (!everywhere(w, "augment", [&] {
-        pipeline::AugmentOptions o = a.options;
-        o.exaggeration = a.exaggeration.to_options();
+        const pipeline::AugmentOptions& o = a.options;
         augmenter.emplace(o);
         augmenter->add_input(a.manifest, "manifest");
         stream::InputFiles({{a.options.bank, "bank"}, {a.manifest, "manifest"}}).check_output(a.output, "-o");
@@ -427,11 +426,7 @@ void register_mpi_augment(CLI::App& app, const World& w) {
       ->check(input_file());
   cmd->add_option("--skin", a->skins, "Skins to use, comma-separated (a manifest row's skins column wins)");
   cmd->add_option("-o,--output", a->output, "Output folder")->required();
-  cmd->add_flag("--keep", a->options.keep,
-                "Also write each scan's base model (<output>_base.ply) and landmarks (_landmarks.csv)");
-  add_fit_options(*cmd, a->options.fit);
-  add_exaggeration_options(*cmd, a->exaggeration);
-  add_outside_option(*cmd, a->options.outside);
+  add_table_options(*cmd, pipeline::augment_options(), a->options);
   cmd->add_option("--threads", a->threads,
                   "Threads per rank (default: the node's cores divided by the ranks on the node)")
       ->check(CLI::Range(1, 1024));
@@ -459,7 +454,8 @@ int main(int argc, char** argv) {
   {
     CLI::App app{"skinbank-mpi: skinbank build and augment --manifest across the ranks of an MPI job"};
     app.name("skinbank-mpi");
-    app.set_version_flag("--version", skinbank::cli::version_text("skinbank-mpi"));
+    app.set_version_flag("--version", std::function<std::string()>(
+                                          [] { return skinbank::cli::version_text("skinbank-mpi"); }));
     app.require_subcommand(1);
     skinbank::cli::register_mpi_build(app, w);
     skinbank::cli::register_mpi_augment(app, w);

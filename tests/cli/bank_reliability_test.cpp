@@ -369,7 +369,8 @@ TEST_F(BankReliability, SecondWriterIsRefusedAndReadersSeeTheOldOrTheNewBank) {
     const Outcome l = run("list " + q(bank_) + " --json");
     if (l.code == 0) {
       std::vector<std::string> ids;
-      for (const auto& s : nlohmann::json::parse(l.out)["subjects"]) ids.push_back(s["id"]);
+      const nlohmann::json listed = nlohmann::json::parse(l.out);
+      for (const auto& s : listed["subjects"]) ids.push_back(s["id"]);
       if (ids == std::vector<std::string>{"f26"})
         ++old_state;
       else if (ids == std::vector<std::string>{"f26", "igea"})

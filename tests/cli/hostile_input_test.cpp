@@ -419,7 +419,7 @@ TEST_F(HostileInput, BinaryAndHugeTextInMessagesIsEscapedAndCut) {
   expect_error(binary, 1, "list", "bad\\x01\\x1b[31mname\\xff.h5: no such file");
   const std::string huge(100000, 'n');  // one argument may hold at most 128 KiB
   const Outcome cut = run("add " + q(bank_) + " " + q(f36_) + " --id " + huge);
-  EXPECT_EQ(cut.code, 1);
+  EXPECT_EQ(cut.code, 2);  // an id that is not one is a bad value of --id: a usage error
   EXPECT_EQ(lines(cut.out), 1u);
   EXPECT_LT(cut.out.size(), 1200u) << cut.out.size();
   EXPECT_NE(cut.out.find("bytes cut"), std::string::npos) << cut.out;
