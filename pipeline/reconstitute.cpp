@@ -96,7 +96,13 @@ CorrectionKernel parse_kernel(const std::string& text) {
 
 void validate(const ReconstituteOptions& o) {
   if (o.skin.empty()) throw OptionError("skin", "no skin subject given");
-  reconstitute_options().validate(o);
+  if (o.base) {  // `shape` then names the given base in messages, not a subject of the bank
+    ReconstituteOptions without_shape = o;
+    without_shape.shape.clear();
+    reconstitute_options().validate(without_shape);
+  } else {
+    reconstitute_options().validate(o);
+  }
 }
 
 std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o) {

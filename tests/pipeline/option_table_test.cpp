@@ -93,6 +93,16 @@ TEST(OptionTable, TheLibraryValidatesWhatACallerSetDirectly) {
   EXPECT_EQ(problem_of("exaggerate", [&] { pipeline::validate(r); }), "inf is not a finite number");
 }
 
+// augment reconstitutes on a fresh fit that `shape` names in messages ("<scan.ply>"), not a subject.
+TEST(OptionTable, AShapeGivenAsABaseNeedNotBeASubjectId) {
+  pipeline::ReconstituteOptions r;
+  r.skin = "f26";
+  r.shape = "<f46.ply>";
+  EXPECT_NE(problem_of("shape", [&] { pipeline::validate(r); }), "");
+  r.base.emplace();
+  EXPECT_NO_THROW(pipeline::validate(r));
+}
+
 TEST(OptionTable, OldNamesAreAliasesOfTheOneName) {
   const auto& add = pipeline::add_options();
   EXPECT_EQ(add.find("tolerance")->spec.name, "candidate_tolerance");
