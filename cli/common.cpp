@@ -10,11 +10,16 @@
 #include <exception>
 #include <iomanip>
 #include <iostream>
+#include <set>
 #include <sstream>
 #include <string_view>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "compute/core/errors.h"
+#include "pipeline/option_table.h"
+#include "pipeline/process.h"
 #include "stream/message_text.h"
 #include "stream/output_guard.h"
 
@@ -32,6 +37,10 @@ bool timings_enabled() {
     return v && *v && std::string_view(v) != "0";
   }();
   return on;
+}
+bool progress_forced() {
+  const char* v = std::getenv("SKINBANK_PROGRESS");
+  return v && std::string_view(v) == "1";
 }
 void log_timing(const std::string& label) {
   static const auto origin = std::chrono::steady_clock::now();
@@ -61,7 +70,7 @@ void log_timing(const std::string& label) {
 }  // namespace
 
 Progress::Progress(std::string label, std::uint64_t total)
-    : label_(std::move(label)), total_(total), tty_(::isatty(STDERR_FILENO) == 1) {
+    : label_(std::move(label)), total_(total), tty_(::isatty(STDERR_FILENO) == 1 || progress_forced()) {
   if (timings_enabled()) log_timing(label_);
 }
 
@@ -83,7 +92,7 @@ void Progress::set_label(const std::string& label, std::uint64_t total) {
   std::lock_guard lock(mutex_);
   label_ = label;
   total_ = total;
-  done_ = 0;
+  done_ = drawn_ = 0;
   if (timings_enabled()) {
     if (tty_) std::fprintf(stderr, "\r\033[K");
     log_timing(label_);
@@ -101,8 +110,10 @@ void Progress::warn(const std::string& message) {
 void Progress::draw(bool force) {
   if (!tty_) return;
   auto now = std::chrono::steady_clock::now();
-  if (!force && now - last_ < std::chrono::milliseconds(100)) return;
+  const bool moved = total_ > 0 && (done_ >= total_ ? drawn_ < total_ : 20 * (done_ - drawn_) >= total_);
+  if (!force && !moved && now - last_ < std::chrono::milliseconds(100)) return;
   last_ = now;
+  drawn_ = done_;
   if (total_ > 0)
     std::fprintf(stderr, "\r\033[K%s %5.1f%% (%llu/%llu)", label_.c_str(),
                  100.0 * double(done_) / double(total_), static_cast<unsigned long long>(done_),
@@ -115,6 +126,11 @@ void Progress::draw(bool force) {
 
 namespace {
 
+// What the chosen subcommand's errors are told in: its long flag names (the library's option names
+// are shown as these) and whether it was asked for --json.
+std::set<std::string> g_flags;
+bool g_json = false;
+
 //! The subcommand argv names (the first argument that is one), for messages of errors raised while
 //! parsing.
 std::string command_name(const CLI::App& app, int argc, char** argv) {
@@ -124,17 +140,94 @@ std::string command_name(const CLI::App& app, int argc, char** argv) {
   return "";
 }
 
-void report(const std::string& command, const std::string& problem) {
-  std::cerr << "skinbank" << (command.empty() ? "" : " " + command) << ": "
-            << stream::printable_message(problem) << "\n";
+std::vector<std::string> long_names(const CLI::App& cmd) {
+  std::vector<std::string> names;
+  for (const CLI::Option* opt : cmd.get_options())
+    for (const std::string& n : opt->get_lnames()) names.push_back(n);
+  return names;
+}
+
+//! The command line's spelling of a library option name ("max_offset" -> "--max-offset"); "" when
+//! the command has no such flag.
+std::string flag_of(const std::string& option) {
+  for (const char* prefix : {"", "no-"})
+    if (g_flags.count(std::string(prefix) + pipeline::dashed(option)))
+      return "--" + std::string(prefix) + pipeline::dashed(option);
+  return "";
+}
+
+//! The library names an option in a message as `name`; the command line shows its flag instead.
+std::string respell(const std::string& message) {
+  std::string out;
+  std::size_t at = 0;
+  while (true) {
+    const std::size_t open = message.find('`', at);
+    const std::size_t close = open == std::string::npos ? open : message.find('`', open + 1);
+    if (close == std::string::npos) break;
+    const std::string flag = flag_of(message.substr(open + 1, close - open - 1));
+    out += message.substr(at, open - at) + (flag.empty() ? message.substr(open, close + 1 - open) : flag);
+    at = close + 1;
+  }
+  return out + message.substr(at);
+}
+
+void report(const std::string& command, const std::string& problem, const std::string& file = "",
+            const std::string& option = "") {
+  const std::string text = respell(problem);
+  std::cerr << "skinbank" << (command.empty() ? "" : " " + command) << ": " << stream::printable_message(text)
+            << "\n";
+  if (!g_json) return;
+  const auto or_null = [](const std::string& s) { return s.empty() ? nlohmann::json() : nlohmann::json(s); };
+  say(nlohmann::json{
+      {"error", text}, {"command", or_null(command)}, {"file", or_null(file)}, {"option", or_null(option)}}
+          .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
+}
+
+//! A usage error in words, with the nearest command or flag when one was mistyped.
+std::string usage_problem(const CLI::App& app, const CLI::ParseError& e, const std::string& command, int argc,
+                          char** argv, std::string& option) {
+  std::vector<std::string> commands;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+    commands.push_back(sub->get_name());
+  if (command.empty()) {
+    for (int i = 1; i < argc; ++i) {
+      if (argv[i][0] == '-') continue;
+      const std::string near = pipeline::nearest_name(argv[i], commands);
+      return "unknown command '" + std::string(argv[i]) + "'" +
+             (near.empty() ? "" : " (did you mean `" + near + "`?)");
+    }
+    return e.what();
+  }
+  const CLI::App* sub = app.get_subcommand(command);
+  const std::vector<std::string> names = long_names(*sub);
+  bool after = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (!after) {
+      after = sub->check_name(arg);
+      continue;
+    }
+    if (arg == "--") break;
+    if (arg.rfind("--", 0) != 0) continue;
+    const std::string name = arg.substr(2, arg.find('=') - 2);
+    if (std::find(names.begin(), names.end(), name) != names.end() || name == "help") continue;
+    const std::string near = pipeline::nearest_name(name, names);
+    option = "--" + name;
+    return "unknown option --" + name + (near.empty() ? "" : " (did you mean --" + near + "?)");
+  }
+  const std::string what = e.what();
+  if (what.rfind("--", 0) == 0) option = what.substr(0, what.find_first_of(": "));
+  return what;
 }
 
 }  // namespace
 
 int parse_and_run(CLI::App& app, int argc, char** argv, bool speak) {
-  const auto say_usage = [&](const std::string& problem) {
-    if (speak) report(command_name(app, argc, argv), problem);
-  };
+  const std::string command = command_name(app, argc, argv);
+  if (!command.empty()) {
+    for (const std::string& n : long_names(*app.get_subcommand(command))) g_flags.insert(n);
+    for (int i = 1; i < argc; ++i) g_json = g_json || std::string_view(argv[i]) == "--json";
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {
@@ -146,13 +239,18 @@ int parse_and_run(CLI::App& app, int argc, char** argv, bool speak) {
   } catch (const CLI::CallForVersion& e) {
     return speak ? app.exit(e) : e.get_exit_code();
   } catch (const CLI::ParseError& e) {
-    say_usage(std::string(e.what()) + " (see --help)");
+    std::string option;
+    const std::string problem = usage_problem(app, e, command, argc, argv, option);
+    if (speak) report(command, problem + " (see --help)", "", option);
     return 2;
   } catch (const std::bad_alloc&) {
-    say_usage("out of memory");
+    if (speak) report(command, "out of memory");
     return 1;
-  } catch (const std::exception& e) {  // an input refused by input_file(), before the command ran
-    say_usage(e.what());
+  } catch (const FormatError& e) {  // an input refused by input_file(), before the command ran
+    if (speak) report(command, e.what(), e.file());
+    return 1;
+  } catch (const std::exception& e) {
+    if (speak) report(command, e.what());
     return 1;
   }
   return 0;
@@ -171,8 +269,14 @@ int run_command(const std::string& name, const std::function<void()>& body) {
   try {
     body();
     return 0;
+  } catch (const pipeline::OptionError& e) {  // a usage error the library found
+    const std::string flag = flag_of(e.option());
+    report(name, flag.empty() ? e.what() : flag + ": " + e.problem(), "", flag.empty() ? e.option() : flag);
+    return 2;
   } catch (const std::bad_alloc&) {
     report(name, "out of memory");
+  } catch (const FormatError& e) {
+    report(name, e.what(), e.file());
   } catch (const std::exception& e) {
     report(name, e.what());
   }
@@ -190,6 +294,12 @@ void say(const std::string& line) {
 void say_error(const std::string& line) {
   if (g_progress_drawn.exchange(false)) std::fprintf(stderr, "\r\033[K");
   std::cerr << stream::printable_message(line) << std::endl;
+}
+
+std::string version_text(const std::string& program) {
+  return program + " " + SKINBANK_VERSION + "\nlibraries: " + pipeline::library_versions() + ", CLI11 " +
+         CLI11_VERSION + ", nlohmann_json " + std::to_string(NLOHMANN_JSON_VERSION_MAJOR) + "." +
+         std::to_string(NLOHMANN_JSON_VERSION_MINOR) + "." + std::to_string(NLOHMANN_JSON_VERSION_PATCH);
 }
 
 void warn(const std::string& message) { std::cerr << "skinbank: warning: " << message << std::endl; }

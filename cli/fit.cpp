@@ -9,6 +9,7 @@
 #include "cli/common.h"
 #include "cli/options.h"
 #include "pipeline/fit.h"
+#include "pipeline/operation_options.h"
 
 namespace skinbank::cli {
 
@@ -24,8 +25,8 @@ void register_fit(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("fit", "Fit the template to a scan and write the base model");
   cmd->add_option("scan", o->fit.scan, "Scan mesh (.ply, .obj, .stl)")->required()->check(input_file());
   cmd->add_option("-o,--output", o->output, "Base model mesh (.ply, .obj, .stl)")->required();
-  add_template_options(*cmd, o->template_mesh, o->template_landmarks, "Template mesh");
-  add_fit_options(*cmd, o->fit);
+  add_template_options(*cmd, o->template_mesh, o->template_landmarks);
+  add_table_options(*cmd, pipeline::fit_options(), o->fit);
   add_threads_option(*cmd, o->threads);
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
   cmd->callback([o] {
@@ -37,8 +38,8 @@ void register_fit(CLI::App& app) {
       const pipeline::FitJobResult& r = s.fit;
       if (o->json) {
         say(nlohmann::json{{"output", o->output.string()},
-                           {"base_vertices", r.fit.base.size()},
-                           {"base_triangles", s.base_faces.size()},
+                           {"base_vertex_count", r.fit.base.size()},
+                           {"base_triangle_count", s.base_faces.size()},
                            {"landmarks", r.automatic ? "automatic" : "given"},
                            {"fit_check", pipeline::fit_check_json(r)},
                            {"fit_rms", r.distances.rms / r.scan_diagonal},

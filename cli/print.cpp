@@ -81,7 +81,7 @@ void run_print(const PrintArgs& a) {
   const print::MemoryEstimate& e = job.estimate();
   nlohmann::json j{{"input", a.input},
                    {"output", a.output},
-                   {"vertices", job.vertices()},
+                   {"vertex_count", job.vertices()},
                    {"face_records", job.face_records()},
                    {"scale_mm_per_unit", job.factor()},
                    {"voxel_mm", e.voxel_mm},
@@ -112,7 +112,7 @@ void run_print(const PrintArgs& a) {
             {"shells_removed", r.shells_removed},
             {"holes_filled", r.holes_filled},
             {"active_voxels", r.active_voxels},
-            {"triangles", r.mesh.faces.size()},
+            {"triangle_count", r.mesh.faces.size()},
             {"seconds", out.seconds}});
   if (!out.check) {
     if (a.json) say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
@@ -257,6 +257,8 @@ void register_print(CLI::App& app) {
         throw CLI::ValidationError(name, "applies only to a bank input with --skin or --all");
     if (cmd->count("--center") > 0 && cmd->count("--exaggerate") == 0)
       throw CLI::ValidationError("--center", "applies only with --exaggerate");
+    if ((cmd->count("--height") > 0) == (cmd->count("--scale") > 0))
+      throw CLI::ValidationError("--height", "give exactly one of --height and --scale");
     const int code = run_command("print", [&] {
       ThreadLimit limit(args->threads);
       if (args->all)

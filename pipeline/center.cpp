@@ -4,6 +4,7 @@
 #include "compute/domain.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/exaggeration.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/subject_frames.h"
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
@@ -13,6 +14,7 @@
 namespace skinbank::pipeline {
 
 CenterResult center(const CenterOptions& o) {
+  center_options().validate(o);
   stream::format_from_extension(o.output);  // a bad output name fails before the work
   stream::InputFiles inputs;
   add_read_files(inputs, o.bank, "bank");
@@ -47,6 +49,7 @@ CenterResult center(const CenterOptions& o) {
 
 RegionsResult write_regions(const std::filesystem::path& bank_path, const std::filesystem::path& output,
                             const RegionGrowthOptions& growth) {
+  regions_options().validate(growth);
   stream::InputFiles inputs;
   add_read_files(inputs, bank_path, "bank");
   inputs.check_output(output, "-o");

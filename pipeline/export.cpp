@@ -13,6 +13,7 @@
 #include "compute/core/errors.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/displacement.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/subject_frames.h"
 #include "pipeline/template_files.h"
 #include "store/bank.h"
@@ -63,16 +64,17 @@ void write_text_file(const fs::path& path, const std::string& text) {
 BaseFrame parse_base_frame(const std::string& text) {
   if (text == "normalized") return BaseFrame::Normalized;
   if (text == "scan") return BaseFrame::Scan;
-  throw InvalidInput("--frame must be normalized or scan, not '" + text + "'");
+  throw InvalidInput("`frame` must be normalized or scan, not '" + text + "'");
 }
 
 MeshFormat parse_mesh_format(const std::string& text) {
   if (text == "ply") return MeshFormat::Ply;
   if (text == "obj") return MeshFormat::Obj;
-  throw InvalidInput("--format must be ply or obj, not '" + text + "'");
+  throw InvalidInput("`format` must be ply or obj, not '" + text + "'");
 }
 
 ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) {
+  export_bases_options().validate(o);
   const std::string bank_name = o.bank.string();
   const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   std::vector<std::string> ids = o.subjects;
@@ -100,7 +102,9 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
   for (const std::string& id : ids)
     if (bank.info(id).base_loop_levels != levels)
       throw InvalidInput("subjects '" + ids.front() + "' and '" + id +
-                         "' have base models of different Loop levels; export them with separate --subjects");
+                         "' have base models of different Loop levels; export them with separate `subjects`");
+  const bool normalized = o.frame == BaseFrame::Normalized;
+  const std::string extension = o.format == MeshFormat::Ply ? ".ply" : ".obj";
   std::vector<Tri> faces;
   nlohmann::json index = nlohmann::json::array();
   std::string csv =
@@ -174,9 +178,10 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
 }
 
 DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, Progress& progress) {
-  if (o.subject.empty()) throw InvalidInput("--displacement-map needs --subject ID");
-  if (o.size < 1 || o.size > 32768)
-    throw InvalidInput("--displacement-map: the size must be 1 to 32768 texels");
+  if (o.subject.empty())
+    throw OptionError("subject", "the displacement map needs the subject whose skin it bakes");
+  if (o.size == 0) throw OptionError("displacement_map", "no size given");
+  displacement_map_options().validate(o);
   const fs::path& out = o.output;
   const bool exr = out.extension() == ".exr";
   if (out.extension() != ".png" && !exr)

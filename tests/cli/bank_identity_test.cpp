@@ -184,10 +184,14 @@ TEST_F(BankIdentity, OutputsNeverWriteOverAShardOfAnIndexBank) {
 
 TEST_F(BankIdentity, ExportBasesOfOneSubjectAndOneSidecarPerMap) {
   const fs::path bank = copy_of("f26_f36.h5", dir_ / "bank.h5");
-  const Outcome r = run("export " + q(bank) + " --bases --subject f26 -o " + q(dir_ / "bases"));
+  // --subject is the displacement map's: with --bases it is a usage error, not every subject.
+  const Outcome wrong = run("export " + q(bank) + " --bases --subject f26 -o " + q(dir_ / "bases"));
+  EXPECT_EQ(wrong.code, 2) << wrong.out;
+  EXPECT_FALSE(fs::exists(dir_ / "bases" / "f36.ply")) << "--subject f26 exported every subject";
+  const Outcome r = run("export " + q(bank) + " --bases --subjects f26 -o " + q(dir_ / "bases"));
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(fs::exists(dir_ / "bases" / "f26.ply"));
-  EXPECT_FALSE(fs::exists(dir_ / "bases" / "f36.ply")) << "--subject f26 exported every subject";
+  EXPECT_FALSE(fs::exists(dir_ / "bases" / "f36.ply"));
   for (const char* map : {"a.png", "a.exr"}) {
     const Outcome m = run("export " + q(bank) + " --subject f26 --displacement-map 16 -o " + q(dir_ / map));
     ASSERT_EQ(m.code, 0) << m.out;
@@ -314,7 +318,7 @@ TEST_F(BankIdentity, ReadersInALoopDuringABuildNeverSeeATornSubject) {
       EXPECT_EQ(list.code, 1) << list.out;
       continue;
     }
-    const auto subjects = nlohmann::json::parse(list.out);
+    const auto subjects = nlohmann::json::parse(list.out).at("subjects");
     ASSERT_TRUE(subjects.size() >= 1 && subjects.size() <= 3) << list.out;
     for (const auto& s : subjects) ASSERT_FALSE(s.contains("error")) << list.out;
     const Outcome info = run("info " + q(bank) + " f26 --json");
