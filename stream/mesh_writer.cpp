@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "stream/partial_files.h"
@@ -242,7 +243,12 @@ class PlyWriter final : public WriterBase {
   }
 };
 
-//! OBJ with shortest round-trip float text (std::to_chars), so values read back bit-exact.
+//! OBJ with shortest round-trip float text (std::to_chars), so values read back bit-exact. Vertex
+//! colours go on the `v` lines as float RGB (the extension MeshLab, Open3D and Blender read; 8-bit
+//! values as value / 255). Corner texture coordinates are written as `vt` lines before the face that
+//! first uses them, one per distinct (vertex, u, v): corners of one vertex that agree share a `vt`, as
+//! they did in a file that shared them, and only seams get more than one. That needs, per vertex, its
+//! first coordinate and `vt` number (16 bytes), and a map for the further ones along seams.
 class ObjWriter final : public WriterBase {
  public:
   ObjWriter(const std::filesystem::path& path, std::uint64_t vc, std::uint64_t tc,
@@ -253,6 +259,7 @@ class ObjWriter final : public WriterBase {
     if (!layout_.texture.empty())
       lines += "mtllib " + material_library_path(path).filename().string() + "\nusemtl skinbank\n";
     sink_.write(lines);
+    if (layout_.texcoords == TexCoordKind::PerCorner) first_vt_.resize(static_cast<std::size_t>(vc));
   }
 
  private:
@@ -270,11 +277,40 @@ class ObjWriter final : public WriterBase {
     sink_.write(line, std::size_t(p - line));
   }
   void put_vertices(std::span<const Vec3f> vertices, const VertexAttributes& a) override {
-    for (const Vec3f& v : vertices) put_line<3>("v", {v.x, v.y, v.z});
+    const std::size_t channels = std::size_t(given_.colour_channels);
+    for (std::size_t i = 0; i < vertices.size(); ++i) {
+      const Vec3f& v = vertices[i];
+      if (given_.colour == ColourType::UInt8) {
+        const std::uint8_t* c = a.colour_u8.data() + i * channels;
+        put_line<6>("v", {v.x, v.y, v.z, float(c[0]) / 255.f, float(c[1]) / 255.f, float(c[2]) / 255.f});
+      } else if (given_.colour == ColourType::Float32) {
+        const float* c = a.colour_f32.data() + i * channels;
+        put_line<6>("v", {v.x, v.y, v.z, c[0], c[1], c[2]});
+      } else {
+        put_line<3>("v", {v.x, v.y, v.z});
+      }
+    }
     if (layout_.normals)
       for (const Vec3f& n : a.normals) put_line<3>("vn", {n.x, n.y, n.z});
     if (layout_.texcoords == TexCoordKind::PerVertex)
       for (const TexCoord& t : a.texcoords) put_line<2>("vt", t);
+  }
+  //! The `vt` number (1-based) of `uv` at `vertex`, writing a new `vt` line when it has none yet.
+  std::uint64_t corner_vt(std::uint32_t vertex, float u, float v) {
+    FirstVt& first = first_vt_[vertex];
+    const std::uint32_t ub = std::bit_cast<std::uint32_t>(u), vb = std::bit_cast<std::uint32_t>(v);
+    if (first.number != 0 && first.u == ub && first.v == vb) return first.number;
+    if (first.number != 0) {
+      const SeamKey key{vertex, ub, vb};
+      const auto found = seams_.find(key);
+      if (found != seams_.end()) return found->second;
+      put_line<2>("vt", {u, v});
+      seams_.emplace(key, ++vt_written_);
+      return vt_written_;
+    }
+    put_line<2>("vt", {u, v});
+    first = {ub, vb, ++vt_written_};
+    return vt_written_;
   }
   void put_triangles(std::span<const Tri> triangles, std::span<const CornerTexCoords> uv) override {
     std::string line;
@@ -284,10 +320,9 @@ class ObjWriter final : public WriterBase {
       line.append(digits, std::to_chars(digits, digits + sizeof digits, x).ptr);
     };
     for (std::size_t k = 0; k < triangles.size(); ++k) {
-      if (!uv.empty()) {
-        const CornerTexCoords& c = uv[k];
-        for (int i = 0; i < 3; ++i) put_line<2>("vt", {c[2 * i], c[2 * i + 1]});
-      }
+      std::uint64_t vt[3] = {0, 0, 0};
+      if (!uv.empty())
+        for (int i = 0; i < 3; ++i) vt[i] = corner_vt(triangles[k][i], uv[k][2 * i], uv[k][2 * i + 1]);
       line = "f";
       for (int i = 0; i < 3; ++i) {
         const std::uint64_t v = std::uint64_t(triangles[k][i]) + 1;
@@ -295,7 +330,7 @@ class ObjWriter final : public WriterBase {
         number(v);
         if (!uv.empty() || per_vertex || layout_.normals) {
           line += '/';
-          if (!uv.empty()) number(3 * (triangles_written_ + k) + std::uint64_t(i) + 1);
+          if (!uv.empty()) number(vt[i]);
           if (per_vertex) number(v);
           if (layout_.normals) {
             line += '/';
@@ -313,6 +348,24 @@ class ObjWriter final : public WriterBase {
     mtl.write("# written by skinbank\nnewmtl skinbank\nmap_Kd " + comment_line(layout_.texture) + "\n");
     mtl.commit();
   }
+
+  struct FirstVt {
+    std::uint32_t u = 0, v = 0;  //!< the bits of the vertex's first texture coordinate
+    std::uint64_t number = 0;    //!< its `vt` number, 0 before the vertex's first corner
+  };
+  struct SeamKey {
+    std::uint32_t vertex, u, v;
+    bool operator==(const SeamKey&) const = default;
+  };
+  struct SeamHash {
+    std::size_t operator()(const SeamKey& k) const {
+      return std::hash<std::uint64_t>()((std::uint64_t(k.vertex) << 32) ^
+                                        (std::uint64_t(k.u) * 0x9e3779b97f4a7c15ull) ^ k.v);
+    }
+  };
+  std::vector<FirstVt> first_vt_;
+  std::unordered_map<SeamKey, std::uint64_t, SeamHash> seams_;
+  std::uint64_t vt_written_ = 0;
 };
 
 //! Binary STL. A facet needs its corner positions, so this writer keeps a copy of every vertex it is
@@ -356,9 +409,9 @@ AttributeLayout written_attributes(MeshFormat format, const AttributeLayout& a) 
   if (format == MeshFormat::Stl) return w;
   w = a;
   if (w.texcoords == TexCoordKind::None) w.texture.clear();
-  if (format == MeshFormat::Obj) {
-    w.colour = ColourType::None;
-    w.colour_channels = 0;
+  if (format == MeshFormat::Obj && w.colour != ColourType::None) {
+    w.colour = ColourType::Float32;  // `v x y z r g b` holds float RGB only
+    w.colour_channels = 3;
   }
   return w;
 }

@@ -5,9 +5,10 @@
 //
 // Attributes (stream/mesh_reader.h AttributeLayout) are written as stored: PLY keeps all of them
 // (nx ny nz, red green blue [alpha] as uchar or float, s t per vertex or a float list `texcoord` per
-// face, `comment TextureFile`); OBJ keeps normals (vn, one per vertex), texture coordinates (vt per
-// vertex or per corner) and the texture (a material library `<name>.mtl` beside the file, written by
-// finish(), whose map_Kd names it); STL keeps none.
+// face, `comment TextureFile`); OBJ keeps colours (float RGB on the `v` lines: 8-bit values become
+// value / 255 and alpha is dropped), normals (vn, one per vertex), texture coordinates (vt per vertex,
+// or per corner with one vt per distinct coordinate of a vertex) and the texture (a material library
+// `<name>.mtl` beside the file, written by finish(), whose map_Kd names it); STL keeps none.
 #include <cstdint>
 #include <filesystem>
 #include <memory>

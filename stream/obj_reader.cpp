@@ -1,5 +1,8 @@
 // Wavefront OBJ reader: `v x y z [w]` and `f` statements with `v`, `v/vt`, `v//vn` or `v/vt/vn`
-// corners, negative (relative) indices and polygons (fan-triangulated). Texture coordinates (`vt`) are
+// corners, negative (relative) indices and polygons (fan-triangulated). Vertex colours in the
+// `v x y z r g b` extension that MeshLab, Open3D and ZBrush write are read as float RGB when every `v`
+// line has them (a file with colours on some lines only would give the rest no colour, so it keeps
+// none and says so). Texture coordinates (`vt`) are
 // read per face corner when every corner names one, with the texture image of the material library
 // (`map_Kd` of the material the faces use); normals (vn) and every other statement (g, o, s, l, p,
 // ...) are skipped, and what is skipped is named in info().ignored / unreadable. OBJ has no header,
@@ -34,13 +37,18 @@ class ObjReader final : public MeshReader {
     info_.format = MeshFormat::Obj;
     info_.file_size = vsrc_->size();
     std::string_view line, rest;
-    std::uint64_t texcoords = 0, normals = 0, materials = 0, corners_without_vt = 0;
+    std::uint64_t texcoords = 0, normals = 0, materials = 0, corners_without_vt = 0, coloured = 0;
     std::string library, material;  // the first mtllib and usemtl
     while (next_line(*vsrc_, line)) {
       switch (classify(line, rest)) {
-        case Statement::Vertex:
+        case Statement::Vertex: {
           ++info_.vertex_count;
+          int values = 0;
+          for (std::string_view w = next_word(rest); !w.empty() && w.front() != '#'; w = next_word(rest))
+            ++values;
+          if (values == 6) ++coloured;
           break;
+        }
         case Statement::Face:
           ++info_.face_records;
           for (std::string_view w = next_word(rest); !w.empty() && w.front() != '#'; w = next_word(rest)) {
@@ -79,6 +87,15 @@ class ObjReader final : public MeshReader {
                                                     : vt_entry);
     }
     if (normals) info_.unreadable.push_back(std::to_string(normals) + " normals (vn)");
+    if (coloured && coloured == info_.vertex_count) {
+      info_.attributes.colour = ColourType::Float32;
+      info_.attributes.colour_channels = 3;
+      info_.ignored.push_back("vertex colours (v x y z r g b)");
+    } else if (coloured) {
+      info_.ignored.push_back("vertex colours on " + std::to_string(coloured) + " of " +
+                              std::to_string(info_.vertex_count) + " v lines");
+      info_.unreadable.push_back(info_.ignored.back());
+    }
     if (materials && info_.attributes.texture.empty())
       info_.unreadable.push_back("materials (mtllib/usemtl)");
     if (info_.vertex_count > options.max_elements || info_.face_records > options.max_elements)
@@ -87,7 +104,12 @@ class ObjReader final : public MeshReader {
     vsrc_->seek(0, 1);
   }
 
-  std::size_t read_vertices(std::span<Vec3f> out) override {
+  std::size_t read_vertices(std::span<Vec3f> out) override { return read_vertex_lines(out, nullptr); }
+  std::size_t read_vertices_and_attributes(std::span<Vec3f> out, VertexAttributes& attributes) override {
+    attributes.clear();
+    return read_vertex_lines(out, info_.attributes.colour == ColourType::None ? nullptr : &attributes);
+  }
+  std::size_t read_vertex_lines(std::span<Vec3f> out, VertexAttributes* attributes) {
     ByteSource& s = *vsrc_;
     std::size_t done = 0;
     std::string_view line, rest;
@@ -102,6 +124,15 @@ class ObjReader final : public MeshReader {
       }
       out[done++] = {float(xyz[0]), float(xyz[1]), float(xyz[2])};
       ++v_read_;
+      if (!attributes) continue;
+      for (int k = 0; k < 3; ++k) {
+        const std::string_view w = next_word(rest);
+        double c;
+        if (w.empty()) fail(s, "file changed while reading: a vertex without its colour");
+        if (!parse_double(w, c) || !(std::fabs(c) <= double(FLT_MAX)))
+          fail(s, "malformed vertex colour '" + std::string(w) + "'");
+        attributes->colour_f32.push_back(float(c));
+      }
     }
     if (done < out.size() && v_read_ < info_.vertex_count)
       fail(s, "file changed while reading: fewer vertices than counted");
@@ -231,12 +262,19 @@ class ObjReader final : public MeshReader {
     while (!r.empty() && is_blank(r.back())) r.remove_suffix(1);
     return r;
   }
-  //! The map_Kd of `material` (or of the first material with one) in the library beside the OBJ;
-  //! empty when there is none or the library cannot be read.
+  //! The map_Kd of `material` (or of the first material with one) in the library the OBJ names, as a
+  //! path relative to the OBJ's folder (or absolute); empty when there is none or the library cannot
+  //! be read.
   static std::string texture_of(const std::filesystem::path& obj, const std::string& library,
                                 const std::string& material) {
     if (library.empty()) return {};
-    std::ifstream in(obj.parent_path() / library);
+    // Only a regular file of a material library's size is read: a FIFO would block the open, a device
+    // never end.
+    const std::filesystem::path mtl = obj.parent_path() / library;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(mtl, ec) || std::filesystem::file_size(mtl, ec) > (1u << 24) || ec)
+      return {};
+    std::ifstream in(mtl);
     std::string line, current, first;
     while (std::getline(in, line)) {
       std::string_view r = line;
@@ -249,8 +287,12 @@ class ObjReader final : public MeshReader {
       if (!rest.empty() && rest.front() == '-')
         for (std::string_view w = next_word(rest); !w.empty(); w = next_word(rest)) name = w;
       if (name.empty()) continue;
-      if (current == material) return std::string(name);
-      if (first.empty()) first = std::string(name);
+      // The name is relative to the library; callers resolve it against the OBJ's folder.
+      const std::filesystem::path named(name), folder = std::filesystem::path(library).parent_path();
+      const std::string relative =
+          named.is_absolute() || folder.empty() ? std::string(name) : (folder / named).string();
+      if (current == material) return relative;
+      if (first.empty()) first = relative;
     }
     return first;
   }

@@ -1,7 +1,8 @@
 // PLY reader (Turk's polygon file format): ascii, binary_little_endian and binary_big_endian; every
 // scalar type under both its old (char, uchar, ...) and sized (int8, uint8, ...) names; properties in
 // any order; elements other than vertex/face/tristrips skipped. Vertex colours (red, green, blue and
-// optionally alpha, all uchar or all float), float normals (nx, ny, nz), float texture coordinates per
+// optionally alpha, all uchar or all float), normals (nx, ny, nz; float, or double as Open3D writes them,
+// kept as float like the positions), float texture coordinates per
 // vertex (s/t, u/v, texture_u/texture_v, texture_s/texture_t) or per face corner (a float list
 // `texcoord` of the face element) and the texture named by `comment TextureFile` are read on request;
 // other properties are skipped and named. The header is parsed once; vertices
@@ -498,9 +499,11 @@ void PlyReader::find_attributes(const std::string& texture_file) {
       if (al >= 0) vertex_role_[al] = 3;
     }
   }
+  // Normals in float or double: a double normal rounded to float is still the same direction, as the
+  // positions (read as float whatever their type) are the same points.
   const int nx = find("nx"), ny = find("ny"), nz = find("nz");
-  if (nx >= 0 && ny >= 0 && nz >= 0 && v.props[nx].type == Scalar::F32 && v.props[ny].type == Scalar::F32 &&
-      v.props[nz].type == Scalar::F32) {
+  const auto real = [&](int k) { return v.props[k].type == Scalar::F32 || v.props[k].type == Scalar::F64; };
+  if (nx >= 0 && ny >= 0 && nz >= 0 && real(nx) && real(ny) && real(nz)) {
     a.normals = true;
     vertex_role_[nx] = kNormal, vertex_role_[ny] = kNormal + 1, vertex_role_[nz] = kNormal + 2;
   }
@@ -590,7 +593,9 @@ void PlyReader::binary_attributes(const std::byte* p, std::size_t k, VertexAttri
           a.colour_f32[f0 + i * channels + std::size_t(role)] = f32(q);
       } else if (role < kTexCoord) {
         Vec3f& n = a.normals[n0 + i];
-        (role == kNormal ? n.x : role == kNormal + 1 ? n.y : n.z) = f32(q);
+        const Scalar t = e.props[prop].type;
+        const float x = t == Scalar::F32 ? f32(q) : float(load_double(t, q, swap_));
+        (role == kNormal ? n.x : role == kNormal + 1 ? n.y : n.z) = x;
       } else {
         a.texcoords[t0 + i][std::size_t(role - kTexCoord)] = f32(q);
       }

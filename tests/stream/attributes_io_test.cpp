@@ -1,10 +1,13 @@
 // Vertex colours, normals and texture coordinates through the readers and writers: PLY (ascii and
 // binary, 8-bit and float colours, RGB and RGBA, texture coordinates per vertex or per face corner,
-// the texture named by `comment TextureFile`) and OBJ (vt per corner, the texture from the material
-// library), exactly as stored; what a reader cannot read is still named.
+// the texture named by `comment TextureFile`, double normals as Open3D writes them) and OBJ (vt per
+// corner, shared per vertex on output where they agree, the texture from the material library, float
+// RGB on the v lines), exactly as stored; what a reader cannot read is still named.
 #include <algorithm>
 #include <fstream>
+#include <set>
 #include <sstream>
+#include <tuple>
 
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
@@ -162,11 +165,10 @@ TEST(Attributes, WritersCheckTheRowsAndKeepWhatTheirFormatCan) {
     EXPECT_THROW(w->write_attributed_vertices(face.vertices, short_rows), InvalidInput);
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "x.ply"));
-  // OBJ keeps the normals and texture coordinates, not the colours.
+  // OBJ keeps the normals, the texture coordinates and the colours (as float RGB on the v lines).
   write_attributed(dir / "x.obj", a);
   AttributeLayout obj = a.layout;
-  obj.colour = ColourType::None;
-  obj.colour_channels = 0;
+  obj.colour = ColourType::Float32;
   EXPECT_EQ(stream::written_attributes(stream::MeshFormat::Obj, a.layout), obj);
   const std::string text = text_of(dir / "x.obj");
   EXPECT_NE(text.find("\nvn "), std::string::npos);
@@ -177,6 +179,115 @@ TEST(Attributes, WritersCheckTheRowsAndKeepWhatTheirFormatCan) {
   // STL keeps none.
   write_attributed(dir / "x.stl", a);
   EXPECT_EQ(stream::read_mesh(dir / "x.stl").faces.size(), face.faces.size());
+}
+
+//! Binary little-endian PLY as Open3D writes it: double x, y, z, nx, ny, nz and uchar RGB.
+void write_double_normals_ply(const std::filesystem::path& path, const AttributedMesh& a, bool ascii) {
+  std::ofstream out(path, std::ios::binary);
+  out << "ply\nformat " << (ascii ? "ascii" : "binary_little_endian") << " 1.0\ncomment Created by Open3D\n"
+      << "element vertex " << a.mesh.vertices.size()
+      << "\nproperty double x\nproperty double y\nproperty double z\nproperty double nx\nproperty double ny\n"
+         "property double nz\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement face "
+      << a.mesh.faces.size() << "\nproperty list uchar uint vertex_indices\nend_header\n";
+  out.precision(17);
+  for (std::size_t i = 0; i < a.mesh.vertices.size(); ++i) {
+    const Vec3f& p = a.mesh.vertices[i];
+    const Vec3f& n = a.vertex.normals[i];
+    // The normal in double, not a float's value: rounding it to float must be what is read.
+    const double values[6] = {p.x, p.y, p.z, n.x + 1e-12, n.y, n.z};
+    if (ascii) {
+      for (double v : values) out << v << ' ';
+      for (int k = 0; k < 3; ++k)
+        out << int(a.vertex.colour_u8[3 * i + std::size_t(k)]) << (k < 2 ? ' ' : '\n');
+    } else {
+      out.write(reinterpret_cast<const char*>(values), sizeof values);
+      out.write(reinterpret_cast<const char*>(&a.vertex.colour_u8[3 * i]), 3);
+    }
+  }
+  for (const Tri& t : a.mesh.faces) {
+    if (ascii) {
+      out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+    } else {
+      const char three = 3;
+      out.write(&three, 1);
+      out.write(reinterpret_cast<const char*>(t.data()), 12);
+    }
+  }
+}
+
+TEST(Attributes, DoubleNormalsAreKeptAsFloat) {
+  TempDir dir;
+  const Mesh face = stream::read_mesh(data_path("facefuns/f26.ply"));
+  const AttributedMesh want =
+      with_attributes(face, layout_of(ColourType::UInt8, 3, true, TexCoordKind::None));
+  for (const bool ascii : {false, true}) {
+    SCOPED_TRACE(ascii ? "ascii" : "binary");
+    write_double_normals_ply(dir / "o3d.ply", want, ascii);
+    const auto reader = stream::MeshReader::open(dir / "o3d.ply");
+    EXPECT_TRUE(reader->info().unreadable.empty())
+        << stream::ignored_attributes_message(reader->info(), stream::AttributeUse::Kept);
+    AttributedMesh expected = want;
+    for (Vec3f& n : expected.vertex.normals) n.x = float(double(n.x) + 1e-12);
+    expect_same_attributes(read_attributed(dir / "o3d.ply", 1000), expected);
+  }
+}
+
+TEST(Attributes, ObjVertexColoursRoundTrip) {
+  TempDir dir;
+  const Mesh face = stream::read_mesh(data_path("facefuns/f26.ply"));
+  // Float RGB: exactly.
+  const AttributedMesh rgb =
+      with_attributes(face, layout_of(ColourType::Float32, 3, false, TexCoordKind::None));
+  write_attributed(dir / "c.obj", rgb);
+  expect_same_attributes(read_attributed(dir / "c.obj", 999), rgb);
+  EXPECT_EQ(stream::read_mesh(dir / "c.obj").vertices.size(), face.vertices.size());
+  EXPECT_NE(stream::MeshReader::open(dir / "c.obj")->info().ignored.front().find("vertex colours"),
+            std::string::npos);
+  // 8-bit RGBA: as value / 255, alpha dropped.
+  const AttributedMesh rgba =
+      with_attributes(face, layout_of(ColourType::UInt8, 4, false, TexCoordKind::None));
+  write_attributed(dir / "u.obj", rgba);
+  const AttributedMesh got = read_attributed(dir / "u.obj");
+  EXPECT_EQ(got.layout, layout_of(ColourType::Float32, 3, false, TexCoordKind::None));
+  ASSERT_EQ(got.vertex.colour_f32.size(), 3 * face.vertices.size());
+  for (std::size_t i = 0; i < face.vertices.size(); ++i)
+    for (std::size_t k = 0; k < 3; ++k)
+      ASSERT_EQ(got.vertex.colour_f32[3 * i + k], float(rgba.vertex.colour_u8[4 * i + k]) / 255.f) << i;
+  // Colours on some v lines only: none kept, and said so.
+  std::ofstream(dir / "p.obj") << "v 0 0 0 1 0 0\nv 1 0 0\nv 0 1 0 0 0 1\nf 1 2 3\n";
+  const auto part = stream::MeshReader::open(dir / "p.obj");
+  EXPECT_EQ(part->info().attributes.colour, ColourType::None);
+  EXPECT_EQ(part->info().unreadable, std::vector<std::string>{"vertex colours on 2 of 3 v lines"});
+}
+
+//! The `vt` lines of an OBJ file.
+std::size_t vt_lines(const std::filesystem::path& obj) {
+  std::ifstream in(obj);
+  std::size_t n = 0;
+  for (std::string line; std::getline(in, line);) n += line.rfind("vt ", 0) == 0;
+  return n;
+}
+
+TEST(Attributes, ObjSharesTexCoordsPerVertexWhereTheInputDid) {
+  TempDir dir;
+  // The template shares one vt per vertex: written back with as many, not one per corner.
+  const AttributedMesh t = read_attributed(data_path("canonical_face_model.obj"));
+  ASSERT_EQ(t.layout.texcoords, TexCoordKind::PerCorner);
+  write_attributed(dir / "t.obj", t);
+  EXPECT_EQ(vt_lines(dir / "t.obj"), vt_lines(data_path("canonical_face_model.obj")));
+  expect_same_attributes(read_attributed(dir / "t.obj"), t);
+  // Seams: a vertex's corners that differ get a vt each, and no more.
+  const AttributedMesh seams =
+      with_attributes(stream::read_mesh(data_path("facefuns/f26.ply")),
+                      layout_of(ColourType::None, 0, false, TexCoordKind::PerCorner));
+  std::set<std::tuple<std::uint32_t, float, float>> distinct;
+  for (std::size_t f = 0; f < seams.mesh.faces.size(); ++f)
+    for (int i = 0; i < 3; ++i)
+      distinct.insert({seams.mesh.faces[f][i], seams.corners[f][2 * i], seams.corners[f][2 * i + 1]});
+  write_attributed(dir / "s.obj", seams);
+  EXPECT_EQ(vt_lines(dir / "s.obj"), distinct.size());
+  EXPECT_LT(distinct.size(), 3 * seams.mesh.faces.size());
+  expect_same_attributes(read_attributed(dir / "s.obj", 5000), seams);
 }
 
 }  // namespace
