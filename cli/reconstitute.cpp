@@ -85,6 +85,10 @@ void register_reconstitute(CLI::App& app) {
   cmd->add_option("-o,--output", o->output, "Output mesh (.ply, .obj, .stl)")->required();
   add_outside_option(*cmd, o->outside);
   cmd->add_option_function<std::string>(
+         "--texture", [o](const std::string& v) { o->texture = stream::parse_texture_output(v); },
+         "The skin's texture image beside an output whose material names it: copy, link or none (copy)")
+      ->check(CLI::IsMember({"copy", "link", "none"}));
+  cmd->add_option_function<std::string>(
          "--kernel", [o](const std::string& v) { o->kernel = pipeline::parse_kernel(v); },
          "Detail correction kernel: multiquadric or thin-plate (multiquadric)")
       ->check(CLI::IsMember({"multiquadric", "thin-plate"}));

@@ -25,6 +25,7 @@
 #include "stream/mesh_reader.h"
 #include "stream/output_guard.h"
 #include "stream/partial_files.h"
+#include "stream/texture_file.h"
 
 namespace skinbank::pipeline {
 namespace {
@@ -84,6 +85,26 @@ void validate(const AddOptions& o) {
   if (o.domain_levels < 0 || o.domain_levels > 4) throw InvalidInput("--domain-levels must be 0 to 4");
   if (o.chunk == 0) throw InvalidInput("--chunk must be positive");
 }
+
+namespace {
+
+//! Where the scan's texture image is and the hash of its bytes, so that outputs can carry it. An image
+//! that is not there (or not a regular file of a texture's size) leaves both empty, with a warning:
+//! the scan is still stored with its texture coordinates.
+void record_texture(const std::filesystem::path& scan, store::SubjectInfo& info, Progress& progress) {
+  if (info.texture_file.empty()) return;
+  const std::filesystem::path image = stream::texture_path(scan, info.texture_file);
+  try {
+    stream::check_texture_file(image);
+    info.texture_hash = stream::hash_file(image);
+    info.texture_source = image.string();
+  } catch (const FormatError& e) {
+    progress.warn(std::string(e.what()) + ": outputs of this subject will have its texture coordinates but " +
+                  "not its texture image");
+  }
+}
+
+}  // namespace
 
 AddResult add(AddOptions o, Progress& progress) {
   validate(o);
@@ -194,6 +215,7 @@ AddResult add(AddOptions o, Progress& progress) {
   header.attributes = layout;
   store::SubjectInfo& info = header.info;
   info.texture_file = layout.texture;
+  record_texture(o.scan, info, progress);
   info.id = o.id;
   info.source_file = o.scan.filename().string();
   info.source_hash = hash;

@@ -86,6 +86,8 @@ nlohmann::json subject_json(const store::Bank& bank, const std::string& id) {
   j["landmarks"] = landmarks.names.empty() ? nlohmann::json() : landmarks_json(landmarks);
   // The scan's attributes kept with the subject ("none" when there are none).
   j["attributes"] = stream::describe(bank.attributes(id));
+  const store::SubjectInfo info = bank.info(id);
+  if (!info.texture_source.empty()) j["texture_source"] = info.texture_source;
   return j;
 }
 

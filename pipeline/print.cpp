@@ -87,6 +87,7 @@ fs::path input_path(const PrintJobOptions& a, RemoveOnExit& temporary, Progress&
   r.skin = a.skin;
   r.shape = a.shape;
   r.exaggeration = a.exaggeration;
+  r.texture = stream::TextureOutput::None;  // a print keeps no texture
   r.output = a.output.parent_path() / (a.output.filename().string() + ".source.ply");
   temporary.path = r.output;
   reconstitute_to_file(r, progress);

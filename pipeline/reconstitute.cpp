@@ -25,6 +25,7 @@
 #include "pipeline/subject_frames.h"
 #include "pipeline/two_stage.h"
 #include "store/bank.h"
+#include "stream/file_hash.h"
 #include "stream/mesh_writer.h"
 #include "stream/output_guard.h"
 
@@ -116,6 +117,42 @@ std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o)
   return lines;
 }
 
+namespace {
+
+//! The texture image an output names, and (when the skin's scan had it) where it comes from and goes.
+struct OutputTexture {
+  std::string name;                      //!< as the output names it ("" for none)
+  std::filesystem::path source, target;  //!< empty when the image is not carried
+};
+
+//! What o.output carries of the skin subject's texture image: the image itself when its scan had it
+//! (checked to be the same bytes), under its file name beside the output; only its name, with a
+//! warning, when the scan's file named an image that was not there; nothing with TextureOutput::None.
+OutputTexture output_texture(const ReconstituteOptions& o, const store::SubjectInfo& skin,
+                             const stream::InputFiles& inputs, Progress& progress) {
+  if (skin.texture_file.empty() || o.texture == stream::TextureOutput::None) return {};
+  if (stream::format_from_extension(o.output) == stream::MeshFormat::Stl) return {};
+  const std::string subject = o.bank.string() + ": subject '" + o.skin + "'";
+  if (skin.texture_source.empty()) {
+    progress.warn(subject + ": its texture image " + skin.texture_file +
+                  " was not found when its scan was added: the output names it without carrying it");
+    return {skin.texture_file, {}, {}};
+  }
+  OutputTexture t{{}, skin.texture_source, stream::texture_beside(o.output, skin.texture_file)};
+  t.name = t.target.filename().string();
+  stream::check_texture_file(t.source);
+  if (stream::hash_file(t.source) != skin.texture_hash)
+    throw InvalidInput(t.source.string() + ": the texture image of " + subject +
+                       " has changed since its scan was added");
+  // The image already beside the output (written next to its scan) is the source itself: kept.
+  std::error_code ec;
+  if (!std::filesystem::equivalent(t.source, t.target, ec))
+    inputs.check_output(t.target, "the texture image");
+  return t;
+}
+
+}  // namespace
+
 ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& given, Progress& progress) {
   validate(given);
   ReconstituteOptions o = given;
@@ -126,12 +163,28 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& given, Progr
   inputs.check_output(o.output, "-o");
   return with_file_context(o.bank.string(), [&] {
     const std::vector<std::string> provenance = reconstitution_provenance(o);
+    const store::SubjectInfo skin = store::Bank::open(o.bank, store::OpenMode::ReadOnly).info(o.skin);
+    const OutputTexture texture = output_texture(o, skin, inputs, progress);
     ReconstituteSummary r = reconstitute(
         o,
         [&](std::uint64_t vertices, std::uint64_t triangles, const stream::AttributeLayout& attributes) {
-          return stream::MeshWriter::open(o.output, vertices, triangles, provenance, attributes);
+          stream::AttributeLayout written = attributes;
+          written.texture = texture.name;
+          return stream::MeshWriter::open(o.output, vertices, triangles, provenance, written);
         },
         progress);
+    if (!texture.source.empty()) {
+      try {
+        stream::place_texture(texture.source, texture.target, o.texture);
+      } catch (...) {
+        // An output whose material names an image that is not there is what this prevents.
+        std::error_code ec;
+        std::filesystem::remove(o.output, ec);
+        if (stream::format_from_extension(o.output) == stream::MeshFormat::Obj)
+          std::filesystem::remove(stream::material_library_path(o.output), ec);
+        throw;
+      }
+    }
     r.provenance = provenance;
     return r;
   });

@@ -15,6 +15,7 @@
 #include "pipeline/exaggeration.h"
 #include "pipeline/progress.h"
 #include "stream/mesh_writer.h"
+#include "stream/texture_file.h"
 
 namespace skinbank::pipeline {
 
@@ -60,6 +61,11 @@ struct ReconstituteOptions {
   //! exaggeration, another shape, a base given by the caller). Recomputing holds the output vertices,
   //! their normal sums and then their normals (at most 48 bytes per vertex) until they are written.
   bool attributes = false;
+  //! reconstitute_to_file: how an output whose format names a texture (OBJ's material library, PLY's
+  //! `comment TextureFile`) gets the skin subject's texture image: copied or linked beside it under
+  //! the image's file name, from where the subject's scan had it (SubjectInfo::texture_source, checked
+  //! against its hash), or not at all (the output then names no image).
+  stream::TextureOutput texture = stream::TextureOutput::Copy;
 };
 
 //! What makes the output of `o`, a line each, for its header comments and the JSON summary: the tool
@@ -95,7 +101,10 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
                                  Progress& progress = quiet_progress());
 
 //! Streams the reconstituted face to o.output (format from its extension), with its provenance as
-//! header comments (PLY, OBJ). \throw on bad input.
+//! header comments (PLY, OBJ), and places the texture image beside it (o.texture).
+//! \throw on bad input; InvalidInput when the skin's texture image cannot be carried (not found when
+//! its scan was added, or changed since) and o.texture is not None; FormatError naming the image when
+//! it is gone or not a regular file of a texture's size.
 ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o, Progress& progress = quiet_progress());
 
 //! The reconstituted face in memory (the vertices' vector has room for one more element, the padding

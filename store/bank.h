@@ -72,6 +72,10 @@ struct SubjectInfo {
   //! The texture image the scan's texture coordinates refer to, as the scan named it (attribute
   //! texture_file, absent when empty).
   std::string texture_file;
+  //! Where that image was when the scan was added (an absolute path) and the hash of its bytes
+  //! (stream/file_hash.h), so that outputs can carry the image and tell when it has changed since;
+  //! both empty when the image was not found (attributes texture_source, texture_hash).
+  std::string texture_source, texture_hash;
 };
 
 //! The landmarks a subject was fitted with, in the scan frame (/subjects/<id>/landmarks).

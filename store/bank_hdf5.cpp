@@ -268,6 +268,10 @@ void write_info(hid_t group, const SubjectInfo& info, const Where& where) {
   write_string_attribute(group, "landmark_method", info.landmark_method, where);
   write_scalar_attribute<std::uint8_t>(group, "forced", info.forced ? 1 : 0, where);
   if (!info.texture_file.empty()) write_string_attribute(group, "texture_file", info.texture_file, where);
+  if (!info.texture_source.empty()) {
+    write_string_attribute(group, "texture_source", info.texture_source, where);
+    write_string_attribute(group, "texture_hash", info.texture_hash, where);
+  }
 }
 
 bool has_attribute(hid_t obj, const char* name, const Where& where) {
@@ -304,6 +308,10 @@ SubjectInfo read_info(hid_t group, const Where& where) {
   }
   if (has_attribute(group, "texture_file", where))
     info.texture_file = read_string_attribute(group, "texture_file", where);
+  if (has_attribute(group, "texture_source", where)) {
+    info.texture_source = read_string_attribute(group, "texture_source", where);
+    info.texture_hash = read_string_attribute(group, "texture_hash", where);
+  }
   if (info.mapped_count > info.vertex_count || info.covered_count > info.vertex_count)
     throw StoreError(where.file + ": " + where.object +
                      " has mapped_count or covered_count above vertex_count (damaged bank)");

@@ -11,6 +11,7 @@ add_library(skinbank_stream STATIC
   file_hash.cpp
   png_writer.cpp
   obj_texcoords.cpp
+  texture_file.cpp
 
   output_guard.cpp
   partial_files.cpp

@@ -55,6 +55,17 @@ add_dependencies(build_test skinbank)
 skinbank_add_test(scan_attributes_test SOURCES scan_attributes_test.cpp LIBS skinbank_compute skinbank_stream LABELS e2e)
 target_compile_definitions(scan_attributes_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(scan_attributes_test skinbank)
+# A coloured, textured OBJ: colours, shared texture coordinates and the image beside every output.
+skinbank_add_test(texture_output_test SOURCES texture_output_test.cpp LIBS skinbank_stream LABELS e2e)
+target_compile_definitions(texture_output_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(texture_output_test skinbank)
+# Open3D opens what skinbank writes (colours, normals, the texture): python3-open3d, skipped without it.
+if(SKINBANK_PYTHON_EXECUTABLE)
+  add_test(NAME open3d_check COMMAND ${SKINBANK_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/open3d_check.py)
+  set_tests_properties(open3d_check PROPERTIES
+                       ENVIRONMENT "SKINBANK_EXE=$<TARGET_FILE:skinbank>;SKINBANK_DEFAULT_DATA=${SKINBANK_DEFAULT_DATA}"
+                       SKIP_RETURN_CODE 77 LABELS e2e TIMEOUT 600)
+endif()
 # build --shard K/N and merge into an index bank, on the 13 shared scans.
 skinbank_add_test(sharded_build_test SOURCES sharded_build_test.cpp LIBS skinbank_store HDF5::HDF5 LABELS e2e)
 target_compile_definitions(sharded_build_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
