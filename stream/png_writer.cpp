@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "stream/output_guard.h"
 #include "stream/partial_files.h"
 
 namespace skinbank::stream {
@@ -166,6 +167,30 @@ Gray16Image read_png_gray16(const std::filesystem::path& path) {
   out.gray.resize(bytes.size() / 2);
   for (std::size_t i = 0; i < out.gray.size(); ++i)
     out.gray[i] = std::uint16_t(bytes[2 * i] << 8 | bytes[2 * i + 1]);
+  return out;
+}
+
+Rgba8Image read_png_rgba8(const std::filesystem::path& path, std::uint64_t max_pixels) {
+  require_regular_file(path);
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&image, path.c_str()))
+    throw FormatError(path.string(), std::string("not a readable PNG: ") + image.message);
+  struct Free {
+    png_image* image;
+    ~Free() { png_image_free(image); }
+  } free_image{&image};
+  if (std::uint64_t(image.width) * image.height > max_pixels)
+    throw FormatError(path.string(), "a PNG of " + std::to_string(image.width) + " x " +
+                                         std::to_string(image.height) + " pixels, more than " +
+                                         std::to_string(max_pixels) + " are read");
+  image.format = PNG_FORMAT_RGBA;
+  Rgba8Image out;
+  out.width = image.width;
+  out.height = image.height;
+  out.rgba.resize(PNG_IMAGE_SIZE(image));
+  if (!png_image_finish_read(&image, nullptr, out.rgba.data(), 0, nullptr))
+    throw FormatError(path.string(), std::string("damaged PNG: ") + image.message);
   return out;
 }
 

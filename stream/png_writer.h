@@ -41,4 +41,15 @@ struct Gray16Image {
 //! a PNG, not 16-bit grayscale, or damaged.
 Gray16Image read_png_gray16(const std::filesystem::path& path);
 
+struct Rgba8Image {
+  std::uint32_t width = 0, height = 0;
+  std::vector<std::uint8_t> rgba;  //!< 4*width*height sRGB bytes, rows top to bottom
+};
+
+//! Reads any PNG (grey, palette, RGB, with or without alpha, 8 or 16 bits) as 8-bit sRGB RGBA, as a
+//! texture is drawn. 	hrow FormatError naming the file when it is not a regular file, not a PNG,
+//! damaged, or more than max_pixels pixels.
+Rgba8Image read_png_rgba8(const std::filesystem::path& path, std::uint64_t max_pixels = std::uint64_t(1)
+                                                                                        << 28);
+
 }  // namespace skinbank::stream

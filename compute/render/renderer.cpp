@@ -212,6 +212,27 @@ struct Light {
   float intensity;
 };
 
+// The texture's linear colour at (u, v): bilinear between the four nearest texels, repeating outside
+// [0, 1], v upward.
+Rgb texel(const Image& image, float u, float v) {
+  if (!std::isfinite(u) || !std::isfinite(v)) return {};
+  const float x = (u - std::floor(u)) * float(image.width) - 0.5f;
+  const float y = (1.f - (v - std::floor(v))) * float(image.height) - 0.5f;
+  const float fx = std::floor(x), fy = std::floor(y);
+  const float ax = x - fx, ay = y - fy;
+  const auto wrap = [](long i, std::uint32_t n) {
+    return std::uint32_t(((i % long(n)) + long(n)) % long(n));
+  };
+  Rgb sum{};
+  for (int dy = 0; dy < 2; ++dy)
+    for (int dx = 0; dx < 2; ++dx) {
+      const float weight = (dx ? ax : 1.f - ax) * (dy ? ay : 1.f - ay);
+      const Rgb c = to_linear(image.at(wrap(long(fx) + dx, image.width), wrap(long(fy) + dy, image.height)));
+      sum = {sum.r + c.r * weight, sum.g + c.g * weight, sum.b + c.b * weight};
+    }
+  return sum;
+}
+
 // Shades hits of `chunk` (the whole mesh or one chunk of it): faces from the chunk, positions,
 // normals and heat values from the shared per-vertex data.
 struct Shader {
@@ -245,6 +266,16 @@ struct Shader {
     if (dot(n, view) < 0.f) n = ng;
 
     Rgb base = back ? back_face : surface;
+    if (!back && o.texture.image) {
+      const std::array<float, 6>& c = o.texture.corners[hit.triangle];
+      base = texel(*o.texture.image, c[0] * w + c[2] * hit.u + c[4] * hit.v,
+                   c[1] * w + c[3] * hit.u + c[5] * hit.v);
+    } else if (!back && !o.vertex_colours.empty()) {
+      const Rgb c0 = to_linear(o.vertex_colours[t[0]]), c1 = to_linear(o.vertex_colours[t[1]]),
+                c2 = to_linear(o.vertex_colours[t[2]]);
+      base = {c0.r * w + c1.r * hit.u + c2.r * hit.v, c0.g * w + c1.g * hit.u + c2.g * hit.v,
+              c0.b * w + c1.b * hit.u + c2.b * hit.v};
+    }
     if (heat && !back) {
       const auto values = o.heat.values;
       const float s = values[t[0]] * w + values[t[1]] * hit.u + values[t[2]] * hit.v;
@@ -277,6 +308,11 @@ void validate(const SceneVertices& scene, const RenderOptions& o) {
                        " values but the mesh has " + std::to_string(scene.vertex_count()) + " vertices");
   for (const Landmark& l : o.landmarks)
     if (!is_finite(l.position)) throw InvalidInput("render: landmark '" + l.name + "' is not finite");
+  if (!o.vertex_colours.empty() && o.vertex_colours.size() != scene.vertex_count())
+    throw InvalidInput("render: " + std::to_string(o.vertex_colours.size()) + " vertex colours for " +
+                       std::to_string(scene.vertex_count()) + " vertices");
+  if (o.texture.image && (o.texture.image->width == 0 || o.texture.image->height == 0))
+    throw InvalidInput("render: an empty texture image");
 }
 
 // The colour bar: a vertical viridis gradient with max above and min below, in a strip at the right.
@@ -581,6 +617,9 @@ void finish_picture(Image& image, const Plan& p, const RenderOptions& o, std::sp
 }  // namespace
 
 Image render(const RenderScene& scene, const RenderOptions& o) {
+  if (o.texture.image && o.texture.corners.size() != scene.face_count())
+    throw InvalidInput("render: texture coordinates for " + std::to_string(o.texture.corners.size()) +
+                       " faces, the mesh has " + std::to_string(scene.face_count()));
   const SceneVertices& mesh = scene.shared_vertices();
   const Plan p = plan_picture(mesh, o);
   const Shader shader = make_shader(p, mesh, &scene, o);
@@ -618,6 +657,9 @@ std::vector<Image> render_chunked(const SceneVertices& mesh, const ChunkSource& 
                                   std::span<const RenderOptions> options) {
   if (!mesh.finished()) throw InvalidInput("render: the mesh's vertices are not finished");
   if (options.empty()) return {};
+  for (const RenderOptions& o : options)
+    if (o.texture.image)
+      throw InvalidInput("render: a texture is drawn on a whole mesh only (its faces in one scene)");
   // The nearest hit so far of every sample ray of every picture: its distance and shaded colour.
   struct Sample {
     float t = INFINITY;

@@ -4,6 +4,7 @@
 // normals, back faces tinted, N x N stratified jittered samples per pixel, tiles in parallel (TBB).
 // Optional per-vertex heat map (viridis) with a colour bar, and landmarks drawn as named dots.
 // No file I/O here: the CLI reads meshes and writes PNGs.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -63,6 +64,14 @@ struct HeatMap {
   bool colour_bar = true;         //!< a bar with its min and max printed at the right of the picture
 };
 
+//! A picture laid on the surface by texture coordinates (OBJ's convention: v = 0 at the image's bottom
+//! row, coordinates outside [0, 1] repeat), sampled bilinearly.
+struct Texture {
+  const Image* image = nullptr;  //!< sRGB; null = no texture
+  //! Per scene face, in the scene's face order: u0 v0 u1 v1 u2 v2 of its corners.
+  std::span<const std::array<float, 6>> corners;
+};
+
 struct RenderOptions {
   std::uint32_t width = 800, height = 800;  //!< pixels, 1..32768
   std::uint32_t samples = 2;                //!< anti-aliasing: samples x samples rays per pixel, 1..16
@@ -80,6 +89,10 @@ struct RenderOptions {
   float specular = 0.18f;  //!< Blinn-Phong highlight strength (0 = matte)
   float shininess = 40.f;  //!< Blinn-Phong exponent
   HeatMap heat;
+  //! The surface's own colours on front faces instead of `surface` (a heat map wins over both): the
+  //! texture when it has an image, else one sRGB colour per scene vertex (empty: none), interpolated.
+  std::span<const Rgba8> vertex_colours;
+  Texture texture;
   std::vector<Landmark> landmarks;  //!< dots (hollow when hidden behind the surface) with names
   int text_scale = 0;               //!< font magnification; 0 = from the picture size
 };
