@@ -22,8 +22,11 @@ void add_template_options(CLI::App& cmd, std::optional<std::filesystem::path>& m
 }
 
 void add_fit_options(CLI::App& cmd, pipeline::FitJobOptions& o) {
-  cmd.add_option("--landmarks", o.landmarks,
-                 "Scan feature points: CSV name,x,y,z or MeshLab .pp (default: automatic)")
+  cmd.add_option(
+         "--landmarks", o.landmarks,
+         "Scan feature points: CSV name,x,y,z or MeshLab .pp of the template's names, or an iBUG-68 file "
+         "(68 rows numbered 0-67 as dlib numbers them: point,x,y,z, point,vertex or .pp) (default: "
+         "automatic)")
       ->check(input_file());
   cmd.add_option("--landmarks-out", o.landmarks_out,
                  "Write the landmarks used, as MeshLab PickedPoints (.pp) or CSV (any other extension); "

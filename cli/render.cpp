@@ -27,9 +27,11 @@ struct RenderArgs {
   float fov = 30.f;
   std::string background = "transparent";
   bool flat = false, unlit = false;
+  std::string colour = "colour";  // mesh files: their vertex colours or texture, or shaded
   std::string grid;
   std::string labels;
   std::string landmarks;
+  bool stored_landmarks = false;  // bank input only: each subject's stored landmarks
   std::string zoom;
   std::string heat, heat_diff, heat_distance, range, heat_label;
   std::string subjects;               // bank input only: comma-separated subject ids
@@ -55,6 +57,7 @@ pipeline::RenderPictureOptions to_options(const RenderArgs& args) {
   o.inputs.assign(args.meshes.begin(), args.meshes.end());
   o.output = args.output;
   o.landmarks = args.landmarks;
+  o.stored_landmarks = args.stored_landmarks;
   for (const auto& [file, source] : {std::pair{&args.heat, pipeline::HeatSource::File},
                                      std::pair{&args.heat_diff, pipeline::HeatSource::VertexDistance},
                                      std::pair{&args.heat_distance, pipeline::HeatSource::SurfaceDistance}})
@@ -73,6 +76,7 @@ pipeline::RenderPictureOptions to_options(const RenderArgs& args) {
   p.background = pipeline::parse_background(args.background);
   p.smooth = !args.flat;
   p.shading = args.unlit ? render::Shading::Unlit : render::Shading::Lit;
+  o.colour = pipeline::parse_surface_colour(args.colour);
   p.heat.label = args.heat_label;
   if (!args.range.empty()) std::tie(p.heat.min, p.heat.max) = pipeline::parse_range(args.range);
   if (!args.zoom.empty()) o.zoom = pipeline::parse_zoom(args.zoom);
@@ -124,8 +128,9 @@ void register_render(CLI::App& app) {
   cmd->add_option("-o,--output", args->output, "Output PNG")->required();
   cmd->add_option(
       "--view", args->views,
-      "Views, comma-separated: front, back, left, right, top, bottom, three-quarter; or one direction "
-      "x,y,z to look along (default front; front looks along -z with +y up)");
+      "Views, comma-separated: front, back, left, right, top, bottom, three-quarter, face (upright from "
+      "the face's front whatever the axes: a bank subject by its fit, a mesh by finding its face); or one "
+      "direction x,y,z to look along (default front; front looks along -z with +y up)");
   cmd->add_option("--size", args->size, "Picture size WxH of each view in pixels (default 800x800)");
   cmd->add_option("--aa", args->samples, "Anti-aliasing: NxN jittered rays per pixel (default 2)")
       ->check(CLI::Range(1, 16));
@@ -136,13 +141,20 @@ void register_render(CLI::App& app) {
                   "transparent (default), white, black, grey, #rrggbb or #rrggbbaa");
   cmd->add_flag("--flat", args->flat, "Flat faces instead of smooth shading");
   cmd->add_flag("--unlit", args->unlit, "Surface or heat colours without lighting");
+  cmd->add_option("--colour,--color", args->colour,
+                  "Mesh files: colour (their vertex colours or PNG texture, when they have them; default) or "
+                  "shaded (the shape alone)")
+      ->check(CLI::IsMember({"colour", "color", "shaded"}));
   cmd->add_option("--grid", args->grid, "Sheet layout CxR: columns x rows (default: one row per mesh)");
   cmd->add_option("--labels", args->labels,
                   "Comma-separated labels, one per picture (mesh-major, then view)");
   cmd->add_option(
          "--landmarks", args->landmarks,
-         "Landmarks to draw: CSV name,x,y,z, MeshLab .pp, or CSV name,vertex (indices into each mesh)")
+         "Landmarks to draw: CSV name,x,y,z, MeshLab .pp, CSV name,vertex (indices into each mesh) or an "
+         "iBUG-68 file; on a bank subject they must be in its scan frame")
       ->check(input_file());
+  cmd->add_flag("--stored-landmarks", args->stored_landmarks,
+                "Bank input: draw each subject's stored landmarks (those it was fitted with)");
   cmd->add_option(
       "--zoom", args->zoom,
       "Close-up x,y,z[,r] or NAME[,r]: centre in mesh coordinates (or a landmark of --landmarks) and "

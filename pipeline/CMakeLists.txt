@@ -21,6 +21,8 @@ add_library(skinbank_pipeline STATIC
   sharded_build.cpp
   displacement.cpp
   render.cpp
+  scan_landmarks.cpp
+  landmark_export.cpp
 )
 target_link_libraries(skinbank_pipeline PUBLIC skinbank_compute skinbank_landmarks skinbank_stream skinbank_store
                                                nlohmann_json::nlohmann_json TBB::tbb

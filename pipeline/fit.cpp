@@ -14,6 +14,7 @@
 #include "compute/vertex_clustering.h"
 #include "pipeline/process.h"
 #include "pipeline/read_ahead.h"
+#include "pipeline/scan_landmarks.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
 #include "stream/output_guard.h"
@@ -356,7 +357,7 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
     std::map<std::string, std::uint32_t> by_name;
     for (std::size_t i = 0; i < tmpl.landmark_names.size(); ++i)
       by_name[tmpl.landmark_names[i]] = tmpl.landmark_vertices[i];
-    for (const stream::NamedPoint& p : stream::read_landmarks(*o.landmarks)) {
+    for (const stream::NamedPoint& p : read_scan_landmarks(*o.landmarks, o.scan)) {
       stream::check_landmark_near(o.landmarks->string(), p.name, p.position, r.scan_box);
       auto it = by_name.find(p.name);
       if (it == by_name.end()) {

@@ -17,16 +17,21 @@
 #include "compute/core/errors.h"
 #include "compute/embree_limits.h"
 #include "compute/embree_scene.h"
+#include "compute/landmarks/image_landmarks.h"
 #include "compute/render/bitmap_font.h"
 #include "compute/render/colormap.h"
 #include "pipeline/bank_contents.h"
+#include "pipeline/landmark_export.h"
 #include "pipeline/reconstitute.h"
+#include "pipeline/subject_frames.h"
 #include "store/bank.h"
+#include "stream/ibug68.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
 #include "stream/output_guard.h"
 #include "stream/png_writer.h"
 #include "stream/scan_extent.h"
+#include "stream/texture_file.h"
 
 namespace skinbank::pipeline {
 namespace {
@@ -74,6 +79,11 @@ std::string byte_size_text(std::uint64_t bytes) {
 struct LoadedMesh {
   std::vector<Vec3f> vertices;
   std::vector<Tri> faces;
+  // The surface's own colours (SurfaceColour::Colour), when the file has them: one per vertex, or a
+  // texture image with one corner triple per face.
+  std::vector<Rgba8> colours;
+  std::optional<render::Image> texture;
+  std::vector<std::array<float, 6>> corners;
 };
 
 constexpr std::size_t chunk = 1 << 20;
@@ -100,20 +110,79 @@ std::vector<Vec3f> read_all_vertices(stream::MeshReader& reader, Progress* progr
   return vertices;
 }
 
-LoadedMesh load_mesh(const fs::path& path, Progress& progress) {
+//! The sRGB colour of vertex i of attribute rows (8-bit as is, float clamped to [0, 1]).
+Rgba8 row_colour(const stream::VertexAttributes& a, const stream::AttributeLayout& l, std::size_t i) {
+  const std::size_t c = std::size_t(l.colour_channels);
+  if (l.colour == stream::ColourType::UInt8)
+    return {a.colour_u8[i * c], a.colour_u8[i * c + 1], a.colour_u8[i * c + 2], 255};
+  const auto byte = [](float x) { return std::uint8_t(std::lround(std::clamp(x, 0.f, 1.f) * 255.f)); };
+  return {byte(a.colour_f32[i * c]), byte(a.colour_f32[i * c + 1]), byte(a.colour_f32[i * c + 2]), 255};
+}
+
+//! The texture image a mesh file names, or nothing (with a warning saying why) when it cannot be drawn.
+std::optional<render::Image> read_texture(const fs::path& mesh, const std::string& name, Progress& progress) {
+  const fs::path image = stream::texture_path(mesh, name);
+  try {
+    stream::check_texture_file(image);
+    stream::Rgba8Image png = stream::read_png_rgba8(image);
+    render::Image out;
+    out.width = png.width;
+    out.height = png.height;
+    out.rgba = std::move(png.rgba);
+    return out;
+  } catch (const FormatError& e) {
+    progress.warn(std::string(e.what()) + ": the texture is not drawn (PNG textures are)");
+    return std::nullopt;
+  }
+}
+
+LoadedMesh load_mesh(const fs::path& path, SurfaceColour colour, Progress& progress) {
   auto reader = stream::MeshReader::open(path);
   const stream::MeshInfo info = reader->info();
+  const stream::AttributeLayout& layout = info.attributes;
   progress.set_label("reading " + path.filename().string());
   LoadedMesh m;
-  m.vertices = read_all_vertices(*reader, &progress);
+  if (colour == SurfaceColour::Colour && !layout.texture.empty())
+    m.texture = read_texture(path, layout.texture, progress);
+  const bool colours = colour == SurfaceColour::Colour && layout.colour != stream::ColourType::None;
+  const bool per_vertex_uv = m.texture && layout.texcoords == stream::TexCoordKind::PerVertex;
+  std::vector<stream::TexCoord> uv;
+  if (colours || per_vertex_uv) {
+    const std::uint64_t n = info.vertex_count;
+    m.vertices.reserve(n + 1);
+    m.vertices.resize(n);
+    stream::VertexAttributes rows;
+    for (std::size_t done = 0; done < n;) {
+      const std::size_t got = reader->read_vertices_and_attributes(
+          std::span<Vec3f>(m.vertices).subspan(done, std::min<std::size_t>(chunk, n - done)), rows);
+      if (got == 0) throw FormatError(path.string(), "fewer vertices than the header declares");
+      for (std::size_t i = 0; i < got; ++i) {
+        if (!in_embree_range(m.vertices[done + i]))
+          throw FormatError(path.string(),
+                            "vertex " + std::to_string(done + i) + " has a coordinate beyond 1e18");
+        if (colours) m.colours.push_back(row_colour(rows, layout, i));
+      }
+      uv.insert(uv.end(), rows.texcoords.begin(), rows.texcoords.end());
+      done += got;
+      progress.advance(got);
+    }
+  } else {
+    m.vertices = read_all_vertices(*reader, &progress);
+  }
   // A closed mesh has about two triangles per vertex; polygons and strips make the record count a
   // poor guess, so take the larger and let the vector grow if needed.
   m.faces.reserve(std::max<std::uint64_t>(info.face_records, 2 * info.vertex_count));
+  const bool per_corner_uv = m.texture && layout.texcoords == stream::TexCoordKind::PerCorner;
   while (true) {
-    const std::size_t got = reader->read_triangles(m.faces, chunk);
+    const std::size_t got = per_corner_uv ? reader->read_triangles_and_texcoords(m.faces, m.corners, chunk)
+                                          : reader->read_triangles(m.faces, chunk);
     if (got == 0) break;
     progress.advance(got);
   }
+  if (per_vertex_uv)
+    for (const Tri& t : m.faces)
+      m.corners.push_back({uv[t[0]][0], uv[t[0]][1], uv[t[1]][0], uv[t[1]][1], uv[t[2]][0], uv[t[2]][1]});
+  if (m.texture && m.corners.size() != m.faces.size()) m.texture.reset();
   return m;
 }
 
@@ -247,6 +316,48 @@ std::vector<float> vertex_distances(const fs::path& mesh, const fs::path& other)
 
 // A bank by its name (.h5) or by the HDF5 signature at the start of the file (a bank with a user
 // block, where the signature sits at 512, 1024, ..., is only recognised by its name).
+//! Landmarks of a file drawn on a bank subject must be in its scan frame: compared, by name, with the
+//! landmarks it was fitted with, they must lie within a quarter of its eye-mouth distance (RMS).
+//! Points in another frame, such as the normalized frame of `export --bases`, would pile up in a
+//! corner of the picture as if they were right. A file with fewer than three of the stored names is not
+//! checked.
+void check_landmark_frame(const std::string& file, const store::Bank& bank, const std::string& id,
+                          const std::vector<render::Landmark>& given) {
+  const store::LandmarkRecord stored = bank.landmarks(id);
+  std::map<std::string, Vec3f> by_name;
+  for (std::size_t i = 0; i < stored.names.size(); ++i) by_name[stored.names[i]] = stored.positions[i];
+  const SimilarityTransform to_normalized = to_transform(bank.info(id).to_scan).inverse();
+  double scan = 0, normalized = 0;
+  std::size_t pairs = 0;
+  for (const render::Landmark& l : given) {
+    const auto it = by_name.find(l.name);
+    if (it == by_name.end()) continue;
+    scan += squared_norm(Vec3d(l.position) - Vec3d(it->second));
+    normalized += squared_norm(Vec3d(l.position) - to_normalized.apply(Vec3d(it->second)));
+    ++pairs;
+  }
+  if (pairs < 3) return;
+  const auto at = [&](const char* name) {
+    const auto it = by_name.find(name);
+    return it == by_name.end() ? std::optional<Vec3f>() : std::optional<Vec3f>(it->second);
+  };
+  const auto er = at("eye_outer_right"), el = at("eye_outer_left"), mr = at("mouth_corner_right"),
+             ml = at("mouth_corner_left");
+  Box3f box;
+  for (const Vec3f& p : stored.positions) box.add(p);
+  const double unit = er && el && mr && ml ? double(norm((*er + *el) * 0.5f - (*mr + *ml) * 0.5f))
+                                           : 0.3 * double(box.diagonal());
+  const double rms_scan = std::sqrt(scan / double(pairs)),
+               rms_normalized = std::sqrt(normalized / double(pairs));
+  if (rms_scan <= 0.25 * unit) return;
+  throw InvalidInput(file + ": the landmarks are not in the scan frame of subject '" + id +
+                     "', which the picture is drawn in: " +
+                     (rms_normalized < 0.25 * rms_scan
+                          ? std::string("they are in its normalized frame (export them in the scan frame)")
+                          : "they lie " + std::to_string(rms_scan / unit) +
+                                " eye-mouth distances (RMS) from the landmarks it was fitted with"));
+}
+
 bool is_bank_file(const fs::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
@@ -278,7 +389,10 @@ std::vector<float> subject_heat(const fs::path& bank, const std::string& id, Sub
 LoadedMesh subject_base(const fs::path& bank, const std::string& id) {
   Mesh m = pipeline::read_base(bank, id);
   m.vertices.reserve(m.vertices.size() + 1);  // room for the Embree padding element
-  return {std::move(m.vertices), std::move(m.faces)};
+  LoadedMesh out;
+  out.vertices = std::move(m.vertices);
+  out.faces = std::move(m.faces);
+  return out;
 }
 
 // The scan as the bank holds it: every mapped vertex reconstituted from its skin tuple on the
@@ -297,7 +411,10 @@ LoadedMesh subject_scan(const fs::path& bank, const std::string& id, Progress& p
     if (!in_embree_range(m.vertices[i]))
       throw StoreError(bank.string() + ": subject '" + id + "': vertex " + std::to_string(i) +
                        " reconstitutes beyond 1e18 (damaged skin; run verify)");
-  return {std::move(m.vertices), std::move(m.faces)};
+  LoadedMesh out;
+  out.vertices = std::move(m.vertices);
+  out.faces = std::move(m.faces);
+  return out;
 }
 
 // The two mapping colours: the ends of the viridis map, as the heat map draws 0 and 1.
@@ -329,6 +446,41 @@ void draw_mapping_legend(render::Image& image, const store::SubjectInfo& info, R
 }
 
 }  // namespace
+
+// A subject's face frame in its scan: the template's front (+z) and up (+y) turned by its fitted
+// rotation.
+std::pair<Vec3f, Vec3f> subject_face(const store::SubjectInfo& info) {
+  const auto& r = info.to_scan.rotation;  // row-major
+  const auto turn = [&](double x, double y, double z) {
+    return Vec3f(Vec3d{r[0] * x + r[1] * y + r[2] * z, r[3] * x + r[4] * y + r[5] * z,
+                       r[6] * x + r[7] * y + r[8] * z});
+  };
+  return {turn(0, 0, 1), turn(0, 1, 0)};
+}
+
+// A mesh's face frame, from the face dlib finds in pictures of it (the orientation search of the image
+// landmarks, one close-up).
+std::pair<Vec3f, Vec3f> detected_face(const render::RenderScene& scene, const fs::path& path,
+                                      Progress& progress) {
+  progress.set_label("finding the face of " + path.filename().string());
+  const landmarks::FaceDetector detector(landmarks::default_shape_model());
+  landmarks::ImageLandmarkOptions options;
+  options.refinements = 1;
+  options.surface_frame = false;
+  options.final_readings = 1;
+  const landmarks::ImageLandmarks found =
+      landmarks::find_image_landmarks(scene.vertices(), scene.faces(), detector, nullptr, options);
+  if (!found.found)
+    throw InvalidInput("--view face: no face found on " + path.string() +
+                       "; give the view as a direction x,y,z");
+  return {normalized(found.front), normalized(found.up - found.front * dot(found.up, found.front))};
+}
+
+SurfaceColour parse_surface_colour(const std::string& text) {
+  if (text == "colour" || text == "color") return SurfaceColour::Colour;
+  if (text == "shaded") return SurfaceColour::Shaded;
+  throw InvalidInput("--colour: '" + text + "' is not colour or shaded");
+}
 
 SubjectPicture parse_subject_picture(const std::string& text) {
   if (text == "base") return SubjectPicture::Base;
@@ -396,7 +548,9 @@ std::vector<render::View> parse_views(const std::string& s) {
     return {render::view_along({d[0], d[1], d[2]})};
   }
   std::vector<render::View> views;
-  for (const auto& p : parts) views.push_back(render::named_view(p));
+  // "face": upright from the front of the face, wherever the mesh's axes put it (set per picture).
+  for (const auto& p : parts)
+    views.push_back(p == "face" ? render::View{"face", {0, 0, -1}, {0, 1, 0}} : render::named_view(p));
   if (views.empty()) throw InvalidInput("--view: no view given");
   return views;
 }
@@ -434,7 +588,17 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
   // template's feature points), which are looked up in each mesh.
   const std::string landmarks_file = o.landmarks.string();
   std::vector<stream::NamedVertex> vertex_landmarks;
-  if (!o.landmarks.empty()) {
+  const std::optional<stream::Ibug68> ibug =
+      o.landmarks.empty() ? std::nullopt : stream::read_ibug68(o.landmarks);
+  if (ibug) {
+    // The 68 points, drawn by their numbers.
+    for (std::size_t i = 0; i < ibug->vertices.size(); ++i) {
+      if (ibug->by_vertex)
+        vertex_landmarks.push_back({std::to_string(i), ibug->vertices[i]});
+      else
+        base.landmarks.push_back({std::to_string(i), ibug->positions[i]});
+    }
+  } else if (!o.landmarks.empty()) {
     try {
       for (const auto& p : stream::read_landmarks(o.landmarks))
         base.landmarks.push_back({p.name, p.position});
@@ -477,8 +641,8 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
     }
     for (const auto& id : sources)
       if (!bank->contains(id)) throw InvalidInput("--subject: no subject '" + id + "' in " + bank_path);
-  } else if (!o.subjects.empty() || what != SubjectPicture::Scan || o.absolute) {
-    throw InvalidInput("--subject, --what and --abs need a bank input (.h5)");
+  } else if (!o.subjects.empty() || what != SubjectPicture::Scan || o.absolute || o.stored_landmarks) {
+    throw InvalidInput("--subject, --what, --abs and --stored-landmarks need a bank input (.h5)");
   }
 
   const std::size_t cells = sources.size() * views.size();
@@ -567,9 +731,19 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
     const fs::path path = sources[m];
     std::optional<store::SubjectInfo> subject;
     // One RenderOptions per view, with this mesh's heat values, landmarks and close-up.
+    // The face's frame (where it looks, its up) when a view asks for it: a subject's fitted frame, or
+    // the face found in pictures of a mesh.
+    std::optional<std::pair<Vec3f, Vec3f>> face;
+    const bool face_view =
+        std::any_of(views.begin(), views.end(), [](const render::View& v) { return v.name == "face"; });
     auto prepare = [&](std::span<const Vec3f> vertices, const Box3f& bounds) {
       render::RenderOptions picture = base;
       picture.heat.values = heat[m];
+      if (bank && !picture.landmarks.empty())
+        check_landmark_frame(landmarks_file, *bank, sources[m], picture.landmarks);
+      if (bank && o.stored_landmarks)
+        for (const stream::NamedPoint& p : subject_landmarks(*bank, sources[m], LandmarkFrame::Scan))
+          picture.landmarks.push_back({p.name, p.position});
       for (const render::Landmark& l : picture.landmarks)
         stream::check_landmark_near(landmarks_file, l.name, l.position, bounds);
       for (const auto& l : vertex_landmarks) {
@@ -590,6 +764,13 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
       std::vector<render::RenderOptions> per_view;
       for (const auto& view : views) {
         picture.view = view;
+        if (view.name == "face") {
+          if (!face)
+            throw InvalidInput(
+                "--view face: " + path.string() +
+                (bank ? ": no fitted frame" : " is rendered from chunks; face it with a direction"));
+          picture.view = {"face", -face->first, face->second};
+        }
         per_view.push_back(picture);
       }
       return per_view;
@@ -634,10 +815,13 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
                                               : subject_scan(bank_path, sources[m], progress);
       } else {
         reader.reset();
-        loaded = load_mesh(path, progress);
+        loaded = load_mesh(path, o.colour, progress);
       }
       const render::RenderScene scene(std::move(loaded.vertices), std::move(loaded.faces));
-      for (const render::RenderOptions& picture : prepare(scene.vertices(), scene.bounds())) {
+      if (face_view) face = bank ? subject_face(*subject) : detected_face(scene, path, progress);
+      for (render::RenderOptions& picture : prepare(scene.vertices(), scene.bounds())) {
+        picture.vertex_colours = loaded.colours;
+        if (loaded.texture) picture.texture = {&*loaded.texture, loaded.corners};
         progress.set_label("rendering " + path.filename().string() + " (" + picture.view.name + ")");
         pictures.push_back(render::render(scene, picture));
       }

@@ -31,6 +31,14 @@ enum class SubjectPicture {
 //! "base", "scan", "skin-offset" or "mapping". \throw InvalidInput ("--what: ...") for another name.
 SubjectPicture parse_subject_picture(const std::string& text);
 
+//! How the surface of a mesh file is coloured.
+enum class SurfaceColour {
+  Colour,  //!< its vertex colours or its texture (a PNG the file names) when it has them, lit
+  Shaded,  //!< the plain surface colour, lit: the shape alone
+};
+//! "colour" (or "color") or "shaded". \throw InvalidInput ("--colour: ...") for another name.
+SurfaceColour parse_surface_colour(const std::string& text);
+
 //! Where the heat values of mesh files come from (`heat_file`).
 enum class HeatSource {
   None,
@@ -71,7 +79,15 @@ struct RenderPictureOptions {
   //! Sheet layout (0 x 0: one row per input when there are several views, a few inputs side by side).
   std::uint32_t grid_columns = 0, grid_rows = 0;
   std::vector<std::string> labels;  //!< one per picture, input-major (empty: names when needed)
-  std::filesystem::path landmarks;  //!< CSV name,x,y,z, MeshLab .pp or CSV name,vertex (empty: none)
+  //! CSV name,x,y,z, MeshLab .pp, CSV name,vertex or an iBUG-68 file (empty: none). On a bank's
+  //! subject the points must be in its scan frame, the frame everything of it is drawn in: points
+  //! that are not (a normalized-frame export) are refused.
+  std::filesystem::path landmarks;
+  bool stored_landmarks = false;
+  //! Mesh files drawn whole: their colours or texture, or the shape alone. (Rendered from chunks, or a
+  //! bank's subjects: the shape alone.)
+  SurfaceColour colour =
+      SurfaceColour::Colour;  //!< bank input: draw each subject's stored landmarks (its scan frame)
   std::optional<Zoom> zoom;
   HeatSource heat = HeatSource::None;          //!< mesh files only
   std::filesystem::path heat_file;             //!< the values, mesh or surface `heat` reads

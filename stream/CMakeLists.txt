@@ -12,6 +12,7 @@ add_library(skinbank_stream STATIC
   png_writer.cpp
   obj_texcoords.cpp
   texture_file.cpp
+  ibug68.cpp
 
   output_guard.cpp
   partial_files.cpp

@@ -59,6 +59,11 @@ add_dependencies(scan_attributes_test skinbank)
 skinbank_add_test(texture_output_test SOURCES texture_output_test.cpp LIBS skinbank_stream LABELS e2e)
 target_compile_definitions(texture_output_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(texture_output_test skinbank)
+# Landmark files: iBUG-68 input, landmarks found and exported, drawn in the picture's frame.
+skinbank_add_test(landmark_files_test SOURCES landmark_files_test.cpp
+                  LIBS skinbank_stream nlohmann_json::nlohmann_json LABELS e2e)
+target_compile_definitions(landmark_files_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(landmark_files_test skinbank)
 # Open3D opens what skinbank writes (colours, normals, the texture): python3-open3d, skipped without it.
 if(SKINBANK_PYTHON_EXECUTABLE)
   add_test(NAME open3d_check COMMAND ${SKINBANK_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/open3d_check.py)

@@ -1,4 +1,8 @@
 #include "stream/landmarks.h"
+
+#include <fstream>
+
+#include "stream/ibug68.h"
 #include "tests/common/test_data.h"
 #include "tests/stream/mesh_test_util.h"
 
@@ -126,6 +130,57 @@ TEST(Landmarks, CsvWriterRoundTripsExactly) {
   EXPECT_THROW(stream::write_landmarks_csv(dir / "x.csv", {{"a,b", {}}}), InvalidInput);
   EXPECT_THROW(stream::write_landmarks_csv(dir / "x.csv", {{"a", {}}, {"a", {}}}), InvalidInput);
   EXPECT_THROW(stream::write_landmarks_csv(dir / "x.csv", {{"a", {NAN, 0, 0}}}), InvalidInput);
+}
+
+TEST(Ibug68, VertexIndicesAsIctFaceKitGivesThem) {
+  const auto ibug = stream::read_ibug68(data_path("ict-facekit/landmarks_68.csv"));
+  ASSERT_TRUE(ibug.has_value());
+  EXPECT_TRUE(ibug->by_vertex);
+  EXPECT_EQ(ibug->vertices[0], 1225u);  // the file's first row, "0,1225"
+  EXPECT_EQ(ibug->vertices[3], 367u);
+  // The template's named feature points are not an iBUG-68 file.
+  EXPECT_FALSE(stream::read_ibug68(data_path("canonical_face_landmarks.csv")).has_value());
+}
+
+TEST(Ibug68, NamedOrNumberedPositionsInCsvAndPickedPoints) {
+  TempDir dir;
+  std::vector<NamedPoint> points;
+  for (int i = 67; i >= 0; --i)
+    points.push_back({"ibug_" + std::to_string(i), {float(i), 0.5f * float(i), -1.f}});
+  stream::write_landmarks_csv(dir / "named.csv", points);
+  stream::write_picked_points(dir / "named.pp", points);
+  {
+    std::ofstream out(dir / "numbered.csv");
+    out << "point,x,y,z\n";
+    for (int i = 0; i < 68; ++i) out << i << "," << i << "," << 0.5f * float(i) << ",-1\n";
+  }
+  for (const char* file : {"named.csv", "named.pp", "numbered.csv"}) {
+    SCOPED_TRACE(file);
+    const auto ibug = stream::read_ibug68(dir / file);
+    ASSERT_TRUE(ibug.has_value());
+    EXPECT_FALSE(ibug->by_vertex);
+    for (int i = 0; i < 68; ++i)
+      EXPECT_EQ(ibug->positions[std::size_t(i)], (Vec3f{float(i), 0.5f * float(i), -1.f}));
+  }
+}
+
+TEST(Ibug68, NumberedFilesThatAreNotSixtyEightPointsNumberedFromZeroAreRefused) {
+  TempDir dir;
+  const auto p = dir / "bad.csv";
+  const auto rows = [](int from, int to, const char* rest) {
+    std::string text = "point,vertex\n";
+    for (int i = from; i <= to; ++i) text += std::to_string(i) + rest + "\n";
+    return text;
+  };
+  for (const std::string& text :
+       {rows(1, 68, ",5"), rows(0, 66, ",5"), rows(0, 67, ",5") + "3,5\n", rows(0, 66, ",5") + "67,1,2,3\n",
+        rows(0, 66, ",5") + "67,-4\n", rows(0, 66, ",1,2,3") + "67,1,nan,3\n"}) {
+    SCOPED_TRACE(text.substr(text.size() - 12));
+    write_bytes(p, text);
+    expect_format_error([&] { stream::read_ibug68(p); }, p);
+  }
+  write_bytes(p, rows(1, 68, ",5"));
+  EXPECT_NE(expect_format_error([&] { stream::read_ibug68(p); }, p).find("0-67"), std::string::npos);
 }
 
 }  // namespace
