@@ -45,7 +45,8 @@ std::filesystem::path texture_beside(const std::filesystem::path& output, const 
 namespace {
 
 bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
-  struct stat sa {}, sb {};
+  struct stat sa {
+  }, sb{};
   return ::stat(a.c_str(), &sa) == 0 && ::stat(b.c_str(), &sb) == 0 && sa.st_dev == sb.st_dev &&
          sa.st_ino == sb.st_ino;
 }
@@ -53,7 +54,8 @@ bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
 void copy_bytes(const std::filesystem::path& source, const std::filesystem::path& partial,
                 const std::filesystem::path& target) {
   std::FILE* in = std::fopen(source.c_str(), "rb");
-  if (!in) throw FormatError(source.string(), std::string("cannot open the texture image: ") + std::strerror(errno));
+  if (!in)
+    throw FormatError(source.string(), std::string("cannot open the texture image: ") + std::strerror(errno));
   std::FILE* out = std::fopen(partial.c_str(), "wb");
   if (!out) {
     const int err = errno;
@@ -74,7 +76,8 @@ void copy_bytes(const std::filesystem::path& source, const std::filesystem::path
   if (std::fflush(out) != 0 && ok) ok = false, err = errno;
   if (std::fclose(out) != 0 && ok) ok = false, err = errno;
   if (read_failed) throw FormatError(source.string(), "cannot read the texture image");
-  if (total > kMaxTextureBytes) throw FormatError(source.string(), "the texture image grew while it was copied");
+  if (total > kMaxTextureBytes)
+    throw FormatError(source.string(), "the texture image grew while it was copied");
   if (!ok) throw FormatError(target.string(), std::string("write failed: ") + std::strerror(err));
 }
 
@@ -94,7 +97,8 @@ void place_texture(const std::filesystem::path& source, const std::filesystem::p
       copy_bytes(source, partial, target);
     } else {
       std::filesystem::create_symlink(std::filesystem::absolute(source), partial, ec);
-      if (ec) throw FormatError(target.string(), "cannot make the link to the texture image: " + ec.message());
+      if (ec)
+        throw FormatError(target.string(), "cannot make the link to the texture image: " + ec.message());
     }
     std::filesystem::rename(partial, target, ec);
     if (ec) throw FormatError(target.string(), "cannot rename the texture image into place: " + ec.message());

@@ -53,9 +53,9 @@ class TextureOutput : public ::testing::Test {
     std::filesystem::create_directories(scans_);
     // f26 with float colours and one texture coordinate per vertex, given at every corner (as a
     // texture unwrap without seams has them); the writer shares them per vertex.
-    AttributedMesh a = testing::with_attributes(stream::read_mesh(testing::data_path("facefuns/f26.ply")),
-                                                testing::layout_of(ColourType::Float32, 3, false,
-                                                                   TexCoordKind::PerVertex, "f26_tex_0.png"));
+    AttributedMesh a = testing::with_attributes(
+        stream::read_mesh(testing::data_path("facefuns/f26.ply")),
+        testing::layout_of(ColourType::Float32, 3, false, TexCoordKind::PerVertex, "f26_tex_0.png"));
     a.layout.texcoords = TexCoordKind::PerCorner;
     for (const Tri& t : a.mesh.faces) {
       stream::CornerTexCoords c;
@@ -69,7 +69,8 @@ class TextureOutput : public ::testing::Test {
     testing::write_attributed(scans_ / "f26_tex.obj", a);
     write_texture(scans_ / "f26_tex_0.png", 1);
     *want_ = a;
-    const Outcome r = run("add " + q(dir_->path() / "bank.h5") + " " + q(scans_ / "f26_tex.obj") + " --id f26");
+    const Outcome r =
+        run("add " + q(dir_->path() / "bank.h5") + " " + q(scans_ / "f26_tex.obj") + " --id f26");
     ASSERT_EQ(r.code, 0) << r.out;
   }
   static void TearDownTestSuite() { delete dir_; }
