@@ -12,14 +12,16 @@ namespace skinbank::pipeline {
 std::vector<stream::NamedPoint> ibug68_features(const std::array<Vec3f, 68>& points) {
   std::vector<stream::NamedPoint> out;
   for (const landmarks::ImageFeature& f : landmarks::image_features())
-    out.push_back({std::string(f.name), (points[std::size_t(f.first)] + points[std::size_t(f.second)]) * 0.5f});
+    out.push_back(
+        {std::string(f.name), (points[std::size_t(f.first)] + points[std::size_t(f.second)]) * 0.5f});
   return out;
 }
 
 namespace {
 
 //! The positions of the scan vertices `vertices`, in one pass over the scan.
-std::array<Vec3f, 68> vertex_positions(const std::filesystem::path& landmarks, const std::filesystem::path& scan,
+std::array<Vec3f, 68> vertex_positions(const std::filesystem::path& landmarks,
+                                       const std::filesystem::path& scan,
                                        const std::array<std::uint32_t, 68>& vertices) {
   auto reader = stream::MeshReader::open(scan);
   const std::uint64_t count = reader->info().vertex_count;
@@ -43,7 +45,8 @@ std::vector<stream::NamedPoint> read_scan_landmarks(const std::filesystem::path&
                                                     const std::filesystem::path& scan) {
   const std::optional<stream::Ibug68> ibug = stream::read_ibug68(landmarks);
   if (!ibug) return stream::read_landmarks(landmarks);
-  return ibug68_features(ibug->by_vertex ? vertex_positions(landmarks, scan, ibug->vertices) : ibug->positions);
+  return ibug68_features(ibug->by_vertex ? vertex_positions(landmarks, scan, ibug->vertices)
+                                         : ibug->positions);
 }
 
 }  // namespace skinbank::pipeline

@@ -83,7 +83,8 @@ std::optional<Ibug68> read_ibug68(const std::filesystem::path& path) {
   };
   for (const Row& r : rows) {
     if (r.number >= kIbugPoints || seen[std::size_t(r.number)])
-      fail(r, "point " + std::to_string(r.number) + ": an iBUG-68 file numbers its 68 points 0-67, once each");
+      fail(r,
+           "point " + std::to_string(r.number) + ": an iBUG-68 file numbers its 68 points 0-67, once each");
     seen[std::size_t(r.number)] = true;
     if (r.values.size() != (out.by_vertex ? 1u : 3u))
       fail(r, std::string("expected ") + (out.by_vertex ? "point,vertex" : "point,x,y,z") +
@@ -105,8 +106,8 @@ std::optional<Ibug68> read_ibug68(const std::filesystem::path& path) {
     }
   }
   if (rows.size() != std::size_t(kIbugPoints))
-    throw FormatError(path.string(), std::to_string(rows.size()) +
-                                         " numbered rows: an iBUG-68 file has 68, numbered 0-67");
+    throw FormatError(path.string(),
+                      std::to_string(rows.size()) + " numbered rows: an iBUG-68 file has 68, numbered 0-67");
   return out;
 }
 

@@ -17,8 +17,8 @@ namespace skinbank::stream {
 inline constexpr int kIbugPoints = 68;
 
 struct Ibug68 {
-  bool by_vertex = false;                            //!< rows give vertex indices, not positions
-  std::array<Vec3f, kIbugPoints> positions{};        //!< by point number (when !by_vertex)
+  bool by_vertex = false;                             //!< rows give vertex indices, not positions
+  std::array<Vec3f, kIbugPoints> positions{};         //!< by point number (when !by_vertex)
   std::array<std::uint32_t, kIbugPoints> vertices{};  //!< by point number (when by_vertex)
 };
 

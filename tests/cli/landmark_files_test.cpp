@@ -41,9 +41,9 @@ TEST(LandmarkFiles, AnIbug68FileOfVertexIndicesOrPositionsFitsAsTheFeaturePoints
   const Mesh mesh = stream::read_mesh(scan);
   const std::array<std::uint32_t, 68> index = stream::read_ibug68(ibug)->vertices;
   const auto at = [&](int i) { return mesh.vertices[index[std::size_t(i)]]; };
-  for (const auto& [name, first, second] : {std::tuple{"nose_tip", 30, 30}, std::tuple{"glabella", 21, 22},
-                                            std::tuple{"eye_upper_right", 37, 38},
-                                            std::tuple{"mouth_corner_left", 54, 54}}) {
+  for (const auto& [name, first, second] :
+       {std::tuple{"nose_tip", 30, 30}, std::tuple{"glabella", 21, 22}, std::tuple{"eye_upper_right", 37, 38},
+        std::tuple{"mouth_corner_left", 54, 54}}) {
     const stream::NamedPoint* p = find(used, name);
     ASSERT_NE(p, nullptr) << name;
     EXPECT_EQ(p->position, (at(first) + at(second)) * 0.5f) << name;
@@ -53,22 +53,24 @@ TEST(LandmarkFiles, AnIbug68FileOfVertexIndicesOrPositionsFitsAsTheFeaturePoints
     std::ofstream out(dir / "positions.csv");
     out.precision(9);
     out << "point,x,y,z\n";
-    for (int i = 0; i < 68; ++i) out << "ibug" << i << "," << at(i).x << "," << at(i).y << "," << at(i).z << "\n";
+    for (int i = 0; i < 68; ++i)
+      out << "ibug" << i << "," << at(i).x << "," << at(i).y << "," << at(i).z << "\n";
   }
   const Outcome by_position = run("fit " + q(scan) + " --landmarks " + q(dir / "positions.csv") +
                                   " --landmarks-out " + q(dir / "used2.csv") + " -o " + q(dir / "base2.ply"));
   ASSERT_EQ(by_position.code, 0) << by_position.out;
   const std::vector<stream::NamedPoint> used2 = stream::read_landmarks(dir / "used2.csv");
   ASSERT_EQ(used2.size(), used.size());
-  for (std::size_t i = 0; i < used.size(); ++i) EXPECT_EQ(used2[i].position, used[i].position) << used[i].name;
+  for (std::size_t i = 0; i < used.size(); ++i)
+    EXPECT_EQ(used2[i].position, used[i].position) << used[i].name;
   // Numbered from 1: refused, not fitted one point off.
   {
     std::ofstream out(dir / "one_based.csv");
     out << "point,vertex\n";
     for (int i = 1; i <= 68; ++i) out << i << "," << index[std::size_t(i - 1)] << "\n";
   }
-  const Outcome shifted = run("fit " + q(scan) + " --landmarks " + q(dir / "one_based.csv") + " -o " +
-                              q(dir / "base3.ply"));
+  const Outcome shifted =
+      run("fit " + q(scan) + " --landmarks " + q(dir / "one_based.csv") + " -o " + q(dir / "base3.ply"));
   EXPECT_EQ(shifted.code, 1) << shifted.out;
   EXPECT_NE(shifted.out.find("one_based.csv:"), std::string::npos) << shifted.out;
   EXPECT_NE(shifted.out.find("0-67"), std::string::npos) << shifted.out;
@@ -78,11 +80,13 @@ TEST(LandmarkFiles, AnIbug68FileOfVertexIndicesOrPositionsFitsAsTheFeaturePoints
     std::ofstream out(dir / "far.csv");
     for (int i = 0; i < 68; ++i) out << i << "," << (i == 5 ? 26719 : index[std::size_t(i)]) << "\n";
   }
-  const Outcome far = run("fit " + q(scan) + " --landmarks " + q(dir / "far.csv") + " -o " + q(dir / "b.ply"));
+  const Outcome far =
+      run("fit " + q(scan) + " --landmarks " + q(dir / "far.csv") + " -o " + q(dir / "b.ply"));
   EXPECT_EQ(far.code, 1);
   EXPECT_NE(far.out.find("point 5 names vertex 26719"), std::string::npos) << far.out;
   // render draws the 68 points of the file, by vertex, on the mesh.
-  const Outcome drawn = run("render " + q(scan) + " --landmarks " + q(ibug) + " --size 200 -o " + q(dir / "p.png"));
+  const Outcome drawn =
+      run("render " + q(scan) + " --landmarks " + q(ibug) + " --size 200 -o " + q(dir / "p.png"));
   EXPECT_EQ(drawn.code, 0) << drawn.out;
 }
 
@@ -119,8 +123,8 @@ TEST(LandmarkFiles, FoundExportedAndDrawnInTheFrameOfThePicture) {
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Vec3f& n = normalized[i].position;
     for (int row = 0; row < 3; ++row) {
-      const double scan = s * (double(r[row][0]) * n.x + double(r[row][1]) * n.y + double(r[row][2]) * n.z) +
-                          double(t[row]);
+      const double scan =
+          s * (double(r[row][0]) * n.x + double(r[row][1]) * n.y + double(r[row][2]) * n.z) + double(t[row]);
       EXPECT_NEAR(scan, points[i].position[row], 1e-3) << points[i].name;
     }
   }
@@ -134,7 +138,8 @@ TEST(LandmarkFiles, FoundExportedAndDrawnInTheFrameOfThePicture) {
   EXPECT_EQ(run("render " + q(bank) + picture + " --stored-landmarks").code, 0);
   const Outcome other = run("render " + q(bank) + picture + " --landmarks " + q(dir / "n.csv"));
   EXPECT_EQ(other.code, 1) << other.out;
-  EXPECT_NE(other.out.find("n.csv: the landmarks are not in the scan frame of subject 'f26'"), std::string::npos)
+  EXPECT_NE(other.out.find("n.csv: the landmarks are not in the scan frame of subject 'f26'"),
+            std::string::npos)
       << other.out;
   EXPECT_NE(other.out.find("normalized frame"), std::string::npos) << other.out;
   EXPECT_NE(run("render " + q(f26) + " --stored-landmarks -o " + q(dir / "m.png")).code, 0);

@@ -52,8 +52,8 @@ TEST(ColourRender, VertexColoursAndTexturesAreDrawnAndShadedOnRequest) {
       face, testing::layout_of(ColourType::None, 0, false, TexCoordKind::PerCorner, "t.png"));
   for (stream::CornerTexCoords& c : textured.corners) c = {0.25f, 0.75f, 0.25f, 0.75f, 0.25f, 0.75f};
   testing::write_attributed(dir / "t.obj", textured);
-  const std::vector<std::uint8_t> texels = {200, 10, 10, 255, 10, 200, 10, 255,   // top row
-                                            10, 10, 200, 255, 250, 250, 10, 255};  // bottom row
+  const std::vector<std::uint8_t> texels = {200, 10, 10,  255, 10,  200, 10, 255,   // top row
+                                            10,  10, 200, 255, 250, 250, 10, 255};  // bottom row
   stream::write_png(dir / "t.png", 2, 2, texels);
   ASSERT_EQ(run("render " + q(dir / "t.obj") + picture + q(dir / "t.png.png")).code, 0);
   EXPECT_EQ(centre_pixel(dir / "t.png.png"), (std::array<int, 4>{200, 10, 10, 255}));
@@ -70,7 +70,8 @@ std::size_t coverage_difference(const std::filesystem::path& a, const std::files
   const testing::Png p = testing::read_png(a), r = testing::read_png(b);
   EXPECT_EQ(p.rgba.size(), r.rgba.size());
   std::size_t n = 0;
-  for (std::size_t i = 3; i < std::min(p.rgba.size(), r.rgba.size()); i += 4) n += (p.rgba[i] > 127) != (r.rgba[i] > 127);
+  for (std::size_t i = 3; i < std::min(p.rgba.size(), r.rgba.size()); i += 4)
+    n += (p.rgba[i] > 127) != (r.rgba[i] > 127);
   return n;
 }
 
@@ -78,12 +79,14 @@ TEST(ColourRender, TheFaceViewFramesAFaceFromTheFrontWhateverItsAxes) {
   testing::TempDir dir;
   Mesh face = stream::read_mesh(testing::data_path("facefuns/f26.ply"));
   const std::string picture = " --size 160 --aa 1 -o ";
-  ASSERT_EQ(run("render " + q(testing::data_path("facefuns/f26.ply")) + picture + q(dir / "front.png")).code, 0);
+  ASSERT_EQ(run("render " + q(testing::data_path("facefuns/f26.ply")) + picture + q(dir / "front.png")).code,
+            0);
   // +z up, the face toward -y (as head-related transfer function scans have it).
   for (Vec3f& v : face.vertices) v = {v.x, -v.z, v.y};
   stream::write_mesh(dir / "zup.ply", face);
   ASSERT_EQ(run("render " + q(dir / "zup.ply") + picture + q(dir / "zup_front.png")).code, 0);
-  const testing::Outcome r = run("render " + q(dir / "zup.ply") + " --view face" + picture + q(dir / "zup_face.png"));
+  const testing::Outcome r =
+      run("render " + q(dir / "zup.ply") + " --view face" + picture + q(dir / "zup_face.png"));
   ASSERT_EQ(r.code, 0) << r.out;
   const std::size_t pixels = 160 * 160;
   EXPECT_GT(coverage_difference(dir / "zup_front.png", dir / "front.png"), pixels / 10);
