@@ -31,7 +31,10 @@ struct RenderArgs {
   std::string grid;
   std::string labels;
   std::string landmarks;
-  bool stored_landmarks = false;  // bank input only: each subject's stored landmarks
+  bool stored_landmarks = false;          // bank input only: each subject's stored landmarks
+  std::string landmark_labels = "names";  // names, numbers or none
+  float marker_size = 0;                  // landmark dot radius in pixels (0 = from the picture)
+  std::string back_faces = "tinted";      // tinted (with a legend) or hidden
   std::string zoom;
   std::string heat, heat_diff, heat_distance, range, heat_label;
   std::string subjects;               // bank input only: comma-separated subject ids
@@ -77,6 +80,11 @@ pipeline::RenderPictureOptions to_options(const RenderArgs& args) {
   p.smooth = !args.flat;
   p.shading = args.unlit ? render::Shading::Unlit : render::Shading::Lit;
   o.colour = pipeline::parse_surface_colour(args.colour);
+  p.label_style = args.landmark_labels == "none"      ? render::LabelStyle::None
+                  : args.landmark_labels == "numbers" ? render::LabelStyle::Numbers
+                                                      : render::LabelStyle::Names;
+  p.marker_radius = args.marker_size;
+  p.back_faces = args.back_faces == "hidden" ? render::BackFaces::Hidden : render::BackFaces::Tinted;
   p.heat.label = args.heat_label;
   if (!args.range.empty()) std::tie(p.heat.min, p.heat.max) = pipeline::parse_range(args.range);
   if (!args.zoom.empty()) o.zoom = pipeline::parse_zoom(args.zoom);
@@ -155,6 +163,19 @@ void register_render(CLI::App& app) {
       ->check(input_file());
   cmd->add_flag("--stored-landmarks", args->stored_landmarks,
                 "Bank input: draw each subject's stored landmarks (those it was fitted with)");
+  cmd->add_option(
+         "--landmark-labels", args->landmark_labels,
+         "Landmark names: names (beside their dots, or with leader lines; numbered with a legend where "
+         "none fits), numbers (all in a legend) or none (dots only)")
+      ->check(CLI::IsMember({"names", "numbers", "none"}));
+  cmd->add_option("--marker-size", args->marker_size,
+                  "Radius of the landmark dots in pixels (default: from the picture size)")
+      ->check(CLI::Range(0.5, 200.0));
+  cmd->add_option(
+         "--back-faces", args->back_faces,
+         "tinted (drawn red, with a legend when any shows; default) or hidden (not drawn: what is behind "
+         "them shows)")
+      ->check(CLI::IsMember({"tinted", "hidden"}));
   cmd->add_option(
       "--zoom", args->zoom,
       "Close-up x,y,z[,r] or NAME[,r]: centre in mesh coordinates (or a landmark of --landmarks) and "

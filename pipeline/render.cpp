@@ -20,11 +20,13 @@
 #include "compute/landmarks/image_landmarks.h"
 #include "compute/render/bitmap_font.h"
 #include "compute/render/colormap.h"
+#include "compute/render/typeface.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/landmark_export.h"
 #include "pipeline/reconstitute.h"
 #include "pipeline/subject_frames.h"
 #include "store/bank.h"
+#include "stream/font_file.h"
 #include "stream/ibug68.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
@@ -421,8 +423,10 @@ LoadedMesh subject_scan(const fs::path& bank, const std::string& id, Progress& p
 Rgba8 mapping_colour(bool mapped) { return render::to_srgb8(render::viridis(mapped ? 1.f : 0.f)); }
 
 // A two-entry legend in the lower left corner: a swatch per class with its vertex count.
-void draw_mapping_legend(render::Image& image, const store::SubjectInfo& info, Rgba8 background) {
-  const int scale = render::auto_text_scale(std::min(image.width, image.height));
+void draw_mapping_legend(render::Image& image, const store::SubjectInfo& info, Rgba8 background,
+                         const render::Typeface* typeface) {
+  const render::TextSetting t = render::text_setting_for(typeface, std::min(image.width, image.height));
+  const int scale = std::max(1, t.height() / 8);
   const float luminance = 0.2126f * background.r + 0.7152f * background.g + 0.0722f * background.b;
   render::TextStyle style{{20, 20, 20, 255}, {255, 255, 255, 255}, scale};
   if (background.a > 127 && luminance < 110.f) style = {{235, 235, 235, 255}, {20, 20, 20, 255}, scale};
@@ -434,13 +438,13 @@ void draw_mapping_legend(render::Image& image, const store::SubjectInfo& info, R
                 100.0 * double(info.mapped_count) / double(total));
   std::snprintf(unmapped_text, sizeof unmapped_text, "unmapped %llu (%.1f%%)",
                 static_cast<unsigned long long>(unmapped), 100.0 * double(unmapped) / double(total));
-  const int th = render::text_height(scale), swatch = th + 2 * scale, gap = 4 * scale;
+  const int th = t.height(), swatch = th + 2 * scale, gap = 4 * scale;
   const int x = gap;
   int y = int(image.height) - gap - 2 * swatch - gap;
   for (const auto& [mapped, text] : {std::pair{true, mapped_text}, std::pair{false, unmapped_text}}) {
     image.fill_rect(x - 1, y - 1, swatch + 2, swatch + 2, style.colour);  // thin frame
     image.fill_rect(x, y, swatch, swatch, mapping_colour(mapped));
-    render::draw_text(image, x + swatch + gap, y + (swatch - th) / 2, text, style);
+    t.draw(image, x + swatch + gap, y + (swatch - th) / 2, text, style);
     y += swatch + gap;
   }
 }
@@ -580,6 +584,16 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
   validate(o);
   const auto started = std::chrono::steady_clock::now();
   render::RenderOptions base = o.picture;
+  // Labels in a real font when one is installed; else the built-in bitmap font, with a warning.
+  std::optional<render::Typeface> typeface;
+  if (const fs::path font = stream::default_font_path(); !font.empty()) {
+    try {
+      typeface.emplace(stream::read_font_file(font));
+    } catch (const Error& e) {
+      progress.warn(std::string(e.what()) + ": labels in the built-in bitmap font");
+    }
+  }
+  base.typeface = typeface ? &*typeface : nullptr;
   base.view = {};
   base.heat.values = {};
   base.landmarks.clear();
@@ -829,7 +843,7 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
     for (std::size_t v = 0; v < views.size(); ++v) {
       images.push_back(std::move(pictures[v]));
       if (bank && what == SubjectPicture::Mapping)
-        draw_mapping_legend(images.back(), *subject, base.background);
+        draw_mapping_legend(images.back(), *subject, base.background, base.typeface);
       if (o.labels.empty()) {
         const std::string name = bank ? sources[m] : path.stem().string();
         std::string label = sources.size() > 1 ? name : "";
@@ -843,6 +857,7 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
     out = std::move(images.front());
   } else {
     sheet.labels = labels;
+    sheet.typeface = base.typeface;
     out = render::compose_sheet(images, sheet);
   }
   stream::write_png(o.output, out.width, out.height, out.rgba);

@@ -13,6 +13,7 @@ add_library(skinbank_stream STATIC
   obj_texcoords.cpp
   texture_file.cpp
   ibug68.cpp
+  font_file.cpp
 
   output_guard.cpp
   partial_files.cpp

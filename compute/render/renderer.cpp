@@ -7,13 +7,19 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <memory>
+#include <optional>
+#include <sstream>
 
 #include "compute/core/errors.h"
 #include "compute/render/bitmap_font.h"
 #include "compute/render/colormap.h"
+#include "compute/render/label_layout.h"
+#include "compute/render/typeface.h"
 
 namespace skinbank::render {
 namespace {
@@ -244,6 +250,13 @@ struct Shader {
   bool heat = false;
   float heat_lo = 0, heat_scale = 0;
 
+  bool is_back(const SurfaceHit& hit, const Vec3f& direction) const {
+    const Tri& t = chunk->faces()[hit.triangle];
+    const auto vertices = mesh.positions();
+    const Vec3f& a = vertices[t[0]];
+    return dot(cross(vertices[t[1]] - a, vertices[t[2]] - a), direction) > 0.f;
+  }
+
   Rgb shade(const SurfaceHit& hit, const Vec3f& direction) const {
     const Tri& t = chunk->faces()[hit.triangle];
     const auto vertices = mesh.positions();
@@ -315,27 +328,77 @@ void validate(const SceneVertices& scene, const RenderOptions& o) {
     throw InvalidInput("render: an empty texture image");
 }
 
-// The colour bar: a vertical viridis gradient with max above and min below, in a strip at the right.
+// The colour bar: a vertical viridis gradient with max above and min below, in a strip at the right
+// as wide as its numbers need. Its label goes above in lines that fit the strip (at word breaks; a
+// word too long for it is shortened with "..."), so a long label never crowds the bar out.
 struct ColourBar {
   int strip_width = 0;
-  std::string top, bottom, label;
+  std::string top, bottom;
+  std::vector<std::string> label;  // lines
 };
-ColourBar plan_colour_bar(const HeatMap& heat, std::pair<float, float> range, int scale) {
+
+//! `text` shortened to fit `width` with "..." at its end.
+std::string shortened(const std::string& text, int width, const TextSetting& t) {
+  if (t.width(text) <= width) return text;
+  std::string s = text;
+  while (!s.empty() && t.width(s + "...") > width) s.pop_back();
+  return s + "...";
+}
+
+//! `text` in lines of at most `width` pixels, broken at spaces, at most `max_lines` of them (the last
+//! shortened when more would be needed).
+std::vector<std::string> wrapped(const std::string& text, int width, const TextSetting& t,
+                                 std::size_t max_lines) {
+  std::vector<std::string> lines;
+  std::string line, rest = text;
+  std::istringstream words(text);
+  for (std::string word; words >> word;) {
+    const std::string joined = line.empty() ? word : line + " " + word;
+    if (t.width(joined) <= width || line.empty()) {
+      line = joined;
+      continue;
+    }
+    lines.push_back(line);
+    line = word;
+  }
+  if (!line.empty()) lines.push_back(line);
+  if (lines.size() > max_lines) {
+    std::string last;
+    for (std::size_t i = max_lines - 1; i < lines.size(); ++i) last += (last.empty() ? "" : " ") + lines[i];
+    lines.resize(max_lines - 1);
+    lines.push_back(last);
+  }
+  for (std::string& l : lines) l = shortened(l, width, t);
+  return lines;
+}
+
+ColourBar plan_colour_bar(const HeatMap& heat, std::pair<float, float> range, const TextSetting& t,
+                          std::uint32_t picture_width) {
   ColourBar bar;
   bar.top = format_value(range.second);
   bar.bottom = format_value(range.first);
-  bar.label = heat.label;
-  const int text =
-      std::max({text_width(bar.top, scale), text_width(bar.bottom, scale), text_width(bar.label, scale)});
-  bar.strip_width = std::max(12 * scale, text) + 8 * scale;
+  const int numbers = std::max(t.width(bar.top), t.width(bar.bottom));
+  const int unit = std::max(1, t.height() / 8);
+  // At most a third of the picture, and at least what the numbers need.
+  const int widest = std::max(numbers + 8 * unit, int(picture_width) / 3);
+  bar.strip_width = std::max(12 * unit, numbers) + 8 * unit;
+  // A label wider than the numbers widens the strip up to a third of the picture, then wraps.
+  if (!heat.label.empty()) {
+    bar.strip_width =
+        std::clamp(t.width(heat.label) + 6 * unit, bar.strip_width, std::max(bar.strip_width, widest));
+    bar.label = wrapped(heat.label, bar.strip_width - 4 * unit, t, 3);
+  }
   return bar;
 }
-void draw_colour_bar(Image& image, const ColourBar& bar, int scale, Rgba8 background) {
+void draw_colour_bar(Image& image, const ColourBar& bar, const TextSetting& t, Rgba8 background) {
+  const int unit = std::max(1, t.height() / 8);
   const int x0 = int(image.width) - bar.strip_width;
-  const int bar_w = 6 * scale, bar_h = int(image.height * 0.6f);
+  const int th = t.height();
+  const int label_h = int(bar.label.size()) * th;
+  const int bar_w = 6 * unit, bar_h = std::max(8, int(image.height * 0.6f) - label_h);
   const int bx = x0 + (bar.strip_width - bar_w) / 2;
-  const int by = (int(image.height) - bar_h) / 2;
-  const TextStyle style = text_style_on(background, scale);
+  const int by = (int(image.height) - bar_h + label_h) / 2;
+  const TextStyle style = text_style_on(background, t.scale);
   for (int y = 0; y < bar_h; ++y) {
     const Rgba8 c = to_srgb8(viridis(1.f - float(y) / float(std::max(bar_h - 1, 1))));
     image.fill_rect(bx, by + y, bar_w, 1, c);
@@ -345,24 +408,17 @@ void draw_colour_bar(Image& image, const ColourBar& bar, int scale, Rgba8 backgr
   image.fill_rect(bx - 1, by + bar_h, bar_w + 2, 1, style.colour);
   image.fill_rect(bx - 1, by, 1, bar_h, style.colour);
   image.fill_rect(bx + bar_w, by, 1, bar_h, style.colour);
-  const int th = text_height(scale);
   auto centred = [&](const std::string& s, int y) {
-    draw_text(image, x0 + (bar.strip_width - text_width(s, scale)) / 2, y, s, style);
+    t.draw(image, x0 + (bar.strip_width - t.width(s)) / 2, y, s, style);
   };
-  centred(bar.top, by - th - 3 * scale);
-  centred(bar.bottom, by + bar_h + 3 * scale);
-  if (!bar.label.empty()) centred(bar.label, by - 2 * th - 6 * scale);
+  centred(bar.top, by - th - 2 * unit);
+  centred(bar.bottom, by + bar_h + 2 * unit);
+  for (std::size_t i = 0; i < bar.label.size(); ++i)
+    centred(bar.label[i], by - th - 4 * unit - label_h + int(i) * th);
 }
 
-struct Rect {
-  int x0, y0, x1, y1;  // half-open
-  bool overlaps(const Rect& o) const { return x0 < o.x1 && o.x0 < x1 && y0 < o.y1 && o.y0 < y1; }
-};
-
-// Landmark dots first, then their names, each placed greedily at the first of a few spots around its
-// dot (outward side first) that stays inside the picture and clear of every dot and name placed so
-// far; crowded names fall back to a smaller font, then to the preferred spot.
-// A landmark is hidden when the surface is hit clearly before the point along the eye ray through it.
+// Landmark dots first (hollow when hidden: the surface is hit clearly before the point along the eye
+// ray through it), then their names where label_layout.h puts them.
 struct LandmarkRay {
   bool in_view = false;  // false: behind a perspective camera, not drawn
   float px = 0, py = 0;  // where it is drawn
@@ -402,75 +458,73 @@ void occlude_landmarks(const RenderScene& chunk, std::span<const LandmarkRay> ra
       hidden[i] = chunk.occluded(rays[i].origin, rays[i].direction, 0.f, rays[i].t_far);
 }
 
+// The dots, then the names, numbers, leader lines and legend of their layout (label_layout.h).
 void draw_landmarks(Image& image, std::span<const LandmarkRay> rays, const std::vector<char>& hidden,
-                    const Camera& cam, const RenderOptions& o, int scale) {
-  const float radius = 3.f * scale;
+                    const Camera& cam, const RenderOptions& o, const TextSetting& t, int frame_width) {
+  const int unit = std::max(1, t.height() / 8);
+  const float radius = o.marker_radius > 0.f ? o.marker_radius : 2.5f * float(unit);
   const Rgba8 outline{25, 25, 25, 255};
+  const TextStyle style{{20, 20, 20, 255}, {255, 255, 255, 255}, t.scale};
   struct Placed {
     float x, y;
     std::size_t index;
   };
   std::vector<Placed> dots;
-  std::vector<Rect> taken;
   for (std::size_t i = 0; i < o.landmarks.size(); ++i) {
     if (!rays[i].in_view) continue;
     const float px = rays[i].px, py = rays[i].py;
     const Rgba8 colour = landmark_colours[i % landmark_colours.size()];
+    const float line = std::max(1.f, radius / 3.f);
     if (hidden[i]) {
-      image.draw_ring(px, py, radius, 1.5f * scale, outline);
-      image.draw_ring(px, py, radius, 0.75f * scale, colour);
+      image.draw_ring(px, py, radius, line * 1.5f, outline);
+      image.draw_ring(px, py, radius, line * 0.75f, colour);
     } else {
-      image.fill_disc(px, py, radius + scale, outline);
+      image.fill_disc(px, py, radius + line * 0.7f, outline);
       image.fill_disc(px, py, radius, colour);
     }
-    const int r = int(std::ceil(radius)) + scale;
-    taken.push_back({int(px) - r, int(py) - r, int(px) + r + 1, int(py) + r + 1});
     dots.push_back({px, py, i});
   }
-  const Rect picture{0, 0, int(image.width), int(image.height)};
-  for (const Placed& d : dots) {
-    const std::string& name = o.landmarks[d.index].name;
-    if (name.empty()) continue;
-    const bool right_half = d.x >= cam.cx;
-    // force: no clear spot exists, take the one that overlaps least (clipping counts as overlap).
-    auto place = [&](int s, bool force) -> bool {
-      const int w = text_width(name, s), h = text_height(s), gap = int(radius) + 3 * s;
-      const int x = int(d.x), y = int(d.y);
-      const std::array<std::pair<int, int>, 8> spots{{{x + gap, y - h / 2},
-                                                      {x - gap - w, y - h / 2},
-                                                      {x + gap, y - gap - h / 2},
-                                                      {x + gap, y + gap - h / 2},
-                                                      {x - gap - w, y - gap - h / 2},
-                                                      {x - gap - w, y + gap - h / 2},
-                                                      {x - w / 2, y - gap - h},
-                                                      {x - w / 2, y + gap}}};
-      long best_cost = std::numeric_limits<long>::max();
-      Rect best{};
-      for (std::size_t k = 0; k < spots.size(); ++k) {
-        // Outward first: on the left half of the picture, try the left-hand spots before the right.
-        std::size_t j = k;
-        if (!right_half && k < 6) j = (k % 2 == 0) ? k + 1 : k - 1;
-        const auto [tx, ty] = spots[j];
-        const Rect box{tx - s, ty - s, tx + w + s, ty + h + s};
-        long cost = 0;
-        auto area = [](const Rect& a, const Rect& b) {
-          return long(std::max(0, std::min(a.x1, b.x1) - std::max(a.x0, b.x0))) *
-                 long(std::max(0, std::min(a.y1, b.y1) - std::max(a.y0, b.y0)));
-        };
-        cost += long(box.x1 - box.x0) * (box.y1 - box.y0) - area(box, picture);
-        for (const Rect& t : taken) cost += area(box, t);
-        if (cost < best_cost) {
-          best_cost = cost;
-          best = box;
-        }
-        if (cost == 0) break;
+  if (o.label_style == LabelStyle::None) return;
+  std::vector<LabelDot> named;
+  for (const Placed& d : dots) named.push_back({d.x, d.y, o.landmarks[d.index].name});
+  LabelLayoutOptions lo;
+  lo.width = frame_width;  // names stay clear of the colour bar
+  lo.height = int(image.height);
+  lo.cx = cam.cx;
+  lo.cy = cam.cy;
+  lo.radius = radius + std::max(1.f, radius / 3.f);
+  lo.line_height = t.height();
+  lo.unit = unit;
+  lo.style = o.label_style;
+  lo.text_width = [&](std::string_view text) { return t.width(text); };
+  const LabelLayout layout = layout_labels(named, lo);
+  // Leader lines under the names: a dark line with a light edge.
+  for (const LabelLayout::Leader& l : layout.leaders) {
+    const float length = std::hypot(l.x1 - l.x0, l.y1 - l.y0);
+    const int steps = int(length * 2) + 1;
+    for (int pass = 0; pass < 2; ++pass)
+      for (int k = 0; k <= steps; ++k) {
+        const float f = float(k) / float(steps);
+        const float x = l.x0 + (l.x1 - l.x0) * f, y = l.y0 + (l.y1 - l.y0) * f;
+        if (std::hypot(x - l.x0, y - l.y0) < radius) continue;
+        if (pass == 0)
+          image.fill_disc(x, y, std::max(1.f, float(unit) * 0.9f), {255, 255, 255, 200});
+        else
+          image.fill_disc(x, y, std::max(0.6f, float(unit) * 0.45f), {40, 40, 40, 255});
       }
-      if (best_cost > 0 && !force) return false;
-      draw_text(image, best.x0 + s, best.y0 + s, name, {{20, 20, 20, 255}, {255, 255, 255, 255}, s});
-      taken.push_back(best);
-      return true;
-    };
-    if (!place(scale, false) && !(scale > 1 && place(scale - 1, false))) place(std::max(scale - 1, 1), true);
+  }
+  for (const LabelLayout::Text& l : layout.texts) t.draw(image, l.x, l.y, l.text, style);
+  if (!layout.legend_box) return;
+  // The legend: its lines on a light panel, in columns; a line too long for its column is shortened.
+  const PixelBox& panel = *layout.legend_box;
+  image.fill_rect(panel.x0, panel.y0, panel.x1 - panel.x0, panel.y1 - panel.y0, {255, 255, 255, 210});
+  const int per_column = layout.legend_lines_per_column;
+  const int columns = (int(layout.legend.size()) + per_column - 1) / per_column;
+  const int column_w = (panel.x1 - panel.x0 - 2 * unit) / columns;
+  for (std::size_t i = 0; i < layout.legend.size(); ++i) {
+    const int c = int(i) / per_column, r = int(i) % per_column;
+    t.draw(image, panel.x0 + 2 * unit + c * column_w, panel.y0 + 2 * unit + r * t.height(),
+           shortened(layout.legend[i], column_w - 4 * unit, t), style);
   }
 }
 
@@ -523,7 +577,7 @@ namespace {
 
 // Everything one picture needs before tracing: text scale, colour bar, camera and lights.
 struct Plan {
-  int scale = 1;
+  TextSetting text;
   bool heat = false;
   std::pair<float, float> range{0.f, 1.f};
   ColourBar bar;
@@ -535,13 +589,17 @@ struct Plan {
 Plan plan_picture(const SceneVertices& mesh, const RenderOptions& o) {
   validate(mesh, o);
   Plan p;
-  p.scale = o.text_scale > 0 ? o.text_scale : auto_text_scale(std::min(o.width, o.height));
+  p.text = text_setting_for(o.typeface, std::min(o.width, o.height));
+  if (o.text_scale > 0) {
+    p.text.scale = o.text_scale;
+    p.text.pixels = std::max(11, 8 * o.text_scale);
+  }
   p.heat = !o.heat.values.empty();
   if (p.heat) {
     p.range = heat_range(o.heat);
-    if (o.heat.colour_bar) p.bar = plan_colour_bar(o.heat, p.range, p.scale);
+    if (o.heat.colour_bar) p.bar = plan_colour_bar(o.heat, p.range, p.text, o.width);
   }
-  if (p.bar.strip_width >= int(o.width) / 2) p.bar.strip_width = 0;  // too narrow a picture for a bar
+  if (p.bar.strip_width >= int(o.width) / 2) p.bar.strip_width = 0;  // a picture too narrow for a bar
   p.frame_width = o.width - std::uint32_t(p.bar.strip_width);
   p.cam = make_camera(mesh, o, p.frame_width);
   // Key light from the upper left in front of the subject, a weaker fill from the lower right, both
@@ -563,6 +621,21 @@ Shader make_shader(const Plan& p, const SceneVertices& mesh, const RenderScene* 
                 p.heat,
                 p.range.first,
                 1.f / (p.range.second - p.range.first)};
+}
+
+// The nearest hit the picture draws along the ray, up to t_far: with hidden back faces the ray goes
+// on through them (a bounded number of times: past that the sample is left empty). `back` is set when
+// the hit drawn is a back face.
+bool drawn_hit(const RenderScene& scene, const Shader& shader, const RenderOptions& o, const Vec3f& origin,
+               const Vec3f& direction, float t_far, SurfaceHit& hit, bool& back) {
+  float t_near = 0.f;
+  for (int k = 0; k < 16; ++k) {
+    if (!scene.intersect(origin, direction, t_near, t_far, hit)) return false;
+    back = shader.is_back(hit, direction);
+    if (!back || o.back_faces == BackFaces::Tinted) return true;
+    t_near = std::nextafter(hit.t, INFINITY) + hit.t * 1e-6f;
+  }
+  return false;
 }
 
 // The ray of sample (i, j) of the n x n stratified, jittered samples of pixel (x, y); the jitter is a
@@ -608,10 +681,30 @@ void for_each_pixel(std::uint32_t height, std::uint32_t width, const PixelFn& fn
                     });
 }
 
+// "back face" with a swatch of its colour in the lower right corner of the picture (left of the colour
+// bar): the tint is otherwise easily taken for the surface's own colour.
+void draw_back_face_legend(Image& image, const Plan& p, const RenderOptions& o) {
+  const TextSetting& t = p.text;
+  const int unit = std::max(1, t.height() / 8), h = t.height();
+  const std::string text = "back faces (holes, flipped faces)";
+  const int w = t.width(text) + h + 4 * unit;
+  const int x = int(p.frame_width) - w - 2 * unit, y = int(image.height) - h - 3 * unit;
+  if (x < 0) return;
+  const Rgba8 frame = text_style_on(o.background, t.scale).colour;
+  image.fill_rect(x - 1, y - 1, h - 2 * unit + 2, h - 2 * unit + 2, frame);
+  image.fill_rect(x, y, h - 2 * unit, h - 2 * unit, o.back_face);
+  t.draw(image, x + h, y - unit, text, text_style_on(o.background, t.scale));
+}
+
 void finish_picture(Image& image, const Plan& p, const RenderOptions& o, std::span<const LandmarkRay> rays,
-                    const std::vector<char>& hidden) {
-  if (p.bar.strip_width > 0) draw_colour_bar(image, p.bar, p.scale, o.background);
-  if (!o.landmarks.empty()) draw_landmarks(image, rays, hidden, p.cam, o, p.scale);
+                    const std::vector<char>& hidden, std::uint64_t back_samples) {
+  if (p.bar.strip_width > 0) draw_colour_bar(image, p.bar, p.text, o.background);
+  // A closed surface shows a few back faces at its silhouette, where the triangles meet the eye ray
+  // edge-on: the legend is for the back faces one can see (more than a thousandth of the picture).
+  const std::uint64_t samples = std::uint64_t(p.frame_width) * o.height * o.samples * o.samples;
+  if (back_samples * 1000 > samples && o.back_faces == BackFaces::Tinted && o.back_face_legend)
+    draw_back_face_legend(image, p, o);
+  if (!o.landmarks.empty()) draw_landmarks(image, rays, hidden, p.cam, o, p.text, int(p.frame_width));
 }
 
 }  // namespace
@@ -628,6 +721,7 @@ Image render(const RenderScene& scene, const RenderOptions& o) {
   const float background_alpha = o.background.a / 255.f;
   const std::uint32_t n = o.samples;
   const float inv_samples = 1.f / float(n * n);
+  std::atomic<std::uint64_t> back_samples{0};
   for_each_pixel(o.height, p.frame_width, [&](std::uint32_t x, std::uint32_t y) {
     PixelSum px;
     for (std::uint32_t j = 0; j < n; ++j)
@@ -635,17 +729,20 @@ Image render(const RenderScene& scene, const RenderOptions& o) {
         Vec3f origin, direction;
         sample_ray(p.cam, x, y, i, j, n, origin, direction);
         SurfaceHit hit;
-        if (scene.intersect(origin, direction, 0.f, INFINITY, hit))
+        bool back = false;
+        if (drawn_hit(scene, shader, o, origin, direction, INFINITY, hit, back)) {
           px.hit(shader.shade(hit, direction));
-        else
+          if (back) back_samples.fetch_add(1, std::memory_order_relaxed);
+        } else {
           px.miss(background, background_alpha);
+        }
       }
     px.store(image, x, y, inv_samples);
   });
   const auto rays = landmark_rays(mesh, p.cam, o);
   std::vector<char> hidden(rays.size(), 0);
   occlude_landmarks(scene, rays, hidden);
-  finish_picture(image, p, o, rays, hidden);
+  finish_picture(image, p, o, rays, hidden, back_samples);
   return image;
 }
 
@@ -664,17 +761,21 @@ std::vector<Image> render_chunked(const SceneVertices& mesh, const ChunkSource& 
   struct Sample {
     float t = INFINITY;
     Rgb colour;
+    bool back = false;
   };
   struct Picture {
     Plan plan;
     std::vector<Sample> samples;
     std::vector<LandmarkRay> rays;
     std::vector<char> hidden;
+    std::unique_ptr<std::atomic<std::uint64_t>> back_samples =
+        std::make_unique<std::atomic<std::uint64_t>>(0);
   };
   std::vector<Picture> pictures;
   pictures.reserve(options.size());
   for (const RenderOptions& o : options) {
-    Picture pic{plan_picture(mesh, o), {}, {}, {}};
+    Picture pic;
+    pic.plan = plan_picture(mesh, o);
     pic.samples.resize(std::size_t(pic.plan.frame_width) * o.height * o.samples * o.samples);
     pic.rays = landmark_rays(mesh, pic.plan.cam, o);
     pic.hidden.assign(pic.rays.size(), 0);
@@ -697,9 +798,11 @@ std::vector<Image> render_chunked(const SceneVertices& mesh, const ChunkSource& 
             Vec3f origin, direction;
             sample_ray(pic.plan.cam, x, y, i, j, n, origin, direction);
             SurfaceHit hit;
+            bool back = false;
             // Strictly nearer only: at equal depth the earlier chunk keeps the sample.
-            if (chunk.intersect(origin, direction, 0.f, s->t, hit) && hit.t < s->t)
-              *s = {hit.t, shader.shade(hit, direction)};
+            if (drawn_hit(chunk, shader, o, origin, direction, s->t, hit, back) && hit.t < s->t) {
+              *s = {hit.t, shader.shade(hit, direction), back};
+            }
           }
       });
       occlude_landmarks(chunk, pic.rays, pic.hidden);
@@ -720,13 +823,15 @@ std::vector<Image> render_chunked(const SceneVertices& mesh, const ChunkSource& 
       PixelSum px;
       const Sample* s = &pic.samples[(std::size_t(y) * w + x) * n * n];
       for (std::uint32_t q = 0; q < n * n; ++q, ++s)
-        if (s->t < INFINITY)
+        if (s->t < INFINITY) {
           px.hit(s->colour);
-        else
+          if (s->back) pic.back_samples->fetch_add(1, std::memory_order_relaxed);
+        } else {
           px.miss(background, background_alpha);
+        }
       px.store(image, x, y, inv_samples);
     });
-    finish_picture(image, pic.plan, o, pic.rays, pic.hidden);
+    finish_picture(image, pic.plan, o, pic.rays, pic.hidden, *pic.back_samples);
     images.push_back(std::move(image));
   }
   return images;
@@ -750,10 +855,15 @@ Image compose_sheet(std::span<const Image> images, const SheetOptions& o) {
     cell_w = std::max(cell_w, im.width);
     cell_h = std::max(cell_h, im.height);
   }
-  const int scale = o.text_scale > 0 ? o.text_scale : auto_text_scale(std::min(cell_w, cell_h));
+  TextSetting t = text_setting_for(o.typeface, std::min(cell_w, cell_h));
+  if (o.text_scale > 0) {
+    t.scale = o.text_scale;
+    t.pixels = std::max(11, 8 * o.text_scale);
+  }
+  const int scale = std::max(1, t.height() / 8);
   bool any_label = false;
   for (const auto& l : o.labels) any_label = any_label || !l.empty();
-  const std::uint32_t label_h = any_label ? std::uint32_t(text_height(scale) + 6 * scale) : 0;
+  const std::uint32_t label_h = any_label ? std::uint32_t(t.height() + 6 * scale) : 0;
   const std::uint32_t sp = o.spacing;
   Image sheet(sp + cols * (cell_w + sp), sp + rows * (label_h + cell_h + sp), o.background);
   const TextStyle style = text_style_on(o.background, scale);
@@ -763,8 +873,8 @@ Image compose_sheet(std::span<const Image> images, const SheetOptions& o) {
     const Image& im = images[k];
     sheet.draw_image(im, x0 + int(cell_w - im.width) / 2, y0 + int(label_h) + int(cell_h - im.height) / 2);
     if (any_label) {
-      const std::string& l = o.labels[k];
-      draw_text(sheet, x0 + (int(cell_w) - text_width(l, scale)) / 2, y0 + 3 * scale, l, style);
+      const std::string l = shortened(o.labels[k], int(cell_w), t);
+      t.draw(sheet, x0 + (int(cell_w) - t.width(l)) / 2, y0 + 3 * scale, l, style);
     }
   }
   return sheet;

@@ -15,6 +15,7 @@
 
 #include "compute/core/types.h"
 #include "compute/render/image.h"
+#include "compute/render/label_layout.h"
 #include "compute/render/render_scene.h"
 
 namespace skinbank::render {
@@ -72,6 +73,15 @@ struct Texture {
   std::span<const std::array<float, 6>> corners;
 };
 
+class Typeface;
+
+//! What the picture does with back faces (the inside of a surface, seen through a hole or past its
+//! border, or flipped triangles).
+enum class BackFaces {
+  Tinted,  //!< drawn in back_face, with a legend when any shows
+  Hidden,  //!< not drawn: what lies behind them shows
+};
+
 struct RenderOptions {
   std::uint32_t width = 800, height = 800;  //!< pixels, 1..32768
   std::uint32_t samples = 2;                //!< anti-aliasing: samples x samples rays per pixel, 1..16
@@ -94,7 +104,13 @@ struct RenderOptions {
   std::span<const Rgba8> vertex_colours;
   Texture texture;
   std::vector<Landmark> landmarks;  //!< dots (hollow when hidden behind the surface) with names
-  int text_scale = 0;               //!< font magnification; 0 = from the picture size
+  LabelStyle label_style = LabelStyle::Names;
+  float marker_radius = 0;  //!< landmark dots' radius in pixels; 0 = from the text size
+  BackFaces back_faces = BackFaces::Tinted;
+  bool back_face_legend = true;  //!< with Tinted: say what the tint is when back faces show
+  //! Labels, names and numbers in this font, sized to the picture (null: the bitmap font).
+  const Typeface* typeface = nullptr;
+  int text_scale = 0;  //!< font magnification; 0 = from the picture size
 };
 
 //! The colour range a heat map uses: given bounds, else the finite min / max of the values; a
@@ -128,8 +144,9 @@ struct SheetOptions {
   std::uint32_t rows = 0;           //!< 0 = as many as the columns need
   std::vector<std::string> labels;  //!< empty, or one per picture
   Rgba8 background{0, 0, 0, 0};
-  std::uint32_t spacing = 8;  //!< pixels between cells and around the sheet
-  int text_scale = 0;         //!< 0 = from the cell size
+  std::uint32_t spacing = 8;           //!< pixels between cells and around the sheet
+  const Typeface* typeface = nullptr;  //!< labels in this font (null: the bitmap font)
+  int text_scale = 0;                  //!< 0 = from the cell size
 };
 //! \throw InvalidInput when there are no images, more images than columns*rows, or labels are given
 //! with a count different from the images.

@@ -122,6 +122,50 @@ TEST(Render, FrontFacesAreNotTintedBackFacesAre) {
   EXPECT_EQ(render(scene_of(make_sphere({0, 0, 0}, 1.f, 16, 32)), o).at(32, 32), o.surface);
 }
 
+TEST(Render, HiddenBackFacesShowWhatIsBehindThem) {
+  RenderOptions o;
+  o.width = o.height = 64;
+  o.shading = Shading::Unlit;
+  o.view = named_view("back");
+  o.back_faces = BackFaces::Hidden;
+  // The grid's back side alone: nothing drawn.
+  EXPECT_EQ(render(scene_of(make_grid(2)), o).at(32, 32).a, 0);
+  // A sphere behind it (seen through the grid's back) is drawn instead, in the surface colour.
+  Mesh grid = make_grid(2);
+  const Mesh both = merge(std::move(grid), make_sphere({0.5f, 0.5f, 2.f}, 0.3f, 16, 32));
+  const Image through = render(scene_of(Mesh(both)), o);
+  EXPECT_EQ(through.at(32, 32), o.surface);
+  o.back_faces = BackFaces::Tinted;
+  EXPECT_EQ(render(scene_of(Mesh(both)), o).at(32, 32), o.back_face);
+}
+
+TEST(Render, VertexColoursAndTexturesColourTheFrontFaces) {
+  RenderOptions o;
+  o.width = o.height = 64;
+  o.shading = Shading::Unlit;
+  const Mesh grid = make_grid(2);
+  const std::vector<Rgba8> colours(grid.vertices.size(), Rgba8{10, 120, 230, 255});
+  o.vertex_colours = colours;
+  const RenderScene scene = scene_of(Mesh(grid));
+  EXPECT_EQ(render(scene, o).at(32, 32), colours.front());
+  // A 2 x 2 texture, every corner at the centre of its lower right texel (v up).
+  Image texture(2, 2);
+  texture.set(0, 0, {255, 0, 0, 255});
+  texture.set(1, 0, {0, 255, 0, 255});
+  texture.set(0, 1, {0, 0, 255, 255});
+  texture.set(1, 1, {250, 250, 0, 255});
+  const std::vector<std::array<float, 6>> corners(scene.face_count(),
+                                                  {0.75f, 0.25f, 0.75f, 0.25f, 0.75f, 0.25f});
+  o.texture = {&texture, corners};
+  EXPECT_EQ(render(scene, o).at(32, 32), (Rgba8{250, 250, 0, 255}));
+  // Back faces keep their tint.
+  o.view = named_view("back");
+  EXPECT_EQ(render(scene, o).at(32, 32), o.back_face);
+  const std::vector<std::array<float, 6>> too_few(1);
+  o.texture.corners = too_few;
+  EXPECT_THROW(render(scene, o), InvalidInput);
+}
+
 TEST(Render, LitSphereIsBrighterTowardTheKeyLight) {
   const RenderScene scene = scene_of(make_sphere({0, 0, 0}, 1.f));
   RenderOptions o;
@@ -202,6 +246,40 @@ TEST(Render, ColourBarShowsTheRangeWithText) {
     for (std::uint32_t x = bar_x - 20; x < std::min(bar_x + 20, im.width); ++x)
       dark_text += im.at(x, std::uint32_t(y)).a > 200 && im.at(x, std::uint32_t(y)).r < 60;
   EXPECT_GT(dark_text, 20);  // "1" has 10 glyph pixels, 40 at scale 2
+}
+
+TEST(Render, ColourBarShowsWithALongLabel) {
+  Mesh grid = make_grid(4);
+  std::vector<float> values;
+  for (const Vec3f& v : grid.vertices) values.push_back(v.y);
+  const RenderScene scene = scene_of(std::move(grid));
+  RenderOptions o;
+  o.width = 400;
+  o.height = 300;
+  o.heat.values = values;
+  o.heat.label =
+      std::string(40, 'x') + " the signed offset of every scan vertex along its base normal, in mm";
+  o.text_scale = 2;
+  const Image im = render(scene, o);
+  // A column at the right whose pixels run through the colour map over a third of the height.
+  const auto viridis_like = [](Rgba8 c) {
+    for (int k = 0; k <= 100; ++k)
+      if (near(c, to_srgb8(viridis(float(k) / 100.f)), 6)) return true;
+    return false;
+  };
+  std::uint32_t bar_x = 0;
+  for (std::uint32_t x = im.width - 1; x > im.width / 2 && bar_x == 0; --x) {
+    std::uint32_t rows = 0;
+    for (std::uint32_t y = 0; y < im.height; ++y) rows += viridis_like(im.at(x, y));
+    if (rows > im.height / 3) bar_x = x;
+  }
+  EXPECT_GT(bar_x, 0u) << "no colour bar";
+  // Its label is above it, within the picture: dark text in the strip's top rows.
+  int dark = 0;
+  for (std::uint32_t y = 0; y < im.height / 4; ++y)
+    for (std::uint32_t x = im.width * 2 / 3; x < im.width; ++x)
+      dark += im.at(x, y).a > 200 && im.at(x, y).r < 60;
+  EXPECT_GT(dark, 50);
 }
 
 TEST(Render, VisibleLandmarkIsAFilledDotHiddenOneARing) {
