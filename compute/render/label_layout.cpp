@@ -76,7 +76,8 @@ struct Placer {
     const float outward = d.x >= o.cx ? 0.f : float(M_PI);
     const float gap = o.radius + 3.f * float(o.unit);
     for (int ring = 0; ring < rings; ++ring) {
-      const float distance = ring == 0 ? gap : gap * (1.f + 0.8f * float(ring)) + float(h) * 0.6f * float(ring);
+      const float distance =
+          ring == 0 ? gap : gap * (1.f + 0.8f * float(ring)) + float(h) * 0.6f * float(ring);
       for (int k = 0; k < 24; ++k) {
         // 0, +1, -1, +2, -2, ... steps of 15 degrees from the outward direction.
         const int step = (k + 1) / 2 * (k % 2 ? 1 : -1);
@@ -167,7 +168,8 @@ LabelLayout layout_labels(std::span<const LabelDot> dots, const LabelLayoutOptio
   int used_w = 0;
   for (const std::string& line : p.out.legend) used_w = std::max(used_w, o.text_width(line));
   p.out.legend_lines_per_column = p.lines_per_column(p.out.legend.size(), used_w);
-  const int columns = (int(p.out.legend.size()) + p.out.legend_lines_per_column - 1) / p.out.legend_lines_per_column;
+  const int columns =
+      (int(p.out.legend.size()) + p.out.legend_lines_per_column - 1) / p.out.legend_lines_per_column;
   const int rows = std::min(int(p.out.legend.size()), p.out.legend_lines_per_column);
   const int w = std::min(columns * (used_w + 4 * o.unit) + 2 * o.unit, o.width - 4 * o.unit);
   const int h = rows * o.line_height + 4 * o.unit;

@@ -24,8 +24,8 @@ struct Typeface::Impl {
 Typeface::Typeface(std::vector<std::uint8_t> font) : impl_(std::make_unique<Impl>()) {
   impl_->bytes = std::move(font);
   if (FT_Init_FreeType(&impl_->library) != 0) throw InvalidInput("font: FreeType cannot start");
-  if (impl_->bytes.empty() || FT_New_Memory_Face(impl_->library, impl_->bytes.data(), FT_Long(impl_->bytes.size()),
-                                                 0, &impl_->face) != 0)
+  if (impl_->bytes.empty() || FT_New_Memory_Face(impl_->library, impl_->bytes.data(),
+                                                 FT_Long(impl_->bytes.size()), 0, &impl_->face) != 0)
     throw InvalidInput("font: not a font FreeType can read");
 }
 Typeface::~Typeface() = default;

@@ -25,7 +25,8 @@ std::vector<LabelDot> crowded_dots() {
   std::normal_distribution<float> spread(0.f, 110.f);
   std::vector<LabelDot> dots;
   while (dots.size() < 40) {
-    const float x = std::clamp(400.f + spread(rng), 20.f, 780.f), y = std::clamp(400.f + spread(rng), 20.f, 780.f);
+    const float x = std::clamp(400.f + spread(rng), 20.f, 780.f),
+                y = std::clamp(400.f + spread(rng), 20.f, 780.f);
     bool apart = true;
     for (const LabelDot& d : dots) apart = apart && std::hypot(d.x - x, d.y - y) >= 16.f;
     if (!apart) continue;
@@ -66,7 +67,8 @@ TEST(LabelLayout, NoNameCoversAnotherADotOrALeaderAndEveryNameIsShownOnce) {
     names += l.texts[i].text.rfind("landmark_", 0) == 0;
   }
   for (std::size_t i = 0; i < l.leaders.size(); ++i)
-    for (std::size_t j = i + 1; j < l.leaders.size(); ++j) EXPECT_FALSE(segments_cross(l.leaders[i], l.leaders[j]));
+    for (std::size_t j = i + 1; j < l.leaders.size(); ++j)
+      EXPECT_FALSE(segments_cross(l.leaders[i], l.leaders[j]));
   // Every dot's name once: in the picture, or numbered with a legend line.
   EXPECT_EQ(names + l.legend.size(), dots.size());
   EXPECT_EQ(l.texts.size(), dots.size());
@@ -74,7 +76,8 @@ TEST(LabelLayout, NoNameCoversAnotherADotOrALeaderAndEveryNameIsShownOnce) {
   EXPECT_FALSE(l.leaders.empty());
   if (l.legend_box)
     for (const LabelDot& d : dots)
-      EXPECT_FALSE(l.legend_box->overlaps({int(d.x) - 6, int(d.y) - 6, int(d.x) + 7, int(d.y) + 7})) << d.name;
+      EXPECT_FALSE(l.legend_box->overlaps({int(d.x) - 6, int(d.y) - 6, int(d.x) + 7, int(d.y) + 7}))
+          << d.name;
 }
 
 TEST(LabelLayout, NumbersPutEveryNameInTheLegendAndNoneDrawsNothing) {
