@@ -21,6 +21,7 @@ add_executable(skinbank
   export.cpp
   edit.cpp
   build.cpp
+  report.cpp
 )
 target_link_libraries(skinbank PRIVATE skinbank_cli_support skinbank_pipeline_export skinbank_print_core)
 

@@ -30,5 +30,6 @@ void register_rename(CLI::App& app);
 void register_merge(CLI::App& app);
 void register_compact(CLI::App& app);
 void register_build(CLI::App& app);
+void register_report(CLI::App& app);
 
 }  // namespace skinbank::cli

@@ -58,5 +58,6 @@ int main(int argc, char** argv) {
   skinbank::cli::register_rename(app);
   skinbank::cli::register_merge(app);
   skinbank::cli::register_compact(app);
+  skinbank::cli::register_report(app);
   return skinbank::cli::parse_and_run(app, argc, argv);
 }

@@ -23,6 +23,7 @@ add_library(skinbank_pipeline STATIC
   render.cpp
   scan_landmarks.cpp
   landmark_export.cpp
+  report.cpp
 )
 target_link_libraries(skinbank_pipeline PUBLIC skinbank_compute skinbank_landmarks skinbank_stream skinbank_store
                                                nlohmann_json::nlohmann_json TBB::tbb

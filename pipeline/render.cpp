@@ -419,6 +419,19 @@ LoadedMesh subject_scan(const fs::path& bank, const std::string& id, Progress& p
   return out;
 }
 
+// The edges of a subject's base model (scan frame), each once.
+std::vector<std::pair<Vec3f, Vec3f>> base_edges(const fs::path& bank, const std::string& id) {
+  const Mesh base = pipeline::read_base(bank, id);
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+  for (const Tri& t : base.faces)
+    for (int k = 0; k < 3; ++k) edges.push_back(std::minmax(t[std::size_t(k)], t[std::size_t((k + 1) % 3)]));
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  std::vector<std::pair<Vec3f, Vec3f>> out;
+  for (const auto& [a, b] : edges) out.push_back({base.vertices[a], base.vertices[b]});
+  return out;
+}
+
 // The two mapping colours: the ends of the viridis map, as the heat map draws 0 and 1.
 Rgba8 mapping_colour(bool mapped) { return render::to_srgb8(render::viridis(mapped ? 1.f : 0.f)); }
 
@@ -758,6 +771,7 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
       if (bank && o.stored_landmarks)
         for (const stream::NamedPoint& p : subject_landmarks(*bank, sources[m], LandmarkFrame::Scan))
           picture.landmarks.push_back({p.name, p.position});
+      if (bank && o.base_overlay) picture.overlay.segments = base_edges(bank_path, sources[m]);
       for (const render::Landmark& l : picture.landmarks)
         stream::check_landmark_near(landmarks_file, l.name, l.position, bounds);
       for (const auto& l : vertex_landmarks) {

@@ -83,11 +83,11 @@ struct RenderPictureOptions {
   //! subject the points must be in its scan frame, the frame everything of it is drawn in: points
   //! that are not (a normalized-frame export) are refused.
   std::filesystem::path landmarks;
-  bool stored_landmarks = false;
+  bool stored_landmarks = false;  //!< bank input: draw each subject's stored landmarks (its scan frame)
+  bool base_overlay = false;      //!< bank input: the subject's base model's edges over the picture
   //! Mesh files drawn whole: their colours or texture, or the shape alone. (Rendered from chunks, or a
   //! bank's subjects: the shape alone.)
-  SurfaceColour colour =
-      SurfaceColour::Colour;  //!< bank input: draw each subject's stored landmarks (its scan frame)
+  SurfaceColour colour = SurfaceColour::Colour;
   std::optional<Zoom> zoom;
   HeatSource heat = HeatSource::None;          //!< mesh files only
   std::filesystem::path heat_file;             //!< the values, mesh or surface `heat` reads

@@ -426,12 +426,16 @@ struct LandmarkRay {
   float t_far = 0;  // occluders count up to here
 };
 
+// The eye rays of the landmarks, then of the midpoints of the overlay's segments.
 std::vector<LandmarkRay> landmark_rays(const SceneVertices& scene, const Camera& cam,
                                        const RenderOptions& o) {
   const float diagonal = std::max(scene.bounds().diagonal(), 1e-20f);
-  std::vector<LandmarkRay> rays(o.landmarks.size());
-  for (std::size_t i = 0; i < o.landmarks.size(); ++i) {
-    const Landmark& l = o.landmarks[i];
+  std::vector<Vec3f> points;
+  for (const Landmark& l : o.landmarks) points.push_back(l.position);
+  for (const auto& [a, b] : o.overlay.segments) points.push_back((a + b) * 0.5f);
+  std::vector<LandmarkRay> rays(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Landmark l{{}, points[i]};
     LandmarkRay& r = rays[i];
     r.in_view = cam.project(l.position, r.px, r.py);
     if (!r.in_view) continue;
@@ -681,6 +685,24 @@ void for_each_pixel(std::uint32_t height, std::uint32_t width, const PixelFn& fn
                     });
 }
 
+// The overlay's segments whose midpoint the surface does not hide, as thin anti-aliased lines.
+void draw_overlay(Image& image, std::span<const LandmarkRay> rays, const std::vector<char>& hidden,
+                  const RenderOptions& o, const Plan& p) {
+  const std::size_t first = o.landmarks.size();
+  for (std::size_t k = 0; k < o.overlay.segments.size(); ++k) {
+    if (!rays[k].in_view || hidden[first + k]) continue;
+    float x0, y0, x1, y1;
+    if (!p.cam.project(o.overlay.segments[k].first, x0, y0) ||
+        !p.cam.project(o.overlay.segments[k].second, x1, y1))
+      continue;
+    const int steps = int(std::hypot(x1 - x0, y1 - y0) * 2) + 1;
+    for (int i = 0; i <= steps; ++i) {
+      const float f = float(i) / float(steps);
+      image.fill_disc(x0 + (x1 - x0) * f, y0 + (y1 - y0) * f, o.overlay.width * 0.5f, o.overlay.colour);
+    }
+  }
+}
+
 // "back face" with a swatch of its colour in the lower right corner of the picture (left of the colour
 // bar): the tint is otherwise easily taken for the surface's own colour.
 void draw_back_face_legend(Image& image, const Plan& p, const RenderOptions& o) {
@@ -704,6 +726,7 @@ void finish_picture(Image& image, const Plan& p, const RenderOptions& o, std::sp
   const std::uint64_t samples = std::uint64_t(p.frame_width) * o.height * o.samples * o.samples;
   if (back_samples * 1000 > samples && o.back_faces == BackFaces::Tinted && o.back_face_legend)
     draw_back_face_legend(image, p, o);
+  if (!o.overlay.segments.empty()) draw_overlay(image, rays.subspan(o.landmarks.size()), hidden, o, p);
   if (!o.landmarks.empty()) draw_landmarks(image, rays, hidden, p.cam, o, p.text, int(p.frame_width));
 }
 

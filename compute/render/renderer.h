@@ -11,6 +11,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "compute/core/types.h"
@@ -103,6 +104,13 @@ struct RenderOptions {
   //! texture when it has an image, else one sRGB colour per scene vertex (empty: none), interpolated.
   std::span<const Rgba8> vertex_colours;
   Texture texture;
+  //! Line segments drawn over the picture where the surface does not hide them (their midpoint is
+  //! not behind it by more than a hundredth of the mesh's diagonal): a base model's edges over its scan.
+  struct Overlay {
+    std::vector<std::pair<Vec3f, Vec3f>> segments;
+    Rgba8 colour{20, 100, 220, 110};
+    float width = 0.8f;  //!< pixels
+  } overlay;
   std::vector<Landmark> landmarks;  //!< dots (hollow when hidden behind the surface) with names
   LabelStyle label_style = LabelStyle::Names;
   float marker_radius = 0;  //!< landmark dots' radius in pixels; 0 = from the text size

@@ -64,6 +64,10 @@ skinbank_add_test(landmark_files_test SOURCES landmark_files_test.cpp
                   LIBS skinbank_stream nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(landmark_files_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(landmark_files_test skinbank)
+# skinbank report, read back through headless Chromium (skipped without it).
+skinbank_add_test(report_test SOURCES report_test.cpp LIBS nlohmann_json::nlohmann_json LABELS e2e)
+target_compile_definitions(report_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+add_dependencies(report_test skinbank)
 # Open3D opens what skinbank writes (colours, normals, the texture): python3-open3d, skipped without it.
 if(SKINBANK_PYTHON_EXECUTABLE)
   add_test(NAME open3d_check COMMAND ${SKINBANK_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/open3d_check.py)
