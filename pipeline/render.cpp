@@ -26,6 +26,7 @@
 #include "pipeline/reconstitute.h"
 #include "pipeline/subject_frames.h"
 #include "store/bank.h"
+#include "stream/file_hash.h"
 #include "stream/font_file.h"
 #include "stream/ibug68.h"
 #include "stream/landmarks.h"
@@ -401,22 +402,80 @@ LoadedMesh subject_base(const fs::path& bank, const std::string& id) {
 // subject's own domain (the exact round trip of method.md step 6), every unmapped vertex at its stored
 // original position, and all stored triangles (also those touching unmapped vertices, which
 // `reconstitute` leaves out, so the picture shows the whole scan).
-LoadedMesh subject_scan(const fs::path& bank, const std::string& id, Progress& progress) {
+// Collects a reconstituted face in memory with its attributes: positions, faces, one sRGB colour per
+// vertex (when it has colours) and corner texture coordinates (when it has them).
+class CapturingWriter final : public stream::MeshWriter {
+ public:
+  CapturingWriter(LoadedMesh& out, std::uint64_t vertices, std::uint64_t triangles,
+                  const stream::AttributeLayout& layout)
+      : out_(out), layout_(layout) {
+    out_.vertices.reserve(vertices + 1);  // room for the Embree padding element
+    out_.faces.reserve(triangles);
+  }
+  void write_vertices(std::span<const Vec3f> v) override {
+    out_.vertices.insert(out_.vertices.end(), v.begin(), v.end());
+  }
+  void write_attributed_vertices(std::span<const Vec3f> v, const stream::VertexAttributes& a) override {
+    write_vertices(v);
+    if (layout_.colour != stream::ColourType::None)
+      for (std::size_t i = 0; i < v.size(); ++i) out_.colours.push_back(row_colour(a, layout_, i));
+    uv_.insert(uv_.end(), a.texcoords.begin(), a.texcoords.end());
+  }
+  void write_triangles(std::span<const Tri> t) override {
+    out_.faces.insert(out_.faces.end(), t.begin(), t.end());
+  }
+  void write_textured_triangles(std::span<const Tri> t, std::span<const stream::CornerTexCoords> c) override {
+    write_triangles(t);
+    out_.corners.insert(out_.corners.end(), c.begin(), c.end());
+  }
+  void finish() override {
+    if (layout_.texcoords == stream::TexCoordKind::PerVertex && uv_.size() == out_.vertices.size())
+      for (const Tri& t : out_.faces)
+        out_.corners.push_back(
+            {uv_[t[0]][0], uv_[t[0]][1], uv_[t[1]][0], uv_[t[1]][1], uv_[t[2]][0], uv_[t[2]][1]});
+  }
+
+ private:
+  LoadedMesh& out_;
+  stream::AttributeLayout layout_;
+  std::vector<stream::TexCoord> uv_;
+};
+
+// The scan as the bank holds it: every mapped vertex reconstituted from its skin tuple on the
+// subject's own domain (the exact round trip of method.md step 6), every unmapped vertex at its stored
+// original position, and all stored triangles (also those touching unmapped vertices, which
+// `reconstitute` leaves out, so the picture shows the whole scan). With SurfaceColour::Colour also
+// its stored colours, or its texture image where its scan had it (when it is still the same bytes).
+LoadedMesh subject_scan(const fs::path& bank, const std::string& id, SurfaceColour colour,
+                        Progress& progress) {
   progress.set_label("reconstituting " + id);
   ReconstituteOptions o;
   o.bank = bank;
   o.skin = id;
   o.unmapped = Unmapped::AsStored;
-  Mesh m;
-  reconstitute_to_mesh(o, m, progress);
+  o.attributes = colour == SurfaceColour::Colour;
+  LoadedMesh m;
+  reconstitute(
+      o,
+      [&](std::uint64_t vertices, std::uint64_t triangles, const stream::AttributeLayout& layout) {
+        return std::make_unique<CapturingWriter>(m, vertices, triangles, layout);
+      },
+      progress);
   for (std::size_t i = 0; i < m.vertices.size(); ++i)
     if (!in_embree_range(m.vertices[i]))
       throw StoreError(bank.string() + ": subject '" + id + "': vertex " + std::to_string(i) +
                        " reconstitutes beyond 1e18 (damaged skin; run verify)");
-  LoadedMesh out;
-  out.vertices = std::move(m.vertices);
-  out.faces = std::move(m.faces);
-  return out;
+  if (!m.corners.empty()) {
+    const store::SubjectInfo info = store::Bank::open(bank, store::OpenMode::ReadOnly).info(id);
+    try {
+      if (!info.texture_source.empty() && stream::hash_file(info.texture_source) == info.texture_hash)
+        m.texture = read_texture(info.texture_source, info.texture_source, progress);
+    } catch (const FormatError& e) {
+      progress.warn(std::string(e.what()) + ": the texture is not drawn");
+    }
+    if (!m.texture || m.corners.size() != m.faces.size()) m.corners.clear(), m.texture.reset();
+  }
+  return m;
 }
 
 // The edges of a subject's base model (scan frame), each once.
@@ -840,7 +899,7 @@ RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& prog
       if (bank) {
         subject = bank->info(sources[m]);
         loaded = what == SubjectPicture::Base ? subject_base(bank_path, sources[m])
-                                              : subject_scan(bank_path, sources[m], progress);
+                                              : subject_scan(bank_path, sources[m], o.colour, progress);
       } else {
         reader.reset();
         loaded = load_mesh(path, o.colour, progress);

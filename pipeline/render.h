@@ -85,8 +85,8 @@ struct RenderPictureOptions {
   std::filesystem::path landmarks;
   bool stored_landmarks = false;  //!< bank input: draw each subject's stored landmarks (its scan frame)
   bool base_overlay = false;      //!< bank input: the subject's base model's edges over the picture
-  //! Mesh files drawn whole: their colours or texture, or the shape alone. (Rendered from chunks, or a
-  //! bank's subjects: the shape alone.)
+  //! Mesh files drawn whole and a bank's subjects' scans: their colours or texture, or the shape alone.
+  //! (Rendered from chunks: the shape alone.)
   SurfaceColour colour = SurfaceColour::Colour;
   std::optional<Zoom> zoom;
   HeatSource heat = HeatSource::None;          //!< mesh files only

@@ -1,5 +1,6 @@
-// `skinbank render` draws a mesh file's own colours: its vertex colours, or its texture by its
-// texture coordinates (v upward, as OBJ has it), and the plain surface with --colour shaded; and
+// `skinbank render` draws a mesh file's (or a bank subject's) own colours: its vertex colours, or its
+// texture by its texture coordinates (v upward, as OBJ has it), and the plain surface with --colour
+// shaded; and
 // --view face frames a face from the front whatever the file's axes.
 #include <gtest/gtest.h>
 
@@ -46,6 +47,10 @@ TEST(ColourRender, VertexColoursAndTexturesAreDrawnAndShadedOnRequest) {
   EXPECT_EQ(centre_pixel(dir / "c.png"), (std::array<int, 4>{20, 160, 240, 255}));
   ASSERT_EQ(run("render " + q(dir / "c.ply") + " --colour shaded" + picture + q(dir / "s.png")).code, 0);
   EXPECT_EQ(centre_pixel(dir / "s.png"), (std::array<int, 4>{200, 196, 188, 255}));
+  // The same scan in a bank: its stored colours are drawn on its subject.
+  ASSERT_EQ(run("add " + q(dir / "bank.h5") + " " + q(dir / "c.ply") + " --id c").code, 0);
+  ASSERT_EQ(run("render " + q(dir / "bank.h5") + " --subject c" + picture + q(dir / "b.png")).code, 0);
+  EXPECT_EQ(centre_pixel(dir / "b.png"), (std::array<int, 4>{20, 160, 240, 255}));
 
   // A texture of four colours, every corner at (0.25, 0.75): the centre of its upper left texel.
   testing::AttributedMesh textured = testing::with_attributes(
