@@ -20,11 +20,11 @@ void register_report(CLI::App& app) {
   auto a = std::make_shared<Args>();
   pipeline::ReportOptions* o = &a->options;
   CLI::App* cmd = app.add_subcommand(
-      "report", "Write an HTML page of a bank: a picture and the fit of every subject, worst first, and the "
-                "rows a build refused");
+      "report",
+      "Write an HTML page of a bank: a picture and the fit of every subject, worst first, and the "
+      "rows a build refused");
   cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
-  cmd->add_option("-o,--output", o->output,
-                  "The page (.html); the pictures go into <name>_files/ beside it")
+  cmd->add_option("-o,--output", o->output, "The page (.html); the pictures go into <name>_files/ beside it")
       ->required();
   cmd->add_option("--build-log", o->build_log,
                   "A build's JSON summary (skinbank build ... --json > build.json): its refused rows and why")
@@ -52,8 +52,8 @@ void register_report(CLI::App& app) {
       }
       say("wrote " + a->options.output.string() + ": " + std::to_string(r.subjects) + " subjects (" +
           std::to_string(r.warned) + " with warnings), " + std::to_string(r.refused) + " refused rows, " +
-          std::to_string(r.thumbnails) + " pictures in " + r.folder.string() + " in " + format_number(r.seconds, 3) +
-          " s");
+          std::to_string(r.thumbnails) + " pictures in " + r.folder.string() + " in " +
+          format_number(r.seconds, 3) + " s");
     });
     if (rc != 0) throw CLI::RuntimeError(rc);
   });

@@ -34,7 +34,8 @@ std::vector<std::string> subject_warnings(const store::Bank& bank, const std::st
     w.push_back("fit quality near the refusal threshold");
   const Mesh base = read_base(bank.path(), id);
   const SelfIntersections crossing = find_self_intersections(base.vertices, base.faces, 0);
-  if (crossing.pairs > 0) w.push_back("base self-intersects (" + std::to_string(crossing.pairs) + " triangle pairs)");
+  if (crossing.pairs > 0)
+    w.push_back("base self-intersects (" + std::to_string(crossing.pairs) + " triangle pairs)");
   // A base vertex this far from the scan (relative to its diagonal) is a fold or a part the scan lacks.
   if (info.fit_max > 0.05) {
     std::ostringstream s;
@@ -71,8 +72,10 @@ std::string script_json(const nlohmann::json& j) {
   std::string s = j.dump(-1, ' ', true);
   std::string out;
   for (char c : s) {
-    if (c == '<') out += "\\u003c";
-    else out += c;
+    if (c == '<')
+      out += "\\u003c";
+    else
+      out += c;
   }
   return out;
 }
@@ -81,11 +84,20 @@ std::string html_text(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -204,7 +216,8 @@ ReportResult write_report(const ReportOptions& o, Progress& progress) {
   const auto start = std::chrono::steady_clock::now();
   std::string ext = o.output.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  if (ext != ".html" && ext != ".htm") throw InvalidInput(o.output.string() + ": the report is a page: name it *.html");
+  if (ext != ".html" && ext != ".htm")
+    throw InvalidInput(o.output.string() + ": the report is a page: name it *.html");
   if (o.thumbnail < 32 || o.thumbnail > 2048) throw InvalidInput("thumbnail size must be 32 to 2048 pixels");
   if (o.page_rows < 1 || o.page_rows > 100000) throw InvalidInput("rows per page must be 1 to 100000");
   stream::InputFiles inputs{{o.bank, "bank"}};
@@ -227,11 +240,13 @@ ReportResult write_report(const ReportOptions& o, Progress& progress) {
     s["fit_quality"] = number_or_null(info.fit_quality);
     s["detection_score"] = number_or_null(info.detection_score);
     s["landmark_residual"] = number_or_null(info.landmark_residual);
-    s["mapped_of_covered"] =
-        info.covered_count ? nlohmann::json(double(info.mapped_count) / double(info.covered_count)) : nlohmann::json();
+    s["mapped_of_covered"] = info.covered_count
+                                 ? nlohmann::json(double(info.mapped_count) / double(info.covered_count))
+                                 : nlohmann::json();
     s["fit_rms"] = number_or_null(info.fit_rms);
     s["vertices"] = info.vertex_count;
-    const auto params = nlohmann::json::parse(info.parameters_json.empty() ? "{}" : info.parameters_json, nullptr, false);
+    const auto params =
+        nlohmann::json::parse(info.parameters_json.empty() ? "{}" : info.parameters_json, nullptr, false);
     s["unit"] = params.is_object() && params.contains("units") && params["units"].is_string()
                     ? params["units"].get<std::string>()
                     : std::string("unknown");
@@ -268,23 +283,30 @@ ReportResult write_report(const ReportOptions& o, Progress& progress) {
                                {"refused", refused},
                                {"page_rows", o.page_rows}};
   std::ostringstream page;
-  page << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>skinbank report: "
-       << html_text(o.bank.filename().string()) << "</title>\n<style>" << kStyle << "</style>\n</head>\n<body>\n"
-       << "<h1>" << html_text(o.bank.filename().string()) << "</h1>\n<div class=\"summary\">" << r.subjects
-       << " subjects, " << r.warned << " with warnings, " << r.refused << " refused by the build; made "
-       << utc_now() << " by skinbank " << SKINBANK_VERSION << ". Pictures: the scan from the front of its face, "
-       << "its landmarks (dots) and its base model's edges (blue). Sorted worst fit first; click a heading to "
-       << "sort by it.</div>\n"
-       << "<div class=\"controls\"><label>filter <input id=\"filter\" type=\"search\" placeholder=\"id, warning, "
-       << "attribute\"></label><label><input id=\"warned\" type=\"checkbox\"> only subjects with warnings</label>"
-       << "<span id=\"shown\"></span><span class=\"pager\"><button id=\"prev\">previous</button><span id=\"page\">"
-       << "</span><button id=\"next\">next</button></span></div>\n"
-       << "<table id=\"subjects\"><thead><tr id=\"head\"></tr></thead><tbody id=\"body\"></tbody></table>\n"
-       << "<h2>Refused by the build</h2>\n<table id=\"refused-table\"><thead><tr><th>id</th><th>line</th>"
-       << "<th>scan</th><th>why</th></tr></thead><tbody id=\"refused\"></tbody></table>\n"
-       << (o.build_log ? "" : "<p>No build log given: refused rows are listed from a build's JSON summary.</p>\n")
-       << "<script type=\"application/json\" id=\"report-data\">" << script_json(data) << "</script>\n"
-       << "<script>" << kScript << "</script>\n</body>\n</html>\n";
+  page
+      << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>skinbank report: "
+      << html_text(o.bank.filename().string()) << "</title>\n<style>" << kStyle
+      << "</style>\n</head>\n<body>\n"
+      << "<h1>" << html_text(o.bank.filename().string()) << "</h1>\n<div class=\"summary\">" << r.subjects
+      << " subjects, " << r.warned << " with warnings, " << r.refused << " refused by the build; made "
+      << utc_now() << " by skinbank " << SKINBANK_VERSION
+      << ". Pictures: the scan from the front of its face, "
+      << "its landmarks (dots) and its base model's edges (blue). Sorted worst fit first; click a heading to "
+      << "sort by it.</div>\n"
+      << "<div class=\"controls\"><label>filter <input id=\"filter\" type=\"search\" placeholder=\"id, "
+         "warning, "
+      << "attribute\"></label><label><input id=\"warned\" type=\"checkbox\"> only subjects with "
+         "warnings</label>"
+      << "<span id=\"shown\"></span><span class=\"pager\"><button id=\"prev\">previous</button><span "
+         "id=\"page\">"
+      << "</span><button id=\"next\">next</button></span></div>\n"
+      << "<table id=\"subjects\"><thead><tr id=\"head\"></tr></thead><tbody id=\"body\"></tbody></table>\n"
+      << "<h2>Refused by the build</h2>\n<table id=\"refused-table\"><thead><tr><th>id</th><th>line</th>"
+      << "<th>scan</th><th>why</th></tr></thead><tbody id=\"refused\"></tbody></table>\n"
+      << (o.build_log ? ""
+                      : "<p>No build log given: refused rows are listed from a build's JSON summary.</p>\n")
+      << "<script type=\"application/json\" id=\"report-data\">" << script_json(data) << "</script>\n"
+      << "<script>" << kScript << "</script>\n</body>\n</html>\n";
   const fs::path partial = o.output.string() + ".partial";
   {
     const stream::PartialFile registration(partial);

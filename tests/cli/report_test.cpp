@@ -31,30 +31,35 @@ std::string text_of(const std::filesystem::path& p) {
 //! network services).
 std::string dom_of(const std::string& url, const std::filesystem::path& profile) {
   std::filesystem::create_directories(profile);
-  return run_shell("chromium --headless --no-sandbox --disable-gpu --disable-background-networking "
-                   "--disable-component-update --disable-sync --no-first-run --user-data-dir=" +
-                   q(profile) + " --dump-dom " + q(url) + " 2>/dev/null")
+  return run_shell(
+             "chromium --headless --no-sandbox --disable-gpu --disable-background-networking "
+             "--disable-component-update --disable-sync --no-first-run --user-data-dir=" +
+             q(profile) + " --dump-dom " + q(url) + " 2>/dev/null")
       .out;
 }
 
 TEST(Report, ThePageShowsEverySubjectWorstFirstAndTheRefusedRows) {
-  if (run_shell("command -v chromium >/dev/null").code != 0) GTEST_SKIP() << "chromium is not installed (apt-get install chromium)";
+  if (run_shell("command -v chromium >/dev/null").code != 0)
+    GTEST_SKIP() << "chromium is not installed (apt-get install chromium)";
   testing::TempDir dir;
   {
     std::ofstream m(dir / "scans.csv");
     m << "id,scan\nf26," << testing::data_path("facefuns/f26.ply").string() << "\nm56,"
-      << testing::data_path("facefuns/m56.ply").string() << "\nmissing," << (dir / "no_such.ply").string() << "\n";
+      << testing::data_path("facefuns/m56.ply").string() << "\nmissing," << (dir / "no_such.ply").string()
+      << "\n";
   }
-  const Outcome build = run_shell(std::string(SKINBANK_EXE) + " build " + q(dir / "bank.h5") + " --manifest " +
-                                  q(dir / "scans.csv") + " --json > " + q(dir / "build.json") + " 2>/dev/null");
+  const Outcome build =
+      run_shell(std::string(SKINBANK_EXE) + " build " + q(dir / "bank.h5") + " --manifest " +
+                q(dir / "scans.csv") + " --json > " + q(dir / "build.json") + " 2>/dev/null");
   EXPECT_EQ(build.code, 1) << build.out;  // a row failed
-  const Outcome report = run("report " + q(dir / "bank.h5") + " -o " + q(dir / "report.html") + " --build-log " +
-                             q(dir / "build.json") + " --thumbnail 96");
+  const Outcome report = run("report " + q(dir / "bank.h5") + " -o " + q(dir / "report.html") +
+                             " --build-log " + q(dir / "build.json") + " --thumbnail 96");
   ASSERT_EQ(report.code, 0) << report.out;
   const std::string html = text_of(dir / "report.html");
   EXPECT_EQ(html.find("http://"), std::string::npos);  // nothing to fetch: it opens with no network
   EXPECT_EQ(html.find("https://"), std::string::npos);
-  for (const char* id : {"f26", "m56"}) EXPECT_TRUE(std::filesystem::is_regular_file(dir / "report_files" / (std::string(id) + ".png")));
+  for (const char* id : {"f26", "m56"})
+    EXPECT_TRUE(std::filesystem::is_regular_file(dir / "report_files" / (std::string(id) + ".png")));
 
   const std::string url = "file://" + (dir / "report.html").string();
   const std::string dom = dom_of(url, dir / "profile");
@@ -64,7 +69,8 @@ TEST(Report, ThePageShowsEverySubjectWorstFirstAndTheRefusedRows) {
   EXPECT_NE(dom.find("2 of 2 subjects"), std::string::npos);
   // Worst fit first.
   const auto quality = [&](const char* id) {
-    return nlohmann::json::parse(run("info " + q(dir / "bank.h5") + " " + id + " --json").out)["fit_quality"].get<double>();
+    return nlohmann::json::parse(run("info " + q(dir / "bank.h5") + " " + id + " --json").out)["fit_quality"]
+        .get<double>();
   };
   const bool f26_worse = quality("f26") < quality("m56");
   EXPECT_EQ(dom.find("subject-f26") < dom.find("subject-m56"), f26_worse);
