@@ -63,7 +63,9 @@ TEST(LabelLayout, NoNameCoversAnotherADotOrALeaderAndEveryNameIsShownOnce) {
     for (const LabelDot& d : dots)
       EXPECT_FALSE(a.overlaps({int(d.x) - 6, int(d.y) - 6, int(d.x) + 7, int(d.y) + 7}))
           << l.texts[i].text << " covers the dot of " << d.name;
-    if (l.legend_box) EXPECT_FALSE(a.overlaps(*l.legend_box)) << l.texts[i].text;
+    if (l.legend_box) {
+      EXPECT_FALSE(a.overlaps(*l.legend_box)) << l.texts[i].text;
+    }
     names += l.texts[i].text.rfind("landmark_", 0) == 0;
   }
   for (std::size_t i = 0; i < l.leaders.size(); ++i)
@@ -74,10 +76,11 @@ TEST(LabelLayout, NoNameCoversAnotherADotOrALeaderAndEveryNameIsShownOnce) {
   EXPECT_EQ(l.texts.size(), dots.size());
   EXPECT_GT(names, dots.size() / 2);
   EXPECT_FALSE(l.leaders.empty());
-  if (l.legend_box)
+  if (l.legend_box) {
     for (const LabelDot& d : dots)
       EXPECT_FALSE(l.legend_box->overlaps({int(d.x) - 6, int(d.y) - 6, int(d.x) + 7, int(d.y) + 7}))
           << d.name;
+  }
 }
 
 TEST(LabelLayout, NumbersPutEveryNameInTheLegendAndNoneDrawsNothing) {

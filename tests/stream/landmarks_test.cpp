@@ -183,5 +183,23 @@ TEST(Ibug68, NumberedFilesThatAreNotSixtyEightPointsNumberedFromZeroAreRefused) 
   EXPECT_NE(expect_format_error([&] { stream::read_ibug68(p); }, p).find("0-67"), std::string::npos);
 }
 
+TEST(Ibug68, EveryTruncationOfAFileIsReadOrRefusedByName) {
+  TempDir dir;
+  const std::string whole = read_bytes(data_path("ict-facekit/landmarks_68.csv"));
+  const auto p = dir / "cut.csv";
+  for (std::size_t n = 0; n < whole.size(); ++n) {
+    write_bytes(p, whole.substr(0, n));
+    try {
+      const auto ibug = stream::read_ibug68(p);
+      // Only a cut that leaves all 68 rows (inside the last number) reads, and then as 68 points.
+      if (ibug) {
+        EXPECT_GT(n, whole.rfind('\n', whole.size() - 2)) << n;
+      }
+    } catch (const FormatError& e) {
+      EXPECT_NE(std::string(e.what()).find(p.string()), std::string::npos) << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace skinbank::testing
