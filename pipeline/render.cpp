@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <memory>
 #include <sstream>
 
@@ -320,7 +321,8 @@ std::vector<float> vertex_distances(const fs::path& mesh, const fs::path& other)
 // A bank by its name (.h5) or by the HDF5 signature at the start of the file (a bank with a user
 // block, where the signature sits at 512, 1024, ..., is only recognised by its name).
 //! Landmarks of a file drawn on a bank subject must be in its scan frame: compared, by name, with the
-//! landmarks it was fitted with, they must lie within a quarter of its eye-mouth distance (RMS).
+//! landmarks it was fitted with (and an iBUG-68 file's, by number, with the 68 points found in its
+//! pictures), they must lie within a quarter of its eye-mouth distance (RMS).
 //! Points in another frame, such as the normalized frame of `export --bases`, would pile up in a
 //! corner of the picture as if they were right. A file with fewer than three of the stored names is not
 //! checked.
@@ -329,6 +331,9 @@ void check_landmark_frame(const std::string& file, const store::Bank& bank, cons
   const store::LandmarkRecord stored = bank.landmarks(id);
   std::map<std::string, Vec3f> by_name;
   for (std::size_t i = 0; i < stored.names.size(); ++i) by_name[stored.names[i]] = stored.positions[i];
+  // An iBUG-68 file's points are named by their numbers: compared with the 68 points found in pictures.
+  for (std::size_t i = 0; i < stored.image_points.size() && i < stored.image_hit.size(); ++i)
+    if (stored.image_hit[i]) by_name.emplace(std::to_string(i), stored.image_points[i]);
   const SimilarityTransform to_normalized = to_transform(bank.info(id).to_scan).inverse();
   double scan = 0, normalized = 0;
   std::size_t pairs = 0;

@@ -491,17 +491,35 @@ void draw_landmarks(Image& image, std::span<const LandmarkRay> rays, const std::
   if (o.label_style == LabelStyle::None) return;
   std::vector<LabelDot> named;
   for (const Placed& d : dots) named.push_back({d.x, d.y, o.landmarks[d.index].name});
-  LabelLayoutOptions lo;
-  lo.width = frame_width;  // names stay clear of the colour bar
-  lo.height = int(image.height);
-  lo.cx = cam.cx;
-  lo.cy = cam.cy;
-  lo.radius = radius + std::max(1.f, radius / 3.f);
-  lo.line_height = t.height();
-  lo.unit = unit;
-  lo.style = o.label_style;
-  lo.text_width = [&](std::string_view text) { return t.width(text); };
-  const LabelLayout layout = layout_labels(named, lo);
+  // Names in the picture's text size, or (in a real font) a little smaller when most would otherwise be
+  // numbered; a legend that would hide more than a third of the picture is left out, and the
+  // picture then says how many points it shows instead of naming them.
+  TextSetting text = t;
+  LabelLayout layout;
+  for (const float shrink : {1.f, 0.8f, 0.65f}) {
+    text.pixels = std::max(8, int(std::lround(float(t.pixels) * shrink)));
+    LabelLayoutOptions lo;
+    lo.width = frame_width;  // names stay clear of the colour bar
+    lo.height = int(image.height);
+    lo.cx = cam.cx;
+    lo.cy = cam.cy;
+    lo.radius = radius + std::max(1.f, radius / 3.f);
+    lo.line_height = text.height();
+    lo.unit = unit;
+    lo.style = o.label_style;
+    lo.text_width = [&](std::string_view s) { return text.width(s); };
+    layout = layout_labels(named, lo);
+    if (!t.face || o.label_style == LabelStyle::Numbers || layout.legend.size() * 4 <= named.size()) break;
+  }
+  if (layout.legend_box) {
+    const PixelBox& b = *layout.legend_box;
+    if (3 * std::int64_t(b.x1 - b.x0) * (b.y1 - b.y0) > std::int64_t(frame_width) * image.height) {
+      const std::string note = std::to_string(named.size()) + " landmarks: too many to name at this size";
+      t.draw(image, 2 * unit, int(image.height) - t.height() - 2 * unit,
+             shortened(note, frame_width - 4 * unit, t), style);
+      return;
+    }
+  }
   // Leader lines under the names: a dark line with a light edge.
   for (const LabelLayout::Leader& l : layout.leaders) {
     const float length = std::hypot(l.x1 - l.x0, l.y1 - l.y0);
@@ -517,7 +535,7 @@ void draw_landmarks(Image& image, std::span<const LandmarkRay> rays, const std::
           image.fill_disc(x, y, std::max(0.6f, float(unit) * 0.45f), {40, 40, 40, 255});
       }
   }
-  for (const LabelLayout::Text& l : layout.texts) t.draw(image, l.x, l.y, l.text, style);
+  for (const LabelLayout::Text& l : layout.texts) text.draw(image, l.x, l.y, l.text, style);
   if (!layout.legend_box) return;
   // The legend: its lines on a light panel, in columns; a line too long for its column is shortened.
   const PixelBox& panel = *layout.legend_box;
@@ -527,8 +545,8 @@ void draw_landmarks(Image& image, std::span<const LandmarkRay> rays, const std::
   const int column_w = (panel.x1 - panel.x0 - 2 * unit) / columns;
   for (std::size_t i = 0; i < layout.legend.size(); ++i) {
     const int c = int(i) / per_column, r = int(i) % per_column;
-    t.draw(image, panel.x0 + 2 * unit + c * column_w, panel.y0 + 2 * unit + r * t.height(),
-           shortened(layout.legend[i], column_w - 4 * unit, t), style);
+    text.draw(image, panel.x0 + 2 * unit + c * column_w, panel.y0 + 2 * unit + r * text.height(),
+              shortened(layout.legend[i], column_w - 4 * unit, text), style);
   }
 }
 

@@ -61,7 +61,7 @@ target_compile_definitions(texture_output_test PRIVATE SKINBANK_EXE="$<TARGET_FI
 add_dependencies(texture_output_test skinbank)
 # Landmark files: iBUG-68 input, landmarks found and exported, drawn in the picture's frame.
 skinbank_add_test(landmark_files_test SOURCES landmark_files_test.cpp
-                  LIBS skinbank_stream nlohmann_json::nlohmann_json LABELS e2e)
+                  LIBS skinbank_stream skinbank_store nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(landmark_files_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(landmark_files_test skinbank)
 # skinbank report, read back through headless Chromium (skipped without it).

@@ -8,6 +8,7 @@
 
 #include <fstream>
 
+#include "store/bank.h"
 #include "stream/ibug68.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
@@ -102,30 +103,29 @@ TEST(LandmarkFiles, FoundExportedAndDrawnInTheFrameOfThePicture) {
   EXPECT_EQ(points.size(), 40u);
 
   const auto bank = dir / "bank.h5";
-  ASSERT_EQ(run("add " + q(bank) + " " + q(f26) + " --landmarks " + q(dir / "f26.pp")).code, 0);
+  ASSERT_EQ(run("add " + q(bank) + " " + q(f26)).code,
+            0);  // automatic landmarks: the 68 image points kept too
   // Exported as stored: the points the subject was fitted with, bit for bit.
   const Outcome exported = run("landmarks " + q(bank) + " --subject f26 -o " + q(dir / "scan.csv"));
   ASSERT_EQ(exported.code, 0) << exported.out;
-  const std::vector<stream::NamedPoint> back = stream::read_landmarks(dir / "scan.csv");
-  ASSERT_EQ(back.size(), points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    EXPECT_EQ(back[i].name, points[i].name);
-    EXPECT_EQ(back[i].position, points[i].position) << points[i].name;
-  }
+  const std::vector<stream::NamedPoint> stored = stream::read_landmarks(dir / "scan.csv");
+  const auto info = nlohmann::json::parse(run("info " + q(bank) + " f26 --json").out);
+  ASSERT_EQ(stored.size(), info["landmarks"].size());
+  for (const stream::NamedPoint& p : stored)
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(p.position[k], info["landmarks"][p.name][k].get<float>()) << p.name;
   // In the normalized frame: to_scan undone.
   ASSERT_EQ(run("landmarks " + q(bank) + " --subject f26 --frame normalized -o " + q(dir / "n.csv")).code, 0);
-  const auto info = nlohmann::json::parse(run("info " + q(bank) + " f26 --json").out);
   const double s = info["to_scan"]["scale"];
   const auto& r = info["to_scan"]["rotation"];
   const auto& t = info["to_scan"]["translation"];
   const std::vector<stream::NamedPoint> normalized = stream::read_landmarks(dir / "n.csv");
-  ASSERT_EQ(normalized.size(), points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
+  ASSERT_EQ(normalized.size(), stored.size());
+  for (std::size_t i = 0; i < stored.size(); ++i) {
     const Vec3f& n = normalized[i].position;
     for (int row = 0; row < 3; ++row) {
       const double scan =
           s * (double(r[row][0]) * n.x + double(r[row][1]) * n.y + double(r[row][2]) * n.z) + double(t[row]);
-      EXPECT_NEAR(scan, points[i].position[row], 1e-3) << points[i].name;
+      EXPECT_NEAR(scan, stored[i].position[row], 1e-3) << stored[i].name;
     }
   }
   // Printed without -o.
@@ -143,6 +143,28 @@ TEST(LandmarkFiles, FoundExportedAndDrawnInTheFrameOfThePicture) {
       << other.out;
   EXPECT_NE(other.out.find("normalized frame"), std::string::npos) << other.out;
   EXPECT_NE(run("render " + q(f26) + " --stored-landmarks -o " + q(dir / "m.png")).code, 0);
+  // An iBUG-68 file is checked against the 68 points found in the subject's pictures, by number.
+  const store::LandmarkRecord record = store::Bank::open(bank, store::OpenMode::ReadOnly).landmarks("f26");
+  ASSERT_EQ(record.image_points.size(), 68u);
+  std::vector<stream::NamedPoint> ibug_scan, ibug_normalized;
+  for (std::size_t i = 0; i < 68; ++i) {
+    const Vec3f p = record.image_points[i];
+    ibug_scan.push_back({std::to_string(i), p});
+    Vec3f n;  // the inverse of to_scan: R^T (p - t) / s
+    for (int col = 0; col < 3; ++col) {
+      double v = 0;
+      for (int row = 0; row < 3; ++row) v += double(r[row][col]) * (double(p[row]) - double(t[row]));
+      n[col] = float(v / s);
+    }
+    ibug_normalized.push_back({std::to_string(i), n});
+  }
+  stream::write_landmarks_csv(dir / "ibug_scan.csv", ibug_scan);
+  stream::write_landmarks_csv(dir / "ibug_normalized.csv", ibug_normalized);
+  EXPECT_EQ(run("render " + q(bank) + picture + " --landmarks " + q(dir / "ibug_scan.csv")).code, 0);
+  const Outcome ibug_other =
+      run("render " + q(bank) + picture + " --landmarks " + q(dir / "ibug_normalized.csv"));
+  EXPECT_EQ(ibug_other.code, 1) << ibug_other.out;
+  EXPECT_NE(ibug_other.out.find("normalized frame"), std::string::npos) << ibug_other.out;
 }
 
 }  // namespace
