@@ -17,7 +17,9 @@
 #include "pipeline/add.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/fit.h"
+#include "pipeline/landmark_export.h"
 #include "pipeline/reconstitute.h"
+#include "pipeline/report.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
 
@@ -213,6 +215,41 @@ class Bank {
     return d;
   }
 
+  py::dict landmarks(const std::string& id, const std::string& frame) const {
+    std::vector<stream::NamedPoint> points;
+    {
+      py::gil_scoped_release release;
+      points = pipeline::subject_landmarks(store::Bank::open(path_, store::OpenMode::ReadOnly), id,
+                                           pipeline::parse_landmark_frame(frame));
+    }
+    py::dict d;
+    for (const stream::NamedPoint& p : points)
+      d[py::str(p.name)] = py::make_tuple(p.position.x, p.position.y, p.position.z);
+    return d;
+  }
+
+  py::dict report(const fs::path& output, const std::optional<fs::path>& build_log, std::uint32_t thumbnail,
+                  bool thumbnails) const {
+    pipeline::ReportOptions o;
+    o.bank = path_;
+    o.output = output;
+    o.build_log = build_log;
+    o.thumbnail = thumbnail;
+    o.thumbnails = thumbnails;
+    pipeline::ReportResult r;
+    {
+      py::gil_scoped_release release;
+      r = pipeline::write_report(o);
+    }
+    py::dict d;
+    d["subjects"] = r.subjects;
+    d["with_warnings"] = r.warned;
+    d["refused"] = r.refused;
+    d["pictures"] = r.folder;
+    d["seconds"] = r.seconds;
+    return d;
+  }
+
  private:
   fs::path path_;
 };
@@ -270,6 +307,13 @@ PYBIND11_MODULE(skinbank, m) {
           "A skin on a base model (the skin's own, or subject `shape`'s), optionally exaggerated against the "
           "center face of `center` (default: all subjects) with per-region `weights`: (vertices, faces), the "
           "same as `skinbank reconstitute` writes")
+      .def("landmarks", &Bank::landmarks, py::arg("id"), py::arg("frame") = "scan",
+           "The landmarks the subject was fitted with, {name: (x, y, z)}, in its scan frame or the "
+           "template's normalized frame (frame='normalized')")
+      .def("report", &Bank::report, py::arg("output"), py::arg("build_log") = py::none(),
+           py::arg("thumbnail") = 240, py::arg("thumbnails") = true,
+           "Writes the HTML page `skinbank report` writes (pictures in <name>_files/ beside it); build_log: "
+           "a build's JSON summary, whose refused rows it lists. Returns the counts")
       .def("add", &Bank::add, py::arg("scan"), py::arg("id") = py::none(), py::arg("landmarks") = py::none(),
            "Fits the scan, captures its skin and stores it (the bank is created when missing); options as "
            "`skinbank add` takes them, e.g. stages=2, replace=True, max_offset=0.02. Returns the subject's "

@@ -1,6 +1,6 @@
 """The Python module `skinbank` on a real scan: the bank's contents as numpy arrays, reconstitution
-identical to the command line's output, an index bank (links into another bank) read alike, the fit, mesh
-files, and errors with the library's messages.
+identical to the command line's output, an index bank (links into another bank) read alike, landmarks
+and the report as the command writes them, the fit, mesh files, and errors with the library's messages.
 
 Run by ctest (tests/python/CMakeLists.txt) with the module's folder on PYTHONPATH, SKINBANK_EXE set to the command line tool
 and SKINBANK_DEFAULT_DATA to the data folder configured at build time.
@@ -77,6 +77,23 @@ def test_an_index_bank_reads_as_the_bank_it_links_into(bank, tmp_path):
     vertices, faces = linked.reconstitute(skin="m56")
     expected_vertices, expected_faces = bank.reconstitute(skin="m56")
     assert np.array_equal(vertices, expected_vertices) and np.array_equal(faces, expected_faces)
+
+
+def test_landmarks_and_report_are_the_command_lines(bank, tmp_path):
+    out = tmp_path / "f26.csv"
+    subprocess.run([EXE, "landmarks", str(bank.path), "--subject", "f26", "--frame", "normalized", "-o", str(out)],
+                   check=True, capture_output=True)
+    rows = [line.split(",") for line in out.read_text().splitlines()[1:]]
+    points = bank.landmarks("f26", frame="normalized")
+    assert sorted(points) == sorted(r[0] for r in rows)
+    for name, x, y, z in rows:
+        assert np.allclose(points[name], (float(x), float(y), float(z)), rtol=0, atol=1e-5)
+    assert bank.landmarks("f26") != points  # the scan frame is another
+    with pytest.raises(skinbank.InvalidInput, match="scan or normalized"):
+        bank.landmarks("f26", frame="sideways")
+    r = bank.report(str(tmp_path / "r.html"), thumbnails=False)
+    assert r["subjects"] == 2 and r["refused"] == 0
+    assert "f26" in (tmp_path / "r.html").read_text()
 
 
 def test_fit_and_mesh_round_trip(tmp_path):
