@@ -81,6 +81,10 @@ void register_reconstitute(CLI::App& app) {
   add_table_options(*cmd, pipeline::reconstitute_options(), *o);
   cmd->get_option("--skin")->required();
   cmd->add_option("-o,--output", o->output, "Output mesh (.ply, .obj, .stl)")->required();
+  cmd->add_option_function<std::string>(
+         "--texture", [o](const std::string& v) { o->texture = stream::parse_texture_output(v); },
+         "The skin's texture image beside an output whose material names it: copy, link or none (copy)")
+      ->check(CLI::IsMember({"copy", "link", "none"}));
   add_threads_option(*cmd, a->threads);
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
   cmd->callback([cmd, a] {

@@ -104,7 +104,7 @@ const OptionTable<FitJobOptions>& fit_options() {
     front.help = "Hint for automatic landmarks: the direction the face looks to (+x, -y, z or x,y,z)";
     t.options = {
         bind<O>(
-            with(input_path("landmarks", "Scan feature points: CSV name,x,y,z or MeshLab .pp"),
+            with(input_path("landmarks", "Scan feature points: CSV name,x,y,z or MeshLab .pp of the template's names, or an iBUG-68 file (68 rows numbered as dlib numbers them: point,x,y,z, point,vertex or .pp)"),
                  kFrontEnds | kManifest, {}, "found automatically"),
             [](O & o) -> auto& { return o.landmarks; }),
         bind<O>(

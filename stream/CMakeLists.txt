@@ -11,6 +11,9 @@ add_library(skinbank_stream STATIC
   file_hash.cpp
   png_writer.cpp
   obj_texcoords.cpp
+  texture_file.cpp
+  ibug68.cpp
+  font_file.cpp
 
   output_guard.cpp
   side_files.cpp

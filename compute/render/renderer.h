@@ -4,16 +4,19 @@
 // normals, back faces tinted, N x N stratified jittered samples per pixel, tiles in parallel (TBB).
 // Optional per-vertex heat map (viridis) with a colour bar, and landmarks drawn as named dots.
 // No file I/O here: the CLI reads meshes and writes PNGs.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "compute/core/types.h"
 #include "compute/render/image.h"
+#include "compute/render/label_layout.h"
 #include "compute/render/render_scene.h"
 
 namespace skinbank::render {
@@ -63,6 +66,23 @@ struct HeatMap {
   bool colour_bar = true;         //!< a bar with its min and max printed at the right of the picture
 };
 
+//! A picture laid on the surface by texture coordinates (OBJ's convention: v = 0 at the image's bottom
+//! row, coordinates outside [0, 1] repeat), sampled bilinearly.
+struct Texture {
+  const Image* image = nullptr;  //!< sRGB; null = no texture
+  //! Per scene face, in the scene's face order: u0 v0 u1 v1 u2 v2 of its corners.
+  std::span<const std::array<float, 6>> corners;
+};
+
+class Typeface;
+
+//! What the picture does with back faces (the inside of a surface, seen through a hole or past its
+//! border, or flipped triangles).
+enum class BackFaces {
+  Tinted,  //!< drawn in back_face, with a legend when any shows
+  Hidden,  //!< not drawn: what lies behind them shows
+};
+
 struct RenderOptions {
   std::uint32_t width = 800, height = 800;  //!< pixels, 1..32768
   std::uint32_t samples = 2;                //!< anti-aliasing: samples x samples rays per pixel, 1..16
@@ -80,8 +100,25 @@ struct RenderOptions {
   float specular = 0.18f;  //!< Blinn-Phong highlight strength (0 = matte)
   float shininess = 40.f;  //!< Blinn-Phong exponent
   HeatMap heat;
+  //! The surface's own colours on front faces instead of `surface` (a heat map wins over both): the
+  //! texture when it has an image, else one sRGB colour per scene vertex (empty: none), interpolated.
+  std::span<const Rgba8> vertex_colours;
+  Texture texture;
+  //! Line segments drawn over the picture where the surface does not hide them (their midpoint is
+  //! not behind it by more than a hundredth of the mesh's diagonal): a base model's edges over its scan.
+  struct Overlay {
+    std::vector<std::pair<Vec3f, Vec3f>> segments;
+    Rgba8 colour{20, 100, 220, 110};
+    float width = 0.8f;  //!< pixels
+  } overlay;
   std::vector<Landmark> landmarks;  //!< dots (hollow when hidden behind the surface) with names
-  int text_scale = 0;               //!< font magnification; 0 = from the picture size
+  LabelStyle label_style = LabelStyle::Names;
+  float marker_radius = 0;  //!< landmark dots' radius in pixels; 0 = from the text size
+  BackFaces back_faces = BackFaces::Tinted;
+  bool back_face_legend = true;  //!< with Tinted: say what the tint is when back faces show
+  //! Labels, names and numbers in this font, sized to the picture (null: the bitmap font).
+  const Typeface* typeface = nullptr;
+  int text_scale = 0;  //!< font magnification; 0 = from the picture size
 };
 
 //! The colour range a heat map uses: given bounds, else the finite min / max of the values; a
@@ -115,8 +152,9 @@ struct SheetOptions {
   std::uint32_t rows = 0;           //!< 0 = as many as the columns need
   std::vector<std::string> labels;  //!< empty, or one per picture
   Rgba8 background{0, 0, 0, 0};
-  std::uint32_t spacing = 8;  //!< pixels between cells and around the sheet
-  int text_scale = 0;         //!< 0 = from the cell size
+  std::uint32_t spacing = 8;           //!< pixels between cells and around the sheet
+  const Typeface* typeface = nullptr;  //!< labels in this font (null: the bitmap font)
+  int text_scale = 0;                  //!< 0 = from the cell size
 };
 //! \throw InvalidInput when there are no images, more images than columns*rows, or labels are given
 //! with a count different from the images.

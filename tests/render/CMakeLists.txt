@@ -1,4 +1,5 @@
 skinbank_add_test(render_test SOURCES renderer_test.cpp LIBS skinbank_render)
+skinbank_add_test(label_layout_test SOURCES label_layout_test.cpp LIBS skinbank_render)
 # Round trip through the PNG writer of skinbank_stream, re-read with libpng.
 if(TARGET skinbank_stream)
   skinbank_add_test(render_png_test SOURCES png_test.cpp LIBS skinbank_render skinbank_stream PNG::PNG)
@@ -17,4 +18,10 @@ if(TARGET skinbank AND TARGET PNG::PNG)
   skinbank_add_test(render_cli_test SOURCES render_cli_test.cpp LIBS PNG::PNG)
   target_compile_definitions(render_cli_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
   add_dependencies(render_cli_test skinbank)
+endif()
+# Colours, textures and the face view through skinbank render.
+if(TARGET skinbank AND TARGET PNG::PNG)
+  skinbank_add_test(colour_render_test SOURCES colour_render_test.cpp LIBS PNG::PNG skinbank_stream)
+  target_compile_definitions(colour_render_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
+  add_dependencies(colour_render_test skinbank)
 endif()
