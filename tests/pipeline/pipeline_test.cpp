@@ -277,7 +277,7 @@ TEST_F(Pipeline, DisplacementMapOfAOneStageSubjectCoversTexels) {
   EXPECT_GT(r.covered, 64u * 64u / 10);
   EXPECT_LT(r.min, 0);
   EXPECT_GT(r.max, 0);
-  EXPECT_EQ(r.sidecar, dir_->path() / "f26_map.json");
+  EXPECT_EQ(r.sidecar, dir_->path() / "f26_map.png.json");  // named after the whole map name
   const stream::Gray16Image png = stream::read_png_gray16(o.output);
   EXPECT_EQ(png.width, 64u);
   o.subject = "m56";  // two stages: its skin is on its simplified model, not on the base
