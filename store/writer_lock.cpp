@@ -38,8 +38,9 @@ long read_holder_pid(int fd) {
 
 //! The bank's own file opened and locked with an exclusive open-file-description lock, or -1 when
 //! there is no regular file to lock (it does not exist yet, or opening it for writing will fail and
-//! say why). OFD locks belong to the open file description, so HDF5's own descriptors of the same file
-//! neither release nor conflict with it, and every name of the file (hard links) meets the same lock.
+//! say why) or its file system has no such locks. OFD locks belong to the open file description, so HDF5's
+//! own descriptors of the same file neither release nor conflict with it, and every name of the file (hard
+//! links) meets the same lock.
 int lock_bank_inode(const std::filesystem::path& bank) {
   for (int attempt = 0; attempt < 100; ++attempt) {
     const int fd = ::open(bank.c_str(), O_RDWR | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
@@ -59,7 +60,9 @@ int lock_bank_inode(const std::filesystem::path& bank) {
         throw StoreError("bank " + bank.string() +
                          " is locked by another writer, which opened it under another name (a hard or "
                          "symbolic link to the same file)");
-      throw StoreError("bank " + bank.string() + ": cannot lock it: " + std::strerror(err));
+      // A file system without open-file-description locks (some network or FUSE ones): the sidecar
+      // lock alone, as for a bank that does not exist yet.
+      return -1;
     }
     // The file may have been replaced under its name in the meantime (compact renames a new file over
     // the bank): the lock must be on the file the name now holds.
