@@ -139,13 +139,25 @@ OutputTexture output_texture(const ReconstituteOptions& o, const store::SubjectI
     return {skin.texture_file, {}, {}};
   }
   OutputTexture t{{}, skin.texture_source, stream::texture_beside(o.output, skin.texture_file)};
-  t.name = t.target.filename().string();
   stream::check_texture_file(t.source);
   if (stream::hash_file(t.source) != skin.texture_hash)
     throw InvalidInput(t.source.string() + ": the texture image of " + subject +
                        " has changed since its scan was added");
-  // The image already beside the output (written next to its scan) is the source itself: kept.
+  // Another image of that name beside the output (another scan's "texture.png", for an output written
+  // before) is left alone: this one takes the output's name before its own, so that no output's
+  // material names an image that is not its own.
   std::error_code ec;
+  if (std::filesystem::exists(t.target, ec) && !std::filesystem::equivalent(t.source, t.target, ec)) {
+    bool same = false;
+    try {
+      same = std::filesystem::is_regular_file(t.target) && stream::hash_file(t.target) == skin.texture_hash;
+    } catch (const FormatError&) {
+    }
+    if (!same)
+      t.target = t.target.parent_path() / (o.output.stem().string() + "_" + t.target.filename().string());
+  }
+  t.name = t.target.filename().string();
+  // The image already beside the output (written next to its scan) is the source itself: kept.
   if (!std::filesystem::equivalent(t.source, t.target, ec))
     inputs.check_output(t.target, "the texture image");
   return t;

@@ -84,6 +84,7 @@ class TextureOutput : public ::testing::Test {
   // of this test's time).
   static void copied_beside_with_colours_and_shared_texcoords();
   static void linked_or_none_on_request();
+  static void another_image_of_that_name_is_left_alone();
   static void changed_image_refused_and_nothing_written();
 
   static testing::TempDir* dir_;
@@ -114,6 +115,24 @@ void TextureOutput::copied_beside_with_colours_and_shared_texcoords() {
   ASSERT_EQ(reconstitute("", ply).code, 0);
   EXPECT_NE(text_of(ply).find("comment TextureFile f26_tex_0.png\n"), std::string::npos);
   EXPECT_EQ(text_of(ply.parent_path() / "f26_tex_0.png"), text_of(scans_ / "f26_tex_0.png"));
+}
+
+void TextureOutput::another_image_of_that_name_is_left_alone() {
+  // An image of the same name beside the output (another scan's) is not replaced: this output's
+  // material names its own copy, under the output's name.
+  const std::filesystem::path out = dir_->path() / "shared" / "face.obj";
+  std::filesystem::create_directories(out.parent_path());
+  write_texture(out.parent_path() / "f26_tex_0.png", 7);
+  const std::string other = text_of(out.parent_path() / "f26_tex_0.png");
+  ASSERT_EQ(reconstitute("", out).code, 0);
+  EXPECT_EQ(text_of(out.parent_path() / "f26_tex_0.png"), other);
+  EXPECT_NE(text_of(out.parent_path() / "face.mtl").find("map_Kd face_f26_tex_0.png\n"), std::string::npos);
+  EXPECT_EQ(text_of(out.parent_path() / "face_f26_tex_0.png"), text_of(scans_ / "f26_tex_0.png"));
+  // The same image of that name is used as it is.
+  const std::filesystem::path again = dir_->path() / "copy" / "again.obj";
+  ASSERT_EQ(reconstitute("", again).code, 0);
+  EXPECT_NE(text_of(again.parent_path() / "again.mtl").find("map_Kd f26_tex_0.png\n"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(again.parent_path() / "again_f26_tex_0.png"));
 }
 
 void TextureOutput::linked_or_none_on_request() {
@@ -165,6 +184,10 @@ TEST_F(TextureOutput, TheImageGoesBesideEveryOutputAsAskedAndAChangedOneIsRefuse
   {
     SCOPED_TRACE("copied");
     copied_beside_with_colours_and_shared_texcoords();
+  }
+  {
+    SCOPED_TRACE("another image of that name");
+    another_image_of_that_name_is_left_alone();
   }
   {
     SCOPED_TRACE("linked or none");
