@@ -103,8 +103,6 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
     if (bank.info(id).base_loop_levels != levels)
       throw InvalidInput("subjects '" + ids.front() + "' and '" + id +
                          "' have base models of different Loop levels; export them with separate `subjects`");
-  const bool normalized = o.frame == BaseFrame::Normalized;
-  const std::string extension = o.format == MeshFormat::Ply ? ".ply" : ".obj";
   std::vector<Tri> faces;
   nlohmann::json index = nlohmann::json::array();
   std::string csv =
