@@ -49,7 +49,6 @@ nlohmann::json result_json(const pipeline::AugmentJob& job, const pipeline::Augm
 //! Returns the number of failed manifest rows.
 std::size_t run_augment(const AugmentArgs& a) {
   ThreadLimit limit(a.threads);
-  if (a.input.has_value() == a.manifest.has_value()) throw InvalidInput("give either a scan or --manifest");
   const pipeline::AugmentOptions& o = a.options;
   pipeline::Augmenter augmenter(o);
 
@@ -167,6 +166,8 @@ void register_augment(CLI::App& app) {
   add_threads_option(*cmd, a->threads);
   cmd->add_flag("--json", a->json, "Print the summary as JSON (with --manifest: one entry per row)");
   cmd->callback([cmd, a] {
+    if (a->input.has_value() == a->manifest.has_value())
+      throw CLI::ValidationError("--manifest", "give either a scan or --manifest");
     check_exaggeration_usage(*cmd, a->manifest.has_value());
     std::size_t failed = 0;
     const int rc = run_command("augment", [&] { failed = run_augment(*a); });

@@ -173,8 +173,6 @@ void run_print(const PrintArgs& a) {
 //! Prints every listed subject of the bank (all when none are listed) into the output folder, one at
 //! a time, so that memory is that of one print; a subject that fails is reported and the others go on.
 void run_print_all(const PrintArgs& a) {
-  if (!a.skin.empty() || !a.shape.empty())
-    throw InvalidInput("--all prints each subject's own skin; drop --skin/--shape");
   std::vector<std::string> ids = pipeline::split_list(a.subjects);
   if (ids.empty()) ids = pipeline::list_subjects(a.input);
   if (ids.empty()) throw InvalidInput(a.input + ": the bank holds no subjects");
@@ -257,6 +255,12 @@ void register_print(CLI::App& app) {
         throw CLI::ValidationError(name, "applies only to a bank input with --skin or --all");
     if (cmd->count("--center") > 0 && cmd->count("--exaggerate") == 0)
       throw CLI::ValidationError("--center", "applies only with --exaggerate");
+    for (const char* name : {"--skin", "--shape"})
+      if (cmd->count("--all") > 0 && cmd->count(name) > 0)
+        throw CLI::ValidationError(name, "does not apply to --all (each subject's own skin is printed)");
+    for (const char* name : {"--subjects", "--format"})
+      if (cmd->count(name) > 0 && cmd->count("--all") == 0)
+        throw CLI::ValidationError(name, "applies only with --all");
     if ((cmd->count("--height") > 0) == (cmd->count("--scale") > 0))
       throw CLI::ValidationError("--height", "give exactly one of --height and --scale");
     const int code = run_command("print", [&] {

@@ -234,7 +234,7 @@ TEST_F(Pipeline, DuplicateIdIsAnErrorUnlessReplace) {
   ASSERT_EQ(rep.code, 0) << rep.out;
   const auto info = nlohmann::json::parse(run("info " + q(copy) + " f26 --json").out);
   EXPECT_EQ(info["source_file"], "m66.ply");
-  EXPECT_EQ(nlohmann::json::parse(run("list " + q(copy) + " --json").out).size(), 3u);
+  EXPECT_EQ(nlohmann::json::parse(run("list " + q(copy) + " --json").out)["subjects"].size(), 3u);
 }
 
 TEST_F(Pipeline, FailedAddLeavesTheBankAsItWas) {
@@ -249,7 +249,7 @@ TEST_F(Pipeline, FailedAddLeavesTheBankAsItWas) {
   const Outcome r = run("add " + q(copy) + " " + q(cut) + " --id f36");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("f36_cut.ply"), std::string::npos) << r.out;
-  const auto list = nlohmann::json::parse(run("list " + q(copy) + " --json").out);
+  const auto list = nlohmann::json::parse(run("list " + q(copy) + " --json").out)["subjects"];
   EXPECT_EQ(list.size(), 3u);
   EXPECT_EQ(nlohmann::json::parse(run("info " + q(copy) + " igea --json").out), before);
   const auto out = dir_->path() / "after_fail.ply";

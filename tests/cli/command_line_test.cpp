@@ -67,6 +67,12 @@ TEST_F(CommandLine, UsageErrorsFoundAfterParsingExitTwoToo) {
   expect_usage_error("print " + scan_ + " --all -o " + q(dir_ / "prints"),
                      "give exactly one of --height and --scale");
   // An option of the other mode.
+  expect_usage_error("print " + scan_ + " --all --skin f26 --height 60mm -o " + q(dir_ / "prints"),
+                     "--skin: does not apply to --all");
+  expect_usage_error("print " + scan_ + " --subjects f26 --height 60mm -o " + q(dir_ / "p.stl"),
+                     "--subjects: applies only with --all");
+  expect_usage_error("augment " + scan_ + " --skin f26 -o " + q(dir_ / "a.ply"),
+                     "give either a scan or --manifest");
   expect_usage_error("export " + scan_ + " --bases --subject f26 -o " + q(dir_ / "out"),
                      "--subject: does not apply to --bases");
   expect_usage_error("export " + scan_ + " --displacement-map 64 --frame scan -o " + q(dir_ / "out.png"),
