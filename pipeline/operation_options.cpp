@@ -2,6 +2,10 @@
 // from the options structs, the ranges from the fields below.
 #include "pipeline/operation_options.h"
 
+#include <functional>
+#include <sstream>
+#include <tuple>
+
 #include "store/bank.h"
 
 namespace skinbank::pipeline {
@@ -74,6 +78,44 @@ std::string weights_problem(const std::string& text) {
   } catch (const OptionError& e) {
     return e.problem();
   }
+}
+
+//! The problem `parse` finds in a text, without the option name its message starts with ("" when fine).
+std::string parse_problem(const std::function<void()>& parse) {
+  try {
+    parse();
+    return "";
+  } catch (const InvalidInput& e) {
+    const std::string what = e.what();
+    const std::size_t end = what.find("`: ");
+    return what.rfind('`', 0) == 0 && end != std::string::npos ? what.substr(end + 3) : what;
+  }
+}
+
+//! A Text option read by `parse` into O (its value is not kept as text: get() says absent).
+template <class O>
+Option<O> parsed(OptionSpec s, std::function<void(O&, const std::string&)> parse) {
+  s.check = [parse](const std::string& text) {
+    return parse_problem([&] {
+      O scratch{};
+      parse(scratch, text);
+    });
+  };
+  Option<O> o;
+  o.spec = std::move(s);
+  o.set = [parse](O& x, const OptionValue& v) { parse(x, std::get<std::string>(v)); };
+  o.get = [](const O&) -> OptionValue { return std::monostate{}; };
+  return o;
+}
+
+//! A Flag whose value is read and written by `get` and `set` (a field that is not a bool).
+template <class O>
+Option<O> flag_of(OptionSpec s, std::function<bool(O&)> get, std::function<void(O&, bool)> set) {
+  Option<O> o;
+  o.spec = std::move(s);
+  o.set = [set](O& x, const OptionValue& v) { set(x, std::get<bool>(v)); };
+  o.get = [get](const O& x) -> OptionValue { return get(const_cast<O&>(x)); };
+  return o;
 }
 
 //! The operations the Python module does not offer: their options are the command line's only.
@@ -570,6 +612,140 @@ std::string table_markdown(const std::string& title, const OptionTable<O>& t) {
 
 }  // namespace
 
+const OptionTable<RenderPictureOptions>& render_options() {
+  using O = RenderPictureOptions;
+  static const OptionTable<O> table = [] {
+    OptionTable<O> t;
+    const auto text = [](std::string name, std::string help, std::string default_text) {
+      return with(spec(std::move(name), OptionKind::Text, std::move(help)), kFrontEnds, {},
+                  std::move(default_text));
+    };
+    const auto heat = [](std::string name, std::string help, HeatSource source) {
+      Option<O> o = bind<O>(
+          input_path(std::move(name), std::move(help)), [](O & x) -> auto& { return x.heat_file; });
+      o.set = [source](O& x, const OptionValue& v) {
+        x.heat = source;
+        x.heat_file = std::get<std::string>(v);
+      };
+      o.get = [source](const O& x) -> OptionValue {
+        if (x.heat != source) return std::monostate{};
+        return x.heat_file.string();
+      };
+      return o;
+    };
+    t.options = {
+        parsed<O>(text("view",
+                       "Views, comma-separated: front, back, left, right, top, bottom, three-quarter; or one "
+                       "direction x,y,z to look along (front looks along -z with +y up)",
+                       "front"),
+                  [](O& o, const std::string& v) { o.views = parse_views(v); }),
+        parsed<O>(text("size", "Picture size WxH of each view", "800x800"),
+                  [](O& o, const std::string& v) {
+                    std::tie(o.picture.width, o.picture.height) = parse_picture_size(v, "`size`");
+                  }),
+        bind<O>(
+            with(integer("samples", "Anti-aliasing: NxN jittered rays per pixel", 1, 16), kFrontEnds, {"aa"}),
+            [](O & o) -> auto& { return o.picture.samples; }),
+        flag_of<O>(
+            spec("perspective", OptionKind::Flag, "Perspective camera (else orthographic)"),
+            [](O& o) -> bool { return o.picture.projection == render::Projection::Perspective; },
+            [](O& o, bool on) {
+              o.picture.projection = on ? render::Projection::Perspective : render::Projection::Orthographic;
+            }),
+        flag_of<O>(
+            spec("flat", OptionKind::Flag, "Flat faces instead of smooth shading"),
+            [](O& o) -> bool { return !o.picture.smooth; }, [](O& o, bool on) { o.picture.smooth = !on; }),
+        flag_of<O>(
+            spec("unlit", OptionKind::Flag, "Surface or heat colours without lighting"),
+            [](O& o) -> bool { return o.picture.shading == render::Shading::Unlit; },
+            [](O& o, bool on) { o.picture.shading = on ? render::Shading::Unlit : render::Shading::Lit; }),
+        bind<O>(
+            with(number("field_of_view", "Perspective field of view across the shorter side", "degrees", 0,
+                        180, true),
+                 kFrontEnds, {"fov"}),
+            [](O & o) -> auto& { return o.picture.field_of_view; }),
+        parsed<O>(text("background", "transparent, white, black, grey, #rrggbb or #rrggbbaa", "transparent"),
+                  [](O& o, const std::string& v) { o.picture.background = parse_background(v); }),
+        parsed<O>(text("grid", "Sheet layout CxR: columns x rows", "one row per mesh"),
+                  [](O& o, const std::string& v) {
+                    std::tie(o.grid_columns, o.grid_rows) = parse_picture_size(v, "`grid`");
+                  }),
+        parsed<O>(text("labels", "Comma-separated labels, one per picture (mesh-major, then view)", "none"),
+                  [](O& o, const std::string& v) {
+                    o.labels.clear();
+                    std::stringstream in(v);
+                    for (std::string part; std::getline(in, part, ',');) o.labels.push_back(part);
+                    if (!v.empty() && v.back() == ',') o.labels.emplace_back();
+                  }),
+        bind<O>(
+            with(
+                input_path("landmarks",
+                           "Landmarks to draw: CSV name,x,y,z, MeshLab .pp, or CSV name,vertex (indices into "
+                           "each mesh)"),
+                kFrontEnds, {}, "none"),
+            [](O & o) -> auto& { return o.landmarks; }),
+        parsed<O>(
+            text("zoom",
+                 "Close-up x,y,z[,r] or NAME[,r]: centre in mesh coordinates (or a landmark of `landmarks`) "
+                 "and half-width r of the picture's shorter side in mesh units (r: 10% of the mesh's "
+                 "bounding-box diagonal when not given)",
+                 "none"),
+            [](O& o, const std::string& v) { o.zoom = parse_zoom(v); }),
+        heat("heat", "Heat map: raw little-endian float32 file, one value per vertex", HeatSource::File),
+        heat("heat_diff", "Heat map of per-vertex distance to this mesh (same vertex count and order)",
+             HeatSource::VertexDistance),
+        heat("heat_distance",
+             "Heat map of each vertex's distance to this surface (e.g. the scan; any connectivity)",
+             HeatSource::SurfaceDistance),
+        parsed<O>(text("range", "Heat colour range min,max", "the values' min and max"),
+                  [](O& o, const std::string& v) {
+                    std::tie(o.picture.heat.min, o.picture.heat.max) = parse_range(v);
+                  }),
+        bind<O>(
+            text("heat_label", "Text above the colour bar", "none"),
+            [](O & o) -> auto& { return o.picture.heat.label; }),
+        bind<O>(
+            with(spec("subject", OptionKind::List,
+                      "Bank input: subject ids to draw, comma-separated (one picture each)"),
+                 kFrontEnds, {"subjects"}),
+            [](O & o) -> auto& { return o.subjects; }),
+        bind_choice<O, SubjectPicture>(
+            spec("what", OptionKind::Choice,
+                 "Bank input: base (the base model), scan (the scan reconstituted from its skin, all stored "
+                 "triangles), skin-offset (the scan coloured by the signed offset d in the subject's scan "
+                 "units, "
+                 "range +-(99th percentile of |d|) unless `range`; unmapped vertices in the plain surface "
+                 "colour), "
+                 "mapping (mapped vertices yellow, unmapped purple, and a legend)"),
+            [](O & o) -> auto& { return o.what; },
+            {{SubjectPicture::Base, "base"},
+             {SubjectPicture::Scan, "scan"},
+             {SubjectPicture::SkinOffset, "skin-offset"},
+             {SubjectPicture::Mapping, "mapping"}}),
+        bind<O>(
+            spec("abs", OptionKind::Flag, "Bank input, `what` skin-offset: colour by |d| instead of d"),
+            [](O & o) -> auto& { return o.absolute; }),
+    };
+    Option<O> memory = parsed<O>(text("max_memory",
+                                      "Mesh files: when a whole-mesh render is estimated above this, render "
+                                      "from chunks of triangles that "
+                                      "fit (512MiB, 2GiB, ...)",
+                                      "4GiB"),
+                                 [](O& o, const std::string& v) { o.max_memory = parse_memory_size(v); });
+    t.options.push_back(memory);
+    t.options.push_back(bind<O>(
+        with(integer("chunk_triangles",
+                     "Mesh files: render from chunks of this many triangles (each with its own "
+                     "BVH) instead of one scene; the picture is the same (0: automatic)",
+                     0, kInf),
+             kFrontEnds, {}, "one scene, or chunks when over `max_memory`"),
+        [](O & o) -> auto& { return o.chunk_triangles; }));
+    no_python(t);
+    return t;
+  }();
+  return table;
+}
+
 std::string options_reference() {
   return "# Options of the operations\n\n"
          "Generated from the one description of each operation's options "
@@ -592,7 +768,8 @@ std::string options_reference() {
          table_markdown("build", build_options()) + table_markdown("center", center_options()) +
          table_markdown("regions", regions_options()) +
          table_markdown("export --bases", export_bases_options()) +
-         table_markdown("export --displacement-map", displacement_map_options());
+         table_markdown("export --displacement-map", displacement_map_options()) +
+         table_markdown("render", render_options());
 }
 
 }  // namespace skinbank::pipeline

@@ -12,6 +12,7 @@
 #include "pipeline/fit.h"
 #include "pipeline/option_table.h"
 #include "pipeline/reconstitute.h"
+#include "pipeline/render.h"
 
 namespace skinbank::pipeline {
 
@@ -38,6 +39,9 @@ const OptionTable<RegionGrowthOptions>& regions_options();
 const OptionTable<ExportBasesOptions>& export_bases_options();
 //! `export --displacement-map`.
 const OptionTable<DisplacementMapOptions>& displacement_map_options();
+
+//! `render`: pictures of mesh files or of a bank's subjects.
+const OptionTable<RenderPictureOptions>& render_options();
 
 //! Every table above as Markdown, one section per operation (docs/options.md is this text).
 std::string options_reference();

@@ -20,6 +20,7 @@
 #include "compute/render/bitmap_font.h"
 #include "compute/render/colormap.h"
 #include "pipeline/bank_contents.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/reconstitute.h"
 #include "store/bank.h"
 #include "stream/landmarks.h"
@@ -408,6 +409,7 @@ std::pair<float, float> parse_range(const std::string& text) {
 }
 
 void validate(const RenderPictureOptions& o) {
+  render_options().validate(o);
   stream::check_png_path(o.output);
   stream::InputFiles inputs;
   for (const fs::path& mesh : o.inputs) inputs.add(mesh, "input");

@@ -145,7 +145,7 @@ TEST_F(BankRender, MissingSubjectIsAnErrorListingTheBanksSubjects) {
   EXPECT_EQ(unknown.code, 1);
   EXPECT_NE(unknown.out.find("no subject 'nobody'"), std::string::npos) << unknown.out;
   const Outcome bad = run("render " + q(bank()) + " --subject f26 --what colours -o " + q(file("bad.png")));
-  EXPECT_EQ(bad.code, 1);
+  EXPECT_EQ(bad.code, 2);  // a value that is none of the choices: a usage error
   EXPECT_NE(bad.out.find("--what"), std::string::npos) << bad.out;
   EXPECT_FALSE(std::filesystem::exists(file("none.png")));
 }
