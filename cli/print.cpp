@@ -21,25 +21,10 @@ namespace skinbank::cli {
 namespace {
 
 struct PrintArgs {
-  std::string input;
-  std::string output;
-  std::string height;  // a length; or
-  double scale = 0;    // mesh units -> mm
-  std::string shell = "1.5mm";
-  bool solid = false;
-  std::string base_plate = "3mm";
-  std::string voxel;  // empty = default
-  double adaptivity = 0;
-  std::string max_memory = "8GiB";
-  bool keep_holes = false;
-  bool no_check = false;
+  pipeline::PrintJobOptions options;
   bool allow_shells = false;
-  double min_shell = 0.01;  // fraction of the largest shell's volume
   bool json = false;
   int threads = 0;
-  // Bank route: `print bank.h5 --skin id [--shape id] [--exaggerate ef] [--center a,b]`.
-  std::string skin, shape, center;
-  double exaggerate = 0;
   // `print bank.h5 --all [--subjects a,b] -o DIR/`: one file per subject, one after the other.
   bool all = false;
   std::string subjects, format = "stl";
@@ -52,35 +37,15 @@ std::string format_printf(const char* format, double a, double b = 0, double c =
 }
 
 void run_print(const PrintArgs& a) {
-  if (a.height.empty() == (a.scale <= 0)) throw InvalidInput("give exactly one of --height and --scale");
-  pipeline::PrintJobOptions o;
-  o.input = a.input;
-  o.output = a.output;
-  if (!a.height.empty()) o.height_mm = print::parse_length_mm(a.height);
-  o.scale = a.scale;
-  o.print.mode = a.solid ? print::PrintMode::Solid : print::PrintMode::Shell;
-  o.print.shell_mm = print::parse_length_mm(a.shell);
-  o.print.base_plate_mm = print::parse_length_mm(a.base_plate);
-  if (!a.voxel.empty()) {
-    o.print.voxel_mm = print::parse_length_mm(a.voxel);
-    if (!(o.print.voxel_mm > 0)) throw InvalidInput("--voxel must be positive");
-  }
-  o.print.adaptivity = a.adaptivity;
-  o.print.max_memory_bytes = print::parse_byte_size(a.max_memory);
-  o.print.fill_holes = !a.keep_holes;
-  o.print.min_shell_fraction = a.min_shell;
-  o.check = !a.no_check;
-  o.skin = a.skin;
-  o.shape = a.shape;
-  o.exaggeration.factor = a.exaggerate;
-  o.exaggeration.center = pipeline::split_list(a.center);
+  pipeline::PrintJobOptions o = a.options;
   o.exaggeration.check = false;  // a plain exaggeration of the bank face, as `reconstitute` without weights
+  const std::string input = o.input.string(), output = o.output.string();
 
   Progress progress("reading", 0);
   pipeline::PrintJob job(o, progress);
   const print::MemoryEstimate& e = job.estimate();
-  nlohmann::json j{{"input", a.input},
-                   {"output", a.output},
+  nlohmann::json j{{"input", input},
+                   {"output", output},
                    {"vertex_count", job.vertices()},
                    {"face_records", job.face_records()},
                    {"scale_mm_per_unit", job.factor()},
@@ -107,7 +72,7 @@ void run_print(const PrintArgs& a) {
     line(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
   line(format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels),
                      double(r.mesh.faces.size())));
-  line("wrote " + a.output + format_printf(" (%.1f s)", out.seconds));
+  line("wrote " + output + format_printf(" (%.1f s)", out.seconds));
   j.update({{"islands_removed", r.islands_removed},
             {"shells_removed", r.shells_removed},
             {"holes_filled", r.holes_filled},
@@ -174,17 +139,17 @@ void run_print(const PrintArgs& a) {
 //! a time, so that memory is that of one print; a subject that fails is reported and the others go on.
 void run_print_all(const PrintArgs& a) {
   std::vector<std::string> ids = pipeline::split_list(a.subjects);
-  if (ids.empty()) ids = pipeline::list_subjects(a.input);
-  if (ids.empty()) throw InvalidInput(a.input + ": the bank holds no subjects");
-  const std::filesystem::path dir = a.output;
+  if (ids.empty()) ids = pipeline::list_subjects(a.options.input);
+  if (ids.empty()) throw InvalidInput(a.options.input.string() + ": the bank holds no subjects");
+  const std::filesystem::path dir = a.options.output;
   std::filesystem::create_directories(dir);
   std::size_t failed = 0;
   for (const std::string& id : ids) {
     PrintArgs one = a;
     one.all = false;
-    one.skin = id;
-    one.output = (dir / (id + "." + a.format)).string();
-    say("subject " + id + " -> " + one.output);
+    one.options.skin = id;
+    one.options.output = dir / (id + "." + a.format);
+    say("subject " + id + " -> " + one.options.output.string());
     try {
       run_print(one);
     } catch (const Error& e) {
@@ -204,44 +169,18 @@ void register_print(CLI::App& app) {
   auto args = std::make_shared<PrintArgs>();
   CLI::App* cmd =
       app.add_subcommand("print", "Make a closed mesh for 3D printing (shell or solid relief), in mm");
-  cmd->add_option("--skin", args->skin, "Bank input: subject whose skin is printed");
-  cmd->add_option("--shape", args->shape, "Bank input: subject whose shape is used (default: the skin's)");
-  cmd->add_option("--exaggerate", args->exaggerate,
-                  "Bank input (--skin or --all): exaggeration factor against the center face");
-  cmd->add_option("--center", args->center,
-                  "Bank input: center-face subjects, comma-separated (default: all)");
-  cmd->add_option("input", args->input, "Surface mesh (.ply, .obj, .stl) or a bank (.h5) with --skin")
+  cmd->add_option("input", args->options.input, "Surface mesh (.ply, .obj, .stl) or a bank (.h5) with --skin")
       ->required()
       ->check(input_file());
-  cmd->add_option("-o,--output", args->output,
+  cmd->add_option("-o,--output", args->options.output,
                   "Output mesh: .stl (binary), .ply or .obj (a folder with --all)")
       ->required();
+  add_table_options(*cmd, pipeline::print_options(), args->options);
   cmd->add_flag("--all", args->all,
                 "Bank input: print every subject (or --subjects) into the folder -o, one by one");
   cmd->add_option("--subjects", args->subjects, "With --all: subject ids, comma-separated (default: all)");
   cmd->add_option("--format", args->format, "With --all: stl (default), ply or obj")
       ->check(CLI::IsMember({"stl", "ply", "obj"}));
-  cmd->add_option(
-      "--height", args->height,
-      "Height of the printed part along +y, shell included, e.g. 60mm or 6cm (bare numbers are mm)");
-  cmd->add_option("--scale", args->scale, "Millimetres per mesh unit (instead of --height)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--shell", args->shell, "Shell wall thickness, centred on the surface (default 1.5mm)");
-  cmd->add_flag("--solid", args->solid,
-                "Solid relief: the surface seen from +z extruded back to a flat plate");
-  cmd->add_option("--base-plate", args->base_plate,
-                  "With --solid: plate thickness behind the deepest point (default 3mm)");
-  cmd->add_option("--voxel", args->voxel,
-                  "Voxel size (default: height/600, finer when the shell or plate needs it)");
-  cmd->add_option("--adaptivity", args->adaptivity,
-                  "Mesh adaptivity 0..1: fewer triangles on flat parts (default 0)")
-      ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--max-memory", args->max_memory, "Refuse when the estimate exceeds this (default 8GiB)");
-  cmd->add_flag("--keep-holes", args->keep_holes, "With --solid: leave enclosed holes as through-holes");
-  cmd->add_flag("--no-check", args->no_check, "Skip the printability check of the result");
-  cmd->add_option("--min-shell", args->min_shell,
-                  "Remove shells smaller than this fraction of the largest shell's volume (default 0.01)")
-      ->check(CLI::Range(0.0, 1.0));
   cmd->add_flag("--allow-shells", args->allow_shells,
                 "Let the check pass with more than one separate part (enclosed cavities always pass)");
   cmd->add_flag("--json", args->json, "Print the summary as JSON");

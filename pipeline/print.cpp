@@ -14,7 +14,9 @@
 
 #include "compute/core/errors.h"
 #include "compute/print/print_units.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/reconstitute.h"
+#include "store/bank.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
 #include "stream/output_guard.h"
@@ -100,8 +102,195 @@ struct PrintJob::Input {
   StreamedInput streamed;
 };
 
+namespace {
+
+//! A length option: parsed from "60mm", "6cm" or a bare number of millimetres into `field`.
+Option<PrintJobOptions> length(const std::string& name, const std::string& help,
+                               std::function<double&(PrintJobOptions&)> field, bool positive) {
+  OptionSpec s;
+  s.name = name;
+  s.kind = OptionKind::Text;
+  s.help = help + " (a length: 60mm, 6cm; a bare number is mm)";
+  const auto parse = [positive, name](const std::string& text) {
+    double mm = 0;
+    try {
+      mm = print::parse_length_mm(text);
+    } catch (const InvalidInput& e) {
+      throw OptionError(name, e.what());
+    }
+    if (positive ? !(mm > 0) : !(mm >= 0))
+      throw OptionError(name,
+                        std::string("must be ") + (positive ? "positive" : "at least 0") + ", not " + text);
+    return mm;
+  };
+  s.check = [parse](const std::string& text) {
+    try {
+      parse(text);
+      return std::string();
+    } catch (const OptionError& e) {
+      return e.problem();
+    }
+  };
+  Option<PrintJobOptions> o;
+  o.spec = s;
+  o.set = [parse, field](PrintJobOptions& x, const OptionValue& v) {
+    field(x) = parse(std::get<std::string>(v));
+  };
+  o.get = [field](const PrintJobOptions& x) -> OptionValue {
+    return option_text(field(const_cast<PrintJobOptions&>(x))) + "mm";
+  };
+  return o;
+}
+
+OptionSpec described(OptionSpec s, std::string help, std::string default_text = {}) {
+  s.help = std::move(help);
+  s.default_text = std::move(default_text);
+  return s;
+}
+
+}  // namespace
+
+const OptionTable<PrintJobOptions>& print_options() {
+  using O = PrintJobOptions;
+  static const OptionTable<O> table = [] {
+    OptionTable<O> t;
+    OptionSpec height;
+    height.name = "height";
+    height.kind = OptionKind::Text;
+    height.help =
+        "Height of the printed part along +y, shell included, e.g. 60mm or 6cm (a bare number is mm)";
+    height.check = [](const std::string& text) {
+      try {
+        if (!(print::parse_length_mm(text) > 0)) return std::string("must be positive, not ") + text;
+        return std::string();
+      } catch (const InvalidInput& e) {
+        return std::string(e.what());
+      }
+    };
+    Option<O> h = bind<O>(
+        height, [](O & o) -> auto& { return o.height_mm; });
+    h.set = [](O& o, const OptionValue& v) {
+      o.height_mm = print::parse_length_mm(std::get<std::string>(v));
+    };
+    h.get = [](const O& o) -> OptionValue {
+      if (!o.height_mm) return std::monostate{};
+      return option_text(*o.height_mm) + "mm";
+    };
+    OptionSpec scale;
+    scale.name = "scale";
+    scale.kind = OptionKind::Real;
+    scale.help = "Millimetres per mesh unit (instead of height)";
+    scale.low = 0;
+    scale.low_open = true;
+    scale.default_text = "none: the height is given";
+    OptionSpec mode;
+    mode.name = "solid";
+    mode.kind = OptionKind::Flag;
+    mode.help = "Solid relief: the surface seen from +z extruded back to a flat plate";
+    Option<O> solid;
+    solid.spec = mode;
+    solid.set = [](O& o, const OptionValue& v) {
+      o.print.mode = std::get<bool>(v) ? print::PrintMode::Solid : print::PrintMode::Shell;
+    };
+    solid.get = [](const O& o) -> OptionValue { return o.print.mode == print::PrintMode::Solid; };
+    OptionSpec memory;
+    memory.name = "max_memory";
+    memory.kind = OptionKind::Text;
+    memory.help = "Refuse when the estimate exceeds this (8GiB, 512MiB, ...)";
+    memory.check = [](const std::string& text) {
+      try {
+        print::parse_byte_size(text);
+        return std::string();
+      } catch (const InvalidInput& e) {
+        return std::string(e.what());
+      }
+    };
+    Option<O> max_memory;
+    max_memory.spec = memory;
+    max_memory.set = [](O& o, const OptionValue& v) {
+      o.print.max_memory_bytes = print::parse_byte_size(std::get<std::string>(v));
+    };
+    max_memory.get = [](const O& o) -> OptionValue { return std::to_string(o.print.max_memory_bytes); };
+    max_memory.spec.default_text = "8GiB";
+    OptionSpec holes;
+    holes.name = "keep_holes";
+    holes.kind = OptionKind::Flag;
+    holes.help = "With solid: leave enclosed holes as through-holes";
+    Option<O> keep_holes;
+    keep_holes.spec = holes;
+    keep_holes.set = [](O& o, const OptionValue& v) { o.print.fill_holes = !std::get<bool>(v); };
+    keep_holes.get = [](const O& o) -> OptionValue { return !o.print.fill_holes; };
+    OptionSpec fraction;
+    fraction.name = "min_shell";
+    fraction.kind = OptionKind::Real;
+    fraction.help = "Remove shells smaller than this fraction of the largest shell's volume";
+    fraction.low = 0;
+    fraction.high = 1;
+    OptionSpec adapt = fraction;
+    adapt.name = "adaptivity";
+    adapt.help = "Mesh adaptivity: fewer triangles on flat parts";
+    OptionSpec check;
+    check.name = "check";
+    check.kind = OptionKind::Flag;
+    check.help = "Run the printability check of the result";
+    OptionSpec id;
+    id.name = "skin";
+    id.kind = OptionKind::Text;
+    id.help = "Bank input: subject whose skin is printed";
+    id.check = [](const std::string& text) {
+      return store::valid_subject_id(text) ? std::string() : "'" + text + "' is not a subject id";
+    };
+    OptionSpec shape = id;
+    shape.name = "shape";
+    shape.help = "Bank input: subject whose shape is used";
+    shape.default_text = "the skin's";
+    const auto& exaggeration = exaggeration_options();
+    t.options = {
+        h,
+        bind<O>(
+            scale, [](O & o) -> auto& { return o.scale; }),
+        length(
+            "shell", "Shell wall thickness, centred on the surface",
+            [](O& o) -> double& { return o.print.shell_mm; }, true),
+        solid,
+        length(
+            "base_plate", "With solid: plate thickness behind the deepest point",
+            [](O& o) -> double& { return o.print.base_plate_mm; }, true),
+        length(
+            "voxel", "Voxel size", [](O& o) -> double& { return o.print.voxel_mm; }, true),
+        bind<O>(
+            adapt, [](O & o) -> auto& { return o.print.adaptivity; }),
+        max_memory,
+        keep_holes,
+        bind<O>(
+            check, [](O & o) -> auto& { return o.check; }),
+        bind<O>(
+            fraction, [](O & o) -> auto& { return o.print.min_shell_fraction; }),
+        bind<O>(
+            id, [](O & o) -> auto& { return o.skin; }),
+        bind<O>(
+            shape, [](O & o) -> auto& { return o.shape; }),
+        bind<O>(
+            described(exaggeration.find("exaggerate")->spec,
+                      "Bank input (skin or all): exaggeration factor against the center face"),
+            [](O & o) -> auto& { return o.exaggeration.factor; }),
+        bind<O>(
+            described(exaggeration.find("center")->spec, "Bank input: center-face subjects, comma-separated",
+                      "all"),
+            [](O & o) -> auto& { return o.exaggeration.center; }),
+    };
+    for (Option<O>& o : t.options) o.spec.uses = kCommandLine;
+    // The voxel's default is computed from the height.
+    for (Option<O>& o : t.options)
+      if (o.spec.name == "voxel") o.spec.default_text = "height/600, finer when the shell or plate needs it";
+    return t;
+  }();
+  return table;
+}
+
 PrintJob::PrintJob(const PrintJobOptions& a, Progress& progress)
     : o_(a), input_(std::make_unique<Input>()), start_(std::chrono::steady_clock::now()) {
+  print_options().validate(a);
   if (a.height_mm.has_value() == (a.scale > 0))
     throw InvalidInput("give exactly one of `height` and `scale`");
   // Fail on a bad output name before the expensive work.

@@ -17,6 +17,7 @@
 #include "compute/print/print_check.h"
 #include "compute/print/printable_mesh.h"
 #include "pipeline/exaggeration.h"
+#include "pipeline/option_table.h"
 #include "pipeline/progress.h"
 
 namespace skinbank::pipeline {
@@ -43,6 +44,10 @@ struct PrintOutcome {
   std::uint64_t parts = 0, cavities = 0;
   std::vector<print::Shell> shells;  //!< when there are several: by decreasing |volume|
 };
+
+//! The one description of print's options (pipeline/option_table.h); lengths are written with a unit
+//! (60mm, 6cm; a bare number is mm). Here beside PrintJob, which alone links the print geometry.
+const OptionTable<PrintJobOptions>& print_options();
 
 //! One print: constructing it checks the options, reconstitutes a bank input, reads the surface's
 //! vertices and estimates the memory (what the command reports before the long work); run() makes,
