@@ -105,8 +105,20 @@ void validate(const ReconstituteOptions& o) {
   }
 }
 
+namespace {
+//! reconstitution_provenance on the bank already open.
+std::vector<std::string> provenance_of(const ReconstituteOptions& o, const store::Bank& bank);
+//! reconstitute on the bank already open (o validated).
+ReconstituteSummary reconstitute_in(const ReconstituteOptions& o, const store::Bank& bank,
+                                    const MeshSink& sink, Progress& progress);
+}  // namespace
+
 std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o) {
-  const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+  return provenance_of(o, store::Bank::open(o.bank, store::OpenMode::ReadOnly));
+}
+
+namespace {
+std::vector<std::string> provenance_of(const ReconstituteOptions& o, const store::Bank& bank) {
   const store::SubjectInfo skin = bank.info(o.skin);
   std::vector<std::string> lines = {std::string("made by skinbank ") + SKINBANK_VERSION + " reconstitute",
                                     "bank " + o.bank.filename().string(),
@@ -121,6 +133,7 @@ std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o)
                   (o.kernel == CorrectionKernel::Thin_plate ? "thin-plate" : "multiquadric"));
   return lines;
 }
+}  // namespace
 
 ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& given, Progress& progress) {
   validate(given);
@@ -131,9 +144,11 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& given, Progr
   if (o.exaggeration.regions) inputs.add(*o.exaggeration.regions, "regions file");
   inputs.check_output(o.output, "-o");
   return with_file_context(o.bank.string(), [&] {
-    const std::vector<std::string> provenance = reconstitution_provenance(o);
-    ReconstituteSummary r = reconstitute(
-        o,
+    // Opened once: the provenance and the reconstitution read the same bank.
+    const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+    const std::vector<std::string> provenance = provenance_of(o, bank);
+    ReconstituteSummary r = reconstitute_in(
+        o, bank,
         [&](std::uint64_t vertices, std::uint64_t triangles, const stream::AttributeLayout& attributes) {
           return stream::MeshWriter::open(o.output, vertices, triangles, provenance, attributes);
         },
@@ -154,9 +169,14 @@ ReconstituteSummary reconstitute_to_mesh(const ReconstituteOptions& o, Mesh& out
 
 ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& sink, Progress& progress) {
   validate(o);
+  return reconstitute_in(o, store::Bank::open(o.bank, store::OpenMode::ReadOnly), sink, progress);
+}
+
+namespace {
+ReconstituteSummary reconstitute_in(const ReconstituteOptions& o, const store::Bank& bank,
+                                    const MeshSink& sink, Progress& progress) {
   const auto start = std::chrono::steady_clock::now();
   ReconstituteSummary r;
-  const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   const std::string shape_id = o.shape.empty() ? o.skin : o.shape;
   store::SubjectReader skin = bank.open_subject(o.skin);
   const store::SubjectInfo& info = skin.info();
@@ -475,5 +495,6 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }
+}  // namespace
 
 }  // namespace skinbank::pipeline
