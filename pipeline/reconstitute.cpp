@@ -107,8 +107,20 @@ void validate(const ReconstituteOptions& o) {
   }
 }
 
+namespace {
+//! reconstitution_provenance on the bank already open.
+std::vector<std::string> provenance_of(const ReconstituteOptions& o, const store::Bank& bank);
+//! reconstitute on the bank already open (o validated).
+ReconstituteSummary reconstitute_in(const ReconstituteOptions& o, const store::Bank& bank,
+                                    const MeshSink& sink, Progress& progress);
+}  // namespace
+
 std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o) {
-  const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+  return provenance_of(o, store::Bank::open(o.bank, store::OpenMode::ReadOnly));
+}
+
+namespace {
+std::vector<std::string> provenance_of(const ReconstituteOptions& o, const store::Bank& bank) {
   const store::SubjectInfo skin = bank.info(o.skin);
   std::vector<std::string> lines = {std::string("made by skinbank ") + SKINBANK_VERSION + " reconstitute",
                                     "bank " + o.bank.filename().string(),
@@ -123,6 +135,7 @@ std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o)
                   (o.kernel == CorrectionKernel::Thin_plate ? "thin-plate" : "multiquadric"));
   return lines;
 }
+}  // namespace
 
 namespace {
 
@@ -182,11 +195,12 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& given, Progr
   if (o.exaggeration.regions) inputs.add(*o.exaggeration.regions, "regions file");
   inputs.check_output(o.output, "-o");
   return with_file_context(o.bank.string(), [&] {
-    const std::vector<std::string> provenance = reconstitution_provenance(o);
-    const store::SubjectInfo skin = store::Bank::open(o.bank, store::OpenMode::ReadOnly).info(o.skin);
-    const OutputTexture texture = output_texture(o, skin, inputs, progress);
-    ReconstituteSummary r = reconstitute(
-        o,
+    // Opened once: the provenance, the skin's texture and the reconstitution read the same bank.
+    const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+    const std::vector<std::string> provenance = provenance_of(o, bank);
+    const OutputTexture texture = output_texture(o, bank.info(o.skin), inputs, progress);
+    ReconstituteSummary r = reconstitute_in(
+        o, bank,
         [&](std::uint64_t vertices, std::uint64_t triangles, const stream::AttributeLayout& attributes) {
           stream::AttributeLayout written = attributes;
           written.texture = texture.name;
@@ -221,9 +235,14 @@ ReconstituteSummary reconstitute_to_mesh(const ReconstituteOptions& o, Mesh& out
 
 ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& sink, Progress& progress) {
   validate(o);
+  return reconstitute_in(o, store::Bank::open(o.bank, store::OpenMode::ReadOnly), sink, progress);
+}
+
+namespace {
+ReconstituteSummary reconstitute_in(const ReconstituteOptions& o, const store::Bank& bank,
+                                    const MeshSink& sink, Progress& progress) {
   const auto start = std::chrono::steady_clock::now();
   ReconstituteSummary r;
-  const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   const std::string shape_id = o.shape.empty() ? o.skin : o.shape;
   store::SubjectReader skin = bank.open_subject(o.skin);
   const store::SubjectInfo& info = skin.info();
@@ -542,5 +561,6 @@ ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& s
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }
+}  // namespace
 
 }  // namespace skinbank::pipeline

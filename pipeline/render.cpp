@@ -24,6 +24,7 @@
 #include "compute/render/typeface.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/landmark_export.h"
+#include "pipeline/operation_options.h"
 #include "pipeline/reconstitute.h"
 #include "pipeline/subject_frames.h"
 #include "store/bank.h"
@@ -643,6 +644,7 @@ std::pair<float, float> parse_range(const std::string& text) {
 }
 
 void validate(const RenderPictureOptions& o) {
+  render_options().validate(o);
   stream::check_png_path(o.output);
   stream::InputFiles inputs;
   for (const fs::path& mesh : o.inputs) add_read_files(inputs, mesh, "input");
