@@ -146,8 +146,12 @@ const OptionTable<FitJobOptions>& fit_options() {
     front.help = "Hint for automatic landmarks: the direction the face looks to (+x, -y, z or x,y,z)";
     t.options = {
         bind<O>(
-            with(input_path("landmarks", "Scan feature points: CSV name,x,y,z or MeshLab .pp of the template's names, or an iBUG-68 file (68 rows numbered as dlib numbers them: point,x,y,z, point,vertex or .pp)"),
-                 kFrontEnds | kManifest, {}, "found automatically"),
+            with(
+                input_path(
+                    "landmarks",
+                    "Scan feature points: CSV name,x,y,z or MeshLab .pp of the template's names, or an "
+                    "iBUG-68 file (68 rows numbered as dlib numbers them: point,x,y,z, point,vertex or .pp)"),
+                kFrontEnds | kManifest, {}, "found automatically"),
             [](O & o) -> auto& { return o.landmarks; }),
         bind<O>(
             spec("landmarks_out", OptionKind::Path,
@@ -728,10 +732,11 @@ const OptionTable<RenderPictureOptions>& render_options() {
             spec("abs", OptionKind::Flag, "Bank input, `what` skin-offset: colour by |d| instead of d"),
             [](O & o) -> auto& { return o.absolute; }),
         bind_choice<O, SurfaceColour>(
-            with(spec("colour", OptionKind::Choice,
-                      "Mesh files and bank scans: colour (their vertex colours or PNG texture, when they have "
-                      "them) or shaded (the shape alone)"),
-                 kFrontEnds, {"color"}),
+            with(
+                spec("colour", OptionKind::Choice,
+                     "Mesh files and bank scans: colour (their vertex colours or PNG texture, when they have "
+                     "them) or shaded (the shape alone)"),
+                kFrontEnds, {"color"}),
             [](O & o) -> auto& { return o.colour; },
             {{SurfaceColour::Colour, "colour"}, {SurfaceColour::Shaded, "shaded"}}),
         bind<O>(
@@ -746,14 +751,15 @@ const OptionTable<RenderPictureOptions>& render_options() {
             {{render::LabelStyle::Names, "names"},
              {render::LabelStyle::Numbers, "numbers"},
              {render::LabelStyle::None, "none"}}),
-        parsed<O>(text("marker_size", "Radius of the landmark dots in pixels, 0.5 to 200", "from the picture size"),
-                  [](O& o, const std::string& v) {
-                    char* end = nullptr;
-                    const float r = std::strtof(v.c_str(), &end);
-                    if (end == v.c_str() || *end != '\0' || !(r >= 0.5f && r <= 200.f))
-                      throw OptionError("marker_size", "must be a number from 0.5 to 200, not '" + v + "'");
-                    o.picture.marker_radius = r;
-                  }),
+        parsed<O>(
+            text("marker_size", "Radius of the landmark dots in pixels, 0.5 to 200", "from the picture size"),
+            [](O& o, const std::string& v) {
+              char* end = nullptr;
+              const float r = std::strtof(v.c_str(), &end);
+              if (end == v.c_str() || *end != '\0' || !(r >= 0.5f && r <= 200.f))
+                throw OptionError("marker_size", "must be a number from 0.5 to 200, not '" + v + "'");
+              o.picture.marker_radius = r;
+            }),
         bind_choice<O, render::BackFaces>(
             spec("back_faces", OptionKind::Choice,
                  "tinted (drawn red, with a legend when any shows) or hidden (not drawn: what is behind them "
