@@ -66,9 +66,10 @@ std::string axis_problem(const std::string& text) {
 }
 
 std::string subject_id_problem(const std::string& id) {
-  return store::valid_subject_id(id)
-             ? ""
-             : "'" + id + "' is not a subject id: use 1 to 128 characters from A-Z a-z 0-9 _ . -";
+  return store::valid_subject_id(id) ? ""
+                                     : "'" + id +
+                                           "' is an invalid subject id: use 1 to 128 characters from A-Z a-z "
+                                           "0-9 _ . -, other than . and ..";
 }
 
 std::string weights_problem(const std::string& text) {
@@ -451,10 +452,9 @@ const OptionTable<BuildOptions>& build_options() {
     shard.spec =
         spec("shard", OptionKind::Text,
              "K/N: build only shard K (0 <= K < N) of N into the bank (a shard bank; `merge` links the "
-             "shards into one). Rows are sorted by scan size (vertex count), largest first, ties in "
-             "manifest order, and dealt round robin: shard K gets the rows at positions K, K+N, "
-             "K+2N, ... of that list (e.g. a Slurm array task: $SLURM_ARRAY_TASK_ID/"
-             "$SLURM_ARRAY_TASK_COUNT)");
+             "shards into one). Shard K gets the manifest's rows K, K+N, K+2N, ..., so the deal depends on "
+             "the manifest alone, not on which scans are present (e.g. a Slurm array task: "
+             "$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)");
     shard.spec.default_text = "all rows";
     shard.spec.check = [](const std::string& text) {
       try {

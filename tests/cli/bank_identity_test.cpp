@@ -370,7 +370,7 @@ TEST_F(BankIdentity, IdsThatNameFoldersAreRefusedBeforeAnyWork) {
   // An id refused before the fit: nothing of the fit (its landmarks file) is written.
   const Outcome add = run("add " + q(bank) + " " + q(testing::data_path("facefuns/f36.ply")) + " --id " +
                           q("a/b") + " --landmarks-out " + q(dir_ / "lm.csv"));
-  EXPECT_EQ(add.code, 1) << add.out;
+  EXPECT_EQ(add.code, 2) << add.out;  // a usage error: the value of --id
   EXPECT_NE(add.out.find("invalid subject id"), std::string::npos) << add.out;
   EXPECT_FALSE(fs::exists(dir_ / "lm.csv")) << "the id was checked only after the fit";
   EXPECT_TRUE(file_bytes(bank) == before);

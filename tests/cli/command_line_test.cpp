@@ -43,7 +43,7 @@ TEST_F(CommandLine, ValuesThatAreNotFiniteOrOutOfRangeAreUsageErrorsNamingTheFla
   expect_usage_error(add + " --normal-agreement 2", "--normal-agreement: must be 0 to 1, not 2");
   expect_usage_error(add + " --stages 3", "--stages: must be 1 or 2, not 3");
   expect_usage_error(add + " --unit km", "--unit: must be mm, cm or m, not 'km'");
-  expect_usage_error(add + " --id ''", "--id: '' is not a subject id");
+  expect_usage_error(add + " --id ''", "--id: '' is an invalid subject id");
   expect_usage_error(add + " --up sideways", "--up: 'sideways' is not an axis");
   expect_usage_error("fit " + scan_ + " -o " + q(dir_ / "b.ply") + " --footprint nan",
                      "skinbank fit: --footprint: nan is not a finite number");

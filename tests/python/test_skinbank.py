@@ -128,7 +128,7 @@ def test_errors_carry_the_librarys_messages(bank, tmp_path):
     ({"replace": "yes"}, "replace: must be True or False, not str"),
     ({"stages": "2"}, "stages: must be an int, not str"),
     ({"stages": True}, "stages: must be an int, not bool"),
-    ({"id": ""}, "id: '' is not a subject id"),
+    ({"id": ""}, "id: '' is an invalid subject id"),
     ({"tolerance": 0}, "candidate_tolerance: must be positive, not 0"),  # the old name, an alias
     ({"max_ofset": 1}, "did you mean 'max_offset'"),
 ])
