@@ -546,8 +546,12 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   // proportions (a similarity cannot absorb a misplaced or mirrored point).
   FitCheck& check = r.check;
   check.coverage = r.fit.base.empty() ? 0 : double(r.fit.projected) / double(r.fit.base.size());
-  check.quality = std::isnan(check.residual) ? check.coverage
-                                             : std::min(check.coverage, 1 - check.residual / kResidualScale);
+  // ICP's landmarks are the template's own points moved: no evidence of a face, so no quality either
+  // (a single triangle under the template "covers" most of it).
+  check.quality = r.landmark_method == "icp" ? 0.0
+                  : std::isnan(check.residual)
+                      ? check.coverage
+                      : std::min(check.coverage, 1 - check.residual / kResidualScale);
   check.quality = std::max(check.quality, 0.0);
   if (check.problem.empty() && check.quality < kMinFitQuality) {
     char text[256];

@@ -143,5 +143,22 @@ TEST_F(Correspondence, WrongLandmarksFailTheCheckAndForcedSubjectsAreFlagged) {
   EXPECT_EQ(nlohmann::json::parse(verify.out)["forced"], nlohmann::json::array({"m"}));
 }
 
+TEST_F(Correspondence, AForcedFitWithoutAFaceIsStoredWithQualityZero) {
+  // One triangle: no face in any picture, so --force fits by ICP; the base's vertices near the
+  // triangle's plane "lie on the scan", a coverage of most of the base that says nothing of a face.
+  const auto tri = dir_ / "triangle.ply";
+  std::ofstream(tri) << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                        "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                        "end_header\n-100 -100 0\n100 -100 0\n0 100 0\n3 0 1 2\n";
+  const testing::Outcome r = run("add " + q(bank_) + " " + q(tri) + " --id tri --force --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const testing::Outcome info = run("info " + q(bank_) + " tri --json");
+  ASSERT_EQ(info.code, 0) << info.out;
+  const nlohmann::json j = nlohmann::json::parse(info.out);
+  EXPECT_EQ(j.at("landmark_method"), "icp") << info.out;
+  EXPECT_EQ(j.at("fit_quality"), 0.0) << info.out;
+  EXPECT_EQ(j.at("forced"), true) << info.out;
+}
+
 }  // namespace
 }  // namespace skinbank
