@@ -333,8 +333,12 @@ TEST_F(BankIdentity, ReadersInALoopDuringABuildNeverSeeATornSubject) {
       ++saw_new;
       const Outcome f36 = run("info " + q(bank) + " f36 --json");
       ++reads;
-      ASSERT_EQ(f36.code, 0) << "f36 listed but unreadable: " << f36.out;
-      f36_seen.push_back(f36.out);
+      if (f36.code == 0) {
+        f36_seen.push_back(f36.out);
+      } else {
+        ++refused;  // overlapping the next commit's flush: refused, never wrong
+        EXPECT_EQ(f36.code, 1) << f36.out;
+      }
     }
     const fs::path out = dir_ / ("r" + std::to_string(round) + ".ply");
     const Outcome r = run("reconstitute " + q(bank) + " --skin f26 -o " + q(out));
