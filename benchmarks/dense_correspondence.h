@@ -9,7 +9,7 @@
 #include <span>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 #include "compute/embree_scene.h"
 
 namespace skinbank::bench {

@@ -28,8 +28,8 @@
 #include <vector>
 
 #include "benchmarks/relief_noise.h"
-#include "compute/core/errors.h"
-#include "compute/core/types.h"
+#include "core/errors.h"
+#include "core/types.h"
 
 namespace skinbank::bench {
 

@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank::bench {
 

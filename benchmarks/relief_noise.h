@@ -11,7 +11,7 @@
 // in any order or on any number of threads gives bit-identical results.
 #include <cstdint>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank::bench {
 

@@ -22,8 +22,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "compute/core/errors.h"
-#include "compute/core/types.h"
+#include "core/errors.h"
+#include "core/types.h"
 
 namespace skinbank::bench {
 

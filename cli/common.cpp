@@ -17,7 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "pipeline/option_table.h"
 #include "pipeline/process.h"
 #include "stream/message_text.h"

@@ -9,7 +9,7 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/options.h"
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "pipeline/export.h"
 #include "pipeline/operation_options.h"
 

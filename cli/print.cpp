@@ -11,7 +11,7 @@
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/options.h"
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/print/print_units.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/print.h"

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank {
 

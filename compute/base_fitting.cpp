@@ -9,7 +9,7 @@
 #include <cmath>
 #include <optional>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/vertex_normals.h"
 
 namespace skinbank {

@@ -67,7 +67,7 @@
 #include <string>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 #include "compute/domain.h"
 #include "compute/embree_scene.h"
 #include "compute/rbf_deformation.h"

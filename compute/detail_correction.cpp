@@ -17,7 +17,7 @@
 #include <optional>
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank {
 

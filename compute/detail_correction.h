@@ -18,7 +18,7 @@
 #include <span>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 #include "compute/rbf_deformation.h"
 
 namespace skinbank {

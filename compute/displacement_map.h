@@ -13,8 +13,8 @@
 #include <span>
 #include <vector>
 
-#include "compute/core/errors.h"
-#include "compute/core/types.h"
+#include "core/errors.h"
+#include "core/types.h"
 #include "compute/point_to_surface.h"
 
 namespace skinbank {

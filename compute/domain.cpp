@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/vertex_normals.h"
 
 namespace skinbank {

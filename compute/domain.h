@@ -6,7 +6,7 @@
 #include <span>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 #include "compute/loop_subdivision.h"
 #include "compute/point_to_surface.h"
 

@@ -4,7 +4,7 @@
 // smaller bound, so that no ray built from them (a camera, an origin plus an offset) leaves it.
 #include <cmath>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank {
 

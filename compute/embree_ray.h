@@ -3,7 +3,7 @@
 // mask taking every geometry, no hit yet. Includes Embree: for the few .cpp files that call it.
 #include <embree3/rtcore.h>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank {
 

@@ -7,7 +7,7 @@
 #include <limits>
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/embree_limits.h"
 #include "compute/embree_ray.h"
 

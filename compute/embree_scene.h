@@ -7,7 +7,7 @@
 #include <span>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank {
 

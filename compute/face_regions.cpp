@@ -5,7 +5,7 @@
 #include <queue>
 #include <set>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank {
 namespace {

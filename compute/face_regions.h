@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank {
 

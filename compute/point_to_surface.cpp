@@ -8,7 +8,7 @@
 #include <numeric>
 #include <utility>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank {
 namespace {

@@ -12,7 +12,7 @@
 #include <span>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 #include "compute/embree_scene.h"
 
 namespace skinbank {

@@ -10,7 +10,7 @@
 #include <span>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 #include "compute/point_to_surface.h"
 #include "compute/similarity.h"
 

@@ -10,7 +10,7 @@
 #include <limits>
 #include <mutex>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/embree_scene.h"
 #include "compute/triangle_intersection.h"
 

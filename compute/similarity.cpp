@@ -9,7 +9,7 @@
 #include <cmath>
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank {
 

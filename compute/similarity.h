@@ -4,7 +4,7 @@
 #include <array>
 #include <span>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank {
 

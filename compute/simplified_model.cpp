@@ -7,7 +7,7 @@
 #include <numeric>
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/vertex_normals.h"
 
 namespace skinbank {

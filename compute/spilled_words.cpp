@@ -11,7 +11,7 @@
 #include <limits>
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank {
 namespace {

@@ -23,7 +23,7 @@
 // fit maps them onto the scan's landmarks wherever they lie on the template).
 #include <cstddef>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank {
 

@@ -6,7 +6,7 @@
 // section 4.3); closer to touching counts as touching, so the test errs on the side of reporting.
 #include <span>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank {
 

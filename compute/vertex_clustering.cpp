@@ -14,7 +14,7 @@
 #include <string>
 #include <thread>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank {
 namespace {

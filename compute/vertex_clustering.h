@@ -42,7 +42,7 @@
 #include <span>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 #include "compute/spilled_words.h"
 
 namespace skinbank {

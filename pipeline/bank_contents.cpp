@@ -4,7 +4,7 @@
 #include <cstring>
 #include <fstream>
 
-#include "compute/core/json_text.h"
+#include "core/json_text.h"
 #include "stream/mesh_reader.h"
 
 namespace skinbank::pipeline {

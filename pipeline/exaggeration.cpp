@@ -8,8 +8,8 @@
 #include <iterator>
 #include <sstream>
 
-#include "compute/core/errors.h"
-#include "compute/core/json_text.h"
+#include "core/errors.h"
+#include "core/json_text.h"
 #include "pipeline/option_table.h"
 #include "pipeline/subject_frames.h"
 #include "stream/partial_files.h"

@@ -10,7 +10,7 @@
 #include <iomanip>
 #include <sstream>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/displacement.h"
 #include "pipeline/operation_options.h"

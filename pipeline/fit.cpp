@@ -8,7 +8,7 @@
 #include <mutex>
 #include <set>
 
-#include "compute/core/error_context.h"
+#include "core/error_context.h"
 #include "compute/landmarks/image_landmarks.h"
 #include "compute/template_fairing.h"
 #include "compute/vertex_clustering.h"

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "store/bank.h"
 #include "stream/landmarks.h"
 

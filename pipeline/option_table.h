@@ -19,7 +19,7 @@
 #include <variant>
 #include <vector>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::pipeline {
 

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/print/print_units.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/operation_options.h"

@@ -16,7 +16,7 @@
 #include <memory>
 #include <thread>
 
-#include "compute/core/error_context.h"
+#include "core/error_context.h"
 #include "compute/detail_correction.h"
 #include "compute/domain.h"
 #include "compute/reconstitution.h"

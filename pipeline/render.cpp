@@ -15,7 +15,7 @@
 #include <memory>
 #include <sstream>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/embree_limits.h"
 #include "compute/embree_scene.h"
 #include "compute/landmarks/image_landmarks.h"

@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <vector>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "stream/landmarks.h"
 
 namespace skinbank::pipeline {

@@ -4,7 +4,7 @@
 
 #include <cstdlib>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::pipeline {
 namespace fs = std::filesystem;

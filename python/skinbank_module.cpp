@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "pipeline/add.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/fit.h"

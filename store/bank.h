@@ -21,9 +21,9 @@
 #include <string>
 #include <vector>
 
-#include "compute/core/errors.h"
-#include "compute/core/mesh_attributes.h"
-#include "compute/core/types.h"
+#include "core/errors.h"
+#include "core/mesh_attributes.h"
+#include "core/types.h"
 
 namespace skinbank::store {
 
@@ -42,7 +42,7 @@ struct TemplateRecord {
   std::string source;                            //!< file name it was read from
 };
 
-//! The 3D-skin tuple is defined in compute/core/types.h (shared with the geometry code).
+//! The 3D-skin tuple is defined in core/types.h (shared with the geometry code).
 using SkinTuple = skinbank::SkinTuple;
 
 //! Attributes of a subject. Everything here is stored as HDF5 attributes of /subjects/<id>.

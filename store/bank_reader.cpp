@@ -17,7 +17,7 @@
 #include <string_view>
 #include <type_traits>
 
-#include "compute/core/json_text.h"
+#include "core/json_text.h"
 #include "store/bank_rows.h"
 
 namespace skinbank::store {

@@ -9,7 +9,7 @@
 #include <string>
 #include <utility>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::store::detail {
 

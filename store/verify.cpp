@@ -10,7 +10,7 @@
 #include <optional>
 #include <set>
 
-#include "compute/core/json_text.h"
+#include "core/json_text.h"
 #include "store/attributes.h"
 #include "store/bank.h"
 #include "store/bank_internal.h"

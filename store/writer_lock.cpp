@@ -12,7 +12,7 @@
 #include <thread>
 #include <utility>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::store::detail {
 

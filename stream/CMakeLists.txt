@@ -1,5 +1,5 @@
 # Mesh and landmark file formats (chunked reading and writing), PNG output and file hashes.
-# Knows nothing of store/ or of the geometry in compute/; sees only compute/core's vocabulary.
+# Knows nothing of store/ or of the geometry in compute/; sees only core's vocabulary.
 add_library(skinbank_stream STATIC
   detail/byte_source.cpp
   ply_reader.cpp

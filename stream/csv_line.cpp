@@ -3,7 +3,7 @@
 
 #include <fstream>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::stream {
 

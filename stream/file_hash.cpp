@@ -10,7 +10,7 @@
 #include <cstring>
 #include <vector>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::stream {
 

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <vector>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::stream {
 

@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <optional>
 
-#include "compute/core/errors.h"
-#include "compute/core/types.h"
+#include "core/errors.h"
+#include "core/types.h"
 
 namespace skinbank::stream {
 

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "compute/core/errors.h"
-#include "compute/core/types.h"
+#include "core/errors.h"
+#include "core/types.h"
 
 namespace skinbank::stream {
 

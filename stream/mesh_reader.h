@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "compute/core/errors.h"
-#include "compute/core/mesh_attributes.h"
-#include "compute/core/types.h"
+#include "core/errors.h"
+#include "core/mesh_attributes.h"
+#include "core/types.h"
 
 namespace skinbank::stream {
 

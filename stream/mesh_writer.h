@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "compute/core/errors.h"
-#include "compute/core/types.h"
+#include "core/errors.h"
+#include "core/types.h"
 #include "stream/mesh_reader.h"
 
 namespace skinbank::stream {

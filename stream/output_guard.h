@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::stream {
 

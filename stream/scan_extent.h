@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 #include "stream/mesh_reader.h"
 
 namespace skinbank::stream {

@@ -7,7 +7,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "stream/output_guard.h"
 
 namespace skinbank::stream {

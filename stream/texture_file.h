@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::stream {
 

@@ -12,7 +12,7 @@
 #include <future>
 #include <memory>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::landmarks {
 

@@ -11,7 +11,7 @@
 #include <optional>
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/render/render_scene.h"
 #include "compute/render/renderer.h"
 #include "compute/vertex_normals.h"

@@ -21,7 +21,7 @@
 #include <string_view>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 #include "compute/landmarks/face_detector.h"
 #include "compute/similarity.h"
 

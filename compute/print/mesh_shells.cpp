@@ -6,7 +6,7 @@
 #include <limits>
 #include <numeric>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/print/disjoint_sets.h"
 
 namespace skinbank::print {

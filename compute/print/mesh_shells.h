@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank::print {
 

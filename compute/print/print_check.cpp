@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/print/disjoint_sets.h"
 #include "compute/triangle_intersection.h"
 

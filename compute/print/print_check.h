@@ -3,7 +3,7 @@
 // and the measures a slicer reports (volume, area, bounding box).
 #include <cstdint>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank::print {
 

@@ -5,8 +5,8 @@
 #include <span>
 #include <string_view>
 
-#include "compute/core/errors.h"
-#include "compute/core/types.h"
+#include "core/errors.h"
+#include "core/types.h"
 #include "compute/print/surface_source.h"
 
 namespace skinbank::print {

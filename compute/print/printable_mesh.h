@@ -15,8 +15,8 @@
 #include <functional>
 #include <string_view>
 
-#include "compute/core/errors.h"
-#include "compute/core/types.h"
+#include "core/errors.h"
+#include "core/types.h"
 #include "compute/print/surface_source.h"
 
 namespace skinbank::print {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::print {
 

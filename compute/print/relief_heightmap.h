@@ -7,7 +7,7 @@
 #include <limits>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 #include "compute/print/surface_source.h"
 
 namespace skinbank::print {

@@ -8,7 +8,7 @@
 #include <functional>
 #include <span>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank::print {
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::render {
 namespace {

@@ -6,7 +6,7 @@
 #include <mutex>
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/embree_limits.h"
 #include "compute/embree_ray.h"
 #include "compute/vertex_normals.h"

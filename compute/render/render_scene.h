@@ -10,7 +10,7 @@
 #include <span>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 #include "compute/vertex_normals.h"
 
 namespace skinbank::render {

@@ -15,7 +15,7 @@
 #include <optional>
 #include <sstream>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/render/bitmap_font.h"
 #include "compute/render/colormap.h"
 #include "compute/render/label_layout.h"

@@ -14,7 +14,7 @@
 #include <utility>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 #include "compute/render/image.h"
 #include "compute/render/label_layout.h"
 #include "compute/render/render_scene.h"

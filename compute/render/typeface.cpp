@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::render {
 

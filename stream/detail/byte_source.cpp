@@ -2,7 +2,7 @@
 
 #include <cstring>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank::stream::detail {
 

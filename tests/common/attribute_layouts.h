@@ -3,7 +3,7 @@
 #include <string>
 #include <utility>
 
-#include "compute/core/mesh_attributes.h"
+#include "core/mesh_attributes.h"
 
 namespace skinbank::testing {
 

@@ -1,6 +1,6 @@
 #pragma once
 // Small synthetic meshes for tests that need a surface that is not a face.
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank::testing {
 

@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/vertex_rank.h"
 
 namespace skinbank {

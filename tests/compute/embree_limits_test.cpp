@@ -7,7 +7,7 @@
 #include <cmath>
 #include <vector>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/embree_scene.h"
 #include "compute/render/render_scene.h"
 

@@ -11,7 +11,7 @@
 #include <sstream>
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/test_data.h"
 

@@ -9,7 +9,7 @@
 #include <optional>
 #include <random>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/embree_scene.h"
 #include "compute/vertex_normals.h"
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/similarity.h"
 #include "tests/common/test_data.h"
 

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <map>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/loop_subdivision.h"
 #include "compute/vertex_clustering.h"
 #include "stream/mesh_reader.h"

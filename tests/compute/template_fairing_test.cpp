@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/test_data.h"
 

@@ -7,7 +7,7 @@
 #include <set>
 #include <utility>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/test_data.h"
 

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/loop_subdivision.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/test_data.h"

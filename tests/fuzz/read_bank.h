@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "compute/core/json_text.h"
+#include "core/json_text.h"
 #include "store/bank.h"
 #include "store/verify.h"
 #include "stream/message_text.h"

@@ -13,7 +13,7 @@ mv "$work/prefix" "$work/moved"
 prefix=$work/moved
 for f in bin/skinbank bin/skinbank-print share/skinbank/canonical_face_model.obj \
          share/skinbank/canonical_face_landmarks.csv include/skinbank/pipeline/reconstitute.h \
-         include/skinbank/compute/core/types.h lib/cmake/skinbank/skinbankConfig.cmake; do
+         include/skinbank/core/types.h lib/cmake/skinbank/skinbankConfig.cmake; do
   [[ -e $prefix/$f ]] || { echo "install_test: $f is not installed" >&2; exit 1; }
 done
 unset SKINBANK_DATA SKINBANK_TEMPLATE SKINBANK_TEMPLATE_LANDMARKS

@@ -4,7 +4,7 @@
 
 #include <fstream>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank::landmarks {

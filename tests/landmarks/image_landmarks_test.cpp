@@ -7,7 +7,7 @@
 #include <random>
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/test_data.h"

@@ -10,7 +10,7 @@
 
 #include "benchmarks/dense_correspondence.h"
 #include "benchmarks/ict_expressions.h"
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "pipeline/fit.h"
 #include "pipeline/template_files.h"
 #include "stream/mesh_reader.h"

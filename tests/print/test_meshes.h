@@ -5,7 +5,7 @@
 #include <map>
 #include <utility>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank::testing {
 

@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <memory>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/render/renderer.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/test_data.h"

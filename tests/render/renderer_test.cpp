@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 #include "compute/render/bitmap_font.h"
 #include "compute/render/colormap.h"
 #include "tests/render/test_meshes.h"

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <vector>
 
-#include "compute/core/types.h"
+#include "core/types.h"
 
 namespace skinbank::testing {
 

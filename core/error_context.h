@@ -2,7 +2,7 @@
 // Errors of code that sees no files, given the name of the input they are about.
 #include <string>
 
-#include "compute/core/errors.h"
+#include "core/errors.h"
 
 namespace skinbank {
 
