@@ -7,9 +7,9 @@
 #include <span>
 #include <vector>
 
-#include "core/types.h"
 #include "compute/embree_scene.h"
 #include "compute/similarity.h"
+#include "core/types.h"
 
 namespace skinbank {
 

@@ -9,8 +9,8 @@
 #include <cmath>
 #include <optional>
 
-#include "core/errors.h"
 #include "compute/vertex_normals.h"
+#include "core/errors.h"
 
 namespace skinbank {
 

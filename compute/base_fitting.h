@@ -67,11 +67,11 @@
 #include <string>
 #include <vector>
 
-#include "core/types.h"
 #include "compute/domain.h"
 #include "compute/embree_scene.h"
 #include "compute/rbf_deformation.h"
 #include "compute/similarity.h"
+#include "core/types.h"
 
 namespace skinbank {
 

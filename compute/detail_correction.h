@@ -18,8 +18,8 @@
 #include <span>
 #include <vector>
 
-#include "core/types.h"
 #include "compute/rbf_deformation.h"
+#include "core/types.h"
 
 namespace skinbank {
 

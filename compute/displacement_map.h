@@ -13,9 +13,9 @@
 #include <span>
 #include <vector>
 
+#include "compute/point_to_surface.h"
 #include "core/errors.h"
 #include "core/types.h"
-#include "compute/point_to_surface.h"
 
 namespace skinbank {
 

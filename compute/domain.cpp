@@ -2,8 +2,8 @@
 
 #include <string>
 
-#include "core/errors.h"
 #include "compute/vertex_normals.h"
+#include "core/errors.h"
 
 namespace skinbank {
 

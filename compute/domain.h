@@ -6,9 +6,9 @@
 #include <span>
 #include <vector>
 
-#include "core/types.h"
 #include "compute/loop_subdivision.h"
 #include "compute/point_to_surface.h"
+#include "core/types.h"
 
 namespace skinbank {
 

@@ -7,9 +7,9 @@
 #include <limits>
 #include <string>
 
-#include "core/errors.h"
 #include "compute/embree_limits.h"
 #include "compute/embree_ray.h"
+#include "core/errors.h"
 
 namespace skinbank {
 

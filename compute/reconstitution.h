@@ -10,9 +10,9 @@
 #include <span>
 #include <vector>
 
-#include "core/types.h"
 #include "compute/point_to_surface.h"
 #include "compute/similarity.h"
+#include "core/types.h"
 
 namespace skinbank {
 

@@ -10,9 +10,9 @@
 #include <limits>
 #include <mutex>
 
-#include "core/errors.h"
 #include "compute/embree_scene.h"
 #include "compute/triangle_intersection.h"
+#include "core/errors.h"
 
 namespace skinbank {
 namespace {

@@ -7,8 +7,8 @@
 #include <numeric>
 #include <string>
 
-#include "core/errors.h"
 #include "compute/vertex_normals.h"
+#include "core/errors.h"
 
 namespace skinbank {
 

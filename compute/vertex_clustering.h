@@ -42,8 +42,8 @@
 #include <span>
 #include <vector>
 
-#include "core/types.h"
 #include "compute/spilled_words.h"
+#include "core/types.h"
 
 namespace skinbank {
 

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "core/errors.h"
 #include "compute/print/print_units.h"
+#include "core/errors.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/operation_options.h"
 #include "pipeline/reconstitute.h"

@@ -16,12 +16,12 @@
 #include <memory>
 #include <thread>
 
-#include "core/error_context.h"
 #include "compute/detail_correction.h"
 #include "compute/domain.h"
 #include "compute/reconstitution.h"
 #include "compute/vertex_normals.h"
 #include "compute/vertex_rank.h"
+#include "core/error_context.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/operation_options.h"
 #include "pipeline/subject_frames.h"

@@ -15,13 +15,13 @@
 #include <memory>
 #include <sstream>
 
-#include "core/errors.h"
 #include "compute/embree_limits.h"
 #include "compute/embree_scene.h"
 #include "compute/landmarks/image_landmarks.h"
 #include "compute/render/bitmap_font.h"
 #include "compute/render/colormap.h"
 #include "compute/render/typeface.h"
+#include "core/errors.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/landmark_export.h"
 #include "pipeline/operation_options.h"

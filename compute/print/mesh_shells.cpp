@@ -6,8 +6,8 @@
 #include <limits>
 #include <numeric>
 
-#include "core/errors.h"
 #include "compute/print/disjoint_sets.h"
+#include "core/errors.h"
 
 namespace skinbank::print {
 

@@ -12,9 +12,9 @@
 #include <utility>
 #include <vector>
 
-#include "core/errors.h"
 #include "compute/print/disjoint_sets.h"
 #include "compute/triangle_intersection.h"
+#include "core/errors.h"
 
 namespace skinbank::print {
 namespace {

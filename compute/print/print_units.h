@@ -5,9 +5,9 @@
 #include <span>
 #include <string_view>
 
+#include "compute/print/surface_source.h"
 #include "core/errors.h"
 #include "core/types.h"
-#include "compute/print/surface_source.h"
 
 namespace skinbank::print {
 

@@ -15,9 +15,9 @@
 #include <functional>
 #include <string_view>
 
+#include "compute/print/surface_source.h"
 #include "core/errors.h"
 #include "core/types.h"
-#include "compute/print/surface_source.h"
 
 namespace skinbank::print {
 

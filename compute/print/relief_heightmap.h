@@ -7,8 +7,8 @@
 #include <limits>
 #include <vector>
 
-#include "core/types.h"
 #include "compute/print/surface_source.h"
+#include "core/types.h"
 
 namespace skinbank::print {
 

@@ -6,10 +6,10 @@
 #include <mutex>
 #include <string>
 
-#include "core/errors.h"
 #include "compute/embree_limits.h"
 #include "compute/embree_ray.h"
 #include "compute/vertex_normals.h"
+#include "core/errors.h"
 
 namespace skinbank::render {
 

@@ -10,8 +10,8 @@
 #include <span>
 #include <vector>
 
-#include "core/types.h"
 #include "compute/vertex_normals.h"
+#include "core/types.h"
 
 namespace skinbank::render {
 

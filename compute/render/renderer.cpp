@@ -15,11 +15,11 @@
 #include <optional>
 #include <sstream>
 
-#include "core/errors.h"
 #include "compute/render/bitmap_font.h"
 #include "compute/render/colormap.h"
 #include "compute/render/label_layout.h"
 #include "compute/render/typeface.h"
+#include "core/errors.h"
 
 namespace skinbank::render {
 namespace {

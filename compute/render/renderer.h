@@ -14,10 +14,10 @@
 #include <utility>
 #include <vector>
 
-#include "core/types.h"
 #include "compute/render/image.h"
 #include "compute/render/label_layout.h"
 #include "compute/render/render_scene.h"
+#include "core/types.h"
 
 namespace skinbank::render {
 

@@ -7,8 +7,8 @@
 #include <random>
 #include <vector>
 
-#include "core/errors.h"
 #include "compute/vertex_rank.h"
+#include "core/errors.h"
 
 namespace skinbank {
 namespace {

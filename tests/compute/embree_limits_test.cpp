@@ -7,9 +7,9 @@
 #include <cmath>
 #include <vector>
 
-#include "core/errors.h"
 #include "compute/embree_scene.h"
 #include "compute/render/render_scene.h"
+#include "core/errors.h"
 
 namespace skinbank {
 namespace {

@@ -9,9 +9,9 @@
 #include <optional>
 #include <random>
 
-#include "core/errors.h"
 #include "compute/embree_scene.h"
 #include "compute/vertex_normals.h"
+#include "core/errors.h"
 
 namespace skinbank {
 namespace {

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "core/errors.h"
 #include "compute/similarity.h"
+#include "core/errors.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <map>
 
-#include "core/errors.h"
 #include "compute/loop_subdivision.h"
 #include "compute/vertex_clustering.h"
+#include "core/errors.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/test_data.h"
 

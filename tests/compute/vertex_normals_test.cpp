@@ -7,8 +7,8 @@
 #include <sstream>
 #include <string>
 
-#include "core/errors.h"
 #include "compute/loop_subdivision.h"
+#include "core/errors.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/test_data.h"
 

@@ -7,8 +7,8 @@
 #include <cstdlib>
 #include <memory>
 
-#include "core/errors.h"
 #include "compute/render/renderer.h"
+#include "core/errors.h"
 #include "stream/mesh_reader.h"
 #include "tests/common/test_data.h"
 #include "tests/render/test_meshes.h"

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "core/errors.h"
 #include "compute/render/bitmap_font.h"
 #include "compute/render/colormap.h"
+#include "core/errors.h"
 #include "tests/render/test_meshes.h"
 
 namespace skinbank::render {
