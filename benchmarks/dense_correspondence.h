@@ -9,8 +9,8 @@
 #include <span>
 #include <vector>
 
-#include "core/types.h"
 #include "compute/embree_scene.h"
+#include "core/types.h"
 
 namespace skinbank::bench {
 

@@ -105,6 +105,10 @@ int main(int argc, char** argv) {
   app.add_option(
       "--expression", given,
       "An expression NAME:SHAPE=W,SHAPE=W,... instead of the default set (neutral is always fitted)");
+  int mixes = 0;
+  app.add_option("--mixes", mixes,
+                 "Random blend-shape mixes as well (others than landmark_accuracy --learn-bias learns from)")
+      ->check(CLI::NonNegativeNumber);
   std::filesystem::path json_out, work = std::filesystem::temp_directory_path() / "skinbank-expressions";
   app.add_option("--json", json_out, "Write the figures as JSON");
   app.add_option("--work", work, "Folder for the composed meshes");
@@ -116,6 +120,7 @@ int main(int argc, char** argv) {
       expressions = {{"neutral", {}}};
       for (const std::string& g : given) expressions.push_back(bench::parse_expression(g));
     }
+    for (const Expression& e : bench::random_expressions(data, 2, mixes)) expressions.push_back(e);
     std::filesystem::create_directories(work);
     const auto truth = read_ground_truth(data / "ict-facekit" / "landmarks_68.csv");
     const store::TemplateRecord tmpl = pipeline::load_template(pipeline::find_template());

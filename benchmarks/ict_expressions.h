@@ -3,9 +3,12 @@
 // them: every vertex moved by the weighted (shape - neutral) deltas of the model's blend shapes, faces
 // kept, so the identity's 68 annotated vertices stay the ground truth. Used by landmark_accuracy (the
 // detector's bias learned over identities and expressions) and expression_correspondence.
+#include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -40,6 +43,37 @@ inline std::vector<Expression> default_expressions() {
       {"blink", {{"eyeBlink_L", 1}, {"eyeBlink_R", 1}}},
       {"talk", {{"jawOpen", 0.45}, {"mouthStretch_L", 0.4}, {"mouthStretch_R", 0.4}, {"browDown_L", 0.5}}},
   };
+}
+
+//! `count` mixes of the model's blend shapes, the same for the same seed: each of two to four shapes
+//! (the gaze and pupil shapes left out: they move no skin a landmark is on), weights 0.3 to 1, named
+//! "mixSEED_K". The shapes are those in ../shared/data/ict-facekit/expressions.
+inline std::vector<Expression> random_expressions(const std::filesystem::path& data, std::uint32_t seed,
+                                                  int count) {
+  std::vector<std::string> shapes;
+  for (const auto& entry : std::filesystem::directory_iterator(data / "ict-facekit" / "expressions")) {
+    const std::string name = entry.path().stem().string();
+    if (entry.path().extension() != ".obj" || name == "generic_neutral_mesh" ||
+        name.rfind("eyeLook", 0) == 0 || name.rfind("Pupil", 0) == 0)
+      continue;
+    shapes.push_back(name);
+  }
+  std::sort(shapes.begin(), shapes.end());
+  if (shapes.size() < 4) throw std::runtime_error("ict-facekit/expressions: fewer than 4 blend shapes");
+  std::mt19937 random(seed);  // its sequence is fixed by the standard; the arithmetic below is ours
+  std::vector<Expression> out;
+  for (int k = 0; k < count; ++k) {
+    Expression e;
+    e.name = "mix" + std::to_string(seed) + "_" + std::to_string(k);
+    const int n = 2 + int(random() % 3);
+    while (int(e.mix.size()) < n) {
+      const std::string& shape = shapes[random() % shapes.size()];
+      if (std::any_of(e.mix.begin(), e.mix.end(), [&](const auto& m) { return m.first == shape; })) continue;
+      e.mix.emplace_back(shape, 0.3 + 0.7 * double(random()) / double(std::mt19937::max()));
+    }
+    out.push_back(std::move(e));
+  }
+  return out;
 }
 
 //! "NAME:SHAPE=W,SHAPE=W,...". \throw std::runtime_error on another form.

@@ -17,6 +17,7 @@
 #include <random>
 #include <sstream>
 
+#include "benchmarks/bias_learning.h"
 #include "benchmarks/ict_expressions.h"
 #include "compute/landmarks/image_landmarks.h"
 #include "stream/landmarks.h"
@@ -51,6 +52,152 @@ struct Group {
 };
 constexpr Group kGroups[] = {{"brows", 17, 26}, {"nose", 27, 35}, {"eyes", 36, 47}, {"mouth", 48, 67}};
 
+struct LearningFace {
+  int identity;
+  std::string expression;
+  std::array<Vec3f, 68> truth{};  //!< the annotated vertices' positions
+  landmarks::ImageLandmarks raw;  //!< found without the correction
+  bench::BiasSample sample;
+};
+
+nlohmann::json vectors_json(std::span<const Vec3f> v) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const Vec3f& p : v) j.push_back({p.x, p.y, p.z});
+  return j;
+}
+Vec3f vector_from(const nlohmann::json& j) {
+  return {j[0].get<float>(), j[1].get<float>(), j[2].get<float>()};
+}
+
+// The faces found, so that the correction can be learned again with other settings without finding them
+// again.
+void save_faces(const std::vector<LearningFace>& faces, const std::filesystem::path& path) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const LearningFace& x : faces)
+    out.push_back({{"identity", x.identity},
+                   {"expression", x.expression},
+                   {"truth", vectors_json(x.truth)},
+                   {"points", vectors_json(x.raw.points)},
+                   {"hit", std::vector<int>(x.raw.hit.begin(), x.raw.hit.end())},
+                   {"front", vectors_json(std::span(&x.raw.front, 1))[0]},
+                   {"up", vectors_json(std::span(&x.raw.up, 1))[0]}});
+  std::ofstream(path) << out.dump() << "\n";
+}
+
+std::vector<LearningFace> load_faces(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  std::vector<LearningFace> faces;
+  for (const nlohmann::json& f : j) {
+    LearningFace x;
+    x.identity = f["identity"].get<int>();
+    x.expression = f["expression"].get<std::string>();
+    for (int i = 0; i < 68; ++i) {
+      x.truth[std::size_t(i)] = vector_from(f["truth"][std::size_t(i)]);
+      x.raw.points[std::size_t(i)] = vector_from(f["points"][std::size_t(i)]);
+      x.raw.hit[std::size_t(i)] = std::uint8_t(f["hit"][std::size_t(i)].get<int>());
+    }
+    x.raw.front = vector_from(f["front"]);
+    x.raw.up = vector_from(f["up"]);
+    x.raw.found = true;
+    faces.push_back(std::move(x));
+  }
+  return faces;
+}
+
+void describe_sample(LearningFace& x) {
+  const landmarks::FaceFrame frame = landmarks::face_frame(x.raw);
+  x.sample.shape = landmarks::shape_descriptor(x.raw.points, frame);
+  for (int i = landmarks::kFirstInner; i < 68; ++i)
+    x.sample.target[std::size_t(i)] = frame.to_face(x.truth[std::size_t(i)] - x.raw.points[std::size_t(i)]);
+}
+
+template <class Keep>
+std::vector<const bench::BiasSample*> training_set(const std::vector<LearningFace>& faces, Keep keep) {
+  std::vector<const bench::BiasSample*> out;
+  for (const LearningFace& x : faces)
+    if (keep(x)) out.push_back(&x.sample);
+  return out;
+}
+
+// Mean and largest error (mm) of each face's 51 inner points corrected by `model_for(face)`, summed
+// per expression ("mix" for every random mix) and in all.
+template <class ModelFor>
+void print_corrected(const char* title, const std::vector<LearningFace>& faces, ModelFor model_for,
+                     double unit_mm) {
+  std::map<std::string, std::array<double, 3>> by;  // sum, count, max
+  for (const LearningFace& x : faces) {
+    const std::array<Vec3f, 68> b = model_for(x).apply(x.sample.shape);
+    const landmarks::FaceFrame frame = landmarks::face_frame(x.raw);
+    const std::string key = x.expression.rfind("mix", 0) == 0 ? "mixes" : x.expression;
+    for (const std::string& k : {key, std::string("all")})
+      for (int i = landmarks::kFirstInner; i < 68; ++i) {
+        const Vec3f q = x.truth[std::size_t(i)];
+        const double e =
+            x.raw.hit[std::size_t(i)]
+                ? norm(Vec3d(x.raw.points[std::size_t(i)] + frame.to_scan(b[std::size_t(i)]) - q)) * unit_mm
+                : INFINITY;
+        auto& v = by[k];
+        v[0] += e, v[1] += 1, v[2] = std::max(v[2], e);
+      }
+  }
+  std::printf("%s\n", title);
+  for (const auto& [k, v] : by)
+    std::printf("  %-9s mean %.2f mm, max %.2f mm\n", k.c_str(), v[0] / v[1], v[2]);
+}
+
+// The correction's errors: uncorrected; a mean alone and the shape-dependent model, each learned
+// without the face's identity (leave-one-identity-out); and the model learned without the face's
+// expression (leave-one-expression-out, every random mix counted as its own expression).
+void report_bias_learning(const std::vector<LearningFace>& faces, int modes, double ridge, double unit_mm) {
+  bench::BiasModel none =
+      bench::learn_bias(training_set(faces, [](const LearningFace&) { return true; }), 0, 0);
+  none.coefficients.setZero();
+  print_corrected(
+      "without the correction", faces, [&](const LearningFace&) -> const bench::BiasModel& { return none; },
+      unit_mm);
+  std::map<int, bench::BiasModel> mean_without, model_without;
+  for (int id = 0; id < 10; ++id) {
+    const auto others = training_set(faces, [id](const LearningFace& x) { return x.identity != id; });
+    mean_without[id] = bench::learn_bias(others, 0, ridge);
+    model_without[id] = bench::learn_bias(others, modes, ridge);
+  }
+  print_corrected(
+      "a mean correction, leave-one-identity-out", faces,
+      [&](const LearningFace& x) -> const bench::BiasModel& { return mean_without[x.identity]; }, unit_mm);
+  char title[160];
+  std::snprintf(title, sizeof title, "%d shape modes (ridge %.3g), leave-one-identity-out", modes, ridge);
+  print_corrected(
+      title, faces,
+      [&](const LearningFace& x) -> const bench::BiasModel& { return model_without[x.identity]; }, unit_mm);
+  std::map<std::string, bench::BiasModel> without_expression;
+  for (const LearningFace& x : faces)
+    if (!without_expression.count(x.expression))
+      without_expression[x.expression] = bench::learn_bias(
+          training_set(faces, [&](const LearningFace& y) { return y.expression != x.expression; }), modes,
+          ridge);
+  std::snprintf(title, sizeof title, "%d shape modes, leave-one-expression-out", modes);
+  print_corrected(
+      title, faces,
+      [&](const LearningFace& x) -> const bench::BiasModel& { return without_expression[x.expression]; },
+      unit_mm);
+  // A face of an identity and an expression that were both left out, as a new person's new face is.
+  std::map<std::pair<int, std::string>, bench::BiasModel> without_both;
+  for (const LearningFace& x : faces)
+    without_both[{x.identity, x.expression}] = bench::learn_bias(
+        training_set(
+            faces,
+            [&](const LearningFace& y) { return y.expression != x.expression && y.identity != x.identity; }),
+        modes, ridge);
+  std::snprintf(title, sizeof title, "%d shape modes, leave-one-identity-and-expression-out", modes);
+  print_corrected(
+      title, faces,
+      [&](const LearningFace& x) -> const bench::BiasModel& {
+        return without_both[{x.identity, x.expression}];
+      },
+      unit_mm);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -80,6 +227,18 @@ int main(int argc, char** argv) {
   app.add_flag("--with-expressions", with_expressions,
                "With --learn-bias: learn from each identity composed with the expressions of "
                "expression_correspondence as well as neutral");
+  int mixes = 8, bias_modes = 8;
+  std::filesystem::path faces_file;
+  app.add_option("--faces", faces_file,
+                 "With --learn-bias: keep the faces found in this JSON file, and read them from it when it "
+                 "exists (to learn again with other --modes or --ridge)");
+  double bias_ridge = 0.05;
+  app.add_option("--mixes", mixes, "With --with-expressions: random blend-shape mixes per identity as well")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--modes", bias_modes, "With --learn-bias: shape modes the correction depends on")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--ridge", bias_ridge, "With --learn-bias: ridge weight on the modes' terms")
+      ->check(CLI::NonNegativeNumber);
   std::vector<std::filesystem::path> matrix;
   app.add_option("--orientations", matrix,
                  "Instead of the accuracy table: find the landmarks of each mesh as stored, then turned into "
@@ -256,109 +415,41 @@ int main(int argc, char** argv) {
     }
     const auto truth = read_ground_truth(data / "ict-facekit/landmarks_68.csv");
     if (!learn_bias.empty()) {
-      // Per identity and expression: the annotated points minus the found ones, in the face's frame.
-      struct Sample {
-        int identity;
-        std::string expression;
-        Mesh mesh;
-        landmarks::ImageLandmarks raw;
-        std::array<Vec3f, 68> local{};
-      };
-      std::vector<Sample> samples;
       landmarks::ImageLandmarkOptions o;
       o.correct_bias = false;
       std::vector<bench::Expression> expressions{{"neutral", {}}};
-      if (with_expressions) expressions = bench::default_expressions();
-      for (int id = 0; id < 10; ++id) {
+      if (with_expressions) {
+        expressions = bench::default_expressions();
+        for (const bench::Expression& e : bench::random_expressions(data, 1, mixes)) expressions.push_back(e);
+      }
+      std::vector<LearningFace> faces;
+      const bool saved = !faces_file.empty() && std::filesystem::exists(faces_file);
+      if (saved) faces = load_faces(faces_file);
+      for (int id = 0; !saved && id < 10; ++id) {
         char name[32];
         std::snprintf(name, sizeof name, "identity%03d.obj", id);
-        const Mesh identity = stream::read_mesh(data / "ict-facekit" / name);
+        Mesh mesh = stream::read_mesh(data / "ict-facekit" / name);
         for (const bench::Expression& e : expressions) {
-          Sample x{id, e.name, identity, {}, {}};
+          LearningFace x{id, e.name, {}, {}, {}};
           const std::vector<Vec3d> moved = bench::compose_positions(data, data / "ict-facekit" / name, e);
-          if (moved.size() != x.mesh.vertices.size())
+          if (moved.size() != mesh.vertices.size())
             throw std::runtime_error(std::string(name) + ": vertex count");
-          for (std::size_t i = 0; i < moved.size(); ++i) x.mesh.vertices[i] = Vec3f(moved[i]);
-          x.raw = landmarks::find_image_landmarks(x.mesh.vertices, x.mesh.faces, detector, &reference, o);
+          for (std::size_t i = 0; i < moved.size(); ++i) mesh.vertices[i] = Vec3f(moved[i]);
+          x.raw = landmarks::find_image_landmarks(mesh.vertices, mesh.faces, detector, &reference, o);
           if (!x.raw.found) throw std::runtime_error(std::string(name) + " " + e.name + ": no face found");
-          const landmarks::FaceFrame frame = landmarks::face_frame(x.raw);
-          for (int i = landmarks::kFirstInner; i < 68; ++i)
-            x.local[std::size_t(i)] =
-                frame.to_face(x.mesh.vertices[truth[std::size_t(i)]] - x.raw.points[std::size_t(i)]);
-          samples.push_back(std::move(x));
+          for (int i = 0; i < 68; ++i) x.truth[std::size_t(i)] = mesh.vertices[truth[std::size_t(i)]];
+          faces.push_back(std::move(x));
+          std::fprintf(stderr, "\r%zu faces found", faces.size());
         }
       }
-      // The mean over the samples of every identity but `left_out`.
-      auto mean_of = [&](int left_out) {
-        std::array<Vec3f, 68> b{};
-        int n = 0;
-        for (const Sample& x : samples)
-          if (x.identity != left_out) {
-            for (int i = 0; i < 68; ++i) b[std::size_t(i)] += x.local[std::size_t(i)];
-            ++n;
-          }
-        for (Vec3f& v : b) v = v / float(n);
-        return b;
-      };
-      std::printf("%-12s %-9s %8s %8s %8s %8s %8s %8s   (each identity corrected by the others' bias)\n",
-                  "identity", "face", "brows", "nose", "eyes", "mouth", "mean", "max");
-      double all_sum = 0, all_max = 0, raw_sum = 0, raw_max = 0;
-      int all_n = 0;
-      std::map<std::string, std::pair<double, int>> by_expression;
-      std::map<std::string, double> max_by_expression;
-      for (const Sample& x : samples) {
-        const std::array<Vec3f, 68> b = mean_of(x.identity);
-        const landmarks::ImageLandmarks& f = x.raw;
-        const landmarks::FaceFrame frame = landmarks::face_frame(f);
-        std::printf("identity%03d  %-9s", x.identity, x.expression.c_str());
-        double sum = 0, mx = 0;
-        int n = 0;
-        for (const Group& g : kGroups) {
-          double gsum = 0, gmax = 0;
-          for (int i = g.first; i <= g.last; ++i) {
-            const Vec3f q = x.mesh.vertices[truth[std::size_t(i)]];
-            const double e0 =
-                f.hit[std::size_t(i)] ? norm(Vec3d(f.points[std::size_t(i)] - q)) * unit_mm : INFINITY;
-            const double e =
-                f.hit[std::size_t(i)]
-                    ? norm(Vec3d(f.points[std::size_t(i)] + frame.to_scan(b[std::size_t(i)]) - q)) * unit_mm
-                    : INFINITY;
-            gsum += e;
-            gmax = std::max(gmax, e);
-            raw_sum += e0;
-            raw_max = std::max(raw_max, e0);
-          }
-          std::printf(" %4.2f/%-4.1f", gsum / (g.last - g.first + 1), gmax);
-          sum += gsum;
-          mx = std::max(mx, gmax);
-          n += g.last - g.first + 1;
-        }
-        std::printf(" %8.2f %8.2f\n", sum / n, mx);
-        by_expression[x.expression].first += sum;
-        by_expression[x.expression].second += n;
-        max_by_expression[x.expression] = std::max(max_by_expression[x.expression], mx);
-        all_sum += sum;
-        all_n += n;
-        all_max = std::max(all_max, mx);
-      }
-      for (const auto& [e, v] : by_expression)
-        std::printf("leave-one-identity-out, %-9s mean %.2f mm, max %.2f mm\n", e.c_str(), v.first / v.second,
-                    max_by_expression[e]);
-      std::printf(
-          "leave-one-identity-out, all inner points: mean %.2f mm, max %.2f mm (without the bias: %.2f, "
-          "%.2f)\n",
-          all_sum / all_n, all_max, raw_sum / all_n, raw_max);
-      const std::array<Vec3f, 68> b = mean_of(-1);
+      std::fprintf(stderr, "\n");
+      if (!faces_file.empty() && !saved) save_faces(faces, faces_file);
+      for (LearningFace& x : faces) describe_sample(x);
+      report_bias_learning(faces, bias_modes, bias_ridge, unit_mm);
+      const bench::BiasModel model = bench::learn_bias(
+          training_set(faces, [](const LearningFace&) { return true; }), bias_modes, bias_ridge);
       std::ofstream out(learn_bias);
-      out << "// Written by benchmarks/landmark_accuracy --learn-bias: per point of the 68, the mean of the\n"
-             "// annotated point minus the found one over the ICT-FaceKit identities, in the face's frame\n"
-             "// (right, up, front), in units of the eye-mouth distance.\n";
-      char row[128];
-      for (int i = 0; i < 68; ++i) {
-        std::snprintf(row, sizeof row, "Vec3f{%.5ff, %.5ff, %.5ff},  // %d\n", b[std::size_t(i)].x,
-                      b[std::size_t(i)].y, b[std::size_t(i)].z, i);
-        out << row;
-      }
+      bench::write_bias_table(model, out);
       if (!out) throw std::runtime_error(learn_bias.string() + ": cannot write");
       return 0;
     }

@@ -8,10 +8,10 @@
 #include <mutex>
 #include <set>
 
-#include "core/error_context.h"
 #include "compute/landmarks/image_landmarks.h"
 #include "compute/template_fairing.h"
 #include "compute/vertex_clustering.h"
+#include "core/error_context.h"
 #include "pipeline/operation_options.h"
 #include "pipeline/process.h"
 #include "pipeline/read_ahead.h"
@@ -127,7 +127,7 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
   landmarks::fit_points(corrected, found, &r.residual);
   landmarks::FaceFrame own{
       {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, float(landmarks::eye_mouth_distance(reference.points))};
-  const std::span<const Vec3f> bias = landmarks::detector_bias();
+  const std::array<Vec3f, landmarks::kPoints> bias = landmarks::detector_bias(reference.points, own);
   for (int i = 0; i < landmarks::kPoints; ++i)
     r.template_points[std::size_t(i)] =
         corrected[std::size_t(i)] + (lo.correct_bias ? own.to_scan(bias[std::size_t(i)]) : Vec3f{});
@@ -335,7 +335,7 @@ std::string describe_fit(const FitJobResult& r) {
     std::snprintf(text, sizeof text, "image (detector score %.2f)", c.detection_score);
     method = text;
   } else if (r.landmark_method == "icp") {
-    method = "ICP from --up/--front (no face found)";
+    method = "ICP from the up and front hints (no face found)";
   }
   if (std::isnan(c.residual))
     std::snprintf(text, sizeof text, "; fit quality %.2f (coverage %.2f)", c.quality, c.coverage);
@@ -380,170 +380,179 @@ FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarc
 
 namespace {
 
-FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
-                                  FitJobOptions& o, Progress* progress) {
-  FitJobResult r;
-  o.fit.projection = o.projection;
-  landmarks::ImageLandmarkOptions image_options;
-  if (o.up) image_options.up = o.auto_landmarks.up = parse_axis(*o.up, "--up");
-  if (o.front) image_options.front = o.auto_landmarks.front = parse_axis(*o.front, "--front");
+// One fit's state, shared by its stages.
+struct FitRun {
+  const store::TemplateRecord& tmpl;
+  const SubdivisionHierarchy& hierarchy;
+  FitJobOptions& o;
+  Progress* progress;
+  FitJobResult r{};
+  landmarks::ImageLandmarkOptions image_options{};
+  std::optional<landmarks::FaceDetector> detector{};
+  Mesh proxy{};
+  FeatureMatch matches{};
+  //! Image landmarks only: the template's own 68 points (ImageFit::template_points).
+  std::optional<std::array<Vec3f, landmarks::kPoints>> template_points{};
+
+  void label(const char* text) const {
+    if (progress) progress->set_label(text);
+  }
+};
+
+void read_hints(FitRun& f) {
+  FitJobOptions& o = f.o;
+  if (o.up) f.image_options.up = o.auto_landmarks.up = parse_axis(*o.up, "`up`");
+  if (o.front) f.image_options.front = o.auto_landmarks.front = parse_axis(*o.front, "`front`");
   if (o.up && o.front && norm(cross(o.auto_landmarks.up, o.auto_landmarks.front)) < 1e-3f)
-    throw InvalidInput("--up and --front must not be parallel");
-  // The face model is large (about 100 MB): it loads while the scan is read.
-  std::optional<landmarks::FaceDetector> detector;
-  if (!o.landmarks)
-    detector.emplace(landmarks::default_shape_model(), landmarks::FaceDetector::Loading::Background);
+    throw InvalidInput("`up` and `front` must not be parallel");
+}
 
-  // Refinement casts rays against a proxy of the scan, never the scan itself: one streaming pass gives
-  // the bounds and counts, a second feeds the out-of-core vertex clustering (Lindstrom 2000). A scan of
-  // at most proxy_triangles triangles is its own proxy, exactly.
-  Mesh proxy;
-  {
-    auto reader = stream::MeshReader::open(o.scan);
-    if (const std::string ignored = stream::ignored_attributes_message(reader->info(), o.attributes);
-        !ignored.empty())
-      (progress ? *progress : quiet_progress()).warn(ignored);
-    const std::uint64_t nv = reader->info().vertex_count;
-    if (nv == 0) throw FormatError(o.scan.string(), "the scan has no vertices");
-    if (progress) progress->set_label("reading scan (bounds)");
-    std::uint64_t nt = 0;
-    {  // the buffers of this pass are freed before the clustering's
-      std::vector<Vec3f> vbuf(1 << 16);
-      std::uint64_t done = 0;
-      stream::ScanExtent extent(nv);
-      while (std::size_t n = reader->read_vertices(vbuf)) {
-        for (std::size_t i = 0; i < n; ++i) r.scan_box.add(vbuf[i]);
-        extent.add(std::span<const Vec3f>(vbuf.data(), n));
-        done += n;
-      }
-      if (done != nv) throw FormatError(o.scan.string(), "fewer vertices than the header declares");
-      extent.check(r.scan_box, *reader);
-      std::vector<Tri> tbuf;
-      while (true) {
-        tbuf.clear();
-        const std::size_t n = reader->read_triangles(tbuf, 1 << 16);
-        if (n == 0) break;
-        nt += n;
-      }
+// Refinement casts rays against a proxy of the scan, never the scan itself: one streaming pass gives
+// the bounds and counts, a second feeds the out-of-core vertex clustering (Lindstrom 2000). A scan of
+// at most proxy_triangles triangles is its own proxy, exactly.
+void read_proxy(FitRun& f) {
+  const FitJobOptions& o = f.o;
+  FitJobResult& r = f.r;
+  auto reader = stream::MeshReader::open(o.scan);
+  if (const std::string ignored = stream::ignored_attributes_message(reader->info(), o.attributes);
+      !ignored.empty())
+    (f.progress ? *f.progress : quiet_progress()).warn(ignored);
+  const std::uint64_t nv = reader->info().vertex_count;
+  if (nv == 0) throw FormatError(o.scan.string(), "the scan has no vertices");
+  f.label("reading scan (bounds)");
+  std::uint64_t nt = 0;
+  {  // the buffers of this pass are freed before the clustering's
+    std::vector<Vec3f> vbuf(1 << 16);
+    std::uint64_t done = 0;
+    stream::ScanExtent extent(nv);
+    while (std::size_t n = reader->read_vertices(vbuf)) {
+      for (std::size_t i = 0; i < n; ++i) r.scan_box.add(vbuf[i]);
+      extent.add(std::span<const Vec3f>(vbuf.data(), n));
+      done += n;
     }
-    if (nt == 0) throw FormatError(o.scan.string(), "the scan has no triangles");
-    r.scan_vertices = nv;
-    r.scan_triangles = nt;
-    if (progress) progress->set_label("simplifying scan into the refinement proxy");
-    const std::uint64_t target = o.proxy_triangles > 0 ? o.proxy_triangles : auto_proxy_triangles(nt);
-    VertexClustering clustering(r.scan_box, nv, nt, ClusteringOptions{target});
-    reader->rewind_vertices();
-    reader->rewind_triangles();
-    // Parsing the next chunk overlaps clustering this one.
-    read_ahead<std::vector<Vec3f>>(
-        [&](std::vector<Vec3f>& chunk) {
-          chunk.resize(std::size_t(1) << 14);
-          chunk.resize(reader->read_vertices(chunk));
-          return !chunk.empty();
-        },
-        [&](const std::vector<Vec3f>& chunk) { clustering.add_vertices(chunk); });
-    read_ahead<std::vector<Tri>>(
-        [&](std::vector<Tri>& chunk) { return reader->read_triangles(chunk, std::size_t(1) << 14) > 0; },
-        [&](const std::vector<Tri>& chunk) { clustering.add_triangles(chunk); });
-    proxy = clustering.extract();
-    r.proxy_triangles = proxy.faces.size();
+    if (done != nv) throw FormatError(o.scan.string(), "fewer vertices than the header declares");
+    extent.check(r.scan_box, *reader);
+    std::vector<Tri> tbuf;
+    while (true) {
+      tbuf.clear();
+      const std::size_t n = reader->read_triangles(tbuf, 1 << 16);
+      if (n == 0) break;
+      nt += n;
+    }
   }
+  if (nt == 0) throw FormatError(o.scan.string(), "the scan has no triangles");
+  r.scan_vertices = nv;
+  r.scan_triangles = nt;
+  f.label("simplifying scan into the refinement proxy");
+  const std::uint64_t target = o.proxy_triangles > 0 ? o.proxy_triangles : auto_proxy_triangles(nt);
+  VertexClustering clustering(r.scan_box, nv, nt, ClusteringOptions{target});
+  reader->rewind_vertices();
+  reader->rewind_triangles();
+  // Parsing the next chunk overlaps clustering this one.
+  read_ahead<std::vector<Vec3f>>(
+      [&](std::vector<Vec3f>& chunk) {
+        chunk.resize(std::size_t(1) << 14);
+        chunk.resize(reader->read_vertices(chunk));
+        return !chunk.empty();
+      },
+      [&](const std::vector<Vec3f>& chunk) { clustering.add_vertices(chunk); });
+  read_ahead<std::vector<Tri>>(
+      [&](std::vector<Tri>& chunk) { return reader->read_triangles(chunk, std::size_t(1) << 14) > 0; },
+      [&](const std::vector<Tri>& chunk) { clustering.add_triangles(chunk); });
+  f.proxy = clustering.extract();
+  r.proxy_triangles = f.proxy.faces.size();
   r.scan_diagonal = r.scan_box.diagonal();
-  trim_heap();  // the clustering's buffers
-  if (progress) progress->set_label("building proxy BVH");
-  // Refinement casts about a hundred thousand rays: a fast (medium-quality) build.
-  const TriangleScene scene(proxy.vertices, proxy.faces, TriangleScene::Build::Medium);
+}
 
-  FeatureMatch matches;
-  std::optional<std::array<Vec3f, landmarks::kPoints>> template_points;  // image landmarks only
-  if (o.landmarks) {
-    std::map<std::string, std::uint32_t> by_name;
-    for (std::size_t i = 0; i < tmpl.landmark_names.size(); ++i)
-      by_name[tmpl.landmark_names[i]] = tmpl.landmark_vertices[i];
-    for (const stream::NamedPoint& p : read_scan_landmarks(*o.landmarks, o.scan)) {
-      stream::check_landmark_near(o.landmarks->string(), p.name, p.position, r.scan_box);
-      auto it = by_name.find(p.name);
-      if (it == by_name.end()) {
-        std::string names;
-        for (const std::string& n : tmpl.landmark_names) names += (names.empty() ? "" : ", ") + n;
-        throw InvalidInput(o.landmarks->string() + ": landmark '" + p.name +
-                           "' is not a feature point of the template (" + tmpl.source +
-                           "); its names are: " + names);
-      }
-      matches.template_vertices.push_back(it->second);
-      matches.scan_points.push_back(p.position);
-      r.landmarks_used.push_back(p);
+void file_landmarks(FitRun& f) {
+  const FitJobOptions& o = f.o;
+  FitJobResult& r = f.r;
+  std::map<std::string, std::uint32_t> by_name;
+  for (std::size_t i = 0; i < f.tmpl.landmark_names.size(); ++i)
+    by_name[f.tmpl.landmark_names[i]] = f.tmpl.landmark_vertices[i];
+  for (const stream::NamedPoint& p : read_scan_landmarks(*o.landmarks, o.scan)) {
+    stream::check_landmark_near(o.landmarks->string(), p.name, p.position, r.scan_box);
+    auto it = by_name.find(p.name);
+    if (it == by_name.end()) {
+      std::string names;
+      for (const std::string& n : f.tmpl.landmark_names) names += (names.empty() ? "" : ", ") + n;
+      throw InvalidInput(o.landmarks->string() + ": landmark '" + p.name +
+                         "' is not a feature point of the template (" + f.tmpl.source +
+                         "); its names are: " + names);
     }
-    if (matches.template_vertices.size() < 6)
-      throw InvalidInput(o.landmarks->string() + ": " + std::to_string(matches.template_vertices.size()) +
-                         " landmarks match the template's feature points; at least 6 are needed");
-    r.landmark_method = "file";
-    r.check.residual = landmark_residual(tmpl, matches);
+    f.matches.template_vertices.push_back(it->second);
+    f.matches.scan_points.push_back(p.position);
+    r.landmarks_used.push_back(p);
+  }
+  if (f.matches.template_vertices.size() < 6)
+    throw InvalidInput(o.landmarks->string() + ": " + std::to_string(f.matches.template_vertices.size()) +
+                       " landmarks match the template's feature points; at least 6 are needed");
+  r.landmark_method = "file";
+  r.check.residual = landmark_residual(f.tmpl, f.matches);
+}
+
+void take_image_landmarks(FitRun& f, ImageFit& image, int views) {
+  FitJobResult& r = f.r;
+  r.landmark_method = "image";
+  f.matches = std::move(image.matches);
+  r.landmarks = std::move(image.record);
+  r.check.residual = image.residual;
+  r.check.detection_score = image.score;
+  f.template_points = image.template_points;
+  r.parameters["image_landmarks"] = {{"views", views},
+                                     {"score", image.score},
+                                     {"surface_settled", image.surface_settled},
+                                     {"surface_framed", image.surface_framed},
+                                     {"surface_distance", image.surface_distance},
+                                     {"surface_met", image.surface_met}};
+  // On a face, the template's face surface settles on the scan from where the points put it; where it
+  // finds no place to rest, the detector took something else for a face (docs/design-notes.md).
+  if (!image.surface_settled) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "the template's face surface finds no place on the scan where the face was found "
+                  "(detector score %.2f)",
+                  image.score);
+    r.check.problem = text;
+  }
+}
+
+void automatic_landmarks(FitRun& f, const TriangleScene& scene) {
+  const FitJobOptions& o = f.o;
+  FitJobResult& r = f.r;
+  r.automatic = true;
+  f.label("finding the face (image landmarks)");
+  int views = 0;
+  std::optional<ImageFit> image = image_fit(f.tmpl, f.proxy, scene, *f.detector, f.image_options, &views);
+  f.detector.reset();  // the shape model (about 90 MB) is not needed after this
+  if (image) {
+    take_image_landmarks(f, *image, views);
+  } else if (o.force) {
+    f.label("estimating landmarks (ICP)");
+    const AutoLandmarks a =
+        estimate_landmarks(f.tmpl.mesh, f.tmpl.landmark_vertices, f.proxy.vertices, scene, o.auto_landmarks);
+    r.landmark_method = "icp";
+    f.matches.template_vertices = f.tmpl.landmark_vertices;
+    f.matches.scan_points = a.points;
+    r.check.residual = NAN;  // ICP's points are the template's own, moved: no evidence of a face
+    r.check.problem = "no face found in " + std::to_string(views) + " pictures of the scan";
+    r.parameters["auto_landmarks"] = {{"icp_iterations", a.iterations}, {"icp_rms", a.icp_rms}};
   } else {
-    r.automatic = true;
-    if (progress) progress->set_label("finding the face (image landmarks)");
-    int views = 0;
-    std::optional<ImageFit> image = image_fit(tmpl, proxy, scene, *detector, image_options, &views);
-    detector.reset();  // the shape model (about 90 MB) is not needed after this
-    if (image) {
-      r.landmark_method = "image";
-      matches = std::move(image->matches);
-      r.landmarks = std::move(image->record);
-      r.check.residual = image->residual;
-      r.check.detection_score = image->score;
-      template_points = image->template_points;
-      r.parameters["image_landmarks"] = {{"views", views},
-                                         {"score", image->score},
-                                         {"surface_settled", image->surface_settled},
-                                         {"surface_framed", image->surface_framed},
-                                         {"surface_distance", image->surface_distance},
-                                         {"surface_met", image->surface_met}};
-      // On every face tried (the shared data in 510 poses, noisy, holed and decimated copies), the
-      // template's face surface settles on the scan from where the points put it (most often near
-      // there: it then frames the last close-up). Where it finds no place to rest, the detector took
-      // something else for a face (on igea with its face cut away, a pattern at the back of the head,
-      // upside down, scored 0.09, whose points passed the residual).
-      if (!image->surface_settled) {
-        char text[200];
-        std::snprintf(text, sizeof text,
-                      "the template's face surface finds no place on the scan where the face was found "
-                      "(detector score %.2f)",
-                      image->score);
-        r.check.problem = text;
-      }
-    } else if (o.force) {
-      if (progress) progress->set_label("estimating landmarks (ICP)");
-      const AutoLandmarks a =
-          estimate_landmarks(tmpl.mesh, tmpl.landmark_vertices, proxy.vertices, scene, o.auto_landmarks);
-      r.landmark_method = "icp";
-      matches.template_vertices = tmpl.landmark_vertices;
-      matches.scan_points = a.points;
-      r.check.residual = NAN;  // ICP's points are the template's own, moved: no evidence of a face
-      r.check.problem = "no face found in " + std::to_string(views) + " pictures of the scan";
-      r.parameters["auto_landmarks"] = {{"icp_iterations", a.iterations}, {"icp_rms", a.icp_rms}};
-    } else {
-      throw InvalidInput(o.scan.string() + ": no face found in " + std::to_string(views) +
-                         " pictures of the scan (every orientation" +
-                         std::string(o.up || o.front ? " the --up/--front hints allow" : "") +
-                         "): give its landmarks with --landmarks FILE (CSV name,x,y,z or MeshLab .pp; "
-                         "`skinbank landmarks` lists the names), or --force to fit by ICP from --up/--front");
-    }
-    for (std::size_t i = 0; i < matches.scan_points.size(); ++i)
-      r.landmarks_used.push_back({tmpl.landmark_names[i], matches.scan_points[i]});
+    throw InvalidInput(o.scan.string() + ": no face found in " + std::to_string(views) +
+                       " pictures of the scan (every orientation" +
+                       std::string(o.up || o.front ? " the `up`/`front` hints allow" : "") +
+                       "): give its landmarks with `landmarks` (a CSV name,x,y,z or MeshLab .pp file; "
+                       "`skinbank landmarks` lists the names), or `force` to fit by ICP from `up`/`front`");
   }
-  for (const stream::NamedPoint& p : r.landmarks_used) {
-    r.landmarks.names.push_back(p.name);
-    r.landmarks.positions.push_back(p.position);
-  }
-  if (o.landmarks_out) stream::write_landmarks(*o.landmarks_out, r.landmarks_used);
+  for (std::size_t i = 0; i < f.matches.scan_points.size(); ++i)
+    r.landmarks_used.push_back({f.tmpl.landmark_names[i], f.matches.scan_points[i]});
+}
 
-  if (progress) progress->set_label("fitting base model");
-  r.fit = fit_base_model(tmpl.mesh, matches, hierarchy, scene, o.fit);
-  r.distances = distances_to_scan(r.fit.base, scene);
-  if (template_points) measure_points(tmpl, hierarchy, r.fit, *template_points, r.landmarks, r.check);
-
-  // The fit-quality check: the base must lie on the scan, and the landmarks must have a face's
-  // proportions (a similarity cannot absorb a misplaced or mirrored point).
+// The fit-quality check: the base must lie on the scan, the landmarks must have a face's proportions
+// (a similarity cannot absorb a misplaced or mirrored point), and each image point must lie where the
+// fitted template puts it.
+void judge_fit(FitRun& f) {
+  FitJobResult& r = f.r;
   FitCheck& check = r.check;
   check.coverage = r.fit.base.empty() ? 0 : double(r.fit.projected) / double(r.fit.base.size());
   // ICP's landmarks are the template's own points moved: no evidence of a face, so no quality either
@@ -579,16 +588,19 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   }
   check.passed = check.problem.empty();
   if (!check.passed) {
-    if (!o.force)
-      throw InvalidInput(
-          o.scan.string() + ": the fit is not trustworthy (" + check.problem +
-          "): check the scan, give its landmarks with --landmarks FILE, or --force to keep it");
+    if (!f.o.force)
+      throw InvalidInput(f.o.scan.string() + ": the fit is not trustworthy (" + check.problem +
+                         "): check the scan, give its landmarks with `landmarks`, or `force` to keep it");
     r.forced = true;
   }
+}
 
-  if (!check.point_distance.empty())
-    r.parameters["point_check"] = {{"worst_point", check.worst_point},
-                                   {"worst_distance", check.worst_distance},
+void record_parameters(FitRun& f) {
+  const FitJobOptions& o = f.o;
+  FitJobResult& r = f.r;
+  if (!r.check.point_distance.empty())
+    r.parameters["point_check"] = {{"worst_point", r.check.worst_point},
+                                   {"worst_distance", r.check.worst_distance},
                                    {"max_distance", kMaxPointDistance}};
   r.parameters["landmarks"] = o.landmarks ? o.landmarks->filename().string() : std::string("automatic");
   r.parameters["landmark_method"] = r.landmark_method;
@@ -599,16 +611,49 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   r.parameters["normal_agreement"] = o.fit.min_normal_agreement;
   r.parameters["footprint"] = o.fit.footprint;
   r.parameters["rbf_kernel"] = "multiquadric";
-  r.parameters["base_levels"] = hierarchy.base_levels();
+  r.parameters["base_levels"] = f.hierarchy.base_levels();
   r.parameters["proxy_triangles"] = r.proxy_triangles;
   r.parameters["refined_vertices"] = r.fit.projected;
   r.parameters["kept_rbf_vertices"] = r.fit.kept;
   r.parameters["unfolded_vertices"] = r.fit.unfolded;  // stepped back by the fold guard (of the kept ones)
   r.parameters["min_feature_spacing"] = o.fit.min_feature_spacing;
   r.parameters["spread_feature_points"] = r.fit.spread_features;  // RBF targets moved apart
+}
+
+FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
+                                  FitJobOptions& o, Progress* progress) {
+  FitRun f{tmpl, hierarchy, o, progress};
+  o.fit.projection = o.projection;
+  read_hints(f);
+  // The face model is large (about 100 MB): it loads while the scan is read.
+  if (!o.landmarks)
+    f.detector.emplace(landmarks::default_shape_model(), landmarks::FaceDetector::Loading::Background);
+  read_proxy(f);
+  trim_heap();  // the clustering's buffers
+  f.label("building proxy BVH");
+  // Refinement casts about a hundred thousand rays: a fast (medium-quality) build.
+  const TriangleScene scene(f.proxy.vertices, f.proxy.faces, TriangleScene::Build::Medium);
+
+  FitJobResult& r = f.r;
+  if (o.landmarks)
+    file_landmarks(f);
+  else
+    automatic_landmarks(f, scene);
+  for (const stream::NamedPoint& p : r.landmarks_used) {
+    r.landmarks.names.push_back(p.name);
+    r.landmarks.positions.push_back(p.position);
+  }
+  if (o.landmarks_out) stream::write_landmarks(*o.landmarks_out, r.landmarks_used);
+
+  f.label("fitting base model");
+  r.fit = fit_base_model(tmpl.mesh, f.matches, hierarchy, scene, o.fit);
+  r.distances = distances_to_scan(r.fit.base, scene);
+  if (f.template_points) measure_points(tmpl, hierarchy, r.fit, *f.template_points, r.landmarks, r.check);
+  judge_fit(f);
+  record_parameters(f);
   // Moving keeps the buffers the scene points into alive until the scene is gone.
-  if (o.keep_proxy) r.proxy = std::move(proxy);
-  return r;
+  if (o.keep_proxy) r.proxy = std::move(f.proxy);
+  return std::move(r);
 }
 
 }  // namespace
@@ -621,7 +666,7 @@ FitScanResult fit_scan(const FitScanOptions& o, Progress& progress) {
                             {o.template_files.landmarks, "template landmark file"}};
   if (o.fit.landmarks) inputs.add(*o.fit.landmarks, "landmark file");
   if (o.output) inputs.check_output(*o.output, "-o");
-  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "--landmarks-out");
+  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "`landmarks_out`");
   const store::TemplateRecord tmpl = load_template(o.template_files);
   const SubdivisionHierarchy hierarchy(tmpl.mesh, o.fit.base_levels, 0);
   progress.set_label("fitting");

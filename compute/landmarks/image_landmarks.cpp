@@ -11,10 +11,10 @@
 #include <optional>
 #include <string>
 
-#include "core/errors.h"
 #include "compute/render/render_scene.h"
 #include "compute/render/renderer.h"
 #include "compute/vertex_normals.h"
+#include "core/errors.h"
 
 namespace skinbank::landmarks {
 namespace {
@@ -506,12 +506,46 @@ FaceFrame face_frame(const ImageLandmarks& found) {
   return f;
 }
 
-std::span<const Vec3f> detector_bias() {
-  // Rows 0-16 (the jaw line) are zero: where it lies depends on the view.
-  static constexpr std::array<Vec3f, kPoints> table = {{
+std::array<double, kShapeValues> shape_descriptor(std::span<const Vec3f> points, const FaceFrame& frame) {
+  Vec3d centroid;
+  for (int i = kFirstInner; i < kPoints; ++i) centroid += Vec3d(points[std::size_t(i)]);
+  centroid = centroid / double(kPoints - kFirstInner);
+  std::array<double, kShapeValues> d{};
+  for (int i = kFirstInner; i < kPoints; ++i) {
+    const Vec3f local = frame.to_face(Vec3f(Vec3d(points[std::size_t(i)]) - centroid));
+    const std::size_t k = std::size_t(3 * (i - kFirstInner));
+    d[k] = local.x, d[k + 1] = local.y, d[k + 2] = local.z;
+  }
+  return d;
+}
+
+namespace {
+// kBiasModes, kBiasMean, kBiasModeVectors, kBiasModeScale, kBiasModeLimit, kBiasCoefficients.
 #include "compute/landmarks/detector_bias.inc"
-  }};
-  return table;
+}  // namespace
+
+std::array<Vec3f, kPoints> detector_bias(std::span<const Vec3f> points, const FaceFrame& frame) {
+  std::array<double, kBiasModes + 1> weight{};
+  weight[0] = 1;
+  if (frame.unit > 0) {
+    const std::array<double, kShapeValues> d = shape_descriptor(points, frame);
+    for (int k = 0; k < kBiasModes; ++k) {
+      double c = 0;
+      for (int j = 0; j < kShapeValues; ++j) c += (d[std::size_t(j)] - kBiasMean[j]) * kBiasModeVectors[k][j];
+      // A shape beyond what the faces learned from spanned gets the correction of their extreme.
+      weight[std::size_t(k) + 1] = std::clamp(c / kBiasModeScale[k], -kBiasModeLimit[k], kBiasModeLimit[k]);
+    }
+  }
+  std::array<Vec3f, kPoints> bias{};
+  for (int i = kFirstInner; i < kPoints; ++i) {
+    Vec3d b;
+    for (int k = 0; k <= kBiasModes; ++k) {
+      const double* row = &kBiasCoefficients[std::size_t(k)][std::size_t(3 * i)];
+      b += weight[std::size_t(k)] * Vec3d{row[0], row[1], row[2]};
+    }
+    bias[std::size_t(i)] = Vec3f(b);
+  }
+  return bias;
 }
 
 double trimmed_rms(const SimilarityTransform& t, std::span<const Vec3d> from, std::span<const Vec3d> to) {
@@ -763,7 +797,7 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
   }
   if (out.found && reference && o.correct_bias) {
     const FaceFrame frame = face_frame(out);
-    const std::span<const Vec3f> bias = detector_bias();
+    const std::array<Vec3f, kPoints> bias = detector_bias(out.points, frame);
     if (frame.unit > 0)
       for (int i = 0; i < kPoints; ++i)
         if (out.hit[std::size_t(i)]) out.points[std::size_t(i)] += frame.to_scan(bias[std::size_t(i)]);

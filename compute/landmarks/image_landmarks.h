@@ -21,9 +21,9 @@
 #include <string_view>
 #include <vector>
 
-#include "core/types.h"
 #include "compute/landmarks/face_detector.h"
 #include "compute/similarity.h"
+#include "core/types.h"
 
 namespace skinbank::landmarks {
 
@@ -151,11 +151,21 @@ struct FaceFrame {
 };
 FaceFrame face_frame(const ImageLandmarks& found);
 
-//! Where the annotated points lie from the points found, on average, in the face's frame (FaceFrame,
-//! units of the eye-mouth distance): the detector reads shaded pictures without colour, and a point on
-//! an outline seen at a grazing angle (the nostrils' base, seen from the front) lands in front of the
-//! annotated one. Learned from 3D faces annotated with the 68 points (benchmarks/landmark_accuracy
-//! --learn-bias prints the table and its leave-one-out errors); zero for the jaw line.
-std::span<const Vec3f> detector_bias();
+//! The shape of the 51 inner points found, as the detector's correction reads it: each point's offset
+//! from their centroid in the face's frame (FaceFrame, units of the eye-mouth distance), x, y, z per
+//! point from kFirstInner on.
+constexpr int kShapeValues = 3 * (kPoints - kFirstInner);
+std::array<double, kShapeValues> shape_descriptor(std::span<const Vec3f> points, const FaceFrame& frame);
+
+//! Where the annotated points lie from the points found, in the face's frame (FaceFrame, units of the
+//! eye-mouth distance), for a face whose points found have this shape. The detector reads shaded
+//! pictures without colour: a point on an outline seen at a grazing angle (the nostrils' base, seen
+//! from the front) lands in front of the annotated one, and how far a lip or a lid is misread depends
+//! on how the mouth and the eyes are shaped (open, stretched, closed). So the correction is a mean
+//! plus a linear function of the shape's first modes (shape_descriptor, its principal components over
+//! the faces it was learned from), each mode's weight bounded to what those faces spanned. Learned from
+//! 3D faces annotated with the 68 points, in many expressions (benchmarks/landmark_accuracy --learn-bias
+//! prints the table and its leave-one-out errors); zero for the jaw line.
+std::array<Vec3f, kPoints> detector_bias(std::span<const Vec3f> points, const FaceFrame& frame);
 
 }  // namespace skinbank::landmarks

@@ -194,9 +194,10 @@ TEST(ImageLandmarks, TheDetectorsBiasIsCorrectedOnAnAnnotatedFace) {
     ASSERT_TRUE(raw.found && found.found) << name;
     // Correcting only moves the points, by the table in the face's frame.
     const FaceFrame frame = face_frame(raw);
+    const std::array<Vec3f, kPoints> bias = detector_bias(raw.points, frame);
     for (int i = kFirstInner; i < kPoints; ++i)
       EXPECT_LT(norm(found.points[std::size_t(i)] - raw.points[std::size_t(i)] -
-                     frame.to_scan(detector_bias()[std::size_t(i)])),
+                     frame.to_scan(bias[std::size_t(i)])),
                 1e-4f)
           << name << " point " << i;
     double sum = 0, worst = 0, raw_sum = 0;

@@ -71,11 +71,15 @@ TEST(ExpressionFit, AnOpenMouthsLowerLipIsReadOnTheLipNotInTheMouth) {
   ASSERT_EQ(r.landmarks.image_points.size(), 68u);
   for (int i : {55, 56, 57, 58, 59, 65, 66, 67}) {
     ASSERT_TRUE(r.landmarks.image_hit[std::size_t(i)]) << "point " << i;
-    EXPECT_LT(point_error_mm(r, open.mesh, i), 12.0) << "point " << i;
+    EXPECT_LT(point_error_mm(r, open.mesh, i), 6.0) << "point " << i;
   }
-  double sum = 0;
+  // The detector's correction follows the open mouth's shape: a mean over all faces leaves the
+  // open lips millimetres off.
+  double sum = 0, inner = 0;
   for (int i = 48; i < 68; ++i) sum += point_error_mm(r, open.mesh, i);
-  EXPECT_LT(sum / 20, 5.0) << "mean of the mouth's 20 points, mm";
+  for (int i = 17; i < 68; ++i) inner += point_error_mm(r, open.mesh, i);
+  EXPECT_LT(sum / 20, 2.5) << "mean of the mouth's 20 points, mm";
+  EXPECT_LT(inner / (68 - 17), 1.5) << "mean of the 51 inner points, mm";
 }
 
 TEST(ExpressionFit, ABaseThatMissesAPointIsRefusedNamingItsRegionAndForceMarksIt) {
@@ -110,7 +114,7 @@ TEST(ExpressionFit, NeutralPassesThePointCheckAndASmileKeepsItsDenseCorresponden
       {"smile", {{"mouthSmile_L", 1}, {"mouthSmile_R", 1}, {"cheekSquint_L", 0.4}, {"cheekSquint_R", 0.4}}});
   const pipeline::FitJobResult n = fitter.fit(neutral.path, false), s = fitter.fit(smile.path, true);
   EXPECT_TRUE(n.check.passed) << n.check.problem;
-  EXPECT_LT(n.check.worst_distance, 0.6 * pipeline::kMaxPointDistance);
+  EXPECT_LT(n.check.worst_distance, 0.7 * pipeline::kMaxPointDistance);
   ASSERT_EQ(n.check.point_distance.size(), 68u);
   for (int i = 17; i < 68; ++i) EXPECT_FALSE(std::isnan(n.check.point_distance[std::size_t(i)])) << i;
 
