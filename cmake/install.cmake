@@ -27,9 +27,9 @@ install(TARGETS ${skinbank_exported} EXPORT skinbankTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/skinbank)
 foreach(dir core compute stream store pipeline)
-  # store/bank_internal.h and store/bank_rows.h are skinbank_store's own (HDF5 types), not its API.
+  # detail/ holds each library's internals (the steps of its operations, HDF5 types), not its API.
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/skinbank/${dir}
-          FILES_MATCHING PATTERN "*.h" PATTERN "bank_internal.h" EXCLUDE PATTERN "bank_rows.h" EXCLUDE)
+          FILES_MATCHING PATTERN "*.h" PATTERN "detail" EXCLUDE)
 endforeach()
 
 set(skinbank_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/skinbank)

@@ -11,6 +11,9 @@ add_library(skinbank_store STATIC
   hdf5_handles.cpp
   library_version.cpp
   verify.cpp
+  verify_datasets.cpp
+  verify_reading.cpp
+  verify_subject.cpp
   writer_lock.cpp)
 target_link_libraries(skinbank_store
   PUBLIC skinbank_core

@@ -18,7 +18,7 @@
 #include <string_view>
 #include <type_traits>
 
-#include "store/bank_rows.h"
+#include "store/detail/bank_rows.h"
 
 namespace skinbank::store {
 

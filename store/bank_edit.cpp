@@ -8,7 +8,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "store/bank_rows.h"
+#include "store/detail/bank_rows.h"
 #include "store/verify.h"
 
 namespace skinbank::store {
@@ -269,7 +269,7 @@ void Bank::rename(const std::string& from, const std::string& to) {
   require_valid_id(to, b.name);
   if (const std::optional<SubjectLink> link = subject_link(b, from))
     throw StoreError(b.name + ": subject '" + from + "' is a link into " + link->resolved.string() +
-                     "; rename it there, or bring it in with merge --copy first");
+                     "; rename it there, or copy it in first (a merge with `copy`)");
   const hid_t file = b.file.get();
   const std::string source = subject_path(from), target = subject_path(to);
   const Where where = b.at(source);

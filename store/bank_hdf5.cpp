@@ -1,6 +1,6 @@
-// The bank's HDF5 helpers (store/bank_internal.h) and the opening of a bank file: access properties,
+// The bank's HDF5 helpers (store/detail/bank_internal.h) and the opening of a bank file: access properties,
 // identity checks, the clean-up of what failed writers left in /staging.
-#include "store/bank_internal.h"
+#include "store/detail/bank_internal.h"
 
 #include <fcntl.h>
 #include <hdf5.h>
@@ -17,7 +17,7 @@
 #include <string_view>
 #include <type_traits>
 
-#include "store/bank_rows.h"
+#include "store/detail/bank_rows.h"
 
 namespace skinbank::store {
 

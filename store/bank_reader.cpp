@@ -18,7 +18,7 @@
 #include <type_traits>
 
 #include "core/json_text.h"
-#include "store/bank_rows.h"
+#include "store/detail/bank_rows.h"
 
 namespace skinbank::store {
 

@@ -17,7 +17,7 @@
 #include <string_view>
 #include <type_traits>
 
-#include "store/bank_rows.h"
+#include "store/detail/bank_rows.h"
 
 namespace skinbank::store {
 
@@ -410,7 +410,7 @@ void SubjectWriter::commit(const SubjectInfo& final_info) {
     //    subject is first moved aside (not deleted: if linking the new one fails it is moved back).
     const bool had_old = link_exists(file, target, b.at(target));
     if (had_old && !w.replace)
-      throw StoreError("subject '" + w.info.id + "' already exists in " + b.name + " (use --replace)");
+      throw StoreError("subject '" + w.info.id + "' already exists in " + b.name + " (use `replace`)");
     if (had_old)
       check(H5Lmove(file, target.c_str(), file, aside.c_str(), H5P_DEFAULT, H5P_DEFAULT), b.at(target),
             "move aside the subject being replaced");
@@ -445,7 +445,7 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
     throw StoreError("bank " + b.name + " is open read-only; cannot add subject '" + info.id + "'");
   const hid_t file = b.file.get();
   if (!replace && link_exists(file, subject_path(info.id), b.at(subject_path(info.id))))
-    throw StoreError("subject '" + info.id + "' already exists in " + b.name + " (use --replace)");
+    throw StoreError("subject '" + info.id + "' already exists in " + b.name + " (use `replace`)");
   // Scan vertex indices are uint32 in faces and unmapped/vertex (0xffffffff is reserved).
   if (info.vertex_count >= SkinTuple::kUnmapped)
     throw InvalidInput("subject '" + info.id + "' has " + std::to_string(info.vertex_count) +

@@ -16,6 +16,11 @@ for f in bin/skinbank bin/skinbank-print share/skinbank/canonical_face_model.obj
          include/skinbank/core/types.h lib/cmake/skinbank/skinbankConfig.cmake; do
   [[ -e $prefix/$f ]] || { echo "install_test: $f is not installed" >&2; exit 1; }
 done
+# The libraries' internals (their detail/ folders) are not part of the installed API.
+if internals=$(find "$prefix/include" -path '*/detail*' | head -1) && [[ -n $internals ]]; then
+  echo "install_test: an internal header is installed: $internals" >&2
+  exit 1
+fi
 unset SKINBANK_DATA SKINBANK_TEMPLATE SKINBANK_TEMPLATE_LANDMARKS
 
 # skinbank-print is found beside the moved skinbank.

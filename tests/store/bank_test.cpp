@@ -123,7 +123,7 @@ TEST(Bank, DuplicateIdIsRefusedWithReplaceHint) {
   const auto s = make_subject("igea", 1000, 2000, 1);
   add_subject(bank, s);
   const std::string message = store_error_of([&] { bank.begin_subject(s.header, false); });
-  EXPECT_EQ(message, "subject 'igea' already exists in " + path.string() + " (use --replace)");
+  EXPECT_EQ(message, "subject 'igea' already exists in " + path.string() + " (use `replace`)");
   expect_subject_identical(bank, s);
 }
 

@@ -7,8 +7,8 @@
 
 #include <cstring>
 
-#include "store/bank_internal.h"
 #include "store/chunk_codec.h"
+#include "store/detail/bank_internal.h"
 
 namespace skinbank::store::detail {
 
