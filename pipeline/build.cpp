@@ -229,13 +229,9 @@ struct Job {
   Clock::time_point start;
 };
 
-}  // namespace
-
-BuildResult build(const BuildOptions& o, Progress& progress,
-                  const std::function<void(const BuildRowResult&)>& on_row) {
-  build_options().validate(o);
-  const auto start = Clock::now();
-  progress.set_label("reading the manifest");
+//! The rows of the manifest this build runs (with a shard, only its rows), their scans and landmark
+//! files checked not to be the bank.
+std::vector<BuildRow> read_rows(const BuildOptions& o) {
   stream::InputFiles inputs;
   inputs.add(o.manifest, "manifest");
   inputs.check_output(o.bank, "the bank");
@@ -251,184 +247,242 @@ BuildResult build(const BuildOptions& o, Progress& progress,
       if (r.add->fit.landmarks) inputs.add(*r.add->fit.landmarks, "landmark file");
     }
   inputs.check_output(o.bank, "the bank");
+  return rows;
+}
 
-  BuildResult result;
-  result.jobs = o.jobs ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
-  if (!store::threads_may_write_banks()) result.jobs = 1;  // the shards are written from threads
-  result.max_memory = o.max_memory ? o.max_memory : std::uint64_t(physical_memory() / 2);
-  result.rows.resize(rows.size());
-
-  // The bank's one writer, for the whole build; a new bank gets the given (or default) template.
-  progress.set_label("opening bank");
-  const stream::PartialFile lock_file(store::WriteLock::lock_file(o.bank));
-  std::optional<store::Bank> bank;
-  {
-    store::WriteLock lock = store::WriteLock::acquire(o.bank);
-    if (store::Bank::is_new(o.bank)) {
-      const stream::PartialFile creating(store::Bank::creating_path(o.bank));
-      const TemplateFiles files = find_template(o.defaults.template_mesh, o.defaults.template_landmarks);
-      stream::InputFiles({{files.mesh, "template"}, {files.landmarks, "template landmark file"}})
-          .check_output(o.bank, "the bank");
-      bank.emplace(store::Bank::create(o.bank, load_template(files), std::move(lock)));
-    } else {
-      bank.emplace(store::Bank::open(o.bank, std::move(lock)));
-    }
-  }
-  const store::TemplateRecord tmpl = bank->read_template();
-  {
-    // Shards a killed build left (only a build holding the bank's lock makes them).
-    std::error_code ec;
-    const std::string prefix = o.bank.filename().string() + ".build.";
-    const std::filesystem::path folder = o.bank.parent_path().empty() ? "." : o.bank.parent_path();
-    for (const auto& entry : std::filesystem::directory_iterator(folder, ec))
-      if (entry.path().filename().string().starts_with(prefix)) std::filesystem::remove(entry.path(), ec);
+//! One build's state, shared by its stages: the bank's one writer, what each row has to do, and the
+//! adds running.
+class BuildRun {
+ public:
+  BuildRun(const BuildOptions& o, std::vector<BuildRow> rows, Progress& progress,
+           const std::function<void(const BuildRowResult&)>& on_row)
+      : o_(o), rows_(std::move(rows)), progress_(progress), on_row_(on_row) {
+    result_.jobs = o.jobs ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
+    if (!store::threads_may_write_banks()) result_.jobs = 1;  // the shards are written from threads
+    result_.max_memory = o.max_memory ? o.max_memory : std::uint64_t(physical_memory() / 2);
+    result_.rows.resize(rows_.size());
   }
 
-  const auto finish = [&](std::size_t i, RowStatus status, std::string error, std::optional<AddResult> added,
-                          double seconds) {
-    BuildRowResult& r = result.rows[i];
-    r.status = status;
-    r.error = std::move(error);
-    if (r.error.empty() && status == RowStatus::Failed) r.error = "failed";
-    r.result = std::move(added);
-    r.seconds = seconds;
-    count_row(result, status);
-    if (on_row) on_row(r);
-  };
+  //! The bank's one writer, for the whole build; a new bank gets the given (or default) template.
+  //! Shards a killed build left are removed (only a build holding the bank's lock makes them).
+  void open_bank();
+  //! What each row has to do: fail, skip (stored from the same scan), add or replace.
+  void plan_rows();
+  //! The adds: started in manifest order while the cores and the memory budget allow (the first one
+  //! always, so a scan bigger than the budget runs alone); each commit is a copy into the bank, made
+  //! here, by the bank's one writer.
+  void run_adds();
+  BuildResult result(Clock::time_point start) {
+    result_.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    return std::move(result_);
+  }
 
-  // What each row has to do: fail, skip (stored from the same scan), add or replace.
-  std::deque<std::size_t> pending;
-  std::map<std::size_t, bool> replacing;
-  progress.set_label("checking stored subjects", rows.size());
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    BuildRowResult& r = result.rows[i];
-    r.line = rows[i].line;
-    r.id = rows[i].id;
-    if (rows[i].add) {
-      r.scan = rows[i].add->scan;
-      r.estimated_bytes = add_memory_estimate(rows[i].vertices);
+ private:
+  void finish(std::size_t i, RowStatus status, std::string error, std::optional<AddResult> added,
+              double seconds);
+  void show();
+  void start_job(std::size_t i);
+  //! Waits for an add to end and copies its subject into the bank.
+  void commit_next();
+  //! A failure of the bank itself (its copy failed and sealed it): the running adds end on their own.
+  void abandon_running();
+
+  const BuildOptions& o_;
+  const std::vector<BuildRow> rows_;
+  Progress& progress_;
+  const std::function<void(const BuildRowResult&)>& on_row_;
+  BuildResult result_;
+  std::optional<stream::PartialFile> lock_file_;
+  std::optional<store::Bank> bank_;
+  store::TemplateRecord tmpl_;
+  std::deque<std::size_t> pending_;
+  std::map<std::size_t, bool> replacing_;
+  std::mutex mutex_;
+  std::condition_variable ended_;
+  std::vector<std::size_t> done_;  // rows whose add ended
+  std::map<std::size_t, std::unique_ptr<Job>> running_;
+  std::uint64_t reserved_ = 0;
+  std::size_t total_ = 0, committed_ = 0, serial_ = 0;
+};
+
+void BuildRun::open_bank() {
+  progress_.set_label("opening bank");
+  lock_file_.emplace(store::WriteLock::lock_file(o_.bank));
+  store::WriteLock lock = store::WriteLock::acquire(o_.bank);
+  if (store::Bank::is_new(o_.bank)) {
+    const stream::PartialFile creating(store::Bank::creating_path(o_.bank));
+    const TemplateFiles files = find_template(o_.defaults.template_mesh, o_.defaults.template_landmarks);
+    stream::InputFiles({{files.mesh, "template"}, {files.landmarks, "template landmark file"}})
+        .check_output(o_.bank, "the bank");
+    bank_.emplace(store::Bank::create(o_.bank, load_template(files), std::move(lock)));
+  } else {
+    bank_.emplace(store::Bank::open(o_.bank, std::move(lock)));
+  }
+  tmpl_ = bank_->read_template();
+  std::error_code ec;
+  const std::string prefix = o_.bank.filename().string() + ".build.";
+  const std::filesystem::path folder = o_.bank.parent_path().empty() ? "." : o_.bank.parent_path();
+  for (const auto& entry : std::filesystem::directory_iterator(folder, ec))
+    if (entry.path().filename().string().starts_with(prefix)) std::filesystem::remove(entry.path(), ec);
+}
+
+void BuildRun::finish(std::size_t i, RowStatus status, std::string error, std::optional<AddResult> added,
+                      double seconds) {
+  BuildRowResult& r = result_.rows[i];
+  r.status = status;
+  r.error = std::move(error);
+  if (r.error.empty() && status == RowStatus::Failed) r.error = "failed";
+  r.result = std::move(added);
+  r.seconds = seconds;
+  count_row(result_, status);
+  if (on_row_) on_row_(r);
+}
+
+void BuildRun::plan_rows() {
+  progress_.set_label("checking stored subjects", rows_.size());
+  for (std::size_t i = 0; i < rows_.size(); ++i) {
+    BuildRowResult& r = result_.rows[i];
+    r.line = rows_[i].line;
+    r.id = rows_[i].id;
+    if (rows_[i].add) {
+      r.scan = rows_[i].add->scan;
+      r.estimated_bytes = add_memory_estimate(rows_[i].vertices);
     }
-    progress.advance(1);
-    if (!rows[i].add) {
-      finish(i, RowStatus::Failed, rows[i].error, std::nullopt, 0);
+    progress_.advance(1);
+    if (!rows_[i].add) {
+      finish(i, RowStatus::Failed, rows_[i].error, std::nullopt, 0);
       continue;
     }
     try {
-      if (bank->contains(r.id)) {
-        const std::string stored = bank->info(r.id).source_hash;
+      if (bank_->contains(r.id)) {
+        const std::string stored = bank_->info(r.id).source_hash;
         if (stream::hash_file(r.scan) == stored) {
           finish(i, RowStatus::Skipped, {}, std::nullopt, 0);
           continue;
         }
-        if (!o.replace)
+        if (!o_.replace)
           throw StoreError("subject '" + r.id + "' is stored from another scan (its source hash " + stored +
                            " differs from " + r.scan.string() + "); use `replace`");
-        replacing[i] = true;
+        replacing_[i] = true;
       }
-      pending.push_back(i);
+      pending_.push_back(i);
     } catch (const std::exception& e) {
       finish(i, RowStatus::Failed, e.what(), std::nullopt, 0);
     }
   }
+  total_ = pending_.size();
+}
 
-  // The adds: started in manifest order while the cores and the memory budget allow (the first one
-  // always, so a scan bigger than the budget runs alone); each commit is a copy into the bank, made
-  // here, by the bank's one writer.
-  std::mutex mutex;
-  std::condition_variable ended;
-  std::vector<std::size_t> done;  // rows whose add ended
-  std::map<std::size_t, std::unique_ptr<Job>> running;
-  std::uint64_t reserved = 0;
-  const std::size_t total = pending.size();
-  std::size_t committed = 0, serial = 0;
-  const auto show = [&] {
-    std::string ids;
-    for (const auto& [i, job] : running) ids += (ids.empty() ? "" : ", ") + result.rows[i].id;
-    progress.set_label("build: " + std::to_string(committed) + " of " + std::to_string(total) + " adds done" +
-                       (ids.empty() ? std::string() : "; running " + ids));
-  };
-  const auto start_job = [&](std::size_t i) {
-    auto job = std::make_unique<Job>();
-    job->row = i;
-    job->replace = replacing.count(i) > 0;
-    job->shard = o.bank.string() + ".build." + std::to_string(::getpid()) + "." + std::to_string(serial++);
-    job->shard_file = std::make_unique<stream::PartialFile>(job->shard);
-    job->shard_lock = std::make_unique<stream::PartialFile>(job->shard.string() + ".lock");
-    job->start = Clock::now();
-    Job* j = job.get();
-    AddOptions add = *rows[i].add;
-    add.bank = j->shard;
-    add.id = rows[i].id;
-    add.replace = false;
-    reserved += result.rows[i].estimated_bytes;
-    running.emplace(i, std::move(job));
-    result.most_at_once = std::max(result.most_at_once, running.size());
-    j->thread = std::thread([&, j, add] {
-      try {
-        std::error_code ec;
-        std::filesystem::remove(j->shard, ec);
-        store::Bank::create(j->shard, tmpl);  // closed again: add opens it
-        j->result = pipeline::add(add);
-      } catch (const std::exception& e) {
-        j->error = e.what();
-        if (j->error.empty()) j->error = "failed";
-      }
-      std::lock_guard lock(mutex);
-      done.push_back(j->row);
-      ended.notify_one();
-    });
-  };
+void BuildRun::show() {
+  std::string ids;
+  for (const auto& [i, job] : running_) ids += (ids.empty() ? "" : ", ") + result_.rows[i].id;
+  progress_.set_label("build: " + std::to_string(committed_) + " of " + std::to_string(total_) +
+                      " adds done" + (ids.empty() ? std::string() : "; running " + ids));
+}
+
+void BuildRun::start_job(std::size_t i) {
+  auto job = std::make_unique<Job>();
+  job->row = i;
+  job->replace = replacing_.count(i) > 0;
+  job->shard = o_.bank.string() + ".build." + std::to_string(::getpid()) + "." + std::to_string(serial_++);
+  job->shard_file = std::make_unique<stream::PartialFile>(job->shard);
+  job->shard_lock = std::make_unique<stream::PartialFile>(job->shard.string() + ".lock");
+  job->start = Clock::now();
+  Job* j = job.get();
+  AddOptions add = *rows_[i].add;
+  add.bank = j->shard;
+  add.id = rows_[i].id;
+  add.replace = false;
+  reserved_ += result_.rows[i].estimated_bytes;
+  running_.emplace(i, std::move(job));
+  result_.most_at_once = std::max(result_.most_at_once, running_.size());
+  j->thread = std::thread([this, j, add] {
+    try {
+      std::error_code ec;
+      std::filesystem::remove(j->shard, ec);
+      store::Bank::create(j->shard, tmpl_);  // closed again: add opens it
+      j->result = pipeline::add(add);
+    } catch (const std::exception& e) {
+      j->error = e.what();
+      if (j->error.empty()) j->error = "failed";
+    }
+    std::lock_guard lock(mutex_);
+    done_.push_back(j->row);
+    ended_.notify_one();
+  });
+}
+
+void BuildRun::commit_next() {
+  std::size_t i = 0;
+  {
+    std::unique_lock lock(mutex_);
+    ended_.wait(lock, [&] { return !done_.empty(); });
+    i = done_.front();
+    done_.erase(done_.begin());
+  }
+  std::unique_ptr<Job> job = std::move(running_.at(i));
+  running_.erase(i);
+  job->thread.join();
+  reserved_ -= result_.rows[i].estimated_bytes;
+  RowStatus status = job->replace ? RowStatus::Replaced : RowStatus::Added;
+  std::string error = job->error;
+  if (error.empty()) {
+    try {
+      bank_->copy_subject(store::Bank::open(job->shard, store::OpenMode::ReadOnly), result_.rows[i].id,
+                          job->replace);
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  }
+  std::error_code ec;
+  std::filesystem::remove(job->shard, ec);
+  std::filesystem::remove(job->shard.string() + ".lock", ec);
+  ++committed_;
+  finish(i, error.empty() ? status : RowStatus::Failed, error, error.empty() ? job->result : std::nullopt,
+         std::chrono::duration<double>(Clock::now() - job->start).count());
+}
+
+void BuildRun::abandon_running() {
+  for (auto& [i, job] : running_)
+    if (job->thread.joinable()) job->thread.join();
+  for (auto& [i, job] : running_) {
+    std::error_code ec;
+    std::filesystem::remove(job->shard, ec);
+  }
+}
+
+void BuildRun::run_adds() {
   try {
     show();
-    while (!pending.empty() || !running.empty()) {
-      while (
-          !pending.empty() && running.size() < result.jobs &&
-          (running.empty() || reserved + result.rows[pending.front()].estimated_bytes <= result.max_memory)) {
-        start_job(pending.front());
-        pending.pop_front();
+    while (!pending_.empty() || !running_.empty()) {
+      while (!pending_.empty() && running_.size() < result_.jobs &&
+             (running_.empty() ||
+              reserved_ + result_.rows[pending_.front()].estimated_bytes <= result_.max_memory)) {
+        start_job(pending_.front());
+        pending_.pop_front();
         show();
       }
-      std::size_t i = 0;
-      {
-        std::unique_lock lock(mutex);
-        ended.wait(lock, [&] { return !done.empty(); });
-        i = done.front();
-        done.erase(done.begin());
-      }
-      std::unique_ptr<Job> job = std::move(running.at(i));
-      running.erase(i);
-      job->thread.join();
-      reserved -= result.rows[i].estimated_bytes;
-      RowStatus status = job->replace ? RowStatus::Replaced : RowStatus::Added;
-      std::string error = job->error;
-      if (error.empty()) {
-        try {
-          bank->copy_subject(store::Bank::open(job->shard, store::OpenMode::ReadOnly), result.rows[i].id,
-                             job->replace);
-        } catch (const std::exception& e) {
-          error = e.what();
-        }
-      }
-      std::error_code ec;
-      std::filesystem::remove(job->shard, ec);
-      std::filesystem::remove(job->shard.string() + ".lock", ec);
-      ++committed;
-      finish(i, error.empty() ? status : RowStatus::Failed, error, error.empty() ? job->result : std::nullopt,
-             std::chrono::duration<double>(Clock::now() - job->start).count());
+      commit_next();
       show();
     }
   } catch (...) {
-    // A failure of the bank itself (its copy failed and sealed it): the running adds end on their own.
-    for (auto& [i, job] : running)
-      if (job->thread.joinable()) job->thread.join();
-    for (auto& [i, job] : running) {
-      std::error_code ec;
-      std::filesystem::remove(job->shard, ec);
-    }
+    abandon_running();
     throw;
   }
-  result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  return result;
+}
+
+}  // namespace
+
+BuildResult build(const BuildOptions& o, Progress& progress,
+                  const std::function<void(const BuildRowResult&)>& on_row) {
+  build_options().validate(o);
+  const auto start = Clock::now();
+  progress.set_label("reading the manifest");
+  BuildRun run(o, read_rows(o), progress, on_row);
+  run.open_bank();
+  run.plan_rows();
+  run.run_adds();
+  return run.result(start);
 }
 
 }  // namespace skinbank::pipeline

@@ -616,171 +616,217 @@ std::string table_markdown(const std::string& title, const OptionTable<O>& t) {
 
 }  // namespace
 
+namespace {
+
+using RO = RenderPictureOptions;
+
+OptionSpec render_text(std::string name, std::string help, std::string default_text) {
+  return with(spec(std::move(name), OptionKind::Text, std::move(help)), kFrontEnds, {},
+              std::move(default_text));
+}
+
+//! A heat map's file, which also says where the heat comes from.
+Option<RO> heat_option(std::string name, std::string help, HeatSource source) {
+  Option<RO> o = bind<RO>(
+      input_path(std::move(name), std::move(help)), [](RO & x) -> auto& { return x.heat_file; });
+  o.set = [source](RO& x, const OptionValue& v) {
+    x.heat = source;
+    x.heat_file = std::get<std::string>(v);
+  };
+  o.get = [source](const RO& x) -> OptionValue {
+    if (x.heat != source) return std::monostate{};
+    return x.heat_file.string();
+  };
+  return o;
+}
+
+//! The camera and the picture: views, size, sampling, projection, shading, background.
+std::vector<Option<RO>> render_camera_options() {
+  using O = RO;
+  return {
+      parsed<O>(
+          render_text("view",
+                      "Views, comma-separated: front, back, left, right, top, bottom, three-quarter, face "
+                      "(upright from the face's front whatever the axes: a bank subject by its fit, a mesh "
+                      "by finding its face); or one direction x,y,z to look along (front looks along -z "
+                      "with +y up)",
+                      "front"),
+          [](O& o, const std::string& v) { o.views = parse_views(v); }),
+      parsed<O>(render_text("size", "Picture size WxH of each view", "800x800"),
+                [](O& o, const std::string& v) {
+                  std::tie(o.picture.width, o.picture.height) = parse_picture_size(v, "`size`");
+                }),
+      bind<O>(
+          with(integer("samples", "Anti-aliasing: NxN jittered rays per pixel", 1, 16), kFrontEnds, {"aa"}),
+          [](O & o) -> auto& { return o.picture.samples; }),
+      flag_of<O>(
+          spec("perspective", OptionKind::Flag, "Perspective camera (else orthographic)"),
+          [](O& o) -> bool { return o.picture.projection == render::Projection::Perspective; },
+          [](O& o, bool on) {
+            o.picture.projection = on ? render::Projection::Perspective : render::Projection::Orthographic;
+          }),
+      flag_of<O>(
+          spec("flat", OptionKind::Flag, "Flat faces instead of smooth shading"),
+          [](O& o) -> bool { return !o.picture.smooth; }, [](O& o, bool on) { o.picture.smooth = !on; }),
+      flag_of<O>(
+          spec("unlit", OptionKind::Flag, "Surface or heat colours without lighting"),
+          [](O& o) -> bool { return o.picture.shading == render::Shading::Unlit; },
+          [](O& o, bool on) { o.picture.shading = on ? render::Shading::Unlit : render::Shading::Lit; }),
+      bind<O>(
+          with(number("field_of_view", "Perspective field of view across the shorter side", "degrees", 0, 180,
+                      true),
+               kFrontEnds, {"fov"}),
+          [](O & o) -> auto& { return o.picture.field_of_view; }),
+      parsed<O>(
+          render_text("background", "transparent, white, black, grey, #rrggbb or #rrggbbaa", "transparent"),
+          [](O& o, const std::string& v) { o.picture.background = parse_background(v); })};
+}
+
+//! The sheet of pictures: its grid and labels.
+std::vector<Option<RO>> render_sheet_options() {
+  using O = RO;
+  return {parsed<O>(render_text("grid", "Sheet layout CxR: columns x rows", "one row per mesh"),
+                    [](O& o, const std::string& v) {
+                      std::tie(o.grid_columns, o.grid_rows) = parse_picture_size(v, "`grid`");
+                    }),
+          parsed<O>(render_text("labels", "Comma-separated labels, one per picture (mesh-major, then view)",
+                                "none"),
+                    [](O& o, const std::string& v) {
+                      o.labels.clear();
+                      std::stringstream in(v);
+                      for (std::string part; std::getline(in, part, ',');) o.labels.push_back(part);
+                      if (!v.empty() && v.back() == ',') o.labels.emplace_back();
+                    })};
+}
+
+//! What is drawn over the surface: landmarks, a close-up, heat maps and their colour bar.
+std::vector<Option<RO>> render_overlay_options() {
+  using O = RO;
+  return {
+      bind<O>(
+          with(input_path("landmarks",
+                          "Landmarks to draw: CSV name,x,y,z, MeshLab .pp, CSV name,vertex (indices into "
+                          "each mesh) or an iBUG-68 file; on a bank subject they must be in its scan frame"),
+               kFrontEnds, {}, "none"),
+          [](O & o) -> auto& { return o.landmarks; }),
+      parsed<O>(
+          render_text(
+              "zoom",
+              "Close-up x,y,z[,r] or NAME[,r]: centre in mesh coordinates (or a landmark of `landmarks`) "
+              "and half-width r of the picture's shorter side in mesh units (r: 10% of the mesh's "
+              "bounding-box diagonal when not given)",
+              "none"),
+          [](O& o, const std::string& v) { o.zoom = parse_zoom(v); }),
+      heat_option("heat", "Heat map: raw little-endian float32 file, one value per vertex", HeatSource::File),
+      heat_option("heat_diff", "Heat map of per-vertex distance to this mesh (same vertex count and order)",
+                  HeatSource::VertexDistance),
+      heat_option("heat_distance",
+                  "Heat map of each vertex's distance to this surface (e.g. the scan; any connectivity)",
+                  HeatSource::SurfaceDistance),
+      parsed<O>(render_text("range", "Heat colour range min,max", "the values' min and max"),
+                [](O& o, const std::string& v) {
+                  std::tie(o.picture.heat.min, o.picture.heat.max) = parse_range(v);
+                }),
+      bind<O>(
+          render_text("heat_label", "Text above the colour bar", "none"),
+          [](O & o) -> auto& { return o.picture.heat.label; })};
+}
+
+//! Bank inputs: which subjects and what of them.
+std::vector<Option<RO>> render_subject_options() {
+  using O = RO;
+  return {
+      bind<O>(
+          with(spec("subject", OptionKind::List,
+                    "Bank input: subject ids to draw, comma-separated (one picture each)"),
+               kFrontEnds, {"subjects"}),
+          [](O & o) -> auto& { return o.subjects; }),
+      bind_choice<O, SubjectPicture>(
+          spec("what", OptionKind::Choice,
+               "Bank input: base (the base model), scan (the scan reconstituted from its skin, all stored "
+               "triangles), skin-offset (the scan coloured by the signed offset d in the subject's scan "
+               "units, "
+               "range +-(99th percentile of |d|) unless `range`; unmapped vertices in the plain surface "
+               "colour), "
+               "mapping (mapped vertices yellow, unmapped purple, and a legend)"),
+          [](O & o) -> auto& { return o.what; },
+          {{SubjectPicture::Base, "base"},
+           {SubjectPicture::Scan, "scan"},
+           {SubjectPicture::SkinOffset, "skin-offset"},
+           {SubjectPicture::Mapping, "mapping"}}),
+      bind<O>(
+          spec("abs", OptionKind::Flag, "Bank input, `what` skin-offset: colour by |d| instead of d"),
+          [](O & o) -> auto& { return o.absolute; })};
+}
+
+//! How surfaces and landmarks are drawn.
+std::vector<Option<RO>> render_drawing_options() {
+  using O = RO;
+  return {
+      bind_choice<O, SurfaceColour>(
+          with(spec("colour", OptionKind::Choice,
+                    "Mesh files and bank scans: colour (their vertex colours or PNG texture, when they have "
+                    "them) or shaded (the shape alone)"),
+               kFrontEnds, {"color"}),
+          [](O & o) -> auto& { return o.colour; },
+          {{SurfaceColour::Colour, "colour"}, {SurfaceColour::Shaded, "shaded"}}),
+      bind<O>(
+          spec("stored_landmarks", OptionKind::Flag,
+               "Bank input: draw each subject's stored landmarks (those it was fitted with)"),
+          [](O & o) -> auto& { return o.stored_landmarks; }),
+      bind_choice<O, render::LabelStyle>(
+          spec("landmark_labels", OptionKind::Choice,
+               "Landmark names: names (beside their dots, or with leader lines; numbered with a legend "
+               "where none fits), numbers (all in a legend) or none (dots only)"),
+          [](O & o) -> auto& { return o.picture.label_style; },
+          {{render::LabelStyle::Names, "names"},
+           {render::LabelStyle::Numbers, "numbers"},
+           {render::LabelStyle::None, "none"}}),
+      parsed<O>(render_text("marker_size", "Radius of the landmark dots in pixels, 0.5 to 200",
+                            "from the picture size"),
+                [](O& o, const std::string& v) {
+                  char* end = nullptr;
+                  const float r = std::strtof(v.c_str(), &end);
+                  if (end == v.c_str() || *end != '\0' || !(r >= 0.5f && r <= 200.f))
+                    throw OptionError("marker_size", "must be a number from 0.5 to 200, not '" + v + "'");
+                  o.picture.marker_radius = r;
+                }),
+      bind_choice<O, render::BackFaces>(
+          spec("back_faces", OptionKind::Choice,
+               "tinted (drawn red, with a legend when any shows) or hidden (not drawn: what is behind them "
+               "shows)"),
+          [](O & o) -> auto& { return o.picture.back_faces; },
+          {{render::BackFaces::Tinted, "tinted"}, {render::BackFaces::Hidden, "hidden"}})};
+}
+
+//! Mesh files: the memory budget and the chunks that keep a render within it.
+std::vector<Option<RO>> render_memory_options() {
+  using O = RO;
+  Option<O> memory =
+      parsed<O>(render_text("max_memory",
+                            "Mesh files: when a whole-mesh render is estimated above this, render "
+                            "from chunks of triangles that "
+                            "fit (512MiB, 2GiB, ...)",
+                            "4GiB"),
+                [](O& o, const std::string& v) { o.max_memory = parse_memory_size(v); });
+  Option<O> chunks = bind<O>(
+      with(integer("chunk_triangles",
+                   "Mesh files: render from chunks of this many triangles (each with its own "
+                   "BVH) instead of one scene; the picture is the same (0: automatic)",
+                   0, kInf),
+           kFrontEnds, {}, "one scene, or chunks when over `max_memory`"),
+      [](O & o) -> auto& { return o.chunk_triangles; });
+  return {memory, chunks};
+}
+
+}  // namespace
+
 const OptionTable<RenderPictureOptions>& render_options() {
-  using O = RenderPictureOptions;
-  static const OptionTable<O> table = [] {
-    OptionTable<O> t;
-    const auto text = [](std::string name, std::string help, std::string default_text) {
-      return with(spec(std::move(name), OptionKind::Text, std::move(help)), kFrontEnds, {},
-                  std::move(default_text));
-    };
-    const auto heat = [](std::string name, std::string help, HeatSource source) {
-      Option<O> o = bind<O>(
-          input_path(std::move(name), std::move(help)), [](O & x) -> auto& { return x.heat_file; });
-      o.set = [source](O& x, const OptionValue& v) {
-        x.heat = source;
-        x.heat_file = std::get<std::string>(v);
-      };
-      o.get = [source](const O& x) -> OptionValue {
-        if (x.heat != source) return std::monostate{};
-        return x.heat_file.string();
-      };
-      return o;
-    };
-    t.options = {
-        parsed<O>(text("view",
-                       "Views, comma-separated: front, back, left, right, top, bottom, three-quarter, face "
-                       "(upright from the face's front whatever the axes: a bank subject by its fit, a mesh "
-                       "by finding its face); or one direction x,y,z to look along (front looks along -z "
-                       "with +y up)",
-                       "front"),
-                  [](O& o, const std::string& v) { o.views = parse_views(v); }),
-        parsed<O>(text("size", "Picture size WxH of each view", "800x800"),
-                  [](O& o, const std::string& v) {
-                    std::tie(o.picture.width, o.picture.height) = parse_picture_size(v, "`size`");
-                  }),
-        bind<O>(
-            with(integer("samples", "Anti-aliasing: NxN jittered rays per pixel", 1, 16), kFrontEnds, {"aa"}),
-            [](O & o) -> auto& { return o.picture.samples; }),
-        flag_of<O>(
-            spec("perspective", OptionKind::Flag, "Perspective camera (else orthographic)"),
-            [](O& o) -> bool { return o.picture.projection == render::Projection::Perspective; },
-            [](O& o, bool on) {
-              o.picture.projection = on ? render::Projection::Perspective : render::Projection::Orthographic;
-            }),
-        flag_of<O>(
-            spec("flat", OptionKind::Flag, "Flat faces instead of smooth shading"),
-            [](O& o) -> bool { return !o.picture.smooth; }, [](O& o, bool on) { o.picture.smooth = !on; }),
-        flag_of<O>(
-            spec("unlit", OptionKind::Flag, "Surface or heat colours without lighting"),
-            [](O& o) -> bool { return o.picture.shading == render::Shading::Unlit; },
-            [](O& o, bool on) { o.picture.shading = on ? render::Shading::Unlit : render::Shading::Lit; }),
-        bind<O>(
-            with(number("field_of_view", "Perspective field of view across the shorter side", "degrees", 0,
-                        180, true),
-                 kFrontEnds, {"fov"}),
-            [](O & o) -> auto& { return o.picture.field_of_view; }),
-        parsed<O>(text("background", "transparent, white, black, grey, #rrggbb or #rrggbbaa", "transparent"),
-                  [](O& o, const std::string& v) { o.picture.background = parse_background(v); }),
-        parsed<O>(text("grid", "Sheet layout CxR: columns x rows", "one row per mesh"),
-                  [](O& o, const std::string& v) {
-                    std::tie(o.grid_columns, o.grid_rows) = parse_picture_size(v, "`grid`");
-                  }),
-        parsed<O>(text("labels", "Comma-separated labels, one per picture (mesh-major, then view)", "none"),
-                  [](O& o, const std::string& v) {
-                    o.labels.clear();
-                    std::stringstream in(v);
-                    for (std::string part; std::getline(in, part, ',');) o.labels.push_back(part);
-                    if (!v.empty() && v.back() == ',') o.labels.emplace_back();
-                  }),
-        bind<O>(
-            with(
-                input_path("landmarks",
-                           "Landmarks to draw: CSV name,x,y,z, MeshLab .pp, CSV name,vertex (indices into "
-                           "each mesh) or an iBUG-68 file; on a bank subject they must be in its scan frame"),
-                kFrontEnds, {}, "none"),
-            [](O & o) -> auto& { return o.landmarks; }),
-        parsed<O>(
-            text("zoom",
-                 "Close-up x,y,z[,r] or NAME[,r]: centre in mesh coordinates (or a landmark of `landmarks`) "
-                 "and half-width r of the picture's shorter side in mesh units (r: 10% of the mesh's "
-                 "bounding-box diagonal when not given)",
-                 "none"),
-            [](O& o, const std::string& v) { o.zoom = parse_zoom(v); }),
-        heat("heat", "Heat map: raw little-endian float32 file, one value per vertex", HeatSource::File),
-        heat("heat_diff", "Heat map of per-vertex distance to this mesh (same vertex count and order)",
-             HeatSource::VertexDistance),
-        heat("heat_distance",
-             "Heat map of each vertex's distance to this surface (e.g. the scan; any connectivity)",
-             HeatSource::SurfaceDistance),
-        parsed<O>(text("range", "Heat colour range min,max", "the values' min and max"),
-                  [](O& o, const std::string& v) {
-                    std::tie(o.picture.heat.min, o.picture.heat.max) = parse_range(v);
-                  }),
-        bind<O>(
-            text("heat_label", "Text above the colour bar", "none"),
-            [](O & o) -> auto& { return o.picture.heat.label; }),
-        bind<O>(
-            with(spec("subject", OptionKind::List,
-                      "Bank input: subject ids to draw, comma-separated (one picture each)"),
-                 kFrontEnds, {"subjects"}),
-            [](O & o) -> auto& { return o.subjects; }),
-        bind_choice<O, SubjectPicture>(
-            spec("what", OptionKind::Choice,
-                 "Bank input: base (the base model), scan (the scan reconstituted from its skin, all stored "
-                 "triangles), skin-offset (the scan coloured by the signed offset d in the subject's scan "
-                 "units, "
-                 "range +-(99th percentile of |d|) unless `range`; unmapped vertices in the plain surface "
-                 "colour), "
-                 "mapping (mapped vertices yellow, unmapped purple, and a legend)"),
-            [](O & o) -> auto& { return o.what; },
-            {{SubjectPicture::Base, "base"},
-             {SubjectPicture::Scan, "scan"},
-             {SubjectPicture::SkinOffset, "skin-offset"},
-             {SubjectPicture::Mapping, "mapping"}}),
-        bind<O>(
-            spec("abs", OptionKind::Flag, "Bank input, `what` skin-offset: colour by |d| instead of d"),
-            [](O & o) -> auto& { return o.absolute; }),
-        bind_choice<O, SurfaceColour>(
-            with(
-                spec("colour", OptionKind::Choice,
-                     "Mesh files and bank scans: colour (their vertex colours or PNG texture, when they have "
-                     "them) or shaded (the shape alone)"),
-                kFrontEnds, {"color"}),
-            [](O & o) -> auto& { return o.colour; },
-            {{SurfaceColour::Colour, "colour"}, {SurfaceColour::Shaded, "shaded"}}),
-        bind<O>(
-            spec("stored_landmarks", OptionKind::Flag,
-                 "Bank input: draw each subject's stored landmarks (those it was fitted with)"),
-            [](O & o) -> auto& { return o.stored_landmarks; }),
-        bind_choice<O, render::LabelStyle>(
-            spec("landmark_labels", OptionKind::Choice,
-                 "Landmark names: names (beside their dots, or with leader lines; numbered with a legend "
-                 "where none fits), numbers (all in a legend) or none (dots only)"),
-            [](O & o) -> auto& { return o.picture.label_style; },
-            {{render::LabelStyle::Names, "names"},
-             {render::LabelStyle::Numbers, "numbers"},
-             {render::LabelStyle::None, "none"}}),
-        parsed<O>(
-            text("marker_size", "Radius of the landmark dots in pixels, 0.5 to 200", "from the picture size"),
-            [](O& o, const std::string& v) {
-              char* end = nullptr;
-              const float r = std::strtof(v.c_str(), &end);
-              if (end == v.c_str() || *end != '\0' || !(r >= 0.5f && r <= 200.f))
-                throw OptionError("marker_size", "must be a number from 0.5 to 200, not '" + v + "'");
-              o.picture.marker_radius = r;
-            }),
-        bind_choice<O, render::BackFaces>(
-            spec("back_faces", OptionKind::Choice,
-                 "tinted (drawn red, with a legend when any shows) or hidden (not drawn: what is behind them "
-                 "shows)"),
-            [](O & o) -> auto& { return o.picture.back_faces; },
-            {{render::BackFaces::Tinted, "tinted"}, {render::BackFaces::Hidden, "hidden"}}),
-    };
-    Option<O> memory = parsed<O>(text("max_memory",
-                                      "Mesh files: when a whole-mesh render is estimated above this, render "
-                                      "from chunks of triangles that "
-                                      "fit (512MiB, 2GiB, ...)",
-                                      "4GiB"),
-                                 [](O& o, const std::string& v) { o.max_memory = parse_memory_size(v); });
-    t.options.push_back(memory);
-    t.options.push_back(bind<O>(
-        with(integer("chunk_triangles",
-                     "Mesh files: render from chunks of this many triangles (each with its own "
-                     "BVH) instead of one scene; the picture is the same (0: automatic)",
-                     0, kInf),
-             kFrontEnds, {}, "one scene, or chunks when over `max_memory`"),
-        [](O & o) -> auto& { return o.chunk_triangles; }));
+  static const OptionTable<RO> table = [] {
+    OptionTable<RO> t;
+    for (auto group : {render_camera_options, render_sheet_options, render_overlay_options,
+                       render_subject_options, render_drawing_options, render_memory_options})
+      for (Option<RO>& o : group()) t.options.push_back(std::move(o));
     no_python(t);
     return t;
   }();

@@ -55,7 +55,7 @@ nlohmann::json refused_rows(const fs::path& log) {
   std::ifstream in(log);
   nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
   if (j.is_discarded() || !j.is_object() || !j.contains("rows") || !j["rows"].is_array())
-    throw FormatError(log.string(), "not the JSON summary of a build (skinbank build --json)");
+    throw FormatError(log.string(), "not the JSON summary of a build (what build writes with `json`)");
   nlohmann::json out = nlohmann::json::array();
   for (const auto& row : j["rows"]) {
     if (!row.is_object() || row.value("status", "") != "failed") continue;
@@ -210,78 +210,51 @@ std::string utc_now() {
   return buffer;
 }
 
-}  // namespace
+//! One subject's row of the page: its figures, warnings and (with thumbnails) its picture.
+nlohmann::json subject_row(const store::Bank& bank, const std::string& id, const ReportOptions& o,
+                           ReportResult& r, Progress& progress) {
+  const store::SubjectInfo info = bank.info(id);
+  nlohmann::json s;
+  s["id"] = id;
+  s["fit_quality"] = number_or_null(info.fit_quality);
+  s["detection_score"] = number_or_null(info.detection_score);
+  s["landmark_residual"] = number_or_null(info.landmark_residual);
+  s["mapped_of_covered"] = info.covered_count
+                               ? nlohmann::json(double(info.mapped_count) / double(info.covered_count))
+                               : nlohmann::json();
+  s["fit_rms"] = number_or_null(info.fit_rms);
+  s["vertices"] = info.vertex_count;
+  const auto params =
+      nlohmann::json::parse(info.parameters_json.empty() ? "{}" : info.parameters_json, nullptr, false);
+  s["unit"] = params.is_object() && params.contains("units") && params["units"].is_string()
+                  ? params["units"].get<std::string>()
+                  : std::string("unknown");
+  s["attributes"] = stream::describe(bank.attributes(id));
+  s["landmark_method"] = info.landmark_method;
+  const std::vector<std::string> warnings = subject_warnings(bank, id, info);
+  s["warnings"] = warnings;
+  r.warned += !warnings.empty();
+  s["thumbnail"] = nullptr;
+  if (!o.thumbnails) return s;
+  RenderPictureOptions picture;
+  picture.inputs = {o.bank};
+  picture.subjects = {id};
+  picture.output = r.folder / (id + ".png");
+  picture.views = parse_views("face");
+  picture.picture.width = picture.picture.height = o.thumbnail;
+  picture.picture.background = {255, 255, 255, 255};
+  picture.picture.label_style = render::LabelStyle::None;
+  picture.stored_landmarks = !bank.landmarks(id).names.empty();
+  picture.base_overlay = true;
+  picture.what = SubjectPicture::Scan;
+  render_picture(picture, progress);
+  s["thumbnail"] = r.folder.filename().string() + "/" + id + ".png";
+  ++r.thumbnails;
+  return s;
+}
 
-ReportResult write_report(const ReportOptions& o, Progress& progress) {
-  const auto start = std::chrono::steady_clock::now();
-  std::string ext = o.output.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  if (ext != ".html" && ext != ".htm")
-    throw InvalidInput(o.output.string() + ": the report is a page: name it *.html");
-  if (o.thumbnail < 32 || o.thumbnail > 2048) throw InvalidInput("thumbnail size must be 32 to 2048 pixels");
-  if (o.page_rows < 1 || o.page_rows > 100000) throw InvalidInput("rows per page must be 1 to 100000");
-  stream::InputFiles inputs{{o.bank, "bank"}};
-  if (o.build_log) inputs.add(*o.build_log, "build log");
-  inputs.check_output(o.output, "-o");
-  ReportResult r;
-  r.folder = o.output.parent_path() / (o.output.stem().string() + "_files");
-  inputs.check_output(r.folder, "the thumbnail folder");
-
-  const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
-  const nlohmann::json refused = o.build_log ? refused_rows(*o.build_log) : nlohmann::json::array();
-  const std::vector<std::string> ids = bank.list();
-  if (o.thumbnails && !ids.empty()) fs::create_directories(r.folder);
-  nlohmann::json subjects = nlohmann::json::array();
-  progress.set_label("report", ids.size());
-  for (const std::string& id : ids) {
-    const store::SubjectInfo info = bank.info(id);
-    nlohmann::json s;
-    s["id"] = id;
-    s["fit_quality"] = number_or_null(info.fit_quality);
-    s["detection_score"] = number_or_null(info.detection_score);
-    s["landmark_residual"] = number_or_null(info.landmark_residual);
-    s["mapped_of_covered"] = info.covered_count
-                                 ? nlohmann::json(double(info.mapped_count) / double(info.covered_count))
-                                 : nlohmann::json();
-    s["fit_rms"] = number_or_null(info.fit_rms);
-    s["vertices"] = info.vertex_count;
-    const auto params =
-        nlohmann::json::parse(info.parameters_json.empty() ? "{}" : info.parameters_json, nullptr, false);
-    s["unit"] = params.is_object() && params.contains("units") && params["units"].is_string()
-                    ? params["units"].get<std::string>()
-                    : std::string("unknown");
-    s["attributes"] = stream::describe(bank.attributes(id));
-    s["landmark_method"] = info.landmark_method;
-    const std::vector<std::string> warnings = subject_warnings(bank, id, info);
-    s["warnings"] = warnings;
-    r.warned += !warnings.empty();
-    s["thumbnail"] = nullptr;
-    if (o.thumbnails) {
-      RenderPictureOptions picture;
-      picture.inputs = {o.bank};
-      picture.subjects = {id};
-      picture.output = r.folder / (id + ".png");
-      picture.views = parse_views("face");
-      picture.picture.width = picture.picture.height = o.thumbnail;
-      picture.picture.background = {255, 255, 255, 255};
-      picture.picture.label_style = render::LabelStyle::None;
-      picture.stored_landmarks = !bank.landmarks(id).names.empty();
-      picture.base_overlay = true;
-      picture.what = SubjectPicture::Scan;
-      render_picture(picture, progress);
-      s["thumbnail"] = r.folder.filename().string() + "/" + id + ".png";
-      ++r.thumbnails;
-    }
-    subjects.push_back(std::move(s));
-    progress.advance(1);
-  }
-  r.subjects = ids.size();
-  r.refused = refused.size();
-
-  const nlohmann::json data = {{"bank", o.bank.filename().string()},
-                               {"subjects", subjects},
-                               {"refused", refused},
-                               {"page_rows", o.page_rows}};
+//! The page: the summary, the controls, the tables (filled by the script from `data`).
+std::string report_page(const ReportOptions& o, const ReportResult& r, const nlohmann::json& data) {
   std::ostringstream page;
   page
       << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>skinbank report: "
@@ -307,19 +280,58 @@ ReportResult write_report(const ReportOptions& o, Progress& progress) {
                       : "<p>No build log given: refused rows are listed from a build's JSON summary.</p>\n")
       << "<script type=\"application/json\" id=\"report-data\">" << script_json(data) << "</script>\n"
       << "<script>" << kScript << "</script>\n</body>\n</html>\n";
-  const fs::path partial = o.output.string() + ".partial";
-  {
-    const stream::PartialFile registration(partial);
-    std::ofstream out(partial, std::ios::binary);
-    out << page.str();
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(partial, ec);
-      throw FormatError(o.output.string(), "cannot write the report");
-    }
-    fs::rename(partial, o.output);
+  return page.str();
+}
+
+//! The page written beside the output and then put in its place (an interrupt leaves no half page).
+void write_page(const fs::path& output, const std::string& page) {
+  const fs::path partial = output.string() + ".partial";
+  const stream::PartialFile registration(partial);
+  std::ofstream out(partial, std::ios::binary);
+  out << page;
+  out.close();
+  if (!out) {
+    std::error_code ec;
+    fs::remove(partial, ec);
+    throw FormatError(output.string(), "cannot write the report");
   }
+  fs::rename(partial, output);
+}
+
+}  // namespace
+
+ReportResult write_report(const ReportOptions& o, Progress& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  std::string ext = o.output.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".html" && ext != ".htm")
+    throw InvalidInput(o.output.string() + ": the report is a page: name it *.html");
+  if (o.thumbnail < 32 || o.thumbnail > 2048) throw InvalidInput("thumbnail size must be 32 to 2048 pixels");
+  if (o.page_rows < 1 || o.page_rows > 100000) throw InvalidInput("rows per page must be 1 to 100000");
+  stream::InputFiles inputs{{o.bank, "bank"}};
+  if (o.build_log) inputs.add(*o.build_log, "build log");
+  inputs.check_output(o.output, "`output`");
+  ReportResult r;
+  r.folder = o.output.parent_path() / (o.output.stem().string() + "_files");
+  inputs.check_output(r.folder, "the thumbnail folder");
+
+  const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+  const nlohmann::json refused = o.build_log ? refused_rows(*o.build_log) : nlohmann::json::array();
+  const std::vector<std::string> ids = bank.list();
+  if (o.thumbnails && !ids.empty()) fs::create_directories(r.folder);
+  nlohmann::json subjects = nlohmann::json::array();
+  progress.set_label("report", ids.size());
+  for (const std::string& id : ids) {
+    subjects.push_back(subject_row(bank, id, o, r, progress));
+    progress.advance(1);
+  }
+  r.subjects = ids.size();
+  r.refused = refused.size();
+  const nlohmann::json data = {{"bank", o.bank.filename().string()},
+                               {"subjects", subjects},
+                               {"refused", refused},
+                               {"page_rows", o.page_rows}};
+  write_page(o.output, report_page(o, r, data));
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }
