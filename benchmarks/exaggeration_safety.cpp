@@ -19,7 +19,7 @@
 #include "compute/loop_subdivision.h"
 #include "compute/reconstitution.h"
 #include "compute/self_intersection.h"
-#include "pipeline/subject_frames.h"
+#include "pipeline/detail/subject_frames.h"
 #include "store/bank.h"
 
 int main(int argc, char** argv) {

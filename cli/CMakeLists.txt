@@ -2,7 +2,6 @@
 # prints its result.
 add_library(skinbank_cli_support STATIC
   common.cpp
-  build_report.cpp
   options.cpp
 )
 target_link_libraries(skinbank_cli_support PUBLIC skinbank_pipeline CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -5,12 +5,12 @@
 
 #include <memory>
 
-#include "cli/build_report.h"
 #include "cli/commands.h"
 #include "cli/common.h"
 #include "cli/options.h"
 #include "pipeline/build.h"
 #include "pipeline/operation_options.h"
+#include "pipeline/summary.h"
 
 namespace skinbank::cli {
 namespace {
@@ -37,17 +37,17 @@ std::size_t run_build(BuildArgs& a) {
     });
   }
   if (a.json) {
-    nlohmann::json j = build_json(r, a.build.bank);
+    nlohmann::json j = pipeline::build_json(r, a.build.bank);
     j["jobs"] = r.jobs;
     j["max_memory"] = r.max_memory;
     j["most_at_once"] = r.most_at_once;
     if (a.build.shard.count > 1)
       j["shard"] = std::to_string(a.build.shard.index) + "/" + std::to_string(a.build.shard.count);
-    say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
+    say_json(j);
     return r.failed;
   }
-  say(build_table(r) + " (up to " + std::to_string(r.jobs) + " adds at once within " + gib(r.max_memory) +
-      ")");
+  say(pipeline::build_table(r) + " (up to " + std::to_string(r.jobs) + " adds at once within " +
+      gib(r.max_memory) + ")");
   return r.failed;
 }
 

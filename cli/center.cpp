@@ -1,10 +1,6 @@
 // skinbank center: the bank's center face written as a mesh; skinbank regions: the template-side
 // regions file that steers exaggeration (pipeline/center.h, docs/regions.md).
-#include <nlohmann/json.hpp>
-
-#include <iomanip>
 #include <memory>
-#include <sstream>
 
 #include "cli/commands.h"
 #include "cli/common.h"
@@ -26,28 +22,13 @@ void register_center(CLI::App& app) {
   add_table_options(*cmd, pipeline::center_options(), o->center);
   cmd->add_option("-o,--output", o->center.output, "Output mesh (.ply, .obj, .stl)")->required();
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
-  cmd->callback([o] {
-    const int rc = run_command("center", [&] {
-      const pipeline::CenterResult r = pipeline::center(o->center);
-      const std::string& frame = o->center.frame;
-      if (o->json) {
-        say(nlohmann::json{{"output", o->center.output.string()},
-                           {"subjects", r.subjects},
-                           {"vertex_count", r.vertices},
-                           {"triangle_count", r.triangles},
-                           {"frame", frame.empty() ? "template" : frame},
-                           {"provenance", r.provenance}}
-                .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
-        return;
-      }
-      std::string names;
-      for (const std::string& id : r.subjects) names += (names.empty() ? "" : ",") + id;
-      say("wrote " + o->center.output.string() + ": center face of " + std::to_string(r.subjects.size()) +
-          " subjects (" + names + "), " + std::to_string(r.vertices) + " vertices, " +
-          std::to_string(r.triangles) + " triangles, " +
-          (frame.empty() ? std::string("template frame") : "frame of '" + frame + "'"));
-    });
-    if (rc != 0) throw CLI::RuntimeError(rc);
+  on_run(*cmd, "center", [o] {
+    Progress progress("center face", 0);
+    const pipeline::CenterResult r = pipeline::center(o->center, progress);
+    if (o->json)
+      say_json(pipeline::center_json(o->center, r));
+    else
+      say(pipeline::center_line(o->center, r));
   });
 }
 
@@ -66,32 +47,12 @@ void register_regions(CLI::App& app) {
   cmd->add_option("-o,--output", o->output, "Regions file (.json)")->required();
   add_table_options(*cmd, pipeline::regions_options(), o->growth);
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
-  cmd->callback([o] {
-    const int rc = run_command("regions", [&] {
-      const FaceRegions regions = pipeline::write_regions(o->bank, o->output, o->growth).regions;
-      if (o->json) {
-        nlohmann::json members = nlohmann::json::object();
-        for (std::size_t r = 0; r < regions.names.size(); ++r)
-          members[regions.names[r]] = regions.members[r].size();
-        say(nlohmann::json{{"output", o->output.string()},
-                           {"template_vertices", regions.template_vertices},
-                           {"regions", members},
-                           {"falloff", regions.falloff}}
-                .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
-        return;
-      }
-      std::ostringstream s;
-      s << "wrote " << o->output.string() << ":";
-      std::size_t assigned = 0;
-      for (std::size_t r = 0; r < regions.names.size(); ++r) {
-        s << " " << regions.names[r] << " " << regions.members[r].size() << ",";
-        assigned += regions.members[r].size();
-      }
-      s << " default " << (regions.template_vertices - assigned) << " template vertices; falloff "
-        << std::setprecision(4) << regions.falloff << " template units";
-      say(s.str());
-    });
-    if (rc != 0) throw CLI::RuntimeError(rc);
+  on_run(*cmd, "regions", [o] {
+    const pipeline::RegionsResult r = pipeline::write_regions(o->bank, o->output, o->growth);
+    if (o->json)
+      say_json(pipeline::regions_json(o->output, r));
+    else
+      say(pipeline::regions_line(o->output, r));
   });
 }
 

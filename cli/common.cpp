@@ -1,7 +1,5 @@
 #include "cli/common.h"
 
-#include <malloc.h>
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -45,27 +43,7 @@ bool progress_forced() {
 void log_timing(const std::string& label) {
   static const auto origin = std::chrono::steady_clock::now();
   const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - origin).count();
-  rusage u{};
-  ::getrusage(RUSAGE_SELF, &u);
-  const double cpu =
-      double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-  // Resident memory now, split into anonymous (heap, stacks) and file-backed (libraries) pages.
-  double anon_mib = 0, file_mib = 0;
-  if (std::FILE* f = std::fopen("/proc/self/status", "r")) {
-    char line[256];
-    while (std::fgets(line, sizeof line, f)) {
-      long kib = 0;
-      if (std::sscanf(line, "RssAnon: %ld", &kib) == 1) anon_mib = double(kib) / 1024.0;
-      if (std::sscanf(line, "RssFile: %ld", &kib) == 1) file_mib = double(kib) / 1024.0;
-    }
-    std::fclose(f);
-  }
-  const struct mallinfo2 m = ::mallinfo2();  // bytes malloc has handed out and not got back
-  const double malloc_mib = double(m.uordblks + m.hblkhd) / (1024.0 * 1024.0);
-  std::fprintf(
-      stderr,
-      "[%8.3f s, CPU %8.3f s, RSS %5.1f + %4.1f MiB (anonymous + files), malloc %5.1f, peak %5.1f] %s\n", t,
-      cpu, anon_mib, file_mib, malloc_mib, double(u.ru_maxrss) / 1024.0, label.c_str());
+  std::fprintf(stderr, "[%8.3f s, %s] %s\n", t, pipeline::resource_usage().c_str(), label.c_str());
 }
 }  // namespace
 
@@ -156,6 +134,8 @@ std::string flag_of(const std::string& option) {
   return "";
 }
 
+}  // namespace
+
 //! The library names an option in a message as `name`; the command line shows its flag instead.
 std::string respell(const std::string& message) {
   std::string out;
@@ -171,6 +151,8 @@ std::string respell(const std::string& message) {
   return out + message.substr(at);
 }
 
+namespace {
+
 void report(const std::string& command, const std::string& problem, const std::string& file = "",
             const std::string& option = "") {
   const std::string text = respell(problem);
@@ -178,9 +160,8 @@ void report(const std::string& command, const std::string& problem, const std::s
             << "\n";
   if (!g_json) return;
   const auto or_null = [](const std::string& s) { return s.empty() ? nlohmann::json() : nlohmann::json(s); };
-  say(nlohmann::json{
-      {"error", text}, {"command", or_null(command)}, {"file", or_null(file)}, {"option", or_null(option)}}
-          .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
+  say_json(nlohmann::json{
+      {"error", text}, {"command", or_null(command)}, {"file", or_null(file)}, {"option", or_null(option)}});
 }
 
 //! A usage error in words, with the nearest command or flag when one was mistyped.
@@ -283,6 +264,15 @@ int run_command(const std::string& name, const std::function<void()>& body) {
   return 1;
 }
 
+void on_run(CLI::App& cmd, const std::string& name, std::function<void()> body) {
+  cmd.callback([name, body = std::move(body)] {
+    const int rc = run_command(name, body);
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+void say_json(const nlohmann::json& j) { say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace)); }
+
 void say(const std::string& line) {
   if (g_progress_drawn.exchange(false)) {
     std::fprintf(stderr, "\r\033[K");
@@ -303,11 +293,5 @@ std::string version_text(const std::string& program) {
 }
 
 void warn(const std::string& message) { std::cerr << "skinbank: warning: " << message << std::endl; }
-
-std::string format_number(double v, int precision) {
-  std::ostringstream s;
-  s << std::setprecision(precision) << v;
-  return s.str();
-}
 
 }  // namespace skinbank::cli

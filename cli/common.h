@@ -1,6 +1,7 @@
 #pragma once
 // Shared plumbing of the subcommands: progress line, error reporting, report lines.
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cstdint>
@@ -11,6 +12,7 @@
 
 #include "pipeline/process.h"
 #include "pipeline/progress.h"
+#include "pipeline/summary.h"
 
 namespace skinbank::cli {
 
@@ -61,6 +63,12 @@ void warn(const std::string& message);
 //! (stream::require_regular_file). A failure is bad input (exit 1), not a usage error.
 CLI::Validator input_file();
 
+//! Sets the callback of `cmd`: body run by run_command(name), a non-zero code handed to CLI11.
+void on_run(CLI::App& cmd, const std::string& name, std::function<void()> body);
+
+//! JSON output (stdout), indented, invalid UTF-8 replaced.
+void say_json(const nlohmann::json& j);
+
 //! Informational output for the user (stdout), e.g. a summary line. Clears a progress line drawn on
 //! the terminal first, so the two never share a line.
 void say(const std::string& line);
@@ -69,7 +77,10 @@ void say(const std::string& line);
 //! the terminal, escaped and cut to one line (stream/message_text.h).
 void say_error(const std::string& line);
 
-//! v with `precision` significant digits (iostream's default notation), for report lines.
-std::string format_number(double v, int precision = 4);
+//! The library names an option in a message as `name`; the command line shows its flag instead (the
+//! command's, once its arguments are parsed).
+std::string respell(const std::string& message);
+
+using pipeline::format_number;
 
 }  // namespace skinbank::cli

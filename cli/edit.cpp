@@ -21,17 +21,13 @@ void register_remove(CLI::App& app) {
   cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_option("ids", o->ids, "Subject ids")->required();
   cmd->add_flag("--json", o->json, "Print the result as JSON");
-  cmd->callback([o] {
-    const int rc = run_command("remove", [&] {
-      pipeline::remove_subjects(o->bank, o->ids);
-      if (o->json) {
-        say(nlohmann::json{{"bank", o->bank.string()}, {"removed", o->ids}}.dump(
-            2, ' ', false, nlohmann::json::error_handler_t::replace));
-        return;
-      }
-      for (const std::string& id : o->ids) say("removed '" + id + "' from " + o->bank.string());
-    });
-    if (rc != 0) throw CLI::RuntimeError(rc);
+  on_run(*cmd, "remove", [o] {
+    pipeline::remove_subjects(o->bank, o->ids);
+    if (o->json) {
+      say_json(nlohmann::json{{"bank", o->bank.string()}, {"removed", o->ids}});
+      return;
+    }
+    for (const std::string& id : o->ids) say("removed '" + id + "' from " + o->bank.string());
   });
 }
 
@@ -47,17 +43,13 @@ void register_rename(CLI::App& app) {
   cmd->add_option("old", o->from, "Subject id")->required();
   cmd->add_option("new", o->to, "New id")->required();
   cmd->add_flag("--json", o->json, "Print the result as JSON");
-  cmd->callback([o] {
-    const int rc = run_command("rename", [&] {
-      pipeline::rename_subject(o->bank, o->from, o->to);
-      if (o->json) {
-        say(nlohmann::json{{"bank", o->bank.string()}, {"old", o->from}, {"new", o->to}}.dump(
-            2, ' ', false, nlohmann::json::error_handler_t::replace));
-        return;
-      }
-      say("renamed '" + o->from + "' to '" + o->to + "' in " + o->bank.string());
-    });
-    if (rc != 0) throw CLI::RuntimeError(rc);
+  on_run(*cmd, "rename", [o] {
+    pipeline::rename_subject(o->bank, o->from, o->to);
+    if (o->json) {
+      say_json(nlohmann::json{{"bank", o->bank.string()}, {"old", o->from}, {"new", o->to}});
+      return;
+    }
+    say("renamed '" + o->from + "' to '" + o->to + "' in " + o->bank.string());
   });
 }
 
@@ -78,31 +70,16 @@ void register_merge(CLI::App& app) {
                 "Copy the subjects' data (default: link them; the other banks must then stay, next to the "
                 "bank or where they are)");
   cmd->add_flag("--json", o->json, "Print the result as JSON");
-  cmd->callback([o] {
-    const int rc = run_command("merge", [&] {
-      pipeline::MergeResult r;
-      {
-        Progress progress("merging", 0);
-        r = pipeline::merge_banks(o->merge, progress);
-      }
-      const char* how = r.copied ? "copied" : "linked";
-      if (o->json) {
-        nlohmann::json subjects = nlohmann::json::array();
-        for (const auto& s : r.subjects) subjects.push_back({{"id", s.id}, {"from", s.from.string()}});
-        say(nlohmann::json{{"bank", o->merge.bank.string()},
-                           {"mode", r.copied ? "copy" : "link"},
-                           {"created", r.created},
-                           {"subjects", subjects},
-                           {"already_linked", r.already}}
-                .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
-        return;
-      }
-      for (const auto& s : r.subjects) say(std::string(how) + " '" + s.id + "' from " + s.from.string());
-      say(std::to_string(r.subjects.size()) + " subjects " + how + " into " + (r.created ? "new bank " : "") +
-          o->merge.bank.string() +
-          (r.already ? " (" + std::to_string(r.already) + " already linked from the same banks)" : ""));
-    });
-    if (rc != 0) throw CLI::RuntimeError(rc);
+  on_run(*cmd, "merge", [o] {
+    pipeline::MergeResult r;
+    {
+      Progress progress("merging", 0);
+      r = pipeline::merge_banks(o->merge, progress);
+    }
+    if (o->json)
+      say_json(pipeline::merge_json(o->merge.bank, r));
+    else
+      for (const std::string& line : pipeline::merge_lines(o->merge.bank, r)) say(line);
   });
 }
 
@@ -118,27 +95,16 @@ void register_compact(CLI::App& app) {
       "file is replaced only once the new one is verified");
   cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_flag("--json", o->json, "Print the result as JSON");
-  cmd->callback([o] {
-    const int rc = run_command("compact", [&] {
-      store::CompactResult r;
-      {
-        Progress progress("compacting", 0);
-        r = pipeline::compact_bank(o->bank, progress);
-      }
-      if (o->json) {
-        say(nlohmann::json{{"bank", o->bank.string()},
-                           {"subjects", r.subjects},
-                           {"linked", r.linked},
-                           {"bytes_before", r.bytes_before},
-                           {"bytes_after", r.bytes_after}}
-                .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
-        return;
-      }
-      say("compacted " + o->bank.string() + ": " + std::to_string(r.subjects) + " subjects (" +
-          std::to_string(r.linked) + " linked), " + std::to_string(r.bytes_before) + " -> " +
-          std::to_string(r.bytes_after) + " bytes");
-    });
-    if (rc != 0) throw CLI::RuntimeError(rc);
+  on_run(*cmd, "compact", [o] {
+    store::CompactResult r;
+    {
+      Progress progress("compacting", 0);
+      r = pipeline::compact_bank(o->bank, progress);
+    }
+    if (o->json)
+      say_json(pipeline::compact_json(o->bank, r));
+    else
+      say(pipeline::compact_line(o->bank, r));
   });
 }
 

@@ -1,7 +1,5 @@
 // skinbank export: datasets out of a bank (pipeline/export.h): every subject's base model with an
 // index (--bases), or a subject's displacement map (--displacement-map).
-#include <nlohmann/json.hpp>
-
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -27,47 +25,21 @@ struct ExportArgs {
 };
 
 void export_bases(const ExportArgs& a) {
-  const pipeline::ExportBasesOptions& o = a.bases_options;
-  const std::string frame = o.frame == pipeline::BaseFrame::Scan ? "scan" : "normalized";
-  const std::string format = o.format == pipeline::MeshFormat::Obj ? "obj" : "ply";
   Progress progress("exporting base models", 0);
-  const pipeline::ExportBasesResult r = pipeline::export_bases(o, progress);
-  if (a.json) {
-    say(nlohmann::json{{"output", o.output.string()},
-                       {"subjects", r.subjects},
-                       {"triangle_count", r.triangles},
-                       {"frame", frame},
-                       {"format", format},
-                       {"index", {(o.output / "index.csv").string(), (o.output / "index.json").string()}}}
-            .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
-    return;
-  }
-  say("wrote " + std::to_string(r.subjects.size()) + " base models (" + std::to_string(r.triangles) +
-      " triangles each, " + frame + " frame) and index.csv, index.json to " + o.output.string());
+  const pipeline::ExportBasesResult r = pipeline::export_bases(a.bases_options, progress);
+  if (a.json)
+    say_json(pipeline::export_bases_json(a.bases_options, r));
+  else
+    say(pipeline::export_bases_line(a.bases_options, r));
 }
 
 void export_displacement_map(const ExportArgs& a) {
-  const pipeline::DisplacementMapOptions& o = a.map;
-  const std::string normal_map = o.normal_map.string();
   Progress progress("reading the skin", 0);
-  const pipeline::DisplacementMapResult r = pipeline::export_displacement_map(o, progress);
-  if (a.json) {
-    nlohmann::json j{
-        {"output", o.output.string()}, {"subject", o.subject},          {"size", r.size}, {"float", r.exr},
-        {"covered_texels", r.covered}, {"sidecar", r.sidecar.string()}, {"d_min", r.min}, {"d_max", r.max}};
-    if (!r.exr) j.update({{"offset", r.offset}, {"scale", r.scale}});
-    j["normal_map"] = normal_map.empty() ? nlohmann::json() : nlohmann::json(normal_map);
-    say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
-    return;
-  }
-  if (!normal_map.empty())
-    say("wrote " + normal_map + " (tangent-space normal map, OpenGL convention: +x along u, +y along v)");
-  say("wrote " + o.output.string() + " (" + std::to_string(r.size) + "x" + std::to_string(r.size) +
-      (r.exr ? ", float; " : ", 16-bit; ") + std::to_string(r.covered) + " texels covered) and " +
-      r.sidecar.string());
-  if (!r.exr)
-    say("d = " + format_number(r.offset, 9) + " + " + format_number(r.scale, 9) + " * value; d in [" +
-        format_number(r.min, 6) + ", " + format_number(r.max, 6) + "] scan units");
+  const pipeline::DisplacementMapResult r = pipeline::export_displacement_map(a.map, progress);
+  if (a.json)
+    say_json(pipeline::displacement_map_json(a.map, r));
+  else
+    for (const std::string& line : pipeline::displacement_map_lines(a.map, r)) say(line);
 }
 
 }  // namespace

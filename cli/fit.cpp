@@ -29,37 +29,33 @@ void register_fit(CLI::App& app) {
   add_table_options(*cmd, pipeline::fit_options(), o->fit);
   add_threads_option(*cmd, o->threads);
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
-  cmd->callback([o] {
-    const int rc = run_command("fit", [&] {
-      ThreadLimit limit(o->threads);
-      Progress progress("fitting", 0);
-      const pipeline::FitScanResult s = pipeline::fit_scan(
-          {pipeline::find_template(o->template_mesh, o->template_landmarks), o->fit, o->output}, progress);
-      const pipeline::FitJobResult& r = s.fit;
-      if (o->json) {
-        say(nlohmann::json{{"output", o->output.string()},
-                           {"base_vertex_count", r.fit.base.size()},
-                           {"base_triangle_count", s.base_faces.size()},
-                           {"landmarks", r.automatic ? "automatic" : "given"},
-                           {"fit_check", pipeline::fit_check_json(r)},
-                           {"fit_rms", r.distances.rms / r.scan_diagonal},
-                           {"fit_max", r.distances.max / r.scan_diagonal},
-                           {"refined_vertices", r.fit.projected},
-                           {"kept_rbf_vertices", r.fit.kept},
-                           {"proxy_triangles", r.proxy_triangles}}
-                .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
-        return;
-      }
-      std::ostringstream line;
-      line << std::setprecision(4) << "wrote " << o->output.string() << ": base model " << r.fit.base.size()
-           << " vertices, " << s.base_faces.size() << " triangles; landmarks "
-           << (r.automatic ? "automatic" : "given") << "; fit RMS " << r.distances.rms / r.scan_diagonal
-           << " / max " << r.distances.max / r.scan_diagonal << " of the scan diagonal; refined "
-           << r.fit.projected << ", kept " << r.fit.kept;
-      say(line.str());
-      say("  " + pipeline::describe_fit(r));
-    });
-    if (rc != 0) throw CLI::RuntimeError(rc);
+  on_run(*cmd, "fit", [o] {
+    ThreadLimit limit(o->threads);
+    Progress progress("fitting", 0);
+    const pipeline::FitScanResult s = pipeline::fit_scan(
+        {pipeline::find_template(o->template_mesh, o->template_landmarks), o->fit, o->output}, progress);
+    const pipeline::FitJobResult& r = s.fit;
+    if (o->json) {
+      say_json(nlohmann::json{{"output", o->output.string()},
+                              {"base_vertex_count", r.fit.base.size()},
+                              {"base_triangle_count", s.base_faces.size()},
+                              {"landmarks", r.automatic ? "automatic" : "given"},
+                              {"fit_check", pipeline::fit_check_json(r)},
+                              {"fit_rms", r.distances.rms / r.scan_diagonal},
+                              {"fit_max", r.distances.max / r.scan_diagonal},
+                              {"refined_vertices", r.fit.projected},
+                              {"kept_rbf_vertices", r.fit.kept},
+                              {"proxy_triangles", r.proxy_triangles}});
+      return;
+    }
+    std::ostringstream line;
+    line << std::setprecision(4) << "wrote " << o->output.string() << ": base model " << r.fit.base.size()
+         << " vertices, " << s.base_faces.size() << " triangles; landmarks "
+         << (r.automatic ? "automatic" : "given") << "; fit RMS " << r.distances.rms / r.scan_diagonal
+         << " / max " << r.distances.max / r.scan_diagonal << " of the scan diagonal; refined "
+         << r.fit.projected << ", kept " << r.fit.kept;
+    say(line.str());
+    say("  " + pipeline::describe_fit(r));
   });
 }
 

@@ -128,7 +128,7 @@ void register_landmarks(CLI::App& app) {
         nlohmann::json j = nlohmann::json::array();
         for (std::size_t i = 0; i < t.landmark_names.size(); ++i)
           j.push_back({{"name", t.landmark_names[i]}, {"vertex", t.landmark_vertices[i]}});
-        say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
+        say_json(j);
         return;
       }
       for (const std::string& name : t.landmark_names) say(name);

@@ -32,12 +32,11 @@ void run_render(const RenderArgs& args) {
       say("rendered " + c.name + " from " + std::to_string(c.chunks) + " chunk" + (c.chunks == 1 ? "" : "s") +
           " of up to " + std::to_string(c.chunk_triangles) + " triangles");
   if (args.json) {
-    say(nlohmann::json{{"output", o.output.string()},
-                       {"width", r.width},
-                       {"height", r.height},
-                       {"pictures", r.pictures},
-                       {"seconds", r.seconds}}
-            .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
+    say_json(nlohmann::json{{"output", o.output.string()},
+                            {"width", r.width},
+                            {"height", r.height},
+                            {"pictures", r.pictures},
+                            {"seconds", r.seconds}});
     return;
   }
   char line[512];

@@ -34,28 +34,25 @@ void register_report(CLI::App& app) {
   cmd->add_option("--page-rows", o->page_rows, "Table rows per page (100)")->check(CLI::Range(1, 100000));
   add_threads_option(*cmd, a->threads);
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
-  cmd->callback([a] {
-    const int rc = run_command("report", [&] {
-      ThreadLimit limit(a->threads);
-      Progress progress("report", 0);
-      a->options.thumbnails = !a->no_thumbnails;
-      const pipeline::ReportResult r = pipeline::write_report(a->options, progress);
-      if (a->json) {
-        say(nlohmann::json{{"output", a->options.output.string()},
-                           {"pictures", r.folder.string()},
-                           {"subjects", r.subjects},
-                           {"with_warnings", r.warned},
-                           {"refused", r.refused},
-                           {"seconds", r.seconds}}
-                .dump(2));
-        return;
-      }
-      say("wrote " + a->options.output.string() + ": " + std::to_string(r.subjects) + " subjects (" +
-          std::to_string(r.warned) + " with warnings), " + std::to_string(r.refused) + " refused rows, " +
-          std::to_string(r.thumbnails) + " pictures in " + r.folder.string() + " in " +
-          format_number(r.seconds, 3) + " s");
-    });
-    if (rc != 0) throw CLI::RuntimeError(rc);
+  on_run(*cmd, "report", [a] {
+    ThreadLimit limit(a->threads);
+    Progress progress("report", 0);
+    a->options.thumbnails = !a->no_thumbnails;
+    const pipeline::ReportResult r = pipeline::write_report(a->options, progress);
+    if (a->json) {
+      say(nlohmann::json{{"output", a->options.output.string()},
+                         {"pictures", r.folder.string()},
+                         {"subjects", r.subjects},
+                         {"with_warnings", r.warned},
+                         {"refused", r.refused},
+                         {"seconds", r.seconds}}
+              .dump(2));
+      return;
+    }
+    say("wrote " + a->options.output.string() + ": " + std::to_string(r.subjects) + " subjects (" +
+        std::to_string(r.warned) + " with warnings), " + std::to_string(r.refused) + " refused rows, " +
+        std::to_string(r.thumbnails) + " pictures in " + r.folder.string() + " in " +
+        format_number(r.seconds, 3) + " s");
   });
 }
 

@@ -1,8 +1,6 @@
 // skinbank verify: reads a whole bank and checks it, then the round trip of every subject
 // (pipeline/verify.h). Exit 0 only when everything holds; otherwise one line per problem, naming the
 // subject and the dataset, and exit 1.
-#include <nlohmann/json.hpp>
-
 #include <memory>
 
 #include "cli/commands.h"
@@ -27,29 +25,10 @@ void run_verify(const Options& o) {
     result = pipeline::verify(o.bank, progress);
   }
   const store::VerifyReport& report = result.report;
-  if (o.json) {
-    nlohmann::json problems = nlohmann::json::array();
-    for (const auto& p : report.problems)
-      problems.push_back({{"subject", p.subject}, {"dataset", p.dataset}, {"problem", p.message}});
-    say(nlohmann::json{{"bank", o.bank.string()},
-                       {"ok", report.ok()},
-                       {"subjects", report.subjects},
-                       {"subjects_reconstituted", result.reconstituted},
-                       {"datasets_read", report.datasets},
-                       {"bytes_read", report.bytes},
-                       {"problems", problems},
-                       {"notes", report.notes},
-                       {"forced", result.forced}}
-            .dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
-  } else {
-    for (const auto& p : report.problems) say(o.bank.string() + ": " + store::format_problem(p));
-    for (const auto& n : report.notes) say(o.bank.string() + ": note: " + n);
-    if (report.ok())
-      say(o.bank.string() + ": ok: " + std::to_string(report.subjects) + " subjects (" +
-          std::to_string(result.reconstituted) + " reconstituted to their vertex counts), " +
-          std::to_string(report.datasets) + " datasets, " + std::to_string(report.bytes) +
-          " bytes read, every checksum and range check passed");
-  }
+  if (o.json)
+    say_json(pipeline::verify_json(o.bank, result));
+  else
+    for (const std::string& line : pipeline::verify_lines(o.bank, result)) say(line);
   if (!report.ok())
     throw StoreError(o.bank.string() + ": " + std::to_string(report.problems.size()) +
                      (report.problems.size() == 1 ? " problem" : " problems") + " found");
@@ -66,10 +45,7 @@ void register_verify(CLI::App& app) {
   cmd->add_option("bank", o->bank, "Bank file")->required()->check(input_file());
   cmd->add_flag("--json", o->json, "Print the report as JSON");
   add_threads_option(*cmd, o->threads);
-  cmd->callback([o] {
-    const int rc = run_command("verify", [&] { run_verify(*o); });
-    if (rc != 0) throw CLI::RuntimeError(rc);
-  });
+  on_run(*cmd, "verify", [o] { run_verify(*o); });
 }
 
 }  // namespace skinbank::cli

@@ -21,6 +21,8 @@ add_library(skinbank_pipeline STATIC
   bank_edit.cpp
   build.cpp
   sharded_build.cpp
+  distributed.cpp
+  summary.cpp
   displacement.cpp
   render.cpp
   scan_landmarks.cpp
@@ -34,7 +36,7 @@ target_compile_definitions(skinbank_pipeline PRIVATE SKINBANK_DEFAULT_DATA="${SK
 
 # Print preparation links OpenVDB (through skinbank_print); only skinbank-print and what asks for it
 # load it.
-add_library(skinbank_pipeline_print STATIC print.cpp)
+add_library(skinbank_pipeline_print STATIC print.cpp print_report.cpp)
 target_link_libraries(skinbank_pipeline_print PUBLIC skinbank_pipeline skinbank_print skinbank_print_core)
 
 # Export (base models, displacement maps) writes OpenEXR through skinbank_exr; only what asks for it

@@ -19,6 +19,8 @@
 
 #include "compute/point_to_surface.h"
 #include "pipeline/bank_contents.h"
+#include "pipeline/detail/correction_capture.h"
+#include "pipeline/detail/two_stage.h"
 #include "pipeline/operation_options.h"
 #include "pipeline/process.h"
 #include "pipeline/read_ahead.h"
@@ -104,104 +106,65 @@ void record_texture(const std::filesystem::path& scan, store::SubjectInfo& info,
   }
 }
 
-}  // namespace
+//! One add's state, shared by its stages. The members are declared in the order the run makes them,
+//! so that they are undone in the reverse order when a stage throws: the subject's writer before the
+//! bank this run created is removed, the interrupt registrations before the bank releases the lock.
+class Addition {
+ public:
+  Addition(const AddOptions& o, Progress& progress)
+      : o_(o),
+        progress_(progress),
+        lock_(store::WriteLock::acquire(o.bank)),  // a second writer fails now
+        lock_file_(store::WriteLock::lock_file(o.bank)),
+        existed_(!store::Bank::is_new(o.bank)) {}  // a 0-byte file (mktemp) becomes a new bank
 
-AddResult add(AddOptions o, Progress& progress) {
-  validate(o);
-  const auto start = std::chrono::steady_clock::now();
-  progress.set_label("opening bank");
-  o.fit.scan = o.scan;
-  o.fit.keep_proxy = o.stages == 2;
-  o.fit.attributes = stream::AttributeUse::Kept;
-  if (o.id.empty()) o.id = o.scan.stem().string();
-  // Before any work: the fit takes seconds, and its result could not be stored under this id.
-  if (!store::valid_subject_id(o.id))
-    throw InvalidInput("invalid subject id '" + o.id +
-                       "': use 1 to 128 characters from A-Z a-z 0-9 _ . - (not . or ..)");
-  stream::InputFiles inputs;  // nothing written may replace them
-  inputs.add(o.scan, "scan");
-  if (o.fit.landmarks) inputs.add(*o.fit.landmarks, "landmark file");
-  if (o.template_mesh) inputs.add(*o.template_mesh, "template");
-  if (o.template_landmarks) inputs.add(*o.template_landmarks, "template landmark file");
-  inputs.check_output(o.bank, "the bank");
-  add_read_files(inputs, o.bank, "bank");
-  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "`landmarks_out`");
+  //! The bank's template when the bank exists (and the id is free there); a new bank's otherwise.
+  void read_template();
+  //! Fits the template to the scan while its content hash is computed; then opens an existing bank
+  //! for writing.
+  void fit_scan();
+  //! The domain the scan maps onto: the base model's, or (two stages) the simplified model's.
+  void build_domain();
+  //! Creates the bank when it is new (removed again if the run fails) and begins the subject.
+  void begin_subject();
+  void map_vertices();
+  void store_faces();
+  //! Detail correction data (the unmapped vertices' mapped neighbours, as RBF centers), the two-stage
+  //! record, then the commit.
+  void capture_correction_and_commit();
+  AddResult result(std::chrono::steady_clock::time_point start) const;
 
-  // The bank's template wins when the bank exists; a new bank takes the given (or default) template.
-  // The bank is only read until the fit has passed its check: a refused scan leaves it as it was,
-  // byte for byte.
-  store::TemplateRecord tmpl;
-  std::optional<store::Bank> bank;
-  std::optional<store::WriteLock> lock(store::WriteLock::acquire(o.bank));  // a second writer fails now
+ private:
+  void check_id(const store::Bank& b) const {
+    if (b.contains(o_.id) && !o_.replace)
+      throw StoreError("subject '" + o_.id + "' already exists in " + o_.bank.string() + " (use `replace`)");
+  }
+  store::SubjectInfo subject_info() const;
+  AddChunk* read_chunk(tbb::flow_control& fc);
+  void map_chunk(AddChunk& c);
+  void store_chunk(AddChunk& c);
+
+  const AddOptions& o_;
+  Progress& progress_;
+  // The bank is only read until the fit has passed its check: a refused scan leaves it as it was, byte
+  // for byte.
+  store::TemplateRecord tmpl_;
+  std::optional<store::Bank> bank_;
+  std::optional<store::WriteLock> lock_;
   // An interrupt (SIGINT, SIGTERM) removes the files this run made: the lock file (unlinked while still
   // held, as a writer releasing it does), and a bank this run created until its first subject is
-  // committed. Declared after `bank`, so they are unregistered before the bank releases the lock.
-  const stream::PartialFile lock_file(store::WriteLock::lock_file(o.bank));
-  std::optional<stream::PartialFile> new_bank_file;
-  const bool existed = !store::Bank::is_new(o.bank);  // a 0-byte file (mktemp) becomes a new bank
-  auto check_id = [&](const store::Bank& b) {
-    if (b.contains(o.id) && !o.replace)
-      throw StoreError("subject '" + o.id + "' already exists in " + o.bank.string() + " (use `replace`)");
-  };
-  if (existed) {
-    const store::Bank reading = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
-    tmpl = reading.read_template();
-    check_id(reading);
-  } else {
-    const TemplateFiles files = find_template(o.template_mesh, o.template_landmarks);
-    // The template found (not only one given) is read too: a new bank must not be written over it.
-    stream::InputFiles({{files.mesh, "template"}, {files.landmarks, "template landmark file"}})
-        .check_output(o.bank, "the bank");
-    tmpl = load_template(files);
-  }
-  std::optional<SubdivisionHierarchy> hierarchy(std::in_place, tmpl.mesh, o.fit.base_levels, o.domain_levels);
-
-  // The content hash reads the file while the fit's first passes parse it (the page cache serves both).
-  std::atomic<bool> stop_hashing{false};
-  std::future<std::string> hashing =
-      std::async(std::launch::async, [&] { return stream::hash_file(o.scan, &stop_hashing); });
-  const struct StopHashing {  // a failed fit does not wait for the rest of the file
-    std::atomic<bool>& stop;
-    ~StopHashing() { stop = true; }
-  } stop_on_exit{stop_hashing};
-  FitJobResult fit = run_fit(tmpl, *hierarchy, o.fit, &progress);
-  const std::string hash = hashing.get();
-  if (existed) {
-    bank.emplace(store::Bank::open(o.bank, std::move(*lock)));
-    check_id(*bank);
-  }
-
-  // Capture: the domain of the base model exactly as it is stored (floats), so reconstitution rebuilds
-  // the same domain bit for bit.
-  trim_heap();  // the proxy and its BVH
-  progress.set_label("building domain");
-  std::optional<PointMapper> scan_mapper(std::in_place, hierarchy->domain(fit.fit.base), o.mapping);
-  // Only the base faces are needed from here on: the template's subdivision steps do not stay for
-  // the mapping.
-  std::vector<Tri> base_faces = hierarchy->base_faces();
-  hierarchy.reset();
-  trim_heap();
-  // Two-stage (paper 000 section 4): the scan maps onto the subdivided simplified model, which maps
-  // onto the base model's domain; the base model's mapper is then only needed to capture the
-  // simplified model.
-  std::optional<store::TwoStageRecord> two;
-  if (o.stages == 2) {
-    progress.set_label("simplified model (two-stage)");
-    two = capture_simplified(fit.proxy, *scan_mapper, o.two_stage, o.correction);
-    fit.proxy = {};
-    const SimplifiedDomain domain(two->simplified.faces, std::uint32_t(two->simplified.vertices.size()),
-                                  o.two_stage.levels);
-    scan_mapper.emplace(domain.domain(two->simplified.vertices), o.mapping);  // destroys the base's first
-  }
-
+  // committed. Declared after `bank_`, so they are unregistered before the bank releases the lock.
+  const stream::PartialFile lock_file_;
+  std::optional<stream::PartialFile> new_bank_file_;
+  const bool existed_;
+  std::optional<SubdivisionHierarchy> hierarchy_;
+  FitJobResult fit_;
+  std::string hash_;
+  std::optional<PointMapper> scan_mapper_;
+  std::vector<Tri> base_faces_;
+  std::optional<store::TwoStageRecord> two_;
   // A bank created by this run is removed again if the run fails: a failed first add leaves nothing.
-  bool created = false;
-  if (!bank) {
-    new_bank_file.emplace(o.bank);
-    const stream::PartialFile creating(store::Bank::creating_path(o.bank));
-    bank.emplace(store::Bank::create(o.bank, tmpl, std::move(*lock)));
-    created = true;
-  }
+  bool created_ = false;
   struct RemoveOnFailure {
     std::optional<store::Bank>& bank;
     const std::filesystem::path& path;
@@ -212,174 +175,316 @@ AddResult add(AddOptions o, Progress& progress) {
       std::error_code ec;
       std::filesystem::remove(path, ec);
     }
-  } cleanup{bank, o.bank, created};
-  auto reader = stream::MeshReader::open(o.scan);
-  if (reader->info().vertex_count != fit.scan_vertices)
-    throw FormatError(o.scan.string(), "the file changed while it was being read");
-  const stream::AttributeLayout& layout = reader->info().attributes;
-  const bool vertex_attributes = layout.colour != stream::ColourType::None || layout.normals ||
-                                 layout.texcoords == stream::TexCoordKind::PerVertex;
-  store::SubjectHeader header;
-  header.attributes = layout;
-  store::SubjectInfo& info = header.info;
-  info.texture_file = layout.texture;
-  record_texture(o.scan, info, progress);
-  info.id = o.id;
-  info.source_file = o.scan.filename().string();
-  info.source_hash = hash;
-  info.vertex_count = fit.scan_vertices;
-  info.triangle_count = fit.scan_triangles;
-  info.base_loop_levels = std::uint32_t(o.fit.base_levels);
-  info.domain_levels = std::uint32_t(o.domain_levels);
-  info.fit_rms = fit.distances.rms / fit.scan_diagonal;
-  info.fit_max = fit.distances.max / fit.scan_diagonal;
+  } cleanup_{bank_, o_.bank, created_};
+  std::unique_ptr<stream::MeshReader> reader_;
+  bool vertex_attributes_ = false;
+  store::SubjectInfo info_;
+  std::optional<store::SubjectWriter> writer_;
+  std::optional<CorrectionCapture> correction_;
+  tbb::enumerable_thread_specific<std::vector<std::uint32_t>> scratch_;
+  // The chunks live in a ring of slots owned here, not in the pipeline: a pipeline ended by an
+  // exception (a full disk in append_skin) does not destroy the items it still holds. At most one
+  // chunk per slot is in flight and they leave the last, in-order stage in order, so a slot is free
+  // again when the first stage comes round to it.
+  std::vector<AddChunk> slots_;
+  std::size_t next_slot_ = 0;
+  std::size_t mapped_ = 0, covered_ = 0, read_ = 0, written_ = 0;
+  std::uint64_t triangles_ = 0;
+  std::size_t simplified_mapped_ = 0;
+};
+
+void Addition::read_template() {
+  if (existed_) {
+    const store::Bank reading = store::Bank::open(o_.bank, store::OpenMode::ReadOnly);
+    tmpl_ = reading.read_template();
+    check_id(reading);
+  } else {
+    const TemplateFiles files = find_template(o_.template_mesh, o_.template_landmarks);
+    // The template found (not only one given) is read too: a new bank must not be written over it.
+    stream::InputFiles({{files.mesh, "template"}, {files.landmarks, "template landmark file"}})
+        .check_output(o_.bank, "the bank");
+    tmpl_ = load_template(files);
+  }
+  hierarchy_.emplace(tmpl_.mesh, o_.fit.base_levels, o_.domain_levels);
+}
+
+void Addition::fit_scan() {
+  // The content hash reads the file while the fit's first passes parse it (the page cache serves both).
+  std::atomic<bool> stop_hashing{false};
+  std::future<std::string> hashing =
+      std::async(std::launch::async, [&] { return stream::hash_file(o_.scan, &stop_hashing); });
+  const struct StopHashing {  // a failed fit does not wait for the rest of the file
+    std::atomic<bool>& stop;
+    ~StopHashing() { stop = true; }
+  } stop_on_exit{stop_hashing};
+  fit_ = run_fit(tmpl_, *hierarchy_, o_.fit, &progress_);
+  hash_ = hashing.get();
+  if (existed_) {
+    bank_.emplace(store::Bank::open(o_.bank, std::move(*lock_)));
+    check_id(*bank_);
+  }
+}
+
+void Addition::build_domain() {
+  // The domain of the base model exactly as it is stored (floats), so reconstitution rebuilds the same
+  // domain bit for bit.
+  trim_heap();  // the proxy and its BVH
+  progress_.set_label("building domain");
+  scan_mapper_.emplace(hierarchy_->domain(fit_.fit.base), o_.mapping);
+  // Only the base faces are needed from here on: the template's subdivision steps do not stay for
+  // the mapping.
+  base_faces_ = hierarchy_->base_faces();
+  hierarchy_.reset();
+  trim_heap();
+  // Two-stage (paper 000 section 4): the scan maps onto the subdivided simplified model, which maps
+  // onto the base model's domain; the base model's mapper is then only needed to capture the
+  // simplified model.
+  if (o_.stages == 2) {
+    progress_.set_label("simplified model (two-stage)");
+    two_ = capture_simplified(fit_.proxy, *scan_mapper_, o_.two_stage, o_.correction);
+    fit_.proxy = {};
+    const SimplifiedDomain domain(two_->simplified.faces, std::uint32_t(two_->simplified.vertices.size()),
+                                  o_.two_stage.levels);
+    scan_mapper_.emplace(domain.domain(two_->simplified.vertices), o_.mapping);  // destroys the base's first
+  }
+}
+
+store::SubjectInfo Addition::subject_info() const {
+  store::SubjectInfo info;
+  info.texture_file = reader_->info().attributes.texture;
+  record_texture(o_.scan, info, progress_);
+  info.id = o_.id;
+  info.source_file = o_.scan.filename().string();
+  info.source_hash = hash_;
+  info.vertex_count = fit_.scan_vertices;
+  info.triangle_count = fit_.scan_triangles;
+  info.base_loop_levels = std::uint32_t(o_.fit.base_levels);
+  info.domain_levels = std::uint32_t(o_.domain_levels);
+  info.fit_rms = fit_.distances.rms / fit_.scan_diagonal;
+  info.fit_max = fit_.distances.max / fit_.scan_diagonal;
   info.tool_version = SKINBANK_VERSION;
   info.created_utc = utc_now();
-  const SimilarityTransform& t = fit.fit.to_scan;
+  const SimilarityTransform& t = fit_.fit.to_scan;
   info.to_scan.scale = t.scale;
   info.to_scan.rotation = t.rotation;
   info.to_scan.translation = {t.translation.x, t.translation.y, t.translation.z};
-  nlohmann::json params = fit.parameters;
-  add_options().store(o, params);
-  if (o.unit != LengthUnit::Unknown) params["scan_diagonal"] = fit.scan_diagonal;  // errors as lengths
-  params["newton_steps"] = o.mapping.tuple.max_newton_steps;
-  if (o.stages != 2)
+  nlohmann::json params = fit_.parameters;
+  add_options().store(o_, params);
+  if (o_.unit != LengthUnit::Unknown) params["scan_diagonal"] = fit_.scan_diagonal;  // errors as lengths
+  params["newton_steps"] = o_.mapping.tuple.max_newton_steps;
+  if (o_.stages != 2)
     for (const char* two_stage_only : {"simplified_triangles", "simplified_levels"})
       params.erase(two_stage_only);
   params["lengths_relative_to"] = "domain bounding-box diagonal";
   info.parameters_json = params.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-  record_fit_check(fit, info);
-  header.landmarks = fit.landmarks;
-  header.base_vertices = fit.fit.base;
-  header.base_faces = std::move(base_faces);
-  store::SubjectWriter writer = bank->begin_subject(header, o.replace);
-  progress.set_label("mapping vertices", fit.scan_vertices);
-  std::size_t mapped = 0, covered = 0, read = 0, written = 0;
-  CorrectionCapture correction(fit.scan_vertices);
-  tbb::enumerable_thread_specific<std::vector<std::uint32_t>> scratch;
+  record_fit_check(fit_, info);
+  return info;
+}
+
+void Addition::begin_subject() {
+  if (!bank_) {
+    new_bank_file_.emplace(o_.bank);
+    const stream::PartialFile creating(store::Bank::creating_path(o_.bank));
+    bank_.emplace(store::Bank::create(o_.bank, tmpl_, std::move(*lock_)));
+    created_ = true;
+  }
+  reader_ = stream::MeshReader::open(o_.scan);
+  if (reader_->info().vertex_count != fit_.scan_vertices)
+    throw FormatError(o_.scan.string(), "the file changed while it was being read");
+  const stream::AttributeLayout& layout = reader_->info().attributes;
+  vertex_attributes_ = layout.colour != stream::ColourType::None || layout.normals ||
+                       layout.texcoords == stream::TexCoordKind::PerVertex;
+  store::SubjectHeader header;
+  header.attributes = layout;
+  header.info = subject_info();
+  header.landmarks = fit_.landmarks;
+  header.base_vertices = fit_.fit.base;
+  header.base_faces = std::move(base_faces_);
+  writer_.emplace(bank_->begin_subject(header, o_.replace));
+  info_ = header.info;
+}
+
+AddChunk* Addition::read_chunk(tbb::flow_control& fc) {
+  AddChunk* c = &slots_[next_slot_++ % slots_.size()];
+  *c = AddChunk{};
+  c->points.resize(o_.chunk);
+  const std::size_t n = vertex_attributes_ ? reader_->read_vertices_and_attributes(c->points, c->attributes)
+                                           : reader_->read_vertices(c->points);
+  if (n == 0) {
+    if (read_ != fit_.scan_vertices)
+      throw FormatError(o_.scan.string(), "fewer vertices than the header declares");
+    fc.stop();
+    return nullptr;
+  }
+  read_ += n;
+  c->points.resize(n);
+  return c;
+}
+
+void Addition::map_chunk(AddChunk& c) {
+  auto& local = scratch_.local();
+  c.tuples.resize(c.points.size());
+  for (std::size_t i = 0; i < c.points.size(); ++i) {
+    SkinTupleD tuple;
+    if (scan_mapper_->map(c.points[i], tuple, local)) {
+      c.tuples[i] = {tuple.triangle, float(tuple.u), float(tuple.v), float(tuple.d)};
+      ++c.mapped;
+      ++c.covered;
+    } else {
+      c.unmapped.push_back(c.points[i]);
+      // Two-stage: what lies outside the template is decided on the simplified model (its outside
+      // points follow the base model's change); at the scan level every unmapped vertex is a hole of
+      // the simplified model's domain, placed from its own mapped neighbours so that it stays
+      // attached to them.
+      const bool inside = two_ || scan_mapper_->covered(c.points[i]);
+      c.unmapped_covered.push_back(inside ? 1 : 0);
+      if (inside) ++c.covered;
+    }
+  }
+}
+
+void Addition::store_chunk(AddChunk& c) {
+  writer_->append_skin(c.tuples, c.unmapped);
+  if (vertex_attributes_) writer_->append_attributes(c.attributes);
+  for (std::size_t i = 0, k = 0; i < c.tuples.size(); ++i)
+    if (!c.tuples[i].mapped()) {
+      correction_->add_unmapped(std::uint32_t(written_ + i), c.unmapped_covered[k] != 0);
+      ++k;
+    }
+  written_ += c.tuples.size();
+  mapped_ += c.mapped;
+  covered_ += c.covered;
+  progress_.advance(c.points.size());
+  c = AddChunk{};  // its buffers freed now
+}
+
+void Addition::map_vertices() {
+  progress_.set_label("mapping vertices", fit_.scan_vertices);
+  correction_.emplace(fit_.scan_vertices);
   const std::size_t tokens = 2 * std::max<std::size_t>(1, std::thread::hardware_concurrency());
-  // The chunks live in a ring of `tokens` slots owned here, not in the pipeline: a pipeline ended by
-  // an exception (a full disk in append_skin) does not destroy the items it still holds. At most
-  // `tokens` chunks are in flight and they leave the last, in-order stage in order, so a slot is
-  // free again when the first stage comes round to it.
-  std::vector<AddChunk> slots(tokens);
-  std::size_t next_slot = 0;
+  slots_.resize(tokens);
   tbb::parallel_pipeline(
       tokens,
-      tbb::make_filter<void,
-                       AddChunk*>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) -> AddChunk* {
-        AddChunk* c = &slots[next_slot++ % tokens];
-        *c = AddChunk{};
-        c->points.resize(o.chunk);
-        const std::size_t n = vertex_attributes
-                                  ? reader->read_vertices_and_attributes(c->points, c->attributes)
-                                  : reader->read_vertices(c->points);
-        if (n == 0) {
-          if (read != fit.scan_vertices)
-            throw FormatError(o.scan.string(), "fewer vertices than the header declares");
-          fc.stop();
-          return nullptr;
-        }
-        read += n;
-        c->points.resize(n);
-        return c;
+      tbb::make_filter<void, AddChunk*>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) {
+        return read_chunk(fc);
       }) & tbb::make_filter<AddChunk*, AddChunk*>(tbb::filter_mode::parallel, [&](AddChunk* c) {
-        auto& local = scratch.local();
-        c->tuples.resize(c->points.size());
-        for (std::size_t i = 0; i < c->points.size(); ++i) {
-          SkinTupleD tuple;
-          if (scan_mapper->map(c->points[i], tuple, local)) {
-            c->tuples[i] = {tuple.triangle, float(tuple.u), float(tuple.v), float(tuple.d)};
-            ++c->mapped;
-            ++c->covered;
-          } else {
-            c->unmapped.push_back(c->points[i]);
-            // Two-stage: what lies outside the template is decided on the simplified model
-            // (its outside points follow the base model's change); at the scan level every
-            // unmapped vertex is a hole of the simplified model's domain, placed from its
-            // own mapped neighbours so that it stays attached to them.
-            const bool inside = two || scan_mapper->covered(c->points[i]);
-            c->unmapped_covered.push_back(inside ? 1 : 0);
-            if (inside) ++c->covered;
-          }
-        }
+        map_chunk(*c);
         return c;
       }) & tbb::make_filter<AddChunk*, void>(tbb::filter_mode::serial_in_order, [&](AddChunk* c) {
-        writer.append_skin(c->tuples, c->unmapped);
-        if (vertex_attributes) writer.append_attributes(c->attributes);
-        for (std::size_t i = 0, k = 0; i < c->tuples.size(); ++i)
-          if (!c->tuples[i].mapped()) {
-            correction.add_unmapped(std::uint32_t(written + i), c->unmapped_covered[k] != 0);
-            ++k;
-          }
-        written += c->tuples.size();
-        mapped += c->mapped;
-        covered += c->covered;
-        progress.advance(c->points.size());
-        *c = AddChunk{};  // its buffers freed now
+        store_chunk(*c);
       }));
-  std::vector<AddChunk>().swap(slots);
+  std::vector<AddChunk>().swap(slots_);
+}
 
-  // Faces: parsing overlaps storing; each batch of several chunks is compressed in parallel. The
-  // mapper is not needed while they stream: only its domain is kept (the BVH and the per-triangle
-  // tables are built again for detail correction).
-  NormalMesh domain = std::move(*scan_mapper).take_domain();
-  scan_mapper.reset();
+void Addition::store_faces() {
+  // Parsing overlaps storing; each batch of several chunks is compressed in parallel. The mapper is not
+  // needed while they stream: only its domain is kept (the BVH and the per-triangle tables are built
+  // again for detail correction).
+  NormalMesh domain = std::move(*scan_mapper_).take_domain();
+  scan_mapper_.reset();
   trim_heap();  // the mapping pipeline's chunks and the mapper
-  progress.set_label("storing faces");
-  std::uint64_t triangles = 0;
+  progress_.set_label("storing faces");
   // Two bank chunks (16,384 faces each) per core and batch, two batches in flight.
   const std::size_t face_batch = std::max<std::size_t>(2, std::thread::hardware_concurrency()) << 15;
-  const bool corner_texcoords = layout.texcoords == stream::TexCoordKind::PerCorner;
+  const bool corner_texcoords = reader_->info().attributes.texcoords == stream::TexCoordKind::PerCorner;
   read_ahead<FaceBatch>(
       [&](FaceBatch& batch) {
         batch.faces.reserve(face_batch);
-        if (!corner_texcoords) return reader->read_triangles(batch.faces, face_batch) > 0;
-        return reader->read_triangles_and_texcoords(batch.faces, batch.texcoords, face_batch) > 0;
+        if (!corner_texcoords) return reader_->read_triangles(batch.faces, face_batch) > 0;
+        return reader_->read_triangles_and_texcoords(batch.faces, batch.texcoords, face_batch) > 0;
       },
       [&](const FaceBatch& batch) {
-        writer.append_faces(batch.faces, batch.texcoords);
-        correction.add_faces(batch.faces);
-        triangles += batch.faces.size();
+        writer_->append_faces(batch.faces, batch.texcoords);
+        correction_->add_faces(batch.faces);
+        triangles_ += batch.faces.size();
       });
-  // Detail correction data: the unmapped vertices' mapped neighbours, as RBF centers.
   trim_heap();  // the face batches
-  scan_mapper.emplace(std::move(domain), o.mapping);
-  ReaderVertices scan_vertices(*reader);
-  const store::CorrectionRecord record = correction.finish(
-      scan_vertices, o.scan.string(), *scan_mapper, o.correction, &progress, store::CorrectionRows::Deferred);
-  scan_mapper.reset();  // not needed for writing and committing
-  trim_heap();
-  writer.write_correction(record);
-  std::size_t simplified_mapped = 0;
-  if (two) {
-    for (const SkinTuple& s : two->tuples) simplified_mapped += s.mapped();
-    writer.write_two_stage(*two);
-  }
-  info.triangle_count = triangles;
-  info.mapped_count = mapped;
-  info.covered_count = covered;
-  writer.commit(info);
-  created = false;  // committed: keep the bank
-  new_bank_file.reset();
+  scan_mapper_.emplace(std::move(domain), o_.mapping);
+}
 
+void Addition::capture_correction_and_commit() {
+  ReaderVertices scan_vertices(*reader_);
+  const store::CorrectionRecord record =
+      correction_->finish(scan_vertices, o_.scan.string(), *scan_mapper_, o_.correction, &progress_,
+                          store::CorrectionRows::Deferred);
+  scan_mapper_.reset();  // not needed for writing and committing
+  trim_heap();
+  writer_->write_correction(record);
+  if (two_) {
+    for (const SkinTuple& s : two_->tuples) simplified_mapped_ += s.mapped();
+    writer_->write_two_stage(*two_);
+  }
+  info_.triangle_count = triangles_;
+  info_.mapped_count = mapped_;
+  info_.covered_count = covered_;
+  writer_->commit(info_);
+  created_ = false;  // committed: keep the bank
+  new_bank_file_.reset();
+}
+
+AddResult Addition::result(std::chrono::steady_clock::time_point start) const {
   AddResult result;
-  result.info = info;
-  result.automatic_landmarks = fit.automatic;
-  result.scan_diagonal = fit.scan_diagonal;
-  result.fit_summary = describe_fit(fit);
-  result.fit_check = fit_check_json(fit);
-  result.refined = fit.fit.projected;
-  result.base_vertices = fit.fit.base.size();
-  result.holes = correction.holes();
-  result.outside = correction.outside();
-  if (two) {
-    result.simplified_vertices = two->simplified.vertices.size();
-    result.simplified_triangles = two->simplified.faces.size();
-    result.simplified_mapped = simplified_mapped;
+  result.info = info_;
+  result.automatic_landmarks = fit_.automatic;
+  result.scan_diagonal = fit_.scan_diagonal;
+  result.fit_summary = describe_fit(fit_);
+  result.fit_check = fit_check_json(fit_);
+  result.refined = fit_.fit.projected;
+  result.base_vertices = fit_.fit.base.size();
+  result.holes = correction_->holes();
+  result.outside = correction_->outside();
+  if (two_) {
+    result.simplified_vertices = two_->simplified.vertices.size();
+    result.simplified_triangles = two_->simplified.faces.size();
+    result.simplified_mapped = simplified_mapped_;
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
+}
+
+//! The options as the stages use them: the fit's scan, proxy and attributes, the id. \throw
+//! InvalidInput for an id the bank cannot store, before the fit takes its seconds.
+void complete_options(AddOptions& o) {
+  o.fit.scan = o.scan;
+  o.fit.keep_proxy = o.stages == 2;
+  o.fit.attributes = stream::AttributeUse::Kept;
+  if (o.id.empty()) o.id = o.scan.stem().string();
+  if (!store::valid_subject_id(o.id))
+    throw InvalidInput("invalid subject id '" + o.id +
+                       "': use 1 to 128 characters from A-Z a-z 0-9 _ . - (not . or ..)");
+}
+
+//! No output may replace an input: the bank and the landmarks written are checked against the scan,
+//! the landmark file and the template files given.
+void check_outputs(const AddOptions& o) {
+  stream::InputFiles inputs;
+  inputs.add(o.scan, "scan");
+  if (o.fit.landmarks) inputs.add(*o.fit.landmarks, "landmark file");
+  if (o.template_mesh) inputs.add(*o.template_mesh, "template");
+  if (o.template_landmarks) inputs.add(*o.template_landmarks, "template landmark file");
+  inputs.check_output(o.bank, "the bank");
+  add_read_files(inputs, o.bank, "bank");
+  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "`landmarks_out`");
+}
+
+}  // namespace
+
+AddResult add(const AddOptions& options, Progress& progress) {
+  validate(options);
+  AddOptions o = options;
+  const auto start = std::chrono::steady_clock::now();
+  progress.set_label("opening bank");
+  complete_options(o);
+  check_outputs(o);
+  Addition run(o, progress);
+  run.read_template();
+  run.fit_scan();
+  run.build_domain();
+  run.begin_subject();
+  run.map_vertices();
+  run.store_faces();
+  run.capture_correction_and_commit();
+  return run.result(start);
 }
 
 }  // namespace skinbank::pipeline

@@ -6,13 +6,23 @@
 #include <string>
 
 #include "compute/point_to_surface.h"
-#include "pipeline/correction_capture.h"
 #include "pipeline/fit.h"
 #include "pipeline/progress.h"
-#include "pipeline/two_stage.h"
 #include "store/bank.h"
 
 namespace skinbank::pipeline {
+
+//! Detail correction's capture (pipeline/detail/correction_capture.h).
+struct CorrectionCaptureOptions {
+  int neighbours = 12;   //!< k mapped neighbours per unmapped vertex
+  double radius = 0.05;  //!< farthest neighbour, relative to the domain diagonal
+};
+
+//! The two-stage parameterization (pipeline/detail/two_stage.h).
+struct TwoStageOptions {
+  std::size_t triangles = 2000;  //!< size of the simplified model (paper 000: ~2K)
+  int levels = 1;                //!< Loop steps from the simplified model to the domain the scan maps onto
+};
 
 //! The length unit of a scan's coordinates, when its user knows it.
 enum class LengthUnit { Unknown, Millimetre, Centimetre, Metre };
@@ -63,6 +73,6 @@ void validate(const AddOptions& o);
 //! quality check (pipeline/fit.h): a refused scan leaves the bank as it was, byte for byte.
 //! \throw StoreError when the subject exists and !replace, InvalidInput / FormatError on bad input,
 //! InvalidInput naming the scan when no face is found or the fit fails its check (unless fit.force).
-AddResult add(AddOptions o, Progress& progress = quiet_progress());
+AddResult add(const AddOptions& options, Progress& progress = quiet_progress());
 
 }  // namespace skinbank::pipeline

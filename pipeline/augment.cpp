@@ -10,8 +10,9 @@
 #include <sstream>
 
 #include "pipeline/bank_contents.h"
+#include "pipeline/detail/subject_frames.h"
 #include "pipeline/operation_options.h"
-#include "pipeline/subject_frames.h"
+#include "pipeline/summary.h"
 #include "store/bank.h"
 #include "stream/csv_line.h"
 #include "stream/mesh_writer.h"
@@ -26,7 +27,7 @@ std::filesystem::path expand(const std::string& pattern, const std::string& skin
   return out;
 }
 
-//! Where --keep writes the base model: the output with {skin} -> "base", else <stem>_base<ext>.
+//! Where `keep` writes the base model: the output with {skin} -> "base", else <stem>_base<ext>.
 std::filesystem::path keep_path(const std::string& pattern, const char* what, const char* ext) {
   std::filesystem::path p =
       pattern.find("{skin}") != std::string::npos ? expand(pattern, what) : std::filesystem::path(pattern);
@@ -35,16 +36,10 @@ std::filesystem::path keep_path(const std::string& pattern, const char* what, co
   return p.replace_extension(ext);
 }
 
-std::string format_number(double v) {
-  std::ostringstream s;
-  s << std::setprecision(4) << v;
-  return s.str();
-}
-
 }  // namespace
 
-Augmenter::Augmenter(AugmentOptions options)
-    : o_(std::move(options)),
+Augmenter::Augmenter(const AugmentOptions& options)
+    : o_(options),
       bank_(store::Bank::open(o_.bank, store::OpenMode::ReadOnly)),
       tmpl_(bank_.read_template()) {
   add_read_files(inputs_, o_.bank, "bank");
@@ -56,16 +51,11 @@ void Augmenter::add_input(const std::filesystem::path& input, const std::string&
   inputs_.add(input, what);
 }
 
-AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
-  const AugmentOptions& o = o_;
-  const store::Bank& bank = bank_;
-  const store::TemplateRecord& tmpl = tmpl_;
+void Augmenter::check_job(const AugmentJob& job) const {
   stream::InputFiles inputs = inputs_;
   inputs.add(job.input, "scan");
   if (job.landmarks) inputs.add(*job.landmarks, "landmark file");
-  const auto start = std::chrono::steady_clock::now();
-  AugmentResult r;
-  augment_options().validate(o);
+  augment_options().validate(o_);
   augment_job_options().validate(job);
   if (job.skins.empty()) throw OptionError("skin", "no skin given");
   if (job.skins.size() > 1 && job.output.find("{skin}") == std::string::npos)
@@ -73,7 +63,7 @@ AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
   // Every file this job writes, checked before any work.
   std::vector<std::pair<std::filesystem::path, std::string>> outputs;
   for (const std::string& skin : job.skins) outputs.emplace_back(expand(job.output, skin), "the output");
-  if (o.keep) {
+  if (o_.keep) {
     outputs.emplace_back(keep_path(job.output, "landmarks", ".csv"), "`keep`");
     outputs.emplace_back(keep_path(job.output, "base", ".ply"), "`keep`");
   }
@@ -83,60 +73,79 @@ AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
     if (job.output_dir) stream::path_inside(*job.output_dir, std::filesystem::absolute(path));
     inputs.check_output(path, option);
   }
-  if (o.fit.landmarks_out) inputs.check_output(*o.fit.landmarks_out, "`landmarks_out`");
+  if (o_.fit.landmarks_out) inputs.check_output(*o_.fit.landmarks_out, "`landmarks_out`");
+}
+
+std::uint32_t Augmenter::skin_levels(const AugmentJob& job) const {
   std::uint32_t levels = 0;
   for (std::size_t i = 0; i < job.skins.size(); ++i) {
-    const store::SubjectInfo info = bank.info(job.skins[i]);  // throws for an unknown skin, before any work
+    const store::SubjectInfo info = bank_.info(job.skins[i]);  // throws for an unknown skin, before any work
     if (i == 0) levels = info.base_loop_levels;
     if (info.base_loop_levels != levels)
       throw InvalidInput("skins '" + job.skins[0] + "' and '" + job.skins[i] +
                          "' have base models of different levels");
   }
-  const SubdivisionHierarchy hierarchy(tmpl.mesh, int(levels), 0);
+  return levels;
+}
 
-  FitJobOptions fit_options = o.fit;
+FramedBase Augmenter::fit_job(const AugmentJob& job, const SubdivisionHierarchy& hierarchy,
+                              Progress& progress, AugmentResult& r) const {
+  FitJobOptions fit_options = o_.fit;
   fit_options.scan = job.input;
   fit_options.landmarks = job.landmarks;
-  fit_options.base_levels = int(levels);
+  fit_options.base_levels = hierarchy.base_levels();
   validate(fit_options);
-  if (o.keep) fit_options.landmarks_out = keep_path(job.output, "landmarks", ".csv");
-  const FitJobResult fit = run_fit(tmpl, hierarchy, fit_options, &progress);
+  if (o_.keep) fit_options.landmarks_out = keep_path(job.output, "landmarks", ".csv");
+  const FitJobResult fit = run_fit(tmpl_, hierarchy, fit_options, &progress);
   r.scan_triangles = fit.scan_triangles;
   r.fit_rms = fit.distances.rms / fit.scan_diagonal;
   r.fit_line = describe_fit(fit);
   r.refined = fit.fit.projected;
   r.kept = fit.fit.kept;
-  if (o.keep)
+  if (o_.keep)
     stream::write_mesh(keep_path(job.output, "base", ".ply"), Mesh{fit.fit.base, hierarchy.base_faces()});
+  return {fit.fit.base, fit.fit.to_scan};
+}
 
-  FramedBase shape{fit.fit.base, fit.fit.to_scan};
-  ExaggerationOptions ex = o.exaggeration;
-  ex.factor = job.exaggeration;
-  if (ex.factor != 0) {
-    progress.set_label("exaggerating");
-    const Exaggerator exaggerator(bank, tmpl, hierarchy, ex);
-    const ExaggerationReport e = exaggerator.apply(shape, job.input.filename().string(), progress);
-    if (e.checked && !e.safe.requested_ok)
-      r.exaggeration_note = "self-intersects; largest safe factor " + format_number(e.safe.largest_safe);
-  }
+void Augmenter::reconstitute_skins(const AugmentJob& job, const FramedBase& shape,
+                                   const ExaggerationOptions& ex, Progress& progress,
+                                   AugmentResult& r) const {
   for (const std::string& skin : job.skins) {
     progress.set_label("reconstituting " + skin);
     ReconstituteOptions ro;
-    ro.bank = o.bank;
+    ro.bank = o_.bank;
     ro.output = expand(job.output, skin);
     ro.skin = skin;
     ro.shape = "<" + job.input.filename().string() + ">";  // not a subject id: the fresh fit's frame
     ro.base = shape;
     ro.base_description = "shape: the base model fitted to " + job.input.filename().string();
-    if (const std::string e = describe_exaggeration(ex, bank); !e.empty()) ro.base_description += ", " + e;
-    ro.chunk = o.chunk;
-    ro.outside = o.outside;
+    if (const std::string e = describe_exaggeration(ex, bank_); !e.empty()) ro.base_description += ", " + e;
+    ro.chunk = o_.chunk;
+    ro.outside = o_.outside;
     if (!ro.output.parent_path().empty()) std::filesystem::create_directories(ro.output.parent_path());
-    const ReconstituteSummary s = reconstitute_to_file(ro, progress);
+    const ReconstituteResult s = reconstitute_to_file(ro, progress);
     r.triangles += s.triangles;
     r.outputs.push_back(ro.output);
     r.provenance.push_back(s.provenance);
   }
+}
+
+AugmentResult Augmenter::run(const AugmentJob& job, Progress& progress) const {
+  const auto start = std::chrono::steady_clock::now();
+  AugmentResult r;
+  check_job(job);
+  const SubdivisionHierarchy hierarchy(tmpl_.mesh, int(skin_levels(job)), 0);
+  FramedBase shape = fit_job(job, hierarchy, progress, r);
+  ExaggerationOptions ex = o_.exaggeration;
+  ex.factor = job.exaggeration;
+  if (ex.factor != 0) {
+    progress.set_label("exaggerating");
+    const Exaggerator exaggerator(bank_, tmpl_, hierarchy, ex);
+    const ExaggerationReport e = exaggerator.apply(shape, job.input.filename().string(), progress);
+    if (e.checked && !e.safe.requested_ok)
+      r.exaggeration_note = "self-intersects; largest safe factor " + format_number(e.safe.largest_safe);
+  }
+  reconstitute_skins(job, shape, ex, progress, r);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }
@@ -205,6 +214,40 @@ std::vector<ManifestRow> read_manifest(const std::filesystem::path& path,
   }
   if (header.empty()) throw FormatError(path.string(), "empty manifest (no header)");
   return rows;
+}
+
+AugmentManifestResult augment_manifest(Augmenter& augmenter, const std::filesystem::path& manifest,
+                                       const std::filesystem::path& output_dir, const AugmentJob& defaults,
+                                       Progress& progress,
+                                       const std::function<void(const std::string&)>& report) {
+  augmenter.add_input(manifest, "manifest");
+  stream::InputFiles({{augmenter.options().bank, "bank"}, {manifest, "manifest"}})
+      .check_output(output_dir, "`output`");
+  std::filesystem::create_directories(output_dir);
+  const std::vector<ManifestRow> rows = read_manifest(manifest, output_dir, defaults);
+  for (const ManifestRow& row : rows)
+    if (row.job) {
+      augmenter.add_input(row.job->input, "scan");
+      if (row.job->landmarks) augmenter.add_input(*row.job->landmarks, "landmark file");
+    }
+  AugmentManifestResult result;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    AugmentRowResult& r = result.rows.emplace_back();
+    r.line = rows[i].line;
+    r.job = rows[i].job;
+    try {
+      if (!rows[i].job) throw InvalidInput(rows[i].error);
+      progress.set_label("[" + std::to_string(i + 1) + "/" + std::to_string(rows.size()) + "] " +
+                         rows[i].job->input.filename().string());
+      r.result = augmenter.run(*rows[i].job, progress);
+    } catch (const std::exception& e) {
+      r.error = e.what();
+      if (r.error.empty()) r.error = "failed";
+      ++result.failed;
+      report(manifest.filename().string() + " line " + std::to_string(rows[i].line) + ": " + e.what());
+    }
+  }
+  return result;
 }
 
 }  // namespace skinbank::pipeline

@@ -5,6 +5,7 @@
 // skins are reconstituted on it. The scan's own fit is not stored in the bank.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -62,24 +63,57 @@ struct ManifestRow {
 std::vector<ManifestRow> read_manifest(const std::filesystem::path& path,
                                        const std::filesystem::path& output_dir, const AugmentJob& defaults);
 
+//! One row of a manifest run by augment_manifest: its job and result, or why it failed.
+struct AugmentRowResult {
+  std::size_t line = 0;
+  std::optional<AugmentJob> job;  //!< empty when the row itself is malformed
+  AugmentResult result;           //!< when error is empty
+  std::string error;
+};
+
+struct AugmentManifestResult {
+  std::vector<AugmentRowResult> rows;  //!< in manifest order
+  std::size_t failed = 0;
+};
+
 //! The bank opened once for any number of jobs (bounded memory: one scan, one base, one streamed output
 //! at a time).
 class Augmenter {
  public:
   //! \throw StoreError when the bank cannot be opened.
-  explicit Augmenter(AugmentOptions options);
+  explicit Augmenter(const AugmentOptions& options);
   //! Records a file no job may write (a manifest, the scans of all its rows): every job's outputs are
   //! checked against these, the bank, the regions file, and its own scan and landmarks before it starts.
   void add_input(const std::filesystem::path& input, const std::string& what);
+  const AugmentOptions& options() const { return o_; }
   //! \throw InvalidInput / FormatError / StoreError on bad input (an output naming an input, one
   //! outside the manifest's output folder), before the fit when a skin is unknown.
   AugmentResult run(const AugmentJob& job, Progress& progress = quiet_progress()) const;
 
  private:
+  //! The options, the job, and every file it writes against every input. \throw InvalidInput.
+  void check_job(const AugmentJob& job) const;
+  //! The skins' base-model levels (one for all). \throw for an unknown skin.
+  std::uint32_t skin_levels(const AugmentJob& job) const;
+  //! The scan's base model (and, with `keep`, its landmarks and base written beside the output).
+  FramedBase fit_job(const AugmentJob& job, const SubdivisionHierarchy& hierarchy, Progress& progress,
+                     AugmentResult& r) const;
+  void reconstitute_skins(const AugmentJob& job, const FramedBase& shape, const ExaggerationOptions& ex,
+                          Progress& progress, AugmentResult& r) const;
+
   AugmentOptions o_;
   stream::InputFiles inputs_;
   store::Bank bank_;
   store::TemplateRecord tmpl_;
 };
+
+//! The jobs of a manifest (read_manifest) one after the other into the folder `output_dir` (created):
+//! every row's files are inputs no job may write; a row that fails is told to `report` ("<manifest> line
+//! N: <problem>") and the others go on. \throw as read_manifest, InvalidInput when the folder names an
+//! input.
+AugmentManifestResult augment_manifest(Augmenter& augmenter, const std::filesystem::path& manifest,
+                                       const std::filesystem::path& output_dir, const AugmentJob& defaults,
+                                       Progress& progress,
+                                       const std::function<void(const std::string&)>& report);
 
 }  // namespace skinbank::pipeline

@@ -3,9 +3,9 @@
 
 #include "compute/domain.h"
 #include "pipeline/bank_contents.h"
+#include "pipeline/detail/subject_frames.h"
 #include "pipeline/exaggeration.h"
 #include "pipeline/operation_options.h"
-#include "pipeline/subject_frames.h"
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
@@ -13,12 +13,12 @@
 
 namespace skinbank::pipeline {
 
-CenterResult center(const CenterOptions& o) {
+CenterResult center(const CenterOptions& o, Progress& progress) {
   center_options().validate(o);
   stream::format_from_extension(o.output);  // a bad output name fails before the work
   stream::InputFiles inputs;
   add_read_files(inputs, o.bank, "bank");
-  inputs.check_output(o.output, "-o");
+  inputs.check_output(o.output, "`output`");
   const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   std::vector<std::string> ids = o.subjects;
   if (ids.empty()) ids = bank.list();
@@ -30,6 +30,7 @@ CenterResult center(const CenterOptions& o) {
     if (bank.info(id).base_loop_levels != levels)
       throw InvalidInput("subjects '" + ids.front() + "' and '" + id +
                          "' have base models of different levels");
+  progress.set_label("averaging " + std::to_string(ids.size()) + " base models");
   const std::vector<Vec3d> center = bank_center_face(bank, ids);
   const store::TemplateRecord tmpl = bank.read_template();
   const SubdivisionHierarchy hierarchy(tmpl.mesh, int(levels), 0);
@@ -43,6 +44,7 @@ CenterResult center(const CenterOptions& o) {
       std::string("made by skinbank ") + SKINBANK_VERSION + " center", "bank " + o.bank.filename().string(),
       "mean base model of " + subjects,
       o.frame.empty() ? "frame: the template's normalized frame" : "frame: the scan frame of " + o.frame};
+  progress.set_label("writing " + o.output.filename().string());
   stream::write_mesh(o.output, mesh, provenance);
   return {ids, mesh.vertices.size(), mesh.faces.size(), std::move(provenance)};
 }
@@ -52,7 +54,7 @@ RegionsResult write_regions(const std::filesystem::path& bank_path, const std::f
   regions_options().validate(growth);
   stream::InputFiles inputs;
   add_read_files(inputs, bank_path, "bank");
-  inputs.check_output(output, "-o");
+  inputs.check_output(output, "`output`");
   const store::Bank bank = store::Bank::open(bank_path, store::OpenMode::ReadOnly);
   const store::TemplateRecord tmpl = bank.read_template();
   const std::vector<RegionSeed> seeds = default_region_seeds();

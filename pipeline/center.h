@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "compute/face_regions.h"
+#include "pipeline/progress.h"
 
 namespace skinbank::pipeline {
 
@@ -22,7 +23,7 @@ struct CenterResult {
   std::vector<std::string> provenance;  //!< what made the file (its header comments)
 };
 //! \throw InvalidInput for an unknown subject or subjects of different levels, StoreError.
-CenterResult center(const CenterOptions& o);
+CenterResult center(const CenterOptions& o, Progress& progress = quiet_progress());
 
 struct RegionsResult {
   FaceRegions regions;

@@ -10,8 +10,8 @@
 
 #include "core/errors.h"
 #include "core/json_text.h"
+#include "pipeline/detail/subject_frames.h"
 #include "pipeline/option_table.h"
-#include "pipeline/subject_frames.h"
 #include "stream/partial_files.h"
 
 namespace skinbank::pipeline {

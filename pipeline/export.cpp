@@ -12,9 +12,10 @@
 
 #include "core/errors.h"
 #include "pipeline/bank_contents.h"
+#include "pipeline/detail/subject_frames.h"
 #include "pipeline/displacement.h"
 #include "pipeline/operation_options.h"
-#include "pipeline/subject_frames.h"
+#include "pipeline/summary.h"
 #include "pipeline/template_files.h"
 #include "store/bank.h"
 #include "stream/exr_image.h"
@@ -73,6 +74,75 @@ MeshFormat parse_mesh_format(const std::string& text) {
   throw InvalidInput("`format` must be ply or obj, not '" + text + "'");
 }
 
+namespace {
+
+//! The Loop levels of the subjects' base models: one for all (subjects whose base models went through
+//! other Loop steps do not share a connectivity).
+std::uint32_t export_levels(const store::Bank& bank, const std::vector<std::string>& ids) {
+  const std::uint32_t levels = bank.info(ids.front()).base_loop_levels;
+  for (const std::string& id : ids)
+    if (bank.info(id).base_loop_levels != levels)
+      throw InvalidInput("subjects '" + ids.front() + "' and '" + id +
+                         "' have base models of different Loop levels; export them with separate `subjects`");
+  return levels;
+}
+
+//! Writes subject id's base model (and its landmarks) into the folder; returns its index entry, and
+//! its index.csv row in `csv`. `faces`: the connectivity of the subjects before (empty for the first).
+nlohmann::json export_base(const store::Bank& bank, const std::string& bank_name, const ExportBasesOptions& o,
+                           const store::TemplateRecord& tmpl, const std::string& id, std::vector<Tri>& faces,
+                           std::string& csv) {
+  const std::string extension = o.format == MeshFormat::Ply ? ".ply" : ".obj";
+  store::SubjectReader reader = bank.open_subject(id);
+  const store::SubjectInfo& info = reader.info();
+  if (faces.empty())
+    faces = reader.base_faces();
+  else if (reader.base_faces() != faces)
+    throw StoreError(bank_name + ": subject '" + id + "' has base faces unlike the others' (damaged bank)");
+  Mesh mesh{reader.base_vertices(), faces};
+  if (o.frame == BaseFrame::Normalized) {
+    const SimilarityTransform to_normalized = to_transform(info.to_scan).inverse();
+    for (Vec3f& p : mesh.vertices) p = Vec3f(to_normalized.apply(Vec3d(p)));
+  }
+  const std::string file = id + extension;
+  stream::write_mesh(o.output / file, mesh);
+  // The template's feature points are template vertices, which keep their index through Loop steps.
+  std::vector<stream::NamedPoint> landmarks;
+  nlohmann::json lm = nlohmann::json::object();
+  for (std::size_t k = 0; k < tmpl.landmark_names.size(); ++k) {
+    const Vec3f& p = mesh.vertices.at(tmpl.landmark_vertices[k]);
+    landmarks.push_back({tmpl.landmark_names[k], p});
+    lm[tmpl.landmark_names[k]] = {p.x, p.y, p.z};
+  }
+  const std::string landmarks_file = id + "_landmarks.csv";
+  if (!landmarks.empty()) stream::write_landmarks_csv(o.output / landmarks_file, landmarks);
+  std::string units;
+  const auto params = nlohmann::json::parse(info.parameters_json, nullptr, false);
+  if (params.is_object() && params.contains("units") && params["units"].is_string()) units = params["units"];
+  nlohmann::json e;
+  e["id"] = id;
+  e["file"] = file;
+  e["source_file"] = info.source_file;
+  e["source_hash"] = info.source_hash;
+  e["units"] = units.empty() ? nlohmann::json() : nlohmann::json(units);
+  e["fit_rms"] = info.fit_rms;
+  e["fit_max"] = info.fit_max;
+  e["vertices"] = mesh.vertices.size();
+  e["scan_vertices"] = info.vertex_count;
+  e["scan_triangles"] = info.triangle_count;
+  e["mapped"] = info.mapped_count;
+  e["landmarks_file"] = landmarks.empty() ? nlohmann::json() : nlohmann::json(landmarks_file);
+  e["landmarks"] = lm;
+  csv += csv_field(id) + "," + csv_field(file) + "," + csv_field(info.source_file) + "," + info.source_hash +
+         "," + csv_field(units) + "," + number_text(info.fit_rms, 9) + "," + number_text(info.fit_max, 9) +
+         "," + std::to_string(mesh.vertices.size()) + "," + std::to_string(info.vertex_count) + "," +
+         std::to_string(info.triangle_count) + "," + std::to_string(info.mapped_count) + "," +
+         (landmarks.empty() ? "" : csv_field(landmarks_file)) + "\n";
+  return e;
+}
+
+}  // namespace
+
 ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) {
   export_bases_options().validate(o);
   const std::string bank_name = o.bank.string();
@@ -83,26 +153,19 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
   for (const std::string& id : ids)
     if (!bank.contains(id)) throw InvalidInput(bank_name + ": no subject '" + id + "'");
   const fs::path& dir = o.output;
-  const bool normalized = o.frame == BaseFrame::Normalized;
   const std::string extension = o.format == MeshFormat::Ply ? ".ply" : ".obj";
   // Every file this export writes is checked before any is written: none may be an input (the bank
   // can be named index.json, an id's landmarks file, ...).
   const stream::InputFiles inputs = export_inputs(o.bank);
   for (const std::string& id : ids) {
-    inputs.check_output(dir / (id + extension), "-o");
-    inputs.check_output(dir / (id + "_landmarks.csv"), "-o");
+    inputs.check_output(dir / (id + extension), "`output`");
+    inputs.check_output(dir / (id + "_landmarks.csv"), "`output`");
   }
-  inputs.check_output(dir / "index.json", "-o");
-  inputs.check_output(dir / "index.csv", "-o");
+  inputs.check_output(dir / "index.json", "`output`");
+  inputs.check_output(dir / "index.csv", "`output`");
   fs::create_directories(dir);
   const store::TemplateRecord tmpl = bank.read_template();
-
-  // One connectivity for all: subjects whose base models went through other Loop steps do not share it.
-  const std::uint32_t levels = bank.info(ids.front()).base_loop_levels;
-  for (const std::string& id : ids)
-    if (bank.info(id).base_loop_levels != levels)
-      throw InvalidInput("subjects '" + ids.front() + "' and '" + id +
-                         "' have base models of different Loop levels; export them with separate `subjects`");
+  const std::uint32_t levels = export_levels(bank, ids);
   std::vector<Tri> faces;
   nlohmann::json index = nlohmann::json::array();
   std::string csv =
@@ -110,59 +173,13 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
       "scan_triangles,mapped,landmarks_file\n";
   progress.set_label("exporting base models", ids.size());
   for (const std::string& id : ids) {
-    store::SubjectReader reader = bank.open_subject(id);
-    const store::SubjectInfo& info = reader.info();
-    if (faces.empty())
-      faces = reader.base_faces();
-    else if (reader.base_faces() != faces)
-      throw StoreError(bank_name + ": subject '" + id + "' has base faces unlike the others' (damaged bank)");
-    Mesh mesh{reader.base_vertices(), faces};
-    if (normalized) {
-      const SimilarityTransform to_normalized = to_transform(info.to_scan).inverse();
-      for (Vec3f& p : mesh.vertices) p = Vec3f(to_normalized.apply(Vec3d(p)));
-    }
-    const std::string file = id + extension;
-    stream::write_mesh(dir / file, mesh);
-    // The template's feature points are template vertices, which keep their index through Loop steps.
-    std::vector<stream::NamedPoint> landmarks;
-    nlohmann::json lm = nlohmann::json::object();
-    for (std::size_t k = 0; k < tmpl.landmark_names.size(); ++k) {
-      const Vec3f& p = mesh.vertices.at(tmpl.landmark_vertices[k]);
-      landmarks.push_back({tmpl.landmark_names[k], p});
-      lm[tmpl.landmark_names[k]] = {p.x, p.y, p.z};
-    }
-    const std::string landmarks_file = id + "_landmarks.csv";
-    if (!landmarks.empty()) stream::write_landmarks_csv(dir / landmarks_file, landmarks);
-    std::string units;
-    const auto params = nlohmann::json::parse(info.parameters_json, nullptr, false);
-    if (params.is_object() && params.contains("units") && params["units"].is_string())
-      units = params["units"];
-    nlohmann::json e;
-    e["id"] = id;
-    e["file"] = file;
-    e["source_file"] = info.source_file;
-    e["source_hash"] = info.source_hash;
-    e["units"] = units.empty() ? nlohmann::json() : nlohmann::json(units);
-    e["fit_rms"] = info.fit_rms;
-    e["fit_max"] = info.fit_max;
-    e["vertices"] = mesh.vertices.size();
-    e["scan_vertices"] = info.vertex_count;
-    e["scan_triangles"] = info.triangle_count;
-    e["mapped"] = info.mapped_count;
-    e["landmarks_file"] = landmarks.empty() ? nlohmann::json() : nlohmann::json(landmarks_file);
-    e["landmarks"] = lm;
-    index.push_back(e);
-    csv += csv_field(id) + "," + csv_field(file) + "," + csv_field(info.source_file) + "," +
-           info.source_hash + "," + csv_field(units) + "," + number_text(info.fit_rms, 9) + "," +
-           number_text(info.fit_max, 9) + "," + std::to_string(mesh.vertices.size()) + "," +
-           std::to_string(info.vertex_count) + "," + std::to_string(info.triangle_count) + "," +
-           std::to_string(info.mapped_count) + "," + (landmarks.empty() ? "" : csv_field(landmarks_file)) +
-           "\n";
+    index.push_back(export_base(bank, bank_name, o, tmpl, id, faces, csv));
     progress.advance(1);
   }
   nlohmann::json doc;
   doc["bank"] = o.bank.filename().string();
-  doc["frame"] = normalized ? "the template's normalized frame" : "each scan's own frame";
+  doc["frame"] =
+      o.frame == BaseFrame::Normalized ? "the template's normalized frame" : "each scan's own frame";
   doc["connectivity"] =
       "the template after " + std::to_string(levels) + " Loop steps; the same faces in every file";
   doc["fit_quality"] =
@@ -188,13 +205,13 @@ DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, P
   // The sidecar is named after the whole map name, so a.png and a.exr each have their own.
   const fs::path sidecar = out.string() + ".json";
   const stream::InputFiles inputs = export_inputs(o.bank, obj);
-  inputs.check_output(out, "-o");
-  inputs.check_output(sidecar, "-o");
+  inputs.check_output(out, "`output`");
+  inputs.check_output(sidecar, "`output`");
   const bool normals = !o.normal_map.empty();
   if (normals) {
     if (o.normal_map.extension() != ".png")
       throw InvalidInput(o.normal_map.string() + ": a normal map is written as .png");
-    inputs.check_output(o.normal_map, "--normal-map");
+    inputs.check_output(o.normal_map, "`normal_map`");
     if (stream::InputFiles({{out, "map"}, {sidecar, "sidecar"}}).overwritten_by(o.normal_map))
       throw InvalidInput(o.normal_map.string() + ": the normal map needs a name of its own");
   }
@@ -270,6 +287,52 @@ DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, P
   r.min = q.min;
   r.max = q.max;
   return r;
+}
+
+namespace {
+std::string frame_name(const ExportBasesOptions& o) {
+  return o.frame == BaseFrame::Scan ? "scan" : "normalized";
+}
+}  // namespace
+
+nlohmann::json export_bases_json(const ExportBasesOptions& o, const ExportBasesResult& r) {
+  return {{"output", o.output.string()},
+          {"subjects", r.subjects},
+          {"triangle_count", r.triangles},
+          {"frame", frame_name(o)},
+          {"format", o.format == MeshFormat::Obj ? "obj" : "ply"},
+          {"index", {(o.output / "index.csv").string(), (o.output / "index.json").string()}}};
+}
+
+std::string export_bases_line(const ExportBasesOptions& o, const ExportBasesResult& r) {
+  return "wrote " + std::to_string(r.subjects.size()) + " base models (" + std::to_string(r.triangles) +
+         " triangles each, " + frame_name(o) + " frame) and index.csv, index.json to " + o.output.string();
+}
+
+nlohmann::json displacement_map_json(const DisplacementMapOptions& o, const DisplacementMapResult& r) {
+  const std::string normal_map = o.normal_map.string();
+  nlohmann::json j{
+      {"output", o.output.string()}, {"subject", o.subject},          {"size", r.size}, {"float", r.exr},
+      {"covered_texels", r.covered}, {"sidecar", r.sidecar.string()}, {"d_min", r.min}, {"d_max", r.max}};
+  if (!r.exr) j.update({{"offset", r.offset}, {"scale", r.scale}});
+  j["normal_map"] = normal_map.empty() ? nlohmann::json() : nlohmann::json(normal_map);
+  return j;
+}
+
+std::vector<std::string> displacement_map_lines(const DisplacementMapOptions& o,
+                                                const DisplacementMapResult& r) {
+  std::vector<std::string> lines;
+  if (!o.normal_map.empty())
+    lines.push_back("wrote " + o.normal_map.string() +
+                    " (tangent-space normal map, OpenGL convention: +x along u, +y along v)");
+  lines.push_back("wrote " + o.output.string() + " (" + std::to_string(r.size) + "x" +
+                  std::to_string(r.size) + (r.exr ? ", float; " : ", 16-bit; ") + std::to_string(r.covered) +
+                  " texels covered) and " + r.sidecar.string());
+  if (!r.exr)
+    lines.push_back("d = " + format_number(r.offset, 9) + " + " + format_number(r.scale, 9) +
+                    " * value; d in [" + format_number(r.min, 6) + ", " + format_number(r.max, 6) +
+                    "] scan units");
+  return lines;
 }
 
 }  // namespace skinbank::pipeline

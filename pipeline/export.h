@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "pipeline/progress.h"
 
 namespace skinbank::pipeline {
@@ -68,5 +70,13 @@ struct DisplacementMapResult {
 //! for a failed write.
 DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o,
                                               Progress& progress = quiet_progress());
+
+//! The base models exported: subjects, triangles, frame, format and the index files.
+nlohmann::json export_bases_json(const ExportBasesOptions& o, const ExportBasesResult& r);
+std::string export_bases_line(const ExportBasesOptions& o, const ExportBasesResult& r);
+//! The displacement map written: its size, coverage, sidecar, range (and its encoding when 16-bit).
+nlohmann::json displacement_map_json(const DisplacementMapOptions& o, const DisplacementMapResult& r);
+std::vector<std::string> displacement_map_lines(const DisplacementMapOptions& o,
+                                                const DisplacementMapResult& r);
 
 }  // namespace skinbank::pipeline

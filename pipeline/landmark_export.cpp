@@ -1,6 +1,6 @@
 #include "pipeline/landmark_export.h"
 
-#include "pipeline/subject_frames.h"
+#include "pipeline/detail/subject_frames.h"
 #include "stream/output_guard.h"
 
 namespace skinbank::pipeline {
@@ -29,7 +29,7 @@ std::vector<stream::NamedPoint> subject_landmarks(const store::Bank& bank, const
 
 std::vector<stream::NamedPoint> export_landmarks(const ExportLandmarksOptions& o) {
   const stream::InputFiles inputs{{o.bank, "bank"}};
-  inputs.check_output(o.output, "-o");
+  inputs.check_output(o.output, "`output`");
   const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
   std::vector<stream::NamedPoint> points = subject_landmarks(bank, o.subject, o.frame);
   stream::write_landmarks(o.output, points);

@@ -66,12 +66,22 @@ std::string dashed(std::string_view name) {
   return s;
 }
 
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
 namespace detail {
 std::string join_list(const std::vector<std::string>& items) {
   std::string s;
   for (const std::string& i : items) s += (s.empty() ? "" : ",") + i;
   return s;
 }
+
 std::vector<std::string> split_list_text(const std::string& text) {
   std::vector<std::string> out;
   std::stringstream s(text);

@@ -181,6 +181,9 @@ class OptionTable {
   }
 };
 
+//! Splits "a,b,c" into ids (empty entries dropped).
+std::vector<std::string> split_list(const std::string& text);
+
 namespace detail {
 template <class T>
 struct is_optional : std::false_type {};

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "core/errors.h"
 #include "compute/print/print_units.h"
+#include "core/errors.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/operation_options.h"
 #include "pipeline/reconstitute.h"
@@ -150,137 +150,161 @@ OptionSpec described(OptionSpec s, std::string help, std::string default_text = 
   return s;
 }
 
+//! A length with its unit or in mm: the height of the print (its scale is then computed).
+Option<PrintJobOptions> height_option() {
+  using O = PrintJobOptions;
+  OptionSpec height;
+  height.name = "height";
+  height.kind = OptionKind::Text;
+  height.help = "Height of the printed part along +y, shell included, e.g. 60mm or 6cm (a bare number is mm)";
+  height.check = [](const std::string& text) {
+    try {
+      if (!(print::parse_length_mm(text) > 0)) return std::string("must be positive, not ") + text;
+      return std::string();
+    } catch (const InvalidInput& e) {
+      return std::string(e.what());
+    }
+  };
+  Option<O> h = bind<O>(
+      height, [](O & o) -> auto& { return o.height_mm; });
+  h.set = [](O& o, const OptionValue& v) { o.height_mm = print::parse_length_mm(std::get<std::string>(v)); };
+  h.get = [](const O& o) -> OptionValue {
+    if (!o.height_mm) return std::monostate{};
+    return option_text(*o.height_mm) + "mm";
+  };
+  return h;
+}
+
+Option<PrintJobOptions> scale_option() {
+  OptionSpec scale;
+  scale.name = "scale";
+  scale.kind = OptionKind::Real;
+  scale.help = "Millimetres per mesh unit (instead of height)";
+  scale.low = 0;
+  scale.low_open = true;
+  scale.default_text = "none: the height is given";
+  return bind<PrintJobOptions>(
+      scale, [](PrintJobOptions & o) -> auto& { return o.scale; });
+}
+
+Option<PrintJobOptions> solid_option() {
+  using O = PrintJobOptions;
+  Option<O> solid;
+  solid.spec.name = "solid";
+  solid.spec.kind = OptionKind::Flag;
+  solid.spec.help = "Solid relief: the surface seen from +z extruded back to a flat plate";
+  solid.set = [](O& o, const OptionValue& v) {
+    o.print.mode = std::get<bool>(v) ? print::PrintMode::Solid : print::PrintMode::Shell;
+  };
+  solid.get = [](const O& o) -> OptionValue { return o.print.mode == print::PrintMode::Solid; };
+  return solid;
+}
+
+Option<PrintJobOptions> max_memory_option() {
+  using O = PrintJobOptions;
+  Option<O> max_memory;
+  max_memory.spec.name = "max_memory";
+  max_memory.spec.kind = OptionKind::Text;
+  max_memory.spec.help = "Refuse when the estimate exceeds this (8GiB, 512MiB, ...)";
+  max_memory.spec.check = [](const std::string& text) {
+    try {
+      print::parse_byte_size(text);
+      return std::string();
+    } catch (const InvalidInput& e) {
+      return std::string(e.what());
+    }
+  };
+  max_memory.set = [](O& o, const OptionValue& v) {
+    o.print.max_memory_bytes = print::parse_byte_size(std::get<std::string>(v));
+  };
+  max_memory.get = [](const O& o) -> OptionValue { return std::to_string(o.print.max_memory_bytes); };
+  max_memory.spec.default_text = "8GiB";
+  return max_memory;
+}
+
+//! The mesh's making: adaptivity, the memory budget, holes, the check, small shells.
+std::vector<Option<PrintJobOptions>> meshing_options() {
+  using O = PrintJobOptions;
+  Option<O> keep_holes;
+  keep_holes.spec.name = "keep_holes";
+  keep_holes.spec.kind = OptionKind::Flag;
+  keep_holes.spec.help = "With solid: leave enclosed holes as through-holes";
+  keep_holes.set = [](O& o, const OptionValue& v) { o.print.fill_holes = !std::get<bool>(v); };
+  keep_holes.get = [](const O& o) -> OptionValue { return !o.print.fill_holes; };
+  OptionSpec fraction;
+  fraction.name = "min_shell";
+  fraction.kind = OptionKind::Real;
+  fraction.help = "Remove shells smaller than this fraction of the largest shell's volume";
+  fraction.low = 0;
+  fraction.high = 1;
+  OptionSpec adapt = fraction;
+  adapt.name = "adaptivity";
+  adapt.help = "Mesh adaptivity: fewer triangles on flat parts";
+  OptionSpec check;
+  check.name = "check";
+  check.kind = OptionKind::Flag;
+  check.help = "Run the printability check of the result";
+  return {bind<O>(
+              adapt, [](O & o) -> auto& { return o.print.adaptivity; }),
+          max_memory_option(), keep_holes,
+          bind<O>(
+              check, [](O & o) -> auto& { return o.check; }),
+          bind<O>(
+              fraction, [](O & o) -> auto& { return o.print.min_shell_fraction; })};
+}
+
+//! A bank input: the skin, the shape, the exaggeration and its center face.
+std::vector<Option<PrintJobOptions>> bank_input_options() {
+  using O = PrintJobOptions;
+  OptionSpec id;
+  id.name = "skin";
+  id.kind = OptionKind::Text;
+  id.help = "Bank input: subject whose skin is printed";
+  id.check = [](const std::string& text) {
+    return store::valid_subject_id(text) ? std::string() : "'" + text + "' is not a subject id";
+  };
+  OptionSpec shape = id;
+  shape.name = "shape";
+  shape.help = "Bank input: subject whose shape is used";
+  shape.default_text = "the skin's";
+  const auto& exaggeration = exaggeration_options();
+  return {
+      bind<O>(
+          id, [](O & o) -> auto& { return o.skin; }),
+      bind<O>(
+          shape, [](O & o) -> auto& { return o.shape; }),
+      bind<O>(
+          described(exaggeration.find("exaggerate")->spec,
+                    "Bank input (skin or all): exaggeration factor against the center face"),
+          [](O & o) -> auto& { return o.exaggeration.factor; }),
+      bind<O>(
+          described(exaggeration.find("center")->spec, "Bank input: center-face subjects, comma-separated",
+                    "all"),
+          [](O & o) -> auto& { return o.exaggeration.center; }),
+  };
+}
+
 }  // namespace
 
 const OptionTable<PrintJobOptions>& print_options() {
   using O = PrintJobOptions;
   static const OptionTable<O> table = [] {
     OptionTable<O> t;
-    OptionSpec height;
-    height.name = "height";
-    height.kind = OptionKind::Text;
-    height.help =
-        "Height of the printed part along +y, shell included, e.g. 60mm or 6cm (a bare number is mm)";
-    height.check = [](const std::string& text) {
-      try {
-        if (!(print::parse_length_mm(text) > 0)) return std::string("must be positive, not ") + text;
-        return std::string();
-      } catch (const InvalidInput& e) {
-        return std::string(e.what());
-      }
-    };
-    Option<O> h = bind<O>(
-        height, [](O & o) -> auto& { return o.height_mm; });
-    h.set = [](O& o, const OptionValue& v) {
-      o.height_mm = print::parse_length_mm(std::get<std::string>(v));
-    };
-    h.get = [](const O& o) -> OptionValue {
-      if (!o.height_mm) return std::monostate{};
-      return option_text(*o.height_mm) + "mm";
-    };
-    OptionSpec scale;
-    scale.name = "scale";
-    scale.kind = OptionKind::Real;
-    scale.help = "Millimetres per mesh unit (instead of height)";
-    scale.low = 0;
-    scale.low_open = true;
-    scale.default_text = "none: the height is given";
-    OptionSpec mode;
-    mode.name = "solid";
-    mode.kind = OptionKind::Flag;
-    mode.help = "Solid relief: the surface seen from +z extruded back to a flat plate";
-    Option<O> solid;
-    solid.spec = mode;
-    solid.set = [](O& o, const OptionValue& v) {
-      o.print.mode = std::get<bool>(v) ? print::PrintMode::Solid : print::PrintMode::Shell;
-    };
-    solid.get = [](const O& o) -> OptionValue { return o.print.mode == print::PrintMode::Solid; };
-    OptionSpec memory;
-    memory.name = "max_memory";
-    memory.kind = OptionKind::Text;
-    memory.help = "Refuse when the estimate exceeds this (8GiB, 512MiB, ...)";
-    memory.check = [](const std::string& text) {
-      try {
-        print::parse_byte_size(text);
-        return std::string();
-      } catch (const InvalidInput& e) {
-        return std::string(e.what());
-      }
-    };
-    Option<O> max_memory;
-    max_memory.spec = memory;
-    max_memory.set = [](O& o, const OptionValue& v) {
-      o.print.max_memory_bytes = print::parse_byte_size(std::get<std::string>(v));
-    };
-    max_memory.get = [](const O& o) -> OptionValue { return std::to_string(o.print.max_memory_bytes); };
-    max_memory.spec.default_text = "8GiB";
-    OptionSpec holes;
-    holes.name = "keep_holes";
-    holes.kind = OptionKind::Flag;
-    holes.help = "With solid: leave enclosed holes as through-holes";
-    Option<O> keep_holes;
-    keep_holes.spec = holes;
-    keep_holes.set = [](O& o, const OptionValue& v) { o.print.fill_holes = !std::get<bool>(v); };
-    keep_holes.get = [](const O& o) -> OptionValue { return !o.print.fill_holes; };
-    OptionSpec fraction;
-    fraction.name = "min_shell";
-    fraction.kind = OptionKind::Real;
-    fraction.help = "Remove shells smaller than this fraction of the largest shell's volume";
-    fraction.low = 0;
-    fraction.high = 1;
-    OptionSpec adapt = fraction;
-    adapt.name = "adaptivity";
-    adapt.help = "Mesh adaptivity: fewer triangles on flat parts";
-    OptionSpec check;
-    check.name = "check";
-    check.kind = OptionKind::Flag;
-    check.help = "Run the printability check of the result";
-    OptionSpec id;
-    id.name = "skin";
-    id.kind = OptionKind::Text;
-    id.help = "Bank input: subject whose skin is printed";
-    id.check = [](const std::string& text) {
-      return store::valid_subject_id(text) ? std::string() : "'" + text + "' is not a subject id";
-    };
-    OptionSpec shape = id;
-    shape.name = "shape";
-    shape.help = "Bank input: subject whose shape is used";
-    shape.default_text = "the skin's";
-    const auto& exaggeration = exaggeration_options();
     t.options = {
-        h,
-        bind<O>(
-            scale, [](O & o) -> auto& { return o.scale; }),
+        height_option(),
+        scale_option(),
         length(
             "shell", "Shell wall thickness, centred on the surface",
             [](O& o) -> double& { return o.print.shell_mm; }, true),
-        solid,
+        solid_option(),
         length(
             "base_plate", "With solid: plate thickness behind the deepest point",
             [](O& o) -> double& { return o.print.base_plate_mm; }, true),
         length(
             "voxel", "Voxel size", [](O& o) -> double& { return o.print.voxel_mm; }, true),
-        bind<O>(
-            adapt, [](O & o) -> auto& { return o.print.adaptivity; }),
-        max_memory,
-        keep_holes,
-        bind<O>(
-            check, [](O & o) -> auto& { return o.check; }),
-        bind<O>(
-            fraction, [](O & o) -> auto& { return o.print.min_shell_fraction; }),
-        bind<O>(
-            id, [](O & o) -> auto& { return o.skin; }),
-        bind<O>(
-            shape, [](O & o) -> auto& { return o.shape; }),
-        bind<O>(
-            described(exaggeration.find("exaggerate")->spec,
-                      "Bank input (skin or all): exaggeration factor against the center face"),
-            [](O & o) -> auto& { return o.exaggeration.factor; }),
-        bind<O>(
-            described(exaggeration.find("center")->spec, "Bank input: center-face subjects, comma-separated",
-                      "all"),
-            [](O & o) -> auto& { return o.exaggeration.center; }),
     };
+    for (auto group : {meshing_options, bank_input_options})
+      for (Option<O>& o : group()) t.options.push_back(std::move(o));
     for (Option<O>& o : t.options) o.spec.uses = kCommandLine;
     // The voxel's default is computed from the height.
     for (Option<O>& o : t.options)
@@ -299,7 +323,7 @@ PrintJob::PrintJob(const PrintJobOptions& a, Progress& progress)
   stream::format_from_extension(a.output);
   stream::InputFiles inputs;
   add_read_files(inputs, a.input, "input");
-  inputs.check_output(a.output, "-o");
+  inputs.check_output(a.output, "`output`");
   if (!(o_.print.voxel_mm >= 0)) throw InvalidInput("`voxel` must be positive");
   input_->streamed =
       open_streamed(input_path(a, input_->temporary, progress), o_.print.chunk_triangles, progress);
@@ -316,12 +340,12 @@ PrintJob::~PrintJob() = default;
 std::uint64_t PrintJob::vertices() const { return input_->streamed.vertices.size(); }
 std::uint64_t PrintJob::face_records() const { return input_->streamed.reader->info().face_records; }
 
-PrintOutcome PrintJob::run(Progress& progress) {
+PrintJobResult PrintJob::run(Progress& progress) {
   const print::SurfaceSource mesh_mm = input_->streamed.source();
   // One stage per stage of the library, which reports cumulative counts.
   std::string stage;
   std::uint64_t shown = 0;
-  PrintOutcome out;
+  PrintJobResult out;
   out.result = print::make_printable(mesh_mm, o_.print,
                                      [&](std::string_view name, std::uint64_t done, std::uint64_t total) {
                                        if (name != stage) {

@@ -34,7 +34,7 @@ struct PrintJobOptions {
   ExaggerationOptions exaggeration;
 };
 
-struct PrintOutcome {
+struct PrintJobResult {
   print::PrintResult result;
   double seconds = 0;                      //!< from the start to the written file
   std::optional<print::PrintCheck> check;  //!< when checked
@@ -67,7 +67,7 @@ class PrintJob {
 
   //! Writes the result; outcome.check says whether it passed the printability check.
   //! \throw InvalidInput when the estimate exceeds the memory limit.
-  PrintOutcome run(Progress& progress = quiet_progress());
+  PrintJobResult run(Progress& progress = quiet_progress());
 
  private:
   struct Input;

@@ -37,6 +37,11 @@ void map_large_blocks();
 //! another, and per-thread arenas each keep their own free pages. Call before any thread starts.
 void use_one_malloc_arena();
 
+//! The process's CPU time and memory now, for a timing log: "CPU 1.234 s, RSS 120.5 + 30.1 MiB
+//! (anonymous + files), malloc 100.2, peak 150.3" (resident pages split into anonymous ones, the heap
+//! and stacks, and file-backed ones, the libraries; what malloc has handed out and not got back).
+std::string resource_usage();
+
 //! The libraries the operations run on and their versions, e.g. "HDF5 1.10.8, oneTBB 2021.8,
 //! Embree 3.13.5".
 std::string library_versions();

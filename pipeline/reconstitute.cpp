@@ -2,7 +2,7 @@
 // mesh writer (method.md steps 6-8). Vertices are written in the scan's order so indices match the
 // original file. Unmapped vertices are placed by detail correction (compute/detail_correction.h):
 // holes by RBF networks on their mapped neighbours, the parts outside the template by one smooth field
-// driven by the base model's change (--outside follow) or left out (--outside crop, with the faces
+// driven by the base model's change (`outside` follow) or left out (`outside` crop, with the faces
 // renumbered through a rank over the kept vertices). A subject stored without correction data (older
 // banks) reconstitutes with its unmapped vertices at their stored position and the faces touching them
 // left out. The skin subject's attributes go with its vertices and faces (recomputed normals when the
@@ -16,16 +16,16 @@
 #include <memory>
 #include <thread>
 
-#include "core/error_context.h"
 #include "compute/detail_correction.h"
 #include "compute/domain.h"
 #include "compute/reconstitution.h"
 #include "compute/vertex_normals.h"
 #include "compute/vertex_rank.h"
+#include "core/error_context.h"
 #include "pipeline/bank_contents.h"
+#include "pipeline/detail/subject_frames.h"
+#include "pipeline/detail/two_stage.h"
 #include "pipeline/operation_options.h"
-#include "pipeline/subject_frames.h"
-#include "pipeline/two_stage.h"
 #include "store/bank.h"
 #include "stream/file_hash.h"
 #include "stream/mesh_writer.h"
@@ -111,8 +111,8 @@ namespace {
 //! reconstitution_provenance on the bank already open.
 std::vector<std::string> provenance_of(const ReconstituteOptions& o, const store::Bank& bank);
 //! reconstitute on the bank already open (o validated).
-ReconstituteSummary reconstitute_in(const ReconstituteOptions& o, const store::Bank& bank,
-                                    const MeshSink& sink, Progress& progress);
+ReconstituteResult reconstitute_in(const ReconstituteOptions& o, const store::Bank& bank,
+                                   const MeshSink& sink, Progress& progress);
 }  // namespace
 
 std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o) {
@@ -185,7 +185,7 @@ OutputTexture output_texture(const ReconstituteOptions& o, const store::SubjectI
 
 }  // namespace
 
-ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& given, Progress& progress) {
+ReconstituteResult reconstitute_to_file(const ReconstituteOptions& given, Progress& progress) {
   validate(given);
   ReconstituteOptions o = given;
   // Read from the bank only when the format keeps some (STL keeps none).
@@ -193,13 +193,13 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& given, Progr
   stream::InputFiles inputs;
   add_read_files(inputs, o.bank, "bank");
   if (o.exaggeration.regions) inputs.add(*o.exaggeration.regions, "regions file");
-  inputs.check_output(o.output, "-o");
+  inputs.check_output(o.output, "`output`");
   return with_file_context(o.bank.string(), [&] {
     // Opened once: the provenance, the skin's texture and the reconstitution read the same bank.
     const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
     const std::vector<std::string> provenance = provenance_of(o, bank);
     const OutputTexture texture = output_texture(o, bank.info(o.skin), inputs, progress);
-    ReconstituteSummary r = reconstitute_in(
+    ReconstituteResult r = reconstitute_in(
         o, bank,
         [&](std::uint64_t vertices, std::uint64_t triangles, const stream::AttributeLayout& attributes) {
           stream::AttributeLayout written = attributes;
@@ -224,7 +224,7 @@ ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& given, Progr
   });
 }
 
-ReconstituteSummary reconstitute_to_mesh(const ReconstituteOptions& o, Mesh& out, Progress& progress) {
+ReconstituteResult reconstitute_to_mesh(const ReconstituteOptions& o, Mesh& out, Progress& progress) {
   return reconstitute(
       o,
       [&](std::uint64_t vertices, std::uint64_t triangles, const stream::AttributeLayout&) {
@@ -233,334 +233,435 @@ ReconstituteSummary reconstitute_to_mesh(const ReconstituteOptions& o, Mesh& out
       progress);
 }
 
-ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& sink, Progress& progress) {
+ReconstituteResult reconstitute(const ReconstituteOptions& o, const MeshSink& sink, Progress& progress) {
   validate(o);
   return reconstitute_in(o, store::Bank::open(o.bank, store::OpenMode::ReadOnly), sink, progress);
 }
 
 namespace {
-ReconstituteSummary reconstitute_in(const ReconstituteOptions& o, const store::Bank& bank,
-                                    const MeshSink& sink, Progress& progress) {
-  const auto start = std::chrono::steady_clock::now();
-  ReconstituteSummary r;
-  const std::string shape_id = o.shape.empty() ? o.skin : o.shape;
-  store::SubjectReader skin = bank.open_subject(o.skin);
-  const store::SubjectInfo& info = skin.info();
-  if (!o.base && bank.info(shape_id).base_loop_levels != info.base_loop_levels)
-    throw InvalidInput("subjects '" + o.skin + "' and '" + shape_id +
-                       "' have base models of different levels");
-  const store::TemplateRecord tmpl = bank.read_template();
-  const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info.base_loop_levels), int(info.domain_levels));
 
-  FramedBase shape = o.base ? *o.base : framed_base(bank, shape_id);
-  if (shape.base.size() != hierarchy.base_vertex_count())
-    throw InvalidInput("the shape has " + std::to_string(shape.base.size()) + " base vertices, skin '" +
-                       o.skin + "' needs " + std::to_string(hierarchy.base_vertex_count()));
-  if (o.exaggeration.factor != 0) {
-    const Exaggerator exaggerator(bank, tmpl, hierarchy, o.exaggeration);
-    r.exaggeration = exaggerator.apply(shape, "reconstitute", progress);
+//! One reconstitution's state, shared by its stages: the skin subject open, the shape it goes on, the
+//! reconstitutors that place its vertices, which vertices and faces are kept, and the counts reported.
+class Reconstitution {
+ public:
+  Reconstitution(const ReconstituteOptions& o, const store::Bank& bank, Progress& progress)
+      : o_(o),
+        bank_(bank),
+        progress_(progress),
+        shape_id_(o.shape.empty() ? o.skin : o.shape),
+        skin_(bank.open_subject(o.skin)),
+        info_(skin_.info()),
+        nv_(info_.vertex_count),
+        nf_(info_.triangle_count),
+        as_stored_(o.unmapped == Unmapped::AsStored),
+        crop_(o.outside == Outside::Crop && !as_stored_) {
+    correction_options_.kernel = o.kernel;
+  }
+
+  //! The shape (given, or the shape subject's base model, exaggerated) and the reconstitutors that
+  //! place the skin's tuples and unmapped vertices on it, in the shape's frame.
+  void place_on_shape();
+  //! Reads the correction data, marks the mapped vertices and (crop) the vertices left out.
+  void mark_vertices();
+  //! Places the holes by their networks and prepares the outside field (follow) or drops the outside
+  //! vertices (crop).
+  void correct_unmapped_vertices();
+  //! Counts the faces that will be written (every vertex of a kept face has its place).
+  void count_kept_faces();
+  //! The writer the sink makes for the counts and attributes now known.
+  std::unique_ptr<stream::MeshWriter> open_writer(const MeshSink& sink);
+  //! Streams the vertices through the reconstitutors (read, evaluate in parallel, write in order).
+  void write_vertices(stream::MeshWriter& writer);
+  //! Recomputed normals only: the held vertices with the result's area-weighted normals.
+  void write_held_vertices(stream::MeshWriter& writer);
+  void write_faces(stream::MeshWriter& writer);
+  ReconstituteResult summary(std::chrono::steady_clock::time_point start);
+
+  bool recompute_normals() const { return recompute_normals_; }
+
+ private:
+  std::string bank_error(const std::string& problem) const { return o_.bank.string() + ": " + problem; }
+  void read_correction_rows(std::uint64_t first, std::size_t n);
+  bool face_kept(const Tri& t) const;
+  //! Rows [first, first + n) of the stored attributes that go with the kept vertices, into out.
+  void kept_attributes(std::uint64_t first_row, std::size_t n, stream::VertexAttributes& out);
+  std::shared_ptr<ReconstituteChunk> read_chunk(tbb::flow_control& fc);
+  void write_chunk(const ReconstituteChunk& c, stream::MeshWriter& writer);
+  //! Calls use(kept faces, renumbered; their corner texture coordinates) for every block of faces.
+  template <class Use>
+  void each_kept_face_block(bool with_corners, const Use& use);
+
+  const ReconstituteOptions& o_;
+  const store::Bank& bank_;
+  Progress& progress_;
+  ReconstituteResult r_;
+  const std::string shape_id_;
+  store::SubjectReader skin_;
+  const store::SubjectInfo& info_;
+  const std::uint64_t nv_, nf_;
+  std::uint64_t nu_ = 0;
+  const bool as_stored_, crop_;
+  CorrectionOptions correction_options_;
+
+  FramedBase shape_;
+  std::vector<Vec3f> base_from_;  // the skin's base model, in the output frame
+  std::optional<Reconstitutor> rec_;
+  std::optional<store::TwoStageRecord> two_;
+
+  std::optional<store::CorrectionRecord> correction_;
+  std::uint64_t clusters_ = 0;
+  std::vector<std::uint8_t> row_covered_;
+  std::vector<std::uint32_t> row_cluster_;
+  bool ranked_ = false;
+  VertexRank rank_{0};
+  std::vector<bool> mapped_;
+  std::vector<Vec3f> hole_placed_;  // in unmapped-list order
+  std::unique_ptr<OutsideField> outside_field_;
+  std::uint64_t kept_faces_ = 0;
+  std::vector<Tri> faces_;
+
+  stream::AttributeLayout layout_;
+  bool recompute_normals_ = false, vertex_attributes_ = false, corner_texcoords_ = false;
+  std::vector<Vec3f> held_;  // with recomputed normals, the vertices until the faces are summed over
+  std::uint64_t next_vertex_ = 0, next_unmapped_ = 0, next_hole_ = 0;
+  std::vector<std::uint32_t> um_index_;
+  std::vector<Vec3f> um_pos_;
+  std::vector<Tri> keep_;
+  std::vector<CornerTexCoords> corners_, keep_corners_;
+};
+
+void Reconstitution::place_on_shape() {
+  if (!o_.base && bank_.info(shape_id_).base_loop_levels != info_.base_loop_levels)
+    throw InvalidInput("subjects '" + o_.skin + "' and '" + shape_id_ +
+                       "' have base models of different levels");
+  const store::TemplateRecord tmpl = bank_.read_template();
+  const SubdivisionHierarchy hierarchy(tmpl.mesh, int(info_.base_loop_levels), int(info_.domain_levels));
+
+  shape_ = o_.base ? *o_.base : framed_base(bank_, shape_id_);
+  if (shape_.base.size() != hierarchy.base_vertex_count())
+    throw InvalidInput("the shape has " + std::to_string(shape_.base.size()) + " base vertices, skin '" +
+                       o_.skin + "' needs " + std::to_string(hierarchy.base_vertex_count()));
+  if (o_.exaggeration.factor != 0) {
+    const Exaggerator exaggerator(bank_, tmpl, hierarchy, o_.exaggeration);
+    r_.exaggeration = exaggerator.apply(shape_, "reconstitute", progress_);
   }
 
   // The skin's offsets and unmapped positions are in the skin's scan frame; the output is in the shape's.
   double offset_scale = 1;
   SimilarityTransform unmapped_map;
-  if (shape_id != o.skin) {
-    const SimilarityTransform skin_to_scan = to_transform(info.to_scan);
-    offset_scale = shape.to_scan.scale / skin_to_scan.scale;
-    unmapped_map = shape.to_scan.compose(skin_to_scan.inverse());
+  if (shape_id_ != o_.skin) {
+    const SimilarityTransform skin_to_scan = to_transform(info_.to_scan);
+    offset_scale = shape_.to_scan.scale / skin_to_scan.scale;
+    unmapped_map = shape_.to_scan.compose(skin_to_scan.inverse());
   }
-  const Reconstitutor base_rec(hierarchy.domain(shape.base), offset_scale, unmapped_map);
-  const bool as_stored = o.unmapped == Unmapped::AsStored;
-  const bool crop = o.outside == Outside::Crop && !as_stored;
-  CorrectionOptions correction_options;
-  correction_options.kernel = o.kernel;
+  const Reconstitutor base_rec(hierarchy.domain(shape_.base), offset_scale, unmapped_map);
   // The base model's change, in the output frame: drives the outside parts and the simplified model's
   // unmapped points.
-  std::vector<Vec3f> base_from = skin.base_vertices();
-  for (Vec3f& p : base_from) p = base_rec.place_unmapped(p);
-  if (base_from.size() != shape.base.size())
-    throw InvalidInput("subjects '" + o.skin + "' and '" + shape_id +
+  base_from_ = skin_.base_vertices();
+  for (Vec3f& p : base_from_) p = base_rec.place_unmapped(p);
+  if (base_from_.size() != shape_.base.size())
+    throw InvalidInput("subjects '" + o_.skin + "' and '" + shape_id_ +
                        "' have base models of different sizes");
   // The domain the skin's tuples are on: the base model's, or (two-stage subjects) the reconstituted
   // simplified model's, chosen by what the subject stores.
-  const std::optional<store::TwoStageRecord> two = skin.read_two_stage();
-  const Reconstitutor rec = skin_reconstitutor(two, base_rec, base_from, shape.base, offset_scale,
-                                               unmapped_map, correction_options);
+  two_ = skin_.read_two_stage();
+  rec_.emplace(skin_reconstitutor(two_, base_rec, base_from_, shape_.base, offset_scale, unmapped_map,
+                                  correction_options_));
+}
 
+void Reconstitution::read_correction_rows(std::uint64_t first, std::size_t n) {
+  row_covered_.resize(n);
+  row_cluster_.resize(n);
+  skin_.read_correction_rows(first, row_covered_, row_cluster_, clusters_);
+}
+
+void Reconstitution::mark_vertices() {
   // Which vertices are mapped decides which faces are written; the PLY header needs the count first.
-  const std::uint64_t nv = info.vertex_count, nf = info.triangle_count;
-  const std::uint64_t nu = skin.unmapped_count();
+  nu_ = skin_.unmapped_count();
   // The per-unmapped rows (5 bytes per unmapped vertex, most of a head) are read chunk by chunk.
-  const std::optional<store::CorrectionRecord> correction =
-      as_stored ? std::nullopt : skin.read_correction(store::CorrectionRows::Deferred);
-  const std::uint64_t clusters = correction ? correction->cluster_start.size() - 1 : 0;
-  std::vector<std::uint8_t> row_covered;
-  std::vector<std::uint32_t> row_cluster;
-  const auto read_rows = [&](std::uint64_t first, std::size_t n) {
-    row_covered.resize(n);
-    row_cluster.resize(n);
-    skin.read_correction_rows(first, row_covered, row_cluster, clusters);
-  };
+  if (!as_stored_) correction_ = skin_.read_correction(store::CorrectionRows::Deferred);
+  clusters_ = correction_ ? correction_->cluster_start.size() - 1 : 0;
   // Cropping drops vertices (and renumbers faces): the scan's outside vertices, and for a two-stage
   // subject also the vertices on simplified-model faces that touch an outside simplified vertex
   // (at the scan level the simplified model covers everything).
-  const bool ranked = crop && (correction || two);
-  VertexRank rank(ranked ? nv : 0);
+  ranked_ = crop_ && (correction_ || two_);
+  rank_ = VertexRank(ranked_ ? nv_ : 0);
   std::vector<bool> outside_face;
-  if (two && crop) {
-    std::vector<bool> outside_vertex(two->simplified.vertices.size(), false);
-    for (std::size_t i = 0, k = 0; i < two->tuples.size(); ++i)
-      if (!two->tuples[i].mapped()) outside_vertex[i] = !two->correction.unmapped_covered[k++];
-    outside_face.resize(two->simplified.faces.size());
+  if (two_ && crop_) {
+    std::vector<bool> outside_vertex(two_->simplified.vertices.size(), false);
+    for (std::size_t i = 0, k = 0; i < two_->tuples.size(); ++i)
+      if (!two_->tuples[i].mapped()) outside_vertex[i] = !two_->correction.unmapped_covered[k++];
+    outside_face.resize(two_->simplified.faces.size());
     for (std::size_t f = 0; f < outside_face.size(); ++f)
-      for (std::uint32_t v : two->simplified.faces[f]) outside_face[f] = outside_face[f] || outside_vertex[v];
+      for (std::uint32_t v : two_->simplified.faces[f])
+        outside_face[f] = outside_face[f] || outside_vertex[v];
   }
-  std::vector<bool> mapped(nv);
-  {
-    std::vector<SkinTuple> buf;
-    for (std::uint64_t first = 0; first < nv; first += o.chunk) {
-      buf.resize(std::min<std::uint64_t>(o.chunk, nv - first));
-      skin.read_skin(first, buf);
-      for (std::size_t i = 0; i < buf.size(); ++i) {
-        mapped[first + i] = buf[i].mapped();
-        if (!outside_face.empty() && buf[i].mapped() &&
-            outside_face[ancestor_face(buf[i].triangle, int(two->levels))])
-          rank.drop(first + i);
-      }
+  mapped_.assign(nv_, false);
+  std::vector<SkinTuple> buf;
+  for (std::uint64_t first = 0; first < nv_; first += o_.chunk) {
+    buf.resize(std::min<std::uint64_t>(o_.chunk, nv_ - first));
+    skin_.read_skin(first, buf);
+    for (std::size_t i = 0; i < buf.size(); ++i) {
+      mapped_[first + i] = buf[i].mapped();
+      if (!outside_face.empty() && buf[i].mapped() &&
+          outside_face[ancestor_face(buf[i].triangle, int(two_->levels))])
+        rank_.drop(first + i);
     }
   }
+}
 
+void Reconstitution::correct_unmapped_vertices() {
   // Detail correction. The holes (few: the unmapped vertices inside the base's coverage) are placed up
   // front by their clusters' networks; the parts outside the template (most of the unmapped vertices
-  // of a head) are moved chunk by chunk below by one smooth field, so no list of them is held.
-  std::vector<Vec3f> hole_placed;  // in unmapped-list order
-  std::unique_ptr<OutsideField> outside_field;
-  if (correction) {
-    const CorrectionCenters centers = correction_centers(rec, *correction);
-    std::vector<Vec3f> holes;
-    std::vector<std::uint32_t> hole_cluster;
-    std::vector<std::uint32_t> index;
-    std::vector<Vec3f> original;
-    for (std::uint64_t first = 0; first < nu; first += o.chunk) {
-      const std::size_t here = std::min<std::uint64_t>(o.chunk, nu - first);
-      read_rows(first, here);
-      bool any = false;
-      for (std::size_t k = 0; k < here && !any; ++k) any = row_covered[k] != 0;
-      if (!any) continue;
+  // of a head) are moved chunk by chunk while the vertices stream by one smooth field, so no list of
+  // them is held.
+  if (!correction_) return;
+  const CorrectionCenters centers = correction_centers(*rec_, *correction_);
+  std::vector<Vec3f> holes;
+  std::vector<std::uint32_t> hole_cluster;
+  std::vector<std::uint32_t> index;
+  std::vector<Vec3f> original;
+  for (std::uint64_t first = 0; first < nu_; first += o_.chunk) {
+    const std::size_t here = std::min<std::uint64_t>(o_.chunk, nu_ - first);
+    read_correction_rows(first, here);
+    bool any = false;
+    for (std::size_t k = 0; k < here && !any; ++k) any = row_covered_[k] != 0;
+    if (!any) continue;
+    index.resize(here);
+    original.resize(here);
+    skin_.read_unmapped(first, index, original);
+    for (std::size_t k = 0; k < here; ++k) {
+      const std::uint32_t c = row_cluster_[k];
+      if (c == CorrectionProblem::kOutside) continue;
+      holes.push_back(rec_->place_unmapped(original[k]));
+      hole_cluster.push_back(c);
+    }
+  }
+  const CorrectionProblem problem =
+      correction_problem(*correction_, holes, hole_cluster, centers, base_from_, shape_.base);
+  progress_.set_label("correcting unmapped vertices");
+  CorrectionResult result = correct_unmapped(problem, false, correction_options_);
+  hole_placed_ = std::move(result.positions);
+  r_.corrected = true;
+  r_.clusters = result.clusters;
+  r_.fallbacks = result.fallbacks;
+  r_.holes = holes.size();
+  r_.outside = nu_ - holes.size();
+  if (!crop_ && r_.outside > 0)
+    outside_field_ = std::make_unique<OutsideField>(problem, correction_options_,
+                                                    r_.outside >= correction_options_.lattice_min_points);
+  if (crop_)
+    for (std::uint64_t first = 0; first < nu_; first += o_.chunk) {
+      const std::size_t here = std::min<std::uint64_t>(o_.chunk, nu_ - first);
       index.resize(here);
       original.resize(here);
-      skin.read_unmapped(first, index, original);
-      for (std::size_t k = 0; k < here; ++k) {
-        const std::uint32_t c = row_cluster[k];
-        if (c == CorrectionProblem::kOutside) continue;
-        holes.push_back(rec.place_unmapped(original[k]));
-        hole_cluster.push_back(c);
-      }
+      skin_.read_unmapped(first, index, original);
+      read_correction_rows(first, here);
+      for (std::size_t k = 0; k < here; ++k)
+        if (!row_covered_[k]) rank_.drop(index[k]);
     }
-    const CorrectionProblem problem =
-        correction_problem(*correction, holes, hole_cluster, centers, base_from, shape.base);
-    progress.set_label("correcting unmapped vertices");
-    CorrectionResult result = correct_unmapped(problem, false, correction_options);
-    hole_placed = std::move(result.positions);
-    r.corrected = true;
-    r.clusters = result.clusters;
-    r.fallbacks = result.fallbacks;
-    r.holes = holes.size();
-    r.outside = nu - holes.size();
-    if (!crop && r.outside > 0)
-      outside_field = std::make_unique<OutsideField>(problem, correction_options,
-                                                     r.outside >= correction_options.lattice_min_points);
-    if (crop)
-      for (std::uint64_t first = 0; first < nu; first += o.chunk) {
-        const std::size_t here = std::min<std::uint64_t>(o.chunk, nu - first);
-        index.resize(here);
-        original.resize(here);
-        skin.read_unmapped(first, index, original);
-        read_rows(first, here);
-        for (std::size_t k = 0; k < here; ++k)
-          if (!row_covered[k]) rank.drop(index[k]);
-      }
-  }
-  if (ranked) {
-    rank.finalize();
-    r.vertices_dropped = nv - rank.kept_count();
-  }
-  // A face is written unless it touches a vertex without a place: every vertex has one with
-  // correction data, except the cropped ones; without correction data, the unmapped ones. As stored,
-  // every vertex has its place.
-  const auto face_kept = [&](const Tri& t) {
-    if (ranked) return rank.kept(t[0]) && rank.kept(t[1]) && rank.kept(t[2]);
-    if (correction || as_stored) return true;
-    return bool(mapped[t[0]] && mapped[t[1]] && mapped[t[2]]);
-  };
-  std::uint64_t kept = 0;
-  std::vector<Tri> faces;
-  for (std::uint64_t first = 0; first < nf; first += o.chunk) {
-    faces.resize(std::min<std::uint64_t>(o.chunk, nf - first));
-    skin.read_faces(first, faces);
-    for (const Tri& t : faces) {
-      for (std::uint32_t i : t)
-        if (i >= nv)
-          throw StoreError(o.bank.string() + ": subject '" + o.skin + "' has a face index out of range");
-      kept += face_kept(t);
-    }
-  }
+}
 
+// A face is written unless it touches a vertex without a place: every vertex has one with correction
+// data, except the cropped ones; without correction data, the unmapped ones. As stored, every vertex
+// has its place.
+bool Reconstitution::face_kept(const Tri& t) const {
+  if (ranked_) return rank_.kept(t[0]) && rank_.kept(t[1]) && rank_.kept(t[2]);
+  if (correction_ || as_stored_) return true;
+  return bool(mapped_[t[0]] && mapped_[t[1]] && mapped_[t[2]]);
+}
+
+void Reconstitution::count_kept_faces() {
+  if (ranked_) {
+    rank_.finalize();
+    r_.vertices_dropped = nv_ - rank_.kept_count();
+  }
+  for (std::uint64_t first = 0; first < nf_; first += o_.chunk) {
+    faces_.resize(std::min<std::uint64_t>(o_.chunk, nf_ - first));
+    skin_.read_faces(first, faces_);
+    for (const Tri& t : faces_) {
+      for (std::uint32_t i : t)
+        if (i >= nv_) throw StoreError(bank_error("subject '" + o_.skin + "' has a face index out of range"));
+      kept_faces_ += face_kept(t);
+    }
+  }
+}
+
+std::unique_ptr<stream::MeshWriter> Reconstitution::open_writer(const MeshSink& sink) {
   // The output's attributes: the skin subject's, with normals recomputed from the result unless it is
   // the subject's own geometry.
-  const stream::AttributeLayout layout = o.attributes ? skin.attributes() : stream::AttributeLayout{};
-  const bool own_geometry = !o.base && shape_id == o.skin && o.exaggeration.factor == 0;
-  const bool recompute_normals = layout.normals && !own_geometry;
-  const bool vertex_attributes = layout.colour != stream::ColourType::None || layout.normals ||
-                                 layout.texcoords == stream::TexCoordKind::PerVertex;
-  const bool corner_texcoords = layout.texcoords == stream::TexCoordKind::PerCorner;
-  // Rows [first, first + n) of the stored attributes that go with the kept vertices, into out.
-  const auto kept_attributes = [&](std::uint64_t first_row, std::size_t n, stream::VertexAttributes& out) {
-    stream::VertexAttributes rows;
-    skin.read_attributes(first_row, n, rows);
-    if (r.vertices_dropped == 0) {
-      out = std::move(rows);
-      return;
-    }
-    out.clear();
-    keep_attribute_rows(
-        rows, n, layout.colour_channels, [&](std::size_t i) { return rank.kept(first_row + i); }, out);
-  };
-  const std::unique_ptr<stream::MeshWriter> writer = sink(nv - r.vertices_dropped, kept, layout);
-  // With recomputed normals the vertices are held until the faces have been summed over.
-  std::vector<Vec3f> held;
-  if (recompute_normals) held.reserve(nv - r.vertices_dropped);
-  progress.set_label("reconstituting", nv);
-  std::uint64_t next_unmapped = 0, next_hole = 0;
-  std::vector<std::uint32_t> um_index;
-  std::vector<Vec3f> um_pos;
-  std::uint64_t first = 0;
-  const std::size_t tokens = 2 * std::max<std::size_t>(1, std::thread::hardware_concurrency());
-  tbb::parallel_pipeline(
-      tokens, tbb::make_filter<void, std::shared_ptr<ReconstituteChunk>>(
-                  tbb::filter_mode::serial_in_order,
-                  [&](tbb::flow_control& fc) -> std::shared_ptr<ReconstituteChunk> {
-                    if (first >= nv) {
-                      fc.stop();
-                      return nullptr;
-                    }
-                    auto c = std::make_shared<ReconstituteChunk>();
-                    c->first = first;
-                    c->tuples.resize(std::min<std::uint64_t>(o.chunk, nv - first));
-                    skin.read_skin(first, c->tuples);
-                    c->out.resize(c->tuples.size());
-                    // Unmapped vertices of this chunk, from the stored original positions (in scan order).
-                    std::size_t here = 0;
-                    for (const SkinTuple& t : c->tuples) here += !t.mapped();
-                    if (next_unmapped + here > nu)
-                      throw StoreError(o.bank.string() + ": unmapped vertex list is short");
-                    um_index.resize(here);
-                    um_pos.resize(here);
-                    if (here) skin.read_unmapped(next_unmapped, um_index, um_pos);
-                    if (here && correction) read_rows(next_unmapped, here);
-                    for (std::size_t k = 0; k < here; ++k) {
-                      const std::uint64_t v = um_index[k];
-                      if (v < first || v >= first + c->tuples.size() || c->tuples[v - first].mapped())
-                        throw StoreError(o.bank.string() + ": unmapped vertex list does not match the skin");
-                      if (correction && row_covered[k]) {
-                        if (next_hole >= hole_placed.size())
-                          throw StoreError(o.bank.string() + ": correction data do not match the skin");
-                        c->out[v - first] = hole_placed[next_hole++];
-                      } else {
-                        c->out[v - first] = rec.place_unmapped(um_pos[k]);
-                        if (outside_field) c->outside.push_back(std::uint32_t(v - first));
-                      }
-                    }
-                    next_unmapped += here;
-                    if (vertex_attributes && !recompute_normals)
-                      kept_attributes(first, c->tuples.size(), c->attributes);
-                    first += c->tuples.size();
-                    return c;
-                  }) &
-                  tbb::make_filter<std::shared_ptr<ReconstituteChunk>, std::shared_ptr<ReconstituteChunk>>(
-                      tbb::filter_mode::parallel,
-                      [&](std::shared_ptr<ReconstituteChunk> c) {
-                        rec.evaluate(c->tuples, c->out);
-                        for (std::uint32_t i : c->outside) c->out[i] = outside_field->move(c->out[i]);
-                        if (r.vertices_dropped > 0)
-                          for (std::size_t i = 0; i < c->out.size(); ++i)
-                            if (rank.kept(c->first + i)) c->kept.push_back(c->out[i]);
-                        return c;
-                      }) &
-                  tbb::make_filter<std::shared_ptr<ReconstituteChunk>, void>(
-                      tbb::filter_mode::serial_in_order, [&](std::shared_ptr<ReconstituteChunk> c) {
-                        const std::vector<Vec3f>& v = r.vertices_dropped > 0 ? c->kept : c->out;
-                        if (recompute_normals)
-                          held.insert(held.end(), v.begin(), v.end());
-                        else if (vertex_attributes)
-                          writer->write_attributed_vertices(v, c->attributes);
-                        else
-                          writer->write_vertices(v);
-                        progress.advance(c->out.size());
-                      }));
-  std::vector<Tri> keep;
-  std::vector<CornerTexCoords> corners, keep_corners;
-  //! Calls use(kept faces, renumbered; their corner texture coordinates) for every block of faces.
-  const auto each_kept_face_block = [&](bool with_corners, const auto& use) {
-    for (std::uint64_t f = 0; f < nf; f += o.chunk) {
-      faces.resize(std::min<std::uint64_t>(o.chunk, nf - f));
-      skin.read_faces(f, faces);
-      if (with_corners) {
-        corners.resize(faces.size());
-        skin.read_corner_texcoords(f, corners);
-      }
-      keep.clear();
-      keep_corners.clear();
-      for (std::size_t k = 0; k < faces.size(); ++k) {
-        const Tri& t = faces[k];
-        if (!face_kept(t)) continue;
-        if (r.vertices_dropped > 0)
-          keep.push_back({std::uint32_t(rank.rank(t[0])), std::uint32_t(rank.rank(t[1])),
-                          std::uint32_t(rank.rank(t[2]))});
-        else
-          keep.push_back(t);
-        if (with_corners) keep_corners.push_back(corners[k]);
-      }
-      use(keep, keep_corners);
-    }
-  };
-  if (recompute_normals) {
-    // Area-weighted normals of the result, then the vertices with them and the other attributes.
-    std::vector<Vec3f> normals;
-    {
-      NormalAccumulator sum(held);
-      each_kept_face_block(
-          false, [&](const std::vector<Tri>& block, const std::vector<CornerTexCoords>&) { sum.add(block); });
-      normals = std::move(sum).normals();
-    }
-    stream::VertexAttributes rows;
-    std::size_t written = 0;
-    for (std::uint64_t f = 0; f < nv; f += o.chunk) {
-      const std::size_t n = std::size_t(std::min<std::uint64_t>(o.chunk, nv - f));
-      kept_attributes(f, n, rows);
-      const std::size_t here = rows.normals.size();
-      std::copy_n(normals.begin() + std::ptrdiff_t(written), here, rows.normals.begin());
-      writer->write_attributed_vertices(std::span<const Vec3f>(held).subspan(written, here), rows);
-      written += here;
+  layout_ = o_.attributes ? skin_.attributes() : stream::AttributeLayout{};
+  const bool own_geometry = !o_.base && shape_id_ == o_.skin && o_.exaggeration.factor == 0;
+  recompute_normals_ = layout_.normals && !own_geometry;
+  vertex_attributes_ = layout_.colour != stream::ColourType::None || layout_.normals ||
+                       layout_.texcoords == stream::TexCoordKind::PerVertex;
+  corner_texcoords_ = layout_.texcoords == stream::TexCoordKind::PerCorner;
+  if (recompute_normals_) held_.reserve(nv_ - r_.vertices_dropped);
+  return sink(nv_ - r_.vertices_dropped, kept_faces_, layout_);
+}
+
+void Reconstitution::kept_attributes(std::uint64_t first_row, std::size_t n, stream::VertexAttributes& out) {
+  stream::VertexAttributes rows;
+  skin_.read_attributes(first_row, n, rows);
+  if (r_.vertices_dropped == 0) {
+    out = std::move(rows);
+    return;
+  }
+  out.clear();
+  keep_attribute_rows(
+      rows, n, layout_.colour_channels, [&](std::size_t i) { return rank_.kept(first_row + i); }, out);
+}
+
+std::shared_ptr<ReconstituteChunk> Reconstitution::read_chunk(tbb::flow_control& fc) {
+  const std::uint64_t first = next_vertex_;
+  if (first >= nv_) {
+    fc.stop();
+    return nullptr;
+  }
+  auto c = std::make_shared<ReconstituteChunk>();
+  c->first = first;
+  c->tuples.resize(std::min<std::uint64_t>(o_.chunk, nv_ - first));
+  skin_.read_skin(first, c->tuples);
+  c->out.resize(c->tuples.size());
+  // Unmapped vertices of this chunk, from the stored original positions (in scan order).
+  std::size_t here = 0;
+  for (const SkinTuple& t : c->tuples) here += !t.mapped();
+  if (next_unmapped_ + here > nu_) throw StoreError(bank_error("unmapped vertex list is short"));
+  um_index_.resize(here);
+  um_pos_.resize(here);
+  if (here) skin_.read_unmapped(next_unmapped_, um_index_, um_pos_);
+  if (here && correction_) read_correction_rows(next_unmapped_, here);
+  for (std::size_t k = 0; k < here; ++k) {
+    const std::uint64_t v = um_index_[k];
+    if (v < first || v >= first + c->tuples.size() || c->tuples[v - first].mapped())
+      throw StoreError(bank_error("unmapped vertex list does not match the skin"));
+    if (correction_ && row_covered_[k]) {
+      if (next_hole_ >= hole_placed_.size())
+        throw StoreError(bank_error("correction data do not match the skin"));
+      c->out[v - first] = hole_placed_[next_hole_++];
+    } else {
+      c->out[v - first] = rec_->place_unmapped(um_pos_[k]);
+      if (outside_field_) c->outside.push_back(std::uint32_t(v - first));
     }
   }
-  each_kept_face_block(corner_texcoords,
-                       [&](const std::vector<Tri>& block, const std::vector<CornerTexCoords>& uv) {
-                         if (corner_texcoords)
-                           writer->write_textured_triangles(block, uv);
-                         else
-                           writer->write_triangles(block);
-                       });
-  writer->finish();
-
-  r.vertices = nv - r.vertices_dropped;
-  r.stages = two ? 2 : 1;
-  r.unmapped = nu;
-  r.triangles = kept;
-  r.triangles_dropped = nf - kept;
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return r;
+  next_unmapped_ += here;
+  if (vertex_attributes_ && !recompute_normals_) kept_attributes(first, c->tuples.size(), c->attributes);
+  next_vertex_ += c->tuples.size();
+  return c;
 }
+
+void Reconstitution::write_chunk(const ReconstituteChunk& c, stream::MeshWriter& writer) {
+  const std::vector<Vec3f>& v = r_.vertices_dropped > 0 ? c.kept : c.out;
+  if (recompute_normals_)
+    held_.insert(held_.end(), v.begin(), v.end());
+  else if (vertex_attributes_)
+    writer.write_attributed_vertices(v, c.attributes);
+  else
+    writer.write_vertices(v);
+  progress_.advance(c.out.size());
+}
+
+void Reconstitution::write_vertices(stream::MeshWriter& writer) {
+  progress_.set_label("reconstituting", nv_);
+  using Chunk = std::shared_ptr<ReconstituteChunk>;
+  const std::size_t tokens = 2 * std::max<std::size_t>(1, std::thread::hardware_concurrency());
+  tbb::parallel_pipeline(
+      tokens, tbb::make_filter<void, Chunk>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) {
+                return read_chunk(fc);
+              }) & tbb::make_filter<Chunk, Chunk>(tbb::filter_mode::parallel, [&](Chunk c) {
+                rec_->evaluate(c->tuples, c->out);
+                for (std::uint32_t i : c->outside) c->out[i] = outside_field_->move(c->out[i]);
+                if (r_.vertices_dropped > 0)
+                  for (std::size_t i = 0; i < c->out.size(); ++i)
+                    if (rank_.kept(c->first + i)) c->kept.push_back(c->out[i]);
+                return c;
+              }) & tbb::make_filter<Chunk, void>(tbb::filter_mode::serial_in_order, [&](Chunk c) {
+                write_chunk(*c, writer);
+              }));
+}
+
+template <class Use>
+void Reconstitution::each_kept_face_block(bool with_corners, const Use& use) {
+  for (std::uint64_t f = 0; f < nf_; f += o_.chunk) {
+    faces_.resize(std::min<std::uint64_t>(o_.chunk, nf_ - f));
+    skin_.read_faces(f, faces_);
+    if (with_corners) {
+      corners_.resize(faces_.size());
+      skin_.read_corner_texcoords(f, corners_);
+    }
+    keep_.clear();
+    keep_corners_.clear();
+    for (std::size_t k = 0; k < faces_.size(); ++k) {
+      const Tri& t = faces_[k];
+      if (!face_kept(t)) continue;
+      if (r_.vertices_dropped > 0)
+        keep_.push_back({std::uint32_t(rank_.rank(t[0])), std::uint32_t(rank_.rank(t[1])),
+                         std::uint32_t(rank_.rank(t[2]))});
+      else
+        keep_.push_back(t);
+      if (with_corners) keep_corners_.push_back(corners_[k]);
+    }
+    use(keep_, keep_corners_);
+  }
+}
+
+void Reconstitution::write_held_vertices(stream::MeshWriter& writer) {
+  // Area-weighted normals of the result, then the vertices with them and the other attributes.
+  std::vector<Vec3f> normals;
+  {
+    NormalAccumulator sum(held_);
+    each_kept_face_block(
+        false, [&](const std::vector<Tri>& block, const std::vector<CornerTexCoords>&) { sum.add(block); });
+    normals = std::move(sum).normals();
+  }
+  stream::VertexAttributes rows;
+  std::size_t written = 0;
+  for (std::uint64_t f = 0; f < nv_; f += o_.chunk) {
+    const std::size_t n = std::size_t(std::min<std::uint64_t>(o_.chunk, nv_ - f));
+    kept_attributes(f, n, rows);
+    const std::size_t here = rows.normals.size();
+    std::copy_n(normals.begin() + std::ptrdiff_t(written), here, rows.normals.begin());
+    writer.write_attributed_vertices(std::span<const Vec3f>(held_).subspan(written, here), rows);
+    written += here;
+  }
+}
+
+void Reconstitution::write_faces(stream::MeshWriter& writer) {
+  each_kept_face_block(corner_texcoords_,
+                       [&](const std::vector<Tri>& block, const std::vector<CornerTexCoords>& uv) {
+                         if (corner_texcoords_)
+                           writer.write_textured_triangles(block, uv);
+                         else
+                           writer.write_triangles(block);
+                       });
+}
+
+ReconstituteResult Reconstitution::summary(std::chrono::steady_clock::time_point start) {
+  r_.vertices = nv_ - r_.vertices_dropped;
+  r_.stages = two_ ? 2 : 1;
+  r_.unmapped = nu_;
+  r_.triangles = kept_faces_;
+  r_.triangles_dropped = nf_ - kept_faces_;
+  r_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r_;
+}
+
+ReconstituteResult reconstitute_in(const ReconstituteOptions& o, const store::Bank& bank,
+                                   const MeshSink& sink, Progress& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  Reconstitution run(o, bank, progress);
+  run.place_on_shape();
+  run.mark_vertices();
+  run.correct_unmapped_vertices();
+  run.count_kept_faces();
+  const std::unique_ptr<stream::MeshWriter> writer = run.open_writer(sink);
+  run.write_vertices(*writer);
+  if (run.recompute_normals()) run.write_held_vertices(*writer);
+  run.write_faces(*writer);
+  writer->finish();
+  return run.summary(start);
+}
+
 }  // namespace
 
 }  // namespace skinbank::pipeline

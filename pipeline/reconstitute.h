@@ -33,7 +33,7 @@ CorrectionKernel parse_kernel(const std::string& text);
 enum class Unmapped {
   Correct,   //!< placed by detail correction when the subject has correction data (`reconstitute`)
   AsStored,  //!< at their stored original position, and every stored triangle kept: the bank's
-             //!< content as it is (render --what scan)
+             //!< content as it is (render, `what` scan)
 };
 
 struct ReconstituteOptions {
@@ -73,7 +73,7 @@ struct ReconstituteOptions {
 //! subjects resolved), outside and kernel. \throw StoreError when the bank or a subject cannot be read.
 std::vector<std::string> reconstitution_provenance(const ReconstituteOptions& o);
 
-struct ReconstituteSummary {
+struct ReconstituteResult {
   std::uint64_t vertices = 0, unmapped = 0, triangles = 0, triangles_dropped = 0;
   int stages = 1;                      //!< the skin subject's parameterization (1 or 2 stages)
   bool corrected = false;              //!< the subject has correction data and it was applied
@@ -97,19 +97,19 @@ void validate(const ReconstituteOptions& o);
 
 //! Reconstitutes into the writer `sink` makes (o.output is not used). `verify` passes a writer that
 //! only checks what it is given, so that its round trip is exactly this code. \throw on bad input.
-ReconstituteSummary reconstitute(const ReconstituteOptions& o, const MeshSink& sink,
-                                 Progress& progress = quiet_progress());
+ReconstituteResult reconstitute(const ReconstituteOptions& o, const MeshSink& sink,
+                                Progress& progress = quiet_progress());
 
 //! Streams the reconstituted face to o.output (format from its extension), with its provenance as
 //! header comments (PLY, OBJ), and places the texture image beside it (o.texture).
 //! \throw on bad input; InvalidInput when the skin's texture image cannot be carried (not found when
 //! its scan was added, or changed since) and o.texture is not None; FormatError naming the image when
 //! it is gone or not a regular file of a texture's size.
-ReconstituteSummary reconstitute_to_file(const ReconstituteOptions& o, Progress& progress = quiet_progress());
+ReconstituteResult reconstitute_to_file(const ReconstituteOptions& o, Progress& progress = quiet_progress());
 
 //! The reconstituted face in memory (the vertices' vector has room for one more element, the padding
 //! an Embree scene appends). \throw on bad input.
-ReconstituteSummary reconstitute_to_mesh(const ReconstituteOptions& o, Mesh& out,
-                                         Progress& progress = quiet_progress());
+ReconstituteResult reconstitute_to_mesh(const ReconstituteOptions& o, Mesh& out,
+                                        Progress& progress = quiet_progress());
 
 }  // namespace skinbank::pipeline

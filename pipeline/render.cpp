@@ -15,18 +15,18 @@
 #include <memory>
 #include <sstream>
 
-#include "core/errors.h"
 #include "compute/embree_limits.h"
 #include "compute/embree_scene.h"
 #include "compute/landmarks/image_landmarks.h"
 #include "compute/render/bitmap_font.h"
 #include "compute/render/colormap.h"
 #include "compute/render/typeface.h"
+#include "core/errors.h"
 #include "pipeline/bank_contents.h"
+#include "pipeline/detail/subject_frames.h"
 #include "pipeline/landmark_export.h"
 #include "pipeline/operation_options.h"
 #include "pipeline/reconstitute.h"
-#include "pipeline/subject_frames.h"
 #include "store/bank.h"
 #include "stream/file_hash.h"
 #include "stream/font_file.h"
@@ -553,7 +553,7 @@ std::pair<Vec3f, Vec3f> detected_face(const render::RenderScene& scene, const fs
   const landmarks::ImageLandmarks found =
       landmarks::find_image_landmarks(scene.vertices(), scene.faces(), detector, nullptr, options);
   if (!found.found)
-    throw InvalidInput("--view face: no face found on " + path.string() +
+    throw InvalidInput("`view` face: no face found on " + path.string() +
                        "; give the view as a direction x,y,z");
   return {normalized(found.front), normalized(found.up - found.front * dot(found.up, found.front))};
 }
@@ -561,7 +561,7 @@ std::pair<Vec3f, Vec3f> detected_face(const render::RenderScene& scene, const fs
 SurfaceColour parse_surface_colour(const std::string& text) {
   if (text == "colour" || text == "color") return SurfaceColour::Colour;
   if (text == "shaded") return SurfaceColour::Shaded;
-  throw InvalidInput("--colour: '" + text + "' is not colour or shaded");
+  throw InvalidInput("`colour`: '" + text + "' is not colour or shaded");
 }
 
 SubjectPicture parse_subject_picture(const std::string& text) {
@@ -650,7 +650,7 @@ void validate(const RenderPictureOptions& o) {
   for (const fs::path& mesh : o.inputs) add_read_files(inputs, mesh, "input");
   for (const fs::path* file : {&o.landmarks, &o.heat_file})
     if (!file->empty()) inputs.add(*file, "input");
-  inputs.check_output(o.output, "-o");
+  inputs.check_output(o.output, "`output`");
   if (o.inputs.empty()) throw InvalidInput("render: no input given");
   if (o.views.empty()) throw InvalidInput("`view`: no view given");
   if (o.heat != HeatSource::None && o.heat_file.empty())
@@ -659,293 +659,371 @@ void validate(const RenderPictureOptions& o) {
     throw InvalidInput("`range`: min > max");
 }
 
-RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& progress) {
-  validate(o);
-  const auto started = std::chrono::steady_clock::now();
-  render::RenderOptions base = o.picture;
-  // Labels in a real font when one is installed; else the built-in bitmap font, with a warning.
-  std::optional<render::Typeface> typeface;
+namespace {
+
+//! One render's state, shared by its stages: the picture options common to every cell, what is drawn
+//! (mesh files or a bank's subjects), their heat values, and the pictures made.
+class PictureRun {
+ public:
+  PictureRun(const RenderPictureOptions& o, Progress& progress)
+      : o_(o), progress_(progress), base_(o.picture), landmarks_file_(o.landmarks.string()) {
+    base_.view = {};
+    base_.heat.values = {};
+    base_.landmarks.clear();
+    base_.focus.reset();
+  }
+
+  //! Labels in a real font when one is installed; else the built-in bitmap font, with a warning.
+  void load_typeface();
+  //! Landmarks as positions (CSV name,x,y,z or .pp), or as vertex indices (CSV name,vertex: the
+  //! template's feature points), which are looked up in each mesh.
+  void read_landmarks();
+  //! What is drawn: the mesh files, or subjects of one bank.
+  void choose_sources();
+  //! The sheet's grid and the labels given, checked against the number of pictures.
+  void lay_out_sheet();
+  //! Heat values first (they need only vertices), so several meshes can share one colour range.
+  void compute_heat();
+  void draw_all();
+  RenderPictureResult write(std::chrono::steady_clock::time_point started);
+
+ private:
+  void subject_heat_values();
+  void file_heat_values();
+  //! One RenderOptions per view, with mesh m's heat values, landmarks and close-up, in the face's frame
+  //! (where it looks, its up) when a view asks for it.
+  std::vector<render::RenderOptions> per_view(std::size_t m, std::span<const Vec3f> vertices,
+                                              const Box3f& bounds,
+                                              const std::optional<std::pair<Vec3f, Vec3f>>& face) const;
+  //! Triangles per chunk for a mesh file whose whole-mesh render would exceed the budget (0: whole).
+  std::uint64_t chunk_triangles(const stream::MeshInfo& info, const fs::path& path) const;
+  std::vector<render::Image> draw(std::size_t m);
+  void add_pictures(std::size_t m, std::vector<render::Image> pictures);
+
+  const RenderPictureOptions& o_;
+  Progress& progress_;
+  render::RenderOptions base_;
+  std::optional<render::Typeface> typeface_;
+  const std::string landmarks_file_;
+  std::vector<stream::NamedVertex> vertex_landmarks_;
+  std::vector<std::string> sources_;
+  std::optional<store::Bank> bank_;
+  std::string bank_path_;
+  std::vector<std::string> labels_;
+  render::SheetOptions sheet_;
+  std::vector<std::vector<float>> heat_;
+  RenderPictureResult result_;
+  std::vector<render::Image> images_;
+};
+
+void PictureRun::load_typeface() {
   if (const fs::path font = stream::default_font_path(); !font.empty()) {
     try {
-      typeface.emplace(stream::read_font_file(font));
+      typeface_.emplace(stream::read_font_file(font));
     } catch (const Error& e) {
-      progress.warn(std::string(e.what()) + ": labels in the built-in bitmap font");
+      progress_.warn(std::string(e.what()) + ": labels in the built-in bitmap font");
     }
   }
-  base.typeface = typeface ? &*typeface : nullptr;
-  base.view = {};
-  base.heat.values = {};
-  base.landmarks.clear();
-  base.focus.reset();
-  // Landmarks as positions (CSV name,x,y,z or .pp), or as vertex indices (CSV name,vertex: the
-  // template's feature points), which are looked up in each mesh.
-  const std::string landmarks_file = o.landmarks.string();
-  std::vector<stream::NamedVertex> vertex_landmarks;
-  const std::optional<stream::Ibug68> ibug =
-      o.landmarks.empty() ? std::nullopt : stream::read_ibug68(o.landmarks);
-  if (ibug) {
+  base_.typeface = typeface_ ? &*typeface_ : nullptr;
+}
+
+void PictureRun::read_landmarks() {
+  if (o_.landmarks.empty()) return;
+  if (const std::optional<stream::Ibug68> ibug = stream::read_ibug68(o_.landmarks)) {
     // The 68 points, drawn by their numbers.
     for (std::size_t i = 0; i < ibug->vertices.size(); ++i) {
       if (ibug->by_vertex)
-        vertex_landmarks.push_back({std::to_string(i), ibug->vertices[i]});
+        vertex_landmarks_.push_back({std::to_string(i), ibug->vertices[i]});
       else
-        base.landmarks.push_back({std::to_string(i), ibug->positions[i]});
+        base_.landmarks.push_back({std::to_string(i), ibug->positions[i]});
     }
-  } else if (!o.landmarks.empty()) {
+    return;
+  }
+  try {
+    for (const auto& p : stream::read_landmarks(o_.landmarks))
+      base_.landmarks.push_back({p.name, p.position});
+  } catch (const FormatError& as_points) {
+    // Not name,x,y,z: maybe name,vertex. If that fails too, the first error is the one to report.
     try {
-      for (const auto& p : stream::read_landmarks(o.landmarks))
-        base.landmarks.push_back({p.name, p.position});
-    } catch (const FormatError& as_points) {
-      // Not name,x,y,z: maybe name,vertex. If that fails too, the first error is the one to report.
-      try {
-        vertex_landmarks = stream::read_template_landmarks(o.landmarks);
-      } catch (const FormatError&) {
-        throw as_points;
-      }
+      vertex_landmarks_ = stream::read_template_landmarks(o_.landmarks);
+    } catch (const FormatError&) {
+      throw as_points;
     }
   }
-  const std::vector<render::View>& views = o.views;
-  const bool ranged = o.picture.heat.min || o.picture.heat.max;
+}
 
-  // What is drawn: the mesh files, or subjects of one bank.
-  std::vector<std::string> sources;
-  for (const fs::path& p : o.inputs) sources.push_back(p.string());
-  std::optional<store::Bank> bank;
-  const SubjectPicture what = o.what;
+void PictureRun::choose_sources() {
+  for (const fs::path& p : o_.inputs) sources_.push_back(p.string());
   const bool bank_input =
-      std::any_of(o.inputs.begin(), o.inputs.end(), [](const fs::path& p) { return is_bank_file(p); });
-  const std::string bank_path = o.inputs.front().string();
-  if (bank_input) {
-    if (o.inputs.size() != 1)
-      throw InvalidInput("render: give one bank, or mesh files, not both or several banks");
-    if (o.heat != HeatSource::None)
-      throw InvalidInput(
-          "`heat`, `heat_diff` and `heat_distance` apply to mesh files; for a bank use `what` skin-offset");
-    if (what == SubjectPicture::Mapping && ranged)
-      throw InvalidInput("`range` does not apply to `what` mapping (two classes)");
-    bank = store::Bank::open(bank_path, store::OpenMode::ReadOnly);
-    sources = o.subjects;
-    std::erase(sources, std::string());
-    if (sources.empty()) {
-      std::string held;
-      for (const auto& id : bank->list()) held += (held.empty() ? "" : ", ") + id;
-      throw InvalidInput("render: a bank needs `subject` ID (" + bank_path +
-                         " holds: " + (held.empty() ? "no subjects" : held) + ")");
-    }
-    for (const auto& id : sources)
-      if (!bank->contains(id)) throw InvalidInput("`subject`: no subject '" + id + "' in " + bank_path);
-  } else if (!o.subjects.empty() || what != SubjectPicture::Scan || o.absolute || o.stored_landmarks) {
-    throw InvalidInput("`subject`, `what`, `abs` and `stored_landmarks` need a bank input (.h5)");
+      std::any_of(o_.inputs.begin(), o_.inputs.end(), [](const fs::path& p) { return is_bank_file(p); });
+  bank_path_ = o_.inputs.front().string();
+  if (!bank_input) {
+    if (!o_.subjects.empty() || o_.what != SubjectPicture::Scan || o_.absolute || o_.stored_landmarks)
+      throw InvalidInput("`subject`, `what`, `abs` and `stored_landmarks` need a bank input (.h5)");
+    return;
   }
+  if (o_.inputs.size() != 1)
+    throw InvalidInput("render: give one bank, or mesh files, not both or several banks");
+  if (o_.heat != HeatSource::None)
+    throw InvalidInput(
+        "`heat`, `heat_diff` and `heat_distance` apply to mesh files; for a bank use `what` skin-offset");
+  if (o_.what == SubjectPicture::Mapping && (o_.picture.heat.min || o_.picture.heat.max))
+    throw InvalidInput("`range` does not apply to `what` mapping (two classes)");
+  bank_ = store::Bank::open(bank_path_, store::OpenMode::ReadOnly);
+  sources_ = o_.subjects;
+  std::erase(sources_, std::string());
+  if (sources_.empty()) {
+    std::string held;
+    for (const auto& id : bank_->list()) held += (held.empty() ? "" : ", ") + id;
+    throw InvalidInput("render: a bank needs `subject` ID (" + bank_path_ +
+                       " holds: " + (held.empty() ? "no subjects" : held) + ")");
+  }
+  for (const auto& id : sources_)
+    if (!bank_->contains(id)) throw InvalidInput("`subject`: no subject '" + id + "' in " + bank_path_);
+}
 
-  const std::size_t cells = sources.size() * views.size();
-  std::vector<std::string> labels;
-  if (!o.labels.empty()) {
-    labels = o.labels;
-    if (labels.size() != cells)
-      throw InvalidInput("`labels`: " + std::to_string(labels.size()) + " labels for " +
-                         std::to_string(cells) + " pictures (" + std::to_string(sources.size()) +
-                         " meshes x " + std::to_string(views.size()) + " views)");
+void PictureRun::lay_out_sheet() {
+  const std::size_t cells = sources_.size() * o_.views.size();
+  if (!o_.labels.empty()) {
+    labels_ = o_.labels;
+    if (labels_.size() != cells)
+      throw InvalidInput("`labels`: " + std::to_string(labels_.size()) + " labels for " +
+                         std::to_string(cells) + " pictures (" + std::to_string(sources_.size()) +
+                         " meshes x " + std::to_string(o_.views.size()) + " views)");
   }
-  render::SheetOptions sheet;
-  sheet.background = base.background;
-  if (o.grid_columns != 0 || o.grid_rows != 0) {
-    sheet.columns = o.grid_columns;
-    sheet.rows = o.grid_rows;
-    if (std::uint64_t(sheet.columns) * sheet.rows < cells)
-      throw InvalidInput("`grid` " + std::to_string(sheet.columns) + "x" + std::to_string(sheet.rows) +
+  sheet_.background = base_.background;
+  if (o_.grid_columns != 0 || o_.grid_rows != 0) {
+    sheet_.columns = o_.grid_columns;
+    sheet_.rows = o_.grid_rows;
+    if (std::uint64_t(sheet_.columns) * sheet_.rows < cells)
+      throw InvalidInput("`grid` " + std::to_string(sheet_.columns) + "x" + std::to_string(sheet_.rows) +
                          " has fewer cells than the " + std::to_string(cells) + " pictures");
-  } else if (views.size() > 1) {
-    sheet.columns = std::uint32_t(views.size());  // one row per mesh, one column per view
+  } else if (o_.views.size() > 1) {
+    sheet_.columns = std::uint32_t(o_.views.size());  // one row per mesh, one column per view
   } else if (cells <= 4) {
-    sheet.columns = std::uint32_t(cells);  // a few meshes side by side
+    sheet_.columns = std::uint32_t(cells);  // a few meshes side by side
   }
+}
 
-  // Heat values first (they need only vertices), so several meshes can share one colour range.
-  std::vector<std::vector<float>> heat(sources.size());
-  if (bank && what != SubjectPicture::Base && what != SubjectPicture::Scan) {
-    for (std::size_t m = 0; m < sources.size(); ++m)
-      heat[m] = subject_heat(bank_path, sources[m], what, o.absolute);
-    if (what == SubjectPicture::Mapping) {
-      base.heat.min = 0.f;
-      base.heat.max = 1.f;
-      base.heat.colour_bar = false;  // a two-colour legend instead (draw_mapping_legend)
-    } else if (!base.heat.min || !base.heat.max) {
-      // Signed offsets: symmetric about 0, so the middle of the colour map is the base surface. The
-      // extent is the 99th percentile of |d|, not the maximum: a few large offsets at folds and
-      // borders would otherwise squeeze the detail into one colour (larger values are clamped).
-      std::vector<float> magnitudes;
-      for (const auto& values : heat)
-        for (float v : values)
-          if (std::isfinite(v)) magnitudes.push_back(std::abs(v));
-      float extent = 0;
-      if (!magnitudes.empty()) {
-        const auto at = magnitudes.begin() + std::ptrdiff_t(0.99 * double(magnitudes.size() - 1));
-        std::nth_element(magnitudes.begin(), at, magnitudes.end());
-        extent = *at;
-      }
-      if (!base.heat.min) base.heat.min = o.absolute ? 0.f : -extent;
-      if (!base.heat.max) base.heat.max = extent;
+void PictureRun::compute_heat() {
+  heat_.resize(sources_.size());
+  if (bank_ && o_.what != SubjectPicture::Base && o_.what != SubjectPicture::Scan)
+    subject_heat_values();
+  else if (o_.heat != HeatSource::None)
+    file_heat_values();
+}
+
+void PictureRun::subject_heat_values() {
+  for (std::size_t m = 0; m < sources_.size(); ++m)
+    heat_[m] = subject_heat(bank_path_, sources_[m], o_.what, o_.absolute);
+  if (o_.what == SubjectPicture::Mapping) {
+    base_.heat.min = 0.f;
+    base_.heat.max = 1.f;
+    base_.heat.colour_bar = false;  // a two-colour legend instead (draw_mapping_legend)
+  } else if (!base_.heat.min || !base_.heat.max) {
+    // Signed offsets: symmetric about 0, so the middle of the colour map is the base surface. The
+    // extent is the 99th percentile of |d|, not the maximum: a few large offsets at folds and
+    // borders would otherwise squeeze the detail into one colour (larger values are clamped).
+    std::vector<float> magnitudes;
+    for (const auto& values : heat_)
+      for (float v : values)
+        if (std::isfinite(v)) magnitudes.push_back(std::abs(v));
+    float extent = 0;
+    if (!magnitudes.empty()) {
+      const auto at = magnitudes.begin() + std::ptrdiff_t(0.99 * double(magnitudes.size() - 1));
+      std::nth_element(magnitudes.begin(), at, magnitudes.end());
+      extent = *at;
     }
-    // The bank records no unit names: offsets are in the subject's scan units.
-    if (base.heat.label.empty() && what == SubjectPicture::SkinOffset)
-      base.heat.label = o.absolute ? "|d|, scan units" : "d, scan units";
-  } else if (o.heat != HeatSource::None) {
-    for (std::size_t m = 0; m < sources.size(); ++m) {
-      if (o.heat == HeatSource::SurfaceDistance) {
-        heat[m] = surface_distances(o.inputs[m], o.heat_file);
-      } else if (o.heat == HeatSource::VertexDistance) {
-        heat[m] = vertex_distances(o.inputs[m], o.heat_file);
-      } else {
-        const auto reader = stream::MeshReader::open(o.inputs[m]);
-        heat[m] = read_heat_values(o.heat_file, reader->info().vertex_count);
-      }
-    }
-    if (!base.heat.min || !base.heat.max) {
-      float lo = INFINITY, hi = -INFINITY;
-      for (const auto& values : heat)
-        for (float v : values)
-          if (std::isfinite(v)) {
-            lo = std::min(lo, v);
-            hi = std::max(hi, v);
-          }
-      if (!base.heat.min && std::isfinite(lo)) base.heat.min = lo;
-      if (!base.heat.max && std::isfinite(hi)) base.heat.max = hi;
-    }
-    if (base.heat.label.empty() && o.heat == HeatSource::VertexDistance) base.heat.label = "distance";
-    if (base.heat.label.empty() && o.heat == HeatSource::SurfaceDistance)
-      base.heat.label = "distance to surface";
+    if (!base_.heat.min) base_.heat.min = o_.absolute ? 0.f : -extent;
+    if (!base_.heat.max) base_.heat.max = extent;
   }
+  // The bank records no unit names: offsets are in the subject's scan units.
+  if (base_.heat.label.empty() && o_.what == SubjectPicture::SkinOffset)
+    base_.heat.label = o_.absolute ? "|d|, scan units" : "d, scan units";
+}
 
-  RenderPictureResult result;
-  std::vector<render::Image> images;
-  progress.set_label("reading");
-  for (std::size_t m = 0; m < sources.size(); ++m) {
-    const fs::path path = sources[m];
-    std::optional<store::SubjectInfo> subject;
-    // One RenderOptions per view, with this mesh's heat values, landmarks and close-up.
-    // The face's frame (where it looks, its up) when a view asks for it: a subject's fitted frame, or
-    // the face found in pictures of a mesh.
-    std::optional<std::pair<Vec3f, Vec3f>> face;
-    const bool face_view =
-        std::any_of(views.begin(), views.end(), [](const render::View& v) { return v.name == "face"; });
-    auto prepare = [&](std::span<const Vec3f> vertices, const Box3f& bounds) {
-      render::RenderOptions picture = base;
-      picture.heat.values = heat[m];
-      if (bank && !picture.landmarks.empty())
-        check_landmark_frame(landmarks_file, *bank, sources[m], picture.landmarks);
-      if (bank && o.stored_landmarks)
-        for (const stream::NamedPoint& p : subject_landmarks(*bank, sources[m], LandmarkFrame::Scan))
-          picture.landmarks.push_back({p.name, p.position});
-      if (bank && o.base_overlay) picture.overlay.segments = base_edges(bank_path, sources[m]);
-      for (const render::Landmark& l : picture.landmarks)
-        stream::check_landmark_near(landmarks_file, l.name, l.position, bounds);
-      for (const auto& l : vertex_landmarks) {
-        if (l.vertex >= vertices.size())
-          throw InvalidInput("`landmarks`: " + l.name + " is vertex " + std::to_string(l.vertex) + " but " +
-                             path.string() + " has " + std::to_string(vertices.size()) + " vertices");
-        picture.landmarks.push_back({l.name, vertices[l.vertex]});
-      }
-      if (o.zoom && !o.zoom->landmark.empty()) {
-        const auto it = std::find_if(picture.landmarks.begin(), picture.landmarks.end(),
-                                     [&](const render::Landmark& l) { return l.name == o.zoom->landmark; });
-        if (it == picture.landmarks.end())
-          throw InvalidInput("`zoom`: no landmark named '" + o.zoom->landmark + "' in `landmarks`");
-        picture.focus = render::Focus{it->position, o.zoom->radius.value_or(0.1f * bounds.diagonal())};
-      } else if (o.zoom) {
-        picture.focus = render::Focus{o.zoom->center, o.zoom->radius.value_or(0.1f * bounds.diagonal())};
-      }
-      std::vector<render::RenderOptions> per_view;
-      for (const auto& view : views) {
-        picture.view = view;
-        if (view.name == "face") {
-          if (!face)
-            throw InvalidInput(
-                "--view face: " + path.string() +
-                (bank ? ": no fitted frame" : " is rendered from chunks; face it with a direction"));
-          picture.view = {"face", -face->first, face->second};
-        }
-        per_view.push_back(picture);
-      }
-      return per_view;
-    };
-    // A mesh file whose whole-mesh render would exceed the budget is rendered from chunks that fit.
-    std::uint64_t chunk_triangles = o.chunk_triangles;
-    std::unique_ptr<stream::MeshReader> reader;
-    if (!bank) {
-      reader = stream::MeshReader::open(path);
-      const stream::MeshInfo& info = reader->info();
-      const std::uint64_t triangles = std::max<std::uint64_t>(info.face_records, 1);
-      const std::uint64_t vertex_bytes = info.vertex_count * render_bytes_per_vertex;
-      std::uint64_t picture_bytes = 0;
-      for (std::size_t v = 0; v < views.size(); ++v) picture_bytes += render::chunked_render_bytes(base);
-      if (chunk_triangles == 0 && vertex_bytes + triangles * render_bytes_per_triangle > o.max_memory) {
-        constexpr std::uint64_t smallest_chunk = 4096;
-        const std::uint64_t need = vertex_bytes + picture_bytes + smallest_chunk * render_bytes_per_triangle;
-        if (need > o.max_memory)
-          throw InvalidInput("`max_memory` " + byte_size_text(o.max_memory) + " is too small for " +
-                             path.string() + ": its " + std::to_string(info.vertex_count) +
-                             " vertices, the picture buffers and a chunk of " +
-                             std::to_string(smallest_chunk) + " triangles need " +
-                             std::to_string((need >> 20) + 1) + " MiB");
-        chunk_triangles = (o.max_memory - vertex_bytes - picture_bytes) / render_bytes_per_triangle;
-      }
-    }
-    std::vector<render::Image> pictures;
-    if (reader && chunk_triangles > 0) {
-      std::uint64_t chunks = 0;
-      pictures = render_file_in_chunks(
-          *reader, chunk_triangles,
-          [&](const render::SceneVertices& mesh, std::vector<render::RenderOptions>& options) {
-            options = prepare(mesh.positions(), mesh.bounds());
-          },
-          progress, chunks);
-      result.chunked.push_back({path.filename().string(), chunks, chunk_triangles});
+void PictureRun::file_heat_values() {
+  for (std::size_t m = 0; m < sources_.size(); ++m) {
+    if (o_.heat == HeatSource::SurfaceDistance) {
+      heat_[m] = surface_distances(o_.inputs[m], o_.heat_file);
+    } else if (o_.heat == HeatSource::VertexDistance) {
+      heat_[m] = vertex_distances(o_.inputs[m], o_.heat_file);
     } else {
-      LoadedMesh loaded;
-      if (bank) {
-        subject = bank->info(sources[m]);
-        loaded = what == SubjectPicture::Base ? subject_base(bank_path, sources[m])
-                                              : subject_scan(bank_path, sources[m], o.colour, progress);
-      } else {
-        reader.reset();
-        loaded = load_mesh(path, o.colour, progress);
-      }
-      const render::RenderScene scene(std::move(loaded.vertices), std::move(loaded.faces));
-      if (face_view) face = bank ? subject_face(*subject) : detected_face(scene, path, progress);
-      for (render::RenderOptions& picture : prepare(scene.vertices(), scene.bounds())) {
-        picture.vertex_colours = loaded.colours;
-        if (loaded.texture) picture.texture = {&*loaded.texture, loaded.corners};
-        progress.set_label("rendering " + path.filename().string() + " (" + picture.view.name + ")");
-        pictures.push_back(render::render(scene, picture));
-      }
-    }
-    for (std::size_t v = 0; v < views.size(); ++v) {
-      images.push_back(std::move(pictures[v]));
-      if (bank && what == SubjectPicture::Mapping)
-        draw_mapping_legend(images.back(), *subject, base.background, base.typeface);
-      if (o.labels.empty()) {
-        const std::string name = bank ? sources[m] : path.stem().string();
-        std::string label = sources.size() > 1 ? name : "";
-        if (views.size() > 1) label += (label.empty() ? "" : " ") + views[v].name;
-        labels.push_back(label);
-      }
+      const auto reader = stream::MeshReader::open(o_.inputs[m]);
+      heat_[m] = read_heat_values(o_.heat_file, reader->info().vertex_count);
     }
   }
-  render::Image out;
-  if (images.size() == 1 && o.labels.empty()) {
-    out = std::move(images.front());
+  if (!base_.heat.min || !base_.heat.max) {
+    float lo = INFINITY, hi = -INFINITY;
+    for (const auto& values : heat_)
+      for (float v : values)
+        if (std::isfinite(v)) {
+          lo = std::min(lo, v);
+          hi = std::max(hi, v);
+        }
+    if (!base_.heat.min && std::isfinite(lo)) base_.heat.min = lo;
+    if (!base_.heat.max && std::isfinite(hi)) base_.heat.max = hi;
+  }
+  if (base_.heat.label.empty() && o_.heat == HeatSource::VertexDistance) base_.heat.label = "distance";
+  if (base_.heat.label.empty() && o_.heat == HeatSource::SurfaceDistance)
+    base_.heat.label = "distance to surface";
+}
+
+std::vector<render::RenderOptions> PictureRun::per_view(
+    std::size_t m, std::span<const Vec3f> vertices, const Box3f& bounds,
+    const std::optional<std::pair<Vec3f, Vec3f>>& face) const {
+  const std::string& path = sources_[m];
+  render::RenderOptions picture = base_;
+  picture.heat.values = heat_[m];
+  if (bank_ && !picture.landmarks.empty())
+    check_landmark_frame(landmarks_file_, *bank_, sources_[m], picture.landmarks);
+  if (bank_ && o_.stored_landmarks)
+    for (const stream::NamedPoint& p : subject_landmarks(*bank_, sources_[m], LandmarkFrame::Scan))
+      picture.landmarks.push_back({p.name, p.position});
+  if (bank_ && o_.base_overlay) picture.overlay.segments = base_edges(bank_path_, sources_[m]);
+  for (const render::Landmark& l : picture.landmarks)
+    stream::check_landmark_near(landmarks_file_, l.name, l.position, bounds);
+  for (const auto& l : vertex_landmarks_) {
+    if (l.vertex >= vertices.size())
+      throw InvalidInput("`landmarks`: " + l.name + " is vertex " + std::to_string(l.vertex) + " but " +
+                         path + " has " + std::to_string(vertices.size()) + " vertices");
+    picture.landmarks.push_back({l.name, vertices[l.vertex]});
+  }
+  if (o_.zoom && !o_.zoom->landmark.empty()) {
+    const auto it = std::find_if(picture.landmarks.begin(), picture.landmarks.end(),
+                                 [&](const render::Landmark& l) { return l.name == o_.zoom->landmark; });
+    if (it == picture.landmarks.end())
+      throw InvalidInput("`zoom`: no landmark named '" + o_.zoom->landmark + "' in `landmarks`");
+    picture.focus = render::Focus{it->position, o_.zoom->radius.value_or(0.1f * bounds.diagonal())};
+  } else if (o_.zoom) {
+    picture.focus = render::Focus{o_.zoom->center, o_.zoom->radius.value_or(0.1f * bounds.diagonal())};
+  }
+  std::vector<render::RenderOptions> views;
+  for (const auto& view : o_.views) {
+    picture.view = view;
+    if (view.name == "face") {
+      if (!face)
+        throw InvalidInput(
+            "`view` face: " + path +
+            (bank_ ? ": no fitted frame" : " is rendered from chunks; face it with a direction"));
+      picture.view = {"face", -face->first, face->second};
+    }
+    views.push_back(picture);
+  }
+  return views;
+}
+
+std::uint64_t PictureRun::chunk_triangles(const stream::MeshInfo& info, const fs::path& path) const {
+  if (o_.chunk_triangles != 0) return o_.chunk_triangles;
+  const std::uint64_t triangles = std::max<std::uint64_t>(info.face_records, 1);
+  const std::uint64_t vertex_bytes = info.vertex_count * render_bytes_per_vertex;
+  if (vertex_bytes + triangles * render_bytes_per_triangle <= o_.max_memory) return 0;
+  std::uint64_t picture_bytes = 0;
+  for (std::size_t v = 0; v < o_.views.size(); ++v) picture_bytes += render::chunked_render_bytes(base_);
+  constexpr std::uint64_t smallest_chunk = 4096;
+  const std::uint64_t need = vertex_bytes + picture_bytes + smallest_chunk * render_bytes_per_triangle;
+  if (need > o_.max_memory)
+    throw InvalidInput("`max_memory` " + byte_size_text(o_.max_memory) + " is too small for " +
+                       path.string() + ": its " + std::to_string(info.vertex_count) +
+                       " vertices, the picture buffers and a chunk of " + std::to_string(smallest_chunk) +
+                       " triangles need " + std::to_string((need >> 20) + 1) + " MiB");
+  return (o_.max_memory - vertex_bytes - picture_bytes) / render_bytes_per_triangle;
+}
+
+std::vector<render::Image> PictureRun::draw(std::size_t m) {
+  const fs::path path = sources_[m];
+  const bool face_view =
+      std::any_of(o_.views.begin(), o_.views.end(), [](const render::View& v) { return v.name == "face"; });
+  // A mesh file whose whole-mesh render would exceed the budget is rendered from chunks that fit.
+  std::unique_ptr<stream::MeshReader> reader;
+  std::uint64_t chunks_of = o_.chunk_triangles;
+  if (!bank_) {
+    reader = stream::MeshReader::open(path);
+    chunks_of = chunk_triangles(reader->info(), path);
+  }
+  std::vector<render::Image> pictures;
+  if (reader && chunks_of > 0) {
+    std::uint64_t chunks = 0;
+    pictures = render_file_in_chunks(
+        *reader, chunks_of,
+        [&](const render::SceneVertices& mesh, std::vector<render::RenderOptions>& options) {
+          options = per_view(m, mesh.positions(), mesh.bounds(), std::nullopt);
+        },
+        progress_, chunks);
+    result_.chunked.push_back({path.filename().string(), chunks, chunks_of});
+    return pictures;
+  }
+  LoadedMesh loaded;
+  if (bank_) {
+    loaded = o_.what == SubjectPicture::Base ? subject_base(bank_path_, sources_[m])
+                                             : subject_scan(bank_path_, sources_[m], o_.colour, progress_);
   } else {
-    sheet.labels = labels;
-    sheet.typeface = base.typeface;
-    out = render::compose_sheet(images, sheet);
+    reader.reset();
+    loaded = load_mesh(path, o_.colour, progress_);
   }
-  stream::write_png(o.output, out.width, out.height, out.rgba);
-  result.width = out.width;
-  result.height = out.height;
-  result.pictures = images.size();
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  return result;
+  const render::RenderScene scene(std::move(loaded.vertices), std::move(loaded.faces));
+  std::optional<std::pair<Vec3f, Vec3f>> face;
+  if (face_view)
+    face = bank_ ? subject_face(bank_->info(sources_[m])) : detected_face(scene, path, progress_);
+  for (render::RenderOptions& picture : per_view(m, scene.vertices(), scene.bounds(), face)) {
+    picture.vertex_colours = loaded.colours;
+    if (loaded.texture) picture.texture = {&*loaded.texture, loaded.corners};
+    progress_.set_label("rendering " + path.filename().string() + " (" + picture.view.name + ")");
+    pictures.push_back(render::render(scene, picture));
+  }
+  return pictures;
+}
+
+void PictureRun::add_pictures(std::size_t m, std::vector<render::Image> pictures) {
+  const std::vector<render::View>& views = o_.views;
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    images_.push_back(std::move(pictures[v]));
+    if (bank_ && o_.what == SubjectPicture::Mapping)
+      draw_mapping_legend(images_.back(), bank_->info(sources_[m]), base_.background, base_.typeface);
+    if (o_.labels.empty()) {
+      const std::string name = bank_ ? sources_[m] : fs::path(sources_[m]).stem().string();
+      std::string label = sources_.size() > 1 ? name : "";
+      if (views.size() > 1) label += (label.empty() ? "" : " ") + views[v].name;
+      labels_.push_back(label);
+    }
+  }
+}
+
+void PictureRun::draw_all() {
+  progress_.set_label("reading");
+  for (std::size_t m = 0; m < sources_.size(); ++m) add_pictures(m, draw(m));
+}
+
+RenderPictureResult PictureRun::write(std::chrono::steady_clock::time_point started) {
+  render::Image out;
+  if (images_.size() == 1 && o_.labels.empty()) {
+    out = std::move(images_.front());
+  } else {
+    sheet_.labels = labels_;
+    sheet_.typeface = base_.typeface;
+    out = render::compose_sheet(images_, sheet_);
+  }
+  stream::write_png(o_.output, out.width, out.height, out.rgba);
+  result_.width = out.width;
+  result_.height = out.height;
+  result_.pictures = images_.size();
+  result_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return std::move(result_);
+}
+
+}  // namespace
+
+RenderPictureResult render_picture(const RenderPictureOptions& o, Progress& progress) {
+  validate(o);
+  const auto started = std::chrono::steady_clock::now();
+  PictureRun run(o, progress);
+  run.load_typeface();
+  run.read_landmarks();
+  run.choose_sources();
+  run.lay_out_sheet();
+  run.compute_heat();
+  run.draw_all();
+  return run.write(started);
 }
 
 }  // namespace skinbank::pipeline

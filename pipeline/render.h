@@ -28,7 +28,7 @@ enum class SubjectPicture {
   Mapping,     //!< the scan with mapped vertices at one end of the colour map, unmapped at the other, and
                //!< a legend with their counts
 };
-//! "base", "scan", "skin-offset" or "mapping". \throw InvalidInput ("--what: ...") for another name.
+//! "base", "scan", "skin-offset" or "mapping". \throw InvalidInput ("`what`: ...") for another name.
 SubjectPicture parse_subject_picture(const std::string& text);
 
 //! How the surface of a mesh file is coloured.
@@ -36,7 +36,7 @@ enum class SurfaceColour {
   Colour,  //!< its vertex colours or its texture (a PNG the file names) when it has them, lit
   Shaded,  //!< the plain surface colour, lit: the shape alone
 };
-//! "colour" (or "color") or "shaded". \throw InvalidInput ("--colour: ...") for another name.
+//! "colour" (or "color") or "shaded". \throw InvalidInput ("`colour`: ...") for another name.
 SurfaceColour parse_surface_colour(const std::string& text);
 
 //! Where the heat values of mesh files come from (`heat_file`).

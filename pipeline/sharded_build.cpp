@@ -70,7 +70,7 @@ struct ShardedBuild::Writer {
   std::optional<store::Bank> bank;
 };
 
-ShardedBuild::ShardedBuild(BuildOptions options, bool check_files) : o_(std::move(options)) {
+ShardedBuild::ShardedBuild(const BuildOptions& options, bool check_files) : o_(options) {
   if (!check_files) {
     rows_ = read_build_manifest(o_.manifest, o_.defaults, false);
     return;

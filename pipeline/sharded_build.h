@@ -47,7 +47,7 @@ class ShardedBuild {
   //! (check_files) checks every row's files and reads each scan's header for the hand-out order, and
   //! that the bank is no input; the other workers only parse the manifest (one file open each, not
   //! one per scan, for many workers on a shared filesystem). \throw as read_build_manifest.
-  ShardedBuild(BuildOptions options, bool check_files);
+  ShardedBuild(const BuildOptions& options, bool check_files);
   ~ShardedBuild();
   ShardedBuild(const ShardedBuild&) = delete;
   ShardedBuild& operator=(const ShardedBuild&) = delete;

@@ -1,4 +1,4 @@
-#include "pipeline/subject_frames.h"
+#include "pipeline/detail/subject_frames.h"
 
 #include <sstream>
 
@@ -25,15 +25,6 @@ std::vector<Vec3d> bank_center_face(const store::Bank& bank, std::vector<std::st
   std::vector<FramedBase> bases;
   for (const std::string& id : ids) bases.push_back(framed_base(bank, id));
   return center_face(bases);
-}
-
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream s(text);
-  std::string item;
-  while (std::getline(s, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
 }
 
 }  // namespace skinbank::pipeline

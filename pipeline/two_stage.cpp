@@ -1,4 +1,4 @@
-#include "pipeline/two_stage.h"
+#include "pipeline/detail/two_stage.h"
 
 #include <tbb/parallel_for.h>
 

@@ -145,7 +145,7 @@ testing::TempDir* HostileInput::shared_ = nullptr;
 TEST_F(HostileInput, EveryOutputOptionThatNamesTheBankIsRefusedBeforeWork) {
   expect_error(run("add " + q(bank_) + " " + q(f36_) + " --landmarks-out " + q(bank_)), 1, "add",
                "--landmarks-out names the bank");
-  expect_error(run("regions " + q(bank_) + " -o " + q(bank_)), 1, "regions", "-o names the bank");
+  expect_error(run("regions " + q(bank_) + " -o " + q(bank_)), 1, "regions", "--output names the bank");
   expect_error(run("center " + q(bank_) + " -o " + q(bank_)), 1, "center", "");
   expect_error(run("augment " + q(bank_) + " " + q(f36_) + " --skin f26 -o " + q(dir_ / "a.ply") +
                    " --landmarks-out " + q(bank_)),

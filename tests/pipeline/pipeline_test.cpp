@@ -114,7 +114,7 @@ TEST_F(Pipeline, ReconstituteRebuildsTheScanInItsVertexOrder) {
   o.bank = bank_;
   o.skin = "f26";
   Mesh out;
-  const pipeline::ReconstituteSummary r = pipeline::reconstitute_to_mesh(o, out);
+  const pipeline::ReconstituteResult r = pipeline::reconstitute_to_mesh(o, out);
   ASSERT_EQ(out.vertices.size(), scan.vertices.size());
   EXPECT_EQ(r.vertices, scan.vertices.size());
   EXPECT_EQ(out.faces.size(), r.triangles);
@@ -135,7 +135,7 @@ TEST_F(Pipeline, AsStoredKeepsEveryTriangleAndTheUnmappedOriginals) {
   o.skin = "f26";
   o.unmapped = pipeline::Unmapped::AsStored;
   Mesh out;
-  const pipeline::ReconstituteSummary r = pipeline::reconstitute_to_mesh(o, out);
+  const pipeline::ReconstituteResult r = pipeline::reconstitute_to_mesh(o, out);
   EXPECT_EQ(out.faces.size(), scan.faces.size());
   EXPECT_EQ(r.triangles_dropped, 0u);
   EXPECT_FALSE(r.corrected);

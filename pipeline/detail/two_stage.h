@@ -1,4 +1,5 @@
 #pragma once
+// Internal to skinbank_pipeline (not installed): steps of `add` and `reconstitute`.
 // Two-stage parameterization (paper 000 sections 4, 5.4, 5.5, 7.2, 7.3): the scan is
 // parameterized on the (subdivided) simplified model, and the simplified model on the base model's
 // domain. Points of the simplified model that cannot be parameterized are captured statically and
@@ -11,7 +12,8 @@
 #include "compute/point_to_surface.h"
 #include "compute/reconstitution.h"
 #include "compute/simplified_model.h"
-#include "pipeline/correction_capture.h"
+#include "pipeline/add.h"
+#include "pipeline/detail/correction_capture.h"
 #include "store/bank.h"
 
 namespace skinbank::pipeline {
@@ -28,11 +30,6 @@ CorrectionCenters correction_centers(const Reconstitutor& rec, const store::Corr
 CorrectionProblem correction_problem(const store::CorrectionRecord& c, std::span<const Vec3f> unmapped,
                                      std::span<const std::uint32_t> cluster, const CorrectionCenters& centers,
                                      std::span<const Vec3f> base_from, std::span<const Vec3f> base_to);
-
-struct TwoStageOptions {
-  std::size_t triangles = 2000;  //!< size of the simplified model (paper 000: ~2K)
-  int levels = 1;                //!< Loop steps from the simplified model to the domain the scan maps onto
-};
 
 //! The simplified model of the scan (made from its refinement proxy), its tuples on the base model's
 //! domain (`base`), and the correction data of its unmapped points.

@@ -1,4 +1,5 @@
 #pragma once
+// Internal to skinbank_pipeline (not installed): a step of `add`.
 // The capture half of detail correction (paper 000 section 7.3, paper 002 section 2.3.1):
 // while `add` streams the scan, collect the unmapped vertices, group them into clusters through the
 // scan's faces, then find their mapped spatial neighbours in one more streaming pass and store those
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "compute/point_to_surface.h"
+#include "pipeline/add.h"
 #include "pipeline/progress.h"
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
@@ -57,11 +59,6 @@ class SpanVertices : public VertexStream {
   std::size_t at_ = 0;
 };
 
-struct CorrectionCaptureOptions {
-  int neighbours = 12;   //!< k mapped neighbours per unmapped vertex
-  double radius = 0.05;  //!< farthest neighbour, relative to the domain diagonal
-};
-
 class CorrectionCapture {
  public:
   explicit CorrectionCapture(std::uint64_t vertex_count);
@@ -87,6 +84,22 @@ class CorrectionCapture {
   std::uint64_t outside() const { return outside_; }
 
  private:
+  struct Search;  // finish's queries, their neighbours and the centers chosen from them
+  //! The queries (hole vertices and outside vertices on the seam) and their mapped neighbours: two
+  //! passes over the scan.
+  void find_neighbours(VertexStream& reader, const std::string& scan_name, float radius,
+                       const CorrectionCaptureOptions& options, Progress* progress, Search& s) const;
+  //! Every chosen neighbour that maps, once, as a center of the record: a third pass over the scan.
+  void add_centers(VertexStream& reader, const std::string& scan_name, const PointMapper& mapper, Search& s,
+                   store::CorrectionRecord& record) const;
+  //! Per hole vertex, its cluster (numbered by the cluster's first vertex).
+  std::vector<std::uint32_t> hole_clusters();
+  //! The per-unmapped rows (inside the coverage or not, and the cluster), made now or on demand.
+  void set_unmapped_rows(std::vector<std::uint32_t> cluster_of_hole, store::CorrectionRows rows,
+                         store::CorrectionRecord& record) const;
+  //! Each hole cluster's centers (its members' neighbours) and the outside field's.
+  void link_centers(const Search& s, const std::vector<std::uint32_t>& cluster_of_hole,
+                    store::CorrectionRecord& record) const;
   std::uint32_t hole_rank(std::uint32_t vertex) const;  // index in hole_vertex_ (vertex must be a hole)
   std::uint32_t find(std::uint32_t i);
   std::uint64_t vertex_count_;
