@@ -271,7 +271,9 @@ void on_run(CLI::App& cmd, const std::string& name, std::function<void()> body) 
   });
 }
 
-void say_json(const nlohmann::json& j) { say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace)); }
+void say_json(const nlohmann::json& j) {
+  say(j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
+}
 
 void say(const std::string& line) {
   if (g_progress_drawn.exchange(false)) {
