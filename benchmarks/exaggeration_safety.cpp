@@ -20,6 +20,7 @@
 #include "compute/reconstitution.h"
 #include "compute/self_intersection.h"
 #include "pipeline/detail/subject_frames.h"
+#include "pipeline/option_table.h"
 #include "store/bank.h"
 
 int main(int argc, char** argv) {
