@@ -436,15 +436,17 @@ void SubjectWriter::commit(const SubjectInfo& final_info) {
   w.committed = true;
 }
 
-SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
-  silence_hdf5_errors();
-  OpenBank& b = *impl_->bank;
+namespace {
+
+//! What begin_subject refuses before it writes anything: an invalid id, a read-only bank, a subject
+//! that exists (unless replaced), more vertices than uint32 indexes, a base model or attribute layout
+//! or landmarks that do not hold together.
+void check_subject_header(const OpenBank& b, const SubjectHeader& header, bool replace) {
   const SubjectInfo& info = header.info;
   require_valid_id(info.id, b.name);
   if (b.mode != OpenMode::ReadWrite)
     throw StoreError("bank " + b.name + " is open read-only; cannot add subject '" + info.id + "'");
-  const hid_t file = b.file.get();
-  if (!replace && link_exists(file, subject_path(info.id), b.at(subject_path(info.id))))
+  if (!replace && link_exists(b.file.get(), subject_path(info.id), b.at(subject_path(info.id))))
     throw StoreError("subject '" + info.id + "' already exists in " + b.name + " (use `replace`)");
   // Scan vertex indices are uint32 in faces and unmapped/vertex (0xffffffff is reserved).
   if (info.vertex_count >= SkinTuple::kUnmapped)
@@ -464,6 +466,17 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
   check_indices(header.base_faces, header.base_vertices.size(), "base model of subject '" + info.id + "'");
   if (const std::string problem = landmark_problem(header.landmarks); !problem.empty())
     throw InvalidInput("landmarks of subject '" + info.id + "': " + problem);
+}
+
+}  // namespace
+
+SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
+  silence_hdf5_errors();
+  OpenBank& b = *impl_->bank;
+  check_subject_header(b, header, replace);
+  const SubjectInfo& info = header.info;
+  const AttributeLayout& layout = header.attributes;
+  const hid_t file = b.file.get();
 
   auto w = std::make_unique<SubjectWriter::Impl>();
   w->bank = impl_->bank;
