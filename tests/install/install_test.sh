@@ -17,7 +17,7 @@ for f in bin/skinbank bin/skinbank-print share/skinbank/canonical_face_model.obj
   [[ -e $prefix/$f ]] || { echo "install_test: $f is not installed" >&2; exit 1; }
 done
 # The libraries' internals (their detail/ folders) are not part of the installed API.
-if internals=$(find "$prefix/include" -path '*/detail*' | head -1) && [[ -n $internals ]]; then
+if internals=$(find "$prefix/include" -type d -name detail | head -1) && [[ -n $internals ]]; then
   echo "install_test: an internal header is installed: $internals" >&2
   exit 1
 fi
