@@ -19,7 +19,8 @@
 #include "compute/loop_subdivision.h"
 #include "compute/reconstitution.h"
 #include "compute/self_intersection.h"
-#include "pipeline/subject_frames.h"
+#include "pipeline/detail/subject_frames.h"
+#include "pipeline/option_table.h"
 #include "store/bank.h"
 
 int main(int argc, char** argv) {
