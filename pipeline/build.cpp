@@ -167,39 +167,6 @@ std::vector<BuildRow> read_build_manifest(const std::filesystem::path& path, con
   return rows;
 }
 
-ShardSpec parse_shard(const std::string& text) {
-  const std::size_t slash = text.find('/');
-  ShardSpec s;
-  const auto number = [&](const std::string& part, unsigned& out) {
-    char* end = nullptr;
-    const long v = std::strtol(part.c_str(), &end, 10);
-    if (part.empty() || *end != '\0' || v < 0 || v > 1000000) return false;
-    out = unsigned(v);
-    return true;
-  };
-  if (slash == std::string::npos || !number(text.substr(0, slash), s.index) ||
-      !number(text.substr(slash + 1), s.count) || s.count == 0 || s.index >= s.count)
-    throw OptionError("shard", "'" + text + "' is not K/N with 0 <= K < N (e.g. 0/8)");
-  return s;
-}
-
-std::uint64_t parse_memory_size(const std::string& text) {
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  std::string unit(end);
-  for (char& c : unit) c = char(std::toupper(static_cast<unsigned char>(c)));
-  if (unit.ends_with("IB")) unit.resize(unit.size() - 2);
-  if (unit.ends_with("B")) unit.pop_back();
-  const double scale = unit.empty()  ? 1
-                       : unit == "K" ? 1 << 10
-                       : unit == "M" ? 1 << 20
-                       : unit == "G" ? 1 << 30
-                                     : 0;
-  if (end == text.c_str() || scale == 0 || !(v > 0) || !std::isfinite(v))
-    throw OptionError("max_memory", "'" + text + "' is not a size such as 8G or 512M");
-  return std::uint64_t(v * scale);
-}
-
 std::vector<std::size_t> largest_first(const std::vector<BuildRow>& rows) {
   std::vector<std::size_t> order(rows.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;

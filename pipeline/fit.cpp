@@ -8,10 +8,10 @@
 #include <mutex>
 #include <set>
 
-#include "core/error_context.h"
 #include "compute/landmarks/image_landmarks.h"
 #include "compute/template_fairing.h"
 #include "compute/vertex_clustering.h"
+#include "core/error_context.h"
 #include "pipeline/operation_options.h"
 #include "pipeline/process.h"
 #include "pipeline/read_ahead.h"
@@ -261,17 +261,6 @@ store::TemplateRecord load_template(const std::filesystem::path& mesh,
 
 store::TemplateRecord load_template(const TemplateFiles& files) {
   return load_template(files.mesh, files.landmarks);
-}
-
-Vec3f parse_axis(const std::string& text, const char* option) {
-  static const std::map<std::string, Vec3f> named = {{"+x", {1, 0, 0}}, {"x", {1, 0, 0}}, {"-x", {-1, 0, 0}},
-                                                     {"+y", {0, 1, 0}}, {"y", {0, 1, 0}}, {"-y", {0, -1, 0}},
-                                                     {"+z", {0, 0, 1}}, {"z", {0, 0, 1}}, {"-z", {0, 0, -1}}};
-  if (auto it = named.find(text); it != named.end()) return it->second;
-  Vec3f v;
-  if (std::sscanf(text.c_str(), "%f,%f,%f", &v.x, &v.y, &v.z) == 3 && is_finite(v) && squared_norm(v) > 0)
-    return normalized(v);
-  throw InvalidInput(std::string(option) + ": '" + text + "' is not an axis (use +x, -y, z or x,y,z)");
 }
 
 Projection parse_projection(const std::string& text) {
