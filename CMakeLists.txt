@@ -17,9 +17,19 @@ option(SKINBANK_BUILD_MPI "Build skinbank-mpi (builds and augments across MPI ra
 # the libFuzzer harnesses of tests/fuzz and the stream/store libraries they exercise, instrumented
 # with ASan, UBSan and libFuzzer's coverage.
 option(SKINBANK_FUZZ "Build only the libFuzzer harnesses in tests/fuzz (needs clang)" OFF)
+# The libraries are static by default; shared, a program that links them carries none of their code
+# and none of their private dependencies (dlib, OpenVDB, OpenEXR stay behind their own libraries).
+option(BUILD_SHARED_LIBS "Build the skinbank libraries as shared libraries" OFF)
+# Installed files are stripped of their debug information unless this is on (cmake/install.cmake).
+option(SKINBANK_INSTALL_DEBUG_INFO "Keep the debug information in installed executables and libraries" OFF)
 
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 include(GNUInstallDirs)
+if(BUILD_SHARED_LIBS)
+  # Installed, the executables and libraries find the libraries relative to themselves, so that the
+  # installation can be moved.
+  file(RELATIVE_PATH skinbank_bin_to_lib ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
+  set(CMAKE_INSTALL_RPATH "$ORIGIN" "$ORIGIN/${skinbank_bin_to_lib}")
+endif()
 
 # What stream/ and store/ need (all the fuzz configuration builds).
 find_package(HDF5 REQUIRED COMPONENTS C)
@@ -67,7 +77,12 @@ find_package(meshoptimizer REQUIRED)
 # OpenEXR's own package config (not OpenVDB's FindOpenEXR module), before OpenVDB, so that Imath::Imath
 # comes from Imath's config with its include folder.
 find_package(OpenEXR 3 CONFIG REQUIRED)  # float displacement maps (skinbank export, .exr)
+# OpenVDB ships a find module (FindOpenVDB.cmake) in its library folder, not a package config. The
+# module sets BUILD_SHARED_LIBS ON (for Boost's sake) in the caller's scope: it is put back.
+include(cmake/openvdb_module_path.cmake)
+set(skinbank_shared ${BUILD_SHARED_LIBS})
 find_package(OpenVDB REQUIRED)
+set(BUILD_SHARED_LIBS ${skinbank_shared})
 
 # Test data (real meshes) live outside the repository: ../shared/data beside the checkout, or
 # $SKINBANK_DATA at test time.

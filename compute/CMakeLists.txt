@@ -1,5 +1,5 @@
 # Geometry on in-memory meshes: subdivision, normals, alignment, deformation, mapping, reconstruction.
-add_library(skinbank_compute STATIC
+add_library(skinbank_compute
   loop_subdivision.cpp
   vertex_normals.cpp
   similarity.cpp

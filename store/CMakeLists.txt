@@ -1,5 +1,5 @@
 # The HDF5 skin bank (docs/bank-format.md). Knows nothing of stream/ or the geometry in compute/.
-add_library(skinbank_store STATIC
+add_library(skinbank_store
   attributes.cpp
   bank.cpp
   bank_create.cpp

@@ -1,6 +1,6 @@
 # Mesh and landmark file formats (chunked reading and writing), PNG output and file hashes.
 # Knows nothing of store/ or of the geometry in compute/; sees only core's vocabulary.
-add_library(skinbank_stream STATIC
+add_library(skinbank_stream
   detail/byte_source.cpp
   ply_reader.cpp
   obj_reader.cpp
@@ -24,6 +24,6 @@ add_library(skinbank_stream STATIC
 target_link_libraries(skinbank_stream PUBLIC skinbank_core PRIVATE PNG::PNG PkgConfig::XXHASH)
 # OpenEXR float images (displacement maps), in a library of their own: only `skinbank export` needs them.
 if(TARGET OpenEXR::OpenEXR)
-  add_library(skinbank_exr STATIC exr_image.cpp)
+  add_library(skinbank_exr exr_image.cpp)
   target_link_libraries(skinbank_exr PUBLIC skinbank_core PRIVATE OpenEXR::OpenEXR)
 endif()

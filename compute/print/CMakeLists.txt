@@ -4,7 +4,7 @@
 # maps), which other commands use too. Only what links skinbank_print loads libopenvdb, whose start-up
 # alone touches many pages of resident memory (docs/design-notes.md); `skinbank` itself does not link
 # it (cli/CMakeLists.txt: `print` runs in skinbank-print).
-add_library(skinbank_print_core STATIC
+add_library(skinbank_print_core
   print_units.cpp
   print_check.cpp
   mesh_shells.cpp
@@ -12,7 +12,7 @@ add_library(skinbank_print_core STATIC
 target_link_libraries(skinbank_print_core
   PUBLIC skinbank_core
   PRIVATE skinbank_compute TBB::tbb)
-add_library(skinbank_print STATIC
+add_library(skinbank_print
   printable_mesh.cpp)
 target_link_libraries(skinbank_print
   PUBLIC skinbank_core skinbank_print_core

@@ -1,7 +1,7 @@
 # Headless renderer: Embree ray casting into RGBA images, text, colour maps, sheets.
 # In-memory meshes only; the CLI reads files and writes PNGs.
 find_package(Freetype REQUIRED)
-add_library(skinbank_render STATIC
+add_library(skinbank_render
   bitmap_font.cpp
   typeface.cpp
   label_layout.cpp
