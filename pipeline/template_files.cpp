@@ -6,6 +6,12 @@
 
 #include "core/errors.h"
 
+// A program built against an installed skinbank whose libraries are static holds this code itself, so
+// the installation cannot be found relative to it: the package (skinbankConfig.cmake) compiles into
+// such a program a definition naming the installation's share/skinbank. Weak, so that the build's own
+// programs need none, and several definitions in one program are not an error.
+extern "C" __attribute__((weak)) const char* const skinbank_installed_template_dir;
+
 namespace skinbank::pipeline {
 namespace fs = std::filesystem;
 
@@ -52,6 +58,8 @@ std::vector<fs::path> template_search_path() {
   std::vector<fs::path> dirs;
   if (auto data = env_path("SKINBANK_DATA")) dirs.push_back(*data);
   if (fs::path root = installation_root(); !root.empty()) dirs.push_back(root / "share" / "skinbank");
+  if (&skinbank_installed_template_dir != nullptr && skinbank_installed_template_dir != nullptr)
+    dirs.emplace_back(skinbank_installed_template_dir);
 #ifdef SKINBANK_DEFAULT_DATA
   dirs.emplace_back(SKINBANK_DEFAULT_DATA);
 #endif

@@ -26,7 +26,8 @@ TemplateFiles find_template(const std::optional<std::filesystem::path>& mesh = s
                             const std::optional<std::filesystem::path>& landmarks = std::nullopt);
 
 //! The folders find_template looks in for canonical_face_model.obj, in order (after the explicit
-//! files and $SKINBANK_TEMPLATE).
+//! files and $SKINBANK_TEMPLATE): $SKINBANK_DATA, the installation this code was loaded from, the
+//! installation a program was built against (static libraries), the build's data folder.
 std::vector<std::filesystem::path> template_search_path();
 
 //! The root of the installation the calling code was loaded from (the folder holding bin/, lib/,
