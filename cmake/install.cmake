@@ -47,6 +47,11 @@ foreach(set IN LISTS skinbank_export_sets)
   install(EXPORT ${set} NAMESPACE skinbank:: DESTINATION ${skinbank_cmake_dir} COMPONENT ${${set}_component})
 endforeach()
 
+# The core libraries alone (cmake --build build --target skinbank_library, then
+# cmake --install build --component library).
+add_custom_target(skinbank_library)
+add_dependencies(skinbank_library ${skinbankTargets_libraries})
+
 # The public headers. Folders named detail/ hold a library's own steps, not its API; store's
 # bank_internal.h and bank_rows.h are skinbank_store's own (HDF5 types).
 foreach(dir core compute stream store pipeline)

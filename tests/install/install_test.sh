@@ -90,7 +90,9 @@ cmake --build "$work/consumer" >/dev/null
 grep -q "reconstituted f26: 30204 vertices" "$work/consumer.txt" || fail "the consumer's reconstitution is wrong"
 grep -qx "template: $prefix/share/skinbank/canonical_face_model.obj" "$work/consumer.txt" ||
   fail "the consumer does not find the installed template"
-if readelf -d "$work/consumer/consumer" | grep -i 'NEEDED.*\(dlib\|openvdb\|openexr\)'; then
+# Its link command names none of the heavy libraries (the linker's --as-needed would hide them from
+# the executable's NEEDED entries).
+if grep -r -i -o '[^ ]*\(dlib\|openvdb\|openexr\)[^ ]*' --include=link.txt --include=build.ninja "$work/consumer"; then
   fail "a consumer of the core package links a heavy library (above)"
 fi
 

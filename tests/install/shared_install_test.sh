@@ -19,7 +19,7 @@ command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -
 cmake -S "$source" -B "$work/build" ${generator:+-G "$generator"} -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DBUILD_SHARED_LIBS=ON -DSKINBANK_BUILD_TESTS=OFF -DSKINBANK_BUILD_BENCHMARKS=OFF \
       -DSKINBANK_BUILD_PYTHON=OFF -DSKINBANK_BUILD_MPI=OFF "${launcher[@]}" >/dev/null
-cmake --build "$work/build" --target skinbank_pipeline_core >/dev/null
+cmake --build "$work/build" --target skinbank_library >/dev/null
 cmake --install "$work/build" --component library --prefix "$work/prefix" >/dev/null
 mv "$work/prefix" "$work/moved"
 prefix=$work/moved
@@ -31,7 +31,8 @@ cmake --build "$work/consumer" --target reconstitute_example >/dev/null
 example=$work/consumer/reconstitute_example
 readelf -d "$example" > "$work/dynamic.txt"
 grep -q 'NEEDED.*libskinbank_pipeline_core\.so' "$work/dynamic.txt" || fail "the example does not link the shared library: $(cat "$work/dynamic.txt")"
-if grep -i 'NEEDED.*\(dlib\|openvdb\|openexr\|freetype\|hdf5\|embree\)' "$work/dynamic.txt"; then
+# Its link command names none of the libraries' private dependencies.
+if grep -r -i -o '[^ ]*\(dlib\|openvdb\|openexr\|freetype\|hdf5\|embree\)[^ ]*' --include=link.txt --include=build.ninja "$work/consumer"; then
   fail "the example links a dependency of the libraries itself (above)"
 fi
 echo "shared_install_test: example $(stat -c %s "$example") bytes"
