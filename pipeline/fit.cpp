@@ -263,17 +263,6 @@ store::TemplateRecord load_template(const TemplateFiles& files) {
   return load_template(files.mesh, files.landmarks);
 }
 
-Vec3f parse_axis(const std::string& text, const char* option) {
-  static const std::map<std::string, Vec3f> named = {{"+x", {1, 0, 0}}, {"x", {1, 0, 0}}, {"-x", {-1, 0, 0}},
-                                                     {"+y", {0, 1, 0}}, {"y", {0, 1, 0}}, {"-y", {0, -1, 0}},
-                                                     {"+z", {0, 0, 1}}, {"z", {0, 0, 1}}, {"-z", {0, 0, -1}}};
-  if (auto it = named.find(text); it != named.end()) return it->second;
-  Vec3f v;
-  if (std::sscanf(text.c_str(), "%f,%f,%f", &v.x, &v.y, &v.z) == 3 && is_finite(v) && squared_norm(v) > 0)
-    return normalized(v);
-  throw InvalidInput(std::string(option) + ": '" + text + "' is not an axis (use +x, -y, z or x,y,z)");
-}
-
 Projection parse_projection(const std::string& text) {
   if (text == "normal") return Projection::Normal;
   if (text == "cylindrical") return Projection::Cylindrical;
