@@ -17,6 +17,9 @@ decltype(auto) with_file_context(const std::string& file, F&& f) {
     return f();
   } catch (const FormatError&) {
     throw;
+  } catch (const FitRefused& e) {
+    if (named(e)) throw;
+    throw FitRefused(file + ": " + e.what());
   } catch (const InvalidInput& e) {
     if (named(e)) throw;
     throw InvalidInput(file + ": " + e.what());

@@ -19,6 +19,13 @@ class InvalidInput : public Error {
   using Error::Error;
 };
 
+//! A scan the fit refuses: no face was found in it, or the fitted base model failed the fit-quality
+//! check. what() names the scan and says what to do (give its landmarks, or force the fit).
+class FitRefused : public InvalidInput {
+ public:
+  using InvalidInput::InvalidInput;
+};
+
 //! A file is malformed. The message names the file and the byte offset or line of the problem.
 class FormatError : public Error {
  public:

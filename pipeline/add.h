@@ -62,7 +62,8 @@ void validate(const AddOptions& o);
 //! The bank is locked against other writers from the start and only read until the fit has passed its
 //! quality check (pipeline/fit.h): a refused scan leaves the bank as it was, byte for byte.
 //! \throw StoreError when the subject exists and !replace, InvalidInput / FormatError on bad input,
-//! InvalidInput naming the scan when no face is found or the fit fails its check (unless fit.force).
+//! FitRefused (an InvalidInput) naming the scan when no face is found or the fit fails its check (unless
+//! fit.force).
 AddResult add(AddOptions o, Progress& progress = quiet_progress());
 
 }  // namespace skinbank::pipeline

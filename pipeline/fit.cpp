@@ -8,10 +8,10 @@
 #include <mutex>
 #include <set>
 
-#include "core/error_context.h"
 #include "compute/landmarks/image_landmarks.h"
 #include "compute/template_fairing.h"
 #include "compute/vertex_clustering.h"
+#include "core/error_context.h"
 #include "pipeline/operation_options.h"
 #include "pipeline/process.h"
 #include "pipeline/read_ahead.h"
@@ -522,11 +522,11 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
       r.check.problem = "no face found in " + std::to_string(views) + " pictures of the scan";
       r.parameters["auto_landmarks"] = {{"icp_iterations", a.iterations}, {"icp_rms", a.icp_rms}};
     } else {
-      throw InvalidInput(o.scan.string() + ": no face found in " + std::to_string(views) +
-                         " pictures of the scan (every orientation" +
-                         std::string(o.up || o.front ? " the --up/--front hints allow" : "") +
-                         "): give its landmarks with --landmarks FILE (CSV name,x,y,z or MeshLab .pp; "
-                         "`skinbank landmarks` lists the names), or --force to fit by ICP from --up/--front");
+      throw FitRefused(o.scan.string() + ": no face found in " + std::to_string(views) +
+                       " pictures of the scan (every orientation" +
+                       std::string(o.up || o.front ? " the --up/--front hints allow" : "") +
+                       "): give its landmarks with --landmarks FILE (CSV name,x,y,z or MeshLab .pp; "
+                       "`skinbank landmarks` lists the names), or --force to fit by ICP from --up/--front");
     }
     for (std::size_t i = 0; i < matches.scan_points.size(); ++i)
       r.landmarks_used.push_back({tmpl.landmark_names[i], matches.scan_points[i]});
@@ -580,9 +580,8 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   check.passed = check.problem.empty();
   if (!check.passed) {
     if (!o.force)
-      throw InvalidInput(
-          o.scan.string() + ": the fit is not trustworthy (" + check.problem +
-          "): check the scan, give its landmarks with --landmarks FILE, or --force to keep it");
+      throw FitRefused(o.scan.string() + ": the fit is not trustworthy (" + check.problem +
+                       "): check the scan, give its landmarks with --landmarks FILE, or --force to keep it");
     r.forced = true;
   }
 

@@ -119,8 +119,8 @@ void validate(const FitJobOptions& o);
 
 //! Streams the scan twice (bounds and counts, then the clustering proxy), finds or reads its landmarks,
 //! fits the template against the proxy and checks the fit. Memory: O(8 bytes per scan vertex + proxy).
-//! \throw on bad input; InvalidInput naming the scan when no face is found or the fit fails its check
-//! (unless o.force).
+//! \throw on bad input; FitRefused (an InvalidInput) naming the scan when no face is found or the fit
+//! fails its check (unless o.force).
 FitJobResult run_fit(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
                      FitJobOptions o, Progress* progress);
 
