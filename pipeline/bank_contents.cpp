@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "core/json_text.h"
+#include "pipeline/subject_frames.h"
 #include "stream/mesh_reader.h"
 
 namespace skinbank::pipeline {
@@ -124,9 +125,17 @@ nlohmann::json subject_json(const std::filesystem::path& bank, const std::string
 }
 
 Mesh read_base(const std::filesystem::path& bank, const std::string& id) {
-  const store::Bank b = store::Bank::open(bank, store::OpenMode::ReadOnly);
-  const store::SubjectReader reader = b.open_subject(id);
-  return {reader.base_vertices(), reader.base_faces()};
+  return read_base(store::Bank::open(bank, store::OpenMode::ReadOnly), id, LandmarkFrame::Scan);
+}
+
+Mesh read_base(const store::Bank& bank, const std::string& id, LandmarkFrame frame) {
+  const store::SubjectReader reader = bank.open_subject(id);
+  Mesh mesh{reader.base_vertices(), reader.base_faces()};
+  if (frame == LandmarkFrame::Normalized) {
+    const SimilarityTransform to_normalized = to_transform(reader.info().to_scan).inverse();
+    for (Vec3f& p : mesh.vertices) p = Vec3f(to_normalized.apply(Vec3d(p)));
+  }
+  return mesh;
 }
 
 std::vector<SkinTuple> read_skin(const std::filesystem::path& bank, const std::string& id) {

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "pipeline/landmark_export.h"
 #include "store/bank.h"
 #include "stream/output_guard.h"
 
@@ -49,6 +50,11 @@ store::TemplateRecord read_template(const std::filesystem::path& bank);
 nlohmann::json subject_json(const std::filesystem::path& bank, const std::string& id);
 //! The subject's base model: vertices in its scan frame, the template's faces after its Loop levels.
 Mesh read_base(const std::filesystem::path& bank, const std::string& id);
+//! The subject's base model in `frame`: its scan frame (where its scan file has it), or the template's
+//! normalized frame (to_scan undone: every subject superimposed, as `export --bases` writes them), where
+//! the subjects differ in shape, not in position, orientation or scale. Faces: the template's after the
+//! subject's Loop levels. \throw StoreError for an unknown subject.
+Mesh read_base(const store::Bank& bank, const std::string& id, LandmarkFrame frame);
 //! The subject's skin: one tuple per scan vertex, in scan order (unmapped ones have
 //! triangle == SkinTuple::kUnmapped).
 std::vector<SkinTuple> read_skin(const std::filesystem::path& bank, const std::string& id);
