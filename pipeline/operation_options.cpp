@@ -119,12 +119,6 @@ Option<O> flag_of(OptionSpec s, std::function<bool(O&)> get, std::function<void(
   return o;
 }
 
-//! The operations the Python module does not offer: their options are the command line's only.
-template <class O>
-void no_python(OptionTable<O>& t) {
-  for (Option<O>& o : t.options) o.spec.uses &= ~unsigned(kPython);
-}
-
 //! An option of the whole operation given per job: its description, offered as a manifest column too.
 OptionSpec manifest_column(OptionSpec s) {
   s.uses |= kManifest;
@@ -388,7 +382,6 @@ const OptionTable<AugmentOptions>& augment_options() {
         [](O & o) -> auto& { return o.outside; }, {{Outside::Follow, "follow"}, {Outside::Crop, "crop"}}));
     t.options.push_back(bind<O>(
         integer("chunk", "Vertices per pipeline chunk", 1, 1 << 24), [](O & o) -> auto& { return o.chunk; }));
-    no_python(t);
     return t;
   }();
   return table;
@@ -418,7 +411,6 @@ const OptionTable<AugmentJob>& augment_job_options() {
                  kManifest, {}, "<input stem>_<skin>.ply"),
             [](O & o) -> auto& { return o.output; }),
     };
-    no_python(t);
     return t;
   }();
   return table;
@@ -480,7 +472,6 @@ const OptionTable<BuildOptions>& build_options() {
         memory,
         shard,
     };
-    no_python(t);
     return t;
   }();
   return table;
@@ -501,7 +492,6 @@ const OptionTable<CenterOptions>& center_options() {
         bind<O>(
             frame, [](O & o) -> auto& { return o.frame; }),
     };
-    no_python(t);
     return t;
   }();
   return table;
@@ -521,7 +511,6 @@ const OptionTable<RegionGrowthOptions>& regions_options() {
                    "fraction of the template diagonal", 0, kInf),
             [](O & o) -> auto& { return o.falloff; }),
     };
-    no_python(t);
     return t;
   }();
   return table;
@@ -546,7 +535,6 @@ const OptionTable<ExportBasesOptions>& export_bases_options() {
                                    [](O & o) -> auto& { return o.format; },
                                    {{MeshFormat::Ply, "ply"}, {MeshFormat::Obj, "obj"}}),
     };
-    no_python(t);
     return t;
   }();
   return table;
@@ -578,7 +566,6 @@ const OptionTable<DisplacementMapOptions>& displacement_map_options() {
                  kFrontEnds, {}, "none"),
             [](O & o) -> auto& { return o.normal_map; }),
     };
-    no_python(t);
     return t;
   }();
   return table;
@@ -781,7 +768,6 @@ const OptionTable<RenderPictureOptions>& render_options() {
                      0, kInf),
              kFrontEnds, {}, "one scene, or chunks when over `max_memory`"),
         [](O & o) -> auto& { return o.chunk_triangles; }));
-    no_python(t);
     return t;
   }();
   return table;

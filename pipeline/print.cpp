@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "core/errors.h"
 #include "compute/print/print_units.h"
+#include "core/errors.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/operation_options.h"
 #include "pipeline/reconstitute.h"
@@ -281,7 +281,7 @@ const OptionTable<PrintJobOptions>& print_options() {
                       "all"),
             [](O & o) -> auto& { return o.exaggeration.center; }),
     };
-    for (Option<O>& o : t.options) o.spec.uses = kCommandLine;
+    for (Option<O>& o : t.options) o.spec.uses = kFrontEnds;
     // The voxel's default is computed from the height.
     for (Option<O>& o : t.options)
       if (o.spec.name == "voxel") o.spec.default_text = "height/600, finer when the shell or plate needs it";
