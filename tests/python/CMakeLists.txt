@@ -17,4 +17,10 @@ if(TARGET skinbank_python)
   add_test(NAME python_module_test
            COMMAND ${SKINBANK_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(python_module_test PROPERTIES ENVIRONMENT "${env}" LABELS e2e TIMEOUT 600)
+
+  # The session of docs/python.md on the 13 shared scans (13 adds: large). The default suite's
+  # python_module_test checks each of its steps on a bank of two subjects.
+  add_test(NAME python_session_13_scans
+           COMMAND ${SKINBANK_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/session.py)
+  set_tests_properties(python_session_13_scans PROPERTIES ENVIRONMENT "${env}" LABELS "e2e;large" TIMEOUT 1800)
 endif()

@@ -13,20 +13,35 @@ import numpy as np
 import pytest
 
 import skinbank
+from coloured import coloured_copy
 
 DATA = Path(os.environ.get("SKINBANK_DATA") or os.environ["SKINBANK_DEFAULT_DATA"])
 EXE = os.environ["SKINBANK_EXE"]
 
 
 @pytest.fixture(scope="module")
-def bank(tmp_path_factory):
+def coloured_f26(tmp_path_factory):
+    """f26 with vertex colours: (its path, the colours)."""
+    path = tmp_path_factory.mktemp("scans") / "f26.ply"
+    return path, coloured_copy(DATA / "facefuns" / "f26.ply", path)
+
+
+@pytest.fixture(scope="module")
+def bank(tmp_path_factory, coloured_f26):
     path = tmp_path_factory.mktemp("bank") / "bank.h5"
     b = skinbank.Bank(str(path))
-    info = b.add(str(DATA / "facefuns" / "f26.ply"), id="f26")
+    info = b.add(str(coloured_f26[0]), id="f26")
     assert info["id"] == "f26"
     subprocess.run([EXE, "add", str(path), str(DATA / "facefuns" / "m56.ply"), "--id", "m56", "--stages", "2"],
                    check=True, capture_output=True)
     return b
+
+
+def cli_header(ply):
+    """The header lines of a PLY file."""
+    with open(ply, "rb") as f:
+        head = f.read(1 << 16)
+    return head[:head.index(b"end_header")].decode("utf-8", "replace").splitlines()
 
 
 def test_subjects_and_info(bank):
@@ -59,11 +74,13 @@ def test_base_and_skin_arrays(bank):
 def test_reconstitute_is_the_command_lines_output(bank, tmp_path, args, kwargs):
     out = tmp_path / "cli.ply"
     subprocess.run([EXE, "reconstitute", bank.path, "-o", str(out), *args], check=True, capture_output=True)
-    cli_vertices, cli_faces = skinbank.read_mesh(str(out))
-    vertices, faces = bank.reconstitute(**kwargs)
-    assert vertices.dtype == np.float32 and faces.dtype == np.uint32
-    assert np.array_equal(vertices, cli_vertices)
-    assert np.array_equal(faces, cli_faces)
+    cli = skinbank.read_mesh(str(out))
+    mesh = bank.reconstitute(**kwargs)
+    assert mesh.vertices.dtype == np.float32 and mesh.faces.dtype == np.uint32
+    assert np.array_equal(mesh.vertices, cli.vertices)
+    assert np.array_equal(mesh.faces, cli.faces)
+    comments = [line[len("comment "):] for line in cli_header(out) if line.startswith("comment ")]
+    assert comments[0] == "written by skinbank" and mesh.provenance == comments[1:]
 
 
 def test_an_index_bank_reads_as_the_bank_it_links_into(bank, tmp_path):
@@ -74,9 +91,9 @@ def test_an_index_bank_reads_as_the_bank_it_links_into(bank, tmp_path):
     assert linked.subjects() == bank.subjects()
     assert linked.info("m56")["source_hash"] == bank.info("m56")["source_hash"]
     assert np.array_equal(linked.skin("f26"), bank.skin("f26"))
-    vertices, faces = linked.reconstitute(skin="m56")
-    expected_vertices, expected_faces = bank.reconstitute(skin="m56")
-    assert np.array_equal(vertices, expected_vertices) and np.array_equal(faces, expected_faces)
+    mesh = linked.reconstitute(skin="m56")
+    expected = bank.reconstitute(skin="m56")
+    assert np.array_equal(mesh.vertices, expected.vertices) and np.array_equal(mesh.faces, expected.faces)
 
 
 def test_landmarks_and_report_are_the_command_lines(bank, tmp_path):
@@ -84,13 +101,13 @@ def test_landmarks_and_report_are_the_command_lines(bank, tmp_path):
     subprocess.run([EXE, "landmarks", str(bank.path), "--subject", "f26", "--frame", "normalized", "-o", str(out)],
                    check=True, capture_output=True)
     rows = [line.split(",") for line in out.read_text().splitlines()[1:]]
-    points = bank.landmarks("f26", frame="normalized")
+    points = bank.subject_landmarks("f26", frame="normalized")
     assert sorted(points) == sorted(r[0] for r in rows)
     for name, x, y, z in rows:
         assert np.allclose(points[name], (float(x), float(y), float(z)), rtol=0, atol=1e-5)
-    assert bank.landmarks("f26") != points  # the scan frame is another
-    with pytest.raises(skinbank.InvalidInput, match="scan or normalized"):
-        bank.landmarks("f26", frame="sideways")
+    assert bank.subject_landmarks("f26") != points  # the scan frame is another
+    with pytest.raises(skinbank.OptionError, match="frame: must be scan or normalized, not 'sideways'"):
+        bank.subject_landmarks("f26", frame="sideways")
     r = bank.report(str(tmp_path / "r.html"), thumbnails=False)
     assert r["subjects"] == 2 and r["refused"] == 0
     assert "f26" in (tmp_path / "r.html").read_text()
@@ -101,8 +118,9 @@ def test_fit_and_mesh_round_trip(tmp_path):
     assert vertices.shape[1] == 3 and faces.shape[1] == 3
     path = tmp_path / "base.ply"
     skinbank.write_mesh(str(path), vertices, faces)
-    v2, f2 = skinbank.read_mesh(str(path))
-    assert np.array_equal(v2, vertices) and np.array_equal(f2, faces)
+    back = skinbank.read_mesh(str(path))
+    assert np.array_equal(back.vertices, vertices) and np.array_equal(back.faces, faces)
+    assert back.colors is None and back.normals is None and back.uvs is None and back.texture is None
 
 
 def test_errors_carry_the_librarys_messages(bank, tmp_path):
@@ -155,3 +173,199 @@ def test_docstrings_list_every_keyword_with_its_default():
         assert line in doc, line
     assert "exaggerate (number, finite)" in skinbank.Bank.reconstitute.__doc__
     assert "footprint (number, at least 0)" in skinbank.fit.__doc__
+
+
+def test_colours_survive_a_round_trip_from_python(bank, coloured_f26):
+    mesh = bank.reconstitute("f26")
+    assert mesh.colors is not None and mesh.colors.dtype == np.uint8
+    assert np.array_equal(mesh.colors, coloured_f26[1])  # vertices in scan order, colours as stored
+    assert mesh.normals is None and mesh.uvs is None and mesh.texture is None
+    exaggerated = bank.reconstitute("f26", exaggerate=0.5)
+    assert np.array_equal(exaggerated.colors, coloured_f26[1])
+
+
+def test_write_mesh_keeps_attributes_and_writes_provenance(bank, tmp_path):
+    mesh = bank.reconstitute("f26", exaggerate=0.5)
+    mesh.normals = -mesh.vertices / np.linalg.norm(mesh.vertices, axis=1, keepdims=True)
+    for name in ["out.ply", "out.obj"]:
+        skinbank.write_mesh(str(tmp_path / name), mesh)
+        back = skinbank.read_mesh(str(tmp_path / name))
+        assert np.array_equal(back.vertices, mesh.vertices) and np.array_equal(back.faces, mesh.faces)
+        if name == "out.ply":
+            assert np.array_equal(back.colors, mesh.colors) and np.array_equal(back.normals, mesh.normals)
+        else:  # OBJ stores colours as floats (and its reader reads no normals)
+            assert np.allclose(back.colors * 255, mesh.colors, rtol=0, atol=0.01)
+    header = cli_header(tmp_path / "out.ply")
+    assert any("made by skinbank" in line and "reconstitute" in line for line in header)
+    assert any("(Python write_mesh)" in line for line in header)
+    uvs = np.zeros((len(mesh.faces), 3, 2), np.float32)
+    uvs[:, :, 0] = 0.25
+    skinbank.write_mesh(str(tmp_path / "corners.ply"), skinbank.Mesh(mesh.vertices, mesh.faces, uvs=uvs))
+    assert np.array_equal(skinbank.read_mesh(str(tmp_path / "corners.ply")).uvs, uvs)
+    with pytest.raises(skinbank.InvalidInput, match="colors has 3 rows, not 30204"):
+        skinbank.Mesh(mesh.vertices, mesh.faces, colors=np.zeros((3, 3), np.uint8))
+    with pytest.raises(skinbank.InvalidInput, match="faces: index 30204 is out of range"):
+        skinbank.Mesh(mesh.vertices, np.array([[0, 1, 30204]]))
+    with pytest.raises(skinbank.FormatError, match="no-such.png"):
+        skinbank.write_mesh(str(tmp_path / "t.obj"),
+                            skinbank.Mesh(mesh.vertices, mesh.faces, texture=str(tmp_path / "no-such.png")))
+
+
+def test_bases_and_landmarks_stack_in_subjects_order(bank, tmp_path):
+    ids = bank.subjects()
+    stack, faces = bank.bases()
+    assert stack.dtype == np.float32 and stack.shape == (len(ids), 1833, 3)
+    assert np.array_equal(faces, bank.base(ids[0])[1])
+    scan_stack, _ = bank.bases(frame="scan")
+    for i, id in enumerate(ids):
+        assert np.array_equal(scan_stack[i], bank.base(id)[0])
+        assert np.array_equal(stack[i], bank.base(id, frame="normalized")[0])
+    # The normalized frame is the one export --bases writes.
+    assert bank.export_bases(str(tmp_path / "bases"))["subjects"] == ids
+    for i, id in enumerate(ids):
+        assert np.allclose(skinbank.read_mesh(str(tmp_path / "bases" / (id + ".ply"))).vertices, stack[i],
+                           rtol=0, atol=1e-6)
+    names, points = bank.landmarks()
+    assert points.shape == (len(ids), len(names), 3) and points.dtype == np.float32
+    for i, id in enumerate(ids):
+        by_name = bank.subject_landmarks(id, frame="normalized")
+        assert sorted(by_name) == sorted(names)
+        for k, name in enumerate(names):
+            assert np.allclose(points[i, k], by_name[name], rtol=0, atol=1e-6)
+    assert bank.bases(subjects=["m56"])[0].shape == (1, 1833, 3)
+    with pytest.raises(skinbank.StoreError, match="nobody"):
+        bank.bases(subjects=["f26", "nobody"])
+
+
+def test_verify_center_render_and_regions(bank, tmp_path):
+    v = bank.verify()
+    assert v["ok"] and v["subjects"] == 2 and v["subjects_reconstituted"] == 2 and v["problems"] == []
+    center = bank.center(output=str(tmp_path / "center.ply"))
+    subprocess.run([EXE, "center", bank.path, "-o", str(tmp_path / "cli.ply")], check=True, capture_output=True)
+    assert np.array_equal(center.vertices, skinbank.read_mesh(str(tmp_path / "cli.ply")).vertices)
+    assert center.provenance and "center" in center.provenance[0]
+    assert np.array_equal(bank.center(subjects=["f26"]).vertices, bank.base("f26", frame="normalized")[0])
+    r = bank.render(str(tmp_path / "b.png"), subject=["f26", "m56"], what="base", size="64x48")
+    assert r["pictures"] == 2 and (tmp_path / "b.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    r = skinbank.render(str(tmp_path / "center.ply"), str(tmp_path / "c.png"), size="32", view="front,left")
+    assert r["pictures"] == 2 and r["width"] >= 64 and (tmp_path / "c.png").exists()
+    regions = bank.regions(str(tmp_path / "regions.json"))
+    assert "nose" in regions["regions"] and (tmp_path / "regions.json").exists()
+    with pytest.raises(skinbank.OptionError, match="size") as e:
+        skinbank.render(str(tmp_path / "center.ply"), str(tmp_path / "c.png"), size="0x0")
+    assert e.value.option == "size"
+
+
+def test_export_displacement_map_and_print(bank, tmp_path):
+    d = bank.export_displacement_map(str(tmp_path / "f26.png"), "f26", 64, padding=2)
+    assert d["size"] == 64 and not d["float"] and d["covered_texels"] > 0
+    assert (tmp_path / "f26.png").exists() and (tmp_path / "f26.png.json").exists()
+    with pytest.raises(skinbank.InvalidInput, match="did you mean 'padding'"):
+        bank.export_displacement_map(str(tmp_path / "x.png"), "f26", 64, paddin=2)
+    p = skinbank.print_mesh(bank.path, str(tmp_path / "f26.stl"), skin="f26", height="40mm", voxel="0.7mm")
+    assert p["closed_manifold"] and p["triangles"] > 0 and (tmp_path / "f26.stl").exists()
+    with pytest.raises(skinbank.OptionError, match="height"):
+        skinbank.print_mesh(bank.path, str(tmp_path / "x.stl"), skin="f26", height="tall")
+    assert "print_mesh" in dir(skinbank)
+
+
+def test_build_from_a_list_skips_what_is_stored_and_reports_a_failed_row(bank, coloured_f26, tmp_path):
+    r = bank.build(scans={"f26": str(coloured_f26[0]), "m56": str(DATA / "facefuns" / "m56.ply"),
+                          "gone": str(tmp_path / "gone.ply")}, jobs=1)
+    status = {row["id"]: row["status"] for row in r["rows"]}
+    assert status == {"f26": "skipped", "m56": "skipped", "gone": "failed"}
+    assert r["failed"] == 1 and "gone.ply" in [row for row in r["rows"] if row["id"] == "gone"][0]["error"]
+    with pytest.raises(skinbank.InvalidInput, match="one of manifest= and scans="):
+        bank.build()
+    with pytest.raises(skinbank.OptionError, match="jobs"):
+        bank.build(scans=[str(coloured_f26[0])], jobs="two")
+
+
+def test_subject_management_on_a_copy(bank, tmp_path):
+    copy = skinbank.Bank(str(tmp_path / "copy.h5"))
+    m = copy.merge([bank.path], copy=True)
+    assert m["created"] and [s[0] for s in m["subjects"]] == ["f26", "m56"]
+    copy.rename("f26", "anna")
+    copy.remove(["m56"])
+    with pytest.raises(skinbank.StoreError):
+        copy.remove(["m56"])
+    c = copy.compact()
+    assert c["subjects"] == 1 and c["bytes_after"] < c["bytes_before"]
+    assert copy.subjects() == ["anna"]
+    assert np.array_equal(copy.skin("anna"), bank.skin("f26"))
+
+
+def test_augment_returns_meshes_with_the_skins_colours(bank, coloured_f26, tmp_path):
+    scan = str(DATA / "facefuns" / "m26.ply")
+    mesh = bank.augment(scan, "f26", output=str(tmp_path / "a.ply"))
+    assert np.array_equal(mesh.colors, coloured_f26[1])
+    assert np.array_equal(mesh.vertices, skinbank.read_mesh(str(tmp_path / "a.ply")).vertices)
+    assert "augment" in " ".join(mesh.provenance) or "fitted to m26.ply" in " ".join(mesh.provenance)
+    with pytest.raises(skinbank.InvalidInput, match="unknown option 'input'"):
+        bank.augment(scan, "f26", input=scan)
+
+
+def test_detect_landmarks_finds_those_the_subject_was_fitted_with(bank, coloured_f26):
+    names, points, check = skinbank.detect_landmarks(str(coloured_f26[0]))
+    assert points.shape == (len(names), 3) and check["fit_quality"] > 0.5
+    stored = bank.subject_landmarks("f26")
+    assert sorted(stored) == sorted(names)
+    for name, p in zip(names, points):
+        assert np.allclose(p, stored[name], rtol=0, atol=1e-4)
+
+
+def test_a_fit_the_quality_check_refuses_raises_fit_refused(bank, coloured_f26, tmp_path):
+    # f26's own landmarks, each given another's name: no similarity brings the template onto them.
+    stored = bank.subject_landmarks("f26")
+    names = sorted(stored)
+    rows = [f"{name},{','.join(map(str, stored[other]))}" for name, other in zip(names, names[7:] + names[:7])]
+    (tmp_path / "wrong.csv").write_text("\n".join(rows) + "\n")
+    path = tmp_path / "new.h5"
+    with pytest.raises(skinbank.FitRefused, match="f26.ply: the fit is not trustworthy"):
+        skinbank.Bank(str(path)).add(str(coloured_f26[0]), landmarks=str(tmp_path / "wrong.csv"))
+    assert issubclass(skinbank.FitRefused, skinbank.InvalidInput) and not path.exists()
+
+
+def test_every_public_name_is_in_the_type_stubs():
+    import ast
+    stub = ast.parse((Path(skinbank.__file__).parent / "skinbank.pyi").read_text())
+    top = {n.name for n in stub.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    top |= {t.id for n in stub.body if isinstance(n, ast.AnnAssign) for t in [n.target]}
+    public = {name for name in dir(skinbank) if not name.startswith("_")}
+    assert public - top == set()
+    for cls in ["Bank", "Mesh"]:
+        node = next(n for n in stub.body if isinstance(n, ast.ClassDef) and n.name == cls)
+        members = {n.name for n in node.body if isinstance(n, ast.FunctionDef)}
+        members |= {n.target.id for n in node.body if isinstance(n, ast.AnnAssign)}
+        assert {m for m in dir(getattr(skinbank, cls)) if not m.startswith("_")} - members == set(), cls
+
+
+def test_the_gil_is_released_while_an_operation_works(bank):
+    import threading
+    import time
+
+    def count_until(event):
+        ticks = 0
+        while not event.is_set():
+            ticks += 1
+        return ticks
+
+    alone = threading.Event()
+    threading.Timer(0.2, alone.set).start()
+    rate = count_until(alone) / 0.2  # of this loop, on its own
+
+    started, done, took = threading.Event(), threading.Event(), []
+
+    def work():
+        started.set()
+        start = time.perf_counter()
+        bank.verify()
+        took.append(time.perf_counter() - start)
+        done.set()
+
+    thread = threading.Thread(target=work)
+    thread.start()
+    started.wait()
+    ticks = count_until(done)  # this thread runs only while verify() lets go of the GIL
+    thread.join()
+    assert ticks > 0.25 * rate * took[0], (ticks, rate, took)
