@@ -681,13 +681,13 @@ PYBIND11_MODULE(skinbank, m) {
           "`skinbank verify` does. Returns {ok, subjects, subjects_reconstituted, datasets_read, bytes_read, "
           "problems: [{subject, dataset, problem}], notes, forced}")
       .def("augment", &Bank::augment, py::arg("scan"), py::arg("skin"), py::arg("output") = py::none(),
-           (python::keyword_doc(
-                "Resolution augmentation of a low-quality scan: the template fitted to it (not stored), "
-                "optionally exaggerated, with the bank's skin on it. A Mesh (a list of them when `skin` is a "
-                "list), in the scan's frame and unit, with the skin's colours and texture coordinates. "
-                "output: also written there ({skin} in it is each skin's id)",
-                pipeline::augment_options()) +
-            python::keyword_lines(pipeline::augment_job_options(), {"input", "skin", "output"}))
+           // The job's own keywords (landmarks, exaggerate) are the same options as these.
+           python::keyword_doc(
+               "Resolution augmentation of a low-quality scan: the template fitted to it (not stored), "
+               "optionally exaggerated, with the bank's skin on it. A Mesh (a list of them when `skin` is a "
+               "list), in the scan's frame and unit, with the skin's colours and texture coordinates. "
+               "output: also written there ({skin} in it is each skin's id)",
+               pipeline::augment_options())
                .c_str())
       .def("center", &Bank::center, py::arg("output") = py::none(),
            python::keyword_doc(
