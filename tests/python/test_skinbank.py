@@ -369,3 +369,17 @@ def test_the_gil_is_released_while_an_operation_works(bank):
     ticks = count_until(done)  # this thread runs only while verify() lets go of the GIL
     thread.join()
     assert ticks > 0.25 * rate * took[0], (ticks, rate, took)
+
+
+def test_texture_coordinates_and_the_texture_image_go_with_the_mesh(tmp_path):
+    face = skinbank.read_mesh(str(DATA / "ict-facekit" / "identity000.obj"))
+    assert face.uvs is not None and face.uvs.shape == (len(face.faces), 3, 2)  # per corner: seams
+    skinbank.render(str(DATA / "facefuns" / "f26.ply"), str(tmp_path / "skin.png"), size="16")
+    face.texture = str(tmp_path / "skin.png")
+    (tmp_path / "out").mkdir()
+    for name in ["face.obj", "face.ply"]:
+        skinbank.write_mesh(str(tmp_path / "out" / name), face)
+        back = skinbank.read_mesh(str(tmp_path / "out" / name))
+        assert np.array_equal(back.uvs, face.uvs)
+        assert back.texture == tmp_path / "out" / "skin.png"  # copied beside the output
+    assert (tmp_path / "out" / "skin.png").read_bytes() == (tmp_path / "skin.png").read_bytes()
