@@ -383,3 +383,13 @@ def test_texture_coordinates_and_the_texture_image_go_with_the_mesh(tmp_path):
         assert np.array_equal(back.uvs, face.uvs)
         assert back.texture == tmp_path / "out" / "skin.png"  # copied beside the output
     assert (tmp_path / "out" / "skin.png").read_bytes() == (tmp_path / "skin.png").read_bytes()
+
+
+def test_texture_coordinates_survive_a_round_trip_from_python(tmp_path):
+    scan_path = DATA / "ict-facekit" / "identity000.obj"
+    bank = skinbank.Bank(str(tmp_path / "ict.h5"))
+    bank.add(str(scan_path), landmarks=str(DATA / "ict-facekit" / "landmarks_68.csv"))
+    scan = skinbank.read_mesh(str(scan_path))
+    mesh = bank.reconstitute("identity000")
+    assert np.array_equal(mesh.faces, scan.faces)
+    assert mesh.uvs is not None and np.array_equal(mesh.uvs, scan.uvs)  # per corner, as the scan has them
