@@ -292,13 +292,12 @@ class Bank {
     MeshData m;
     {
       py::gil_scoped_release release;
-      m.provenance = pipeline::reconstitution_provenance(o);
-      std::vector<std::string> provenance = m.provenance;
+      std::vector<std::string> provenance = pipeline::reconstitution_provenance(o);
       pipeline::reconstitute(
           o, [&](std::uint64_t vertices, std::uint64_t triangles, const AttributeLayout& layout) {
             return memory_writer(m, vertices, triangles, layout);
           });
-      m.provenance = std::move(provenance);
+      m.provenance = std::move(provenance);  // the writer starts m afresh
       if (const auto texture = skin_texture(store::Bank::open(path_, store::OpenMode::ReadOnly), o.skin))
         m.texture = *texture;
     }
