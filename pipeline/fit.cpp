@@ -527,7 +527,7 @@ void automatic_landmarks(FitRun& f, const TriangleScene& scene) {
     r.check.problem = "no face found in " + std::to_string(views) + " pictures of the scan";
     r.parameters["auto_landmarks"] = {{"icp_iterations", a.iterations}, {"icp_rms", a.icp_rms}};
   } else {
-    throw InvalidInput(o.scan.string() + ": no face found in " + std::to_string(views) +
+    throw FitRefused(o.scan.string() + ": no face found in " + std::to_string(views) +
                        " pictures of the scan (every orientation" +
                        std::string(o.up || o.front ? " the `up`/`front` hints allow" : "") +
                        "): give its landmarks with `landmarks` (a CSV name,x,y,z or MeshLab .pp file; "
@@ -578,7 +578,7 @@ void judge_fit(FitRun& f) {
   check.passed = check.problem.empty();
   if (!check.passed) {
     if (!f.o.force)
-      throw InvalidInput(f.o.scan.string() + ": the fit is not trustworthy (" + check.problem +
+      throw FitRefused(f.o.scan.string() + ": the fit is not trustworthy (" + check.problem +
                          "): check the scan, give its landmarks with `landmarks`, or `force` to keep it");
     r.forced = true;
   }

@@ -305,7 +305,7 @@ const OptionTable<PrintJobOptions>& print_options() {
     };
     for (auto group : {meshing_options, bank_input_options})
       for (Option<O>& o : group()) t.options.push_back(std::move(o));
-    for (Option<O>& o : t.options) o.spec.uses = kCommandLine;
+    for (Option<O>& o : t.options) o.spec.uses = kFrontEnds;
     // The voxel's default is computed from the height.
     for (Option<O>& o : t.options)
       if (o.spec.name == "voxel") o.spec.default_text = "height/600, finer when the shell or plate needs it";

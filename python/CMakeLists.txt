@@ -1,5 +1,6 @@
 # The Python module `skinbank` (pybind11), over pipeline/. Built for the system's Python 3 (Debian's
-# /usr/bin/python3 unless Python_EXECUTABLE says otherwise).
+# /usr/bin/python3 unless Python_EXECUTABLE says otherwise). Its companion _skinbank_heavy holds print
+# and export, whose libraries (OpenVDB, OpenEXR) only a call of one of them loads.
 if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python_EXECUTABLE /usr/bin/python3)
 endif()
@@ -7,9 +8,16 @@ set(PYBIND11_FINDPYTHON ON)
 find_package(Python 3 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
 
-pybind11_add_module(skinbank_python NO_EXTRAS skinbank_module.cpp)
+pybind11_add_module(skinbank_python NO_EXTRAS skinbank_module.cpp mesh_object.cpp errors.cpp)
 set_target_properties(skinbank_python PROPERTIES OUTPUT_NAME skinbank)
 target_link_libraries(skinbank_python PRIVATE skinbank_pipeline)
+
+pybind11_add_module(skinbank_python_heavy NO_EXTRAS heavy_module.cpp errors.cpp)
+set_target_properties(skinbank_python_heavy PROPERTIES OUTPUT_NAME _skinbank_heavy)
+target_link_libraries(skinbank_python_heavy PRIVATE skinbank_pipeline_print skinbank_pipeline_export)
+add_dependencies(skinbank_python skinbank_python_heavy)
+# The type stubs editors read, beside the module.
+configure_file(skinbank.pyi ${CMAKE_CURRENT_BINARY_DIR}/skinbank.pyi COPYONLY)
 
 # Installed where the interpreter looks for modules under the prefix given at install time
 # (cmake --install build --prefix ~/.local: the user site-packages, on sys.path): the interpreter itself
@@ -18,15 +26,17 @@ target_link_libraries(skinbank_python PRIVATE skinbank_pipeline)
 set(SKINBANK_PYTHON_DIR "" CACHE PATH
     "Where the Python module is installed, relative to the prefix (empty: where the interpreter looks)")
 file(GLOB skinbank_python_stubs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.pyi)
-# Linked with shared libraries, the module finds them relative to itself: its build run path (the
-# build's folders) becomes the way from its folder to the installed libraries.
+# Linked with shared libraries, the modules find them relative to themselves: their build run path (the
+# build's folders) becomes the way from their folder to the installed libraries.
 set(rpath_code "")
 if(BUILD_SHARED_LIBS)
-  set(rpath_code "
-  set(module \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/\${dir}/$<TARGET_FILE_NAME:skinbank_python>\")
+  foreach(module_target skinbank_python skinbank_python_heavy)
+    string(APPEND rpath_code "
+  set(module \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/\${dir}/$<TARGET_FILE_NAME:${module_target}>\")
   file(RELATIVE_PATH to_lib \"\${CMAKE_INSTALL_PREFIX}/\${dir}\" \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}\")
   file(READ_ELF \"\${module}\" RUNPATH old)
   file(RPATH_CHANGE FILE \"\${module}\" OLD_RPATH \"\${old}\" NEW_RPATH \"\$ORIGIN/\${to_lib}\")")
+  endforeach()
 endif()
 install(CODE "
   set(dir \"${SKINBANK_PYTHON_DIR}\")
@@ -38,7 +48,7 @@ install(CODE "
       message(FATAL_ERROR \"skinbank: ${Python_EXECUTABLE} did not say where its modules go under \${CMAKE_INSTALL_PREFIX} (set SKINBANK_PYTHON_DIR)\")
     endif()
   endif()
-  file(INSTALL \"$<TARGET_FILE:skinbank_python>\" ${skinbank_python_stubs}
+  file(INSTALL \"$<TARGET_FILE:skinbank_python>\" \"$<TARGET_FILE:skinbank_python_heavy>\" ${skinbank_python_stubs}
        DESTINATION \"\${CMAKE_INSTALL_PREFIX}/\${dir}\")${rpath_code}
 " COMPONENT python)
 # The interpreter the module is built for, for the tests (tests/python, tests/install).

@@ -74,7 +74,7 @@ import skinbank
 assert skinbank.__file__.startswith('$site/'), skinbank.__file__
 t = str(skinbank.find_template())
 assert t.startswith('$prefix/share/skinbank/'), t
-v, f = skinbank.Bank('$work/bank.h5').reconstitute('f26')
+v = skinbank.Bank('$work/bank.h5').reconstitute('f26').vertices
 assert len(v) == 30204, len(v)
 "
 fi
