@@ -19,17 +19,18 @@ namespace skinbank::bench {
 
 struct BiasSample {
   std::array<double, landmarks::kShapeValues> shape{};  //!< landmarks::shape_descriptor of the points found
-  std::array<Vec3f, landmarks::kPoints> target{};        //!< annotated minus found, face frame
+  std::array<Vec3f, landmarks::kPoints> target{};       //!< annotated minus found, face frame
 };
 
 struct BiasModel {
   int modes = 0;
-  Eigen::VectorXd mean;                //!< of the shapes
-  Eigen::MatrixXd vectors;             //!< kShapeValues x modes, unit columns
-  Eigen::VectorXd scale, limit;        //!< per mode: standard deviation, largest |weight| learned from
-  Eigen::MatrixXd coefficients;        //!< (modes + 1) x (3 * kPoints)
+  Eigen::VectorXd mean;          //!< of the shapes
+  Eigen::MatrixXd vectors;       //!< kShapeValues x modes, unit columns
+  Eigen::VectorXd scale, limit;  //!< per mode: standard deviation, largest |weight| learned from
+  Eigen::MatrixXd coefficients;  //!< (modes + 1) x (3 * kPoints)
 
-  std::array<Vec3f, landmarks::kPoints> apply(const std::array<double, landmarks::kShapeValues>& shape) const {
+  std::array<Vec3f, landmarks::kPoints> apply(
+      const std::array<double, landmarks::kShapeValues>& shape) const {
     Eigen::VectorXd w(modes + 1);
     w(0) = 1;
     const Eigen::Map<const Eigen::VectorXd> d(shape.data(), landmarks::kShapeValues);
@@ -91,19 +92,20 @@ inline void write_bias_table(const BiasModel& model, std::ostream& out) {
     }
     return text + "}";
   };
-  out << "// Written by benchmarks/landmark_accuracy --learn-bias (see detector_bias() in image_landmarks.h).\n"
+  out << "// Written by benchmarks/landmark_accuracy --learn-bias (see detector_bias() in "
+         "image_landmarks.h).\n"
       << "constexpr int kBiasModes = " << model.modes << ";\n"
       << "constexpr std::array<double, kShapeValues> kBiasMean" << list(model.mean, m, "") << ";\n"
       << "constexpr std::array<std::array<double, kShapeValues>, kBiasModes> kBiasModeVectors"
       << (model.modes ? "{{\n" : "{};\n");
   for (int k = 0; k < model.modes; ++k)
     out << "    " << list([&](int j) { return model.vectors(j, k); }, m, "") << ",\n";
-  out << (model.modes ? "}};\n" : "")
-      << "constexpr std::array<double, kBiasModes> kBiasModeScale" << list(model.scale, model.modes, "")
-      << ";\n"
+  out << (model.modes ? "}};\n" : "") << "constexpr std::array<double, kBiasModes> kBiasModeScale"
+      << list(model.scale, model.modes, "") << ";\n"
       << "constexpr std::array<double, kBiasModes> kBiasModeLimit" << list(model.limit, model.modes, "")
       << ";\n"
-      << "// Per point of the 68 (x, y, z in the face's frame, eye-mouth units): the mean, then each mode's.\n"
+      << "// Per point of the 68 (x, y, z in the face's frame, eye-mouth units): the mean, then each "
+         "mode's.\n"
       << "constexpr std::array<std::array<double, 3 * kPoints>, kBiasModes + 1> kBiasCoefficients{{\n";
   for (int k = 0; k <= model.modes; ++k)
     out << "    " << list([&](int j) { return model.coefficients(k, j); }, 3 * landmarks::kPoints, "")

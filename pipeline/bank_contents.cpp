@@ -5,7 +5,7 @@
 #include <fstream>
 
 #include "core/json_text.h"
-#include "pipeline/subject_frames.h"
+#include "pipeline/detail/subject_frames.h"
 #include "stream/mesh_reader.h"
 
 namespace skinbank::pipeline {

@@ -528,10 +528,10 @@ void automatic_landmarks(FitRun& f, const TriangleScene& scene) {
     r.parameters["auto_landmarks"] = {{"icp_iterations", a.iterations}, {"icp_rms", a.icp_rms}};
   } else {
     throw FitRefused(o.scan.string() + ": no face found in " + std::to_string(views) +
-                       " pictures of the scan (every orientation" +
-                       std::string(o.up || o.front ? " the `up`/`front` hints allow" : "") +
-                       "): give its landmarks with `landmarks` (a CSV name,x,y,z or MeshLab .pp file; "
-                       "`skinbank landmarks` lists the names), or `force` to fit by ICP from `up`/`front`");
+                     " pictures of the scan (every orientation" +
+                     std::string(o.up || o.front ? " the `up`/`front` hints allow" : "") +
+                     "): give its landmarks with `landmarks` (a CSV name,x,y,z or MeshLab .pp file; "
+                     "`skinbank landmarks` lists the names), or `force` to fit by ICP from `up`/`front`");
   }
   for (std::size_t i = 0; i < f.matches.scan_points.size(); ++i)
     r.landmarks_used.push_back({f.tmpl.landmark_names[i], f.matches.scan_points[i]});
@@ -579,7 +579,7 @@ void judge_fit(FitRun& f) {
   if (!check.passed) {
     if (!f.o.force)
       throw FitRefused(f.o.scan.string() + ": the fit is not trustworthy (" + check.problem +
-                         "): check the scan, give its landmarks with `landmarks`, or `force` to keep it");
+                       "): check the scan, give its landmarks with `landmarks`, or `force` to keep it");
     r.forced = true;
   }
 }

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <iomanip>
 #include <sstream>
 
 namespace skinbank::pipeline {
@@ -231,6 +232,12 @@ std::string nearest_name(std::string_view typed, const std::vector<std::string>&
   const std::size_t longest = std::max(typed.size(), best.size());
   if (best.empty() || best_distance == 0 || 3 * best_distance > longest) return "";
   return best;
+}
+
+std::string format_number(double v, int precision) {
+  std::ostringstream s;
+  s << std::setprecision(precision) << v;
+  return s.str();
 }
 
 }  // namespace skinbank::pipeline

@@ -51,12 +51,6 @@ std::string unit_of(const store::SubjectInfo& i) {
 
 }  // namespace
 
-std::string format_number(double v, int precision) {
-  std::ostringstream s;
-  s << std::setprecision(precision) << v;
-  return s.str();
-}
-
 nlohmann::json add_json(const AddOptions& o, const AddResult& r) {
   const store::SubjectInfo& info = r.info;
   const std::uint64_t mapped = info.mapped_count, covered = info.covered_count;

@@ -19,7 +19,8 @@
 
 namespace skinbank::pipeline {
 
-//! v with `precision` significant digits (iostream's default notation), for report lines.
+//! v with `precision` significant digits (iostream's default notation), for report lines. In
+//! skinbank_pipeline_core (option_table.cpp), so that the print and export lines can use it too.
 std::string format_number(double v, int precision = 4);
 
 //! The subject added: counts, mapped fractions, fit figures (as lengths too when the unit is known).

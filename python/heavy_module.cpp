@@ -25,7 +25,7 @@ py::dict print_mesh(const fs::path& input, const fs::path& output, const py::kwa
   o.input = input;
   o.output = output;
   apply_keywords(pipeline::print_options(), o, options, "print_mesh");
-  pipeline::PrintOutcome r;
+  pipeline::PrintJobResult r;
   {
     py::gil_scoped_release release;
     pipeline::PrintJob job(o);

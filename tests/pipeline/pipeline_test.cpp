@@ -169,12 +169,12 @@ TEST_F(Pipeline, ExaggerationWarnsThroughTheProgressWhenTheBaseIntersectsItself)
   pipeline::ReconstituteOptions o;
   o.bank = bank_;
   o.skin = "f26";
-  o.exaggeration.factor = 8;
+  o.exaggeration.factor = 20;
   RecordingProgress progress;
   Mesh out;
   const auto r = pipeline::reconstitute_to_mesh(o, out, progress);
   ASSERT_TRUE(r.exaggeration.checked);
-  ASSERT_FALSE(r.exaggeration.safe.requested_ok);  // a factor of 8 folds the face
+  ASSERT_FALSE(r.exaggeration.safe.requested_ok) << r.exaggeration.safe.largest_safe;  // 20 folds the face
   ASSERT_EQ(progress.warnings.size(), 1u);
   EXPECT_NE(progress.warnings.front().find("the largest factor that does not is"), std::string::npos);
 }

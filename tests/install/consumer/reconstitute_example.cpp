@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
     options.bank = bank_file;
     options.skin = id;
     skinbank::Mesh face;
-    const pipeline::ReconstituteSummary same = pipeline::reconstitute_to_mesh(options, face);
+    const pipeline::ReconstituteResult same = pipeline::reconstitute_to_mesh(options, face);
     std::filesystem::create_directories(output);
     skinbank::stream::write_mesh(output / (id + ".ply"), face);
     std::printf("round trip: %zu vertices, %zu triangles (%llu unmapped)\n", face.vertices.size(),
@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
     // header records what made it.
     options.exaggeration.factor = 0.5;
     options.output = output / (id + "_50.ply");
-    const pipeline::ReconstituteSummary more = pipeline::reconstitute_to_file(options);
+    const pipeline::ReconstituteResult more = pipeline::reconstitute_to_file(options);
     std::printf("exaggerated: %llu vertices written to %s\n", static_cast<unsigned long long>(more.vertices),
                 options.output.c_str());
     for (const std::string& line : more.provenance) std::printf("  %s\n", line.c_str());
