@@ -69,7 +69,7 @@ if [[ -n $python ]]; then
     [[ -e $site/$(basename "$stub") ]] || fail "$(basename "$stub") is not installed beside the module"
   done
   # No PYTHONPATH: the user site-packages of the (moved) user base is on sys.path.
-  env -u PYTHONPATH LD_PRELOAD=${SKINBANK_ASAN_RUNTIME:-} PYTHONUSERBASE=$prefix "$python" -c "
+  env -u PYTHONPATH "LD_PRELOAD=${SKINBANK_ASAN_RUNTIME:-}" PYTHONUSERBASE=$prefix "$python" -c "
 import skinbank
 assert skinbank.__file__.startswith('$site/'), skinbank.__file__
 t = str(skinbank.find_template())

@@ -34,7 +34,7 @@ grep -q 'skinbank.*\.so$' "$work/files.txt" || fail "pip installed no module: $(
 grep -q 'share/skinbank/canonical_face_model.obj$' "$work/files.txt" || fail "pip installed no template"
 
 cd "$work"
-env -u PYTHONPATH -u SKINBANK_DATA LD_PRELOAD=${SKINBANK_ASAN_RUNTIME:-} "$env" -c "
+env -u PYTHONPATH -u SKINBANK_DATA "LD_PRELOAD=${SKINBANK_ASAN_RUNTIME:-}" "$env" -c "
 import sys, skinbank
 assert skinbank.__file__.startswith('$work/env/lib/'), skinbank.__file__
 t = str(skinbank.find_template())
