@@ -16,7 +16,7 @@ namespace skinbank::pipeline {
 
 //! The subject's counts, fit, frame, parameters and provenance; the keys are the bank's attribute names
 //! (docs/bank-format.md), the rotation of to_scan a 3 x 3 array of rows. Figures a subject stored
-//! before they existed are null. A subject stored with its unit (`add --unit`) also has "units" and
+//! before they existed are null. A subject stored with its unit (`add`'s `unit`) also has "units" and
 //! its fit errors as lengths in that unit (fit_rms_length, fit_max_length).
 nlohmann::json subject_json(const store::SubjectInfo& info);
 //! The subject's landmarks as {name: [x, y, z]} in its scan frame.

@@ -825,7 +825,8 @@ std::string options_reference() {
          "(`pipeline/operation_options.cpp`);\n"
          "`tests/pipeline/option_table_test.cpp` checks that this file is that text. A flag is the name with "
          "`-`\n"
-         "for `_` (`--max-offset`; a flag that is on by default is `--no-NAME`), a Python keyword is the "
+         "for `_` after two dashes (a flag that is on by default is turned off with `no-` before its name), "
+         "a Python keyword is the "
          "name, a\n"
          "manifest column is the name (or an alias). \"in\" says where an option is offered; every option "
          "is\n"
@@ -842,8 +843,9 @@ std::string options_reference() {
          table_markdown("augment job (the augment manifest's columns)", augment_job_options()) +
          table_markdown("build", build_options()) + table_markdown("center", center_options()) +
          table_markdown("regions", regions_options()) +
-         table_markdown("export --bases", export_bases_options()) +
-         table_markdown("export --displacement-map", displacement_map_options()) +
+         table_markdown("export of the bases (Python `Bank.export_bases`)", export_bases_options()) +
+         table_markdown("export of a displacement map (Python `Bank.export_displacement_map`)",
+                        displacement_map_options()) +
          table_markdown("render", render_options());
 }
 
