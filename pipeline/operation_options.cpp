@@ -831,7 +831,7 @@ std::string options_reference() {
          "manifest column is the name (or an alias). \"in\" says where an option is offered; every option "
          "is\n"
          "checked the same way wherever its value comes from. print's table is `print_options()` in\n"
-         "`pipeline/print.cpp`, beside the print geometry it alone links (`skinbank print --help` lists "
+         "`pipeline/print.cpp`, beside the print geometry it alone links (the help of `skinbank print` lists "
          "it).\n\n" +
          table_markdown("fit (and the fit of add and augment)", fit_options()) +
          table_markdown(
