@@ -192,96 +192,133 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
   return {ids, faces.size()};
 }
 
-DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, Progress& progress) {
+namespace {
+
+//! The files a displacement map export writes, every one checked against its inputs before anything
+//! is read: the map, its sidecar (named after the whole map name, so that a.png and a.exr each have
+//! their own) and the normal map when asked for.
+struct MapFiles {
+  fs::path map, sidecar, template_obj;
+  bool exr = false;
+  bool normals = false;
+};
+
+MapFiles check_map_files(const DisplacementMapOptions& o) {
   if (o.subject.empty())
     throw OptionError("subject", "the displacement map needs the subject whose skin it bakes");
   if (o.size == 0) throw OptionError("displacement_map", "no size given");
   displacement_map_options().validate(o);
-  const fs::path& out = o.output;
-  const bool exr = out.extension() == ".exr";
-  if (out.extension() != ".png" && !exr)
-    throw InvalidInput(out.string() + ": a displacement map is written as .png (16-bit) or .exr (float)");
-  const fs::path obj = o.template_obj.empty() ? find_template().mesh : o.template_obj;
-  // The sidecar is named after the whole map name, so a.png and a.exr each have their own.
-  const fs::path sidecar = out.string() + ".json";
-  const stream::InputFiles inputs = export_inputs(o.bank, obj);
-  inputs.check_output(out, "`output`");
-  inputs.check_output(sidecar, "`output`");
-  const bool normals = !o.normal_map.empty();
-  if (normals) {
+  MapFiles f;
+  f.map = o.output;
+  f.exr = f.map.extension() == ".exr";
+  if (f.map.extension() != ".png" && !f.exr)
+    throw InvalidInput(f.map.string() + ": a displacement map is written as .png (16-bit) or .exr (float)");
+  f.template_obj = o.template_obj.empty() ? find_template().mesh : o.template_obj;
+  f.sidecar = f.map.string() + ".json";
+  const stream::InputFiles inputs = export_inputs(o.bank, f.template_obj);
+  inputs.check_output(f.map, "`output`");
+  inputs.check_output(f.sidecar, "`output`");
+  f.normals = !o.normal_map.empty();
+  if (f.normals) {
     if (o.normal_map.extension() != ".png")
       throw InvalidInput(o.normal_map.string() + ": a normal map is written as .png");
     inputs.check_output(o.normal_map, "`normal_map`");
-    if (stream::InputFiles({{out, "map"}, {sidecar, "sidecar"}}).overwritten_by(o.normal_map))
+    if (stream::InputFiles({{f.map, "map"}, {f.sidecar, "sidecar"}}).overwritten_by(o.normal_map))
       throw InvalidInput(o.normal_map.string() + ": the normal map needs a name of its own");
   }
-  const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
-  const store::TemplateRecord tmpl = bank.read_template();
-  const std::vector<TexCoord> template_uv = bank_template_texcoords(tmpl, obj);
-  progress.set_label("reading the skin");
-  const SkinTexture skin = read_skin_texture(bank, o.subject, template_uv);
-  progress.set_label("baking");
-  const DisplacementMap map = bake_displacement(bank, o.subject, skin, o.size, o.padding, normals);
-  const QuantizedMap q = quantize(map);
-  const store::SubjectInfo info = bank.info(o.subject);
+  return f;
+}
+
+//! What the sidecar says of the map: whose skin, how to decode a value, what surface and texture
+//! coordinates it is on. Also written into the image's own text chunk.
+nlohmann::json map_description(const DisplacementMapOptions& o, const MapFiles& f,
+                               const store::SubjectInfo& info, const DisplacementMap& map,
+                               const QuantizedMap& q) {
   nlohmann::json j;
   j["subject"] = o.subject;
   j["source_file"] = info.source_file;
   j["size"] = q.size;
-  if (!exr) {
+  if (!f.exr) {
     j["offset"] = q.offset;
     j["scale"] = q.scale;
   }
-  j["decode"] = exr ? "d = value (float channel Y)" : "d = offset + scale * value (value: the 16-bit sample)";
+  j["decode"] =
+      f.exr ? "d = value (float channel Y)" : "d = offset + scale * value (value: the 16-bit sample)";
   j["d_min"] = q.min;
   j["d_max"] = q.max;
   j["units"] = "the subject's scan units";
   j["surface"] = "the subject's base model after " + std::to_string(info.domain_levels) +
                  " further Loop steps (the bank's domain); d along its interpolated vertex normal";
-  j["texture_coordinates"] = "the template's vt (" + obj.filename().string() +
+  j["texture_coordinates"] = "the template's vt (" + f.template_obj.filename().string() +
                              "), carried linearly through the Loop steps; v up, image row 0 at v = 1";
   j["covered_texels"] = map.covered;
   j["padded_texels"] = map.padded;
   j["empty_texels_hold"] = "d = 0";
   j["overlaps"] = "where the scan folds over the base, a texel keeps the largest d";
-  char description[256];
-  if (exr)
-    std::snprintf(description, sizeof description,
+  return j;
+}
+
+//! The map as a 16-bit PNG (quantized) or a float EXR, with a one-line description and the sidecar's
+//! JSON in its text chunks.
+void write_map_image(const DisplacementMapOptions& o, const MapFiles& f, const DisplacementMap& map,
+                     const QuantizedMap& q, const nlohmann::json& description) {
+  char line[256];
+  if (f.exr)
+    std::snprintf(line, sizeof line,
                   "skinbank displacement map of subject %s: d = value of channel Y (scan units)",
                   o.subject.c_str());
   else
-    std::snprintf(description, sizeof description,
+    std::snprintf(line, sizeof line,
                   "skinbank displacement map of subject %s: d = %.9g + %.9g * value (scan units)",
                   o.subject.c_str(), q.offset, q.scale);
   const std::vector<stream::PngText> texts = {
-      {"Description", description},
-      {"skinbank", j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)}};
-  if (exr) {
+      {"Description", line},
+      {"skinbank", description.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)}};
+  if (f.exr) {
     // Full precision; texels without a value hold 0, as in the PNG.
     std::vector<float> values(map.d);
     for (float& v : values)
       if (std::isnan(v)) v = 0;
-    stream::write_exr_float(out, map.size, map.size, values, texts);
+    stream::write_exr_float(f.map, map.size, map.size, values, texts);
   } else {
-    stream::write_png_gray16(out, q.size, q.size, q.values, texts);
+    stream::write_png_gray16(f.map, q.size, q.size, q.values, texts);
   }
-  if (normals) {
-    // 8-bit RGB (alpha opaque): each component c in [-1, 1] as (c + 1) / 2.
-    std::vector<std::uint8_t> rgba(map.normals.size() * 4);
-    for (std::size_t k = 0; k < map.normals.size(); ++k) {
-      for (int c = 0; c < 3; ++c)
-        rgba[4 * k + c] =
-            std::uint8_t(std::lround(std::clamp((map.normals[k][c] + 1.f) * 0.5f, 0.f, 1.f) * 255.f));
-      rgba[4 * k + 3] = 255;
-    }
-    stream::write_png(o.normal_map, map.size, map.size, rgba);
+}
+
+//! The tangent-space normals as 8-bit RGB (alpha opaque): each component c in [-1, 1] as (c + 1) / 2.
+void write_normal_map(const fs::path& path, const DisplacementMap& map) {
+  std::vector<std::uint8_t> rgba(map.normals.size() * 4);
+  for (std::size_t k = 0; k < map.normals.size(); ++k) {
+    for (int c = 0; c < 3; ++c)
+      rgba[4 * k + c] =
+          std::uint8_t(std::lround(std::clamp((map.normals[k][c] + 1.f) * 0.5f, 0.f, 1.f) * 255.f));
+    rgba[4 * k + 3] = 255;
   }
-  write_text_file(sidecar, j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+  stream::write_png(path, map.size, map.size, rgba);
+}
+
+}  // namespace
+
+DisplacementMapResult export_displacement_map(const DisplacementMapOptions& o, Progress& progress) {
+  const MapFiles files = check_map_files(o);
+  const store::Bank bank = store::Bank::open(o.bank, store::OpenMode::ReadOnly);
+  const store::TemplateRecord tmpl = bank.read_template();
+  const std::vector<TexCoord> template_uv = bank_template_texcoords(tmpl, files.template_obj);
+  progress.set_label("reading the skin");
+  const SkinTexture skin = read_skin_texture(bank, o.subject, template_uv);
+  progress.set_label("baking");
+  const DisplacementMap map = bake_displacement(bank, o.subject, skin, o.size, o.padding, files.normals);
+  const QuantizedMap q = quantize(map);
+  const nlohmann::json description = map_description(o, files, bank.info(o.subject), map, q);
+  write_map_image(o, files, map, q, description);
+  if (files.normals) write_normal_map(o.normal_map, map);
+  write_text_file(files.sidecar,
+                  description.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   DisplacementMapResult r;
   r.size = q.size;
-  r.exr = exr;
+  r.exr = files.exr;
   r.covered = map.covered;
-  r.sidecar = sidecar;
+  r.sidecar = files.sidecar;
   r.offset = q.offset;
   r.scale = q.scale;
   r.min = q.min;

@@ -195,91 +195,120 @@ const OptionTable<FitJobOptions>& fit_options() {
   return table;
 }
 
-const OptionTable<AddOptions>& add_options() {
+namespace {
+
+//! add's own options before the fit's: the subject, and the template of a new bank.
+std::vector<Option<AddOptions>> add_subject_options() {
   using O = AddOptions;
-  static const OptionTable<O> table = [] {
-    OptionTable<O> t;
-    OptionSpec id = with(spec("id", OptionKind::Text, "Subject id"), kFrontEnds, {}, "the scan's file stem");
-    id.check = subject_id_problem;
-    OptionSpec unit = with(spec("unit", OptionKind::Choice,
-                                "The scan's length unit, recorded with the subject; fit errors are then also "
-                                "given in it"),
-                           kFrontEnds | kManifest | kStored, {}, "not recorded");
-    unit.stored_as = "units";  // as banks have always stored it
-    t.options = {
-        bind<O>(
-            id, [](O & o) -> auto& { return o.id; }),
-        bind<O>(
-            spec("replace", OptionKind::Flag, "Replace a subject with the same id"),
-            [](O & o) -> auto& { return o.replace; }),
-        bind_choice<O, LengthUnit>(
-            unit, [](O & o) -> auto& { return o.unit; },
-            {{LengthUnit::Millimetre, "mm"}, {LengthUnit::Centimetre, "cm"}, {LengthUnit::Metre, "m"}}),
-        bind<O>(
-            with(input_path("template", "Template mesh for a new bank (an existing bank keeps its own)"),
-                 kFrontEnds, {}, "SKINBANK_TEMPLATE, SKINBANK_DATA, the installation's, the source tree's"),
-            [](O & o) -> auto& { return o.template_mesh; }),
-        bind<O>(
-            with(input_path("template_landmarks", "Template feature points (CSV name,vertex)"), kFrontEnds,
-                 {}, "canonical_face_landmarks.csv beside the template"),
-            [](O & o) -> auto& { return o.template_landmarks; }),
-    };
-    append_options(t.options, fit_options(), &O::fit);
-    std::vector<Option<O>> rest = {
-        bind<O>(
-            with(integer("domain_levels", "Loop steps from the base model to the domain the scan maps onto",
-                         0, 4),
-                 kFrontEnds | kManifest | kStored),
-            [](O & o) -> auto& { return o.domain_levels; }),
-        bind<O>(
-            with(positive("candidate_tolerance", "Candidate box growth e", kDiagonal), kFrontEnds | kStored,
-                 {"tolerance"}),
-            [](O & o) -> auto& { return o.mapping.candidate_tolerance; }),
-        bind<O>(
-            with(positive("max_offset", "Largest offset |d| a mapped vertex may have", kDiagonal),
-                 kFrontEnds | kStored),
-            [](O & o) -> auto& { return o.mapping.max_offset; }),
-        bind<O>(
-            with(number("alpha", "Lower bound of u, v and u+v", "", -kInf, kInf), kFrontEnds | kStored),
-            [](O & o) -> auto& { return o.mapping.alpha; }),
-        bind<O>(
-            with(number("beta", "Upper bound of u, v and u+v", "", -kInf, kInf), kFrontEnds | kStored),
-            [](O & o) -> auto& { return o.mapping.beta; }),
-        bind<O>(
-            with(positive("max_error", "Largest reconstruction error of a mapped vertex", kDiagonal),
-                 kFrontEnds | kStored),
-            [](O & o) -> auto& { return o.mapping.max_error; }),
-        bind<O>(
-            with(integer("correction_neighbours",
-                         "Mapped neighbours per unmapped vertex, the centers of detail correction", 1, 64),
-                 kFrontEnds | kStored, {"neighbours"}),
-            [](O & o) -> auto& { return o.correction.neighbours; }),
-        bind<O>(
-            with(positive("correction_radius", "Farthest neighbour of detail correction", kDiagonal),
-                 kFrontEnds | kStored, {"neighbour_radius"}),
-            [](O & o) -> auto& { return o.correction.radius; }),
-        bind<O>(
-            with(integer("stages",
-                         "1: the scan maps onto the base model's domain; 2: onto a simplified model of the "
-                         "scan, which maps onto the base (the two-stage parameterization)",
-                         1, 2),
-                 kFrontEnds | kManifest | kStored),
-            [](O & o) -> auto& { return o.stages; }),
-        bind<O>(
-            with(integer("simplified_triangles", "Size of the two-stage simplified model", 100, 1000000),
-                 kFrontEnds | kManifest | kStored),
-            [](O & o) -> auto& { return o.two_stage.triangles; }),
-        bind<O>(
-            with(integer("simplified_levels",
-                         "Loop steps from the two-stage simplified model to the domain the scan maps onto", 0,
-                         3),
-                 kFrontEnds | kManifest | kStored),
-            [](O & o) -> auto& { return o.two_stage.levels; }),
-        bind<O>(
-            integer("chunk", "Vertices per pipeline chunk", 1, 1 << 24),
-            [](O & o) -> auto& { return o.chunk; }),
-    };
-    for (auto& o : rest) t.options.push_back(std::move(o));
+  OptionSpec id = with(spec("id", OptionKind::Text, "Subject id"), kFrontEnds, {}, "the scan's file stem");
+  id.check = subject_id_problem;
+  OptionSpec unit = with(spec("unit", OptionKind::Choice,
+                              "The scan's length unit, recorded with the subject; fit errors are then also "
+                              "given in it"),
+                         kFrontEnds | kManifest | kStored, {}, "not recorded");
+  unit.stored_as = "units";  // as banks have always stored it
+  return {
+      bind<O>(
+          id, [](O & o) -> auto& { return o.id; }),
+      bind<O>(
+          spec("replace", OptionKind::Flag, "Replace a subject with the same id"),
+          [](O & o) -> auto& { return o.replace; }),
+      bind_choice<O, LengthUnit>(
+          unit, [](O & o) -> auto& { return o.unit; },
+          {{LengthUnit::Millimetre, "mm"}, {LengthUnit::Centimetre, "cm"}, {LengthUnit::Metre, "m"}}),
+      bind<O>(
+          with(input_path("template", "Template mesh for a new bank (an existing bank keeps its own)"),
+               kFrontEnds, {}, "SKINBANK_TEMPLATE, SKINBANK_DATA, the installation's, the source tree's"),
+          [](O & o) -> auto& { return o.template_mesh; }),
+      bind<O>(
+          with(input_path("template_landmarks", "Template feature points (CSV name,vertex)"), kFrontEnds, {},
+               "canonical_face_landmarks.csv beside the template"),
+          [](O & o) -> auto& { return o.template_landmarks; }),
+  };
+}
+
+//! The mapping of the scan's vertices onto the domain (paper 001 section 4).
+std::vector<Option<AddOptions>> add_mapping_options() {
+  using O = AddOptions;
+  return {
+      bind<O>(
+          with(integer("domain_levels", "Loop steps from the base model to the domain the scan maps onto", 0,
+                       4),
+               kFrontEnds | kManifest | kStored),
+          [](O & o) -> auto& { return o.domain_levels; }),
+      bind<O>(
+          with(positive("candidate_tolerance", "Candidate box growth e", kDiagonal), kFrontEnds | kStored,
+               {"tolerance"}),
+          [](O & o) -> auto& { return o.mapping.candidate_tolerance; }),
+      bind<O>(
+          with(positive("max_offset", "Largest offset |d| a mapped vertex may have", kDiagonal),
+               kFrontEnds | kStored),
+          [](O & o) -> auto& { return o.mapping.max_offset; }),
+      bind<O>(
+          with(number("alpha", "Lower bound of u, v and u+v", "", -kInf, kInf), kFrontEnds | kStored),
+          [](O & o) -> auto& { return o.mapping.alpha; }),
+      bind<O>(
+          with(number("beta", "Upper bound of u, v and u+v", "", -kInf, kInf), kFrontEnds | kStored),
+          [](O & o) -> auto& { return o.mapping.beta; }),
+      bind<O>(
+          with(positive("max_error", "Largest reconstruction error of a mapped vertex", kDiagonal),
+               kFrontEnds | kStored),
+          [](O & o) -> auto& { return o.mapping.max_error; }),
+  };
+}
+
+//! The detail correction of the vertices left unmapped.
+std::vector<Option<AddOptions>> add_correction_options() {
+  using O = AddOptions;
+  return {
+      bind<O>(
+          with(integer("correction_neighbours",
+                       "Mapped neighbours per unmapped vertex, the centers of detail correction", 1, 64),
+               kFrontEnds | kStored, {"neighbours"}),
+          [](O & o) -> auto& { return o.correction.neighbours; }),
+      bind<O>(
+          with(positive("correction_radius", "Farthest neighbour of detail correction", kDiagonal),
+               kFrontEnds | kStored, {"neighbour_radius"}),
+          [](O & o) -> auto& { return o.correction.radius; }),
+  };
+}
+
+//! The two-stage parameterization, and how the scan is streamed.
+std::vector<Option<AddOptions>> add_stage_options() {
+  using O = AddOptions;
+  return {
+      bind<O>(
+          with(integer("stages",
+                       "1: the scan maps onto the base model's domain; 2: onto a simplified model of the "
+                       "scan, which maps onto the base (the two-stage parameterization)",
+                       1, 2),
+               kFrontEnds | kManifest | kStored),
+          [](O & o) -> auto& { return o.stages; }),
+      bind<O>(
+          with(integer("simplified_triangles", "Size of the two-stage simplified model", 100, 1000000),
+               kFrontEnds | kManifest | kStored),
+          [](O & o) -> auto& { return o.two_stage.triangles; }),
+      bind<O>(
+          with(integer("simplified_levels",
+                       "Loop steps from the two-stage simplified model to the domain the scan maps onto", 0,
+                       3),
+               kFrontEnds | kManifest | kStored),
+          [](O & o) -> auto& { return o.two_stage.levels; }),
+      bind<O>(
+          integer("chunk", "Vertices per pipeline chunk", 1, 1 << 24),
+          [](O & o) -> auto& { return o.chunk; }),
+  };
+}
+
+}  // namespace
+
+const OptionTable<AddOptions>& add_options() {
+  static const OptionTable<AddOptions> table = [] {
+    OptionTable<AddOptions> t;
+    t.options = add_subject_options();
+    append_options(t.options, fit_options(), &AddOptions::fit);
+    for (auto group : {add_mapping_options, add_correction_options, add_stage_options})
+      for (auto& o : group()) t.options.push_back(std::move(o));
     return t;
   }();
   return table;

@@ -601,25 +601,10 @@ const char* const kFrames =
     "template's normalized frame (to_scan undone: position, orientation and scale taken out, the frame "
     "`export --bases` writes), where subjects differ by shape only.";
 
-}  // namespace
-}  // namespace skinbank::python
-
-PYBIND11_MODULE(skinbank, m) {
-  using namespace skinbank;
-  using python::Bank;
-  m.doc() =
-      "skinbank: fit face scans, bank their 3D skin, reconstitute faces at full resolution.\n\n"
-      "Every operation of the command line, with the same options as keywords (docs/options.md). Lengths "
-      "are in the unit of the scan they come from unless an option says otherwise.";
-  m.attr("__version__") = SKINBANK_VERSION;
-  python::define_errors(m);
-  python::bind_mesh(m);
-  const std::string frames = python::kFrames;
-
-  py::class_<Bank>(m, "Bank",
-                   "A skin bank (HDF5 file); opened for each call, so it never holds the file open")
-      .def(py::init<fs::path>(), py::arg("path"))
-      .def_property_readonly("path", &Bank::path)
+//! The Bank's reading: its subjects, what it records, base models, landmarks and skins, reconstitution.
+void bind_bank_reading(py::class_<Bank>& cls) {
+  const std::string frames = kFrames;
+  cls.def_property_readonly("path", &Bank::path)
       .def("subjects", &Bank::subjects, "Subject ids, sorted")
       .def("info", &Bank::info, py::arg("id"), "What the bank records about a subject, as a dict")
       .def("base", &Bank::base, py::arg("id"), py::arg("frame") = "scan",
@@ -651,28 +636,31 @@ PYBIND11_MODULE(skinbank, m) {
           "unmapped; d along the domain's normal, in the scan's unit")
       .def(
           "reconstitute", &Bank::reconstitute, py::arg("skin"),
-          python::keyword_doc(
+          keyword_doc(
               "A skin on a base model (the skin's own, or subject `shape`'s), optionally exaggerated against "
               "the center face: a Mesh with the skin's colours and texture coordinates (normals: the stored "
               "ones in a round trip, recomputed otherwise), in the shape's scan frame and unit, vertices in "
               "the skin's scan order; the same as `skinbank reconstitute` writes",
               pipeline::reconstitute_options(), {"skin"})
+              .c_str());
+}
+
+//! The Bank's operations: add, build, verify, augment, center, regions, render, export.
+void bind_bank_operations(py::class_<Bank>& cls) {
+  cls.def("add", &Bank::add, py::arg("scan"),
+          keyword_doc("Fits the scan, captures its skin and stores it (the bank is created when "
+                      "missing). Returns the subject's info. A scan the fit refuses raises FitRefused",
+                      pipeline::add_options())
               .c_str())
-      .def("add", &Bank::add, py::arg("scan"),
-           python::keyword_doc(
-               "Fits the scan, captures its skin and stores it (the bank is created when "
-               "missing). Returns the subject's info. A scan the fit refuses raises FitRefused",
-               pipeline::add_options())
-               .c_str())
       .def("build", &Bank::build, py::arg("manifest") = py::none(), py::arg("scans") = py::none(),
-           (python::keyword_doc(
+           (keyword_doc(
                 "Adds many scans, resumable, as `skinbank build` does: from a CSV manifest (manifest=), or a "
                 "list of scans (ids their file stems) or a dict {id: scan} (scans=). A failed row does not "
                 "stop the rest: it is in the result's rows with status 'failed' and its error. Returns "
                 "{rows, added, replaced, skipped, failed, jobs, seconds}",
                 pipeline::build_options()) +
             "\nAnd every option of add, as the rows' default:\n" +
-            python::keyword_lines(pipeline::add_options(), {"id", "replace"}))
+            keyword_lines(pipeline::add_options(), {"id", "replace"}))
                .c_str())
       .def(
           "verify", &Bank::verify,
@@ -681,7 +669,7 @@ PYBIND11_MODULE(skinbank, m) {
           "problems: [{subject, dataset, problem}], notes, forced}")
       .def("augment", &Bank::augment, py::arg("scan"), py::arg("skin"), py::arg("output") = py::none(),
            // The job's own keywords (landmarks, exaggerate) are the same options as these.
-           python::keyword_doc(
+           keyword_doc(
                "Resolution augmentation of a low-quality scan: the template fitted to it (not stored), "
                "optionally exaggerated, with the bank's skin on it. A Mesh (a list of them when `skin` is a "
                "list), in the scan's frame and unit, with the skin's colours and texture coordinates. "
@@ -689,41 +677,42 @@ PYBIND11_MODULE(skinbank, m) {
                pipeline::augment_options())
                .c_str())
       .def("center", &Bank::center, py::arg("output") = py::none(),
-           python::keyword_doc(
-               "The center face (the mean base model) of all or chosen subjects: a Mesh in the "
-               "template's normalized frame, or subject `frame`'s scan frame. output: also "
-               "written there",
-               pipeline::center_options())
+           keyword_doc("The center face (the mean base model) of all or chosen subjects: a Mesh in the "
+                       "template's normalized frame, or subject `frame`'s scan frame. output: also "
+                       "written there",
+                       pipeline::center_options())
                .c_str())
       .def("regions", &Bank::regions, py::arg("output"),
-           python::keyword_doc(
-               "Writes the template's face regions as JSON (the file `regions=` takes). Returns "
-               "{regions: {name: vertices}, template_vertices, falloff}",
-               pipeline::regions_options())
+           keyword_doc("Writes the template's face regions as JSON (the file `regions=` takes). Returns "
+                       "{regions: {name: vertices}, template_vertices, falloff}",
+                       pipeline::regions_options())
                .c_str())
       .def("render", &Bank::render, py::arg("output"),
-           python::keyword_doc("Pictures of the bank's subjects (subject=) as one PNG, as `skinbank render "
-                               "bank.h5` draws them. Returns {width, height, pictures, seconds}",
-                               pipeline::render_options())
+           keyword_doc("Pictures of the bank's subjects (subject=) as one PNG, as `skinbank render "
+                       "bank.h5` draws them. Returns {width, height, pictures, seconds}",
+                       pipeline::render_options())
                .c_str())
       .def("export_bases", &Bank::export_bases, py::arg("output"),
-           python::keyword_doc("Writes every chosen subject's base model into the folder `output` (one "
-                               "connectivity, the template's feature points, index.csv and index.json), "
-                               "as `skinbank export --bases` does. Returns {subjects, triangle_count}",
-                               pipeline::export_bases_options())
+           keyword_doc("Writes every chosen subject's base model into the folder `output` (one "
+                       "connectivity, the template's feature points, index.csv and index.json), "
+                       "as `skinbank export --bases` does. Returns {subjects, triangle_count}",
+                       pipeline::export_bases_options())
                .c_str())
       .def("export_displacement_map", &Bank::export_displacement_map, py::arg("output"), py::arg("subject"),
            py::arg("size"),
-           python::keyword_doc(
-               "Bakes the subject's skin offsets into the template's texture layout, size x size "
-               "texels: a 16-bit PNG (d = offset + scale * value) or an OpenEXR float map (.exr), "
-               "with a JSON sidecar, as `skinbank export --displacement-map` does. Returns the "
-               "figures (d in the scan's unit)",
-               pipeline::displacement_map_options(), {"subject", "displacement_map"})
-               .c_str())
-      .def("remove", &Bank::remove, py::arg("ids"),
-           "Removes subjects (all checked first: an unknown id removes nothing); compact() gives the space "
-           "back")
+           keyword_doc("Bakes the subject's skin offsets into the template's texture layout, size x size "
+                       "texels: a 16-bit PNG (d = offset + scale * value) or an OpenEXR float map (.exr), "
+                       "with a JSON sidecar, as `skinbank export --displacement-map` does. Returns the "
+                       "figures (d in the scan's unit)",
+                       pipeline::displacement_map_options(), {"subject", "displacement_map"})
+               .c_str());
+}
+
+//! The Bank's subject management and its report.
+void bind_bank_edits(py::class_<Bank>& cls) {
+  cls.def("remove", &Bank::remove, py::arg("ids"),
+          "Removes subjects (all checked first: an unknown id removes nothing); compact() gives the space "
+          "back")
       .def("rename", &Bank::rename, py::arg("old"), py::arg("new"), "Gives a subject another id")
       .def("merge", &Bank::merge, py::arg("others"), py::arg("copy") = false,
            "Brings the subjects of other banks (same template) in: linked (the other banks must stay) or "
@@ -738,32 +727,33 @@ PYBIND11_MODULE(skinbank, m) {
           py::arg("thumbnail") = 240, py::arg("thumbnails") = true,
           "Writes the HTML page `skinbank report` writes (pictures in <name>_files/ beside it); build_log: a "
           "build's JSON summary, whose refused rows it lists. Returns the counts");
+}
 
-  m.def(
-      "fit", &python::fit, py::arg("scan"),
-      python::keyword_doc("Fits the template to a scan: the base model (vertices float32 n x 3 in the scan's "
-                          "frame and unit, faces uint32 m x 3). A fit that fails its quality check raises "
-                          "FitRefused unless force=True. Also template= and template_landmarks= as add takes "
-                          "them",
-                          pipeline::fit_options())
-          .c_str());
-  m.def(
-      "detect_landmarks", &python::detect_landmarks, py::arg("scan"),
-      python::keyword_doc("Finds a scan's landmarks as `skinbank landmarks scan.ply` does (the fit and its "
-                          "quality check included): (names, float32 k x 3 in the scan's frame and unit, the "
-                          "fit check as a dict). landmarks_out= also writes them (.pp or CSV). Also "
-                          "template= and template_landmarks=",
-                          pipeline::fit_options())
-          .c_str());
+//! The module's functions on scans and mesh files.
+void bind_functions(py::module_& m) {
+  m.def("fit", &fit, py::arg("scan"),
+        keyword_doc("Fits the template to a scan: the base model (vertices float32 n x 3 in the scan's "
+                    "frame and unit, faces uint32 m x 3). A fit that fails its quality check raises "
+                    "FitRefused unless force=True. Also template= and template_landmarks= as add takes "
+                    "them",
+                    pipeline::fit_options())
+            .c_str());
+  m.def("detect_landmarks", &detect_landmarks, py::arg("scan"),
+        keyword_doc("Finds a scan's landmarks as `skinbank landmarks scan.ply` does (the fit and its "
+                    "quality check included): (names, float32 k x 3 in the scan's frame and unit, the "
+                    "fit check as a dict). landmarks_out= also writes them (.pp or CSV). Also "
+                    "template= and template_landmarks=",
+                    pipeline::fit_options())
+            .c_str());
   m.def(
       "read_mesh",
       [](const fs::path& path) {
-        python::MeshData mesh;
+        MeshData mesh;
         {
           py::gil_scoped_release release;
-          mesh = python::read_mesh_data(path);
+          mesh = read_mesh_data(path);
         }
-        return python::to_python(mesh);
+        return to_python(mesh);
       },
       py::arg("path"),
       "Reads a .ply, .obj or .stl mesh with the colours, normals and texture coordinates it has: a Mesh in "
@@ -771,10 +761,10 @@ PYBIND11_MODULE(skinbank, m) {
       "file's coordinates");
   m.def(
       "write_mesh",
-      [](const fs::path& path, const python::PyMesh& mesh) {
-        const python::MeshData data = python::from_python(mesh);
+      [](const fs::path& path, const PyMesh& mesh) {
+        const MeshData data = from_python(mesh);
         py::gil_scoped_release release;
-        python::write_mesh_data(path, data);
+        write_mesh_data(path, data);
       },
       py::arg("path"), py::arg("mesh"),
       "Writes a Mesh (format from the extension: PLY keeps every attribute, OBJ colours, normals, texture "
@@ -783,10 +773,9 @@ PYBIND11_MODULE(skinbank, m) {
   m.def(
       "write_mesh",
       [](const fs::path& path, const py::object& vertices, const py::object& faces) {
-        const python::MeshData data =
-            python::from_python({vertices, faces, py::none(), py::none(), py::none(), {}, {}});
+        const MeshData data = from_python({vertices, faces, py::none(), py::none(), py::none(), {}, {}});
         py::gil_scoped_release release;
-        python::write_mesh_data(path, data);
+        write_mesh_data(path, data);
       },
       py::arg("path"), py::arg("vertices"), py::arg("faces"),
       "Writes vertices (n x 3) and faces (m x 3); the format from the extension");
@@ -799,23 +788,24 @@ PYBIND11_MODULE(skinbank, m) {
           files.push_back(py::cast<fs::path>(inputs));
         else
           files = py::cast<std::vector<fs::path>>(inputs);
-        return python::render_files(files, output, options);
+        return render_files(files, output, options);
       },
       py::arg("inputs"), py::arg("output"),
-      python::keyword_doc(
-          "Pictures of mesh files (a path or a list), or of one bank's subjects, as one PNG, as "
-          "`skinbank render` draws them. Returns {width, height, pictures, seconds}",
-          pipeline::render_options())
+      keyword_doc("Pictures of mesh files (a path or a list), or of one bank's subjects, as one PNG, as "
+                  "`skinbank render` draws them. Returns {width, height, pictures, seconds}",
+                  pipeline::render_options())
           .c_str());
   m.def(
       "find_template", [] { return pipeline::find_template().mesh; },
       "The template mesh the operations use when none is given");
+}
 
-  // print_mesh comes from the companion module, loaded when it is first asked for (it links OpenVDB).
+//! print_mesh comes from the companion module, loaded when it is first asked for (it links OpenVDB).
+void bind_heavy_lookup(py::module_& m) {
   m.def(
       "__getattr__",
       [](const std::string& name) -> py::object {
-        if (name == "print_mesh") return python::heavy().attr("print_mesh");
+        if (name == "print_mesh") return heavy().attr("print_mesh");
         throw py::attribute_error("module 'skinbank' has no attribute '" + name + "'");
       },
       py::arg("name"));
@@ -824,4 +814,26 @@ PYBIND11_MODULE(skinbank, m) {
     names.append("print_mesh");
     return names;
   });
+}
+
+}  // namespace
+}  // namespace skinbank::python
+
+PYBIND11_MODULE(skinbank, m) {
+  using namespace skinbank;
+  m.doc() =
+      "skinbank: fit face scans, bank their 3D skin, reconstitute faces at full resolution.\n\n"
+      "Every operation of the command line, with the same options as keywords (docs/options.md). Lengths "
+      "are in the unit of the scan they come from unless an option says otherwise.";
+  m.attr("__version__") = SKINBANK_VERSION;
+  python::define_errors(m);
+  python::bind_mesh(m);
+  py::class_<python::Bank> bank(
+      m, "Bank", "A skin bank (HDF5 file); opened for each call, so it never holds the file open");
+  bank.def(py::init<fs::path>(), py::arg("path"));
+  python::bind_bank_reading(bank);
+  python::bind_bank_operations(bank);
+  python::bind_bank_edits(bank);
+  python::bind_functions(m);
+  python::bind_heavy_lookup(m);
 }
