@@ -16,8 +16,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/errors.h"
+#include "pipeline/detail/process.h"
 #include "pipeline/option_table.h"
-#include "pipeline/process.h"
 #include "stream/message_text.h"
 #include "stream/output_guard.h"
 

@@ -10,7 +10,7 @@
 #include <mutex>
 #include <string>
 
-#include "pipeline/process.h"
+#include "pipeline/detail/process.h"
 #include "pipeline/progress.h"
 #include "pipeline/summary.h"
 

@@ -13,7 +13,7 @@
 
 #include "cli/commands.h"
 #include "cli/common.h"
-#include "pipeline/process.h"
+#include "pipeline/detail/process.h"
 #include "stream/partial_files.h"
 
 namespace {

@@ -52,13 +52,13 @@ endforeach()
 add_custom_target(skinbank_library)
 add_dependencies(skinbank_library ${skinbankTargets_libraries})
 
-# The public headers. Folders named detail/ hold a library's own steps, not its API; store's
-# bank_internal.h and bank_rows.h are skinbank_store's own (HDF5 types).
+# The public headers. Folders named detail/ hold a library's own steps and types (store's HDF5 handles
+# and chunk codec, pipeline's read-ahead and process settings, ...), not its API: no public header
+# includes one (tests/install/install_test.sh checks).
 foreach(dir core compute stream store pipeline)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/skinbank/${dir}
           COMPONENT library
-          FILES_MATCHING PATTERN "*.h" PATTERN "detail" EXCLUDE PATTERN "bank_internal.h" EXCLUDE
-                         PATTERN "bank_rows.h" EXCLUDE)
+          FILES_MATCHING PATTERN "*.h" PATTERN "detail" EXCLUDE)
 endforeach()
 
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/skinbankConfig.cmake.in

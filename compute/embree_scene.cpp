@@ -7,8 +7,8 @@
 #include <limits>
 #include <string>
 
+#include "compute/detail/embree_ray.h"
 #include "compute/embree_limits.h"
-#include "compute/embree_ray.h"
 #include "core/errors.h"
 
 namespace skinbank {

@@ -10,8 +10,8 @@
 #include <limits>
 #include <mutex>
 
+#include "compute/detail/triangle_intersection.h"
 #include "compute/embree_scene.h"
-#include "compute/triangle_intersection.h"
 #include "core/errors.h"
 
 namespace skinbank {

@@ -1,7 +1,7 @@
 #pragma once
 // Does a triangle mesh intersect itself? Broad phase: an Embree BVH over the triangles, queried with
 // each triangle's bounding sphere; narrow phase: the exact-sign triangle/triangle test
-// (compute/triangle_intersection.h). Used to check exaggerated base models (paper 000 section 6:
+// (compute/detail/triangle_intersection.h). Used to check exaggerated base models (paper 000 section 6:
 // a large factor folds the caricature through itself) and to find the largest safe factor.
 #include <cstdint>
 #include <functional>

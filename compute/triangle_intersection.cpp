@@ -1,4 +1,4 @@
-#include "compute/triangle_intersection.h"
+#include "compute/detail/triangle_intersection.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "pipeline/process.h"
+#include "pipeline/detail/process.h"
 
 #include <malloc.h>
 #include <oneapi/tbb/version.h>

@@ -1,4 +1,4 @@
-#include "store/attributes.h"
+#include "store/detail/attributes.h"
 
 #include <xxhash.h>
 

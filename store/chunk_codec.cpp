@@ -1,4 +1,4 @@
-#include "store/chunk_codec.h"
+#include "store/detail/chunk_codec.h"
 
 #include <libdeflate.h>
 

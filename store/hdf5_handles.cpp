@@ -1,4 +1,4 @@
-#include "store/hdf5_handles.h"
+#include "store/detail/hdf5_handles.h"
 
 #include <sys/stat.h>
 #include <unistd.h>

@@ -10,11 +10,11 @@
 #include <set>
 
 #include "core/json_text.h"
-#include "store/attributes.h"
 #include "store/bank.h"
+#include "store/detail/attributes.h"
 #include "store/detail/bank_internal.h"
+#include "store/detail/hdf5_handles.h"
 #include "store/detail/verifier.h"
-#include "store/hdf5_handles.h"
 
 namespace skinbank::store::detail {
 

@@ -15,7 +15,7 @@
 
 #include "stream/detail/byte_source.h"
 #include "stream/detail/readers.h"
-#include "stream/side_files.h"
+#include "stream/detail/side_files.h"
 
 namespace skinbank::stream::detail {
 namespace {
@@ -268,7 +268,7 @@ class ObjReader final : public MeshReader {
   }
   //! The map_Kd of `material` (or of the first material with one) in the library beside the OBJ, as
   //! a path relative to the OBJ's folder (or absolute); empty when there is none or the library is not
-  //! read (`problem` then says why: it is read only as stream/side_files.h allows). The texture image
+  //! read (`problem` then says why: it is read only as stream/detail/side_files.h allows). The texture image
   //! itself is only named, never read.
   static std::string texture_of(const std::filesystem::path& obj, const std::string& library,
                                 const std::string& material, std::string& problem) {

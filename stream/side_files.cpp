@@ -1,4 +1,4 @@
-#include "stream/side_files.h"
+#include "stream/detail/side_files.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>

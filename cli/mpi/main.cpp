@@ -23,10 +23,10 @@
 
 #include "cli/common.h"
 #include "cli/options.h"
+#include "pipeline/detail/process.h"
 #include "pipeline/distributed.h"
 #include "pipeline/operation_options.h"
 #include "pipeline/option_table.h"
-#include "pipeline/process.h"
 #include "stream/partial_files.h"
 
 namespace skinbank::cli {

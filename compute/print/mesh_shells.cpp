@@ -6,7 +6,7 @@
 #include <limits>
 #include <numeric>
 
-#include "compute/print/disjoint_sets.h"
+#include "compute/print/detail/disjoint_sets.h"
 #include "core/errors.h"
 
 namespace skinbank::print {

@@ -12,8 +12,8 @@
 #include <utility>
 #include <vector>
 
-#include "compute/print/disjoint_sets.h"
-#include "compute/triangle_intersection.h"
+#include "compute/detail/triangle_intersection.h"
+#include "compute/print/detail/disjoint_sets.h"
 #include "core/errors.h"
 
 namespace skinbank::print {

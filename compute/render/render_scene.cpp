@@ -6,8 +6,8 @@
 #include <mutex>
 #include <string>
 
+#include "compute/detail/embree_ray.h"
 #include "compute/embree_limits.h"
-#include "compute/embree_ray.h"
 #include "compute/vertex_normals.h"
 #include "core/errors.h"
 

@@ -22,10 +22,10 @@
 #include <string>
 #include <vector>
 
-#include "store/attributes.h"
 #include "store/bank.h"
-#include "store/hdf5_handles.h"
-#include "store/writer_lock.h"
+#include "store/detail/attributes.h"
+#include "store/detail/hdf5_handles.h"
+#include "store/detail/writer_lock.h"
 
 namespace skinbank::store {
 

@@ -7,8 +7,8 @@
 
 #include <cstring>
 
-#include "store/chunk_codec.h"
 #include "store/detail/bank_internal.h"
+#include "store/detail/chunk_codec.h"
 
 namespace skinbank::store::detail {
 

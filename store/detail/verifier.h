@@ -17,7 +17,7 @@
 
 #include "store/bank.h"
 #include "store/detail/bank_internal.h"
-#include "store/hdf5_handles.h"
+#include "store/detail/hdf5_handles.h"
 #include "store/verify.h"
 
 namespace skinbank::store::detail {

@@ -30,6 +30,12 @@ done
 if found=$(find "$prefix/include" -name detail) && [[ -n $found ]]; then
   fail "detail folders are installed: $found"
 fi
+# Every project header an installed header includes is installed too (none is an internal one).
+while IFS= read -r -d '' header; do
+  while IFS= read -r included; do
+    [[ -e $prefix/include/skinbank/$included ]] || fail "${header#"$prefix"/} includes $included, which is not installed"
+  done < <(sed -n 's/^#include "\(\(core\|compute\|stream\|store\|pipeline\)\/[^"]*\)".*/\1/p' "$header")
+done < <(find "$prefix/include/skinbank" -name '*.h' -print0)
 
 # Installed executables and libraries carry no debug information (unless the build keeps it).
 if ! grep -q '^SKINBANK_INSTALL_DEBUG_INFO:BOOL=ON' "$build/CMakeCache.txt"; then

@@ -18,7 +18,7 @@
 
 #include <string>
 
-#include "store/hdf5_handles.h"
+#include "store/detail/hdf5_handles.h"
 
 namespace skinbank::store::detail {
 
