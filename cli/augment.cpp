@@ -45,10 +45,8 @@ std::size_t run_augment(const AugmentArgs& a) {
   }
   pipeline::AugmentManifestResult r;
   {
-    Progress progress("augment", 0);
-    r = pipeline::augment_manifest(
-        augmenter, *a.manifest, a.output, job, progress,
-        [](const std::string& problem) { say_error("skinbank augment: " + problem); });
+    Progress progress("augment", 0, "skinbank augment: ");
+    r = pipeline::augment_manifest(augmenter, *a.manifest, a.output, job, progress);
   }
   if (a.json)
     say_json(pipeline::augment_manifest_json(r));

@@ -1,8 +1,6 @@
 // skinbank build: many scans into one bank from a CSV manifest (pipeline/build.h). A failed row is
 // reported on one line as it ends and the batch goes on; a summary table (or --json) at the end; exit
 // 1 if any row failed.
-#include <nlohmann/json.hpp>
-
 #include <memory>
 
 #include "cli/commands.h"
@@ -29,21 +27,11 @@ std::size_t run_build(BuildArgs& a) {
   ThreadLimit limit(a.threads);
   pipeline::BuildResult r;
   {
-    Progress progress("build", 0);
-    r = pipeline::build(a.build, progress, [](const pipeline::BuildRowResult& row) {
-      if (row.status == pipeline::RowStatus::Failed)
-        say_error("skinbank: build: row " + std::to_string(row.line) + " (id " +
-                  (row.id.empty() ? "-" : row.id) + "): " + row.error);
-    });
+    Progress progress("build", 0, "skinbank: build: ");
+    r = pipeline::build(a.build, progress);
   }
   if (a.json) {
-    nlohmann::json j = pipeline::build_json(r, a.build.bank);
-    j["jobs"] = r.jobs;
-    j["max_memory"] = r.max_memory;
-    j["most_at_once"] = r.most_at_once;
-    if (a.build.shard.count > 1)
-      j["shard"] = std::to_string(a.build.shard.index) + "/" + std::to_string(a.build.shard.count);
-    say_json(j);
+    say_json(pipeline::build_json(a.build, r));
     return r.failed;
   }
   say(pipeline::build_table(r) + " (up to " + std::to_string(r.jobs) + " adds at once within " +

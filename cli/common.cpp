@@ -47,8 +47,11 @@ void log_timing(const std::string& label) {
 }
 }  // namespace
 
-Progress::Progress(std::string label, std::uint64_t total)
-    : label_(std::move(label)), total_(total), tty_(::isatty(STDERR_FILENO) == 1 || progress_forced()) {
+Progress::Progress(std::string label, std::uint64_t total, std::string failures)
+    : label_(std::move(label)),
+      failures_(std::move(failures)),
+      total_(total),
+      tty_(::isatty(STDERR_FILENO) == 1 || progress_forced()) {
   if (timings_enabled()) log_timing(label_);
 }
 
@@ -82,6 +85,12 @@ void Progress::warn(const std::string& message) {
   std::lock_guard lock(mutex_);
   if (tty_) std::fprintf(stderr, "\r\033[K");
   std::fprintf(stderr, "warning: %s\n", message.c_str());
+  draw(true);
+}
+
+void Progress::failed(const std::string& problem) {
+  std::lock_guard lock(mutex_);
+  say_error(failures_ + problem);
   draw(true);
 }
 

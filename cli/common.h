@@ -21,19 +21,22 @@ using pipeline::ThreadLimit;
 //! A one-line progress display on stderr when it is a terminal (or SKINBANK_PROGRESS=1 asks for it),
 //! quiet otherwise. Redrawn 10 times a second, and whenever the count has moved by a twentieth of the
 //! total or reached it, so that a stage shorter than a tenth of a second still shows its percentages
-//! move. Thread-safe. Warnings go to stderr as "warning: <message>".
+//! move. Thread-safe. Warnings go to stderr as "warning: <message>", a failed part of a batch to stderr
+//! as one line `failures` (e.g. "skinbank: build: ") then the problem.
 class Progress final : public pipeline::Progress {
  public:
-  Progress(std::string label, std::uint64_t total);
+  Progress(std::string label, std::uint64_t total, std::string failures = "skinbank: ");
   ~Progress() override;  //!< clears the line
   void advance(std::uint64_t n) override;
   void set_label(const std::string& label, std::uint64_t total = 0) override;
   void warn(const std::string& message) override;
+  void failed(const std::string& problem) override;
 
  private:
   void draw(bool force);
   std::mutex mutex_;
   std::string label_;
+  std::string failures_;
   std::uint64_t total_, done_ = 0;
   std::uint64_t drawn_ = 0;  // the count last drawn
   bool tty_;

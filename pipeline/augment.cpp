@@ -218,8 +218,7 @@ std::vector<ManifestRow> read_manifest(const std::filesystem::path& path,
 
 AugmentManifestResult augment_manifest(Augmenter& augmenter, const std::filesystem::path& manifest,
                                        const std::filesystem::path& output_dir, const AugmentJob& defaults,
-                                       Progress& progress,
-                                       const std::function<void(const std::string&)>& report) {
+                                       Progress& progress) {
   augmenter.add_input(manifest, "manifest");
   stream::InputFiles({{augmenter.options().bank, "bank"}, {manifest, "manifest"}})
       .check_output(output_dir, "`output`");
@@ -244,7 +243,8 @@ AugmentManifestResult augment_manifest(Augmenter& augmenter, const std::filesyst
       r.error = e.what();
       if (r.error.empty()) r.error = "failed";
       ++result.failed;
-      report(manifest.filename().string() + " line " + std::to_string(rows[i].line) + ": " + e.what());
+      progress.failed(manifest.filename().string() + " line " + std::to_string(rows[i].line) + ": " +
+                      e.what());
     }
   }
   return result;

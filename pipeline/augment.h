@@ -5,7 +5,6 @@
 // skins are reconstituted on it. The scan's own fit is not stored in the bank.
 #include <cstdint>
 #include <filesystem>
-#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -108,12 +107,11 @@ class Augmenter {
 };
 
 //! The jobs of a manifest (read_manifest) one after the other into the folder `output_dir` (created):
-//! every row's files are inputs no job may write; a row that fails is told to `report` ("<manifest> line
-//! N: <problem>") and the others go on. \throw as read_manifest, InvalidInput when the folder names an
-//! input.
+//! every row's files are inputs no job may write; a row that fails is told to progress.failed
+//! ("<manifest> line N: <problem>") and the others go on. \throw as read_manifest, InvalidInput when the
+//! folder names an input.
 AugmentManifestResult augment_manifest(Augmenter& augmenter, const std::filesystem::path& manifest,
                                        const std::filesystem::path& output_dir, const AugmentJob& defaults,
-                                       Progress& progress,
-                                       const std::function<void(const std::string&)>& report);
+                                       Progress& progress = quiet_progress());
 
 }  // namespace skinbank::pipeline

@@ -221,9 +221,8 @@ std::vector<BuildRow> read_rows(const BuildOptions& o) {
 //! adds running.
 class BuildRun {
  public:
-  BuildRun(const BuildOptions& o, std::vector<BuildRow> rows, Progress& progress,
-           const std::function<void(const BuildRowResult&)>& on_row)
-      : o_(o), rows_(std::move(rows)), progress_(progress), on_row_(on_row) {
+  BuildRun(const BuildOptions& o, std::vector<BuildRow> rows, Progress& progress)
+      : o_(o), rows_(std::move(rows)), progress_(progress) {
     result_.jobs = o.jobs ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
     if (!store::threads_may_write_banks()) result_.jobs = 1;  // the shards are written from threads
     result_.max_memory = o.max_memory ? o.max_memory : std::uint64_t(physical_memory() / 2);
@@ -257,7 +256,6 @@ class BuildRun {
   const BuildOptions& o_;
   const std::vector<BuildRow> rows_;
   Progress& progress_;
-  const std::function<void(const BuildRowResult&)>& on_row_;
   BuildResult result_;
   std::optional<stream::PartialFile> lock_file_;
   std::optional<store::Bank> bank_;
@@ -302,7 +300,9 @@ void BuildRun::finish(std::size_t i, RowStatus status, std::string error, std::o
   r.result = std::move(added);
   r.seconds = seconds;
   count_row(result_, status);
-  if (on_row_) on_row_(r);
+  if (status == RowStatus::Failed)
+    progress_.failed("row " + std::to_string(r.line) + " (id " + (r.id.empty() ? "-" : r.id) +
+                     "): " + r.error);
 }
 
 void BuildRun::plan_rows() {
@@ -440,12 +440,11 @@ void BuildRun::run_adds() {
 
 }  // namespace
 
-BuildResult build(const BuildOptions& o, Progress& progress,
-                  const std::function<void(const BuildRowResult&)>& on_row) {
+BuildResult build(const BuildOptions& o, Progress& progress) {
   build_options().validate(o);
   const auto start = Clock::now();
   progress.set_label("reading the manifest");
-  BuildRun run(o, read_rows(o), progress, on_row);
+  BuildRun run(o, read_rows(o), progress);
   run.open_bank();
   run.plan_rows();
   run.run_adds();

@@ -6,7 +6,6 @@
 // subjects in, one at a time (store::Bank::copy_subject), so the bank is changed only by commits.
 #include <cstdint>
 #include <filesystem>
-#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -100,10 +99,9 @@ void count_row(BuildResult& result, RowStatus status);
 std::uint64_t add_memory_estimate(std::uint64_t vertices);
 
 //! Builds the bank from the manifest. A row whose subject is stored with the same source hash is
-//! skipped; one stored from another scan fails unless options.replace. on_row is called (in the calling
-//! thread) with each row as it ends. Throws only when the whole build cannot run (manifest, bank, lock):
-//! a failed row is in the result.
-BuildResult build(const BuildOptions& options, Progress& progress = quiet_progress(),
-                  const std::function<void(const BuildRowResult&)>& on_row = {});
+//! skipped; one stored from another scan fails unless options.replace. A failed row is told to
+//! progress.failed ("row <line> (id <id>): <problem>", from the calling thread) as it ends, and is in the
+//! result. Throws only when the whole build cannot run (manifest, bank, lock).
+BuildResult build(const BuildOptions& options, Progress& progress = quiet_progress());
 
 }  // namespace skinbank::pipeline

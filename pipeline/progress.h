@@ -1,6 +1,7 @@
 #pragma once
-// How a long operation tells its caller what it is doing: stages, units done, warnings. The command
-// line draws a progress line from it; the Python module and the tests use the quiet default.
+// How a long operation tells its caller what it is doing: stages, units done, warnings, the parts of a
+// batch that failed. The command line draws a progress line from it; the Python module and the tests
+// use the quiet default.
 #include <cstdint>
 #include <string>
 
@@ -16,6 +17,10 @@ class Progress {
   //! Something the user should know that does not stop the operation (one line, without a
   //! "warning:" prefix). The default writes "warning: <message>" to stderr.
   virtual void warn(const std::string& message);
+  //! One part of a batch failed and the batch goes on (a build row, an augment manifest's job): one line
+  //! naming the part and the problem. The failure is in the operation's result too; the default shows
+  //! nothing.
+  virtual void failed(const std::string& problem);
 };
 
 //! A Progress that shows nothing (warnings still go to stderr).

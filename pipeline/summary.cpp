@@ -231,6 +231,15 @@ nlohmann::json build_json(const BuildResult& r, const std::filesystem::path& ban
           {"skipped", r.skipped},  {"failed", r.failed}, {"seconds", r.seconds}};
 }
 
+nlohmann::json build_json(const BuildOptions& o, const BuildResult& r) {
+  nlohmann::json j = build_json(r, o.bank);
+  j["jobs"] = r.jobs;
+  j["max_memory"] = r.max_memory;
+  j["most_at_once"] = r.most_at_once;
+  if (o.shard.count > 1) j["shard"] = std::to_string(o.shard.index) + "/" + std::to_string(o.shard.count);
+  return j;
+}
+
 std::string build_table(const BuildResult& r) {
   std::ostringstream t;
   t << std::left << std::setw(6) << "line" << std::setw(24) << "id" << std::setw(10) << "status" << std::right

@@ -45,6 +45,9 @@ std::string augment_manifest_table(const AugmentManifestResult& r);
 
 //! {"bank", "rows": [one object per row], "added", "replaced", "skipped", "failed", "seconds"}.
 nlohmann::json build_json(const BuildResult& result, const std::filesystem::path& bank);
+//! build_json with how the build ran: "jobs", "max_memory", "most_at_once" and, for one shard of
+//! several, "shard" ("K/N").
+nlohmann::json build_json(const BuildOptions& o, const BuildResult& result);
 //! One line per row (line, id, status, vertices, fit RMS, seconds, why it failed), then
 //! "<n> rows: <a> added, <r> replaced, <s> skipped, <f> failed in <t> s".
 std::string build_table(const BuildResult& result);

@@ -12,10 +12,12 @@
 #include "pipeline/add.h"
 #include "pipeline/augment.h"
 #include "pipeline/bank_contents.h"
+#include "pipeline/build.h"
 #include "pipeline/center.h"
 #include "pipeline/export.h"
 #include "pipeline/reconstitute.h"
 #include "pipeline/render.h"
+#include "pipeline/summary.h"
 #include "pipeline/template_files.h"
 #include "pipeline/verify.h"
 #include "stream/mesh_reader.h"
@@ -40,12 +42,13 @@ class RecordingProgress final : public pipeline::Progress {
     if (!done.empty()) done.back() += n;
   }
   void warn(const std::string& message) override { warnings.push_back(message); }
+  void failed(const std::string& problem) override { failures.push_back(problem); }
   std::uint64_t done_of(const std::string& label) const {
     for (std::size_t i = 0; i < labels.size(); ++i)
       if (labels[i] == label) return done[i];
     return ~std::uint64_t(0);
   }
-  std::vector<std::string> labels, warnings;
+  std::vector<std::string> labels, warnings, failures;
   std::vector<std::uint64_t> totals, done;
 
  private:
@@ -230,6 +233,39 @@ TEST_F(Pipeline, AnUnknownSkinFailsBeforeTheFit) {
   job.skins = {"nobody"};
   job.output = (dir_->path() / "x.ply").string();
   EXPECT_THROW(augmenter.run(job), StoreError);
+}
+
+TEST_F(Pipeline, ManifestsTellEachFailedRowToTheProgressAndGoOn) {
+  testing::TempDir dir;
+  {
+    std::ofstream csv(dir / "scans.csv");
+    csv << "id,scan\nlost,missing.ply\nbad name," << testing::data_path("facefuns/f26.ply").string() << "\n";
+  }
+  pipeline::BuildOptions b;
+  b.bank = dir / "built.h5";
+  b.manifest = dir / "scans.csv";
+  RecordingProgress building;
+  const pipeline::BuildResult built = pipeline::build(b, building);
+  EXPECT_EQ(built.failed, 2u);
+  ASSERT_EQ(building.failures.size(), 2u);
+  EXPECT_EQ(building.failures[0].rfind("row 2 (id lost): ", 0), 0u) << building.failures[0];
+  EXPECT_EQ(building.failures[1].rfind("row 3 (id bad name): ", 0), 0u) << building.failures[1];
+
+  {
+    std::ofstream csv(dir / "jobs.csv");
+    csv << "input,skins\n" << testing::data_path("facefuns/m56.ply").string() << ",nobody\n,f26\n";
+  }
+  pipeline::AugmentOptions a;
+  a.bank = bank_;
+  pipeline::Augmenter augmenter(a);
+  RecordingProgress augmenting;
+  const pipeline::AugmentManifestResult jobs =
+      pipeline::augment_manifest(augmenter, dir / "jobs.csv", dir / "out", {}, augmenting);
+  EXPECT_EQ(jobs.failed, 2u);
+  ASSERT_EQ(augmenting.failures.size(), 2u);
+  EXPECT_EQ(augmenting.failures[0].rfind("jobs.csv line 2: ", 0), 0u) << augmenting.failures[0];
+  EXPECT_NE(augmenting.failures[0].find("nobody"), std::string::npos) << augmenting.failures[0];
+  EXPECT_EQ(augmenting.failures[1], "jobs.csv line 3: empty input");
 }
 
 // The width and height a PNG file's header (IHDR) declares.
