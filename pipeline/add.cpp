@@ -428,7 +428,7 @@ AddResult Addition::result(std::chrono::steady_clock::time_point start) const {
   result.automatic_landmarks = fit_.automatic;
   result.scan_diagonal = fit_.scan_diagonal;
   result.fit_summary = describe_fit(fit_);
-  result.fit_check = fit_check_json(fit_);
+  result.fit_check = fit_.check;
   result.refined = fit_.fit.projected;
   result.base_vertices = fit_.fit.base.size();
   result.holes = correction_->holes();

@@ -53,10 +53,10 @@ struct AddOptions {
 struct AddResult {
   store::SubjectInfo info;  //!< as committed (counts, fit figures, parameters)
   bool automatic_landmarks = false;
-  //! How the landmarks were found and the fit judged: describe_fit's line and fit_check_json's figures
-  //! (the same figures are in info).
+  //! How the landmarks were found and the fit judged: describe_fit's line, and the check's figures (the
+  //! landmark method, forced and most figures are in info too; fit_check_json makes their JSON).
   std::string fit_summary;
-  nlohmann::json fit_check;
+  FitCheck fit_check;
   std::size_t refined = 0;  //!< base vertices moved onto the scan by refinement
   std::size_t base_vertices = 0;
   std::uint64_t holes = 0, outside = 0;  //!< unmapped vertices inside the coverage / outside the template

@@ -336,16 +336,20 @@ std::string describe_fit(const FitJobResult& r) {
   return line;
 }
 
-nlohmann::json fit_check_json(const FitJobResult& r) {
+nlohmann::json fit_check_json(const FitCheck& check, const std::string& landmark_method, bool forced) {
   auto number = [](double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); };
-  return {{"landmark_method", r.landmark_method},
-          {"fit_quality", number(r.check.quality)},
-          {"fit_coverage", number(r.check.coverage)},
-          {"landmark_residual", number(r.check.residual)},
-          {"detection_score", number(r.check.detection_score)},
-          {"worst_point", r.check.worst_point},
-          {"worst_point_distance", number(r.check.worst_distance)},
-          {"forced", r.forced}};
+  return {{"landmark_method", landmark_method},
+          {"fit_quality", number(check.quality)},
+          {"fit_coverage", number(check.coverage)},
+          {"landmark_residual", number(check.residual)},
+          {"detection_score", number(check.detection_score)},
+          {"worst_point", check.worst_point},
+          {"worst_point_distance", number(check.worst_distance)},
+          {"forced", forced}};
+}
+
+nlohmann::json fit_check_json(const FitJobResult& r) {
+  return fit_check_json(r.check, r.landmark_method, r.forced);
 }
 
 void record_fit_check(const FitJobResult& r, store::SubjectInfo& info) {

@@ -103,6 +103,8 @@ struct FitJobResult {
 std::string describe_fit(const FitJobResult& r);
 //! The same figures for --json, keyed by the bank's attribute names.
 nlohmann::json fit_check_json(const FitJobResult& r);
+//! The check's figures, the landmark method and whether the fit was forced, as fit_check_json(r).
+nlohmann::json fit_check_json(const FitCheck& check, const std::string& landmark_method, bool forced);
 //! Copies the check's figures and the landmark method into a subject's attributes.
 void record_fit_check(const FitJobResult& r, store::SubjectInfo& info);
 

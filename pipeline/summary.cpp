@@ -77,7 +77,7 @@ nlohmann::json add_json(const AddOptions& o, const AddResult& r) {
     j["fit_rms_length"] = info.fit_rms * r.scan_diagonal;
     j["fit_max_length"] = info.fit_max * r.scan_diagonal;
   }
-  j.update(r.fit_check);
+  j.update(fit_check_json(r.fit_check, info.landmark_method, info.forced));
   return j;
 }
 

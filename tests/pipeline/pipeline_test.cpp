@@ -109,6 +109,16 @@ TEST(PipelineAdd, ReportsWhatItStoredAndItsStages) {
   const auto at = std::find(progress.labels.begin(), progress.labels.end(), "mapping vertices");
   ASSERT_NE(at, progress.labels.end());
   EXPECT_EQ(progress.totals[std::size_t(at - progress.labels.begin())], 30204u);
+  // The fit check is held as figures and made JSON beside the result: add's JSON has the check as the
+  // bank recorded it, and the worst image point, which the bank does not keep.
+  const nlohmann::json added = pipeline::add_json(o, r);
+  for (const char* key :
+       {"landmark_method", "fit_quality", "fit_coverage", "landmark_residual", "detection_score", "forced"})
+    EXPECT_EQ(added.at(key), j.at(key)) << key;
+  EXPECT_EQ(added.at("landmark_method"), "image");
+  ASSERT_GE(r.fit_check.worst_point, 0);
+  EXPECT_EQ(added.at("worst_point"), r.fit_check.worst_point);
+  EXPECT_EQ(added.at("worst_point_distance").get<double>(), r.fit_check.worst_distance);
 }
 
 TEST_F(Pipeline, ReconstituteRebuildsTheScanInItsVertexOrder) {
