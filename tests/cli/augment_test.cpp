@@ -184,7 +184,8 @@ TEST_F(Augment, ManifestRunsEveryRowReportsTheFailedOneAndExitsNonZero) {
   const auto outdir = dir_->path() / "batch";
   const Outcome r = run("augment " + q(bank_) + " --manifest " + q(jobs) + " -o " + q(outdir));
   EXPECT_EQ(r.code, 1) << r.out;
-  EXPECT_NE(r.out.find("jobs.csv line 3"), std::string::npos) << r.out;
+  // One line for the failed row, told by the operation's progress as it ends.
+  EXPECT_NE(r.out.find("skinbank augment: jobs.csv line 3: "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("missing.ply"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("2 of 3 rows done, 1 failed"), std::string::npos) << r.out;
   EXPECT_TRUE(std::filesystem::exists(outdir / "a.ply"));
