@@ -65,6 +65,10 @@ const char* row_status_name(RowStatus s) {
   return "failed";
 }
 
+std::string row_problem(const BuildRowResult& r) {
+  return "row " + std::to_string(r.line) + " (id " + (r.id.empty() ? "-" : r.id) + "): " + r.error;
+}
+
 void count_row(BuildResult& result, RowStatus status) {
   switch (status) {
     case RowStatus::Added:
@@ -300,9 +304,7 @@ void BuildRun::finish(std::size_t i, RowStatus status, std::string error, std::o
   r.result = std::move(added);
   r.seconds = seconds;
   count_row(result_, status);
-  if (status == RowStatus::Failed)
-    progress_.failed("row " + std::to_string(r.line) + " (id " + (r.id.empty() ? "-" : r.id) +
-                     "): " + r.error);
+  if (status == RowStatus::Failed) progress_.failed(row_problem(r));
 }
 
 void BuildRun::plan_rows() {

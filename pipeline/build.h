@@ -92,6 +92,9 @@ struct BuildResult {
   double seconds = 0;
 };
 
+//! "row <line> (id <id>): <error>": a failed row as a build tells it to Progress::failed.
+std::string row_problem(const BuildRowResult& r);
+
 //! Counts a row that ended with `status` in the result's added, replaced, skipped or failed.
 void count_row(BuildResult& result, RowStatus status);
 

@@ -39,10 +39,6 @@ std::vector<nlohmann::json> gather_json(WorkerTransport& t, const nlohmann::json
   return all;
 }
 
-std::string row_problem(const BuildRowResult& r) {
-  return "row " + std::to_string(r.line) + " (id " + (r.id.empty() ? "-" : r.id) + "): " + r.error;
-}
-
 nlohmann::json build_row_json(std::size_t row, const BuildRowResult& r, unsigned worker) {
   nlohmann::json j = {{"row", row},
                       {"line", r.line},
@@ -88,10 +84,10 @@ BuildRowResult build_row_from_json(const nlohmann::json& j) {
 
 //! Worker 0: the rows it decided and the rows every worker ran, in manifest order, counted.
 BuildResult collect_build_rows(std::vector<BuildRowResult> decided, const std::vector<nlohmann::json>& ran,
-                               const WorkerProblems& report) {
+                               Progress& progress) {
   std::vector<std::pair<std::size_t, BuildRowResult>> rows;
   for (BuildRowResult& r : decided) {
-    if (r.status == RowStatus::Failed) report(std::nullopt, row_problem(r));
+    if (r.status == RowStatus::Failed) progress.failed(row_problem(r));
     rows.emplace_back(r.line, std::move(r));
   }
   for (const nlohmann::json& j : ran) rows.emplace_back(j["line"], build_row_from_json(j));
@@ -144,7 +140,7 @@ void hand_out(WorkerTransport& t, std::size_t count, const std::function<void(st
 }
 
 std::optional<DistributedBuildResult> distributed_build(const BuildOptions& o, WorkerTransport& t,
-                                                        const WorkerProblems& report) {
+                                                        const WorkerProblems& report, Progress& progress) {
   const auto start = std::chrono::steady_clock::now();
   std::optional<ShardedBuild> work;
   if (!on_every_worker(
@@ -168,13 +164,13 @@ std::optional<DistributedBuildResult> distributed_build(const BuildOptions& o, W
   hand_out(t, todo.size(), [&](std::size_t position) {
     const std::size_t row = todo[position];
     const BuildRowResult r = work->add(row, t.worker(), stored_hash[position]);
-    if (r.status == RowStatus::Failed) report(std::nullopt, row_problem(r));
+    if (r.status == RowStatus::Failed) progress.failed(row_problem(r));
     mine.push_back(build_row_json(row, r, t.worker()));
   });
   const std::vector<nlohmann::json> ran = gather_json(t, mine);
   DistributedBuildResult result;
   if (t.worker() != 0) return result;
-  result.build = collect_build_rows(std::move(decided), ran, report);
+  result.build = collect_build_rows(std::move(decided), ran, progress);
   try {
     result.index = work->write_index();
   } catch (const std::exception& e) {
@@ -266,8 +262,8 @@ DistributedAugmentRow run_augment_row(const Augmenter& augmenter, const Manifest
 }  // namespace
 
 std::optional<DistributedAugmentResult> distributed_augment(const DistributedAugmentOptions& o,
-                                                            WorkerTransport& t,
-                                                            const WorkerProblems& report) {
+                                                            WorkerTransport& t, const WorkerProblems& report,
+                                                            Progress& progress) {
   std::optional<Augmenter> augmenter;
   std::vector<ManifestRow> rows;
   std::vector<std::size_t> order;
@@ -280,8 +276,7 @@ std::optional<DistributedAugmentResult> distributed_augment(const DistributedAug
   hand_out(t, order.size(), [&](std::size_t position) {
     const DistributedAugmentRow r = run_augment_row(*augmenter, rows[order[position]], t.worker());
     if (!r.ok)
-      report(std::nullopt,
-             o.manifest.filename().string() + " line " + std::to_string(r.line) + ": " + r.error);
+      progress.failed(o.manifest.filename().string() + " line " + std::to_string(r.line) + ": " + r.error);
     mine.push_back(augment_row_json(r));
   });
   const std::vector<nlohmann::json> ran = gather_json(t, mine);

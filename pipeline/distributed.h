@@ -44,8 +44,9 @@ class WorkerTransport {
   virtual void give_position(unsigned worker, std::uint64_t position) = 0;
 };
 
-//! Where a distributed run says what went wrong, a line each: `worker` names the worker when the
-//! problem is that worker's alone (empty: worker 0's, or every worker's alike, or a row's).
+//! Where a distributed run says what went wrong with one of its steps, a line each: `worker` names the
+//! worker when the problem is that worker's alone (empty: worker 0's, or every worker's alike). A row
+//! that fails is told to the run's Progress instead (Progress::failed).
 using WorkerProblems = std::function<void(std::optional<unsigned> worker, const std::string& problem)>;
 
 //! Runs body on every worker; true on all of them when it went well everywhere. A failure is reported
@@ -66,11 +67,13 @@ struct DistributedBuildResult {
 };
 
 //! `build` spread over the workers (pipeline/sharded_build.h), the bank written by worker 0 as an index
-//! of the shards. A failed row is reported and the run goes on. Empty (on every worker) when a step
-//! failed (reported).
+//! of the shards. A failed row is told to progress.failed ("row N (id X): ...", by the worker that ran
+//! it, or worker 0 for a row that could not run) and the run goes on. Empty (on every worker) when a
+//! step failed (reported).
 std::optional<DistributedBuildResult> distributed_build(const BuildOptions& options,
                                                         WorkerTransport& transport,
-                                                        const WorkerProblems& report);
+                                                        const WorkerProblems& report,
+                                                        Progress& progress = quiet_progress());
 
 struct DistributedAugmentOptions {
   AugmentOptions augment;
@@ -100,11 +103,13 @@ struct DistributedAugmentResult {
 };
 
 //! The jobs of an augment manifest spread over the workers, one job at a time per worker (its memory is
-//! one scan, one base and one streamed output). A failed job is reported and the run goes on. Empty (on
-//! every worker) when a step failed (reported).
+//! one scan, one base and one streamed output). A failed job is told to progress.failed ("<manifest>
+//! line N: ...", by the worker that ran it) and the run goes on. Empty (on every worker) when a step
+//! failed (reported).
 std::optional<DistributedAugmentResult> distributed_augment(const DistributedAugmentOptions& options,
                                                             WorkerTransport& transport,
-                                                            const WorkerProblems& report);
+                                                            const WorkerProblems& report,
+                                                            Progress& progress = quiet_progress());
 
 //! build_json with the workers ("ranks"), the shard files, the subjects linked and the index's error.
 nlohmann::json distributed_build_json(const DistributedBuildResult& r, const std::filesystem::path& bank,

@@ -152,8 +152,9 @@ int run_build(const BuildArgs& a, const World& w) {
   pipeline::map_large_blocks();
   ThreadLimit limit(a.threads ? a.threads : default_threads(w));
   MpiTransport transport(w);
+  Progress progress("build", 0, "skinbank-mpi build: ");
   const std::optional<pipeline::DistributedBuildResult> r =
-      pipeline::distributed_build(a.build, transport, problems_of("build"));
+      pipeline::distributed_build(a.build, transport, problems_of("build"), progress);
   if (!r) return 1;
   if (w.rank == 0 && a.json)
     say_json(pipeline::distributed_build_json(*r, a.build.bank, transport.workers()));
@@ -193,8 +194,9 @@ int run_augment(AugmentArgs a, const World& w) {
   ThreadLimit limit(a.threads ? a.threads : default_threads(w));
   MpiTransport transport(w);
   a.options.skins = pipeline::split_list(a.skins);
+  Progress progress("augment", 0, "skinbank-mpi augment: ");
   const std::optional<pipeline::DistributedAugmentResult> r =
-      pipeline::distributed_augment(a.options, transport, problems_of("augment"));
+      pipeline::distributed_augment(a.options, transport, problems_of("augment"), progress);
   if (!r) return 1;
   if (w.rank == 0 && a.json)
     say_json(pipeline::distributed_augment_json(*r, transport.workers()));

@@ -14,6 +14,7 @@
 #include "pipeline/bank_contents.h"
 #include "pipeline/build.h"
 #include "pipeline/center.h"
+#include "pipeline/distributed.h"
 #include "pipeline/export.h"
 #include "pipeline/reconstitute.h"
 #include "pipeline/render.h"
@@ -276,6 +277,56 @@ TEST_F(Pipeline, ManifestsTellEachFailedRowToTheProgressAndGoOn) {
   EXPECT_EQ(augmenting.failures[0].rfind("jobs.csv line 2: ", 0), 0u) << augmenting.failures[0];
   EXPECT_NE(augmenting.failures[0].find("nobody"), std::string::npos) << augmenting.failures[0];
   EXPECT_EQ(augmenting.failures[1], "jobs.csv line 3: empty input");
+}
+
+//! The transport of a run with one worker, worker 0: no one else to ask, gather from or tell.
+class OneWorker final : public pipeline::WorkerTransport {
+ public:
+  unsigned worker() const override { return 0; }
+  unsigned workers() const override { return 1; }
+  std::vector<bool> gather_flags(bool mine) override { return {mine}; }
+  void broadcast(std::vector<std::uint64_t>&) override {}
+  void broadcast(std::string&) override {}
+  std::vector<std::string> gather(const std::string& text) override { return {text}; }
+  std::uint64_t ask_position() override { throw std::logic_error("worker 0 asks no one"); }
+  unsigned wait_for_ask() override { throw std::logic_error("no other worker"); }
+  void give_position(unsigned, std::uint64_t) override { throw std::logic_error("no other worker"); }
+};
+
+TEST_F(Pipeline, DistributedRunsTellEachFailedRowToTheProgress) {
+  testing::TempDir dir;
+  {
+    std::ofstream csv(dir / "scans.csv");
+    csv << "id,scan\nlost,missing.ply\n";
+    std::ofstream jobs(dir / "jobs.csv");
+    jobs << "input,skins\n" << testing::data_path("facefuns/m56.ply").string() << ",nobody\n";
+  }
+  OneWorker transport;
+  std::vector<std::string> problems;
+  const pipeline::WorkerProblems report = [&](std::optional<unsigned>, const std::string& p) {
+    problems.push_back(p);
+  };
+  pipeline::BuildOptions b;
+  b.bank = dir / "index.h5";
+  b.manifest = dir / "scans.csv";
+  RecordingProgress building;
+  const auto built = pipeline::distributed_build(b, transport, report, building);
+  ASSERT_TRUE(built.has_value());
+  EXPECT_EQ(built->build.failed, 1u);
+  ASSERT_EQ(building.failures.size(), 1u);
+  EXPECT_EQ(building.failures[0].rfind("row 2 (id lost): ", 0), 0u) << building.failures[0];
+
+  pipeline::DistributedAugmentOptions a;
+  a.augment.bank = bank_;
+  a.manifest = dir / "jobs.csv";
+  a.output = dir / "out";
+  RecordingProgress augmenting;
+  const auto augmented = pipeline::distributed_augment(a, transport, report, augmenting);
+  ASSERT_TRUE(augmented.has_value());
+  EXPECT_EQ(augmented->failed, 1u);
+  ASSERT_EQ(augmenting.failures.size(), 1u);
+  EXPECT_EQ(augmenting.failures[0].rfind("jobs.csv line 2: ", 0), 0u) << augmenting.failures[0];
+  EXPECT_TRUE(problems.empty()) << problems.front();  // every step went well: only rows failed
 }
 
 // The width and height a PNG file's header (IHDR) declares.
