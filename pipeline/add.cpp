@@ -20,10 +20,10 @@
 #include "compute/point_to_surface.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/detail/correction_capture.h"
+#include "pipeline/detail/process.h"
+#include "pipeline/detail/read_ahead.h"
 #include "pipeline/detail/two_stage.h"
 #include "pipeline/operation_options.h"
-#include "pipeline/process.h"
-#include "pipeline/read_ahead.h"
 #include "store/bank.h"
 #include "stream/file_hash.h"
 #include "stream/mesh_reader.h"
@@ -428,7 +428,7 @@ AddResult Addition::result(std::chrono::steady_clock::time_point start) const {
   result.automatic_landmarks = fit_.automatic;
   result.scan_diagonal = fit_.scan_diagonal;
   result.fit_summary = describe_fit(fit_);
-  result.fit_check = fit_check_json(fit_);
+  result.fit_check = fit_.check;
   result.refined = fit_.fit.projected;
   result.base_vertices = fit_.fit.base.size();
   result.holes = correction_->holes();

@@ -77,7 +77,7 @@ nlohmann::json add_json(const AddOptions& o, const AddResult& r) {
     j["fit_rms_length"] = info.fit_rms * r.scan_diagonal;
     j["fit_max_length"] = info.fit_max * r.scan_diagonal;
   }
-  j.update(r.fit_check);
+  j.update(fit_check_json(r.fit_check, info.landmark_method, info.forced));
   return j;
 }
 
@@ -229,6 +229,15 @@ nlohmann::json build_json(const BuildResult& r, const std::filesystem::path& ban
   for (const auto& row : r.rows) rows.push_back(row_json(row));
   return {{"bank", bank.string()}, {"rows", rows},       {"added", r.added},    {"replaced", r.replaced},
           {"skipped", r.skipped},  {"failed", r.failed}, {"seconds", r.seconds}};
+}
+
+nlohmann::json build_json(const BuildOptions& o, const BuildResult& r) {
+  nlohmann::json j = build_json(r, o.bank);
+  j["jobs"] = r.jobs;
+  j["max_memory"] = r.max_memory;
+  j["most_at_once"] = r.most_at_once;
+  if (o.shard.count > 1) j["shard"] = std::to_string(o.shard.index) + "/" + std::to_string(o.shard.count);
+  return j;
 }
 
 std::string build_table(const BuildResult& r) {

@@ -12,10 +12,13 @@
 #include "pipeline/add.h"
 #include "pipeline/augment.h"
 #include "pipeline/bank_contents.h"
+#include "pipeline/build.h"
 #include "pipeline/center.h"
+#include "pipeline/distributed.h"
 #include "pipeline/export.h"
 #include "pipeline/reconstitute.h"
 #include "pipeline/render.h"
+#include "pipeline/summary.h"
 #include "pipeline/template_files.h"
 #include "pipeline/verify.h"
 #include "stream/mesh_reader.h"
@@ -40,12 +43,13 @@ class RecordingProgress final : public pipeline::Progress {
     if (!done.empty()) done.back() += n;
   }
   void warn(const std::string& message) override { warnings.push_back(message); }
+  void failed(const std::string& problem) override { failures.push_back(problem); }
   std::uint64_t done_of(const std::string& label) const {
     for (std::size_t i = 0; i < labels.size(); ++i)
       if (labels[i] == label) return done[i];
     return ~std::uint64_t(0);
   }
-  std::vector<std::string> labels, warnings;
+  std::vector<std::string> labels, warnings, failures;
   std::vector<std::uint64_t> totals, done;
 
  private:
@@ -106,6 +110,16 @@ TEST(PipelineAdd, ReportsWhatItStoredAndItsStages) {
   const auto at = std::find(progress.labels.begin(), progress.labels.end(), "mapping vertices");
   ASSERT_NE(at, progress.labels.end());
   EXPECT_EQ(progress.totals[std::size_t(at - progress.labels.begin())], 30204u);
+  // The fit check is held as figures and made JSON beside the result: add's JSON has the check as the
+  // bank recorded it, and the worst image point, which the bank does not keep.
+  const nlohmann::json added = pipeline::add_json(o, r);
+  for (const char* key :
+       {"landmark_method", "fit_quality", "fit_coverage", "landmark_residual", "detection_score", "forced"})
+    EXPECT_EQ(added.at(key), j.at(key)) << key;
+  EXPECT_EQ(added.at("landmark_method"), "image");
+  ASSERT_GE(r.fit_check.worst_point, 0);
+  EXPECT_EQ(added.at("worst_point"), r.fit_check.worst_point);
+  EXPECT_EQ(added.at("worst_point_distance").get<double>(), r.fit_check.worst_distance);
 }
 
 TEST_F(Pipeline, ReconstituteRebuildsTheScanInItsVertexOrder) {
@@ -230,6 +244,89 @@ TEST_F(Pipeline, AnUnknownSkinFailsBeforeTheFit) {
   job.skins = {"nobody"};
   job.output = (dir_->path() / "x.ply").string();
   EXPECT_THROW(augmenter.run(job), StoreError);
+}
+
+TEST_F(Pipeline, ManifestsTellEachFailedRowToTheProgressAndGoOn) {
+  testing::TempDir dir;
+  {
+    std::ofstream csv(dir / "scans.csv");
+    csv << "id,scan\nlost,missing.ply\nbad name," << testing::data_path("facefuns/f26.ply").string() << "\n";
+  }
+  pipeline::BuildOptions b;
+  b.bank = dir / "built.h5";
+  b.manifest = dir / "scans.csv";
+  RecordingProgress building;
+  const pipeline::BuildResult built = pipeline::build(b, building);
+  EXPECT_EQ(built.failed, 2u);
+  ASSERT_EQ(building.failures.size(), 2u);
+  EXPECT_EQ(building.failures[0].rfind("row 2 (id lost): ", 0), 0u) << building.failures[0];
+  EXPECT_EQ(building.failures[1].rfind("row 3 (id bad name): ", 0), 0u) << building.failures[1];
+
+  {
+    std::ofstream csv(dir / "jobs.csv");
+    csv << "input,skins\n" << testing::data_path("facefuns/m56.ply").string() << ",nobody\n,f26\n";
+  }
+  pipeline::AugmentOptions a;
+  a.bank = bank_;
+  pipeline::Augmenter augmenter(a);
+  RecordingProgress augmenting;
+  const pipeline::AugmentManifestResult jobs =
+      pipeline::augment_manifest(augmenter, dir / "jobs.csv", dir / "out", {}, augmenting);
+  EXPECT_EQ(jobs.failed, 2u);
+  ASSERT_EQ(augmenting.failures.size(), 2u);
+  EXPECT_EQ(augmenting.failures[0].rfind("jobs.csv line 2: ", 0), 0u) << augmenting.failures[0];
+  EXPECT_NE(augmenting.failures[0].find("nobody"), std::string::npos) << augmenting.failures[0];
+  EXPECT_EQ(augmenting.failures[1], "jobs.csv line 3: empty input");
+}
+
+//! The transport of a run with one worker, worker 0: no one else to ask, gather from or tell.
+class OneWorker final : public pipeline::WorkerTransport {
+ public:
+  unsigned worker() const override { return 0; }
+  unsigned workers() const override { return 1; }
+  std::vector<bool> gather_flags(bool mine) override { return {mine}; }
+  void broadcast(std::vector<std::uint64_t>&) override {}
+  void broadcast(std::string&) override {}
+  std::vector<std::string> gather(const std::string& text) override { return {text}; }
+  std::uint64_t ask_position() override { throw std::logic_error("worker 0 asks no one"); }
+  unsigned wait_for_ask() override { throw std::logic_error("no other worker"); }
+  void give_position(unsigned, std::uint64_t) override { throw std::logic_error("no other worker"); }
+};
+
+TEST_F(Pipeline, DistributedRunsTellEachFailedRowToTheProgress) {
+  testing::TempDir dir;
+  {
+    std::ofstream csv(dir / "scans.csv");
+    csv << "id,scan\nlost,missing.ply\n";
+    std::ofstream jobs(dir / "jobs.csv");
+    jobs << "input,skins\n" << testing::data_path("facefuns/m56.ply").string() << ",nobody\n";
+  }
+  OneWorker transport;
+  std::vector<std::string> problems;
+  const pipeline::WorkerProblems report = [&](std::optional<unsigned>, const std::string& p) {
+    problems.push_back(p);
+  };
+  pipeline::BuildOptions b;
+  b.bank = dir / "index.h5";
+  b.manifest = dir / "scans.csv";
+  RecordingProgress building;
+  const auto built = pipeline::distributed_build(b, transport, report, building);
+  ASSERT_TRUE(built.has_value());
+  EXPECT_EQ(built->build.failed, 1u);
+  ASSERT_EQ(building.failures.size(), 1u);
+  EXPECT_EQ(building.failures[0].rfind("row 2 (id lost): ", 0), 0u) << building.failures[0];
+
+  pipeline::DistributedAugmentOptions a;
+  a.augment.bank = bank_;
+  a.manifest = dir / "jobs.csv";
+  a.output = dir / "out";
+  RecordingProgress augmenting;
+  const auto augmented = pipeline::distributed_augment(a, transport, report, augmenting);
+  ASSERT_TRUE(augmented.has_value());
+  EXPECT_EQ(augmented->failed, 1u);
+  ASSERT_EQ(augmenting.failures.size(), 1u);
+  EXPECT_EQ(augmenting.failures[0].rfind("jobs.csv line 2: ", 0), 0u) << augmenting.failures[0];
+  EXPECT_TRUE(problems.empty()) << problems.front();  // every step went well: only rows failed
 }
 
 // The width and height a PNG file's header (IHDR) declares.
