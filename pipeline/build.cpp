@@ -16,6 +16,7 @@
 #include <set>
 #include <thread>
 
+#include "compute/landmarks/face_detector.h"
 #include "pipeline/fit.h"
 #include "pipeline/operation_options.h"
 #include "pipeline/template_files.h"
@@ -268,6 +269,9 @@ class BuildRun {
   std::condition_variable ended_;
   std::vector<std::size_t> done_;  // rows whose add ended
   std::map<std::size_t, std::unique_ptr<Job>> running_;
+  // Held for the whole build, so that every add finding its landmarks in pictures shares one copy
+  // of the face models, read once (landmarks::FaceDetector shares the models of a detector alive).
+  std::optional<landmarks::FaceDetector> face_models_;
   std::uint64_t reserved_ = 0;
   std::size_t total_ = 0, committed_ = 0, serial_ = 0;
 };
@@ -419,6 +423,12 @@ void BuildRun::abandon_running() {
 }
 
 void BuildRun::run_adds() {
+  const bool pictures = std::any_of(pending_.begin(), pending_.end(),
+                                    [&](std::size_t i) { return !rows_[i].add->fit.landmarks; });
+  if (pictures) try {
+      face_models_.emplace(landmarks::default_shape_model(), landmarks::FaceDetector::Loading::Background);
+    } catch (const FormatError&) {  // each add that needs the models reports it on its row
+    }
   try {
     show();
     while (!pending_.empty() || !running_.empty()) {

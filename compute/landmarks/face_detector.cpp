@@ -10,7 +10,10 @@
 #include <cstdlib>
 #include <fstream>
 #include <future>
+#include <map>
 #include <memory>
+#include <mutex>
+#include <string>
 
 #include "core/errors.h"
 
@@ -21,8 +24,11 @@ std::filesystem::path default_shape_model() {
   return "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
 }
 
+//! The two models, read once and shared, read-only, by every FaceDetector of the process that names
+//! the same file (detect and read points with them from any thread: each detection copies the
+//! detector's scratch state, and the shape model is only read).
 struct FaceDetector::Impl {
-  dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
+  std::shared_future<std::shared_ptr<const dlib::frontal_face_detector>> detector;
   std::shared_future<std::shared_ptr<const dlib::shape_predictor>> predictor;
 };
 
@@ -53,20 +59,70 @@ dlib::array2d<unsigned char> to_dlib(const GreyImage& image) {
 
 }  // namespace
 
-FaceDetector::FaceDetector(const std::filesystem::path& shape_model, Loading loading)
-    : impl_(std::make_unique<Impl>()) {
+namespace {
+
+// The models in use, by the shape model file's name and identity: a FaceDetector made while another
+// one for the same file lives shares its models instead of reading and decoding them again. A file
+// replaced in between is read afresh.
+// Only weak references are kept: the models are freed with the last detector using them.
+struct ModelKey {
+  std::string path;
+  std::uintmax_t size = 0;
+  std::int64_t modified = 0;
+  auto operator<=>(const ModelKey&) const = default;
+};
+
+std::mutex models_mutex;
+std::map<ModelKey, std::weak_ptr<const FaceDetector::Impl>>& models_in_use() {
+  static std::map<ModelKey, std::weak_ptr<const FaceDetector::Impl>> models;
+  return models;
+}
+
+std::shared_ptr<const dlib::frontal_face_detector> make_face_detector() {
+  return std::make_shared<const dlib::frontal_face_detector>(dlib::get_frontal_face_detector());
+}
+
+template <class T>
+std::shared_future<T> ready(T value) {
+  std::promise<T> p;
+  p.set_value(std::move(value));
+  return p.get_future().share();
+}
+
+}  // namespace
+
+FaceDetector::FaceDetector(const std::filesystem::path& shape_model, Loading loading) {
   std::ifstream in(shape_model, std::ios::binary);
   if (!in)
     throw FormatError(shape_model.string(),
                       "cannot open the dlib 68-point face model (Debian package libdlib-data; or set "
                       "SKINBANK_DLIB_MODEL, or give --landmarks)");
-  if (loading == Loading::Background) {
-    impl_->predictor = std::async(std::launch::async, read_shape_model, std::move(in), shape_model).share();
-  } else {
-    std::promise<std::shared_ptr<const dlib::shape_predictor>> ready;
-    ready.set_value(read_shape_model(std::move(in), shape_model));
-    impl_->predictor = ready.get_future().share();
+  std::error_code ec;
+  ModelKey key{std::filesystem::absolute(shape_model, ec).lexically_normal().string(),
+               std::filesystem::file_size(shape_model, ec), 0};
+  key.modified = std::int64_t(std::filesystem::last_write_time(shape_model, ec).time_since_epoch().count());
+  {
+    const std::lock_guard lock(models_mutex);
+    auto& models = models_in_use();
+    std::erase_if(models, [](const auto& entry) { return entry.second.expired(); });
+    if (auto it = models.find(key); it != models.end()) impl_ = it->second.lock();
+    if (!impl_) {
+      auto impl = std::make_shared<Impl>();
+      if (loading == Loading::Background) {
+        impl->detector = std::async(std::launch::async, make_face_detector).share();
+        impl->predictor =
+            std::async(std::launch::async, read_shape_model, std::move(in), shape_model).share();
+      } else {
+        impl->detector = ready(make_face_detector());
+        impl->predictor = ready(read_shape_model(std::move(in), shape_model));
+      }
+      impl_ = impl;
+      models[key] = impl_;
+    }
   }
+  // Now: a model another detector is still reading in the background is waited for, and its error is
+  // this constructor's.
+  if (loading == Loading::Now) impl_->predictor.get();
 }
 
 FaceDetector::~FaceDetector() = default;
@@ -82,7 +138,7 @@ std::vector<FaceDetection> FaceDetector::find_faces(const GreyImage& image, doub
     scale *= 2;
   }
   // The detector keeps scratch state while it scans: each call scans with its own copy.
-  dlib::frontal_face_detector detector = impl_->detector;
+  dlib::frontal_face_detector detector = *impl_->detector.get();
   std::vector<dlib::rect_detection> found;
   detector(img, found, threshold);
   std::vector<FaceDetection> out;
@@ -114,21 +170,38 @@ FaceDetection FaceDetector::landmarks(const GreyImage& image, const FaceDetectio
   const float x0 = std::floor(box.left - margin), y0 = std::floor(box.top - margin);
   const long w = long(std::ceil(box.right + margin - x0)), h = long(std::ceil(box.bottom + margin - y0));
   dlib::array2d<unsigned char> chip(h * kMagnify, w * kMagnify);
-  auto at = [&](long x, long y) -> float {
-    x = std::clamp<long>(x, 0, long(image.width) - 1);
-    y = std::clamp<long>(y, 0, long(image.height) - 1);
-    return image.pixels[std::size_t(y) * image.width + std::size_t(x)];
+  // The centre of chip pixel (c, r) lies at x0 + (c + 1/2) / kMagnify - 1/2 in the picture's
+  // pixel-index coordinates (y likewise): between picture pixels i and i + 1 (clamped to the
+  // picture) at fraction f. The same for a whole column or row, so it is found once for each.
+  struct Tap {
+    std::size_t first, second;
+    float f;
   };
-  for (long r = 0; r < chip.nr(); ++r)
-    for (long c = 0; c < chip.nc(); ++c) {
-      // The centre of chip pixel (c, r), in the picture's pixel-index coordinates.
-      const float x = x0 + (float(c) + 0.5f) / kMagnify - 0.5f, y = y0 + (float(r) + 0.5f) / kMagnify - 0.5f;
-      const long xi = long(std::floor(x)), yi = long(std::floor(y));
-      const float fx = x - float(xi), fy = y - float(yi);
-      const float v = (1 - fy) * ((1 - fx) * at(xi, yi) + fx * at(xi + 1, yi)) +
-                      fy * ((1 - fx) * at(xi, yi + 1) + fx * at(xi + 1, yi + 1));
-      chip[r][c] = static_cast<unsigned char>(std::lround(v));
+  auto taps = [](float origin, long count, std::uint32_t size) {
+    std::vector<Tap> t(static_cast<std::size_t>(count));
+    for (long k = 0; k < count; ++k) {
+      const float x = origin + (float(k) + 0.5f) / kMagnify - 0.5f;
+      const long i = long(std::floor(x));
+      t[std::size_t(k)] = {std::size_t(std::clamp<long>(i, 0, long(size) - 1)),
+                           std::size_t(std::clamp<long>(i + 1, 0, long(size) - 1)), x - float(i)};
     }
+    return t;
+  };
+  const std::vector<Tap> columns = taps(x0, chip.nc(), image.width), rows = taps(y0, chip.nr(), image.height);
+  for (long r = 0; r < chip.nr(); ++r) {
+    const Tap& ty = rows[std::size_t(r)];
+    const std::uint8_t* above = &image.pixels[ty.first * image.width];
+    const std::uint8_t* below = &image.pixels[ty.second * image.width];
+    const float fy = ty.f;
+    for (long c = 0; c < chip.nc(); ++c) {
+      const Tap& tx = columns[std::size_t(c)];
+      const float fx = tx.f;
+      const float v = (1 - fy) * ((1 - fx) * float(above[tx.first]) + fx * float(above[tx.second])) +
+                      fy * ((1 - fx) * float(below[tx.first]) + fx * float(below[tx.second]));
+      // Rounded half away from zero, as lround does (v is not negative; in double the sum is exact).
+      chip[r][c] = static_cast<unsigned char>(double(v) + 0.5);
+    }
+  }
   // Several readings average the box's moves over a square of one picture pixel (a k x k grid of
   // chip pixels, k the smallest whole number with k * k >= readings, taken in a fixed order): each
   // reading samples other chip pixels, and the mean is steadier than any one.

@@ -33,12 +33,16 @@ struct FaceDetection {
 //! overrides it.
 std::filesystem::path default_shape_model();
 
-//! Loads the models once; detection is thread-safe (each call uses its own detector copy).
+//! The face detector and the shape model, read once per process and shared: detectors made while
+//! another one for the same shape model file lives share its models (read-only), so that many scans
+//! in one process pay for reading them once; they are freed with the last such detector. Detection
+//! is thread-safe (each call uses its own copy of the detector's scratch state).
 class FaceDetector {
  public:
-  //! Now: the constructor returns once the shape model is read. Background: it returns once the file
-  //! is open and reads it on a thread (about 100 MB, a second or more); find_faces() works at once and
-  //! landmarks() waits for the model.
+  //! Now: the constructor returns once both models are read. Background: it returns once the file is
+  //! open and reads the models on threads (about 100 MB, a second or more); find_faces() and
+  //! landmarks() wait for the model they need. A model being read in the background for another
+  //! detector is shared, not read again.
   enum class Loading { Now, Background };
   //! \throw FormatError naming the file when the shape model cannot be opened, or (Now) read.
   explicit FaceDetector(const std::filesystem::path& shape_model = default_shape_model(),
@@ -60,9 +64,14 @@ class FaceDetector {
   //! the background could not be read.
   FaceDetection landmarks(const GreyImage& image, const FaceDetection& box, int readings = 1) const;
 
+  //! True when both use the same models in memory (made for the same shape model file while one of
+  //! them, or another detector sharing them, was alive).
+  bool shares_models_with(const FaceDetector& other) const { return impl_ && impl_ == other.impl_; }
+
+  struct Impl;  //!< opaque; public only so that the process's table of shared models can name it
+
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  std::shared_ptr<const Impl> impl_;
 };
 
 }  // namespace skinbank::landmarks

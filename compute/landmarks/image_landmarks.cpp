@@ -646,21 +646,33 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
     std::call_once(rendered[k], [&] { pictures[k] = render_grey(scene, views[k], 1); });
     return pictures[k];
   };
+  // Within a stage the views are tried in batches of a fixed size (so that where the search stops does
+  // not depend on the cores), those nearest the pose scans usually come in first (+y up, the face
+  // towards +z; or the hints'), and the search stops after the batch that found a face the detector
+  // is sure of: a scan in that pose needs one batch, not the whole stage.
+  auto usual = [&](std::size_t k) { return dot(views[k].forward, -front) + dot(views[k].up, up); };
+  for (std::vector<std::size_t>& stage : stages)
+    std::stable_sort(stage.begin(), stage.end(),
+                     [&](std::size_t a, std::size_t b) { return usual(a) > usual(b); });
+  constexpr std::size_t kBatch = 4;
   Candidate pick;
   for (const std::vector<std::size_t>& stage : stages) {
-    std::vector<Candidate> found(stage.size());
-    tbb::parallel_for(std::size_t(0), stage.size(), [&](std::size_t i) {
-      const std::size_t view = stage[i];
-      const std::vector<FaceDetection> detections = detector.find_faces(picture(view), o.min_score);
-      for (const FaceDetection& d : detections)  // best first
-        if (seen_from_front(scene, views[view], d, depth)) {
-          found[i] = {d.score, int(view), d};
-          break;
-        }
-    });
-    out.views += int(stage.size());
-    for (const Candidate& c : found)
-      if (c.score > pick.score) pick = c;
+    for (std::size_t first = 0; first < stage.size() && !(pick.score >= o.sure_score); first += kBatch) {
+      const std::size_t count = std::min(kBatch, stage.size() - first);
+      std::vector<Candidate> found(count);
+      tbb::parallel_for(std::size_t(0), count, [&](std::size_t i) {
+        const std::size_t view = stage[first + i];
+        const std::vector<FaceDetection> detections = detector.find_faces(picture(view), o.min_score);
+        for (const FaceDetection& d : detections)  // best first
+          if (seen_from_front(scene, views[view], d, depth)) {
+            found[i] = {d.score, int(view), d};
+            break;
+          }
+      });
+      out.views += int(count);
+      for (const Candidate& c : found)
+        if (c.score > pick.score) pick = c;
+    }
     if (pick.score >= o.sure_score) break;
   }
   out.search_seconds = seconds();

@@ -49,6 +49,24 @@ TEST(FaceDetector, AModelReadInTheBackgroundReportsADamagedFileWhenItsPointsAreA
   EXPECT_THROW(FaceDetector("/nonexistent/shape_model.dat", FaceDetector::Loading::Background), FormatError);
 }
 
+TEST(FaceDetector, DetectorsOfOneModelFileShareItsModelsAndAReplacedFileIsReadAgain) {
+  testing::TempDir dir;
+  std::ofstream(dir / "junk.dat") << "this is not a dlib shape predictor";
+  const FaceDetector first(dir / "junk.dat", FaceDetector::Loading::Background);
+  const FaceDetector second(dir / "junk.dat", FaceDetector::Loading::Background);
+  EXPECT_TRUE(second.shares_models_with(first));
+  const FaceDetector installed;
+  EXPECT_FALSE(installed.shares_models_with(first));
+  {
+    const FaceDetector again;
+    EXPECT_TRUE(again.shares_models_with(installed));
+  }
+  // Another file under the same name (another size) is not the models in memory.
+  std::ofstream(dir / "junk.dat") << "this is not a dlib shape predictor either, and longer";
+  const FaceDetector replaced(dir / "junk.dat", FaceDetector::Loading::Background);
+  EXPECT_FALSE(replaced.shares_models_with(first));
+}
+
 TEST(FaceDetector, FindsNoFaceInAnEmptyPictureAndRejectsAWrongSize) {
   const FaceDetector d;
   GreyImage flat{200, 200, std::vector<std::uint8_t>(200 * 200, 128)};

@@ -228,6 +228,17 @@ TEST(ImageLandmarks, AFaceMaskUpsideDownIsFoundFromTheFrontNotItsHollowFromBehin
   for (int i = kFirstInner; i < kPoints; ++i) EXPECT_TRUE(found.hit[std::size_t(i)]) << i;
 }
 
+TEST(ImageLandmarks, AFaceInTheUsualPoseEndsTheSearchAfterItsFirstBatchOfViews) {
+  // f26 faces +z with +y up: the first views tried are those, the detector is sure of the face there,
+  // and the other orientations are not searched (the close-ups are the other views counted).
+  const Mesh face = stream::read_mesh(testing::data_path("facefuns/f26.ply"));
+  const ImageLandmarks found = find_image_landmarks(face.vertices, face.faces, detector(), &reference());
+  ASSERT_TRUE(found.found);
+  EXPECT_GE(found.search_score, 1.0);
+  EXPECT_EQ(found.views - found.refinements, 4);
+  EXPECT_GT(dot(found.front, Vec3f{0, 0, 1}), 0.95f);
+}
+
 TEST(ImageLandmarks, NoFaceIsFoundOnTheBunnyASphereOrAPlane) {
   const Mesh bunny = stream::read_mesh(testing::data_path("stanford-bunny.obj"));
   EXPECT_FALSE(find_image_landmarks(bunny.vertices, bunny.faces, detector(), &reference()).found);
