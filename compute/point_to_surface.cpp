@@ -4,6 +4,7 @@
 #include "compute/point_to_surface.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 #include <utility>
@@ -130,6 +131,91 @@ bool start_is_kept(double u, double v, double alpha, double beta) {
   return !(u < alpha - kStartMargin || v < alpha - kStartMargin || u + v > beta + kStartMargin);
 }
 
+namespace {
+
+// Marks every cell within `k` cells (in each axis) of a cell marked `from` with `to`: a box dilation,
+// one axis at a time, by a running count over each line of cells.
+void dilate(std::vector<std::uint8_t>& marks, std::uint32_t nx, std::uint32_t ny, std::uint32_t nz,
+            std::uint8_t from, std::uint8_t to, int k) {
+  std::vector<std::uint8_t> have(marks.size());
+  for (std::size_t i = 0; i < marks.size(); ++i) have[i] = (marks[i] & from) != 0;
+  const std::array<std::uint32_t, 3> n{nx, ny, nz};
+  const std::array<std::size_t, 3> stride{1, nx, std::size_t(nx) * ny};
+  std::vector<std::uint8_t> line;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+    const int len = int(n[std::size_t(axis)]);
+    line.resize(std::size_t(len));
+    for (std::uint32_t j = 0; j < n[std::size_t(b)]; ++j)
+      for (std::uint32_t i = 0; i < n[std::size_t(a)]; ++i) {
+        const std::size_t base = i * stride[std::size_t(a)] + j * stride[std::size_t(b)];
+        const std::size_t step = stride[std::size_t(axis)];
+        int count = 0;  // marked cells in the window [x - k, x + k]
+        for (int x = 0; x < std::min(k, len); ++x) count += have[base + std::size_t(x) * step];
+        for (int x = 0; x < len; ++x) {
+          if (x + k < len) count += have[base + std::size_t(x + k) * step];
+          if (x - k - 1 >= 0) count -= have[base + std::size_t(x - k - 1) * step];
+          line[std::size_t(x)] = count > 0;
+        }
+        for (int x = 0; x < len; ++x) have[base + std::size_t(x) * step] = line[std::size_t(x)];
+      }
+  }
+  for (std::size_t i = 0; i < marks.size(); ++i)
+    if (have[i]) marks[i] |= to;
+}
+
+}  // namespace
+
+ReachGrid::ReachGrid(const NormalMesh& mesh, float near, float within) {
+  Box3f box;
+  for (const Vec3f& p : mesh.vertices) box.add(p);
+  if (mesh.faces.empty() || !(within >= near) || !(near >= 0)) return;
+  // Cells of half the near reach (so that a point's cell says much about it), at most 160 a side.
+  const Vec3f extent = box.hi - box.lo;
+  const float largest = std::max({extent.x, extent.y, extent.z}) + 2 * within;
+  const float cell = std::max(0.5f * near, largest / 160.f);
+  if (!(cell > 0) || !std::isfinite(cell)) return;
+  // A margin of one cell beyond the farthest reach: a point outside the grid is beyond it.
+  const float pad = within + cell;
+  origin_ = box.lo - Vec3f{pad, pad, pad};
+  inv_cell_ = 1.f / cell;
+  auto cells = [&](float e) { return std::uint32_t(std::ceil((e + 2 * pad) * inv_cell_)) + 1; };
+  nx_ = cells(extent.x), ny_ = cells(extent.y), nz_ = cells(extent.z);
+  marks_.assign(std::size_t(nx_) * ny_ * nz_, 0);
+  // The cells each triangle's box occupies, rounded outwards by a cell (float rounding of a point's
+  // cell index), then dilated by the reaches.
+  constexpr std::uint8_t kOccupied = 4;
+  auto index = [&](float v, float o, std::uint32_t n) {
+    return std::uint32_t(std::clamp(std::floor((v - o) * inv_cell_), 0.f, float(n - 1)));
+  };
+  for (const Tri& t : mesh.faces) {
+    Box3f b;
+    for (std::uint32_t v : t) b.add(mesh.vertices[v]);
+    const std::uint32_t x0 = index(b.lo.x, origin_.x, nx_), x1 = index(b.hi.x, origin_.x, nx_);
+    const std::uint32_t y0 = index(b.lo.y, origin_.y, ny_), y1 = index(b.hi.y, origin_.y, ny_);
+    const std::uint32_t z0 = index(b.lo.z, origin_.z, nz_), z1 = index(b.hi.z, origin_.z, nz_);
+    for (std::uint32_t z = z0; z <= z1; ++z)
+      for (std::uint32_t y = y0; y <= y1; ++y)
+        for (std::uint32_t x = x0; x <= x1; ++x) marks_[(std::size_t(z) * ny_ + y) * nx_ + x] |= kOccupied;
+  }
+  // A point within r of a box lies within ceil(r / cell) cells of a cell it occupies; one more cell for
+  // the rounding of either cell index.
+  dilate(marks_, nx_, ny_, nz_, kOccupied, kNear, int(std::ceil(near * inv_cell_)) + 1);
+  dilate(marks_, nx_, ny_, nz_, kOccupied, kWithin, int(std::ceil(within * inv_cell_)) + 1);
+  for (std::uint8_t& m : marks_) m &= kNear | kWithin;
+}
+
+std::uint8_t ReachGrid::reach(const Vec3f& p) const {
+  if (marks_.empty()) return kNear | kWithin;  // no grid: every query is made
+  const float fx = (p.x - origin_.x) * inv_cell_, fy = (p.y - origin_.y) * inv_cell_,
+              fz = (p.z - origin_.z) * inv_cell_;
+  // Outside the grid (or not finite): beyond every reach.
+  if (!(fx >= 0 && fy >= 0 && fz >= 0 && fx < float(nx_) && fy < float(ny_) && fz < float(nz_))) return 0;
+  const std::size_t x = std::min(std::uint32_t(fx), nx_ - 1), y = std::min(std::uint32_t(fy), ny_ - 1),
+                    z = std::min(std::uint32_t(fz), nz_ - 1);
+  return marks_[(z * ny_ + y) * nx_ + x];
+}
+
 }  // namespace detail
 
 Vec3d evaluate_tuple(const NormalMesh& mesh, std::uint32_t triangle, double u, double v, double d) {
@@ -218,6 +304,10 @@ PointMapper::PointMapper(NormalMesh domain, const MappingOptions& options)
     }
   }
   margin_ = float(std::max(-options_.alpha, options_.beta - 1.0) * 2.0 * longest) + 1e-6f * diagonal_;
+  // A candidate's box grown by the tolerance must contain the point (visit_candidate); coverage looks
+  // no farther than its radius. Both grown by a thousandth for the float comparisons.
+  reach_ = detail::ReachGrid(domain_, float(tol_abs_ * 1.001),
+                             float(std::max(tol_abs_, options_.coverage_radius * diagonal_) * 1.001));
 
   // Boundary edges: used by exactly one triangle. The half-edges (3 f + k: edge k of face f) are
   // sorted by their undirected key, computed from the faces on the fly (4 bytes per half-edge
@@ -250,6 +340,7 @@ NormalMesh PointMapper::take_domain() && {
   bounds_ = std::vector<detail::StartBound>();
   boundary_edge_ = std::vector<std::uint8_t>();
   boundary_vertex_ = std::vector<std::uint8_t>();
+  reach_ = detail::ReachGrid();
   return std::move(domain_);
 }
 
@@ -315,6 +406,7 @@ bool visit_candidate(void* user, std::uint32_t t, float& radius) {
 }  // namespace
 
 bool PointMapper::map(const Vec3f& p, SkinTupleD& out, std::vector<std::uint32_t>& /*scratch*/) const {
+  if (!(reach_.reach(p) & detail::ReachGrid::kNear)) return false;  // no candidate's grown box holds p
   MapQuery q{&domain_,       &bounds_,   &options_, p,     Vec3d(p), tol_abs_, max_offset_abs_,
              max_error_abs_, slack_abs_, margin_,   false, false,    {}};
   // Every candidate's grown box contains p, so it lies within sqrt(3) e of p.
@@ -325,6 +417,7 @@ bool PointMapper::map(const Vec3f& p, SkinTupleD& out, std::vector<std::uint32_t
 }
 
 bool PointMapper::covered(const Vec3f& p) const {
+  if (!(reach_.reach(p) & detail::ReachGrid::kWithin)) return false;  // nothing within the radius
   const ClosestPoint c = scene_->closest_point(p, float(options_.coverage_radius * diagonal_));
   if (!c.found) return false;
   if (c.feature == 0) return true;

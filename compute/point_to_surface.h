@@ -84,6 +84,26 @@ bool start_is_kept(double u, double v, double alpha, double beta);
 //! than the parallel-plane construction).
 bool start_may_be_kept(const NormalMesh& mesh, std::uint32_t triangle, const StartBound& bound,
                        const Vec3f& p, double alpha, double beta);
+//! A coarse grid around a domain that proves, for most points far from it, that no query can reach
+//! it: a cell is marked "near" when a triangle's bounding box grown by `near` may meet it, "within"
+//! when one grown by `within` may (box dilations of the cells the boxes occupy, rounded outwards).
+//! A point outside every grown box lies in an unmarked cell or outside the grid, never the other
+//! way round: a cell's mark is conservative.
+class ReachGrid {
+ public:
+  static constexpr std::uint8_t kNear = 1, kWithin = 2;
+  ReachGrid() = default;
+  //! \pre near <= within; both lengths in the domain's units.
+  ReachGrid(const NormalMesh& mesh, float near, float within);
+  //! kNear and/or kWithin: what p may reach (0: it lies beyond `within` of every triangle's box).
+  std::uint8_t reach(const Vec3f& p) const;
+
+ private:
+  Vec3f origin_{};
+  float inv_cell_ = 0;
+  std::uint32_t nx_ = 0, ny_ = 0, nz_ = 0;
+  std::vector<std::uint8_t> marks_;
+};
 }  // namespace detail
 
 //! Repeated mapping queries against one domain: builds the BVH once; map() is thread-safe.
@@ -116,6 +136,9 @@ class PointMapper {
   float margin_ = 0;                        //!< how far outside its triangle a tolerated tuple's foot may lie
   std::vector<std::uint8_t> boundary_edge_;    //!< per triangle, bit k: edge k is on the boundary
   std::vector<std::uint8_t> boundary_vertex_;  //!< per vertex
+  //! Most scan vertices lie far outside what the template covers: the grid answers them without a
+  //! BVH query (candidate boxes grown by the candidate tolerance, coverage by its radius).
+  detail::ReachGrid reach_;
 };
 
 }  // namespace skinbank

@@ -158,6 +158,51 @@ TEST(PointMapper, PreTestNeverRejectsAStartThatIsKept) {
   EXPECT_GT(rejected, 4000 * int(m.faces.size()) / 2);
 }
 
+TEST(PointMapper, TheReachGridNeverRulesOutAPointAQueryCouldReach) {
+  // A curved, tilted domain and points all around it, from on it to far off: a point the grid rules
+  // out must lie outside every triangle's box grown by the reach (so no candidate or closest point
+  // could be found), checked against every triangle.
+  NormalMesh m = wavy_grid(10);
+  for (Vec3f& v : m.vertices) v = {v.x + 0.3f * v.z, 0.8f * v.y + 0.4f * v.x, 4 * v.z + 0.2f * v.y};
+  m.normals = area_weighted_normals(m.vertices, m.faces);
+  const float near = 0.07f, within = 0.35f;
+  const detail::ReachGrid grid(m, near, within);
+  std::vector<Box3f> boxes;
+  for (const Tri& t : m.faces) {
+    Box3f b;
+    for (std::uint32_t v : t) b.add(m.vertices[v]);
+    boxes.push_back(b);
+  }
+  auto inside_grown = [&](const Vec3f& p, float r) {
+    for (const Box3f& b : boxes)
+      if (p.x >= b.lo.x - r && p.x <= b.hi.x + r && p.y >= b.lo.y - r && p.y <= b.hi.y + r &&
+          p.z >= b.lo.z - r && p.z <= b.hi.z + r)
+        return true;
+    return false;
+  };
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> any(-2.5f, 2.5f), close(-0.02f, 0.02f);
+  std::uniform_int_distribution<std::size_t> vertex(0, m.vertices.size() - 1);
+  int ruled_out_near = 0, ruled_out_within = 0;
+  for (int k = 0; k < 20000; ++k) {
+    // Half anywhere around the domain, half near its surface (where the boxes' edges are).
+    const Vec3f p = k % 2 ? Vec3f{any(rng), any(rng), any(rng)}
+                          : m.vertices[vertex(rng)] + Vec3f{close(rng), close(rng), close(rng)} * 6.f;
+    const std::uint8_t r = grid.reach(p);
+    if (!(r & detail::ReachGrid::kNear)) {
+      ++ruled_out_near;
+      ASSERT_FALSE(inside_grown(p, near)) << "point " << k << " is within reach of a triangle's box";
+    }
+    if (!(r & detail::ReachGrid::kWithin)) {
+      ++ruled_out_within;
+      ASSERT_FALSE(inside_grown(p, within)) << "point " << k << " is within the coverage radius";
+    }
+  }
+  // And it does its job: most of the far points are ruled out without a query.
+  EXPECT_GT(ruled_out_near, 8000);
+  EXPECT_GT(ruled_out_within, 5000);
+}
+
 TEST(PointMapper, LeavesFarPointsUnmappedAndCoverageExcludesTheBorder) {
   const NormalMesh m = wavy_grid(8);
   const PointMapper mapper(m);
