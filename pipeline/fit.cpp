@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <functional>
 #include <future>
 #include <map>
 #include <memory>
@@ -101,8 +102,10 @@ std::shared_future<landmarks::TemplateReference> template_reference(const store:
   return it->second;
 }
 
+// `proxy_scene` gives the proxy's BVH; it is asked for only once the pictures are done.
 std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh& proxy,
-                                  const TriangleScene& scene, const landmarks::FaceDetector& detector,
+                                  const std::function<const TriangleScene&()>& proxy_scene,
+                                  const landmarks::FaceDetector& detector,
                                   const landmarks::ImageLandmarkOptions& lo, int* views) {
   // The template's reference is found while the scan's orientation is searched.
   const std::shared_future<landmarks::TemplateReference> pending = template_reference(tmpl, detector);
@@ -115,6 +118,7 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
   const landmarks::TemplateReference& reference = pending.get();
   *views = found.views;
   if (!found.found) return std::nullopt;
+  const TriangleScene& scene = proxy_scene();
   ImageFit r;
   r.score = found.score;
   r.surface_settled = found.surface_settled;
@@ -506,7 +510,7 @@ void take_image_landmarks(FitRun& f, ImageFit& image, int views) {
   }
 }
 
-void automatic_landmarks(FitRun& f, const TriangleScene& scene) {
+void automatic_landmarks(FitRun& f, const std::function<const TriangleScene&()>& scene) {
   const FitJobOptions& o = f.o;
   FitJobResult& r = f.r;
   r.automatic = true;
@@ -518,8 +522,8 @@ void automatic_landmarks(FitRun& f, const TriangleScene& scene) {
     take_image_landmarks(f, *image, views);
   } else if (o.force) {
     f.label("estimating landmarks (ICP)");
-    const AutoLandmarks a =
-        estimate_landmarks(f.tmpl.mesh, f.tmpl.landmark_vertices, f.proxy.vertices, scene, o.auto_landmarks);
+    const AutoLandmarks a = estimate_landmarks(f.tmpl.mesh, f.tmpl.landmark_vertices, f.proxy.vertices,
+                                               scene(), o.auto_landmarks);
     r.landmark_method = "icp";
     f.matches.template_vertices = f.tmpl.landmark_vertices;
     f.matches.scan_points = a.points;
@@ -619,15 +623,23 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
     f.detector.emplace(landmarks::default_shape_model(), landmarks::FaceDetector::Loading::Background);
   read_proxy(f);
   trim_heap();  // the clustering's buffers
-  f.label("building proxy BVH");
-  // Refinement casts about a hundred thousand rays: a fast (medium-quality) build.
-  const TriangleScene scene(f.proxy.vertices, f.proxy.faces, TriangleScene::Build::Medium);
+  // Refinement casts about a hundred thousand rays: a fast (medium-quality) build. It is built once
+  // the landmarks' pictures are done, so that it is not held beside their own scene of the proxy.
+  std::optional<TriangleScene> proxy_scene;
+  const auto built_scene = [&]() -> const TriangleScene& {
+    if (!proxy_scene) {
+      f.label("building proxy BVH");
+      proxy_scene.emplace(f.proxy.vertices, f.proxy.faces, TriangleScene::Build::Medium);
+    }
+    return *proxy_scene;
+  };
 
   FitJobResult& r = f.r;
   if (o.landmarks)
     file_landmarks(f);
   else
-    automatic_landmarks(f, scene);
+    automatic_landmarks(f, built_scene);
+  const TriangleScene& scene = built_scene();
   for (const stream::NamedPoint& p : r.landmarks_used) {
     r.landmarks.names.push_back(p.name);
     r.landmarks.positions.push_back(p.position);
