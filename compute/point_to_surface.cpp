@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <numeric>
 #include <utility>
 
 #include "core/errors.h"
@@ -310,28 +309,33 @@ PointMapper::PointMapper(NormalMesh domain, const MappingOptions& options)
                              float(std::max(tol_abs_, options_.coverage_radius * diagonal_) * 1.001));
 
   // Boundary edges: used by exactly one triangle. The half-edges (3 f + k: edge k of face f) are
-  // sorted by their undirected key, computed from the faces on the fly (4 bytes per half-edge
-  // instead of 16 for key and half-edge together: this is the largest allocation of the build).
-  const auto key = [&](std::uint32_t h) {
+  // bucketed by their lower vertex (counting sort, 4 bytes per half-edge and per vertex); within a
+  // bucket, an edge is on the boundary when no other half-edge there ends at its higher vertex.
+  const std::size_t nv = domain_.vertices.size(), nh = domain_.faces.size() * 3;
+  const auto ends = [&](std::uint32_t h) {
     const Tri& t = domain_.faces[h / 3];
-    const auto [a, b] = std::minmax(t[h % 3], t[(h % 3 + 1) % 3]);
-    return (std::uint64_t(a) << 32) | b;
+    return std::minmax(t[h % 3], t[(h % 3 + 1) % 3]);
   };
-  std::vector<std::uint32_t> edges(domain_.faces.size() * 3);
-  std::iota(edges.begin(), edges.end(), 0u);
-  std::sort(edges.begin(), edges.end(), [&](std::uint32_t x, std::uint32_t y) { return key(x) < key(y); });
-  boundary_edge_.assign(domain_.faces.size(), 0);
-  boundary_vertex_.assign(domain_.vertices.size(), 0);
-  for (std::size_t i = 0; i < edges.size();) {
-    const std::uint64_t k = key(edges[i]);
-    std::size_t j = i + 1;
-    while (j < edges.size() && key(edges[j]) == k) ++j;
-    if (j - i == 1) {
-      boundary_edge_[edges[i] / 3] |= std::uint8_t(1u << (edges[i] % 3));
-      boundary_vertex_[k >> 32] = boundary_vertex_[k & 0xffffffffu] = 1;
-    }
-    i = j;
+  std::vector<std::uint32_t> first(nv + 1, 0);
+  for (std::uint32_t h = 0; h < nh; ++h) ++first[ends(h).first + 1];
+  for (std::size_t v = 0; v < nv; ++v) first[v + 1] += first[v];
+  std::vector<std::uint32_t> bucket(nh);
+  {
+    std::vector<std::uint32_t> next(first.begin(), first.end() - 1);
+    for (std::uint32_t h = 0; h < nh; ++h) bucket[next[ends(h).first]++] = h;
   }
+  boundary_edge_.assign(domain_.faces.size(), 0);
+  boundary_vertex_.assign(nv, 0);
+  for (std::size_t v = 0; v < nv; ++v)
+    for (std::uint32_t i = first[v]; i < first[v + 1]; ++i) {
+      const std::uint32_t h = bucket[i], other = ends(h).second;
+      bool shared = false;
+      for (std::uint32_t j = first[v]; j < first[v + 1] && !shared; ++j)
+        shared = j != i && ends(bucket[j]).second == other;
+      if (shared) continue;
+      boundary_edge_[h / 3] |= std::uint8_t(1u << (h % 3));
+      boundary_vertex_[v] = boundary_vertex_[other] = 1;
+    }
 }
 
 NormalMesh PointMapper::take_domain() && {
