@@ -5,6 +5,7 @@
 #include <hdf5.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -363,6 +364,90 @@ void Bank::link_subject(const Bank& other, const std::string& id) {
   }
 }
 
+namespace {
+
+//! Takes the bank's writer lock for the whole compact (opening for writing also removes /staging
+//! leftovers) and removes the new files an earlier compact, killed before its rename, left.
+WriterLock lock_for_compact(const std::filesystem::path& path) {
+  WriterLock lock;
+  {
+    std::shared_ptr<OpenBank> writable = open_file(path, OpenMode::ReadWrite, WriterLock{});
+    lock = std::move(writable->lock);
+  }
+  std::error_code ec;
+  const std::string stale_prefix = path.filename().string() + ".compacting.";
+  for (const auto& entry :
+       std::filesystem::directory_iterator(path.parent_path().empty() ? "." : path.parent_path(), ec))
+    if (entry.path().filename().string().starts_with(stale_prefix)) std::filesystem::remove(entry.path(), ec);
+  return lock;
+}
+
+//! The compacted copy, created with room for the whole old file first (H5Ocopy must not meet a full
+//! disk or a file size limit).
+FileHandle create_compacted(const std::filesystem::path& temporary, std::uint64_t bytes,
+                            const std::string& name) {
+  const Where where{temporary.string(), "/"};
+  PlistHandle fapl = compact_fapl(where);
+  FileHandle out(H5Fcreate(temporary.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()), where,
+                 "create the compacted copy of the bank");
+  void* handle = nullptr;
+  check(H5Fget_vfd_handle(out.get(), H5P_DEFAULT, &handle), where, "prepare to write");
+  const int err = handle ? ::posix_fallocate(*static_cast<int*>(handle), 0, off_t(bytes + kFlushSlack)) : 0;
+  if (err != 0 && err != EOPNOTSUPP && err != EINVAL)
+    throw StoreError("bank " + name + ": cannot write the compacted copy " + temporary.string() + ": " +
+                     std::strerror(err) + " (the bank is unchanged)");
+  return out;
+}
+
+//! The root attributes, the template and the empty groups of a bank, copied from `from`.
+void copy_bank_frame(hid_t from, hid_t to, const OpenBank& source, const std::string& out_name) {
+  const Where where{source.name, "/"};
+  write_string_attribute(to, "format", read_string_attribute(from, "format", where), where);
+  write_scalar_attribute<std::int32_t>(
+      to, "layout_version", read_scalar_attribute<std::int32_t>(from, "layout_version", where), where);
+  write_string_attribute(to, "tool_version", read_string_attribute(from, "tool_version", where), where);
+  write_string_attribute(to, "created_utc", read_string_attribute(from, "created_utc", where), where);
+  copy_object(from, "/template", to, "/template", source.at("/template"));
+  create_group(to, "subjects", {out_name, "/subjects"});
+  create_group(to, "staging", {out_name, "/staging"});
+}
+
+//! The new file must hold what the old one did and pass verify_bank before it replaces it.
+void check_compacted(const std::filesystem::path& temporary, std::size_t subjects, const std::string& name) {
+  fsync_path(temporary, name);
+  const VerifyReport report = verify_bank(temporary);
+  if (!report.ok())
+    throw StoreError("bank " + name + ": the compacted copy failed verification (the bank is unchanged): " +
+                     format_problem(report.problems.front()));
+  if (report.subjects != subjects)
+    throw StoreError("bank " + name + ": the compacted copy holds " + std::to_string(report.subjects) +
+                     " subjects, not " + std::to_string(subjects) + " (the bank is unchanged)");
+}
+
+//! Every subject of the source, copied as it is (links stay links) into the open compacted copy, in
+//! the order Bank::list gives.
+void copy_subjects(const OpenBank& source, hid_t to, const std::string& out_name,
+                   const std::function<void(const std::string& id)>& on_subject, CompactResult& result) {
+  GroupHandle subjects = open_group(source.file.get(), "subjects", source.at("/subjects"));
+  std::vector<std::string> ids = link_names(subjects.get(), source.at("/subjects"));
+  std::sort(ids.begin(), ids.end());
+  for (const std::string& id : ids) {
+    if (on_subject) on_subject(id);
+    const std::string object = subject_path(id);
+    if (const std::optional<SubjectLink> link = subject_link(source, id)) {
+      check(H5Lcreate_external(link->file.c_str(), object.c_str(), to, object.c_str(), H5P_DEFAULT,
+                               H5P_DEFAULT),
+            {out_name, object}, "link");
+      ++result.linked;
+    } else {
+      copy_object(source.file.get(), object, to, object, source.at(object));
+    }
+    ++result.subjects;
+  }
+}
+
+}  // namespace
+
 CompactResult Bank::compact(const std::filesystem::path& given,
                             const std::function<void(const std::string& id)>& on_subject) {
   silence_hdf5_errors();
@@ -372,72 +457,18 @@ CompactResult Bank::compact(const std::filesystem::path& given,
   CompactResult result;
   std::error_code ec;
   result.bytes_before = std::filesystem::file_size(path, ec);
-  // Opening for writing takes the lock and removes /staging leftovers; the lock is then kept on its
-  // own while the bank is read through a read-only handle.
-  WriterLock lock;
-  {
-    std::shared_ptr<OpenBank> writable = open_file(path, OpenMode::ReadWrite, WriterLock{});
-    lock = std::move(writable->lock);
-  }
-  // What an earlier compact killed before its rename left (this process holds the lock now).
-  const std::string stale_prefix = path.filename().string() + ".compacting.";
-  for (const auto& entry :
-       std::filesystem::directory_iterator(path.parent_path().empty() ? "." : path.parent_path(), ec))
-    if (entry.path().filename().string().starts_with(stale_prefix)) std::filesystem::remove(entry.path(), ec);
-
+  // The lock is kept on its own while the bank is read through a read-only handle.
+  const WriterLock lock = lock_for_compact(path);
   const std::filesystem::path temporary = compacting_path(path);
   try {
-    Bank source(std::make_unique<Impl>(Impl{open_file(path, OpenMode::ReadOnly, WriterLock{})}));
-    const hid_t from = source.impl_->bank->file.get();
-    const std::vector<std::string> ids = source.list();
-    const Where where{name, "/"};
+    const std::shared_ptr<OpenBank> source = open_file(path, OpenMode::ReadOnly, WriterLock{});
     {
-      PlistHandle fapl = compact_fapl(where);
-      FileHandle out(H5Fcreate(temporary.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()),
-                     {temporary.string(), "/"}, "create the compacted copy of the bank");
-      const hid_t to = out.get();
-      {
-        // Room for the whole copy first (H5Ocopy must not meet a full disk or a file size limit).
-        void* handle = nullptr;
-        check(H5Fget_vfd_handle(to, H5P_DEFAULT, &handle), {temporary.string(), "/"}, "prepare to write");
-        const int err = handle ? ::posix_fallocate(*static_cast<int*>(handle), 0,
-                                                   off_t(result.bytes_before + kFlushSlack))
-                               : 0;
-        if (err != 0 && err != EOPNOTSUPP && err != EINVAL)
-          throw StoreError("bank " + name + ": cannot write the compacted copy " + temporary.string() + ": " +
-                           std::strerror(err) + " (the bank is unchanged)");
-      }
-      write_string_attribute(to, "format", read_string_attribute(from, "format", where), where);
-      write_scalar_attribute<std::int32_t>(
-          to, "layout_version", read_scalar_attribute<std::int32_t>(from, "layout_version", where), where);
-      write_string_attribute(to, "tool_version", read_string_attribute(from, "tool_version", where), where);
-      write_string_attribute(to, "created_utc", read_string_attribute(from, "created_utc", where), where);
-      copy_object(from, "/template", to, "/template", source.impl_->bank->at("/template"));
-      create_group(to, "subjects", {temporary.string(), "/subjects"});
-      create_group(to, "staging", {temporary.string(), "/staging"});
-      for (const std::string& id : ids) {
-        if (on_subject) on_subject(id);
-        const std::string object = subject_path(id);
-        if (const std::optional<SubjectLink> link = source.link_of(id)) {
-          check(H5Lcreate_external(link->file.c_str(), object.c_str(), to, object.c_str(), H5P_DEFAULT,
-                                   H5P_DEFAULT),
-                {temporary.string(), object}, "link");
-          ++result.linked;
-        } else {
-          copy_object(from, object, to, object, source.impl_->bank->at(object));
-        }
-        ++result.subjects;
-      }
+      FileHandle out = create_compacted(temporary, result.bytes_before, name);
+      copy_bank_frame(source->file.get(), out.get(), *source, temporary.string());
+      copy_subjects(*source, out.get(), temporary.string(), on_subject, result);
       out.close({temporary.string(), "/"}, "finish writing");
     }
-    fsync_path(temporary, name);
-    const VerifyReport report = verify_bank(temporary);
-    if (!report.ok())
-      throw StoreError("bank " + name + ": the compacted copy failed verification (the bank is unchanged): " +
-                       format_problem(report.problems.front()));
-    if (report.subjects != ids.size())
-      throw StoreError("bank " + name + ": the compacted copy holds " + std::to_string(report.subjects) +
-                       " subjects, not " + std::to_string(ids.size()) + " (the bank is unchanged)");
+    check_compacted(temporary, result.subjects, name);
     if (::rename(temporary.c_str(), path.c_str()) != 0)
       throw StoreError("bank " + name + ": cannot move " + temporary.string() +
                        " into place: " + std::strerror(errno));

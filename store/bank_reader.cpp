@@ -165,6 +165,110 @@ SubjectReader::SubjectReader(std::unique_ptr<Impl> impl) : impl_(std::move(impl)
 SubjectReader::~SubjectReader() = default;
 SubjectReader::SubjectReader(SubjectReader&&) noexcept = default;
 
+namespace {
+
+//! The steps of Bank::open_subject over the reader being made: each opens or reads one part of the
+//! subject and checks it against what was read before, so that no read later finds a row missing.
+//! (A template only because the reader's Impl is private to SubjectReader and its friend Bank.)
+template <class Reader>
+struct ReaderOpening {
+  const OpenBank& b;
+  Reader& r;
+  hid_t g;
+
+  void expect_rows(hsize_t rows, const char* name, hsize_t expected) const {
+    if (rows != expected)
+      throw StoreError(b.name + ": " + r.object + "/" + name + " has " + std::to_string(rows) +
+                       " rows, expected " + std::to_string(expected) + " (damaged bank)");
+  }
+
+  //! The attributes and the base model, its faces checked against its vertices.
+  void read_header() {
+    r.info = read_info(g, b.at(r.object));
+    r.base_vertices = read_whole<Vec3f, float>(g, "base/vertices", 3, r.at("base/vertices"));
+    r.base_faces = read_whole<Tri, std::uint32_t>(g, "base/faces", 3, r.at("base/faces"));
+    for (std::size_t i = 0; i < r.base_faces.size(); ++i)
+      for (std::uint32_t v : r.base_faces[i])
+        if (v >= r.base_vertices.size()) r.corrupt("base/faces", i, "vertex index out of range");
+  }
+
+  //! The triangles the skin tuples may name and the largest offset they may have: the base's domain,
+  //! or for a two-stage subject the simplified model's (its faces * 4^levels).
+  void bound_the_tuples() {
+    if (r.info.domain_levels <= 12)
+      r.base_domain_triangles = std::uint64_t(r.base_faces.size()) << (2 * r.info.domain_levels);
+    r.domain_triangles = r.base_domain_triangles;
+    if (!link_exists(g, "two_stage", r.at("two_stage"))) {
+      r.max_abs_offset = offset_limit(r.info, r.base_vertices);
+      return;
+    }
+    GroupHandle two = open_group(g, "two_stage", r.at("two_stage"));
+    const std::uint32_t levels = read_scalar_attribute<std::uint32_t>(two.get(), "levels", r.at("two_stage"));
+    DatasetHandle faces = open_dataset(two.get(), "faces", r.at("two_stage/faces"));
+    const hsize_t rows = dataset_rows<std::uint32_t>(faces.get(), 3, r.at("two_stage/faces"));
+    r.domain_triangles = levels <= 3 ? std::uint64_t(rows) << (2 * levels) : 0;
+    r.max_abs_offset =
+        offset_limit(r.info, read_whole<Vec3f, float>(two.get(), "vertices", 3, r.at("two_stage/vertices")));
+  }
+
+  template <class T>
+  DatasetHandle open_rows(hid_t parent, const char* name, const char* path, int cols,
+                          hsize_t expected) const {
+    DatasetHandle ds = open_dataset(parent, name, r.at(path));
+    expect_rows(dataset_rows<T>(ds.get(), cols, r.at(path)), path, expected);
+    return ds;
+  }
+
+  //! The streamed datasets: skin, unmapped vertices, faces, each of the length the attributes say.
+  void open_streams() {
+    const SubjectInfo& info = r.info;
+    r.triangle = open_rows<std::uint32_t>(g, "skin/triangle", "skin/triangle", 1, info.vertex_count);
+    r.uvd = open_rows<float>(g, "skin/uvd", "skin/uvd", 3, info.vertex_count);
+    r.mapped = open_rows<std::uint8_t>(g, "skin/mapped", "skin/mapped", 1, info.vertex_count);
+    r.unmapped_count = info.vertex_count - info.mapped_count;
+    r.unmapped_vertex =
+        open_rows<std::uint32_t>(g, "unmapped/vertex", "unmapped/vertex", 1, r.unmapped_count);
+    r.unmapped_position = open_rows<float>(g, "unmapped/position", "unmapped/position", 3, r.unmapped_count);
+    r.faces = open_rows<std::uint32_t>(g, "faces", "faces", 3, info.triangle_count);
+  }
+
+  //! The scan's attributes: an absent group (or dataset) is an attribute the subject does not have.
+  void open_scan_attributes() {
+    const SubjectInfo& info = r.info;
+    r.layout = attribute_layout(g, r.object, info.texture_file, b);
+    if (!r.layout.any()) return;
+    GroupHandle a = open_group(g, "attributes", r.at("attributes"));
+    const auto open_column = [&](const char* name, int cols, std::size_t element, hsize_t rows,
+                                 DatasetHandle& ds) {
+      const std::string path = std::string("attributes/") + name;
+      ds = element == 1 ? this->template open_rows<std::uint8_t>(a.get(), name, path.c_str(), cols, rows)
+                        : this->template open_rows<float>(a.get(), name, path.c_str(), cols, rows);
+      check_fully_stored(ds.get(), rows, element * std::size_t(cols), r.at(path.c_str()));
+    };
+    const AttributeLayout& l = r.layout;
+    if (l.colour != ColourType::None)
+      open_column("colour", l.colour_channels, l.colour == ColourType::UInt8 ? 1 : 4, info.vertex_count,
+                  r.colour);
+    if (l.normals) open_column("normal", 3, 4, info.vertex_count, r.normal);
+    if (l.texcoords == TexCoordKind::PerVertex) open_column("texcoord", 2, 4, info.vertex_count, r.texcoord);
+    if (l.texcoords == TexCoordKind::PerCorner)
+      open_column("corner_texcoord", 6, 4, info.triangle_count, r.corner_texcoord);
+  }
+
+  //! The rows just checked against the attributes must also be in the file before any is read.
+  void check_streams_stored() const {
+    const SubjectInfo& info = r.info;
+    check_fully_stored(r.triangle.get(), info.vertex_count, 4, r.at("skin/triangle"));
+    check_fully_stored(r.uvd.get(), info.vertex_count, 12, r.at("skin/uvd"));
+    check_fully_stored(r.mapped.get(), info.vertex_count, 1, r.at("skin/mapped"));
+    check_fully_stored(r.unmapped_vertex.get(), r.unmapped_count, 4, r.at("unmapped/vertex"));
+    check_fully_stored(r.unmapped_position.get(), r.unmapped_count, 12, r.at("unmapped/position"));
+    check_fully_stored(r.faces.get(), info.triangle_count, 12, r.at("faces"));
+  }
+};
+
+}  // namespace
+
 SubjectReader Bank::open_subject(const std::string& id) const {
   silence_hdf5_errors();
   const OpenBank& b = *impl_->bank;
@@ -172,82 +276,12 @@ SubjectReader Bank::open_subject(const std::string& id) const {
   auto r = std::make_unique<SubjectReader::Impl>();
   r->bank = impl_->bank;
   r->object = subject_path(id);
-  const hid_t g = group.get();
-  r->info = read_info(g, b.at(r->object));
-  r->base_vertices = read_whole<Vec3f, float>(g, "base/vertices", 3, r->at("base/vertices"));
-  r->base_faces = read_whole<Tri, std::uint32_t>(g, "base/faces", 3, r->at("base/faces"));
-  for (std::size_t i = 0; i < r->base_faces.size(); ++i)
-    for (std::uint32_t v : r->base_faces[i])
-      if (v >= r->base_vertices.size()) r->corrupt("base/faces", i, "vertex index out of range");
-  if (r->info.domain_levels <= 12)
-    r->base_domain_triangles = std::uint64_t(r->base_faces.size()) << (2 * r->info.domain_levels);
-  r->domain_triangles = r->base_domain_triangles;
-  // A two-stage subject's skin is on the simplified model's domain (its faces * 4^levels).
-  if (link_exists(g, "two_stage", r->at("two_stage"))) {
-    GroupHandle two = open_group(g, "two_stage", r->at("two_stage"));
-    const std::uint32_t levels =
-        read_scalar_attribute<std::uint32_t>(two.get(), "levels", r->at("two_stage"));
-    DatasetHandle faces = open_dataset(two.get(), "faces", r->at("two_stage/faces"));
-    const hsize_t rows = dataset_rows<std::uint32_t>(faces.get(), 3, r->at("two_stage/faces"));
-    r->domain_triangles = levels <= 3 ? std::uint64_t(rows) << (2 * levels) : 0;
-    r->max_abs_offset = offset_limit(
-        r->info, read_whole<Vec3f, float>(two.get(), "vertices", 3, r->at("two_stage/vertices")));
-  } else {
-    r->max_abs_offset = offset_limit(r->info, r->base_vertices);
-  }
-
-  const SubjectInfo& info = r->info;
-  const auto expect = [&](hsize_t rows, const char* name, hsize_t expected) {
-    if (rows != expected)
-      throw StoreError(b.name + ": " + r->object + "/" + name + " has " + std::to_string(rows) +
-                       " rows, expected " + std::to_string(expected) + " (damaged bank)");
-  };
-  r->triangle = open_dataset(g, "skin/triangle", r->at("skin/triangle"));
-  expect(dataset_rows<std::uint32_t>(r->triangle.get(), 1, r->at("skin/triangle")), "skin/triangle",
-         info.vertex_count);
-  r->uvd = open_dataset(g, "skin/uvd", r->at("skin/uvd"));
-  expect(dataset_rows<float>(r->uvd.get(), 3, r->at("skin/uvd")), "skin/uvd", info.vertex_count);
-  r->mapped = open_dataset(g, "skin/mapped", r->at("skin/mapped"));
-  expect(dataset_rows<std::uint8_t>(r->mapped.get(), 1, r->at("skin/mapped")), "skin/mapped",
-         info.vertex_count);
-  r->unmapped_count = info.vertex_count - info.mapped_count;
-  r->unmapped_vertex = open_dataset(g, "unmapped/vertex", r->at("unmapped/vertex"));
-  expect(dataset_rows<std::uint32_t>(r->unmapped_vertex.get(), 1, r->at("unmapped/vertex")),
-         "unmapped/vertex", r->unmapped_count);
-  r->unmapped_position = open_dataset(g, "unmapped/position", r->at("unmapped/position"));
-  expect(dataset_rows<float>(r->unmapped_position.get(), 3, r->at("unmapped/position")), "unmapped/position",
-         r->unmapped_count);
-  r->faces = open_dataset(g, "faces", r->at("faces"));
-  expect(dataset_rows<std::uint32_t>(r->faces.get(), 3, r->at("faces")), "faces", info.triangle_count);
-  // The scan's attributes: an absent group (or dataset) is an attribute the subject does not have.
-  r->layout = attribute_layout(g, r->object, info.texture_file, b);
-  if (r->layout.any()) {
-    GroupHandle a = open_group(g, "attributes", r->at("attributes"));
-    const auto open_rows = [&](const char* name, int cols, std::size_t element, hsize_t rows,
-                               DatasetHandle& ds) {
-      const std::string path = std::string("attributes/") + name;
-      ds = open_dataset(a.get(), name, r->at(path.c_str()));
-      const hsize_t stored = element == 1 ? dataset_rows<std::uint8_t>(ds.get(), cols, r->at(path.c_str()))
-                                          : dataset_rows<float>(ds.get(), cols, r->at(path.c_str()));
-      expect(stored, path.c_str(), rows);
-      check_fully_stored(ds.get(), rows, element * std::size_t(cols), r->at(path.c_str()));
-    };
-    const AttributeLayout& l = r->layout;
-    if (l.colour != ColourType::None)
-      open_rows("colour", l.colour_channels, l.colour == ColourType::UInt8 ? 1 : 4, info.vertex_count,
-                r->colour);
-    if (l.normals) open_rows("normal", 3, 4, info.vertex_count, r->normal);
-    if (l.texcoords == TexCoordKind::PerVertex) open_rows("texcoord", 2, 4, info.vertex_count, r->texcoord);
-    if (l.texcoords == TexCoordKind::PerCorner)
-      open_rows("corner_texcoord", 6, 4, info.triangle_count, r->corner_texcoord);
-  }
-  // The rows just checked against the attributes must also be in the file before any is read.
-  check_fully_stored(r->triangle.get(), info.vertex_count, 4, r->at("skin/triangle"));
-  check_fully_stored(r->uvd.get(), info.vertex_count, 12, r->at("skin/uvd"));
-  check_fully_stored(r->mapped.get(), info.vertex_count, 1, r->at("skin/mapped"));
-  check_fully_stored(r->unmapped_vertex.get(), r->unmapped_count, 4, r->at("unmapped/vertex"));
-  check_fully_stored(r->unmapped_position.get(), r->unmapped_count, 12, r->at("unmapped/position"));
-  check_fully_stored(r->faces.get(), info.triangle_count, 12, r->at("faces"));
+  ReaderOpening<SubjectReader::Impl> opening{b, *r, group.get()};
+  opening.read_header();
+  opening.bound_the_tuples();
+  opening.open_streams();
+  opening.open_scan_attributes();
+  opening.check_streams_stored();
   return SubjectReader(std::move(r));
 }
 

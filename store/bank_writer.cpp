@@ -470,13 +470,70 @@ void check_subject_header(const OpenBank& b, const SubjectHeader& header, bool r
 
 }  // namespace
 
+namespace {
+
+//! The steps of Bank::begin_subject over the writer being made, in the anonymous group it stages the
+//! subject in: the whole parts first, then a row appender per streamed dataset. (A template only
+//! because the writer's Impl is private to SubjectWriter and its friend Bank.)
+template <class Writer>
+struct WriterOpening {
+  const OpenBank& b;
+  Writer& s;
+  hid_t g;
+  std::shared_ptr<EncodeBuffers> buffers = std::make_shared<EncodeBuffers>();
+
+  Where at(const char* name) const { return b.at(s.object + "/" + name); }
+
+  template <class T>
+  RowAppender<T> stream(const char* path, int cols) const {
+    return RowAppender<T>(create_dataset<T>(g, path, 0, cols, true, at(path)), cols, at(path), buffers);
+  }
+
+  //! The base model and the landmarks, written whole.
+  void write_whole_parts(const SubjectHeader& header) const {
+    GroupHandle base = create_group(g, "base", at("base"));
+    write_whole<float>(base.get(), "vertices", floats(header.base_vertices), header.base_vertices.size(), 3,
+                       at("base/vertices"));
+    write_whole<std::uint32_t>(base.get(), "faces", indices(header.base_faces), header.base_faces.size(), 3,
+                               at("base/faces"));
+    base.reset();
+    if (!header.landmarks.names.empty()) write_landmarks(g, header.landmarks, at("landmarks"));
+  }
+
+  //! The skin, the unmapped vertices and the faces, empty and growing by rows.
+  void open_streams() {
+    create_group(g, "skin", at("skin"));
+    create_group(g, "unmapped", at("unmapped"));
+    s.triangle = stream<std::uint32_t>("skin/triangle", 1);
+    s.uvd = stream<float>("skin/uvd", 3);
+    s.mapped = stream<std::uint8_t>("skin/mapped", 1);
+    s.unmapped_vertex = stream<std::uint32_t>("unmapped/vertex", 1);
+    s.unmapped_position = stream<float>("unmapped/position", 3);
+    s.faces = stream<std::uint32_t>("faces", 3);
+  }
+
+  //! A stream per scan attribute the layout has.
+  void open_attribute_streams(const AttributeLayout& layout) {
+    if (!layout.any()) return;
+    create_group(g, "attributes", at("attributes"));
+    if (layout.colour == ColourType::UInt8)
+      s.colour_u8 = stream<std::uint8_t>("attributes/colour", layout.colour_channels);
+    if (layout.colour == ColourType::Float32)
+      s.colour_f32 = stream<float>("attributes/colour", layout.colour_channels);
+    if (layout.normals) s.normal = stream<float>("attributes/normal", 3);
+    if (layout.texcoords == TexCoordKind::PerVertex) s.texcoord = stream<float>("attributes/texcoord", 2);
+    if (layout.texcoords == TexCoordKind::PerCorner)
+      s.corner_texcoord = stream<float>("attributes/corner_texcoord", 6);
+  }
+};
+
+}  // namespace
+
 SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
   silence_hdf5_errors();
   OpenBank& b = *impl_->bank;
   check_subject_header(b, header, replace);
   const SubjectInfo& info = header.info;
-  const AttributeLayout& layout = header.attributes;
-  const hid_t file = b.file.get();
 
   auto w = std::make_unique<SubjectWriter::Impl>();
   w->bank = impl_->bank;
@@ -485,66 +542,17 @@ SubjectWriter Bank::begin_subject(const SubjectHeader& header, bool replace) {
   w->layout = header.attributes;
   w->object = subject_path(info.id);
   w->aside = "/staging/" + info.id + "." + std::to_string(::getpid()) + ".old";
-  const Where where = b.at(w->object);
   if (!b.writing.insert(info.id).second)
     throw StoreError("subject '" + info.id + "' is already being written to " + b.name + " by this process");
   w->registered = true;
   SubjectWriter writer(std::move(w));  // from here on, a failure drops the anonymous group
   SubjectWriter::Impl& s = *writer.impl_;
-  s.group = create_group(file, std::nullopt, where);
-  const hid_t g = s.group.get();
-  const auto at = [&](const char* name) { return b.at(s.object + "/" + name); };
+  s.group = create_group(b.file.get(), std::nullopt, b.at(s.object));
   try {
-    GroupHandle base = create_group(g, "base", at("base"));
-    write_whole<float>(base.get(), "vertices", floats(header.base_vertices), header.base_vertices.size(), 3,
-                       at("base/vertices"));
-    write_whole<std::uint32_t>(base.get(), "faces", indices(header.base_faces), header.base_faces.size(), 3,
-                               at("base/faces"));
-    base.reset();
-    if (!header.landmarks.names.empty()) write_landmarks(g, header.landmarks, at("landmarks"));
-    create_group(g, "skin", at("skin"));
-    create_group(g, "unmapped", at("unmapped"));
-    auto buffers = std::make_shared<EncodeBuffers>();
-    s.triangle = RowAppender<std::uint32_t>(
-        create_dataset<std::uint32_t>(g, "skin/triangle", 0, 1, true, at("skin/triangle")), 1,
-        at("skin/triangle"), buffers);
-    s.uvd = RowAppender<float>(create_dataset<float>(g, "skin/uvd", 0, 3, true, at("skin/uvd")), 3,
-                               at("skin/uvd"), buffers);
-    s.mapped = RowAppender<std::uint8_t>(
-        create_dataset<std::uint8_t>(g, "skin/mapped", 0, 1, true, at("skin/mapped")), 1, at("skin/mapped"),
-        buffers);
-    s.unmapped_vertex = RowAppender<std::uint32_t>(
-        create_dataset<std::uint32_t>(g, "unmapped/vertex", 0, 1, true, at("unmapped/vertex")), 1,
-        at("unmapped/vertex"), buffers);
-    s.unmapped_position =
-        RowAppender<float>(create_dataset<float>(g, "unmapped/position", 0, 3, true, at("unmapped/position")),
-                           3, at("unmapped/position"), buffers);
-    s.faces = RowAppender<std::uint32_t>(create_dataset<std::uint32_t>(g, "faces", 0, 3, true, at("faces")),
-                                         3, at("faces"), buffers);
-    if (layout.any()) {
-      create_group(g, "attributes", at("attributes"));
-      const int channels = layout.colour_channels;
-      if (layout.colour == ColourType::UInt8)
-        s.colour_u8 = RowAppender<std::uint8_t>(
-            create_dataset<std::uint8_t>(g, "attributes/colour", 0, channels, true, at("attributes/colour")),
-            channels, at("attributes/colour"), buffers);
-      if (layout.colour == ColourType::Float32)
-        s.colour_f32 = RowAppender<float>(
-            create_dataset<float>(g, "attributes/colour", 0, channels, true, at("attributes/colour")),
-            channels, at("attributes/colour"), buffers);
-      if (layout.normals)
-        s.normal = RowAppender<float>(
-            create_dataset<float>(g, "attributes/normal", 0, 3, true, at("attributes/normal")), 3,
-            at("attributes/normal"), buffers);
-      if (layout.texcoords == TexCoordKind::PerVertex)
-        s.texcoord = RowAppender<float>(
-            create_dataset<float>(g, "attributes/texcoord", 0, 2, true, at("attributes/texcoord")), 2,
-            at("attributes/texcoord"), buffers);
-      if (layout.texcoords == TexCoordKind::PerCorner)
-        s.corner_texcoord = RowAppender<float>(create_dataset<float>(g, "attributes/corner_texcoord", 0, 6,
-                                                                     true, at("attributes/corner_texcoord")),
-                                               6, at("attributes/corner_texcoord"), buffers);
-    }
+    WriterOpening<SubjectWriter::Impl> opening{b, s, s.group.get()};
+    opening.write_whole_parts(header);
+    opening.open_streams();
+    opening.open_attribute_streams(header.attributes);
   } catch (...) {
     b.seal();  // a failed write (see OpenBank::seal)
     throw;
