@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <map>
+#include <optional>
 
 #include "core/json_text.h"
 #include "pipeline/detail/subject_frames.h"
@@ -91,16 +93,46 @@ std::vector<std::string> list_subjects(const std::filesystem::path& bank) {
 
 std::vector<ListedSubject> subject_infos(const std::filesystem::path& bank) {
   const store::Bank b = store::Bank::open(bank, store::OpenMode::ReadOnly);
-  std::vector<ListedSubject> infos;
-  for (const std::string& id : b.list()) {
-    ListedSubject s;
-    s.id = id;
+  const std::vector<std::string> ids = b.list();
+  std::vector<ListedSubject> infos(ids.size());
+  // The subjects stored here are read here; those linked into other banks are read from their bank,
+  // each opened once for all of its subjects (through the links, every subject would open its bank
+  // again), after the same checks as a read through the link.
+  std::map<std::filesystem::path, std::vector<std::size_t>> linked;
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    ListedSubject& s = infos[k];
+    s.id = ids[k];
     try {
-      s.info = b.info(id);
+      if (const std::optional<store::SubjectLink> link = b.link_of(s.id)) {
+        if (const std::string problem = b.link_problem(s.id); !problem.empty())
+          throw StoreError(bank.string() + ": subject '" + s.id + "' is a link into " +
+                           link->resolved.string() + ", " + problem);
+        linked[link->resolved].push_back(k);
+        continue;
+      }
+      s.info = b.info(s.id);
     } catch (const StoreError& e) {
       s.problem = e.what();
     }
-    infos.push_back(std::move(s));
+  }
+  for (const auto& [file, rows] : linked) {
+    std::optional<store::Bank> other;
+    std::string opening;
+    try {
+      other.emplace(store::Bank::open(file, store::OpenMode::ReadOnly));
+    } catch (const StoreError& e) {
+      opening = e.what();
+    }
+    for (std::size_t k : rows) {
+      ListedSubject& s = infos[k];
+      try {
+        if (!other) throw StoreError(opening);
+        s.info = other->info(s.id);
+      } catch (const StoreError& e) {
+        s.problem = bank.string() + ": subject '" + s.id + "' is a link into " + file.string() +
+                    ", which cannot be opened: " + e.what();
+      }
+    }
   }
   return infos;
 }

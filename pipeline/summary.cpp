@@ -45,6 +45,9 @@ double fraction(std::uint64_t part, std::uint64_t whole) {
 
 // The scan's length unit as add recorded it ("" when none was given).
 std::string unit_of(const store::SubjectInfo& i) {
+  // Without the word or an escape that could spell it, no key is "units": the parse is skipped.
+  const std::string& text = i.parameters_json;
+  if (text.find("units") == std::string::npos && text.find("\\u") == std::string::npos) return "";
   const nlohmann::json p = nlohmann::json::parse(i.parameters_json, nullptr, false);
   return p.is_object() && p.contains("units") && p["units"].is_string() ? p["units"].get<std::string>() : "";
 }

@@ -102,6 +102,23 @@ std::string read_string_attribute(hid_t obj, const char* name, const Where& wher
   return string_values(obj, attr.get(), type.get(), name, 1, where).front();
 }
 
+std::optional<std::string> read_string_attribute_if_present(hid_t obj, const char* name, const Where& where) {
+  const std::string what = std::string("read attribute '") + name + "' of";
+  // Opened without asking first whether it exists: the name is looked up once, not twice.
+  const hid_t id = H5Aopen(obj, name, H5P_DEFAULT);
+  if (id < 0) {
+    H5Eclear2(H5E_DEFAULT);
+    return std::nullopt;
+  }
+  AttributeHandle attr(id, where, what.c_str());
+  TypeHandle type(H5Aget_type(attr.get()), where, what.c_str());
+  DataspaceHandle space(H5Aget_space(attr.get()), where, what.c_str());
+  if (H5Tget_class(type.get()) != H5T_STRING || H5Sget_simple_extent_npoints(space.get()) != 1)
+    throw StoreError(where.file + ": attribute '" + name + "' of " + where.object +
+                     " is not a single string");
+  return string_values(obj, attr.get(), type.get(), name, 1, where).front();
+}
+
 std::string attributes_checksum(hid_t object, const Where& where) {
   std::vector<std::string> names;
   hsize_t index = 0;

@@ -16,6 +16,7 @@
 // change here, and a bank copied or repacked by HDF5 tools keeps its checksum.
 #include <hdf5.h>
 
+#include <optional>
 #include <string>
 
 #include "store/hdf5_handles.h"
@@ -29,6 +30,9 @@ void write_string_attribute(hid_t obj, const char* name, const std::string& valu
 //! The scalar string attribute `name` of obj, variable- or fixed-length (NUL- or space-padded).
 //! \throw StoreError when it is missing, not a single string, or damaged (check_vlen_attribute).
 std::string read_string_attribute(hid_t obj, const char* name, const Where& where);
+
+//! read_string_attribute, or nothing when obj has no attribute `name` (any failure to open it).
+std::optional<std::string> read_string_attribute_if_present(hid_t obj, const char* name, const Where& where);
 
 //! The attribute holding the checksum (left out of it).
 inline constexpr const char* kAttributesChecksum = "attributes_checksum";

@@ -94,7 +94,9 @@ GroupHandle open_subject_group(const OpenBank& b, const std::string& id) {
   require_valid_id(id, b.name);
   const Where where = b.at(subject_path(id));
   const std::optional<SubjectLink> link = subject_link(b, id);
-  if (!link) return open_group(b.file.get(), subject_path(id), where);
+  // A group of this file: no link to follow, so no link access list to make.
+  if (!link)
+    return GroupHandle(H5Gopen2(b.file.get(), subject_path(id).c_str(), H5P_DEFAULT), where, "open group");
   if (const std::string problem = linked_bank_problem(b, *link); !problem.empty())
     throw StoreError(b.name + ": subject '" + id + "' is a link into " + link->resolved.string() + ", " +
                      problem);

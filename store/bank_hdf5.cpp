@@ -17,6 +17,8 @@
 #include <string_view>
 #include <type_traits>
 
+#include <nlohmann/json.hpp>
+
 #include "store/detail/bank_rows.h"
 
 namespace skinbank::store {
@@ -58,6 +60,7 @@ std::string subject_path(const std::string& id) { return "/subjects/" + id; }
 void follow_links_read_only(hid_t lapl, hid_t loc, const Where& where) {
   check(H5Pset_elink_acc_flags(lapl, H5F_ACC_RDONLY), where, "prepare to open");
   PlistHandle fapl = reader_fapl(where);
+
   check(H5Pset_elink_fapl(lapl, fapl.get()), where, "prepare to open");
   const ssize_t size = H5Fget_name(loc, nullptr, 0);
   if (size <= 0) return;
@@ -89,7 +92,8 @@ std::optional<SubjectLink> subject_link(const OpenBank& b, const std::string& id
   const hid_t file = b.file.get();
   const std::string object = subject_path(id);
   const Where where = b.at(object);
-  if (!link_exists(file, object, where))
+  // /subjects is a group of this file and the link itself is not followed: no link access needed.
+  if (check_tri(H5Lexists(file, object.c_str(), H5P_DEFAULT), where, "look up") <= 0)
     throw StoreError(b.name + ": subject '" + id + "' not found in the bank");
   H5L_info_t info{};
   check(H5Lget_info(file, object.c_str(), &info, H5P_DEFAULT), where, "look up");
@@ -254,6 +258,132 @@ void check_indices(std::span<const Tri> faces, std::uint64_t vertex_count, const
                            std::to_string(v) + " of " + std::to_string(vertex_count));
 }
 
+namespace {
+
+nlohmann::json number_or_null(double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); }
+
+}  // namespace
+
+std::optional<std::string> summary_text(const SubjectInfo& i) {
+  const Similarity& t = i.to_scan;
+  const nlohmann::json j = {{"id", i.id},
+                            {"source_file", i.source_file},
+                            {"source_hash", i.source_hash},
+                            {"vertex_count", i.vertex_count},
+                            {"triangle_count", i.triangle_count},
+                            {"mapped_count", i.mapped_count},
+                            {"covered_count", i.covered_count},
+                            {"base_loop_levels", i.base_loop_levels},
+                            {"domain_levels", i.domain_levels},
+                            {"fit_rms", number_or_null(i.fit_rms)},
+                            {"fit_max", number_or_null(i.fit_max)},
+                            {"parameters", i.parameters_json},
+                            {"tool_version", i.tool_version},
+                            {"created_utc", i.created_utc},
+                            {"to_scan_scale", number_or_null(t.scale)},
+                            {"to_scan_rotation", t.rotation},
+                            {"to_scan_translation", t.translation},
+                            {"fit_quality", number_or_null(i.fit_quality)},
+                            {"fit_coverage", number_or_null(i.fit_coverage)},
+                            {"landmark_residual", number_or_null(i.landmark_residual)},
+                            {"detection_score", number_or_null(i.detection_score)},
+                            {"landmark_method", i.landmark_method},
+                            {"forced", i.forced},
+                            {"texture_file", i.texture_file},
+                            {"texture_source", i.texture_source},
+                            {"texture_hash", i.texture_source.empty() ? "" : i.texture_hash}};
+  // JSON has no infinities (and arrays here hold no nulls): such info is read from its attributes.
+  const auto finite = [](double v) { return std::isfinite(v); };
+  if (!std::all_of(t.rotation.begin(), t.rotation.end(), finite) ||
+      !std::all_of(t.translation.begin(), t.translation.end(), finite))
+    return std::nullopt;
+  for (const auto& [key, value] : j.items())
+    if (value.is_number_float() && !std::isfinite(value.get<double>())) return std::nullopt;
+  try {
+    return j.dump();
+  } catch (const nlohmann::json::exception&) {
+    return std::nullopt;  // not UTF-8
+  }
+}
+
+std::string info_difference(const SubjectInfo& a, const SubjectInfo& b) {
+  const auto same = [](double x, double y) {
+    return (std::isnan(x) && std::isnan(y)) || std::memcmp(&x, &y, sizeof x) == 0;
+  };
+  const auto same_all = [&](const auto& x, const auto& y) {
+    return std::equal(x.begin(), x.end(), y.begin(), y.end(), same);
+  };
+  const std::pair<const char*, bool> fields[] = {
+      {"id", a.id == b.id},
+      {"source_file", a.source_file == b.source_file},
+      {"source_hash", a.source_hash == b.source_hash},
+      {"vertex_count", a.vertex_count == b.vertex_count},
+      {"triangle_count", a.triangle_count == b.triangle_count},
+      {"mapped_count", a.mapped_count == b.mapped_count},
+      {"covered_count", a.covered_count == b.covered_count},
+      {"base_loop_levels", a.base_loop_levels == b.base_loop_levels},
+      {"domain_levels", a.domain_levels == b.domain_levels},
+      {"fit_rms", same(a.fit_rms, b.fit_rms)},
+      {"fit_max", same(a.fit_max, b.fit_max)},
+      {"parameters", a.parameters_json == b.parameters_json},
+      {"tool_version", a.tool_version == b.tool_version},
+      {"created_utc", a.created_utc == b.created_utc},
+      {"to_scan_scale", same(a.to_scan.scale, b.to_scan.scale)},
+      {"to_scan_rotation", same_all(a.to_scan.rotation, b.to_scan.rotation)},
+      {"to_scan_translation", same_all(a.to_scan.translation, b.to_scan.translation)},
+      {"fit_quality", same(a.fit_quality, b.fit_quality)},
+      {"fit_coverage", same(a.fit_coverage, b.fit_coverage)},
+      {"landmark_residual", same(a.landmark_residual, b.landmark_residual)},
+      {"detection_score", same(a.detection_score, b.detection_score)},
+      {"landmark_method", a.landmark_method == b.landmark_method},
+      {"forced", a.forced == b.forced},
+      {"texture_file", a.texture_file == b.texture_file},
+      {"texture_source", a.texture_source == b.texture_source},
+      {"texture_hash", a.texture_hash == b.texture_hash}};
+  for (const auto& [name, equal] : fields)
+    if (!equal) return name;
+  return {};
+}
+
+std::optional<SubjectInfo> parse_summary(const std::string& text) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (!j.is_object()) return std::nullopt;
+  const auto real = [](const nlohmann::json& v) { return v.is_null() ? double(NAN) : v.get<double>(); };
+  try {
+    SubjectInfo i;
+    i.id = j.at("id").get<std::string>();
+    i.source_file = j.at("source_file").get<std::string>();
+    i.source_hash = j.at("source_hash").get<std::string>();
+    i.vertex_count = j.at("vertex_count").get<std::uint64_t>();
+    i.triangle_count = j.at("triangle_count").get<std::uint64_t>();
+    i.mapped_count = j.at("mapped_count").get<std::uint64_t>();
+    i.covered_count = j.at("covered_count").get<std::uint64_t>();
+    i.base_loop_levels = j.at("base_loop_levels").get<std::uint32_t>();
+    i.domain_levels = j.at("domain_levels").get<std::uint32_t>();
+    i.fit_rms = real(j.at("fit_rms"));
+    i.fit_max = real(j.at("fit_max"));
+    i.parameters_json = j.at("parameters").get<std::string>();
+    i.tool_version = j.at("tool_version").get<std::string>();
+    i.created_utc = j.at("created_utc").get<std::string>();
+    i.to_scan.scale = real(j.at("to_scan_scale"));
+    i.to_scan.rotation = j.at("to_scan_rotation").get<std::array<double, 9>>();
+    i.to_scan.translation = j.at("to_scan_translation").get<std::array<double, 3>>();
+    i.fit_quality = real(j.at("fit_quality"));
+    i.fit_coverage = real(j.at("fit_coverage"));
+    i.landmark_residual = real(j.at("landmark_residual"));
+    i.detection_score = real(j.at("detection_score"));
+    i.landmark_method = j.at("landmark_method").get<std::string>();
+    i.forced = j.at("forced").get<bool>();
+    i.texture_file = j.at("texture_file").get<std::string>();
+    i.texture_source = j.at("texture_source").get<std::string>();
+    i.texture_hash = j.at("texture_hash").get<std::string>();
+    if (i.mapped_count > i.vertex_count || i.covered_count > i.vertex_count) return std::nullopt;
+    return i;
+  } catch (const nlohmann::json::exception&) {
+    return std::nullopt;
+  }
+}
+
 void write_info(hid_t group, const SubjectInfo& info, const Where& where) {
   write_string_attribute(group, "id", info.id, where);
   write_string_attribute(group, "source_file", info.source_file, where);
@@ -283,6 +413,13 @@ void write_info(hid_t group, const SubjectInfo& info, const Where& where) {
     write_string_attribute(group, "texture_source", info.texture_source, where);
     write_string_attribute(group, "texture_hash", info.texture_hash, where);
   }
+  // Last: the same fields in one attribute, which a reader of many subjects reads instead of all of
+  // them. A value JSON cannot carry (text that is not UTF-8) leaves it out, and readers fall back.
+  const std::optional<std::string> summary = summary_text(info);
+  if (summary)
+    write_string_attribute(group, kSummaryAttribute, *summary, where);
+  else if (has_attribute(group, kSummaryAttribute, where))
+    check(H5Adelete(group, kSummaryAttribute), where, "remove attribute of");
 }
 
 bool has_attribute(hid_t obj, const char* name, const Where& where) {
@@ -290,6 +427,17 @@ bool has_attribute(hid_t obj, const char* name, const Where& where) {
 }
 
 SubjectInfo read_info(hid_t group, const Where& where) {
+  // The summary, when it is there and names the subject its id attribute names: a tool that changed
+  // the id (a rename) without knowing of the summary left one that names the old id.
+  if (const std::optional<std::string> summary =
+          read_string_attribute_if_present(group, kSummaryAttribute, where)) {
+    const std::optional<SubjectInfo> info = parse_summary(*summary);
+    if (info && info->id == read_string_attribute_if_present(group, "id", where)) return *info;
+  }
+  return read_info_attributes(group, where);
+}
+
+SubjectInfo read_info_attributes(hid_t group, const Where& where) {
   SubjectInfo info;
   info.id = read_string_attribute(group, "id", where);
   info.source_file = read_string_attribute(group, "source_file", where);

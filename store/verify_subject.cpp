@@ -36,7 +36,9 @@ void Verifier::verify_subject(const std::string& id, std::uint64_t template_face
     return;
   }
   try {
-    f.info = bank_->info(id);
+    // The attributes themselves, never their summary (checked against them below).
+    GroupHandle group(H5Gopen2(file_.get(), f.group.c_str(), links_.get()), at(f.group), "open");
+    f.info = read_info_attributes(group.get(), at(f.group));
     f.info_ok = true;
     if (f.info.id != id)
       report_.problems.push_back({id, f.group, "attribute id is '" + f.info.id + "', not the group's name"});
@@ -137,6 +139,22 @@ void Verifier::verify_attribute_values(SubjectFacts& f) {
 void Verifier::verify_attribute_checksum(const SubjectFacts& f) {
   try {
     GroupHandle group(H5Gopen2(file_.get(), f.group.c_str(), links_.get()), at(f.group), "open");
+    // The summary that list and info read must say what the attributes say.
+    if (has_attribute(group.get(), kSummaryAttribute, at(f.group))) {
+      const std::optional<SubjectInfo> summary =
+          parse_summary(read_string_attribute(group.get(), kSummaryAttribute, at(f.group)));
+      const std::string differs =
+          summary ? info_difference(*summary, read_info_attributes(group.get(), at(f.group))) : "";
+      if (!summary)
+        report_.problems.push_back(
+            {f.id, f.group,
+             std::string("attribute ") + kSummaryAttribute + " is not a summary of the subject"});
+      else if (!differs.empty())
+        report_.problems.push_back({f.id, f.group,
+                                    std::string("attribute ") + kSummaryAttribute +
+                                        " disagrees with attribute " + differs +
+                                        " (an attribute was changed after commit)"});
+    }
     if (check_tri(H5Aexists(group.get(), kAttributesChecksum), at(f.group), "read attribute of") == 0) {
       report_.notes.push_back(
           "subject '" + f.id + "' has no attribute " + kAttributesChecksum +

@@ -173,6 +173,18 @@ void write_info(hid_t group, const SubjectInfo& info, const Where& where);
 bool has_attribute(hid_t obj, const char* name, const Where& where);
 
 SubjectInfo read_info(hid_t group, const Where& where);
+//! read_info from the attributes one by one, never from the summary (what verify compares it with).
+SubjectInfo read_info_attributes(hid_t group, const Where& where);
+//! The attribute holding all of a subject's info in one JSON object (docs/bank-format.md).
+inline constexpr const char* kSummaryAttribute = "summary";
+//! The summary of info, or nothing when a value has no JSON form (text that is not UTF-8).
+std::optional<std::string> summary_text(const SubjectInfo& info);
+//! The info a summary holds, or nothing when it is not a summary (not JSON, a field missing or of
+//! another type, counts out of range).
+std::optional<SubjectInfo> parse_summary(const std::string& text);
+//! The name of the first field in which a and b differ (doubles bit for bit, NaN equal to NaN);
+//! empty when none does.
+std::string info_difference(const SubjectInfo& a, const SubjectInfo& b);
 
 //! File access for writers: keep all metadata in the cache until an explicit flush, so that what is
 //! on disk stays the state of the last flush while a subject streams in (docs/bank-format.md,

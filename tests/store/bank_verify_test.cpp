@@ -4,10 +4,12 @@
 #include <hdf5.h>
 
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <map>
 #include <random>
 
+#include "store/attributes.h"
 #include "store/bank.h"
 #include "store/verify.h"
 #include "tests/common/stored_chunks.h"
@@ -241,6 +243,52 @@ TEST(BankVerifyFile, NotABankOrNewerLayoutIsReportedAtTheRoot) {
   EXPECT_NE(r.problems[0].message.find("has layout_version 2, newer than this skinbank reads"),
             std::string::npos)
       << r.problems[0].message;
+}
+
+// The summary attribute commit writes is what info reads; a bank without it (older banks) reads the
+// same from the attributes; a summary that names another id is passed over; verify compares the two.
+TEST_F(BankVerify, SummaryIsReadWhenItAgreesAndCheckedAgainstTheAttributes) {
+  const SubjectInfo before = Bank::open(path_, OpenMode::ReadOnly).info("a");
+  const detail::Where where{path_.string(), "/subjects/a"};
+  const auto edit = [&](const char* group_path, const std::function<void(hid_t)>& change) {
+    const hid_t file = H5Fopen(path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    const hid_t g = H5Gopen2(file, group_path, H5P_DEFAULT);
+    change(g);
+    detail::write_string_attribute(g, detail::kAttributesChecksum, detail::attributes_checksum(g, where),
+                                   where);
+    H5Gclose(g);
+    H5Fclose(file);
+  };
+  std::string summary;
+  edit("/subjects/a", [&](hid_t g) {
+    ASSERT_GT(H5Aexists(g, "summary"), 0);
+    summary = detail::read_string_attribute(g, "summary", where);
+    ASSERT_GE(H5Adelete(g, "summary"), 0);
+  });
+  {
+    const SubjectInfo after = Bank::open(path_, OpenMode::ReadOnly).info("a");
+    expect_same_info(after, before);
+    EXPECT_EQ(after.created_utc, before.created_utc);
+    EXPECT_EQ(after.parameters_json, before.parameters_json);
+    const VerifyReport r = verify_bank(path_);
+    EXPECT_TRUE(r.ok()) << describe(r);
+  }
+  // The summary back, with another mapped count than the attribute's.
+  const std::string count = "\"mapped_count\":" + std::to_string(before.mapped_count);
+  ASSERT_NE(summary.find(count), std::string::npos) << summary;
+  std::string wrong = summary;
+  wrong.replace(wrong.find(count), count.size(),
+                "\"mapped_count\":" + std::to_string(before.mapped_count - 1));
+  edit("/subjects/a", [&](hid_t g) { detail::write_string_attribute(g, "summary", wrong, where); });
+  EXPECT_EQ(Bank::open(path_, OpenMode::ReadOnly).info("a").mapped_count, before.mapped_count - 1);
+  const VerifyReport r = verify_bank(path_);
+  EXPECT_NE(
+      describe(r).find("subject 'a': /subjects/a: attribute summary disagrees with attribute mapped_count"),
+      std::string::npos)
+      << describe(r);
+  // An id attribute changed by a tool that did not know of the summary: the summary is passed over.
+  edit("/subjects/b", [&](hid_t g) { detail::write_string_attribute(g, "id", "renamed", where); });
+  EXPECT_EQ(Bank::open(path_, OpenMode::ReadOnly).info("b").id, "renamed");
 }
 
 }  // namespace
