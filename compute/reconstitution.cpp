@@ -16,16 +16,26 @@ std::vector<Vec3d> normalized_base(const FramedBase& b) {
 
 std::vector<Vec3d> center_face(std::span<const FramedBase> bases) {
   if (bases.empty()) throw InvalidInput("center face: no base models given");
-  std::vector<Vec3d> sum(bases[0].base.size());
-  for (const FramedBase& b : bases) {
-    if (b.base.size() != sum.size())
-      throw InvalidInput("center face: base models differ in vertex count (" + std::to_string(b.base.size()) +
-                         " vs " + std::to_string(sum.size()) + ")");
-    const std::vector<Vec3d> n = normalized_base(b);
-    for (std::size_t i = 0; i < n.size(); ++i) sum[i] += n[i];
-  }
-  for (Vec3d& p : sum) p = p / double(bases.size());
-  return sum;
+  CenterFaceSum sum;
+  for (const FramedBase& b : bases) sum.add(b);
+  return sum.mean();
+}
+
+void CenterFaceSum::add(const FramedBase& b) {
+  if (count_ == 0) sum_.assign(b.base.size(), Vec3d{});
+  if (b.base.size() != sum_.size())
+    throw InvalidInput("center face: base models differ in vertex count (" + std::to_string(b.base.size()) +
+                       " vs " + std::to_string(sum_.size()) + ")");
+  const std::vector<Vec3d> n = normalized_base(b);
+  for (std::size_t i = 0; i < n.size(); ++i) sum_[i] += n[i];
+  ++count_;
+}
+
+std::vector<Vec3d> CenterFaceSum::mean() const {
+  if (count_ == 0) throw InvalidInput("center face: no base models given");
+  std::vector<Vec3d> out = sum_;
+  for (Vec3d& p : out) p = p / double(count_);
+  return out;
 }
 
 std::vector<Vec3f> exaggerate(const FramedBase& subject, std::span<const Vec3d> center, double ef) {

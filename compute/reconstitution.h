@@ -29,6 +29,21 @@ std::vector<Vec3d> normalized_base(const FramedBase& b);
 //! \throw InvalidInput when the list is empty or the bases differ in vertex count.
 std::vector<Vec3d> center_face(std::span<const FramedBase> bases);
 
+//! The center face summed one base model at a time, for banks whose bases are read one by one: the
+//! same sums in the same order as center_face, so the same result bit for bit, holding one base.
+class CenterFaceSum {
+ public:
+  //! \throw InvalidInput when b's vertex count differs from the first base's.
+  void add(const FramedBase& b);
+  std::size_t count() const { return count_; }
+  //! \throw InvalidInput when nothing was added.
+  std::vector<Vec3d> mean() const;
+
+ private:
+  std::vector<Vec3d> sum_;
+  std::size_t count_ = 0;
+};
+
 //! Brennan's exaggeration M + ef (M - center) in the normalized frame, returned in the subject's scan
 //! frame. ef == 0 returns the base unchanged (bit for bit).
 //! \throw InvalidInput on a vertex count mismatch or non-finite ef.

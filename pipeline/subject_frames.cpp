@@ -22,9 +22,10 @@ FramedBase framed_base(const store::Bank& bank, const std::string& id) {
 std::vector<Vec3d> bank_center_face(const store::Bank& bank, std::vector<std::string> ids) {
   if (ids.empty()) ids = bank.list();
   if (ids.empty()) throw InvalidInput(bank.path().string() + ": the bank holds no subjects");
-  std::vector<FramedBase> bases;
-  for (const std::string& id : ids) bases.push_back(framed_base(bank, id));
-  return center_face(bases);
+  // One base at a time: a bank of many subjects is never held whole.
+  CenterFaceSum sum;
+  for (const std::string& id : ids) sum.add(framed_base(bank, id));
+  return sum.mean();
 }
 
 }  // namespace skinbank::pipeline
