@@ -10,6 +10,14 @@ target_link_libraries(make_dense PRIVATE skinbank_generators skinbank_stream CLI
 add_executable(degrade_scan degrade_scan.cpp)
 target_link_libraries(degrade_scan PRIVATE skinbank_generators skinbank_stream CLI11::CLI11)
 
+# A bank of many subjects (copies of a real bank's), in one file and as an index over shards; it
+# writes through the store's internal HDF5 helpers, so it links HDF5 itself.
+add_executable(make_bank make_bank.cpp)
+target_link_libraries(make_bank PRIVATE skinbank_store HDF5::HDF5 CLI11::CLI11)
+# The time the library takes to open a bank, list it and read one subject's attributes.
+add_executable(bank_open bank_open.cpp)
+target_link_libraries(bank_open PRIVATE skinbank_store nlohmann_json::nlohmann_json)
+
 # Google Benchmark microbenchmarks of the per-vertex kernels and PLY parsing; run by hand, not by ctest.
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
