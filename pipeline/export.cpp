@@ -167,15 +167,6 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
   const store::TemplateRecord tmpl = bank.read_template();
   const std::uint32_t levels = export_levels(bank, ids);
   std::vector<Tri> faces;
-  nlohmann::json index = nlohmann::json::array();
-  std::string csv =
-      "id,file,source_file,source_hash,units,fit_rms,fit_max,vertices,scan_vertices,"
-      "scan_triangles,mapped,landmarks_file\n";
-  progress.set_label("exporting base models", ids.size());
-  for (const std::string& id : ids) {
-    index.push_back(export_base(bank, bank_name, o, tmpl, id, faces, csv));
-    progress.advance(1);
-  }
   nlohmann::json doc;
   doc["bank"] = o.bank.filename().string();
   doc["frame"] =
@@ -185,9 +176,36 @@ ExportBasesResult export_bases(const ExportBasesOptions& o, Progress& progress) 
   doc["fit_quality"] =
       "fit_rms and fit_max: base-to-scan distances relative to the scan's bounding-box diagonal";
   doc["landmarks"] = "the template's feature points on each base model, in the exported frame";
-  doc["subjects"] = index;
-  write_text_file(dir / "index.json",
-                  doc.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+  doc["subjects"] = nlohmann::json::array();
+  // index.json is written as the subjects are exported, each entry where the document's dump would
+  // put it (the last key, two levels down): a bank of many subjects is never held as one document.
+  constexpr auto replace = nlohmann::json::error_handler_t::replace;
+  const std::string text = doc.dump(2, ' ', false, replace), empty = "\"subjects\": []";
+  const std::size_t at = text.rfind(empty);
+  const fs::path index_path = dir / "index.json", partial = index_path.string() + ".partial";
+  std::ofstream index(partial, std::ios::binary);
+  index << text.substr(0, at) << "\"subjects\": [\n";
+  std::string csv =
+      "id,file,source_file,source_hash,units,fit_rms,fit_max,vertices,scan_vertices,"
+      "scan_triangles,mapped,landmarks_file\n";
+  progress.set_label("exporting base models", ids.size());
+  try {
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      const std::string entry =
+          export_base(bank, bank_name, o, tmpl, ids[k], faces, csv).dump(2, ' ', false, replace);
+      index << (k ? ",\n    " : "    ");
+      for (const char c : entry) index << c << (c == '\n' ? "    " : "");
+      progress.advance(1);
+    }
+    index << "\n  ]" << text.substr(at + empty.size()) << "\n";
+    if (!index.flush()) throw FormatError(index_path.string(), "write failed");
+    index.close();
+    fs::rename(partial, index_path);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(partial, ec);
+    throw;
+  }
   write_text_file(dir / "index.csv", csv);
   return {ids, faces.size()};
 }

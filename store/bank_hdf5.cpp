@@ -503,6 +503,17 @@ PlistHandle writer_fapl(const Where& where) {
 PlistHandle reader_fapl(const Where& where) {
   PlistHandle fapl(H5Pcreate(H5P_FILE_ACCESS), where, "prepare to open");
   check(H5Pset_file_locking(fapl.get(), false, true), where, "prepare to open");
+  // A reader that walks every subject (list, center, export) touches each subject's object header
+  // and attribute heap once: HDF5's adaptive cache would grow towards its 32 MiB maximum keeping
+  // them, so it is held small; a subject's own reads need little metadata at a time.
+  H5AC_cache_config_t config{};
+  config.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  check(H5Pget_mdc_config(fapl.get(), &config), where, "prepare to open");
+  config.set_initial_size = true;
+  config.initial_size = kReaderCacheBytes;
+  config.min_size = std::min<std::size_t>(config.min_size, kReaderCacheBytes);
+  config.max_size = kReaderCacheBytes;
+  check(H5Pset_mdc_config(fapl.get(), &config), where, "prepare to open");
   return fapl;
 }
 

@@ -59,6 +59,8 @@ constexpr std::size_t kChunkCacheBytes = 1u << 20;
 constexpr std::size_t kChunkCacheSlots = 521;  // prime, >> chunks in the cache
 //! File space allocated past the EOA before a flush (see OpenBank::flush_durable).
 constexpr std::uint64_t kFlushSlack = 1u << 20;
+//! The metadata cache of a bank opened read-only (reader_fapl).
+constexpr std::size_t kReaderCacheBytes = 2u << 20;
 //! Cap on rows of any dataset read whole into memory (template, base): the indices are uint32.
 constexpr hsize_t kMaxWholeRows = hsize_t(1) << 32;
 //! Cap on one element of a variable-length string dataset (landmark names): its length is stored in
