@@ -105,6 +105,7 @@ TEST_F(BankAttributes, VariableLengthStringsOfOlderBanksStillRead) {
     const RawSubject raw(path_, "a");
     raw.write_variable_string("source_file", "old.ply");
     H5Adelete(raw.group(), "attributes_checksum");  // older banks have none
+    H5Adelete(raw.group(), "summary");              // nor this
   }
   const Bank bank = Bank::open(path_, OpenMode::ReadOnly);
   EXPECT_EQ(bank.info("a").source_file, "old.ply");
@@ -227,6 +228,7 @@ TEST_F(BankAttributes, RowsDeclaredButNotStoredAreRefusedBeforeAnyRead) {
     H5Pclose(dcpl);
     H5Sclose(space);
     raw.write("triangle_count", H5T_NATIVE_UINT64, &huge);
+    H5Adelete(raw.group(), "summary");  // read in place of the attributes, it would still say the old count
   }
   const auto start = std::chrono::steady_clock::now();
   const Bank bank = Bank::open(path_, OpenMode::ReadOnly);
