@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/json_text.h"
 #include "store/detail/bank_rows.h"
 
 namespace skinbank::store {
@@ -346,7 +347,13 @@ std::string info_difference(const SubjectInfo& a, const SubjectInfo& b) {
 }
 
 std::optional<SubjectInfo> parse_summary(const std::string& text) {
-  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  // A summary is flat: anything nested deeper is not one (and is not parsed to its end).
+  nlohmann::json j;
+  try {
+    j = parse_json(text, "summary", 2);
+  } catch (const FormatError&) {
+    return std::nullopt;
+  }
   if (!j.is_object()) return std::nullopt;
   const auto real = [](const nlohmann::json& v) { return v.is_null() ? double(NAN) : v.get<double>(); };
   try {

@@ -102,11 +102,13 @@ class HostileInput : public ::testing::Test {
   static std::filesystem::path landmarks() { return *shared_ / "f26_landmarks.csv"; }
 
   //! Rewrites attribute `name` of /subjects/f26 (same type) through HDF5, so every checksum HDF5
-  //! keeps stays valid.
+  //! keeps stays valid. The summary goes (readers would take it instead), as in a bank written
+  //! before it existed.
   void write_attribute(const char* name, hid_t type, const void* value) const {
     hid_t file = H5Fopen(bank_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
     ASSERT_GE(file, 0);
     hid_t g = H5Gopen2(file, "/subjects/f26", H5P_DEFAULT);
+    H5Adelete(g, "summary");
     hid_t attr = H5Aopen(g, name, H5P_DEFAULT);
     ASSERT_GE(attr, 0) << name;
     EXPECT_GE(H5Awrite(attr, type, value), 0);
@@ -114,10 +116,12 @@ class HostileInput : public ::testing::Test {
     H5Gclose(g);
     H5Fclose(file);
   }
-  //! Replaces a string attribute of /subjects/f26 by `value` (a fixed-length string).
+  //! Replaces a string attribute of /subjects/f26 by `value` (a fixed-length string); the summary
+  //! goes, as in write_attribute.
   void write_string_attribute(const char* name, const std::string& value) const {
     hid_t file = H5Fopen(bank_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
     hid_t g = H5Gopen2(file, "/subjects/f26", H5P_DEFAULT);
+    H5Adelete(g, "summary");
     H5Adelete(g, name);
     hid_t type = H5Tcopy(H5T_C_S1);
     H5Tset_size(type, value.size());
