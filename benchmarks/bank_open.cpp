@@ -23,13 +23,16 @@ int main(int argc, char** argv) {
     return 2;
   }
   const int repeat = argc == 4 ? std::max(1, std::atoi(argv[3])) : 1;
-  const auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  const auto since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
   try {
     double open_s = 1e300, list_s = 1e300, info_s = 1e300;
     std::size_t subjects = 0;
     for (int k = 0; k < repeat; ++k) {
       Clock::time_point t = Clock::now();
-      const skinbank::store::Bank bank = skinbank::store::Bank::open(argv[1], skinbank::store::OpenMode::ReadOnly);
+      const skinbank::store::Bank bank =
+          skinbank::store::Bank::open(argv[1], skinbank::store::OpenMode::ReadOnly);
       open_s = std::min(open_s, since(t));
       t = Clock::now();
       const std::vector<std::string> ids = bank.list();

@@ -51,7 +51,8 @@ std::size_t source_of(std::size_t k, std::size_t subjects, std::size_t shards, s
 //! stage every subject and flush twice, which for 10,000 subjects would be 20,000 fsyncs).
 class Copier {
  public:
-  Copier(hid_t source, hid_t target, std::string name) : source_(source), target_(target), name_(std::move(name)) {}
+  Copier(hid_t source, hid_t target, std::string name)
+      : source_(source), target_(target), name_(std::move(name)) {}
 
   void copy(const std::string& from, const std::string& to) {
     const Where where{name_, subject_path(to)};
@@ -65,8 +66,9 @@ class Copier {
     GroupHandle original = open_group(target_, subject_path(first->second), where);
     GroupHandle group = create_group(target_, subject_path(to), where);
     for (const std::string& child : link_names(original.get(), where))
-      check(H5Lcreate_hard(original.get(), child.c_str(), group.get(), child.c_str(), H5P_DEFAULT, H5P_DEFAULT),
-            where, "link a dataset into");
+      check(
+          H5Lcreate_hard(original.get(), child.c_str(), group.get(), child.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+          where, "link a dataset into");
     skinbank::store::SubjectInfo info = read_info(original.get(), where);
     info.id = to;
     write_info(group.get(), info, where);
@@ -89,7 +91,7 @@ class Copier {
 
 //! An empty bank at `path` with the source's template (Bank::create), then opened raw for the copies.
 FileHandle create_bank(const std::filesystem::path& path, const store::TemplateRecord& tmpl) {
-  std::filesystem::remove(path);  // what a killed run left
+  std::filesystem::remove(path);    // what a killed run left
   store::Bank::create(path, tmpl);  // closed again at once: its lock is released
   std::filesystem::remove(store::WriteLock::lock_file(path));
   const Where where{path.string(), "/"};
@@ -162,7 +164,9 @@ int main(int argc, char** argv) {
   std::filesystem::path dir;
   plan.subjects = 10000;
   plan.shards = 100;
-  app.add_option("source", plan.source, "bank whose subjects are copied")->required()->check(CLI::ExistingFile);
+  app.add_option("source", plan.source, "bank whose subjects are copied")
+      ->required()
+      ->check(CLI::ExistingFile);
   app.add_option("-o,--output", dir, "folder to write bank_N.h5, index_N.h5 and shards_N/ into")->required();
   app.add_option("--subjects", plan.subjects, "subjects per bank")->check(CLI::Range(1, 1000000));
   app.add_option("--shards", plan.shards, "shards of the index bank")->check(CLI::Range(1, 10000));

@@ -20,10 +20,12 @@ class MakeBank : public ::testing::Test {
  protected:
   void SetUp() override {
     // The same fixture as the command-line tests' f26 bank (made once per ctest run).
-    ASSERT_TRUE(testing::shared_fixture("bank-f26-landmarks", dir_.path(), [](const std::filesystem::path& into) {
-      return testing::add_scans(into / "bank.h5",
-                                {{"facefuns/f26.ply", "f26 --landmarks-out " + q(into / "f26_landmarks.csv")}});
-    }));
+    ASSERT_TRUE(
+        testing::shared_fixture("bank-f26-landmarks", dir_.path(), [](const std::filesystem::path& into) {
+          return testing::add_scans(
+              into / "bank.h5",
+              {{"facefuns/f26.ply", "f26 --landmarks-out " + q(into / "f26_landmarks.csv")}});
+        }));
   }
   testing::Outcome make(const std::string& args) {
     return testing::run_shell(std::string(MAKE_BANK_EXE) + " " + q(dir_.path() / "bank.h5") + " -o " +
@@ -35,7 +37,8 @@ class MakeBank : public ::testing::Test {
 TEST_F(MakeBank, CopiesEverySubjectIntoOneFileAndShardsThatVerify) {
   const testing::Outcome made = make("--subjects 30 --shards 3");
   ASSERT_EQ(made.code, 0) << made.out;
-  const std::filesystem::path one = dir_.path() / "out" / "bank_30.h5", index = dir_.path() / "out" / "index_30.h5";
+  const std::filesystem::path one = dir_.path() / "out" / "bank_30.h5",
+                              index = dir_.path() / "out" / "index_30.h5";
   for (const auto& bank : {one, index}) {
     const testing::Outcome verified = testing::run("verify " + q(bank) + " --json");
     EXPECT_EQ(verified.code, 0) << bank << ":\n" << verified.out;
@@ -48,7 +51,8 @@ TEST_F(MakeBank, CopiesEverySubjectIntoOneFileAndShardsThatVerify) {
   EXPECT_EQ(ids, b.list());
   EXPECT_EQ(ids.front(), "f26-000000");
   EXPECT_EQ(ids.back(), "f26-000029");
-  const store::SubjectInfo original = store::Bank::open(dir_.path() / "bank.h5", store::OpenMode::ReadOnly).info("f26");
+  const store::SubjectInfo original =
+      store::Bank::open(dir_.path() / "bank.h5", store::OpenMode::ReadOnly).info("f26");
   for (const std::string& id : {ids.front(), ids[17], ids.back()}) {
     const store::SubjectInfo copy = a.info(id), linked = b.info(id);
     EXPECT_EQ(copy.id, id);
@@ -56,7 +60,8 @@ TEST_F(MakeBank, CopiesEverySubjectIntoOneFileAndShardsThatVerify) {
     EXPECT_EQ(copy.source_hash, original.source_hash);
     EXPECT_EQ(copy.vertex_count, original.vertex_count);
     EXPECT_EQ(linked.mapped_count, original.mapped_count);
-    EXPECT_EQ(a.base_vertices(id), store::Bank::open(dir_.path() / "bank.h5", store::OpenMode::ReadOnly).base_vertices("f26"));
+    EXPECT_EQ(a.base_vertices(id),
+              store::Bank::open(dir_.path() / "bank.h5", store::OpenMode::ReadOnly).base_vertices("f26"));
   }
   // Every subject of the index is a link into one of the 3 shards, 10 each.
   std::vector<std::string> shards;
