@@ -118,11 +118,35 @@ bool read_rows_direct(hid_t dataset, hsize_t first, hsize_t rows, int cols, T* d
   return true;
 }
 
+//! Rows per chunk of a chunked dataset; 0 for any other layout.
+inline hsize_t chunk_rows_of(hid_t dataset) {
+  const hid_t dcpl = H5Dget_create_plist(dataset);
+  if (dcpl < 0) {
+    H5Eclear2(H5E_DEFAULT);
+    return 0;
+  }
+  hsize_t chunk[2] = {0, 0};
+  const bool chunked = H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, 2, chunk) > 0;
+  H5Pclose(dcpl);
+  return chunked ? chunk[0] : 0;
+}
+
 //! Reads rows [first, first + rows) into data; the caller checked the range.
 template <class T>
 void read_rows(hid_t dataset, hsize_t first, hsize_t rows, int cols, T* data, const Where& where) {
   if (rows == 0) return;
   if (read_rows_direct<T>(dataset, first, rows, cols, data, where)) return;
+  // A range that starts inside a chunk (the unmapped rows of a block of vertices): the chunks it
+  // covers are decoded whole, as above, and its rows copied out, rather than inflated by HDF5.
+  if (const hsize_t chunk_rows = chunk_rows_of(dataset); chunk_rows > 0 && first % chunk_rows != 0) {
+    const hsize_t start = first - first % chunk_rows, covered = first - start + rows;
+    std::vector<T> covering(std::size_t(covered) * std::size_t(cols));
+    if (read_rows_direct<T>(dataset, start, covered, cols, covering.data(), where)) {
+      std::memcpy(data, covering.data() + std::size_t(first - start) * std::size_t(cols),
+                  std::size_t(rows) * std::size_t(cols) * sizeof(T));
+      return;
+    }
+  }
   const char* what = "read";
   const int rank = cols == 1 ? 1 : 2;
   const hsize_t start[2] = {first, 0};
