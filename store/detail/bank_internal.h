@@ -59,6 +59,8 @@ constexpr std::size_t kChunkCacheBytes = 1u << 20;
 constexpr std::size_t kChunkCacheSlots = 521;  // prime, >> chunks in the cache
 //! File space allocated past the EOA before a flush (see OpenBank::flush_durable).
 constexpr std::uint64_t kFlushSlack = 1u << 20;
+//! The metadata cache of a bank opened read-only (reader_fapl).
+constexpr std::size_t kReaderCacheBytes = 2u << 20;
 //! Cap on rows of any dataset read whole into memory (template, base): the indices are uint32.
 constexpr hsize_t kMaxWholeRows = hsize_t(1) << 32;
 //! Cap on one element of a variable-length string dataset (landmark names): its length is stored in
@@ -173,6 +175,18 @@ void write_info(hid_t group, const SubjectInfo& info, const Where& where);
 bool has_attribute(hid_t obj, const char* name, const Where& where);
 
 SubjectInfo read_info(hid_t group, const Where& where);
+//! read_info from the attributes one by one, never from the summary (what verify compares it with).
+SubjectInfo read_info_attributes(hid_t group, const Where& where);
+//! The attribute holding all of a subject's info in one JSON object (docs/bank-format.md).
+inline constexpr const char* kSummaryAttribute = "summary";
+//! The summary of info, or nothing when a value has no JSON form (text that is not UTF-8).
+std::optional<std::string> summary_text(const SubjectInfo& info);
+//! The info a summary holds, or nothing when it is not a summary (not JSON, a field missing or of
+//! another type, counts out of range).
+std::optional<SubjectInfo> parse_summary(const std::string& text);
+//! The name of the first field in which a and b differ (doubles bit for bit, NaN equal to NaN);
+//! empty when none does.
+std::string info_difference(const SubjectInfo& a, const SubjectInfo& b);
 
 //! File access for writers: keep all metadata in the cache until an explicit flush, so that what is
 //! on disk stays the state of the last flush while a subject streams in (docs/bank-format.md,
