@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <mutex>
 #include <numeric>
 #include <utility>
 #include <vector>
@@ -25,8 +26,9 @@ bool valid(const Mesh& mesh, const Tri& t) {
 }
 
 //! Edge statistics and shells, with the edges grouped by their smaller vertex (a CSR table, 8 bytes
-//! per half-edge) rather than a hash map.
-void check_edges(const Mesh& mesh, PrintCheck& out) {
+//! per half-edge) rather than a hash map. With `faulty`, the triangles of every edge that is not
+//! shared by exactly two oppositely oriented triangles are appended to it.
+void check_edges(const Mesh& mesh, PrintCheck& out, std::vector<std::uint32_t>* faulty = nullptr) {
   const std::size_t nv = mesh.vertices.size(), nf = mesh.faces.size();
   std::vector<std::uint32_t> offset(nv + 1, 0);
   for (const Tri& t : mesh.faces)
@@ -67,6 +69,9 @@ void check_edges(const Mesh& mesh, PrintCheck& out) {
         ++out.nonmanifold_edges;
       else if ((edges[i].face_dir & 1u) == (edges[i + 1].face_dir & 1u))
         ++out.misoriented_edges;
+      const bool bad = uses != 2 || (edges[i].face_dir & 1u) == (edges[i + 1].face_dir & 1u);
+      if (faulty && bad)
+        for (std::uint32_t k = i; k < j; ++k) faulty->push_back(edges[k].face_dir >> 1);
       for (std::uint32_t k = i + 1; k < j; ++k) sets.unite(edges[i].face_dir >> 1, edges[k].face_dir >> 1);
       i = j;
     }
@@ -78,7 +83,9 @@ void check_edges(const Mesh& mesh, PrintCheck& out) {
 //! Pairs of triangles whose boxes share a cell of a uniform grid (cells about twice the median
 //! triangle size, so a triangle overlaps a few cells) are tested exactly; a pair is tested only in
 //! the cell holding the low corner of the intersection of their boxes, so once.
-std::uint64_t count_self_intersections(const Mesh& mesh, const Box3f& bounds) {
+std::uint64_t count_self_intersections(const Mesh& mesh, const Box3f& bounds,
+                                       std::vector<std::uint32_t>* faulty = nullptr) {
+  std::mutex faulty_mutex;
   const std::size_t nf = mesh.faces.size();
   std::vector<Box3f> boxes(nf);
   std::vector<float> sizes;
@@ -129,8 +136,14 @@ std::uint64_t count_self_intersections(const Mesh& mesh, const Box3f& bounds) {
               if (lo.x > hi.x || lo.y > hi.y || lo.z > hi.z) continue;
               if (key(cell_of(lo, 0), cell_of(lo, 1), cell_of(lo, 2)) != here) continue;
               if (triangles_intersect(mesh.vertices, mesh.faces[entries[i].second],
-                                      mesh.faces[entries[j].second]))
+                                      mesh.faces[entries[j].second])) {
                 ++count;
+                if (faulty) {
+                  const std::lock_guard lock(faulty_mutex);
+                  faulty->push_back(entries[i].second);
+                  faulty->push_back(entries[j].second);
+                }
+              }
             }
         }
         return count;
@@ -139,6 +152,26 @@ std::uint64_t count_self_intersections(const Mesh& mesh, const Box3f& bounds) {
 }
 
 }  // namespace
+
+std::vector<std::uint32_t> faulty_triangles(const Mesh& mesh) {
+  if (mesh.faces.size() >= (std::size_t(1) << 30))
+    throw InvalidInput("faulty_triangles: more than 2^30 triangles");
+  std::vector<std::uint32_t> faulty;
+  Box3f bounds;
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    if (!valid(mesh, mesh.faces[f])) {
+      faulty.push_back(std::uint32_t(f));
+      continue;
+    }
+    for (std::uint32_t v : mesh.faces[f]) bounds.add(mesh.vertices[v]);
+  }
+  PrintCheck counts;
+  check_edges(mesh, counts, &faulty);
+  count_self_intersections(mesh, bounds, &faulty);
+  std::sort(faulty.begin(), faulty.end());
+  faulty.erase(std::unique(faulty.begin(), faulty.end()), faulty.end());
+  return faulty;
+}
 
 PrintCheck check_printable(const Mesh& mesh, const PrintCheckOptions& options) {
   // Half-edge offsets are 32-bit: 3 per triangle.

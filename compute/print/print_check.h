@@ -2,6 +2,7 @@
 // Is a triangle mesh a printable solid? Edge manifoldness, orientation, shells, self-intersections,
 // and the measures a slicer reports (volume, area, bounding box).
 #include <cstdint>
+#include <vector>
 
 #include "core/types.h"
 
@@ -39,5 +40,10 @@ struct PrintCheck {
 //! Runs in parallel (TBB); memory about 24 bytes per triangle for the edges and 70 for the
 //! self-intersection grid. \throw InvalidInput for 2^30 triangles or more.
 PrintCheck check_printable(const Mesh& mesh, const PrintCheckOptions& options = {});
+
+//! The triangles that keep the mesh from passing the check's closed_manifold() and self-intersection
+//! tests: degenerate ones, those on an edge not shared by exactly two oppositely oriented triangles,
+//! and both of every intersecting pair; indices sorted, each once. \throw InvalidInput as above.
+std::vector<std::uint32_t> faulty_triangles(const Mesh& mesh);
 
 }  // namespace skinbank::print

@@ -108,6 +108,14 @@ void scale_to_print(std::span<Vec3f> vertices, const Box3f& box, double factor) 
   for (Vec3f& p : vertices) p = static_cast<Vec3f>((static_cast<Vec3d>(p) - lo) * factor);
 }
 
+double fit_to_height(Mesh& mesh, double height_mm) {
+  const Box3f box = referenced_bounds(mesh);
+  const double factor = scale_for_height(box, height_mm);
+  const Vec3d lo = static_cast<Vec3d>(box.lo);
+  for (Vec3f& p : mesh.vertices) p = static_cast<Vec3f>(lo + (static_cast<Vec3d>(p) - lo) * factor);
+  return factor;
+}
+
 Mesh scaled_to_print(const Mesh& mesh, double factor) {
   Mesh out;
   out.faces = mesh.faces;

@@ -32,6 +32,12 @@ Mesh scaled_to_print(const Mesh& mesh, double factor);
 //! \throw InvalidInput for a bad factor or an empty box.
 void scale_to_print(std::span<Vec3f> vertices, const Box3f& referenced, double factor);
 
+//! Scales the mesh uniformly about the low corner of its referenced bounding box so that its extent
+//! along +y, measured on the mesh, is `height_mm`: the last step of a print, which makes the part
+//! exactly as tall as asked whatever the meshing and decimation did to its extremes. Returns the
+//! factor applied. \throw InvalidInput as scale_for_height.
+double fit_to_height(Mesh& mesh, double height_mm);
+
 //! Bounding box of the vertices that faces reference (unreferenced vertices are ignored).
 Box3f referenced_bounds(const Mesh& mesh);
 //! The same in one pass over a streamed surface. \throw InvalidInput for an index out of range.
