@@ -88,7 +88,12 @@ void validate(const SurfaceSource& surface, const PrintOptions& o) {
 
 double default_voxel(const SurfaceStats& s, const PrintOptions& o) {
   const double height = std::max(double(s.box.hi.y) - double(s.box.lo.y), 1e-9);
-  double h = height / 600.0;
+  // The surface's own resolution: the edge of an equilateral triangle of its mean area. Voxels finer
+  // than that add no detail of the surface, only work (the grid grows with the inverse cube of the
+  // voxel); a dense surface is voxelised at height/600, a coarse one no coarser than height/300.
+  const double edge =
+      std::sqrt(4.0 * s.area / (std::sqrt(3.0) * double(std::max<std::uint64_t>(s.triangles, 1))));
+  double h = std::clamp(edge, height / 600.0, height / 300.0);
   // Thin features must span a few voxels: the shell's half-thickness, the plate two voxels.
   if (o.mode == PrintMode::Shell)
     h = std::min(h, o.shell_mm / 4.0);

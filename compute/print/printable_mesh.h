@@ -29,7 +29,8 @@ struct PrintOptions {
   double shell_mm = 1.5;
   //! Solid: thickness (mm) of the flat back plate behind the deepest point (smallest z) of the surface.
   double base_plate_mm = 3.0;
-  //! Voxel edge (mm); 0 = default_voxel_mm(): height / 600, and fine enough for the shell or plate.
+  //! Voxel edge (mm); 0 = default_voxel_mm(): the surface's mean edge length, within height / 600 and
+  //! height / 300, and fine enough for the shell or plate.
   double voxel_mm = 0.0;
   //! volumeToMesh adaptivity in [0, 1]: 0 = uniform voxel-sized triangles; larger merges flat regions.
   double adaptivity = 0.0;

@@ -141,12 +141,33 @@ TEST(PrintableMesh, RefusesAShellThinnerThanTwoVoxels) {
   EXPECT_THROW(make_printable(Mesh{}, PrintOptions{}), InvalidInput);
 }
 
-TEST(PrintableMesh, DefaultVoxelIsAFractionOfTheHeight) {
-  const Mesh sphere = testing::icosphere(30.f, {0, 0, 0}, 1);
+TEST(PrintableMesh, DefaultVoxelFollowsTheSurfacesResolutionWithinFractionsOfTheHeight) {
   PrintOptions o;
-  EXPECT_NEAR(default_voxel_mm(sphere, o), 60.0 / 600.0, 1e-6);
+  // 80 triangles with edges of about 20 mm: as coarse as the default goes, height/300.
+  const Mesh coarse = testing::icosphere(30.f, {0, 0, 0}, 1);
+  EXPECT_NEAR(default_voxel_mm(coarse, o), 60.0 / 300.0, 1e-6);
+  // A 60 mm square sheet of n x n cells split in two: the mean edge, down to height/600.
+  const auto sheet = [](int n) {
+    Mesh m;
+    const float step = 60.f / float(n);
+    for (int j = 0; j <= n; ++j)
+      for (int i = 0; i <= n; ++i) m.vertices.push_back({float(i) * step, float(j) * step, 0.f});
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const std::uint32_t a = std::uint32_t(j * (n + 1) + i), b = a + 1, c = a + std::uint32_t(n + 1),
+                            d = c + 1;
+        m.faces.push_back({a, b, d});
+        m.faces.push_back({a, d, c});
+      }
+    return m;
+  };
+  const double step = 60.0 / 400, edge = std::sqrt(4.0 * (0.5 * step * step) / std::sqrt(3.0));
+  ASSERT_GT(edge, 0.1);
+  ASSERT_LT(edge, 0.2);
+  EXPECT_NEAR(default_voxel_mm(sheet(400), o), edge, 1e-6);
+  EXPECT_NEAR(default_voxel_mm(sheet(700), o), 0.1, 1e-6);
   o.shell_mm = 0.2;  // a thin shell needs finer voxels
-  EXPECT_NEAR(default_voxel_mm(sphere, o), 0.05, 1e-9);
+  EXPECT_NEAR(default_voxel_mm(coarse, o), 0.05, 1e-9);
 }
 
 TEST(ReliefHeightmap, KeepsTheUpperEnvelopeAndFillsEnclosedHoles) {
