@@ -77,6 +77,7 @@ find_package(meshoptimizer REQUIRED)
 # OpenEXR's own package config (not OpenVDB's FindOpenEXR module), before OpenVDB, so that Imath::Imath
 # comes from Imath's config with its include folder.
 find_package(OpenEXR 3 CONFIG REQUIRED)  # float displacement maps (skinbank export, .exr)
+pkg_check_modules(LIB3MF REQUIRED IMPORTED_TARGET lib3MF)  # print -o x.3mf
 # OpenVDB ships a find module (FindOpenVDB.cmake) in its library folder, not a package config. The
 # module sets BUILD_SHARED_LIBS ON (for Boost's sake) in the caller's scope: it is put back.
 include(cmake/openvdb_module_path.cmake)

@@ -1,5 +1,5 @@
 // skinbank print: a scan (or any surface, or a face reconstituted from a bank) made into a closed mesh
-// for 3D printing (pipeline/print.h), written as binary STL, PLY or OBJ.
+// for 3D printing (pipeline/print.h), written as binary STL, PLY, OBJ or 3MF.
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -63,14 +63,15 @@ void register_print(CLI::App& app) {
       ->required()
       ->check(input_file());
   cmd->add_option("-o,--output", args->options.output,
-                  "Output mesh: .stl (binary), .ply or .obj (a folder with --all)")
+                  "Output mesh: .stl (binary), .ply, .obj or .3mf (mm, with the input's vertex colours) (a "
+                  "folder with --all)")
       ->required();
   add_table_options(*cmd, pipeline::print_options(), args->options);
   cmd->add_flag("--all", args->all,
                 "Bank input: print every subject (or --subjects) into the folder -o, one by one");
   cmd->add_option("--subjects", args->subjects, "With --all: subject ids, comma-separated (default: all)");
-  cmd->add_option("--format", args->format, "With --all: stl (default), ply or obj")
-      ->check(CLI::IsMember({"stl", "ply", "obj"}));
+  cmd->add_option("--format", args->format, "With --all: stl (default), ply, obj or 3mf")
+      ->check(CLI::IsMember({"stl", "ply", "obj", "3mf"}));
   cmd->add_flag("--allow-shells", args->allow_shells,
                 "Let the check pass with more than one separate part (enclosed cavities always pass)");
   cmd->add_flag("--json", args->json, "Print the summary as JSON");

@@ -24,7 +24,7 @@ set(skinbankTargets_libraries skinbank_core skinbank_stream skinbank_store skinb
 set(skinbankTargets_component library)
 set(skinbankLandmarksTargets_libraries skinbank_landmarks skinbank_pipeline)
 set(skinbankLandmarksTargets_component landmarks)
-set(skinbankPrintTargets_libraries skinbank_print skinbank_pipeline_print)
+set(skinbankPrintTargets_libraries skinbank_3mf skinbank_print skinbank_pipeline_print)
 set(skinbankPrintTargets_component print)
 set(skinbankExportTargets_libraries skinbank_exr skinbank_pipeline_export)
 set(skinbankExportTargets_component export)

@@ -48,7 +48,8 @@ target_link_libraries(skinbank_pipeline PUBLIC skinbank_pipeline_core skinbank_l
 # Print preparation links OpenVDB (through skinbank_print); only skinbank-print and what asks for it
 # load it.
 add_library(skinbank_pipeline_print print.cpp print_report.cpp)
-target_link_libraries(skinbank_pipeline_print PUBLIC skinbank_pipeline_core skinbank_print skinbank_print_core)
+target_link_libraries(skinbank_pipeline_print PUBLIC skinbank_pipeline_core skinbank_print skinbank_print_core
+  PRIVATE skinbank_3mf)
 
 # Export (base models, displacement maps) writes OpenEXR through skinbank_exr; only what asks for it
 # links OpenEXR (the Python module and skinbank-mpi do not).

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "compute/print/print_colours.h"
 #include "compute/print/print_units.h"
 #include "core/errors.h"
 #include "pipeline/bank_contents.h"
@@ -21,6 +22,7 @@
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
 #include "stream/output_guard.h"
+#include "stream/threemf_file.h"
 
 namespace skinbank::pipeline {
 namespace {
@@ -43,6 +45,7 @@ struct RemoveOnExit {
 struct StreamedInput {
   std::unique_ptr<stream::MeshReader> reader;
   std::vector<Vec3f> vertices;
+  std::vector<print::Colour8> colours;  //!< one per vertex when read (a 3MF output of a coloured input)
   std::size_t chunk = 1 << 17;
 
   print::SurfaceSource source() {
@@ -59,18 +62,48 @@ struct StreamedInput {
   }
 };
 
-StreamedInput open_streamed(const fs::path& path, std::size_t chunk, Progress& progress) {
+bool is_3mf(const fs::path& path) { return path.extension() == ".3mf"; }
+
+//! 8-bit RGB of the rows' colours (the first three channels; floats in [0, 1] rounded).
+void append_colours(const VertexAttributes& rows, const AttributeLayout& layout, std::size_t count,
+                    std::vector<print::Colour8>& out) {
+  const int c = layout.colour_channels;
+  for (std::size_t i = 0; i < count; ++i) {
+    print::Colour8 rgb{};
+    for (int k = 0; k < 3; ++k)
+      rgb[k] =
+          layout.colour == ColourType::UInt8
+              ? rows.colour_u8[i * c + k]
+              : std::uint8_t(std::lround(255.0 * std::clamp(double(rows.colour_f32[i * c + k]), 0.0, 1.0)));
+    out.push_back(rgb);
+  }
+}
+
+//! The input's vertices, and its colours when `want_colours` and it has them.
+StreamedInput open_streamed(const fs::path& path, std::size_t chunk, bool want_colours, Progress& progress) {
   StreamedInput in;
   in.reader = stream::MeshReader::open(path);
-  if (const std::string ignored = stream::ignored_attributes_message(in.reader->info()); !ignored.empty())
-    progress.warn(ignored);
+  const stream::MeshInfo& info = in.reader->info();
+  const bool colours = want_colours && info.attributes.colour != ColourType::None;
+  if (!colours) {
+    if (const std::string ignored = stream::ignored_attributes_message(info); !ignored.empty())
+      progress.warn(ignored);
+  } else if (info.attributes.normals || info.attributes.texcoords != TexCoordKind::None) {
+    progress.warn(path.string() + ": not kept: normals and texture coordinates (the colours are)");
+  }
   in.chunk = chunk;
-  const std::uint64_t n = in.reader->info().vertex_count;
+  const std::uint64_t n = info.vertex_count;
   in.vertices.resize(n);
+  if (colours) in.colours.reserve(n);
+  VertexAttributes rows;
   std::size_t done = 0;
   while (done < n) {
-    const std::size_t got = in.reader->read_vertices(std::span<Vec3f>(in.vertices).subspan(done));
+    const std::span<Vec3f> part = std::span<Vec3f>(in.vertices).subspan(done);
+    const std::size_t got = colours ? in.reader->read_vertices_and_attributes(
+                                          part.first(std::min<std::size_t>(part.size(), 1 << 16)), rows)
+                                    : in.reader->read_vertices(part);
     if (got == 0) throw FormatError(path.string(), "fewer vertices than the header declares");
+    if (colours) append_colours(rows, info.attributes, got, in.colours);
     done += got;
   }
   return in;
@@ -222,6 +255,43 @@ Option<PrintJobOptions> max_memory_option() {
   return max_memory;
 }
 
+//! "off", or a length: the decimation's tolerance (unset: the default, from the voxel size).
+Option<PrintJobOptions> decimate_option() {
+  using O = PrintJobOptions;
+  Option<O> d;
+  d.spec.name = "decimate";
+  d.spec.kind = OptionKind::Text;
+  d.spec.help =
+      "Decimation of the result: the largest distance the surface may move (a length: 0.02mm; a bare "
+      "number is mm), or off";
+  d.spec.default_text = "a quarter of the voxel";
+  const auto parse = [](const std::string& text) {
+    if (text == "off") return 0.0;
+    double mm = 0;
+    try {
+      mm = print::parse_length_mm(text);
+    } catch (const InvalidInput& e) {
+      throw OptionError("decimate", std::string(e.what()) + ", or off");
+    }
+    if (!(mm > 0)) throw OptionError("decimate", "must be positive (or off), not " + text);
+    return mm;
+  };
+  d.spec.check = [parse](const std::string& text) {
+    try {
+      parse(text);
+      return std::string();
+    } catch (const OptionError& e) {
+      return e.problem();
+    }
+  };
+  d.set = [parse](O& o, const OptionValue& v) { o.decimate_mm = parse(std::get<std::string>(v)); };
+  d.get = [](const O& o) -> OptionValue {
+    if (!o.decimate_mm) return std::monostate{};
+    return *o.decimate_mm > 0 ? option_text(*o.decimate_mm) + "mm" : std::string("off");
+  };
+  return d;
+}
+
 //! The mesh's making: adaptivity, the memory budget, holes, the check, small shells.
 std::vector<Option<PrintJobOptions>> meshing_options() {
   using O = PrintJobOptions;
@@ -246,7 +316,9 @@ std::vector<Option<PrintJobOptions>> meshing_options() {
   check.help = "Run the printability check of the result";
   return {bind<O>(
               adapt, [](O & o) -> auto& { return o.print.adaptivity; }),
-          max_memory_option(), keep_holes,
+          decimate_option(),
+          max_memory_option(),
+          keep_holes,
           bind<O>(
               check, [](O & o) -> auto& { return o.check; }),
           bind<O>(
@@ -308,7 +380,10 @@ const OptionTable<PrintJobOptions>& print_options() {
     for (Option<O>& o : t.options) o.spec.uses = kFrontEnds;
     // The voxel's default is computed from the height.
     for (Option<O>& o : t.options)
-      if (o.spec.name == "voxel") o.spec.default_text = "height/600, finer when the shell or plate needs it";
+      if (o.spec.name == "voxel")
+        o.spec.default_text =
+            "the surface's mean edge, within height/600 and height/300, finer when the shell or plate needs "
+            "it";
     return t;
   }();
   return table;
@@ -320,13 +395,13 @@ PrintJob::PrintJob(const PrintJobOptions& a, Progress& progress)
   if (a.height_mm.has_value() == (a.scale > 0))
     throw InvalidInput("give exactly one of `height` and `scale`");
   // Fail on a bad output name before the expensive work.
-  stream::format_from_extension(a.output);
+  if (!is_3mf(a.output)) stream::format_from_extension(a.output);
   stream::InputFiles inputs;
   add_read_files(inputs, a.input, "input");
   inputs.check_output(a.output, "`output`");
   if (!(o_.print.voxel_mm >= 0)) throw InvalidInput("`voxel` must be positive");
-  input_->streamed =
-      open_streamed(input_path(a, input_->temporary, progress), o_.print.chunk_triangles, progress);
+  input_->streamed = open_streamed(input_path(a, input_->temporary, progress), o_.print.chunk_triangles,
+                                   is_3mf(a.output), progress);
   const print::SurfaceSource mesh_mm = input_->streamed.source();
   const Box3f box = print::referenced_bounds(mesh_mm);
   factor_ =
@@ -336,6 +411,10 @@ PrintJob::PrintJob(const PrintJobOptions& a, Progress& progress)
 }
 
 PrintJob::~PrintJob() = default;
+
+double PrintJob::decimation_tolerance(double voxel_mm) const {
+  return o_.decimate_mm ? *o_.decimate_mm : 0.25 * voxel_mm;
+}
 
 std::uint64_t PrintJob::vertices() const { return input_->streamed.vertices.size(); }
 std::uint64_t PrintJob::face_records() const { return input_->streamed.reader->info().face_records; }
@@ -356,7 +435,35 @@ PrintJobResult PrintJob::run(Progress& progress) {
                                        if (done > shown) progress.advance(done - shown);
                                        shown = done;
                                      });
-  stream::write_mesh(o_.output, out.result.mesh);
+  // The final fit before decimation, whose check then sees the coordinates written; decimation keeps
+  // the lowest and highest vertex, so the height stays exact.
+  Vec3d fit_origin{0, 0, 0};
+  if (o_.height_mm) {
+    const Box3f box = print::referenced_bounds(out.result.mesh);
+    fit_origin = static_cast<Vec3d>(box.lo);
+    out.meshed_height_mm = double(box.hi.y) - double(box.lo.y);
+    out.height_factor = print::fit_to_height(out.result.mesh, *o_.height_mm);
+  }
+  if (const double tolerance = decimation_tolerance(out.result.voxel_mm); tolerance > 0) {
+    progress.set_label("decimating");
+    out.decimation = print::decimate_print(out.result.mesh, tolerance);
+  }
+  // Colours of the final vertices, from the surface moved by the same fit as the part.
+  std::vector<print::Colour8> colours;
+  if (!input_->streamed.colours.empty()) {
+    progress.set_label("colouring");
+    std::vector<Vec3f> surface = input_->streamed.vertices;
+    for (Vec3f& p : surface)
+      p = static_cast<Vec3f>(fit_origin + (static_cast<Vec3d>(p) - fit_origin) * out.height_factor);
+    colours = print::nearest_colours(surface, input_->streamed.colours, out.result.mesh.vertices);
+    out.coloured = true;
+  }
+  progress.set_label("writing");
+  if (is_3mf(o_.output))
+    stream::write_3mf(o_.output, out.result.mesh.vertices, out.result.mesh.faces, colours,
+                      o_.output.stem().string());
+  else
+    stream::write_mesh(o_.output, out.result.mesh);
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   if (o_.check) {
     progress.set_label("checking");

@@ -15,6 +15,7 @@
 
 #include "compute/print/mesh_shells.h"
 #include "compute/print/print_check.h"
+#include "compute/print/print_decimation.h"
 #include "compute/print/printable_mesh.h"
 #include "pipeline/exaggeration.h"
 #include "pipeline/option_table.h"
@@ -24,10 +25,13 @@ namespace skinbank::pipeline {
 
 struct PrintJobOptions {
   std::filesystem::path input;      //!< surface mesh (.ply, .obj, .stl) or a bank (.h5, .hdf5) with `skin`
-  std::filesystem::path output;     //!< .stl (binary), .ply or .obj
+  std::filesystem::path output;     //!< .stl (binary), .ply, .obj or .3mf (millimetres, colours)
   std::optional<double> height_mm;  //!< height of the printed part along +y, shell included; or
   double scale = 0;                 //!< millimetres per mesh unit (exactly one of the two)
   print::PrintOptions print;
+  //! Decimation of the result (compute/print/print_decimation.h): the tolerance in mm; unset = a
+  //! quarter of the voxel (below what the meshing itself places a vertex to), 0 = no decimation.
+  std::optional<double> decimate_mm;
   bool check = true;  //!< run the printability check of the result
   // A bank input: the skin printed, on the shape's base model, exaggerated against the center face.
   std::string skin, shape;
@@ -36,6 +40,11 @@ struct PrintJobOptions {
 
 struct PrintJobResult {
   print::PrintResult result;
+  std::optional<print::Decimation> decimation;  //!< when decimated
+  //! With `height`: the part's height as meshed (and decimated), and the uniform factor that then
+  //! made it exactly `height` tall (1 without `height`).
+  double meshed_height_mm = 0, height_factor = 1;
+  bool coloured = false;                   //!< a 3MF output given the input's vertex colours
   double seconds = 0;                      //!< from the start to the written file
   std::optional<print::PrintCheck> check;  //!< when checked
   //! With the check: its shells split by orientation into separate parts (outward, positive volume)
@@ -75,6 +84,8 @@ class PrintJob {
   std::unique_ptr<Input> input_;
   double factor_ = 0;
   print::MemoryEstimate estimate_;
+  //! The decimation tolerance for the voxel size used (0: none).
+  double decimation_tolerance(double voxel_mm) const;
   std::chrono::steady_clock::time_point start_;
 };
 

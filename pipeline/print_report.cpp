@@ -64,9 +64,19 @@ std::vector<std::string> print_result_lines(const PrintJobOptions& o, const Prin
                       double(r.shells_removed), double(r.shell_triangles_removed), r.shell_volume_removed));
   if (r.holes_filled > 0)
     lines.push_back(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
-  lines.push_back(format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels),
-                                double(r.mesh.faces.size())));
-  lines.push_back("wrote " + o.output.string() + format_printf(" (%.1f s)", out.seconds));
+  const double meshed = double(out.decimation ? out.decimation->triangles_before : r.mesh.faces.size());
+  lines.push_back(
+      format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels), meshed));
+  if (const auto& d = out.decimation)
+    lines.push_back(format_printf("decimated to %.0f triangles within %.3g mm: ", double(d->triangles_after),
+                                  d->tolerance_mm) +
+                    format_printf("measured deviation max %.4f mm, mean %.4f mm", d->max_deviation_mm,
+                                  d->mean_deviation_mm));
+  if (o.height_mm)
+    lines.push_back(format_printf("height %.3f mm as meshed, scaled by %.6f to %.3f mm", out.meshed_height_mm,
+                                  out.height_factor, *o.height_mm));
+  lines.push_back("wrote " + o.output.string() + (out.coloured ? " with the input's vertex colours" : "") +
+                  format_printf(" (%.1f s)", out.seconds));
   if (out.check)
     for (std::string& line : check_lines(out)) lines.push_back(std::move(line));
   return lines;
@@ -88,7 +98,19 @@ nlohmann::json print_json(const PrintJobOptions& o, const PrintJob& job, const P
                    {"holes_filled", r.holes_filled},
                    {"active_voxels", r.active_voxels},
                    {"triangle_count", r.mesh.faces.size()},
+                   {"coloured", out.coloured},
                    {"seconds", out.seconds}};
+  if (const auto& d = out.decimation)
+    j["decimation"] = {
+        {"triangles_before", d->triangles_before}, {"triangles_after", d->triangles_after},
+        {"tolerance_mm", d->tolerance_mm},         {"simplifier_bound_mm", d->bound_mm},
+        {"max_deviation_mm", d->max_deviation_mm}, {"mean_deviation_mm", d->mean_deviation_mm}};
+  else
+    j["decimation"] = nullptr;
+  if (o.height_mm) {
+    j["meshed_height_mm"] = out.meshed_height_mm;
+    j["height_factor"] = out.height_factor;
+  }
   if (!out.check) return j;
   const print::PrintCheck& c = *out.check;
   j["check"] = {

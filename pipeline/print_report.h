@@ -30,7 +30,7 @@ std::string print_passed_line(const PrintJobResult& out);
 struct PrintAllOptions {
   PrintJobOptions job;                //!< input: the bank; output: the folder (created)
   std::vector<std::string> subjects;  //!< empty: every subject of the bank
-  std::string format = "stl";         //!< of each file: stl, ply or obj
+  std::string format = "stl";         //!< of each file: stl, ply, obj or 3mf
 };
 
 struct PrintAllResult {

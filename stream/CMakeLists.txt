@@ -27,3 +27,6 @@ if(TARGET OpenEXR::OpenEXR)
   add_library(skinbank_exr exr_image.cpp)
   target_link_libraries(skinbank_exr PUBLIC skinbank_core PRIVATE OpenEXR::OpenEXR)
 endif()
+# 3MF files (print -o x.3mf), in a library of their own: only printing links lib3mf.
+add_library(skinbank_3mf threemf_file.cpp)
+target_link_libraries(skinbank_3mf PUBLIC skinbank_core PRIVATE skinbank_stream PkgConfig::LIB3MF)

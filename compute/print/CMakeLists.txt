@@ -13,8 +13,10 @@ target_link_libraries(skinbank_print_core
   PUBLIC skinbank_core
   PRIVATE skinbank_compute TBB::tbb)
 add_library(skinbank_print
-  printable_mesh.cpp)
+  printable_mesh.cpp
+  print_decimation.cpp
+  print_colours.cpp)
 target_link_libraries(skinbank_print
   PUBLIC skinbank_core skinbank_print_core
   PRIVATE skinbank_compute
-  PRIVATE OpenVDB::openvdb TBB::tbb)
+  PRIVATE OpenVDB::openvdb TBB::tbb meshoptimizer::meshoptimizer)

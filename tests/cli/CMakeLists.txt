@@ -40,7 +40,7 @@ skinbank_add_test(correspondence_test SOURCES correspondence_test.cpp
                   LIBS skinbank_stream nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(correspondence_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(correspondence_test skinbank)
-skinbank_add_test(print_shells_test SOURCES print_shells_test.cpp LIBS skinbank_print_core skinbank_stream LABELS e2e)
+skinbank_add_test(print_shells_test SOURCES print_shells_test.cpp LIBS skinbank_print_core skinbank_stream skinbank_3mf LABELS e2e)
 target_compile_definitions(print_shells_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(print_shells_test skinbank)
 skinbank_add_test(export_test SOURCES export_test.cpp

@@ -7,12 +7,15 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <set>
 #include <string>
 
 #include "compute/print/mesh_shells.h"
 #include "compute/print/print_check.h"
+#include "compute/print/print_units.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
+#include "stream/threemf_file.h"
 #include "tests/common/run_skinbank.h"
 #include "tests/common/test_data.h"
 
@@ -24,6 +27,7 @@ using testing::q;
 using testing::run;
 
 constexpr double kVoxel = 0.3;
+constexpr double kHeightTolerance = 0.05;  // mm: a print is as tall as asked, whatever the voxel
 
 // `print SCAN --height 60mm --shell 1.5mm` at 0.3 mm voxels: the command's output and the part.
 struct Printed {
@@ -49,7 +53,7 @@ TEST(PrintShells, A60mmPrintOfIgeaIs60mmTallAndOnePart) {
       << r.out;
   const print::PrintCheck c = print::check_printable(p.mesh);
   EXPECT_TRUE(c.printable());
-  EXPECT_NEAR(c.bounds.hi.y - c.bounds.lo.y, 60.0, kVoxel);
+  EXPECT_NEAR(c.bounds.hi.y - c.bounds.lo.y, 60.0, kHeightTolerance);
   // The outer wall and the cavity's: one positive and one negative shell.
   const print::ShellLabels l = print::label_shells(p.mesh);
   ASSERT_EQ(l.shells.size(), 2u);
@@ -65,7 +69,23 @@ TEST(PrintShells, A60mmPrintOfAnOpenFaceIs60mmTallAndOneShell) {
   const print::PrintCheck c = print::check_printable(p.mesh);
   EXPECT_TRUE(c.printable());
   EXPECT_EQ(c.shells, 1u);
-  EXPECT_NEAR(c.bounds.hi.y - c.bounds.lo.y, 60.0, kVoxel);
+  EXPECT_NEAR(c.bounds.hi.y - c.bounds.lo.y, 60.0, kHeightTolerance);
+}
+
+TEST(PrintShells, ThePartIsAsTallAsAskedAtCoarseVoxels) {
+  // Meshing puts the top and bottom of the wall a fraction of a voxel inside (59.92 mm for f26 at
+  // 0.4 mm); the final fit measures the part and makes it exact.
+  testing::TempDir dir;
+  for (const char* scan : {"facefuns/f26.ply", "facefuns/m56.ply"})
+    for (const char* voxel : {"0.4mm", "0.6mm"}) {
+      const auto stl = dir / "part.stl";
+      const Outcome r = run("print " + q(testing::data_path(scan)) + " -o " + q(stl) +
+                            " --height 60mm --voxel " + voxel + " --no-check");
+      ASSERT_EQ(r.code, 0) << r.out;
+      const Box3f box = print::referenced_bounds(stream::read_mesh(stl));
+      EXPECT_NEAR(box.hi.y - box.lo.y, 60.0, kHeightTolerance) << scan << " at " << voxel;
+      EXPECT_NE(r.out.find("as meshed, scaled by"), std::string::npos) << r.out;
+    }
 }
 
 TEST(PrintShells, SeveralPartsFailTheCheckUnlessAllowed) {
@@ -91,12 +111,11 @@ TEST(PrintShells, SeveralPartsFailTheCheckUnlessAllowed) {
   EXPECT_EQ(allowed.code, 0) << allowed.out;
 }
 
-TEST(PrintShells, AttributesThatAreNotKeptAreNamedOnce) {
-  // f26 with a colour per vertex computed from its position.
-  testing::TempDir dir;
+// f26 with a colour per vertex computed from its position, written to `path` (ASCII PLY).
+Mesh write_coloured_face(const std::filesystem::path& path) {
   const Mesh face = stream::read_mesh(testing::data_path("facefuns/f26.ply"));
   {
-    std::ofstream out(dir / "coloured.ply");
+    std::ofstream out(path);
     out << "ply\nformat ascii 1.0\nelement vertex " << face.vertices.size()
         << "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar "
            "green\n"
@@ -107,6 +126,12 @@ TEST(PrintShells, AttributesThatAreNotKeptAreNamedOnce) {
           << (int(std::fabs(p.y)) % 256) << " " << (int(std::fabs(p.z)) % 256) << "\n";
     for (const Tri& t : face.faces) out << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
   }
+  return face;
+}
+
+TEST(PrintShells, AttributesThatAreNotKeptAreNamedOnce) {
+  testing::TempDir dir;
+  write_coloured_face(dir / "coloured.ply");
   const Outcome r =
       run("print " + q(dir / "coloured.ply") + " -o " + q(dir / "c.stl") + " --height 40mm --voxel 0.7mm");
   ASSERT_EQ(r.code, 0) << r.out;
@@ -115,6 +140,45 @@ TEST(PrintShells, AttributesThatAreNotKeptAreNamedOnce) {
   const auto at = r.out.find(warning);
   ASSERT_NE(at, std::string::npos) << r.out;
   EXPECT_EQ(r.out.find(warning, at + 1), std::string::npos) << r.out;  // once
+}
+
+TEST(PrintShells, A3mfPrintIsInMillimetresWithTheScansColours) {
+  testing::TempDir dir;
+  write_coloured_face(dir / "coloured.ply");
+  const auto part = dir / "c.3mf";
+  const Outcome r =
+      run("print " + q(dir / "coloured.ply") + " -o " + q(part) + " --height 40mm --voxel 0.7mm --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.find("not kept"), std::string::npos) << r.out;  // the colours are kept
+  const stream::ThreeMfContents c = stream::read_3mf(part);
+  EXPECT_EQ(c.unit, "millimeter");
+  EXPECT_EQ(c.objects, 1u);
+  EXPECT_TRUE(c.manifold_and_oriented);
+  EXPECT_NE(r.out.find("\"triangle_count\": " + std::to_string(c.mesh.faces.size())), std::string::npos)
+      << r.out;
+  EXPECT_TRUE(print::check_printable(c.mesh).printable());
+  const Box3f box = print::referenced_bounds(c.mesh);
+  EXPECT_NEAR(box.hi.y - box.lo.y, 40.0, kHeightTolerance);
+  // Every triangle coloured, with the scan's colours: red is |x| mod 256 of the scan's millimetres, so
+  // the part spans many values of it, not one colour.
+  ASSERT_EQ(c.corner_colours.size(), c.mesh.faces.size());
+  std::set<int> reds;
+  for (const auto& corners : c.corner_colours) reds.insert(corners[0][0]);
+  EXPECT_GT(reds.size(), 20u);
+  EXPECT_NE(r.out.find("\"coloured\": true"), std::string::npos) << r.out;
+}
+
+TEST(PrintShells, A3mfPrintOfAScanWithoutColoursHasNone) {
+  testing::TempDir dir;
+  const auto part = dir / "f26.3mf";
+  const Outcome r = run("print " + q(testing::data_path("facefuns/f26.ply")) + " -o " + q(part) +
+                        " --height 60mm --voxel 0.7mm");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const stream::ThreeMfContents c = stream::read_3mf(part);
+  EXPECT_EQ(c.unit, "millimeter");
+  EXPECT_GT(c.mesh.faces.size(), 1000u);
+  EXPECT_TRUE(c.corner_colours.empty());
+  EXPECT_FALSE(std::filesystem::exists(dir / "f26.3mf.partial"));
 }
 
 }  // namespace
