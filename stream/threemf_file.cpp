@@ -27,8 +27,7 @@ class Handle {
 };
 
 // Throws FormatError naming the file, with lib3mf's message of what failed on `instance`.
-void check(LIB3MFRESULT result, const Handle& instance, const std::filesystem::path& path,
-           const char* what) {
+void check(LIB3MFRESULT result, const Handle& instance, const std::filesystem::path& path, const char* what) {
   if (result == LIB3MF_OK) return;
   std::string message = what;
   DWORD code = 0;
@@ -40,13 +39,20 @@ void check(LIB3MFRESULT result, const Handle& instance, const std::filesystem::p
 
 const char* unit_name(DWORD unit) {
   switch (unit) {
-    case NMR::MODELUNIT_MICROMETER: return "micron";
-    case NMR::MODELUNIT_MILLIMETER: return "millimeter";
-    case NMR::MODELUNIT_CENTIMETER: return "centimeter";
-    case NMR::MODELUNIT_INCH: return "inch";
-    case NMR::MODELUNIT_FOOT: return "foot";
-    case NMR::MODELUNIT_METER: return "meter";
-    default: return "unknown";
+    case NMR::MODELUNIT_MICROMETER:
+      return "micron";
+    case NMR::MODELUNIT_MILLIMETER:
+      return "millimeter";
+    case NMR::MODELUNIT_CENTIMETER:
+      return "centimeter";
+    case NMR::MODELUNIT_INCH:
+      return "inch";
+    case NMR::MODELUNIT_FOOT:
+      return "foot";
+    case NMR::MODELUNIT_METER:
+      return "meter";
+    default:
+      return "unknown";
   }
 }
 
@@ -152,12 +158,14 @@ ThreeMfContents read_3mf(const std::filesystem::path& path) {
     DWORD got = 0;
     if (nv) check(NMR::lib3mf_meshobject_getvertices(mesh.get(), v.data(), nv, &got), mesh, path, "vertices");
     if (nt)
-      check(NMR::lib3mf_meshobject_gettriangleindices(mesh.get(), t.data(), nt, &got), mesh, path, "triangles");
+      check(NMR::lib3mf_meshobject_gettriangleindices(mesh.get(), t.data(), nt, &got), mesh, path,
+            "triangles");
     BOOL manifold = false;
     check(NMR::lib3mf_meshobject_ismanifoldandoriented(mesh.get(), &manifold), mesh, path, "manifold");
     out.manifold_and_oriented = out.manifold_and_oriented && manifold;
     const std::uint32_t base = std::uint32_t(out.mesh.vertices.size());
-    for (const auto& p : v) out.mesh.vertices.push_back({p.m_fPosition[0], p.m_fPosition[1], p.m_fPosition[2]});
+    for (const auto& p : v)
+      out.mesh.vertices.push_back({p.m_fPosition[0], p.m_fPosition[1], p.m_fPosition[2]});
     for (const auto& f : t)
       out.mesh.faces.push_back({base + f.m_nIndices[0], base + f.m_nIndices[1], base + f.m_nIndices[2]});
     Handle properties;
@@ -171,7 +179,8 @@ ThreeMfContents read_3mf(const std::filesystem::path& path) {
       NMR::MODELMESH_TRIANGLECOLOR_SRGB c;
       check(NMR::lib3mf_propertyhandler_getcolor(properties.get(), f, &c), properties, path, "colour");
       std::array<Rgb8, 3> corners;
-      for (int k = 0; k < 3; ++k) corners[k] = {c.m_Colors[k].m_Red, c.m_Colors[k].m_Green, c.m_Colors[k].m_Blue};
+      for (int k = 0; k < 3; ++k)
+        corners[k] = {c.m_Colors[k].m_Red, c.m_Colors[k].m_Green, c.m_Colors[k].m_Blue};
       out.corner_colours.push_back(corners);
     }
   }

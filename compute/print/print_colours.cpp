@@ -68,7 +68,8 @@ class PointGrid {
  private:
   void coords(const Vec3f& p, std::int64_t c[3]) const {
     const double v[3] = {double(p.x) - box_.lo.x, double(p.y) - box_.lo.y, double(p.z) - box_.lo.z};
-    for (int k = 0; k < 3; ++k) c[k] = std::clamp<std::int64_t>(std::int64_t(std::floor(v[k] / size_[k])), 0, n_[k] - 1);
+    for (int k = 0; k < 3; ++k)
+      c[k] = std::clamp<std::int64_t>(std::int64_t(std::floor(v[k] / size_[k])), 0, n_[k] - 1);
   }
   std::size_t cell_of(const Vec3f& p) const {
     std::int64_t c[3];

@@ -3,8 +3,8 @@
 #include <meshoptimizer.h>
 
 #include <algorithm>
-#include <cstdint>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -133,11 +133,10 @@ std::vector<Tri> simplify_block(const std::vector<Vec3f>& vertices, std::span<co
   // A target of no triangles: the tolerance alone ends the collapse. Collapses that would flip a
   // triangle are refused by the simplifier; those that make an edge non-manifold or the surface
   // intersect itself are not, which the check after the pass catches.
-  const std::size_t n = meshopt_simplify(reinterpret_cast<unsigned int*>(kept.data()),
-                                         reinterpret_cast<const unsigned int*>(local.data()), 3 * local.size(),
-                                         &local_vertices[0].x, local_vertices.size(), sizeof(Vec3f), 0,
-                                         float(tolerance / double(std::max(scale, 1e-30f))),
-                                         meshopt_SimplifyLockBorder, &error);
+  const std::size_t n = meshopt_simplify(
+      reinterpret_cast<unsigned int*>(kept.data()), reinterpret_cast<const unsigned int*>(local.data()),
+      3 * local.size(), &local_vertices[0].x, local_vertices.size(), sizeof(Vec3f), 0,
+      float(tolerance / double(std::max(scale, 1e-30f))), meshopt_SimplifyLockBorder, &error);
   kept.resize(n / 3);
   for (Tri& t : kept)
     for (std::uint32_t& v : t) v = global[v];
@@ -156,7 +155,8 @@ std::vector<Block> make_blocks(const std::vector<Vec3f>& vertices, std::span<con
     const auto axis = [&](double v, double o) {
       return std::uint64_t(std::clamp(std::floor((v - o) / cell), 0.0, double((1 << 21) - 1)));
     };
-    keyed[f] = {axis(c.x, origin.x) << 42 | axis(c.y, origin.y) << 21 | axis(c.z, origin.z), std::uint32_t(f)};
+    keyed[f] = {axis(c.x, origin.x) << 42 | axis(c.y, origin.y) << 21 | axis(c.z, origin.z),
+                std::uint32_t(f)};
   });
   tbb::parallel_sort(keyed.begin(), keyed.end());
   std::vector<Block> blocks;
@@ -212,7 +212,8 @@ BlockPass simplify_in_blocks(const std::vector<Vec3f>& vertices, const std::vect
           return std::any_of(faces.begin(), faces.end(),
                              [v](const Tri& t) { return t[0] == v || t[1] == v || t[2] == v; });
         };
-        if (!k.split && !k.put_back && has(k.original) && !has(k.result)) faulty_blocks.push_back(std::uint32_t(b));
+        if (!k.split && !k.put_back && has(k.original) && !has(k.result))
+          faulty_blocks.push_back(std::uint32_t(b));
       }
     std::sort(faulty_blocks.begin(), faulty_blocks.end());
     faulty_blocks.erase(std::unique(faulty_blocks.begin(), faulty_blocks.end()), faulty_blocks.end());
@@ -226,8 +227,8 @@ BlockPass simplify_in_blocks(const std::vector<Vec3f>& vertices, const std::vect
         continue;
       }
       blocks[b].split = true;
-      std::vector<Block> children =
-          make_blocks(vertices, blocks[b].original, blocks[b].origin, 0.5 * blocks[b].size, blocks[b].depth + 1);
+      std::vector<Block> children = make_blocks(vertices, blocks[b].original, blocks[b].origin,
+                                                0.5 * blocks[b].size, blocks[b].depth + 1);
       std::vector<Tri>().swap(blocks[b].original);
       std::vector<Tri>().swap(blocks[b].result);
       for (Block& c : children) blocks.push_back(std::move(c));
@@ -246,7 +247,8 @@ BlockPass simplify_in_blocks(const std::vector<Vec3f>& vertices, const std::vect
 Decimation decimate_print(Mesh& mesh, double tolerance_mm) {
   if (!(tolerance_mm > 0) || !std::isfinite(tolerance_mm))
     throw InvalidInput("the decimation tolerance must be positive");
-  if (mesh.faces.empty() || mesh.vertices.empty()) throw InvalidInput("the mesh has no triangles to decimate");
+  if (mesh.faces.empty() || mesh.vertices.empty())
+    throw InvalidInput("the mesh has no triangles to decimate");
   Decimation d;
   d.tolerance_mm = tolerance_mm;
   d.triangles_before = mesh.faces.size();

@@ -28,8 +28,9 @@ struct Decimation {
 //! height does not change. The mesh is simplified in blocks with locked borders (in parallel, in two
 //! passes over grids offset by half a block); a block whose result folds the surface into itself or
 //! makes an edge non-manifold (print_check.h's faulty_triangles) is split and simplified again, and
-//! put back as it was when small, so a mesh that passed the check still passes it. Then measures the deviation (see Decimation) in parallel: a BVH over the
-//! decimated triangles, one closest-point query per vertex of the original.
+//! put back as it was when small, so a mesh that passed the check still passes it. Then measures
+//! the deviation (see Decimation) in parallel: a BVH over the decimated triangles, one closest-point
+//! query per vertex of the original.
 //! \pre every face index is < mesh.vertices.size().
 //! \throw InvalidInput for a tolerance that is not positive and finite or an empty mesh.
 Decimation decimate_print(Mesh& mesh, double tolerance_mm);

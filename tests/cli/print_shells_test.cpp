@@ -168,6 +168,26 @@ TEST(PrintShells, A3mfPrintIsInMillimetresWithTheScansColours) {
   EXPECT_NE(r.out.find("\"coloured\": true"), std::string::npos) << r.out;
 }
 
+TEST(PrintShells, DecimationIsOnByDefaultAndTurnedOffOrSetByOneOption) {
+  testing::TempDir dir;
+  const std::string base = "print " + q(testing::data_path("facefuns/f26.ply")) + " -o " + q(dir / "p.stl") +
+                           " --height 60mm --voxel 0.7mm";
+  const Outcome on = run(base + " --json");
+  ASSERT_EQ(on.code, 0) << on.out;
+  EXPECT_NE(on.out.find("\"max_deviation_mm\""), std::string::npos) << on.out;
+  const std::size_t decimated = stream::read_mesh(dir / "p.stl").faces.size();
+  const Outcome off = run(base + " --decimate off --json");
+  ASSERT_EQ(off.code, 0) << off.out;
+  EXPECT_NE(off.out.find("\"decimation\": null"), std::string::npos) << off.out;
+  EXPECT_GT(stream::read_mesh(dir / "p.stl").faces.size(), 3 * decimated);
+  const Outcome coarse = run(base + " --decimate 0.5mm");
+  ASSERT_EQ(coarse.code, 0) << coarse.out;
+  EXPECT_NE(coarse.out.find("within 0.5 mm"), std::string::npos) << coarse.out;
+  const Outcome bad = run(base + " --decimate 0");
+  EXPECT_EQ(bad.code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("--decimate"), std::string::npos) << bad.out;
+}
+
 TEST(PrintShells, A3mfPrintOfAScanWithoutColoursHasNone) {
   testing::TempDir dir;
   const auto part = dir / "f26.3mf";

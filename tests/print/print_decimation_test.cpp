@@ -30,7 +30,8 @@ double brute_distance(const Vec3f& p, const Mesh& m) {
   double best = std::numeric_limits<double>::infinity();
   for (const Tri& t : m.faces) {
     int feature = 0;
-    const Vec3f c = closest_point_on_triangle(p, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]], &feature);
+    const Vec3f c =
+        closest_point_on_triangle(p, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]], &feature);
     best = std::min(best, double(norm(c - p)));
   }
   return best;

@@ -12,6 +12,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import zipfile
 
 try:
     import Savitar
@@ -39,8 +40,9 @@ def main():
         if r.returncode != 0:
             sys.exit(f"skinbank print failed ({r.returncode}):\n{r.stdout}{r.stderr}")
         summary = json.loads(r.stdout)
-        with open(part, "rb") as f:
-            scene = Savitar.ThreeMFParser().parse(f.read())
+        # As Cura's 3MF reader does: the package's model part, parsed by Savitar.
+        with zipfile.ZipFile(part) as package:
+            scene = Savitar.ThreeMFParser().parse(package.read("3D/3dmodel.model"))
         check(scene.getUnit() == "millimeter", f"unit {scene.getUnit()!r} is millimeter")
         nodes = scene.getSceneNodes()
         check(len(nodes) == 1, f"{len(nodes)} scene node")
