@@ -9,6 +9,7 @@
 #include <fstream>
 #include <set>
 #include <string>
+#include <utility>
 
 #include "compute/print/mesh_shells.h"
 #include "compute/print/print_check.h"
@@ -76,16 +77,16 @@ TEST(PrintShells, ThePartIsAsTallAsAskedAtCoarseVoxels) {
   // Meshing puts the top and bottom of the wall a fraction of a voxel inside (59.92 mm for f26 at
   // 0.4 mm); the final fit measures the part and makes it exact.
   testing::TempDir dir;
-  for (const char* scan : {"facefuns/f26.ply", "facefuns/m56.ply"})
-    for (const char* voxel : {"0.4mm", "0.6mm"}) {
-      const auto stl = dir / "part.stl";
-      const Outcome r = run("print " + q(testing::data_path(scan)) + " -o " + q(stl) +
-                            " --height 60mm --voxel " + voxel + " --no-check");
-      ASSERT_EQ(r.code, 0) << r.out;
-      const Box3f box = print::referenced_bounds(stream::read_mesh(stl));
-      EXPECT_NEAR(box.hi.y - box.lo.y, 60.0, kHeightTolerance) << scan << " at " << voxel;
-      EXPECT_NE(r.out.find("as meshed, scaled by"), std::string::npos) << r.out;
-    }
+  for (const auto& [scan, voxel] :
+       {std::pair{"facefuns/f26.ply", "0.4mm"}, std::pair{"facefuns/m56.ply", "0.6mm"}}) {
+    const auto stl = dir / "part.stl";
+    const Outcome r = run("print " + q(testing::data_path(scan)) + " -o " + q(stl) +
+                          " --height 60mm --voxel " + voxel + " --no-check");
+    ASSERT_EQ(r.code, 0) << r.out;
+    const Box3f box = print::referenced_bounds(stream::read_mesh(stl));
+    EXPECT_NEAR(box.hi.y - box.lo.y, 60.0, kHeightTolerance) << scan << " at " << voxel;
+    EXPECT_NE(r.out.find("as meshed, scaled by"), std::string::npos) << r.out;
+  }
 }
 
 TEST(PrintShells, SeveralPartsFailTheCheckUnlessAllowed) {

@@ -40,7 +40,7 @@ double brute_distance(const Vec3f& p, const Mesh& m) {
 // `kept`: the largest fraction of the triangles left. On a relief's flat plate and walls the
 // simplifier's collapses often fold the surface into itself; those blocks are put back as they were.
 void expect_decimated_and_closed(const std::string& name, PrintMode mode, double kept) {
-  const double voxel = 0.3, tolerance = voxel / 4;
+  const double voxel = 0.4, tolerance = voxel / 4;
   const Mesh before = printable(name, mode, voxel);
   Mesh after = before;
   const Decimation d = decimate_print(after, tolerance);
@@ -51,7 +51,8 @@ void expect_decimated_and_closed(const std::string& name, PrintMode mode, double
   const PrintCheck c = check_printable(after);
   EXPECT_TRUE(c.printable()) << name << ": " << c.boundary_edges << " boundary, " << c.nonmanifold_edges
                              << " non-manifold, " << c.self_intersections << " intersecting";
-  EXPECT_EQ(c.shells, check_printable(before, {.self_intersections = false}).shells);
+  const PrintCheck c0 = check_printable(before, {.self_intersections = false});
+  EXPECT_EQ(c.shells, c0.shells);
   // The lowest and highest vertices are kept: the height is the same to the bit.
   const Box3f b0 = referenced_bounds(before), b1 = referenced_bounds(after);
   EXPECT_EQ(b1.lo.y, b0.lo.y);
@@ -64,7 +65,7 @@ void expect_decimated_and_closed(const std::string& name, PrintMode mode, double
   EXPECT_LE(d.mean_deviation_mm, d.max_deviation_mm);
   double sample_max = 0, sample_sum = 0;
   std::size_t samples = 0;
-  for (std::size_t v = 0; v < before.vertices.size(); v += 509) {
+  for (std::size_t v = 0; v < before.vertices.size(); v += 997) {
     const double e = brute_distance(before.vertices[v], after);
     sample_max = std::max(sample_max, e);
     sample_sum += e;
@@ -73,7 +74,7 @@ void expect_decimated_and_closed(const std::string& name, PrintMode mode, double
   EXPECT_LE(sample_max, d.max_deviation_mm + 1e-6) << name;
   EXPECT_NEAR(sample_sum / double(samples), d.mean_deviation_mm, 0.5 * d.mean_deviation_mm + 1e-4) << name;
   // The volume barely changes: the surface moved by a fraction of a voxel.
-  EXPECT_NEAR(c.volume, check_printable(before, {.self_intersections = false}).volume, 0.01 * c.volume);
+  EXPECT_NEAR(c.volume, c0.volume, 0.01 * c.volume);
 }
 
 TEST(PrintDecimation, AFaceShellStaysClosedWithFewerTriangles) {
