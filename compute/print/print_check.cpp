@@ -28,7 +28,8 @@ bool valid(const Mesh& mesh, const Tri& t) {
 //! Edge statistics and shells, with the edges grouped by their smaller vertex (a CSR table, 8 bytes
 //! per half-edge) rather than a hash map. With `faulty`, the triangles of every edge that is not
 //! shared by exactly two oppositely oriented triangles are appended to it.
-void check_edges(const Mesh& mesh, PrintCheck& out, std::vector<std::uint32_t>* faulty = nullptr) {
+void check_edges(const Mesh& mesh, PrintCheck& out, std::vector<std::uint32_t>* faulty = nullptr,
+                 bool open_borders = false) {
   const std::size_t nv = mesh.vertices.size(), nf = mesh.faces.size();
   std::vector<std::uint32_t> offset(nv + 1, 0);
   for (const Tri& t : mesh.faces)
@@ -69,7 +70,8 @@ void check_edges(const Mesh& mesh, PrintCheck& out, std::vector<std::uint32_t>* 
         ++out.nonmanifold_edges;
       else if ((edges[i].face_dir & 1u) == (edges[i + 1].face_dir & 1u))
         ++out.misoriented_edges;
-      const bool bad = uses != 2 || (edges[i].face_dir & 1u) == (edges[i + 1].face_dir & 1u);
+      const bool bad = uses > 2 || (uses == 1 && !open_borders) ||
+                       (uses == 2 && (edges[i].face_dir & 1u) == (edges[i + 1].face_dir & 1u));
       if (faulty && bad)
         for (std::uint32_t k = i; k < j; ++k) faulty->push_back(edges[k].face_dir >> 1);
       for (std::uint32_t k = i + 1; k < j; ++k) sets.unite(edges[i].face_dir >> 1, edges[k].face_dir >> 1);
@@ -153,7 +155,7 @@ std::uint64_t count_self_intersections(const Mesh& mesh, const Box3f& bounds,
 
 }  // namespace
 
-std::vector<std::uint32_t> faulty_triangles(const Mesh& mesh) {
+std::vector<std::uint32_t> faulty_triangles(const Mesh& mesh, bool open_borders) {
   if (mesh.faces.size() >= (std::size_t(1) << 30))
     throw InvalidInput("faulty_triangles: more than 2^30 triangles");
   std::vector<std::uint32_t> faulty;
@@ -166,7 +168,7 @@ std::vector<std::uint32_t> faulty_triangles(const Mesh& mesh) {
     for (std::uint32_t v : mesh.faces[f]) bounds.add(mesh.vertices[v]);
   }
   PrintCheck counts;
-  check_edges(mesh, counts, &faulty);
+  check_edges(mesh, counts, &faulty, open_borders);
   count_self_intersections(mesh, bounds, &faulty);
   std::sort(faulty.begin(), faulty.end());
   faulty.erase(std::unique(faulty.begin(), faulty.end()), faulty.end());

@@ -43,7 +43,8 @@ PrintCheck check_printable(const Mesh& mesh, const PrintCheckOptions& options = 
 
 //! The triangles that keep the mesh from passing the check's closed_manifold() and self-intersection
 //! tests: degenerate ones, those on an edge not shared by exactly two oppositely oriented triangles,
-//! and both of every intersecting pair; indices sorted, each once. \throw InvalidInput as above.
-std::vector<std::uint32_t> faulty_triangles(const Mesh& mesh);
+//! and both of every intersecting pair; indices sorted, each once. With `open_borders`, an edge of
+//! one triangle is no fault: the mesh is a part cut out of a closed one. \throw InvalidInput as above.
+std::vector<std::uint32_t> faulty_triangles(const Mesh& mesh, bool open_borders = false);
 
 }  // namespace skinbank::print

@@ -183,6 +183,56 @@ void simplify_blocks(const std::vector<Vec3f>& vertices, std::vector<Block>& blo
 
 // The faces simplified block by block over a grid of cells `cell` wide starting at `origin`; the
 // blocks whose results the check finds faults in are split and done again, or put back.
+// The faulty triangles of the assembled pass (indices into pass.faces). With `changed` (per block,
+// true for those done again or put back since the last check), only the triangles whose boxes meet
+// the cells (of size `cell`) that the changed blocks' triangles' boxes meet are checked, as a part cut
+// out of the mesh: every fault the change can make involves a changed triangle and triangles touching
+// or crossing it, and the rest was checked before.
+std::vector<std::uint32_t> faults_near(const std::vector<Vec3f>& vertices, const BlockPass& pass,
+                                       const std::vector<bool>& changed, double cell) {
+  if (changed.empty()) return faulty_triangles(Mesh{vertices, pass.faces});
+  Box3f all;
+  std::vector<Box3f> boxes(pass.faces.size());
+  for (std::size_t f = 0; f < pass.faces.size(); ++f) {
+    for (std::uint32_t v : pass.faces[f]) boxes[f].add(vertices[v]);
+    all.add(boxes[f]);
+  }
+  const Vec3d lo = static_cast<Vec3d>(all.lo);
+  const Vec3d ext = static_cast<Vec3d>(all.hi - all.lo);
+  const std::int64_t n[3] = {std::int64_t(ext.x / cell) + 1, std::int64_t(ext.y / cell) + 1,
+                             std::int64_t(ext.z / cell) + 1};
+  if (double(n[0]) * double(n[1]) * double(n[2]) > double(1 << 24))
+    return faulty_triangles(Mesh{vertices, pass.faces});
+  std::vector<char> flagged(std::size_t(n[0] * n[1] * n[2]), 0);
+  const auto cells = [&](const Box3f& b, auto&& visit) {
+    std::int64_t a[3], z[3];
+    const double blo[3] = {b.lo.x, b.lo.y, b.lo.z}, bhi[3] = {b.hi.x, b.hi.y, b.hi.z},
+                 o[3] = {lo.x, lo.y, lo.z};
+    for (int k = 0; k < 3; ++k) {
+      a[k] = std::clamp<std::int64_t>(std::int64_t((blo[k] - o[k]) / cell), 0, n[k] - 1);
+      z[k] = std::clamp<std::int64_t>(std::int64_t((bhi[k] - o[k]) / cell), 0, n[k] - 1);
+    }
+    for (std::int64_t k = a[2]; k <= z[2]; ++k)
+      for (std::int64_t j = a[1]; j <= z[1]; ++j)
+        for (std::int64_t i = a[0]; i <= z[0]; ++i)
+          if (visit(std::size_t((k * n[1] + j) * n[0] + i))) return true;
+    return false;
+  };
+  for (std::size_t f = 0; f < pass.faces.size(); ++f)
+    if (changed[pass.block[f]]) cells(boxes[f], [&](std::size_t c) { return (flagged[c] = 1, false); });
+  Mesh part;
+  part.vertices = vertices;
+  std::vector<std::uint32_t> index;
+  for (std::size_t f = 0; f < pass.faces.size(); ++f)
+    if (cells(boxes[f], [&](std::size_t c) { return flagged[c] != 0; })) {
+      part.faces.push_back(pass.faces[f]);
+      index.push_back(std::uint32_t(f));
+    }
+  std::vector<std::uint32_t> faulty = faulty_triangles(part, true);
+  for (std::uint32_t& f : faulty) f = index[f];
+  return faulty;
+}
+
 // The vertices in `kept` must survive: a block whose result lost one is treated as faulty.
 BlockPass simplify_in_blocks(const std::vector<Vec3f>& vertices, const std::vector<Tri>& faces,
                              const Vec3d& origin, double cell, double tolerance,
@@ -201,10 +251,11 @@ BlockPass simplify_in_blocks(const std::vector<Vec3f>& vertices, const std::vect
     }
   };
   assemble();
+  std::vector<bool> changed_block;  // empty: check the whole mesh
   for (int round = 0; round < kRepairRounds; ++round) {
-    const Mesh view{vertices, pass.faces};
     std::vector<std::uint32_t> faulty_blocks;
-    for (std::uint32_t f : faulty_triangles(view)) faulty_blocks.push_back(pass.block[f]);
+    for (std::uint32_t f : faults_near(vertices, pass, changed_block, cell / double(1 << kSplits)))
+      faulty_blocks.push_back(pass.block[f]);
     for (std::uint32_t v : kept)
       for (std::size_t b = 0; b < blocks.size(); ++b) {
         const Block& k = blocks[b];
@@ -219,11 +270,13 @@ BlockPass simplify_in_blocks(const std::vector<Vec3f>& vertices, const std::vect
     faulty_blocks.erase(std::unique(faulty_blocks.begin(), faulty_blocks.end()), faulty_blocks.end());
     const std::size_t first_new = blocks.size();
     bool changed = false;
+    changed_block.assign(blocks.size(), false);
     for (std::uint32_t b : faulty_blocks) {
       if (blocks[b].put_back) continue;  // a fault of the mesh as it came, or beside it
       changed = true;
       if (blocks[b].depth >= kSplits) {
         blocks[b].put_back = true;
+        changed_block[b] = true;
         continue;
       }
       blocks[b].split = true;
@@ -234,6 +287,7 @@ BlockPass simplify_in_blocks(const std::vector<Vec3f>& vertices, const std::vect
       for (Block& c : children) blocks.push_back(std::move(c));
     }
     if (!changed) break;
+    changed_block.resize(blocks.size(), true);  // the new blocks
     simplify_blocks(vertices, blocks, first_new, tolerance);
     assemble();
   }
