@@ -89,7 +89,12 @@ StreamedInput open_streamed(const fs::path& path, std::size_t chunk, bool want_c
     if (const std::string ignored = stream::ignored_attributes_message(info); !ignored.empty())
       progress.warn(ignored);
   } else if (info.attributes.normals || info.attributes.texcoords != TexCoordKind::None) {
-    progress.warn(path.string() + ": not kept: normals and texture coordinates (the colours are)");
+    const bool both = info.attributes.normals && info.attributes.texcoords != TexCoordKind::None;
+    progress.warn(path.string() + ": not kept: " +
+                  (both                      ? "normals, texture coordinates"
+                   : info.attributes.normals ? "normals"
+                                             : "texture coordinates") +
+                  " (the colours are)");
   }
   in.chunk = chunk;
   const std::uint64_t n = info.vertex_count;
