@@ -32,7 +32,10 @@ constexpr double kBytesPerChunkVoxel = 16.0;
 constexpr double kBytesPerSurfaceCell = 160.0;
 constexpr double kFixedBytes = 64.0 * 1024 * 1024;  //!< libraries, the input copy's buffers
 constexpr double kSolidBandVoxels = 3.0;            //!< half-width of the solid's narrow band, in voxels
-constexpr double kShellExtraVoxels = 3.0;           //!< band beyond the shell's iso-value, in voxels
+//! Band beyond the shell's iso-value, in voxels: the meshing reads the corners of the cells the
+//! iso-surface crosses, and as the distance changes by at most one voxel per voxel of offset, those
+//! corners lie within sqrt(3) voxels beyond the iso-value.
+constexpr double kShellExtraVoxels = 2.0;
 
 void initialize_openvdb() {
   static std::once_flag once;
