@@ -32,7 +32,10 @@ constexpr double kBytesPerChunkVoxel = 16.0;
 constexpr double kBytesPerSurfaceCell = 160.0;
 constexpr double kFixedBytes = 64.0 * 1024 * 1024;  //!< libraries, the input copy's buffers
 constexpr double kSolidBandVoxels = 3.0;            //!< half-width of the solid's narrow band, in voxels
-constexpr double kShellExtraVoxels = 3.0;           //!< band beyond the shell's iso-value, in voxels
+//! Band beyond the shell's iso-value, in voxels: the meshing reads the corners of the cells the
+//! iso-surface crosses, and as the distance changes by at most one voxel per voxel of offset, those
+//! corners lie within sqrt(3) voxels beyond the iso-value.
+constexpr double kShellExtraVoxels = 2.0;
 
 void initialize_openvdb() {
   static std::once_flag once;
@@ -88,7 +91,12 @@ void validate(const SurfaceSource& surface, const PrintOptions& o) {
 
 double default_voxel(const SurfaceStats& s, const PrintOptions& o) {
   const double height = std::max(double(s.box.hi.y) - double(s.box.lo.y), 1e-9);
-  double h = height / 600.0;
+  // The surface's own resolution: the edge of an equilateral triangle of its mean area. Voxels finer
+  // than that add no detail of the surface, only work (the grid grows with the inverse cube of the
+  // voxel); a dense surface is voxelised at height/600, a coarse one no coarser than height/300.
+  const double edge =
+      std::sqrt(4.0 * s.area / (std::sqrt(3.0) * double(std::max<std::uint64_t>(s.triangles, 1))));
+  double h = std::clamp(edge, height / 600.0, height / 300.0);
   // Thin features must span a few voxels: the shell's half-thickness, the plate two voxels.
   if (o.mode == PrintMode::Shell)
     h = std::min(h, o.shell_mm / 4.0);
