@@ -27,7 +27,7 @@
 #include <string>
 #include <vector>
 
-#include "store/attributes.h"
+#include "store/detail/attributes.h"
 #include "store/bank.h"
 #include "store/detail/bank_internal.h"
 

@@ -9,7 +9,7 @@
 #include <map>
 #include <random>
 
-#include "store/attributes.h"
+#include "store/detail/attributes.h"
 #include "store/bank.h"
 #include "store/verify.h"
 #include "tests/common/stored_chunks.h"
