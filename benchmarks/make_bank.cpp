@@ -27,8 +27,8 @@
 #include <string>
 #include <vector>
 
-#include "store/detail/attributes.h"
 #include "store/bank.h"
+#include "store/detail/attributes.h"
 #include "store/detail/bank_internal.h"
 
 namespace {

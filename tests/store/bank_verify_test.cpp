@@ -9,8 +9,8 @@
 #include <map>
 #include <random>
 
-#include "store/detail/attributes.h"
 #include "store/bank.h"
+#include "store/detail/attributes.h"
 #include "store/verify.h"
 #include "tests/common/stored_chunks.h"
 #include "tests/common/test_data.h"
