@@ -1,4 +1,5 @@
 #include "compute/print/mesh_shells.h"
+#include "compute/print/print_units.h"
 
 #include <algorithm>
 #include <array>
@@ -97,19 +98,7 @@ ShellRemoval remove_small_shells(Mesh& mesh, double min_fraction) {
   for (std::size_t f = 0; f < mesh.faces.size(); ++f)
     if (l.labels[f] != ShellLabels::kNoShell && keep[l.labels[f]]) mesh.faces[kept_faces++] = mesh.faces[f];
   mesh.faces.resize(kept_faces);
-  constexpr std::uint32_t kUnused = std::numeric_limits<std::uint32_t>::max();
-  std::vector<std::uint32_t> index(mesh.vertices.size(), kUnused);
-  for (const Tri& t : mesh.faces)
-    for (std::uint32_t v : t) index[v] = 0;
-  std::uint32_t next = 0;
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
-    if (index[v] != kUnused) {
-      index[v] = next;
-      mesh.vertices[next++] = mesh.vertices[v];
-    }
-  mesh.vertices.resize(next);
-  for (Tri& t : mesh.faces)
-    for (std::uint32_t& v : t) v = index[v];
+  drop_unreferenced(mesh);
   return r;
 }
 

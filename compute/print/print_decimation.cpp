@@ -19,6 +19,7 @@
 
 #include "compute/embree_scene.h"
 #include "compute/print/print_check.h"
+#include "compute/print/print_units.h"
 
 namespace skinbank::print {
 namespace {
@@ -53,8 +54,6 @@ void measure(const std::vector<Vec3f>& vertices, const std::vector<Tri>& faces,
   d.mean_deviation_mm = points.empty() ? 0.0 : all.sum / double(points.size());
 }
 
-constexpr std::uint32_t kUnused = std::numeric_limits<std::uint32_t>::max();
-
 std::vector<std::uint32_t> referenced_vertices(const Mesh& mesh) {
   std::vector<bool> used(mesh.vertices.size(), false);
   for (const Tri& t : mesh.faces)
@@ -63,23 +62,6 @@ std::vector<std::uint32_t> referenced_vertices(const Mesh& mesh) {
   for (std::size_t v = 0; v < used.size(); ++v)
     if (used[v]) list.push_back(std::uint32_t(v));
   return list;
-}
-
-// Drops the vertices no face references, keeping the others in their order.
-void drop_unreferenced(Mesh& mesh) {
-  std::vector<std::uint32_t> index(mesh.vertices.size(), kUnused);
-  for (const Tri& t : mesh.faces)
-    for (std::uint32_t v : t) index[v] = 0;
-  std::uint32_t next = 0;
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
-    if (index[v] != kUnused) {
-      index[v] = next;
-      mesh.vertices[next++] = mesh.vertices[v];
-    }
-  mesh.vertices.resize(next);
-  mesh.vertices.shrink_to_fit();
-  for (Tri& t : mesh.faces)
-    for (std::uint32_t& v : t) v = index[v];
 }
 
 }  // namespace

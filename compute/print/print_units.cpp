@@ -3,6 +3,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -122,6 +123,23 @@ Mesh scaled_to_print(const Mesh& mesh, double factor) {
   out.vertices = mesh.vertices;
   scale_to_print(out.vertices, referenced_bounds(mesh), factor);
   return out;
+}
+
+void drop_unreferenced(Mesh& mesh) {
+  constexpr std::uint32_t kUnused = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> index(mesh.vertices.size(), kUnused);
+  for (const Tri& t : mesh.faces)
+    for (std::uint32_t v : t) index[v] = 0;
+  std::uint32_t next = 0;
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+    if (index[v] != kUnused) {
+      index[v] = next;
+      mesh.vertices[next++] = mesh.vertices[v];
+    }
+  mesh.vertices.resize(next);
+  mesh.vertices.shrink_to_fit();
+  for (Tri& t : mesh.faces)
+    for (std::uint32_t& v : t) v = index[v];
 }
 
 }  // namespace skinbank::print

@@ -40,6 +40,9 @@ double fit_to_height(Mesh& mesh, double height_mm);
 
 //! Bounding box of the vertices that faces reference (unreferenced vertices are ignored).
 Box3f referenced_bounds(const Mesh& mesh);
+//! Drops the vertices no face references; the others keep their order and the faces follow them.
+//! \pre every face index is a vertex of `mesh`.
+void drop_unreferenced(Mesh& mesh);
 //! The same in one pass over a streamed surface. \throw InvalidInput for an index out of range.
 Box3f referenced_bounds(const SurfaceSource& surface);
 
