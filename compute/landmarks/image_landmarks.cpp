@@ -589,8 +589,9 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
   if (!(o.detail_radius > 0.5f) || o.refinements < 1)
     throw InvalidInput("image landmarks: the close-up radius must exceed 0.5 and refinements be at least 1");
   if (faces.empty()) throw InvalidInput("image landmarks: the scan has no faces");
+  // The search runs while the detector's models are resident, so its scene takes the compact BVH.
   const render::RenderScene scene(std::vector<Vec3f>(vertices.begin(), vertices.end()),
-                                  main_surface(vertices, faces));
+                                  main_surface(vertices, faces), render::SceneOptions{.compact = true});
   const Box3f& box = scene.bounds();
   const Vec3f middle = box.center();
   const float radius = 0.5f * box.diagonal();

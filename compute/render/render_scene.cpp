@@ -2,6 +2,8 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
+#include <atomic>
 #include <limits>
 #include <mutex>
 #include <string>
@@ -61,6 +63,7 @@ struct RenderScene::Impl {
   RTCScene scene = nullptr;
   std::mutex error_mutex;
   std::string error;
+  std::atomic<std::int64_t> embree_bytes{0};
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -71,17 +74,23 @@ struct RenderScene::Impl {
     std::lock_guard lock(impl->error_mutex);
     impl->error = message ? message : "unknown error";
   }
+  static bool on_memory(void* user, ssize_t bytes, bool) {
+    static_cast<Impl*>(user)->embree_bytes += bytes;  // negative when freed
+    return true;
+  }
   void check(const char* what) {
     if (rtcGetDeviceError(device) == RTC_ERROR_NONE) return;
     std::lock_guard lock(error_mutex);
     throw Error(std::string("render: Embree failed to ") + what + (error.empty() ? "" : ": " + error));
   }
-  void build() {
+  void build(const SceneOptions& options) {
     device = rtcNewDevice(nullptr);
     if (!device) throw Error("render: cannot create an Embree device");
     rtcSetDeviceErrorFunction(device, &Impl::on_error, this);
+    rtcSetDeviceMemoryMonitorFunction(device, &Impl::on_memory, this);
     scene = rtcNewScene(device);
     rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
+    if (options.compact) rtcSetSceneFlags(scene, RTC_SCENE_FLAG_COMPACT);
     RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
     rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, shared->positions_.data(),
                                0, sizeof(Vec3f), shared->count_);
@@ -95,7 +104,7 @@ struct RenderScene::Impl {
   }
 };
 
-RenderScene::RenderScene(std::vector<Vec3f> vertices, std::vector<Tri> faces)
+RenderScene::RenderScene(std::vector<Vec3f> vertices, std::vector<Tri> faces, const SceneOptions& options)
     : impl_(std::make_unique<Impl>()) {
   if (faces.empty()) throw InvalidInput("render: the mesh has no faces");
   auto shared = std::make_shared<SceneVertices>(std::move(vertices));
@@ -103,7 +112,7 @@ RenderScene::RenderScene(std::vector<Vec3f> vertices, std::vector<Tri> faces)
   shared->finish();
   impl_->shared = std::move(shared);
   impl_->faces = std::move(faces);
-  impl_->build();
+  impl_->build(options);
 }
 
 RenderScene::RenderScene(std::shared_ptr<const SceneVertices> vertices, std::vector<Tri> faces)
@@ -118,7 +127,7 @@ RenderScene::RenderScene(std::shared_ptr<const SceneVertices> vertices, std::vec
                            std::to_string(n) + ")");
   impl_->shared = std::move(vertices);
   impl_->faces = std::move(faces);
-  impl_->build();
+  impl_->build({});
 }
 
 RenderScene::~RenderScene() = default;
@@ -133,6 +142,9 @@ std::span<const Vec3f> RenderScene::vertices() const { return impl_->shared->pos
 std::span<const Tri> RenderScene::faces() const { return impl_->faces; }
 std::span<const Vec3f> RenderScene::normals() const { return impl_->shared->normals(); }
 const SceneVertices& RenderScene::shared_vertices() const { return *impl_->shared; }
+std::uint64_t RenderScene::bvh_bytes() const {
+  return std::uint64_t(std::max<std::int64_t>(0, impl_->embree_bytes));
+}
 
 bool RenderScene::intersect(const Vec3f& o, const Vec3f& d, float t_near, float t_far,
                             SurfaceHit& hit) const {

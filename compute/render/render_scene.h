@@ -57,6 +57,14 @@ class SceneVertices {
   std::unique_ptr<NormalAccumulator> accumulator_;
 };
 
+//! How a RenderScene's BVH is built.
+struct SceneOptions {
+  //! A compact BVH (Embree's RTC_SCENE_FLAG_COMPACT): less memory, somewhat slower rays. For a scene
+  //! held beside other large data; the hits are those of the default BVH up to float rounding at
+  //! triangle edges.
+  bool compact = false;
+};
+
 //! Immutable after construction; queries are thread-safe. Movable (a moved-from scene may only be
 //! destroyed or assigned to), not copyable.
 class RenderScene {
@@ -65,7 +73,7 @@ class RenderScene {
   //! with compute/vertex_normals.h (area-weighted).
   //! \throw InvalidInput when there are no faces, an index is >= vertices.size(), or a vertex is not
   //! finite; Error when Embree fails (message from Embree).
-  RenderScene(std::vector<Vec3f> vertices, std::vector<Tri> faces);
+  RenderScene(std::vector<Vec3f> vertices, std::vector<Tri> faces, const SceneOptions& options = {});
   //! One chunk of a mesh: a BVH over `faces` only, on the shared vertices (finished). Faces index the
   //! whole mesh's vertices. \throw InvalidInput when `vertices` is not finished, there are no faces or
   //! an index is out of range; Error when Embree fails.
@@ -88,6 +96,8 @@ class RenderScene {
   std::span<const Tri> faces() const;  //!< this scene's faces (a chunk's, for a chunk)
   const SceneVertices& shared_vertices() const;
   std::span<const Vec3f> normals() const;  //!< unit, (0,0,0) for vertices of no or degenerate faces
+  //! Bytes Embree holds for this scene (its BVH), as its device's memory monitor counted them.
+  std::uint64_t bvh_bytes() const;
 
   //! First hit of origin + t*unit_direction with t in [t_near, t_far], or false.
   bool intersect(const Vec3f& origin, const Vec3f& unit_direction, float t_near, float t_far,

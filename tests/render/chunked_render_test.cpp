@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <memory>
 
@@ -89,6 +90,44 @@ TEST(ChunkedRender, BunnyFromSevenChunksEqualsTheWholeMeshPicture) {
     // Only samples whose nearest hits in two chunks tie exactly may differ: none or a handful.
     EXPECT_LE(differing_pixels(reference, chunked[k]), 5u) << views[k].view.name;
   }
+}
+
+TEST(RenderScene, CompactBvhIsSmallerAndMeetsTheSameSurface) {
+  const Mesh bunny = read_bunny();
+  const RenderScene fast(bunny.vertices, bunny.faces);
+  const RenderScene compact(bunny.vertices, bunny.faces, SceneOptions{.compact = true});
+  ASSERT_GT(fast.bvh_bytes(), 0u);
+  EXPECT_LT(compact.bvh_bytes(), fast.bvh_bytes() * 9 / 10);
+  // Rays through a grid over the bunny from three sides: the same hits, at the same depth, up to
+  // float rounding where a ray meets a triangle edge (then the neighbour may answer).
+  const Box3f& box = fast.bounds();
+  const float diagonal = box.diagonal();
+  const Vec3f middle = box.center();
+  std::size_t hits = 0, other_triangle = 0, other_depth = 0, missed_by_one = 0;
+  for (const Vec3f& d : {Vec3f{0, 0, -1}, Vec3f{1, 0, 0}, Vec3f{0, -1, 0}}) {
+    const Vec3f a = std::abs(d.x) > 0 ? Vec3f{0, 1, 0} : Vec3f{1, 0, 0};
+    const Vec3f b = cross(d, a);
+    for (int i = 0; i < 200; ++i)
+      for (int j = 0; j < 200; ++j) {
+        const Vec3f o = middle - d * diagonal + a * (diagonal * (float(i) / 199 - 0.5f)) +
+                        b * (diagonal * (float(j) / 199 - 0.5f));
+        SurfaceHit h1, h2;
+        const bool f1 = fast.intersect(o, d, 0, 2 * diagonal, h1),
+                   f2 = compact.intersect(o, d, 0, 2 * diagonal, h2);
+        if (f1 != f2) {
+          ++missed_by_one;
+          continue;
+        }
+        if (!f1) continue;
+        ++hits;
+        other_triangle += h1.triangle != h2.triangle;
+        other_depth += !(std::abs(h1.t - h2.t) <= 1e-5f * diagonal);
+      }
+  }
+  ASSERT_GT(hits, 20000u);
+  EXPECT_LE(missed_by_one, hits / 10000);
+  EXPECT_LE(other_triangle, hits / 1000);
+  EXPECT_LE(other_depth, hits / 10000);
 }
 
 TEST(ChunkedRender, OcclusionAcrossChunksHidesTheFarSphere) {
