@@ -105,8 +105,9 @@ std::shared_future<landmarks::TemplateReference> template_reference(const store:
 // `proxy_scene` gives the proxy's BVH; it is asked for only once the pictures are done.
 std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh& proxy,
                                   const std::function<const TriangleScene&()>& proxy_scene,
-                                  const landmarks::FaceDetector& detector,
+                                  std::optional<landmarks::FaceDetector>& detector_slot,
                                   const landmarks::ImageLandmarkOptions& lo, int* views) {
+  const landmarks::FaceDetector& detector = *detector_slot;
   // The template's reference is found while the scan's orientation is searched.
   const std::shared_future<landmarks::TemplateReference> pending = template_reference(tmpl, detector);
   struct Wait {  // the reference's thread uses the detector: it must end before the detector does
@@ -116,6 +117,10 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
   const landmarks::ImageLandmarks found = landmarks::find_image_landmarks(
       proxy.vertices, proxy.faces, detector, [&] { return &pending.get(); }, lo);
   const landmarks::TemplateReference& reference = pending.get();
+  // The pictures are read and the reference is done: the detector's models (unless another detector
+  // of the process shares them) go before the proxy's BVH is built.
+  detector_slot.reset();
+  trim_heap();
   *views = found.views;
   if (!found.found) return std::nullopt;
   const TriangleScene& scene = proxy_scene();
@@ -520,7 +525,7 @@ void automatic_landmarks(FitRun& f, const std::function<const TriangleScene&()>&
   r.automatic = true;
   f.label("finding the face (image landmarks)");
   int views = 0;
-  std::optional<ImageFit> image = image_fit(f.tmpl, f.proxy, scene, *f.detector, f.image_options, &views);
+  std::optional<ImageFit> image = image_fit(f.tmpl, f.proxy, scene, f.detector, f.image_options, &views);
   f.detector.reset();  // the shape model (about 90 MB) is not needed after this
   if (image) {
     take_image_landmarks(f, *image, views);
