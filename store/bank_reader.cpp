@@ -118,7 +118,9 @@ struct SubjectReader::Impl {
   std::vector<Tri> base_faces;
   DatasetHandle triangle, uvd, mapped, unmapped_vertex, unmapped_position, faces;
   DatasetHandle correction_covered, correction_cluster;  // opened by the first read_correction_rows()
-  AttributeLayout layout;                                // the scan's attributes (attributes/*)
+  SequentialRows<std::uint32_t> unmapped_vertex_rows;
+  SequentialRows<float> unmapped_position_rows;
+  AttributeLayout layout;  // the scan's attributes (attributes/*)
   DatasetHandle colour, normal, texcoord, corner_texcoord;
   std::uint64_t unmapped_count = 0;
   std::uint64_t domain_triangles = 0;       // triangles skin tuples may refer to, 0 when unknown
@@ -334,10 +336,10 @@ void SubjectReader::read_unmapped(std::uint64_t first, std::span<std::uint32_t> 
                      std::to_string(vertex_index.size()) + " index slots but " +
                      std::to_string(position.size()) + " position slots");
   r.check_range("unmapped", first, vertex_index.size(), r.unmapped_count);
-  read_rows<std::uint32_t>(r.unmapped_vertex.get(), first, vertex_index.size(), 1, vertex_index.data(),
-                           r.at("unmapped/vertex"));
-  read_rows<float>(r.unmapped_position.get(), first, position.size(), 3, floats(position),
-                   r.at("unmapped/position"));
+  r.unmapped_vertex_rows.read(r.unmapped_vertex.get(), r.unmapped_count, first, vertex_index.size(), 1,
+                              vertex_index.data(), r.at("unmapped/vertex"));
+  r.unmapped_position_rows.read(r.unmapped_position.get(), r.unmapped_count, first, position.size(), 3,
+                                floats(position), r.at("unmapped/position"));
   for (std::size_t i = 0; i < vertex_index.size(); ++i)
     if (vertex_index[i] >= r.info.vertex_count)
       r.corrupt("unmapped/vertex", first + i, "vertex index out of range");

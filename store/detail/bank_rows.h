@@ -158,6 +158,55 @@ void read_rows(hid_t dataset, hsize_t first, hsize_t rows, int cols, T* data, co
         where, what);
 }
 
+//! Reads of successive ranges of one chunked dataset (the unmapped rows of one block of vertices
+//! after another) that start and end inside chunks: the chunk a read ends inside is kept decoded, so
+//! that the next read takes its first rows from it and every chunk is decoded once. Ranges that do not
+//! go on from the last are read as read_rows reads them.
+template <class T>
+class SequentialRows {
+ public:
+  //! Reads rows [first, first + rows) of `dataset`, which has total_rows rows and cols per row, into
+  //! data; the caller checked the range.
+  void read(hid_t dataset, hsize_t total_rows, hsize_t first, hsize_t rows, int cols, T* data,
+            const Where& where) {
+    if (rows == 0) return;
+    const std::size_t row_elements = std::size_t(cols);
+    if (first >= held_first_ && first < held_first_ + held_rows_) {
+      const hsize_t n = std::min(rows, held_first_ + held_rows_ - first);
+      std::memcpy(data, held_.data() + std::size_t(first - held_first_) * row_elements,
+                  std::size_t(n) * row_elements * sizeof(T));
+      first += n;
+      rows -= n;
+      data += std::size_t(n) * row_elements;
+      if (rows == 0) return;
+    }
+    if (chunk_rows_ == 0) chunk_rows_ = chunk_rows_of(dataset);
+    if (chunk_rows_ == 0 || first % chunk_rows_ != 0) {
+      read_rows<T>(dataset, first, rows, cols, data, where);
+      return;
+    }
+    const hsize_t whole = rows / chunk_rows_ * chunk_rows_;
+    read_rows<T>(dataset, first, whole, cols, data, where);
+    first += whole;
+    rows -= whole;
+    data += std::size_t(whole) * row_elements;
+    if (rows == 0) return;
+    // The chunk the range ends inside, whole (or up to the end of the dataset), for the next read.
+    const hsize_t n = std::min(chunk_rows_, total_rows - first);
+    held_.resize(std::size_t(n) * row_elements);
+    held_rows_ = 0;
+    read_rows<T>(dataset, first, n, cols, held_.data(), where);
+    held_first_ = first;
+    held_rows_ = n;
+    std::memcpy(data, held_.data(), std::size_t(rows) * row_elements * sizeof(T));
+  }
+
+ private:
+  hsize_t chunk_rows_ = 0;
+  hsize_t held_first_ = 0, held_rows_ = 0;
+  std::vector<T> held_;
+};
+
 template <class T>
 void write_whole(hid_t parent, const std::string& name, const T* data, hsize_t rows, int cols,
                  const Where& where) {

@@ -97,6 +97,44 @@ TEST(Bank, SubjectRoundTripIsBitIdentical) {
   expect_subject_identical(bank, s, 65536);  // chunk-aligned pieces too
 }
 
+// Reconstitution reads the unmapped list block after block, each range starting where the last
+// ended, mostly inside a chunk; the reader keeps the chunk a range ends in. Ranges that go on, that
+// jump back into an earlier chunk, or forward past the one held, all read what a whole read does.
+TEST(Bank, UnmappedRangesReadOneAfterAnotherMatchTheWholeList) {
+  TempDir dir;
+  const auto s = make_subject("igea", 400003, 10, 7);
+  {
+    Bank bank = Bank::create(dir / "bank.h5", small_template());
+    add_subject(bank, s);
+  }
+  Bank bank = Bank::open(dir / "bank.h5", OpenMode::ReadOnly);
+  SubjectReader reader = bank.open_subject("igea");
+  const std::size_t n = reader.unmapped_count();
+  ASSERT_GT(n, 40000u);  // several chunks
+  std::vector<std::uint32_t> whole_vertex(n);
+  std::vector<Vec3f> whole_position(n);
+  bank.open_subject("igea").read_unmapped(0, whole_vertex, whole_position);
+  const auto read_range = [&](std::size_t first, std::size_t count) {
+    std::vector<std::uint32_t> vertex(count);
+    std::vector<Vec3f> position(count);
+    reader.read_unmapped(first, vertex, position);
+    const bool same =
+        std::equal(vertex.begin(), vertex.end(), whole_vertex.begin() + std::ptrdiff_t(first)) &&
+        std::memcmp(position.data(), whole_position.data() + first, count * sizeof(Vec3f)) == 0;
+    EXPECT_TRUE(same) << "rows [" << first << ", " << first + count << ")";
+  };
+  std::size_t first = 0;
+  for (const std::size_t piece : {1u, 7u, 16383u, 16385u, 3u, 40000u, 2u, 16384u})
+    if (first + piece <= n) {
+      read_range(first, piece);
+      first += piece;
+    }
+  read_range(5, 20000);          // back into an earlier chunk
+  read_range(n - 3, 3);          // the last rows, past the chunk held
+  read_range(first, n - first);  // on to the end from where the pieces stopped
+  read_range(100, 0);
+}
+
 TEST(Bank, EmptySubjectRoundTrips) {
   TempDir dir;
   const auto s = make_subject("empty", 0, 0, 3);
