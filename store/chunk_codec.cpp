@@ -2,6 +2,7 @@
 
 #include <libdeflate.h>
 
+#include <bit>
 #include <cstring>
 #include <memory>
 #include <new>
@@ -82,6 +83,29 @@ struct DecompressorDeleter {
   void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
 };
 
+// The inverse of encode_chunk's shuffle: byte j of element i comes from j * n + i. With the element
+// size known at compile time, each element is put together whole from its bytes' rows, which the
+// compiler turns into wide loads and byte shuffles; element by element rather than byte row by row
+// writes the output once, in order.
+template <std::size_t E>
+void unshuffle(const std::uint8_t* src, std::size_t n, std::uint8_t* dst) {
+  static_assert(E % 4 == 0);
+  static_assert(std::endian::native == std::endian::little, "the words below are put together little-endian");
+  for (std::size_t w = 0; w < E; w += 4) {
+    const std::uint8_t *b0 = src + w * n, *b1 = b0 + n, *b2 = b1 + n, *b3 = b2 + n;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t word = std::uint32_t(b0[i]) | std::uint32_t(b1[i]) << 8 |
+                                 std::uint32_t(b2[i]) << 16 | std::uint32_t(b3[i]) << 24;
+      std::memcpy(dst + i * E + w, &word, 4);
+    }
+  }
+}
+
+void unshuffle_any(const std::uint8_t* src, std::size_t n, std::size_t element_size, std::uint8_t* dst) {
+  for (std::size_t j = 0; j < element_size; ++j)
+    for (std::size_t i = 0; i < n; ++i) dst[i * element_size + j] = src[j * n + i];
+}
+
 libdeflate_decompressor* decompressor() {
   thread_local std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> cached;
   if (!cached) cached.reset(libdeflate_alloc_decompressor());
@@ -112,13 +136,13 @@ DecodeStatus decode_chunk(const std::uint8_t* stored, std::size_t stored_size, s
       actual != size)
     return DecodeStatus::Corrupt;
   if (element_size > 1) {
-    // The inverse of encode_chunk's shuffle: byte j of element i comes from j * n + i.
     const std::size_t n = size / element_size;
-    for (std::size_t j = 0; j < element_size; ++j) {
-      const std::uint8_t* src = scratch.data() + j * n;
-      std::uint8_t* dst = bytes + j;
-      for (std::size_t i = 0; i < n; ++i) dst[i * element_size] = src[i];
-    }
+    if (element_size == 4)
+      unshuffle<4>(scratch.data(), n, bytes);
+    else if (element_size == 8)
+      unshuffle<8>(scratch.data(), n, bytes);
+    else
+      unshuffle_any(scratch.data(), n, element_size, bytes);
     std::memcpy(bytes + n * element_size, scratch.data() + n * element_size, size - n * element_size);
   }
   return DecodeStatus::Ok;
