@@ -11,6 +11,7 @@
 
 #include <tbb/parallel_pipeline.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -283,6 +284,9 @@ class Reconstitution {
   std::string bank_error(const std::string& problem) const { return o_.bank.string() + ": " + problem; }
   void read_correction_rows(std::uint64_t first, std::size_t n);
   bool face_kept(const Tri& t) const;
+  //! Whether a face is kept depends on its vertices being mapped: without correction data, unless as
+  //! stored (where every vertex has its place).
+  bool faces_need_mapped() const { return !correction_ && !as_stored_; }
   //! Rows [first, first + n) of the stored attributes that go with the kept vertices, into out.
   void kept_attributes(std::uint64_t first_row, std::size_t n, stream::VertexAttributes& out);
   std::shared_ptr<ReconstituteChunk> read_chunk(tbb::flow_control& fc);
@@ -315,7 +319,8 @@ class Reconstitution {
   bool ranked_ = false;
   VertexRank rank_{0};
   std::vector<bool> mapped_;
-  std::vector<Vec3f> hole_placed_;  // in unmapped-list order
+  std::vector<Vec3f> hole_placed_;        // in unmapped-list order
+  std::vector<std::uint64_t> hole_rows_;  // their rows of the unmapped list, increasing
   std::unique_ptr<OutsideField> outside_field_;
   std::uint64_t kept_faces_ = 0;
   std::vector<Tri> faces_;
@@ -326,8 +331,6 @@ class Reconstitution {
   std::uint64_t next_vertex_ = 0, next_unmapped_ = 0, next_hole_ = 0;
   std::vector<std::uint32_t> um_index_;
   std::vector<Vec3f> um_pos_;
-  std::vector<Tri> keep_;
-  std::vector<CornerTexCoords> corners_, keep_corners_;
 };
 
 void Reconstitution::place_on_shape() {
@@ -396,6 +399,10 @@ void Reconstitution::mark_vertices() {
       for (std::uint32_t v : two_->simplified.faces[f])
         outside_face[f] = outside_face[f] || outside_vertex[v];
   }
+  // The skin is read here only for what is decided before the vertices stream: which faces are
+  // written without correction data, and (two-stage crop) which vertices are dropped; otherwise the
+  // one pass that writes the vertices reads it.
+  if (!faces_need_mapped() && outside_face.empty()) return;
   mapped_.assign(nv_, false);
   std::vector<SkinTuple> buf;
   for (std::uint64_t first = 0; first < nv_; first += o_.chunk) {
@@ -435,6 +442,7 @@ void Reconstitution::correct_unmapped_vertices() {
       if (c == CorrectionProblem::kOutside) continue;
       holes.push_back(rec_->place_unmapped(original[k]));
       hole_cluster.push_back(c);
+      hole_rows_.push_back(first + k);
     }
   }
   const CorrectionProblem problem =
@@ -467,7 +475,7 @@ void Reconstitution::correct_unmapped_vertices() {
 // has its place.
 bool Reconstitution::face_kept(const Tri& t) const {
   if (ranked_) return rank_.kept(t[0]) && rank_.kept(t[1]) && rank_.kept(t[2]);
-  if (correction_ || as_stored_) return true;
+  if (!faces_need_mapped()) return true;
   return bool(mapped_[t[0]] && mapped_[t[1]] && mapped_[t[2]]);
 }
 
@@ -476,14 +484,16 @@ void Reconstitution::count_kept_faces() {
     rank_.finalize();
     r_.vertices_dropped = nv_ - rank_.kept_count();
   }
+  // Every face is kept when every vertex has its place: the faces are then read once, as they are
+  // written (read_faces checks their indices).
+  if (!ranked_ && !faces_need_mapped()) {
+    kept_faces_ = nf_;
+    return;
+  }
   for (std::uint64_t first = 0; first < nf_; first += o_.chunk) {
     faces_.resize(std::min<std::uint64_t>(o_.chunk, nf_ - first));
     skin_.read_faces(first, faces_);
-    for (const Tri& t : faces_) {
-      for (std::uint32_t i : t)
-        if (i >= nv_) throw StoreError(bank_error("subject '" + o_.skin + "' has a face index out of range"));
-      kept_faces_ += face_kept(t);
-    }
+    for (const Tri& t : faces_) kept_faces_ += face_kept(t);
   }
 }
 
@@ -530,14 +540,12 @@ std::shared_ptr<ReconstituteChunk> Reconstitution::read_chunk(tbb::flow_control&
   um_index_.resize(here);
   um_pos_.resize(here);
   if (here) skin_.read_unmapped(next_unmapped_, um_index_, um_pos_);
-  if (here && correction_) read_correction_rows(next_unmapped_, here);
   for (std::size_t k = 0; k < here; ++k) {
     const std::uint64_t v = um_index_[k];
     if (v < first || v >= first + c->tuples.size() || c->tuples[v - first].mapped())
       throw StoreError(bank_error("unmapped vertex list does not match the skin"));
-    if (correction_ && row_covered_[k]) {
-      if (next_hole_ >= hole_placed_.size())
-        throw StoreError(bank_error("correction data do not match the skin"));
+    // The holes' rows were found when they were placed; every other unmapped vertex is outside.
+    if (next_hole_ < hole_rows_.size() && hole_rows_[next_hole_] == next_unmapped_ + k) {
       c->out[v - first] = hole_placed_[next_hole_++];
     } else {
       c->out[v - first] = rec_->place_unmapped(um_pos_[k]);
@@ -582,27 +590,51 @@ void Reconstitution::write_vertices(stream::MeshWriter& writer) {
 
 template <class Use>
 void Reconstitution::each_kept_face_block(bool with_corners, const Use& use) {
-  for (std::uint64_t f = 0; f < nf_; f += o_.chunk) {
-    faces_.resize(std::min<std::uint64_t>(o_.chunk, nf_ - f));
-    skin_.read_faces(f, faces_);
-    if (with_corners) {
-      corners_.resize(faces_.size());
-      skin_.read_corner_texcoords(f, corners_);
-    }
-    keep_.clear();
-    keep_corners_.clear();
-    for (std::size_t k = 0; k < faces_.size(); ++k) {
-      const Tri& t = faces_[k];
-      if (!face_kept(t)) continue;
-      if (r_.vertices_dropped > 0)
-        keep_.push_back({std::uint32_t(rank_.rank(t[0])), std::uint32_t(rank_.rank(t[1])),
-                         std::uint32_t(rank_.rank(t[2]))});
-      else
-        keep_.push_back(t);
-      if (with_corners) keep_corners_.push_back(corners_[k]);
-    }
-    use(keep_, keep_corners_);
-  }
+  // Reading (and decoding) the next block goes on while this one is used: two stages in order, so
+  // the bank is read by one thread at a time.
+  struct FaceBlock {
+    std::vector<Tri> faces, kept;
+    std::vector<CornerTexCoords> corners, kept_corners;
+  };
+  using Block = FaceBlock*;
+  // As many blocks as tokens, taken in turn: with both stages in order, block k is taken again only
+  // once the block `tokens` before it has been used.
+  constexpr std::size_t tokens = 2;
+  std::array<FaceBlock, tokens> blocks;
+  std::uint64_t next = 0, taken = 0;
+  tbb::parallel_pipeline(
+      tokens, tbb::make_filter<void, Block>(tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) {
+                if (next >= nf_) {
+                  fc.stop();
+                  return Block();
+                }
+                Block b = &blocks[taken++ % tokens];
+                b->kept.clear();
+                b->kept_corners.clear();
+                b->faces.resize(std::min<std::uint64_t>(o_.chunk, nf_ - next));
+                skin_.read_faces(next, b->faces);
+                if (with_corners) {
+                  b->corners.resize(b->faces.size());
+                  skin_.read_corner_texcoords(next, b->corners);
+                }
+                next += b->faces.size();
+                return b;
+              }) & tbb::make_filter<Block, void>(tbb::filter_mode::serial_in_order, [&](Block b) {
+                const bool all = !ranked_ && !faces_need_mapped();
+                if (!all) {
+                  for (std::size_t k = 0; k < b->faces.size(); ++k) {
+                    const Tri& t = b->faces[k];
+                    if (!face_kept(t)) continue;
+                    if (r_.vertices_dropped > 0)
+                      b->kept.push_back({std::uint32_t(rank_.rank(t[0])), std::uint32_t(rank_.rank(t[1])),
+                                         std::uint32_t(rank_.rank(t[2]))});
+                    else
+                      b->kept.push_back(t);
+                    if (with_corners) b->kept_corners.push_back(b->corners[k]);
+                  }
+                }
+                use(all ? b->faces : b->kept, all ? b->corners : b->kept_corners);
+              }));
 }
 
 void Reconstitution::write_held_vertices(stream::MeshWriter& writer) {
