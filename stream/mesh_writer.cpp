@@ -50,6 +50,14 @@ class FileSink {
     }
   }
   void write(std::string_view s) { write(s.data(), s.size()); }
+  //! Up to `records` records of `size` bytes written in place (at least one; size <= the buffer):
+  //! fill them, then advance(). Writing many small records this way saves a copy call per record.
+  std::span<char> room(std::size_t records, std::size_t size) {
+    if (buffer_.size() - used_ < size) flush_buffer();
+    const std::size_t n = std::min(records, (buffer_.size() - used_) / size);
+    return {buffer_.data() + used_, n * size};
+  }
+  void advance(std::size_t bytes) { used_ += bytes; }
 
   //! Flushes, closes and renames the partial file onto the target.
   void commit() {
@@ -207,10 +215,8 @@ class PlyWriter final : public WriterBase {
   void put_vertices(std::span<const Vec3f> vertices, const VertexAttributes& a) override {
     if (!layout_.any() || (!layout_.normals && layout_.colour == ColourType::None &&
                            layout_.texcoords != TexCoordKind::PerVertex)) {
-      for (const Vec3f& v : vertices) {
-        const float xyz[3] = {v.x, v.y, v.z};
-        sink_.write(xyz, sizeof xyz);
-      }
+      static_assert(sizeof(Vec3f) == 3 * sizeof(float), "a vertex is its three floats");
+      sink_.write(vertices.data(), vertices.size_bytes());
       return;
     }
     const std::size_t channels = std::size_t(layout_.colour_channels);
@@ -229,6 +235,18 @@ class PlyWriter final : public WriterBase {
     }
   }
   void put_triangles(std::span<const Tri> triangles, std::span<const CornerTexCoords> uv) override {
+    if (uv.empty()) {
+      for (std::size_t k = 0; k < triangles.size();) {
+        const std::span<char> room = sink_.room(triangles.size() - k, 13);
+        char* p = room.data();
+        for (const std::size_t end = k + room.size() / 13; k < end; ++k, p += 13) {
+          p[0] = 3;
+          std::memcpy(p + 1, triangles[k].data(), 12);
+        }
+        sink_.advance(room.size());
+      }
+      return;
+    }
     for (std::size_t k = 0; k < triangles.size(); ++k) {
       char rec[13];
       rec[0] = 3;
