@@ -40,7 +40,7 @@ struct ReconstituteChunk {
   std::vector<SkinTuple> tuples;
   std::vector<Vec3f> out;
   std::vector<Vec3f> kept;              // out without the cropped vertices (crop only)
-  std::vector<std::uint32_t> outside;   // rows of out moved by the outside field (follow only)
+  std::vector<std::uint32_t> outside;   // rows of out holding stored positions, to place (and move)
   stream::VertexAttributes attributes;  // of out (then of kept), when the output carries them
 };
 
@@ -548,8 +548,8 @@ std::shared_ptr<ReconstituteChunk> Reconstitution::read_chunk(tbb::flow_control&
     if (next_hole_ < hole_rows_.size() && hole_rows_[next_hole_] == next_unmapped_ + k) {
       c->out[v - first] = hole_placed_[next_hole_++];
     } else {
-      c->out[v - first] = rec_->place_unmapped(um_pos_[k]);
-      if (outside_field_) c->outside.push_back(std::uint32_t(v - first));
+      c->out[v - first] = um_pos_[k];  // placed with the evaluation, in parallel
+      c->outside.push_back(std::uint32_t(v - first));
     }
   }
   next_unmapped_ += here;
@@ -578,7 +578,9 @@ void Reconstitution::write_vertices(stream::MeshWriter& writer) {
                 return read_chunk(fc);
               }) & tbb::make_filter<Chunk, Chunk>(tbb::filter_mode::parallel, [&](Chunk c) {
                 rec_->evaluate(c->tuples, c->out);
-                for (std::uint32_t i : c->outside) c->out[i] = outside_field_->move(c->out[i]);
+                for (std::uint32_t i : c->outside) c->out[i] = rec_->place_unmapped(c->out[i]);
+                if (outside_field_)
+                  for (std::uint32_t i : c->outside) c->out[i] = outside_field_->move(c->out[i]);
                 if (r_.vertices_dropped > 0)
                   for (std::size_t i = 0; i < c->out.size(); ++i)
                     if (rank_.kept(c->first + i)) c->kept.push_back(c->out[i]);
@@ -659,6 +661,7 @@ void Reconstitution::write_held_vertices(stream::MeshWriter& writer) {
 }
 
 void Reconstitution::write_faces(stream::MeshWriter& writer) {
+  progress_.set_label("writing the faces");
   each_kept_face_block(corner_texcoords_,
                        [&](const std::vector<Tri>& block, const std::vector<CornerTexCoords>& uv) {
                          if (corner_texcoords_)

@@ -83,10 +83,9 @@ struct DecompressorDeleter {
   void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
 };
 
-// The inverse of encode_chunk's shuffle: byte j of element i comes from j * n + i. With the element
-// size known at compile time, each element is put together whole from its bytes' rows, which the
-// compiler turns into wide loads and byte shuffles; element by element rather than byte row by row
-// writes the output once, in order.
+// The inverse of encode_chunk's shuffle: byte j of element i comes from j * n + i. For elements of
+// whole 32-bit words, each word is put together from four byte rows and stored at once, rather than
+// written a byte at a time with a stride.
 template <std::size_t E>
 void unshuffle(const std::uint8_t* src, std::size_t n, std::uint8_t* dst) {
   static_assert(E % 4 == 0);
