@@ -65,6 +65,9 @@ std::vector<std::string> print_result_lines(const PrintJobOptions& o, const Prin
   if (r.holes_filled > 0)
     lines.push_back(format_printf("closed %.0f footprint columns of holes", double(r.holes_filled)));
   const double meshed = double(out.decimation ? out.decimation->triangles_before : r.mesh.faces.size());
+  if (r.distance_triangles > 0)
+    lines.push_back(format_printf("distances from %.0f triangles of the surface simplified within %.2g mm",
+                                  double(r.distance_triangles), r.distance_bound_mm));
   lines.push_back(
       format_printf("meshed %.0f active voxels into %.0f triangles", double(r.active_voxels), meshed));
   if (const auto& d = out.decimation)
@@ -97,6 +100,8 @@ nlohmann::json print_json(const PrintJobOptions& o, const PrintJob& job, const P
                    {"shells_removed", r.shells_removed},
                    {"holes_filled", r.holes_filled},
                    {"active_voxels", r.active_voxels},
+                   {"distance_triangles", r.distance_triangles},
+                   {"distance_bound_mm", r.distance_bound_mm},
                    {"triangle_count", r.mesh.faces.size()},
                    {"coloured", out.coloured},
                    {"seconds", out.seconds}};

@@ -16,6 +16,7 @@
 #include <tuple>
 #include <vector>
 
+#include <meshoptimizer.h>
 #include <tbb/parallel_sort.h>
 
 #include "compute/print/mesh_shells.h"
@@ -134,8 +135,34 @@ MemoryEstimate estimate(const SurfaceStats& s, std::size_t triangles, const Prin
 // ---------------------------------------------------------------------------------------------
 // Shell: unsigned distance, chunk by chunk.
 
+// The cost of the distance band is in the closest-point tests of every band voxel against the
+// triangles near it, as many as there are triangles within a few voxels: a scan whose edges are
+// about a voxel long puts dozens there. Simplifying the chunk first (edge collapse within
+// `tolerance` voxels, its borders locked so that the chunks still meet and the open rims stay where
+// they are) leaves far fewer, larger triangles and changes every distance by at most as much as the
+// surface moved (the distance to a set changes by no more than the set does), so the iso-surface
+// moves about that much, more only where its two sides meet over a gap about a shell wide. Returns
+// the simplifier's own bound of the surface's move, in voxels.
+double simplify_for_distance(const std::vector<openvdb::Vec3s>& points,
+                             std::vector<openvdb::Vec3I>& triangles, double tolerance) {
+  if (triangles.empty() || !(tolerance > 0)) return 0;
+  const float scale = meshopt_simplifyScale(points[0].asPointer(), points.size(), sizeof(openvdb::Vec3s));
+  if (!(scale > 0)) return 0;
+  std::vector<openvdb::Vec3I> kept(triangles.size());
+  float error = 0;
+  const std::size_t n = meshopt_simplify(
+      reinterpret_cast<unsigned int*>(kept.data()), reinterpret_cast<const unsigned int*>(triangles.data()),
+      3 * triangles.size(), points[0].asPointer(), points.size(), sizeof(openvdb::Vec3s), 0,
+      float(tolerance / scale), meshopt_SimplifyLockBorder, &error);
+  if (n == 0) return 0;  // nothing left to measure from: keep the chunk as it came
+  kept.resize(n / 3);
+  triangles = std::move(kept);
+  return double(error) * double(scale);
+}
+
 openvdb::FloatGrid::Ptr shell_distance(const SurfaceSource& surface, std::uint64_t total,
-                                       const PrintOptions& o, double h, const ProgressFn& progress) {
+                                       const PrintOptions& o, double h, const ProgressFn& progress,
+                                       PrintResult& report) {
   const openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(h);
   const float band_voxels = float(0.5 * o.shell_mm / h + kShellExtraVoxels);
   openvdb::FloatGrid::Ptr result;
@@ -166,6 +193,10 @@ openvdb::FloatGrid::Ptr shell_distance(const SurfaceSource& surface, std::uint64
       }
       for (std::size_t f = begin; f < end; ++f)
         for (std::uint32_t v : faces[f]) local[v] = std::numeric_limits<std::uint32_t>::max();
+      report.distance_bound_mm =
+          std::max(report.distance_bound_mm,
+                   simplify_for_distance(points, triangles, o.distance_tolerance_voxels) * h);
+      report.distance_triangles += triangles.size();
       openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(points, triangles);
       openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
           adapter, *xform, band_voxels, band_voxels, openvdb::tools::UNSIGNED_DISTANCE_FIELD);
@@ -401,7 +432,7 @@ PrintResult make_printable(const SurfaceSource& mesh_mm, const PrintOptions& opt
   openvdb::FloatGrid::Ptr grid;
   double iso = 0;
   if (options.mode == PrintMode::Shell) {
-    grid = shell_distance(mesh_mm, stats.triangles, options, h, progress);
+    grid = shell_distance(mesh_mm, stats.triangles, options, h, progress, result);
     iso = 0.5 * options.shell_mm;
   } else {
     std::uint64_t done = 0;

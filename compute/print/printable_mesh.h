@@ -36,6 +36,9 @@ struct PrintOptions {
   double adaptivity = 0.0;
   //! Refuse (InvalidInput naming a voxel size that fits) when estimate_memory() exceeds this.
   std::uint64_t max_memory_bytes = 8ull << 30;
+  //! Shell: the distance grid is computed from the surface simplified by edge collapse within this
+  //! many voxels (borders kept), which moves the wall about as much; 0 = the surface as it is.
+  double distance_tolerance_voxels = 1.0 / 16;
   //! Triangles voxelised at once (shell) or rasterised at once (solid); bounds the temporary memory.
   std::size_t chunk_triangles = 1 << 17;
   //! Solid: close enclosed holes of the footprint (eyes, scan gaps) instead of leaving through-holes.
@@ -72,10 +75,14 @@ double suggest_voxel_mm(const Mesh& mesh_mm, const PrintOptions& options);
 double suggest_voxel_mm(const SurfaceSource& mesh_mm, const PrintOptions& options);
 
 struct PrintResult {
-  Mesh mesh;                          //!< closed, outward-oriented, in mm
-  double voxel_mm = 0;                //!< the voxel size used
-  MemoryEstimate estimate;            //!< what was estimated before starting
-  std::uint64_t active_voxels = 0;    //!< of the final distance grid
+  Mesh mesh;                        //!< closed, outward-oriented, in mm
+  double voxel_mm = 0;              //!< the voxel size used
+  MemoryEstimate estimate;          //!< what was estimated before starting
+  std::uint64_t active_voxels = 0;  //!< of the final distance grid
+  //! Shell: the triangles the distance grid was computed from (the surface simplified within
+  //! distance_tolerance_voxels) and the simplifier's own bound of how far they moved it, mm.
+  std::uint64_t distance_triangles = 0;
+  double distance_bound_mm = 0;
   std::uint64_t holes_filled = 0;     //!< solid: footprint columns closed by the membrane
   std::uint64_t islands_removed = 0;  //!< solid: footprint columns dropped as small islands
   std::uint64_t shells_removed = 0;   //!< small shells dropped (min_shell_fraction)

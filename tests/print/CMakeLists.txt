@@ -2,7 +2,7 @@ skinbank_add_test(print_units_test SOURCES print_units_test.cpp LIBS skinbank_pr
 skinbank_add_test(print_check_test SOURCES print_check_test.cpp LIBS skinbank_print)
 skinbank_add_test(mesh_shells_test SOURCES mesh_shells_test.cpp LIBS skinbank_print)
 skinbank_add_test(printable_mesh_test SOURCES printable_mesh_test.cpp LIBS skinbank_print)
-skinbank_add_test(print_data_test SOURCES print_data_test.cpp LIBS skinbank_print skinbank_stream LABELS e2e)
+skinbank_add_test(print_data_test SOURCES print_data_test.cpp LIBS skinbank_print skinbank_compute skinbank_stream LABELS e2e)
 skinbank_add_test(print_large_test SOURCES print_large_test.cpp LIBS skinbank_print skinbank_stream LABELS large)
 skinbank_add_test(print_features_test SOURCES print_features_test.cpp LIBS skinbank_print LABELS e2e)
 skinbank_add_test(print_decimation_test SOURCES print_decimation_test.cpp LIBS skinbank_print skinbank_compute skinbank_stream LABELS e2e)
