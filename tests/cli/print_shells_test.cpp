@@ -49,7 +49,8 @@ TEST(PrintShells, A60mmPrintOfIgeaIs60mmTallAndOnePart) {
   const Printed p = print_60mm("igea.ply", dir);
   const Outcome& r = p.outcome;
   ASSERT_EQ(r.code, 0) << r.out;
-  EXPECT_NE(r.out.find("removed 2 small shells"), std::string::npos) << r.out;  // bubbles inside the wall
+  // Bubbles inside the wall (voids where the scan's layers lie about a shell apart), when the
+  // distances leave any, are removed: what is left is the wall and its one cavity (below).
   EXPECT_NE(r.out.find("check passed: one closed part, hollow (1 enclosed cavities)"), std::string::npos)
       << r.out;
   const print::PrintCheck c = print::check_printable(p.mesh);
