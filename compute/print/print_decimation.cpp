@@ -73,7 +73,7 @@ namespace {
 // split into eight, down to blocks of 1/2^kSplits of that size, the faulty ones of which are put back
 // as they were. Simplification cannot fold the mesh where it does not touch it, so the faults stay
 // where they arose.
-constexpr double kBlockTolerances = 400;
+constexpr double kBlockTolerances = 200;
 constexpr int kSplits = 4;
 constexpr int kRepairRounds = 12;
 
