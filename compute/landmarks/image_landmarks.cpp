@@ -118,11 +118,17 @@ void darken_openings(const render::RenderScene& scene, const ViewCamera& cam, fl
                       tx1 = std::min(n, x1 + std::uint32_t(reach)),
                       ty1 = std::min(n, y1 + std::uint32_t(reach));
   std::vector<float> t(std::size_t(n) * n, INFINITY);
+  // A row's rays are parallel neighbours: cast together, in Embree's packets. They are view_hit's rays.
   tbb::parallel_for(ty0, ty1, [&](std::uint32_t y) {
-    for (std::uint32_t x = tx0; x < tx1; ++x) {
-      const ViewHit h = view_hit(scene, cam, {float(x) + 0.5f, float(y) + 0.5f}, depth);
-      if (h.hit) t[std::size_t(y) * n + x] = h.t;
-    }
+    std::vector<render::Ray> rays(tx1 - tx0);
+    for (std::uint32_t x = tx0; x < tx1; ++x)
+      rays[x - tx0] = {cam.origin({float(x) + 0.5f, float(y) + 0.5f}) - cam.forward * depth, cam.forward, 0.f,
+                       2.f * depth};
+    std::vector<render::SurfaceHit> hits(rays.size());
+    std::vector<std::uint8_t> met(rays.size());
+    scene.intersect(rays, hits, met);
+    for (std::size_t i = 0; i < rays.size(); ++i)
+      if (met[i]) t[std::size_t(y) * n + tx0 + i] = hits[i].t;
   });
   const float full = float(n) * cam.pixel / 25.f;
   constexpr int kDx[8] = {1, 1, 0, -1, -1, -1, 0, 1}, kDy[8] = {0, 1, 1, 1, 0, -1, -1, -1};

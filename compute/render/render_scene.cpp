@@ -3,7 +3,9 @@
 #include <embree3/rtcore.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
+#include <cassert>
 #include <limits>
 #include <mutex>
 #include <string>
@@ -14,6 +16,74 @@
 #include "core/errors.h"
 
 namespace skinbank::render {
+namespace {
+
+// Embree's ray packets of K rays, one type and entry point per width.
+template <int K>
+struct Packet;
+template <>
+struct Packet<4> {
+  using RayHit = RTCRayHit4;
+  static void intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* r) {
+    rtcIntersect4(valid, s, c, r);
+  }
+};
+template <>
+struct Packet<8> {
+  using RayHit = RTCRayHit8;
+  static void intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* r) {
+    rtcIntersect8(valid, s, c, r);
+  }
+};
+template <>
+struct Packet<16> {
+  using RayHit = RTCRayHit16;
+  static void intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* r) {
+    rtcIntersect16(valid, s, c, r);
+  }
+};
+
+// Casts rays in packets of K consecutive entries; a lane without a ray (the last packet's, or an
+// invalid ray) is masked off.
+template <int K>
+void intersect_packets(RTCScene scene, RTCIntersectContext& context, std::span<const Ray> rays,
+                       std::span<SurfaceHit> hits, std::span<std::uint8_t> met) {
+  using P = Packet<K>;
+  typename P::RayHit packet;
+  alignas(64) std::array<int, K> valid;
+  for (std::size_t first = 0; first < rays.size(); first += K) {
+    const std::size_t count = std::min<std::size_t>(K, rays.size() - first);
+    packet = {};
+    bool any = false;
+    for (std::size_t k = 0; k < std::size_t(K); ++k) {
+      valid[k] = 0;
+      packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+      packet.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+      if (k >= count) continue;
+      const Ray& r = rays[first + k];
+      if (!valid_embree_ray(r.origin, r.direction, r.t_near, r.t_far)) continue;
+      valid[k] = -1;
+      any = true;
+      packet.ray.org_x[k] = r.origin.x;
+      packet.ray.org_y[k] = r.origin.y;
+      packet.ray.org_z[k] = r.origin.z;
+      packet.ray.dir_x[k] = r.direction.x;
+      packet.ray.dir_y[k] = r.direction.y;
+      packet.ray.dir_z[k] = r.direction.z;
+      packet.ray.tnear[k] = r.t_near;
+      packet.ray.tfar[k] = r.t_far;
+      packet.ray.mask[k] = 0xffffffffu;
+    }
+    if (any) P::intersect(valid.data(), scene, &context, &packet);
+    for (std::size_t k = 0; k < count; ++k) {
+      const bool hit = valid[k] != 0 && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+      met[first + k] = hit ? 1 : 0;
+      if (hit) hits[first + k] = {packet.ray.tfar[k], packet.hit.primID[k], packet.hit.u[k], packet.hit.v[k]};
+    }
+  }
+}
+
+}  // namespace
 
 SceneVertices::SceneVertices(std::vector<Vec3f> positions) {
   const std::size_t n = positions.size();
@@ -64,6 +134,7 @@ struct RenderScene::Impl {
   std::mutex error_mutex;
   std::string error;
   std::atomic<std::int64_t> embree_bytes{0};
+  int packet_width = 1;  // the widest packet the device traces natively
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -88,6 +159,12 @@ struct RenderScene::Impl {
     if (!device) throw Error("render: cannot create an Embree device");
     rtcSetDeviceErrorFunction(device, &Impl::on_error, this);
     rtcSetDeviceMemoryMonitorFunction(device, &Impl::on_memory, this);
+    if (rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED))
+      packet_width = 16;
+    else if (rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED))
+      packet_width = 8;
+    else if (rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY4_SUPPORTED))
+      packet_width = 4;
     scene = rtcNewScene(device);
     rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
     if (options.compact) rtcSetSceneFlags(scene, RTC_SCENE_FLAG_COMPACT);
@@ -159,6 +236,28 @@ bool RenderScene::intersect(const Vec3f& o, const Vec3f& d, float t_near, float 
   hit.u = rh.hit.u;
   hit.v = rh.hit.v;
   return true;
+}
+
+void RenderScene::intersect(std::span<const Ray> rays, std::span<SurfaceHit> hits,
+                            std::span<std::uint8_t> met, bool coherent) const {
+  assert(hits.size() >= rays.size() && met.size() >= rays.size());
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  switch (impl_->packet_width) {
+    case 16:
+      intersect_packets<16>(impl_->scene, context, rays, hits, met);
+      return;
+    case 8:
+      intersect_packets<8>(impl_->scene, context, rays, hits, met);
+      return;
+    case 4:
+      intersect_packets<4>(impl_->scene, context, rays, hits, met);
+      return;
+    default:
+      for (std::size_t i = 0; i < rays.size(); ++i)
+        met[i] = intersect(rays[i].origin, rays[i].direction, rays[i].t_near, rays[i].t_far, hits[i]) ? 1 : 0;
+  }
 }
 
 bool RenderScene::occluded(const Vec3f& o, const Vec3f& d, float t_near, float t_far) const {

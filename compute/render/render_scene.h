@@ -22,6 +22,12 @@ struct SurfaceHit {
   float u = 0, v = 0;  //!< barycentrics: P = (1-u-v) A + u B + v C
 };
 
+//! One ray of a batch: origin + t * unit direction with t in [t_near, t_far].
+struct Ray {
+  Vec3f origin, direction;
+  float t_near = 0, t_far = 0;
+};
+
 //! Per-vertex data of one mesh, shared by the RenderScenes of its chunks: positions, area-weighted
 //! unit normals, referenced flags and the bounds of the referenced vertices. Filled in two steps so the
 //! faces can be streamed: add_faces() for every face (any pieces, file order), then finish(). Costs 13
@@ -102,6 +108,13 @@ class RenderScene {
   //! First hit of origin + t*unit_direction with t in [t_near, t_far], or false.
   bool intersect(const Vec3f& origin, const Vec3f& unit_direction, float t_near, float t_far,
                  SurfaceHit& hit) const;
+  //! The first hits of a batch of rays: met[i] = 1 and hits[i] set where rays[i] meets the surface,
+  //! met[i] = 0 (hits[i] untouched) where it does not or is not a valid ray. The same hits as
+  //! intersect() one ray at a time, cheaper: neighbouring entries go into one Embree ray packet, so
+  //! order the rays so that neighbours are close and nearly parallel (a picture's tile of pixels).
+  //! `coherent` tells Embree they are. \pre hits.size() and met.size() are at least rays.size().
+  void intersect(std::span<const Ray> rays, std::span<SurfaceHit> hits, std::span<std::uint8_t> met,
+                 bool coherent = true) const;
   //! True when anything is hit with t in [t_near, t_far] (occlusion ray; cheaper than intersect).
   bool occluded(const Vec3f& origin, const Vec3f& unit_direction, float t_near, float t_far) const;
 

@@ -645,19 +645,18 @@ Shader make_shader(const Plan& p, const SceneVertices& mesh, const RenderScene* 
                 1.f / (p.range.second - p.range.first)};
 }
 
-// The nearest hit the picture draws along the ray, up to t_far: with hidden back faces the ray goes
-// on through them (a bounded number of times: past that the sample is left empty). `back` is set when
-// the hit drawn is a back face.
-bool drawn_hit(const RenderScene& scene, const Shader& shader, const RenderOptions& o, const Vec3f& origin,
-               const Vec3f& direction, float t_far, SurfaceHit& hit, bool& back) {
-  float t_near = 0.f;
-  for (int k = 0; k < 16; ++k) {
-    if (!scene.intersect(origin, direction, t_near, t_far, hit)) return false;
+// The nearest hit the picture draws along the ray, up to t_far, given `hit`, the ray's first hit:
+// with hidden back faces the ray goes on through them (a bounded number of times: past that the
+// sample is left empty). `back` is set when the hit drawn is a back face.
+bool drawn_hit_from(const RenderScene& scene, const Shader& shader, const RenderOptions& o,
+                    const Vec3f& origin, const Vec3f& direction, float t_far, SurfaceHit& hit, bool& back) {
+  for (int k = 1;; ++k) {
     back = shader.is_back(hit, direction);
     if (!back || o.back_faces == BackFaces::Tinted) return true;
-    t_near = std::nextafter(hit.t, INFINITY) + hit.t * 1e-6f;
+    if (k == 16) return false;
+    const float t_near = std::nextafter(hit.t, INFINITY) + hit.t * 1e-6f;
+    if (!scene.intersect(origin, direction, t_near, t_far, hit)) return false;
   }
-  return false;
 }
 
 // The ray of sample (i, j) of the n x n stratified, jittered samples of pixel (x, y); the jitter is a
@@ -700,6 +699,65 @@ void for_each_pixel(std::uint32_t height, std::uint32_t width, const PixelFn& fn
                     [&](const tbb::blocked_range2d<std::uint32_t>& tile) {
                       for (std::uint32_t y = tile.rows().begin(); y != tile.rows().end(); ++y)
                         for (std::uint32_t x = tile.cols().begin(); x != tile.cols().end(); ++x) fn(x, y);
+                    });
+}
+
+// What a sample ray draws: its hit (when `drawn`), whether that is a back face, and the ray's direction.
+struct Traced {
+  bool drawn = false, back = false;
+  SurfaceHit hit;
+  Vec3f direction;
+};
+
+// Traces every sample ray of the picture in the parallel tiles of for_each_pixel and calls
+// fn(x, y, samples) for each pixel (x, y) with its n * n samples (sample j * n + i). t_far(x, y, q)
+// bounds the ray of sample q. A tile's rays are cast together in blocks of 4x4 pixels, a pixel's
+// samples side by side, so that a ray packet holds neighbouring, parallel (orthographic) or nearly
+// parallel (perspective) rays.
+template <typename FarFn, typename PixelFn>
+void trace_samples(const RenderScene& scene, const Shader& shader, const RenderOptions& o, const Camera& cam,
+                   std::uint32_t width, const FarFn& t_far, const PixelFn& fn) {
+  const std::uint32_t n = o.samples, nn = n * n;
+  tbb::parallel_for(tbb::blocked_range2d<std::uint32_t>(0, o.height, 16, 0, width, 16),
+                    [&](const tbb::blocked_range2d<std::uint32_t>& tile) {
+                      constexpr std::uint32_t block = 4;
+                      const auto& rows = tile.rows();
+                      const auto& cols = tile.cols();
+                      // The tile's pixels in the order their rays are cast.
+                      auto for_each = [&](const auto& visit) {
+                        for (std::uint32_t by = rows.begin(); by < rows.end(); by += block)
+                          for (std::uint32_t bx = cols.begin(); bx < cols.end(); bx += block)
+                            for (std::uint32_t y = by; y < std::min(by + block, rows.end()); ++y)
+                              for (std::uint32_t x = bx; x < std::min(bx + block, cols.end()); ++x)
+                                visit(x, y);
+                      };
+                      std::vector<Ray> rays;
+                      rays.reserve(std::size_t(rows.size()) * cols.size() * nn);
+                      for_each([&](std::uint32_t x, std::uint32_t y) {
+                        for (std::uint32_t q = 0; q < nn; ++q) {
+                          Ray r;
+                          sample_ray(cam, x, y, q % n, q / n, n, r.origin, r.direction);
+                          r.t_far = t_far(x, y, q);
+                          rays.push_back(r);
+                        }
+                      });
+                      std::vector<SurfaceHit> hits(rays.size());
+                      std::vector<std::uint8_t> met(rays.size());
+                      scene.intersect(rays, hits, met, o.projection == Projection::Orthographic);
+                      std::vector<Traced> samples(nn);
+                      std::size_t k = 0;
+                      for_each([&](std::uint32_t x, std::uint32_t y) {
+                        for (Traced& t : samples) {
+                          const Ray& r = rays[k];
+                          t = {};
+                          t.direction = r.direction;
+                          t.hit = hits[k];
+                          t.drawn = met[k] && drawn_hit_from(scene, shader, o, r.origin, r.direction, r.t_far,
+                                                             t.hit, t.back);
+                          ++k;
+                        }
+                        fn(x, y, std::span<const Traced>(samples));
+                      });
                     });
 }
 
@@ -763,23 +821,20 @@ Image render(const RenderScene& scene, const RenderOptions& o) {
   const std::uint32_t n = o.samples;
   const float inv_samples = 1.f / float(n * n);
   std::atomic<std::uint64_t> back_samples{0};
-  for_each_pixel(o.height, p.frame_width, [&](std::uint32_t x, std::uint32_t y) {
-    PixelSum px;
-    for (std::uint32_t j = 0; j < n; ++j)
-      for (std::uint32_t i = 0; i < n; ++i) {
-        Vec3f origin, direction;
-        sample_ray(p.cam, x, y, i, j, n, origin, direction);
-        SurfaceHit hit;
-        bool back = false;
-        if (drawn_hit(scene, shader, o, origin, direction, INFINITY, hit, back)) {
-          px.hit(shader.shade(hit, direction));
-          if (back) back_samples.fetch_add(1, std::memory_order_relaxed);
-        } else {
-          px.miss(background, background_alpha);
-        }
-      }
-    px.store(image, x, y, inv_samples);
-  });
+  trace_samples(
+      scene, shader, o, p.cam, p.frame_width,
+      [](std::uint32_t, std::uint32_t, std::uint32_t) { return INFINITY; },
+      [&](std::uint32_t x, std::uint32_t y, std::span<const Traced> samples) {
+        PixelSum px;
+        for (const Traced& t : samples)
+          if (t.drawn) {
+            px.hit(shader.shade(t.hit, t.direction));
+            if (t.back) back_samples.fetch_add(1, std::memory_order_relaxed);
+          } else {
+            px.miss(background, background_alpha);
+          }
+        px.store(image, x, y, inv_samples);
+      });
   const auto rays = landmark_rays(mesh, p.cam, o);
   std::vector<char> hidden(rays.size(), 0);
   occlude_landmarks(scene, rays, hidden);
@@ -832,20 +887,19 @@ std::vector<Image> render_chunked(const SceneVertices& mesh, const ChunkSource& 
       Picture& pic = pictures[k];
       const Shader shader = make_shader(pic.plan, mesh, &chunk, o);
       const std::uint32_t n = o.samples, w = pic.plan.frame_width;
-      for_each_pixel(o.height, w, [&](std::uint32_t x, std::uint32_t y) {
-        Sample* s = &pic.samples[(std::size_t(y) * w + x) * n * n];
-        for (std::uint32_t j = 0; j < n; ++j)
-          for (std::uint32_t i = 0; i < n; ++i, ++s) {
-            Vec3f origin, direction;
-            sample_ray(pic.plan.cam, x, y, i, j, n, origin, direction);
-            SurfaceHit hit;
-            bool back = false;
-            // Strictly nearer only: at equal depth the earlier chunk keeps the sample.
-            if (drawn_hit(chunk, shader, o, origin, direction, s->t, hit, back) && hit.t < s->t) {
-              *s = {hit.t, shader.shade(hit, direction), back};
+      trace_samples(
+          chunk, shader, o, pic.plan.cam, w,
+          [&](std::uint32_t x, std::uint32_t y, std::uint32_t q) {
+            return pic.samples[(std::size_t(y) * w + x) * n * n + q].t;
+          },
+          [&](std::uint32_t x, std::uint32_t y, std::span<const Traced> traced) {
+            Sample* s = &pic.samples[(std::size_t(y) * w + x) * n * n];
+            for (const Traced& t : traced) {
+              // Strictly nearer only: at equal depth the earlier chunk keeps the sample.
+              if (t.drawn && t.hit.t < s->t) *s = {t.hit.t, shader.shade(t.hit, t.direction), t.back};
+              ++s;
             }
-          }
-      });
+          });
       occlude_landmarks(chunk, pic.rays, pic.hidden);
     }
   });

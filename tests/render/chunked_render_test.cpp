@@ -130,6 +130,59 @@ TEST(RenderScene, CompactBvhIsSmallerAndMeetsTheSameSurface) {
   EXPECT_LE(other_depth, hits / 10000);
 }
 
+// The batched intersect() casts Embree ray packets: every ray must meet what it meets cast alone.
+// Batches of parallel grid rays (a picture's tiles, coherent), of rays in scattered directions from
+// scattered points (incoherent), a last packet only partly filled, and invalid rays among valid ones.
+TEST(RenderScene, RayPacketsMeetWhatSingleRaysMeet) {
+  const Mesh bunny = read_bunny();
+  const RenderScene scene(bunny.vertices, bunny.faces);
+  const Box3f& box = scene.bounds();
+  const float diagonal = box.diagonal();
+  const Vec3f middle = box.center();
+  std::vector<Ray> coherent, scattered;
+  for (const Vec3f& d : {Vec3f{0, 0, -1}, normalized(Vec3f{1, 0.3f, -0.2f}), Vec3f{0, -1, 0}}) {
+    const Vec3f a = normalized(cross(d, std::abs(d.y) > 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0}));
+    const Vec3f b = cross(d, a);
+    for (int i = 0; i < 150; ++i)
+      for (int j = 0; j < 151; ++j)
+        coherent.push_back({middle - d * diagonal + a * (diagonal * (float(i) / 149 - 0.5f)) +
+                                b * (diagonal * (float(j) / 150 - 0.5f)),
+                            d, 0.f, 2 * diagonal});
+  }
+  std::uint32_t state = 12345;
+  auto random = [&state] {
+    state = state * 1664525u + 1013904223u;
+    return float(state >> 8) / 16777216.f - 0.5f;
+  };
+  for (int k = 0; k < 20001; ++k) {
+    const Vec3f o = middle + Vec3f{random(), random(), random()} * diagonal;
+    const Vec3f d = normalized(Vec3f{random(), random(), random()} + Vec3f{0, 0, 1e-3f});
+    scattered.push_back({o, d, k % 7 == 0 ? 0.01f * diagonal : 0.f, k % 5 == 0 ? 0.2f * diagonal : diagonal});
+  }
+  scattered[3].origin.x = NAN;
+  scattered[4].t_far = NAN;
+  scattered[5].direction = {1e30f, 0, 0};
+  for (const auto* rays : {&coherent, &scattered}) {
+    std::vector<SurfaceHit> hits(rays->size());
+    std::vector<std::uint8_t> met(rays->size(), 2);
+    scene.intersect(*rays, hits, met, rays == &coherent);
+    std::size_t hit_count = 0, differing = 0;
+    for (std::size_t i = 0; i < rays->size(); ++i) {
+      const Ray& r = (*rays)[i];
+      SurfaceHit alone;
+      const bool found = scene.intersect(r.origin, r.direction, r.t_near, r.t_far, alone);
+      ASSERT_EQ(met[i], found ? 1 : 0) << "ray " << i;
+      if (!found) continue;
+      ++hit_count;
+      differing += hits[i].triangle != alone.triangle || hits[i].t != alone.t || hits[i].u != alone.u ||
+                   hits[i].v != alone.v;
+    }
+    EXPECT_GT(hit_count, rays->size() / 10);
+    EXPECT_EQ(differing, 0u) << (rays == &coherent ? "grid rays" : "scattered rays");
+  }
+  EXPECT_EQ(scattered.size() % 16, 1u);  // the last packet holds one ray
+}
+
 TEST(ChunkedRender, OcclusionAcrossChunksHidesTheFarSphere) {
   // The near sphere's faces come last, so the far sphere is drawn first and must be overwritten.
   const Mesh far = make_sphere({0, 0, -3}, 1.f, 32, 64);
