@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <optional>
@@ -71,6 +72,7 @@ std::size_t keep_feature_spacing(const std::vector<Vec3d>& centers, std::vector<
 // about a fifth of the bandwidth apart, fine enough to resolve scan-line ripples shorter than a base
 // edge (point samples at the base vertices alias them into the base).
 constexpr int kFootprintRings = 4;
+constexpr std::size_t kFootprintRays = 3 * kFootprintRings * (kFootprintRings + 1);  // 6 + 12 + ... + 6k
 // Least share of the footprint's weight that must hit the scan for the footprint to be fitted.
 constexpr double kMinFootprintWeight = 0.25;
 // Cleveland's robustness iterations (he recommends two; a third changes nothing measurable).
@@ -364,18 +366,25 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches,
       const float window = std::min(bandwidth, max_dist);
       samples.clear();
       if (t) samples.push_back({0, 0, *t, 1});
+      // The footprint's rays are parallel neighbours: cast together, as ray packets.
+      std::array<Vec3f, kFootprintRays> origins;
+      std::array<HeightSample, kFootprintRays> at;
+      std::size_t count = 0;
       for (int k = 1; k <= kFootprintRings; ++k) {
         const double rho = double(k) / (kFootprintRings + 1);
         const double w = tricube(rho);
-        for (int j = 0; j < 6 * k; ++j) {
+        for (int j = 0; j < 6 * k; ++j, ++count) {
           // Rings turned by half a step against each other, so rays do not line up radially.
           const double angle = 2 * M_PI * (j + 0.5 * (k % 2)) / (6 * k);
           const double x = rho * std::cos(angle), y = rho * std::sin(angle);
-          const Vec3f o = p + dir * level + t1 * float(x * bandwidth) + t2 * float(y * bandwidth);
-          const RayHit h = scan.cast_both_ways(o, dir, window);
-          if (agrees(h)) samples.push_back({x, y, level + h.t, w});
+          origins[count] = p + dir * level + t1 * float(x * bandwidth) + t2 * float(y * bandwidth);
+          at[count] = {x, y, 0, w};
         }
       }
+      std::array<RayHit, kFootprintRays> hits;
+      scan.cast_both_ways(origins, dir, window, hits);
+      for (std::size_t i = 0; i < count; ++i)
+        if (agrees(hits[i])) samples.push_back({at[i].x, at[i].y, level + hits[i].t, at[i].w});
       // A footprint mostly off the scan (a strip of surface between holes, a jagged scan edge) is not
       // fitted: extrapolating a few rays would be less reliable than the centre's own hit.
       double accepted = 0;

@@ -2,6 +2,8 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -66,6 +68,7 @@ struct TriangleScene::Impl {
   std::span<const Tri> faces;
   std::vector<Vec3f> own_vertices;
   std::vector<Tri> own_faces;
+  int packet_width = 1;  // the widest ray packet the device traces natively
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -178,6 +181,7 @@ void TriangleScene::build_scene(Build build) {
   const std::span<const Tri> faces = impl_->faces;
   impl_->device = rtcNewDevice("verbose=0");
   if (!impl_->device) throw SolverError("Embree: cannot create a device");
+  impl_->packet_width = native_packet_width(impl_->device);
   impl_->scene = rtcNewScene(impl_->device);
   rtcSetSceneBuildQuality(impl_->scene,
                           build == Build::High ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_MEDIUM);
@@ -227,6 +231,68 @@ RayHit TriangleScene::cast_both_ways(const Vec3f& origin, const Vec3f& unit_dire
     return back;
   }
   return front;
+}
+
+namespace {
+
+// Both casts of cast_both_ways for every origin, each in packets of K: first along the direction, then
+// against it up to the first cast's hit.
+template <int K>
+void cast_lines(RTCScene scene, std::span<const Vec3f> origins, const Vec3f& d, float max_distance,
+                std::span<RayHit> out) {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  const auto record = [](const auto& packet, std::size_t k) {
+    RayHit r;
+    r.hit = true;
+    r.t = packet.ray.tfar[k];
+    r.triangle = packet.hit.primID[k];
+    r.u = packet.hit.u[k];
+    r.v = packet.hit.v[k];
+    r.geometric_normal = {packet.hit.Ng_x[k], packet.hit.Ng_y[k], packet.hit.Ng_z[k]};
+    return r;
+  };
+  std::fill_n(out.begin(), origins.size(), RayHit{});
+  intersect_packets<K>(
+      scene, context, origins.size(),
+      [&](std::size_t i, Vec3f& o, Vec3f& dir, float& t_near, float& t_far) {
+        o = origins[i];
+        dir = d;
+        t_near = 0.f;
+        t_far = max_distance;
+      },
+      [&](std::size_t i, const auto& packet, std::size_t k) { out[i] = record(packet, k); });
+  intersect_packets<K>(
+      scene, context, origins.size(),
+      [&](std::size_t i, Vec3f& o, Vec3f& dir, float& t_near, float& t_far) {
+        o = origins[i];
+        dir = -d;
+        t_near = 0.f;
+        t_far = out[i].hit ? out[i].t : max_distance;
+      },
+      [&](std::size_t i, const auto& packet, std::size_t k) {
+        out[i] = record(packet, k);
+        out[i].t = -out[i].t;
+      });
+}
+
+}  // namespace
+
+void TriangleScene::cast_both_ways(std::span<const Vec3f> origins, const Vec3f& unit_direction,
+                                   float max_distance, std::span<RayHit> out) const {
+  assert(out.size() >= origins.size());
+  switch (impl_->packet_width) {
+    case 16:
+      return cast_lines<16>(impl_->scene, origins, unit_direction, max_distance, out);
+    case 8:
+      return cast_lines<8>(impl_->scene, origins, unit_direction, max_distance, out);
+    case 4:
+      return cast_lines<4>(impl_->scene, origins, unit_direction, max_distance, out);
+    default:
+      for (std::size_t i = 0; i < origins.size(); ++i)
+        out[i] = cast_both_ways(origins[i], unit_direction, max_distance);
+  }
 }
 
 ClosestPoint TriangleScene::closest_point(const Vec3f& p, float max_distance) const {

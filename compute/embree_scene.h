@@ -67,6 +67,11 @@ class TriangleScene {
   //! Nearest hit in either direction along the line within max_distance (paper 000: "both
   //! directions, nearest hit"); t < 0 means behind the origin. direction must be unit length.
   RayHit cast_both_ways(const Vec3f& origin, const Vec3f& unit_direction, float max_distance) const;
+  //! cast_both_ways() of parallel lines, one per origin: out[i] is what cast_both_ways(origins[i],
+  //! unit_direction, max_distance) returns, the same hits, cast as Embree ray packets (cheaper when
+  //! the origins are close together). \pre out.size() >= origins.size().
+  void cast_both_ways(std::span<const Vec3f> origins, const Vec3f& unit_direction, float max_distance,
+                      std::span<RayHit> out) const;
   //! The closest surface point within max_distance (found == false if none).
   ClosestPoint closest_point(const Vec3f& p, float max_distance) const;
   //! Appends to out the triangles whose bounding box grown by `tolerance` contains p.

@@ -18,69 +18,22 @@
 namespace skinbank::render {
 namespace {
 
-// Embree's ray packets of K rays, one type and entry point per width.
 template <int K>
-struct Packet;
-template <>
-struct Packet<4> {
-  using RayHit = RTCRayHit4;
-  static void intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* r) {
-    rtcIntersect4(valid, s, c, r);
-  }
-};
-template <>
-struct Packet<8> {
-  using RayHit = RTCRayHit8;
-  static void intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* r) {
-    rtcIntersect8(valid, s, c, r);
-  }
-};
-template <>
-struct Packet<16> {
-  using RayHit = RTCRayHit16;
-  static void intersect(const int* valid, RTCScene s, RTCIntersectContext* c, RayHit* r) {
-    rtcIntersect16(valid, s, c, r);
-  }
-};
-
-// Casts rays in packets of K consecutive entries; a lane without a ray (the last packet's, or an
-// invalid ray) is masked off.
-template <int K>
-void intersect_packets(RTCScene scene, RTCIntersectContext& context, std::span<const Ray> rays,
-                       std::span<SurfaceHit> hits, std::span<std::uint8_t> met) {
-  using P = Packet<K>;
-  typename P::RayHit packet;
-  alignas(64) std::array<int, K> valid;
-  for (std::size_t first = 0; first < rays.size(); first += K) {
-    const std::size_t count = std::min<std::size_t>(K, rays.size() - first);
-    packet = {};
-    bool any = false;
-    for (std::size_t k = 0; k < std::size_t(K); ++k) {
-      valid[k] = 0;
-      packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-      packet.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
-      if (k >= count) continue;
-      const Ray& r = rays[first + k];
-      if (!valid_embree_ray(r.origin, r.direction, r.t_near, r.t_far)) continue;
-      valid[k] = -1;
-      any = true;
-      packet.ray.org_x[k] = r.origin.x;
-      packet.ray.org_y[k] = r.origin.y;
-      packet.ray.org_z[k] = r.origin.z;
-      packet.ray.dir_x[k] = r.direction.x;
-      packet.ray.dir_y[k] = r.direction.y;
-      packet.ray.dir_z[k] = r.direction.z;
-      packet.ray.tnear[k] = r.t_near;
-      packet.ray.tfar[k] = r.t_far;
-      packet.ray.mask[k] = 0xffffffffu;
-    }
-    if (any) P::intersect(valid.data(), scene, &context, &packet);
-    for (std::size_t k = 0; k < count; ++k) {
-      const bool hit = valid[k] != 0 && packet.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-      met[first + k] = hit ? 1 : 0;
-      if (hit) hits[first + k] = {packet.ray.tfar[k], packet.hit.primID[k], packet.hit.u[k], packet.hit.v[k]};
-    }
-  }
+void intersect_batch(RTCScene scene, RTCIntersectContext& context, std::span<const Ray> rays,
+                     std::span<SurfaceHit> hits, std::span<std::uint8_t> met) {
+  std::fill_n(met.begin(), rays.size(), std::uint8_t(0));
+  intersect_packets<K>(
+      scene, context, rays.size(),
+      [&](std::size_t i, Vec3f& o, Vec3f& d, float& t_near, float& t_far) {
+        o = rays[i].origin;
+        d = rays[i].direction;
+        t_near = rays[i].t_near;
+        t_far = rays[i].t_far;
+      },
+      [&](std::size_t i, const auto& packet, std::size_t k) {
+        met[i] = 1;
+        hits[i] = {packet.ray.tfar[k], packet.hit.primID[k], packet.hit.u[k], packet.hit.v[k]};
+      });
 }
 
 }  // namespace
@@ -159,12 +112,7 @@ struct RenderScene::Impl {
     if (!device) throw Error("render: cannot create an Embree device");
     rtcSetDeviceErrorFunction(device, &Impl::on_error, this);
     rtcSetDeviceMemoryMonitorFunction(device, &Impl::on_memory, this);
-    if (rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED))
-      packet_width = 16;
-    else if (rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED))
-      packet_width = 8;
-    else if (rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY4_SUPPORTED))
-      packet_width = 4;
+    packet_width = native_packet_width(device);
     scene = rtcNewScene(device);
     rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
     if (options.compact) rtcSetSceneFlags(scene, RTC_SCENE_FLAG_COMPACT);
@@ -246,13 +194,13 @@ void RenderScene::intersect(std::span<const Ray> rays, std::span<SurfaceHit> hit
   context.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   switch (impl_->packet_width) {
     case 16:
-      intersect_packets<16>(impl_->scene, context, rays, hits, met);
+      intersect_batch<16>(impl_->scene, context, rays, hits, met);
       return;
     case 8:
-      intersect_packets<8>(impl_->scene, context, rays, hits, met);
+      intersect_batch<8>(impl_->scene, context, rays, hits, met);
       return;
     case 4:
-      intersect_packets<4>(impl_->scene, context, rays, hits, met);
+      intersect_batch<4>(impl_->scene, context, rays, hits, met);
       return;
     default:
       for (std::size_t i = 0; i < rays.size(); ++i)
