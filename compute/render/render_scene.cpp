@@ -3,7 +3,9 @@
 #include <embree3/rtcore.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
+#include <cassert>
 #include <limits>
 #include <mutex>
 #include <string>
@@ -14,6 +16,27 @@
 #include "core/errors.h"
 
 namespace skinbank::render {
+namespace {
+
+template <int K>
+void intersect_batch(RTCScene scene, RTCIntersectContext& context, std::span<const Ray> rays,
+                     std::span<SurfaceHit> hits, std::span<std::uint8_t> met) {
+  std::fill_n(met.begin(), rays.size(), std::uint8_t(0));
+  intersect_packets<K>(
+      scene, context, rays.size(),
+      [&](std::size_t i, Vec3f& o, Vec3f& d, float& t_near, float& t_far) {
+        o = rays[i].origin;
+        d = rays[i].direction;
+        t_near = rays[i].t_near;
+        t_far = rays[i].t_far;
+      },
+      [&](std::size_t i, const auto& packet, std::size_t k) {
+        met[i] = 1;
+        hits[i] = {packet.ray.tfar[k], packet.hit.primID[k], packet.hit.u[k], packet.hit.v[k]};
+      });
+}
+
+}  // namespace
 
 SceneVertices::SceneVertices(std::vector<Vec3f> positions) {
   const std::size_t n = positions.size();
@@ -64,6 +87,7 @@ struct RenderScene::Impl {
   std::mutex error_mutex;
   std::string error;
   std::atomic<std::int64_t> embree_bytes{0};
+  int packet_width = 1;  // the widest packet the device traces natively
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -88,6 +112,7 @@ struct RenderScene::Impl {
     if (!device) throw Error("render: cannot create an Embree device");
     rtcSetDeviceErrorFunction(device, &Impl::on_error, this);
     rtcSetDeviceMemoryMonitorFunction(device, &Impl::on_memory, this);
+    packet_width = native_packet_width(device);
     scene = rtcNewScene(device);
     rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
     if (options.compact) rtcSetSceneFlags(scene, RTC_SCENE_FLAG_COMPACT);
@@ -159,6 +184,28 @@ bool RenderScene::intersect(const Vec3f& o, const Vec3f& d, float t_near, float 
   hit.u = rh.hit.u;
   hit.v = rh.hit.v;
   return true;
+}
+
+void RenderScene::intersect(std::span<const Ray> rays, std::span<SurfaceHit> hits,
+                            std::span<std::uint8_t> met, bool coherent) const {
+  assert(hits.size() >= rays.size() && met.size() >= rays.size());
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  switch (impl_->packet_width) {
+    case 16:
+      intersect_batch<16>(impl_->scene, context, rays, hits, met);
+      return;
+    case 8:
+      intersect_batch<8>(impl_->scene, context, rays, hits, met);
+      return;
+    case 4:
+      intersect_batch<4>(impl_->scene, context, rays, hits, met);
+      return;
+    default:
+      for (std::size_t i = 0; i < rays.size(); ++i)
+        met[i] = intersect(rays[i].origin, rays[i].direction, rays[i].t_near, rays[i].t_far, hits[i]) ? 1 : 0;
+  }
 }
 
 bool RenderScene::occluded(const Vec3f& o, const Vec3f& d, float t_near, float t_far) const {
