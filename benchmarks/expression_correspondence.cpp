@@ -8,6 +8,7 @@
 //   fit that lies on the neutral scan (within 0.5 mm) is carried by its barycentric place on that
 //   scan's triangle to the expression scan, and measured against where the expression's fit put the
 //   same base vertex, over the base vertices that lie on both surfaces;
+// - the same for the named feature points (the neutral fit's point carried over the skin);
 // - the same across neutral identities (identity i's places carried to identity j's scan);
 // - what the fit-quality gate did (accepted, refused, with its line).
 // Errors in millimetres (the model is in centimetres).
@@ -73,6 +74,8 @@ struct Run {
   int gate_point = -1;
   Mesh scan;
   double seconds = 0;
+  std::vector<stream::NamedPoint> features;
+  double jaw_angle = NAN;  // degrees, as the fit stored it
 };
 
 struct Stats {
@@ -168,6 +171,9 @@ int main(int argc, char** argv) {
               r.named_error[p.name] = kMillimetres * norm(Vec3d(p.position) - Vec3d(t));
             }
         r.base = fit.fit.base;
+        r.features = fit.landmarks_used;
+        if (const auto il = fit.parameters.find("image_landmarks"); il != fit.parameters.end())
+          r.jaw_angle = il->value("jaw_angle_degrees", NAN);
         r.gate_distance = fit.check.point_distance;
         r.gate_worst = fit.check.worst_distance;
         r.gate_point = fit.check.worst_point;
@@ -182,13 +188,16 @@ int main(int argc, char** argv) {
             worst_true_point = k;
           }
         std::fprintf(
-            stderr, "%s %-9s %s quality %.2f %.1f s; worst point %d %.1f mm; gate worst %d %.3f%s%s\n", name,
-            e.name.c_str(), r.accepted ? "accepted" : "REFUSED ", r.quality, r.seconds, worst_true_point,
-            worst_true, r.gate_point, r.gate_worst, r.problem.empty() ? "" : ": ", r.problem.c_str());
+            stderr,
+            "%s %-9s %s quality %.2f %.1f s; jaw %.1f deg; worst point %d %.1f mm; gate worst %d %.3f%s%s\n",
+            name, e.name.c_str(), r.accepted ? "accepted" : "REFUSED ", r.quality, r.seconds, r.jaw_angle,
+            worst_true_point, worst_true, r.gate_point, r.gate_worst, r.problem.empty() ? "" : ": ",
+            r.problem.c_str());
       }
     }
 
     nlohmann::json out;
+    std::map<std::string, std::map<std::string, std::vector<double>>> feature_drift;
     std::printf("%-10s %5s %5s | %6s %6s %6s %6s %6s %6s | %6s %6s | %6s %6s %6s\n", "expression", "acc",
                 "ref", "brows", "nose", "eyes", "mouth", "inner", "max", "named", "max", "dense", "p95",
                 "max");
@@ -217,6 +226,16 @@ int main(int argc, char** argv) {
               bench::correspondence_distances(runs[id]["neutral"].fitted, r.fitted, float(kOnSurface));
           for (double& x : d) x *= kMillimetres;
           dense_all.insert(dense_all.end(), d.begin(), d.end());
+          // The same for the named feature points: where the neutral fit's point lies on the skin, carried
+          // to the expression scan, against the expression's point.
+          const Run& n = runs[id]["neutral"];
+          for (std::size_t k = 0; k < r.features.size() && k < n.features.size(); ++k) {
+            const bench::SurfacePlace p =
+                bench::locate(*n.scene, n.scan, n.features[k].position, float(kOnSurface));
+            if (p.found)
+              feature_drift[e.name][r.features[k].name].push_back(
+                  kMillimetres * norm(bench::position(r.scan, p) - Vec3d(r.features[k].position)));
+          }
           const Stats s = stats(d);
           out["runs"][e.name][std::to_string(id)]["dense"] = {
               {"mean", s.mean}, {"p95", s.p95}, {"max", s.max}};
@@ -226,6 +245,7 @@ int main(int argc, char** argv) {
         j["problem"] = r.problem;
         j["quality"] = r.quality;
         j["seconds"] = r.seconds;
+        j["jaw_angle_degrees"] = r.jaw_angle;
         j["gate_worst"] = r.gate_worst;
         j["gate_point"] = r.gate_point;
         j["gate_distance"] = r.gate_distance;
@@ -254,6 +274,17 @@ int main(int argc, char** argv) {
           {"nose", mean_of("nose")},  {"eyes", mean_of("eyes")},  {"mouth", mean_of("mouth")},
           {"inner_mean", si.mean},    {"inner_max", worst_point}, {"named_mean", sn.mean},
           {"named_max", worst_named}, {"dense_mean", sd.mean},    {"dense_p95", sd.p95}};
+    }
+    // The named points that moved most over the skin, per expression (all of them in the JSON).
+    for (const auto& [expression, by_name] : feature_drift) {
+      std::vector<std::pair<double, std::string>> v;
+      for (const auto& [name, d] : by_name) v.push_back({stats(d).mean, name});
+      std::sort(v.rbegin(), v.rend());
+      std::printf("named points' drift, %s:", expression.c_str());
+      for (std::size_t i = 0; i < std::min<std::size_t>(v.size(), 6); ++i)
+        std::printf(" %s %.1f", v[i].second.c_str(), v[i].first);
+      std::printf(" mm\n");
+      for (const auto& [x, name] : v) out["feature_drift"][expression][name] = x;
     }
     // Across neutral identities: each ordered pair.
     std::vector<double> across;

@@ -70,6 +70,8 @@ struct ImageFit {
   //! The template's own 68 points in its frame, moved by the detector's bias as the scan's are: where
   //! the fitted template puts each point the scan's pictures gave.
   std::array<Vec3f, landmarks::kPoints> template_points{};
+  //! How far the jaw was found turned open from the template's, in radians (NaN: not measured).
+  double jaw_angle = NAN;
 };
 
 // Feature points from pictures of the proxy: the points the 68 image points give directly, and the
@@ -100,6 +102,97 @@ std::shared_future<landmarks::TemplateReference> template_reference(const store:
                                           .share())
              .first;
   return it->second;
+}
+
+// A similarity from the template's feature vertices `from` onto the scan points `to`, refined by ICP of
+// `part` (vertices of the template) onto the scan. ICP may slide along a face whose outline the
+// template does not share: it is kept only while it stays within a tenth of the eye-mouth distance of
+// the points it started from.
+SimilarityTransform aligned_on(const std::vector<Vec3f>& part, const TriangleScene& scene,
+                               std::span<const Vec3d> from, std::span<const Vec3d> to, double eye_mouth) {
+  const SimilarityTransform initial = fit_similarity(from, to);
+  Mesh points;
+  points.vertices = part;
+  AutoLandmarkOptions icp;
+  icp.icp_iterations = 20;
+  const SimilarityTransform refined = icp_landmarks(points, {}, scene, initial, icp).aligned;
+  double drift = 0;
+  for (std::size_t i = 0; i < from.size(); ++i) drift += squared_norm(refined.apply(from[i]) - to[i]);
+  drift = std::sqrt(drift / double(from.size())) / (initial.scale * eye_mouth);
+  return drift <= 0.1 ? refined : initial;
+}
+
+// The feature points no image point gives (the forehead, temples, cheeks, the nose's wings and below
+// its tip, the chin, the jaw and the mentolabial groove) from the template laid on the scan, for every
+// feature point not `given` (the others are in `position`). The template is laid on the skull: a
+// similarity from the points no expression moves much (the eyes' corners and the nose), refined by ICP
+// over the template above the nose's base. Its part below the mouth and in front of the jaw's angles
+// is turned with the jaw, about the axis through the jaw's angles, by the angle that takes the
+// template's lower lip to the scan's (*jaw_angle). Laid as a whole on every given point instead, the
+// template followed whatever moved most: an open jaw tilted it and carried the temples and cheeks over
+// the skin. A template without the named points this needs is laid as a whole.
+std::vector<Vec3f> unseen_features(const store::TemplateRecord& tmpl, const TriangleScene& scene,
+                                   std::span<const char> given, std::span<const Vec3f> position,
+                                   double* jaw_angle) {
+  const std::size_t n = tmpl.landmark_names.size();
+  auto vertex = [&](std::size_t k) { return Vec3d(tmpl.mesh.vertices[tmpl.landmark_vertices[k]]); };
+  auto snap = [&](const Vec3d& p) {
+    const ClosestPoint c = scene.closest_point(Vec3f(p), INFINITY);
+    return c.found ? c.point : Vec3f(p);
+  };
+  const double eye_mouth = template_eye_mouth(tmpl);
+  std::vector<Vec3f> out(n);
+  std::vector<Vec3d> from, to;
+  for (const char* name : {"eye_outer_right", "eye_inner_right", "eye_inner_left", "eye_outer_left", "nasion",
+                           "nose_tip", "subnasale"})
+    if (const auto k = feature_index(tmpl, name); k && given[*k]) {
+      from.push_back(vertex(*k));
+      to.push_back(Vec3d(position[*k]));
+    }
+  const auto base_of_nose = feature_index(tmpl, "subnasale"), lip = feature_index(tmpl, "lip_lower_outer");
+  const auto corner_r = feature_index(tmpl, "mouth_corner_right"),
+             corner_l = feature_index(tmpl, "mouth_corner_left");
+  const auto angle_r = feature_index(tmpl, "jaw_right"), angle_l = feature_index(tmpl, "jaw_left");
+  if (from.size() < 5 || !base_of_nose || !lip || !corner_r || !corner_l || !angle_r || !angle_l) {
+    from.clear(), to.clear();
+    for (std::size_t k = 0; k < n; ++k)
+      if (given[k]) from.push_back(vertex(k)), to.push_back(Vec3d(position[k]));
+    const SimilarityTransform whole = aligned_on(tmpl.mesh.vertices, scene, from, to, eye_mouth);
+    for (std::size_t k = 0; k < n; ++k)
+      if (!given[k]) out[k] = snap(whole.apply(vertex(k)));
+    *jaw_angle = NAN;
+    return out;
+  }
+  std::vector<Vec3f> upper;
+  for (const Vec3f& v : tmpl.mesh.vertices)
+    if (v.y >= float(vertex(*base_of_nose).y)) upper.push_back(v);
+  const SimilarityTransform skull = aligned_on(upper, scene, from, to, eye_mouth);
+
+  // The jaw turns about the line through its angles (in the template's frame: +y up, +z to the front).
+  const Vec3d hinge = vertex(*angle_r), axis = normalized(vertex(*angle_l) - hinge);
+  auto across_axis = [&](const Vec3d& p) {
+    const Vec3d r = p - hinge;
+    return r - axis * dot(axis, r);
+  };
+  double angle = 0;
+  if (given[*lip]) {
+    const Vec3d a = across_axis(vertex(*lip)), b = across_axis(skull.inverse().apply(Vec3d(position[*lip])));
+    // A jaw opens by up to about 40 degrees; a lower lip read farther than that is not followed.
+    angle = std::clamp(std::atan2(dot(axis, cross(a, b)), dot(a, b)), -10 * M_PI / 180, 40 * M_PI / 180);
+  }
+  const double mouth_level = 0.5 * (vertex(*corner_r).y + vertex(*corner_l).y);
+  const double c = std::cos(angle), s = std::sin(angle);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (given[k]) continue;
+    Vec3d x = vertex(k);
+    if (x.y < mouth_level && x.z > hinge.z) {
+      const Vec3d r = x - hinge;
+      x = hinge + r * c + cross(axis, r) * s + axis * (dot(axis, r) * (1 - c));
+    }
+    out[k] = snap(skull.apply(x));
+  }
+  *jaw_angle = angle;
+  return out;
 }
 
 // `proxy_scene` gives the proxy's BVH; it is asked for only once the pictures are done.
@@ -144,7 +237,7 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
   // The feature points the image points give, snapped to the surface.
   std::vector<char> given(tmpl.landmark_names.size(), 0);
   std::vector<Vec3f> position(tmpl.landmark_names.size());
-  std::vector<Vec3d> from, to;
+  std::size_t given_count = 0;
   for (const landmarks::ImageFeature& f : landmarks::image_features()) {
     const auto k = feature_index(tmpl, f.name);
     if (!k || !found.hit[std::size_t(f.first)] || !found.hit[std::size_t(f.second)]) continue;
@@ -152,25 +245,12 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
     const ClosestPoint c = scene.closest_point(p, INFINITY);
     position[*k] = c.found ? c.point : p;
     given[*k] = 1;
-    from.push_back(Vec3d(tmpl.mesh.vertices[tmpl.landmark_vertices[*k]]));
-    to.push_back(Vec3d(position[*k]));
+    ++given_count;
   }
-  if (from.size() < 6) return std::nullopt;
-  const SimilarityTransform initial = fit_similarity(from, to);
-  // ICP may slide along a face whose outline the template does not share; it is kept only while it
-  // stays within a tenth of the eye-mouth distance of the image points.
-  AutoLandmarkOptions icp;
-  icp.icp_iterations = 20;
-  AutoLandmarks aligned = icp_landmarks(tmpl.mesh, tmpl.landmark_vertices, scene, initial, icp);
-  double drift = 0;
-  for (std::size_t i = 0; i < from.size(); ++i) drift += squared_norm(aligned.aligned.apply(from[i]) - to[i]);
-  drift = std::sqrt(drift / double(from.size())) / (initial.scale * template_eye_mouth(tmpl));
-  if (!(drift <= 0.1)) {
-    icp.icp_iterations = 0;
-    aligned = icp_landmarks(tmpl.mesh, tmpl.landmark_vertices, scene, initial, icp);
-  }
+  if (given_count < 6) return std::nullopt;
+  const std::vector<Vec3f> unseen = unseen_features(tmpl, scene, given, position, &r.jaw_angle);
   for (std::size_t k = 0; k < tmpl.landmark_names.size(); ++k) {
-    if (!given[k]) position[k] = aligned.points[k];
+    if (!given[k]) position[k] = unseen[k];
     r.matches.template_vertices.push_back(tmpl.landmark_vertices[k]);
     r.matches.scan_points.push_back(position[k]);
   }
@@ -506,7 +586,8 @@ void take_image_landmarks(FitRun& f, ImageFit& image, int views) {
                                      {"surface_settled", image.surface_settled},
                                      {"surface_framed", image.surface_framed},
                                      {"surface_distance", image.surface_distance},
-                                     {"surface_met", image.surface_met}};
+                                     {"surface_met", image.surface_met},
+                                     {"jaw_angle_degrees", image.jaw_angle * 180 / M_PI}};
   // On a face, the template's face surface settles on the scan from where the points put it; where it
   // finds no place to rest, the detector took something else for a face (docs/design-notes.md).
   if (!image.surface_settled) {

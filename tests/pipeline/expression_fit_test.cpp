@@ -80,6 +80,10 @@ TEST(ExpressionFit, AnOpenMouthsLowerLipIsReadOnTheLipNotInTheMouth) {
   for (int i = 17; i < 68; ++i) inner += point_error_mm(r, open.mesh, i);
   EXPECT_LT(sum / 20, 2.5) << "mean of the mouth's 20 points, mm";
   EXPECT_LT(inner / (68 - 17), 1.5) << "mean of the 51 inner points, mm";
+
+  // The chin gets no image point: it turns with the jaw, by the angle that takes the template's lower
+  // lip to the scan's (about 0 on a closed mouth: the neutral face below).
+  EXPECT_GT(r.parameters["image_landmarks"].value("jaw_angle_degrees", 0.0), 10.0);
 }
 
 TEST(ExpressionFit, ABaseThatMissesAPointIsRefusedNamingItsRegionAndForceMarksIt) {
@@ -117,6 +121,7 @@ TEST(ExpressionFit, NeutralPassesThePointCheckAndASmileKeepsItsDenseCorresponden
   EXPECT_LT(n.check.worst_distance, 0.7 * pipeline::kMaxPointDistance);
   ASSERT_EQ(n.check.point_distance.size(), 68u);
   for (int i = 17; i < 68; ++i) EXPECT_FALSE(std::isnan(n.check.point_distance[std::size_t(i)])) << i;
+  EXPECT_LT(std::abs(n.parameters["image_landmarks"].value("jaw_angle_degrees", 90.0)), 5.0);
 
   constexpr float kOnSurface = 0.05f;  // 0.5 mm
   const TriangleScene ns(neutral.mesh.vertices, neutral.mesh.faces),
@@ -129,7 +134,22 @@ TEST(ExpressionFit, NeutralPassesThePointCheckAndASmileKeepsItsDenseCorresponden
   double sum = 0;
   for (double x : d) sum += x;
   EXPECT_LT(kMillimetres * sum / double(d.size()), 2.5) << "mean, mm";
-  EXPECT_LT(kMillimetres * d[d.size() * 95 / 100], 6.0) << "p95, mm";
+  EXPECT_LT(kMillimetres * d[d.size() * 95 / 100], 5.0) << "p95, mm";
+
+  // The feature points no image point gives come from the template laid on the skull: a smile moves
+  // the mouth, not the temples, cheeks and forehead. Laid on all the points, the template tilted with
+  // the smile and carried them 3 mm over the skin.
+  for (const char* name : {"forehead_top", "temple_right", "temple_left", "cheek_right", "cheek_left"}) {
+    const auto at = [name](const pipeline::FitJobResult& r) {
+      for (const stream::NamedPoint& p : r.landmarks_used)
+        if (p.name == name) return p.position;
+      ADD_FAILURE() << "no " << name;
+      return Vec3f{};
+    };
+    const bench::SurfacePlace p = bench::locate(ns, neutral.mesh, at(n), kOnSurface);
+    ASSERT_TRUE(p.found) << name;
+    EXPECT_LT(kMillimetres * norm(bench::position(smile.mesh, p) - Vec3d(at(s))), 2.0) << name << ", mm";
+  }
 }
 
 }  // namespace
