@@ -84,14 +84,19 @@ TEST(Bank, CreateRejectsTemplateWithBadLandmark) {
   EXPECT_FALSE(std::filesystem::exists(dir / "bank.h5"));
 }
 
-TEST(Bank, SubjectRoundTripIsBitIdentical) {
-  TempDir dir;
-  const auto s = make_subject("igea", 300001, 600007, 42);
+// A new bank at dir/bank.h5 holding `s`, closed and opened again to be read.
+Bank reopened_with(const TempDir& dir, const SyntheticSubject& s) {
   {
     Bank bank = Bank::create(dir / "bank.h5", small_template());
     add_subject(bank, s);
   }
-  Bank bank = Bank::open(dir / "bank.h5", OpenMode::ReadOnly);
+  return Bank::open(dir / "bank.h5", OpenMode::ReadOnly);
+}
+
+TEST(Bank, SubjectRoundTripIsBitIdentical) {
+  TempDir dir;
+  const auto s = make_subject("igea", 300001, 600007, 42);
+  Bank bank = reopened_with(dir, s);
   EXPECT_EQ(bank.list(), std::vector<std::string>{"igea"});
   expect_subject_identical(bank, s);
   expect_subject_identical(bank, s, 65536);  // chunk-aligned pieces too
@@ -103,11 +108,7 @@ TEST(Bank, SubjectRoundTripIsBitIdentical) {
 TEST(Bank, UnmappedRangesReadOneAfterAnotherMatchTheWholeList) {
   TempDir dir;
   const auto s = make_subject("igea", 400003, 10, 7);
-  {
-    Bank bank = Bank::create(dir / "bank.h5", small_template());
-    add_subject(bank, s);
-  }
-  Bank bank = Bank::open(dir / "bank.h5", OpenMode::ReadOnly);
+  Bank bank = reopened_with(dir, s);
   SubjectReader reader = bank.open_subject("igea");
   const std::size_t n = reader.unmapped_count();
   ASSERT_GT(n, 40000u);  // several chunks
