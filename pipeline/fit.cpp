@@ -177,7 +177,7 @@ std::vector<Vec3f> unseen_features(const store::TemplateRecord& tmpl, const Tria
   double angle = 0;
   if (given[*lip]) {
     const Vec3d a = across_axis(vertex(*lip)), b = across_axis(skull.inverse().apply(Vec3d(position[*lip])));
-    // A jaw opens by up to about 40 degrees; a lower lip read farther than that is not followed.
+    // Bounded: a lower lip read farther above or below than a jaw can turn it is not followed.
     angle = std::clamp(std::atan2(dot(axis, cross(a, b)), dot(a, b)), -10 * M_PI / 180, 40 * M_PI / 180);
   }
   const double mouth_level = 0.5 * (vertex(*corner_r).y + vertex(*corner_l).y);
