@@ -121,7 +121,8 @@ TEST(Bank, UnmappedRangesReadOneAfterAnotherMatchTheWholeList) {
     reader.read_unmapped(first, vertex, position);
     const bool same =
         std::equal(vertex.begin(), vertex.end(), whole_vertex.begin() + std::ptrdiff_t(first)) &&
-        std::memcmp(position.data(), whole_position.data() + first, count * sizeof(Vec3f)) == 0;
+        (count == 0 ||  // an empty vector's data() may be null, which memcmp must not be given
+         std::memcmp(position.data(), whole_position.data() + first, count * sizeof(Vec3f)) == 0);
     EXPECT_TRUE(same) << "rows [" << first << ", " << first + count << ")";
   };
   std::size_t first = 0;
