@@ -282,17 +282,12 @@ void cast_lines(RTCScene scene, std::span<const Vec3f> origins, const Vec3f& d, 
 void TriangleScene::cast_both_ways(std::span<const Vec3f> origins, const Vec3f& unit_direction,
                                    float max_distance, std::span<RayHit> out) const {
   assert(out.size() >= origins.size());
-  switch (impl_->packet_width) {
-    case 16:
-      return cast_lines<16>(impl_->scene, origins, unit_direction, max_distance, out);
-    case 8:
-      return cast_lines<8>(impl_->scene, origins, unit_direction, max_distance, out);
-    case 4:
-      return cast_lines<4>(impl_->scene, origins, unit_direction, max_distance, out);
-    default:
-      for (std::size_t i = 0; i < origins.size(); ++i)
-        out[i] = cast_both_ways(origins[i], unit_direction, max_distance);
-  }
+  if (with_packet_width(impl_->packet_width, [&](auto width) {
+        cast_lines<decltype(width)::value>(impl_->scene, origins, unit_direction, max_distance, out);
+      }))
+    return;
+  for (std::size_t i = 0; i < origins.size(); ++i)
+    out[i] = cast_both_ways(origins[i], unit_direction, max_distance);
 }
 
 ClosestPoint TriangleScene::closest_point(const Vec3f& p, float max_distance) const {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cstddef>
+#include <type_traits>
 
 #include "compute/embree_limits.h"
 #include "core/types.h"
@@ -67,6 +68,26 @@ inline int native_packet_width(RTCDevice device) {
   if (rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED)) return 8;
   if (rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_NATIVE_RAY4_SUPPORTED)) return 4;
   return 1;
+}
+
+//! Calls fn(std::integral_constant<int, K>{}) for the packet width K (16, 8 or 4) that `width` names,
+//! and returns true; returns false, calling nothing, for any other width (native_packet_width() of a
+//! device that traces no packets natively), for the caller to cast its rays one at a time.
+template <typename Fn>
+bool with_packet_width(int width, const Fn& fn) {
+  switch (width) {
+    case 16:
+      fn(std::integral_constant<int, 16>{});
+      return true;
+    case 8:
+      fn(std::integral_constant<int, 8>{});
+      return true;
+    case 4:
+      fn(std::integral_constant<int, 4>{});
+      return true;
+    default:
+      return false;
+  }
 }
 
 //! Casts `count` rays in packets of K consecutive ones. ray(i, origin, direction, t_near, t_far)

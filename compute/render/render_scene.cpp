@@ -192,20 +192,12 @@ void RenderScene::intersect(std::span<const Ray> rays, std::span<SurfaceHit> hit
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-  switch (impl_->packet_width) {
-    case 16:
-      intersect_batch<16>(impl_->scene, context, rays, hits, met);
-      return;
-    case 8:
-      intersect_batch<8>(impl_->scene, context, rays, hits, met);
-      return;
-    case 4:
-      intersect_batch<4>(impl_->scene, context, rays, hits, met);
-      return;
-    default:
-      for (std::size_t i = 0; i < rays.size(); ++i)
-        met[i] = intersect(rays[i].origin, rays[i].direction, rays[i].t_near, rays[i].t_far, hits[i]) ? 1 : 0;
-  }
+  if (with_packet_width(impl_->packet_width, [&](auto width) {
+        intersect_batch<decltype(width)::value>(impl_->scene, context, rays, hits, met);
+      }))
+    return;
+  for (std::size_t i = 0; i < rays.size(); ++i)
+    met[i] = intersect(rays[i].origin, rays[i].direction, rays[i].t_near, rays[i].t_far, hits[i]) ? 1 : 0;
 }
 
 bool RenderScene::occluded(const Vec3f& o, const Vec3f& d, float t_near, float t_far) const {
