@@ -287,6 +287,8 @@ class Reconstitution {
   //! Whether a face is kept depends on its vertices being mapped: without correction data, unless as
   //! stored (where every vertex has its place).
   bool faces_need_mapped() const { return !correction_ && !as_stored_; }
+  //! Every stored face is written as it is: no vertex ranking drops any and none waits on a mapping.
+  bool every_face_kept() const { return !ranked_ && !faces_need_mapped(); }
   //! Rows [first, first + n) of the stored attributes that go with the kept vertices, into out.
   void kept_attributes(std::uint64_t first_row, std::size_t n, stream::VertexAttributes& out);
   std::shared_ptr<ReconstituteChunk> read_chunk(tbb::flow_control& fc);
@@ -486,7 +488,7 @@ void Reconstitution::count_kept_faces() {
   }
   // Every face is kept when every vertex has its place: the faces are then read once, as they are
   // written (read_faces checks their indices).
-  if (!ranked_ && !faces_need_mapped()) {
+  if (every_face_kept()) {
     kept_faces_ = nf_;
     return;
   }
@@ -622,7 +624,7 @@ void Reconstitution::each_kept_face_block(bool with_corners, const Use& use) {
                 next += b->faces.size();
                 return b;
               }) & tbb::make_filter<Block, void>(tbb::filter_mode::serial_in_order, [&](Block b) {
-                const bool all = !ranked_ && !faces_need_mapped();
+                const bool all = every_face_kept();
                 if (!all) {
                   for (std::size_t k = 0; k < b->faces.size(); ++k) {
                     const Tri& t = b->faces[k];
