@@ -25,6 +25,7 @@ set(fuzz_ext_bank_structure .h5)
 
 add_executable(make_fuzz_seeds make_fuzz_seeds.cpp)
 target_link_libraries(make_fuzz_seeds PRIVATE skinbank_stream skinbank_store)
+target_compile_definitions(make_fuzz_seeds PRIVATE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
 
 foreach(h IN LISTS SKINBANK_FUZZ_HARNESSES)
   if(SKINBANK_FUZZ)
@@ -45,6 +46,7 @@ foreach(h IN LISTS SKINBANK_FUZZ_HARNESSES)
 endforeach()
 
 if(NOT SKINBANK_FUZZ)
-  add_test(NAME fuzz_seeds COMMAND make_fuzz_seeds ${SKINBANK_DEFAULT_DATA} ${CMAKE_CURRENT_BINARY_DIR}/seeds)
+  # The data folder as every test finds it: $SKINBANK_DATA when set at test time, else the configured one.
+  add_test(NAME fuzz_seeds COMMAND make_fuzz_seeds ${CMAKE_CURRENT_BINARY_DIR}/seeds)
   set_tests_properties(fuzz_seeds PROPERTIES FIXTURES_SETUP fuzz_seeds)
 endif()

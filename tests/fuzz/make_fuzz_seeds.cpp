@@ -1,11 +1,13 @@
-// make_fuzz_seeds <shared data dir> <out dir>: the seed corpus of the fuzz harnesses, made from the
-// shared meshes (never stored in the repository): small pieces of the face template and of a
-// facefuns face in every encoding the readers know, landmark files with the template's feature
-// points, small banks, and edit programs for the structure-aware bank harnesses. Writes
+// make_fuzz_seeds [<shared data dir>] <out dir>: the seed corpus of the fuzz harnesses, made from the
+// shared meshes (never stored in the repository; without the first argument they are read from
+// $SKINBANK_DATA, else from the configured ../shared/data, as the tests read them): small pieces of the face
+// template and of a facefuns face in every encoding the readers know, landmark files with the template's
+// feature points, small banks, and edit programs for the structure-aware bank harnesses. Writes
 // <out>/{ply,obj,stl,landmarks_csv,landmarks_pp,bank,bank_attributes,bank_structure}/.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -276,15 +278,22 @@ void write_edit_seeds(const fs::path& attributes, const fs::path& structure) {
              bytes({2, 9, 0}) + raw(std::uint32_t(337)) + raw(std::uint32_t(0)));
 }
 
+//! $SKINBANK_DATA if set, else the data folder the build was configured with (tests/common/test_data.h
+//! reads it the same way; that header needs GoogleTest, which this tool does not link).
+fs::path shared_data_dir() {
+  if (const char* env = std::getenv("SKINBANK_DATA"); env && *env) return env;
+  return SKINBANK_DEFAULT_DATA;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::cerr << "usage: make_fuzz_seeds <shared data dir> <out dir>\n";
+  if (argc != 2 && argc != 3) {
+    std::cerr << "usage: make_fuzz_seeds [<shared data dir>] <out dir>\n";
     return 2;
   }
   try {
-    const fs::path data = argv[1], out = argv[2];
+    const fs::path data = argc == 3 ? fs::path(argv[1]) : shared_data_dir(), out = argv[argc - 1];
     for (const char* d :
          {"ply", "obj", "stl", "landmarks_csv", "landmarks_pp", "bank", "bank_attributes", "bank_structure"})
       fs::create_directories(out / d);
