@@ -17,23 +17,34 @@ add_test(NAME test_fixtures_remove COMMAND ${CMAKE_COMMAND} -E rm -rf ${SKINBANK
 set_tests_properties(test_fixtures_clear PROPERTIES FIXTURES_SETUP skinbank_test_fixtures)
 set_tests_properties(test_fixtures_remove PROPERTIES FIXTURES_CLEANUP skinbank_test_fixtures)
 
-# skinbank_add_test(name SOURCES ... [LIBS ...] [LABELS ...]): a gtest executable whose tests ctest
-# runs one process each. Tests labelled e2e may share fixtures made once per run (see above).
+# skinbank_add_test(name SOURCES ... [LIBS ...] [LABELS ...] [LARGE_TESTS filter]): a gtest executable
+# whose tests ctest runs one process each. Tests labelled e2e may share fixtures made once per run (see
+# above). LARGE_TESTS is a gtest filter (e.g. "Suite.*") of the executable's tests that also carry the
+# label "large": the full sweeps whose sampled versions are in the default suite.
 function(skinbank_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "LARGE_TESTS" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE skinbank_test_support ${ARG_LIBS})
   set(props "")
-  if(ARG_LABELS)
-    list(APPEND props LABELS "${ARG_LABELS}")
-  endif()
   if("e2e" IN_LIST ARG_LABELS)
     list(APPEND props ENVIRONMENT "SKINBANK_TEST_FIXTURES=${SKINBANK_TEST_FIXTURES}" FIXTURES_REQUIRED skinbank_test_fixtures)
+  endif()
+  if(ARG_LARGE_TESTS)
+    # Only "large": gtest_discover_tests passes a property's value on split at its ";", so a list of
+    # labels would not arrive as one. (e2e selects no tests; it only gives them the fixtures above.)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${ARG_LARGE_TESTS}"
+                         PROPERTIES LABELS large ${props})
+    set(filter TEST_FILTER "-${ARG_LARGE_TESTS}")
+  else()
+    set(filter "")
+  endif()
+  if(ARG_LABELS)
+    list(APPEND props LABELS "${ARG_LABELS}")
   endif()
   if(props)
     set(props PROPERTIES ${props})
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 ${props})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 ${filter} ${props})
 endfunction()
 
 add_subdirectory(stream)

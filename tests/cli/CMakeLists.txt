@@ -21,8 +21,11 @@ if(SKINBANK_BUILD_BENCHMARKS)
   target_compile_definitions(augment_identity_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
   add_dependencies(augment_identity_test skinbank)
 endif()
+# Kills and full disks at a fixed sample of points in the default suite; at every point of the sweep in
+# BankReliabilityFullSweep (large).
 skinbank_add_test(bank_reliability_test SOURCES bank_reliability_test.cpp
-                  LIBS skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json LABELS e2e)
+                  LIBS skinbank_store HDF5::HDF5 nlohmann_json::nlohmann_json LABELS e2e
+                  LARGE_TESTS "BankReliabilityFullSweep.*")
 target_compile_definitions(bank_reliability_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>")
 add_dependencies(bank_reliability_test skinbank)
 # The 13-subject shared bank exaggerated by 1 (about a minute: 13 fits and captures).

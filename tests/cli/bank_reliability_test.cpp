@@ -166,6 +166,13 @@ class BankReliability : public ::testing::Test {
     return ids;
   }
 
+  //! SIGKILL at instants over one whole add (plain, or --replace of f36) of a fixed sample of the
+  //! sweep's points or at all of them; the add stopped by a file size limit at a sample of the
+  //! bank's growth or at all of its points.
+  void add_killed_anywhere(bool all_points);
+  void replace_killed_anywhere(bool all_points);
+  void full_disk_fails_cleanly(bool all_points);
+
   testing::TempDir dir_here_;
   std::filesystem::path bank_ = dir_here_ / "bank.h5";
   std::filesystem::path log_ = dir_here_ / "log.txt";
@@ -246,20 +253,19 @@ TEST_F(BankReliability, VerifyRoundTripAppliesTheDetailCorrectionAsReconstituteD
       << v.out << "\nreconstitute said: " << r.out;
 }
 
-//! Runs `skinbank <args>` on a fresh copy of `start` at each of `points` instants spread over
-//! `seconds`, SIGKILLs it there and calls check(killed) on the bank; returns how many runs ended
-//! before their kill.
+//! Runs `skinbank <args>` on a fresh copy of `start`, SIGKILLs it at each of the instants `at` (fractions
+//! of `seconds`) and calls check(killed) on the bank; returns how many runs ended before their kill.
 template <class Check>
-int kill_at_many_points(const std::filesystem::path& bank, const std::string& start,
-                        const std::vector<std::string>& args, double seconds, int points,
-                        const std::filesystem::path& log, Check&& check) {
+int kill_at_points(const std::filesystem::path& bank, const std::string& start,
+                   const std::vector<std::string>& args, double seconds, const std::vector<double>& at,
+                   const std::filesystem::path& log, Check&& check) {
   int finished = 0;
-  for (int k = 0; k < points; ++k) {
+  for (const double fraction : at) {
     put_bytes(bank, start);
-    const double at = seconds * (k + 0.5) / points;
-    SCOPED_TRACE("killed at " + std::to_string(at) + " s of about " + std::to_string(seconds) + " s");
+    const double when = seconds * fraction;
+    SCOPED_TRACE("killed at " + std::to_string(when) + " s of about " + std::to_string(seconds) + " s");
     const pid_t pid = spawn(args, log);
-    std::this_thread::sleep_for(std::chrono::duration<double>(at));
+    std::this_thread::sleep_for(std::chrono::duration<double>(when));
     ::kill(pid, SIGKILL);
     const int code = wait_for(pid);
     if (code == 0)
@@ -271,7 +277,34 @@ int kill_at_many_points(const std::filesystem::path& bank, const std::string& st
   return finished;
 }
 
-TEST_F(BankReliability, AddKilledAnywhereLeavesEarlierSubjectsAndNoHalfSubject) {
+//! The instants (k + 0.5) / n of a run, k = 0..n-1.
+std::vector<double> spread(int n) {
+  std::vector<double> at;
+  for (int k = 0; k < n; ++k) at.push_back((k + 0.5) / n);
+  return at;
+}
+
+//! The kill points of an add's sweep: spread(20), all of them (the large tests) or every third counted
+//! back from the last (k = 19, 16, ..., 1: the default suite), a fixed sample from the start of the
+//! run to its commit at the end.
+std::vector<double> kill_fractions(bool all) {
+  const std::vector<double> every = spread(20);
+  if (all) return every;
+  std::vector<double> at;
+  for (std::size_t k = 1; k < every.size(); k += 3) at.push_back(every[k]);
+  return at;
+}
+
+//! The file size limits of the full-disk test, as fractions of what the add makes the bank grow by:
+//! all of them (large), or the first write past the bank, the middle and the last bytes (default).
+std::vector<double> disk_fractions(bool all) {
+  if (all) return {0.0, 0.02, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99};
+  return {0.0, 0.25, 0.75, 0.99};
+}
+
+// The kills and file size limits of BankReliability, each at a fixed sample of the sweep's points; the
+// same tests at every point of it are BankReliabilityFullSweep's (label large).
+void BankReliability::add_killed_anywhere(bool all_points) {
   // The kill points spread over the time of one whole add, measured here, under this run's load.
   const std::vector<std::string> args{"add", bank_.string(), testing::data_path("facefuns/f36.ply").string(),
                                       "--id", "f36"};
@@ -279,8 +312,9 @@ TEST_F(BankReliability, AddKilledAnywhereLeavesEarlierSubjectsAndNoHalfSubject) 
   const auto start = Clock::now();
   ASSERT_EQ(wait_for(spawn(args, log_)), 0) << file_bytes(log_);
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  const std::vector<double> at = kill_fractions(all_points);
   int absent = 0, complete = 0;
-  const int finished = kill_at_many_points(bank_, *pristine_, args, seconds, 20, log_, [&](bool) {
+  const int finished = kill_at_points(bank_, *pristine_, args, seconds, at, log_, [&](bool) {
     const auto ids = expect_bank_whole(bank_);
     if (ids == std::vector<std::string>{"f26"}) {
       ++absent;
@@ -294,12 +328,12 @@ TEST_F(BankReliability, AddKilledAnywhereLeavesEarlierSubjectsAndNoHalfSubject) 
   // The next writer is not blocked by the last killed one (its flock died with it).
   const Outcome next = run("add " + q(bank_) + " " + q(testing::data_path("facefuns/f46.ply")) + " --id f46");
   EXPECT_EQ(next.code, 0) << next.out;
-  std::cout << "20 kills: f36 absent " << absent << ", complete " << complete << " (" << finished
+  std::cout << at.size() << " kills: f36 absent " << absent << ", complete " << complete << " (" << finished
             << " runs finished before the kill)\n";
-  EXPECT_GE(absent, 10) << "most kill points must fall inside the run";
+  EXPECT_GE(2 * absent, int(at.size())) << "most kill points must fall inside the run";
 }
 
-TEST_F(BankReliability, ReplaceKilledAnywhereLeavesTheOldOrTheNewSubject) {
+void BankReliability::replace_killed_anywhere(bool all_points) {
   put_bytes(bank_, *with_f36_);
   const std::vector<std::string> args{"add",  bank_.string(), testing::data_path("facefuns/m36.ply").string(),
                                       "--id", "f36",          "--replace"};
@@ -308,8 +342,9 @@ TEST_F(BankReliability, ReplaceKilledAnywhereLeavesTheOldOrTheNewSubject) {
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   const Snapshot replaced = snapshot(bank_, "f36");
   ASSERT_EQ(replaced.info.source_file, "m36.ply");
+  const std::vector<double> at = kill_fractions(all_points);
   int old_kept = 0, new_in = 0;
-  kill_at_many_points(bank_, *with_f36_, args, seconds, 20, log_, [&](bool) {
+  kill_at_points(bank_, *with_f36_, args, seconds, at, log_, [&](bool) {
     const auto ids = expect_bank_whole(bank_);
     ASSERT_EQ(ids, (std::vector<std::string>{"f26", "f36"})) << "f36 is never missing";
     const Snapshot now = snapshot(bank_, "f36");
@@ -320,15 +355,17 @@ TEST_F(BankReliability, ReplaceKilledAnywhereLeavesTheOldOrTheNewSubject) {
       ++new_in;
     }
   });
-  std::cout << "20 kills of --replace: old kept " << old_kept << ", new complete " << new_in << "\n";
-  EXPECT_GE(old_kept, 10);
+  std::cout << at.size() << " kills of --replace: old kept " << old_kept << ", new complete " << new_in
+            << "\n";
+  EXPECT_GE(2 * old_kept, int(at.size()));
 }
 
-TEST_F(BankReliability, FullDiskFailsTheAddCleanlyAndLeavesTheBank) {
+void BankReliability::full_disk_fails_cleanly(bool all_points) {
   const std::uint64_t before = pristine_->size(), after = with_f36_->size();
   ASSERT_GT(after, before);
+  const std::vector<double> fractions = disk_fractions(all_points);
   int failed = 0;
-  for (double fraction : {0.0, 0.02, 0.1, 0.25, 0.5, 0.75, 0.9, 0.99}) {
+  for (const double fraction : fractions) {
     const rlim_t limit = rlim_t(before + std::uint64_t(double(after - before) * fraction)) + 1;
     SCOPED_TRACE("file size limit " + std::to_string(limit) + " bytes (bank " + std::to_string(before) + ")");
     put_bytes(bank_, *pristine_);
@@ -345,7 +382,25 @@ TEST_F(BankReliability, FullDiskFailsTheAddCleanlyAndLeavesTheBank) {
   // With room, the same add succeeds on the bank the failures left.
   ASSERT_EQ(run("add " + q(bank_) + " " + q(testing::data_path("facefuns/f36.ply")) + " --id f36").code, 0);
   EXPECT_TRUE(same_result(snapshot(bank_, "f36"), *f36_));
-  EXPECT_EQ(failed, 8);
+  EXPECT_EQ(failed, int(fractions.size()));
+}
+
+TEST_F(BankReliability, AddKilledAnywhereLeavesEarlierSubjectsAndNoHalfSubject) {
+  add_killed_anywhere(false);
+}
+TEST_F(BankReliability, ReplaceKilledAnywhereLeavesTheOldOrTheNewSubject) { replace_killed_anywhere(false); }
+TEST_F(BankReliability, FullDiskFailsTheAddCleanlyAndLeavesTheBank) { full_disk_fails_cleanly(false); }
+
+class BankReliabilityFullSweep : public BankReliability {};
+
+TEST_F(BankReliabilityFullSweep, AddKilledAnywhereLeavesEarlierSubjectsAndNoHalfSubject) {
+  add_killed_anywhere(true);
+}
+TEST_F(BankReliabilityFullSweep, ReplaceKilledAnywhereLeavesTheOldOrTheNewSubject) {
+  replace_killed_anywhere(true);
+}
+TEST_F(BankReliabilityFullSweep, FullDiskFailsTheAddCleanlyAndLeavesTheBank) {
+  full_disk_fails_cleanly(true);
 }
 
 TEST_F(BankReliability, SecondWriterIsRefusedAndReadersSeeTheOldOrTheNewBank) {
@@ -620,8 +675,8 @@ TEST_F(BankReliability, RemoveRenameMergeAndCompactKilledAnywhereLeaveTheBankBef
     const auto start = Clock::now();
     ASSERT_EQ(wait_for(spawn(c.args, log_)), 0) << file_bytes(log_);
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    const int finished = kill_at_many_points(bank_, *c.start, c.args, seconds, 8, log_,
-                                             [&](bool) { c.check(expect_bank_whole(bank_)); });
+    const int finished = kill_at_points(bank_, *c.start, c.args, seconds, spread(8), log_,
+                                        [&](bool) { c.check(expect_bank_whole(bank_)); });
     std::cout << c.name << ": 8 kills over " << seconds << " s, " << finished
               << " finished before the kill\n";
   }
