@@ -1,5 +1,7 @@
-// skinbank export on a bank of the 13 real scans (igea and the 12 facefuns faces): base models in one
-// connectivity with their index, and a displacement map that reproduces the skin's offsets.
+// skinbank export on a bank of the 13 real scans (igea and the 12 facefuns faces; the index bank of
+// tests/cli/thirteen_scans.h, made once per ctest run for this and the sharded and MPI build tests):
+// base models in one connectivity with their index, and a displacement map that reproduces the skin's
+// offsets.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -18,6 +20,7 @@
 #include "stream/exr_image.h"
 #include "stream/mesh_reader.h"
 #include "stream/png_writer.h"
+#include "tests/cli/thirteen_scans.h"
 #include "tests/common/run_skinbank.h"
 #include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
@@ -28,9 +31,6 @@ namespace {
 using testing::Outcome;
 using testing::q;
 using testing::run;
-
-const char* const kFaces[] = {"f18", "f26", "f36", "f46", "f56", "f66",
-                              "m18", "m26", "m36", "m46", "m56", "m66"};
 
 // A bank in a temporary folder, made once per test program (ctest runs each test in its own).
 class BankFixture : public ::testing::Test {
@@ -53,13 +53,14 @@ class BankFixture : public ::testing::Test {
 testing::TempDir* BankFixture::dir_ = nullptr;
 std::filesystem::path BankFixture::bank_;
 
-// The 13 real scans.
+// The 13 real scans, in the index bank over two shards that the sharded build tests check against
+// banks holding them all (export reads a subject through the index's link as from its own bank).
 class Export : public BankFixture {
  protected:
   static void SetUpTestSuite() {
-    std::vector<std::pair<std::string, std::string>> scans = {{"igea.ply", "igea"}};
-    for (const char* id : kFaces) scans.emplace_back(std::string("facefuns/") + id + ".ply", id);
-    make_bank("bank-13-scans", scans);
+    dir_ = new testing::TempDir;
+    bank_ = dir_->path() / "serial.h5";
+    ASSERT_TRUE(testing::thirteen_scan_banks(dir_->path()));
   }
 };
 
