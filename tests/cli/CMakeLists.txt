@@ -110,8 +110,9 @@ skinbank_add_test(fault_injection_test SOURCES fault_injection_test.cpp LIBS ski
 target_compile_definitions(fault_injection_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>"
                                                         SKINBANK_FAULT_SHIM="$<TARGET_FILE:skinbank_fault_shim>")
 add_dependencies(fault_injection_test skinbank skinbank_fault_shim)
-# Usage errors, suggestions, JSON errors and old flag names: no scan is fitted (fast).
-skinbank_add_test(command_line_test SOURCES command_line_test.cpp LIBS nlohmann_json::nlohmann_json)
+# Usage errors, suggestions, JSON errors and old flag names; the commands on a bank read the f26 bank
+# of the hostile-input tests, made once per ctest run (hence e2e: the fixtures' folder).
+skinbank_add_test(command_line_test SOURCES command_line_test.cpp LIBS nlohmann_json::nlohmann_json LABELS e2e)
 target_compile_definitions(command_line_test PRIVATE SKINBANK_EXE="$<TARGET_FILE:skinbank>"
                                                       SKINBANK_COMPLETION="${PROJECT_SOURCE_DIR}/share/skinbank-completion.bash")
 add_dependencies(command_line_test skinbank skinbank-print)
