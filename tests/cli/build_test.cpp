@@ -112,19 +112,17 @@ TEST_F(Build, AnUnknownColumnIsRefusedBeforeAnythingRuns) {
 TEST_F(Build, TwoAddsAtOnceStoreWhatOneAtATimeStores) {
   write(manifest_, "id,scan\nf26,\"f26 copy.ply\"\nf36," + testing::data_path("facefuns/f36.ply").string() +
                        "\nf46," + testing::data_path("facefuns/f46.ply").string() + "\n");
+  // The reference, one at a time: a budget below one scan's estimate makes each run alone.
   const auto serial = dir_ / "serial.h5";
-  const Outcome one = run("build " + q(serial) + " --manifest " + q(manifest_) + " --jobs 1");
-  ASSERT_EQ(one.code, 0) << one.out;
+  const Outcome alone =
+      run("build " + q(serial) + " --manifest " + q(manifest_) + " --jobs 2 --max-memory 1M --json");
+  ASSERT_EQ(alone.code, 0) << alone.out;
+  EXPECT_EQ(nlohmann::json::parse(alone.out)["most_at_once"], 1) << alone.out;
+  EXPECT_EQ(nlohmann::json::parse(alone.out)["added"], 3) << alone.out;
   const Outcome two =
       run("build " + q(bank_) + " --manifest " + q(manifest_) + " --jobs 2 --max-memory 64G --json");
   ASSERT_EQ(two.code, 0) << two.out;
   EXPECT_EQ(nlohmann::json::parse(two.out)["most_at_once"], 2) << two.out;
-  // A budget below one scan's estimate: each runs alone.
-  const Outcome alone = run("build " + q(dir_ / "alone.h5") + " --manifest " + q(manifest_) +
-                            " --jobs 2 --max-memory 1M --json");
-  ASSERT_EQ(alone.code, 0) << alone.out;
-  EXPECT_EQ(nlohmann::json::parse(alone.out)["most_at_once"], 1) << alone.out;
-  EXPECT_EQ(nlohmann::json::parse(alone.out)["added"], 3) << alone.out;
   const store::Bank a = store::Bank::open(serial, store::OpenMode::ReadOnly);
   const store::Bank b = store::Bank::open(bank_, store::OpenMode::ReadOnly);
   ASSERT_EQ(a.list(), b.list());
