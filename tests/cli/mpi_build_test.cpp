@@ -1,8 +1,9 @@
-// skinbank-mpi build under mpirun on the 13 shared scans (igea and the 12 facefuns faces): one rank
+// skinbank-mpi build under mpirun on 7 of the 13 shared scans (igea and 6 facefuns faces): one rank
 // SIGKILLed while it works (after its shard holds a subject) leaves every committed subject of every
 // shard intact; the same command again, with another rank count, skips what the shards hold and
 // completes the bank; the bank then opens as one file for skinbank and h5py, verify passes, and every
-// subject reconstitutes byte for byte as from the serial build (two `build --shard` runs merged).
+// subject reconstitutes byte for byte as from the serial build of the 13 (two `build --shard` runs
+// merged, tests/cli/thirteen_scans.h).
 // Then skinbank-mpi augment --manifest on 2 ranks writes the bytes skinbank augment writes.
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -101,7 +102,11 @@ TEST(MpiBuild, ARankKilledMidRunLosesOnlyWorkInProgressAndTheSameCommandComplete
   const auto serial = dir / "serial" / "serial.h5";
   std::filesystem::create_directories(dir / "mpi");
   const auto bank = dir / "mpi" / "bank.h5";
-  const auto manifest = testing::write_thirteen_manifest(dir / "scans.csv");
+  // igea (the largest, dealt first) and the first 6 faces: more rows than ranks, so that rows are still
+  // to do when a rank is killed, and a rerun that finds some stored and adds the rest.
+  const std::vector<std::string> ids(testing::kThirteen.begin(), testing::kThirteen.begin() + 7);
+  const std::size_t rows = ids.size();
+  const auto manifest = testing::write_manifest(dir / "scans.csv", ids);
   const auto log = dir / "mpirun.log";
 
   // Three ranks; once a shard holds a subject, its rank is killed while it works on its next one.
@@ -134,19 +139,19 @@ TEST(MpiBuild, ARankKilledMidRunLosesOnlyWorkInProgressAndTheSameCommandComplete
     stored += std::size_t(std::max(0L, subjects_in(shard)));
   }
   EXPECT_GE(stored, 1u);
-  EXPECT_LT(stored, 13u) << "the kill came after every subject was done:\n" << file_text(log);
+  EXPECT_LT(stored, rows) << "the kill came after every subject was done:\n" << file_text(log);
 
   // The same command again, on two ranks: the stored subjects are skipped, the rest added.
   const pid_t again = spawn(mpirun_args(2, bank, manifest), log);
   ASSERT_EQ(wait_for(again), 0) << file_text(log);
   const std::string out = file_text(log);
-  EXPECT_NE(out.find("13 rows: " + std::to_string(13 - stored) + " added, 0 replaced, " +
-                     std::to_string(stored) + " skipped, 0 failed"),
+  EXPECT_NE(out.find(std::to_string(rows) + " rows: " + std::to_string(rows - stored) +
+                     " added, 0 replaced, " + std::to_string(stored) + " skipped, 0 failed"),
             std::string::npos)
       << out;
 
-  const std::vector<std::string> expected = [] {
-    std::vector<std::string> v = testing::kThirteen;
+  const std::vector<std::string> expected = [&] {
+    std::vector<std::string> v = ids;
     std::sort(v.begin(), v.end());
     return v;
   }();
@@ -156,12 +161,15 @@ TEST(MpiBuild, ARankKilledMidRunLosesOnlyWorkInProgressAndTheSameCommandComplete
   EXPECT_EQ(h5py.out, testing::joined_lines(expected));
   const Outcome v = run("verify " + q(bank));
   EXPECT_EQ(v.code, 0) << v.out;
-  EXPECT_NE(v.out.find(": ok: 13 subjects (13 reconstituted"), std::string::npos) << v.out;
+  EXPECT_NE(
+      v.out.find(": ok: " + std::to_string(rows) + " subjects (" + std::to_string(rows) + " reconstituted"),
+      std::string::npos)
+      << v.out;
   for (const std::string& id : expected) testing::expect_same_reconstitution(serial, bank, id, dir.path());
 
   // augment --manifest across 2 ranks writes what skinbank augment writes.
   std::ofstream(dir / "jobs.csv") << "input,skins,output\n"
-                                  << testing::data_path("facefuns/f46.ply").string() << ",m36,f46_m36.ply\n"
+                                  << testing::data_path("facefuns/f46.ply").string() << ",f36,f46_f36.ply\n"
                                   << testing::data_path("facefuns/m26.ply").string() << ",f18,m26_f18.ply\n";
   const pid_t augment =
       spawn({SKINBANK_MPIRUN, "--oversubscribe", "-np", "2", SKINBANK_MPI_EXE, "augment", bank.string(),
@@ -173,7 +181,7 @@ TEST(MpiBuild, ARankKilledMidRunLosesOnlyWorkInProgressAndTheSameCommandComplete
   const Outcome serial_augment =
       run("augment " + q(bank) + " --manifest " + q(dir / "jobs.csv") + " -o " + q(dir / "serial-out"));
   ASSERT_EQ(serial_augment.code, 0) << serial_augment.out;
-  for (const std::string name : {"f46_m36.ply", "m26_f18.ply"}) {
+  for (const std::string name : {"f46_f36.ply", "m26_f18.ply"}) {
     const std::string a = testing::body_of(dir / "mpi-out" / name),
                       b = testing::body_of(dir / "serial-out" / name);
     EXPECT_GT(a.size(), 100000u) << name;

@@ -21,12 +21,18 @@ namespace skinbank::testing {
 inline const std::vector<std::string> kThirteen = {"igea", "f18", "f26", "f36", "f46", "f56", "f66",
                                                    "m18",  "m26", "m36", "m46", "m56", "m66"};
 
-inline std::filesystem::path write_thirteen_manifest(const std::filesystem::path& path) {
+//! A build manifest of the shared scans `ids` (of kThirteen), in that order.
+inline std::filesystem::path write_manifest(const std::filesystem::path& path,
+                                            const std::vector<std::string>& ids) {
   std::ofstream out(path);
   out << "id,scan\n";
-  for (const std::string& id : kThirteen)
+  for (const std::string& id : ids)
     out << id << "," << data_path(id == "igea" ? "igea.ply" : "facefuns/" + id + ".ply").string() << "\n";
   return path;
+}
+
+inline std::filesystem::path write_thirteen_manifest(const std::filesystem::path& path) {
+  return write_manifest(path, kThirteen);
 }
 
 //! The fixture's folder: scans.csv, shard-0.h5 and shard-1.h5 (build --shard 0/2 and 1/2, serial
