@@ -14,6 +14,7 @@
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
 #include "stream/mesh_writer.h"
+#include "tests/cli/readme_bank.h"
 #include "tests/common/run_skinbank.h"
 #include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
@@ -30,12 +31,8 @@ class Augment : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    ASSERT_TRUE(
-        testing::shared_fixture("bank-igea-f26-m56", dir_->path(), [](const std::filesystem::path& into) {
-          return testing::add_scans(
-              into / "bank.h5",
-              {{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}});
-        }));
+    // The pipeline tests' bank of igea, f26 and m56 (their landmark files come along, unused here).
+    ASSERT_TRUE(testing::readme_bank(dir_->path()));
     // The low-quality scan: f46 (not in the bank) decimated, with holes, scan lines and outliers.
     clean_ = new Mesh(stream::read_mesh(testing::data_path("facefuns/f46.ply")));
     bench::DegradeOptions o;

@@ -14,6 +14,7 @@
 
 #include "store/bank.h"
 #include "stream/mesh_reader.h"
+#include "tests/cli/readme_bank.h"
 #include "tests/common/run_skinbank.h"
 #include "tests/common/shared_fixture.h"
 #include "tests/common/test_data.h"
@@ -39,15 +40,7 @@ class Pipeline : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir;
     bank_ = dir_->path() / "bank.h5";
-    ASSERT_TRUE(testing::shared_fixture(
-        "bank-igea-f26-m56-landmarks", dir_->path(), [](const std::filesystem::path& into) {
-          std::vector<std::pair<std::string, std::string>> scans;
-          for (const auto& [file, id] :
-               {std::pair{"igea.ply", "igea"}, {"facefuns/f26.ply", "f26"}, {"facefuns/m56.ply", "m56"}})
-            scans.emplace_back(
-                file, std::string(id) + " --landmarks-out " + q(into / (std::string(id) + "_landmarks.csv")));
-          return testing::add_scans(into / "bank.h5", scans);
-        }));
+    ASSERT_TRUE(testing::readme_bank(dir_->path()));
   }
   static void TearDownTestSuite() {
     delete dir_;
