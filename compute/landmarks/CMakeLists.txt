@@ -3,7 +3,8 @@
 find_package(dlib REQUIRED)
 add_library(skinbank_landmarks
   face_detector.cpp
-  image_landmarks.cpp)
+  image_landmarks.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/frontal_face_model.cpp)
 target_link_libraries(skinbank_landmarks PUBLIC skinbank_core skinbank_compute skinbank_render TBB::tbb
                                          PRIVATE dlib::dlib)
 
@@ -12,5 +13,17 @@ target_link_libraries(skinbank_landmarks PUBLIC skinbank_core skinbank_compute s
 # all of the test suite's image-landmark time, while the sanitizers would only be checking dlib's own
 # code: this one file is built optimized and uninstrumented there (our code around it stays checked).
 if(SKINBANK_SANITIZE)
-  set_source_files_properties(face_detector.cpp PROPERTIES COMPILE_OPTIONS "-O2;-fno-sanitize=all")
+  set_source_files_properties(face_detector.cpp embed_frontal_detector.cpp
+                              PROPERTIES COMPILE_OPTIONS "-O2;-fno-sanitize=all")
 endif()
+
+# dlib's frontal face detector, decoded from its compressed text once at build time instead of in
+# every process that detects faces (embed_frontal_detector.cpp says why).
+add_executable(skinbank_embed_frontal_detector embed_frontal_detector.cpp)
+target_link_libraries(skinbank_embed_frontal_detector PRIVATE skinbank_warnings dlib::dlib)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/frontal_face_model.cpp
+  COMMAND skinbank_embed_frontal_detector ${CMAKE_CURRENT_BINARY_DIR}/frontal_face_model.cpp
+  DEPENDS skinbank_embed_frontal_detector
+  COMMENT "Decoding dlib's frontal face detector"
+  VERBATIM)

@@ -13,8 +13,10 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <sstream>
 #include <string>
 
+#include "compute/landmarks/detail/frontal_face_model.h"
 #include "core/errors.h"
 
 namespace skinbank::landmarks {
@@ -78,8 +80,14 @@ std::map<ModelKey, std::weak_ptr<const FaceDetector::Impl>>& models_in_use() {
   return models;
 }
 
+// What dlib::get_frontal_face_detector() does, from the bytes its compressed text decodes to (decoded
+// at build time: the decoding is the costly part).
 std::shared_ptr<const dlib::frontal_face_detector> make_face_detector() {
-  return std::make_shared<const dlib::frontal_face_detector>(dlib::get_frontal_face_detector());
+  const std::span<const unsigned char> bytes = detail::frontal_face_model();
+  std::istringstream in(std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  auto detector = std::make_shared<dlib::frontal_face_detector>();
+  dlib::deserialize(*detector, in);
+  return detector;
 }
 
 template <class T>
