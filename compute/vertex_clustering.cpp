@@ -410,9 +410,20 @@ void VertexClustering::process_pending() {
         const double q[9] = {nrm[0] * nrm[0], nrm[0] * nrm[1], nrm[0] * nrm[2],
                              nrm[1] * nrm[1], nrm[1] * nrm[2], nrm[2] * nrm[2],
                              d * nrm[0],      d * nrm[1],      d * nrm[2]};
-        for (int k = 0; k < 3; ++k) {
-          double* dst = local.sum_of(out, c[k]);
-          for (int m = 0; m < 9; ++m) dst[m] += area * q[m];
+        if (c[0] == c[1] && c[1] == c[2]) {
+          // A triangle inside one cell (most of them, on a scan far finer than the proxy): the same
+          // three additions, in the same order, with one look-up.
+          double* dst = local.sum_of(out, c[0]);
+          for (int m = 0; m < 9; ++m) {
+            dst[m] += area * q[m];
+            dst[m] += area * q[m];
+            dst[m] += area * q[m];
+          }
+        } else {
+          for (int k = 0; k < 3; ++k) {
+            double* dst = local.sum_of(out, c[k]);
+            for (int m = 0; m < 9; ++m) dst[m] += area * q[m];
+          }
         }
       }
       if (c[0] != c[1] && c[1] != c[2] && c[0] != c[2]) out.triples.push_back({c[0], c[1], c[2]});
