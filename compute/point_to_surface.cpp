@@ -420,10 +420,22 @@ bool PointMapper::map(const Vec3f& p, SkinTupleD& out, std::vector<std::uint32_t
   return q.have;
 }
 
-bool PointMapper::covered(const Vec3f& p) const {
+bool PointMapper::covered(const Vec3f& p, std::uint32_t* hint) const {
   if (!(reach_.reach(p) & detail::ReachGrid::kWithin)) return false;  // nothing within the radius
-  const ClosestPoint c = scene_->closest_point(p, float(options_.coverage_radius * diagonal_));
+  float radius = float(options_.coverage_radius * diagonal_);
+  if (hint && *hint < domain_.faces.size()) {
+    // A radius a little above the hint triangle's distance prunes the search but keeps every triangle
+    // at the least distance, so the search ends on the one it would end on from the full radius (the
+    // first such triangle in the BVH's order); the margin covers the float rounding of the bounds.
+    const Tri& t = domain_.faces[*hint];
+    int feature = 0;
+    const Vec3f q = closest_point_on_triangle(p, domain_.vertices[t[0]], domain_.vertices[t[1]],
+                                              domain_.vertices[t[2]], &feature);
+    radius = std::min(radius, norm(q - p) * (1 + 1e-4f) + 1e-6f * diagonal_);
+  }
+  const ClosestPoint c = scene_->closest_point(p, radius);
   if (!c.found) return false;
+  if (hint) *hint = c.triangle;
   if (c.feature == 0) return true;
   const Tri& t = domain_.faces[c.triangle];
   if (c.feature <= 3) return !(boundary_edge_[c.triangle] & (1u << (c.feature - 1)));

@@ -121,10 +121,15 @@ class PointMapper {
   //! incumbent's |d| (plus the barycentric tolerance): by heuristic 5 no triangle farther away could
   //! replace it, so the result is the papers' incumbent for one particular candidate order.
   bool map(const Vec3f& p, SkinTupleD& out, std::vector<std::uint32_t>& scratch) const;
+  static constexpr std::uint32_t kNoHint = 0xffffffffu;
   //! True when p's closest domain point (within coverage_radius of the diagonal) lies off the domain's
   //! boundary: p faces the interior of the base, so it is inside the base's coverage (used to report the
   //! mapped fraction of covered vertices; the back of a head is not covered, an eye socket is).
-  bool covered(const Vec3f& p) const;
+  //! `hint`, when given, is a triangle index (or kNoHint) that bounds the search: the closest point
+  //! lies no farther than that triangle's, and for points in file order the triangle of the previous
+  //! query is usually near. The answer does not depend on the hint; *hint becomes the triangle of
+  //! this query's closest point when one is found.
+  bool covered(const Vec3f& p, std::uint32_t* hint = nullptr) const;
 
  private:
   NormalMesh domain_;

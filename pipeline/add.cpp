@@ -324,6 +324,9 @@ AddChunk* Addition::read_chunk(tbb::flow_control& fc) {
 void Addition::map_chunk(AddChunk& c) {
   auto& local = scratch_.local();
   c.tuples.resize(c.points.size());
+  // Consecutive scan vertices are mostly neighbours: each coverage test is bounded by the triangle the
+  // last one found (the answers do not depend on it).
+  std::uint32_t coverage_hint = PointMapper::kNoHint;
   for (std::size_t i = 0; i < c.points.size(); ++i) {
     SkinTupleD tuple;
     if (scan_mapper_->map(c.points[i], tuple, local)) {
@@ -336,7 +339,7 @@ void Addition::map_chunk(AddChunk& c) {
       // points follow the base model's change); at the scan level every unmapped vertex is a hole of
       // the simplified model's domain, placed from its own mapped neighbours so that it stays
       // attached to them.
-      const bool inside = two_ || scan_mapper_->covered(c.points[i]);
+      const bool inside = two_ || scan_mapper_->covered(c.points[i], &coverage_hint);
       c.unmapped_covered.push_back(inside ? 1 : 0);
       if (inside) ++c.covered;
     }

@@ -216,6 +216,48 @@ TEST(PointMapper, LeavesFarPointsUnmappedAndCoverageExcludesTheBorder) {
   EXPECT_TRUE(mapper.covered({0.1f, 0.2f, 0.2f}));  // too far to map, but facing the interior
 }
 
+TEST(PointMapper, ACoverageHintNeverChangesTheAnswerNorTheTriangleFound) {
+  // Points along a random walk (neighbours in order, as a scan's vertices come) and scattered ones,
+  // over and beyond a wavy grid: with the previous query's triangle, a random triangle, an index
+  // out of range or no hint, every coverage answer and closest triangle is the unhinted one.
+  const NormalMesh m = wavy_grid(24);
+  const PointMapper mapper(m);
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<float> box(-1.5f, 1.5f), height(-0.3f, 0.3f), step(-0.02f, 0.02f);
+  std::uniform_int_distribution<std::uint32_t> any_triangle(0, std::uint32_t(m.faces.size() - 1));
+  std::vector<Vec3f> points;
+  Vec3f walk{0, 0, 0.05f};
+  for (int i = 0; i < 6000; ++i) {
+    walk = {std::clamp(walk.x + step(rng), -1.5f, 1.5f), std::clamp(walk.y + step(rng), -1.5f, 1.5f),
+            std::clamp(walk.z + step(rng), -0.3f, 0.3f)};
+    points.push_back(walk);
+  }
+  for (int i = 0; i < 6000; ++i) points.push_back({box(rng), box(rng), height(rng)});
+  std::uint32_t previous = PointMapper::kNoHint;
+  std::size_t covered = 0, not_covered = 0, pruned = 0;
+  for (const Vec3f& p : points) {
+    std::uint32_t full = PointMapper::kNoHint;
+    const bool expected = mapper.covered(p, &full);
+    EXPECT_EQ(mapper.covered(p), expected);
+    std::uint32_t random_hint = any_triangle(rng), out_of_range = std::uint32_t(m.faces.size());
+    const std::uint32_t before = previous;
+    EXPECT_EQ(mapper.covered(p, &previous), expected) << p.x << " " << p.y << " " << p.z;
+    EXPECT_EQ(mapper.covered(p, &random_hint), expected) << p.x << " " << p.y << " " << p.z;
+    EXPECT_EQ(mapper.covered(p, &out_of_range), expected);
+    if (full != PointMapper::kNoHint) {  // a closest point was found: the same triangle with any hint
+      EXPECT_EQ(previous, full);
+      EXPECT_EQ(random_hint, full);
+      EXPECT_EQ(out_of_range, full);
+      pruned += before != PointMapper::kNoHint;
+    }
+    (expected ? covered : not_covered) += 1;
+  }
+  // Both answers occur, and most queries ran with a hint that bounds them.
+  EXPECT_GT(covered, 3000u);
+  EXPECT_GT(not_covered, 1000u);
+  EXPECT_GT(pruned, 5000u);
+}
+
 TEST(PointMapper, AMapperBuiltAgainFromItsTakenDomainMapsEveryPointTheSame) {
   // `add` frees the mapper while the faces stream and builds it again from the domain for detail
   // correction, which relies on getting the stored tuples back.
