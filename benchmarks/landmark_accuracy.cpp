@@ -342,6 +342,7 @@ int main(int argc, char** argv) {
           ++found_n;
           framed += f.surface_framed;  // the last close-up framed by the template's surface
           double worst = 0;
+          int worst_i = -1;
           for (int i = landmarks::kFirstInner; i < 68; ++i) {
             const Vec3d q = (Vec3d(f.points[std::size_t(i)]) - move) / scale;  // undo: R^T (q - move) / s
             const Vec3d back{r[0][0] * q.x + r[1][0] * q.y + r[2][0] * q.z,
@@ -349,12 +350,13 @@ int main(int argc, char** argv) {
                              r[0][2] * q.x + r[1][2] * q.y + r[2][2] * q.z};
             const double d = norm(back - Vec3d(plain.points[std::size_t(i)])) / unit * 70.0;
             dev.push_back(d);
-            worst = std::max(worst, d);
+            if (d > worst) worst = d, worst_i = i;
           }
-          if (worst > 1.0) ++over;
-          if (worst > 10.0)
-            std::printf("  %s, pose %zu: a point moved by %.1f mm (scores %.2f / %.2f)\n",
-                        path.filename().string().c_str(), k, worst, f.search_score, f.score);
+          if (worst > 1.0) {
+            ++over;
+            std::printf("  %s, pose %zu (scale %g): point %d moved by %.2f mm (scores %.2f / %.2f)\n",
+                        path.filename().string().c_str(), k, scale, worst_i, worst, f.search_score, f.score);
+          }
         }
         std::sort(dev.begin(), dev.end());
         const double mx = dev.empty() ? 0 : dev.back(), p99 = dev.empty() ? 0 : dev[dev.size() * 99 / 100];

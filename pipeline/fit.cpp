@@ -297,14 +297,16 @@ Vec3f on_base(const Mesh& template_mesh, const TriangleScene& template_scene, in
 // most of the 51 points are not among them, and the base between the feature points lies on the scan:
 // a point read on the tongue, or a lip dragged there by one misread point while its neighbours stay
 // on the lip, stands off the base by what no RMS over all points shows.
-void measure_points(const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy,
-                    const BaseFit& fit, const std::array<Vec3f, landmarks::kPoints>& template_points,
-                    const store::LandmarkRecord& found, FitCheck& check) {
-  if (found.image_points.size() != std::size_t(landmarks::kPoints) || fit.base.empty()) return;
+std::array<Vec3f, landmarks::kPoints> measure_points(const store::TemplateRecord& tmpl,
+                                                     const SubdivisionHierarchy& hierarchy, const BaseFit& fit,
+                                                     const std::array<Vec3f, landmarks::kPoints>& template_points,
+                                                     const store::LandmarkRecord& found, FitCheck& check) {
+  std::array<Vec3f, landmarks::kPoints> expected_points{};
+  if (found.image_points.size() != std::size_t(landmarks::kPoints) || fit.base.empty()) return expected_points;
   const TriangleScene template_scene(tmpl.mesh.vertices, tmpl.mesh.faces, TriangleScene::Build::Medium);
   const double template_unit = landmarks::eye_mouth_distance(template_points);
   const double unit = fit.to_scan.scale * template_unit;
-  if (!(unit > 0)) return;
+  if (!(unit > 0)) return expected_points;
   check.eye_mouth = unit;
   check.point_distance.assign(std::size_t(landmarks::kPoints), NAN);
   for (int i = landmarks::kFirstInner; i < landmarks::kPoints; ++i) {
@@ -316,12 +318,67 @@ void measure_points(const store::TemplateRecord& tmpl, const SubdivisionHierarch
     if (i >= 65 && i <= 67) at.y -= 0.03f * float(template_unit);
     const Vec3f expected =
         on_base(tmpl.mesh, template_scene, hierarchy.base_levels(), hierarchy.base_faces(), fit.base, at);
-    const double d = norm(Vec3d(found.image_points[std::size_t(i)]) - Vec3d(expected)) / unit;
-    check.point_distance[std::size_t(i)] = d;
-    if (!(d <= check.worst_distance)) {
-      check.worst_distance = d;
-      check.worst_point = i;
+    expected_points[std::size_t(i)] = expected;
+    check.point_distance[std::size_t(i)] =
+        norm(Vec3d(found.image_points[std::size_t(i)]) - Vec3d(expected)) / unit;
+  }
+  return expected_points;
+}
+
+// The two points beside inner point i on its own contour (a brow, the nose's bridge or base, an eye,
+// the outer or the inner lips): its neighbours, or the next two at an open contour's end.
+std::array<int, 2> contour_neighbours(int i) {
+  struct Contour {
+    int first, last;
+    bool closed;
+  };
+  static constexpr Contour contours[] = {{17, 21, false}, {22, 26, false}, {27, 30, false},
+                                         {31, 35, false}, {36, 41, true},  {42, 47, true},
+                                         {48, 59, true},  {60, 67, true}};
+  for (const Contour& c : contours) {
+    if (i < c.first || i > c.last) continue;
+    const int n = c.last - c.first + 1, k = i - c.first;
+    if (c.closed) return {c.first + (k + n - 1) % n, c.first + (k + 1) % n};
+    if (k == 0) return {i + 1, i + 2};
+    if (k == n - 1) return {i - 1, i - 2};
+    return {i - 1, i + 1};
+  }
+  return {-1, -1};
+}
+
+// A point far from where the fitted template puts it is re-examined. When the fit never followed it
+// (it gives no feature point) and the points beside it on its contour lie where the template puts
+// them, the detector or its ray misread that point alone (a spike of the scan, a hair, a speck on
+// the lens): the fit stands, and the point is taken from it. A point the fit was given, or one whose
+// neighbours stand off too (an open mouth that the template's closed one spans), says the base is
+// wrong there; it stays, and the check refuses the fit.
+void reexamine_points(const std::array<Vec3f, landmarks::kPoints>& expected, store::LandmarkRecord& found,
+                      FitCheck& check) {
+  if (check.point_distance.empty()) return;
+  std::array<bool, landmarks::kPoints> gives_feature{};
+  for (const landmarks::ImageFeature& f : landmarks::image_features())
+    gives_feature[std::size_t(f.first)] = gives_feature[std::size_t(f.second)] = true;
+  const auto agrees = [&](int j) { return check.point_distance[std::size_t(j)] <= kAgreeingPointDistance; };
+  std::vector<int> lone;
+  for (int i = landmarks::kFirstInner; i < landmarks::kPoints; ++i) {
+    const double d = check.point_distance[std::size_t(i)];
+    if (!(d > kMaxPointDistance) || gives_feature[std::size_t(i)]) continue;
+    const std::array<int, 2> beside = contour_neighbours(i);
+    if (agrees(beside[0]) && agrees(beside[1])) lone.push_back(i);
+  }
+  // Many misread points are no longer a misreading of one point each.
+  if (lone.size() <= kMaxPointsTakenFromFit)
+    for (const int i : lone) {
+      check.taken_from_fit.push_back({i, check.point_distance[std::size_t(i)]});
+      found.image_points[std::size_t(i)] = expected[std::size_t(i)];
     }
+  for (int i = landmarks::kFirstInner; i < landmarks::kPoints; ++i) {
+    const double d = check.point_distance[std::size_t(i)];
+    const bool taken = std::any_of(check.taken_from_fit.begin(), check.taken_from_fit.end(),
+                                   [&](const FitCheck::TakenPoint& t) { return t.point == i; });
+    if (taken || std::isnan(d) || d <= check.worst_distance) continue;
+    check.worst_distance = d;
+    check.worst_point = i;
   }
 }
 
@@ -421,12 +478,21 @@ std::string describe_fit(const FitJobResult& r) {
     std::snprintf(text, sizeof text, "; fit quality %.2f (coverage %.2f, landmark residual %.3f)", c.quality,
                   c.coverage, c.residual);
   std::string line = "landmarks: " + method + text;
+  for (const FitCheck::TakenPoint& t : c.taken_from_fit) {
+    std::snprintf(text, sizeof text,
+                  "; %s (image point %d) was read %.2f of the eye-mouth distance off and is taken from "
+                  "the fit",
+                  point_region(t.point).c_str(), t.point, t.distance);
+    line += text;
+  }
   if (r.forced) line += "; FORCED past the check: " + c.problem;
   return line;
 }
 
 nlohmann::json fit_check_json(const FitCheck& check, const std::string& landmark_method, bool forced) {
   auto number = [](double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); };
+  nlohmann::json taken = nlohmann::json::array();
+  for (const FitCheck::TakenPoint& t : check.taken_from_fit) taken.push_back(t.point);
   return {{"landmark_method", landmark_method},
           {"fit_quality", number(check.quality)},
           {"fit_coverage", number(check.coverage)},
@@ -434,6 +500,7 @@ nlohmann::json fit_check_json(const FitCheck& check, const std::string& landmark
           {"detection_score", number(check.detection_score)},
           {"worst_point", check.worst_point},
           {"worst_point_distance", number(check.worst_distance)},
+          {"points_taken_from_fit", taken},
           {"forced", forced}};
 }
 
@@ -681,10 +748,15 @@ void judge_fit(FitRun& f) {
 void record_parameters(FitRun& f) {
   const FitJobOptions& o = f.o;
   FitJobResult& r = f.r;
-  if (!r.check.point_distance.empty())
+  if (!r.check.point_distance.empty()) {
+    nlohmann::json taken = nlohmann::json::array();
+    for (const FitCheck::TakenPoint& t : r.check.taken_from_fit)
+      taken.push_back({{"point", t.point}, {"distance", t.distance}});
     r.parameters["point_check"] = {{"worst_point", r.check.worst_point},
                                    {"worst_distance", r.check.worst_distance},
-                                   {"max_distance", kMaxPointDistance}};
+                                   {"max_distance", kMaxPointDistance},
+                                   {"taken_from_fit", taken}};
+  }
   r.parameters["landmarks"] = o.landmarks ? o.landmarks->filename().string() : std::string("automatic");
   r.parameters["landmark_method"] = r.landmark_method;
   r.parameters["up"] = o.up.value_or("searched");
@@ -739,7 +811,10 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   f.label("fitting base model");
   r.fit = fit_base_model(tmpl.mesh, f.matches, hierarchy, scene, o.fit);
   r.distances = distances_to_scan(r.fit.base, scene);
-  if (f.template_points) measure_points(tmpl, hierarchy, r.fit, *f.template_points, r.landmarks, r.check);
+  if (f.template_points) {
+    const auto expected = measure_points(tmpl, hierarchy, r.fit, *f.template_points, r.landmarks, r.check);
+    reexamine_points(expected, r.landmarks, r.check);
+  }
   judge_fit(f);
   record_parameters(f);
   // Moving keeps the buffers the scene points into alive until the scene is gone.

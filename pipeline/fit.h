@@ -34,6 +34,11 @@ constexpr double kResidualScale = 0.3;
 //! (relative to the eye-mouth distance) of where the fitted base puts the template's own point of the
 //! same meaning (FitCheck::point_distance).
 constexpr double kMaxPointDistance = 0.2;
+//! A point farther off than kMaxPointDistance that gives no feature point, while the two points beside
+//! it on its contour lie within this of where the template puts them, is a misreading of that point
+//! alone and is taken from the fit (FitCheck::taken_from_fit); at most kMaxPointsTakenFromFit such.
+constexpr double kAgreeingPointDistance = 0.1;
+constexpr std::size_t kMaxPointsTakenFromFit = 2;
 
 //! Where iBUG point `i` (0-67, dlib's numbering) lies on a face, e.g. "mouth: lower inner lip".
 std::string point_region(int i);
@@ -77,6 +82,13 @@ struct FitCheck {
   double worst_distance = NAN;
   int worst_point = -1;
   double eye_mouth = NAN;  //!< the eye-mouth distance point_distance is relative to, scan units
+  //! Image points re-examined and taken from the fit (the stored point is then where the fitted base
+  //! puts it), with the distance they were read at; worst_distance is over the others.
+  struct TakenPoint {
+    int point = -1;
+    double distance = NAN;
+  };
+  std::vector<TakenPoint> taken_from_fit;
   bool passed = false;
   std::string problem;  //!< why it failed, a sentence fragment; empty when passed
 };

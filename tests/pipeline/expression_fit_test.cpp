@@ -10,10 +10,12 @@
 
 #include "benchmarks/dense_correspondence.h"
 #include "benchmarks/ict_expressions.h"
+#include "compute/vertex_normals.h"
 #include "core/errors.h"
 #include "pipeline/fit.h"
 #include "pipeline/template_files.h"
 #include "stream/mesh_reader.h"
+#include "stream/mesh_writer.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank {
@@ -150,6 +152,48 @@ TEST(ExpressionFit, NeutralPassesThePointCheckAndASmileKeepsItsDenseCorresponden
     ASSERT_TRUE(p.found) << name;
     EXPECT_LT(kMillimetres * norm(bench::position(smile.mesh, p) - Vec3d(at(s))), 2.0) << name << ", mm";
   }
+}
+
+TEST(PointCheck, APointMisreadAloneIsTakenFromTheFitWhileItsContourStaysOnTheBase) {
+  // A scanner's spike under one brow point (f26, mm): its ray meets the spike's top, 17 mm in front of
+  // the brow, while the points beside it on the brow and the base stay on the skin. The point check
+  // refused the scan; the point is re-examined instead: it gives no feature point and its neighbours
+  // lie where the template puts them, so it is taken from the fit.
+  const testing::TempDir dir;
+  const Fitter fitter;
+  const std::filesystem::path clean_path = testing::data_path("facefuns/f26.ply");
+  const pipeline::FitJobResult clean = fitter.fit(clean_path, false);
+  ASSERT_TRUE(clean.check.passed) << clean.check.problem;
+  EXPECT_TRUE(clean.check.taken_from_fit.empty());
+  constexpr int kPoint = 20;  // the right brow, between brow_mid_right (19) and brow_inner_right (21)
+  const Vec3f at = clean.landmarks.image_points[kPoint];
+
+  Mesh spiked = stream::read_mesh(clean_path);
+  const std::vector<Vec3f> normals = area_weighted_normals(spiked.vertices, spiked.faces);
+  constexpr float kRadius = 3, kHeight = 40;  // mm
+  std::size_t moved = 0;
+  for (std::size_t v = 0; v < spiked.vertices.size(); ++v) {
+    const float d = norm(spiked.vertices[v] - at) / kRadius;
+    if (d >= 1) continue;
+    spiked.vertices[v] = spiked.vertices[v] + normals[v] * (kHeight * (1 - d * d * d * d));
+    ++moved;
+  }
+  ASSERT_GE(moved, 5u);
+  const std::filesystem::path spiked_path = dir / "f26_spiked.ply";
+  stream::write_mesh(spiked_path, spiked);
+
+  const pipeline::FitJobResult r = fitter.fit(spiked_path, false);
+  EXPECT_TRUE(r.check.passed) << r.check.problem;
+  ASSERT_EQ(r.check.taken_from_fit.size(), 1u);
+  EXPECT_EQ(r.check.taken_from_fit[0].point, kPoint);
+  EXPECT_GT(r.check.taken_from_fit[0].distance, pipeline::kMaxPointDistance) << "the spike's top was read";
+  EXPECT_LE(r.check.worst_distance, pipeline::kMaxPointDistance);
+  // The point taken from the fit lies on the brow, where the clean scan's was read.
+  const double eye_mouth = r.check.eye_mouth;
+  EXPECT_LT(norm(Vec3d(r.landmarks.image_points[kPoint]) - Vec3d(at)), 0.1 * eye_mouth);
+  EXPECT_EQ(r.parameters["point_check"]["taken_from_fit"][0]["point"], kPoint);
+  EXPECT_NE(pipeline::describe_fit(r).find("brows: right brow (image point 20) was read"), std::string::npos)
+      << pipeline::describe_fit(r);
 }
 
 }  // namespace
