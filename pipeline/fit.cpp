@@ -297,12 +297,13 @@ Vec3f on_base(const Mesh& template_mesh, const TriangleScene& template_scene, in
 // most of the 51 points are not among them, and the base between the feature points lies on the scan:
 // a point read on the tongue, or a lip dragged there by one misread point while its neighbours stay
 // on the lip, stands off the base by what no RMS over all points shows.
-std::array<Vec3f, landmarks::kPoints> measure_points(const store::TemplateRecord& tmpl,
-                                                     const SubdivisionHierarchy& hierarchy, const BaseFit& fit,
-                                                     const std::array<Vec3f, landmarks::kPoints>& template_points,
-                                                     const store::LandmarkRecord& found, FitCheck& check) {
+std::array<Vec3f, landmarks::kPoints> measure_points(
+    const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, const BaseFit& fit,
+    const std::array<Vec3f, landmarks::kPoints>& template_points, const store::LandmarkRecord& found,
+    FitCheck& check) {
   std::array<Vec3f, landmarks::kPoints> expected_points{};
-  if (found.image_points.size() != std::size_t(landmarks::kPoints) || fit.base.empty()) return expected_points;
+  if (found.image_points.size() != std::size_t(landmarks::kPoints) || fit.base.empty())
+    return expected_points;
   const TriangleScene template_scene(tmpl.mesh.vertices, tmpl.mesh.faces, TriangleScene::Build::Medium);
   const double template_unit = landmarks::eye_mouth_distance(template_points);
   const double unit = fit.to_scan.scale * template_unit;
@@ -332,9 +333,8 @@ std::array<int, 2> contour_neighbours(int i) {
     int first, last;
     bool closed;
   };
-  static constexpr Contour contours[] = {{17, 21, false}, {22, 26, false}, {27, 30, false},
-                                         {31, 35, false}, {36, 41, true},  {42, 47, true},
-                                         {48, 59, true},  {60, 67, true}};
+  static constexpr Contour contours[] = {{17, 21, false}, {22, 26, false}, {27, 30, false}, {31, 35, false},
+                                         {36, 41, true},  {42, 47, true},  {48, 59, true},  {60, 67, true}};
   for (const Contour& c : contours) {
     if (i < c.first || i > c.last) continue;
     const int n = c.last - c.first + 1, k = i - c.first;
