@@ -1,16 +1,21 @@
 #pragma once
 // JSON text from files and bank attributes, parsed with a nesting limit: nlohmann::json prints and
 // compares nested values recursively, so a value nested a hundred thousand deep (in a damaged or
-// hostile file) would overflow the stack long after parsing it succeeded. Header-only; a target that
-// includes it links nlohmann_json.
+// hostile file) would overflow the stack long after parsing it succeeded. And numbers written into
+// JSON, which has no NaN. Header-only; a target that includes it links nlohmann_json.
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <string>
 #include <string_view>
 
 #include "core/errors.h"
 
 namespace skinbank {
+
+//! `v`, or null where it is NaN or infinite (a figure not measured: JSON has no such numbers, and
+//! nlohmann::json would print them as null without saying so).
+inline nlohmann::json json_number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 //! Deepest nesting of arrays and objects accepted by parse_json.
 inline constexpr int kMaxJsonDepth = 64;

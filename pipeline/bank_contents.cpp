@@ -13,7 +13,6 @@
 namespace skinbank::pipeline {
 namespace {
 
-nlohmann::json number_or_null(double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); }
 
 }  // namespace
 
@@ -54,10 +53,10 @@ nlohmann::json subject_json(const store::SubjectInfo& i) {
       {"tool_version", i.tool_version},
       {"created_utc", i.created_utc},
       {"landmark_method", i.landmark_method.empty() ? nlohmann::json() : nlohmann::json(i.landmark_method)},
-      {"fit_quality", number_or_null(i.fit_quality)},
-      {"fit_coverage", number_or_null(i.fit_coverage)},
-      {"landmark_residual", number_or_null(i.landmark_residual)},
-      {"detection_score", number_or_null(i.detection_score)},
+      {"fit_quality", json_number(i.fit_quality)},
+      {"fit_coverage", json_number(i.fit_coverage)},
+      {"landmark_residual", json_number(i.landmark_residual)},
+      {"detection_score", json_number(i.detection_score)},
       {"forced", i.forced}};
   // A subject stored with its unit: the fit's errors also as lengths in that unit.
   if (params.is_object() && params.contains("units") && params["units"].is_string() &&

@@ -13,6 +13,7 @@
 #include "compute/template_fairing.h"
 #include "compute/vertex_clustering.h"
 #include "core/error_context.h"
+#include "core/json_text.h"
 #include "pipeline/detail/process.h"
 #include "pipeline/detail/read_ahead.h"
 #include "pipeline/operation_options.h"
@@ -490,16 +491,15 @@ std::string describe_fit(const FitJobResult& r) {
 }
 
 nlohmann::json fit_check_json(const FitCheck& check, const std::string& landmark_method, bool forced) {
-  auto number = [](double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); };
   nlohmann::json taken = nlohmann::json::array();
   for (const FitCheck::TakenPoint& t : check.taken_from_fit) taken.push_back(t.point);
   return {{"landmark_method", landmark_method},
-          {"fit_quality", number(check.quality)},
-          {"fit_coverage", number(check.coverage)},
-          {"landmark_residual", number(check.residual)},
-          {"detection_score", number(check.detection_score)},
+          {"fit_quality", json_number(check.quality)},
+          {"fit_coverage", json_number(check.coverage)},
+          {"landmark_residual", json_number(check.residual)},
+          {"detection_score", json_number(check.detection_score)},
           {"worst_point", check.worst_point},
-          {"worst_point_distance", number(check.worst_distance)},
+          {"worst_point_distance", json_number(check.worst_distance)},
           {"points_taken_from_fit", taken},
           {"forced", forced}};
 }

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "compute/self_intersection.h"
+#include "core/json_text.h"
 #include "pipeline/bank_contents.h"
 #include "pipeline/fit.h"
 #include "pipeline/render.h"
@@ -23,7 +24,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 // What a person looking for misfits should see first about a subject, one phrase each.
 std::vector<std::string> subject_warnings(const store::Bank& bank, const std::string& id,
@@ -216,13 +216,13 @@ nlohmann::json subject_row(const store::Bank& bank, const std::string& id, const
   const store::SubjectInfo info = bank.info(id);
   nlohmann::json s;
   s["id"] = id;
-  s["fit_quality"] = number_or_null(info.fit_quality);
-  s["detection_score"] = number_or_null(info.detection_score);
-  s["landmark_residual"] = number_or_null(info.landmark_residual);
+  s["fit_quality"] = json_number(info.fit_quality);
+  s["detection_score"] = json_number(info.detection_score);
+  s["landmark_residual"] = json_number(info.landmark_residual);
   s["mapped_of_covered"] = info.covered_count
                                ? nlohmann::json(double(info.mapped_count) / double(info.covered_count))
                                : nlohmann::json();
-  s["fit_rms"] = number_or_null(info.fit_rms);
+  s["fit_rms"] = json_number(info.fit_rms);
   s["vertices"] = info.vertex_count;
   const auto params =
       nlohmann::json::parse(info.parameters_json.empty() ? "{}" : info.parameters_json, nullptr, false);

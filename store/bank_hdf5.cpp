@@ -261,7 +261,6 @@ void check_indices(std::span<const Tri> faces, std::uint64_t vertex_count, const
 
 namespace {
 
-nlohmann::json number_or_null(double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); }
 
 }  // namespace
 
@@ -276,18 +275,18 @@ std::optional<std::string> summary_text(const SubjectInfo& i) {
                             {"covered_count", i.covered_count},
                             {"base_loop_levels", i.base_loop_levels},
                             {"domain_levels", i.domain_levels},
-                            {"fit_rms", number_or_null(i.fit_rms)},
-                            {"fit_max", number_or_null(i.fit_max)},
+                            {"fit_rms", json_number(i.fit_rms)},
+                            {"fit_max", json_number(i.fit_max)},
                             {"parameters", i.parameters_json},
                             {"tool_version", i.tool_version},
                             {"created_utc", i.created_utc},
-                            {"to_scan_scale", number_or_null(t.scale)},
+                            {"to_scan_scale", json_number(t.scale)},
                             {"to_scan_rotation", t.rotation},
                             {"to_scan_translation", t.translation},
-                            {"fit_quality", number_or_null(i.fit_quality)},
-                            {"fit_coverage", number_or_null(i.fit_coverage)},
-                            {"landmark_residual", number_or_null(i.landmark_residual)},
-                            {"detection_score", number_or_null(i.detection_score)},
+                            {"fit_quality", json_number(i.fit_quality)},
+                            {"fit_coverage", json_number(i.fit_coverage)},
+                            {"landmark_residual", json_number(i.landmark_residual)},
+                            {"detection_score", json_number(i.detection_score)},
                             {"landmark_method", i.landmark_method},
                             {"forced", i.forced},
                             {"texture_file", i.texture_file},
