@@ -15,7 +15,9 @@ namespace skinbank {
 
 //! `v`, or null where it is NaN or infinite (a figure not measured: JSON has no such numbers, and
 //! nlohmann::json would print them as null without saying so).
-inline nlohmann::json json_number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+inline nlohmann::json json_number(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
 
 //! Deepest nesting of arrays and objects accepted by parse_json.
 inline constexpr int kMaxJsonDepth = 64;

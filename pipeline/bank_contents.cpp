@@ -11,10 +11,7 @@
 #include "stream/mesh_reader.h"
 
 namespace skinbank::pipeline {
-namespace {
-
-
-}  // namespace
+namespace {}  // namespace
 
 nlohmann::json landmarks_json(const store::LandmarkRecord& l) {
   nlohmann::json points = nlohmann::json::object();

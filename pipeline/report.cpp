@@ -24,7 +24,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-
 // What a person looking for misfits should see first about a subject, one phrase each.
 std::vector<std::string> subject_warnings(const store::Bank& bank, const std::string& id,
                                           const store::SubjectInfo& info) {
