@@ -259,8 +259,6 @@ void check_indices(std::span<const Tri> faces, std::uint64_t vertex_count, const
                            std::to_string(v) + " of " + std::to_string(vertex_count));
 }
 
-namespace {}  // namespace
-
 std::optional<std::string> summary_text(const SubjectInfo& i) {
   const Similarity& t = i.to_scan;
   const nlohmann::json j = {{"id", i.id},

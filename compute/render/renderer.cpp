@@ -692,14 +692,21 @@ struct PixelSum {
   }
 };
 
-// Tiles of 16x16 pixels: enough work per task, and coherent rays within a task.
+// The picture in parallel tiles of 16x16 pixels (enough work per task, and coherent rays within a
+// task): fn(rows, cols) for each tile, its pixels' ranges of y and x.
+template <typename TileFn>
+void for_each_tile(std::uint32_t height, std::uint32_t width, const TileFn& fn) {
+  using Range = tbb::blocked_range2d<std::uint32_t>;
+  tbb::parallel_for(Range(0, height, 16, 0, width, 16),
+                    [&](const Range& tile) { fn(tile.rows(), tile.cols()); });
+}
+
 template <typename PixelFn>
 void for_each_pixel(std::uint32_t height, std::uint32_t width, const PixelFn& fn) {
-  tbb::parallel_for(tbb::blocked_range2d<std::uint32_t>(0, height, 16, 0, width, 16),
-                    [&](const tbb::blocked_range2d<std::uint32_t>& tile) {
-                      for (std::uint32_t y = tile.rows().begin(); y != tile.rows().end(); ++y)
-                        for (std::uint32_t x = tile.cols().begin(); x != tile.cols().end(); ++x) fn(x, y);
-                    });
+  for_each_tile(height, width, [&](const auto& rows, const auto& cols) {
+    for (std::uint32_t y = rows.begin(); y != rows.end(); ++y)
+      for (std::uint32_t x = cols.begin(); x != cols.end(); ++x) fn(x, y);
+  });
 }
 
 // What a sample ray draws: its hit (when `drawn`), whether that is a back face, and the ray's direction.
@@ -709,7 +716,7 @@ struct Traced {
   Vec3f direction;
 };
 
-// Traces every sample ray of the picture in the parallel tiles of for_each_pixel and calls
+// Traces every sample ray of the picture in the parallel tiles of for_each_tile and calls
 // fn(x, y, samples) for each pixel (x, y) with its n * n samples (sample j * n + i). t_far(x, y, q)
 // bounds the ray of sample q. A tile's rays are cast together in blocks of 4x4 pixels, a pixel's
 // samples side by side, so that a ray packet holds neighbouring, parallel (orthographic) or nearly
@@ -718,47 +725,42 @@ template <typename FarFn, typename PixelFn>
 void trace_samples(const RenderScene& scene, const Shader& shader, const RenderOptions& o, const Camera& cam,
                    std::uint32_t width, const FarFn& t_far, const PixelFn& fn) {
   const std::uint32_t n = o.samples, nn = n * n;
-  tbb::parallel_for(tbb::blocked_range2d<std::uint32_t>(0, o.height, 16, 0, width, 16),
-                    [&](const tbb::blocked_range2d<std::uint32_t>& tile) {
-                      constexpr std::uint32_t block = 4;
-                      const auto& rows = tile.rows();
-                      const auto& cols = tile.cols();
-                      // The tile's pixels in the order their rays are cast.
-                      auto for_each = [&](const auto& visit) {
-                        for (std::uint32_t by = rows.begin(); by < rows.end(); by += block)
-                          for (std::uint32_t bx = cols.begin(); bx < cols.end(); bx += block)
-                            for (std::uint32_t y = by; y < std::min(by + block, rows.end()); ++y)
-                              for (std::uint32_t x = bx; x < std::min(bx + block, cols.end()); ++x)
-                                visit(x, y);
-                      };
-                      std::vector<Ray> rays;
-                      rays.reserve(std::size_t(rows.size()) * cols.size() * nn);
-                      for_each([&](std::uint32_t x, std::uint32_t y) {
-                        for (std::uint32_t q = 0; q < nn; ++q) {
-                          Ray r;
-                          sample_ray(cam, x, y, q % n, q / n, n, r.origin, r.direction);
-                          r.t_far = t_far(x, y, q);
-                          rays.push_back(r);
-                        }
-                      });
-                      std::vector<SurfaceHit> hits(rays.size());
-                      std::vector<std::uint8_t> met(rays.size());
-                      scene.intersect(rays, hits, met, o.projection == Projection::Orthographic);
-                      std::vector<Traced> samples(nn);
-                      std::size_t k = 0;
-                      for_each([&](std::uint32_t x, std::uint32_t y) {
-                        for (Traced& t : samples) {
-                          const Ray& r = rays[k];
-                          t = {};
-                          t.direction = r.direction;
-                          t.hit = hits[k];
-                          t.drawn = met[k] && drawn_hit_from(scene, shader, o, r.origin, r.direction, r.t_far,
-                                                             t.hit, t.back);
-                          ++k;
-                        }
-                        fn(x, y, std::span<const Traced>(samples));
-                      });
-                    });
+  for_each_tile(o.height, width, [&](const auto& rows, const auto& cols) {
+    constexpr std::uint32_t block = 4;
+    // The tile's pixels in the order their rays are cast.
+    auto for_each = [&](const auto& visit) {
+      for (std::uint32_t by = rows.begin(); by < rows.end(); by += block)
+        for (std::uint32_t bx = cols.begin(); bx < cols.end(); bx += block)
+          for (std::uint32_t y = by; y < std::min(by + block, rows.end()); ++y)
+            for (std::uint32_t x = bx; x < std::min(bx + block, cols.end()); ++x) visit(x, y);
+    };
+    std::vector<Ray> rays;
+    rays.reserve(std::size_t(rows.size()) * cols.size() * nn);
+    for_each([&](std::uint32_t x, std::uint32_t y) {
+      for (std::uint32_t q = 0; q < nn; ++q) {
+        Ray r;
+        sample_ray(cam, x, y, q % n, q / n, n, r.origin, r.direction);
+        r.t_far = t_far(x, y, q);
+        rays.push_back(r);
+      }
+    });
+    std::vector<SurfaceHit> hits(rays.size());
+    std::vector<std::uint8_t> met(rays.size());
+    scene.intersect(rays, hits, met, o.projection == Projection::Orthographic);
+    std::vector<Traced> samples(nn);
+    std::size_t k = 0;
+    for_each([&](std::uint32_t x, std::uint32_t y) {
+      for (Traced& t : samples) {
+        const Ray& r = rays[k];
+        t = {};
+        t.direction = r.direction;
+        t.hit = hits[k];
+        t.drawn = met[k] && drawn_hit_from(scene, shader, o, r.origin, r.direction, r.t_far, t.hit, t.back);
+        ++k;
+      }
+      fn(x, y, std::span<const Traced>(samples));
+    });
+  });
 }
 
 // The overlay's segments whose midpoint the surface does not hide, as thin anti-aliased lines.
