@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cassert>
 #include <cmath>
 #include <optional>
 
@@ -95,15 +96,21 @@ struct HeightSample {
 //! concavities, cutting convexities); the ripples, narrower than the footprint, average out. nullopt
 //! when even a plane is not determined.
 std::optional<double> loess_height(std::span<const HeightSample> samples) {
+  // A footprint's samples (its rays and the centre) fit in fixed storage: no allocation per vertex.
+  constexpr int kMaxSamples = int(kFootprintRays) + 1;
+  using Design = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxSamples, 6>;
+  using Column = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxSamples, 1>;
   const Eigen::Index n = Eigen::Index(samples.size());
   if (n < 3) return std::nullopt;
-  std::vector<double> robust(samples.size(), 1.0);
+  assert(n <= kMaxSamples);  // the centre and the rings' rays
+  std::array<double, kMaxSamples> robust;
+  robust.fill(1.0);
   double height = 0;
   for (int iteration = 0; iteration <= kRobustnessIterations; ++iteration) {
-    std::optional<Eigen::VectorXd> coefficients;
+    std::optional<Column> coefficients;
     for (const int terms : {6, 3}) {
-      Eigen::MatrixXd a(n, terms);
-      Eigen::VectorXd b(n);
+      Design a(n, terms);
+      Column b(n);
       for (Eigen::Index j = 0; j < n; ++j) {
         const HeightSample& s = samples[std::size_t(j)];
         const double w = std::sqrt(s.w * robust[std::size_t(j)]);
@@ -117,7 +124,7 @@ std::optional<double> loess_height(std::span<const HeightSample> samples) {
         }
         b(j) = w * s.h;
       }
-      Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+      Eigen::ColPivHouseholderQR<Design> qr(a);
       // Coordinates are in bandwidth units, so a pivot 1e-3 of the largest means an extrapolation far
       // outside the samples' spread: treat it as undetermined.
       qr.setThreshold(1e-3);
@@ -127,19 +134,20 @@ std::optional<double> loess_height(std::span<const HeightSample> samples) {
       }
     }
     if (!coefficients) return std::nullopt;
-    const Eigen::VectorXd& c = *coefficients;
+    const Column& c = *coefficients;
     height = c(0);
     if (iteration == kRobustnessIterations) break;
-    std::vector<double> residual(samples.size());
+    std::array<double, kMaxSamples> residual, sorted;
     for (std::size_t j = 0; j < samples.size(); ++j) {
       const HeightSample& s = samples[j];
       double f = c(0) + c(1) * s.x + c(2) * s.y;
       if (c.size() == 6) f += c(3) * s.x * s.x + c(4) * s.x * s.y + c(5) * s.y * s.y;
       residual[j] = std::abs(s.h - f);
     }
-    std::vector<double> sorted = residual;
-    std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
-    const double scale = 6 * sorted[sorted.size() / 2];
+    std::copy_n(residual.begin(), samples.size(), sorted.begin());
+    const auto middle = sorted.begin() + std::ptrdiff_t(samples.size() / 2);
+    std::nth_element(sorted.begin(), middle, sorted.begin() + std::ptrdiff_t(samples.size()));
+    const double scale = 6 * *middle;
     if (!(scale > 0)) break;  // an exact fit: nothing to re-weight
     for (std::size_t j = 0; j < samples.size(); ++j) {
       const double u = residual[j] / scale;

@@ -21,7 +21,11 @@ std::uint8_t to_byte(float v) {
 }  // namespace
 
 Rgba8 to_srgb8(const Rgb& c, float alpha) {
-  return {to_byte(srgb_encode(c.r)), to_byte(srgb_encode(c.g)), to_byte(srgb_encode(c.b)), to_byte(alpha)};
+  // Grey pictures (the landmark search's) have three equal channels: one power function, not three.
+  const std::uint8_t r = to_byte(srgb_encode(c.r));
+  const std::uint8_t g = c.g == c.r ? r : to_byte(srgb_encode(c.g));
+  const std::uint8_t b = c.b == c.r ? r : c.b == c.g ? g : to_byte(srgb_encode(c.b));
+  return {r, g, b, to_byte(alpha)};
 }
 
 Rgb to_linear(const Rgba8& c) {
