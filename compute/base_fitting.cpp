@@ -11,6 +11,7 @@
 #include <cmath>
 #include <optional>
 
+#include "compute/self_intersection.h"
 #include "compute/vertex_normals.h"
 #include "core/errors.h"
 
@@ -264,6 +265,34 @@ std::size_t unfold(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, std:
   return changed;
 }
 
+//! The crossing guard (with FitOptions::fold_guard). The fold guard looks at one face at a time; two
+//! sheets of the base can still pass through each other without either face turning over: the
+//! template's closed lips where the scan's lips roll into the mouth, each lip's vertices projected onto
+//! the other's skin. While some pairs of refined faces cross, every corner of such a face takes a step
+//! back towards its RBF position (its move halved; after kMaxHalvings halvings it keeps its RBF
+//! position), and is no longer on the scan. A base that still crosses itself then has its RBF shape
+//! there, which the fit's check judges. Returns the number of vertices moved.
+std::size_t uncross(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, std::vector<char>& on_scan,
+                    std::span<const Tri> faces) {
+  std::vector<int> halvings(rbf.size(), 0);
+  std::size_t changed = 0;
+  for (int round = 0; round <= kMaxHalvings; ++round) {
+    const SelfIntersections crossing = find_self_intersections(refined, faces, faces.size());
+    if (crossing.pairs == 0) break;
+    std::vector<char> marked(rbf.size(), 0);
+    for (const auto& [a, b] : crossing.examples)
+      for (const std::uint32_t f : {a, b})
+        for (const std::uint32_t v : faces[f]) marked[v] = 1;
+    for (std::size_t v = 0; v < rbf.size(); ++v) {
+      if (!marked[v] || refined[v] == rbf[v]) continue;
+      changed += halvings[v] == 0;
+      refined[v] = ++halvings[v] > kMaxHalvings ? rbf[v] : rbf[v] + (refined[v] - rbf[v]) * 0.5f;
+      on_scan[v] = 0;
+    }
+  }
+  return changed;
+}
+
 //! Tangential relaxation (FitOptions::relaxation_steps): the projection moves each vertex along its
 //! own normal, so where the normals converge (into a crease, round a nostril's rim, the mouth's corners)
 //! neighbouring vertices bunch up on the scan, and the base's faces there are squashed against the
@@ -424,7 +453,10 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches,
   });
   if (options.relaxation_steps > 0)
     relax(fit.base, refined, fit.on_scan, hierarchy.base_faces(), options, edge, project);
-  if (options.fold_guard) fit.unfolded = unfold(fit.base, refined, fit.on_scan, hierarchy.base_faces());
+  if (options.fold_guard) {
+    fit.unfolded = unfold(fit.base, refined, fit.on_scan, hierarchy.base_faces());
+    fit.uncrossed = uncross(fit.base, refined, fit.on_scan, hierarchy.base_faces());
+  }
   fit.base = std::move(refined);
   fit.projected = std::size_t(std::count(fit.on_scan.begin(), fit.on_scan.end(), 1));
   fit.kept = fit.base.size() - fit.projected;

@@ -58,6 +58,10 @@
 // other two takes a step back: first it takes the mean move of its refined neighbours (a ray that met
 // the other lip is brought in line with the surface around it), then its move is halved, and after
 // four halvings it keeps its RBF position, as a hole does (the RBF template has no fold, so this ends).
+// Two sheets of the base can also pass through each other without a face turning over (the template's
+// closed lips where the scan's lips roll into the mouth, each lip's vertices projected onto the other's
+// skin): while some faces cross, every corner of a crossing face halves its move, and after four
+// halvings keeps its RBF position (the crossing guard; compute/self_intersection.h finds the pairs).
 // Only folds are refused: bounding the faces' stretch against the RBF shape by pulling vertices back
 // was tried and made transfers worse, since a vertex pulled back off the scan leaves a kink in the
 // base's normals that the skin's offsets amplify (docs/complete-reconstruction.md). A vertex held back
@@ -93,7 +97,8 @@ struct FitOptions {
   //! Fold guard: no refinement move may fold a base face over, i.e. turn its normal by 90 degrees or
   //! more against the face's shape on the RBF-deformed template; the most departing vertex of a folded
   //! face takes its neighbours' mean move, then halves it, then keeps its RBF position, until no face
-  //! is folded (see the file comment). false = the moves as projected.
+  //! is folded (see the file comment); then, while two faces of the base cross each other, their
+  //! corners step back towards their RBF positions (the crossing guard). false = the moves as projected.
   bool fold_guard = true;
   //! Tangential relaxation after the projection, before the fold guard: steps in which every refined
   //! vertex slides along the base towards the template's (RBF-deformed) spacing of vertices and is
@@ -126,6 +131,7 @@ struct BaseFit {
   std::size_t projected = 0;             //!< base vertices moved onto the scan
   std::size_t kept = 0;                  //!< base vertices that kept their RBF position
   std::size_t unfolded = 0;              //!< refined vertices whose move the fold guard shortened or undid
+  std::size_t uncrossed = 0;             //!< refined vertices of crossing faces the crossing guard took back
   std::size_t spread_features = 0;       //!< feature points moved apart (FitOptions::min_feature_spacing)
 };
 

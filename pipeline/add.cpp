@@ -451,6 +451,10 @@ void complete_options(AddOptions& o) {
   o.fit.scan = o.scan;
   o.fit.keep_proxy = o.stages == 2;
   o.fit.attributes = stream::AttributeUse::Kept;
+  o.fit.millimetres_per_unit = o.unit == LengthUnit::Millimetre   ? 1.0
+                               : o.unit == LengthUnit::Centimetre ? 10.0
+                               : o.unit == LengthUnit::Metre      ? 1000.0
+                                                                  : NAN;
   if (o.id.empty()) o.id = o.scan.stem().string();
   if (!store::valid_subject_id(o.id))
     throw InvalidInput("invalid subject id '" + o.id +

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "compute/landmarks/image_landmarks.h"
+#include "compute/self_intersection.h"
 #include "compute/template_fairing.h"
 #include "compute/vertex_clustering.h"
 #include "core/error_context.h"
@@ -501,6 +502,7 @@ nlohmann::json fit_check_json(const FitCheck& check, const std::string& landmark
           {"worst_point", check.worst_point},
           {"worst_point_distance", json_number(check.worst_distance)},
           {"points_taken_from_fit", taken},
+          {"base_crossing_pairs", check.crossing_pairs},
           {"forced", forced}};
 }
 
@@ -698,12 +700,36 @@ void automatic_landmarks(FitRun& f, const std::function<const TriangleScene&()>&
     r.landmarks_used.push_back({f.tmpl.landmark_names[i], f.matches.scan_points[i]});
 }
 
+// Whether the fitted base crosses itself (FitCheck::crossing_pairs): the fold guard keeps each face
+// from turning over against its RBF shape, but two sheets of the base can still pass through each
+// other, a closed template's lips where the scan's lips roll into the mouth. Such a base looks right
+// in an RMS and is not a surface; every transfer onto it and exaggeration of it carries the fold.
+void find_crossings(FitRun& f) {
+  FitCheck& check = f.r.check;
+  const std::vector<Tri>& faces = f.hierarchy.base_faces();
+  const SelfIntersections crossing = find_self_intersections(f.r.fit.base, faces, 1);
+  check.crossing_pairs = crossing.pairs;
+  if (crossing.examples.empty() || f.tmpl.landmark_names.empty()) return;
+  // The first pair's first face, on the template: a base face's parent is its index over 4 per level.
+  const std::size_t parent = crossing.examples.front().first >> (2 * f.hierarchy.base_levels());
+  const Tri& t = f.tmpl.mesh.faces[parent];
+  const Vec3d middle = (Vec3d(f.tmpl.mesh.vertices[t[0]]) + Vec3d(f.tmpl.mesh.vertices[t[1]]) +
+                        Vec3d(f.tmpl.mesh.vertices[t[2]])) /
+                       3.0;
+  double nearest = INFINITY;
+  for (std::size_t k = 0; k < f.tmpl.landmark_names.size(); ++k) {
+    const double d = squared_norm(Vec3d(f.tmpl.mesh.vertices[f.tmpl.landmark_vertices[k]]) - middle);
+    if (d < nearest) nearest = d, check.crossing_near = f.tmpl.landmark_names[k];
+  }
+}
+
 // The fit-quality check: the base must lie on the scan, the landmarks must have a face's proportions
-// (a similarity cannot absorb a misplaced or mirrored point), and each image point must lie where the
-// fitted template puts it.
+// (a similarity cannot absorb a misplaced or mirrored point), each image point must lie where the
+// fitted template puts it, and the base must not cross itself.
 void judge_fit(FitRun& f) {
   FitJobResult& r = f.r;
   FitCheck& check = r.check;
+  find_crossings(f);
   check.coverage = r.fit.base.empty() ? 0 : double(r.fit.projected) / double(r.fit.base.size());
   // ICP's landmarks are the template's own points moved: no evidence of a face, so no quality either
   // (a single triangle under the template "covers" most of it).
@@ -727,13 +753,23 @@ void judge_fit(FitRun& f) {
     check.problem = text;
   }
   if (check.problem.empty() && check.worst_distance > kMaxPointDistance) {
-    char text[320];
-    std::snprintf(
-        text, sizeof text,
-        "%s (image point %d) is %.2f of the eye-mouth distance (%.3g in the scan's units) from where "
-        "the fitted template puts it, more than %.2f",
-        point_region(check.worst_point).c_str(), check.worst_point, check.worst_distance,
-        check.worst_distance * check.eye_mouth, kMaxPointDistance);
+    char length[64], text[320];
+    const double distance = check.worst_distance * check.eye_mouth;
+    if (std::isfinite(f.o.millimetres_per_unit))
+      std::snprintf(length, sizeof length, "%.1f mm", distance * f.o.millimetres_per_unit);
+    else
+      std::snprintf(length, sizeof length, "%.3g in the scan's units", distance);
+    std::snprintf(text, sizeof text,
+                  "%s (image point %d) is %.2f of the eye-mouth distance (%s) from where the fitted "
+                  "template puts it, more than %.2f",
+                  point_region(check.worst_point).c_str(), check.worst_point, check.worst_distance, length,
+                  kMaxPointDistance);
+    check.problem = text;
+  }
+  if (check.problem.empty() && check.crossing_pairs > 0) {
+    char text[256];
+    std::snprintf(text, sizeof text, "the base model crosses itself: %llu pairs of its faces meet, near %s",
+                  static_cast<unsigned long long>(check.crossing_pairs), check.crossing_near.c_str());
     check.problem = text;
   }
   check.passed = check.problem.empty();
@@ -757,6 +793,7 @@ void record_parameters(FitRun& f) {
                                    {"max_distance", kMaxPointDistance},
                                    {"taken_from_fit", taken}};
   }
+  r.parameters["base_crossing_pairs"] = r.check.crossing_pairs;
   r.parameters["landmarks"] = o.landmarks ? o.landmarks->filename().string() : std::string("automatic");
   r.parameters["landmark_method"] = r.landmark_method;
   r.parameters["up"] = o.up.value_or("searched");
@@ -770,7 +807,8 @@ void record_parameters(FitRun& f) {
   r.parameters["proxy_triangles"] = r.proxy_triangles;
   r.parameters["refined_vertices"] = r.fit.projected;
   r.parameters["kept_rbf_vertices"] = r.fit.kept;
-  r.parameters["unfolded_vertices"] = r.fit.unfolded;  // stepped back by the fold guard (of the kept ones)
+  r.parameters["unfolded_vertices"] = r.fit.unfolded;    // stepped back by the fold guard (of the kept ones)
+  r.parameters["uncrossed_vertices"] = r.fit.uncrossed;  // and by the crossing guard
   r.parameters["min_feature_spacing"] = o.fit.min_feature_spacing;
   r.parameters["spread_feature_points"] = r.fit.spread_features;  // RBF targets moved apart
 }

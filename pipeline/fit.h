@@ -4,6 +4,7 @@
 // released on return.
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -51,6 +52,9 @@ struct FitJobOptions {
   //! parse_axis reads them. Absent: every orientation is searched.
   std::optional<std::string> up, front;
   bool force = false;  //!< keep a fit that fails the quality check (and fit by ICP when no face is found)
+  //! Millimetres per scan unit when the caller knows the scan's unit (add's `unit`): a refusal then
+  //! gives its distances in mm. NaN: in the scan's units.
+  double millimetres_per_unit = NAN;
   Projection projection = Projection::Normal;
   int base_levels = 1;
   //! Triangles of the refinement proxy; 0: automatic (auto_proxy_triangles).
@@ -89,6 +93,11 @@ struct FitCheck {
     double distance = NAN;
   };
   std::vector<TakenPoint> taken_from_fit;
+  //! Pairs of base faces that cross each other (other than at a shared corner or edge): a base folded
+  //! through itself, as a closed template's lips are where the scan's lips roll into the mouth. The
+  //! template's named point nearest the first such pair says where (empty when none cross).
+  std::uint64_t crossing_pairs = 0;
+  std::string crossing_near;
   bool passed = false;
   std::string problem;  //!< why it failed, a sentence fragment; empty when passed
 };

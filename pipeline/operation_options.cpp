@@ -204,7 +204,7 @@ std::vector<Option<AddOptions>> add_subject_options() {
   id.check = subject_id_problem;
   OptionSpec unit = with(spec("unit", OptionKind::Choice,
                               "The scan's length unit, recorded with the subject; fit errors are then also "
-                              "given in it"),
+                              "given in it, and a refused fit's distances in mm"),
                          kFrontEnds | kManifest | kStored, {}, "not recorded");
   unit.stored_as = "units";  // as banks have always stored it
   return {

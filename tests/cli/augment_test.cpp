@@ -5,6 +5,7 @@
 
 #include <fstream>
 #include <map>
+#include <regex>
 #include <string>
 
 #include "benchmarks/scan_degradation.h"
@@ -148,6 +149,16 @@ TEST_F(Augment, AutomaticLandmarksOfTheDegradedScanAreRefusedNamingThePoint) {
   EXPECT_NE(r.out.find("from where the fitted template puts it"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("mouth: "), std::string::npos) << r.out;
   EXPECT_FALSE(std::filesystem::exists(dir_->path() / "auto.ply"));
+
+  // Told the scan's unit, `add` gives the distance as a length (the facefuns faces are in mm), and the
+  // bank keeps what it held.
+  const std::string before = testing::file_bytes(bank_);
+  const Outcome added = run("add " + q(bank_) + " " + q(low_) + " --unit mm --id low");
+  EXPECT_EQ(added.code, 1) << added.out;
+  EXPECT_TRUE(
+      std::regex_search(added.out, std::regex(R"(of the eye-mouth distance \(\d+\.\d mm\) from where)")))
+      << added.out;
+  EXPECT_EQ(testing::file_bytes(bank_), before);
 }
 
 TEST_F(Augment, SeveralSkinsNeedThePlaceholderAndWriteOneFileEach) {

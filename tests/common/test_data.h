@@ -4,6 +4,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
 
@@ -18,6 +20,12 @@ inline std::filesystem::path data_path(const std::string& name) {
   auto p = data_dir() / name;
   if (!std::filesystem::exists(p)) ADD_FAILURE() << "missing shared data file " << p;
   return p;
+}
+
+//! The whole file as bytes ("" when it cannot be read).
+inline std::string file_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 //! A fresh directory under the system temp folder, removed when the object goes away.

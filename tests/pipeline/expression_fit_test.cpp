@@ -6,10 +6,12 @@
 
 #include <algorithm>
 #include <fstream>
+#include <regex>
 #include <string>
 
 #include "benchmarks/dense_correspondence.h"
 #include "benchmarks/ict_expressions.h"
+#include "compute/self_intersection.h"
 #include "compute/vertex_normals.h"
 #include "core/errors.h"
 #include "pipeline/fit.h"
@@ -38,8 +40,9 @@ struct Composed {
   Mesh mesh;
 };
 
-Composed compose(const testing::TempDir& dir, const bench::Expression& e) {
-  const std::filesystem::path identity = testing::data_path(std::string("ict-facekit/") + kIdentity);
+Composed compose(const testing::TempDir& dir, const bench::Expression& e,
+                 const char* identity_file = kIdentity) {
+  const std::filesystem::path identity = testing::data_path(std::string("ict-facekit/") + identity_file);
   Composed c{dir / (e.name + ".obj"), {}};
   bench::write_composed(identity, bench::compose_positions(testing::data_dir(), identity, e), c.path);
   c.mesh = stream::read_mesh(c.path);
@@ -194,6 +197,45 @@ TEST(PointCheck, APointMisreadAloneIsTakenFromTheFitWhileItsContourStaysOnTheBas
   EXPECT_EQ(r.parameters["point_check"]["taken_from_fit"][0]["point"], kPoint);
   EXPECT_NE(pipeline::describe_fit(r).find("brows: right brow (image point 20) was read"), std::string::npos)
       << pipeline::describe_fit(r);
+}
+
+TEST(ExpressionFit, LipsRolledIntoTheMouthLeaveNoBaseThatCrossesItselfAndOneThatDoesIsRefused) {
+  // Lips pressed, shrugged and puckered (the benchmark's mix 3: mouthDimple_L, mouthPress_L,
+  // mouthShrugLower, mouthPucker) roll into the mouth, and each of the template's closed lips was
+  // projected onto the other's skin: 26 pairs of base faces crossed, while every image point lay where
+  // the base puts it. The crossing guard takes those faces' corners back towards their RBF positions.
+  const testing::TempDir dir;
+  const Fitter fitter;
+  const bench::Expression pressed = bench::random_expressions(testing::data_dir(), 2, 4).at(3);
+  ASSERT_EQ(pressed.mix.size(), 4u);
+  const Composed scan = compose(dir, pressed, "identity000.obj");
+  const pipeline::FitJobResult r = fitter.fit(scan.path, /*force=*/false);
+  EXPECT_TRUE(r.check.passed) << r.check.problem;
+  EXPECT_EQ(r.check.crossing_pairs, 0u);
+  EXPECT_EQ(find_self_intersections(r.fit.base, fitter.hierarchy.base_faces()).pairs, 0u);
+  EXPECT_GT(r.fit.uncrossed, 0u) << "the guard had work to do here";
+  EXPECT_LT(r.fit.uncrossed, r.fit.base.size() / 50) << "only the lips' vertices";
+  EXPECT_EQ(r.parameters["base_crossing_pairs"], 0);
+
+  // Without the guards the same base crosses itself (at the lips and, folded, at the eyes), and the
+  // check refuses it naming the place.
+  pipeline::FitJobOptions o;
+  o.scan = scan.path;
+  o.fit.fold_guard = false;
+  try {
+    pipeline::run_fit(fitter.tmpl, fitter.hierarchy, o, nullptr);
+    FAIL() << "a base that crosses itself was accepted";
+  } catch (const InvalidInput& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("the base model crosses itself"), std::string::npos) << what;
+    EXPECT_TRUE(std::regex_search(what, std::regex(R"(\d+ pairs of its faces meet, near [a-z_]+\))")))
+        << what;
+  }
+  o.force = true;
+  const pipeline::FitJobResult forced = pipeline::run_fit(fitter.tmpl, fitter.hierarchy, o, nullptr);
+  EXPECT_TRUE(forced.forced);
+  EXPECT_GT(forced.check.crossing_pairs, 0u);
+  EXPECT_EQ(forced.parameters["base_crossing_pairs"], forced.check.crossing_pairs);
 }
 
 }  // namespace
