@@ -1,7 +1,9 @@
 #pragma once
 // Fitting the template to a scan: the base model (method.md pipeline steps 1-4).
 //   1. similarity of the template's feature points onto the scan's (Umeyama), paper 000 section 3.2;
-//   2. feature-based RBF deformation (Hardy multiquadric + affine), paper 001 section 3.1;
+//   2. feature-based RBF deformation (Hardy multiquadric + affine), paper 001 section 3.1, then a
+//      non-rigid (as-rigid-as-possible) refinement of the deformed template on the scan
+//      (compute/nonrigid_refinement.h; not in the papers);
 //   3. Loop subdivision, paper 001 section 3.2;
 //   4. refinement: each base vertex projected onto the scan along its normal (both directions, nearest
 //      hit; paper 000 section 3.3) or cylindrically (ray from the head's vertical axis through the vertex;
@@ -69,6 +71,7 @@
 
 #include "compute/domain.h"
 #include "compute/embree_scene.h"
+#include "compute/nonrigid_refinement.h"
 #include "compute/rbf_deformation.h"
 #include "compute/similarity.h"
 #include "core/types.h"
@@ -110,6 +113,9 @@ struct FitOptions {
   //! base inherits them, and any exaggeration turns them over. 0 = the targets as matched.
   double min_feature_spacing = 0.5;
   RbfOptions rbf;
+  //! Non-rigid refinement of the RBF-deformed template on the scan before the subdivision
+  //! (compute/nonrigid_refinement.h), with the RBF-deformed template itself as rest shape.
+  NonrigidOptions nonrigid;
 };
 
 //! Matched feature points: template vertex index -> position on the scan (scan frame).
@@ -120,13 +126,14 @@ struct FeatureMatch {
 
 struct BaseFit {
   SimilarityTransform to_scan;           //!< template (normalized) frame -> scan frame
-  std::vector<Vec3f> deformed_template;  //!< after the RBF, scan frame
+  std::vector<Vec3f> deformed_template;  //!< after the RBF and the non-rigid refinement, scan frame
   std::vector<Vec3f> base;               //!< base model (refined), scan frame
   std::vector<char> on_scan;             //!< per base vertex: 1 if moved onto the scan, 0 if kept
   std::size_t projected = 0;             //!< base vertices moved onto the scan
   std::size_t kept = 0;                  //!< base vertices that kept their RBF position
   std::size_t unfolded = 0;              //!< refined vertices whose move the fold guard shortened or undid
   std::size_t spread_features = 0;       //!< feature points moved apart (FitOptions::min_feature_spacing)
+  std::size_t nonrigid_pulled = 0;       //!< template vertices the non-rigid refinement pulled onto the scan
 };
 
 //! \pre matches has >= 6 points; template_mesh is the hierarchy's template.
