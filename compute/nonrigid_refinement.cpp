@@ -59,10 +59,12 @@ NonrigidResult refine_nonrigid(std::span<const Vec3f> rest, std::span<const Vec3
   if (feature_vertices.size() != feature_targets.size())
     throw InvalidInput("nonrigid refinement: feature point lists differ in length");
   for (const std::uint32_t v : feature_vertices)
-    if (v >= n) throw InvalidInput("nonrigid refinement: feature vertex " + std::to_string(v) + " out of range");
+    if (v >= n)
+      throw InvalidInput("nonrigid refinement: feature vertex " + std::to_string(v) + " out of range");
   for (const Tri& t : faces)
     for (const std::uint32_t v : t)
-      if (v >= n) throw InvalidInput("nonrigid refinement: face vertex " + std::to_string(v) + " out of range");
+      if (v >= n)
+        throw InvalidInput("nonrigid refinement: face vertex " + std::to_string(v) + " out of range");
   if (options.iterations < 1 || !(options.data_weight >= 0) || !(options.feature_weight > 0) ||
       !(options.max_distance > 0) || !(options.robust_scale > 0))
     throw InvalidInput("nonrigid refinement: options out of range");
@@ -160,7 +162,8 @@ NonrigidResult refine_nonrigid(std::span<const Vec3f> rest, std::span<const Vec3
       }
       for (int r = 0; r < 3; ++r) {
         rhs(Eigen::Index(3 * i + r)) = b(r);
-        for (int c = 0; c < 3; ++c) entries.emplace_back(Eigen::Index(3 * i + r), Eigen::Index(3 * i + c), block(r, c));
+        for (int c = 0; c < 3; ++c)
+          entries.emplace_back(Eigen::Index(3 * i + r), Eigen::Index(3 * i + c), block(r, c));
       }
     }
     Eigen::SparseMatrix<double> a(Eigen::Index(3 * n), Eigen::Index(3 * n));
@@ -175,7 +178,8 @@ NonrigidResult refine_nonrigid(std::span<const Vec3f> rest, std::span<const Vec3
       x[i] = Vec3f(Vec3d{solution(Eigen::Index(3 * i)), solution(Eigen::Index(3 * i + 1)),
                          solution(Eigen::Index(3 * i + 2))});
   }
-  result.pulled = std::size_t(std::count_if(confidence.begin(), confidence.end(), [](double c) { return c > 0; }));
+  result.pulled =
+      std::size_t(std::count_if(confidence.begin(), confidence.end(), [](double c) { return c > 0; }));
   double sq = 0;
   for (std::size_t k = 0; k < feature_vertices.size(); ++k)
     sq += squared_norm(Vec3d(x[feature_vertices[k]]) - Vec3d(feature_targets[k]));

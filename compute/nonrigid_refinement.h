@@ -59,7 +59,7 @@ struct NonrigidOptions {
 struct NonrigidResult {
   std::vector<Vec3f> vertices;  //!< refined positions, same order as the start shape
   std::size_t pulled = 0;       //!< vertices with a data term in the last iteration
-  double feature_rms = 0;       //!< RMS distance of the feature vertices to their targets after the last solve
+  double feature_rms = 0;  //!< RMS distance of the feature vertices to their targets after the last solve
 };
 
 //! Refines `start` (the RBF-deformed template) on the scan. `rest` is the shape whose local form the

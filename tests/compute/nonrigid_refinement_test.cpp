@@ -44,12 +44,12 @@ Grid grid(int columns, int rows, double step) {
 }
 
 struct Bent {
-  Grid sheet;                        // rest shape
-  std::vector<Vec3f> truth;          // the sheet bent onto the cylinder
-  Grid scan;                         // the cylinder, finer and a little wider than the sheet
+  Grid sheet;                // rest shape
+  std::vector<Vec3f> truth;  // the sheet bent onto the cylinder
+  Grid scan;                 // the cylinder, finer and a little wider than the sheet
   std::vector<std::uint32_t> features;
   std::vector<Vec3f> targets;
-  std::vector<Vec3f> warped;         // the RBF through the features: a space warp, off the skin between them
+  std::vector<Vec3f> warped;  // the RBF through the features: a space warp, off the skin between them
 };
 
 Bent bent_sheet() {
@@ -83,7 +83,9 @@ double mean_distance(const std::vector<Vec3f>& a, const std::vector<Vec3f>& b) {
 }
 
 //! Distance of p to the cylinder's surface (its radius about the axis x = 0, z = R).
-double off_cylinder(const Vec3f& p) { return std::abs(std::hypot(double(p.x), double(p.z) - kRadius) - kRadius); }
+double off_cylinder(const Vec3f& p) {
+  return std::abs(std::hypot(double(p.x), double(p.z) - kRadius) - kRadius);
+}
 
 TEST(NonrigidRefinement, ABentSheetKeepsItsPointsOnTheirPlaceOfTheSurface) {
   // The RBF through 15 points of a sheet bent round a cylinder puts the points between them off the
@@ -91,7 +93,8 @@ TEST(NonrigidRefinement, ABentSheetKeepsItsPointsOnTheirPlaceOfTheSurface) {
   // the flat sheet as rest shape brings them to where the isometric bend puts them.
   const Bent b = bent_sheet();
   const TriangleScene scan(b.scan.vertices, b.scan.faces);
-  const NonrigidResult r = refine_nonrigid(b.sheet.vertices, b.warped, b.sheet.faces, b.features, b.targets, scan);
+  const NonrigidResult r =
+      refine_nonrigid(b.sheet.vertices, b.warped, b.sheet.faces, b.features, b.targets, scan);
   const double before = mean_distance(b.warped, b.truth), after = mean_distance(r.vertices, b.truth);
   EXPECT_GT(before, 0.1) << "the RBF alone is off";
   EXPECT_LT(after, 0.3 * before) << "before " << before << ", after " << after;
@@ -115,7 +118,8 @@ TEST(NonrigidRefinement, WithoutAScanWithinReachOnlyTheFeaturesAndTheRestShapeDe
   Bent b = bent_sheet();
   for (Vec3f& p : b.scan.vertices) p = p + Vec3f{0, 0, 100};
   const TriangleScene scan(b.scan.vertices, b.scan.faces);
-  const NonrigidResult r = refine_nonrigid(b.sheet.vertices, b.warped, b.sheet.faces, b.features, b.targets, scan);
+  const NonrigidResult r =
+      refine_nonrigid(b.sheet.vertices, b.warped, b.sheet.faces, b.features, b.targets, scan);
   EXPECT_EQ(r.pulled, 0u);
   EXPECT_LT(r.feature_rms, 0.05);
   // Edge lengths come nearer the sheet's spacing than the RBF's space warp leaves them.
@@ -124,7 +128,9 @@ TEST(NonrigidRefinement, WithoutAScanWithinReachOnlyTheFeaturesAndTheRestShapeDe
     for (const Tri& t : b.sheet.faces)
       for (int k = 0; k < 3; ++k) {
         const std::uint32_t i = t[k], j = t[(k + 1) % 3];
-        sum += std::abs(norm(Vec3d(v[i]) - Vec3d(v[j])) / norm(Vec3d(b.sheet.vertices[i]) - Vec3d(b.sheet.vertices[j])) - 1);
+        sum += std::abs(norm(Vec3d(v[i]) - Vec3d(v[j])) /
+                            norm(Vec3d(b.sheet.vertices[i]) - Vec3d(b.sheet.vertices[j])) -
+                        1);
       }
     return sum / double(3 * b.sheet.faces.size());
   };
@@ -135,10 +141,12 @@ TEST(NonrigidRefinement, RefusesMismatchedInputs) {
   const Bent b = bent_sheet();
   const TriangleScene scan(b.scan.vertices, b.scan.faces);
   const std::vector<Vec3f> short_rest(b.sheet.vertices.begin(), b.sheet.vertices.end() - 1);
-  EXPECT_THROW(refine_nonrigid(short_rest, b.warped, b.sheet.faces, b.features, b.targets, scan), InvalidInput);
+  EXPECT_THROW(refine_nonrigid(short_rest, b.warped, b.sheet.faces, b.features, b.targets, scan),
+               InvalidInput);
   const std::vector<std::uint32_t> out_of_range{std::uint32_t(b.warped.size())};
   const std::vector<Vec3f> one{Vec3f{}};
-  EXPECT_THROW(refine_nonrigid(b.sheet.vertices, b.warped, b.sheet.faces, out_of_range, one, scan), InvalidInput);
+  EXPECT_THROW(refine_nonrigid(b.sheet.vertices, b.warped, b.sheet.faces, out_of_range, one, scan),
+               InvalidInput);
   NonrigidOptions o;
   o.iterations = 0;
   EXPECT_THROW(refine_nonrigid(b.sheet.vertices, b.warped, b.sheet.faces, b.features, b.targets, scan, o),
