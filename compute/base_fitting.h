@@ -9,6 +9,7 @@
 //      hit; paper 000 section 3.3) or cylindrically (ray from the head's vertical axis through the vertex;
 //      papers 001 section 3.3 / 002 section 2.1). A vertex whose own ray finds no surface within the
 //      distance threshold (a hole, the scan's edge) keeps its RBF position, which is what fills holes.
+//      ("RBF position" here and below: the subdivided deformed template's, after step 2's refinement.)
 //
 // Refinement by footprint (FitOptions::footprint, on by default). The papers move a vertex to the hit
 // of its single ray. On a low-quality scan that copies the scan's defects into the base at the base's
