@@ -8,7 +8,6 @@ add_library(skinbank_compute
   point_to_surface.cpp
   domain.cpp
   base_fitting.cpp
-  nonrigid_refinement.cpp
   auto_landmarks.cpp
   reconstitution.cpp
   detail_correction.cpp

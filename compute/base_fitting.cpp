@@ -334,19 +334,6 @@ void relax(std::span<const Vec3f> rbf, std::vector<Vec3f>& refined, const std::v
   }
 }
 
-//! Step 2b: the RBF-deformed template refined on the scan (compute/nonrigid_refinement.h), its own
-//! shape as the rest shape and the RBF's targets as the feature points' constraints.
-void refine_deformed_template(const Mesh& template_mesh, const FeatureMatch& matches,
-                              std::span<const Vec3d> targets, const TriangleScene& scan,
-                              const FitOptions& options, BaseFit& fit) {
-  std::vector<Vec3f> feature_targets(targets.size());
-  for (std::size_t k = 0; k < targets.size(); ++k) feature_targets[k] = Vec3f(targets[k]);
-  NonrigidResult r = refine_nonrigid(fit.deformed_template, fit.deformed_template, template_mesh.faces,
-                                     matches.template_vertices, feature_targets, scan, options.nonrigid);
-  fit.deformed_template = std::move(r.vertices);
-  fit.nonrigid_pulled = r.pulled;
-}
-
 }  // namespace
 
 BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches,
@@ -377,7 +364,6 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches,
   fit.deformed_template.resize(template_mesh.vertices.size());
   for (std::size_t i = 0; i < template_mesh.vertices.size(); ++i)
     fit.deformed_template[i] = Vec3f(rbf.evaluate(fit.to_scan.apply(Vec3d(template_mesh.vertices[i]))));
-  if (options.nonrigid.enabled) refine_deformed_template(template_mesh, matches, to, scan, options, fit);
 
   // Step 3: Loop subdivision to base level.
   fit.base = hierarchy.to_base(fit.deformed_template);

@@ -1,15 +1,12 @@
 #pragma once
 // Fitting the template to a scan: the base model (method.md pipeline steps 1-4).
 //   1. similarity of the template's feature points onto the scan's (Umeyama), paper 000 section 3.2;
-//   2. feature-based RBF deformation (Hardy multiquadric + affine), paper 001 section 3.1, then a
-//      non-rigid (as-rigid-as-possible) refinement of the deformed template on the scan
-//      (compute/nonrigid_refinement.h; not in the papers);
+//   2. feature-based RBF deformation (Hardy multiquadric + affine), paper 001 section 3.1;
 //   3. Loop subdivision, paper 001 section 3.2;
 //   4. refinement: each base vertex projected onto the scan along its normal (both directions, nearest
 //      hit; paper 000 section 3.3) or cylindrically (ray from the head's vertical axis through the vertex;
 //      papers 001 section 3.3 / 002 section 2.1). A vertex whose own ray finds no surface within the
 //      distance threshold (a hole, the scan's edge) keeps its RBF position, which is what fills holes.
-//      ("RBF position" here and below: the subdivided deformed template's, after step 2's refinement.)
 //
 // Refinement by footprint (FitOptions::footprint, on by default). The papers move a vertex to the hit
 // of its single ray. On a low-quality scan that copies the scan's defects into the base at the base's
@@ -76,7 +73,6 @@
 
 #include "compute/domain.h"
 #include "compute/embree_scene.h"
-#include "compute/nonrigid_refinement.h"
 #include "compute/rbf_deformation.h"
 #include "compute/similarity.h"
 #include "core/types.h"
@@ -119,9 +115,6 @@ struct FitOptions {
   //! base inherits them, and any exaggeration turns them over. 0 = the targets as matched.
   double min_feature_spacing = 0.5;
   RbfOptions rbf;
-  //! Non-rigid refinement of the RBF-deformed template on the scan before the subdivision
-  //! (compute/nonrigid_refinement.h), with the RBF-deformed template itself as rest shape.
-  NonrigidOptions nonrigid;
 };
 
 //! Matched feature points: template vertex index -> position on the scan (scan frame).
@@ -132,7 +125,7 @@ struct FeatureMatch {
 
 struct BaseFit {
   SimilarityTransform to_scan;           //!< template (normalized) frame -> scan frame
-  std::vector<Vec3f> deformed_template;  //!< after the RBF and the non-rigid refinement, scan frame
+  std::vector<Vec3f> deformed_template;  //!< after the RBF, scan frame
   std::vector<Vec3f> base;               //!< base model (refined), scan frame
   std::vector<char> on_scan;             //!< per base vertex: 1 if moved onto the scan, 0 if kept
   std::size_t projected = 0;             //!< base vertices moved onto the scan
@@ -140,7 +133,6 @@ struct BaseFit {
   std::size_t unfolded = 0;              //!< refined vertices whose move the fold guard shortened or undid
   std::size_t uncrossed = 0;             //!< refined vertices of crossing faces the crossing guard took back
   std::size_t spread_features = 0;       //!< feature points moved apart (FitOptions::min_feature_spacing)
-  std::size_t nonrigid_pulled = 0;       //!< template vertices the non-rigid refinement pulled onto the scan
 };
 
 //! \pre matches has >= 6 points; template_mesh is the hierarchy's template.

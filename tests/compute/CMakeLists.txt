@@ -18,4 +18,3 @@ skinbank_add_test(template_fairing_test SOURCES template_fairing_test.cpp LIBS s
 skinbank_add_test(displacement_map_test SOURCES displacement_map_test.cpp LIBS skinbank_compute)
 skinbank_add_test(embree_limits_test SOURCES embree_limits_test.cpp LIBS skinbank_compute skinbank_render)
 skinbank_add_test(embree_scene_test SOURCES embree_scene_test.cpp LIBS skinbank_compute skinbank_stream)
-skinbank_add_test(nonrigid_refinement_test SOURCES nonrigid_refinement_test.cpp LIBS skinbank_compute)

@@ -44,10 +44,9 @@ class BaseFitting : public ::testing::Test {
     delete hierarchy_;
     delete tmpl_;
   }
-  static BaseFit fit(const TriangleScene& scan, double footprint, bool nonrigid = true) {
+  static BaseFit fit(const TriangleScene& scan, double footprint) {
     FitOptions o;
     o.footprint = footprint;
-    o.nonrigid.enabled = nonrigid;
     return fit_base_model(*tmpl_, *matches_, *hierarchy_, scan, o);
   }
   //! One defect only: no decimation, no holes, no ripples, no outliers unless set afterwards.
@@ -109,13 +108,10 @@ TEST_F(BaseFitting, OutlierSpikesDoNotMoveTheBase) {
   const std::vector<double> d = normal_differences(clean, spikes);
   EXPECT_LE(d.back(), 0.01 * height) << "largest base move (mm)";  // measured 0.0019 of the height
   EXPECT_EQ(clean.projected, spikes.projected);
-  // With the single ray and the RBF-deformed template alone, a vertex whose ray meets a spike is
-  // rejected and left at its RBF position, over a millimetre off (measured 1.1 mm).
-  const std::vector<double> single = normal_differences(fit(*clean_scene_, 0, false), fit(scene, 0, false));
+  // With the single ray, a vertex whose ray meets a spike is rejected and left at its RBF position,
+  // over a millimetre off (measured 1.1 mm).
+  const std::vector<double> single = normal_differences(fit(*clean_scene_, 0), fit(scene, 0));
   EXPECT_GE(single.back(), 0.05 * height);
-  // The non-rigid refinement has already brought that position near the skin (measured 0.004 mm).
-  const std::vector<double> refined = normal_differences(fit(*clean_scene_, 0), fit(scene, 0));
-  EXPECT_LE(refined.back(), 0.01 * height);
 }
 
 TEST_F(BaseFitting, CleanScanFitStaysOnTheScan) {
@@ -192,11 +188,8 @@ TEST(BaseFoldGuard, NoBaseFaceFoldsAndTwoSubjectsBasesStayComparable) {
     fits.push_back(fit_base_model(tmpl, m, h, scene));
     EXPECT_EQ(folded_faces(fits.back(), h), 0u) << name;
     EXPECT_GT(fits.back().unfolded, 0u) << name;  // the guard had work to do
-    // The projection of the RBF-deformed template alone folds them (the non-rigid refinement before
-    // it leaves fewer folds for the guard).
     FitOptions unguarded;
     unguarded.fold_guard = false;
-    unguarded.nonrigid.enabled = false;
     EXPECT_GE(folded_faces(fit_base_model(tmpl, m, h, scene, unguarded), h), 10u) << name;
   }
   double worst = 0;

@@ -157,38 +157,6 @@ TEST(ExpressionFit, NeutralPassesThePointCheckAndASmileKeepsItsDenseCorresponden
   }
 }
 
-TEST(ExpressionFit, TheNonrigidRefinementKeepsASmilesBaseVerticesOnTheirSkinPoints) {
-  // The same neutral face and smile fitted with and without the refinement of the RBF-deformed
-  // template on the scan: with it, each base vertex lands nearer the skin point the neutral fit gave it.
-  const testing::TempDir dir;
-  const Composed neutral = compose(dir, {"neutral", {}});
-  const Composed smile = compose(
-      dir,
-      {"smile", {{"mouthSmile_L", 1}, {"mouthSmile_R", 1}, {"cheekSquint_L", 0.4}, {"cheekSquint_R", 0.4}}});
-  constexpr float kOnSurface = 0.05f;  // 0.5 mm
-  const TriangleScene ns(neutral.mesh.vertices, neutral.mesh.faces),
-      ss(smile.mesh.vertices, smile.mesh.faces);
-  const Fitter fitter;
-  const auto drift_mm = [&](bool refine) {
-    pipeline::FitJobOptions o;
-    o.force = true;
-    o.fit.nonrigid.enabled = refine;
-    o.scan = neutral.path;
-    const pipeline::FitJobResult n = pipeline::run_fit(fitter.tmpl, fitter.hierarchy, o, nullptr);
-    o.scan = smile.path;
-    const pipeline::FitJobResult s = pipeline::run_fit(fitter.tmpl, fitter.hierarchy, o, nullptr);
-    const std::vector<double> d = bench::correspondence_distances(
-        bench::fitted_scan(neutral.mesh, ns, n.fit.base, kOnSurface),
-        bench::fitted_scan(smile.mesh, ss, s.fit.base, kOnSurface), kOnSurface);
-    EXPECT_GT(d.size(), n.fit.base.size() / 2);
-    double sum = 0;
-    for (double x : d) sum += x;
-    return kMillimetres * sum / double(std::max<std::size_t>(d.size(), 1));
-  };
-  const double with = drift_mm(true), without = drift_mm(false);
-  EXPECT_LT(with, without - 0.05) << "mean drift with " << with << " mm, without " << without << " mm";
-}
-
 TEST(PointCheck, APointMisreadAloneIsTakenFromTheFitWhileItsContourStaysOnTheBase) {
   // A scanner's spike under one brow point (f26, mm): its ray meets the spike's top, 17 mm in front of
   // the brow, while the points beside it on the brow and the base stay on the skin. The point check
