@@ -809,7 +809,6 @@ void record_parameters(FitRun& f) {
   r.parameters["kept_rbf_vertices"] = r.fit.kept;
   r.parameters["unfolded_vertices"] = r.fit.unfolded;    // stepped back by the fold guard (of the kept ones)
   r.parameters["uncrossed_vertices"] = r.fit.uncrossed;  // and by the crossing guard
-  r.parameters["nonrigid_pulled_vertices"] = r.fit.nonrigid_pulled;  // template vertices it drew to the scan
   r.parameters["min_feature_spacing"] = o.fit.min_feature_spacing;
   r.parameters["spread_feature_points"] = r.fit.spread_features;  // RBF targets moved apart
 }
