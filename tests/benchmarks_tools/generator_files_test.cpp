@@ -15,10 +15,7 @@
 namespace skinbank::bench {
 namespace {
 
-std::string file_bytes(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using skinbank::testing::file_bytes;
 
 void write_dense(const DenseScanGenerator& g, const std::filesystem::path& path) {
   const auto writer = stream::MeshWriter::open(path, g.vertex_count(), g.triangle_count());

@@ -35,10 +35,7 @@ hsize_t staging_links(const std::filesystem::path& path) {
   return info.nlinks;
 }
 
-std::string file_bytes(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using skinbank::testing::file_bytes;
 
 struct SimulatedFailure : std::runtime_error {
   using std::runtime_error::runtime_error;

@@ -22,10 +22,7 @@ namespace {
 using skinbank::testing::TempDir;
 using namespace skinbank::store::testing;
 
-std::string file_bytes(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using skinbank::testing::file_bytes;
 void put_bytes(const std::filesystem::path& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
 }
