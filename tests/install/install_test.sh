@@ -5,8 +5,9 @@
 # from there, and C++-only CMake projects build against it with find_package(skinbank CONFIG): the
 # example of docs/library.md, and a consumer that links none of the heavy libraries.
 #   install_test.sh BUILD_DIR SOURCE_DIR DATA_DIR [PYTHON]
+# The scans are read from SKINBANK_DATA when it is set (as every test reads them), else DATA_DIR.
 set -euo pipefail
-build=$1 source=$2 data=$3 python=${4:-}
+build=$1 source=$2 data=${SKINBANK_DATA:-$3} python=${4:-}
 consumer=$source/tests/install/consumer
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

@@ -4,8 +4,9 @@
 # it, and reconstitutes. With BUILD_DIR, setup.py builds only the module in that existing build folder;
 # without, it configures and builds the libraries and the module from nothing.
 #   pip_install_test.sh SOURCE_DIR DATA_DIR PYTHON [BUILD_DIR]
+# The scans are read from SKINBANK_DATA when it is set (as every test reads them), else DATA_DIR.
 set -euo pipefail
-source=$1 data=$2 python=$3 build=${4:-}
+source=$1 data=${SKINBANK_DATA:-$2} python=$3 build=${4:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail() {

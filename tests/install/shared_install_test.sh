@@ -6,7 +6,7 @@
 # build's command) made.
 #   shared_install_test.sh SOURCE_DIR DATA_DIR SKINBANK [GENERATOR]
 set -euo pipefail
-source=$1 data=$2 skinbank=$3 generator=${4:-}
+source=$1 data=${SKINBANK_DATA:-$2} skinbank=$3 generator=${4:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail() {
