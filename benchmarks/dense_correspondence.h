@@ -58,6 +58,18 @@ inline FittedScan fitted_scan(const Mesh& scan, const TriangleScene& scene, std:
   return f;
 }
 
+//! Per base vertex of `from`, the distance of correspondence_distances below (in scan units), NaN
+//! where the vertex does not lie on both scans or its place is not found: a heat map over the base.
+inline std::vector<float> correspondence_field(const FittedScan& from, const FittedScan& to, float on_surface) {
+  std::vector<float> d(from.base.size(), NAN);
+  for (std::size_t i = 0; i < from.base.size() && i < to.base.size(); ++i) {
+    if (!from.on[i] || !to.on[i]) continue;
+    const SurfacePlace p = locate(*from.scene, *from.scan, from.base[i], on_surface);
+    if (p.found) d[i] = float(norm(position(*to.scan, p) - Vec3d(to.base[i])));
+  }
+  return d;
+}
+
 //! The distances, in scan units, over the base vertices that lie on both scans (see the file comment).
 //! \pre both scans share one topology and both fits one base connectivity.
 inline std::vector<double> correspondence_distances(const FittedScan& from, const FittedScan& to,

@@ -32,6 +32,7 @@
 #include "pipeline/fit.h"
 #include "pipeline/progress.h"
 #include "stream/mesh_reader.h"
+#include "stream/mesh_writer.h"
 
 using namespace skinbank;
 using bench::Expression;
@@ -115,6 +116,11 @@ int main(int argc, char** argv) {
   std::filesystem::path json_out, work = std::filesystem::temp_directory_path() / "skinbank-expressions";
   app.add_option("--json", json_out, "Write the figures as JSON");
   app.add_option("--work", work, "Folder for the composed meshes");
+  std::filesystem::path heat;
+  app.add_option("--heat", heat,
+                 "Folder for each expression fit's base (ID_EXPRESSION_base.ply) and its drift against the "
+                 "neutral fit per base vertex in mm (ID_EXPRESSION_drift.f32, raw float32, NaN off the "
+                 "surfaces: `skinbank render --heat`)");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -226,6 +232,21 @@ int main(int argc, char** argv) {
               bench::correspondence_distances(runs[id]["neutral"].fitted, r.fitted, float(kOnSurface));
           for (double& x : d) x *= kMillimetres;
           dense_all.insert(dense_all.end(), d.begin(), d.end());
+          if (!heat.empty()) {
+            std::filesystem::create_directories(heat);
+            char stem[96];
+            std::snprintf(stem, sizeof stem, "%03d_%s", id, e.name.c_str());
+            Mesh base;
+            base.vertices = r.base;
+            base.faces.assign(hierarchy.base_faces().begin(), hierarchy.base_faces().end());
+            stream::write_mesh(heat / (std::string(stem) + "_base.ply"), base);
+            std::vector<float> field =
+                bench::correspondence_field(runs[id]["neutral"].fitted, r.fitted, float(kOnSurface));
+            for (float& x : field) x *= float(kMillimetres);
+            std::ofstream f(heat / (std::string(stem) + "_drift.f32"), std::ios::binary);
+            f.write(reinterpret_cast<const char*>(field.data()), std::streamsize(field.size() * sizeof(float)));
+            if (!f) throw std::runtime_error((heat / stem).string() + "_drift.f32: cannot write");
+          }
           // The same for the named feature points: where the neutral fit's point lies on the skin, carried
           // to the expression scan, against the expression's point.
           const Run& n = runs[id]["neutral"];

@@ -114,7 +114,13 @@ struct FitOptions {
   //! them apart: without this the RBF collapses the template's faces between them to slivers, the
   //! base inherits them, and any exaggeration turns them over. 0 = the targets as matched.
   double min_feature_spacing = 0.5;
-  RbfOptions rbf;
+  //! The RBF of step 2: Hardy's multiquadric with each centre's stiffness half its distance to the
+  //! nearest other centre (the papers take the whole distance). A stiffer kernel carries each feature
+  //! point's move farther into the surface between the points; on faces that move (the ICT-FaceKit
+  //! identities with expressions, docs/correspondence.md) the softer one keeps the base vertices
+  //! nearer their own skin points: dense correspondence against the neutral fit 1.58 -> 1.48 mm mean
+  //! for a smile, 1.52 -> 1.45 for surprise, and better for every expression measured.
+  RbfOptions rbf{.kernel = RbfKernel::Multiquadric, .stiffness_scale = 0.5};
 };
 
 //! Matched feature points: template vertex index -> position on the scan (scan frame).

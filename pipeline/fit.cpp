@@ -803,6 +803,7 @@ void record_parameters(FitRun& f) {
   r.parameters["normal_agreement"] = o.fit.min_normal_agreement;
   r.parameters["footprint"] = o.fit.footprint;
   r.parameters["rbf_kernel"] = "multiquadric";
+  r.parameters["rbf_stiffness_scale"] = o.fit.rbf.stiffness_scale;  // of the nearest-centre distance
   r.parameters["base_levels"] = f.hierarchy.base_levels();
   r.parameters["proxy_triangles"] = r.proxy_triangles;
   r.parameters["refined_vertices"] = r.fit.projected;

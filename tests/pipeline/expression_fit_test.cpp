@@ -131,15 +131,32 @@ TEST(ExpressionFit, NeutralPassesThePointCheckAndASmileKeepsItsDenseCorresponden
   constexpr float kOnSurface = 0.05f;  // 0.5 mm
   const TriangleScene ns(neutral.mesh.vertices, neutral.mesh.faces),
       ss(smile.mesh.vertices, smile.mesh.faces);
-  const bench::FittedScan from = bench::fitted_scan(neutral.mesh, ns, n.fit.base, kOnSurface),
-                          to = bench::fitted_scan(smile.mesh, ss, s.fit.base, kOnSurface);
-  std::vector<double> d = bench::correspondence_distances(from, to, kOnSurface);
-  ASSERT_GT(d.size(), n.fit.base.size() / 2);
-  std::sort(d.begin(), d.end());
-  double sum = 0;
-  for (double x : d) sum += x;
-  EXPECT_LT(kMillimetres * sum / double(d.size()), 2.5) << "mean, mm";
-  EXPECT_LT(kMillimetres * d[d.size() * 95 / 100], 5.0) << "p95, mm";
+  // Mean and p95 of the dense correspondence in mm: where the base vertices of the smile's fit lie on
+  // the skin against where those of the neutral fit do.
+  const auto drift = [&](const pipeline::FitJobResult& neutral_fit, const pipeline::FitJobResult& smile_fit) {
+    const bench::FittedScan from = bench::fitted_scan(neutral.mesh, ns, neutral_fit.fit.base, kOnSurface),
+                            to = bench::fitted_scan(smile.mesh, ss, smile_fit.fit.base, kOnSurface);
+    std::vector<double> d = bench::correspondence_distances(from, to, kOnSurface);
+    EXPECT_GT(d.size(), neutral_fit.fit.base.size() / 2);
+    if (d.empty()) return std::pair<double, double>{NAN, NAN};
+    std::sort(d.begin(), d.end());
+    double sum = 0;
+    for (double x : d) sum += x;
+    return std::pair{kMillimetres * sum / double(d.size()), kMillimetres * d[d.size() * 95 / 100]};
+  };
+  const auto [mean, p95] = drift(n, s);
+  EXPECT_LT(mean, 1.6) << "mm";  // 1.51 measured
+  EXPECT_LT(p95, 4.0) << "mm";   // 3.72
+  // The RBF with the papers' stiffness (twice the default's) slides the cheeks' base vertices farther
+  // over the skin: 1.64 / 4.07 mm.
+  pipeline::FitJobOptions papers;
+  papers.fit.rbf.stiffness_scale = 1;
+  papers.scan = neutral.path;
+  const pipeline::FitJobResult np = pipeline::run_fit(fitter.tmpl, fitter.hierarchy, papers, nullptr);
+  papers.scan = smile.path;
+  papers.force = true;
+  const pipeline::FitJobResult sp = pipeline::run_fit(fitter.tmpl, fitter.hierarchy, papers, nullptr);
+  EXPECT_LT(mean, drift(np, sp).first - 0.05) << "mm";
 
   // The feature points no image point gives come from the template laid on the skull: a smile moves
   // the mouth, not the temples, cheeks and forehead. Laid on all the points, the template tilted with
@@ -202,14 +219,25 @@ TEST(PointCheck, APointMisreadAloneIsTakenFromTheFitWhileItsContourStaysOnTheBas
 TEST(ExpressionFit, LipsRolledIntoTheMouthLeaveNoBaseThatCrossesItselfAndOneThatDoesIsRefused) {
   // Lips pressed, shrugged and puckered (the benchmark's mix 3: mouthDimple_L, mouthPress_L,
   // mouthShrugLower, mouthPucker) roll into the mouth, and each of the template's closed lips was
-  // projected onto the other's skin: 26 pairs of base faces crossed, while every image point lay where
-  // the base puts it. The crossing guard takes those faces' corners back towards their RBF positions.
+  // projected onto the other's skin: 26 pairs of base faces crossed (with the papers' RBF stiffness),
+  // while every image point lay where the base puts it. The crossing guard takes those faces' corners
+  // back towards their RBF positions.
   const testing::TempDir dir;
   const Fitter fitter;
   const bench::Expression pressed = bench::random_expressions(testing::data_dir(), 2, 4).at(3);
   ASSERT_EQ(pressed.mix.size(), 4u);
   const Composed scan = compose(dir, pressed, "identity000.obj");
-  const pipeline::FitJobResult r = fitter.fit(scan.path, /*force=*/false);
+  const pipeline::FitJobResult d = fitter.fit(scan.path, /*force=*/false);
+  EXPECT_TRUE(d.check.passed) << d.check.problem;
+  EXPECT_EQ(d.check.crossing_pairs, 0u);
+  EXPECT_EQ(d.parameters["base_crossing_pairs"], 0);
+
+  // The RBF with the papers' stiffness (twice the default's) carries the lips' feature points farther
+  // into the lips, and the projection crosses them: the guard takes them back.
+  pipeline::FitJobOptions o;
+  o.scan = scan.path;
+  o.fit.rbf.stiffness_scale = 1;
+  const pipeline::FitJobResult r = pipeline::run_fit(fitter.tmpl, fitter.hierarchy, o, nullptr);
   EXPECT_TRUE(r.check.passed) << r.check.problem;
   EXPECT_EQ(r.check.crossing_pairs, 0u);
   EXPECT_EQ(find_self_intersections(r.fit.base, fitter.hierarchy.base_faces()).pairs, 0u);
@@ -219,8 +247,6 @@ TEST(ExpressionFit, LipsRolledIntoTheMouthLeaveNoBaseThatCrossesItselfAndOneThat
 
   // Without the guards the same base crosses itself (at the lips and, folded, at the eyes), and the
   // check refuses it naming the place.
-  pipeline::FitJobOptions o;
-  o.scan = scan.path;
   o.fit.fold_guard = false;
   try {
     pipeline::run_fit(fitter.tmpl, fitter.hierarchy, o, nullptr);
