@@ -656,16 +656,20 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
   // Within a stage the views are tried in batches of a fixed size (so that where the search stops does
   // not depend on the cores), those nearest the pose scans usually come in first (+y up, the face
   // towards +z; or the hints'), and the search stops after the batch that found a face the detector
-  // is sure of: a scan in that pose needs one batch, not the whole stage.
+  // is sure of. The first batch is that nearest view alone: a scan in that pose needs one picture, not
+  // a batch or the whole stage.
   auto usual = [&](std::size_t k) { return dot(views[k].forward, -front) + dot(views[k].up, up); };
   for (std::vector<std::size_t>& stage : stages)
     std::stable_sort(stage.begin(), stage.end(),
                      [&](std::size_t a, std::size_t b) { return usual(a) > usual(b); });
   constexpr std::size_t kBatch = 4;
   Candidate pick;
+  bool first_view = true;
   for (const std::vector<std::size_t>& stage : stages) {
-    for (std::size_t first = 0; first < stage.size() && !(pick.score >= o.sure_score); first += kBatch) {
-      const std::size_t count = std::min(kBatch, stage.size() - first);
+    for (std::size_t first = 0, count = 0; first < stage.size() && !(pick.score >= o.sure_score);
+         first += count) {
+      count = std::min(first_view ? std::size_t(1) : kBatch, stage.size() - first);
+      first_view = false;
       std::vector<Candidate> found(count);
       tbb::parallel_for(std::size_t(0), count, [&](std::size_t i) {
         const std::size_t view = stage[first + i];

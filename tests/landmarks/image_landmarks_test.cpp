@@ -228,15 +228,31 @@ TEST(ImageLandmarks, AFaceMaskUpsideDownIsFoundFromTheFrontNotItsHollowFromBehin
   for (int i = kFirstInner; i < kPoints; ++i) EXPECT_TRUE(found.hit[std::size_t(i)]) << i;
 }
 
-TEST(ImageLandmarks, AFaceInTheUsualPoseEndsTheSearchAfterItsFirstBatchOfViews) {
-  // f26 faces +z with +y up: the first views tried are those, the detector is sure of the face there,
-  // and the other orientations are not searched (the close-ups are the other views counted).
+TEST(ImageLandmarks, AFaceInTheUsualPoseEndsTheSearchAfterItsFirstView) {
+  // f26 faces +z with +y up: the first view tried looks at it along -z with +y up, the detector is
+  // sure of the face there, and no other view is rendered (the close-ups are the other views counted).
   const Mesh face = stream::read_mesh(testing::data_path("facefuns/f26.ply"));
   const ImageLandmarks found = find_image_landmarks(face.vertices, face.faces, detector(), &reference());
   ASSERT_TRUE(found.found);
   EXPECT_GE(found.search_score, 1.0);
-  EXPECT_EQ(found.views - found.refinements, 4);
+  EXPECT_EQ(found.views - found.refinements, 1);
   EXPECT_GT(dot(found.front, Vec3f{0, 0, 1}), 0.95f);
+  EXPECT_GT(dot(found.up, Vec3f{0, 1, 0}), 0.95f);
+}
+
+TEST(ImageLandmarks, AFaceTheFirstViewIsNotSureOfGoesOnInBatchesOfFour) {
+  // f26 turned a quarter about the view axis: the first view (along -z, +y up) sees it on its side,
+  // which the frontal detector is not sure of, so the search goes on in batches of four views after
+  // that one, and the view found holds the face upright (+x up).
+  const Mesh face = stream::read_mesh(testing::data_path("facefuns/f26.ply"));
+  const Pose quarter{{0, 0, 1}, 90, 1, {0, 0, 0}};
+  const Mesh m = posed(face, quarter);
+  const ImageLandmarks found = find_image_landmarks(m.vertices, m.faces, detector(), &reference());
+  ASSERT_TRUE(found.found);
+  EXPECT_EQ((found.views - found.refinements - 1) % 4, 0) << found.views << " " << found.refinements;
+  EXPECT_GT(found.views - found.refinements, 1);
+  EXPECT_GT(dot(found.front, Vec3f{0, 0, 1}), 0.95f);
+  EXPECT_GT(std::abs(dot(found.up, Vec3f{1, 0, 0})), 0.95f);
 }
 
 TEST(ImageLandmarks, NoFaceIsFoundOnTheBunnyASphereOrAPlane) {
