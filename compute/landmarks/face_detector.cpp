@@ -196,18 +196,39 @@ FaceDetection FaceDetector::landmarks(const GreyImage& image, const FaceDetectio
     return t;
   };
   const std::vector<Tap> columns = taps(x0, chip.nc(), image.width), rows = taps(y0, chip.nr(), image.height);
+  // A picture row's interpolation along x, (1 - fx) * p[i] + fx * p[i + 1] for every chip column, is
+  // the same for every chip row that takes that picture row (about 2 * kMagnify of them): found once
+  // per picture row, kept while consecutive chip rows use it.
+  const std::size_t nc = std::size_t(chip.nc());
+  std::array<std::vector<float>, 2> along{std::vector<float>(nc), std::vector<float>(nc)};
+  std::array<long, 2> along_row{-1, -1};  // the picture row each holds (-1: none yet)
+  // The row's interpolation, in a slot other than the one holding row `keep`.
+  auto interpolated_row = [&](long row, long keep) -> const float* {
+    for (std::size_t k = 0; k < 2; ++k)
+      if (along_row[k] == row) return along[k].data();
+    const std::size_t k = along_row[0] == keep           ? 1
+                          : along_row[1] == keep         ? 0
+                          : along_row[0] <= along_row[1] ? 0
+                                                         : 1;
+    const std::uint8_t* p = &image.pixels[std::size_t(row) * image.width];
+    float* out = along[k].data();
+    for (std::size_t c = 0; c < nc; ++c) {
+      const Tap& tx = columns[c];
+      const float fx = tx.f;
+      out[c] = (1 - fx) * float(p[tx.first]) + fx * float(p[tx.second]);
+    }
+    along_row[k] = row;
+    return out;
+  };
   for (long r = 0; r < chip.nr(); ++r) {
     const Tap& ty = rows[std::size_t(r)];
-    const std::uint8_t* above = &image.pixels[ty.first * image.width];
-    const std::uint8_t* below = &image.pixels[ty.second * image.width];
     const float fy = ty.f;
-    for (long c = 0; c < chip.nc(); ++c) {
-      const Tap& tx = columns[std::size_t(c)];
-      const float fx = tx.f;
-      const float v = (1 - fy) * ((1 - fx) * float(above[tx.first]) + fx * float(above[tx.second])) +
-                      fy * ((1 - fx) * float(below[tx.first]) + fx * float(below[tx.second]));
+    const float* above = interpolated_row(long(ty.first), -2);
+    const float* below = interpolated_row(long(ty.second), long(ty.first));
+    for (std::size_t c = 0; c < nc; ++c) {
+      const float v = (1 - fy) * above[c] + fy * below[c];
       // Rounded half away from zero, as lround does (v is not negative; in double the sum is exact).
-      chip[r][c] = static_cast<unsigned char>(double(v) + 0.5);
+      chip[r][long(c)] = static_cast<unsigned char>(double(v) + 0.5);
     }
   }
   // Several readings average the box's moves over a square of one picture pixel (a k x k grid of
