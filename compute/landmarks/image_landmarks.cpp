@@ -132,21 +132,61 @@ void darken_openings(const render::RenderScene& scene, const ViewCamera& cam, fl
   });
   const float full = float(n) * cam.pixel / 25.f;
   constexpr int kDx[8] = {1, 1, 0, -1, -1, -1, 0, 1}, kDy[8] = {0, 1, 1, 1, 0, -1, -1, -1};
+  // nearest[k] at a region pixel p: the least depth at p + r * (kDx[k], kDy[k]), r = 1..reach, within
+  // the picture (INFINITY where none is met). How much nearer the surface is in direction k, the
+  // largest of here - t over those pixels, is here - nearest[k]: rounding is monotonic, so the
+  // difference from the least depth is the largest difference. Each direction's minima come from one
+  // pass along its lines through the region (a window minimum by a monotonic queue), not reach reads
+  // per pixel.
+  const std::uint32_t rw = x1 - x0, rh = y1 - y0;
+  std::array<std::vector<float>, 8> nearest;
+  tbb::parallel_for(0, 8, [&](int k) {
+    std::vector<float>& out = nearest[std::size_t(k)];
+    out.assign(std::size_t(rw) * rh, INFINITY);
+    const int dx = kDx[k], dy = kDy[k];
+    auto in_region = [&](int x, int y) { return x >= int(x0) && x < int(x1) && y >= int(y0) && y < int(y1); };
+    auto depth_at = [&](int x, int y) {
+      return x < 0 || y < 0 || x >= int(n) || y >= int(n) ? INFINITY : t[std::size_t(y) * n + std::size_t(x)];
+    };
+    std::vector<float> line;
+    std::vector<std::uint32_t> queue;  // indices into line, their depths increasing from the front
+    for (std::uint32_t sy = y0; sy < y1; ++sy)
+      for (std::uint32_t sx = x0; sx < x1; ++sx) {
+        // A line starts at a region pixel whose neighbour behind it (against the direction) is not
+        // in the region.
+        if (in_region(int(sx) - dx, int(sy) - dy)) continue;
+        std::uint32_t inside = 0;
+        while (in_region(int(sx) + int(inside) * dx, int(sy) + int(inside) * dy)) ++inside;
+        const std::uint32_t length = inside + std::uint32_t(reach);
+        line.resize(length);
+        for (std::uint32_t i = 0; i < length; ++i)
+          line[i] = depth_at(int(sx) + int(i) * dx, int(sy) + int(i) * dy);
+        // From the line's far end back: before i is read, the queue holds the window i + 1 .. i + reach.
+        queue.clear();
+        std::size_t front = 0;
+        for (std::uint32_t i = length; i-- > 0;) {
+          if (i + 1 < length) {
+            while (queue.size() > front && line[queue.back()] >= line[i + 1]) queue.pop_back();
+            queue.push_back(i + 1);
+          }
+          while (queue.size() > front && queue[front] > i + std::uint32_t(reach)) ++front;
+          if (i < inside) {
+            const int x = int(sx) + int(i) * dx, y = int(sy) + int(i) * dy;
+            out[std::size_t(y - int(y0)) * rw + std::size_t(x - int(x0))] =
+                queue.size() > front ? line[queue[front]] : INFINITY;
+          }
+        }
+      }
+  });
   std::vector<float> margin(std::size_t(n) * n, 0.f);
   tbb::parallel_for(y0, y1, [&](std::uint32_t y) {
     for (std::uint32_t x = x0; x < x1; ++x) {
       const float here = t[std::size_t(y) * n + x];
       if (!std::isfinite(here)) continue;
       std::array<float, 8> nearer{};
-      for (int k = 0; k < 8; ++k) {
-        float best = 0;
-        for (int r = 1; r <= reach; ++r) {
-          const int qx = int(x) + r * kDx[k], qy = int(y) + r * kDy[k];
-          if (qx < 0 || qy < 0 || qx >= int(n) || qy >= int(n)) break;
-          best = std::max(best, here - t[std::size_t(qy) * n + std::size_t(qx)]);
-        }
-        nearer[std::size_t(k)] = best;
-      }
+      for (int k = 0; k < 8; ++k)
+        nearer[std::size_t(k)] =
+            std::max(0.f, here - nearest[std::size_t(k)][std::size_t(y - y0) * rw + std::size_t(x - x0)]);
       std::nth_element(nearer.begin(), nearer.begin() + 2, nearer.end());
       margin[std::size_t(y) * n + x] = nearer[2];  // nearer by at least this in 6 of the 8 directions
     }
