@@ -6,7 +6,7 @@ include(GoogleTest)
 add_library(skinbank_test_support INTERFACE)
 target_include_directories(skinbank_test_support INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(skinbank_test_support INTERFACE SKINBANK_DEFAULT_DATA="${SKINBANK_DEFAULT_DATA}")
-target_link_libraries(skinbank_test_support INTERFACE GTest::gtest GTest::gtest_main skinbank_core)
+target_link_libraries(skinbank_test_support INTERFACE GTest::gtest GTest::gtest_main skinbank_core TBB::tbb)
 
 # Banks and other files that several end-to-end test processes need are made once per ctest run
 # into this folder (tests/common/shared_fixture.h); the setup test empties it at the start of every

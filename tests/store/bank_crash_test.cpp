@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "store/bank.h"
+#include "tests/common/fork_process.h"
 #include "tests/common/test_data.h"
 #include "tests/store/bank_test_util.h"
 
@@ -98,7 +99,7 @@ void kill_writer_after(const std::filesystem::path& path, const SyntheticSubject
   int progress[2], hold[2];
   ASSERT_EQ(::pipe(progress), 0);
   ASSERT_EQ(::pipe(hold), 0);
-  const pid_t child = ::fork();
+  const pid_t child = skinbank::testing::fork_process();
   ASSERT_GE(child, 0);
   if (child == 0) {
     ::close(progress[0]);
@@ -372,7 +373,7 @@ TEST(BankCrash, ReaderSeesCommittedSubjectsWhileAWriterStreams) {
   int progress[2], hold[2];
   ASSERT_EQ(::pipe(progress), 0);
   ASSERT_EQ(::pipe(hold), 0);
-  const pid_t child = ::fork();
+  const pid_t child = skinbank::testing::fork_process();
   ASSERT_GE(child, 0);
   if (child == 0) {
     char c = 'a';

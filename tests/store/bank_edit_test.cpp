@@ -13,6 +13,7 @@
 
 #include "store/bank.h"
 #include "store/verify.h"
+#include "tests/common/fork_process.h"
 #include "tests/common/test_data.h"
 #include "tests/store/bank_test_util.h"
 
@@ -38,7 +39,7 @@ void expect_verified(const std::filesystem::path& path) {
 bool kill_during(const std::function<void()>& op, std::chrono::microseconds delay) {
   int report[2];
   EXPECT_EQ(::pipe(report), 0);
-  const pid_t child = ::fork();
+  const pid_t child = skinbank::testing::fork_process();
   if (child == 0) {
     ::close(report[0]);
     char c = 's';

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <random>
 
+#include "tests/common/fork_process.h"
 #include "tests/common/test_data.h"
 #include "tests/store/bank_test_util.h"
 
@@ -435,7 +436,7 @@ TEST(Bank, SecondWriterInAnotherProcessIsRefusedWithItsPid) {
   int ready[2], done[2];
   ASSERT_EQ(::pipe(ready), 0);
   ASSERT_EQ(::pipe(done), 0);
-  const pid_t child = ::fork();
+  const pid_t child = skinbank::testing::fork_process();
   ASSERT_GE(child, 0);
   if (child == 0) {
     int status = 0;

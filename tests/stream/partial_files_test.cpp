@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "stream/mesh_writer.h"
+#include "tests/common/fork_process.h"
 #include "tests/common/test_data.h"
 
 namespace skinbank::stream {
@@ -23,7 +24,7 @@ TEST(PartialFiles, AnInterruptRemovesTheRegisteredFilesAndEndsByTheSignal) {
   TempDir dir;
   for (const int sig : {SIGINT, SIGTERM}) {
     const std::filesystem::path partial = dir / "out.ply.partial", other = dir / "done.ply";
-    const pid_t pid = fork();
+    const pid_t pid = skinbank::testing::fork_process();
     if (pid == 0) {
       install_interrupt_cleanup();
       std::ofstream(partial) << "half";
@@ -45,7 +46,7 @@ TEST(PartialFiles, AnInterruptRemovesTheRegisteredFilesAndEndsByTheSignal) {
 
 TEST(PartialFiles, AWriteBeyondTheFileSizeLimitFailsCleanly) {
   TempDir dir;
-  const pid_t pid = fork();
+  const pid_t pid = skinbank::testing::fork_process();
   if (pid == 0) {
     install_interrupt_cleanup();
     rlimit limit{1 << 16, 1 << 16};
