@@ -118,8 +118,8 @@ struct FitOptions {
   //! nearest other centre (the papers take the whole distance). A stiffer kernel carries each feature
   //! point's move farther into the surface between the points; on faces that move (the ICT-FaceKit
   //! identities with expressions, docs/correspondence.md) the softer one keeps the base vertices
-  //! nearer their own skin points: dense correspondence against the neutral fit 1.58 -> 1.48 mm mean
-  //! for a smile, 1.52 -> 1.45 for surprise, and better for every expression measured.
+  //! nearer their own skin points: dense correspondence against the neutral fit 1.52 -> 1.41 mm mean
+  //! for a smile, 1.52 -> 1.44 for surprise, and better for every expression measured.
   RbfOptions rbf{.kernel = RbfKernel::Multiquadric, .stiffness_scale = 0.5};
 };
 
