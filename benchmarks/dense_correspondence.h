@@ -60,7 +60,8 @@ inline FittedScan fitted_scan(const Mesh& scan, const TriangleScene& scene, std:
 
 //! Per base vertex of `from`, the distance of correspondence_distances below (in scan units), NaN
 //! where the vertex does not lie on both scans or its place is not found: a heat map over the base.
-inline std::vector<float> correspondence_field(const FittedScan& from, const FittedScan& to, float on_surface) {
+inline std::vector<float> correspondence_field(const FittedScan& from, const FittedScan& to,
+                                               float on_surface) {
   std::vector<float> d(from.base.size(), NAN);
   for (std::size_t i = 0; i < from.base.size() && i < to.base.size(); ++i) {
     if (!from.on[i] || !to.on[i]) continue;

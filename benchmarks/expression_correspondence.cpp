@@ -244,7 +244,8 @@ int main(int argc, char** argv) {
                 bench::correspondence_field(runs[id]["neutral"].fitted, r.fitted, float(kOnSurface));
             for (float& x : field) x *= float(kMillimetres);
             std::ofstream f(heat / (std::string(stem) + "_drift.f32"), std::ios::binary);
-            f.write(reinterpret_cast<const char*>(field.data()), std::streamsize(field.size() * sizeof(float)));
+            f.write(reinterpret_cast<const char*>(field.data()),
+                    std::streamsize(field.size() * sizeof(float)));
             if (!f) throw std::runtime_error((heat / stem).string() + "_drift.f32: cannot write");
           }
           // The same for the named feature points: where the neutral fit's point lies on the skin, carried
