@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "stream/mesh_reader.h"
+#include "tests/common/test_data.h"
 
 namespace skinbank::testing {
 
@@ -33,11 +34,6 @@ inline void write_bytes(const std::filesystem::path& path, const std::string& by
   std::ofstream out(path, std::ios::binary);
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   ASSERT_TRUE(out.good()) << path;
-}
-
-inline std::string read_bytes(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
 //! Appends v's bytes in little- or big-endian order.
