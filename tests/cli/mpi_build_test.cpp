@@ -134,7 +134,8 @@ TEST(MpiBuild, ARankKilledMidRunLosesOnlyWorkInProgressAndTheSameCommandComplete
     stored += std::size_t(std::max(0L, subjects_in(shard)));
   }
   EXPECT_GE(stored, 1u);
-  EXPECT_LT(stored, rows) << "the kill came after every subject was done:\n" << skinbank::testing::file_bytes(log);
+  EXPECT_LT(stored, rows) << "the kill came after every subject was done:\n"
+                          << skinbank::testing::file_bytes(log);
 
   // The same command again, on two ranks: the stored subjects are skipped, the rest added.
   const pid_t again = spawn(mpirun_args(2, bank, manifest), log);
@@ -171,7 +172,8 @@ TEST(MpiBuild, ARankKilledMidRunLosesOnlyWorkInProgressAndTheSameCommandComplete
              "--manifest", (dir / "jobs.csv").string(), "-o", (dir / "mpi-out").string()},
             log);
   ASSERT_EQ(wait_for(augment), 0) << skinbank::testing::file_bytes(log);
-  EXPECT_NE(skinbank::testing::file_bytes(log).find("2 of 2 rows done, 0 failed, on 2 ranks"), std::string::npos)
+  EXPECT_NE(skinbank::testing::file_bytes(log).find("2 of 2 rows done, 0 failed, on 2 ranks"),
+            std::string::npos)
       << skinbank::testing::file_bytes(log);
   const Outcome serial_augment =
       run("augment " + q(bank) + " --manifest " + q(dir / "jobs.csv") + " -o " + q(dir / "serial-out"));
