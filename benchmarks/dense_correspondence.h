@@ -4,6 +4,7 @@
 // scan's triangle by its barycentrics, carried by them to the second scan (same triangle, same
 // barycentrics: the same point of the skin), and measured against where the second fit put the same
 // base vertex. Used by expression_correspondence and its test.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <span>
@@ -60,14 +61,23 @@ inline FittedScan fitted_scan(const Mesh& scan, const TriangleScene& scene, std:
 
 //! Per base vertex of `from`, the distance of correspondence_distances below (in scan units), NaN
 //! where the vertex does not lie on both scans or its place is not found: a heat map over the base.
-inline std::vector<float> correspondence_field(const FittedScan& from, const FittedScan& to,
-                                               float on_surface) {
-  std::vector<float> d(from.base.size(), NAN);
-  for (std::size_t i = 0; i < from.base.size() && i < to.base.size(); ++i) {
+//! \pre both scans share one topology and both fits one base connectivity.
+inline std::vector<double> correspondence_field(const FittedScan& from, const FittedScan& to,
+                                                float on_surface) {
+  std::vector<double> d(std::min(from.base.size(), to.base.size()), NAN);
+  for (std::size_t i = 0; i < d.size(); ++i) {
     if (!from.on[i] || !to.on[i]) continue;
     const SurfacePlace p = locate(*from.scene, *from.scan, from.base[i], on_surface);
-    if (p.found) d[i] = float(norm(position(*to.scan, p) - Vec3d(to.base[i])));
+    if (p.found) d[i] = norm(position(*to.scan, p) - Vec3d(to.base[i]));
   }
+  return d;
+}
+
+//! The field's distances where it has one (the base vertices on both scans), in vertex order.
+inline std::vector<double> measured(std::span<const double> field) {
+  std::vector<double> d;
+  for (const double x : field)
+    if (!std::isnan(x)) d.push_back(x);
   return d;
 }
 
@@ -75,13 +85,7 @@ inline std::vector<float> correspondence_field(const FittedScan& from, const Fit
 //! \pre both scans share one topology and both fits one base connectivity.
 inline std::vector<double> correspondence_distances(const FittedScan& from, const FittedScan& to,
                                                     float on_surface) {
-  std::vector<double> d;
-  for (std::size_t i = 0; i < from.base.size() && i < to.base.size(); ++i) {
-    if (!from.on[i] || !to.on[i]) continue;
-    const SurfacePlace p = locate(*from.scene, *from.scan, from.base[i], on_surface);
-    if (p.found) d.push_back(norm(position(*to.scan, p) - Vec3d(to.base[i])));
-  }
-  return d;
+  return measured(correspondence_field(from, to, on_surface));
 }
 
 }  // namespace skinbank::bench

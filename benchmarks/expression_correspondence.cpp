@@ -228,9 +228,10 @@ int main(int argc, char** argv) {
           worst_named = std::max(worst_named, err);
         }
         if (e.name != "neutral" && !runs[id]["neutral"].base.empty()) {
-          std::vector<double> d =
-              bench::correspondence_distances(runs[id]["neutral"].fitted, r.fitted, float(kOnSurface));
-          for (double& x : d) x *= kMillimetres;
+          std::vector<double> field =
+              bench::correspondence_field(runs[id]["neutral"].fitted, r.fitted, float(kOnSurface));
+          for (double& x : field) x *= kMillimetres;
+          const std::vector<double> d = bench::measured(field);
           dense_all.insert(dense_all.end(), d.begin(), d.end());
           if (!heat.empty()) {
             std::filesystem::create_directories(heat);
@@ -240,12 +241,10 @@ int main(int argc, char** argv) {
             base.vertices = r.base;
             base.faces.assign(hierarchy.base_faces().begin(), hierarchy.base_faces().end());
             stream::write_mesh(heat / (std::string(stem) + "_base.ply"), base);
-            std::vector<float> field =
-                bench::correspondence_field(runs[id]["neutral"].fitted, r.fitted, float(kOnSurface));
-            for (float& x : field) x *= float(kMillimetres);
+            const std::vector<float> heat_field(field.begin(), field.end());
             std::ofstream f(heat / (std::string(stem) + "_drift.f32"), std::ios::binary);
-            f.write(reinterpret_cast<const char*>(field.data()),
-                    std::streamsize(field.size() * sizeof(float)));
+            f.write(reinterpret_cast<const char*>(heat_field.data()),
+                    std::streamsize(heat_field.size() * sizeof(float)));
             if (!f) throw std::runtime_error((heat / stem).string() + "_drift.f32: cannot write");
           }
           // The same for the named feature points: where the neutral fit's point lies on the skin, carried
