@@ -1,9 +1,11 @@
 # Facial landmarks from pictures of a scan: our renderer makes the pictures, dlib finds the face and
-# its 68 points. dlib stays private to this target (only face_detector.cpp includes it, and the build tool below).
+# its 68 points. dlib stays private to this target (only face_detector.cpp and shape_model.cpp include it,
+# and the build tool below).
 find_package(dlib REQUIRED)
 add_library(skinbank_landmarks
   face_detector.cpp
   image_landmarks.cpp
+  shape_model.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/frontal_face_model.cpp)
 target_link_libraries(skinbank_landmarks PUBLIC skinbank_core skinbank_compute skinbank_render TBB::tbb
                                          PRIVATE dlib::dlib)

@@ -17,6 +17,7 @@
 #include <string>
 
 #include "compute/landmarks/detail/frontal_face_model.h"
+#include "compute/landmarks/detail/shape_model.h"
 #include "core/errors.h"
 
 namespace skinbank::landmarks {
@@ -31,23 +32,23 @@ std::filesystem::path default_shape_model() {
 //! detector's scratch state, and the shape model is only read).
 struct FaceDetector::Impl {
   std::shared_future<std::shared_ptr<const dlib::frontal_face_detector>> detector;
-  std::shared_future<std::shared_ptr<const dlib::shape_predictor>> predictor;
+  std::shared_future<std::shared_ptr<const detail::ShapeModel>> predictor;
 };
 
 namespace {
 
-std::shared_ptr<const dlib::shape_predictor> read_shape_model(std::ifstream in,
-                                                              const std::filesystem::path& path) {
-  auto predictor = std::make_shared<dlib::shape_predictor>();
+std::shared_ptr<const detail::ShapeModel> load_shape_model(std::ifstream in,
+                                                           const std::filesystem::path& path) {
+  std::shared_ptr<const detail::ShapeModel> model;
   try {
-    dlib::deserialize(*predictor, in);
-  } catch (const std::exception& e) {
-    throw FormatError(path.string(), std::string("not a dlib shape predictor: ") + e.what());
+    model = std::make_shared<const detail::ShapeModel>(detail::read_shape_model(in));
+  } catch (const detail::ShapeModelError& e) {
+    throw FormatError(path.string(), FormatError::Unit::Byte, e.byte, e.problem);
   }
-  if (predictor->num_parts() != 68)
-    throw FormatError(path.string(), "the shape model has " + std::to_string(predictor->num_parts()) +
+  if (model->num_parts() != 68)
+    throw FormatError(path.string(), "the shape model has " + std::to_string(model->num_parts()) +
                                          " parts, not the 68 of the iBUG scheme");
-  return predictor;
+  return model;
 }
 
 dlib::array2d<unsigned char> to_dlib(const GreyImage& image) {
@@ -119,10 +120,10 @@ FaceDetector::FaceDetector(const std::filesystem::path& shape_model, Loading loa
       if (loading == Loading::Background) {
         impl->detector = std::async(std::launch::async, make_face_detector).share();
         impl->predictor =
-            std::async(std::launch::async, read_shape_model, std::move(in), shape_model).share();
+            std::async(std::launch::async, load_shape_model, std::move(in), shape_model).share();
       } else {
         impl->detector = ready(make_face_detector());
-        impl->predictor = ready(read_shape_model(std::move(in), shape_model));
+        impl->predictor = ready(load_shape_model(std::move(in), shape_model));
       }
       impl_ = impl;
       models[key] = impl_;

@@ -2,7 +2,7 @@
 // Faces and their 68 iBUG / Multi-PIE landmarks in a greyscale picture, by dlib (King 2009): the HOG
 // frontal face detector (Dalal & Triggs 2005, five filters: frontal, turned left and right, rolled
 // left and right) and the ensemble-of-regression-trees shape predictor (Kazemi & Sullivan 2014)
-// trained on iBUG 300-W. dlib's headers stay in face_detector.cpp.
+// trained on iBUG 300-W. dlib's headers stay in this target's sources (face_detector.cpp, shape_model.cpp).
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -40,7 +40,7 @@ std::filesystem::path default_shape_model();
 class FaceDetector {
  public:
   //! Now: the constructor returns once both models are read. Background: it returns once the file is
-  //! open and reads the models on threads (about 100 MB, a second or more); find_faces() and
+  //! open and reads the models on threads (about 100 MB, a tenth of a second); find_faces() and
   //! landmarks() wait for the model they need. A model being read in the background for another
   //! detector is shared, not read again.
   enum class Loading { Now, Background };

@@ -7,3 +7,8 @@ skinbank_add_test(frontal_face_model_test SOURCES frontal_face_model_test.cpp LI
 if(SKINBANK_SANITIZE)
   set_source_files_properties(frontal_face_model_test.cpp PROPERTIES COMPILE_OPTIONS "-O2;-fno-sanitize=all")
 endif()
+# It reads the installed model with dlib too, for comparison: built as frontal_face_model_test.cpp is.
+skinbank_add_test(shape_model_test SOURCES shape_model_test.cpp LIBS skinbank_landmarks dlib::dlib)
+if(SKINBANK_SANITIZE)
+  set_source_files_properties(shape_model_test.cpp PROPERTIES COMPILE_OPTIONS "-O2;-fno-sanitize=all")
+endif()
