@@ -23,6 +23,7 @@
 namespace skinbank {
 namespace {
 
+using testing::file_bytes;
 using testing::Outcome;
 using testing::q;
 using testing::run;
@@ -66,12 +67,12 @@ std::map<int, pid_t> ranks_of(pid_t mpirun) {
   for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
     const std::string name = entry.path().filename().string();
     if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    const std::string stat = skinbank::testing::file_bytes(entry.path() / "stat");
+    const std::string stat = file_bytes(entry.path() / "stat");
     const std::size_t close = stat.rfind(')');
     if (close == std::string::npos || stat.find("(skinbank-mpi)") == std::string::npos) continue;
     long ppid = 0;
     if (std::sscanf(stat.c_str() + close + 2, "%*c %ld", &ppid) != 1 || ppid != mpirun) continue;
-    const std::string env = skinbank::testing::file_bytes(entry.path() / "environ");
+    const std::string env = file_bytes(entry.path() / "environ");
     const std::string key = std::string("OMPI_COMM_WORLD_RANK=");
     for (std::size_t at = 0; at < env.size(); at = env.find('\0', at) + 1) {
       if (env.compare(at, key.size(), key) == 0)
@@ -113,7 +114,7 @@ TEST(MpiBuild, ARankKilledMidRunLosesOnlyWorkInProgressAndTheSameCommandComplete
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     int status = 0;
     if (::waitpid(mpirun, &status, WNOHANG) == mpirun)
-      FAIL() << "mpirun ended before a kill:\n" << skinbank::testing::file_bytes(log);
+      FAIL() << "mpirun ended before a kill:\n" << file_bytes(log);
     for (int rank = 0; rank < 3 && victim < 0; ++rank)
       if (subjects_in(pipeline::worker_shard(bank, unsigned(rank))) >= 1) {
         const std::map<int, pid_t> ranks = ranks_of(mpirun);
@@ -123,8 +124,8 @@ TEST(MpiBuild, ARankKilledMidRunLosesOnlyWorkInProgressAndTheSameCommandComplete
         victim = rank;
       }
   }
-  ASSERT_GE(victim, 0) << "no shard got a subject in time:\n" << skinbank::testing::file_bytes(log);
-  EXPECT_NE(wait_for(mpirun), 0) << skinbank::testing::file_bytes(log);
+  ASSERT_GE(victim, 0) << "no shard got a subject in time:\n" << file_bytes(log);
+  EXPECT_NE(wait_for(mpirun), 0) << file_bytes(log);
 
   // What the shards committed is whole; some of the bank is still to do.
   std::size_t stored = 0;
@@ -134,13 +135,12 @@ TEST(MpiBuild, ARankKilledMidRunLosesOnlyWorkInProgressAndTheSameCommandComplete
     stored += std::size_t(std::max(0L, subjects_in(shard)));
   }
   EXPECT_GE(stored, 1u);
-  EXPECT_LT(stored, rows) << "the kill came after every subject was done:\n"
-                          << skinbank::testing::file_bytes(log);
+  EXPECT_LT(stored, rows) << "the kill came after every subject was done:\n" << file_bytes(log);
 
   // The same command again, on two ranks: the stored subjects are skipped, the rest added.
   const pid_t again = spawn(mpirun_args(2, bank, manifest), log);
-  ASSERT_EQ(wait_for(again), 0) << skinbank::testing::file_bytes(log);
-  const std::string out = skinbank::testing::file_bytes(log);
+  ASSERT_EQ(wait_for(again), 0) << file_bytes(log);
+  const std::string out = file_bytes(log);
   EXPECT_NE(out.find(std::to_string(rows) + " rows: " + std::to_string(rows - stored) +
                      " added, 0 replaced, " + std::to_string(stored) + " skipped, 0 failed"),
             std::string::npos)
@@ -171,10 +171,9 @@ TEST(MpiBuild, ARankKilledMidRunLosesOnlyWorkInProgressAndTheSameCommandComplete
       spawn({SKINBANK_MPIRUN, "--oversubscribe", "-np", "2", SKINBANK_MPI_EXE, "augment", bank.string(),
              "--manifest", (dir / "jobs.csv").string(), "-o", (dir / "mpi-out").string()},
             log);
-  ASSERT_EQ(wait_for(augment), 0) << skinbank::testing::file_bytes(log);
-  EXPECT_NE(skinbank::testing::file_bytes(log).find("2 of 2 rows done, 0 failed, on 2 ranks"),
-            std::string::npos)
-      << skinbank::testing::file_bytes(log);
+  ASSERT_EQ(wait_for(augment), 0) << file_bytes(log);
+  EXPECT_NE(file_bytes(log).find("2 of 2 rows done, 0 failed, on 2 ranks"), std::string::npos)
+      << file_bytes(log);
   const Outcome serial_augment =
       run("augment " + q(bank) + " --manifest " + q(dir / "jobs.csv") + " -o " + q(dir / "serial-out"));
   ASSERT_EQ(serial_augment.code, 0) << serial_augment.out;
@@ -200,7 +199,7 @@ TEST(MpiBuild, AUsageErrorIsPrintedOnceNotOncePerRank) {
                                    (dir / "bank.h5").string(), "--no-such-option"},
                                   log));
   EXPECT_NE(code, 0);
-  const std::string out = skinbank::testing::file_bytes(log);
+  const std::string out = file_bytes(log);
   std::size_t said = 0;  // lines of the command's own message (mpirun adds its own after them)
   for (std::size_t at = out.find("skinbank build: "); at != std::string::npos;
        at = out.find("skinbank build: ", at + 1))
