@@ -10,10 +10,11 @@ add_library(skinbank_landmarks
 target_link_libraries(skinbank_landmarks PUBLIC skinbank_core skinbank_compute skinbank_render TBB::tbb
                                          PRIVATE dlib::dlib)
 
-# dlib's face detector and shape model are templates, compiled into face_detector.cpp. In the
-# sanitizer build (-O1, instrumented) they made every automatic fit several times slower, which is
-# all of the test suite's image-landmark time, while the sanitizers would only be checking dlib's own
-# code: this one file is built optimized and uninstrumented there (our code around it stays checked).
+# dlib's face detector and the shape model's evaluation (dlib's trees) are templates, compiled into
+# face_detector.cpp. In the sanitizer build (-O1, instrumented) they made every automatic fit several
+# times slower, which is all of the test suite's image-landmark time, while the sanitizers would only
+# be checking dlib's own code: this one file is built optimized and uninstrumented there (the code
+# around it stays checked, and so does shape_model.cpp, which parses the model's file).
 if(SKINBANK_SANITIZE)
   set_source_files_properties(face_detector.cpp PROPERTIES COMPILE_OPTIONS "-O2;-fno-sanitize=all")
 endif()
