@@ -10,6 +10,7 @@ add_library(skinbank_store
   chunk_codec.cpp
   hdf5_handles.cpp
   library_version.cpp
+  plain_summary.cpp
   verify.cpp
   verify_datasets.cpp
   verify_reading.cpp

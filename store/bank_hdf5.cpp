@@ -21,6 +21,7 @@
 
 #include "core/json_text.h"
 #include "store/detail/bank_rows.h"
+#include "store/detail/plain_summary.h"
 
 namespace skinbank::store {
 
@@ -341,6 +342,13 @@ std::string info_difference(const SubjectInfo& a, const SubjectInfo& b) {
 }
 
 std::optional<SubjectInfo> parse_summary(const std::string& text) {
+  // The plain form summary_text() writes is read directly, any other text with nlohmann (which gives
+  // what the plain reader gives where both read a text).
+  if (std::optional<SubjectInfo> plain = parse_plain_summary(text)) return plain;
+  return parse_summary_json(text);
+}
+
+std::optional<SubjectInfo> parse_summary_json(const std::string& text) {
   // A summary is flat: anything nested deeper is not one (and is not parsed to its end).
   nlohmann::json j;
   try {

@@ -184,6 +184,9 @@ std::optional<std::string> summary_text(const SubjectInfo& info);
 //! The info a summary holds, or nothing when it is not a summary (not JSON, a field missing or of
 //! another type, counts out of range).
 std::optional<SubjectInfo> parse_summary(const std::string& text);
+//! parse_summary read with nlohmann::json whatever the text (parse_summary reads summary_text()'s
+//! plain form without it: detail/plain_summary.h).
+std::optional<SubjectInfo> parse_summary_json(const std::string& text);
 //! The name of the first field in which a and b differ (doubles bit for bit, NaN equal to NaN);
 //! empty when none does.
 std::string info_difference(const SubjectInfo& a, const SubjectInfo& b);

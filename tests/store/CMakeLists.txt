@@ -1,4 +1,5 @@
 skinbank_add_test(bank_test SOURCES bank_test.cpp LIBS skinbank_store HDF5::HDF5)
+skinbank_add_test(plain_summary_test SOURCES plain_summary_test.cpp LIBS skinbank_store HDF5::HDF5)
 skinbank_add_test(bank_perf_test SOURCES bank_perf_test.cpp LIBS skinbank_store LABELS large)
 skinbank_add_test(bank_crash_test SOURCES bank_crash_test.cpp LIBS skinbank_store HDF5::HDF5)
 skinbank_add_test(bank_end_of_file_test SOURCES bank_end_of_file_test.cpp LIBS skinbank_store ${CMAKE_DL_LIBS})
