@@ -185,7 +185,7 @@ TEST(Ibug68, NumberedFilesThatAreNotSixtyEightPointsNumberedFromZeroAreRefused) 
 
 TEST(Ibug68, EveryTruncationOfAFileIsReadOrRefusedByName) {
   TempDir dir;
-  const std::string whole = skinbank::testing::file_bytes(data_path("ict-facekit/landmarks_68.csv"));
+  const std::string whole = file_bytes(data_path("ict-facekit/landmarks_68.csv"));
   const auto p = dir / "cut.csv";
   for (std::size_t n = 0; n < whole.size(); ++n) {
     write_bytes(p, whole.substr(0, n));

@@ -96,7 +96,7 @@ void every_truncation(const std::filesystem::path& path, const std::string& full
 
 std::string octahedron_file(const TempDir& dir, const char* ext) {
   stream::write_mesh(dir / (std::string("src") + ext), octahedron());
-  return skinbank::testing::file_bytes(dir / (std::string("src") + ext));
+  return file_bytes(dir / (std::string("src") + ext));
 }
 
 std::string binary_ply_header(std::uint64_t vertices, std::uint64_t faces, const char* list = "uchar int") {

@@ -100,7 +100,7 @@ TEST(StlReader, BinaryWhoseHeaderStartsWithSolidIsStillBinary) {
   TempDir dir;
   const Mesh ref = octahedron();
   stream::write_mesh(dir / "o.stl", ref);
-  std::string bytes = skinbank::testing::file_bytes(dir / "o.stl");
+  std::string bytes = file_bytes(dir / "o.stl");
   std::memcpy(bytes.data(), "solid pretending to be ascii", 28);
   write_bytes(dir / "o.stl", bytes);
   const Mesh m = stream::read_mesh(dir / "o.stl");

@@ -38,14 +38,14 @@ TEST(MeshWriter, ChunkedWritesMatchOneShotWrite) {
     for (std::size_t i = 0; i < ref.faces.size(); i += 5)
       w->write_triangles(std::span(ref.faces).subspan(i, std::min<std::size_t>(5, ref.faces.size() - i)));
     w->finish();
-    EXPECT_EQ(skinbank::testing::file_bytes(whole), skinbank::testing::file_bytes(parts)) << ext;
+    EXPECT_EQ(file_bytes(whole), file_bytes(parts)) << ext;
   }
 }
 
 TEST(MeshWriter, PlyHeaderHasDocumentedLayout) {
   TempDir dir;
   stream::write_mesh(dir / "o.ply", octahedron());
-  const std::string bytes = skinbank::testing::file_bytes(dir / "o.ply");
+  const std::string bytes = file_bytes(dir / "o.ply");
   EXPECT_NE(bytes.find("format binary_little_endian 1.0\n"), std::string::npos);
   EXPECT_NE(bytes.find("element vertex 6\nproperty float x\nproperty float y\nproperty float z\n"),
             std::string::npos);
