@@ -419,6 +419,7 @@ int main(int argc, char** argv) {
     if (!learn_bias.empty()) {
       landmarks::ImageLandmarkOptions o;
       o.correct_bias = false;
+      o.reread_mouth_corners = false;  // the table is learned from the detector's own points
       std::vector<bench::Expression> expressions{{"neutral", {}}};
       if (with_expressions) {
         expressions = bench::default_expressions();

@@ -74,6 +74,9 @@ struct ImageFit {
   std::array<Vec3f, landmarks::kPoints> template_points{};
   //! How far the jaw was found turned open from the template's, in radians (NaN: not measured).
   double jaw_angle = NAN;
+  //! How far the mouth's corners 48 and 54 were moved to the lips' groove's ends, in eye-mouth
+  //! distances (ImageLandmarks::corner_moved).
+  std::array<float, 2> corner_moved{};
 };
 
 // Feature points from pictures of the proxy: the points the 68 image points give directly, and the
@@ -225,6 +228,7 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
   r.surface_framed = found.surface_framed;
   r.surface_distance = found.surface_distance;
   r.surface_met = found.surface_met;
+  r.corner_moved = found.corner_moved;
   std::array<Vec3f, landmarks::kPoints> corrected;
   for (int i = 0; i < landmarks::kPoints; ++i)
     corrected[std::size_t(i)] = reference.points[std::size_t(i)] + reference.offsets[std::size_t(i)];
@@ -487,6 +491,18 @@ std::string describe_fit(const FitJobResult& r) {
                   point_region(t.point).c_str(), t.point, t.distance);
     line += text;
   }
+  if (const auto image = r.parameters.find("image_landmarks");
+      image != r.parameters.end() && image->contains("mouth_corners_moved")) {
+    const nlohmann::json& moved = (*image)["mouth_corners_moved"];
+    for (std::size_t side = 0; side < 2 && side < moved.size(); ++side)
+      if (const double d = moved[side].get<double>(); d > 0) {
+        std::snprintf(text, sizeof text,
+                      "; mouth corner (image point %d) read again where the lips' groove ends, %.2f of the "
+                      "eye-mouth distance from the detector's",
+                      side == 0 ? 48 : 54, d);
+        line += text;
+      }
+  }
   if (r.forced) line += "; FORCED past the check: " + c.problem;
   return line;
 }
@@ -656,7 +672,8 @@ void take_image_landmarks(FitRun& f, ImageFit& image, int views) {
                                      {"surface_framed", image.surface_framed},
                                      {"surface_distance", image.surface_distance},
                                      {"surface_met", image.surface_met},
-                                     {"jaw_angle_degrees", image.jaw_angle * 180 / M_PI}};
+                                     {"jaw_angle_degrees", image.jaw_angle * 180 / M_PI},
+                                     {"mouth_corners_moved", image.corner_moved}};
   // On a face, the template's face surface settles on the scan from where the points put it; where it
   // finds no place to rest, the detector took something else for a face (docs/design-notes.md).
   if (!image.surface_settled) {

@@ -5,6 +5,7 @@ find_package(dlib REQUIRED)
 add_library(skinbank_landmarks
   face_detector.cpp
   image_landmarks.cpp
+  lips_groove.cpp
   shape_model.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/frontal_face_model.cpp)
 target_link_libraries(skinbank_landmarks PUBLIC skinbank_core skinbank_compute skinbank_render TBB::tbb

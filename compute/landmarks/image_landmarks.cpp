@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "compute/landmarks/detail/lips_groove.h"
 #include "compute/render/render_scene.h"
 #include "compute/render/renderer.h"
 #include "compute/vertex_normals.h"
@@ -864,6 +865,22 @@ ImageLandmarks find_image_landmarks(std::span<const Vec3f> vertices, std::span<c
     if (frame.unit > 0)
       for (int i = 0; i < kPoints; ++i)
         if (out.hit[std::size_t(i)]) out.points[std::size_t(i)] += frame.to_scan(bias[std::size_t(i)]);
+  }
+  if (out.found && reference && o.reread_mouth_corners) {
+    const detail::HeightRays cast = [&](std::span<const Vec3f> origins, const Vec3f& direction, float reach,
+                                        std::span<float> t) {
+      std::vector<render::Ray> batch(origins.size());
+      for (std::size_t k = 0; k < origins.size(); ++k) batch[k] = {origins[k], direction, 0.f, reach};
+      std::vector<render::SurfaceHit> hits(batch.size());
+      std::vector<std::uint8_t> met(batch.size());
+      scene.intersect(batch, hits, met);
+      for (std::size_t k = 0; k < batch.size(); ++k) t[k] = met[k] ? hits[k].t : NAN;
+    };
+    const detail::LipsGroove groove =
+        detail::reread_mouth_corners(out.points, out.hit, face_frame(out), cast);
+    for (int side = 0; side < 2; ++side)
+      if (groove.corners[std::size_t(side)].moved)
+        out.corner_moved[std::size_t(side)] = groove.corners[std::size_t(side)].distance;
   }
   out.seconds = seconds();
   return out;

@@ -52,6 +52,9 @@ struct ImageLandmarkOptions {
   bool surface_frame = true;
   //! Readings of the last close-up averaged (FaceDetector::landmarks()).
   int final_readings = 16;
+  //! With a reference, after the bias: read the mouth's corners again where the groove between the
+  //! lips ends, where it plainly ends elsewhere than the detector read them (detail/lips_groove.h).
+  bool reread_mouth_corners = true;
 };
 
 struct ImageLandmarks {
@@ -75,6 +78,9 @@ struct ImageLandmarks {
   //! The last close-up's face box, its top-left and bottom-right corners on the picture's plane
   //! through the face.
   std::array<Vec3f, 2> box{};
+  //! How far the corners 48 and 54 were moved to where the lips' groove ends (reread_mouth_corners),
+  //! in eye-mouth distances; 0 for a corner left where it was read.
+  std::array<float, 2> corner_moved{};
   double search_seconds = 0, seconds = 0;  //!< wall time of the orientation search, and of everything
 };
 

@@ -2,11 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
 
+#include "benchmarks/ict_expressions.h"
 #include "core/errors.h"
 #include "stream/landmarks.h"
 #include "stream/mesh_reader.h"
@@ -190,7 +193,9 @@ TEST(ImageLandmarks, TheDetectorsBiasIsCorrectedOnAnAnnotatedFace) {
     raw_options.correct_bias = false;
     const ImageLandmarks raw =
         find_image_landmarks(m.vertices, m.faces, detector(), &reference(), raw_options);
-    const ImageLandmarks found = find_image_landmarks(m.vertices, m.faces, detector(), &reference());
+    ImageLandmarkOptions options;
+    options.reread_mouth_corners = false;  // the bias alone
+    const ImageLandmarks found = find_image_landmarks(m.vertices, m.faces, detector(), &reference(), options);
     ASSERT_TRUE(raw.found && found.found) << name;
     // Correcting only moves the points, by the table in the face's frame.
     const FaceFrame frame = face_frame(raw);
@@ -213,6 +218,45 @@ TEST(ImageLandmarks, TheDetectorsBiasIsCorrectedOnAnAnnotatedFace) {
     EXPECT_LT(worst, 8.0) << name << ": largest error in mm";
     EXPECT_LT(sum, 0.5 * raw_sum) << name << ": the correction at least halves the error";
   }
+}
+
+TEST(ImageLandmarks, AMouthDrawnToOneSideHasItsCornersReadWhereTheLipsGrooveEnds) {
+  // A smile drawn to the subject's right (mix 4 of expression_correspondence's seed 2): the detector
+  // reads the right corner (48, and 60 inside it) short of where the mouth went; the lips' groove
+  // ends at the corner. The neutral face's corners are left where they were read.
+  const std::vector<std::uint32_t> truth = ict_annotation();
+  ASSERT_EQ(truth.size(), 68u);
+  const std::filesystem::path identity = testing::data_path("ict-facekit/identity004.obj");
+  const bench::Expression drawn{"mix4", {{"mouthSmile_R", 0.71}, {"mouthRight", 0.80}}};
+  Mesh m = stream::read_mesh(identity);  // cm
+  const Mesh neutral = m;
+  const std::vector<Vec3d> moved = bench::compose_positions(testing::data_dir(), identity, drawn);
+  ASSERT_EQ(moved.size(), m.vertices.size());
+  for (std::size_t i = 0; i < moved.size(); ++i) m.vertices[i] = Vec3f(moved[i]);
+  ImageLandmarkOptions as_read;
+  as_read.reread_mouth_corners = false;
+  const ImageLandmarks read = find_image_landmarks(m.vertices, m.faces, detector(), &reference(), as_read);
+  const ImageLandmarks found = find_image_landmarks(m.vertices, m.faces, detector(), &reference());
+  ASSERT_TRUE(read.found && found.found);
+  const auto error = [&](const ImageLandmarks& l, int i) {  // mm
+    return 10 * norm(Vec3d(l.points[std::size_t(i)] - m.vertices[truth[std::size_t(i)]]));
+  };
+  EXPECT_GT(error(read, 48), 4.5) << "mm: the corner as the detector reads it";
+  EXPECT_GT(found.corner_moved[0], 0.f);
+  EXPECT_LT(error(found, 48), 2.0) << "mm: the corner at the groove's end";  // 8.2 as read, 0.75 here
+  EXPECT_LT(error(found, 60), 2.5) << "mm: the inner corner moved with it";  // 9.1, 1.15
+  EXPECT_LT(error(found, 54), std::max(2.5, error(read, 54) + 0.5)) << "mm: the other corner";
+  for (int i = 0; i < 48; ++i)
+    EXPECT_EQ(found.points[std::size_t(i)], read.points[std::size_t(i)]) << "point " << i;
+  // The lips' other points on that side move with the corner; as read, their mean error was more.
+  double lip = 0, lip_read = 0;
+  for (const int i : {49, 59, 61, 67}) lip += error(found, i), lip_read += error(read, i);
+  EXPECT_LT(lip, lip_read) << "mm, sum of 49, 59, 61 and 67";
+  const ImageLandmarks still =
+      find_image_landmarks(neutral.vertices, neutral.faces, detector(), &reference());
+  ASSERT_TRUE(still.found);
+  EXPECT_EQ(still.corner_moved[0], 0.f);
+  EXPECT_EQ(still.corner_moved[1], 0.f);
 }
 
 TEST(ImageLandmarks, AFaceMaskUpsideDownIsFoundFromTheFrontNotItsHollowFromBehind) {

@@ -127,6 +127,8 @@ TEST(ExpressionFit, NeutralPassesThePointCheckAndASmileKeepsItsDenseCorresponden
   ASSERT_EQ(n.check.point_distance.size(), 68u);
   for (int i = 17; i < 68; ++i) EXPECT_FALSE(std::isnan(n.check.point_distance[std::size_t(i)])) << i;
   EXPECT_LT(std::abs(n.parameters["image_landmarks"].value("jaw_angle_degrees", 90.0)), 5.0);
+  EXPECT_EQ(n.parameters["image_landmarks"]["mouth_corners_moved"], nlohmann::json::array({0.0, 0.0}));
+  EXPECT_EQ(s.parameters["image_landmarks"]["mouth_corners_moved"], nlohmann::json::array({0.0, 0.0}));
 
   constexpr float kOnSurface = 0.05f;  // 0.5 mm
   const TriangleScene ns(neutral.mesh.vertices, neutral.mesh.faces),
@@ -172,6 +174,33 @@ TEST(ExpressionFit, NeutralPassesThePointCheckAndASmileKeepsItsDenseCorresponden
     ASSERT_TRUE(p.found) << name;
     EXPECT_LT(kMillimetres * norm(bench::position(smile.mesh, p) - Vec3d(at(s))), 2.0) << name << ", mm";
   }
+}
+
+TEST(ExpressionFit, AMouthDrawnToOneSideIsFittedToItsCornerWhereTheLipsGrooveEnds) {
+  // The detector reads the corner a one-sided smile went to short of where it is, 8 mm off on this
+  // face; the fit follows the corner (a feature point), so no check saw it. Read again on the surface.
+  const testing::TempDir dir;
+  const Composed drawn = compose(dir, {"mix4", {{"mouthSmile_R", 0.71}, {"mouthRight", 0.80}}});
+  const pipeline::FitJobResult r = Fitter{}.fit(drawn.path, /*force=*/false);
+  ASSERT_EQ(r.landmark_method, "image");
+  const nlohmann::json moved = r.parameters["image_landmarks"]["mouth_corners_moved"];
+  ASSERT_EQ(moved.size(), 2u);
+  EXPECT_GT(moved[0].get<double>(), 0.05) << "eye-mouth distances";
+  EXPECT_NE(
+      pipeline::describe_fit(r).find("mouth corner (image point 48) read again where the lips' groove ends"),
+      std::string::npos)
+      << pipeline::describe_fit(r);
+  EXPECT_LT(point_error_mm(r, drawn.mesh, 48), 2.5) << "mm";
+  EXPECT_LT(point_error_mm(r, drawn.mesh, 60), 2.5) << "mm";
+  // The named corner the fit followed lies there too.
+  static const std::vector<std::uint32_t> truth = annotated_vertices();
+  bool named = false;
+  for (const stream::NamedPoint& p : r.landmarks_used)
+    if (p.name == "mouth_corner_right") {
+      named = true;
+      EXPECT_LT(kMillimetres * norm(Vec3d(p.position) - Vec3d(drawn.mesh.vertices[truth[48]])), 2.5) << "mm";
+    }
+  EXPECT_TRUE(named);
 }
 
 TEST(PointCheck, APointMisreadAloneIsTakenFromTheFitWhileItsContourStaysOnTheBase) {
