@@ -34,6 +34,7 @@ constexpr float kDeepest = 1.5f;
 // which is as often convex as hollow there). 17 to 100 times on the shared and ICT faces; 2.7 on m46
 // with every vertex moved by half an edge at random.
 constexpr float kAboveRoughness = 8.f;
+constexpr float kCarriedDepth = 0.03f;  // how far a point carried with a corner may go onto the surface
 // A ray between parted lips goes into the mouth, or through it where the scan has no inside: a
 // groove is counted no deeper than this, about the depth of closed lips' groove.
 constexpr float kMaxDepth = 0.08f;
@@ -152,27 +153,35 @@ LipsGroove reread_mouth_corners(std::array<Vec3f, kPoints>& points, std::span<co
     const Vec3f target = origins[cell] - frame.front * t[cell];
     const Vec3f delta = target - points[std::size_t(r.point)];
     points[std::size_t(r.point)] = target;
-    // The detector reads the whole half of the mouth drawn towards its middle, or pushed out: the inner
-    // corner moves with the corner, and the lips' other points on its side by the share of the
-    // corner's distance from the middle they lie at; each onto the surface below where it goes.
+    // The inner corner moves with the corner, and the lips' other points with them in part, each onto
+    // the surface below where it goes. A corner read short of the groove's end belongs to a mouth
+    // drawn out on that side (a one-sided smile), read drawn in towards its middle: the points on its
+    // side move by the share of the corner's distance from the middle they lie at. A corner read
+    // beyond the end belongs to a mouth moved sideways, read nearer the face's middle as a whole: the
+    // points move by their share of the way from the other corner, which stays.
     std::vector<int> carried;
     std::vector<Vec3f> to;
+    const int other = side == 0 ? 54 : 48, other_inner = side == 0 ? 64 : 60;
+    const float far = float(sgn) * frame.to_face(points[std::size_t(other)] - middle).x;
     for (int i = 49; i < kPoints; ++i) {
-      if (i == 54 || !hit[std::size_t(i)]) continue;
-      const float share = i == inner
-                              ? 1.f
-                              : std::clamp(float(sgn) * frame.to_face(points[std::size_t(i)] - middle).x /
-                                               (float(sgn) * corner.x),
-                                           0.f, 1.f);
+      if (i == 54 || i == other_inner || !hit[std::size_t(i)]) continue;
+      const float xi = float(sgn) * frame.to_face(points[std::size_t(i)] - middle).x;
+      const float share = i == inner ? 1.f
+                          : beyond   ? std::clamp((xi - far) / (float(sgn) * corner.x - far), 0.f, 1.f)
+                                     : std::clamp(xi / (float(sgn) * corner.x), 0.f, 1.f);
       if (!(share > 0)) continue;
       carried.push_back(i);
       to.push_back(points[std::size_t(i)] + delta * share + frame.front * (kAbove * frame.unit));
     }
     std::vector<float> tc(to.size(), NAN);
     rays(to, -frame.front, 2 * kAbove * frame.unit, tc);
+    // A point between the lips may look into the mouth: it keeps its depth where the surface below it
+    // lies farther than kCarriedDepth from it.
     for (std::size_t k = 0; k < carried.size(); ++k)
       points[std::size_t(carried[k])] =
-          std::isfinite(tc[k]) ? to[k] - frame.front * tc[k] : to[k] - frame.front * (kAbove * frame.unit);
+          std::isfinite(tc[k]) && std::abs(tc[k] - kAbove * frame.unit) <= kCarriedDepth * frame.unit
+              ? to[k] - frame.front * tc[k]
+              : to[k] - frame.front * (kAbove * frame.unit);
     r.moved = true;
     r.distance = norm(delta) / frame.unit;
   }

@@ -123,8 +123,13 @@ TEST(LipsGroove, AMouthDrawnToOneSideHasOneCornerMovedInAndTheOtherOut) {
   EXPECT_NEAR(r.points[54].x, 0.45f, 0.015f);
   EXPECT_NEAR(r.points[60].x, -0.22f, 0.015f);
   EXPECT_NEAR(r.points[64].x, 0.42f, 0.015f);
-  EXPECT_NEAR(r.points[49].x, -0.7f * 0.35f + 0.07f, 0.012f);
-  EXPECT_NEAR(r.points[53].x, 0.7f * 0.35f + 0.07f, 0.012f);
+  // 48, read beyond the groove's end, belongs to a mouth moved sideways: the lips' points move by
+  // their share of the way from 54 (49 by 0.85 of 48's 0.1, the middle 51 by half, 53 by 0.15).
+  // Then 54, read short of its end, belongs to a mouth drawn out on that side: 53 and 51 move by
+  // their share of 54's distance from the middle (0.26 / 0.35 and 0.05 / 0.35 of its 0.1).
+  EXPECT_NEAR(r.points[49].x, -0.245f + 0.085f, 0.012f);
+  EXPECT_NEAR(r.points[51].x, 0.05f + 0.1f * 0.05f / 0.35f, 0.012f);
+  EXPECT_NEAR(r.points[53].x, 0.26f + 0.1f * 0.26f / 0.35f, 0.012f);
 }
 
 TEST(LipsGroove, PressedLipsShallowGrooveAndADimpleBesideTheCornerMoveNothing) {

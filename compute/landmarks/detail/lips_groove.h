@@ -24,8 +24,10 @@
 // beyond the corner), and at least 8 times the surface's roughness (the upper quartile of every
 // cell's depth: a noisy scan is full of small grooves, and the trace follows them).
 // The corner is then taken to the groove's end, the inner corner (60 or 64) is moved with it, and the
-// lips' other points on that side by the share of the corner's distance from the middle they lie at
-// (the detector reads that half of the mouth drawn in or pushed out as a whole).
+// lips' other points by a share of its move: for a corner read short (a mouth drawn out on that side,
+// read drawn in) the share of the corner's distance from the middle they lie at; for a corner read
+// beyond (a mouth moved sideways, read nearer the face's middle as a whole) their share of the way
+// from the other corner.
 // On the shared faces (igea, the 12 facefuns composites) and the ten ICT identities neutral, smiling
 // and puckered, no corner is moved.
 #include <array>
