@@ -203,6 +203,18 @@ TEST(ExpressionFit, AMouthDrawnToOneSideIsFittedToItsCornerWhereTheLipsGrooveEnd
   EXPECT_TRUE(named);
 }
 
+TEST(ExpressionFit, TheLipsPointsCarriedWithACornerStayOnTheLips) {
+  // identity009 with mix 4's weights rounded: carried with the corner and taken onto the surface
+  // below, the lower inner lip fell between the lips into the mouth, 27.5 mm off, and the point check
+  // refused the scan. It keeps its depth there now.
+  const testing::TempDir dir;
+  const Composed drawn =
+      compose(dir, {"mix4", {{"mouthSmile_R", 0.71}, {"mouthRight", 0.80}}}, "identity009.obj");
+  const pipeline::FitJobResult r = Fitter{}.fit(drawn.path, /*force=*/false);
+  EXPECT_GT(r.parameters["image_landmarks"]["mouth_corners_moved"][0].get<double>(), 0.05);
+  for (int i = 60; i < 68; ++i) EXPECT_LT(point_error_mm(r, drawn.mesh, i), 4.0) << "inner lip point " << i;
+}
+
 TEST(PointCheck, APointMisreadAloneIsTakenFromTheFitWhileItsContourStaysOnTheBase) {
   // A scanner's spike under one brow point (f26, mm): its ray meets the spike's top, 17 mm in front of
   // the brow, while the points beside it on the brow and the base stay on the skin. The point check
