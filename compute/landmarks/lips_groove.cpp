@@ -164,7 +164,7 @@ LipsGroove reread_mouth_corners(std::array<Vec3f, kPoints>& points, std::span<co
     const int other = side == 0 ? 54 : 48, other_inner = side == 0 ? 64 : 60;
     const float far = float(sgn) * frame.to_face(points[std::size_t(other)] - middle).x;
     for (int i = 49; i < kPoints; ++i) {
-      if (i == 54 || i == other_inner || !hit[std::size_t(i)]) continue;
+      if (i == r.point || i == other || i == other_inner || !hit[std::size_t(i)]) continue;
       const float xi = float(sgn) * frame.to_face(points[std::size_t(i)] - middle).x;
       const float share = i == inner ? 1.f
                           : beyond   ? std::clamp((xi - far) / (float(sgn) * corner.x - far), 0.f, 1.f)

@@ -48,8 +48,8 @@ using HeightRays = std::function<void(std::span<const Vec3f> origins, const Vec3
 struct CornerReread {
   int point = -1;      //!< 48 (the subject's right corner) or 54
   bool moved = false;  //!< taken to the groove's end
-  float end_offset =
-      0;  //!< how far the groove ends beyond the read corner, eye-mouth distances (< 0: short of it)
+  //! How far the groove ends beyond the read corner, eye-mouth distances (< 0: short of it).
+  float end_offset = 0;
   float depth_at = 0;      //!< the groove's depth under the read corner, / its depth at the middle
   float depth_beyond = 0;  //!< its mean depth over the 0.04 eye-mouth distances beyond the corner, likewise
   float distance = 0;      //!< how far the corner was moved, eye-mouth distances
