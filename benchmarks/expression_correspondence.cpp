@@ -7,7 +7,9 @@
 // - the dense correspondence against the same identity's neutral fit: every base vertex of the neutral
 //   fit that lies on the neutral scan (within 0.5 mm) is carried by its barycentric place on that
 //   scan's triangle to the expression scan, and measured against where the expression's fit put the
-//   same base vertex, over the base vertices that lie on both surfaces;
+//   same base vertex, over the base vertices that lie on both surfaces ("both": their share of the
+//   base's vertices; a base vertex the fit left off the scan, as on an open mouth's lips, is not in
+//   the mean);
 // - the same for the named feature points (the neutral fit's point carried over the skin);
 // - the same across neutral identities (identity i's places carried to identity j's scan);
 // - what the fit-quality gate did (accepted, refused, with its line).
@@ -204,14 +206,16 @@ int main(int argc, char** argv) {
 
     nlohmann::json out;
     std::map<std::string, std::map<std::string, std::vector<double>>> feature_drift;
-    std::printf("%-10s %5s %5s | %6s %6s %6s %6s %6s %6s | %6s %6s | %6s %6s %6s\n", "expression", "acc",
+    std::printf("%-10s %5s %5s | %6s %6s %6s %6s %6s %6s | %6s %6s | %6s %6s %6s %6s\n", "expression", "acc",
                 "ref", "brows", "nose", "eyes", "mouth", "inner", "max", "named", "max", "dense", "p95",
-                "max");
+                "max", "both");
     for (const Expression& e : expressions) {
       std::map<std::string, std::vector<double>> group;
       std::vector<double> inner, named, dense_all;
       int accepted = 0, refused = 0;
       double worst_point = 0, worst_named = 0;
+      // The dense figures are over the base vertices on both surfaces: how many of the base's those are.
+      std::size_t on_both = 0, base_vertices = 0;
       for (int id : identities) {
         const Run& r = runs[id][e.name];
         (r.accepted ? accepted : refused)++;
@@ -233,6 +237,8 @@ int main(int argc, char** argv) {
           for (double& x : field) x *= kMillimetres;
           const std::vector<double> d = bench::measured(field);
           dense_all.insert(dense_all.end(), d.begin(), d.end());
+          on_both += d.size();
+          base_vertices += field.size();
           if (!heat.empty()) {
             std::filesystem::create_directories(heat);
             char stem[96];
@@ -258,8 +264,11 @@ int main(int argc, char** argv) {
                   kMillimetres * norm(bench::position(r.scan, p) - Vec3d(r.features[k].position)));
           }
           const Stats s = stats(d);
-          out["runs"][e.name][std::to_string(id)]["dense"] = {
-              {"mean", s.mean}, {"p95", s.p95}, {"max", s.max}};
+          out["runs"][e.name][std::to_string(id)]["dense"] = {{"mean", s.mean},
+                                                              {"p95", s.p95},
+                                                              {"max", s.max},
+                                                              {"on_both", s.count},
+                                                              {"base_vertices", field.size()}};
         }
         auto& j = out["runs"][e.name][std::to_string(id)];
         j["accepted"] = r.accepted;
@@ -287,14 +296,17 @@ int main(int argc, char** argv) {
       out["per_point"][e.name] = per_point;
       const Stats si = stats(inner), sn = stats(named), sd = stats(dense_all);
       auto mean_of = [&](const char* g) { return stats(group[g]).mean; };
-      std::printf("%-10s %5d %5d | %6.2f %6.2f %6.2f %6.2f %6.2f %6.1f | %6.2f %6.1f | %6.2f %6.2f %6.1f\n",
-                  e.name.c_str(), accepted, refused, mean_of("brows"), mean_of("nose"), mean_of("eyes"),
-                  mean_of("mouth"), si.mean, worst_point, sn.mean, worst_named, sd.mean, sd.p95, sd.max);
+      const double both = base_vertices ? double(on_both) / double(base_vertices) : NAN;
+      std::printf(
+          "%-10s %5d %5d | %6.2f %6.2f %6.2f %6.2f %6.2f %6.1f | %6.2f %6.1f | %6.2f %6.2f %6.1f %5.1f%%\n",
+          e.name.c_str(), accepted, refused, mean_of("brows"), mean_of("nose"), mean_of("eyes"),
+          mean_of("mouth"), si.mean, worst_point, sn.mean, worst_named, sd.mean, sd.p95, sd.max, 100 * both);
       out["table"][e.name] = {
           {"accepted", accepted},     {"refused", refused},       {"brows", mean_of("brows")},
           {"nose", mean_of("nose")},  {"eyes", mean_of("eyes")},  {"mouth", mean_of("mouth")},
           {"inner_mean", si.mean},    {"inner_max", worst_point}, {"named_mean", sn.mean},
-          {"named_max", worst_named}, {"dense_mean", sd.mean},    {"dense_p95", sd.p95}};
+          {"named_max", worst_named}, {"dense_mean", sd.mean},    {"dense_p95", sd.p95},
+          {"dense_on_both", both}};
     }
     // The named points that moved most over the skin, per expression (all of them in the JSON).
     for (const auto& [expression, by_name] : feature_drift) {
