@@ -272,6 +272,17 @@ void back_project(const render::RenderScene& scene, const ViewCamera& cam, const
     const float t0 = front_depth(p);
     float skin = t0;
     for (int k = 0; k < 16; ++k) skin = std::min(skin, front_depth(ring(p, near_radius, k, 16)));
+    // An inner lip point lies on its lip, whose outer edge (the middle of the outer lip's three middle
+    // points' depths, so that one read off the lip does not count) is skin it is judged by too: in a
+    // small opening (lips pushed into a funnel) everything within the near radius lies behind the lips,
+    // and the point would be read on the back of the mouth.
+    if ((i >= 61 && i <= 63) || (i >= 65 && i <= 67)) {
+      std::array<float, 3> lip{};
+      for (int k = 0; k < 3; ++k)
+        lip[std::size_t(k)] = front_depth(d.points[std::size_t((i <= 63 ? 50 : 56) + k)]);
+      std::sort(lip.begin(), lip.end());
+      skin = std::min(skin, lip[1]);
+    }
     Point2 at = p;
     float t = t0;
     // A ray that meets nothing, nor does any around it, is off the surface: it stays a miss.
