@@ -78,7 +78,10 @@ struct Run {
   Mesh scan;
   double seconds = 0;
   std::vector<stream::NamedPoint> features;
-  double jaw_angle = NAN;  // degrees, as the fit stored it
+  double jaw_angle = NAN;   // degrees, as the fit stored it
+  double lips_apart = NAN;  // the fit's parameters.mouth.inner_lips_apart (eye-mouth distances)
+  bool held_open = false;   // and whether it held the mouth open
+  std::uint64_t crossing_pairs = 0;
 };
 
 struct Stats {
@@ -123,6 +126,10 @@ int main(int argc, char** argv) {
                  "Folder for each expression fit's base (ID_EXPRESSION_base.ply) and its drift against the "
                  "neutral fit per base vertex in mm (ID_EXPRESSION_drift.f32, raw float32, NaN off the "
                  "surfaces: `skinbank render --heat`)");
+  bool closed_mouths = false;
+  app.add_flag("--closed-mouths", closed_mouths,
+               "Fit an open mouth as a closed one (FitJobOptions::open_mouths off), to measure what holding "
+               "it open changes");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -151,6 +158,7 @@ int main(int argc, char** argv) {
         pipeline::FitJobOptions o;
         o.scan = mesh_path;
         o.force = true;  // the gate's verdict is recorded, and the fit measured all the same
+        o.open_mouths = !closed_mouths;
         const auto t0 = std::chrono::steady_clock::now();
         pipeline::FitJobResult fit;
         try {
@@ -182,6 +190,11 @@ int main(int argc, char** argv) {
         r.features = fit.landmarks_used;
         if (const auto il = fit.parameters.find("image_landmarks"); il != fit.parameters.end())
           r.jaw_angle = il->value("jaw_angle_degrees", NAN);
+        if (const auto m = fit.parameters.find("mouth"); m != fit.parameters.end()) {
+          r.lips_apart = m->value("inner_lips_apart", NAN);
+          r.held_open = m->value("held_open", false);
+        }
+        r.crossing_pairs = fit.check.crossing_pairs;
         r.gate_distance = fit.check.point_distance;
         r.gate_worst = fit.check.worst_distance;
         r.gate_point = fit.check.worst_point;
@@ -197,10 +210,11 @@ int main(int argc, char** argv) {
           }
         std::fprintf(
             stderr,
-            "%s %-9s %s quality %.2f %.1f s; jaw %.1f deg; worst point %d %.1f mm; gate worst %d %.3f%s%s\n",
+            "%s %-9s %s quality %.2f %.1f s; jaw %.1f deg; lips apart %.3f%s; worst point %d %.1f mm; gate "
+            "worst %d %.3f%s%s\n",
             name, e.name.c_str(), r.accepted ? "accepted" : "REFUSED ", r.quality, r.seconds, r.jaw_angle,
-            worst_true_point, worst_true, r.gate_point, r.gate_worst, r.problem.empty() ? "" : ": ",
-            r.problem.c_str());
+            r.lips_apart, r.held_open ? " (held open)" : "", worst_true_point, worst_true, r.gate_point,
+            r.gate_worst, r.problem.empty() ? "" : ": ", r.problem.c_str());
       }
     }
 
@@ -276,6 +290,9 @@ int main(int argc, char** argv) {
         j["quality"] = r.quality;
         j["seconds"] = r.seconds;
         j["jaw_angle_degrees"] = r.jaw_angle;
+        j["inner_lips_apart"] = r.lips_apart;
+        j["held_open"] = r.held_open;
+        j["crossing_pairs"] = r.crossing_pairs;
         j["gate_worst"] = r.gate_worst;
         j["gate_point"] = r.gate_point;
         j["gate_distance"] = r.gate_distance;

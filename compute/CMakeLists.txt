@@ -18,6 +18,7 @@ add_library(skinbank_compute
   self_intersection.cpp
   face_regions.cpp
   template_fairing.cpp
+  mouth_closure.cpp
   displacement_map.cpp
 )
 target_link_libraries(skinbank_compute PUBLIC skinbank_core Eigen3::Eigen TBB::tbb)

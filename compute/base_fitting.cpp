@@ -433,11 +433,27 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches,
     }
     return t;
   };
+  // Base vertices on the held faces alone are not projected (FeatureMatch::held_faces).
+  std::vector<char> held(fit.base.size(), 0);
+  if (!matches.held_faces.empty()) {
+    const std::span<const Tri> bf = hierarchy.base_faces();
+    const std::size_t children = std::size_t(1) << (2 * hierarchy.base_levels());
+    std::vector<char> held_face(bf.size(), 0);
+    for (const std::uint32_t f : matches.held_faces)
+      if (std::size_t(f) < template_mesh.faces.size())
+        std::fill_n(held_face.begin() + std::ptrdiff_t(f * children), children, 1);
+    std::vector<char> on_held(fit.base.size(), 0), on_other(fit.base.size(), 0);
+    for (std::size_t b = 0; b < bf.size(); ++b)
+      for (const std::uint32_t v : bf[b]) (held_face[b] ? on_held : on_other)[v] = 1;
+    for (std::size_t v = 0; v < fit.base.size(); ++v) held[v] = on_held[v] && !on_other[v];
+    fit.held = std::size_t(std::count(held.begin(), held.end(), 1));
+  }
   std::vector<Vec3f> refined = fit.base;
   fit.on_scan.assign(fit.base.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, fit.base.size()), [&](const auto& r) {
     std::vector<HeightSample> samples;
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      if (held[i]) continue;
       const Vec3f p = fit.base[i];
       Vec3f dir = normals[i];
       if (options.projection == Projection::Cylindrical) {

@@ -127,6 +127,11 @@ struct FitOptions {
 struct FeatureMatch {
   std::vector<std::uint32_t> template_vertices;
   std::vector<Vec3f> scan_points;
+  //! Template faces whose base vertices are not projected onto the scan: a base vertex that lies on
+  //! these faces alone (one that subdivision makes inside them) keeps its RBF position. The fit holds
+  //! a closed template's mouth band here when the scan's mouth is open (pipeline/fit.cpp): the band
+  //! then spans the opening, and projected it would land on the teeth or the tongue.
+  std::vector<std::uint32_t> held_faces;
 };
 
 struct BaseFit {
@@ -136,6 +141,7 @@ struct BaseFit {
   std::vector<char> on_scan;             //!< per base vertex: 1 if moved onto the scan, 0 if kept
   std::size_t projected = 0;             //!< base vertices moved onto the scan
   std::size_t kept = 0;                  //!< base vertices that kept their RBF position
+  std::size_t held = 0;                  //!< of those, the ones on FeatureMatch::held_faces alone
   std::size_t unfolded = 0;              //!< refined vertices whose move the fold guard shortened or undid
   std::size_t uncrossed = 0;             //!< refined vertices of crossing faces the crossing guard took back
   std::size_t spread_features = 0;       //!< feature points moved apart (FitOptions::min_feature_spacing)

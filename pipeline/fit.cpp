@@ -10,6 +10,7 @@
 #include <set>
 
 #include "compute/landmarks/image_landmarks.h"
+#include "compute/mouth_closure.h"
 #include "compute/self_intersection.h"
 #include "compute/template_fairing.h"
 #include "compute/vertex_clustering.h"
@@ -265,13 +266,67 @@ std::optional<ImageFit> image_fit(const store::TemplateRecord& tmpl, const Mesh&
   return r;
 }
 
+// The template's faces by lip, to locate an open mouth's points on their own lip (measure_points):
+// the band that closes the mouth (store::TemplateRecord::mouth_closure), and the faces above and below
+// the line through the band's corners (the template's frame: +y up).
+struct LipFaces {
+  enum Side : std::uint8_t { Upper = 0, Lower = 1, Corner = 2, Band = 3 };
+  std::vector<Side> side;  //!< per template face; Corner stands for both lips (the mouth's corners)
+};
+
+std::optional<LipFaces> lip_faces(const store::TemplateRecord& tmpl) {
+  const auto u = feature_index(tmpl, "lip_upper_inner"), l = feature_index(tmpl, "lip_lower_inner");
+  if (!u || !l || tmpl.mouth_closure.empty()) return std::nullopt;
+  const MouthClosure band = mouth_closure_rows(tmpl.mesh.faces, tmpl.mouth_closure,
+                                               tmpl.landmark_vertices[*u], tmpl.landmark_vertices[*l]);
+  if (band.empty() || band.corners.size() != 2) return std::nullopt;
+  const Vec3d a(tmpl.mesh.vertices[band.corners[0]]), b(tmpl.mesh.vertices[band.corners[1]]);
+  const Vec3d along = normalized(b - a), middle = (a + b) * 0.5;
+  const Vec3d up = normalized(Vec3d{0, 1, 0} - along * along.y);
+  LipFaces out;
+  out.side.assign(tmpl.mesh.faces.size(), LipFaces::Upper);
+  for (std::size_t f = 0; f < tmpl.mesh.faces.size(); ++f) {
+    const Tri& t = tmpl.mesh.faces[f];
+    const Vec3d centre = (Vec3d(tmpl.mesh.vertices[t[0]]) + Vec3d(tmpl.mesh.vertices[t[1]]) +
+                          Vec3d(tmpl.mesh.vertices[t[2]])) /
+                         3.0;
+    if (dot(centre - middle, up) < 0) out.side[f] = LipFaces::Lower;
+  }
+  for (const std::uint32_t f : band.faces) out.side[f] = LipFaces::Band;
+  return out;
+}
+
+// How far the scan's inner lips stand apart beyond the template's, in eye-mouth distances: over the
+// three pairs of inner lip points that face each other (61-67, 62-66, 63-65), the mean distance of the
+// scan's image points less that of the template's own. NaN when a ray missed one of them.
+double inner_lips_apart(const std::array<Vec3f, landmarks::kPoints>& template_points,
+                        const store::LandmarkRecord& found) {
+  if (found.image_points.size() != std::size_t(landmarks::kPoints)) return NAN;
+  std::array<Vec3f, landmarks::kPoints> scan{};
+  std::copy(found.image_points.begin(), found.image_points.end(), scan.begin());
+  const double scan_unit = landmarks::eye_mouth_distance(scan),
+               template_unit = landmarks::eye_mouth_distance(template_points);
+  if (!(scan_unit > 0) || !(template_unit > 0)) return NAN;
+  double sum = 0;
+  for (const auto& [i, j] : {std::pair{61, 67}, {62, 66}, {63, 65}}) {
+    if (!found.image_hit[std::size_t(i)] || !found.image_hit[std::size_t(j)]) return NAN;
+    sum +=
+        norm(Vec3d(scan[std::size_t(i)]) - Vec3d(scan[std::size_t(j)])) / scan_unit -
+        norm(Vec3d(template_points[std::size_t(i)]) - Vec3d(template_points[std::size_t(j)])) / template_unit;
+  }
+  return sum / 3;
+}
+
 // Where on the base model a point of the template's surface lands: `p` is located on the template's
 // nearest triangle by its barycentrics, and those are carried down the base's Loop steps (face f's
 // children are 4f..4f+3, corner child k holding parent corner k, the middle child the edge points:
 // loop_subdivision.h) to a base triangle, whose refined corners give the point.
+// A scene of some of the template's faces gives their indices in the template as `face_index`.
 Vec3f on_base(const Mesh& template_mesh, const TriangleScene& template_scene, int base_levels,
-              std::span<const Tri> base_faces, std::span<const Vec3f> base, const Vec3f& p) {
-  const ClosestPoint c = template_scene.closest_point(p, INFINITY);
+              std::span<const Tri> base_faces, std::span<const Vec3f> base, const Vec3f& p,
+              std::span<const std::uint32_t> face_index = {}) {
+  ClosestPoint c = template_scene.closest_point(p, INFINITY);
+  if (!face_index.empty()) c.triangle = face_index[c.triangle];
   const Tri& t = template_mesh.faces[c.triangle];
   const Vec3d w = barycentric(Vec3d(c.point), Vec3d(template_mesh.vertices[t[0]]),
                               Vec3d(template_mesh.vertices[t[1]]), Vec3d(template_mesh.vertices[t[2]]));
@@ -303,14 +358,34 @@ Vec3f on_base(const Mesh& template_mesh, const TriangleScene& template_scene, in
 // most of the 51 points are not among them, and the base between the feature points lies on the scan:
 // a point read on the tongue, or a lip dragged there by one misread point while its neighbours stay
 // on the lip, stands off the base by what no RMS over all points shows.
+//
+// With the mouth held open (hold_open_mouth), the template's closure band spans the opening and is
+// no lip: each lip's points are located on their own lip's faces, the band left out (LipFaces).
 std::array<Vec3f, landmarks::kPoints> measure_points(
     const store::TemplateRecord& tmpl, const SubdivisionHierarchy& hierarchy, const BaseFit& fit,
     const std::array<Vec3f, landmarks::kPoints>& template_points, const store::LandmarkRecord& found,
-    FitCheck& check) {
+    FitCheck& check, const LipFaces* lips = nullptr) {
   std::array<Vec3f, landmarks::kPoints> expected_points{};
   if (found.image_points.size() != std::size_t(landmarks::kPoints) || fit.base.empty())
     return expected_points;
   const TriangleScene template_scene(tmpl.mesh.vertices, tmpl.mesh.faces, TriangleScene::Build::Medium);
+  struct Located {
+    std::vector<Tri> faces;
+    std::vector<std::uint32_t> index;  // into the template's faces
+    std::optional<TriangleScene> scene;
+  };
+  std::array<Located, 3> located;  // LipFaces::Side: the upper lip, the lower lip, the corners
+  if (lips)
+    for (std::uint32_t f = 0; f < tmpl.mesh.faces.size(); ++f) {
+      const LipFaces::Side side = lips->side[f];
+      if (side == LipFaces::Band) continue;
+      for (const LipFaces::Side into : {side, LipFaces::Corner}) {
+        located[into].faces.push_back(tmpl.mesh.faces[f]);
+        located[into].index.push_back(f);
+      }
+    }
+  for (Located& l : located)
+    if (!l.faces.empty()) l.scene.emplace(tmpl.mesh.vertices, l.faces, TriangleScene::Build::Medium);
   const double template_unit = landmarks::eye_mouth_distance(template_points);
   const double unit = fit.to_scan.scale * template_unit;
   if (!(unit > 0)) return expected_points;
@@ -323,8 +398,15 @@ std::array<Vec3f, landmarks::kPoints> measure_points(
     Vec3f at = template_points[std::size_t(i)];
     if (i >= 61 && i <= 63) at.y += 0.03f * float(template_unit);
     if (i >= 65 && i <= 67) at.y -= 0.03f * float(template_unit);
+    const int side = (i >= 49 && i <= 53) || (i >= 61 && i <= 63)   ? LipFaces::Upper
+                     : (i >= 55 && i <= 59) || (i >= 65 && i <= 67) ? LipFaces::Lower
+                     : i >= 48                                      ? LipFaces::Corner
+                                                                    : -1;
+    const Located* own =
+        side >= 0 && located[std::size_t(side)].scene ? &located[std::size_t(side)] : nullptr;
     const Vec3f expected =
-        on_base(tmpl.mesh, template_scene, hierarchy.base_levels(), hierarchy.base_faces(), fit.base, at);
+        on_base(tmpl.mesh, own ? *own->scene : template_scene, hierarchy.base_levels(),
+                hierarchy.base_faces(), fit.base, at, own ? own->index : std::span<const std::uint32_t>());
     expected_points[std::size_t(i)] = expected;
     check.point_distance[std::size_t(i)] =
         norm(Vec3d(found.image_points[std::size_t(i)]) - Vec3d(expected)) / unit;
@@ -405,6 +487,10 @@ store::TemplateRecord load_template(const std::filesystem::path& mesh,
   }
   if (t.landmark_names.size() < 6)
     throw FormatError(landmarks.string(), "at least 6 template feature points are needed");
+  // The band that closes the mouth is told from the lips by their heights, which the fairing below
+  // flattens: it is found on the template as given, and kept with it.
+  if (const auto u = feature_index(t, "lip_upper_inner"), l = feature_index(t, "lip_lower_inner"); u && l)
+    t.mouth_closure = find_mouth_closure(t.mesh, t.landmark_vertices[*u], t.landmark_vertices[*l]).faces;
   // Folds of the template (a closed mouth's curled inner lips) are faired before anything is fitted
   // to it; the bank stores the template as fitted.
   fair_template_folds(t.mesh);
@@ -503,6 +589,16 @@ std::string describe_fit(const FitJobResult& r) {
         line += text;
       }
   }
+  if (const auto mouth = r.parameters.find("mouth");
+      mouth != r.parameters.end() && mouth->value("held_open", false)) {
+    std::snprintf(
+        text, sizeof text,
+        "; mouth held open (inner lips %.2f of the eye-mouth distance apart beyond the template's): "
+        "%llu base vertices of the band that closes the template's mouth span the opening, off the scan",
+        mouth->value("inner_lips_apart", 0.0),
+        static_cast<unsigned long long>(mouth->value("held_base_vertices", std::uint64_t(0))));
+    line += text;
+  }
   if (r.forced) line += "; FORCED past the check: " + c.problem;
   return line;
 }
@@ -560,6 +656,10 @@ struct FitRun {
   FeatureMatch matches{};
   //! Image landmarks only: the template's own 68 points (ImageFit::template_points).
   std::optional<std::array<Vec3f, landmarks::kPoints>> template_points{};
+  //! Image landmarks only: how far the inner lips stand apart (inner_lips_apart), and when they are
+  //! open (more than kOpenLips), the template's faces by lip (the band held off the scan).
+  double lips_apart = NAN;
+  std::optional<LipFaces> open_lips{};
 
   void label(const char* text) const {
     if (progress) progress->set_label(text);
@@ -743,11 +843,27 @@ void find_crossings(FitRun& f) {
 // The fit-quality check: the base must lie on the scan, the landmarks must have a face's proportions
 // (a similarity cannot absorb a misplaced or mirrored point), each image point must lie where the
 // fitted template puts it, and the base must not cross itself.
+// A closed template's mouth is a band of faces between its inner lips. On a scan whose mouth is open
+// the RBF stretches the band across the opening (its rows follow the inner lips' feature points), and
+// projected onto the scan it would land on the teeth, the tongue or the back of the mouth, and drag the
+// lips' rims in with it. So when the inner lips stand apart (more than kOpenLips beyond the template's)
+// the band's own base vertices keep their RBF place across the opening (FeatureMatch::held_faces), and
+// the point check locates each lip's points on their own lip (measure_points).
+void hold_open_mouth(FitRun& f) {
+  if (!f.template_points || !f.o.open_mouths) return;
+  f.lips_apart = inner_lips_apart(*f.template_points, f.r.landmarks);
+  if (!(f.lips_apart > kOpenLips)) return;
+  f.open_lips = lip_faces(f.tmpl);
+  if (f.open_lips) f.matches.held_faces = f.tmpl.mouth_closure;
+}
+
 void judge_fit(FitRun& f) {
   FitJobResult& r = f.r;
   FitCheck& check = r.check;
   find_crossings(f);
-  check.coverage = r.fit.base.empty() ? 0 : double(r.fit.projected) / double(r.fit.base.size());
+  // Held vertices (an open mouth's band) are off the scan by design, not for want of a surface.
+  check.coverage =
+      r.fit.base.size() <= r.fit.held ? 0 : double(r.fit.projected) / double(r.fit.base.size() - r.fit.held);
   // ICP's landmarks are the template's own points moved: no evidence of a face, so no quality either
   // (a single triangle under the template "covers" most of it).
   check.quality = r.landmark_method == "icp" ? 0.0
@@ -810,6 +926,10 @@ void record_parameters(FitRun& f) {
                                    {"max_distance", kMaxPointDistance},
                                    {"taken_from_fit", taken}};
   }
+  if (f.template_points)
+    r.parameters["mouth"] = {{"inner_lips_apart", f.lips_apart},
+                             {"held_open", f.open_lips.has_value()},
+                             {"held_base_vertices", r.fit.held}};
   r.parameters["base_crossing_pairs"] = r.check.crossing_pairs;
   r.parameters["landmarks"] = o.landmarks ? o.landmarks->filename().string() : std::string("automatic");
   r.parameters["landmark_method"] = r.landmark_method;
@@ -865,10 +985,12 @@ FitJobResult fit_against_template(const store::TemplateRecord& tmpl, const Subdi
   if (o.landmarks_out) stream::write_landmarks(*o.landmarks_out, r.landmarks_used);
 
   f.label("fitting base model");
+  hold_open_mouth(f);
   r.fit = fit_base_model(tmpl.mesh, f.matches, hierarchy, scene, o.fit);
   r.distances = distances_to_scan(r.fit.base, scene);
   if (f.template_points) {
-    const auto expected = measure_points(tmpl, hierarchy, r.fit, *f.template_points, r.landmarks, r.check);
+    const auto expected = measure_points(tmpl, hierarchy, r.fit, *f.template_points, r.landmarks, r.check,
+                                         f.open_lips ? &*f.open_lips : nullptr);
     reexamine_points(expected, r.landmarks, r.check);
   }
   judge_fit(f);

@@ -35,6 +35,10 @@ constexpr double kResidualScale = 0.3;
 //! (relative to the eye-mouth distance) of where the fitted base puts the template's own point of the
 //! same meaning (FitCheck::point_distance).
 constexpr double kMaxPointDistance = 0.2;
+
+//! With image landmarks, a scan's mouth is held open when its inner lips stand farther apart than the
+//! template's by this much (relative to the eye-mouth distance; pipeline/fit.cpp, hold_open_mouth).
+constexpr double kOpenLips = 0.05;
 //! A point farther off than kMaxPointDistance that gives no feature point, while the two points beside
 //! it on its contour lie within this of where the template puts them, is a misreading of that point
 //! alone and is taken from the fit (FitCheck::taken_from_fit); at most kMaxPointsTakenFromFit such.
@@ -60,6 +64,9 @@ struct FitJobOptions {
   //! Triangles of the refinement proxy; 0: automatic (auto_proxy_triangles).
   std::uint64_t proxy_triangles = 0;
   bool keep_proxy = false;  //!< return the refinement proxy (two-stage capture simplifies it further)
+  //! Hold an open mouth's closure band off the scan (hold_open_mouth in fit.cpp); off only to measure
+  //! the fit without it (benchmarks/expression_correspondence --closed-mouths).
+  bool open_mouths = true;
   //! Whether the caller keeps the scan's attributes (add stores them): the warning about what is not
   //! kept then names only what the reader cannot read.
   stream::AttributeUse attributes = stream::AttributeUse::Dropped;

@@ -50,6 +50,9 @@ TemplateRecord read_template(const OpenBank& b) {
   t.landmark_names = read_string_dataset(group.get(), "landmark_names", b.at("/template/landmark_names"));
   t.landmark_vertices = read_whole<std::uint32_t, std::uint32_t>(group.get(), "landmark_vertices", 1,
                                                                  b.at("/template/landmark_vertices"));
+  if (link_exists(group.get(), "mouth_closure", where))
+    t.mouth_closure = read_whole<std::uint32_t, std::uint32_t>(group.get(), "mouth_closure", 1,
+                                                               b.at("/template/mouth_closure"));
   try {
     validate_template(t, b.name);
   } catch (const InvalidInput& e) {

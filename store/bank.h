@@ -40,6 +40,11 @@ struct TemplateRecord {
   std::vector<std::string> landmark_names;       //!< feature point names
   std::vector<std::uint32_t> landmark_vertices;  //!< their template vertex indices
   std::string source;                            //!< file name it was read from
+  //! The faces that close the template's mouth (compute/mouth_closure.h), found on the template as
+  //! given, before its folds were faired (the fairing flattens them too much to tell the lips apart);
+  //! empty when it has none, or in a bank made before they were kept. Derived from the template, so
+  //! two templates that differ only here are the same template.
+  std::vector<std::uint32_t> mouth_closure;
 };
 
 //! The 3D-skin tuple is defined in core/types.h (shared with the geometry code).

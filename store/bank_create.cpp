@@ -67,6 +67,9 @@ Bank Bank::create(const std::filesystem::path& path, const TemplateRecord& tmpl,
                          {name, "/template/landmark_names"});
     write_whole<std::uint32_t>(group.get(), "landmark_vertices", tmpl.landmark_vertices.data(),
                                tmpl.landmark_vertices.size(), 1, {name, "/template/landmark_vertices"});
+    if (!tmpl.mouth_closure.empty())
+      write_whole<std::uint32_t>(group.get(), "mouth_closure", tmpl.mouth_closure.data(),
+                                 tmpl.mouth_closure.size(), 1, {name, "/template/mouth_closure"});
     group.reset();
     create_group(root, "subjects", {name, "/subjects"});
     create_group(root, "staging", {name, "/staging"});

@@ -536,6 +536,9 @@ void validate_template(const TemplateRecord& tmpl, const std::string& bank) {
   for (std::uint32_t v : tmpl.landmark_vertices)
     if (v >= tmpl.mesh.vertices.size())
       throw InvalidInput(what + ": landmark vertex " + std::to_string(v) + " is not a template vertex");
+  for (std::uint32_t f : tmpl.mouth_closure)
+    if (f >= tmpl.mesh.faces.size())
+      throw InvalidInput(what + ": mouth closure face " + std::to_string(f) + " is not a template face");
 }
 
 void check_bank_identity(hid_t file, const std::string& name) {

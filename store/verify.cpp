@@ -38,6 +38,11 @@ void Verifier::run() {
       report_.datasets += 4;
       report_.bytes += t.mesh.vertices.size() * sizeof(Vec3f) + t.mesh.faces.size() * sizeof(Tri) +
                        t.landmark_vertices.size() * 4;
+      if (!t.mouth_closure.empty()) {
+        read_.insert("/template/mouth_closure");
+        ++report_.datasets;
+        report_.bytes += t.mouth_closure.size() * 4;
+      }
     } catch (const Error& e) {
       bank_problem("/template", message_of(e));
     }

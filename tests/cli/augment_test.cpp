@@ -142,12 +142,17 @@ TEST_F(Augment, OutputHasTheSkinsResolutionAndCoversTheHoles) {
 
 TEST_F(Augment, AutomaticLandmarksOfTheDegradedScanAreRefusedNamingThePoint) {
   // Its holes and scan lines mislead the detector: its points put the mouth by the nose, and the base
-  // fitted to them has its lips a lip's height above the scan's, while the landmark residual passes.
+  // fitted to them misses them there, while the landmark residual passes. Which point it misses most
+  // (the lower inner lip, or with the mouth read open the nose's base above the misread lips) the line
+  // names, with its region.
   const Outcome r =
       run("augment " + q(bank_) + " " + q(low_) + " --skin igea -o " + q(dir_->path() / "auto.ply"));
   EXPECT_EQ(r.code, 1) << r.out;
-  EXPECT_NE(r.out.find("from where the fitted template puts it"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("mouth: "), std::string::npos) << r.out;
+  EXPECT_TRUE(std::regex_search(
+      r.out, std::regex("(mouth|nose): [a-z ]+ \\(image point (3[1-5]|4[89]|5[0-9]|6[0-7])\\) "
+                        "is 0\\.[2-9][0-9] of the eye-mouth distance .* from where the "
+                        "fitted template puts it")))
+      << r.out;
   EXPECT_FALSE(std::filesystem::exists(dir_->path() / "auto.ply"));
 
   // Told the scan's unit, `add` gives the distance as a length (the facefuns faces are in mm), and the

@@ -194,9 +194,9 @@ TEST_F(BankReliability, VerifyPassesOnASoundBank) {
   ASSERT_EQ(j.code, 0) << j.out;
   const auto report = nlohmann::json::parse(j.out);
   EXPECT_TRUE(report["ok"].get<bool>());
-  // The template's 4 datasets; per subject 8 of the core layout, 9 of its correction data and 4 of
-  // its landmarks.
-  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9 + 4));
+  // The template's 5 datasets (its mouth's closure with them); per subject 8 of the core layout, 9 of
+  // its correction data and 4 of its landmarks.
+  EXPECT_EQ(report["datasets_read"].get<int>(), 5 + 2 * (8 + 9 + 4));
 }
 
 TEST_F(BankReliability, VerifyChecksAndReconstitutesATwoStageSubjectOnItsSimplifiedModel) {
@@ -211,8 +211,9 @@ TEST_F(BankReliability, VerifyChecksAndReconstitutesATwoStageSubjectOnItsSimplif
   ASSERT_EQ(v.code, 0) << v.out;
   const auto report = nlohmann::json::parse(v.out);
   EXPECT_EQ(report["subjects_reconstituted"].get<int>(), 2);
-  // Per subject 8 + 9 (correction/) + 4 (landmarks/); two_stage/ 4 + 9 (its correction/).
-  EXPECT_EQ(report["datasets_read"].get<int>(), 4 + 2 * (8 + 9 + 4) + 4 + 9);
+  // The template's 5; per subject 8 + 9 (correction/) + 4 (landmarks/); two_stage/ 4 + 9 (its
+  // correction/).
+  EXPECT_EQ(report["datasets_read"].get<int>(), 5 + 2 * (8 + 9 + 4) + 4 + 9);
 }
 
 TEST_F(BankReliability, VerifyRoundTripAppliesTheDetailCorrectionAsReconstituteDoes) {

@@ -34,8 +34,8 @@ class BaseFitting : public ::testing::Test {
     hierarchy_ = new SubdivisionHierarchy(*tmpl_, 1, 0);
     clean_ = new Mesh(stream::read_mesh(testing::data_path("facefuns/f36.ply")));
     clean_scene_ = new TriangleScene(clean_->vertices, clean_->faces);
-    matches_ = new FeatureMatch{features,
-                                estimate_landmarks(*tmpl_, features, clean_->vertices, *clean_scene_).points};
+    matches_ = new FeatureMatch{
+        features, estimate_landmarks(*tmpl_, features, clean_->vertices, *clean_scene_).points, {}};
   }
   static void TearDownTestSuite() {
     delete matches_;
@@ -184,7 +184,7 @@ TEST(BaseFoldGuard, NoBaseFaceFoldsAndTwoSubjectsBasesStayComparable) {
   for (const char* name : {"igea.ply", "facefuns/f26.ply"}) {
     const Mesh scan = stream::read_mesh(testing::data_path(name));
     const TriangleScene scene(scan.vertices, scan.faces);
-    const FeatureMatch m{features, estimate_landmarks(tmpl, features, scan.vertices, scene).points};
+    const FeatureMatch m{features, estimate_landmarks(tmpl, features, scan.vertices, scene).points, {}};
     fits.push_back(fit_base_model(tmpl, m, h, scene));
     EXPECT_EQ(folded_faces(fits.back(), h), 0u) << name;
     EXPECT_GT(fits.back().unfolded, 0u) << name;  // the guard had work to do
@@ -224,7 +224,7 @@ TEST(FairedTemplateFit, RealScansBasesNeitherFoldNorIntersectThemselves) {
   for (const char* name : {"igea.ply", "facefuns/f26.ply"}) {
     const Mesh scan = stream::read_mesh(testing::data_path(name));
     const TriangleScene scene(scan.vertices, scan.faces);
-    const FeatureMatch m{features, estimate_landmarks(tmpl, features, scan.vertices, scene).points};
+    const FeatureMatch m{features, estimate_landmarks(tmpl, features, scan.vertices, scene).points, {}};
     const BaseFit fit = fit_base_model(tmpl, m, h, scene);
     EXPECT_EQ(find_self_intersections(fit.base, h.base_faces()).pairs, 0u) << name;
     EXPECT_EQ(folded_faces(fit, h), 0u) << name;
@@ -268,7 +268,7 @@ TEST(FeatureSpacing, AClosedMouthKeepsTheTemplatesInnerLipsApart) {
   const SubdivisionHierarchy h(tmpl, 1, 0);
   const Mesh scan = stream::read_mesh(testing::data_path("facefuns/f36.ply"));
   const TriangleScene scene(scan.vertices, scan.faces);
-  FeatureMatch m{features, estimate_landmarks(tmpl, features, scan.vertices, scene).points};
+  FeatureMatch m{features, estimate_landmarks(tmpl, features, scan.vertices, scene).points, {}};
   const Vec3f mid = 0.5f * (m.scan_points[upper] + m.scan_points[lower]);
   const Vec3f crossed = 0.05f * (m.scan_points[upper] - m.scan_points[lower]);
   for (const Vec3f offset : {Vec3f{}, -1.0f * crossed}) {  // closed; then the upper lip a little below

@@ -92,8 +92,9 @@ TEST(ExpressionFit, AnOpenMouthsLowerLipIsReadOnTheLipNotInTheMouth) {
 }
 
 TEST(ExpressionFit, ABaseThatMissesAPointIsRefusedNamingItsRegionAndForceMarksIt) {
-  // The template's closed mouth cannot open: its base spans the opening while the lower inner lip is
-  // read a jaw's drop below. No RMS over the 51 points shows it; the point check does.
+  // The template's closed mouth cannot follow a jaw opened all the way: held open, its band spans the
+  // opening, but its lower lip lies on the tongue or off the scan while the lip is read a jaw's drop
+  // below. No RMS over the 51 points shows it; the point check does.
   const testing::TempDir dir;
   const Composed open = compose(dir, {"jaw_open", {{"jawOpen", 1}}});
   const Fitter fitter;
@@ -102,7 +103,7 @@ TEST(ExpressionFit, ABaseThatMissesAPointIsRefusedNamingItsRegionAndForceMarksIt
     FAIL() << "an open mouth the base cannot follow was accepted";
   } catch (const InvalidInput& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("mouth: lower inner lip"), std::string::npos) << what;
+    EXPECT_NE(what.find("mouth: lower"), std::string::npos) << what;
     EXPECT_NE(what.find("from where the fitted template puts it"), std::string::npos) << what;
     EXPECT_NE(what.find(open.path.string()), std::string::npos) << what;
   }
@@ -110,8 +111,67 @@ TEST(ExpressionFit, ABaseThatMissesAPointIsRefusedNamingItsRegionAndForceMarksIt
   EXPECT_TRUE(forced.forced);
   EXPECT_FALSE(forced.check.passed);
   EXPECT_GT(forced.check.worst_distance, pipeline::kMaxPointDistance);
-  EXPECT_GE(forced.check.worst_point, 60);
+  EXPECT_TRUE((forced.check.worst_point >= 55 && forced.check.worst_point <= 59) ||
+              forced.check.worst_point >= 65)
+      << "a lower lip point, not " << forced.check.worst_point;
   EXPECT_NE(pipeline::describe_fit(forced).find("FORCED"), std::string::npos);
+}
+
+TEST(ExpressionFit, AMouthOpenedToTalkIsHeldOpenAndItsLipsAreCheckedOnTheirOwnLip) {
+  // With the jaw half open the template's closed mouth spans the opening: the band between its inner
+  // lips has no skin to lie on. Held at its RBF place, it stays off the tongue, and each lip's points
+  // are measured on their own lip. Measured as a closed mouth, the lower inner lip is located on the
+  // band across the opening and the fit is refused.
+  const testing::TempDir dir;
+  const Composed talk = compose(
+      dir,
+      {"talk", {{"jawOpen", 0.45}, {"mouthStretch_L", 0.4}, {"mouthStretch_R", 0.4}, {"browDown_L", 0.5}}});
+  const Fitter fitter;
+  // The default template's mouth is closed by a band of 18 faces, found before its folds are faired.
+  ASSERT_EQ(fitter.tmpl.mouth_closure.size(), 18u);
+  const pipeline::FitJobResult r = fitter.fit(talk.path, /*force=*/false);
+  ASSERT_EQ(r.landmark_method, "image");
+  const nlohmann::json mouth = r.parameters["mouth"];
+  EXPECT_TRUE(mouth["held_open"].get<bool>()) << mouth.dump();
+  EXPECT_GT(mouth["inner_lips_apart"].get<double>(), pipeline::kOpenLips);
+  EXPECT_GT(r.fit.held, 0u);
+  EXPECT_EQ(mouth["held_base_vertices"].get<std::size_t>(), r.fit.held);
+  EXPECT_NE(pipeline::describe_fit(r).find("mouth held open"), std::string::npos)
+      << pipeline::describe_fit(r);
+  EXPECT_LT(r.check.worst_distance, pipeline::kMaxPointDistance);
+  for (int i : {61, 62, 63, 65, 66, 67})
+    EXPECT_LT(r.check.point_distance[std::size_t(i)], 0.12) << "inner lip point " << i;
+  for (int i = 48; i < 68; ++i) EXPECT_LT(point_error_mm(r, talk.mesh, i), 4.0) << "lip point " << i;
+  // The held vertices are the band's own, not on the scan: the coverage leaves them out.
+  std::size_t off = 0;
+  for (const char on : r.fit.on_scan) off += on ? 0 : 1;
+  EXPECT_GE(off, r.fit.held);
+  EXPECT_NEAR(r.check.coverage, double(r.fit.projected) / double(r.fit.base.size() - r.fit.held), 1e-12);
+
+  pipeline::FitJobOptions closed;
+  closed.scan = talk.path;
+  closed.open_mouths = false;
+  try {
+    pipeline::run_fit(fitter.tmpl, fitter.hierarchy, closed, nullptr);
+    FAIL() << "measured as a closed mouth, the fit was accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("lower inner lip (image point 66)"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ExpressionFit, AFunnelsUpperInnerLipIsReadOnTheLipNotOnTheBackOfTheMouth) {
+  // Lips pushed into a funnel leave a small opening: everything around the upper inner lip's point in
+  // the picture lies behind the lips, and its ray was taken on the back of the mouth, 15 mm from the
+  // annotated vertex. Judged by the outer lip's depth, it takes the lip's rim.
+  const testing::TempDir dir;
+  const Composed funnel = compose(
+      dir,
+      {"mix5",
+       {{"mouthShrugUpper", 0.90}, {"mouthDimple_R", 0.65}, {"mouthFunnel", 0.89}, {"noseSneer_L", 0.36}}});
+  const pipeline::FitJobResult r = Fitter{}.fit(funnel.path, /*force=*/true);
+  ASSERT_EQ(r.landmark_method, "image");
+  for (int i : {61, 62, 63})
+    EXPECT_LT(point_error_mm(r, funnel.mesh, i), 6.0) << "upper inner lip point " << i;
 }
 
 TEST(ExpressionFit, NeutralPassesThePointCheckAndASmileKeepsItsDenseCorrespondence) {

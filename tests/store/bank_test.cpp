@@ -85,6 +85,31 @@ TEST(Bank, CreateRejectsTemplateWithBadLandmark) {
   EXPECT_FALSE(std::filesystem::exists(dir / "bank.h5"));
 }
 
+TEST(Bank, TheTemplatesMouthClosureRoundTripsAndABankWithoutOneReadsEmpty) {
+  TempDir dir;
+  TemplateRecord t = small_template();
+  ASSERT_GE(t.mesh.faces.size(), 2u);
+  t.mouth_closure = {0, std::uint32_t(t.mesh.faces.size() - 1)};
+  Bank::create(dir / "with.h5", t);
+  EXPECT_EQ(Bank::open(dir / "with.h5", OpenMode::ReadOnly).read_template().mouth_closure, t.mouth_closure);
+  t.mouth_closure.clear();  // as in a bank made before the closure was kept
+  Bank::create(dir / "without.h5", t);
+  EXPECT_TRUE(Bank::open(dir / "without.h5", OpenMode::ReadOnly).read_template().mouth_closure.empty());
+}
+
+TEST(Bank, CreateRejectsAMouthClosureFaceOutsideTheTemplate) {
+  TempDir dir;
+  TemplateRecord t = small_template();
+  t.mouth_closure = {std::uint32_t(t.mesh.faces.size())};
+  try {
+    Bank::create(dir / "bank.h5", t);
+    FAIL() << "a closure face past the template's faces was stored";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("mouth closure face"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "bank.h5"));
+}
+
 // A new bank at dir/bank.h5 holding `s`, closed and opened again to be read.
 Bank reopened_with(const TempDir& dir, const SyntheticSubject& s) {
   {
