@@ -11,6 +11,7 @@
 #include <cmath>
 #include <optional>
 
+#include "compute/loop_subdivision.h"
 #include "compute/self_intersection.h"
 #include "compute/vertex_normals.h"
 #include "core/errors.h"
@@ -437,14 +438,13 @@ BaseFit fit_base_model(const Mesh& template_mesh, const FeatureMatch& matches,
   std::vector<char> held(fit.base.size(), 0);
   if (!matches.held_faces.empty()) {
     const std::span<const Tri> bf = hierarchy.base_faces();
-    const std::size_t children = std::size_t(1) << (2 * hierarchy.base_levels());
-    std::vector<char> held_face(bf.size(), 0);
+    std::vector<char> held_face(template_mesh.faces.size(), 0);
     for (const std::uint32_t f : matches.held_faces)
-      if (std::size_t(f) < template_mesh.faces.size())
-        std::fill_n(held_face.begin() + std::ptrdiff_t(f * children), children, 1);
+      if (std::size_t(f) < held_face.size()) held_face[f] = 1;
     std::vector<char> on_held(fit.base.size(), 0), on_other(fit.base.size(), 0);
-    for (std::size_t b = 0; b < bf.size(); ++b)
-      for (const std::uint32_t v : bf[b]) (held_face[b] ? on_held : on_other)[v] = 1;
+    for (std::uint32_t b = 0; b < bf.size(); ++b)
+      for (const std::uint32_t v : bf[b])
+        (held_face[ancestor_face(b, hierarchy.base_levels())] ? on_held : on_other)[v] = 1;
     for (std::size_t v = 0; v < fit.base.size(); ++v) held[v] = on_held[v] && !on_other[v];
     fit.held = std::size_t(std::count(held.begin(), held.end(), 1));
   }

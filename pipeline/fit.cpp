@@ -10,6 +10,7 @@
 #include <set>
 
 #include "compute/landmarks/image_landmarks.h"
+#include "compute/loop_subdivision.h"
 #include "compute/mouth_closure.h"
 #include "compute/self_intersection.h"
 #include "compute/template_fairing.h"
@@ -301,9 +302,8 @@ std::optional<LipFaces> lip_faces(const store::TemplateRecord& tmpl) {
 // scan's image points less that of the template's own. NaN when a ray missed one of them.
 double inner_lips_apart(const std::array<Vec3f, landmarks::kPoints>& template_points,
                         const store::LandmarkRecord& found) {
-  if (found.image_points.size() != std::size_t(landmarks::kPoints)) return NAN;
-  std::array<Vec3f, landmarks::kPoints> scan{};
-  std::copy(found.image_points.begin(), found.image_points.end(), scan.begin());
+  const std::vector<Vec3f>& scan = found.image_points;
+  if (scan.size() != std::size_t(landmarks::kPoints)) return NAN;
   const double scan_unit = landmarks::eye_mouth_distance(scan),
                template_unit = landmarks::eye_mouth_distance(template_points);
   if (!(scan_unit > 0) || !(template_unit > 0)) return NAN;
@@ -827,8 +827,8 @@ void find_crossings(FitRun& f) {
   const SelfIntersections crossing = find_self_intersections(f.r.fit.base, faces, 1);
   check.crossing_pairs = crossing.pairs;
   if (crossing.examples.empty() || f.tmpl.landmark_names.empty()) return;
-  // The first pair's first face, on the template: a base face's parent is its index over 4 per level.
-  const std::size_t parent = crossing.examples.front().first >> (2 * f.hierarchy.base_levels());
+  // The first pair's first face, on the template.
+  const std::size_t parent = ancestor_face(crossing.examples.front().first, f.hierarchy.base_levels());
   const Tri& t = f.tmpl.mesh.faces[parent];
   const Vec3d middle = (Vec3d(f.tmpl.mesh.vertices[t[0]]) + Vec3d(f.tmpl.mesh.vertices[t[1]]) +
                         Vec3d(f.tmpl.mesh.vertices[t[2]])) /
@@ -840,9 +840,6 @@ void find_crossings(FitRun& f) {
   }
 }
 
-// The fit-quality check: the base must lie on the scan, the landmarks must have a face's proportions
-// (a similarity cannot absorb a misplaced or mirrored point), each image point must lie where the
-// fitted template puts it, and the base must not cross itself.
 // A closed template's mouth is a band of faces between its inner lips. On a scan whose mouth is open
 // the RBF stretches the band across the opening (its rows follow the inner lips' feature points), and
 // projected onto the scan it would land on the teeth, the tongue or the back of the mouth, and drag the
@@ -857,6 +854,9 @@ void hold_open_mouth(FitRun& f) {
   if (f.open_lips) f.matches.held_faces = f.tmpl.mouth_closure;
 }
 
+// The fit-quality check: the base must lie on the scan, the landmarks must have a face's proportions
+// (a similarity cannot absorb a misplaced or mirrored point), each image point must lie where the
+// fitted template puts it, and the base must not cross itself.
 void judge_fit(FitRun& f) {
   FitJobResult& r = f.r;
   FitCheck& check = r.check;
